@@ -1,0 +1,490 @@
+"""Scenes: a string, its supports, its loads and what it may touch.
+
+A :class:`Scene` is immutable and validated on construction: bad input raises
+:class:`SceneError` (a ``ValueError``) that names the field and the value,
+before any solver runs.  Scenes round-trip through TOML files
+(:meth:`Scene.from_toml`, :meth:`Scene.to_toml`); no eval, no pickle.
+
+Geometry: the string runs from the support ``(0, 0)`` to ``span = (x0, y0)``
+with ``x0 > 0`` and has length ``length`` strictly greater than the chord.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable
+
+import numpy as np
+
+from .loads import Load, LOAD_KINDS, WeightProfile
+
+__all__ = ["Scene", "SceneError", "Ground", "HalfPlane", "Disk", "Obstacle"]
+
+#: A string this much longer than its chord (relative) is still accepted; a
+#: shorter one cannot reach both supports without stretching.
+CHORD_SLACK_MIN = 1e-9
+#: Most segments a scene may ask for (memory and solver time grow with N).
+MAX_SEGMENTS = 200_000
+
+
+class SceneError(ValueError):
+    """Invalid scene input.  ``field`` names the offending field, ``value`` its value."""
+
+    def __init__(self, field: str, value: Any, reason: str, source: str | None = None):
+        self.field = field
+        self.value = value
+        self.source = source
+        self.reason = reason
+        where = f" in {source}" if source else ""
+        super().__init__(f"{field}{where}: {reason} (got {value!r})")
+
+
+def _real(field: str, value, *, source=None) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise SceneError(field, value, "must be a real number", source)
+    v = float(value)
+    if not math.isfinite(v):
+        raise SceneError(field, value, "must be finite", source)
+    return v
+
+
+def _point(field: str, value, *, source=None) -> tuple[float, float]:
+    try:
+        items = list(value)
+    except TypeError:
+        raise SceneError(field, value, "must be a pair (x, y) of numbers", source) from None
+    if len(items) != 2:
+        raise SceneError(field, value, "must be a pair (x, y) of numbers", source)
+    return (_real(f"{field}[0]", items[0], source=source), _real(f"{field}[1]", items[1], source=source))
+
+
+# ---------------------------------------------------------------------------
+# obstacles
+# ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class HalfPlane:
+    """The admissible side of a line: ``normal . (r - point) >= 0``.
+
+    The string must stay on the side the (unit) normal points to; the contact
+    pressure is the constraint multiplier.  Convex: usable by every method.
+    """
+
+    point: tuple[float, float]
+    normal: tuple[float, float]
+
+    def __post_init__(self):
+        pt = _point("obstacle.point", self.point)
+        nx, ny = _point("obstacle.normal", self.normal)
+        norm = math.hypot(nx, ny)
+        if norm == 0.0:
+            raise SceneError("obstacle.normal", self.normal, "must be a non-zero vector")
+        object.__setattr__(self, "point", pt)
+        object.__setattr__(self, "normal", (nx / norm, ny / norm))
+
+    convex = True
+
+    def signed_distance(self, xy: np.ndarray) -> np.ndarray:
+        """Distance of points (..., 2) from the line, positive on the admissible side."""
+        xy = np.asarray(xy, dtype=float)
+        return (xy[..., 0] - self.point[0]) * self.normal[0] + (xy[..., 1] - self.point[1]) * self.normal[1]
+
+    def to_dict(self) -> dict:
+        return {"kind": "halfplane", "point": list(self.point), "normal": list(self.normal)}
+
+
+def Ground(height: float = 0.0, slope: float = 0.0) -> HalfPlane:
+    """Ground line ``y = height + slope * x``; the string stays on or above it."""
+    height = _real("ground.height", height)
+    slope = _real("ground.slope", slope)
+    return HalfPlane(point=(0.0, height), normal=(-slope, 1.0))
+
+
+@dataclass(frozen=True)
+class Disk:
+    """A rigid disk the string must stay outside of (non-convex: needs the NLP)."""
+
+    center: tuple[float, float]
+    radius: float
+
+    def __post_init__(self):
+        object.__setattr__(self, "center", _point("obstacle.center", self.center))
+        r = _real("obstacle.radius", self.radius)
+        if r <= 0.0:
+            raise SceneError("obstacle.radius", self.radius, "must be positive")
+        object.__setattr__(self, "radius", r)
+
+    convex = False
+
+    def signed_distance(self, xy: np.ndarray) -> np.ndarray:
+        xy = np.asarray(xy, dtype=float)
+        return np.hypot(xy[..., 0] - self.center[0], xy[..., 1] - self.center[1]) - self.radius
+
+    def to_dict(self) -> dict:
+        return {"kind": "disk", "center": list(self.center), "radius": self.radius}
+
+
+Obstacle = HalfPlane | Disk
+_OBSTACLE_KINDS = {"halfplane": HalfPlane, "disk": Disk}
+
+
+# ---------------------------------------------------------------------------
+# scene
+# ---------------------------------------------------------------------------
+class Scene:
+    """An immutable, validated equilibrium problem for an inextensible string.
+
+    Parameters
+    ----------
+    length : float
+        Arc length L of the string; must exceed the chord ``hypot(x0, y0)``.
+    span : (x0, y0)
+        Position of the right support (the left one is at the origin), x0 > 0.
+    load : Load
+        Any non-zero combination of :func:`~eqopt.Gravity`, :func:`~eqopt.Bridge`,
+        :func:`~eqopt.Wind`, :func:`~eqopt.Pressure` and :func:`~eqopt.Weight`.
+    segments : int
+        Number N of equal links in the discretisation (>= 2).
+    ground : HalfPlane, optional
+        A ground line (see :func:`Ground`); the string stays above it.
+    obstacles : sequence of HalfPlane / Disk
+        Further rigid obstacles.
+    self_contact : bool
+        Enforce non-penetration of the string with itself.  It is added lazily,
+        only for pairs of links that come close, so it costs nothing where no
+        contact can occur.  With ``False`` a self-crossing result fails the
+        independent check instead.
+    name : str
+        A label used in outputs.
+    """
+
+    __slots__ = ("length", "span", "load", "segments", "ground", "obstacles", "self_contact", "name")
+
+    def __init__(self, length, span=(1.0, 0.0), load=None, *, segments=100, ground=None, obstacles=(),
+                 self_contact=True, name="scene", **unknown):
+        if unknown:
+            key = sorted(unknown)[0]
+            raise SceneError(key, unknown[key], "unknown scene option; known options are "
+                             "length, span, load, segments, ground, obstacles, self_contact, name")
+        length = _real("length", length)
+        x0, y0 = _point("span", span)
+        if x0 <= 0.0:
+            raise SceneError("span[0] (x0)", x0, "the right support must lie to the right of the left one, x0 > 0")
+        chord = math.hypot(x0, y0)
+        if length <= chord * (1.0 + CHORD_SLACK_MIN):
+            raise SceneError("length", length, f"must be greater than the chord |span| = {chord:.12g}")
+        if not isinstance(load, Load):
+            raise SceneError("load", load, "must be an eqopt Load, e.g. Gravity(1) - Pressure(0.8)")
+        if load.is_zero:
+            raise SceneError("load", load, "is identically zero; a string needs some load to take a shape")
+        if isinstance(segments, bool) or not isinstance(segments, numbers.Integral):
+            raise SceneError("segments", segments, "must be an integer")
+        segments = int(segments)
+        if segments < 2:
+            raise SceneError("segments", segments, "must be at least 2")
+        if segments > MAX_SEGMENTS:
+            raise SceneError("segments", segments, f"must be at most {MAX_SEGMENTS}")
+        if ground is not None and not isinstance(ground, HalfPlane):
+            raise SceneError("ground", ground, "must be a HalfPlane, e.g. Ground(height=-0.5)")
+        obstacles = tuple(obstacles)
+        for i, ob in enumerate(obstacles):
+            if not isinstance(ob, (HalfPlane, Disk)):
+                raise SceneError(f"obstacles[{i}]", ob, "must be a HalfPlane or a Disk")
+        if not isinstance(self_contact, bool):
+            raise SceneError("self_contact", self_contact, "must be true or false")
+        if not isinstance(name, str):
+            raise SceneError("name", name, "must be a string")
+        supports = np.array([[0.0, 0.0], [x0, y0]])
+        for label, ob in ([("ground", ground)] if ground is not None else []) + \
+                [(f"obstacles[{i}]", ob) for i, ob in enumerate(obstacles)]:
+            d = ob.signed_distance(supports)
+            if np.any(d < -1e-12 * max(1.0, chord)):
+                raise SceneError(label, ob, "a support lies inside the obstacle; the string cannot start there")
+        for slot, value in (("length", length), ("span", (x0, y0)), ("load", load), ("segments", segments),
+                            ("ground", ground), ("obstacles", obstacles), ("self_contact", self_contact),
+                            ("name", name)):
+            object.__setattr__(self, slot, value)
+
+    # ---- immutability --------------------------------------------------
+    def __setattr__(self, key, value):
+        raise AttributeError(f"Scene is immutable; use scene.replace({key}=...) to get a modified copy")
+
+    def __delattr__(self, key):
+        raise AttributeError("Scene is immutable")
+
+    def replace(self, **changes) -> "Scene":
+        """A copy with some fields changed (validated again)."""
+        fields = {k: getattr(self, k) for k in self.__slots__}
+        for key in changes:
+            if key not in fields:
+                raise SceneError(key, changes[key], "unknown scene field")
+        fields.update(changes)
+        length = fields.pop("length")
+        span = fields.pop("span")
+        load = fields.pop("load")
+        return Scene(length, span, load, **fields)
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Scene) and all(getattr(self, k) == getattr(other, k) for k in self.__slots__)
+
+    def __hash__(self):
+        return hash((self.length, self.span, self.load.g, self.load.p, self.load.w, self.load.h, self.segments))
+
+    def __repr__(self) -> str:
+        extra = ""
+        if self.ground is not None:
+            extra += f", ground={self.ground}"
+        if self.obstacles:
+            extra += f", obstacles={self.obstacles}"
+        return (f"Scene(length={self.length:g}, span=({self.x0:g}, {self.y0:g}), load={self.load!r}, "
+                f"segments={self.segments}, self_contact={self.self_contact}{extra})")
+
+    # ---- derived quantities -------------------------------------------
+    @property
+    def x0(self) -> float:
+        return self.span[0]
+
+    @property
+    def y0(self) -> float:
+        return self.span[1]
+
+    @property
+    def chord(self) -> float:
+        return math.hypot(*self.span)
+
+    @property
+    def length_ratio(self) -> float:
+        """L / x0, the paper's length parameter."""
+        return self.length / self.x0
+
+    @property
+    def boundary_slope(self) -> float:
+        """alpha_0 = atan(y0 / x0), eq. (9) of the paper."""
+        return math.atan2(self.y0, self.x0)
+
+    @property
+    def link_length(self) -> float:
+        """l = L / N."""
+        return self.length / self.segments
+
+    @property
+    def all_obstacles(self) -> tuple:
+        """The ground (if any) followed by the other obstacles."""
+        return ((self.ground,) if self.ground is not None else ()) + self.obstacles
+
+    @property
+    def arc(self) -> np.ndarray:
+        """Arc length at the N+1 nodes."""
+        return np.linspace(0.0, self.length, self.segments + 1)
+
+    def mirrored(self) -> "Scene":
+        """The same problem seen from the other support (x -> x0 - x, reversed arc length).
+
+        Only defined for loads without arc-length dependence that is not symmetric;
+        array weight profiles are reversed, callable ones are wrapped.
+        """
+        load = self.load
+        if load.weights:
+            terms = []
+            for c, prof in load.weights:
+                if prof.is_array():
+                    terms.append((c, WeightProfile(tuple(reversed(prof.source)), prof.name)))
+                else:
+                    fn = prof.source
+                    terms.append((c, WeightProfile(lambda s, fn=fn: fn(1.0 - np.asarray(s)), prof.name)))
+            load = Load(load.g, load.p, load.w, load.h, tuple(terms))
+        # Mirroring about the vertical through x0/2 and shifting so the new left support is the origin:
+        # new point = (x0 - x, y - y0) traversed in reverse.
+        obs = []
+        for ob in self.obstacles:
+            obs.append(_mirror_obstacle(ob, self.x0, self.y0))
+        ground = _mirror_obstacle(self.ground, self.x0, self.y0) if self.ground is not None else None
+        return Scene(self.length, (self.x0, -self.y0), load, segments=self.segments, ground=ground,
+                     obstacles=obs, self_contact=self.self_contact, name=self.name + " (mirrored)")
+
+    def scaled(self, length_factor: float, load_factor: float = 1.0) -> "Scene":
+        """The same problem in other units: lengths times ``length_factor``, loads times ``load_factor``."""
+        a = _real("length_factor", length_factor)
+        b = _real("load_factor", load_factor)
+        if a <= 0 or b <= 0:
+            raise SceneError("length_factor/load_factor", (a, b), "must be positive")
+        obs = [_scale_obstacle(ob, a) for ob in self.obstacles]
+        ground = _scale_obstacle(self.ground, a) if self.ground is not None else None
+        return Scene(a * self.length, (a * self.x0, a * self.y0), b * self.load, segments=self.segments,
+                     ground=ground, obstacles=obs, self_contact=self.self_contact, name=self.name)
+
+    # ---- TOML ----------------------------------------------------------
+    @classmethod
+    def from_toml(cls, path) -> "Scene":
+        """Read a scene file (see README, 'Scene files').  Errors name the key and the file."""
+        path = Path(path)
+        src = str(path)
+        try:
+            with open(path, "rb") as fh:
+                data = tomllib.load(fh)
+        except FileNotFoundError:
+            raise SceneError("file", src, "scene file not found") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise SceneError("file", src, f"is not valid TOML: {exc}") from None
+        return cls.from_dict(data, source=src)
+
+    @classmethod
+    def from_dict(cls, data: dict, *, source: str | None = None) -> "Scene":
+        """Build a scene from the TOML table layout (used by :meth:`from_toml`)."""
+        known = {"name", "length", "span", "segments", "self_contact", "load", "ground", "obstacle"}
+        for key in data:
+            if key not in known:
+                raise SceneError(key, data[key], f"unknown key; known keys are {sorted(known)}", source)
+        for key in ("length", "span", "load"):
+            if key not in data:
+                raise SceneError(key, None, "is required", source)
+        load_tab = data["load"]
+        if not isinstance(load_tab, dict):
+            raise SceneError("load", load_tab, "must be a table such as [load] gravity = 1.0", source)
+        load_keys = {"gravity": "g", "bridge": "p", "wind": "w", "pressure": "h"}
+        coeffs = {}
+        weights = ()
+        for key, value in load_tab.items():
+            if key in load_keys:
+                coeffs[load_keys[key]] = _real(f"load.{key}", value, source=source)
+            elif key == "weight":
+                try:
+                    prof = WeightProfile.make(value, "weight")
+                except ValueError as exc:
+                    raise SceneError("load.weight", value, str(exc), source) from None
+                weights = ((1.0, prof),)
+            else:
+                raise SceneError(f"load.{key}", value,
+                                 f"unknown load; known loads are {sorted(load_keys) + ['weight']}", source)
+        load = Load(**coeffs, weights=weights)
+
+        ground = None
+        if "ground" in data:
+            tab = data["ground"]
+            if not isinstance(tab, dict):
+                raise SceneError("ground", tab, "must be a table with height and optional slope", source)
+            for key in tab:
+                if key not in ("height", "slope"):
+                    raise SceneError(f"ground.{key}", tab[key], "unknown key; known keys are height, slope", source)
+            ground = Ground(_real("ground.height", tab.get("height", 0.0), source=source),
+                            _real("ground.slope", tab.get("slope", 0.0), source=source))
+        obstacles = []
+        for i, tab in enumerate(data.get("obstacle", [])):
+            if not isinstance(tab, dict) or tab.get("kind") not in _OBSTACLE_KINDS:
+                raise SceneError(f"obstacle[{i}].kind", tab.get("kind") if isinstance(tab, dict) else tab,
+                                 f"must be one of {sorted(_OBSTACLE_KINDS)}", source)
+            kind = tab["kind"]
+            args = {k: v for k, v in tab.items() if k != "kind"}
+            allowed = {"halfplane": {"point", "normal"}, "disk": {"center", "radius"}}[kind]
+            for key in args:
+                if key not in allowed:
+                    raise SceneError(f"obstacle[{i}].{key}", args[key],
+                                     f"unknown key for a {kind}; known keys are {sorted(allowed)}", source)
+            try:
+                obstacles.append(_OBSTACLE_KINDS[kind](**args))
+            except TypeError as exc:
+                raise SceneError(f"obstacle[{i}]", tab, f"incomplete {kind}: {exc}", source) from None
+            except SceneError as exc:
+                raise SceneError(f"obstacle[{i}].{exc.field.split('.')[-1]}", exc.value, exc.reason,
+                                 source) from None
+        try:
+            return cls(data["length"], data["span"], load, segments=data.get("segments", 100), ground=ground,
+                       obstacles=obstacles, self_contact=data.get("self_contact", True),
+                       name=data.get("name", Path(source).stem if source else "scene"))
+        except SceneError as exc:
+            if source and exc.source is None:
+                raise SceneError(exc.field, exc.value, exc.reason, source) from None
+            raise
+
+    def to_dict(self) -> dict:
+        """The TOML table layout of this scene (inverse of :meth:`from_dict`)."""
+        names = {"g": "gravity", "p": "bridge", "w": "wind", "h": "pressure"}
+        load = {names[k]: getattr(self.load, k) for k in LOAD_KINDS if getattr(self.load, k) != 0.0}
+        if self.load.weights:
+            if len(self.load.weights) != 1 or not self.load.weights[0][1].is_array():
+                raise SceneError("load", self.load, "only a single array weight profile can be written to TOML; "
+                                 "sample a callable profile into an array first")
+            coef, prof = self.load.weights[0]
+            load["weight"] = [coef * v for v in prof.source]
+        out: dict = {"name": self.name, "length": self.length, "span": list(self.span),
+                     "segments": self.segments, "self_contact": self.self_contact, "load": load}
+        if self.ground is not None:
+            nx, ny = self.ground.normal
+            if ny <= 0:
+                raise SceneError("ground", self.ground, "a ground must have an upward normal to be written to TOML")
+            slope = -nx / ny
+            out["ground"] = {"height": self.ground.point[1] - slope * self.ground.point[0], "slope": slope}
+        if self.obstacles:
+            out["obstacle"] = [ob.to_dict() for ob in self.obstacles]
+        return out
+
+    def to_toml(self, path=None) -> str:
+        """Write the scene as TOML (to ``path`` if given) and return the text."""
+        text = _dump_toml(self.to_dict())
+        if path is not None:
+            Path(path).write_text(text)
+        return text
+
+
+def _mirror_obstacle(ob, x0, y0):
+    if isinstance(ob, HalfPlane):
+        px, py = ob.point
+        nx, ny = ob.normal
+        return HalfPlane(point=(x0 - px, py - y0), normal=(-nx, ny))
+    cx, cy = ob.center
+    return Disk(center=(x0 - cx, cy - y0), radius=ob.radius)
+
+
+def _scale_obstacle(ob, a):
+    if isinstance(ob, HalfPlane):
+        return HalfPlane(point=(a * ob.point[0], a * ob.point[1]), normal=ob.normal)
+    return Disk(center=(a * ob.center[0], a * ob.center[1]), radius=a * ob.radius)
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, numbers.Integral):
+        return str(int(v))
+    if isinstance(v, numbers.Real):
+        return repr(float(v))
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {v!r} to TOML")
+
+
+def _dump_toml(data: dict) -> str:
+    lines = []
+    tables = []
+    arrays = []
+    for k, v in data.items():
+        if isinstance(v, dict):
+            tables.append((k, v))
+        elif isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
+            arrays.append((k, v))
+        else:
+            lines.append(f"{k} = {_toml_value(v)}")
+    for k, tab in tables:
+        lines += ["", f"[{k}]"] + [f"{kk} = {_toml_value(vv)}" for kk, vv in tab.items()]
+    for k, items in arrays:
+        for tab in items:
+            lines += ["", f"[[{k}]]"] + [f"{kk} = {_toml_value(vv)}" for kk, vv in tab.items()]
+    return "\n".join(lines) + "\n"
+
+
+def builtin_scene(name: str = "tent") -> Scene:
+    """Built-in example scenes shipped with eqopt (``eqopt/examples/NAME.toml``)."""
+    path = Path(__file__).parent / "examples" / f"{name}.toml"
+    if not path.exists():
+        available = sorted(p.stem for p in path.parent.glob("*.toml"))
+        raise SceneError("example", name, f"no such built-in scene; available: {available}")
+    return Scene.from_toml(path)
+
+
+def builtin_names() -> list[str]:
+    return sorted(p.stem for p in (Path(__file__).parent / "examples").glob("*.toml"))
