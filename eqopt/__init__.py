@@ -4,14 +4,20 @@ Physics after G. Csanyi and G. Domokos, *Non-smooth geometry and collapse of
 flexible structures under smooth loads*.  Sign convention: every load
 intensity is positive when it acts like gravity, so the inflated tent is
 ``Gravity(1) - Pressure(0.8)``.
+
+Entry points: :class:`Scene`, :func:`solve`, :mod:`eqopt.theory` and (for
+load-ratio studies) :func:`eqopt.sweep`.
 """
 
 from .loads import Bridge, Gravity, Load, Pressure, Weight, WeightProfile, Wind
+from .result import Equilibrium, Regime, SolveError, Status
 from .scene import Disk, Ground, HalfPlane, Scene, SceneError, builtin_scene
+from .solve import choose_method, solve
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Load", "Gravity", "Bridge", "Wind", "Pressure", "Weight", "WeightProfile",
     "Scene", "SceneError", "Ground", "HalfPlane", "Disk", "builtin_scene",
+    "solve", "choose_method", "Equilibrium", "Status", "Regime", "SolveError",
 ]

@@ -1,0 +1,91 @@
+"""The independent residual check: trusts nothing a solver says.
+
+Given a scene and a reported state (nodes, link tensions, contact forces),
+it recomputes the nodal loads from :mod:`eqopt.discrete` and measures force
+balance, inextensibility, complementarity, the tension sign, obstacle
+penetration and self-intersection.  A result that fails this check is never
+reported as SOLVED.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import tolerances as tol
+from .discrete import LoadModel
+from .geometry import crossing_link_pairs
+from .result import Contact, ObstacleContact, Residuals
+from .scene import Scene
+
+__all__ = ["check_equilibrium", "force_residual"]
+
+
+def force_residual(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
+                   contacts=(), obstacle_contacts=(), model: LoadModel | None = None) -> np.ndarray:
+    """Nodal force imbalance (N+1, 2) in physical units; the support rows are zeroed (reactions)."""
+    r = np.asarray(nodes, dtype=float)
+    T = np.asarray(tension, dtype=float)
+    model = model or LoadModel.from_load(scene.load, scene.length, scene.segments)
+    d = np.diff(r, axis=0)
+    ln = np.hypot(d[:, 0], d[:, 1])
+    e = np.divide(d, ln[:, None], out=np.zeros_like(d), where=ln[:, None] > 0)
+    R = model.forces(r)
+    R[:-1] += T[:, None] * e   # link j pulls node j towards node j+1
+    R[1:] -= T[:, None] * e    # and node j+1 towards node j
+    for c in contacts:
+        u = np.asarray(c.direction)
+        R[c.i] += c.force * u
+        R[c.j] -= c.force * u
+    for oc in obstacle_contacts:
+        R[oc.node] += oc.force * np.asarray(oc.direction)
+    R[0] = 0.0
+    R[-1] = 0.0
+    return R
+
+
+def check_equilibrium(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
+                      contacts: tuple[Contact, ...] = (), obstacle_contacts: tuple[ObstacleContact, ...] = ()
+                      ) -> Residuals:
+    """Measure how well a reported state satisfies the discrete equilibrium conditions."""
+    r = np.asarray(nodes, dtype=float)
+    T = np.asarray(tension, dtype=float)
+    N = scene.segments
+    failures = []
+    if r.shape != (N + 1, 2) or T.shape != (N,) or not (np.all(np.isfinite(r)) and np.all(np.isfinite(T))):
+        return Residuals(np.inf, np.inf, np.inf, np.inf, np.inf, 0, False, ("shape or non-finite values",))
+    l = scene.link_length
+    model = LoadModel.from_load(scene.load, scene.length, N)
+    R = force_residual(scene, r, T, contacts, obstacle_contacts, model)
+    load_ref = max(scene.load.scale * l, 1e-300)
+    force = float(np.max(np.hypot(R[:, 0], R[:, 1])) / load_ref)
+    ln = np.hypot(*np.diff(r, axis=0).T)
+    stretch = float(max(np.max(ln / l - 1.0), 0.0))
+    t_ref = max(float(np.max(np.abs(T))), load_ref)
+    compression = float(max(-np.min(T), 0.0) / t_ref)
+    compl = float(np.max(np.maximum(T, 0.0) * np.maximum(l - ln, 0.0)) / (t_ref * l))
+    pen = 0.0
+    for ob in scene.all_obstacles:
+        pen = max(pen, float(max(-np.min(ob.signed_distance(r)), 0.0)) / l)
+    # supports are fixed: exclude them from the distance test is unnecessary (validated at scene creation)
+    crossings = int(crossing_link_pairs(r).shape[0])
+    if not force <= tol.CHECK_FORCE_RTOL:
+        failures.append(f"force balance {force:.2e} > {tol.CHECK_FORCE_RTOL:g}")
+    if not stretch <= tol.CHECK_STRETCH_RTOL:
+        failures.append(f"stretch {stretch:.2e} > {tol.CHECK_STRETCH_RTOL:g}")
+    if not compression <= tol.CHECK_TENSION_RTOL:
+        failures.append(f"compression {compression:.2e} > {tol.CHECK_TENSION_RTOL:g}")
+    if not compl <= tol.CHECK_COMPLEMENTARITY_RTOL:
+        failures.append(f"complementarity {compl:.2e} > {tol.CHECK_COMPLEMENTARITY_RTOL:g}")
+    if not pen <= tol.CHECK_PENETRATION_RTOL:
+        failures.append(f"obstacle penetration {pen:.2e} l")
+    if crossings:
+        failures.append(f"{crossings} self-intersecting link pair(s)")
+    for c in contacts:
+        if c.force < -tol.CHECK_TENSION_RTOL * t_ref:
+            failures.append(f"tensile self-contact force at nodes {c.i},{c.j}")
+            break
+    for oc in obstacle_contacts:
+        if oc.force < -tol.CHECK_TENSION_RTOL * t_ref:
+            failures.append(f"adhesive obstacle force at node {oc.node}")
+            break
+    return Residuals(force, stretch, compression, compl, pen, crossings, not failures, tuple(failures))

@@ -1,0 +1,230 @@
+"""Result types: :class:`Equilibrium`, its status, regime and residuals.
+
+Statuses are eqopt's own small enum; every back-end maps its native codes
+onto it (see ``STATUS_MAP`` in each solver adapter) and every status carries
+a message that says what to try.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .scene import Scene
+
+__all__ = [
+    "Status", "Regime", "Residuals", "Contact", "ObstacleContact", "SolverStats", "Stability",
+    "Equilibrium", "SolveError",
+]
+
+
+class Status(enum.Enum):
+    """Outcome of a solve.  ``value`` is a stable string used in files."""
+
+    SOLVED = "solved"
+    NO_EQUILIBRIUM = "no_equilibrium"
+    INFEASIBLE = "infeasible"
+    ITERATION_LIMIT = "iteration_limit"
+    INACCURATE = "inaccurate"
+    CHECK_FAILED = "check_failed"
+    NUMERICAL_ERROR = "numerical_error"
+
+    @property
+    def ok(self) -> bool:
+        return self is Status.SOLVED
+
+    @property
+    def advice(self) -> str:
+        return _ADVICE[self]
+
+
+_ADVICE = {
+    Status.SOLVED: "converged and passed the independent residual check",
+    Status.NO_EQUILIBRIUM: ("no equilibrium with tension >= 0 exists for this discrete scene (see the evidence); "
+                            "this is a physical answer, e.g. inside the paper's critical load-ratio range, "
+                            "not a solver failure"),
+    Status.INFEASIBLE: ("the constraints cannot all hold (e.g. the string cannot reach both supports without "
+                        "entering an obstacle); check the scene geometry"),
+    Status.ITERATION_LIMIT: ("the solver stopped at its iteration limit; raise max_iter, give a warm start from a "
+                             "nearby solution (eqopt.sweep does this), or refine the load step"),
+    Status.INACCURATE: ("the solver converged only to reduced accuracy; tighten tol, enable polish, or "
+                        "reduce the number of segments"),
+    Status.CHECK_FAILED: ("the solver reported success but the independent residual check rejected the state "
+                          "(see residuals); try polish=True, a tighter tol, or another method"),
+    Status.NUMERICAL_ERROR: ("the solver hit a numerical problem (singular system, NaN); try another method, "
+                             "a warm start, or a different number of segments"),
+}
+
+
+class Regime(enum.Enum):
+    """Physical classification of an equilibrium (issue 4 adds the evidence)."""
+
+    SMOOTH = "smooth"
+    KINKED = "kinked"
+    SELF_CONTACT = "self_contact"
+    GROUND_CONTACT = "ground_contact"
+    DEGENERATE = "degenerate"
+    NONE = "no_equilibrium"
+    UNKNOWN = "unknown"
+
+
+@dataclass(frozen=True)
+class Residuals:
+    """Independent check of a state: every number recomputed from the scene, nothing taken from the solver.
+
+    All values are relative (see :mod:`eqopt.tolerances`): ``force`` = max nodal
+    force imbalance / max nodal load, ``stretch`` = max(|d_j|/l - 1, 0),
+    ``compression`` = max(-T_j, 0) / max |T|, ``complementarity`` =
+    max T_j (l - |d_j|) / (max T * l), ``penetration`` = deepest obstacle or
+    self-contact violation / l, ``self_intersections`` = number of crossing
+    link pairs.
+    """
+
+    force: float
+    stretch: float
+    compression: float
+    complementarity: float
+    penetration: float
+    self_intersections: int
+    ok: bool
+    failures: tuple[str, ...] = ()
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"force": self.force, "stretch": self.stretch, "compression": self.compression,
+                "complementarity": self.complementarity, "penetration": self.penetration,
+                "self_intersections": self.self_intersections, "ok": self.ok, "failures": list(self.failures)}
+
+
+@dataclass(frozen=True)
+class Contact:
+    """A self-contact between nodes ``i`` and ``j`` (|i - j| >= 2): compressive force magnitude and direction."""
+
+    i: int
+    j: int
+    force: float
+    direction: tuple[float, float]  # unit vector from node j to node i (the push on i)
+
+
+@dataclass(frozen=True)
+class ObstacleContact:
+    """Node ``node`` pressed against obstacle ``obstacle`` (index into scene.all_obstacles) with ``force``."""
+
+    node: int
+    obstacle: int
+    force: float
+    direction: tuple[float, float]  # the obstacle's push on the node (unit vector)
+
+
+@dataclass(frozen=True)
+class SolverStats:
+    solver: str
+    native_status: str
+    iterations: int
+    solve_time: float
+    setup_time: float = 0.0
+    polish_iterations: int = 0
+    contact_rounds: int = 0
+    extra: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Stability:
+    """Linear stability of an equilibrium: ``verdict`` is "stable", "unstable" or "neutral"."""
+
+    verdict: str
+    eigenvalues: np.ndarray
+    method: str
+    note: str = ""
+
+
+@dataclass(frozen=True, eq=False)
+class Equilibrium:
+    """A discrete equilibrium of a scene, in physical units.
+
+    ``nodes`` (N+1, 2) and ``tension`` (N,) link tensions, read from the
+    constraint multipliers.  ``residuals`` come from an independent check;
+    ``status`` is SOLVED only if the solver converged *and* the check passed.
+    """
+
+    scene: Scene
+    nodes: np.ndarray
+    tension: np.ndarray
+    status: Status
+    method: str
+    method_reason: str
+    stats: SolverStats
+    residuals: Residuals
+    energy: float | None = None
+    kinks: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    regime: Regime = Regime.UNKNOWN
+    regime_evidence: dict = field(default_factory=dict)
+    contacts: tuple[Contact, ...] = ()
+    obstacle_contacts: tuple[ObstacleContact, ...] = ()
+    stability: Stability | None = None
+    message: str = ""
+    evidence: dict = field(default_factory=dict)
+    #: solver-private data for warm starts (scaled multipliers, active sets); not part of the public API
+    warm: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def success(self) -> bool:
+        return self.status is Status.SOLVED
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.nodes[:, 0]
+
+    @property
+    def y(self) -> np.ndarray:
+        return self.nodes[:, 1]
+
+    @property
+    def slopes(self) -> np.ndarray:
+        d = np.diff(self.nodes, axis=0)
+        return np.arctan2(d[:, 1], d[:, 0])
+
+    @property
+    def sag(self) -> float:
+        """Largest depth of the string below its chord, measured vertically (negative: all above)."""
+        x0, y0 = self.scene.span
+        chord_y = self.nodes[:, 0] * (y0 / x0)
+        return float(np.max(chord_y - self.nodes[:, 1]))
+
+    @property
+    def min_tension(self) -> float:
+        return float(np.min(self.tension))
+
+    @property
+    def max_tension(self) -> float:
+        return float(np.max(self.tension))
+
+    def summary(self) -> str:
+        lines = [f"status    : {self.status.value} - {self.message or self.status.advice}",
+                 f"method    : {self.method} ({self.method_reason})",
+                 f"regime    : {self.regime.value}",
+                 f"segments  : {self.scene.segments}",
+                 f"sag       : {self.sag:.6g}",
+                 f"tension   : min {self.min_tension:.6g}, max {self.max_tension:.6g}",
+                 f"kinks     : {list(map(int, self.kinks))}",
+                 f"contacts  : {len(self.contacts)} self, {len(self.obstacle_contacts)} obstacle",
+                 f"residuals : force {self.residuals.force:.2e}, stretch {self.residuals.stretch:.2e}, "
+                 f"compression {self.residuals.compression:.2e}, crossings {self.residuals.self_intersections}",
+                 f"solver    : {self.stats.solver} [{self.stats.native_status}], {self.stats.iterations} it, "
+                 f"{1e3 * self.stats.solve_time:.2f} ms"]
+        if self.energy is not None:
+            lines.insert(4, f"energy    : {self.energy:.10g}")
+        if self.stability is not None:
+            lines.append(f"stability : {self.stability.verdict} ({self.stability.method})")
+        return "\n".join(lines)
+
+
+class SolveError(RuntimeError):
+    """Raised by ``solve(..., throw=True)`` when the result is not SOLVED; carries the failed result."""
+
+    def __init__(self, result: Equilibrium):
+        self.result = result
+        self.status = result.status
+        super().__init__(f"eqopt solve failed: {result.status.value}: {result.message or result.status.advice}")

@@ -1,0 +1,155 @@
+"""The single entry point :func:`solve`.
+
+``solve(scene)`` picks the cheapest formulation that is exact for the scene
+(``method="auto"``), runs it, optionally polishes the result with Newton
+steps on the active set, converts it to physical units, runs the independent
+residual check, finds kinks, classifies the regime and returns an
+:class:`~eqopt.result.Equilibrium`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from .check import check_equilibrium
+from .regime import classify, detect_kinks
+from .result import Contact, Equilibrium, ObstacleContact, SolverStats, SolveError, Status
+from .scene import Disk, HalfPlane, Scene
+from .solvers import get_backend
+from .solvers.base import DiscreteProblem, RawSolution, SolveOptions
+from . import tolerances as tolerances_mod
+
+__all__ = ["solve", "choose_method"]
+
+
+def choose_method(scene: Scene) -> tuple[str, str]:
+    """The cheapest exact formulation for a scene, and why."""
+    load = scene.load
+    if not load.is_conservative:
+        return "equations", ("bridge/wind loads are not conservative: force balance with tension >= 0 "
+                             "complementarity (Newton on the active set, IPOPT fallback)")
+    has_disk = any(isinstance(ob, Disk) for ob in scene.all_obstacles)
+    if load.is_dead and not has_disk:
+        extra = " with half-plane obstacles" if scene.all_obstacles else ""
+        return "socp", (f"dead load{extra}: the energy is linear and the constraints are cones, "
+                        "so the convex SOCP is exact (self-contact cannot occur under a dead load)")
+    why = "pressure makes the energy an indefinite quadratic (shoelace area)" if load.h else \
+        "a disk obstacle is a non-convex constraint"
+    return "nlp", f"conservative but non-convex: {why}; energy minimisation with IPOPT"
+
+
+def solve(scene: Scene, *, method: str = "auto", tol: float | None = None, polish: bool = True,
+          max_iter: int = 3000, warm_start: Equilibrium | None = None, stability: bool = False,
+          throw: bool = False, verbose: bool = False) -> Equilibrium:
+    """Find a discrete equilibrium of ``scene``.
+
+    Parameters
+    ----------
+    method : "auto" | "socp" | "nlp" | "equations"
+        "auto" chooses the cheapest formulation exact for the scene (see
+        :func:`choose_method`); the result's ``method_reason`` says why.
+    tol : solver tolerance (default :data:`eqopt.tolerances.SOLVER_TOL`).
+    polish : refine with Newton steps on the active set (default True).
+    max_iter : iteration limit of the underlying solver.
+    warm_start : a previous :class:`Equilibrium` of a nearby scene with the same
+        number of segments (primal and dual warm start).
+    stability : also assess linear stability (reduced Hessian / force Jacobian).
+    throw : raise :class:`SolveError` unless the status is SOLVED.
+    verbose : print the underlying solver's log.
+    """
+    if not isinstance(scene, Scene):
+        raise ValueError(f"scene must be an eqopt.Scene, got {type(scene).__name__}")
+    if not isinstance(method, str):
+        raise ValueError(f"method must be a string, got {method!r}")
+    options = SolveOptions(tol=tolerances_mod.SOLVER_TOL if tol is None else tol, polish=polish,
+                           max_iter=max_iter, verbose=verbose)
+    if warm_start is not None and not isinstance(warm_start, Equilibrium):
+        raise ValueError(f"warm_start must be an Equilibrium or None, got {type(warm_start).__name__}")
+    if method == "auto":
+        name, reason = choose_method(scene)
+    else:
+        name, reason = method, "requested by the caller"
+    backend = get_backend(name)
+    problem = DiscreteProblem.from_scene(scene)
+    why_not = backend.applicable(problem)
+    if why_not:
+        raise ValueError(f"method {name!r} cannot solve this scene: {why_not}")
+    warm = _warm_data(warm_start, problem, name)
+
+    t0 = time.perf_counter()
+    if scene.self_contact and backend.supports_self_contact:
+        from .solvers.contact import solve_with_contact
+        raw = solve_with_contact(backend, problem, options, warm)
+    else:
+        raw = backend.solve(problem, options, warm)
+    if options.polish and raw.status in (Status.SOLVED, Status.INACCURATE):
+        from .solvers.newton import polish as newton_polish
+        raw = newton_polish(problem, raw, options)
+    elapsed = time.perf_counter() - t0
+
+    result = _assemble(problem, raw, name, reason, elapsed)
+    if stability and result.success:
+        from .stability import assess_stability
+        result = replace(result, stability=assess_stability(result))
+    if throw and not result.success:
+        raise SolveError(result)
+    return result
+
+
+def _warm_data(warm_start: Equilibrium | None, problem: DiscreteProblem, method: str) -> dict | None:
+    """Scaled warm-start data from a previous result, if it is compatible."""
+    if warm_start is None:
+        return None
+    if warm_start.scene.segments != problem.N:
+        raise ValueError(f"warm_start has {warm_start.scene.segments} segments, the scene {problem.N}")
+    data = dict(warm_start.warm) if warm_start.warm.get("method") == method else {}
+    # primal and tension are always usable, rescaled to this problem's units
+    data["nodes"] = warm_start.nodes / problem.length_unit
+    data["tension"] = warm_start.tension / problem.tension_unit
+    return data
+
+
+def _assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: str,
+              elapsed: float) -> Equilibrium:
+    scene = problem.scene
+    Lu, Tu = problem.length_unit, problem.tension_unit
+    nodes = np.asarray(raw.nodes, dtype=float) * Lu
+    tension = np.asarray(raw.tension, dtype=float) * Tu
+    contacts = []
+    for i, j, f in np.asarray(raw.contacts).reshape(-1, 3):
+        i, j = int(i), int(j)
+        u = nodes[i] - nodes[j]
+        n = float(np.hypot(*u))
+        contacts.append(Contact(i, j, float(f) * Tu, tuple(u / n) if n > 0 else (0.0, 0.0)))
+    obstacle_contacts = []
+    obstacles = scene.all_obstacles
+    for node, k, f in np.asarray(raw.obstacle_forces).reshape(-1, 3):
+        node, k = int(node), int(k)
+        ob = obstacles[k]
+        if isinstance(ob, HalfPlane):
+            u = ob.normal
+        else:
+            v = nodes[node] - np.asarray(ob.center)
+            u = tuple(v / max(float(np.hypot(*v)), 1e-300))
+        obstacle_contacts.append(ObstacleContact(node, k, float(f) * Tu, (float(u[0]), float(u[1]))))
+    residuals = check_equilibrium(scene, nodes, tension, tuple(contacts), tuple(obstacle_contacts))
+    status, message = raw.status, raw.message
+    if status is Status.SOLVED and not residuals.ok:
+        status = Status.CHECK_FAILED
+        message = "independent check rejected the solver's answer: " + "; ".join(residuals.failures)
+    kinks = detect_kinks(scene, nodes, tension) if status.ok else np.zeros(0, dtype=int)
+    regime, evidence = classify(status, kinks, contacts, obstacle_contacts, raw.evidence)
+    stats = SolverStats(solver=raw.solver, native_status=raw.native_status, iterations=raw.iterations,
+                        solve_time=elapsed, setup_time=raw.setup_time, polish_iterations=raw.polish_iterations,
+                        contact_rounds=raw.contact_rounds)
+    energy = None if raw.energy is None else float(raw.energy) * Tu * Lu
+    warm = dict(raw.warm)
+    warm["method"] = method
+    return Equilibrium(scene=scene, nodes=nodes, tension=tension, status=status, method=method,
+                       method_reason=reason, stats=stats, residuals=residuals, energy=energy, kinks=kinks,
+                       regime=regime, regime_evidence=evidence, contacts=tuple(contacts),
+                       obstacle_contacts=tuple(obstacle_contacts), message=message or status.advice,
+                       evidence=dict(raw.evidence), warm=warm)

@@ -1,0 +1,166 @@
+"""What every solver back-end sees and returns.
+
+A back-end works on a :class:`DiscreteProblem`: the scene non-dimensionalised
+(lengths by the span x0, load intensities by the load scale q, so tensions
+come in units of q * x0).  It returns a :class:`RawSolution` in the same
+scaled units; :func:`eqopt.solve` turns it into a physical
+:class:`~eqopt.result.Equilibrium` and runs the independent check.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import ClassVar, Protocol
+
+import numpy as np
+
+from .. import tolerances as tol
+from ..discrete import LoadModel
+from ..result import Status
+from ..scene import Disk, HalfPlane, Scene
+
+__all__ = ["SolveOptions", "DiscreteProblem", "RawSolution", "Backend", "initial_guess"]
+
+
+@dataclass(frozen=True)
+class SolveOptions:
+    """Immutable solver options (built by :func:`eqopt.solve` from its keyword arguments).
+
+    tol       : solver tolerance (IPOPT ``tol``, Clarabel gap/feasibility), default
+                :data:`eqopt.tolerances.SOLVER_TOL`.
+    polish    : refine the solution with Newton steps on the active set
+                (removes interior-point error; costs a few sparse solves).
+    max_iter  : iteration limit of the underlying solver.
+    verbose   : let the underlying solver print its log.
+    """
+
+    tol: float = tol.SOLVER_TOL
+    polish: bool = True
+    max_iter: int = 3000
+    verbose: bool = False
+
+    def __post_init__(self):
+        if not (isinstance(self.tol, (int, float)) and 0.0 < float(self.tol) < 1.0):
+            raise ValueError(f"tol must be a number in (0, 1), got {self.tol!r}")
+        if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, int) or self.max_iter < 1:
+            raise ValueError(f"max_iter must be a positive integer, got {self.max_iter!r}")
+        if not isinstance(self.polish, bool):
+            raise ValueError(f"polish must be True or False, got {self.polish!r}")
+        if not isinstance(self.verbose, bool):
+            raise ValueError(f"verbose must be True or False, got {self.verbose!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class DiscreteProblem:
+    """The scaled discrete problem.  ``length_unit`` = x0, ``load_unit`` = q (force per length)."""
+
+    scene: Scene
+    length_unit: float
+    load_unit: float
+    N: int
+    l: float                      # scaled link length L / (N x0)
+    start: np.ndarray             # (2,) scaled left support = (0, 0)
+    end: np.ndarray               # (2,) scaled right support
+    model: LoadModel              # scaled load model
+    obstacles: tuple              # scaled HalfPlane / Disk objects
+
+    @staticmethod
+    def from_scene(scene: Scene) -> "DiscreteProblem":
+        Lu = scene.x0
+        q = scene.load.scale
+        model = LoadModel.from_load(scene.load, scene.length / Lu, scene.segments, scale=q)
+        obs = []
+        for ob in scene.all_obstacles:
+            if isinstance(ob, HalfPlane):
+                obs.append(HalfPlane(point=(ob.point[0] / Lu, ob.point[1] / Lu), normal=ob.normal))
+            else:
+                obs.append(Disk(center=(ob.center[0] / Lu, ob.center[1] / Lu), radius=ob.radius / Lu))
+        return DiscreteProblem(scene, Lu, q, scene.segments, scene.length / Lu / scene.segments,
+                               np.zeros(2), np.array([1.0, scene.y0 / Lu]), model, tuple(obs))
+
+    @property
+    def tension_unit(self) -> float:
+        return self.load_unit * self.length_unit
+
+    @property
+    def length(self) -> float:
+        return self.N * self.l
+
+
+@dataclass(frozen=True, eq=False)
+class RawSolution:
+    """A back-end's answer in scaled units.
+
+    ``contacts``: array (K, 3) of (i, j, force) self-contact pairs (force >= 0
+    pushes the nodes apart); ``obstacle_forces``: array (M, 3) of
+    (node, obstacle index, force >= 0).  ``warm`` holds whatever the back-end
+    needs to warm-start a re-solve (duals, active sets).
+    """
+
+    nodes: np.ndarray
+    tension: np.ndarray
+    status: Status
+    native_status: str
+    iterations: int
+    solve_time: float
+    solver: str
+    setup_time: float = 0.0
+    energy: float | None = None
+    contacts: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    obstacle_forces: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    message: str = ""
+    evidence: dict = field(default_factory=dict)
+    warm: dict = field(default_factory=dict)
+    polish_iterations: int = 0
+    contact_rounds: int = 0
+
+    def with_(self, **changes) -> "RawSolution":
+        return replace(self, **changes)
+
+
+class Backend(Protocol):
+    """A solver adapter.  ``name`` is the method string users pass to ``solve``."""
+
+    name: ClassVar[str]
+    #: True when the back-end can take a set of self-contact node pairs
+    supports_self_contact: ClassVar[bool]
+
+    def applicable(self, problem: DiscreteProblem) -> str | None:
+        """None if this back-end can solve the problem, else the reason it cannot."""
+
+    def solve(self, problem: DiscreteProblem, options: SolveOptions, warm: dict | None = None,
+              contact_pairs: np.ndarray | None = None) -> RawSolution:
+        """Solve; never raise for solver failures (report them in the status)."""
+
+
+def initial_guess(problem: DiscreteProblem, bulge: float = -1.0) -> np.ndarray:
+    """A feasible start: a circular arc of the string's length through both supports.
+
+    ``bulge`` -1 sags below the chord, +1 arches above it.  All links have length
+    l (strictly feasible up to rounding), and the arc is symmetric about the chord
+    bisector.
+    """
+    N, Ltot = problem.N, problem.length
+    a, b = problem.start, problem.end
+    c = float(np.hypot(*(b - a)))
+    # half-angle t of the arc: L = R * 2t, c = 2 R sin t  =>  sin(t)/t = c/L
+    ratio = c / Ltot
+    lo, hi = 1e-12, np.pi - 1e-12
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if np.sin(mid) / mid > ratio:
+            lo = mid
+        else:
+            hi = mid
+    t = 0.5 * (lo + hi)
+    R = Ltot / (2 * t)
+    phi = np.linspace(-t, t, N + 1)
+    # arc in a frame with the chord along +x from (-c/2, 0) to (c/2, 0), centre at (0, -bulge*R*cos t)
+    px = R * np.sin(phi)
+    py = bulge * (R * np.cos(phi) - R * np.cos(t))
+    ang = np.arctan2(*(b - a)[::-1])
+    ca, sa = np.cos(ang), np.sin(ang)
+    mid_pt = 0.5 * (a + b)
+    nodes = np.column_stack([mid_pt[0] + ca * px - sa * py, mid_pt[1] + sa * px + ca * py])
+    nodes[0], nodes[-1] = a, b
+    return nodes
