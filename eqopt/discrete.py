@@ -8,9 +8,11 @@ Loads are lumped at the nodes, link by link (``d_j = r_{j+1} - r_j``):
 
 * weight: link j carries ``W_j = int_{s_j}^{s_{j+1}} g(s) ds`` (Simpson's rule),
   half to each end node, downward;
-* pressure h: the potential ``-h A`` with the shoelace area
+* pressure h: link j carries ``h`` times its chord rotated clockwise,
+  ``h (dy_j, -dx_j)``, half to each end node; at interior nodes this is exactly
+  ``h dA/dr_i`` of the potential ``-h A`` with the shoelace area
   ``A = 1/2 sum_j (x_j y_{j+1} - x_{j+1} y_j)`` (the closing chord adds nothing
-  because one support is the origin); nodal force ``h * dA/dr_i``;
+  because one support is the origin);
 * bridge p: vertical load ``p |dx_j|`` per link (a load per horizontal
   projection), half to each end node;
 * wind w: normal load ``w cos a |cos a|`` per unit arc length; with the taut
@@ -119,19 +121,13 @@ class LoadModel:
         r = np.asarray(nodes, dtype=float)
         F = np.zeros_like(r)
         F[:, 1] -= self.nodal_weight()
-        if self.load_h:
-            x, y = r[:, 0], r[:, 1]
-            # dA/dx_i = (y_{i+1} - y_{i-1})/2, dA/dy_i = (x_{i-1} - x_{i+1})/2 (interior nodes)
-            F[1:-1, 0] += 0.5 * self.load_h * (y[2:] - y[:-2])
-            F[1:-1, 1] += 0.5 * self.load_h * (x[:-2] - x[2:])
-            F[0, 0] += 0.5 * self.load_h * y[1]
-            F[0, 1] += -0.5 * self.load_h * x[1]
-            F[-1, 0] += -0.5 * self.load_h * y[-2]
-            F[-1, 1] += 0.5 * self.load_h * x[-2]
-        if self.load_p or self.load_w:
+        if self.load_h or self.load_p or self.load_w:
             d = np.diff(r, axis=0)
             dx, dy = d[:, 0], d[:, 1]
             link = np.zeros_like(d)
+            if self.load_h:  # h times the link chord rotated clockwise: equals h * dA/dr at interior nodes
+                link[:, 0] += self.load_h * dy
+                link[:, 1] -= self.load_h * dx
             if self.load_p:
                 link[:, 1] -= self.load_p * np.abs(dx)
             if self.load_w:
@@ -155,21 +151,14 @@ class LoadModel:
         r = np.asarray(nodes, dtype=float)
         n = r.shape[0]
         rows, cols, vals = [], [], []
-        if self.load_h:
-            h2 = 0.5 * self.load_h
-            idx = np.arange(n)
-            nxt, prv = idx[1:], idx[:-1]
-            # F_x[i] += h/2 y[i+1]  and  F_x[i] -= h/2 y[i-1];  F_y[i] -= h/2 x[i+1]  and  F_y[i] += h/2 x[i-1]
-            rows += list(2 * prv); cols += list(2 * nxt + 1); vals += [h2] * len(prv)
-            rows += list(2 * nxt); cols += list(2 * prv + 1); vals += [-h2] * len(prv)
-            rows += list(2 * prv + 1); cols += list(2 * nxt); vals += [-h2] * len(prv)
-            rows += list(2 * nxt + 1); cols += list(2 * prv); vals += [h2] * len(prv)
-        if self.load_p or self.load_w:
+        if self.load_h or self.load_p or self.load_w:
             d = np.diff(r, axis=0)
             a, b = d[:, 0], d[:, 1]
             m = d.shape[0]
             # derivative of each link force (fx, fy) w.r.t. its (dx, dy): J[:, ci, cj]
             J = np.zeros((m, 2, 2))
+            J[:, 0, 1] += self.load_h
+            J[:, 1, 0] -= self.load_h
             if self.load_p:
                 J[:, 1, 0] -= self.load_p * np.sign(a)
             if self.load_w:
