@@ -50,3 +50,77 @@ CONTACT_MAX_ROUNDS = 8
 #: Polishing Newton on the active set stops at this relative residual.
 NEWTON_TOL = 1e-12
 NEWTON_MAX_ITER = 30
+
+# ---- active-set Newton polish (eqopt.solvers.newton) ----------------------
+#: Roundoff floor of the Newton residual: force balance sums O(T_max) terms,
+#: so its relative residual cannot go below ~eps * T_max / (nodal load); the
+#: Newton iteration counts as converged at max(NEWTON_TOL, this factor * eps *
+#: max(1, T_max) / nodal load).
+NEWTON_ROUNDOFF_FACTOR = 64.0
+#: Regularisation mu (relative to the largest diagonal of J^T J) of the
+#: Levenberg-Marquardt step used when the Newton matrix is singular (slack
+#: regions, zero-tension families): (J^T J + mu I) dz = -J^T R.
+NEWTON_LM_REG = 1e-12
+#: Backtracking line search: at most this many halvings of the step.
+NEWTON_MAX_HALVINGS = 30
+#: Polish: a link is taut when its tension exceeds this fraction of the largest
+#: tension, or its length is within SLACK_RTOL of l.  Interior-point tensions of
+#: slack links are O(duality gap) ~ 1e-9, taut ones O(1).
+POLISH_TAUT_TENSION_RTOL = 1e-6
+#: Polish: a contact / obstacle multiplier is active when it exceeds this
+#: fraction of the largest nodal load (interior-point multipliers of inactive
+#: contacts are O(duality gap / distance)).
+POLISH_ACTIVE_FORCE_RTOL = 1e-5
+#: Polish: at most this many active-set corrections (drop negative
+#: multipliers, add stretched links / penetrating nodes) before giving up.
+POLISH_MAX_ROUNDS = 4
+
+#: Sweeps (eqopt.sweep): a step whose largest node displacement exceeds this
+#: (in units of x0) is refined by bisection; if the finest sub-step still moves
+#: the shape this much, the point is marked as a branch jump (snap-through).
+#: Smooth continuation with 60 steps over a load-ratio range moves nodes by
+#: ~0.01-0.03 x0 per step, a snap-through by O(0.1-1) x0.
+SWEEP_REFINE_SHAPE = 0.08
+#: ... and likewise for the energy, relative to q * L * x0 (q = load scale).
+SWEEP_REFINE_ENERGY = 0.05
+#: Largest bisection depth of one sweep step (a step costs at most 2^(d+1) - 1 solves).
+SWEEP_MAX_REFINE = 3
+#: Up and down branches count as different at a value (hysteresis) when their
+#: shapes differ by more than this (largest node distance / x0): far above the
+#: solver error (~1e-9) and the warm-start path dependence of a unique
+#: solution (~1e-7), far below a branch difference (O(0.1)).
+SWEEP_BRANCH_DIFF = 1e-3
+
+# ---- equations back-end, regimes, stability (issue 4) ----------------------
+#: Newton on the active set (equations back-end) stops when the force residual
+#: and the active-constraint residual, both relative to one link length / one
+#: nodal load, are below this (a little above NEWTON_TOL: the bridge/wind
+#: Jacobian is assembled in double precision from N link terms).
+EQUATIONS_NEWTON_TOL = 1e-11
+#: At most this many damped Newton steps per active set ...
+EQUATIONS_NEWTON_MAX_ITER = 60
+#: ... and at most this many active-set changes (drop links with T < 0, add
+#: links that would stretch, add obstacle contacts).
+EQUATIONS_MAX_ROUNDS = 80
+#: A multiplier (tension, contact force) counts as negative, and its constraint
+#: is dropped from the active set, below -EQUATIONS_MULTIPLIER_RTOL times one
+#: nodal load (tensions are O(1) in scaled units, nodal loads O(1/N)).
+EQUATIONS_MULTIPLIER_RTOL = 1e-9
+#: An inactive constraint is violated (and added) when it is violated by more
+#: than this fraction of a link length.
+EQUATIONS_VIOLATION_RTOL = 1e-10
+#: NO_EQUILIBRIUM is reported when the smallest force residual reachable with
+#: T >= 0 (relative to a nodal load, IPOPT least squares) stays above this:
+#: a hundred times the check's force tolerance, so a slow solver cannot be
+#: mistaken for a proof of non-existence.
+NO_EQUILIBRIUM_FORCE_RTOL = 1e-4
+#: A link carries "zero tension" when T is below this many nodal loads
+#: (a mathematical kink carries O(1) nodal loads; a degenerate family ~0).
+ZERO_TENSION_NODAL = 1e-6
+#: Singular values of the active-set Jacobian below this fraction of the
+#: largest count towards the null space (the dimension of a degenerate family).
+DEGENERACY_SVD_RTOL = 1e-9
+#: Stability: eigenvalues of the reduced Hessian / reduced force Jacobian with
+#: |lambda| below this fraction of the largest |lambda| are "neutral" (zero
+#: modes); imaginary parts above it mark flutter (non-conservative loads).
+STABILITY_NEUTRAL_RTOL = 1e-9
