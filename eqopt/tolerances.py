@@ -52,10 +52,11 @@ NEWTON_TOL = 1e-12
 NEWTON_MAX_ITER = 30
 
 # ---- active-set Newton polish (eqopt.solvers.newton) ----------------------
-#: Roundoff floor of the Newton residual: force balance sums O(T_max) terms,
-#: so its relative residual cannot go below ~eps * T_max / (nodal load); the
-#: Newton iteration counts as converged at max(NEWTON_TOL, this factor * eps *
-#: max(1, T_max) / nodal load).
+#: Roundoff floor of the Newton residual: a position rounded by eps changes a
+#: link force by ~eps * T_max / l, i.e. eps * T_max / l^2 nodal loads (l = L/(N x0)
+#: is the scaled link length), so the Newton iteration counts as converged at
+#: max(NEWTON_TOL, this factor * eps * max(1, T_max) / l^2): 6e-11 at N = 100,
+#: 1e-7 at N = 4000 for L/x0 = 1.5 -- still 10x below CHECK_FORCE_RTOL.
 NEWTON_ROUNDOFF_FACTOR = 64.0
 #: Regularisation mu (relative to the largest diagonal of J^T J) of the
 #: Levenberg-Marquardt step used when the Newton matrix is singular (slack
@@ -124,3 +125,9 @@ DEGENERACY_SVD_RTOL = 1e-9
 #: |lambda| below this fraction of the largest |lambda| are "neutral" (zero
 #: modes); imaginary parts above it mark flutter (non-conservative loads).
 STABILITY_NEUTRAL_RTOL = 1e-9
+
+#: NLP back-end: a contact or obstacle multiplier whose force is below this many
+#: nodal loads (q * l) is reported as inactive (interior-point multipliers of
+#: inactive constraints are ~ mu / slack, far below; dropping them changes the
+#: force balance by less than CHECK_FORCE_RTOL).
+ACTIVE_FORCE_NODAL = 1e-8

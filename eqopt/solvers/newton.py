@@ -1,0 +1,432 @@
+"""Damped Newton on a fixed active set, and the polish step every method shares.
+
+:func:`solve_active_set` solves the discrete equilibrium equations for a given
+active set, for **any** load (it uses :meth:`LoadModel.forces` and
+:meth:`LoadModel.force_jacobian`, so gravity, pressure, bridge and wind all
+work).  Unknowns (scaled units of :class:`~eqopt.solvers.base.DiscreteProblem`):
+
+* the interior node positions r_1 .. r_{N-1};
+* the tension T_j of every *taut* link (slack links carry T = 0);
+* the force f_k of every active self-contact pair (i, j) (pushes the nodes apart);
+* the force f_m of every active obstacle contact (node, obstacle) (along the
+  obstacle's outward normal).
+
+Equations (one per unknown, so the Newton matrix is square):
+
+* nodal force balance at every interior node,
+  ``F_i(r) + sum_j T_j (+-e_j) + contact and obstacle forces = 0``, divided by
+  the nodal load scale ``l`` (intensities are O(1) in scaled units);
+* taut links ``(|d_j|^2 / l^2 - 1) / 2 = 0`` (scaled: O(1) Jacobian entries);
+* active contacts ``(|r_i - r_j|^2 / (c l)^2 - 1) / 2 = 0`` with
+  ``c = CONTACT_DISTANCE``;
+* active obstacle contacts ``signed_distance / l = 0``.
+
+The direction e_j = d_j / |d_j| is the one used by the independent check, so a
+converged Newton state satisfies the check's force balance to roundoff.
+
+Linear algebra: sparse LU (``scipy.sparse.linalg.splu``).  When the matrix is
+singular (slack regions whose nodes are not determined, zero-tension families)
+or the LU step does not reduce the residual, a Levenberg-Marquardt step
+``(J^T J + mu I) dz = -J^T R`` with ``mu = NEWTON_LM_REG * max diag(J^T J)``
+is used instead.  Every step is damped by a backtracking line search on the
+residual 2-norm.  Nothing here raises on a bad system: non-convergence is
+reported in :class:`NewtonResult` (``converged=False`` and a message).
+
+:func:`polish` wraps this for :func:`eqopt.solve`: it reads the active set off
+a back-end's :class:`~eqopt.solvers.base.RawSolution`, runs the Newton
+iteration, and accepts the polished state only if it converged and keeps every
+sign condition (T >= 0, contact forces >= 0, slack links not stretched,
+obstacles not penetrated); otherwise the raw solution is returned unchanged
+with the reason in ``evidence["polish"]``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .. import tolerances as tol
+from ..result import Status
+from ..scene import HalfPlane
+from .base import DiscreteProblem, RawSolution, SolveOptions
+
+__all__ = ["NewtonResult", "solve_active_set", "polish"]
+
+tol_mod = tol  # the module, shadowed by the ``tol`` keyword inside solve_active_set
+_EPS = np.finfo(float).eps
+#: Armijo sufficient-decrease constant of the line search (standard textbook value).
+_ARMIJO = 1e-4
+
+
+@dataclass(frozen=True, eq=False)
+class NewtonResult:
+    """Outcome of :func:`solve_active_set` (scaled units).
+
+    ``tension`` (N,) is zero on slack links; ``contact_forces`` (K, 3) rows
+    (i, j, force); ``obstacle_forces`` (M, 3) rows (node, obstacle index, force);
+    ``residual`` is the final max-norm of the scaled residual (force rows
+    relative to the nodal load, constraint rows relative to l).
+    """
+
+    nodes: np.ndarray
+    tension: np.ndarray
+    contact_forces: np.ndarray
+    obstacle_forces: np.ndarray
+    converged: bool
+    iterations: int
+    residual: float
+    message: str
+
+
+class _System:
+    """Index bookkeeping and residual/Jacobian evaluation for one active set."""
+
+    def __init__(self, problem: DiscreteProblem, taut: np.ndarray, pairs: np.ndarray, obs: np.ndarray):
+        self.p = problem
+        N = problem.N
+        self.N = N
+        self.l = problem.l
+        self.load_ref = problem.l  # nodal load of a unit intensity (intensities are <= 1 when scaled)
+        self.taut = np.flatnonzero(taut)
+        self.pairs = pairs.reshape(-1, 2).astype(int)
+        self.obs = obs.reshape(-1, 2).astype(int)
+        self.nx = 2 * (N - 1)
+        self.m, self.K, self.M = self.taut.size, self.pairs.shape[0], self.obs.shape[0]
+        self.size = self.nx + self.m + self.K + self.M
+        # full coordinate index (2 * node + c) -> reduced unknown / force-row index, -1 for supports
+        fmap = np.full(2 * (N + 1), -1, dtype=int)
+        fmap[2:2 * N] = np.arange(self.nx)
+        self.fmap = fmap
+        self.c_dist = tol.CONTACT_DISTANCE * self.l
+        # obstacle geometry per active contact
+        self.ob_is_plane = np.array([isinstance(problem.obstacles[k], HalfPlane) for k in self.obs[:, 1]], bool)
+        self.ob_normal = np.array([problem.obstacles[k].normal if isinstance(problem.obstacles[k], HalfPlane)
+                                   else (0.0, 0.0) for k in self.obs[:, 1]], float).reshape(-1, 2)
+        self.ob_point = np.array([problem.obstacles[k].point if isinstance(problem.obstacles[k], HalfPlane)
+                                  else problem.obstacles[k].center for k in self.obs[:, 1]], float).reshape(-1, 2)
+        self.ob_radius = np.array([0.0 if isinstance(problem.obstacles[k], HalfPlane)
+                                   else problem.obstacles[k].radius for k in self.obs[:, 1]], float)
+
+    # ---- packing -------------------------------------------------------
+    def pack(self, nodes, T_taut, f_c, f_o) -> np.ndarray:
+        return np.concatenate([nodes[1:-1].ravel(), T_taut, f_c, f_o])
+
+    def unpack(self, z):
+        nodes = np.empty((self.N + 1, 2))
+        nodes[0], nodes[-1] = self.p.start, self.p.end
+        nodes[1:-1] = z[:self.nx].reshape(-1, 2)
+        a = self.nx
+        T = z[a:a + self.m]
+        f_c = z[a + self.m:a + self.m + self.K]
+        f_o = z[a + self.m + self.K:]
+        return nodes, T, f_c, f_o
+
+    # ---- geometry ------------------------------------------------------
+    def _pieces(self, nodes):
+        d = np.diff(nodes, axis=0)[self.taut]
+        ln = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-300)
+        e = d / ln[:, None]
+        v = nodes[self.pairs[:, 0]] - nodes[self.pairs[:, 1]]
+        rho = np.maximum(np.hypot(v[:, 0], v[:, 1]), 1e-300)
+        u = v / rho[:, None]
+        w = nodes[self.obs[:, 0]] - self.ob_point
+        wr = np.maximum(np.hypot(w[:, 0], w[:, 1]), 1e-300)
+        n_obs = np.where(self.ob_is_plane[:, None], self.ob_normal, w / wr[:, None])
+        return d, ln, e, v, rho, u, w, wr, n_obs
+
+    def residual(self, z) -> np.ndarray:
+        nodes, T, f_c, f_o = self.unpack(z)
+        d, ln, e, v, rho, u, w, wr, n_obs = self._pieces(nodes)
+        R = self.p.model.forces(nodes)
+        j = self.taut
+        np.add.at(R, j, T[:, None] * e)
+        np.add.at(R, j + 1, -T[:, None] * e)
+        if self.K:
+            np.add.at(R, self.pairs[:, 0], f_c[:, None] * u)
+            np.add.at(R, self.pairs[:, 1], -f_c[:, None] * u)
+        if self.M:
+            np.add.at(R, self.obs[:, 0], f_o[:, None] * n_obs)
+        g_t = 0.5 * (np.einsum("ij,ij->i", d, d) / self.l ** 2 - 1.0)
+        g_c = 0.5 * (rho ** 2 / self.c_dist ** 2 - 1.0)
+        sd = np.where(self.ob_is_plane, np.einsum("ij,ij->i", w, self.ob_normal), wr - self.ob_radius)
+        g_o = sd / self.l
+        return np.concatenate([R[1:-1].ravel() / self.load_ref, g_t, g_c, g_o])
+
+    def jacobian(self, z) -> sp.csc_matrix:
+        nodes, T, f_c, f_o = self.unpack(z)
+        d, ln, e, v, rho, u, w, wr, n_obs = self._pieces(nodes)
+        fmap, s = self.fmap, 1.0 / self.load_ref
+        rows, cols, vals = [], [], []
+
+        def block(node_r, node_c, Mb, sign):
+            # 2x2 blocks Mb (k, 2, 2) at (force row of node_r, position col of node_c)
+            for ci in range(2):
+                for cj in range(2):
+                    rows.append(fmap[2 * node_r + ci])
+                    cols.append(fmap[2 * node_c + cj])
+                    vals.append(sign * s * Mb[:, ci, cj])
+
+        def col_vec(node_r, col, vec, sign):
+            # force rows of node_r, column ``col`` (a multiplier), entries vec (k, 2)
+            for ci in range(2):
+                rows.append(fmap[2 * node_r + ci])
+                cols.append(col)
+                vals.append(sign * s * vec[:, ci])
+
+        def row_vec(row, node_c, vec, scale):
+            for cj in range(2):
+                rows.append(row)
+                cols.append(fmap[2 * node_c + cj])
+                vals.append(scale * vec[:, cj])
+
+        # load Jacobian (position dependent loads only)
+        Jl = self.p.model.force_jacobian(nodes).tocoo()
+        if Jl.nnz:
+            rows.append(fmap[Jl.row]); cols.append(fmap[Jl.col]); vals.append(s * Jl.data)
+        eye = np.eye(2)[None]
+        j = self.taut
+        a = self.nx
+        if self.m:
+            Kt = T[:, None, None] * (eye - e[:, :, None] * e[:, None, :]) / ln[:, None, None]
+            block(j, j + 1, Kt, 1.0); block(j, j, Kt, -1.0)
+            block(j + 1, j + 1, Kt, -1.0); block(j + 1, j, Kt, 1.0)
+            tcol = a + np.arange(self.m)
+            col_vec(j, tcol, e, 1.0); col_vec(j + 1, tcol, e, -1.0)
+            row_vec(tcol, j + 1, d, 1.0 / self.l ** 2); row_vec(tcol, j, d, -1.0 / self.l ** 2)
+        if self.K:
+            i, k = self.pairs[:, 0], self.pairs[:, 1]
+            Kc = f_c[:, None, None] * (eye - u[:, :, None] * u[:, None, :]) / rho[:, None, None]
+            block(i, i, Kc, 1.0); block(i, k, Kc, -1.0); block(k, i, Kc, -1.0); block(k, k, Kc, 1.0)
+            ccol = a + self.m + np.arange(self.K)
+            col_vec(i, ccol, u, 1.0); col_vec(k, ccol, u, -1.0)
+            row_vec(ccol, i, v, 1.0 / self.c_dist ** 2); row_vec(ccol, k, v, -1.0 / self.c_dist ** 2)
+        if self.M:
+            nd = self.obs[:, 0]
+            disk = ~self.ob_is_plane
+            if np.any(disk):
+                Ko = np.where(disk[:, None, None],
+                              f_o[:, None, None] * (eye - n_obs[:, :, None] * n_obs[:, None, :]) / wr[:, None, None],
+                              0.0)
+                block(nd, nd, Ko, 1.0)
+            ocol = a + self.m + self.K + np.arange(self.M)
+            col_vec(nd, ocol, n_obs, 1.0)
+            row_vec(ocol, nd, n_obs, 1.0 / self.l)
+        r = np.concatenate([np.ravel(x) for x in rows]) if rows else np.zeros(0, int)
+        c = np.concatenate([np.ravel(np.broadcast_to(x, np.shape(y))) for x, y in zip(cols, rows)]) \
+            if rows else np.zeros(0, int)
+        vv = np.concatenate([np.ravel(np.broadcast_to(x, np.shape(y))) for x, y in zip(vals, rows)]) \
+            if rows else np.zeros(0)
+        keep = (r >= 0) & (c >= 0)
+        return sp.csc_matrix((vv[keep], (r[keep], c[keep])), shape=(self.size, self.size))
+
+
+def _lm_step(J: sp.csc_matrix, R: np.ndarray) -> np.ndarray:
+    """Regularised least-squares step (J^T J + mu I) dz = -J^T R."""
+    JtJ = (J.T @ J).tocsc()
+    mu = tol.NEWTON_LM_REG * max(float(JtJ.diagonal().max(initial=0.0)), 1.0)
+    A = JtJ + mu * sp.identity(J.shape[1], format="csc")
+    try:
+        return spla.spsolve(A, -(J.T @ R))
+    except (RuntimeError, ValueError):
+        return np.full(J.shape[1], np.nan)
+
+
+def solve_active_set(problem: DiscreteProblem, nodes: np.ndarray, tension: np.ndarray, *,
+                     taut=None, contact_pairs=None, contact_forces=None, obstacle_active=None,
+                     obstacle_forces=None, tol: float = tol.NEWTON_TOL,
+                     max_iter: int = tol.NEWTON_MAX_ITER) -> NewtonResult:
+    """Damped Newton on the equilibrium equations of a fixed active set (see module docstring).
+
+    Parameters
+    ----------
+    problem : the scaled problem.
+    nodes, tension : starting state (N+1, 2) and (N,), scaled units.
+    taut : boolean mask (N,) or index array of taut links; default all links.
+    contact_pairs : (K, 2) node pairs (i, j), |i - j| >= 2, held at distance CONTACT_DISTANCE * l.
+    contact_forces : (K,) starting contact forces (default 0).
+    obstacle_active : (M, 2) rows (node, obstacle index into ``problem.obstacles``) held on the obstacle.
+    obstacle_forces : (M,) starting obstacle forces (default 0).
+    tol : convergence threshold on the max-norm of the scaled residual (raised
+        to the roundoff floor, see :data:`~eqopt.tolerances.NEWTON_ROUNDOFF_FACTOR`).
+    max_iter : Newton iteration limit.
+    """
+    N = problem.N
+    r0 = np.array(nodes, dtype=float).reshape(N + 1, 2)
+    T0 = np.array(tension, dtype=float).reshape(N)
+    if taut is None:
+        mask = np.ones(N, dtype=bool)
+    else:
+        taut = np.asarray(taut)
+        mask = taut.astype(bool) if taut.dtype == bool else np.isin(np.arange(N), taut)
+    pairs = np.zeros((0, 2), int) if contact_pairs is None else np.asarray(contact_pairs, int).reshape(-1, 2)
+    obs = np.zeros((0, 2), int) if obstacle_active is None else np.asarray(obstacle_active, int).reshape(-1, 2)
+    fc0 = np.zeros(pairs.shape[0]) if contact_forces is None else np.asarray(contact_forces, float).ravel()
+    fo0 = np.zeros(obs.shape[0]) if obstacle_forces is None else np.asarray(obstacle_forces, float).ravel()
+    sysm = _System(problem, mask, pairs, obs)
+    z = sysm.pack(r0, T0[mask], fc0, fo0)
+
+    def floor(zv):
+        _, T, _, _ = sysm.unpack(zv)
+        tmax = float(np.max(np.abs(T), initial=0.0))
+        return max(tol, tol_mod.NEWTON_ROUNDOFF_FACTOR * _EPS * max(1.0, tmax) / (sysm.load_ref * sysm.l))
+
+    R = sysm.residual(z)
+    res = float(np.max(np.abs(R), initial=0.0)) if np.all(np.isfinite(R)) else np.inf
+    it, message, converged, used_lm = 0, "", False, False
+    while True:
+        if not np.isfinite(res):
+            message = "non-finite residual"
+            break
+        if res <= floor(z):
+            converged = True
+            break
+        if it >= max_iter:
+            message = f"iteration limit {max_iter} reached (residual {res:.2e})"
+            break
+        it += 1
+        J = sysm.jacobian(z)
+        norm0 = float(np.linalg.norm(R))
+        accepted = False
+        for kind in ("lu", "lm"):
+            if kind == "lu":
+                try:
+                    dz = spla.splu(J).solve(-R)
+                except RuntimeError:  # exactly singular (e.g. undetermined slack nodes)
+                    continue
+            else:
+                dz = _lm_step(J, R)
+                used_lm = True
+            if not np.all(np.isfinite(dz)):
+                continue
+            alpha = 1.0
+            for _ in range(tol_mod.NEWTON_MAX_HALVINGS):
+                z_new = z + alpha * dz
+                R_new = sysm.residual(z_new)
+                if np.all(np.isfinite(R_new)) and np.linalg.norm(R_new) <= (1.0 - _ARMIJO * alpha) * norm0:
+                    accepted = True
+                    break
+                alpha *= 0.5
+            if accepted:
+                break
+        if not accepted:
+            message = f"line search failed at iteration {it} (residual {res:.2e}); the active set may be wrong " \
+                      "or the system degenerate"
+            break
+        z, R = z_new, R_new
+        res = float(np.max(np.abs(R)))
+    nodes_out, T, f_c, f_o = sysm.unpack(z)
+    T_full = np.zeros(N)
+    T_full[mask] = T
+    if converged:
+        message = f"converged in {it} Newton step(s), residual {res:.1e}" + \
+                  (" (regularised least-squares steps used)" if used_lm else "")
+    return NewtonResult(nodes=nodes_out, tension=T_full,
+                        contact_forces=np.column_stack([pairs.astype(float), f_c]) if pairs.size else np.zeros((0, 3)),
+                        obstacle_forces=np.column_stack([obs.astype(float), f_o]) if obs.size else np.zeros((0, 3)),
+                        converged=converged, iterations=it, residual=res, message=message)
+
+
+def _violations(problem: DiscreteProblem, res: NewtonResult, taut: np.ndarray) -> dict:
+    """Sign conditions the polished state breaks (empty dict: none)."""
+    l = problem.l
+    T = res.tension
+    t_ref = max(float(np.max(np.abs(T), initial=0.0)), l)
+    out = {}
+    neg = np.flatnonzero(taut & (T < -tol_mod.CHECK_TENSION_RTOL * t_ref))
+    if neg.size:
+        out["negative_tension"] = neg
+    ln = np.hypot(*np.diff(res.nodes, axis=0).T)
+    stretched = np.flatnonzero(~taut & (ln > l * (1.0 + tol_mod.CHECK_STRETCH_RTOL)))
+    if stretched.size:
+        out["stretched_slack"] = stretched
+    if res.contact_forces.size:
+        bad = np.flatnonzero(res.contact_forces[:, 2] < -tol_mod.CHECK_TENSION_RTOL * t_ref)
+        if bad.size:
+            out["negative_contact"] = bad
+    if res.obstacle_forces.size:
+        bad = np.flatnonzero(res.obstacle_forces[:, 2] < -tol_mod.CHECK_TENSION_RTOL * t_ref)
+        if bad.size:
+            out["negative_obstacle"] = bad
+    pen = []
+    for k, ob in enumerate(problem.obstacles):
+        sd = ob.signed_distance(res.nodes)
+        for i in np.flatnonzero(sd < -tol_mod.CHECK_PENETRATION_RTOL * l):
+            pen.append((int(i), k))
+    if pen:
+        out["penetration"] = np.array(pen, int)
+    return out
+
+
+def polish(problem: DiscreteProblem, raw: RawSolution, options: SolveOptions) -> RawSolution:
+    """Refine a back-end's answer with Newton steps on its active set.
+
+    Active set read from ``raw``: a link is taut when its tension exceeds
+    :data:`~eqopt.tolerances.POLISH_TAUT_TENSION_RTOL` times the largest
+    tension or its length is within :data:`~eqopt.tolerances.SLACK_RTOL` of l;
+    a contact / obstacle row is active when its force exceeds
+    :data:`~eqopt.tolerances.POLISH_ACTIVE_FORCE_RTOL` nodal loads.  If the
+    polished state breaks a sign condition, the active set is corrected (drop
+    negative multipliers, add stretched links and penetrating nodes) and Newton
+    re-run, at most :data:`~eqopt.tolerances.POLISH_MAX_ROUNDS` times.
+
+    The polished state replaces ``raw`` only if Newton converged and every sign
+    condition holds; an INACCURATE raw status then becomes SOLVED (the state is
+    an equilibrium to roundoff; the independent check still has the last word).
+    Otherwise ``raw`` is returned with ``evidence["polish"]`` saying why.
+    """
+    N, l = problem.N, problem.l
+    nodes = np.asarray(raw.nodes, dtype=float)
+    T = np.asarray(raw.tension, dtype=float)
+    evidence = dict(raw.evidence)
+    if nodes.shape != (N + 1, 2) or T.shape != (N,) or not (np.all(np.isfinite(nodes)) and np.all(np.isfinite(T))):
+        evidence["polish"] = {"accepted": False, "reason": "raw solution has a bad shape or non-finite values"}
+        return raw.with_(evidence=evidence)
+    tmax = max(float(T.max(initial=0.0)), 0.0)
+    ln = np.hypot(*np.diff(nodes, axis=0).T)
+    taut = (T > tol.POLISH_TAUT_TENSION_RTOL * tmax) | (ln >= l * (1.0 - tol.SLACK_RTOL))
+    f_min = tol.POLISH_ACTIVE_FORCE_RTOL * l
+    C = np.asarray(raw.contacts, dtype=float).reshape(-1, 3)
+    C = C[C[:, 2] > f_min]
+    O = np.asarray(raw.obstacle_forces, dtype=float).reshape(-1, 3)
+    O = O[O[:, 2] > f_min]
+    total_it, reason, rounds = 0, "", 0
+    start_nodes, start_T = nodes, T
+    for rounds in range(1, tol.POLISH_MAX_ROUNDS + 1):
+        res = solve_active_set(problem, start_nodes, start_T, taut=taut, contact_pairs=C[:, :2].astype(int),
+                               contact_forces=C[:, 2], obstacle_active=O[:, :2].astype(int),
+                               obstacle_forces=O[:, 2])
+        total_it += res.iterations
+        if not res.converged:
+            reason = f"Newton did not converge: {res.message}"
+            break
+        bad = _violations(problem, res, taut)
+        if not bad:
+            energy = problem.model.energy(res.nodes) if problem.model.is_conservative else raw.energy
+            evidence["polish"] = {"accepted": True, "rounds": rounds, "iterations": total_it,
+                                  "residual": res.residual, "taut_links": int(taut.sum())}
+            status, message = raw.status, raw.message
+            if status is Status.INACCURATE:
+                status = Status.SOLVED
+                message = (message + "; " if message else "") + "Newton polish restored full accuracy"
+            return raw.with_(nodes=res.nodes, tension=res.tension, contacts=res.contact_forces,
+                             obstacle_forces=res.obstacle_forces, energy=energy, status=status, message=message,
+                             polish_iterations=total_it, evidence=evidence)
+        reason = "polished state broke " + ", ".join(sorted(bad))
+        # correct the active set and retry from the raw state
+        taut = taut.copy()
+        if "negative_tension" in bad:
+            taut[bad["negative_tension"]] = False
+        if "stretched_slack" in bad:
+            taut[bad["stretched_slack"]] = True
+        if "negative_contact" in bad:
+            C = np.delete(C, bad["negative_contact"], axis=0)
+        if "negative_obstacle" in bad:
+            O = np.delete(O, bad["negative_obstacle"], axis=0)
+        if "penetration" in bad:
+            new = bad["penetration"]
+            O = np.vstack([O, np.column_stack([new.astype(float), np.zeros(len(new))])])
+    evidence["polish"] = {"accepted": False, "rounds": rounds, "iterations": total_it, "reason": reason}
+    return raw.with_(polish_iterations=total_it, evidence=evidence)
