@@ -1,0 +1,480 @@
+"""Continuation along a load ratio or the length ratio: :func:`sweep`.
+
+``sweep(scene, "h", values)`` solves the scene at every value of the ratio of
+a load to gravity, acting *against* gravity: at value lambda the load is
+``Gravity(g) - lambda * g * Kind`` (Kind = Pressure for "h", Bridge for "p",
+Wind for "w"; ``g`` and any other load terms are kept from the scene).
+``sweep(scene, "L", values)`` varies L/x0 instead.
+
+Each point is warm-started (primal and dual) from the previous one.  A step
+that fails numerically or moves the shape or energy abruptly is bisected (at
+most :data:`~eqopt.tolerances.SWEEP_MAX_REFINE` levels); if the shape still
+jumps on the finest sub-step the point is marked as a branch jump
+(snap-through).  Contact appearing or vanishing and regime changes are marked
+as events.  ``directions="up-down"`` runs the values up and back down (the
+turning point is shared), which is how the hysteresis loops of gravity
+against pressure show.
+
+With ``out=DIR`` every finished point is written at once (see
+:mod:`eqopt.io`); ``resume=True`` continues an interrupted sweep from its last
+finished point.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+from typing import Iterable
+
+import numpy as np
+
+from . import io as eio
+from . import tolerances as tol
+from .loads import Load
+from .result import Equilibrium, Regime, Residuals, SolverStats, Status
+from .scene import Scene
+from .solve import solve
+
+__all__ = ["sweep", "SweepResult", "SweepPoint", "scene_at", "schedule", "PARAMETERS", "DIRECTIONS"]
+
+#: sweep parameters: the load ratios (against gravity) and the length ratio L/x0
+PARAMETERS = {"h": "pressure / gravity, h/g (pressure against gravity)",
+              "p": "bridge load / gravity, p/g (bridge load against gravity)",
+              "w": "wind / gravity, w/g (wind against gravity)",
+              "L": "length ratio L/x0"}
+DIRECTIONS = ("up", "down", "up-down", "down-up")
+#: physical failures are answers, not numerical trouble: never refined
+_PHYSICAL = (Status.NO_EQUILIBRIUM, Status.INFEASIBLE)
+
+
+def scene_at(scene: Scene, parameter: str, value: float) -> Scene:
+    """The scene at one parameter value (see the module docstring)."""
+    if parameter not in PARAMETERS:
+        raise ValueError(f"parameter must be one of {sorted(PARAMETERS)}, got {parameter!r}")
+    value = float(value)
+    if not np.isfinite(value):
+        raise ValueError(f"sweep value must be finite, got {value!r}")
+    if parameter == "L":
+        return scene.replace(length=value * scene.x0)
+    load = scene.load
+    if load.g == 0.0:
+        raise ValueError(f"scene.load.g is 0: a load-ratio sweep over {parameter}/g needs gravity in the scene")
+    coeffs = load.coefficients
+    coeffs[parameter] = -value * load.g
+    return scene.replace(load=Load(**coeffs, weights=load.weights))
+
+
+def parameter_value(scene: Scene, parameter: str) -> float:
+    """The current value of a sweep parameter in a scene (inverse of :func:`scene_at`)."""
+    if parameter == "L":
+        return scene.length_ratio
+    if scene.load.g == 0.0:
+        raise ValueError("scene.load.g is 0: load ratios to gravity are undefined")
+    return -getattr(scene.load, parameter) / scene.load.g
+
+
+def schedule(values: Iterable[float], directions: str) -> list[tuple[float, str]]:
+    """The ordered (value, direction) points of a sweep; "up-down" shares its turning point."""
+    vals = [float(v) for v in values]
+    if len(vals) < 1:
+        raise ValueError("values must hold at least one value")
+    if not all(np.isfinite(vals)):
+        raise ValueError(f"values must be finite, got {vals}")
+    if directions not in DIRECTIONS:
+        raise ValueError(f"directions must be one of {list(DIRECTIONS)}, got {directions!r}")
+    up = [(v, "up") for v in vals]
+    down = [(v, "down") for v in reversed(vals)]
+    if directions == "up":
+        return up
+    if directions == "down":
+        return down
+    if directions == "up-down":
+        return up + down[1:]
+    return down + up[1:]
+
+
+@dataclass(frozen=True, eq=False)
+class SweepPoint:
+    """A finished sweep point: its table row and its shape (physical units)."""
+
+    record: eio.PointRecord
+    nodes: np.ndarray
+    tension: np.ndarray
+    contacts: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    kinks: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+
+    @property
+    def value(self) -> float:
+        return self.record.value
+
+    @property
+    def direction(self) -> str:
+        return self.record.direction
+
+    @property
+    def ok(self) -> bool:
+        return self.record.ok
+
+    @property
+    def slopes(self) -> np.ndarray:
+        d = np.diff(self.nodes, axis=0)
+        return np.arctan2(d[:, 1], d[:, 0])
+
+
+@dataclass(frozen=True, eq=False)
+class SweepResult:
+    """All points of a sweep, in schedule order, with helpers for branches and hysteresis."""
+
+    scene: Scene
+    parameter: str
+    values: tuple[float, ...]
+    directions: str
+    method: str
+    points: tuple[SweepPoint, ...]
+    elapsed: float = 0.0
+    out: str | None = None
+
+    def __len__(self) -> int:
+        return len(self.points)
+
+    @property
+    def records(self) -> list[eio.PointRecord]:
+        return [p.record for p in self.points]
+
+    def table(self) -> list[dict]:
+        """The table rows as dicts (the CSV columns)."""
+        return [p.record.as_dict() for p in self.points]
+
+    def branch(self, direction: str, *, include_turn: bool = True) -> list[SweepPoint]:
+        """The points of one direction in sweep order; the shared turning point is included by default."""
+        pts = [p for p in self.points if p.direction == direction]
+        if include_turn and pts:
+            k = self.points.index(pts[0])
+            if k > 0 and self.points[k - 1].direction != direction:
+                pts.insert(0, self.points[k - 1])
+        return pts
+
+    def column(self, name: str, direction: str | None = None) -> np.ndarray:
+        pts = self.points if direction is None else self.branch(direction)
+        return np.array([getattr(p.record, name) for p in pts])
+
+    @property
+    def branch_jumps(self) -> list[SweepPoint]:
+        return [p for p in self.points if p.record.branch_jump]
+
+    def hysteresis(self, threshold: float = tol.SWEEP_BRANCH_DIFF) -> dict:
+        """Where the up and down branches differ (both solved at the same value).
+
+        Returns ``{"values": [...], "shape_diff": [...], "sag_diff": [...],
+        "loop": (lo, hi) or None, "max_shape_diff": d, "at": value}``; shape
+        difference = largest node distance / x0, sag difference = |sag_up -
+        sag_down| (physical units); ``loop`` spans the values where the shapes
+        differ by more than ``threshold``.
+        """
+        up = {p.value: p for p in self.points if p.direction == "up" and p.ok}
+        down = {p.value: p for p in self.points if p.direction == "down" and p.ok}
+        common = sorted(set(up) & set(down))
+        x0 = self.scene.x0
+        sd = [float(np.max(np.hypot(*(up[v].nodes - down[v].nodes).T))) / x0 for v in common]
+        gd = [abs(up[v].record.sag - down[v].record.sag) for v in common]
+        differ = [v for v, d in zip(common, sd) if d > threshold]
+        k = int(np.argmax(sd)) if sd else None
+        return {"values": common, "shape_diff": sd, "sag_diff": gd,
+                "loop": (min(differ), max(differ)) if differ else None,
+                "max_shape_diff": sd[k] if sd else 0.0, "max_sag_diff": max(gd) if gd else 0.0,
+                "at": common[k] if sd else None}
+
+    def summary_dict(self) -> dict:
+        statuses: dict[str, int] = {}
+        regimes: dict[str, int] = {}
+        for r in self.records:
+            statuses[r.status] = statuses.get(r.status, 0) + 1
+            regimes[r.regime] = regimes.get(r.regime, 0) + 1
+        out = {"scene": self.scene.name, "parameter": self.parameter, "directions": self.directions,
+               "method": self.method, "points": len(self.points), "statuses": statuses, "regimes": regimes,
+               "branch_jumps": [{"index": p.record.index, "value": p.value, "direction": p.direction,
+                                 "events": p.record.events, "shape_change": p.record.shape_change}
+                                for p in self.branch_jumps],
+               "substeps": int(sum(r.substeps for r in self.records)),
+               "solve_time": float(sum(r.solve_time for r in self.records)), "elapsed": self.elapsed,
+               "out": self.out}
+        if any(p.direction == "up" for p in self.points) and any(p.direction == "down" for p in self.points):
+            h = self.hysteresis()
+            out["hysteresis"] = {"loop": h["loop"], "max_shape_diff": h["max_shape_diff"], "at": h["at"],
+                                 "max_sag_diff": h["max_sag_diff"]}
+        return out
+
+    def summary(self) -> str:
+        s = self.summary_dict()
+        lines = [f"sweep {s['parameter']} ({PARAMETERS[self.parameter]}), {s['directions']}, scene {s['scene']}: "
+                 f"{s['points']} points, {s['substeps']} solves, {s['solve_time']:.3f} s solving, "
+                 f"{s['elapsed']:.3f} s total",
+                 "statuses  : " + ", ".join(f"{k} {v}" for k, v in s["statuses"].items()),
+                 "regimes   : " + ", ".join(f"{k} {v}" for k, v in s["regimes"].items()),
+                 f"jumps     : {len(s['branch_jumps'])}" + "".join(
+                     f"\n  - {j['direction']} at {self.parameter} = {j['value']:.6g}: {j['events']} "
+                     f"(shape moved {j['shape_change']:.3g} x0)" for j in s["branch_jumps"])]
+        if "hysteresis" in s:
+            h = s["hysteresis"]
+            if h["loop"]:
+                lines.append(f"hysteresis: up and down branches differ for {self.parameter} in "
+                             f"[{h['loop'][0]:.6g}, {h['loop'][1]:.6g}]; largest shape difference "
+                             f"{h['max_shape_diff']:.3g} x0 at {h['at']:.6g}, largest sag difference "
+                             f"{h['max_sag_diff']:.3g}")
+            else:
+                lines.append(f"hysteresis: none (branches agree within {tol.SWEEP_BRANCH_DIFF:g} x0)")
+        if self.out:
+            lines.append(f"output    : {self.out}")
+        return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------
+# the continuation
+# ---------------------------------------------------------------------------
+def _events(prev: SweepPoint | None, rec_status: Status, regime: str, n_contacts: int, snap: bool) -> list[str]:
+    ev = []
+    if snap:
+        ev.append("snap")
+    if prev is None:
+        return ev
+    if rec_status.ok and prev.ok:
+        if prev.record.contacts == 0 and n_contacts > 0:
+            ev.append("contact_on")
+        elif prev.record.contacts > 0 and n_contacts == 0:
+            ev.append("contact_off")
+        if prev.record.regime != regime:
+            ev.append(f"regime:{prev.record.regime}>{regime}")
+    elif rec_status.ok and not prev.ok:
+        ev.append("recovered")
+    elif not rec_status.ok and prev.ok:
+        ev.append(f"lost:{rec_status.value}")
+    return ev
+
+
+def _change(a_nodes, a_energy, b: Equilibrium, x0: float, energy_unit: float) -> tuple[float, float]:
+    """Largest node displacement / x0 and energy change / (q L x0) between a state and a result."""
+    if a_nodes is None or not b.success:
+        return 0.0, 0.0
+    d = float(np.max(np.hypot(*(np.asarray(a_nodes) - b.nodes).T))) / x0
+    if a_energy is None or b.energy is None or not np.isfinite(a_energy):
+        return d, 0.0
+    return d, abs(b.energy - a_energy) / energy_unit
+
+
+def _from_stored(scene: Scene, rec: eio.PointRecord, shape: dict) -> Equilibrium:
+    """A minimal Equilibrium rebuilt from a stored point, good for warm starts only."""
+    res = Residuals(0.0, 0.0, 0.0, 0.0, 0.0, 0, True)
+    stats = SolverStats(solver="stored", native_status="stored", iterations=0, solve_time=0.0)
+    return Equilibrium(scene=scene, nodes=np.asarray(shape["nodes"], dtype=float),
+                       tension=np.asarray(shape["tension"], dtype=float), status=Status(rec.status),
+                       method=rec.method, method_reason="stored sweep point", stats=stats, residuals=res,
+                       energy=rec.energy if np.isfinite(rec.energy) else None, regime=Regime(rec.regime),
+                       warm=dict(shape.get("warm", {})))
+
+
+class _Stepper:
+    """Solves one sweep step with bisection refinement."""
+
+    def __init__(self, scene, parameter, method, solve_kw, max_refine, warm):
+        self.scene, self.parameter, self.method = scene, parameter, method
+        self.solve_kw, self.max_refine, self.warm = solve_kw, max_refine, warm
+        self.x0 = scene.x0
+        self.solves = 0
+        self.iterations = 0
+
+    def _solve(self, value: float, prev: Equilibrium | None) -> Equilibrium:
+        sc = scene_at(self.scene, self.parameter, value)
+        r = solve(sc, method=self.method, warm_start=prev if self.warm else None, **self.solve_kw)
+        self.solves += 1
+        self.iterations += int(r.stats.iterations)
+        return r
+
+    def _bad(self, prev: Equilibrium | None, r: Equilibrium, sc_unit: float) -> tuple[bool, float, float]:
+        if not r.success:
+            return r.status not in _PHYSICAL, 0.0, 0.0
+        if prev is None or not prev.success:
+            return False, 0.0, 0.0
+        d, e = _change(prev.nodes, prev.energy, r, self.x0, sc_unit)
+        return (d > tol.SWEEP_REFINE_SHAPE or e > tol.SWEEP_REFINE_ENERGY), d, e
+
+    def advance(self, prev: Equilibrium | None, v_from: float | None, v_to: float, depth: int = 0
+                ) -> tuple[Equilibrium, bool, float]:
+        """Result at ``v_to`` from ``prev`` (at ``v_from``), the jump flag of the finest sub-step, its shape change."""
+        r = self._solve(v_to, prev)
+        unit = _energy_unit(r.scene)
+        bad, d, _ = self._bad(prev, r, unit)
+        if not bad:
+            return r, False, d
+        if not self.warm or prev is None or v_from is None or depth >= self.max_refine:
+            return r, bool(r.success), d
+        mid = 0.5 * (v_from + v_to)
+        rm, jm, _ = self.advance(prev, v_from, mid, depth + 1)
+        start = rm if rm.success else prev
+        r2, j2, d2 = self.advance(start, mid if rm.success else v_from, v_to, depth + 1)
+        if not r2.success and r.success:  # refinement made it worse: keep the direct step
+            return r, True, d
+        return r2, j2, d2
+
+
+def _energy_unit(scene: Scene) -> float:
+    return scene.load.scale * scene.length * scene.x0
+
+
+def _record(index, parameter, value, direction, r: Equilibrium, seconds, iterations, substeps, jump, events,
+            shape_change) -> eio.PointRecord:
+    ok = r.success
+    nan = float("nan")
+    return eio.PointRecord(
+        index=index, parameter=parameter, value=float(value), direction=direction, status=r.status.value,
+        regime=r.regime.value, sag=float(r.sag) if ok else nan, min_tension=r.min_tension if ok else nan,
+        max_tension=r.max_tension if ok else nan, kinks=int(len(r.kinks)), contacts=len(r.contacts),
+        obstacle_contacts=len(r.obstacle_contacts),
+        energy=float(r.energy) if (ok and r.energy is not None) else nan, solve_time=float(seconds),
+        iterations=int(iterations), substeps=int(substeps), branch_jump=bool(jump), events="+".join(events),
+        shape_change=float(shape_change), method=r.method)
+
+
+def _contacts_array(r: Equilibrium) -> np.ndarray:
+    return np.array([[c.i, c.j, c.force] for c in r.contacts], dtype=float).reshape(-1, 3)
+
+
+def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", method: str = "auto",
+          warm: bool = True, max_refine: int = tol.SWEEP_MAX_REFINE, warm_start: Equilibrium | None = None,
+          out=None, resume: bool = False, progress: bool = True, tol_solver: float | None = None,
+          polish: bool = True, max_iter: int = 3000) -> SweepResult:
+    """Continuation of ``scene`` along ``parameter`` over ``values``.
+
+    Parameters
+    ----------
+    parameter : "h" | "p" | "w" | "L"
+        Load ratio to gravity acting against gravity (value lambda: load =
+        Gravity(g) - lambda g Kind), or "L" for L/x0.
+    values : increasing sequence of parameter values (the "up" order).
+    directions : "up", "down", "up-down" (up then back down; the turning point
+        is solved once) or "down-up".
+    method : passed to :func:`eqopt.solve` for every point ("auto" may switch
+        formulation along the sweep, e.g. socp at h = 0, nlp beyond).
+    warm : warm-start every point from the previous one and refine steps
+        (default); ``False`` solves every point cold and independently.
+    max_refine : largest bisection depth of one step (0 disables refinement).
+    warm_start : an Equilibrium to warm-start the first point from.
+    out : folder for the table, shapes and manifest (see :mod:`eqopt.io`),
+        written as points finish.
+    resume : continue the sweep stored in ``out`` from its last finished point.
+    progress : show a tqdm progress bar.
+    tol_solver, polish, max_iter : passed to :func:`eqopt.solve`.
+    """
+    if not isinstance(scene, Scene):
+        raise ValueError(f"scene must be an eqopt.Scene, got {type(scene).__name__}")
+    if isinstance(max_refine, bool) or not isinstance(max_refine, int) or max_refine < 0:
+        raise ValueError(f"max_refine must be a non-negative integer, got {max_refine!r}")
+    plan = schedule(values, directions)
+    vals = tuple(float(v) for v in values)
+    for v in vals:
+        scene_at(scene, parameter, v)  # validate every value before solving anything
+    if resume and out is None:
+        raise ValueError("resume=True needs out= (the folder of the sweep to continue)")
+    solve_kw = {"tol": tol_solver, "polish": polish, "max_iter": max_iter}
+
+    writer = None
+    done: list[SweepPoint] = []
+    if out is not None:
+        try:
+            scene_text = scene.to_toml()
+        except ValueError as exc:
+            raise ValueError(f"cannot store this scene for out=: {exc}") from None
+        manifest = {"kind": "sweep", "scene": scene_text, "parameter": parameter, "values": list(vals),
+                    "directions": directions, "method": method, "segments": scene.segments, "warm": warm,
+                    "eqopt_version": _version(), "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+        writer = eio.SweepWriter(out, manifest, resume=resume)
+        for rec in writer.finished():
+            if rec.index != len(done) or rec.index >= len(plan):
+                raise ValueError(f"{out}: stored point {rec.index} does not continue the schedule "
+                                 f"(expected {len(done)}); use a new output folder")
+            shape = eio.read_shape(out, rec.index)
+            done.append(SweepPoint(rec, shape["nodes"], shape["tension"], shape["contacts"], shape["kinks"]))
+
+    t_start = time.perf_counter()
+    stepper = _Stepper(scene, parameter, method, solve_kw, max_refine, warm)
+    points = list(done)
+    prev_eq: Equilibrium | None = warm_start
+    prev_val: float | None = parameter_value(warm_start.scene, parameter) if warm_start is not None else None
+    ok_done = [p for p in done if p.ok]
+    if ok_done:  # resume: warm-start from the last finished successful point
+        last = ok_done[-1]
+        shape = eio.read_shape(out, last.record.index)
+        prev_eq = _from_stored(scene_at(scene, parameter, last.value), last.record, shape)
+        prev_val = last.value
+    prev_pt = points[-1] if points else None
+
+    bar = _progress(len(plan), len(points), progress, f"sweep {parameter}")
+    try:
+        for index in range(len(points), len(plan)):
+            value, direction = plan[index]
+            s0, i0 = stepper.solves, stepper.iterations
+            t0 = time.perf_counter()
+            r, jump, d = stepper.advance(prev_eq if warm else None, prev_val if warm else None, value)
+            seconds = time.perf_counter() - t0
+            if not warm and prev_pt is not None and prev_pt.ok and r.success:
+                d = float(np.max(np.hypot(*(prev_pt.nodes - r.nodes).T))) / scene.x0
+            ev = _events(prev_pt, r.status, r.regime.value, len(r.contacts), jump)
+            rec = _record(index, parameter, value, direction, r, seconds, stepper.iterations - i0,
+                          stepper.solves - s0, jump, ev, d)
+            pt = SweepPoint(rec, r.nodes, r.tension, _contacts_array(r), np.asarray(r.kinks, dtype=int))
+            if writer is not None:
+                writer.write(rec, r.nodes, r.tension, pt.contacts, pt.kinks, r.warm)
+            points.append(pt)
+            prev_pt = pt
+            if r.success:
+                prev_eq, prev_val = r, value
+            bar.update(1)
+    finally:
+        bar.close()
+        if writer is not None:
+            writer.close()
+    elapsed = time.perf_counter() - t_start
+    return SweepResult(scene=scene, parameter=parameter, values=vals, directions=directions, method=method,
+                       points=tuple(points), elapsed=elapsed, out=None if out is None else str(out))
+
+
+def load_sweep(directory) -> SweepResult:
+    """Read a sweep folder back into a :class:`SweepResult` (no solving)."""
+    import tomllib
+
+    directory = Path(directory)
+    man = eio.read_manifest(directory)
+    if man.get("kind", "sweep") != "sweep":
+        raise ValueError(f"{directory}: holds a {man.get('kind')!r}, not a sweep")
+    scene = Scene.from_dict(tomllib.loads(man["scene"]), source=str(directory / eio.MANIFEST))
+    pts = []
+    for rec in eio.read_points(directory):
+        shape = eio.read_shape(directory, rec.index)
+        pts.append(SweepPoint(rec, shape["nodes"], shape["tension"], shape["contacts"], shape["kinks"]))
+    return SweepResult(scene=scene, parameter=man["parameter"], values=tuple(man["values"]),
+                       directions=man["directions"], method=man.get("method", "auto"), points=tuple(pts),
+                       out=str(directory))
+
+
+def _version() -> str:
+    try:
+        return metadata.version("eqopt")
+    except metadata.PackageNotFoundError:  # running from a source tree
+        from . import __version__
+        return __version__
+
+
+class _NoBar:
+    def update(self, n=1):
+        pass
+
+    def close(self):
+        pass
+
+
+def _progress(total: int, initial: int, enabled: bool, desc: str):
+    if not enabled:
+        return _NoBar()
+    from tqdm.auto import tqdm
+    return tqdm(total=total, initial=initial, desc=desc, unit="pt", leave=False)
