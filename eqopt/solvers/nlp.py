@@ -1,0 +1,367 @@
+"""Energy minimisation for conservative scenes: CasADi ``nlpsol`` + IPOPT.
+
+Formulation (scaled units of :class:`~eqopt.solvers.base.DiscreteProblem`)::
+
+    minimise    E(r) / l,      E = sum_j W_j (y_j + y_{j+1}) / 2  -  h * A(r)
+    over        interior nodes r_1 .. r_{N-1}
+    subject to  |d_j|^2 / l^2 - 1 <= 0                 (links, j = 0..N-1)
+                |r_i - r_k|^2 / (c l)^2 - 1 >= 0       (given self-contact pairs, c = CONTACT_DISTANCE)
+                n . (r_i - p) / l >= 0                 (half-planes, every interior node)
+                |r_i - m|^2 / R^2 - 1 >= 0             (disks, every interior node)
+
+with ``A`` the shoelace area between string and chord.  The objective is
+divided by ``l`` so that its gradient (the nodal loads, O(l)) is O(1) and
+IPOPT's tolerance means the same thing for every N.
+
+Multipliers -> forces.  CasADi's Lagrangian is ``f + lam_g . g``; with
+``f = E / l`` the force a constraint puts on the nodes is ``-l lam_k grad g_k``:
+
+* link j: ``grad_{r_{j+1}} g_j = 2 d_j / l^2``, so the tension is
+  ``T_j = 2 lam_j |d_j| / l`` (= 2 lam_j on a taut link).  In terms of the
+  multiplier of the unscaled energy (``lam_E = l lam``) this is the DESIGN
+  note's ``T = 2 lam_E |d| / l^2 ~ 2 lam_E / l``; tests verify it against the
+  independent force balance.
+* contact pair (i, k): ``F = 2 |lam| |r_i - r_k| / (c^2 l)`` (lam <= 0);
+* half-plane: ``F = |lam|``;  disk: ``F = 2 l |lam| |r - m| / R^2``.
+
+The compiled solver is cached per *structure* (N, pressure on/off, the set of
+contact pairs, the obstacle kinds, tolerance, iteration limit, verbosity);
+loads, link length, end point and obstacle data are CasADi parameters, so a
+re-solve along a sweep never rebuilds.  Two IPOPT instances exist per
+structure: a cold one (default barrier start) and a warm one
+(``warm_start_init_point yes``, small bound pushes, small ``mu_init``) used
+when primal and dual estimates are supplied.  A failed warm solve is retried
+cold once and the result says so in ``evidence["warm_retry"]``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import OrderedDict
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from .. import tolerances as tol
+from ..discrete import link_vectors
+from ..result import Status
+from ..scene import Disk, HalfPlane
+from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
+
+__all__ = ["NLPBackend", "STATUS_MAP", "ipopt_status", "cold_guess"]
+
+#: IPOPT return status (as reported by CasADi's ``stats()["return_status"]``) -> eqopt Status.
+STATUS_MAP: dict[str, Status] = {
+    "Solve_Succeeded": Status.SOLVED,
+    "Solved_To_Acceptable_Level": Status.INACCURATE,
+    "Feasible_Point_Found": Status.INACCURATE,
+    "Search_Direction_Becomes_Too_Small": Status.INACCURATE,
+    "Maximum_Iterations_Exceeded": Status.ITERATION_LIMIT,
+    "Maximum_CpuTime_Exceeded": Status.ITERATION_LIMIT,
+    "Maximum_WallTime_Exceeded": Status.ITERATION_LIMIT,
+    "Infeasible_Problem_Detected": Status.INFEASIBLE,
+    "Not_Enough_Degrees_Of_Freedom": Status.INFEASIBLE,
+    "Restoration_Failed": Status.NUMERICAL_ERROR,
+    "Error_In_Step_Computation": Status.NUMERICAL_ERROR,
+    "Diverging_Iterates": Status.NUMERICAL_ERROR,
+    "User_Requested_Stop": Status.NUMERICAL_ERROR,
+    "Invalid_Problem_Definition": Status.NUMERICAL_ERROR,
+    "Invalid_Option": Status.NUMERICAL_ERROR,
+    "Invalid_Number_Detected": Status.NUMERICAL_ERROR,
+    "Unrecoverable_Exception": Status.NUMERICAL_ERROR,
+    "NonIpopt_Exception_Thrown": Status.NUMERICAL_ERROR,
+    "Insufficient_Memory": Status.NUMERICAL_ERROR,
+    "Internal_Error": Status.NUMERICAL_ERROR,
+}
+
+#: IPOPT options of the warm instance (see the IPOPT options reference, "Warm Start"):
+#: keep the supplied primal/dual point almost where it is and start the barrier small.
+WARM_OPTIONS = {
+    "warm_start_init_point": "yes",
+    "warm_start_bound_push": 1e-9,
+    "warm_start_bound_frac": 1e-9,
+    "warm_start_slack_bound_push": 1e-9,
+    "warm_start_slack_bound_frac": 1e-9,
+    "warm_start_mult_bound_push": 1e-9,
+    "mu_init": 1e-6,
+}
+
+#: Most compiled structures kept (each holds two IPOPT instances).
+CACHE_SIZE = 48
+
+
+def ipopt_status(native: str) -> Status:
+    """eqopt status for an IPOPT return status (unknown codes are numerical errors)."""
+    return STATUS_MAP.get(native, Status.NUMERICAL_ERROR)
+
+
+def cold_guess(problem: DiscreteProblem) -> np.ndarray:
+    """The cold start: a circular arc sagging below the chord, except for an upward pressure
+    alone (h < 0, no weight), which arches above it."""
+    has_weight = bool(np.any(problem.model.link_weight != 0.0))
+    bulge = -1.0
+    if not has_weight and problem.model.load_h < 0.0:
+        bulge = 1.0
+    return initial_guess(problem, bulge)
+
+
+@dataclass(frozen=True)
+class _Compiled:
+    """One compiled structure: the symbolic sizes and its two solver instances (built lazily)."""
+
+    nlp: dict
+    n_links: int
+    n_pairs: int
+    obstacle_kinds: tuple
+    n_inner: int
+    base_opts: dict
+    solvers: dict  # "cold" / "warm" -> casadi Function
+
+    def solver(self, which: str):
+        if which not in self.solvers:
+            import casadi as ca
+            opts = dict(self.base_opts)
+            if which == "warm":
+                opts.update({f"ipopt.{k}": v for k, v in WARM_OPTIONS.items()})
+            self.solvers[which] = ca.nlpsol(f"eqopt_nlp_{which}", "ipopt", self.nlp, opts)
+        return self.solvers[which]
+
+
+def _obstacle_kind(ob) -> str:
+    return "halfplane" if isinstance(ob, HalfPlane) else "disk"
+
+
+def _obstacle_params(ob) -> list[float]:
+    if isinstance(ob, HalfPlane):
+        return [ob.point[0], ob.point[1], ob.normal[0], ob.normal[1]]
+    return [ob.center[0], ob.center[1], ob.radius]
+
+
+def _build(N: int, pressure: bool, pairs: tuple, kinds: tuple, options: SolveOptions) -> _Compiled:
+    """Build the symbolic NLP for one structure (parameters: W, h, end, 1/l, obstacle data)."""
+    import casadi as ca
+
+    n_in = N - 1
+    X = ca.SX.sym("x", 2 * n_in)
+    W = ca.SX.sym("W", N)
+    h = ca.SX.sym("h")
+    end = ca.SX.sym("end", 2)
+    il = ca.SX.sym("il")  # 1 / l
+    obs_syms = []
+    for k, kind in enumerate(kinds):
+        obs_syms.append(ca.SX.sym(f"ob{k}", 4 if kind == "halfplane" else 3))
+    P = ca.vertcat(W, h, end, il, *obs_syms)
+
+    xs = [ca.SX(0.0)] + [X[2 * i] for i in range(n_in)] + [end[0]]
+    ys = [ca.SX(0.0)] + [X[2 * i + 1] for i in range(n_in)] + [end[1]]
+    xv, yv = ca.vertcat(*xs), ca.vertcat(*ys)
+    dx, dy = xv[1:] - xv[:-1], yv[1:] - yv[:-1]
+    energy = ca.dot(W, 0.5 * (yv[:-1] + yv[1:]))
+    if pressure:
+        area = 0.5 * ca.sum1(xv[:-1] * yv[1:] - xv[1:] * yv[:-1])
+        energy = energy - h * area
+    f = energy * il
+
+    il2 = il * il
+    g = [(dx * dx + dy * dy) * il2 - 1.0]
+    if pairs:
+        ic2 = il2 / tol.CONTACT_DISTANCE ** 2
+        ii = [int(a) for a, _ in pairs]
+        kk = [int(b) for _, b in pairs]
+        ex = ca.vertcat(*[xv[a] - xv[b] for a, b in zip(ii, kk)])
+        ey = ca.vertcat(*[yv[a] - yv[b] for a, b in zip(ii, kk)])
+        g.append((ex * ex + ey * ey) * ic2 - 1.0)
+    xin, yin = xv[1:-1], yv[1:-1]
+    for kind, s in zip(kinds, obs_syms):
+        if kind == "halfplane":
+            g.append(((xin - s[0]) * s[2] + (yin - s[1]) * s[3]) * il)
+        else:
+            g.append(((xin - s[0]) ** 2 + (yin - s[1]) ** 2) / (s[2] * s[2]) - 1.0)
+    nlp = {"x": X, "p": P, "f": f, "g": ca.vertcat(*g)}
+    base_opts = {
+        "print_time": bool(options.verbose),
+        "ipopt.print_level": 5 if options.verbose else 0,
+        "ipopt.sb": "yes",
+        "ipopt.tol": float(options.tol),
+        "ipopt.max_iter": int(options.max_iter),
+    }
+    return _Compiled(nlp, N, len(pairs), kinds, n_in, base_opts, {})
+
+
+def _normalise_pairs(contact_pairs) -> tuple:
+    if contact_pairs is None:
+        return ()
+    arr = np.asarray(contact_pairs, dtype=int).reshape(-1, 2)
+    arr = np.sort(arr, axis=1)
+    return tuple(sorted({(int(a), int(b)) for a, b in arr if b - a >= 2}))
+
+
+class NLPBackend:
+    """Energy minimisation with IPOPT for conservative scenes (see the module docstring)."""
+
+    name: ClassVar[str] = "nlp"
+    supports_self_contact: ClassVar[bool] = True
+
+    def __init__(self):
+        self._cache: OrderedDict = OrderedDict()
+        #: number of structures compiled so far (tests use it to verify caching)
+        self.builds = 0
+
+    # ------------------------------------------------------------------
+    def applicable(self, problem: DiscreteProblem) -> str | None:
+        if not problem.model.is_conservative:
+            return ("bridge/wind loads are not conservative (they have no potential), so there is no energy "
+                    "to minimise; use method='equations'")
+        return None
+
+    def _compiled(self, problem: DiscreteProblem, pairs: tuple, options: SolveOptions) -> _Compiled:
+        kinds = tuple(_obstacle_kind(ob) for ob in problem.obstacles)
+        pressure = problem.model.load_h != 0.0
+        key = (problem.N, pressure, pairs, kinds, float(options.tol), int(options.max_iter), bool(options.verbose))
+        comp = self._cache.get(key)
+        if comp is None:
+            comp = _build(problem.N, pressure, pairs, kinds, options)
+            self.builds += 1
+            self._cache[key] = comp
+            while len(self._cache) > CACHE_SIZE:
+                self._cache.popitem(last=False)
+        else:
+            self._cache.move_to_end(key)
+        return comp
+
+    @staticmethod
+    def _params(problem: DiscreteProblem) -> np.ndarray:
+        m = problem.model
+        vals = [np.asarray(m.link_weight, dtype=float), [m.load_h], np.asarray(problem.end, dtype=float),
+                [1.0 / problem.l]]
+        for ob in problem.obstacles:
+            vals.append(_obstacle_params(ob))
+        return np.concatenate([np.asarray(v, dtype=float).ravel() for v in vals])
+
+    # ------------------------------------------------------------------
+    def _warm_point(self, problem, comp: _Compiled, pairs: tuple, warm: dict | None):
+        """(x0, lam_g0 or None) from the warm data; lam_g0 None means a cold solve."""
+        N = problem.N
+        if not warm or "nodes" not in warm and "x" not in warm:
+            return cold_guess(problem)[1:-1].ravel(), None
+        if "x" in warm and np.size(warm["x"]) == 2 * (N - 1):
+            x0 = np.asarray(warm["x"], dtype=float).ravel()
+        else:
+            nodes = np.asarray(warm["nodes"], dtype=float)
+            if nodes.shape != (N + 1, 2):
+                return cold_guess(problem)[1:-1].ravel(), None
+            x0 = nodes[1:-1].ravel()
+        lam_links = None
+        if "lam_links" in warm and np.size(warm["lam_links"]) == N:
+            lam_links = np.asarray(warm["lam_links"], dtype=float)
+        elif "tension" in warm and np.size(warm["tension"]) == N:
+            # invert T = 2 lam |d| / l
+            nodes = np.vstack([problem.start, x0.reshape(-1, 2), problem.end])
+            ln = np.hypot(*link_vectors(nodes).T)
+            lam_links = np.asarray(warm["tension"], dtype=float) * problem.l / (2.0 * np.maximum(ln, 1e-300))
+        if lam_links is None:
+            return x0, None
+        lam_pairs = np.zeros(len(pairs))
+        old = {tuple(map(int, pr)): float(v) for pr, v in
+               zip(np.asarray(warm.get("contact_pairs", np.zeros((0, 2))), dtype=int).reshape(-1, 2),
+                   np.asarray(warm.get("lam_pairs", []), dtype=float).ravel())}
+        for k, pr in enumerate(pairs):
+            lam_pairs[k] = old.get(pr, 0.0)
+        n_obs = comp.n_inner * len(comp.obstacle_kinds)
+        lam_obs = np.zeros(n_obs)
+        if warm.get("obstacle_kinds") == list(comp.obstacle_kinds) and np.size(warm.get("lam_obs", [])) == n_obs:
+            lam_obs = np.asarray(warm["lam_obs"], dtype=float).ravel()
+        return x0, np.concatenate([lam_links, lam_pairs, lam_obs])
+
+    # ------------------------------------------------------------------
+    def solve(self, problem: DiscreteProblem, options: SolveOptions, warm: dict | None = None,
+              contact_pairs: np.ndarray | None = None) -> RawSolution:
+        why = self.applicable(problem)
+        if why:
+            return RawSolution(nodes=initial_guess(problem), tension=np.zeros(problem.N),
+                               status=Status.NUMERICAL_ERROR, native_status="not_applicable", iterations=0,
+                               solve_time=0.0, solver="ipopt", message=why)
+        pairs = _normalise_pairs(contact_pairs)
+        t0 = time.perf_counter()
+        comp = self._compiled(problem, pairs, options)
+        x0, lam0 = self._warm_point(problem, comp, pairs, warm)
+        comp.solver("warm" if lam0 is not None else "cold")  # build the IPOPT instance outside the timing
+        setup = time.perf_counter() - t0
+        p = self._params(problem)
+        n_g = comp.n_links + comp.n_pairs + comp.n_inner * len(comp.obstacle_kinds)
+        lbg = np.concatenate([np.full(comp.n_links, -np.inf), np.zeros(n_g - comp.n_links)])
+        ubg = np.concatenate([np.zeros(comp.n_links), np.full(n_g - comp.n_links, np.inf)])
+        evidence = {}
+        t1 = time.perf_counter()
+        out, native, iters = self._run(comp, "warm" if lam0 is not None else "cold", x0, lam0, p, lbg, ubg)
+        total_iters = iters
+        if lam0 is not None and ipopt_status(native) is not Status.SOLVED:
+            evidence["warm_retry"] = f"warm-started solve ended with {native}; retried from the cold start"
+            out, native, iters = self._run(comp, "cold", cold_guess(problem)[1:-1].ravel(), None, p, lbg, ubg)
+            total_iters += iters
+        solve_time = time.perf_counter() - t1
+        return self._unpack(problem, comp, pairs, out, native, total_iters, solve_time, setup, evidence)
+
+    @staticmethod
+    def _run(comp: _Compiled, which: str, x0, lam0, p, lbg, ubg):
+        solver = comp.solver(which)
+        args = {"x0": x0, "p": p, "lbg": lbg, "ubg": ubg}
+        if lam0 is not None:
+            args["lam_g0"] = lam0
+            args["lam_x0"] = np.zeros_like(x0)
+        try:
+            out = solver(**args)
+            st = solver.stats()
+            return out, str(st.get("return_status", "unknown")), int(st.get("iter_count", 0))
+        except RuntimeError as exc:  # CasADi raises on evaluation errors (NaN in a function)
+            return {"x": np.asarray(x0), "lam_g": np.zeros(lbg.size), "f": np.nan,
+                    "error": str(exc)}, "NonIpopt_Exception_Thrown", 0
+
+    def _unpack(self, problem, comp, pairs, out, native, iters, solve_time, setup, evidence) -> RawSolution:
+        N, l = problem.N, problem.l
+        x = np.asarray(out["x"], dtype=float).ravel()
+        lam = np.asarray(out["lam_g"], dtype=float).ravel()
+        nodes = np.vstack([problem.start, x.reshape(-1, 2), problem.end])
+        d = link_vectors(nodes)
+        ln = np.hypot(d[:, 0], d[:, 1])
+        lam_links = lam[:N]
+        tension = 2.0 * lam_links * ln / l
+        k0 = N
+        lam_pairs = lam[k0:k0 + len(pairs)]
+        k0 += len(pairs)
+        lam_obs = lam[k0:]
+        active = tol.ACTIVE_FORCE_NODAL * l  # scaled nodal load unit is q l = l
+
+        contacts = []
+        for (i, k), lm in zip(pairs, lam_pairs):
+            dist = float(np.hypot(*(nodes[i] - nodes[k])))
+            F = 2.0 * max(-lm, 0.0) * dist / (tol.CONTACT_DISTANCE ** 2 * l)
+            if F > active:
+                contacts.append((i, k, F))
+        obstacle_forces = []
+        n_in = comp.n_inner
+        for o, (kind, ob) in enumerate(zip(comp.obstacle_kinds, problem.obstacles)):
+            lm = np.maximum(-lam_obs[o * n_in:(o + 1) * n_in], 0.0)
+            if kind == "halfplane":
+                F = lm
+            else:
+                r = np.hypot(nodes[1:-1, 0] - ob.center[0], nodes[1:-1, 1] - ob.center[1])
+                F = 2.0 * l * lm * r / ob.radius ** 2
+            for node in np.flatnonzero(F > active):
+                obstacle_forces.append((node + 1, o, float(F[node])))
+
+        status = ipopt_status(native)
+        msg = ""
+        if "error" in out:
+            msg = f"CasADi/IPOPT raised: {out['error']}"
+        if tension.size and np.min(tension) < -tol.CHECK_TENSION_RTOL * max(float(np.max(tension)), l):
+            evidence["negative_multiplier"] = float(np.min(tension))
+        energy = float(problem.model.energy(nodes))
+        warm = {"x": x, "lam_g": lam, "lam_links": lam_links, "contact_pairs": np.array(pairs, dtype=int).reshape(-1, 2),
+                "lam_pairs": lam_pairs, "lam_obs": lam_obs, "obstacle_kinds": list(comp.obstacle_kinds)}
+        return RawSolution(nodes=nodes, tension=tension, status=status, native_status=native, iterations=iters,
+                           solve_time=solve_time, solver="ipopt", setup_time=setup, energy=energy,
+                           contacts=np.array(contacts, dtype=float).reshape(-1, 3),
+                           obstacle_forces=np.array(obstacle_forces, dtype=float).reshape(-1, 3),
+                           message=msg, evidence=evidence, warm=warm)
