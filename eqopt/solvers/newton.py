@@ -24,7 +24,10 @@ Equations (one per unknown, so the Newton matrix is square):
 The direction e_j = d_j / |d_j| is the one used by the independent check, so a
 converged Newton state satisfies the check's force balance to roundoff.
 
-Linear algebra: sparse LU (``scipy.sparse.linalg.splu``).  When the matrix is
+Linear algebra: with the unknowns ordered along the string the Newton matrix
+is banded (bandwidth ~6), solved by LAPACK's banded LU
+(``scipy.linalg.solve_banded``); self-contact pairs couple distant nodes, and
+then the sparse LU (``scipy.sparse.linalg.splu``) is used.  When the matrix is
 singular (slack regions whose nodes are not determined, zero-tension families)
 or the LU step does not reduce the residual, a Levenberg-Marquardt step
 ``(J^T J + mu I) dz = -J^T R`` with ``mu = NEWTON_LM_REG * max diag(J^T J)``
@@ -46,6 +49,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 
 from .. import tolerances as tol
@@ -149,13 +153,14 @@ class _System:
             np.add.at(R, self.pairs[:, 1], -f_c[:, None] * u)
         if self.M:
             np.add.at(R, self.obs[:, 0], f_o[:, None] * n_obs)
-        g_t = 0.5 * (np.einsum("ij,ij->i", d, d) / self.l ** 2 - 1.0)
+        g_t = 0.5 * ((d[:, 0] ** 2 + d[:, 1] ** 2) / self.l ** 2 - 1.0)
         g_c = 0.5 * (rho ** 2 / self.c_dist ** 2 - 1.0)
-        sd = np.where(self.ob_is_plane, np.einsum("ij,ij->i", w, self.ob_normal), wr - self.ob_radius)
+        sd = np.where(self.ob_is_plane, (w[:, 0] * self.ob_normal[:, 0] + w[:, 1] * self.ob_normal[:, 1]), wr - self.ob_radius)
         g_o = sd / self.l
         return np.concatenate([R[1:-1].ravel() / self.load_ref, g_t, g_c, g_o])
 
-    def jacobian(self, z) -> sp.csc_matrix:
+    def jacobian(self, z) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The scaled Newton matrix as COO triplets (rows, cols, values; duplicates add up)."""
         nodes, T, f_c, f_o = self.unpack(z)
         d, ln, e, v, rho, u, w, wr, n_obs = self._pieces(nodes)
         fmap, s = self.fmap, 1.0 / self.load_ref
@@ -220,7 +225,55 @@ class _System:
         vv = np.concatenate([np.ravel(np.broadcast_to(x, np.shape(y))) for x, y in zip(vals, rows)]) \
             if rows else np.zeros(0)
         keep = (r >= 0) & (c >= 0)
-        return sp.csc_matrix((vv[keep], (r[keep], c[keep])), shape=(self.size, self.size))
+        return r[keep], c[keep], vv[keep]
+
+    def band_order(self) -> np.ndarray | None:
+        """A symmetric permutation making the Newton matrix banded (None with self-contacts).
+
+        Unknowns (and their equations) ordered along the string: x_i, y_i, the
+        obstacle forces at node i, then the tension of link i, node i + 1, ...
+        Self-contact pairs couple distant nodes, so they use the sparse LU instead.
+        """
+        if self.K:
+            return None
+        nodes = np.arange(1, self.N, dtype=float)
+        keys = np.concatenate([np.column_stack([nodes, nodes + 0.1]).ravel(), self.taut + 0.5,
+                               self.obs[:, 0] + 0.2])
+        return np.argsort(keys, kind="stable")
+
+
+class _Linear:
+    """Newton-matrix solves: LAPACK banded LU when the system is banded, sparse LU otherwise."""
+
+    def __init__(self, sysm: _System):
+        self.n = sysm.size
+        order = sysm.band_order()
+        self.pos = None
+        if order is not None:
+            self.pos = np.empty(self.n, dtype=int)
+            self.pos[order] = np.arange(self.n)
+            self.order = order
+
+    def matrix(self, r, c, v) -> sp.csc_matrix:
+        return sp.csc_matrix((v, (r, c)), shape=(self.n, self.n))
+
+    def solve(self, r, c, v, rhs) -> np.ndarray:
+        """J^{-1} rhs; raises LinAlgError / RuntimeError when J is singular."""
+        if self.pos is None:
+            return spla.splu(self.matrix(r, c, v)).solve(rhs)
+        pr, pc = self.pos[r], self.pos[c]
+        lo, up = int(max(np.max(pr - pc, initial=0), 0)), int(max(np.max(pc - pr, initial=0), 0))
+        ab = np.bincount((up + pr - pc) * self.n + pc, weights=v, minlength=(lo + up + 1) * self.n)
+        ab = ab.reshape(lo + up + 1, self.n)
+        x = sla.solve_banded((lo, up), ab, rhs[self.order], check_finite=False)
+        out = np.empty_like(x)
+        out[self.order] = x
+        return out
+
+
+def _norm(v: np.ndarray) -> float:
+    """Euclidean norm without BLAS (BLAS threads contend on a shared machine: 10 ms for 12k entries)."""
+    return float(np.sqrt(np.sum(v * v)))
 
 
 def _lm_step(J: sp.csc_matrix, R: np.ndarray) -> np.ndarray:
@@ -267,6 +320,7 @@ def solve_active_set(problem: DiscreteProblem, nodes: np.ndarray, tension: np.nd
     fo0 = np.zeros(obs.shape[0]) if obstacle_forces is None else np.asarray(obstacle_forces, float).ravel()
     sysm = _System(problem, mask, pairs, obs)
     z = sysm.pack(r0, T0[mask], fc0, fo0)
+    lin = _Linear(sysm)
 
     def floor(zv):
         _, T, _, _ = sysm.unpack(zv)
@@ -288,16 +342,16 @@ def solve_active_set(problem: DiscreteProblem, nodes: np.ndarray, tension: np.nd
             break
         it += 1
         J = sysm.jacobian(z)
-        norm0 = float(np.linalg.norm(R))
+        norm0 = _norm(R)
         accepted = False
         for kind in ("lu", "lm"):
             if kind == "lu":
                 try:
-                    dz = spla.splu(J).solve(-R)
-                except RuntimeError:  # exactly singular (e.g. undetermined slack nodes)
+                    dz = lin.solve(*J, -R)
+                except (RuntimeError, np.linalg.LinAlgError, ValueError):  # singular (undetermined slack nodes)
                     continue
             else:
-                dz = _lm_step(J, R)
+                dz = _lm_step(lin.matrix(*J), R)
                 used_lm = True
             if not np.all(np.isfinite(dz)):
                 continue
@@ -305,7 +359,7 @@ def solve_active_set(problem: DiscreteProblem, nodes: np.ndarray, tension: np.nd
             for _ in range(tol_mod.NEWTON_MAX_HALVINGS):
                 z_new = z + alpha * dz
                 R_new = sysm.residual(z_new)
-                if np.all(np.isfinite(R_new)) and np.linalg.norm(R_new) <= (1.0 - _ARMIJO * alpha) * norm0:
+                if np.all(np.isfinite(R_new)) and _norm(R_new) <= (1.0 - _ARMIJO * alpha) * norm0:
                     accepted = True
                     break
                 alpha *= 0.5
