@@ -1,0 +1,698 @@
+"""Equilibrium equations with tension >= 0 complementarity, for ANY load.
+
+Bridge and Newtonian-wind loads have no potential, so there is no energy to
+minimise: this back-end solves the discrete equilibrium conditions directly.
+Every unilateral constraint is written as ``g_k(r) >= 0`` with a multiplier
+``lambda_k >= 0`` whose force on the nodes is ``lambda_k grad g_k``:
+
+==============  ====================================  ========================
+constraint      g_k(r) >= 0                           lambda_k is
+==============  ====================================  ========================
+link j          (l^2 - |d_j|^2) / (2 l)               the tension T_j
+half-plane      n . (r_i - p)                         the contact pressure
+disk            (|r_i - c|^2 - R^2) / (2 R)           the contact force
+self-contact    (|r_i - r_j|^2 - D^2) / (2 D)         the contact force
+==============  ====================================  ========================
+
+and the interior nodes must balance ``F(r) + sum_k lambda_k grad g_k(r) = 0``
+with ``g_k lambda_k = 0``.
+
+Algorithm
+---------
+1. **Active-set Newton** (:func:`active_set_solve`): on the current active set
+   (taut links, touching nodes) solve the square system
+   ``F + G_A^T lambda_A = 0, g_A = 0`` by damped Newton (sparse KKT matrix with
+   the exact load Jacobian :meth:`~eqopt.discrete.LoadModel.force_jacobian`),
+   then drop constraints whose multiplier is negative (links that would need
+   compression) and add violated ones (links that would stretch, nodes below
+   the ground); repeat.  Starts: the warm start, the SOCP solution of the
+   dead-load part of the scene, and sagging/arching circular arcs
+   (:func:`~eqopt.solvers.base.initial_guess`), ordered by the sign of the
+   load at the boundary slope.
+2. **IPOPT fallback** (:func:`complementarity_nlp`, CasADi): minimise
+   ``|F + G^T lambda|^2 / l^2 + rho * sum lambda_k g_k`` subject to
+   ``g >= 0, lambda >= 0``.  Both terms are non-negative on the feasible set
+   and vanish exactly at the equilibria, so a zero optimum is an equilibrium
+   (then polished by step 1 on its active set) and a positive one is the
+   *best force residual reachable with T >= 0* - the evidence for
+   :attr:`~eqopt.result.Status.NO_EQUILIBRIUM`.
+
+Non-existence and degeneracy
+----------------------------
+When no start gives an equilibrium and the least-squares optimum stays above
+:data:`~eqopt.tolerances.NO_EQUILIBRIUM_FORCE_RTOL`, the answer is
+NO_EQUILIBRIUM with ``evidence`` holding the best residual and the links that
+would need compression (negative tensions of the sign-free equations, all
+links taut).  A compressive state is never returned as SOLVED.  After a
+successful solve the null space of the active-set Jacobian is measured: a
+non-trivial null space (or zero-tension links that may fold, for gravity
+against bridge load) is reported as ``evidence["degenerate"] = True`` with
+the family dimension, so the regime is DEGENERATE.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .. import tolerances as tol
+from ..result import Status
+from ..scene import Disk, HalfPlane
+from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
+
+__all__ = ["EquationsBackend", "STATUS_MAP", "ConstraintSet", "active_set_solve", "complementarity_nlp",
+           "kkt_system", "null_space_dimension"]
+
+#: IPOPT return_status (CasADi ``solver.stats()["return_status"]``) -> eqopt status.
+#: Used for the complementarity fallback; a "solved" least-squares problem is
+#: an equilibrium only if its optimum is zero (decided afterwards).
+STATUS_MAP = {
+    "Solve_Succeeded": Status.SOLVED,
+    "Solved_To_Acceptable_Level": Status.INACCURATE,
+    "Feasible_Point_Found": Status.INACCURATE,
+    "Infeasible_Problem_Detected": Status.INFEASIBLE,
+    "Search_Direction_Becomes_Too_Small": Status.INACCURATE,
+    "Diverging_Iterates": Status.NUMERICAL_ERROR,
+    "User_Requested_Stop": Status.ITERATION_LIMIT,
+    "Maximum_Iterations_Exceeded": Status.ITERATION_LIMIT,
+    "Maximum_CpuTime_Exceeded": Status.ITERATION_LIMIT,
+    "Maximum_WallTime_Exceeded": Status.ITERATION_LIMIT,
+    "Restoration_Failed": Status.NUMERICAL_ERROR,
+    "Error_In_Step_Computation": Status.NUMERICAL_ERROR,
+    "Not_Enough_Degrees_Of_Freedom": Status.NUMERICAL_ERROR,
+    "Invalid_Problem_Definition": Status.NUMERICAL_ERROR,
+    "Invalid_Option": Status.NUMERICAL_ERROR,
+    "Invalid_Number_Detected": Status.NUMERICAL_ERROR,
+    "Unrecoverable_Exception": Status.NUMERICAL_ERROR,
+    "NonIpopt_Exception_Thrown": Status.NUMERICAL_ERROR,
+    "Insufficient_Memory": Status.NUMERICAL_ERROR,
+    "Internal_Error": Status.NUMERICAL_ERROR,
+}
+
+# constraint kinds
+LINK, HALFPLANE, DISK, PAIR = 0, 1, 2, 3
+
+
+# ---------------------------------------------------------------------------
+# constraints
+# ---------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class ConstraintSet:
+    """All unilateral constraints of a problem, as flat arrays (one row per constraint).
+
+    ``a``/``b``: link index and unused (LINK); node and obstacle index
+    (HALFPLANE, DISK); the two nodes (PAIR).  Links come first, in order, so
+    the first N multipliers are the tensions.
+    """
+
+    kind: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    N: int
+    l: float
+    contact_distance: float
+    obstacles: tuple
+
+    @staticmethod
+    def build(problem: DiscreteProblem, contact_pairs: np.ndarray | None = None) -> "ConstraintSet":
+        N = problem.N
+        kinds, a, b = [np.full(N, LINK)], [np.arange(N)], [np.zeros(N, dtype=int)]
+        interior = np.arange(1, N)
+        for k, ob in enumerate(problem.obstacles):
+            kinds.append(np.full(N - 1, HALFPLANE if isinstance(ob, HalfPlane) else DISK))
+            a.append(interior)
+            b.append(np.full(N - 1, k))
+        if contact_pairs is not None and len(contact_pairs):
+            pairs = np.asarray(contact_pairs, dtype=int).reshape(-1, 2)[:, :2]
+            pairs = np.unique(np.sort(pairs, axis=1), axis=0)
+            pairs = pairs[pairs[:, 1] - pairs[:, 0] >= 2]
+            kinds.append(np.full(len(pairs), PAIR))
+            a.append(pairs[:, 0])
+            b.append(pairs[:, 1])
+        return ConstraintSet(np.concatenate(kinds), np.concatenate(a).astype(int), np.concatenate(b).astype(int),
+                             N, problem.l, tol.CONTACT_DISTANCE * problem.l, tuple(problem.obstacles))
+
+    @property
+    def size(self) -> int:
+        return self.kind.size
+
+    def values_and_gradients(self, r: np.ndarray):
+        """g (M,), and per constraint two (node, 2-vector) gradient entries and a Hessian coefficient.
+
+        Returns g, nodeA, vecA, nodeB, vecB, hess where the Hessian of g_k is
+        ``hess_k * [[I, -I], [-I, I]]`` on (nodeA, nodeB) for two-node
+        constraints and ``hess_k * I`` on nodeA for one-node ones (nodeB = -1).
+        """
+        M = self.size
+        g = np.zeros(M)
+        nA, nB = self.a.copy(), np.full(M, -1)
+        vA, vB = np.zeros((M, 2)), np.zeros((M, 2))
+        hess = np.zeros(M)
+        l, D = self.l, self.contact_distance
+        m = self.kind == LINK
+        j = self.a[m]
+        d = r[j + 1] - r[j]
+        g[m] = (l * l - np.sum(d * d, axis=1)) / (2 * l)
+        nA[m], nB[m] = j, j + 1
+        vA[m], vB[m] = d / l, -d / l
+        hess[m] = -1.0 / l
+        m = self.kind == PAIR
+        if np.any(m):
+            i, k = self.a[m], self.b[m]
+            u = r[i] - r[k]
+            g[m] = (np.sum(u * u, axis=1) - D * D) / (2 * D)
+            nB[m] = k
+            vA[m], vB[m] = u / D, -u / D
+            hess[m] = 1.0 / D
+        for kind in (HALFPLANE, DISK):
+            m = self.kind == kind
+            if not np.any(m):
+                continue
+            idx = np.flatnonzero(m)
+            for ob_k in np.unique(self.b[m]):
+                sel = idx[self.b[idx] == ob_k]
+                ob = self.obstacles[ob_k]
+                rr = r[self.a[sel]]
+                if kind == HALFPLANE:
+                    n = np.asarray(ob.normal, dtype=float)
+                    g[sel] = (rr - np.asarray(ob.point)) @ n
+                    vA[sel] = n
+                else:
+                    u = rr - np.asarray(ob.center)
+                    R = ob.radius
+                    g[sel] = (np.sum(u * u, axis=1) - R * R) / (2 * R)
+                    vA[sel] = u / R
+                    hess[sel] = 1.0 / R
+        return g, nA, vA, nB, vB, hess
+
+
+def _grad_matrix(N, rows, nA, vA, nB, vB) -> sp.csr_matrix:
+    """Sparse G (len(rows), 2(N-1)): gradients of the selected constraints w.r.t. interior coordinates."""
+    rr, cc, vv = [], [], []
+    k = np.arange(len(rows))
+    for node, vec in ((nA[rows], vA[rows]), (nB[rows], vB[rows])):
+        ok = (node >= 1) & (node <= N - 1)
+        for c in (0, 1):
+            rr.append(k[ok]); cc.append(2 * (node[ok] - 1) + c); vv.append(vec[ok, c])
+    return sp.csr_matrix((np.concatenate(vv), (np.concatenate(rr), np.concatenate(cc))),
+                         shape=(len(rows), 2 * (N - 1)))
+
+
+def _hess_matrix(N, rows, lam, nA, nB, hess) -> sp.csr_matrix:
+    """Sparse sum_k lam_k * Hessian(g_k) on interior coordinates."""
+    rr, cc, vv = [], [], []
+    w = lam * hess[rows]
+    a, b = nA[rows], nB[rows]
+    pairs = [(a, a, w), (b, b, w), (a, b, -w), (b, a, -w)]
+    for p, q, val in pairs:
+        ok = (p >= 1) & (p <= N - 1) & (q >= 1) & (q <= N - 1) & (val != 0)
+        for c in (0, 1):
+            rr.append(2 * (p[ok] - 1) + c); cc.append(2 * (q[ok] - 1) + c); vv.append(val[ok])
+    # one-node constraints have nB = -1: only their (a, a) block survives the masks
+    return sp.csr_matrix((np.concatenate(vv), (np.concatenate(rr), np.concatenate(cc))),
+                         shape=(2 * (N - 1), 2 * (N - 1)))
+
+
+def kkt_system(problem: DiscreteProblem, cons: ConstraintSet, r: np.ndarray, lam: np.ndarray,
+               active: np.ndarray, jacobian: bool = True):
+    """Residual and (optionally) Jacobian of ``F + G_A^T lam_A = 0, g_A = 0``.
+
+    ``lam`` (M,) holds all multipliers (inactive ones are ignored), ``active``
+    a boolean mask (M,).  Unknowns are the interior coordinates followed by the
+    active multipliers.  Returns (residual, J or None, g, force residual (N+1, 2)).
+    """
+    N = problem.N
+    g, nA, vA, nB, vB, hess = cons.values_and_gradients(r)
+    rows = np.flatnonzero(active)
+    F = problem.model.forces(r)
+    lamA = lam[rows]
+    for node, vec in ((nA[rows], vA[rows]), (nB[rows], vB[rows])):
+        ok = node >= 0
+        np.add.at(F, node[ok], lamA[ok, None] * vec[ok])
+    Rf = F.copy()
+    Rf[0] = Rf[-1] = 0.0
+    res = np.concatenate([F[1:-1].ravel(), g[rows]])
+    if not jacobian:
+        return res, None, g, Rf
+    n = 2 * (N - 1)
+    K = problem.model.force_jacobian(r)[2:-2, 2:-2] + _hess_matrix(N, rows, lamA, nA, nB, hess)
+    G = _grad_matrix(N, rows, nA, vA, nB, vB)
+    J = sp.bmat([[K, G.T], [G, None]], format="csc")
+    assert J.shape == (n + rows.size, n + rows.size)
+    return res, J, g, Rf
+
+
+def _residual_norms(problem, res, n_force):
+    """(force residual, constraint residual), relative to one nodal load scale (l) and one link length."""
+    l = problem.l
+    f = float(np.max(np.abs(res[:n_force]))) / l if n_force else 0.0
+    c = float(np.max(np.abs(res[n_force:]))) / l if res.size > n_force else 0.0
+    return f, c
+
+
+@dataclass
+class NewtonOutcome:
+    nodes: np.ndarray
+    lam: np.ndarray
+    active: np.ndarray
+    converged: bool
+    iterations: int
+    rounds: int
+    residual: float
+    message: str = ""
+    history: list = field(default_factory=list)
+
+
+def _newton(problem, cons, r, lam, active, max_iter, tol_newton):
+    """Damped Newton on a fixed active set; returns (r, lam, converged, iterations, residual, message)."""
+    N = problem.N
+    n = 2 * (N - 1)
+    rows = np.flatnonzero(active)
+    it = 0
+    res, J, g, _ = kkt_system(problem, cons, r, lam, active)
+    nrm = float(np.linalg.norm(res))
+    for it in range(1, max_iter + 1):
+        f, c = _residual_norms(problem, res, n)
+        if max(f, c) < tol_newton:
+            return r, lam, True, it - 1, max(f, c), "converged"
+        try:
+            lu = spla.splu(J)
+            step = -lu.solve(res)
+        except (RuntimeError, ValueError) as exc:
+            return r, lam, False, it, max(f, c), f"singular active-set Jacobian ({exc})"
+        if not np.all(np.isfinite(step)):
+            return r, lam, False, it, max(f, c), "non-finite Newton step"
+        # cap the node displacement at a quarter link length per step (keeps links from flipping)
+        dx = step[:n].reshape(-1, 2)
+        big = float(np.max(np.hypot(dx[:, 0], dx[:, 1]))) if dx.size else 0.0
+        t = min(1.0, 0.25 * problem.l / big) if big > 0 else 1.0
+        accepted = False
+        for _ in range(30):
+            r_new = r.copy()
+            r_new[1:-1] += t * dx
+            lam_new = lam.copy()
+            lam_new[rows] += t * step[n:]
+            res_new, J_new, g_new, _ = kkt_system(problem, cons, r_new, lam_new, active)
+            nrm_new = float(np.linalg.norm(res_new))
+            if np.isfinite(nrm_new) and nrm_new <= (1.0 - 1e-4 * t) * nrm:
+                accepted = True
+                break
+            t *= 0.5
+        if not accepted:
+            # take the tiny step anyway if it does not blow up; Newton may be at a non-smooth point (|dx| = 0)
+            if not np.isfinite(nrm_new) or nrm_new > 10 * nrm:
+                return r, lam, False, it, max(f, c), "line search failed"
+        r, lam, res, J, nrm = r_new, lam_new, res_new, J_new, nrm_new
+    f, c = _residual_norms(problem, res, n)
+    ok = max(f, c) < tol_newton
+    return r, lam, ok, max_iter, max(f, c), "converged" if ok else "Newton iteration limit"
+
+
+def least_squares_multipliers(problem, cons, r, active) -> np.ndarray:
+    """Multipliers minimising the force imbalance at fixed nodes (for a start)."""
+    N = problem.N
+    g, nA, vA, nB, vB, hess = cons.values_and_gradients(r)
+    rows = np.flatnonzero(active)
+    G = _grad_matrix(N, rows, nA, vA, nB, vB)
+    F = problem.model.forces(r)[1:-1].ravel()
+    lam = np.zeros(cons.size)
+    if rows.size:
+        sol = spla.lsqr(G.T, -F, atol=1e-14, btol=1e-14, iter_lim=20 * (rows.size + 10))[0]
+        lam[rows] = sol
+    return lam
+
+
+def active_set_solve(problem: DiscreteProblem, cons: ConstraintSet, r0: np.ndarray, lam0: np.ndarray | None = None,
+                     active0: np.ndarray | None = None, *, sign_free: bool = False,
+                     max_rounds: int = tol.EQUATIONS_MAX_ROUNDS,
+                     max_iter: int = tol.EQUATIONS_NEWTON_MAX_ITER,
+                     tol_newton: float = tol.EQUATIONS_NEWTON_TOL) -> NewtonOutcome:
+    """Newton on the active set with active-set updates (see module docstring).
+
+    ``sign_free=True`` keeps every link taut and never drops a constraint
+    (multipliers of either sign): the "where would compression be needed"
+    solve used as evidence for NO_EQUILIBRIUM.
+    """
+    r = np.array(r0, dtype=float)
+    M = cons.size
+    if active0 is None:
+        g0 = cons.values_and_gradients(r)[0]
+        active = (cons.kind == LINK) | (g0 <= tol.EQUATIONS_VIOLATION_RTOL * problem.l)
+    else:
+        active = np.array(active0, dtype=bool)
+    if sign_free:
+        active = active | (cons.kind == LINK)
+    lam = least_squares_multipliers(problem, cons, r, active) if lam0 is None else np.array(lam0, dtype=float)
+    lam[~active] = 0.0
+    total_it = 0
+    nodal = float(np.max(problem.model.nodal_weight()[1:-1])) if problem.N > 1 else problem.l
+    nodal = max(nodal, problem.l * float(np.max(np.abs([problem.model.load_p, problem.model.load_w,
+                                                        problem.model.load_h]))), 1e-300)
+    seen = set()
+    for rnd in range(1, max_rounds + 1):
+        r, lam, ok, it, resid, msg = _newton(problem, cons, r, lam, active, max_iter, tol_newton)
+        total_it += it
+        if not ok:
+            return NewtonOutcome(r, lam, active, False, total_it, rnd, resid, msg)
+        if sign_free:
+            return NewtonOutcome(r, lam, active, True, total_it, rnd, resid, "converged (sign-free)")
+        g = cons.values_and_gradients(r)[0]
+        neg = active & (lam < -tol.EQUATIONS_MULTIPLIER_RTOL * nodal)
+        viol = ~active & (g < -tol.EQUATIONS_VIOLATION_RTOL * problem.l)
+        if not np.any(neg) and not np.any(viol):
+            lam = np.where(active, np.maximum(lam, 0.0), 0.0)
+            return NewtonOutcome(r, lam, active, True, total_it, rnd, resid, "converged")
+        key = (np.packbits(active).tobytes())
+        if key in seen:
+            return NewtonOutcome(r, lam, active, False, total_it, rnd, resid, "active set cycles")
+        seen.add(key)
+        active = active.copy()
+        if np.any(neg):
+            # drop the most negative multiplier of each kind of run: all clearly negative ones at once
+            worst = float(np.min(lam[neg]))
+            drop = neg & (lam <= 0.5 * worst) if np.sum(neg) > 1 else neg
+            active[drop] = False
+            lam[drop] = 0.0
+        active[viol] = True
+    return NewtonOutcome(r, lam, active, False, total_it, max_rounds, resid, "active-set round limit")
+
+
+def null_space_dimension(problem, cons, r, lam, active, max_dense: int = 2500):
+    """Dimension of the null space of the active-set Jacobian, and its singular values near zero.
+
+    Dense SVD up to ``max_dense`` unknowns; beyond that returns (None, []).
+    """
+    _, J, _, _ = kkt_system(problem, cons, r, lam, active)
+    if J.shape[0] > max_dense:
+        return None, []
+    s = sla.svdvals(J.toarray())
+    small = s[s < tol.DEGENERACY_SVD_RTOL * s[0]]
+    return int(small.size), [float(v) for v in np.sort(s)[:4]]
+
+
+# ---------------------------------------------------------------------------
+# IPOPT complementarity least squares
+# ---------------------------------------------------------------------------
+def _casadi_forces(problem, X):
+    """Nodal forces (N+1, 2) as CasADi expressions; a transcription of LoadModel.forces (tested against it)."""
+    import casadi as ca
+    m = problem.model
+    N = problem.N
+    x, y = X[:, 0], X[:, 1]
+    dx = x[1:] - x[:-1]
+    dy = y[1:] - y[:-1]
+    W = ca.DM(m.link_weight)
+    fx = ca.DM.zeros(N, 1)
+    fy = -W
+    if m.load_h:
+        fx = fx + m.load_h * dy
+        fy = fy - m.load_h * dx
+    if m.load_p:
+        fy = fy - m.load_p * ca.fabs(dx)
+    if m.load_w:
+        c = m.load_w / m.link_length ** 2
+        fx = fx + c * dx * ca.fabs(dx) * dy
+        fy = fy - c * dx * ca.fabs(dx) * dx
+    Fx = ca.vertcat(0.5 * fx, 0) + ca.vertcat(0, 0.5 * fx)
+    Fy = ca.vertcat(0.5 * fy, 0) + ca.vertcat(0, 0.5 * fy)
+    return Fx, Fy
+
+
+@dataclass
+class LSQOutcome:
+    nodes: np.ndarray
+    lam: np.ndarray
+    objective: float
+    force_residual: float        # max nodal imbalance / nodal load scale
+    complementarity: float
+    native_status: str
+    status: Status
+    iterations: int
+    solve_time: float
+
+
+def complementarity_nlp(problem: DiscreteProblem, cons: ConstraintSet, r0: np.ndarray, lam0: np.ndarray,
+                        options: SolveOptions, rho: float = 1.0) -> LSQOutcome:
+    """min |F + G^T lam|^2/l^2 + rho sum lam g / l  s.t.  g >= 0, lam >= 0  (IPOPT via CasADi).
+
+    Zero optimum <=> equilibrium; otherwise the optimum is the best force residual
+    reachable with T >= 0 (a local minimum: evidence, not a proof).
+    """
+    import casadi as ca
+    N, l = problem.N, problem.l
+    n_int = N - 1
+    M = cons.size
+    z = ca.SX.sym("z", 2 * n_int)
+    lam = ca.SX.sym("lam", M)
+    X = ca.vertcat(ca.DM(problem.start).T, ca.reshape(z, 2, n_int).T, ca.DM(problem.end).T)
+    Fx, Fy = _casadi_forces(problem, X)
+    Ax = [ca.SX(0)] * (N + 1)
+    Ay = [ca.SX(0)] * (N + 1)
+    gexpr = []
+    D = cons.contact_distance
+    for k in range(M):
+        kind, a, b = int(cons.kind[k]), int(cons.a[k]), int(cons.b[k])
+        if kind == LINK:
+            ux, uy = X[a + 1, 0] - X[a, 0], X[a + 1, 1] - X[a, 1]
+            gexpr.append((l * l - ux * ux - uy * uy) / (2 * l))
+            terms = [(a, ux / l, uy / l), (a + 1, -ux / l, -uy / l)]
+        elif kind == PAIR:
+            ux, uy = X[a, 0] - X[b, 0], X[a, 1] - X[b, 1]
+            gexpr.append((ux * ux + uy * uy - D * D) / (2 * D))
+            terms = [(a, ux / D, uy / D), (b, -ux / D, -uy / D)]
+        elif kind == HALFPLANE:
+            ob = cons.obstacles[b]
+            nx, ny = ob.normal
+            gexpr.append((X[a, 0] - ob.point[0]) * nx + (X[a, 1] - ob.point[1]) * ny)
+            terms = [(a, nx, ny)]
+        else:
+            ob = cons.obstacles[b]
+            ux, uy = X[a, 0] - ob.center[0], X[a, 1] - ob.center[1]
+            R = ob.radius
+            gexpr.append((ux * ux + uy * uy - R * R) / (2 * R))
+            terms = [(a, ux / R, uy / R)]
+        for node, vx, vy in terms:
+            Ax[node] = Ax[node] + lam[k] * vx
+            Ay[node] = Ay[node] + lam[k] * vy
+    Fx = Fx + ca.vertcat(*Ax)
+    Fy = Fy + ca.vertcat(*Ay)
+    gvec = ca.vertcat(*gexpr)
+    Rx = Fx[1:N]
+    Ry = Fy[1:N]
+    obj = (ca.sumsqr(Rx) + ca.sumsqr(Ry)) / (l * l) + rho * ca.dot(lam, gvec) / l
+    nlp = {"x": ca.vertcat(z, lam), "f": obj, "g": gvec}
+    opts = {"ipopt.tol": float(options.tol) * 1e-3, "ipopt.max_iter": int(options.max_iter),
+            "ipopt.print_level": 5 if options.verbose else 0, "print_time": False,
+            "ipopt.sb": "yes", "ipopt.mu_strategy": "adaptive"}
+    t0 = time.perf_counter()
+    solver = ca.nlpsol("eq_lsq", "ipopt", nlp, opts)
+    x0 = np.concatenate([np.asarray(r0)[1:-1].ravel(), np.maximum(lam0, 0.0)])
+    lbx = np.concatenate([np.full(2 * n_int, -np.inf), np.zeros(M)])
+    sol = solver(x0=x0, lbx=lbx, ubx=np.inf, lbg=0.0, ubg=np.inf)
+    elapsed = time.perf_counter() - t0
+    st = solver.stats()
+    native = str(st.get("return_status", "unknown"))
+    xs = np.asarray(sol["x"]).ravel()
+    r = np.array(r0, dtype=float)
+    r[1:-1] = xs[:2 * n_int].reshape(-1, 2)
+    lam_s = np.maximum(xs[2 * n_int:], 0.0)
+    full = np.ones(M, dtype=bool)
+    res, _, g, Rf = kkt_system(problem, cons, r, lam_s, full, jacobian=False)
+    fres = float(np.max(np.hypot(Rf[:, 0], Rf[:, 1]))) / l
+    compl = float(np.max(lam_s * np.maximum(g, 0.0))) / l if M else 0.0
+    return LSQOutcome(r, lam_s, float(sol["f"]), fres, compl, native, STATUS_MAP.get(native, Status.NUMERICAL_ERROR),
+                      int(st.get("iter_count", 0)), elapsed)
+
+
+# ---------------------------------------------------------------------------
+# the back-end
+# ---------------------------------------------------------------------------
+def _dead_part_guess(problem: DiscreteProblem):
+    """Nodes of the SOCP solution of the scene's dead-load part (weight only), or None."""
+    from ..loads import Load
+    load = problem.scene.load
+    if load.g <= 0 and not load.weights:
+        return None
+    dead = Load(g=load.g, weights=load.weights)
+    if dead.is_zero:
+        return None
+    try:
+        from . import get_backend
+        socp = get_backend("socp")
+        sub = DiscreteProblem.from_scene(problem.scene.replace(load=dead, obstacles=(), ground=None))
+        raw = socp.solve(sub, SolveOptions(polish=False))
+    except Exception:  # noqa: BLE001 - the conic back-end is optional here: only a starting point
+        return None
+    if raw.status not in (Status.SOLVED, Status.INACCURATE):
+        return None
+    # the dead-part problem is scaled by its own load scale; lengths are the same (x0)
+    return np.asarray(raw.nodes, dtype=float)
+
+
+def _starts(problem: DiscreteProblem, warm: dict | None):
+    """Candidate starting shapes, best first: (label, nodes, tension or None)."""
+    out = []
+    if warm and warm.get("nodes") is not None and np.shape(warm["nodes"]) == (problem.N + 1, 2):
+        out.append(("warm start", np.asarray(warm["nodes"], dtype=float),
+                    None if warm.get("tension") is None else np.asarray(warm["tension"], dtype=float)))
+    # the sign of the load at the boundary slope says whether the string sags or arches
+    scene = problem.scene
+    fn = float(scene.load.f_n(scene.boundary_slope, 0.5 if scene.load.weights else None))
+    order = (-1.0, 1.0) if fn >= 0 else (1.0, -1.0)
+    dead = _dead_part_guess(problem) if fn >= 0 else None
+    if dead is not None:
+        out.append(("SOCP of the dead-load part", dead, None))
+    for bulge in order:
+        out.append(("sagging arc" if bulge < 0 else "arching arc", initial_guess(problem, bulge), None))
+    return out
+
+
+class EquationsBackend:
+    """Force balance + inextensibility with complementarity, for any load (see module docstring)."""
+
+    name: ClassVar[str] = "equations"
+    supports_self_contact: ClassVar[bool] = True
+
+    def applicable(self, problem: DiscreteProblem) -> str | None:
+        return None
+
+    def solve(self, problem: DiscreteProblem, options: SolveOptions, warm: dict | None = None,
+              contact_pairs: np.ndarray | None = None) -> RawSolution:
+        t0 = time.perf_counter()
+        try:
+            return self._solve(problem, options, warm, contact_pairs, t0)
+        except (np.linalg.LinAlgError, FloatingPointError, RuntimeError) as exc:  # never raise on solver failure
+            r = initial_guess(problem)
+            return RawSolution(r, np.zeros(problem.N), Status.NUMERICAL_ERROR, type(exc).__name__, 0,
+                               time.perf_counter() - t0, "equations", message=f"equations back-end: {exc}")
+
+    # ------------------------------------------------------------------
+    def _solve(self, problem, options, warm, contact_pairs, t0):
+        cons = ConstraintSet.build(problem, contact_pairs)
+        N = problem.N
+        tried = []
+        iters = 0
+        warm_active = None
+        if warm and "active" in warm and np.size(warm["active"]) == cons.size:
+            warm_active = np.asarray(warm["active"], dtype=bool)
+        for label, r0, T0 in _starts(problem, warm):
+            lam0 = None
+            act0 = warm_active if label == "warm start" else None
+            if T0 is not None and act0 is not None:
+                lam0 = np.zeros(cons.size)
+                lam0[:N] = T0
+                if warm.get("multipliers") is not None and np.size(warm["multipliers"]) == cons.size:
+                    lam0 = np.asarray(warm["multipliers"], dtype=float)
+            out = active_set_solve(problem, cons, r0, lam0, act0)
+            iters += out.iterations
+            tried.append(f"{label}: {out.message} ({out.iterations} it, {out.rounds} rounds)")
+            if out.converged:
+                return self._success(problem, cons, out, options, iters, t0, f"Newton from {label}", tried)
+        # fallback: IPOPT least squares with complementarity from the best start
+        r0 = initial_guess(problem, -1.0 if float(problem.scene.load.f_n(problem.scene.boundary_slope,
+                                                                          0.5 if problem.scene.load.weights
+                                                                          else None)) >= 0 else 1.0)
+        full = (cons.kind == LINK) | (cons.values_and_gradients(r0)[0] <= 0)
+        lam0 = np.maximum(least_squares_multipliers(problem, cons, r0, full), 0.0)
+        lsq = complementarity_nlp(problem, cons, r0, lam0, options)
+        iters += lsq.iterations
+        tried.append(f"IPOPT complementarity least squares: {lsq.native_status}, "
+                     f"force residual {lsq.force_residual:.2e}")
+        if lsq.force_residual < tol.NO_EQUILIBRIUM_FORCE_RTOL:
+            g = cons.values_and_gradients(lsq.nodes)[0]
+            act = (g <= 1e-6 * problem.l) | (lsq.lam > 1e-8 * problem.l)
+            out = active_set_solve(problem, cons, lsq.nodes, lsq.lam, act)
+            iters += out.iterations
+            tried.append(f"Newton from the IPOPT point: {out.message}")
+            if out.converged:
+                return self._success(problem, cons, out, options, iters, t0,
+                                     "IPOPT complementarity least squares + Newton", tried)
+        return self._no_equilibrium(problem, cons, lsq, options, iters, t0, tried)
+
+    # ------------------------------------------------------------------
+    def _success(self, problem, cons, out: NewtonOutcome, options, iters, t0, how, tried):
+        N = problem.N
+        lam = out.lam
+        T = lam[:N].copy()
+        contacts, obst = [], []
+        for k in np.flatnonzero(out.active & (cons.kind != LINK)):
+            if cons.kind[k] == PAIR:
+                contacts.append((cons.a[k], cons.b[k], lam[k]))
+            else:
+                obst.append((cons.a[k], cons.b[k], lam[k]))
+        evidence = {"start": how, "attempts": tried, "newton_residual": out.residual,
+                    "active_links": int(np.sum(out.active[:N])), "slack_links": [int(j) for j in
+                                                                                  np.flatnonzero(~out.active[:N])]}
+        evidence.update(self._degeneracy(problem, cons, out))
+        warm = {"active": out.active.copy(), "multipliers": lam.copy()}
+        model_e = problem.model.energy(out.nodes) if problem.model.is_conservative else None
+        return RawSolution(out.nodes, T, Status.SOLVED, "converged", iters, time.perf_counter() - t0, "equations",
+                           energy=model_e,
+                           contacts=np.array(contacts, dtype=float).reshape(-1, 3),
+                           obstacle_forces=np.array(obst, dtype=float).reshape(-1, 3),
+                           message=f"equilibrium found by {how}", evidence=evidence, warm=warm)
+
+    def _degeneracy(self, problem, cons, out: NewtonOutcome) -> dict:
+        """Zero-tension links and the null-space dimension of the active-set Jacobian."""
+        N = problem.N
+        nodal = float(np.max(problem.model.nodal_weight())) or problem.l
+        T = out.lam[:N]
+        zero = np.flatnonzero(out.active[:N] & (np.abs(T) <= tol.ZERO_TENSION_NODAL * nodal))
+        slack = np.flatnonzero(~out.active[:N])
+        dim, sv = null_space_dimension(problem, cons, out.nodes, out.lam, out.active)
+        ev = {"zero_tension_links": [int(j) for j in zero], "null_space_dimension": dim,
+              "smallest_singular_values": sv}
+        # links at zero tension may also fold (become slack): the family with those links free
+        free_dim = None
+        if zero.size:
+            act2 = out.active.copy()
+            act2[zero] = False
+            free_dim, _ = null_space_dimension(problem, cons, out.nodes, out.lam, act2)
+            free_dim = None if free_dim is None else free_dim
+        ev["null_space_dimension_zero_links_free"] = free_dim
+        family = max(dim or 0, 0)
+        # with the zero-tension links released, the square system loses |zero| equations and unknowns;
+        # a remaining null space means those links can move without breaking equilibrium
+        if free_dim:
+            family = max(family, free_dim)
+        ev["family_dimension"] = family
+        ev["degenerate"] = bool(family > 0)
+        return ev
+
+    def _no_equilibrium(self, problem, cons, lsq: LSQOutcome, options, iters, t0, tried):
+        N = problem.N
+        # where would compression be needed: all links taut, multipliers of either sign
+        r0 = initial_guess(problem, 1.0 if float(problem.scene.load.f_n(problem.scene.boundary_slope,
+                                                                         0.5 if problem.scene.load.weights
+                                                                         else None)) < 0 else -1.0)
+        sf = active_set_solve(problem, cons, r0, None, cons.kind == LINK, sign_free=True)
+        compressive = [int(j) for j in np.flatnonzero(sf.lam[:N] < 0)] if sf.converged else None
+        evidence = {
+            "best_force_residual": lsq.force_residual,
+            "best_objective": lsq.objective,
+            "best_complementarity": lsq.complementarity,
+            "ipopt_status": lsq.native_status,
+            "attempts": tried,
+            "sign_free_converged": bool(sf.converged),
+            "compressive_links": compressive,
+            "min_sign_free_tension": float(np.min(sf.lam[:N])) if sf.converged else None,
+            "sign_free_nodes": sf.nodes if sf.converged else None,
+            "sign_free_tension": sf.lam[:N].copy() if sf.converged else None,
+        }
+        if lsq.status in (Status.SOLVED, Status.INACCURATE) and lsq.force_residual >= tol.NO_EQUILIBRIUM_FORCE_RTOL:
+            status = Status.NO_EQUILIBRIUM
+            msg = (f"no equilibrium with T >= 0 found: the smallest force residual reachable with T >= 0 is "
+                   f"{lsq.force_residual:.3g} nodal loads (IPOPT {lsq.native_status})")
+            if compressive:
+                msg += f"; the sign-free equations need compression in {len(compressive)} of {N} links"
+        else:
+            status = lsq.status if lsq.status is not Status.SOLVED else Status.INACCURATE
+            msg = f"equations back-end did not converge: {'; '.join(tried)}"
+        return RawSolution(lsq.nodes, lsq.lam[:N].copy(), status, lsq.native_status, iters,
+                           time.perf_counter() - t0, "equations", message=msg, evidence=evidence)
