@@ -1,0 +1,257 @@
+"""2-D grids over (L/x0, load ratio): regime maps against the theory's ranges.
+
+``grid(scene, "h", ratios, lengths)`` runs one continuation line per L/x0
+(:func:`eqopt.sweep` along the ratio) and collects the regimes (smooth /
+kinked / self-contact / ground-contact / degenerate / no equilibrium) into
+matrices.  Lines are independent and run in parallel: local processes by
+default (``workers``, default ``min(2, cpu count)``), or on a Dask distributed
+cluster when ``scheduler`` is given (an address such as
+``"tcp://host:8786"`` or a ``distributed.Client``; needs the optional extra
+``eqopt[dask]``, imported only then).
+
+Workers receive the scene as TOML text (no pickled objects) and return plain
+rows and arrays; with ``out=DIR`` each line is also a resumable sweep folder
+``DIR/line_KKK`` and the combined table is ``DIR/grid.csv``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import time
+import tomllib
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import io as eio
+from .scene import Scene
+from .sweep import PARAMETERS, _progress, _version, scene_at, schedule, sweep
+
+__all__ = ["grid", "GridResult", "theory_ranges", "load_grid"]
+
+REGIMES = ("smooth", "kinked", "self_contact", "ground_contact", "degenerate", "no_equilibrium", "unknown")
+
+
+def theory_ranges(parameter: str, length_ratio: float) -> dict:
+    """The load-ratio ranges without smooth solutions for one L/x0: ``{"corollary": (lo, hi), "exact": ...}``.
+
+    From :func:`eqopt.theory.nonsmooth_range` (Corollaries 1-3 with
+    ``exact=False``, the exact range with ``exact=True``); ``None`` where the
+    theory gives none (the "L" parameter).
+    """
+    if parameter == "L":
+        return {"corollary": None, "exact": None}
+    kind = {"h": "h", "p": "p", "w": "w"}[parameter]
+    from . import theory
+    out = {}
+    for key, exact in (("corollary", False), ("exact", True)):
+        rng = theory.nonsmooth_range(kind, float(length_ratio), exact=exact)
+        out[key] = None if rng is None else (float(rng[0]), float(rng[1]))
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class GridResult:
+    """Rows of every line of a grid; ``lines[k]`` belongs to ``lengths[k]`` (L/x0)."""
+
+    scene: Scene
+    parameter: str
+    values: tuple[float, ...]
+    lengths: tuple[float, ...]
+    directions: str
+    lines: tuple[tuple[eio.PointRecord, ...], ...]
+    ranges: tuple[dict, ...]
+    elapsed: float = 0.0
+    backend: str = "processes"
+    out: str | None = None
+
+    def matrix(self, column: str, direction: str = "up") -> np.ndarray:
+        """(len(lengths), len(values)) array of a column for one direction (NaN / "" where missing)."""
+        pos = {v: j for j, v in enumerate(self.values)}
+        sample = next((getattr(r, column) for line in self.lines for r in line), 0.0)
+        numeric = isinstance(sample, (int, float)) and not isinstance(sample, bool)
+        mat = np.full((len(self.lengths), len(self.values)), np.nan if numeric else "", dtype=float if numeric
+                      else object)
+        for k, line in enumerate(self.lines):
+            for r in line:
+                if r.direction == direction or (direction == "down" and r.index == _turn_index(line)):
+                    mat[k, pos[r.value]] = getattr(r, column)
+        return mat
+
+    def regime_matrix(self, direction: str = "up") -> np.ndarray:
+        return self.matrix("regime", direction)
+
+    def summary_dict(self) -> dict:
+        counts: dict[str, int] = {}
+        statuses: dict[str, int] = {}
+        jumps = 0
+        for line in self.lines:
+            for r in line:
+                counts[r.regime] = counts.get(r.regime, 0) + 1
+                statuses[r.status] = statuses.get(r.status, 0) + 1
+                jumps += int(r.branch_jump)
+        return {"parameter": self.parameter, "lengths": list(self.lengths), "values": len(self.values),
+                "directions": self.directions, "points": sum(len(l) for l in self.lines), "statuses": statuses,
+                "regimes": counts, "branch_jumps": jumps, "elapsed": self.elapsed, "backend": self.backend,
+                "out": self.out}
+
+    def summary(self) -> str:
+        s = self.summary_dict()
+        return "\n".join([
+            f"grid {self.parameter} x L/x0: {len(self.lengths)} lines x {s['values']} values ({self.directions}), "
+            f"{s['points']} points on {s['backend']}, {s['elapsed']:.2f} s",
+            "statuses  : " + ", ".join(f"{k} {v}" for k, v in s["statuses"].items()),
+            "regimes   : " + ", ".join(f"{k} {v}" for k, v in s["regimes"].items()),
+            f"jumps     : {s['branch_jumps']}"] + ([f"output    : {self.out}"] if self.out else []))
+
+
+def _turn_index(line) -> int | None:
+    """Index of the shared turning point of an up-down line (it belongs to both branches)."""
+    for a, b in zip(line, line[1:]):
+        if a.direction != b.direction:
+            return a.index
+    return None
+
+
+def _run_line(scene_toml: str, parameter: str, values: list, length_ratio: float, directions: str,
+              method: str, out: str | None, resume: bool, options: dict) -> tuple[float, list[dict]]:
+    """One grid line (top-level so that process pools and Dask can ship it)."""
+    scene = Scene.from_dict(tomllib.loads(scene_toml))
+    scene = scene_at(scene, "L", length_ratio) if parameter != "L" else scene
+    res = sweep(scene, parameter, values, directions=directions, method=method, out=out, resume=resume,
+                progress=False, **options)
+    return length_ratio, [p.record.as_dict() for p in res.points]
+
+
+def grid(scene: Scene, parameter: str, values, lengths, *, directions: str = "up", method: str = "auto",
+         workers: int | None = None, scheduler=None, out=None, resume: bool = False, progress: bool = True,
+         **sweep_options) -> GridResult:
+    """Regimes over (L/x0 in ``lengths``) x (``parameter`` in ``values``), one continuation line per L/x0.
+
+    ``workers``: local processes (default ``min(2, os.cpu_count())``; 1 runs
+    the lines in this process).  ``scheduler``: a Dask scheduler address or
+    ``distributed.Client``; then the lines run on that cluster instead.
+    ``sweep_options`` go to :func:`eqopt.sweep` (``max_refine``, ``warm``, ...).
+    """
+    if not isinstance(scene, Scene):
+        raise ValueError(f"scene must be an eqopt.Scene, got {type(scene).__name__}")
+    if parameter == "L":
+        raise ValueError("grid: parameter must be a load ratio (h, p or w); the other axis is L/x0")
+    if parameter not in PARAMETERS:
+        raise ValueError(f"parameter must be one of h, p, w, got {parameter!r}")
+    vals = [float(v) for v in values]
+    schedule(vals, directions)
+    lens = [float(v) for v in lengths]
+    if not lens:
+        raise ValueError("lengths must hold at least one L/x0")
+    for v in lens:
+        if not v * scene.x0 > scene.chord:
+            raise ValueError(f"lengths: L/x0 = {v:g} is not longer than the chord ({scene.chord / scene.x0:g} x0)")
+    if workers is None:
+        workers = min(2, os.cpu_count() or 1)
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers must be a positive integer, got {workers!r}")
+    text = scene.to_toml()
+    outdir = None if out is None else Path(out)
+    if outdir is not None:
+        outdir.mkdir(parents=True, exist_ok=True)
+        eio.write_manifest(outdir, {"kind": "grid", "scene": text, "parameter": parameter, "values": vals,
+                                    "lengths": lens, "directions": directions, "method": method,
+                                    "eqopt_version": _version()})
+    jobs = [(text, parameter, vals, L, directions, method,
+             None if outdir is None else str(outdir / f"line_{k:03d}"), resume, sweep_options)
+            for k, L in enumerate(lens)]
+
+    t0 = time.perf_counter()
+    rows: dict[float, list[dict]] = {}
+    bar = _progress(len(jobs), 0, progress, f"grid {parameter} x L/x0")
+    try:
+        if scheduler is not None:
+            backend = "dask"
+            rows = _run_dask(scheduler, jobs, bar)
+        elif workers == 1 or len(jobs) == 1:
+            backend = "serial"
+            for job in jobs:
+                L, r = _run_line(*job)
+                rows[L] = r
+                bar.update(1)
+        else:
+            backend = f"processes({workers})"
+            with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+                futures = [pool.submit(_run_line, *job) for job in jobs]
+                for fut in as_completed(futures):
+                    L, r = fut.result()
+                    rows[L] = r
+                    bar.update(1)
+    finally:
+        bar.close()
+    lines = tuple(tuple(eio.PointRecord(**d) for d in rows[L]) for L in lens)
+    ranges = tuple(_ranges_or_none(parameter, L) for L in lens)
+    res = GridResult(scene=scene, parameter=parameter, values=tuple(vals), lengths=tuple(lens),
+                     directions=directions, lines=lines, ranges=ranges, elapsed=time.perf_counter() - t0,
+                     backend=backend, out=None if outdir is None else str(outdir))
+    if outdir is not None:
+        write_grid_table(res, outdir / "grid.csv")
+        (outdir / "ranges.json").write_text(json.dumps({"lengths": lens, "ranges": list(ranges)}, indent=2))
+    return res
+
+
+def _ranges_or_none(parameter: str, L: float) -> dict:
+    try:
+        return theory_ranges(parameter, L)
+    except (ImportError, AttributeError):  # theory module not available in this build
+        return {"corollary": None, "exact": None}
+
+
+def _run_dask(scheduler, jobs, bar) -> dict:
+    try:
+        from distributed import Client, as_completed as dask_completed
+    except ImportError:
+        raise ValueError("scheduler= needs Dask distributed: pip install 'eqopt[dask]'") from None
+    own = not isinstance(scheduler, Client)
+    client = Client(scheduler) if own else scheduler
+    try:
+        futures = [client.submit(_run_line, *job, pure=False) for job in jobs]
+        rows = {}
+        for fut in dask_completed(futures):
+            L, r = fut.result()
+            rows[L] = r
+            bar.update(1)
+        return rows
+    finally:
+        if own:
+            client.close()
+
+
+def write_grid_table(res: GridResult, path) -> None:
+    """One CSV for the whole grid: ``length_ratio`` followed by the sweep columns."""
+    lines = ["length_ratio," + ",".join(eio.COLUMNS)]
+    import io as _io
+    for L, line in zip(res.lengths, res.lines):
+        for r in line:
+            buf = _io.StringIO()
+            csv.writer(buf, lineterminator="").writerow([repr(L)] + [eio._format(getattr(r, c))
+                                                                     for c in eio.COLUMNS])
+            lines.append(buf.getvalue())
+    eio.atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+def load_grid(directory) -> GridResult:
+    """Read a grid folder back (its manifest and line folders; no solving)."""
+    directory = Path(directory)
+    man = eio.read_manifest(directory)
+    if man.get("kind") != "grid":
+        raise ValueError(f"{directory}: holds a {man.get('kind')!r}, not a grid")
+    scene = Scene.from_dict(tomllib.loads(man["scene"]))
+    lens = [float(v) for v in man["lengths"]]
+    lines = tuple(tuple(eio.read_points(directory / f"line_{k:03d}")) for k in range(len(lens)))
+    rpath = directory / "ranges.json"
+    ranges = tuple(json.loads(rpath.read_text())["ranges"]) if rpath.exists() else \
+        tuple({"corollary": None, "exact": None} for _ in lens)
+    ranges = tuple({k: (tuple(v) if v is not None else None) for k, v in r.items()} for r in ranges)
+    return GridResult(scene=scene, parameter=man["parameter"], values=tuple(man["values"]), lengths=tuple(lens),
+                      directions=man["directions"], lines=lines, ranges=ranges, out=str(directory))
