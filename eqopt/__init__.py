@@ -21,3 +21,4 @@ __all__ = [
     "Scene", "SceneError", "Ground", "HalfPlane", "Disk", "builtin_scene",
     "solve", "choose_method", "Equilibrium", "Status", "Regime", "SolveError",
 ]
+from .sweep import SweepResult, sweep; __all__ += ["sweep", "SweepResult"]  # noqa: E402,E702 (sweep engineer)
