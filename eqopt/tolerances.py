@@ -131,3 +131,20 @@ STABILITY_NEUTRAL_RTOL = 1e-9
 #: inactive constraints are ~ mu / slack, far below; dropping them changes the
 #: force balance by less than CHECK_FORCE_RTOL).
 ACTIVE_FORCE_NODAL = 1e-8
+#: Self-contact loop: for a crossing of links (j, k), constrain the node pairs of
+#: both links and of this many nodes either side (the crossing region of the
+#: next solve is then usually already covered).
+CONTACT_CROSSING_HALO = 3
+#: Self-contact loop: a constrained pair farther apart than this many contact
+#: distances that carries no force is dropped when a round re-solves anyway.
+CONTACT_DROP_DISTANCE = 3.0
+#: Relaxed complementarity T_j g_j / l <= this in the IPOPT fallback of the
+#: equations back-end (the active set is then settled exactly by Newton).
+EQUATIONS_COMPLEMENTARITY_RELAX = 1e-10
+#: Self-contact loop: when the direct solve keeps crossing itself, the pressure
+#: is ramped from 0 (a dead load cannot self-contact) in steps starting at
+#: 1/CONTACT_CONTINUATION_STEPS of its value (adaptive: x1.5 on success, /2 on
+#: failure) ...
+CONTACT_CONTINUATION_STEPS = 10
+#: ... and the continuation gives up below this step.
+CONTACT_CONTINUATION_MIN_STEP = 1e-3

@@ -30,9 +30,10 @@ Algorithm
    (:func:`~eqopt.solvers.base.initial_guess`), ordered by the sign of the
    load at the boundary slope.
 2. **IPOPT fallback** (:func:`complementarity_nlp`, CasADi): minimise
-   ``|F + G^T lambda|^2 / l^2 + rho * sum lambda_k g_k`` subject to
-   ``g >= 0, lambda >= 0``.  Both terms are non-negative on the feasible set
-   and vanish exactly at the equilibria, so a zero optimum is an equilibrium
+   ``|F + G^T lambda|^2 / l^2`` subject to ``g >= 0, lambda >= 0`` and the
+   relaxed complementarity ``lambda_k g_k / l <= eps``
+   (:data:`~eqopt.tolerances.EQUATIONS_COMPLEMENTARITY_RELAX`).  The
+   objective vanishes exactly at the equilibria, so a zero optimum is one
    (then polished by step 1 on its active set) and a positive one is the
    *best force residual reachable with T >= 0* - the evidence for
    :attr:`~eqopt.result.Status.NO_EQUILIBRIUM`.
@@ -277,17 +278,23 @@ def _newton(problem, cons, r, lam, active, max_iter, tol_newton):
     it = 0
     res, J, g, _ = kkt_system(problem, cons, r, lam, active)
     nrm = float(np.linalg.norm(res))
+    singular_steps = 0
     for it in range(1, max_iter + 1):
         f, c = _residual_norms(problem, res, n)
         if max(f, c) < tol_newton:
             return r, lam, True, it - 1, max(f, c), "converged"
+        step = None
         try:
-            lu = spla.splu(J)
-            step = -lu.solve(res)
-        except (RuntimeError, ValueError) as exc:
-            return r, lam, False, it, max(f, c), f"singular active-set Jacobian ({exc})"
-        if not np.all(np.isfinite(step)):
-            return r, lam, False, it, max(f, c), "non-finite Newton step"
+            step = -spla.splu(J).solve(res)
+        except (RuntimeError, ValueError):
+            step = None
+        if step is None or not np.all(np.isfinite(step)) or np.linalg.norm(step) > 1e8 * (1 + nrm):
+            # singular active-set Jacobian (a degenerate family, or a link with dx = 0):
+            # minimum-norm least-squares step, which moves along the family to a member
+            singular_steps += 1
+            step = -spla.lsqr(J, res, atol=1e-15, btol=1e-15, iter_lim=20 * J.shape[0])[0]
+            if not np.all(np.isfinite(step)):
+                return r, lam, False, it, max(f, c), "non-finite Newton step"
         # cap the node displacement at a quarter link length per step (keeps links from flipping)
         dx = step[:n].reshape(-1, 2)
         big = float(np.max(np.hypot(dx[:, 0], dx[:, 1]))) if dx.size else 0.0
@@ -438,8 +445,8 @@ class LSQOutcome:
 
 
 def complementarity_nlp(problem: DiscreteProblem, cons: ConstraintSet, r0: np.ndarray, lam0: np.ndarray,
-                        options: SolveOptions, rho: float = 1.0) -> LSQOutcome:
-    """min |F + G^T lam|^2/l^2 + rho sum lam g / l  s.t.  g >= 0, lam >= 0  (IPOPT via CasADi).
+                        options: SolveOptions) -> LSQOutcome:
+    """min |F + G^T lam|^2 / l^2  s.t.  g >= 0, lam >= 0, lam_k g_k / l <= eps  (IPOPT via CasADi).
 
     Zero optimum <=> equilibrium; otherwise the optimum is the best force residual
     reachable with T >= 0 (a local minimum: evidence, not a proof).
@@ -485,8 +492,10 @@ def complementarity_nlp(problem: DiscreteProblem, cons: ConstraintSet, r0: np.nd
     gvec = ca.vertcat(*gexpr)
     Rx = Fx[1:N]
     Ry = Fy[1:N]
-    obj = (ca.sumsqr(Rx) + ca.sumsqr(Ry)) / (l * l) + rho * ca.dot(lam, gvec) / l
-    nlp = {"x": ca.vertcat(z, lam), "f": obj, "g": gvec}
+    obj = (ca.sumsqr(Rx) + ca.sumsqr(Ry)) / (l * l)
+    # relaxed complementarity lam_k g_k / l <= eps (both factors are >= 0 by the bounds)
+    comp = lam * gvec / l
+    nlp = {"x": ca.vertcat(z, lam), "f": obj, "g": ca.vertcat(gvec, comp)}
     opts = {"ipopt.tol": float(options.tol) * 1e-3, "ipopt.max_iter": int(options.max_iter),
             "ipopt.print_level": 5 if options.verbose else 0, "print_time": False,
             "ipopt.sb": "yes", "ipopt.mu_strategy": "adaptive"}
@@ -494,7 +503,9 @@ def complementarity_nlp(problem: DiscreteProblem, cons: ConstraintSet, r0: np.nd
     solver = ca.nlpsol("eq_lsq", "ipopt", nlp, opts)
     x0 = np.concatenate([np.asarray(r0)[1:-1].ravel(), np.maximum(lam0, 0.0)])
     lbx = np.concatenate([np.full(2 * n_int, -np.inf), np.zeros(M)])
-    sol = solver(x0=x0, lbx=lbx, ubx=np.inf, lbg=0.0, ubg=np.inf)
+    ubg = np.concatenate([np.full(M, np.inf), np.full(M, tol.EQUATIONS_COMPLEMENTARITY_RELAX)])
+    lbg = np.concatenate([np.zeros(M), np.full(M, -np.inf)])
+    sol = solver(x0=x0, lbx=lbx, ubx=np.inf, lbg=lbg, ubg=ubg)
     elapsed = time.perf_counter() - t0
     st = solver.stats()
     native = str(st.get("return_status", "unknown"))
@@ -550,7 +561,57 @@ def _starts(problem: DiscreteProblem, warm: dict | None):
         out.append(("SOCP of the dead-load part", dead, None))
     for bulge in order:
         out.append(("sagging arc" if bulge < 0 else "arching arc", initial_guess(problem, bulge), None))
+    poly = critical_polygon_guess(problem)
+    if poly is not None:
+        out.append(("vertical strands + wedge at the critical slope", poly, None))
     return out
+
+
+def critical_root(load, lo: float = 1e-6, hi: float = np.pi / 2 - 1e-6) -> float | None:
+    """The smallest root theta in (0, pi/2) of f_n(theta) (e.g. theta_p = arccos(g/p)), or None."""
+    if load.weights:
+        return None
+    a = np.linspace(lo, hi, 2001)
+    f = load.f_n(a)
+    s = np.flatnonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0)
+    if s.size == 0:
+        return None
+    x0, x1 = a[s[0]], a[s[0] + 1]
+    for _ in range(60):
+        xm = 0.5 * (x0 + x1)
+        if np.sign(load.f_n(xm)) == np.sign(load.f_n(x0)):
+            x0 = xm
+        else:
+            x1 = xm
+    return 0.5 * (x0 + x1)
+
+
+def critical_polygon_guess(problem: DiscreteProblem) -> np.ndarray | None:
+    """Vertical strands hanging from both supports joined by a V at the critical slopes +-theta.
+
+    This is the non-smooth equilibrium of gravity against bridge load inside
+    the critical range (the V carries no tension: its load resultant vanishes
+    at slope +-theta_p), used as a start when f_n has a root in (0, pi/2).
+    """
+    theta = critical_root(problem.scene.load)
+    if theta is None or abs(problem.end[1]) > 1e-12:
+        return None
+    N, l = problem.N, problem.l
+    n = int(round(1.0 / (l * np.cos(theta))))
+    if (N - n) % 2:
+        n += 1 if n < N else -1
+    if n < 2 or n > N or n * l <= 1.0:
+        return None
+    th = float(np.arccos(1.0 / (n * l)))
+    m = (N - n) // 2
+    steps = [(0.0, -l)] * m + [(l * np.cos(th), -l * np.sin(th))] * (n // 2)
+    steps += [(l * np.cos(th), l * np.sin(th))] * (n - n // 2) + [(0.0, l)] * m
+    r = np.vstack([[0.0, 0.0], np.cumsum(np.array(steps), axis=0)])
+    r[-1] = problem.end
+    # a vertical link has dx = 0 where the bridge/wind load is not differentiable: tilt by a hair
+    r[1:m + 1, 0] += 1e-6 * l * np.arange(1, m + 1)
+    r[N - m:N, 0] -= 1e-6 * l * np.arange(m, 0, -1)
+    return r
 
 
 class EquationsBackend:
@@ -654,13 +715,13 @@ class EquationsBackend:
             act2 = out.active.copy()
             act2[zero] = False
             free_dim, _ = null_space_dimension(problem, cons, out.nodes, out.lam, act2)
-            free_dim = None if free_dim is None else free_dim
         ev["null_space_dimension_zero_links_free"] = free_dim
-        family = max(dim or 0, 0)
-        # with the zero-tension links released, the square system loses |zero| equations and unknowns;
-        # a remaining null space means those links can move without breaking equilibrium
-        if free_dim:
-            family = max(family, free_dim)
+        # the tangent dimension of the family with every active link kept taut; if that is zero but
+        # zero-tension links can fold (released: length free, T = 0) without breaking equilibrium,
+        # the released system's null space (an upper bound: folding is one-sided) is reported instead
+        family = dim or 0
+        if family == 0 and free_dim:
+            family = free_dim
         ev["family_dimension"] = family
         ev["degenerate"] = bool(family > 0)
         return ev
