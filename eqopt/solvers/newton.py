@@ -159,73 +159,88 @@ class _System:
         g_o = sd / self.l
         return np.concatenate([R[1:-1].ravel() / self.load_ref, g_t, g_c, g_o])
 
-    def jacobian(self, z) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The scaled Newton matrix as COO triplets (rows, cols, values; duplicates add up)."""
-        nodes, T, f_c, f_o = self.unpack(z)
-        d, ln, e, v, rho, u, w, wr, n_obs = self._pieces(nodes)
-        fmap, s = self.fmap, 1.0 / self.load_ref
-        rows, cols, vals = [], [], []
+    def _pattern(self):
+        """Row/column indices of the position-independent part of the Newton matrix (built once).
 
-        def block(node_r, node_c, Mb, sign):
-            # 2x2 blocks Mb (k, 2, 2) at (force row of node_r, position col of node_c)
-            for ci in range(2):
-                for cj in range(2):
-                    rows.append(fmap[2 * node_r + ci])
-                    cols.append(fmap[2 * node_c + cj])
-                    vals.append(sign * s * Mb[:, ci, cj])
-
-        def col_vec(node_r, col, vec, sign):
-            # force rows of node_r, column ``col`` (a multiplier), entries vec (k, 2)
-            for ci in range(2):
-                rows.append(fmap[2 * node_r + ci])
-                cols.append(col)
-                vals.append(sign * s * vec[:, ci])
-
-        def row_vec(row, node_c, vec, scale):
-            for cj in range(2):
-                rows.append(row)
-                cols.append(fmap[2 * node_c + cj])
-                vals.append(scale * vec[:, cj])
-
-        # load Jacobian (position dependent loads only)
-        Jl = self.p.model.force_jacobian(nodes).tocoo()
-        if Jl.nnz:
-            rows.append(fmap[Jl.row]); cols.append(fmap[Jl.col]); vals.append(s * Jl.data)
-        eye = np.eye(2)[None]
-        j = self.taut
+        Entry order matches :meth:`jacobian`'s value order.  Rows and columns
+        are full coordinate indices (2 * node + c) for force rows / positions,
+        and already-reduced indices for multiplier columns / constraint rows
+        (marked by adding an offset of 2 (N + 1) so one map handles both).
+        """
+        off = 2 * (self.N + 1)
         a = self.nx
+        ci = np.arange(2)
+        R, C = [], []
+
+        def blocks(pairs_rc):
+            # pairs_rc: list of (row nodes, col nodes), each (k,) -> entries (len, k, 2, 2)
+            for nr, nc in pairs_rc:
+                R.append((2 * nr[:, None, None] + ci[None, :, None]) + 0 * ci[None, None, :])
+                C.append((2 * nc[:, None, None] + ci[None, None, :]) + 0 * ci[None, :, None])
+
+        def colvecs(nodes_r, col):
+            R.append(2 * nodes_r[:, None] + ci[None, :])
+            C.append(np.broadcast_to(off + col[:, None], (col.size, 2)))
+
+        def rowvecs(row, nodes_c):
+            R.append(np.broadcast_to(off + row[:, None], (row.size, 2)))
+            C.append(2 * nodes_c[:, None] + ci[None, :])
+
+        j = self.taut
         if self.m:
-            Kt = T[:, None, None] * (eye - e[:, :, None] * e[:, None, :]) / ln[:, None, None]
-            block(j, j + 1, Kt, 1.0); block(j, j, Kt, -1.0)
-            block(j + 1, j + 1, Kt, -1.0); block(j + 1, j, Kt, 1.0)
+            blocks([(j, j + 1), (j, j), (j + 1, j + 1), (j + 1, j)])
             tcol = a + np.arange(self.m)
-            col_vec(j, tcol, e, 1.0); col_vec(j + 1, tcol, e, -1.0)
-            row_vec(tcol, j + 1, d, 1.0 / self.l ** 2); row_vec(tcol, j, d, -1.0 / self.l ** 2)
+            colvecs(j, tcol); colvecs(j + 1, tcol)
+            rowvecs(tcol, j + 1); rowvecs(tcol, j)
         if self.K:
             i, k = self.pairs[:, 0], self.pairs[:, 1]
-            Kc = f_c[:, None, None] * (eye - u[:, :, None] * u[:, None, :]) / rho[:, None, None]
-            block(i, i, Kc, 1.0); block(i, k, Kc, -1.0); block(k, i, Kc, -1.0); block(k, k, Kc, 1.0)
+            blocks([(i, i), (i, k), (k, i), (k, k)])
             ccol = a + self.m + np.arange(self.K)
-            col_vec(i, ccol, u, 1.0); col_vec(k, ccol, u, -1.0)
-            row_vec(ccol, i, v, 1.0 / self.c_dist ** 2); row_vec(ccol, k, v, -1.0 / self.c_dist ** 2)
+            colvecs(i, ccol); colvecs(k, ccol)
+            rowvecs(ccol, i); rowvecs(ccol, k)
         if self.M:
             nd = self.obs[:, 0]
-            disk = ~self.ob_is_plane
-            if np.any(disk):
-                Ko = np.where(disk[:, None, None],
-                              f_o[:, None, None] * (eye - n_obs[:, :, None] * n_obs[:, None, :]) / wr[:, None, None],
-                              0.0)
-                block(nd, nd, Ko, 1.0)
+            blocks([(nd, nd)])
             ocol = a + self.m + self.K + np.arange(self.M)
-            col_vec(nd, ocol, n_obs, 1.0)
-            row_vec(ocol, nd, n_obs, 1.0 / self.l)
-        r = np.concatenate([np.ravel(x) for x in rows]) if rows else np.zeros(0, int)
-        c = np.concatenate([np.ravel(np.broadcast_to(x, np.shape(y))) for x, y in zip(cols, rows)]) \
-            if rows else np.zeros(0, int)
-        vv = np.concatenate([np.ravel(np.broadcast_to(x, np.shape(y))) for x, y in zip(vals, rows)]) \
-            if rows else np.zeros(0)
-        keep = (r >= 0) & (c >= 0)
-        return r[keep], c[keep], vv[keep]
+            colvecs(nd, ocol)
+            rowvecs(ocol, nd)
+        r = np.concatenate([np.ravel(x) for x in R]) if R else np.zeros(0, int)
+        c = np.concatenate([np.ravel(x) for x in C]) if C else np.zeros(0, int)
+        gmap = np.concatenate([self.fmap, np.arange(self.size)])
+        r, c = gmap[r], gmap[c]
+        self._keep = (r >= 0) & (c >= 0)
+        self._rows, self._cols = r[self._keep], c[self._keep]
+
+    def jacobian(self, z) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The scaled Newton matrix as COO triplets (rows, cols, values; duplicates add up)."""
+        if not hasattr(self, "_rows"):
+            self._pattern()
+        nodes, T, f_c, f_o = self.unpack(z)
+        d, ln, e, v, rho, u, w, wr, n_obs = self._pieces(nodes)
+        s = 1.0 / self.load_ref
+        eye = np.eye(2)[None]
+        V = []
+        if self.m:
+            Kt = (s * T / ln)[:, None, None] * (eye - e[:, :, None] * e[:, None, :])
+            V += [Kt, -Kt, -Kt, Kt, s * e, -s * e, d / self.l ** 2, -d / self.l ** 2]
+        if self.K:
+            Kc = (s * f_c / rho)[:, None, None] * (eye - u[:, :, None] * u[:, None, :])
+            V += [Kc, -Kc, -Kc, Kc, s * u, -s * u, v / self.c_dist ** 2, -v / self.c_dist ** 2]
+        if self.M:
+            disk = (~self.ob_is_plane).astype(float)
+            Ko = (s * disk * f_o / wr)[:, None, None] * (eye - n_obs[:, :, None] * n_obs[:, None, :])
+            V += [Ko, s * n_obs, n_obs / self.l]
+        vals = np.concatenate([np.ravel(x) for x in V])[self._keep] if V else np.zeros(0)
+        rows, cols = self._rows, self._cols
+        # load Jacobian (position-dependent loads only)
+        Jl = self.p.model.force_jacobian(nodes).tocoo()
+        if Jl.nnz:
+            lr, lc = self.fmap[Jl.row], self.fmap[Jl.col]
+            ok = (lr >= 0) & (lc >= 0)
+            rows = np.concatenate([rows, lr[ok]])
+            cols = np.concatenate([cols, lc[ok]])
+            vals = np.concatenate([vals, s * Jl.data[ok]])
+        return rows, cols, vals
 
     def band_order(self) -> np.ndarray | None:
         """A symmetric permutation making the Newton matrix banded (None with self-contacts).
@@ -249,6 +264,7 @@ class _Linear:
         self.n = sysm.size
         order = sysm.band_order()
         self.pos = None
+        self._cache = None
         if order is not None:
             self.pos = np.empty(self.n, dtype=int)
             self.pos[order] = np.arange(self.n)
@@ -261,10 +277,12 @@ class _Linear:
         """J^{-1} rhs; raises LinAlgError / RuntimeError when J is singular."""
         if self.pos is None:
             return spla.splu(self.matrix(r, c, v)).solve(rhs)
-        pr, pc = self.pos[r], self.pos[c]
-        lo, up = int(max(np.max(pr - pc, initial=0), 0)), int(max(np.max(pc - pr, initial=0), 0))
-        ab = np.bincount((up + pr - pc) * self.n + pc, weights=v, minlength=(lo + up + 1) * self.n)
-        ab = ab.reshape(lo + up + 1, self.n)
+        if self._cache is None or self._cache[0] is not r:
+            pr, pc = self.pos[r], self.pos[c]
+            lo, up = int(max(np.max(pr - pc, initial=0), 0)), int(max(np.max(pc - pr, initial=0), 0))
+            self._cache = (r, lo, up, (up + pr - pc) * self.n + pc)
+        _, lo, up, flat = self._cache
+        ab = np.bincount(flat, weights=v, minlength=(lo + up + 1) * self.n).reshape(lo + up + 1, self.n)
         x = sla.solve_banded((lo, up), ab, rhs[self.order], check_finite=False)
         out = np.empty_like(x)
         out[self.order] = x

@@ -1,0 +1,277 @@
+"""Second-order cone programme for dead loads (gravity, non-uniform weight), Clarabel direct.
+
+For a dead load the potential energy is linear in the node heights and the
+inextensibility constraints ``|r_{j+1} - r_j| <= l`` are second-order cones,
+so the discrete equilibrium is the solution of the convex SOCP
+
+    minimise    sum_i w_i y_i                (w_i = lumped nodal weight)
+    subject to  (l, r_{j+1} - r_j) in SOC(3)  for every link j,
+                n_k . (r_i - p_k) >= 0         for every interior node i and half-plane k,
+
+with the supports fixed (they are constants, not variables).  It is passed to
+Clarabel in its native form ``min q^T x  s.t.  b - A x in K``
+(``x`` = interior coordinates x_1, y_1, ..., x_{N-1}, y_{N-1}).  The matrices
+are built once per structure (N, number of half-planes) and cached with the
+Clarabel solver object; a re-solve only updates ``q``, ``b`` and the
+obstacle rows of ``A`` (same sparsity) through ``DefaultSolver.update``, so
+nothing is re-analysed or recompiled.
+
+Tensions are the cone duals.  Clarabel's KKT conditions are
+``q + A^T z = 0`` with ``z`` in the dual cone; for link j the dual block is
+``(z_t, z_u)`` and the stationarity row of node i reads
+``w_i e_y - sum_j (d d_j / d r_i)^T z_u,j = 0``, which is the nodal force
+balance with ``z_u,j = -T_j e_j``.  So ``T_j = |z_u,j|`` (= z_t at the
+optimum), in the scaled tension unit q * x0, no sign flip and no factor;
+verified against the closed-form catenary tension in ``tests/test_conic.py``.
+The half-plane dual ``z >= 0`` is the contact force along the normal.
+
+Accuracy: interior-point positions carry an error ~ sqrt(duality gap); the
+gap/feasibility tolerances are set from ``options.tol`` and the Newton polish
+(:mod:`eqopt.solvers.newton`, on by default in :func:`eqopt.solve`) removes
+the rest, leaving only the O(1/N^2) discretisation error.
+
+:func:`plain_cvxpy_solve` is the same programme written the obvious way in
+cvxpy with default settings and no caching: the benchmark baseline
+(``studies/bench_solve.py``) and an independent cross-check in the tests.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import ClassVar
+
+import clarabel
+import numpy as np
+import scipy.sparse as sp
+
+from .. import tolerances as tol
+from ..result import Status
+from ..scene import HalfPlane
+from .base import DiscreteProblem, RawSolution, SolveOptions
+
+__all__ = ["ConicBackend", "STATUS_MAP", "plain_cvxpy_solve"]
+
+#: Clarabel ``SolverStatus`` name -> (eqopt status, what it means here).
+STATUS_MAP: dict[str, tuple[Status, str]] = {
+    "Solved": (Status.SOLVED, "Clarabel converged to the requested tolerances"),
+    "AlmostSolved": (Status.INACCURATE, "Clarabel met only its reduced tolerances"),
+    "InsufficientProgress": (Status.INACCURATE, "Clarabel stalled before the requested tolerances; "
+                                                "the iterate may still be polished"),
+    "PrimalInfeasible": (Status.INFEASIBLE, "no configuration satisfies the links and the half-planes"),
+    "AlmostPrimalInfeasible": (Status.INFEASIBLE, "the links and the half-planes are (almost) incompatible"),
+    "DualInfeasible": (Status.NUMERICAL_ERROR, "Clarabel claims the energy is unbounded, impossible for "
+                                               "a string of finite length: a numerical failure"),
+    "AlmostDualInfeasible": (Status.NUMERICAL_ERROR, "Clarabel claims the energy is almost unbounded "
+                                                     "(numerical failure)"),
+    "MaxIterations": (Status.ITERATION_LIMIT, "Clarabel reached max_iter"),
+    "MaxTime": (Status.ITERATION_LIMIT, "Clarabel reached its time limit"),
+    "NumericalError": (Status.NUMERICAL_ERROR, "Clarabel hit a numerical error (KKT factorisation)"),
+    "CallbackTerminated": (Status.NUMERICAL_ERROR, "Clarabel was stopped by a callback"),
+    "Unsolved": (Status.NUMERICAL_ERROR, "Clarabel returned without solving"),
+}
+
+
+def _map_status(native: str) -> tuple[Status, str]:
+    return STATUS_MAP.get(native, (Status.NUMERICAL_ERROR, f"unknown Clarabel status {native!r}"))
+
+
+@dataclass
+class _Structure:
+    """Cached Clarabel data for one (N, number of half-planes) structure."""
+
+    N: int
+    n_planes: int
+    P: sp.csc_matrix
+    A: sp.csc_matrix
+    cones: list
+    plane_data_idx: np.ndarray   # positions in A.data of the obstacle-row entries (x then y per row)
+    solver: object = None
+    settings_key: tuple | None = None
+    A_data: np.ndarray | None = None
+
+    @staticmethod
+    def build(N: int, n_planes: int, normals: np.ndarray) -> "_Structure":
+        n = 2 * (N - 1)
+        rows, cols, vals = [], [], []
+        j = np.arange(N)
+        # link j: rows 3j (t), 3j+1 (dx), 3j+2 (dy); s_u = d_j = r_{j+1} - r_j = b - A x
+        for c in range(2):
+            has_next = j + 1 <= N - 1          # r_{j+1} is a variable
+            rows.append(3 * j[has_next] + 1 + c); cols.append(2 * j[has_next] + c); vals.append(-np.ones(has_next.sum()))
+            has_prev = j >= 1                   # r_j is a variable
+            rows.append(3 * j[has_prev] + 1 + c); cols.append(2 * (j[has_prev] - 1) + c)
+            vals.append(np.ones(has_prev.sum()))
+        base = 3 * N
+        i = np.arange(N - 1)
+        for k in range(n_planes):
+            for c in range(2):
+                rows.append(base + k * (N - 1) + i); cols.append(2 * i + c)
+                vals.append(np.full(N - 1, -normals[k, c]))
+        m = 3 * N + n_planes * (N - 1)
+        A = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(m, n))
+        A.sort_indices()
+        # locate the obstacle entries in CSC data: row >= base
+        row_of = A.indices
+        plane_idx = np.flatnonzero(row_of >= base)
+        cones = [clarabel.SecondOrderConeT(3)] * N
+        if n_planes:
+            cones.append(clarabel.NonnegativeConeT(n_planes * (N - 1)))
+        P = sp.csc_matrix((n, n))
+        return _Structure(N, n_planes, P, A, cones, plane_idx)
+
+    def obstacle_values(self, normals: np.ndarray) -> np.ndarray:
+        """A.data with the obstacle rows set to -normal (same sparsity)."""
+        data = self.A.data.copy()
+        if self.n_planes:
+            A = self.A
+            rows = A.indices[self.plane_data_idx]
+            # column of each data entry
+            col_of = np.repeat(np.arange(A.shape[1]), np.diff(A.indptr))[self.plane_data_idx]
+            k = (rows - 3 * self.N) // (self.N - 1)
+            data[self.plane_data_idx] = -normals[k, col_of % 2]
+        return data
+
+
+def _settings(options: SolveOptions) -> clarabel.DefaultSettings:
+    s = clarabel.DefaultSettings()
+    s.verbose = options.verbose
+    s.max_iter = int(options.max_iter)
+    s.tol_gap_abs = float(options.tol)
+    s.tol_gap_rel = float(options.tol)
+    s.tol_feas = float(options.tol)
+    s.presolve_enable = False  # required for DefaultSolver.update (data updates)
+    # Iterative refinement of the KKT solves costs ~35% of the solve time here and changes the
+    # positions by < 1e-9 (measured, N = 100 and 4000); the Newton polish removes the remaining
+    # interior-point error anyway.
+    s.iterative_refinement_enable = False
+    return s
+
+
+class ConicBackend:
+    """The SOCP back-end (method ``"socp"``): exact for dead loads with half-plane obstacles."""
+
+    name: ClassVar[str] = "socp"
+    supports_self_contact: ClassVar[bool] = False
+
+    def __init__(self):
+        self._cache: dict[tuple[int, int], _Structure] = {}
+
+    def applicable(self, problem: DiscreteProblem) -> str | None:
+        if not problem.model.is_dead:
+            return ("the SOCP needs a dead load (gravity / non-uniform weight only); pressure, bridge and wind "
+                    "loads depend on the shape: use method='nlp' (conservative) or 'equations'")
+        for ob in problem.obstacles:
+            if not isinstance(ob, HalfPlane):
+                return f"obstacle {ob!r} is not a half-plane (non-convex): use method='nlp'"
+        return None
+
+    # ------------------------------------------------------------------
+    def _data(self, problem: DiscreteProblem):
+        N, l = problem.N, problem.l
+        planes = [ob for ob in problem.obstacles if isinstance(ob, HalfPlane)]
+        normals = np.array([ob.normal for ob in planes], dtype=float).reshape(-1, 2)
+        points = np.array([ob.point for ob in planes], dtype=float).reshape(-1, 2)
+        q = np.zeros(2 * (N - 1))
+        q[1::2] = problem.model.nodal_weight()[1:-1]
+        b = np.zeros(3 * N + len(planes) * (N - 1))
+        b[0::3][:N] = l
+        b[1:3] -= problem.start          # link 0: d_0 = r_1 - start
+        b[3 * (N - 1) + 1:3 * (N - 1) + 3] += problem.end  # link N-1: d = end - r_{N-1}
+        for k in range(len(planes)):
+            b[3 * N + k * (N - 1):3 * N + (k + 1) * (N - 1)] = -float(normals[k] @ points[k])
+        return q, b, normals
+
+    def solve(self, problem: DiscreteProblem, options: SolveOptions, warm: dict | None = None,
+              contact_pairs: np.ndarray | None = None) -> RawSolution:
+        t0 = time.perf_counter()
+        N, l = problem.N, problem.l
+        q, b, normals = self._data(problem)
+        key = (N, normals.shape[0])
+        st = self._cache.get(key)
+        if st is None:
+            st = self._cache[key] = _Structure.build(N, normals.shape[0], normals)
+        A_data = st.obstacle_values(normals)
+        skey = (options.tol, options.max_iter, options.verbose)
+        reused = st.solver is not None and st.settings_key == skey
+        try:
+            if reused:
+                upd = {"q": q, "b": b}
+                if not np.array_equal(A_data, st.A_data):
+                    upd["A"] = A_data
+                st.solver.update(**upd)
+            else:
+                A = st.A.copy()
+                A.data = A_data
+                st.solver = clarabel.DefaultSolver(st.P, q, A, b, st.cones, _settings(options))
+                st.settings_key = skey
+            st.A_data = A_data
+            setup = time.perf_counter() - t0
+            sol = st.solver.solve()
+        except BaseException as exc:  # noqa: BLE001 - pyo3 panics are BaseException; report, don't raise
+            if isinstance(exc, (KeyboardInterrupt, SystemExit)):
+                raise
+            st.solver = None
+            return RawSolution(nodes=np.full((N + 1, 2), np.nan), tension=np.full(N, np.nan),
+                               status=Status.NUMERICAL_ERROR, native_status=type(exc).__name__, iterations=0,
+                               solve_time=time.perf_counter() - t0, solver="clarabel",
+                               message=f"Clarabel raised {type(exc).__name__}: {exc}")
+        elapsed = time.perf_counter() - t0
+        native = str(sol.status).split(".")[-1]
+        status, meaning = _map_status(native)
+        x = np.asarray(sol.x, dtype=float)
+        z = np.asarray(sol.z, dtype=float)
+        nodes = np.empty((N + 1, 2))
+        nodes[0], nodes[-1] = problem.start, problem.end
+        nodes[1:-1] = x.reshape(N - 1, 2)
+        zc = z[:3 * N].reshape(N, 3)
+        tension = np.hypot(zc[:, 1], zc[:, 2])
+        obstacle_rows = np.zeros((0, 3))
+        if normals.shape[0]:
+            zo = z[3 * N:].reshape(normals.shape[0], N - 1)
+            k, i = np.nonzero(zo > tol.ACTIVE_FORCE_NODAL * l)
+            obstacle_rows = np.column_stack([i + 1.0, k.astype(float), zo[k, i]])
+        finite = np.all(np.isfinite(nodes)) and np.all(np.isfinite(tension))
+        if not finite and status in (Status.SOLVED, Status.INACCURATE):
+            status, meaning = Status.NUMERICAL_ERROR, "Clarabel returned non-finite values"
+        energy = problem.model.energy(nodes) if finite else None
+        return RawSolution(nodes=nodes, tension=tension, status=status, native_status=native,
+                           iterations=int(sol.iterations), solve_time=elapsed, solver="clarabel",
+                           setup_time=setup, energy=energy, obstacle_forces=obstacle_rows,
+                           message=meaning,
+                           evidence={"duality_gap": float(abs(sol.obj_val - sol.obj_val_dual)),
+                                     "structure_reused": bool(reused)},
+                           warm={"taut": (tension > tol.POLISH_TAUT_TENSION_RTOL * max(tension.max(initial=0), 0))
+                                 .tolist() if finite else None})
+
+
+def plain_cvxpy_solve(problem: DiscreteProblem) -> RawSolution:
+    """The same SOCP written plainly in cvxpy, Clarabel with default settings, rebuilt on every call.
+
+    The benchmark baseline and an independent formulation for cross-checks;
+    not used by :func:`eqopt.solve`.  Tensions from the dual values of the
+    norm constraints (cvxpy reports them >= 0).
+    """
+    import cvxpy as cp
+
+    t0 = time.perf_counter()
+    N, l = problem.N, problem.l
+    r = cp.Variable((N + 1, 2))
+    d = r[1:] - r[:-1]
+    links = cp.norm(d, 2, axis=1) <= l
+    cons = [links, r[0] == problem.start, r[-1] == problem.end]
+    for ob in problem.obstacles:
+        if isinstance(ob, HalfPlane):
+            cons.append(r @ np.asarray(ob.normal) >= float(np.dot(ob.normal, ob.point)))
+    W = problem.model.link_weight
+    prob = cp.Problem(cp.Minimize(W @ (0.5 * (r[:-1, 1] + r[1:, 1]))), cons)
+    prob.solve(solver=cp.CLARABEL)
+    elapsed = time.perf_counter() - t0
+    ok = prob.status in ("optimal", "optimal_inaccurate")
+    status = {"optimal": Status.SOLVED, "optimal_inaccurate": Status.INACCURATE}.get(prob.status,
+                                                                                    Status.NUMERICAL_ERROR)
+    nodes = np.asarray(r.value) if ok else np.full((N + 1, 2), np.nan)
+    tension = np.asarray(links.dual_value, dtype=float).ravel() if ok else np.full(N, np.nan)
+    return RawSolution(nodes=nodes, tension=tension, status=status, native_status=str(prob.status),
+                       iterations=int(prob.solver_stats.num_iters or 0), solve_time=elapsed,
+                       solver="cvxpy+clarabel", energy=problem.model.energy(nodes) if ok else None)
