@@ -205,15 +205,21 @@ def shape_path(directory, index: int) -> Path:
 
 
 def _warm_arrays(warm: dict) -> dict[str, np.ndarray]:
-    """The numeric / string entries of a solver's warm dict that NPZ can hold without pickle."""
-    out = {}
+    """A solver's warm dict as NPZ entries without pickle: numeric arrays as ``warm__KEY`` arrays, the
+    JSON-representable rest (lists, strings, numbers) in one ``warm_json`` text entry; anything else is
+    simply not persisted (warm data only speeds a re-solve up)."""
+    out, rest = {}, {}
     for key, val in (warm or {}).items():
-        try:
-            arr = np.asarray(val)
-        except Exception:  # noqa: BLE001 - anything numpy cannot hold is simply not persisted
+        if isinstance(val, np.ndarray):
+            if val.dtype.kind in "biufc":
+                out["warm__" + str(key)] = val
             continue
-        if arr.dtype.kind in "biufcU":
-            out["warm__" + str(key)] = arr
+        try:
+            json.dumps(val, allow_nan=True)
+        except (TypeError, ValueError):
+            continue
+        rest[str(key)] = val
+    out["warm_json"] = np.array(json.dumps(rest))
     return out
 
 
@@ -223,12 +229,11 @@ def read_shape(directory, index: int) -> dict[str, Any]:
     if not path.exists():
         raise ValueError(f"{path}: no shape stored for point {index}")
     with np.load(path, allow_pickle=False) as data:
-        out = {k: data[k] for k in data.files if not k.startswith("warm__")}
-        warm = {}
+        out = {k: data[k] for k in data.files if not k.startswith("warm")}
+        warm = json.loads(str(data["warm_json"])) if "warm_json" in data.files else {}
         for k in data.files:
             if k.startswith("warm__"):
-                arr = data[k]
-                warm[k[6:]] = arr.item() if arr.ndim == 0 else arr
+                warm[k[6:]] = data[k]
         out["warm"] = warm
     return out
 

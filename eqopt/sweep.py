@@ -301,7 +301,8 @@ class _Stepper:
 
     def advance(self, prev: Equilibrium | None, v_from: float | None, v_to: float, depth: int = 0
                 ) -> tuple[Equilibrium, bool, float]:
-        """Result at ``v_to`` from ``prev`` (at ``v_from``), the jump flag of the finest sub-step, its shape change."""
+        """Result at ``v_to`` from ``prev`` (at ``v_from``), the jump flag and the largest shape change of the
+        finest sub-steps (a jump on any sub-step marks the point)."""
         r = self._solve(v_to, prev)
         unit = _energy_unit(r.scene)
         bad, d, _ = self._bad(prev, r, unit)
@@ -310,12 +311,13 @@ class _Stepper:
         if not self.warm or prev is None or v_from is None or depth >= self.max_refine:
             return r, bool(r.success), d
         mid = 0.5 * (v_from + v_to)
-        rm, jm, _ = self.advance(prev, v_from, mid, depth + 1)
+        rm, jm, dm = self.advance(prev, v_from, mid, depth + 1)
         start = rm if rm.success else prev
         r2, j2, d2 = self.advance(start, mid if rm.success else v_from, v_to, depth + 1)
         if not r2.success and r.success:  # refinement made it worse: keep the direct step
             return r, True, d
-        return r2, j2, d2
+        # the largest move over the finest sub-steps; a jump on any of them marks the point
+        return r2, (jm and rm.success) or j2, max(dm if rm.success else 0.0, d2)
 
 
 def _energy_unit(scene: Scene) -> float:

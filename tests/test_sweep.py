@@ -1,0 +1,223 @@
+"""Continuation sweeps: agreement with cold solves, hysteresis, branch jumps, resume after SIGKILL."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import eqopt
+from eqopt import Gravity, Pressure, Scene, builtin_scene
+from eqopt.io import read_points
+from eqopt.sweep import load_sweep, scene_at, schedule, sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _need(method: str) -> None:
+    try:
+        from eqopt.solvers import get_backend
+        get_backend(method)
+    except ValueError as exc:
+        pytest.skip(f"method {method!r} not available yet: {exc}")
+
+
+# ---------------------------------------------------------------------------
+# parameter mapping and schedule
+# ---------------------------------------------------------------------------
+def test_scene_at_maps_ratio_against_gravity():
+    tent = builtin_scene("tent")  # g = 1, h = -0.8
+    s = scene_at(tent.replace(load=Gravity(2.0) - Pressure(0.3)), "h", 0.5)
+    # value lambda: load = Gravity(g) - lambda g Pressure, g kept from the scene
+    assert s.load.g == 2.0 and s.load.h == -1.0
+    assert scene_at(tent, "p", 1.5).load.p == -1.5 and scene_at(tent, "p", 1.5).load.h == -0.8
+    assert scene_at(tent, "L", 2.0).length == 2.0 * tent.x0
+    assert eqopt.sweep is sweep  # exported at package level
+
+
+def test_scene_at_rejects_bad_input():
+    tent = builtin_scene("tent")
+    with pytest.raises(ValueError, match="parameter"):
+        scene_at(tent, "q", 1.0)
+    with pytest.raises(ValueError, match="load.g"):
+        scene_at(tent.replace(load=Pressure(1.0)), "h", 0.5)
+    with pytest.raises(ValueError, match="length"):  # L/x0 below the chord: the scene names the field
+        sweep(tent, "L", [0.9, 1.2], progress=False)
+
+
+def test_schedule_up_down_shares_turning_point():
+    plan = schedule([0.0, 0.5, 1.0], "up-down")
+    assert plan == [(0.0, "up"), (0.5, "up"), (1.0, "up"), (0.5, "down"), (0.0, "down")]
+    assert schedule([0.0, 1.0], "down") == [(1.0, "down"), (0.0, "down")]
+    with pytest.raises(ValueError, match="directions"):
+        schedule([0.0], "sideways")
+
+
+# ---------------------------------------------------------------------------
+# continuation == solve from scratch where the solution is unique
+# ---------------------------------------------------------------------------
+def test_length_sweep_gravity_matches_cold_solves():
+    """Gravity alone: the SOCP solution is unique, so warm continuation must land on the cold answer.
+
+    Tolerance 1e-7 x0: both runs solve the same discrete problem to SOLVER_TOL = 1e-9 followed by the
+    Newton polish (residual 1e-12); the only difference is the warm start.
+    """
+    _need("socp")
+    scene = Scene(1.2, (1.0, 0.0), Gravity(1.0), segments=40)
+    values = np.linspace(1.05, 2.0, 8)
+    res = sweep(scene, "L", values, directions="up", progress=False)
+    assert all(p.ok for p in res.points)
+    for p in res.points:
+        cold = eqopt.solve(scene_at(scene, "L", p.value))
+        assert cold.success
+        assert np.max(np.abs(cold.nodes - p.nodes)) < 1e-7
+        assert abs(cold.min_tension - p.record.min_tension) < 1e-7 * cold.max_tension
+
+
+def test_pressure_sweep_below_corollary_matches_cold_solves():
+    """g - h with h/g below x0/L = 2/3 (L/x0 = 1.5): a unique smooth solution (Corollary 3 range not
+    entered), so continuation up and down reproduces cold solves to 1e-6 x0 (solver tol 1e-9 + polish;
+    1e-6 leaves room for IPOPT's contact-free tolerance on a non-convex problem)."""
+    _need("nlp")
+    scene = builtin_scene("tent").replace(segments=40)
+    values = np.linspace(0.1, 0.6, 6)
+    res = sweep(scene, "h", values, directions="up-down", method="nlp", progress=False)
+    assert len(res) == 11 and all(p.ok for p in res.points)
+    assert not res.branch_jumps
+    for p in res.points:
+        cold = eqopt.solve(scene_at(scene, "h", p.value), method="nlp")
+        assert cold.success
+        assert np.max(np.abs(cold.nodes - p.nodes)) < 1e-6
+    assert res.hysteresis()["loop"] is None
+
+
+# ---------------------------------------------------------------------------
+# hysteresis and branch jumps (gravity against pressure)
+# ---------------------------------------------------------------------------
+def test_hysteresis_loop_gravity_vs_pressure_L15():
+    """The tent (L/x0 = 1.5, N = 100, self-contact) cycled h/g 0 -> 1.2 -> 0 in steps of 0.02.
+
+    Measured (this build): up and down branches differ inside the Corollary 3 range (x0/L, 1) =
+    (0.667, 1): on the way up the string carries one self-contact pair at h/g = 0.72-0.74, on the way
+    down two (the contact branch persists), shapes differing by ~0.011 x0 and sags by ~0.005. The test
+    asks for a difference > 3e-3 x0 (3x the branch threshold SWEEP_BRANCH_DIFF, ~10^4 x the solver
+    error) located inside the Corollary range, and identical branches (< 1e-3 x0) outside it.
+    """
+    _need("nlp")
+    scene = builtin_scene("tent")
+    res = sweep(scene, "h", np.linspace(0.0, 1.2, 61), directions="up-down", progress=False)
+    assert all(p.ok for p in res.points)
+    h = res.hysteresis()
+    assert h["loop"] is not None
+    assert h["max_shape_diff"] > 3e-3
+    lo, hi = 1.0 / scene.length_ratio, 1.0
+    assert lo < h["loop"][0] <= h["loop"][1] < hi
+    outside = [d for v, d in zip(h["values"], h["shape_diff"]) if v < lo or v > hi]
+    assert max(outside) < 1e-3
+
+
+def test_snap_through_marked_as_branch_jump():
+    """g - h with L/x0 = 1.1: the hanging tent snaps to the inflated (upward) shape on the way up and
+    snaps back at a lower h/g on the way down. Measured: up jump between h/g 1.1 and 1.2 (nodes move
+    ~0.27 x0 even on the finest 1/8 sub-step), down jump between 1.0 and 0.9 (~0.23 x0); the refine
+    threshold is SWEEP_REFINE_SHAPE = 0.08 x0, smooth steps here move < 0.03 x0."""
+    _need("nlp")
+    scene = builtin_scene("tent").replace(length=1.1, segments=60)
+    res = sweep(scene, "h", np.linspace(0.8, 1.4, 7), directions="up-down", progress=False)
+    jumps = res.branch_jumps
+    assert {p.direction for p in jumps} == {"up", "down"}
+    up = [p.value for p in jumps if p.direction == "up"]
+    down = [p.value for p in jumps if p.direction == "down"]
+    assert min(down) < max(up)  # the loop: snaps back at a lower ratio than it snapped up
+    assert all("snap" in p.record.events and p.record.substeps > 1 for p in jumps)
+    assert res.hysteresis()["max_shape_diff"] > 0.1
+
+
+def test_cold_sweep_has_no_refinement():
+    _need("nlp")
+    scene = builtin_scene("tent").replace(segments=30)
+    res = sweep(scene, "h", [0.2, 0.3, 0.4], directions="up", warm=False, progress=False)
+    assert all(p.record.substeps == 1 for p in res.points)
+    assert all(p.ok for p in res.points)
+
+
+# ---------------------------------------------------------------------------
+# fault tolerance: kill a sweep mid-run, resume, compare with an uninterrupted run
+# ---------------------------------------------------------------------------
+_SCRIPT = textwrap.dedent("""
+    import sys, time, numpy as np
+    from eqopt import builtin_scene
+    from eqopt.sweep import sweep
+    _s = sys.modules["eqopt.sweep"]  # the module (eqopt.sweep the attribute is the function)
+    scene = builtin_scene("tent").replace(segments=30)
+    slow = float(sys.argv[2])
+    if slow:  # make every point take a while so the parent can kill us mid-run
+        orig = _s.solve
+        def solve(*a, **k):
+            time.sleep(slow)
+            return orig(*a, **k)
+        _s.solve = solve
+    sweep(scene, "h", np.linspace(0.0, 1.0, 11), directions="up-down", method="nlp", out=sys.argv[1],
+          resume=len(sys.argv) > 3, progress=False)
+""")
+
+_NUMERIC = ("value", "sag", "min_tension", "max_tension", "energy", "shape_change")
+_EXACT = ("index", "parameter", "direction", "status", "regime", "kinks", "contacts", "branch_jump", "method")
+
+
+def _run(args, **kw):
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    return subprocess.Popen([sys.executable, "-c", _SCRIPT, *args], env=env, **kw)
+
+
+def test_resume_after_sigkill(tmp_path):
+    _need("nlp")
+    killed, ref = tmp_path / "killed", tmp_path / "ref"
+    proc = _run([str(killed), "0.15"])
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        if len(read_points(killed)) >= 5:
+            break
+        if proc.poll() is not None:
+            pytest.fail(f"sweep subprocess ended early with code {proc.returncode}")
+        time.sleep(0.02)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = read_points(killed)
+    assert 5 <= len(before) < 21, "the kill must land mid-run"
+    assert [r.index for r in before] == list(range(len(before)))
+
+    assert _run([str(killed), "0", "resume"]).wait(timeout=300) == 0
+    assert _run([str(ref), "0"]).wait(timeout=300) == 0
+    after, full = read_points(killed), read_points(ref)
+    assert [r.index for r in after] == list(range(21))  # nothing lost, nothing duplicated
+    assert after[:len(before)] == before  # finished points untouched by the resume
+    for a, b in zip(after, full):
+        for c in _EXACT:
+            assert getattr(a, c) == getattr(b, c), (a.index, c)
+        for c in _NUMERIC:
+            # same branch, same discrete solution: agreement to the solver tolerance (1e-9, polished);
+            # 1e-6 allows the warm-start data rebuilt from disk to take a slightly different IPOPT path
+            assert getattr(a, c) == pytest.approx(getattr(b, c), rel=1e-6, abs=1e-6), (a.index, c)
+    res = load_sweep(killed)
+    assert len(res) == 21 and res.points[-1].nodes.shape == (31, 2)
+
+
+def test_new_sweep_refuses_a_used_folder(tmp_path):
+    _need("nlp")
+    scene = builtin_scene("tent").replace(segments=20)
+    sweep(scene, "h", [0.1, 0.2], directions="up", method="nlp", out=tmp_path, progress=False)
+    with pytest.raises(ValueError, match="resume"):
+        sweep(scene, "h", [0.1, 0.2], directions="up", method="nlp", out=tmp_path, progress=False)
+    with pytest.raises(ValueError, match="differs"):
+        sweep(scene, "h", [0.1, 0.3], directions="up", method="nlp", out=tmp_path, resume=True, progress=False)
+    # resuming a finished sweep solves nothing and returns the stored points
+    res = sweep(scene, "h", [0.1, 0.2], directions="up", method="nlp", out=tmp_path, resume=True, progress=False)
+    assert [p.record.index for p in res.points] == [0, 1]
