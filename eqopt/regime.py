@@ -5,7 +5,29 @@ tension vanishes and the slope jumps.  On N links a kink carries a tension of
 the order of one nodal load, q * L / N, while a smooth string carries O(q * L);
 so a node is a kink when its tension is at most
 :data:`~eqopt.tolerances.KINK_TENSION_NODAL` nodal loads and its turning angle
-is at least :data:`~eqopt.tolerances.KINK_MIN_ANGLE`.
+is at least :data:`~eqopt.tolerances.KINK_MIN_ANGLE` and
+:data:`~eqopt.tolerances.KINK_SHARPNESS` times that of the nodes two and
+three links away (a slope jump, not the discrete turning of a tight curve).
+
+Regimes (:class:`~eqopt.result.Regime`), in order of precedence, and the
+multipliers that decide them:
+
+=================  ==========================================================
+no_equilibrium     the solver proved (locally) that no state with T >= 0
+                   balances: evidence = best reachable force residual and the
+                   links that would need compression
+degenerate         a continuum of equilibria: the active-set Jacobian has a
+                   null space (``family_dimension`` > 0), typically links at
+                   zero tension (gravity against bridge load: straight
+                   zero-tension pieces at slope +-theta_p)
+self_contact       some self-contact multiplier is positive (which pairs, force)
+ground_contact     some obstacle multiplier is positive (which nodes, force,
+                   first/last touchdown node per obstacle)
+kinked             some interior node has (near-)vanishing tension and a finite
+                   turning angle (node, tension, angle)
+smooth             every link taut with tension well above a nodal load, no
+                   active contact
+=================  ==========================================================
 """
 
 from __future__ import annotations
@@ -16,18 +38,34 @@ from . import tolerances as tol
 from .discrete import LoadModel, turning_angles
 from .result import Regime, Status
 
-__all__ = ["detect_kinks", "classify"]
+__all__ = ["detect_kinks", "classify", "kink_evidence"]
+
+
+def _nodal_loads(scene, nodes) -> np.ndarray:
+    model = LoadModel.from_load(scene.load, scene.length, scene.segments)
+    return np.hypot(*model.forces(nodes)[1:-1].T)
+
+
+def _neighbour_turn(turn: np.ndarray) -> np.ndarray:
+    """Mean |turning angle| of the interior nodes at distance 2 and 3 on both sides (those that exist)."""
+    n = turn.size
+    acc, cnt = np.zeros(n), np.zeros(n)
+    for off in (-3, -2, 2, 3):
+        idx = np.arange(n) + off
+        ok = (idx >= 0) & (idx < n)
+        acc[ok] += turn[idx[ok]]
+        cnt[ok] += 1
+    return acc / np.maximum(cnt, 1)
 
 
 def detect_kinks(scene, nodes: np.ndarray, tension: np.ndarray) -> np.ndarray:
     """Indices of interior nodes that are kinks (see module docstring)."""
-    N = scene.segments
-    model = LoadModel.from_load(scene.load, scene.length, N)
-    nodal = np.hypot(*model.forces(nodes)[1:-1].T)
+    nodal = _nodal_loads(scene, nodes)
     T = np.asarray(tension, dtype=float)
     t_node = np.minimum(T[:-1], T[1:])
     turn = np.abs(turning_angles(nodes))
     is_kink = (t_node <= tol.KINK_TENSION_NODAL * np.maximum(nodal, 1e-300)) & (turn >= tol.KINK_MIN_ANGLE)
+    is_kink &= turn >= tol.KINK_SHARPNESS * _neighbour_turn(turn)
     idx = np.flatnonzero(is_kink) + 1
     # a kink spread over neighbouring nodes counts once: keep the sharpest node of each run
     if idx.size == 0:
@@ -36,26 +74,59 @@ def detect_kinks(scene, nodes: np.ndarray, tension: np.ndarray) -> np.ndarray:
     return np.array([run[np.argmax(turn[run - 1])] for run in runs], dtype=int)
 
 
-def classify(status: Status, kinks: np.ndarray, contacts, obstacle_contacts, evidence: dict | None = None
-             ) -> tuple[Regime, dict]:
-    """The regime of a result and the evidence for it.
+def kink_evidence(nodes: np.ndarray, tension: np.ndarray, kinks) -> list[dict]:
+    """Per kink: node, the smaller adjacent tension, and the turning angle (rad)."""
+    T = np.asarray(tension, dtype=float)
+    turn = turning_angles(nodes)
+    return [{"node": int(k), "tension": float(min(T[k - 1], T[k])), "turning_angle": float(turn[k - 1])}
+            for k in kinks]
 
-    Order of precedence: no equilibrium, degenerate (reported by the solver in
-    ``evidence["degenerate"]``), self-contact, ground/obstacle contact, kinked, smooth.
+
+def classify(status: Status, kinks: np.ndarray, contacts, obstacle_contacts, evidence: dict | None = None, *,
+             nodes: np.ndarray | None = None, tension: np.ndarray | None = None,
+             force_floor: float = 0.0) -> tuple[Regime, dict]:
+    """The regime of a result and the evidence for it (see the module docstring).
+
+    ``contacts`` / ``obstacle_contacts`` are :class:`~eqopt.result.Contact` /
+    :class:`~eqopt.result.ObstacleContact` objects; only those with a force
+    above ``force_floor`` count as active.  ``nodes`` and ``tension`` (optional)
+    add per-kink tensions and angles to the evidence.  The solver's
+    ``evidence["degenerate"]`` (with ``family_dimension``, ``zero_tension_links``)
+    marks DEGENERATE.
     """
     evidence = dict(evidence or {})
     if status is Status.NO_EQUILIBRIUM:
-        return Regime.NONE, evidence
+        keep = ("best_force_residual", "compressive_links", "min_sign_free_tension", "ipopt_status",
+                "sign_free_converged", "certificate")
+        out = {k: evidence[k] for k in keep if k in evidence}
+        out["reason"] = "no state with tension >= 0 balances the loads (see best_force_residual)"
+        return Regime.NONE, out
     if not status.ok:
         return Regime.UNKNOWN, evidence
-    out = {"kinks": [int(k) for k in kinks], "self_contacts": len(contacts),
-           "obstacle_contacts": len(obstacle_contacts)}
+    active_c = [c for c in contacts if c.force > force_floor]
+    active_o = [o for o in obstacle_contacts if o.force > force_floor]
+    out = {"kinks": [int(k) for k in kinks], "self_contacts": len(active_c),
+           "obstacle_contacts": len(active_o)}
+    if nodes is not None and tension is not None and len(kinks):
+        out["kink_details"] = kink_evidence(nodes, tension, kinks)
+    if active_c:
+        out["contact_pairs"] = [(int(c.i), int(c.j), float(c.force)) for c in active_c]
+    if active_o:
+        out["obstacle_nodes"] = [(int(o.node), int(o.obstacle), float(o.force)) for o in active_o]
+        touch = {}
+        for o in active_o:
+            lo, hi = touch.get(int(o.obstacle), (int(o.node), int(o.node)))
+            touch[int(o.obstacle)] = (min(lo, int(o.node)), max(hi, int(o.node)))
+        out["touchdown"] = touch
+    for key in ("zero_tension_links", "family_dimension", "null_space_dimension", "slack_links"):
+        if key in evidence:
+            out[key] = evidence[key]
     if evidence.get("degenerate"):
-        out.update(evidence)
+        out["degenerate"] = True
         return Regime.DEGENERATE, out
-    if len(contacts):
+    if active_c:
         return Regime.SELF_CONTACT, out
-    if len(obstacle_contacts):
+    if active_o:
         return Regime.GROUND_CONTACT, out
     if len(kinks):
         return Regime.KINKED, out

@@ -141,7 +141,9 @@ def _assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: s
         status = Status.CHECK_FAILED
         message = "independent check rejected the solver's answer: " + "; ".join(residuals.failures)
     kinks = detect_kinks(scene, nodes, tension) if status.ok else np.zeros(0, dtype=int)
-    regime, evidence = classify(status, kinks, contacts, obstacle_contacts, raw.evidence)
+    regime, evidence = classify(status, kinks, contacts, obstacle_contacts, raw.evidence, nodes=nodes,
+                                tension=tension, force_floor=tolerances_mod.ACTIVE_FORCE_NODAL
+                                * scene.load.scale * scene.link_length)
     stats = SolverStats(solver=raw.solver, native_status=raw.native_status, iterations=raw.iterations,
                         solve_time=elapsed, setup_time=raw.setup_time, polish_iterations=raw.polish_iterations,
                         contact_rounds=raw.contact_rounds)

@@ -142,9 +142,20 @@ CONTACT_DROP_DISTANCE = 3.0
 #: equations back-end (the active set is then settled exactly by Newton).
 EQUATIONS_COMPLEMENTARITY_RELAX = 1e-10
 #: Self-contact loop: when the direct solve keeps crossing itself, the pressure
-#: is ramped from 0 (a dead load cannot self-contact) in steps starting at
-#: 1/CONTACT_CONTINUATION_STEPS of its value (adaptive: x1.5 on success, /2 on
-#: failure) ...
+#: is ramped from 0 (a dead load cannot self-contact) in steps of at most
+#: 1/CONTACT_CONTINUATION_STEPS of its value (halved when a step crosses
+#: itself, regrown x1.5 after a success; a cold re-solve with contact pairs
+#: from the arc took up to ~900 IPOPT iterations at N = 100, a step ~10) ...
 CONTACT_CONTINUATION_STEPS = 10
 #: ... and the continuation gives up below this step.
 CONTACT_CONTINUATION_MIN_STEP = 1e-3
+#: Self-contact loop: barrier start of a re-solve from the last non-crossing
+#: state with newly added pairs ("cold": IPOPT's default mu_init; "warm": the
+#: warm-start settings, which crawl when the new pairs change the shape a lot).
+CONTACT_RESTART_BARRIER = "warm"
+#: A kink is also *sharp*: its turning angle exceeds this many times the mean
+#: turning angle of the nodes two and three links away on either side (a
+#: smooth curve turns by about the same angle at neighbouring nodes, a kink
+#: joins nearly straight pieces).  Without it every node of a low-tension
+#: smooth arch at small N would count as a kink.
+KINK_SHARPNESS = 3.0

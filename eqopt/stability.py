@@ -1,0 +1,117 @@
+"""Linear stability of a discrete equilibrium (``solve(..., stability=True)``).
+
+Write every constraint as ``g_k(r) >= 0`` with multiplier ``lambda_k >= 0``
+(tensions, contact forces; see :mod:`eqopt.solvers.equations`).  The
+equilibrium is ``F(r) + sum_k lambda_k grad g_k = 0`` and the linearised
+restoring stiffness is
+
+    K = -dF/dr - sum_k lambda_k Hess g_k
+
+(for a link ``-lambda Hess g = (T/l) [[I, -I], [-I, I]]``: tension stiffens,
+compression softens).  Perturbations must keep the *strongly* active
+constraints (taut links with T > 0, contacts with force > 0): with ``Z`` an
+orthonormal basis of the null space of their gradients, the reduced stiffness
+is ``Z^T K Z``.
+
+* Conservative loads (gravity, weight, pressure): ``K`` is the Hessian of the
+  Lagrangian, symmetric; all eigenvalues of ``Z^T K Z`` positive -> stable, one
+  negative -> unstable, smallest ~0 -> neutral.
+* Non-conservative loads (bridge, wind): ``K`` is not symmetric.  With unit
+  nodal masses the small motions obey ``q'' = -Z^T K Z q``; every eigenvalue
+  ``mu`` must be real and positive (``omega^2 = mu``) for stability; negative
+  real part -> divergence, complex -> flutter (both unstable).
+
+"Near zero" is :data:`~eqopt.tolerances.STABILITY_NEUTRAL_RTOL` times the
+largest |eigenvalue|.  Degenerate families (``evidence["degenerate"]``) are
+neutral by definition: moving along the family costs nothing.  Weakly active
+constraints (taut links at zero tension) are left free, which can only lower
+the reduced spectrum, so "stable" is never claimed wrongly for them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+
+from . import tolerances as tol
+from .result import Equilibrium, Stability
+from .solvers.base import DiscreteProblem
+from .solvers.equations import LINK, ConstraintSet, _grad_matrix, _hess_matrix
+
+__all__ = ["assess_stability", "reduced_stiffness"]
+
+
+def reduced_stiffness(result: Equilibrium) -> tuple[np.ndarray, dict]:
+    """``Z^T K Z`` in scaled units (see module docstring), and facts about the constraint set."""
+    problem = DiscreteProblem.from_scene(result.scene)
+    N = problem.N
+    Lu, Tu = problem.length_unit, problem.tension_unit
+    r = np.asarray(result.nodes, dtype=float) / Lu
+    T = np.asarray(result.tension, dtype=float) / Tu
+    pairs = np.array([[c.i, c.j] for c in result.contacts], dtype=int).reshape(-1, 2)
+    cons = ConstraintSet.build(problem, pairs)
+    lam = np.zeros(cons.size)
+    lam[:N] = T
+    # obstacle multipliers: match (node, obstacle) rows
+    for oc in result.obstacle_contacts:
+        hit = np.flatnonzero((cons.kind != LINK) & (cons.a == oc.node) & (cons.b == oc.obstacle)
+                             & (np.arange(cons.size) >= N) & (cons.kind != 3))
+        if hit.size:
+            lam[hit[0]] = oc.force / Tu
+    for c in result.contacts:
+        i, j = sorted((c.i, c.j))
+        hit = np.flatnonzero((cons.kind == 3) & (cons.a == i) & (cons.b == j))
+        if hit.size:
+            lam[hit[0]] = c.force / Tu
+    nodal = max(float(np.max(problem.model.nodal_weight())), problem.l * 1e-300)
+    floor = tol.ZERO_TENSION_NODAL * max(nodal, problem.l)
+    # strongly active: positive multiplier (a compressive "equilibrium" keeps its links as equalities too)
+    strong = np.abs(lam) > floor
+    g, nA, vA, nB, vB, hess = cons.values_and_gradients(r)
+    rows = np.flatnonzero(strong)
+    K = -problem.model.force_jacobian(r)[2:-2, 2:-2] - _hess_matrix(N, rows, lam[rows], nA, nB, hess)
+    G = _grad_matrix(N, rows, nA, vA, nB, vB).toarray()
+    Z = sla.null_space(G) if G.shape[0] else np.eye(2 * (N - 1))
+    Kr = Z.T @ K.toarray() @ Z
+    info = {"active_constraints": int(rows.size), "tangent_dimension": int(Z.shape[1]),
+            "weakly_active_links": int(np.sum(~strong[:N] & (np.abs(T) <= floor)))}
+    return Kr, info
+
+
+def assess_stability(result: Equilibrium) -> Stability:
+    """stable / unstable / neutral, with the spectrum of the reduced stiffness (see module docstring)."""
+    conservative = result.scene.load.is_conservative
+    method = "reduced Hessian of the Lagrangian" if conservative else "reduced linearised force Jacobian"
+    if result.evidence.get("degenerate") or result.regime_evidence.get("degenerate"):
+        dim = result.evidence.get("family_dimension", result.regime_evidence.get("family_dimension"))
+        return Stability("neutral", np.zeros(0), method,
+                         f"degenerate family of equilibria (dimension {dim}): neutral along the family")
+    Kr, info = reduced_stiffness(result)
+    if Kr.size == 0:
+        return Stability("stable", np.zeros(0), method, "no free degree of freedom (fully constrained)")
+    if conservative:
+        ev = np.linalg.eigvalsh(0.5 * (Kr + Kr.T))
+        scale = max(float(np.max(np.abs(ev))), 1e-300)
+        thr = tol.STABILITY_NEUTRAL_RTOL * scale
+        if ev[0] < -thr:
+            verdict = "unstable"
+        elif ev[0] <= thr:
+            verdict = "neutral"
+        else:
+            verdict = "stable"
+        note = f"smallest eigenvalue {ev[0]:.4g} (largest {ev[-1]:.4g}); {info}"
+        return Stability(verdict, ev, method, note)
+    ev = np.linalg.eigvals(Kr)
+    ev = ev[np.argsort(ev.real)]
+    scale = max(float(np.max(np.abs(ev))), 1e-300)
+    thr = tol.STABILITY_NEUTRAL_RTOL * scale
+    flutter = bool(np.any(np.abs(ev.imag) > thr))
+    if ev[0].real < -thr or flutter:
+        verdict = "unstable"
+        why = "flutter (complex eigenvalues)" if flutter else "divergence (negative eigenvalue)"
+    elif ev[0].real <= thr:
+        verdict, why = "neutral", "zero eigenvalue"
+    else:
+        verdict, why = "stable", "all eigenvalues real and positive"
+    note = f"{why}; smallest Re {ev[0].real:.4g}, max |Im| {float(np.max(np.abs(ev.imag))):.3g}; {info}"
+    return Stability(verdict, ev, method, note)
