@@ -19,6 +19,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import threading
 import time
 import tomllib
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -32,6 +33,11 @@ from .scene import Scene
 from .sweep import PARAMETERS, _progress, _version, scene_at, schedule, sweep
 
 __all__ = ["grid", "GridResult", "theory_ranges", "load_grid"]
+
+#: IPOPT (MUMPS) and CasADi function objects are not thread-safe, and the solver back-ends are cached per
+#: process: lines that share a process (Dask workers that are threads, e.g. LocalCluster(processes=False))
+#: take turns.  Separate processes (the default pool, Dask process workers) run truly in parallel.
+_SOLVE_LOCK = threading.Lock()
 
 REGIMES = ("smooth", "kinked", "self_contact", "ground_contact", "degenerate", "no_equilibrium", "unknown")
 
@@ -122,8 +128,9 @@ def _run_line(scene_toml: str, parameter: str, values: list, length_ratio: float
     """One grid line (top-level so that process pools and Dask can ship it)."""
     scene = Scene.from_dict(tomllib.loads(scene_toml))
     scene = scene_at(scene, "L", length_ratio) if parameter != "L" else scene
-    res = sweep(scene, parameter, values, directions=directions, method=method, out=out, resume=resume,
-                progress=False, **options)
+    with _SOLVE_LOCK:
+        res = sweep(scene, parameter, values, directions=directions, method=method, out=out, resume=resume,
+                    progress=False, **options)
     return length_ratio, [p.record.as_dict() for p in res.points]
 
 
