@@ -159,3 +159,7 @@ CONTACT_RESTART_BARRIER = "warm"
 #: joins nearly straight pieces).  Without it every node of a low-tension
 #: smooth arch at small N would count as a kink.
 KINK_SHARPNESS = 3.0
+#: Self-contact loop: a round whose state penetrates unconstrained pairs (no
+#: crossing) re-solves with those pairs from "self" (that state) or "start"
+#: (the round's own start, which does not penetrate them).
+CONTACT_PENETRATED_RESTART = "start"

@@ -286,6 +286,8 @@ class NLPBackend:
         t0 = time.perf_counter()
         comp = self._compiled(problem, pairs, options)
         x0, lam0 = self._warm_point(problem, comp, pairs, warm)
+        if warm and warm.get("barrier") == "cold":
+            lam0 = None  # primal start only, default barrier (the start is far from the solution)
         comp.solver("warm" if lam0 is not None else "cold")  # build the IPOPT instance outside the timing
         setup = time.perf_counter() - t0
         p = self._params(problem)

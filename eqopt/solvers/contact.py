@@ -1,0 +1,219 @@
+"""Lazy self-contact: solve, find crossings and near contacts, add those pairs, re-solve.
+
+The self-contact model is a string of thickness ``c l`` (``c`` =
+:data:`~eqopt.tolerances.CONTACT_DISTANCE`): any two nodes at least two links
+apart along the string keep a distance ``>= c l``.  With ``c = 1`` two
+strands cannot pass through each other between constrained nodes (a node at
+distance >= l from both ends of a link of length l is at least l sqrt(3)/2
+from the link).  Only the pairs the scene needs are constrained:
+
+1. solve with the pair set of the warm start (none on a cold start);
+2. find crossing links (:func:`~eqopt.geometry.crossing_link_pairs`) and node
+   pairs closer than ``c l`` that are not constrained (actual violations);
+3. if there are none, done.  Otherwise add every node pair closer than
+   ``c (1 + CONTACT_MARGIN) l`` (:func:`~eqopt.geometry.close_node_pairs`) and,
+   for each crossing of links (j, k), the node pairs of the two links and of
+   their neighbourhood (CONTACT_CROSSING_HALO nodes either side);
+4. re-solve from the last state that did not cross itself (a crossed iterate
+   would have to pull the strands through each other against the new
+   constraints), at most CONTACT_MAX_ROUNDS rounds in all.
+
+Both queries are k-d-tree based, O(N log N); the pair set grows only with the
+contact region, never to all O(N^2) pairs.  Pairs that are far apart and carry
+no force are dropped when a round has to re-solve anyway (keeps the compiled
+structure small along a sweep).
+
+Any back-end with ``supports_self_contact = True`` can be driven by this loop:
+it must accept ``contact_pairs`` (K, 2), report ``contacts`` (i, j, force) and
+may keep its own duals in ``warm``; the loop keeps the pair set in
+``warm["contact_pairs"]``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from .. import tolerances as tol
+from ..geometry import close_node_pairs, crossing_link_pairs
+from ..result import Status
+from .base import DiscreteProblem, RawSolution, SolveOptions
+
+__all__ = ["solve_with_contact", "contact_violations", "pairs_to_add"]
+
+
+def _as_pairs(arr) -> set[tuple[int, int]]:
+    a = np.asarray(arr if arr is not None else np.zeros((0, 2)), dtype=int).reshape(-1, 2)
+    a = np.sort(a, axis=1)
+    return {(int(i), int(j)) for i, j in a if j - i >= 2}
+
+
+def _pairs_array(pairs: set) -> np.ndarray:
+    return np.array(sorted(pairs), dtype=int).reshape(-1, 2)
+
+
+def contact_violations(problem: DiscreteProblem, nodes: np.ndarray, pairs: set) -> tuple[np.ndarray, set]:
+    """(crossing link pairs, unconstrained node pairs closer than c l) of a state."""
+    cross = crossing_link_pairs(nodes)
+    rmin = tol.CONTACT_DISTANCE * problem.l * (1.0 - tol.CHECK_PENETRATION_RTOL)
+    close = _as_pairs(close_node_pairs(nodes, rmin)) - pairs
+    return cross, close
+
+
+def pairs_to_add(problem: DiscreteProblem, nodes: np.ndarray, cross: np.ndarray) -> set:
+    """Near pairs (within the margin radius) and the neighbourhoods of crossing links."""
+    N = problem.N
+    radius = tol.CONTACT_DISTANCE * (1.0 + tol.CONTACT_MARGIN) * problem.l
+    new = _as_pairs(close_node_pairs(nodes, radius))
+    m = tol.CONTACT_CROSSING_HALO
+    for j, k in np.asarray(cross, dtype=int).reshape(-1, 2):
+        a = np.arange(max(j - m, 0), min(j + 1 + m, N) + 1)
+        b = np.arange(max(k - m, 0), min(k + 1 + m, N) + 1)
+        A, B = np.meshgrid(a, b, indexing="ij")
+        lo, hi = np.minimum(A, B).ravel(), np.maximum(A, B).ravel()
+        keep = hi - lo >= 2
+        new |= {(int(p), int(q)) for p, q in zip(lo[keep], hi[keep])}
+    return new
+
+
+def _prune(problem: DiscreteProblem, raw: RawSolution, pairs: set) -> set:
+    """Drop constrained pairs that are far apart and carry no force."""
+    far = tol.CONTACT_DROP_DISTANCE * tol.CONTACT_DISTANCE * problem.l
+    forced = {(int(i), int(j)) for i, j, _ in np.asarray(raw.contacts).reshape(-1, 3)}
+    nodes = raw.nodes
+    return {pr for pr in pairs if pr in forced or np.hypot(*(nodes[pr[0]] - nodes[pr[1]])) < far}
+
+
+def _start_data(raw: RawSolution, pairs: set) -> dict:
+    """Warm data for the next round from a non-crossing result."""
+    w = dict(raw.warm)
+    w["nodes"] = raw.nodes
+    w["tension"] = raw.tension
+    w["contact_pairs"] = _pairs_array(pairs) if "contact_pairs" not in raw.warm else raw.warm["contact_pairs"]
+    return w
+
+
+def _rounds(backend, problem: DiscreteProblem, options: SolveOptions, start: dict | None, pairs: set,
+            history: list, stage: str, crossing_restarts: int = tol.CONTACT_MAX_ROUNDS):
+    """Detect-add-resolve rounds on one problem; returns (raw, pairs, clean, solver totals).
+
+    A round that only finds unconstrained close pairs re-solves from its own
+    state; a round that crosses itself re-solves from the previous start, at
+    most ``crossing_restarts`` times (then the caller decides: the
+    continuation halves its step).  At most CONTACT_MAX_ROUNDS rounds.
+    """
+    iters, solve_time, setup_time = 0, 0.0, 0.0
+    raw, clean, restarts = None, False, 0
+    for rnd in range(1, tol.CONTACT_MAX_ROUNDS + 1):
+        raw = backend.solve(problem, options, start, contact_pairs=_pairs_array(pairs))
+        iters += raw.iterations
+        solve_time += raw.solve_time
+        setup_time += raw.setup_time
+        entry = {"stage": stage, "round": rnd, "pairs": len(pairs), "iterations": raw.iterations}
+        history.append(entry)
+        if raw.status not in (Status.SOLVED, Status.INACCURATE):
+            entry["status"] = raw.native_status
+            break
+        cross, close = contact_violations(problem, raw.nodes, pairs)
+        entry.update(crossings=int(cross.shape[0]), unconstrained_close=len(close))
+        if cross.shape[0] == 0 and not close:
+            clean = True
+            break
+        new = pairs_to_add(problem, raw.nodes, cross) | close
+        if cross.shape[0] == 0:
+            pairs = _prune(problem, raw, pairs)
+            if start is None or tol.CONTACT_PENETRATED_RESTART == "self":
+                start = _start_data(raw, pairs | new)
+        else:
+            restarts += 1
+            if restarts > crossing_restarts:
+                pairs = pairs | new
+                break
+            if start is not None:
+                start = dict(start, barrier=tol.CONTACT_RESTART_BARRIER)
+        pairs = pairs | new
+    return raw, pairs, clean, (iters, solve_time, setup_time)
+
+
+def _with_pressure_factor(problem: DiscreteProblem, tau: float) -> DiscreteProblem:
+    """The same problem (same units) with the pressure scaled by tau."""
+    load = problem.scene.load
+    scene = problem.scene.replace(load=replace(load, h=tau * load.h))
+    return replace(problem, scene=scene, model=replace(problem.model, load_h=tau * problem.model.load_h))
+
+
+def _continuation(backend, problem, options, history):
+    """Ramp the pressure from 0 (dead load: no self-contact) to its value, tracking the contact set.
+
+    Each step is warm-started from the last accepted (non-crossing) state and
+    may add close pairs and re-solve; a step that crosses itself keeps
+    the pairs it found and is halved.  Returns (raw, pairs, clean, totals).
+    """
+    totals = np.zeros(3)
+    pairs: set = set()
+    start, last = None, None
+    prev, step = 0.0, 1.0 / tol.CONTACT_CONTINUATION_STEPS
+    tau = 0.0
+    while True:
+        sub = problem if tau >= 1.0 else _with_pressure_factor(problem, tau)
+        raw, new_pairs, clean, tt = _rounds(backend, sub, options, start, pairs, history, f"tau={tau:.4g}", 0)
+        totals += tt
+        solved = raw.status in (Status.SOLVED, Status.INACCURATE)
+        if clean and solved:
+            if tau >= 1.0:
+                return raw, new_pairs, True, totals
+            pairs, last, prev = new_pairs, raw, tau
+            start = _start_data(raw, pairs)
+            step = min(step * 1.5, 1.0 / tol.CONTACT_CONTINUATION_STEPS, 1.0 - tau)
+            tau = min(tau + step, 1.0)
+            continue
+        if last is None:
+            return raw, new_pairs, False, totals
+        if solved:
+            pairs = new_pairs  # keep the pairs this attempt found
+            start = dict(_start_data(last, pairs), barrier=tol.CONTACT_RESTART_BARRIER)
+        step *= 0.5
+        if step < tol.CONTACT_CONTINUATION_MIN_STEP:
+            return raw, new_pairs, False, totals
+        tau = prev + step
+
+
+def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
+                       warm: dict | None = None) -> RawSolution:
+    """Solve with lazily added self-contact constraints (see the module docstring)."""
+    warm = dict(warm) if warm else None
+    pairs = _as_pairs(warm.get("contact_pairs")) if warm else set()
+    start = warm
+    if warm is not None and "nodes" in warm:
+        if crossing_link_pairs(np.asarray(warm["nodes"], dtype=float)).size:
+            start = None  # a self-crossing warm start would have to be pulled through itself
+    history: list = []
+    can_ramp = problem.model.load_h != 0.0 and bool(np.any(problem.model.link_weight != 0.0))
+    # a cold start that crosses itself goes to the continuation at once; a warm start (a sweep) keeps
+    # its branch by re-solving from itself with the added pairs
+    direct = 0 if (can_ramp and start is None) else tol.CONTACT_MAX_ROUNDS
+    raw, pairs, clean, totals = _rounds(backend, problem, options, start, pairs, history, "direct", direct)
+    totals = np.asarray(totals, dtype=float)
+    if not clean and can_ramp:
+        raw_c, pairs_c, clean_c, tt = _continuation(backend, problem, options, history)
+        totals += tt
+        if clean_c or raw.status not in (Status.SOLVED, Status.INACCURATE):
+            raw, pairs, clean = raw_c, pairs_c, clean_c
+        if start is not None:
+            raw = raw.with_(evidence={**raw.evidence, "contact_continuation_from_zero": (
+                "the warm start did not lead to a non-crossing state; the pressure was ramped from 0, so the "
+                "result may lie on a different branch than the warm start")})
+    if not clean and raw.status in (Status.SOLVED, Status.INACCURATE):
+        raw = raw.with_(status=Status.ITERATION_LIMIT,
+                        message=(f"self-contact loop still found crossings or unconstrained close pairs after "
+                                 f"{tol.CONTACT_MAX_ROUNDS} rounds (CONTACT_MAX_ROUNDS) and the pressure "
+                                 f"continuation; try a warm start from a nearby self-contact state (a sweep) or "
+                                 f"more segments"))
+    evidence = dict(raw.evidence)
+    evidence["contact_history"] = history
+    warm_out = dict(raw.warm)
+    if warm_out.get("contact_pairs") is None:
+        warm_out["contact_pairs"] = _pairs_array(pairs)
+    return raw.with_(iterations=int(totals[0]), solve_time=float(totals[1]), setup_time=float(totals[2]),
+                     contact_rounds=len(history), evidence=evidence, warm=warm_out)
