@@ -1,0 +1,86 @@
+"""CLI smoke tests: ``eqopt solve|sweep|grid`` via eqopt.cli.main (exit codes, files, JSON)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from eqopt.cli import main
+from eqopt.io import read_points
+
+
+def _need(method="nlp"):
+    from eqopt.solvers import get_backend
+    try:
+        get_backend(method)
+    except ValueError as exc:
+        pytest.skip(str(exc))
+
+
+def test_solve_builtin_tent_writes_json_and_plot(tmp_path, capsys):
+    _need()
+    out, png = tmp_path / "r.json", tmp_path / "shape.png"
+    assert main(["solve", "--segments", "40", "--json", "--out", str(out), "--plot", str(png)]) == 0
+    printed = json.loads(capsys.readouterr().out)  # --json: stdout is exactly one JSON document
+    stored = json.loads(out.read_text())
+    assert printed["status"] == stored["status"] == "solved"
+    assert len(stored["nodes"]) == 41 and len(stored["tension"]) == 40
+    assert png.stat().st_size > 10_000
+
+
+def test_solve_failure_exit_code_and_advice(tmp_path, capsys, monkeypatch):
+    """A solve limited to one solver iteration is not SOLVED: exit 1, the status and advice on stderr."""
+    _need()
+    import sys
+    mod = sys.modules["eqopt.solve"]  # the module (eqopt.solve the attribute is the function)
+    real = mod.solve
+    monkeypatch.setattr(mod, "solve", lambda *a, **k: real(*a, **dict(k, max_iter=1, polish=False)))
+    scene = tmp_path / "s.toml"
+    scene.write_text('length = 1.5\nspan = [1.0, 0.0]\nsegments = 30\n[load]\ngravity = 1.0\npressure = -0.5\n')
+    assert main(["solve", str(scene)]) == 1
+    err = capsys.readouterr().err
+    assert "iteration_limit" in err and "what to try" in err
+
+
+def test_bad_input_exit_code_2_names_field(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('length = 0.5\nspan = [1.0, 0.0]\n[load]\ngravity = 1.0\n')
+    assert main(["solve", str(bad)]) == 2
+    assert "length" in capsys.readouterr().err
+    assert main(["sweep", "--steps", "1"]) == 2
+    assert "--steps" in capsys.readouterr().err
+    assert main(["sweep", "--param", "q"]) == 2
+    assert "--param" in capsys.readouterr().err
+    assert main(["grid", "--lengths", "1.5,abc"]) == 2
+    assert "--lengths" in capsys.readouterr().err
+    assert main(["solve", str(tmp_path / "missing.toml")]) == 2
+    assert "file" in capsys.readouterr().err
+
+
+def test_sweep_both_writes_table_and_figures(tmp_path, capsys):
+    _need()
+    out = tmp_path / "eqopt-out"
+    argv = ["sweep", "--both", "--segments", "30", "--steps", "11", "--out", str(out), "--json"]
+    assert main(argv) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["summary"]["points"] == 21 and len(data["points"]) == 21
+    assert len(read_points(out)) == 21
+    for name in ("bifurcation.png", "shapes.png", "phase.png", "manifest.json", "points.csv"):
+        assert (out / name).exists(), name
+    # resume of a finished sweep: nothing new, same table
+    assert main(argv + ["--resume", "--no-plots"]) == 0
+    assert len(read_points(out)) == 21
+    capsys.readouterr()
+    # a plain summary otherwise
+    assert main(["sweep", "--segments", "20", "--steps", "3", "--to", "0.4"]) == 0
+    assert "statuses" in capsys.readouterr().out
+
+
+def test_grid_cli(tmp_path, capsys):
+    _need()
+    out = tmp_path / "g"
+    assert main(["grid", "--segments", "20", "--steps", "3", "--to", "1.0", "--lengths", "1.3,1.6",
+                 "--workers", "1", "--out", str(out), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["summary"]["points"] == 6 and (out / "regimes.png").exists() and (out / "grid.csv").exists()
