@@ -1,0 +1,270 @@
+"""The NLP back-end (CasADi + IPOPT energy minimisation) against closed forms and an ODE reference.
+
+Reference values and why each tolerance is what it is:
+
+* circular arc under pressure alone: the *discrete* optimum is a regular polygon
+  inscribed in a circle (closed form below), so the NLP must match it to solver
+  accuracy (1e-8); the continuum arc (sin t / t = x0 / L, T = h R) is then
+  matched to O(1/N^2);
+* gravity against pressure below h/g = x0/L: the smooth boundary value problem
+  (paper eqs. 2-3) shot with scipy at rtol 1e-12; the discrete error must
+  converge at order 2 in N (ratio between N = 50 and 100 close to 4);
+* the downward wedge at h/g = x0/L: straight arms at cos(theta) = x0/L, the
+  kink node's balance gives T_kink = sqrt(5)/(4 N) g x0 exactly for L/x0 = 1.5
+  (derivation in ``test_wedge_kink_tension_closed_form``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq, fsolve
+
+from eqopt import Bridge, Disk, Gravity, Ground, Pressure, Scene, Status, Weight, solve
+from eqopt.solvers import get_backend
+from eqopt.solvers.base import DiscreteProblem, SolveOptions, initial_guess
+from eqopt.solvers.nlp import STATUS_MAP, NLPBackend, cold_guess, ipopt_status
+
+try:  # the conic engineer's KKT helper, when it exists
+    from tests import kkt as _kkt  # type: ignore
+except Exception:  # noqa: BLE001
+    _kkt = None
+
+L_OVER_X0 = 1.5
+
+
+def _kkt_check(result):
+    """Use the shared KKT helper when available; always require the independent check to pass."""
+    assert result.status is Status.SOLVED, (result.status, result.residuals.failures)
+    assert result.residuals.ok
+    if _kkt is not None and hasattr(_kkt, "assert_kkt"):
+        _kkt.assert_kkt(result)
+
+
+# ---------------------------------------------------------------------------
+# circular arc under pressure alone
+# ---------------------------------------------------------------------------
+def _discrete_arc(L, x0, N, h):
+    """Regular polygon of N chords l = L/N spanning x0: x0 = 2R sin t, l = 2R sin(t/N)."""
+    l = L / N
+    t = brentq(lambda t: math.sin(t) / math.sin(t / N) - x0 / l, 1e-9, math.pi - 1e-12)
+    R = x0 / (2 * math.sin(t))
+    sag = R * (1 - math.cos(t))
+    # node balance: 2 T sin(delta/2) = h l cos(delta/2), delta = 2t/N
+    T = h * l / (2 * math.tan(t / N))
+    return R, sag, T
+
+
+def _continuum_arc(L, x0, h):
+    t = brentq(lambda t: math.sin(t) / t - x0 / L, 1e-9, math.pi - 1e-12)
+    R = L / (2 * t)
+    return R, R * (1 - math.cos(t)), h * R
+
+
+@pytest.mark.parametrize("h", [1.0, -2.0])
+def test_circular_arc_pressure_alone(h):
+    N, L, x0 = 80, 1.5, 1.0
+    scene = Scene(L, (x0, 0.0), Pressure(h), segments=N)
+    res = solve(scene, method="nlp", polish=False)
+    _kkt_check(res)
+    R, sag, T = _discrete_arc(L, x0, N, abs(h))
+    # h > 0 acts like gravity (sags), h < 0 arches above the chord
+    depth = res.sag if h > 0 else -float(np.min(-res.nodes[:, 1]))
+    assert abs(depth - sag) < 1e-8
+    centre_y = -(sag - R) if h > 0 else (sag - R)
+    radii = np.hypot(res.nodes[:, 0] - 0.5, res.nodes[:, 1] - centre_y)
+    assert np.max(np.abs(radii - R)) < 1e-8
+    assert np.max(np.abs(res.tension - T)) < 1e-8 * abs(T)
+    # and the continuum closed form to O(1/N^2): |T - hR| ~ (t/N)^2 hR / 3 with t < pi
+    Rc, sagc, Tc = _continuum_arc(L, x0, abs(h))
+    assert abs(T - Tc) < 4.0 / N**2 * Tc and abs(sag - sagc) < 4.0 / N**2
+
+
+def test_arc_from_a_perturbed_start_and_the_multiplier_factor():
+    """Started away from the answer; T = 2 lam |d| / l is verified by the independent force balance."""
+    N = 60
+    scene = Scene(1.5, (1.0, 0.0), Pressure(1.0), segments=N)
+    problem = DiscreteProblem.from_scene(scene)
+    rng = np.random.default_rng(7)
+    start = initial_guess(problem, -1.0)
+    start[1:-1] += 0.3 * problem.l * rng.standard_normal((N - 1, 2))
+    raw = NLPBackend().solve(problem, SolveOptions(), warm={"nodes": start})
+    assert raw.status is Status.SOLVED and raw.iterations > 1
+    _, _, T = _discrete_arc(1.5, 1.0, N, 1.0)
+    assert np.max(np.abs(raw.tension - T)) < 1e-8
+    from eqopt.check import force_residual
+    R = force_residual(scene, raw.nodes, raw.tension)
+    assert np.max(np.abs(R)) < 1e-9 * problem.l  # nodal loads are O(l): the factor 2|d|/l is right
+
+
+# ---------------------------------------------------------------------------
+# gravity against pressure vs the smooth ODE
+# ---------------------------------------------------------------------------
+def _smooth_reference(L, x0, g, h_load, a0, T0):
+    """Shoot the BVP dalpha/ds = (g cos a + h)/T, dT/ds = g sin a from (0, 0) to (x0, 0)."""
+    def rhs(s, u):
+        a, T = u[0], u[1]
+        return [(g * np.cos(a) + h_load) / T, g * np.sin(a), np.cos(a), np.sin(a)]
+
+    def end_miss(v):
+        sol = solve_ivp(rhs, (0, L), [v[0], v[1], 0.0, 0.0], rtol=1e-12, atol=1e-13)
+        return [sol.y[2, -1] - x0, sol.y[3, -1]]
+
+    v, info, ier, msg = fsolve(end_miss, [a0, T0], xtol=1e-13, full_output=True)
+    assert ier == 1, msg
+
+    def at(s):
+        return solve_ivp(rhs, (0, L), [v[0], v[1], 0.0, 0.0], rtol=1e-12, atol=1e-13, t_eval=s).y
+    return at
+
+
+def _error_vs_smooth(ratio, N):
+    scene = Scene(L_OVER_X0, (1.0, 0.0), Gravity(1) - Pressure(ratio), segments=N)
+    res = solve(scene, method="nlp", polish=False)
+    _kkt_check(res)
+    d = res.nodes[1] - res.nodes[0]
+    # the shooting needs only a starting guess; it converges to its own rtol 1e-12 independently of it
+    at = _smooth_reference(L_OVER_X0, 1.0, 1.0, -ratio, math.atan2(d[1], d[0]), res.tension[0])
+    s = np.arange(N + 1) * L_OVER_X0 / N
+    ref = at(s)
+    pos = float(np.max(np.hypot(res.nodes[:, 0] - ref[2], res.nodes[:, 1] - ref[3])))
+    smid = (np.arange(N) + 0.5) * L_OVER_X0 / N
+    Tref = at(smid)[1]
+    ten = float(np.max(np.abs(res.tension - Tref)) / np.max(Tref))
+    return pos, ten
+
+
+@pytest.mark.parametrize("ratio", [0.1, 0.4, 0.6])
+def test_gravity_against_pressure_second_order(ratio):
+    """Measured: position error * N^2 ~ 0.34, 0.50, 1.7 and tension ~ 0.03, 0.6, 3.3 (N = 50..200)."""
+    p50, t50 = _error_vs_smooth(ratio, 50)
+    p100, t100 = _error_vs_smooth(ratio, 100)
+    assert 3.5 < p50 / p100 < 4.5
+    assert 3.5 < t50 / t100 < 4.5
+    assert p100 < 2e-4 and t100 < 5e-4
+
+
+def test_gravity_against_pressure_just_below_critical():
+    """h/g = 0.65 < x0/L = 2/3: still smooth, pre-asymptotic (measured error 7.6e-4 at N = 100)."""
+    pos, ten = _error_vs_smooth(0.65, 100)
+    assert pos < 2e-3 and ten < 3e-3
+
+
+def test_smooth_solver_agrees_when_available():
+    theory = pytest.importorskip("eqopt.theory")
+    if not hasattr(theory, "smooth_solution"):
+        pytest.skip("eqopt.theory.smooth_solution not written yet")
+    scene = Scene(L_OVER_X0, (1.0, 0.0), Gravity(1) - Pressure(0.4), segments=100)
+    ref = theory.smooth_solution(scene)
+    res = solve(scene, method="nlp")
+    _kkt_check(res)
+    nodes = getattr(ref, "nodes", None)
+    if nodes is None or np.shape(nodes) != res.nodes.shape:
+        pytest.skip("smooth_solution does not expose nodes at the discrete arc lengths")
+    assert np.max(np.abs(np.asarray(nodes) - res.nodes)) < 2e-4  # O(1/N^2), measured 5e-5 by shooting
+
+
+# ---------------------------------------------------------------------------
+# the downward wedge at h/g = x0/L
+# ---------------------------------------------------------------------------
+def test_wedge_kink_tension_closed_form():
+    """At h/g = x0/L the arms are straight at cos(theta) = x0/L; the kink node carries the
+    weight g l minus the pressure's vertical push h l cos(theta), so 2 T sin(theta) = g l (1 - cos^2 theta)
+    and T = g l sin(theta) / 2 = sqrt(5)/(4N) g x0 for L/x0 = 1.5 (sin theta = sqrt(5)/3)."""
+    tk = []
+    for N in (50, 100, 200):
+        scene = Scene(L_OVER_X0, (1.0, 0.0), Gravity(1) - Pressure(1 / L_OVER_X0), segments=N)
+        res = solve(scene, method="nlp", polish=False)
+        _kkt_check(res)
+        assert list(res.kinks) == [N // 2]
+        T = min(res.tension[N // 2 - 1], res.tension[N // 2])
+        assert abs(T * N - math.sqrt(5) / 4) < 1e-6
+        tk.append(T)
+        assert res.tension.max() > 0.5 * N * T  # T_kink = O(1/N), the rest of the string carries O(1)
+    assert 1.9 < tk[0] / tk[1] < 2.1 and 1.9 < tk[1] / tk[2] < 2.1
+
+
+# ---------------------------------------------------------------------------
+# other conservative scenes, method agreement
+# ---------------------------------------------------------------------------
+@pytest.mark.parametrize("scene", [
+    Scene(1.5, (1.0, 0.3), Gravity(2.0), segments=100, name="asymmetric catenary"),
+    Scene(2.0, (1.0, 0.0), Gravity(1.0), segments=100, ground=Ground(-0.5), name="catenary on the ground"),
+    Scene(1.4, (1.0, 0.0), Gravity(1.0) + Weight(lambda s: 1.0 + s), segments=80, name="non-uniform weight"),
+])
+def test_nlp_agrees_with_socp_on_dead_loads(scene):
+    """Both are exact for dead loads; after polish they agree far below the O(1/N^2) error
+    (measured 2e-7 with the touchdown point, 1e-16 without)."""
+    a = solve(scene, method="nlp")
+    b = solve(scene, method="socp")
+    _kkt_check(a)
+    _kkt_check(b)
+    assert np.max(np.abs(a.nodes - b.nodes)) < 1e-6 * scene.x0
+    assert np.max(np.abs(a.tension - b.tension)) < 1e-6 * a.max_tension
+    assert len(a.obstacle_contacts) == len(b.obstacle_contacts)
+
+
+def test_disk_obstacle():
+    """A catenary (sag ~0.5) draped over a disk it would otherwise cut."""
+    disk = Disk((0.5, -0.6), 0.2)
+    scene = Scene(1.5, (1.0, 0.0), Gravity(1), segments=100, obstacles=(disk,))
+    res = solve(scene)
+    assert res.method == "nlp"
+    _kkt_check(res)
+    assert res.residuals.penetration <= 1e-6
+    assert len(res.obstacle_contacts) >= 5
+    for oc in res.obstacle_contacts:
+        assert oc.force >= 0.0 and oc.obstacle == 0
+        r = math.hypot(res.nodes[oc.node, 0] - 0.5, res.nodes[oc.node, 1] + 0.6)
+        assert abs(r - 0.2) < 1e-6  # contact nodes lie on the circle
+    free = solve(scene.replace(obstacles=()), method="nlp")
+    assert res.energy > free.energy  # the constraint costs energy
+    assert np.min(np.hypot(free.nodes[:, 0] - 0.5, free.nodes[:, 1] + 0.6)) < 0.2  # it was needed
+
+
+# ---------------------------------------------------------------------------
+# warm starts, caching, statuses
+# ---------------------------------------------------------------------------
+def test_warm_start_reduces_iterations_and_reuses_the_compiled_solver():
+    backend = get_backend("nlp")
+    scene = Scene(L_OVER_X0, (1.0, 0.0), Gravity(1) - Pressure(0.5), segments=100, self_contact=False)
+    first = solve(scene, method="nlp", polish=False)
+    builds = backend.builds
+    nxt = scene.replace(load=Gravity(1) - Pressure(0.52))
+    cold = solve(nxt, method="nlp", polish=False)
+    warm = solve(nxt, method="nlp", polish=False, warm_start=first)
+    _kkt_check(cold)
+    _kkt_check(warm)
+    assert warm.stats.iterations < cold.stats.iterations
+    assert np.max(np.abs(warm.nodes - cold.nodes)) < 1e-8
+    assert backend.builds == builds  # same structure: no rebuild for new loads
+
+
+def test_status_map_and_applicability():
+    assert ipopt_status("Solve_Succeeded") is Status.SOLVED
+    assert ipopt_status("Solved_To_Acceptable_Level") is Status.INACCURATE
+    assert ipopt_status("Maximum_Iterations_Exceeded") is Status.ITERATION_LIMIT
+    assert ipopt_status("Infeasible_Problem_Detected") is Status.INFEASIBLE
+    assert ipopt_status("Restoration_Failed") is Status.NUMERICAL_ERROR
+    assert ipopt_status("something new") is Status.NUMERICAL_ERROR
+    assert all(isinstance(v, Status) for v in STATUS_MAP.values())
+    bridge = DiscreteProblem.from_scene(Scene(1.5, (1.0, 0.0), Gravity(1) - Bridge(0.5), segments=20))
+    assert "conservative" in NLPBackend().applicable(bridge)
+    with pytest.raises(ValueError, match="cannot solve"):
+        solve(bridge.scene, method="nlp")
+
+
+def test_iteration_limit_is_reported_not_hidden():
+    scene = Scene(L_OVER_X0, (1.0, 0.0), Gravity(1) - Pressure(0.5), segments=60, self_contact=False)
+    res = solve(scene, method="nlp", max_iter=2, polish=False)
+    assert res.status is Status.ITERATION_LIMIT and not res.success
+    assert res.stats.native_status == "Maximum_Iterations_Exceeded"
+
+
+def test_cold_guess_sign():
+    up = DiscreteProblem.from_scene(Scene(1.5, (1.0, 0.0), Pressure(-1.0), segments=20))
+    down = DiscreteProblem.from_scene(Scene(1.5, (1.0, 0.0), Gravity(1) - Pressure(1.2), segments=20))
+    assert cold_guess(up)[10, 1] > 0 and cold_guess(down)[10, 1] < 0
