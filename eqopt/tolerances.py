@@ -163,3 +163,6 @@ KINK_SHARPNESS = 3.0
 #: crossing) re-solves with those pairs from "self" (that state) or "start"
 #: (the round's own start, which does not penetrate them).
 CONTACT_PENETRATED_RESTART = "start"
+#: A Newton step of the equations back-end moves no node by more than this
+#: many link lengths (longer steps are scaled down; prevents link flips).
+EQUATIONS_MAX_STEP_LINKS = 1.0

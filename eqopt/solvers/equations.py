@@ -279,6 +279,7 @@ def _newton(problem, cons, r, lam, active, max_iter, tol_newton):
     res, J, g, _ = kkt_system(problem, cons, r, lam, active)
     nrm = float(np.linalg.norm(res))
     singular_steps = 0
+    history = [nrm]
     for it in range(1, max_iter + 1):
         f, c = _residual_norms(problem, res, n)
         if max(f, c) < tol_newton:
@@ -295,10 +296,10 @@ def _newton(problem, cons, r, lam, active, max_iter, tol_newton):
             step = -spla.lsqr(J, res, atol=1e-15, btol=1e-15, iter_lim=20 * J.shape[0])[0]
             if not np.all(np.isfinite(step)):
                 return r, lam, False, it, max(f, c), "non-finite Newton step"
-        # cap the node displacement at a quarter link length per step (keeps links from flipping)
+        # cap the node displacement per step (keeps links from flipping)
         dx = step[:n].reshape(-1, 2)
         big = float(np.max(np.hypot(dx[:, 0], dx[:, 1]))) if dx.size else 0.0
-        t = min(1.0, 0.25 * problem.l / big) if big > 0 else 1.0
+        t = min(1.0, tol.EQUATIONS_MAX_STEP_LINKS * problem.l / big) if big > 0 else 1.0
         accepted = False
         for _ in range(30):
             r_new = r.copy()
@@ -316,6 +317,10 @@ def _newton(problem, cons, r, lam, active, max_iter, tol_newton):
             if not np.isfinite(nrm_new) or nrm_new > 10 * nrm:
                 return r, lam, False, it, max(f, c), "line search failed"
         r, lam, res, J, nrm = r_new, lam_new, res_new, J_new, nrm_new
+        history.append(nrm)
+        if len(history) > 25 and nrm > 0.5 * history[-25]:
+            f, c = _residual_norms(problem, res, n)
+            return r, lam, False, it, max(f, c), "Newton stagnates (residual halved less than once in 25 steps)"
     f, c = _residual_norms(problem, res, n)
     ok = max(f, c) < tol_newton
     return r, lam, ok, max_iter, max(f, c), "converged" if ok else "Newton iteration limit"
@@ -729,10 +734,12 @@ class EquationsBackend:
     def _no_equilibrium(self, problem, cons, lsq: LSQOutcome, options, iters, t0, tried):
         N = problem.N
         # where would compression be needed: all links taut, multipliers of either sign
-        r0 = initial_guess(problem, 1.0 if float(problem.scene.load.f_n(problem.scene.boundary_slope,
-                                                                         0.5 if problem.scene.load.weights
-                                                                         else None)) < 0 else -1.0)
-        sf = active_set_solve(problem, cons, r0, None, cons.kind == LINK, sign_free=True)
+        sf = None
+        for bulge in (-1.0, 1.0):
+            sf = active_set_solve(problem, cons, initial_guess(problem, bulge), None, cons.kind == LINK,
+                                  sign_free=True)
+            if sf.converged:
+                break
         compressive = [int(j) for j in np.flatnonzero(sf.lam[:N] < 0)] if sf.converged else None
         evidence = {
             "best_force_residual": lsq.force_residual,
@@ -743,8 +750,10 @@ class EquationsBackend:
             "sign_free_converged": bool(sf.converged),
             "compressive_links": compressive,
             "min_sign_free_tension": float(np.min(sf.lam[:N])) if sf.converged else None,
-            "sign_free_nodes": sf.nodes if sf.converged else None,
-            "sign_free_tension": sf.lam[:N].copy() if sf.converged else None,
+            "sign_free_nodes": sf.nodes.tolist() if sf.converged else None,
+            "sign_free_tension": sf.lam[:N].tolist() if sf.converged else None,
+            "certificate": ("local: IPOPT least squares from one start and Newton from several; "
+                            "evidence of non-existence, not a proof"),
         }
         if lsq.status in (Status.SOLVED, Status.INACCURATE) and lsq.force_residual >= tol.NO_EQUILIBRIUM_FORCE_RTOL:
             status = Status.NO_EQUILIBRIUM
