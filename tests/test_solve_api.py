@@ -1,0 +1,182 @@
+"""The public entry point eqopt.solve: options validation, throw=, result fields, and the rule
+that a result failing the independent check is never SOLVED."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import eqopt
+from eqopt import Bridge, Gravity, Ground, Pressure, Scene, SolveError, Status, Wind
+from eqopt.result import Regime, Residuals, SolverStats
+from eqopt.solve import _assemble
+from eqopt.solvers.base import DiscreteProblem, RawSolution
+from eqopt.solvers.conic import ConicBackend
+
+from kkt import assert_kkt
+
+SCENE = Scene(1.5, (1.0, 0.1), Gravity(2.0), segments=80, name="api")
+
+
+@pytest.fixture
+def no_solver_runs(monkeypatch):
+    """Fail the test if any back-end's solve is entered."""
+    def boom(*args, **kwargs):
+        raise AssertionError("a solver ran although the input was invalid")
+    monkeypatch.setattr(ConicBackend, "solve", boom)
+    for mod, cls in (("eqopt.solvers.nlp", "NLPBackend"), ("eqopt.solvers.equations", "EquationsBackend")):
+        try:
+            module = __import__(mod, fromlist=[cls])
+            monkeypatch.setattr(getattr(module, cls), "solve", boom)
+        except ImportError:
+            pass
+
+
+# ---------------------------------------------------------------------------
+# bad input is a ValueError before any solver runs
+# ---------------------------------------------------------------------------
+@pytest.mark.parametrize("tol", [0.0, -1e-9, 1.0, float("nan"), "1e-9"])
+def test_bad_tol_rejected(tol, no_solver_runs):
+    with pytest.raises(ValueError, match="tol"):
+        eqopt.solve(SCENE, tol=tol)
+
+
+@pytest.mark.parametrize("kw", [{"max_iter": 0}, {"max_iter": 2.5}, {"polish": "yes"}, {"verbose": 1}])
+def test_bad_options_rejected(kw, no_solver_runs):
+    with pytest.raises(ValueError):
+        eqopt.solve(SCENE, **kw)
+
+
+def test_unknown_method_rejected(no_solver_runs):
+    with pytest.raises(ValueError, match="method"):
+        eqopt.solve(SCENE, method="simplex")
+    with pytest.raises(ValueError, match="method"):
+        eqopt.solve(SCENE, method=3)
+
+
+def test_method_that_cannot_solve_the_scene_rejected(no_solver_runs):
+    with pytest.raises(ValueError, match="socp.*cannot solve"):
+        eqopt.solve(Scene(1.5, (1.0, 0.0), Gravity(1.0) - Pressure(0.4), segments=20), method="socp")
+
+
+def test_not_a_scene_rejected(no_solver_runs):
+    with pytest.raises(ValueError, match="Scene"):
+        eqopt.solve({"length": 1.5})
+
+
+def test_warm_start_with_other_segment_count_rejected():
+    prev = eqopt.solve(SCENE)
+    with pytest.raises(ValueError, match="segments"):
+        eqopt.solve(SCENE.replace(segments=81), warm_start=prev)
+    with pytest.raises(ValueError, match="warm_start"):
+        eqopt.solve(SCENE, warm_start=prev.nodes)
+
+
+# ---------------------------------------------------------------------------
+# method choice
+# ---------------------------------------------------------------------------
+@pytest.mark.parametrize("load,method", [(Gravity(1.0), "socp"), (Gravity(1.0) - Pressure(0.3), "nlp"),
+                                         (Gravity(1.0) - Bridge(0.5), "equations"),
+                                         (Gravity(1.0) - Wind(0.5), "equations")])
+def test_auto_method_choice(load, method):
+    name, reason = eqopt.choose_method(Scene(1.5, (1.0, 0.0), load, segments=20))
+    assert name == method and reason
+
+
+# ---------------------------------------------------------------------------
+# the result
+# ---------------------------------------------------------------------------
+def test_result_fields():
+    res = eqopt.solve(SCENE)
+    N = SCENE.segments
+    assert res.status is Status.SOLVED and res.success
+    assert isinstance(res.status, Status)
+    assert res.nodes.shape == (N + 1, 2) and res.tension.shape == (N,)
+    assert np.allclose(res.nodes[0], 0.0) and np.allclose(res.nodes[-1], SCENE.span)
+    assert res.method == "socp" and "dead load" in res.method_reason
+    assert isinstance(res.stats, SolverStats)
+    assert res.stats.solver == "clarabel" and res.stats.native_status == "Solved"
+    assert res.stats.iterations > 0 and res.stats.solve_time > 0.0 and res.stats.polish_iterations >= 1
+    assert isinstance(res.residuals, Residuals) and res.residuals.ok
+    assert res.regime is Regime.SMOOTH and res.kinks.size == 0
+    assert res.contacts == () and res.obstacle_contacts == ()
+    assert res.scene is SCENE
+    assert_kkt(res)
+    # energy = sum W_j * mean link height (dead load), computed here from the nodes
+    W = SCENE.load.g * SCENE.length / N
+    assert res.energy == pytest.approx(W * np.sum(0.5 * (res.y[:-1] + res.y[1:])), rel=1e-12)
+    assert res.summary()
+
+
+def test_obstacle_contacts_in_physical_units():
+    scene = Scene(3.0, (2.0, 0.0), Gravity(3.0), segments=100, ground=Ground(-0.8))
+    res = eqopt.solve(scene)
+    assert res.success and res.regime is Regime.GROUND_CONTACT
+    assert all(oc.obstacle == 0 and oc.direction == pytest.approx((0.0, 1.0)) for oc in res.obstacle_contacts)
+    # each fully supported node carries one nodal weight g * l
+    forces = sorted(oc.force for oc in res.obstacle_contacts)
+    assert forces[-1] == pytest.approx(3.0 * 3.0 / 100, rel=1e-6)
+    assert_kkt(res)
+
+
+def test_throw_raises_solve_error_with_status_and_result():
+    with pytest.raises(SolveError) as info:
+        eqopt.solve(SCENE, method="socp", max_iter=2, throw=True)
+    err = info.value
+    assert err.result.status is Status.ITERATION_LIMIT
+    assert not err.result.success
+    assert "max_iter" in err.result.status.advice
+    # throw=False returns the same failed result for inspection
+    res = eqopt.solve(SCENE, method="socp", max_iter=2)
+    assert res.status is Status.ITERATION_LIMIT and res.message
+
+
+def test_warm_start_same_method_solves():
+    prev = eqopt.solve(SCENE)
+    res = eqopt.solve(SCENE.replace(length=1.52), warm_start=prev)
+    assert res.success
+    assert res.warm.get("method") == "socp"
+
+
+# ---------------------------------------------------------------------------
+# a result that fails the check is never SOLVED
+# ---------------------------------------------------------------------------
+def _raw_from(res, problem, **changes):
+    raw = RawSolution(nodes=res.nodes / problem.length_unit, tension=res.tension / problem.tension_unit,
+                      status=Status.SOLVED, native_status="Solved", iterations=1, solve_time=0.0, solver="test")
+    return raw.with_(**changes)
+
+
+@pytest.mark.parametrize("corrupt", ["tension", "compression", "stretch", "nan"])
+def test_corrupted_solution_is_check_failed(corrupt):
+    res = eqopt.solve(SCENE)
+    problem = DiscreteProblem.from_scene(SCENE)
+    raw = _raw_from(res, problem)
+    if corrupt == "tension":       # 1% too much tension everywhere: force balance off by ~1% of T/l
+        raw = raw.with_(tension=raw.tension * 1.01)
+    elif corrupt == "compression":  # one link pushing
+        T = raw.tension.copy(); T[10] = -0.5
+        raw = raw.with_(tension=T)
+    elif corrupt == "stretch":      # one interior node moved so that its links are 1% too long
+        nodes = raw.nodes.copy(); nodes[40, 1] -= 0.05 * problem.l
+        raw = raw.with_(nodes=nodes)
+    else:
+        nodes = raw.nodes.copy(); nodes[5, 0] = np.nan
+        raw = raw.with_(nodes=nodes)
+    out = _assemble(problem, raw, "socp", "test", 0.0)
+    assert out.status is Status.CHECK_FAILED and not out.success
+    assert out.residuals.failures and "independent check" in out.message
+    # and the untouched state does pass
+    assert _assemble(problem, _raw_from(res, problem), "socp", "test", 0.0).success
+
+
+@pytest.mark.parametrize("kw", [{"polish": False}, {"polish": False, "tol": 1e-4}, {"tol": 1e-3}])
+def test_success_implies_check_passed(kw):
+    """Whatever the accuracy setting, success is reported only with a passing independent check."""
+    res = eqopt.solve(SCENE.replace(segments=300), **kw)
+    if res.success:
+        assert res.residuals.ok
+        assert_kkt(res)
+    else:
+        assert res.status in (Status.CHECK_FAILED, Status.INACCURATE)
+        assert not res.residuals.ok or res.status is Status.INACCURATE
