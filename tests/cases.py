@@ -37,7 +37,7 @@ import eqopt
 from eqopt import Gravity, Pressure, Scene, Weight
 
 __all__ = ["RefCase", "CASES", "cases_for", "measure", "catenary", "circular_arc", "shoot_smooth",
-           "catenary_tension_profile", "QUANTITIES"]
+           "shoot_smooth_solution", "catenary_tension_profile", "catenary_positions", "QUANTITIES"]
 
 QUANTITIES = ("sag", "alpha0", "alpha1", "T0", "T1")
 
@@ -88,6 +88,14 @@ def catenary(L: float, x0: float = 1.0, y0: float = 0.0, g: float = 1.0) -> Cate
     return CatenaryRef(a, xm, g, x0, y0, L)
 
 
+def catenary_positions(cat: CatenaryRef, s) -> np.ndarray:
+    """Points (len(s), 2) of the closed-form catenary at arc lengths s from the left support."""
+    s = np.asarray(s, dtype=float)
+    x = cat.xm + cat.a * np.arcsinh((s - cat.s_low) / cat.a)
+    y = cat.a * (np.cosh((x - cat.xm) / cat.a) - math.cosh(cat.xm / cat.a))
+    return np.column_stack([x, y])
+
+
 def catenary_tension_profile(scene: Scene) -> Callable[[np.ndarray], np.ndarray]:
     """T(s) of the closed-form catenary of a uniform-gravity scene."""
     return catenary(scene.length, scene.x0, scene.y0, scene.load.g).tension
@@ -105,7 +113,7 @@ def circular_arc(L: float, h: float, x0: float = 1.0) -> dict:
 # ---------------------------------------------------------------------------
 # high-accuracy shooting solve of the paper's ODEs (smooth solutions)
 # ---------------------------------------------------------------------------
-def shoot_smooth(scene: Scene, guess: tuple[float, float] | None = None) -> dict:
+def shoot_smooth_solution(scene: Scene, guess: tuple[float, float] | None = None):
     """Smooth solution of x' = cos a, y' = sin a, a' = f_n / T, T' = f_t by shooting on (a(0), T(0)).
 
     Loads handled: gravity g(s) (uniform or a weight profile) plus pressure h:
@@ -113,6 +121,7 @@ def shoot_smooth(scene: Scene, guess: tuple[float, float] | None = None) -> dict
     sign convention, written out here rather than taken from eqopt.loads).
     DOP853 with rtol 1e-12; the shooting residual is driven below 1e-11 x0.
     Starts from the catenary of the same length unless ``guess`` is given.
+    Returns the dense ``solve_ivp`` solution: ``sol.sol(s)`` = (x, y, alpha, T) at arc length s.
     """
     load = scene.load
     if load.p or load.w:
@@ -140,13 +149,20 @@ def shoot_smooth(scene: Scene, guess: tuple[float, float] | None = None) -> dict
     if not np.all(np.abs(res.fun) < 1e-11 * x0):
         raise RuntimeError(f"shooting did not close: miss {res.fun}")
     a0, T0 = res.x
-    sol = solve_ivp(rhs, (0.0, L), [0.0, 0.0, a0, T0], method="DOP853", rtol=1e-12, atol=1e-14,
-                    dense_output=True)
+    return solve_ivp(rhs, (0.0, L), [0.0, 0.0, a0, T0], method="DOP853", rtol=1e-12, atol=1e-14,
+                     dense_output=True)
+
+
+def shoot_smooth(scene: Scene, guess: tuple[float, float] | None = None) -> dict:
+    """The quantities of :data:`QUANTITIES` of the smooth solution (see :func:`shoot_smooth_solution`)."""
+    L, x0, y0 = scene.length, scene.x0, scene.y0
+    sol = shoot_smooth_solution(scene, guess)
     depth = lambda s: -(sol.sol(s)[0] * y0 / x0 - sol.sol(s)[1])  # noqa: E731  (negative depth below chord)
     grid = np.linspace(0.0, L, 2001)
     k = int(np.argmin([depth(s) for s in grid]))
     lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
     best = minimize_scalar(depth, bounds=(lo, hi), method="bounded", options={"xatol": 1e-13})
+    a0, T0 = sol.y[2, 0], sol.y[3, 0]
     xe, ye, ae, Te = sol.y[:, -1]
     return {"sag": -float(best.fun), "alpha0": float(a0), "alpha1": float(ae), "T0": float(T0), "T1": float(Te)}
 
