@@ -28,20 +28,30 @@ from eqopt.solvers import get_backend
 from eqopt.solvers.base import DiscreteProblem, SolveOptions, initial_guess
 from eqopt.solvers.nlp import STATUS_MAP, NLPBackend, cold_guess, ipopt_status
 
-try:  # the conic engineer's KKT helper, when it exists
-    from tests import kkt as _kkt  # type: ignore
-except Exception:  # noqa: BLE001
-    _kkt = None
+from cases import cases_for, relative_errors
+from kkt import assert_kkt
 
 L_OVER_X0 = 1.5
 
 
 def _kkt_check(result):
-    """Use the shared KKT helper when available; always require the independent check to pass."""
+    """SOLVED, the library's independent check and the shared KKT helper (tests/kkt.py)."""
     assert result.status is Status.SOLVED, (result.status, result.residuals.failures)
     assert result.residuals.ok
-    if _kkt is not None and hasattr(_kkt, "assert_kkt"):
-        _kkt.assert_kkt(result)
+    assert_kkt(result)
+
+
+# ---------------------------------------------------------------------------
+# the shared reference cases (tests/cases.py), through method="nlp"
+# ---------------------------------------------------------------------------
+@pytest.mark.parametrize("case", cases_for("nlp"), ids=lambda c: c.id)
+def test_reference_cases(case):
+    scene = case.scene(case.segments)
+    res = solve(scene, method="nlp")
+    _kkt_check(res)
+    errors = relative_errors(res, case.reference(scene))
+    worst = max(errors, key=errors.get)
+    assert errors[worst] <= case.tol, f"{case.id}: {worst} error {errors[worst]:.2e} > {case.tol} ({case.reason})"
 
 
 # ---------------------------------------------------------------------------
