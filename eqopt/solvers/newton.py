@@ -61,6 +61,8 @@ __all__ = ["NewtonResult", "solve_active_set", "polish"]
 
 tol_mod = tol  # the module, shadowed by the ``tol`` keyword inside solve_active_set
 _EPS = np.finfo(float).eps
+_EMPTY = np.zeros(0)
+_EMPTY2 = np.zeros((0, 2))
 #: Armijo sufficient-decrease constant of the line search (standard textbook value).
 _ARMIJO = 1e-4
 
@@ -130,15 +132,25 @@ class _System:
 
     # ---- geometry ------------------------------------------------------
     def _pieces(self, nodes):
-        d = np.diff(nodes, axis=0)[self.taut]
+        d = np.diff(nodes, axis=0)
+        if self.m < self.N:
+            d = d[self.taut]
         ln = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-300)
         e = d / ln[:, None]
-        v = nodes[self.pairs[:, 0]] - nodes[self.pairs[:, 1]]
-        rho = np.maximum(np.hypot(v[:, 0], v[:, 1]), 1e-300)
-        u = v / rho[:, None]
-        w = nodes[self.obs[:, 0]] - self.ob_point
-        wr = np.maximum(np.hypot(w[:, 0], w[:, 1]), 1e-300)
-        n_obs = np.where(self.ob_is_plane[:, None], self.ob_normal, w / wr[:, None])
+        if self.K:
+            v = nodes[self.pairs[:, 0]] - nodes[self.pairs[:, 1]]
+            rho = np.maximum(np.hypot(v[:, 0], v[:, 1]), 1e-300)
+            u = v / rho[:, None]
+        else:
+            v = u = _EMPTY2
+            rho = _EMPTY
+        if self.M:
+            w = nodes[self.obs[:, 0]] - self.ob_point
+            wr = np.maximum(np.hypot(w[:, 0], w[:, 1]), 1e-300)
+            n_obs = np.where(self.ob_is_plane[:, None], self.ob_normal, w / wr[:, None])
+        else:
+            w = n_obs = _EMPTY2
+            wr = _EMPTY
         return d, ln, e, v, rho, u, w, wr, n_obs
 
     def residual(self, z) -> np.ndarray:
@@ -146,8 +158,8 @@ class _System:
         d, ln, e, v, rho, u, w, wr, n_obs = self._pieces(nodes)
         R = self.p.model.forces(nodes)
         j = self.taut
-        np.add.at(R, j, T[:, None] * e)
-        np.add.at(R, j + 1, -T[:, None] * e)
+        R[j] += T[:, None] * e        # taut link indices are unique: plain fancy-index add
+        R[j + 1] -= T[:, None] * e
         if self.K:
             np.add.at(R, self.pairs[:, 0], f_c[:, None] * u)
             np.add.at(R, self.pairs[:, 1], -f_c[:, None] * u)
@@ -233,8 +245,9 @@ class _System:
         vals = np.concatenate([np.ravel(x) for x in V])[self._keep] if V else np.zeros(0)
         rows, cols = self._rows, self._cols
         # load Jacobian (position-dependent loads only)
-        Jl = self.p.model.force_jacobian(nodes).tocoo()
-        if Jl.nnz:
+        model = self.p.model
+        Jl = model.force_jacobian(nodes).tocoo() if (model.load_h or model.load_p or model.load_w) else None
+        if Jl is not None and Jl.nnz:
             lr, lc = self.fmap[Jl.row], self.fmap[Jl.col]
             ok = (lr >= 0) & (lc >= 0)
             rows = np.concatenate([rows, lr[ok]])
