@@ -1,0 +1,136 @@
+"""Self-contact of gravity against pressure (paper section "Hydrostatic pressure combined with gravity").
+
+For L/x0 = 1.5 the smooth solution ends at the downward wedge h/g = x0/L = 2/3
+(Corollary 3: no smooth solution for x0/L < h/g < 1).  Above it the paper
+predicts a physical kink stabilised by self-contact, then vertical segments in
+self-contact joined to smooth segments; what eqopt finds (N = 100, string
+thickness = one link, see docs/nlp.md):
+
+* h/g = 0.7 .. 0.85: a fold at midspan held by the (i-1, i+1) contact that
+  limits the turning angle of the thick string (a physical kink);
+* h/g >= 0.9: a vertical double strand hanging at midspan, nodes i and N - i in
+  contact (antiparallel), closed at the bottom by the fold at node N/2, its top
+  joined to the two smooth arcs by two more kinks; it lengthens with h/g.
+
+Without self-contact the same scenes give self-crossing loops that the
+independent check rejects.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from eqopt import Gravity, Pressure, Regime, Scene, Status, solve
+from eqopt.geometry import crossing_link_pairs
+from eqopt.solvers.base import DiscreteProblem
+from eqopt.solvers.contact import contact_violations, pairs_to_add, solve_with_contact
+from eqopt.tolerances import CONTACT_DISTANCE
+
+from kkt import assert_kkt
+
+N = 100
+L_OVER_X0 = 1.5
+
+
+def _scene(ratio, **kw):
+    return Scene(L_OVER_X0, (1.0, 0.0), Gravity(1) - Pressure(ratio), segments=N, **kw)
+
+
+@pytest.fixture(scope="module")
+def contact_results():
+    return {r: solve(_scene(r), method="nlp") for r in (0.7, 0.8, 0.9, 1.0, 1.1, 1.2)}
+
+
+@pytest.mark.parametrize("ratio", [0.7, 0.8, 0.9, 1.0, 1.1, 1.2])
+def test_no_self_crossing_and_contacts_present(contact_results, ratio):
+    res = contact_results[ratio]
+    assert res.status is Status.SOLVED, (res.message, res.residuals.failures)
+    assert_kkt(res)
+    assert res.residuals.self_intersections == 0
+    assert res.regime is Regime.SELF_CONTACT
+    assert len(res.contacts) >= 1
+    l = res.scene.link_length
+    for c in res.contacts:
+        assert c.force > 0.0 and abs(c.i - c.j) >= 2
+        # an active contact sits at the contact distance
+        assert abs(math.dist(res.nodes[c.i], res.nodes[c.j]) - CONTACT_DISTANCE * l) < 1e-6 * l
+    # the physical kink (the fold) is at midspan
+    assert N // 2 in set(map(int, res.kinks))
+    assert abs(res.nodes[N // 2, 0] - 0.5) < 2 * l
+    assert res.stats.contact_rounds >= 1
+
+
+@pytest.mark.parametrize("ratio", [0.9, 1.0, 1.1, 1.2])
+def test_double_strand(contact_results, ratio):
+    """Vertical strands in contact, joined at the bottom by a physical kink (node N/2)."""
+    res = contact_results[ratio]
+    l = res.scene.link_length
+    pairs = np.array([(c.i, c.j) for c in res.contacts])
+    assert len(pairs) >= 3
+    # antiparallel pairing around the fold: node i touches node ~N - i
+    assert np.all(np.abs(pairs.sum(axis=1) - N) <= 1)
+    top, bottom = int(pairs.min()), N // 2
+    # the strand links are vertical (within 3 degrees; measured < 0.5) and sit at midspan;
+    # the two links at the fold (N/2 - 1, N/2) turn the string round
+    links = np.r_[top + 1:bottom - 1, bottom + 1:N - top - 1]
+    assert links.size >= 2
+    assert np.all(np.abs(np.abs(res.slopes[links]) - np.pi / 2) < math.radians(3.0))
+    assert np.all(np.abs(res.nodes[top:N - top + 1, 0] - 0.5) < 1.5 * l)
+    # the fold is the lowest point; the two junction kinks at the top of the strand
+    assert int(np.argmin(res.nodes[:, 1])) == bottom
+    kinks = set(map(int, res.kinks))
+    assert any(abs(k - top) <= 2 for k in kinks) and any(abs(k - (N - top)) <= 2 for k in kinks)
+
+
+def test_double_strand_lengthens_with_pressure(contact_results):
+    lengths = [N // 2 - min(min(c.i, c.j) for c in contact_results[r].contacts) for r in (0.9, 1.0, 1.1, 1.2)]
+    assert lengths == sorted(lengths) and lengths[-1] > lengths[0]
+
+
+@pytest.mark.parametrize("ratio", [0.8, 1.0, 1.2])
+def test_without_self_contact_the_check_rejects_the_crossing(ratio):
+    res = solve(_scene(ratio, self_contact=False), method="nlp")
+    assert res.residuals.self_intersections > 0
+    assert res.status is Status.CHECK_FAILED and not res.success
+    assert "self-intersecting" in " ".join(res.residuals.failures)
+
+
+def test_warm_start_along_a_sweep_keeps_the_pair_set(contact_results):
+    """A warm start from the neighbouring contact state re-solves in one round, no continuation."""
+    prev = contact_results[1.1]
+    res = solve(_scene(1.15), method="nlp", warm_start=prev)
+    assert res.status is Status.SOLVED
+    assert res.residuals.self_intersections == 0 and len(res.contacts) >= len(prev.contacts)
+    assert res.stats.contact_rounds <= 2
+    assert "contact_continuation_from_zero" not in res.evidence
+    assert res.stats.iterations < 40
+
+
+def test_pair_bookkeeping_is_local():
+    """Pairs come from k-d-tree queries around crossings / near contacts, never all O(N^2)."""
+    scene = _scene(1.0, self_contact=False)
+    crossed = solve(scene, method="nlp", polish=False)
+    problem = DiscreteProblem.from_scene(scene)
+    nodes = crossed.nodes / problem.length_unit
+    cross, close = contact_violations(problem, nodes, set())
+    assert cross.shape[0] >= 1
+    new = pairs_to_add(problem, nodes, cross)
+    assert 0 < len(new) < 2 * N  # all pairs would be ~N^2/2 = 5000
+    assert all(j - i >= 2 for i, j in new)
+    j, k = map(int, cross[0])
+    assert (min(j, k), max(j, k)) in new or (j, k + 1) in new
+
+
+def test_loop_reports_rounds_and_the_pair_set_for_warm_starts():
+    from eqopt.solvers import get_backend
+    from eqopt.solvers.base import SolveOptions
+    problem = DiscreteProblem.from_scene(_scene(0.9))
+    raw = solve_with_contact(get_backend("nlp"), problem, SolveOptions(), None)
+    assert raw.status is Status.SOLVED
+    assert raw.contact_rounds == len(raw.evidence["contact_history"]) >= 2
+    pairs = np.asarray(raw.warm["contact_pairs"])
+    assert pairs.ndim == 2 and pairs.shape[1] == 2 and len(pairs) >= len(raw.contacts)
+    assert crossing_link_pairs(raw.nodes).shape[0] == 0
