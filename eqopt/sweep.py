@@ -308,7 +308,9 @@ class _Stepper:
         bad, d, _ = self._bad(prev, r, unit)
         if not bad:
             return r, False, d
-        if not self.warm or prev is None or v_from is None or depth >= self.max_refine:
+        if v_from is None:  # nothing to bisect towards (first point, or after a gap)
+            return r, False, d
+        if not self.warm or prev is None or depth >= self.max_refine:
             return r, bool(r.success), d
         mid = 0.5 * (v_from + v_to)
         rm, jm, dm = self.advance(prev, v_from, mid, depth + 1)
@@ -417,7 +419,12 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
             value, direction = plan[index]
             s0, i0 = stepper.solves, stepper.iterations
             t0 = time.perf_counter()
-            r, jump, d = stepper.advance(prev_eq if warm else None, prev_val if warm else None, value)
+            # after a gap (the previous point not solved, e.g. no equilibrium inside a critical range) the
+            # shape is expected to differ from the last solved one: no refinement, no jump test
+            gap = prev_pt is not None and not prev_pt.ok
+            r, jump, d = stepper.advance(prev_eq if warm else None, prev_val if warm and not gap else None, value)
+            if gap:
+                jump = False
             seconds = time.perf_counter() - t0
             if not warm and prev_pt is not None and prev_pt.ok and r.success:
                 d = float(np.max(np.hypot(*(prev_pt.nodes - r.nodes).T))) / scene.x0
