@@ -17,6 +17,7 @@ rows and arrays; with ``out=DIR`` each line is also a resumable sweep folder
 from __future__ import annotations
 
 import csv
+import functools
 import json
 import os
 import threading
@@ -42,22 +43,26 @@ _SOLVE_LOCK = threading.Lock()
 REGIMES = ("smooth", "kinked", "self_contact", "ground_contact", "degenerate", "no_equilibrium", "unknown")
 
 
-def theory_ranges(parameter: str, length_ratio: float) -> dict:
-    """The load-ratio ranges without smooth solutions for one L/x0: ``{"corollary": (lo, hi), "exact": ...}``.
+@functools.lru_cache(maxsize=256)
+def nonsmooth_interval(parameter: str, length_ratio: float, exact: bool) -> tuple[float, float] | None:
+    """(lower, upper) of :func:`eqopt.theory.ranges.nonsmooth_range` for gravity against ``parameter``.
 
-    From :func:`eqopt.theory.nonsmooth_range` (Corollaries 1-3 with
-    ``exact=False``, the exact range with ``exact=True``); ``None`` where the
-    theory gives none (the "L" parameter).
+    ``exact=False``: Corollaries 1-3; ``exact=True``: the exact range (for h a
+    continuation that takes seconds, hence cached).  None for "L" or a span
+    with L/x0 <= 1.
     """
-    if parameter == "L":
-        return {"corollary": None, "exact": None}
-    kind = {"h": "h", "p": "p", "w": "w"}[parameter]
-    from . import theory
-    out = {}
-    for key, exact in (("corollary", False), ("exact", True)):
-        rng = theory.nonsmooth_range(kind, float(length_ratio), exact=exact)
-        out[key] = None if rng is None else (float(rng[0]), float(rng[1]))
-    return out
+    if parameter not in ("h", "p", "w") or not length_ratio > 1.0:
+        return None
+    from .theory.ranges import nonsmooth_range
+    rng = nonsmooth_range(parameter, float(length_ratio), exact=exact)
+    return None if rng is None else (float(rng.lower), float(rng.upper))
+
+
+def theory_ranges(parameter: str, length_ratio: float, exact: bool = True) -> dict:
+    """``{"corollary": (lo, hi), "exact": (lo, hi)}``: load ratios without smooth solutions at one L/x0
+    (``exact=False`` skips the exact range, None then)."""
+    return {"corollary": nonsmooth_interval(parameter, length_ratio, False),
+            "exact": nonsmooth_interval(parameter, length_ratio, True) if exact else None}
 
 
 @dataclass(frozen=True, eq=False)
@@ -124,24 +129,28 @@ def _turn_index(line) -> int | None:
 
 
 def _run_line(scene_toml: str, parameter: str, values: list, length_ratio: float, directions: str,
-              method: str, out: str | None, resume: bool, options: dict) -> tuple[float, list[dict]]:
+              method: str, out: str | None, resume: bool, options: dict, exact: bool = True
+              ) -> tuple[float, list[dict], dict]:
     """One grid line (top-level so that process pools and Dask can ship it)."""
     scene = Scene.from_dict(tomllib.loads(scene_toml))
     scene = scene_at(scene, "L", length_ratio) if parameter != "L" else scene
     with _SOLVE_LOCK:
         res = sweep(scene, parameter, values, directions=directions, method=method, out=out, resume=resume,
                     progress=False, **options)
-    return length_ratio, [p.record.as_dict() for p in res.points]
+    return length_ratio, [p.record.as_dict() for p in res.points], _ranges_or_none(parameter, length_ratio, exact)
 
 
 def grid(scene: Scene, parameter: str, values, lengths, *, directions: str = "up", method: str = "auto",
          workers: int | None = None, scheduler=None, out=None, resume: bool = False, progress: bool = True,
-         **sweep_options) -> GridResult:
+         exact_ranges: bool = True, **sweep_options) -> GridResult:
     """Regimes over (L/x0 in ``lengths``) x (``parameter`` in ``values``), one continuation line per L/x0.
 
     ``workers``: local processes (default ``min(2, os.cpu_count())``; 1 runs
     the lines in this process).  ``scheduler``: a Dask scheduler address or
     ``distributed.Client``; then the lines run on that cluster instead.
+    ``exact_ranges``: also compute the theory's exact range per L/x0 (for h a
+    continuation of some seconds per line, run inside the line's worker); the
+    Corollary ranges are always attached.
     ``sweep_options`` go to :func:`eqopt.sweep` (``max_refine``, ``warm``, ...).
     """
     if not isinstance(scene, Scene):
@@ -170,34 +179,35 @@ def grid(scene: Scene, parameter: str, values, lengths, *, directions: str = "up
                                     "lengths": lens, "directions": directions, "method": method,
                                     "eqopt_version": _version()})
     jobs = [(text, parameter, vals, L, directions, method,
-             None if outdir is None else str(outdir / f"line_{k:03d}"), resume, sweep_options)
+             None if outdir is None else str(outdir / f"line_{k:03d}"), resume, sweep_options, exact_ranges)
             for k, L in enumerate(lens)]
 
     t0 = time.perf_counter()
     rows: dict[float, list[dict]] = {}
+    ranges: dict[float, dict] = {}
     bar = _progress(len(jobs), 0, progress, f"grid {parameter} x L/x0")
     try:
         if scheduler is not None:
             backend = "dask"
-            rows = _run_dask(scheduler, jobs, bar)
+            rows, ranges = _run_dask(scheduler, jobs, bar)
         elif workers == 1 or len(jobs) == 1:
             backend = "serial"
             for job in jobs:
-                L, r = _run_line(*job)
-                rows[L] = r
+                L, r, rg = _run_line(*job)
+                rows[L], ranges[L] = r, rg
                 bar.update(1)
         else:
             backend = f"processes({workers})"
             with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
                 futures = [pool.submit(_run_line, *job) for job in jobs]
                 for fut in as_completed(futures):
-                    L, r = fut.result()
-                    rows[L] = r
+                    L, r, rg = fut.result()
+                    rows[L], ranges[L] = r, rg
                     bar.update(1)
     finally:
         bar.close()
     lines = tuple(tuple(eio.PointRecord(**d) for d in rows[L]) for L in lens)
-    ranges = tuple(_ranges_or_none(parameter, L) for L in lens)
+    ranges = tuple(ranges[L] for L in lens)
     res = GridResult(scene=scene, parameter=parameter, values=tuple(vals), lengths=tuple(lens),
                      directions=directions, lines=lines, ranges=ranges, elapsed=time.perf_counter() - t0,
                      backend=backend, out=None if outdir is None else str(outdir))
@@ -207,10 +217,10 @@ def grid(scene: Scene, parameter: str, values, lengths, *, directions: str = "up
     return res
 
 
-def _ranges_or_none(parameter: str, L: float) -> dict:
+def _ranges_or_none(parameter: str, L: float, exact: bool) -> dict:
     try:
-        return theory_ranges(parameter, L)
-    except (ImportError, AttributeError):  # theory module not available in this build
+        return theory_ranges(parameter, L, exact)
+    except ImportError:  # theory module not available in this build
         return {"corollary": None, "exact": None}
 
 
@@ -223,12 +233,12 @@ def _run_dask(scheduler, jobs, bar) -> dict:
     client = Client(scheduler) if own else scheduler
     try:
         futures = [client.submit(_run_line, *job, pure=False) for job in jobs]
-        rows = {}
+        rows, ranges = {}, {}
         for fut in dask_completed(futures):
-            L, r = fut.result()
-            rows[L] = r
+            L, r, rg = fut.result()
+            rows[L], ranges[L] = r, rg
             bar.update(1)
-        return rows
+        return rows, ranges
     finally:
         if own:
             client.close()

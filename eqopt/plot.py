@@ -80,14 +80,8 @@ def _ratio_load(scene, parameter: str, ratio: float) -> Load:
 
 
 def _critical_roots(load: Load) -> np.ndarray:
-    try:
-        from .theory import critical_roots
-    except ImportError:  # TEMPORARY fallback until eqopt.theory lands: sign changes of f_n
-        a = np.linspace(-np.pi, np.pi, 4001)
-        f = load.f_n(a)
-        k = np.flatnonzero(np.sign(f[1:]) * np.sign(f[:-1]) < 0)
-        return a[k] - f[k] * (a[k + 1] - a[k]) / (f[k + 1] - f[k])
-    return np.sort(np.asarray(critical_roots(load), dtype=float))
+    from .theory.roots import critical_roots
+    return np.asarray(critical_roots(load), dtype=float)
 
 
 def _root_branches(scene, parameter, ratios):
@@ -104,14 +98,9 @@ def _root_branches(scene, parameter, ratios):
 
 
 def _nonsmooth(parameter, length_ratio, exact):
-    try:
-        from .theory import nonsmooth_range
-    except ImportError:  # TEMPORARY fallback until eqopt.theory lands: Corollaries 1-3
-        if exact:
-            return None
-        return (1.0 / length_ratio, 1.0) if parameter == "h" else (1.0, float(length_ratio))
-    rng = nonsmooth_range(parameter, float(length_ratio), exact=exact)
-    return None if rng is None else (float(rng[0]), float(rng[1]))
+    """(lower, upper) of eqopt.theory's range without smooth solutions, or None."""
+    from .grid import nonsmooth_interval
+    return nonsmooth_interval(parameter, length_ratio, exact)
 
 
 # ---------------------------------------------------------------------------
@@ -131,11 +120,10 @@ def bifurcation(sweep, path=None, *, title: str | None = None):
     xs, ys = _root_branches(res.scene, par, fine)
     ax0.plot(xs, ys, ".", ms=1.2, color="k", label=r"critical roots $\alpha^\star$ ($f_n=0$)")
     Lr = res.scene.length_ratio
+    rng, ex = _nonsmooth(par, Lr, False), _nonsmooth(par, Lr, True)
     for ax in (ax0, ax1, ax2):
-        rng = _nonsmooth(par, Lr, False)
         if rng:
             ax.axvspan(*rng, color="0.85", zorder=0)
-        ex = _nonsmooth(par, Lr, True)
         if ex:
             for v in ex:
                 ax.axvline(v, color="0.4", lw=0.8, ls=":")

@@ -81,6 +81,6 @@ def test_grid_cli(tmp_path, capsys):
     _need()
     out = tmp_path / "g"
     assert main(["grid", "--segments", "20", "--steps", "3", "--to", "1.0", "--lengths", "1.3,1.6",
-                 "--workers", "1", "--out", str(out), "--json"]) == 0
+                 "--workers", "1", "--out", str(out), "--json", "--no-exact"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["summary"]["points"] == 6 and (out / "regimes.png").exists() and (out / "grid.csv").exists()

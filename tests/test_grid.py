@@ -42,7 +42,7 @@ def _same(a, b):
 @pytest.fixture(scope="module")
 def serial():
     _need_nlp()
-    return grid(_scene(), "h", VALUES, LENGTHS, method="nlp", workers=1, progress=False)
+    return grid(_scene(), "h", VALUES, LENGTHS, method="nlp", workers=1, progress=False, exact_ranges=False)
 
 
 def test_grid_matrices_and_ranges(serial):
@@ -55,12 +55,13 @@ def test_grid_matrices_and_ranges(serial):
     assert serial.matrix("contacts")[1, 0] == 0 and serial.matrix("contacts")[1, -1] > 0
     assert serial.matrix("sag").shape == (2, 5) and np.isfinite(serial.matrix("sag")).all()
     for L, r in zip(serial.lengths, serial.ranges):
-        if r["corollary"] is not None:  # Corollary 3: no smooth solution for x0/L < h/g < 1
-            assert r["corollary"] == pytest.approx((1.0 / L, 1.0))
+        # Corollary 3 (eqopt.theory): no smooth solution for x0/L < h/g < 1
+        assert r["corollary"] == pytest.approx((1.0 / L, 1.0)) and r["exact"] is None
 
 
 def test_process_pool_matches_serial(serial, tmp_path):
-    par = grid(_scene(), "h", VALUES, LENGTHS, method="nlp", workers=2, out=tmp_path, progress=False)
+    par = grid(_scene(), "h", VALUES, LENGTHS, method="nlp", workers=2, out=tmp_path, progress=False,
+               exact_ranges=False)
     assert par.backend.startswith("processes")
     _same(serial, par)
     back = load_grid(tmp_path)
@@ -75,7 +76,7 @@ def test_dask_matches_process_path(serial, processes):
     with distributed.LocalCluster(processes=processes, n_workers=2, threads_per_worker=1,
                                   dashboard_address=None) as cluster:
         res = grid(_scene(), "h", VALUES, LENGTHS, method="nlp", scheduler=cluster.scheduler_address,
-                   progress=False)
+                   progress=False, exact_ranges=False)
     assert res.backend == "dask"
     _same(serial, res)
 

@@ -35,6 +35,9 @@ def register(subparsers) -> None:
     p.add_argument("--lengths", default="1.1,1.5,2", help="comma-separated L/x0 values (default 1.1,1.5,2)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default min(2, cpus))")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address (runs the lines on that cluster)")
+    p.add_argument("--no-exact", action="store_true",
+                   help="skip the theory's exact ranges (for h a continuation of seconds per line); "
+                        "Corollary ranges are always drawn")
     p.set_defaults(func=run)
 
 
@@ -48,7 +51,8 @@ def run(args) -> int:
         raise ValueError(f"--workers: must be at least 1 (got {args.workers})")
     res = grid(scene, args.param, values, _lengths(args.lengths), directions=direction(args),
                workers=args.workers, scheduler=args.scheduler, out=args.out, resume=args.resume,
-               progress=not args.json and sys.stderr.isatty(), **sweep_options(args))
+               progress=not args.json and sys.stderr.isatty(), exact_ranges=not args.no_exact,
+               **sweep_options(args))
     figures = []
     if args.out and not args.no_plots:
         from pathlib import Path
