@@ -107,14 +107,20 @@ def _nonsmooth(parameter, length_ratio, exact):
 # sweeps
 # ---------------------------------------------------------------------------
 def bifurcation(sweep, path=None, *, title: str | None = None):
-    """Bifurcation diagram with measured end slope, sag and min tension (up solid, down dashed)."""
-    res = _as_sweep(sweep)
+    """Bifurcation diagram with measured end slope, sag and min tension (up solid, down dashed).
+
+    ``sweep``: a sweep result or folder, or a list of them (same scene and parameter, e.g. the two
+    sides of a critical range swept separately).
+    """
+    many = [_as_sweep(s) for s in (sweep if isinstance(sweep, (list, tuple)) else [sweep])]
+    res = many[0]
     par = res.parameter
     if par == "L":
         raise ValueError("bifurcation diagrams are drawn over a load ratio (h, p or w), not L/x0")
     fig = _figure(7.0, 8.0)
     ax0, ax1, ax2 = fig.subplots(3, 1, sharex=True, gridspec_kw={"height_ratios": [1.4, 1, 1]})
-    lo, hi = min(res.values), max(res.values)
+    lo = min(min(r.values) for r in many)
+    hi = max(max(r.values) for r in many)
     pad = 0.02 * (hi - lo or 1.0)
     fine = np.linspace(lo - pad, hi + pad, 801)
     xs, ys = _root_branches(res.scene, par, fine)
@@ -127,21 +133,29 @@ def bifurcation(sweep, path=None, *, title: str | None = None):
         if ex:
             for v in ex:
                 ax.axvline(v, color="0.4", lw=0.8, ls=":")
-    for direction in ("up", "down"):
-        pts = [p for p in res.branch(direction) if p.ok]
-        if not pts:
-            continue
-        v = np.array([p.value for p in pts])
-        st = dict(_DIR_STYLE[direction], color=_DIR_COLOR[direction], lw=1.2)
-        a0 = np.array([p.slopes[0] for p in pts])
-        ax0.plot(v, a0, **st, label=rf"end slope $\alpha(0)$, {par}/g {direction}")
-        ax0.plot(v, -a0, **dict(st, alpha=0.35))
-        ax1.plot(v, [p.record.sag for p in pts], **st, label=f"{direction}")
-        ax2.plot(v, [p.record.min_tension for p in pts], **st, label=f"{direction}")
-        jumps = [p for p in pts if p.record.branch_jump]
-        if jumps:
-            ax1.plot([p.value for p in jumps], [p.record.sag for p in jumps], "k*", ms=9,
-                     label=f"branch jump ({direction})")
+    labelled = set()
+    for one in many:
+        for direction in ("up", "down"):
+            pts = [p for p in one.branch(direction) if p.ok]
+            if not pts:
+                continue
+            v = np.array([p.value for p in pts])
+            lab = direction not in labelled
+            labelled.add(direction)
+            st = dict(_DIR_STYLE[direction], color=_DIR_COLOR[direction], lw=1.2)
+            a0 = np.array([p.slopes[0] for p in pts])
+            ax0.plot(v, a0, **st, label=rf"end slope $\alpha(0)$, {par}/g {direction}" if lab else None)
+            ax0.plot(v, -a0, **dict(st, alpha=0.35))
+            ax1.plot(v, [p.record.sag for p in pts], **st, label=direction if lab else None)
+            ax2.plot(v, [p.record.min_tension for p in pts], **st, label=direction if lab else None)
+            jumps = [p for p in pts if p.record.branch_jump]
+            if jumps:
+                ax1.plot([p.value for p in jumps], [p.record.sag for p in jumps], "k*", ms=9,
+                         label=f"branch jump ({direction})")
+            none = [p.value for p in one.points if p.direction == direction and p.record.status == "no_equilibrium"]
+            if none:
+                ax2.plot(none, np.zeros(len(none)), "x", color=_DIR_COLOR[direction], ms=6,
+                         label=f"no equilibrium ({direction})")
     ax0.set_ylabel(r"$\alpha$ [rad]")
     ax0.set_ylim(-np.pi - 0.1, np.pi + 0.1)
     ax0.set_yticks([-np.pi, -np.pi / 2, 0, np.pi / 2, np.pi])
