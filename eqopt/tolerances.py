@@ -166,3 +166,19 @@ CONTACT_PENETRATED_RESTART = "start"
 #: A Newton step of the equations back-end moves no node by more than this
 #: many link lengths (longer steps are scaled down; prevents link flips).
 EQUATIONS_MAX_STEP_LINKS = 1.0
+#: The equations back-end starts with every obstacle / self-contact row active
+#: whose gap is below this many link lengths (interior-point starts sit ~1e-6 l
+#: off their obstacles; a wider margin can pin nodes that cannot reach it).
+EQUATIONS_START_CONTACT_MARGIN = 1e-3
+
+#: SOCP warm start: Newton steps allowed on the previous active set before the
+#: back-end falls back to Clarabel (a converged, sign-feasible Newton state is a
+#: KKT point of the convex SOCP, hence its optimum).  A nearby scene converges
+#: in 3-5 steps; more means the active set changed.
+SOCP_WARM_NEWTON_MAX_ITER = 8
+#: Self-contact continuation: after an accepted step, also constrain node pairs
+#: at least 3 apart along the string that are closer than this many contact
+#: distances (the next to touch as the double strand grows).  Measured at
+#: N = 100, h/g = 0.9..1.2: 1.5 -> 164..256 IPOPT iterations in all, 2.5 -> 110..187
+#: and the same symmetric double strand at every ratio.
+CONTACT_LOOKAHEAD = 2.5

@@ -270,3 +270,27 @@ def test_polish_removes_interior_point_error():
     assert pol.success and pol.residuals.force < 1e-8
     assert raw.residuals.force > 1e3 * pol.residuals.force
     assert 1e-7 < np.max(np.abs(raw.nodes - pol.nodes)) < 1e-3
+
+
+@pytest.mark.parametrize("ground", [None, Ground(-0.45)], ids=["free", "on-ground"])
+def test_warm_start_newton_path_gives_the_cold_answer(ground):
+    """With warm_start, the back-end tries Newton on the previous active set; a converged,
+    sign-feasible state is a KKT point of the convex SOCP, i.e. the same optimum Clarabel finds:
+    agreement to 1e-10 (both polished).  A far-away warm start (active set wrong) must fall back
+    to Clarabel and still give the cold answer."""
+    scene = Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=200, ground=ground)
+    prev = eqopt.solve(scene)
+    near = scene.replace(length=1.503)
+    warm = eqopt.solve(near, warm_start=prev)
+    cold = eqopt.solve(near)
+    assert warm.success and cold.success
+    assert warm.stats.solver == "newton (warm start)" and warm.evidence.get("warm_newton")
+    assert np.max(np.abs(warm.nodes - cold.nodes)) < 1e-10
+    assert np.max(np.abs(warm.tension - cold.tension)) < 1e-10 * cold.tension.max()
+    assert len(warm.obstacle_contacts) == len(cold.obstacle_contacts)
+    assert_kkt(warm)
+    far = scene.replace(length=2.4, span=(1.0, 0.5))
+    got = eqopt.solve(far, warm_start=prev)
+    ref = eqopt.solve(far)
+    assert got.success
+    assert np.max(np.abs(got.nodes - ref.nodes)) < 1e-9

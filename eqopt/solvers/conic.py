@@ -25,6 +25,12 @@ optimum), in the scaled tension unit q * x0, no sign flip and no factor;
 verified against the closed-form catenary tension in ``tests/test_conic.py``.
 The half-plane dual ``z >= 0`` is the contact force along the normal.
 
+Warm starts: given a previous equilibrium of a nearby scene (same N), the
+back-end first runs Newton on its active set (:mod:`eqopt.solvers.newton`);
+a converged, sign-feasible Newton state is a KKT point of this convex
+programme and therefore its optimum, so Clarabel is skipped.  If the active
+set changed, Newton fails or breaks a sign condition and Clarabel runs.
+
 Accuracy: interior-point positions carry an error ~ sqrt(duality gap); the
 gap/feasibility tolerances are set from ``options.tol`` and the Newton polish
 (:mod:`eqopt.solvers.newton`, on by default in :func:`eqopt.solve`) removes
@@ -49,6 +55,7 @@ from .. import tolerances as tol
 from ..result import Status
 from ..scene import HalfPlane
 from .base import DiscreteProblem, RawSolution, SolveOptions
+from .newton import active_set_rounds
 
 __all__ = ["ConicBackend", "STATUS_MAP", "plain_cvxpy_solve"]
 
@@ -184,6 +191,53 @@ class ConicBackend:
 
     def solve(self, problem: DiscreteProblem, options: SolveOptions, warm: dict | None = None,
               contact_pairs: np.ndarray | None = None) -> RawSolution:
+        """Solve the SOCP; with a warm start, first try Newton on the previous active set.
+
+        A converged Newton state that keeps every sign condition (T >= 0, slack
+        links not stretched, obstacle forces >= 0, no penetration) satisfies the
+        KKT conditions of this convex programme, so it *is* the optimum; if the
+        warm attempt fails (the active set changed), Clarabel solves as usual.
+        """
+        if warm and warm.get("nodes") is not None and warm.get("tension") is not None:
+            out = self._warm_newton(problem, options, warm)
+            if out is not None:
+                return out
+        return self._solve_clarabel(problem, options)
+
+    def _warm_newton(self, problem: DiscreteProblem, options: SolveOptions, warm: dict) -> RawSolution | None:
+        t0 = time.perf_counter()
+        N = problem.N
+        nodes = np.asarray(warm["nodes"], dtype=float)
+        T = np.asarray(warm["tension"], dtype=float)
+        if nodes.shape != (N + 1, 2) or T.shape != (N,) or not (np.all(np.isfinite(nodes))
+                                                                 and np.all(np.isfinite(T))):
+            return None
+        nodes = nodes.copy()
+        nodes[0], nodes[-1] = problem.start, problem.end
+        # active set of the previous equilibrium: taut links (tension or full length) and nodes lying
+        # on an obstacle; Newton and the correction rounds move its edges if the scene changed
+        ln = np.hypot(*np.diff(nodes, axis=0).T)
+        taut = (T > tol.POLISH_TAUT_TENSION_RTOL * max(float(T.max(initial=0.0)), 0.0)) | \
+            (ln >= problem.l * (1.0 - tol.SLACK_RTOL))
+        rows = []
+        for k, ob in enumerate(problem.obstacles):
+            on = np.flatnonzero(ob.signed_distance(nodes[1:-1]) <= tol.SLACK_RTOL * problem.l) + 1
+            rows += [(i, k, 0.0) for i in on]
+        obs = np.array(rows, dtype=float).reshape(-1, 3)
+        out = active_set_rounds(problem, nodes, T, taut, np.zeros((0, 3)), obs,
+                                max_iter=tol.SOCP_WARM_NEWTON_MAX_ITER)
+        if not out.accepted:
+            return None
+        res = out.result
+        return RawSolution(nodes=res.nodes, tension=res.tension, status=Status.SOLVED,
+                           native_status="WarmNewton", iterations=out.iterations,
+                           solve_time=time.perf_counter() - t0, solver="newton (warm start)",
+                           energy=problem.model.energy(res.nodes), obstacle_forces=res.obstacle_forces,
+                           message="Newton on the warm start's active set reached a KKT point of the convex SOCP",
+                           evidence={"warm_newton": True, "newton_residual": res.residual, "rounds": out.rounds},
+                           )
+
+    def _solve_clarabel(self, problem: DiscreteProblem, options: SolveOptions) -> RawSolution:
         t0 = time.perf_counter()
         N, l = problem.N, problem.l
         q, b, normals = self._data(problem)
@@ -241,8 +295,7 @@ class ConicBackend:
                            message=meaning,
                            evidence={"duality_gap": float(abs(sol.obj_val - sol.obj_val_dual)),
                                      "structure_reused": bool(reused)},
-                           warm={"taut": (tension > tol.POLISH_TAUT_TENSION_RTOL * max(tension.max(initial=0), 0))
-                                 .tolist() if finite else None})
+                           )
 
 
 def plain_cvxpy_solve(problem: DiscreteProblem) -> RawSolution:

@@ -57,11 +57,14 @@ from ..result import Status
 from ..scene import HalfPlane
 from .base import DiscreteProblem, RawSolution, SolveOptions
 
-__all__ = ["NewtonResult", "solve_active_set", "polish"]
+__all__ = ["NewtonResult", "solve_active_set", "polish", "sign_violations", "active_set_rounds", "RoundsOutcome"]
 
 tol_mod = tol  # the module, shadowed by the ``tol`` keyword inside solve_active_set
 _EPS = np.finfo(float).eps
 _EMPTY = np.zeros(0)
+#: Jacobian sparsity patterns of recent active sets (a sweep re-uses the same one); small FIFO.
+_PATTERNS: dict = {}
+_PATTERN_CACHE_SIZE = 8
 _EMPTY2 = np.zeros((0, 2))
 #: Armijo sufficient-decrease constant of the line search (standard textbook value).
 _ARMIJO = 1e-4
@@ -226,7 +229,15 @@ class _System:
     def jacobian(self, z) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The scaled Newton matrix as COO triplets (rows, cols, values; duplicates add up)."""
         if not hasattr(self, "_rows"):
-            self._pattern()
+            key = (self.N, self.taut.tobytes(), self.pairs.tobytes(), self.obs.tobytes())
+            hit = _PATTERNS.get(key)
+            if hit is None:
+                self._pattern()
+                if len(_PATTERNS) >= _PATTERN_CACHE_SIZE:
+                    _PATTERNS.pop(next(iter(_PATTERNS)))
+                _PATTERNS[key] = (self._keep, self._rows, self._cols)
+            else:
+                self._keep, self._rows, self._cols = hit
         nodes, T, f_c, f_o = self.unpack(z)
         d, ln, e, v, rho, u, w, wr, n_obs = self._pieces(nodes)
         s = 1.0 / self.load_ref
@@ -414,8 +425,11 @@ def solve_active_set(problem: DiscreteProblem, nodes: np.ndarray, tension: np.nd
                         converged=converged, iterations=it, residual=res, message=message)
 
 
-def _violations(problem: DiscreteProblem, res: NewtonResult, taut: np.ndarray) -> dict:
-    """Sign conditions the polished state breaks (empty dict: none)."""
+def sign_violations(problem: DiscreteProblem, res: NewtonResult, taut: np.ndarray) -> dict:
+    """Sign conditions a Newton state breaks (empty dict: none).
+
+    For a converged Newton state, none broken means every KKT condition holds.
+    """
     l = problem.l
     T = res.tension
     t_ref = max(float(np.max(np.abs(T), initial=0.0)), l)
@@ -452,7 +466,11 @@ def polish(problem: DiscreteProblem, raw: RawSolution, options: SolveOptions) ->
     :data:`~eqopt.tolerances.POLISH_TAUT_TENSION_RTOL` times the largest
     tension or its length is within :data:`~eqopt.tolerances.SLACK_RTOL` of l;
     a contact / obstacle row is active when its force exceeds
-    :data:`~eqopt.tolerances.POLISH_ACTIVE_FORCE_RTOL` nodal loads.  If the
+    :data:`~eqopt.tolerances.POLISH_ACTIVE_FORCE_RTOL` nodal loads *and* its
+    force in nodal loads exceeds its gap in link lengths (on the interior-point
+    path force x gap = mu, so active rows have force >> gap and inactive ones
+    gap >> force; near a tangential touchdown both are small and the
+    correction rounds below settle the last nodes).  If the
     polished state breaks a sign condition, the active set is corrected (drop
     negative multipliers, add stretched links and penetrating nodes) and Newton
     re-run, at most :data:`~eqopt.tolerances.POLISH_MAX_ROUNDS` times.
@@ -474,34 +492,73 @@ def polish(problem: DiscreteProblem, raw: RawSolution, options: SolveOptions) ->
     taut = (T > tol.POLISH_TAUT_TENSION_RTOL * tmax) | (ln >= l * (1.0 - tol.SLACK_RTOL))
     f_min = tol.POLISH_ACTIVE_FORCE_RTOL * l
     C = np.asarray(raw.contacts, dtype=float).reshape(-1, 3)
-    C = C[C[:, 2] > f_min]
+    gap_c = np.hypot(*(nodes[C[:, 0].astype(int)] - nodes[C[:, 1].astype(int)]).T) - tol.CONTACT_DISTANCE * l
+    C = C[(C[:, 2] > f_min) & (C[:, 2] > gap_c)]
     O = np.asarray(raw.obstacle_forces, dtype=float).reshape(-1, 3)
-    O = O[O[:, 2] > f_min]
-    total_it, reason, rounds = 0, "", 0
-    start_nodes, start_T = nodes, T
-    for rounds in range(1, tol.POLISH_MAX_ROUNDS + 1):
-        res = solve_active_set(problem, start_nodes, start_T, taut=taut, contact_pairs=C[:, :2].astype(int),
+    gap_o = np.array([problem.obstacles[int(k)].signed_distance(nodes[int(i)]) for i, k, _ in O]).reshape(-1)
+    O = O[(O[:, 2] > f_min) & (O[:, 2] > gap_o)]
+    outcome = active_set_rounds(problem, nodes, T, taut, C, O)
+    evidence["polish"] = outcome.summary()
+    res = outcome.result
+    if outcome.accepted:
+        energy = problem.model.energy(res.nodes) if problem.model.is_conservative else raw.energy
+        status, message = raw.status, raw.message
+        if status is Status.INACCURATE:
+            status = Status.SOLVED
+            message = (message + "; " if message else "") + "Newton polish restored full accuracy"
+        return raw.with_(nodes=res.nodes, tension=res.tension, contacts=res.contact_forces,
+                         obstacle_forces=res.obstacle_forces, energy=energy, status=status, message=message,
+                         polish_iterations=outcome.iterations, evidence=evidence)
+    return raw.with_(polish_iterations=outcome.iterations, evidence=evidence)
+
+
+@dataclass(frozen=True, eq=False)
+class RoundsOutcome:
+    """Result of :func:`active_set_rounds`: the last Newton result and whether it was accepted."""
+
+    accepted: bool
+    result: NewtonResult | None
+    rounds: int
+    iterations: int
+    reason: str
+    taut: np.ndarray
+
+    def summary(self) -> dict:
+        out = {"accepted": self.accepted, "rounds": self.rounds, "iterations": self.iterations}
+        if self.accepted:
+            out.update(residual=self.result.residual, taut_links=int(self.taut.sum()))
+        else:
+            out["reason"] = self.reason
+        return out
+
+
+def active_set_rounds(problem: DiscreteProblem, nodes: np.ndarray, tension: np.ndarray, taut: np.ndarray,
+                      contacts: np.ndarray, obstacles: np.ndarray, *, max_iter: int = tol.NEWTON_MAX_ITER,
+                      max_rounds: int = tol.POLISH_MAX_ROUNDS) -> RoundsOutcome:
+    """Newton on an active set, corrected until every sign condition holds (or ``max_rounds``).
+
+    ``contacts`` (K, 3) and ``obstacles`` (M, 3) rows (i, j | obstacle, starting force).  After
+    each converged Newton solve, links with T < 0 become slack, stretched slack links taut,
+    negative contact / obstacle rows are dropped and penetrating nodes added; each round
+    restarts from the given state.
+    """
+    C = np.asarray(contacts, dtype=float).reshape(-1, 3)
+    O = np.asarray(obstacles, dtype=float).reshape(-1, 3)
+    taut = np.asarray(taut, dtype=bool).copy()
+    total_it, reason, res = 0, "", None
+    rounds = 0
+    for rounds in range(1, max_rounds + 1):
+        res = solve_active_set(problem, nodes, tension, taut=taut, contact_pairs=C[:, :2].astype(int),
                                contact_forces=C[:, 2], obstacle_active=O[:, :2].astype(int),
-                               obstacle_forces=O[:, 2])
+                               obstacle_forces=O[:, 2], max_iter=max_iter)
         total_it += res.iterations
         if not res.converged:
             reason = f"Newton did not converge: {res.message}"
             break
-        bad = _violations(problem, res, taut)
+        bad = sign_violations(problem, res, taut)
         if not bad:
-            energy = problem.model.energy(res.nodes) if problem.model.is_conservative else raw.energy
-            evidence["polish"] = {"accepted": True, "rounds": rounds, "iterations": total_it,
-                                  "residual": res.residual, "taut_links": int(taut.sum())}
-            status, message = raw.status, raw.message
-            if status is Status.INACCURATE:
-                status = Status.SOLVED
-                message = (message + "; " if message else "") + "Newton polish restored full accuracy"
-            return raw.with_(nodes=res.nodes, tension=res.tension, contacts=res.contact_forces,
-                             obstacle_forces=res.obstacle_forces, energy=energy, status=status, message=message,
-                             polish_iterations=total_it, evidence=evidence)
-        reason = "polished state broke " + ", ".join(sorted(bad))
-        # correct the active set and retry from the raw state
-        taut = taut.copy()
+            return RoundsOutcome(True, res, rounds, total_it, "", taut)
+        reason = "Newton state broke " + ", ".join(sorted(bad))
         if "negative_tension" in bad:
             taut[bad["negative_tension"]] = False
         if "stretched_slack" in bad:
@@ -513,5 +570,4 @@ def polish(problem: DiscreteProblem, raw: RawSolution, options: SolveOptions) ->
         if "penetration" in bad:
             new = bad["penetration"]
             O = np.vstack([O, np.column_stack([new.astype(float), np.zeros(len(new))])])
-    evidence["polish"] = {"accepted": False, "rounds": rounds, "iterations": total_it, "reason": reason}
-    return raw.with_(polish_iterations=total_it, evidence=evidence)
+    return RoundsOutcome(False, res, rounds, total_it, reason, taut)
