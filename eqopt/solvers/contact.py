@@ -163,7 +163,12 @@ def _continuation(backend, problem, options, history):
         if clean and solved:
             if tau >= 1.0:
                 return raw, new_pairs, True, totals
-            pairs, last, prev = new_pairs, raw, tau
+            # look ahead: constrain pairs that are close already, before the next step pushes them together
+            # ((i, i+2) pairs are left to the near-contact test: at 2 l apart on a straight string they would
+            # all qualify)
+            ahead = _as_pairs(close_node_pairs(raw.nodes, tol.CONTACT_LOOKAHEAD * tol.CONTACT_DISTANCE * problem.l,
+                                               min_gap=3))
+            pairs, last, prev = new_pairs | ahead, raw, tau
             start = _start_data(raw, pairs)
             step = min(step * 1.5, 1.0 / tol.CONTACT_CONTINUATION_STEPS, 1.0 - tau)
             tau = min(tau + step, 1.0)

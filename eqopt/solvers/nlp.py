@@ -77,6 +77,9 @@ STATUS_MAP: dict[str, Status] = {
 
 #: IPOPT options of the warm instance (see the IPOPT options reference, "Warm Start"):
 #: keep the supplied primal/dual point almost where it is and start the barrier small.
+#: Measured at N = 100 (gravity - pressure, step 0.005 in h/g): mu_init 1e-6 -> 4 iterations
+#: (2.1 ms), 1e-8 -> 3 iterations (1.7 ms); a 2-variable problem costs IPOPT 0.3 ms + ~0.14 ms
+#: per iteration (MUMPS), N = 100 ~0.33 ms per iteration.
 WARM_OPTIONS = {
     "warm_start_init_point": "yes",
     "warm_start_bound_push": 1e-9,
@@ -84,7 +87,7 @@ WARM_OPTIONS = {
     "warm_start_slack_bound_push": 1e-9,
     "warm_start_slack_bound_frac": 1e-9,
     "warm_start_mult_bound_push": 1e-9,
-    "mu_init": 1e-6,
+    "mu_init": 1e-8,
 }
 
 #: Most compiled structures kept (each holds two IPOPT instances).
@@ -181,6 +184,7 @@ def _build(N: int, pressure: bool, pairs: tuple, kinds: tuple, options: SolveOpt
     nlp = {"x": X, "p": P, "f": f, "g": ca.vertcat(*g)}
     base_opts = {
         "print_time": bool(options.verbose),
+        "calc_lam_p": False,  # parameter sensitivities are not used
         "ipopt.print_level": 5 if options.verbose else 0,
         "ipopt.sb": "yes",
         "ipopt.tol": float(options.tol),
