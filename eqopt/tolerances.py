@@ -182,3 +182,12 @@ SOCP_WARM_NEWTON_MAX_ITER = 8
 #: N = 100, h/g = 0.9..1.2: 1.5 -> 164..256 IPOPT iterations in all, 2.5 -> 110..187
 #: and the same symmetric double strand at every ratio.
 CONTACT_LOOKAHEAD = 2.5
+#: Wall-time cap (s) of one IPOPT complementarity least-squares fallback solve
+#: (a limit on effort, not a numerical threshold; hitting it gives ITERATION_LIMIT).
+EQUATIONS_IPOPT_WALL_TIME = 30.0
+#: Self-contact loop: a warm start (a sweep) whose re-solve crosses itself is
+#: re-solved from itself with the added pairs at most this many times before
+#: the pressure continuation from 0 takes over (measured: when the warm start's
+#: branch has ended, e.g. the upward arch below h/g ~ 1.5 at L/x0 = 1.5, each
+#: further restart costs hundreds of IPOPT iterations and does not help).
+CONTACT_WARM_RESTARTS = 2

@@ -190,14 +190,14 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
     warm = dict(warm) if warm else None
     pairs = _as_pairs(warm.get("contact_pairs")) if warm else set()
     start = warm
-    if warm is not None and "nodes" in warm:
+    if warm is not None and "nodes" in warm and not warm.get("non_crossing"):
         if crossing_link_pairs(np.asarray(warm["nodes"], dtype=float)).size:
             start = None  # a self-crossing warm start would have to be pulled through itself
     history: list = []
     can_ramp = problem.model.load_h != 0.0 and bool(np.any(problem.model.link_weight != 0.0))
     # a cold start that crosses itself goes to the continuation at once; a warm start (a sweep) keeps
     # its branch by re-solving from itself with the added pairs
-    direct = 0 if (can_ramp and start is None) else tol.CONTACT_MAX_ROUNDS
+    direct = 0 if (can_ramp and start is None) else (tol.CONTACT_WARM_RESTARTS if can_ramp else tol.CONTACT_MAX_ROUNDS)
     raw, pairs, clean, totals = _rounds(backend, problem, options, start, pairs, history, "direct", direct)
     totals = np.asarray(totals, dtype=float)
     if not clean and can_ramp:
@@ -220,5 +220,6 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
     warm_out = dict(raw.warm)
     if warm_out.get("contact_pairs") is None:
         warm_out["contact_pairs"] = _pairs_array(pairs)
+    warm_out["non_crossing"] = bool(clean)  # lets the next warm start skip its crossing test
     return raw.with_(iterations=int(totals[0]), solve_time=float(totals[1]), setup_time=float(totals[2]),
                      contact_rounds=len(history), evidence=evidence, warm=warm_out)
