@@ -55,7 +55,7 @@ from .. import tolerances as tol
 from ..result import Status
 from ..scene import HalfPlane
 from .base import DiscreteProblem, RawSolution, SolveOptions
-from .newton import active_set_rounds
+from .newton import NEWTON_STATE_KEY, active_set_rounds
 
 __all__ = ["ConicBackend", "STATUS_MAP", "plain_cvxpy_solve"]
 
@@ -234,7 +234,8 @@ class ConicBackend:
                            solve_time=time.perf_counter() - t0, solver="newton (warm start)",
                            energy=problem.model.energy(res.nodes), obstacle_forces=res.obstacle_forces,
                            message="Newton on the warm start's active set reached a KKT point of the convex SOCP",
-                           evidence={"warm_newton": True, "newton_residual": res.residual, "rounds": out.rounds},
+                           evidence={"warm_newton": True, NEWTON_STATE_KEY: True, "newton_residual": res.residual,
+                                     "rounds": out.rounds},
                            )
 
     def _solve_clarabel(self, problem: DiscreteProblem, options: SolveOptions) -> RawSolution:

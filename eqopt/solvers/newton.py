@@ -59,6 +59,9 @@ from .base import DiscreteProblem, RawSolution, SolveOptions
 
 __all__ = ["NewtonResult", "solve_active_set", "polish", "sign_violations", "active_set_rounds", "RoundsOutcome"]
 
+#: ``RawSolution.evidence`` key a back-end sets when its state already comes from
+#: :func:`active_set_rounds` (converged and sign-checked): polish then has nothing to do.
+NEWTON_STATE_KEY = "newton_state"
 tol_mod = tol  # the module, shadowed by the ``tol`` keyword inside solve_active_set
 _EPS = np.finfo(float).eps
 _EMPTY = np.zeros(0)
@@ -479,11 +482,17 @@ def polish(problem: DiscreteProblem, raw: RawSolution, options: SolveOptions) ->
     condition holds; an INACCURATE raw status then becomes SOLVED (the state is
     an equilibrium to roundoff; the independent check still has the last word).
     Otherwise ``raw`` is returned with ``evidence["polish"]`` saying why.
+    A state flagged with ``evidence[NEWTON_STATE_KEY]`` is returned as it is.
     """
     N, l = problem.N, problem.l
     nodes = np.asarray(raw.nodes, dtype=float)
     T = np.asarray(raw.tension, dtype=float)
     evidence = dict(raw.evidence)
+    if evidence.get(NEWTON_STATE_KEY):
+        # the back-end already returned a converged, sign-checked active-set Newton state
+        evidence["polish"] = {"accepted": True, "rounds": 0, "iterations": 0,
+                              "note": "back-end state is already a converged active-set Newton solution"}
+        return raw.with_(evidence=evidence)
     if nodes.shape != (N + 1, 2) or T.shape != (N,) or not (np.all(np.isfinite(nodes)) and np.all(np.isfinite(T))):
         evidence["polish"] = {"accepted": False, "reason": "raw solution has a bad shape or non-finite values"}
         return raw.with_(evidence=evidence)
