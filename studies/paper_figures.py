@@ -32,7 +32,7 @@ sys.path.insert(0, str(ROOT))
 
 import eqopt  # noqa: E402
 from eqopt import plot  # noqa: E402
-from eqopt.grid import grid  # noqa: E402
+from eqopt.grid import grid, write_grid_table  # noqa: E402
 from eqopt.sweep import sweep  # noqa: E402
 from matplotlib import cm  # noqa: E402
 from matplotlib.colors import Normalize  # noqa: E402
@@ -110,7 +110,8 @@ def main() -> None:
 
     # regime map
     g = grid(tent, "h", np.linspace(0.0, 1.3, 27), [1.1, 1.25, 1.5, 1.75, 2.0], directions="up-down",
-             progress=False, out=OUT / "paper_regimes_gh")
+             progress=False)
+    write_grid_table(g, OUT / "paper_regimes_gh.csv")
     log.append(g.summary())
     plot.regime_map(g, OUT / "paper_regimes_gh.png")
     plot.regime_map(g, OUT / "paper_regimes_gh_down.png", direction="down")
