@@ -24,7 +24,8 @@ self_contact       some self-contact multiplier is positive (which pairs, force)
 ground_contact     some obstacle multiplier is positive (which nodes, force,
                    first/last touchdown node per obstacle)
 kinked             some interior node has (near-)vanishing tension and a finite
-                   turning angle (node, tension, angle)
+                   turning angle (node, tension, angle); ``zigzag_kinks`` counts
+                   adjacent kinks of opposite sense (a sub-grid sawtooth)
 smooth             every link taut with tension well above a nodal load, no
                    active contact
 =================  ==========================================================
@@ -65,13 +66,31 @@ def detect_kinks(scene, nodes: np.ndarray, tension: np.ndarray) -> np.ndarray:
     t_node = np.minimum(T[:-1], T[1:])
     turn = np.abs(turning_angles(nodes))
     is_kink = (t_node <= tol.KINK_TENSION_NODAL * np.maximum(nodal, 1e-300)) & (turn >= tol.KINK_MIN_ANGLE)
-    is_kink &= turn >= tol.KINK_SHARPNESS * _neighbour_turn(turn)
+    signed = turning_angles(nodes)
+    is_kink &= (turn >= tol.KINK_SHARPNESS * _neighbour_turn(turn)) | _alternating(signed)
     idx = np.flatnonzero(is_kink) + 1
-    # a kink spread over neighbouring nodes counts once: keep the sharpest node of each run
+    # a kink spread over neighbouring nodes (same turning sense) counts once: keep the sharpest node
+    # of each run; a zigzag (alternating sense) is a chain of separate kinks
     if idx.size == 0:
         return idx
-    runs = np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)
+    sgn = np.sign(signed[idx - 1])
+    cut = (np.diff(idx) > 1) | (sgn[1:] != sgn[:-1])
+    runs = np.split(idx, np.flatnonzero(cut) + 1)
     return np.array([run[np.argmax(turn[run - 1])] for run in runs], dtype=int)
+
+
+def _alternating(signed: np.ndarray) -> np.ndarray:
+    """Nodes whose turning sense is opposite to an adjacent node's, both turning by >= KINK_MIN_ANGLE.
+
+    A string under a classical load has no inflection point (the paper), so a
+    finite turn followed by a finite opposite turn is a zigzag of kinks.
+    """
+    big = np.abs(signed) >= tol.KINK_MIN_ANGLE
+    out = np.zeros(signed.size, dtype=bool)
+    opp = big[:-1] & big[1:] & (np.sign(signed[:-1]) != np.sign(signed[1:]))
+    out[:-1] |= opp
+    out[1:] |= opp
+    return out
 
 
 def kink_evidence(nodes: np.ndarray, tension: np.ndarray, kinks) -> list[dict]:
@@ -109,6 +128,9 @@ def classify(status: Status, kinks: np.ndarray, contacts, obstacle_contacts, evi
            "obstacle_contacts": len(active_o)}
     if nodes is not None and tension is not None and len(kinks):
         out["kink_details"] = kink_evidence(nodes, tension, kinks)
+        signs = np.sign([d["turning_angle"] for d in out["kink_details"]])
+        adjacent = np.diff(np.asarray(kinks)) == 1
+        out["zigzag_kinks"] = int(np.sum(adjacent & (signs[1:] != signs[:-1])))
     if active_c:
         out["contact_pairs"] = [(int(c.i), int(c.j), float(c.force)) for c in active_c]
     if active_o:

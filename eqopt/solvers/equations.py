@@ -313,8 +313,24 @@ def _newton(problem, cons, r, lam, active, max_iter, tol_newton):
                 break
             t *= 0.5
         if not accepted:
-            # take the tiny step anyway if it does not blow up; Newton may be at a non-smooth point (|dx| = 0)
-            if not np.isfinite(nrm_new) or nrm_new > 10 * nrm:
+            # near-singular Jacobian (a fold): try a Levenberg-Marquardt step before giving up
+            damp = 1e-3 * np.sqrt(nrm)
+            lm = -spla.lsqr(J, res, damp=damp, atol=1e-14, btol=1e-14, iter_lim=20 * J.shape[0])[0]
+            dl = lm[:n].reshape(-1, 2)
+            bigl = float(np.max(np.hypot(dl[:, 0], dl[:, 1]))) if dl.size else 0.0
+            t = min(1.0, tol.EQUATIONS_MAX_STEP_LINKS * problem.l / bigl) if bigl > 0 else 1.0
+            for _ in range(30):
+                r_new = r.copy()
+                r_new[1:-1] += t * dl
+                lam_new = lam.copy()
+                lam_new[rows] += t * lm[n:]
+                res_new, J_new, g_new, _ = kkt_system(problem, cons, r_new, lam_new, active)
+                nrm_new = float(np.linalg.norm(res_new))
+                if np.isfinite(nrm_new) and nrm_new < nrm:
+                    accepted = True
+                    break
+                t *= 0.5
+            if not accepted:
                 return r, lam, False, it, max(f, c), "line search failed"
         r, lam, res, J, nrm = r_new, lam_new, res_new, J_new, nrm_new
         history.append(nrm)
@@ -355,7 +371,8 @@ def active_set_solve(problem: DiscreteProblem, cons: ConstraintSet, r0: np.ndarr
     M = cons.size
     if active0 is None:
         g0 = cons.values_and_gradients(r)[0]
-        active = (cons.kind == LINK) | (g0 <= tol.EQUATIONS_VIOLATION_RTOL * problem.l)
+        # obstacle / contact rows touching (to the accuracy of an interior-point start) start active
+        active = (cons.kind == LINK) | (g0 <= tol.EQUATIONS_START_CONTACT_MARGIN * problem.l)
     else:
         active = np.array(active0, dtype=bool)
     if sign_free:
@@ -386,13 +403,54 @@ def active_set_solve(problem: DiscreteProblem, cons: ConstraintSet, r0: np.ndarr
         seen.add(key)
         active = active.copy()
         if np.any(neg):
-            # drop the most negative multiplier of each kind of run: all clearly negative ones at once
-            worst = float(np.min(lam[neg]))
-            drop = neg & (lam <= 0.5 * worst) if np.sum(neg) > 1 else neg
+            # links: drop all clearly negative tensions at once; obstacles/contacts: the most negative only
+            # (releasing a node inside a contact run would pin it between two active neighbours)
+            drop = np.zeros_like(neg)
+            nl = neg & (cons.kind == LINK)
+            if np.any(nl):
+                worst = float(np.min(lam[nl]))
+                drop |= nl & (lam <= 0.5 * worst)
+            no = neg & (cons.kind != LINK)
+            if np.any(no):
+                drop[np.flatnonzero(no)[np.argmin(lam[no])]] = True
             active[drop] = False
             lam[drop] = 0.0
         active[viol] = True
     return NewtonOutcome(r, lam, active, False, total_it, max_rounds, resid, "active-set round limit")
+
+
+def load_continuation(problem: DiscreteProblem, cons: ConstraintSet, r0: np.ndarray,
+                      first_step: float = 0.25, min_step: float = 1.0 / 256) -> NewtonOutcome:
+    """Ramp the non-dead load terms (bridge, wind, pressure) from 0 to their value, Newton at each step.
+
+    ``r0`` is an equilibrium of the dead-load part (the SOCP solution); every
+    step starts from the previous state, its active set and multipliers, and
+    the step is halved when Newton fails.
+    """
+    from dataclasses import replace
+    m = problem.model
+    tau, step = 0.0, first_step
+    out = active_set_solve(replace(problem, model=replace(m, load_p=0.0, load_w=0.0, load_h=0.0)), cons, r0)
+    if not out.converged:
+        return out
+    total = out.iterations
+    while tau < 1.0:
+        t_new = min(1.0, tau + step)
+        sub = replace(problem, model=replace(m, load_p=t_new * m.load_p, load_w=t_new * m.load_w,
+                                             load_h=t_new * m.load_h))
+        trial = active_set_solve(sub, cons, out.nodes, out.lam, out.active)
+        total += trial.iterations
+        if trial.converged:
+            out, tau = trial, t_new
+            step = min(2 * step, 1.0 - tau) if tau < 1.0 else step
+        else:
+            step *= 0.5
+            if step < min_step:
+                trial.iterations = total
+                trial.message = f"load continuation stalled at tau = {tau:.4g} ({trial.message})"
+                return trial
+    out.iterations = total
+    return out
 
 
 def null_space_dimension(problem, cons, r, lam, active, max_dense: int = 2500):
@@ -501,7 +559,8 @@ def complementarity_nlp(problem: DiscreteProblem, cons: ConstraintSet, r0: np.nd
     # relaxed complementarity lam_k g_k / l <= eps (both factors are >= 0 by the bounds)
     comp = lam * gvec / l
     nlp = {"x": ca.vertcat(z, lam), "f": obj, "g": ca.vertcat(gvec, comp)}
-    opts = {"ipopt.tol": float(options.tol) * 1e-3, "ipopt.max_iter": int(options.max_iter),
+    opts = {"ipopt.tol": float(options.tol) * 1e-3, "ipopt.max_iter": int(min(options.max_iter, 1000)),
+            "ipopt.max_wall_time": float(tol.EQUATIONS_IPOPT_WALL_TIME),
             "ipopt.print_level": 5 if options.verbose else 0, "print_time": False,
             "ipopt.sb": "yes", "ipopt.mu_strategy": "adaptive"}
     t0 = time.perf_counter()
@@ -541,7 +600,9 @@ def _dead_part_guess(problem: DiscreteProblem):
     try:
         from . import get_backend
         socp = get_backend("socp")
-        sub = DiscreteProblem.from_scene(problem.scene.replace(load=dead, obstacles=(), ground=None))
+        sc = problem.scene
+        keep = tuple(ob for ob in sc.obstacles if isinstance(ob, HalfPlane))
+        sub = DiscreteProblem.from_scene(sc.replace(load=dead, obstacles=keep))
         raw = socp.solve(sub, SolveOptions(polish=False))
     except Exception:  # noqa: BLE001 - the conic back-end is optional here: only a starting point
         return None
@@ -660,6 +721,13 @@ class EquationsBackend:
             tried.append(f"{label}: {out.message} ({out.iterations} it, {out.rounds} rounds)")
             if out.converged:
                 return self._success(problem, cons, out, options, iters, t0, f"Newton from {label}", tried)
+            if label.startswith("SOCP"):
+                out = load_continuation(problem, cons, r0)
+                iters += out.iterations
+                tried.append(f"load continuation from the {label}: {out.message} ({out.iterations} it)")
+                if out.converged:
+                    return self._success(problem, cons, out, options, iters, t0,
+                                         f"load continuation from the {label}", tried)
         # fallback: IPOPT least squares with complementarity from the best start
         r0 = initial_guess(problem, -1.0 if float(problem.scene.load.f_n(problem.scene.boundary_slope,
                                                                           0.5 if problem.scene.load.weights
