@@ -294,3 +294,71 @@ def test_warm_start_newton_path_gives_the_cold_answer(ground):
     ref = eqopt.solve(far)
     assert got.success
     assert np.max(np.abs(got.nodes - ref.nodes)) < 1e-9
+
+
+# ---------------------------------------------------------------------------
+# the shared Newton step (eqopt.solvers.newton) and the KKT helper itself
+# ---------------------------------------------------------------------------
+def _problem(load=Gravity(1.0), N=60, **kw):
+    return DiscreteProblem.from_scene(Scene(1.5, (1.0, 0.1), load, segments=N, **kw))
+
+
+@pytest.mark.parametrize("load", [Gravity(1.0), Gravity(1.0) - Pressure(0.3), Weight(lambda s: 1 + s)],
+                         ids=["gravity", "gravity-pressure", "weight"])
+def test_newton_from_arc_reaches_equilibrium(load):
+    """All links taut, started from the feasible circular arc: Newton converges to roundoff and the
+    state passes the KKT helper (the pressure case exercises the load Jacobian)."""
+    from eqopt.solvers.base import initial_guess
+    from eqopt.solvers.newton import solve_active_set
+    p = _problem(load)
+    res = solve_active_set(p, initial_guess(p), np.full(p.N, 0.5))
+    assert res.converged, res.message
+    assert res.residual < 1e-10 and res.iterations <= 15
+    assert np.all(res.tension > 0)
+
+
+def test_newton_degenerate_systems_do_not_crash():
+    """No taut link at all: the positions are undetermined and gravity cannot be balanced; one slack
+    link in a hanging chain: its end nodes cannot carry their weight.  Both must come back as
+    converged=False with a message (regularised least-squares steps), never an exception."""
+    from eqopt.solvers.base import initial_guess
+    from eqopt.solvers.newton import solve_active_set
+    p = _problem()
+    r0 = initial_guess(p)
+    for taut in (np.zeros(p.N, bool), np.arange(p.N) != p.N // 2):
+        res = solve_active_set(p, r0, np.full(p.N, 0.5), taut=taut, max_iter=10)
+        assert not res.converged and res.message
+        assert np.all(np.isfinite(res.nodes))
+
+
+def test_polish_upgrades_inaccurate_and_rejects_inconsistent_states():
+    from eqopt.solvers.newton import polish
+    p = _problem()
+    opts = SolveOptions()
+    raw = ConicBackend().solve(p, opts)
+    assert raw.status is Status.SOLVED
+    out = polish(p, raw.with_(status=Status.INACCURATE), opts)
+    assert out.status is Status.SOLVED and out.evidence["polish"]["accepted"] and out.polish_iterations >= 1
+    # a state whose every link is claimed slack (T = 0, lengths 0.9 l) cannot be an equilibrium:
+    # polish must hand back the raw state unchanged, with the reason
+    shrunk = raw.nodes.copy()
+    shrunk[1:-1, 1] *= 0.5
+    bad = raw.with_(nodes=shrunk, tension=np.zeros(p.N), status=Status.INACCURATE)
+    out = polish(p, bad, opts)
+    assert not out.evidence["polish"]["accepted"] and out.evidence["polish"]["reason"]
+    assert out.status is Status.INACCURATE and out.nodes is bad.nodes
+
+
+def test_kkt_helper_catches_each_violation():
+    """The helper must be able to fail: tension off by 0.1%, a compressive link, a stretched link."""
+    import dataclasses
+    from kkt import kkt_report
+    res = eqopt.solve(Scene(1.5, (1.0, 0.1), Gravity(1.0), segments=60, ground=Ground(-0.4)))
+    assert kkt_report(res).ok
+    assert "force balance" in kkt_report(dataclasses.replace(res, tension=res.tension * 1.001)).failures[0]
+    T = res.tension.copy(); T[3] = -0.1 * T.max()
+    assert any("compression" in f for f in kkt_report(dataclasses.replace(res, tension=T)).failures)
+    nodes = res.nodes.copy(); nodes[1:-1] *= 1.01
+    assert any("stretch" in f for f in kkt_report(dataclasses.replace(res, nodes=nodes)).failures)
+    nodes = res.nodes.copy(); nodes[30, 1] = -0.45
+    assert any("penetration" in f for f in kkt_report(dataclasses.replace(res, nodes=nodes)).failures)
