@@ -270,6 +270,8 @@ def regime_map(grid, path=None, *, direction: str = "up", title: str | None = No
         if np.isfinite(lo).any():
             ax.plot(lo, L, marker="|", **style)
             ax.plot(hi, L, marker="|", **style)
+    ax.set_xlim(_edges(v)[0], _edges(v)[-1])
+    ax.set_ylim(_edges(L)[0], _edges(L)[-1])
     used = [n for n in names if (mat == n).any()]
     handles = [Patch(color=_REGIME_COLORS[n], label=n) for n in used]
     handles += [Line2D([], [], color="k", lw=1.5, label="Corollary range"),
