@@ -88,8 +88,9 @@ class GridResult:
         mat = np.full((len(self.lengths), len(self.values)), np.nan if numeric else "", dtype=float if numeric
                       else object)
         for k, line in enumerate(self.lines):
+            turn = _turn_index(line)  # the shared turning point belongs to both directions
             for r in line:
-                if r.direction == direction or (direction == "down" and r.index == _turn_index(line)):
+                if r.direction == direction or r.index == turn:
                     mat[k, pos[r.value]] = getattr(r, column)
         return mat
 
