@@ -19,7 +19,7 @@ import pytest
 import eqopt
 from eqopt import Gravity, Pressure, Scene, Weight
 
-from cases import catenary, catenary_positions, shoot_smooth_solution
+from cases import CASES, catenary, catenary_positions, shoot_smooth, shoot_smooth_solution
 from kkt import assert_kkt
 
 NS = (25, 50, 100, 200, 400)
@@ -80,3 +80,27 @@ def test_gravity_against_pressure_order_two_nlp():
     ep, et = _errors(scene_of_n, "nlp", pos_ref, t_ref)
     assert SLOPE_WINDOW[0] < _slope(ep) < SLOPE_WINDOW[1], ep
     assert SLOPE_WINDOW[0] < _slope(et) < SLOPE_WINDOW[1], et
+
+
+@pytest.mark.parametrize("case", [c for c in CASES if "gravity-pressure" in c.tags or "weight" in c.tags],
+                         ids=lambda c: c.id)
+def test_shooting_reference_agrees_with_theory_smooth_solver(case):
+    """The tests' own shooting solve (tests/cases.py) and eqopt.theory.smooth_solution are written
+    independently; both integrate to ~1e-12, so their end slopes and tensions must agree to 1e-8."""
+    theory = pytest.importorskip("eqopt.theory")
+    smooth_solution = getattr(theory, "smooth_solution", None)
+    if smooth_solution is None:  # exported later; the module may already be there
+        try:
+            from eqopt.theory.smooth import smooth_solution
+        except ImportError:
+            smooth_solution = None
+    if smooth_solution is None:
+        pytest.skip("eqopt.theory.smooth_solution not available yet")
+    scene = case.scene(50)
+    ours = shoot_smooth(scene)
+    theirs = smooth_solution(scene)
+    assert theirs.ok, theirs.message
+    assert abs(theirs.end_slopes[0] - ours["alpha0"]) < 1e-8
+    assert abs(theirs.end_slopes[1] - ours["alpha1"]) < 1e-8
+    assert abs(theirs.end_tensions[0] - ours["T0"]) < 1e-8 * ours["T0"]
+    assert abs(theirs.end_tensions[1] - ours["T1"]) < 1e-8 * ours["T0"]
