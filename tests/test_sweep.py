@@ -221,3 +221,33 @@ def test_new_sweep_refuses_a_used_folder(tmp_path):
     # resuming a finished sweep solves nothing and returns the stored points
     res = sweep(scene, "h", [0.1, 0.2], directions="up", method="nlp", out=tmp_path, resume=True, progress=False)
     assert [p.record.index for p in res.points] == [0, 1]
+
+
+def test_failed_step_is_bisected(monkeypatch):
+    """A solver that fails on any step longer than 0.06 in h/g (forced here: IPOPT limited to one
+    iteration) is rescued by bisection: 0.2 -> 0.4 needs sub-steps of 0.05 (depth 2); with refinement
+    disabled the failure is reported in the table and the sweep continues from the last solved point."""
+    _need("nlp")
+    import sys as _sys
+    mod = _sys.modules["eqopt.sweep"]
+    real = mod.solve
+
+    def picky(scene, *, warm_start=None, **kw):
+        h_new = -scene.load.h / scene.load.g
+        h_old = -warm_start.scene.load.h / warm_start.scene.load.g if warm_start is not None else h_new
+        if abs(h_new - h_old) > 0.06:
+            kw = dict(kw, max_iter=1, polish=False)
+        return real(scene, warm_start=warm_start, **kw)
+
+    monkeypatch.setattr(mod, "solve", picky)
+    scene = builtin_scene("tent").replace(segments=30)
+    res = sweep(scene, "h", [0.2, 0.4, 0.45], directions="up", method="nlp", progress=False)
+    assert [p.ok for p in res.points] == [True, True, True]
+    assert res.points[1].record.substeps == 1 + 2 + 4  # direct try, then two levels of halves
+    assert res.points[2].record.substeps == 1
+    cold = real(scene_at(scene, "h", 0.4), method="nlp")
+    assert np.max(np.abs(cold.nodes - res.points[1].nodes)) < 1e-6
+
+    res0 = sweep(scene, "h", [0.2, 0.4, 0.45], directions="up", method="nlp", max_refine=0, progress=False)
+    assert res0.points[1].record.status == "iteration_limit" and "lost:iteration_limit" in res0.points[1].record.events
+    assert not res0.points[2].ok  # 0.2 -> 0.45 is still too long a step for this solver
