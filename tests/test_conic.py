@@ -362,3 +362,15 @@ def test_kkt_helper_catches_each_violation():
     assert any("stretch" in f for f in kkt_report(dataclasses.replace(res, nodes=nodes)).failures)
     nodes = res.nodes.copy(); nodes[30, 1] = -0.45
     assert any("penetration" in f for f in kkt_report(dataclasses.replace(res, nodes=nodes)).failures)
+
+
+def test_threads_share_the_backend_safely():
+    """eqopt.grid may solve in threads of one process: concurrent solves with the same N (one cached
+    Clarabel solver) must each get their own scene's answer (compared with serial solves, 1e-10)."""
+    from concurrent.futures import ThreadPoolExecutor
+    scenes = [Scene(1.2 + 0.1 * k, (1.0, 0.05 * k), Gravity(1.0), segments=150) for k in range(6)]
+    serial = [eqopt.solve(s) for s in scenes]
+    with ThreadPoolExecutor(max_workers=3) as pool:
+        parallel = list(pool.map(eqopt.solve, scenes))
+    for a, b in zip(serial, parallel):
+        assert b.success and np.max(np.abs(a.nodes - b.nodes)) < 1e-10

@@ -43,6 +43,7 @@ cvxpy with default settings and no caching: the benchmark baseline
 
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import dataclass
 from typing import ClassVar
@@ -163,6 +164,9 @@ class ConicBackend:
 
     def __init__(self):
         self._cache: dict[tuple[int, int], _Structure] = {}
+        # the cached Clarabel solvers are stateful: one solve at a time per back-end instance
+        # (eqopt.grid may run threads in one process)
+        self._lock = threading.Lock()
 
     def applicable(self, problem: DiscreteProblem) -> str | None:
         if not problem.model.is_dead:
@@ -239,6 +243,10 @@ class ConicBackend:
                            )
 
     def _solve_clarabel(self, problem: DiscreteProblem, options: SolveOptions) -> RawSolution:
+        with self._lock:
+            return self._solve_clarabel_locked(problem, options)
+
+    def _solve_clarabel_locked(self, problem: DiscreteProblem, options: SolveOptions) -> RawSolution:
         t0 = time.perf_counter()
         N, l = problem.N, problem.l
         q, b, normals = self._data(problem)
