@@ -251,3 +251,15 @@ def test_failed_step_is_bisected(monkeypatch):
     res0 = sweep(scene, "h", [0.2, 0.4, 0.45], directions="up", method="nlp", max_refine=0, progress=False)
     assert res0.points[1].record.status == "iteration_limit" and "lost:iteration_limit" in res0.points[1].record.events
     assert not res0.points[2].ok  # 0.2 -> 0.45 is still too long a step for this solver
+
+
+def test_progress_bar_and_summary(capsys):
+    _need("nlp")
+    scene = builtin_scene("tent").replace(segments=20)
+    res = sweep(scene, "h", [0.1, 0.2], directions="up-down", method="nlp", progress=True)
+    err = capsys.readouterr().err
+    assert "sweep h" in err  # tqdm writes to stderr
+    text = res.summary()
+    assert "3 points" in text and "solved 3" in text and "hysteresis: none" in text
+    quiet = sweep(scene, "h", [0.1, 0.2], directions="up", method="nlp", progress=False)
+    assert capsys.readouterr().err == "" and len(quiet) == 2
