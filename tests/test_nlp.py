@@ -163,18 +163,34 @@ def test_gravity_against_pressure_just_below_critical():
     assert pos < 2e-3 and ten < 3e-3
 
 
-def test_smooth_solver_agrees_when_available():
-    theory = pytest.importorskip("eqopt.theory")
-    if not hasattr(theory, "smooth_solution"):
-        pytest.skip("eqopt.theory.smooth_solution not written yet")
-    scene = Scene(L_OVER_X0, (1.0, 0.0), Gravity(1) - Pressure(0.4), segments=100)
-    ref = theory.smooth_solution(scene)
-    res = solve(scene, method="nlp")
+#: h/g -> (position, relative tension) bounds at N = 100: ~3x the O(1/N^2) errors measured against the
+#: shooting above (positions 3.4e-5, 5.0e-5, 1.7e-4, 7.6e-4; tensions 2.7e-6, 6.1e-5, 3.4e-4, 1.1e-3).
+_SMOOTH_BOUNDS = {0.1: (1e-4, 1e-5), 0.4: (1.5e-4, 2e-4), 0.6: (5e-4, 1e-3), 0.65: (2.5e-3, 3.5e-3)}
+
+
+@pytest.mark.parametrize("ratio", sorted(_SMOOTH_BOUNDS))
+def test_reference_smooth_solver_when_available(ratio):
+    """Against the theory engineer's eqopt.theory.smooth_solution (homotopy + shooting, rtol 1e-12)."""
+    try:
+        from eqopt.theory import smooth_solution
+    except ImportError:
+        try:
+            from eqopt.theory.smooth import smooth_solution
+        except ImportError:
+            pytest.skip("eqopt.theory.smooth_solution not available yet")
+    N = 100
+    scene = Scene(L_OVER_X0, (1.0, 0.0), Gravity(1) - Pressure(ratio), segments=N)
+    ref = smooth_solution(scene)
+    assert ref.ok, ref.message
+    res = solve(scene, method="nlp", polish=False)
     _kkt_check(res)
-    nodes = getattr(ref, "nodes", None)
-    if nodes is None or np.shape(nodes) != res.nodes.shape:
-        pytest.skip("smooth_solution does not expose nodes at the discrete arc lengths")
-    assert np.max(np.abs(np.asarray(nodes) - res.nodes)) < 2e-4  # O(1/N^2), measured 5e-5 by shooting
+    s = np.arange(N + 1) * L_OVER_X0 / N
+    x, y, _, _ = ref.evaluate(s)
+    pos = float(np.max(np.hypot(res.nodes[:, 0] - x, res.nodes[:, 1] - y)))
+    Tref = ref.evaluate((np.arange(N) + 0.5) * L_OVER_X0 / N)[3]
+    ten = float(np.max(np.abs(res.tension - Tref)) / np.max(Tref))
+    bound_pos, bound_ten = _SMOOTH_BOUNDS[ratio]
+    assert pos < bound_pos and ten < bound_ten
 
 
 # ---------------------------------------------------------------------------
