@@ -45,6 +45,7 @@ with the reason in ``evidence["polish"]``.
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,6 +69,7 @@ _EMPTY = np.zeros(0)
 #: Jacobian sparsity patterns of recent active sets (a sweep re-uses the same one); small FIFO.
 _PATTERNS: dict = {}
 _PATTERN_CACHE_SIZE = 8
+_PATTERNS_LOCK = threading.Lock()
 _EMPTY2 = np.zeros((0, 2))
 #: Armijo sufficient-decrease constant of the line search (standard textbook value).
 _ARMIJO = 1e-4
@@ -236,9 +238,10 @@ class _System:
             hit = _PATTERNS.get(key)
             if hit is None:
                 self._pattern()
-                if len(_PATTERNS) >= _PATTERN_CACHE_SIZE:
-                    _PATTERNS.pop(next(iter(_PATTERNS)))
-                _PATTERNS[key] = (self._keep, self._rows, self._cols)
+                with _PATTERNS_LOCK:  # threads may share the cache
+                    if len(_PATTERNS) >= _PATTERN_CACHE_SIZE:
+                        _PATTERNS.pop(next(iter(_PATTERNS)))
+                    _PATTERNS[key] = (self._keep, self._rows, self._cols)
             else:
                 self._keep, self._rows, self._cols = hit
         nodes, T, f_c, f_o = self.unpack(z)
