@@ -53,7 +53,10 @@ def nonsmooth_interval(parameter: str, length_ratio: float, exact: bool) -> tupl
     """
     if parameter not in ("h", "p", "w") or not length_ratio > 1.0:
         return None
-    from .theory.ranges import nonsmooth_range
+    try:
+        from .theory import nonsmooth_range
+    except ImportError:  # not re-exported at package level
+        from .theory.ranges import nonsmooth_range
     rng = nonsmooth_range(parameter, float(length_ratio), exact=exact)
     return None if rng is None else (float(rng.lower), float(rng.upper))
 
