@@ -24,8 +24,11 @@ is ``Z^T K Z``.
 "Near zero" is :data:`~eqopt.tolerances.STABILITY_NEUTRAL_RTOL` times the
 largest |eigenvalue|.  Degenerate families (``evidence["degenerate"]``) are
 neutral by definition: moving along the family costs nothing.  Weakly active
-constraints (taut links at zero tension) are left free, which can only lower
-the reduced spectrum, so "stable" is never claimed wrongly for them.
+links (taut at zero tension) are kept taut: a link cannot stretch, and the
+one-sided folding directions (a copositivity question) are not examined, so
+the verdict is the stability on the manifold of the taut links; the note
+reports how many links were weakly active.  Contacts with zero force are
+left free (they may separate).
 """
 
 from __future__ import annotations
@@ -65,16 +68,18 @@ def reduced_stiffness(result: Equilibrium) -> tuple[np.ndarray, dict]:
             lam[hit[0]] = c.force / Tu
     nodal = max(float(np.max(problem.model.nodal_weight())), problem.l * 1e-300)
     floor = tol.ZERO_TENSION_NODAL * max(nodal, problem.l)
-    # strongly active: positive multiplier (a compressive "equilibrium" keeps its links as equalities too)
-    strong = np.abs(lam) > floor
     g, nA, vA, nB, vB, hess = cons.values_and_gradients(r)
+    # kept as equalities: constraints with a non-zero multiplier (a compressive "equilibrium" keeps its
+    # links too) and taut links at zero tension (a taut link cannot stretch; see the module docstring)
+    taut = (cons.kind == LINK) & (np.abs(g) <= tol.SLACK_RTOL * problem.l)
+    strong = (np.abs(lam) > floor) | taut
     rows = np.flatnonzero(strong)
     K = -problem.model.force_jacobian(r)[2:-2, 2:-2] - _hess_matrix(N, rows, lam[rows], nA, nB, hess)
     G = _grad_matrix(N, rows, nA, vA, nB, vB).toarray()
     Z = sla.null_space(G) if G.shape[0] else np.eye(2 * (N - 1))
     Kr = Z.T @ K.toarray() @ Z
     info = {"active_constraints": int(rows.size), "tangent_dimension": int(Z.shape[1]),
-            "weakly_active_links": int(np.sum(~strong[:N] & (np.abs(T) <= floor)))}
+            "weakly_active_links": int(np.sum(taut[:N] & (np.abs(T) <= floor)))}
     return Kr, info
 
 

@@ -1,0 +1,115 @@
+"""Linear stability (eqopt.stability) on cases whose answer is known.
+
+* The hanging catenary is the energy minimum of a dead load: stable.
+* The inverted catenary (same shape mirrored, tensions negated) balances
+  gravity in compression: not an equilibrium of a string (the check rejects
+  it) and, as a state of a bar chain, unstable - tension softens to compression.
+* The reduced Hessian is checked against the energy itself: moving along an
+  eigenvector and projecting back onto the constraint manifold changes the
+  energy by 1/2 eps^2 mu + O(eps^3) (independent of the Hessian assembly).
+* Non-conservative loads: tensile arches/hangings under gravity against
+  bridge or wind have a real positive reduced spectrum (stable); the
+  degenerate g - p family is neutral.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+from eqopt.loads import Bridge, Gravity, Pressure, Wind
+from eqopt.result import Regime, Status
+from eqopt.scene import Scene
+from eqopt.solve import solve
+from eqopt.solvers.base import DiscreteProblem
+from eqopt.solvers.equations import LINK, ConstraintSet, _grad_matrix
+from eqopt.stability import assess_stability, reduced_stiffness
+
+
+def catenary(N=40):
+    return solve(Scene(1.5, (1.0, 0.0), Gravity(1), segments=N), stability=True)
+
+
+def test_hanging_catenary_is_stable():
+    res = catenary()
+    assert res.success and res.stability is not None
+    assert res.stability.verdict == "stable"
+    assert res.stability.eigenvalues.min() > 0
+    assert res.stability.method.startswith("reduced Hessian")
+
+
+def test_inverted_arch_without_tension_is_unstable_and_not_an_equilibrium():
+    """The mirrored catenary in compression: the check rejects it, and its reduced Hessian is negative."""
+    from eqopt.check import check_equilibrium
+    res = catenary()
+    inv = dataclasses.replace(res, nodes=res.nodes * np.array([1.0, -1.0]), tension=-res.tension,
+                              status=Status.CHECK_FAILED, stability=None)
+    resid = check_equilibrium(inv.scene, inv.nodes, inv.tension)
+    assert resid.force < 1e-9          # it does balance gravity ...
+    assert not resid.ok and resid.compression > 0.5   # ... but only in compression
+    st = assess_stability(inv)
+    assert st.verdict == "unstable"
+    assert st.eigenvalues.max() < 0    # every mode softens: the exact mirror of the stable spectrum
+    np.testing.assert_allclose(np.sort(-st.eigenvalues), np.sort(res.stability.eigenvalues), rtol=1e-9)
+    # and the equations back-end never returns it for gravity alone: it finds the hanging string
+    other = solve(inv.scene, method="equations")
+    assert other.success and other.min_tension > 0 and other.sag > 0
+
+
+@pytest.mark.parametrize("flip", [False, True])
+def test_reduced_hessian_predicts_the_energy_change(flip):
+    """E(project(r + eps v)) - E(r) = 1/2 eps^2 mu along the longest-wave mode (hanging: mu > 0; inverted: < 0)."""
+    res = catenary(N=30)
+    if flip:
+        res = dataclasses.replace(res, nodes=res.nodes * np.array([1.0, -1.0]), tension=-res.tension)
+    pr = DiscreteProblem.from_scene(res.scene)
+    N = pr.N
+    cons = ConstraintSet.build(pr)
+    r0 = res.nodes / pr.length_unit
+    act = np.flatnonzero(cons.kind == LINK)
+    _, nA, vA, nB, vB, _ = cons.values_and_gradients(r0)
+    Z = sla.null_space(_grad_matrix(N, act, nA, vA, nB, vB).toarray())
+    Kr, _ = reduced_stiffness(res)
+    w, V = np.linalg.eigh(0.5 * (Kr + Kr.T))
+    k = int(np.argmin(np.abs(w)))  # the long-wave mode (short waves need tiny eps for the quadratic model)
+    assert (w[k] < 0) == flip
+    v = (Z @ V[:, k]).reshape(-1, 2)
+    E0 = pr.model.energy(r0)
+    for eps in (3e-3, 1e-3):
+        x = r0.copy()
+        x[1:-1] += eps * v
+        for _ in range(30):  # Gauss-Newton projection back onto the taut-link manifold
+            g, nA, vA, nB, vB, _ = cons.values_and_gradients(x)
+            G = _grad_matrix(N, act, nA, vA, nB, vB).toarray()
+            x[1:-1] -= np.linalg.lstsq(G, g[act], rcond=None)[0].reshape(-1, 2)
+        dE = pr.model.energy(x) - E0
+        np.testing.assert_allclose(dE, 0.5 * eps ** 2 * w[k], rtol=2e-2)  # O(eps) relative correction
+
+
+def test_reduced_hessian_is_symmetric_with_pressure():
+    """Pressure is conservative: -dF/dr is the Hessian of -h*area, so the reduced matrix is symmetric."""
+    res = solve(Scene(1.5, (1.0, 0.0), Gravity(1) - Pressure(0.3), segments=30))
+    assert res.success
+    Kr, _ = reduced_stiffness(res)
+    np.testing.assert_allclose(Kr, Kr.T, atol=1e-10 * np.abs(Kr).max())
+
+
+@pytest.mark.parametrize("load", [Gravity(1) - Bridge(0.5), Gravity(1) - Bridge(2.0),
+                                  Gravity(1) - Wind(0.5), Gravity(1) - Wind(3.0)])
+def test_tensile_non_conservative_equilibria_are_stable(load):
+    """Hanging strings and tensile arches: every eigenvalue of the reduced force Jacobian real and positive."""
+    res = solve(Scene(1.5, (1.0, 0.0), load, segments=40), stability=True)
+    assert res.success
+    st = res.stability
+    assert st.method == "reduced linearised force Jacobian"
+    assert st.verdict == "stable", st.note
+    assert np.all(st.eigenvalues.real > 0)
+
+
+def test_degenerate_family_is_neutral():
+    res = solve(Scene(1.5, (1.0, 0.0), Gravity(1) - Bridge(1.2), segments=50), stability=True)
+    assert res.regime is Regime.DEGENERATE
+    assert res.stability.verdict == "neutral"
