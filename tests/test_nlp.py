@@ -294,3 +294,31 @@ def test_cold_guess_sign():
     up = DiscreteProblem.from_scene(Scene(1.5, (1.0, 0.0), Pressure(-1.0), segments=20))
     down = DiscreteProblem.from_scene(Scene(1.5, (1.0, 0.0), Gravity(1) - Pressure(1.2), segments=20))
     assert cold_guess(up)[10, 1] > 0 and cold_guess(down)[10, 1] < 0
+
+
+def test_scale_invariance_and_mirror_symmetry():
+    """x0 = 100, g = 50 is the same scaled problem as x0 = 1, g = 1: same iterations, shape scales by 100,
+    tensions by g x0 = 5000.  Symmetric supports give a mirror-symmetric shape (to solver accuracy)."""
+    unit = Scene(1.5, (1.0, 0.0), Gravity(1) - Pressure(0.5), segments=80, self_contact=False)
+    big = Scene(150.0, (100.0, 0.0), Gravity(50) - Pressure(25), segments=80, self_contact=False)
+    a = solve(unit, method="nlp", polish=False)
+    b = solve(big, method="nlp", polish=False)
+    _kkt_check(a)
+    _kkt_check(b)
+    assert a.stats.iterations == b.stats.iterations
+    assert np.max(np.abs(b.nodes / 100.0 - a.nodes)) < 1e-10
+    assert np.max(np.abs(b.tension / 5000.0 - a.tension)) < 1e-10
+    mirrored = np.column_stack([1.0 - a.nodes[::-1, 0], a.nodes[::-1, 1]])
+    assert np.max(np.abs(mirrored - a.nodes)) < 1e-8
+    assert np.max(np.abs(a.tension[::-1] - a.tension)) < 1e-8
+
+
+def test_overhanging_arc():
+    """L/x0 = 3: the arc's half-angle t (sin t / t = 1/3, t = 2.28) exceeds pi/2, the string bulges past
+    the supports; still the inscribed regular polygon."""
+    N = 60
+    res = solve(Scene(3.0, (1.0, 0.0), Pressure(1.0), segments=N), method="nlp", polish=False)
+    _kkt_check(res)
+    R, sag, T = _discrete_arc(3.0, 1.0, N, 1.0)
+    assert abs(res.sag - sag) < 1e-8 and np.max(np.abs(res.tension - T)) < 1e-8
+    assert res.nodes[:, 0].min() < -0.1 and res.nodes[:, 0].max() > 1.1
