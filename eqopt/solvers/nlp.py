@@ -46,7 +46,7 @@ import numpy as np
 from .. import tolerances as tol
 from ..discrete import link_vectors
 from ..result import Status
-from ..scene import Disk, HalfPlane
+from ..scene import HalfPlane
 from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
 
 __all__ = ["NLPBackend", "STATUS_MAP", "ipopt_status", "cold_guess"]
@@ -156,9 +156,9 @@ def _build(N: int, pressure: bool, pairs: tuple, kinds: tuple, options: SolveOpt
         obs_syms.append(ca.SX.sym(f"ob{k}", 4 if kind == "halfplane" else 3))
     P = ca.vertcat(W, h, end, il, *obs_syms)
 
-    xs = [ca.SX(0.0)] + [X[2 * i] for i in range(n_in)] + [end[0]]
-    ys = [ca.SX(0.0)] + [X[2 * i + 1] for i in range(n_in)] + [end[1]]
-    xv, yv = ca.vertcat(*xs), ca.vertcat(*ys)
+    zero = ca.SX(1, 1)  # the left support is the origin
+    xv = ca.vertcat(zero, X[0::2], end[0])
+    yv = ca.vertcat(zero, X[1::2], end[1])
     dx, dy = xv[1:] - xv[:-1], yv[1:] - yv[:-1]
     energy = ca.dot(W, 0.5 * (yv[:-1] + yv[1:]))
     if pressure:
@@ -172,8 +172,8 @@ def _build(N: int, pressure: bool, pairs: tuple, kinds: tuple, options: SolveOpt
         ic2 = il2 / tol.CONTACT_DISTANCE ** 2
         ii = [int(a) for a, _ in pairs]
         kk = [int(b) for _, b in pairs]
-        ex = ca.vertcat(*[xv[a] - xv[b] for a, b in zip(ii, kk)])
-        ey = ca.vertcat(*[yv[a] - yv[b] for a, b in zip(ii, kk)])
+        ex = xv[ii] - xv[kk]
+        ey = yv[ii] - yv[kk]
         g.append((ex * ex + ey * ey) * ic2 - 1.0)
     xin, yin = xv[1:-1], yv[1:-1]
     for kind, s in zip(kinds, obs_syms):
