@@ -35,7 +35,8 @@ def choose_method(scene: Scene) -> tuple[str, str]:
     if load.is_dead and not has_disk:
         extra = " with half-plane obstacles" if scene.all_obstacles else ""
         return "socp", (f"dead load{extra}: the energy is linear and the constraints are cones, "
-                        "so the convex SOCP is exact (self-contact cannot occur under a dead load)")
+                        "so the convex SOCP is exact (a hanging string cannot touch itself; should it fold "
+                        "onto itself on an obstacle, auto re-solves with the NLP and self-contact)")
     why = "pressure makes the energy an indefinite quadratic (shoelace area)" if load.h else \
         "a disk obstacle is a non-convex constraint"
     return "nlp", f"conservative but non-convex: {why}; energy minimisation with IPOPT"
@@ -91,6 +92,14 @@ def solve(scene: Scene, *, method: str = "auto", tol: float | None = None, polis
     elapsed = time.perf_counter() - t0
 
     result = _assemble(problem, raw, name, reason, elapsed)
+    if (method == "auto" and name == "socp" and scene.self_contact and scene.all_obstacles
+            and result.residuals.self_intersections):
+        # a dead load can make the string pile up on an obstacle (e.g. a sloped ground): only then is
+        # self-contact needed, and the convex SOCP cannot express it
+        retry = solve(scene, method="nlp", tol=tol, polish=polish, max_iter=max_iter, verbose=verbose)
+        result = replace(retry, method_reason=("the SOCP answer folded onto itself on an obstacle; re-solved with "
+                                               "self-contact, which needs the NLP"),
+                         stats=replace(retry.stats, solve_time=retry.stats.solve_time + elapsed))
     if stability and result.success:
         from .stability import assess_stability
         result = replace(result, stability=assess_stability(result))
@@ -138,8 +147,7 @@ def _assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: s
     residuals = check_equilibrium(scene, nodes, tension, tuple(contacts), tuple(obstacle_contacts))
     status, message = raw.status, raw.message
     if status is Status.SOLVED and not residuals.ok:
-        status = Status.CHECK_FAILED
-        message = "independent check rejected the solver's answer: " + "; ".join(residuals.failures)
+        status, message = _grade_failed_check(residuals)
     kinks = detect_kinks(scene, nodes, tension) if status.ok else np.zeros(0, dtype=int)
     regime, evidence = classify(status, kinks, contacts, obstacle_contacts, raw.evidence, nodes=nodes,
                                 tension=tension, force_floor=tolerances_mod.ACTIVE_FORCE_NODAL
@@ -155,3 +163,18 @@ def _assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: s
                        regime=regime, regime_evidence=evidence, contacts=tuple(contacts),
                        obstacle_contacts=tuple(obstacle_contacts), message=message or status.advice,
                        evidence=dict(raw.evidence), warm=warm)
+
+
+def _grade_failed_check(residuals) -> tuple[Status, str]:
+    """Status for a state the solver called converged but the independent check rejected.
+
+    Only force-balance / stretch / complementarity defects within the loose limits (an un-polished
+    interior-point answer) count as INACCURATE; anything else (compression, crossings, penetration,
+    large imbalance) is CHECK_FAILED.  Neither is ever SOLVED.
+    """
+    accuracy_only = all(f.startswith(("force balance", "stretch", "complementarity")) for f in residuals.failures)
+    if (accuracy_only and residuals.force <= tolerances_mod.CHECK_FORCE_LOOSE_RTOL
+            and residuals.stretch <= tolerances_mod.CHECK_STRETCH_LOOSE_RTOL):
+        return Status.INACCURATE, ("converged to reduced accuracy (" + "; ".join(residuals.failures) +
+                                   "); enable polish=True or tighten tol")
+    return Status.CHECK_FAILED, "independent check rejected the solver's answer: " + "; ".join(residuals.failures)

@@ -15,6 +15,13 @@ SOLVER_TOL = 1e-9
 #: reach ~1e-12; an un-polished interior-point result ~ sqrt(tolerance).
 CHECK_FORCE_RTOL = 1e-6
 
+#: A converged solver answer whose only defects are force balance up to this
+#: many nodal loads and stretch up to CHECK_STRETCH_LOOSE_RTOL (an un-polished
+#: interior-point answer: ~1e-3 nodal loads at tol 1e-9) is reported as
+#: INACCURATE ("reduced accuracy, enable polish") rather than CHECK_FAILED.
+CHECK_FORCE_LOOSE_RTOL = 1e-2
+CHECK_STRETCH_LOOSE_RTOL = 1e-4
+
 #: Links may be stretched by at most this fraction of l (interior-point
 #: iterates sit slightly outside the feasible set).
 CHECK_STRETCH_RTOL = 1e-7
