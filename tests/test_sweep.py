@@ -108,7 +108,8 @@ def test_hysteresis_loop_gravity_vs_pressure_L15():
     (0.667, 1): on the way up the string carries one self-contact pair at h/g = 0.72-0.74, on the way
     down two (the contact branch persists), shapes differing by ~0.011 x0 and sags by ~0.005. The test
     asks for a difference > 3e-3 x0 (3x the branch threshold SWEEP_BRANCH_DIFF, ~10^4 x the solver
-    error) located inside the Corollary range, and identical branches (< 1e-3 x0) outside it.
+    error) located inside the Corollary range, and identical branches (< 1e-3 x0) outside it. (The large
+    loop of this scene lies beyond h/g = 1.2: see the next test.)
     """
     _need("nlp")
     scene = builtin_scene("tent")
@@ -121,6 +122,27 @@ def test_hysteresis_loop_gravity_vs_pressure_L15():
     assert lo < h["loop"][0] <= h["loop"][1] < hi
     outside = [d for v, d in zip(h["values"], h["shape_diff"]) if v < lo or v > hi]
     assert max(outside) < 1e-3
+
+
+def test_hysteresis_loop_L15_contact_branch_persists_past_h_equal_g():
+    """The big loop at L/x0 = 1.5: going up, the self-contact branch persists far beyond h/g = 1 and
+    snaps to the inflated arch between 1.8 and 1.9; going down, the arch persists to 1.5 and snaps back
+    between 1.5 and 1.4. Measured at N = 100 (0 -> 2.4 -> 0, steps 0.05): loop [1.5, 1.8], shapes differ by
+    up to 0.76 x0, sags by 0.40. Here N = 40 without refinement (max_refine=0, so the snaps are flagged on
+    the 0.1 step itself; 3 s): same loop, shapes differ by 0.755 x0 at 1.5. The test asks for shape
+    differences > 0.5 x0 at 1.5-1.8 (far above any discretisation effect: N = 40 vs 100 moves them by 0.005)
+    and an up jump at a higher ratio than the down jump."""
+    _need("nlp")
+    scene = builtin_scene("tent").replace(segments=40)
+    res = sweep(scene, "h", np.linspace(1.3, 2.0, 8), directions="up-down", max_refine=0, progress=False)
+    assert all(p.ok for p in res.points)
+    h = res.hysteresis()
+    big = {round(v, 6): d for v, d in zip(h["values"], h["shape_diff"])}
+    assert all(big[v] > 0.5 for v in (1.5, 1.6, 1.7, 1.8))
+    assert big[1.9] < 1e-3 and big[1.3] < 0.05  # both arch at 1.9, both contact at 1.3
+    ups = [p.value for p in res.branch_jumps if p.direction == "up"]
+    downs = [p.value for p in res.branch_jumps if p.direction == "down"]
+    assert ups == [pytest.approx(1.9)] and downs == [pytest.approx(1.4)]
 
 
 def test_snap_through_marked_as_branch_jump():
