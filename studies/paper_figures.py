@@ -3,6 +3,9 @@
 * ``paper_gh_bifurcation.png`` - Fig. "mainfig", g - h column: critical roots alpha* = +-arccos(h/g)
   against h/g with the Corollary 3 range shaded and the exact range dotted, overlaid with the measured
   end slope, sag and min tension of a sweep up and down (the tent, L/x0 = 1.5, N = 100).
+* ``paper_gh_bifurcation_wide.png`` / ``paper_gh_fan_wide.png`` - the tent swept to h/g = 2.4 and back:
+  the self-contact branch persists to h/g = 1.8 and snaps to the inflated arch; the arch persists down to
+  1.5 and snaps back (the paper's up/down difference).
 * ``paper_gh_bifurcation_L1.1.png`` - the same for L/x0 = 1.1, where the hanging string snaps through
   to the inflated one and back at a lower ratio (a hysteresis loop with branch jumps).
 * ``paper_gp_bifurcation.png`` - g - p column: roots +-pi/2 and +-arccos(g/p); below p/g = 1 the sagging
@@ -59,6 +62,12 @@ def main() -> None:
     log.append(gh.summary())
     plot.bifurcation(gh, OUT / "paper_gh_bifurcation.png")
     plot.phase_portrait(gh, OUT / "paper_phase_gh.png", title="g - h, L/x0 = 1.5: [alpha, T] along h/g up")
+
+    wide = sweep(tent, "h", np.linspace(0.0, 2.4, 49), directions="up-down", progress=False)
+    log.append(wide.summary())
+    plot.bifurcation(wide, OUT / "paper_gh_bifurcation_wide.png",
+                     title="tent: g - h, L/x0 = 1.5, N = 100, h/g up to 2.4: the hysteresis loop")
+    plot.shape_fan(wide, OUT / "paper_gh_fan_wide.png", every=2)
 
     short = tent.replace(length=1.1)
     gh11 = sweep(short, "h", np.linspace(0.0, 1.6, 33), directions="up-down", progress=False)
