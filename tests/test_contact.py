@@ -136,3 +136,44 @@ def test_loop_reports_rounds_and_the_pair_set_for_warm_starts():
     pairs = np.asarray(raw.warm["contact_pairs"])
     assert pairs.ndim == 2 and pairs.shape[1] == 2 and len(pairs) >= len(raw.contacts)
     assert crossing_link_pairs(raw.nodes).shape[0] == 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("n", [400, 1000])
+def test_double_strand_fine_discretisation(n):
+    """The same double strand at N = 400 and 1000 (measured 2.5 s / 12 s at N = 1000, h/g = 0.8 / 1.0)."""
+    res = solve(Scene(L_OVER_X0, (1.0, 0.0), Gravity(1) - Pressure(1.0), segments=n), method="nlp")
+    assert res.status is Status.SOLVED and res.residuals.self_intersections == 0
+    pairs = np.array([(c.i, c.j) for c in res.contacts])
+    assert len(pairs) >= 3 and np.all(np.abs(pairs.sum(axis=1) - n) <= 2)
+    assert n // 2 in set(map(int, res.kinks))
+    # the strand length in x0 units converges: ~0.07 x0 at N = 100..200 (nodes 45..55 at N = 100)
+    depth = float(res.nodes[int(pairs.min()), 1] - res.nodes[n // 2, 1])
+    assert 0.04 < depth < 0.12
+
+
+@pytest.mark.slow
+def test_inflated_arch_loses_stability_near_h_equal_L():
+    """Down-sweep on the upward arch (L/x0 = 1.5): the reduced Hessian's smallest eigenvalue falls
+    linearly and vanishes at h/g ~ L/x0 (observed 1.499; the symmetric family's fold, from theory, is
+    1.295).  Below it IPOPT, warm-started from an exactly symmetric arch, may stay on the symmetric
+    branch (a KKT point, now a saddle: symmetric iterates stay symmetric) or leave it for the double
+    strand; either way the stability check must not call the arch stable."""
+    S = lambda r: Scene(L_OVER_X0, (1.0, 0.0), Gravity(1) - Pressure(r), segments=N)  # noqa: E731
+    prev = solve(S(2.0), method="nlp")
+    assert prev.nodes[:, 1].max() > 0.3  # the arch
+    eig = {}
+    for r in (1.9, 1.8, 1.7, 1.6, 1.56, 1.52):
+        res = solve(S(r), method="nlp", warm_start=prev, stability=True)
+        assert res.success and res.nodes[:, 1].max() > 0.3
+        eig[r] = float(np.min(np.real(res.stability.eigenvalues)))
+        prev = res
+    assert eig[1.52] > 0 and eig[1.56] > eig[1.52]
+    zero = 1.52 - eig[1.52] * (1.52 - 1.56) / (eig[1.52] - eig[1.56])
+    assert abs(zero - L_OVER_X0) < 0.01
+    below = solve(S(1.47), method="nlp", warm_start=prev, stability=True)
+    assert below.success
+    if below.nodes[:, 1].max() > 0.3:
+        assert below.stability.verdict == "unstable"
+    else:
+        assert below.regime is Regime.SELF_CONTACT
