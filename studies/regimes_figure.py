@@ -1,6 +1,8 @@
 """One representative of every regime, solved through the public API, in one figure.
 
     python studies/regimes_figure.py          # writes studies/output/regimes.png and regimes.json
+    python studies/regimes_figure.py --scan   # also scans p/g, w/g inside the critical ranges for
+                                              # N = 40, 50, 100 -> studies/output/regimes.scan.txt
 
 Panels (all L/x0 = 1.5, supports (0, 0) and (1, 0)):
 
@@ -132,5 +134,29 @@ def main():
     return summary
 
 
+def scan(path=OUT / "regimes.scan.txt"):
+    """Status and regime of g - p and g - w inside (and at the edges of) the critical ranges, L/x0 = 1.5."""
+    import time
+    lines = ["kind N lam status regime min_tension force_residual best_force_residual family_dim "
+             "zero_tension_links slack_links zigzag_kinks kinks seconds"]
+    for kind, lams in (("p", [1.05, 1.1, 1.2, 1.25, 1.3, 1.4, 1.45]), ("w", [1.2, 1.5, 2.0, 2.5, 2.6, 2.7])):
+        for N in (40, 50, 100):
+            for lam in lams:
+                load = Gravity(1) - (Bridge(lam) if kind == "p" else Wind(lam))
+                t = time.perf_counter()
+                r = solve(Scene(1.5, (1, 0), load, segments=N))
+                ev = r.regime_evidence
+                lines.append(" ".join(str(v) for v in (
+                    kind, N, lam, r.status.value, r.regime.value, f"{r.min_tension:.3g}",
+                    f"{r.residuals.force:.2g}", f"{r.evidence.get('best_force_residual', float('nan')):.3g}",
+                    ev.get("family_dimension"), len(ev.get("zero_tension_links", []) or []),
+                    len(ev.get("slack_links", []) or []), ev.get("zigzag_kinks"), len(r.kinks),
+                    f"{time.perf_counter() - t:.1f}")))
+                print(lines[-1], flush=True)
+    path.write_text("\n".join(lines) + "\n")
+
+
 if __name__ == "__main__":
     main()
+    if "--scan" in sys.argv:
+        scan()

@@ -98,3 +98,19 @@ def test_bridge_load_on_the_ground_pushes_and_never_pulls():
     inner = [oc.force for oc in res.obstacle_contacts if on[0] < oc.node < on[-1]]
     np.testing.assert_allclose(inner, 0.5 * 1.5 / 60, rtol=1e-8)
     assert res.regime is Regime.GROUND_CONTACT
+
+
+def test_disk_obstacle_equations_matches_nlp():
+    """Gravity draped over a disk: the equations back-end (disk rows (|r-c|^2 - R^2)/(2R) >= 0) and the
+    energy NLP reach the same state; contact forces push outward along the radius."""
+    from eqopt.scene import Disk
+    sc = Scene(1.5, (1.0, 0.0), Gravity(1), segments=60, obstacles=[Disk((0.5, -0.55), 0.1)])
+    a = solve(sc)
+    b = solve(sc, method="equations")
+    assert a.method == "nlp" and a.success and b.success
+    np.testing.assert_allclose(a.nodes, b.nodes, atol=1e-8)
+    assert_kkt(b)
+    assert b.obstacle_contacts and all(oc.force > 0 for oc in b.obstacle_contacts)
+    for oc in b.obstacle_contacts:
+        u = b.nodes[oc.node] - np.array([0.5, -0.55])
+        np.testing.assert_allclose(oc.direction, u / np.linalg.norm(u), atol=1e-9)
