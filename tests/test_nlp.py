@@ -26,7 +26,7 @@ from scipy.optimize import brentq, fsolve
 from eqopt import Bridge, Disk, Gravity, Ground, Pressure, Scene, Status, Weight, solve
 from eqopt.solvers import get_backend
 from eqopt.solvers.base import DiscreteProblem, SolveOptions, initial_guess
-from eqopt.solvers.nlp import STATUS_MAP, NLPBackend, cold_guess, ipopt_status
+from eqopt.solvers.nlp import STATUS_MAP, NLPBackend, cold_bulge, cold_guess, ipopt_status
 
 from cases import cases_for, relative_errors
 from kkt import assert_kkt
@@ -322,3 +322,20 @@ def test_overhanging_arc():
     R, sag, T = _discrete_arc(3.0, 1.0, N, 1.0)
     assert abs(res.sag - sag) < 1e-8 and np.max(np.abs(res.tension - T)) < 1e-8
     assert res.nodes[:, 0].min() < -0.1 and res.nodes[:, 0].max() > 1.1
+
+
+def test_infeasible_scene_and_the_other_side_of_an_obstacle():
+    """Ground y >= 0 with a disk (centre (0.5, 0), R = 0.45) between the supports: going over the disk
+    needs 0.05 + pi 0.45 + 0.05 = 1.51 x0 of string.  L = 1.2 cannot: INFEASIBLE, not a failure to hide.
+    L = 1.8 can, but only from the arch side: from the sagging arc (under the ground, through the disk)
+    IPOPT reported local infeasibility, so the cold start takes the side that penetrates less (and a
+    cold INFEASIBLE with obstacles is retried from the other side)."""
+    scene = Scene(1.2, (1.0, 0.0), Gravity(1), segments=40, ground=Ground(0.0), obstacles=(Disk((0.5, 0.0), 0.45),))
+    res = solve(scene)
+    assert res.status is Status.INFEASIBLE and not res.success
+    assert res.stats.native_status == "Infeasible_Problem_Detected"
+    ok = solve(scene.replace(length=1.8))
+    _kkt_check(ok)
+    assert ok.residuals.penetration <= 1e-6 and len(ok.obstacle_contacts) > 0
+    problem = DiscreteProblem.from_scene(scene.replace(length=1.8))
+    assert cold_bulge(problem) == 1.0  # the sag would start inside the disk

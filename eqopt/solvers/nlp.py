@@ -49,7 +49,7 @@ from ..result import Status
 from ..scene import HalfPlane
 from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
 
-__all__ = ["NLPBackend", "STATUS_MAP", "ipopt_status", "cold_guess"]
+__all__ = ["NLPBackend", "STATUS_MAP", "ipopt_status", "cold_guess", "cold_bulge"]
 
 #: IPOPT return status (as reported by CasADi's ``stats()["return_status"]``) -> eqopt Status.
 STATUS_MAP: dict[str, Status] = {
@@ -99,14 +99,32 @@ def ipopt_status(native: str) -> Status:
     return STATUS_MAP.get(native, Status.NUMERICAL_ERROR)
 
 
-def cold_guess(problem: DiscreteProblem) -> np.ndarray:
-    """The cold start: a circular arc sagging below the chord, except for an upward pressure
-    alone (h < 0, no weight), which arches above it."""
+def _penetration(problem: DiscreteProblem, nodes: np.ndarray) -> float:
+    """Total depth by which the nodes enter the obstacles (0 when the state is admissible)."""
+    return float(sum(np.sum(np.maximum(-ob.signed_distance(nodes[1:-1]), 0.0)) for ob in problem.obstacles))
+
+
+def cold_bulge(problem: DiscreteProblem) -> float:
+    """-1 (sag below the chord) or +1 (arch above it) for the cold start.
+
+    Sagging whenever there is weight (gravity against pressure starts sagging), for pressure
+    alone the sign of h decides (h > 0 acts like gravity); but if that arc enters an obstacle
+    deeper than the other one, the other one (an interior-point start on the wrong side of a
+    disk cannot get round it: IPOPT reports local infeasibility).
+    """
     has_weight = bool(np.any(problem.model.link_weight != 0.0))
     bulge = -1.0
     if not has_weight and problem.model.load_h < 0.0:
         bulge = 1.0
-    return initial_guess(problem, bulge)
+    if problem.obstacles:
+        if _penetration(problem, initial_guess(problem, bulge)) > _penetration(problem, initial_guess(problem, -bulge)):
+            bulge = -bulge
+    return bulge
+
+
+def cold_guess(problem: DiscreteProblem, bulge: float | None = None) -> np.ndarray:
+    """The cold start: the feasible circular arc of :func:`initial_guess` on the side of :func:`cold_bulge`."""
+    return initial_guess(problem, cold_bulge(problem) if bulge is None else bulge)
 
 
 @dataclass(frozen=True)
@@ -306,6 +324,16 @@ class NLPBackend:
             evidence["warm_retry"] = f"warm-started solve ended with {native}; retried from the cold start"
             out, native, iters = self._run(comp, "cold", cold_guess(problem)[1:-1].ravel(), None, p, lbg, ubg)
             total_iters += iters
+        if problem.obstacles and ipopt_status(native) in (Status.INFEASIBLE, Status.NUMERICAL_ERROR) \
+                and (lam0 is None or "warm_retry" in evidence):
+            # local infeasibility is often the start's side of an obstacle: try the arc on the other side
+            other = -cold_bulge(problem)
+            out2, native2, iters2 = self._run(comp, "cold", cold_guess(problem, other)[1:-1].ravel(), None,
+                                              p, lbg, ubg)
+            total_iters += iters2
+            evidence["bulge_retry"] = f"{native} from the {'arch' if other < 0 else 'sag'}; retried the other side: {native2}"
+            if ipopt_status(native2) is Status.SOLVED or ipopt_status(native) is not Status.INFEASIBLE:
+                out, native = out2, native2
         solve_time = time.perf_counter() - t1
         return self._unpack(problem, comp, pairs, out, native, total_iters, solve_time, setup, evidence)
 
