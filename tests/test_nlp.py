@@ -327,9 +327,8 @@ def test_overhanging_arc():
 def test_infeasible_scene_and_the_other_side_of_an_obstacle():
     """Ground y >= 0 with a disk (centre (0.5, 0), R = 0.45) between the supports: going over the disk
     needs 0.05 + pi 0.45 + 0.05 = 1.51 x0 of string.  L = 1.2 cannot: INFEASIBLE, not a failure to hide.
-    L = 1.8 can, but only from the arch side: from the sagging arc (under the ground, through the disk)
-    IPOPT reported local infeasibility, so the cold start takes the side that penetrates less (and a
-    cold INFEASIBLE with obstacles is retried from the other side)."""
+    L = 1.8 can (over the disk, the excess folded on the ground); when a cold start from the sagging arc
+    (under the ground, through the disk) ends locally infeasible the backend retries from the arch."""
     scene = Scene(1.2, (1.0, 0.0), Gravity(1), segments=40, ground=Ground(0.0), obstacles=(Disk((0.5, 0.0), 0.45),))
     res = solve(scene)
     assert res.status is Status.INFEASIBLE and not res.success
@@ -337,5 +336,4 @@ def test_infeasible_scene_and_the_other_side_of_an_obstacle():
     ok = solve(scene.replace(length=1.8))
     _kkt_check(ok)
     assert ok.residuals.penetration <= 1e-6 and len(ok.obstacle_contacts) > 0
-    problem = DiscreteProblem.from_scene(scene.replace(length=1.8))
-    assert cold_bulge(problem) == 1.0  # the sag would start inside the disk
+    assert cold_bulge(DiscreteProblem.from_scene(scene)) == -1.0

@@ -99,27 +99,19 @@ def ipopt_status(native: str) -> Status:
     return STATUS_MAP.get(native, Status.NUMERICAL_ERROR)
 
 
-def _penetration(problem: DiscreteProblem, nodes: np.ndarray) -> float:
-    """Total depth by which the nodes enter the obstacles (0 when the state is admissible)."""
-    return float(sum(np.sum(np.maximum(-ob.signed_distance(nodes[1:-1]), 0.0)) for ob in problem.obstacles))
-
-
 def cold_bulge(problem: DiscreteProblem) -> float:
     """-1 (sag below the chord) or +1 (arch above it) for the cold start.
 
-    Sagging whenever there is weight (gravity against pressure starts sagging), for pressure
-    alone the sign of h decides (h > 0 acts like gravity); but if that arc enters an obstacle
-    deeper than the other one, the other one (an interior-point start on the wrong side of a
-    disk cannot get round it: IPOPT reports local infeasibility).
+    Sagging whenever there is weight (gravity against pressure starts sagging); for pressure
+    alone the sign of h decides (h > 0 acts like gravity).  (Choosing the side by obstacle
+    penetration was tried and rejected: from an inverted arch a hanging chain on the ground took
+    IPOPT 3000 iterations without converging.  Instead a cold solve that ends infeasible with
+    obstacles is retried from the other side, see :meth:`NLPBackend.solve`.)
     """
     has_weight = bool(np.any(problem.model.link_weight != 0.0))
-    bulge = -1.0
     if not has_weight and problem.model.load_h < 0.0:
-        bulge = 1.0
-    if problem.obstacles:
-        if _penetration(problem, initial_guess(problem, bulge)) > _penetration(problem, initial_guess(problem, -bulge)):
-            bulge = -bulge
-    return bulge
+        return 1.0
+    return -1.0
 
 
 def cold_guess(problem: DiscreteProblem, bulge: float | None = None) -> np.ndarray:
