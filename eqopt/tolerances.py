@@ -158,7 +158,9 @@ CONTACT_CONTINUATION_STEPS = 10
 CONTACT_CONTINUATION_MIN_STEP = 1e-3
 #: Self-contact loop: barrier start of a re-solve from the last non-crossing
 #: state with newly added pairs ("cold": IPOPT's default mu_init; "warm": the
-#: warm-start settings, which crawl when the new pairs change the shape a lot).
+#: warm-start settings).  Measured at N = 100, h/g = 0.9..1.1: "cold" let the
+#: strands pass through each other again and two of three cases ran out of
+#: rounds; "warm" keeps the start's shape and solved all.
 CONTACT_RESTART_BARRIER = "warm"
 #: A kink is also *sharp*: its turning angle exceeds this many times the mean
 #: turning angle of the nodes two and three links away on either side (a
@@ -186,8 +188,7 @@ SOCP_WARM_NEWTON_MAX_ITER = 8
 #: Self-contact continuation: after an accepted step, also constrain node pairs
 #: at least 3 apart along the string that are closer than this many contact
 #: distances (the next to touch as the double strand grows).  Measured at
-#: N = 100, h/g = 0.9..1.2: 1.5 -> 164..256 IPOPT iterations in all, 2.5 -> 110..187
-#: and the same symmetric double strand at every ratio.
+#: N = 100, h/g = 0.9..1.2: 1.5 -> 164..256 IPOPT iterations in all, 2.5 -> 110..187.
 CONTACT_LOOKAHEAD = 2.5
 #: Wall-time cap (s) of one IPOPT complementarity least-squares fallback solve
 #: (a limit on effort, not a numerical threshold; hitting it gives ITERATION_LIMIT).
