@@ -33,7 +33,6 @@ from scipy.integrate import quad
 from scipy.optimize import brentq
 
 from eqopt import tolerances as tol
-from eqopt.discrete import LoadModel
 from eqopt.loads import Bridge, Gravity, Pressure, Wind
 from eqopt.result import Regime, Status
 from eqopt.scene import Ground, Scene

@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
 
 from eqopt.loads import Bridge, Gravity, Pressure, Wind
 from eqopt.regime import classify, detect_kinks

@@ -54,7 +54,7 @@ the family dimension, so the regime is DEGENERATE.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
@@ -64,7 +64,7 @@ import scipy.sparse.linalg as spla
 
 from .. import tolerances as tol
 from ..result import Status
-from ..scene import Disk, HalfPlane
+from ..scene import HalfPlane
 from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
 
 __all__ = ["EquationsBackend", "STATUS_MAP", "ConstraintSet", "active_set_solve", "complementarity_nlp",
@@ -267,7 +267,6 @@ class NewtonOutcome:
     rounds: int
     residual: float
     message: str = ""
-    history: list = field(default_factory=list)
 
 
 def _newton(problem, cons, r, lam, active, max_iter, tol_newton):
@@ -278,7 +277,6 @@ def _newton(problem, cons, r, lam, active, max_iter, tol_newton):
     it = 0
     res, J, g, _ = kkt_system(problem, cons, r, lam, active)
     nrm = float(np.linalg.norm(res))
-    singular_steps = 0
     history = [nrm]
     for it in range(1, max_iter + 1):
         f, c = _residual_norms(problem, res, n)
@@ -292,7 +290,6 @@ def _newton(problem, cons, r, lam, active, max_iter, tol_newton):
         if step is None or not np.all(np.isfinite(step)) or np.linalg.norm(step) > 1e8 * (1 + nrm):
             # singular active-set Jacobian (a degenerate family, or a link with dx = 0):
             # minimum-norm least-squares step, which moves along the family to a member
-            singular_steps += 1
             step = -spla.lsqr(J, res, atol=1e-15, btol=1e-15, iter_lim=20 * J.shape[0])[0]
             if not np.all(np.isfinite(step)):
                 return r, lam, False, it, max(f, c), "non-finite Newton step"
