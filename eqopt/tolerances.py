@@ -199,3 +199,13 @@ EQUATIONS_IPOPT_WALL_TIME = 30.0
 #: branch has ended, e.g. the upward arch below h/g ~ 1.5 at L/x0 = 1.5, each
 #: further restart costs hundreds of IPOPT iterations and does not help).
 CONTACT_WARM_RESTARTS = 2
+#: Active-set Newton core (eqopt.solvers.newton): an LU step longer than this
+#: many times (1 + |residual|) comes from a numerically singular Newton matrix
+#: (a degenerate family) and is replaced by the regularised least-squares step
+#: (the threshold the equations back-end used for its least-squares step).
+NEWTON_SINGULAR_STEP_RATIO = 1e8
+#: Active-set Newton core: the iteration stops as stagnating when the residual
+#: 2-norm has not halved over this many accepted steps (as the equations
+#: back-end did with its 60-step limit; the SOCP warm path stops at 8 steps
+#: anyway, polish at NEWTON_MAX_ITER = 30, so only its last steps can be cut).
+NEWTON_STAGNATION_STEPS = 25

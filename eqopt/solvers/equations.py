@@ -21,8 +21,10 @@ Algorithm
 ---------
 1. **Active-set Newton** (:func:`active_set_solve`): on the current active set
    (taut links, touching nodes) solve the square system
-   ``F + G_A^T lambda_A = 0, g_A = 0`` by damped Newton (sparse KKT matrix with
-   the exact load Jacobian :meth:`~eqopt.discrete.LoadModel.force_jacobian`),
+   ``F + G_A^T lambda_A = 0, g_A = 0`` by damped Newton - the shared core
+   :func:`eqopt.solvers.newton.solve_constraints` (banded LU along the string,
+   sparse LU with contact pairs, regularised least squares on singular
+   systems; exact load Jacobian :meth:`~eqopt.discrete.LoadModel.force_jacobian`),
    then drop constraints whose multiplier is negative (links that would need
    compression) and add violated ones (links that would stretch, nodes below
    the ground); repeat.  Starts: the warm start, the SOCP solution of the
@@ -59,13 +61,14 @@ from typing import ClassVar
 
 import numpy as np
 import scipy.linalg as sla
-import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .. import tolerances as tol
 from ..result import Status
 from ..scene import HalfPlane
 from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
+from .newton import (DISK, HALFPLANE, LINK, PAIR, ConstraintSet, _grad_matrix,  # noqa: F401 - re-exported
+                     _hess_matrix, kkt_system, solve_constraints)
 
 __all__ = ["EquationsBackend", "STATUS_MAP", "ConstraintSet", "active_set_solve", "complementarity_nlp",
            "kkt_system", "null_space_dimension"]
@@ -96,166 +99,6 @@ STATUS_MAP = {
     "Internal_Error": Status.NUMERICAL_ERROR,
 }
 
-# constraint kinds
-LINK, HALFPLANE, DISK, PAIR = 0, 1, 2, 3
-
-
-# ---------------------------------------------------------------------------
-# constraints
-# ---------------------------------------------------------------------------
-@dataclass(frozen=True, eq=False)
-class ConstraintSet:
-    """All unilateral constraints of a problem, as flat arrays (one row per constraint).
-
-    ``a``/``b``: link index and unused (LINK); node and obstacle index
-    (HALFPLANE, DISK); the two nodes (PAIR).  Links come first, in order, so
-    the first N multipliers are the tensions.
-    """
-
-    kind: np.ndarray
-    a: np.ndarray
-    b: np.ndarray
-    N: int
-    l: float
-    contact_distance: float
-    obstacles: tuple
-
-    @staticmethod
-    def build(problem: DiscreteProblem, contact_pairs: np.ndarray | None = None) -> "ConstraintSet":
-        N = problem.N
-        kinds, a, b = [np.full(N, LINK)], [np.arange(N)], [np.zeros(N, dtype=int)]
-        interior = np.arange(1, N)
-        for k, ob in enumerate(problem.obstacles):
-            kinds.append(np.full(N - 1, HALFPLANE if isinstance(ob, HalfPlane) else DISK))
-            a.append(interior)
-            b.append(np.full(N - 1, k))
-        if contact_pairs is not None and len(contact_pairs):
-            pairs = np.asarray(contact_pairs, dtype=int).reshape(-1, 2)[:, :2]
-            pairs = np.unique(np.sort(pairs, axis=1), axis=0)
-            pairs = pairs[pairs[:, 1] - pairs[:, 0] >= 2]
-            kinds.append(np.full(len(pairs), PAIR))
-            a.append(pairs[:, 0])
-            b.append(pairs[:, 1])
-        return ConstraintSet(np.concatenate(kinds), np.concatenate(a).astype(int), np.concatenate(b).astype(int),
-                             N, problem.l, tol.CONTACT_DISTANCE * problem.l, tuple(problem.obstacles))
-
-    @property
-    def size(self) -> int:
-        return self.kind.size
-
-    def values_and_gradients(self, r: np.ndarray):
-        """g (M,), and per constraint two (node, 2-vector) gradient entries and a Hessian coefficient.
-
-        Returns g, nodeA, vecA, nodeB, vecB, hess where the Hessian of g_k is
-        ``hess_k * [[I, -I], [-I, I]]`` on (nodeA, nodeB) for two-node
-        constraints and ``hess_k * I`` on nodeA for one-node ones (nodeB = -1).
-        """
-        M = self.size
-        g = np.zeros(M)
-        nA, nB = self.a.copy(), np.full(M, -1)
-        vA, vB = np.zeros((M, 2)), np.zeros((M, 2))
-        hess = np.zeros(M)
-        l, D = self.l, self.contact_distance
-        m = self.kind == LINK
-        j = self.a[m]
-        d = r[j + 1] - r[j]
-        g[m] = (l * l - np.sum(d * d, axis=1)) / (2 * l)
-        nA[m], nB[m] = j, j + 1
-        vA[m], vB[m] = d / l, -d / l
-        hess[m] = -1.0 / l
-        m = self.kind == PAIR
-        if np.any(m):
-            i, k = self.a[m], self.b[m]
-            u = r[i] - r[k]
-            g[m] = (np.sum(u * u, axis=1) - D * D) / (2 * D)
-            nB[m] = k
-            vA[m], vB[m] = u / D, -u / D
-            hess[m] = 1.0 / D
-        for kind in (HALFPLANE, DISK):
-            m = self.kind == kind
-            if not np.any(m):
-                continue
-            idx = np.flatnonzero(m)
-            for ob_k in np.unique(self.b[m]):
-                sel = idx[self.b[idx] == ob_k]
-                ob = self.obstacles[ob_k]
-                rr = r[self.a[sel]]
-                if kind == HALFPLANE:
-                    n = np.asarray(ob.normal, dtype=float)
-                    g[sel] = (rr - np.asarray(ob.point)) @ n
-                    vA[sel] = n
-                else:
-                    u = rr - np.asarray(ob.center)
-                    R = ob.radius
-                    g[sel] = (np.sum(u * u, axis=1) - R * R) / (2 * R)
-                    vA[sel] = u / R
-                    hess[sel] = 1.0 / R
-        return g, nA, vA, nB, vB, hess
-
-
-def _grad_matrix(N, rows, nA, vA, nB, vB) -> sp.csr_matrix:
-    """Sparse G (len(rows), 2(N-1)): gradients of the selected constraints w.r.t. interior coordinates."""
-    rr, cc, vv = [], [], []
-    k = np.arange(len(rows))
-    for node, vec in ((nA[rows], vA[rows]), (nB[rows], vB[rows])):
-        ok = (node >= 1) & (node <= N - 1)
-        for c in (0, 1):
-            rr.append(k[ok]); cc.append(2 * (node[ok] - 1) + c); vv.append(vec[ok, c])
-    return sp.csr_matrix((np.concatenate(vv), (np.concatenate(rr), np.concatenate(cc))),
-                         shape=(len(rows), 2 * (N - 1)))
-
-
-def _hess_matrix(N, rows, lam, nA, nB, hess) -> sp.csr_matrix:
-    """Sparse sum_k lam_k * Hessian(g_k) on interior coordinates."""
-    rr, cc, vv = [], [], []
-    w = lam * hess[rows]
-    a, b = nA[rows], nB[rows]
-    pairs = [(a, a, w), (b, b, w), (a, b, -w), (b, a, -w)]
-    for p, q, val in pairs:
-        ok = (p >= 1) & (p <= N - 1) & (q >= 1) & (q <= N - 1) & (val != 0)
-        for c in (0, 1):
-            rr.append(2 * (p[ok] - 1) + c); cc.append(2 * (q[ok] - 1) + c); vv.append(val[ok])
-    # one-node constraints have nB = -1: only their (a, a) block survives the masks
-    return sp.csr_matrix((np.concatenate(vv), (np.concatenate(rr), np.concatenate(cc))),
-                         shape=(2 * (N - 1), 2 * (N - 1)))
-
-
-def kkt_system(problem: DiscreteProblem, cons: ConstraintSet, r: np.ndarray, lam: np.ndarray,
-               active: np.ndarray, jacobian: bool = True):
-    """Residual and (optionally) Jacobian of ``F + G_A^T lam_A = 0, g_A = 0``.
-
-    ``lam`` (M,) holds all multipliers (inactive ones are ignored), ``active``
-    a boolean mask (M,).  Unknowns are the interior coordinates followed by the
-    active multipliers.  Returns (residual, J or None, g, force residual (N+1, 2)).
-    """
-    N = problem.N
-    g, nA, vA, nB, vB, hess = cons.values_and_gradients(r)
-    rows = np.flatnonzero(active)
-    F = problem.model.forces(r)
-    lamA = lam[rows]
-    for node, vec in ((nA[rows], vA[rows]), (nB[rows], vB[rows])):
-        ok = node >= 0
-        np.add.at(F, node[ok], lamA[ok, None] * vec[ok])
-    Rf = F.copy()
-    Rf[0] = Rf[-1] = 0.0
-    res = np.concatenate([F[1:-1].ravel(), g[rows]])
-    if not jacobian:
-        return res, None, g, Rf
-    n = 2 * (N - 1)
-    K = problem.model.force_jacobian(r)[2:-2, 2:-2] + _hess_matrix(N, rows, lamA, nA, nB, hess)
-    G = _grad_matrix(N, rows, nA, vA, nB, vB)
-    J = sp.bmat([[K, G.T], [G, None]], format="csc")
-    assert J.shape == (n + rows.size, n + rows.size)
-    return res, J, g, Rf
-
-
-def _residual_norms(problem, res, n_force):
-    """(force residual, constraint residual), relative to one nodal load scale (l) and one link length."""
-    l = problem.l
-    f = float(np.max(np.abs(res[:n_force]))) / l if n_force else 0.0
-    c = float(np.max(np.abs(res[n_force:]))) / l if res.size > n_force else 0.0
-    return f, c
-
 
 @dataclass
 class NewtonOutcome:
@@ -267,76 +110,6 @@ class NewtonOutcome:
     rounds: int
     residual: float
     message: str = ""
-
-
-def _newton(problem, cons, r, lam, active, max_iter, tol_newton):
-    """Damped Newton on a fixed active set; returns (r, lam, converged, iterations, residual, message)."""
-    N = problem.N
-    n = 2 * (N - 1)
-    rows = np.flatnonzero(active)
-    it = 0
-    res, J, g, _ = kkt_system(problem, cons, r, lam, active)
-    nrm = float(np.linalg.norm(res))
-    history = [nrm]
-    for it in range(1, max_iter + 1):
-        f, c = _residual_norms(problem, res, n)
-        if max(f, c) < tol_newton:
-            return r, lam, True, it - 1, max(f, c), "converged"
-        step = None
-        try:
-            step = -spla.splu(J).solve(res)
-        except (RuntimeError, ValueError):
-            step = None
-        if step is None or not np.all(np.isfinite(step)) or np.linalg.norm(step) > 1e8 * (1 + nrm):
-            # singular active-set Jacobian (a degenerate family, or a link with dx = 0):
-            # minimum-norm least-squares step, which moves along the family to a member
-            step = -spla.lsqr(J, res, atol=1e-15, btol=1e-15, iter_lim=20 * J.shape[0])[0]
-            if not np.all(np.isfinite(step)):
-                return r, lam, False, it, max(f, c), "non-finite Newton step"
-        # cap the node displacement per step (keeps links from flipping)
-        dx = step[:n].reshape(-1, 2)
-        big = float(np.max(np.hypot(dx[:, 0], dx[:, 1]))) if dx.size else 0.0
-        t = min(1.0, tol.EQUATIONS_MAX_STEP_LINKS * problem.l / big) if big > 0 else 1.0
-        accepted = False
-        for _ in range(30):
-            r_new = r.copy()
-            r_new[1:-1] += t * dx
-            lam_new = lam.copy()
-            lam_new[rows] += t * step[n:]
-            res_new, J_new, g_new, _ = kkt_system(problem, cons, r_new, lam_new, active)
-            nrm_new = float(np.linalg.norm(res_new))
-            if np.isfinite(nrm_new) and nrm_new <= (1.0 - 1e-4 * t) * nrm:
-                accepted = True
-                break
-            t *= 0.5
-        if not accepted:
-            # near-singular Jacobian (a fold): try a Levenberg-Marquardt step before giving up
-            damp = 1e-3 * np.sqrt(nrm)
-            lm = -spla.lsqr(J, res, damp=damp, atol=1e-14, btol=1e-14, iter_lim=20 * J.shape[0])[0]
-            dl = lm[:n].reshape(-1, 2)
-            bigl = float(np.max(np.hypot(dl[:, 0], dl[:, 1]))) if dl.size else 0.0
-            t = min(1.0, tol.EQUATIONS_MAX_STEP_LINKS * problem.l / bigl) if bigl > 0 else 1.0
-            for _ in range(30):
-                r_new = r.copy()
-                r_new[1:-1] += t * dl
-                lam_new = lam.copy()
-                lam_new[rows] += t * lm[n:]
-                res_new, J_new, g_new, _ = kkt_system(problem, cons, r_new, lam_new, active)
-                nrm_new = float(np.linalg.norm(res_new))
-                if np.isfinite(nrm_new) and nrm_new < nrm:
-                    accepted = True
-                    break
-                t *= 0.5
-            if not accepted:
-                return r, lam, False, it, max(f, c), "line search failed"
-        r, lam, res, J, nrm = r_new, lam_new, res_new, J_new, nrm_new
-        history.append(nrm)
-        if len(history) > 25 and nrm > 0.5 * history[-25]:
-            f, c = _residual_norms(problem, res, n)
-            return r, lam, False, it, max(f, c), "Newton stagnates (residual halved less than once in 25 steps)"
-    f, c = _residual_norms(problem, res, n)
-    ok = max(f, c) < tol_newton
-    return r, lam, ok, max_iter, max(f, c), "converged" if ok else "Newton iteration limit"
 
 
 def least_squares_multipliers(problem, cons, r, active) -> np.ndarray:
@@ -360,6 +133,11 @@ def active_set_solve(problem: DiscreteProblem, cons: ConstraintSet, r0: np.ndarr
                      tol_newton: float = tol.EQUATIONS_NEWTON_TOL) -> NewtonOutcome:
     """Newton on the active set with active-set updates (see module docstring).
 
+    Each active set is solved by the shared core
+    :func:`eqopt.solvers.newton.solve_constraints` (node steps capped at
+    :data:`~eqopt.tolerances.EQUATIONS_MAX_STEP_LINKS` link lengths, no
+    roundoff floor: ``tol_newton`` is the threshold).
+
     ``sign_free=True`` keeps every link taut and never drops a constraint
     (multipliers of either sign): the "where would compression be needed"
     solve used as evidence for NO_EQUILIBRIUM.
@@ -382,10 +160,12 @@ def active_set_solve(problem: DiscreteProblem, cons: ConstraintSet, r0: np.ndarr
                                                         problem.model.load_h]))), 1e-300)
     seen = set()
     for rnd in range(1, max_rounds + 1):
-        r, lam, ok, it, resid, msg = _newton(problem, cons, r, lam, active, max_iter, tol_newton)
-        total_it += it
-        if not ok:
-            return NewtonOutcome(r, lam, active, False, total_it, rnd, resid, msg)
+        r, lam, run = solve_constraints(problem, cons, r, lam, active, tol=tol_newton, max_iter=max_iter,
+                                        max_step=tol.EQUATIONS_MAX_STEP_LINKS)
+        total_it += run.iterations
+        resid = run.residual
+        if not run.converged:
+            return NewtonOutcome(r, lam, active, False, total_it, rnd, resid, run.message)
         if sign_free:
             return NewtonOutcome(r, lam, active, True, total_it, rnd, resid, "converged (sign-free)")
         g = cons.values_and_gradients(r)[0]
@@ -453,7 +233,9 @@ def load_continuation(problem: DiscreteProblem, cons: ConstraintSet, r0: np.ndar
 def null_space_dimension(problem, cons, r, lam, active, max_dense: int = 2500):
     """Dimension of the null space of the active-set Jacobian, and its singular values near zero.
 
-    Dense SVD up to ``max_dense`` unknowns; beyond that returns (None, []).
+    The Jacobian is the Newton matrix of the shared core
+    (:func:`eqopt.solvers.newton.kkt_system`).  Dense SVD up to ``max_dense``
+    unknowns; beyond that returns (None, []).
     """
     _, J, _, _ = kkt_system(problem, cons, r, lam, active)
     if J.shape[0] > max_dense:
@@ -489,6 +271,17 @@ def _casadi_forces(problem, X):
     Fx = ca.vertcat(0.5 * fx, 0) + ca.vertcat(0, 0.5 * fx)
     Fy = ca.vertcat(0.5 * fy, 0) + ca.vertcat(0, 0.5 * fy)
     return Fx, Fy
+
+
+def _lsq_forces(problem, cons, r, lam):
+    """g (M,) and the interior force residual ``F + sum_k lam_k grad g_k`` (N+1, 2) of the IPOPT objective."""
+    g, nA, vA, nB, vB, _ = cons.values_and_gradients(r)
+    F = problem.model.forces(r)
+    for node, vec in ((nA, vA), (nB, vB)):
+        ok = node >= 0
+        np.add.at(F, node[ok], lam[ok, None] * vec[ok])
+    F[0] = F[-1] = 0.0
+    return g, F
 
 
 @dataclass
@@ -574,8 +367,7 @@ def complementarity_nlp(problem: DiscreteProblem, cons: ConstraintSet, r0: np.nd
     r = np.array(r0, dtype=float)
     r[1:-1] = xs[:2 * n_int].reshape(-1, 2)
     lam_s = np.maximum(xs[2 * n_int:], 0.0)
-    full = np.ones(M, dtype=bool)
-    res, _, g, Rf = kkt_system(problem, cons, r, lam_s, full, jacobian=False)
+    g, Rf = _lsq_forces(problem, cons, r, lam_s)
     fres = float(np.max(np.hypot(Rf[:, 0], Rf[:, 1]))) / l
     compl = float(np.max(lam_s * np.maximum(g, 0.0))) / l if M else 0.0
     return LSQOutcome(r, lam_s, float(sol["f"]), fres, compl, native, STATUS_MAP.get(native, Status.NUMERICAL_ERROR),

@@ -1,4 +1,14 @@
-"""Damped Newton on a fixed active set, and the polish step every method shares.
+"""THE active-set Newton core: constraints, equations, damped Newton, polish.
+
+Every Newton solve of eqopt runs here: :func:`polish` (every method), the
+SOCP warm path (:mod:`eqopt.solvers.conic`) and the equations back-end
+(:mod:`eqopt.solvers.equations`, through :func:`solve_constraints`).
+
+Constraints are described by :class:`ConstraintSet` (links, half-planes,
+disks, self-contact pairs as ``g_k(r) >= 0`` with multipliers ``lambda_k``);
+a back-end picks an active subset, and :func:`solve_constraints` solves its
+equations.  :func:`solve_active_set` is the same solve with the active set
+given as taut links / contact pairs / obstacle rows.
 
 :func:`solve_active_set` solves the discrete equilibrium equations for a given
 active set, for **any** load (it uses :meth:`LoadModel.forces` and
@@ -29,10 +39,16 @@ is banded (bandwidth ~6), solved by LAPACK's banded LU
 (``scipy.linalg.solve_banded``); self-contact pairs couple distant nodes, and
 then the sparse LU (``scipy.sparse.linalg.splu``) is used.  When the matrix is
 singular (slack regions whose nodes are not determined, zero-tension families)
-or the LU step does not reduce the residual, a Levenberg-Marquardt step
+(or the LU step is non-finite or absurdly long,
+:data:`~eqopt.tolerances.NEWTON_SINGULAR_STEP_RATIO`), or the LU step does not
+reduce the residual, the regularised least-squares (Levenberg-Marquardt) step
 ``(J^T J + mu I) dz = -J^T R`` with ``mu = NEWTON_LM_REG * max diag(J^T J)``
-is used instead.  Every step is damped by a backtracking line search on the
-residual 2-norm.  Nothing here raises on a bad system: non-convergence is
+is used instead: on a degenerate family it is the minimum-norm least-squares
+step and moves along the family to a member.  Every step is damped by a
+backtracking line search on the residual 2-norm, optionally after capping the
+node displacement (``max_step`` link lengths); the iteration stops as
+stagnating when the residual has not halved in
+:data:`~eqopt.tolerances.NEWTON_STAGNATION_STEPS` steps.  Nothing here raises on a bad system: non-convergence is
 reported in :class:`NewtonResult` (``converged=False`` and a message).
 
 :func:`polish` wraps this for :func:`eqopt.solve`: it reads the active set off
@@ -58,7 +74,8 @@ from ..result import Status
 from ..scene import HalfPlane
 from .base import DiscreteProblem, RawSolution, SolveOptions
 
-__all__ = ["NewtonResult", "solve_active_set", "polish", "sign_violations", "active_set_rounds", "RoundsOutcome"]
+__all__ = ["NewtonResult", "solve_active_set", "solve_constraints", "polish", "sign_violations",
+           "active_set_rounds", "RoundsOutcome", "ConstraintSet", "kkt_system", "LINK", "HALFPLANE", "DISK", "PAIR"]
 
 #: ``RawSolution.evidence`` key a back-end sets when its state already comes from
 #: :func:`active_set_rounds` (converged and sign-checked): polish then has nothing to do.
@@ -95,6 +112,127 @@ class NewtonResult:
     message: str
 
 
+# constraint kinds
+LINK, HALFPLANE, DISK, PAIR = 0, 1, 2, 3
+
+
+@dataclass(frozen=True, eq=False)
+class ConstraintSet:
+    """All unilateral constraints of a problem, as flat arrays (one row per constraint).
+
+    ``a``/``b``: link index and unused (LINK); node and obstacle index
+    (HALFPLANE, DISK); the two nodes (PAIR).  Links come first, in order, so
+    the first N multipliers are the tensions.
+    """
+
+    kind: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    N: int
+    l: float
+    contact_distance: float
+    obstacles: tuple
+
+    @staticmethod
+    def build(problem: DiscreteProblem, contact_pairs: np.ndarray | None = None) -> "ConstraintSet":
+        N = problem.N
+        kinds, a, b = [np.full(N, LINK)], [np.arange(N)], [np.zeros(N, dtype=int)]
+        interior = np.arange(1, N)
+        for k, ob in enumerate(problem.obstacles):
+            kinds.append(np.full(N - 1, HALFPLANE if isinstance(ob, HalfPlane) else DISK))
+            a.append(interior)
+            b.append(np.full(N - 1, k))
+        if contact_pairs is not None and len(contact_pairs):
+            pairs = np.asarray(contact_pairs, dtype=int).reshape(-1, 2)[:, :2]
+            pairs = np.unique(np.sort(pairs, axis=1), axis=0)
+            pairs = pairs[pairs[:, 1] - pairs[:, 0] >= 2]
+            kinds.append(np.full(len(pairs), PAIR))
+            a.append(pairs[:, 0])
+            b.append(pairs[:, 1])
+        return ConstraintSet(np.concatenate(kinds), np.concatenate(a).astype(int), np.concatenate(b).astype(int),
+                             N, problem.l, tol.CONTACT_DISTANCE * problem.l, tuple(problem.obstacles))
+
+    @property
+    def size(self) -> int:
+        return self.kind.size
+
+    def values_and_gradients(self, r: np.ndarray):
+        """g (M,), and per constraint two (node, 2-vector) gradient entries and a Hessian coefficient.
+
+        Returns g, nodeA, vecA, nodeB, vecB, hess where the Hessian of g_k is
+        ``hess_k * [[I, -I], [-I, I]]`` on (nodeA, nodeB) for two-node
+        constraints and ``hess_k * I`` on nodeA for one-node ones (nodeB = -1).
+        """
+        M = self.size
+        g = np.zeros(M)
+        nA, nB = self.a.copy(), np.full(M, -1)
+        vA, vB = np.zeros((M, 2)), np.zeros((M, 2))
+        hess = np.zeros(M)
+        l, D = self.l, self.contact_distance
+        m = self.kind == LINK
+        j = self.a[m]
+        d = r[j + 1] - r[j]
+        g[m] = (l * l - np.sum(d * d, axis=1)) / (2 * l)
+        nA[m], nB[m] = j, j + 1
+        vA[m], vB[m] = d / l, -d / l
+        hess[m] = -1.0 / l
+        m = self.kind == PAIR
+        if np.any(m):
+            i, k = self.a[m], self.b[m]
+            u = r[i] - r[k]
+            g[m] = (np.sum(u * u, axis=1) - D * D) / (2 * D)
+            nB[m] = k
+            vA[m], vB[m] = u / D, -u / D
+            hess[m] = 1.0 / D
+        for kind in (HALFPLANE, DISK):
+            m = self.kind == kind
+            if not np.any(m):
+                continue
+            idx = np.flatnonzero(m)
+            for ob_k in np.unique(self.b[m]):
+                sel = idx[self.b[idx] == ob_k]
+                ob = self.obstacles[ob_k]
+                rr = r[self.a[sel]]
+                if kind == HALFPLANE:
+                    n = np.asarray(ob.normal, dtype=float)
+                    g[sel] = (rr - np.asarray(ob.point)) @ n
+                    vA[sel] = n
+                else:
+                    u = rr - np.asarray(ob.center)
+                    R = ob.radius
+                    g[sel] = (np.sum(u * u, axis=1) - R * R) / (2 * R)
+                    vA[sel] = u / R
+                    hess[sel] = 1.0 / R
+        return g, nA, vA, nB, vB, hess
+
+
+def _grad_matrix(N, rows, nA, vA, nB, vB) -> sp.csr_matrix:
+    """Sparse G (len(rows), 2(N-1)): gradients of the selected constraints w.r.t. interior coordinates."""
+    rr, cc, vv = [], [], []
+    k = np.arange(len(rows))
+    for node, vec in ((nA[rows], vA[rows]), (nB[rows], vB[rows])):
+        ok = (node >= 1) & (node <= N - 1)
+        for c in (0, 1):
+            rr.append(k[ok]); cc.append(2 * (node[ok] - 1) + c); vv.append(vec[ok, c])
+    return sp.csr_matrix((np.concatenate(vv), (np.concatenate(rr), np.concatenate(cc))),
+                         shape=(len(rows), 2 * (N - 1)))
+
+
+def _hess_matrix(N, rows, lam, nA, nB, hess) -> sp.csr_matrix:
+    """Sparse sum_k lam_k * Hessian(g_k) on interior coordinates."""
+    rr, cc, vv = [], [], []
+    w = lam * hess[rows]
+    a, b = nA[rows], nB[rows]
+    pairs = [(a, a, w), (b, b, w), (a, b, -w), (b, a, -w)]
+    for p, q, val in pairs:
+        ok = (p >= 1) & (p <= N - 1) & (q >= 1) & (q <= N - 1) & (val != 0)
+        for c in (0, 1):
+            rr.append(2 * (p[ok] - 1) + c); cc.append(2 * (q[ok] - 1) + c); vv.append(val[ok])
+    # one-node constraints have nB = -1: only their (a, a) block survives the masks
+    return sp.csr_matrix((np.concatenate(vv), (np.concatenate(rr), np.concatenate(cc))),
+                         shape=(2 * (N - 1), 2 * (N - 1)))
+
+
 class _System:
     """Index bookkeeping and residual/Jacobian evaluation for one active set."""
 
@@ -123,6 +261,19 @@ class _System:
                                   else problem.obstacles[k].center for k in self.obs[:, 1]], float).reshape(-1, 2)
         self.ob_radius = np.array([0.0 if isinstance(problem.obstacles[k], HalfPlane)
                                    else problem.obstacles[k].radius for k in self.obs[:, 1]], float)
+
+    @classmethod
+    def from_constraints(cls, problem: DiscreteProblem, cons: ConstraintSet, active: np.ndarray) -> "_System":
+        """The system of the active rows of ``cons``; ``rows`` maps its multipliers to rows of ``cons``."""
+        act = np.asarray(active, dtype=bool)
+        links = np.flatnonzero(act & (cons.kind == LINK))  # links come first and in order in a ConstraintSet
+        taut = np.zeros(problem.N, dtype=bool)
+        taut[cons.a[links]] = True
+        pr = np.flatnonzero(act & (cons.kind == PAIR))
+        ob = np.flatnonzero(act & ((cons.kind == HALFPLANE) | (cons.kind == DISK)))
+        sysm = cls(problem, taut, np.column_stack([cons.a[pr], cons.b[pr]]), np.column_stack([cons.a[ob], cons.b[ob]]))
+        sysm.rows = np.concatenate([links, pr, ob])
+        return sysm
 
     # ---- packing -------------------------------------------------------
     def pack(self, nodes, T_taut, f_c, f_o) -> np.ndarray:
@@ -335,6 +486,101 @@ def _lm_step(J: sp.csc_matrix, R: np.ndarray) -> np.ndarray:
         return np.full(J.shape[1], np.nan)
 
 
+@dataclass(frozen=True, eq=False)
+class _Run:
+    """Outcome of :func:`_iterate` on one system."""
+
+    z: np.ndarray
+    converged: bool
+    iterations: int
+    residual: float
+    message: str
+
+
+def _step_cap(sysm: _System, dz: np.ndarray, max_step: float | None) -> float:
+    """Largest step fraction <= 1 that moves no node by more than ``max_step`` link lengths."""
+    if max_step is None or not sysm.nx:
+        return 1.0
+    dx = dz[:sysm.nx].reshape(-1, 2)
+    big = float(np.max(np.hypot(dx[:, 0], dx[:, 1])))
+    return min(1.0, max_step * sysm.l / big) if big > 0 else 1.0
+
+
+def _iterate(sysm: _System, z: np.ndarray, *, tol: float, max_iter: int, max_step: float | None = None,
+             roundoff_floor: bool = True) -> _Run:
+    """Damped Newton on one active-set system (see the module docstring); never raises on a bad system.
+
+    ``roundoff_floor`` raises ``tol`` to the roundoff floor
+    (:data:`~eqopt.tolerances.NEWTON_ROUNDOFF_FACTOR`); ``max_step`` caps the node
+    displacement of a step, in link lengths.
+    """
+    lin = _Linear(sysm)
+
+    def floor(zv):
+        if not roundoff_floor:
+            return tol
+        _, T, _, _ = sysm.unpack(zv)
+        tmax = float(np.max(np.abs(T), initial=0.0))
+        return max(tol, tol_mod.NEWTON_ROUNDOFF_FACTOR * _EPS * max(1.0, tmax) / (sysm.load_ref * sysm.l))
+
+    R = sysm.residual(z)
+    res = float(np.max(np.abs(R), initial=0.0)) if np.all(np.isfinite(R)) else np.inf
+    history = [_norm(R)]
+    it, message, converged, used_lm = 0, "", False, False
+    while True:
+        if not np.isfinite(res):
+            message = "non-finite residual"
+            break
+        if res <= floor(z):
+            converged = True
+            break
+        if it >= max_iter:
+            message = f"iteration limit {max_iter} reached (residual {res:.2e})"
+            break
+        it += 1
+        J = sysm.jacobian(z)
+        norm0 = history[-1]
+        accepted = False
+        for kind in ("lu", "lm"):
+            if kind == "lu":
+                try:
+                    dz = lin.solve(*J, -R)
+                except (RuntimeError, np.linalg.LinAlgError, ValueError):  # singular (undetermined slack nodes)
+                    continue
+                if not np.all(np.isfinite(dz)) or _norm(dz) > tol_mod.NEWTON_SINGULAR_STEP_RATIO * (1.0 + norm0):
+                    continue  # numerically singular (a degenerate family): least squares instead
+            else:
+                dz = _lm_step(lin.matrix(*J), R)
+                used_lm = True
+            if not np.all(np.isfinite(dz)):
+                continue
+            alpha = _step_cap(sysm, dz, max_step)
+            for _ in range(tol_mod.NEWTON_MAX_HALVINGS):
+                z_new = z + alpha * dz
+                R_new = sysm.residual(z_new)
+                if np.all(np.isfinite(R_new)) and _norm(R_new) <= (1.0 - _ARMIJO * alpha) * norm0:
+                    accepted = True
+                    break
+                alpha *= 0.5
+            if accepted:
+                break
+        if not accepted:
+            message = f"line search failed at iteration {it} (residual {res:.2e}); the active set may be wrong " \
+                      "or the system degenerate"
+            break
+        z, R = z_new, R_new
+        res = float(np.max(np.abs(R)))
+        history.append(_norm(R))
+        w = tol_mod.NEWTON_STAGNATION_STEPS
+        if len(history) > w and history[-1] > 0.5 * history[-w] and res > floor(z):
+            message = f"Newton stagnates (residual halved less than once in {w} steps, residual {res:.2e})"
+            break
+    if converged:
+        message = f"converged in {it} Newton step(s), residual {res:.1e}" + \
+                  (" (regularised least-squares steps used)" if used_lm else "")
+    return _Run(z, converged, it, res, message)
+
+
 def solve_active_set(problem: DiscreteProblem, nodes: np.ndarray, tension: np.ndarray, *,
                      taut=None, contact_pairs=None, contact_forces=None, obstacle_active=None,
                      obstacle_forces=None, tol: float = tol.NEWTON_TOL,
@@ -367,68 +613,56 @@ def solve_active_set(problem: DiscreteProblem, nodes: np.ndarray, tension: np.nd
     fc0 = np.zeros(pairs.shape[0]) if contact_forces is None else np.asarray(contact_forces, float).ravel()
     fo0 = np.zeros(obs.shape[0]) if obstacle_forces is None else np.asarray(obstacle_forces, float).ravel()
     sysm = _System(problem, mask, pairs, obs)
-    z = sysm.pack(r0, T0[mask], fc0, fo0)
-    lin = _Linear(sysm)
-
-    def floor(zv):
-        _, T, _, _ = sysm.unpack(zv)
-        tmax = float(np.max(np.abs(T), initial=0.0))
-        return max(tol, tol_mod.NEWTON_ROUNDOFF_FACTOR * _EPS * max(1.0, tmax) / (sysm.load_ref * sysm.l))
-
-    R = sysm.residual(z)
-    res = float(np.max(np.abs(R), initial=0.0)) if np.all(np.isfinite(R)) else np.inf
-    it, message, converged, used_lm = 0, "", False, False
-    while True:
-        if not np.isfinite(res):
-            message = "non-finite residual"
-            break
-        if res <= floor(z):
-            converged = True
-            break
-        if it >= max_iter:
-            message = f"iteration limit {max_iter} reached (residual {res:.2e})"
-            break
-        it += 1
-        J = sysm.jacobian(z)
-        norm0 = _norm(R)
-        accepted = False
-        for kind in ("lu", "lm"):
-            if kind == "lu":
-                try:
-                    dz = lin.solve(*J, -R)
-                except (RuntimeError, np.linalg.LinAlgError, ValueError):  # singular (undetermined slack nodes)
-                    continue
-            else:
-                dz = _lm_step(lin.matrix(*J), R)
-                used_lm = True
-            if not np.all(np.isfinite(dz)):
-                continue
-            alpha = 1.0
-            for _ in range(tol_mod.NEWTON_MAX_HALVINGS):
-                z_new = z + alpha * dz
-                R_new = sysm.residual(z_new)
-                if np.all(np.isfinite(R_new)) and _norm(R_new) <= (1.0 - _ARMIJO * alpha) * norm0:
-                    accepted = True
-                    break
-                alpha *= 0.5
-            if accepted:
-                break
-        if not accepted:
-            message = f"line search failed at iteration {it} (residual {res:.2e}); the active set may be wrong " \
-                      "or the system degenerate"
-            break
-        z, R = z_new, R_new
-        res = float(np.max(np.abs(R)))
-    nodes_out, T, f_c, f_o = sysm.unpack(z)
+    run = _iterate(sysm, sysm.pack(r0, T0[mask], fc0, fo0), tol=tol, max_iter=max_iter)
+    nodes_out, T, f_c, f_o = sysm.unpack(run.z)
     T_full = np.zeros(N)
     T_full[mask] = T
-    if converged:
-        message = f"converged in {it} Newton step(s), residual {res:.1e}" + \
-                  (" (regularised least-squares steps used)" if used_lm else "")
     return NewtonResult(nodes=nodes_out, tension=T_full,
                         contact_forces=np.column_stack([pairs.astype(float), f_c]) if pairs.size else np.zeros((0, 3)),
                         obstacle_forces=np.column_stack([obs.astype(float), f_o]) if obs.size else np.zeros((0, 3)),
-                        converged=converged, iterations=it, residual=res, message=message)
+                        converged=run.converged, iterations=run.iterations, residual=run.residual,
+                        message=run.message)
+
+
+def solve_constraints(problem: DiscreteProblem, cons: ConstraintSet, nodes: np.ndarray, lam: np.ndarray,
+                      active: np.ndarray, *, tol: float, max_iter: int, max_step: float | None = None,
+                      roundoff_floor: bool = False) -> tuple[np.ndarray, np.ndarray, _Run]:
+    """Damped Newton on the active rows of ``cons`` (multipliers ``lam`` (M,) in ``cons`` order).
+
+    The same equations and iteration as :func:`solve_active_set` (links pull
+    with ``T_j e_j``, the independent check's form).  Returns the nodes, the
+    multipliers (M,) (zero on inactive rows) and the run (converged,
+    iterations, residual = max-norm of the scaled residual, message).  No
+    roundoff floor by default: ``tol`` is taken as it is.
+    """
+    sysm = _System.from_constraints(problem, cons, active)
+    r = np.array(nodes, dtype=float)
+    z0 = np.concatenate([r[1:-1].ravel(), np.asarray(lam, dtype=float)[sysm.rows]])
+    run = _iterate(sysm, z0, tol=tol, max_iter=max_iter, max_step=max_step, roundoff_floor=roundoff_floor)
+    lam_out = np.zeros(cons.size)
+    lam_out[sysm.rows] = run.z[sysm.nx:]
+    return sysm.unpack(run.z)[0], lam_out, run
+
+
+def kkt_system(problem: DiscreteProblem, cons: ConstraintSet, r: np.ndarray, lam: np.ndarray,
+               active: np.ndarray, jacobian: bool = True):
+    """Scaled residual and (optionally) Newton matrix of the active rows of ``cons``, in ``cons`` order.
+
+    Unknowns: the interior coordinates, then the active multipliers in row
+    order of ``cons``; equations: the interior force balances, then the active
+    constraints in the same order (the rows Newton solves, reordered).
+    Returns (residual, J (csc) or None, g (M,) of ``cons``, force residual (N+1, 2)).
+    """
+    sysm = _System.from_constraints(problem, cons, active)
+    z = np.concatenate([np.asarray(r, dtype=float)[1:-1].ravel(), np.asarray(lam, dtype=float)[sysm.rows]])
+    perm = np.concatenate([np.arange(sysm.nx), sysm.nx + np.argsort(sysm.rows, kind="stable")])
+    R = sysm.residual(z)
+    Rf = np.zeros((problem.N + 1, 2))
+    Rf[1:-1] = R[:sysm.nx].reshape(-1, 2) * sysm.load_ref
+    J = None
+    if jacobian:
+        J = _Linear(sysm).matrix(*sysm.jacobian(z))[perm][:, perm].tocsc()
+    return R[perm], J, cons.values_and_gradients(np.asarray(r, dtype=float))[0], Rf
 
 
 def sign_violations(problem: DiscreteProblem, res: NewtonResult, taut: np.ndarray) -> dict:
