@@ -67,38 +67,12 @@ from .. import tolerances as tol
 from ..result import Status
 from ..scene import HalfPlane
 from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
+from .ipopt import STATUS_MAP, ipopt_status, quiet_options  # noqa: F401 - STATUS_MAP re-exported
 from .newton import (DISK, HALFPLANE, LINK, PAIR, ConstraintSet, _grad_matrix,  # noqa: F401 - re-exported
                      _hess_matrix, kkt_system, solve_constraints)
 
 __all__ = ["EquationsBackend", "STATUS_MAP", "ConstraintSet", "active_set_solve", "complementarity_nlp",
            "kkt_system", "null_space_dimension"]
-
-#: IPOPT return_status (CasADi ``solver.stats()["return_status"]``) -> eqopt status.
-#: Used for the complementarity fallback; a "solved" least-squares problem is
-#: an equilibrium only if its optimum is zero (decided afterwards).
-STATUS_MAP = {
-    "Solve_Succeeded": Status.SOLVED,
-    "Solved_To_Acceptable_Level": Status.INACCURATE,
-    "Feasible_Point_Found": Status.INACCURATE,
-    "Infeasible_Problem_Detected": Status.INFEASIBLE,
-    "Search_Direction_Becomes_Too_Small": Status.INACCURATE,
-    "Diverging_Iterates": Status.NUMERICAL_ERROR,
-    "User_Requested_Stop": Status.ITERATION_LIMIT,
-    "Maximum_Iterations_Exceeded": Status.ITERATION_LIMIT,
-    "Maximum_CpuTime_Exceeded": Status.ITERATION_LIMIT,
-    "Maximum_WallTime_Exceeded": Status.ITERATION_LIMIT,
-    "Restoration_Failed": Status.NUMERICAL_ERROR,
-    "Error_In_Step_Computation": Status.NUMERICAL_ERROR,
-    "Not_Enough_Degrees_Of_Freedom": Status.NUMERICAL_ERROR,
-    "Invalid_Problem_Definition": Status.NUMERICAL_ERROR,
-    "Invalid_Option": Status.NUMERICAL_ERROR,
-    "Invalid_Number_Detected": Status.NUMERICAL_ERROR,
-    "Unrecoverable_Exception": Status.NUMERICAL_ERROR,
-    "NonIpopt_Exception_Thrown": Status.NUMERICAL_ERROR,
-    "Insufficient_Memory": Status.NUMERICAL_ERROR,
-    "Internal_Error": Status.NUMERICAL_ERROR,
-}
-
 
 @dataclass
 class NewtonOutcome:
@@ -351,8 +325,7 @@ def complementarity_nlp(problem: DiscreteProblem, cons: ConstraintSet, r0: np.nd
     nlp = {"x": ca.vertcat(z, lam), "f": obj, "g": ca.vertcat(gvec, comp)}
     opts = {"ipopt.tol": float(options.tol) * 1e-3, "ipopt.max_iter": int(min(options.max_iter, 1000)),
             "ipopt.max_wall_time": float(tol.EQUATIONS_IPOPT_WALL_TIME),
-            "ipopt.print_level": 5 if options.verbose else 0, "print_time": False,
-            "ipopt.sb": "yes", "ipopt.mu_strategy": "adaptive"}
+            **quiet_options(options.verbose), "ipopt.mu_strategy": "adaptive"}
     t0 = time.perf_counter()
     solver = ca.nlpsol("eq_lsq", "ipopt", nlp, opts)
     x0 = np.concatenate([np.asarray(r0)[1:-1].ravel(), np.maximum(lam0, 0.0)])
@@ -370,7 +343,7 @@ def complementarity_nlp(problem: DiscreteProblem, cons: ConstraintSet, r0: np.nd
     g, Rf = _lsq_forces(problem, cons, r, lam_s)
     fres = float(np.max(np.hypot(Rf[:, 0], Rf[:, 1]))) / l
     compl = float(np.max(lam_s * np.maximum(g, 0.0))) / l if M else 0.0
-    return LSQOutcome(r, lam_s, float(sol["f"]), fres, compl, native, STATUS_MAP.get(native, Status.NUMERICAL_ERROR),
+    return LSQOutcome(r, lam_s, float(sol["f"]), fres, compl, native, ipopt_status(native),
                       int(st.get("iter_count", 0)), elapsed)
 
 

@@ -48,32 +48,9 @@ from ..discrete import link_vectors
 from ..result import Status
 from ..scene import HalfPlane
 from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
+from .ipopt import STATUS_MAP, ipopt_status, quiet_options  # noqa: F401 - STATUS_MAP re-exported
 
 __all__ = ["NLPBackend", "STATUS_MAP", "ipopt_status", "cold_guess", "cold_bulge"]
-
-#: IPOPT return status (as reported by CasADi's ``stats()["return_status"]``) -> eqopt Status.
-STATUS_MAP: dict[str, Status] = {
-    "Solve_Succeeded": Status.SOLVED,
-    "Solved_To_Acceptable_Level": Status.INACCURATE,
-    "Feasible_Point_Found": Status.INACCURATE,
-    "Search_Direction_Becomes_Too_Small": Status.INACCURATE,
-    "Maximum_Iterations_Exceeded": Status.ITERATION_LIMIT,
-    "Maximum_CpuTime_Exceeded": Status.ITERATION_LIMIT,
-    "Maximum_WallTime_Exceeded": Status.ITERATION_LIMIT,
-    "Infeasible_Problem_Detected": Status.INFEASIBLE,
-    "Not_Enough_Degrees_Of_Freedom": Status.INFEASIBLE,
-    "Restoration_Failed": Status.NUMERICAL_ERROR,
-    "Error_In_Step_Computation": Status.NUMERICAL_ERROR,
-    "Diverging_Iterates": Status.NUMERICAL_ERROR,
-    "User_Requested_Stop": Status.NUMERICAL_ERROR,
-    "Invalid_Problem_Definition": Status.NUMERICAL_ERROR,
-    "Invalid_Option": Status.NUMERICAL_ERROR,
-    "Invalid_Number_Detected": Status.NUMERICAL_ERROR,
-    "Unrecoverable_Exception": Status.NUMERICAL_ERROR,
-    "NonIpopt_Exception_Thrown": Status.NUMERICAL_ERROR,
-    "Insufficient_Memory": Status.NUMERICAL_ERROR,
-    "Internal_Error": Status.NUMERICAL_ERROR,
-}
 
 #: IPOPT options of the warm instance (see the IPOPT options reference, "Warm Start"):
 #: keep the supplied primal/dual point almost where it is and start the barrier small.
@@ -92,11 +69,6 @@ WARM_OPTIONS = {
 
 #: Most compiled structures kept (each holds two IPOPT instances).
 CACHE_SIZE = 48
-
-
-def ipopt_status(native: str) -> Status:
-    """eqopt status for an IPOPT return status (unknown codes are numerical errors)."""
-    return STATUS_MAP.get(native, Status.NUMERICAL_ERROR)
 
 
 def cold_bulge(problem: DiscreteProblem) -> float:
@@ -193,10 +165,8 @@ def _build(N: int, pressure: bool, pairs: tuple, kinds: tuple, options: SolveOpt
             g.append(((xin - s[0]) ** 2 + (yin - s[1]) ** 2) / (s[2] * s[2]) - 1.0)
     nlp = {"x": X, "p": P, "f": f, "g": ca.vertcat(*g)}
     base_opts = {
-        "print_time": bool(options.verbose),
+        **quiet_options(options.verbose),
         "calc_lam_p": False,  # parameter sensitivities are not used
-        "ipopt.print_level": 5 if options.verbose else 0,
-        "ipopt.sb": "yes",
         "ipopt.tol": float(options.tol),
         "ipopt.max_iter": int(options.max_iter),
     }
