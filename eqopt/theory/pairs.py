@@ -1,0 +1,34 @@
+"""Recognise the paper's load pairs (gravity against p, w or h) from a Load's coefficients."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..loads import Load
+
+__all__ = ["LoadPair", "identify_pair"]
+
+
+@dataclass(frozen=True)
+class LoadPair:
+    """Gravity g > 0 against ``kind`` with ratio = (second intensity acting upward) / g."""
+
+    kind: str
+    ratio: float
+
+
+def identify_pair(load: Load) -> LoadPair | None:
+    """The paper's pair for ``load`` or None.
+
+    A pair is g > 0 plus exactly one of p, w, h, which must act against gravity (negative
+    in eqopt's sign convention); ``ratio`` is then -p/g, -w/g or -h/g > 0.
+    """
+    if not isinstance(load, Load) or not load.is_slope_only or not load.g > 0:
+        return None
+    others = {k: getattr(load, k) for k in ("p", "w", "h") if getattr(load, k) != 0.0}
+    if len(others) != 1:
+        return None
+    (kind, value), = others.items()
+    if value >= 0:
+        return None
+    return LoadPair(kind, -value / load.g)
