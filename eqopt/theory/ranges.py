@@ -63,6 +63,7 @@ g - h  (lower end closed form, upper end by continuation)
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from enum import Enum
@@ -259,6 +260,7 @@ def _circle_apex_tension(lam: float, ell: float) -> float:
     return lam * radius
 
 
+@functools.lru_cache(maxsize=256)
 def pressure_arch_end(length_ratio: float, start: float = ARCH_LAMBDA_START) -> PressureArchEnd:
     """Continue the symmetric smooth g - h arch from h/g = ``start`` downward; return its end.
 
@@ -266,6 +268,7 @@ def pressure_arch_end(length_ratio: float, start: float = ARCH_LAMBDA_START) -> 
     step halving; the end is bracketed between the last admissible arch (T > 0, no axis
     contact) and the first failure, then bisected to ARCH_LAMBDA_TOL.  See the module
     docstring for the method and its limits (asymmetric branches are not searched).
+    Results are cached (the function is pure and costs a few seconds).
     """
     ell = _check_ratio(length_ratio)
     lam = float(start)
