@@ -245,3 +245,20 @@ def test_limiting_geometry_nodes(kind, end):
     if (kind, end) == ("w", "upper"):
         z = catenary_z(r)
         assert nodes[32, 1] == pytest.approx((math.cosh(z) - 1) / (2 * z))
+
+
+def test_cli_theory_text_and_json(capsys, tmp_path):
+    import json
+
+    from eqopt.cli import main
+    assert main(["theory"]) == 0  # built-in tent: h/g = 0.8, L/x0 = 1.5
+    out = capsys.readouterr().out
+    assert "critical length (Theorem 1): 1.25" in out and "no smooth equilibrium" in out
+    assert main(["theory", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["pair"]["kind"] == "h" and info["pair"]["corollary"]["contains_ratio"]
+    assert info["relevant_roots"] == pytest.approx([-math.acos(0.8), math.acos(0.8)])
+    path = tmp_path / "w.toml"
+    path.write_text('length = 1.5\nspan = [1.0, 0.0]\n[load]\nweight = [1.0, 2.0]\n')
+    assert main(["theory", str(path)]) == 2  # s-dependent load: a clean ValueError
+    assert "slope-only" in capsys.readouterr().err
