@@ -215,6 +215,11 @@ class Scene:
     def __delattr__(self, key):
         raise AttributeError("Scene is immutable")
 
+    def __reduce__(self):
+        # pickling (process pools, Dask) goes through the validating constructor
+        kwargs = {k: getattr(self, k) for k in self.__slots__ if k not in ("length", "span", "load")}
+        return (_rebuild_scene, (self.length, self.span, self.load, kwargs))
+
     def replace(self, **changes) -> "Scene":
         """A copy with some fields changed (validated again)."""
         fields = {k: getattr(self, k) for k in self.__slots__}
@@ -427,6 +432,10 @@ class Scene:
         if path is not None:
             Path(path).write_text(text)
         return text
+
+
+def _rebuild_scene(length, span, load, kwargs) -> Scene:
+    return Scene(length, span, load, **kwargs)
 
 
 def _mirror_obstacle(ob, x0, y0):

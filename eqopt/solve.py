@@ -86,12 +86,15 @@ def solve(scene: Scene, *, method: str = "auto", tol: float | None = None, polis
         raw = solve_with_contact(backend, problem, options, warm)
     else:
         raw = backend.solve(problem, options, warm)
-    if options.polish and raw.status in (Status.SOLVED, Status.INACCURATE):
+    result = _assemble(problem, raw, name, reason, time.perf_counter() - t0)
+    # Polish only what needs it: an answer already at Newton accuracy (IPOPT without active contacts
+    # reaches ~1e-13) gains nothing from the Newton steps; one that merely passes the check may (an
+    # interior-point gap of 1e-9 at a tangential touchdown still moves nodes by ~1e-5).
+    if options.polish and raw.status in (Status.SOLVED, Status.INACCURATE) and not _at_newton_accuracy(result):
         from .solvers.newton import polish as newton_polish
         raw = newton_polish(problem, raw, options)
-    elapsed = time.perf_counter() - t0
-
-    result = _assemble(problem, raw, name, reason, elapsed)
+        result = _assemble(problem, raw, name, reason, time.perf_counter() - t0)
+    elapsed = result.stats.solve_time
     if (method == "auto" and name == "socp" and scene.self_contact and scene.all_obstacles
             and result.residuals.self_intersections):
         # a dead load can make the string pile up on an obstacle (e.g. a sloped ground): only then is
@@ -163,6 +166,13 @@ def _assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: s
                        regime=regime, regime_evidence=evidence, contacts=tuple(contacts),
                        obstacle_contacts=tuple(obstacle_contacts), message=message or status.advice,
                        evidence=dict(raw.evidence), warm=warm)
+
+
+def _at_newton_accuracy(result: Equilibrium) -> bool:
+    """True when the state passed the check with every residual below POLISH_SKIP_RTOL."""
+    r = result.residuals
+    return result.success and max(r.force, r.stretch, r.complementarity, r.penetration) <= \
+        tolerances_mod.POLISH_SKIP_RTOL
 
 
 def _grade_failed_check(residuals) -> tuple[Status, str]:

@@ -209,3 +209,8 @@ NEWTON_SINGULAR_STEP_RATIO = 1e8
 #: back-end did with its 60-step limit; the SOCP warm path stops at 8 steps
 #: anyway, polish at NEWTON_MAX_ITER = 30, so only its last steps can be cut).
 NEWTON_STAGNATION_STEPS = 25
+#: solve() skips the Newton polish when the back-end's answer already passes the
+#: independent check with force, stretch, complementarity and penetration all
+#: below this (relative as in the check): IPOPT without active contacts gives
+#: ~1e-13; interior-point answers with contacts (~1e-8) are still polished.
+POLISH_SKIP_RTOL = 1e-10

@@ -157,3 +157,11 @@ def test_mirrored_and_scaled():
     assert m.ground.signed_distance(q) == pytest.approx(0.0, abs=1e-12)
     big = s.scaled(100.0, 50.0)
     assert big.length == pytest.approx(150.0) and big.load.weight_density([0.0])[0] == pytest.approx(50.0)
+
+
+def test_scene_pickles_through_the_constructor():
+    import pickle
+    s = Scene(1.7, (1.0, 0.2), Gravity(1) - Pressure(0.5) + Weight([1.0, 2.0]), segments=30,
+              ground=Ground(-0.8), obstacles=[Disk((0.5, -0.3), 0.1)], self_contact=False, name="p")
+    back = pickle.loads(pickle.dumps(s))
+    assert back == s and back.name == "p" and back.self_contact is False
