@@ -239,7 +239,7 @@ def test_limiting_geometry_nodes(kind, end):
     seg = np.hypot(*np.diff(nodes, axis=0).T)
     assert seg.max() <= r / 64 + 1e-12  # equal arc-length spacing (chords shorter at corners)
     if (kind, end) in (("p", "upper"), ("h", "lower")):
-        # wedge half-angle arccos(x0/L) measured from the vertical... legs make arccos(x0/L) with x
+        # wedge: legs of length L/2 make the angle arccos(x0/L) with the chord
         apex = nodes[32]
         assert abs(math.atan2(abs(apex[1]), 0.5)) == pytest.approx(math.acos(1 / r))
     if (kind, end) == ("w", "upper"):

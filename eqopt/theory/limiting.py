@@ -19,7 +19,7 @@ h         downward wedge, half-angle arccos(x0/L)    flat middle with a vertical
 The g - h "upper" shape is the paper's qualitative statement (middle horizontal, extra
 length stored in self-contact); where the double strand sits is not derived here, it is
 placed at mid-span (the symmetric choice).  Note that eqopt's continuation finds that for
-L/x0 >~ 1.2 the smooth symmetric arch is lost at a fold with T > 0 before the top is flat
+L/x0 >= 1.05 the smooth symmetric arch is lost at a fold with T > 0 before the top is flat
 (see :mod:`eqopt.theory.ranges`), so this shape is a limit of contact solutions, not of
 smooth ones.
 """

@@ -59,6 +59,12 @@ g - h  (lower end closed form, upper end by continuation)
     (self-contact of the two halves) or where min T reaches 0 (at the support);
     a fold of the branch is reported as such.  Exact range: the CLOSED interval
     [x0/L, lambda*]; lambda* > 1.
+    Finding: for L/x0 >= 1.05 (checked on 1.05..3) the branch ends at a FOLD (saddle-node: two arches merge)
+    with T > 0 and no contact (e.g. L/x0 = 1.5: lambda* = 1.29519), so the arch snaps
+    through before its top becomes flat; for L/x0 close to 1 (1.01) the support tension
+    goes to ~0 first (lambda* there is less certain: the near-slack ends make the
+    shooting stiff).  The paper's "self-intersection near h/g = 1" is not what ends the
+    smooth symmetric family.
 """
 
 from __future__ import annotations
