@@ -169,10 +169,14 @@ def _assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: s
 
 
 def _at_newton_accuracy(result: Equilibrium) -> bool:
-    """True when the state passed the check with every residual below POLISH_SKIP_RTOL."""
+    """True for a contact-free state that passed the check with every residual below POLISH_SKIP_RTOL.
+
+    States with contacts are always polished: interior-point multipliers of nearly active contact
+    rows (~mu / gap) are only sorted into active and inactive by the polish's active-set rounds.
+    """
     r = result.residuals
-    return result.success and max(r.force, r.stretch, r.complementarity, r.penetration) <= \
-        tolerances_mod.POLISH_SKIP_RTOL
+    return (result.success and not result.contacts and not result.obstacle_contacts
+            and max(r.force, r.stretch, r.complementarity, r.penetration) <= tolerances_mod.POLISH_SKIP_RTOL)
 
 
 def _grade_failed_check(residuals) -> tuple[Status, str]:

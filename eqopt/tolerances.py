@@ -209,8 +209,13 @@ NEWTON_SINGULAR_STEP_RATIO = 1e8
 #: back-end did with its 60-step limit; the SOCP warm path stops at 8 steps
 #: anyway, polish at NEWTON_MAX_ITER = 30, so only its last steps can be cut).
 NEWTON_STAGNATION_STEPS = 25
-#: solve() skips the Newton polish when the back-end's answer already passes the
+#: solve() skips the Newton polish when a contact-free answer already passes the
 #: independent check with force, stretch, complementarity and penetration all
 #: below this (relative as in the check): IPOPT without active contacts gives
-#: ~1e-13; interior-point answers with contacts (~1e-8) are still polished.
-POLISH_SKIP_RTOL = 1e-10
+#: force ~5e-13 and complementarity ~1.5e-10 (links short by ~1e-10 l); answers
+#: with contacts (force ~4e-8) or a touchdown on the ground (~5e-9) are polished.
+POLISH_SKIP_RTOL = 1e-9
+#: IPOPT's bound_relax_factor for the NLP back-end (default 1e-8 relaxes every
+#: inequality, |d|^2/l^2 <= 1 + 1e-8: links came out 4.9e-9 l too long, enough to
+#: force a Newton polish on every answer).  1e-12 keeps the stretch ~1e-12.
+NLP_BOUND_RELAX = 1e-12

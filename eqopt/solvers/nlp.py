@@ -169,6 +169,9 @@ def _build(N: int, pressure: bool, pairs: tuple, kinds: tuple, options: SolveOpt
         "calc_lam_p": False,  # parameter sensitivities are not used
         "ipopt.tol": float(options.tol),
         "ipopt.max_iter": int(options.max_iter),
+        # IPOPT relaxes every inequality by bound_relax_factor (default 1e-8), which left links
+        # stretched by ~5e-9 l; a tighter relaxation keeps the answer at Newton accuracy
+        "ipopt.bound_relax_factor": tol.NLP_BOUND_RELAX,
     }
     return _Compiled(nlp, N, len(pairs), kinds, n_in, base_opts, {})
 
