@@ -14,7 +14,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .check import check_equilibrium
+from .check import check_equilibrium, force_residual
 from .regime import classify, detect_kinks
 from .result import Contact, Equilibrium, ObstacleContact, SolverStats, SolveError, Status
 from .scene import Disk, HalfPlane, Scene
@@ -86,14 +86,13 @@ def solve(scene: Scene, *, method: str = "auto", tol: float | None = None, polis
         raw = solve_with_contact(backend, problem, options, warm)
     else:
         raw = backend.solve(problem, options, warm)
-    result = _assemble(problem, raw, name, reason, time.perf_counter() - t0)
-    # Polish only what needs it: an answer already at Newton accuracy (IPOPT without active contacts
-    # reaches ~1e-13) gains nothing from the Newton steps; one that merely passes the check may (an
+    # Polish only what needs it: a contact-free answer already at Newton accuracy (IPOPT reaches
+    # ~1e-13) gains nothing from the Newton steps; one that merely passes the check may (an
     # interior-point gap of 1e-9 at a tangential touchdown still moves nodes by ~1e-5).
-    if options.polish and raw.status in (Status.SOLVED, Status.INACCURATE) and not _at_newton_accuracy(result):
+    if options.polish and raw.status in (Status.SOLVED, Status.INACCURATE) and not _at_newton_accuracy(problem, raw):
         from .solvers.newton import polish as newton_polish
         raw = newton_polish(problem, raw, options)
-        result = _assemble(problem, raw, name, reason, time.perf_counter() - t0)
+    result = _assemble(problem, raw, name, reason, time.perf_counter() - t0)
     elapsed = result.stats.solve_time
     if (method == "auto" and name == "socp" and scene.self_contact and scene.all_obstacles
             and result.residuals.self_intersections):
@@ -168,15 +167,26 @@ def _assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: s
                        evidence=dict(raw.evidence), warm=warm)
 
 
-def _at_newton_accuracy(result: Equilibrium) -> bool:
-    """True for a contact-free state that passed the check with every residual below POLISH_SKIP_RTOL.
+def _at_newton_accuracy(problem: DiscreteProblem, raw: RawSolution) -> bool:
+    """True for a contact-free raw answer whose force balance, stretch and complementarity (scaled
+    units, relative as in the independent check) are all below POLISH_SKIP_RTOL, with T >= 0.
 
     States with contacts are always polished: interior-point multipliers of nearly active contact
     rows (~mu / gap) are only sorted into active and inactive by the polish's active-set rounds.
     """
-    r = result.residuals
-    return (result.success and not result.contacts and not result.obstacle_contacts
-            and max(r.force, r.stretch, r.complementarity, r.penetration) <= tolerances_mod.POLISH_SKIP_RTOL)
+    if np.asarray(raw.contacts).size or np.asarray(raw.obstacle_forces).size:
+        return False
+    nodes, T = np.asarray(raw.nodes, dtype=float), np.asarray(raw.tension, dtype=float)
+    if nodes.shape != (problem.N + 1, 2) or T.shape != (problem.N,) or not np.all(np.isfinite(T)) \
+            or np.min(T) < 0.0:
+        return False
+    l = problem.l
+    R = force_residual(problem.scene, nodes, T, model=problem.model)
+    ln = np.hypot(*np.diff(nodes, axis=0).T)
+    t_ref = max(float(np.max(T)), l)  # scaled: the load unit is 1, a nodal load ~ l
+    worst = max(float(np.max(np.hypot(R[:, 0], R[:, 1]))) / l, float(np.max(ln / l - 1.0)),
+                float(np.max(T * np.maximum(l - ln, 0.0))) / (t_ref * l))
+    return worst <= tolerances_mod.POLISH_SKIP_RTOL
 
 
 def _grade_failed_check(residuals) -> tuple[Status, str]:

@@ -209,9 +209,8 @@ NEWTON_SINGULAR_STEP_RATIO = 1e8
 #: back-end did with its 60-step limit; the SOCP warm path stops at 8 steps
 #: anyway, polish at NEWTON_MAX_ITER = 30, so only its last steps can be cut).
 NEWTON_STAGNATION_STEPS = 25
-#: solve() skips the Newton polish when a contact-free answer already passes the
-#: independent check with force, stretch, complementarity and penetration all
-#: below this (relative as in the check): IPOPT without active contacts gives
+#: solve() skips the Newton polish when a contact-free answer has force balance,
+#: stretch and complementarity all below this (relative as in the check): IPOPT without active contacts gives
 #: force ~5e-13 and complementarity ~1.5e-10 (links short by ~1e-10 l); answers
 #: with contacts (force ~4e-8) or a touchdown on the ground (~5e-9) are polished.
 POLISH_SKIP_RTOL = 1e-9
