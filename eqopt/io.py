@@ -40,7 +40,7 @@ MANIFEST = "manifest.json"
 TABLE = "points.csv"
 SHAPES = "shapes"
 #: version of the on-disk layout (bump on incompatible changes)
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: rise column after sag
 
 
 @dataclass(frozen=True)
@@ -66,6 +66,7 @@ class PointRecord:
     status: str
     regime: str
     sag: float
+    rise: float
     min_tension: float
     max_tension: float
     kinks: int
@@ -255,6 +256,10 @@ class SweepWriter:
         if existing.exists():
             old = read_manifest(self.directory)
             if resume:
+                if old.get("format_version") != FORMAT_VERSION:
+                    raise ValueError(f"{self.directory}: cannot resume, written in file format "
+                                     f"{old.get('format_version')!r}, this eqopt writes {FORMAT_VERSION}; "
+                                     "use a new output folder")
                 keys = ("scene", "parameter", "values", "directions", "method", "segments")
                 diff = [k for k in keys if old.get(k) != manifest.get(k)]
                 if diff:

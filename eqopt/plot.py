@@ -149,11 +149,11 @@ def bifurcation(sweep, path=None, *, title: str | None = None):
             a0 = np.array([p.slopes[0] for p in pts])
             ax0.plot(v, a0, **st, label=rf"end slope $\alpha(0)$, {par}/g {direction}" if lab else None)
             ax0.plot(v, -a0, **dict(st, alpha=0.35))
-            ax1.plot(v, [p.record.sag for p in pts], **st, label=direction if lab else None)
+            ax1.plot(v, [p.record.sag - p.record.rise for p in pts], **st, label=direction if lab else None)
             ax2.plot(v, [p.record.min_tension for p in pts], **st, label=direction if lab else None)
             jumps = [p for p in pts if p.record.branch_jump]
             if jumps:
-                ax1.plot([p.value for p in jumps], [p.record.sag for p in jumps], "k*", ms=9,
+                ax1.plot([p.value for p in jumps], [p.record.sag - p.record.rise for p in jumps], "k*", ms=9,
                          label=f"branch jump ({direction})")
             none = [p.value for p in one.points if p.direction == direction and p.record.status == "no_equilibrium"]
             if none:
@@ -164,7 +164,7 @@ def bifurcation(sweep, path=None, *, title: str | None = None):
     ax0.set_yticks([-np.pi, -np.pi / 2, 0, np.pi / 2, np.pi])
     ax0.set_yticklabels([r"$-\pi$", r"$-\pi/2$", "0", r"$\pi/2$", r"$\pi$"])
     ax0.legend(fontsize=7, loc="lower left")
-    ax1.set_ylabel("sag (below chord)")
+    ax1.set_ylabel("sag - rise\n(below - above chord)")
     ax1.legend(fontsize=7)
     ax2.set_ylabel("min tension")
     ax2.set_xlabel(_LABEL[par] + "  (grey: Corollary range; dotted: exact range)")

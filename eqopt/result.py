@@ -78,8 +78,9 @@ class Residuals:
     All values are relative (see :mod:`eqopt.tolerances`): ``force`` = max nodal
     force imbalance / max nodal load, ``stretch`` = max(|d_j|/l - 1, 0),
     ``compression`` = max(-T_j, 0) / max |T|, ``complementarity`` =
-    max T_j (l - |d_j|) / (max T * l), ``penetration`` = deepest obstacle or
-    self-contact violation / l, ``self_intersections`` = number of crossing
+    max T_j (l - |d_j|) / (max T * l), also over contact forces times their gaps
+    (obstacle distance; pair distance beyond the contact distance), ``penetration``
+    = deepest obstacle violation / l, ``self_intersections`` = number of crossing
     link pairs.
     """
 
@@ -194,6 +195,13 @@ class Equilibrium:
         return float(np.max(chord_y - self.nodes[:, 1]))
 
     @property
+    def rise(self) -> float:
+        """Largest height of the string above its chord, measured vertically (0 for a string that only sags)."""
+        x0, y0 = self.scene.span
+        chord_y = self.nodes[:, 0] * (y0 / x0)
+        return float(np.max(self.nodes[:, 1] - chord_y))
+
+    @property
     def min_tension(self) -> float:
         return float(np.min(self.tension))
 
@@ -206,7 +214,7 @@ class Equilibrium:
                  f"method    : {self.method} ({self.method_reason})",
                  f"regime    : {self.regime.value}",
                  f"segments  : {self.scene.segments}",
-                 f"sag       : {self.sag:.6g}",
+                 f"sag, rise : {self.sag:.6g}, {self.rise:.6g} (below / above the chord)",
                  f"tension   : min {self.min_tension:.6g}, max {self.max_tension:.6g}",
                  f"kinks     : {list(map(int, self.kinks))}",
                  f"contacts  : {len(self.contacts)} self, {len(self.obstacle_contacts)} obstacle",

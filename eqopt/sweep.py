@@ -332,7 +332,8 @@ def _record(index, parameter, value, direction, r: Equilibrium, seconds, iterati
     nan = float("nan")
     return eio.PointRecord(
         index=index, parameter=parameter, value=float(value), direction=direction, status=r.status.value,
-        regime=r.regime.value, sag=float(r.sag) if ok else nan, min_tension=r.min_tension if ok else nan,
+        regime=r.regime.value, sag=float(r.sag) if ok else nan,
+        rise=float(r.rise) if ok else nan, min_tension=r.min_tension if ok else nan,
         max_tension=r.max_tension if ok else nan, kinks=int(len(r.kinks)), contacts=len(r.contacts),
         obstacle_contacts=len(r.obstacle_contacts),
         energy=float(r.energy) if (ok and r.energy is not None) else nan, solve_time=float(seconds),

@@ -12,7 +12,7 @@ from eqopt import io as eio
 
 def _record(i, **kw):
     base = dict(index=i, parameter="h", value=0.1 * i + 1e-17 * i, direction="up", status="solved",
-                regime="self_contact", sag=0.1 + i / 3, min_tension=float("nan") if i == 2 else 1e-3 * i,
+                regime="self_contact", sag=0.1 + i / 3, rise=0.0 if i % 2 else 0.05 * i, min_tension=float("nan") if i == 2 else 1e-3 * i,
                 max_tension=2.0 / 3.0, kinks=i % 2, contacts=i, obstacle_contacts=0, energy=-np.pi * i,
                 solve_time=1e-3, iterations=7, substeps=1 + i, branch_jump=bool(i % 2),
                 events="snap+contact_on" if i % 2 else "", shape_change=1.0 / 7.0, method="nlp")

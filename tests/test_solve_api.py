@@ -180,3 +180,13 @@ def test_success_implies_check_passed(kw):
     else:
         assert res.status in (Status.CHECK_FAILED, Status.INACCURATE)
         assert not res.residuals.ok or res.status is Status.INACCURATE
+
+
+def test_sag_and_rise_measure_depth_below_and_height_above_the_chord():
+    """Exact geometry of hand-made states: a V below the chord (sag 0.3, rise 0) and its mirror image."""
+    from dataclasses import replace
+    res = eqopt.solve(Scene(2.0, (1.0, 0.0), Gravity(1), segments=2))
+    down = np.array([[0.0, 0.0], [0.5, -0.3], [1.0, 0.0]])
+    for nodes, sag, rise in ((down, 0.3, 0.0), (down * [1, -1], 0.0, 0.3)):
+        eq = replace(res, nodes=nodes)
+        assert eq.sag == pytest.approx(sag, abs=1e-15) and eq.rise == pytest.approx(rise, abs=1e-15)

@@ -61,7 +61,7 @@ def result_to_dict(eq, *, shape: bool = True) -> dict:
            "message": eq.message or eq.status.advice, "method": eq.method, "method_reason": eq.method_reason,
            "regime": eq.regime.value, "segments": eq.scene.segments, "length": eq.scene.length,
            "span": list(eq.scene.span), "load": eq.scene.load.describe(), "energy": eq.energy,
-           "sag": eq.sag, "min_tension": eq.min_tension, "max_tension": eq.max_tension,
+           "sag": eq.sag, "rise": eq.rise, "min_tension": eq.min_tension, "max_tension": eq.max_tension,
            "kinks": [int(k) for k in eq.kinks],
            "contacts": [{"i": c.i, "j": c.j, "force": c.force} for c in eq.contacts],
            "obstacle_contacts": [{"node": c.node, "obstacle": c.obstacle, "force": c.force}
