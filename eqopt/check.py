@@ -63,6 +63,14 @@ def check_equilibrium(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
     t_ref = max(float(np.max(np.abs(T))), load_ref)
     compression = float(max(-np.min(T), 0.0) / t_ref)
     compl = float(np.max(np.maximum(T, 0.0) * np.maximum(l - ln, 0.0)) / (t_ref * l))
+    # contact forces are complementary to their gaps too: a push is only allowed where the node touches
+    # the obstacle (or the pair is at the contact distance); otherwise it is a force acting at a distance
+    for oc in obstacle_contacts:
+        gap = float(scene.all_obstacles[oc.obstacle].signed_distance(r[oc.node]))
+        compl = max(compl, max(oc.force, 0.0) * max(gap, 0.0) / (t_ref * l))
+    for c in contacts:
+        gap = float(np.hypot(*(r[c.i] - r[c.j]))) - tol.CONTACT_DISTANCE * l
+        compl = max(compl, max(c.force, 0.0) * max(gap, 0.0) / (t_ref * l))
     pen = 0.0
     for ob in scene.all_obstacles:
         pen = max(pen, float(max(-np.min(ob.signed_distance(r)), 0.0)) / l)

@@ -114,3 +114,22 @@ def test_disk_obstacle_equations_matches_nlp():
     for oc in b.obstacle_contacts:
         u = b.nodes[oc.node] - np.array([0.5, -0.55])
         np.testing.assert_allclose(oc.direction, u / np.linalg.norm(u), atol=1e-9)
+
+
+def test_check_rejects_obstacle_forces_at_a_distance():
+    """The independent check must not accept contact forces on nodes that do not touch the obstacle.
+
+    Reference: the solved resting catenary is a valid equilibrium with its ground pressures; the same
+    nodes, tensions and contact forces against a ground lowered by 10 x0 balance the forces just as
+    well, but every "contact" is then a push from 9+ x0 away, which complementarity forbids.
+    """
+    from eqopt.check import check_equilibrium
+
+    sc = Scene(L, (1.0, 0.0), Gravity(1), ground=Ground(height=-H_GROUND), segments=60)
+    r = solve(sc)
+    assert r.success and r.obstacle_contacts
+    assert check_equilibrium(sc, r.nodes, r.tension, r.contacts, r.obstacle_contacts).ok
+    far = sc.replace(ground=Ground(height=-10.0))
+    res = check_equilibrium(far, r.nodes, r.tension, r.contacts, r.obstacle_contacts)
+    assert not res.ok
+    assert any(f.startswith("complementarity") for f in res.failures)
