@@ -187,6 +187,16 @@ class Scene:
             raise SceneError("segments", segments, "must be at least 2")
         if segments > MAX_SEGMENTS:
             raise SceneError("segments", segments, f"must be at most {MAX_SEGMENTS}")
+        if load.weights:
+            # the discrete model samples g(s) at the nodes and link midpoints (Simpson): those values
+            # must be finite, not only the probe points WeightProfile.make checked
+            sigma = np.linspace(0.0, 1.0, 2 * segments + 1)
+            with np.errstate(all="ignore"):
+                dens = np.asarray(load.weight_density(sigma), dtype=float)
+            bad = np.flatnonzero(~np.isfinite(dens))
+            if bad.size:
+                raise SceneError("load", load, f"weight profile is not finite at s/L = {sigma[bad[0]]:.6g} "
+                                               f"(sampled at the {segments}-link discretisation)")
         if ground is not None and not isinstance(ground, HalfPlane):
             raise SceneError("ground", ground, "must be a HalfPlane, e.g. Ground(height=-0.5)")
         obstacles = tuple(obstacles)

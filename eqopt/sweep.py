@@ -82,6 +82,9 @@ def schedule(values: Iterable[float], directions: str) -> list[tuple[float, str]
         raise ValueError("values must hold at least one value")
     if not all(np.isfinite(vals)):
         raise ValueError(f"values must be finite, got {vals}")
+    if any(b <= a for a, b in zip(vals, vals[1:])):
+        # "up" is the given order and the hysteresis pairs up and down points by value
+        raise ValueError(f"values must be strictly increasing (the 'up' order), got {vals}")
     if directions not in DIRECTIONS:
         raise ValueError(f"directions must be one of {list(DIRECTIONS)}, got {directions!r}")
     up = [(v, "up") for v in vals]

@@ -165,3 +165,13 @@ def test_scene_pickles_through_the_constructor():
               ground=Ground(-0.8), obstacles=[Disk((0.5, -0.3), 0.1)], self_contact=False, name="p")
     back = pickle.loads(pickle.dumps(s))
     assert back == s and back.name == "p" and back.self_contact is False
+
+
+def test_weight_profile_non_finite_at_a_discretisation_point_rejected():
+    # 1/(s - 0.55) is finite at the 11 probe points of WeightProfile.make (0, 0.1, ..., 1) but infinite
+    # at node 11 of 20 links (s/L = 0.55): it used to reach the SOCP and come back as numerical_error
+    load = Weight(lambda s: 1.0 / (s - 0.55))
+    with pytest.raises(SceneError) as exc:
+        Scene(1.5, (1.0, 0.0), load, segments=20)
+    assert exc.value.field == "load" and "0.55" in str(exc.value)
+    assert Scene(1.5, (1.0, 0.0), load, segments=21).segments == 21  # 0.55 is no sample point of 21 links

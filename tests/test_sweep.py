@@ -60,6 +60,13 @@ def test_schedule_up_down_shares_turning_point():
         schedule([0.0], "sideways")
 
 
+@pytest.mark.parametrize("values", ([0.5, 0.4, 0.3], [0.3, 0.3, 0.4]))
+def test_schedule_rejects_values_not_increasing(values):
+    # decreasing values used to run with every point labelled "up"; repeated ones made up/down pairs ambiguous
+    with pytest.raises(ValueError, match="strictly increasing"):
+        schedule(values, "up-down")
+
+
 # ---------------------------------------------------------------------------
 # continuation == solve from scratch where the solution is unique
 # ---------------------------------------------------------------------------
