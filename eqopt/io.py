@@ -260,7 +260,8 @@ class SweepWriter:
                     raise ValueError(f"{self.directory}: cannot resume, written in file format "
                                      f"{old.get('format_version')!r}, this eqopt writes {FORMAT_VERSION}; "
                                      "use a new output folder")
-                keys = ("scene", "parameter", "values", "directions", "method", "segments")
+                keys = ("scene", "parameter", "values", "directions", "method", "segments", "warm",
+                        "max_refine", "tol_solver", "polish", "max_iter")
                 diff = [k for k in keys if old.get(k) != manifest.get(k)]
                 if diff:
                     raise ValueError(f"{self.directory}: cannot resume, the stored sweep differs in {diff}; "

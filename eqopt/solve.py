@@ -116,6 +116,9 @@ def _warm_data(warm_start: Equilibrium | None, problem: DiscreteProblem, method:
         return None
     if warm_start.scene.segments != problem.N:
         raise ValueError(f"warm_start has {warm_start.scene.segments} segments, the scene {problem.N}")
+    if not (np.all(np.isfinite(warm_start.nodes)) and np.all(np.isfinite(warm_start.tension))):
+        raise ValueError(f"warm_start has non-finite nodes or tensions (its status is "
+                         f"{warm_start.status.value!r}); pass a solved result or None")
     data = dict(warm_start.warm) if warm_start.warm.get("method") == method else {}
     # primal and tension are always usable, rescaled to this problem's units
     data["nodes"] = warm_start.nodes / problem.length_unit
@@ -148,7 +151,7 @@ def _assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: s
         obstacle_contacts.append(ObstacleContact(node, k, float(f) * Tu, (float(u[0]), float(u[1]))))
     residuals = check_equilibrium(scene, nodes, tension, tuple(contacts), tuple(obstacle_contacts))
     status, message = raw.status, raw.message
-    if status is Status.SOLVED and not residuals.ok:
+    if status in (Status.SOLVED, Status.INACCURATE) and not residuals.ok:
         status, message = _grade_failed_check(residuals)
     kinks = detect_kinks(scene, nodes, tension) if status.ok else np.zeros(0, dtype=int)
     regime, evidence = classify(status, kinks, contacts, obstacle_contacts, raw.evidence, nodes=nodes,

@@ -77,7 +77,12 @@ def parameter_value(scene: Scene, parameter: str) -> float:
 
 def schedule(values: Iterable[float], directions: str) -> list[tuple[float, str]]:
     """The ordered (value, direction) points of a sweep; "up-down" shares its turning point."""
-    vals = [float(v) for v in values]
+    if isinstance(values, (str, bytes)) or np.ndim(values) != 1:
+        raise ValueError(f"values must be a 1-D sequence of numbers, got {values!r}")
+    try:
+        vals = [float(v) for v in values]
+    except (TypeError, ValueError):
+        raise ValueError(f"values must be a 1-D sequence of numbers, got {values!r}") from None
     if len(vals) < 1:
         raise ValueError("values must hold at least one value")
     if not all(np.isfinite(vals)):
@@ -395,6 +400,7 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
             raise ValueError(f"cannot store this scene for out=: {exc}") from None
         manifest = {"kind": "sweep", "scene": scene_text, "parameter": parameter, "values": list(vals),
                     "directions": directions, "method": method, "segments": scene.segments, "warm": warm,
+                    "max_refine": max_refine, "tol_solver": tol_solver, "polish": polish, "max_iter": max_iter,
                     "eqopt_version": _version(), "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
         writer = eio.SweepWriter(out, manifest, resume=resume)
         for rec in writer.finished():

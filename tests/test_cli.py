@@ -11,11 +11,9 @@ from eqopt.io import read_points
 
 
 def _need(method="nlp"):
+    """Every back-end ships with eqopt: a missing one is a broken install and must fail, not skip."""
     from eqopt.solvers import get_backend
-    try:
-        get_backend(method)
-    except ValueError as exc:
-        pytest.skip(str(exc))
+    get_backend(method)
 
 
 def test_solve_builtin_tent_writes_json_and_plot(tmp_path, capsys):

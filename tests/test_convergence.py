@@ -74,7 +74,7 @@ def test_non_uniform_weight_order_two():
 
 def test_gravity_against_pressure_order_two_nlp():
     """g - h with h/g = 0.3 (non-convex: method nlp) against the shooting ODE solve."""
-    pytest.importorskip("eqopt.solvers.nlp")
+    import eqopt.solvers.nlp  # noqa: F401 - ships with eqopt; a missing back-end must fail, not skip
     scene_of_n = lambda N: Scene(1.5, (1.0, 0.0), Gravity(1.0) - Pressure(0.3), segments=N)  # noqa: E731
     pos_ref, t_ref = _shoot_refs(scene_of_n(10))
     ep, et = _errors(scene_of_n, "nlp", pos_ref, t_ref)
@@ -87,15 +87,7 @@ def test_gravity_against_pressure_order_two_nlp():
 def test_shooting_reference_agrees_with_theory_smooth_solver(case):
     """The tests' own shooting solve (tests/cases.py) and eqopt.theory.smooth_solution are written
     independently; both integrate to ~1e-12, so their end slopes and tensions must agree to 1e-8."""
-    theory = pytest.importorskip("eqopt.theory")
-    smooth_solution = getattr(theory, "smooth_solution", None)
-    if smooth_solution is None:  # exported later; the module may already be there
-        try:
-            from eqopt.theory.smooth import smooth_solution
-        except ImportError:
-            smooth_solution = None
-    if smooth_solution is None:
-        pytest.skip("eqopt.theory.smooth_solution not available yet")
+    from eqopt.theory import smooth_solution
     scene = case.scene(50)
     ours = shoot_smooth(scene)
     theirs = smooth_solution(scene)

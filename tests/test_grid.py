@@ -12,11 +12,9 @@ _COMPARE = ("index", "value", "direction", "status", "regime", "kinks", "contact
 
 
 def _need_nlp():
+    """Every back-end ships with eqopt: a missing one is a broken install and must fail, not skip."""
     from eqopt.solvers import get_backend
-    try:
-        get_backend("nlp")
-    except ValueError as exc:
-        pytest.skip(str(exc))
+    get_backend("nlp")
 
 
 def _scene():

@@ -169,15 +169,9 @@ _SMOOTH_BOUNDS = {0.1: (1e-4, 1e-5), 0.4: (1.5e-4, 2e-4), 0.6: (5e-4, 1e-3), 0.6
 
 
 @pytest.mark.parametrize("ratio", sorted(_SMOOTH_BOUNDS))
-def test_reference_smooth_solver_when_available(ratio):
+def test_reference_smooth_solver(ratio):
     """Against the theory engineer's eqopt.theory.smooth_solution (homotopy + shooting, rtol 1e-12)."""
-    try:
-        from eqopt.theory import smooth_solution
-    except ImportError:
-        try:
-            from eqopt.theory.smooth import smooth_solution
-        except ImportError:
-            pytest.skip("eqopt.theory.smooth_solution not available yet")
+    from eqopt.theory import smooth_solution
     N = 100
     scene = Scene(L_OVER_X0, (1.0, 0.0), Gravity(1) - Pressure(ratio), segments=N)
     ref = smooth_solution(scene)

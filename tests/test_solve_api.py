@@ -147,11 +147,14 @@ def _raw_from(res, problem, **changes):
     return raw.with_(**changes)
 
 
+@pytest.mark.parametrize("claimed", [Status.SOLVED, Status.INACCURATE])
 @pytest.mark.parametrize("corrupt", ["tension", "compression", "stretch", "nan"])
-def test_corrupted_solution_is_check_failed(corrupt):
+def test_corrupted_solution_is_check_failed(corrupt, claimed):
+    """Whatever the back-end claims (converged, or converged to reduced accuracy), a state with
+    compression, a 1 % force imbalance, a stretched link or a NaN is CHECK_FAILED."""
     res = eqopt.solve(SCENE)
     problem = DiscreteProblem.from_scene(SCENE)
-    raw = _raw_from(res, problem)
+    raw = _raw_from(res, problem, status=claimed)
     if corrupt == "tension":       # 1% too much tension everywhere: force balance off by ~1% of T/l
         raw = raw.with_(tension=raw.tension * 1.01)
     elif corrupt == "compression":  # one link pushing
@@ -190,3 +193,17 @@ def test_sag_and_rise_measure_depth_below_and_height_above_the_chord():
     for nodes, sag, rise in ((down, 0.3, 0.0), (down * [1, -1], 0.0, 0.3)):
         eq = replace(res, nodes=nodes)
         assert eq.sag == pytest.approx(sag, abs=1e-15) and eq.rise == pytest.approx(rise, abs=1e-15)
+
+
+def test_non_finite_warm_start_rejected_before_solving():
+    prev = eqopt.solve(SCENE)
+    from dataclasses import replace
+    bad = replace(prev, nodes=np.full_like(prev.nodes, np.nan))
+    for scene in (SCENE, Scene(1.5, (1.0, 0.0), Gravity(1) - Pressure(0.8), segments=SCENE.segments)):
+        with pytest.raises(ValueError, match="warm_start"):
+            eqopt.solve(scene, warm_start=bad)
+
+
+def test_numpy_scalars_accepted_as_options():
+    res = eqopt.solve(SCENE, tol=np.float32(1e-6), max_iter=np.int64(500))
+    assert res.success

@@ -22,11 +22,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _need(method: str) -> None:
-    try:
-        from eqopt.solvers import get_backend
-        get_backend(method)
-    except ValueError as exc:
-        pytest.skip(f"method {method!r} not available yet: {exc}")
+    """Every back-end ships with eqopt: a missing one is a broken install and must fail, not skip."""
+    from eqopt.solvers import get_backend
+    get_backend(method)
 
 
 # ---------------------------------------------------------------------------
@@ -65,6 +63,21 @@ def test_schedule_rejects_values_not_increasing(values):
     # decreasing values used to run with every point labelled "up"; repeated ones made up/down pairs ambiguous
     with pytest.raises(ValueError, match="strictly increasing"):
         schedule(values, "up-down")
+
+
+@pytest.mark.parametrize("values", ("0.1", [[0.1, 0.2]], [0.1, "x"]))
+def test_schedule_rejects_values_that_are_not_a_sequence_of_numbers(values):
+    with pytest.raises(ValueError, match="1-D sequence of numbers"):
+        schedule(values, "up")
+
+
+def test_resume_refuses_other_solver_settings(tmp_path):
+    """A sweep resumed with other solver settings would mix two kinds of points in one table."""
+    scene = builtin_scene("catenary").replace(segments=20)
+    sweep(scene, "L", [1.2, 1.3], directions="up", out=tmp_path, progress=False)
+    for changed in ({"warm": False}, {"tol_solver": 1e-3}, {"polish": False}, {"max_refine": 0}):
+        with pytest.raises(ValueError, match="differs"):
+            sweep(scene, "L", [1.2, 1.3], directions="up", out=tmp_path, resume=True, progress=False, **changed)
 
 
 # ---------------------------------------------------------------------------

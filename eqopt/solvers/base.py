@@ -9,6 +9,7 @@ scaled units; :func:`eqopt.solve` turns it into a physical
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass, field, replace
 from typing import ClassVar, Protocol
 
@@ -40,10 +41,12 @@ class SolveOptions:
     verbose: bool = False
 
     def __post_init__(self):
-        if not (isinstance(self.tol, (int, float)) and 0.0 < float(self.tol) < 1.0):
+        if isinstance(self.tol, bool) or not (isinstance(self.tol, numbers.Real) and 0.0 < float(self.tol) < 1.0):
             raise ValueError(f"tol must be a number in (0, 1), got {self.tol!r}")
-        if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, int) or self.max_iter < 1:
+        if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, numbers.Integral) or self.max_iter < 1:
             raise ValueError(f"max_iter must be a positive integer, got {self.max_iter!r}")
+        object.__setattr__(self, "tol", float(self.tol))
+        object.__setattr__(self, "max_iter", int(self.max_iter))
         if not isinstance(self.polish, bool):
             raise ValueError(f"polish must be True or False, got {self.polish!r}")
         if not isinstance(self.verbose, bool):

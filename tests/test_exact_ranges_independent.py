@@ -1,0 +1,65 @@
+"""An independent check of the exact upper end lambda* of the g - h range (eqopt.theory).
+
+eqopt.theory.nonsmooth_range("h", L/x0, exact=True) finds lambda* by continuing the smooth
+symmetric arch with its own shooting code.  This file recomputes it with nothing from eqopt: the
+paper's ODEs (eqs. 2-5) with f_n = g cos(a) - h, f_t = g sin(a) (gravity against pressure,
+g = x0 = 1), integrated from the apex (a = 0, T = tau) over half the length with scipy's DOP853.
+The half-span misfit F(tau) = x(L/2) - 1/2 has a local minimum in tau near the physical arch; at
+the fold of the arch family that minimum touches zero.  So lambda* is the root of
+lambda -> min_tau F(tau; lambda), found by brentq around a bracket, and just above it the arch
+exists with positive tension and without crossing the symmetry axis.
+"""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq, minimize_scalar
+
+from eqopt.theory import nonsmooth_range
+
+#: DOP853 at rtol 1e-11 resolves x(L/2) to ~1e-11; the fold is a quadratic minimum, so lambda* from
+#: brentq on the minimum is good to ~1e-8.  Measured agreement with eqopt.theory: <= 4.3e-7
+#: (its continuation stops at a bracket width of that order); 1e-5 leaves a margin and is still
+#: a hundred times finer than any difference that would matter (the Corollary says 1).
+LAMBDA_STAR_ATOL = 1e-5
+
+
+def _half_arch(lam, tau, half_length):
+    def rhs(_s, z):
+        a, T = z[0], z[1]
+        return [(np.cos(a) - lam) / T, np.sin(a), np.cos(a), np.sin(a)]
+
+    def slack(_s, z):
+        return z[1] - 1e-9
+    slack.terminal = True
+    sol = solve_ivp(rhs, (0.0, half_length), [0.0, tau, 0.0, 0.0], method="DOP853", rtol=1e-11, atol=1e-13,
+                    events=slack, dense_output=True)
+    s = np.linspace(0.1 * half_length, half_length, 300)
+    z = sol.sol(np.minimum(s, sol.t[-1]))
+    admissible = sol.status == 0 and z[1].min() > 0 and z[2].min() > 0  # T > 0, never back across the axis
+    return sol.y[2, -1] - 0.5, admissible
+
+
+def _min_misfit(lam, half_length, lo, hi):
+    r = minimize_scalar(lambda t: _half_arch(lam, t, half_length)[0], bounds=(lo, hi), method="bounded",
+                        options={"xatol": 1e-11})
+    return r.fun, r.x
+
+
+@pytest.mark.parametrize("ratio", [1.5, 2.0])
+def test_pressure_arch_fold_matches_theory(ratio):
+    theory = nonsmooth_range("h", ratio, exact=True).upper
+    half_length = ratio / 2
+    # locate the physical minimum of the misfit on a coarse grid (smaller tau gives curled, looping arches)
+    taus = np.geomspace(0.05, 3.0, 80)
+    k = int(np.argmin([_half_arch(theory, t, half_length)[0] for t in taus]))
+    lo, hi = taus[max(k - 2, 0)], taus[min(k + 2, taus.size - 1)]
+    lam_star = brentq(lambda lam: _min_misfit(lam, half_length, lo, hi)[0], 0.97 * theory, 1.03 * theory,
+                      xtol=1e-12)
+    assert lam_star == pytest.approx(theory, abs=LAMBDA_STAR_ATOL)
+    assert lam_star > 1.0  # beyond the Corollary's upper end
+    # just above lambda*: an admissible smooth arch (a root of the misfit with T > 0, no crossing) ...
+    f, tau = _min_misfit(lam_star * (1 + 1e-3), half_length, lo, hi)
+    assert f < 0 and _half_arch(lam_star * (1 + 1e-3), tau, half_length)[1]
+    # ... just below it none near the physical branch
+    assert _min_misfit(lam_star * (1 - 1e-3), half_length, lo, hi)[0] > 0
