@@ -44,7 +44,7 @@ def choose_method(scene: Scene) -> tuple[str, str]:
 
 def solve(scene: Scene, *, method: str = "auto", tol: float | None = None, polish: bool = True,
           max_iter: int = 3000, warm_start: Equilibrium | None = None, stability: bool = False,
-          throw: bool = False, verbose: bool = False) -> Equilibrium:
+          descend: bool = False, throw: bool = False, verbose: bool = False) -> Equilibrium:
     """Find a discrete equilibrium of ``scene``.
 
     Parameters
@@ -58,6 +58,10 @@ def solve(scene: Scene, *, method: str = "auto", tol: float | None = None, polis
     warm_start : a previous :class:`Equilibrium` of a nearby scene with the same
         number of segments (primal and dual warm start).
     stability : also assess linear stability (reduced Hessian / force Jacobian).
+    descend : with ``stability=True`` on a conservative scene, if the state found is unstable (an
+        interior-point method can stop on a saddle, e.g. a symmetric state whose asymmetric
+        neighbours have lower energy), perturb it along the unstable mode, re-minimise, and return
+        the lower-energy state; ``evidence["descent"]`` records what was left and why.
     throw : raise :class:`SolveError` unless the status is SOLVED.
     verbose : print the underlying solver's log.
     """
@@ -105,9 +109,49 @@ def solve(scene: Scene, *, method: str = "auto", tol: float | None = None, polis
     if stability and result.success:
         from .stability import assess_stability
         result = replace(result, stability=assess_stability(result))
+        if descend and result.stability.verdict == "unstable" and scene.load.is_conservative:
+            result = _descend(result, method=method, tol=tol, polish=polish, max_iter=max_iter, verbose=verbose)
     if throw and not result.success:
         raise SolveError(result)
     return result
+
+
+def _descend(result: Equilibrium, **solve_kw) -> Equilibrium:
+    """Leave an unstable conservative state along its unstable mode (both senses) and re-minimise.
+
+    Each step moves the nodes by at most SADDLE_ESCAPE_STEP link lengths along the mode; a trial
+    is accepted when it is SOLVED, not unstable, and lower in energy.  Bounded by
+    SADDLE_ESCAPE_MAX_STEPS descents (each may land on another saddle).
+    """
+    from .stability import assess_stability, unstable_mode
+    start = result
+    for _ in range(tolerances_mod.SADDLE_ESCAPE_MAX_STEPS):
+        found = unstable_mode(result)
+        if found is None:
+            break
+        eigenvalue, move = found
+        best = None
+        for sense in (1.0, -1.0):
+            nodes = result.nodes.copy()
+            nodes[1:-1] += sense * tolerances_mod.SADDLE_ESCAPE_STEP * result.scene.link_length * move
+            # a cold primal start from the perturbed nodes, keeping the contact pairs and multipliers
+            warm = {k: v for k, v in result.warm.items() if k not in ("x", "non_crossing")}
+            trial = solve(result.scene, warm_start=replace(result, nodes=nodes, warm=warm), **solve_kw)
+            if trial.success and trial.energy is not None and trial.energy < result.energy - \
+                    tolerances_mod.SADDLE_ESCAPE_ENERGY_RTOL * abs(result.energy) and \
+                    (best is None or trial.energy < best.energy):
+                best = trial
+        if best is None:
+            break
+        result = replace(best, stability=assess_stability(best))
+        if result.stability.verdict != "unstable":
+            break
+    evidence = dict(result.evidence)
+    evidence["descent"] = {"from_energy": start.energy, "to_energy": result.energy,
+                           "from_smallest_eigenvalue": float(start.stability.eigenvalues[0]),
+                           "left_saddle": result is not start,
+                           "verdict": result.stability.verdict}
+    return replace(result, evidence=evidence)
 
 
 def _warm_data(warm_start: Equilibrium | None, problem: DiscreteProblem, method: str) -> dict | None:

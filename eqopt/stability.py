@@ -41,11 +41,11 @@ from .result import Equilibrium, Stability
 from .solvers.base import DiscreteProblem
 from .solvers.equations import LINK, ConstraintSet, _grad_matrix, _hess_matrix
 
-__all__ = ["assess_stability", "reduced_stiffness"]
+__all__ = ["assess_stability", "reduced_stiffness", "unstable_mode"]
 
 
-def reduced_stiffness(result: Equilibrium) -> tuple[np.ndarray, dict]:
-    """``Z^T K Z`` in scaled units (see module docstring), and facts about the constraint set."""
+def reduced_stiffness(result: Equilibrium) -> tuple[np.ndarray, dict, np.ndarray]:
+    """``Z^T K Z`` in scaled units (see module docstring), facts about the constraint set, and ``Z``."""
     problem = DiscreteProblem.from_scene(result.scene)
     N = problem.N
     Lu, Tu = problem.length_unit, problem.tension_unit
@@ -80,7 +80,25 @@ def reduced_stiffness(result: Equilibrium) -> tuple[np.ndarray, dict]:
     Kr = Z.T @ K.toarray() @ Z
     info = {"active_constraints": int(rows.size), "tangent_dimension": int(Z.shape[1]),
             "weakly_active_links": int(np.sum(taut[:N] & (np.abs(T) <= floor)))}
-    return Kr, info
+    return Kr, info, Z
+
+
+def unstable_mode(result: Equilibrium) -> tuple[float, np.ndarray] | None:
+    """The most negative eigenvalue of the reduced Hessian and its mode as interior-node displacements.
+
+    Conservative loads only; ``None`` when there is no negative eigenvalue.  The mode keeps the
+    strongly active constraints to first order and is normalised to a largest node move of 1.
+    """
+    if not result.scene.load.is_conservative:
+        return None
+    Kr, _info, Z = reduced_stiffness(result)
+    if Kr.size == 0:
+        return None
+    ev, vec = np.linalg.eigh(0.5 * (Kr + Kr.T))
+    if ev[0] >= -tol.STABILITY_NEUTRAL_RTOL * max(float(np.max(np.abs(ev))), 1e-300):
+        return None
+    move = (Z @ vec[:, 0]).reshape(-1, 2)
+    return float(ev[0]), move / max(float(np.max(np.hypot(move[:, 0], move[:, 1]))), 1e-300)
 
 
 def assess_stability(result: Equilibrium) -> Stability:
@@ -91,7 +109,7 @@ def assess_stability(result: Equilibrium) -> Stability:
         dim = result.evidence.get("family_dimension", result.regime_evidence.get("family_dimension"))
         return Stability("neutral", np.zeros(0), method,
                          f"degenerate family of equilibria (dimension {dim}): neutral along the family")
-    Kr, info = reduced_stiffness(result)
+    Kr, info, _basis = reduced_stiffness(result)
     if Kr.size == 0:
         return Stability("stable", np.zeros(0), method, "no free degree of freedom (fully constrained)")
     if conservative:

@@ -218,3 +218,12 @@ POLISH_SKIP_RTOL = 1e-9
 #: inequality, |d|^2/l^2 <= 1 + 1e-8: links came out 4.9e-9 l too long, enough to
 #: force a Newton polish on every answer).  1e-12 keeps the stretch ~1e-12.
 NLP_BOUND_RELAX = 1e-12
+#: solve(..., stability=True, descend=True): an unstable conservative state is
+#: perturbed along its unstable mode by this many link lengths (largest node
+#: move) in both senses and re-minimised ...
+SADDLE_ESCAPE_STEP = 0.2
+#: ... a trial counts only if its energy is lower by at least this fraction
+#: (far above IPOPT's 1e-9 tolerance, so returning to the saddle is not "lower") ...
+SADDLE_ESCAPE_ENERGY_RTOL = 1e-9
+#: ... and at most this many descents are made (each may end on another saddle).
+SADDLE_ESCAPE_MAX_STEPS = 3

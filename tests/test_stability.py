@@ -72,7 +72,7 @@ def test_reduced_hessian_predicts_the_energy_change(flip):
     act = np.flatnonzero(cons.kind == LINK)
     _, nA, vA, nB, vB, _ = cons.values_and_gradients(r0)
     Z = sla.null_space(_grad_matrix(N, act, nA, vA, nB, vB).toarray())
-    Kr, _ = reduced_stiffness(res)
+    Kr, _, _ = reduced_stiffness(res)
     w, V = np.linalg.eigh(0.5 * (Kr + Kr.T))
     k = int(np.argmin(np.abs(w)))  # the long-wave mode (short waves need tiny eps for the quadratic model)
     assert (w[k] < 0) == flip
@@ -93,7 +93,7 @@ def test_reduced_hessian_is_symmetric_with_pressure():
     """Pressure is conservative: -dF/dr is the Hessian of -h*area, so the reduced matrix is symmetric."""
     res = solve(Scene(1.5, (1.0, 0.0), Gravity(1) - Pressure(0.3), segments=30))
     assert res.success
-    Kr, _ = reduced_stiffness(res)
+    Kr, _, _ = reduced_stiffness(res)
     np.testing.assert_allclose(Kr, Kr.T, atol=1e-10 * np.abs(Kr).max())
 
 
@@ -113,3 +113,32 @@ def test_degenerate_family_is_neutral():
     res = solve(Scene(1.5, (1.0, 0.0), Gravity(1) - Bridge(1.2), segments=50), stability=True)
     assert res.regime is Regime.DEGENERATE
     assert res.stability.verdict == "neutral"
+
+
+def test_descend_leaves_the_symmetric_double_strand_saddle():
+    """g - h at h/g = 0.85 (L/x0 = 1.5, N = 100): IPOPT from the symmetric start stops on the symmetric
+    double strand, a saddle (one negative reduced-Hessian eigenvalue, measured -0.104 in scaled units).
+    With descend=True the solver moves along that mode, re-minimises and must end on a state that is
+    stable, SOLVED, uncrossed and strictly lower in energy (measured: -0.188108 vs -0.188070)."""
+    from eqopt import Gravity, Pressure, builtin_scene, solve
+    scene = builtin_scene("tent").replace(load=Gravity(1) - Pressure(0.85))
+    saddle = solve(scene, stability=True)
+    assert saddle.success and saddle.stability.verdict == "unstable"
+    low = solve(scene, stability=True, descend=True)
+    assert low.success and low.stability.verdict == "stable"
+    assert low.residuals.self_intersections == 0
+    assert low.energy < saddle.energy - 1e-6 * abs(saddle.energy)
+    assert low.evidence["descent"]["left_saddle"] is True
+    # the lower state is no longer mirror-symmetric (the saddle was)
+    mirror = np.column_stack([scene.x0 - low.nodes[::-1, 0], low.nodes[::-1, 1]])
+    assert np.max(np.abs(mirror - low.nodes)) > 1e-3
+
+
+def test_descend_keeps_a_stable_state():
+    from eqopt import Gravity, Scene, solve
+    scene = Scene(1.5, (1.0, 0.0), Gravity(1), segments=60)
+    a = solve(scene, stability=True)
+    b = solve(scene, stability=True, descend=True)
+    assert a.stability.verdict == b.stability.verdict == "stable"
+    np.testing.assert_array_equal(a.nodes, b.nodes)
+    assert "descent" not in b.evidence
