@@ -161,21 +161,16 @@ def stripes(load: Load) -> tuple[Stripe, ...]:
 
 
 @dataclass(frozen=True)
-class RelevantRoots:
-    """The relevant roots alpha*_k, alpha*_{k+1} for a boundary slope (eqs. "bracket", "delta")."""
+class RelevantRoots(Stripe):
+    """The relevant roots alpha*_k = ``lower``, alpha*_{k+1} = ``upper`` for a boundary slope
+    (eqs. "bracket", "delta"): the stripe that brackets it, with width below pi."""
 
-    lower: float
-    upper: float
-    boundary_slope: float
-
-    @property
-    def width(self) -> float:
-        return self.upper - self.lower
+    boundary_slope: float = 0.0
 
     @property
     def rotation(self) -> float:
         """phi of eq. "symmetry"; in the rotated frame the roots are -+delta/2."""
-        return 0.5 * (self.lower + self.upper)
+        return self.center
 
     @property
     def half_width(self) -> float:
