@@ -82,3 +82,10 @@ def test_grid_cli(tmp_path, capsys):
                  "--workers", "1", "--out", str(out), "--json", "--no-exact"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["summary"]["points"] == 6 and (out / "regimes.png").exists() and (out / "grid.csv").exists()
+
+
+def test_solve_descend_reports_a_stable_state(tmp_path, capsys):
+    """The built-in tent (h/g = 0.8): --descend implies --stability and ends on a non-unstable state."""
+    assert main(["solve", "--descend", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["status"] == "solved" and out["stability"]["verdict"] in ("stable", "neutral")

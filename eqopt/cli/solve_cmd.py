@@ -87,6 +87,8 @@ def register(subparsers) -> None:
     p.add_argument("--tol", type=float, default=None, help="solver tolerance (default 1e-9)")
     p.add_argument("--no-polish", action="store_true", help="skip the Newton polish on the active set")
     p.add_argument("--stability", action="store_true", help="also assess linear stability")
+    p.add_argument("--descend", action="store_true",
+                   help="with --stability: leave an unstable (saddle) state along its unstable mode")
     p.add_argument("--json", action="store_true", help="print the result as JSON (nothing else on stdout)")
     p.add_argument("--out", default=None, help="write the result (with the shape) as JSON to this file")
     p.add_argument("--plot", default=None, help="write a PNG: shape with kinks/contacts, tension along the arc")
@@ -96,7 +98,8 @@ def register(subparsers) -> None:
 def run(args) -> int:
     from ..solve import solve
     scene = load_scene(args.scene, args.segments)
-    eq = solve(scene, method=args.method, tol=args.tol, polish=not args.no_polish, stability=args.stability)
+    eq = solve(scene, method=args.method, tol=args.tol, polish=not args.no_polish,
+               stability=args.stability or args.descend, descend=args.descend)
     data = result_to_dict(eq)
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
