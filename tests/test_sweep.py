@@ -162,6 +162,14 @@ def test_hysteresis_loop_L15_contact_branch_persists_past_h_equal_g():
     assert big[1.9] < 1e-3 and big[1.3] < 0.05  # both arch at 1.9, both contact at 1.3
     ups = [p.value for p in res.branch_jumps if p.direction == "up"]
     downs = [p.value for p in res.branch_jumps if p.direction == "down"]
+    # physics: one jump each way, the loop is open (up jump above the down jump), and the arch cannot
+    # survive below the fold of its smooth family, lambda* = 1.2952 (eqopt.theory, checked independently
+    # in test_exact_ranges_independent.py), so the down jump is flagged at most one grid step below it
+    from eqopt.theory import nonsmooth_range
+    lam_star = nonsmooth_range("h", scene.length_ratio, exact=True).upper
+    assert len(ups) == 1 and len(downs) == 1 and ups[0] > downs[0]
+    assert downs[0] > lam_star - 0.1
+    # regression (values measured on this 0.1 grid, not an independent reference): up at 1.9, down at 1.4
     assert ups == [pytest.approx(1.9)] and downs == [pytest.approx(1.4)]
 
 
