@@ -17,7 +17,7 @@ from .geometry import crossing_link_pairs
 from .result import Contact, ObstacleContact, Residuals
 from .scene import Scene
 
-__all__ = ["check_equilibrium", "force_residual"]
+__all__ = ["check_equilibrium", "force_residual", "link_measures"]
 
 
 def force_residual(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
@@ -43,6 +43,14 @@ def force_residual(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
     return R
 
 
+def link_measures(nodes: np.ndarray, tension: np.ndarray, l: float, t_ref: float) -> tuple[float, float]:
+    """(stretch, complementarity) of the links: max(|d_j|/l - 1, 0) and max T_j (l - |d_j|) / (t_ref l)."""
+    ln = np.hypot(*np.diff(np.asarray(nodes, dtype=float), axis=0).T)
+    stretch = float(max(np.max(ln / l - 1.0), 0.0))
+    compl = float(np.max(np.maximum(tension, 0.0) * np.maximum(l - ln, 0.0)) / (t_ref * l))
+    return stretch, compl
+
+
 def check_equilibrium(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
                       contacts: tuple[Contact, ...] = (), obstacle_contacts: tuple[ObstacleContact, ...] = ()
                       ) -> Residuals:
@@ -58,11 +66,9 @@ def check_equilibrium(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
     R = force_residual(scene, r, T, contacts, obstacle_contacts, model)
     load_ref = max(scene.load.scale * l, 1e-300)
     force = float(np.max(np.hypot(R[:, 0], R[:, 1])) / load_ref)
-    ln = np.hypot(*np.diff(r, axis=0).T)
-    stretch = float(max(np.max(ln / l - 1.0), 0.0))
     t_ref = max(float(np.max(np.abs(T))), load_ref)
+    stretch, compl = link_measures(r, T, l, t_ref)
     compression = float(max(-np.min(T), 0.0) / t_ref)
-    compl = float(np.max(np.maximum(T, 0.0) * np.maximum(l - ln, 0.0)) / (t_ref * l))
     # contact forces are complementary to their gaps too: a push is only allowed where the node touches
     # the obstacle (or the pair is at the contact distance); otherwise it is a force acting at a distance
     for oc in obstacle_contacts:
@@ -74,7 +80,6 @@ def check_equilibrium(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
     pen = 0.0
     for ob in scene.all_obstacles:
         pen = max(pen, float(max(-np.min(ob.signed_distance(r)), 0.0)) / l)
-    # supports are fixed: exclude them from the distance test is unnecessary (validated at scene creation)
     crossings = int(crossing_link_pairs(r).shape[0])
     if not force <= tol.CHECK_FORCE_RTOL:
         failures.append(f"force balance {force:.2e} > {tol.CHECK_FORCE_RTOL:g}")

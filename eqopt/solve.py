@@ -14,7 +14,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .check import check_equilibrium, force_residual
+from .check import check_equilibrium, force_residual, link_measures
 from .regime import classify, detect_kinks
 from .result import Contact, Equilibrium, ObstacleContact, SolverStats, SolveError, Status
 from .scene import Disk, HalfPlane, Scene
@@ -97,7 +97,6 @@ def solve(scene: Scene, *, method: str = "auto", tol: float | None = None, polis
         from .solvers.newton import polish as newton_polish
         raw = newton_polish(problem, raw, options)
     result = _assemble(problem, raw, name, reason, time.perf_counter() - t0)
-    elapsed = result.stats.solve_time
     if (method == "auto" and name == "socp" and scene.self_contact and scene.all_obstacles
             and result.residuals.self_intersections):
         # a dead load can make the string pile up on an obstacle (e.g. a sloped ground): only then is
@@ -105,7 +104,7 @@ def solve(scene: Scene, *, method: str = "auto", tol: float | None = None, polis
         retry = solve(scene, method="nlp", tol=tol, polish=polish, max_iter=max_iter, verbose=verbose)
         result = replace(retry, method_reason=("the SOCP answer folded onto itself on an obstacle; re-solved with "
                                                "self-contact, which needs the NLP"),
-                         stats=replace(retry.stats, solve_time=retry.stats.solve_time + elapsed))
+                         stats=replace(retry.stats, solve_time=retry.stats.solve_time + result.stats.solve_time))
     if stability and result.success:
         from .stability import assess_stability
         result = replace(result, stability=assess_stability(result))
@@ -229,10 +228,8 @@ def _at_newton_accuracy(problem: DiscreteProblem, raw: RawSolution) -> bool:
         return False
     l = problem.l
     R = force_residual(problem.scene, nodes, T, model=problem.model)
-    ln = np.hypot(*np.diff(nodes, axis=0).T)
     t_ref = max(float(np.max(T)), l)  # scaled: the load unit is 1, a nodal load ~ l
-    worst = max(float(np.max(np.hypot(R[:, 0], R[:, 1]))) / l, float(np.max(ln / l - 1.0)),
-                float(np.max(T * np.maximum(l - ln, 0.0))) / (t_ref * l))
+    worst = max(float(np.max(np.hypot(R[:, 0], R[:, 1]))) / l, *link_measures(nodes, T, l, t_ref))
     return worst <= tolerances_mod.POLISH_SKIP_RTOL
 
 
