@@ -9,6 +9,7 @@ Entry points: :class:`Scene`, :func:`solve`, :mod:`eqopt.theory` and (for
 load-ratio studies) :func:`eqopt.sweep`.
 """
 
+from .options import SolveOptions
 from .loads import Bridge, Gravity, Load, Pressure, Weight, WeightProfile, Wind
 from .result import Equilibrium, Regime, SolveError, Status
 from .scene import Disk, Ground, HalfPlane, Scene, SceneError, builtin_scene
@@ -19,6 +20,6 @@ __version__ = "0.1.0"
 __all__ = [
     "Load", "Gravity", "Bridge", "Wind", "Pressure", "Weight", "WeightProfile",
     "Scene", "SceneError", "Ground", "HalfPlane", "Disk", "builtin_scene",
-    "solve", "choose_method", "Equilibrium", "Status", "Regime", "SolveError",
+    "solve", "SolveOptions", "choose_method", "Equilibrium", "Status", "Regime", "SolveError",
 ]
 from .sweep import SweepResult, sweep; __all__ += ["sweep", "SweepResult"]  # noqa: E402,E702 (sweep engineer)

@@ -60,7 +60,7 @@ _ADVICE = {
 
 
 class Regime(enum.Enum):
-    """Physical classification of an equilibrium (issue 4 adds the evidence)."""
+    """Physical classification of an equilibrium (its evidence is in ``Equilibrium.regime_evidence``)."""
 
     SMOOTH = "smooth"
     KINKED = "kinked"
@@ -128,7 +128,6 @@ class SolverStats:
     setup_time: float = 0.0
     polish_iterations: int = 0
     contact_rounds: int = 0
-    extra: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

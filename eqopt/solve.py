@@ -10,7 +10,7 @@ residual check, finds kinks, classifies the regime and returns an
 from __future__ import annotations
 
 import time
-from dataclasses import replace
+from dataclasses import fields, replace
 
 import numpy as np
 
@@ -19,7 +19,8 @@ from .regime import classify, detect_kinks
 from .result import Contact, Equilibrium, ObstacleContact, SolverStats, SolveError, Status
 from .scene import Disk, HalfPlane, Scene
 from .solvers import get_backend
-from .solvers.base import DiscreteProblem, RawSolution, SolveOptions
+from .options import SolveOptions
+from .solvers.base import DiscreteProblem, RawSolution
 from . import tolerances as tolerances_mod
 
 __all__ = ["solve", "choose_method"]
@@ -42,37 +43,43 @@ def choose_method(scene: Scene) -> tuple[str, str]:
     return "nlp", f"conservative but non-convex: {why}; energy minimisation with IPOPT"
 
 
-def solve(scene: Scene, *, method: str = "auto", tol: float | None = None, polish: bool = True,
-          max_iter: int = 3000, warm_start: Equilibrium | None = None, stability: bool = False,
-          descend: bool = False, throw: bool = False, verbose: bool = False) -> Equilibrium:
+def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equilibrium | None = None,
+          **option_values) -> Equilibrium:
     """Find a discrete equilibrium of ``scene``.
 
-    Parameters
-    ----------
+    Options are the fields of :class:`~eqopt.options.SolveOptions`, given either as keywords
+    (``solve(scene, tol=1e-8, stability=True)``) or as one object (``solve(scene, options=opts)``);
+    both together mean the keywords change that object.  Every option is validated before any
+    solver runs.
+
     method : "auto" | "socp" | "nlp" | "equations"
-        "auto" chooses the cheapest formulation exact for the scene (see
-        :func:`choose_method`); the result's ``method_reason`` says why.
+        "auto" asks each back-end whether its formulation is exact for the scene and takes the
+        cheapest that is (see :func:`choose_method`); the result's ``method_reason`` says why.
     tol : solver tolerance (default :data:`eqopt.tolerances.SOLVER_TOL`).
     polish : refine with Newton steps on the active set (default True).
     max_iter : iteration limit of the underlying solver.
-    warm_start : a previous :class:`Equilibrium` of a nearby scene with the same
-        number of segments (primal and dual warm start).
     stability : also assess linear stability (reduced Hessian / force Jacobian).
-    descend : with ``stability=True`` on a conservative scene, if the state found is unstable (an
+    descend : (needs ``stability=True``) on a conservative scene, if the state found is unstable (an
         interior-point method can stop on a saddle, e.g. a symmetric state whose asymmetric
         neighbours have lower energy), perturb it along the unstable mode, re-minimise, and return
         the lower-energy state; ``evidence["descent"]`` records what was left and why.
     throw : raise :class:`SolveError` unless the status is SOLVED.
     verbose : print the underlying solver's log.
+
+    warm_start : a previous :class:`Equilibrium` of a nearby scene with the same
+        number of segments (primal and dual warm start).
     """
     if not isinstance(scene, Scene):
         raise ValueError(f"scene must be an eqopt.Scene, got {type(scene).__name__}")
-    if not isinstance(method, str):
-        raise ValueError(f"method must be a string, got {method!r}")
-    options = SolveOptions(tol=tolerances_mod.SOLVER_TOL if tol is None else tol, polish=polish,
-                           max_iter=max_iter, verbose=verbose)
+    if options is None:
+        options = SolveOptions(**_option_keywords(option_values))
+    elif not isinstance(options, SolveOptions):
+        raise ValueError(f"options must be an eqopt.SolveOptions or None, got {type(options).__name__}")
+    elif option_values:
+        options = options.replace(**_option_keywords(option_values))
     if warm_start is not None and not isinstance(warm_start, Equilibrium):
         raise ValueError(f"warm_start must be an Equilibrium or None, got {type(warm_start).__name__}")
+    method = options.method
     if method == "auto":
         name, reason = choose_method(scene)
     else:
@@ -101,21 +108,21 @@ def solve(scene: Scene, *, method: str = "auto", tol: float | None = None, polis
             and result.residuals.self_intersections):
         # a dead load can make the string pile up on an obstacle (e.g. a sloped ground): only then is
         # self-contact needed, and the convex SOCP cannot express it
-        retry = solve(scene, method="nlp", tol=tol, polish=polish, max_iter=max_iter, verbose=verbose)
+        retry = solve(scene, options=options.replace(method="nlp", stability=False, descend=False, throw=False))
         result = replace(retry, method_reason=("the SOCP answer folded onto itself on an obstacle; re-solved with "
                                                "self-contact, which needs the NLP"),
                          stats=replace(retry.stats, solve_time=retry.stats.solve_time + result.stats.solve_time))
-    if stability and result.success:
+    if options.stability and result.success:
         from .stability import assess_stability
         result = replace(result, stability=assess_stability(result))
-        if descend and result.stability.verdict == "unstable" and scene.load.is_conservative:
-            result = _descend(result, method=method, tol=tol, polish=polish, max_iter=max_iter, verbose=verbose)
-    if throw and not result.success:
+        if options.descend and result.stability.verdict == "unstable" and scene.load.is_conservative:
+            result = _descend(result, options.replace(stability=False, descend=False, throw=False))
+    if options.throw and not result.success:
         raise SolveError(result)
     return result
 
 
-def _descend(result: Equilibrium, **solve_kw) -> Equilibrium:
+def _descend(result: Equilibrium, options: SolveOptions) -> Equilibrium:
     """Leave an unstable conservative state along its unstable mode (both senses) and re-minimise.
 
     Each step moves the nodes by at most SADDLE_ESCAPE_STEP link lengths along the mode; a trial
@@ -135,7 +142,7 @@ def _descend(result: Equilibrium, **solve_kw) -> Equilibrium:
             nodes[1:-1] += sense * tolerances_mod.SADDLE_ESCAPE_STEP * result.scene.link_length * move
             # a cold primal start from the perturbed nodes, keeping the contact pairs and multipliers
             warm = {k: v for k, v in result.warm.items() if k not in ("x", "non_crossing")}
-            trial = solve(result.scene, warm_start=replace(result, nodes=nodes, warm=warm), **solve_kw)
+            trial = solve(result.scene, options=options, warm_start=replace(result, nodes=nodes, warm=warm))
             if trial.success and trial.energy is not None and trial.energy < result.energy - \
                     tolerances_mod.SADDLE_ESCAPE_ENERGY_RTOL * abs(result.energy) and \
                     (best is None or trial.energy < best.energy):
@@ -153,12 +160,26 @@ def _descend(result: Equilibrium, **solve_kw) -> Equilibrium:
     return replace(result, evidence=evidence)
 
 
+def _option_keywords(values: dict) -> dict:
+    """The keyword options of :func:`solve`, with ``tol=None`` meaning the default; unknown names refused."""
+    known = {f.name for f in fields(SolveOptions)}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise TypeError(f"solve() got unknown option(s) {unknown}; the options are {sorted(known)} "
+                        "(plus scene, options= and warm_start=)")
+    return {k: v for k, v in values.items() if not (k == "tol" and v is None)}
+
+
 def _warm_data(warm_start: Equilibrium | None, problem: DiscreteProblem, method: str) -> dict | None:
     """Scaled warm-start data from a previous result, if it is compatible."""
     if warm_start is None:
         return None
     if warm_start.scene.segments != problem.N:
         raise ValueError(f"warm_start has {warm_start.scene.segments} segments, the scene {problem.N}")
+    N = problem.N
+    if np.shape(warm_start.nodes) != (N + 1, 2) or np.shape(warm_start.tension) != (N,):
+        raise ValueError(f"warm_start has nodes of shape {np.shape(warm_start.nodes)} and tensions of shape "
+                         f"{np.shape(warm_start.tension)}; a scene with {N} segments needs ({N + 1}, 2) and ({N},)")
     if not (np.all(np.isfinite(warm_start.nodes)) and np.all(np.isfinite(warm_start.tension))):
         raise ValueError(f"warm_start has non-finite nodes or tensions (its status is "
                          f"{warm_start.status.value!r}); pass a solved result or None")

@@ -207,3 +207,48 @@ def test_non_finite_warm_start_rejected_before_solving():
 def test_numpy_scalars_accepted_as_options():
     res = eqopt.solve(SCENE, tol=np.float32(1e-6), max_iter=np.int64(500))
     assert res.success
+
+
+# ---------------------------------------------------------------------------
+# one immutable, validated options object
+# ---------------------------------------------------------------------------
+@pytest.mark.parametrize("kw", [{"stability": "yes"}, {"descend": 1}, {"throw": None}])
+def test_non_boolean_switches_rejected(kw, no_solver_runs):
+    name = next(iter(kw))
+    with pytest.raises(ValueError, match=name):
+        eqopt.solve(SCENE, **kw)
+
+
+def test_descend_without_stability_names_the_fix(no_solver_runs):
+    # descend acts on what the stability check finds; alone it was silently ignored
+    with pytest.raises(ValueError, match="descend=True needs stability=True"):
+        eqopt.solve(SCENE, descend=True)
+    with pytest.raises(ValueError, match="descend=True needs stability=True"):
+        eqopt.SolveOptions(descend=True)
+
+
+def test_unknown_option_rejected(no_solver_runs):
+    with pytest.raises(TypeError, match="stabilty"):
+        eqopt.solve(SCENE, stabilty=True)
+    with pytest.raises(ValueError, match="unknown solve option"):
+        eqopt.SolveOptions().replace(tolerance=1e-3)
+
+
+def test_options_object_and_keywords_agree():
+    opts = eqopt.SolveOptions(tol=1e-7, stability=True)
+    a = eqopt.solve(SCENE, options=opts)
+    b = eqopt.solve(SCENE, tol=1e-7, stability=True)
+    c = eqopt.solve(SCENE, options=eqopt.SolveOptions(), tol=1e-7, stability=True)
+    assert a.stability is not None and b.stability is not None and c.stability is not None
+    assert np.array_equal(a.nodes, b.nodes) and np.array_equal(a.nodes, c.nodes)
+    with pytest.raises(ValueError, match="options"):
+        eqopt.solve(SCENE, options={"tol": 1e-7})
+
+
+def test_warm_start_with_wrong_node_shape_rejected(monkeypatch):
+    from dataclasses import replace
+    good = eqopt.solve(SCENE)
+    bad = replace(good, nodes=good.nodes[:-1])
+    monkeypatch.setattr(ConicBackend, "solve", lambda *a, **k: pytest.fail("a solver ran on a bad warm start"))
+    with pytest.raises(ValueError, match=r"warm_start has nodes of shape \(80, 2\)"):
+        eqopt.solve(SCENE, warm_start=bad)

@@ -36,11 +36,5 @@ def get_backend(name: str):
         raise ValueError(f"method must be one of {['auto'] + sorted(REGISTRY)}, got {name!r}")
     if name not in _INSTANCES:
         module, cls = REGISTRY[name]
-        try:
-            mod = importlib.import_module(module)
-        except ModuleNotFoundError as exc:
-            if exc.name == module:
-                raise ValueError(f"method {name!r} is not available in this build ({module} missing)") from None
-            raise
-        _INSTANCES[name] = getattr(mod, cls)()
+        _INSTANCES[name] = getattr(importlib.import_module(module), cls)()
     return _INSTANCES[name]

@@ -9,7 +9,6 @@ scaled units; :func:`eqopt.solve` turns it into a physical
 
 from __future__ import annotations
 
-import numbers
 from dataclasses import dataclass, field, replace
 from typing import ClassVar, Protocol
 
@@ -17,40 +16,11 @@ import numpy as np
 
 from .. import tolerances as tol
 from ..discrete import LoadModel
+from ..options import SolveOptions
 from ..result import Status
 from ..scene import Disk, HalfPlane, Scene
 
 __all__ = ["SolveOptions", "DiscreteProblem", "RawSolution", "Backend", "initial_guess"]
-
-
-@dataclass(frozen=True)
-class SolveOptions:
-    """Immutable solver options (built by :func:`eqopt.solve` from its keyword arguments).
-
-    tol       : solver tolerance (IPOPT ``tol``, Clarabel gap/feasibility), default
-                :data:`eqopt.tolerances.SOLVER_TOL`.
-    polish    : refine the solution with Newton steps on the active set
-                (removes interior-point error; costs a few sparse solves).
-    max_iter  : iteration limit of the underlying solver.
-    verbose   : let the underlying solver print its log.
-    """
-
-    tol: float = tol.SOLVER_TOL
-    polish: bool = True
-    max_iter: int = 3000
-    verbose: bool = False
-
-    def __post_init__(self):
-        if isinstance(self.tol, bool) or not (isinstance(self.tol, numbers.Real) and 0.0 < float(self.tol) < 1.0):
-            raise ValueError(f"tol must be a number in (0, 1), got {self.tol!r}")
-        if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, numbers.Integral) or self.max_iter < 1:
-            raise ValueError(f"max_iter must be a positive integer, got {self.max_iter!r}")
-        object.__setattr__(self, "tol", float(self.tol))
-        object.__setattr__(self, "max_iter", int(self.max_iter))
-        if not isinstance(self.polish, bool):
-            raise ValueError(f"polish must be True or False, got {self.polish!r}")
-        if not isinstance(self.verbose, bool):
-            raise ValueError(f"verbose must be True or False, got {self.verbose!r}")
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,0 +1,85 @@
+"""The options of :func:`eqopt.solve`, as one immutable, validated object.
+
+``solve(scene, tol=1e-8, stability=True)`` builds a :class:`SolveOptions`
+from its keywords; ``solve(scene, options=SolveOptions(...))`` passes one
+directly (sweeps and grids keep one object for every point).  Every field is
+checked on construction, and an error names the field, the value and the fix.
+
+Algorithm settings of the individual back-ends (IPOPT options, Newton limits,
+self-contact loop parameters) are not options of ``solve``: they belong to
+each back-end (see :mod:`eqopt.solvers`).  The limits of the independent
+check and of the regime classification live in :mod:`eqopt.tolerances`.
+"""
+
+from __future__ import annotations
+
+import numbers
+from dataclasses import dataclass, fields, replace
+
+from . import tolerances
+
+__all__ = ["SolveOptions", "METHODS"]
+
+#: The method names ``solve`` accepts ("auto" asks every back-end which one fits).
+METHODS = ("auto", "socp", "nlp", "equations")
+
+
+def _check_bool(name: str, value) -> bool:
+    if not isinstance(value, bool):
+        raise ValueError(f"{name} must be True or False, got {value!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class SolveOptions:
+    """Immutable options of :func:`eqopt.solve` (and of every back-end it calls).
+
+    method    : "auto" (the cheapest formulation exact for the scene), "socp", "nlp" or "equations".
+    tol       : solver tolerance in (0, 1) (IPOPT ``tol``, Clarabel gap/feasibility), default
+                :data:`eqopt.tolerances.SOLVER_TOL`.
+    polish    : refine the solution with Newton steps on the active set
+                (removes the interior-point error; costs a few sparse solves).
+    max_iter  : iteration limit of the underlying solver (a positive integer).
+    stability : also assess linear stability (reduced Hessian / reduced force Jacobian).
+    descend   : leave an unstable conservative state along its unstable mode and re-minimise;
+                needs ``stability=True`` (the descent acts on what the stability check finds).
+    throw     : raise :class:`eqopt.SolveError` unless the status is SOLVED.
+    verbose   : let the underlying solver print its log.
+    """
+
+    method: str = "auto"
+    tol: float = tolerances.SOLVER_TOL
+    polish: bool = True
+    max_iter: int = 3000
+    stability: bool = False
+    descend: bool = False
+    throw: bool = False
+    verbose: bool = False
+
+    def __post_init__(self):
+        if not isinstance(self.method, str) or self.method not in METHODS:
+            raise ValueError(f"method must be one of {list(METHODS)}, got {self.method!r}")
+        if isinstance(self.tol, bool) or not (isinstance(self.tol, numbers.Real) and 0.0 < float(self.tol) < 1.0):
+            raise ValueError(f"tol must be a number in (0, 1), got {self.tol!r}")
+        if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, numbers.Integral) or self.max_iter < 1:
+            raise ValueError(f"max_iter must be a positive integer, got {self.max_iter!r}")
+        object.__setattr__(self, "tol", float(self.tol))
+        object.__setattr__(self, "max_iter", int(self.max_iter))
+        for name in ("polish", "stability", "descend", "throw", "verbose"):
+            _check_bool(name, getattr(self, name))
+        if self.descend and not self.stability:
+            raise ValueError("descend=True needs stability=True: the descent leaves a state only when the "
+                             "stability check finds it unstable (pass stability=True, descend=True)")
+
+    def replace(self, **changes) -> "SolveOptions":
+        """A copy with some fields changed (validated again)."""
+        unknown = set(changes) - {f.name for f in fields(self)}
+        if unknown:
+            raise ValueError(f"unknown solve option(s) {sorted(unknown)}; the options are "
+                             f"{[f.name for f in fields(self)]}")
+        return replace(self, **changes)
+
+    @property
+    def solver_key(self) -> tuple:
+        """The fields that change what a back-end computes (for caches and sweep resume checks)."""
+        return (self.tol, self.max_iter, self.polish)

@@ -1,0 +1,143 @@
+"""The package's walls, asserted from its import graph.
+
+The physics layers (loads, scene, constraints, theory, discrete, solvers, the check, results, options,
+tolerances) never import the application layers (sweeps and grids, file I/O, plotting, the command
+line, dynamics studies); the theory never imports a solver; module-level imports have no cycles; and
+importing the load algebra alone loads neither the sweep nor the file layer.  The graph is read from
+the source with ``ast`` (every ``import`` statement, also those inside functions), so a lazy import
+cannot hide a dependency.
+"""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / "eqopt"
+
+#: application layers: nothing below them may import them
+APPLICATION = ("eqopt.continuation", "eqopt.sweep", "eqopt.grid", "eqopt.io", "eqopt.plot", "eqopt.cli")
+#: the physics layers (module-name prefixes)
+PHYSICS = ("eqopt.loads", "eqopt.scene", "eqopt.constraints", "eqopt.theory", "eqopt.discrete", "eqopt.solvers",
+           "eqopt.check", "eqopt.result", "eqopt.options", "eqopt.tolerances", "eqopt.geometry")
+
+
+def _module_name(path: Path) -> str:
+    rel = path.relative_to(PACKAGE.parent).with_suffix("")
+    parts = list(rel.parts)
+    if parts[-1] == "__init__":
+        parts = parts[:-1]
+    return ".".join(parts)
+
+
+def _resolve(module: str, is_package: bool, level: int, target: str | None) -> str:
+    if level == 0:
+        return target or ""
+    base = module.split(".") if is_package else module.split(".")[:-1]
+    base = base[: len(base) - (level - 1)]
+    return ".".join(base + ([target] if target else []))
+
+
+def _imports(path: Path) -> list[tuple[str, bool]]:
+    """(imported eqopt module, at module level?) for every import statement of one file."""
+    module = _module_name(path)
+    is_package = path.name == "__init__.py"
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    top = set(id(n) for n in tree.body)
+    for node in tree.body:  # imports under a module-level `if TYPE_CHECKING:` / try count as top level
+        if isinstance(node, (ast.If, ast.Try)):
+            top.update(id(n) for n in ast.walk(node))
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = _resolve(module, is_package, node.level, node.module)
+            names = [base] + [f"{base}.{a.name}" for a in node.names]
+        else:
+            continue
+        for name in names:
+            if name == "eqopt" or name.startswith("eqopt."):
+                out.append((name, id(node) in top))
+    return out
+
+
+def _graph():
+    files = sorted(PACKAGE.rglob("*.py"))
+    known = {_module_name(f) for f in files}
+    edges = {}
+    for f in files:
+        src = _module_name(f)
+        for name, at_top in _imports(f):
+            # `from pkg import name` names a submodule only when it is one
+            while name not in known and "." in name:
+                name = name.rsplit(".", 1)[0]
+            if name != src:
+                edges.setdefault(src, set()).add((name, at_top))
+    return known, edges
+
+
+def _in(name: str, prefixes) -> bool:
+    return any(name == p or name.startswith(p + ".") for p in prefixes)
+
+
+def test_physics_layers_never_import_application_layers():
+    _, edges = _graph()
+    bad = sorted(f"{src} -> {dst}" for src, dsts in edges.items() if _in(src, PHYSICS)
+                 for dst, _ in dsts if _in(dst, APPLICATION))
+    assert not bad, "physics modules import application layers:\n" + "\n".join(bad)
+
+
+def test_theory_never_imports_solvers():
+    _, edges = _graph()
+    bad = sorted(f"{src} -> {dst}" for src, dsts in edges.items() if _in(src, ("eqopt.theory",))
+                 for dst, _ in dsts if _in(dst, ("eqopt.solvers", "eqopt.solve", "eqopt.stability", "eqopt.regime")))
+    assert not bad, "the theory imports solvers:\n" + "\n".join(bad)
+
+
+def test_no_module_level_import_cycles():
+    known, edges = _graph()
+    top = {src: {d for d, at_top in dsts if at_top and d in known} for src, dsts in edges.items()}
+
+    def parents(name):  # importing a.b.c runs a and a.b first: not an edge of the cycle check
+        parts = name.split(".")
+        return {".".join(parts[:k]) for k in range(1, len(parts))}
+
+    state, stack, cycles = {}, [], []
+
+    def visit(node):
+        state[node] = 1
+        stack.append(node)
+        for nxt in sorted(top.get(node, ())):
+            if nxt in parents(node) or node in parents(nxt):
+                continue
+            if state.get(nxt) == 1:
+                cycles.append(" -> ".join(stack[stack.index(nxt):] + [nxt]))
+            elif nxt not in state:
+                visit(nxt)
+        stack.pop()
+        state[node] = 2
+
+    for node in sorted(known):
+        if node not in state:
+            visit(node)
+    assert not cycles, "module-level import cycles:\n" + "\n".join(cycles)
+
+
+@pytest.mark.parametrize("module", ["eqopt.loads", "eqopt.theory", "eqopt.scene"])
+def test_importing_a_physics_layer_loads_no_application_layer(module):
+    code = (f"import sys, {module}; "
+            "print(' '.join(m for m in sys.modules if m.startswith('eqopt')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    loaded = sorted(m for m in out if _in(m, APPLICATION))
+    assert not loaded, f"import {module} loaded {loaded}"
+
+
+def test_no_module_is_over_500_lines():
+    long = sorted(f"{_module_name(f)}: {n}" for f in PACKAGE.rglob("*.py")
+                  if (n := len(f.read_text(encoding="utf-8").splitlines())) > 500)
+    assert not long, "modules over 500 lines:\n" + "\n".join(long)
