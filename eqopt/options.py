@@ -43,6 +43,11 @@ class SolveOptions:
     stability : also assess linear stability (reduced Hessian / reduced force Jacobian).
     descend   : leave an unstable conservative state along its unstable mode and re-minimise;
                 needs ``stability=True`` (the descent acts on what the stability check finds).
+    rtol      : requested relative accuracy against the continuum string (positions / x0, tensions /
+                max tension): eqopt chooses the number of links (see :mod:`eqopt.accuracy`); None
+                solves at the scene's own ``segments``.
+    estimate_error : attach a Richardson error estimate (``result.error``) from a second resolution
+                (on by itself whenever ``rtol`` is given).
     throw     : raise :class:`eqopt.SolveError` unless the status is SOLVED.
     verbose   : let the underlying solver print its log.
     """
@@ -53,6 +58,8 @@ class SolveOptions:
     max_iter: int = 3000
     stability: bool = False
     descend: bool = False
+    rtol: float | None = None
+    estimate_error: bool = False
     throw: bool = False
     verbose: bool = False
 
@@ -65,7 +72,12 @@ class SolveOptions:
             raise ValueError(f"max_iter must be a positive integer, got {self.max_iter!r}")
         object.__setattr__(self, "tol", float(self.tol))
         object.__setattr__(self, "max_iter", int(self.max_iter))
-        for name in ("polish", "stability", "descend", "throw", "verbose"):
+        if self.rtol is not None:
+            if isinstance(self.rtol, bool) or not (isinstance(self.rtol, numbers.Real)
+                                                   and 1e-12 <= float(self.rtol) < 1.0):
+                raise ValueError(f"rtol must be None or a number in [1e-12, 1), got {self.rtol!r}")
+            object.__setattr__(self, "rtol", float(self.rtol))
+        for name in ("polish", "stability", "descend", "estimate_error", "throw", "verbose"):
             _check_bool(name, getattr(self, name))
         if self.descend and not self.stability:
             raise ValueError("descend=True needs stability=True: the descent leaves a state only when the "

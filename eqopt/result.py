@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -166,6 +167,8 @@ class Equilibrium:
     stability: Stability | None = None
     message: str = ""
     evidence: dict = field(default_factory=dict)
+    #: estimated distance from the continuum string (``solve(..., estimate_error=True)`` or ``rtol=``)
+    error: Any = None
     #: solver-private data for warm starts (scaled multipliers, active sets); not part of the public API
     warm: dict = field(default_factory=dict, repr=False)
 
@@ -200,6 +203,33 @@ class Equilibrium:
         chord_y = self.nodes[:, 0] * (y0 / x0)
         return float(np.max(self.nodes[:, 1] - chord_y))
 
+    @cached_property
+    def reactions(self):
+        """Support forces on the string from the nodal balance at the supports, O(l^2)
+        (:class:`eqopt.readout.Reactions`; the end-link tensions are only O(l))."""
+        from .readout import support_reactions
+        return support_reactions(self.scene, self.nodes, self.tension, self.contacts)
+
+    def tension_at(self, s) -> np.ndarray:
+        """Tension at arc lengths ``s`` in [0, L], consistent to O(l^2) (link midpoints and supports)."""
+        from .readout import tension_at
+        return tension_at(self.scene, self.tension, self.reactions, s)
+
+    @cached_property
+    def _touchdown_data(self):
+        from .readout import touchdowns
+        return touchdowns(self.scene, self.nodes, self.obstacle_contacts)
+
+    @property
+    def touchdowns(self):
+        """Where the string leaves each obstacle it rests on (:class:`eqopt.readout.Touchdown`, interpolated)."""
+        return self._touchdown_data[0]
+
+    @property
+    def grounded_length(self) -> float:
+        """Arc length resting on obstacles, between interpolated touchdown points (0 without contact)."""
+        return self._touchdown_data[1]
+
     @property
     def min_tension(self) -> float:
         return float(np.min(self.tension))
@@ -223,6 +253,19 @@ class Equilibrium:
                  f"{1e3 * self.stats.solve_time:.2f} ms"]
         if self.energy is not None:
             lines.insert(4, f"energy    : {self.energy:.10g}")
+        if self.success:
+            R = self.reactions
+            lines.insert(-2, f"reactions : left ({R.left[0]:.6g}, {R.left[1]:.6g}), right ({R.right[0]:.6g}, "
+                             f"{R.right[1]:.6g}); support tensions {R.tension[0]:.6g}, {R.tension[1]:.6g}")
+            if self.touchdowns:
+                tds = ", ".join(f"s = {t.s:.6g} at ({t.point[0]:.6g}, {t.point[1]:.6g})" for t in self.touchdowns)
+                lines.insert(-2, f"touchdown : {tds}; grounded length {self.grounded_length:.6g}")
+        if self.error is not None:
+            e = self.error
+            lines.append(f"error est.: positions {e.positions:.2e}, tension {e.tension:.2e}, reactions "
+                         f"{e.reactions:.2e} (relative {e.relative:.1e}; Richardson over N = "
+                         f"{', '.join(map(str, e.levels))}, order {e.order:.2g}"
+                         + ("" if e.reliable else "; UNRELIABLE: " + e.note) + ")")
         if self.stability is not None:
             lines.append(f"stability : {self.stability.verdict} ({self.stability.method})")
         return "\n".join(lines)

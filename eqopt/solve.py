@@ -79,6 +79,12 @@ def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equi
         options = options.replace(**_option_keywords(option_values))
     if warm_start is not None and not isinstance(warm_start, Equilibrium):
         raise ValueError(f"warm_start must be an Equilibrium or None, got {type(warm_start).__name__}")
+    if options.rtol is not None:
+        from .accuracy import solve_to_accuracy
+        result = solve_to_accuracy(scene, options.rtol, options)
+        if options.throw and not result.success:
+            raise SolveError(result)
+        return result
     method = options.method
     if method == "auto":
         name, reason = choose_method(scene)
@@ -117,6 +123,9 @@ def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equi
         result = replace(result, stability=assess_stability(result))
         if options.descend and result.stability.verdict == "unstable" and scene.load.is_conservative:
             result = _descend(result, options.replace(stability=False, descend=False, throw=False))
+    if options.estimate_error and result.success:
+        from .accuracy import estimate_error
+        result = replace(result, error=estimate_error(result, options=options))
     if options.throw and not result.success:
         raise SolveError(result)
     return result

@@ -1,0 +1,191 @@
+"""How far a discrete result is from the string it models, and solves that meet a requested accuracy.
+
+A result of N links carries the discretisation error of the lumped model: O(l^2) in node positions,
+link-midpoint tensions and support reactions for a smooth equilibrium (eqopt's measured convergence
+order is 2.00), lower where the solution is not smooth (kinks, contact onsets).  The error is
+estimated by **Richardson extrapolation** from a second, coarser resolution of the same scene:
+
+    e_fine ~ |q_fine - q_coarse| / ((N_fine / N_coarse)^p - 1)
+
+compared at the same arc lengths.  For a smooth result the order p = 2 is assumed (two levels:
+one extra solve at N/2, about a quarter to a half of the cost of the result itself); otherwise a
+third level (N/4) measures the order, clipped to [ORDER_MIN, ORDER_MAX], and the estimate says so.
+
+:func:`solve_to_accuracy` chooses N for a requested relative accuracy ``rtol`` (positions relative
+to the span x0, tensions and reactions relative to the largest tension): it solves at the scene's N,
+estimates the error, predicts the N that meets ``rtol`` from the order, and repeats until the
+estimate is met (or :data:`MAX_SEGMENTS` is reached, which the result says).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from .result import Equilibrium, Regime
+
+__all__ = ["ErrorEstimate", "estimate_error", "solve_to_accuracy", "MAX_SEGMENTS"]
+
+#: Observed convergence orders are clipped to this range (a measured order outside it comes from
+#: a pre-asymptotic or noisy comparison and would make the extrapolation meaningless).
+ORDER_MIN, ORDER_MAX = 0.5, 3.0
+#: The order assumed for smooth results (measured 2.00 for every reference case, see docs/solvers.md).
+SMOOTH_ORDER = 2.0
+#: The accuracy-targeted solve never goes beyond this many links (N = 1e5 solves in about a second).
+MAX_SEGMENTS = 100_000
+#: Fewest links of the coarsest comparison level (below it the lumped model is not asymptotic).
+MIN_SEGMENTS = 8
+#: The predicted N is enlarged by this factor so that the next estimate lands below rtol.
+N_SAFETY = 1.25
+#: At most this many refinements in :func:`solve_to_accuracy`.
+MAX_REFINEMENTS = 4
+
+
+@dataclass(frozen=True)
+class ErrorEstimate:
+    """Estimated distance of a discrete result from the continuum string (physical units).
+
+    ``positions``: largest node distance from the string's points at the same arc length;
+    ``tension``: largest error of the link tensions (at the link midpoints) and of the support tensions;
+    ``reactions``: largest error of a support-force component; ``sag``: error of the sag.
+    ``relative``: max(positions / x0, tension / max tension) - the measure ``rtol`` refers to.
+    ``order``: the convergence order used (assumed 2 for smooth results, else measured);
+    ``levels``: the segment counts compared; ``reliable``: every level SOLVED in the same regime
+    (otherwise the estimate compares different states and says so in ``note``).
+    """
+
+    positions: float
+    tension: float
+    reactions: float
+    sag: float
+    relative: float
+    order: float
+    order_measured: bool
+    levels: tuple[int, ...]
+    reliable: bool
+    note: str = ""
+
+    def as_dict(self) -> dict:
+        return {"positions": self.positions, "tension": self.tension, "reactions": self.reactions,
+                "sag": self.sag, "relative": self.relative, "order": self.order,
+                "order_measured": self.order_measured, "levels": list(self.levels), "reliable": self.reliable,
+                "note": self.note}
+
+
+def _positions_at(result: Equilibrium, s: np.ndarray) -> np.ndarray:
+    """Points of the result's polyline at arc lengths s (exact at its nodes)."""
+    grid = np.linspace(0.0, result.scene.length, result.scene.segments + 1)
+    return np.column_stack([np.interp(s, grid, result.nodes[:, 0]), np.interp(s, grid, result.nodes[:, 1])])
+
+
+def _differences(fine: Equilibrium, coarse: Equilibrium) -> np.ndarray:
+    """|fine - coarse| for positions, tension, reactions and sag, compared at the same arc lengths."""
+    s_c = np.linspace(0.0, coarse.scene.length, coarse.scene.segments + 1)
+    dpos = float(np.max(np.hypot(*(_positions_at(fine, s_c) - coarse.nodes).T)))
+    # link tensions at the coarse midpoints: the fine ones interpolated by a cubic spline (O(l^4), so
+    # the comparison measures the discretisation error, not the interpolation's), plus the supports
+    s_f = (np.arange(fine.scene.segments) + 0.5) * fine.scene.link_length
+    s_m = (np.arange(coarse.scene.segments) + 0.5) * coarse.scene.link_length
+    rf, rc = fine.reactions, coarse.reactions
+    dten = max(float(np.max(np.abs(CubicSpline(s_f, fine.tension)(s_m) - coarse.tension))),
+               float(np.max(np.abs(np.subtract(rf.tension, rc.tension)))))
+    dreac = float(np.max(np.abs(np.array([rf.left, rf.right]) - np.array([rc.left, rc.right]))))
+    return np.array([dpos, dten, dreac, abs(fine.sag - coarse.sag)])
+
+
+def _solve_at(result: Equilibrium, segments: int, options) -> Equilibrium:
+    from .options import SolveOptions
+    from .solve import solve
+    options = SolveOptions(method=result.method) if options is None else options
+    return solve(result.scene.replace(segments=segments),
+                 options=options.replace(method=result.method, rtol=None, estimate_error=False, stability=False,
+                                         descend=False, throw=False))
+
+
+def estimate_error(result: Equilibrium, coarse: Equilibrium | None = None, options=None) -> ErrorEstimate:
+    """Richardson error estimate of ``result`` (see the module docstring).
+
+    ``coarse`` may be given (a result of the same scene at fewer segments, e.g. from a previous
+    refinement); otherwise it is solved at N/2 (and N/4 when the result is not smooth).
+    """
+    if not result.success:
+        raise ValueError(f"an error estimate needs a SOLVED result, got status {result.status.value!r}")
+    N = result.scene.segments
+    levels = [result]
+    if coarse is not None:
+        if coarse.scene.segments >= N or coarse.scene.replace(segments=N) != result.scene:
+            raise ValueError("coarse must be a result of the same scene with fewer segments")
+        levels.append(coarse)
+    smooth = result.regime is Regime.SMOOTH
+    want = 2 if smooth else 3
+    while len(levels) < want:
+        n = levels[-1].scene.segments // 2
+        if n < MIN_SEGMENTS:
+            break
+        levels.append(_solve_at(result, n, options))
+    if len(levels) < 2:
+        raise ValueError(f"an error estimate needs a coarser level of at least {MIN_SEGMENTS} segments; "
+                         f"the result has only {N}")
+    ok = [lv.success and lv.regime is result.regime for lv in levels]
+    ratio = N / levels[1].scene.segments
+    d1 = _differences(levels[0], levels[1])
+    order, measured, note = SMOOTH_ORDER, False, ""
+    if len(levels) >= 3 and all(ok):
+        d2 = _differences(levels[1], levels[2])
+        r2 = levels[1].scene.segments / levels[2].scene.segments
+        with np.errstate(divide="ignore", invalid="ignore"):
+            p = math.log(max(d2[0], 1e-300) / max(d1[0], 1e-300)) / math.log(r2)
+        order, measured = float(np.clip(p, ORDER_MIN, ORDER_MAX)), True
+        if order != p:
+            note = f"measured order {p:.2f} clipped to {order:g}"
+    err = d1 / (ratio ** order - 1.0)
+    if not all(ok):
+        bad = [f"N={lv.scene.segments}: {lv.status.value}/{lv.regime.value}" for lv, good in zip(levels, ok)
+               if not good]
+        note = ("the coarser levels are not in the same state (" + ", ".join(bad) + "): the estimate "
+                "compares different equilibria and is not a discretisation error")
+    x0 = result.scene.x0
+    t_ref = max(float(np.max(np.abs(result.tension))), 1e-300)
+    relative = max(err[0] / x0, err[1] / t_ref)
+    return ErrorEstimate(float(err[0]), float(err[1]), float(err[2]), float(err[3]), float(relative), order,
+                         measured, tuple(lv.scene.segments for lv in levels), all(ok), note)
+
+
+def solve_to_accuracy(scene, rtol: float, options) -> Equilibrium:
+    """Solve ``scene`` with as many links as ``rtol`` needs (see the module docstring).
+
+    Starts at ``scene.segments``; ``options`` are the caller's :class:`~eqopt.options.SolveOptions`
+    (their ``rtol`` is the request).  The solver tolerance is tightened to ``rtol / 100`` if it is
+    looser, so that the interior-point error stays below the request.
+    """
+    from .solve import solve
+    inner = options.replace(rtol=None, estimate_error=False, stability=False, descend=False, throw=False,
+                            tol=min(options.tol, rtol * 1e-2))
+    N = max(scene.segments, 2 * MIN_SEGMENTS)
+    result = solve(scene.replace(segments=N), options=inner)
+    coarse, est, history = None, None, []
+    while result.success:
+        est = estimate_error(result, coarse, inner)
+        history.append((result.scene.segments, est.relative))
+        if est.relative <= rtol or result.scene.segments >= MAX_SEGMENTS or len(history) > MAX_REFINEMENTS:
+            break
+        grow = (est.relative / rtol) ** (1.0 / est.order) * N_SAFETY
+        N_new = int(min(MAX_SEGMENTS, math.ceil(result.scene.segments * max(grow, 1.5))))
+        N_new += N_new % 2
+        coarse, result = result, solve(scene.replace(segments=N_new), options=inner)
+    if not result.success:
+        return result
+    met = est.relative <= rtol
+    msg = (f"N = {result.scene.segments} links chosen for rtol = {rtol:g}: estimated relative error "
+           f"{est.relative:.2e}" + ("" if met else f" - NOT met (stopped at N = {result.scene.segments})")
+           + "; refinement " + ", ".join(f"N={n}: {e:.1e}" for n, e in history))
+    evidence = dict(result.evidence)
+    evidence["accuracy"] = {"rtol": rtol, "met": met, "history": history}
+    result = replace(result, error=est, message=msg, evidence=evidence)
+    if options.stability:
+        from .stability import assess_stability
+        result = replace(result, stability=assess_stability(result))
+    return result

@@ -1,0 +1,146 @@
+"""What engineers read off an equilibrium: support reactions, touchdown points, tension along the string.
+
+The link tensions of the discrete model sit at the link midpoints ``s = (j + 1/2) l``; read at the
+end links they are first-order (O(l)) approximations of the tension at the supports.  The
+quantities here are second order (O(l^2)) in the link length:
+
+* **reactions** from the nodal force balance at each support: the support holds the end link's
+  pull *and* the share of the load lumped at the support node (half of the end link's load), so
+  ``R_0 = -(F_0 + T_0 e_0)`` and ``R_N = -(F_N - T_{N-1} e_{N-1})`` — the continuum balance of the
+  half link ``T(0) t(0) = T(l/2) t(l/2) + int_0^{l/2} f ds`` to O(l^2);
+* **tension as a function of arc length**: piecewise linear through the link-midpoint tensions,
+  closed at both ends by the support tensions ``|R|``;
+* **touchdown points** on obstacles (a string resting on the ground): the free part leaves the
+  obstacle tangentially, so its gap grows like ``kappa (s - s_td)^2 / 2``; the square root of the
+  gap of the first two free nodes is linear in s and its zero is the touchdown ``s_td`` (exact for a
+  parabolic lift-off, O(l^2) otherwise).  The grounded length is the arc length between touchdowns.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .discrete import LoadModel
+from .scene import Scene
+
+#: A support counts as lying on an obstacle when its gap is below this fraction of a link length
+#: (the supports are given by the user, so only round-off separates them from the surface).
+_ON_OBSTACLE = 1e-9
+
+__all__ = ["Reactions", "Touchdown", "support_reactions", "tension_at", "touchdowns"]
+
+
+@dataclass(frozen=True)
+class Reactions:
+    """Forces of the supports on the string (physical units), and the string's tension at them.
+
+    ``left`` / ``right``: (Fx, Fy) exerted by the support at s = 0 / s = L on the string;
+    ``tension``: (|R_left|, |R_right|), the continuum tension T(0), T(L) to O(l^2).  The string pulls
+    each support with the opposite vector (the fairlead / anchor load).
+    """
+
+    left: tuple[float, float]
+    right: tuple[float, float]
+    tension: tuple[float, float]
+
+    def as_dict(self) -> dict:
+        return {"left": list(self.left), "right": list(self.right), "tension": list(self.tension)}
+
+
+@dataclass(frozen=True)
+class Touchdown:
+    """Where the string leaves an obstacle: arc length ``s``, point ``(x, y)``, the obstacle index and
+    the last node in contact; ``interpolated`` is False when there were too few free nodes to
+    interpolate (then the contact node itself is reported)."""
+
+    obstacle: int
+    s: float
+    point: tuple[float, float]
+    node: int
+    interpolated: bool
+
+    def as_dict(self) -> dict:
+        return {"obstacle": self.obstacle, "s": self.s, "point": list(self.point), "node": self.node,
+                "interpolated": self.interpolated}
+
+
+def support_reactions(scene: Scene, nodes: np.ndarray, tension: np.ndarray, contacts=()) -> Reactions:
+    """Support reactions from the nodal balance at both supports (see the module docstring)."""
+    r = np.asarray(nodes, dtype=float)
+    T = np.asarray(tension, dtype=float)
+    F = LoadModel.from_load(scene.load, scene.length, scene.segments).forces(r)
+    d = np.diff(r[[0, 1, -2, -1]], axis=0)[[0, 2]]
+    ln = np.hypot(d[:, 0], d[:, 1])
+    e = np.divide(d, ln[:, None], out=np.zeros_like(d), where=ln[:, None] > 0)
+    at0 = F[0] + T[0] * e[0]
+    atN = F[-1] - T[-1] * e[1]
+    last = r.shape[0] - 1
+    for c in contacts:  # a self-contact pair may include a support node
+        u = np.asarray(c.direction, dtype=float)
+        for node, sign in ((c.i, 1.0), (c.j, -1.0)):
+            if node == 0:
+                at0 = at0 + sign * c.force * u
+            elif node == last:
+                atN = atN + sign * c.force * u
+    R0, RN = -at0, -atN
+    return Reactions((float(R0[0]), float(R0[1])), (float(RN[0]), float(RN[1])),
+                     (float(np.hypot(*R0)), float(np.hypot(*RN))))
+
+
+def tension_at(scene: Scene, tension: np.ndarray, reactions: Reactions, s) -> np.ndarray:
+    """Tension at arc lengths ``s`` (scalar or array in [0, L]): linear through the link midpoints,
+    ends at the support tensions."""
+    s = np.asarray(s, dtype=float)
+    L, N = scene.length, scene.segments
+    if np.any(~np.isfinite(s)) or np.any(s < 0.0) or np.any(s > L * (1.0 + 1e-12)):
+        raise ValueError(f"s must lie in [0, L] = [0, {L:g}], got {s!r}")
+    l = L / N
+    grid = np.concatenate([[0.0], (np.arange(N) + 0.5) * l, [L]])
+    vals = np.concatenate([[reactions.tension[0]], np.asarray(tension, dtype=float), [reactions.tension[1]]])
+    return np.interp(s, grid, vals)
+
+
+def touchdowns(scene: Scene, nodes: np.ndarray, obstacle_contacts) -> tuple[tuple[Touchdown, ...], float]:
+    """Touchdown points at the ends of every run of obstacle contacts, and the total grounded length.
+
+    At the last contact node k of a run the obstacle carries only part of the load lumped there:
+    the free link next to it carries the rest, ``V = q_n l - f_k`` across the surface (q_n l: the
+    nodal load pressing on the obstacle, f_k: the contact force).  In the continuum that normal
+    force grows from zero at the touchdown at the rate q_n, so the touchdown lies ``V / q_n`` before
+    the free link's midpoint: ``s_td = s_k + step l (f_k / (q_n l) - 1/2)``, inside node k's share
+    of the string.
+    """
+    r = np.asarray(nodes, dtype=float)
+    N = scene.segments
+    l = scene.length / N
+    F = LoadModel.from_load(scene.load, scene.length, N).forces(r)
+    out, grounded = [], 0.0
+    by_obstacle: dict[int, dict[int, tuple[float, np.ndarray]]] = {}
+    for oc in obstacle_contacts:
+        by_obstacle.setdefault(int(oc.obstacle), {})[int(oc.node)] = (float(oc.force),
+                                                                      np.asarray(oc.direction, dtype=float))
+    for k, touching in sorted(by_obstacle.items()):
+        gap = np.asarray(scene.all_obstacles[k].signed_distance(r), dtype=float)
+        idx = np.array(sorted(touching))
+        for run in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1):
+            ends = []
+            for node, step in ((int(run[0]), -1), (int(run[-1]), 1)):
+                nxt = node + step
+                force, normal = touching[node]
+                pressing = -float(F[node] @ normal)    # the nodal load pressing on the obstacle
+                if nxt in (0, N) and abs(gap[nxt]) <= _ON_OBSTACLE * l:
+                    # the run reaches a support lying on the obstacle: grounded up to the support
+                    ends.append(Touchdown(k, nxt * l, (float(r[nxt, 0]), float(r[nxt, 1])), nxt, False))
+                elif pressing > 0.0:
+                    t = float(np.clip(force / pressing, 0.0, 1.0)) - 0.5     # in link lengths from the node
+                    toward = node + step if t > 0 else node - step        # the free or the grounded neighbour
+                    p = r[node] + abs(t) * (r[toward] - r[node])
+                    p = p - float(scene.all_obstacles[k].signed_distance(p[None, :])[0]) * normal  # onto the surface
+                    ends.append(Touchdown(k, float((node + step * t) * l), (float(p[0]), float(p[1])), node, True))
+                else:
+                    ends.append(Touchdown(k, node * l, (float(r[node, 0]), float(r[node, 1])), node, False))
+            grounded += ends[1].s - ends[0].s
+            out.extend(e for e in ends if e.node not in (0, N))
+    return tuple(out), float(grounded)
