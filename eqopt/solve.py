@@ -109,6 +109,12 @@ def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equi
     if options.polish and raw.status in (Status.SOLVED, Status.INACCURATE) and not _at_newton_accuracy(problem, raw):
         from .solvers.newton import polish as newton_polish
         raw = newton_polish(problem, raw, options)
+    if raw.status is Status.INACCURATE and _at_newton_accuracy(problem, raw):
+        # e.g. IPOPT's Search_Direction_Becomes_Too_Small at tol = 1e-12: the back-end could not reach a
+        # tolerance below double-precision round-off, but its answer already is an equilibrium to round-off
+        raw = raw.with_(status=Status.SOLVED, message=(
+            f"the back-end stopped short of its tolerance ({raw.native_status}), but its answer is at Newton "
+            "accuracy (force balance, stretch and complementarity below POLISH_SKIP_RTOL)"))
     result = _assemble(problem, raw, name, reason, time.perf_counter() - t0)
     if (method == "auto" and name == "socp" and scene.self_contact and scene.all_obstacles
             and result.residuals.self_intersections):
@@ -275,4 +281,10 @@ def _grade_failed_check(residuals) -> tuple[Status, str]:
             and residuals.stretch <= tolerances_mod.CHECK_STRETCH_LOOSE_RTOL):
         return Status.INACCURATE, ("converged to reduced accuracy (" + "; ".join(residuals.failures) +
                                    "); enable polish=True or tighten tol")
+    if accuracy_only:
+        return Status.CHECK_FAILED, ("the solver's answer is too inaccurate to count as an equilibrium ("
+                                     + "; ".join(residuals.failures) + f"; an un-polished answer counts as "
+                                     f"inaccurate up to force {tolerances_mod.CHECK_FORCE_LOOSE_RTOL:g} nodal "
+                                     f"loads and stretch {tolerances_mod.CHECK_STRETCH_LOOSE_RTOL:g}): enable "
+                                     "polish=True or tighten tol")
     return Status.CHECK_FAILED, "independent check rejected the solver's answer: " + "; ".join(residuals.failures)

@@ -252,3 +252,21 @@ def test_warm_start_with_wrong_node_shape_rejected(monkeypatch):
     monkeypatch.setattr(ConicBackend, "solve", lambda *a, **k: pytest.fail("a solver ran on a bad warm start"))
     with pytest.raises(ValueError, match=r"warm_start has nodes of shape \(80, 2\)"):
         eqopt.solve(SCENE, warm_start=bad)
+
+
+def test_tolerance_below_round_off_still_solves():
+    """IPOPT at tol = 1e-12, N = 1000 ends with Search_Direction_Becomes_Too_Small (1e-12 is below what
+    double precision reaches with 1000 links), but its state is an equilibrium to round-off: SOLVED,
+    and the message says what IPOPT reported (it was INACCURATE with the advice "tighten tol")."""
+    res = eqopt.solve(Scene(1.5, (1.0, 0.0), Gravity(1.0) - Pressure(0.6), segments=1000), tol=1e-12)
+    assert res.status is Status.SOLVED and res.residuals.force < 1e-9
+    if res.stats.native_status != "Solve_Succeeded":
+        assert res.stats.native_status in res.message
+
+
+def test_unpolished_answer_beyond_the_loose_limits_says_what_to_do():
+    """Clarabel at tol = 1e-6 without polish: force residual ~3e-2 nodal loads, beyond the loose limit
+    (1e-2) of an inaccurate answer: CHECK_FAILED, and the message names the fix."""
+    res = eqopt.solve(SCENE.replace(segments=100), tol=1e-6, polish=False)
+    assert res.status is Status.CHECK_FAILED
+    assert "enable polish=True or tighten tol" in res.message
