@@ -282,7 +282,8 @@ def _grade_failed_check(residuals) -> tuple[Status, str]:
         return Status.INACCURATE, ("converged to reduced accuracy (" + "; ".join(residuals.failures) +
                                    "); enable polish=True or tighten tol")
     if accuracy_only:
-        return Status.CHECK_FAILED, ("the solver's answer is too inaccurate to count as an equilibrium ("
+        return Status.CHECK_FAILED, ("the independent check rejected the solver's answer as too inaccurate to "
+                                     "count as an equilibrium ("
                                      + "; ".join(residuals.failures) + f"; an un-polished answer counts as "
                                      f"inaccurate up to force {tolerances_mod.CHECK_FORCE_LOOSE_RTOL:g} nodal "
                                      f"loads and stretch {tolerances_mod.CHECK_STRETCH_LOOSE_RTOL:g}): enable "
