@@ -1,23 +1,18 @@
 """The discretised string: N links of length l = L/N between N+1 nodes.
 
-This module is the single definition of the discrete load model.  Every
-solver and the independent residual check build on it, so there is exactly
-one place where a load becomes nodal forces.
+This module is the single place where a load becomes nodal forces: a
+:class:`LoadModel` is the discretisation of a :class:`~eqopt.loads.Load`'s terms.
+Every solver and the independent residual check build on it.
 
-Loads are lumped at the nodes, link by link (``d_j = r_{j+1} - r_j``):
+Loads are lumped at the nodes, link by link (``d_j = r_{j+1} - r_j``); each term's
+module documents its lumping (:mod:`eqopt.loads`):
 
-* weight: link j carries ``W_j = int_{s_j}^{s_{j+1}} g(s) ds`` (Simpson's rule),
-  half to each end node, downward;
-* pressure h: link j carries ``h`` times its chord rotated clockwise,
-  ``h (dy_j, -dx_j)``, half to each end node; at interior nodes this is exactly
-  ``h dA/dr_i`` of the potential ``-h A`` with the shoelace area
-  ``A = 1/2 sum_j (x_j y_{j+1} - x_{j+1} y_j)`` (the closing chord adds nothing
-  because one support is the origin);
-* bridge p: vertical load ``p |dx_j|`` per link (a load per horizontal
-  projection), half to each end node;
-* wind w: normal load ``w cos a |cos a|`` per unit arc length; with the taut
-  link ``cos a = dx/l`` the link force is ``-(w / l^2) dx |dx| (-dy, dx)``,
-  half to each end node.
+* dead terms (gravity, weight) give the weight W_j of every link, half to each end
+  node, downward (gravity: ``g l``; weight: Simpson's rule over the link);
+* position-dependent ("live") terms give a force per link from d_j, half to each end
+  node: pressure ``h (dy_j, -dx_j)`` (exactly ``h dA/dr`` of ``-h A``, shoelace area),
+  bridge ``(0, -p |dx_j|)``, wind ``-(w / l^2) dx_j |dx_j| (-dy_j, dx_j)``, and a user
+  :func:`~eqopt.loads.SlopeLoad` ``-l (f_t t_j + f_n n_j)`` at the link slope.
 
 All functions take node arrays of shape (N+1, 2) and return per-node forces of
 shape (N+1, 2) (the support rows are included; solvers ignore them).
@@ -25,25 +20,21 @@ shape (N+1, 2) (the support rows are included; solvers ignore them).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.sparse as sp
 
-from .loads import Load
+from .loads import Load, LoadTerm
+from .loads.base import _CLASSICAL
+from .loads.pressure import shoelace_area
 
-__all__ = ["LoadModel", "link_vectors", "link_lengths", "turning_angles", "shoelace_area"]
+__all__ = ["LoadModel", "link_vectors", "turning_angles", "shoelace_area"]
 
 
 def link_vectors(nodes: np.ndarray) -> np.ndarray:
     """d_j = r_{j+1} - r_j, shape (N, 2)."""
     return np.diff(np.asarray(nodes, dtype=float), axis=0)
-
-
-def link_lengths(nodes: np.ndarray) -> np.ndarray:
-    """|d_j|, shape (N,)."""
-    d = link_vectors(nodes)
-    return np.hypot(d[:, 0], d[:, 1])
 
 
 def link_slopes(nodes: np.ndarray) -> np.ndarray:
@@ -58,26 +49,51 @@ def turning_angles(nodes: np.ndarray) -> np.ndarray:
     return np.angle(np.exp(1j * np.diff(a)))
 
 
-def shoelace_area(nodes: np.ndarray) -> float:
-    """Signed area between the string and its chord (positive when the string sags below the chord)."""
-    r = np.asarray(nodes, dtype=float)
-    x, y = r[:, 0], r[:, 1]
-    return 0.5 * float(np.sum(x[:-1] * y[1:] - x[1:] * y[:-1]))
+def _dead_link_weights(terms, segments: int, link_length: float) -> np.ndarray:
+    sigma = np.linspace(0.0, 1.0, segments + 1)
+    W = np.zeros(segments)
+    for t in terms:
+        if t.is_dead:
+            W = W + t.link_weights(link_length, sigma)
+    return W
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False, eq=False)
 class LoadModel:
     """Lumped nodal forces, potential energy and force Jacobian of a load on N links of length l.
 
-    ``link_weight`` holds the weight W_j of every link (uniform gravity plus
-    any non-uniform weight terms).
+    ``terms`` are the load's terms with intensities already divided by the model's scale;
+    ``link_weight`` holds the weight W_j of every link from the dead terms (gravity plus
+    any non-uniform weight), computed once.  Build with :meth:`from_load`.  The keyword
+    arguments ``load_p``, ``load_w``, ``load_h`` set that classical live intensity (scaled)
+    on top of ``terms``, so ``dataclasses.replace(model, load_h=...)`` changes the pressure.
     """
 
-    load_p: float
-    load_w: float
-    load_h: float
-    link_weight: np.ndarray  # (N,)
+    terms: tuple
+    segments: int
     link_length: float
+    link_weight: np.ndarray  # (N,)
+
+    def __init__(self, terms=(), segments=None, link_length=None, link_weight=None, *,
+                 load_p=None, load_w=None, load_h=None):
+        terms = list(terms)
+        for kind, value in (("p", load_p), ("w", load_w), ("h", load_h)):
+            if value is not None:
+                terms = [t for t in terms if t.kind != kind] + ([_CLASSICAL[kind](value)] if value != 0.0 else [])
+        for t in terms:
+            if not isinstance(t, LoadTerm):
+                raise ValueError(f"LoadModel terms must be LoadTerm objects, got {t!r}")
+        if segments is None or link_length is None:
+            raise ValueError("LoadModel needs segments and link_length (use LoadModel.from_load)")
+        terms = tuple(t for t in terms if t.intensity != 0.0)
+        if link_weight is None:
+            link_weight = _dead_link_weights(terms, int(segments), float(link_length))
+        object.__setattr__(self, "terms", terms)
+        object.__setattr__(self, "segments", int(segments))
+        object.__setattr__(self, "link_length", float(link_length))
+        object.__setattr__(self, "link_weight", np.asarray(link_weight, dtype=float))
+        live = sorted((t for t in terms if not t.is_dead), key=lambda t: t.lump_rank)
+        object.__setattr__(self, "_live", tuple(live))
 
     @staticmethod
     def from_load(load: Load, length: float, segments: int, scale: float = 1.0) -> "LoadModel":
@@ -86,26 +102,44 @@ class LoadModel:
         ``scale`` divides every intensity (used for non-dimensionalisation).
         """
         l = length / segments
-        sigma = np.linspace(0.0, 1.0, segments + 1)
-        mid = 0.5 * (sigma[:-1] + sigma[1:])
-        if load.weights:
-            g0, gm, g1 = load.weight_density(sigma[:-1]), load.weight_density(mid), load.weight_density(sigma[1:])
-            W = l * (g0 + 4.0 * gm + g1) / 6.0
-        else:
-            W = np.full(segments, load.g * l)
-        return LoadModel(load.p / scale, load.w / scale, load.h / scale, W / scale, l)
+        W = _dead_link_weights(load.terms, segments, l)
+        # divide (not multiply by 1/scale): the same rounding as the intensities' own scaling
+        terms = tuple(t if scale == 1.0 else replace(t, intensity=t.intensity / scale) for t in load.terms)
+        return LoadModel(terms, segments, l, W / scale)
 
-    @property
-    def segments(self) -> int:
-        return self.link_weight.size
-
+    # ---- flags and sizes -------------------------------------------------
     @property
     def is_conservative(self) -> bool:
-        return self.load_p == 0.0 and self.load_w == 0.0
+        """Every term has an energy (gravity, weight, pressure, SlopeLoad with a potential)."""
+        return all(t.is_conservative for t in self.terms)
 
     @property
     def is_dead(self) -> bool:
-        return self.is_conservative and self.load_h == 0.0
+        """Only position-independent vertical terms: the nodal forces are :meth:`nodal_weight`."""
+        return not self._live
+
+    @property
+    def has_live_terms(self) -> bool:
+        """Some term depends on the positions (pressure, bridge, wind, SlopeLoad)."""
+        return bool(self._live)
+
+    @property
+    def nodal_scale(self) -> float:
+        """A characteristic nodal load: max over live terms of |scale| l, or the largest nodal weight."""
+        vals = [t.scale() * self.link_length for t in self._live]
+        vals.append(float(np.max(np.abs(self.nodal_weight()))))
+        return max(vals)
+
+    def dead_part(self) -> "LoadModel":
+        """The model of the dead terms only."""
+        return LoadModel(tuple(t for t in self.terms if t.is_dead), self.segments, self.link_length,
+                         self.link_weight)
+
+    def ramped(self, t: float) -> "LoadModel":
+        """Position-dependent terms scaled by ``t``, dead ones unchanged (``ramped(0)`` is :meth:`dead_part`)."""
+        t = float(t)
+        terms = tuple(term if term.is_dead else term.scaled(t) for term in self.terms)
+        return LoadModel(terms, self.segments, self.link_length, self.link_weight)
 
     # ---- forces --------------------------------------------------------
     def nodal_weight(self) -> np.ndarray:
@@ -121,29 +155,22 @@ class LoadModel:
         r = np.asarray(nodes, dtype=float)
         F = np.zeros_like(r)
         F[:, 1] -= self.nodal_weight()
-        if self.load_h or self.load_p or self.load_w:
+        if self._live:
             d = np.diff(r, axis=0)
-            dx, dy = d[:, 0], d[:, 1]
             link = np.zeros_like(d)
-            if self.load_h:  # h times the link chord rotated clockwise: equals h * dA/dr at interior nodes
-                link[:, 0] += self.load_h * dy
-                link[:, 1] -= self.load_h * dx
-            if self.load_p:
-                link[:, 1] -= self.load_p * np.abs(dx)
-            if self.load_w:
-                c = self.load_w / self.link_length ** 2
-                link[:, 0] += c * dx * np.abs(dx) * dy
-                link[:, 1] -= c * dx * np.abs(dx) * dx
+            for t in self._live:
+                link += t.link_forces(d, self.link_length)
             F[:-1] += 0.5 * link
             F[1:] += 0.5 * link
         return F
 
     def energy(self, nodes: np.ndarray) -> float:
-        """Potential energy of the conservative part (weight and pressure)."""
+        """Potential energy of the conservative part (dead weight and conservative live terms)."""
         r = np.asarray(nodes, dtype=float)
         e = float(np.dot(self.link_weight, 0.5 * (r[:-1, 1] + r[1:, 1])))
-        if self.load_h:
-            e -= self.load_h * shoelace_area(r)
+        for t in self._live:
+            if t.is_conservative:
+                e += t.energy(r, self.link_length)
         return e
 
     def force_jacobian(self, nodes: np.ndarray) -> sp.csr_matrix:
@@ -151,21 +178,13 @@ class LoadModel:
         r = np.asarray(nodes, dtype=float)
         n = r.shape[0]
         rows, cols, vals = [], [], []
-        if self.load_h or self.load_p or self.load_w:
+        if self._live:
             d = np.diff(r, axis=0)
-            a, b = d[:, 0], d[:, 1]
             m = d.shape[0]
             # derivative of each link force (fx, fy) w.r.t. its (dx, dy): J[:, ci, cj]
             J = np.zeros((m, 2, 2))
-            J[:, 0, 1] += self.load_h
-            J[:, 1, 0] -= self.load_h
-            if self.load_p:
-                J[:, 1, 0] -= self.load_p * np.sign(a)
-            if self.load_w:
-                c = self.load_w / self.link_length ** 2
-                J[:, 0, 0] += c * 2.0 * np.abs(a) * b
-                J[:, 0, 1] += c * a * np.abs(a)
-                J[:, 1, 0] -= c * 3.0 * a * np.abs(a)
+            for t in self._live:
+                J += t.link_jacobian(d, self.link_length)
             j = np.arange(m)
             for node_off in (0, 1):  # the link force is shared half/half by nodes j and j+1
                 for ci in range(2):
@@ -176,3 +195,60 @@ class LoadModel:
                         cols += list(2 * (j + 1) + cj) + list(2 * j + cj)
                         vals += list(v) + list(-v)
         return sp.csr_matrix((vals, (rows, cols)), shape=(2 * n, 2 * n))
+
+    # ---- CasADi --------------------------------------------------------
+    def casadi_forces(self, X):
+        """(Fx, Fy): CasADi columns (N+1) of :meth:`forces` for a CasADi (N+1, 2) matrix X of nodes."""
+        import casadi as ca
+        dx = X[1:, 0] - X[:-1, 0]
+        dy = X[1:, 1] - X[:-1, 1]
+        fx = ca.DM.zeros(self.segments, 1)
+        fy = -ca.DM(self.link_weight)
+        for t in self._live:
+            ax, ay = t.casadi_link_forces(dx, dy, self.link_length)
+            fx = fx + ax
+            fy = fy + ay
+        Fx = ca.vertcat(0.5 * fx, 0) + ca.vertcat(0, 0.5 * fx)
+        Fy = ca.vertcat(0.5 * fy, 0) + ca.vertcat(0, 0.5 * fy)
+        return Fx, Fy
+
+    def structure_key(self) -> tuple:
+        """What :meth:`casadi_energy`'s expression depends on: N and the live terms' kinds (not values)."""
+        return (self.segments, tuple(t.structure_key() for t in self._live))
+
+    def parameters(self) -> np.ndarray:
+        """The numeric values :meth:`casadi_energy` reads: the N link weights, then each live term's values."""
+        vals = [self.link_weight] + [np.asarray(t.parameters(), dtype=float) for t in self._live]
+        return np.concatenate(vals)
+
+    def casadi_energy(self, X, P):
+        """:meth:`energy` as a CasADi scalar for nodes X (N+1, 2) and the symbols P (length of :meth:`parameters`).
+
+        Raises TypeError if a live term is not conservative.
+        """
+        import casadi as ca
+        N = self.segments
+        xv, yv = X[:, 0], X[:, 1]
+        e = ca.dot(P[:N], 0.5 * (yv[:-1] + yv[1:]))
+        k = N
+        for t in self._live:
+            n = len(t.parameters())
+            e = e + t.casadi_energy(xv, yv, self.link_length, P[k:k + n])
+            k += n
+        return e
+
+    # ---- compat: removed after the solver merge ------------------------
+    def _intensity(self, kind: str) -> float:
+        return float(sum(t.intensity for t in self.terms if t.kind == kind))
+
+    @property
+    def load_p(self) -> float:  # compat: removed after the solver merge
+        return self._intensity("p")
+
+    @property
+    def load_w(self) -> float:  # compat: removed after the solver merge
+        return self._intensity("w")
+
+    @property
+    def load_h(self) -> float:  # compat: removed after the solver merge
+        return self._intensity("h")

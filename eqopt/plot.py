@@ -74,9 +74,9 @@ def _as_grid(obj):
 # theory lookups (critical roots and ranges come from eqopt.theory)
 # ---------------------------------------------------------------------------
 def _ratio_load(scene, parameter: str, ratio: float) -> Load:
-    coeffs = scene.load.coefficients
-    coeffs[parameter] = -ratio * scene.load.g
-    return Load(**coeffs)
+    load = scene.load  # the theory's part: slope-only terms (a non-uniform weight has no critical roots)
+    slope = Load(terms=tuple(t for t in load.terms if t.is_slope_only))
+    return slope.with_intensity(parameter, -ratio * load.intensity("g"))
 
 
 def _critical_roots(load: Load) -> np.ndarray:

@@ -20,7 +20,8 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from .loads import Load, LOAD_KINDS, WeightProfile
+from .loads import Load
+from .loads.toml import TOML_TERMS
 
 __all__ = ["Scene", "SceneError", "Ground", "HalfPlane", "Disk", "Obstacle"]
 
@@ -187,7 +188,7 @@ class Scene:
             raise SceneError("segments", segments, "must be at least 2")
         if segments > MAX_SEGMENTS:
             raise SceneError("segments", segments, f"must be at most {MAX_SEGMENTS}")
-        if load.weights:
+        if not load.is_slope_only:
             # the discrete model samples g(s) at the nodes and link midpoints (Simpson): those values
             # must be finite, not only the probe points WeightProfile.make checked
             sigma = np.linspace(0.0, 1.0, 2 * segments + 1)
@@ -246,7 +247,7 @@ class Scene:
         return isinstance(other, Scene) and all(getattr(self, k) == getattr(other, k) for k in self.__slots__)
 
     def __hash__(self):
-        return hash((self.length, self.span, self.load.g, self.load.p, self.load.w, self.load.h, self.segments))
+        return hash((self.length, self.span, self.load, self.segments))
 
     def __repr__(self) -> str:
         extra = ""
@@ -301,16 +302,7 @@ class Scene:
         Only defined for loads without arc-length dependence that is not symmetric;
         array weight profiles are reversed, callable ones are wrapped.
         """
-        load = self.load
-        if load.weights:
-            terms = []
-            for c, prof in load.weights:
-                if prof.is_array():
-                    terms.append((c, WeightProfile(tuple(reversed(prof.source)), prof.name)))
-                else:
-                    fn = prof.source
-                    terms.append((c, WeightProfile(lambda s, fn=fn: fn(1.0 - np.asarray(s)), prof.name)))
-            load = Load(load.g, load.p, load.w, load.h, tuple(terms))
+        load = self.load.mirrored()
         # Mirroring about the vertical through x0/2 and shifting so the new left support is the origin:
         # new point = (x0 - x, y - y0) traversed in reverse.
         obs = []
@@ -359,22 +351,15 @@ class Scene:
         load_tab = data["load"]
         if not isinstance(load_tab, dict):
             raise SceneError("load", load_tab, "must be a table such as [load] gravity = 1.0", source)
-        load_keys = {"gravity": "g", "bridge": "p", "wind": "w", "pressure": "h"}
-        coeffs = {}
-        weights = ()
+        terms = []
         for key, value in load_tab.items():
-            if key in load_keys:
-                coeffs[load_keys[key]] = _real(f"load.{key}", value, source=source)
-            elif key == "weight":
-                try:
-                    prof = WeightProfile.make(value, "weight")
-                except ValueError as exc:
-                    raise SceneError("load.weight", value, str(exc), source) from None
-                weights = ((1.0, prof),)
-            else:
-                raise SceneError(f"load.{key}", value,
-                                 f"unknown load; known loads are {sorted(load_keys) + ['weight']}", source)
-        load = Load(**coeffs, weights=weights)
+            if key not in TOML_TERMS:
+                raise SceneError(f"load.{key}", value, f"unknown load; known loads are {sorted(TOML_TERMS)}", source)
+            try:
+                terms.append(TOML_TERMS[key].from_toml_value(value, f"load.{key}"))
+            except ValueError as exc:
+                raise SceneError(f"load.{key}", value, str(exc), source) from None
+        load = Load(terms=terms)
 
         ground = None
         if "ground" in data:
@@ -416,14 +401,15 @@ class Scene:
 
     def to_dict(self) -> dict:
         """The TOML table layout of this scene (inverse of :meth:`from_dict`)."""
-        names = {"g": "gravity", "p": "bridge", "w": "wind", "h": "pressure"}
-        load = {names[k]: getattr(self.load, k) for k in LOAD_KINDS if getattr(self.load, k) != 0.0}
-        if self.load.weights:
-            if len(self.load.weights) != 1 or not self.load.weights[0][1].is_array():
-                raise SceneError("load", self.load, "only a single array weight profile can be written to TOML; "
-                                 "sample a callable profile into an array first")
-            coef, prof = self.load.weights[0]
-            load["weight"] = [coef * v for v in prof.source]
+        load: dict = {}
+        for term in self.load.terms:
+            try:
+                if term.toml_key in load:
+                    raise ValueError(f"only a single {term.toml_key} term can be written to TOML; "
+                                     f"combine them first")
+                load[term.toml_key] = term.toml_value()
+            except ValueError as exc:
+                raise SceneError("load", self.load, str(exc)) from None
         out: dict = {"name": self.name, "length": self.length, "span": list(self.span),
                      "segments": self.segments, "self_contact": self.self_contact, "load": load}
         if self.ground is not None:

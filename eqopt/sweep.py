@@ -32,7 +32,6 @@ import numpy as np
 
 from . import io as eio
 from . import tolerances as tol
-from .loads import Load
 from .result import Equilibrium, Regime, Residuals, SolverStats, Status
 from .scene import Scene
 from .solve import solve
@@ -59,20 +58,20 @@ def scene_at(scene: Scene, parameter: str, value: float) -> Scene:
     if parameter == "L":
         return scene.replace(length=value * scene.x0)
     load = scene.load
-    if load.g == 0.0:
+    g = load.intensity("g")
+    if g == 0.0:
         raise ValueError(f"scene.load.g is 0: a load-ratio sweep over {parameter}/g needs gravity in the scene")
-    coeffs = load.coefficients
-    coeffs[parameter] = -value * load.g
-    return scene.replace(load=Load(**coeffs, weights=load.weights))
+    return scene.replace(load=load.with_intensity(parameter, -value * g))
 
 
 def parameter_value(scene: Scene, parameter: str) -> float:
     """The current value of a sweep parameter in a scene (inverse of :func:`scene_at`)."""
     if parameter == "L":
         return scene.length_ratio
-    if scene.load.g == 0.0:
+    g = scene.load.intensity("g")
+    if g == 0.0:
         raise ValueError("scene.load.g is 0: load ratios to gravity are undefined")
-    return -getattr(scene.load, parameter) / scene.load.g
+    return -scene.load.intensity(parameter) / g
 
 
 def schedule(values: Iterable[float], directions: str) -> list[tuple[float, str]]:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..loads import Load
+from ..loads import LOAD_KINDS, Load
 
 __all__ = ["LoadPair", "identify_pair"]
 
@@ -23,12 +23,15 @@ def identify_pair(load: Load) -> LoadPair | None:
     A pair is g > 0 plus exactly one of p, w, h, which must act against gravity (negative
     in eqopt's sign convention); ``ratio`` is then -p/g, -w/g or -h/g > 0.
     """
-    if not isinstance(load, Load) or not load.is_slope_only or not load.g > 0:
+    if not isinstance(load, Load) or any(t.kind not in LOAD_KINDS for t in load.terms):
         return None
-    others = {k: getattr(load, k) for k in ("p", "w", "h") if getattr(load, k) != 0.0}
+    g = load.intensity("g")
+    if not g > 0:
+        return None
+    others = {k: load.intensity(k) for k in ("p", "w", "h") if load.intensity(k) != 0.0}
     if len(others) != 1:
         return None
     (kind, value), = others.items()
     if value >= 0:
         return None
-    return LoadPair(kind, -value / load.g)
+    return LoadPair(kind, -value / g)

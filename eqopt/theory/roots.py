@@ -3,7 +3,7 @@
 Paper: Csanyi & Domokos, section 2.3 (eqs. "ansatz", "critical", "bracket", "delta")
 and section 2.4 (Theorem 1, eq. "symmetry").
 
-For a slope-only load the normal component is (eqopt's sign convention: positive
+For a slope-only load made of the built-in terms the normal component is (eqopt's sign convention: positive
 like gravity, physical ``|cos|`` forms, c = cos(alpha), P = p + w)
 
     f_n(alpha) = g c + P c |c| + h .
@@ -16,7 +16,9 @@ quadratics in c
 
 and each admissible c in [-1, 1] gives alpha = +-arccos(c).  Consecutive roots bound
 the invariant stripes of the (alpha, T) phase plane; alpha is an angle, so the last
-root and the first root + 2 pi bound the wrap-around stripe.
+root and the first root + 2 pi bound the wrap-around stripe.  A load with a term that has no such data (a user
+:func:`~eqopt.loads.SlopeLoad`) gets its roots from a robust numeric scan
+(:func:`numeric_roots`).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import optimize
 
 from ..loads import Load
 
@@ -32,6 +35,7 @@ __all__ = [
     "ROOT_MERGE_TOL",
     "DISCRIMINANT_TOL",
     "critical_roots",
+    "numeric_roots",
     "Stripe",
     "stripes",
     "RelevantRoots",
@@ -48,6 +52,18 @@ ROOT_MERGE_TOL = 1e-7
 #: A discriminant within this (relative to the squared coefficients) of zero is a
 #: double root; the quadratic coefficients are O(1) after scaling by load.scale.
 DISCRIMINANT_TOL = 1e-13
+#: steps on (-pi, pi] of the numeric root finder's scan (loads without closed-form data):
+#: roots closer than ~2 pi / NUMERIC_SAMPLES are still found by the local-minimum search
+NUMERIC_SAMPLES = 4096
+#: brentq / bounded-minimiser tolerances of the numeric root finder (absolute in radians,
+#: relative): at machine precision, simple roots then agree with closed forms to ~1e-15
+BRENT_XTOL = 1e-15
+BRENT_RTOL = 4.0 * np.finfo(float).eps
+#: a local minimum of |f_n| / load.scale below this is a tangential (double) root; the
+#: minimiser locates a double root only to ~sqrt(eps) ~ 1e-8 in alpha (f_n is flat there),
+#: where |f_n| / scale is ~1e-16, so this keeps far from rejecting it while a genuine
+#: near-miss of the axis (no root) is O(1e-10) or larger only for contrived loads
+TANGENT_ROOT_TOL = 1e-10
 
 
 def require_slope_only(load: Load) -> None:
@@ -88,18 +104,22 @@ def _quadratic_roots(a: float, b: float, c: float) -> list[float]:
 def critical_roots(load: Load) -> np.ndarray:
     """All roots of f_n(alpha) = 0 in (-pi, pi], sorted, each (also a double root) once.
 
-    Solved exactly from the two quadratics in c = cos(alpha) (module docstring).  The
+    Solved exactly from the two quadratics in c = cos(alpha) (module docstring) when every
+    term of the load has polynomial data (:meth:`eqopt.loads.Load.cos_poly`: the built-in
+    terms), otherwise numerically (:func:`numeric_roots`, e.g. for a SlopeLoad).  The
     slope alpha = -pi is the same angle as +pi and is reported once, as +pi.
 
     Raises ValueError for a load with non-uniform weight (the paper's theory needs
     f_n = f_n(alpha)) and for the zero load (f_n identically zero).
     """
     require_slope_only(load)
+    poly = load.cos_poly()
+    if poly is None:
+        return numeric_roots(load)
     s = load.scale
-    g, P, h = load.g / s, (load.p + load.w) / s, load.h / s
     cs: list[float] = []
-    for sign in (+1.0, -1.0):  # c >= 0 branch: +P ; c <= 0 branch: -P
-        for c in _quadratic_roots(sign * P, g, h):
+    for sign, (a0, a1, a2) in ((+1.0, poly[0]), (-1.0, poly[1])):  # c >= 0 branch, c <= 0 branch
+        for c in _quadratic_roots(a2 / s, a1 / s, a0 / s):
             if sign > 0 and -1e-15 <= c <= 1.0 + 1e-12:
                 cs.append(min(max(c, 0.0), 1.0))
             elif sign < 0 and -1.0 - 1e-12 <= c <= 1e-15:
@@ -108,13 +128,64 @@ def critical_roots(load: Load) -> np.ndarray:
     for c in cs:
         a = math.acos(c)
         alphas.extend((a, -a))
-    alphas = [math.pi if a <= -math.pi + ROOT_MERGE_TOL else a for a in alphas]
-    alphas.sort()
-    merged: list[float] = []
+    return _merge_angles(alphas)
+
+
+def _merge_angles(alphas) -> np.ndarray:
+    """Wrap into (-pi, pi], sort and merge angles closer than ROOT_MERGE_TOL (-pi counts as +pi)."""
+    wrapped = []
     for a in alphas:
+        a = float(a)
+        while a > math.pi + ROOT_MERGE_TOL:
+            a -= 2.0 * math.pi
+        while a <= -math.pi - ROOT_MERGE_TOL:
+            a += 2.0 * math.pi
+        wrapped.append(math.pi if a <= -math.pi + ROOT_MERGE_TOL or a > math.pi else a)
+    wrapped.sort()
+    merged: list[float] = []
+    for a in wrapped:
         if not merged or a - merged[-1] > ROOT_MERGE_TOL:
             merged.append(a)
     return np.array(merged, dtype=float)
+
+
+def numeric_roots(load: Load) -> np.ndarray:
+    """Roots of f_n in (-pi, pi] without closed-form data: dense sampling, bracketing, brentq.
+
+    The grid (NUMERIC_SAMPLES steps, plus alpha = 0 and +-pi/2 where |cos| terms are not
+    smooth, and two steps of overlap beyond +-pi so that a root at the wrap is bracketed)
+    is scanned for exact zeros and sign changes (refined by brentq).  At every local minimum
+    of |f_n| without a sign change, |f_n| is minimised on the two neighbouring steps: a
+    negative value of sign*f_n means two close simple roots (refined by brentq on each
+    side), a value below TANGENT_ROOT_TOL * scale a tangential (double) root.
+    """
+    s = load.scale
+
+    def f(a):
+        return float(load.f_n(np.array([a]))[0]) / s
+
+    step = 2.0 * math.pi / NUMERIC_SAMPLES
+    grid = np.union1d(np.linspace(-math.pi - 2 * step, math.pi + 2 * step, NUMERIC_SAMPLES + 5),
+                      [-math.pi / 2, 0.0, math.pi / 2])
+    vals = np.asarray(load.f_n(grid), dtype=float) / s
+    roots = list(grid[vals == 0.0])
+    for i in np.flatnonzero(vals[:-1] * vals[1:] < 0.0):
+        roots.append(optimize.brentq(f, grid[i], grid[i + 1], xtol=BRENT_XTOL, rtol=BRENT_RTOL))
+    av = np.abs(vals)
+    for i in range(1, grid.size - 1):
+        if not (av[i] <= av[i - 1] and av[i] <= av[i + 1] and vals[i - 1] * vals[i] > 0 < vals[i] * vals[i + 1]):
+            continue
+        sg = math.copysign(1.0, vals[i])
+        lo, hi = grid[i - 1], grid[i + 1]
+        res = optimize.minimize_scalar(lambda a: sg * f(a), bounds=(lo, hi), method="bounded",
+                                       options={"xatol": BRENT_XTOL})
+        x, v = float(res.x), float(res.fun)
+        if v < 0.0:
+            roots += [optimize.brentq(f, lo, x, xtol=BRENT_XTOL, rtol=BRENT_RTOL),
+                      optimize.brentq(f, x, hi, xtol=BRENT_XTOL, rtol=BRENT_RTOL)]
+        elif v <= TANGENT_ROOT_TOL:
+            roots.append(x)
+    return _merge_angles(roots)
 
 
 @dataclass(frozen=True)

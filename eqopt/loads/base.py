@@ -1,0 +1,380 @@
+"""The load-term protocol and :class:`Load`, a sum of terms.
+
+A load term carries, in one place, everything eqopt needs about one kind of load:
+
+* its continuum components ``f_n(alpha, sigma)``, ``f_t(alpha, sigma)`` per unit arc length
+  (paper eqs. 2-3: ``dalpha/ds = f_n / T``, ``dT/ds = f_t``; positive like gravity);
+* its share of the theory: :meth:`LoadTerm.cos_poly`, the coefficients of ``f_n`` as a
+  polynomial in ``c = cos(alpha)`` on the branches ``c >= 0`` and ``c <= 0`` when such a
+  closed form exists (the theory then solves for the critical roots exactly), else None
+  (the theory finds them numerically);
+* its discrete lumping on links of material length ``l`` (``d_j = r_{j+1} - r_j``):
+  dead terms give link weights :meth:`LoadTerm.link_weights`, position-dependent ("live")
+  terms a force per link :meth:`LoadTerm.link_forces` shared half/half by the two end
+  nodes, its derivative :meth:`LoadTerm.link_jacobian` and its CasADi transcription
+  :meth:`LoadTerm.casadi_link_forces`; conservative live terms also an energy
+  (:meth:`LoadTerm.energy`, :meth:`LoadTerm.casadi_energy`);
+* flags (dead, conservative, slope-only), a TOML key, describe / repr pieces.
+
+:class:`eqopt.discrete.LoadModel` is the discretisation of a Load's terms.  Adding a load
+kind means writing one subclass of :class:`LoadTerm` (in its own module) and its tests.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, replace
+from typing import ClassVar
+
+import numpy as np
+
+__all__ = ["LoadTerm", "Load", "LOAD_KINDS", "check_real"]
+
+#: The four classical load kinds, by their symbol in the paper.
+LOAD_KINDS = ("g", "p", "w", "h")
+_KIND_NAMES = {"g": "gravity", "p": "bridge", "w": "wind", "h": "pressure"}
+#: classical kind -> term class, filled by the term modules (register_classical)
+_CLASSICAL: dict[str, type] = {}
+
+
+def check_real(name: str, value) -> float:
+    """Return ``value`` as a finite float or raise ValueError naming the field."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} must be a real number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return value
+
+
+def register_classical(cls):
+    """Class decorator: ``cls.kind`` (one of LOAD_KINDS) is built by ``cls(intensity)``."""
+    _CLASSICAL[cls.kind] = cls
+    return cls
+
+
+class LoadTerm(ABC):
+    """One additive load term, ``intensity`` times a fixed shape.
+
+    Subclasses are frozen dataclasses with a float field ``intensity`` (positive like
+    gravity) and set the class attributes below.  Terms with equal :meth:`merge_key` are
+    merged in a :class:`Load` by adding intensities.
+    """
+
+    kind: ClassVar[str]             # "g", "p", "w", "h" for the classical loads
+    toml_key: ClassVar[str | None]  # key in a scene file's [load] table (None: not writable)
+    display_rank: ClassVar[int]     # position in a Load (describe/repr order)
+    lump_rank: ClassVar[int]        # order in which live link forces are summed
+    is_dead: ClassVar[bool]         # position independent (a fixed vertical weight)
+    is_conservative: ClassVar[bool]
+    is_slope_only: ClassVar[bool] = True
+    intensity: float
+
+    # ---- identity and algebra ------------------------------------------
+    def merge_key(self):
+        """Terms with equal keys add their intensities (default: one per kind)."""
+        return (self.kind,)
+
+    @abstractmethod
+    def scaled(self, k: float) -> "LoadTerm":
+        """This term with intensity multiplied by ``k``."""
+
+    @property
+    def is_zero(self) -> bool:
+        return self.intensity == 0.0
+
+    def scale(self) -> float:
+        """A characteristic intensity (|intensity| for the classical terms)."""
+        return abs(self.intensity)
+
+    def mirrored(self) -> "LoadTerm":
+        """The term seen from the other support (arc length reversed); slope-only terms are unchanged."""
+        return self
+
+    @abstractmethod
+    def describe(self) -> str:
+        """A short text for |intensity| times the shape, e.g. ``h=0.8``."""
+
+    # ---- continuum ------------------------------------------------------
+    @abstractmethod
+    def f_n(self, alpha: np.ndarray, sigma=None) -> np.ndarray:
+        """Normal component per unit arc length at slope alpha (and sigma = s/L)."""
+
+    @abstractmethod
+    def f_t(self, alpha: np.ndarray, sigma=None) -> np.ndarray:
+        """Tangential component per unit arc length."""
+
+    def cos_poly(self) -> tuple[tuple[float, float, float], tuple[float, float, float]] | None:
+        """``((a0, a1, a2) for c >= 0, (a0, a1, a2) for c <= 0)`` with f_n = a0 + a1 c + a2 c^2, or None."""
+        return None
+
+    def density(self, sigma: np.ndarray) -> np.ndarray:
+        """Dead terms: weight per unit arc length at sigma = s/L."""
+        raise TypeError(f"{type(self).__name__} is not a dead load")
+
+    # ---- discrete ------------------------------------------------------
+    def link_weights(self, link_length: float, sigma: np.ndarray) -> np.ndarray:
+        """Dead terms: the weight W_j of every link (N,), sigma the N+1 node values of s/L."""
+        raise TypeError(f"{type(self).__name__} is not a dead load")
+
+    def link_forces(self, d: np.ndarray, link_length: float) -> np.ndarray:
+        """Live terms: the force (N, 2) on every link from its vector d_j (half goes to each end node)."""
+        raise TypeError(f"{type(self).__name__} is a dead load: use link_weights")
+
+    def link_jacobian(self, d: np.ndarray, link_length: float) -> np.ndarray:
+        """Live terms: d(link force)/d(d_j), shape (N, 2, 2) [component, d-component]."""
+        raise TypeError(f"{type(self).__name__} is a dead load: it has no Jacobian")
+
+    def casadi_link_forces(self, dx, dy, link_length: float):
+        """Live terms: (fx, fy) CasADi columns, a transcription of :meth:`link_forces`."""
+        raise TypeError(f"{type(self).__name__} is a dead load: use link_weights")
+
+    def energy(self, nodes: np.ndarray, link_length: float) -> float:
+        """Conservative live terms: potential energy of the lumped forces."""
+        raise TypeError(f"{type(self).__name__} has no discrete energy")
+
+    def parameters(self) -> list[float]:
+        """Numeric values that :meth:`casadi_energy` reads from its parameter slice."""
+        return [self.intensity]
+
+    def casadi_energy(self, xv, yv, link_length: float, p):
+        """Conservative live terms: :meth:`energy` in CasADi, the values taken from the symbols ``p``."""
+        raise TypeError(f"{type(self).__name__} has no discrete energy")
+
+    def structure_key(self):
+        """What a compiled symbolic structure depends on (kind, not value)."""
+        return self.merge_key()
+
+    # ---- files ---------------------------------------------------------
+    def toml_value(self):
+        """The value written under :attr:`toml_key` (ValueError if the term cannot be written)."""
+        if self.toml_key is None:
+            raise ValueError(f"a {type(self).__name__} cannot be written to a scene file")
+        return self.intensity
+
+    @classmethod
+    def from_toml_value(cls, value, field: str) -> "LoadTerm":
+        """Inverse of :meth:`toml_value`; ``field`` names the key in errors."""
+        return cls(check_real(field, value))
+
+
+def _merge(terms) -> tuple[LoadTerm, ...]:
+    """Merge like terms (in order of appearance), drop zero ones, sort by display rank (stable)."""
+    merged: dict = {}
+    for t in terms:
+        if not isinstance(t, LoadTerm):
+            raise ValueError(f"load terms must be LoadTerm objects, got {t!r}")
+        key = t.merge_key()
+        if key in merged:
+            prev = merged[key]
+            merged[key] = replace(prev, intensity=prev.intensity + t.intensity)
+        else:
+            merged[key] = t
+    out = [t for t in merged.values() if t.intensity != 0.0]
+    return tuple(sorted(out, key=lambda t: t.display_rank))
+
+
+#: "not given" for Load's keyword intensities (None is a bad value, not a missing one)
+_UNSET = object()
+
+
+def _rebuild(terms) -> "Load":
+    return Load(terms=terms)
+
+
+@dataclass(frozen=True, init=False, eq=False, repr=False)
+class Load:
+    """A sum of load terms (see :mod:`eqopt.loads`), combined with ``+``, ``-``, scalar ``*`` and ``/``.
+
+    Build loads with :func:`Gravity`, :func:`Bridge`, :func:`Wind`, :func:`Pressure`,
+    :func:`Weight` and :func:`SlopeLoad`.  ``Load(g, p, w, h, weights, terms=...)`` also
+    works: the keyword intensities *set* that classical kind's total intensity on top of
+    ``terms`` (so ``dataclasses.replace(load, h=0.5)`` changes the pressure only), and
+    ``weights`` (a tuple of ``(coefficient, WeightProfile)``) replaces the weight terms.
+    """
+
+    terms: tuple
+
+    def __init__(self, g=_UNSET, p=_UNSET, w=_UNSET, h=_UNSET, weights=_UNSET, *, terms=()):
+        terms = list(terms)
+        for kind, value in zip(LOAD_KINDS, (g, p, w, h)):
+            if value is _UNSET:
+                continue
+            value = check_real(f"load.{kind} ({_KIND_NAMES[kind]})", value)
+            terms = [t for t in terms if t.kind != kind] + [_CLASSICAL[kind](value)]
+        if weights is not _UNSET:
+            weight_cls = _CLASSICAL["weight"]
+            new = []
+            for coef, prof in weights:
+                coef = check_real("load weight coefficient", coef)
+                new.append(weight_cls(coef, prof))
+            terms = [t for t in terms if t.kind != "weight"] + new
+        object.__setattr__(self, "terms", _merge(terms))
+
+    def __reduce__(self):
+        return (_rebuild, (self.terms,))
+
+    # ---- algebra -------------------------------------------------------
+    def __add__(self, other: "Load") -> "Load":
+        if not isinstance(other, Load):
+            return NotImplemented
+        return Load(terms=self.terms + other.terms)
+
+    def __neg__(self) -> "Load":
+        return -1.0 * self
+
+    def __sub__(self, other: "Load") -> "Load":
+        if not isinstance(other, Load):
+            return NotImplemented
+        return self + (-other)
+
+    def __mul__(self, k) -> "Load":
+        if isinstance(k, bool) or not isinstance(k, numbers.Real):
+            return NotImplemented
+        k = check_real("load scale factor", k)
+        return Load(terms=tuple(t.scaled(k) for t in self.terms))
+
+    __rmul__ = __mul__
+
+    def __truediv__(self, k) -> "Load":
+        k = check_real("load divisor", k)
+        if k == 0.0:
+            raise ZeroDivisionError("load divided by zero")
+        return self * (1.0 / k)
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Load) and self.terms == other.terms
+
+    def __hash__(self) -> int:
+        return hash(self.terms)
+
+    # ---- intensities ---------------------------------------------------
+    def intensity(self, kind: str) -> float:
+        """Total intensity of a classical kind ("g", "p", "w", "h"); 0 if absent."""
+        if kind not in LOAD_KINDS:
+            raise ValueError(f"kind must be one of {LOAD_KINDS}, got {kind!r}")
+        return float(sum(t.intensity for t in self.terms if t.kind == kind))
+
+    def with_intensity(self, kind: str, value: float) -> "Load":
+        """This load with the total intensity of ``kind`` set to ``value`` (other terms kept)."""
+        if kind not in LOAD_KINDS:
+            raise ValueError(f"kind must be one of {LOAD_KINDS}, got {kind!r}")
+        return Load(terms=self.terms, **{kind: value})
+
+    def dead_part(self) -> "Load":
+        """The position-independent terms only (gravity and weight)."""
+        return Load(terms=tuple(t for t in self.terms if t.is_dead))
+
+    def mirrored(self) -> "Load":
+        """The load seen from the other support (arc-length dependence reversed)."""
+        return Load(terms=tuple(t.mirrored() for t in self.terms))
+
+    # ---- flags ---------------------------------------------------------
+    @property
+    def is_conservative(self) -> bool:
+        """True when every term derives from a potential (gravity, weight, pressure; SlopeLoad with a potential)."""
+        return all(t.is_conservative for t in self.terms)
+
+    @property
+    def is_slope_only(self) -> bool:
+        """True when f_n and f_t depend on the slope alone (no arc-length weight terms)."""
+        return all(t.is_slope_only for t in self.terms)
+
+    @property
+    def is_dead(self) -> bool:
+        """True for position-independent vertical loads (gravity and weight only)."""
+        return all(t.is_dead for t in self.terms)
+
+    @property
+    def is_zero(self) -> bool:
+        """True when every term vanishes (array weight profiles identically zero count as zero)."""
+        return all(t.is_zero for t in self.terms)
+
+    @property
+    def scale(self) -> float:
+        """A characteristic intensity: the largest term scale (|g|, |p|, |w|, |h|, max |weight|, ...)."""
+        return max((t.scale() for t in self.terms), default=0.0)
+
+    def cos_poly(self):
+        """Sum of the terms' :meth:`LoadTerm.cos_poly` data, or None if any term has none."""
+        plus, minus = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
+        for t in self.terms:
+            data = t.cos_poly()
+            if data is None:
+                return None
+            for acc, coefs in ((plus, data[0]), (minus, data[1])):
+                for i, v in enumerate(coefs):
+                    acc[i] += v
+        return tuple(plus), tuple(minus)
+
+    # ---- continuum components -----------------------------------------
+    def weight_density(self, sigma) -> np.ndarray:
+        """Total dead weight per unit arc length g(sigma), sigma = s/L."""
+        sigma = np.asarray(sigma, dtype=float)
+        out = np.zeros(sigma.shape, dtype=float)
+        for t in self.terms:
+            if t.is_dead:
+                out = out + t.density(sigma)
+        return out
+
+    def f_n(self, alpha, sigma=None) -> np.ndarray:
+        """Normal load component per unit arc length (positive like gravity), vectorised.
+
+        ``sigma`` (s/L) is needed only when the load has non-uniform weight terms.
+        """
+        alpha = np.asarray(alpha, dtype=float)
+        out = np.zeros(alpha.shape)
+        for t in self.terms:
+            out = out + t.f_n(alpha, sigma)
+        return out
+
+    def f_t(self, alpha, sigma=None) -> np.ndarray:
+        """Tangential load component per unit arc length, dT/ds = f_t, vectorised."""
+        alpha = np.asarray(alpha, dtype=float)
+        out = np.zeros(alpha.shape)
+        for t in self.terms:
+            out = out + t.f_t(alpha, sigma)
+        return out
+
+    # ---- text ----------------------------------------------------------
+    def describe(self) -> str:
+        """A short human-readable form such as ``g=1 - h=0.8``."""
+        if not self.terms:
+            return "zero load"
+        first = self.terms[0]
+        out = ("-" if first.intensity < 0 else "") + first.describe()
+        for t in self.terms[1:]:
+            out += f" {'-' if t.intensity < 0 else '+'} {t.describe()}"
+        return out
+
+    def __repr__(self) -> str:
+        return " + ".join(repr(t) for t in self.terms) if self.terms else "Load()"
+
+    # ---- compat: removed after the solver merge ------------------------
+    @property
+    def g(self) -> float:  # compat: removed after the solver merge
+        return self.intensity("g")
+
+    @property
+    def p(self) -> float:  # compat: removed after the solver merge
+        return self.intensity("p")
+
+    @property
+    def w(self) -> float:  # compat: removed after the solver merge
+        return self.intensity("w")
+
+    @property
+    def h(self) -> float:  # compat: removed after the solver merge
+        return self.intensity("h")
+
+    @property
+    def weights(self) -> tuple:  # compat: removed after the solver merge
+        """``((coefficient, WeightProfile), ...)`` of the weight terms."""
+        return tuple((t.intensity, t.profile) for t in self.terms if t.kind == "weight")
+
+    @property
+    def coefficients(self) -> dict[str, float]:  # compat: removed after the solver merge
+        """The classical intensities ``{"g":..., "p":..., "w":..., "h":...}``."""
+        return {k: self.intensity(k) for k in LOAD_KINDS}

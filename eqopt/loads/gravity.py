@@ -1,0 +1,59 @@
+"""Uniform gravity g per unit arc length: f_n = g cos(a), f_t = g sin(a); dead, energy g y."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .base import Load, LoadTerm, check_real, register_classical
+
+__all__ = ["GravityTerm", "Gravity"]
+
+
+@register_classical
+@dataclass(frozen=True)
+class GravityTerm(LoadTerm):
+    """Uniform weight ``intensity`` per unit arc length, downward for intensity > 0."""
+
+    intensity: float
+    kind = "g"
+    toml_key = "gravity"
+    display_rank = 0
+    lump_rank = 0
+    is_dead = True
+    is_conservative = True
+
+    def __post_init__(self):
+        object.__setattr__(self, "intensity", check_real("load.g (gravity)", self.intensity))
+
+    def scaled(self, k: float) -> "GravityTerm":
+        return GravityTerm(k * self.intensity)
+
+    def describe(self) -> str:
+        return f"g={abs(self.intensity):g}"
+
+    def __repr__(self) -> str:
+        return f"Gravity({self.intensity:g})"
+
+    def f_n(self, alpha, sigma=None):
+        return self.intensity * np.cos(alpha)
+
+    def f_t(self, alpha, sigma=None):
+        return self.intensity * np.sin(alpha)
+
+    def cos_poly(self):
+        g = self.intensity
+        return (0.0, g, 0.0), (0.0, g, 0.0)
+
+    def density(self, sigma):
+        return np.full(np.shape(sigma), self.intensity)
+
+    def link_weights(self, link_length, sigma):
+        # the link's weight g l (exact for uniform g)
+        return np.full(np.size(sigma) - 1, self.intensity * link_length)
+
+
+def Gravity(g: float = 1.0) -> Load:
+    """Uniform weight g per unit arc length (dead load, acting downward for g > 0)."""
+    return Load(terms=(GravityTerm(g),))
