@@ -9,7 +9,7 @@ Entry points: :class:`Scene`, :func:`solve`, :mod:`eqopt.theory` and (for
 load-ratio studies) :func:`eqopt.sweep`.
 """
 
-from .loads import Bridge, Gravity, Load, Pressure, Weight, WeightProfile, Wind
+from .loads import Bridge, Gravity, Load, Pressure, SlopeLoad, Weight, WeightProfile, Wind
 from .result import Equilibrium, Regime, SolveError, Status
 from .scene import Disk, Ground, HalfPlane, Scene, SceneError, builtin_scene
 from .solve import choose_method, solve
@@ -17,7 +17,7 @@ from .solve import choose_method, solve
 __version__ = "0.1.0"
 
 __all__ = [
-    "Load", "Gravity", "Bridge", "Wind", "Pressure", "Weight", "WeightProfile",
+    "Load", "Gravity", "Bridge", "Wind", "Pressure", "Weight", "WeightProfile", "SlopeLoad",
     "Scene", "SceneError", "Ground", "HalfPlane", "Disk", "builtin_scene",
     "solve", "choose_method", "Equilibrium", "Status", "Regime", "SolveError",
 ]
