@@ -26,7 +26,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .loads import Load, LoadTerm
-from .loads.base import _CLASSICAL
+from .loads.base import _CLASSICAL, compat_intensity
 from .loads.pressure import shoelace_area
 
 __all__ = ["LoadModel", "link_vectors", "turning_angles", "shoelace_area"]
@@ -238,17 +238,6 @@ class LoadModel:
         return e
 
     # ---- compat: removed after the solver merge ------------------------
-    def _intensity(self, kind: str) -> float:
-        return float(sum(t.intensity for t in self.terms if t.kind == kind))
-
-    @property
-    def load_p(self) -> float:  # compat: removed after the solver merge
-        return self._intensity("p")
-
-    @property
-    def load_w(self) -> float:  # compat: removed after the solver merge
-        return self._intensity("w")
-
-    @property
-    def load_h(self) -> float:  # compat: removed after the solver merge
-        return self._intensity("h")
+    load_p = compat_intensity("p")  # compat: removed after the solver merge
+    load_w = compat_intensity("w")  # compat: removed after the solver merge
+    load_h = compat_intensity("h")  # compat: removed after the solver merge

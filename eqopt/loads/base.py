@@ -30,7 +30,7 @@ from typing import ClassVar
 
 import numpy as np
 
-__all__ = ["LoadTerm", "Load", "LOAD_KINDS", "check_real"]
+__all__ = ["LoadTerm", "ClassicalTerm", "Load", "LOAD_KINDS", "check_real"]
 
 #: The four classical load kinds, by their symbol in the paper.
 LOAD_KINDS = ("g", "p", "w", "h")
@@ -47,6 +47,23 @@ def check_real(name: str, value) -> float:
     if not math.isfinite(value):
         raise ValueError(f"{name} must be finite, got {value!r}")
     return value
+
+
+def cos_abs_cos(alpha) -> np.ndarray:
+    """cos(a) |cos(a)|: the normal shape of the loads per unit horizontal projection (bridge, wind)."""
+    c = np.cos(alpha)
+    return c * np.abs(c)
+
+
+def abs_cos_poly(k: float):
+    """cos_poly data of k cos(a)|cos(a)|: +k c^2 for c >= 0, -k c^2 for c <= 0."""
+    return (0.0, 0.0, k), (0.0, 0.0, -k)
+
+
+def compat_intensity(kind: str) -> property:
+    """A read-only property: the total intensity of ``kind`` over ``self.terms``."""
+    return property(lambda self: float(sum(t.intensity for t in self.terms if t.kind == kind)),
+                    doc=f"Total {_KIND_NAMES[kind]} intensity (compat: removed after the solver merge).")
 
 
 def register_classical(cls):
@@ -160,6 +177,33 @@ class LoadTerm(ABC):
         return cls(check_real(field, value))
 
 
+class ClassicalTerm(LoadTerm):
+    """A classical term ``Factory(intensity)``: kind g, p, w or h, validated, described as ``kind=|value|``."""
+
+    factory: ClassVar[str]  # the public constructor's name, for repr
+
+    def __init_subclass__(cls, *, kind: str, factory: str, toml_key: str, ranks: tuple[int, int],
+                          dead: bool, conservative: bool, **kwargs):
+        super().__init_subclass__(**kwargs)
+        cls.kind, cls.factory, cls.toml_key = kind, factory, toml_key
+        cls.display_rank, cls.lump_rank = ranks
+        cls.is_dead, cls.is_conservative = dead, conservative
+        _CLASSICAL[kind] = cls
+
+    def __post_init__(self):
+        object.__setattr__(self, "intensity",
+                           check_real(f"load.{self.kind} ({_KIND_NAMES[self.kind]})", self.intensity))
+
+    def scaled(self, k: float) -> "ClassicalTerm":
+        return type(self)(k * self.intensity)
+
+    def describe(self) -> str:
+        return f"{self.kind}={abs(self.intensity):g}"
+
+    def __repr__(self) -> str:
+        return f"{self.factory}({self.intensity:g})"
+
+
 def _merge(terms) -> tuple[LoadTerm, ...]:
     """Merge like terms (in order of appearance), drop zero ones, sort by display rank (stable)."""
     merged: dict = {}
@@ -255,7 +299,7 @@ class Load:
         """Total intensity of a classical kind ("g", "p", "w", "h"); 0 if absent."""
         if kind not in LOAD_KINDS:
             raise ValueError(f"kind must be one of {LOAD_KINDS}, got {kind!r}")
-        return float(sum(t.intensity for t in self.terms if t.kind == kind))
+        return getattr(self, kind)
 
     def with_intensity(self, kind: str, value: float) -> "Load":
         """This load with the total intensity of ``kind`` set to ``value`` (other terms kept)."""
@@ -353,21 +397,10 @@ class Load:
         return " + ".join(repr(t) for t in self.terms) if self.terms else "Load()"
 
     # ---- compat: removed after the solver merge ------------------------
-    @property
-    def g(self) -> float:  # compat: removed after the solver merge
-        return self.intensity("g")
-
-    @property
-    def p(self) -> float:  # compat: removed after the solver merge
-        return self.intensity("p")
-
-    @property
-    def w(self) -> float:  # compat: removed after the solver merge
-        return self.intensity("w")
-
-    @property
-    def h(self) -> float:  # compat: removed after the solver merge
-        return self.intensity("h")
+    g = compat_intensity("g")  # compat: removed after the solver merge
+    p = compat_intensity("p")  # compat: removed after the solver merge
+    w = compat_intensity("w")  # compat: removed after the solver merge
+    h = compat_intensity("h")  # compat: removed after the solver merge
 
     @property
     def weights(self) -> tuple:  # compat: removed after the solver merge

@@ -10,46 +10,26 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .base import Load, LoadTerm, check_real, register_classical
+from .base import ClassicalTerm, Load, abs_cos_poly, cos_abs_cos
 
 __all__ = ["BridgeTerm", "Bridge"]
 
 
-@register_classical
-@dataclass(frozen=True)
-class BridgeTerm(LoadTerm):
+@dataclass(frozen=True, repr=False)
+class BridgeTerm(ClassicalTerm, kind="p", factory="Bridge", toml_key="bridge", ranks=(1, 1),
+                 dead=False, conservative=False):
     """Bridge load ``intensity`` per unit horizontal projection (positive downward)."""
 
     intensity: float
-    kind = "p"
-    toml_key = "bridge"
-    display_rank = 1
-    lump_rank = 1
-    is_dead = False
-    is_conservative = False
-
-    def __post_init__(self):
-        object.__setattr__(self, "intensity", check_real("load.p (bridge)", self.intensity))
-
-    def scaled(self, k: float) -> "BridgeTerm":
-        return BridgeTerm(k * self.intensity)
-
-    def describe(self) -> str:
-        return f"p={abs(self.intensity):g}"
-
-    def __repr__(self) -> str:
-        return f"Bridge({self.intensity:g})"
 
     def f_n(self, alpha, sigma=None):
-        c = np.cos(alpha)
-        return self.intensity * c * np.abs(c)
+        return self.intensity * cos_abs_cos(alpha)
 
     def f_t(self, alpha, sigma=None):
         return self.intensity * np.abs(np.cos(alpha)) * np.sin(alpha)
 
     def cos_poly(self):
-        p = self.intensity
-        return (0.0, 0.0, p), (0.0, 0.0, -p)
+        return abs_cos_poly(self.intensity)
 
     def link_forces(self, d, link_length):
         out = np.zeros_like(d)

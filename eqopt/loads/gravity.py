@@ -6,35 +6,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .base import Load, LoadTerm, check_real, register_classical
+from .base import ClassicalTerm, Load
 
 __all__ = ["GravityTerm", "Gravity"]
 
 
-@register_classical
-@dataclass(frozen=True)
-class GravityTerm(LoadTerm):
+@dataclass(frozen=True, repr=False)
+class GravityTerm(ClassicalTerm, kind="g", factory="Gravity", toml_key="gravity", ranks=(0, 0),
+                  dead=True, conservative=True):
     """Uniform weight ``intensity`` per unit arc length, downward for intensity > 0."""
 
     intensity: float
-    kind = "g"
-    toml_key = "gravity"
-    display_rank = 0
-    lump_rank = 0
-    is_dead = True
-    is_conservative = True
-
-    def __post_init__(self):
-        object.__setattr__(self, "intensity", check_real("load.g (gravity)", self.intensity))
-
-    def scaled(self, k: float) -> "GravityTerm":
-        return GravityTerm(k * self.intensity)
-
-    def describe(self) -> str:
-        return f"g={abs(self.intensity):g}"
-
-    def __repr__(self) -> str:
-        return f"Gravity({self.intensity:g})"
 
     def f_n(self, alpha, sigma=None):
         return self.intensity * np.cos(alpha)

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .base import Load, LoadTerm, check_real, register_classical
+from .base import ClassicalTerm, Load
 
 __all__ = ["PressureTerm", "Pressure", "shoelace_area"]
 
@@ -24,30 +24,12 @@ def shoelace_area(nodes: np.ndarray) -> float:
     return 0.5 * float(np.sum(x[:-1] * y[1:] - x[1:] * y[:-1]))
 
 
-@register_classical
-@dataclass(frozen=True)
-class PressureTerm(LoadTerm):
+@dataclass(frozen=True, repr=False)
+class PressureTerm(ClassicalTerm, kind="h", factory="Pressure", toml_key="pressure", ranks=(3, 0),
+                   dead=False, conservative=True):
     """Pressure ``intensity`` (positive pushes like gravity)."""
 
     intensity: float
-    kind = "h"
-    toml_key = "pressure"
-    display_rank = 3
-    lump_rank = 0
-    is_dead = False
-    is_conservative = True
-
-    def __post_init__(self):
-        object.__setattr__(self, "intensity", check_real("load.h (pressure)", self.intensity))
-
-    def scaled(self, k: float) -> "PressureTerm":
-        return PressureTerm(k * self.intensity)
-
-    def describe(self) -> str:
-        return f"h={abs(self.intensity):g}"
-
-    def __repr__(self) -> str:
-        return f"Pressure({self.intensity:g})"
 
     def f_n(self, alpha, sigma=None):
         return np.full(np.shape(alpha), self.intensity)

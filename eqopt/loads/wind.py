@@ -10,46 +10,26 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .base import Load, LoadTerm, check_real, register_classical
+from .base import ClassicalTerm, Load, abs_cos_poly, cos_abs_cos
 
 __all__ = ["WindTerm", "Wind"]
 
 
-@register_classical
-@dataclass(frozen=True)
-class WindTerm(LoadTerm):
+@dataclass(frozen=True, repr=False)
+class WindTerm(ClassicalTerm, kind="w", factory="Wind", toml_key="wind", ranks=(2, 2),
+               dead=False, conservative=False):
     """Wind ``intensity`` (positive pushes like gravity)."""
 
     intensity: float
-    kind = "w"
-    toml_key = "wind"
-    display_rank = 2
-    lump_rank = 2
-    is_dead = False
-    is_conservative = False
-
-    def __post_init__(self):
-        object.__setattr__(self, "intensity", check_real("load.w (wind)", self.intensity))
-
-    def scaled(self, k: float) -> "WindTerm":
-        return WindTerm(k * self.intensity)
-
-    def describe(self) -> str:
-        return f"w={abs(self.intensity):g}"
-
-    def __repr__(self) -> str:
-        return f"Wind({self.intensity:g})"
 
     def f_n(self, alpha, sigma=None):
-        c = np.cos(alpha)
-        return self.intensity * c * np.abs(c)
+        return self.intensity * cos_abs_cos(alpha)
 
     def f_t(self, alpha, sigma=None):
         return np.zeros(np.shape(alpha))
 
     def cos_poly(self):
-        w = self.intensity
-        return (0.0, 0.0, w), (0.0, 0.0, -w)
+        return abs_cos_poly(self.intensity)
 
     def link_forces(self, d, link_length):
         c = self.intensity / link_length ** 2
