@@ -80,10 +80,7 @@ def _ratio_load(scene, parameter: str, ratio: float) -> Load:
 
 
 def _critical_roots(load: Load) -> np.ndarray:
-    try:
-        from .theory import critical_roots
-    except ImportError:  # not re-exported at package level
-        from .theory.roots import critical_roots
+    from .theory import critical_roots
     return np.asarray(critical_roots(load), dtype=float)
 
 

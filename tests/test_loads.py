@@ -94,3 +94,30 @@ def test_describe_and_repr():
     assert (Gravity(1) - Pressure(0.8)).describe() == "g=1 - h=0.8"
     assert "Pressure(-0.8)" in repr(Gravity(1) - Pressure(0.8))
     assert isinstance(eqopt.Load().describe(), str)
+
+
+def test_load_is_a_sum_of_terms():
+    load = Gravity(1) - Pressure(0.8) + Weight([1.0, 3.0]) + Bridge(0.1)
+    assert [t.kind for t in load.terms] == ["g", "p", "h", "weight"]  # canonical order, like terms merged
+    assert load.intensity("h") == -0.8 and load.intensity("w") == 0.0
+    assert load.dead_part() == Gravity(1) + Weight([1.0, 3.0])
+    # the keyword constructor sets one kind on top of the terms (what dataclasses.replace relies on)
+    assert Load(g=2.0, terms=load.terms) == load + Gravity(1)
+    assert Load(g=1.0, weights=load.weights) == load.dead_part()
+
+
+def test_weight_tangential_component_and_mirroring():
+    # f_t = g(sigma) sin(alpha) for a weight; mirroring reverses g along the string
+    f = Weight(lambda s: 1.0 + 2.0 * s)
+    a, sigma = np.linspace(-1, 1, 11), np.linspace(0, 1, 11)
+    np.testing.assert_allclose(f.f_t(a, sigma), (1 + 2 * sigma) * np.sin(a), atol=1e-15)
+    np.testing.assert_allclose(f.mirrored().weight_density(sigma), 3.0 - 2.0 * sigma, atol=1e-15)
+    arr = Weight([1.0, 3.0, 2.0]) - Pressure(0.5)
+    assert arr.mirrored() == Weight([2.0, 3.0, 1.0]) - Pressure(0.5)
+
+
+def test_mirrored_scene_keeps_every_term():
+    slope = eqopt.SlopeLoad(np.cos, np.sin, name="g")
+    s = eqopt.Scene(1.5, (1.0, 0.2), Gravity(1) + 0.3 * slope + Weight([1.0, 0.0]))
+    m = s.mirrored()
+    assert m.load == Gravity(1) + 0.3 * slope + Weight([0.0, 1.0])
