@@ -358,7 +358,8 @@ class Scene:
             try:
                 terms.append(TOML_TERMS[key].from_toml_value(value, f"load.{key}"))
             except ValueError as exc:
-                raise SceneError(f"load.{key}", value, str(exc), source) from None
+                reason = str(exc).removeprefix(f"load.{key} ")
+                raise SceneError(f"load.{key}", value, reason, source) from None
         load = Load(terms=terms)
 
         ground = None

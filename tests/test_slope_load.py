@@ -175,3 +175,26 @@ def test_slope_load_algebra_text_and_pickling():
     plain = SlopeLoad(np.cos, np.sin, name="plain")
     assert pickle.loads(pickle.dumps(plain)) == plain
     np.testing.assert_allclose(plain.f_n([0.0, 1.0]), np.cos([0.0, 1.0]))
+
+
+def test_potential_of_a_tilted_uniform_field_and_its_casadi_energy():
+    # load per unit length q = (0.5, -1): f_t = -q.t = -0.5 cos a + sin a, f_n = -q.n = 0.5 sin a + cos a,
+    # potential V = -q.r = -0.5 x + y (exactly consistent with the link lumping -l (f_t t + f_n n) = l q)
+    import casadi as ca
+    load = SlopeLoad(lambda a: 0.5 * sin(a) + cos(a), lambda a: -0.5 * cos(a) + sin(a),
+                     potential=lambda x, y, a: -0.5 * x + y + 0.0 * a, name="tilted field")
+    n = 8
+    m = LoadModel.from_load(Gravity(0.3) + 2.0 * load, 1.4, n, scale=1.1)
+    assert m.is_conservative and m.parameters().size == n + 1
+    X, P = ca.SX.sym("X", n + 1, 2), ca.SX.sym("P", n + 1)
+    f = ca.Function("e", [X, P], [m.casadi_energy(X, P)])
+    rng = np.random.default_rng(13)
+    for _ in range(5):
+        r = np.vstack([[0, 0], np.cumsum(rng.normal(scale=0.15, size=(n, 2)), axis=0)])
+        e = m.energy(r)
+        assert abs(float(f(r, m.parameters())) - e) <= 1e-14 * max(1.0, abs(e))
+        # lumped forces on every link are l q exactly: nodal forces 2 q l / 1.1 (+ the gravity part)
+        l = 1.4 / n
+        F = m.forces(r)
+        np.testing.assert_allclose(F[1:-1], np.tile([2.0 * 0.5 * l / 1.1, -(2.0 + 0.3) * l / 1.1], (n - 1, 1)),
+                                   rtol=1e-13)

@@ -172,9 +172,9 @@ def numeric_roots(load: Load) -> np.ndarray:
     for i in np.flatnonzero(vals[:-1] * vals[1:] < 0.0):
         roots.append(optimize.brentq(f, grid[i], grid[i + 1], xtol=BRENT_XTOL, rtol=BRENT_RTOL))
     av = np.abs(vals)
-    for i in range(1, grid.size - 1):
-        if not (av[i] <= av[i - 1] and av[i] <= av[i + 1] and vals[i - 1] * vals[i] > 0 < vals[i] * vals[i + 1]):
-            continue
+    same_sign = (vals[:-2] * vals[1:-1] > 0.0) & (vals[1:-1] * vals[2:] > 0.0)
+    local_min = (av[1:-1] <= av[:-2]) & (av[1:-1] <= av[2:]) & same_sign
+    for i in np.flatnonzero(local_min) + 1:
         sg = math.copysign(1.0, vals[i])
         lo, hi = grid[i - 1], grid[i + 1]
         res = optimize.minimize_scalar(lambda a: sg * f(a), bounds=(lo, hi), method="bounded",
