@@ -146,7 +146,8 @@ class Scene:
         Position of the right support (the left one is at the origin), x0 > 0.
     load : Load
         Any non-zero combination of :func:`~eqopt.Gravity`, :func:`~eqopt.Bridge`,
-        :func:`~eqopt.Wind`, :func:`~eqopt.Pressure` and :func:`~eqopt.Weight`.
+        :func:`~eqopt.Wind`, :func:`~eqopt.Pressure`, :func:`~eqopt.Weight` and
+        :func:`~eqopt.SlopeLoad` (see :mod:`eqopt.loads`).
     segments : int
         Number N of equal links in the discretisation (>= 2).
     ground : HalfPlane, optional

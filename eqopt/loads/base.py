@@ -35,7 +35,8 @@ __all__ = ["LoadTerm", "ClassicalTerm", "Load", "LOAD_KINDS", "check_real"]
 #: The four classical load kinds, by their symbol in the paper.
 LOAD_KINDS = ("g", "p", "w", "h")
 _KIND_NAMES = {"g": "gravity", "p": "bridge", "w": "wind", "h": "pressure"}
-#: classical kind -> term class, filled by the term modules (register_classical)
+#: kind -> term class for the keyword constructors Load(g=..., weights=...) and LoadModel(load_h=...);
+#: filled by ClassicalTerm subclasses and register_classical (the weight term)
 _CLASSICAL: dict[str, type] = {}
 
 
@@ -67,7 +68,7 @@ def compat_intensity(kind: str) -> property:
 
 
 def register_classical(cls):
-    """Class decorator: ``cls.kind`` (one of LOAD_KINDS) is built by ``cls(intensity)``."""
+    """Class decorator: make ``cls`` the term that Load's keyword constructor builds for ``cls.kind``."""
     _CLASSICAL[cls.kind] = cls
     return cls
 
