@@ -198,3 +198,18 @@ def test_potential_of_a_tilted_uniform_field_and_its_casadi_energy():
         F = m.forces(r)
         np.testing.assert_allclose(F[1:-1], np.tile([2.0 * 0.5 * l / 1.1, -(2.0 + 0.3) * l / 1.1], (n - 1, 1)),
                                    rtol=1e-13)
+
+
+@pytest.mark.parametrize("f_n, roots, tol", [
+    (np.sin, [0.0, math.pi], 1e-12),                                   # simple root at the wrap -pi == pi
+    (lambda a: sin(a) ** 2, [0.0, math.pi], 1e-7),                     # double roots (minimiser: ~sqrt(eps))
+    (lambda a: cos(a) + 1.0, [math.pi], 1e-7),                         # double root at the wrap
+    (lambda a: sin(3.0 * a), [k * math.pi / 3 for k in (-2, -1, 0, 1, 2, 3)], 1e-12),
+    (lambda a: aabs(sin(a)) - 0.5, [-5 * math.pi / 6, -math.pi / 6, math.pi / 6, 5 * math.pi / 6], 1e-12),
+    (lambda a: 1.0 + 0.0 * a, [], 0.0),                                # never zero
+])
+def test_numeric_roots_edge_cases(f_n, roots, tol):
+    # roots by hand: sin a = 0 at 0, pi; cos a = -1 at pi; sin 3a = 0 at k pi / 3; |sin a| = 1/2 at +-pi/6, +-5pi/6
+    found = critical_roots(SlopeLoad(f_n, np.sin, name="edge"))
+    assert found.size == len(roots)
+    np.testing.assert_allclose(found, roots, rtol=0, atol=tol)
