@@ -20,6 +20,9 @@ from typing import Any, Iterable
 
 import numpy as np
 
+from .constraints.obstacles import (OBSTACLE_KINDS as _OBSTACLE_KINDS, Disk, Ground, HalfPlane, Obstacle,
+                                    check_ground, check_obstacle, obstacle_keys)
+from .constraints.validation import SceneError, point as _point, real as _real
 from .loads import Load, LOAD_KINDS, WeightProfile
 
 __all__ = ["Scene", "SceneError", "Ground", "HalfPlane", "Disk", "Obstacle"]
@@ -31,104 +34,6 @@ CHORD_SLACK_MIN = 1e-9
 MAX_SEGMENTS = 200_000
 
 
-class SceneError(ValueError):
-    """Invalid scene input.  ``field`` names the offending field, ``value`` its value."""
-
-    def __init__(self, field: str, value: Any, reason: str, source: str | None = None):
-        self.field = field
-        self.value = value
-        self.source = source
-        self.reason = reason
-        where = f" in {source}" if source else ""
-        super().__init__(f"{field}{where}: {reason} (got {value!r})")
-
-
-def _real(field: str, value, *, source=None) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise SceneError(field, value, "must be a real number", source)
-    v = float(value)
-    if not math.isfinite(v):
-        raise SceneError(field, value, "must be finite", source)
-    return v
-
-
-def _point(field: str, value, *, source=None) -> tuple[float, float]:
-    try:
-        items = list(value)
-    except TypeError:
-        raise SceneError(field, value, "must be a pair (x, y) of numbers", source) from None
-    if len(items) != 2:
-        raise SceneError(field, value, "must be a pair (x, y) of numbers", source)
-    return (_real(f"{field}[0]", items[0], source=source), _real(f"{field}[1]", items[1], source=source))
-
-
-# ---------------------------------------------------------------------------
-# obstacles
-# ---------------------------------------------------------------------------
-@dataclass(frozen=True)
-class HalfPlane:
-    """The admissible side of a line: ``normal . (r - point) >= 0``.
-
-    The string must stay on the side the (unit) normal points to; the contact
-    pressure is the constraint multiplier.  Convex: usable by every method.
-    """
-
-    point: tuple[float, float]
-    normal: tuple[float, float]
-
-    def __post_init__(self):
-        pt = _point("obstacle.point", self.point)
-        nx, ny = _point("obstacle.normal", self.normal)
-        norm = math.hypot(nx, ny)
-        if norm == 0.0:
-            raise SceneError("obstacle.normal", self.normal, "must be a non-zero vector")
-        object.__setattr__(self, "point", pt)
-        object.__setattr__(self, "normal", (nx / norm, ny / norm))
-
-    convex = True
-
-    def signed_distance(self, xy: np.ndarray) -> np.ndarray:
-        """Distance of points (..., 2) from the line, positive on the admissible side."""
-        xy = np.asarray(xy, dtype=float)
-        return (xy[..., 0] - self.point[0]) * self.normal[0] + (xy[..., 1] - self.point[1]) * self.normal[1]
-
-    def to_dict(self) -> dict:
-        return {"kind": "halfplane", "point": list(self.point), "normal": list(self.normal)}
-
-
-def Ground(height: float = 0.0, slope: float = 0.0) -> HalfPlane:
-    """Ground line ``y = height + slope * x``; the string stays on or above it."""
-    height = _real("ground.height", height)
-    slope = _real("ground.slope", slope)
-    return HalfPlane(point=(0.0, height), normal=(-slope, 1.0))
-
-
-@dataclass(frozen=True)
-class Disk:
-    """A rigid disk the string must stay outside of (non-convex: needs the NLP)."""
-
-    center: tuple[float, float]
-    radius: float
-
-    def __post_init__(self):
-        object.__setattr__(self, "center", _point("obstacle.center", self.center))
-        r = _real("obstacle.radius", self.radius)
-        if r <= 0.0:
-            raise SceneError("obstacle.radius", self.radius, "must be positive")
-        object.__setattr__(self, "radius", r)
-
-    convex = False
-
-    def signed_distance(self, xy: np.ndarray) -> np.ndarray:
-        xy = np.asarray(xy, dtype=float)
-        return np.hypot(xy[..., 0] - self.center[0], xy[..., 1] - self.center[1]) - self.radius
-
-    def to_dict(self) -> dict:
-        return {"kind": "disk", "center": list(self.center), "radius": self.radius}
-
-
-Obstacle = HalfPlane | Disk
-_OBSTACLE_KINDS = {"halfplane": HalfPlane, "disk": Disk}
 
 
 # ---------------------------------------------------------------------------
@@ -197,12 +102,11 @@ class Scene:
             if bad.size:
                 raise SceneError("load", load, f"weight profile is not finite at s/L = {sigma[bad[0]]:.6g} "
                                                f"(sampled at the {segments}-link discretisation)")
-        if ground is not None and not isinstance(ground, HalfPlane):
-            raise SceneError("ground", ground, "must be a HalfPlane, e.g. Ground(height=-0.5)")
+        if ground is not None:
+            check_ground(ground)
         obstacles = tuple(obstacles)
         for i, ob in enumerate(obstacles):
-            if not isinstance(ob, (HalfPlane, Disk)):
-                raise SceneError(f"obstacles[{i}]", ob, "must be a HalfPlane or a Disk")
+            check_obstacle(f"obstacles[{i}]", ob)
         if not isinstance(self_contact, bool):
             raise SceneError("self_contact", self_contact, "must be true or false")
         if not isinstance(name, str):
@@ -315,8 +219,8 @@ class Scene:
         # new point = (x0 - x, y - y0) traversed in reverse.
         obs = []
         for ob in self.obstacles:
-            obs.append(_mirror_obstacle(ob, self.x0, self.y0))
-        ground = _mirror_obstacle(self.ground, self.x0, self.y0) if self.ground is not None else None
+            obs.append(ob.mirrored(self.x0, self.y0))
+        ground = self.ground.mirrored(self.x0, self.y0) if self.ground is not None else None
         return Scene(self.length, (self.x0, -self.y0), load, segments=self.segments, ground=ground,
                      obstacles=obs, self_contact=self.self_contact, name=self.name + " (mirrored)")
 
@@ -326,8 +230,8 @@ class Scene:
         b = _real("load_factor", load_factor)
         if a <= 0 or b <= 0:
             raise SceneError("length_factor/load_factor", (a, b), "must be positive")
-        obs = [_scale_obstacle(ob, a) for ob in self.obstacles]
-        ground = _scale_obstacle(self.ground, a) if self.ground is not None else None
+        obs = [ob.scaled(a) for ob in self.obstacles]
+        ground = self.ground.scaled(a) if self.ground is not None else None
         return Scene(a * self.length, (a * self.x0, a * self.y0), b * self.load, segments=self.segments,
                      ground=ground, obstacles=obs, self_contact=self.self_contact, name=self.name)
 
@@ -393,7 +297,7 @@ class Scene:
                                  f"must be one of {sorted(_OBSTACLE_KINDS)}", source)
             kind = tab["kind"]
             args = {k: v for k, v in tab.items() if k != "kind"}
-            allowed = {"halfplane": {"point", "normal"}, "disk": {"center", "radius"}}[kind]
+            allowed = obstacle_keys(kind)
             for key in args:
                 if key not in allowed:
                     raise SceneError(f"obstacle[{i}].{key}", args[key],
@@ -446,21 +350,6 @@ class Scene:
 
 def _rebuild_scene(length, span, load, kwargs) -> Scene:
     return Scene(length, span, load, **kwargs)
-
-
-def _mirror_obstacle(ob, x0, y0):
-    if isinstance(ob, HalfPlane):
-        px, py = ob.point
-        nx, ny = ob.normal
-        return HalfPlane(point=(x0 - px, py - y0), normal=(-nx, ny))
-    cx, cy = ob.center
-    return Disk(center=(x0 - cx, cy - y0), radius=ob.radius)
-
-
-def _scale_obstacle(ob, a):
-    if isinstance(ob, HalfPlane):
-        return HalfPlane(point=(a * ob.point[0], a * ob.point[1]), normal=ob.normal)
-    return Disk(center=(a * ob.center[0], a * ob.center[1]), radius=a * ob.radius)
 
 
 def _toml_value(v) -> str:

@@ -31,7 +31,7 @@ def choose_method(scene: Scene) -> tuple[str, str]:
     if not load.is_conservative:
         return "equations", ("bridge/wind loads are not conservative: force balance with tension >= 0 "
                              "complementarity (Newton on the active set, IPOPT fallback)")
-    has_disk = any(isinstance(ob, Disk) for ob in scene.all_obstacles)
+    has_disk = not all(ob.is_convex for ob in scene.all_obstacles)
     if load.is_dead and not has_disk:
         extra = " with half-plane obstacles" if scene.all_obstacles else ""
         return "socp", (f"dead load{extra}: the energy is linear and the constraints are cones, "
@@ -185,12 +185,7 @@ def _assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: s
     obstacles = scene.all_obstacles
     for node, k, f in np.asarray(raw.obstacle_forces).reshape(-1, 3):
         node, k = int(node), int(k)
-        ob = obstacles[k]
-        if isinstance(ob, HalfPlane):
-            u = ob.normal
-        else:
-            v = nodes[node] - np.asarray(ob.center)
-            u = tuple(v / max(float(np.hypot(*v)), 1e-300))
+        u = obstacles[k].normal_at(nodes[node])
         obstacle_contacts.append(ObstacleContact(node, k, float(f) * Tu, (float(u[0]), float(u[1]))))
     residuals = check_equilibrium(scene, nodes, tension, tuple(contacts), tuple(obstacle_contacts))
     status, message = raw.status, raw.message

@@ -1,7 +1,7 @@
 """Linear stability of a discrete equilibrium (``solve(..., stability=True)``).
 
 Write every constraint as ``g_k(r) >= 0`` with multiplier ``lambda_k >= 0``
-(tensions, contact forces; see :mod:`eqopt.solvers.equations`).  The
+(tensions, contact forces; see :mod:`eqopt.constraints.model`).  The
 equilibrium is ``F(r) + sum_k lambda_k grad g_k = 0`` and the linearised
 restoring stiffness is
 
@@ -39,7 +39,7 @@ import scipy.linalg as sla
 from . import tolerances as tol
 from .result import Equilibrium, Stability
 from .solvers.base import DiscreteProblem
-from .solvers.equations import LINK, ConstraintSet, _grad_matrix, _hess_matrix
+from .constraints import ConstraintSet, RowKind
 
 __all__ = ["assess_stability", "reduced_stiffness", "unstable_mode"]
 
@@ -57,25 +57,22 @@ def reduced_stiffness(result: Equilibrium) -> tuple[np.ndarray, dict, np.ndarray
     lam[:N] = T
     # obstacle multipliers: match (node, obstacle) rows
     for oc in result.obstacle_contacts:
-        hit = np.flatnonzero((cons.kind != LINK) & (cons.a == oc.node) & (cons.b == oc.obstacle)
-                             & (np.arange(cons.size) >= N) & (cons.kind != 3))
-        if hit.size:
-            lam[hit[0]] = oc.force / Tu
+        if 1 <= oc.node <= N - 1:
+            lam[cons.obstacle_row(oc.node, oc.obstacle)] = oc.force / Tu
     for c in result.contacts:
-        i, j = sorted((c.i, c.j))
-        hit = np.flatnonzero((cons.kind == 3) & (cons.a == i) & (cons.b == j))
-        if hit.size:
-            lam[hit[0]] = c.force / Tu
+        hit = cons.pair_rows([(c.i, c.j)])[0]
+        if hit >= 0:
+            lam[hit] = c.force / Tu
     nodal = max(float(np.max(problem.model.nodal_weight())), problem.l * 1e-300)
     floor = tol.ZERO_TENSION_NODAL * max(nodal, problem.l)
-    g, nA, vA, nB, vB, hess = cons.values_and_gradients(r)
+    g = cons.values(r)
     # kept as equalities: constraints with a non-zero multiplier (a compressive "equilibrium" keeps its
     # links too) and taut links at zero tension (a taut link cannot stretch; see the module docstring)
-    taut = (cons.kind == LINK) & (np.abs(g) <= tol.SLACK_RTOL * problem.l)
+    taut = (cons.kind == RowKind.LINK) & (np.abs(g) <= tol.SLACK_RTOL * problem.l)
     strong = (np.abs(lam) > floor) | taut
     rows = np.flatnonzero(strong)
-    K = -problem.model.force_jacobian(r)[2:-2, 2:-2] - _hess_matrix(N, rows, lam[rows], nA, nB, hess)
-    G = _grad_matrix(N, rows, nA, vA, nB, vB).toarray()
+    K = -problem.model.force_jacobian(r)[2:-2, 2:-2] - cons.hessian_matrix(rows, lam[rows], r)
+    G = cons.gradient_matrix(rows, r).toarray()
     Z = sla.null_space(G) if G.shape[0] else np.eye(2 * (N - 1))
     Kr = Z.T @ K.toarray() @ Z
     info = {"active_constraints": int(rows.size), "tangent_dimension": int(Z.shape[1]),

@@ -25,7 +25,7 @@ from eqopt.result import Regime, Status
 from eqopt.scene import Scene
 from eqopt.solve import solve
 from eqopt.solvers.base import DiscreteProblem
-from eqopt.solvers.equations import LINK, ConstraintSet, _grad_matrix
+from eqopt.constraints import ConstraintSet, RowKind
 from eqopt.stability import assess_stability, reduced_stiffness
 
 
@@ -69,9 +69,8 @@ def test_reduced_hessian_predicts_the_energy_change(flip):
     N = pr.N
     cons = ConstraintSet.build(pr)
     r0 = res.nodes / pr.length_unit
-    act = np.flatnonzero(cons.kind == LINK)
-    _, nA, vA, nB, vB, _ = cons.values_and_gradients(r0)
-    Z = sla.null_space(_grad_matrix(N, act, nA, vA, nB, vB).toarray())
+    act = np.flatnonzero(cons.kind == RowKind.LINK)
+    Z = sla.null_space(cons.gradient_matrix(act, r0).toarray())
     Kr, _, _ = reduced_stiffness(res)
     w, V = np.linalg.eigh(0.5 * (Kr + Kr.T))
     k = int(np.argmin(np.abs(w)))  # the long-wave mode (short waves need tiny eps for the quadratic model)
@@ -82,8 +81,8 @@ def test_reduced_hessian_predicts_the_energy_change(flip):
         x = r0.copy()
         x[1:-1] += eps * v
         for _ in range(30):  # Gauss-Newton projection back onto the taut-link manifold
-            g, nA, vA, nB, vB, _ = cons.values_and_gradients(x)
-            G = _grad_matrix(N, act, nA, vA, nB, vB).toarray()
+            g = cons.values(x)
+            G = cons.gradient_matrix(act, x).toarray()
             x[1:-1] -= np.linalg.lstsq(G, g[act], rcond=None)[0].reshape(-1, 2)
         dE = pr.model.energy(x) - E0
         np.testing.assert_allclose(dE, 0.5 * eps ** 2 * w[k], rtol=2e-2)  # O(eps) relative correction

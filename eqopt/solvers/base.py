@@ -18,7 +18,7 @@ import numpy as np
 from .. import tolerances as tol
 from ..discrete import LoadModel
 from ..result import Status
-from ..scene import Disk, HalfPlane, Scene
+from ..scene import Scene
 
 __all__ = ["SolveOptions", "DiscreteProblem", "RawSolution", "Backend", "initial_guess"]
 
@@ -72,12 +72,7 @@ class DiscreteProblem:
         Lu = scene.x0
         q = scene.load.scale
         model = LoadModel.from_load(scene.load, scene.length / Lu, scene.segments, scale=q)
-        obs = []
-        for ob in scene.all_obstacles:
-            if isinstance(ob, HalfPlane):
-                obs.append(HalfPlane(point=(ob.point[0] / Lu, ob.point[1] / Lu), normal=ob.normal))
-            else:
-                obs.append(Disk(center=(ob.center[0] / Lu, ob.center[1] / Lu), radius=ob.radius / Lu))
+        obs = [ob.scaled(1.0 / Lu) for ob in scene.all_obstacles]
         return DiscreteProblem(scene, Lu, q, scene.segments, scene.length / Lu / scene.segments,
                                np.zeros(2), np.array([1.0, scene.y0 / Lu]), model, tuple(obs))
 

@@ -54,7 +54,7 @@ import scipy.sparse as sp
 
 from .. import tolerances as tol
 from ..result import Status
-from ..scene import HalfPlane
+from ..constraints import LinkRows
 from .base import DiscreteProblem, RawSolution, SolveOptions
 from .newton import NEWTON_STATE_KEY, active_set_rounds
 
@@ -101,15 +101,8 @@ class _Structure:
     @staticmethod
     def build(N: int, n_planes: int, normals: np.ndarray) -> "_Structure":
         n = 2 * (N - 1)
-        rows, cols, vals = [], [], []
-        j = np.arange(N)
         # link j: rows 3j (t), 3j+1 (dx), 3j+2 (dy); s_u = d_j = r_{j+1} - r_j = b - A x
-        for c in range(2):
-            has_next = j + 1 <= N - 1          # r_{j+1} is a variable
-            rows.append(3 * j[has_next] + 1 + c); cols.append(2 * j[has_next] + c); vals.append(-np.ones(has_next.sum()))
-            has_prev = j >= 1                   # r_j is a variable
-            rows.append(3 * j[has_prev] + 1 + c); cols.append(2 * (j[has_prev] - 1) + c)
-            vals.append(np.ones(has_prev.sum()))
+        rows, cols, vals = LinkRows.cone_matrix(N)
         base = 3 * N
         i = np.arange(N - 1)
         for k in range(n_planes):
@@ -173,24 +166,21 @@ class ConicBackend:
             return ("the SOCP needs a dead load (gravity / non-uniform weight only); pressure, bridge and wind "
                     "loads depend on the shape: use method='nlp' (conservative) or 'equations'")
         for ob in problem.obstacles:
-            if not isinstance(ob, HalfPlane):
+            if not ob.is_convex:
                 return f"obstacle {ob!r} is not a half-plane (non-convex): use method='nlp'"
         return None
 
     # ------------------------------------------------------------------
     def _data(self, problem: DiscreteProblem):
         N, l = problem.N, problem.l
-        planes = [ob for ob in problem.obstacles if isinstance(ob, HalfPlane)]
-        normals = np.array([ob.normal for ob in planes], dtype=float).reshape(-1, 2)
-        points = np.array([ob.point for ob in planes], dtype=float).reshape(-1, 2)
+        rows = [ob.cone_row() for ob in problem.obstacles if ob.is_convex]  # (n, offset): n . r >= offset
+        normals = np.array([n for n, _ in rows], dtype=float).reshape(-1, 2)
         q = np.zeros(2 * (N - 1))
         q[1::2] = problem.model.nodal_weight()[1:-1]
-        b = np.zeros(3 * N + len(planes) * (N - 1))
-        b[0::3][:N] = l
-        b[1:3] -= problem.start          # link 0: d_0 = r_1 - start
-        b[3 * (N - 1) + 1:3 * (N - 1) + 3] += problem.end  # link N-1: d = end - r_{N-1}
-        for k in range(len(planes)):
-            b[3 * N + k * (N - 1):3 * N + (k + 1) * (N - 1)] = -float(normals[k] @ points[k])
+        b = np.zeros(3 * N + len(rows) * (N - 1))
+        b[:3 * N] = LinkRows.cone_offset(N, l, problem.start, problem.end)
+        for k, (_n, offset) in enumerate(rows):
+            b[3 * N + k * (N - 1):3 * N + (k + 1) * (N - 1)] = -offset   # s = n . r - offset = b - A x
         return q, b, normals
 
     def solve(self, problem: DiscreteProblem, options: SolveOptions, warm: dict | None = None,
@@ -323,8 +313,9 @@ def plain_cvxpy_solve(problem: DiscreteProblem) -> RawSolution:
     links = cp.norm(d, 2, axis=1) <= l
     cons = [links, r[0] == problem.start, r[-1] == problem.end]
     for ob in problem.obstacles:
-        if isinstance(ob, HalfPlane):
-            cons.append(r @ np.asarray(ob.normal) >= float(np.dot(ob.normal, ob.point)))
+        if ob.is_convex:
+            n, offset = ob.cone_row()
+            cons.append(r @ n >= offset)
     W = problem.model.link_weight
     prob = cp.Problem(cp.Minimize(W @ (0.5 * (r[:-1, 1] + r[1:, 1]))), cons)
     prob.solve(solver=cp.CLARABEL)

@@ -46,7 +46,7 @@ import numpy as np
 from .. import tolerances as tol
 from ..discrete import link_vectors
 from ..result import Status
-from ..scene import HalfPlane
+from ..constraints import OBSTACLE_KINDS, LinkRows, PairRows
 from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
 from .ipopt import STATUS_MAP, ipopt_status, quiet_options  # noqa: F401 - STATUS_MAP re-exported
 
@@ -113,16 +113,6 @@ class _Compiled:
         return self.solvers[which]
 
 
-def _obstacle_kind(ob) -> str:
-    return "halfplane" if isinstance(ob, HalfPlane) else "disk"
-
-
-def _obstacle_params(ob) -> list[float]:
-    if isinstance(ob, HalfPlane):
-        return [ob.point[0], ob.point[1], ob.normal[0], ob.normal[1]]
-    return [ob.center[0], ob.center[1], ob.radius]
-
-
 def _build(N: int, pressure: bool, pairs: tuple, kinds: tuple, options: SolveOptions) -> _Compiled:
     """Build the symbolic NLP for one structure (parameters: W, h, end, 1/l, obstacle data)."""
     import casadi as ca
@@ -135,7 +125,7 @@ def _build(N: int, pressure: bool, pairs: tuple, kinds: tuple, options: SolveOpt
     il = ca.SX.sym("il")  # 1 / l
     obs_syms = []
     for k, kind in enumerate(kinds):
-        obs_syms.append(ca.SX.sym(f"ob{k}", 4 if kind == "halfplane" else 3))
+        obs_syms.append(ca.SX.sym(f"ob{k}", OBSTACLE_KINDS[kind].nlp_parameter_count))
     P = ca.vertcat(W, h, end, il, *obs_syms)
 
     zero = ca.SX(1, 1)  # the left support is the origin
@@ -148,21 +138,15 @@ def _build(N: int, pressure: bool, pairs: tuple, kinds: tuple, options: SolveOpt
         energy = energy - h * area
     f = energy * il
 
-    il2 = il * il
-    g = [(dx * dx + dy * dy) * il2 - 1.0]
+    # the constraint model's NLP rows (eqopt.constraints): positive multiples of g_k
+    g = [LinkRows.nlp_row(dx, dy, il)]
     if pairs:
-        ic2 = il2 / tol.CONTACT_DISTANCE ** 2
         ii = [int(a) for a, _ in pairs]
         kk = [int(b) for _, b in pairs]
-        ex = xv[ii] - xv[kk]
-        ey = yv[ii] - yv[kk]
-        g.append((ex * ex + ey * ey) * ic2 - 1.0)
+        g.append(PairRows.nlp_row(xv[ii] - xv[kk], yv[ii] - yv[kk], il))
     xin, yin = xv[1:-1], yv[1:-1]
     for kind, s in zip(kinds, obs_syms):
-        if kind == "halfplane":
-            g.append(((xin - s[0]) * s[2] + (yin - s[1]) * s[3]) * il)
-        else:
-            g.append(((xin - s[0]) ** 2 + (yin - s[1]) ** 2) / (s[2] * s[2]) - 1.0)
+        g.append(OBSTACLE_KINDS[kind].nlp_row(xin, yin, s, il))
     nlp = {"x": X, "p": P, "f": f, "g": ca.vertcat(*g)}
     base_opts = {
         **quiet_options(options.verbose),
@@ -203,7 +187,7 @@ class NLPBackend:
         return None
 
     def _compiled(self, problem: DiscreteProblem, pairs: tuple, options: SolveOptions) -> _Compiled:
-        kinds = tuple(_obstacle_kind(ob) for ob in problem.obstacles)
+        kinds = tuple(ob.kind for ob in problem.obstacles)
         pressure = problem.model.load_h != 0.0
         key = (problem.N, pressure, pairs, kinds, float(options.tol), int(options.max_iter), bool(options.verbose))
         comp = self._cache.get(key)
@@ -223,7 +207,7 @@ class NLPBackend:
         vals = [np.asarray(m.link_weight, dtype=float), [m.load_h], np.asarray(problem.end, dtype=float),
                 [1.0 / problem.l]]
         for ob in problem.obstacles:
-            vals.append(_obstacle_params(ob))
+            vals.append(ob.nlp_parameters())
         return np.concatenate([np.asarray(v, dtype=float).ravel() for v in vals])
 
     # ------------------------------------------------------------------
@@ -340,13 +324,9 @@ class NLPBackend:
                 contacts.append((i, k, F))
         obstacle_forces = []
         n_in = comp.n_inner
-        for o, (kind, ob) in enumerate(zip(comp.obstacle_kinds, problem.obstacles)):
+        for o, ob in enumerate(problem.obstacles):
             lm = np.maximum(-lam_obs[o * n_in:(o + 1) * n_in], 0.0)
-            if kind == "halfplane":
-                F = lm
-            else:
-                r = np.hypot(nodes[1:-1, 0] - ob.center[0], nodes[1:-1, 1] - ob.center[1])
-                F = 2.0 * l * lm * r / ob.radius ** 2
+            F = ob.nlp_force(lm, nodes[1:-1], l)
             for node in np.flatnonzero(F > active):
                 obstacle_forces.append((node + 1, o, float(F[node])))
 

@@ -1,0 +1,216 @@
+"""The active-set loop: Newton on an active set, corrected until every sign condition holds.
+
+:func:`solve_constraints` is THE Newton front end: damped Newton
+(:func:`~.iteration.iterate`) on the active rows of a
+:class:`~eqopt.constraints.ConstraintSet`.  :func:`active_set_loop` wraps it:
+after each converged solve, rows with a negative multiplier leave the active
+set (:class:`~.iteration.DropRule`) and violated inactive rows join it
+(:class:`~.iteration.SignTest`), until none is left, the active set repeats
+(a cycle) or ``max_rounds`` is reached.  Both the polish (and the SOCP warm
+start) and the equations back-end run this loop, with the settings of
+:data:`~.iteration.POLISH` and :data:`~.iteration.EQUATIONS`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ... import tolerances as tol
+from ...constraints import ConstraintSet, RowKind
+from .iteration import DropRule, NewtonOptions, NewtonRun, SignTest, iterate
+from .system import ActiveSystem
+
+__all__ = ["NewtonOutcome", "NewtonResult", "solve_constraints", "active_set_loop", "solve_active_set"]
+
+
+@dataclass
+class NewtonOutcome:
+    """Result of :func:`active_set_loop`: the last state (multipliers (M,) in ``cons`` order, zero on
+    inactive rows) and how the loop ended; ``newton_failed`` when the last Newton solve did not converge."""
+
+    nodes: np.ndarray
+    lam: np.ndarray
+    active: np.ndarray
+    converged: bool
+    iterations: int
+    rounds: int
+    residual: float
+    message: str = ""
+    newton_failed: bool = False
+
+
+@dataclass(frozen=True, eq=False)
+class NewtonResult:
+    """A Newton state in rows (scaled units).
+
+    ``tension`` (N,) is zero on slack links; ``contact_forces`` (K, 3) rows
+    (i, j, force); ``obstacle_forces`` (M, 3) rows (node, obstacle index, force);
+    ``residual`` is the final max-norm of the scaled residual.
+    """
+
+    nodes: np.ndarray
+    tension: np.ndarray
+    contact_forces: np.ndarray
+    obstacle_forces: np.ndarray
+    converged: bool
+    iterations: int
+    residual: float
+    message: str
+
+    @staticmethod
+    def from_rows(cons: ConstraintSet, nodes, lam, active, converged, iterations, residual, message):
+        rows = np.flatnonzero(active)
+        pr = rows[cons.kind[rows] == RowKind.PAIR]
+        ob = rows[cons.kind[rows] == RowKind.OBSTACLE]
+        T = np.where(active[:cons.N], lam[:cons.N], 0.0)
+        return NewtonResult(nodes, T, np.column_stack([cons.a[pr], cons.b[pr], lam[pr]]).astype(float).reshape(-1, 3),
+                            np.column_stack([cons.a[ob], cons.b[ob], lam[ob]]).astype(float).reshape(-1, 3),
+                            converged, iterations, residual, message)
+
+
+def solve_constraints(problem, cons: ConstraintSet, nodes: np.ndarray, lam: np.ndarray, active: np.ndarray,
+                      options: NewtonOptions) -> tuple[np.ndarray, np.ndarray, NewtonRun]:
+    """Damped Newton on the active rows of ``cons`` (multipliers ``lam`` (M,) in ``cons`` order).
+
+    Returns the nodes, the multipliers (M,) (zero on inactive rows) and the run
+    (converged, iterations, residual = max-norm of the scaled residual, message).
+    """
+    sysm = ActiveSystem(problem, cons, active)
+    run = iterate(sysm, sysm.pack(nodes, np.asarray(lam, dtype=float)[sysm.rows]), options)
+    lam_out = np.zeros(cons.size)
+    lam_out[sysm.rows] = sysm.multipliers(run.z)
+    return sysm.unpack(run.z)[0], lam_out, run
+
+
+def _sign_errors(problem, cons: ConstraintSet, r, lam, active, options: NewtonOptions, scale):
+    """(negative active rows, violated inactive rows, names of what broke) under ``options.sign_test``."""
+    N, l = problem.N, problem.l
+    link = np.zeros(cons.size, dtype=bool)
+    link[:N] = True
+    viol = np.zeros(cons.size, dtype=bool)
+    if options.sign_test is SignTest.SOLVER:
+        neg = active & (lam < -tol.EQUATIONS_MULTIPLIER_RTOL * scale)
+        viol = ~active & (cons.values(r) < -tol.EQUATIONS_VIOLATION_RTOL * l)
+        return neg, viol, []
+    T = np.where(active[:N], lam[:N], 0.0)
+    t_ref = max(float(np.max(np.abs(T), initial=0.0)), l)
+    neg = active & (lam < -tol.CHECK_TENSION_RTOL * t_ref)
+    ln = np.hypot(*np.diff(r, axis=0).T)
+    viol[:N] = ~active[:N] & (ln > l * (1.0 + tol.CHECK_STRETCH_RTOL))
+    for k, ob in enumerate(cons.obstacles):
+        sl = slice(N + k * (N - 1), N + (k + 1) * (N - 1))
+        viol[sl] = ~active[sl] & (ob.signed_distance(r[1:-1]) < -tol.CHECK_PENETRATION_RTOL * l)
+    is_ob = cons.kind == RowKind.OBSTACLE
+    names = [name for name, hit in (("negative_contact", neg & (cons.kind == RowKind.PAIR)),
+                                    ("negative_obstacle", neg & is_ob), ("negative_tension", neg & link),
+                                    ("penetration", viol & is_ob), ("stretched_slack", viol & link))
+             if np.any(hit)]
+    return neg, viol, sorted(names)
+
+
+def _drop(cons: ConstraintSet, lam, neg, rule: DropRule) -> np.ndarray:
+    if rule is DropRule.ALL:
+        return neg
+    drop = np.zeros_like(neg)
+    nl = neg.copy()
+    nl[cons.N:] = False
+    if np.any(nl):
+        worst = float(np.min(lam[nl]))
+        drop |= nl & (lam <= 0.5 * worst)
+    no = neg & ~nl
+    no[:cons.N] = False
+    if np.any(no):
+        drop[np.flatnonzero(no)[np.argmin(lam[no])]] = True
+    return drop
+
+
+def active_set_loop(problem, cons: ConstraintSet, r0: np.ndarray, lam0: np.ndarray, active0: np.ndarray,
+                    options: NewtonOptions, *, multiplier_scale: float | None = None) -> NewtonOutcome:
+    """Newton on ``active0`` with active-set corrections (see the module docstring).
+
+    ``multiplier_scale`` (a nodal load) is required by :attr:`SignTest.SOLVER`.  With
+    ``options.restart`` every round starts from ``r0`` and ``lam0``, else from the last state.
+    """
+    if options.sign_test is SignTest.SOLVER and multiplier_scale is None and not options.sign_free:
+        raise ValueError("active_set_loop: SignTest.SOLVER needs multiplier_scale (a nodal load)")
+    r0 = np.array(r0, dtype=float)
+    lam0 = np.array(lam0, dtype=float)
+    active = np.array(active0, dtype=bool)
+    if options.sign_free:
+        active[:problem.N] = True
+    r, lam = r0, np.where(active, lam0, 0.0)
+    total, seen, broke, resid = 0, set(), [], np.inf
+    for rnd in range(1, options.max_rounds + 1):
+        start_r, start_lam = (r0, lam0) if options.restart else (r, lam)
+        r, lam, run = solve_constraints(problem, cons, start_r, start_lam, active, options)
+        total += run.iterations
+        resid = run.residual
+        if not run.converged:
+            return NewtonOutcome(r, lam, active, False, total, rnd, resid, run.message, newton_failed=True)
+        if options.sign_free:
+            return NewtonOutcome(r, lam, active, True, total, rnd, resid, "converged (sign-free)")
+        neg, viol, broke = _sign_errors(problem, cons, r, lam, active, options, multiplier_scale)
+        if not np.any(neg) and not np.any(viol):
+            if options.clip:
+                lam = np.where(active, np.maximum(lam, 0.0), 0.0)
+            return NewtonOutcome(r, lam, active, True, total, rnd, resid, "converged")
+        key = np.packbits(active).tobytes()
+        what = f" (Newton state broke {', '.join(broke)})" if broke else ""
+        if key in seen:
+            return NewtonOutcome(r, lam, active, False, total, rnd, resid, "active set cycles" + what)
+        seen.add(key)
+        active = active.copy()
+        drop = _drop(cons, lam, neg, options.drop_rule)
+        active[drop] = False
+        lam[drop] = 0.0
+        active[viol] = True
+    what = f" (Newton state broke {', '.join(broke)})" if broke else ""
+    return NewtonOutcome(r, lam, active, False, total, options.max_rounds, resid, "active-set round limit" + what)
+
+
+def solve_active_set(problem, nodes: np.ndarray, tension: np.ndarray, *, taut=None, contact_pairs=None,
+                     contact_forces=None, obstacle_active=None, obstacle_forces=None,
+                     tol: float = tol.NEWTON_TOL, max_iter: int = tol.NEWTON_MAX_ITER) -> NewtonResult:
+    """:func:`solve_constraints` with the active set given as rows: a convenience adapter.
+
+    ``taut`` : boolean mask (N,) or index array of taut links (default all);
+    ``contact_pairs`` (K, 2) with ``contact_forces`` (K,) and ``obstacle_active`` (M, 2) rows
+    (node, obstacle index) with ``obstacle_forces`` (M,) are held active, starting from those forces.
+    """
+    N = problem.N
+    pairs = np.zeros((0, 2), int) if contact_pairs is None else np.asarray(contact_pairs, int).reshape(-1, 2)
+    cons = ConstraintSet.build(problem, pairs)
+    active, lam = rows_state(cons, tension, taut, pairs, contact_forces, obstacle_active, obstacle_forces)
+    r, lam, run = solve_constraints(problem, cons, np.array(nodes, dtype=float).reshape(N + 1, 2), lam, active,
+                                    replace(NewtonOptions(), tol=tol, max_iter=max_iter))
+    return NewtonResult.from_rows(cons, r, lam, active, run.converged, run.iterations, run.residual, run.message)
+
+
+def rows_state(cons: ConstraintSet, tension, taut=None, pairs=None, pair_forces=None, obstacle_rows=None,
+               obstacle_forces=None) -> tuple[np.ndarray, np.ndarray]:
+    """(active mask, multipliers) of ``cons`` from taut links, pairs and (node, obstacle) rows with forces."""
+    N = cons.N
+    active = np.zeros(cons.size, dtype=bool)
+    lam = np.zeros(cons.size)
+    lam[:N] = np.asarray(tension, dtype=float).reshape(N)
+    if taut is None:
+        active[:N] = True
+    else:
+        taut = np.asarray(taut)
+        active[:N] = taut.astype(bool) if taut.dtype == bool else np.isin(np.arange(N), taut)
+    if pairs is not None and len(pairs):
+        idx = cons.pair_rows(pairs)
+        f = np.zeros(len(idx)) if pair_forces is None else np.asarray(pair_forces, dtype=float).ravel()
+        ok = idx >= 0
+        active[idx[ok]] = True
+        lam[idx[ok]] = f[ok]
+    if obstacle_rows is not None and len(obstacle_rows):
+        o = np.asarray(obstacle_rows, dtype=int).reshape(-1, 2)
+        f = np.zeros(len(o)) if obstacle_forces is None else np.asarray(obstacle_forces, dtype=float).ravel()
+        ok = (o[:, 0] >= 1) & (o[:, 0] <= N - 1)   # supports carry no obstacle row
+        idx = cons.obstacle_row(o[ok, 0], o[ok, 1])
+        active[idx] = True
+        lam[idx] = f[ok]
+    return active, lam

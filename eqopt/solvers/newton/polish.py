@@ -1,0 +1,132 @@
+"""The Newton polish every method ends with, and the row-based entry the SOCP warm start uses.
+
+:func:`polish` reads the active set off a back-end's
+:class:`~eqopt.solvers.base.RawSolution`, runs the active-set loop
+(:func:`~.active_set.active_set_loop` with :data:`~.iteration.POLISH`), and
+accepts the polished state only if it converged and keeps every sign
+condition (T >= 0, contact forces >= 0, slack links not stretched, obstacles
+not penetrated); otherwise the raw solution is returned unchanged with the
+reason in ``evidence["polish"]``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ... import tolerances as tol
+from ...constraints import ConstraintSet
+from ...result import Status
+from ..base import DiscreteProblem, RawSolution, SolveOptions
+from .active_set import NewtonResult, active_set_loop, rows_state
+from .iteration import POLISH
+
+__all__ = ["polish", "active_set_rounds", "RoundsOutcome", "NEWTON_STATE_KEY"]
+
+#: ``RawSolution.evidence`` key a back-end sets when its state already comes from
+#: :func:`active_set_rounds` (converged and sign-checked): polish then has nothing to do.
+NEWTON_STATE_KEY = "newton_state"
+
+
+@dataclass(frozen=True, eq=False)
+class RoundsOutcome:
+    """Result of :func:`active_set_rounds`: the last Newton result and whether it was accepted."""
+
+    accepted: bool
+    result: NewtonResult | None
+    rounds: int
+    iterations: int
+    reason: str
+    taut: np.ndarray
+
+    def summary(self) -> dict:
+        out = {"accepted": self.accepted, "rounds": self.rounds, "iterations": self.iterations}
+        if self.accepted:
+            out.update(residual=self.result.residual, taut_links=int(self.taut.sum()))
+        else:
+            out["reason"] = self.reason
+        return out
+
+
+def active_set_rounds(problem: DiscreteProblem, nodes: np.ndarray, tension: np.ndarray, taut: np.ndarray,
+                      contacts: np.ndarray, obstacles: np.ndarray, *, max_iter: int = tol.NEWTON_MAX_ITER,
+                      max_rounds: int = tol.POLISH_MAX_ROUNDS) -> RoundsOutcome:
+    """The active-set loop (:data:`~.iteration.POLISH` settings) on an active set given as rows.
+
+    ``contacts`` (K, 3) and ``obstacles`` (M, 3) rows (i, j | obstacle, starting force).  After
+    each converged Newton solve, links with T < 0 become slack, stretched slack links taut,
+    negative contact / obstacle rows are dropped and penetrating nodes added; each round
+    restarts from the given state.
+    """
+    C = np.asarray(contacts, dtype=float).reshape(-1, 3)
+    O = np.asarray(obstacles, dtype=float).reshape(-1, 3)
+    cons = ConstraintSet.build(problem, C[:, :2].astype(int))
+    active, lam = rows_state(cons, tension, np.asarray(taut, dtype=bool), C[:, :2].astype(int), C[:, 2],
+                             O[:, :2].astype(int), O[:, 2])
+    out = active_set_loop(problem, cons, nodes, lam, active,
+                          replace(POLISH, max_iter=max_iter, max_rounds=max_rounds))
+    res = NewtonResult.from_rows(cons, out.nodes, out.lam, out.active, not out.newton_failed, out.iterations,
+                                 out.residual, out.message)
+    reason = "" if out.converged else (f"Newton did not converge: {out.message}" if out.newton_failed
+                                       else out.message)
+    return RoundsOutcome(out.converged, res, out.rounds, out.iterations, reason, out.active[:problem.N].copy())
+
+
+def polish(problem: DiscreteProblem, raw: RawSolution, options: SolveOptions) -> RawSolution:
+    """Refine a back-end's answer with Newton steps on its active set.
+
+    Active set read from ``raw``: a link is taut when its tension exceeds
+    :data:`~eqopt.tolerances.POLISH_TAUT_TENSION_RTOL` times the largest
+    tension or its length is within :data:`~eqopt.tolerances.SLACK_RTOL` of l;
+    a contact / obstacle row is active when its force exceeds
+    :data:`~eqopt.tolerances.POLISH_ACTIVE_FORCE_RTOL` nodal loads *and* its
+    force in nodal loads exceeds its gap in link lengths (on the interior-point
+    path force x gap = mu, so active rows have force >> gap and inactive ones
+    gap >> force; near a tangential touchdown both are small and the
+    correction rounds below settle the last nodes).  If the
+    polished state breaks a sign condition, the active set is corrected (drop
+    negative multipliers, add stretched links and penetrating nodes) and Newton
+    re-run, at most :data:`~eqopt.tolerances.POLISH_MAX_ROUNDS` times.
+
+    The polished state replaces ``raw`` only if Newton converged and every sign
+    condition holds; an INACCURATE raw status then becomes SOLVED (the state is
+    an equilibrium to roundoff; the independent check still has the last word).
+    Otherwise ``raw`` is returned with ``evidence["polish"]`` saying why.
+    A state flagged with ``evidence[NEWTON_STATE_KEY]`` is returned as it is.
+    """
+    N, l = problem.N, problem.l
+    nodes = np.asarray(raw.nodes, dtype=float)
+    T = np.asarray(raw.tension, dtype=float)
+    evidence = dict(raw.evidence)
+    if evidence.get(NEWTON_STATE_KEY):
+        # the back-end already returned a converged, sign-checked active-set Newton state
+        evidence["polish"] = {"accepted": True, "rounds": 0, "iterations": 0,
+                              "note": "back-end state is already a converged active-set Newton solution"}
+        return raw.with_(evidence=evidence)
+    if nodes.shape != (N + 1, 2) or T.shape != (N,) or not (np.all(np.isfinite(nodes)) and np.all(np.isfinite(T))):
+        evidence["polish"] = {"accepted": False, "reason": "raw solution has a bad shape or non-finite values"}
+        return raw.with_(evidence=evidence)
+    tmax = max(float(T.max(initial=0.0)), 0.0)
+    ln = np.hypot(*np.diff(nodes, axis=0).T)
+    taut = (T > tol.POLISH_TAUT_TENSION_RTOL * tmax) | (ln >= l * (1.0 - tol.SLACK_RTOL))
+    f_min = tol.POLISH_ACTIVE_FORCE_RTOL * l
+    C = np.asarray(raw.contacts, dtype=float).reshape(-1, 3)
+    gap_c = np.hypot(*(nodes[C[:, 0].astype(int)] - nodes[C[:, 1].astype(int)]).T) - tol.CONTACT_DISTANCE * l
+    C = C[(C[:, 2] > f_min) & (C[:, 2] > gap_c)]
+    O = np.asarray(raw.obstacle_forces, dtype=float).reshape(-1, 3)
+    gap_o = np.array([problem.obstacles[int(k)].signed_distance(nodes[int(i)]) for i, k, _ in O]).reshape(-1)
+    O = O[(O[:, 2] > f_min) & (O[:, 2] > gap_o)]
+    outcome = active_set_rounds(problem, nodes, T, taut, C, O)
+    evidence["polish"] = outcome.summary()
+    res = outcome.result
+    if outcome.accepted:
+        energy = problem.model.energy(res.nodes) if problem.model.is_conservative else raw.energy
+        status, message = raw.status, raw.message
+        if status is Status.INACCURATE:
+            status = Status.SOLVED
+            message = (message + "; " if message else "") + "Newton polish restored full accuracy"
+        return raw.with_(nodes=res.nodes, tension=res.tension, contacts=res.contact_forces,
+                         obstacle_forces=res.obstacle_forces, energy=energy, status=status, message=message,
+                         polish_iterations=outcome.iterations, evidence=evidence)
+    return raw.with_(polish_iterations=outcome.iterations, evidence=evidence)

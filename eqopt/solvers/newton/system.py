@@ -1,0 +1,246 @@
+"""The equations of one active set: residual, Newton matrix, band order.
+
+Unknowns (scaled units of :class:`~eqopt.solvers.base.DiscreteProblem`): the
+interior node positions, then the multipliers of the active rows of a
+:class:`~eqopt.constraints.ConstraintSet` - taut links (tensions), active
+self-contact pairs, active obstacle rows, each block in row order.  Equations
+(one per unknown): the interior nodal force balances
+
+    ``F_i(r) + sum_j T_j (+-e_j) + contact and obstacle forces = 0``
+
+divided by the nodal load scale ``l``, then each active row in its Newton form
+(:meth:`~eqopt.constraints.LinkRows.newton`, :meth:`~eqopt.constraints.PairRows.newton`,
+the obstacles' ``contact_terms``): links ``(|d_j|^2 / l^2 - 1) / 2 = 0``, pairs
+``(|r_i - r_j|^2 / D^2 - 1) / 2 = 0``, obstacles ``distance / l = 0``.  Forces
+act along unit directions, the independent check's form, so a converged state
+satisfies the check's force balance to roundoff.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+
+from ...constraints import ConstraintSet, LinkRows, PairRows, RowKind
+from .linalg import NewtonMatrix
+
+__all__ = ["ActiveSystem", "kkt_system"]
+
+#: Jacobian sparsity patterns of recent active sets (a sweep re-uses the same one); small FIFO.
+_PATTERNS: dict = {}
+_PATTERN_CACHE_SIZE = 8
+_PATTERNS_LOCK = threading.Lock()
+_EMPTY = np.zeros(0)
+_EMPTY2 = np.zeros((0, 2))
+
+
+class ActiveSystem:
+    """Index bookkeeping and residual / Newton matrix of the active rows of a constraint set."""
+
+    def __init__(self, problem, cons: ConstraintSet, active: np.ndarray):
+        act = np.asarray(active, dtype=bool)
+        N = problem.N
+        self.p, self.N, self.l = problem, N, problem.l
+        self.load_ref = problem.l  # nodal load of a unit intensity (intensities are <= 1 when scaled)
+        links = np.flatnonzero(act[:N])  # links come first and in order in a ConstraintSet
+        pr = np.flatnonzero(act & (cons.kind == RowKind.PAIR))
+        ob = np.flatnonzero(act & (cons.kind == RowKind.OBSTACLE))
+        #: rows of ``cons`` of the multiplier unknowns, in unknown order
+        self.rows = np.concatenate([links, pr, ob])
+        taut = np.zeros(N, dtype=bool)
+        taut[cons.a[links]] = True
+        self.taut_mask = taut
+        self.taut = np.flatnonzero(taut)
+        self.pairs = np.column_stack([cons.a[pr], cons.b[pr]]).reshape(-1, 2).astype(int)
+        self.obs = np.column_stack([cons.a[ob], cons.b[ob]]).reshape(-1, 2).astype(int)
+        self.nx = 2 * (N - 1)
+        self.m, self.K, self.M = self.taut.size, self.pairs.shape[0], self.obs.shape[0]
+        self.size = self.nx + self.m + self.K + self.M
+        # full coordinate index (2 * node + c) -> reduced unknown / force-row index, -1 for supports
+        fmap = np.full(2 * (N + 1), -1, dtype=int)
+        fmap[2:2 * N] = np.arange(self.nx)
+        self.fmap = fmap
+        self.c_dist = cons.contact_distance
+        # active obstacle rows grouped by obstacle: (obstacle, positions among the active obstacle rows)
+        self.ob_groups = [(cons.obstacles[k], np.flatnonzero(self.obs[:, 1] == k)) for k in np.unique(self.obs[:, 1])]
+
+    # ---- packing -------------------------------------------------------
+    def pack(self, nodes, lam_rows) -> np.ndarray:
+        return np.concatenate([np.asarray(nodes, dtype=float)[1:-1].ravel(), lam_rows])
+
+    def unpack(self, z):
+        nodes = np.empty((self.N + 1, 2))
+        nodes[0], nodes[-1] = self.p.start, self.p.end
+        nodes[1:-1] = z[:self.nx].reshape(-1, 2)
+        a = self.nx
+        return nodes, z[a:a + self.m], z[a + self.m:a + self.m + self.K], z[a + self.m + self.K:]
+
+    def multipliers(self, z) -> np.ndarray:
+        return z[self.nx:]
+
+    # ---- geometry ------------------------------------------------------
+    def _pieces(self, nodes):
+        d = np.diff(nodes, axis=0)
+        if self.m < self.N:
+            d = d[self.taut]
+        ln, e, g_t = LinkRows.newton(d, self.l)
+        if self.K:
+            v = nodes[self.pairs[:, 0]] - nodes[self.pairs[:, 1]]
+            rho, u, g_c = PairRows.newton(v, self.c_dist)
+        else:
+            v = u = _EMPTY2
+            rho = g_c = _EMPTY
+        if self.M:
+            dist, n_obs, curv = np.empty(self.M), np.empty((self.M, 2)), np.empty(self.M)
+            for ob, pos in self.ob_groups:
+                dist[pos], n_obs[pos], curv[pos] = ob.contact_terms(nodes[self.obs[pos, 0]])
+        else:
+            n_obs = _EMPTY2
+            dist = curv = _EMPTY
+        return d, ln, e, g_t, v, rho, u, g_c, dist, n_obs, curv
+
+    def residual(self, z) -> np.ndarray:
+        nodes, T, f_c, f_o = self.unpack(z)
+        d, ln, e, g_t, v, rho, u, g_c, dist, n_obs, curv = self._pieces(nodes)
+        R = self.p.model.forces(nodes)
+        j = self.taut
+        R[j] += T[:, None] * e        # taut link indices are unique: plain fancy-index add
+        R[j + 1] -= T[:, None] * e
+        if self.K:
+            np.add.at(R, self.pairs[:, 0], f_c[:, None] * u)
+            np.add.at(R, self.pairs[:, 1], -f_c[:, None] * u)
+        if self.M:
+            np.add.at(R, self.obs[:, 0], f_o[:, None] * n_obs)
+        return np.concatenate([R[1:-1].ravel() / self.load_ref, g_t, g_c, dist / self.l])
+
+    def _pattern(self):
+        """Row/column indices of the position-independent part of the Newton matrix (built once).
+
+        Entry order matches :meth:`jacobian`'s value order.  Rows and columns
+        are full coordinate indices (2 * node + c) for force rows / positions,
+        and already-reduced indices for multiplier columns / constraint rows
+        (marked by adding an offset of 2 (N + 1) so one map handles both).
+        """
+        off = 2 * (self.N + 1)
+        a = self.nx
+        ci = np.arange(2)
+        R, C = [], []
+
+        def blocks(pairs_rc):
+            # pairs_rc: list of (row nodes, col nodes), each (k,) -> entries (len, k, 2, 2)
+            for nr, nc in pairs_rc:
+                R.append((2 * nr[:, None, None] + ci[None, :, None]) + 0 * ci[None, None, :])
+                C.append((2 * nc[:, None, None] + ci[None, None, :]) + 0 * ci[None, :, None])
+
+        def colvecs(nodes_r, col):
+            R.append(2 * nodes_r[:, None] + ci[None, :])
+            C.append(np.broadcast_to(off + col[:, None], (col.size, 2)))
+
+        def rowvecs(row, nodes_c):
+            R.append(np.broadcast_to(off + row[:, None], (row.size, 2)))
+            C.append(2 * nodes_c[:, None] + ci[None, :])
+
+        j = self.taut
+        if self.m:
+            blocks([(j, j + 1), (j, j), (j + 1, j + 1), (j + 1, j)])
+            tcol = a + np.arange(self.m)
+            colvecs(j, tcol); colvecs(j + 1, tcol)
+            rowvecs(tcol, j + 1); rowvecs(tcol, j)
+        if self.K:
+            i, k = self.pairs[:, 0], self.pairs[:, 1]
+            blocks([(i, i), (i, k), (k, i), (k, k)])
+            ccol = a + self.m + np.arange(self.K)
+            colvecs(i, ccol); colvecs(k, ccol)
+            rowvecs(ccol, i); rowvecs(ccol, k)
+        if self.M:
+            nd = self.obs[:, 0]
+            blocks([(nd, nd)])
+            ocol = a + self.m + self.K + np.arange(self.M)
+            colvecs(nd, ocol)
+            rowvecs(ocol, nd)
+        r = np.concatenate([np.ravel(x) for x in R]) if R else np.zeros(0, int)
+        c = np.concatenate([np.ravel(x) for x in C]) if C else np.zeros(0, int)
+        gmap = np.concatenate([self.fmap, np.arange(self.size)])
+        r, c = gmap[r], gmap[c]
+        self._keep = (r >= 0) & (c >= 0)
+        self._rows, self._cols = r[self._keep], c[self._keep]
+
+    def jacobian(self, z) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The scaled Newton matrix as COO triplets (rows, cols, values; duplicates add up)."""
+        if not hasattr(self, "_rows"):
+            key = (self.N, self.taut.tobytes(), self.pairs.tobytes(), self.obs.tobytes())
+            hit = _PATTERNS.get(key)
+            if hit is None:
+                self._pattern()
+                with _PATTERNS_LOCK:  # threads may share the cache
+                    if len(_PATTERNS) >= _PATTERN_CACHE_SIZE:
+                        _PATTERNS.pop(next(iter(_PATTERNS)))
+                    _PATTERNS[key] = (self._keep, self._rows, self._cols)
+            else:
+                self._keep, self._rows, self._cols = hit
+        nodes, T, f_c, f_o = self.unpack(z)
+        d, ln, e, g_t, v, rho, u, g_c, dist, n_obs, curv = self._pieces(nodes)
+        s = 1.0 / self.load_ref
+        eye = np.eye(2)[None]
+        V = []
+        if self.m:
+            Kt = (s * T / ln)[:, None, None] * (eye - e[:, :, None] * e[:, None, :])
+            V += [Kt, -Kt, -Kt, Kt, s * e, -s * e, d / self.l ** 2, -d / self.l ** 2]
+        if self.K:
+            Kc = (s * f_c / rho)[:, None, None] * (eye - u[:, :, None] * u[:, None, :])
+            V += [Kc, -Kc, -Kc, Kc, s * u, -s * u, v / self.c_dist ** 2, -v / self.c_dist ** 2]
+        if self.M:
+            Ko = (s * curv * f_o)[:, None, None] * (eye - n_obs[:, :, None] * n_obs[:, None, :])
+            V += [Ko, s * n_obs, n_obs / self.l]
+        vals = np.concatenate([np.ravel(x) for x in V])[self._keep] if V else np.zeros(0)
+        rows, cols = self._rows, self._cols
+        # load Jacobian (position-dependent loads only)
+        model = self.p.model
+        Jl = model.force_jacobian(nodes).tocoo() if (model.load_h or model.load_p or model.load_w) else None
+        if Jl is not None and Jl.nnz:
+            lr, lc = self.fmap[Jl.row], self.fmap[Jl.col]
+            ok = (lr >= 0) & (lc >= 0)
+            rows = np.concatenate([rows, lr[ok]])
+            cols = np.concatenate([cols, lc[ok]])
+            vals = np.concatenate([vals, s * Jl.data[ok]])
+        return rows, cols, vals
+
+    def band_order(self) -> np.ndarray | None:
+        """A symmetric permutation making the Newton matrix banded (None with self-contacts).
+
+        Unknowns (and their equations) ordered along the string: x_i, y_i, the
+        obstacle forces at node i, then the tension of link i, node i + 1, ...
+        Self-contact pairs couple distant nodes, so they use the sparse LU instead.
+        """
+        if self.K:
+            return None
+        nodes = np.arange(1, self.N, dtype=float)
+        keys = np.concatenate([np.column_stack([nodes, nodes + 0.1]).ravel(), self.taut + 0.5,
+                               self.obs[:, 0] + 0.2])
+        return np.argsort(keys, kind="stable")
+
+    def max_multiplier(self, z) -> float:
+        """Largest |tension| of the state (the round-off floor's scale)."""
+        return float(np.max(np.abs(z[self.nx:self.nx + self.m]), initial=0.0))
+
+
+def kkt_system(problem, cons: ConstraintSet, r: np.ndarray, lam: np.ndarray, active: np.ndarray,
+               jacobian: bool = True):
+    """Scaled residual and (optionally) Newton matrix of the active rows of ``cons``, in ``cons`` order.
+
+    Unknowns: the interior coordinates, then the active multipliers in row
+    order of ``cons``; equations: the interior force balances, then the active
+    constraints in the same order (the rows Newton solves, reordered).
+    Returns (residual, J (csc) or None, g (M,) of ``cons``, force residual (N+1, 2)).
+    """
+    sysm = ActiveSystem(problem, cons, active)
+    z = sysm.pack(r, np.asarray(lam, dtype=float)[sysm.rows])
+    perm = np.concatenate([np.arange(sysm.nx), sysm.nx + np.argsort(sysm.rows, kind="stable")])
+    R = sysm.residual(z)
+    Rf = np.zeros((problem.N + 1, 2))
+    Rf[1:-1] = R[:sysm.nx].reshape(-1, 2) * sysm.load_ref
+    J = None
+    if jacobian:
+        J = NewtonMatrix(sysm.size, None).matrix(*sysm.jacobian(z))[perm][:, perm].tocsc()
+    return R[perm], J, cons.values(np.asarray(r, dtype=float)), Rf
