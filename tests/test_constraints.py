@@ -137,20 +137,21 @@ def test_newton_matrix_with_a_disk_matches_finite_differences():
     lam = rng.uniform(0.1, 1.0, cons.size)
     active = rng.uniform(size=cons.size) < 0.6
     active[pr.N + 2 * (pr.N - 1) - 4:pr.N + 2 * (pr.N - 1)] = True  # some disk rows
-    res, J, _, _ = kkt_system(pr, cons, r, lam, active)
-    n = 2 * (pr.N - 1)
+    J = kkt_system(pr, cons, r, lam, active)[1].toarray()
     rows = np.flatnonzero(active)
+    # unknowns in kkt_system's order: interior coordinates, then the active multipliers in row order
     z0 = np.concatenate([r[1:-1].ravel(), lam[rows]])
+    interior = np.zeros(r.shape, dtype=bool)
+    interior[1:-1] = True
 
     def f(z):
-        rr = r.copy()
-        rr[1:-1] = z[:n].reshape(-1, 2)
-        ll = lam.copy()
-        ll[rows] = z[n:]
+        rr, ll = r.copy(), lam.copy()
+        rr[interior] = z[:interior.sum()]
+        ll[rows] = z[interior.sum():]
         return kkt_system(pr, cons, rr, ll, active, jacobian=False)[0]
 
     Jfd = np.column_stack([(f(z0 + H * e) - f(z0 - H * e)) / (2 * H) for e in np.eye(z0.size)])
-    np.testing.assert_allclose(J.toarray(), Jfd, atol=FD_ATOL)
+    np.testing.assert_allclose(J, Jfd, atol=FD_ATOL)
 
 
 def test_casadi_rows_match_numpy():
