@@ -109,19 +109,21 @@ def test_newton_forms_are_the_scaled_rows():
     r = _state(pr, 3)
     g, nA, vA, _, _, _ = cons.values_and_gradients(r)
     N, l, D = pr.N, pr.l, cons.contact_distance
-    ln, e, eq = LinkRows.newton(np.diff(r, axis=0), l)
-    np.testing.assert_allclose(eq, -g[:N] / l, atol=ROUNDOFF)
+    ln, e = LinkRows.newton(np.diff(r, axis=0))
+    np.testing.assert_allclose(LinkRows.newton_equation(np.diff(r, axis=0), l), -g[:N] / l, atol=ROUNDOFF)
     # the link force on node j is +T e_j: along the gradient of g on node j (d_j / l)
     np.testing.assert_allclose(e, vA[:N] / np.hypot(*vA[:N].T)[:, None], atol=ROUNDOFF)
     np.testing.assert_allclose(ln, np.hypot(*np.diff(r, axis=0).T), atol=ROUNDOFF)
     s = cons.pair_start
     u = r[cons.a[s:]] - r[cons.b[s:]]
-    rho, uu, eq = PairRows.newton(u, D)
-    np.testing.assert_allclose(eq, g[s:] / D, atol=ROUNDOFF)
+    rho, uu = PairRows.newton(u)
+    np.testing.assert_allclose(rho, np.hypot(*u.T), atol=ROUNDOFF)
+    np.testing.assert_allclose(PairRows.newton_equation(rho, D), g[s:] / D, atol=ROUNDOFF)
     np.testing.assert_allclose(uu, vA[s:] / np.hypot(*vA[s:].T)[:, None], atol=ROUNDOFF)
     for k, ob in enumerate(pr.obstacles):
         sl = slice(N + k * (N - 1), N + (k + 1) * (N - 1))
         dist, n, _curv = ob.contact_terms(r[1:-1])
+        n = np.broadcast_to(n, r[1:-1].shape)  # a half-plane returns its one normal
         np.testing.assert_allclose(dist, ob.signed_distance(r[1:-1]), atol=ROUNDOFF)
         np.testing.assert_allclose(n, ob.normal_at(r[1:-1]), atol=ROUNDOFF)
         np.testing.assert_allclose(n, vA[sl] / np.hypot(*vA[sl].T)[:, None], atol=ROUNDOFF)

@@ -19,7 +19,7 @@ side by side, the forms the solvers need:
 * value, gradient, Hessian (:meth:`ConstraintSet.values_and_gradients`,
   :meth:`~ConstraintSet.gradient_matrix`, :meth:`~ConstraintSet.hessian_matrix`):
   the equations back-end's active-set tests, the stability analysis;
-* the Newton form (:meth:`LinkRows.newton`, :meth:`PairRows.newton`, the obstacles'
+* the Newton form (:meth:`LinkRows.newton` / ``newton_equation``, the same for pairs, the obstacles'
   ``contact_terms``): force along the *unit* gradient direction (the
   independent check's form) and an O(1) scaled equation ``g / scale``;
 * CasADi rows (:meth:`ConstraintSet.casadi_rows`: ``g`` and ``lambda grad g``
@@ -66,10 +66,15 @@ class LinkRows:
         return (l * l - np.sum(d * d, axis=1)) / (2 * l), d / l, -1.0 / l
 
     @staticmethod
-    def newton(d: np.ndarray, l: float):
-        """Newton form: length |d| (M,), unit direction e (M, 2), equation ``(|d|^2/l^2 - 1)/2 = -g/l``."""
+    def newton(d: np.ndarray):
+        """Newton form: length |d| (M,) and unit direction e (M, 2) (the force on node j is +T e)."""
         ln = np.maximum(np.hypot(d[:, 0], d[:, 1]), _TINY)
-        return ln, d / ln[:, None], 0.5 * ((d[:, 0] ** 2 + d[:, 1] ** 2) / l ** 2 - 1.0)
+        return ln, d / ln[:, None]
+
+    @staticmethod
+    def newton_equation(d: np.ndarray, l: float) -> np.ndarray:
+        """Newton equation of a taut link: ``(|d|^2 / l^2 - 1) / 2 = -g / l``."""
+        return 0.5 * ((d[:, 0] ** 2 + d[:, 1] ** 2) / l ** 2 - 1.0)
 
     @staticmethod
     def nlp_row(dx, dy, il):
@@ -112,10 +117,15 @@ class PairRows:
         return (np.sum(u * u, axis=1) - D * D) / (2 * D), u / D, 1.0 / D
 
     @staticmethod
-    def newton(u: np.ndarray, D: float):
-        """Newton form: distance (M,), unit direction (M, 2), equation ``(|u|^2/D^2 - 1)/2 = g/D``."""
+    def newton(u: np.ndarray):
+        """Newton form: distance (M,) and unit direction (M, 2) (the force on node i is +f u/|u|)."""
         rho = np.maximum(np.hypot(u[:, 0], u[:, 1]), _TINY)
-        return rho, u / rho[:, None], 0.5 * (rho ** 2 / D ** 2 - 1.0)
+        return rho, u / rho[:, None]
+
+    @staticmethod
+    def newton_equation(rho: np.ndarray, D: float) -> np.ndarray:
+        """Newton equation of an active pair at distance ``rho``: ``(rho^2 / D^2 - 1) / 2 = g / D``."""
+        return 0.5 * (rho ** 2 / D ** 2 - 1.0)
 
     @staticmethod
     def nlp_row(ex, ey, il):

@@ -101,9 +101,14 @@ class HalfPlane:
         return (xy - np.asarray(self.point)) @ n, np.broadcast_to(n, xy.shape).copy(), np.zeros(len(xy))
 
     def contact_terms(self, xy: np.ndarray):
-        """Newton form at points (M, 2): signed distance, unit normal, curvature of the normal (0)."""
-        sd, n, curv = self.constraint_terms(xy)
-        return sd, n, curv
+        """Newton form at points (M, 2): signed distance, unit normal, curvature of the normal (0).
+
+        (The same values as :meth:`constraint_terms`: for a half-plane ``g`` is the distance; this
+        is the lean version for the Newton residual, which calls it at every step.)
+        """
+        n = self.normal
+        sd = (xy[:, 0] - self.point[0]) * n[0] + (xy[:, 1] - self.point[1]) * n[1]
+        return sd, n, 0.0
 
     def casadi_value(self, x, y):
         """``g`` and its gradient (gx, gy) for CasADi scalars x, y."""

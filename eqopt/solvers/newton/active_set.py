@@ -61,13 +61,13 @@ class NewtonResult:
 
     @staticmethod
     def from_rows(cons: ConstraintSet, nodes, lam, active, converged, iterations, residual, message):
-        rows = np.flatnonzero(active)
-        pr = rows[cons.kind[rows] == RowKind.PAIR]
-        ob = rows[cons.kind[rows] == RowKind.OBSTACLE]
-        T = np.where(active[:cons.N], lam[:cons.N], 0.0)
-        return NewtonResult(nodes, T, np.column_stack([cons.a[pr], cons.b[pr], lam[pr]]).astype(float).reshape(-1, 3),
-                            np.column_stack([cons.a[ob], cons.b[ob], lam[ob]]).astype(float).reshape(-1, 3),
-                            converged, iterations, residual, message)
+        N = cons.N
+        T = np.where(active[:N], lam[:N], 0.0)
+        blocks = []
+        for lo, hi in ((cons.pair_start, cons.size), (N, cons.pair_start)):   # pairs, obstacle rows
+            rows = lo + np.flatnonzero(active[lo:hi])
+            blocks.append(np.column_stack([cons.a[rows], cons.b[rows], lam[rows]]).astype(float).reshape(-1, 3))
+        return NewtonResult(nodes, T, blocks[0], blocks[1], converged, iterations, residual, message)
 
 
 def solve_constraints(problem, cons: ConstraintSet, nodes: np.ndarray, lam: np.ndarray, active: np.ndarray,
@@ -87,21 +87,22 @@ def solve_constraints(problem, cons: ConstraintSet, nodes: np.ndarray, lam: np.n
 def _sign_errors(problem, cons: ConstraintSet, r, lam, active, options: NewtonOptions, scale):
     """(negative active rows, violated inactive rows, names of what broke) under ``options.sign_test``."""
     N, l = problem.N, problem.l
-    link = np.zeros(cons.size, dtype=bool)
-    link[:N] = True
     viol = np.zeros(cons.size, dtype=bool)
     if options.sign_test is SignTest.SOLVER:
         neg = active & (lam < -tol.EQUATIONS_MULTIPLIER_RTOL * scale)
         viol = ~active & (cons.values(r) < -tol.EQUATIONS_VIOLATION_RTOL * l)
         return neg, viol, []
-    T = np.where(active[:N], lam[:N], 0.0)
-    t_ref = max(float(np.max(np.abs(T), initial=0.0)), l)
+    t_ref = max(float(np.max(np.abs(lam[:N]), initial=0.0)), l)  # lam is zero on inactive rows
     neg = active & (lam < -tol.CHECK_TENSION_RTOL * t_ref)
     ln = np.hypot(*np.diff(r, axis=0).T)
     viol[:N] = ~active[:N] & (ln > l * (1.0 + tol.CHECK_STRETCH_RTOL))
     for k, ob in enumerate(cons.obstacles):
         sl = slice(N + k * (N - 1), N + (k + 1) * (N - 1))
         viol[sl] = ~active[sl] & (ob.signed_distance(r[1:-1]) < -tol.CHECK_PENETRATION_RTOL * l)
+    if not (neg.any() or viol.any()):
+        return neg, viol, []
+    link = np.zeros(cons.size, dtype=bool)
+    link[:N] = True
     is_ob = cons.kind == RowKind.OBSTACLE
     names = [name for name, hit in (("negative_contact", neg & (cons.kind == RowKind.PAIR)),
                                     ("negative_obstacle", neg & is_ob), ("negative_tension", neg & link),

@@ -64,8 +64,9 @@ def active_set_rounds(problem: DiscreteProblem, nodes: np.ndarray, tension: np.n
     cons = ConstraintSet.build(problem, C[:, :2].astype(int))
     active, lam = rows_state(cons, tension, np.asarray(taut, dtype=bool), C[:, :2].astype(int), C[:, 2],
                              O[:, :2].astype(int), O[:, 2])
-    out = active_set_loop(problem, cons, nodes, lam, active,
-                          replace(POLISH, max_iter=max_iter, max_rounds=max_rounds))
+    options = POLISH if (max_iter, max_rounds) == (POLISH.max_iter, POLISH.max_rounds) else \
+        replace(POLISH, max_iter=max_iter, max_rounds=max_rounds)
+    out = active_set_loop(problem, cons, nodes, lam, active, options)
     res = NewtonResult.from_rows(cons, out.nodes, out.lam, out.active, not out.newton_failed, out.iterations,
                                  out.residual, out.message)
     reason = "" if out.converged else (f"Newton did not converge: {out.message}" if out.newton_failed

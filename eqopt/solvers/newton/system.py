@@ -22,7 +22,7 @@ import threading
 
 import numpy as np
 
-from ...constraints import ConstraintSet, LinkRows, PairRows, RowKind
+from ...constraints import ConstraintSet, LinkRows, PairRows
 from .linalg import NewtonMatrix
 
 __all__ = ["ActiveSystem", "kkt_system"]
@@ -44,8 +44,8 @@ class ActiveSystem:
         self.p, self.N, self.l = problem, N, problem.l
         self.load_ref = problem.l  # nodal load of a unit intensity (intensities are <= 1 when scaled)
         links = np.flatnonzero(act[:N])  # links come first and in order in a ConstraintSet
-        pr = np.flatnonzero(act & (cons.kind == RowKind.PAIR))
-        ob = np.flatnonzero(act & (cons.kind == RowKind.OBSTACLE))
+        ob = N + np.flatnonzero(act[N:cons.pair_start])      # rows come in blocks: links, obstacles, pairs
+        pr = cons.pair_start + np.flatnonzero(act[cons.pair_start:])
         #: rows of ``cons`` of the multiplier unknowns, in unknown order
         self.rows = np.concatenate([links, pr, ob])
         taut = np.zeros(N, dtype=bool)
@@ -63,7 +63,8 @@ class ActiveSystem:
         self.fmap = fmap
         self.c_dist = cons.contact_distance
         # active obstacle rows grouped by obstacle: (obstacle, positions among the active obstacle rows)
-        self.ob_groups = [(cons.obstacles[k], np.flatnonzero(self.obs[:, 1] == k)) for k in np.unique(self.obs[:, 1])]
+        self.ob_groups = [(cons.obstacles[k], np.flatnonzero(self.obs[:, 1] == k)) for k in np.unique(self.obs[:, 1])] \
+            if self.M else []
 
     # ---- packing -------------------------------------------------------
     def pack(self, nodes, lam_rows) -> np.ndarray:
@@ -84,13 +85,13 @@ class ActiveSystem:
         d = np.diff(nodes, axis=0)
         if self.m < self.N:
             d = d[self.taut]
-        ln, e, g_t = LinkRows.newton(d, self.l)
+        ln, e = LinkRows.newton(d)
         if self.K:
             v = nodes[self.pairs[:, 0]] - nodes[self.pairs[:, 1]]
-            rho, u, g_c = PairRows.newton(v, self.c_dist)
+            rho, u = PairRows.newton(v)
         else:
             v = u = _EMPTY2
-            rho = g_c = _EMPTY
+            rho = _EMPTY
         if self.M:
             dist, n_obs, curv = np.empty(self.M), np.empty((self.M, 2)), np.empty(self.M)
             for ob, pos in self.ob_groups:
@@ -98,11 +99,11 @@ class ActiveSystem:
         else:
             n_obs = _EMPTY2
             dist = curv = _EMPTY
-        return d, ln, e, g_t, v, rho, u, g_c, dist, n_obs, curv
+        return d, ln, e, v, rho, u, dist, n_obs, curv
 
     def residual(self, z) -> np.ndarray:
         nodes, T, f_c, f_o = self.unpack(z)
-        d, ln, e, g_t, v, rho, u, g_c, dist, n_obs, curv = self._pieces(nodes)
+        d, ln, e, v, rho, u, dist, n_obs, curv = self._pieces(nodes)
         R = self.p.model.forces(nodes)
         j = self.taut
         R[j] += T[:, None] * e        # taut link indices are unique: plain fancy-index add
@@ -112,7 +113,8 @@ class ActiveSystem:
             np.add.at(R, self.pairs[:, 1], -f_c[:, None] * u)
         if self.M:
             np.add.at(R, self.obs[:, 0], f_o[:, None] * n_obs)
-        return np.concatenate([R[1:-1].ravel() / self.load_ref, g_t, g_c, dist / self.l])
+        return np.concatenate([R[1:-1].ravel() / self.load_ref, LinkRows.newton_equation(d, self.l),
+                               PairRows.newton_equation(rho, self.c_dist), dist / self.l])
 
     def _pattern(self):
         """Row/column indices of the position-independent part of the Newton matrix (built once).
@@ -180,7 +182,7 @@ class ActiveSystem:
             else:
                 self._keep, self._rows, self._cols = hit
         nodes, T, f_c, f_o = self.unpack(z)
-        d, ln, e, g_t, v, rho, u, g_c, dist, n_obs, curv = self._pieces(nodes)
+        d, ln, e, v, rho, u, dist, n_obs, curv = self._pieces(nodes)
         s = 1.0 / self.load_ref
         eye = np.eye(2)[None]
         V = []
