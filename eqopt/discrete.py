@@ -26,7 +26,6 @@ import numpy as np
 import scipy.sparse as sp
 
 from .loads import Load, LoadTerm
-from .loads.base import _CLASSICAL, compat_intensity
 from .loads.pressure import shoelace_area
 
 __all__ = ["LoadModel", "link_vectors", "turning_angles", "shoelace_area"]
@@ -64,9 +63,8 @@ class LoadModel:
 
     ``terms`` are the load's terms with intensities already divided by the model's scale;
     ``link_weight`` holds the weight W_j of every link from the dead terms (gravity plus
-    any non-uniform weight), computed once.  Build with :meth:`from_load`.  The keyword
-    arguments ``load_p``, ``load_w``, ``load_h`` set that classical live intensity (scaled)
-    on top of ``terms``, so ``dataclasses.replace(model, load_h=...)`` changes the pressure.
+    any non-uniform weight), computed once.  Build with :meth:`from_load`; :meth:`ramped` and
+    :meth:`dead_part` give the models of a load continuation.
     """
 
     terms: tuple
@@ -74,12 +72,8 @@ class LoadModel:
     link_length: float
     link_weight: np.ndarray  # (N,)
 
-    def __init__(self, terms=(), segments=None, link_length=None, link_weight=None, *,
-                 load_p=None, load_w=None, load_h=None):
+    def __init__(self, terms=(), segments=None, link_length=None, link_weight=None):
         terms = list(terms)
-        for kind, value in (("p", load_p), ("w", load_w), ("h", load_h)):
-            if value is not None:
-                terms = [t for t in terms if t.kind != kind] + ([_CLASSICAL[kind](value)] if value != 0.0 else [])
         for t in terms:
             if not isinstance(t, LoadTerm):
                 raise ValueError(f"LoadModel terms must be LoadTerm objects, got {t!r}")
@@ -236,8 +230,3 @@ class LoadModel:
             e = e + t.casadi_energy(xv, yv, self.link_length, P[k:k + n])
             k += n
         return e
-
-    # ---- compat: removed after the solver merge ------------------------
-    load_p = compat_intensity("p")  # compat: removed after the solver merge
-    load_w = compat_intensity("w")  # compat: removed after the solver merge
-    load_h = compat_intensity("h")  # compat: removed after the solver merge

@@ -18,7 +18,7 @@ from .check import check_equilibrium, force_residual, link_measures
 from .regime import classify, detect_kinks
 from .result import Contact, Equilibrium, ObstacleContact, SolverStats, SolveError, Status
 from .scene import Disk, HalfPlane, Scene
-from .solvers import get_backend
+from .solvers import REGISTRY, get_backend
 from .options import SolveOptions
 from .solvers.base import DiscreteProblem, RawSolution
 from . import tolerances as tolerances_mod
@@ -27,20 +27,14 @@ __all__ = ["solve", "choose_method"]
 
 
 def choose_method(scene: Scene) -> tuple[str, str]:
-    """The cheapest exact formulation for a scene, and why."""
-    load = scene.load
-    if not load.is_conservative:
-        return "equations", ("bridge/wind loads are not conservative: force balance with tension >= 0 "
-                             "complementarity (Newton on the active set, IPOPT fallback)")
-    has_disk = not all(ob.is_convex for ob in scene.all_obstacles)
-    if load.is_dead and not has_disk:
-        extra = " with half-plane obstacles" if scene.all_obstacles else ""
-        return "socp", (f"dead load{extra}: the energy is linear and the constraints are cones, "
-                        "so the convex SOCP is exact (a hanging string cannot touch itself; should it fold "
-                        "onto itself on an obstacle, auto re-solves with the NLP and self-contact)")
-    why = "pressure makes the energy an indefinite quadratic (shoelace area)" if load.h else \
-        "a disk obstacle is a non-convex constraint"
-    return "nlp", f"conservative but non-convex: {why}; energy minimisation with IPOPT"
+    """The cheapest formulation exact for a scene, and why: each back-end of the registry, cheapest
+    first, is asked whether it is exact for the scene's discrete problem (``Backend.exact_for``)."""
+    problem = DiscreteProblem.from_scene(scene)
+    for name in REGISTRY:
+        reason = get_backend(name).exact_for(problem)
+        if reason:
+            return name, reason
+    raise RuntimeError("no back-end is exact for this scene (the equations back-end solves every scene)")
 
 
 def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equilibrium | None = None,

@@ -98,7 +98,7 @@ def catenary_positions(cat: CatenaryRef, s) -> np.ndarray:
 
 def catenary_tension_profile(scene: Scene) -> Callable[[np.ndarray], np.ndarray]:
     """T(s) of the closed-form catenary of a uniform-gravity scene."""
-    return catenary(scene.length, scene.x0, scene.y0, scene.load.g).tension
+    return catenary(scene.length, scene.x0, scene.y0, scene.load.intensity("g")).tension
 
 
 def circular_arc(L: float, h: float, x0: float = 1.0) -> dict:
@@ -124,9 +124,9 @@ def shoot_smooth_solution(scene: Scene, guess: tuple[float, float] | None = None
     Returns the dense ``solve_ivp`` solution: ``sol.sol(s)`` = (x, y, alpha, T) at arc length s.
     """
     load = scene.load
-    if load.p or load.w:
+    if load.intensity("p") or load.intensity("w"):
         raise ValueError("shoot_smooth handles gravity, weight and pressure only")
-    L, x0, y0, h = scene.length, scene.x0, scene.y0, load.h
+    L, x0, y0, h = scene.length, scene.x0, scene.y0, load.intensity("h")
 
     def g_of(s):
         return float(load.weight_density(s / L))
@@ -214,11 +214,11 @@ class RefCase:
 
 
 def _cat_ref(scene: Scene) -> dict:
-    return catenary(scene.length, scene.x0, scene.y0, scene.load.g).quantities()
+    return catenary(scene.length, scene.x0, scene.y0, scene.load.intensity("g")).quantities()
 
 
 def _arc_ref(scene: Scene) -> dict:
-    return circular_arc(scene.length, scene.load.h, scene.x0)
+    return circular_arc(scene.length, scene.load.intensity("h"), scene.x0)
 
 
 _DISC = ("O(1/N^2) discretisation error: measured <= 5e-5 at N = 200 for L/x0 <= 2 (all three methods "

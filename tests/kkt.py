@@ -91,15 +91,15 @@ def external_forces(scene, nodes: np.ndarray) -> np.ndarray:
     F = np.zeros_like(r)
     F[:-1, 1] -= 0.5 * W
     F[1:, 1] -= 0.5 * W
-    if load.h:
-        F[1:-1, 0] += 0.5 * load.h * (r[2:, 1] - r[:-2, 1])
-        F[1:-1, 1] += 0.5 * load.h * (r[:-2, 0] - r[2:, 0])
+    if load.intensity("h"):
+        F[1:-1, 0] += 0.5 * load.intensity("h") * (r[2:, 1] - r[:-2, 1])
+        F[1:-1, 1] += 0.5 * load.intensity("h") * (r[:-2, 0] - r[2:, 0])
     d = np.diff(r, axis=0)
     link = np.zeros_like(d)
-    if load.p:
-        link[:, 1] -= load.p * np.abs(d[:, 0])
-    if load.w:
-        c = load.w / l ** 2
+    if load.intensity("p"):
+        link[:, 1] -= load.intensity("p") * np.abs(d[:, 0])
+    if load.intensity("w"):
+        c = load.intensity("w") / l ** 2
         link[:, 0] -= c * d[:, 0] * np.abs(d[:, 0]) * (-d[:, 1])
         link[:, 1] -= c * d[:, 0] * np.abs(d[:, 0]) * d[:, 0]
     F[:-1] += 0.5 * link

@@ -38,7 +38,7 @@ from eqopt.result import Regime, Status
 from eqopt.scene import Ground, Scene
 from eqopt.solve import solve
 from eqopt.solvers.base import DiscreteProblem, SolveOptions
-from eqopt.solvers.equations import (STATUS_MAP, ConstraintSet, EquationsBackend, _casadi_forces, kkt_system)
+from eqopt.solvers.equations import (STATUS_MAP, ConstraintSet, EquationsBackend, kkt_system)
 
 from kkt import assert_kkt
 
@@ -87,14 +87,14 @@ def mid_sag(res):
 # internals: the CasADi transcription and the KKT Jacobian
 # ---------------------------------------------------------------------------
 def test_casadi_forces_match_the_discrete_model():
-    """The IPOPT fallback's symbolic loads are a transcription of LoadModel.forces: same numbers."""
+    """The IPOPT fallback's symbolic loads (LoadModel.casadi_forces) transcribe LoadModel.forces: same numbers."""
     import casadi as ca
     rng = np.random.default_rng(7)
     sc = scene(Gravity(1) - Bridge(0.7) + Wind(0.4) - Pressure(0.3), N=12)
     pr = DiscreteProblem.from_scene(sc)
     r = np.cumsum(rng.normal(size=(13, 2)) * 0.05, axis=0)
     X = ca.DM(r)
-    Fx, Fy = _casadi_forces(pr, X)
+    Fx, Fy = pr.model.casadi_forces(X)
     F = pr.model.forces(r)
     np.testing.assert_allclose(np.asarray(ca.evalf(Fx)).ravel(), F[:, 0], atol=1e-14)
     np.testing.assert_allclose(np.asarray(ca.evalf(Fy)).ravel(), F[:, 1], atol=1e-14)

@@ -35,12 +35,12 @@ def old_model(load, length, segments, scale=1.0):
     l = length / segments
     sigma = np.linspace(0.0, 1.0, segments + 1)
     mid = 0.5 * (sigma[:-1] + sigma[1:])
-    if load.weights:
+    if not load.is_slope_only:
         W = l * (load.weight_density(sigma[:-1]) + 4.0 * load.weight_density(mid)
                  + load.weight_density(sigma[1:])) / 6.0
     else:
-        W = np.full(segments, load.g * l)
-    return W / scale, load.p / scale, load.w / scale, load.h / scale, l
+        W = np.full(segments, load.intensity("g") * l)
+    return W / scale, load.intensity("p") / scale, load.intensity("w") / scale, load.intensity("h") / scale, l
 
 
 def old_forces(W, p, w, h, l, r):
@@ -82,7 +82,8 @@ def test_lumped_forces_and_energy_match_the_old_formulas(load, scale):
     new = LoadModel.from_load(load, L, N, scale=scale)
     W, p, w, h, l = old_model(load, L, N, scale)
     np.testing.assert_allclose(new.link_weight, W, rtol=1e-15, atol=0)
-    assert (new.load_p, new.load_w, new.load_h) == (p, w, h)
+    live = {t.kind: t.intensity for t in new.terms if not t.is_dead}
+    assert live == {k: v for k, v in zip("pwh", (p, w, h)) if v}
     for _ in range(20):
         r = random_nodes(rng)
         F_old = old_forces(W, p, w, h, l, r)
@@ -179,15 +180,12 @@ def test_ramped_and_dead_part():
     assert model.nodal_scale == pytest.approx(max(0.8, 0.3, SLOPE.scale, 1.0) * L / N, rel=1e-15)
 
 
-def test_compat_replace_changes_one_intensity():
-    # the solvers use dataclasses.replace(load, h=...) and replace(model, load_h=...) until they switch
+def test_replace_changes_one_intensity():
+    # dataclasses.replace(load, h=...) goes through the keyword constructor: one kind changes
     load = Gravity(1) - Pressure(0.8) + Bridge(0.2)
     half = dataclasses.replace(load, h=-0.4)
     assert half == Gravity(1) - Pressure(0.4) + Bridge(0.2)
-    model = LoadModel.from_load(load, L, N)
-    m2 = dataclasses.replace(model, load_h=-0.4, load_p=0.0)
-    assert (m2.load_h, m2.load_p) == (-0.4, 0.0) and m2.is_conservative
-    np.testing.assert_array_equal(m2.link_weight, model.link_weight)
+    assert load.ramped(0.5) == Gravity(1) - Pressure(0.4) + Bridge(0.1)
 
 
 def test_load_algebra_on_terms():

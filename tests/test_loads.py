@@ -47,9 +47,9 @@ def test_gravity_resultant_is_vertical_at_every_slope():
 
 def test_algebra_is_linear():
     a = Gravity(1) - Pressure(0.8)
-    assert a.g == 1.0 and a.h == -0.8 and a.p == 0.0
+    assert a.intensity("g") == 1.0 and a.intensity("h") == -0.8 and a.intensity("p") == 0.0
     b = 2 * (Gravity(1) - Bridge(1.5)) + Wind(0.5)
-    assert (b.g, b.p, b.w, b.h) == (2.0, -3.0, 0.5, 0.0)
+    assert tuple(b.intensity(k) for k in "gpwh") == (2.0, -3.0, 0.5, 0.0)
     np.testing.assert_allclose((a + b).f_n(ALPHA), a.f_n(ALPHA) + b.f_n(ALPHA), atol=1e-14)
     np.testing.assert_allclose((a - a).f_n(ALPHA), 0.0, atol=0)
     assert (a - a).is_zero
@@ -103,7 +103,8 @@ def test_load_is_a_sum_of_terms():
     assert load.dead_part() == Gravity(1) + Weight([1.0, 3.0])
     # the keyword constructor sets one kind on top of the terms (what dataclasses.replace relies on)
     assert Load(g=2.0, terms=load.terms) == load + Gravity(1)
-    assert Load(g=1.0, weights=load.weights) == load.dead_part()
+    weights = tuple((t.intensity, t.profile) for t in load.terms if t.kind == "weight")
+    assert Load(g=1.0, weights=weights) == load.dead_part()
 
 
 def test_weight_tangential_component_and_mirroring():

@@ -96,7 +96,7 @@ def test_toml_round_trip(tmp_path):
     s.to_toml(path)
     back = Scene.from_toml(path)
     assert back.length == s.length and back.span == s.span and back.segments == 64
-    assert back.load.g == 2.0 and back.load.h == -0.5
+    assert back.load.intensity("g") == 2.0 and back.load.intensity("h") == -0.5
     np.testing.assert_allclose(back.load.weight_density(np.linspace(0, 1, 9)),
                                s.load.weight_density(np.linspace(0, 1, 9)))
     assert back.ground.normal == pytest.approx(s.ground.normal)
@@ -139,7 +139,7 @@ def test_missing_file():
 
 def test_builtin_scenes_load():
     tent = eqopt.builtin_scene("tent")
-    assert tent.load.g == 1.0 and tent.load.h == -0.8 and tent.length_ratio == 1.5
+    assert tent.load.intensity("g") == 1.0 and tent.load.intensity("h") == -0.8 and tent.length_ratio == 1.5
     for name in ("catenary", "bridge", "mooring"):
         assert isinstance(eqopt.builtin_scene(name), Scene)
     with pytest.raises(SceneError, match="available"):

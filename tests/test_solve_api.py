@@ -103,7 +103,7 @@ def test_result_fields():
     assert res.scene is SCENE
     assert_kkt(res)
     # energy = sum W_j * mean link height (dead load), computed here from the nodes
-    W = SCENE.load.g * SCENE.length / N
+    W = SCENE.load.intensity("g") * SCENE.length / N
     assert res.energy == pytest.approx(W * np.sum(0.5 * (res.y[:-1] + res.y[1:])), rel=1e-12)
     assert res.summary()
 

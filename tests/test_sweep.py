@@ -34,8 +34,8 @@ def test_scene_at_maps_ratio_against_gravity():
     tent = builtin_scene("tent")  # g = 1, h = -0.8
     s = scene_at(tent.replace(load=Gravity(2.0) - Pressure(0.3)), "h", 0.5)
     # value lambda: load = Gravity(g) - lambda g Pressure, g kept from the scene
-    assert s.load.g == 2.0 and s.load.h == -1.0
-    assert scene_at(tent, "p", 1.5).load.p == -1.5 and scene_at(tent, "p", 1.5).load.h == -0.8
+    assert s.load.intensity("g") == 2.0 and s.load.intensity("h") == -1.0
+    assert scene_at(tent, "p", 1.5).load.intensity("p") == -1.5 and scene_at(tent, "p", 1.5).load.intensity("h") == -0.8
     assert scene_at(tent, "L", 2.0).length == 2.0 * tent.x0
     assert eqopt.sweep is sweep  # exported at package level
 
@@ -283,8 +283,8 @@ def test_failed_step_is_bisected(monkeypatch):
     real = mod.solve
 
     def picky(scene, *, warm_start=None, **kw):
-        h_new = -scene.load.h / scene.load.g
-        h_old = -warm_start.scene.load.h / warm_start.scene.load.g if warm_start is not None else h_new
+        h_new = -scene.load.intensity("h") / scene.load.intensity("g")
+        h_old = -warm_start.scene.load.intensity("h") / warm_start.scene.load.intensity("g") if warm_start is not None else h_new
         if abs(h_new - h_old) > 0.06:
             kw = dict(kw, max_iter=1, polish=False)
         return real(scene, warm_start=warm_start, **kw)

@@ -61,10 +61,9 @@ def abs_cos_poly(k: float):
     return (0.0, 0.0, k), (0.0, 0.0, -k)
 
 
-def compat_intensity(kind: str) -> property:
-    """A read-only property: the total intensity of ``kind`` over ``self.terms``."""
-    return property(lambda self: float(sum(t.intensity for t in self.terms if t.kind == kind)),
-                    doc=f"Total {_KIND_NAMES[kind]} intensity (compat: removed after the solver merge).")
+def total_intensity(terms, kind: str) -> float:
+    """The total intensity of the classical ``kind`` over ``terms`` (0 if absent)."""
+    return float(sum(t.intensity for t in terms if t.kind == kind))
 
 
 def register_classical(cls):
@@ -300,7 +299,7 @@ class Load:
         """Total intensity of a classical kind ("g", "p", "w", "h"); 0 if absent."""
         if kind not in LOAD_KINDS:
             raise ValueError(f"kind must be one of {LOAD_KINDS}, got {kind!r}")
-        return getattr(self, kind)
+        return total_intensity(self.terms, kind)
 
     def with_intensity(self, kind: str, value: float) -> "Load":
         """This load with the total intensity of ``kind`` set to ``value`` (other terms kept)."""
@@ -311,6 +310,11 @@ class Load:
     def dead_part(self) -> "Load":
         """The position-independent terms only (gravity and weight)."""
         return Load(terms=tuple(t for t in self.terms if t.is_dead))
+
+    def ramped(self, t: float) -> "Load":
+        """The position-dependent terms scaled by ``t``, the dead ones unchanged (a load continuation)."""
+        t = check_real("ramp factor", t)
+        return Load(terms=tuple(term if term.is_dead else term.scaled(t) for term in self.terms))
 
     def mirrored(self) -> "Load":
         """The load seen from the other support (arc-length dependence reversed)."""
@@ -396,19 +400,3 @@ class Load:
 
     def __repr__(self) -> str:
         return " + ".join(repr(t) for t in self.terms) if self.terms else "Load()"
-
-    # ---- compat: removed after the solver merge ------------------------
-    g = compat_intensity("g")  # compat: removed after the solver merge
-    p = compat_intensity("p")  # compat: removed after the solver merge
-    w = compat_intensity("w")  # compat: removed after the solver merge
-    h = compat_intensity("h")  # compat: removed after the solver merge
-
-    @property
-    def weights(self) -> tuple:  # compat: removed after the solver merge
-        """``((coefficient, WeightProfile), ...)`` of the weight terms."""
-        return tuple((t.intensity, t.profile) for t in self.terms if t.kind == "weight")
-
-    @property
-    def coefficients(self) -> dict[str, float]:  # compat: removed after the solver merge
-        """The classical intensities ``{"g":..., "p":..., "w":..., "h":...}``."""
-        return {k: self.intensity(k) for k in LOAD_KINDS}

@@ -19,8 +19,9 @@ from __future__ import annotations
 
 import importlib
 
-#: method name -> (module, class name); imported lazily so that e.g. CasADi is
-#: loaded only when a scene needs it.
+#: method name -> (module, class name), cheapest formulation first (``auto`` asks them in this
+#: order which is exact for a scene); imported lazily so that e.g. CasADi is loaded only when a
+#: scene needs it.
 REGISTRY = {
     "socp": ("eqopt.solvers.conic", "ConicBackend"),
     "nlp": ("eqopt.solvers.nlp", "NLPBackend"),

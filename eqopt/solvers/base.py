@@ -96,6 +96,10 @@ class Backend(Protocol):
     def applicable(self, problem: DiscreteProblem) -> str | None:
         """None if this back-end can solve the problem, else the reason it cannot."""
 
+    def exact_for(self, problem: DiscreteProblem) -> str | None:
+        """Why this formulation is exact for the problem (``method="auto"`` takes the first back-end
+        of :data:`eqopt.solvers.REGISTRY`, cheapest first, that gives a reason), or None."""
+
     def solve(self, problem: DiscreteProblem, options: SolveOptions, warm: dict | None = None,
               contact_pairs: np.ndarray | None = None) -> RawSolution:
         """Solve; never raise for solver failures (report them in the status)."""

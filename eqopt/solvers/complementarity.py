@@ -26,31 +26,6 @@ from .ipopt import ipopt_status, quiet_options
 __all__ = ["complementarity_nlp", "LSQOutcome"]
 
 
-def _casadi_forces(problem, X):
-    """Nodal forces (N+1, 2) as CasADi expressions; a transcription of LoadModel.forces (tested against it)."""
-    import casadi as ca
-    m = problem.model
-    N = problem.N
-    x, y = X[:, 0], X[:, 1]
-    dx = x[1:] - x[:-1]
-    dy = y[1:] - y[:-1]
-    W = ca.DM(m.link_weight)
-    fx = ca.DM.zeros(N, 1)
-    fy = -W
-    if m.load_h:
-        fx = fx + m.load_h * dy
-        fy = fy - m.load_h * dx
-    if m.load_p:
-        fy = fy - m.load_p * ca.fabs(dx)
-    if m.load_w:
-        c = m.load_w / m.link_length ** 2
-        fx = fx + c * dx * ca.fabs(dx) * dy
-        fy = fy - c * dx * ca.fabs(dx) * dx
-    Fx = ca.vertcat(0.5 * fx, 0) + ca.vertcat(0, 0.5 * fx)
-    Fy = ca.vertcat(0.5 * fy, 0) + ca.vertcat(0, 0.5 * fy)
-    return Fx, Fy
-
-
 def _lsq_forces(problem, cons, r, lam):
     """g (M,) and the interior force residual ``F + sum_k lam_k grad g_k`` (N+1, 2) of the IPOPT objective."""
     F = problem.model.forces(r) + cons.multiplier_forces(r, lam)
@@ -85,7 +60,7 @@ def complementarity_nlp(problem: DiscreteProblem, cons: ConstraintSet, r0: np.nd
     z = ca.SX.sym("z", 2 * n_int)
     lam = ca.SX.sym("lam", M)
     X = ca.vertcat(ca.DM(problem.start).T, ca.reshape(z, 2, n_int).T, ca.DM(problem.end).T)
-    Fx, Fy = _casadi_forces(problem, X)
+    Fx, Fy = problem.model.casadi_forces(X)
     gexpr, Ax, Ay = cons.casadi_rows(X, lam)
     Fx = Fx + ca.vertcat(*Ax)
     Fy = Fy + ca.vertcat(*Ay)

@@ -170,6 +170,14 @@ class ConicBackend:
                 return f"obstacle {ob!r} is not a half-plane (non-convex): use method='nlp'"
         return None
 
+    def exact_for(self, problem: DiscreteProblem) -> str | None:
+        if self.applicable(problem) is not None:
+            return None
+        extra = " with half-plane obstacles" if problem.obstacles else ""
+        return (f"dead load{extra}: the energy is linear and the constraints are cones, so the convex SOCP is "
+                "exact (a hanging string cannot touch itself; should it fold onto itself on an obstacle, auto "
+                "re-solves with the NLP and self-contact)")
+
     # ------------------------------------------------------------------
     def _data(self, problem: DiscreteProblem):
         N, l = problem.N, problem.l

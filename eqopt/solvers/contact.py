@@ -137,10 +137,9 @@ def _rounds(backend, problem: DiscreteProblem, options: SolveOptions, start: dic
 
 
 def _with_pressure_factor(problem: DiscreteProblem, tau: float) -> DiscreteProblem:
-    """The same problem (same units) with the pressure scaled by tau."""
-    load = problem.scene.load
-    scene = problem.scene.replace(load=replace(load, h=tau * load.h))
-    return replace(problem, scene=scene, model=replace(problem.model, load_h=tau * problem.model.load_h))
+    """The same problem (same units) with the position-dependent load terms (pressure) scaled by tau."""
+    scene = problem.scene.replace(load=problem.scene.load.ramped(tau))
+    return replace(problem, scene=scene, model=problem.model.ramped(tau))
 
 
 def _continuation(backend, problem, options, history):
@@ -194,7 +193,11 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
         if crossing_link_pairs(np.asarray(warm["nodes"], dtype=float)).size:
             start = None  # a self-crossing warm start would have to be pulled through itself
     history: list = []
-    can_ramp = problem.model.load_h != 0.0 and bool(np.any(problem.model.link_weight != 0.0))
+    # the continuation ramps conservative shape-dependent loads (pressure) from a dead load, which cannot
+    # self-contact; non-conservative loads are not ramped (their zero-tension lumping artefacts would be
+    # reached along the ramp)
+    can_ramp = (problem.model.is_conservative and problem.model.has_live_terms
+                and bool(np.any(problem.model.link_weight != 0.0)))
     # a cold start that crosses itself goes to the continuation at once; a warm start (a sweep) keeps
     # its branch by re-solving from itself with the added pairs
     direct = 0 if (can_ramp and start is None) else (tol.CONTACT_WARM_RESTARTS if can_ramp else tol.CONTACT_MAX_ROUNDS)

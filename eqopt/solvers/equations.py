@@ -68,7 +68,7 @@ from .. import tolerances as tol
 from ..constraints import ConstraintSet, RowKind
 from ..result import Status
 from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
-from .complementarity import LSQOutcome, _casadi_forces, complementarity_nlp  # noqa: F401 - re-exported
+from .complementarity import LSQOutcome, complementarity_nlp  # noqa: F401 - re-exported
 from .ipopt import STATUS_MAP  # noqa: F401 - re-exported
 from .newton import EQUATIONS, NewtonOutcome, active_set_loop, kkt_system
 from .starts import critical_polygon_guess, critical_root, starts  # noqa: F401 - re-exported
@@ -117,8 +117,7 @@ def active_set_solve(problem: DiscreteProblem, cons: ConstraintSet, r0: np.ndarr
         active = active | (cons.kind == RowKind.LINK)
     lam = least_squares_multipliers(problem, cons, r, active) if lam0 is None else np.array(lam0, dtype=float)
     nodal = float(np.max(problem.model.nodal_weight()[1:-1])) if problem.N > 1 else problem.l
-    nodal = max(nodal, problem.l * float(np.max(np.abs([problem.model.load_p, problem.model.load_w,
-                                                        problem.model.load_h]))), 1e-300)
+    nodal = max(nodal, problem.model.nodal_scale, 1e-300)
     options = replace(EQUATIONS, sign_free=sign_free, max_rounds=max_rounds, max_iter=max_iter, tol=tol_newton)
     return active_set_loop(problem, cons, r, lam, active, options, multiplier_scale=nodal)
 
@@ -134,14 +133,13 @@ def load_continuation(problem: DiscreteProblem, cons: ConstraintSet, r0: np.ndar
     from dataclasses import replace
     m = problem.model
     tau, step = 0.0, first_step
-    out = active_set_solve(replace(problem, model=replace(m, load_p=0.0, load_w=0.0, load_h=0.0)), cons, r0)
+    out = active_set_solve(replace(problem, model=m.dead_part()), cons, r0)
     if not out.converged:
         return out
     total = out.iterations
     while tau < 1.0:
         t_new = min(1.0, tau + step)
-        sub = replace(problem, model=replace(m, load_p=t_new * m.load_p, load_w=t_new * m.load_w,
-                                             load_h=t_new * m.load_h))
+        sub = replace(problem, model=m.ramped(t_new))
         trial = active_set_solve(sub, cons, out.nodes, out.lam, out.active)
         total += trial.iterations
         if trial.converged:
@@ -181,6 +179,12 @@ class EquationsBackend:
 
     def applicable(self, problem: DiscreteProblem) -> str | None:
         return None
+
+    def exact_for(self, problem: DiscreteProblem) -> str | None:
+        return ("the load is not conservative (bridge, wind or a slope load without a potential): force balance "
+                "with tension >= 0 complementarity (Newton on the active set, IPOPT fallback)"
+                if not problem.model.is_conservative else
+                "force balance with tension >= 0 complementarity solves any load")
 
     def solve(self, problem: DiscreteProblem, options: SolveOptions, warm: dict | None = None,
               contact_pairs: np.ndarray | None = None) -> RawSolution:
@@ -223,8 +227,8 @@ class EquationsBackend:
                                          f"load continuation from the {label}", tried)
         # fallback: IPOPT least squares with complementarity from the best start
         r0 = initial_guess(problem, -1.0 if float(problem.scene.load.f_n(problem.scene.boundary_slope,
-                                                                          0.5 if problem.scene.load.weights
-                                                                          else None)) >= 0 else 1.0)
+                                                                          None if problem.scene.load.is_slope_only
+                                                                          else 0.5)) >= 0 else 1.0)
         full = (cons.kind == RowKind.LINK) | (cons.values(r0) <= 0)
         lam0 = np.maximum(least_squares_multipliers(problem, cons, r0, full), 0.0)
         lsq = complementarity_nlp(problem, cons, r0, lam0, options)

@@ -81,7 +81,9 @@ def cold_bulge(problem: DiscreteProblem) -> float:
     obstacles is retried from the other side, see :meth:`NLPBackend.solve`.)
     """
     has_weight = bool(np.any(problem.model.link_weight != 0.0))
-    if not has_weight and problem.model.load_h < 0.0:
+    scene = problem.scene
+    if not has_weight and float(scene.load.f_n(scene.boundary_slope, None if scene.load.is_slope_only
+                                               else 0.5)) < 0.0:
         return 1.0
     return -1.0
 
@@ -113,30 +115,28 @@ class _Compiled:
         return self.solvers[which]
 
 
-def _build(N: int, pressure: bool, pairs: tuple, kinds: tuple, options: SolveOptions) -> _Compiled:
-    """Build the symbolic NLP for one structure (parameters: W, h, end, 1/l, obstacle data)."""
+def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions) -> _Compiled:
+    """Build the symbolic NLP for one structure: the load model's structure (its energy comes from
+    :meth:`~eqopt.discrete.LoadModel.casadi_energy`), the contact pairs and the obstacle kinds.
+    Parameters: the load model's values, the right support, 1/l and the obstacle data."""
     import casadi as ca
 
+    N = model.segments
     n_in = N - 1
     X = ca.SX.sym("x", 2 * n_in)
-    W = ca.SX.sym("W", N)
-    h = ca.SX.sym("h")
+    load_p = ca.SX.sym("load", model.parameters().size)
     end = ca.SX.sym("end", 2)
     il = ca.SX.sym("il")  # 1 / l
     obs_syms = []
     for k, kind in enumerate(kinds):
         obs_syms.append(ca.SX.sym(f"ob{k}", OBSTACLE_KINDS[kind].nlp_parameter_count))
-    P = ca.vertcat(W, h, end, il, *obs_syms)
+    P = ca.vertcat(load_p, end, il, *obs_syms)
 
     zero = ca.SX(1, 1)  # the left support is the origin
     xv = ca.vertcat(zero, X[0::2], end[0])
     yv = ca.vertcat(zero, X[1::2], end[1])
     dx, dy = xv[1:] - xv[:-1], yv[1:] - yv[:-1]
-    energy = ca.dot(W, 0.5 * (yv[:-1] + yv[1:]))
-    if pressure:
-        area = 0.5 * ca.sum1(xv[:-1] * yv[1:] - xv[1:] * yv[:-1])
-        energy = energy - h * area
-    f = energy * il
+    f = model.casadi_energy(ca.horzcat(xv, yv), load_p) * il
 
     # the constraint model's NLP rows (eqopt.constraints): positive multiples of g_k
     g = [LinkRows.nlp_row(dx, dy, il)]
@@ -186,13 +186,20 @@ class NLPBackend:
                     "to minimise; use method='equations'")
         return None
 
+    def exact_for(self, problem: DiscreteProblem) -> str | None:
+        if self.applicable(problem) is not None:
+            return None
+        why = ("the shape-dependent load terms make the energy non-convex (pressure: an indefinite quadratic, "
+               "the shoelace area)" if problem.model.has_live_terms else "a disk obstacle is a non-convex constraint")
+        return f"conservative but non-convex: {why}; energy minimisation with IPOPT"
+
     def _compiled(self, problem: DiscreteProblem, pairs: tuple, options: SolveOptions) -> _Compiled:
         kinds = tuple(ob.kind for ob in problem.obstacles)
-        pressure = problem.model.load_h != 0.0
-        key = (problem.N, pressure, pairs, kinds, float(options.tol), int(options.max_iter), bool(options.verbose))
+        key = (problem.model.structure_key(), pairs, kinds, float(options.tol), int(options.max_iter),
+               bool(options.verbose))
         comp = self._cache.get(key)
         if comp is None:
-            comp = _build(problem.N, pressure, pairs, kinds, options)
+            comp = _build(problem.model, pairs, kinds, options)
             self.builds += 1
             self._cache[key] = comp
             while len(self._cache) > CACHE_SIZE:
@@ -204,8 +211,7 @@ class NLPBackend:
     @staticmethod
     def _params(problem: DiscreteProblem) -> np.ndarray:
         m = problem.model
-        vals = [np.asarray(m.link_weight, dtype=float), [m.load_h], np.asarray(problem.end, dtype=float),
-                [1.0 / problem.l]]
+        vals = [m.parameters(), np.asarray(problem.end, dtype=float), [1.0 / problem.l]]
         for ob in problem.obstacles:
             vals.append(ob.nlp_parameters())
         return np.concatenate([np.asarray(v, dtype=float).ravel() for v in vals])

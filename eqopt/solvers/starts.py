@@ -5,33 +5,27 @@ from __future__ import annotations
 import numpy as np
 
 from ..result import Status
-from .base import DiscreteProblem, SolveOptions, initial_guess
+from .base import DiscreteProblem, initial_guess
 
 __all__ = ["starts", "critical_root", "critical_polygon_guess"]
 
 
 def _dead_part_guess(problem: DiscreteProblem):
-    """Nodes of the SOCP solution of the scene's dead-load part (weight only), or None."""
-    from ..loads import Load
-    load = problem.scene.load
-    if load.g <= 0 and not load.weights:
+    """Nodes (scaled) of the equilibrium of the scene's dead-load part (weight only), or None.
+
+    Solved through :func:`eqopt.solve` - the same path, independent check included, as any
+    solve - with the convex obstacles only, so that ``auto`` takes the exact SOCP.
+    """
+    from ..solve import solve
+    sc = problem.scene
+    dead = sc.load.dead_part()
+    if dead.is_zero or float(np.mean(dead.weight_density(np.linspace(0.0, 1.0, 9)))) <= 0.0:
+        return None  # no weight, or weight acting upward: nothing to hang from
+    keep = tuple(ob for ob in sc.obstacles if ob.is_convex)
+    res = solve(sc.replace(load=dead, obstacles=keep, self_contact=False), polish=False)
+    if res.status not in (Status.SOLVED, Status.INACCURATE):
         return None
-    dead = Load(g=load.g, weights=load.weights)
-    if dead.is_zero:
-        return None
-    try:
-        from . import get_backend
-        socp = get_backend("socp")
-        sc = problem.scene
-        keep = tuple(ob for ob in sc.obstacles if ob.is_convex)
-        sub = DiscreteProblem.from_scene(sc.replace(load=dead, obstacles=keep))
-        raw = socp.solve(sub, SolveOptions(polish=False))
-    except Exception:  # noqa: BLE001 - the conic back-end is optional here: only a starting point
-        return None
-    if raw.status not in (Status.SOLVED, Status.INACCURATE):
-        return None
-    # the dead-part problem is scaled by its own load scale; lengths are the same (x0)
-    return np.asarray(raw.nodes, dtype=float)
+    return res.nodes / problem.length_unit
 
 
 def starts(problem: DiscreteProblem, warm: dict | None):
@@ -42,7 +36,7 @@ def starts(problem: DiscreteProblem, warm: dict | None):
                     None if warm.get("tension") is None else np.asarray(warm["tension"], dtype=float)))
     # the sign of the load at the boundary slope says whether the string sags or arches
     scene = problem.scene
-    fn = float(scene.load.f_n(scene.boundary_slope, 0.5 if scene.load.weights else None))
+    fn = float(scene.load.f_n(scene.boundary_slope, None if scene.load.is_slope_only else 0.5))
     order = (-1.0, 1.0) if fn >= 0 else (1.0, -1.0)
     dead = _dead_part_guess(problem) if fn >= 0 else None
     if dead is not None:
@@ -55,23 +49,13 @@ def starts(problem: DiscreteProblem, warm: dict | None):
     return out
 
 
-def critical_root(load, lo: float = 1e-6, hi: float = np.pi / 2 - 1e-6) -> float | None:
-    """The smallest root theta in (0, pi/2) of f_n(theta) (e.g. theta_p = arccos(g/p)), or None."""
-    if load.weights:
+def critical_root(load) -> float | None:
+    """The smallest critical root theta in (0, pi/2) of f_n (e.g. theta_p = arccos(g/p)), or None."""
+    from ..theory.roots import critical_roots
+    if not load.is_slope_only:
         return None
-    a = np.linspace(lo, hi, 2001)
-    f = load.f_n(a)
-    s = np.flatnonzero(np.sign(f[:-1]) * np.sign(f[1:]) < 0)
-    if s.size == 0:
-        return None
-    x0, x1 = a[s[0]], a[s[0] + 1]
-    for _ in range(60):
-        xm = 0.5 * (x0 + x1)
-        if np.sign(load.f_n(xm)) == np.sign(load.f_n(x0)):
-            x0 = xm
-        else:
-            x1 = xm
-    return 0.5 * (x0 + x1)
+    inside = [float(a) for a in critical_roots(load) if 0.0 < a < 0.5 * np.pi - 1e-9]
+    return min(inside) if inside else None
 
 
 def critical_polygon_guess(problem: DiscreteProblem) -> np.ndarray | None:
