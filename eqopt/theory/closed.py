@@ -1,0 +1,195 @@
+r"""Closed-form solutions of the paper's BVP (eqs. 2-8) for the loads that have one.
+
+A load is recognised by its *structure*, read only from ``load.f_n`` / ``load.f_t``: both are
+sampled on a grid of slopes and fitted, exactly, by the classical basis
+
+    f_n = g c + (p + w) c|c| + h,     f_t = g sin a + p |c| sin a      (c = cos a).
+
+If the fit is exact (to rounding) the coefficients identify the load, whatever class implements
+it (a built-in sum of terms or a user ``SlopeLoad`` with the same formulas).  Closed forms:
+
+* **catenary shape** (p = h = 0, any g, w, including pure wind g = 0): first integrals
+  T cos a = K (g + w cos a) and (tan a)' = 1/K, so tan a = (s - s_v)/K and the shape is the
+  catenary of length L through (0, 0), (x0, y0) (hanging for K > 0, inverted for K < 0) with
+  T = K (g sec a + w).  Paper eq. (wind), ranges.py docstring (g - w).
+* **parabola** (bridge load only): H = T cos a is constant, y'' = p/H, y = k x (x - x0) + m x,
+  the length integral int sqrt(1 + y'^2) dx in closed form; T = H sec a.
+* **circular arc** (pressure only): T constant, a' = h/T, sin(phi)/phi = chord/L, R = L/(2 phi).
+
+``branch`` sigma = +1 is the sagging shape (a increasing along s), sigma = -1 the arching one; the
+tension then follows from the formulas above and may come out negative (the caller reports
+NONPOSITIVE_TENSION).  Each curve is an object with ``evaluate(s) -> (x, y, a, T)``, vectorised.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+__all__ = ["Classical", "identify", "closed_form", "catenary_curve", "CatenaryCurve", "ParabolaCurve",
+           "ArcCurve"]
+
+#: Slopes at which f_n, f_t are sampled to recognise a classical load (past vertical on both
+#: sides, so that c|c| and c^2 are told apart).
+_PROBE = np.linspace(-3.0, 3.0, 25)
+#: A fit residual below this fraction of the load scale counts as exact (rounding of the
+#: load's own formulas is ~1e-16 relative).
+IDENTIFY_RTOL = 1e-12
+#: Newton iterations for inverting the parabola's arc length (converges in < 10).
+_PARABOLA_NEWTON = 60
+
+
+@dataclass(frozen=True)
+class Classical:
+    """Coefficients of a load that is exactly a classical combination (eqopt sign convention)."""
+
+    g: float
+    p: float
+    w: float
+    h: float
+
+    @property
+    def kind(self) -> str | None:
+        """'catenary', 'parabola', 'arc' for loads with a closed form, else None."""
+        if self.p == 0.0 and self.h == 0.0 and (self.g != 0.0 or self.w != 0.0):
+            return "catenary"
+        if self.g == 0.0 and self.w == 0.0 and self.h == 0.0 and self.p != 0.0:
+            return "parabola"
+        if self.g == 0.0 and self.p == 0.0 and self.w == 0.0 and self.h != 0.0:
+            return "arc"
+        return None
+
+
+def identify(load) -> Classical | None:
+    """The classical coefficients of ``load`` from its f_n, f_t, or None if it is not classical."""
+    if not load.is_slope_only:
+        return None
+    c, sn = np.cos(_PROBE), np.sin(_PROBE)
+    try:
+        fn = np.asarray(load.f_n(_PROBE), dtype=float)
+        ft = np.asarray(load.f_t(_PROBE), dtype=float)
+    except Exception:  # noqa: BLE001 - a user load that cannot be probed has no fast path
+        return None
+    if fn.shape != _PROBE.shape or ft.shape != _PROBE.shape:
+        return None
+    an = np.column_stack([c, c * np.abs(c), np.ones_like(c)])
+    at = np.column_stack([sn, np.abs(c) * sn])
+    kn = np.linalg.lstsq(an, fn, rcond=None)[0]
+    kt = np.linalg.lstsq(at, ft, rcond=None)[0]
+    scale = max(float(np.max(np.abs(fn))), float(np.max(np.abs(ft))), 1e-300)
+    tol = IDENTIFY_RTOL * scale
+    if np.max(np.abs(an @ kn - fn)) > tol or np.max(np.abs(at @ kt - ft)) > tol or abs(kn[0] - kt[0]) > tol:
+        return None
+
+    def clean(v):
+        return 0.0 if abs(v) <= tol else float(v)
+
+    g, p = clean(0.5 * (kn[0] + kt[0])), clean(kt[1])
+    return Classical(g, p, clean(kn[1] - p), clean(kn[2]))
+
+
+def _catenary_z(ratio: float) -> float:
+    f = lambda z: math.sinh(z) / z - ratio  # noqa: E731
+    hi = 1.0
+    while f(hi) < 0:
+        hi *= 2.0
+    return brentq(f, 1e-12, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+
+
+class CatenaryCurve:
+    """tan a = (s - s_v)/c on the sag (mirrored for the arch), T = K (g sec a + w), K = sigma c."""
+
+    def __init__(self, length, x0, y0, sigma, g, w):
+        yy = sigma * y0
+        z = _catenary_z(math.sqrt(length * length - yy * yy) / x0)
+        self.c = x0 / (2.0 * z)
+        u = math.atanh(yy / length)
+        self.s_v = -self.c * math.sinh(u - z)
+        self.r0 = -self.s_v / self.c
+        self.sigma, self.g, self.w = sigma, g, w
+
+    def evaluate(self, s):
+        r = (np.asarray(s, dtype=float) - self.s_v) / self.c
+        sec = np.sqrt(1.0 + r * r)
+        a = np.arctan(r)
+        x = self.c * (np.arcsinh(r) - math.asinh(self.r0))
+        y = self.c * (sec - math.sqrt(1.0 + self.r0 * self.r0))
+        t = self.sigma * self.c * (self.g * sec + self.w)
+        return x, self.sigma * y, self.sigma * a, t
+
+
+class ParabolaCurve:
+    """y = sigma (k x (x - x0) + m' x), k > 0, m' = sigma y0/x0; H = p / (2 sigma k); T = H sec a."""
+
+    def __init__(self, length, x0, y0, sigma, p):
+        m = sigma * y0 / x0
+        F = self._F
+
+        def excess(k):
+            return (F(m + k * x0) - F(m - k * x0)) / (2.0 * k) - length
+
+        hi = 1.0
+        while excess(hi) < 0:
+            hi *= 2.0
+        self.k = brentq(excess, 1e-14, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+        self.m, self.x0, self.sigma = m, x0, sigma
+        self.u0, self.u1 = m - self.k * x0, m + self.k * x0
+        self.H = p / (2.0 * sigma * self.k)
+
+    @staticmethod
+    def _F(u):
+        return 0.5 * (u * np.sqrt(1.0 + u * u) + np.arcsinh(u))
+
+    def evaluate(self, s):
+        s = np.asarray(s, dtype=float)
+        target = self._F(self.u0) + 2.0 * self.k * s
+        u = np.clip(self.u0 + 2.0 * self.k * s / math.sqrt(1.0 + self.u0 ** 2), self.u0, self.u1)
+        for _ in range(_PARABOLA_NEWTON):  # F' = sqrt(1 + u^2) >= 1: monotone, safeguarded Newton
+            step = (self._F(u) - target) / np.sqrt(1.0 + u * u)
+            u = np.clip(u - step, self.u0, self.u1)
+            if np.max(np.abs(step)) <= 4e-16 * max(1.0, float(np.max(np.abs(u)))):
+                break
+        x = (u - self.u0) / (2.0 * self.k)
+        y = self.k * x * (x - self.x0) + self.m * x
+        a = np.arctan(u)
+        t = self.H * np.sqrt(1.0 + u * u)
+        return x, self.sigma * y, self.sigma * a, t
+
+
+class ArcCurve:
+    """a(s) = a_c - sigma phi + sigma s / R, T = sigma h R, R = L / (2 phi), sin(phi)/phi = chord/L."""
+
+    def __init__(self, length, x0, y0, sigma, h):
+        chord = math.hypot(x0, y0)
+        self.phi = brentq(lambda f: math.sin(f) / f - chord / length, 1e-12, math.pi - 1e-15, xtol=1e-15,
+                          rtol=4 * np.finfo(float).eps)
+        self.R = length / (2.0 * self.phi)
+        self.a0 = math.atan2(y0, x0) - sigma * self.phi
+        self.sigma, self.T = sigma, sigma * h * self.R
+
+    def evaluate(self, s):
+        s = np.asarray(s, dtype=float)
+        a = self.a0 + self.sigma * s / self.R
+        x = self.sigma * self.R * (np.sin(a) - math.sin(self.a0))
+        y = -self.sigma * self.R * (np.cos(a) - math.cos(self.a0))
+        return x, y, a, np.full(s.shape, self.T)
+
+
+def catenary_curve(length, x0, y0, sigma, gamma) -> CatenaryCurve:
+    """The exact catenary of Gravity(gamma) on branch sigma (+1 sag, -1 arch)."""
+    return CatenaryCurve(length, x0, y0, sigma, gamma, 0.0)
+
+
+def closed_form(load_coeffs: Classical, length, x0, y0, sigma):
+    """The closed-form curve for identified coefficients, or None if this load has none."""
+    kind = load_coeffs.kind
+    if kind == "catenary":
+        return CatenaryCurve(length, x0, y0, sigma, load_coeffs.g, load_coeffs.w)
+    if kind == "parabola":
+        return ParabolaCurve(length, x0, y0, sigma, load_coeffs.p)
+    if kind == "arc":
+        return ArcCurve(length, x0, y0, sigma, load_coeffs.h)
+    return None
