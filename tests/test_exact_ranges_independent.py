@@ -1,7 +1,8 @@
-"""An independent check of the exact upper end lambda* of the g - h range (eqopt.theory).
+"""An independent check of the fold lambda* of the g - h arch family and of the range's upper end.
 
-eqopt.theory.nonsmooth_range("h", L/x0, exact=True) finds lambda* by continuing the smooth
-symmetric arch with its own shooting code.  This file recomputes it with nothing from eqopt: the
+eqopt.theory.pressure_arch_end(L/x0) finds the fold by continuing the smooth symmetric arch with
+its own collocation code, and the exact range's upper end where the arches stop crossing
+themselves.  This file recomputes it with nothing from eqopt: the
 paper's ODEs (eqs. 2-5) with f_n = g cos(a) - h, f_t = g sin(a) (gravity against pressure,
 g = x0 = 1), integrated from the apex (a = 0, T = tau) over half the length with scipy's DOP853.
 The half-span misfit F(tau) = x(L/2) - 1/2 has a local minimum in tau near the physical arch; at
@@ -15,12 +16,12 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, minimize_scalar
 
-from eqopt.theory import nonsmooth_range
+from eqopt.theory import nonsmooth_range, pressure_arch_end
 
 #: DOP853 at rtol 1e-11 resolves x(L/2) to ~1e-11; the fold is a quadratic minimum, so lambda* from
 #: brentq on the minimum is good to ~1e-8.  Measured agreement with eqopt.theory: <= 4.3e-7
-#: (its continuation stops at a bracket width of that order); 1e-5 leaves a margin and is still
-#: a hundred times finer than any difference that would matter (the Corollary says 1).
+#: with the earlier shooting continuation, ~1e-8 with the collocation; 1e-5 leaves a margin and is
+#: still a hundred times finer than any difference that would matter (the Corollary says 1).
 LAMBDA_STAR_ATOL = 1e-5
 
 
@@ -48,7 +49,7 @@ def _min_misfit(lam, half_length, lo, hi):
 
 @pytest.mark.parametrize("ratio", [1.5, 2.0])
 def test_pressure_arch_fold_matches_theory(ratio):
-    theory = nonsmooth_range("h", ratio, exact=True).upper
+    theory = pressure_arch_end(ratio).fold
     half_length = ratio / 2
     # locate the physical minimum of the misfit on a coarse grid (smaller tau gives curled, looping arches)
     taus = np.geomspace(0.05, 3.0, 80)
@@ -63,3 +64,52 @@ def test_pressure_arch_fold_matches_theory(ratio):
     assert f < 0 and _half_arch(lam_star * (1 + 1e-3), tau, half_length)[1]
     # ... just below it none near the physical branch
     assert _min_misfit(lam_star * (1 - 1e-3), half_length, lo, hi)[0] > 0
+
+
+def _crosses(x, y):
+    """Brute-force: do two non-adjacent segments of the polyline (x, y) cross or touch?"""
+    p = np.column_stack([x, y])
+    a, b = p[:-1], p[1:]
+
+    def orient(u, v, w):
+        return (v[..., 0] - u[..., 0]) * (w[..., 1] - u[..., 1]) - (v[..., 1] - u[..., 1]) * (w[..., 0] - u[..., 0])
+
+    n = a.shape[0]
+    for i in range(n - 2):
+        c, d = a[i + 2:], b[i + 2:]
+        if np.any((orient(a[i], b[i], c) * orient(a[i], b[i], d) <= 0) & (orient(c, d, a[i]) * orient(c, d, b[i]) <= 0)):
+            return True
+    return False
+
+
+def _arms(lam, half_length, taus):
+    """Half arms (x, y on 1500 points) of every root tau of the misfit found between grid neighbours."""
+    f = [_half_arch(lam, t, half_length)[0] for t in taus]
+    out = []
+    for t0, t1, f0, f1 in zip(taus[:-1], taus[1:], f[:-1], f[1:]):
+        if np.isfinite(f0) and np.isfinite(f1) and f0 * f1 < 0:
+            tau = brentq(lambda t: _half_arch(lam, t, half_length)[0], t0, t1, xtol=1e-13)
+            rhs = lambda _s, z: [(np.cos(z[0]) - lam) / z[1], np.sin(z[0]), np.cos(z[0]), np.sin(z[0])]  # noqa: E731
+            sol = solve_ivp(rhs, (0, half_length), [0, tau, 0, 0], method="DOP853", rtol=1e-11, atol=1e-13,
+                            dense_output=True)
+            z = sol.sol(np.linspace(0, half_length, 1500))
+            out.append((tau, z[1].min(), z[2], z[3]))
+    return out
+
+
+def test_upper_end_is_where_self_intersection_ends():
+    # issue 10 (L/x0 = 1.5): between the fold and the range's upper end every symmetric arch of
+    # the physical branch has an arm crossing itself (checked by brute force on 1500 points); just
+    # above the upper end one root gives a simple arm with T > 0 that stays off the axis.
+    # 2e-4 above/below: the polyline's own error near the contact is ~1e-6 x0, far smaller.
+    ratio, half = 1.5, 0.75
+    end = pressure_arch_end(ratio)
+    taus = np.linspace(0.2, 0.45, 60)
+    between = _arms(0.5 * (end.fold + end.upper), half, taus)
+    assert len(between) == 2  # the two arches that merge at the fold
+    assert all(_crosses(x, y) for _, _, x, y in between)
+    above = _arms(end.upper + 2e-4, half, taus)
+    simple = [(t, tmin, x, y) for t, tmin, x, y in above if not _crosses(x, y)]
+    assert len(simple) == 1 and simple[0][1] > 0 and simple[0][2][1:].min() > 0
+    below = _arms(end.upper - 2e-4, half, taus)
+    assert below and all(_crosses(x, y) for _, _, x, y in below)

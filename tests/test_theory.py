@@ -217,9 +217,28 @@ def test_exact_range_pressure_lower_end_and_bracket():
 
 
 def test_pressure_arch_end_type():
+    # issue 10: the fold (1.29519, checked independently in test_exact_ranges_independent.py) is NOT
+    # the end of the admissible family at L/x0 = 1.5: just above it the symmetric arches cross
+    # themselves, so the range ends where self-intersection ends on the upper branch.
     end = pressure_arch_end(1.5)
-    assert end.end is ArchBranchEnd.FOLD  # the smooth arch is lost at a saddle-node with T > 0
-    assert end.margin > 0.01
+    assert end.end is ArchBranchEnd.SELF_CONTACT and end.upper_closed
+    assert end.fold < end.self_intersection_end == end.upper
+    assert end.margin > 0.01  # T > 0 and off the axis there: the contact is within one arm
+    assert not end.lower_branch_admissible
+
+
+def test_exact_range_consistent_with_smooth_solver():
+    # issue 10: smooth_solution (collocation along a homotopy, a different engine and parametrisation)
+    # must find only self-intersecting arches between the fold and the range's upper end, and an
+    # admissible one just above it.  1e-4 is far above both ends' accuracy (~1e-8, test above).
+    r = 1.5
+    end = pressure_arch_end(r)
+    load = lambda lam: Gravity(1) - Pressure(lam)  # noqa: E731
+    inside = smooth_solution(Scene(r, (1.0, 0.0), load(0.5 * (end.fold + end.upper))))
+    assert inside.status.value == "self-intersecting", inside.message
+    above = smooth_solution(Scene(r, (1.0, 0.0), load(end.upper + 1e-4)))
+    assert above.ok, above.message
+    assert nonsmooth_range("h", r, exact=True).contains(0.5 * (end.fold + end.upper))
 
 
 def test_identify_pair():

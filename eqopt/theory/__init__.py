@@ -9,8 +9,8 @@ gravity; the paper's pairs are ``Gravity(1) - Bridge(lam)``, ``Gravity(1) - Wind
 
 from .limiting import limiting_geometry, polyline_nodes
 from .pairs import LoadPair, identify_pair
-from .ranges import (ArchBranchEnd, NonsmoothRange, PressureArchEnd, RangeMethod, catenary_parameter,
-                     nonsmooth_range, pressure_arch_end)
+from .ranges import (ArchBranchEnd, ArchFamilyEnd, NonsmoothRange, PressureArchEnd, RangeMethod,
+                     catenary_parameter, nonsmooth_range, pressure_arch_end)
 from .roots import RelevantRoots, Stripe, critical_length, critical_roots, relevant_roots, stripes
 from .smooth import Branch, SmoothSolution, SmoothSolveError, SolveStatus, smooth_solution
 from .table import Table1Row, render_table1, table1
@@ -18,7 +18,7 @@ from .table import Table1Row, render_table1, table1
 __all__ = [
     "critical_roots", "stripes", "Stripe", "relevant_roots", "RelevantRoots", "critical_length",
     "nonsmooth_range", "NonsmoothRange", "RangeMethod", "catenary_parameter", "pressure_arch_end",
-    "PressureArchEnd", "ArchBranchEnd", "limiting_geometry", "polyline_nodes", "table1", "render_table1",
+    "PressureArchEnd", "ArchFamilyEnd", "ArchBranchEnd", "limiting_geometry", "polyline_nodes", "table1", "render_table1",
     "Table1Row", "smooth_solution", "SmoothSolution", "SolveStatus", "SmoothSolveError", "Branch",
     "identify_pair", "LoadPair",
 ]

@@ -31,7 +31,7 @@ from scipy.sparse.linalg import splu
 
 from . import chebyshev as cheb
 
-__all__ = ["Collocated", "collocate", "newton_collocation", "TAIL_TOL", "DEGREE", "MAX_ELEMENTS"]
+__all__ = ["Collocated", "Grid", "collocate", "newton_collocation", "TAIL_TOL", "DEGREE", "MAX_ELEMENTS"]
 
 #: Resolved when the last three Chebyshev coefficients of alpha (rad) and T/max|T| are below this:
 #: the interpolant's error is of the size of the tail.
@@ -103,7 +103,7 @@ def _derivative(f, a, sig):
     return (f(a + h, sig) - f(a - h, sig)) / (2.0 * h)
 
 
-class _Grid:
+class Grid:
     """Index patterns and integration blocks of one partition (K elements of n + 1 nodes)."""
 
     def __init__(self, breaks: np.ndarray, n: int, length: float):
@@ -141,18 +141,30 @@ class _Grid:
         out[self.first[1:]] = v[self.first[1:]] - v[self.last[:-1]]
         return out
 
-    def jacobian(self, dfn_t, fn_t2, dft_s, t_scale, bc_x, bc_y):
-        """Sparse Jacobian of the collocation residual (see newton_collocation)."""
+    def jacobian_entries(self, dfn_t, fn_t2, dft_s, t_scale):
+        """COO (rows, cols, vals) of the integrated-ODE and continuity rows (end-condition rows empty).
+
+        Unknowns (alpha, T) of size 2 * size; rows 0 and ``size`` (the first nodes) are left for
+        the caller's two end conditions.
+        """
         size = self.size
         bd = self.bd_mask.reshape(self.kel, self.m, self.m)
         cols = lambda v: (bd * v.reshape(self.kel, 1, self.m)).ravel()  # noqa: E731
-        r0 = np.arange(size)
         rows = np.concatenate([self.bd_rows, self.bd_rows, self.bd_rows + size, self.eye_rows,
-                               self.eye_rows + size, np.zeros(size, int), np.full(size, size)])
+                               self.eye_rows + size])
         colz = np.concatenate([self.bd_cols, self.bd_cols + size, self.bd_cols, self.eye_cols,
-                               self.eye_cols + size, r0, r0])
-        vals = np.concatenate([-cols(dfn_t), cols(fn_t2), -cols(dft_s), self.eye_vals, self.eye_vals / t_scale,
-                               bc_x, bc_y])
+                               self.eye_cols + size])
+        vals = np.concatenate([-cols(dfn_t), cols(fn_t2), -cols(dft_s), self.eye_vals, self.eye_vals / t_scale])
+        return rows, colz, vals
+
+    def jacobian(self, dfn_t, fn_t2, dft_s, t_scale, bc_x, bc_y):
+        """Sparse Jacobian of the collocation residual (see newton_collocation)."""
+        size = self.size
+        rows, colz, vals = self.jacobian_entries(dfn_t, fn_t2, dft_s, t_scale)
+        r0 = np.arange(size)
+        rows = np.concatenate([rows, np.zeros(size, int), np.full(size, size)])
+        colz = np.concatenate([colz, r0, r0])
+        vals = np.concatenate([vals, bc_x, bc_y])
         return coo_matrix((vals, (rows, colz)), shape=(2 * size, 2 * size)).tocsc()
 
 
@@ -160,7 +172,7 @@ def newton_collocation(fn: LoadFn, ft: LoadFn, length: float, x0: float, y0: flo
                        alpha: np.ndarray, tension: np.ndarray, t_scale: float) -> Collocated | None:
     """Newton on the collocation equations on elements ``breaks`` (node values (K, n + 1)), or None."""
     kel, m = alpha.shape
-    grid = _Grid(np.asarray(breaks, dtype=float), m - 1, length)
+    grid = Grid(np.asarray(breaks, dtype=float), m - 1, length)
     size, w = grid.size, grid.w
     sig = grid.s / length
     a, t = np.array(alpha, dtype=float).ravel(), np.array(tension, dtype=float).ravel()

@@ -51,32 +51,42 @@ g - h  (lower end closed form, upper end by continuation)
     has no roots, every solution is an arch (a' < 0) and may curl past vertical.
     Every admissible solution has an apex (a = 0, Lemma 1); the ODE is reversible
     (f_n even, f_t odd in a), so the solution is mirror-symmetric about its apex.
-    For y0 = 0 an asymmetric solution would need one arm to turn through more than pi
-    (y non-monotone along it); such branches are NOT searched.  The symmetric arch is
-    continued from large lambda (nearly a circular arc) downward by shooting from the
-    apex: a(0) = 0, T(0) = T_top, integrate s in [0, L/2], solve x(L/2) = x0/2 for T_top.
-    The branch ends (lambda*) where the half curve first touches the symmetry axis
-    (self-contact of the two halves) or where min T reaches 0 (at the support);
-    a fold of the branch is reported as such.  Exact range: the CLOSED interval
-    [x0/L, lambda*]; lambda* > 1.
-    Finding: for L/x0 >= 1.05 (checked on 1.05..3) the branch ends at a FOLD (saddle-node: two arches merge)
-    with T > 0 and no contact (e.g. L/x0 = 1.5: lambda* = 1.29519), so the arch snaps
-    through before its top becomes flat; for L/x0 close to 1 (1.01) the support tension
-    goes to ~0 first (lambda* there is less certain: the near-slack ends make the
-    shooting stiff).  The paper's "self-intersection near h/g = 1" is not what ends the
-    smooth symmetric family.
+    Symmetric arches (apex at s = L/2): eqopt.theory.arch follows them by collocation in
+    the apex tension tau from a nearly circular arch down through the FOLD (smallest
+    lambda of the family, d lambda / d tau = 0), and checks every member for T > 0 and
+    self-intersection (arm against itself, and against its mirror image = reaching the
+    axis).  Near the fold the arms are curled through ~310 degrees and cross themselves,
+    so the admissible part ends earlier, at the SELF-INTERSECTION END on the upper branch
+    (a self-contact, itself inadmissible: closed end); the branch beyond the fold curls
+    further and is scanned down to half the fold's apex tension.  If the fold itself is
+    admissible the range ends there, open.  Near L/x0 = 1 the supports become nearly
+    slack before any fold (ZERO_TENSION end at the last member followed).
+    Asymmetric solutions (apex not at L/2) are windows [-u, L - u] of an apex-symmetric
+    curve with x(u) + x(L - u) = x0 and y(u) = y(L - u) (x, y along one arm).
+    tests/test_exact_ranges_independent.py searches them with scipy alone on a grid of
+    (tau, u): at L/x0 = 1.5 none exists for h/g up to the upper end; they appear only
+    above h/g ~ 1.35, near h/g = L/x0 where the symmetric arch has horizontal end
+    tangents and its collocation Jacobian is singular (a symmetry-breaking bifurcation).
+    Exact range: [x0/L, upper] with upper = self-intersection end (L/x0 = 1.1 ... 2 at
+    least; 1.5: fold 1.2951941, self-intersection end 1.2966537) or the fold (open, e.g.
+    L/x0 = 2 and 3).  The paper's "self-intersection near h/g = 1" is not what ends the
+    smooth symmetric family: it is lost to self-crossing just above its fold.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
 from scipy.integrate import solve_ivp
-from scipy.optimize import brentq, newton
+from scipy.optimize import brentq
+
+from .arch import ArchBranchEnd, ArchFamilyEnd, pressure_arch_end
+
+#: The name before the fold / self-intersection split (same type).
+PressureArchEnd = ArchFamilyEnd
 
 __all__ = [
     "RangeMethod",
@@ -84,6 +94,7 @@ __all__ = [
     "nonsmooth_range",
     "catenary_parameter",
     "ArchBranchEnd",
+    "ArchFamilyEnd",
     "PressureArchEnd",
     "pressure_arch_end",
     "PAIR_KINDS",
@@ -91,25 +102,6 @@ __all__ = [
 
 #: The second loads of the paper's pairs (acting against gravity).
 PAIR_KINDS = ("p", "w", "h")
-
-#: Integrator tolerance for the apex-shooting of the g - h arch: lambda* is wanted
-#: to ~1e-7, and each solve of x(L/2) = x0/2 amplifies integration error mildly.
-ARCH_RTOL = 1e-10
-ARCH_ATOL = 1e-12
-#: Bisection stops when the admissible/inadmissible bracket of lambda is this narrow.
-ARCH_LAMBDA_TOL = 1e-8
-#: The continuation starts at this h/g (nearly a circular arc, gravity a small perturbation).
-ARCH_LAMBDA_START = 40.0
-#: A branch end whose last admissible solution has a margin (min T in g*x0, or distance
-#: of the curl from the symmetry axis in x0) below this is a contact/zero-tension end;
-#: otherwise the branch was lost at a fold.  Bisection to ARCH_LAMBDA_TOL leaves margins
-#: of order sqrt(ARCH_LAMBDA_TOL) at a square-root-type end, far below this.
-ARCH_END_MARGIN = 1e-3
-#: Relative offset of T_top used to tell a fold (residual of one sign on both sides) from
-#: a regular root; bigger than the O(sqrt(ARCH_LAMBDA_TOL)) separation of the two roots
-#: that merge at a fold, small against the branch's scale.
-ARCH_FOLD_PROBE = 1e-2
-
 
 class RangeMethod(str, Enum):
     COROLLARY = "corollary"
@@ -184,137 +176,36 @@ def nonsmooth_range(kind: str, length_ratio: float, exact: bool = False) -> Nons
                               "the shape is always a catenary; the inverted one is tension-positive only for "
                               "w/g > cosh z, sinh(z)/z = L/x0 (wider than Corollary 2)")
     end = pressure_arch_end(r)
-    return NonsmoothRange("h", r, 1.0 / r, end.ratio, True, True, RangeMethod.CONTINUATION,
-                          f"lower end Theorem 1 (exact); upper end: symmetric arch branch ends by "
-                          f"{end.end.value} at h/g = {end.ratio:.8g}; asymmetric branches not searched")
+    if end.self_intersection_end is not None:
+        how = (f"the symmetric arches cross themselves from their fold at h/g = {end.fold:.8g} up to "
+               f"h/g = {end.self_intersection_end:.8g}")
+    elif end.end is ArchBranchEnd.FOLD:
+        how = f"the symmetric arch family ends at its fold h/g = {end.fold:.8g} (admissible there: open end)"
+    else:
+        how = f"the symmetric arch family ends by {end.end.value} at h/g = {end.upper:.8g}"
+    return NonsmoothRange("h", r, 1.0 / r, end.upper, True, end.upper_closed, RangeMethod.CONTINUATION,
+                          f"lower end Theorem 1 (exact); upper end: {how}; asymmetric solutions are windows "
+                          f"of apex-symmetric curves (docs/theory.md), none found below the upper end")
 
 
 # ---------------------------------------------------------------------------
-# g - h: continuation of the symmetric arch from the apex
-# ---------------------------------------------------------------------------
-class ArchBranchEnd(str, Enum):
-    SELF_CONTACT = "self-contact at the symmetry axis"
-    ZERO_TENSION = "zero tension"
-    FOLD = "fold of the branch"
+def _arch_residual(lam, t_top, ell):
+    """x(L/2) - x0/2 of the half arch from the apex (a = 0, T = t_top; x0 = g = 1, h = lam g), DOP853.
 
-
-@dataclass(frozen=True)
-class PressureArchEnd:
-    """Where the smooth symmetric g - h arch family ends as h/g decreases (x0 = g = 1)."""
-
-    length_ratio: float
-    ratio: float          # lambda* = h/g at the end
-    apex_tension: float   # T_top / (g x0) of the last admissible arch
-    end: ArchBranchEnd
-    margin: float         # min(min T, axis clearance) of the last admissible arch
-
-
-def _half_arch(lam: float, t_top: float, ell: float, dense: bool = False):
-    """Integrate the half arch from the apex (x0 = g = 1, h = -lam g): a, T, x, y."""
+    A plain scipy shot, kept as an independent probe of the apex family for the tests.
+    """
+    if not t_top > 0:
+        return math.nan
 
     def rhs(s, u):
-        a, t = u[0], u[1]
-        ca, sa = math.cos(a), math.sin(a)
-        return (ca - lam) / t, sa, ca, sa
+        return (math.cos(u[0]) - lam) / u[1], math.sin(u[0]), math.cos(u[0]), math.sin(u[0])
 
     def t_zero(s, u):
         return u[1]
 
     t_zero.terminal = True
-    return solve_ivp(rhs, (0.0, 0.5 * ell), (0.0, t_top, 0.0, 0.0), method="DOP853", rtol=ARCH_RTOL,
-                     atol=ARCH_ATOL, events=t_zero, dense_output=dense)
-
-
-def _arch_residual(lam, t_top, ell):
-    if not t_top > 0:
-        return math.nan
-    sol = _half_arch(lam, t_top, ell)
+    sol = solve_ivp(rhs, (0.0, 0.5 * ell), (0.0, t_top, 0.0, 0.0), method="DOP853", rtol=1e-10, atol=1e-12,
+                    events=t_zero)
     if sol.status != 0:
         return math.nan
     return sol.y[2, -1] - 0.5
-
-
-def _arch_margin(lam, t_top, ell):
-    """min(min T, clearance of the curled part from the axis x = 0), both in units g x0 / x0."""
-    sol = _half_arch(lam, t_top, ell, dense=True)
-    s = np.linspace(0.0, 0.5 * ell, 4001)
-    a, t, x, _ = sol.sol(s)
-    i_max = int(np.argmax(x))
-    clearance = float(np.min(x[i_max:]))
-    return min(float(np.min(t)), clearance), float(np.min(t)), clearance
-
-
-def _solve_apex_tension(lam, guess, ell):
-    """T_top solving x(L/2) = x0/2 near ``guess`` (secant), or None."""
-    try:
-        t = newton(lambda tt: _arch_residual(lam, tt, ell), guess, x1=guess * (1 + 1e-3), tol=1e-13,
-                   maxiter=25)
-    except (RuntimeError, OverflowError, ValueError):
-        return None
-    if not (np.isfinite(t) and t > 0):
-        return None
-    res = _arch_residual(lam, t, ell)
-    if not (np.isfinite(res) and abs(res) < 1e-9) or abs(t - guess) > 0.5 * guess:
-        return None
-    return float(t)
-
-
-def _circle_apex_tension(lam: float, ell: float) -> float:
-    """Pressure-only guess: circular arc of length L over x0, T = h R (then minus gravity's share)."""
-    phi = brentq(lambda p: math.sin(p) / p - 1.0 / ell, 1e-12, math.pi - 1e-12)
-    radius = ell / (2.0 * phi)
-    return lam * radius
-
-
-@functools.lru_cache(maxsize=256)
-def pressure_arch_end(length_ratio: float, start: float = ARCH_LAMBDA_START) -> PressureArchEnd:
-    """Continue the symmetric smooth g - h arch from h/g = ``start`` downward; return its end.
-
-    Natural-parameter continuation in lambda = h/g with a secant predictor for T_top and
-    step halving; the end is bracketed between the last admissible arch (T > 0, no axis
-    contact) and the first failure, then bisected to ARCH_LAMBDA_TOL.  See the module
-    docstring for the method and its limits (asymmetric branches are not searched).
-    Results are cached (the function is pure and costs a few seconds).
-    """
-    ell = _check_ratio(length_ratio)
-    lam = float(start)
-    guess = _circle_apex_tension(lam, ell)
-    # gravity lowers the apex tension a little; search around the circle value
-    t = None
-    for fac in (1.0, 0.98, 0.95, 0.9, 1.02):
-        t = _solve_apex_tension(lam, guess * fac, ell)
-        if t is not None:
-            break
-    if t is None or _arch_margin(lam, t, ell)[0] <= 0:
-        raise RuntimeError(f"could not start the g - h arch continuation at h/g = {lam} for L/x0 = {ell}")
-    hist = [(lam, t)]
-    step = 0.1 * (lam - 1.0)
-    while step > ARCH_LAMBDA_TOL:
-        new_lam = hist[-1][0] - step
-        if len(hist) >= 2:
-            (l1, t1), (l2, t2) = hist[-2], hist[-1]
-            pred = t2 + (t2 - t1) / (l2 - l1) * (new_lam - l2)
-        else:
-            pred = hist[-1][1] * new_lam / hist[-1][0]
-        if pred <= 0:
-            pred = 0.5 * hist[-1][1]
-        t_new = _solve_apex_tension(new_lam, pred, ell)
-        ok = t_new is not None and _arch_margin(new_lam, t_new, ell)[0] > 0
-        if ok:
-            hist.append((new_lam, t_new))
-            step = min(step * 1.5, 0.25 * max(new_lam - 1.0, 1e-3), 2.0)
-        else:
-            step *= 0.5
-    last_lam, last_t = hist[-1]
-    margin, min_t, clearance = _arch_margin(last_lam, last_t, ell)
-    # A fold (saddle-node) shows as a near-double root: the residual has the same sign on
-    # both sides of T_top; at a regular root it changes sign.
-    lo = _arch_residual(last_lam, last_t * (1 - ARCH_FOLD_PROBE), ell)
-    hi = _arch_residual(last_lam, last_t * (1 + ARCH_FOLD_PROBE), ell)
-    if np.isfinite(lo) and np.isfinite(hi) and lo * hi > 0 and margin > ARCH_END_MARGIN:
-        end = ArchBranchEnd.FOLD
-    elif min_t <= clearance:
-        end = ArchBranchEnd.ZERO_TENSION
-    else:
-        end = ArchBranchEnd.SELF_CONTACT
-    return PressureArchEnd(ell, float(last_lam), float(last_t), end, float(margin))

@@ -66,6 +66,8 @@ CHECK_POINTS = 1201
 #: an open half plane, so its projection on the bisecting direction is strictly monotone: it
 #: cannot cross itself (no pairwise segment test needed).
 TURNING_MARGIN = 1e-9
+#: Segments per chunk of the self-intersection test (bounding-box pruning between chunks).
+INTERSECT_CHUNK = 32
 
 
 class SolveStatus(str, Enum):
@@ -131,36 +133,39 @@ class SmoothSolution:
 
 
 # ---------------------------------------------------------------------------
+def _orient(u, v, w):
+    return (v[..., 0] - u[..., 0]) * (w[..., 1] - u[..., 1]) - (v[..., 1] - u[..., 1]) * (w[..., 0] - u[..., 0])
+
+
 def _segments_intersect(xy: np.ndarray) -> bool:
-    """True if two non-adjacent segments of the polyline xy (n, 2) properly cross or touch."""
-    p = xy[:-1]
-    q = xy[1:]
+    """True if two non-adjacent segments of the polyline xy (n, 2) properly cross or touch.
+
+    Segments are grouped in chunks of INTERSECT_CHUNK; only chunk pairs whose bounding boxes
+    overlap are tested, all their segment pairs at once.
+    """
+    p, q = xy[:-1], xy[1:]
     n = p.shape[0]
-    lo = np.minimum(p, q)
-    hi = np.maximum(p, q)
-    for i in range(n - 2):
-        j = np.arange(i + 2, n)
-        if i == 0 and np.allclose(xy[0], xy[-1]):
-            j = j[:-1]
-        box = (lo[j, 0] <= hi[i, 0]) & (hi[j, 0] >= lo[i, 0]) & (lo[j, 1] <= hi[i, 1]) & (hi[j, 1] >= lo[i, 1])
-        j = j[box]
-        if j.size == 0:
-            continue
-        a, b = p[i], q[i]
-        c, d = p[j], q[j]
-
-        def orient(u, v, w):
-            return (v[..., 0] - u[..., 0]) * (w[..., 1] - u[..., 1]) - (v[..., 1] - u[..., 1]) * (w[..., 0] - u[..., 0])
-
-        o1 = orient(a, b, c)
-        o2 = orient(a, b, d)
-        o3 = orient(c, d, a)
-        o4 = orient(c, d, b)
-        if np.any((o1 * o2 <= 0) & (o3 * o4 <= 0)):
-            return True
+    closed = bool(np.allclose(xy[0], xy[-1]))
+    lo, hi = np.minimum(p, q), np.maximum(p, q)
+    starts = np.arange(0, n, INTERSECT_CHUNK)
+    clo = np.minimum.reduceat(lo, starts, axis=0)
+    chi = np.maximum.reduceat(hi, starts, axis=0)
+    for bi, i0 in enumerate(starts):
+        over = np.all((clo[bi:] <= chi[bi]) & (chi[bi:] >= clo[bi]), axis=1)
+        for bj in np.nonzero(over)[0] + bi:
+            i = np.arange(i0, min(i0 + INTERSECT_CHUNK, n))[:, None]
+            j = np.arange(starts[bj], min(starts[bj] + INTERSECT_CHUNK, n))[None, :]
+            pair = j >= i + 2
+            if closed:
+                pair &= ~((i == 0) & (j == n - 1))
+            pair &= (lo[j, 0] <= hi[i, 0]) & (hi[j, 0] >= lo[i, 0]) & (lo[j, 1] <= hi[i, 1]) & (hi[j, 1] >= lo[i, 1])
+            if not np.any(pair):
+                continue
+            ii, jj = np.broadcast_to(i, pair.shape)[pair], np.broadcast_to(j, pair.shape)[pair]
+            a, b, c, d = p[ii], q[ii], p[jj], q[jj]
+            if np.any((_orient(a, b, c) * _orient(a, b, d) <= 0) & (_orient(c, d, a) * _orient(c, d, b) <= 0)):
+                return True
     return False
-
-
 
 
 def self_intersects(x: np.ndarray, y: np.ndarray, alpha: np.ndarray) -> bool:
