@@ -113,3 +113,63 @@ def test_upper_end_is_where_self_intersection_ends():
     assert len(simple) == 1 and simple[0][1] > 0 and simple[0][2][1:].min() > 0
     below = _arms(end.upper - 2e-4, half, taus)
     assert below and all(_crosses(x, y) for _, _, x, y in below)
+
+
+def _asymmetric_min_misfit(lam, length, taus, points=300):
+    """Search asymmetric solutions with scipy alone: min |X| over the roots of Y (see below).
+
+    Every solution is mirror-symmetric about its apex (reversible ODE), so a solution whose apex
+    is not at L/2 is the window [-u, L - u] of an apex-symmetric curve: with (x, y)(s) one arm
+    from the apex (a = 0, T = tau, integrated over [0, L]) the ends match the supports iff
+    X = x(u) + x(L - u) - 1 = 0 and y(L - u) = y(u).  The symmetric root u = L/2 is divided out:
+    Y = (y(L - u) - y(u)) / (L - 2u).  Returns min |X| at the roots u of Y (brentq), over taus.
+    """
+    def rhs(_s, z):
+        return [(np.cos(z[0]) - lam) / z[1], np.sin(z[0]), np.cos(z[0]), np.sin(z[0])]
+
+    def slack(_s, z):
+        return z[1] - 1e-9
+    slack.terminal = True
+    best = np.inf
+    for tau in taus:
+        sol = solve_ivp(rhs, (0.0, length), [0.0, tau, 0.0, 0.0], method="DOP853", rtol=1e-10, atol=1e-12,
+                        events=slack, dense_output=True)
+        reach = sol.t[-1]  # T > 0 on [0, reach]: windows need L - u <= reach
+        u_lo = max(length - reach, 0.0) + 1e-9
+        u = np.linspace(u_lo, 0.5 * length * (1 - 1e-6), points)
+        if u.size < 2 or u_lo >= 0.5 * length:
+            continue
+
+        def Y(uu):
+            return (sol.sol(length - uu)[3] - sol.sol(uu)[3]) / (length - 2 * uu)
+
+        yv = Y(u)
+        for i in np.nonzero(np.sign(yv[:-1]) != np.sign(yv[1:]))[0]:
+            ur = brentq(Y, u[i], u[i + 1], xtol=1e-13)
+            best = min(best, abs(sol.sol(ur)[2] + sol.sol(length - ur)[2] - 1.0))
+    return best
+
+
+#: Measured with 300 taus in [0.02, 3] at L/x0 = 1.5: min |X| = 0.46 (h/g = 1.02), 0.12 (1.25), 0.070 at
+#: the upper end, and 1.5e-4 at h/g = 1.45 where asymmetric windows exist (positive control).  A
+#: solution lies on a continuous curve of Y-roots, so a grid this fine would see |X| of the size of
+#: the control's near it; 0.02 separates the two cases by more than a factor 3 on both sides.
+ASYMMETRIC_MARGIN = 0.02
+
+
+def test_no_asymmetric_solution_at_the_upper_end():
+    ratio = 1.5
+    upper = nonsmooth_range("h", ratio, exact=True).upper
+    taus = np.geomspace(0.05, 1.0, 80)  # the default run's short version: measured 0.070 here too
+    assert _asymmetric_min_misfit(upper, ratio, taus) > ASYMMETRIC_MARGIN
+
+
+@pytest.mark.slow
+def test_no_asymmetric_solution_inside_the_range_and_control():
+    ratio = 1.5
+    upper = nonsmooth_range("h", ratio, exact=True).upper
+    taus = np.geomspace(0.02, 3.0, 300)
+    for lam in (1.02, 1.1, 1.2, 1.25):
+        assert _asymmetric_min_misfit(lam, ratio, taus) > ASYMMETRIC_MARGIN, lam
+    assert upper < 1.3
+    assert _asymmetric_min_misfit(1.45, ratio, taus) < 0.1 * ASYMMETRIC_MARGIN  # the search finds them
