@@ -15,21 +15,28 @@ Where and why they differ
   [1, cosh z] is wider than Corollary 2's and the gap grows fast with L/x0; the limit is
   an inverted catenary with T -> 0 at the supports, not the paper's upward wedge.
 * h (pressure): the lower end x0/L is exact; the upper end is above 1.  Continuation of
-  the smooth symmetric arch from large h/g finds that it ends at lambda* > 1: for L/x0
-  = 1.01 by the tension vanishing at the supports, for 1.05..3 at a fold (saddle-node)
-  with T > 0 and no contact, i.e. the arch snaps through before its top gets flat.
-  Asymmetric branches are not searched (see eqopt.theory.ranges).
+  the smooth symmetric arch (collocation in its apex tension, eqopt.theory.arch) finds its
+  fold (saddle-node) at lambda_f > 1; for L/x0 up to 1.6 the arches there cross
+  themselves (arms curled past 300 degrees), so the admissible family ends a little higher,
+  where self-intersection ends; for larger L/x0 the fold itself is admissible and ends the
+  range.  Both are plotted.  Asymmetric solutions (windows of apex-symmetric curves) are
+  searched by tests/test_exact_ranges_independent.py; none below the upper end.
+  L/x0 below 1.1 is left out: the nearly slack supports make each L/x0 cost 10-30 s.
+
+Run time is printed at the end (the brief: under 20 s).
 """
 
 from __future__ import annotations
 
 import csv
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
-from eqopt.theory import nonsmooth_range
+from eqopt.theory import nonsmooth_range, pressure_arch_end
 
 OUT = Path(__file__).parent / "output"
 KINDS = ("p", "w", "h")
@@ -38,13 +45,14 @@ KINDS = ("p", "w", "h")
 def compute(ratios_closed, ratios_h):
     """Rows (kind, L/x0, corollary lower/upper, exact lower/upper, method, note)."""
     rows = []
-    for kind in KINDS:
-        for r in (ratios_h if kind == "h" else ratios_closed):
-            co = nonsmooth_range(kind, float(r))
-            ex = nonsmooth_range(kind, float(r), exact=True)
-            rows.append({"kind": kind, "length_ratio": float(r), "corollary_lower": co.lower,
-                         "corollary_upper": co.upper, "exact_lower": ex.lower, "exact_upper": ex.upper,
-                         "method": ex.method.value, "note": ex.note})
+    jobs = [(kind, float(r)) for kind in KINDS for r in (ratios_h if kind == "h" else ratios_closed)]
+    for kind, r in tqdm(jobs, desc="exact ranges", unit="L/x0"):
+        co = nonsmooth_range(kind, r)
+        ex = nonsmooth_range(kind, r, exact=True)
+        fold = pressure_arch_end(r).fold if kind == "h" else float("nan")
+        rows.append({"kind": kind, "length_ratio": r, "corollary_lower": co.lower,
+                     "corollary_upper": co.upper, "exact_lower": ex.lower, "exact_upper": ex.upper,
+                     "fold": fold, "method": ex.method.value, "note": ex.note})
     return rows
 
 
@@ -71,6 +79,9 @@ def plot(rows, path):
         ax.plot(x, [r["corollary_lower"] for r in sub], "k--", lw=1.2, label="Corollary bounds")
         ax.plot(x, [r["corollary_upper"] for r in sub], "k--", lw=1.2)
         ax.plot(x, [r["exact_upper"] for r in sub], color="tab:red", lw=1.5)
+        if kind == "h":
+            ax.plot(x, [r["fold"] for r in sub], color="tab:blue", lw=1.0, ls=":",
+                    label="fold of the symmetric arches")
         ax.set_xlabel("L / x0")
         ax.set_ylabel(f"{kind}/g (acting against gravity)")
         ax.set_title(f"gravity against {names[kind]}")
@@ -81,7 +92,8 @@ def plot(rows, path):
 
 def main(argv=None):
     OUT.mkdir(parents=True, exist_ok=True)
-    rows = compute(np.linspace(1.01, 3.0, 200), np.round(np.concatenate([[1.01, 1.05], np.linspace(1.1, 3.0, 20)]), 4))
+    start = time.perf_counter()
+    rows = compute(np.linspace(1.01, 3.0, 200), np.round(np.linspace(1.1, 3.0, 20), 4))
     write_csv(rows, OUT / "exact_ranges.csv")
     plot(rows, OUT / "exact_ranges.png")
     for kind in KINDS:
@@ -89,6 +101,7 @@ def main(argv=None):
             co = nonsmooth_range(kind, r)
             ex = nonsmooth_range(kind, r, exact=True)
             print(f"{kind}  L/x0={r:<4}  corollary {co}   exact {ex}")
+    print(f"run time {time.perf_counter() - start:.1f} s")
     return 0
 
 

@@ -64,7 +64,7 @@ ARCH_TAU_RTOL = 1e-9
 ARCH_CHECK_POINTS = 2001
 #: The self-contact end is bisected in tau to this relative width (beyond the polyline's accuracy
 #: it would only resolve the polyline).
-CONTACT_TAU_RTOL = 1e-7
+CONTACT_TAU_RTOL = 1e-6
 #: If the continuation cannot go on while min T < SLACK_FRACTION * (apex tension), the family is
 #: reported as ending by zero tension at its last member (supports nearly slack: the ODE
 #: a' = f_n/T is singular there).  The end is then known only to the last member's h/g.

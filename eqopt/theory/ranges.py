@@ -67,9 +67,9 @@ g - h  (lower end closed form, upper end by continuation)
     (tau, u): at L/x0 = 1.5 none exists for h/g up to the upper end; they appear only
     above h/g ~ 1.35, near h/g = L/x0 where the symmetric arch has horizontal end
     tangents and its collocation Jacobian is singular (a symmetry-breaking bifurcation).
-    Exact range: [x0/L, upper] with upper = self-intersection end (L/x0 = 1.1 ... 2 at
-    least; 1.5: fold 1.2951941, self-intersection end 1.2966537) or the fold (open, e.g.
-    L/x0 = 2 and 3).  The paper's "self-intersection near h/g = 1" is not what ends the
+    Exact range: [x0/L, upper] with upper = self-intersection end (closed; L/x0 = 1.05 ...
+    1.6 on the studied grid, e.g. 1.5: fold 1.2951941, self-intersection end 1.2966537)
+    or the fold itself (open; L/x0 = 1.7 ... 3).  The paper's "self-intersection near h/g = 1" is not what ends the
     smooth symmetric family: it is lost to self-crossing just above its fold.
 """
 
