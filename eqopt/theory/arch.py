@@ -18,8 +18,11 @@ is simple.  The mirror image meets the arm only on the axis x = 0, so the curve 
 arm itself is and it stays off the axis for s > 0.  Near the fold the arms are curled through
 more than 300 degrees and cross themselves (e.g. L/x0 = 1.5), so the admissible part of the family
 ends before the fold: at the **end of self-intersection** on the upper (larger tau) branch, found by
-bisection in tau.  The lower branch beyond the fold curls further; it is scanned down to a
-fraction of the fold's apex tension and reported admissible or not.
+bisection in tau.  If the fold's arches are simple, the fold ends the range (open end).  The
+lower branch beyond the fold curls further; it is scanned from the fold while its h/g is below
+the upper branch's end (within a budget of solves, down to LOWER_BRANCH_SCAN of the fold's apex
+tension at most) and reported admissible or not.  Near L/x0 = 1 the supports go nearly slack
+before any fold; the family is then reported as ending by zero tension at its last member.
 """
 
 from __future__ import annotations
@@ -70,9 +73,11 @@ CONTACT_TAU_RTOL = 1e-6
 #: a' = f_n/T is singular there).  The end is then known only to the last member's h/g.
 SLACK_FRACTION = 0.02
 #: The lower branch is scanned down to this fraction of the fold's apex tension.
-LOWER_BRANCH_SCAN = 0.5
-#: Step in log(tau) of that scan.
+LOWER_BRANCH_SCAN = 0.8
+#: Step in log(tau) of that scan, and its budget of member solves (the nearly slack members
+#: of short strings are expensive; ``lower_branch_scanned`` reports how far it got).
 LOWER_BRANCH_STEP = 0.1
+LOWER_BRANCH_MAX_SOLVES = 12
 
 
 class ArchBranchEnd(str, Enum):
@@ -139,7 +144,9 @@ class ArchFamilyEnd:
     at the fold cross themselves (else None); ``upper`` = the smallest h/g with an admissible
     symmetric arch (the exact range's upper end), reached by ``end``; ``upper_closed``: whether
     ``upper`` itself has no admissible arch (self-contact and zero tension: yes; fold: no);
-    ``lower_branch_admissible``: whether any scanned member beyond the fold is admissible.
+    ``lower_branch_admissible``: whether a member beyond the fold with h/g below the upper
+    branch's end is admissible (then ``upper`` is its h/g), and ``lower_branch_scanned`` the apex
+    tension reached by that scan, as a fraction of the fold's (it stops once h/g exceeds the end).
     """
 
     length_ratio: float
@@ -152,6 +159,7 @@ class ArchFamilyEnd:
     apex_tension: float
     margin: float
     lower_branch_admissible: bool
+    lower_branch_scanned: float = math.nan
 
     @property
     def ratio(self) -> float:  # the name used before the fold / self-intersection split
@@ -290,11 +298,7 @@ def pressure_arch_end(length_ratio: float, start: float = ARCH_LAMBDA_START) -> 
     members = [cur]
     zero_tension = None
     while step > ARCH_MIN_STEP:
-        # the tangent predictor must keep T > 0: at most half of each node's tension may go
-        falling = cur.dT_dtau > 0
-        if np.any(falling):
-            room = 0.5 * float(np.min(cur.T[falling] / cur.dT_dtau[falling])) / cur.tau
-            step = min(step, max(room, ARCH_MIN_STEP))
+        step = _limit_step(cur, step)
         nxt = arch_member(ell, cur.tau * math.exp(-step), guess=cur)
         if nxt is None or abs(nxt.ratio - cur.ratio) > 0.5 * max(abs(cur.ratio - 1.0), 0.05):
             step *= 0.5
@@ -321,31 +325,49 @@ def pressure_arch_end(length_ratio: float, start: float = ARCH_LAMBDA_START) -> 
     tau_fold = brentq(lambda tt: arch_member(ell, tt, guess=a_m).dratio_dtau, b_m.tau, a_m.tau,
                       xtol=ARCH_TAU_RTOL * b_m.tau)
     fold = arch_member(ell, tau_fold, guess=a_m)
-    # lower branch (beyond the fold): scan down in tau
-    lower_ok, low = False, fold
-    while low.tau > LOWER_BRANCH_SCAN * fold.tau:
-        nxt = arch_member(ell, low.tau * math.exp(-LOWER_BRANCH_STEP), guess=low)
-        if nxt is None or nxt.min_tension <= 0:
-            break
-        low = nxt
-        if low.admissible:
-            lower_ok = True
-            break
-    if fold.admissible:
+    if fold.admissible:  # near the fold the lower branch has larger h/g: the fold ends the range
         return ArchFamilyEnd(ell, fold.ratio, fold.tau, None, fold.ratio, False, ArchBranchEnd.FOLD, fold.tau,
-                             _margin(fold), lower_ok)
+                             _margin(fold), False, 1.0)
     # the fold's arches cross themselves: walk up the upper branch until admissible, then bisect
-    prev = fold
+    end, prev = None, fold
     for m in reversed(members[:-1]):
         if m.tau <= fold.tau:
             continue
         if m.admissible:
             lo, hi = _bisect(ell, prev, m, lambda mm: mm.admissible, CONTACT_TAU_RTOL)
             end = hi if hi.admissible else lo
-            return ArchFamilyEnd(ell, fold.ratio, fold.tau, end.ratio, end.ratio, True,
-                                 ArchBranchEnd.SELF_CONTACT, end.tau, _margin(end), lower_ok)
+            break
         prev = m
-    raise RuntimeError(f"no admissible symmetric g - h arch found for L/x0 = {ell}")
+    if end is None:
+        raise RuntimeError(f"no admissible symmetric g - h arch found for L/x0 = {ell}")
+    # lower branch (beyond the fold): scan down in tau while its h/g is still below the upper end
+    lower_ok, low, step, tries = False, fold, LOWER_BRANCH_STEP, 0
+    while (low.tau > LOWER_BRANCH_SCAN * fold.tau and low.ratio <= end.ratio and step > ARCH_MIN_STEP
+           and tries < LOWER_BRANCH_MAX_SOLVES):
+        tries += 1
+        step = _limit_step(low, step)
+        nxt = arch_member(ell, low.tau * math.exp(-step), guess=low)
+        if nxt is None:
+            step *= 0.5
+            continue
+        if nxt.min_tension <= 0:
+            break
+        low, step = nxt, LOWER_BRANCH_STEP
+        if low.admissible and low.ratio < end.ratio:
+            lower_ok = True
+            break
+    upper = low.ratio if lower_ok else end.ratio
+    return ArchFamilyEnd(ell, fold.ratio, fold.tau, end.ratio, upper, True, ArchBranchEnd.SELF_CONTACT, end.tau,
+                         _margin(end), lower_ok, low.tau / fold.tau)
+
+
+def _limit_step(cur: ArchMember, step: float) -> float:
+    """Shrink a step down in log(tau) so the tangent predictor keeps every nodal T above half its value."""
+    falling = cur.dT_dtau > 0
+    if np.any(falling):
+        room = 0.5 * float(np.min(cur.T[falling] / cur.dT_dtau[falling])) / cur.tau
+        step = min(step, max(room, ARCH_MIN_STEP))
+    return step
 
 
 def _margin(m: ArchMember) -> float:
