@@ -138,8 +138,10 @@ def normalise_pairs(contact_pairs) -> np.ndarray:
     """Unique sorted node pairs (i, j) with j - i >= 2, shape (K, 2)."""
     if contact_pairs is None or not len(contact_pairs):
         return np.zeros((0, 2), dtype=int)
-    pairs = np.asarray(contact_pairs, dtype=int).reshape(-1, 2)[:, :2]
-    pairs = np.unique(np.sort(pairs, axis=1), axis=0)
+    pairs = np.sort(np.asarray(contact_pairs, dtype=np.int64).reshape(-1, 2)[:, :2], axis=1)
+    base = int(pairs.max()) + 1
+    key = np.unique(pairs[:, 0] * base + pairs[:, 1])   # 1-D unique: much cheaper than unique(axis=0)
+    pairs = np.column_stack([key // base, key % base]).astype(int)
     return pairs[pairs[:, 1] - pairs[:, 0] >= 2]
 
 
@@ -200,10 +202,14 @@ class ConstraintSet:
 
     def pair_rows(self, pairs: np.ndarray) -> np.ndarray:
         """Row indices of node pairs (any order within a pair); -1 where a pair is not in the set."""
-        pairs = np.sort(np.asarray(pairs, dtype=int).reshape(-1, 2), axis=1)
+        pairs = np.sort(np.asarray(pairs, dtype=np.int64).reshape(-1, 2), axis=1)
         s = self.pair_start
-        have = {(int(i), int(j)): s + q for q, (i, j) in enumerate(zip(self.a[s:], self.b[s:]))}
-        return np.array([have.get((int(i), int(j)), -1) for i, j in pairs], dtype=int)
+        base = self.N + 1
+        have = self.a[s:].astype(np.int64) * base + self.b[s:]   # sorted: pairs are stored in lexicographic order
+        want = pairs[:, 0] * base + pairs[:, 1]
+        pos = np.minimum(np.searchsorted(have, want), max(have.size - 1, 0))
+        hit = (have[pos] == want) if have.size else np.zeros(len(want), dtype=bool)
+        return np.where(hit, s + pos, -1).astype(int)
 
     def values_and_gradients(self, r: np.ndarray):
         """g (M,), and per row two (node, 2-vector) gradient entries and a Hessian coefficient.
