@@ -31,7 +31,8 @@ import numpy as np
 
 from . import io as eio
 from .scene import Scene
-from .sweep import PARAMETERS, _progress, _version, scene_at, schedule, sweep
+from .progress import progress_bar
+from .sweep import PARAMETERS, _version, scene_at, schedule, sweep
 
 __all__ = ["grid", "GridResult", "theory_ranges", "load_grid"]
 
@@ -39,6 +40,9 @@ __all__ = ["grid", "GridResult", "theory_ranges", "load_grid"]
 #: process: lines that share a process (Dask workers that are threads, e.g. LocalCluster(processes=False))
 #: take turns.  Separate processes (the default pool, Dask process workers) run truly in parallel.
 _SOLVE_LOCK = threading.Lock()
+
+#: seconds to wait for a Dask scheduler to answer before giving up with a clear error
+DASK_CONNECT_TIMEOUT = 10.0
 
 REGIMES = ("smooth", "kinked", "self_contact", "ground_contact", "degenerate", "no_equilibrium", "unknown")
 
@@ -177,8 +181,21 @@ def grid(scene: Scene, parameter: str, values, lengths, *, directions: str = "up
         raise ValueError(f"workers must be a positive integer, got {workers!r}")
     text = scene.to_toml()
     outdir = None if out is None else Path(out)
+    lock = None
     if outdir is not None:
-        outdir.mkdir(parents=True, exist_ok=True)
+        outdir = eio.output_folder(outdir)
+        lock = eio.FolderLock(outdir).acquire()  # one grid writer per folder (the lines lock their own)
+    try:
+        return _grid_run(scene, parameter, vals, lens, directions, method, workers, scheduler, outdir, resume,
+                         progress, exact_ranges, sweep_options, text)
+    finally:
+        if lock is not None:
+            lock.release()
+
+
+def _grid_run(scene, parameter, vals, lens, directions, method, workers, scheduler, outdir, resume, progress,
+              exact_ranges, sweep_options, text) -> GridResult:
+    if outdir is not None:
         eio.write_manifest(outdir, {"kind": "grid", "scene": text, "parameter": parameter, "values": vals,
                                     "lengths": lens, "directions": directions, "method": method,
                                     "eqopt_version": _version()})
@@ -189,7 +206,7 @@ def grid(scene: Scene, parameter: str, values, lengths, *, directions: str = "up
     t0 = time.perf_counter()
     rows: dict[float, list[dict]] = {}
     ranges: dict[float, dict] = {}
-    bar = _progress(len(jobs), 0, progress, f"grid {parameter} x L/x0")
+    bar = progress_bar(len(jobs), 0, progress, f"grid {parameter} x L/x0")
     try:
         if scheduler is not None:
             backend = "dask"
@@ -217,7 +234,7 @@ def grid(scene: Scene, parameter: str, values, lengths, *, directions: str = "up
                      backend=backend, out=None if outdir is None else str(outdir))
     if outdir is not None:
         write_grid_table(res, outdir / "grid.csv")
-        (outdir / "ranges.json").write_text(json.dumps({"lengths": lens, "ranges": list(ranges)}, indent=2))
+        eio.atomic_write_text(outdir / "ranges.json", json.dumps({"lengths": lens, "ranges": list(ranges)}, indent=2))
     return res
 
 
@@ -234,7 +251,12 @@ def _run_dask(scheduler, jobs, bar) -> dict:
     except ImportError:
         raise ValueError("scheduler= needs Dask distributed: pip install 'eqopt[dask]'") from None
     own = not isinstance(scheduler, Client)
-    client = Client(scheduler) if own else scheduler
+    try:
+        client = Client(scheduler, timeout=DASK_CONNECT_TIMEOUT) if own else scheduler
+    except (OSError, TimeoutError) as exc:
+        raise ValueError(f"scheduler: cannot reach the Dask scheduler {scheduler!r} within "
+                         f"{DASK_CONNECT_TIMEOUT:g} s ({exc}); check the address, or leave it out to run on "
+                         "local processes") from None
     try:
         futures = [client.submit(_run_line, *job, pure=False) for job in jobs]
         rows, ranges = {}, {}
@@ -255,7 +277,7 @@ def write_grid_table(res: GridResult, path) -> None:
     for L, line in zip(res.lengths, res.lines):
         for r in line:
             buf = _io.StringIO()
-            csv.writer(buf, lineterminator="").writerow([repr(L)] + [eio._format(getattr(r, c))
+            csv.writer(buf, lineterminator="").writerow([repr(L)] + [eio.format_value(getattr(r, c))
                                                                      for c in eio.COLUMNS])
             lines.append(buf.getvalue())
     eio.atomic_write_text(path, "\n".join(lines) + "\n")
@@ -267,7 +289,13 @@ def load_grid(directory) -> GridResult:
     man = eio.read_manifest(directory)
     if man.get("kind") != "grid":
         raise ValueError(f"{directory}: holds a {man.get('kind')!r}, not a grid")
-    scene = Scene.from_dict(tomllib.loads(man["scene"]))
+    for key, kind in (("scene", str), ("parameter", str), ("values", list), ("lengths", list),
+                      ("directions", str)):
+        eio.manifest_field(directory, man, key, kind)
+    try:
+        scene = Scene.from_dict(tomllib.loads(man["scene"]), source=str(directory / eio.MANIFEST))
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{directory / eio.MANIFEST}: field 'scene' is not valid TOML: {exc}") from None
     lens = [float(v) for v in man["lengths"]]
     lines = tuple(tuple(eio.read_points(directory / f"line_{k:03d}")) for k in range(len(lens)))
     rpath = directory / "ranges.json"

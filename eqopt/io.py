@@ -4,7 +4,9 @@ Layout of a sweep directory::
 
     DIR/manifest.json        scene (TOML text), parameter, values, directions, method, eqopt version
     DIR/points.csv           one row per finished point, appended and flushed (fsync) as points finish
-    DIR/shapes/NNNNN.npz     nodes, tension, contact pairs and warm-start data of point NNNNN
+    DIR/shapes/NNNNN.npz     nodes, tension, contact pairs and warm-start data of point NNNNN, a copy of
+                             its table row and a SHA-256 digest (edits and damage are detected on read)
+    DIR/.eqopt.lock          while a writer runs: its pid (a second writer is refused)
 
 Write order per point: the NPZ is written to a temporary file and renamed into
 place (atomic on POSIX), *then* the CSV row is appended and flushed.  The CSV
@@ -21,26 +23,31 @@ Readers: :func:`read_points` (the table as :class:`PointRecord` objects),
 from __future__ import annotations
 
 import csv
+import hashlib
 import io as _io
 import json
 import os
-import tempfile
+import warnings
+import zipfile
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .files import LOCK, FolderLock, LockError, atomic_write_bytes, atomic_write_text, output_folder
+
 __all__ = [
     "COLUMNS", "PointRecord", "SweepWriter", "read_points", "read_shape", "read_manifest", "write_manifest",
-    "atomic_write_bytes", "atomic_write_text", "MANIFEST", "TABLE", "SHAPES",
+    "atomic_write_bytes", "atomic_write_text", "format_value", "FolderLock", "LockError", "clear_sweep",
+    "manifest_field", "MANIFEST", "TABLE", "SHAPES", "LOCK",
 ]
 
 MANIFEST = "manifest.json"
 TABLE = "points.csv"
 SHAPES = "shapes"
 #: version of the on-disk layout (bump on incompatible changes)
-FORMAT_VERSION = 2  # 2: rise column after sag
+FORMAT_VERSION = 3  # 2: rise column after sag; 3: each shape file holds its row and a SHA-256 digest
 
 
 @dataclass(frozen=True)
@@ -93,7 +100,8 @@ COLUMNS = tuple(f.name for f in fields(PointRecord))
 _TYPES = {f.name: f.type for f in fields(PointRecord)}
 
 
-def _format(value) -> str:
+def format_value(value) -> str:
+    """One CSV cell: booleans as 0/1, floats with the shortest round-trip ``repr`` ("nan" for NaN)."""
     if isinstance(value, bool):
         return "1" if value else "0"
     if isinstance(value, float):
@@ -103,10 +111,14 @@ def _format(value) -> str:
 
 def _parse(name: str, text: str):
     kind = _TYPES[name]
-    if kind == "int":
-        return int(text)
-    if kind == "float":
-        return float(text)
+    try:
+        if kind == "int":
+            return int(text)
+        if kind == "float":
+            return float(text)
+    except ValueError:
+        raise ValueError(f"column {name}: expected a{'n integer' if kind == 'int' else ' number'}, "
+                         f"got {text!r}") from None
     if kind == "bool":
         if text not in ("0", "1"):
             raise ValueError(f"column {name}: expected 0 or 1, got {text!r}")
@@ -114,29 +126,11 @@ def _parse(name: str, text: str):
     return text
 
 
-# ---------------------------------------------------------------------------
-# atomic writes
-# ---------------------------------------------------------------------------
-def atomic_write_bytes(path, data: bytes) -> None:
-    """Write ``data`` to ``path`` via a temporary file in the same folder and a rename."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-
-
-def atomic_write_text(path, text: str) -> None:
-    atomic_write_bytes(path, text.encode("utf-8"))
+def _row_text(record: PointRecord) -> str:
+    """The CSV line of a record (with its newline)."""
+    line = _io.StringIO()
+    csv.writer(line, lineterminator="\n").writerow([format_value(getattr(record, c)) for c in COLUMNS])
+    return line.getvalue()
 
 
 # ---------------------------------------------------------------------------
@@ -154,10 +148,25 @@ def write_manifest(directory, manifest: dict) -> Path:
 
 
 def read_manifest(directory) -> dict:
+    """The manifest of a sweep or grid folder; every error names the file."""
     path = Path(directory) / MANIFEST
     if not path.exists():
         raise ValueError(f"{path}: no sweep manifest here (not a sweep output folder?)")
-    return json.loads(path.read_text())
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: not a valid manifest (JSON error: {exc})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: not a valid manifest (expected a JSON object, got {type(data).__name__})")
+    return data
+
+
+def manifest_field(directory, manifest: dict, key: str, kind):
+    """``manifest[key]`` checked to be of ``kind``; a missing or wrong field names the manifest file."""
+    value = manifest.get(key)
+    if not isinstance(value, kind) or isinstance(value, bool) and kind is not bool:
+        raise ValueError(f"{Path(directory) / MANIFEST}: field {key!r} is missing or malformed (got {value!r})")
+    return value
 
 
 # ---------------------------------------------------------------------------
@@ -167,22 +176,14 @@ def _complete_lines(path: Path) -> tuple[list[str], int]:
     """The complete (newline-terminated) lines of a file and the byte length they occupy."""
     data = path.read_bytes()
     end = data.rfind(b"\n") + 1
-    return data[:end].decode("utf-8").splitlines(), end
+    try:
+        return data[:end].decode("utf-8").splitlines(), end
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not a sweep table (not UTF-8 text: {exc})") from None
 
 
-def read_points(directory_or_csv) -> list[PointRecord]:
-    """The finished points of a sweep table, in file order.
-
-    A trailing row cut short by a kill (no newline) is ignored.  With a sweep
-    folder, rows whose shape file is missing are ignored too (cannot happen
-    with :class:`SweepWriter`'s write order, but a user may delete files).
-    """
-    path = Path(directory_or_csv)
-    folder = None
-    if path.is_dir():
-        folder, path = path, path / TABLE
-    if not path.exists():
-        return []
+def _table_rows(path: Path) -> list[tuple[int, PointRecord]]:
+    """(line number, record) of every complete row; malformed rows raise naming the file and line."""
     lines, _ = _complete_lines(path)
     if not lines:
         return []
@@ -194,11 +195,51 @@ def read_points(directory_or_csv) -> list[PointRecord]:
     for lineno, row in enumerate(reader, start=2):
         if len(row) != len(COLUMNS):
             raise ValueError(f"{path}:{lineno}: expected {len(COLUMNS)} fields, got {len(row)}")
-        rec = PointRecord(**{name: _parse(name, text) for name, text in zip(COLUMNS, row)})
-        if folder is not None and not shape_path(folder, rec.index).exists():
-            continue
+        try:
+            out.append((lineno, PointRecord(**{name: _parse(name, text) for name, text in zip(COLUMNS, row)})))
+        except ValueError as exc:
+            raise ValueError(f"{path}:{lineno}: {exc}") from None
+    return out
+
+
+def read_points(directory_or_csv) -> list[PointRecord]:
+    """The finished points of a sweep table, in file order.
+
+    A trailing row cut short by a kill (no newline) is ignored.  With a sweep
+    folder, rows whose shape file is missing are ignored too (cannot happen
+    with :class:`SweepWriter`'s write order, but a user may delete files), and
+    every row is checked against the copy stored in its shape file: an edited
+    value or a damaged file raises a ValueError naming the file.
+    """
+    path = Path(directory_or_csv)
+    folder = None
+    if path.is_dir():
+        folder, path = path, path / TABLE
+    if not path.exists():
+        return []
+    out = []
+    for lineno, rec in _table_rows(path):
+        if folder is not None:
+            if not shape_path(folder, rec.index).exists():
+                continue
+            _verify_row(folder, path, lineno, rec)
         out.append(rec)
     return out
+
+
+def _verify_row(folder: Path, table: Path, lineno: int, rec: PointRecord) -> None:
+    stored = read_shape(folder, rec.index).get("record")
+    if stored is None:  # written before format 3: nothing to compare with
+        return
+    try:
+        ref = PointRecord(**stored)
+    except TypeError:
+        raise ValueError(f"{shape_path(folder, rec.index)}: malformed stored row {stored!r}") from None
+    diff = [c for c in COLUMNS if format_value(getattr(ref, c)) != format_value(getattr(rec, c))]
+    if diff:
+        raise ValueError(f"{table}:{lineno}: point {rec.index} differs from the row stored in "
+                         f"{shape_path(folder, rec.index)} in {diff} (the table was edited, or the files come "
+                         "from different runs)")
 
 
 def shape_path(directory, index: int) -> Path:
@@ -224,32 +265,87 @@ def _warm_arrays(warm: dict) -> dict[str, np.ndarray]:
     return out
 
 
+def _digest(arrays: dict[str, np.ndarray]) -> str:
+    """SHA-256 over every entry (name, dtype, shape, bytes) except the digest itself."""
+    h = hashlib.sha256()
+    for key in sorted(arrays):
+        if key == "digest":
+            continue
+        a = np.ascontiguousarray(arrays[key])
+        h.update(f"{key}|{a.dtype.str}|{a.shape}|".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
 def read_shape(directory, index: int) -> dict[str, Any]:
-    """The stored shape of point ``index``: ``nodes``, ``tension``, ``contacts`` (K,3), ``kinks``, ``warm``."""
+    """The stored shape of point ``index``: ``nodes``, ``tension``, ``contacts`` (K,3), ``kinks``, ``warm``
+    and (format 3) ``record``, its table row.  A truncated or altered file raises a ValueError naming it."""
     path = shape_path(directory, index)
     if not path.exists():
         raise ValueError(f"{path}: no shape stored for point {index}")
-    with np.load(path, allow_pickle=False) as data:
-        out = {k: data[k] for k in data.files if not k.startswith("warm")}
-        warm = json.loads(str(data["warm_json"])) if "warm_json" in data.files else {}
-        for k in data.files:
-            if k.startswith("warm__"):
-                warm[k[6:]] = data[k]
-        out["warm"] = warm
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as exc:
+        raise ValueError(f"{path}: damaged shape file ({type(exc).__name__}: {exc}); delete it and resume "
+                         "the sweep to recompute the point") from None
+    if "digest" in arrays and str(arrays["digest"]) != _digest(arrays):
+        raise ValueError(f"{path}: contents do not match their SHA-256 digest (the file changed after it was "
+                         "written); delete it and resume the sweep to recompute the point")
+    for key in ("nodes", "tension"):
+        if key not in arrays:
+            raise ValueError(f"{path}: damaged shape file (no {key!r} entry)")
+    out = {k: v for k, v in arrays.items() if not k.startswith("warm") and k not in ("digest", "record")}
+    try:
+        warm = json.loads(str(arrays["warm_json"])) if "warm_json" in arrays else {}
+        if "record" in arrays:
+            out["record"] = json.loads(str(arrays["record"]))
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: damaged shape file (JSON entry: {exc})") from None
+    for k, v in arrays.items():
+        if k.startswith("warm__"):
+            warm[k[6:]] = v
+    out["warm"] = warm
     return out
+
+
+def clear_sweep(directory) -> None:
+    """Remove a sweep's files from ``directory`` (manifest, table, shape files); nothing else is touched."""
+    directory = Path(directory)
+    for name in (MANIFEST, TABLE):
+        (directory / name).unlink(missing_ok=True)
+    if (directory / SHAPES).is_dir():
+        for f in (directory / SHAPES).glob("[0-9][0-9][0-9][0-9][0-9].npz"):
+            f.unlink()
 
 
 class SweepWriter:
     """Appends finished points to a sweep folder (see the module docstring for the layout).
 
-    ``SweepWriter(dir, manifest, resume=False)``: a new sweep refuses a folder
-    that already holds points (pass ``resume=True`` to continue, or use a new
-    folder); resuming checks that the manifest matches the one on disk.
+    ``SweepWriter(dir, manifest, resume=False, overwrite=False)``: the folder
+    is locked (:class:`FolderLock`) until :meth:`close`.  A new sweep refuses a
+    folder that already holds points (pass ``resume=True`` to continue it,
+    ``overwrite=True`` to replace it, or use a new folder); resuming checks
+    that the manifest matches the one on disk and continues after the last
+    point whose row and shape file are both present (a row whose shape file
+    was deleted is dropped from the table and recomputed).
     """
 
-    def __init__(self, directory, manifest: dict, *, resume: bool = False):
-        self.directory = Path(directory)
-        self.directory.mkdir(parents=True, exist_ok=True)
+    def __init__(self, directory, manifest: dict, *, resume: bool = False, overwrite: bool = False):
+        if resume and overwrite:
+            raise ValueError("resume and overwrite exclude each other")
+        self.directory = output_folder(directory)
+        self._lock = FolderLock(self.directory).acquire()
+        self._fh = None
+        try:
+            self._open(manifest, resume, overwrite)
+        except BaseException:
+            self._lock.release()
+            raise
+
+    def _open(self, manifest: dict, resume: bool, overwrite: bool) -> None:
+        if overwrite:
+            clear_sweep(self.directory)
         (self.directory / SHAPES).mkdir(exist_ok=True)
         self.table = self.directory / TABLE
         existing = self.directory / MANIFEST
@@ -268,20 +364,34 @@ class SweepWriter:
                                      "use a new output folder")
             elif read_points(self.directory):
                 raise ValueError(f"{self.directory}: already holds a sweep; pass resume=True (--resume) to "
-                                 "continue it or choose a new output folder")
+                                 "continue it, overwrite=True (--overwrite) to replace it, or choose a new "
+                                 "output folder")
         if not resume or not existing.exists():
             write_manifest(self.directory, manifest)
         self._repair_table()
         self._fh = open(self.table, "a", newline="", encoding="utf-8")
 
     def _repair_table(self) -> None:
-        """Drop a trailing partial row (killed mid-write) and write the header if the table is new."""
+        """Keep the consistent prefix of the table: complete rows, in schedule order, each with its shape
+        file (a trailing partial row from a kill, or rows from a deleted shape file on, are dropped and
+        recomputed); write the header if the table is new."""
         if self.table.exists():
             lines, end = _complete_lines(self.table)
             if end != self.table.stat().st_size:
                 with open(self.table, "r+b") as fh:
                     fh.truncate(end)
             if lines:
+                rows = _table_rows(self.table)
+                keep = []
+                for _, rec in rows:
+                    if rec.index != len(keep) or not shape_path(self.directory, rec.index).exists():
+                        break
+                    keep.append(rec)
+                if len(keep) < len(rows):
+                    warnings.warn(f"{self.table}: rows from point {len(keep)} on have no shape file or are out "
+                                  f"of order; dropping {len(rows) - len(keep)} row(s), they are recomputed",
+                                  stacklevel=3)
+                    atomic_write_text(self.table, ",".join(COLUMNS) + "\n" + "".join(map(_row_text, keep)))
                 return
         with open(self.table, "w", newline="", encoding="utf-8") as fh:
             fh.write(",".join(COLUMNS) + "\n")
@@ -295,21 +405,23 @@ class SweepWriter:
               contacts: np.ndarray | None = None, kinks: np.ndarray | None = None,
               warm: dict | None = None) -> None:
         """Persist one finished point: shape first (atomic), then its CSV row (flushed and fsynced)."""
+        arrays = dict(nodes=np.asarray(nodes, dtype=float), tension=np.asarray(tension, dtype=float),
+                      contacts=np.zeros((0, 3)) if contacts is None else
+                      np.asarray(contacts, dtype=float).reshape(-1, 3),
+                      kinks=np.zeros(0, dtype=int) if kinks is None else np.asarray(kinks, dtype=int),
+                      record=np.array(json.dumps(record.as_dict())), **_warm_arrays(warm))
+        arrays["digest"] = np.array(_digest(arrays))
         buf = _io.BytesIO()
-        np.savez(buf, nodes=np.asarray(nodes, dtype=float), tension=np.asarray(tension, dtype=float),
-                 contacts=np.zeros((0, 3)) if contacts is None else np.asarray(contacts, dtype=float).reshape(-1, 3),
-                 kinks=np.zeros(0, dtype=int) if kinks is None else np.asarray(kinks, dtype=int),
-                 **_warm_arrays(warm))
+        np.savez(buf, **arrays)
         atomic_write_bytes(shape_path(self.directory, record.index), buf.getvalue())
-        line = _io.StringIO()
-        csv.writer(line, lineterminator="\n").writerow([_format(getattr(record, c)) for c in COLUMNS])
-        self._fh.write(line.getvalue())
+        self._fh.write(_row_text(record))
         self._fh.flush()
         os.fsync(self._fh.fileno())
 
     def close(self) -> None:
-        if not self._fh.closed:
+        if self._fh is not None and not self._fh.closed:
             self._fh.close()
+        self._lock.release()
 
     def __enter__(self):
         return self

@@ -29,6 +29,12 @@ __all__ = ["Scene", "SceneError", "Ground", "HalfPlane", "Disk", "Obstacle"]
 CHORD_SLACK_MIN = 1e-9
 #: Most segments a scene may ask for (memory and solver time grow with N).
 MAX_SEGMENTS = 200_000
+#: Largest and smallest |length| and |span| coordinates (in the user's units): the solvers square
+#: lengths and build k-d trees on them, which overflow near 1e154; rescale the units beyond this.
+MAX_COORDINATE = 1e100
+MIN_LENGTH = 1e-100
+#: Largest scene file read (a scene is a few lines; a huge file is a mistake or an attack).
+MAX_SCENE_FILE_BYTES = 16 * 2**20
 
 
 class SceneError(ValueError):
@@ -173,6 +179,11 @@ class Scene:
         x0, y0 = _point("span", span)
         if x0 <= 0.0:
             raise SceneError("span[0] (x0)", x0, "the right support must lie to the right of the left one, x0 > 0")
+        for label, v in (("length", length), ("span[0] (x0)", x0), ("span[1] (y0)", y0)):
+            if abs(v) > MAX_COORDINATE:
+                raise SceneError(label, v, f"must be at most {MAX_COORDINATE:g} in magnitude; rescale the units")
+        if x0 < MIN_LENGTH:
+            raise SceneError("span[0] (x0)", x0, f"must be at least {MIN_LENGTH:g}; rescale the units")
         chord = math.hypot(x0, y0)
         if length <= chord * (1.0 + CHORD_SLACK_MIN):
             raise SceneError("length", length, f"must be greater than the chord |span| = {chord:.12g}")
@@ -335,15 +346,20 @@ class Scene:
     @classmethod
     def from_toml(cls, path) -> "Scene":
         """Read a scene file (see README, 'Scene files').  Errors name the key and the file."""
-        path = Path(path)
+        from .files import read_regular_file
         src = str(path)
         try:
-            with open(path, "rb") as fh:
-                data = tomllib.load(fh)
+            data = tomllib.loads(read_regular_file(path, MAX_SCENE_FILE_BYTES).decode("utf-8"))
         except FileNotFoundError:
             raise SceneError("file", src, "scene file not found") from None
+        except OSError as exc:  # a folder, a FIFO or device, no permission, too large
+            raise SceneError("file", src, f"cannot be read as a scene file: {exc.strerror or exc}") from None
+        except UnicodeDecodeError as exc:
+            raise SceneError("file", src, f"is not UTF-8 text: {exc}") from None
         except tomllib.TOMLDecodeError as exc:
             raise SceneError("file", src, f"is not valid TOML: {exc}") from None
+        except RecursionError:
+            raise SceneError("file", src, "is not a scene file: arrays or tables nested too deeply") from None
         return cls.from_dict(data, source=src)
 
     @classmethod
@@ -387,6 +403,9 @@ class Scene:
             ground = Ground(_real("ground.height", tab.get("height", 0.0), source=source),
                             _real("ground.slope", tab.get("slope", 0.0), source=source))
         obstacles = []
+        if not isinstance(data.get("obstacle", []), list):
+            raise SceneError("obstacle", data["obstacle"], "must be an array of tables: [[obstacle]] kind = ...",
+                             source)
         for i, tab in enumerate(data.get("obstacle", [])):
             if not isinstance(tab, dict) or tab.get("kind") not in _OBSTACLE_KINDS:
                 raise SceneError(f"obstacle[{i}].kind", tab.get("kind") if isinstance(tab, dict) else tab,
@@ -440,7 +459,8 @@ class Scene:
         """Write the scene as TOML (to ``path`` if given) and return the text."""
         text = _dump_toml(self.to_dict())
         if path is not None:
-            Path(path).write_text(text)
+            from .files import atomic_write_text
+            atomic_write_text(path, text)
         return text
 
 
@@ -470,11 +490,15 @@ def _toml_value(v) -> str:
         return str(int(v))
     if isinstance(v, numbers.Real):
         return repr(float(v))
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, str):  # a TOML basic string: escape backslash, quote and every control character
+        return '"' + "".join(_TOML_ESCAPES.get(c) or (f"\\u{ord(c):04x}" if ord(c) < 32 or ord(c) == 127 else c)
+                             for c in v) + '"'
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     raise TypeError(f"cannot write {v!r} to TOML")
+
+
+_TOML_ESCAPES = {"\\": "\\\\", '"': '\\"', "\n": "\\n", "\t": "\\t", "\r": "\\r", "\b": "\\b", "\f": "\\f"}
 
 
 def _dump_toml(data: dict) -> str:
@@ -497,11 +521,12 @@ def _dump_toml(data: dict) -> str:
 
 
 def builtin_scene(name: str = "tent") -> Scene:
-    """Built-in example scenes shipped with eqopt (``eqopt/examples/NAME.toml``)."""
+    """Built-in example scenes shipped with eqopt (``eqopt/examples/NAME.toml``); ``name`` is a name from
+    :func:`builtin_names`, never a path."""
+    if not isinstance(name, str) or name not in builtin_names():
+        raise SceneError("example", name, f"no such built-in scene (a name, not a path); available: "
+                         f"{builtin_names()}")
     path = Path(__file__).parent / "examples" / f"{name}.toml"
-    if not path.exists():
-        available = sorted(p.stem for p in path.parent.glob("*.toml"))
-        raise SceneError("example", name, f"no such built-in scene; available: {available}")
     return Scene.from_toml(path)
 
 

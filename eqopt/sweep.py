@@ -33,6 +33,7 @@ import numpy as np
 from . import io as eio
 from . import tolerances as tol
 from .loads import Load
+from .progress import progress_bar
 from .result import Equilibrium, Regime, Residuals, SolverStats, Status
 from .scene import Scene
 from .solve import solve
@@ -179,7 +180,8 @@ class SweepResult:
         "loop": (lo, hi) or None, "max_shape_diff": d, "at": value}``; shape
         difference = largest node distance / x0, sag difference = |sag_up -
         sag_down| (physical units); ``loop`` spans the values where the shapes
-        differ by more than ``threshold``.
+        differ by more than ``threshold``; ``loops`` lists each run of
+        consecutive values where they do as (first, last, largest difference).
         """
         up = {p.value: p for p in self.points if p.direction == "up" and p.ok}
         down = {p.value: p for p in self.points if p.direction == "down" and p.ok}
@@ -189,7 +191,14 @@ class SweepResult:
         gd = [abs(up[v].record.sag - down[v].record.sag) for v in common]
         differ = [v for v, d in zip(common, sd) if d > threshold]
         k = int(np.argmax(sd)) if sd else None
-        return {"values": common, "shape_diff": sd, "sag_diff": gd,
+        loops, run = [], []  # maximal runs of consecutive common values where the branches differ
+        for v, d in list(zip(common, sd)) + [(None, 0.0)]:
+            if d > threshold:
+                run.append((v, d))
+            elif run:
+                loops.append((run[0][0], run[-1][0], max(x[1] for x in run)))
+                run = []
+        return {"values": common, "shape_diff": sd, "sag_diff": gd, "loops": loops,
                 "loop": (min(differ), max(differ)) if differ else None,
                 "max_shape_diff": sd[k] if sd else 0.0, "max_sag_diff": max(gd) if gd else 0.0,
                 "at": common[k] if sd else None}
@@ -210,8 +219,8 @@ class SweepResult:
                "out": self.out}
         if any(p.direction == "up" for p in self.points) and any(p.direction == "down" for p in self.points):
             h = self.hysteresis()
-            out["hysteresis"] = {"loop": h["loop"], "max_shape_diff": h["max_shape_diff"], "at": h["at"],
-                                 "max_sag_diff": h["max_sag_diff"]}
+            out["hysteresis"] = {"loop": h["loop"], "loops": h["loops"], "max_shape_diff": h["max_shape_diff"],
+                                 "at": h["at"], "max_sag_diff": h["max_sag_diff"]}
         return out
 
     def summary(self) -> str:
@@ -227,10 +236,12 @@ class SweepResult:
         if "hysteresis" in s:
             h = s["hysteresis"]
             if h["loop"]:
-                lines.append(f"hysteresis: up and down branches differ for {self.parameter} in "
-                             f"[{h['loop'][0]:.6g}, {h['loop'][1]:.6g}]; largest shape difference "
-                             f"{h['max_shape_diff']:.3g} x0 at {h['at']:.6g}, largest sag difference "
-                             f"{h['max_sag_diff']:.3g}")
+                loops = sorted(h["loops"], key=lambda t: -t[2])
+                lines.append(f"hysteresis: up and down branches differ (by more than {tol.SWEEP_BRANCH_DIFF:g} x0) "
+                             f"for {self.parameter} in " + ", ".join(
+                                 f"[{a:.6g}, {b:.6g}] (up to {d:.3g} x0)" for a, b, d in loops) +
+                             f"; largest shape difference {h['max_shape_diff']:.3g} x0 at {h['at']:.6g}, "
+                             f"largest sag difference {h['max_sag_diff']:.3g}")
             else:
                 lines.append(f"hysteresis: none (branches agree within {tol.SWEEP_BRANCH_DIFF:g} x0)")
         if self.out:
@@ -355,8 +366,8 @@ def _contacts_array(r: Equilibrium) -> np.ndarray:
 
 def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", method: str = "auto",
           warm: bool = True, max_refine: int = tol.SWEEP_MAX_REFINE, warm_start: Equilibrium | None = None,
-          out=None, resume: bool = False, progress: bool = True, tol_solver: float | None = None,
-          polish: bool = True, max_iter: int = 3000) -> SweepResult:
+          out=None, resume: bool = False, overwrite: bool = False, progress: bool = True,
+          tol_solver: float | None = None, polish: bool = True, max_iter: int = 3000) -> SweepResult:
     """Continuation of ``scene`` along ``parameter`` over ``values``.
 
     Parameters
@@ -375,7 +386,10 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
     warm_start : an Equilibrium to warm-start the first point from.
     out : folder for the table, shapes and manifest (see :mod:`eqopt.io`),
         written as points finish.
+        The folder is locked while the sweep runs: a second writer gets a
+        :class:`eqopt.io.LockError` (a ValueError).
     resume : continue the sweep stored in ``out`` from its last finished point.
+    overwrite : replace a sweep already stored in ``out`` (otherwise refused).
     progress : show a tqdm progress bar.
     tol_solver, polish, max_iter : passed to :func:`eqopt.solve`.
     """
@@ -389,6 +403,8 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
         scene_at(scene, parameter, v)  # validate every value before solving anything
     if resume and out is None:
         raise ValueError("resume=True needs out= (the folder of the sweep to continue)")
+    if resume and overwrite:
+        raise ValueError("resume=True and overwrite=True exclude each other")
     solve_kw = {"tol": tol_solver, "polish": polish, "max_iter": max_iter}
 
     writer = None
@@ -402,7 +418,7 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
                     "directions": directions, "method": method, "segments": scene.segments, "warm": warm,
                     "max_refine": max_refine, "tol_solver": tol_solver, "polish": polish, "max_iter": max_iter,
                     "eqopt_version": _version(), "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
-        writer = eio.SweepWriter(out, manifest, resume=resume)
+        writer = eio.SweepWriter(out, manifest, resume=resume, overwrite=overwrite)
         for rec in writer.finished():
             if rec.index != len(done) or rec.index >= len(plan):
                 raise ValueError(f"{out}: stored point {rec.index} does not continue the schedule "
@@ -423,7 +439,7 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
         prev_val = last.value
     prev_pt = points[-1] if points else None
 
-    bar = _progress(len(plan), len(points), progress, f"sweep {parameter}")
+    bar = progress_bar(len(plan), len(points), progress, f"sweep {parameter}")
     try:
         for index in range(len(points), len(plan)):
             value, direction = plan[index]
@@ -466,7 +482,12 @@ def load_sweep(directory) -> SweepResult:
     man = eio.read_manifest(directory)
     if man.get("kind", "sweep") != "sweep":
         raise ValueError(f"{directory}: holds a {man.get('kind')!r}, not a sweep")
-    scene = Scene.from_dict(tomllib.loads(man["scene"]), source=str(directory / eio.MANIFEST))
+    for key, kind in (("scene", str), ("parameter", str), ("values", list), ("directions", str)):
+        eio.manifest_field(directory, man, key, kind)
+    try:
+        scene = Scene.from_dict(tomllib.loads(man["scene"]), source=str(directory / eio.MANIFEST))
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{directory / eio.MANIFEST}: field 'scene' is not valid TOML: {exc}") from None
     pts = []
     for rec in eio.read_points(directory):
         shape = eio.read_shape(directory, rec.index)
@@ -482,18 +503,3 @@ def _version() -> str:
     except metadata.PackageNotFoundError:  # running from a source tree
         from . import __version__
         return __version__
-
-
-class _NoBar:
-    def update(self, n=1):
-        pass
-
-    def close(self):
-        pass
-
-
-def _progress(total: int, initial: int, enabled: bool, desc: str):
-    if not enabled:
-        return _NoBar()
-    from tqdm.auto import tqdm
-    return tqdm(total=total, initial=initial, desc=desc, unit="pt", leave=False)

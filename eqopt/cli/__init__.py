@@ -15,8 +15,10 @@ COMMANDS = ("theory", "solve", "sweep", "grid")
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .. import __version__
     parser = argparse.ArgumentParser(prog="eqopt", description="Equilibria of flexible, inextensible strings "
                                      "under combined smooth loads (Csanyi & Domokos).")
+    parser.add_argument("--version", action="version", version=f"eqopt {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     for name in COMMANDS:
         try:
@@ -30,13 +32,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    from .common import run_command
     parser = build_parser()
     args = parser.parse_args(argv)
-    try:
-        return int(args.func(args) or 0)
-    except ValueError as exc:  # bad input: one clear line, exit code 2
-        print(f"eqopt {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+    # bad input (ValueError) and unusable files (OSError): one clear line, exit code 2 (see .common)
+    return run_command(args.command, args.func, args)
 
 
 if __name__ == "__main__":  # pragma: no cover

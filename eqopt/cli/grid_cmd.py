@@ -12,7 +12,8 @@ from __future__ import annotations
 import sys
 
 from .solve_cmd import load_scene, to_json
-from .sweep_cmd import add_range_arguments, direction, ratio_values, sweep_options
+from .common import stage
+from .sweep_cmd import add_range_arguments, check_out_options, direction, ratio_values, sweep_options
 
 __all__ = ["register", "run"]
 
@@ -31,10 +32,11 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("grid", help="regime map over (L/x0, load ratio), lines in parallel",
                               description=__doc__.split("\n\n")[1] if __doc__ else None)
     p.add_argument("scene", nargs="?", default=None, help="scene TOML file or built-in name (default: tent)")
-    add_range_arguments(p, steps_default=25)
+    add_range_arguments(p, steps_default=25, stop_default=1.2)
     p.add_argument("--lengths", default="1.1,1.5,2", help="comma-separated L/x0 values (default 1.1,1.5,2)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default min(2, cpus))")
-    p.add_argument("--scheduler", default=None, help="Dask scheduler address (runs the lines on that cluster)")
+    p.add_argument("--scheduler", default=None, help="Dask scheduler address (runs the lines on that cluster; "
+                   "an unreachable one is an error after 10 s)")
     p.add_argument("--no-exact", action="store_true",
                    help="skip the theory's exact ranges (for h a continuation of seconds per line); "
                         "Corollary ranges are always drawn")
@@ -49,6 +51,9 @@ def run(args) -> int:
         raise ValueError("--param: a grid sweeps a load ratio (h, p or w); L/x0 is the other axis (--lengths)")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers: must be at least 1 (got {args.workers})")
+    if args.overwrite:
+        raise ValueError("--overwrite: not supported by grid; use a new --out folder")
+    check_out_options(args)
     res = grid(scene, args.param, values, _lengths(args.lengths), directions=direction(args),
                workers=args.workers, scheduler=args.scheduler, out=args.out, resume=args.resume,
                progress=not args.json and sys.stderr.isatty(), exact_ranges=not args.no_exact,
@@ -57,9 +62,10 @@ def run(args) -> int:
     if args.out and not args.no_plots:
         from pathlib import Path
         from ..plot import regime_map
-        figures.append(str(regime_map(res, Path(args.out) / "regimes.png")))
-        if "down" in res.directions:
-            figures.append(str(regime_map(res, Path(args.out) / "regimes_down.png", direction="down")))
+        with stage(f"drawing the regime map into {args.out}", not args.json):
+            figures.append(str(regime_map(res, Path(args.out) / "regimes.png")))
+            if "down" in res.directions:
+                figures.append(str(regime_map(res, Path(args.out) / "regimes_down.png", direction="down")))
     if args.json:
         print(to_json({"summary": res.summary_dict(), "figures": figures,
                        "lines": [{"length_ratio": L, "points": [r.as_dict() for r in line]}

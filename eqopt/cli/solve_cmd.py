@@ -3,6 +3,12 @@
 Without a scene file the built-in inflated tent is solved (a built-in name
 such as ``catenary`` also works).  Exit code 0 when SOLVED, 1 otherwise (the
 status and what to try are printed), 2 for bad input (the field is named).
+
+By default the answer's linear stability is assessed and, for a conservative
+load, a saddle (an interior-point method can stop on one) is left along its
+unstable mode and re-minimised, so the state printed is stable; a line says so
+whenever that happened, and a state that stays unstable is called a saddle
+with what to do.  ``--no-descend`` only reports, ``--no-stability`` skips both.
 """
 
 from __future__ import annotations
@@ -13,6 +19,8 @@ import sys
 from pathlib import Path
 
 import numpy as np
+
+from .common import output_file
 
 __all__ = ["register", "run", "load_scene", "result_to_dict", "to_json"]
 
@@ -71,7 +79,8 @@ def result_to_dict(eq, *, shape: bool = True) -> dict:
                      "iterations": eq.stats.iterations, "solve_time": eq.stats.solve_time,
                      "polish_iterations": eq.stats.polish_iterations, "contact_rounds": eq.stats.contact_rounds}}
     if eq.stability is not None:
-        out["stability"] = {"verdict": eq.stability.verdict, "method": eq.stability.method}
+        out["stability"] = {"verdict": eq.stability.verdict, "method": eq.stability.method,
+                            "descent": eq.evidence.get("descent")}
     if shape:
         out["nodes"] = eq.nodes.tolist()
         out["tension"] = eq.tension.tolist()
@@ -86,32 +95,73 @@ def register(subparsers) -> None:
     p.add_argument("--segments", type=int, default=None, help="number of links N (overrides the scene)")
     p.add_argument("--tol", type=float, default=None, help="solver tolerance (default 1e-9)")
     p.add_argument("--no-polish", action="store_true", help="skip the Newton polish on the active set")
-    p.add_argument("--stability", action="store_true", help="also assess linear stability")
-    p.add_argument("--descend", action="store_true",
-                   help="with --stability: leave an unstable (saddle) state along its unstable mode")
+    p.add_argument("--no-stability", action="store_true",
+                   help="skip the stability assessment and the descent (faster; the state may be a saddle)")
+    p.add_argument("--no-descend", action="store_true",
+                   help="assess stability but do not leave a saddle (it is then reported as a saddle)")
+    p.add_argument("--stability", action="store_true", help="(the default) assess linear stability")
+    p.add_argument("--descend", action="store_true", help="(the default) leave a saddle along its unstable mode")
     p.add_argument("--json", action="store_true", help="print the result as JSON (nothing else on stdout)")
     p.add_argument("--out", default=None, help="write the result (with the shape) as JSON to this file")
     p.add_argument("--plot", default=None, help="write a PNG: shape with kinks/contacts, tension along the arc")
     p.set_defaults(func=run)
 
 
+def stability_lines(eq, *, descend: bool) -> tuple[list[str], str | None]:
+    """Plain lines on the stability of a result, and a warning (or None) when it is a saddle."""
+    if eq.stability is None:
+        if not eq.success:
+            return [], None
+        return ["stability : not assessed (--no-stability); an interior-point answer can be a saddle"], None
+    lines, warning = [], None
+    d = eq.evidence.get("descent")
+    if d and d.get("left_saddle"):
+        lines.append(f"descent   : the solver first stopped on a saddle (smallest reduced-Hessian eigenvalue "
+                     f"{d['from_smallest_eigenvalue']:.3g}); eqopt moved along its unstable mode and re-minimised: "
+                     f"energy {d['from_energy']:.10g} -> {d['to_energy']:.10g}, now {d['verdict']}")
+    if eq.stability.verdict == "unstable":
+        if not descend:
+            todo = "run without --no-descend to let eqopt descend to a stable state"
+        elif not eq.scene.load.is_conservative:
+            todo = ("the load is not conservative, so there is no energy to descend; reach this load by "
+                    "continuation from a stable state (eqopt sweep) instead")
+        else:
+            todo = ("the descent found no lower stable state; try more --segments or reach this load by "
+                    "continuation (eqopt sweep)")
+        warning = ("this equilibrium is a SADDLE (unstable): any small disturbance moves the string away "
+                   f"from it. What to do: {todo}")
+        lines.append(f"WARNING   : {warning}")
+    return lines, warning
+
+
 def run(args) -> int:
+    from ..files import atomic_write_text
     from ..solve import solve
     scene = load_scene(args.scene, args.segments)
-    eq = solve(scene, method=args.method, tol=args.tol, polish=not args.no_polish,
-               stability=args.stability or args.descend, descend=args.descend)
+    out, plot = output_file("--out", args.out), output_file("--plot", args.plot)
+    if args.no_stability and (args.stability or args.descend):
+        raise ValueError("--no-stability: contradicts --stability / --descend")
+    if args.no_descend and args.descend:
+        raise ValueError("--no-descend: contradicts --descend")
+    stability = not args.no_stability
+    descend = stability and not args.no_descend
+    eq = solve(scene, method=args.method, tol=args.tol, polish=not args.no_polish, stability=stability,
+               descend=descend)
     data = result_to_dict(eq)
-    if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(to_json(data) + "\n")
-    if args.plot:
+    if out:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(out, to_json(data) + "\n")
+    if plot:
         from ..plot import solution
-        solution(eq, args.plot)
+        solution(eq, plot)
+    notes, warning = stability_lines(eq, descend=descend)
     if args.json:
         print(to_json(data))
+        if warning:
+            print(f"eqopt solve: {warning}", file=sys.stderr)
     else:
-        print(eq.summary())
-        for label, path in (("result", args.out), ("plot", args.plot)):
+        print("\n".join([eq.summary()] + notes))
+        for label, path in (("result", out), ("plot", plot)):
             if path:
                 print(f"{label:<10}: {path}")
     if not eq.success:

@@ -1,28 +1,37 @@
-"""``eqopt sweep [SCENE.toml] --param h --from 0 --to 1.2 --steps 61 --both [--out DIR] [--resume] [--json]``.
+"""``eqopt sweep [SCENE.toml] --param h --from 0 --to 2 --steps 51 --both [--out DIR] [--resume|--overwrite]``.
 
 Continuation of a scene (default: the built-in inflated tent) along a load
 ratio against gravity (h, p, w) or L/x0.  ``--both`` goes up and back down
-(hysteresis loops).  With ``--out DIR`` the table (``points.csv``), shapes
-(``shapes/*.npz``), manifest and figures (unless ``--no-plots``) are written
-there as points finish; ``--resume`` continues an interrupted sweep.
+(hysteresis loops; the default range 0..2 holds the tent's loop at h/g 1.5-1.85).
+With ``--out DIR`` the table (``points.csv``), shapes (``shapes/*.npz``),
+manifest and figures (unless ``--no-plots``) are written there as points
+finish; ``--resume`` continues an interrupted sweep, ``--overwrite`` replaces
+a finished one.  A folder is written by one process at a time (lock file).
 """
 
 from __future__ import annotations
 
 import sys
+import time
 
 import numpy as np
 
+from .common import output_dir, stage
 from .solve_cmd import load_scene, to_json
 
-__all__ = ["register", "run", "add_range_arguments", "ratio_values"]
+__all__ = ["register", "run", "add_range_arguments", "ratio_values", "MAX_STEPS"]
+
+#: most values a sweep or grid line may have on the command line (a 0.02 step over 0..2 is 101; at
+#: ~0.1 s a point, 100001 values would run for hours without anything new to see)
+MAX_STEPS = 100_001
 
 
-def add_range_arguments(p, *, steps_default: int = 61) -> None:
+def add_range_arguments(p, *, steps_default: int = 51, stop_default: float = 2.0) -> None:
     p.add_argument("--param", default="h", help="h, p, w (load ratio against gravity) or L (L/x0); default h")
     p.add_argument("--from", dest="start", type=float, default=0.0, help="first value (default 0)")
-    p.add_argument("--to", dest="stop", type=float, default=1.2, help="last value (default 1.2)")
-    p.add_argument("--steps", type=int, default=steps_default, help=f"number of values (default {steps_default})")
+    p.add_argument("--to", dest="stop", type=float, default=stop_default, help=f"last value (default {stop_default:g})")
+    p.add_argument("--steps", type=int, default=steps_default,
+                   help=f"number of values (default {steps_default}, at most {MAX_STEPS})")
     p.add_argument("--both", action="store_true", help="sweep up and back down (same as --direction up-down)")
     p.add_argument("--direction", default=None, choices=["up", "down", "up-down", "down-up"],
                    help="sweep direction (default up, or up-down with --both)")
@@ -31,6 +40,7 @@ def add_range_arguments(p, *, steps_default: int = 61) -> None:
     p.add_argument("--max-refine", type=int, default=None, help="largest bisection depth per step (default 3)")
     p.add_argument("--cold", action="store_true", help="no warm starts or refinement (every point from scratch)")
     p.add_argument("--resume", action="store_true", help="continue the sweep stored in --out")
+    p.add_argument("--overwrite", action="store_true", help="replace a sweep already stored in --out")
     p.add_argument("--json", action="store_true", help="print the summary and table as JSON; no progress bar")
     p.add_argument("--no-plots", action="store_true", help="do not write figures into --out")
     p.add_argument("--out", default=None, help="output folder (table, shapes, manifest, figures)")
@@ -39,6 +49,11 @@ def add_range_arguments(p, *, steps_default: int = 61) -> None:
 def ratio_values(args) -> np.ndarray:
     if args.steps < 2:
         raise ValueError(f"--steps: must be at least 2 (got {args.steps})")
+    if args.steps > MAX_STEPS:
+        raise ValueError(f"--steps: at most {MAX_STEPS} values (got {args.steps}); a sweep that long runs for "
+                         "hours, use a coarser step or a narrower --from/--to range")
+    if not (np.isfinite(args.start) and np.isfinite(args.stop)):
+        raise ValueError(f"--from/--to: must be finite (got {args.start:g}, {args.stop:g})")
     if not args.stop > args.start:
         raise ValueError(f"--to: must be greater than --from (got --from {args.start:g} --to {args.stop:g})")
     if args.param not in ("h", "p", "w", "L"):
@@ -69,22 +84,37 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
-    from ..sweep import sweep
-    scene = load_scene(args.scene, args.segments)
-    values = ratio_values(args)
+def check_out_options(args) -> None:
+    """--out / --resume / --overwrite consistency, and a usable --out folder (before any solve)."""
+    output_dir("--out", args.out)
     if args.resume and not args.out:
         raise ValueError("--resume: needs --out DIR (the folder of the sweep to continue)")
+    if args.overwrite and not args.out:
+        raise ValueError("--overwrite: needs --out DIR (the folder to replace)")
+    if args.resume and args.overwrite:
+        raise ValueError("--overwrite: contradicts --resume")
+
+
+def run(args) -> int:
+    from ..sweep import sweep
+    t0 = time.perf_counter()
+    scene = load_scene(args.scene, args.segments)
+    values = ratio_values(args)
+    check_out_options(args)
+    talk = not args.json
     res = sweep(scene, args.param, values, directions=direction(args), out=args.out, resume=args.resume,
-                progress=not args.json and sys.stderr.isatty(), **sweep_options(args))
+                overwrite=args.overwrite, progress=talk and sys.stderr.isatty(), **sweep_options(args))
     figures = []
     if args.out and not args.no_plots:
         from ..plot import sweep_figures
-        figures = [str(f) for f in sweep_figures(res, args.out)]
+        with stage(f"drawing the figures into {args.out} (the bifurcation diagram computes the exact range "
+                   "first; seconds for h)", talk):
+            figures = [str(f) for f in sweep_figures(res, args.out)]
     if args.json:
         print(to_json({"summary": res.summary_dict(), "figures": figures, "points": res.table()}))
     else:
         print(res.summary())
         for f in figures:
             print(f"figure    : {f}")
+        print(f"wall time : {time.perf_counter() - t0:.1f} s (solving, files and figures)")
     return 0 if any(p.ok for p in res.points) else 1
