@@ -20,6 +20,7 @@ the path; otherwise it returns the figure.
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
@@ -30,11 +31,15 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from .files import atomic_write_bytes
 from .loads import Load
 
 __all__ = ["bifurcation", "shape_fan", "phase_portrait", "regime_map", "solution", "sweep_figures"]
 
-_DIR_STYLE = {"up": dict(ls="-", marker="o", ms=2.5), "down": dict(ls="--", marker="s", ms=2.5, mfc="none")}
+_DIR_STYLE = {"up": dict(ls="-", marker="o", ms=2.2), "down": dict(ls="--", marker="s", ms=4.5, mfc="none")}
+_DIR_Z = {"up": 4, "down": 3}
+_JUMP_STYLE = {"up": dict(marker="*", ms=12, color="tab:blue", mec="k"),
+               "down": dict(marker="D", ms=7, color="tab:red", mec="k")}
 _DIR_COLOR = {"up": "tab:blue", "down": "tab:red"}
 _LABEL = {"h": "h/g", "p": "p/g", "w": "w/g", "L": "L/x0"}
 _REGIME_COLORS = {"smooth": "#4c9be8", "kinked": "#f2b134", "self_contact": "#e0533d", "ground_contact": "#8a5ac2",
@@ -48,11 +53,14 @@ def _figure(w=7.0, h=5.0) -> Figure:
 
 
 def _finish(fig: Figure, path):
+    """Save atomically (a reader never sees half a PNG) and return the path; no path: the figure."""
     if path is None:
         return fig
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    atomic_write_bytes(path, buf.getvalue())
     return path
 
 
@@ -120,8 +128,8 @@ def bifurcation(sweep, path=None, *, title: str | None = None):
     par = res.parameter
     if par == "L":
         raise ValueError("bifurcation diagrams are drawn over a load ratio (h, p or w), not L/x0")
-    fig = _figure(7.0, 8.0)
-    ax0, ax1, ax2 = fig.subplots(3, 1, sharex=True, gridspec_kw={"height_ratios": [1.4, 1, 1]})
+    fig = _figure(7.0, 9.6)
+    ax0, ax1, ax2, ax3 = fig.subplots(4, 1, sharex=True, gridspec_kw={"height_ratios": [1.4, 1, 1, 0.38]})
     lo = min(min(r.values) for r in many)
     hi = max(max(r.values) for r in many)
     pad = 0.02 * (hi - lo or 1.0)
@@ -130,13 +138,16 @@ def bifurcation(sweep, path=None, *, title: str | None = None):
     ax0.plot(xs, ys, ".", ms=1.2, color="k", label=r"critical roots $\alpha^\star$ ($f_n=0$)")
     Lr = res.scene.length_ratio
     rng, ex = _nonsmooth(par, Lr, False), _nonsmooth(par, Lr, True)
-    for ax in (ax0, ax1, ax2):
+    for ax in (ax0, ax1, ax2, ax3):
         if rng:
             ax.axvspan(*rng, color="0.85", zorder=0)
         if ex:
             for v in ex:
                 ax.axvline(v, color="0.4", lw=0.8, ls=":")
+    x0 = res.scene.x0
+    tunit = abs(res.scene.load.g) * x0  # tension in units of g x0 (g: the gravity intensity)
     labelled = set()
+    regimes_seen: dict[str, None] = {}
     for one in many:
         for direction in ("up", "down"):
             pts = [p for p in one.branch(direction) if p.ok]
@@ -145,29 +156,45 @@ def bifurcation(sweep, path=None, *, title: str | None = None):
             v = np.array([p.value for p in pts])
             lab = direction not in labelled
             labelled.add(direction)
-            st = dict(_DIR_STYLE[direction], color=_DIR_COLOR[direction], lw=1.2)
-            a0 = np.array([p.slopes[0] for p in pts])
-            ax0.plot(v, a0, **st, label=rf"end slope $\alpha(0)$, {par}/g {direction}" if lab else None)
-            ax0.plot(v, -a0, **dict(st, alpha=0.35))
-            ax1.plot(v, [p.record.sag - p.record.rise for p in pts], **st, label=direction if lab else None)
-            ax2.plot(v, [p.record.min_tension for p in pts], **st, label=direction if lab else None)
-            jumps = [p for p in pts if p.record.branch_jump]
+            # up on top with filled small markers, down below with larger hollow ones: both stay visible
+            st = dict(_DIR_STYLE[direction], color=_DIR_COLOR[direction], lw=1.2, zorder=_DIR_Z[direction])
+            ax0.plot(v, [p.slopes[0] for p in pts], **st,
+                     label=rf"end slope $\alpha(0)$, {par}/g {direction}" if lab else None)
+            sag = np.array([p.record.sag - p.record.rise for p in pts]) / x0
+            ax1.plot(v, sag, **st, label=f"{par}/g {direction}" if lab else None)
+            ax2.plot(v, [p.record.min_tension / tunit for p in pts], **st,
+                     label=f"{par}/g {direction}" if lab else None)
+            jumps = [k for k, p in enumerate(pts) if p.record.branch_jump]
             if jumps:
-                ax1.plot([p.value for p in jumps], [p.record.sag - p.record.rise for p in jumps], "k*", ms=9,
-                         label=f"branch jump ({direction})")
+                ax1.plot(v[jumps], sag[jumps], ls="none", zorder=5, label=f"branch jump, {direction} (snap)",
+                         **_JUMP_STYLE[direction])
+            row = 1.0 if direction == "up" else 0.0
+            width = np.min(np.diff(np.unique(v))) if len(np.unique(v)) > 1 else 0.05
+            for p in pts:
+                regimes_seen[p.record.regime] = None
+            ax3.bar(v, 0.8, width=width, bottom=row - 0.4, align="center", linewidth=0,
+                    color=[_REGIME_COLORS.get(p.record.regime, "k") for p in pts])
             none = [p.value for p in one.points if p.direction == direction and p.record.status == "no_equilibrium"]
             if none:
                 ax2.plot(none, np.zeros(len(none)), "x", color=_DIR_COLOR[direction], ms=6,
                          label=f"no equilibrium ({direction})")
-    ax0.set_ylabel(r"$\alpha$ [rad]")
+                ax3.plot(none, np.full(len(none), row), "x", color="k", ms=4)
+    ax0.set_ylabel(r"end slope $\alpha$ [rad]")
     ax0.set_ylim(-np.pi - 0.1, np.pi + 0.1)
     ax0.set_yticks([-np.pi, -np.pi / 2, 0, np.pi / 2, np.pi])
     ax0.set_yticklabels([r"$-\pi$", r"$-\pi/2$", "0", r"$\pi/2$", r"$\pi$"])
     ax0.legend(fontsize=7, loc="lower left")
-    ax1.set_ylabel("sag - rise\n(below - above chord)")
+    ax1.set_ylabel("(sag - rise) / $x_0$\n(> 0: below the chord)")
     ax1.legend(fontsize=7)
-    ax2.set_ylabel("min tension")
-    ax2.set_xlabel(_LABEL[par] + "  (grey: Corollary range; dotted: exact range)")
+    ax2.set_ylabel("min tension / ($g x_0$)")
+    ax2.legend(fontsize=7)
+    ax3.set_yticks([0, 1])
+    ax3.set_yticklabels([f"{par}/g down", f"{par}/g up"], fontsize=7)
+    ax3.set_ylim(-0.6, 1.6)
+    ax3.legend(handles=[Patch(color=_REGIME_COLORS.get(n, "k"), label=n) for n in regimes_seen], fontsize=6,
+               ncol=min(4, max(1, len(regimes_seen))), loc="upper center", bbox_to_anchor=(0.5, -0.75))
+    ax3.set_xlabel(_LABEL[par] + " (dimensionless)   grey band: Corollary range; dotted: exact range")
+    ax3.set_title("regime of each branch", fontsize=8, loc="left")
     for ax in (ax0, ax1, ax2):
         ax.grid(alpha=0.3)
     fig.suptitle(title or f"{res.scene.name}: g - {par}, L/x0 = {Lr:.4g}, N = {res.scene.segments}")
@@ -194,7 +221,7 @@ def shape_fan(sweep, path=None, *, directions=None, every: int = 1, title: str |
                 ax.plot([a[0], b[0]], [a[1], b[1]], color="k", lw=0.6, alpha=0.5)
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_title(f"{_LABEL[res.parameter]} {d}")
-        ax.set_xlabel("x")
+        ax.set_xlabel("x (the scene's length unit)")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("y")
     fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cmap), ax=list(axes), label=_LABEL[res.parameter])
@@ -217,9 +244,13 @@ def phase_portrait(obj, path=None, *, every: int | None = None, title: str | Non
         norm = None
     else:
         res = _as_sweep(obj)
-        pts = [p for p in res.branch("up") if p.ok] or [p for p in res.points if p.ok]
+        up = [p for p in res.branch("up") if p.ok]
+        pts = up or [p for p in res.points if p.ok]
         step = every or max(1, len(pts) // 8)
+        total = len(pts)
         pts = pts[::step]
+        shown = (f"{len(pts)} of the {total} solved {'up-branch ' if up else ''}states "
+                 f"(every {step}{'th' if step > 3 else ('nd' if step == 2 else ('rd' if step == 3 else 'st'))})")
         items = [(p.value, p.slopes, p.tension, p.kinks) for p in pts]
         lab = res.parameter
         norm = Normalize(min(res.values), max(res.values))
@@ -241,7 +272,10 @@ def phase_portrait(obj, path=None, *, every: int | None = None, title: str | Non
     ax.grid(alpha=0.3)
     if norm is not None:
         fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cm.viridis), ax=ax, label=_LABEL[lab])
-    ax.set_title(title or "phase portrait [alpha, T]")
+    ax.set_title(title or "phase portrait [alpha, T]", fontsize=10)
+    if norm is not None:  # say which states are drawn
+        ax.text(0.01, 0.98, shown + ", coloured by " + _LABEL[lab], transform=ax.transAxes, va="top",
+                fontsize=7, bbox=dict(fc="white", ec="0.8", alpha=0.9))
     fig.tight_layout()
     return _finish(fig, path)
 
@@ -250,7 +284,8 @@ def phase_portrait(obj, path=None, *, every: int | None = None, title: str | Non
 # grids
 # ---------------------------------------------------------------------------
 def regime_map(grid, path=None, *, direction: str = "up", title: str | None = None):
-    """Regimes over (ratio, L/x0) with the Corollary (solid) and exact (dashed) range boundaries."""
+    """Regimes over (ratio, L/x0): one thin strip per computed L/x0 (nothing is drawn between lines, where
+    nothing was computed), the Corollary range boundaries as curves and the exact ones as markers."""
     res = _as_grid(grid)
     mat = res.regime_matrix(direction)
     names = list(_REGIME_COLORS)
@@ -263,26 +298,32 @@ def regime_map(grid, path=None, *, direction: str = "up", title: str | None = No
     L = np.asarray(res.lengths)
     cmap = ListedColormap([_REGIME_COLORS[n] for n in names])
     norm = BoundaryNorm(np.arange(len(names) + 1) - 0.5, len(names))
-    ax.pcolormesh(_edges(v), _edges(L), codes, cmap=cmap, norm=norm, shading="flat")
-    for key, style in (("corollary", dict(color="k", lw=1.5)), ("exact", dict(color="k", lw=1.2, ls="--"))):
-        lo, hi = [], []
-        for Lr, r in zip(L, res.ranges):
-            rng = r.get(key) if r else None
-            lo.append(rng[0] if rng else np.nan)
-            hi.append(rng[1] if rng else np.nan)
-        if np.isfinite(lo).any():
-            ax.plot(lo, L, marker="|", **style)
-            ax.plot(hi, L, marker="|", **style)
+    gap = float(np.min(np.diff(np.sort(L)))) if L.size > 1 else 0.2 * float(L[0])
+    half = 0.18 * gap  # strip half-height: clearly a line of computed points, not an area
+    for k, Lk in enumerate(L):
+        ax.pcolormesh(_edges(v), [Lk - half, Lk + half], codes[k:k + 1], cmap=cmap, norm=norm, shading="flat")
+    if res.parameter in ("h", "p", "w") and L.size:
+        fine = np.linspace(max(L.min() - half, 1.0 + 1e-6), L.max() + half, 60)
+        co = [nonsmooth for nonsmooth in (_nonsmooth(res.parameter, x, False) for x in fine)]
+        lo = [c[0] if c else np.nan for c in co]
+        hi = [c[1] if c else np.nan for c in co]
+        ax.plot(lo, fine, color="k", lw=1.5)
+        ax.plot(hi, fine, color="k", lw=1.5)
+    for Lk, r in zip(L, res.ranges):
+        ex = r.get("exact") if r else None
+        if ex:
+            ax.plot(ex, [Lk, Lk], ls="none", marker="|", ms=22, mew=2.0, color="k")
     ax.set_xlim(_edges(v)[0], _edges(v)[-1])
-    ax.set_ylim(_edges(L)[0], _edges(L)[-1])
+    ax.set_ylim(L.min() - 2.5 * half, L.max() + 2.5 * half)
+    ax.set_yticks(L)
     used = [n for n in names if (mat == n).any()]
     handles = [Patch(color=_REGIME_COLORS[n], label=n) for n in used]
-    handles += [Line2D([], [], color="k", lw=1.5, label="Corollary range"),
-                Line2D([], [], color="k", lw=1.2, ls="--", label="exact range")]
-    ax.legend(handles=handles, fontsize=7, loc="upper right")
-    ax.set_xlabel(_LABEL[res.parameter] + f" ({direction})")
-    ax.set_ylabel("L/x0")
-    ax.set_title(title or f"{res.scene.name}: regimes, g - {res.parameter}")
+    handles += [Line2D([], [], color="k", lw=1.5, label="Corollary range (theory)"),
+                Line2D([], [], color="k", ls="none", marker="|", ms=12, mew=2, label="exact range (at each line)")]
+    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.set_xlabel(_LABEL[res.parameter] + f" (dimensionless), swept {direction}")
+    ax.set_ylabel("L/x0 (one strip per computed length)")
+    ax.set_title(title or f"{res.scene.name}: regimes, g - {res.parameter}, N = {res.scene.segments}")
     fig.tight_layout()
     return _finish(fig, path)
 
@@ -314,16 +355,13 @@ def solution(eq, path=None, *, title: str | None = None):
     if eq.obstacle_contacts:
         idx = [c.node for c in eq.obstacle_contacts]
         ax0.plot(x[idx], y[idx], "s", color="tab:purple", ms=3, label=f"obstacle contacts ({len(idx)})")
-    if eq.scene.ground is not None:
-        gx = np.array([x.min(), x.max()])
-        nx, ny = eq.scene.ground.normal
-        px, py = eq.scene.ground.point
-        if ny != 0:
-            ax0.plot(gx, py - nx / ny * (gx - px), color="saddlebrown", lw=1.5, label="ground")
-    ax0.set_aspect("equal", adjustable="datalim")
+    _draw_obstacles(ax0, eq.scene, x, y)
+    if eq.contacts:
+        _contact_inset(ax0, eq)
+    ax0.set_aspect("equal", adjustable="box")
     ax0.grid(alpha=0.3)
-    ax0.legend(fontsize=7)
-    ax0.set_xlabel("x")
+    ax0.legend(fontsize=7, loc="upper center" if eq.contacts else "best")
+    ax0.set_xlabel("x (the scene's length unit)")
     ax0.set_ylabel("y")
     s_mid = (np.arange(eq.scene.segments) + 0.5) * eq.scene.link_length
     ax1.plot(s_mid, eq.tension, "-", color="tab:green", lw=1.2, label="link tension")
@@ -331,8 +369,8 @@ def solution(eq, path=None, *, title: str | None = None):
         s_k = kinks * eq.scene.link_length
         t_k = np.minimum(eq.tension[kinks - 1], eq.tension[np.minimum(kinks, eq.scene.segments - 1)])
         ax1.plot(s_k, t_k, "o", color="tab:red", ms=6, label="kinks")
-    ax1.set_xlabel("arc length s")
-    ax1.set_ylabel("T")
+    ax1.set_xlabel("arc length s (the scene's length unit)")
+    ax1.set_ylabel("link tension T\n(load intensity x length)")
     ax1.set_ylim(bottom=min(0.0, float(np.min(eq.tension))))
     ax1.grid(alpha=0.3)
     ax1.legend(fontsize=7)
@@ -340,6 +378,55 @@ def solution(eq, path=None, *, title: str | None = None):
                  f"N = {eq.scene.segments}")
     fig.tight_layout()
     return _finish(fig, path)
+
+
+def _draw_obstacles(ax, scene, x, y) -> None:
+    """The ground, half-planes (line, hatched on the forbidden side) and disks of a scene."""
+    from matplotlib.patches import Circle, Polygon
+    span = max(float(np.ptp(x)), float(np.ptp(y)), scene.x0)
+    cx, cy = 0.5 * (x.min() + x.max()), 0.5 * (y.min() + y.max())
+    reach = 1.5 * span
+    for k, ob in enumerate(scene.all_obstacles):
+        is_ground = scene.ground is not None and k == 0
+        color = "saddlebrown" if is_ground else "0.35"
+        label = "ground" if is_ground else ("obstacle" if k == (scene.ground is not None) else None)
+        if hasattr(ob, "radius"):
+            ax.add_patch(Circle(ob.center, ob.radius, fc="0.8", ec="0.3", lw=1.0, hatch="//", label=label,
+                                zorder=1))
+            continue
+        (px, py), (nx, ny) = ob.point, ob.normal
+        tx, ty = -ny, nx  # along the line; the foot of the scene centre on it is the drawing centre
+        t0 = (cx - px) * tx + (cy - py) * ty
+        a = (px + (t0 - reach) * tx, py + (t0 - reach) * ty)
+        b = (px + (t0 + reach) * tx, py + (t0 + reach) * ty)
+        depth = 0.08 * span
+        ax.add_patch(Polygon([a, b, (b[0] - depth * nx, b[1] - depth * ny), (a[0] - depth * nx, a[1] - depth * ny)],
+                             closed=True, fc="none", ec="none", hatch="///", zorder=1))
+        ax.plot([a[0], b[0]], [a[1], b[1]], color=color, lw=1.5, label=label, zorder=1)
+    ax.set_xlim(x.min() - 0.15 * span, x.max() + 0.15 * span)
+    ax.set_ylim(y.min() - 0.15 * span, y.max() + 0.15 * span)
+
+
+def _contact_inset(ax, eq) -> None:
+    """A magnified view of the self-contact region: a double strand is thinner than a line at full size."""
+    idx = sorted({n for c in eq.contacts for n in (c.i, c.j, c.i + 1, c.j + 1)})
+    lo, hi = max(idx[0] - 3, 0), min(idx[-1] + 3, eq.scene.segments)
+    sub = eq.nodes[lo:hi + 1]
+    pad = 0.6 * eq.scene.link_length
+    ins = ax.inset_axes([0.68, 0.04, 0.3, 0.42])
+    ins.plot(eq.nodes[:, 0], eq.nodes[:, 1], "-", color="tab:blue", lw=1.0, marker=".", ms=3)
+    for c in eq.contacts:
+        ins.plot([eq.nodes[c.i, 0], eq.nodes[c.j, 0]], [eq.nodes[c.i, 1], eq.nodes[c.j, 1]], color="0.4", lw=0.8)
+    kinks = np.asarray(eq.kinks, dtype=int)
+    if kinks.size:
+        ins.plot(eq.nodes[kinks, 0], eq.nodes[kinks, 1], "o", color="tab:red", ms=4)
+    ins.set_xlim(sub[:, 0].min() - pad, sub[:, 0].max() + pad)
+    ins.set_ylim(sub[:, 1].min() - pad, sub[:, 1].max() + pad)
+    ins.set_aspect("equal", adjustable="box")
+    ins.set_xticks([])
+    ins.set_yticks([])
+    ins.set_title("zoom: self-contact", fontsize=7)
+    ax.indicate_inset_zoom(ins, edgecolor="0.3")
 
 
 def sweep_figures(sweep, directory) -> list[Path]:

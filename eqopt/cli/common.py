@@ -52,7 +52,7 @@ def _existing_ancestor(path: Path) -> Path:
 
 
 def _writable_under(flag: str, path: Path) -> None:
-    anc = _existing_ancestor(path.parent if not path.exists() else path)
+    anc = _existing_ancestor(path.parent)
     if not anc.is_dir():
         raise ValueError(f"{flag}: cannot write {path}: {anc} is a file, not a folder")
     if not os.access(anc, os.W_OK | os.X_OK):
