@@ -150,7 +150,7 @@ def _run_line(scene_toml: str, parameter: str, values: list, length_ratio: float
 
 def grid(scene: Scene, parameter: str, values, lengths, *, directions: str = "up", method: str = "auto",
          workers: int | None = None, scheduler=None, out=None, resume: bool = False, progress: bool = True,
-         exact_ranges: bool = True, **sweep_options) -> GridResult:
+         exact_ranges: bool = True, connect_timeout: float = DASK_CONNECT_TIMEOUT, **sweep_options) -> GridResult:
     """Regimes over (L/x0 in ``lengths``) x (``parameter`` in ``values``), one continuation line per L/x0.
 
     ``workers``: local processes (default ``min(2, os.cpu_count())``; 1 runs
@@ -159,6 +159,7 @@ def grid(scene: Scene, parameter: str, values, lengths, *, directions: str = "up
     ``exact_ranges``: also compute the theory's exact range per L/x0 (for h a
     continuation of some seconds per line, run inside the line's worker); the
     Corollary ranges are always attached.
+    ``connect_timeout``: seconds to wait for the Dask scheduler (then a ValueError).
     ``sweep_options`` go to :func:`eqopt.sweep` (``max_refine``, ``warm``, ...).
     """
     if not isinstance(scene, Scene):
@@ -187,14 +188,14 @@ def grid(scene: Scene, parameter: str, values, lengths, *, directions: str = "up
         lock = eio.FolderLock(outdir).acquire()  # one grid writer per folder (the lines lock their own)
     try:
         return _grid_run(scene, parameter, vals, lens, directions, method, workers, scheduler, outdir, resume,
-                         progress, exact_ranges, sweep_options, text)
+                         progress, exact_ranges, sweep_options, text, connect_timeout)
     finally:
         if lock is not None:
             lock.release()
 
 
 def _grid_run(scene, parameter, vals, lens, directions, method, workers, scheduler, outdir, resume, progress,
-              exact_ranges, sweep_options, text) -> GridResult:
+              exact_ranges, sweep_options, text, connect_timeout) -> GridResult:
     if outdir is not None:
         eio.write_manifest(outdir, {"kind": "grid", "scene": text, "parameter": parameter, "values": vals,
                                     "lengths": lens, "directions": directions, "method": method,
@@ -210,7 +211,7 @@ def _grid_run(scene, parameter, vals, lens, directions, method, workers, schedul
     try:
         if scheduler is not None:
             backend = "dask"
-            rows, ranges = _run_dask(scheduler, jobs, bar)
+            rows, ranges = _run_dask(scheduler, jobs, bar, connect_timeout)
         elif workers == 1 or len(jobs) == 1:
             backend = "serial"
             for job in jobs:
@@ -245,17 +246,17 @@ def _ranges_or_none(parameter: str, L: float, exact: bool) -> dict:
         return {"corollary": None, "exact": None}
 
 
-def _run_dask(scheduler, jobs, bar) -> dict:
+def _run_dask(scheduler, jobs, bar, timeout: float = DASK_CONNECT_TIMEOUT) -> dict:
     try:
         from distributed import Client, as_completed as dask_completed
     except ImportError:
         raise ValueError("scheduler= needs Dask distributed: pip install 'eqopt[dask]'") from None
     own = not isinstance(scheduler, Client)
     try:
-        client = Client(scheduler, timeout=DASK_CONNECT_TIMEOUT) if own else scheduler
+        client = Client(scheduler, timeout=timeout) if own else scheduler
     except (OSError, TimeoutError) as exc:
         raise ValueError(f"scheduler: cannot reach the Dask scheduler {scheduler!r} within "
-                         f"{DASK_CONNECT_TIMEOUT:g} s ({exc}); check the address, or leave it out to run on "
+                         f"{timeout:g} s ({exc}); check the address, or leave it out to run on "
                          "local processes") from None
     try:
         futures = [client.submit(_run_line, *job, pure=False) for job in jobs]

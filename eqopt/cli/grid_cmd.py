@@ -36,7 +36,9 @@ def register(subparsers) -> None:
     p.add_argument("--lengths", default="1.1,1.5,2", help="comma-separated L/x0 values (default 1.1,1.5,2)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default min(2, cpus))")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address (runs the lines on that cluster; "
-                   "an unreachable one is an error after 10 s)")
+                   "an unreachable one is an error after --connect-timeout seconds)")
+    p.add_argument("--connect-timeout", type=float, default=10.0,
+                   help="seconds to wait for the --scheduler before giving up (default 10)")
     p.add_argument("--no-exact", action="store_true",
                    help="skip the theory's exact ranges (for h a continuation of seconds per line); "
                         "Corollary ranges are always drawn")
@@ -54,9 +56,12 @@ def run(args) -> int:
     if args.overwrite:
         raise ValueError("--overwrite: not supported by grid; use a new --out folder")
     check_out_options(args)
+    if not args.connect_timeout > 0:
+        raise ValueError(f"--connect-timeout: must be positive (got {args.connect_timeout:g})")
     res = grid(scene, args.param, values, _lengths(args.lengths), directions=direction(args),
                workers=args.workers, scheduler=args.scheduler, out=args.out, resume=args.resume,
                progress=not args.json and sys.stderr.isatty(), exact_ranges=not args.no_exact,
+               connect_timeout=args.connect_timeout,
                **sweep_options(args))
     figures = []
     if args.out and not args.no_plots:

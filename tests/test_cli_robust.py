@@ -1,0 +1,275 @@
+"""Bad input and file trouble through the real command line (``python -m eqopt`` in a subprocess).
+
+Every case here once escaped as a traceback (exit 1), a hang or a silent wrong file (issue 12).  The
+contract under test is the README's: bad input exits with code 2 and one line naming the option, field
+or file; nothing hangs; no traceback reaches the user.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+TENT_SMALL = ["--segments", "20", "--steps", "5", "--to", "0.8"]
+
+
+def run_cli(*args, cwd=None, timeout=180) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.run([sys.executable, "-m", "eqopt", *map(str, args)], cwd=cwd, env=env, timeout=timeout,
+                          capture_output=True, text=True)
+
+
+def bad(proc, *words):
+    """Exit 2, no traceback, and every word in the message."""
+    assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
+    assert "Traceback" not in proc.stderr, proc.stderr
+    for w in words:
+        assert w in proc.stderr, (w, proc.stderr)
+
+
+def scene_file(tmp_path, body, name="s.toml"):
+    p = tmp_path / name
+    p.write_text(body)
+    return p
+
+
+GOOD = 'length = 1.5\nspan = [1.0, 0.0]\nsegments = 20\n[load]\ngravity = 1.0\npressure = -0.5\n'
+
+
+def test_version():
+    proc = run_cli("--version")
+    from eqopt import __version__
+    assert proc.returncode == 0 and proc.stdout.strip() == f"eqopt {__version__}"
+
+
+def test_scene_file_that_is_a_folder_or_fifo_or_missing(tmp_path):
+    bad(run_cli("solve", tmp_path), "file", "folder")
+    fifo = tmp_path / "scene.toml"
+    os.mkfifo(fifo)
+    # must not block: opening a FIFO for reading waits for a writer forever; the timeout catches a hang
+    bad(run_cli("solve", fifo, timeout=60), "file", "not a regular file")
+    bad(run_cli("theory", fifo, timeout=60), "not a regular file")
+    bad(run_cli("sweep", fifo, timeout=60), "not a regular file")
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root reads files whatever their mode")
+def test_unreadable_scene_file(tmp_path):
+    p = scene_file(tmp_path, GOOD)
+    p.chmod(0)
+    bad(run_cli("solve", p), "file", str(p))
+
+
+def test_unreadable_scene_file_in_process(tmp_path, monkeypatch, capsys):
+    """The same path for root (who can read anything): the OSError of the open becomes exit 2."""
+    from eqopt import files
+    from eqopt.cli import main
+    p = scene_file(tmp_path, GOOD)
+
+    def denied(*a, **k):
+        raise PermissionError(13, "Permission denied", str(p))
+    monkeypatch.setattr(files.os, "open", denied)
+    assert main(["solve", str(p)]) == 2
+    assert "Permission denied" in capsys.readouterr().err
+
+
+def test_scene_file_contents(tmp_path):
+    deep = scene_file(tmp_path, "length = 1.5\nspan = " + "[" * 50_000 + "]" * 50_000 + "\n", "deep.toml")
+    bad(run_cli("solve", deep), "nested too deeply", str(deep))
+    obst = scene_file(tmp_path, GOOD.replace("segments = 20\n", "segments = 20\nobstacle = 5\n"), "o.toml")
+    bad(run_cli("solve", obst), "obstacle", "array of tables")
+    huge = scene_file(tmp_path, GOOD.replace("[1.0, 0.0]", "[1e200, 0.0]").replace("1.5", "1.5e200"), "h.toml")
+    bad(run_cli("solve", huge), "length", "1e+100")
+    binary = tmp_path / "b.toml"
+    binary.write_bytes(b"\xff\xfe\x00 not text")
+    bad(run_cli("solve", binary), "UTF-8")
+
+
+def test_scene_name_with_newline_survives_a_sweep_folder(tmp_path):
+    """The name is stored in the sweep manifest as TOML: it must be escaped, and resume must read it."""
+    p = scene_file(tmp_path, 'name = "two\\nlines \\"quoted\\" \\\\ back"\n' + GOOD)
+    out = tmp_path / "o"
+    assert run_cli("sweep", p, *TENT_SMALL, "--out", out, "--no-plots").returncode == 0
+    again = run_cli("sweep", p, *TENT_SMALL, "--out", out, "--no-plots", "--resume")
+    assert again.returncode == 0, again.stderr
+    from eqopt.sweep import load_sweep
+    assert load_sweep(out).scene.name == 'two\nlines "quoted" \\ back'
+
+
+def test_output_paths_checked_before_solving(tmp_path):
+    afile = scene_file(tmp_path, "x", "afile")
+    for flag in ("--out", "--plot"):
+        bad(run_cli("solve", "--segments", "10", flag, tmp_path), flag, "folder")
+        bad(run_cli("solve", "--segments", "10", flag, afile / "r.png"), flag, "is a file")
+    bad(run_cli("sweep", *TENT_SMALL, "--out", afile), "--out", "is a file")
+    bad(run_cli("sweep", *TENT_SMALL, "--out", afile / "sub"), "--out", "is a file")
+    bad(run_cli("grid", *TENT_SMALL, "--lengths", "1.5", "--out", afile), "--out")
+
+
+def test_unwritable_output(tmp_path):
+    """A read-only folder (as non-root) or /proc (as root: not writable even then) gives exit 2."""
+    if os.geteuid() == 0:
+        target = Path("/proc/eqopt-no-such-dir/r.json")
+    else:
+        ro = tmp_path / "ro"
+        ro.mkdir()
+        ro.chmod(0o555)
+        target = ro / "r.json"
+    bad(run_cli("solve", "--segments", "10", "--out", target), str(target.parent))
+
+
+def test_steps_limit_and_ranges():
+    bad(run_cli("sweep", "--steps", "10000000", timeout=60), "--steps", "at most")
+    bad(run_cli("grid", "--steps", "10000000", timeout=60), "--steps", "at most")
+    bad(run_cli("sweep", "--to", "inf", timeout=60), "--from/--to")
+
+
+@pytest.mark.dask
+def test_unreachable_scheduler(tmp_path):
+    pytest.importorskip("distributed")  # the [test] extra installs it
+    proc = run_cli("grid", *TENT_SMALL, "--lengths", "1.5", "--scheduler", "tcp://127.0.0.1:9",
+                   "--connect-timeout", "1", timeout=120)
+    bad(proc, "scheduler", "cannot reach")
+
+
+def test_quick_start_runs_twice_with_overwrite(tmp_path):
+    args = ["sweep", "--both", *TENT_SMALL, "--out", "eqopt-out", "--no-plots"]
+    first = run_cli(*args, cwd=tmp_path)
+    assert first.returncode == 0, first.stderr
+    # without --overwrite a second run is refused and says what to do
+    bad(run_cli(*args, cwd=tmp_path), "already holds a sweep", "--overwrite")
+    for _ in range(2):
+        again = run_cli(*args, "--overwrite", cwd=tmp_path)
+        assert again.returncode == 0, again.stderr
+    rows = list(csv.DictReader((tmp_path / "eqopt-out" / "points.csv").open()))
+    assert [int(r["index"]) for r in rows] == list(range(9))  # 5 up + 4 down, replaced, not appended
+    bad(run_cli(*args, "--overwrite", "--resume", cwd=tmp_path), "--overwrite")
+
+
+def test_second_writer_is_refused(tmp_path):
+    """Two sweeps started together on one folder: one runs, the other exits 2 (lock, or 'already holds')."""
+    out = tmp_path / "o"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    cmd = [sys.executable, "-m", "eqopt", "sweep", "--both", "--segments", "30", "--steps", "11", "--out",
+           str(out), "--no-plots"]
+    procs = [subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for _ in range(2)]
+    results = [(p.wait(timeout=300), p.stderr.read()) for p in procs]
+    assert sorted(r for r, _ in results) == [0, 2], results
+    loser = next(err for r, err in results if r == 2)
+    assert "another eqopt process" in loser or "already holds a sweep" in loser
+    idx = [int(r["index"]) for r in csv.DictReader((out / "points.csv").open())]
+    assert idx == list(range(21))  # no duplicate rows
+    assert not (out / ".eqopt.lock").exists()  # released at the end
+
+
+def test_lock_names_owner_and_stale_lock_is_taken_over(tmp_path):
+    import socket
+    out = tmp_path / "o"
+    out.mkdir()
+    lock = out / ".eqopt.lock"
+    lock.write_text(json.dumps({"pid": os.getpid(), "host": socket.gethostname(), "created": "now"}))
+    bad(run_cli("sweep", *TENT_SMALL, "--out", out, "--no-plots"), "another eqopt process", str(lock),
+        f"pid {os.getpid()}")
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()  # a pid that no longer runs: its lock is stale
+    lock.write_text(json.dumps({"pid": dead.pid, "host": socket.gethostname(), "created": "then"}))
+    proc = run_cli("sweep", *TENT_SMALL, "--out", out, "--no-plots")
+    assert proc.returncode == 0, proc.stderr
+    assert not lock.exists()
+
+
+def _sweep(out, *extra):
+    return run_cli("sweep", *TENT_SMALL, "--out", out, "--no-plots", *extra)
+
+
+def test_resume_after_deleting_the_last_shape_reruns_it(tmp_path):
+    out = tmp_path / "o"
+    assert _sweep(out).returncode == 0
+    last = out / "shapes" / "00004.npz"
+    last.unlink()
+    proc = _sweep(out, "--resume")
+    assert proc.returncode == 0, proc.stderr
+    idx = [int(r["index"]) for r in csv.DictReader((out / "points.csv").open())]
+    assert idx == [0, 1, 2, 3, 4] and last.exists()
+
+
+def test_damaged_or_edited_files_are_named(tmp_path):
+    out = tmp_path / "o"
+    assert _sweep(out).returncode == 0
+    shape = out / "shapes" / "00002.npz"
+    data = shape.read_bytes()
+    shape.write_bytes(data[: len(data) // 2])  # truncated
+    bad(_sweep(out, "--resume"), str(shape), "damaged")
+    shape.write_bytes(data)
+    table = out / "points.csv"
+    text = table.read_text()
+    rows = text.splitlines()
+    cells = rows[3].split(",")
+    cells[6] = repr(float(cells[6]) + 1e-6)  # sag of point 2, edited by hand
+    table.write_text("\n".join(rows[:3] + [",".join(cells)] + rows[4:]) + "\n")
+    bad(_sweep(out, "--resume"), str(table), "sag", "00002.npz")
+    table.write_text(text)
+    man = out / "manifest.json"
+    man.write_text("{not json")
+    bad(_sweep(out, "--resume"), str(man))
+
+
+def test_output_files_are_0644(tmp_path):
+    old = os.umask(0o022)
+    try:
+        r, png = tmp_path / "r.json", tmp_path / "s.png"
+        assert run_cli("solve", "--segments", "20", "--out", r, "--plot", png).returncode == 0
+        out = tmp_path / "o"
+        assert run_cli("sweep", *TENT_SMALL, "--out", out).returncode == 0
+    finally:
+        os.umask(old)
+    files = [r, png, out / "manifest.json", out / "points.csv", out / "shapes" / "00000.npz",
+             out / "bifurcation.png"]
+    for f in files:
+        assert f.stat().st_mode & 0o777 == 0o644, (f, oct(f.stat().st_mode))
+    assert not list(tmp_path.rglob("*.tmp"))
+
+
+def test_default_solve_says_whether_it_is_stable(tmp_path):
+    """The built-in tent from the symmetric start is a saddle (README, Regimes): by default the CLI descends
+    and says so; with --no-descend it says plainly that the state is a saddle and what to do."""
+    proc = run_cli("solve")
+    assert proc.returncode == 0, proc.stderr
+    assert "stability : stable" in proc.stdout and "descent   : the solver first stopped on a saddle" in proc.stdout
+    raw = run_cli("solve", "--no-descend")
+    assert raw.returncode == 0
+    assert "stability : unstable" in raw.stdout and "SADDLE" in raw.stdout and "--no-descend" in raw.stdout
+    js = run_cli("solve", "--no-descend", "--json")
+    assert json.loads(js.stdout)["stability"]["verdict"] == "unstable" and "SADDLE" in js.stderr
+    quick = run_cli("solve", "--no-stability")
+    assert "not assessed" in quick.stdout
+    bad(run_cli("solve", "--no-stability", "--descend"), "--no-stability")
+
+
+def test_default_sweep_range_shows_the_hysteresis_loop(tmp_path):
+    """The main command's default range must hold the tent's loop: up branch jumps at h/g ~ 1.8 (the
+    self-contact branch persists to about 1.8), down branch snaps back at ~ 1.5 (README, Regimes; the
+    discrete solver's loss of stability of the arch at h/g ~ L/x0).  Coarse (N = 30, step 0.1) for speed:
+    the jumps are then located to one step."""
+    proc = run_cli("sweep", "--both", "--segments", "30", "--steps", "21", "--json", "--out", tmp_path / "o")
+    assert proc.returncode == 0, proc.stderr
+    s = json.loads(proc.stdout)["summary"]
+    jumps = {j["direction"]: j["value"] for j in s["branch_jumps"]}
+    assert 1.7 <= jumps["up"] <= 1.95 and 1.35 <= jumps["down"] <= 1.6, jumps
+    big = [lp for lp in s["hysteresis"]["loops"] if lp[2] > 0.3]
+    assert big and big[0][0] <= 1.5 and big[0][1] >= 1.7, s["hysteresis"]
+    for name in ("bifurcation.png", "shapes.png", "phase.png"):
+        assert (tmp_path / "o" / name).stat().st_size > 10_000
+
+
+def test_sweep_reports_its_stages_and_wall_time(tmp_path):
+    proc = run_cli("sweep", *TENT_SMALL, "--out", tmp_path / "o")
+    assert proc.returncode == 0
+    assert "drawing the figures" in proc.stderr and "wall time :" in proc.stdout
