@@ -221,15 +221,19 @@ def test_damaged_or_edited_files_are_named(tmp_path):
     bad(_sweep(out, "--resume"), str(man))
 
 
-def test_output_files_are_0644(tmp_path):
+def test_output_files_are_0644_and_stages_are_reported(tmp_path):
+    """Atomic writes go through mkstemp (mode 0600): the files must still get the ordinary 0644.  The
+    figure stage after the progress bar is announced on stderr and the wall time printed."""
     old = os.umask(0o022)
     try:
         r, png = tmp_path / "r.json", tmp_path / "s.png"
-        assert run_cli("solve", "--segments", "20", "--out", r, "--plot", png).returncode == 0
+        assert run_cli("solve", "catenary", "--segments", "20", "--out", r, "--plot", png).returncode == 0
         out = tmp_path / "o"
-        assert run_cli("sweep", *TENT_SMALL, "--out", out).returncode == 0
+        proc = run_cli("sweep", "catenary", "--param", "p", *TENT_SMALL, "--out", out)
+        assert proc.returncode == 0, proc.stderr
     finally:
         os.umask(old)
+    assert "drawing the figures" in proc.stderr and "wall time :" in proc.stdout
     files = [r, png, out / "manifest.json", out / "points.csv", out / "shapes" / "00000.npz",
              out / "bifurcation.png"]
     for f in files:
@@ -246,11 +250,19 @@ def test_default_solve_says_whether_it_is_stable(tmp_path):
     raw = run_cli("solve", "--no-descend")
     assert raw.returncode == 0
     assert "stability : unstable" in raw.stdout and "SADDLE" in raw.stdout and "--no-descend" in raw.stdout
-    js = run_cli("solve", "--no-descend", "--json")
-    assert json.loads(js.stdout)["stability"]["verdict"] == "unstable" and "SADDLE" in js.stderr
-    quick = run_cli("solve", "--no-stability")
-    assert "not assessed" in quick.stdout
-    bad(run_cli("solve", "--no-stability", "--descend"), "--no-stability")
+
+
+
+def test_solve_stability_options_in_process(capsys):
+    """The other stability switches (in-process main(): same code path as the subprocess, no start-up)."""
+    from eqopt.cli import main
+    assert main(["solve", "--no-descend", "--json"]) == 0
+    cap = capsys.readouterr()
+    assert json.loads(cap.out)["stability"]["verdict"] == "unstable" and "SADDLE" in cap.err
+    assert main(["solve", "--no-stability"]) == 0
+    assert "not assessed" in capsys.readouterr().out
+    assert main(["solve", "--no-stability", "--descend"]) == 2
+    assert "--no-stability" in capsys.readouterr().err
 
 
 def test_default_sweep_range_shows_the_hysteresis_loop(tmp_path):
@@ -269,7 +281,3 @@ def test_default_sweep_range_shows_the_hysteresis_loop(tmp_path):
         assert (tmp_path / "o" / name).stat().st_size > 10_000
 
 
-def test_sweep_reports_its_stages_and_wall_time(tmp_path):
-    proc = run_cli("sweep", *TENT_SMALL, "--out", tmp_path / "o")
-    assert proc.returncode == 0
-    assert "drawing the figures" in proc.stderr and "wall time :" in proc.stdout
