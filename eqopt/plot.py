@@ -34,7 +34,7 @@ from matplotlib.patches import Patch
 from .files import atomic_write_bytes
 from .loads import Load
 
-__all__ = ["bifurcation", "shape_fan", "phase_portrait", "regime_map", "solution", "sweep_figures"]
+__all__ = ["bifurcation", "shape_fan", "phase_portrait", "regime_map", "solution", "sweep_figures", "new_figure"]
 
 _DIR_STYLE = {"up": dict(ls="-", marker="o", ms=2.2), "down": dict(ls="--", marker="s", ms=4.5, mfc="none")}
 _DIR_Z = {"up": 4, "down": 3}
@@ -46,7 +46,8 @@ _REGIME_COLORS = {"smooth": "#4c9be8", "kinked": "#f2b134", "self_contact": "#e0
                   "degenerate": "#6b6b6b", "no_equilibrium": "#f0f0f0", "unknown": "#000000"}
 
 
-def _figure(w=7.0, h=5.0) -> Figure:
+def newnew_figure(w=7.0, h=5.0) -> Figure:
+    """A fresh Agg figure (no pyplot state, no global backend switch), as every figure here uses."""
     fig = Figure(figsize=(w, h), dpi=110)
     FigureCanvasAgg(fig)
     return fig
@@ -128,7 +129,7 @@ def bifurcation(sweep, path=None, *, title: str | None = None):
     par = res.parameter
     if par == "L":
         raise ValueError("bifurcation diagrams are drawn over a load ratio (h, p or w), not L/x0")
-    fig = _figure(7.0, 9.6)
+    fig = new_figure(7.0, 9.6)
     ax0, ax1, ax2, ax3 = fig.subplots(4, 1, sharex=True, gridspec_kw={"height_ratios": [1.4, 1, 1, 0.38]})
     lo = min(min(r.values) for r in many)
     hi = max(max(r.values) for r in many)
@@ -206,7 +207,7 @@ def shape_fan(sweep, path=None, *, directions=None, every: int = 1, title: str |
     """Shapes coloured by the parameter value, one panel per direction."""
     res = _as_sweep(sweep)
     dirs = directions or [d for d in ("up", "down") if any(p.direction == d for p in res.points)]
-    fig = _figure(4.2 * len(dirs) + 1.0, 4.2)
+    fig = new_figure(4.2 * len(dirs) + 1.0, 4.2)
     axes = np.atleast_1d(fig.subplots(1, len(dirs), squeeze=False)[0])
     norm = Normalize(min(res.values), max(res.values))
     cmap = cm.viridis
@@ -236,7 +237,7 @@ def phase_portrait(obj, path=None, *, every: int | None = None, title: str | Non
     points of the up branch, coloured by the ratio).
     """
     from .result import Equilibrium
-    fig = _figure(7.0, 4.8)
+    fig = new_figure(7.0, 4.8)
     ax = fig.subplots()
     if isinstance(obj, Equilibrium):
         items = [(None, obj.slopes, obj.tension, obj.kinks)]
@@ -292,7 +293,7 @@ def regime_map(grid, path=None, *, direction: str = "up", title: str | None = No
     codes = np.array([[names.index(v) if v in names else names.index("unknown") for v in row] for row in mat],
                      dtype=float)
     codes[np.array([[v == "" for v in row] for row in mat])] = np.nan
-    fig = _figure(7.5, 4.8)
+    fig = new_figure(7.5, 4.8)
     ax = fig.subplots()
     v = np.asarray(res.values)
     L = np.asarray(res.lengths)
@@ -341,7 +342,7 @@ def _edges(c: np.ndarray) -> np.ndarray:
 # ---------------------------------------------------------------------------
 def solution(eq, path=None, *, title: str | None = None):
     """Shape (kinks red, self-contacts grey links, obstacle contacts purple) and tension along the arc."""
-    fig = _figure(7.0, 7.0)
+    fig = new_figure(7.0, 7.0)
     ax0, ax1 = fig.subplots(2, 1, gridspec_kw={"height_ratios": [1.4, 1]})
     x, y = eq.nodes[:, 0], eq.nodes[:, 1]
     ax0.plot(x, y, "-", color="tab:blue", lw=1.2, label="string")

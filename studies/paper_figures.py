@@ -1,4 +1,4 @@
-"""Reproduce the paper's figures with eqopt (writes PNGs and a short index to studies/output/).
+"""Reproduce the paper's figures with eqopt (writes PNGs and a short index to --out, default studies/output/new/).
 
 * ``paper_gh_bifurcation.png`` - Fig. "mainfig", g - h column: critical roots alpha* = +-arccos(h/g)
   against h/g with the Corollary 3 range shaded and the exact range dotted, overlaid with the measured
@@ -18,12 +18,14 @@
 * ``paper_phase_gh.png`` / ``paper_phase_gp.png`` - phase portraits [alpha, T] with critical lines.
 * ``paper_regimes_gh.png`` - regime map over (h/g, L/x0) with Corollary 3 and exact boundaries.
 
-Run: ``python studies/paper_figures.py`` (a few minutes: the exact g - h ranges and the bridge-load
+Run: ``python studies/paper_figures.py [--out DIR]`` (default ``studies/output/new/``, not tracked by git;
+``--out studies/output`` refreshes the tracked figures the README shows; a few minutes: the exact g - h ranges and the bridge-load
 solves near the critical range are the slow parts).
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
 from pathlib import Path
@@ -40,20 +42,29 @@ from eqopt.sweep import sweep  # noqa: E402
 from matplotlib import cm  # noqa: E402
 from matplotlib.colors import Normalize  # noqa: E402
 
-OUT = ROOT / "studies" / "output"
+#: default output folder: not tracked by git, so a run never overwrites the committed figures unless asked
+DEFAULT_OUT = ROOT / "studies" / "output" / "new"
 
 
 def _fan(ax, pts, norm, title):
     for p in pts:
         if p.ok:
             ax.plot(p.nodes[:, 0], p.nodes[:, 1], color=cm.viridis(norm(p.value)), lw=0.9)
+    ax.set_xlabel("x / x0")
+    ax.set_ylabel("y / x0")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_title(title, fontsize=9)
     ax.grid(alpha=0.3)
 
 
-def main() -> None:
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT,
+                    help=f"output folder (default {DEFAULT_OUT.relative_to(ROOT)}; studies/output holds the "
+                         "committed figures)")
+    OUT = ap.parse_args(argv).out
     OUT.mkdir(parents=True, exist_ok=True)
+    print(f"writing into {OUT}", flush=True)
     t0 = time.perf_counter()
     log = []
     tent = eqopt.builtin_scene("tent")
@@ -84,7 +95,7 @@ def main() -> None:
     plot.phase_portrait(gp_low, OUT / "paper_phase_gp.png", title="g - p, L/x0 = 1.5: [alpha, T] below p/g = 1")
 
     # limiting shapes
-    fig = plot._figure(10.0, 4.2)
+    fig = plot.new_figure(10.0, 4.2)
     ax_h, ax_p = fig.subplots(1, 2)
     up = {round(p.value, 6): p for p in gh.branch("up")}
     for lam, lab in ((0.0, "h/g = 0 (catenary)"), (0.66, "h/g = 0.66 ~ x0/L (downward wedge)"),
@@ -98,6 +109,8 @@ def main() -> None:
     ax_p.plot(highp.nodes[:, 0], highp.nodes[:, 1], lw=1.1, label=f"p/g = {highp.value:.2f} (upward wedge)")
     ax_p.set_title("g - p limiting geometries, L/x0 = 1.5", fontsize=9)
     for ax in (ax_h, ax_p):
+        ax.set_xlabel("x / x0")
+        ax.set_ylabel("y / x0")
         ax.set_aspect("equal", adjustable="datalim")
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
@@ -105,7 +118,7 @@ def main() -> None:
     fig.savefig(OUT / "paper_limiting_shapes.png")
 
     # simulation-figure analogue: fans
-    fig = plot._figure(12.0, 4.4)
+    fig = plot.new_figure(12.0, 4.4)
     axes = fig.subplots(1, 3)
     nh = Normalize(0.0, 1.2)
     _fan(axes[0], gh.branch("up"), nh, "h/g increasing 0 -> 1.2")

@@ -1,8 +1,11 @@
 """One representative of every regime, solved through the public API, in one figure.
 
-    python studies/regimes_figure.py          # writes studies/output/regimes.png and regimes.json
+    python studies/regimes_figure.py          # writes regimes.png and regimes.json into --out DIR
     python studies/regimes_figure.py --scan   # also scans p/g, w/g inside the critical ranges for
-                                              # N = 40, 50, 100 -> studies/output/regimes.scan.txt
+                                              # N = 40, 50, 100 -> DIR/regimes.scan.txt
+
+``--out`` defaults to studies/output/new/ (not tracked by git); ``--out studies/output`` refreshes the
+committed figure the README shows.
 
 Panels (all L/x0 = 1.5, supports (0, 0) and (1, 0)):
 
@@ -20,6 +23,7 @@ red crosses, self-contact pairs grey segments, ground contacts black dots.
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 from pathlib import Path
@@ -39,7 +43,8 @@ from eqopt.loads import Bridge, Gravity, Pressure, Wind  # noqa: E402
 from eqopt.scene import Ground, Scene  # noqa: E402
 from eqopt.solve import solve  # noqa: E402
 
-OUT = ROOT / "studies" / "output"
+#: default output folder: not tracked by git, so a run never overwrites the committed figures unless asked
+DEFAULT_OUT = ROOT / "studies" / "output" / "new"
 
 
 def cases():
@@ -76,11 +81,17 @@ def draw(ax, res, title):
     if len(res.kinks):
         ax.plot(nodes[res.kinks, 0], nodes[res.kinks, 1], "rx", ms=8, mew=2)
     ax.plot([0, res.scene.x0], [0, res.scene.y0], "ks", ms=4)
+    _finish_axes(ax, title)
+    return lc
+
+
+def _finish_axes(ax, title):
     ax.set_title(title, fontsize=9)
+    ax.set_xlabel("x / x0", fontsize=8)
+    ax.set_ylabel("y / x0", fontsize=8)
     ax.set_aspect("equal")
     ax.margins(0.08)
     ax.autoscale_view()
-    return lc
 
 
 def draw_none(ax, res, title):
@@ -95,17 +106,15 @@ def draw_none(ax, res, title):
     colors = np.where(T < 0, "tab:red", "tab:blue")
     ax.add_collection(LineCollection(segs, colors=colors, linewidths=2.5))
     ax.plot([0, res.scene.x0], [0, res.scene.y0], "ks", ms=4)
-    ax.set_title(title, fontsize=9)
     ax.text(0.5, 0.04, f"best residual with T>=0: {ev['best_force_residual']:.2g} nodal loads\n"
             f"red: compression needed ({len(ev['compressive_links'] or [])} links)",
             transform=ax.transAxes, ha="center", fontsize=7)
-    ax.set_aspect("equal")
-    ax.margins(0.08)
-    ax.autoscale_view()
+    _finish_axes(ax, title)
 
 
-def main():
+def main(OUT: Path = DEFAULT_OUT):
     OUT.mkdir(parents=True, exist_ok=True)
+    print(f"writing into {OUT}", flush=True)
     fig, axes = plt.subplots(2, 3, figsize=(13, 6.2))
     summary = []
     lc = None
@@ -128,13 +137,13 @@ def main():
         cb = fig.colorbar(lc, cax=cax)
         cb.set_label("T / max T")
     fig.suptitle("eqopt regimes (L/x0 = 1.5 unless stated; kinks: red x; contacts: grey / black dots)")
-    fig.subplots_adjust(left=0.04, right=0.86, top=0.86, bottom=0.06, wspace=0.18, hspace=0.35)
+    fig.subplots_adjust(left=0.05, right=0.86, top=0.86, bottom=0.08, wspace=0.22, hspace=0.45)
     fig.savefig(OUT / "regimes.png", dpi=130)
     (OUT / "regimes.json").write_text(json.dumps(summary, indent=2))
     return summary
 
 
-def scan(path=OUT / "regimes.scan.txt"):
+def scan(path=DEFAULT_OUT / "regimes.scan.txt"):
     """Status and regime of g - p and g - w inside (and at the edges of) the critical ranges, L/x0 = 1.5."""
     import time
     lines = ["kind N lam status regime min_tension force_residual best_force_residual family_dim "
@@ -157,6 +166,12 @@ def scan(path=OUT / "regimes.scan.txt"):
 
 
 if __name__ == "__main__":
-    main()
-    if "--scan" in sys.argv:
-        scan()
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT,
+                    help=f"output folder (default {DEFAULT_OUT.relative_to(ROOT)}; studies/output holds the "
+                         "committed figure)")
+    ap.add_argument("--scan", action="store_true", help="also write the critical-range scan table")
+    args = ap.parse_args()
+    main(args.out)
+    if args.scan:
+        scan(args.out / "regimes.scan.txt")
