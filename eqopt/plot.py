@@ -46,7 +46,7 @@ _REGIME_COLORS = {"smooth": "#4c9be8", "kinked": "#f2b134", "self_contact": "#e0
                   "degenerate": "#6b6b6b", "no_equilibrium": "#f0f0f0", "unknown": "#000000"}
 
 
-def newnew_figure(w=7.0, h=5.0) -> Figure:
+def new_figure(w=7.0, h=5.0) -> Figure:
     """A fresh Agg figure (no pyplot state, no global backend switch), as every figure here uses."""
     fig = Figure(figsize=(w, h), dpi=110)
     FigureCanvasAgg(fig)
