@@ -265,6 +265,15 @@ def test_solve_stability_options_in_process(capsys):
     assert "--no-stability" in capsys.readouterr().err
 
 
+def test_default_sweep_range_reaches_past_the_loop():
+    """Fast check of the defaults: the tent's up branch snaps at h/g = 1.84 (README, measured at N = 100),
+    so the default --to must lie beyond it; the full sweep is the slow test below."""
+    from eqopt.cli import build_parser
+    args = build_parser().parse_args(["sweep"])
+    assert args.stop >= 1.9 and (args.stop - args.start) / (args.steps - 1) <= 0.05
+
+
+@pytest.mark.slow
 def test_default_sweep_range_shows_the_hysteresis_loop(tmp_path):
     """The main command's default range must hold the tent's loop: up branch jumps at h/g ~ 1.8 (the
     self-contact branch persists to about 1.8), down branch snaps back at ~ 1.5 (README, Regimes; the
