@@ -1,0 +1,104 @@
+"""Figures a user gets must be readable without the code (issue 12, 'Figures').  These tests inspect the
+matplotlib objects (artists, labels, patches), not pixels: each checks one complaint of the issue."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from matplotlib.collections import QuadMesh
+from matplotlib.patches import Circle
+
+from eqopt import Disk, Gravity, Ground, Scene, builtin_scene, plot, solve
+from eqopt.io import PointRecord
+from eqopt.sweep import SweepPoint, SweepResult
+
+
+def _synthetic_sweep() -> SweepResult:
+    """A small up-down g - h sweep with one jump per direction and two regimes (no solving: the figure
+    code only reads records and shapes; the shapes are circular-ish arcs of the right length)."""
+    scene = builtin_scene("tent").replace(segments=10)
+    vals = [0.0, 0.5, 1.0, 1.5]
+    plan = [(v, "up") for v in vals] + [(v, "down") for v in reversed(vals[:-1])]
+    pts = []
+    for k, (v, d) in enumerate(plan):
+        sign = -1.0 if (d == "up" or v < 1.0) and v < 1.5 else 1.0
+        t = np.linspace(0, np.pi, 11)
+        nodes = np.c_[0.5 - 0.5 * np.cos(t), sign * 0.5 * np.sin(t)]
+        rec = PointRecord(index=k, parameter="h", value=v, direction=d, status="solved",
+                          regime="self_contact" if 0.5 < v < 1.5 else "smooth", sag=0.5 if sign < 0 else 0.0,
+                          rise=0.0 if sign < 0 else 0.5, min_tension=0.1, max_tension=0.5, kinks=0,
+                          contacts=0, obstacle_contacts=0, energy=-v, solve_time=0.0, iterations=1, substeps=1,
+                          branch_jump=(d, v) in (("up", 1.5), ("down", 0.5)), events="", shape_change=0.0,
+                          method="nlp")
+        pts.append(SweepPoint(rec, nodes, np.full(10, 0.3)))
+    return SweepResult(scene=scene, parameter="h", values=tuple(vals), directions="up-down", method="nlp",
+                       points=tuple(pts))
+
+
+def test_bifurcation_readable():
+    fig = plot.bifurcation(_synthetic_sweep())
+    ax0, ax1, ax2, ax3 = fig.axes[:4]
+    # every data series in the slope panel has a legend entry (no unlabelled mirrored series)
+    labelled = {h.get_label() for h in ax0.get_legend().legend_handles}
+    for line in ax0.get_lines():
+        if len(line.get_xdata()) > 2 and line.get_linestyle() != "None" or line.get_marker() == "o":
+            assert line.get_label() in labelled, line.get_label()
+    # up drawn above down, so the up markers are not hidden
+    up = [ln for ln in ax1.get_lines() if ln.get_label().endswith(" up")][0]
+    down = [ln for ln in ax1.get_lines() if ln.get_label().endswith(" down")][0]
+    assert up.get_zorder() > down.get_zorder()
+    # the two jump markers differ in shape and colour
+    jumps = [ln for ln in ax1.get_lines() if "branch jump" in ln.get_label()]
+    assert len(jumps) == 2 and jumps[0].get_marker() != jumps[1].get_marker()
+    assert jumps[0].get_color() != jumps[1].get_color()
+    # branches marked by regime: one bar per point in the regime strip, coloured by regime, with a legend
+    bars = [b for c in ax3.containers for b in c]
+    assert len(bars) == 8  # 4 up (with the turning point in both), 4 down
+    assert len({tuple(b.get_facecolor()) for b in bars}) == 2
+    assert {t.get_text() for t in ax3.get_legend().get_texts()} == {"smooth", "self_contact"}
+    # units on the axes
+    assert "x_0" in ax1.get_ylabel() and "g x_0" in ax2.get_ylabel() and "rad" in ax0.get_ylabel()
+
+
+def test_phase_portrait_says_which_states_are_drawn():
+    fig = plot.phase_portrait(_synthetic_sweep())
+    texts = [t.get_text() for t in fig.axes[0].texts]
+    assert any("of the 4 solved up-branch states" in t for t in texts), texts
+
+
+def test_solution_draws_obstacles_and_magnifies_contact(tmp_path):
+    scene = Scene(1.5, (1, 0), Gravity(1), segments=30, ground=Ground(-0.5, 0.2),
+                  obstacles=[Disk((0.5, -0.3), 0.12)])
+    eq = solve(scene)
+    fig = plot.solution(eq)
+    ax0 = fig.axes[0]
+    assert any(isinstance(p, Circle) and np.isclose(p.radius, 0.12) for p in ax0.patches)
+    assert any(ln.get_label() == "ground" for ln in ax0.get_lines())
+    tent = solve(builtin_scene("tent"))
+    assert tent.contacts  # the double strand
+    fig = plot.solution(tent)
+    insets = [a for a in fig.axes[0].child_axes if a.get_title() == "zoom: self-contact"]
+    assert insets and np.ptp(insets[0].get_xlim()) < 0.3 * np.ptp(fig.axes[0].get_xlim())
+
+
+def test_regime_map_draws_strips_only_where_computed():
+    from eqopt.grid import GridResult
+    scene = builtin_scene("tent").replace(segments=10)
+    vals = (0.0, 0.5, 1.0)
+    lines = []
+    for L in (1.1, 1.5, 2.0):
+        lines.append(tuple(PointRecord(index=k, parameter="h", value=v, direction="up", status="solved",
+                                       regime="smooth", sag=0.5, rise=0.0, min_tension=0.1, max_tension=0.5,
+                                       kinks=0, contacts=0, obstacle_contacts=0, energy=0.0, solve_time=0.0,
+                                       iterations=1, substeps=1, branch_jump=False, events="",
+                                       shape_change=0.0, method="nlp") for k, v in enumerate(vals)))
+    res = GridResult(scene=scene, parameter="h", values=vals, lengths=(1.1, 1.5, 2.0), directions="up",
+                     lines=tuple(lines), ranges=tuple({"corollary": None, "exact": None} for _ in range(3)))
+    fig = plot.regime_map(res)
+    ax = fig.axes[0]
+    meshes = [c for c in ax.collections if isinstance(c, QuadMesh)]
+    assert len(meshes) == 3
+    for m, L in zip(meshes, (1.1, 1.5, 2.0)):
+        ys = m.get_coordinates()[:, :, 1]
+        assert ys.min() < L < ys.max() and ys.max() - ys.min() < 0.5 * 0.4  # a thin strip, not a block
+    assert list(ax.get_yticks()) == pytest.approx([1.1, 1.5, 2.0])
