@@ -32,7 +32,6 @@ import numpy as np
 
 from . import io as eio
 from . import tolerances as tol
-from .loads import Load
 from .progress import progress_bar
 from .result import Equilibrium, Regime, Residuals, SolverStats, Status
 from .scene import Scene
@@ -60,20 +59,20 @@ def scene_at(scene: Scene, parameter: str, value: float) -> Scene:
     if parameter == "L":
         return scene.replace(length=value * scene.x0)
     load = scene.load
-    if load.g == 0.0:
+    g = load.intensity("g")
+    if g == 0.0:
         raise ValueError(f"scene.load.g is 0: a load-ratio sweep over {parameter}/g needs gravity in the scene")
-    coeffs = load.coefficients
-    coeffs[parameter] = -value * load.g
-    return scene.replace(load=Load(**coeffs, weights=load.weights))
+    return scene.replace(load=load.with_intensity(parameter, -value * g))
 
 
 def parameter_value(scene: Scene, parameter: str) -> float:
     """The current value of a sweep parameter in a scene (inverse of :func:`scene_at`)."""
     if parameter == "L":
         return scene.length_ratio
-    if scene.load.g == 0.0:
+    g = scene.load.intensity("g")
+    if g == 0.0:
         raise ValueError("scene.load.g is 0: load ratios to gravity are undefined")
-    return -getattr(scene.load, parameter) / scene.load.g
+    return -scene.load.intensity(parameter) / g
 
 
 def schedule(values: Iterable[float], directions: str) -> list[tuple[float, str]]:
@@ -193,11 +192,8 @@ class SweepResult:
         k = int(np.argmax(sd)) if sd else None
         loops, run = [], []  # maximal runs of consecutive common values where the branches differ
         for v, d in list(zip(common, sd)) + [(None, 0.0)]:
-            if d > threshold:
-                run.append((v, d))
-            elif run:
-                loops.append((run[0][0], run[-1][0], max(x[1] for x in run)))
-                run = []
+            run, done = (run + [(v, d)], None) if d > threshold else ([], run)
+            loops += [(done[0][0], done[-1][0], max(x[1] for x in done))] if done else []
         return {"values": common, "shape_diff": sd, "sag_diff": gd, "loops": loops,
                 "loop": (min(differ), max(differ)) if differ else None,
                 "max_shape_diff": sd[k] if sd else 0.0, "max_sag_diff": max(gd) if gd else 0.0,
@@ -384,10 +380,8 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
         (default); ``False`` solves every point cold and independently.
     max_refine : largest bisection depth of one step (0 disables refinement).
     warm_start : an Equilibrium to warm-start the first point from.
-    out : folder for the table, shapes and manifest (see :mod:`eqopt.io`),
-        written as points finish.
-        The folder is locked while the sweep runs: a second writer gets a
-        :class:`eqopt.io.LockError` (a ValueError).
+    out : folder for the table, shapes and manifest (see :mod:`eqopt.io`), written as points
+        finish; locked while the sweep runs (a second writer gets an :class:`eqopt.io.LockError`).
     resume : continue the sweep stored in ``out`` from its last finished point.
     overwrite : replace a sweep already stored in ``out`` (otherwise refused).
     progress : show a tqdm progress bar.
@@ -403,8 +397,6 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
         scene_at(scene, parameter, v)  # validate every value before solving anything
     if resume and out is None:
         raise ValueError("resume=True needs out= (the folder of the sweep to continue)")
-    if resume and overwrite:
-        raise ValueError("resume=True and overwrite=True exclude each other")
     solve_kw = {"tol": tol_solver, "polish": polish, "max_iter": max_iter}
 
     writer = None
