@@ -31,7 +31,8 @@ import numpy as np
 
 from . import io as eio
 from .scene import Scene
-from .sweep import PARAMETERS, _progress, _version, scene_at, schedule, sweep
+from .progress import progress_bar
+from .sweep import PARAMETERS, _version, scene_at, schedule, sweep
 
 __all__ = ["grid", "GridResult", "theory_ranges", "load_grid"]
 
@@ -39,6 +40,9 @@ __all__ = ["grid", "GridResult", "theory_ranges", "load_grid"]
 #: process: lines that share a process (Dask workers that are threads, e.g. LocalCluster(processes=False))
 #: take turns.  Separate processes (the default pool, Dask process workers) run truly in parallel.
 _SOLVE_LOCK = threading.Lock()
+
+#: seconds to wait for a Dask scheduler to answer before giving up with a clear error
+DASK_CONNECT_TIMEOUT = 10.0
 
 REGIMES = ("smooth", "kinked", "self_contact", "ground_contact", "degenerate", "no_equilibrium", "unknown")
 
@@ -146,7 +150,7 @@ def _run_line(scene_toml: str, parameter: str, values: list, length_ratio: float
 
 def grid(scene: Scene, parameter: str, values, lengths, *, directions: str = "up", method: str = "auto",
          workers: int | None = None, scheduler=None, out=None, resume: bool = False, progress: bool = True,
-         exact_ranges: bool = True, **sweep_options) -> GridResult:
+         exact_ranges: bool = True, connect_timeout: float = DASK_CONNECT_TIMEOUT, **sweep_options) -> GridResult:
     """Regimes over (L/x0 in ``lengths``) x (``parameter`` in ``values``), one continuation line per L/x0.
 
     ``workers``: local processes (default ``min(2, os.cpu_count())``; 1 runs
@@ -155,6 +159,7 @@ def grid(scene: Scene, parameter: str, values, lengths, *, directions: str = "up
     ``exact_ranges``: also compute the theory's exact range per L/x0 (for h a
     continuation of some seconds per line, run inside the line's worker); the
     Corollary ranges are always attached.
+    ``connect_timeout``: seconds to wait for the Dask scheduler (then a ValueError).
     ``sweep_options`` go to :func:`eqopt.sweep` (``max_refine``, ``warm``, ...).
     """
     if not isinstance(scene, Scene):
@@ -177,8 +182,21 @@ def grid(scene: Scene, parameter: str, values, lengths, *, directions: str = "up
         raise ValueError(f"workers must be a positive integer, got {workers!r}")
     text = scene.to_toml()
     outdir = None if out is None else Path(out)
+    lock = None
     if outdir is not None:
-        outdir.mkdir(parents=True, exist_ok=True)
+        outdir = eio.output_folder(outdir)
+        lock = eio.FolderLock(outdir).acquire()  # one grid writer per folder (the lines lock their own)
+    try:
+        return _grid_run(scene, parameter, vals, lens, directions, method, workers, scheduler, outdir, resume,
+                         progress, exact_ranges, sweep_options, text, connect_timeout)
+    finally:
+        if lock is not None:
+            lock.release()
+
+
+def _grid_run(scene, parameter, vals, lens, directions, method, workers, scheduler, outdir, resume, progress,
+              exact_ranges, sweep_options, text, connect_timeout) -> GridResult:
+    if outdir is not None:
         eio.write_manifest(outdir, {"kind": "grid", "scene": text, "parameter": parameter, "values": vals,
                                     "lengths": lens, "directions": directions, "method": method,
                                     "eqopt_version": _version()})
@@ -189,11 +207,11 @@ def grid(scene: Scene, parameter: str, values, lengths, *, directions: str = "up
     t0 = time.perf_counter()
     rows: dict[float, list[dict]] = {}
     ranges: dict[float, dict] = {}
-    bar = _progress(len(jobs), 0, progress, f"grid {parameter} x L/x0")
+    bar = progress_bar(len(jobs), 0, progress, f"grid {parameter} x L/x0")
     try:
         if scheduler is not None:
             backend = "dask"
-            rows, ranges = _run_dask(scheduler, jobs, bar)
+            rows, ranges = _run_dask(scheduler, jobs, bar, connect_timeout)
         elif workers == 1 or len(jobs) == 1:
             backend = "serial"
             for job in jobs:
@@ -217,7 +235,7 @@ def grid(scene: Scene, parameter: str, values, lengths, *, directions: str = "up
                      backend=backend, out=None if outdir is None else str(outdir))
     if outdir is not None:
         write_grid_table(res, outdir / "grid.csv")
-        (outdir / "ranges.json").write_text(json.dumps({"lengths": lens, "ranges": list(ranges)}, indent=2))
+        eio.atomic_write_text(outdir / "ranges.json", json.dumps({"lengths": lens, "ranges": list(ranges)}, indent=2))
     return res
 
 
@@ -228,13 +246,18 @@ def _ranges_or_none(parameter: str, L: float, exact: bool) -> dict:
         return {"corollary": None, "exact": None}
 
 
-def _run_dask(scheduler, jobs, bar) -> dict:
+def _run_dask(scheduler, jobs, bar, timeout: float = DASK_CONNECT_TIMEOUT) -> dict:
     try:
         from distributed import Client, as_completed as dask_completed
     except ImportError:
         raise ValueError("scheduler= needs Dask distributed: pip install 'eqopt[dask]'") from None
     own = not isinstance(scheduler, Client)
-    client = Client(scheduler) if own else scheduler
+    try:
+        client = Client(scheduler, timeout=timeout) if own else scheduler
+    except (OSError, TimeoutError) as exc:
+        raise ValueError(f"scheduler: cannot reach the Dask scheduler {scheduler!r} within "
+                         f"{timeout:g} s ({exc}); check the address, or leave it out to run on "
+                         "local processes") from None
     try:
         futures = [client.submit(_run_line, *job, pure=False) for job in jobs]
         rows, ranges = {}, {}
@@ -255,7 +278,7 @@ def write_grid_table(res: GridResult, path) -> None:
     for L, line in zip(res.lengths, res.lines):
         for r in line:
             buf = _io.StringIO()
-            csv.writer(buf, lineterminator="").writerow([repr(L)] + [eio._format(getattr(r, c))
+            csv.writer(buf, lineterminator="").writerow([repr(L)] + [eio.format_value(getattr(r, c))
                                                                      for c in eio.COLUMNS])
             lines.append(buf.getvalue())
     eio.atomic_write_text(path, "\n".join(lines) + "\n")
@@ -267,7 +290,13 @@ def load_grid(directory) -> GridResult:
     man = eio.read_manifest(directory)
     if man.get("kind") != "grid":
         raise ValueError(f"{directory}: holds a {man.get('kind')!r}, not a grid")
-    scene = Scene.from_dict(tomllib.loads(man["scene"]))
+    for key, kind in (("scene", str), ("parameter", str), ("values", list), ("lengths", list),
+                      ("directions", str)):
+        eio.manifest_field(directory, man, key, kind)
+    try:
+        scene = Scene.from_dict(tomllib.loads(man["scene"]), source=str(directory / eio.MANIFEST))
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{directory / eio.MANIFEST}: field 'scene' is not valid TOML: {exc}") from None
     lens = [float(v) for v in man["lengths"]]
     lines = tuple(tuple(eio.read_points(directory / f"line_{k:03d}")) for k in range(len(lens)))
     rpath = directory / "ranges.json"
