@@ -143,7 +143,7 @@ def bifurcation(sweep, path=None, *, title: str | None = None):
             for v in ex:
                 ax.axvline(v, color="0.4", lw=0.8, ls=":")
     x0 = res.scene.x0
-    tunit = abs(res.scene.load.g) * x0  # tension in units of g x0 (g: the gravity intensity)
+    tunit = abs(res.scene.load.intensity("g")) * x0  # tension in units of g x0 (g: the gravity intensity)
     labelled = set()
     regimes_seen: dict[str, None] = {}
     for one in many:
