@@ -6,7 +6,7 @@ intensity is positive when it acts like gravity, so the inflated tent is
 ``Gravity(1) - Pressure(0.8)``.
 
 Entry points: :class:`Scene`, :func:`solve`, :mod:`eqopt.theory` and (for
-load-ratio studies) :func:`eqopt.sweep`.
+load-ratio studies) :func:`eqopt.sweep` and :func:`eqopt.grid` (:mod:`eqopt.continuation`).
 """
 
 from .options import SolveOptions
@@ -22,4 +22,14 @@ __all__ = [
     "Scene", "SceneError", "Ground", "HalfPlane", "Disk", "builtin_scene",
     "solve", "SolveOptions", "choose_method", "Equilibrium", "Status", "Regime", "SolveError",
 ]
-from .sweep import SweepResult, sweep; __all__ += ["sweep", "SweepResult"]  # noqa: E402,E702 (sweep engineer)
+__all__ += ["sweep", "SweepResult", "grid"]
+
+
+def __getattr__(name: str):
+    """``eqopt.sweep``, ``eqopt.SweepResult`` and ``eqopt.grid`` come from :mod:`eqopt.continuation`,
+    loaded on first use: importing the physics layers (``eqopt.loads``, ``eqopt.theory``, ...) never
+    loads the sweep and file layers."""
+    if name in ("sweep", "SweepResult", "grid"):
+        from . import continuation
+        return getattr(continuation, name)
+    raise AttributeError(f"module 'eqopt' has no attribute {name!r}")

@@ -17,7 +17,7 @@ point and never reports a point twice.
 
 Readers: :func:`read_points` (the table as :class:`PointRecord` objects),
 :func:`read_shape`, :func:`read_manifest`, and :func:`load_sweep` (a whole
-:class:`~eqopt.sweep.SweepResult`).  No pickle anywhere.
+:class:`~eqopt.continuation.SweepResult`).  No pickle anywhere.
 """
 
 from __future__ import annotations

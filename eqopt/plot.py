@@ -13,7 +13,7 @@
   tension along the arc (used by ``eqopt solve --plot``).
 
 Every function takes a result object or a folder written by
-:mod:`eqopt.io` / :mod:`eqopt.grid`, draws on a fresh Agg figure (no pyplot
+:mod:`eqopt.io` / :mod:`eqopt.continuation`, draws on a fresh Agg figure (no pyplot
 state, no global backend switch) and, given ``path``, saves a PNG and returns
 the path; otherwise it returns the figure.
 """
@@ -67,14 +67,14 @@ def _finish(fig: Figure, path):
 
 def _as_sweep(obj):
     if isinstance(obj, (str, Path)):
-        from .sweep import load_sweep
+        from .continuation.sweeps import load_sweep
         return load_sweep(obj)
     return obj
 
 
 def _as_grid(obj):
     if isinstance(obj, (str, Path)):
-        from .grid import load_grid
+        from .continuation.grids import load_grid
         return load_grid(obj)
     return obj
 
@@ -108,7 +108,7 @@ def _root_branches(scene, parameter, ratios):
 
 def _nonsmooth(parameter, length_ratio, exact):
     """(lower, upper) of eqopt.theory's range without smooth solutions, or None."""
-    from .grid import nonsmooth_interval
+    from .continuation.grids import nonsmooth_interval
     return nonsmooth_interval(parameter, length_ratio, exact)
 
 

@@ -30,7 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import eqopt  # noqa: E402
-from eqopt.sweep import scene_at, sweep  # noqa: E402
+from eqopt.continuation.sweeps import scene_at, sweep  # noqa: E402
 
 OUT = ROOT / "studies" / "output"
 TARGET = 1.0

@@ -37,8 +37,8 @@ sys.path.insert(0, str(ROOT))
 
 import eqopt  # noqa: E402
 from eqopt import plot  # noqa: E402
-from eqopt.grid import grid, write_grid_table  # noqa: E402
-from eqopt.sweep import sweep  # noqa: E402
+from eqopt.continuation.grids import grid, write_grid_table  # noqa: E402
+from eqopt.continuation.sweeps import sweep  # noqa: E402
 from matplotlib import cm  # noqa: E402
 from matplotlib.colors import Normalize  # noqa: E402
 

@@ -98,7 +98,7 @@ def test_scene_name_with_newline_survives_a_sweep_folder(tmp_path):
     assert run_cli("sweep", p, *TENT_SMALL, "--out", out, "--no-plots").returncode == 0
     again = run_cli("sweep", p, *TENT_SMALL, "--out", out, "--no-plots", "--resume")
     assert again.returncode == 0, again.stderr
-    from eqopt.sweep import load_sweep
+    from eqopt.continuation.sweeps import load_sweep
     assert load_sweep(out).scene.name == 'two\nlines "quoted" \\ back'
 
 

@@ -60,7 +60,7 @@ def test_outputs_are_written_atomically(tmp_path, monkeypatch):
     plot.solution(eq, tmp_path / "shape.png")
     from eqopt.cli import main
     assert main(["solve", str(tmp_path / "s.toml"), "--no-stability", "--out", str(tmp_path / "r.json")]) == 0
-    from eqopt.grid import grid
+    from eqopt.continuation.grids import grid
     grid(scene, "h", [0.0, 0.2], [1.5], workers=1, out=tmp_path / "g", progress=False, exact_ranges=False)
     for name in ("s.toml", "shape.png", "r.json", "ranges.json", "grid.csv"):
         assert name in replaced, (name, replaced)
@@ -151,7 +151,7 @@ def test_truncated_or_tampered_shape_and_edited_row_are_named(tmp_path):
 
 
 def test_manifest_errors_name_the_file(tmp_path):
-    from eqopt.sweep import load_sweep
+    from eqopt.continuation.sweeps import load_sweep
     _write(tmp_path)
     man = tmp_path / eio.MANIFEST
     for text, what in (("{broken", "JSON"), ("[1, 2]", "JSON object"),

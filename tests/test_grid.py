@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from eqopt import builtin_scene
-from eqopt.grid import grid, load_grid
+from eqopt.continuation.grids import grid, load_grid
 
 _COMPARE = ("index", "value", "direction", "status", "regime", "kinks", "contacts", "branch_jump")
 

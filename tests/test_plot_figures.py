@@ -10,7 +10,7 @@ from matplotlib.patches import Circle
 
 from eqopt import Disk, Gravity, Ground, Scene, builtin_scene, plot, solve
 from eqopt.io import PointRecord
-from eqopt.sweep import SweepPoint, SweepResult
+from eqopt.continuation.sweeps import SweepPoint, SweepResult
 
 
 def _synthetic_sweep() -> SweepResult:
@@ -82,7 +82,7 @@ def test_solution_draws_obstacles_and_magnifies_contact(tmp_path):
 
 
 def test_regime_map_draws_strips_only_where_computed():
-    from eqopt.grid import GridResult
+    from eqopt.continuation.grids import GridResult
     scene = builtin_scene("tent").replace(segments=10)
     vals = (0.0, 0.5, 1.0)
     lines = []

@@ -16,7 +16,7 @@ import pytest
 import eqopt
 from eqopt import Gravity, Pressure, Scene, builtin_scene
 from eqopt.io import read_points
-from eqopt.sweep import load_sweep, scene_at, schedule, sweep
+from eqopt.continuation.sweeps import load_sweep, scene_at, schedule, sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -204,8 +204,8 @@ def test_cold_sweep_has_no_refinement():
 _SCRIPT = textwrap.dedent("""
     import sys, time, numpy as np
     from eqopt import builtin_scene
-    from eqopt.sweep import sweep
-    _s = sys.modules["eqopt.sweep"]  # the module (eqopt.sweep the attribute is the function)
+    from eqopt.continuation.sweeps import sweep
+    _s = sys.modules["eqopt.continuation.sweeps"]  # the module (eqopt.sweep the attribute is the function)
     scene = builtin_scene("tent").replace(segments=30)
     slow = float(sys.argv[2])
     if slow:  # make every point take a while so the parent can kill us mid-run
@@ -279,7 +279,7 @@ def test_failed_step_is_bisected(monkeypatch):
     disabled the failure is reported in the table and the sweep continues from the last solved point."""
     _need("nlp")
     import sys as _sys
-    mod = _sys.modules["eqopt.sweep"]
+    mod = _sys.modules["eqopt.continuation.sweeps"]
     real = mod.solve
 
     def picky(scene, *, warm_start=None, **kw):

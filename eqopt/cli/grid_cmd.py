@@ -46,7 +46,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..grid import grid
+    from ..continuation.grids import grid
     scene = load_scene(args.scene, args.segments)
     values = ratio_values(args)
     if args.param == "L":

@@ -96,7 +96,7 @@ def check_out_options(args) -> None:
 
 
 def run(args) -> int:
-    from ..sweep import sweep
+    from ..continuation.sweeps import sweep
     t0 = time.perf_counter()
     scene = load_scene(args.scene, args.segments)
     values = ratio_values(args)

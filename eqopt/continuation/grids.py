@@ -29,10 +29,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import io as eio
-from .scene import Scene
-from .progress import progress_bar
-from .sweep import PARAMETERS, _version, scene_at, schedule, sweep
+from .. import io as eio
+from ..scene import Scene
+from ..progress import progress_bar
+from .sweeps import PARAMETERS, _version, scene_at, schedule, sweep
 
 __all__ = ["grid", "GridResult", "theory_ranges", "load_grid"]
 
@@ -57,10 +57,7 @@ def nonsmooth_interval(parameter: str, length_ratio: float, exact: bool) -> tupl
     """
     if parameter not in ("h", "p", "w") or not length_ratio > 1.0:
         return None
-    try:
-        from .theory import nonsmooth_range
-    except ImportError:  # not re-exported at package level
-        from .theory.ranges import nonsmooth_range
+    from ..theory import nonsmooth_range
     rng = nonsmooth_range(parameter, float(length_ratio), exact=exact)
     return None if rng is None else (float(rng.lower), float(rng.upper))
 
@@ -145,7 +142,7 @@ def _run_line(scene_toml: str, parameter: str, values: list, length_ratio: float
     with _SOLVE_LOCK:
         res = sweep(scene, parameter, values, directions=directions, method=method, out=out, resume=resume,
                     progress=False, **options)
-    return length_ratio, [p.record.as_dict() for p in res.points], _ranges_or_none(parameter, length_ratio, exact)
+    return length_ratio, [p.record.as_dict() for p in res.points], theory_ranges(parameter, length_ratio, exact)
 
 
 def grid(scene: Scene, parameter: str, values, lengths, *, directions: str = "up", method: str = "auto",
@@ -237,13 +234,6 @@ def _grid_run(scene, parameter, vals, lens, directions, method, workers, schedul
         write_grid_table(res, outdir / "grid.csv")
         eio.atomic_write_text(outdir / "ranges.json", json.dumps({"lengths": lens, "ranges": list(ranges)}, indent=2))
     return res
-
-
-def _ranges_or_none(parameter: str, L: float, exact: bool) -> dict:
-    try:
-        return theory_ranges(parameter, L, exact)
-    except ImportError:  # theory module not available in this build
-        return {"corollary": None, "exact": None}
 
 
 def _run_dask(scheduler, jobs, bar, timeout: float = DASK_CONNECT_TIMEOUT) -> dict:

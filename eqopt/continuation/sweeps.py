@@ -30,12 +30,12 @@ from typing import Iterable
 
 import numpy as np
 
-from . import io as eio
-from . import tolerances as tol
-from .progress import progress_bar
-from .result import Equilibrium, Regime, Residuals, SolverStats, Status
-from .scene import Scene
-from .solve import solve
+from .. import io as eio
+from .. import tolerances as tol
+from ..progress import progress_bar
+from ..result import Equilibrium, Regime, Residuals, SolverStats, Status
+from ..scene import Scene
+from ..solve import solve
 
 __all__ = ["sweep", "SweepResult", "SweepPoint", "scene_at", "schedule", "PARAMETERS", "DIRECTIONS"]
 
@@ -493,5 +493,5 @@ def _version() -> str:
     try:
         return metadata.version("eqopt")
     except metadata.PackageNotFoundError:  # running from a source tree
-        from . import __version__
+        from .. import __version__
         return __version__
