@@ -35,6 +35,8 @@ from typing import Any
 
 import numpy as np
 
+from .warm import WarmState
+
 from .files import LOCK, FolderLock, LockError, atomic_write_bytes, atomic_write_text, output_folder
 
 __all__ = [
@@ -246,25 +248,6 @@ def shape_path(directory, index: int) -> Path:
     return Path(directory) / SHAPES / f"{int(index):05d}.npz"
 
 
-def _warm_arrays(warm: dict) -> dict[str, np.ndarray]:
-    """A solver's warm dict as NPZ entries without pickle: numeric arrays as ``warm__KEY`` arrays, the
-    JSON-representable rest (lists, strings, numbers) in one ``warm_json`` text entry; anything else is
-    simply not persisted (warm data only speeds a re-solve up)."""
-    out, rest = {}, {}
-    for key, val in (warm or {}).items():
-        if isinstance(val, np.ndarray):
-            if val.dtype.kind in "biufc":
-                out["warm__" + str(key)] = val
-            continue
-        try:
-            json.dumps(val, allow_nan=True)
-        except (TypeError, ValueError):
-            continue
-        rest[str(key)] = val
-    out["warm_json"] = np.array(json.dumps(rest))
-    return out
-
-
 def _digest(arrays: dict[str, np.ndarray]) -> str:
     """SHA-256 over every entry (name, dtype, shape, bytes) except the digest itself."""
     h = hashlib.sha256()
@@ -297,15 +280,11 @@ def read_shape(directory, index: int) -> dict[str, Any]:
             raise ValueError(f"{path}: damaged shape file (no {key!r} entry)")
     out = {k: v for k, v in arrays.items() if not k.startswith("warm") and k not in ("digest", "record")}
     try:
-        warm = json.loads(str(arrays["warm_json"])) if "warm_json" in arrays else {}
+        out["warm"] = WarmState.from_arrays(arrays)
         if "record" in arrays:
             out["record"] = json.loads(str(arrays["record"]))
-    except json.JSONDecodeError as exc:
+    except (json.JSONDecodeError, TypeError) as exc:
         raise ValueError(f"{path}: damaged shape file (JSON entry: {exc})") from None
-    for k, v in arrays.items():
-        if k.startswith("warm__"):
-            warm[k[6:]] = v
-    out["warm"] = warm
     return out
 
 
@@ -403,13 +382,13 @@ class SweepWriter:
 
     def write(self, record: PointRecord, nodes: np.ndarray, tension: np.ndarray,
               contacts: np.ndarray | None = None, kinks: np.ndarray | None = None,
-              warm: dict | None = None) -> None:
+              warm: WarmState | None = None) -> None:
         """Persist one finished point: shape first (atomic), then its CSV row (flushed and fsynced)."""
         arrays = dict(nodes=np.asarray(nodes, dtype=float), tension=np.asarray(tension, dtype=float),
                       contacts=np.zeros((0, 3)) if contacts is None else
                       np.asarray(contacts, dtype=float).reshape(-1, 3),
                       kinks=np.zeros(0, dtype=int) if kinks is None else np.asarray(kinks, dtype=int),
-                      record=np.array(json.dumps(record.as_dict())), **_warm_arrays(warm))
+                      record=np.array(json.dumps(record.as_dict())), **(warm or WarmState()).to_arrays())
         arrays["digest"] = np.array(_digest(arrays))
         buf = _io.BytesIO()
         np.savez(buf, **arrays)

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from .scene import Scene
+from .warm import WarmState
 
 __all__ = [
     "Status", "Regime", "Residuals", "Contact", "ObstacleContact", "SolverStats", "Stability",
@@ -169,8 +170,8 @@ class Equilibrium:
     evidence: dict = field(default_factory=dict)
     #: estimated distance from the continuum string (``solve(..., estimate_error=True)`` or ``rtol=``)
     error: Any = None
-    #: solver-private data for warm starts (scaled multipliers, active sets); not part of the public API
-    warm: dict = field(default_factory=dict, repr=False)
+    #: what a re-solve of a nearby scene starts from (:class:`eqopt.warm.WarmState`, scaled units)
+    warm: WarmState = field(default_factory=WarmState, repr=False)
 
     @property
     def success(self) -> bool:

@@ -20,6 +20,7 @@ from .result import Contact, Equilibrium, ObstacleContact, SolverStats, SolveErr
 from .scene import Disk, HalfPlane, Scene
 from .solvers import REGISTRY, get_backend
 from .options import SolveOptions
+from .warm import WarmState
 from .solvers.base import DiscreteProblem, RawSolution
 from . import tolerances as tolerances_mod
 
@@ -150,7 +151,7 @@ def _descend(result: Equilibrium, options: SolveOptions) -> Equilibrium:
             nodes = result.nodes.copy()
             nodes[1:-1] += sense * tolerances_mod.SADDLE_ESCAPE_STEP * result.scene.link_length * move
             # a cold primal start from the perturbed nodes, keeping the contact pairs and multipliers
-            warm = {k: v for k, v in result.warm.items() if k not in ("x", "non_crossing")}
+            warm = result.warm.replace(x=None, non_crossing=False)
             trial = solve(result.scene, options=options, warm_start=replace(result, nodes=nodes, warm=warm))
             if trial.success and trial.energy is not None and trial.energy < result.energy - \
                     tolerances_mod.SADDLE_ESCAPE_ENERGY_RTOL * abs(result.energy) and \
@@ -179,7 +180,7 @@ def _option_keywords(values: dict) -> dict:
     return {k: v for k, v in values.items() if not (k == "tol" and v is None)}
 
 
-def _warm_data(warm_start: Equilibrium | None, problem: DiscreteProblem, method: str) -> dict | None:
+def _warm_data(warm_start: Equilibrium | None, problem: DiscreteProblem, method: str) -> WarmState | None:
     """Scaled warm-start data from a previous result, if it is compatible."""
     if warm_start is None:
         return None
@@ -192,11 +193,10 @@ def _warm_data(warm_start: Equilibrium | None, problem: DiscreteProblem, method:
     if not (np.all(np.isfinite(warm_start.nodes)) and np.all(np.isfinite(warm_start.tension))):
         raise ValueError(f"warm_start has non-finite nodes or tensions (its status is "
                          f"{warm_start.status.value!r}); pass a solved result or None")
-    data = dict(warm_start.warm) if warm_start.warm.get("method") == method else {}
+    data = warm_start.warm if warm_start.warm.method == method else WarmState()
     # primal and tension are always usable, rescaled to this problem's units
-    data["nodes"] = warm_start.nodes / problem.length_unit
-    data["tension"] = warm_start.tension / problem.tension_unit
-    return data
+    return data.replace(nodes=warm_start.nodes / problem.length_unit,
+                        tension=warm_start.tension / problem.tension_unit)
 
 
 def _assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: str,
@@ -229,8 +229,7 @@ def _assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: s
                         solve_time=elapsed, setup_time=raw.setup_time, polish_iterations=raw.polish_iterations,
                         contact_rounds=raw.contact_rounds)
     energy = None if raw.energy is None else float(raw.energy) * Tu * Lu
-    warm = dict(raw.warm)
-    warm["method"] = method
+    warm = raw.warm.replace(method=method)
     return Equilibrium(scene=scene, nodes=nodes, tension=tension, status=status, method=method,
                        method_reason=reason, stats=stats, residuals=residuals, energy=energy, kinks=kinks,
                        regime=regime, regime_evidence=evidence, contacts=tuple(contacts),

@@ -133,7 +133,7 @@ def test_loop_reports_rounds_and_the_pair_set_for_warm_starts():
     raw = solve_with_contact(get_backend("nlp"), problem, SolveOptions(), None)
     assert raw.status is Status.SOLVED
     assert raw.contact_rounds == len(raw.evidence["contact_history"]) >= 2
-    pairs = np.asarray(raw.warm["contact_pairs"])
+    pairs = raw.warm.pairs()
     assert pairs.ndim == 2 and pairs.shape[1] == 2 and len(pairs) >= len(raw.contacts)
     assert crossing_link_pairs(raw.nodes).shape[0] == 0
 

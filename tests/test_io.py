@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from eqopt import io as eio
+from eqopt.warm import WarmState
 
 
 def _record(i, **kw):
@@ -30,8 +31,8 @@ def test_csv_npz_round_trip(tmp_path):
     with eio.SweepWriter(tmp_path, MANIFEST) as w:
         for i in range(4):
             nodes, T = rng.normal(size=(11, 2)), rng.random(10)
-            warm = {"x": rng.normal(size=5), "taut": [True, False], "method": "nlp", "obstacle_kinds": [],
-                    "opaque": object()}
+            warm = WarmState(method="nlp", x=rng.normal(size=5), active=np.array([True, False]), obstacle_kinds=(),
+                             non_crossing=True)
             w.write(_record(i), nodes, T, contacts=np.array([[1, 5, 0.25]]), kinks=np.array([3]), warm=warm)
             shapes.append((nodes, T, warm))
     back = eio.read_points(tmp_path)
@@ -45,9 +46,10 @@ def test_csv_npz_round_trip(tmp_path):
         nodes, T, warm = shapes[i]
         assert np.array_equal(shape["nodes"], nodes) and np.array_equal(shape["tension"], T)
         assert shape["contacts"].tolist() == [[1.0, 5.0, 0.25]] and shape["kinks"].tolist() == [3]
-        assert np.array_equal(shape["warm"]["x"], warm["x"])
-        assert shape["warm"]["taut"] == [True, False] and shape["warm"]["obstacle_kinds"] == []
-        assert shape["warm"]["method"] == "nlp" and "opaque" not in shape["warm"]
+        back_warm = shape["warm"]
+        assert np.array_equal(back_warm.x, warm.x) and back_warm.active.tolist() == [True, False]
+        assert back_warm.obstacle_kinds == () and back_warm.method == "nlp" and back_warm.non_crossing
+        assert back_warm.lam_links is None  # fields never set stay unset
     man = eio.read_manifest(tmp_path)
     assert man["parameter"] == "h" and man["format_version"] == eio.FORMAT_VERSION
     assert not list(tmp_path.glob("shapes/*.tmp")), "no temporary files left behind"

@@ -26,6 +26,7 @@ from scipy.optimize import brentq, fsolve
 from eqopt import Bridge, Disk, Gravity, Ground, Pressure, Scene, Status, Weight, solve
 from eqopt.solvers import get_backend
 from eqopt.solvers.base import DiscreteProblem, SolveOptions, initial_guess
+from eqopt.warm import WarmState
 from eqopt.solvers.nlp import STATUS_MAP, NLPBackend, cold_bulge, cold_guess, ipopt_status
 
 from cases import cases_for, relative_errors
@@ -101,7 +102,7 @@ def test_arc_from_a_perturbed_start_and_the_multiplier_factor():
     rng = np.random.default_rng(7)
     start = initial_guess(problem, -1.0)
     start[1:-1] += 0.3 * problem.l * rng.standard_normal((N - 1, 2))
-    raw = NLPBackend().solve(problem, SolveOptions(), warm={"nodes": start})
+    raw = NLPBackend().solve(problem, SolveOptions(), warm=WarmState(nodes=start))
     assert raw.status is Status.SOLVED and raw.iterations > 1
     _, _, T = _discrete_arc(1.5, 1.0, N, 1.0)
     assert np.max(np.abs(raw.tension - T)) < 1e-8

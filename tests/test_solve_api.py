@@ -135,7 +135,7 @@ def test_warm_start_same_method_solves():
     prev = eqopt.solve(SCENE)
     res = eqopt.solve(SCENE.replace(length=1.52), warm_start=prev)
     assert res.success
-    assert res.warm.get("method") == "socp"
+    assert res.warm.method == "socp"
 
 
 # ---------------------------------------------------------------------------

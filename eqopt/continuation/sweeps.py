@@ -36,6 +36,7 @@ from ..progress import progress_bar
 from ..result import Equilibrium, Regime, Residuals, SolverStats, Status
 from ..scene import Scene
 from ..solve import solve
+from ..warm import WarmState
 
 __all__ = ["sweep", "SweepResult", "SweepPoint", "scene_at", "schedule", "PARAMETERS", "DIRECTIONS"]
 
@@ -286,7 +287,7 @@ def _from_stored(scene: Scene, rec: eio.PointRecord, shape: dict) -> Equilibrium
                        tension=np.asarray(shape["tension"], dtype=float), status=Status(rec.status),
                        method=rec.method, method_reason="stored sweep point", stats=stats, residuals=res,
                        energy=rec.energy if np.isfinite(rec.energy) else None, regime=Regime(rec.regime),
-                       warm=dict(shape.get("warm", {})))
+                       warm=shape.get("warm", WarmState()))
 
 
 class _Stepper:

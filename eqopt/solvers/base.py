@@ -17,6 +17,7 @@ import numpy as np
 from .. import tolerances as tol
 from ..discrete import LoadModel
 from ..options import SolveOptions
+from ..warm import WarmState
 from ..result import Status
 from ..scene import Scene
 
@@ -61,8 +62,8 @@ class RawSolution:
 
     ``contacts``: array (K, 3) of (i, j, force) self-contact pairs (force >= 0
     pushes the nodes apart); ``obstacle_forces``: array (M, 3) of
-    (node, obstacle index, force >= 0).  ``warm`` holds whatever the back-end
-    needs to warm-start a re-solve (duals, active sets).
+    (node, obstacle index, force >= 0).  ``warm`` holds what the back-end
+    needs to warm-start a re-solve (:class:`~eqopt.warm.WarmState`: duals, active sets).
     """
 
     nodes: np.ndarray
@@ -78,7 +79,7 @@ class RawSolution:
     obstacle_forces: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     message: str = ""
     evidence: dict = field(default_factory=dict)
-    warm: dict = field(default_factory=dict)
+    warm: WarmState = field(default_factory=WarmState)
     polish_iterations: int = 0
     contact_rounds: int = 0
 
@@ -100,7 +101,7 @@ class Backend(Protocol):
         """Why this formulation is exact for the problem (``method="auto"`` takes the first back-end
         of :data:`eqopt.solvers.REGISTRY`, cheapest first, that gives a reason), or None."""
 
-    def solve(self, problem: DiscreteProblem, options: SolveOptions, warm: dict | None = None,
+    def solve(self, problem: DiscreteProblem, options: SolveOptions, warm: WarmState | None = None,
               contact_pairs: np.ndarray | None = None) -> RawSolution:
         """Solve; never raise for solver failures (report them in the status)."""
 

@@ -55,6 +55,7 @@ import scipy.sparse as sp
 from .. import tolerances as tol
 from ..result import Status
 from ..constraints import LinkRows
+from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions
 from .newton import NEWTON_STATE_KEY, active_set_rounds
 
@@ -191,7 +192,7 @@ class ConicBackend:
             b[3 * N + k * (N - 1):3 * N + (k + 1) * (N - 1)] = -offset   # s = n . r - offset = b - A x
         return q, b, normals
 
-    def solve(self, problem: DiscreteProblem, options: SolveOptions, warm: dict | None = None,
+    def solve(self, problem: DiscreteProblem, options: SolveOptions, warm: WarmState | None = None,
               contact_pairs: np.ndarray | None = None) -> RawSolution:
         """Solve the SOCP; with a warm start, first try Newton on the previous active set.
 
@@ -200,17 +201,17 @@ class ConicBackend:
         KKT conditions of this convex programme, so it *is* the optimum; if the
         warm attempt fails (the active set changed), Clarabel solves as usual.
         """
-        if warm and warm.get("nodes") is not None and warm.get("tension") is not None:
+        if warm is not None and warm.nodes is not None and warm.tension is not None:
             out = self._warm_newton(problem, options, warm)
             if out is not None:
                 return out
         return self._solve_clarabel(problem, options)
 
-    def _warm_newton(self, problem: DiscreteProblem, options: SolveOptions, warm: dict) -> RawSolution | None:
+    def _warm_newton(self, problem: DiscreteProblem, options: SolveOptions, warm: WarmState) -> RawSolution | None:
         t0 = time.perf_counter()
         N = problem.N
-        nodes = np.asarray(warm["nodes"], dtype=float)
-        T = np.asarray(warm["tension"], dtype=float)
+        nodes = np.asarray(warm.nodes, dtype=float)
+        T = np.asarray(warm.tension, dtype=float)
         if nodes.shape != (N + 1, 2) or T.shape != (N,) or not (np.all(np.isfinite(nodes))
                                                                  and np.all(np.isfinite(T))):
             return None

@@ -26,7 +26,7 @@ structure small along a sweep).
 Any back-end with ``supports_self_contact = True`` can be driven by this loop:
 it must accept ``contact_pairs`` (K, 2), report ``contacts`` (i, j, force) and
 may keep its own duals in ``warm``; the loop keeps the pair set in
-``warm["contact_pairs"]``.
+``warm.contact_pairs``.
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ import numpy as np
 from .. import tolerances as tol
 from ..geometry import close_node_pairs, crossing_link_pairs
 from ..result import Status
+from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions
 
 __all__ = ["solve_with_contact", "contact_violations", "pairs_to_add"]
@@ -85,16 +86,14 @@ def _prune(problem: DiscreteProblem, raw: RawSolution, pairs: set) -> set:
     return {pr for pr in pairs if pr in forced or np.hypot(*(nodes[pr[0]] - nodes[pr[1]])) < far}
 
 
-def _start_data(raw: RawSolution, pairs: set) -> dict:
-    """Warm data for the next round from a non-crossing result."""
-    w = dict(raw.warm)
-    w["nodes"] = raw.nodes
-    w["tension"] = raw.tension
-    w["contact_pairs"] = _pairs_array(pairs) if "contact_pairs" not in raw.warm else raw.warm["contact_pairs"]
-    return w
+def _start_data(raw: RawSolution, pairs: set) -> WarmState:
+    """Warm state for the next round from a non-crossing result."""
+    w = raw.warm
+    return w.replace(nodes=raw.nodes, tension=raw.tension,
+                     contact_pairs=_pairs_array(pairs) if w.contact_pairs is None else w.contact_pairs)
 
 
-def _rounds(backend, problem: DiscreteProblem, options: SolveOptions, start: dict | None, pairs: set,
+def _rounds(backend, problem: DiscreteProblem, options: SolveOptions, start: WarmState | None, pairs: set,
             history: list, stage: str, crossing_restarts: int = tol.CONTACT_MAX_ROUNDS):
     """Detect-add-resolve rounds on one problem; returns (raw, pairs, clean, solver totals).
 
@@ -131,7 +130,7 @@ def _rounds(backend, problem: DiscreteProblem, options: SolveOptions, start: dic
                 pairs = pairs | new
                 break
             if start is not None:
-                start = dict(start, barrier=tol.CONTACT_RESTART_BARRIER)
+                start = start.replace(barrier=tol.CONTACT_RESTART_BARRIER)
         pairs = pairs | new
     return raw, pairs, clean, (iters, solve_time, setup_time)
 
@@ -176,7 +175,7 @@ def _continuation(backend, problem, options, history):
             return raw, new_pairs, False, totals
         if solved:
             pairs = new_pairs  # keep the pairs this attempt found
-            start = dict(_start_data(last, pairs), barrier=tol.CONTACT_RESTART_BARRIER)
+            start = _start_data(last, pairs).replace(barrier=tol.CONTACT_RESTART_BARRIER)
         step *= 0.5
         if step < tol.CONTACT_CONTINUATION_MIN_STEP:
             return raw, new_pairs, False, totals
@@ -184,13 +183,12 @@ def _continuation(backend, problem, options, history):
 
 
 def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
-                       warm: dict | None = None) -> RawSolution:
+                       warm: WarmState | None = None) -> RawSolution:
     """Solve with lazily added self-contact constraints (see the module docstring)."""
-    warm = dict(warm) if warm else None
-    pairs = _as_pairs(warm.get("contact_pairs")) if warm else set()
+    pairs = _as_pairs(warm.contact_pairs) if warm is not None else set()
     start = warm
-    if warm is not None and "nodes" in warm and not warm.get("non_crossing"):
-        if crossing_link_pairs(np.asarray(warm["nodes"], dtype=float)).size:
+    if warm is not None and warm.nodes is not None and not warm.non_crossing:
+        if crossing_link_pairs(np.asarray(warm.nodes, dtype=float)).size:
             start = None  # a self-crossing warm start would have to be pulled through itself
     history: list = []
     # the continuation ramps conservative shape-dependent loads (pressure) from a dead load, which cannot
@@ -220,9 +218,8 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
                                  f"more segments"))
     evidence = dict(raw.evidence)
     evidence["contact_history"] = history
-    warm_out = dict(raw.warm)
-    if warm_out.get("contact_pairs") is None:
-        warm_out["contact_pairs"] = _pairs_array(pairs)
-    warm_out["non_crossing"] = bool(clean)  # lets the next warm start skip its crossing test
+    warm_out = raw.warm.replace(contact_pairs=_pairs_array(pairs) if raw.warm.contact_pairs is None
+                                else raw.warm.contact_pairs,
+                                non_crossing=bool(clean))  # lets the next warm start skip its crossing test
     return raw.with_(iterations=int(totals[0]), solve_time=float(totals[1]), setup_time=float(totals[2]),
                      contact_rounds=len(history), evidence=evidence, warm=warm_out)

@@ -67,6 +67,7 @@ import scipy.sparse.linalg as spla
 from .. import tolerances as tol
 from ..constraints import ConstraintSet, RowKind
 from ..result import Status
+from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
 from .complementarity import LSQOutcome, complementarity_nlp  # noqa: F401 - re-exported
 from .ipopt import STATUS_MAP  # noqa: F401 - re-exported
@@ -186,7 +187,7 @@ class EquationsBackend:
                 if not problem.model.is_conservative else
                 "force balance with tension >= 0 complementarity solves any load")
 
-    def solve(self, problem: DiscreteProblem, options: SolveOptions, warm: dict | None = None,
+    def solve(self, problem: DiscreteProblem, options: SolveOptions, warm: WarmState | None = None,
               contact_pairs: np.ndarray | None = None) -> RawSolution:
         t0 = time.perf_counter()
         try:
@@ -203,16 +204,16 @@ class EquationsBackend:
         tried = []
         iters = 0
         warm_active = None
-        if warm and "active" in warm and np.size(warm["active"]) == cons.size:
-            warm_active = np.asarray(warm["active"], dtype=bool)
+        if warm is not None and warm.active is not None and np.size(warm.active) == cons.size:
+            warm_active = np.asarray(warm.active, dtype=bool)
         for label, r0, T0 in starts(problem, warm):
             lam0 = None
             act0 = warm_active if label == "warm start" else None
             if T0 is not None and act0 is not None:
                 lam0 = np.zeros(cons.size)
                 lam0[:N] = T0
-                if warm.get("multipliers") is not None and np.size(warm["multipliers"]) == cons.size:
-                    lam0 = np.asarray(warm["multipliers"], dtype=float)
+                if warm.sized("multipliers", cons.size) is not None:
+                    lam0 = warm.sized("multipliers", cons.size)
             out = active_set_solve(problem, cons, r0, lam0, act0)
             iters += out.iterations
             tried.append(f"{label}: {out.message} ({out.iterations} it, {out.rounds} rounds)")
@@ -261,7 +262,7 @@ class EquationsBackend:
                     "active_links": int(np.sum(out.active[:N])), "slack_links": [int(j) for j in
                                                                                   np.flatnonzero(~out.active[:N])]}
         evidence.update(self._degeneracy(problem, cons, out))
-        warm = {"active": out.active.copy(), "multipliers": lam.copy()}
+        warm = WarmState(active=out.active.copy(), multipliers=lam.copy())
         model_e = problem.model.energy(out.nodes) if problem.model.is_conservative else None
         return RawSolution(out.nodes, T, Status.SOLVED, "converged", iters, time.perf_counter() - t0, "equations",
                            energy=model_e,

@@ -47,6 +47,7 @@ from .. import tolerances as tol
 from ..discrete import link_vectors
 from ..result import Status
 from ..constraints import OBSTACLE_KINDS, LinkRows, PairRows
+from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
 from .ipopt import STATUS_MAP, ipopt_status, quiet_options  # noqa: F401 - STATUS_MAP re-exported
 
@@ -217,42 +218,37 @@ class NLPBackend:
         return np.concatenate([np.asarray(v, dtype=float).ravel() for v in vals])
 
     # ------------------------------------------------------------------
-    def _warm_point(self, problem, comp: _Compiled, pairs: tuple, warm: dict | None):
-        """(x0, lam_g0 or None) from the warm data; lam_g0 None means a cold solve."""
+    def _warm_point(self, problem, comp: _Compiled, pairs: tuple, warm: WarmState | None):
+        """(x0, lam_g0 or None) from the warm state; lam_g0 None means a cold solve."""
         N = problem.N
-        if not warm or "nodes" not in warm and "x" not in warm:
+        if warm is None or (warm.x is None and warm.nodes is None):
             return cold_guess(problem)[1:-1].ravel(), None
-        if "x" in warm and np.size(warm["x"]) == 2 * (N - 1):
-            x0 = np.asarray(warm["x"], dtype=float).ravel()
-        else:
-            nodes = np.asarray(warm["nodes"], dtype=float)
-            if nodes.shape != (N + 1, 2):
+        x0 = warm.sized("x", 2 * (N - 1))
+        if x0 is None:
+            if np.shape(warm.nodes) != (N + 1, 2):
                 return cold_guess(problem)[1:-1].ravel(), None
-            x0 = nodes[1:-1].ravel()
-        lam_links = None
-        if "lam_links" in warm and np.size(warm["lam_links"]) == N:
-            lam_links = np.asarray(warm["lam_links"], dtype=float)
-        elif "tension" in warm and np.size(warm["tension"]) == N:
+            x0 = np.asarray(warm.nodes, dtype=float)[1:-1].ravel()
+        lam_links = warm.sized("lam_links", N)
+        if lam_links is None and warm.sized("tension", N) is not None:
             # invert T = 2 lam |d| / l
             nodes = np.vstack([problem.start, x0.reshape(-1, 2), problem.end])
             ln = np.hypot(*link_vectors(nodes).T)
-            lam_links = np.asarray(warm["tension"], dtype=float) * problem.l / (2.0 * np.maximum(ln, 1e-300))
+            lam_links = warm.sized("tension", N) * problem.l / (2.0 * np.maximum(ln, 1e-300))
         if lam_links is None:
             return x0, None
         lam_pairs = np.zeros(len(pairs))
-        old = {tuple(map(int, pr)): float(v) for pr, v in
-               zip(np.asarray(warm.get("contact_pairs", np.zeros((0, 2))), dtype=int).reshape(-1, 2),
-                   np.asarray(warm.get("lam_pairs", []), dtype=float).ravel())}
+        old_lam = np.asarray(warm.lam_pairs if warm.lam_pairs is not None else [], dtype=float).ravel()
+        old = {tuple(map(int, pr)): float(v) for pr, v in zip(warm.pairs(), old_lam)}
         for k, pr in enumerate(pairs):
             lam_pairs[k] = old.get(pr, 0.0)
         n_obs = comp.n_inner * len(comp.obstacle_kinds)
         lam_obs = np.zeros(n_obs)
-        if warm.get("obstacle_kinds") == list(comp.obstacle_kinds) and np.size(warm.get("lam_obs", [])) == n_obs:
-            lam_obs = np.asarray(warm["lam_obs"], dtype=float).ravel()
+        if warm.obstacle_kinds == tuple(comp.obstacle_kinds) and warm.sized("lam_obs", n_obs) is not None:
+            lam_obs = warm.sized("lam_obs", n_obs)
         return x0, np.concatenate([lam_links, lam_pairs, lam_obs])
 
     # ------------------------------------------------------------------
-    def solve(self, problem: DiscreteProblem, options: SolveOptions, warm: dict | None = None,
+    def solve(self, problem: DiscreteProblem, options: SolveOptions, warm: WarmState | None = None,
               contact_pairs: np.ndarray | None = None) -> RawSolution:
         why = self.applicable(problem)
         if why:
@@ -263,7 +259,7 @@ class NLPBackend:
         t0 = time.perf_counter()
         comp = self._compiled(problem, pairs, options)
         x0, lam0 = self._warm_point(problem, comp, pairs, warm)
-        if warm and warm.get("barrier") == "cold":
+        if warm is not None and warm.barrier == "cold":
             lam0 = None  # primal start only, default barrier (the start is far from the solution)
         comp.solver("warm" if lam0 is not None else "cold")  # build the IPOPT instance outside the timing
         setup = time.perf_counter() - t0
@@ -343,8 +339,8 @@ class NLPBackend:
         if tension.size and np.min(tension) < -tol.CHECK_TENSION_RTOL * max(float(np.max(tension)), l):
             evidence["negative_multiplier"] = float(np.min(tension))
         energy = float(problem.model.energy(nodes))
-        warm = {"x": x, "lam_g": lam, "lam_links": lam_links, "contact_pairs": np.array(pairs, dtype=int).reshape(-1, 2),
-                "lam_pairs": lam_pairs, "lam_obs": lam_obs, "obstacle_kinds": list(comp.obstacle_kinds)}
+        warm = WarmState(x=x, lam_g=lam, lam_links=lam_links, contact_pairs=np.array(pairs, dtype=int).reshape(-1, 2),
+                         lam_pairs=lam_pairs, lam_obs=lam_obs, obstacle_kinds=tuple(comp.obstacle_kinds))
         return RawSolution(nodes=nodes, tension=tension, status=status, native_status=native, iterations=iters,
                            solve_time=solve_time, solver="ipopt", setup_time=setup, energy=energy,
                            contacts=np.array(contacts, dtype=float).reshape(-1, 3),

@@ -28,12 +28,12 @@ def _dead_part_guess(problem: DiscreteProblem):
     return res.nodes / problem.length_unit
 
 
-def starts(problem: DiscreteProblem, warm: dict | None):
+def starts(problem: DiscreteProblem, warm):
     """Candidate starting shapes, best first: (label, nodes, tension or None)."""
     out = []
-    if warm and warm.get("nodes") is not None and np.shape(warm["nodes"]) == (problem.N + 1, 2):
-        out.append(("warm start", np.asarray(warm["nodes"], dtype=float),
-                    None if warm.get("tension") is None else np.asarray(warm["tension"], dtype=float)))
+    if warm is not None and warm.nodes is not None and np.shape(warm.nodes) == (problem.N + 1, 2):
+        out.append(("warm start", np.asarray(warm.nodes, dtype=float),
+                    None if warm.tension is None else np.asarray(warm.tension, dtype=float)))
     # the sign of the load at the boundary slope says whether the string sags or arches
     scene = problem.scene
     fn = float(scene.load.f_n(scene.boundary_slope, None if scene.load.is_slope_only else 0.5))

@@ -1,7 +1,7 @@
 """The warm state a re-solve of a nearby scene starts from: one typed record for every back-end.
 
 A result carries a :class:`WarmState` (``Equilibrium.warm``); ``solve(..., warm_start=result)``
-hands it, rescaled to the new problem's units, to the back-end that made it.  Every field is in the
+hands it to the back-end that made it (another back-end gets the primal state and tensions only).  Every field is in the
 scaled units of :class:`~eqopt.solvers.base.DiscreteProblem` and has one meaning:
 
 =================  ==============  ===============================================================
@@ -9,6 +9,7 @@ field              written by      meaning
 =================  ==============  ===============================================================
 method             solve           the back-end that made the state (its duals only fit it)
 nodes, tension     solve           the primal state (N+1, 2) and the link tensions (N,)
+x                  nlp             IPOPT's own primal iterate (interior coordinates, before polish)
 lam_links          nlp             IPOPT multipliers of the scaled link rows |d|^2/l^2 - 1 <= 0
 lam_g              nlp             all IPOPT constraint multipliers, in the compiled row order
 contact_pairs      contact loop    the self-contact node pairs (K, 2) of the state
@@ -34,7 +35,7 @@ import numpy as np
 
 __all__ = ["WarmState"]
 
-_ARRAY_FIELDS = ("nodes", "tension", "lam_links", "lam_g", "contact_pairs", "lam_pairs", "lam_obs", "active",
+_ARRAY_FIELDS = ("nodes", "tension", "x", "lam_links", "lam_g", "contact_pairs", "lam_pairs", "lam_obs", "active",
                  "multipliers")
 _PLAIN_FIELDS = ("method", "obstacle_kinds", "non_crossing", "barrier")
 
@@ -46,6 +47,7 @@ class WarmState:
     method: str = ""
     nodes: np.ndarray | None = None
     tension: np.ndarray | None = None
+    x: np.ndarray | None = None
     lam_links: np.ndarray | None = None
     lam_g: np.ndarray | None = None
     contact_pairs: np.ndarray | None = None
