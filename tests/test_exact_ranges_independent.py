@@ -47,7 +47,7 @@ def _min_misfit(lam, half_length, lo, hi):
     return r.fun, r.x
 
 
-@pytest.mark.parametrize("ratio", [1.5, 2.0])
+@pytest.mark.parametrize("ratio", [1.5, pytest.param(2.0, marks=pytest.mark.slow)])
 def test_pressure_arch_fold_matches_theory(ratio):
     theory = pressure_arch_end(ratio).fold
     half_length = ratio / 2
