@@ -129,3 +129,31 @@ def test_integration_matrix_exact_for_polynomials():
     f = np.polyval(coef, s)
     F = np.polyval(np.polyint(coef), s)
     assert np.max(np.abs(cheb.integration_matrix(n, length) @ f - F)) < 1e-12
+
+
+def test_continuum_equilibrium_samples_the_catenary():
+    # nodes at equal arc length on the closed-form catenary y = a (cosh((x - 1/2)/a) - cosh(1/(2a))),
+    # a = x0/(2z); link-midpoint tension g a cosh((x_mid - 1/2)/a) (tests/reference closed forms)
+    from eqopt.theory import continuum_equilibrium
+    from reference import catenary_z
+    r = 1.5
+    z = catenary_z(r)
+    a = 1.0 / (2 * z)
+    eq = continuum_equilibrium(Scene(r, (1.0, 0.0), Gravity(1.0), segments=40))
+    assert eq.ok and eq.nodes.shape == (41, 2) and eq.tensions.shape == (40,)
+    x, y = eq.nodes.T
+    assert np.allclose(y, a * (np.cosh((x - 0.5) / a) - math.cosh(0.5 / a)), atol=1e-12)
+    seg = np.hypot(*np.diff(eq.nodes, axis=0).T)  # chords of equal arcs: shorter than L/N, all alike by symmetry
+    assert np.all(seg < r / 40) and np.allclose(seg, seg[::-1], atol=1e-12)
+    s_mid = (np.arange(40) + 0.5) * r / 40  # arc length from the left support -> x via asinh
+    x_mid = 0.5 + a * np.arcsinh((s_mid - r / 2) / a)
+    assert np.allclose(eq.tensions, a * np.cosh((x_mid - 0.5) / a), rtol=1e-12)
+
+
+def test_continuum_equilibrium_reports_obstacles_and_bad_samples():
+    from eqopt import Ground
+    from eqopt.theory import continuum_equilibrium
+    eq = continuum_equilibrium(Scene(1.5, (1.0, 0.0), Gravity(1.0), ground=Ground(-0.1)))
+    assert not eq.ok and "obstacles" in eq.message
+    with pytest.raises(ValueError, match="samples"):
+        continuum_equilibrium(Scene(1.5, (1.0, 0.0), Gravity(1.0)), samples=1)

@@ -7,6 +7,7 @@ gravity; the paper's pairs are ``Gravity(1) - Bridge(lam)``, ``Gravity(1) - Wind
 ``Gravity(1) - Pressure(lam)``.
 """
 
+from .continuum import ContinuumEquilibrium, continuum_equilibrium
 from .limiting import limiting_geometry, polyline_nodes
 from .pairs import LoadPair, identify_pair
 from .ranges import (ArchBranchEnd, ArchFamilyEnd, NonsmoothRange, PressureArchEnd, RangeMethod,
@@ -20,5 +21,5 @@ __all__ = [
     "nonsmooth_range", "NonsmoothRange", "RangeMethod", "catenary_parameter", "pressure_arch_end",
     "PressureArchEnd", "ArchFamilyEnd", "ArchBranchEnd", "limiting_geometry", "polyline_nodes", "table1", "render_table1",
     "Table1Row", "smooth_solution", "SmoothSolution", "SolveStatus", "SmoothSolveError", "Branch",
-    "identify_pair", "LoadPair",
+    "identify_pair", "LoadPair", "continuum_equilibrium", "ContinuumEquilibrium",
 ]
