@@ -11,7 +11,8 @@ import json
 import math
 
 from ..scene import Scene, builtin_scene
-from ..theory import critical_length, critical_roots, identify_pair, nonsmooth_range, relevant_roots
+from ..theory import (critical_length, critical_roots, identify_pair, nonsmooth_range, pressure_arch_end,
+                      relevant_roots)
 
 
 def register(subparsers) -> None:
@@ -63,6 +64,10 @@ def analyse(scene: Scene) -> dict:
         pinfo[key] = {"lower": rng.lower, "upper": rng.upper, "lower_closed": rng.lower_closed,
                       "upper_closed": rng.upper_closed, "method": rng.method.value, "note": rng.note,
                       "contains_ratio": rng.contains(pair.ratio)}
+    if pair.kind == "h":
+        end = pressure_arch_end(r)
+        pinfo["exact"]["fold"] = end.fold
+        pinfo["exact"]["self_intersection_end"] = end.self_intersection_end
     out["pair"] = pinfo
     return out
 
@@ -93,6 +98,10 @@ def _text(info: dict) -> str:
                      f"{rng['upper']:.8g}{rb} -> this scene is {inside}")
         if rng["note"]:
             lines.append(f"  {rng['note']}")
+        if key == "exact" and "fold" in rng:
+            sie = rng["self_intersection_end"]
+            lines.append(f"  symmetric arches: fold at {pair['kind']}/g = {rng['fold']:.8g}, self-intersection ends at "
+                         + ("- (the fold's arches are simple)" if sie is None else f"{sie:.8g}"))
     if "note" in pair:
         lines.append(f"note: {pair['note']}")
     return "\n".join(lines)

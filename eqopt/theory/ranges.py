@@ -184,8 +184,9 @@ def nonsmooth_range(kind: str, length_ratio: float, exact: bool = False) -> Nons
     else:
         how = f"the symmetric arch family ends by {end.end.value} at h/g = {end.upper:.8g}"
     return NonsmoothRange("h", r, 1.0 / r, end.upper, True, end.upper_closed, RangeMethod.CONTINUATION,
-                          f"lower end Theorem 1 (exact); upper end: {how}; asymmetric solutions are windows "
-                          f"of apex-symmetric curves (docs/theory.md), none found below the upper end")
+                          f"lower end Theorem 1 (exact); upper end: {how}; asymmetric solutions (windows of "
+                          f"apex-symmetric curves) were searched at L/x0 = 1.5 only, none below the upper "
+                          f"end (docs/theory.md)")
 
 
 # ---------------------------------------------------------------------------
