@@ -61,6 +61,8 @@ ARCH_MIN_STEP = 1e-4
 #: Fold, self-intersection end and zero-tension end are located to this relative width in tau
 #: (lambda is quadratic in tau at the fold, so lambda there is far more accurate).
 ARCH_TAU_RTOL = 1e-9
+#: The fold's apex tension is located to this relative width (lambda is stationary there).
+FOLD_TAU_RTOL = 1e-7
 #: Points on the half arm for the self-intersection and axis checks: the polyline's chords deviate
 #: from the curve by kappa ds^2 / 8 (~1e-6 x0 for the curled arms, kappa ~ 60 / x0), which bounds
 #: how precisely a self-contact can be located.
@@ -322,9 +324,21 @@ def pressure_arch_end(length_ratio: float, start: float = ARCH_LAMBDA_START) -> 
                                  last.tau, last.min_tension, False)
         raise RuntimeError(f"the g - h arch family for L/x0 = {ell} was lost before its fold")
     a_m, b_m = members[-2], members[-1]
-    tau_fold = brentq(lambda tt: arch_member(ell, tt, guess=a_m).dratio_dtau, b_m.tau, a_m.tau,
-                      xtol=ARCH_TAU_RTOL * b_m.tau)
-    fold = arch_member(ell, tau_fold, guess=a_m)
+    known = {a_m.tau: a_m, b_m.tau: b_m}
+
+    def slope(tt):  # d lambda / d tau of the member at tt, from the nearest member already solved
+        if tt not in known:
+            near = known[min(known, key=lambda k: abs(k - tt))]
+            m = arch_member(ell, tt, guess=near)
+            if m is None:
+                raise RuntimeError(f"the g - h arch family for L/x0 = {ell} was lost at its fold")
+            known[tt] = m
+        return known[tt].dratio_dtau
+
+    # lambda is quadratic in tau at the fold: tau to FOLD_TAU_RTOL gives lambda to ~1e-14
+    tau_fold = brentq(slope, b_m.tau, a_m.tau, xtol=FOLD_TAU_RTOL * b_m.tau)
+    slope(tau_fold)
+    fold = known[tau_fold]
     if fold.admissible:  # near the fold the lower branch has larger h/g: the fold ends the range
         return ArchFamilyEnd(ell, fold.ratio, fold.tau, None, fold.ratio, False, ArchBranchEnd.FOLD, fold.tau,
                              _margin(fold), False, 1.0)
