@@ -55,19 +55,32 @@ def _median_time(fn):
     return statistics.median(times), out
 
 
+def _cpu(fn):
+    """CPU seconds (this process) of one call: less sensitive to other processes' load than wall time."""
+    t = time.process_time()
+    fn()
+    return time.process_time() - t
+
+
 def _ranges_once():
     pressure_arch_end.cache_clear()
     return [nonsmooth_range(k, RATIO, exact=True) for k in ("p", "w", "h")]
 
 
 def _cli_time():
+    """Median wall time and CPU time (user + sys of the child) of ``python -m eqopt theory``."""
+    import resource
+
     env = dict(os.environ)
-    times = []
+    times, cpus = [], []
     for _ in range(3):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t = time.perf_counter()
         subprocess.run([sys.executable, "-m", "eqopt", "theory"], check=True, capture_output=True, env=env)
         times.append(time.perf_counter() - t)
-    return statistics.median(times)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpus.append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
+    return statistics.median(times), statistics.median(cpus)
 
 
 def main(argv=None):
@@ -81,7 +94,8 @@ def main(argv=None):
         print(f"{name:34s} {sol.method:12s} {sol.status.value:18s} smooth {t_s * 1e3:8.2f} ms  "
               f"discrete {t_d * 1e3:8.2f} ms  ratio {t_s / t_d:6.2f}")
     t_r, _ = _median_time(_ranges_once)
-    t_cli = _cli_time()
+    c_r = statistics.median(_cpu(_ranges_once) for _ in range(REPEATS))
+    t_cli, c_cli = _cli_time()
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     lines = ["# Continuum reference vs discrete solve (N = 100), L/x0 = 1.5", "",
              f"Median of {REPEATS} after a warm-up; load average {load:.1f} on {os.cpu_count()} cores "
@@ -91,9 +105,10 @@ def main(argv=None):
              "|---|---|---|---|---|---|---|"]
     for name, method, st, t_s, t_d, st_d in rows:
         lines.append(f"| {name} | {method} | {st} | {t_s * 1e3:.2f} | {t_d * 1e3:.2f} | {st_d} | {t_s / t_d:.2f} |")
-    lines += ["", f"Exact ranges of p, w and h at L/x0 = {RATIO} (cache cleared): {t_r:.3f} s (target < 0.3 s).",
-              f"`python -m eqopt theory` (subprocess, incl. interpreter start and imports): {t_cli:.3f} s "
-              "(target < 1 s).", ""]
+    lines += ["", f"Exact ranges of p, w and h at L/x0 = {RATIO} (cache cleared): {t_r:.3f} s wall, "
+              f"{c_r:.3f} s CPU (target < 0.3 s).",
+              f"`python -m eqopt theory` (subprocess, incl. interpreter start and imports): {t_cli:.3f} s wall, "
+              f"{c_cli:.3f} s CPU (target < 1 s).", ""]
     (OUT / "bench_theory.md").write_text("\n".join(lines))
     print("\n".join(lines[-3:]))
     _plot(rows, OUT / "bench_theory.png")
