@@ -157,3 +157,14 @@ def test_continuum_equilibrium_reports_obstacles_and_bad_samples():
     assert not eq.ok and "obstacles" in eq.message
     with pytest.raises(ValueError, match="samples"):
         continuum_equilibrium(Scene(1.5, (1.0, 0.0), Gravity(1.0)), samples=1)
+
+
+@pytest.mark.slow
+def test_shooting_fallback_for_a_kinked_load_past_vertical():
+    # bridge + pressure curled past vertical: f_t = p |cos a| sin a has a kink at a = +-pi/2, the
+    # collocation cannot resolve it spectrally and the shooting fallback takes over (~2-6 s)
+    sol = smooth_solution(Scene(3.0, (1.0, 0.0), Bridge(1.0) + Pressure(0.5)))
+    assert sol.ok and sol.method == "shooting"
+    assert abs(sol.end_slopes[1]) > math.pi / 2
+    x, y, a, t = _shoot(*_classical(p=1.0, h=0.5), sol, 3.0)
+    assert x == pytest.approx(1.0, abs=END_ATOL) and y == pytest.approx(0.0, abs=END_ATOL)
