@@ -168,3 +168,13 @@ def test_shooting_fallback_for_a_kinked_load_past_vertical():
     assert abs(sol.end_slopes[1]) > math.pi / 2
     x, y, a, t = _shoot(*_classical(p=1.0, h=0.5), sol, 3.0)
     assert x == pytest.approx(1.0, abs=END_ATOL) and y == pytest.approx(0.0, abs=END_ATOL)
+
+
+def test_ill_conditioned_bifurcation_point_is_reported():
+    # g - h at h/g = L/x0: the symmetric arch has horizontal end tangents (alpha = +-pi) and the BVP's
+    # linearisation is singular (asymmetric windows branch off, see tests/test_exact_ranges_independent):
+    # the result must say that it is less accurate; an ordinary case must not
+    sol = smooth_solution(Scene(1.5, (1.0, 0.0), Gravity(1.0) - Pressure(1.5)))
+    assert sol.ok and "ill-conditioned" in sol.message
+    assert abs(abs(sol.end_slopes[0]) - math.pi) < 1e-3
+    assert "ill-conditioned" not in smooth_solution(Scene(1.5, (1.0, 0.0), Gravity(1.0) - Pressure(1.4))).message

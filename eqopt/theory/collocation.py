@@ -72,6 +72,7 @@ class Collocated:
     y: np.ndarray
     residual: float
     iterations: int
+    condition: float = math.nan
 
     @property
     def elements(self) -> int:
@@ -196,7 +197,8 @@ def newton_collocation(fn: LoadFn, ft: LoadFn, length: float, x0: float, y0: flo
         jac = grid.jacobian(dfn / t, fnv / (t * t), dft / t_scale, t_scale, -w * np.sin(a) / length,
                             w * np.cos(a) / length)
         try:
-            dz = splu(jac).solve(-r)
+            lu = splu(jac)
+            dz = lu.solve(-r)
         except (np.linalg.LinAlgError, RuntimeError):
             return None
         if not np.all(np.isfinite(dz)):
@@ -234,7 +236,13 @@ def newton_collocation(fn: LoadFn, ft: LoadFn, length: float, x0: float, y0: flo
     xl += np.concatenate([[0.0], np.cumsum(xl[:-1, -1])])[:, None]
     yl += np.concatenate([[0.0], np.cumsum(yl[:-1, -1])])[:, None]
     res = max(abs(xl[-1, -1] - x0), abs(yl[-1, -1] - y0)) / length
-    return Collocated(length, np.asarray(breaks, dtype=float), grid.s.reshape(kel, m), a2, t2, xl, yl, res, it)
+    # condition estimate of the last Newton matrix, ||J||_inf ||J^-1 v||_inf for a +-1 vector v (a
+    # lower bound of the 1-norm condition, good to a small factor): a large value flags a
+    # (near-)singular BVP, e.g. a bifurcation point, where the solution is less accurate
+    probe = np.where(np.arange(2 * size) % 2 == 0, 1.0, -1.0)
+    cond = float(np.max(np.abs(jac).sum(axis=1))) * float(np.max(np.abs(lu.solve(probe))))
+    return Collocated(length, np.asarray(breaks, dtype=float), grid.s.reshape(kel, m), a2, t2, xl, yl, res, it,
+                      cond)
 
 
 def _nodes_on(breaks, n):
@@ -262,7 +270,7 @@ def collocate(fn: LoadFn, ft: LoadFn, length: float, x0: float, y0: float, guess
         bad = sol.tails() > tail_tol
         if not np.any(bad):
             return Collocated(sol.length, sol.breaks, sol.s, sol.alpha, sol.T, sol.x, sol.y, sol.residual,
-                              iterations)
+                              iterations, sol.condition)
         mids = 0.5 * (breaks[:-1] + breaks[1:])[bad]
         breaks = np.sort(np.concatenate([breaks, mids]))
         if breaks.size - 1 > MAX_ELEMENTS:

@@ -66,6 +66,9 @@ CHECK_POINTS = 1201
 #: an open half plane, so its projection on the bisecting direction is strictly monotone: it
 #: cannot cross itself (no pairwise segment test needed).
 TURNING_MARGIN = 1e-9
+#: Collocation condition estimate above which the message warns that the solution is less
+#: accurate than usual (rounding 1e-16 times this exceeds the 1e-10 the solver otherwise meets).
+ILL_CONDITIONED = 1e6
 #: Segments per chunk of the self-intersection test (bounding-box pruning between chunks).
 INTERSECT_CHUNK = 32
 
@@ -349,6 +352,10 @@ def _finish(scene, curve, used, steps, method):
     elif self_intersects(x, y, a):
         status = SolveStatus.SELF_INTERSECTING
         message = "the converged curve crosses itself: physically inadmissible." + _theory_hint(scene)
+    cond = getattr(curve, "condition", math.nan)
+    if cond > ILL_CONDITIONED:
+        message += (f" The collocation system is ill-conditioned (condition ~{cond:.1e}: a bifurcation point is "
+                    f"near, e.g. g - h at h/g = L/x0); expect errors up to ~{cond * 1e-16:.0e} instead of 1e-12.")
     return SmoothSolution(status, message, used, s, x, y, a, t, sag, rise, (float(a[0]), float(a[-1])),
                           (float(t[0]), float(t[-1])), min_t, res, steps, curve.evaluate, method)
 
