@@ -25,6 +25,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from .evidence import Accuracy
 from .result import Equilibrium, Regime
 
 __all__ = ["ErrorEstimate", "estimate_error", "solve_to_accuracy", "MAX_SEGMENTS"]
@@ -182,8 +183,7 @@ def solve_to_accuracy(scene, rtol: float, options) -> Equilibrium:
     msg = (f"N = {result.scene.segments} links chosen for rtol = {rtol:g}: estimated relative error "
            f"{est.relative:.2e}" + ("" if met else f" - NOT met (stopped at N = {result.scene.segments})")
            + "; refinement " + ", ".join(f"N={n}: {e:.1e}" for n, e in history))
-    evidence = dict(result.evidence)
-    evidence["accuracy"] = {"rtol": rtol, "met": met, "history": history}
+    evidence = result.evidence.replace(accuracy=Accuracy(rtol, met, tuple(history)))
     result = replace(result, error=est, message=msg, evidence=evidence)
     if options.stability:
         from .stability import assess_stability

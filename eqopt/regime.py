@@ -37,6 +37,7 @@ import numpy as np
 
 from . import tolerances as tol
 from .discrete import LoadModel, turning_angles
+from .evidence import Evidence
 from .result import Regime, Status
 
 __all__ = ["detect_kinks", "classify", "kink_evidence"]
@@ -101,7 +102,7 @@ def kink_evidence(nodes: np.ndarray, tension: np.ndarray, kinks) -> list[dict]:
             for k in kinks]
 
 
-def classify(status: Status, kinks: np.ndarray, contacts, obstacle_contacts, evidence: dict | None = None, *,
+def classify(status: Status, kinks: np.ndarray, contacts, obstacle_contacts, evidence: Evidence | None = None, *,
              nodes: np.ndarray | None = None, tension: np.ndarray | None = None,
              force_floor: float = 0.0) -> tuple[Regime, dict]:
     """The regime of a result and the evidence for it (see the module docstring).
@@ -110,18 +111,19 @@ def classify(status: Status, kinks: np.ndarray, contacts, obstacle_contacts, evi
     :class:`~eqopt.result.ObstacleContact` objects; only those with a force
     above ``force_floor`` count as active.  ``nodes`` and ``tension`` (optional)
     add per-kink tensions and angles to the evidence.  The solver's
-    ``evidence["degenerate"]`` (with ``family_dimension``, ``zero_tension_links``)
-    marks DEGENERATE.
+    ``evidence.degeneracy`` (family dimension, zero-tension links) marks DEGENERATE.
     """
-    evidence = dict(evidence or {})
+    evidence = evidence or Evidence()
     if status is Status.NO_EQUILIBRIUM:
-        keep = ("best_force_residual", "compressive_links", "min_sign_free_tension", "ipopt_status",
-                "sign_free_converged", "certificate")
-        out = {k: evidence[k] for k in keep if k in evidence}
+        out = {}
+        ne = evidence.no_equilibrium
+        if ne is not None:
+            out = {k: getattr(ne, k) for k in ("best_force_residual", "compressive_links", "min_sign_free_tension",
+                                               "ipopt_status", "sign_free_converged", "certificate")}
         out["reason"] = "no state with tension >= 0 balances the loads (see best_force_residual)"
         return Regime.NONE, out
     if not status.ok:
-        return Regime.UNKNOWN, evidence
+        return Regime.UNKNOWN, {}
     active_c = [c for c in contacts if c.force > force_floor]
     active_o = [o for o in obstacle_contacts if o.force > force_floor]
     out = {"kinks": [int(k) for k in kinks], "self_contacts": len(active_c),
@@ -140,10 +142,13 @@ def classify(status: Status, kinks: np.ndarray, contacts, obstacle_contacts, evi
             lo, hi = touch.get(int(o.obstacle), (int(o.node), int(o.node)))
             touch[int(o.obstacle)] = (min(lo, int(o.node)), max(hi, int(o.node)))
         out["touchdown"] = touch
-    for key in ("zero_tension_links", "family_dimension", "null_space_dimension", "slack_links"):
-        if key in evidence:
-            out[key] = evidence[key]
-    if evidence.get("degenerate"):
+    deg = evidence.degeneracy
+    if deg is not None:
+        out.update(zero_tension_links=list(deg.zero_tension_links), family_dimension=deg.family_dimension,
+                   null_space_dimension=deg.null_space_dimension)
+    if evidence.slack_links:
+        out["slack_links"] = list(evidence.slack_links)
+    if evidence.degenerate:
         out["degenerate"] = True
         return Regime.DEGENERATE, out
     if active_c:

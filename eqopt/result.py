@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from .scene import Scene
+from .evidence import Evidence
 from .warm import WarmState
 
 __all__ = [
@@ -167,7 +168,7 @@ class Equilibrium:
     obstacle_contacts: tuple[ObstacleContact, ...] = ()
     stability: Stability | None = None
     message: str = ""
-    evidence: dict = field(default_factory=dict)
+    evidence: Evidence = field(default_factory=Evidence)
     #: estimated distance from the continuum string (``solve(..., estimate_error=True)`` or ``rtol=``)
     error: Any = None
     #: what a re-solve of a nearby scene starts from (:class:`eqopt.warm.WarmState`, scaled units)

@@ -19,6 +19,7 @@ from .regime import classify, detect_kinks
 from .result import Contact, Equilibrium, ObstacleContact, SolverStats, SolveError, Status
 from .scene import Disk, HalfPlane, Scene
 from .solvers import REGISTRY, get_backend
+from .evidence import Descent
 from .options import SolveOptions
 from .warm import WarmState
 from .solvers.base import DiscreteProblem, RawSolution
@@ -57,7 +58,7 @@ def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equi
     descend : (needs ``stability=True``) on a conservative scene, if the state found is unstable (an
         interior-point method can stop on a saddle, e.g. a symmetric state whose asymmetric
         neighbours have lower energy), perturb it along the unstable mode, re-minimise, and return
-        the lower-energy state; ``evidence["descent"]`` records what was left and why.
+        the lower-energy state; ``evidence.descent`` records what was left and why.
     throw : raise :class:`SolveError` unless the status is SOLVED.
     verbose : print the underlying solver's log.
 
@@ -162,12 +163,10 @@ def _descend(result: Equilibrium, options: SolveOptions) -> Equilibrium:
         result = replace(best, stability=assess_stability(best))
         if result.stability.verdict != "unstable":
             break
-    evidence = dict(result.evidence)
-    evidence["descent"] = {"from_energy": start.energy, "to_energy": result.energy,
-                           "from_smallest_eigenvalue": float(start.stability.eigenvalues[0]),
-                           "left_saddle": result is not start,
-                           "verdict": result.stability.verdict}
-    return replace(result, evidence=evidence)
+    descent = Descent(from_energy=start.energy, to_energy=result.energy,
+                      from_smallest_eigenvalue=float(start.stability.eigenvalues[0]),
+                      left_saddle=result is not start, verdict=result.stability.verdict)
+    return replace(result, evidence=result.evidence.replace(descent=descent))
 
 
 def _option_keywords(values: dict) -> dict:
@@ -234,7 +233,7 @@ def _assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: s
                        method_reason=reason, stats=stats, residuals=residuals, energy=energy, kinks=kinks,
                        regime=regime, regime_evidence=evidence, contacts=tuple(contacts),
                        obstacle_contacts=tuple(obstacle_contacts), message=message or status.advice,
-                       evidence=dict(raw.evidence), warm=warm)
+                       evidence=raw.evidence, warm=warm)
 
 
 def _at_newton_accuracy(problem: DiscreteProblem, raw: RawSolution) -> bool:

@@ -22,7 +22,7 @@ is ``Z^T K Z``.
   real part -> divergence, complex -> flutter (both unstable).
 
 "Near zero" is :data:`~eqopt.tolerances.STABILITY_NEUTRAL_RTOL` times the
-largest |eigenvalue|.  Degenerate families (``evidence["degenerate"]``) are
+largest |eigenvalue|.  Degenerate families (``evidence.degeneracy``) are
 neutral by definition: moving along the family costs nothing.  Weakly active
 links (taut at zero tension) are kept taut: a link cannot stretch, and the
 one-sided folding directions (a copositivity question) are not examined, so
@@ -102,8 +102,9 @@ def assess_stability(result: Equilibrium) -> Stability:
     """stable / unstable / neutral, with the spectrum of the reduced stiffness (see module docstring)."""
     conservative = result.scene.load.is_conservative
     method = "reduced Hessian of the Lagrangian" if conservative else "reduced linearised force Jacobian"
-    if result.evidence.get("degenerate") or result.regime_evidence.get("degenerate"):
-        dim = result.evidence.get("family_dimension", result.regime_evidence.get("family_dimension"))
+    if result.evidence.degenerate or result.regime_evidence.get("degenerate"):
+        dim = (result.evidence.degeneracy.family_dimension if result.evidence.degeneracy is not None
+               else result.regime_evidence.get("family_dimension"))
         return Stability("neutral", np.zeros(0), method,
                          f"degenerate family of equilibria (dimension {dim}): neutral along the family")
     Kr, info, _basis = reduced_stiffness(result)

@@ -96,18 +96,18 @@ def _finish_axes(ax, title):
 
 def draw_none(ax, res, title):
     """No equilibrium: draw the sign-free solution (all links taut, any sign), compression in red."""
-    ev = res.evidence
-    if ev.get("sign_free_nodes") is None:
+    ev = res.evidence.no_equilibrium
+    if ev is None or ev.sign_free_nodes is None:
         ax.text(0.5, 0.5, "no equilibrium\n(sign-free solve failed)", ha="center", transform=ax.transAxes)
         return
-    nodes = np.asarray(ev["sign_free_nodes"]) * res.scene.x0
-    T = np.asarray(ev["sign_free_tension"])
+    nodes = np.asarray(ev.sign_free_nodes) * res.scene.x0
+    T = np.asarray(ev.sign_free_tension)
     segs = np.stack([nodes[:-1], nodes[1:]], axis=1)
     colors = np.where(T < 0, "tab:red", "tab:blue")
     ax.add_collection(LineCollection(segs, colors=colors, linewidths=2.5))
     ax.plot([0, res.scene.x0], [0, res.scene.y0], "ks", ms=4)
-    ax.text(0.5, 0.04, f"best residual with T>=0: {ev['best_force_residual']:.2g} nodal loads\n"
-            f"red: compression needed ({len(ev['compressive_links'] or [])} links)",
+    ax.text(0.5, 0.04, f"best residual with T>=0: {ev.best_force_residual:.2g} nodal loads\n"
+            f"red: compression needed ({len(ev.compressive_links or [])} links)",
             transform=ax.transAxes, ha="center", fontsize=7)
     _finish_axes(ax, title)
 
@@ -130,7 +130,8 @@ def main(OUT: Path = DEFAULT_OUT):
                         "self_contacts": len(res.contacts), "obstacle_contacts": len(res.obstacle_contacts),
                         "min_tension": res.min_tension, "force_residual": res.residuals.force,
                         "family_dimension": res.regime_evidence.get("family_dimension"),
-                        "best_force_residual": res.evidence.get("best_force_residual")})
+                        "best_force_residual": (res.evidence.no_equilibrium.best_force_residual
+                                                if res.evidence.no_equilibrium else None)})
         print(f"{title:40s} {res.status.value:15s} {res.regime.value:15s} {res.method}")
     if lc is not None:
         cax = fig.add_axes([0.89, 0.2, 0.015, 0.6])
@@ -157,7 +158,7 @@ def scan(path=DEFAULT_OUT / "regimes.scan.txt"):
                 ev = r.regime_evidence
                 lines.append(" ".join(str(v) for v in (
                     kind, N, lam, r.status.value, r.regime.value, f"{r.min_tension:.3g}",
-                    f"{r.residuals.force:.2g}", f"{r.evidence.get('best_force_residual', float('nan')):.3g}",
+                    f"{r.residuals.force:.2g}", f"{r.evidence.no_equilibrium.best_force_residual if r.evidence.no_equilibrium else float('nan'):.3g}",
                     ev.get("family_dimension"), len(ev.get("zero_tension_links", []) or []),
                     len(ev.get("slack_links", []) or []), ev.get("zigzag_kinks"), len(r.kinks),
                     f"{time.perf_counter() - t:.1f}")))

@@ -59,12 +59,12 @@ def test_error_estimate_within_factor_3_of_the_true_error(name, scene, refs):
 def test_rtol_solve_meets_1e_6_against_the_continuum(name, scene, refs):
     res = eqopt.solve(scene, rtol=1e-6)
     assert res.success and res.error.relative <= 1e-6
-    assert res.evidence["accuracy"]["met"] and "chosen for rtol" in res.message
+    assert res.evidence.accuracy.met and "chosen for rtol" in res.message
     pos_of, ten_of = refs(res.scene)
     pos, ten = _true_errors(res, pos_of, ten_of)
     assert pos / res.scene.x0 <= 1e-6 and ten / np.max(res.tension) <= 1e-6
     # it did not overshoot wildly: the O(1/N^2) law says ~ N = 80 * sqrt(err_80 / 1e-6)
-    first = res.evidence["accuracy"]["history"][0]
+    first = res.evidence.accuracy.history[0]
     predicted = 80 * np.sqrt(first[1] / 1e-6)
     assert res.scene.segments < 2.5 * predicted
 

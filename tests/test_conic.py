@@ -221,13 +221,13 @@ def test_cached_structure_reused_and_correct():
     scene2 = Scene(1.8, (1.0, 0.4), Weight(lambda s: 1 + s), segments=50, ground=Ground(-0.5, -0.2))
     again = be.solve(DiscreteProblem.from_scene(scene2), opts)
     fresh = ConicBackend().solve(DiscreteProblem.from_scene(scene2), opts)
-    assert first.evidence["structure_reused"] is False
-    assert again.evidence["structure_reused"] is True and fresh.evidence["structure_reused"] is False
+    assert first.evidence.structure_reused is False
+    assert again.evidence.structure_reused is True and fresh.evidence.structure_reused is False
     assert np.max(np.abs(again.nodes - fresh.nodes)) < 1e-5
     assert np.max(np.abs(again.tension - fresh.tension)) < 1e-5
     p2 = DiscreteProblem.from_scene(scene2)
     a, b = polish(p2, again, opts), polish(p2, fresh, opts)
-    assert a.evidence["polish"]["accepted"] and b.evidence["polish"]["accepted"]
+    assert a.evidence.polish.accepted and b.evidence.polish.accepted
     assert np.max(np.abs(a.nodes - b.nodes)) < 1e-11
     assert np.max(np.abs(a.tension - b.tension)) < 1e-11
 
@@ -284,7 +284,7 @@ def test_warm_start_newton_path_gives_the_cold_answer(ground):
     warm = eqopt.solve(near, warm_start=prev)
     cold = eqopt.solve(near)
     assert warm.success and cold.success
-    assert warm.stats.solver == "newton (warm start)" and warm.evidence.get("warm_newton")
+    assert warm.stats.solver == "newton (warm start)" and warm.evidence.warm_newton
     assert np.max(np.abs(warm.nodes - cold.nodes)) < 1e-10
     assert np.max(np.abs(warm.tension - cold.tension)) < 1e-10 * cold.tension.max()
     assert len(warm.obstacle_contacts) == len(cold.obstacle_contacts)
@@ -338,14 +338,14 @@ def test_polish_upgrades_inaccurate_and_rejects_inconsistent_states():
     raw = ConicBackend().solve(p, opts)
     assert raw.status is Status.SOLVED
     out = polish(p, raw.with_(status=Status.INACCURATE), opts)
-    assert out.status is Status.SOLVED and out.evidence["polish"]["accepted"] and out.polish_iterations >= 1
+    assert out.status is Status.SOLVED and out.evidence.polish.accepted and out.polish_iterations >= 1
     # a state whose every link is claimed slack (T = 0, lengths 0.9 l) cannot be an equilibrium:
     # polish must hand back the raw state unchanged, with the reason
     shrunk = raw.nodes.copy()
     shrunk[1:-1, 1] *= 0.5
     bad = raw.with_(nodes=shrunk, tension=np.zeros(p.N), status=Status.INACCURATE)
     out = polish(p, bad, opts)
-    assert not out.evidence["polish"]["accepted"] and out.evidence["polish"]["reason"]
+    assert not out.evidence.polish.accepted and out.evidence.polish.reason
     assert out.status is Status.INACCURATE and out.nodes is bad.nodes
 
 

@@ -107,7 +107,7 @@ def test_warm_start_along_a_sweep_keeps_the_pair_set(contact_results):
     assert res.status is Status.SOLVED
     assert res.residuals.self_intersections == 0 and len(res.contacts) >= len(prev.contacts)
     assert res.stats.contact_rounds <= 2
-    assert "contact_continuation_from_zero" not in res.evidence
+    assert not res.evidence.contact_continuation
     assert res.stats.iterations < 40
 
 
@@ -132,7 +132,7 @@ def test_loop_reports_rounds_and_the_pair_set_for_warm_starts():
     problem = DiscreteProblem.from_scene(_scene(0.9))
     raw = solve_with_contact(get_backend("nlp"), problem, SolveOptions(), None)
     assert raw.status is Status.SOLVED
-    assert raw.contact_rounds == len(raw.evidence["contact_history"]) >= 2
+    assert raw.contact_rounds == len(raw.evidence.contact_history) >= 2
     pairs = raw.warm.pairs()
     assert pairs.ndim == 2 and pairs.shape[1] == 2 and len(pairs) >= len(raw.contacts)
     assert crossing_link_pairs(raw.nodes).shape[0] == 0

@@ -220,7 +220,7 @@ def _assert_honest(res):
         assert res.residuals.ok
     else:
         assert res.regime is Regime.NONE
-        assert res.evidence["best_force_residual"] >= tol.NO_EQUILIBRIUM_FORCE_RTOL
+        assert res.evidence.no_equilibrium.best_force_residual >= tol.NO_EQUILIBRIUM_FORCE_RTOL
         assert "best_force_residual" in res.regime_evidence
 
 
@@ -273,7 +273,7 @@ def test_wind_inside_exact_range_has_no_smooth_tensile_equilibrium(lam, N):
     res = solve(scene(Gravity(1) - Wind(lam), N=N))
     _assert_honest(res)
     if res.status is Status.NO_EQUILIBRIUM:
-        assert res.evidence["compressive_links"]
+        assert res.evidence.no_equilibrium.compressive_links
     else:
         assert res.regime in (Regime.KINKED, Regime.DEGENERATE)
         assert res.regime_evidence["zigzag_kinks"] >= 2

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from eqopt.evidence import Degeneracy, Evidence, NoEquilibrium
 from eqopt.loads import Bridge, Gravity, Pressure, Wind
 from eqopt.regime import classify, detect_kinks
 from eqopt.result import Contact, ObstacleContact, Regime, Status
@@ -26,14 +27,18 @@ def _polyline(angles, l):
 # ---------------------------------------------------------------------------
 # classify on synthetic inputs
 # ---------------------------------------------------------------------------
+def _no_eq(best, compressive):
+    return Evidence(no_equilibrium=NoEquilibrium(best, best ** 2, 0.0, "Solve_Succeeded", compressive is not None,
+                                                 compressive, None, None, None, "local"))
+
+
 def test_precedence_and_evidence():
     c = (Contact(3, 7, 0.5, (1.0, 0.0)),)
     o = (ObstacleContact(4, 0, 0.2, (0.0, 1.0)),)
     k = np.array([5])
-    assert classify(Status.NO_EQUILIBRIUM, k, c, o, {"best_force_residual": 0.1})[0] is Regime.NONE
+    assert classify(Status.NO_EQUILIBRIUM, k, c, o, _no_eq(0.1, None))[0] is Regime.NONE
     assert classify(Status.ITERATION_LIMIT, k, c, o)[0] is Regime.UNKNOWN
-    reg, ev = classify(Status.SOLVED, k, c, o, {"degenerate": True, "family_dimension": 2,
-                                                "zero_tension_links": [4, 5]})
+    reg, ev = classify(Status.SOLVED, k, c, o, Evidence(degeneracy=Degeneracy((4, 5), 2, (), None, 2)))
     assert reg is Regime.DEGENERATE and ev["family_dimension"] == 2 and ev["zero_tension_links"] == [4, 5]
     reg, ev = classify(Status.SOLVED, k, c, o)
     assert reg is Regime.SELF_CONTACT and ev["contact_pairs"] == [(3, 7, 0.5)]
@@ -50,10 +55,9 @@ def test_contacts_without_force_do_not_count():
 
 
 def test_no_equilibrium_evidence_is_kept():
-    reg, ev = classify(Status.NO_EQUILIBRIUM, np.zeros(0, int), (), (),
-                       {"best_force_residual": 0.07, "compressive_links": [0, 1, 38, 39]})
+    reg, ev = classify(Status.NO_EQUILIBRIUM, np.zeros(0, int), (), (), _no_eq(0.07, (0, 1, 38, 39)))
     assert reg is Regime.NONE
-    assert ev["best_force_residual"] == 0.07 and ev["compressive_links"] == [0, 1, 38, 39]
+    assert ev["best_force_residual"] == 0.07 and list(ev["compressive_links"]) == [0, 1, 38, 39]
 
 
 # ---------------------------------------------------------------------------

@@ -9,14 +9,12 @@ curves, so END_ATOL = 1e-8 catches any solution off by more than ~1e-11 at its s
 """
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from eqopt import Bridge, Gravity, Pressure, Scene, Weight, Wind
-from eqopt.loads import Load
+from eqopt import Bridge, Gravity, Pressure, Scene, SlopeLoad, Weight, Wind
 from eqopt.theory import chebyshev as cheb
 from eqopt.theory import smooth_solution
 
@@ -79,33 +77,18 @@ def test_non_uniform_weight_on_sloped_supports_solves_the_ivp():
     assert t == pytest.approx(sol.end_tensions[1], abs=END_ATOL)
 
 
-@dataclass(frozen=True)
-class CubicLoad(Load):
-    """A load with no built-in equivalent: f_n = g cos a - k cos^3 a, f_t = g sin a (read only via f_n/f_t)."""
-
-    k: float = 0.5
-
-    def f_n(self, alpha, sigma=None):
-        c = np.cos(np.asarray(alpha, dtype=float))
-        return self.g * c - self.k * c ** 3
-
-    def f_t(self, alpha, sigma=None):
-        return self.g * np.sin(np.asarray(alpha, dtype=float))
+def _cubic_load():
+    """A load with no built-in equivalent: f_n = cos a - 0.5 cos^3 a, f_t = sin a (read only via f_n/f_t)."""
+    return SlopeLoad(lambda a: np.cos(a) - 0.5 * np.cos(a) ** 3, lambda a: np.sin(a), name="cubic")
 
 
-@dataclass(frozen=True)
-class GravityLookalike(Load):
-    """Gravity written as a user load: the closed form must be recognised from f_n, f_t alone."""
-
-    def f_n(self, alpha, sigma=None):
-        return self.g * np.cos(np.asarray(alpha, dtype=float))
-
-    def f_t(self, alpha, sigma=None):
-        return self.g * np.sin(np.asarray(alpha, dtype=float))
+def _gravity_lookalike():
+    """Gravity g = 2 written as a user load: the closed form must be recognised from f_n, f_t alone."""
+    return SlopeLoad(lambda a: 2.0 * np.cos(a), lambda a: 2.0 * np.sin(a), name="gravity look-alike")
 
 
 def test_general_load_uses_only_fn_ft():
-    load = CubicLoad(g=1.0, k=0.5)
+    load = _cubic_load()
     sol = smooth_solution(Scene(1.5, (1.0, 0.2), load))
     assert sol.ok and sol.method == "collocation"
     fn = lambda a, sg: math.cos(a) - 0.5 * math.cos(a) ** 3  # noqa: E731
@@ -116,7 +99,7 @@ def test_general_load_uses_only_fn_ft():
 
 def test_classical_structure_recognised_from_fn_ft():
     ref = smooth_solution(Scene(1.5, (1.0, 0.0), Gravity(2.0)))
-    sol = smooth_solution(Scene(1.5, (1.0, 0.0), GravityLookalike(g=2.0)))
+    sol = smooth_solution(Scene(1.5, (1.0, 0.0), _gravity_lookalike()))
     assert sol.method == "closed form"
     assert sol.end_tensions[0] == pytest.approx(ref.end_tensions[0], rel=1e-14)
 

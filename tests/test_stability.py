@@ -127,7 +127,7 @@ def test_descend_leaves_the_symmetric_double_strand_saddle():
     assert low.success and low.stability.verdict == "stable"
     assert low.residuals.self_intersections == 0
     assert low.energy < saddle.energy - 1e-6 * abs(saddle.energy)
-    assert low.evidence["descent"]["left_saddle"] is True
+    assert low.evidence.descent.left_saddle is True
     # the lower state is no longer mirror-symmetric (the saddle was)
     mirror = np.column_stack([scene.x0 - low.nodes[::-1, 0], low.nodes[::-1, 1]])
     assert np.max(np.abs(mirror - low.nodes)) > 1e-3
@@ -140,4 +140,4 @@ def test_descend_keeps_a_stable_state():
     b = solve(scene, stability=True, descend=True)
     assert a.stability.verdict == b.stability.verdict == "stable"
     np.testing.assert_array_equal(a.nodes, b.nodes)
-    assert "descent" not in b.evidence
+    assert b.evidence.descent is None

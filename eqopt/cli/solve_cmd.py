@@ -80,7 +80,7 @@ def result_to_dict(eq, *, shape: bool = True) -> dict:
                      "polish_iterations": eq.stats.polish_iterations, "contact_rounds": eq.stats.contact_rounds}}
     if eq.stability is not None:
         out["stability"] = {"verdict": eq.stability.verdict, "method": eq.stability.method,
-                            "descent": eq.evidence.get("descent")}
+                            "descent": eq.evidence.as_dict().get("descent")}
     if shape:
         out["nodes"] = eq.nodes.tolist()
         out["tension"] = eq.tension.tolist()
@@ -114,11 +114,11 @@ def stability_lines(eq, *, descend: bool) -> tuple[list[str], str | None]:
             return [], None
         return ["stability : not assessed (--no-stability); an interior-point answer can be a saddle"], None
     lines, warning = [], None
-    d = eq.evidence.get("descent")
-    if d and d.get("left_saddle"):
+    d = eq.evidence.descent
+    if d is not None and d.left_saddle:
         lines.append(f"descent   : the solver first stopped on a saddle (smallest reduced-Hessian eigenvalue "
-                     f"{d['from_smallest_eigenvalue']:.3g}); eqopt moved along its unstable mode and re-minimised: "
-                     f"energy {d['from_energy']:.10g} -> {d['to_energy']:.10g}, now {d['verdict']}")
+                     f"{d.from_smallest_eigenvalue:.3g}); eqopt moved along its unstable mode and re-minimised: "
+                     f"energy {d.from_energy:.10g} -> {d.to_energy:.10g}, now {d.verdict}")
     if eq.stability.verdict == "unstable":
         if not descend:
             todo = "run without --no-descend to let eqopt descend to a stable state"

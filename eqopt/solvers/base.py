@@ -16,6 +16,7 @@ import numpy as np
 
 from .. import tolerances as tol
 from ..discrete import LoadModel
+from ..evidence import Evidence
 from ..options import SolveOptions
 from ..warm import WarmState
 from ..result import Status
@@ -78,7 +79,7 @@ class RawSolution:
     contacts: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     obstacle_forces: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     message: str = ""
-    evidence: dict = field(default_factory=dict)
+    evidence: Evidence = field(default_factory=Evidence)
     warm: WarmState = field(default_factory=WarmState)
     polish_iterations: int = 0
     contact_rounds: int = 0

@@ -55,9 +55,10 @@ import scipy.sparse as sp
 from .. import tolerances as tol
 from ..result import Status
 from ..constraints import LinkRows
+from ..evidence import Evidence
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions
-from .newton import NEWTON_STATE_KEY, active_set_rounds
+from .newton import active_set_rounds
 
 __all__ = ["ConicBackend", "STATUS_MAP", "plain_cvxpy_solve"]
 
@@ -237,8 +238,8 @@ class ConicBackend:
                            solve_time=time.perf_counter() - t0, solver="newton (warm start)",
                            energy=problem.model.energy(res.nodes), obstacle_forces=res.obstacle_forces,
                            message="Newton on the warm start's active set reached a KKT point of the convex SOCP",
-                           evidence={"warm_newton": True, NEWTON_STATE_KEY: True, "newton_residual": res.residual,
-                                     "rounds": out.rounds},
+                           evidence=Evidence(warm_newton=True, newton_state=True,
+                                             newton_residual=float(res.residual), rounds=out.rounds),
                            )
 
     def _solve_clarabel(self, problem: DiscreteProblem, options: SolveOptions) -> RawSolution:
@@ -301,8 +302,8 @@ class ConicBackend:
                            iterations=int(sol.iterations), solve_time=elapsed, solver="clarabel",
                            setup_time=setup, energy=energy, obstacle_forces=obstacle_rows,
                            message=meaning,
-                           evidence={"duality_gap": float(abs(sol.obj_val - sol.obj_val_dual)),
-                                     "structure_reused": bool(reused)},
+                           evidence=Evidence(duality_gap=float(abs(sol.obj_val - sol.obj_val_dual)),
+                                             structure_reused=bool(reused)),
                            )
 
 

@@ -207,17 +207,16 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
         if clean_c or raw.status not in (Status.SOLVED, Status.INACCURATE):
             raw, pairs, clean = raw_c, pairs_c, clean_c
         if start is not None:
-            raw = raw.with_(evidence={**raw.evidence, "contact_continuation_from_zero": (
+            raw = raw.with_(evidence=raw.evidence.replace(contact_continuation=(
                 "the warm start did not lead to a non-crossing state; the pressure was ramped from 0, so the "
-                "result may lie on a different branch than the warm start")})
+                "result may lie on a different branch than the warm start")))
     if not clean and raw.status in (Status.SOLVED, Status.INACCURATE):
         raw = raw.with_(status=Status.ITERATION_LIMIT,
                         message=(f"self-contact loop still found crossings or unconstrained close pairs after "
                                  f"{tol.CONTACT_MAX_ROUNDS} rounds (CONTACT_MAX_ROUNDS) and the pressure "
                                  f"continuation; try a warm start from a nearby self-contact state (a sweep) or "
                                  f"more segments"))
-    evidence = dict(raw.evidence)
-    evidence["contact_history"] = history
+    evidence = raw.evidence.replace(contact_history=tuple(history))
     warm_out = raw.warm.replace(contact_pairs=_pairs_array(pairs) if raw.warm.contact_pairs is None
                                 else raw.warm.contact_pairs,
                                 non_crossing=bool(clean))  # lets the next warm start skip its crossing test

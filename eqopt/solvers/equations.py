@@ -50,7 +50,7 @@ would need compression (negative tensions of the sign-free equations, all
 links taut).  A compressive state is never returned as SOLVED.  After a
 successful solve the null space of the active-set Jacobian is measured: a
 non-trivial null space (or zero-tension links that may fold, for gravity
-against bridge load) is reported as ``evidence["degenerate"] = True`` with
+against bridge load) is reported in ``evidence.degeneracy`` with
 the family dimension, so the regime is DEGENERATE.
 """
 
@@ -67,6 +67,7 @@ import scipy.sparse.linalg as spla
 from .. import tolerances as tol
 from ..constraints import ConstraintSet, RowKind
 from ..result import Status
+from ..evidence import Degeneracy, Evidence, NoEquilibrium
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
 from .complementarity import LSQOutcome, complementarity_nlp  # noqa: F401 - re-exported
@@ -258,10 +259,10 @@ class EquationsBackend:
                 contacts.append((cons.a[k], cons.b[k], lam[k]))
             else:
                 obst.append((cons.a[k], cons.b[k], lam[k]))
-        evidence = {"start": how, "attempts": tried, "newton_residual": out.residual,
-                    "active_links": int(np.sum(out.active[:N])), "slack_links": [int(j) for j in
-                                                                                  np.flatnonzero(~out.active[:N])]}
-        evidence.update(self._degeneracy(problem, cons, out))
+        evidence = Evidence(start=how, attempts=tuple(tried), newton_residual=float(out.residual),
+                            active_links=int(np.sum(out.active[:N])),
+                            slack_links=tuple(int(j) for j in np.flatnonzero(~out.active[:N])),
+                            degeneracy=self._degeneracy(problem, cons, out))
         warm = WarmState(active=out.active.copy(), multipliers=lam.copy())
         model_e = problem.model.energy(out.nodes) if problem.model.is_conservative else None
         return RawSolution(out.nodes, T, Status.SOLVED, "converged", iters, time.perf_counter() - t0, "equations",
@@ -270,7 +271,7 @@ class EquationsBackend:
                            obstacle_forces=np.array(obst, dtype=float).reshape(-1, 3),
                            message=f"equilibrium found by {how}", evidence=evidence, warm=warm)
 
-    def _degeneracy(self, problem, cons, out: NewtonOutcome) -> dict:
+    def _degeneracy(self, problem, cons, out: NewtonOutcome) -> Degeneracy:
         """Zero-tension links and the null-space dimension of the active-set Jacobian."""
         N = problem.N
         nodal = float(np.max(problem.model.nodal_weight())) or problem.l
@@ -278,24 +279,19 @@ class EquationsBackend:
         zero = np.flatnonzero(out.active[:N] & (np.abs(T) <= tol.ZERO_TENSION_NODAL * nodal))
         slack = np.flatnonzero(~out.active[:N])
         dim, sv = null_space_dimension(problem, cons, out.nodes, out.lam, out.active)
-        ev = {"zero_tension_links": [int(j) for j in zero], "null_space_dimension": dim,
-              "smallest_singular_values": sv}
         # links at zero tension may also fold (become slack): the family with those links free
         free_dim = None
         if zero.size:
             act2 = out.active.copy()
             act2[zero] = False
             free_dim, _ = null_space_dimension(problem, cons, out.nodes, out.lam, act2)
-        ev["null_space_dimension_zero_links_free"] = free_dim
         # the tangent dimension of the family with every active link kept taut; if that is zero but
         # zero-tension links can fold (released: length free, T = 0) without breaking equilibrium,
         # the released system's null space (an upper bound: folding is one-sided) is reported instead
         family = dim or 0
         if family == 0 and free_dim:
             family = free_dim
-        ev["family_dimension"] = family
-        ev["degenerate"] = bool(family > 0)
-        return ev
+        return Degeneracy(tuple(int(j) for j in zero), dim, tuple(sv), free_dim, int(family))
 
     def _no_equilibrium(self, problem, cons, lsq: LSQOutcome, options, iters, t0, tried):
         N = problem.N
@@ -307,20 +303,18 @@ class EquationsBackend:
             if sf.converged:
                 break
         compressive = [int(j) for j in np.flatnonzero(sf.lam[:N] < 0)] if sf.converged else None
-        evidence = {
-            "best_force_residual": lsq.force_residual,
-            "best_objective": lsq.objective,
-            "best_complementarity": lsq.complementarity,
-            "ipopt_status": lsq.native_status,
-            "attempts": tried,
-            "sign_free_converged": bool(sf.converged),
-            "compressive_links": compressive,
-            "min_sign_free_tension": float(np.min(sf.lam[:N])) if sf.converged else None,
-            "sign_free_nodes": sf.nodes.tolist() if sf.converged else None,
-            "sign_free_tension": sf.lam[:N].tolist() if sf.converged else None,
-            "certificate": ("local: IPOPT least squares from one start and Newton from several; "
-                            "evidence of non-existence, not a proof"),
-        }
+        evidence = Evidence(attempts=tuple(tried), no_equilibrium=NoEquilibrium(
+            best_force_residual=float(lsq.force_residual),
+            best_objective=float(lsq.objective),
+            best_complementarity=float(lsq.complementarity),
+            ipopt_status=lsq.native_status,
+            sign_free_converged=bool(sf.converged),
+            compressive_links=None if compressive is None else tuple(compressive),
+            min_sign_free_tension=float(np.min(sf.lam[:N])) if sf.converged else None,
+            sign_free_nodes=sf.nodes.copy() if sf.converged else None,
+            sign_free_tension=sf.lam[:N].copy() if sf.converged else None,
+            certificate=("local: IPOPT least squares from one start and Newton from several; "
+                         "evidence of non-existence, not a proof")))
         if lsq.status in (Status.SOLVED, Status.INACCURATE) and lsq.force_residual >= tol.NO_EQUILIBRIUM_FORCE_RTOL:
             status = Status.NO_EQUILIBRIUM
             msg = (f"no equilibrium with T >= 0 found: the smallest force residual reachable with T >= 0 is "

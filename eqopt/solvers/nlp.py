@@ -31,7 +31,7 @@ re-solve along a sweep never rebuilds.  Two IPOPT instances exist per
 structure: a cold one (default barrier start) and a warm one
 (``warm_start_init_point yes``, small bound pushes, small ``mu_init``) used
 when primal and dual estimates are supplied.  A failed warm solve is retried
-cold once and the result says so in ``evidence["warm_retry"]``.
+cold once and the result says so in ``evidence.warm_retry``.
 """
 
 from __future__ import annotations
@@ -47,6 +47,7 @@ from .. import tolerances as tol
 from ..discrete import link_vectors
 from ..result import Status
 from ..constraints import OBSTACLE_KINDS, LinkRows, PairRows
+from ..evidence import Evidence
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
 from .ipopt import STATUS_MAP, ipopt_status, quiet_options  # noqa: F401 - STATUS_MAP re-exported
@@ -267,22 +268,23 @@ class NLPBackend:
         n_g = comp.n_links + comp.n_pairs + comp.n_inner * len(comp.obstacle_kinds)
         lbg = np.concatenate([np.full(comp.n_links, -np.inf), np.zeros(n_g - comp.n_links)])
         ubg = np.concatenate([np.zeros(comp.n_links), np.full(n_g - comp.n_links, np.inf)])
-        evidence = {}
+        evidence = Evidence()
         t1 = time.perf_counter()
         out, native, iters = self._run(comp, "warm" if lam0 is not None else "cold", x0, lam0, p, lbg, ubg)
         total_iters = iters
         if lam0 is not None and ipopt_status(native) is not Status.SOLVED:
-            evidence["warm_retry"] = f"warm-started solve ended with {native}; retried from the cold start"
+            evidence = evidence.replace(warm_retry=f"warm-started solve ended with {native}; retried from the cold start")
             out, native, iters = self._run(comp, "cold", cold_guess(problem)[1:-1].ravel(), None, p, lbg, ubg)
             total_iters += iters
         if problem.obstacles and ipopt_status(native) in (Status.INFEASIBLE, Status.NUMERICAL_ERROR) \
-                and (lam0 is None or "warm_retry" in evidence):
+                and (lam0 is None or evidence.warm_retry):
             # local infeasibility is often the start's side of an obstacle: try the arc on the other side
             other = -cold_bulge(problem)
             out2, native2, iters2 = self._run(comp, "cold", cold_guess(problem, other)[1:-1].ravel(), None,
                                               p, lbg, ubg)
             total_iters += iters2
-            evidence["bulge_retry"] = f"{native} from the {'arch' if other < 0 else 'sag'}; retried the other side: {native2}"
+            evidence = evidence.replace(bulge_retry=f"{native} from the {'arch' if other < 0 else 'sag'}; "
+                                                    f"retried the other side: {native2}")
             if ipopt_status(native2) is Status.SOLVED or ipopt_status(native) is not Status.INFEASIBLE:
                 out, native = out2, native2
         solve_time = time.perf_counter() - t1
@@ -337,7 +339,7 @@ class NLPBackend:
         if "error" in out:
             msg = f"CasADi/IPOPT raised: {out['error']}"
         if tension.size and np.min(tension) < -tol.CHECK_TENSION_RTOL * max(float(np.max(tension)), l):
-            evidence["negative_multiplier"] = float(np.min(tension))
+            evidence = evidence.replace(negative_multiplier=float(np.min(tension)))
         energy = float(problem.model.energy(nodes))
         warm = WarmState(x=x, lam_g=lam, lam_links=lam_links, contact_pairs=np.array(pairs, dtype=int).reshape(-1, 2),
                          lam_pairs=lam_pairs, lam_obs=lam_obs, obstacle_kinds=tuple(comp.obstacle_kinds))

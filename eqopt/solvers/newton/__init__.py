@@ -21,10 +21,10 @@ module              concern
 from .active_set import (NewtonOutcome, NewtonResult, active_set_loop, rows_state, solve_active_set,
                          solve_constraints)
 from .iteration import EQUATIONS, POLISH, DropRule, NewtonOptions, NewtonRun, SignTest, iterate
-from .polish import NEWTON_STATE_KEY, RoundsOutcome, active_set_rounds, polish
+from .polish import RoundsOutcome, active_set_rounds, polish
 from .system import ActiveSystem, kkt_system
 
 __all__ = ["NewtonOutcome", "NewtonResult", "active_set_loop", "rows_state", "solve_active_set",
            "solve_constraints", "EQUATIONS", "POLISH", "DropRule", "NewtonOptions", "NewtonRun", "SignTest",
-           "iterate", "NEWTON_STATE_KEY", "RoundsOutcome", "active_set_rounds", "polish", "ActiveSystem",
+           "iterate", "RoundsOutcome", "active_set_rounds", "polish", "ActiveSystem",
            "kkt_system"]

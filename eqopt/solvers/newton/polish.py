@@ -6,7 +6,7 @@
 accepts the polished state only if it converged and keeps every sign
 condition (T >= 0, contact forces >= 0, slack links not stretched, obstacles
 not penetrated); otherwise the raw solution is returned unchanged with the
-reason in ``evidence["polish"]``.
+reason in ``evidence.polish``.
 """
 
 from __future__ import annotations
@@ -17,16 +17,13 @@ import numpy as np
 
 from ... import tolerances as tol
 from ...constraints import ConstraintSet
+from ...evidence import PolishReport
 from ...result import Status
 from ..base import DiscreteProblem, RawSolution, SolveOptions
 from .active_set import NewtonResult, active_set_loop, rows_state
 from .iteration import POLISH
 
-__all__ = ["polish", "active_set_rounds", "RoundsOutcome", "NEWTON_STATE_KEY"]
-
-#: ``RawSolution.evidence`` key a back-end sets when its state already comes from
-#: :func:`active_set_rounds` (converged and sign-checked): polish then has nothing to do.
-NEWTON_STATE_KEY = "newton_state"
+__all__ = ["polish", "active_set_rounds", "RoundsOutcome"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,13 +37,11 @@ class RoundsOutcome:
     reason: str
     taut: np.ndarray
 
-    def summary(self) -> dict:
-        out = {"accepted": self.accepted, "rounds": self.rounds, "iterations": self.iterations}
+    def summary(self) -> PolishReport:
         if self.accepted:
-            out.update(residual=self.result.residual, taut_links=int(self.taut.sum()))
-        else:
-            out["reason"] = self.reason
-        return out
+            return PolishReport(True, self.rounds, self.iterations, residual=float(self.result.residual),
+                                taut_links=int(self.taut.sum()))
+        return PolishReport(False, self.rounds, self.iterations, reason=self.reason)
 
 
 def active_set_rounds(problem: DiscreteProblem, nodes: np.ndarray, tension: np.ndarray, taut: np.ndarray,
@@ -93,21 +88,19 @@ def polish(problem: DiscreteProblem, raw: RawSolution, options: SolveOptions) ->
     The polished state replaces ``raw`` only if Newton converged and every sign
     condition holds; an INACCURATE raw status then becomes SOLVED (the state is
     an equilibrium to roundoff; the independent check still has the last word).
-    Otherwise ``raw`` is returned with ``evidence["polish"]`` saying why.
-    A state flagged with ``evidence[NEWTON_STATE_KEY]`` is returned as it is.
+    Otherwise ``raw`` is returned with ``evidence.polish`` saying why.
+    A state flagged with ``evidence.newton_state`` is returned as it is.
     """
     N, l = problem.N, problem.l
     nodes = np.asarray(raw.nodes, dtype=float)
     T = np.asarray(raw.tension, dtype=float)
-    evidence = dict(raw.evidence)
-    if evidence.get(NEWTON_STATE_KEY):
+    if raw.evidence.newton_state:
         # the back-end already returned a converged, sign-checked active-set Newton state
-        evidence["polish"] = {"accepted": True, "rounds": 0, "iterations": 0,
-                              "note": "back-end state is already a converged active-set Newton solution"}
-        return raw.with_(evidence=evidence)
+        return raw.with_(evidence=raw.evidence.replace(polish=PolishReport(
+            True, note="back-end state is already a converged active-set Newton solution")))
     if nodes.shape != (N + 1, 2) or T.shape != (N,) or not (np.all(np.isfinite(nodes)) and np.all(np.isfinite(T))):
-        evidence["polish"] = {"accepted": False, "reason": "raw solution has a bad shape or non-finite values"}
-        return raw.with_(evidence=evidence)
+        return raw.with_(evidence=raw.evidence.replace(polish=PolishReport(
+            False, reason="raw solution has a bad shape or non-finite values")))
     tmax = max(float(T.max(initial=0.0)), 0.0)
     ln = np.hypot(*np.diff(nodes, axis=0).T)
     taut = (T > tol.POLISH_TAUT_TENSION_RTOL * tmax) | (ln >= l * (1.0 - tol.SLACK_RTOL))
@@ -119,7 +112,7 @@ def polish(problem: DiscreteProblem, raw: RawSolution, options: SolveOptions) ->
     gap_o = np.array([problem.obstacles[int(k)].signed_distance(nodes[int(i)]) for i, k, _ in O]).reshape(-1)
     O = O[(O[:, 2] > f_min) & (O[:, 2] > gap_o)]
     outcome = active_set_rounds(problem, nodes, T, taut, C, O)
-    evidence["polish"] = outcome.summary()
+    evidence = raw.evidence.replace(polish=outcome.summary())
     res = outcome.result
     if outcome.accepted:
         energy = problem.model.energy(res.nodes) if problem.model.is_conservative else raw.energy
