@@ -19,6 +19,7 @@ from .regime import classify, detect_kinks
 from .result import Contact, Equilibrium, ObstacleContact, SolverStats, SolveError, Status
 from .scene import Disk, HalfPlane, Scene
 from .solvers import REGISTRY, get_backend
+from .solvers.settings import DESCENT
 from .evidence import Descent
 from .options import SolveOptions
 from .warm import WarmState
@@ -136,13 +137,13 @@ def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equi
 def _descend(result: Equilibrium, options: SolveOptions) -> Equilibrium:
     """Leave an unstable conservative state along its unstable mode (both senses) and re-minimise.
 
-    Each step moves the nodes by at most SADDLE_ESCAPE_STEP link lengths along the mode; a trial
+    Each step moves the nodes by at most DESCENT.step link lengths along the mode; a trial
     is accepted when it is SOLVED, not unstable, and lower in energy.  Bounded by
-    SADDLE_ESCAPE_MAX_STEPS descents (each may land on another saddle).
+    DESCENT.max_steps descents (each may land on another saddle).
     """
     from .stability import assess_stability, unstable_mode
     start = result
-    for _ in range(tolerances_mod.SADDLE_ESCAPE_MAX_STEPS):
+    for _ in range(DESCENT.max_steps):
         found = unstable_mode(result)
         if found is None:
             break
@@ -150,12 +151,12 @@ def _descend(result: Equilibrium, options: SolveOptions) -> Equilibrium:
         best = None
         for sense in (1.0, -1.0):
             nodes = result.nodes.copy()
-            nodes[1:-1] += sense * tolerances_mod.SADDLE_ESCAPE_STEP * result.scene.link_length * move
+            nodes[1:-1] += sense * DESCENT.step * result.scene.link_length * move
             # a cold primal start from the perturbed nodes, keeping the contact pairs and multipliers
             warm = result.warm.replace(x=None, non_crossing=False)
             trial = solve(result.scene, options=options, warm_start=replace(result, nodes=nodes, warm=warm))
             if trial.success and trial.energy is not None and trial.energy < result.energy - \
-                    tolerances_mod.SADDLE_ESCAPE_ENERGY_RTOL * abs(result.energy) and \
+                    DESCENT.energy_rtol * abs(result.energy) and \
                     (best is None or trial.energy < best.energy):
                 best = trial
         if best is None:

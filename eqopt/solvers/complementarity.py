@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import tolerances as tol
+from . import settings as cfg
 from ..constraints import ConstraintSet
 from ..result import Status
 from .base import DiscreteProblem, SolveOptions
@@ -72,13 +73,13 @@ def complementarity_nlp(problem: DiscreteProblem, cons: ConstraintSet, r0: np.nd
     comp = lam * gvec / l
     nlp = {"x": ca.vertcat(z, lam), "f": obj, "g": ca.vertcat(gvec, comp)}
     opts = {"ipopt.tol": float(options.tol) * 1e-3, "ipopt.max_iter": int(min(options.max_iter, 1000)),
-            "ipopt.max_wall_time": float(tol.EQUATIONS_IPOPT_WALL_TIME),
+            "ipopt.max_wall_time": float(cfg.EQUATIONS.ipopt_wall_time),
             **quiet_options(options.verbose), "ipopt.mu_strategy": "adaptive"}
     t0 = time.perf_counter()
     solver = ca.nlpsol("eq_lsq", "ipopt", nlp, opts)
     x0 = np.concatenate([np.asarray(r0)[1:-1].ravel(), np.maximum(lam0, 0.0)])
     lbx = np.concatenate([np.full(2 * n_int, -np.inf), np.zeros(M)])
-    ubg = np.concatenate([np.full(M, np.inf), np.full(M, tol.EQUATIONS_COMPLEMENTARITY_RELAX)])
+    ubg = np.concatenate([np.full(M, np.inf), np.full(M, cfg.EQUATIONS.complementarity_relax)])
     lbg = np.concatenate([np.zeros(M), np.full(M, -np.inf)])
     sol = solver(x0=x0, lbx=lbx, ubx=np.inf, lbg=lbg, ubg=ubg)
     elapsed = time.perf_counter() - t0

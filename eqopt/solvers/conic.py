@@ -53,6 +53,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .. import tolerances as tol
+from . import settings as cfg
 from ..result import Status
 from ..constraints import LinkRows
 from ..evidence import Evidence
@@ -221,7 +222,7 @@ class ConicBackend:
         # active set of the previous equilibrium: taut links (tension or full length) and nodes lying
         # on an obstacle; Newton and the correction rounds move its edges if the scene changed
         ln = np.hypot(*np.diff(nodes, axis=0).T)
-        taut = (T > tol.POLISH_TAUT_TENSION_RTOL * max(float(T.max(initial=0.0)), 0.0)) | \
+        taut = (T > cfg.POLISH.taut_tension_rtol * max(float(T.max(initial=0.0)), 0.0)) | \
             (ln >= problem.l * (1.0 - tol.SLACK_RTOL))
         rows = []
         for k, ob in enumerate(problem.obstacles):
@@ -229,7 +230,7 @@ class ConicBackend:
             rows += [(i, k, 0.0) for i in on]
         obs = np.array(rows, dtype=float).reshape(-1, 3)
         out = active_set_rounds(problem, nodes, T, taut, np.zeros((0, 3)), obs,
-                                max_iter=tol.SOCP_WARM_NEWTON_MAX_ITER)
+                                max_iter=cfg.CONIC.warm_newton_max_iter)
         if not out.accepted:
             return None
         res = out.result

@@ -11,12 +11,12 @@ from the link).  Only the pairs the scene needs are constrained:
 2. find crossing links (:func:`~eqopt.geometry.crossing_link_pairs`) and node
    pairs closer than ``c l`` that are not constrained (actual violations);
 3. if there are none, done.  Otherwise add every node pair closer than
-   ``c (1 + CONTACT_MARGIN) l`` (:func:`~eqopt.geometry.close_node_pairs`) and,
+   ``c (1 + cfg.CONTACT.margin) l`` (:func:`~eqopt.geometry.close_node_pairs`) and,
    for each crossing of links (j, k), the node pairs of the two links and of
-   their neighbourhood (CONTACT_CROSSING_HALO nodes either side);
+   their neighbourhood (cfg.CONTACT.crossing_halo nodes either side);
 4. re-solve from the last state that did not cross itself (a crossed iterate
    would have to pull the strands through each other against the new
-   constraints), at most CONTACT_MAX_ROUNDS rounds in all.
+   constraints), at most cfg.CONTACT.max_rounds rounds in all.
 
 Both queries are k-d-tree based, O(N log N); the pair set grows only with the
 contact region, never to all O(N^2) pairs.  Pairs that are far apart and carry
@@ -36,6 +36,7 @@ from dataclasses import replace
 import numpy as np
 
 from .. import tolerances as tol
+from . import settings as cfg
 from ..geometry import close_node_pairs, crossing_link_pairs
 from ..result import Status
 from ..warm import WarmState
@@ -65,9 +66,9 @@ def contact_violations(problem: DiscreteProblem, nodes: np.ndarray, pairs: set) 
 def pairs_to_add(problem: DiscreteProblem, nodes: np.ndarray, cross: np.ndarray) -> set:
     """Near pairs (within the margin radius) and the neighbourhoods of crossing links."""
     N = problem.N
-    radius = tol.CONTACT_DISTANCE * (1.0 + tol.CONTACT_MARGIN) * problem.l
+    radius = tol.CONTACT_DISTANCE * (1.0 + cfg.CONTACT.margin) * problem.l
     new = _as_pairs(close_node_pairs(nodes, radius))
-    m = tol.CONTACT_CROSSING_HALO
+    m = cfg.CONTACT.crossing_halo
     for j, k in np.asarray(cross, dtype=int).reshape(-1, 2):
         a = np.arange(max(j - m, 0), min(j + 1 + m, N) + 1)
         b = np.arange(max(k - m, 0), min(k + 1 + m, N) + 1)
@@ -80,7 +81,7 @@ def pairs_to_add(problem: DiscreteProblem, nodes: np.ndarray, cross: np.ndarray)
 
 def _prune(problem: DiscreteProblem, raw: RawSolution, pairs: set) -> set:
     """Drop constrained pairs that are far apart and carry no force."""
-    far = tol.CONTACT_DROP_DISTANCE * tol.CONTACT_DISTANCE * problem.l
+    far = cfg.CONTACT.drop_distance * tol.CONTACT_DISTANCE * problem.l
     forced = {(int(i), int(j)) for i, j, _ in np.asarray(raw.contacts).reshape(-1, 3)}
     nodes = raw.nodes
     return {pr for pr in pairs if pr in forced or np.hypot(*(nodes[pr[0]] - nodes[pr[1]])) < far}
@@ -94,17 +95,17 @@ def _start_data(raw: RawSolution, pairs: set) -> WarmState:
 
 
 def _rounds(backend, problem: DiscreteProblem, options: SolveOptions, start: WarmState | None, pairs: set,
-            history: list, stage: str, crossing_restarts: int = tol.CONTACT_MAX_ROUNDS):
+            history: list, stage: str, crossing_restarts: int = cfg.CONTACT.max_rounds):
     """Detect-add-resolve rounds on one problem; returns (raw, pairs, clean, solver totals).
 
     A round that only finds unconstrained close pairs re-solves from its own
     state; a round that crosses itself re-solves from the previous start, at
     most ``crossing_restarts`` times (then the caller decides: the
-    continuation halves its step).  At most CONTACT_MAX_ROUNDS rounds.
+    continuation halves its step).  At most cfg.CONTACT.max_rounds rounds.
     """
     iters, solve_time, setup_time = 0, 0.0, 0.0
     raw, clean, restarts = None, False, 0
-    for rnd in range(1, tol.CONTACT_MAX_ROUNDS + 1):
+    for rnd in range(1, cfg.CONTACT.max_rounds + 1):
         raw = backend.solve(problem, options, start, contact_pairs=_pairs_array(pairs))
         iters += raw.iterations
         solve_time += raw.solve_time
@@ -122,7 +123,7 @@ def _rounds(backend, problem: DiscreteProblem, options: SolveOptions, start: War
         new = pairs_to_add(problem, raw.nodes, cross) | close
         if cross.shape[0] == 0:
             pairs = _prune(problem, raw, pairs)
-            if start is None or tol.CONTACT_PENETRATED_RESTART == "self":
+            if start is None or cfg.CONTACT.penetrated_restart == "self":
                 start = _start_data(raw, pairs | new)
         else:
             restarts += 1
@@ -130,7 +131,7 @@ def _rounds(backend, problem: DiscreteProblem, options: SolveOptions, start: War
                 pairs = pairs | new
                 break
             if start is not None:
-                start = start.replace(barrier=tol.CONTACT_RESTART_BARRIER)
+                start = start.replace(barrier=cfg.CONTACT.restart_barrier)
         pairs = pairs | new
     return raw, pairs, clean, (iters, solve_time, setup_time)
 
@@ -151,7 +152,7 @@ def _continuation(backend, problem, options, history):
     totals = np.zeros(3)
     pairs: set = set()
     start, last = None, None
-    prev, step = 0.0, 1.0 / tol.CONTACT_CONTINUATION_STEPS
+    prev, step = 0.0, 1.0 / cfg.CONTACT.continuation_steps
     tau = 0.0
     while True:
         sub = problem if tau >= 1.0 else _with_pressure_factor(problem, tau)
@@ -164,20 +165,20 @@ def _continuation(backend, problem, options, history):
             # look ahead: constrain pairs that are close already, before the next step pushes them together
             # ((i, i+2) pairs are left to the near-contact test: at 2 l apart on a straight string they would
             # all qualify)
-            ahead = _as_pairs(close_node_pairs(raw.nodes, tol.CONTACT_LOOKAHEAD * tol.CONTACT_DISTANCE * problem.l,
+            ahead = _as_pairs(close_node_pairs(raw.nodes, cfg.CONTACT.lookahead * tol.CONTACT_DISTANCE * problem.l,
                                                min_gap=3))
             pairs, last, prev = new_pairs | ahead, raw, tau
             start = _start_data(raw, pairs)
-            step = min(step * 1.5, 1.0 / tol.CONTACT_CONTINUATION_STEPS, 1.0 - tau)
+            step = min(step * 1.5, 1.0 / cfg.CONTACT.continuation_steps, 1.0 - tau)
             tau = min(tau + step, 1.0)
             continue
         if last is None:
             return raw, new_pairs, False, totals
         if solved:
             pairs = new_pairs  # keep the pairs this attempt found
-            start = _start_data(last, pairs).replace(barrier=tol.CONTACT_RESTART_BARRIER)
+            start = _start_data(last, pairs).replace(barrier=cfg.CONTACT.restart_barrier)
         step *= 0.5
-        if step < tol.CONTACT_CONTINUATION_MIN_STEP:
+        if step < cfg.CONTACT.continuation_min_step:
             return raw, new_pairs, False, totals
         tau = prev + step
 
@@ -198,7 +199,7 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
                 and bool(np.any(problem.model.link_weight != 0.0)))
     # a cold start that crosses itself goes to the continuation at once; a warm start (a sweep) keeps
     # its branch by re-solving from itself with the added pairs
-    direct = 0 if (can_ramp and start is None) else (tol.CONTACT_WARM_RESTARTS if can_ramp else tol.CONTACT_MAX_ROUNDS)
+    direct = 0 if (can_ramp and start is None) else (cfg.CONTACT.warm_restarts if can_ramp else cfg.CONTACT.max_rounds)
     raw, pairs, clean, totals = _rounds(backend, problem, options, start, pairs, history, "direct", direct)
     totals = np.asarray(totals, dtype=float)
     if not clean and can_ramp:
@@ -213,7 +214,7 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
     if not clean and raw.status in (Status.SOLVED, Status.INACCURATE):
         raw = raw.with_(status=Status.ITERATION_LIMIT,
                         message=(f"self-contact loop still found crossings or unconstrained close pairs after "
-                                 f"{tol.CONTACT_MAX_ROUNDS} rounds (CONTACT_MAX_ROUNDS) and the pressure "
+                                 f"{cfg.CONTACT.max_rounds} rounds (cfg.CONTACT.max_rounds) and the pressure "
                                  f"continuation; try a warm start from a nearby self-contact state (a sweep) or "
                                  f"more segments"))
     evidence = raw.evidence.replace(contact_history=tuple(history))

@@ -65,6 +65,7 @@ import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 
 from .. import tolerances as tol
+from . import settings as cfg
 from ..constraints import ConstraintSet, RowKind
 from ..result import Status
 from ..evidence import Degeneracy, Evidence, NoEquilibrium
@@ -93,9 +94,9 @@ def least_squares_multipliers(problem, cons, r, active) -> np.ndarray:
 
 def active_set_solve(problem: DiscreteProblem, cons: ConstraintSet, r0: np.ndarray, lam0: np.ndarray | None = None,
                      active0: np.ndarray | None = None, *, sign_free: bool = False,
-                     max_rounds: int = tol.EQUATIONS_MAX_ROUNDS,
-                     max_iter: int = tol.EQUATIONS_NEWTON_MAX_ITER,
-                     tol_newton: float = tol.EQUATIONS_NEWTON_TOL) -> NewtonOutcome:
+                     max_rounds: int = cfg.EQUATIONS.max_rounds,
+                     max_iter: int = cfg.EQUATIONS.newton_max_iter,
+                     tol_newton: float = cfg.EQUATIONS.newton_tol) -> NewtonOutcome:
     """Newton on the active set with active-set updates (see module docstring).
 
     The shared loop :func:`eqopt.solvers.newton.active_set_loop` with the settings
@@ -112,7 +113,7 @@ def active_set_solve(problem: DiscreteProblem, cons: ConstraintSet, r0: np.ndarr
     if active0 is None:
         g0 = cons.values(r)
         # obstacle / contact rows touching (to the accuracy of an interior-point start) start active
-        active = (cons.kind == RowKind.LINK) | (g0 <= tol.EQUATIONS_START_CONTACT_MARGIN * problem.l)
+        active = (cons.kind == RowKind.LINK) | (g0 <= cfg.EQUATIONS.start_contact_margin * problem.l)
     else:
         active = np.array(active0, dtype=bool)
     if sign_free:

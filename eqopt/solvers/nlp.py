@@ -44,6 +44,7 @@ from typing import ClassVar
 import numpy as np
 
 from .. import tolerances as tol
+from . import settings as cfg
 from ..discrete import link_vectors
 from ..result import Status
 from ..constraints import OBSTACLE_KINDS, LinkRows, PairRows
@@ -157,7 +158,7 @@ def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions) -> _Compile
         "ipopt.max_iter": int(options.max_iter),
         # IPOPT relaxes every inequality by bound_relax_factor (default 1e-8), which left links
         # stretched by ~5e-9 l; a tighter relaxation keeps the answer at Newton accuracy
-        "ipopt.bound_relax_factor": tol.NLP_BOUND_RELAX,
+        "ipopt.bound_relax_factor": cfg.NLP.bound_relax,
     }
     return _Compiled(nlp, N, len(pairs), kinds, n_in, base_opts, {})
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ... import tolerances as tol
+from .. import settings as cfg
 from ...constraints import ConstraintSet, RowKind
 from .iteration import DropRule, NewtonOptions, NewtonRun, SignTest, iterate
 from .system import ActiveSystem
@@ -89,8 +90,8 @@ def _sign_errors(problem, cons: ConstraintSet, r, lam, active, options: NewtonOp
     N, l = problem.N, problem.l
     viol = np.zeros(cons.size, dtype=bool)
     if options.sign_test is SignTest.SOLVER:
-        neg = active & (lam < -tol.EQUATIONS_MULTIPLIER_RTOL * scale)
-        viol = ~active & (cons.values(r) < -tol.EQUATIONS_VIOLATION_RTOL * l)
+        neg = active & (lam < -cfg.EQUATIONS.multiplier_rtol * scale)
+        viol = ~active & (cons.values(r) < -cfg.EQUATIONS.violation_rtol * l)
         return neg, viol, []
     t_ref = max(float(np.max(np.abs(lam[:N]), initial=0.0)), l)  # lam is zero on inactive rows
     neg = active & (lam < -tol.CHECK_TENSION_RTOL * t_ref)
@@ -173,7 +174,7 @@ def active_set_loop(problem, cons: ConstraintSet, r0: np.ndarray, lam0: np.ndarr
 
 def solve_active_set(problem, nodes: np.ndarray, tension: np.ndarray, *, taut=None, contact_pairs=None,
                      contact_forces=None, obstacle_active=None, obstacle_forces=None,
-                     tol: float = tol.NEWTON_TOL, max_iter: int = tol.NEWTON_MAX_ITER) -> NewtonResult:
+                     tol: float = cfg.NEWTON.tol, max_iter: int = cfg.NEWTON.max_iter) -> NewtonResult:
     """:func:`solve_constraints` with the active set given as rows: a convenience adapter.
 
     ``taut`` : boolean mask (N,) or index array of taut links (default all);

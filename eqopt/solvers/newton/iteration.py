@@ -21,6 +21,7 @@ from enum import Enum
 import numpy as np
 
 from ... import tolerances as tl
+from .. import settings as cfg
 from .linalg import NewtonMatrix, lm_step, norm
 
 __all__ = ["NewtonOptions", "NewtonRun", "DropRule", "SignTest", "iterate", "POLISH", "EQUATIONS"]
@@ -47,8 +48,8 @@ class SignTest(Enum):
     #: slack links stretched by CHECK_STRETCH_RTOL, nodes inside an obstacle by CHECK_PENETRATION_RTOL l
     #: (self-contact pairs are not re-added)
     CHECK = "check"
-    #: the equations back-end's: multipliers below -EQUATIONS_MULTIPLIER_RTOL nodal loads, any row with
-    #: g < -EQUATIONS_VIOLATION_RTOL l
+    #: the equations back-end's: multipliers below -cfg.EQUATIONS.multiplier_rtol nodal loads, any row with
+    #: g < -cfg.EQUATIONS.violation_rtol l
     SOLVER = "solver"
 
 
@@ -69,14 +70,14 @@ class NewtonOptions:
     clip           : on success, multipliers within the sign test's limit below zero are set to zero
     """
 
-    tol: float = tl.NEWTON_TOL
-    max_iter: int = tl.NEWTON_MAX_ITER
+    tol: float = cfg.NEWTON.tol
+    max_iter: int = cfg.NEWTON.max_iter
     max_step: float | None = None
     roundoff_floor: bool = True
     sign_free: bool = False
     drop_rule: DropRule = DropRule.ALL
     sign_test: SignTest = SignTest.CHECK
-    max_rounds: int = tl.POLISH_MAX_ROUNDS
+    max_rounds: int = cfg.POLISH.max_rounds
     restart: bool = True
     clip: bool = False
 
@@ -93,10 +94,10 @@ class NewtonOptions:
 #: the polish (and the SOCP warm start): check-level sign tests, restart each round, round-off floor
 POLISH = NewtonOptions()
 #: the equations back-end: steps capped, tol as given, the careful drop rule, continue from the last round
-EQUATIONS = NewtonOptions(tol=tl.EQUATIONS_NEWTON_TOL, max_iter=tl.EQUATIONS_NEWTON_MAX_ITER,
-                          max_step=tl.EQUATIONS_MAX_STEP_LINKS, roundoff_floor=False,
+EQUATIONS = NewtonOptions(tol=cfg.EQUATIONS.newton_tol, max_iter=cfg.EQUATIONS.newton_max_iter,
+                          max_step=cfg.EQUATIONS.max_step_links, roundoff_floor=False,
                           drop_rule=DropRule.WORST_CONTACT, sign_test=SignTest.SOLVER,
-                          max_rounds=tl.EQUATIONS_MAX_ROUNDS, restart=False, clip=True)
+                          max_rounds=cfg.EQUATIONS.max_rounds, restart=False, clip=True)
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,7 +129,7 @@ def iterate(sysm, z: np.ndarray, options: NewtonOptions) -> NewtonRun:
         if not options.roundoff_floor:
             return tol_
         tmax = sysm.max_multiplier(zv)
-        return max(tol_, tl.NEWTON_ROUNDOFF_FACTOR * _EPS * max(1.0, tmax) / (sysm.load_ref * sysm.l))
+        return max(tol_, cfg.NEWTON.roundoff_factor * _EPS * max(1.0, tmax) / (sysm.load_ref * sysm.l))
 
     R = sysm.residual(z)
     res = float(np.max(np.abs(R), initial=0.0)) if np.all(np.isfinite(R)) else np.inf
@@ -154,7 +155,7 @@ def iterate(sysm, z: np.ndarray, options: NewtonOptions) -> NewtonRun:
                     dz = lin.solve(*J, -R)
                 except (RuntimeError, np.linalg.LinAlgError, ValueError):  # singular (undetermined slack nodes)
                     continue
-                if not np.all(np.isfinite(dz)) or norm(dz) > tl.NEWTON_SINGULAR_STEP_RATIO * (1.0 + norm0):
+                if not np.all(np.isfinite(dz)) or norm(dz) > cfg.NEWTON.singular_step_ratio * (1.0 + norm0):
                     continue  # numerically singular (a degenerate family): least squares instead
             else:
                 dz = lm_step(lin.matrix(*J), R)
@@ -162,7 +163,7 @@ def iterate(sysm, z: np.ndarray, options: NewtonOptions) -> NewtonRun:
             if not np.all(np.isfinite(dz)):
                 continue
             alpha = _step_cap(sysm, dz, max_step)
-            for _ in range(tl.NEWTON_MAX_HALVINGS):
+            for _ in range(cfg.NEWTON.max_halvings):
                 z_new = z + alpha * dz
                 R_new = sysm.residual(z_new)
                 if np.all(np.isfinite(R_new)) and norm(R_new) <= (1.0 - _ARMIJO * alpha) * norm0:
@@ -178,7 +179,7 @@ def iterate(sysm, z: np.ndarray, options: NewtonOptions) -> NewtonRun:
         z, R = z_new, R_new
         res = float(np.max(np.abs(R)))
         history.append(norm(R))
-        w = tl.NEWTON_STAGNATION_STEPS
+        w = cfg.NEWTON.stagnation_steps
         if len(history) > w and history[-1] > 0.5 * history[-w] and res > floor(z):
             message = f"Newton stagnates (residual halved less than once in {w} steps, residual {res:.2e})"
             break

@@ -5,7 +5,7 @@ With the unknowns ordered along the string the Newton matrix is banded
 self-contact pairs couple distant nodes, and then the sparse LU
 (``scipy.sparse.linalg.splu``) is used.  When the matrix is singular the
 regularised least-squares (Levenberg-Marquardt) step
-``(J^T J + mu I) dz = -J^T R`` with ``mu = NEWTON_LM_REG * max diag(J^T J)``
+``(J^T J + mu I) dz = -J^T R`` with ``mu = cfg.NEWTON.lm_reg * max diag(J^T J)``
 is the fallback (on a degenerate family it is the minimum-norm least-squares
 step and moves along the family to a member).
 """
@@ -18,6 +18,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ... import tolerances as tol
+from .. import settings as cfg
 
 __all__ = ["NewtonMatrix", "lm_step", "norm"]
 
@@ -64,7 +65,7 @@ def norm(v: np.ndarray) -> float:
 def lm_step(J: sp.csc_matrix, R: np.ndarray) -> np.ndarray:
     """Regularised least-squares step (J^T J + mu I) dz = -J^T R (NaN if even that fails)."""
     JtJ = (J.T @ J).tocsc()
-    mu = tol.NEWTON_LM_REG * max(float(JtJ.diagonal().max(initial=0.0)), 1.0)
+    mu = cfg.NEWTON.lm_reg * max(float(JtJ.diagonal().max(initial=0.0)), 1.0)
     A = JtJ + mu * sp.identity(J.shape[1], format="csc")
     try:
         return spla.spsolve(A, -(J.T @ R))

@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ... import tolerances as tol
+from .. import settings as cfg
 from ...constraints import ConstraintSet
 from ...evidence import PolishReport
 from ...result import Status
@@ -45,8 +46,8 @@ class RoundsOutcome:
 
 
 def active_set_rounds(problem: DiscreteProblem, nodes: np.ndarray, tension: np.ndarray, taut: np.ndarray,
-                      contacts: np.ndarray, obstacles: np.ndarray, *, max_iter: int = tol.NEWTON_MAX_ITER,
-                      max_rounds: int = tol.POLISH_MAX_ROUNDS) -> RoundsOutcome:
+                      contacts: np.ndarray, obstacles: np.ndarray, *, max_iter: int = cfg.NEWTON.max_iter,
+                      max_rounds: int = cfg.POLISH.max_rounds) -> RoundsOutcome:
     """The active-set loop (:data:`~.iteration.POLISH` settings) on an active set given as rows.
 
     ``contacts`` (K, 3) and ``obstacles`` (M, 3) rows (i, j | obstacle, starting force).  After
@@ -103,8 +104,8 @@ def polish(problem: DiscreteProblem, raw: RawSolution, options: SolveOptions) ->
             False, reason="raw solution has a bad shape or non-finite values")))
     tmax = max(float(T.max(initial=0.0)), 0.0)
     ln = np.hypot(*np.diff(nodes, axis=0).T)
-    taut = (T > tol.POLISH_TAUT_TENSION_RTOL * tmax) | (ln >= l * (1.0 - tol.SLACK_RTOL))
-    f_min = tol.POLISH_ACTIVE_FORCE_RTOL * l
+    taut = (T > cfg.POLISH.taut_tension_rtol * tmax) | (ln >= l * (1.0 - tol.SLACK_RTOL))
+    f_min = cfg.POLISH.active_force_rtol * l
     C = np.asarray(raw.contacts, dtype=float).reshape(-1, 3)
     gap_c = np.hypot(*(nodes[C[:, 0].astype(int)] - nodes[C[:, 1].astype(int)]).T) - tol.CONTACT_DISTANCE * l
     C = C[(C[:, 2] > f_min) & (C[:, 2] > gap_c)]

@@ -1,0 +1,223 @@
+"""Algorithm settings of the back-ends: how hard and in which way they search, not what counts as an answer.
+
+What counts as an answer - the limits of the independent check and of the regime classification -
+lives in :mod:`eqopt.tolerances`.  What is here only changes how a back-end gets there (iteration
+limits, step rules, restart strategies); each group is a frozen dataclass with its defaults,
+documented field by field with the measurement that chose it, and one module-level instance the
+back-end reads (``NEWTON.tol``, ``CONTACT.lookahead``, ...).  Units are those of
+:mod:`eqopt.tolerances` (lengths by x0, loads by the load scale).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["NewtonSettings", "PolishSettings", "EquationsSettings", "ContactSettings", "NLPSettings",
+           "ConicSettings", "DescentSettings", "DESCENT", "NEWTON", "POLISH", "EQUATIONS", "CONTACT", "NLP", "CONIC"]
+
+
+
+@dataclass(frozen=True)
+class NewtonSettings:
+    """Settings of the active-set Newton core (eqopt.solvers.newton): every Newton solve."""
+
+
+    #: Polishing Newton on the active set stops at this relative residual.
+    tol: float = 1e-12
+
+    max_iter: int = 30
+
+    #: Roundoff floor of the Newton residual: a position rounded by eps changes a
+    #: link force by ~eps * T_max / l, i.e. eps * T_max / l^2 nodal loads (l = L/(N x0)
+    #: is the scaled link length), so the Newton iteration counts as converged at
+    #: max(NEWTON.tol, this factor * eps * max(1, T_max) / l^2): 6e-11 at N = 100,
+    #: 1e-7 at N = 4000 for L/x0 = 1.5 -- still 10x below CHECK_FORCE_RTOL.
+    roundoff_factor: float = 64.0
+
+    #: Regularisation mu (relative to the largest diagonal of J^T J) of the
+    #: Levenberg-Marquardt step used when the Newton matrix is singular (slack
+    #: regions, zero-tension families): (J^T J + mu I) dz = -J^T R.
+    lm_reg: float = 1e-12
+
+    #: Backtracking line search: at most this many halvings of the step.
+    max_halvings: int = 30
+
+    #: Active-set Newton core (eqopt.solvers.newton): an LU step longer than this
+    #: many times (1 + |residual|) comes from a numerically singular Newton matrix
+    #: (a degenerate family) and is replaced by the regularised least-squares step
+    #: (the threshold the equations back-end used for its least-squares step).
+    singular_step_ratio: float = 1e8
+
+    #: Active-set Newton core: the iteration stops as stagnating when the residual
+    #: 2-norm has not halved over this many accepted steps (as the equations
+    #: back-end did with its 60-step limit; the SOCP warm path stops at 8 steps
+    #: anyway, polish at NEWTON.max_iter = 30, so only its last steps can be cut).
+    stagnation_steps: int = 25
+
+
+@dataclass(frozen=True)
+class PolishSettings:
+    """Settings of the Newton polish every method ends with (eqopt.solvers.newton.polish)."""
+
+
+    #: Polish: a link is taut when its tension exceeds this fraction of the largest
+    #: tension, or its length is within SLACK_RTOL of l.  Interior-point tensions of
+    #: slack links are O(duality gap) ~ 1e-9, taut ones O(1).
+    taut_tension_rtol: float = 1e-6
+
+    #: Polish: a contact / obstacle multiplier is active when it exceeds this
+    #: fraction of the largest nodal load (interior-point multipliers of inactive
+    #: contacts are O(duality gap / distance)).
+    active_force_rtol: float = 1e-5
+
+    #: Polish: at most this many active-set corrections (drop negative
+    #: multipliers, add stretched links / penetrating nodes) before giving up.
+    max_rounds: int = 4
+
+
+@dataclass(frozen=True)
+class EquationsSettings:
+    """Settings of the equations back-end (eqopt.solvers.equations, .complementarity)."""
+
+
+    #: Newton on the active set (equations back-end) stops when the force residual
+    #: and the active-constraint residual, both relative to one link length / one
+    #: nodal load, are below this (a little above NEWTON.tol: the bridge/wind
+    #: Jacobian is assembled in double precision from N link terms).
+    newton_tol: float = 1e-11
+
+    #: At most this many damped Newton steps per active set ...
+    newton_max_iter: int = 60
+
+    #: ... and at most this many active-set changes (drop links with T < 0, add
+    #: links that would stretch, add obstacle contacts).
+    max_rounds: int = 80
+
+    #: A multiplier (tension, contact force) counts as negative, and its constraint
+    #: is dropped from the active set, below -EQUATIONS.multiplier_rtol times one
+    #: nodal load (tensions are O(1) in scaled units, nodal loads O(1/N)).
+    multiplier_rtol: float = 1e-9
+
+    #: An inactive constraint is violated (and added) when it is violated by more
+    #: than this fraction of a link length.
+    violation_rtol: float = 1e-10
+
+    #: A Newton step of the equations back-end moves no node by more than this
+    #: many link lengths (longer steps are scaled down; prevents link flips).
+    max_step_links: float = 1.0
+
+    #: The equations back-end starts with every obstacle / self-contact row active
+    #: whose gap is below this many link lengths (interior-point starts sit ~1e-6 l
+    #: off their obstacles; a wider margin can pin nodes that cannot reach it).
+    start_contact_margin: float = 1e-3
+
+    #: Relaxed complementarity T_j g_j / l <= this in the IPOPT fallback of the
+    #: equations back-end (the active set is then settled exactly by Newton).
+    complementarity_relax: float = 1e-10
+
+    #: Wall-time cap (s) of one IPOPT complementarity least-squares fallback solve
+    #: (a limit on effort, not a numerical threshold; hitting it gives ITERATION_LIMIT).
+    ipopt_wall_time: float = 30.0
+
+
+@dataclass(frozen=True)
+class ContactSettings:
+    """Settings of the lazy self-contact loop (eqopt.solvers.contact)."""
+
+
+    #: Pairs closer than CONTACT_DISTANCE * (1 + CONTACT.margin) * l are added to
+    #: the active contact set before the re-solve.
+    margin: float = 0.25
+
+    #: At most this many detect-add-resolve rounds.
+    max_rounds: int = 8
+
+    #: Self-contact loop: for a crossing of links (j, k), constrain the node pairs of
+    #: both links and of this many nodes either side (the crossing region of the
+    #: next solve is then usually already covered).
+    crossing_halo: int = 3
+
+    #: Self-contact loop: a constrained pair farther apart than this many contact
+    #: distances that carries no force is dropped when a round re-solves anyway.
+    drop_distance: float = 3.0
+
+    #: Self-contact loop: when the direct solve keeps crossing itself, the pressure
+    #: is ramped from 0 (a dead load cannot self-contact) in steps of at most
+    #: 1/CONTACT.continuation_steps of its value (halved when a step crosses
+    #: itself, regrown x1.5 after a success; a cold re-solve with contact pairs
+    #: from the arc took up to ~900 IPOPT iterations at N = 100, a step ~10) ...
+    continuation_steps: int = 10
+
+    #: ... and the continuation gives up below this step.
+    continuation_min_step: float = 1e-3
+
+    #: Self-contact loop: barrier start of a re-solve from the last non-crossing
+    #: state with newly added pairs ("cold": IPOPT's default mu_init; "warm": the
+    #: warm-start settings).  Measured at N = 100, h/g = 0.9..1.1: "cold" let the
+    #: strands pass through each other again and two of three cases ran out of
+    #: rounds; "warm" keeps the start's shape and solved all.
+    restart_barrier: str = "warm"
+
+    #: Self-contact loop: a round whose state penetrates unconstrained pairs (no
+    #: crossing) re-solves with those pairs from "self" (that state) or "start"
+    #: (the round's own start, which does not penetrate them).
+    penetrated_restart: str = "start"
+
+    #: Self-contact continuation: after an accepted step, also constrain node pairs
+    #: at least 3 apart along the string that are closer than this many contact
+    #: distances (the next to touch as the double strand grows).  Measured at
+    #: N = 100, h/g = 0.9..1.2: 1.5 -> 164..256 IPOPT iterations in all, 2.5 -> 110..187.
+    lookahead: float = 2.5
+
+    #: Self-contact loop: a warm start (a sweep) whose re-solve crosses itself is
+    #: re-solved from itself with the added pairs at most this many times before
+    #: the pressure continuation from 0 takes over (measured: when the warm start's
+    #: branch has ended, e.g. the upward arch below h/g ~ 1.5 at L/x0 = 1.5, each
+    #: further restart costs hundreds of IPOPT iterations and does not help).
+    warm_restarts: int = 2
+
+
+@dataclass(frozen=True)
+class NLPSettings:
+    """Settings of the NLP back-end (eqopt.solvers.nlp, IPOPT)."""
+
+
+    #: IPOPT's bound_relax_factor for the NLP back-end (default 1e-8 relaxes every
+    #: inequality, |d|^2/l^2 <= 1 + 1e-8: links came out 4.9e-9 l too long, enough to
+    #: force a Newton polish on every answer).  1e-12 keeps the stretch ~1e-12.
+    bound_relax: float = 1e-12
+
+
+@dataclass(frozen=True)
+class ConicSettings:
+    """Settings of the SOCP back-end (eqopt.solvers.conic)."""
+
+
+    #: SOCP warm start: Newton steps allowed on the previous active set before the
+    #: back-end falls back to Clarabel (a converged, sign-feasible Newton state is a
+    #: KKT point of the convex SOCP, hence its optimum).  A nearby scene converges
+    #: in 3-5 steps; more means the active set changed.
+    warm_newton_max_iter: int = 8
+
+
+@dataclass(frozen=True)
+class DescentSettings:
+    """Settings of ``solve(..., stability=True, descend=True)``: leaving an unstable conservative state."""
+
+    #: an unstable conservative state is perturbed along its unstable mode by this many link lengths
+    #: (largest node move) in both senses and re-minimised ...
+    step: float = 0.2
+    #: ... a trial counts only if its energy is lower by at least this fraction (far above IPOPT's 1e-9
+    #: tolerance, so returning to the saddle is not "lower") ...
+    energy_rtol: float = 1e-9
+    #: ... and at most this many descents are made (each may end on another saddle).
+    max_steps: int = 3
+
+
+NEWTON = NewtonSettings()
+POLISH = PolishSettings()
+EQUATIONS = EquationsSettings()
+CONTACT = ContactSettings()
+NLP = NLPSettings()
+CONIC = ConicSettings()
+DESCENT = DescentSettings()
