@@ -63,6 +63,8 @@ class NewtonResult:
     def from_rows(cons: ConstraintSet, nodes, lam, active, converged, iterations, residual, message):
         N = cons.N
         T = np.where(active[:N], lam[:N], 0.0)
+        if cons.size == N:
+            return NewtonResult(nodes, T, np.zeros((0, 3)), np.zeros((0, 3)), converged, iterations, residual, message)
         blocks = []
         for lo, hi in ((cons.pair_start, cons.size), (N, cons.pair_start)):   # pairs, obstacle rows
             rows = lo + np.flatnonzero(active[lo:hi])
@@ -94,8 +96,8 @@ def _sign_errors(problem, cons: ConstraintSet, r, lam, active, options: NewtonOp
         return neg, viol, []
     t_ref = max(float(np.max(np.abs(lam[:N]), initial=0.0)), l)  # lam is zero on inactive rows
     neg = active & (lam < -tol.CHECK_TENSION_RTOL * t_ref)
-    ln = np.hypot(*np.diff(r, axis=0).T)
-    viol[:N] = ~active[:N] & (ln > l * (1.0 + tol.CHECK_STRETCH_RTOL))
+    d = np.diff(r, axis=0)
+    viol[:N] = ~active[:N] & (np.hypot(d[:, 0], d[:, 1]) > l * (1.0 + tol.CHECK_STRETCH_RTOL))
     for k, ob in enumerate(cons.obstacles):
         sl = slice(N + k * (N - 1), N + (k + 1) * (N - 1))
         viol[sl] = ~active[sl] & (ob.signed_distance(r[1:-1]) < -tol.CHECK_PENETRATION_RTOL * l)

@@ -33,6 +33,7 @@ _PATTERN_CACHE_SIZE = 8
 _PATTERNS_LOCK = threading.Lock()
 _EMPTY = np.zeros(0)
 _EMPTY2 = np.zeros((0, 2))
+_EMPTY_PAIRS = np.zeros((0, 2), dtype=int)
 
 
 class ActiveSystem:
@@ -44,16 +45,17 @@ class ActiveSystem:
         self.p, self.N, self.l = problem, N, problem.l
         self.load_ref = problem.l  # nodal load of a unit intensity (intensities are <= 1 when scaled)
         links = np.flatnonzero(act[:N])  # links come first and in order in a ConstraintSet
-        ob = N + np.flatnonzero(act[N:cons.pair_start])      # rows come in blocks: links, obstacles, pairs
-        pr = cons.pair_start + np.flatnonzero(act[cons.pair_start:])
-        #: rows of ``cons`` of the multiplier unknowns, in unknown order
-        self.rows = np.concatenate([links, pr, ob])
-        taut = np.zeros(N, dtype=bool)
-        taut[cons.a[links]] = True
-        self.taut_mask = taut
-        self.taut = np.flatnonzero(taut)
-        self.pairs = np.column_stack([cons.a[pr], cons.b[pr]]).reshape(-1, 2).astype(int)
-        self.obs = np.column_stack([cons.a[ob], cons.b[ob]]).reshape(-1, 2).astype(int)
+        self.taut_mask = act[:N].copy()
+        self.taut = links
+        if cons.size > N:   # rows come in blocks: links, obstacles, pairs
+            ob = N + np.flatnonzero(act[N:cons.pair_start])
+            pr = cons.pair_start + np.flatnonzero(act[cons.pair_start:])
+            #: rows of ``cons`` of the multiplier unknowns, in unknown order
+            self.rows = np.concatenate([links, pr, ob])
+            self.pairs = np.column_stack([cons.a[pr], cons.b[pr]]).reshape(-1, 2).astype(int)
+            self.obs = np.column_stack([cons.a[ob], cons.b[ob]]).reshape(-1, 2).astype(int)
+        else:
+            self.rows, self.pairs, self.obs = links, _EMPTY_PAIRS, _EMPTY_PAIRS
         self.nx = 2 * (N - 1)
         self.m, self.K, self.M = self.taut.size, self.pairs.shape[0], self.obs.shape[0]
         self.size = self.nx + self.m + self.K + self.M
