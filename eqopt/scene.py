@@ -14,9 +14,8 @@ from __future__ import annotations
 import math
 import numbers
 import tomllib
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Iterable
 
 import numpy as np
 
@@ -32,8 +31,6 @@ __all__ = ["Scene", "SceneError", "Ground", "HalfPlane", "Disk", "Obstacle"]
 CHORD_SLACK_MIN = 1e-9
 #: Most segments a scene may ask for (memory and solver time grow with N).
 MAX_SEGMENTS = 200_000
-
-
 
 
 # ---------------------------------------------------------------------------

@@ -45,7 +45,6 @@ class ActiveSystem:
         self.p, self.N, self.l = problem, N, problem.l
         self.load_ref = problem.l  # nodal load of a unit intensity (intensities are <= 1 when scaled)
         links = np.flatnonzero(act[:N])  # links come first and in order in a ConstraintSet
-        self.taut_mask = act[:N].copy()
         self.taut = links
         if cons.size > N:   # rows come in blocks: links, obstacles, pairs
             ob = N + np.flatnonzero(act[N:cons.pair_start])
