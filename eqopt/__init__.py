@@ -10,7 +10,7 @@ load-ratio studies) :func:`eqopt.sweep`.
 """
 
 from .options import SolveOptions
-from .loads import Bridge, Gravity, Load, Pressure, Weight, WeightProfile, Wind
+from .loads import Bridge, Gravity, Load, Pressure, SlopeLoad, Weight, WeightProfile, Wind
 from .result import Equilibrium, Regime, SolveError, Status
 from .scene import Disk, Ground, HalfPlane, Scene, SceneError, builtin_scene
 from .solve import choose_method, solve
@@ -18,7 +18,7 @@ from .solve import choose_method, solve
 __version__ = "0.1.0"
 
 __all__ = [
-    "Load", "Gravity", "Bridge", "Wind", "Pressure", "Weight", "WeightProfile",
+    "Load", "Gravity", "Bridge", "Wind", "Pressure", "Weight", "WeightProfile", "SlopeLoad",
     "Scene", "SceneError", "Ground", "HalfPlane", "Disk", "builtin_scene",
     "solve", "SolveOptions", "choose_method", "Equilibrium", "Status", "Regime", "SolveError",
 ]

@@ -22,7 +22,8 @@ import numpy as np
 from .constraints.obstacles import (OBSTACLE_KINDS as _OBSTACLE_KINDS, Disk, Ground, HalfPlane, Obstacle,
                                     check_ground, check_obstacle, obstacle_keys)
 from .constraints.validation import SceneError, point as _point, real as _real
-from .loads import Load, LOAD_KINDS, WeightProfile
+from .loads import Load
+from .loads.toml import TOML_TERMS
 
 __all__ = ["Scene", "SceneError", "Ground", "HalfPlane", "Disk", "Obstacle"]
 
@@ -31,6 +32,12 @@ __all__ = ["Scene", "SceneError", "Ground", "HalfPlane", "Disk", "Obstacle"]
 CHORD_SLACK_MIN = 1e-9
 #: Most segments a scene may ask for (memory and solver time grow with N).
 MAX_SEGMENTS = 200_000
+#: Largest and smallest |length| and |span| coordinates (in the user's units): the solvers square
+#: lengths and build k-d trees on them, which overflow near 1e154; rescale the units beyond this.
+MAX_COORDINATE = 1e100
+MIN_LENGTH = 1e-100
+#: Largest scene file read (a scene is a few lines; a huge file is a mistake or an attack).
+MAX_SCENE_FILE_BYTES = 16 * 2**20
 
 
 # ---------------------------------------------------------------------------
@@ -47,7 +54,8 @@ class Scene:
         Position of the right support (the left one is at the origin), x0 > 0.
     load : Load
         Any non-zero combination of :func:`~eqopt.Gravity`, :func:`~eqopt.Bridge`,
-        :func:`~eqopt.Wind`, :func:`~eqopt.Pressure` and :func:`~eqopt.Weight`.
+        :func:`~eqopt.Wind`, :func:`~eqopt.Pressure`, :func:`~eqopt.Weight` and
+        :func:`~eqopt.SlopeLoad` (see :mod:`eqopt.loads`).
     segments : int
         Number N of equal links in the discretisation (>= 2).
     ground : HalfPlane, optional
@@ -75,6 +83,11 @@ class Scene:
         x0, y0 = _point("span", span)
         if x0 <= 0.0:
             raise SceneError("span[0] (x0)", x0, "the right support must lie to the right of the left one, x0 > 0")
+        for label, v in (("length", length), ("span[0] (x0)", x0), ("span[1] (y0)", y0)):
+            if abs(v) > MAX_COORDINATE:
+                raise SceneError(label, v, f"must be at most {MAX_COORDINATE:g} in magnitude; rescale the units")
+        if x0 < MIN_LENGTH:
+            raise SceneError("span[0] (x0)", x0, f"must be at least {MIN_LENGTH:g}; rescale the units")
         chord = math.hypot(x0, y0)
         if length <= chord * (1.0 + CHORD_SLACK_MIN):
             raise SceneError("length", length, f"must be greater than the chord |span| = {chord:.12g}")
@@ -89,7 +102,7 @@ class Scene:
             raise SceneError("segments", segments, "must be at least 2")
         if segments > MAX_SEGMENTS:
             raise SceneError("segments", segments, f"must be at most {MAX_SEGMENTS}")
-        if load.weights:
+        if not load.is_slope_only:
             # the discrete model samples g(s) at the nodes and link midpoints (Simpson): those values
             # must be finite, not only the probe points WeightProfile.make checked
             sigma = np.linspace(0.0, 1.0, 2 * segments + 1)
@@ -147,7 +160,7 @@ class Scene:
         return isinstance(other, Scene) and all(getattr(self, k) == getattr(other, k) for k in self.__slots__)
 
     def __hash__(self):
-        return hash((self.length, self.span, self.load.g, self.load.p, self.load.w, self.load.h, self.segments))
+        return hash((self.length, self.span, self.load, self.segments))
 
     def __repr__(self) -> str:
         extra = ""
@@ -202,16 +215,7 @@ class Scene:
         Only defined for loads without arc-length dependence that is not symmetric;
         array weight profiles are reversed, callable ones are wrapped.
         """
-        load = self.load
-        if load.weights:
-            terms = []
-            for c, prof in load.weights:
-                if prof.is_array():
-                    terms.append((c, WeightProfile(tuple(reversed(prof.source)), prof.name)))
-                else:
-                    fn = prof.source
-                    terms.append((c, WeightProfile(lambda s, fn=fn: fn(1.0 - np.asarray(s)), prof.name)))
-            load = Load(load.g, load.p, load.w, load.h, tuple(terms))
+        load = self.load.mirrored()
         # Mirroring about the vertical through x0/2 and shifting so the new left support is the origin:
         # new point = (x0 - x, y - y0) traversed in reverse.
         obs = []
@@ -236,15 +240,20 @@ class Scene:
     @classmethod
     def from_toml(cls, path) -> "Scene":
         """Read a scene file (see README, 'Scene files').  Errors name the key and the file."""
-        path = Path(path)
+        from .files import read_regular_file
         src = str(path)
         try:
-            with open(path, "rb") as fh:
-                data = tomllib.load(fh)
+            data = tomllib.loads(read_regular_file(path, MAX_SCENE_FILE_BYTES).decode("utf-8"))
         except FileNotFoundError:
             raise SceneError("file", src, "scene file not found") from None
+        except OSError as exc:  # a folder, a FIFO or device, no permission, too large
+            raise SceneError("file", src, f"cannot be read as a scene file: {exc.strerror or exc}") from None
+        except UnicodeDecodeError as exc:
+            raise SceneError("file", src, f"is not UTF-8 text: {exc}") from None
         except tomllib.TOMLDecodeError as exc:
             raise SceneError("file", src, f"is not valid TOML: {exc}") from None
+        except RecursionError:
+            raise SceneError("file", src, "is not a scene file: arrays or tables nested too deeply") from None
         return cls.from_dict(data, source=src)
 
     @classmethod
@@ -260,22 +269,16 @@ class Scene:
         load_tab = data["load"]
         if not isinstance(load_tab, dict):
             raise SceneError("load", load_tab, "must be a table such as [load] gravity = 1.0", source)
-        load_keys = {"gravity": "g", "bridge": "p", "wind": "w", "pressure": "h"}
-        coeffs = {}
-        weights = ()
+        terms = []
         for key, value in load_tab.items():
-            if key in load_keys:
-                coeffs[load_keys[key]] = _real(f"load.{key}", value, source=source)
-            elif key == "weight":
-                try:
-                    prof = WeightProfile.make(value, "weight")
-                except ValueError as exc:
-                    raise SceneError("load.weight", value, str(exc), source) from None
-                weights = ((1.0, prof),)
-            else:
-                raise SceneError(f"load.{key}", value,
-                                 f"unknown load; known loads are {sorted(load_keys) + ['weight']}", source)
-        load = Load(**coeffs, weights=weights)
+            if key not in TOML_TERMS:
+                raise SceneError(f"load.{key}", value, f"unknown load; known loads are {sorted(TOML_TERMS)}", source)
+            try:
+                terms.append(TOML_TERMS[key].from_toml_value(value, f"load.{key}"))
+            except ValueError as exc:
+                reason = str(exc).removeprefix(f"load.{key} ")
+                raise SceneError(f"load.{key}", value, reason, source) from None
+        load = Load(terms=terms)
 
         ground = None
         if "ground" in data:
@@ -288,6 +291,9 @@ class Scene:
             ground = Ground(_real("ground.height", tab.get("height", 0.0), source=source),
                             _real("ground.slope", tab.get("slope", 0.0), source=source))
         obstacles = []
+        if not isinstance(data.get("obstacle", []), list):
+            raise SceneError("obstacle", data["obstacle"], "must be an array of tables: [[obstacle]] kind = ...",
+                             source)
         for i, tab in enumerate(data.get("obstacle", [])):
             if not isinstance(tab, dict) or tab.get("kind") not in _OBSTACLE_KINDS:
                 raise SceneError(f"obstacle[{i}].kind", tab.get("kind") if isinstance(tab, dict) else tab,
@@ -317,14 +323,15 @@ class Scene:
 
     def to_dict(self) -> dict:
         """The TOML table layout of this scene (inverse of :meth:`from_dict`)."""
-        names = {"g": "gravity", "p": "bridge", "w": "wind", "h": "pressure"}
-        load = {names[k]: getattr(self.load, k) for k in LOAD_KINDS if getattr(self.load, k) != 0.0}
-        if self.load.weights:
-            if len(self.load.weights) != 1 or not self.load.weights[0][1].is_array():
-                raise SceneError("load", self.load, "only a single array weight profile can be written to TOML; "
-                                 "sample a callable profile into an array first")
-            coef, prof = self.load.weights[0]
-            load["weight"] = [coef * v for v in prof.source]
+        load: dict = {}
+        for term in self.load.terms:
+            try:
+                if term.toml_key in load:
+                    raise ValueError(f"only a single {term.toml_key} term can be written to TOML; "
+                                     f"combine them first")
+                load[term.toml_key] = term.toml_value()
+            except ValueError as exc:
+                raise SceneError("load", self.load, str(exc)) from None
         out: dict = {"name": self.name, "length": self.length, "span": list(self.span),
                      "segments": self.segments, "self_contact": self.self_contact, "load": load}
         if self.ground is not None:
@@ -341,7 +348,8 @@ class Scene:
         """Write the scene as TOML (to ``path`` if given) and return the text."""
         text = _dump_toml(self.to_dict())
         if path is not None:
-            Path(path).write_text(text)
+            from .files import atomic_write_text
+            atomic_write_text(path, text)
         return text
 
 
@@ -356,11 +364,15 @@ def _toml_value(v) -> str:
         return str(int(v))
     if isinstance(v, numbers.Real):
         return repr(float(v))
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, str):  # a TOML basic string: escape backslash, quote and every control character
+        return '"' + "".join(_TOML_ESCAPES.get(c) or (f"\\u{ord(c):04x}" if ord(c) < 32 or ord(c) == 127 else c)
+                             for c in v) + '"'
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     raise TypeError(f"cannot write {v!r} to TOML")
+
+
+_TOML_ESCAPES = {"\\": "\\\\", '"': '\\"', "\n": "\\n", "\t": "\\t", "\r": "\\r", "\b": "\\b", "\f": "\\f"}
 
 
 def _dump_toml(data: dict) -> str:
@@ -383,11 +395,12 @@ def _dump_toml(data: dict) -> str:
 
 
 def builtin_scene(name: str = "tent") -> Scene:
-    """Built-in example scenes shipped with eqopt (``eqopt/examples/NAME.toml``)."""
+    """Built-in example scenes shipped with eqopt (``eqopt/examples/NAME.toml``); ``name`` is a name from
+    :func:`builtin_names`, never a path."""
+    if not isinstance(name, str) or name not in builtin_names():
+        raise SceneError("example", name, f"no such built-in scene (a name, not a path); available: "
+                         f"{builtin_names()}")
     path = Path(__file__).parent / "examples" / f"{name}.toml"
-    if not path.exists():
-        available = sorted(p.stem for p in path.parent.glob("*.toml"))
-        raise SceneError("example", name, f"no such built-in scene; available: {available}")
     return Scene.from_toml(path)
 
 
