@@ -21,7 +21,7 @@ from . import tolerances
 __all__ = ["SolveOptions", "METHODS"]
 
 #: The method names ``solve`` accepts ("auto" asks every back-end which one fits).
-METHODS = ("auto", "socp", "nlp", "equations")
+METHODS = ("auto", "socp", "nlp", "equations", "continuum")
 
 
 def _check_bool(name: str, value) -> bool:
@@ -34,7 +34,9 @@ def _check_bool(name: str, value) -> bool:
 class SolveOptions:
     """Immutable options of :func:`eqopt.solve` (and of every back-end it calls).
 
-    method    : "auto" (the cheapest formulation exact for the scene), "socp", "nlp" or "equations".
+    method    : "auto" (the cheapest discrete formulation exact for the scene), "socp", "nlp", "equations",
+                or "continuum" (the smooth solution of the continuum equations; see
+                :mod:`eqopt.solvers.continuum`).
     tol       : solver tolerance in (0, 1) (IPOPT ``tol``, Clarabel gap/feasibility), default
                 :data:`eqopt.tolerances.SOLVER_TOL`.
     polish    : refine the solution with Newton steps on the active set

@@ -33,6 +33,7 @@ class Status(enum.Enum):
     ITERATION_LIMIT = "iteration_limit"
     INACCURATE = "inaccurate"
     CHECK_FAILED = "check_failed"
+    NOT_SMOOTH = "not_smooth"
     NUMERICAL_ERROR = "numerical_error"
 
     @property
@@ -57,6 +58,8 @@ _ADVICE = {
                         "reduce the number of segments"),
     Status.CHECK_FAILED: ("the solver reported success but the independent residual check rejected the state "
                           "(see residuals); try polish=True, a tighter tol, or another method"),
+    Status.NOT_SMOOTH: ("the continuum method found no smooth equilibrium (inside the paper's critical ranges the "
+                        "string kinks or touches itself); use a discrete method (method='auto')"),
     Status.NUMERICAL_ERROR: ("the solver hit a numerical problem (singular system, NaN); try another method, "
                              "a warm start, or a different number of segments"),
 }

@@ -103,10 +103,12 @@ def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equi
     # Polish only what needs it: a contact-free answer already at Newton accuracy (IPOPT reaches
     # ~1e-13) gains nothing from the Newton steps; one that merely passes the check may (an
     # interior-point gap of 1e-9 at a tangential touchdown still moves nodes by ~1e-5).
-    if options.polish and raw.status in (Status.SOLVED, Status.INACCURATE) and not _at_newton_accuracy(problem, raw):
+    discrete = name != "continuum"  # the continuum answer has no lumped model to polish
+    if discrete and options.polish and raw.status in (Status.SOLVED, Status.INACCURATE) \
+            and not _at_newton_accuracy(problem, raw):
         from .solvers.newton import polish as newton_polish
         raw = newton_polish(problem, raw, options)
-    if raw.status is Status.INACCURATE and _at_newton_accuracy(problem, raw):
+    if discrete and raw.status is Status.INACCURATE and _at_newton_accuracy(problem, raw):
         # e.g. IPOPT's Search_Direction_Becomes_Too_Small at tol = 1e-12: the back-end could not reach a
         # tolerance below double-precision round-off, but its answer already is an equilibrium to round-off
         raw = raw.with_(status=Status.SOLVED, message=(
@@ -217,11 +219,19 @@ def _assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: s
         node, k = int(node), int(k)
         u = obstacles[k].normal_at(nodes[node])
         obstacle_contacts.append(ObstacleContact(node, k, float(f) * Tu, (float(u[0]), float(u[1]))))
-    residuals = check_equilibrium(scene, nodes, tension, tuple(contacts), tuple(obstacle_contacts))
     status, message = raw.status, raw.message
-    if status in (Status.SOLVED, Status.INACCURATE) and not residuals.ok:
-        status, message = _grade_failed_check(residuals)
-    kinks = detect_kinks(scene, nodes, tension) if status.ok else np.zeros(0, dtype=int)
+    if method == "continuum":
+        from .solvers.continuum import check_continuum
+        residuals = check_continuum(scene, nodes, tension, raw.evidence.continuum_start)  # physical units
+        if status is Status.SOLVED and not residuals.ok:
+            status, message = Status.CHECK_FAILED, ("the independent check rejected the continuum answer: "
+                                                    + "; ".join(residuals.failures))
+        kinks = np.zeros(0, dtype=int)  # a smooth solution has no kinks
+    else:
+        residuals = check_equilibrium(scene, nodes, tension, tuple(contacts), tuple(obstacle_contacts))
+        if status in (Status.SOLVED, Status.INACCURATE) and not residuals.ok:
+            status, message = _grade_failed_check(residuals)
+        kinks = detect_kinks(scene, nodes, tension) if status.ok else np.zeros(0, dtype=int)
     regime, evidence = classify(status, kinks, contacts, obstacle_contacts, raw.evidence, nodes=nodes,
                                 tension=tension, force_floor=tolerances_mod.ACTIVE_FORCE_NODAL
                                 * scene.load.scale * scene.link_length)

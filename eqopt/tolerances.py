@@ -106,6 +106,12 @@ ACTIVE_FORCE_NODAL = 1e-8
 #: smooth arch at small N would count as a kink.
 KINK_SHARPNESS = 3.0
 
+#: A continuum answer (method="continuum") passes the independent check when its nodes lie within this
+#: (relative to x0) of the paper's equations integrated afresh from its start, and that curve meets the far
+#: support as closely: the collocation solves to ~1e-10 x0, and the far end's sensitivity to the start
+#: (up to ~1e2 for the arches) leaves room; a discrete answer at N = 1e4 is still ~1e-8 from the string.
+CONTINUUM_CHECK_RTOL = 1e-8
+
 #: solve() skips the Newton polish when a contact-free answer has force balance,
 #: stretch and complementarity all below this (relative as in the check): IPOPT without active contacts gives
 #: force ~5e-13 and complementarity ~1.5e-10 (links short by ~1e-10 l); answers

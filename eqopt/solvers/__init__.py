@@ -26,6 +26,7 @@ REGISTRY = {
     "socp": ("eqopt.solvers.conic", "ConicBackend"),
     "nlp": ("eqopt.solvers.nlp", "NLPBackend"),
     "equations": ("eqopt.solvers.equations", "EquationsBackend"),
+    "continuum": ("eqopt.solvers.continuum", "ContinuumBackend"),
 }
 
 _INSTANCES: dict = {}
