@@ -64,7 +64,9 @@ def check_equilibrium(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
     l = scene.link_length
     model = LoadModel.from_load(scene.load, scene.length, N)
     R = force_residual(scene, r, T, contacts, obstacle_contacts, model)
-    load_ref = max(scene.load.scale * l, 1e-300)
+    # the nodal load of the discrete model itself (not of the load probed elsewhere: a narrow spike of a
+    # weight profile between the sample points would otherwise inflate the reference and pass anything)
+    load_ref = max(model.nodal_scale, 1e-300)
     force = float(np.max(np.hypot(R[:, 0], R[:, 1])) / load_ref)
     t_ref = max(float(np.max(np.abs(T))), load_ref)
     stretch, compl = link_measures(r, T, l, t_ref)

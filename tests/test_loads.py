@@ -122,3 +122,34 @@ def test_mirrored_scene_keeps_every_term():
     s = eqopt.Scene(1.5, (1.0, 0.2), Gravity(1) + 0.3 * slope + Weight([1.0, 0.0]))
     m = s.mirrored()
     assert m.load == Gravity(1) + 0.3 * slope + Weight([0.0, 1.0])
+
+
+def test_boolean_weight_samples_refused():
+    # TOML `weight = [true, false]` reached the model as weights 1, 0
+    with pytest.raises(ValueError, match="not booleans"):
+        Weight([True, False])
+
+
+@pytest.mark.parametrize("profile,why", [
+    (lambda s: 3e8 * np.exp(-((s - 1 / 256) / 1e-6) ** 2), "peaks at"),       # a spike between sample points
+    (lambda s: 1.0 / (s - 0.3001), "changes its lumped link weights"),          # not integrable near s = 0.3
+])
+def test_profile_varying_below_the_link_length_warns_and_is_not_silently_wrong(profile, why):
+    """The lumped model cannot see a weight that varies below the link length: a warning says so, and
+    the check measures against the model's own nodal loads (the spike used to inflate the check's load
+    scale, so a wrong state with compressed links passed)."""
+    import eqopt
+    from eqopt.loads.weight import UnresolvedWeightWarning
+    scene = eqopt.Scene(1.5, (1.0, 0.0), Gravity(1.0) + Weight(profile), segments=100)
+    with pytest.warns(UnresolvedWeightWarning, match=why):
+        res = eqopt.solve(scene)
+    if res.success:
+        assert res.residuals.force <= 1e-6 and res.residuals.compression == 0.0
+
+
+def test_smooth_profile_does_not_warn():
+    import warnings
+    import eqopt
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert eqopt.solve(eqopt.Scene(1.5, (1.0, 0.0), Weight(lambda s: 1.0 + s), segments=50)).success

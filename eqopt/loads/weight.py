@@ -10,6 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
+import warnings
+
 import numpy as np
 
 from .base import Load, LoadTerm, check_real, register_classical
@@ -43,6 +45,9 @@ class WeightProfile:
             if vals.shape != probe.shape or not np.all(np.isfinite(vals)):
                 raise ValueError(f"{name}: weight profile must return finite values for sigma in [0, 1], got {vals!r}")
             return WeightProfile(source, name)
+        if isinstance(source, (str, bytes)) or any(isinstance(v, (bool, np.bool_)) for v in np.ravel(
+                np.asarray(source, dtype=object))):
+            raise ValueError(f"{name} must be an array of numbers (not booleans or text), got {source!r}")
         try:
             arr = np.asarray(source, dtype=float)
         except (TypeError, ValueError) as exc:
@@ -149,7 +154,9 @@ class WeightTerm(LoadTerm):
     def link_weights(self, link_length, sigma):
         mid = 0.5 * (sigma[:-1] + sigma[1:])
         g0, gm, g1 = self.density(sigma[:-1]), self.density(mid), self.density(sigma[1:])
-        return link_length * (g0 + 4.0 * gm + g1) / 6.0
+        W = link_length * (g0 + 4.0 * gm + g1) / 6.0
+        _warn_if_unresolved(self, link_length, sigma, W)
+        return W
 
     def toml_value(self):
         if not self.profile.is_array():
@@ -160,6 +167,51 @@ class WeightTerm(LoadTerm):
     @classmethod
     def from_toml_value(cls, value, field: str) -> "WeightTerm":
         return cls(1.0, WeightProfile.make(value, "weight"))
+
+
+#: Simpson's rule per link is checked against the same rule on this many sub-intervals of every link ...
+RESOLUTION_SUBDIVISIONS = 8
+#: ... and a difference above this fraction of the largest link weight means the profile varies below the
+#: link length (a spike between sample points, a non-integrable singularity): the lumped model misses it.
+RESOLUTION_RTOL = 1e-2
+
+
+#: ... or when the profile, probed at this many points, peaks at more than PEAK_FACTOR times the largest
+#: lumped link intensity (a spike narrower than even the finer rule).
+PEAK_PROBES = 257
+PEAK_FACTOR = 10.0
+
+
+class UnresolvedWeightWarning(UserWarning):
+    """A weight profile varies on a scale below the link length: its lumped link weights are unreliable."""
+
+
+def _warn_if_unresolved(term, link_length, sigma, W) -> None:
+    """Warn when Simpson's rule per link disagrees with a finer Simpson rule (see RESOLUTION_RTOL)."""
+    k = RESOLUTION_SUBDIVISIONS
+    n = sigma.size - 1
+    fine = np.linspace(0.0, 1.0, n * k + 1)
+    fmid = 0.5 * (fine[:-1] + fine[1:])
+    h = link_length / k
+    sub = h * (term.density(fine[:-1]) + 4.0 * term.density(fmid) + term.density(fine[1:])) / 6.0
+    refined = sub.reshape(n, k).sum(axis=1)
+    scale = max(float(np.max(np.abs(refined))), float(np.max(np.abs(W))), 1e-300)
+    if not np.all(np.isfinite(refined)):
+        why = "is not finite between the sample points"
+    elif float(np.max(np.abs(refined - W))) / scale > RESOLUTION_RTOL:
+        why = (f"changes its lumped link weights by {float(np.max(np.abs(refined - W))) / scale:.1%} when each "
+               f"link is subdivided {k}x")
+    else:
+        # a peak narrower than the finer rule: the profile's largest value (probed as Load.scale does) far
+        # above every lumped link intensity
+        peak = float(np.max(np.abs(term.density(np.linspace(0.0, 1.0, PEAK_PROBES))))) * link_length
+        if not peak > PEAK_FACTOR * scale:
+            return
+        why = (f"peaks at {peak / link_length:.3g} per unit length, while its largest lumped link intensity is "
+               f"{max(float(np.max(np.abs(W))), 0.0) / link_length:.3g}")
+    warnings.warn(f"{term.profile.name}: the weight profile varies below the link length (it {why}); the "
+                  "discrete model misses that detail - use more segments or a smoother profile",
+                  UnresolvedWeightWarning, stacklevel=4)
 
 
 def Weight(profile: Callable | Sequence[float], name: str = "weight profile") -> Load:
