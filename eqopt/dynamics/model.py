@@ -1,0 +1,387 @@
+"""The paper's bead model (Section 4): damped velocity-Verlet dynamics of N + 1 beads.
+
+Beads sit at the N + 1 nodes of the scene's discretisation; the two end beads
+are fixed at the supports.  Forces on the interior beads (non-dimensional
+units, see :mod:`eqopt.dynamics.options`):
+
+* springs between neighbours, energy ``k (r - l)^2`` with ``k = EA / (2 l)``;
+* the steep repulsion ``eps (0.8 l / r)^5`` between beads ``|i - j| >= 2``
+  closer than the contact distance (force-shifted to vanish there), found
+  with a k-d tree neighbour list (:class:`scipy.spatial.cKDTree`) rebuilt only
+  when beads have moved more than half the skin, never an O(N^2) loop;
+* the scene's loads through :meth:`eqopt.discrete.LoadModel.forces` (weight
+  lumped at the nodes, slope-dependent loads from the adjacent links,
+  pressure normal to them), evaluated at the current, slightly stretched
+  configuration;
+* obstacles as stiff penalties ``kappa * depth`` along the obstacle normal,
+  taken numerically from ``signed_distance`` (central differences);
+* artificial damping ``-gamma m v``, integrated exactly (``v *= exp(-gamma dt / 2)``
+  around the Verlet kick-drift-kick), which keeps the scheme stable for any gamma.
+
+:func:`simulate` runs one scene from an initial shape; the load protocol in
+:mod:`eqopt.dynamics.protocol` drives the same :class:`BeadState` through a
+sequence of loads.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq
+from scipy.spatial import cKDTree
+
+from ..discrete import LoadModel
+from ..scene import Scene
+from .options import DynamicsError, DynamicsOptions
+
+__all__ = ["simulate", "DynamicsResult", "BeadState", "initial_arc", "load_scale"]
+
+#: relative step of the central difference that turns signed_distance into a normal
+_NORMAL_STEP = 1e-6
+#: the repulsion's reference distance is this fraction of l (the paper's 0.8)
+_REPULSION_CORE = 0.8
+#: the time-step bound assumes contacts no closer than this fraction of the contact distance
+_STIFFEST_CONTACT = 0.8
+
+
+def load_scale(scene: Scene) -> float:
+    """The force-per-length unit q: ``|g|`` when the scene has gravity (load cycles keep it fixed), else the
+    largest load intensity."""
+    return abs(scene.load.g) if scene.load.g != 0.0 else scene.load.scale
+
+
+def initial_arc(scene: Scene, side: float = -1.0) -> np.ndarray:
+    """A circular arc of the string's length through both supports (physical units), bulging below the chord
+    (``side=-1``) or above it (``side=+1``), beads equally spaced along it."""
+    x0, y0 = scene.span
+    chord = math.hypot(x0, y0)
+    ratio = scene.length / chord
+    # arc of opening angle theta on a circle of radius R: L = R theta, chord = 2 R sin(theta / 2)
+    theta = brentq(lambda t: (t / 2.0) / math.sin(t / 2.0) - ratio, 1e-9, 2.0 * math.pi - 1e-12)
+    radius = scene.length / theta
+    ang = np.linspace(-theta / 2.0, theta / 2.0, scene.segments + 1)
+    u = radius * np.sin(ang)  # along the chord, from its midpoint
+    v = radius * (np.cos(ang) - math.cos(theta / 2.0))  # off the chord, >= 0
+    ex = np.array([x0, y0]) / chord
+    ey = np.array([-ex[1], ex[0]])
+    mid = 0.5 * np.array([x0, y0])
+    pts = mid + u[:, None] * ex + (math.copysign(1.0, side) * v)[:, None] * ey
+    pts[0], pts[-1] = (0.0, 0.0), (x0, y0)
+    return pts
+
+
+@dataclass(frozen=True, eq=False)
+class DynamicsResult:
+    """One bead-model run.  Shapes in the scene's (physical) units, times in ``sqrt(rho x0 / q)``.
+
+    ``times``/``trajectory``: decimated frames (K,), (K, N+1, 2), the first one the initial shape.
+    ``history_time``/``kinetic_energy``/``max_velocity``/``depth_history``: sampled every
+    ``options.check_every`` steps (kinetic energy in q x0^2, velocity in sqrt(q x0 / rho), and the depth of
+    the middle bead below the chord, signed, in x0).
+    ``settled`` says whether the paper's rule was met (``settle_time`` when), else the run stopped at
+    ``time`` = the cap.  ``max_strain``: largest link strain at the end (the stretch bias);
+    ``contacts``: bead pairs inside the contact distance at the end; ``penetration``: deepest obstacle
+    penetration at the end, in x0.
+    """
+
+    scene: Scene
+    options: DynamicsOptions
+    nodes: np.ndarray
+    velocities: np.ndarray
+    settled: bool
+    settle_time: float | None
+    time: float
+    steps: int
+    wall_time: float
+    dt: float
+    times: np.ndarray
+    trajectory: np.ndarray
+    history_time: np.ndarray
+    kinetic_energy: np.ndarray
+    max_velocity: np.ndarray
+    depth_history: np.ndarray
+    max_strain: float
+    contacts: int
+    penetration: float
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def sag(self) -> float:
+        """Largest depth below the chord, measured vertically (as :attr:`eqopt.Equilibrium.sag`)."""
+        return _sag(self.nodes, self.scene.span)
+
+    @property
+    def status(self) -> str:
+        return "settled" if self.settled else "not_settled"
+
+    def summary(self) -> str:
+        st = f"settled at t = {self.settle_time:.4g}" if self.settled else \
+            f"NOT settled within t = {self.time:.4g} (max velocity {self.max_velocity[-1]:.3g})"
+        return "\n".join([
+            f"dynamics  : {st}",
+            f"steps     : {self.steps} (dt {self.dt:.3g}), wall {self.wall_time:.3g} s",
+            f"sag       : {self.sag:.6g}",
+            f"strain    : max {self.max_strain:.3g} (stretch bias), contacts {self.contacts}, "
+            f"penetration {self.penetration:.3g}"])
+
+
+def _sag(nodes: np.ndarray, span) -> float:
+    x0, y0 = span
+    return float(np.max(nodes[:, 0] * (y0 / x0) - nodes[:, 1]))
+
+
+class BeadState:
+    """Positions and velocities of the beads (non-dimensional) and the force model of a scene.
+
+    :meth:`set_scene` swaps the loads (same string, same supports) without touching the state, which is
+    how a load cycle changes the load level.
+    """
+
+    def __init__(self, scene: Scene, options: DynamicsOptions, initial=None):
+        if not isinstance(scene, Scene):
+            raise DynamicsError("scene", scene, "must be an eqopt.Scene")
+        if not isinstance(options, DynamicsOptions):
+            raise DynamicsError("options", options, "must be a DynamicsOptions")
+        self.opt = options
+        self.x0 = scene.x0
+        self._string = (scene.segments, scene.length, scene.span)
+        n = scene.segments
+        self.l = scene.length / (n * self.x0)
+        self.mass = self.l  # unit line density: each bead carries one link's mass
+        self.k = options.axial_stiffness / (2.0 * self.l)
+        self.rc = options.contact_distance * self.l
+        self.eps = options.repulsion * self.k * self.l ** 2
+        self._rep_c = 5.0 * self.eps * (_REPULSION_CORE * self.l) ** 5
+        self.kappa = options.obstacle_stiffness * 2.0 * self.k
+        self.set_scene(scene)
+        self.X = self._initial(scene, initial)
+        self.V = np.zeros_like(self.X)
+        self.t = 0.0
+        self.steps = 0
+        # the stiffest mode: the chain's highest spring mode (4 * 2k / m), a few compressed contacts, a penalty
+        r_min = _STIFFEST_CONTACT * self.rc
+        k_rep = 30.0 * self.eps * (_REPULSION_CORE * self.l) ** 5 / r_min ** 7 if self.eps else 0.0
+        k_obs = self.kappa if self.obstacles else 0.0
+        omega = math.sqrt((8.0 * self.k + 4.0 * k_rep + k_obs) / self.mass)
+        self.dt_stable = options.dt_safety * 2.0 / omega
+        self.dt = self.dt_stable
+        self._pairs = np.zeros((0, 2), dtype=int)
+        self._X_ref = None
+        self.A = self._accel(self.X)
+
+    # ---- set-up ----------------------------------------------------------
+    def set_scene(self, scene: Scene) -> None:
+        if (scene.segments, scene.length, scene.span) != self._string:
+            raise DynamicsError("scene", scene, "a bead state keeps its string: same length, span and segments")
+        self.scene = scene
+        self.q = load_scale(scene)
+        self.loads = LoadModel.from_load(scene.load, scene.length / self.x0, scene.segments, self.q * self.x0)
+        self.obstacles = scene.all_obstacles
+        self.repulsive = bool(scene.self_contact and self.eps > 0.0)
+
+    def _initial(self, scene: Scene, initial) -> np.ndarray:
+        if initial is None:
+            nodes = initial_arc(scene)
+        else:
+            nodes = getattr(initial, "nodes", initial)  # an Equilibrium or DynamicsResult, or an array
+            try:
+                nodes = np.array(nodes, dtype=float)
+            except (TypeError, ValueError):
+                raise DynamicsError("initial", initial, "must be an (N+1, 2) array of nodes or a result") from None
+            if nodes.shape != (scene.segments + 1, 2):
+                raise DynamicsError("initial", nodes.shape, f"must have shape ({scene.segments + 1}, 2)")
+            if not np.all(np.isfinite(nodes)):
+                raise DynamicsError("initial", "non-finite values", "must be finite")
+            ends = np.array([[0.0, 0.0], list(scene.span)])
+            if np.max(np.abs(nodes[[0, -1]] - ends)) > 1e-9 * scene.chord:
+                raise DynamicsError("initial", nodes[[0, -1]].tolist(), f"must start at (0, 0) and end at "
+                                    f"the span {scene.span}")
+        return nodes / self.x0
+
+    # ---- forces ----------------------------------------------------------
+    def _build_pairs(self, X: np.ndarray) -> None:
+        tree = cKDTree(X)
+        pairs = tree.query_pairs(self.rc + self.opt.skin * self.l, output_type="ndarray")
+        self._pairs = pairs[np.abs(pairs[:, 0] - pairs[:, 1]) >= 2] if pairs.size else np.zeros((0, 2), int)
+        self._X_ref = X.copy()
+
+    def _repulsion(self, X: np.ndarray, F: np.ndarray) -> int:
+        half_skin = 0.5 * self.opt.skin * self.l
+        if self._X_ref is None or np.max(np.sum((X - self._X_ref) ** 2, axis=1)) > half_skin ** 2:
+            self._build_pairs(X)
+        if not self._pairs.size:
+            return 0
+        i, j = self._pairs[:, 0], self._pairs[:, 1]
+        d = X[j] - X[i]
+        r = np.hypot(d[:, 0], d[:, 1])
+        close = r < self.rc
+        if not np.any(close):
+            return 0
+        i, j, d, r = i[close], j[close], d[close], r[close]
+        mag = self._rep_c * (r ** -6 - self.rc ** -6)  # force-shifted: zero at the contact distance
+        f = (mag / r)[:, None] * d  # push on j, away from i
+        n = X.shape[0]
+        for c in (0, 1):
+            F[:, c] += np.bincount(j, f[:, c], n) - np.bincount(i, f[:, c], n)
+        return int(close.sum())
+
+    def _obstacles(self, X: np.ndarray, F: np.ndarray) -> float:
+        deepest = 0.0
+        h = _NORMAL_STEP
+        for ob in self.obstacles:
+            dist = np.asarray(ob.signed_distance(X * self.x0), dtype=float) / self.x0
+            inside = np.flatnonzero(dist < 0.0)
+            if not inside.size:
+                continue
+            p = X[inside] * self.x0
+            step = h * self.x0
+            gx = ob.signed_distance(p + [step, 0.0]) - ob.signed_distance(p - [step, 0.0])
+            gy = ob.signed_distance(p + [0.0, step]) - ob.signed_distance(p - [0.0, step])
+            g = np.stack([gx, gy], axis=1)
+            g /= np.maximum(np.hypot(g[:, 0], g[:, 1]), 1e-300)[:, None]
+            F[inside] += (self.kappa * -dist[inside])[:, None] * g
+            deepest = max(deepest, float(-dist[inside].min()))
+        return deepest
+
+    def forces(self, X: np.ndarray) -> np.ndarray:
+        """All forces on the beads at X (non-dimensional), the fixed ends included."""
+        d = X[1:] - X[:-1]
+        r = np.hypot(d[:, 0], d[:, 1])
+        fs = (2.0 * self.k * (r - self.l) / r)[:, None] * d  # pulls node j towards j+1 when stretched
+        F = self.loads.forces(X)
+        F[:-1] += fs
+        F[1:] -= fs
+        self.n_contacts = self._repulsion(X, F) if self.repulsive else 0
+        self.penetration = self._obstacles(X, F) if self.obstacles else 0.0
+        return F
+
+    def _accel(self, X: np.ndarray) -> np.ndarray:
+        A = self.forces(X) / self.mass
+        A[0] = A[-1] = 0.0
+        return A
+
+    # ---- integration -----------------------------------------------------
+    def step(self) -> None:
+        dt = self.dt
+        c = math.exp(-0.5 * self.opt.damping * dt)
+        V = self.V
+        V *= c
+        V += 0.5 * dt * self.A
+        self.X += dt * V
+        self.A = self._accel(self.X)
+        V += 0.5 * dt * self.A
+        V *= c
+        self.t += dt
+        self.steps += 1
+        if self.steps % self.opt.dt_adjust_every == 0:
+            vmax = float(np.max(np.abs(V)))
+            limit = self.opt.max_displacement * self.l / vmax if vmax > 0.0 else math.inf
+            self.dt = min(self.dt_stable, limit)
+
+    def kinetic_energy(self) -> float:
+        return 0.5 * self.mass * float(np.sum(self.V ** 2))
+
+    def max_velocity(self) -> float:
+        return float(np.max(np.abs(self.V)))
+
+    def max_strain(self) -> float:
+        d = np.diff(self.X, axis=0)
+        return float(np.max(np.hypot(d[:, 0], d[:, 1]) / self.l - 1.0))
+
+    def mid_depth(self) -> float:
+        """Depth of the middle bead below the chord, measured vertically (signed; non-dimensional)."""
+        x, y = self.X[self.X.shape[0] // 2]
+        return float(x * self.scene.y0 / self.x0 - y)
+
+    def nodes(self) -> np.ndarray:
+        return self.X * self.x0
+
+    def run(self, max_time: float, *, record: bool = True, stop_when_settled: bool = True,
+            monitor=None) -> dict:
+        """Integrate for at most ``max_time`` (from now), applying the settling rule; returns the histories.
+
+        ``monitor(state)`` is called at every check (e.g. to measure the error against a reference).
+        """
+        opt = self.opt
+        t_start = self.t
+        t_end = t_start + max_time
+        hist_t, hist_ke, hist_v, hist_sag = [self.t], [self.kinetic_energy()], [self.max_velocity()], \
+            [self.mid_depth()]
+        frames_t, frames = [self.t], [self.nodes()]
+        next_frame = self.t + opt.record_interval
+        quiet_since = None
+        settled_at = None
+        while self.t < t_end:
+            for _ in range(opt.check_every):
+                self.step()
+            vmax = self.max_velocity()
+            if not math.isfinite(vmax):
+                raise FloatingPointError(f"bead model diverged at t = {self.t:.6g} (dt = {self.dt:.3g}); "
+                                         "lower dt_safety or raise damping")
+            hist_t.append(self.t)
+            hist_ke.append(self.kinetic_energy())
+            hist_v.append(vmax)
+            hist_sag.append(self.mid_depth())
+            if record and self.t >= next_frame:
+                frames_t.append(self.t)
+                frames.append(self.nodes())
+                next_frame += opt.record_interval * max(1.0, math.floor((self.t - next_frame) /
+                                                                        opt.record_interval) + 1.0)
+            if monitor is not None:
+                monitor(self)
+            if self.t - t_start >= opt.min_time and vmax < opt.velocity_tol:
+                quiet_since = self.t if quiet_since is None else quiet_since
+                if self.t - quiet_since >= opt.settle_window:
+                    settled_at = self.t
+                    if stop_when_settled:
+                        break
+            else:
+                quiet_since = None
+                settled_at = None
+        if record and frames_t[-1] != self.t:
+            frames_t.append(self.t)
+            frames.append(self.nodes())
+        return {"history_time": np.array(hist_t), "kinetic_energy": np.array(hist_ke),
+                "max_velocity": np.array(hist_v), "depth_history": np.array(hist_sag) * self.x0,
+                "times": np.array(frames_t), "trajectory": np.array(frames),
+                "settled": settled_at is not None, "settle_time": settled_at}
+
+
+def simulate(scene: Scene, *, initial=None, options: DynamicsOptions | None = None, max_time: float | None = None,
+             record: bool = True, monitor=None) -> DynamicsResult:
+    """Run the paper's bead model on ``scene`` until the beads settle or ``max_time`` passes.
+
+    Parameters
+    ----------
+    scene : the string, its supports, loads and obstacles; one bead per node (``scene.segments + 1``).
+    initial : starting shape: None (a circular arc of the string's length below the chord), an
+        ``(N+1, 2)`` array in the scene's units, or a result with ``.nodes`` (an :class:`~eqopt.Equilibrium`
+        or :class:`DynamicsResult`).  The beads start at rest.
+    options : :class:`~eqopt.dynamics.DynamicsOptions` (default options if None).
+    max_time : time cap (non-dimensional); default ``options.max_time``.
+    record : keep the decimated trajectory (every ``options.record_interval``).
+    monitor : optional callable ``monitor(state)`` called at every check with the :class:`BeadState`.
+    """
+    options = DynamicsOptions() if options is None else options
+    if not isinstance(options, DynamicsOptions):
+        raise DynamicsError("options", options, "must be a DynamicsOptions")
+    cap = options.max_time if max_time is None else max_time
+    if isinstance(cap, bool) or not isinstance(cap, (int, float)) or not math.isfinite(cap) or cap <= 0:
+        raise DynamicsError("max_time", max_time, "must be a positive finite number")
+    wall = time.perf_counter()
+    state = BeadState(scene, options, initial)
+    out = state.run(float(cap), record=record, monitor=monitor)
+    return _result(state, out, time.perf_counter() - wall)
+
+
+def _result(state: BeadState, out: dict, wall: float, **extra) -> DynamicsResult:
+    return DynamicsResult(scene=state.scene, options=state.opt, nodes=state.nodes(), velocities=state.V.copy(),
+                          settled=out["settled"], settle_time=out["settle_time"], time=state.t, steps=state.steps,
+                          wall_time=wall, dt=state.dt, times=out["times"], trajectory=out["trajectory"],
+                          history_time=out["history_time"], kinetic_energy=out["kinetic_energy"],
+                          max_velocity=out["max_velocity"], depth_history=out["depth_history"],
+                          max_strain=state.max_strain(), contacts=state.n_contacts,
+                          penetration=state.penetration * state.x0, extra=dict(extra))

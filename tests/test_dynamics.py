@@ -1,0 +1,172 @@
+"""Witness tests of the bead model (eqopt.dynamics, the paper's Section 4 method).
+
+Reference values:
+* the elastic catenary (Irvine, *Cable Structures*, 1981, eqs. 2.28-2.29): the closed form of a string with
+  axial stiffness EA under its own weight per unstretched length; written out below, solved with fsolve for
+  the two unknowns (horizontal tension H, arc length s* of the lowest point), independent of eqopt;
+* the inextensible catenary is its EA -> infinity limit;
+* the paper (Section 4): for g - p inside the critical range no equilibrium is reached; for g - h the string
+  settles into self-contact;
+* eqopt.solve's verdicts at the same ratios (the thing witnessed).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import fsolve
+
+import eqopt
+from eqopt import Bridge, Gravity, Pressure, Scene
+from eqopt.dynamics import DynamicsError, DynamicsOptions, load_cycle, motion_character, simulate
+
+
+def elastic_catenary(length, x0, y0, w, EA, s):
+    """Positions at unstretched arc lengths ``s`` of an elastic catenary hung from (0, 0) to (x0, y0)."""
+    def xy(H, ss, s):
+        x = H * s / EA + (H / w) * (np.arcsinh(w * (s - ss) / H) + np.arcsinh(w * ss / H))
+        y = w * (s ** 2 / 2 - ss * s) / EA + (np.sqrt(H ** 2 + w ** 2 * (s - ss) ** 2)
+                                              - np.sqrt(H ** 2 + w ** 2 * ss ** 2)) / w
+        return x, y
+
+    def res(p):
+        x, y = xy(math.exp(p[0]), p[1], length)
+        return [x - x0, y - y0]
+
+    p = fsolve(res, [0.0, length / 2], xtol=1e-14)
+    assert max(abs(v) for v in res(p)) < 1e-12
+    H, ss = math.exp(p[0]), p[1]
+    x, y = xy(H, ss, np.asarray(s, dtype=float))
+    tension = np.sqrt(H ** 2 + (w * (np.asarray(s) - ss)) ** 2)
+    return np.stack([x, y], axis=1), tension
+
+
+def test_catenary_matches_elastic_closed_form_within_stretch_bias():
+    L, EA, N = 1.5, 1000.0, 100
+    scene = Scene(L, (1.0, 0.0), Gravity(1.0), segments=N)
+    opts = DynamicsOptions(axial_stiffness=EA, velocity_tol=1e-5)
+    r = simulate(scene, options=opts, record=False)
+    assert r.settled
+    elastic, _ = elastic_catenary(L, 1.0, 0.0, 1.0, EA, scene.arc)
+    rigid, tension = elastic_catenary(L, 1.0, 0.0, 1.0, 1e15, scene.arc)
+    # Tolerance: the lumped chain's discretisation error, O(l^2): measured 1.3e-4 at N = 50 and 3.2e-5 at
+    # N = 100 for this catenary (the same error as the inextensible discrete chain against its continuum),
+    # doubled; the settling error v_tol * gamma / omega_1^2 ~ 1e-5 * 2 / 4 is below it.
+    tol = 6.5e-5
+    assert np.max(np.abs(r.nodes - elastic)) < tol
+    # The stretch bias, derived from k and the tension: to first order the string is longer by
+    # dL = int T ds / EA (T of the inextensible catenary), so its sag grows by dsag/dL * dL.
+    dL = float(np.trapezoid(tension, scene.arc)) / EA
+    h = 1e-4
+    sag = [float(-np.min(elastic_catenary(L + d, 1.0, 0.0, 1.0, 1e15, np.linspace(0, L + d, 201))[0][:, 1]))
+           for d in (-h, h)]
+    predicted = (sag[1] - sag[0]) / (2 * h) * dL
+    measured = r.sag - float(-np.min(rigid[:, 1]))
+    assert predicted > 5 * tol  # the bias is resolved: the test could see it missing
+    assert measured == pytest.approx(predicted, rel=0.1, abs=tol)
+    # and the beads sit measurably off the inextensible string by about that bias
+    assert np.max(np.abs(r.nodes - rigid)) > 0.5 * predicted
+
+
+def test_gp_critical_range_never_settles():
+    # L/x0 = 1.5 > p/g = 1.25 > 1: Corollary 1, no smooth equilibrium; eqopt reports no_equilibrium at N = 50
+    scene = Scene(1.5, (1.0, 0.0), Gravity(1.0) - 1.25 * Bridge(1.0), segments=50)
+    static = eqopt.solve(scene)
+    assert static.status is eqopt.Status.NO_EQUILIBRIUM
+    r = simulate(scene, max_time=20.0, record=False)
+    assert not r.settled
+    tail = r.history_time > 10.0
+    # the motion is sustained: the velocity never comes near the settling threshold in the second half
+    # (a damped transient would have decayed by e^-(gamma t) = e^-20 by then)
+    assert np.min(r.max_velocity[tail]) > 10 * r.options.velocity_tol
+    ch = motion_character(r.history_time, r.kinetic_energy, r.depth_history)
+    assert not ch["ke_decaying"] and ch["kind"] in ("periodic", "aperiodic")
+
+
+def test_gh_settles_into_the_self_contact_state_eqopt_finds():
+    # h/g = 0.9 inside x0/L < h/g < 1 (Corollary 3) at L/x0 = 1.5: the paper's self-contact regime
+    scene = Scene(1.5, (1.0, 0.0), Gravity(1.0) - 0.9 * Pressure(1.0), segments=50)
+    static = eqopt.solve(scene)
+    assert static.status is eqopt.Status.SOLVED and static.regime is eqopt.Regime.SELF_CONTACT
+    r = simulate(scene, max_time=40.0, record=False)
+    assert r.settled and r.contacts > 0
+    # Tolerance: half a link.  Which beads touch is decided to within one bead (the repulsion lets touching
+    # beads come slightly closer than the static model's distance l, and the stretch bias moves the shape by
+    # ~5e-4 x0), so the contact zone and the kink can sit up to about half a link apart.
+    l = scene.link_length
+    assert np.max(np.linalg.norm(r.nodes - static.nodes, axis=1)) < 0.5 * l
+    assert r.sag == pytest.approx(static.sag, abs=0.1 * l)
+
+
+def test_stable_equilibrium_perturbed_returns():
+    scene = Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=50)
+    static = eqopt.solve(scene, stability=True)
+    assert static.stability.verdict == "stable"
+    s = scene.arc / scene.length
+    bump = 0.03 * np.stack([np.sin(2 * np.pi * s), np.sin(np.pi * s)], axis=1)  # zero at the supports
+    opts = DynamicsOptions(velocity_tol=1e-5)
+    base = simulate(scene, initial=static.nodes, options=opts, record=False)
+    kicked = simulate(scene, initial=static.nodes + bump, options=opts, record=False)
+    assert base.settled and kicked.settled
+    # both end in the bead model's (stretch-biased) equilibrium; the settling rule leaves v_tol * gamma /
+    # omega_1^2 ~ 1e-5 of each, so 1e-4 is generous yet 300 times smaller than the kick
+    assert np.max(np.abs(kicked.nodes - base.nodes)) < 1e-4
+    assert np.max(np.abs(kicked.trajectory[0] - base.nodes)) > 0.02
+
+
+def test_repulsion_pairs_found_by_kd_tree_match_brute_force():
+    from eqopt.dynamics import BeadState
+    scene = Scene(1.5, (1.0, 0.0), Gravity(1.0) - 0.9 * Pressure(1.0), segments=50)
+    r = simulate(scene, max_time=40.0, record=False)
+    st = BeadState(scene, DynamicsOptions(), r.nodes)
+    X = st.X
+    i, j = np.triu_indices(X.shape[0], 2)
+    brute = int(np.sum(np.linalg.norm(X[i] - X[j], axis=1) < st.rc))
+    assert st.n_contacts == brute > 0
+
+
+@pytest.mark.parametrize("field,value", [("axial_stiffness", -1.0), ("damping", float("nan")),
+                                         ("check_every", 0), ("dt_safety", 2.0), ("velocity_tol", "x")])
+def test_bad_options_name_the_field(field, value):
+    with pytest.raises(DynamicsError, match=field):
+        DynamicsOptions(**{field: value})
+
+
+def test_bad_input_names_the_field():
+    scene = Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=10)
+    with pytest.raises(DynamicsError, match="initial"):
+        simulate(scene, initial=np.zeros((5, 2)))
+    with pytest.raises(DynamicsError, match="max_time"):
+        simulate(scene, max_time=-1.0)
+    with pytest.raises(DynamicsError, match="parameter"):
+        load_cycle(scene, "L", [0.0, 1.0])
+    with pytest.raises(DynamicsError, match="values"):
+        load_cycle(scene, "h", [1.0, 0.0])
+
+
+def test_cli_simulate_bad_input_exit_code_2(capsys):
+    from eqopt.cli import main
+    assert main(["simulate", "--param", "x"]) == 2
+    assert "--param" in capsys.readouterr().err
+    assert main(["simulate", "--param", "h", "--steps", "1"]) == 2
+    assert "--steps" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_load_cycles_reproduce_the_paper():
+    """The paper's protocol at N = 50: g - h settles at every level (self-contact inside the critical range),
+    g - p does not settle inside 1 < p/g < L/x0 and settles outside it."""
+    base = Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=50)
+    gh = load_cycle(base, "h", np.linspace(0.0, 1.2, 7), hold_time=40.0, progress=False)
+    for lv in gh.levels:
+        assert lv.settled, lv.as_dict()
+        if 1.0 / 1.5 < lv.value < 1.0:
+            assert lv.contacts > 0
+    gp = load_cycle(base, "p", np.linspace(0.0, 2.0, 9), directions="up", hold_time=20.0, progress=False)
+    for lv in gp.levels:
+        if 1.0 < lv.value < 1.5:
+            assert not lv.settled and not lv.character["ke_decaying"]
+        elif lv.value < 1.0 or lv.value > 1.6:
+            assert lv.settled
