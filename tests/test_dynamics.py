@@ -116,6 +116,28 @@ def test_stable_equilibrium_perturbed_returns():
     assert np.max(np.abs(kicked.trajectory[0] - base.nodes)) > 0.02
 
 
+def test_saddle_perturbed_leaves_it_for_the_stable_state():
+    """g - h at h/g = 0.85, L/x0 = 1.5 (the tent), N = 50: eqopt's stability check calls the symmetric double
+    strand a saddle (one negative reduced-Hessian eigenvalue) and descend=True finds the stable, asymmetric
+    state below it.  Beads started on the saddle plus an antisymmetric kick of 1e-3 x0 must run away from it
+    (measured: 1.2e-2 x0) and come to rest near the stable state (measured 4.5e-3 x0 = 0.15 l)."""
+    scene = eqopt.builtin_scene("tent").replace(load=Gravity(1.0) - 0.85 * Pressure(1.0), segments=50)
+    saddle = eqopt.solve(scene, stability=True)
+    low = eqopt.solve(scene, stability=True, descend=True)
+    assert saddle.stability.verdict == "unstable" and low.stability.verdict == "stable"
+    s = scene.arc / scene.length
+    kick = 1e-3
+    start = saddle.nodes + kick * np.stack([0.0 * s, np.sin(2 * np.pi * s)], axis=1)
+    r = simulate(scene, initial=start, max_time=60.0, record=False)
+    assert r.settled
+    away = np.max(np.abs(r.nodes - saddle.nodes))
+    mirror = np.column_stack([scene.x0 - low.nodes[::-1, 0], low.nodes[::-1, 1]])
+    near = min(np.max(np.abs(r.nodes - low.nodes)), np.max(np.abs(r.nodes - mirror)))
+    assert away > 5 * kick  # the kick grew: the state was not stable for the beads either
+    # the stable state, to the self-contact tolerance (half a link) and closer than the saddle
+    assert near < 0.5 * scene.link_length and near < 0.5 * away
+
+
 def test_repulsion_pairs_found_by_kd_tree_match_brute_force():
     from eqopt.dynamics import BeadState
     scene = Scene(1.5, (1.0, 0.0), Gravity(1.0) - 0.9 * Pressure(1.0), segments=50)

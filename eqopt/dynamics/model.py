@@ -365,16 +365,23 @@ def simulate(scene: Scene, *, initial=None, options: DynamicsOptions | None = No
     record : keep the decimated trajectory (every ``options.record_interval``).
     monitor : optional callable ``monitor(state)`` called at every check with the :class:`BeadState`.
     """
+    options, cap = options_and_cap(options, max_time, "max_time")
+    wall = time.perf_counter()
+    state = BeadState(scene, options, initial)
+    out = state.run(cap, record=record, monitor=monitor)
+    return _result(state, out, time.perf_counter() - wall)
+
+
+def options_and_cap(options, cap, name: str) -> tuple[DynamicsOptions, float]:
+    """Validated options (default if None) and time cap (default ``options.max_time``); ``name`` is the
+    caller's name of the cap, for the error message."""
     options = DynamicsOptions() if options is None else options
     if not isinstance(options, DynamicsOptions):
         raise DynamicsError("options", options, "must be a DynamicsOptions")
-    cap = options.max_time if max_time is None else max_time
-    if isinstance(cap, bool) or not isinstance(cap, (int, float)) or not math.isfinite(cap) or cap <= 0:
-        raise DynamicsError("max_time", max_time, "must be a positive finite number")
-    wall = time.perf_counter()
-    state = BeadState(scene, options, initial)
-    out = state.run(float(cap), record=record, monitor=monitor)
-    return _result(state, out, time.perf_counter() - wall)
+    value = options.max_time if cap is None else cap
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+        raise DynamicsError(name, cap, "must be a positive finite number")
+    return options, float(value)
 
 
 def _result(state: BeadState, out: dict, wall: float, **extra) -> DynamicsResult:

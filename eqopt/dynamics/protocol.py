@@ -21,7 +21,7 @@ import numpy as np
 
 from ..scene import Scene
 from ..sweep import _progress as _sweep_progress, schedule, scene_at
-from .model import BeadState, DynamicsResult, _result, _sag
+from .model import BeadState, DynamicsResult, _result, _sag, options_and_cap
 from .options import DynamicsError, DynamicsOptions
 
 __all__ = ["load_cycle", "CycleResult", "Level", "motion_character", "CYCLE_PARAMETERS"]
@@ -163,12 +163,7 @@ def load_cycle(scene: Scene, parameter: str, values, *, directions: str = "up-do
         raise DynamicsError("scene", scene, "must be an eqopt.Scene")
     if scene.load.g == 0.0:
         raise DynamicsError("scene.load.g", 0.0, "a load cycle keeps gravity fixed: the scene needs gravity")
-    options = DynamicsOptions() if options is None else options
-    if not isinstance(options, DynamicsOptions):
-        raise DynamicsError("options", options, "must be a DynamicsOptions")
-    hold = options.max_time if hold_time is None else hold_time
-    if isinstance(hold, bool) or not isinstance(hold, (int, float)) or not math.isfinite(hold) or hold <= 0:
-        raise DynamicsError("hold_time", hold_time, "must be a positive finite number")
+    options, hold = options_and_cap(options, hold_time, "hold_time")
     try:
         points = schedule(values, directions)
     except ValueError as exc:
