@@ -10,7 +10,9 @@ Cases (L/x0 = 1.5, 99 links = the paper's 100 beads):
 
 ``eqopt.solve`` is timed cold (median of repeats).  The bead model starts from rest on the default circular
 arc; a monitor records its error at every check, and "time to accuracy eps" is the wall time after which the
-error stays below eps for the rest of the run.  Targets: 1e-3 x0, 3e-4 x0, and the static solver's own error.
+error stays below eps for the rest of the run.  Targets: 30, 10, 3 and 1.5 times the static solver's own error.  To keep the
+machine's load out of the comparison along one run, a target's wall time is its step count times the run's
+mean wall time per step.
 The bead model's floor is its stretch bias (~T / EA per unit length), so the stiffness EA is varied too; the
 time to settle by the paper's rule (velocity below 1e-4) is reported as the practical cost (one does not know
 the error of a run).
@@ -42,7 +44,11 @@ from cases import catenary, catenary_positions  # noqa: E402  (closed forms of t
 
 OUT = ROOT / "studies" / "output"
 N = 99
-STIFFNESS = (1e3, 1e4)
+#: axial stiffness EA per case: the gravity floor is the stretch bias (~1/EA), so it gets a stiffer string
+#: too; the g - h floor is the contact geometry at 99 links (~1e-2 x0 against 4 x 99), EA does not lower it
+STIFFNESS = {"gravity": (1e3, 1e4, 1e5), "g - h (h/g = 0.9)": (1e3, 1e4)}
+#: accuracy targets as multiples of the static solver's own error in the case
+TARGETS = (30.0, 10.0, 3.0, 1.5)
 REPEATS = 7
 
 
@@ -61,20 +67,19 @@ def _error(nodes, ref):
 
 def _dynamics(scene, ref, EA, max_time):
     opts = DynamicsOptions(axial_stiffness=EA, velocity_tol=1e-4)
-    log = {"wall": [], "t": [], "err": []}
-    wall0 = [None]
+    log = {"t": [], "err": [], "steps": []}
 
     def monitor(state):
-        log["wall"].append(time.perf_counter() - wall0[0])
         log["t"].append(state.t)
+        log["steps"].append(state.steps)
         log["err"].append(_error(state.nodes(), ref))
 
-    # settle by the paper's rule, then keep running (stop_when_settled is on in simulate: run twice:
-    # one run timed to settling, one to the floor with the monitor)
+    # two runs: one timed to settling by the paper's rule, one to the floor (tighter rule) with the monitor
     r_settle = simulate(scene, options=opts, max_time=max_time, record=False)
-    wall0[0] = time.perf_counter()
     r = simulate(scene, options=opts.replace(velocity_tol=1e-7), max_time=max_time, record=False, monitor=monitor)
-    return r_settle, r, {k: np.array(v) for k, v in log.items()}
+    log = {k: np.array(v) for k, v in log.items()}
+    log["wall"] = log["steps"] * (r.wall_time / r.steps)  # mean wall time per step of this run
+    return r_settle, r, log
 
 
 def _time_to(log, eps):
@@ -101,17 +106,17 @@ def main() -> None:
     for label, scene, ref, cap in cases:
         st, t_static = _static(scene)
         e_static = _error(st.nodes, ref)
-        for EA in STIFFNESS:
+        for EA in STIFFNESS[label]:
             rs, r, log = _dynamics(scene, ref, EA, cap)
             curves.append((label, EA, log, t_static, e_static))
             row = {"case": label, "static_ms": 1e3 * t_static, "static_error": e_static, "EA": EA,
                    "dyn_floor": float(log["err"][-1]), "dyn_settled": rs.settled,
                    "dyn_settle_s": rs.wall_time, "settle_ratio": rs.wall_time / t_static,
                    "settle_error": _error(rs.nodes, ref), "steps_to_settle": rs.steps}
-            for name, eps in (("1e-3", 1e-3), ("3e-4", 3e-4), ("static", e_static)):
-                tt = _time_to(log, eps)
-                row[f"t_{name}_s"] = tt
-                row[f"ratio_{name}"] = tt / t_static if tt is not None else None
+            for m in TARGETS:
+                tt = _time_to(log, m * e_static)
+                row[f"t_{m:g}x_s"] = tt
+                row[f"ratio_{m:g}x"] = tt / t_static if tt is not None else None
             rows.append(row)
             print(row, flush=True)
 
@@ -120,23 +125,22 @@ def main() -> None:
         w.writeheader()
         w.writerows(rows)
 
-    def f(v, fmt):
-        return "not reached" if v is None else format(v, fmt)
+    def cell(t, ratio):
+        return "not reached" if t is None else f"{t:.3g} ({ratio:.0f}x)"
 
     lines = ["# Static solve against the bead model at equal accuracy", "",
              f"{platform.processor() or platform.machine()}, python {platform.python_version()}, "
              f"{N} links, L/x0 = 1.5; all timings in this one run (a shared 2-core machine: absolute times "
              "vary, the ratios less).", "",
-             "| case | static: ms, error / x0 | EA | bead floor / x0 | to 1e-3: s (ratio) | to 3e-4: s (ratio) | "
-             "to static's error: s (ratio) | settle (v < 1e-4): s (ratio), error |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| case | static: ms, error / x0 | EA | bead floor / x0 | "
+             + " | ".join(f"to {m:g} x static error: s (ratio)" for m in TARGETS)
+             + " | settle (v < 1e-4): s (ratio), error |",
+             "|---|---|---|---|" + "---|" * len(TARGETS) + "---|"]
     for r in rows:
         lines.append(
             f"| {r['case']} | {r['static_ms']:.2f}, {r['static_error']:.1e} | {r['EA']:.0e} | {r['dyn_floor']:.1e} "
-            f"| {f(r['t_1e-3_s'], '.3g')} ({f(r['ratio_1e-3'], '.0f')}x) "
-            f"| {f(r['t_3e-4_s'], '.3g')} ({f(r['ratio_3e-4'], '.0f')}x) "
-            f"| {f(r['t_static_s'], '.3g')} ({f(r['ratio_static'], '.0f')}x) "
-            f"| {r['dyn_settle_s']:.3g} ({r['settle_ratio']:.0f}x), {r['settle_error']:.1e} |")
+            + "".join(f"| {cell(r[f't_{m:g}x_s'], r[f'ratio_{m:g}x'])} " for m in TARGETS)
+            + f"| {r['dyn_settle_s']:.3g} ({r['settle_ratio']:.0f}x), {r['settle_error']:.1e} |")
     lines += ["", "Ratios are bead-model wall time / static wall time. The bead error includes the stretch bias "
               "(~1/EA) and the lumped discretisation error (the same O(1/N^2) as the static chain's); a stiffer "
               "string lowers the floor but shrinks the stable time step like 1/sqrt(EA)."]

@@ -176,6 +176,19 @@ def test_cli_simulate_bad_input_exit_code_2(capsys):
     assert "--steps" in capsys.readouterr().err
 
 
+def test_cli_simulate_cycle_writes_table_figures_and_animation(tmp_path, capsys):
+    from eqopt.cli import main
+    out = tmp_path / "run"
+    code = main(["simulate", "--param", "h", "--from", "0", "--to", "0.5", "--steps", "2", "--segments", "16",
+                 "--max-time", "1", "--out", str(out), "--animate", "--json"])
+    assert code == 0
+    import json
+    data = json.loads(capsys.readouterr().out)
+    assert [lv["value"] for lv in data["levels"]] == [0.0, 0.5, 0.0]
+    for name in ("levels.csv", "shapes.npz", "cycle.png", "history.png", "motion.gif"):
+        assert (out / name).stat().st_size > 0
+
+
 @pytest.mark.slow
 def test_load_cycles_reproduce_the_paper():
     """The paper's protocol at N = 50: g - h settles at every level (self-contact inside the critical range),

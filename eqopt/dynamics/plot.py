@@ -21,9 +21,10 @@ def history_figure(result, path) -> Path:
     plt = _plt()
     fig, ax = plt.subplots(3, 1, figsize=(7, 6.5), sharex=True)
     t = result.history_time
-    ax[0].semilogy(t, np.maximum(result.kinetic_energy, 1e-300))
+    ke, vm = result.kinetic_energy, result.max_velocity
+    ax[0].semilogy(t[ke > 0], ke[ke > 0])  # the start from rest has none
     ax[0].set_ylabel("kinetic energy")
-    ax[1].semilogy(t, np.maximum(result.max_velocity, 1e-300))
+    ax[1].semilogy(t[vm > 0], vm[vm > 0])
     ax[1].axhline(result.options.velocity_tol, color="k", ls=":", lw=0.8, label="settling threshold")
     ax[1].set_ylabel("max |v component|")
     ax[1].legend(fontsize=8)
