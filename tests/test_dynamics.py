@@ -138,6 +138,23 @@ def test_saddle_perturbed_leaves_it_for_the_stable_state():
     assert near < 0.5 * scene.link_length and near < 0.5 * away
 
 
+def test_string_on_a_ground_settles_onto_the_static_contact_state():
+    # L/x0 = 1.5 hangs 0.5 below its supports; a ground at y = -0.3 catches its middle (eqopt: ground contact)
+    scene = Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=40, ground=eqopt.Ground(-0.3))
+    static = eqopt.solve(scene)
+    assert static.success and static.regime is eqopt.Regime.GROUND_CONTACT
+    r = simulate(scene, max_time=40.0, record=False)  # the default start (an arc) is moved out of the ground
+    assert r.settled
+    l = scene.link_length
+    # a bead lying on the ground carries its nodal weight g l (= l here) on the penalty kappa, so it sinks
+    # l / kappa (measured: exactly that); the bound allows 10 nodal weights for the touchdown beads, where
+    # the tension turns
+    kappa = r.options.obstacle_stiffness * r.options.axial_stiffness / l
+    assert 0.0 < r.penetration < 10 * l / kappa
+    # shape: the stretch bias (~5e-4 x0 for the free catenary, less here: shorter free spans), doubled
+    assert np.max(np.linalg.norm(r.nodes - static.nodes, axis=1)) < 1e-3
+
+
 def test_repulsion_pairs_found_by_kd_tree_match_brute_force():
     from eqopt.dynamics import BeadState
     scene = Scene(1.5, (1.0, 0.0), Gravity(1.0) - 0.9 * Pressure(1.0), segments=50)

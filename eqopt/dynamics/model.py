@@ -184,7 +184,7 @@ class BeadState:
 
     def _initial(self, scene: Scene, initial) -> np.ndarray:
         if initial is None:
-            nodes = initial_arc(scene)
+            return self._outside_obstacles(initial_arc(scene) / self.x0)
         else:
             nodes = getattr(initial, "nodes", initial)  # an Equilibrium or DynamicsResult, or an array
             try:
@@ -200,6 +200,25 @@ class BeadState:
                 raise DynamicsError("initial", nodes[[0, -1]].tolist(), f"must start at (0, 0) and end at "
                                     f"the span {scene.span}")
         return nodes / self.x0
+
+    def _outside_obstacles(self, X: np.ndarray) -> np.ndarray:
+        """The default start moved out of the obstacles along their normals (links then start a little
+        compressed; a start deep inside a stiff penalty would fling the beads)."""
+        for ob in self.obstacles:
+            dist = np.asarray(ob.signed_distance(X * self.x0), dtype=float) / self.x0
+            inside = np.flatnonzero(dist < 0.0)
+            if inside.size:
+                X[inside] -= dist[inside][:, None] * self._normals(ob, X[inside])
+        return X
+
+    def _normals(self, ob, X: np.ndarray) -> np.ndarray:
+        """Unit gradients of ``ob.signed_distance`` at the beads X (central differences)."""
+        p = X * self.x0
+        step = _NORMAL_STEP * self.x0
+        gx = ob.signed_distance(p + [step, 0.0]) - ob.signed_distance(p - [step, 0.0])
+        gy = ob.signed_distance(p + [0.0, step]) - ob.signed_distance(p - [0.0, step])
+        g = np.stack([gx, gy], axis=1)
+        return g / np.maximum(np.hypot(g[:, 0], g[:, 1]), 1e-300)[:, None]
 
     # ---- forces ----------------------------------------------------------
     def _build_pairs(self, X: np.ndarray) -> None:
@@ -230,19 +249,12 @@ class BeadState:
 
     def _obstacles(self, X: np.ndarray, F: np.ndarray) -> float:
         deepest = 0.0
-        h = _NORMAL_STEP
         for ob in self.obstacles:
             dist = np.asarray(ob.signed_distance(X * self.x0), dtype=float) / self.x0
             inside = np.flatnonzero(dist < 0.0)
             if not inside.size:
                 continue
-            p = X[inside] * self.x0
-            step = h * self.x0
-            gx = ob.signed_distance(p + [step, 0.0]) - ob.signed_distance(p - [step, 0.0])
-            gy = ob.signed_distance(p + [0.0, step]) - ob.signed_distance(p - [0.0, step])
-            g = np.stack([gx, gy], axis=1)
-            g /= np.maximum(np.hypot(g[:, 0], g[:, 1]), 1e-300)[:, None]
-            F[inside] += (self.kappa * -dist[inside])[:, None] * g
+            F[inside] += (self.kappa * -dist[inside])[:, None] * self._normals(ob, X[inside])
             deepest = max(deepest, float(-dist[inside].min()))
         return deepest
 

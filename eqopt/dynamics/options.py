@@ -63,7 +63,11 @@ class DynamicsOptions:
     contact_distance
         Range of the repulsion in units of l; 1 matches the static solver's node-node distance >= l.
     obstacle_stiffness
-        Penalty stiffness of obstacles, per bead, in units of the spring constant 2k.
+        Penalty stiffness of obstacles, per bead, in units of the spring constant 2k (a bead pressed with
+        force f sinks f / (obstacle_stiffness * EA / l)).  Softer than the springs by default: a bead
+        entering or leaving contact within a step meets a kink in the force law, where velocity Verlet's
+        energy error grows with the contact stiffness times dt^2; at 1 a string resting on a ground
+        (N = 40) kept chattering at max velocity ~5e-3, at 0.1 it settles.
     damping
         Artificial velocity damping rate gamma (units 1/time): ``dv/dt = ... - gamma v``.
     dt_safety, max_displacement, dt_adjust_every
@@ -88,7 +92,7 @@ class DynamicsOptions:
     axial_stiffness: float = 1000.0
     repulsion: float = 0.01
     contact_distance: float = 1.0
-    obstacle_stiffness: float = 1.0
+    obstacle_stiffness: float = 0.1
     damping: float = 2.0
     dt_safety: float = 0.5
     max_displacement: float = 0.05
