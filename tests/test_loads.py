@@ -47,9 +47,9 @@ def test_gravity_resultant_is_vertical_at_every_slope():
 
 def test_algebra_is_linear():
     a = Gravity(1) - Pressure(0.8)
-    assert a.g == 1.0 and a.h == -0.8 and a.p == 0.0
+    assert a.intensity("g") == 1.0 and a.intensity("h") == -0.8 and a.intensity("p") == 0.0
     b = 2 * (Gravity(1) - Bridge(1.5)) + Wind(0.5)
-    assert (b.g, b.p, b.w, b.h) == (2.0, -3.0, 0.5, 0.0)
+    assert tuple(b.intensity(k) for k in "gpwh") == (2.0, -3.0, 0.5, 0.0)
     np.testing.assert_allclose((a + b).f_n(ALPHA), a.f_n(ALPHA) + b.f_n(ALPHA), atol=1e-14)
     np.testing.assert_allclose((a - a).f_n(ALPHA), 0.0, atol=0)
     assert (a - a).is_zero
@@ -94,3 +94,31 @@ def test_describe_and_repr():
     assert (Gravity(1) - Pressure(0.8)).describe() == "g=1 - h=0.8"
     assert "Pressure(-0.8)" in repr(Gravity(1) - Pressure(0.8))
     assert isinstance(eqopt.Load().describe(), str)
+
+
+def test_load_is_a_sum_of_terms():
+    load = Gravity(1) - Pressure(0.8) + Weight([1.0, 3.0]) + Bridge(0.1)
+    assert [t.kind for t in load.terms] == ["g", "p", "h", "weight"]  # canonical order, like terms merged
+    assert load.intensity("h") == -0.8 and load.intensity("w") == 0.0
+    assert load.dead_part() == Gravity(1) + Weight([1.0, 3.0])
+    # the keyword constructor sets one kind on top of the terms (what dataclasses.replace relies on)
+    assert Load(g=2.0, terms=load.terms) == load + Gravity(1)
+    weights = tuple((t.intensity, t.profile) for t in load.terms if t.kind == "weight")
+    assert Load(g=1.0, weights=weights) == load.dead_part()
+
+
+def test_weight_tangential_component_and_mirroring():
+    # f_t = g(sigma) sin(alpha) for a weight; mirroring reverses g along the string
+    f = Weight(lambda s: 1.0 + 2.0 * s)
+    a, sigma = np.linspace(-1, 1, 11), np.linspace(0, 1, 11)
+    np.testing.assert_allclose(f.f_t(a, sigma), (1 + 2 * sigma) * np.sin(a), atol=1e-15)
+    np.testing.assert_allclose(f.mirrored().weight_density(sigma), 3.0 - 2.0 * sigma, atol=1e-15)
+    arr = Weight([1.0, 3.0, 2.0]) - Pressure(0.5)
+    assert arr.mirrored() == Weight([2.0, 3.0, 1.0]) - Pressure(0.5)
+
+
+def test_mirrored_scene_keeps_every_term():
+    slope = eqopt.SlopeLoad(np.cos, np.sin, name="g")
+    s = eqopt.Scene(1.5, (1.0, 0.2), Gravity(1) + 0.3 * slope + Weight([1.0, 0.0]))
+    m = s.mirrored()
+    assert m.load == Gravity(1) + 0.3 * slope + Weight([0.0, 1.0])

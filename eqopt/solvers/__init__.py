@@ -19,8 +19,9 @@ from __future__ import annotations
 
 import importlib
 
-#: method name -> (module, class name); imported lazily so that e.g. CasADi is
-#: loaded only when a scene needs it.
+#: method name -> (module, class name), cheapest formulation first (``auto`` asks them in this
+#: order which is exact for a scene); imported lazily so that e.g. CasADi is loaded only when a
+#: scene needs it.
 REGISTRY = {
     "socp": ("eqopt.solvers.conic", "ConicBackend"),
     "nlp": ("eqopt.solvers.nlp", "NLPBackend"),
@@ -36,11 +37,5 @@ def get_backend(name: str):
         raise ValueError(f"method must be one of {['auto'] + sorted(REGISTRY)}, got {name!r}")
     if name not in _INSTANCES:
         module, cls = REGISTRY[name]
-        try:
-            mod = importlib.import_module(module)
-        except ModuleNotFoundError as exc:
-            if exc.name == module:
-                raise ValueError(f"method {name!r} is not available in this build ({module} missing)") from None
-            raise
-        _INSTANCES[name] = getattr(mod, cls)()
+        _INSTANCES[name] = getattr(importlib.import_module(module), cls)()
     return _INSTANCES[name]

@@ -1,0 +1,86 @@
+"""Starting shapes of the equations back-end: warm start, the SOCP of the dead-load part, arcs, the critical polygon."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..result import Status
+from .base import DiscreteProblem, initial_guess
+
+__all__ = ["starts", "critical_root", "critical_polygon_guess"]
+
+
+def _dead_part_guess(problem: DiscreteProblem):
+    """Nodes (scaled) of the equilibrium of the scene's dead-load part (weight only), or None.
+
+    Solved through :func:`eqopt.solve` - the same path, independent check included, as any
+    solve - with the convex obstacles only, so that ``auto`` takes the exact SOCP.
+    """
+    from ..solve import solve
+    sc = problem.scene
+    dead = sc.load.dead_part()
+    if dead.is_zero or float(np.mean(dead.weight_density(np.linspace(0.0, 1.0, 9)))) <= 0.0:
+        return None  # no weight, or weight acting upward: nothing to hang from
+    keep = tuple(ob for ob in sc.obstacles if ob.is_convex)
+    res = solve(sc.replace(load=dead, obstacles=keep, self_contact=False), polish=False)
+    if res.status not in (Status.SOLVED, Status.INACCURATE):
+        return None
+    return res.nodes / problem.length_unit
+
+
+def starts(problem: DiscreteProblem, warm: dict | None):
+    """Candidate starting shapes, best first: (label, nodes, tension or None)."""
+    out = []
+    if warm and warm.get("nodes") is not None and np.shape(warm["nodes"]) == (problem.N + 1, 2):
+        out.append(("warm start", np.asarray(warm["nodes"], dtype=float),
+                    None if warm.get("tension") is None else np.asarray(warm["tension"], dtype=float)))
+    # the sign of the load at the boundary slope says whether the string sags or arches
+    scene = problem.scene
+    fn = float(scene.load.f_n(scene.boundary_slope, None if scene.load.is_slope_only else 0.5))
+    order = (-1.0, 1.0) if fn >= 0 else (1.0, -1.0)
+    dead = _dead_part_guess(problem) if fn >= 0 else None
+    if dead is not None:
+        out.append(("SOCP of the dead-load part", dead, None))
+    for bulge in order:
+        out.append(("sagging arc" if bulge < 0 else "arching arc", initial_guess(problem, bulge), None))
+    poly = critical_polygon_guess(problem)
+    if poly is not None:
+        out.append(("vertical strands + wedge at the critical slope", poly, None))
+    return out
+
+
+def critical_root(load) -> float | None:
+    """The smallest critical root theta in (0, pi/2) of f_n (e.g. theta_p = arccos(g/p)), or None."""
+    from ..theory.roots import critical_roots
+    if not load.is_slope_only:
+        return None
+    inside = [float(a) for a in critical_roots(load) if 0.0 < a < 0.5 * np.pi - 1e-9]
+    return min(inside) if inside else None
+
+
+def critical_polygon_guess(problem: DiscreteProblem) -> np.ndarray | None:
+    """Vertical strands hanging from both supports joined by a V at the critical slopes +-theta.
+
+    This is the non-smooth equilibrium of gravity against bridge load inside
+    the critical range (the V carries no tension: its load resultant vanishes
+    at slope +-theta_p), used as a start when f_n has a root in (0, pi/2).
+    """
+    theta = critical_root(problem.scene.load)
+    if theta is None or abs(problem.end[1]) > 1e-12:
+        return None
+    N, l = problem.N, problem.l
+    n = int(round(1.0 / (l * np.cos(theta))))
+    if (N - n) % 2:
+        n += 1 if n < N else -1
+    if n < 2 or n > N or n * l <= 1.0:
+        return None
+    th = float(np.arccos(1.0 / (n * l)))
+    m = (N - n) // 2
+    steps = [(0.0, -l)] * m + [(l * np.cos(th), -l * np.sin(th))] * (n // 2)
+    steps += [(l * np.cos(th), l * np.sin(th))] * (n - n // 2) + [(0.0, l)] * m
+    r = np.vstack([[0.0, 0.0], np.cumsum(np.array(steps), axis=0)])
+    r[-1] = problem.end
+    # a vertical link has dx = 0 where the bridge/wind load is not differentiable: tilt by a hair
+    r[1:m + 1, 0] += 1e-6 * l * np.arange(1, m + 1)
+    r[N - m:N, 0] -= 1e-6 * l * np.arange(m, 0, -1)
+    return r
