@@ -50,7 +50,8 @@ _STIFFEST_CONTACT = 0.8
 def load_scale(scene: Scene) -> float:
     """The force-per-length unit q: ``|g|`` when the scene has gravity (load cycles keep it fixed), else the
     largest load intensity."""
-    return abs(scene.load.g) if scene.load.g != 0.0 else scene.load.scale
+    g = scene.load.intensity("g")
+    return abs(g) if g != 0.0 else scene.load.scale
 
 
 def initial_arc(scene: Scene, side: float = -1.0) -> np.ndarray:
@@ -340,8 +341,8 @@ class BeadState:
             if record and self.t >= next_frame:
                 frames_t.append(self.t)
                 frames.append(self.nodes())
-                next_frame += opt.record_interval * max(1.0, math.floor((self.t - next_frame) /
-                                                                        opt.record_interval) + 1.0)
+                while next_frame <= self.t:
+                    next_frame += opt.record_interval
             if monitor is not None:
                 monitor(self)
             if self.t - t_start >= opt.min_time and vmax < opt.velocity_tol:

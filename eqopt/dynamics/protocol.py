@@ -161,7 +161,7 @@ def load_cycle(scene: Scene, parameter: str, values, *, directions: str = "up-do
                             "fixed: a load ratio against gravity)")
     if not isinstance(scene, Scene):
         raise DynamicsError("scene", scene, "must be an eqopt.Scene")
-    if scene.load.g == 0.0:
+    if scene.load.intensity("g") == 0.0:
         raise DynamicsError("scene.load.g", 0.0, "a load cycle keeps gravity fixed: the scene needs gravity")
     options, hold = options_and_cap(options, hold_time, "hold_time")
     try:
