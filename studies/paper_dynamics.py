@@ -34,7 +34,7 @@ sys.path.insert(0, str(ROOT))
 import eqopt  # noqa: E402
 from eqopt.dynamics import DynamicsOptions, load_cycle, simulate  # noqa: E402
 from eqopt.dynamics import plot as dplot  # noqa: E402
-from eqopt.sweep import scene_at, sweep  # noqa: E402
+from eqopt.continuation import scene_at, sweep  # noqa: E402
 
 OUT = ROOT / "studies" / "output" / "dynamics"
 RATIO = 1.5  # L/x0, the paper's figures

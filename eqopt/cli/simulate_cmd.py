@@ -7,17 +7,18 @@ instead: gravity fixed, the other load ratio raised through ``--steps``
 equally spaced values from ``--from`` to ``--to`` and back down (``--up``:
 only up), each level held until the beads settle or ``--max-time``.  With
 ``--out DIR`` a table, the shapes, figures and (``--animate``) a GIF are
-written there.
+written there.  Exit code 0 also when the beads never settle (that is an
+answer, reported per level); 2 for bad input.
 """
 
 from __future__ import annotations
 
 import csv
 import sys
-from pathlib import Path
 
 import numpy as np
 
+from .common import output_dir, stage
 from .solve_cmd import load_scene, to_json
 
 __all__ = ["register", "run"]
@@ -75,7 +76,7 @@ def run(args) -> int:
     values = _values(args) if args.param is not None else None
     options = _options(args)
     scene = load_scene(args.scene, args.segments)
-    out = Path(args.out) if args.out else None
+    out = output_dir("--out", args.out)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
     files = []
@@ -114,7 +115,9 @@ def run(args) -> int:
     if out is not None:
         files.append(dplot.history_figure(run_res, out / "history.png"))
         if args.animate:
-            files.append(dplot.animate(run_res.times, run_res.trajectory, out / "motion.gif", title=frames_title))
+            with stage(f"writing the animation {out / 'motion.gif'}", not args.json):
+                files.append(dplot.animate(run_res.times, run_res.trajectory, out / "motion.gif",
+                                           title=frames_title))
     data["files"] = [str(f) for f in files]
     if args.json:
         print(to_json(data))

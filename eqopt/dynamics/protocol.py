@@ -20,7 +20,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..scene import Scene
-from ..sweep import _progress as _sweep_progress, schedule, scene_at
+from ..continuation.sweeps import schedule, scene_at
+from ..progress import progress_bar
 from .model import BeadState, DynamicsResult, _result, _sag, options_and_cap
 from .options import DynamicsError, DynamicsOptions
 
@@ -149,7 +150,7 @@ def load_cycle(scene: Scene, parameter: str, values, *, directions: str = "up-do
     """The paper's protocol: hold each load level of ``values`` (strictly increasing) up and back down.
 
     ``parameter`` is "h", "p" or "w" (the ratio to gravity of that load acting against gravity, the scene
-    built by :func:`eqopt.sweep.scene_at`); ``directions`` as in :func:`eqopt.sweep` ("up-down" shares the
+    built by :func:`eqopt.continuation.scene_at`); ``directions`` as in :func:`eqopt.sweep` ("up-down" shares the
     turning level).  Each level is held until the beads settle or ``hold_time`` (default
     ``options.max_time``) has passed since the load changed.  ``initial`` is the starting shape (as in
     :func:`~eqopt.dynamics.simulate`); ``record`` keeps the decimated trajectory of the whole cycle in
@@ -173,8 +174,8 @@ def load_cycle(scene: Scene, parameter: str, values, *, directions: str = "up-do
     hist = {k: [] for k in ("history_time", "kinetic_energy", "max_velocity", "depth_history", "times",
                             "trajectory")}
     levels = []
-    bar = _sweep_progress(len(points), 0, len(points) > 10 if progress is None else bool(progress),
-                          f"dynamics {parameter}/g")
+    bar = progress_bar(len(points), 0, len(points) > 10 if progress is None else bool(progress),
+                       f"dynamics {parameter}/g")
     try:
         for index, (value, direction) in enumerate(points):
             state.set_scene(scene_at(scene, parameter, value))
