@@ -14,8 +14,10 @@ same with :func:`eqopt.dynamics.load_cycle` at L/x0 = 1.5 and compares every lev
 * ``gp_critical.gif`` / ``gp_critical_history.png`` - the g - p critical range (p/g = 1.25): the motion
   that never settles, and its kinetic energy / velocity / depth histories.
 
-Run: ``python studies/paper_dynamics.py [--segments N] [--quick]`` (about 2-4 minutes on a shared 2-core
-machine at the paper's 99 links; ``--quick`` uses 50 links and coarser steps).
+Run: ``python studies/paper_dynamics.py [--segments N] [--quick]``.  Measured at the paper's 99 links:
+374 s with the 2-core machine shared at load average ~6, 635 s at ~8 (the bead model's ~2.3 million steps
+cost ~30 us each on an idle core, 120-250 us under that load): over the ~5 minute budget when the machine
+is crowded.  ``--quick`` (50 links, h/g step 0.3, p/g step 0.25) took 120 s at load ~5.
 """
 
 from __future__ import annotations
