@@ -193,17 +193,25 @@ def test_cli_simulate_bad_input_exit_code_2(capsys):
     assert "--steps" in capsys.readouterr().err
 
 
-def test_cli_simulate_cycle_writes_table_figures_and_animation(tmp_path, capsys):
+def test_cli_simulate_cycle_writes_table_and_figures(tmp_path, capsys):
     from eqopt.cli import main
     out = tmp_path / "run"
     code = main(["simulate", "--param", "h", "--from", "0", "--to", "0.5", "--steps", "2", "--segments", "16",
-                 "--max-time", "1", "--out", str(out), "--animate", "--json"])
+                 "--max-time", "1", "--out", str(out), "--json"])
     assert code == 0
     import json
     data = json.loads(capsys.readouterr().out)
     assert [lv["value"] for lv in data["levels"]] == [0.0, 0.5, 0.0]
-    for name in ("levels.csv", "shapes.npz", "cycle.png", "history.png", "motion.gif"):
+    for name in ("levels.csv", "shapes.npz", "cycle.png", "history.png"):
         assert (out / name).stat().st_size > 0
+
+
+def test_animation_writes_a_gif(tmp_path):
+    from PIL import Image
+    from eqopt.dynamics import plot as dplot
+    r = simulate(Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=10), max_time=0.3)
+    path = dplot.animate(r.times, r.trajectory, tmp_path / "m.gif", max_frames=4)
+    assert Image.open(path).n_frames == min(4, len(r.times))
 
 
 @pytest.mark.slow
