@@ -131,8 +131,8 @@ def test_status_map_is_explicit():
     """Every IPOPT return status eqopt can meet maps to an eqopt Status (never a bare string)."""
     for code in ("Solve_Succeeded", "Solved_To_Acceptable_Level", "Infeasible_Problem_Detected",
                  "Maximum_Iterations_Exceeded", "Restoration_Failed", "Invalid_Number_Detected"):
-        assert isinstance(STATUS_MAP[code], Status)
-    assert STATUS_MAP["Maximum_Iterations_Exceeded"] is Status.ITERATION_LIMIT
+        assert isinstance(STATUS_MAP[code][0], Status)
+    assert STATUS_MAP["Maximum_Iterations_Exceeded"][0] is Status.ITERATION_LIMIT
 
 
 # ---------------------------------------------------------------------------

@@ -271,7 +271,7 @@ def test_status_map_and_applicability():
     assert ipopt_status("Infeasible_Problem_Detected") is Status.INFEASIBLE
     assert ipopt_status("Restoration_Failed") is Status.NUMERICAL_ERROR
     assert ipopt_status("something new") is Status.NUMERICAL_ERROR
-    assert all(isinstance(v, Status) for v in STATUS_MAP.values())
+    assert all(isinstance(v[0], Status) and v[1] for v in STATUS_MAP.values())
     bridge = DiscreteProblem.from_scene(Scene(1.5, (1.0, 0.0), Gravity(1) - Bridge(0.5), segments=20))
     assert "conservative" in NLPBackend().applicable(bridge)
     with pytest.raises(ValueError, match="cannot solve"):

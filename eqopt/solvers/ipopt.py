@@ -13,45 +13,41 @@ from ..result import Status
 
 __all__ = ["STATUS_MAP", "ipopt_status", "quiet_options"]
 
-#: IPOPT return status -> eqopt Status.  Anything not listed is a NUMERICAL_ERROR.
-STATUS_MAP: dict[str, Status] = {
-    "Solve_Succeeded": Status.SOLVED,
-    "Solved_To_Acceptable_Level": Status.INACCURATE,
-    "Feasible_Point_Found": Status.INACCURATE,
-    "Search_Direction_Becomes_Too_Small": Status.INACCURATE,
-    "Maximum_Iterations_Exceeded": Status.ITERATION_LIMIT,
-    "Maximum_CpuTime_Exceeded": Status.ITERATION_LIMIT,
-    "Maximum_WallTime_Exceeded": Status.ITERATION_LIMIT,
-    # IPOPT code 5, "Stopping optimization at current point as requested by user": an intermediate
-    # callback (or an interrupt) cut the iteration short.  The iterate is unfinished, not numerically
-    # broken, so it is an effort limit like the three above (the equations back-end's choice; the NLP
-    # back-end had NUMERICAL_ERROR, whose advice "try another method" does not fit a deliberate stop).
-    "User_Requested_Stop": Status.ITERATION_LIMIT,
-    "Infeasible_Problem_Detected": Status.INFEASIBLE,
-    "Restoration_Failed": Status.NUMERICAL_ERROR,
-    "Error_In_Step_Computation": Status.NUMERICAL_ERROR,
-    "Diverging_Iterates": Status.NUMERICAL_ERROR,
-    # IPOPT code -10, "Problem has too few degrees of freedom": more equality constraints than free
-    # variables, detected before iterating.  That is a property of how the NLP was written down, not
-    # evidence that the scene's constraints cannot hold (INFEASIBLE, the NLP back-end's old choice,
-    # would tell the user to check the scene geometry and would stop the NLP back-end's retry logic
-    # from treating it as a failure to work around).  eqopt's NLPs have inequality constraints only,
-    # so it can only come from a broken transcription: a problem-definition error, grouped with
-    # Invalid_Problem_Definition (the equations back-end's choice).
-    "Not_Enough_Degrees_Of_Freedom": Status.NUMERICAL_ERROR,
-    "Invalid_Problem_Definition": Status.NUMERICAL_ERROR,
-    "Invalid_Option": Status.NUMERICAL_ERROR,
-    "Invalid_Number_Detected": Status.NUMERICAL_ERROR,
-    "Unrecoverable_Exception": Status.NUMERICAL_ERROR,
-    "NonIpopt_Exception_Thrown": Status.NUMERICAL_ERROR,
-    "Insufficient_Memory": Status.NUMERICAL_ERROR,
-    "Internal_Error": Status.NUMERICAL_ERROR,
+#: IPOPT return status -> (eqopt status, what it means here); the same shape as every back-end's map
+#: (see :data:`eqopt.solvers.conic.STATUS_MAP`).  Anything not listed is a NUMERICAL_ERROR.
+STATUS_MAP: dict[str, tuple[Status, str]] = {
+    "Solve_Succeeded": (Status.SOLVED, "IPOPT converged to the requested tolerance"),
+    "Solved_To_Acceptable_Level": (Status.INACCURATE, "IPOPT met only its acceptable (looser) tolerances"),
+    "Feasible_Point_Found": (Status.INACCURATE, "IPOPT found a feasible point but not an optimum"),
+    "Search_Direction_Becomes_Too_Small": (Status.INACCURATE, "IPOPT's steps fell below round-off before the "
+                                                               "requested tolerance"),
+    "Maximum_Iterations_Exceeded": (Status.ITERATION_LIMIT, "IPOPT reached max_iter"),
+    "Maximum_CpuTime_Exceeded": (Status.ITERATION_LIMIT, "IPOPT reached its CPU-time limit"),
+    "Maximum_WallTime_Exceeded": (Status.ITERATION_LIMIT, "IPOPT reached its wall-time limit"),
+    # IPOPT code 5: an intermediate callback (or an interrupt) cut the iteration short.  The iterate is
+    # unfinished, not numerically broken, so it is an effort limit like the three above.
+    "User_Requested_Stop": (Status.ITERATION_LIMIT, "IPOPT was stopped by a callback or an interrupt"),
+    "Infeasible_Problem_Detected": (Status.INFEASIBLE, "IPOPT found the constraints locally infeasible"),
+    "Restoration_Failed": (Status.NUMERICAL_ERROR, "IPOPT's feasibility restoration failed"),
+    "Error_In_Step_Computation": (Status.NUMERICAL_ERROR, "IPOPT could not compute a step"),
+    "Diverging_Iterates": (Status.NUMERICAL_ERROR, "IPOPT's iterates diverged"),
+    # IPOPT code -10: more equality constraints than free variables, detected before iterating.  eqopt's
+    # NLPs have inequality constraints only, so it can only come from a broken transcription.
+    "Not_Enough_Degrees_Of_Freedom": (Status.NUMERICAL_ERROR, "the NLP was written down wrongly (too few degrees "
+                                                             "of freedom)"),
+    "Invalid_Problem_Definition": (Status.NUMERICAL_ERROR, "the NLP was written down wrongly"),
+    "Invalid_Option": (Status.NUMERICAL_ERROR, "an IPOPT option was refused"),
+    "Invalid_Number_Detected": (Status.NUMERICAL_ERROR, "IPOPT met a NaN or an infinity"),
+    "Unrecoverable_Exception": (Status.NUMERICAL_ERROR, "IPOPT raised an unrecoverable exception"),
+    "NonIpopt_Exception_Thrown": (Status.NUMERICAL_ERROR, "an exception outside IPOPT stopped it"),
+    "Insufficient_Memory": (Status.NUMERICAL_ERROR, "IPOPT ran out of memory"),
+    "Internal_Error": (Status.NUMERICAL_ERROR, "IPOPT reported an internal error"),
 }
 
 
 def ipopt_status(native: str) -> Status:
     """eqopt status for an IPOPT return status (unknown codes are numerical errors)."""
-    return STATUS_MAP.get(native, Status.NUMERICAL_ERROR)
+    return STATUS_MAP.get(native, (Status.NUMERICAL_ERROR, ""))[0]
 
 
 def quiet_options(verbose: bool) -> dict:
