@@ -89,3 +89,15 @@ def test_solve_descend_reports_a_stable_state(tmp_path, capsys):
     assert main(["solve", "--descend", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["status"] == "solved" and out["stability"]["verdict"] in ("stable", "neutral")
+
+
+def test_solve_rtol_and_read_outs_in_json(capsys):
+    """--rtol chooses N for the requested accuracy and the JSON carries the error estimate, the support
+    reactions (their vertical parts carry the whole weight g L = 1.5 of the built-in catenary) and the
+    typed evidence."""
+    assert main(["solve", "catenary", "--rtol", "1e-5", "--no-stability", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["error"]["relative"] <= 1e-5 and data["segments"] > 100
+    R = data["reactions"]
+    assert R["left"][1] + R["right"][1] == pytest.approx(1.5, rel=1e-12)
+    assert data["evidence"]["accuracy"]["met"] is True

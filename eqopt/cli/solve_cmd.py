@@ -78,6 +78,14 @@ def result_to_dict(eq, *, shape: bool = True) -> dict:
            "stats": {"solver": eq.stats.solver, "native_status": eq.stats.native_status,
                      "iterations": eq.stats.iterations, "solve_time": eq.stats.solve_time,
                      "polish_iterations": eq.stats.polish_iterations, "contact_rounds": eq.stats.contact_rounds}}
+    if eq.success:
+        R = eq.reactions
+        out["reactions"] = R.as_dict()
+        out["touchdowns"] = [t.as_dict() for t in eq.touchdowns]
+        out["grounded_length"] = eq.grounded_length
+    if eq.error is not None:
+        out["error"] = eq.error.as_dict()
+    out["evidence"] = eq.evidence.as_dict()
     if eq.stability is not None:
         out["stability"] = {"verdict": eq.stability.verdict, "method": eq.stability.method,
                             "descent": eq.evidence.as_dict().get("descent")}
@@ -91,10 +99,14 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("solve", help="solve one scene (default: the built-in inflated tent)",
                               description=__doc__.split("\n\n")[1] if __doc__ else None)
     p.add_argument("scene", nargs="?", default=None, help="scene TOML file or built-in name (default: tent)")
-    p.add_argument("--method", default="auto", help="auto (default), socp, nlp or equations")
+    p.add_argument("--method", default="auto", help="auto (default), socp, nlp, equations or continuum")
     p.add_argument("--segments", type=int, default=None, help="number of links N (overrides the scene)")
     p.add_argument("--tol", type=float, default=None, help="solver tolerance (default 1e-9)")
     p.add_argument("--no-polish", action="store_true", help="skip the Newton polish on the active set")
+    p.add_argument("--rtol", type=float, default=None,
+                   help="requested accuracy against the continuum string: eqopt chooses the number of links")
+    p.add_argument("--error", action="store_true",
+                   help="estimate the error against the string (Richardson from a solve at N/2)")
     p.add_argument("--no-stability", action="store_true",
                    help="skip the stability assessment and the descent (faster; the state may be a saddle)")
     p.add_argument("--no-descend", action="store_true",
@@ -146,7 +158,7 @@ def run(args) -> int:
     stability = not args.no_stability
     descend = stability and not args.no_descend
     eq = solve(scene, method=args.method, tol=args.tol, polish=not args.no_polish, stability=stability,
-               descend=descend)
+               descend=descend, rtol=args.rtol, estimate_error=args.error)
     data = result_to_dict(eq)
     if out:
         out.parent.mkdir(parents=True, exist_ok=True)

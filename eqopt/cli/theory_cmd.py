@@ -108,7 +108,9 @@ def _text(info: dict) -> str:
 
 
 def run(args) -> int:
+    from .common import stage
     scene = Scene.from_toml(args.scene) if args.scene else builtin_scene("tent")
-    info = analyse(scene)
+    with stage("computing the critical roots, the Theorem's bound and the exact range", not args.json):
+        info = analyse(scene)
     print(json.dumps(info, indent=2) if args.json else _text(info))
     return 0
