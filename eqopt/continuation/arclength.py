@@ -1,0 +1,380 @@
+"""Pseudo-arclength continuation of discrete equilibria in one parameter: :func:`trace`.
+
+``trace(scene, "h", start, stop)`` follows one branch of equilibria of ``scene_at(scene, "h", lam)``
+(a load ratio against gravity, or "L" for L/x0) from ``lam = start`` towards ``stop`` - through folds,
+where a sweep can only jump - with the unknowns ``u = (z, lam)``: the interior nodes and active
+multipliers of :class:`~eqopt.solvers.newton.ActiveSystem` and the parameter (see
+:mod:`eqopt.continuation.bordered` for the equations and the fixed units).
+
+* Predictor: ``u + ds t``, ``t`` the unit tangent (null vector of ``[J | dR/dlam]``, weighted norm).
+* Corrector: the project's damped Newton (:func:`~eqopt.solvers.newton.iterate`) on the active-set
+  equations bordered by the pseudo-arclength equation.
+* Step length: halved on a failed corrector or a tangent turning by more than :data:`MAX_TURN`; grown
+  by :data:`GROWTH` after an easy corrector, up to ``ds_max``.
+* Special points, located by root finding on the arclength between two points (Illinois / bisection):
+  folds (the parameter component of the tangent changes sign), branch points (the sign of the bordered
+  determinant changes without a fold), active-set events (a tension or contact force of an active row
+  goes negative: the row is dropped; an inactive link or obstacle row is violated: it is added).  At
+  an event the state is re-solved at fixed parameter on the new active set and the branch continues.
+* Every point is assembled into an :class:`~eqopt.result.Equilibrium` the way :func:`eqopt.solve`
+  does (independent check, kinks, regime) and its stability taken from :mod:`eqopt.stability`.
+
+Not handled (reported in the point rows, not acted on): self-contact.  A state that crosses itself
+is flagged ``self_intersecting`` and fails the independent check (``check_ok`` False): such members are
+followed only to locate the folds of the smooth family (the continuum arch fold is defined the same way).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from .. import tolerances as tol
+from ..constraints import RowKind
+from ..result import Equilibrium, Status
+from ..scene import Scene
+from ..solvers.base import RawSolution
+from ..solvers.newton import NewtonOptions, NewtonResult, iterate, solve_constraints
+from .bordered import Bordered, Family, tangent, weights
+from .branches import BRANCH_POINT, EVENT, FOLD, PointRow, SpecialPoint, TracePoint, TraceResult
+from .sweeps import PARAMETERS
+
+__all__ = ["trace", "TraceResult", "MAX_TURN", "GROWTH"]
+
+#: largest angle (rad) between consecutive unit tangents before the step is halved: keeps the predictor
+#: inside Newton's basin and makes two sign changes of a test function in one step unlikely
+MAX_TURN = 0.3
+#: step growth after a corrector of at most EASY_ITERATIONS Newton steps
+GROWTH = 1.5
+EASY_ITERATIONS = 3
+#: corrector iteration limit (a good predictor converges in 2-4)
+CORRECTOR_MAX_ITER = 15
+#: root finding on the arclength: bracket width (relative to the step) and iteration limit
+LOCATE_RTOL = 1e-10
+LOCATE_MAX_ITER = 60
+#: ds_min = ds * MIN_STEP_FACTOR unless given
+MIN_STEP_FACTOR = 1e-4
+
+_CORRECTOR = NewtonOptions(tol=tol.NEWTON_TOL, max_iter=CORRECTOR_MAX_ITER)
+
+
+def _validate(scene, parameter, start, stop, ds, ds_max, max_points):
+    if not isinstance(scene, Scene):
+        raise ValueError(f"scene must be an eqopt.Scene, got {type(scene).__name__}")
+    if parameter not in PARAMETERS:
+        raise ValueError(f"parameter must be one of {sorted(PARAMETERS)}, got {parameter!r}")
+    for name, v in (("start", start), ("stop", stop)):
+        if not isinstance(v, (int, float, np.floating, np.integer)) or not np.isfinite(v):
+            raise ValueError(f"{name} must be a finite number, got {v!r}")
+    if start == stop:
+        raise ValueError(f"start and stop must differ, got {start!r} twice")
+    if not (np.isfinite(ds) and ds > 0):
+        raise ValueError(f"ds must be a positive number, got {ds!r}")
+    if ds_max is not None and not (np.isfinite(ds_max) and ds_max >= ds):
+        raise ValueError(f"ds_max must be >= ds, got {ds_max!r}")
+    if int(max_points) < 2:
+        raise ValueError(f"max_points must be >= 2, got {max_points!r}")
+    if parameter == "L" and min(start, stop) * scene.x0 <= scene.chord:
+        raise ValueError(f"L/x0 must stay above the chord ratio {scene.chord / scene.x0:g}, got {min(start, stop)!r}")
+
+
+class _Tracer:
+    """State of one trace (the loop of :func:`trace`, split into steps)."""
+
+    def __init__(self, scene, parameter, stability):
+        self.scene, self.parameter, self.stability = scene, parameter, stability
+        self.fam = Family(scene, parameter)
+        self.x0, self.q = scene.x0, self.fam.q
+
+    # ---- states -------------------------------------------------------
+    def initial(self, start, initial) -> tuple[np.ndarray, np.ndarray, str]:
+        """(u, active, message) of the first point, Newton-corrected at fixed ``start``."""
+        prob, cons = self.fam.at(start)
+        N = prob.N
+        if initial is None:
+            from .sweeps import scene_at
+            from ..solve import solve
+            initial = solve(scene_at(self.scene, self.parameter, start))
+            if not initial.success:
+                raise RuntimeError(f"trace: no equilibrium at {self.parameter} = {start} to start from "
+                                   f"({initial.status.value}: {initial.message}); pass initial=")
+        if isinstance(initial, Equilibrium):
+            nodes = np.asarray(initial.nodes, float) / self.x0
+            T = np.asarray(initial.tension, float) / (self.q * self.x0)
+        else:
+            nodes = np.asarray(initial, float)
+            if nodes.shape != (N + 1, 2):
+                raise ValueError(f"initial must be an Equilibrium or nodes of shape {(N + 1, 2)}, got {nodes.shape}")
+            nodes = nodes / self.x0
+            T = np.full(N, prob.l)
+        active = np.zeros(cons.size, dtype=bool)
+        active[:N] = True
+        lam = np.zeros(cons.size)
+        lam[:N] = T
+        r, lam, run = solve_constraints(prob, cons, nodes, lam, active, _CORRECTOR)
+        if not run.converged:
+            raise RuntimeError(f"trace: the initial state does not converge at {self.parameter} = {start}: "
+                               f"{run.message}")
+        sysm = self.fam.system(start, active)
+        return np.append(sysm.pack(r, lam[sysm.rows]), float(start)), active, run.message
+
+    def correct(self, u, t, w, active, s):
+        """The branch point at arclength ``s`` from ``u`` along ``t``: (u_s, t_s, det sign, iterations) or None."""
+        pred = u + s * t
+        run = iterate(Bordered(self.fam, active, pred, t, w), pred, _CORRECTOR)
+        if not run.converged:
+            return None
+        try:
+            t_s, sign = tangent(self.fam, active, run.z, t, w)
+        except RuntimeError:
+            return None
+        return run.z, t_s, sign, run.iterations
+
+    def full_multipliers(self, u, active) -> tuple[np.ndarray, np.ndarray]:
+        """(nodes (N+1, 2) scaled, multipliers (M,) in constraint-set order) of a state."""
+        sysm = self.fam.system(u[-1], active)
+        nodes = sysm.unpack(u[:-1])[0]
+        lam = np.zeros(active.size)
+        lam[sysm.rows] = u[sysm.nx:-1]
+        return nodes, lam
+
+    # ---- events -------------------------------------------------------
+    def row_values(self, u, active) -> np.ndarray:
+        """Per row of the constraint set, a quantity that must stay >= 0: the multiplier of an active row
+        (in units of the largest tension, plus the check's limit), the gap g of an inactive row (units l)."""
+        prob, cons = self.fam.at(u[-1])
+        nodes, lam = self.full_multipliers(u, active)
+        tmax = max(float(np.max(np.abs(lam[:cons.N]))), prob.l)
+        g = cons.values(nodes)
+        act = lam / tmax + tol.CHECK_TENSION_RTOL
+        gap = g / prob.l + tol.SLACK_RTOL
+        return np.where(active, act, gap)
+
+    def switch(self, u, active, k):
+        """Toggle row ``k`` and re-solve at fixed parameter: (u, active) or None."""
+        prob, cons = self.fam.at(u[-1])
+        nodes, lam = self.full_multipliers(u, active)
+        new = active.copy()
+        new[k] = not new[k]
+        lam[k] = 0.0
+        r, lam, run = solve_constraints(prob, cons, nodes, lam, new, _CORRECTOR)
+        if not run.converged:
+            return None
+        sysm = self.fam.system(u[-1], new)
+        return np.append(sysm.pack(r, lam[sysm.rows]), u[-1]), new
+
+    # ---- records ------------------------------------------------------
+    def record(self, index, s, u, t, sign, active, iterations) -> TracePoint:
+        from ..solve import _assemble
+        from ..stability import assess_stability
+        prob, cons = self.fam.at(u[-1])
+        nodes, lam = self.full_multipliers(u, active)
+        nr = NewtonResult.from_rows(cons, nodes, lam, active, True, iterations, 0.0, "")
+        energy = prob.model.energy(nodes) if self.scene.load.is_conservative else None
+        raw = RawSolution(nodes, nr.tension, Status.SOLVED, "trace", iterations, 0.0, "trace", energy=energy,
+                          contacts=nr.contact_forces, obstacle_forces=nr.obstacle_forces)
+        eq = _assemble(prob, raw, "trace", "pseudo-arclength continuation", 0.0)
+        st = assess_stability(eq) if self.stability else None
+        if st is not None:
+            eq = replace(eq, stability=st)
+        ev = np.real(st.eigenvalues) if st is not None and st.eigenvalues.size else np.zeros(0)
+        row = PointRow(index, float(s), float(u[-1]), eq.sag, eq.rise, np.nan if eq.energy is None else eq.energy,
+                       eq.min_tension, st.verdict if st is not None else "unknown",
+                       float(ev[0]) if ev.size else np.nan, int(np.sum(ev < -tol.STABILITY_NEUTRAL_RTOL *
+                                                                      max(np.max(np.abs(ev), initial=0), 1e-300))),
+                       eq.regime.value, bool(eq.residuals.ok), bool(eq.residuals.self_intersections),
+                       int(np.sum(active[:cons.N])), len(eq.contacts), len(eq.obstacle_contacts), int(iterations),
+                       float(t[-1]), int(sign))
+        return TracePoint(row, eq.nodes, eq.tension, eq)
+
+    def mode(self, u, t, active, kind) -> np.ndarray:
+        """Null vector of J at a special point as node displacements (N-1, 2), largest move 1."""
+        nx = self.fam.system(u[-1], active).nx
+        if kind == FOLD:
+            v = t[:nx]
+        else:  # inverse iteration on J (nearly singular at a located branch point)
+            import scipy.sparse as sp
+            import scipy.sparse.linalg as spla
+            sysm = self.fam.system(u[-1], active)
+            J = sp.csc_matrix((lambda r, c, v_: (v_, (r, c)))(*sysm.jacobian(u[:-1])), shape=(sysm.size,) * 2)
+            x = np.random.default_rng(0).standard_normal(sysm.size)
+            try:
+                lu = spla.splu(J)
+                for _ in range(4):
+                    x = lu.solve(x)
+                    x /= np.max(np.abs(x))
+            except RuntimeError:  # exactly singular: the tangent is as good a guess as any
+                x = t[:-1]
+            v = x[:nx]
+        m = v.reshape(-1, 2)
+        return m / max(float(np.max(np.hypot(m[:, 0], m[:, 1]))), 1e-300)
+
+
+def _locate(f, a, b, fa, fb, sign_only=False):
+    """Root of a scalar f(s) on [a, b] with f(a) f(b) < 0 (Illinois; bisection when ``sign_only``).
+
+    ``f`` returns (value, payload) or None (a failed corrector: bisect).  Returns (s, payload, width)."""
+    best, width, side = None, abs(b - a), 0
+    for _ in range(LOCATE_MAX_ITER):
+        if sign_only or fa is None or fb is None:
+            s = 0.5 * (a + b)
+        else:
+            s = (a * fb - b * fa) / (fb - fa)
+            if not (min(a, b) < s < max(a, b)):
+                s = 0.5 * (a + b)
+        out = f(s)
+        if out is None:
+            s = 0.5 * (a + b)
+            out = f(s)
+            if out is None:
+                break
+        val, payload = out
+        best = (s, payload)
+        if val == 0.0:
+            width = 0.0
+            break
+        if (val > 0) == (fa > 0):
+            a, fa = s, val
+            if side == -1 and not sign_only:
+                fb *= 0.5
+            side = -1
+        else:
+            b, fb = s, val
+            if side == 1 and not sign_only:
+                fa *= 0.5
+            side = 1
+        width = abs(b - a)
+        if width <= LOCATE_RTOL * max(abs(b), 1e-300):
+            break
+    return (best[0], best[1], width) if best is not None else None
+
+
+def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float = 0.02,
+          ds_max: float | None = None, ds_min: float | None = None, max_points: int = 500, initial=None,
+          stability: bool = True, locate: bool = True, signs: bool = True, out=None, resume: bool = False,
+          progress: bool = False) -> TraceResult:
+    """Follow one branch of equilibria from ``start`` towards ``stop`` (see the module docstring).
+
+    ``initial``: an Equilibrium or nodes (N+1, 2) near the branch at ``start`` (default: ``solve`` there);
+    ``ds``: first arclength step (weighted norm: the parameter counts 1, the whole state 1); ``ds_max``
+    (default 5 ds), ``ds_min`` (default ds * MIN_STEP_FACTOR); ``max_points`` points at most;
+    ``locate``: locate folds / branch points / events (else only flag them by the step that crossed);
+    ``signs``: act on the sign conditions (active-set events); ``signs=False`` follows the equations of
+    the starting active set whatever the multipliers' signs (compressive states fail the check: ``check_ok``).
+    ``out`` / ``resume``: write the branch to a directory (:mod:`eqopt.continuation.trace_files`).
+    The trace ends at ``stop``, where the branch leaves [start, stop], at ``max_points`` or when
+    the step falls below ``ds_min`` (``status`` says which).
+    """
+    _validate(scene, parameter, start, stop, ds, ds_max, max_points)
+    ds_max = 5 * ds if ds_max is None else ds_max
+    ds_min = ds * MIN_STEP_FACTOR if ds_min is None else ds_min
+    if out is not None:
+        from .trace_files import traced_to
+        return traced_to(out, resume, scene, parameter, start, stop, dict(
+            ds=ds, ds_max=ds_max, ds_min=ds_min, max_points=max_points, initial=initial, stability=stability,
+            locate=locate, signs=signs, progress=progress))
+    t0 = time.perf_counter()
+    tr = _Tracer(scene, parameter, stability)
+    lo, hi = min(start, stop), max(start, stop)
+    u, active, _msg = tr.initial(float(start), initial)
+    w = weights(u.size)
+    t_guess = np.zeros(u.size)
+    t_guess[-1] = np.sign(stop - start)
+    t, sign = tangent(tr.fam, active, u, t_guess, w)
+    points = [tr.record(0, 0.0, u, t, sign, active, 0)]
+    special: list[SpecialPoint] = []
+    s_total, h, status, message = 0.0, float(ds), "max points", f"{max_points} points reached"
+    bar = None
+    if progress:
+        from ..progress import progress_bar
+        bar = progress_bar(total=max_points, desc=f"trace {parameter}")
+
+    def add_special(kind, uu, tt, s_at, width, detail=""):
+        nodes = tr.full_multipliers(uu, active)[0] * tr.x0
+        mode = tr.mode(uu, tt, active, kind) if kind in (FOLD, BRANCH_POINT) else None
+        pt = tr.record(-1, s_at, uu, tt, 0, active, 0)
+        special.append(SpecialPoint(kind, float(uu[-1]), float(s_at), float(width), nodes, mode, detail,
+                                    pt.row.sag, pt.row.rise))
+
+    while len(points) < max_points:
+        step = None
+        while h >= ds_min:
+            step = tr.correct(u, t, w, active, h)
+            if step is not None and (np.dot(w * t, step[1]) >= np.cos(MAX_TURN) or h <= 2 * ds_min):
+                break
+            step, h = None, 0.5 * h
+        if step is None:
+            status, message = "step too small", f"the corrector failed down to ds_min = {ds_min:g} at " \
+                                                f"{parameter} = {u[-1]:.8g}"
+            break
+        u1, t1, sign1, its = step
+        # ---- special points inside the step ----
+        if locate and t[-1] * t1[-1] < 0:
+            def f_fold(s):
+                o = tr.correct(u, t, w, active, s)
+                return None if o is None else (o[1][-1], o)
+            found = _locate(f_fold, 0.0, h, t[-1], t1[-1])
+            if found is not None:
+                s_f, o, width = found
+                add_special(FOLD, o[0], o[1], s_total + s_f, abs(width * o[1][-1]) + width ** 2,
+                            "parameter turns back")
+        elif locate and sign1 != sign:
+            def f_bp(s):
+                o = tr.correct(u, t, w, active, s)
+                return None if o is None else (float(o[2] * sign1), o)
+            found = _locate(f_bp, 0.0, h, -1.0, 1.0, sign_only=True)
+            if found is not None:
+                s_b, o, width = found
+                add_special(BRANCH_POINT, o[0], o[1], s_total + s_b, width * abs(o[1][-1]),
+                            "bordered determinant changes sign")
+        # ---- active-set events ----
+        vals = tr.row_values(u1, active) if signs else np.zeros(0)
+        bad = np.flatnonzero(vals < 0)
+        if bad.size:
+            v0 = tr.row_values(u, active)
+            k = int(bad[np.argmin(vals[bad] / np.maximum(v0[bad] - vals[bad], 1e-300))])  # first to cross
+
+            def f_ev(s):
+                o = tr.correct(u, t, w, active, s)
+                return None if o is None else (float(tr.row_values(o[0], active)[k]), o)
+            found = _locate(f_ev, 0.0, h, float(v0[k]), float(vals[k])) if v0[k] > 0 else None
+            if found is not None:
+                s_e, o, width = found
+                u1, t1, sign1, its = o
+                h = s_e
+            prob, cons = tr.fam.at(u1[-1])
+            what = ("link %d goes slack" if active[k] else "link %d goes taut") % cons.a[k] \
+                if cons.kind[k] == RowKind.LINK else (("release" if active[k] else "contact") + f" at row {k}")
+            add_special(EVENT, u1, t1, s_total + h, 0.0 if found is None else found[2], what)
+            sw = tr.switch(u1, active, k)
+            if sw is None:
+                status, message = "event failed", f"re-solve after '{what}' at {parameter} = {u1[-1]:.8g} failed"
+                break
+            u1, active = sw
+            w = weights(u1.size)
+            guess = np.zeros(u1.size)
+            guess[-1] = np.sign(t1[-1]) or 1.0
+            t1, sign1 = tangent(tr.fam, active, u1, guess, w)
+        s_total += h
+        # ---- end of the range ----
+        if not (lo - 1e-12 <= u1[-1] <= hi + 1e-12):
+            end = hi if u1[-1] > hi else lo
+            found = _locate(lambda s: (lambda o: None if o is None else (o[0][-1] - end, o))(
+                tr.correct(u, t, w, active, s)), 0.0, h, u[-1] - end, u1[-1] - end)
+            if found is not None:
+                u1, t1, sign1, its = found[1]
+            points.append(tr.record(len(points), s_total, u1, t1, sign1, active, its))
+            status = "stop" if end == stop else "left range"
+            message = f"reached {parameter} = {end:g}" + ("" if end == stop else " (the branch turned back)")
+            break
+        points.append(tr.record(len(points), s_total, u1, t1, sign1, active, its))
+        if bar is not None:
+            bar.update(1)
+        u, t, sign = u1, t1, sign1
+        h = min(h * GROWTH, ds_max) if its <= EASY_ITERATIONS else h
+    if bar is not None:
+        bar.close()
+    return TraceResult(scene, parameter, float(start), float(stop), tuple(points), tuple(special), status, message,
+                       time.perf_counter() - t0)

@@ -1,0 +1,167 @@
+"""The equations of pseudo-arclength continuation: a one-parameter family of active-set systems.
+
+:class:`Family` holds the scene along one parameter (``scene_at``'s load ratio against gravity, or
+L/x0) in FIXED scaled units (lengths by x0, loads by |g| for a load ratio, by the base scene's load
+scale for L/x0), so that the unknowns of :class:`~eqopt.solvers.newton.ActiveSystem` - interior
+nodes, active multipliers - mean the same at every parameter value (``DiscreteProblem.from_scene``
+scales by the load scale of each scene, which changes with the parameter).
+
+:class:`Bordered` is the system Newton solves on a branch: the active-set equations ``R(z, lam) = 0``
+bordered by the pseudo-arclength equation ``w t . (u - u_pred) = 0`` (``u = (z, lam)``), with the
+Newton matrix ``[[J, dR/dlam], [w t^T]]``.  ``J`` is the Newton matrix of ``ActiveSystem``;
+``dR/dlam`` is a central finite difference of its residual in the parameter (exact up to round-off
+for the load ratios, whose loads are linear in lam; O(delta^2) for L/x0).  It has the interface of
+``ActiveSystem`` that :func:`~eqopt.solvers.newton.iterate` uses, so the corrector is the project's
+damped Newton.  :func:`tangent` gives the unit tangent of the branch and the sign of the bordered
+determinant (which changes sign at a simple branch point, not at a fold).
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..constraints import ConstraintSet
+from ..discrete import LoadModel
+from ..scene import Scene
+from ..solvers.base import DiscreteProblem
+from ..solvers.newton import ActiveSystem
+from .sweeps import scene_at
+
+__all__ = ["Family", "Bordered", "tangent", "FD_STEP"]
+
+#: relative finite-difference step of dR/dlam (central difference: truncation O(h^2) ~ 1e-12 for L/x0,
+#: round-off ~ eps / h ~ 1e-10 relative; the load ratios are linear in lam, so only round-off remains)
+FD_STEP = 1e-6
+_CACHE = 16
+
+
+class Family:
+    """The scene along ``parameter`` in fixed scaled units (see the module docstring)."""
+
+    def __init__(self, scene: Scene, parameter: str, pairs: np.ndarray | None = None):
+        self.scene, self.parameter = scene, parameter
+        if parameter == "L":
+            self.q = scene.load.scale
+        else:
+            self.q = abs(scene.load.intensity("g"))
+            if self.q == 0.0:
+                raise ValueError(f"scene.load.g is 0: a load-ratio trace over {parameter}/g needs gravity")
+        self.pairs = np.zeros((0, 2), int) if pairs is None else np.asarray(pairs, int).reshape(-1, 2)
+        self._cache: OrderedDict = OrderedDict()
+
+    def at(self, value: float) -> tuple[DiscreteProblem, ConstraintSet]:
+        """The scaled problem and constraint set at one parameter value (small LRU cache)."""
+        key = float(value)
+        hit = self._cache.get(key)
+        if hit is not None:
+            self._cache.move_to_end(key)
+            return hit
+        sc = scene_at(self.scene, self.parameter, key)
+        Lu, N = sc.x0, sc.segments
+        model = LoadModel.from_load(sc.load, sc.length / Lu, N, scale=self.q)
+        obs = tuple(ob.scaled(1.0 / Lu) for ob in sc.all_obstacles)
+        prob = DiscreteProblem(sc, Lu, self.q, N, sc.length / Lu / N, np.zeros(2), np.array([1.0, sc.y0 / Lu]),
+                               model, obs)
+        out = (prob, ConstraintSet.build(prob, self.pairs))
+        self._cache[key] = out
+        if len(self._cache) > _CACHE:
+            self._cache.popitem(last=False)
+        return out
+
+    def system(self, value: float, active: np.ndarray) -> ActiveSystem:
+        prob, cons = self.at(value)
+        return ActiveSystem(prob, cons, active)
+
+    def d_residual(self, z: np.ndarray, value: float, active: np.ndarray) -> np.ndarray:
+        """dR/dlam at (z, lam) by a central difference (see :data:`FD_STEP`)."""
+        h = FD_STEP * max(1.0, abs(value))
+        return (self.system(value + h, active).residual(z) - self.system(value - h, active).residual(z)) / (2 * h)
+
+
+class Bordered:
+    """Active-set equations plus the pseudo-arclength equation, for :func:`~eqopt.solvers.newton.iterate`.
+
+    Unknowns ``u = (z, lam)``; ``pred`` the predicted point, ``t`` the unit tangent of the last point,
+    ``w`` the weights of the arclength norm (``sum w_i du_i^2``; 1 for lam).
+    """
+
+    def __init__(self, family: Family, active: np.ndarray, pred: np.ndarray, t: np.ndarray, w: np.ndarray):
+        self.family, self.active = family, np.asarray(active, dtype=bool)
+        base = family.system(pred[-1], self.active)
+        self.base = base
+        self.p, self.N, self.l, self.load_ref, self.nx = base.p, base.N, base.l, base.load_ref, base.nx
+        self.size = base.size + 1
+        self.pred, self.t, self.w = pred, t, w
+
+    def residual(self, u: np.ndarray) -> np.ndarray:
+        sysm = self.family.system(u[-1], self.active)
+        return np.append(sysm.residual(u[:-1]), np.dot(self.w * self.t, u - self.pred))
+
+    def jacobian(self, u: np.ndarray):
+        return bordered_jacobian(self.family, self.active, u, self.w * self.t)
+
+    def band_order(self):
+        return None  # the border row is dense: sparse LU
+
+    def max_multiplier(self, u: np.ndarray) -> float:
+        return self.base.max_multiplier(u[:-1])
+
+
+def bordered_jacobian(family: Family, active: np.ndarray, u: np.ndarray, row: np.ndarray):
+    """COO triplets of ``[[J, dR/dlam], [row]]`` at ``u = (z, lam)``."""
+    z, lam = u[:-1], u[-1]
+    r, c, v = family.system(lam, active).jacobian(z)
+    n = z.size
+    col = family.d_residual(z, lam, active)
+    rows = np.concatenate([r, np.arange(n), np.full(n + 1, n)])
+    cols = np.concatenate([c, np.full(n, n), np.arange(n + 1)])
+    return rows, cols, np.concatenate([v, col, row])
+
+
+def _perm_sign(p: np.ndarray) -> int:
+    """Sign of a permutation given as an index array."""
+    seen = np.zeros(p.size, dtype=bool)
+    sign = 1
+    for i in range(p.size):
+        if not seen[i]:
+            j, k = i, 0
+            while not seen[j]:
+                seen[j] = True
+                j = p[j]
+                k += 1
+            if k % 2 == 0:
+                sign = -sign
+    return sign
+
+
+def tangent(family: Family, active: np.ndarray, u: np.ndarray, t_prev: np.ndarray, w: np.ndarray
+            ) -> tuple[np.ndarray, int]:
+    """Unit tangent (weighted norm, ``t . w t_prev > 0``) at ``u`` and the sign of the bordered determinant.
+
+    Solves ``[[J, dR/dlam], [w t_prev^T]] t = e_last``; the sign of that determinant equals the sign
+    of ``det [[J, dR/dlam], [t^T]]`` (its last row differs by a row-space part, which does not change
+    the determinant, and a positive multiple of ``t``).  Raises ``RuntimeError`` when it is singular.
+    """
+    rows, cols, vals = bordered_jacobian(family, active, u, w * t_prev)
+    A = sp.csc_matrix((vals, (rows, cols)), shape=(u.size, u.size))
+    lu = spla.splu(A)
+    rhs = np.zeros(u.size)
+    rhs[-1] = 1.0
+    t = lu.solve(rhs)
+    if not np.all(np.isfinite(t)):
+        raise RuntimeError("bordered matrix is singular")
+    t /= np.sqrt(np.sum(w * t * t))
+    diag = lu.U.diagonal()
+    sign = int(np.prod(np.sign(diag))) * _perm_sign(lu.perm_r) * _perm_sign(lu.perm_c)
+    return t, sign
+
+
+def weights(size: int) -> np.ndarray:
+    """Arclength weights: the state components share weight 1 (w = 1/n each), the parameter has 1."""
+    w = np.full(size, 1.0 / max(size - 1, 1))
+    w[-1] = 1.0
+    return w
