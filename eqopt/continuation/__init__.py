@@ -10,6 +10,7 @@ Both are application layers on top of :func:`eqopt.solve`; nothing below them im
 
 from .grids import GridResult, grid, load_grid
 from .sweeps import PARAMETERS, SweepPoint, SweepResult, load_sweep, scene_at, sweep
+from .arclength import TraceResult, trace
 
 __all__ = ["sweep", "SweepResult", "SweepPoint", "load_sweep", "scene_at", "PARAMETERS", "grid", "GridResult",
            "load_grid"]

@@ -263,18 +263,15 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
     ``locate``: locate folds / branch points / events (else only flag them by the step that crossed);
     ``signs``: act on the sign conditions (active-set events); ``signs=False`` follows the equations of
     the starting active set whatever the multipliers' signs (compressive states fail the check: ``check_ok``).
-    ``out`` / ``resume``: write the branch to a directory (:mod:`eqopt.continuation.trace_files`).
+    ``out`` / ``resume``: not implemented yet (raise NotImplementedError).
     The trace ends at ``stop``, where the branch leaves [start, stop], at ``max_points`` or when
     the step falls below ``ds_min`` (``status`` says which).
     """
     _validate(scene, parameter, start, stop, ds, ds_max, max_points)
     ds_max = 5 * ds if ds_max is None else ds_max
     ds_min = ds * MIN_STEP_FACTOR if ds_min is None else ds_min
-    if out is not None:
-        from .trace_files import traced_to
-        return traced_to(out, resume, scene, parameter, start, stop, dict(
-            ds=ds, ds_max=ds_max, ds_min=ds_min, max_points=max_points, initial=initial, stability=stability,
-            locate=locate, signs=signs, progress=progress))
+    if out is not None or resume:
+        raise NotImplementedError("trace: writing a branch to files (out=, resume=) is not implemented yet")
     t0 = time.perf_counter()
     tr = _Tracer(scene, parameter, stability)
     lo, hi = min(start, stop), max(start, stop)

@@ -1,0 +1,132 @@
+"""Pseudo-arclength continuation (eqopt.continuation.trace): folds, branch points, unstable branches.
+
+Reference values come from a closed form, not from eqopt:
+
+**The three-link toy.**  A string of three links of length l = L/3 (L/x0 = 1.5, l = 0.5) between
+supports (0, 0) and (1, y0), under its weight (g = 1, nodal weight g l at the two interior nodes) and a
+pressure h against gravity, with all three links held at length l (``signs=False``: the equations of
+the taut active set whatever the tensions' signs), is a one-degree-of-freedom mechanism: the angle
+theta of the first link fixes node 1 = l (cos theta, sin theta), and node 2 is the intersection of the
+circles of radius l about node 1 and about (1, y0) (the lower one: the hanging configuration).  The
+potential is U = V(theta) - h A(theta) with V = g l (y1 + y2) (dead weight) and A the area between the
+polygon and the chord (the pressure's potential, g = 1), so the equilibria are h(theta) = V'/A' and
+the folds of the branch are the extrema of h(theta).  The test evaluates h(theta) by central
+differences (step 1e-6: error ~1e-12) and finds the extremum with scipy's Brent minimiser (tol
+1e-12): for y0 = 0.1 the fold is at h/g = 0.91933775..., theta = -0.407.  For y0 = 0 the symmetric
+configuration (theta = -pi/3, node 1 at (l/2, -l sqrt(3)/2)) is an equilibrium for every
+h (V' = A' = 0 by symmetry); the asymmetric branch h(theta) crosses it where theta -> the symmetric
+angle, h* = V''/A'', a symmetric pitchfork: h* = 5/6 (evaluated the same way).  Tolerance 1e-8 on
+both (the brief's location accuracy; the references are good to ~1e-10).
+
+**The tent arch** (L/x0 = 1.5): the continuum symmetric arch family has its fold at h/g = 1.29519
+(eqopt.theory.arch.pressure_arch_end, Chebyshev collocation); the discrete fold at N = 50 must lie
+within 2e-3 of it (the discretisation error of O(1/N^2) ~ 4e-4 x a safety factor 5).
+"""
+
+import numpy as np
+import pytest
+from scipy.optimize import minimize_scalar
+
+import eqopt
+from eqopt.check import check_equilibrium
+from eqopt.continuation import trace
+
+L_RATIO, L_LINK = 1.5, 0.5
+
+
+def toy_geometry(y0):
+    q = np.array([1.0, y0])
+
+    def nodes(th):
+        p1 = L_LINK * np.array([np.cos(th), np.sin(th)])
+        d = q - p1
+        dd = np.hypot(*d)
+        h = np.sqrt(L_LINK ** 2 - dd * dd / 4)
+        n = np.array([-d[1], d[0]]) / dd
+        return np.array([[0.0, 0.0], p1, (p1 + q) / 2 - h * n, q])
+
+    def VA(th):
+        P = nodes(th)
+        area = -0.5 * np.sum(P[:-1, 0] * P[1:, 1] - P[1:, 0] * P[:-1, 1])
+        return L_LINK * (P[1, 1] + P[2, 1]), area
+
+    def h_of(th, e=1e-6):
+        a, b = VA(th + e), VA(th - e)
+        return (a[0] - b[0]) / (a[1] - b[1])
+
+    return nodes, VA, h_of
+
+
+def toy_scene(y0):
+    return eqopt.Scene(L_RATIO, (1.0, y0), eqopt.Load(g=1.0), segments=3)
+
+
+def test_fold_of_the_three_link_toy_matches_the_closed_form():
+    nodes, _, h_of = toy_geometry(0.1)
+    ref = minimize_scalar(h_of, bracket=(-0.6, -0.4, -0.2), tol=1e-12)
+    th0 = -0.7
+    res = trace(toy_scene(0.1), "h", h_of(th0), 0.8, initial=nodes(th0), ds=0.02, signs=False)
+    assert len(res.folds) == 1
+    fold = res.folds[0]
+    assert abs(fold.value - ref.fun) < 1e-8
+    # through the fold: the branch turns back and comes back to the start value on the other side
+    assert res.status == "left range"
+    vals = res.column("value")
+    assert vals.min() >= ref.fun - 1e-8
+    # a saddle-node: unstable before, stable after (one eigenvalue crosses zero at the fold)
+    st = res.column("stability")
+    assert st[0] == "unstable" and st[-1] == "stable"
+    # the branch beyond the fold is the other configuration at the start value
+    assert np.max(np.abs(res.points[-1].nodes - res.points[0].nodes)) > 0.05
+
+
+def test_symmetric_pitchfork_of_the_three_link_toy():
+    _, VA, _ = toy_geometry(0.0)
+    th_s, e = -np.pi / 3, 1e-4
+    d2 = [(VA(th_s + e)[k] - 2 * VA(th_s)[k] + VA(th_s - e)[k]) / e ** 2 for k in (0, 1)]
+    h_star = d2[0] / d2[1]
+    assert abs(h_star - 5 / 6) < 1e-6      # the closed form's value
+    sym = np.array([[0, 0], [0.25, -np.sqrt(0.1875)], [0.75, -np.sqrt(0.1875)], [1, 0]])
+    res = trace(toy_scene(0.0), "h", 0.5, 1.0, initial=sym, ds=0.05, signs=False)
+    assert res.status == "stop" and not res.folds
+    assert len(res.branch_points) == 1
+    bp = res.branch_points[0]
+    assert abs(bp.value - 5 / 6) < 1e-8
+    # the null vector is the antisymmetric mode (the mirror image of the motion is its negative: equal x moves,
+    # opposite y moves); 1e-5: inverse iteration at a point located to ~1e-10 in h (observed error ~3e-6)
+    m = bp.mode
+    assert abs(m[0, 0] - m[1, 0]) < 1e-5 and abs(m[0, 1] + m[1, 1]) < 1e-5
+    st = res.column("stability")
+    assert st[0] == "stable" and st[-1] == "unstable"
+
+
+def test_bad_input_is_refused_before_solving():
+    sc = toy_scene(0.0)
+    with pytest.raises(ValueError, match="parameter"):
+        trace(sc, "q", 0.0, 1.0)
+    with pytest.raises(ValueError, match="ds"):
+        trace(sc, "h", 0.0, 1.0, ds=-1.0)
+    with pytest.raises(ValueError, match="start and stop"):
+        trace(sc, "h", 1.0, 1.0)
+
+
+@pytest.fixture(scope="module")
+def tent_arch():
+    sc = eqopt.builtin_scene("tent").replace(segments=50)
+    return trace(sc, "h", 2.5, 1.25, ds=0.1, ds_max=0.2, max_points=60)
+
+
+def test_tent_arch_fold_near_the_continuum_fold(tent_arch):
+    from eqopt.theory.arch import pressure_arch_end
+    ref = pressure_arch_end(L_RATIO).fold
+    assert tent_arch.folds, tent_arch.message
+    assert abs(tent_arch.folds[0].value - ref) < 2e-3
+
+
+def test_unstable_arch_point_passes_the_independent_check(tent_arch):
+    unstable = [p for p in tent_arch.points if p.row.stability == "unstable" and p.row.check_ok]
+    assert unstable
+    p = unstable[0]
+    eq = p.equilibrium
+    res = check_equilibrium(eq.scene, p.nodes, p.tension, eq.contacts, eq.obstacle_contacts)
+    assert res.ok and p.row.smallest_eigenvalue < 0
