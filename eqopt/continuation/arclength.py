@@ -253,7 +253,8 @@ def _locate(f, a, b, fa, fb, sign_only=False):
 
 def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float = 0.02,
           ds_max: float | None = None, ds_min: float | None = None, max_points: int = 500, initial=None,
-          stability: bool = True, locate: bool = True, signs: bool = True, out=None, resume: bool = False,
+          stability: bool = True, locate: bool = True, signs: bool = True,
+          max_folds: int | None = None, out=None, resume: bool = False,
           progress: bool = False) -> TraceResult:
     """Follow one branch of equilibria from ``start`` towards ``stop`` (see the module docstring).
 
@@ -263,6 +264,7 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
     ``locate``: locate folds / branch points / events (else only flag them by the step that crossed);
     ``signs``: act on the sign conditions (active-set events); ``signs=False`` follows the equations of
     the starting active set whatever the multipliers' signs (compressive states fail the check: ``check_ok``).
+    ``max_folds``: end the trace (status "folds") after this many located folds (None: no limit).
     ``out`` / ``resume``: not implemented yet (raise NotImplementedError).
     The trace ends at ``stop``, where the branch leaves [start, stop], at ``max_points`` or when
     the step falls below ``ds_min`` (``status`` says which).
@@ -367,6 +369,9 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
             message = f"reached {parameter} = {end:g}" + ("" if end == stop else " (the branch turned back)")
             break
         points.append(tr.record(len(points), s_total, u1, t1, sign1, active, its))
+        if max_folds is not None and sum(sp_.kind == FOLD for sp_ in special) >= max_folds:
+            status, message = "folds", f"{max_folds} fold(s) located"
+            break
         if bar is not None:
             bar.update(1)
         u, t, sign = u1, t1, sign1

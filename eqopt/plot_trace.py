@@ -1,0 +1,95 @@
+"""Bifurcation diagrams of traced branches (:func:`eqopt.continuation.trace`): stable solid, unstable dashed.
+
+:func:`trace_diagram` draws one or more :class:`~eqopt.continuation.TraceResult` s over their parameter:
+a shape measure (default ``rise - sag``: the arch's height above the chord, or minus the sag below it)
+with stable runs solid, unstable (and neutral) runs dashed, members that fail the independent check
+(self-intersecting, compressive) in grey, and the special points marked and labelled (F = fold, B =
+branch point, E = active-set event).  Optional extra markers (e.g. a sweep's jump points) are drawn on
+top.  Uses the same Agg figure helpers as :mod:`eqopt.plot`; never solves anything.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .plot import _finish, new_figure
+
+__all__ = ["trace_diagram", "MEASURES"]
+
+_LABEL = {"h": "h/g", "p": "p/g", "w": "w/g", "L": "L/x0"}
+_MARK = {"fold": ("o", "F"), "branch point": ("s", "B"), "event": ("^", "E")}
+#: shape measures: name -> (row -> value, axis label)
+MEASURES = {"height": (lambda r: r.rise - r.sag, "rise - sag (height of the string above its chord) / x0"),
+            "sag": (lambda r: r.sag, "sag / x0"),
+            "rise": (lambda r: r.rise, "rise / x0"),
+            "energy": (lambda r: r.energy, "energy"),
+            "min_tension": (lambda r: r.min_tension, "min tension")}
+
+
+def trace_diagram(traces, path=None, *, measure: str = "height", title: str | None = None, markers=None,
+                  labels=None, ax=None):
+    """Draw traced branches (see the module docstring).
+
+    ``traces``: a TraceResult or a list; ``labels``: one legend label per trace; ``markers``: a list of
+    (values, measures, style dict, label) drawn on top (e.g. sweep jump points); ``ax``: draw into an
+    existing axes (then the figure is not saved and the axes is returned).
+    """
+    if measure not in MEASURES:
+        raise ValueError(f"measure must be one of {sorted(MEASURES)}, got {measure!r}")
+    many = list(traces) if isinstance(traces, (list, tuple)) else [traces]
+    if not many:
+        raise ValueError("trace_diagram needs at least one trace")
+    fn, ylabel = MEASURES[measure]
+    own = ax is None
+    if own:
+        fig = new_figure(8.0, 5.5)
+        ax = fig.add_subplot(1, 1, 1)
+    x0 = many[0].scene.x0
+    scale = 1.0 if measure in ("energy", "min_tension") else 1.0 / x0
+    colors = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown"]
+    for k, tr in enumerate(many):
+        c = colors[k % len(colors)]
+        rows = [p.row for p in tr.points]
+        xs = np.array([r.value for r in rows])
+        ys = np.array([fn(r) for r in rows]) * scale
+        ok = np.array([r.check_ok for r in rows])
+        lab = labels[k] if labels else f"branch {k + 1}"
+        first = True
+        for st, idx in tr.pieces():
+            ls = "-" if st == "stable" else "--"
+            for sub in _runs(idx, ok):
+                good = bool(ok[sub[-1]]) and bool(ok[sub[0]])
+                ax.plot(xs[sub], ys[sub], ls=ls, lw=1.6 if good else 1.0, color=c if good else "0.6",
+                        label=lab if first and good else None, zorder=3 if good else 2)
+                first = first and not good
+        for sp in tr.special:
+            mk, tag = _MARK.get(sp.kind, ("x", "?"))
+            y = (sp.rise - sp.sag) * scale if measure == "height" else \
+                (sp.sag * scale if measure == "sag" else sp.rise * scale if measure == "rise" else np.nan)
+            if not np.isfinite(y):
+                continue
+            ax.plot([sp.value], [y], mk, ms=7, mfc="none" if sp.kind == "event" else c, mec="k", zorder=5)
+            ax.annotate(f"{tag} {sp.value:.4f}", (sp.value, y), textcoords="offset points", xytext=(5, 4),
+                        fontsize=7)
+    for vals, ys, style, lab in (markers or []):
+        ax.plot(vals, np.asarray(ys) * scale, ls="none", label=lab, zorder=6, **style)
+    ax.plot([], [], "k-", label="stable")
+    ax.plot([], [], "k--", label="unstable")
+    ax.plot([], [], color="0.6", label="fails the independent check (e.g. self-intersecting)")
+    ax.set_xlabel(_LABEL.get(many[0].parameter, many[0].parameter))
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    if title:
+        ax.set_title(title, fontsize=9)
+    return _finish(fig, path) if own else ax
+
+
+def _runs(idx: np.ndarray, ok: np.ndarray) -> list[np.ndarray]:
+    """Split consecutive indices into runs of equal check outcome (runs share their end points)."""
+    out, lo = [], 0
+    for k in range(1, idx.size + 1):
+        if k == idx.size or ok[idx[k]] != ok[idx[lo]]:
+            out.append(idx[lo:min(k + 1, idx.size)])
+            lo = k
+    return [r for r in out if r.size >= 2] or [idx]
