@@ -58,7 +58,7 @@ def trace_diagram(traces, path=None, *, measure: str = "height", title: str | No
         for st, idx in tr.pieces():
             ls = "-" if st == "stable" else "--"
             for sub in _runs(idx, ok):
-                good = bool(ok[sub[-1]]) and bool(ok[sub[0]])
+                good = bool(ok[sub[0]])  # a run starts in its own state (its last point is shared)
                 ax.plot(xs[sub], ys[sub], ls=ls, lw=1.6 if good else 1.0, color=c if good else "0.6",
                         label=lab if first and good else None, zorder=3 if good else 2)
                 first = first and not good

@@ -11,7 +11,7 @@ import importlib
 import sys
 
 #: sub-command name -> module (relative to eqopt.cli) providing register(subparsers)
-COMMANDS = ("theory", "solve", "sweep", "grid")
+COMMANDS = ("theory", "solve", "sweep", "grid", "trace")
 
 
 def build_parser() -> argparse.ArgumentParser:
