@@ -130,3 +130,27 @@ def test_unstable_arch_point_passes_the_independent_check(tent_arch):
     eq = p.equilibrium
     res = check_equilibrium(eq.scene, p.nodes, p.tension, eq.contacts, eq.obstacle_contacts)
     assert res.ok and p.row.smallest_eigenvalue < 0
+
+
+def test_branch_switching_at_the_pitchfork_finds_the_asymmetric_branch():
+    """Both senses of the null vector at the pitchfork h* = 5/6 lead onto the asymmetric branch h(theta):
+    every point on it whose node 2 is the lower circle intersection (the closed form's choice) has
+    h = h(theta(node 1)) to 1e-8 (the equilibrium curve of the mechanism; references ~1e-10)."""
+    nodes, _, h_of = toy_geometry(0.0)
+    sym = np.array([[0, 0], [0.25, -np.sqrt(0.1875)], [0.75, -np.sqrt(0.1875)], [1, 0]])
+    bp = trace(toy_scene(0.0), "h", 0.5, 1.0, initial=sym, ds=0.05, signs=False).branch_points[0]
+    angles = []
+    for sense in (1, -1):
+        other = trace(toy_scene(0.0), "h", 0.5, 1.0, ds=0.02, signs=False, branch_from=bp, sense=sense,
+                      max_points=30)
+        checked = 0
+        for p in other.points[1:]:
+            th = np.arctan2(p.nodes[1, 1], p.nodes[1, 0])
+            if abs(th + np.pi / 3) > 0.05 and np.allclose(p.nodes, nodes(th), atol=1e-9):
+                assert abs(h_of(th) - p.value) < 1e-8
+                checked += 1
+        assert checked >= 3
+        angles.append(np.arctan2(other.points[3].nodes[1, 1], other.points[3].nodes[1, 0]) + np.pi / 3)
+    assert angles[0] * angles[1] < 0   # the two senses go to the two mirror-image branches
+    with pytest.raises(ValueError, match="branch_from"):
+        trace(toy_scene(0.0), "h", 0.5, 1.0, branch_from="not a point")

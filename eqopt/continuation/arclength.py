@@ -189,27 +189,43 @@ class _Tracer:
                        float(t[-1]), int(sign))
         return TracePoint(row, eq.nodes, eq.tension, eq)
 
+    def null_vector(self, u, t, active) -> np.ndarray:
+        """Null vector of J (size of z) at a located branch point by inverse iteration (J nearly singular)."""
+        import scipy.sparse as sp
+        import scipy.sparse.linalg as spla
+        sysm = self.fam.system(u[-1], active)
+        r, c, v = sysm.jacobian(u[:-1])
+        J = sp.csc_matrix((v, (r, c)), shape=(sysm.size,) * 2)
+        x = np.random.default_rng(0).standard_normal(sysm.size)
+        try:
+            lu = spla.splu(J)
+            for _ in range(4):
+                x = lu.solve(x)
+                x /= np.max(np.abs(x))
+        except RuntimeError:  # exactly singular: the tangent is as good a guess as any
+            x = t[:-1].copy()
+        return x
+
     def mode(self, u, t, active, kind) -> np.ndarray:
         """Null vector of J at a special point as node displacements (N-1, 2), largest move 1."""
         nx = self.fam.system(u[-1], active).nx
-        if kind == FOLD:
-            v = t[:nx]
-        else:  # inverse iteration on J (nearly singular at a located branch point)
-            import scipy.sparse as sp
-            import scipy.sparse.linalg as spla
-            sysm = self.fam.system(u[-1], active)
-            J = sp.csc_matrix((lambda r, c, v_: (v_, (r, c)))(*sysm.jacobian(u[:-1])), shape=(sysm.size,) * 2)
-            x = np.random.default_rng(0).standard_normal(sysm.size)
-            try:
-                lu = spla.splu(J)
-                for _ in range(4):
-                    x = lu.solve(x)
-                    x /= np.max(np.abs(x))
-            except RuntimeError:  # exactly singular: the tangent is as good a guess as any
-                x = t[:-1]
-            v = x[:nx]
+        v = t[:nx] if kind == FOLD else self.null_vector(u, t, active)[:nx]
         m = v.reshape(-1, 2)
         return m / max(float(np.max(np.hypot(m[:, 0], m[:, 1]))), 1e-300)
+
+
+def _switch_start(tr: _Tracer, bp: SpecialPoint, sense: float):
+    """(u, t, active, sign) to leave a branch point along the other branch (see :func:`trace`)."""
+    if not isinstance(bp, SpecialPoint) or bp.kind != BRANCH_POINT or bp.state is None:
+        raise ValueError(f"branch_from must be a branch point of a trace, got {bp!r}")
+    if sense not in (1, -1, 1.0, -1.0):
+        raise ValueError(f"sense must be +1 or -1, got {sense!r}")
+    u, t_p, active = (np.array(x) for x in bp.state)
+    w = weights(u.size)
+    phi = np.append(tr.null_vector(u, t_p, active), 0.0)
+    phi -= np.dot(w * t_p, phi) * t_p
+    phi *= float(sense) / np.sqrt(np.sum(w * phi * phi))
+    return u, phi, active, 0
 
 
 def _locate(f, a, b, fa, fb, sign_only=False):
@@ -254,7 +270,7 @@ def _locate(f, a, b, fa, fb, sign_only=False):
 def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float = 0.02,
           ds_max: float | None = None, ds_min: float | None = None, max_points: int = 500, initial=None,
           stability: bool = True, locate: bool = True, signs: bool = True,
-          max_folds: int | None = None, out=None, resume: bool = False,
+          max_folds: int | None = None, branch_from: SpecialPoint | None = None, sense: float = 1.0, out=None, resume: bool = False,
           progress: bool = False) -> TraceResult:
     """Follow one branch of equilibria from ``start`` towards ``stop`` (see the module docstring).
 
@@ -264,6 +280,9 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
     ``locate``: locate folds / branch points / events (else only flag them by the step that crossed);
     ``signs``: act on the sign conditions (active-set events); ``signs=False`` follows the equations of
     the starting active set whatever the multipliers' signs (compressive states fail the check: ``check_ok``).
+    ``branch_from``: a branch point of an earlier trace of the same scene and parameter: start there and
+    follow the OTHER branch (predictor along the null vector of J, orthogonalised against the traced
+    branch's tangent, in the sense ``sense`` = +1 or -1); ``start`` / ``stop`` then only bound the range.
     ``max_folds``: end the trace (status "folds") after this many located folds (None: no limit).
     ``out`` / ``resume``: not implemented yet (raise NotImplementedError).
     The trace ends at ``stop``, where the branch leaves [start, stop], at ``max_points`` or when
@@ -277,12 +296,17 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
     t0 = time.perf_counter()
     tr = _Tracer(scene, parameter, stability)
     lo, hi = min(start, stop), max(start, stop)
-    u, active, _msg = tr.initial(float(start), initial)
-    w = weights(u.size)
-    t_guess = np.zeros(u.size)
-    t_guess[-1] = np.sign(stop - start)
-    t, sign = tangent(tr.fam, active, u, t_guess, w)
+    if branch_from is not None:
+        u, t, active, sign = _switch_start(tr, branch_from, sense)
+        w = weights(u.size)
+    else:
+        u, active, _msg = tr.initial(float(start), initial)
+        w = weights(u.size)
+        t_guess = np.zeros(u.size)
+        t_guess[-1] = np.sign(stop - start)
+        t, sign = tangent(tr.fam, active, u, t_guess, w)
     points = [tr.record(0, 0.0, u, t, sign, active, 0)]
+    fresh = branch_from is not None  # no sign test on the first step away from a branch point
     special: list[SpecialPoint] = []
     s_total, h, status, message = 0.0, float(ds), "max points", f"{max_points} points reached"
     bar = None
@@ -295,7 +319,7 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
         mode = tr.mode(uu, tt, active, kind) if kind in (FOLD, BRANCH_POINT) else None
         pt = tr.record(-1, s_at, uu, tt, 0, active, 0)
         special.append(SpecialPoint(kind, float(uu[-1]), float(s_at), float(width), nodes, mode, detail,
-                                    pt.row.sag, pt.row.rise))
+                                    pt.row.sag, pt.row.rise, (uu.copy(), tt.copy(), active.copy())))
 
     while len(points) < max_points:
         step = None
@@ -309,6 +333,8 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
                                                 f"{parameter} = {u[-1]:.8g}"
             break
         u1, t1, sign1, its = step
+        if fresh:
+            sign, fresh = sign1, False
         # ---- special points inside the step ----
         if locate and t[-1] * t1[-1] < 0:
             def f_fold(s):
@@ -326,7 +352,8 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
             found = _locate(f_bp, 0.0, h, -1.0, 1.0, sign_only=True)
             if found is not None:
                 s_b, o, width = found
-                add_special(BRANCH_POINT, o[0], o[1], s_total + s_b, width * abs(o[1][-1]),
+                # the bordered matrix is singular at a branch point: keep the regular tangent of the step's start
+                add_special(BRANCH_POINT, o[0], t, s_total + s_b, width * abs(t[-1]),
                             "bordered determinant changes sign")
         # ---- active-set events ----
         vals = tr.row_values(u1, active) if signs else np.zeros(0)

@@ -81,6 +81,8 @@ class SpecialPoint:
     detail: str = ""
     sag: float = float("nan")
     rise: float = float("nan")
+    #: (u, tangent, active) of the located point in the trace's scaled units, for branch switching
+    state: tuple | None = field(default=None, repr=False)
 
     def as_dict(self) -> dict:
         return {"kind": self.kind, "value": self.value, "arclength": self.arclength, "accuracy": self.accuracy,
