@@ -113,7 +113,7 @@ def test_bad_input_is_refused_before_solving():
 @pytest.fixture(scope="module")
 def tent_arch():
     sc = eqopt.builtin_scene("tent").replace(segments=50)
-    return trace(sc, "h", 2.5, 1.25, ds=0.1, ds_max=0.2, max_points=60)
+    return trace(sc, "h", 2.5, 1.25, ds=0.1, ds_max=0.2, max_points=60, max_folds=1)
 
 
 def test_tent_arch_fold_near_the_continuum_fold(tent_arch):
@@ -154,3 +154,32 @@ def test_branch_switching_at_the_pitchfork_finds_the_asymmetric_branch():
     assert angles[0] * angles[1] < 0   # the two senses go to the two mirror-image branches
     with pytest.raises(ValueError, match="branch_from"):
         trace(toy_scene(0.0), "h", 0.5, 1.0, branch_from="not a point")
+
+
+def test_arch_loses_stability_at_the_symmetry_breaking_branch_point(tent_arch):
+    """Before its fold the symmetric arch meets a branch point where one eigenvalue of the reduced Hessian
+    crosses zero (stable above, unstable below) with an antisymmetric null vector (mirror x -> 1 - x:
+    the move of node i is minus the mirrored move of node N - i).  Its location is compared with nothing
+    external here (the study measures it against N); only the structure is asserted."""
+    assert tent_arch.branch_points
+    bp = tent_arch.branch_points[0]
+    assert bp.value > tent_arch.folds[0].value
+    m = bp.mode
+    assert np.max(np.abs(m + m[::-1] * np.array([-1.0, 1.0]))) < 1e-4
+    above = [p for p in tent_arch.points if p.value > bp.value + 0.02]
+    below = [p for p in tent_arch.points if tent_arch.folds[0].value + 0.01 < p.value < bp.value - 0.02]
+    assert above and below
+    assert all(p.row.stability == "stable" for p in above)
+    assert all(p.row.negative_eigenvalues == 1 for p in below)
+
+
+def test_cli_trace_writes_table_special_points_and_diagram(tmp_path):
+    from eqopt.cli import main
+    toml = tmp_path / "toy.toml"
+    toml.write_text('length = 1.5\nspan = [1.0, 0.1]\nsegments = 20\n[load]\ngravity = 1.0\n')
+    out = tmp_path / "out"
+    assert main(["trace", str(toml), "--from", "0", "--to", "0.3", "--max-points", "8", "--out", str(out)]) == 0
+    for name in ("points.csv", "special.json", "shapes.npz", "trace.png"):
+        assert (out / name).stat().st_size > 0
+    with pytest.raises(SystemExit):
+        main(["trace", "--from", "0"])        # --to is required
