@@ -81,6 +81,16 @@ def main():
     hy = sw.hysteresis()
     md += ["", f"Sweep (up-down, step 0.02, {len(sw)} points, {sw.elapsed:.1f} s): branch jumps "
            f"{up_jumps or 'none'}; hysteresis loops {hy['loops']}.", ""]
+    md += ["Sweep jump points against the located special points (nearest on either traced branch; the sweep "
+           "step is 0.02, a jump is marked at the first value past the end of the branch it followed):", ""]
+    for p in jumps:
+        cands = [(abs(sp.value - p.value), sp, name) for name, tr in (("arch", arch), ("sagging", sag))
+                 for sp in tr.special if sp.kind != "event"]
+        if cands:
+            d, sp, name = min(cands, key=lambda c: c[0])
+            md.append(f"- {p.direction} jump at h/g = {p.value:.2f} ({p.record.events}): nearest {sp.kind} of the "
+                      f"{name} branch at {sp.value:.6f} (distance {d:.3f})")
+    md.append("")
     first_bad = next((p.value for p in arch.points if not p.row.check_ok), None)
     md += [f"Arch branch: first member failing the independent check at h/g = {first_bad} "
            f"(self-intersecting: {next((p.row.self_intersecting for p in arch.points if not p.row.check_ok), None)}); "

@@ -179,7 +179,36 @@ def test_cli_trace_writes_table_special_points_and_diagram(tmp_path):
     toml.write_text('length = 1.5\nspan = [1.0, 0.1]\nsegments = 20\n[load]\ngravity = 1.0\n')
     out = tmp_path / "out"
     assert main(["trace", str(toml), "--from", "0", "--to", "0.3", "--max-points", "8", "--out", str(out)]) == 0
-    for name in ("points.csv", "special.json", "shapes.npz", "trace.png"):
+    for name in ("points.csv", "special.json", "shapes.npz", "state.npz", "trace.png"):
         assert (out / name).stat().st_size > 0
     with pytest.raises(SystemExit):
         main(["trace", "--from", "0"])        # --to is required
+
+
+def test_trace_written_per_point_resumes_after_an_interruption(tmp_path, monkeypatch):
+    """An interrupted trace (an exception after 5 points) continues with resume=True and ends with the same
+    points as an uninterrupted run (same arithmetic from the stored state: 1e-12)."""
+    from eqopt.continuation import arclength
+    nodes, _, h_of = toy_geometry(0.1)
+    args = (toy_scene(0.1), "h", h_of(-0.7), 0.8)
+    kw = dict(initial=nodes(-0.7), ds=0.02, signs=False, stability=False)
+    whole = trace(*args, **kw)
+    real, calls = arclength._Tracer.record, []
+
+    def flaky(self, *a, **k):
+        calls.append(1)
+        if len(calls) == 6:
+            raise KeyboardInterrupt
+        return real(self, *a, **k)
+    monkeypatch.setattr(arclength._Tracer, "record", flaky)
+    with pytest.raises(KeyboardInterrupt):
+        trace(*args, out=tmp_path / "t", **kw)
+    monkeypatch.setattr(arclength._Tracer, "record", real)
+    with pytest.raises(ValueError, match="already holds a trace"):
+        trace(*args, out=tmp_path / "t", **kw)
+    again = trace(*args, out=tmp_path / "t", resume=True, **kw)
+    assert len(again) == len(whole) and again.status == whole.status
+    assert np.allclose(again.column("value"), whole.column("value"), atol=1e-12, rtol=0)
+    assert [s.kind for s in again.special] == [s.kind for s in whole.special]
+    done = trace(*args, out=tmp_path / "t", resume=True, **kw)       # a finished trace is returned as stored
+    assert len(done) == len(whole)

@@ -4,7 +4,8 @@ Pseudo-arclength continuation of one branch of equilibria (default scene: the bu
 from the equilibrium ``solve`` finds at ``--from`` towards ``--to``, through folds, with the stability
 of every point and the folds, branch points and active-set events located on the way.  Prints the
 special points and how the trace ended; with ``--out DIR`` writes the table, special points, shapes
-and the diagram (``trace.png``; unless ``--no-plots``) there.
+and state there after every point (``--resume`` continues an interrupted trace) and the diagram
+(``trace.png``; unless ``--no-plots``) at the end.
 """
 
 from __future__ import annotations
@@ -32,7 +33,9 @@ def register(subparsers) -> None:
     p.add_argument("--no-stability", action="store_true", help="skip the stability of every point")
     p.add_argument("--json", action="store_true", help="print special points and the table as JSON")
     p.add_argument("--no-plots", action="store_true", help="do not write the diagram into --out")
-    p.add_argument("--out", default=None, help="output folder (points.csv, special.json, shapes.npz, trace.png)")
+    p.add_argument("--out", default=None, help="output folder (points.csv, special.json, shapes.npz, state.npz, "
+                                               "trace.png)")
+    p.add_argument("--resume", action="store_true", help="continue the trace stored in --out")
     p.set_defaults(func=run)
 
 
@@ -42,13 +45,16 @@ def run(args) -> int:
     output_dir("--out", args.out)
     if args.max_points < 2:
         raise ValueError(f"--max-points: must be at least 2 (got {args.max_points})")
+    if args.resume and not args.out:
+        raise ValueError("--resume: needs --out DIR (the folder of the trace to continue)")
     scene = load_scene(args.scene, args.segments)
     res = trace(scene, args.param, args.start, args.stop, ds=args.ds, ds_max=args.ds_max,
-                max_points=args.max_points, max_folds=args.max_folds, stability=not args.no_stability)
+                max_points=args.max_points, max_folds=args.max_folds, stability=not args.no_stability,
+                out=args.out, resume=args.resume)
     files = []
     if args.out:
-        from ..continuation.trace_files import save_trace
-        files = [str(f) for f in save_trace(res, args.out)]
+        from ..continuation.trace_files import FILES
+        files = [f"{args.out}/{name}" for name in FILES]
         if not args.no_plots:
             from ..plot_trace import trace_diagram
             files.append(str(trace_diagram(res, f"{args.out}/trace.png")))

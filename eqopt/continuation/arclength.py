@@ -270,8 +270,8 @@ def _locate(f, a, b, fa, fb, sign_only=False):
 def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float = 0.02,
           ds_max: float | None = None, ds_min: float | None = None, max_points: int = 500, initial=None,
           stability: bool = True, locate: bool = True, signs: bool = True,
-          max_folds: int | None = None, branch_from: SpecialPoint | None = None, sense: float = 1.0, out=None, resume: bool = False,
-          progress: bool = False) -> TraceResult:
+          max_folds: int | None = None, branch_from: SpecialPoint | None = None, sense: float = 1.0, out=None,
+          resume: bool = False, progress: bool = False) -> TraceResult:
     """Follow one branch of equilibria from ``start`` towards ``stop`` (see the module docstring).
 
     ``initial``: an Equilibrium or nodes (N+1, 2) near the branch at ``start`` (default: ``solve`` there);
@@ -284,19 +284,36 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
     follow the OTHER branch (predictor along the null vector of J, orthogonalised against the traced
     branch's tangent, in the sense ``sense`` = +1 or -1); ``start`` / ``stop`` then only bound the range.
     ``max_folds``: end the trace (status "folds") after this many located folds (None: no limit).
-    ``out`` / ``resume``: not implemented yet (raise NotImplementedError).
+    ``out``: a folder the branch is written to after every point (:mod:`eqopt.continuation.trace_files`;
+    a folder holding a trace is refused unless ``resume``); ``resume=True`` continues the trace stored
+    there (same scene, parameter, start and stop) from its last point, or returns it if it had ended.
     The trace ends at ``stop``, where the branch leaves [start, stop], at ``max_points`` or when
     the step falls below ``ds_min`` (``status`` says which).
     """
     _validate(scene, parameter, start, stop, ds, ds_max, max_points)
     ds_max = 5 * ds if ds_max is None else ds_max
     ds_min = ds * MIN_STEP_FACTOR if ds_min is None else ds_min
-    if out is not None or resume:
-        raise NotImplementedError("trace: writing a branch to files (out=, resume=) is not implemented yet")
+    if resume and out is None:
+        raise ValueError("resume: needs out= (the folder of the trace to continue)")
     t0 = time.perf_counter()
     tr = _Tracer(scene, parameter, stability)
     lo, hi = min(start, stop), max(start, stop)
-    if branch_from is not None:
+    writer = None
+    if out is not None:
+        from .trace_files import TraceWriter
+        writer = TraceWriter(out, resume, scene, parameter, start, stop)
+    s_total, h, status, message = 0.0, float(ds), "max points", f"{max_points} points reached"
+    special: list[SpecialPoint] = []
+    fresh = branch_from is not None  # no sign test on the first step away from a branch point
+    if resume:
+        points, special, st = writer.load()
+        if bool(st["done"]):
+            return TraceResult(scene, parameter, float(start), float(stop), tuple(points), tuple(special),
+                               str(st["status"]), str(st["message"]), float(st["elapsed"]), str(out))
+        u, t, active, sign = st["u"], st["t"], st["active"].astype(bool), int(st["sign"])
+        s_total, h, fresh = float(st["s"]), float(st["h"]), bool(st["fresh"])
+        w = weights(u.size)
+    elif branch_from is not None:
         u, t, active, sign = _switch_start(tr, branch_from, sense)
         w = weights(u.size)
     else:
@@ -305,11 +322,17 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
         t_guess = np.zeros(u.size)
         t_guess[-1] = np.sign(stop - start)
         t, sign = tangent(tr.fam, active, u, t_guess, w)
-    points = [tr.record(0, 0.0, u, t, sign, active, 0)]
-    fresh = branch_from is not None  # no sign test on the first step away from a branch point
-    special: list[SpecialPoint] = []
-    s_total, h, status, message = 0.0, float(ds), "max points", f"{max_points} points reached"
+    if not resume:
+        points = [tr.record(0, 0.0, u, t, sign, active, 0)]
     bar = None
+
+    def save(done):
+        if writer is not None:
+            writer.write(points, special, dict(u=u, t=t, active=active, sign=sign, s=s_total, h=h, fresh=fresh,
+                                               done=done, status=status, message=message,
+                                               elapsed=time.perf_counter() - t0), status if done else "running",
+                         message if done else "", time.perf_counter() - t0)
+    save(False)
     if progress:
         from ..progress import progress_bar
         bar = progress_bar(total=max_points, desc=f"trace {parameter}")
@@ -391,6 +414,7 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
                 tr.correct(u, t, w, active, s)), 0.0, h, u[-1] - end, u1[-1] - end)
             if found is not None:
                 u1, t1, sign1, its = found[1]
+                s_total += found[0] - h
             points.append(tr.record(len(points), s_total, u1, t1, sign1, active, its))
             status = "stop" if end == stop else "left range"
             message = f"reached {parameter} = {end:g}" + ("" if end == stop else " (the branch turned back)")
@@ -403,7 +427,9 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
             bar.update(1)
         u, t, sign = u1, t1, sign1
         h = min(h * GROWTH, ds_max) if its <= EASY_ITERATIONS else h
+        save(False)
     if bar is not None:
         bar.close()
+    save(True)
     return TraceResult(scene, parameter, float(start), float(stop), tuple(points), tuple(special), status, message,
-                       time.perf_counter() - t0)
+                       time.perf_counter() - t0, None if out is None else str(out))
