@@ -128,6 +128,20 @@ def main():
     ax.grid(alpha=0.3, which="both")
     _finish(fig, OUT / "fold_vs_N.png")
 
+    # ---- other length ratios: where the arch branch ends (N = 100, 200) ----
+    md += ["## Other length ratios: the arch branch traced down from h/g = 2.5 (3 for L/x0 = 2)", "",
+           "| L/x0 | N | special points (kind h/g) | end of the trace | continuum fold | continuum self-intersection end |",
+           "|---|---|---|---|---|---|"]
+    for ell in (1.1, 2.0):
+        c = pressure_arch_end(ell)
+        for n in ((100,) if QUICK else (100, 200)):
+            sc = tent(n).replace(length=ell)
+            tr = trace(sc, "h", 3.0 if ell >= 2 else 2.5, 0.0, ds=0.05, ds_max=0.15, max_points=200, max_folds=1)
+            sps = ", ".join(f"{sp.kind} {sp.value:.6f}" for sp in tr.special)
+            md.append(f"| {ell} | {n} | {sps} | {tr.status}: {tr.message} | {c.fold:.6f} | "
+                      f"{c.self_intersection_end if c.self_intersection_end is not None else '-'} |")
+    md.append("")
+
     # ---- cost: a branch vs a sweep over the same range ----
     N = 100
     vals = np.round(np.linspace(1.3, 2.5, 61), 10)

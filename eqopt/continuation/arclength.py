@@ -318,6 +318,9 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
         w = weights(u.size)
     else:
         u, active, _msg = tr.initial(float(start), initial)
+        if signs and np.any(tr.row_values(u, active) < 0):
+            raise ValueError(f"initial: the state at {parameter} = {start:g} violates a sign condition (a compressed "
+                             "link or a penetration); start elsewhere, or pass signs=False to follow its equations")
         w = weights(u.size)
         t_guess = np.zeros(u.size)
         t_guess[-1] = np.sign(stop - start)
@@ -400,6 +403,14 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
             sw = tr.switch(u1, active, k)
             if sw is None:
                 status, message = "event failed", f"re-solve after '{what}' at {parameter} = {u1[-1]:.8g} failed"
+                break
+            if tr.row_values(*sw)[k] < 0:
+                # the toggled row is violated at once on the other side (a dropped link stretches, an added
+                # row pulls): neither active set continues the branch, which ends at this non-smooth point
+                status, message = "active-set end", (f"'{what}' at {parameter} = {u1[-1]:.8g}: the re-solved state "
+                                                     "violates the same row, so neither active set continues "
+                                                     "the branch (it ends at a zero-multiplier state)")
+                points.append(tr.record(len(points), s_total + h, u1, t1, sign1, active, its))
                 break
             u1, active = sw
             w = weights(u1.size)
