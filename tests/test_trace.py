@@ -20,7 +20,9 @@ both (the brief's location accuracy; the references are good to ~1e-10).
 
 **The tent arch** (L/x0 = 1.5): the continuum symmetric arch family has its fold at h/g = 1.29519
 (eqopt.theory.arch.pressure_arch_end, Chebyshev collocation); the discrete fold at N = 50 must lie
-within 2e-3 of it (the discretisation error of O(1/N^2) ~ 4e-4 x a safety factor 5).
+within 5e-4 of it: the study (studies/tent_diagram.py) measures |fold(N) - continuum| = 5e-5 at N = 50 and
+100, then O(1/N^2) (3e-6 at N = 400); 5e-4 leaves a factor 10 and still fails a fold that is only known to
+a sweep step (0.02) or a fold of another branch.
 """
 
 import numpy as np
@@ -120,7 +122,7 @@ def test_tent_arch_fold_near_the_continuum_fold(tent_arch):
     from eqopt.theory.arch import pressure_arch_end
     ref = pressure_arch_end(L_RATIO).fold
     assert tent_arch.folds, tent_arch.message
-    assert abs(tent_arch.folds[0].value - ref) < 2e-3
+    assert abs(tent_arch.folds[0].value - ref) < 5e-4
 
 
 def test_unstable_arch_point_passes_the_independent_check(tent_arch):

@@ -345,7 +345,7 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
         mode = tr.mode(uu, tt, active, kind) if kind in (FOLD, BRANCH_POINT) else None
         pt = tr.record(-1, s_at, uu, tt, 0, active, 0)
         special.append(SpecialPoint(kind, float(uu[-1]), float(s_at), float(width), nodes, mode, detail,
-                                    pt.row.sag, pt.row.rise, (uu.copy(), tt.copy(), active.copy())))
+                                    pt.row.sag, pt.row.rise, pt.row.check_ok, (uu.copy(), tt.copy(), active.copy())))
 
     while len(points) < max_points:
         step = None

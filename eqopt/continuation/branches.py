@@ -81,12 +81,14 @@ class SpecialPoint:
     detail: str = ""
     sag: float = float("nan")
     rise: float = float("nan")
+    #: whether the state at the point passes the independent check (False: e.g. a self-intersecting member)
+    check_ok: bool | None = None
     #: (u, tangent, active) of the located point in the trace's scaled units, for branch switching
     state: tuple | None = field(default=None, repr=False)
 
     def as_dict(self) -> dict:
         return {"kind": self.kind, "value": self.value, "arclength": self.arclength, "accuracy": self.accuracy,
-                "detail": self.detail, "sag": self.sag, "rise": self.rise}
+                "detail": self.detail, "sag": self.sag, "rise": self.rise, "check_ok": self.check_ok}
 
 
 @dataclass(frozen=True, eq=False)

@@ -101,7 +101,7 @@ class TraceWriter:
                 if f"special_{k}_u" in sh else None
             special.append(SpecialPoint(s["kind"], s["value"], s["arclength"], s["accuracy"],
                                         sh[f"special_{k}_nodes"], sh.get(f"special_{k}_mode"), s["detail"],
-                                        s["sag"], s["rise"], st))
+                                        s["sag"], s["rise"], s.get("check_ok"), st))
         state = dict(np.load(self.folder / "state.npz"))
         return points, special, state
 
