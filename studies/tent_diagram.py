@@ -72,11 +72,14 @@ def main():
                                                                   "sagging (traced up from h/g = 0)"],
                   markers=markers, title=f"tent L/x0 = {L_RATIO}, N = {N}: continuum arch fold "
                                          f"{cont.fold:.5f}, self-intersection end {cont.self_intersection_end:.5f}")
-    md += ["## Special points at N = 100", "", "| branch | kind | h/g | detail | state at the point |", "|---|---|---|---|---|"]
+    md += ["## Special points at N = 100", "",
+           "| branch | kind | h/g | detail | state at the point | passes the independent check |",
+           "|---|---|---|---|---|---|"]
     for name, tr in (("arch", arch), ("sagging", sag)):
         for sp in tr.special:
-            md.append(f"| {name} | {sp.kind} | {sp.value:.8f} | {sp.detail} | rise {sp.rise:.4f}, sag {sp.sag:.4f} |")
-        md.append(f"| {name} | (end) | {tr.points[-1].value:.6f} | {tr.status}: {tr.message} | {len(tr)} points |")
+            md.append(f"| {name} | {sp.kind} | {sp.value:.8f} | {sp.detail} | rise {sp.rise:.4f}, sag {sp.sag:.4f} | "
+                      f"{'yes' if sp.check_ok else 'no'} |")
+        md.append(f"| {name} | (end) | {tr.points[-1].value:.6f} | {tr.status}: {tr.message} | {len(tr)} points | |")
     up_jumps = [(p.value, p.direction, p.record.events) for p in jumps]
     hy = sw.hysteresis()
     md += ["", f"Sweep (up-down, step 0.02, {len(sw)} points, {sw.elapsed:.1f} s): branch jumps "
@@ -84,12 +87,15 @@ def main():
     md += ["Sweep jump points against the located special points (nearest on either traced branch; the sweep "
            "step is 0.02, a jump is marked at the first value past the end of the branch it followed):", ""]
     for p in jumps:
-        cands = [(abs(sp.value - p.value), sp, name) for name, tr in (("arch", arch), ("sagging", sag))
-                 for sp in tr.special if sp.kind != "event"]
-        if cands:
-            d, sp, name = min(cands, key=lambda c: c[0])
-            md.append(f"- {p.direction} jump at h/g = {p.value:.2f} ({p.record.events}): nearest {sp.kind} of the "
-                      f"{name} branch at {sp.value:.6f} (distance {d:.3f})")
+        if p.direction == "down":   # the down pass follows the arch from h/g = 2.5
+            cands = [(abs(sp.value - p.value), sp) for sp in arch.special if sp.kind != "event" and sp.check_ok]
+            d, sp = min(cands, key=lambda c: c[0])
+            md.append(f"- down jump at h/g = {p.value:.2f} ({p.record.events}): the arch's nearest admissible special "
+                      f"point is its {sp.kind} at {sp.value:.6f} (distance {d:.3f}, one sweep step): the sweep leaves "
+                      "the arch where it loses stability, at the branch point, not at the fold")
+        else:
+            md.append(f"- up jump at h/g = {p.value:.2f} ({p.record.events}): the up pass follows the self-contact "
+                      "branch, which the trace does not follow (self-contact is not handled): not compared")
     md.append("")
     first_bad = next((p.value for p in arch.points if not p.row.check_ok), None)
     md += [f"Arch branch: first member failing the independent check at h/g = {first_bad} "
@@ -134,13 +140,16 @@ def main():
            "|---|---|---|---|---|---|"]
     for ell in (1.1, 2.0):
         c = pressure_arch_end(ell)
-        for n in ((100,) if QUICK else (100, 200)):
+        for n in ((100,) if QUICK else (100, 200, 400)):
             sc = tent(n).replace(length=ell)
             tr = trace(sc, "h", 3.0 if ell >= 2 else 2.5, 0.0, ds=0.05, ds_max=0.15, max_points=200, max_folds=1)
             sps = ", ".join(f"{sp.kind} {sp.value:.6f}" for sp in tr.special)
             md.append(f"| {ell} | {n} | {sps} | {tr.status}: {tr.message} | {c.fold:.6f} | "
                       f"{c.self_intersection_end if c.self_intersection_end is not None else '-'} |")
-    md.append("")
+    md += ["", "Reading: the symmetric arch loses stability at a symmetry-breaking branch point (antisymmetric "
+           "null vector) that converges to h/g = L/x0 with N, before its fold; the fold converges to the "
+           "continuum fold as O(1/N^2) (slowly for L/x0 = 1.1, whose arch is tightly curled near the fold). "
+           "At L/x0 = 1.1, N = 100 the end links reach zero tension first and the branch ends there.", ""]
 
     # ---- cost: a branch vs a sweep over the same range ----
     N = 100
