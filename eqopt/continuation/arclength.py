@@ -57,7 +57,8 @@ LOCATE_MAX_ITER = 60
 #: ds_min = ds * MIN_STEP_FACTOR unless given
 MIN_STEP_FACTOR = 1e-4
 
-_CORRECTOR = NewtonOptions(tol=tol.NEWTON_TOL, max_iter=CORRECTOR_MAX_ITER)
+#: the corrector: the Newton core's default tolerance (and round-off floor), a short iteration limit
+_CORRECTOR = NewtonOptions(max_iter=CORRECTOR_MAX_ITER)
 
 
 def _validate(scene, parameter, start, stop, ds, ds_max, max_points):
