@@ -2,7 +2,8 @@
 
 For gravity (catenary), gravity against pressure (g - 0.6h) and gravity against bridge load
 (g - 0.5p), all at L/x0 = 1.5, every method that can solve the scene is run over the number of
-links N, the solver tolerance and polish on/off.  The error is the largest distance of the nodes
+links N, the solver tolerance and polish on/off; the continuum method (no discretisation, sampled
+at the same N) once per N.  The error is the largest distance of the nodes
 from the continuum string at the same arc lengths, in units of x0: against the closed-form
 catenary, and against eqopt's reference ODE solver (``theory.smooth_solution``, ~1e-13) for the
 others.  Times are medians of repeated solves in this process, reported as ratios to the baseline
@@ -35,7 +36,8 @@ LOADS = {
     "g - 0.6h": Gravity(1.0) - Pressure(0.6),
     "g - 0.5p": Gravity(1.0) - Bridge(0.5),
 }
-METHODS = {"gravity": ("socp", "nlp", "equations"), "g - 0.6h": ("nlp", "equations"), "g - 0.5p": ("equations",)}
+METHODS = {"gravity": ("socp", "nlp", "equations", "continuum"), "g - 0.6h": ("nlp", "equations", "continuum"),
+           "g - 0.5p": ("equations", "continuum")}
 #: the equations back-end's regime label uses a dense SVD (issue: O(N) equations back-end), so it is
 #: measured only up to this N
 EQUATIONS_MAX_N = 400
@@ -99,6 +101,8 @@ def main(argv=None) -> int:
                         done += 1
                         if method == "equations" and N > EQUATIONS_MAX_N:
                             continue
+                        if method == "continuum" and (tol != tols[-1] or not polish):
+                            continue  # the continuum method has neither a solver tolerance nor a polish
                         sc = Scene(L, (1.0, 0.0), load, segments=N)
                         res, t = timed(lambda: eqopt.solve(sc, method=method, tol=tol, polish=polish), repeats)
                         s = np.linspace(0.0, L, N + 1)
@@ -149,7 +153,7 @@ def _plot(path: Path, rows) -> None:
                 if ok:
                     ax.loglog([r["time_ratio"] for r in ok], [max(r["error_x0"], 1e-16) for r in ok],
                               marker=marker, color=colors[method], linestyle="-" if polish else ":",
-                              label=f"{method}, polish {'on' if polish else 'off'}")
+                              label=method if method == "continuum" else f"{method}, polish {'on' if polish else 'off'}")
                     for r in ok:
                         if polish and r["N"] in (100, 1000, 4000):
                             ax.annotate(f"N={r['N']}", (r["time_ratio"], r["error_x0"]), fontsize=7,
