@@ -17,7 +17,7 @@ from .geometry import crossing_link_pairs
 from .result import Contact, ObstacleContact, Residuals
 from .scene import Scene
 
-__all__ = ["check_equilibrium", "force_residual", "link_measures"]
+__all__ = ["check_equilibrium", "check_limits", "force_residual", "link_measures"]
 
 
 def force_residual(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
@@ -51,6 +51,26 @@ def link_measures(nodes: np.ndarray, tension: np.ndarray, l: float, t_ref: float
     return stretch, compl
 
 
+def check_limits(scene: Scene, nodes: np.ndarray, t_ref: float) -> tuple[float, float, float]:
+    """(force, stretch, complementarity) limits of the check for this scene and state.
+
+    The absolute limits CHECK_FORCE_RTOL, CHECK_STRETCH_RTOL and CHECK_COMPLEMENTARITY_RTOL, with
+    stretch and complementarity also at most CHECK_SLACK_FRACTION of the relative slack
+    (L - chord) / L, and none below CHECK_ROUNDOFF_FACTOR times the round-off floor of N links
+    (force: eps T X / (q l^2) nodal loads, links: eps X / l; X the size of the coordinates).
+    """
+    l = scene.link_length
+    r = np.asarray(nodes, dtype=float)
+    X = max(float(np.max(np.abs(r))) if r.size else 0.0, scene.chord, l)
+    eps = np.finfo(float).eps
+    link_floor = tol.CHECK_ROUNDOFF_FACTOR * eps * X / l
+    force_floor = link_floor * t_ref / max(scene.load.scale * l, 1e-300)
+    slack = max(scene.length - scene.chord, 0.0) / scene.length
+    stretch = max(min(tol.CHECK_STRETCH_RTOL, tol.CHECK_SLACK_FRACTION * slack), link_floor)
+    compl = max(min(tol.CHECK_COMPLEMENTARITY_RTOL, tol.CHECK_SLACK_FRACTION * slack), link_floor)
+    return max(tol.CHECK_FORCE_RTOL, force_floor), stretch, compl
+
+
 def check_equilibrium(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
                       contacts: tuple[Contact, ...] = (), obstacle_contacts: tuple[ObstacleContact, ...] = ()
                       ) -> Residuals:
@@ -81,14 +101,15 @@ def check_equilibrium(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
     for ob in scene.all_obstacles:
         pen = max(pen, float(max(-np.min(ob.signed_distance(r)), 0.0)) / l)
     crossings = int(crossing_link_pairs(r).shape[0])
-    if not force <= tol.CHECK_FORCE_RTOL:
-        failures.append(f"force balance {force:.2e} > {tol.CHECK_FORCE_RTOL:g}")
-    if not stretch <= tol.CHECK_STRETCH_RTOL:
-        failures.append(f"stretch {stretch:.2e} > {tol.CHECK_STRETCH_RTOL:g}")
+    lim_force, lim_stretch, lim_compl = check_limits(scene, r, t_ref)
+    if not force <= lim_force:
+        failures.append(f"force balance {force:.2e} > {lim_force:.3g}")
+    if not stretch <= lim_stretch:
+        failures.append(f"stretch {stretch:.2e} > {lim_stretch:.3g}")
     if not compression <= tol.CHECK_TENSION_RTOL:
         failures.append(f"compression {compression:.2e} > {tol.CHECK_TENSION_RTOL:g}")
-    if not compl <= tol.CHECK_COMPLEMENTARITY_RTOL:
-        failures.append(f"complementarity {compl:.2e} > {tol.CHECK_COMPLEMENTARITY_RTOL:g}")
+    if not compl <= lim_compl:
+        failures.append(f"complementarity {compl:.2e} > {lim_compl:.3g}")
     if not pen <= tol.CHECK_PENETRATION_RTOL:
         failures.append(f"obstacle penetration {pen:.2e} l")
     if crossings:

@@ -35,6 +35,23 @@ CHECK_COMPLEMENTARITY_RTOL = 1e-6
 #: Penetration of obstacles / self-contact distance allowed, relative to l.
 CHECK_PENETRATION_RTOL = 1e-6
 
+#: The check's limits are also relative to the problem (issue 9): near the taut
+#: limit the slack L - chord is shared by N links, so a link stretch or a
+#: "short but tensioned" link of 1e-7 l can exceed the whole slack (at
+#: L/x0 = 1 + 1e-8 every link is 1e-8 l short in a wrong answer).  Stretch and
+#: complementarity are therefore also limited to this fraction of the relative
+#: slack (L - chord) / L: one percent, so an accepted state's link lengths
+#: account for the slack to 1 % ...
+CHECK_SLACK_FRACTION = 1e-2
+#: ... and no limit is below the round-off floor of N links: coordinates of
+#: size X carry errors eps X, so a link direction is known to eps X / l and a
+#: link force to T eps X / l; in nodal loads q l that is eps T X / (q l^2),
+#: which grows like N^2 (6e-7 for gravity at N = 10^5, L/x0 = 1.5, above
+#: CHECK_FORCE_RTOL).  Force balance, stretch and complementarity limits are at
+#: least this factor times their floor (4x the Newton core's
+#: NEWTON_ROUNDOFF_FACTOR, so a state Newton calls converged passes).
+CHECK_ROUNDOFF_FACTOR = 256.0
+
 #: A link counts as slack (a sub-grid fold carrying no tension) when it is
 #: shorter than l by more than this fraction.
 SLACK_RTOL = 1e-6

@@ -61,7 +61,7 @@ from dataclasses import replace
 from typing import ClassVar
 
 import numpy as np
-import scipy.linalg as sla
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .. import tolerances as tol
@@ -73,6 +73,7 @@ from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
 from .complementarity import LSQOutcome, complementarity_nlp  # noqa: F401 - re-exported
 from .ipopt import STATUS_MAP  # noqa: F401 - re-exported
 from .newton import EQUATIONS, NewtonOutcome, active_set_loop, kkt_system
+from .newton.linalg import smallest_singular_values
 from .starts import critical_polygon_guess, critical_root, starts  # noqa: F401 - re-exported
 
 __all__ = ["EquationsBackend", "STATUS_MAP", "ConstraintSet", "active_set_solve", "complementarity_nlp",
@@ -80,14 +81,22 @@ __all__ = ["EquationsBackend", "STATUS_MAP", "ConstraintSet", "active_set_solve"
 
 
 def least_squares_multipliers(problem, cons, r, active) -> np.ndarray:
-    """Multipliers minimising the force imbalance at fixed nodes (for a start)."""
+    """Multipliers minimising the force imbalance at fixed nodes (for a start), in O(N).
+
+    The normal equations ``G G^T lam = -G F`` of the active rows are banded along the
+    string (a link couples to its neighbours only); a tiny Tikhonov term
+    (:data:`~eqopt.tolerances.NEWTON_LM_REG` of the largest diagonal) keeps rows that share
+    no node with a force row (or duplicate one) determined.
+    """
     rows = np.flatnonzero(active)
-    G = cons.gradient_matrix(rows, r)
-    F = problem.model.forces(r)[1:-1].ravel()
     lam = np.zeros(cons.size)
     if rows.size:
-        sol = spla.lsqr(G.T, -F, atol=1e-14, btol=1e-14, iter_lim=20 * (rows.size + 10))[0]
-        lam[rows] = sol
+        G = sp.csr_matrix(cons.gradient_matrix(rows, r))
+        F = problem.model.forces(r)[1:-1].ravel()
+        A = (G @ G.T).tocsc()
+        mu = tol.NEWTON_LM_REG * max(float(A.diagonal().max(initial=0.0)), 1e-300)
+        sol = spla.spsolve(A + mu * sp.identity(rows.size, format="csc"), -(G @ F))
+        lam[rows] = np.where(np.isfinite(sol), sol, 0.0)
     return lam
 
 
@@ -157,20 +166,22 @@ def load_continuation(problem: DiscreteProblem, cons: ConstraintSet, r0: np.ndar
     return out
 
 
-def null_space_dimension(problem, cons, r, lam, active, max_dense: int = 2500):
-    """Dimension of the null space of the active-set Jacobian, and its singular values near zero.
+def null_space_dimension(problem, cons, r, lam, active, k: int = 4):
+    """Dimension of the null space of the active-set Jacobian, and its smallest singular values.
 
     The Jacobian is the Newton matrix of the shared core
-    (:func:`eqopt.solvers.newton.kkt_system`).  Dense SVD up to ``max_dense``
-    unknowns; beyond that returns (None, []).
+    (:func:`eqopt.solvers.newton.kkt_system`).  No dense SVD: the ``k`` smallest singular
+    values come from block inverse iteration with one sparse LU
+    (:func:`~eqopt.solvers.newton.linalg.smallest_singular_values`, O(N) for the banded
+    matrix); those below :data:`~eqopt.tolerances.DEGENERACY_SVD_RTOL` of the largest count.
+    A family of dimension >= ``k`` is reported as ``k`` (a lower bound).
     """
     _, J, _, _ = kkt_system(problem, cons, r, lam, active)
-    if J.shape[0] > max_dense:
-        return None, []
-    s = sla.svdvals(J.toarray())
-    small = s[s < tol.DEGENERACY_SVD_RTOL * s[0]]
-    return int(small.size), [float(v) for v in np.sort(s)[:4]]
-
+    s, smax = smallest_singular_values(J, k)
+    if smax == 0.0:
+        return int(s.size), [float(v) for v in s]
+    small = s[s < tol.DEGENERACY_SVD_RTOL * smax]
+    return int(small.size), [float(v) for v in s]
 
 
 class EquationsBackend:

@@ -94,7 +94,7 @@ class NewtonOptions:
 POLISH = NewtonOptions()
 #: the equations back-end: steps capped, tol as given, the careful drop rule, continue from the last round
 EQUATIONS = NewtonOptions(tol=tl.EQUATIONS_NEWTON_TOL, max_iter=tl.EQUATIONS_NEWTON_MAX_ITER,
-                          max_step=tl.EQUATIONS_MAX_STEP_LINKS, roundoff_floor=False,
+                          max_step=tl.EQUATIONS_MAX_STEP_LINKS, roundoff_floor=True,
                           drop_rule=DropRule.WORST_CONTACT, sign_test=SignTest.SOLVER,
                           max_rounds=tl.EQUATIONS_MAX_ROUNDS, restart=False, clip=True)
 

@@ -19,7 +19,7 @@ import scipy.sparse.linalg as spla
 
 from ... import tolerances as tol
 
-__all__ = ["NewtonMatrix", "lm_step", "norm"]
+__all__ = ["NewtonMatrix", "lm_step", "norm", "smallest_singular_values"]
 
 
 class NewtonMatrix:
@@ -70,3 +70,51 @@ def lm_step(J: sp.csc_matrix, R: np.ndarray) -> np.ndarray:
         return spla.spsolve(A, -(J.T @ R))
     except (RuntimeError, ValueError):
         return np.full(J.shape[1], np.nan)
+
+
+def smallest_singular_values(J: sp.spmatrix, k: int = 4, iterations: int = 6, seed: int = 0
+                             ) -> tuple[np.ndarray, float]:
+    """The ``k`` smallest singular values of the sparse square ``J`` and an estimate of the largest, in O(nnz).
+
+    Block inverse iteration on ``J^T J`` with one sparse LU of ``J`` (no dense SVD):
+    ``X <- J^{-1} J^{-T} X`` then orthonormalise, ``iterations`` times, and Rayleigh-Ritz on
+    ``J Q`` (a thin (n, k) SVD).  Each sweep multiplies the error in a Ritz vector by
+    ``(sigma_i / sigma_{k+1})^2``, so an exact null vector (sigma ~ eps) is resolved in one
+    sweep and well-separated small values in a few.  An exactly singular ``J`` (zero pivot)
+    is factored as ``J + delta I`` with ``delta = eps_rel * sigma_max``: its near-null vectors are
+    those of ``J`` to within ``delta``.  The largest singular value comes from a few power steps on
+    ``J^T J``.  Returns (sorted small values (<= k), sigma_max).
+    """
+    J = sp.csc_matrix(J)
+    n = J.shape[0]
+    if n == 0:
+        return np.zeros(0), 0.0
+    rng = np.random.default_rng(seed)
+    v = rng.standard_normal(n)
+    smax = 0.0
+    for _ in range(12):
+        w = J.T @ (J @ v)
+        nw = norm(w)
+        if nw == 0.0:
+            break
+        smax = np.sqrt(nw / max(norm(v), 1e-300))
+        v = w / nw
+    smax = max(smax, float(abs(J).max()) if J.nnz else 0.0)
+    if smax == 0.0:
+        return np.zeros(min(k, n)), 0.0
+    k = min(k, n)
+    try:
+        lu = spla.splu(J)
+        if not np.all(np.isfinite(lu.U.diagonal())) or np.min(np.abs(lu.U.diagonal())) == 0.0:
+            raise RuntimeError("zero pivot")
+    except RuntimeError:
+        lu = spla.splu((J + 64 * np.finfo(float).eps * smax * sp.identity(n, format="csc")).tocsc())
+    X = np.linalg.qr(rng.standard_normal((n, k)))[0]
+    for _ in range(iterations):
+        Y = lu.solve(X, trans="T")
+        Z = lu.solve(Y)
+        if not np.all(np.isfinite(Z)):
+            break
+        X = np.linalg.qr(Z)[0]
+    s = np.linalg.svd(J @ X, compute_uv=False)
+    return np.sort(s), float(smax)
