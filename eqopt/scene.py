@@ -14,9 +14,8 @@ from __future__ import annotations
 import math
 import numbers
 import tomllib
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Iterable
 
 import numpy as np
 
@@ -39,8 +38,6 @@ MAX_COORDINATE = 1e100
 MIN_LENGTH = 1e-100
 #: Largest scene file read (a scene is a few lines; a huge file is a mistake or an attack).
 MAX_SCENE_FILE_BYTES = 16 * 2**20
-
-
 
 
 # ---------------------------------------------------------------------------
