@@ -59,7 +59,7 @@ CHECK_SLACK_FRACTION = 1e-2
 #: which grows like N^2 (6e-7 for gravity at N = 10^5, L/x0 = 1.5, above
 #: CHECK_FORCE_RTOL).  Force balance, stretch and complementarity limits are at
 #: least this factor times their floor (4x the Newton core's
-#: NEWTON_ROUNDOFF_FACTOR, so a state Newton calls converged passes).
+#: settings.NEWTON.roundoff_factor, so a state Newton calls converged passes).
 CHECK_ROUNDOFF_FACTOR = 256.0
 
 #: A link counts as slack (a sub-grid fold carrying no tension) when it is

@@ -102,9 +102,14 @@ class EquationsSettings:
     #: than this fraction of a link length.
     violation_rtol: float = 1e-10
 
-    #: A Newton step of the equations back-end moves no node by more than this
-    #: many link lengths (longer steps are scaled down; prevents link flips).
+    #: A Newton step of the equations back-end changes no link vector (relative position of its
+    #: two ends) by more than twice this many link lengths (longer steps are scaled down; prevents
+    #: link flips) ...
     max_step_links: float = 1.0
+    #: ... and no node by more than max(max_step_links link lengths, this many spans x0): at
+    #: N <= 30 (L/x0 = 1.5) the link length is the larger, as before; at N = 10^4 a cap of one
+    #: link length made the 0.1 x0 change from the dead-load start to g - 0.5p take 88 steps.
+    max_node_step_span: float = 0.05
 
     #: The equations back-end starts with every obstacle / self-contact row active
     #: whose gap is below this many link lengths (interior-point starts sit ~1e-6 l

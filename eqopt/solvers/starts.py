@@ -23,7 +23,9 @@ def _dead_part_guess(problem: DiscreteProblem):
         return None  # no weight, or weight acting upward: nothing to hang from
     keep = tuple(ob for ob in sc.obstacles if ob.is_convex)
     res = solve(sc.replace(load=dead, obstacles=keep, self_contact=False), polish=False)
-    if res.status not in (Status.SOLVED, Status.INACCURATE):
+    # only a start: an un-polished interior-point answer that the check rejects for its accuracy
+    # (at N >= 10^4 its force balance is ~0.2 nodal loads) is still a shape Newton converges from
+    if res.status not in (Status.SOLVED, Status.INACCURATE, Status.CHECK_FAILED) or not np.all(np.isfinite(res.nodes)):
         return None
     return res.nodes / problem.length_unit
 

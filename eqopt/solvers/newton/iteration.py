@@ -7,7 +7,7 @@ zero-tension families), the LU step is non-finite or absurdly long
 the residual, the regularised least-squares step (:func:`~.linalg.lm_step`) is
 used instead.  Every step is damped by a backtracking (Armijo) line search on
 the residual 2-norm, optionally after capping the node displacement
-(``max_step`` link lengths); the iteration stops as stagnating when the
+(no link vector changes by more than ``max_step`` link lengths); the iteration stops as stagnating when the
 residual has not halved in :data:`~eqopt.tolerances.NEWTON_STAGNATION_STEPS`
 steps.  Nothing here raises on a bad system: non-convergence is reported in
 :class:`NewtonRun` (``converged=False`` and a message).
@@ -59,7 +59,7 @@ class NewtonOptions:
 
     tol            : threshold on the max-norm of the scaled residual
     max_iter       : Newton iterations per active set
-    max_step       : cap on the node displacement of a step, in link lengths (None: no cap)
+    max_step       : step cap in link lengths (node moves and link-vector changes, see _step_cap; None: no cap)
     roundoff_floor : raise ``tol`` to the round-off floor
                      (:data:`~eqopt.tolerances.NEWTON_ROUNDOFF_FACTOR` eps T_max / (l l))
     sign_free      : keep every link taut and never change the active set (multipliers of either sign)
@@ -112,12 +112,28 @@ class NewtonRun:
 
 
 def _step_cap(sysm, dz: np.ndarray, max_step: float | None) -> float:
-    """Largest step fraction <= 1 that moves no node by more than ``max_step`` link lengths."""
+    """Largest step fraction <= 1 within the step caps of ``max_step`` link lengths.
+
+    No node moves by more than ``max(max_step l, settings.EQUATIONS.max_node_step_span)`` (span
+    units) and no link vector (the relative position of its two ends; the supports do not move)
+    changes by more than ``2 max_step l``, which the node cap implies at small N.  The link cap
+    guards against link flips; the span-relative node cap lets a smooth O(x0) change of shape,
+    which moves nodes by O(N) link lengths but turns each link by O(1) radians, through in a few
+    steps at every N.
+    """
     if max_step is None or not sysm.nx:
         return 1.0
-    dx = dz[:sysm.nx].reshape(-1, 2)
-    big = float(np.max(np.hypot(dx[:, 0], dx[:, 1])))
-    return min(1.0, max_step * sysm.l / big) if big > 0 else 1.0
+    dx = np.zeros((sysm.N + 1, 2))
+    dx[1:-1] = dz[:sysm.nx].reshape(-1, 2)
+    dd = np.diff(dx, axis=0)
+    big_node = float(np.max(np.hypot(dx[:, 0], dx[:, 1])))
+    big_link = float(np.max(np.hypot(dd[:, 0], dd[:, 1])))
+    alpha = 1.0
+    if big_node > 0:
+        alpha = min(alpha, max(max_step * sysm.l, cfg.EQUATIONS.max_node_step_span) / big_node)
+    if big_link > 0:
+        alpha = min(alpha, 2.0 * max_step * sysm.l / big_link)
+    return alpha
 
 
 def iterate(sysm, z: np.ndarray, options: NewtonOptions) -> NewtonRun:
