@@ -300,7 +300,11 @@ class EquationsBackend:
         # the tangent dimension of the family with every active link kept taut; if that is zero but
         # zero-tension links can fold (released: length free, T = 0) without breaking equilibrium,
         # the released system's null space (an upper bound: folding is one-sided) is reported instead
-        family = dim or 0
+        # A family needs links that carry no tension: with every link tensioned the small singular values
+        # of a near-taut string (sigma ~ 2e-8 at L/chord = 1 + 1e-6, 6e-10 at 1 + 1e-7, N = 100, against a
+        # largest of ~10) measure its stiff ill-conditioning (the slack shared by N links), not a null
+        # space; the dimension is still reported in ``null_space_dimension`` as evidence.
+        family = (dim or 0) if zero.size else 0
         if family == 0 and free_dim:
             family = free_dim
         return Degeneracy(tuple(int(j) for j in zero), dim, tuple(sv), free_dim, int(family))
