@@ -60,8 +60,8 @@ class NewtonOptions:
     tol            : threshold on the max-norm of the scaled residual
     max_iter       : Newton iterations per active set
     max_step       : step cap in link lengths (node moves and link-vector changes, see _step_cap; None: no cap)
-    roundoff_floor : raise ``tol`` to the round-off floor
-                     (:data:`~eqopt.tolerances.NEWTON_ROUNDOFF_FACTOR` eps T_max / (l l))
+    roundoff_floor : raise ``tol`` to the round-off floor: ``roundoff_factor`` eps X T_max / (l l) on the
+                     force rows, ``roundoff_factor`` eps X / l on the constraint rows (X >= 1: coordinates)
     sign_free      : keep every link taut and never change the active set (multipliers of either sign)
     drop_rule      : :class:`DropRule` of the active-set loop
     sign_test      : :class:`SignTest` of the active-set loop
@@ -141,11 +141,22 @@ def iterate(sysm, z: np.ndarray, options: NewtonOptions) -> NewtonRun:
     lin = NewtonMatrix(sysm.size, sysm.band_order())
     tol_, max_iter, max_step = options.tol, options.max_iter, options.max_step
 
-    def floor(zv):
+    def within(Rv, zv) -> bool:
+        """Converged: force rows below the force floor, constraint rows below the link floor.
+
+        A position rounded by eps X (X the size of the coordinates, >= 1 span) changes a link force
+        by eps X T_max / l, i.e. eps X T_max / l^2 nodal loads, but a link's scaled length equation
+        only by eps X / l: one floor for both let links stay stretched by ~1e-8 l at N = 4000 (the
+        force floor) after a warm SOCP re-solve, 40x the discretisation error in tension.
+        """
         if not options.roundoff_floor:
-            return tol_
+            return float(np.max(np.abs(Rv), initial=0.0)) <= tol_
         tmax = sysm.max_multiplier(zv)
-        return max(tol_, cfg.NEWTON.roundoff_factor * _EPS * max(1.0, tmax) / (sysm.load_ref * sysm.l))
+        X = max(1.0, float(np.max(np.abs(zv[:sysm.nx]), initial=0.0)))
+        link = cfg.NEWTON.roundoff_factor * _EPS * X / sysm.l
+        force = link * max(1.0, tmax) / sysm.load_ref
+        return (float(np.max(np.abs(Rv[:sysm.nx]), initial=0.0)) <= max(tol_, force)
+                and float(np.max(np.abs(Rv[sysm.nx:]), initial=0.0)) <= max(tol_, link))
 
     R = sysm.residual(z)
     res = float(np.max(np.abs(R), initial=0.0)) if np.all(np.isfinite(R)) else np.inf
@@ -155,7 +166,7 @@ def iterate(sysm, z: np.ndarray, options: NewtonOptions) -> NewtonRun:
         if not np.isfinite(res):
             message = "non-finite residual"
             break
-        if res <= floor(z):
+        if within(R, z):
             converged = True
             break
         if it >= max_iter:
@@ -196,7 +207,7 @@ def iterate(sysm, z: np.ndarray, options: NewtonOptions) -> NewtonRun:
         res = float(np.max(np.abs(R)))
         history.append(norm(R))
         w = cfg.NEWTON.stagnation_steps
-        if len(history) > w and history[-1] > 0.5 * history[-w] and res > floor(z):
+        if len(history) > w and history[-1] > 0.5 * history[-w] and not within(R, z):
             message = f"Newton stagnates (residual halved less than once in {w} steps, residual {res:.2e})"
             break
     if converged:
