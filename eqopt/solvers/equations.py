@@ -48,10 +48,12 @@ When no start gives an equilibrium and the least-squares optimum stays above
 NO_EQUILIBRIUM with ``evidence`` holding the best residual and the links that
 would need compression (negative tensions of the sign-free equations, all
 links taut).  A compressive state is never returned as SOLVED.  After a
-successful solve the null space of the active-set Jacobian is measured: a
-non-trivial null space (or zero-tension links that may fold, for gravity
-against bridge load) is reported in ``evidence.degeneracy`` with
-the family dimension, so the regime is DEGENERATE.
+successful solve the null space of the active-set Jacobian is measured in O(N)
+(block inverse iteration with one sparse LU, no dense SVD): a non-trivial null
+space *with zero-tension links* (or zero-tension links that may fold, for gravity
+against bridge load) is reported in ``evidence.degeneracy`` with the family
+dimension, so the regime is DEGENERATE.  With every link tensioned the small
+singular values of a near-taut string are ill-conditioning, not a family.
 """
 
 from __future__ import annotations
