@@ -48,10 +48,12 @@ When no start gives an equilibrium and the least-squares optimum stays above
 NO_EQUILIBRIUM with ``evidence`` holding the best residual and the links that
 would need compression (negative tensions of the sign-free equations, all
 links taut).  A compressive state is never returned as SOLVED.  After a
-successful solve the null space of the active-set Jacobian is measured: a
-non-trivial null space (or zero-tension links that may fold, for gravity
-against bridge load) is reported in ``evidence.degeneracy`` with
-the family dimension, so the regime is DEGENERATE.
+successful solve the null space of the active-set Jacobian is measured in O(N)
+(block inverse iteration with one sparse LU, no dense SVD): a non-trivial null
+space *with zero-tension links* (or zero-tension links that may fold, for gravity
+against bridge load) is reported in ``evidence.degeneracy`` with the family
+dimension, so the regime is DEGENERATE.  With every link tensioned the small
+singular values of a near-taut string are ill-conditioning, not a family.
 """
 
 from __future__ import annotations
@@ -61,7 +63,7 @@ from dataclasses import replace
 from typing import ClassVar
 
 import numpy as np
-import scipy.linalg as sla
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .. import tolerances as tol
@@ -74,6 +76,7 @@ from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
 from .complementarity import LSQOutcome, complementarity_nlp  # noqa: F401 - re-exported
 from .ipopt import STATUS_MAP  # noqa: F401 - re-exported
 from .newton import EQUATIONS, NewtonOutcome, active_set_loop, kkt_system
+from .newton.linalg import smallest_singular_values
 from .starts import critical_polygon_guess, critical_root, starts  # noqa: F401 - re-exported
 
 __all__ = ["EquationsBackend", "STATUS_MAP", "ConstraintSet", "active_set_solve", "complementarity_nlp",
@@ -81,14 +84,22 @@ __all__ = ["EquationsBackend", "STATUS_MAP", "ConstraintSet", "active_set_solve"
 
 
 def least_squares_multipliers(problem, cons, r, active) -> np.ndarray:
-    """Multipliers minimising the force imbalance at fixed nodes (for a start)."""
+    """Multipliers minimising the force imbalance at fixed nodes (for a start), in O(N).
+
+    The normal equations ``G G^T lam = -G F`` of the active rows are banded along the
+    string (a link couples to its neighbours only); a tiny Tikhonov term
+    (``settings.NEWTON.lm_reg`` of the largest diagonal) keeps rows that share
+    no node with a force row (or duplicate one) determined.
+    """
     rows = np.flatnonzero(active)
-    G = cons.gradient_matrix(rows, r)
-    F = problem.model.forces(r)[1:-1].ravel()
     lam = np.zeros(cons.size)
     if rows.size:
-        sol = spla.lsqr(G.T, -F, atol=1e-14, btol=1e-14, iter_lim=20 * (rows.size + 10))[0]
-        lam[rows] = sol
+        G = sp.csr_matrix(cons.gradient_matrix(rows, r))
+        F = problem.model.forces(r)[1:-1].ravel()
+        A = (G @ G.T).tocsc()
+        mu = cfg.NEWTON.lm_reg * max(float(A.diagonal().max(initial=0.0)), 1e-300)
+        sol = spla.spsolve(A + mu * sp.identity(rows.size, format="csc"), -(G @ F))
+        lam[rows] = np.where(np.isfinite(sol), sol, 0.0)
     return lam
 
 
@@ -158,20 +169,22 @@ def load_continuation(problem: DiscreteProblem, cons: ConstraintSet, r0: np.ndar
     return out
 
 
-def null_space_dimension(problem, cons, r, lam, active, max_dense: int = 2500):
-    """Dimension of the null space of the active-set Jacobian, and its singular values near zero.
+def null_space_dimension(problem, cons, r, lam, active, k: int = 4):
+    """Dimension of the null space of the active-set Jacobian, and its smallest singular values.
 
     The Jacobian is the Newton matrix of the shared core
-    (:func:`eqopt.solvers.newton.kkt_system`).  Dense SVD up to ``max_dense``
-    unknowns; beyond that returns (None, []).
+    (:func:`eqopt.solvers.newton.kkt_system`).  No dense SVD: the ``k`` smallest singular
+    values come from block inverse iteration with one sparse LU
+    (:func:`~eqopt.solvers.newton.linalg.smallest_singular_values`, O(N) for the banded
+    matrix); those below :data:`~eqopt.tolerances.DEGENERACY_SVD_RTOL` of the largest count.
+    A family of dimension >= ``k`` is reported as ``k`` (a lower bound).
     """
     _, J, _, _ = kkt_system(problem, cons, r, lam, active)
-    if J.shape[0] > max_dense:
-        return None, []
-    s = sla.svdvals(J.toarray())
-    small = s[s < tol.DEGENERACY_SVD_RTOL * s[0]]
-    return int(small.size), [float(v) for v in np.sort(s)[:4]]
-
+    s, smax = smallest_singular_values(J, k)
+    if smax == 0.0:
+        return int(s.size), [float(v) for v in s]
+    small = s[s < tol.DEGENERACY_SVD_RTOL * smax]
+    return int(small.size), [float(v) for v in s]
 
 
 class EquationsBackend:
@@ -289,7 +302,11 @@ class EquationsBackend:
         # the tangent dimension of the family with every active link kept taut; if that is zero but
         # zero-tension links can fold (released: length free, T = 0) without breaking equilibrium,
         # the released system's null space (an upper bound: folding is one-sided) is reported instead
-        family = dim or 0
+        # A family needs links that carry no tension: with every link tensioned the small singular values
+        # of a near-taut string (sigma ~ 2e-8 at L/chord = 1 + 1e-6, 6e-10 at 1 + 1e-7, N = 100, against a
+        # largest of ~10) measure its stiff ill-conditioning (the slack shared by N links), not a null
+        # space; the dimension is still reported in ``null_space_dimension`` as evidence.
+        family = (dim or 0) if zero.size else 0
         if family == 0 and free_dim:
             family = free_dim
         return Degeneracy(tuple(int(j) for j in zero), dim, tuple(sv), free_dim, int(family))

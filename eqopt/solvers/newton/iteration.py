@@ -7,7 +7,7 @@ zero-tension families), the LU step is non-finite or absurdly long
 the residual, the regularised least-squares step (:func:`~.linalg.lm_step`) is
 used instead.  Every step is damped by a backtracking (Armijo) line search on
 the residual 2-norm, optionally after capping the node displacement
-(``max_step`` link lengths); the iteration stops as stagnating when the
+(no link vector changes by more than ``max_step`` link lengths); the iteration stops as stagnating when the
 residual has not halved in :data:`~eqopt.tolerances.NEWTON_STAGNATION_STEPS`
 steps.  Nothing here raises on a bad system: non-convergence is reported in
 :class:`NewtonRun` (``converged=False`` and a message).
@@ -59,9 +59,9 @@ class NewtonOptions:
 
     tol            : threshold on the max-norm of the scaled residual
     max_iter       : Newton iterations per active set
-    max_step       : cap on the node displacement of a step, in link lengths (None: no cap)
-    roundoff_floor : raise ``tol`` to the round-off floor
-                     (:data:`~eqopt.tolerances.NEWTON_ROUNDOFF_FACTOR` eps T_max / (l l))
+    max_step       : step cap in link lengths (node moves and link-vector changes, see _step_cap; None: no cap)
+    roundoff_floor : raise ``tol`` to the round-off floor: ``roundoff_factor`` eps X T_max / (l l) on the
+                     force rows, ``roundoff_factor`` eps X / l on the constraint rows (X >= 1: coordinates)
     sign_free      : keep every link taut and never change the active set (multipliers of either sign)
     drop_rule      : :class:`DropRule` of the active-set loop
     sign_test      : :class:`SignTest` of the active-set loop
@@ -95,7 +95,7 @@ class NewtonOptions:
 POLISH = NewtonOptions()
 #: the equations back-end: steps capped, tol as given, the careful drop rule, continue from the last round
 EQUATIONS = NewtonOptions(tol=cfg.EQUATIONS.newton_tol, max_iter=cfg.EQUATIONS.newton_max_iter,
-                          max_step=cfg.EQUATIONS.max_step_links, roundoff_floor=False,
+                          max_step=cfg.EQUATIONS.max_step_links, roundoff_floor=True,
                           drop_rule=DropRule.WORST_CONTACT, sign_test=SignTest.SOLVER,
                           max_rounds=cfg.EQUATIONS.max_rounds, restart=False, clip=True)
 
@@ -112,12 +112,28 @@ class NewtonRun:
 
 
 def _step_cap(sysm, dz: np.ndarray, max_step: float | None) -> float:
-    """Largest step fraction <= 1 that moves no node by more than ``max_step`` link lengths."""
+    """Largest step fraction <= 1 within the step caps of ``max_step`` link lengths.
+
+    No node moves by more than ``max(max_step l, settings.EQUATIONS.max_node_step_span)`` (span
+    units) and no link vector (the relative position of its two ends; the supports do not move)
+    changes by more than ``2 max_step l``, which the node cap implies at small N.  The link cap
+    guards against link flips; the span-relative node cap lets a smooth O(x0) change of shape,
+    which moves nodes by O(N) link lengths but turns each link by O(1) radians, through in a few
+    steps at every N.
+    """
     if max_step is None or not sysm.nx:
         return 1.0
-    dx = dz[:sysm.nx].reshape(-1, 2)
-    big = float(np.max(np.hypot(dx[:, 0], dx[:, 1])))
-    return min(1.0, max_step * sysm.l / big) if big > 0 else 1.0
+    dx = np.zeros((sysm.N + 1, 2))
+    dx[1:-1] = dz[:sysm.nx].reshape(-1, 2)
+    dd = np.diff(dx, axis=0)
+    big_node = float(np.max(np.hypot(dx[:, 0], dx[:, 1])))
+    big_link = float(np.max(np.hypot(dd[:, 0], dd[:, 1])))
+    alpha = 1.0
+    if big_node > 0:
+        alpha = min(alpha, max(max_step * sysm.l, cfg.EQUATIONS.max_node_step_span) / big_node)
+    if big_link > 0:
+        alpha = min(alpha, 2.0 * max_step * sysm.l / big_link)
+    return alpha
 
 
 def iterate(sysm, z: np.ndarray, options: NewtonOptions) -> NewtonRun:
@@ -125,11 +141,22 @@ def iterate(sysm, z: np.ndarray, options: NewtonOptions) -> NewtonRun:
     lin = NewtonMatrix(sysm.size, sysm.band_order())
     tol_, max_iter, max_step = options.tol, options.max_iter, options.max_step
 
-    def floor(zv):
+    def within(Rv, zv) -> bool:
+        """Converged: force rows below the force floor, constraint rows below the link floor.
+
+        A position rounded by eps X (X the size of the coordinates, >= 1 span) changes a link force
+        by eps X T_max / l, i.e. eps X T_max / l^2 nodal loads, but a link's scaled length equation
+        only by eps X / l: one floor for both let links stay stretched by ~1e-8 l at N = 4000 (the
+        force floor) after a warm SOCP re-solve, 40x the discretisation error in tension.
+        """
         if not options.roundoff_floor:
-            return tol_
+            return float(np.max(np.abs(Rv), initial=0.0)) <= tol_
         tmax = sysm.max_multiplier(zv)
-        return max(tol_, cfg.NEWTON.roundoff_factor * _EPS * max(1.0, tmax) / (sysm.load_ref * sysm.l))
+        X = max(1.0, float(np.max(np.abs(zv[:sysm.nx]), initial=0.0)))
+        link = cfg.NEWTON.roundoff_factor * _EPS * X / sysm.l
+        force = link * max(1.0, tmax) / sysm.load_ref
+        return (float(np.max(np.abs(Rv[:sysm.nx]), initial=0.0)) <= max(tol_, force)
+                and float(np.max(np.abs(Rv[sysm.nx:]), initial=0.0)) <= max(tol_, link))
 
     R = sysm.residual(z)
     res = float(np.max(np.abs(R), initial=0.0)) if np.all(np.isfinite(R)) else np.inf
@@ -139,7 +166,7 @@ def iterate(sysm, z: np.ndarray, options: NewtonOptions) -> NewtonRun:
         if not np.isfinite(res):
             message = "non-finite residual"
             break
-        if res <= floor(z):
+        if within(R, z):
             converged = True
             break
         if it >= max_iter:
@@ -180,7 +207,7 @@ def iterate(sysm, z: np.ndarray, options: NewtonOptions) -> NewtonRun:
         res = float(np.max(np.abs(R)))
         history.append(norm(R))
         w = cfg.NEWTON.stagnation_steps
-        if len(history) > w and history[-1] > 0.5 * history[-w] and res > floor(z):
+        if len(history) > w and history[-1] > 0.5 * history[-w] and not within(R, z):
             message = f"Newton stagnates (residual halved less than once in {w} steps, residual {res:.2e})"
             break
     if converged:
