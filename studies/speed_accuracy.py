@@ -108,6 +108,10 @@ def main(argv=None) -> int:
                         s = np.linspace(0.0, L, N + 1)
                         err = float(np.max(np.hypot(*(res.nodes - refs[name](s)).T))) if np.all(
                             np.isfinite(res.nodes)) else float("nan")
+                        if method == "continuum" and name != "gravity":
+                            # the reference for these loads is the same continuum engine: use the continuum
+                            # check's distance from an independent DOP853 integration instead
+                            err = max(err, float(res.residuals.force))
                         rows.append({"load": name, "method": method, "N": N, "tol": tol, "polish": polish,
                                      "status": res.status.value, "error_x0": err, "time_s": t,
                                      "time_ratio": t / t_base})
@@ -128,7 +132,8 @@ def _write_markdown(path: Path, rows, t_base: float) -> None:
     lines = ["# Speed against accuracy", "",
              f"Baseline: `solve(catenary L/x0 = 1.5, N = 100)` with default settings, {1e3 * t_base:.2f} ms "
              "(median, this run). Error: largest node distance from the continuum string at the same arc "
-             "length, in x0.", "",
+             "length, in x0. For the continuum method on g - 0.6h and g - 0.5p the reference is the same "
+             "engine, so its error is the independent check's distance from a fresh DOP853 integration.", "",
              "| load | method | N | tol | polish | status | error / x0 | time / baseline |",
              "|---|---|---|---|---|---|---|---|"]
     for r in rows:
