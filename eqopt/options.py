@@ -48,6 +48,8 @@ class SolveOptions:
                 solves at the scene's own ``segments``.
     estimate_error : attach a Richardson error estimate (``result.error``) from a second resolution
                 (on by itself whenever ``rtol`` is given).
+    verify    : attach ``result.verdict`` (:class:`eqopt.verdict.Verdict`): the regime of the string from
+                a second resolution and the continuum theory (costs about 1.25x a smooth point).
     throw     : raise :class:`eqopt.SolveError` unless the status is SOLVED.
     verbose   : let the underlying solver print its log.
     """
@@ -60,6 +62,7 @@ class SolveOptions:
     descend: bool = False
     rtol: float | None = None
     estimate_error: bool = False
+    verify: bool = False
     throw: bool = False
     verbose: bool = False
 
@@ -77,7 +80,7 @@ class SolveOptions:
                                                    and 1e-12 <= float(self.rtol) < 1.0):
                 raise ValueError(f"rtol must be None or a number in [1e-12, 1), got {self.rtol!r}")
             object.__setattr__(self, "rtol", float(self.rtol))
-        for name in ("polish", "stability", "descend", "estimate_error", "throw", "verbose"):
+        for name in ("polish", "stability", "descend", "estimate_error", "verify", "throw", "verbose"):
             _check_bool(name, getattr(self, name))
         if self.descend and not self.stability:
             raise ValueError("descend=True needs stability=True: the descent leaves a state only when the "

@@ -173,6 +173,8 @@ class Equilibrium:
     error: Any = None
     #: what a re-solve of a nearby scene starts from (:class:`eqopt.warm.WarmState`, scaled units)
     warm: WarmState = field(default_factory=WarmState, repr=False)
+    #: the regime verdict about the string from two resolutions (``solve(..., verify=True)``, eqopt.verdict)
+    verdict: Any = None
 
     @property
     def success(self) -> bool:

@@ -75,6 +75,14 @@ def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equi
         options = options.replace(**_option_keywords(option_values))
     if warm_start is not None and not isinstance(warm_start, Equilibrium):
         raise ValueError(f"warm_start must be an Equilibrium or None, got {type(warm_start).__name__}")
+    if options.verify:
+        from .verdict import verify
+        result = solve(scene, options=options.replace(verify=False, throw=False), warm_start=warm_start)
+        verdict = verify(result, options=options)
+        result = replace(verdict.state or result, verdict=verdict)
+        if options.throw and not result.success:
+            raise SolveError(result)
+        return result
     if options.rtol is not None:
         from .accuracy import solve_to_accuracy
         result = solve_to_accuracy(scene, options.rtol, options)

@@ -227,3 +227,35 @@ SADDLE_ESCAPE_STEP = 0.2
 SADDLE_ESCAPE_ENERGY_RTOL = 1e-9
 #: ... and at most this many descents are made (each may end on another saddle).
 SADDLE_ESCAPE_MAX_STEPS = 3
+
+# ---------------------------------------------------------------------------
+# Resolution-robust verdicts (eqopt.verdict): a statement about the string from two resolutions N, N/2
+# ---------------------------------------------------------------------------
+#: A discrete kink is a kink of the string only if its tension at N is at most this fraction of
+#: its tension at N/2: a true kink carries about one nodal load (ratio 1/2), a smooth minimum
+#: tension converges (ratio -> 1); 0.7 sits between with room for the O(1/N^2) drift.
+VERDICT_KINK_FALL_MAX = 0.7
+#: ... and its turning angle at N is at least this fraction of the angle at N/2: a true kink keeps
+#: its angle, the discrete turning of a smooth bend halves with the link length (ratio 1/2).
+VERDICT_KINK_ANGLE_PERSIST = 0.75
+#: A coarse and a fine kink are the same when their arc lengths differ by at most this many
+#: coarse links (the kink node moves by O(l) between resolutions).
+VERDICT_KINK_MATCH_LINKS = 3.0
+#: no_equilibrium holds for the string only if the best force residual reachable with T >= 0 is at
+#: least this many nodal loads at both resolutions (the equations back-end's own limit is 1e-3;
+#: the issue found certificates resting on 0.004 nodal loads) ...
+VERDICT_NO_EQ_RESIDUAL_MIN = 1e-2
+#: ... and the residual at N is at least this fraction of the one at N/2 (a residual falling like
+#: 1/N^2, ratio 1/4, is a lumping effect that vanishes under refinement; 1/N, ratio 1/2, still
+#: leaves an O(1) force per unit length).
+VERDICT_NO_EQ_PERSIST = 0.4
+#: A node farther than this many link lengths outside the span [0, x0] with the tension of its
+#: links below a nodal load is a curl outside the span (a lumping artefact of slope loads).
+VERDICT_CURL_LINKS = 1.0
+#: A link tension below this many nodal loads counts as zero tension for the verdict (a taut
+#: string near L/x0 = 1 carries 10-300 nodal loads; a zero-tension leg carries round-off).
+VERDICT_ZERO_TENSION_NODAL = 1e-3
+#: A discrete state agrees with the continuum smooth solution when its largest node distance from
+#: it (same arc length) is at most this many link lengths at both resolutions (the O(l^2) error
+#: of a near-kink is a few l^2 / (T_min / g) per node, which stays below l for T_min >~ l g).
+VERDICT_SMOOTH_MATCH_LINKS = 2.0

@@ -1,0 +1,379 @@
+"""Regime verdicts about the string, not about N links: a second resolution and the continuum theory.
+
+A discrete result certifies the lumped model of N links.  :func:`verify` turns it into a statement
+about the string by solving the same scene at N/2 (a quarter of the cost of a smooth point; 2N when
+N < 16, and also 2N when the result itself is a lumping artefact) and comparing:
+
+* a **kink** of the string: a discrete kink at both resolutions (same arc length within
+  VERDICT_KINK_MATCH_LINKS coarse links) whose tension falls like 1/N (T_N / T_N/2 <=
+  VERDICT_KINK_FALL_MAX) and whose turning angle persists (>= VERDICT_KINK_ANGLE_PERSIST of the
+  coarse one; a smooth bend's discrete turning halves);
+* a **smooth** string otherwise, with its minimum tension at both resolutions and the Richardson
+  continuum value T_N + (T_N - T_N/2)/3 (order 2, as :mod:`eqopt.accuracy`); where the theory says
+  the string is smooth and both resolutions lie within VERDICT_SMOOTH_MATCH_LINKS links of the
+  continuum solution, a discrete "kink" is a near-kink below the resolution (its continuum minimum
+  tension is smaller than one nodal load) and the verdict is smooth;
+* **lumping artefacts** (a zigzag of zero-tension links outside a degenerate family, curls of slack
+  links outside the span) are never a physical regime: ``Verdict.artefact`` says what they are;
+* **no equilibrium** only when it holds at two resolutions, with a best force residual of at least
+  VERDICT_NO_EQ_RESIDUAL_MIN nodal loads at both that does not fall under refinement
+  (VERDICT_NO_EQ_PERSIST), after the non-smooth candidates of :mod:`eqopt.families` were tried as
+  starts (``Verdict.certificate`` states the strength: local, starts, resolutions, theory);
+* **degenerate** only with zero-tension links at both resolutions (a taut string's singular
+  Jacobian near L/x0 = 1 is not a family of equilibria).
+
+Where the continuum theory decides (:func:`eqopt.families.theory_statement`), the verdict must be
+one of its allowed regimes; ``Verdict.agrees_with_theory`` says whether it is.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+from enum import Enum
+
+import numpy as np
+
+from . import tolerances as tol
+from .discrete import turning_angles
+from .families import TheoryStatement, candidate_starts, theory_statement
+from .result import Equilibrium, Regime, Residuals, SolverStats, Status
+
+__all__ = ["Verdict", "LevelEvidence", "KinkTrack", "Confidence", "verify", "assess_level"]
+
+#: Fewest links of the comparison level (the accuracy module's coarsest level).
+MIN_SEGMENTS = 16
+#: A self-contact of nodes at most this many links apart sits at a kink, not between two strands.
+NEAR_CONTACT_LINKS = 3
+
+
+class Confidence(str, Enum):
+    """How a verdict is backed."""
+
+    THEORY_AND_RESOLUTIONS = "theory and two resolutions"
+    RESOLUTIONS = "two resolutions"
+    THEORY = "theory (the resolutions alone are inconclusive)"
+    WEAK = "weak"
+
+
+@dataclass(frozen=True)
+class LevelEvidence:
+    """One resolution: its discrete status and regime, tensions in nodal loads, kinks (arc length,
+    tension, turning angle), zero-tension links, artefact (empty if none), no-equilibrium residual."""
+
+    segments: int
+    status: str
+    regime: str
+    min_tension: float
+    nodal_load: float
+    kinks: tuple[tuple[float, float, float], ...]
+    zero_tension_links: int
+    artefact: str
+    residual: float | None
+    start: str = "cold"
+
+    @property
+    def min_tension_nodal(self) -> float:
+        return self.min_tension / self.nodal_load
+
+
+@dataclass(frozen=True)
+class KinkTrack:
+    """A kink followed from N/2 to N: tensions and angles at both, the fall and persistence ratios."""
+
+    s: float
+    tension: tuple[float, float]
+    angle: tuple[float, float]
+    fall: float
+    persist: float
+    physical: bool
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """What is true of the string (see the module docstring)."""
+
+    regime: Regime
+    confidence: Confidence
+    levels: tuple[LevelEvidence, ...]
+    theory: TheoryStatement | None
+    agrees_with_theory: bool | None
+    artefact: str = ""
+    kinks: tuple[KinkTrack, ...] = ()
+    min_tension: float | None = None
+    min_tension_extrapolated: float | None = None
+    certificate: str = ""
+    starts_tried: tuple[str, ...] = ()
+    note: str = ""
+    cost: float = 0.0
+    #: the discrete states compared (finer first)
+    results: tuple = field(default=(), repr=False, compare=False)
+    #: a usable state at the result's own N found from a non-smooth candidate start (None: the result)
+    state: Equilibrium | None = field(default=None, repr=False, compare=False)
+
+    def as_dict(self) -> dict:
+        return {"regime": self.regime.value, "confidence": self.confidence.value, "artefact": self.artefact,
+                "levels": [vars(lv) | {"min_tension_nodal": lv.min_tension_nodal} for lv in self.levels],
+                "theory": None if self.theory is None else self.theory.as_dict(),
+                "agrees_with_theory": self.agrees_with_theory, "kinks": [vars(k) for k in self.kinks],
+                "min_tension": self.min_tension, "min_tension_extrapolated": self.min_tension_extrapolated,
+                "certificate": self.certificate, "starts_tried": list(self.starts_tried), "note": self.note,
+                "cost": self.cost}
+
+
+# ---------------------------------------------------------------------------
+def _effective_regime(result: Equilibrium, zero_links: int) -> Regime:
+    """The discrete regime, with DEGENERATE kept only when zero-tension links exist."""
+    if result.regime is Regime.DEGENERATE and zero_links == 0:
+        return Regime.KINKED if len(result.kinks) else Regime.SMOOTH
+    return result.regime
+
+
+def _artefact(result: Equilibrium, regime: Regime, nodal: float, zero_links: int) -> str:
+    scene, l = result.scene, result.scene.link_length
+    ev = result.regime_evidence
+    if ev.get("zigzag_kinks", 0) > 0 and regime in (Regime.SMOOTH, Regime.KINKED):
+        return f"zigzag of {ev['zigzag_kinks']} adjacent opposite kinks (a sub-grid sawtooth of lumped loads)"
+    if regime in (Regime.SMOOTH, Regime.KINKED) and zero_links > 1:
+        return (f"{zero_links} zero-tension links outside a degenerate family (a kink carries one nodal load, "
+                "or sits inside one zero-tension link for odd N)")
+    x0, y0 = scene.span
+    u = np.array([x0, y0]) / np.hypot(x0, y0)
+    along = result.nodes @ u
+    outside = (along < -tol.VERDICT_CURL_LINKS * l) | (along > np.hypot(x0, y0) + tol.VERDICT_CURL_LINKS * l)
+    T = result.tension
+    t_node = np.concatenate([[T[0]], np.minimum(T[:-1], T[1:]), [T[-1]]])
+    curl = outside & (t_node <= nodal)
+    if np.any(curl):
+        return (f"curl of {int(np.sum(curl))} low-tension nodes outside the span (lumped slope loads; "
+                "not a state of the string)")
+    return ""
+
+
+def assess_level(result: Equilibrium) -> LevelEvidence:
+    """The evidence one resolution gives (see :class:`LevelEvidence`)."""
+    scene = result.scene
+    nodal = float(scene.load.scale * scene.link_length)
+    N = scene.segments
+    residual = None
+    if result.status is Status.NO_EQUILIBRIUM and result.evidence.no_equilibrium is not None:
+        residual = float(result.evidence.no_equilibrium.best_force_residual)
+    if not result.success:
+        return LevelEvidence(N, result.status.value, result.regime.value, float("nan"), nodal, (), 0, "", residual,
+                             result.evidence.start or "cold")
+    T = np.asarray(result.tension, dtype=float)
+    zero = int(np.sum(T <= tol.VERDICT_ZERO_TENSION_NODAL * nodal))
+    regime = _effective_regime(result, zero)
+    turn = turning_angles(result.nodes)
+    l = scene.link_length
+    kinks = tuple((float(k * l), float(min(T[k - 1], T[k])), float(turn[k - 1])) for k in result.kinks)
+    return LevelEvidence(N, result.status.value, regime.value, float(np.min(T)), nodal, kinks, zero,
+                         _artefact(result, regime, nodal, zero), residual, result.evidence.start or "cold")
+
+
+def _inner_options(result: Equilibrium, options):
+    from .options import SolveOptions
+    base = options if options is not None else SolveOptions()
+    return base.replace(method=result.method if result.method in ("socp", "nlp", "equations") else base.method,
+                        rtol=None, estimate_error=False, stability=False, descend=False, throw=False,
+                        verify=False)
+
+
+def _candidate_equilibrium(scene, cand) -> Equilibrium:
+    """A start state (not an answer) in the form ``solve(warm_start=)`` takes."""
+    ok = Residuals(0.0, 0.0, 0.0, 0.0, 0.0, 0, True)
+    return Equilibrium(scene=scene, nodes=cand.nodes, tension=cand.tension, status=Status.SOLVED,
+                       method="candidate", method_reason=cand.name, stats=SolverStats("candidate", "", 0, 0.0),
+                       residuals=ok)
+
+
+def _usable(result: Equilibrium) -> bool:
+    if not result.success:
+        return False
+    lv = assess_level(result)
+    return not lv.artefact
+
+
+def _repair(result: Equilibrium, opts, tried: list) -> Equilibrium:
+    """A state whose only contacts are between near neighbours (at most NEAR_CONTACT_LINKS links
+    apart: a kink sharper than the discrete contact distance l allows, openings below 60 degrees),
+    re-solved without self-contact; the answer replaces it only if it does not cross itself (then
+    the contact forces were an artefact of the contact distance, not forces of the string)."""
+    from .solve import solve
+    active = [c for c in result.contacts if c.force > 0.0]
+    if not (result.success and result.scene.self_contact and active
+            and all(abs(c.i - c.j) <= NEAR_CONTACT_LINKS for c in active)):
+        return result
+    tried.append(f"N={result.scene.segments}: self-contact off")
+    free = solve(result.scene.replace(self_contact=False), options=opts, warm_start=result)
+    if _usable(free) and free.residuals.self_intersections == 0:
+        return replace(free, scene=result.scene, evidence=free.evidence.replace(
+            start="self-contact off: a kink sharper than the contact distance, no crossing"))
+    return result
+
+
+def _with_candidates(result: Equilibrium, opts, tried: list) -> Equilibrium:
+    """``result`` if it is a usable state, else the first candidate start that converges to one."""
+    from .solve import solve
+    result = _repair(result, opts, tried)
+    if _usable(result):
+        return result
+    for cand in candidate_starts(result.scene):
+        tried.append(f"N={result.scene.segments}: {cand.name}")
+        trial = solve(result.scene, options=opts, warm_start=_candidate_equilibrium(result.scene, cand))
+        trial = _repair(trial, opts, tried)
+        if _usable(trial):
+            return replace(trial, evidence=trial.evidence.replace(start=trial.evidence.start or cand.name))
+    return result
+
+
+def _track_kinks(f: LevelEvidence, c: LevelEvidence, coarse_l: float) -> tuple[KinkTrack, ...]:
+    out = []
+    for s, t, a in f.kinks:
+        near = [k for k in c.kinks if abs(k[0] - s) <= tol.VERDICT_KINK_MATCH_LINKS * coarse_l
+                and np.sign(k[2]) == np.sign(a)]
+        if not near:
+            out.append(KinkTrack(s, (t, float("nan")), (a, float("nan")), float("nan"), 0.0, False))
+            continue
+        sc, tc, ac = min(near, key=lambda k: abs(k[0] - s))
+        if tc <= tol.VERDICT_ZERO_TENSION_NODAL * c.nodal_load:
+            # the coarse kink sits inside a zero-tension link (odd N): a kink if the fine one carries
+            # at most a nodal-load-sized tension
+            fall = 0.0 if t <= tol.KINK_TENSION_NODAL * f.nodal_load else float("inf")
+        else:
+            fall = t / tc
+        persist = abs(a) / abs(ac) if ac != 0 else 0.0
+        out.append(KinkTrack(s, (t, tc), (a, ac), float(fall), float(persist),
+                             bool(fall <= tol.VERDICT_KINK_FALL_MAX and persist >= tol.VERDICT_KINK_ANGLE_PERSIST)))
+    return tuple(out)
+
+
+def _matches_continuum(results) -> tuple[bool, float | None]:
+    """Every level within VERDICT_SMOOTH_MATCH_LINKS links of the continuum smooth solution, and its
+    minimum tension (None if the continuum solve failed)."""
+    from .theory import continuum_equilibrium
+    cont = continuum_equilibrium(results[0].scene)
+    if not cont.ok:
+        return False, None
+    tmin = float(cont.smooth.min_tension)
+    for r in results:
+        ref = continuum_equilibrium(r.scene)
+        if not ref.ok:
+            return False, tmin
+        d = float(np.max(np.hypot(*(ref.nodes - r.nodes).T)))
+        if d > tol.VERDICT_SMOOTH_MATCH_LINKS * r.scene.link_length:
+            return False, tmin
+    return True, tmin
+
+
+def _no_equilibrium(f: LevelEvidence, c: LevelEvidence) -> tuple[bool, str]:
+    rf, rc = f.residual, c.residual
+    if rf is None or rc is None:
+        return False, "a no-equilibrium level has no residual evidence"
+    strong = min(rf, rc) >= tol.VERDICT_NO_EQ_RESIDUAL_MIN and rf >= tol.VERDICT_NO_EQ_PERSIST * rc
+    text = (f"best force residual with T >= 0: {rf:.3g} nodal loads at N = {f.segments}, {rc:.3g} at "
+            f"N = {c.segments}")
+    if not strong:
+        text += (f" (below {tol.VERDICT_NO_EQ_RESIDUAL_MIN:g} or falling faster than "
+                 f"{tol.VERDICT_NO_EQ_PERSIST:g}x per halving: may vanish under refinement)")
+    return strong, text
+
+
+def verify(result: Equilibrium, *, options=None, coarse: Equilibrium | None = None,
+           candidates: bool = True) -> Verdict:
+    """The verdict about the string for a discrete ``result`` (see the module docstring).
+
+    ``options``: the :class:`~eqopt.options.SolveOptions` of the comparison solves (the result's
+    method is kept); ``coarse``: an already solved second resolution of the same scene (fewer
+    segments); ``candidates``: try the non-smooth starts of :mod:`eqopt.families` where a level has
+    no usable state.
+    """
+    from .solve import solve
+    t0 = time.perf_counter()
+    scene, N = result.scene, result.scene.segments
+    opts = _inner_options(result, options)
+    if coarse is None:
+        other = N // 2 if N // 2 >= MIN_SEGMENTS else 2 * N
+        coarse = solve(scene.replace(segments=other), options=opts)
+    tried: list[str] = []
+    fine = _with_candidates(result, opts, tried) if candidates else result
+    coarse = _with_candidates(coarse, opts, tried) if candidates else coarse
+    pair = [fine, coarse]
+    levels = [assess_level(fine), assess_level(coarse)]
+    artefact = assess_level(result).artefact
+    if not _usable(fine) and fine.status is not Status.NO_EQUILIBRIUM or levels[0].artefact:
+        # no usable state at N (an artefact or a failure): a third resolution 2N decides together with N/2
+        extra = solve(scene.replace(segments=2 * N), options=opts)
+        extra = _with_candidates(extra, opts, tried) if candidates else extra
+        pair = [extra, coarse]
+        levels = [assess_level(extra), levels[1], levels[0]]
+    if pair[0].scene.segments < pair[1].scene.segments:  # N < 2 MIN_SEGMENTS: the comparison level is 2N
+        pair, levels = pair[::-1], [levels[1], levels[0]] + levels[2:]
+    theory = theory_statement(scene)
+    regime, confidence, note, certificate = _decide(pair, levels[:2], theory)
+    tracks: tuple[KinkTrack, ...] = ()
+    tmin = textr = None
+    f, c = levels[0], levels[1]
+    if regime in (Regime.SMOOTH, Regime.KINKED):
+        coarse_l = pair[1].scene.link_length
+        tracks = _track_kinks(f, c, coarse_l)
+        regime = Regime.KINKED if any(k.physical for k in tracks) else Regime.SMOOTH
+        tmin = f.min_tension
+        if regime is Regime.SMOOTH:
+            ratio = f.segments / c.segments
+            textr = f.min_tension + (f.min_tension - c.min_tension) / (ratio ** 2 - 1.0)
+        if theory is not None and theory.allowed == (Regime.SMOOTH,) and regime is Regime.KINKED:
+            match, tcont = _matches_continuum(pair)
+            if match:
+                regime, confidence, textr = Regime.SMOOTH, Confidence.THEORY, tcont
+                note = (f"near-kink below the resolution: the continuum minimum tension {tcont:.3g} is "
+                        f"{tcont / f.nodal_load:.2g} nodal loads at N = {f.segments}; both resolutions lie "
+                        f"within {tol.VERDICT_SMOOTH_MATCH_LINKS:g} links of the smooth solution")
+        elif regime is Regime.SMOOTH and f.min_tension_nodal < tol.KINK_TENSION_NODAL:
+            note = (f"smooth near-kink: minimum tension {f.min_tension:.3g} ({f.min_tension_nodal:.2g} nodal "
+                    f"loads) at N = {f.segments}, {c.min_tension:.3g} at N = {c.segments}; continuum estimate "
+                    f"{textr:.3g}")
+    agrees = None if theory is None else regime in theory.allowed
+    if agrees is not None and confidence is not Confidence.THEORY:
+        if agrees and confidence is Confidence.RESOLUTIONS:
+            confidence = Confidence.THEORY_AND_RESOLUTIONS
+        elif not agrees:
+            confidence = Confidence.WEAK
+            note = (note + "; " if note else "") + f"the theory allows only {[r.value for r in theory.allowed]}"
+    if regime is Regime.NONE:
+        certificate += (f"; starts tried: cold" + (", " + ", ".join(tried) if tried else "")
+                        + ("; the theory agrees (" + theory.reason + ")" if agrees else "")
+                        + "; local evidence at each resolution, not a proof")
+    return Verdict(regime=regime, confidence=confidence, levels=tuple(levels), theory=theory,
+                   agrees_with_theory=agrees, artefact=artefact, kinks=tracks, min_tension=tmin,
+                   min_tension_extrapolated=None if textr is None else float(textr), certificate=certificate,
+                   starts_tried=tuple(tried), note=note, cost=time.perf_counter() - t0, results=tuple(pair),
+                   state=fine if fine is not result and _usable(fine) else None)
+
+
+def _decide(pair, levels, theory) -> tuple[Regime, Confidence, str, str]:
+    """Regime from two levels before the kink tracking: (regime, confidence, note, certificate)."""
+    f, c = levels
+    statuses = (f.status, c.status)
+    if statuses == (Status.NO_EQUILIBRIUM.value,) * 2:
+        strong, text = _no_equilibrium(f, c)
+        if strong:
+            return Regime.NONE, Confidence.RESOLUTIONS, "", text
+        return Regime.UNKNOWN, Confidence.WEAK, "no equilibrium found, but " + text, ""
+    if not all(s == Status.SOLVED.value for s in statuses):
+        return Regime.UNKNOWN, Confidence.WEAK, (f"the resolutions disagree or fail: N = {f.segments}: "
+                                                 f"{f.status}/{f.regime}, N = {c.segments}: {c.status}/{c.regime}"), ""
+    if f.artefact or c.artefact:
+        which = f if f.artefact else c
+        return Regime.UNKNOWN, Confidence.WEAK, f"N = {which.segments}: {which.artefact}", ""
+    rf, rc = Regime(f.regime), Regime(c.regime)
+    bend = {Regime.SMOOTH, Regime.KINKED}
+    if rf in bend and rc in bend:
+        return Regime.SMOOTH, Confidence.RESOLUTIONS, "", ""
+    if rf is rc:
+        if rf is Regime.DEGENERATE:
+            note = f"zero-tension links: {f.zero_tension_links} at N = {f.segments}, {c.zero_tension_links} at N = {c.segments}"
+            return rf, Confidence.RESOLUTIONS, note, ""
+        return rf, Confidence.RESOLUTIONS, "", ""
+    return Regime.UNKNOWN, Confidence.WEAK, (f"the regime changes with N: {rf.value} at N = {f.segments}, "
+                                             f"{rc.value} at N = {c.segments}"), ""
