@@ -43,6 +43,9 @@ __all__ = ["Verdict", "LevelEvidence", "KinkTrack", "Confidence", "verify", "ass
 
 #: Fewest links of the comparison level (the accuracy module's coarsest level).
 MIN_SEGMENTS = 16
+#: Regimes whose continuum state :mod:`eqopt.families` constructs explicitly (an exact equilibrium of
+#: the string): where the theory decides one of them, a discrete failure does not change the verdict.
+CONSTRUCTED = (Regime.DEGENERATE, Regime.KINKED)
 #: A self-contact of nodes at most this many links apart sits at a kink, not between two strands.
 NEAR_CONTACT_LINKS = 3
 
@@ -301,12 +304,17 @@ def verify(result: Equilibrium, *, options=None, coarse: Equilibrium | None = No
     pair = [fine, coarse]
     levels = [assess_level(fine), assess_level(coarse)]
     artefact = assess_level(result).artefact
-    if not _usable(fine) and fine.status is not Status.NO_EQUILIBRIUM or levels[0].artefact:
-        # no usable state at N (an artefact or a failure): a third resolution 2N decides together with N/2
+    def bad(r, lv):
+        return bool(lv.artefact) or not (r.success or r.status is Status.NO_EQUILIBRIUM)
+
+    if bad(fine, levels[0]) or (bad(coarse, levels[1]) and fine.success):
+        # no usable state at one level (an artefact or a failure): a third resolution 2N decides
         extra = solve(scene.replace(segments=2 * N), options=opts)
         extra = _with_candidates(extra, opts, tried) if candidates else extra
-        pair = [extra, coarse]
-        levels = [assess_level(extra), levels[1], levels[0]]
+        if bad(fine, levels[0]):
+            pair, levels = [extra, coarse], [assess_level(extra), levels[1], levels[0]]
+        else:
+            pair, levels = [extra, fine], [assess_level(extra), levels[0], levels[1]]
     if pair[0].scene.segments < pair[1].scene.segments:  # N < 2 MIN_SEGMENTS: the comparison level is 2N
         pair, levels = pair[::-1], [levels[1], levels[0]] + levels[2:]
     theory = theory_statement(scene)
@@ -333,6 +341,15 @@ def verify(result: Equilibrium, *, options=None, coarse: Equilibrium | None = No
             note = (f"smooth near-kink: minimum tension {f.min_tension:.3g} ({f.min_tension_nodal:.2g} nodal "
                     f"loads) at N = {f.segments}, {c.min_tension:.3g} at N = {c.segments}; continuum estimate "
                     f"{textr:.3g}")
+    if regime in (Regime.NONE, Regime.UNKNOWN) and theory is not None and theory.decides \
+            and theory.allowed[0] in CONSTRUCTED:
+        # the theory's state is an explicit exact equilibrium of the string (module docstring of
+        # eqopt.families); the discrete model at these N has none or fails: a lumping effect
+        want = theory.allowed[0]
+        note = (f"the string's state is {want.value} ({theory.reason}); the discrete model gives "
+                + ", ".join(f"N = {lv.segments}: {lv.status}" for lv in levels)
+                + (f" ({note})" if note else "") + ": a lumping effect, not a property of the string")
+        regime, confidence, certificate = want, Confidence.THEORY, ""
     agrees = None if theory is None else regime in theory.allowed
     if agrees is not None and confidence is not Confidence.THEORY:
         if agrees and confidence is Confidence.RESOLUTIONS:
