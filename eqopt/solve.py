@@ -19,6 +19,7 @@ from .regime import classify, detect_kinks
 from .result import Contact, Equilibrium, ObstacleContact, SolverStats, SolveError, Status
 from .scene import Disk, HalfPlane, Scene
 from .solvers import REGISTRY, get_backend
+from .solvers.settings import DESCENT
 from .evidence import Descent
 from .options import SolveOptions
 from .warm import WarmState
@@ -110,10 +111,12 @@ def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equi
     # Polish only what needs it: a contact-free answer already at Newton accuracy (IPOPT reaches
     # ~1e-13) gains nothing from the Newton steps; one that merely passes the check may (an
     # interior-point gap of 1e-9 at a tangential touchdown still moves nodes by ~1e-5).
-    if options.polish and raw.status in (Status.SOLVED, Status.INACCURATE) and not _at_newton_accuracy(problem, raw):
+    discrete = name != "continuum"  # the continuum answer has no lumped model to polish
+    if discrete and options.polish and raw.status in (Status.SOLVED, Status.INACCURATE) \
+            and not _at_newton_accuracy(problem, raw):
         from .solvers.newton import polish as newton_polish
         raw = newton_polish(problem, raw, options)
-    if raw.status is Status.INACCURATE and _at_newton_accuracy(problem, raw):
+    if discrete and raw.status is Status.INACCURATE and _at_newton_accuracy(problem, raw):
         # e.g. IPOPT's Search_Direction_Becomes_Too_Small at tol = 1e-12: the back-end could not reach a
         # tolerance below double-precision round-off, but its answer already is an equilibrium to round-off
         raw = raw.with_(status=Status.SOLVED, message=(
@@ -144,13 +147,13 @@ def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equi
 def _descend(result: Equilibrium, options: SolveOptions) -> Equilibrium:
     """Leave an unstable conservative state along its unstable mode (both senses) and re-minimise.
 
-    Each step moves the nodes by at most SADDLE_ESCAPE_STEP link lengths along the mode; a trial
+    Each step moves the nodes by at most DESCENT.step link lengths along the mode; a trial
     is accepted when it is SOLVED, not unstable, and lower in energy.  Bounded by
-    SADDLE_ESCAPE_MAX_STEPS descents (each may land on another saddle).
+    DESCENT.max_steps descents (each may land on another saddle).
     """
     from .stability import assess_stability, unstable_mode
     start = result
-    for _ in range(tolerances_mod.SADDLE_ESCAPE_MAX_STEPS):
+    for _ in range(DESCENT.max_steps):
         found = unstable_mode(result)
         if found is None:
             break
@@ -158,12 +161,12 @@ def _descend(result: Equilibrium, options: SolveOptions) -> Equilibrium:
         best = None
         for sense in (1.0, -1.0):
             nodes = result.nodes.copy()
-            nodes[1:-1] += sense * tolerances_mod.SADDLE_ESCAPE_STEP * result.scene.link_length * move
+            nodes[1:-1] += sense * DESCENT.step * result.scene.link_length * move
             # a cold primal start from the perturbed nodes, keeping the contact pairs and multipliers
             warm = result.warm.replace(x=None, non_crossing=False)
             trial = solve(result.scene, options=options, warm_start=replace(result, nodes=nodes, warm=warm))
             if trial.success and trial.energy is not None and trial.energy < result.energy - \
-                    tolerances_mod.SADDLE_ESCAPE_ENERGY_RTOL * abs(result.energy) and \
+                    DESCENT.energy_rtol * abs(result.energy) and \
                     (best is None or trial.energy < best.energy):
                 best = trial
         if best is None:
@@ -224,11 +227,19 @@ def _assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: s
         node, k = int(node), int(k)
         u = obstacles[k].normal_at(nodes[node])
         obstacle_contacts.append(ObstacleContact(node, k, float(f) * Tu, (float(u[0]), float(u[1]))))
-    residuals = check_equilibrium(scene, nodes, tension, tuple(contacts), tuple(obstacle_contacts))
     status, message = raw.status, raw.message
-    if status in (Status.SOLVED, Status.INACCURATE) and not residuals.ok:
-        status, message = _grade_failed_check(residuals)
-    kinks = detect_kinks(scene, nodes, tension) if status.ok else np.zeros(0, dtype=int)
+    if method == "continuum":
+        from .solvers.continuum import check_continuum
+        residuals = check_continuum(scene, nodes, tension, raw.evidence.continuum_start)  # physical units
+        if status is Status.SOLVED and not residuals.ok:
+            status, message = Status.CHECK_FAILED, ("the independent check rejected the continuum answer: "
+                                                    + "; ".join(residuals.failures))
+        kinks = np.zeros(0, dtype=int)  # a smooth solution has no kinks
+    else:
+        residuals = check_equilibrium(scene, nodes, tension, tuple(contacts), tuple(obstacle_contacts))
+        if status in (Status.SOLVED, Status.INACCURATE) and not residuals.ok:
+            status, message = _grade_failed_check(residuals)
+        kinks = detect_kinks(scene, nodes, tension) if status.ok else np.zeros(0, dtype=int)
     regime, evidence = classify(status, kinks, contacts, obstacle_contacts, raw.evidence, nodes=nodes,
                                 tension=tension, force_floor=tolerances_mod.ACTIVE_FORCE_NODAL
                                 * scene.load.scale * scene.link_length)

@@ -177,7 +177,8 @@ def assess_level(result: Equilibrium) -> LevelEvidence:
 def _inner_options(result: Equilibrium, options):
     from .options import SolveOptions
     base = options if options is not None else SolveOptions()
-    return base.replace(method=result.method if result.method in ("socp", "nlp", "equations") else base.method,
+    # the discrete back-end of the result (a continuum answer has no resolution: "auto" picks one)
+    return base.replace(method=result.method if result.method in ("socp", "nlp", "equations") else "auto",
                         rtol=None, estimate_error=False, stability=False, descend=False, throw=False,
                         verify=False)
 
