@@ -253,21 +253,21 @@ def _track_kinks(f: LevelEvidence, c: LevelEvidence, coarse_l: float) -> tuple[K
 
 
 def _matches_continuum(results) -> tuple[bool, float | None]:
-    """Every level within VERDICT_SMOOTH_MATCH_LINKS links of the continuum smooth solution, and its
-    minimum tension (None if the continuum solve failed)."""
-    from .theory import continuum_equilibrium
-    cont = continuum_equilibrium(results[0].scene)
-    if not cont.ok:
+    """Every level within VERDICT_SMOOTH_MATCH_LINKS links of the continuum smooth solution (one
+    solve, evaluated at each level's node arc lengths), and its minimum tension (None: no solution)."""
+    from .theory import smooth_solution
+    scene = results[0].scene
+    if scene.all_obstacles:
         return False, None
-    tmin = float(cont.smooth.min_tension)
+    sol = smooth_solution(scene)
+    if not sol.ok or sol.evaluate is None:
+        return False, None
     for r in results:
-        ref = continuum_equilibrium(r.scene)
-        if not ref.ok:
-            return False, tmin
-        d = float(np.max(np.hypot(*(ref.nodes - r.nodes).T)))
+        x, y, _, _ = sol.evaluate(np.linspace(0.0, scene.length, r.scene.segments + 1))
+        d = float(np.max(np.hypot(np.asarray(x) - r.nodes[:, 0], np.asarray(y) - r.nodes[:, 1])))
         if d > tol.VERDICT_SMOOTH_MATCH_LINKS * r.scene.link_length:
-            return False, tmin
-    return True, tmin
+            return False, float(sol.min_tension)
+    return True, float(sol.min_tension)
 
 
 def _no_equilibrium(f: LevelEvidence, c: LevelEvidence) -> tuple[bool, str]:
@@ -308,8 +308,9 @@ def verify(result: Equilibrium, *, options=None, coarse: Equilibrium | None = No
     def bad(r, lv):
         return bool(lv.artefact) or not (r.success or r.status is Status.NO_EQUILIBRIUM)
 
-    if bad(fine, levels[0]) or (bad(coarse, levels[1]) and fine.success):
-        # no usable state at one level (an artefact or a failure): a third resolution 2N decides
+    if bad(fine, levels[0]) or (fine.success and not _usable(coarse)):
+        # no usable state at one level (an artefact, a failure, or no equilibrium at N/2 only):
+        # a third resolution 2N decides
         extra = solve(scene.replace(segments=2 * N), options=opts)
         extra = _with_candidates(extra, opts, tried) if candidates else extra
         if bad(fine, levels[0]):
