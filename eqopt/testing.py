@@ -11,10 +11,10 @@ kind      end    ratios                       distance (in x0, or tension / max 
 h         lower  x0/L - offset (smooth sag)   nodes vs the downward wedge                 1
 p         upper  L/x0 + offset (smooth arch)  nodes vs the upward wedge                   1
 p         lower  1 + offset (degenerate)      nodes vs the flat rectangle                 1/2
-w         upper  cosh z + offset (inverted    support tension / max tension (the shape    1
-                 catenary)                    is that catenary for every w/g)
-w         lower  1 - offset (hanging          vertex tension / max tension (the shape     1
-                 catenary)                    is that catenary for every w/g < 1)
+w         upper  cosh z + offset (inverted    support tension / (T_max - T_support)       1
+                 catenary)                    (the shape is that catenary for every w/g)
+w         lower  1 - offset (hanging          vertex tension / (T_max - T_vertex)         1
+                 catenary)                    (the shape is that catenary for every w/g)
 ========  =====  ===========================  ==========================================  ======
 
 Why these rates (measured at L/x0 = 1.5, N = 200, offsets 0.005 ... 0.08; see tests/test_testing.py):
@@ -89,10 +89,15 @@ def limit_distance(result, kind: str, end: str) -> float:
     x0 = scene.span[0]
     measure = LIMITS[(kind, end)][1]
     T = np.asarray(result.tension, dtype=float)
+    # tension readouts consistent to O(l^2) (support reactions, tension_at), relative to the tension
+    # range of the catenary, T_max - T_min = |K| g (cosh z - 1) or K g (sec a_end - 1), which does not
+    # depend on w/g: the measure is then exactly linear in the offset up to the O(l^2) floor
     if measure == "support_tension":
-        return float(max(T[0], T[-1]) / np.max(T))
+        t_end = float(max(result.reactions.tension))
+        return t_end / (float(np.max(T)) - t_end)
     if measure == "vertex_tension":
-        return float(np.min(T) / np.max(T))
+        t_v = float(result.tension_at(np.array([0.5 * scene.length]))[0])
+        return t_v / (float(max(result.reactions.tension)) - t_v)  # the hanging catenary's largest: at the supports
     ref = limiting_geometry(kind, scene.length / x0, end, scene.segments)
     return float(np.max(np.hypot(*(result.nodes / x0 - ref).T)))
 
