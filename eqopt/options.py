@@ -51,7 +51,8 @@ class SolveOptions:
     estimate_error : attach a Richardson error estimate (``result.error``) from a second resolution
                 (on by itself whenever ``rtol`` is given).
     verify    : attach ``result.verdict`` (:class:`eqopt.verdict.Verdict`): the regime of the string from
-                a second resolution and the continuum theory (costs about 1.25x a smooth point).
+                a second resolution and the continuum theory (measured 2.0-2.4x a smooth point at N = 100 - 1000:
+                the N/2 solve costs nearly as much as the N solve there; more in the critical ranges).
     throw     : raise :class:`eqopt.SolveError` unless the status is SOLVED.
     verbose   : let the underlying solver print its log.
     """
