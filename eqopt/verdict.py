@@ -308,9 +308,11 @@ def verify(result: Equilibrium, *, options=None, coarse: Equilibrium | None = No
     def bad(r, lv):
         return bool(lv.artefact) or not (r.success or r.status is Status.NO_EQUILIBRIUM)
 
-    if bad(fine, levels[0]) or (fine.success and not _usable(coarse)):
+    theory = theory_statement(scene)
+    constructed = theory is not None and theory.decides and theory.allowed[0] in CONSTRUCTED
+    if (bad(fine, levels[0]) and not constructed) or (fine.success and not _usable(coarse)):
         # no usable state at one level (an artefact, a failure, or no equilibrium at N/2 only):
-        # a third resolution 2N decides
+        # a third resolution 2N decides (not needed where the theory constructs the state and N fails)
         extra = solve(scene.replace(segments=2 * N), options=opts)
         extra = _with_candidates(extra, opts, tried) if candidates else extra
         if bad(fine, levels[0]):
@@ -319,7 +321,6 @@ def verify(result: Equilibrium, *, options=None, coarse: Equilibrium | None = No
             pair, levels = [extra, fine], [assess_level(extra), levels[0], levels[1]]
     if pair[0].scene.segments < pair[1].scene.segments:  # N < 2 MIN_SEGMENTS: the comparison level is 2N
         pair, levels = pair[::-1], [levels[1], levels[0]] + levels[2:]
-    theory = theory_statement(scene)
     regime, confidence, note, certificate = _decide(pair, levels[:2], theory)
     tracks: tuple[KinkTrack, ...] = ()
     tmin = textr = None

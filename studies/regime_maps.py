@@ -30,9 +30,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 from eqopt import Bridge, Gravity, Pressure, Scene, Wind, solve  # noqa: E402
 from eqopt.theory import nonsmooth_range  # noqa: E402
 
-LENGTHS = (1.1, 1.3, 1.5, 2.0, 2.5)
-RATIOS = {"p": np.round(np.arange(0.8, 2.81, 0.2), 3), "w": np.round(np.arange(0.8, 3.21, 0.3), 3),
-          "h": np.round(np.arange(0.3, 1.51, 0.1), 3)}
+LENGTHS = (1.2, 1.5, 2.0)
+RATIOS = {"p": np.round(np.arange(0.7, 2.51, 0.3), 3), "w": np.round(np.arange(0.7, 3.81, 0.35), 3),
+          "h": np.round(np.arange(0.35, 1.56, 0.15), 3)}
 SECOND = {"p": Bridge, "w": Wind, "h": Pressure}
 STYLE = {"smooth": ("o", "tab:green"), "kinked": ("^", "tab:red"), "degenerate": ("s", "tab:purple"),
          "self_contact": ("D", "tab:blue"), "ground_contact": ("v", "tab:brown"),
