@@ -361,7 +361,7 @@ def verify(result: Equilibrium, *, options=None, coarse: Equilibrium | None = No
             confidence = Confidence.WEAK
             note = (note + "; " if note else "") + f"the theory allows only {[r.value for r in theory.allowed]}"
     if regime is Regime.NONE:
-        certificate += (f"; starts tried: cold" + (", " + ", ".join(tried) if tried else "")
+        certificate += ("; starts tried: cold" + (", " + ", ".join(tried) if tried else "")
                         + ("; the theory agrees (" + theory.reason + ")" if agrees else "")
                         + "; local evidence at each resolution, not a proof")
     return Verdict(regime=regime, confidence=confidence, levels=tuple(levels), theory=theory,

@@ -185,3 +185,18 @@ def test_verdict_does_not_flip_with_N(kind, lam):
         assert r.verdict.agrees_with_theory, (N, r.verdict.regime, r.verdict.note, r.verdict.levels)
         seen[N] = r.verdict.regime
     assert len(set(seen.values())) == 1, seen
+
+
+def test_no_equilibrium_needs_a_residual_bounded_away_from_zero():
+    """no_equilibrium about the string needs >= 1e-2 nodal loads at both resolutions, not falling faster
+    than 0.4x per halving (the issue's certificates rested on 0.004 nodal loads; a residual falling
+    like 1/N^2 is a lumping effect).  Synthetic levels, numbers by construction."""
+    from eqopt.verdict import _no_equilibrium
+
+    def lv(N, res):
+        return LevelEvidence(N, "no_equilibrium", "no_equilibrium", float("nan"), 1.0 / N, (), 0, "", res)
+
+    assert _no_equilibrium(lv(100, 0.1), lv(50, 0.12))[0]
+    assert not _no_equilibrium(lv(100, 0.004), lv(50, 0.005))[0]
+    assert not _no_equilibrium(lv(100, 0.02), lv(50, 0.08))[0]
+    assert not _no_equilibrium(lv(100, None), lv(50, 0.1))[0]
