@@ -32,7 +32,10 @@ __all__ = ["solve", "choose_method"]
 def choose_method(scene: Scene) -> tuple[str, str]:
     """The cheapest formulation exact for a scene, and why: each back-end of the registry, cheapest
     first, is asked whether it is exact for the scene's discrete problem (``Backend.exact_for``)."""
-    problem = DiscreteProblem.from_scene(scene)
+    return _choose(DiscreteProblem.from_scene(scene))
+
+
+def _choose(problem: DiscreteProblem) -> tuple[str, str]:
     for name in REGISTRY:
         reason = get_backend(name).exact_for(problem)
         if reason:
@@ -91,12 +94,12 @@ def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equi
             raise SolveError(result)
         return result
     method = options.method
+    problem = DiscreteProblem.from_scene(scene)
     if method == "auto":
-        name, reason = choose_method(scene)
+        name, reason = _choose(problem)
     else:
         name, reason = method, "requested by the caller"
     backend = get_backend(name)
-    problem = DiscreteProblem.from_scene(scene)
     why_not = backend.applicable(problem)
     if why_not:
         raise ValueError(f"method {name!r} cannot solve this scene: {why_not}")
