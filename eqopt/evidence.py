@@ -20,7 +20,7 @@ warm_retry, bulge_retry     nlp              why the NLP was re-solved cold / fr
 negative_multiplier         nlp              the most negative link multiplier IPOPT returned
 contact_history             contact loop     one record per detect-add-resolve round
 contact_continuation        contact loop     why the pressure was ramped from 0 on a warm start
-continuum_start             continuum        slope and tension (physical) at s = 0, where its check starts
+continuum_state             continuum        slopes and tensions (physical) at the nodes, what its check integrates
 polish                      Newton polish    :class:`PolishReport`
 degeneracy                  equations        :class:`Degeneracy` (zero-tension families)
 no_equilibrium              equations        :class:`NoEquilibrium` (the certificate's data)
@@ -122,7 +122,7 @@ class Evidence:
     negative_multiplier: float | None = None
     contact_history: tuple[dict, ...] = ()
     contact_continuation: str = ""
-    continuum_start: tuple[float, float] | None = None
+    continuum_state: tuple[np.ndarray, np.ndarray] | None = None
     polish: PolishReport | None = None
     degeneracy: Degeneracy | None = None
     no_equilibrium: NoEquilibrium | None = None

@@ -233,7 +233,7 @@ def _assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: s
     status, message = raw.status, raw.message
     if method == "continuum":
         from .solvers.continuum import check_continuum
-        residuals = check_continuum(scene, nodes, tension, raw.evidence.continuum_start)  # physical units
+        residuals = check_continuum(scene, nodes, tension, raw.evidence.continuum_state)  # physical units
         if status is Status.SOLVED and not residuals.ok:
             status, message = Status.CHECK_FAILED, ("the independent check rejected the continuum answer: "
                                                     + "; ".join(residuals.failures))

@@ -46,7 +46,7 @@ def test_gravity_against_pressure_matches_an_independent_shooting_solve():
     ref = shoot_smooth_solution(sc)
     pos, ten = _max_error(res, lambda s: ref.sol(s)[:2].T, lambda s: ref.sol(s)[3])
     assert res.success and pos < 1e-9 and ten < 1e-9
-    assert res.residuals.ok and res.residuals.force < 1e-9   # the check's fresh integration agrees
+    assert res.residuals.ok and res.residuals.force < 1e-9   # the check's link-by-link integration agrees
 
 
 @pytest.mark.parametrize("load", [Gravity(1.0) - Bridge(1.25), Gravity(1.0) - Pressure(0.8),
@@ -81,4 +81,4 @@ def test_the_check_rejects_a_perturbed_continuum_answer():
     nodes = raw.nodes.copy()
     nodes[20, 1] += 1e-6                      # one node a micro-x0 off the curve
     bad = _assemble(problem, raw.with_(nodes=nodes), "continuum", "test", 0.0)
-    assert good.success and bad.status is Status.CHECK_FAILED and "integrated curve" in bad.message
+    assert good.success and bad.status is Status.CHECK_FAILED and "miss the next node by 1.00e-06" in bad.message

@@ -14,9 +14,9 @@ discrete methods represent.  ``auto`` never picks it (the discrete methods descr
 use this method when a smooth answer is wanted at full accuracy).
 
 The independent check of a continuum answer (:func:`check_continuum`) integrates the paper's
-equations afresh from the reported start (slope and tension at s = 0) with scipy's DOP853 and
-measures how far the reported nodes are from that curve, the miss at the far support, the
-sign of the tension and self-crossings.
+equations afresh over every link from the reported state at its first node (classical RK4, all
+links at once) and measures how far it lands from the next node's reported state and from the
+reported link tension, the miss at the supports, the sign of the tension and self-crossings.
 """
 
 from __future__ import annotations
@@ -26,7 +26,6 @@ import time
 from typing import ClassVar
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .. import tolerances as tol
 from ..evidence import Evidence
@@ -37,8 +36,12 @@ from .base import DiscreteProblem, RawSolution, SolveOptions
 
 __all__ = ["ContinuumBackend", "check_continuum"]
 
-#: relative tolerance of the check's fresh DOP853 integration (far below the accepted deviation)
-CHECK_RTOL = 1e-12
+#: the check's RK4 sub-steps are at most this fraction of the string's length ...
+CHECK_STEP = 2e-3
+#: ... and turn the tangent by at most this angle (rad) at the largest curvature f_n / T of the answer: the
+#: local RK4 error ~ (h kappa)^5 / 120 per sub-step then stays near 1e-14, far below the accepted mismatch
+#: (measured: the near-wedge g - 0.6h, apex curvature ~ 27 / x0, needs it; a fixed step left 5e-8)
+CHECK_TURN = 2e-3
 #: the accepted deviation of the nodes from the freshly integrated curve (see eqopt.tolerances)
 CONTINUUM_ODE_RTOL = tol.CONTINUUM_CHECK_RTOL
 
@@ -94,56 +97,79 @@ class ContinuumBackend:
                                         "method (method='auto')"))
         sol = ce.smooth
         Lu, Tu = problem.length_unit, problem.tension_unit
+        s_nodes = np.linspace(0.0, scene.length, N + 1)
+        _, _, a_nodes, t_nodes = sol.evaluate(s_nodes)
         evidence = Evidence(start=f"continuum: {sol.method}",
-                            continuum_start=(float(sol.end_slopes[0]), float(sol.end_tensions[0])))
+                            continuum_state=(np.asarray(a_nodes, dtype=float), np.asarray(t_nodes, dtype=float)))
         return RawSolution(np.asarray(ce.nodes, dtype=float) / Lu, np.asarray(ce.tensions, dtype=float) / Tu,
                            Status.SOLVED, ce.status.value, int(sol.homotopy_steps), elapsed, "continuum",
                            message=f"smooth solution of the continuum BVP ({sol.method})", evidence=evidence)
 
 
-def check_continuum(scene: Scene, nodes: np.ndarray, tension: np.ndarray, start: tuple[float, float] | None
-                    ) -> Residuals:
+def check_continuum(scene: Scene, nodes: np.ndarray, tension: np.ndarray, state: tuple | None) -> Residuals:
     """Independent check of a continuum answer (physical units; see the module docstring).
 
-    ``force`` holds the largest distance of the nodes from the freshly integrated curve, relative to
-    x0 (the ODE residual of the answer); ``stretch`` the miss of that curve at the far support
-    relative to x0; ``compression`` the most negative tension relative to the largest.
+    ``state`` = (slopes, tensions) reported at the nodes.  Every link's stretch of the string is
+    integrated afresh from its first node's reported state (x, y, alpha, T) with classical RK4 on
+    sub-steps of at most CHECK_STEP * L, all links at once, and must land on the next node's reported
+    state; half-way it must meet the reported link tension.  ``force`` holds the largest such mismatch
+    (positions and tensions relative to x0 and the largest tension, slopes in rad), ``stretch`` the
+    miss of the end nodes at the supports (relative to x0), ``compression`` the most negative tension
+    relative to the largest.
     """
     r = np.asarray(nodes, dtype=float)
     T = np.asarray(tension, dtype=float)
     N = scene.segments
     bad = Residuals(np.inf, np.inf, np.inf, np.inf, 0.0, 0, False, ("shape or non-finite values",))
-    if r.shape != (N + 1, 2) or T.shape != (N,) or start is None or not (np.all(np.isfinite(r))
-                                                                      and np.all(np.isfinite(T))):
+    if state is None:
+        return bad
+    a_n, T_n = (np.asarray(v, dtype=float) for v in state)
+    if r.shape != (N + 1, 2) or T.shape != (N,) or a_n.shape != (N + 1,) or T_n.shape != (N + 1,) or not (
+            np.all(np.isfinite(r)) and np.all(np.isfinite(T)) and np.all(np.isfinite(a_n))
+            and np.all(np.isfinite(T_n))):
         return bad
     load, L, x0 = scene.load, scene.length, scene.x0
-    slope_only = load.is_slope_only
+    l = L / N
+    sigma_n = None if load.is_slope_only else np.linspace(0.0, 1.0, N + 1)
+    kappa = float(np.max(np.abs(load.f_n(a_n, sigma_n) / np.where(T_n > 0, T_n, np.inf))))
+    step = min(CHECK_STEP * L, CHECK_TURN / max(kappa, 1e-300))   # a sub-step turns the tangent by <= CHECK_TURN
+    m = max(2, 2 * int(math.ceil(l / step / 2)))   # an even number of sub-steps per link
+    h = l / m
+    s0 = np.arange(N) * l
 
     def rhs(s, u):
+        sigma = None if load.is_slope_only else s / L
         a, t = u[2], u[3]
-        sigma = None if slope_only else np.array([s / L])
-        fn = float(np.asarray(load.f_n(np.array([a]), sigma)).ravel()[0])
-        ft = float(np.asarray(load.f_t(np.array([a]), sigma)).ravel()[0])
-        return [math.cos(a), math.sin(a), fn / t, ft]
+        return np.array([np.cos(a), np.sin(a), load.f_n(a, sigma) / t, load.f_t(a, sigma)])
 
-    s = np.linspace(0.0, L, N + 1)
-    sol = solve_ivp(rhs, (0.0, L), [0.0, 0.0, start[0], start[1]], method="DOP853", rtol=CHECK_RTOL,
-                    atol=CHECK_RTOL * max(x0, abs(start[1])), t_eval=s)
-    if not sol.success or sol.y.shape[1] != N + 1:
-        return Residuals(np.inf, np.inf, 0.0, 0.0, 0.0, 0, False, (f"independent integration failed: {sol.message}",))
-    curve = sol.y[:2].T
-    deviation = float(np.max(np.hypot(*(curve - r).T))) / x0
-    miss = float(np.hypot(*(curve[-1] - np.array(scene.span)))) / x0
-    compression = float(max(-np.min(T), 0.0) / max(float(np.max(np.abs(T))), 1e-300))
+    u = np.array([r[:-1, 0], r[:-1, 1], a_n[:-1], T_n[:-1]])
+    s = s0.copy()
+    mid = None
+    for k in range(m):
+        k1 = rhs(s, u)
+        k2 = rhs(s + 0.5 * h, u + 0.5 * h * k1)
+        k3 = rhs(s + 0.5 * h, u + 0.5 * h * k2)
+        k4 = rhs(s + h, u + h * k3)
+        u = u + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        s = s + h
+        if k + 1 == m // 2:
+            mid = u[3].copy()
+    t_ref = max(float(np.max(np.abs(T))), float(np.max(np.abs(T_n))), 1e-300)
+    mismatch = max(float(np.max(np.hypot(u[0] - r[1:, 0], u[1] - r[1:, 1]))) / x0,
+                   float(np.max(np.abs(u[2] - a_n[1:]))),
+                   float(np.max(np.abs(u[3] - T_n[1:]))) / t_ref,
+                   float(np.max(np.abs(mid - T))) / t_ref)
+    miss = max(float(np.hypot(*r[0])), float(np.hypot(*(r[-1] - np.array(scene.span))))) / x0
+    compression = float(max(-min(np.min(T), np.min(T_n)), 0.0) / t_ref)
     crossings = int(crossing_link_pairs(r).shape[0])
     failures = []
-    if not deviation <= CONTINUUM_ODE_RTOL:
-        failures.append(f"nodes off the integrated curve by {deviation:.2e} x0 > {CONTINUUM_ODE_RTOL:g}")
+    if not mismatch <= CONTINUUM_ODE_RTOL:
+        failures.append(f"the paper's equations integrated over a link miss the next node by {mismatch:.2e} "
+                        f"> {CONTINUUM_ODE_RTOL:g}")
     if not miss <= CONTINUUM_ODE_RTOL:
-        failures.append(f"integrated curve misses the support by {miss:.2e} x0 > {CONTINUUM_ODE_RTOL:g}")
+        failures.append(f"the end nodes miss the supports by {miss:.2e} x0 > {CONTINUUM_ODE_RTOL:g}")
     if not compression <= tol.CHECK_TENSION_RTOL:
         failures.append(f"compression {compression:.2e}")
     if crossings:
         failures.append(f"{crossings} self-intersecting link pair(s)")
-    return Residuals(deviation, miss, compression, 0.0, 0.0, crossings, not failures, tuple(failures))
-
+    return Residuals(mismatch, miss, compression, 0.0, 0.0, crossings, not failures, tuple(failures))
