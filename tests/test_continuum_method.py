@@ -82,3 +82,12 @@ def test_the_check_rejects_a_perturbed_continuum_answer():
     nodes[20, 1] += 1e-6                      # one node a micro-x0 off the curve
     bad = _assemble(problem, raw.with_(nodes=nodes), "continuum", "test", 0.0)
     assert good.success and bad.status is Status.CHECK_FAILED and "miss the next node by 1.00e-06" in bad.message
+
+
+@pytest.mark.parametrize("h", [0.6, 0.66])
+def test_check_accepts_a_near_wedge_with_its_apex_between_coarse_nodes(h):
+    """Just below the wedge onset (h/g -> x0/L = 2/3) the smooth string has a sharp apex; with 10 links on an
+    inclined span the apex lies between two nodes.  The check's integration refines its steps until they agree,
+    so the valid answer passes (a step set by the curvature at the nodes alone missed it by 2e-4)."""
+    res = eqopt.solve(Scene(1.5, (1.0, 0.1), Gravity(1.0) - Pressure(h), segments=10), method="continuum")
+    assert res.success and res.residuals.force < 1e-10

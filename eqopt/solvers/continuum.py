@@ -36,12 +36,13 @@ from .base import DiscreteProblem, RawSolution, SolveOptions
 
 __all__ = ["ContinuumBackend", "check_continuum"]
 
-#: the check's RK4 sub-steps are at most this fraction of the string's length ...
+#: the check's RK4 starts with sub-steps of at most this fraction of the string's length and doubles them
+#: (all links together) until two resolutions agree to CHECK_REFINE_RTOL times the accepted mismatch, at most
+#: CHECK_MAX_SUBSTEPS sub-steps per link (measured: smooth cases settle at 4-16; the near-wedge g - 0.66h with
+#: its apex between two of 11 nodes needs ~500 - a step fixed by the curvature at the nodes missed it by 2e-4)
 CHECK_STEP = 2e-3
-#: ... and turn the tangent by at most this angle (rad) at the largest curvature f_n / T of the answer: the
-#: local RK4 error ~ (h kappa)^5 / 120 per sub-step then stays near 1e-14, far below the accepted mismatch
-#: (measured: the near-wedge g - 0.6h, apex curvature ~ 27 / x0, needs it; a fixed step left 5e-8)
-CHECK_TURN = 2e-3
+CHECK_REFINE_RTOL = 1e-2
+CHECK_MAX_SUBSTEPS = 4096
 #: the accepted deviation of the nodes from the freshly integrated curve (see eqopt.tolerances)
 CONTINUUM_ODE_RTOL = tol.CONTINUUM_CHECK_RTOL
 
@@ -130,31 +131,43 @@ def check_continuum(scene: Scene, nodes: np.ndarray, tension: np.ndarray, state:
         return bad
     load, L, x0 = scene.load, scene.length, scene.x0
     l = L / N
-    sigma_n = None if load.is_slope_only else np.linspace(0.0, 1.0, N + 1)
-    kappa = float(np.max(np.abs(load.f_n(a_n, sigma_n) / np.where(T_n > 0, T_n, np.inf))))
-    step = min(CHECK_STEP * L, CHECK_TURN / max(kappa, 1e-300))   # a sub-step turns the tangent by <= CHECK_TURN
-    m = max(2, 2 * int(math.ceil(l / step / 2)))   # an even number of sub-steps per link
-    h = l / m
     s0 = np.arange(N) * l
+    t_ref = max(float(np.max(np.abs(T))), float(np.max(np.abs(T_n))), 1e-300)
 
     def rhs(s, u):
         sigma = None if load.is_slope_only else s / L
         a, t = u[2], u[3]
         return np.array([np.cos(a), np.sin(a), load.f_n(a, sigma) / t, load.f_t(a, sigma)])
 
-    u = np.array([r[:-1, 0], r[:-1, 1], a_n[:-1], T_n[:-1]])
-    s = s0.copy()
-    mid = None
-    for k in range(m):
-        k1 = rhs(s, u)
-        k2 = rhs(s + 0.5 * h, u + 0.5 * h * k1)
-        k3 = rhs(s + 0.5 * h, u + 0.5 * h * k2)
-        k4 = rhs(s + h, u + h * k3)
-        u = u + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        s = s + h
-        if k + 1 == m // 2:
-            mid = u[3].copy()
-    t_ref = max(float(np.max(np.abs(T))), float(np.max(np.abs(T_n))), 1e-300)
+    def integrate(m):
+        """RK4 over every link at once with m (even) sub-steps: the end states and the mid-link tensions."""
+        h = l / m
+        u = np.array([r[:-1, 0], r[:-1, 1], a_n[:-1], T_n[:-1]])
+        s, mid = s0.copy(), None
+        for k in range(m):
+            k1 = rhs(s, u)
+            k2 = rhs(s + 0.5 * h, u + 0.5 * h * k1)
+            k3 = rhs(s + 0.5 * h, u + 0.5 * h * k2)
+            k4 = rhs(s + h, u + h * k3)
+            u = u + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            s = s + h
+            if k + 1 == m // 2:
+                mid = u[3].copy()
+        return u, mid
+
+    def gap(u, v):
+        return max(float(np.max(np.hypot(u[0] - v[0], u[1] - v[1]))) / x0, float(np.max(np.abs(u[2] - v[2]))),
+                   float(np.max(np.abs(u[3] - v[3]))) / t_ref)
+
+    # step doubling: refine (all links together) until two resolutions agree far below the accepted mismatch
+    m = max(2, 2 * int(math.ceil(l / (CHECK_STEP * L) / 2)))
+    u, mid = integrate(m)
+    while True:
+        u2, mid2 = integrate(2 * m)
+        settled = gap(u, u2) <= CHECK_REFINE_RTOL * CONTINUUM_ODE_RTOL
+        u, mid, m = u2, mid2, 2 * m
+        if settled or m >= CHECK_MAX_SUBSTEPS:
+            break
     mismatch = max(float(np.max(np.hypot(u[0] - r[1:, 0], u[1] - r[1:, 1]))) / x0,
                    float(np.max(np.abs(u[2] - a_n[1:]))),
                    float(np.max(np.abs(u[3] - T_n[1:]))) / t_ref,
