@@ -88,10 +88,14 @@ def main(argv=None) -> None:
     grav = tent.replace(load=eqopt.Gravity(1.0))
     gp_low = sweep(grav, "p", np.linspace(0.0, 0.96, 25), directions="up-down", progress=False)
     gp_high = sweep(grav, "p", np.linspace(1.56, 2.4, 15), directions="down-up", progress=False)
+    # inside the critical range [1, L/x0]: no tensile equilibrium (or a degenerate family where the link counts
+    # fit); the O(N) equations back-end answers each point in about a second
+    gp_mid = sweep(grav, "p", np.linspace(1.0, 1.5, 11), directions="up", progress=False)
     log.append(gp_low.summary())
+    log.append(gp_mid.summary())
     log.append(gp_high.summary())
-    plot.bifurcation([gp_low, gp_high], OUT / "paper_gp_bifurcation.png",
-                     title="tent span, g - p, L/x0 = 1.5, N = 100 (no equilibrium for 1 <= p/g <= L/x0)")
+    plot.bifurcation([gp_low, gp_mid, gp_high], OUT / "paper_gp_bifurcation.png",
+                     title="tent span, g - p, L/x0 = 1.5, N = 100 (1 <= p/g <= L/x0: degenerate families or no equilibrium)")
     plot.phase_portrait(gp_low, OUT / "paper_phase_gp.png", title="g - p, L/x0 = 1.5: [alpha, T] below p/g = 1")
 
     # limiting shapes
@@ -125,7 +129,7 @@ def main(argv=None) -> None:
     _fan(axes[1], gh.branch("down"), nh, "h/g decreasing 1.2 -> 0")
     npn = Normalize(0.0, 2.4)
     _fan(axes[2], gp_low.branch("up") + gp_high.branch("down"), npn,
-         "p/g: 0 -> 0.96 and 2.4 -> 1.56 (none in [1, 1.5])")
+         "p/g: 0 -> 0.96 and 2.4 -> 1.56 (no tensile state in [1, 1.5])")
     fig.colorbar(cm.ScalarMappable(norm=nh, cmap=cm.viridis), ax=list(axes[:2]), label="h/g", shrink=0.8)
     fig.colorbar(cm.ScalarMappable(norm=npn, cmap=cm.viridis), ax=axes[2], label="p/g", shrink=0.8)
     fig.savefig(OUT / "paper_simulation.png")
