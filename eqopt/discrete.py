@@ -96,10 +96,14 @@ class LoadModel:
         ``scale`` divides every intensity (used for non-dimensionalisation).
         """
         l = length / segments
-        W = _dead_link_weights(load.terms, segments, l)
+        model = LoadModel(load.terms, segments, l, _dead_link_weights(load.terms, segments, l))
+        return model if scale == 1.0 else model.divided(scale)
+
+    def divided(self, scale: float) -> "LoadModel":
+        """The same model with every intensity and link weight divided by ``scale`` (non-dimensionalisation)."""
         # divide (not multiply by 1/scale): the same rounding as the intensities' own scaling
-        terms = tuple(t if scale == 1.0 else replace(t, intensity=t.intensity / scale) for t in load.terms)
-        return LoadModel(terms, segments, l, W / scale)
+        return LoadModel(tuple(replace(t, intensity=t.intensity / scale) for t in self.terms), self.segments,
+                         self.link_length, self.link_weight / scale)
 
     # ---- flags and sizes -------------------------------------------------
     @property

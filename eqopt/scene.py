@@ -23,6 +23,7 @@ from .constraints.obstacles import (OBSTACLE_KINDS as _OBSTACLE_KINDS, Disk, Gro
                                     check_ground, check_obstacle, obstacle_keys)
 from .constraints.validation import SceneError, point as _point, real as _real
 from .loads import Load
+from .loads.weight import warn_if_unresolved
 from .loads.toml import TOML_TERMS
 
 __all__ = ["Scene", "SceneError", "Ground", "HalfPlane", "Disk", "Obstacle"]
@@ -112,6 +113,7 @@ class Scene:
             if bad.size:
                 raise SceneError("load", load, f"weight profile is not finite at s/L = {sigma[bad[0]]:.6g} "
                                                f"(sampled at the {segments}-link discretisation)")
+            warn_if_unresolved(load, length, segments)
         if ground is not None:
             check_ground(ground)
         obstacles = tuple(obstacles)

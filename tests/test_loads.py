@@ -140,9 +140,9 @@ def test_profile_varying_below_the_link_length_warns_and_is_not_silently_wrong(p
     scale, so a wrong state with compressed links passed)."""
     import eqopt
     from eqopt.loads.weight import UnresolvedWeightWarning
-    scene = eqopt.Scene(1.5, (1.0, 0.0), Gravity(1.0) + Weight(profile), segments=100)
     with pytest.warns(UnresolvedWeightWarning, match=why):
-        res = eqopt.solve(scene)
+        scene = eqopt.Scene(1.5, (1.0, 0.0), Gravity(1.0) + Weight(profile), segments=100)
+    res = eqopt.solve(scene)
     if res.success:
         assert res.residuals.force <= 1e-6 and res.residuals.compression == 0.0
 

@@ -174,4 +174,7 @@ def test_weight_profile_non_finite_at_a_discretisation_point_rejected():
     with pytest.raises(SceneError) as exc:
         Scene(1.5, (1.0, 0.0), load, segments=20)
     assert exc.value.field == "load" and "0.55" in str(exc.value)
-    assert Scene(1.5, (1.0, 0.0), load, segments=21).segments == 21  # 0.55 is no sample point of 21 links
+    # 0.55 is no sample point of 21 links: accepted, but the singularity between the samples is reported
+    from eqopt.loads.weight import UnresolvedWeightWarning
+    with pytest.warns(UnresolvedWeightWarning):
+        assert Scene(1.5, (1.0, 0.0), load, segments=21).segments == 21

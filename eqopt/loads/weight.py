@@ -154,9 +154,7 @@ class WeightTerm(LoadTerm):
     def link_weights(self, link_length, sigma):
         mid = 0.5 * (sigma[:-1] + sigma[1:])
         g0, gm, g1 = self.density(sigma[:-1]), self.density(mid), self.density(sigma[1:])
-        W = link_length * (g0 + 4.0 * gm + g1) / 6.0
-        _warn_if_unresolved(self, link_length, sigma, W)
-        return W
+        return link_length * (g0 + 4.0 * gm + g1) / 6.0
 
     def toml_value(self):
         if not self.profile.is_array():
@@ -184,6 +182,16 @@ PEAK_FACTOR = 10.0
 
 class UnresolvedWeightWarning(UserWarning):
     """A weight profile varies on a scale below the link length: its lumped link weights are unreliable."""
+
+
+def warn_if_unresolved(load, length: float, segments: int) -> None:
+    """Warn (UnresolvedWeightWarning) for every weight term of ``load`` that varies below the link length
+    of a ``segments``-link discretisation (checked once per scene, by its constructor)."""
+    sigma = np.linspace(0.0, 1.0, int(segments) + 1)
+    l = float(length) / int(segments)
+    for term in load.terms:
+        if term.kind == "weight":
+            _warn_if_unresolved(term, l, sigma, term.link_weights(l, sigma))
 
 
 def _warn_if_unresolved(term, link_length, sigma, W) -> None:

@@ -44,9 +44,9 @@ class DiscreteProblem:
         Lu = scene.x0
         # the load unit is the largest load intensity of the discrete model itself (the lumped weights, not
         # a weight profile probed between them), so the scaled nodal loads are O(l)
-        lumped = LoadModel.from_load(scene.load, scene.length, scene.segments)
+        lumped = LoadModel.from_load(scene.load, scene.length / Lu, scene.segments)
         q = lumped.nodal_scale / lumped.link_length
-        model = LoadModel.from_load(scene.load, scene.length / Lu, scene.segments, scale=q)
+        model = lumped.divided(q)
         obs = [ob.scaled(1.0 / Lu) for ob in scene.all_obstacles]
         return DiscreteProblem(scene, Lu, q, scene.segments, scene.length / Lu / scene.segments,
                                np.zeros(2), np.array([1.0, scene.y0 / Lu]), model, tuple(obs))
