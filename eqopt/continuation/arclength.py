@@ -11,9 +11,10 @@ multipliers of :class:`~eqopt.solvers.newton.ActiveSystem` and the parameter (se
   equations bordered by the pseudo-arclength equation.
 * Step length: halved on a failed corrector or a tangent turning by more than :data:`MAX_TURN`; grown
   by :data:`GROWTH` after an easy corrector, up to ``ds_max``.
-* Special points, located by root finding on the arclength between two points (Illinois / bisection):
-  folds (the parameter component of the tangent changes sign), branch points (the sign of the bordered
-  determinant changes without a fold), active-set events (a tension or contact force of an active row
+* Special points, located by root finding on the arclength between two points
+  (:class:`~eqopt.continuation.locate.StepLocator`: regula falsi on a smooth test function, correctors
+  started from interpolated states): folds (the parameter component of the tangent changes sign),
+  branch points (the bordered determinant changes sign without a fold), active-set events (a tension or contact force of an active row
   goes negative: the row is dropped; an inactive link or obstacle row is violated: it is added).  At
   an event the state is re-solved at fixed parameter on the new active set and the branch continues.
 * Every point is assembled into an :class:`~eqopt.result.Equilibrium` the way :func:`eqopt.solve`
@@ -38,6 +39,7 @@ from ..scene import Scene
 from ..solvers.base import RawSolution
 from ..solvers.newton import NewtonOptions, NewtonResult, iterate, solve_constraints
 from .bordered import Bordered, Family, tangent, weights
+from .locate import StepLocator
 from .branches import BRANCH_POINT, EVENT, FOLD, PointRow, SpecialPoint, TracePoint, TraceResult
 from .sweeps import PARAMETERS
 
@@ -51,9 +53,6 @@ GROWTH = 1.5
 EASY_ITERATIONS = 3
 #: corrector iteration limit (a good predictor converges in 2-4)
 CORRECTOR_MAX_ITER = 15
-#: root finding on the arclength: bracket width (relative to the step) and iteration limit
-LOCATE_RTOL = 1e-10
-LOCATE_MAX_ITER = 60
 #: ds_min = ds * MIN_STEP_FACTOR unless given
 MIN_STEP_FACTOR = 1e-4
 
@@ -229,45 +228,6 @@ def _switch_start(tr: _Tracer, bp: SpecialPoint, sense: float):
     return u, phi, active, 0
 
 
-def _locate(f, a, b, fa, fb, sign_only=False):
-    """Root of a scalar f(s) on [a, b] with f(a) f(b) < 0 (Illinois; bisection when ``sign_only``).
-
-    ``f`` returns (value, payload) or None (a failed corrector: bisect).  Returns (s, payload, width)."""
-    best, width, side = None, abs(b - a), 0
-    for _ in range(LOCATE_MAX_ITER):
-        if sign_only or fa is None or fb is None:
-            s = 0.5 * (a + b)
-        else:
-            s = (a * fb - b * fa) / (fb - fa)
-            if not (min(a, b) < s < max(a, b)):
-                s = 0.5 * (a + b)
-        out = f(s)
-        if out is None:
-            s = 0.5 * (a + b)
-            out = f(s)
-            if out is None:
-                break
-        val, payload = out
-        best = (s, payload)
-        if val == 0.0:
-            width = 0.0
-            break
-        if (val > 0) == (fa > 0):
-            a, fa = s, val
-            if side == -1 and not sign_only:
-                fb *= 0.5
-            side = -1
-        else:
-            b, fb = s, val
-            if side == 1 and not sign_only:
-                fa *= 0.5
-            side = 1
-        width = abs(b - a)
-        if width <= LOCATE_RTOL * max(abs(b), 1e-300):
-            break
-    return (best[0], best[1], width) if best is not None else None
-
-
 def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float = 0.02,
           ds_max: float | None = None, ds_min: float | None = None, max_points: int = 500, initial=None,
           stability: bool = True, locate: bool = True, signs: bool = True,
@@ -344,7 +304,11 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
     def add_special(kind, uu, tt, s_at, width, detail=""):
         nodes = tr.full_multipliers(uu, active)[0] * tr.x0
         mode = tr.mode(uu, tt, active, kind) if kind in (FOLD, BRANCH_POINT) else None
-        pt = tr.record(-1, s_at, uu, tt, 0, active, 0)
+        stab, tr.stability = tr.stability, False   # a special point stores no stability: skip the eigenvalues
+        try:
+            pt = tr.record(-1, s_at, uu, tt, 0, active, 0)
+        finally:
+            tr.stability = stab
         special.append(SpecialPoint(kind, float(uu[-1]), float(s_at), float(width), nodes, mode, detail,
                                     pt.row.sag, pt.row.rise, pt.row.check_ok, (uu.copy(), tt.copy(), active.copy())))
 
@@ -363,24 +327,21 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
         if fresh:
             sign, fresh = sign1, False
         # ---- special points inside the step ----
+        loc = StepLocator(tr.fam, active, u, t, w, h, u1, _CORRECTOR)
         if locate and t[-1] * t1[-1] < 0:
-            def f_fold(s):
-                o = tr.correct(u, t, w, active, s)
-                return None if o is None else (o[1][-1], o)
-            found = _locate(f_fold, 0.0, h, t[-1], t1[-1])
-            if found is not None:
-                s_f, o, width = found
-                add_special(FOLD, o[0], o[1], s_total + s_f, abs(width * o[1][-1]) + width ** 2,
+            found = loc.root(lambda z: (lambda o: None if o is None else o[0][-1])(loc.tangent(z)), t[-1], t1[-1])
+            tf = None if found is None else loc.tangent(found[1])
+            if tf is not None:
+                s_f, z_f, _its, width = found
+                add_special(FOLD, z_f, tf[0], s_total + s_f, abs(width * tf[0][-1]) + width ** 2,
                             "parameter turns back")
         elif locate and sign1 != sign:
-            def f_bp(s):
-                o = tr.correct(u, t, w, active, s)
-                return None if o is None else (float(o[2] * sign1), o)
-            found = _locate(f_bp, 0.0, h, -1.0, 1.0, sign_only=True)
+            test = loc.branch_test(u1)
+            found = None if test is None else loc.root(*test)
             if found is not None:
-                s_b, o, width = found
+                s_b, z_b, _its, width = found
                 # the bordered matrix is singular at a branch point: keep the regular tangent of the step's start
-                add_special(BRANCH_POINT, o[0], t, s_total + s_b, width * abs(t[-1]),
+                add_special(BRANCH_POINT, z_b, t, s_total + s_b, width * abs(t[-1]),
                             "bordered determinant changes sign")
         # ---- active-set events ----
         vals = tr.row_values(u1, active) if signs else np.zeros(0)
@@ -388,19 +349,19 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
         if bad.size:
             v0 = tr.row_values(u, active)
             k = int(bad[np.argmin(vals[bad] / np.maximum(v0[bad] - vals[bad], 1e-300))])  # first to cross
-
-            def f_ev(s):
-                o = tr.correct(u, t, w, active, s)
-                return None if o is None else (float(tr.row_values(o[0], active)[k]), o)
-            found = _locate(f_ev, 0.0, h, float(v0[k]), float(vals[k])) if v0[k] > 0 else None
-            if found is not None:
-                s_e, o, width = found
-                u1, t1, sign1, its = o
+            found = loc.root(lambda z: tr.row_values(z, active)[k], float(v0[k]), float(vals[k])) \
+                if v0[k] > 0 else None
+            te = None if found is None else loc.tangent(found[1])
+            if te is not None:
+                s_e, u1, its, _move = found
+                t1, sign1 = te
                 h = s_e
+            else:
+                found = None
             prob, cons = tr.fam.at(u1[-1])
             what = ("link %d goes slack" if active[k] else "link %d goes taut") % cons.a[k] \
                 if cons.kind[k] == RowKind.LINK else (("release" if active[k] else "contact") + f" at row {k}")
-            add_special(EVENT, u1, t1, s_total + h, 0.0 if found is None else found[2], what)
+            add_special(EVENT, u1, t1, s_total + h, 0.0 if found is None else found[3], what)
             sw = tr.switch(u1, active, k)
             if sw is None:
                 status, message = "event failed", f"re-solve after '{what}' at {parameter} = {u1[-1]:.8g} failed"
@@ -422,10 +383,11 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
         # ---- end of the range ----
         if not (lo - 1e-12 <= u1[-1] <= hi + 1e-12):
             end = hi if u1[-1] > hi else lo
-            found = _locate(lambda s: (lambda o: None if o is None else (o[0][-1] - end, o))(
-                tr.correct(u, t, w, active, s)), 0.0, h, u[-1] - end, u1[-1] - end)
-            if found is not None:
-                u1, t1, sign1, its = found[1]
+            end_loc = StepLocator(tr.fam, active, u, t, w, h, u1, _CORRECTOR)
+            found = end_loc.root(lambda z: z[-1] - end, u[-1] - end, u1[-1] - end)
+            te = None if found is None else end_loc.tangent(found[1])
+            if te is not None:
+                u1, its, (t1, sign1) = found[1], found[2], te
                 s_total += found[0] - h
             points.append(tr.record(len(points), s_total, u1, t1, sign1, active, its))
             status = "stop" if end == stop else "left range"

@@ -1,0 +1,162 @@
+"""Locating special points inside one continuation step, cheaply: :class:`StepLocator`.
+
+A step of :func:`~eqopt.continuation.trace` goes from a converged state ``u`` (unit tangent ``t``) to a
+converged state ``u1`` at arclength ``h``; the corrector's states between them are parametrised by the
+arclength ``s`` of the hyperplane ``w t . (z - u) = s``.  A special point is the root of a scalar test
+function ``g`` of the state on ``[0, h]``:
+
+* fold: the parameter component of the unit tangent;
+* branch point: a bordered test function of ``M = [[J, dR/dlam], [w t^T]]`` (see
+  :meth:`StepLocator.branch_test`) that changes sign with ``det M`` (whose sign
+  :func:`~eqopt.continuation.bordered.tangent` reports at every point) but varies nearly linearly;
+* active-set event: the row's multiplier or gap; end of the range: the parameter minus the end.
+
+The root is found by regula falsi with the Anderson-Bjoerck weighting (superlinear on a smooth
+function, always bracketed), and each corrector starts from the linear interpolation of the two
+states that bracket ``s`` (exactly on the hyperplane; its error shrinks like the bracket squared, so
+the correctors converge in one or two Newton steps instead of four from the predictor ``u + s t``).
+It stops when the estimate moves by less than :data:`LOCATE_STOP` times the step (the error of a
+superlinear iteration is far below its last move), when the bracket is that narrow, when the test
+function is at its round-off level (:data:`LOCATE_VALUE_RTOL`), or after :data:`LOCATE_MAX_EVAL` correctors.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..solvers.newton import NewtonOptions, iterate
+from .bordered import Bordered, Family, bordered_jacobian, tangent
+
+__all__ = ["StepLocator", "LOCATE_STOP", "LOCATE_MAX_EVAL"]
+
+#: stop when the root estimate moves by less than this fraction of the step (arclength units; a step is
+#: <= 0.75 of the parameter range at the defaults, so ~1e-11 in the parameter: below the 1e-8 target)
+LOCATE_STOP = 1e-10
+#: stop when the test function is this small relative to its larger end value (its round-off level; on a
+#: near-linear test function the root is then known to ~1e-13 of the step)
+LOCATE_VALUE_RTOL = 1e-13
+#: inverse-iteration steps for the null vectors of the branch-point test (from random starts; the
+#: ratio of the two smallest singular values near a branch point makes 4 steps ample)
+INVERSE_ITERATIONS = 4
+#: most correctors per located point (regula falsi converges in 4-8 on the toy and tent tests)
+LOCATE_MAX_EVAL = 40
+
+
+class StepLocator:
+    """Correctors and root finding on one step ``[0, h]`` from ``u`` along ``t`` (see the module docstring)."""
+
+    def __init__(self, family: Family, active: np.ndarray, u: np.ndarray, t: np.ndarray, w: np.ndarray,
+                 h: float, u1: np.ndarray, options: NewtonOptions):
+        self.fam, self.active, self.u, self.t, self.w, self.h = family, active, u, t, w, float(h)
+        self.options = options
+        self.known: list[tuple[float, np.ndarray]] = [(0.0, u), (float(h), u1)]   # converged states, by s
+        self.evaluations = 0
+
+    # ---- states on the step ----------------------------------------------
+    def state(self, s: float):
+        """(z, Newton iterations) of the corrector at arclength ``s``, or None when it fails."""
+        pred = self.u + s * self.t
+        below = [k for k in self.known if k[0] <= s]
+        above = [k for k in self.known if k[0] >= s]
+        sys_ = Bordered(self.fam, self.active, pred, self.t, self.w)
+        self.evaluations += 1
+        guesses = [pred]
+        if below and above:
+            (sa, za), (sb, zb) = max(below, key=lambda k: k[0]), min(above, key=lambda k: k[0])
+            if za.size == zb.size == pred.size:   # (an event may have changed the active set of u1)
+                guesses.insert(0, za if sb == sa else za + (s - sa) / (sb - sa) * (zb - za))
+        for z0 in guesses:
+            run = iterate(sys_, z0, self.options)
+            if run.converged:
+                self.known.append((float(s), run.z))
+                return run.z, run.iterations
+        return None
+
+    def tangent(self, z: np.ndarray):
+        """(unit tangent, determinant sign) at a state of the step, or None when the matrix is singular."""
+        try:
+            return tangent(self.fam, self.active, z, self.t, self.w)
+        except RuntimeError:
+            return None
+
+    def _matrix(self, z: np.ndarray):
+        """(matrix, sparse LU) of the bordered matrix ``M = [[J, dR/dlam], [w t^T]]`` at ``z``."""
+        rows, cols, vals = bordered_jacobian(self.fam, self.active, z, self.w * self.t)
+        M = sp.csc_matrix((vals, (rows, cols)), shape=(z.size, z.size))
+        return M, spla.splu(M)
+
+    def branch_test(self, u1: np.ndarray):
+        """(g, g(u), g(u1)): the bordered test function of a branch point on this step, or None.
+
+        ``g(z) = -1 / (c . M(z)^-1 b)`` with fixed ``b``, ``c`` the left and right null vectors of ``M``
+        at the end of the step where it is nearer singular (inverse iteration): by Cramer's rule
+        ``g = det M / det [[M, b], [c^T, 0]]``, whose denominator stays away from zero near the branch
+        point, so ``g`` changes sign with ``det M`` - but is close to linear in the arclength (~ the
+        smallest singular value), where ``det M`` itself varies over many orders of magnitude (every
+        eigenvalue of the N-link system contributes)."""
+        ends = [self._matrix(self.u), self._matrix(u1)]
+        rng = np.random.default_rng(0)
+        best = None
+        for M, lu in ends:
+            x, y = rng.standard_normal(M.shape[0]), rng.standard_normal(M.shape[0])
+            for _ in range(INVERSE_ITERATIONS):
+                x, y = lu.solve(x), lu.solve(y, trans="T")
+                if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+                    return None
+                x, y = x / np.linalg.norm(x), y / np.linalg.norm(y)
+            sigma = float(np.linalg.norm(M @ x))
+            if best is None or sigma < best[0]:
+                best = (sigma, y, x)
+        _, b, c = best
+
+        def g_lu(lu):
+            v = float(np.dot(c, lu.solve(b)))
+            return -1.0 / v if np.isfinite(v) and v != 0.0 else None
+
+        return (lambda z: g_lu(self._matrix(z)[1])), g_lu(ends[0][1]), g_lu(ends[1][1])
+
+    # ---- root finding ------------------------------------------------------
+    def root(self, g, ga: float, gb: float):
+        """Root of ``g(z)`` (a float, or None where it is undefined) on the step given its values at both ends.
+
+        Returns (s, z, iterations of the last corrector, last move of the estimate) or None when no
+        corrector converges."""
+        a, b, fa, fb = 0.0, self.h, float(ga), float(gb)
+        if not fa * fb < 0:
+            return None
+        best, side, stop, scale = None, 0, LOCATE_STOP * self.h, max(abs(fa), abs(fb))
+        def evaluate(x):
+            out = self.state(x)
+            val = None if out is None else g(out[0])
+            return None if val is None or not np.isfinite(val) else (out[0], out[1], float(val))
+
+        for k in range(LOCATE_MAX_EVAL):
+            s = (a * fb - b * fa) / (fb - fa)
+            if not a < s < b:   # round-off in a degenerate secant: bisect
+                s = 0.5 * (a + b)
+            out = evaluate(s)
+            if out is None:     # a failed corrector or test function: try the bracket's midpoint instead
+                s = 0.5 * (a + b)
+                out = evaluate(s)
+                if out is None:
+                    break
+            z, its, val = out
+            move = abs(b - a) if best is None else abs(s - best[0])
+            best = (s, z, its, move)
+            if abs(val) <= LOCATE_VALUE_RTOL * scale:   # at the test function's round-off level
+                break
+            if (val > 0) == (fa > 0):   # replaces a; b stays: Anderson-Bjoerck scaling of f(b) on a repeat
+                if side == -1:
+                    m = 1.0 - val / fa
+                    fb *= m if m > 0 else 0.5
+                a, fa, side = s, val, -1
+            else:
+                if side == 1:
+                    m = 1.0 - val / fb
+                    fa *= m if m > 0 else 0.5
+                b, fb, side = s, val, 1
+            if b - a <= stop or (k > 0 and move <= stop):
+                break
+        return best
