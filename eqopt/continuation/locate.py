@@ -15,9 +15,9 @@ The root is found by regula falsi with the Anderson-Bjoerck weighting (superline
 function, always bracketed), and each corrector starts from the linear interpolation of the two
 states that bracket ``s`` (exactly on the hyperplane; its error shrinks like the bracket squared, so
 the correctors converge in one or two Newton steps instead of four from the predictor ``u + s t``).
-It stops when the estimate moves by less than :data:`LOCATE_STOP` times the step (the error of a
-superlinear iteration is far below its last move), when the bracket is that narrow, when the test
-function is at its round-off level (:data:`LOCATE_VALUE_RTOL`), or after :data:`LOCATE_MAX_EVAL` correctors.
+It stops when the error estimate ``|g(s)| h / |g(h) - g(0)|`` (the test function is nearly linear on
+a step) is below :data:`LOCATE_STOP` times the step, when the bracket is that narrow, or after
+:data:`LOCATE_MAX_EVAL` correctors.
 """
 
 from __future__ import annotations
@@ -31,12 +31,10 @@ from .bordered import Bordered, Family, bordered_jacobian, tangent
 
 __all__ = ["StepLocator", "LOCATE_STOP", "LOCATE_MAX_EVAL"]
 
-#: stop when the root estimate moves by less than this fraction of the step (arclength units; a step is
-#: <= 0.75 of the parameter range at the defaults, so ~1e-11 in the parameter: below the 1e-8 target)
-LOCATE_STOP = 1e-10
-#: stop when the test function is this small relative to its larger end value (its round-off level; on a
-#: near-linear test function the root is then known to ~1e-13 of the step)
-LOCATE_VALUE_RTOL = 1e-13
+#: stop when the estimated error of the root (test value / mean slope on the step) is below this fraction
+#: of the step (arclength units: a step is ~0.15 at the defaults, so ~1e-10 in the parameter at a branch
+#: point, where the parameter moves with the arclength, and far less at a fold: the 1e-8 target with margin)
+LOCATE_STOP = 1e-9
 #: inverse-iteration steps for the null vectors of the branch-point test (from random starts; the
 #: ratio of the two smallest singular values near a branch point makes 4 steps ample)
 INVERSE_ITERATIONS = 4
@@ -121,12 +119,12 @@ class StepLocator:
     def root(self, g, ga: float, gb: float):
         """Root of ``g(z)`` (a float, or None where it is undefined) on the step given its values at both ends.
 
-        Returns (s, z, iterations of the last corrector, last move of the estimate) or None when no
-        corrector converges."""
+        Returns (s, z, iterations of the last corrector, estimated error of s) or None when no corrector
+        converges."""
         a, b, fa, fb = 0.0, self.h, float(ga), float(gb)
         if not fa * fb < 0:
             return None
-        best, side, stop, scale = None, 0, LOCATE_STOP * self.h, max(abs(fa), abs(fb))
+        best, side, stop, slope = None, 0, LOCATE_STOP * self.h, abs(fb - fa)
         def evaluate(x):
             out = self.state(x)
             val = None if out is None else g(out[0])
@@ -143,9 +141,10 @@ class StepLocator:
                 if out is None:
                     break
             z, its, val = out
-            move = abs(b - a) if best is None else abs(s - best[0])
-            best = (s, z, its, move)
-            if abs(val) <= LOCATE_VALUE_RTOL * scale:   # at the test function's round-off level
+            # error estimate of s: the test function's value over its mean slope on the step (near-linear)
+            err = abs(val) * self.h / slope
+            best = (s, z, its, err)
+            if err <= stop:
                 break
             if (val > 0) == (fa > 0):   # replaces a; b stays: Anderson-Bjoerck scaling of f(b) on a repeat
                 if side == -1:
@@ -157,6 +156,6 @@ class StepLocator:
                     m = 1.0 - val / fb
                     fa *= m if m > 0 else 0.5
                 b, fb, side = s, val, 1
-            if b - a <= stop or (k > 0 and move <= stop):
+            if b - a <= stop:
                 break
         return best
