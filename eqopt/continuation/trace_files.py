@@ -1,12 +1,21 @@
-"""Writing a traced branch to a folder, point by point, and resuming it.
+"""Writing a traced branch to a folder, point by point (append-only), and resuming it.
 
-A trace folder holds ``points.csv`` (the table, columns of :data:`~eqopt.continuation.branches.COLUMNS`),
-``special.json`` (the trace's scene, parameter and range, how it ended, the folds / branch points /
-events with their parameter, accuracy and detail), ``shapes.npz`` (nodes (P, N+1, 2), tensions (P, N),
-the special points' nodes, modes and continuation states) and ``state.npz`` (the continuation state
-after the last point: unknowns, tangent, active set, determinant sign, arclength, step).  Every file
-is written atomically after each point, so an interrupted trace leaves a consistent folder;
-``trace(..., out=DIR, resume=True)`` continues it from its last point.
+A finished trace folder holds ``points.csv`` (the table, columns of
+:data:`~eqopt.continuation.branches.COLUMNS`), ``special.json`` (the trace's scene, parameter and
+range, how it ended, the folds / branch points / events with their parameter, accuracy and detail),
+``shapes.npz`` (nodes (P, N+1, 2), tensions (P, N), the special points' nodes, modes and continuation
+states) and ``state.npz`` (the continuation state after the last point: unknowns, tangent, active set,
+determinant sign, arclength, step).
+
+While a trace runs, the cost of a save does not grow with the trace: each new point is APPENDED to
+``points.csv`` (one row) and to ``shapes.bin`` (raw float64: the point's nodes then its tensions, one
+fixed-size record per point); ``special.json`` and ``special.npz`` (the special points' arrays) are
+rewritten atomically only when a special point was added; ``state.npz`` is rewritten atomically after
+every point and records how many points and special points are committed.  Files are written in that
+order, so an interrupt at any moment leaves a folder whose ``state.npz`` describes a consistent
+prefix: rows, records or special points beyond its counts (a save cut short) are ignored and cut off
+when ``trace(..., out=DIR, resume=True)`` continues from the last committed point.  When the trace
+ends, ``shapes.npz`` is written, ``state.npz`` marked done, and the running files are removed.
 
 :func:`save_trace` writes a finished result; :class:`TraceWriter` is what :func:`trace` uses.
 """
@@ -16,6 +25,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import os
 from dataclasses import fields
 from pathlib import Path
 
@@ -24,9 +34,13 @@ import numpy as np
 from ..files import atomic_write_bytes
 from .branches import COLUMNS, PointRow, SpecialPoint, TracePoint, TraceResult
 
-__all__ = ["save_trace", "TraceWriter", "FILES"]
+__all__ = ["save_trace", "TraceWriter", "FILES", "RUNNING_FILES"]
 
 FILES = ("points.csv", "special.json", "shapes.npz", "state.npz")
+#: the append-only shapes and the special points' arrays of a running trace (removed when it ends)
+RUNNING_FILES = ("shapes.bin", "special.npz")
+_DTYPE = np.dtype("<f8")
+_CONV = {"int": int, "float": float, "str": str, "bool": lambda v: v == "True"}
 
 
 def _npz_bytes(arrays: dict) -> bytes:
@@ -35,18 +49,24 @@ def _npz_bytes(arrays: dict) -> bytes:
     return out.getvalue()
 
 
-def _write(folder: Path, scene, parameter, start, stop, points, special, status, message, elapsed) -> list[Path]:
+def _csv_rows(points, header: bool) -> bytes:
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(COLUMNS))
-    w.writeheader()
+    if header:
+        w.writeheader()
     for p in points:
         w.writerow({f.name: getattr(p.row, f.name) for f in fields(PointRow)})
-    paths = [folder / n for n in FILES[:3]]
-    atomic_write_bytes(paths[0], buf.getvalue().encode())
+    return buf.getvalue().encode()
+
+
+def _meta(scene, parameter, start, stop, special, status, message, elapsed) -> bytes:
     meta = {"parameter": parameter, "start": start, "stop": stop, "status": status, "message": message,
             "elapsed": elapsed, "scene": scene.to_dict(), "special": [s.as_dict() for s in special]}
-    atomic_write_bytes(paths[1], json.dumps(meta, indent=1, default=float).encode())
-    arrays = {"nodes": np.array([p.nodes for p in points]), "tension": np.array([p.tension for p in points])}
+    return json.dumps(meta, indent=1, default=float).encode()
+
+
+def _special_arrays(special) -> dict:
+    arrays = {}
     for k, s in enumerate(special):
         arrays[f"special_{k}_nodes"] = s.nodes
         if s.mode is not None:
@@ -54,6 +74,16 @@ def _write(folder: Path, scene, parameter, start, stop, points, special, status,
         if s.state is not None:
             for name, a in zip(("u", "t", "active"), s.state):
                 arrays[f"special_{k}_{name}"] = a
+    return arrays
+
+
+def _write(folder: Path, scene, parameter, start, stop, points, special, status, message, elapsed) -> list[Path]:
+    """The finished format (whole files, each atomic)."""
+    paths = [folder / n for n in FILES[:3]]
+    atomic_write_bytes(paths[0], _csv_rows(points, True))
+    atomic_write_bytes(paths[1], _meta(scene, parameter, start, stop, special, status, message, elapsed))
+    arrays = {"nodes": np.array([p.nodes for p in points]), "tension": np.array([p.tension for p in points])}
+    arrays.update(_special_arrays(special))
     atomic_write_bytes(paths[2], _npz_bytes(arrays))
     return paths
 
@@ -66,8 +96,15 @@ def save_trace(result: TraceResult, folder) -> list[Path]:
                   result.special, result.status, result.message, result.elapsed)
 
 
+def _append(path: Path, data: bytes) -> None:
+    with path.open("ab") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
 class TraceWriter:
-    """The folder of one running trace: refuses to overwrite a trace unless resuming it."""
+    """The folder of one running trace: refuses to overwrite a trace unless resuming it (see the module)."""
 
     def __init__(self, folder, resume: bool, scene, parameter: str, start: float, stop: float):
         self.folder = Path(folder)
@@ -78,9 +115,15 @@ class TraceWriter:
         if not resume and have:
             raise ValueError(f"out: {self.folder} already holds a trace; pass resume=True or another folder")
         self.folder.mkdir(parents=True, exist_ok=True)
+        self.written, self.specials = 0, 0     # points and special points committed to the folder
+        if not resume:
+            for name in FILES + RUNNING_FILES:    # leftovers of a run cut short before its first state
+                (self.folder / name).unlink(missing_ok=True)
 
     def load(self):
-        """(points, special, state dict) of the stored trace; checks it is the same scene, parameter, range."""
+        """(points, special, state dict) of the stored trace; checks it is the same scene, parameter, range.
+
+        Cuts off rows and shape records beyond the committed count, so the trace appends after them."""
         meta = json.loads((self.folder / "special.json").read_text())
         same = (meta["parameter"], float(meta["start"]), float(meta["stop"])) == \
             (self.parameter, self.start, self.stop) and meta["scene"] == json.loads(
@@ -88,24 +131,69 @@ class TraceWriter:
         if not same:
             raise ValueError(f"resume: {self.folder} holds a trace of another scene, parameter or range "
                              f"({meta['parameter']} from {meta['start']} to {meta['stop']})")
-        with (self.folder / "points.csv").open() as f:
-            rows = list(csv.DictReader(f))
-        sh = np.load(self.folder / "shapes.npz")
-        types = {f.name: f.type for f in fields(PointRow)}
-        conv = {"int": int, "float": float, "str": str, "bool": lambda v: v == "True"}
-        points = [TracePoint(PointRow(**{k: conv[types[k]](v) for k, v in r.items()}), sh["nodes"][i],
-                             sh["tension"][i]) for i, r in enumerate(rows)]
-        special = []
-        for k, s in enumerate(meta["special"]):
-            st = tuple(sh[f"special_{k}_{n}"] for n in ("u", "t", "active")) \
-                if f"special_{k}_u" in sh else None
-            special.append(SpecialPoint(s["kind"], s["value"], s["arclength"], s["accuracy"],
-                                        sh[f"special_{k}_nodes"], sh.get(f"special_{k}_mode"), s["detail"],
-                                        s["sag"], s["rise"], s.get("check_ok"), st))
         state = dict(np.load(self.folder / "state.npz"))
+        with (self.folder / "points.csv").open(newline="") as f:
+            rows = list(csv.DictReader(f))
+        n = int(state.get("points", len(rows)))
+        n_sp = int(state.get("specials", len(meta["special"])))
+        if len(rows) < n or len(meta["special"]) < n_sp:
+            raise ValueError(f"resume: {self.folder} is inconsistent: state.npz commits {n} points and {n_sp} "
+                             f"special points, the files hold {len(rows)} and {len(meta['special'])}")
+        running = (self.folder / "shapes.bin").exists() and not bool(state.get("done", False))
+        if running:
+            nodes, tension = self._records(n)
+            arrays = dict(np.load(self.folder / "special.npz")) if (self.folder / "special.npz").exists() else {}
+        else:
+            sh = dict(np.load(self.folder / "shapes.npz"))
+            nodes, tension, arrays = sh["nodes"], sh["tension"], sh
+        types = {f.name: f.type for f in fields(PointRow)}
+        points = [TracePoint(PointRow(**{k: _CONV[types[k]](v) for k, v in r.items()}), nodes[i], tension[i])
+                  for i, r in enumerate(rows[:n])]
+        special = []
+        for k, s in enumerate(meta["special"][:n_sp]):
+            st = tuple(arrays[f"special_{k}_{m}"] for m in ("u", "t", "active")) \
+                if f"special_{k}_u" in arrays else None
+            special.append(SpecialPoint(s["kind"], s["value"], s["arclength"], s["accuracy"],
+                                        arrays[f"special_{k}_nodes"], arrays.get(f"special_{k}_mode"), s["detail"],
+                                        s["sag"], s["rise"], s.get("check_ok"), st))
+        if running:   # continue after the committed prefix
+            if len(rows) > n:
+                atomic_write_bytes(self.folder / "points.csv", _csv_rows(points, True))
+            with (self.folder / "shapes.bin").open("r+b") as fh:
+                fh.truncate(n * self._record_size())
+        self.written, self.specials = n, n_sp
         return points, special, state
 
+    def _record_size(self) -> int:
+        N = self.scene.segments
+        return (2 * (N + 1) + N) * _DTYPE.itemsize
+
+    def _records(self, n: int):
+        N = self.scene.segments
+        raw = np.fromfile(self.folder / "shapes.bin", dtype=_DTYPE, count=n * (3 * N + 2))
+        if raw.size < n * (3 * N + 2):
+            raise ValueError(f"resume: {self.folder / 'shapes.bin'} holds fewer than the {n} committed shapes")
+        rec = raw.reshape(n, 3 * N + 2)
+        return rec[:, :2 * (N + 1)].reshape(n, N + 1, 2), rec[:, 2 * (N + 1):]
+
     def write(self, points, special, state: dict, status: str, message: str, elapsed: float) -> None:
-        _write(self.folder, self.scene, self.parameter, self.start, self.stop, points, special, status, message,
-               elapsed)
-        atomic_write_bytes(self.folder / "state.npz", _npz_bytes(state))
+        """Commit the points and special points not yet in the folder, then the state (see the module)."""
+        done = bool(state.get("done", False))
+        new = points[self.written:]
+        if new:
+            _append(self.folder / "points.csv", _csv_rows(new, self.written == 0))
+            rec = np.concatenate([np.concatenate([np.ravel(p.nodes), np.ravel(p.tension)]) for p in new])
+            _append(self.folder / "shapes.bin", rec.astype(_DTYPE).tobytes())
+        if done:
+            _write(self.folder, self.scene, self.parameter, self.start, self.stop, points, special, status,
+                   message, elapsed)
+        elif len(special) != self.specials or self.written == 0:
+            atomic_write_bytes(self.folder / "special.npz", _npz_bytes(_special_arrays(special)))
+            atomic_write_bytes(self.folder / "special.json", _meta(self.scene, self.parameter, self.start,
+                                                                   self.stop, special, status, message, elapsed))
+        atomic_write_bytes(self.folder / "state.npz", _npz_bytes(dict(state, points=len(points),
+                                                                      specials=len(special))))
+        self.written, self.specials = len(points), len(special)
+        if done:
+            for name in RUNNING_FILES:
+                (self.folder / name).unlink(missing_ok=True)
