@@ -4,7 +4,8 @@
 a shape measure (default ``rise - sag``: the arch's height above the chord, or minus the sag below it)
 with stable runs solid, unstable (and neutral) runs dashed, members that fail the independent check
 (self-intersecting, compressive) in grey, and the special points marked and labelled (F = fold, B =
-branch point, E = active-set event).  Optional extra markers (e.g. a sweep's jump points) are drawn on
+branch point, E = active-set event; points that would overlap share one label with their counts and
+value range).  Optional extra markers (e.g. a sweep's jump points) are drawn on
 top.  Uses the same Agg figure helpers as :mod:`eqopt.plot`; never solves anything.
 """
 
@@ -47,6 +48,7 @@ def trace_diagram(traces, path=None, *, measure: str = "height", title: str | No
     x0 = many[0].scene.x0
     scale = 1.0 if measure in ("energy", "min_tension") else 1.0 / x0
     colors = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown"]
+    tags = []   # (value, y, tag) of every special point, labelled after all are drawn
     for k, tr in enumerate(many):
         c = colors[k % len(colors)]
         rows = [p.row for p in tr.points]
@@ -69,10 +71,10 @@ def trace_diagram(traces, path=None, *, measure: str = "height", title: str | No
             if not np.isfinite(y):
                 continue
             ax.plot([sp.value], [y], mk, ms=7, mfc="none" if sp.kind == "event" else c, mec="k", zorder=5)
-            ax.annotate(f"{tag} {sp.value:.4f}", (sp.value, y), textcoords="offset points", xytext=(5, 4),
-                        fontsize=7)
+            tags.append((sp.value, y, tag))
     for vals, ys, style, lab in (markers or []):
         ax.plot(vals, np.asarray(ys) * scale, ls="none", label=lab, zorder=6, **style)
+    _label_special(ax, tags)
     ax.plot([], [], "k-", label="stable")
     ax.plot([], [], "k--", label="unstable")
     ax.plot([], [], color="0.6", label="fails the independent check (e.g. self-intersecting)")
@@ -83,6 +85,37 @@ def trace_diagram(traces, path=None, *, measure: str = "height", title: str | No
     if title:
         ax.set_title(title, fontsize=9)
     return _finish(fig, path) if own else ax
+
+
+#: special points closer than these fractions of the axes' ranges share one label
+_LABEL_MERGE_X, _LABEL_MERGE_Y = 0.04, 0.05
+
+
+def _label_special(ax, tags) -> None:
+    """Label special points ("F 1.2951"); points that would overlap share one label listing their kinds
+    and value range ("F2 B3 E1 0.9999-1.028"), so a cluster (e.g. a kink's many near-zero-tension
+    folds) stays readable."""
+    if not tags:
+        return
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    dx, dy = _LABEL_MERGE_X * abs(x1 - x0), _LABEL_MERGE_Y * abs(y1 - y0)
+    groups: list[list] = []
+    for t in sorted(tags, key=lambda t: (t[0], t[1])):
+        for g in groups:
+            if abs(t[0] - g[0][0]) <= dx and abs(t[1] - g[0][1]) <= dy:
+                g.append(t)
+                break
+        else:
+            groups.append([t])
+    for g in groups:
+        if len(g) == 1:
+            text = f"{g[0][2]} {g[0][0]:.4f}"
+        else:
+            kinds = "".join(f"{k}{sum(t[2] == k for t in g)} " for k in sorted({t[2] for t in g}))
+            lo, hi = min(t[0] for t in g), max(t[0] for t in g)
+            text = kinds + (f"{lo:.4f}" if hi - lo < 5e-5 else f"{lo:.6g}-{hi:.6g}" if hi - lo < 1e-2 else
+                            f"{lo:.4g}-{hi:.4g}")
+        ax.annotate(text, (g[0][0], g[0][1]), textcoords="offset points", xytext=(5, 4), fontsize=7)
 
 
 def _runs(idx: np.ndarray, ok: np.ndarray) -> list[np.ndarray]:
