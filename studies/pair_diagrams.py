@@ -135,17 +135,41 @@ def draw(ell, br, path, marks=None):
             ax.plot([0, 1], [-d, -d], "k:", lw=1, label="continuum hanging catenary (w/g < 1)")
             ax.plot([math.cosh(z), top], [d, d], "k:", lw=1)
             wf = kinked_v_fold(ell)
-            ws = np.concatenate([1.0 + np.geomspace(1e-6, wf - 1.0 - 1e-7, 150), [wf]])
+            near = wf - np.geomspace(1e-3, 1e-8, 25)    # the fold: a square-root turn
+            ws = np.concatenate([1.0 + np.geomspace(1e-6, 0.05, 40), np.linspace(1.05, wf - 1e-3, 150)[1:], near])
             kv = np.array([kinked_v(ell, w) for w in ws])
-            ws2 = np.linspace(math.cosh(z) + 1e-9, wf - 1e-7, 100)
+            ws2 = np.concatenate([np.linspace(math.cosh(z) + 1e-9, wf - 1e-3, 100), near])
             kv2 = np.array([kinked_v(ell, w, upper=True) for w in ws2])
             ax.plot(np.concatenate([ws, ws2[::-1]]), np.concatenate([kv[:, 1] - kv[:, 0], (kv2[:, 1] - kv2[:, 0])[::-1]]),
                     "k-.", lw=1, label=f"continuum kinked V (two catenary arcs; fold {wf:.4f})")
         extra = marks[kind][0] if marks else None
         trace_diagram(trs, None, ax=ax, labels=[lab for lab, _ in br[kind]], markers=extra,
                       title=f"g - {kind}, L/x0 = {ell}, N = {N_DIAGRAM}")
-        ax.legend(fontsize=6, loc="lower right" if kind == "p" else "upper left")
+        ax.legend(fontsize=6, loc="center right" if kind == "p" else "upper left")
+        if kind == "p":
+            zoom_p1(ax, br["p"][0][1])
     return _finish(fig, path)
+
+
+def zoom_p1(ax, tr):
+    """Inset: the sagging g - p branch's end near p/g = 1 (its near-zero-tension kinked states)."""
+    rows = [p.row for p in tr.points if p.value > 0.995]
+    if len(rows) < 2:
+        return
+    ins = ax.inset_axes([0.09, 0.5, 0.36, 0.36])
+    x = np.array([r.value for r in rows])
+    y = np.array([r.rise - r.sag for r in rows])
+    st = [r.stability for r in rows]
+    for k in range(len(rows) - 1):
+        ins.plot(x[k:k + 2], y[k:k + 2], "-" if st[k] == "stable" else "--", color="tab:blue", lw=1.2)
+    for sp in tr.special:
+        if sp.value > 0.995:
+            ins.plot([sp.value], [sp.rise - sp.sag], {"fold": "o", "branch point": "s"}.get(sp.kind, "^"),
+                     ms=4, mfc="tab:blue" if sp.kind != "event" else "none", mec="k")
+    ins.axvline(1.0, color="k", lw=0.6, ls=":")
+    ins.set_title("zoom: near p/g = 1 (kinked, T ~ 1e-3)", fontsize=6)
+    ins.tick_params(labelsize=5)
+    ins.grid(alpha=0.3)
 
 
 def describe(tr):
@@ -181,6 +205,8 @@ def main():
         for kind in ("p", "w"):
             for label, tr in br[kind]:
                 sps, fu = describe(tr)
+                if label.startswith("solve's"):
+                    sps = f"{len(tr.folds)} 'folds' at {kind}/g = {tr.points[0].value:g} (round-off: see below)"
                 md.append(f"| g - {kind} | {label} | {len(tr)} | {sps} | {'-' if fu is None else f'{fu:.6f}'} | "
                           f"{tr.status}: {tr.message} at {kind}/g = {tr.points[-1].value:.6f} "
                           f"(min tension {tr.points[-1].row.min_tension:.2e}) |")
@@ -216,8 +242,8 @@ def main():
                        "the supports and at the kink - where the inverted catenary also ends (supports tensionless)."]
         md.append("")
         if marks:
-            md += [f"Sweep up (N = {N_DIAGRAM}, L/x0 = {ell}; {marks['p'][2]} g - p points in {marks['p'][1]:.0f} s, "
-                   f"{marks['w'][2]} g - w points in {marks['w'][1]:.0f} s):", "",
+            md += [f"Sweep up (N = {N_DIAGRAM}, L/x0 = {ell}; {marks['p'][2]} g - p points in {marks['p'][1]:.1f} s, "
+                   f"{marks['w'][2]} g - w points in {marks['w'][1]:.1f} s):", "",
                    "| pair | value | status | regime | sag | rise | min tension |", "|---|---|---|---|---|---|---|"]
             md += [f"| g - {k} | {v:g} | {st} | {reg} | {s:.4f} | {r:.4f} | {t:.2e} |" for k, v, st, reg, s, r, t in rows]
             md.append("")
@@ -249,7 +275,13 @@ def main():
                   f"{f_up:.6f} ({up.status}) | {f_up - wf:+.2e} | "
                   f"{a_end[0]:.8f} ({arch.status}) | {a_end[0] - ell:+.1e} | {arch.points[-1].row.min_tension:.1e} | "
                   f"{'-' if s1 is None else f'{s1.kind} {s1.value:.6f}'} | {time.perf_counter() - t0:.1f} |")
-    md += ["", f"Total {time.perf_counter() - t_all:.0f} s.", ""]
+    md += ["", "How to read the figures: y = rise - sag (the height of the string above its chord; negative: "
+           "hanging). Solid: stable, dashed: unstable (flutter counts), grey: fails the independent check; "
+           "F fold, B branch point, E active-set event (a link goes slack), labels of nearby points merged "
+           "(kinds with counts, value range). Grey band: the exact range without smooth states. Black marks "
+           "and dotted / dash-dotted lines: the continuum (limiting shapes; catenaries; the kinked V of two "
+           "catenary arcs with both halves of its family). Open markers: a sweep's points by regime.", "",
+           f"Total {time.perf_counter() - t_all:.0f} s.", ""]
     (OUT / "pair_diagrams.md").write_text("\n".join(md) + "\n")
     print("\n".join(md))
 

@@ -2,7 +2,7 @@
 at any moment, the finished folder in the documented format.
 
 The trace used is the three-link toy of tests/test_trace.py (y0 = 0.1, all links held taut, through its
-fold): 30-odd points in well under a second.  The reference for every resumed trace is the same trace run
+fold): 16 points in a fraction of a second.  The reference for every resumed trace is the same trace run
 without interruption in the same process; the stored state is the continuation state itself, so a
 resumed run repeats the same arithmetic and must agree to round-off (1e-12 on the parameter, 1e-12 on
 the nodes; tolerance of the existing resume test in tests/test_trace.py).
@@ -11,36 +11,13 @@ the nodes; tolerance of the existing resume test in tests/test_trace.py).
 import numpy as np
 import pytest
 
-import eqopt
 from eqopt.continuation import trace
 from eqopt.continuation import trace_files as tf
+from test_trace import toy_geometry, toy_scene   # the toy's closed-form geometry (not its tests)
 
-L_LINK = 0.5
-
-
-def toy_nodes(th, y0=0.1):
-    q = np.array([1.0, y0])
-    p1 = L_LINK * np.array([np.cos(th), np.sin(th)])
-    d = q - p1
-    dd = np.hypot(*d)
-    h = np.sqrt(L_LINK ** 2 - dd * dd / 4)
-    n = np.array([-d[1], d[0]]) / dd
-    return np.array([[0.0, 0.0], p1, (p1 + q) / 2 - h * n, q])
-
-
-def toy_start():
-    """h of the toy's equilibrium at theta = -0.7 (V'/A' as in tests/test_trace.py, central differences)."""
-    def VA(th):
-        P = toy_nodes(th)
-        area = -0.5 * np.sum(P[:-1, 0] * P[1:, 1] - P[1:, 0] * P[:-1, 1])
-        return L_LINK * (P[1, 1] + P[2, 1]), area
-    e = 1e-6
-    a, b = VA(-0.7 + e), VA(-0.7 - e)
-    return (a[0] - b[0]) / (a[1] - b[1])
-
-
-ARGS = (eqopt.Scene(1.5, (1.0, 0.1), eqopt.Load(g=1.0), segments=3), "h", toy_start(), 0.8)
-KW = dict(initial=toy_nodes(-0.7), ds=0.02, signs=False, stability=False)
+_nodes, _, _h_of = toy_geometry(0.1)
+ARGS = (toy_scene(0.1), "h", _h_of(-0.7), 0.8)
+KW = dict(initial=_nodes(-0.7), ds=0.02, signs=False, stability=False)
 
 
 @pytest.fixture(scope="module")

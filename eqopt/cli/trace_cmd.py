@@ -3,9 +3,10 @@
 Pseudo-arclength continuation of one branch of equilibria (default scene: the built-in inflated tent)
 from the equilibrium ``solve`` finds at ``--from`` towards ``--to``, through folds, with the stability
 of every point and the folds, branch points and active-set events located on the way.  Prints the
-special points and how the trace ended; with ``--out DIR`` writes the table, special points, shapes
-and state there after every point (``--resume`` continues an interrupted trace) and the diagram
-(``trace.png``; unless ``--no-plots``) at the end.
+special points and how the trace ended; with ``--out DIR`` appends each point to the table and shapes
+there and commits the state after it (``--resume`` continues an interrupted trace; the running folder
+also holds ``shapes.bin`` and ``special.npz``, replaced by ``shapes.npz`` at the end) and writes the
+diagram (``trace.png``; unless ``--no-plots``) at the end.
 """
 
 from __future__ import annotations

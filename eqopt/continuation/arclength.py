@@ -56,6 +56,8 @@ CORRECTOR_MAX_ITER = 15
 #: ds_min = ds * MIN_STEP_FACTOR unless given
 MIN_STEP_FACTOR = 1e-4
 
+#: floor of a located point's reported accuracy: the parameter's own round-off
+_ROUNDOFF = 4 * np.finfo(float).eps
 #: the corrector: the Newton core's default tolerance (and round-off floor), a short iteration limit
 _CORRECTOR = NewtonOptions(max_iter=CORRECTOR_MAX_ITER)
 
@@ -245,8 +247,8 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
     follow the OTHER branch (predictor along the null vector of J, orthogonalised against the traced
     branch's tangent, in the sense ``sense`` = +1 or -1); ``start`` / ``stop`` then only bound the range.
     ``max_folds``: end the trace (status "folds") after this many located folds (None: no limit).
-    ``out``: a folder the branch is written to after every point (:mod:`eqopt.continuation.trace_files`;
-    a folder holding a trace is refused unless ``resume``); ``resume=True`` continues the trace stored
+    ``out``: a folder each point is appended to (:mod:`eqopt.continuation.trace_files`: a save's cost does
+    not grow with the trace; a folder holding a trace is refused unless ``resume``); ``resume=True`` continues the trace stored
     there (same scene, parameter, start and stop) from its last point, or returns it if it had ended.
     The trace ends at ``stop``, where the branch leaves [start, stop], at ``max_points`` or when
     the step falls below ``ds_min`` (``status`` says which).
@@ -333,7 +335,8 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
             tf = None if found is None else loc.tangent(found[1])
             if tf is not None:
                 s_f, z_f, _its, width = found
-                add_special(FOLD, z_f, tf[0], s_total + s_f, abs(width * tf[0][-1]) + width ** 2,
+                add_special(FOLD, z_f, tf[0], s_total + s_f, max(abs(width * tf[0][-1]) + width ** 2,
+                                                                  _ROUNDOFF * max(1.0, abs(z_f[-1]))),
                             "parameter turns back")
         elif locate and sign1 != sign:
             test = loc.branch_test(u1)
@@ -341,7 +344,8 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
             if found is not None:
                 s_b, z_b, _its, width = found
                 # the bordered matrix is singular at a branch point: keep the regular tangent of the step's start
-                add_special(BRANCH_POINT, z_b, t, s_total + s_b, width * abs(t[-1]),
+                add_special(BRANCH_POINT, z_b, t, s_total + s_b, max(width * abs(t[-1]),
+                                                                     _ROUNDOFF * max(1.0, abs(z_b[-1]))),
                             "bordered determinant changes sign")
         # ---- active-set events ----
         vals = tr.row_values(u1, active) if signs else np.zeros(0)
