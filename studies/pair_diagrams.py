@@ -116,7 +116,8 @@ def sweep_markers(ell, N):
 
 
 def draw(ell, br, path, marks=None):
-    fig = new_figure(13.0, 5.6)
+    fig = new_figure(13.0, 7.6)
+    fig.subplots_adjust(left=0.06, right=0.98, top=0.95, bottom=0.3, wspace=0.18)
     z = catenary_parameter(ell)
     for k, kind in enumerate(("p", "w")):
         ax = fig.add_subplot(1, 2, k + 1)
@@ -145,7 +146,7 @@ def draw(ell, br, path, marks=None):
         extra = marks[kind][0] if marks else None
         trace_diagram(trs, None, ax=ax, labels=[lab for lab, _ in br[kind]], markers=extra,
                       title=f"g - {kind}, L/x0 = {ell}, N = {N_DIAGRAM}")
-        ax.legend(fontsize=6, loc="center right" if kind == "p" else "upper left")
+        ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2)   # below the axes
         if kind == "p":
             zoom_p1(ax, br["p"][0][1])
     return _finish(fig, path)
