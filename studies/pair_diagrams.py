@@ -30,7 +30,6 @@ import math  # noqa: E402
 import platform  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
-from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -121,8 +120,7 @@ def draw(ell, br, path, marks=None):
     z = catenary_parameter(ell)
     for k, kind in enumerate(("p", "w")):
         ax = fig.add_subplot(1, 2, k + 1)
-        # the degenerate family's "folds" are round-off sign changes along a vertical line: not drawn (see the md)
-        trs = [replace(t, special=()) if lab.startswith("solve's") else t for lab, t in br[kind]]
+        trs = [t for _, t in br[kind]]
         rng = nonsmooth_range(kind, ell, exact=True)
         ax.axvspan(rng.lower, rng.upper, color="0.92", zorder=0,
                    label=f"exact range without smooth states [{rng.lower:.3g}, {rng.upper:.3g}]")
@@ -206,8 +204,6 @@ def main():
         for kind in ("p", "w"):
             for label, tr in br[kind]:
                 sps, fu = describe(tr)
-                if label.startswith("solve's"):
-                    sps = f"{len(tr.folds)} 'folds' at {kind}/g = {tr.points[0].value:g} (round-off: see below)"
                 md.append(f"| g - {kind} | {label} | {len(tr)} | {sps} | {'-' if fu is None else f'{fu:.6f}'} | "
                           f"{tr.status}: {tr.message} at {kind}/g = {tr.points[-1].value:.6f} "
                           f"(min tension {tr.points[-1].row.min_tension:.2e}) |")
@@ -220,8 +216,9 @@ def main():
             md += ["", f"Degenerate g - p state at p/g = {v[0]:g}: the traced curve keeps p/g within "
                        f"{np.ptp(v):.1e} of it over {len(v)} points while the sag moves over [{sag.min():.4f}, "
                        f"{sag.max():.4f}] (the V slides, trading strand lengths): it follows the family at one "
-                       "parameter value, and its 'folds' are the tangent's parameter component changing sign by "
-                       "round-off along a vertical line, not turning points of a branch in p."]
+                       f"parameter value. Special points located on it: {len(fam[0].special)} (the tangent's "
+                       "parameter component is round-off there, ~1e-13, and the trace locates nothing where it is "
+                       "below FAMILY_TANGENT_FLOOR; before that guard it reported 'folds' at 1.2 every few points)."]
         kink = [t for lab, t in br["w"] if lab.startswith("hanging")][0]
         cmp_ = []
         for w in sorted({1.25, ell, 2.0, 2.5, 3.0}):

@@ -105,7 +105,8 @@ def test_bridge_arch_ends_at_the_wedge_where_tension_vanishes():
 
 def test_degenerate_bridge_state_is_traced_along_its_family_at_fixed_p():
     """The discrete degenerate state at p/g = 1.2, N = 50 (legs at +-theta_p, strands; family dimension 1)
-    starts a trace that never leaves p/g = 1.2 (to 1e-9) while its shape moves (sag over > 1e-2)."""
+    starts a trace that never leaves p/g = 1.2 (to 1e-9) while its shape moves (sag over > 1e-2), and
+    locates nothing on it (before FAMILY_TANGENT_FLOOR it reported 7 'folds' at 1.2 in 10 points)."""
     sc = string(50)
     eq = eqopt.solve(scene_at(sc, "p", 1.2))
     assert eq.regime.value == "degenerate"
@@ -113,6 +114,8 @@ def test_degenerate_bridge_state_is_traced_along_its_family_at_fixed_p():
     assert np.ptp(tr.column("value")) < 1e-9
     assert np.ptp(tr.column("sag")) > 1e-2
     assert all(tr.column("check_ok"))
+    # the tangent's parameter component is round-off there: no fold or branch point is reported
+    assert not tr.folds and not tr.branch_points
 
 
 def test_kinked_v_fold_converges_to_the_continuum_fold():

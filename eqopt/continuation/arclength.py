@@ -56,6 +56,12 @@ CORRECTOR_MAX_ITER = 15
 #: ds_min = ds * MIN_STEP_FACTOR unless given
 MIN_STEP_FACTOR = 1e-4
 
+#: a step whose tangent's parameter component is below this at one of its ends runs along a family of
+#: equilibria at one parameter value (a degenerate state, e.g. g - p's zero-tension legs; observed
+#: |t_lam| ~ 1e-13 there, ~1e-3 at the first tangent, which the singular system leaves ill-defined):
+#: the sign changes of the fold and branch-point tests there are round-off, and nothing is located.
+#: A true fold or branch point has |t_lam| of order of the step at both ends of the step crossing it.
+FAMILY_TANGENT_FLOOR = 1e-9
 #: floor of a located point's reported accuracy: the parameter's own round-off
 _ROUNDOFF = 4 * np.finfo(float).eps
 #: the corrector: the Newton core's default tolerance (and round-off floor), a short iteration limit
@@ -330,7 +336,8 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
             sign, fresh = sign1, False
         # ---- special points inside the step ----
         loc = StepLocator(tr.fam, active, u, t, w, h, u1, _CORRECTOR)
-        if locate and t[-1] * t1[-1] < 0:
+        look = locate and min(abs(t[-1]), abs(t1[-1])) >= FAMILY_TANGENT_FLOOR   # not along a family
+        if look and t[-1] * t1[-1] < 0:
             found = loc.root(lambda z: (lambda o: None if o is None else o[0][-1])(loc.tangent(z)), t[-1], t1[-1])
             tf = None if found is None else loc.tangent(found[1])
             if tf is not None:
@@ -338,7 +345,7 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
                 add_special(FOLD, z_f, tf[0], s_total + s_f, max(abs(width * tf[0][-1]) + width ** 2,
                                                                   _ROUNDOFF * max(1.0, abs(z_f[-1]))),
                             "parameter turns back")
-        elif locate and sign1 != sign:
+        elif look and sign1 != sign:
             test = loc.branch_test(u1)
             found = None if test is None else loc.root(*test)
             if found is not None:
