@@ -388,10 +388,13 @@ def _draw_obstacles(ax, scene, x, y) -> None:
         is_ground = scene.ground is not None and k == 0
         color = "saddlebrown" if is_ground else "0.35"
         label = "ground" if is_ground else ("obstacle" if k == (scene.ground is not None) else None)
-        if hasattr(ob, "radius"):
+        if ob.kind == "disk":
             ax.add_patch(Circle(ob.center, ob.radius, fc="0.8", ec="0.3", lw=1.0, hatch="//", label=label,
                                 zorder=1))
             continue
+        if ob.kind != "halfplane":
+            raise ValueError(f"plot: no drawing for obstacle kind {ob.kind!r} (scene {scene.name!r}); "
+                             "add one to eqopt.plot._draw_obstacles")
         (px, py), (nx, ny) = ob.point, ob.normal
         tx, ty = -ny, nx  # along the line; the foot of the scene centre on it is the drawing centre
         t0 = (cx - px) * tx + (cy - py) * ty
