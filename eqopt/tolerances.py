@@ -88,6 +88,13 @@ SWEEP_REFINE_SHAPE = 0.08
 SWEEP_REFINE_ENERGY = 0.05
 #: Largest bisection depth of one sweep step (a step costs at most 2^(d+1) - 1 solves).
 SWEEP_MAX_REFINE = 3
+#: Iteration limit of the bisection's sub-step solves (probes).  A sub-step on a
+#: continuing branch needs 4-40 IPOPT iterations; one across the end of the branch
+#: (a snap, solved from ever closer to the fold) needed 500-3200 at N = 100 (the
+#: tent's jumps), only to land where the direct step had already landed.  A
+#: probe that hits this limit marks its sub-step as the jump, and the point keeps
+#: the direct step's converged state.
+SWEEP_PROBE_ITER = 200
 #: Up and down branches count as different at a value (hysteresis) when their
 #: shapes differ by more than this (largest node distance / x0): far above the
 #: solver error (~1e-9) and the warm-start path dependence of a unique
