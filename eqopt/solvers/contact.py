@@ -95,13 +95,15 @@ def _start_data(raw: RawSolution, pairs: set) -> WarmState:
 
 
 def _rounds(backend, problem: DiscreteProblem, options: SolveOptions, start: WarmState | None, pairs: set,
-            history: list, stage: str, crossing_restarts: int = cfg.CONTACT.max_rounds):
+            history: list, stage: str, crossing_restarts: int = cfg.CONTACT.max_rounds,
+            give_up_iter: int | None = None):
     """Detect-add-resolve rounds on one problem; returns (raw, pairs, clean, solver totals).
 
     A round that only finds unconstrained close pairs re-solves from its own
     state; a round that crosses itself re-solves from the previous start, at
     most ``crossing_restarts`` times (then the caller decides: the
-    continuation halves its step).  At most cfg.CONTACT.max_rounds rounds.
+    continuation halves its step).  At most cfg.CONTACT.max_rounds rounds; a crossing round that took
+    more than ``give_up_iter`` iterations ends them too (the start's branch has ended).
     """
     iters, solve_time, setup_time = 0, 0.0, 0.0
     raw, clean, restarts = None, False, 0
@@ -127,7 +129,7 @@ def _rounds(backend, problem: DiscreteProblem, options: SolveOptions, start: War
                 start = _start_data(raw, pairs | new)
         else:
             restarts += 1
-            if restarts > crossing_restarts:
+            if restarts > crossing_restarts or (give_up_iter is not None and raw.iterations > give_up_iter):
                 pairs = pairs | new
                 break
             if start is not None:
@@ -200,7 +202,12 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
     # a cold start that crosses itself goes to the continuation at once; a warm start (a sweep) keeps
     # its branch by re-solving from itself with the added pairs
     direct = 0 if (can_ramp and start is None) else (cfg.CONTACT.warm_restarts if can_ramp else cfg.CONTACT.max_rounds)
-    raw, pairs, clean, totals = _rounds(backend, problem, options, start, pairs, history, "direct", direct)
+    # with the continuation to fall back on, a warm start gets a limited budget per round: a branch that
+    # continues needs a few dozen iterations, one that has ended sends IPOPT creeping for thousands
+    direct_options = (replace(options, max_iter=min(options.max_iter, cfg.CONTACT.warm_round_iter))
+                      if can_ramp and start is not None else options)
+    raw, pairs, clean, totals = _rounds(backend, problem, direct_options, start, pairs, history, "direct", direct,
+                                        cfg.CONTACT.warm_round_iter if direct_options is not options else None)
     totals = np.asarray(totals, dtype=float)
     if not clean and can_ramp:
         raw_c, pairs_c, clean_c, tt = _continuation(backend, problem, options, history)

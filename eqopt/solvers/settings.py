@@ -181,6 +181,13 @@ class ContactSettings:
     #: further restart costs hundreds of IPOPT iterations and does not help).
     warm_restarts: int = 2
 
+    #: Self-contact loop: IPOPT iteration limit of each direct round from a warm start
+    #: when the pressure continuation can take over; a crossing round that needed more
+    #: ends the direct rounds (the start's branch has ended).  Measured at N = 100 (the
+    #: tent's down-jump at h/g = 1.48, warm from the arch): the three direct rounds took
+    #: 1959, 205 and 527 iterations and still crossed; the continuation then took ~180.
+    warm_round_iter: int = 300
+
 
 @dataclass(frozen=True)
 class NLPSettings:
