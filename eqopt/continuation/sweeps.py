@@ -297,14 +297,12 @@ class _Stepper:
         self.scene, self.parameter, self.method = scene, parameter, method
         self.solve_kw, self.max_refine, self.warm = solve_kw, max_refine, warm
         self.x0 = scene.x0
-        self.solves = 0
-        self.iterations = 0
+        self.solves = self.iterations = 0
 
     def _solve(self, value: float, prev: Equilibrium | None, probe: bool = False) -> Equilibrium:
         sc = scene_at(self.scene, self.parameter, value)
-        kw = self.solve_kw
-        if probe:  # a bisection sub-step: only asks whether the branch continues (tol.SWEEP_PROBE_ITER)
-            kw = dict(kw, max_iter=min(int(kw["max_iter"]), tol.SWEEP_PROBE_ITER))
+        kw = dict(self.solve_kw, max_iter=min(int(self.solve_kw["max_iter"]), tol.SWEEP_PROBE_ITER)) \
+            if probe else self.solve_kw  # a sub-step only asks whether the branch continues
         r = solve(sc, method=self.method, warm_start=prev if self.warm else None, **kw)
         self.solves += 1
         self.iterations += int(r.stats.iterations)
@@ -321,9 +319,8 @@ class _Stepper:
     def advance(self, prev: Equilibrium | None, v_from: float | None, v_to: float, depth: int = 0
                 ) -> tuple[Equilibrium, bool, float]:
         """Result at ``v_to`` from ``prev`` (at ``v_from``), the jump flag and the largest shape change of the
-        finest sub-steps (a jump on any sub-step marks the point).  Sub-steps (depth > 0) are probes with
-        an iteration limit: a probe that fails marks its interval as the jump, and the direct step's
-        converged state is kept (the refinement made it no better)."""
+        finest sub-steps (a jump on any sub-step marks the point).  Sub-steps are probes (an iteration
+        limit): a failed probe marks its interval as the jump, and the direct step's state is kept."""
         r = self._solve(v_to, prev, probe=depth > 0)
         unit = _energy_unit(r.scene)
         bad, d, _ = self._bad(prev, r, unit)
