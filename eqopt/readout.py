@@ -14,6 +14,10 @@ quantities here are second order (O(l^2)) in the link length:
   obstacle tangentially, so its gap grows like ``kappa (s - s_td)^2 / 2``; the square root of the
   gap of the first two free nodes is linear in s and its zero is the touchdown ``s_td`` (exact for a
   parabolic lift-off, O(l^2) otherwise).  The grounded length is the arc length between touchdowns.
+
+A continuum answer (``method="continuum"``) has no lumping error to correct: it passes its exact
+state (the slopes and tensions at the nodes, and its :class:`GroundedRun` on the ground line) and the
+reactions are then ``-T(0) t(0)`` and ``T(L) t(L)``, the touchdowns those of the closed form.
 """
 
 from __future__ import annotations
@@ -29,7 +33,20 @@ from .scene import Scene
 #: (the supports are given by the user, so only round-off separates them from the surface).
 _ON_OBSTACLE = 1e-9
 
-__all__ = ["Reactions", "Touchdown", "support_reactions", "tension_at", "touchdowns"]
+__all__ = ["Reactions", "Touchdown", "GroundedRun", "support_reactions", "tension_at", "touchdowns"]
+
+
+@dataclass(frozen=True)
+class GroundedRun:
+    """An exact run of the string resting on obstacle ``obstacle`` from arc length ``s_start`` to ``s_end``
+    (touchdown points ``start`` / ``end``), pressed with ``pressure`` per unit length (a continuum answer)."""
+
+    obstacle: int
+    s_start: float
+    s_end: float
+    start: tuple[float, float]
+    end: tuple[float, float]
+    pressure: float
 
 
 @dataclass(frozen=True)
@@ -66,8 +83,15 @@ class Touchdown:
                 "interpolated": self.interpolated}
 
 
-def support_reactions(scene: Scene, nodes: np.ndarray, tension: np.ndarray, contacts=()) -> Reactions:
-    """Support reactions from the nodal balance at both supports (see the module docstring)."""
+def support_reactions(scene: Scene, nodes: np.ndarray, tension: np.ndarray, contacts=(),
+                      state: tuple | None = None) -> Reactions:
+    """Support reactions from the nodal balance at both supports (see the module docstring), or from a
+    continuum answer's exact ``state`` (slopes, tensions at the nodes[, grounded runs])."""
+    if state is not None:
+        a, t = np.asarray(state[0], dtype=float), np.asarray(state[1], dtype=float)
+        R0 = -t[0] * np.array([np.cos(a[0]), np.sin(a[0])])
+        RN = t[-1] * np.array([np.cos(a[-1]), np.sin(a[-1])])
+        return Reactions((float(R0[0]), float(R0[1])), (float(RN[0]), float(RN[1])), (float(t[0]), float(t[-1])))
     r = np.asarray(nodes, dtype=float)
     T = np.asarray(tension, dtype=float)
     F = LoadModel.from_load(scene.load, scene.length, scene.segments).forces(r)
@@ -102,8 +126,10 @@ def tension_at(scene: Scene, tension: np.ndarray, reactions: Reactions, s) -> np
     return np.interp(s, grid, vals)
 
 
-def touchdowns(scene: Scene, nodes: np.ndarray, obstacle_contacts) -> tuple[tuple[Touchdown, ...], float]:
-    """Touchdown points at the ends of every run of obstacle contacts, and the total grounded length.
+def touchdowns(scene: Scene, nodes: np.ndarray, obstacle_contacts,
+               state: tuple | None = None) -> tuple[tuple[Touchdown, ...], float]:
+    """Touchdown points at the ends of every run of obstacle contacts, and the total grounded length
+    (a continuum ``state`` with grounded runs gives them exactly).
 
     At the last contact node k of a run the obstacle carries only part of the load lumped there:
     the free link next to it carries the rest, ``V = q_n l - f_k`` across the surface (q_n l: the
@@ -115,6 +141,8 @@ def touchdowns(scene: Scene, nodes: np.ndarray, obstacle_contacts) -> tuple[tupl
     r = np.asarray(nodes, dtype=float)
     N = scene.segments
     l = scene.length / N
+    if state is not None and len(state) > 2:
+        return _exact_touchdowns(state[2], N, l)
     F = LoadModel.from_load(scene.load, scene.length, N).forces(r)
     out, grounded = [], 0.0
     by_obstacle: dict[int, dict[int, tuple[float, np.ndarray]]] = {}
@@ -143,4 +171,16 @@ def touchdowns(scene: Scene, nodes: np.ndarray, obstacle_contacts) -> tuple[tupl
                     ends.append(Touchdown(k, node * l, (float(r[node, 0]), float(r[node, 1])), node, False))
             grounded += ends[1].s - ends[0].s
             out.extend(e for e in ends if e.node not in (0, N))
+    return tuple(out), float(grounded)
+
+
+def _exact_touchdowns(runs, N: int, l: float) -> tuple[tuple[Touchdown, ...], float]:
+    """Touchdowns of a continuum answer's grounded runs; ``node``: the grounded node nearest each one."""
+    out, grounded = [], 0.0
+    for run in runs:
+        grounded += run.s_end - run.s_start
+        for s, point, node in ((run.s_start, run.start, int(np.ceil(run.s_start / l - 1e-9))),
+                               (run.s_end, run.end, int(np.floor(run.s_end / l + 1e-9)))):
+            if 0.0 < s < N * l:
+                out.append(Touchdown(run.obstacle, float(s), (float(point[0]), float(point[1])), node, True))
     return tuple(out), float(grounded)

@@ -215,7 +215,7 @@ class Equilibrium:
         """Support forces on the string from the nodal balance at the supports, O(l^2)
         (:class:`eqopt.readout.Reactions`; the end-link tensions are only O(l))."""
         from .readout import support_reactions
-        return support_reactions(self.scene, self.nodes, self.tension, self.contacts)
+        return support_reactions(self.scene, self.nodes, self.tension, self.contacts, self.evidence.continuum_state)
 
     def tension_at(self, s) -> np.ndarray:
         """Tension at arc lengths ``s`` in [0, L], consistent to O(l^2) (link midpoints and supports)."""
@@ -225,7 +225,7 @@ class Equilibrium:
     @cached_property
     def _touchdown_data(self):
         from .readout import touchdowns
-        return touchdowns(self.scene, self.nodes, self.obstacle_contacts)
+        return touchdowns(self.scene, self.nodes, self.obstacle_contacts, self.evidence.continuum_state)
 
     @property
     def touchdowns(self):

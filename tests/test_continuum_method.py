@@ -62,9 +62,14 @@ def test_inside_the_critical_range_it_says_not_smooth(load):
 
 
 def test_obstacles_are_refused_before_solving():
-    sc = Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=40, ground=Ground(-0.3))
-    with pytest.raises(ValueError, match="free strings only"):
+    """A ground line is covered for a uniform catenary only (tests/test_continuum_ground.py); any other load on
+    a ground, and any disk, is refused before solving."""
+    sc = Scene(1.5, (1.0, 0.0), Gravity(1.0) - Pressure(0.3), segments=40, ground=Ground(-0.3))
+    with pytest.raises(ValueError, match="uniform gravity alone"):
         eqopt.solve(sc, method="continuum")
+    disk = Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=40, obstacles=[eqopt.Disk((0.5, -0.4), 0.1)])
+    with pytest.raises(ValueError, match="one ground line"):
+        eqopt.solve(disk, method="continuum")
 
 
 def test_auto_never_picks_the_continuum():

@@ -37,12 +37,15 @@ from .base import DiscreteProblem, RawSolution, SolveOptions
 __all__ = ["ContinuumBackend", "check_continuum"]
 
 #: the check's RK4 starts with sub-steps of at most this fraction of the string's length and doubles them
-#: (all links together) until two resolutions agree to CHECK_REFINE_RTOL times the accepted mismatch, at most
-#: CHECK_MAX_SUBSTEPS sub-steps per link (measured: smooth cases settle at 4-16; the near-wedge g - 0.66h with
+#: (all links together) until the finer of two resolutions is within CHECK_REFINE_RTOL times the accepted
+#: mismatch, at most CHECK_MAX_SUBSTEPS sub-steps per link (measured: smooth cases settle at 4-16; the near-wedge g - 0.66h with
 #: its apex between two of 11 nodes needs ~500 - a step fixed by the curvature at the nodes missed it by 2e-4)
 CHECK_STEP = 2e-3
 CHECK_REFINE_RTOL = 1e-2
 CHECK_MAX_SUBSTEPS = 4096
+#: RK4's error falls 16-fold when the step halves, so the finer of two resolutions is off by about
+#: their difference / 15 (Richardson): that estimate, not the difference itself, must meet the target
+RK4_DOUBLING_GAIN = 15.0
 #: the accepted deviation of the nodes from the freshly integrated curve (see eqopt.tolerances)
 CONTINUUM_ODE_RTOL = tol.CONTINUUM_CHECK_RTOL
 
@@ -54,10 +57,9 @@ class ContinuumBackend:
     supports_self_contact: ClassVar[bool] = False
 
     def applicable(self, problem: DiscreteProblem) -> str | None:
-        if problem.obstacles:
-            return ("the continuum method handles free strings only (no ground, no obstacles): use a discrete "
-                    "method (method='auto')")
-        return None
+        from ..theory.continuum import continuum_scope
+        why_not = continuum_scope(problem.scene)
+        return None if why_not is None else why_not + ": use a discrete method (method='auto')"
 
     def exact_for(self, problem: DiscreteProblem) -> str | None:
         return None  # opt-in only: auto keeps one (discrete) model for every regime
@@ -78,7 +80,7 @@ class ContinuumBackend:
                                         f"L = {scene.length:g} exceeds Theorem 1's critical length "
                                         f"{critical_length(scene.load, scene.span):.6g}; the string kinks or "
                                         "touches itself - use a discrete method (method='auto')"))
-        pair = identify_pair(scene.load) if scene.y0 == 0.0 else None
+        pair = identify_pair(scene.load) if scene.y0 == 0.0 and not scene.all_obstacles else None
         if pair is not None and scene.length_ratio > 1.0:
             exact = nonsmooth_range(pair.kind, scene.length_ratio, exact=True)
             if exact is not None and exact.contains(pair.ratio):
@@ -91,32 +93,52 @@ class ContinuumBackend:
         ce = continuum_equilibrium(scene)
         elapsed = time.perf_counter() - t0
         if not ce.ok:
+            why = ("the string cannot rest smoothly on the ground line" if scene.all_obstacles else
+                   "inside the critical ranges the string kinks or touches itself")
             return RawSolution(np.full((N + 1, 2), np.nan), np.full(N, np.nan), Status.NOT_SMOOTH, ce.status.value,
                                0, elapsed, "continuum",
-                               message=(f"no smooth equilibrium ({ce.status.value}: {ce.message}); inside the "
-                                        "critical ranges the string kinks or touches itself - use a discrete "
-                                        "method (method='auto')"))
-        sol = ce.smooth
+                               message=(f"no smooth equilibrium ({ce.status.value}: {ce.message}); {why} - use a "
+                                        "discrete method (method='auto')"))
         Lu, Tu = problem.length_unit, problem.tension_unit
         s_nodes = np.linspace(0.0, scene.length, N + 1)
-        _, _, a_nodes, t_nodes = sol.evaluate(s_nodes)
-        evidence = Evidence(start=f"continuum: {sol.method}",
-                            continuum_state=(np.asarray(a_nodes, dtype=float), np.asarray(t_nodes, dtype=float)))
+        _, _, a_nodes, t_nodes = ce.evaluate(s_nodes)
+        state = (np.asarray(a_nodes, dtype=float), np.asarray(t_nodes, dtype=float))
+        forces = np.zeros((0, 3))
+        if ce.grounded is not None:
+            from ..readout import GroundedRun
+            c = ce.grounded
+            p1, p2 = c.touchdown_points
+            state = state + ((GroundedRun(0, c.s1, c.s2, p1, p2, c.pressure),),)
+            forces = ce.obstacle_forces.copy()
+            forces[:, 2] /= Tu
+            message = (f"catenary resting on the ground line (closed form): touchdowns at s = {c.s1:.10g} and "
+                       f"{c.s2:.10g}, grounded length {c.grounded_length:.10g}, ground pressure {c.pressure:.6g} "
+                       "per unit length")
+        else:
+            message = f"smooth solution of the continuum BVP ({ce.method})" + (
+                "; it hangs clear of the ground line" if ce.clear_of_ground else "")
+        evidence = Evidence(start=f"continuum: {ce.method}", continuum_state=state)
+        steps = int(ce.smooth.homotopy_steps) if ce.smooth is not None else 0
         return RawSolution(np.asarray(ce.nodes, dtype=float) / Lu, np.asarray(ce.tensions, dtype=float) / Tu,
-                           Status.SOLVED, ce.status.value, int(sol.homotopy_steps), elapsed, "continuum",
-                           message=f"smooth solution of the continuum BVP ({sol.method})", evidence=evidence)
+                           Status.SOLVED, ce.status.value, steps, elapsed, "continuum", obstacle_forces=forces,
+                           message=message, evidence=evidence)
 
 
 def check_continuum(scene: Scene, nodes: np.ndarray, tension: np.ndarray, state: tuple | None) -> Residuals:
     """Independent check of a continuum answer (physical units; see the module docstring).
 
-    ``state`` = (slopes, tensions) reported at the nodes.  Every link's stretch of the string is
-    integrated afresh from its first node's reported state (x, y, alpha, T) with classical RK4 on
-    sub-steps of at most CHECK_STEP * L, all links at once, and must land on the next node's reported
-    state; half-way it must meet the reported link tension.  ``force`` holds the largest such mismatch
+    ``state`` = (slopes, tensions) reported at the nodes, and for a string resting on an obstacle its
+    grounded runs (:class:`eqopt.readout.GroundedRun`).  Every link's stretch of the string is
+    integrated afresh from its first node's reported state (x, y, alpha, T) with classical RK4, all
+    links at once, step doubling until two resolutions agree, and must land on the next node's
+    reported state; half-way it must meet the reported link tension.  On a grounded run the equations
+    are those of a string lying on the line: straight (alpha' = 0), T' = f_t; a link holding a
+    touchdown is integrated in two pieces split there.  ``force`` holds the largest mismatch
     (positions and tensions relative to x0 and the largest tension, slopes in rad), ``stretch`` the
     miss of the end nodes at the supports (relative to x0), ``compression`` the most negative tension
-    relative to the largest.
+    relative to the largest, ``penetration`` the deepest node below an obstacle and the largest
+    distance of a grounded node from its line or of its slope from the line's (relative to x0 / rad);
+    a grounded run must be pressed onto the line (f_n <= 0 along it would lift it).
     """
     r = np.asarray(nodes, dtype=float)
     T = np.asarray(tension, dtype=float)
@@ -124,7 +146,8 @@ def check_continuum(scene: Scene, nodes: np.ndarray, tension: np.ndarray, state:
     bad = Residuals(np.inf, np.inf, np.inf, np.inf, 0.0, 0, False, ("shape or non-finite values",))
     if state is None:
         return bad
-    a_n, T_n = (np.asarray(v, dtype=float) for v in state)
+    runs = tuple(state[2]) if len(state) > 2 else ()
+    a_n, T_n = (np.asarray(v, dtype=float) for v in state[:2])
     if r.shape != (N + 1, 2) or T.shape != (N,) or a_n.shape != (N + 1,) or T_n.shape != (N + 1,) or not (
             np.all(np.isfinite(r)) and np.all(np.isfinite(T)) and np.all(np.isfinite(a_n))
             and np.all(np.isfinite(T_n))):
@@ -133,27 +156,36 @@ def check_continuum(scene: Scene, nodes: np.ndarray, tension: np.ndarray, state:
     l = L / N
     s0 = np.arange(N) * l
     t_ref = max(float(np.max(np.abs(T))), float(np.max(np.abs(T_n))), 1e-300)
+    pieces, mid_after = _link_pieces(s0, l, runs)
 
-    def rhs(s, u):
+    def rhs(s, u, grounded):
         sigma = None if load.is_slope_only else s / L
         a, t = u[2], u[3]
-        return np.array([np.cos(a), np.sin(a), load.f_n(a, sigma) / t, load.f_t(a, sigma)])
+        bend = load.f_n(a, sigma) / t
+        if grounded is not None:
+            bend = np.where(grounded, 0.0, bend)
+        return np.array([np.cos(a), np.sin(a), bend, load.f_t(a, sigma)])
 
     def integrate(m):
-        """RK4 over every link at once with m (even) sub-steps: the end states and the mid-link tensions."""
-        h = l / m
+        """RK4 over every link at once, m sub-steps per piece: the end states and the mid-link tensions."""
         u = np.array([r[:-1, 0], r[:-1, 1], a_n[:-1], T_n[:-1]])
-        s, mid = s0.copy(), None
-        for k in range(m):
-            k1 = rhs(s, u)
-            k2 = rhs(s + 0.5 * h, u + 0.5 * h * k1)
-            k3 = rhs(s + 0.5 * h, u + 0.5 * h * k2)
-            k4 = rhs(s + h, u + h * k3)
-            u = u + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-            s = s + h
-            if k + 1 == m // 2:
-                mid = u[3].copy()
-        return u, mid
+        s, mids = s0.copy(), []
+        for length, grounded in pieces:
+            share = float(np.max(length)) / l        # sub-steps in proportion to the longest piece
+            if share == 0.0:
+                mids.append(u[3].copy())
+                continue
+            n = max(1, int(math.ceil(m * share - 1e-9)))
+            h = float(length[0]) / n if np.ptp(length) == 0.0 else length / n   # a scalar is cheaper
+            for _ in range(n):
+                k1 = rhs(s, u, grounded)
+                k2 = rhs(s + 0.5 * h, u + 0.5 * h * k1, grounded)
+                k3 = rhs(s + 0.5 * h, u + 0.5 * h * k2, grounded)
+                k4 = rhs(s + h, u + h * k3, grounded)
+                u = u + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+                s = s + h
+            mids.append(u[3].copy())
+        return u, np.choose(mid_after, mids)
 
     def gap(u, v):
         return max(float(np.max(np.hypot(u[0] - v[0], u[1] - v[1]))) / x0, float(np.max(np.abs(u[2] - v[2]))),
@@ -164,7 +196,7 @@ def check_continuum(scene: Scene, nodes: np.ndarray, tension: np.ndarray, state:
     u, mid = integrate(m)
     while True:
         u2, mid2 = integrate(2 * m)
-        settled = gap(u, u2) <= CHECK_REFINE_RTOL * CONTINUUM_ODE_RTOL
+        settled = gap(u, u2) / RK4_DOUBLING_GAIN <= CHECK_REFINE_RTOL * CONTINUUM_ODE_RTOL
         u, mid, m = u2, mid2, 2 * m
         if settled or m >= CHECK_MAX_SUBSTEPS:
             break
@@ -176,6 +208,7 @@ def check_continuum(scene: Scene, nodes: np.ndarray, tension: np.ndarray, state:
     compression = float(max(-min(np.min(T), np.min(T_n)), 0.0) / t_ref)
     crossings = int(crossing_link_pairs(r).shape[0])
     failures = []
+    penetration = _contact_defects(scene, r, a_n, runs, failures)
     if not mismatch <= CONTINUUM_ODE_RTOL:
         failures.append(f"the paper's equations integrated over a link miss the next node by {mismatch:.2e} "
                         f"> {CONTINUUM_ODE_RTOL:g}")
@@ -185,4 +218,45 @@ def check_continuum(scene: Scene, nodes: np.ndarray, tension: np.ndarray, state:
         failures.append(f"compression {compression:.2e}")
     if crossings:
         failures.append(f"{crossings} self-intersecting link pair(s)")
-    return Residuals(mismatch, miss, compression, 0.0, 0.0, crossings, not failures, tuple(failures))
+    return Residuals(mismatch, miss, compression, 0.0, penetration, crossings, not failures, tuple(failures))
+
+
+def _link_pieces(s0: np.ndarray, l: float, runs) -> tuple[list, np.ndarray]:
+    """Split every link [s0, s0 + l] at its midpoint and at a touchdown inside it: three pieces per link
+    (lengths, grounded?) and which piece ends at the midpoint (0 or 1)."""
+    mid = s0 + 0.5 * l
+    td = mid.copy()
+    for run in runs:
+        for s_td in (run.s_start, run.s_end):
+            k = np.flatnonzero((s0 < s_td) & (s_td < s0 + l))
+            td[k] = s_td
+    b = np.array([s0, np.minimum(mid, td), np.maximum(mid, td), s0 + l])
+    centre = 0.5 * (b[:-1] + b[1:])
+    grounded = np.zeros(centre.shape, dtype=bool)
+    for run in runs:
+        grounded |= (centre > run.s_start) & (centre < run.s_end)
+    pieces = [(b[j + 1] - b[j], grounded[j] if grounded[j].any() else None) for j in range(3)]
+    return pieces, np.where(td >= mid, 0, 1)
+
+
+def _contact_defects(scene: Scene, r: np.ndarray, a_n: np.ndarray, runs, failures: list) -> float:
+    """Nodes below an obstacle, grounded nodes off their line or not along it, a run not pressed onto it."""
+    x0, L = scene.x0, scene.length
+    s = np.linspace(0.0, L, r.shape[0])
+    worst = 0.0
+    for ob in scene.all_obstacles:
+        worst = max(worst, float(max(-np.min(ob.signed_distance(r)), 0.0)) / x0)
+    for run in runs:
+        ob = scene.all_obstacles[run.obstacle]
+        n = np.asarray(ob.normal, dtype=float)
+        theta = math.atan2(-n[0], n[1])
+        on = (s >= run.s_start) & (s <= run.s_end)
+        worst = max(worst, float(np.max(np.abs(ob.signed_distance(r[on])), initial=0.0)) / x0,
+                    float(np.max(np.abs(a_n[on] - theta), initial=0.0)))
+        if not float(scene.load.f_n(np.array([theta]))[0]) > 0.0:
+            failures.append(f"the load does not press the run s = {run.s_start:.6g}..{run.s_end:.6g} onto the "
+                            "obstacle (f_n <= 0 along it)")
+    if not worst <= CONTINUUM_ODE_RTOL:
+        failures.append(f"obstacle contact off by {worst:.2e} (a node below an obstacle, or a grounded node off "
+                        f"its line or its slope) > {CONTINUUM_ODE_RTOL:g}")
+    return worst

@@ -3,20 +3,29 @@
 ``continuum_equilibrium(scene)`` solves the paper's BVP with :func:`eqopt.theory.smooth_solution`
 and samples it at ``segments + 1`` equally spaced arc-length points (the nodes of the discrete
 model) and its tension at the link midpoints, so it can be compared with / wrapped as an
-``Equilibrium``.  The continuum ignores obstacles and the ground: such scenes get NOT_CONVERGED
-with the reason, before any solve.
+``Equilibrium``.
+
+A uniform catenary (gravity alone) above one ground line (a half-plane whose admissible side is
+above it) is solved in closed form with the part resting on the line
+(:mod:`eqopt.theory.grounded`); the line's pressure is lumped on the nodes like the discrete model's
+contact forces (each grounded node carries the pressure times its share of the grounded length, the
+first and last grounded nodes up to the touchdowns).  Other scenes with obstacles get NOT_CONVERGED
+with the reason, before any solve (:func:`continuum_scope` says which scenes are covered).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
 from ..scene import Scene
+from .closed import identify
+from .grounded import GroundedCatenary, grounded_catenary, line_of
 from .smooth import SmoothSolution, SolveStatus, smooth_solution
 
-__all__ = ["ContinuumEquilibrium", "continuum_equilibrium"]
+__all__ = ["ContinuumEquilibrium", "continuum_equilibrium", "continuum_scope"]
 
 
 @dataclass(frozen=True)
@@ -28,10 +37,39 @@ class ContinuumEquilibrium:
     nodes: np.ndarray
     tensions: np.ndarray
     smooth: SmoothSolution | None
+    #: (x, y, a, T) at arc lengths s; None when nothing was solved
+    evaluate: Callable | None = field(default=None, repr=False, compare=False)
+    method: str = ""
+    #: the closed form resting on the ground line (None for a free string)
+    grounded: GroundedCatenary | None = None
+    #: (node, obstacle index, force) of the ground's pressure lumped on the grounded interior nodes
+    obstacle_forces: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    #: True when a ground line is present but the string does not touch it (the plain catenary)
+    clear_of_ground: bool = False
 
     @property
     def ok(self) -> bool:
         return self.status is SolveStatus.SOLVED
+
+
+def continuum_scope(scene: Scene) -> str | None:
+    """None if the continuum method covers ``scene``'s obstacles, else why not: a free string, or a uniform
+    catenary (gravity alone) above one ground line (a half-plane with the admissible side above it)."""
+    obstacles = scene.all_obstacles
+    if not obstacles:
+        return None
+    if len(obstacles) > 1 or line_of_or_none(obstacles[0]) is None:
+        return ("the continuum method handles a free string, or a catenary above one ground line (a half-plane "
+                "whose admissible side is above it); this scene has " + ", ".join(type(o).__name__ for o in obstacles))
+    coeffs = identify(scene.load)
+    if coeffs is None or coeffs.kind != "catenary" or coeffs.w != 0.0 or not coeffs.g > 0.0:
+        return (f"with a ground line the continuum method handles uniform gravity alone (a catenary resting on the "
+                f"line), not the load {scene.load!r}")
+    return None
+
+
+def line_of_or_none(obstacle):
+    return line_of(obstacle) if hasattr(obstacle, "normal") and hasattr(obstacle, "point") else None
 
 
 def continuum_equilibrium(scene: Scene, samples: int | None = None, *, branch: str = "auto") -> ContinuumEquilibrium:
@@ -42,14 +80,49 @@ def continuum_equilibrium(scene: Scene, samples: int | None = None, *, branch: s
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
         raise ValueError(f"samples must be an integer >= 2, got {samples!r}")
     empty = np.empty((0, 2)), np.empty(0)
+    why_not = continuum_scope(scene)
+    if why_not:
+        return ContinuumEquilibrium(SolveStatus.NOT_CONVERGED, why_not, *empty, None)
+    s = np.linspace(0.0, scene.length, int(n))
+    mids = 0.5 * (s[:-1] + s[1:])
+    clear = False
     if scene.all_obstacles:
-        return ContinuumEquilibrium(SolveStatus.NOT_CONVERGED, "the continuum method handles free strings only: "
-                                    "this scene has a ground or obstacles", *empty, None)
+        h, m = line_of(scene.all_obstacles[0])
+        out = grounded_catenary(scene.length, scene.span, identify(scene.load).g, h, m)
+        if out.curve is not None:
+            curve = out.curve
+            x, y, _, _ = curve.evaluate(s)
+            return ContinuumEquilibrium(SolveStatus.SOLVED, out.message, np.column_stack([x, y]),
+                                        np.asarray(curve.evaluate(mids)[3], dtype=float), None, curve.evaluate,
+                                        "closed form resting on the ground line", curve,
+                                        _lumped_pressure(curve, s))
+        if out.kind != "free":
+            status = SolveStatus.NOT_CONVERGED if out.kind == "not converged" else SolveStatus.NONPOSITIVE_TENSION
+            return ContinuumEquilibrium(status, out.message, *empty, None)
+        scene, clear = scene.replace(ground=None, obstacles=()), True
     sol = smooth_solution(scene, branch=branch)
     if sol.evaluate is None:
         return ContinuumEquilibrium(sol.status, sol.message, *empty, sol)
-    s = np.linspace(0.0, scene.length, int(n))
     x, y, _, _ = sol.evaluate(s)
-    mids = 0.5 * (s[:-1] + s[1:])
     tensions = np.asarray(sol.evaluate(mids)[3], dtype=float)
-    return ContinuumEquilibrium(sol.status, sol.message, np.column_stack([x, y]), tensions, sol)
+    message = sol.message + ("; it hangs clear of the ground line" if clear else "")
+    return ContinuumEquilibrium(sol.status, message, np.column_stack([x, y]), tensions, sol, sol.evaluate,
+                                sol.method, None, clear_of_ground=clear)
+
+
+def _lumped_pressure(curve: GroundedCatenary, s: np.ndarray) -> np.ndarray:
+    """(node, 0, force): the line's pressure times each grounded interior node's share of the grounded
+    length (the share [s_k - l/2, s_k + l/2], from the touchdown for the first and to it for the last)."""
+    inside = np.flatnonzero((s >= curve.s1) & (s <= curve.s2))
+    inside = inside[(inside > 0) & (inside < s.size - 1)]
+    if inside.size == 0:
+        return np.zeros((0, 3))
+    l = s[1] - s[0]
+    lo = s[inside] - 0.5 * l
+    hi = s[inside] + 0.5 * l
+    if s[inside[0] - 1] < curve.s1:     # the run starts at a touchdown, not at a support
+        lo[0] = curve.s1
+    if s[inside[-1] + 1] > curve.s2:
+        hi[-1] = curve.s2
+    force = curve.pressure * (hi - lo)
+    return np.column_stack([inside, np.zeros(inside.size), force])
