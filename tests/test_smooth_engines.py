@@ -136,8 +136,9 @@ def test_continuum_equilibrium_samples_the_catenary():
 def test_continuum_equilibrium_reports_obstacles_and_bad_samples():
     from eqopt import Ground
     from eqopt.theory import continuum_equilibrium
-    eq = continuum_equilibrium(Scene(1.5, (1.0, 0.0), Gravity(1.0), ground=Ground(-0.1)))
-    assert not eq.ok and "obstacles" in eq.message
+    from eqopt import Pressure  # a ground is covered for gravity alone (tests/test_continuum_ground.py)
+    eq = continuum_equilibrium(Scene(1.5, (1.0, 0.0), Gravity(1.0) - Pressure(0.3), ground=Ground(-0.1)))
+    assert not eq.ok and "ground line" in eq.message
     with pytest.raises(ValueError, match="samples"):
         continuum_equilibrium(Scene(1.5, (1.0, 0.0), Gravity(1.0)), samples=1)
 
