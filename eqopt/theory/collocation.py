@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-from scipy.sparse import coo_matrix
+from scipy.sparse import coo_matrix, csc_matrix
 from scipy.sparse.linalg import splu
 
 from . import chebyshev as cheb
@@ -49,10 +49,19 @@ MAX_NEWTON = 12
 #: Once converged (residual below RESIDUAL_TOL), an iteration that reduces the residual by less
 #: than this factor shows rounding has been reached: stop.
 STALL_FACTOR = 0.5
+#: After a step that cut the residual by this factor or more, the next step reuses the factorized Jacobian
+#: (a chord step); a chord step that gains less than STALL_FACTOR is redone as a full Newton step, so
+#: the iteration still ends at the rounding level.
+CHORD_CONTRACTION = 1e-2
 #: A Newton step may reduce |T| at a node to at most this fraction (T = 0 is singular).
 T_SHRINK = 0.1
 #: Relative step of the central differences d f_n / d alpha, d f_t / d alpha.
 FD_STEP = 1e-6
+#: An unresolved element's tail is assumed to fall at least this much per halving toward its sharpest bend
+#: (measured on the near-wedge g - 0.6h: 65, 900, 7000 in successive halvings) when choosing how finely to grade it.
+GRADING_GAIN = 300.0
+#: A bend closer to an element's end than this fraction of the element is graded toward that end.
+GRADING_EDGE = 0.05
 #: A curve turning by more than this (radians) is a spiral: reported as a failure.
 MAX_TURNING = 4.0 * math.pi
 
@@ -149,24 +158,37 @@ class Grid:
         the caller's two end conditions.
         """
         size = self.size
-        bd = self.bd_mask.reshape(self.kel, self.m, self.m)
-        cols = lambda v: (bd * v.reshape(self.kel, 1, self.m)).ravel()  # noqa: E731
         rows = np.concatenate([self.bd_rows, self.bd_rows, self.bd_rows + size, self.eye_rows,
                                self.eye_rows + size])
         colz = np.concatenate([self.bd_cols, self.bd_cols + size, self.bd_cols, self.eye_cols,
                                self.eye_cols + size])
-        vals = np.concatenate([-cols(dfn_t), cols(fn_t2), -cols(dft_s), self.eye_vals, self.eye_vals / t_scale])
-        return rows, colz, vals
+        return rows, colz, self._values(dfn_t, fn_t2, dft_s, t_scale)
+
+    def _values(self, dfn_t, fn_t2, dft_s, t_scale):
+        """The values of :meth:`jacobian_entries` alone (its index arrays do not change)."""
+        bd = self.bd_mask.reshape(self.kel, self.m, self.m)
+        cols = lambda v: (bd * v.reshape(self.kel, 1, self.m)).ravel()  # noqa: E731
+        return np.concatenate([-cols(dfn_t), cols(fn_t2), -cols(dft_s), self.eye_vals, self.eye_vals / t_scale])
 
     def jacobian(self, dfn_t, fn_t2, dft_s, t_scale, bc_x, bc_y):
-        """Sparse Jacobian of the collocation residual (see newton_collocation)."""
-        size = self.size
-        rows, colz, vals = self.jacobian_entries(dfn_t, fn_t2, dft_s, t_scale)
-        r0 = np.arange(size)
-        rows = np.concatenate([rows, np.zeros(size, int), np.full(size, size)])
-        colz = np.concatenate([colz, r0, r0])
+        """Sparse Jacobian of the collocation residual (see newton_collocation).
+
+        The sparsity pattern is the same at every Newton step of a grid: it is converted to CSC once
+        (duplicate entries summed through ``self._slot``) and only the values are recomputed."""
+        size, n = self.size, 2 * self.size
+        if getattr(self, "_slot", None) is None:
+            rows, colz, vals = self.jacobian_entries(dfn_t, fn_t2, dft_s, t_scale)
+            r0 = np.arange(size)
+            rows = np.concatenate([rows, np.zeros(size, int), np.full(size, size)])
+            colz = np.concatenate([colz, r0, r0])
+            uniq, self._slot = np.unique(colz.astype(np.int64) * n + rows, return_inverse=True)
+            self._indices = (uniq % n).astype(np.int32)
+            self._indptr = np.searchsorted(uniq // n, np.arange(n + 1)).astype(np.int32)
+        else:
+            vals = self._values(dfn_t, fn_t2, dft_s, t_scale)
         vals = np.concatenate([vals, bc_x, bc_y])
-        return coo_matrix((vals, (rows, colz)), shape=(2 * size, 2 * size)).tocsc()
+        data = np.bincount(self._slot, weights=vals, minlength=self._indices.size)
+        return csc_matrix((data, self._indices, self._indptr), shape=(n, n))
 
 
 def newton_collocation(fn: LoadFn, ft: LoadFn, length: float, x0: float, y0: float, breaks: np.ndarray,
@@ -191,13 +213,17 @@ def newton_collocation(fn: LoadFn, ft: LoadFn, length: float, x0: float, y0: flo
 
     r, fnv, ftv = residual(a, t)
     norm = float(np.max(np.abs(r)))
-    for it in range(1, MAX_NEWTON + 1):
-        dfn = _derivative(fn, a, sig)
-        dft = _derivative(ft, a, sig)
-        jac = grid.jacobian(dfn / t, fnv / (t * t), dft / t_scale, t_scale, -w * np.sin(a) / length,
-                            w * np.cos(a) / length)
+    reuse, lu, it = False, None, 0
+    while it < MAX_NEWTON:
+        it += 1
+        if not reuse:
+            dfn = _derivative(fn, a, sig)
+            dft = _derivative(ft, a, sig)
+            jac = grid.jacobian(dfn / t, fnv / (t * t), dft / t_scale, t_scale, -w * np.sin(a) / length,
+                                w * np.cos(a) / length)
         try:
-            lu = splu(jac)
+            if not reuse:
+                lu = splu(jac)
             dz = lu.solve(-r)
         except (np.linalg.LinAlgError, RuntimeError):
             return None
@@ -217,11 +243,16 @@ def newton_collocation(fn: LoadFn, ft: LoadFn, length: float, x0: float, y0: flo
                 accepted = True
                 break
             step *= 0.5
-        if not accepted:
+        if reuse and (not accepted or norm_new > STALL_FACTOR * norm):
+            reuse = False   # the old factorization no longer contracts: take a full Newton step instead
+            if not accepted:
+                continue
+        elif not accepted:
             if norm <= RESIDUAL_TOL:
                 break
             return None
-        stalled = norm_new > STALL_FACTOR * norm  # no more quadratic gain: rounding level reached
+        stalled = norm_new > STALL_FACTOR * norm and not reuse  # no more quadratic gain: rounding level reached
+        reuse = norm_new <= CHORD_CONTRACTION * norm    # a strong contraction: the next step may reuse the LU
         a, t, r, fnv, ftv, norm = a_new, t_new, r_new, fn_new, ft_new, norm_new
         if np.ptp(a) > MAX_TURNING:
             return None
@@ -250,6 +281,28 @@ def _nodes_on(breaks, n):
     return breaks[:-1, None] + cheb.nodes(n, 1.0)[None, :] * widths[:, None]
 
 
+def _graded_breaks(sol: Collocated, bad: np.ndarray, tail_tol: float) -> np.ndarray:
+    """New breaks in the unresolved elements, graded toward the sharpest bend of each (a near-wedge's apex).
+
+    An element whose Chebyshev tail is tau gets k = ceil(log(tau / tail_tol) / log(GRADING_GAIN)) breaks
+    at distances 1/2, 1/4, ... 1/2^k of the way to its largest |alpha'| on either side: the h-refinement
+    that repeated halving reaches in k rounds, in one (an under-estimate is refined further as before)."""
+    tails = sol.tails()
+    out = []
+    for e in np.flatnonzero(bad):
+        s, a = sol.s[e], sol.alpha[e]
+        b0, b1 = sol.breaks[e], sol.breaks[e + 1]
+        apex = float(s[int(np.argmax(np.abs(np.gradient(a, s))))])
+        k = max(1, int(math.ceil(math.log(tails[e] / tail_tol) / math.log(GRADING_GAIN))))
+        frac = 0.5 ** np.arange(1, k + 1)
+        for side in (apex - b0, b1 - apex):
+            if side > GRADING_EDGE * (b1 - b0):
+                out.append(apex - side * frac if side == apex - b0 else apex + side * frac)
+        if GRADING_EDGE * (b1 - b0) < apex - b0 < (1 - GRADING_EDGE) * (b1 - b0):
+            out.append(np.array([apex]))
+    return np.concatenate(out) if out else np.zeros(0)
+
+
 def collocate(fn: LoadFn, ft: LoadFn, length: float, x0: float, y0: float, guess: Callable, t_scale: float,
               breaks: np.ndarray | None = None, tail_tol: float = TAIL_TOL) -> Collocated | None:
     """Solve, halving unresolved elements until all are resolved; ``guess(s) -> (alpha, T)`` starts it.
@@ -271,8 +324,7 @@ def collocate(fn: LoadFn, ft: LoadFn, length: float, x0: float, y0: float, guess
         if not np.any(bad):
             return Collocated(sol.length, sol.breaks, sol.s, sol.alpha, sol.T, sol.x, sol.y, sol.residual,
                               iterations, sol.condition)
-        mids = 0.5 * (breaks[:-1] + breaks[1:])[bad]
-        breaks = np.sort(np.concatenate([breaks, mids]))
+        breaks = np.unique(np.concatenate([breaks, _graded_breaks(sol, bad, tail_tol)]))
         if breaks.size - 1 > MAX_ELEMENTS:
             return None
         s = _nodes_on(breaks, DEGREE)

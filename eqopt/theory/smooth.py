@@ -246,7 +246,13 @@ def _collocation_homotopy(fn, ft, length, x0, y0, start, gamma, t_scale):
             def guess(s, _c=prev):
                 return _c.evaluate(s)[2:4]
         predicted = guess(np.array([0.0, length]))[0]
-        sol = collocate(fn_t, ft_t, length, x0, y0, guess, t_scale, breaks=breaks, tail_tol=HOMOTOPY_TAIL_TOL)
+        final = t_try >= 1.0
+        sol = None
+        if final:   # the target itself: resolve it to rounding at once (no coarse solve to refine)
+            sol = collocate(fn, ft, length, x0, y0, guess, t_scale, breaks=breaks)
+        resolved = sol is not None
+        if not resolved:
+            sol = collocate(fn_t, ft_t, length, x0, y0, guess, t_scale, breaks=breaks, tail_tol=HOMOTOPY_TAIL_TOL)
         if sol is not None:
             ends = (float(sol.alpha[0, 0]), float(sol.alpha[-1, -1]))
             if max(abs(ends[0] - predicted[0]), abs(ends[1] - predicted[1])) > MAX_BRANCH_JUMP:
@@ -256,6 +262,8 @@ def _collocation_homotopy(fn, ft, length, x0, y0, start, gamma, t_scale):
             continue
         t_done = t_try
         hist = [hist[-1], (t_done, sol)]
+        if resolved:
+            return sol, steps, 1.0
         if t_done >= 1.0:  # resolve the target curve to rounding, from the converged coarse one
             fine = collocate(fn, ft, length, x0, y0, lambda s, _c=sol: _c.evaluate(s)[2:4], t_scale,
                              breaks=sol.breaks)

@@ -1,0 +1,207 @@
+"""The continuum method against the discrete solve and against a mooring-line library, in one run.
+
+1. **Smooth cases through solve()** (L/x0 = 1.5, level supports): ``solve(scene, method="continuum")``
+   (sampled at N = 100, with its independent RK4 check) against ``solve(scene)`` at N = 100 (the
+   default discrete method), timed alternately, median of REPEATS after a warm-up; the ratio is the
+   figure of merit (targets: a catenary faster than discrete, a general smooth solve within 3x).
+2. **The mooring-line baseline**: the inextensible catenary without and with seabed contact, timed
+   against MoorPy's analytic catenary (``moorpy.Catenary.catenary``, MoorPy is NOT a dependency of
+   eqopt: ``pip install moorpy`` or ``pip install eqopt[bench]``; without it the rows say so), with
+   MoorPy's EA set so large (1e14 w L) that its elastic stretch is below 1e-13 relative.  eqopt is
+   timed twice: its closed-form engine alone (``eqopt.theory.continuum.continuum_equilibrium``: the
+   same work as MoorPy plus sampling the shape at N + 1 points) and the full ``solve()`` (which adds
+   the scene checks and the independent RK4 check of the answer).  The support forces are compared
+   (relative difference to the largest force).
+
+Writes studies/output/bench_continuum.md and .png.  Run: ``python studies/bench_continuum.py``
+(``--quick``: fewer repeats).  Times on the shared machine vary; the ratios are measured in the same
+run and are what the targets are about.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import eqopt
+from eqopt import Bridge, Gravity, Ground, Pressure, Scene
+from eqopt.theory.continuum import continuum_equilibrium
+
+OUT = Path(__file__).resolve().parent / "output"
+
+SMOOTH = {
+    "catenary": Gravity(1.0),
+    "g - 0.5p": Gravity(1.0) - Bridge(0.5),
+    "g - 0.3h": Gravity(1.0) - Pressure(0.3),
+    "g - 0.6h (near-wedge)": Gravity(1.0) - Pressure(0.6),
+}
+#: (label, length, span, weight, seabed height or None): anchor at (0, 0), fairlead at span
+MOORING = [
+    ("catenary, no contact", 1.5, (1.0, 0.2), 1.0, None),
+    ("seabed, anchor on it", 1.4, (1.0, 0.6), 1.0, 0.0),
+    ("seabed, 230 m line, 700 N/m", 230.0, (200.0, 50.0), 700.0, 0.0),
+]
+
+
+def _median_pair(fa, fb, repeats):
+    """Median times of fa and fb, called alternately (so both see the same machine load)."""
+    fa(), fb()
+    ta, tb = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fa()
+        ta.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        fb()
+        tb.append(time.perf_counter() - t0)
+    return statistics.median(ta), statistics.median(tb)
+
+
+def _median(f, repeats):
+    f()
+    ts = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        f()
+        ts.append(time.perf_counter() - t0)
+    return statistics.median(ts)
+
+
+def smooth_rows(repeats):
+    rows = []
+    for name, load in SMOOTH.items():
+        sc = Scene(1.5, (1.0, 0.0), load, segments=100)
+        res = eqopt.solve(sc, method="continuum")
+        tc, td = _median_pair(lambda: eqopt.solve(sc, method="continuum"), lambda: eqopt.solve(sc), repeats)
+        disc = eqopt.solve(sc)
+        rows.append({"case": name, "status": res.status.value, "check": res.residuals.force,
+                     "discrete_method": disc.method,
+                     "discrete_error": float(np.max(np.hypot(*(disc.nodes - res.nodes).T))),
+                     "t_cont": tc, "t_disc": td, "ratio": tc / td})
+        print(f"{name:24s} continuum {1e3 * tc:7.2f} ms, discrete ({disc.method}) {1e3 * td:7.2f} ms, "
+              f"ratio {tc / td:5.2f}", file=sys.stderr, flush=True)
+    return rows
+
+
+def mooring_rows(repeats):
+    try:
+        from moorpy.Catenary import catenary as moorpy_catenary
+    except ImportError:
+        moorpy_catenary = None
+    rows = []
+    for label, L, span, w, seabed in MOORING:
+        x0, y0 = span
+        sc = Scene(L, span, Gravity(w), segments=100, ground=None if seabed is None else Ground(seabed))
+        res = eqopt.solve(sc, method="continuum")
+        row = {"case": label, "status": res.status.value, "moorpy": moorpy_catenary is not None}
+        t_engine = _median(lambda: continuum_equilibrium(sc), repeats)
+        t_solve = _median(lambda: eqopt.solve(sc, method="continuum"), repeats)
+        t_disc = _median(lambda: eqopt.solve(sc), repeats)
+        row.update(t_engine=t_engine, t_solve=t_solve, t_disc=t_disc)
+        if moorpy_catenary is not None:
+            EA = 1e14 * w * L
+            cb = 0.0 if seabed is not None else -100.0 * L   # CB < 0: no seabed within reach
+
+            def mp():
+                return moorpy_catenary(x0, y0, L, EA, w, CB=cb, Tol=1e-12 * L, nNodes=2)
+            t_mp = _median(mp, repeats)
+            fAH, fAV, fBH, fBV, info = mp()
+            # MoorPy gives the line's forces on its ends; eqopt's reactions are the supports' forces on the line
+            ref = np.array([[-fAH, -fAV], [-fBH, -fBV]])
+            got = np.array([res.reactions.left, res.reactions.right])
+            row.update(t_moorpy=t_mp, force_rdiff=float(np.max(np.abs(got - ref)) / np.max(np.abs(ref))),
+                       lbot_moorpy=float(info.get("LBot", 0.0)), lbot_eqopt=res.grounded_length,
+                       engine_ratio=t_engine / t_mp, solve_ratio=t_solve / t_mp)
+            print(f"{label:30s} MoorPy {1e3 * t_mp:6.3f} ms, eqopt engine {1e3 * t_engine:6.3f} ms "
+                  f"({t_engine / t_mp:5.2f}x), solve {1e3 * t_solve:6.2f} ms, discrete {1e3 * t_disc:6.2f} ms; "
+                  f"forces differ by {row['force_rdiff']:.1e}", file=sys.stderr, flush=True)
+        rows.append(row)
+    return rows
+
+
+def write_markdown(path, smooth, mooring, repeats):
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    lines = ["# The continuum method: speed against the discrete solve and a mooring library", "",
+             f"One run, median of {repeats} alternating repeats after a warm-up; machine load average "
+             f"{load:.1f} (2 cores, shared).  Generated by `studies/bench_continuum.py`.", "",
+             "## Smooth cases through `solve()` (L/x0 = 1.5, N = 100)", "",
+             "| case | status | check (RK4 mismatch) | discrete | discrete distance from it / x0 | continuum ms "
+             "| discrete ms | ratio |", "|---|---|---|---|---|---|---|---|"]
+    for r in smooth:
+        lines.append(f"| {r['case']} | {r['status']} | {r['check']:.1e} | {r['discrete_method']} | "
+                     f"{r['discrete_error']:.1e} | {1e3 * r['t_cont']:.2f} | {1e3 * r['t_disc']:.2f} | "
+                     f"{r['ratio']:.2f} |")
+    lines += ["", "## The inextensible catenary against MoorPy (`moorpy.Catenary.catenary`, EA = 1e14 w L)", ""]
+    if not all(r["moorpy"] for r in mooring):
+        lines += ["MoorPy is not installed (`pip install moorpy`): only eqopt's own times are listed.", ""]
+    lines += ["| case | status | MoorPy ms | eqopt engine ms | engine / MoorPy | solve() ms | solve / MoorPy "
+              "| discrete N=100 ms | support forces, rel. diff. | grounded length MoorPy / eqopt |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in mooring:
+        if r["moorpy"]:
+            lines.append(f"| {r['case']} | {r['status']} | {1e3 * r['t_moorpy']:.3f} | {1e3 * r['t_engine']:.3f} | "
+                         f"{r['engine_ratio']:.2f} | {1e3 * r['t_solve']:.2f} | {r['solve_ratio']:.1f} | "
+                         f"{1e3 * r['t_disc']:.2f} | {r['force_rdiff']:.1e} | {r['lbot_moorpy']:.6g} / "
+                         f"{r['lbot_eqopt']:.6g} |")
+        else:
+            lines.append(f"| {r['case']} | {r['status']} | - | {1e3 * r['t_engine']:.3f} | - | "
+                         f"{1e3 * r['t_solve']:.2f} | - | {1e3 * r['t_disc']:.2f} | - | - |")
+    lines += ["", "The engine is the closed form (brentq on one unknown for a level seabed) plus sampling the "
+              "shape at N + 1 = 101 points; `solve()` adds the scene and option checks and the independent RK4 "
+              "check of every link (the larger part of its time).", ""]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def plot(path, smooth, mooring):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.2))
+    names = [r["case"] for r in smooth]
+    a1.barh(names, [r["ratio"] for r in smooth], color="tab:red")
+    a1.axvline(1.0, color="k", lw=0.8)
+    a1.axvline(3.0, color="tab:gray", ls="--", lw=0.8, label="target 3x")
+    a1.set_xlabel("continuum solve() / discrete N = 100 solve() (same run)")
+    a1.legend()
+    labels = [r["case"] for r in mooring]
+    y = np.arange(len(labels))
+    if all(r["moorpy"] for r in mooring):
+        a2.barh(y - 0.2, [r["engine_ratio"] for r in mooring], height=0.4, label="eqopt engine / MoorPy")
+        a2.barh(y + 0.2, [r["solve_ratio"] for r in mooring], height=0.4, label="eqopt solve() / MoorPy")
+        a2.axvline(3.0, color="tab:gray", ls="--", lw=0.8, label="target 3x")
+        a2.set_xscale("log")
+        a2.set_xlabel("time relative to MoorPy's catenary (same run)")
+    else:
+        a2.barh(y, [1e3 * r["t_engine"] for r in mooring], label="eqopt engine (MoorPy not installed)")
+        a2.set_xlabel("ms")
+    a2.set_yticks(y, labels)
+    a2.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer repeats")
+    ap.add_argument("--out", default=str(OUT), help="output folder (default studies/output)")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    repeats = 5 if args.quick else 15
+    smooth = smooth_rows(repeats)
+    mooring = mooring_rows(repeats)
+    write_markdown(out / "bench_continuum.md", smooth, mooring, repeats)
+    plot(out / "bench_continuum.png", smooth, mooring)
+    print(f"wrote {out / 'bench_continuum.md'} and .png")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
