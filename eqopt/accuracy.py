@@ -155,19 +155,56 @@ def estimate_error(result: Equilibrium, coarse: Equilibrium | None = None, optio
                          measured, tuple(lv.scene.segments for lv in levels), all(ok), note)
 
 
-def solve_to_accuracy(scene, rtol: float, options) -> Equilibrium:
+def resampled(result: Equilibrium, segments: int) -> Equilibrium:
+    """``result`` re-sampled at ``segments`` links (nodes at the same arc lengths on its polyline, link
+    tensions interpolated at the new midpoints): a primal warm start for a solve at that N."""
+    from .warm import WarmState
+    if segments == result.scene.segments:
+        return result
+    sc = result.scene.replace(segments=segments)
+    s = np.linspace(0.0, sc.length, segments + 1)
+    mids = (np.arange(segments) + 0.5) * sc.link_length
+    old = (np.arange(result.scene.segments) + 0.5) * result.scene.link_length
+    return replace(result, scene=sc, nodes=_positions_at(result, s), tension=np.interp(mids, old, result.tension),
+                   warm=WarmState())
+
+
+def resampled_nodes(nodes: np.ndarray, count: int) -> np.ndarray:
+    """Nodes of a polyline of equal links re-sampled at ``count`` equally spaced arc lengths."""
+    nodes = np.asarray(nodes, dtype=float)
+    if nodes.shape[0] == count:
+        return nodes
+    u, t = np.linspace(0.0, 1.0, nodes.shape[0]), np.linspace(0.0, 1.0, count)
+    return np.column_stack([np.interp(t, u, nodes[:, 0]), np.interp(t, u, nodes[:, 1])])
+
+
+def solve_to_accuracy(scene, rtol: float, options, warm_start: Equilibrium | None = None) -> Equilibrium:
     """Solve ``scene`` with as many links as ``rtol`` needs (see the module docstring).
 
     Starts at ``scene.segments``; ``options`` are the caller's :class:`~eqopt.options.SolveOptions`
     (their ``rtol`` is the request).  The solver tolerance is tightened to ``rtol / 100`` if it is
     looser, so that the interior-point error stays below the request.
+
+    ``warm_start``: a solved result of a nearby scene (the previous point of a sweep).  Its N is
+    reused (if larger than the scene's), and its shape, re-sampled, warm-starts both the solve at N
+    and the coarse level at N/2 the error estimate compares with; every refinement is warm-started
+    from the previous level.  So a sweep with ``rtol`` costs two warm solves per point once its first
+    point has found N (measured in studies/bench_continuum.py).
     """
     from .solve import solve
     inner = options.replace(rtol=None, estimate_error=False, stability=False, descend=False, throw=False,
                             tol=min(options.tol, rtol * 1e-2))
     N = max(scene.segments, 2 * MIN_SEGMENTS)
-    result = solve(scene.replace(segments=N), options=inner)
-    coarse, est, history = None, None, []
+    coarse = None
+    prev = warm_start if warm_start is not None and warm_start.success else None
+    if prev is not None:
+        N = max(N, prev.scene.segments)
+        N += N % 2
+        coarse = solve(scene.replace(segments=N // 2), options=inner, warm_start=resampled(prev, N // 2))
+        if not coarse.success:
+            coarse = None   # the estimate solves its own coarse level
+    result = solve(scene.replace(segments=N), options=inner, warm_start=None if prev is None else resampled(prev, N))
+    est, history = None, []
     while result.success:
         est = estimate_error(result, coarse, inner)
         history.append((result.scene.segments, est.relative))
@@ -176,7 +213,8 @@ def solve_to_accuracy(scene, rtol: float, options) -> Equilibrium:
         grow = (est.relative / rtol) ** (1.0 / est.order) * N_SAFETY
         N_new = int(min(MAX_SEGMENTS, math.ceil(result.scene.segments * max(grow, 1.5))))
         N_new += N_new % 2
-        coarse, result = result, solve(scene.replace(segments=N_new), options=inner)
+        coarse, result = result, solve(scene.replace(segments=N_new), options=inner,
+                                       warm_start=resampled(result, N_new))
     if not result.success:
         return result
     met = est.relative <= rtol

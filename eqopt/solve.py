@@ -89,7 +89,7 @@ def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equi
         return result
     if options.rtol is not None:
         from .accuracy import solve_to_accuracy
-        result = solve_to_accuracy(scene, options.rtol, options)
+        result = solve_to_accuracy(scene, options.rtol, options, warm_start=warm_start)
         if options.throw and not result.success:
             raise SolveError(result)
         return result

@@ -273,7 +273,8 @@ def _change(a_nodes, a_energy, b: Equilibrium, x0: float, energy_unit: float) ->
     """Largest node displacement / x0 and energy change / (q L x0) between a state and a result."""
     if a_nodes is None or not b.success:
         return 0.0, 0.0
-    d = float(np.max(np.hypot(*(np.asarray(a_nodes) - b.nodes).T))) / x0
+    from ..accuracy import resampled_nodes  # with rtol= the points may differ in N
+    d = float(np.max(np.hypot(*(resampled_nodes(a_nodes, b.nodes.shape[0]) - b.nodes).T))) / x0
     if a_energy is None or b.energy is None or not np.isfinite(a_energy):
         return d, 0.0
     return d, abs(b.energy - a_energy) / energy_unit
@@ -364,7 +365,8 @@ def _contacts_array(r: Equilibrium) -> np.ndarray:
 def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", method: str = "auto",
           warm: bool = True, max_refine: int = tol.SWEEP_MAX_REFINE, warm_start: Equilibrium | None = None,
           out=None, resume: bool = False, overwrite: bool = False, progress: bool = True,
-          tol_solver: float | None = None, polish: bool = True, max_iter: int = 3000) -> SweepResult:
+          tol_solver: float | None = None, polish: bool = True, max_iter: int = 3000,
+          rtol: float | None = None) -> SweepResult:
     """Continuation of ``scene`` along ``parameter`` over ``values``.
 
     Parameters
@@ -386,7 +388,7 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
     resume : continue the sweep stored in ``out`` from its last finished point.
     overwrite : replace a sweep already stored in ``out`` (otherwise refused).
     progress : show a tqdm progress bar.
-    tol_solver, polish, max_iter : passed to :func:`eqopt.solve`.
+    tol_solver, polish, max_iter, rtol : passed to :func:`eqopt.solve` (with rtol, N found at a point is reused).
     """
     if not isinstance(scene, Scene):
         raise ValueError(f"scene must be an eqopt.Scene, got {type(scene).__name__}")
@@ -398,7 +400,7 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
         scene_at(scene, parameter, v)  # validate every value before solving anything
     if resume and out is None:
         raise ValueError("resume=True needs out= (the folder of the sweep to continue)")
-    solve_kw = {"tol": tol_solver, "polish": polish, "max_iter": max_iter}
+    solve_kw = {"tol": tol_solver, "polish": polish, "max_iter": max_iter, "rtol": rtol}
 
     writer = None
     done: list[SweepPoint] = []
@@ -408,7 +410,7 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
         except ValueError as exc:
             raise ValueError(f"cannot store this scene for out=: {exc}") from None
         manifest = {"kind": "sweep", "scene": scene_text, "parameter": parameter, "values": list(vals),
-                    "directions": directions, "method": method, "segments": scene.segments, "warm": warm,
+                    "directions": directions, "method": method, "segments": scene.segments, "warm": warm, "rtol": rtol,
                     "max_refine": max_refine, "tol_solver": tol_solver, "polish": polish, "max_iter": max_iter,
                     "eqopt_version": _version(), "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
         writer = eio.SweepWriter(out, manifest, resume=resume, overwrite=overwrite)

@@ -38,8 +38,9 @@ __all__ = ["ContinuumBackend", "check_continuum"]
 
 #: the check's RK4 starts with sub-steps of at most this fraction of the string's length and doubles them
 #: (all links together) until the finer of two resolutions is within CHECK_REFINE_RTOL times the accepted
-#: mismatch, at most CHECK_MAX_SUBSTEPS sub-steps per link (measured: smooth cases settle at 4-16; the near-wedge g - 0.66h with
-#: its apex between two of 11 nodes needs ~500 - a step fixed by the curvature at the nodes missed it by 2e-4)
+#: mismatch, at most CHECK_MAX_SUBSTEPS sub-steps per link (measured: smooth cases settle at 4-16; the
+#: near-wedge g - 0.66h with its apex between two of 11 nodes needs ~500 - a step fixed by the curvature at
+#: the nodes missed it by 2e-4)
 CHECK_STEP = 2e-3
 CHECK_REFINE_RTOL = 1e-2
 CHECK_MAX_SUBSTEPS = 4096
