@@ -13,6 +13,12 @@
    the scene checks and the independent RK4 check of the answer).  The support forces are compared
    (relative difference to the largest force).
 
+3. **rtol in a sweep**: a 13-point catenary sweep over L/x0 = 1.2 ... 1.8 and a 13-point g - h sweep over
+   h/g = 0 ... 0.3 (L/x0 = 1.5), plain (N = 100, warm) against ``rtol=1e-6`` with warm starts (the N of
+   one point reused, its shape re-sampled to warm-start the next) and against ``rtol=1e-6`` with every
+   point refined from scratch (``warm=False``); the ratios to the plain sweep, the N reached and, for the
+   catenary, the largest true error against the closed form.
+
 Writes studies/output/bench_continuum.md and .png.  Run: ``python studies/bench_continuum.py``
 (``--quick``: fewer repeats).  Times on the shared machine vary; the ratios are measured in the same
 run and are what the targets are about.
@@ -125,7 +131,43 @@ def mooring_rows(repeats):
     return rows
 
 
-def write_markdown(path, smooth, mooring, repeats):
+def rtol_rows(repeats):
+    from eqopt.theory.closed import catenary_curve
+    cases = [("catenary over L/x0", Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=100), "L",
+              np.linspace(1.2, 1.8, 13)),
+             ("g - h over h/g", Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=100), "h", np.linspace(0.0, 0.3, 13))]
+    rows = []
+    for label, sc, par, vals in cases:
+        runs = {"plain": {}, "rtol, warm": {"rtol": 1e-6}, "rtol, from scratch": {"rtol": 1e-6, "warm": False}}
+        times = {k: [] for k in runs}
+        out = {}
+        for _ in range(max(1, repeats // 5)):
+            for k, kw in runs.items():
+                t0 = time.perf_counter()
+                out[k] = eqopt.sweep(sc, par, vals, directions="up", progress=False, **kw)
+                times[k].append(time.perf_counter() - t0)
+        row = {"case": label, "points": len(vals)}
+        for k in runs:
+            row[k] = statistics.median(times[k])
+            row["N " + k] = sorted({p.nodes.shape[0] - 1 for p in out[k].points})
+            row["ok " + k] = all(p.ok for p in out[k].points)
+        if par == "L":
+            worst = 0.0
+            for p in out["rtol, warm"].points:
+                curve = catenary_curve(p.value, 1.0, 0.0, 1.0, 1.0)
+                s = np.linspace(0.0, p.value, p.nodes.shape[0])
+                x, y, _, _ = curve.evaluate(s)
+                worst = max(worst, float(np.max(np.hypot(p.nodes[:, 0] - x, p.nodes[:, 1] - y))))
+            row["true error"] = worst
+        rows.append(row)
+        print(f"{label:22s} plain {row['plain']:.3f} s, rtol warm {row['rtol, warm']:.3f} s "
+              f"({row['rtol, warm'] / row['plain']:.1f}x), rtol from scratch {row['rtol, from scratch']:.3f} s "
+              f"({row['rtol, from scratch'] / row['plain']:.1f}x); N {row['N rtol, warm']}", file=sys.stderr,
+              flush=True)
+    return rows
+
+
+def write_markdown(path, smooth, mooring, repeats, rtol=()):
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     lines = ["# The continuum method: speed against the discrete solve and a mooring library", "",
              f"One run, median of {repeats} alternating repeats after a warm-up; machine load average "
@@ -155,6 +197,17 @@ def write_markdown(path, smooth, mooring, repeats):
     lines += ["", "The engine is the closed form (brentq on one unknown for a level seabed) plus sampling the "
               "shape at N + 1 = 101 points; `solve()` adds the scene and option checks and the independent RK4 "
               "check of every link (the larger part of its time).", ""]
+    if rtol:
+        lines += ["## `rtol=1e-6` in a 13-point sweep (directions up, N = 100 for the plain sweep)", "",
+                  "| sweep | plain s | rtol, warm s | ratio | rtol, from scratch s | ratio | N (warm) | N (scratch) "
+                  "| all solved | largest position error / x0 (closed form) |", "|---|---|---|---|---|---|---|---|---|---|"]
+        for r in rtol:
+            lines.append(f"| {r['case']} | {r['plain']:.3f} | {r['rtol, warm']:.3f} | "
+                         f"{r['rtol, warm'] / r['plain']:.1f} | {r['rtol, from scratch']:.3f} | "
+                         f"{r['rtol, from scratch'] / r['plain']:.1f} | {r['N rtol, warm']} | "
+                         f"{r['N rtol, from scratch']} | {r['ok rtol, warm'] and r['ok rtol, from scratch']} | "
+                         + (f"{r['true error']:.1e}" if "true error" in r else "-") + " |")
+        lines.append("")
     path.write_text("\n".join(lines) + "\n")
 
 
@@ -197,7 +250,8 @@ def main(argv=None) -> int:
     repeats = 5 if args.quick else 15
     smooth = smooth_rows(repeats)
     mooring = mooring_rows(repeats)
-    write_markdown(out / "bench_continuum.md", smooth, mooring, repeats)
+    rtol = rtol_rows(repeats)
+    write_markdown(out / "bench_continuum.md", smooth, mooring, repeats, rtol)
     plot(out / "bench_continuum.png", smooth, mooring)
     print(f"wrote {out / 'bench_continuum.md'} and .png")
     return 0

@@ -448,7 +448,7 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
                 jump = False
             seconds = time.perf_counter() - t0
             if not warm and prev_pt is not None and prev_pt.ok and r.success:
-                d = float(np.max(np.hypot(*(prev_pt.nodes - r.nodes).T))) / scene.x0
+                d = _change(prev_pt.nodes, None, r, scene.x0, 1.0)[0]
             ev = _events(prev_pt, r.status, r.regime.value, len(r.contacts), jump)
             rec = _record(index, parameter, value, direction, r, seconds, stepper.iterations - i0,
                           stepper.solves - s0, jump, ev, d)
