@@ -23,6 +23,7 @@ reactions are then ``-T(0) t(0)`` and ``T(L) t(L)``, the touchdowns those of the
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -36,10 +37,10 @@ _ON_OBSTACLE = 1e-9
 __all__ = ["Reactions", "Touchdown", "GroundedRun", "support_reactions", "tension_at", "touchdowns"]
 
 
-@dataclass(frozen=True)
-class GroundedRun:
+class GroundedRun(NamedTuple):
     """An exact run of the string resting on obstacle ``obstacle`` from arc length ``s_start`` to ``s_end``
-    (touchdown points ``start`` / ``end``), pressed with ``pressure`` per unit length (a continuum answer)."""
+    (touchdown points ``start`` / ``end``), pressed with ``pressure`` per unit length (a continuum answer;
+    a named tuple, so that it goes into JSON with the rest of the evidence)."""
 
     obstacle: int
     s_start: float
