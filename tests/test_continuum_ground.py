@@ -153,3 +153,14 @@ def test_the_check_rejects_a_grounded_answer_moved_off_the_line():
     ev = raw.evidence.replace(continuum_state=(a, t, (moved,)))
     bad = _assemble(problem, raw.with_(evidence=ev), "continuum", "test", 0.0)
     assert bad.status is Status.CHECK_FAILED
+
+
+def test_a_short_run_inside_one_link_is_checked_in_pieces():
+    """Ground just above the catenary's lowest point: a grounded run of 0.067 x0, both touchdowns inside one
+    link at N = 3.  The check splits that link at both touchdowns; the answer agrees with N = 100's (the
+    closed form does not depend on N)."""
+    sc = Scene(1.5, (1.0, 0.0), Gravity(1.0), ground=Ground(-0.49))
+    coarse, fine = (eqopt.solve(sc.replace(segments=n), method="continuum") for n in (3, 100))
+    assert coarse.success and fine.success and coarse.residuals.force < 1e-10
+    assert [t.s for t in coarse.touchdowns] == pytest.approx([t.s for t in fine.touchdowns], abs=1e-14)
+    assert coarse.grounded_length == pytest.approx(fine.grounded_length, abs=1e-14) and coarse.grounded_length > 0.05

@@ -223,21 +223,24 @@ def check_continuum(scene: Scene, nodes: np.ndarray, tension: np.ndarray, state:
 
 
 def _link_pieces(s0: np.ndarray, l: float, runs) -> tuple[list, np.ndarray]:
-    """Split every link [s0, s0 + l] at its midpoint and at a touchdown inside it: three pieces per link
-    (lengths, grounded?) and which piece ends at the midpoint (0 or 1)."""
+    """Split every link [s0, s0 + l] at its midpoint and at the touchdowns inside it (up to two: a short
+    run may lie inside one link): four pieces per link (lengths, grounded? or None) and which piece
+    ends at the midpoint."""
     mid = s0 + 0.5 * l
-    td = mid.copy()
+    extra = [mid.copy(), mid.copy()]
+    filled = np.zeros(s0.shape, dtype=int)
     for run in runs:
         for s_td in (run.s_start, run.s_end):
-            k = np.flatnonzero((s0 < s_td) & (s_td < s0 + l))
-            td[k] = s_td
-    b = np.array([s0, np.minimum(mid, td), np.maximum(mid, td), s0 + l])
+            for k in np.flatnonzero((s0 < s_td) & (s_td < s0 + l)):
+                extra[min(filled[k], 1)][k] = s_td
+                filled[k] += 1
+    b = np.sort(np.array([s0, mid, extra[0], extra[1], s0 + l]), axis=0)
     centre = 0.5 * (b[:-1] + b[1:])
     grounded = np.zeros(centre.shape, dtype=bool)
     for run in runs:
         grounded |= (centre > run.s_start) & (centre < run.s_end)
-    pieces = [(b[j + 1] - b[j], grounded[j] if grounded[j].any() else None) for j in range(3)]
-    return pieces, np.where(td >= mid, 0, 1)
+    pieces = [(b[j + 1] - b[j], grounded[j] if grounded[j].any() else None) for j in range(4)]
+    return pieces, np.argmax(b[1:] == mid[None, :], axis=0)
 
 
 def _contact_defects(scene: Scene, r: np.ndarray, a_n: np.ndarray, runs, failures: list) -> float:
