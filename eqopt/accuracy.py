@@ -20,7 +20,7 @@ estimate is met (or :data:`MAX_SEGMENTS` is reached, which the result says).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -68,6 +68,8 @@ class ErrorEstimate:
     levels: tuple[int, ...]
     reliable: bool
     note: str = ""
+    #: the coarser level compared with (it warm-starts the coarse level at the next point of a sweep)
+    coarse: Equilibrium | None = field(default=None, repr=False, compare=False)
 
     def as_dict(self) -> dict:
         return {"positions": self.positions, "tension": self.tension, "reactions": self.reactions,
@@ -152,7 +154,7 @@ def estimate_error(result: Equilibrium, coarse: Equilibrium | None = None, optio
     t_ref = max(float(np.max(np.abs(result.tension))), 1e-300)
     relative = max(err[0] / x0, err[1] / t_ref)
     return ErrorEstimate(float(err[0]), float(err[1]), float(err[2]), float(err[3]), float(relative), order,
-                         measured, tuple(lv.scene.segments for lv in levels), all(ok), note)
+                         measured, tuple(lv.scene.segments for lv in levels), all(ok), note, levels[1])
 
 
 def resampled(result: Equilibrium, segments: int) -> Equilibrium:
@@ -186,9 +188,9 @@ def solve_to_accuracy(scene, rtol: float, options, warm_start: Equilibrium | Non
     looser, so that the interior-point error stays below the request.
 
     ``warm_start``: a solved result of a nearby scene (the previous point of a sweep).  Its N is
-    reused (if larger than the scene's), and its shape, re-sampled, warm-starts both the solve at N
-    and the coarse level at N/2 the error estimate compares with; every refinement is warm-started
-    from the previous level.  So a sweep with ``rtol`` costs two warm solves per point once its first
+    reused (if larger than the scene's); it warm-starts the solve at N (re-sampled if its N differs)
+    and its own coarse level (kept in its ``error``) warm-starts the coarse level at N/2 the error
+    estimate compares with; every refinement is warm-started from the previous level.  So a sweep with ``rtol`` costs two warm solves per point once its first
     point has found N (measured in studies/bench_continuum.py).
     """
     from .solve import solve
@@ -200,7 +202,10 @@ def solve_to_accuracy(scene, rtol: float, options, warm_start: Equilibrium | Non
     if prev is not None:
         N = max(N, prev.scene.segments)
         N += N % 2
-        coarse = solve(scene.replace(segments=N // 2), options=inner, warm_start=resampled(prev, N // 2))
+        kept = getattr(prev.error, "coarse", None)   # the previous point's own coarse level, if it is at N/2
+        start = kept if kept is not None and kept.success and kept.scene.segments == N // 2 else \
+            resampled(prev, N // 2)
+        coarse = solve(scene.replace(segments=N // 2), options=inner, warm_start=start)
         if not coarse.success:
             coarse = None   # the estimate solves its own coarse level
     result = solve(scene.replace(segments=N), options=inner, warm_start=None if prev is None else resampled(prev, N))

@@ -200,7 +200,8 @@ def write_markdown(path, smooth, mooring, repeats, rtol=()):
     if rtol:
         lines += ["## `rtol=1e-6` in a 13-point sweep (directions up, N = 100 for the plain sweep)", "",
                   "| sweep | plain s | rtol, warm s | ratio | rtol, from scratch s | ratio | N (warm) | N (scratch) "
-                  "| all solved | largest position error / x0 (closed form) |", "|---|---|---|---|---|---|---|---|---|---|"]
+                  "| all solved | largest position error / x0 (closed form) |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         for r in rtol:
             lines.append(f"| {r['case']} | {r['plain']:.3f} | {r['rtol, warm']:.3f} | "
                          f"{r['rtol, warm'] / r['plain']:.1f} | {r['rtol, from scratch']:.3f} | "
@@ -234,7 +235,7 @@ def plot(path, smooth, mooring):
         a2.barh(y, [1e3 * r["t_engine"] for r in mooring], label="eqopt engine (MoorPy not installed)")
         a2.set_xlabel("ms")
     a2.set_yticks(y, labels)
-    a2.legend(fontsize=8)
+    a2.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -10,7 +10,6 @@ levels and rtol is met when the estimate is, so a true error above rtol would be
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 import eqopt
 from eqopt import Gravity, Scene
@@ -57,7 +56,6 @@ def test_warm_rtol_solve_reuses_the_previous_N():
 def test_grid_passes_rtol_to_its_sweeps():
     """A grid line at h = 0 (gravity alone): its sag meets rtol against the closed form; at N = 40 without
     rtol it is ~1e-4 off (so the test fails if rtol does not reach the line's solves)."""
-    from cases import measure  # noqa: F401 - same sag definition as the records: depth below the chord
     cat = catenary(1.3, 1.0, 0.0, 1.0)
     exact_sag = float(-np.min(catenary_positions(cat, np.linspace(0.0, 1.3, 20001))[:, 1]))
     args = (Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=40), "h", [0.0], [1.3])
