@@ -8,15 +8,22 @@ link midpoints - the same :class:`~eqopt.result.Equilibrium` as a discrete answe
 O(1/N^2) discretisation error.
 
 It is exact only where the equilibrium is smooth: a free string (no ground, no obstacles) whose
-smooth solution has T > 0 and does not cross itself.  Otherwise the status is NOT_SMOOTH and says
-why: inside the paper's critical ranges the string kinks or touches itself, which only the
-discrete methods represent.  ``auto`` never picks it (the discrete methods describe every regime;
-use this method when a smooth answer is wanted at full accuracy).
+smooth solution has T > 0 and does not cross itself, or a uniform catenary (gravity alone) resting
+on one frictionless ground line, horizontal or inclined (:mod:`eqopt.theory.grounded`: hanging
+catenaries tangent to the line at exact touchdowns, the grounded part straight along it; the line's
+pressure lumped on the grounded nodes as obstacle contacts, the exact touchdowns and reactions in
+the result).  Otherwise the status is NOT_SMOOTH and says why: inside the paper's critical ranges
+the string kinks or touches itself; on the ground both supports may lie on the line or the string
+may slide down a steep line, which only the discrete methods represent.  Other obstacles are
+refused before solving.  ``auto`` never picks it (the discrete methods describe every regime; use
+this method when a smooth answer is wanted at full accuracy).
 
 The independent check of a continuum answer (:func:`check_continuum`) integrates the paper's
 equations afresh over every link from the reported state at its first node (classical RK4, all
-links at once) and measures how far it lands from the next node's reported state and from the
-reported link tension, the miss at the supports, the sign of the tension and self-crossings.
+links at once; on a grounded run the equations of a string lying on the line, links holding a
+touchdown split there) and measures how far it lands from the next node's reported state and from
+the reported link tension, the miss at the supports, the sign of the tension, self-crossings, and
+for a grounded answer the nodes' distance from the line, their slope and the pressure's sign.
 """
 
 from __future__ import annotations
