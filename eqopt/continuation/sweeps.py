@@ -30,7 +30,7 @@ from typing import Iterable
 
 import numpy as np
 
-from .. import io as eio
+from .. import accuracy, io as eio  # accuracy: with rtol= the points of a sweep may differ in N
 from .. import tolerances as tol
 from ..progress import progress_bar
 from ..result import Equilibrium, Regime, Residuals, SolverStats, Status
@@ -273,8 +273,7 @@ def _change(a_nodes, a_energy, b: Equilibrium, x0: float, energy_unit: float) ->
     """Largest node displacement / x0 and energy change / (q L x0) between a state and a result."""
     if a_nodes is None or not b.success:
         return 0.0, 0.0
-    from ..accuracy import resampled_nodes  # with rtol= the points may differ in N
-    d = float(np.max(np.hypot(*(resampled_nodes(a_nodes, b.nodes.shape[0]) - b.nodes).T))) / x0
+    d = float(np.max(np.hypot(*(accuracy.resampled_nodes(a_nodes, b.nodes.shape[0]) - b.nodes).T))) / x0
     if a_energy is None or b.energy is None or not np.isfinite(a_energy):
         return d, 0.0
     return d, abs(b.energy - a_energy) / energy_unit
@@ -365,8 +364,7 @@ def _contacts_array(r: Equilibrium) -> np.ndarray:
 def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", method: str = "auto",
           warm: bool = True, max_refine: int = tol.SWEEP_MAX_REFINE, warm_start: Equilibrium | None = None,
           out=None, resume: bool = False, overwrite: bool = False, progress: bool = True,
-          tol_solver: float | None = None, polish: bool = True, max_iter: int = 3000,
-          rtol: float | None = None) -> SweepResult:
+          tol_solver: float | None = None, polish: bool = True, max_iter: int = 3000, rtol=None) -> SweepResult:
     """Continuation of ``scene`` along ``parameter`` over ``values``.
 
     Parameters
