@@ -101,3 +101,19 @@ def test_solve_rtol_and_read_outs_in_json(capsys):
     R = data["reactions"]
     assert R["left"][1] + R["right"][1] == pytest.approx(1.5, rel=1e-12)
     assert data["evidence"]["accuracy"]["met"] is True
+
+
+def test_sweep_rtol_from_the_command_line(tmp_path, capsys):
+    """--rtol reaches the sweep: every stored shape of the catenary sweep over L/x0 has more links than the
+    scene's 20 (N = 20 misses 1e-4 against the string: its error is ~1e-3 x0, O(1/N^2)), and a value outside
+    [1e-12, 1) is refused with exit 2 naming the option before anything is solved."""
+    out = tmp_path / "sw"
+    assert main(["sweep", "catenary", "--param", "L", "--from", "1.2", "--to", "1.4", "--steps", "3",
+                 "--segments", "20", "--rtol", "1e-4", "--out", str(out), "--no-plots"]) == 0
+    import numpy as np
+    shapes = sorted((out / "shapes").glob("*.npz"))
+    assert len(shapes) == 3
+    assert all(np.load(f)["nodes"].shape[0] - 1 > 20 for f in shapes)
+    capsys.readouterr()
+    assert main(["sweep", "catenary", "--param", "L", "--rtol", "2", "--out", str(tmp_path / "bad")]) == 2
+    assert "--rtol" in capsys.readouterr().err and not (tmp_path / "bad").exists()

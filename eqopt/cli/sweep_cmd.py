@@ -39,6 +39,9 @@ def add_range_arguments(p, *, steps_default: int = 51, stop_default: float = 2.0
     p.add_argument("--segments", type=int, default=None, help="number of links N (overrides the scene)")
     p.add_argument("--max-refine", type=int, default=None, help="largest bisection depth per step (default 3)")
     p.add_argument("--cold", action="store_true", help="no warm starts or refinement (every point from scratch)")
+    p.add_argument("--rtol", type=float, default=None,
+                   help="requested accuracy against the continuum string at every point: eqopt chooses the number "
+                        "of links (found at one point, reused at the next)")
     p.add_argument("--resume", action="store_true", help="continue the sweep stored in --out")
     p.add_argument("--overwrite", action="store_true", help="replace a sweep already stored in --out")
     p.add_argument("--json", action="store_true", help="print the summary and table as JSON; no progress bar")
@@ -73,6 +76,10 @@ def sweep_options(args) -> dict:
         if args.max_refine < 0:
             raise ValueError(f"--max-refine: must be >= 0 (got {args.max_refine})")
         opts["max_refine"] = args.max_refine
+    if args.rtol is not None:
+        if not 1e-12 <= args.rtol < 1.0:
+            raise ValueError(f"--rtol: must be in [1e-12, 1) (got {args.rtol:g})")
+        opts["rtol"] = args.rtol
     return opts
 
 

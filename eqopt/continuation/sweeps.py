@@ -32,6 +32,7 @@ import numpy as np
 
 from .. import accuracy, io as eio  # accuracy: with rtol= the points of a sweep may differ in N
 from .. import tolerances as tol
+from ..options import SolveOptions
 from ..progress import progress_bar
 from ..result import Equilibrium, Regime, Residuals, SolverStats, Status
 from ..scene import Scene
@@ -43,8 +44,7 @@ __all__ = ["sweep", "SweepResult", "SweepPoint", "scene_at", "schedule", "PARAME
 #: sweep parameters: the load ratios (against gravity) and the length ratio L/x0
 PARAMETERS = {"h": "pressure / gravity, h/g (pressure against gravity)",
               "p": "bridge load / gravity, p/g (bridge load against gravity)",
-              "w": "wind / gravity, w/g (wind against gravity)",
-              "L": "length ratio L/x0"}
+              "w": "wind / gravity, w/g (wind against gravity)", "L": "length ratio L/x0"}
 DIRECTIONS = ("up", "down", "up-down", "down-up")
 #: physical failures are answers, not numerical trouble: never refined
 _PHYSICAL = (Status.NO_EQUILIBRIUM, Status.INFEASIBLE)
@@ -212,8 +212,7 @@ class SweepResult:
                                  "events": p.record.events, "shape_change": p.record.shape_change}
                                 for p in self.branch_jumps],
                "substeps": int(sum(r.substeps for r in self.records)),
-               "solve_time": float(sum(r.solve_time for r in self.records)), "elapsed": self.elapsed,
-               "out": self.out}
+               "solve_time": float(sum(r.solve_time for r in self.records)), "elapsed": self.elapsed, "out": self.out}
         if any(p.direction == "up" for p in self.points) and any(p.direction == "down" for p in self.points):
             h = self.hysteresis()
             out["hysteresis"] = {"loop": h["loop"], "loops": h["loops"], "max_shape_diff": h["max_shape_diff"],
@@ -401,6 +400,7 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
     if resume and out is None:
         raise ValueError("resume=True needs out= (the folder of the sweep to continue)")
     solve_kw = {"tol": tol_solver, "polish": polish, "max_iter": max_iter, "rtol": rtol}
+    SolveOptions(**{k: v for k, v in solve_kw.items() if v is not None})  # bad options fail before any solve
 
     writer = None
     done: list[SweepPoint] = []
