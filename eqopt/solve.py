@@ -26,7 +26,7 @@ from .warm import WarmState
 from .solvers.base import DiscreteProblem, RawSolution
 from . import tolerances as tolerances_mod
 
-__all__ = ["solve", "choose_method"]
+__all__ = ["solve", "choose_method", "assemble"]
 
 
 def choose_method(scene: Scene) -> tuple[str, str]:
@@ -125,7 +125,7 @@ def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equi
         raw = raw.with_(status=Status.SOLVED, message=(
             f"the back-end stopped short of its tolerance ({raw.native_status}), but its answer is at Newton "
             "accuracy (force balance, stretch and complementarity below POLISH_SKIP_RTOL)"))
-    result = _assemble(problem, raw, name, reason, time.perf_counter() - t0)
+    result = assemble(problem, raw, name, reason, time.perf_counter() - t0)
     if (method == "auto" and name == "socp" and scene.self_contact and scene.all_obstacles
             and result.residuals.self_intersections):
         # a dead load can make the string pile up on an obstacle (e.g. a sloped ground): only then is
@@ -212,8 +212,12 @@ def _warm_data(warm_start: Equilibrium | None, problem: DiscreteProblem, method:
                         tension=warm_start.tension / problem.tension_unit)
 
 
-def _assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: str,
-              elapsed: float) -> Equilibrium:
+def assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: str,
+             elapsed: float) -> Equilibrium:
+    """A back-end's scaled answer as a physical :class:`~eqopt.result.Equilibrium`: units, contacts,
+    the independent check (a failed check changes the status), kinks and regime, as :func:`solve` does.
+
+    ``method`` / ``reason`` go into the result (``method_reason``); ``elapsed`` is its solve time."""
     scene = problem.scene
     Lu, Tu = problem.length_unit, problem.tension_unit
     nodes = np.asarray(raw.nodes, dtype=float) * Lu
@@ -256,6 +260,10 @@ def _assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: s
                        regime=regime, regime_evidence=evidence, contacts=tuple(contacts),
                        obstacle_contacts=tuple(obstacle_contacts), message=message or status.advice,
                        evidence=raw.evidence, warm=warm)
+
+
+#: the former private name (kept for callers outside this module)
+_assemble = assemble
 
 
 def _at_newton_accuracy(problem: DiscreteProblem, raw: RawSolution) -> bool:

@@ -114,7 +114,9 @@ def test_bad_input_is_refused_before_solving():
 
 @pytest.fixture(scope="module")
 def tent_arch():
-    sc = eqopt.builtin_scene("tent").replace(segments=50)
+    # the smooth family (self-contact off: members past the self-intersection are followed), whose fold
+    # is the continuum fold's discrete counterpart; with self-contact the curled arch touches itself first
+    sc = eqopt.builtin_scene("tent").replace(segments=50, self_contact=False)
     return trace(sc, "h", 2.5, 1.25, ds=0.1, ds_max=0.2, max_points=60, max_folds=1)
 
 

@@ -38,6 +38,7 @@ from ..scene import Scene
 from ..solvers.base import RawSolution
 from ..solvers.newton import NewtonOptions, NewtonResult, iterate, solve_constraints
 from .bordered import Bordered, Family, tangent, weights
+from .selfcontact import candidate_pairs, pair_label
 from .branches import BRANCH_POINT, EVENT, FOLD, PointRow, SpecialPoint, TracePoint, TraceResult
 from .sweeps import PARAMETERS
 
@@ -54,6 +55,11 @@ CORRECTOR_MAX_ITER = 15
 #: root finding on the arclength: bracket width (relative to the step) and iteration limit
 LOCATE_RTOL = 1e-10
 LOCATE_MAX_ITER = 60
+#: arclength step of the central difference that orients the tangent after an event (row values are smooth
+#: in u: truncation O(step^2) is far below the O(1) slopes it decides the sign of)
+ROW_SLOPE_STEP = 1e-6
+#: appended to an event's detail when the admissible continuation turns the parameter back there
+CORNER = ": the parameter turns back here (a corner of the branch: non-smooth fold)"
 #: ds_min = ds * MIN_STEP_FACTOR unless given
 MIN_STEP_FACTOR = 1e-4
 
@@ -88,12 +94,32 @@ class _Tracer:
         self.scene, self.parameter, self.stability = scene, parameter, stability
         self.fam = Family(scene, parameter)
         self.x0, self.q = scene.x0, self.fam.q
+        #: self-contact rows are grown along the branch (eqopt.continuation.selfcontact)
+        self.contact = bool(scene.self_contact)
+
+    def row_slope(self, u, t, active, k) -> float:
+        """d/ds of row ``k``'s sign quantity (:meth:`row_values`) along ``t`` at ``u`` (central difference)."""
+        e = ROW_SLOPE_STEP
+        return float(self.row_values(u + e * t, active)[k] - self.row_values(u - e * t, active)[k]) / (2 * e)
+
+    def tag(self, special: list) -> None:
+        """Attach the current self-contact pairs to the last special point (its state's rows refer to them)."""
+        if self.contact and special and special[-1].pairs is None:
+            special[-1] = replace(special[-1], pairs=self.fam.pairs.copy())
+
+    def grow(self, u, active) -> np.ndarray:
+        """Add the candidate self-contact pairs of state ``u`` as inactive rows; ``active`` on the new rows."""
+        if not self.contact:
+            return active
+        prob = self.fam.at(u[-1])[0]
+        new = candidate_pairs(prob, self.full_multipliers(u, active)[0], self.fam.pairs)
+        if len(new):
+            self.fam, active = self.fam.with_pairs(new, active)
+        return active
 
     # ---- states -------------------------------------------------------
     def initial(self, start, initial) -> tuple[np.ndarray, np.ndarray, str]:
         """(u, active, message) of the first point, Newton-corrected at fixed ``start``."""
-        prob, cons = self.fam.at(start)
-        N = prob.N
         if initial is None:
             from .sweeps import scene_at
             from ..solve import solve
@@ -101,10 +127,16 @@ class _Tracer:
             if not initial.success:
                 raise RuntimeError(f"trace: no equilibrium at {self.parameter} = {start} to start from "
                                    f"({initial.status.value}: {initial.message}); pass initial=")
+        contacts = np.zeros((0, 3))
         if isinstance(initial, Equilibrium):
             nodes = np.asarray(initial.nodes, float) / self.x0
             T = np.asarray(initial.tension, float) / (self.q * self.x0)
-        else:
+            if self.contact and initial.contacts:   # start on a self-contact branch: its pairs are active rows
+                contacts = np.array([(c.i, c.j, c.force / (self.q * self.x0)) for c in initial.contacts])
+                self.fam = Family(self.scene, self.parameter, contacts[:, :2].astype(int))
+        prob, cons = self.fam.at(start)
+        N = prob.N
+        if not isinstance(initial, Equilibrium):
             nodes = np.asarray(initial, float)
             if nodes.shape != (N + 1, 2):
                 raise ValueError(f"initial must be an Equilibrium or nodes of shape {(N + 1, 2)}, got {nodes.shape}")
@@ -114,6 +146,9 @@ class _Tracer:
         active[:N] = True
         lam = np.zeros(cons.size)
         lam[:N] = T
+        if len(contacts):
+            rows = cons.pair_rows(contacts[:, :2].astype(int))
+            active[rows], lam[rows] = True, contacts[:, 2]
         r, lam, run = solve_constraints(prob, cons, nodes, lam, active, _CORRECTOR)
         if not run.converged:
             raise RuntimeError(f"trace: the initial state does not converge at {self.parameter} = {start}: "
@@ -168,7 +203,7 @@ class _Tracer:
 
     # ---- records ------------------------------------------------------
     def record(self, index, s, u, t, sign, active, iterations) -> TracePoint:
-        from ..solve import _assemble
+        from ..solve import assemble
         from ..stability import assess_stability
         prob, cons = self.fam.at(u[-1])
         nodes, lam = self.full_multipliers(u, active)
@@ -176,7 +211,7 @@ class _Tracer:
         energy = prob.model.energy(nodes) if self.scene.load.is_conservative else None
         raw = RawSolution(nodes, nr.tension, Status.SOLVED, "trace", iterations, 0.0, "trace", energy=energy,
                           contacts=nr.contact_forces, obstacle_forces=nr.obstacle_forces)
-        eq = _assemble(prob, raw, "trace", "pseudo-arclength continuation", 0.0)
+        eq = assemble(prob, raw, "trace", "pseudo-arclength continuation", 0.0)
         st = assess_stability(eq) if self.stability else None
         if st is not None:
             eq = replace(eq, stability=st)
@@ -222,6 +257,11 @@ def _switch_start(tr: _Tracer, bp: SpecialPoint, sense: float):
     if sense not in (1, -1, 1.0, -1.0):
         raise ValueError(f"sense must be +1 or -1, got {sense!r}")
     u, t_p, active = (np.array(x) for x in bp.state)
+    if bp.pairs is not None:   # the self-contact rows of the traced branch at the point
+        tr.fam = Family(tr.scene, tr.parameter, bp.pairs)
+    if active.size != tr.fam.at(u[-1])[1].size:
+        raise ValueError("branch_from: the branch point's state has self-contact rows whose pairs it does not "
+                         "store (a branch point of a resumed trace): switching there is not supported")
     w = weights(u.size)
     phi = np.append(tr.null_vector(u, t_p, active), 0.0)
     phi -= np.dot(w * t_p, phi) * t_p
@@ -312,13 +352,20 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
             return TraceResult(scene, parameter, float(start), float(stop), tuple(points), tuple(special),
                                str(st["status"]), str(st["message"]), float(st["elapsed"]), str(out))
         u, t, active, sign = st["u"], st["t"], st["active"].astype(bool), int(st["sign"])
+        if "pairs" in st:   # the self-contact rows the trace had grown
+            tr.fam = Family(scene, parameter, st["pairs"])
+        if active.size != tr.fam.at(u[-1])[1].size:
+            raise ValueError(f"resume: the stored state has {active.size} constraint rows, the scene "
+                             f"{tr.fam.at(u[-1])[1].size}: a trace with self-contact rows needs its pairs stored")
         s_total, h, fresh = float(st["s"]), float(st["h"]), bool(st["fresh"])
         w = weights(u.size)
     elif branch_from is not None:
         u, t, active, sign = _switch_start(tr, branch_from, sense)
         w = weights(u.size)
+        active = tr.grow(u, active)
     else:
         u, active, _msg = tr.initial(float(start), initial)
+        active = tr.grow(u, active)
         if signs and np.any(tr.row_values(u, active) < 0):
             raise ValueError(f"initial: the state at {parameter} = {start:g} violates a sign condition (a compressed "
                              "link or a penetration); start elsewhere, or pass signs=False to follow its equations")
@@ -362,7 +409,25 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
         u1, t1, sign1, its = step
         if fresh:
             sign, fresh = sign1, False
-        # ---- special points inside the step ----
+        # ---- active-set events: the first row to change sign cuts the step at its located root ----
+        if signs:   # new self-contact candidates at the step's end, as inactive rows (their gaps are tested)
+            active = tr.grow(u1, active)
+        vals = tr.row_values(u1, active) if signs else np.zeros(0)
+        bad = np.flatnonzero(vals < 0)
+        k = found_ev = h_full = None
+        if bad.size:
+            v0 = tr.row_values(u, active)
+            k = int(bad[np.argmin(vals[bad] / np.maximum(v0[bad] - vals[bad], 1e-300))])  # first to cross
+
+            def f_ev(s):
+                o = tr.correct(u, t, w, active, s)
+                return None if o is None else (float(tr.row_values(o[0], active)[k]), o)
+            found_ev = _locate(f_ev, 0.0, h, float(v0[k]), float(vals[k])) if v0[k] > 0 else None
+            if found_ev is not None:
+                s_e, o, _width = found_ev
+                u1, t1, sign1, its = o
+                h, h_full = s_e, h   # the next step starts from the uncut length (s_e may be ~0)
+        # ---- special points inside the (possibly cut) step ----
         if locate and t[-1] * t1[-1] < 0:
             def f_fold(s):
                 o = tr.correct(u, t, w, active, s)
@@ -372,6 +437,7 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
                 s_f, o, width = found
                 add_special(FOLD, o[0], o[1], s_total + s_f, abs(width * o[1][-1]) + width ** 2,
                             "parameter turns back")
+                tr.tag(special)
         elif locate and sign1 != sign:
             def f_bp(s):
                 o = tr.correct(u, t, w, active, s)
@@ -382,25 +448,17 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
                 # the bordered matrix is singular at a branch point: keep the regular tangent of the step's start
                 add_special(BRANCH_POINT, o[0], t, s_total + s_b, width * abs(t[-1]),
                             "bordered determinant changes sign")
-        # ---- active-set events ----
-        vals = tr.row_values(u1, active) if signs else np.zeros(0)
-        bad = np.flatnonzero(vals < 0)
-        if bad.size:
-            v0 = tr.row_values(u, active)
-            k = int(bad[np.argmin(vals[bad] / np.maximum(v0[bad] - vals[bad], 1e-300))])  # first to cross
-
-            def f_ev(s):
-                o = tr.correct(u, t, w, active, s)
-                return None if o is None else (float(tr.row_values(o[0], active)[k]), o)
-            found = _locate(f_ev, 0.0, h, float(v0[k]), float(vals[k])) if v0[k] > 0 else None
-            if found is not None:
-                s_e, o, width = found
-                u1, t1, sign1, its = o
-                h = s_e
+                tr.tag(special)
+        if k is not None:
             prob, cons = tr.fam.at(u1[-1])
-            what = ("link %d goes slack" if active[k] else "link %d goes taut") % cons.a[k] \
-                if cons.kind[k] == RowKind.LINK else (("release" if active[k] else "contact") + f" at row {k}")
-            add_special(EVENT, u1, t1, s_total + h, 0.0 if found is None else found[2], what)
+            if cons.kind[k] == RowKind.LINK:
+                what = ("link %d goes slack" if active[k] else "link %d goes taut") % cons.a[k]
+            elif cons.kind[k] == RowKind.PAIR:
+                what = pair_label(cons, k, bool(active[k]))
+            else:
+                what = ("release" if active[k] else "contact") + f" of node {cons.a[k]} on obstacle {cons.b[k]}"
+            add_special(EVENT, u1, t1, s_total + h, 0.0 if found_ev is None else found_ev[2], what)
+            tr.tag(special)
             sw = tr.switch(u1, active, k)
             if sw is None:
                 status, message = "event failed", f"re-solve after '{what}' at {parameter} = {u1[-1]:.8g} failed"
@@ -413,11 +471,20 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
                                                      "the branch (it ends at a zero-multiplier state)")
                 points.append(tr.record(len(points), s_total + h, u1, t1, sign1, active, its))
                 break
+            nx = tr.fam.system(u1[-1], active).nx
             u1, active = sw
+            active = tr.grow(u1, active)
             w = weights(u1.size)
-            guess = np.zeros(u1.size)
-            guess[-1] = np.sign(t1[-1]) or 1.0
+            guess = np.zeros(u1.size)   # orient the new tangent like the old one (nodes and parameter) ...
+            guess[:nx], guess[-1] = t1[:nx], t1[-1]
+            t_in = t1[-1]
             t1, sign1 = tangent(tr.fam, active, u1, guess, w)
+            if tr.row_slope(u1, t1, active, k) < 0:
+                # ... unless the toggled row's sign condition fails that way: the admissible continuation
+                # on the new active set is the other sense (complementarity picks the branch's direction)
+                t1, sign1 = -t1, -sign1
+                if t1[-1] * t_in < 0:
+                    special[-1] = replace(special[-1], detail=special[-1].detail + CORNER)
         s_total += h
         # ---- end of the range ----
         if not (lo - 1e-12 <= u1[-1] <= hi + 1e-12):
@@ -438,6 +505,7 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
         if bar is not None:
             bar.update(1)
         u, t, sign = u1, t1, sign1
+        h = h if h_full is None else h_full
         h = min(h * GROWTH, ds_max) if its <= EASY_ITERATIONS else h
         save(False)
     if bar is not None:

@@ -4,7 +4,9 @@
 L/x0) in FIXED scaled units (lengths by x0, loads by |g| for a load ratio, by the base scene's load
 scale for L/x0), so that the unknowns of :class:`~eqopt.solvers.newton.ActiveSystem` - interior
 nodes, active multipliers - mean the same at every parameter value (``DiscreteProblem.from_scene``
-scales by the load scale of each scene, which changes with the parameter).
+with ``load_unit`` fixed; by default it scales by the load scale of each scene, which changes with
+the parameter).  ``pairs`` are the self-contact node pairs of the constraint set (rows after the
+links and obstacles): the tracer grows them along the branch (:meth:`Family.with_pairs`).
 
 :class:`Bordered` is the system Newton solves on a branch: the active-set equations ``R(z, lam) = 0``
 bordered by the pseudo-arclength equation ``w t . (u - u_pred) = 0`` (``u = (z, lam)``), with the
@@ -24,8 +26,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ..constraints import ConstraintSet
-from ..discrete import LoadModel
+from ..constraints import ConstraintSet, normalise_pairs
 from ..scene import Scene
 from ..solvers.base import DiscreteProblem
 from ..solvers.newton import ActiveSystem
@@ -50,7 +51,7 @@ class Family:
             self.q = abs(scene.load.intensity("g"))
             if self.q == 0.0:
                 raise ValueError(f"scene.load.g is 0: a load-ratio trace over {parameter}/g needs gravity")
-        self.pairs = np.zeros((0, 2), int) if pairs is None else np.asarray(pairs, int).reshape(-1, 2)
+        self.pairs = normalise_pairs(pairs)
         self._cache: OrderedDict = OrderedDict()
 
     def at(self, value: float) -> tuple[DiscreteProblem, ConstraintSet]:
@@ -60,17 +61,30 @@ class Family:
         if hit is not None:
             self._cache.move_to_end(key)
             return hit
-        sc = scene_at(self.scene, self.parameter, key)
-        Lu, N = sc.x0, sc.segments
-        model = LoadModel.from_load(sc.load, sc.length / Lu, N, scale=self.q)
-        obs = tuple(ob.scaled(1.0 / Lu) for ob in sc.all_obstacles)
-        prob = DiscreteProblem(sc, Lu, self.q, N, sc.length / Lu / N, np.zeros(2), np.array([1.0, sc.y0 / Lu]),
-                               model, obs)
+        prob = DiscreteProblem.from_scene(scene_at(self.scene, self.parameter, key), load_unit=self.q)
         out = (prob, ConstraintSet.build(prob, self.pairs))
         self._cache[key] = out
         if len(self._cache) > _CACHE:
             self._cache.popitem(last=False)
         return out
+
+    def with_pairs(self, pairs, active: np.ndarray) -> tuple["Family", np.ndarray]:
+        """(the family with ``pairs`` added to its self-contact rows, ``active`` mapped onto its rows).
+
+        The added rows are inactive.  Pair rows are stored in lexicographic order after the links and
+        obstacles, so the active rows keep their relative order: a state's unknowns ``u`` (links, active
+        pairs, active obstacles, each block in row order) mean the same in both families."""
+        new_pairs = normalise_pairs(np.concatenate([self.pairs, np.asarray(pairs, int).reshape(-1, 2)]))
+        fam = Family(self.scene, self.parameter, new_pairs)
+        if len(new_pairs) == len(self.pairs):
+            return self, active
+        s = active.size - len(self.pairs)          # the first pair row (links and obstacles come first)
+        act = np.zeros(s + len(new_pairs), dtype=bool)
+        act[:s] = active[:s]
+        base = self.scene.segments + 1
+        on = self.pairs[active[s:]]
+        act[s + np.searchsorted(new_pairs[:, 0] * base + new_pairs[:, 1], on[:, 0] * base + on[:, 1])] = True
+        return fam, act
 
     def system(self, value: float, active: np.ndarray) -> ActiveSystem:
         prob, cons = self.at(value)

@@ -85,6 +85,8 @@ class SpecialPoint:
     check_ok: bool | None = None
     #: (u, tangent, active) of the located point in the trace's scaled units, for branch switching
     state: tuple | None = field(default=None, repr=False)
+    #: the self-contact node pairs (K, 2) of the constraint set ``state``'s ``active`` refers to (None: none)
+    pairs: np.ndarray | None = field(default=None, repr=False)
 
     def as_dict(self) -> dict:
         return {"kind": self.kind, "value": self.value, "arclength": self.arclength, "accuracy": self.accuracy,

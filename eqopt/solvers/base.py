@@ -40,12 +40,21 @@ class DiscreteProblem:
     obstacles: tuple              # scaled HalfPlane / Disk objects
 
     @staticmethod
-    def from_scene(scene: Scene) -> "DiscreteProblem":
+    def from_scene(scene: Scene, load_unit: float | None = None) -> "DiscreteProblem":
+        """The scene scaled by x0 and ``load_unit`` (default: the discrete model's own load scale).
+
+        A fixed ``load_unit`` keeps the scaled unknowns comparable across a family of scenes whose own
+        load scale changes (the continuation's :class:`~eqopt.continuation.bordered.Family`)."""
         Lu = scene.x0
         # the load unit is the largest load intensity of the discrete model itself (the lumped weights, not
         # a weight profile probed between them), so the scaled nodal loads are O(l)
         lumped = LoadModel.from_load(scene.load, scene.length / Lu, scene.segments)
-        q = lumped.nodal_scale / lumped.link_length
+        if load_unit is None:
+            q = lumped.nodal_scale / lumped.link_length
+        else:
+            q = float(load_unit)
+            if not (np.isfinite(q) and q > 0):
+                raise ValueError(f"load_unit must be a positive finite number or None, got {load_unit!r}")
         model = lumped.divided(q)
         obs = [ob.scaled(1.0 / Lu) for ob in scene.all_obstacles]
         return DiscreteProblem(scene, Lu, q, scene.segments, scene.length / Lu / scene.segments,
