@@ -396,6 +396,8 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
                                     pt.row.sag, pt.row.rise, pt.row.check_ok, (uu.copy(), tt.copy(), active.copy())))
 
     while len(points) < max_points:
+        if signs:   # the candidate pairs of the step's start (new after an event's re-solve)
+            active = tr.grow(u, active)
         step = None
         while h >= ds_min:
             step = tr.correct(u, t, w, active, h)
@@ -407,7 +409,8 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
                                                 f"{parameter} = {u[-1]:.8g}"
             break
         u1, t1, sign1, its = step
-        if fresh:
+        first = fresh   # the first step away from a branch point: its parameter is extremal there (a
+        if fresh:       # pitchfork's branch), not a fold of the branch, so no fold test on this step
             sign, fresh = sign1, False
         # ---- active-set events: the first row to change sign cuts the step at its located root ----
         if signs:   # new self-contact candidates at the step's end, as inactive rows (their gaps are tested)
@@ -415,6 +418,7 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
         vals = tr.row_values(u1, active) if signs else np.zeros(0)
         bad = np.flatnonzero(vals < 0)
         k = found_ev = h_full = None
+        act_step = active   # the active set of this step (an event switches ``active`` at its end)
         if bad.size:
             v0 = tr.row_values(u, active)
             k = int(bad[np.argmin(vals[bad] / np.maximum(v0[bad] - vals[bad], 1e-300))])  # first to cross
@@ -422,13 +426,16 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
             def f_ev(s):
                 o = tr.correct(u, t, w, active, s)
                 return None if o is None else (float(tr.row_values(o[0], active)[k]), o)
-            found_ev = _locate(f_ev, 0.0, h, float(v0[k]), float(vals[k])) if v0[k] > 0 else None
+            if v0[k] > 0:
+                found_ev = _locate(f_ev, 0.0, h, float(v0[k]), float(vals[k]))
+            else:   # at its threshold at the step's start (an event simultaneous with the last one)
+                found_ev = (0.0, (u, t, sign, 0), 0.0)
             if found_ev is not None:
                 s_e, o, _width = found_ev
                 u1, t1, sign1, its = o
                 h, h_full = s_e, h   # the next step starts from the uncut length (s_e may be ~0)
         # ---- special points inside the (possibly cut) step ----
-        if locate and t[-1] * t1[-1] < 0:
+        if locate and not first and t[-1] * t1[-1] < 0:
             def f_fold(s):
                 o = tr.correct(u, t, w, active, s)
                 return None if o is None else (o[1][-1], o)
@@ -473,7 +480,6 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
                 break
             nx = tr.fam.system(u1[-1], active).nx
             u1, active = sw
-            active = tr.grow(u1, active)
             w = weights(u1.size)
             guess = np.zeros(u1.size)   # orient the new tangent like the old one (nodes and parameter) ...
             guess[:nx], guess[-1] = t1[:nx], t1[-1]
@@ -490,10 +496,11 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
         if not (lo - 1e-12 <= u1[-1] <= hi + 1e-12):
             end = hi if u1[-1] > hi else lo
             found = _locate(lambda s: (lambda o: None if o is None else (o[0][-1] - end, o))(
-                tr.correct(u, t, w, active, s)), 0.0, h, u[-1] - end, u1[-1] - end)
+                tr.correct(u, t, weights(u.size), act_step, s)), 0.0, h, u[-1] - end, u1[-1] - end)
             if found is not None:
                 u1, t1, sign1, its = found[1]
                 s_total += found[0] - h
+                active = act_step   # the end lies before the step's event, if it had one
             points.append(tr.record(len(points), s_total, u1, t1, sign1, active, its))
             status = "stop" if end == stop else "left range"
             message = f"reached {parameter} = {end:g}" + ("" if end == stop else " (the branch turned back)")
