@@ -7,18 +7,19 @@ horizontal tension H is constant and the vertical force jumps by g l at each nod
 theta_j with tan theta_j = (j - (N - 1)/2) / a (a = H / (g l)), and the span closes:
 l sum_j cos theta_j = 1.  Its lowest node (N/2) sits at y = l sum_{j < N/2} sin theta_j.  The tracer
 activates the ground row of a node where its sign quantity ``gap / l + SLACK_RTOL`` crosses zero
-(:meth:`_Tracer.row_values`: the check's slack limit), i.e. at ``y = -d - SLACK_RTOL l``: the reference
-is that depth (the exact touchdown, y = -d, lies ~1e-7 higher in L/x0: SLACK_RTOL l / (d sag / d(L/x0))).
+(``eqopt.continuation.arclength.GAP_EVENT_RTOL``: half the check's penetration limit), i.e. at
+``y = -d - GAP_EVENT_RTOL l``: the reference is that depth (the exact touchdown, y = -d, lies ~1e-8
+further in L/x0: GAP_EVENT_RTOL l / (d sag / d(L/x0))).
 
 After the touchdown the middle node carries a contact force and each half is a discrete catenary of N/2
 links from its support to (1/2, -d): tan theta_j = (j - c) / a for j < N/2 (three unknowns a, c, L/x0;
 the span l sum cos theta_j = 1/2, the drop l sum sin theta_j = -d).  Nodes N/2 -+ 1 touch down (both
-at once, by symmetry) where their height is -d - SLACK_RTOL l: sin theta_{N/2-1} = SLACK_RTOL (the link
+at once, by symmetry) where their height is -d - GAP_EVENT_RTOL l: sin theta = GAP_EVENT_RTOL (the link
 beside the middle rises by that over its length).  Both references are solved by scipy (brentq / fsolve,
-to ~1e-13).  Tolerance 1e-8 in L/x0: the brief's location accuracy; the located point is the root of the
+to ~1e-13).  Tolerance 1e-9 in L/x0 (tighter than the brief's 1e-8): the located point is the root of the
 row value on the arclength to a relative bracket of 1e-10 (LOCATE_RTOL) with the corrector converged to
 ~1e-12, so the error is ~1e-10.  The test fails a located event that is off by the threshold offset
-(~1e-7), or only known to the step (ds = 0.02).
+(3.7e-8 for the first: the test asserts it exceeds 1e-8), or only known to the step (ds = 0.02).
 """
 
 import numpy as np
@@ -26,7 +27,7 @@ import pytest
 from scipy.optimize import brentq, fsolve
 
 import eqopt
-from eqopt import tolerances as tol
+from eqopt.continuation.arclength import GAP_EVENT_RTOL
 from eqopt.continuation import trace
 
 N, DEPTH = 20, 0.3
@@ -56,8 +57,8 @@ def second_touchdown(eps):
         l = lam / N
         th = np.arctan((j - c) / a)
         return [l * np.sum(np.cos(th)) - 0.5, l * np.sum(np.sin(th)) + DEPTH, np.sin(th[-1]) - eps]
-    sol, info, ier, msg = fsolve(eqs, [1.0, N / 2 - 1, 1.3], xtol=1e-14, full_output=True)
-    assert ier == 1, msg
+    sol = fsolve(eqs, [1.0, N / 2 - 1, 1.3], xtol=1e-14, full_output=True)[0]
+    assert np.max(np.abs(eqs(sol))) < 1e-13   # converged (fsolve may stop at "xtol too small" at round-off)
     return sol[2]
 
 
@@ -80,14 +81,14 @@ def test_touchdown_events_match_the_closed_form(on_ground):
     assert len(ev) >= 3, [(e.value, e.detail) for e in ev]
     first, second = ev[0], ev[1:3]
     assert f"node {N // 2} on obstacle 0" in first.detail
-    ref1 = first_touchdown(tol.SLACK_RTOL)
-    assert abs(first.value - ref1) < 1e-8
+    ref1 = first_touchdown(GAP_EVENT_RTOL)
+    assert abs(first.value - ref1) < 1e-9
     # the threshold offset is resolved: the exact touchdown lies further away than the tolerance
     assert abs(first_touchdown(0.0) - ref1) > 1e-8
-    ref2 = second_touchdown(tol.SLACK_RTOL)
+    ref2 = second_touchdown(GAP_EVENT_RTOL)
     assert {e.detail for e in second} == {f"contact of node {n} on obstacle 0" for n in (N // 2 - 1, N // 2 + 1)}
     for e in second:
-        assert abs(e.value - ref2) < 1e-8
+        assert abs(e.value - ref2) < 1e-9
 
 
 def test_states_between_the_events_rest_on_the_ground(on_ground):

@@ -60,6 +60,10 @@ LOCATE_MAX_ITER = 60
 ROW_SLOPE_STEP = 1e-6
 #: appended to an event's detail when the admissible continuation turns the parameter back there
 CORNER = ": the parameter turns back here (a corner of the branch: non-smooth fold)"
+#: an inactive obstacle or self-contact row is violated (a contact event) past this penetration, in units
+#: of l: half the check's limit, so the state at the event passes the check, yet far above round-off, so a
+#: row just released (gap ~ 1e-15) is not violated again at once
+GAP_EVENT_RTOL = 0.5 * tol.CHECK_PENETRATION_RTOL
 #: ds_min = ds * MIN_STEP_FACTOR unless given
 MIN_STEP_FACTOR = 1e-4
 
@@ -179,13 +183,14 @@ class _Tracer:
     # ---- events -------------------------------------------------------
     def row_values(self, u, active) -> np.ndarray:
         """Per row of the constraint set, a quantity that must stay >= 0: the multiplier of an active row
-        (in units of the largest tension, plus the check's limit), the gap g of an inactive row (units l)."""
+        (in units of the largest tension, plus the check's limit), the gap g of an inactive row (units l,
+        plus SLACK_RTOL for a link, GAP_EVENT_RTOL for an obstacle or self-contact row)."""
         prob, cons = self.fam.at(u[-1])
         nodes, lam = self.full_multipliers(u, active)
         tmax = max(float(np.max(np.abs(lam[:cons.N]))), prob.l)
         g = cons.values(nodes)
         act = lam / tmax + tol.CHECK_TENSION_RTOL
-        gap = g / prob.l + tol.SLACK_RTOL
+        gap = g / prob.l + np.where(cons.kind == RowKind.LINK, tol.SLACK_RTOL, GAP_EVENT_RTOL)
         return np.where(active, act, gap)
 
     def switch(self, u, active, k):
