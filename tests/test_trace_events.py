@@ -6,20 +6,17 @@ y = -d, d = 0.3.  With every link taut and no contact the equilibrium is the dis
 horizontal tension H is constant and the vertical force jumps by g l at each node, so link j makes the angle
 theta_j with tan theta_j = (j - (N - 1)/2) / a (a = H / (g l)), and the span closes:
 l sum_j cos theta_j = 1.  Its lowest node (N/2) sits at y = l sum_{j < N/2} sin theta_j.  The tracer
-activates the ground row of a node where its sign quantity ``gap / l + SLACK_RTOL`` crosses zero
-(``eqopt.continuation.arclength.GAP_EVENT_RTOL``: half the check's penetration limit), i.e. at
-``y = -d - GAP_EVENT_RTOL l``: the reference is that depth (the exact touchdown, y = -d, lies ~1e-8
-further in L/x0: GAP_EVENT_RTOL l / (d sag / d(L/x0))).
+locates an event at the zero of the bare row quantity (gap 0 here: the touchdown itself; the margin
+``GAP_EVENT_RTOL`` only decides that a step's end has penetrated).
 
 After the touchdown the middle node carries a contact force and each half is a discrete catenary of N/2
 links from its support to (1/2, -d): tan theta_j = (j - c) / a for j < N/2 (three unknowns a, c, L/x0;
 the span l sum cos theta_j = 1/2, the drop l sum sin theta_j = -d).  Nodes N/2 -+ 1 touch down (both
-at once, by symmetry) where their height is -d - GAP_EVENT_RTOL l: sin theta = GAP_EVENT_RTOL (the link
-beside the middle rises by that over its length).  Both references are solved by scipy (brentq / fsolve,
+at once, by symmetry) where their height reaches -d: the link beside the middle is horizontal.  Both references are solved by scipy (brentq / fsolve,
 to ~1e-13).  Tolerance 1e-9 in L/x0 (tighter than the brief's 1e-8): the located point is the root of the
 row value on the arclength to a relative bracket of 1e-10 (LOCATE_RTOL) with the corrector converged to
-~1e-12, so the error is ~1e-10.  The test fails a located event that is off by the threshold offset
-(3.7e-8 for the first: the test asserts it exceeds 1e-8), or only known to the step (ds = 0.02).
+~1e-12, so the error is ~1e-10.  The test fails an event located at the detection margin instead
+(3.7e-8 away for the first), or only known to the step (ds = 0.02).
 """
 
 import numpy as np
@@ -81,11 +78,11 @@ def test_touchdown_events_match_the_closed_form(on_ground):
     assert len(ev) >= 3, [(e.value, e.detail) for e in ev]
     first, second = ev[0], ev[1:3]
     assert f"node {N // 2} on obstacle 0" in first.detail
-    ref1 = first_touchdown(GAP_EVENT_RTOL)
+    ref1 = first_touchdown(0.0)
     assert abs(first.value - ref1) < 1e-9
-    # the threshold offset is resolved: the exact touchdown lies further away than the tolerance
-    assert abs(first_touchdown(0.0) - ref1) > 1e-8
-    ref2 = second_touchdown(GAP_EVENT_RTOL)
+    # the margin is resolved: a touchdown at the detection margin lies further away than the tolerance
+    assert abs(first_touchdown(GAP_EVENT_RTOL) - ref1) > 1e-8
+    ref2 = second_touchdown(0.0)
     assert {e.detail for e in second} == {f"contact of node {n} on obstacle 0" for n in (N // 2 - 1, N // 2 + 1)}
     for e in second:
         assert abs(e.value - ref2) < 1e-9

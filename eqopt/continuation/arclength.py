@@ -60,10 +60,13 @@ LOCATE_MAX_ITER = 60
 ROW_SLOPE_STEP = 1e-6
 #: appended to an event's detail when the admissible continuation turns the parameter back there
 CORNER = ": the parameter turns back here (a corner of the branch: non-smooth fold)"
-#: an inactive obstacle or self-contact row is violated (a contact event) past this penetration, in units
-#: of l: half the check's limit, so the state at the event passes the check, yet far above round-off, so a
-#: row just released (gap ~ 1e-15) is not violated again at once
+#: an inactive obstacle or self-contact row counts as violated at a step's end past this penetration, in
+#: units of l: half the check's limit (a state short of the next event passes the check), far above
+#: round-off (a row just toggled, its value ~1e-15, is not violated again at once).  The event itself is
+#: located at the bare zero (gap 0, or multiplier 0), where the two active sets agree
 GAP_EVENT_RTOL = 0.5 * tol.CHECK_PENETRATION_RTOL
+#: the same for a slack link going taut (stretch, relative to l): half the check's stretch limit
+LINK_EVENT_RTOL = 0.5 * tol.CHECK_STRETCH_RTOL
 #: ds_min = ds * MIN_STEP_FACTOR unless given
 MIN_STEP_FACTOR = 1e-4
 
@@ -181,16 +184,20 @@ class _Tracer:
         return nodes, lam
 
     # ---- events -------------------------------------------------------
-    def row_values(self, u, active) -> np.ndarray:
+    def row_values(self, u, active, margin: bool = True) -> np.ndarray:
         """Per row of the constraint set, a quantity that must stay >= 0: the multiplier of an active row
         (in units of the largest tension, plus the check's limit), the gap g of an inactive row (units l,
-        plus SLACK_RTOL for a link, GAP_EVENT_RTOL for an obstacle or self-contact row)."""
+        plus LINK_EVENT_RTOL for a link, GAP_EVENT_RTOL for an obstacle or self-contact row).  The margins
+        decide that a row has changed sign (above round-off); ``margin=False`` gives the bare quantity,
+        whose zero is where the event is located (multiplier 0, gap 0: the active sets agree there)."""
         prob, cons = self.fam.at(u[-1])
         nodes, lam = self.full_multipliers(u, active)
         tmax = max(float(np.max(np.abs(lam[:cons.N]))), prob.l)
         g = cons.values(nodes)
+        if not margin:
+            return np.where(active, lam / tmax, g / prob.l)
         act = lam / tmax + tol.CHECK_TENSION_RTOL
-        gap = g / prob.l + np.where(cons.kind == RowKind.LINK, tol.SLACK_RTOL, GAP_EVENT_RTOL)
+        gap = g / prob.l + np.where(cons.kind == RowKind.LINK, LINK_EVENT_RTOL, GAP_EVENT_RTOL)
         return np.where(active, act, gap)
 
     def switch(self, u, active, k):
@@ -430,10 +437,11 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
 
             def f_ev(s):
                 o = tr.correct(u, t, w, active, s)
-                return None if o is None else (float(tr.row_values(o[0], active)[k]), o)
-            if v0[k] > 0:
-                found_ev = _locate(f_ev, 0.0, h, float(v0[k]), float(vals[k]))
-            else:   # at its threshold at the step's start (an event simultaneous with the last one)
+                return None if o is None else (float(tr.row_values(o[0], active, False)[k]), o)
+            r0, r1 = (float(tr.row_values(x, active, False)[k]) for x in (u, u1))
+            if r0 > 0:
+                found_ev = _locate(f_ev, 0.0, h, r0, r1)
+            else:   # at its zero at the step's start (an event simultaneous with the last one)
                 found_ev = (0.0, (u, t, sign, 0), 0.0)
             if found_ev is not None:
                 s_e, o, _width = found_ev
