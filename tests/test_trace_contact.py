@@ -26,7 +26,7 @@ import eqopt
 from eqopt import tolerances as tol
 from eqopt.check import check_equilibrium
 from eqopt.continuation import sweep, trace
-from eqopt.continuation.arclength import GAP_EVENT_RTOL
+from eqopt.continuation.events import GAP_EVENT_RTOL
 
 N = 50
 

@@ -24,7 +24,7 @@ import pytest
 from scipy.optimize import brentq, fsolve
 
 import eqopt
-from eqopt.continuation.arclength import GAP_EVENT_RTOL
+from eqopt.continuation.events import GAP_EVENT_RTOL
 from eqopt.continuation import trace
 
 N, DEPTH = 20, 0.3

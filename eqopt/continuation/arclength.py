@@ -13,15 +13,21 @@ multipliers of :class:`~eqopt.solvers.newton.ActiveSystem` and the parameter (se
   by :data:`GROWTH` after an easy corrector, up to ``ds_max``.
 * Special points, located by root finding on the arclength between two points (Illinois / bisection):
   folds (the parameter component of the tangent changes sign), branch points (the sign of the bordered
-  determinant changes without a fold), active-set events (a tension or contact force of an active row
-  goes negative: the row is dropped; an inactive link or obstacle row is violated: it is added).  At
-  an event the state is re-solved at fixed parameter on the new active set and the branch continues.
+  determinant changes without a fold), active-set events (:mod:`eqopt.continuation.events`: a tension
+  or contact force of an active row goes negative: the row is dropped; an inactive link, obstacle or
+  self-contact row is violated: it is added).  An event cuts the step (folds and branch points are
+  looked for before it); the state is re-solved at fixed parameter on the new active set and the
+  branch continues in the sense the toggled row's sign condition admits (a corner when that turns
+  the parameter back).
+* Self-contact (``scene.self_contact``): the pairs the lazy scheme of :mod:`eqopt.solvers.contact`
+  would constrain are added as inactive rows at every point (:func:`~eqopt.continuation.events.candidate_pairs`),
+  so a pair reaching the contact distance is an event like the others.
 * Every point is assembled into an :class:`~eqopt.result.Equilibrium` the way :func:`eqopt.solve`
   does (independent check, kinks, regime) and its stability taken from :mod:`eqopt.stability`.
 
-Not handled (reported in the point rows, not acted on): self-contact.  A state that crosses itself
-is flagged ``self_intersecting`` and fails the independent check (``check_ok`` False): such members are
-followed only to locate the folds of the smooth family (the continuum arch fold is defined the same way).
+With ``self_contact=False`` a state that crosses itself is flagged ``self_intersecting`` and fails the
+independent check (``check_ok`` False): such members are followed, e.g. to locate the folds of the
+smooth family (the continuum arch fold is defined the same way).
 """
 
 from __future__ import annotations
@@ -32,13 +38,12 @@ from dataclasses import replace
 import numpy as np
 
 from .. import tolerances as tol
-from ..constraints import RowKind
 from ..result import Equilibrium, Status
 from ..scene import Scene
 from ..solvers.base import RawSolution
 from ..solvers.newton import NewtonOptions, NewtonResult, iterate, solve_constraints
 from .bordered import Bordered, Family, tangent, weights
-from .selfcontact import candidate_pairs, pair_label
+from .events import CORNER, candidate_pairs, event_label, locate_from_zero, row_slope, row_values, state_of
 from .branches import BRANCH_POINT, EVENT, FOLD, PointRow, SpecialPoint, TracePoint, TraceResult
 from .sweeps import PARAMETERS
 
@@ -55,18 +60,6 @@ CORRECTOR_MAX_ITER = 15
 #: root finding on the arclength: bracket width (relative to the step) and iteration limit
 LOCATE_RTOL = 1e-10
 LOCATE_MAX_ITER = 60
-#: arclength step of the central difference that orients the tangent after an event (row values are smooth
-#: in u: truncation O(step^2) is far below the O(1) slopes it decides the sign of)
-ROW_SLOPE_STEP = 1e-6
-#: appended to an event's detail when the admissible continuation turns the parameter back there
-CORNER = ": the parameter turns back here (a corner of the branch: non-smooth fold)"
-#: an inactive obstacle or self-contact row counts as violated at a step's end past this penetration, in
-#: units of l: half the check's limit (a state short of the next event passes the check), far above
-#: round-off (a row just toggled, its value ~1e-15, is not violated again at once).  The event itself is
-#: located at the bare zero (gap 0, or multiplier 0), where the two active sets agree
-GAP_EVENT_RTOL = 0.5 * tol.CHECK_PENETRATION_RTOL
-#: the same for a slack link going taut (stretch, relative to l): half the check's stretch limit
-LINK_EVENT_RTOL = 0.5 * tol.CHECK_STRETCH_RTOL
 #: ds_min = ds * MIN_STEP_FACTOR unless given
 MIN_STEP_FACTOR = 1e-4
 
@@ -103,11 +96,6 @@ class _Tracer:
         self.x0, self.q = scene.x0, self.fam.q
         #: self-contact rows are grown along the branch (eqopt.continuation.selfcontact)
         self.contact = bool(scene.self_contact)
-
-    def row_slope(self, u, t, active, k) -> float:
-        """d/ds of row ``k``'s sign quantity (:meth:`row_values`) along ``t`` at ``u`` (central difference)."""
-        e = ROW_SLOPE_STEP
-        return float(self.row_values(u + e * t, active)[k] - self.row_values(u - e * t, active)[k]) / (2 * e)
 
     def tag(self, special: list) -> None:
         """Attach the current self-contact pairs to the last special point (its state's rows refer to them)."""
@@ -177,28 +165,11 @@ class _Tracer:
 
     def full_multipliers(self, u, active) -> tuple[np.ndarray, np.ndarray]:
         """(nodes (N+1, 2) scaled, multipliers (M,) in constraint-set order) of a state."""
-        sysm = self.fam.system(u[-1], active)
-        nodes = sysm.unpack(u[:-1])[0]
-        lam = np.zeros(active.size)
-        lam[sysm.rows] = u[sysm.nx:-1]
-        return nodes, lam
+        return state_of(self.fam, u, active)
 
-    # ---- events -------------------------------------------------------
     def row_values(self, u, active, margin: bool = True) -> np.ndarray:
-        """Per row of the constraint set, a quantity that must stay >= 0: the multiplier of an active row
-        (in units of the largest tension, plus the check's limit), the gap g of an inactive row (units l,
-        plus LINK_EVENT_RTOL for a link, GAP_EVENT_RTOL for an obstacle or self-contact row).  The margins
-        decide that a row has changed sign (above round-off); ``margin=False`` gives the bare quantity,
-        whose zero is where the event is located (multiplier 0, gap 0: the active sets agree there)."""
-        prob, cons = self.fam.at(u[-1])
-        nodes, lam = self.full_multipliers(u, active)
-        tmax = max(float(np.max(np.abs(lam[:cons.N]))), prob.l)
-        g = cons.values(nodes)
-        if not margin:
-            return np.where(active, lam / tmax, g / prob.l)
-        act = lam / tmax + tol.CHECK_TENSION_RTOL
-        gap = g / prob.l + np.where(cons.kind == RowKind.LINK, LINK_EVENT_RTOL, GAP_EVENT_RTOL)
-        return np.where(active, act, gap)
+        """The rows' sign quantities (:func:`eqopt.continuation.events.row_values`)."""
+        return row_values(self.fam, u, active, margin)
 
     def switch(self, u, active, k):
         """Toggle row ``k`` and re-solve at fixed parameter: (u, active) or None."""
@@ -439,10 +410,8 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
                 o = tr.correct(u, t, w, active, s)
                 return None if o is None else (float(tr.row_values(o[0], active, False)[k]), o)
             r0, r1 = (float(tr.row_values(x, active, False)[k]) for x in (u, u1))
-            if r0 > 0:
-                found_ev = _locate(f_ev, 0.0, h, r0, r1)
-            else:   # at its zero at the step's start (an event simultaneous with the last one)
-                found_ev = (0.0, (u, t, sign, 0), 0.0)
+            found_ev = _locate(f_ev, 0.0, h, r0, r1) if r0 > 0 else \
+                locate_from_zero(_locate, f_ev, row_slope(tr.fam, u, t, active, k), u, t, sign, h, r1)
             if found_ev is not None:
                 s_e, o, _width = found_ev
                 u1, t1, sign1, its = o
@@ -470,13 +439,7 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
                             "bordered determinant changes sign")
                 tr.tag(special)
         if k is not None:
-            prob, cons = tr.fam.at(u1[-1])
-            if cons.kind[k] == RowKind.LINK:
-                what = ("link %d goes slack" if active[k] else "link %d goes taut") % cons.a[k]
-            elif cons.kind[k] == RowKind.PAIR:
-                what = pair_label(cons, k, bool(active[k]))
-            else:
-                what = ("release" if active[k] else "contact") + f" of node {cons.a[k]} on obstacle {cons.b[k]}"
+            what = event_label(tr.fam.at(u1[-1])[1], k, bool(active[k]))
             add_special(EVENT, u1, t1, s_total + h, 0.0 if found_ev is None else found_ev[2], what)
             tr.tag(special)
             sw = tr.switch(u1, active, k)
@@ -498,7 +461,7 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
             guess[:nx], guess[-1] = t1[:nx], t1[-1]
             t_in = t1[-1]
             t1, sign1 = tangent(tr.fam, active, u1, guess, w)
-            if tr.row_slope(u1, t1, active, k) < 0:
+            if row_slope(tr.fam, u1, t1, active, k) < 0:
                 # ... unless the toggled row's sign condition fails that way: the admissible continuation
                 # on the new active set is the other sense (complementarity picks the branch's direction)
                 t1, sign1 = -t1, -sign1

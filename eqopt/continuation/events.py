@@ -1,0 +1,107 @@
+"""Active-set events along a trace: the rows' sign quantities, self-contact candidates, labels.
+
+**Sign quantities** (:func:`row_values`): per row of the constraint set a quantity that must stay >= 0, the
+multiplier of an active row (units of the largest tension), the gap of an inactive row (units l).  A step's
+end with a quantity below minus its margin (the check's compression limit; half the check's stretch or
+penetration limit: :data:`LINK_EVENT_RTOL`, :data:`GAP_EVENT_RTOL`) has crossed an event; the event is
+located at the bare zero (multiplier 0, gap 0), where the two active sets agree.  After the switch the
+new tangent's sense is the one in which the toggled row's quantity grows (:func:`row_slope`): when that
+turns the parameter back the event is a corner of the branch (:data:`CORNER`, a non-smooth fold).
+
+**Self-contact rows.**  The pairs are not known in advance.  After every accepted point (and at the start) the tracer asks
+:func:`candidate_pairs` for the pairs the lazy scheme of :mod:`eqopt.solvers.contact` would constrain
+at that state - node pairs closer than ``CONTACT_DISTANCE (1 + CONTACT.margin) l`` and the
+neighbourhoods of crossing links (:func:`~eqopt.solvers.contact.pairs_to_add`) - and adds the new ones
+as INACTIVE rows (:meth:`~eqopt.continuation.bordered.Family.with_pairs`).  An inactive row's gap is
+then one of the sign conditions of the active-set events: where a pair's distance reaches the contact
+distance along the branch the tracer locates the event, activates the row and re-solves at that
+parameter; an active pair whose force goes negative is released the same way.  Since every pair
+within the margin of a point is already a row, a pair that is violated at the end of a step was at
+least the contact distance apart at its start (the located event lies inside the step).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import tolerances as tol
+from ..constraints import RowKind, normalise_pairs
+from ..geometry import crossing_link_pairs
+from ..solvers.contact import pairs_to_add
+
+__all__ = ["candidate_pairs", "event_label", "row_values", "row_slope", "locate_from_zero", "state_of",
+           "GAP_EVENT_RTOL", "LINK_EVENT_RTOL", "CORNER", "ROW_SLOPE_STEP"]
+
+#: an inactive obstacle or self-contact row counts as violated at a step's end past this penetration, in
+#: units of l: half the check's limit (a state short of the next event passes the check), far above
+#: round-off (a row just toggled, its value ~1e-15, is not violated again at once)
+GAP_EVENT_RTOL = 0.5 * tol.CHECK_PENETRATION_RTOL
+#: the same for a slack link going taut (stretch, relative to l): half the check's stretch limit
+LINK_EVENT_RTOL = 0.5 * tol.CHECK_STRETCH_RTOL
+#: arclength step of the central difference that orients the tangent after an event (row values are smooth
+#: in u: truncation O(step^2) is far below the O(1) slopes it decides the sign of)
+ROW_SLOPE_STEP = 1e-6
+#: appended to an event's detail when the admissible continuation turns the parameter back there
+CORNER = ": the parameter turns back here (a corner of the branch: non-smooth fold)"
+
+
+def state_of(fam, u, active) -> tuple[np.ndarray, np.ndarray]:
+    """(nodes (N+1, 2) scaled, multipliers (M,) in constraint-set order) of a state ``u`` of a Family."""
+    sysm = fam.system(u[-1], active)
+    nodes = sysm.unpack(u[:-1])[0]
+    lam = np.zeros(active.size)
+    lam[sysm.rows] = u[sysm.nx:-1]
+    return nodes, lam
+
+
+def row_values(fam, u, active, margin: bool = True) -> np.ndarray:
+    """The rows' sign quantities at ``u`` (see the module docstring), plus their margins unless ``margin=False``."""
+    prob, cons = fam.at(u[-1])
+    nodes, lam = state_of(fam, u, active)
+    tmax = max(float(np.max(np.abs(lam[:cons.N]))), prob.l)
+    g = cons.values(nodes)
+    if not margin:
+        return np.where(active, lam / tmax, g / prob.l)
+    act = lam / tmax + tol.CHECK_TENSION_RTOL
+    gap = g / prob.l + np.where(cons.kind == RowKind.LINK, LINK_EVENT_RTOL, GAP_EVENT_RTOL)
+    return np.where(active, act, gap)
+
+
+def row_slope(fam, u, t, active, k) -> float:
+    """d/ds of row ``k``'s sign quantity along ``t`` at ``u`` (central difference)."""
+    e = ROW_SLOPE_STEP
+    return float(row_values(fam, u + e * t, active)[k] - row_values(fam, u - e * t, active)[k]) / (2 * e)
+
+
+def locate_from_zero(locate, f_ev, slope: float, u, t, sign, h, r1):
+    """The event of a row in a step that starts at (or just below) the row's zero: a row just toggled (value
+    0) that rises first (``slope`` > 0) and comes back inside the step has its root in the interior, found by
+    ``locate`` from the first positive of a few interior samples; otherwise the row is at its zero together
+    with the last event (simultaneous) and the event is at the step's start.  Returns locate's triple."""
+    if slope > 0:
+        for s_in in (0.5 * h, 0.25 * h, 0.125 * h, 0.0625 * h):
+            o = f_ev(s_in)
+            if o is not None and o[0] > 0:
+                found = locate(f_ev, s_in, h, o[0], r1)
+                if found is not None:
+                    return found
+    return 0.0, (u, t, sign, 0), 0.0
+
+
+def candidate_pairs(problem, nodes: np.ndarray, have: np.ndarray) -> np.ndarray:
+    """Pairs (K, 2) the lazy scheme would constrain at ``nodes`` (scaled units) that ``have`` lacks."""
+    new = normalise_pairs(sorted(pairs_to_add(problem, nodes, crossing_link_pairs(nodes))))
+    if not len(new) or not len(have):
+        return new
+    base = problem.N + 1
+    old = np.asarray(have, int)
+    return new[~np.isin(new[:, 0] * base + new[:, 1], old[:, 0] * base + old[:, 1])]
+
+
+def event_label(cons, k: int, was_active: bool) -> str:
+    """Words for the event of row ``k`` of a constraint set (``was_active``: the row is dropped)."""
+    if cons.kind[k] == RowKind.LINK:
+        return f"link {int(cons.a[k])} goes " + ("slack" if was_active else "taut")
+    if cons.kind[k] == RowKind.PAIR:
+        return f"self-contact ({int(cons.a[k])}, {int(cons.b[k])}) " + ("released" if was_active else "closes")
+    return ("release" if was_active else "contact") + f" of node {int(cons.a[k])} on obstacle {int(cons.b[k])}"
