@@ -84,6 +84,12 @@ def richardson(ns, vals):
     return est, p, abs(f3 - est)
 
 
+def approach(tr, sp):
+    """The stability of the traced points just before a special point (how the branch arrives there)."""
+    before = [p for p in tr.points if p.row.arclength < sp.arclength - 1e-12]
+    return f"{before[-1].row.stability} before it" if before else "no point before it"
+
+
 def special_rows(name, tr):
     out = []
     closes = [e for e in tr.events if e.detail.endswith("closes") and CORNER not in e.detail]
@@ -144,15 +150,17 @@ def main():
         if p.direction == "down":   # the down pass follows the arch from h/g = 2.5
             cands = [sp for sp in arch.special if sp.kind == "branch point" and sp.check_ok]
             what = "the arch's branch point (where it loses stability; its fold lies further down)"
-        else:                       # the up pass follows the stable self-contact branch
-            cands = [sp for sp in (off.special if off is not None else ()) if sp.kind == "fold"]
-            what = "the fold of the stable (offset) self-contact branch"
+        else:                       # the up pass follows a stable self-contact branch
+            cands = [sp for name, tr, _ in branches[1:] for sp in tr.folds]
+            what = "the fold of a self-contact branch"
         if not cands:
             md.append(f"- {p.direction} jump at h/g = {p.value:.2f}: no candidate special point was traced")
             continue
         sp = min(cands, key=lambda c: abs(c.value - p.value))
         inside = p.value - 0.02 < sp.value <= p.value if p.direction == "up" else p.value <= sp.value < p.value + 0.02
-        md.append(f"- {p.direction} jump at h/g = {p.value:.2f} ({p.record.events}): {what} at {sp.value:.6f} "
+        owner = next(name for name, tr, _ in branches if sp in tr.special)
+        md.append(f"- {p.direction} jump at h/g = {p.value:.2f} ({p.record.events}): {what} ({owner} branch, "
+                  f"{approach(next(tr for name, tr, _ in branches if name == owner), sp)}) at {sp.value:.6f} "
                   f"({'inside' if inside else 'NOT inside'} the sweep step before the jump)")
     md.append("")
 
@@ -216,12 +224,13 @@ def main():
 
     # ---- other length ratios (N = 100) ----
     md += ["## Other length ratios (N = 100)", "",
-           "| L/x0 | first contact | contact branch point | offset contact fold | sweep up-jump (step 0.02) | "
-           "arch branch point | smooth arch fold | continuum fold | time [s] |", "|---|---|---|---|---|---|---|---|---|"]
+           "| L/x0 | first contact | contact branch point | symmetric contact fold | switched branch: first "
+           "special points | sweep up-jump (step 0.02) | the traced fold at the up-jump | arch branch point | "
+           "smooth arch fold | continuum fold | time [s] |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for ell in (1.1, 2.0):
         c = pressure_arch_end(ell)
         t0 = time.perf_counter()
-        s_, o_ = contact_branches(100, ell, stability=False, max_points=40 if QUICK else 600)
+        s_, o_ = contact_branches(100, ell, max_points=40 if QUICK else 600)
         a_ = arch_branch(100, ell, max_points=200, max_folds=1)
         el = time.perf_counter() - t0
         swl = sweep(tent(100, ell), "h", np.round(np.arange(0.0, (3.0 if ell >= 2 else 2.5) + 1e-9, 0.02), 10),
@@ -229,11 +238,20 @@ def main():
         up = [p.value for p in swl.points if p.record.branch_jump]
         first = next((e.value for e in s_.events if "self-contact" in e.detail), np.nan)
         sbp = next((b.value for b in s_.branch_points if b.value > first), np.nan)
-        ofold = o_.folds[0].value if o_ is not None and o_.folds else np.nan
+        sfold = s_.folds[0].value if s_.folds else np.nan
+        offs = "-" if o_ is None else ", ".join(f"{sp.kind}{' (corner)' if CORNER in sp.detail else ''} "
+                                                f"{sp.value:.6f}" for sp in o_.special
+                                                if sp.kind != "event" or CORNER in sp.detail)
+        folds = [(sp, tr) for tr in ((s_, o_) if o_ is not None else (s_,)) for sp in tr.folds]
+        at = "-"
+        if up and folds:
+            sp, tr = min(folds, key=lambda f: abs(f[0].value - up[0]))
+            at = (f"{'symmetric' if tr is s_ else 'switched'} branch fold {sp.value:.6f} ({approach(tr, sp)}; "
+                  f"{'inside' if up[0] - 0.02 < sp.value <= up[0] else 'NOT inside'} the step)")
         afold = a_.folds[0].value if a_.folds else np.nan
         abp = next((b.value for b in a_.branch_points if b.value > afold), np.nan)
-        md.append(f"| {ell} | {first:.6f} | {sbp:.6f} | {ofold:.6f} | {up or 'none'} | {abp:.6f} | {afold:.6f} | "
-                  f"{c.fold:.6f} | {el:.1f} |")
+        md.append(f"| {ell} | {first:.6f} | {sbp:.6f} | {sfold:.6f} | {offs} | {up or 'none'} | {at} | {abp:.6f} | "
+                  f"{afold:.6f} | {c.fold:.6f} | {el:.1f} |")
     md += ["", "How to read the diagram: the sagging string (rise - sag < 0) folds onto itself at the first "
            "contact; the symmetric zipper (node pairs (N/2 - k, N/2 + k)) is stable only until its branch point, "
            "a few contacts later; the branch switched onto there, the offset zipper (pairs (i, j) and (i, j + 1) "
