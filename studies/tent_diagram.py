@@ -56,15 +56,15 @@ def arch_branch(N, ell=L_RATIO, contact=False, max_points=90, max_folds=None, **
                  max_points=max_points, max_folds=max_folds, **kw)
 
 
-def contact_branches(N, ell=L_RATIO, stability=True, max_points=400):
+def contact_branches(N, ell=L_RATIO, stability=True, max_points=400, off_folds=1):
     """(symmetric, offset): the sagging branch traced up from h/g = 0 into self-contact to its first fold,
-    and the branch switched onto at its first branch point past the first contact, to that branch's fold."""
+    and the branch switched onto at its first branch point past the first contact, to its ``off_folds``-th fold."""
     sym = trace(tent(N, ell), "h", 0.0, 3.0, ds=0.05, ds_max=0.15, max_points=max_points, max_folds=1,
                 stability=stability)
     first = next((e.value for e in sym.events if "self-contact" in e.detail), np.inf)
     bps = [b for b in sym.branch_points if b.value > first]
     off = trace(tent(N, ell), "h", 0.0, 3.0, ds=0.02, ds_max=0.1, max_points=max_points, branch_from=bps[0],
-                sense=1, max_folds=1, stability=stability) if bps else None
+                sense=1, max_folds=off_folds, stability=stability) if bps else None
     return sym, off
 
 
@@ -82,6 +82,17 @@ def richardson(ns, vals):
     p = np.log(abs(d1 / d2)) / np.log(ns[-1] / ns[-2])
     est = f3 + d2 / ((ns[-1] / ns[-2]) ** p - 1)
     return est, p, abs(f3 - est)
+
+
+def jump_fold(branches, value, step=0.02):
+    """(fold, branch name) for an up-jump at ``value``: a fold inside the sweep step before it that the branch
+    approaches stably (the sweep follows stable states), else the nearest fold of any branch."""
+    folds = [(sp, name, tr) for name, tr in branches if tr is not None for sp in tr.folds]
+    if not folds:
+        return None, None
+    good = [f for f in folds if value - step < f[0].value <= value and approach(f[2], f[0]).startswith("stable")]
+    sp, name, _ = min(good or folds, key=lambda f: abs(f[0].value - value))
+    return sp, name
 
 
 def approach(tr, sp):
@@ -151,8 +162,9 @@ def main():
             cands = [sp for sp in arch.special if sp.kind == "branch point" and sp.check_ok]
             what = "the arch's branch point (where it loses stability; its fold lies further down)"
         else:                       # the up pass follows a stable self-contact branch
-            cands = [sp for name, tr, _ in branches[1:] for sp in tr.folds]
+            cands = [jump_fold([(name, tr) for name, tr, _ in branches[1:]], p.value)[0]]
             what = "the fold of a self-contact branch"
+        cands = [c for c in cands if c is not None]
         if not cands:
             md.append(f"- {p.direction} jump at h/g = {p.value:.2f}: no candidate special point was traced")
             continue
@@ -230,7 +242,7 @@ def main():
     for ell in (1.1, 2.0):
         c = pressure_arch_end(ell)
         t0 = time.perf_counter()
-        s_, o_ = contact_branches(100, ell, max_points=40 if QUICK else 600)
+        s_, o_ = contact_branches(100, ell, max_points=40 if QUICK else 600, off_folds=2)
         a_ = arch_branch(100, ell, max_points=200, max_folds=1)
         el = time.perf_counter() - t0
         swl = sweep(tent(100, ell), "h", np.round(np.arange(0.0, (3.0 if ell >= 2 else 2.5) + 1e-9, 0.02), 10),
@@ -242,11 +254,11 @@ def main():
         offs = "-" if o_ is None else ", ".join(f"{sp.kind}{' (corner)' if CORNER in sp.detail else ''} "
                                                 f"{sp.value:.6f}" for sp in o_.special
                                                 if sp.kind != "event" or CORNER in sp.detail)
-        folds = [(sp, tr) for tr in ((s_, o_) if o_ is not None else (s_,)) for sp in tr.folds]
         at = "-"
-        if up and folds:
-            sp, tr = min(folds, key=lambda f: abs(f[0].value - up[0]))
-            at = (f"{'symmetric' if tr is s_ else 'switched'} branch fold {sp.value:.6f} ({approach(tr, sp)}; "
+        sp, name = jump_fold([("symmetric", s_), ("switched", o_)], up[0]) if up else (None, None)
+        if sp is not None:
+            tr = s_ if name == "symmetric" else o_
+            at = (f"{name} branch fold {sp.value:.6f} ({approach(tr, sp)}; "
                   f"{'inside' if up[0] - 0.02 < sp.value <= up[0] else 'NOT inside'} the step)")
         afold = a_.folds[0].value if a_.folds else np.nan
         abp = next((b.value for b in a_.branch_points if b.value > afold), np.nan)

@@ -465,8 +465,8 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
                 # ... unless the toggled row's sign condition fails that way: the admissible continuation
                 # on the new active set is the other sense (complementarity picks the branch's direction)
                 t1, sign1 = -t1, -sign1
-                if t1[-1] * t_in < 0:
-                    special[-1] = replace(special[-1], detail=special[-1].detail + CORNER)
+            if t1[-1] * t_in < 0:   # the parameter turns back at the event
+                special[-1] = replace(special[-1], detail=special[-1].detail + CORNER)
         s_total += h
         # ---- end of the range ----
         if not (lo - 1e-12 <= u1[-1] <= hi + 1e-12):
