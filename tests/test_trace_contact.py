@@ -120,3 +120,22 @@ def test_sweep_up_jump_lies_at_the_traced_fold(offset):
     assert "contact_off" in j.record.events      # from the self-contact branch ...
     assert j.record.regime == "smooth"            # ... to the (contact-free) arch
     assert j.value - step < fold.value <= j.value
+
+
+def test_family_with_pairs_keeps_the_state_unknowns(offset):
+    # growing the pair rows must not change what a state's unknowns mean: the residual of the same u on the
+    # old and the widened family is identical (inactive rows do not enter the equations)
+    from eqopt.continuation.bordered import Family
+    bp_state = [sp for sp in offset.special if sp.pairs is not None and len(sp.pairs)][-1]
+    u, _t, active = bp_state.state
+    fam = Family(tent(), "h", bp_state.pairs)
+    extra = np.array([[1, 3], [N - 3, N - 1], [5, N - 5]])
+    wide, act2 = fam.with_pairs(extra, active)
+    assert act2.size == active.size + 3 and act2.sum() == active.sum()
+    cons_old, cons_new = fam.at(u[-1])[1], wide.at(u[-1])[1]
+    on_old = {(cons_old.a[k], cons_old.b[k]) for k in np.flatnonzero(active[cons_old.pair_start:]) + cons_old.pair_start}
+    on_new = {(cons_new.a[k], cons_new.b[k]) for k in np.flatnonzero(act2[cons_new.pair_start:]) + cons_new.pair_start}
+    assert on_old == on_new and on_old
+    r_old = fam.system(u[-1], active).residual(u[:-1])
+    r_new = wide.system(u[-1], act2).residual(u[:-1])
+    assert np.array_equal(r_old, r_new)
