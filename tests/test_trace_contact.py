@@ -133,8 +133,9 @@ def test_family_with_pairs_keeps_the_state_unknowns(offset):
     wide, act2 = fam.with_pairs(extra, active)
     assert act2.size == active.size + 3 and act2.sum() == active.sum()
     cons_old, cons_new = fam.at(u[-1])[1], wide.at(u[-1])[1]
-    on_old = {(cons_old.a[k], cons_old.b[k]) for k in np.flatnonzero(active[cons_old.pair_start:]) + cons_old.pair_start}
-    on_new = {(cons_new.a[k], cons_new.b[k]) for k in np.flatnonzero(act2[cons_new.pair_start:]) + cons_new.pair_start}
+    def on(cons, act):
+        return {(cons.a[k], cons.b[k]) for k in cons.pair_start + np.flatnonzero(act[cons.pair_start:])}
+    on_old, on_new = on(cons_old, active), on(cons_new, act2)
     assert on_old == on_new and on_old
     r_old = fam.system(u[-1], active).residual(u[:-1])
     r_new = wide.system(u[-1], act2).residual(u[:-1])

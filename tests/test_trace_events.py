@@ -10,10 +10,11 @@ locates an event at the zero of the bare row quantity (gap 0 here: the touchdown
 ``GAP_EVENT_RTOL`` only decides that a step's end has penetrated).
 
 After the touchdown the middle node carries a contact force and each half is a discrete catenary of N/2
-links from its support to (1/2, -d): tan theta_j = (j - c) / a for j < N/2 (three unknowns a, c, L/x0;
-the span l sum cos theta_j = 1/2, the drop l sum sin theta_j = -d).  Nodes N/2 -+ 1 touch down (both
-at once, by symmetry) where their height reaches -d: the link beside the middle is horizontal.  Both references are solved by scipy (brentq / fsolve,
-to ~1e-13).  Tolerance 1e-9 in L/x0 (tighter than the brief's 1e-8): the located point is the root of the
+links from its support to (1/2, -d): tan theta_j = (j - c) / a for j < N/2 (three unknowns a, c, L/x0; the
+span l sum cos theta_j = 1/2, the drop l sum sin theta_j = -d). Nodes N/2 -+ 1 touch down (both at once, by
+symmetry) where their height reaches -d: the link beside the middle is horizontal. Both references are
+solved by scipy (brentq / fsolve, to ~1e-13).
+Tolerance 1e-9 in L/x0 (tighter than the brief's 1e-8): the located point is the root of the
 row value on the arclength to a relative bracket of 1e-10 (LOCATE_RTOL) with the corrector converged to
 ~1e-12, so the error is ~1e-10.  The test fails an event located at the detection margin instead
 (3.7e-8 away for the first), or only known to the step (ds = 0.02).

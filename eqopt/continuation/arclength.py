@@ -43,7 +43,7 @@ from ..scene import Scene
 from ..solvers.base import RawSolution
 from ..solvers.newton import NewtonOptions, NewtonResult, iterate, solve_constraints
 from .bordered import Bordered, Family, tangent, weights
-from .events import CORNER, candidate_pairs, event_label, locate_from_zero, row_slope, row_values, state_of
+from .events import CORNER, candidate_pairs, closed_loop, event_label, locate_from_zero, row_slope, row_values, state_of
 from .branches import BRANCH_POINT, EVENT, FOLD, PointRow, SpecialPoint, TracePoint, TraceResult
 from .sweeps import PARAMETERS
 
@@ -335,10 +335,9 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
             return TraceResult(scene, parameter, float(start), float(stop), tuple(points), tuple(special),
                                str(st["status"]), str(st["message"]), float(st["elapsed"]), str(out))
         u, t, active, sign = st["u"], st["t"], st["active"].astype(bool), int(st["sign"])
-        if "pairs" in st:   # the self-contact rows the trace had grown
-            tr.fam = Family(scene, parameter, st["pairs"])
+        tr.fam = Family(scene, parameter, st.get("pairs"))   # the self-contact rows the trace had grown
         if active.size != tr.fam.at(u[-1])[1].size:
-            raise ValueError(f"resume: the stored state has {active.size} constraint rows, the scene "
+            raise ValueError(f"resume: the stored state has {active.size} constraint rows, not "
                              f"{tr.fam.at(u[-1])[1].size}: a trace with self-contact rows needs its pairs stored")
         s_total, h, fresh = float(st["s"]), float(st["h"]), bool(st["fresh"])
         w = weights(u.size)
@@ -442,6 +441,10 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
             what = event_label(tr.fam.at(u1[-1])[1], k, bool(active[k]))
             add_special(EVENT, u1, t1, s_total + h, 0.0 if found_ev is None else found_ev[2], what)
             tr.tag(special)
+            if closed_loop(special, tr.x0):
+                status, message = "closed loop", f"'{what}' at {parameter} = {u1[-1]:.8g} again: the branch closed"
+                points.append(tr.record(len(points), s_total + h, u1, t1, sign1, active, its))
+                break
             sw = tr.switch(u1, active, k)
             if sw is None:
                 status, message = "event failed", f"re-solve after '{what}' at {parameter} = {u1[-1]:.8g} failed"
@@ -457,8 +460,7 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
             nx = tr.fam.system(u1[-1], active).nx
             u1, active = sw
             w = weights(u1.size)
-            guess = np.zeros(u1.size)   # orient the new tangent like the old one (nodes and parameter) ...
-            guess[:nx], guess[-1] = t1[:nx], t1[-1]
+            guess = np.concatenate([t1[:nx], np.zeros(u1.size - nx - 1), t1[-1:]])   # sense of the old tangent ...
             t_in = t1[-1]
             t1, sign1 = tangent(tr.fam, active, u1, guess, w)
             if row_slope(tr.fam, u1, t1, active, k) < 0:

@@ -8,16 +8,16 @@ located at the bare zero (multiplier 0, gap 0), where the two active sets agree.
 new tangent's sense is the one in which the toggled row's quantity grows (:func:`row_slope`): when that
 turns the parameter back the event is a corner of the branch (:data:`CORNER`, a non-smooth fold).
 
-**Self-contact rows.**  The pairs are not known in advance.  After every accepted point (and at the start) the tracer asks
-:func:`candidate_pairs` for the pairs the lazy scheme of :mod:`eqopt.solvers.contact` would constrain
-at that state - node pairs closer than ``CONTACT_DISTANCE (1 + CONTACT.margin) l`` and the
-neighbourhoods of crossing links (:func:`~eqopt.solvers.contact.pairs_to_add`) - and adds the new ones
-as INACTIVE rows (:meth:`~eqopt.continuation.bordered.Family.with_pairs`).  An inactive row's gap is
+**Self-contact rows.** The pairs are not known in advance. After every accepted point (and at the start)
+the tracer asks :func:`candidate_pairs` for the pairs the lazy scheme of :mod:`eqopt.solvers.contact`
+would constrain at that state - node pairs closer than ``CONTACT_DISTANCE (1 + CONTACT.margin) l`` and
+the neighbourhoods of crossing links (:func:`~eqopt.solvers.contact.pairs_to_add`) - and adds the new
+ones as INACTIVE rows (:meth:`~eqopt.continuation.bordered.Family.with_pairs`). An inactive row's gap is
 then one of the sign conditions of the active-set events: where a pair's distance reaches the contact
 distance along the branch the tracer locates the event, activates the row and re-solves at that
-parameter; an active pair whose force goes negative is released the same way.  Since every pair
-within the margin of a point is already a row, a pair that is violated at the end of a step was at
-least the contact distance apart at its start (the located event lies inside the step).
+parameter; an active pair whose force goes negative is released the same way. Since every pair within
+the margin of a point is already a row, a pair that is violated at the end of a step was at least the
+contact distance apart at its start (the located event lies inside the step).
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from ..constraints import RowKind, normalise_pairs
 from ..geometry import crossing_link_pairs
 from ..solvers.contact import pairs_to_add
 
-__all__ = ["candidate_pairs", "event_label", "row_values", "row_slope", "locate_from_zero", "state_of",
+__all__ = ["closed_loop", "candidate_pairs", "event_label", "row_values", "row_slope", "locate_from_zero", "state_of",
            "GAP_EVENT_RTOL", "LINK_EVENT_RTOL", "CORNER", "ROW_SLOPE_STEP"]
 
 #: an inactive obstacle or self-contact row counts as violated at a step's end past this penetration, in
@@ -96,6 +96,19 @@ def candidate_pairs(problem, nodes: np.ndarray, have: np.ndarray) -> np.ndarray:
     base = problem.N + 1
     old = np.asarray(have, int)
     return new[~np.isin(new[:, 0] * base + new[:, 1], old[:, 0] * base + old[:, 1])]
+
+
+#: a special point repeats an earlier one (the branch is a closed loop) when its parameter and nodes agree
+#: to this, relative (both are located to ~1e-10; distinct points of a branch differ by far more)
+LOOP_RTOL = 1e-8
+
+
+def closed_loop(special: list, x0: float) -> bool:
+    """Whether the last special point repeats an earlier one (same kind, detail, parameter and shape)."""
+    last = special[-1]
+    return any(sp.kind == last.kind and sp.detail == last.detail and
+               abs(sp.value - last.value) <= LOOP_RTOL * max(1.0, abs(last.value)) and
+               float(np.max(np.abs(sp.nodes - last.nodes))) <= LOOP_RTOL * x0 for sp in special[:-1])
 
 
 def event_label(cons, k: int, was_active: bool) -> str:
