@@ -140,3 +140,14 @@ def test_family_with_pairs_keeps_the_state_unknowns(offset):
     r_old = fam.system(u[-1], active).residual(u[:-1])
     r_new = wide.system(u[-1], act2).residual(u[:-1])
     assert np.array_equal(r_old, r_new)
+
+
+def test_trace_started_on_a_contact_state_finds_the_same_fold(offset):
+    # initial= an Equilibrium with self-contacts: its pairs start as active rows; the trace from a point of the
+    # offset branch reaches the same fold (two locations of one fold agree to the location accuracy, ~1e-10)
+    fold = offset.folds[0].value
+    p = [q for q in offset.points if q.row.contacts >= 5 and fold - 0.3 < q.value < fold - 0.1][0]
+    tr = trace(tent(), "h", p.value, 2.5, initial=p.equilibrium, ds=0.02, ds_max=0.1, max_points=200, max_folds=1,
+               stability=False)
+    assert tr.points[0].row.contacts == p.row.contacts
+    assert tr.folds and abs(tr.folds[0].value - fold) < 1e-8

@@ -137,8 +137,8 @@ class _Tracer:
                 raise ValueError(f"initial must be an Equilibrium or nodes of shape {(N + 1, 2)}, got {nodes.shape}")
             nodes = nodes / self.x0
             T = np.full(N, prob.l)
-        active = np.zeros(cons.size, dtype=bool)
-        active[:N] = True
+        active = np.zeros(cons.size, dtype=bool)   # taut links (a slack one is shorter than l by SLACK_RTOL)
+        active[:N] = np.hypot(*np.diff(nodes, axis=0).T) >= prob.l * (1 - tol.SLACK_RTOL)
         lam = np.zeros(cons.size)
         lam[:N] = T
         if len(contacts):
