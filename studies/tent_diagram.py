@@ -10,8 +10,9 @@ Writes studies/output/trace/:
   tent_diagram.png   the L/x0 = 1.5 diagram (N = 100): the branches, stable solid, unstable dashed, members
                      failing the independent check grey, folds / branch points / corners marked, the sweep's
                      (up-down, step 0.02) points and jump points on top;
-  fold_vs_N.png      the special points against N: the contact fold (the up-jump), the contact branch point,
-                     the smooth arch's fold (continuum comparison) and branch point;
+  fold_vs_N.png      the special points against N: the contact fold (the up-jump) and the contact branch point
+                     against their Richardson estimates (O(1/N): the contact distance is l), the smooth arch's
+                     fold against the continuum fold (O(1/N^2));
   tent_diagram.md    the tables: special points (N = 100), sweep jumps against them, special points vs N
                      (Richardson estimates), other length ratios, cost of a branch vs a sweep.
 
@@ -84,6 +85,24 @@ def richardson(ns, vals):
     return est, p, abs(f3 - est)
 
 
+def draw_diagram(traces, labels, markers, title, path):
+    """The whole diagram and two zooms (the first contacts and branch point; the contact branches' folds)."""
+    fig = new_figure(13.0, 5.5)
+    grid = fig.add_gridspec(2, 2, width_ratios=(1.6, 1.0))
+    ax = fig.add_subplot(grid[:, 0])
+    trace_diagram(traces, labels=labels, markers=markers, title=title, ax=ax)
+    for row, (xlim, ylim, what) in enumerate((((0.62, 0.86), (-0.565, -0.53), "first contacts, branch point"),
+                                               ((1.70, 1.86), (-0.36, -0.10), "the contact branches' folds"))):
+        z = fig.add_subplot(grid[row, 1])
+        trace_diagram(traces, labels=labels, markers=markers, title=f"zoom: {what}", ax=z)
+        z.set_xlim(*xlim)
+        z.set_ylim(*ylim)
+        z.get_legend().remove()
+        z.set_ylabel("(rise - sag) / x0")
+    fig.tight_layout()
+    _finish(fig, path)
+
+
 def jump_fold(branches, value, step=0.02):
     """(fold, branch name) for an up-jump at ``value``: a fold inside the sweep step before it that the branch
     approaches stably (the sweep follows stable states), else the nearest fold of any branch."""
@@ -132,8 +151,8 @@ def main():
     sym, off = contact_branches(N)
     sw = sweep(tent(N), "h", np.round(np.arange(0.0, 2.5001, 0.02), 10), directions="up-down", progress=False)
     markers = []
-    for d, style in (("up", dict(marker="o", ms=2.5, color="tab:cyan")), ("down", dict(marker="s", ms=3,
-                                                                                        mfc="none", color="k"))):
+    for d, style in (("up", dict(marker="o", ms=2, color="tab:cyan", alpha=0.6)),
+                     ("down", dict(marker="s", ms=2.5, mfc="none", color="k", alpha=0.4))):
         pts = [p for p in sw.points if p.direction == d and p.ok]
         markers.append(([p.value for p in pts], [p.record.rise - p.record.sag for p in pts], style, f"sweep {d}"))
     jumps = [p for p in sw.points if p.record.branch_jump]
@@ -144,9 +163,9 @@ def main():
                 ("symmetric contact", sym, "sagging -> symmetric self-contact (traced up from h/g = 0)")]
     if off is not None:
         branches.append(("offset contact", off, "offset self-contact (switched at the branch point)"))
-    trace_diagram([shown(b) for _, b, _ in branches], OUT / "tent_diagram.png", labels=[lab for *_, lab in branches],
-                  markers=markers, title=f"tent L/x0 = {L_RATIO}, N = {N} (F fold, B branch point, E corner); "
-                                         f"continuum arch fold {cont.fold:.5f}")
+    draw_diagram([shown(b) for _, b, _ in branches], [lab for *_, lab in branches], markers,
+                 f"tent L/x0 = {L_RATIO}, N = {N} (F fold, B branch point, E corner); continuum arch fold "
+                 f"{cont.fold:.5f}", OUT / "tent_diagram.png")
     md += ["## Special points at N = 100", "",
            "| branch | kind | h/g | detail | state at the point | passes the independent check |",
            "|---|---|---|---|---|---|"]
@@ -228,6 +247,7 @@ def main():
             ax.loglog(ns[:-1] if key != "afold" else ns, np.abs(v - ref)[:-1] if key != "afold" else np.abs(v - ref),
                       style, label=f"|{label} - {'continuum' if key == 'afold' else 'Richardson'}|")
     ax.loglog(ns, 0.5 * abs(rows[0]["afold"] - cont.fold) * (ns[0] / ns) ** 2, "k:", label="slope -2")
+    ax.loglog(ns, 0.02 * (ns[0] / ns), "k-.", lw=0.8, label="slope -1")
     ax.set_xlabel("N")
     ax.set_ylabel("h/g difference")
     ax.legend(fontsize=7)
