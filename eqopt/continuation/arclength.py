@@ -13,15 +13,21 @@ multipliers of :class:`~eqopt.solvers.newton.ActiveSystem` and the parameter (se
   by :data:`GROWTH` after an easy corrector, up to ``ds_max``.
 * Special points, located by root finding on the arclength between two points (Illinois / bisection):
   folds (the parameter component of the tangent changes sign), branch points (the sign of the bordered
-  determinant changes without a fold), active-set events (a tension or contact force of an active row
-  goes negative: the row is dropped; an inactive link or obstacle row is violated: it is added).  At
-  an event the state is re-solved at fixed parameter on the new active set and the branch continues.
+  determinant changes without a fold), active-set events (:mod:`eqopt.continuation.events`: a tension
+  or contact force of an active row goes negative: the row is dropped; an inactive link, obstacle or
+  self-contact row is violated: it is added).  An event cuts the step (folds and branch points are
+  looked for before it); the state is re-solved at fixed parameter on the new active set and the
+  branch continues in the sense the toggled row's sign condition admits (a corner when that turns
+  the parameter back).
+* Self-contact (``scene.self_contact``): the pairs the lazy scheme of :mod:`eqopt.solvers.contact`
+  would constrain are added as inactive rows at every point (:func:`~eqopt.continuation.events.candidate_pairs`),
+  so a pair reaching the contact distance is an event like the others.
 * Every point is assembled into an :class:`~eqopt.result.Equilibrium` the way :func:`eqopt.solve`
   does (independent check, kinks, regime) and its stability taken from :mod:`eqopt.stability`.
 
-Not handled (reported in the point rows, not acted on): self-contact.  A state that crosses itself
-is flagged ``self_intersecting`` and fails the independent check (``check_ok`` False): such members are
-followed only to locate the folds of the smooth family (the continuum arch fold is defined the same way).
+With ``self_contact=False`` a state that crosses itself is flagged ``self_intersecting`` and fails the
+independent check (``check_ok`` False): such members are followed, e.g. to locate the folds of the
+smooth family (the continuum arch fold is defined the same way).
 """
 
 from __future__ import annotations
@@ -32,12 +38,12 @@ from dataclasses import replace
 import numpy as np
 
 from .. import tolerances as tol
-from ..constraints import RowKind
 from ..result import Equilibrium, Status
 from ..scene import Scene
 from ..solvers.base import RawSolution
 from ..solvers.newton import NewtonOptions, NewtonResult, iterate, solve_constraints
 from .bordered import Bordered, Family, tangent, weights
+from .events import CORNER, candidate_pairs, closed_loop, event_label, locate_from_zero, row_slope, row_values, state_of
 from .branches import BRANCH_POINT, EVENT, FOLD, PointRow, SpecialPoint, TracePoint, TraceResult
 from .sweeps import PARAMETERS
 
@@ -88,12 +94,27 @@ class _Tracer:
         self.scene, self.parameter, self.stability = scene, parameter, stability
         self.fam = Family(scene, parameter)
         self.x0, self.q = scene.x0, self.fam.q
+        #: self-contact rows are grown along the branch (eqopt.continuation.selfcontact)
+        self.contact = bool(scene.self_contact)
+
+    def tag(self, special: list) -> None:
+        """Attach the current self-contact pairs to the last special point (its state's rows refer to them)."""
+        if self.contact and special and special[-1].pairs is None:
+            special[-1] = replace(special[-1], pairs=self.fam.pairs.copy())
+
+    def grow(self, u, active) -> np.ndarray:
+        """Add the candidate self-contact pairs of state ``u`` as inactive rows; ``active`` on the new rows."""
+        if not self.contact:
+            return active
+        prob = self.fam.at(u[-1])[0]
+        new = candidate_pairs(prob, self.full_multipliers(u, active)[0], self.fam.pairs)
+        if len(new):
+            self.fam, active = self.fam.with_pairs(new, active)
+        return active
 
     # ---- states -------------------------------------------------------
     def initial(self, start, initial) -> tuple[np.ndarray, np.ndarray, str]:
         """(u, active, message) of the first point, Newton-corrected at fixed ``start``."""
-        prob, cons = self.fam.at(start)
-        N = prob.N
         if initial is None:
             from .sweeps import scene_at
             from ..solve import solve
@@ -101,19 +122,28 @@ class _Tracer:
             if not initial.success:
                 raise RuntimeError(f"trace: no equilibrium at {self.parameter} = {start} to start from "
                                    f"({initial.status.value}: {initial.message}); pass initial=")
+        contacts = np.zeros((0, 3))
         if isinstance(initial, Equilibrium):
             nodes = np.asarray(initial.nodes, float) / self.x0
             T = np.asarray(initial.tension, float) / (self.q * self.x0)
-        else:
+            if self.contact and initial.contacts:   # start on a self-contact branch: its pairs are active rows
+                contacts = np.array([(c.i, c.j, c.force / (self.q * self.x0)) for c in initial.contacts])
+                self.fam = Family(self.scene, self.parameter, contacts[:, :2].astype(int))
+        prob, cons = self.fam.at(start)
+        N = prob.N
+        if not isinstance(initial, Equilibrium):
             nodes = np.asarray(initial, float)
             if nodes.shape != (N + 1, 2):
                 raise ValueError(f"initial must be an Equilibrium or nodes of shape {(N + 1, 2)}, got {nodes.shape}")
             nodes = nodes / self.x0
             T = np.full(N, prob.l)
-        active = np.zeros(cons.size, dtype=bool)
-        active[:N] = True
+        active = np.zeros(cons.size, dtype=bool)   # taut links (a slack one is shorter than l by SLACK_RTOL)
+        active[:N] = np.hypot(*np.diff(nodes, axis=0).T) >= prob.l * (1 - tol.SLACK_RTOL)
         lam = np.zeros(cons.size)
         lam[:N] = T
+        if len(contacts):
+            rows = cons.pair_rows(contacts[:, :2].astype(int))
+            active[rows], lam[rows] = True, contacts[:, 2]
         r, lam, run = solve_constraints(prob, cons, nodes, lam, active, _CORRECTOR)
         if not run.converged:
             raise RuntimeError(f"trace: the initial state does not converge at {self.parameter} = {start}: "
@@ -135,23 +165,11 @@ class _Tracer:
 
     def full_multipliers(self, u, active) -> tuple[np.ndarray, np.ndarray]:
         """(nodes (N+1, 2) scaled, multipliers (M,) in constraint-set order) of a state."""
-        sysm = self.fam.system(u[-1], active)
-        nodes = sysm.unpack(u[:-1])[0]
-        lam = np.zeros(active.size)
-        lam[sysm.rows] = u[sysm.nx:-1]
-        return nodes, lam
+        return state_of(self.fam, u, active)
 
-    # ---- events -------------------------------------------------------
-    def row_values(self, u, active) -> np.ndarray:
-        """Per row of the constraint set, a quantity that must stay >= 0: the multiplier of an active row
-        (in units of the largest tension, plus the check's limit), the gap g of an inactive row (units l)."""
-        prob, cons = self.fam.at(u[-1])
-        nodes, lam = self.full_multipliers(u, active)
-        tmax = max(float(np.max(np.abs(lam[:cons.N]))), prob.l)
-        g = cons.values(nodes)
-        act = lam / tmax + tol.CHECK_TENSION_RTOL
-        gap = g / prob.l + tol.SLACK_RTOL
-        return np.where(active, act, gap)
+    def row_values(self, u, active, margin: bool = True) -> np.ndarray:
+        """The rows' sign quantities (:func:`eqopt.continuation.events.row_values`)."""
+        return row_values(self.fam, u, active, margin)
 
     def switch(self, u, active, k):
         """Toggle row ``k`` and re-solve at fixed parameter: (u, active) or None."""
@@ -168,7 +186,7 @@ class _Tracer:
 
     # ---- records ------------------------------------------------------
     def record(self, index, s, u, t, sign, active, iterations) -> TracePoint:
-        from ..solve import _assemble
+        from ..solve import assemble
         from ..stability import assess_stability
         prob, cons = self.fam.at(u[-1])
         nodes, lam = self.full_multipliers(u, active)
@@ -176,7 +194,7 @@ class _Tracer:
         energy = prob.model.energy(nodes) if self.scene.load.is_conservative else None
         raw = RawSolution(nodes, nr.tension, Status.SOLVED, "trace", iterations, 0.0, "trace", energy=energy,
                           contacts=nr.contact_forces, obstacle_forces=nr.obstacle_forces)
-        eq = _assemble(prob, raw, "trace", "pseudo-arclength continuation", 0.0)
+        eq = assemble(prob, raw, "trace", "pseudo-arclength continuation", 0.0)
         st = assess_stability(eq) if self.stability else None
         if st is not None:
             eq = replace(eq, stability=st)
@@ -222,6 +240,11 @@ def _switch_start(tr: _Tracer, bp: SpecialPoint, sense: float):
     if sense not in (1, -1, 1.0, -1.0):
         raise ValueError(f"sense must be +1 or -1, got {sense!r}")
     u, t_p, active = (np.array(x) for x in bp.state)
+    if bp.pairs is not None:   # the self-contact rows of the traced branch at the point
+        tr.fam = Family(tr.scene, tr.parameter, bp.pairs)
+    if active.size != tr.fam.at(u[-1])[1].size:
+        raise ValueError("branch_from: the branch point's state has self-contact rows whose pairs it does not "
+                         "store (a branch point of a resumed trace): switching there is not supported")
     w = weights(u.size)
     phi = np.append(tr.null_vector(u, t_p, active), 0.0)
     phi -= np.dot(w * t_p, phi) * t_p
@@ -312,13 +335,19 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
             return TraceResult(scene, parameter, float(start), float(stop), tuple(points), tuple(special),
                                str(st["status"]), str(st["message"]), float(st["elapsed"]), str(out))
         u, t, active, sign = st["u"], st["t"], st["active"].astype(bool), int(st["sign"])
+        tr.fam = Family(scene, parameter, st.get("pairs"))   # the self-contact rows the trace had grown
+        if active.size != tr.fam.at(u[-1])[1].size:
+            raise ValueError(f"resume: the stored state has {active.size} constraint rows, not "
+                             f"{tr.fam.at(u[-1])[1].size}: a trace with self-contact rows needs its pairs stored")
         s_total, h, fresh = float(st["s"]), float(st["h"]), bool(st["fresh"])
         w = weights(u.size)
     elif branch_from is not None:
         u, t, active, sign = _switch_start(tr, branch_from, sense)
         w = weights(u.size)
+        active = tr.grow(u, active)
     else:
         u, active, _msg = tr.initial(float(start), initial)
+        active = tr.grow(u, active)
         if signs and np.any(tr.row_values(u, active) < 0):
             raise ValueError(f"initial: the state at {parameter} = {start:g} violates a sign condition (a compressed "
                              "link or a penetration); start elsewhere, or pass signs=False to follow its equations")
@@ -349,6 +378,8 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
                                     pt.row.sag, pt.row.rise, pt.row.check_ok, (uu.copy(), tt.copy(), active.copy())))
 
     while len(points) < max_points:
+        if signs:   # the candidate pairs of the step's start (new after an event's re-solve)
+            active = tr.grow(u, active)
         step = None
         while h >= ds_min:
             step = tr.correct(u, t, w, active, h)
@@ -360,10 +391,32 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
                                                 f"{parameter} = {u[-1]:.8g}"
             break
         u1, t1, sign1, its = step
-        if fresh:
+        first = fresh   # the first step away from a branch point: its parameter is extremal there (a
+        if fresh:       # pitchfork's branch), not a fold of the branch, so no fold test on this step
             sign, fresh = sign1, False
-        # ---- special points inside the step ----
-        if locate and t[-1] * t1[-1] < 0:
+        # ---- active-set events: the first row to change sign cuts the step at its located root ----
+        if signs:   # new self-contact candidates at the step's end, as inactive rows (their gaps are tested)
+            active = tr.grow(u1, active)
+        vals = tr.row_values(u1, active) if signs else np.zeros(0)
+        bad = np.flatnonzero(vals < 0)
+        k = found_ev = h_full = None
+        act_step = active   # the active set of this step (an event switches ``active`` at its end)
+        if bad.size:
+            v0 = tr.row_values(u, active)
+            k = int(bad[np.argmin(vals[bad] / np.maximum(v0[bad] - vals[bad], 1e-300))])  # first to cross
+
+            def f_ev(s):
+                o = tr.correct(u, t, w, active, s)
+                return None if o is None else (float(tr.row_values(o[0], active, False)[k]), o)
+            r0, r1 = (float(tr.row_values(x, active, False)[k]) for x in (u, u1))
+            found_ev = _locate(f_ev, 0.0, h, r0, r1) if r0 > 0 else \
+                locate_from_zero(_locate, f_ev, row_slope(tr.fam, u, t, active, k), u, t, sign, h, r1)
+            if found_ev is not None:
+                s_e, o, _width = found_ev
+                u1, t1, sign1, its = o
+                h, h_full = s_e, h   # the next step starts from the uncut length (s_e may be ~0)
+        # ---- special points inside the (possibly cut) step ----
+        if locate and not first and t[-1] * t1[-1] < 0:
             def f_fold(s):
                 o = tr.correct(u, t, w, active, s)
                 return None if o is None else (o[1][-1], o)
@@ -372,6 +425,7 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
                 s_f, o, width = found
                 add_special(FOLD, o[0], o[1], s_total + s_f, abs(width * o[1][-1]) + width ** 2,
                             "parameter turns back")
+                tr.tag(special)
         elif locate and sign1 != sign:
             def f_bp(s):
                 o = tr.correct(u, t, w, active, s)
@@ -382,25 +436,15 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
                 # the bordered matrix is singular at a branch point: keep the regular tangent of the step's start
                 add_special(BRANCH_POINT, o[0], t, s_total + s_b, width * abs(t[-1]),
                             "bordered determinant changes sign")
-        # ---- active-set events ----
-        vals = tr.row_values(u1, active) if signs else np.zeros(0)
-        bad = np.flatnonzero(vals < 0)
-        if bad.size:
-            v0 = tr.row_values(u, active)
-            k = int(bad[np.argmin(vals[bad] / np.maximum(v0[bad] - vals[bad], 1e-300))])  # first to cross
-
-            def f_ev(s):
-                o = tr.correct(u, t, w, active, s)
-                return None if o is None else (float(tr.row_values(o[0], active)[k]), o)
-            found = _locate(f_ev, 0.0, h, float(v0[k]), float(vals[k])) if v0[k] > 0 else None
-            if found is not None:
-                s_e, o, width = found
-                u1, t1, sign1, its = o
-                h = s_e
-            prob, cons = tr.fam.at(u1[-1])
-            what = ("link %d goes slack" if active[k] else "link %d goes taut") % cons.a[k] \
-                if cons.kind[k] == RowKind.LINK else (("release" if active[k] else "contact") + f" at row {k}")
-            add_special(EVENT, u1, t1, s_total + h, 0.0 if found is None else found[2], what)
+                tr.tag(special)
+        if k is not None:
+            what = event_label(tr.fam.at(u1[-1])[1], k, bool(active[k]))
+            add_special(EVENT, u1, t1, s_total + h, 0.0 if found_ev is None else found_ev[2], what)
+            tr.tag(special)
+            if closed_loop(special, tr.x0):
+                status, message = "closed loop", f"'{what}' at {parameter} = {u1[-1]:.8g} again: the branch closed"
+                points.append(tr.record(len(points), s_total + h, u1, t1, sign1, active, its))
+                break
             sw = tr.switch(u1, active, k)
             if sw is None:
                 status, message = "event failed", f"re-solve after '{what}' at {parameter} = {u1[-1]:.8g} failed"
@@ -413,20 +457,28 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
                                                      "the branch (it ends at a zero-multiplier state)")
                 points.append(tr.record(len(points), s_total + h, u1, t1, sign1, active, its))
                 break
+            nx = tr.fam.system(u1[-1], active).nx
             u1, active = sw
             w = weights(u1.size)
-            guess = np.zeros(u1.size)
-            guess[-1] = np.sign(t1[-1]) or 1.0
+            guess = np.concatenate([t1[:nx], np.zeros(u1.size - nx - 1), t1[-1:]])   # sense of the old tangent ...
+            t_in = t1[-1]
             t1, sign1 = tangent(tr.fam, active, u1, guess, w)
+            if row_slope(tr.fam, u1, t1, active, k) < 0:
+                # ... unless the toggled row's sign condition fails that way: the admissible continuation
+                # on the new active set is the other sense (complementarity picks the branch's direction)
+                t1, sign1 = -t1, -sign1
+            if t1[-1] * t_in < 0:   # the parameter turns back at the event
+                special[-1] = replace(special[-1], detail=special[-1].detail + CORNER)
         s_total += h
         # ---- end of the range ----
         if not (lo - 1e-12 <= u1[-1] <= hi + 1e-12):
             end = hi if u1[-1] > hi else lo
             found = _locate(lambda s: (lambda o: None if o is None else (o[0][-1] - end, o))(
-                tr.correct(u, t, w, active, s)), 0.0, h, u[-1] - end, u1[-1] - end)
+                tr.correct(u, t, weights(u.size), act_step, s)), 0.0, h, u[-1] - end, u1[-1] - end)
             if found is not None:
                 u1, t1, sign1, its = found[1]
                 s_total += found[0] - h
+                active = act_step   # the end lies before the step's event, if it had one
             points.append(tr.record(len(points), s_total, u1, t1, sign1, active, its))
             status = "stop" if end == stop else "left range"
             message = f"reached {parameter} = {end:g}" + ("" if end == stop else " (the branch turned back)")
@@ -438,6 +490,7 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
         if bar is not None:
             bar.update(1)
         u, t, sign = u1, t1, sign1
+        h = h if h_full is None else h_full
         h = min(h * GROWTH, ds_max) if its <= EASY_ITERATIONS else h
         save(False)
     if bar is not None:
