@@ -175,23 +175,25 @@ class LoadModel:
         """dF/dr as a sparse (2(N+1), 2(N+1)) matrix, unknowns ordered (x0, y0, x1, y1, ...)."""
         r = np.asarray(nodes, dtype=float)
         n = r.shape[0]
-        rows, cols, vals = [], [], []
-        if self._live:
-            d = np.diff(r, axis=0)
-            m = d.shape[0]
-            # derivative of each link force (fx, fy) w.r.t. its (dx, dy): J[:, ci, cj]
-            J = np.zeros((m, 2, 2))
-            for t in self._live:
-                J += t.link_jacobian(d, self.link_length)
-            j = np.arange(m)
-            for node_off in (0, 1):  # the link force is shared half/half by nodes j and j+1
-                for ci in range(2):
-                    for cj in range(2):
-                        v = 0.5 * J[:, ci, cj]
-                        # d(d_j)/d(r_{j+1}) = +1, d(d_j)/d(r_j) = -1
-                        rows += list(2 * (j + node_off) + ci) * 2
-                        cols += list(2 * (j + 1) + cj) + list(2 * j + cj)
-                        vals += list(v) + list(-v)
+        if not self._live:
+            return sp.csr_matrix((2 * n, 2 * n))
+        d = np.diff(r, axis=0)
+        m = d.shape[0]
+        # derivative of each link force (fx, fy) w.r.t. its (dx, dy): J[:, ci, cj]
+        J = np.zeros((m, 2, 2))
+        for t in self._live:
+            J += t.link_jacobian(d, self.link_length)
+        j = np.arange(m)[:, None, None, None]
+        ci = np.arange(2)[None, None, :, None]
+        cj = np.arange(2)[None, None, None, :]
+        off = np.arange(2)[None, :, None, None]   # the link force is shared half/half by nodes j and j+1
+        v = np.broadcast_to(0.5 * J[:, None, :, :], (m, 2, 2, 2))
+        rr = np.broadcast_to(2 * (j + off) + ci, (m, 2, 2, 2))
+        # d(d_j)/d(r_{j+1}) = +1, d(d_j)/d(r_j) = -1
+        rows = np.concatenate([rr.ravel(), rr.ravel()])
+        cols = np.concatenate([np.broadcast_to(2 * (j + 1) + cj, (m, 2, 2, 2)).ravel(),
+                               np.broadcast_to(2 * j + cj, (m, 2, 2, 2)).ravel()])
+        vals = np.concatenate([v.ravel(), -v.ravel()])
         return sp.csr_matrix((vals, (rows, cols)), shape=(2 * n, 2 * n))
 
     # ---- CasADi --------------------------------------------------------

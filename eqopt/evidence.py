@@ -69,7 +69,8 @@ class Degeneracy:
 @dataclass(frozen=True)
 class NoEquilibrium:
     """Why no equilibrium with T >= 0 is reported: the best force residual reachable with T >= 0 and
-    where the sign-free equations need compression; ``certificate`` states the strength of the claim."""
+    where the sign-free equations need compression; ``certificate`` states the strength of the claim
+    (local IPOPT least squares, or the global shooting scan over the taut tension-positive states)."""
 
     best_force_residual: float
     best_objective: float
@@ -81,6 +82,12 @@ class NoEquilibrium:
     sign_free_nodes: np.ndarray | None
     sign_free_tension: np.ndarray | None
     certificate: str
+    #: the shooting scan (eqopt.solvers.shooting) where it ran: its description, sample count, the
+    #: smallest right-end miss it reached (link lengths) and its grid steps (T_0 ratio, a_0 in rad)
+    shooting: str | None = None
+    shooting_samples: int | None = None
+    shooting_best_miss: float | None = None
+    shooting_resolution: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)

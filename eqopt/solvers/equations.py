@@ -241,12 +241,18 @@ class EquationsBackend:
                 if out.converged:
                     return self._success(problem, cons, out, options, iters, t0,
                                          f"load continuation from the {label}", tried)
+        shot = self._shooting(problem, cons, contact_pairs, options, iters, t0, tried)
+        if isinstance(shot, RawSolution):
+            return shot
+        report, iters = shot
         # fallback: IPOPT least squares with complementarity from the best start
-        r0 = initial_guess(problem, -1.0 if float(problem.scene.load.f_n(problem.scene.boundary_slope,
-                                                                          None if problem.scene.load.is_slope_only
-                                                                          else 0.5)) >= 0 else 1.0)
+        r0 = initial_guess(problem, _bulge_order(problem)[0])
         full = (cons.kind == RowKind.LINK) | (cons.values(r0) <= 0)
         lam0 = np.maximum(least_squares_multipliers(problem, cons, r0, full), 0.0)
+        if report is not None:
+            # the scan covered the taut tension-positive states it resolves; IPOPT looks for the rest (low
+            # or zero tension, slack links) and reaches a zero optimum fast when there is one nearby
+            options = options.replace(max_iter=min(options.max_iter, cfg.EQUATIONS.ipopt_max_iter_after_scan))
         lsq = complementarity_nlp(problem, cons, r0, lam0, options)
         iters += lsq.iterations
         tried.append(f"IPOPT complementarity least squares: {lsq.native_status}, "
@@ -260,7 +266,44 @@ class EquationsBackend:
             if out.converged:
                 return self._success(problem, cons, out, options, iters, t0,
                                      "IPOPT complementarity least squares + Newton", tried)
-        return self._no_equilibrium(problem, cons, lsq, options, iters, t0, tried)
+        return self._no_equilibrium(problem, cons, lsq, options, iters, t0, tried, report)
+
+    # ------------------------------------------------------------------
+    def _shooting(self, problem, cons, contact_pairs, options, iters, t0, tried):
+        """The shooting scan (:mod:`eqopt.solvers.shooting`) where the exact recursion holds: its roots
+        and glued single-kink states are Newton starts.
+
+        Returns a RawSolution (solved), or (report or None, iterations) to go on with the fallback.
+        With self-contact on, a converged state that crosses itself or brings nodes closer than the
+        contact distance is not returned (the contact loop would re-solve it with contact rows,
+        where no shooting applies): the fallback decides."""
+        from .shooting import shooting_applicable, shooting_search
+        why = shooting_applicable(problem, contact_pairs)
+        if why is not None:
+            tried.append(f"shooting scan not applicable: {why}")
+            return None, iters
+        report = shooting_search(problem)
+        labelled = [(f"shooting root {k + 1}", c) for k, c in enumerate(report.roots)]
+        labelled += [(f"single-kink state {k + 1} glued from both ends", c) for k, c in enumerate(report.kinks)]
+        for label, (r, T) in labelled:
+            lam0 = np.zeros(cons.size)
+            lam0[:problem.N] = T
+            out = active_set_solve(problem, cons, r, lam0, cons.kind == RowKind.LINK,
+                                   max_iter=cfg.SHOOTING.start_newton_max_iter)
+            iters += out.iterations
+            tried.append(f"Newton from {label}: {out.message} ({out.iterations} it)")
+            if out.converged and self._clean(problem, out.nodes):
+                return self._success(problem, cons, out, options, iters, t0, f"Newton from {label}", tried)
+        tried.append(report.describe() + f" ({report.time * 1e3:.0f} ms)")
+        return report, iters
+
+    @staticmethod
+    def _clean(problem, nodes) -> bool:
+        if not problem.scene.self_contact:
+            return True
+        from .contact import contact_violations
+        cross, close = contact_violations(problem, nodes, set())
+        return cross.shape[0] == 0 and not close
 
     # ------------------------------------------------------------------
     def _success(self, problem, cons, out: NewtonOutcome, options, iters, t0, how, tried):
@@ -311,11 +354,13 @@ class EquationsBackend:
             family = free_dim
         return Degeneracy(tuple(int(j) for j in zero), dim, tuple(sv), free_dim, int(family))
 
-    def _no_equilibrium(self, problem, cons, lsq: LSQOutcome, options, iters, t0, tried):
+    def _no_equilibrium(self, problem, cons, lsq: LSQOutcome, options, iters, t0, tried, report=None):
         N = problem.N
         # where would compression be needed: all links taut, multipliers of either sign
         sf = None
-        for bulge in (-1.0, 1.0):
+        for bulge in _bulge_order(problem)[:1 if report is not None else 2]:
+            # with a shooting certificate the sign-free state is secondary evidence: one start, on the
+            # side the load at the boundary slope points to
             sf = active_set_solve(problem, cons, initial_guess(problem, bulge), None, cons.kind == RowKind.LINK,
                                   sign_free=True)
             if sf.converged:
@@ -331,12 +376,20 @@ class EquationsBackend:
             min_sign_free_tension=float(np.min(sf.lam[:N])) if sf.converged else None,
             sign_free_nodes=sf.nodes.copy() if sf.converged else None,
             sign_free_tension=sf.lam[:N].copy() if sf.converged else None,
-            certificate=("local: IPOPT least squares from one start and Newton from several; "
-                         "evidence of non-existence, not a proof")))
-        if lsq.status in (Status.SOLVED, Status.INACCURATE) and lsq.force_residual >= tol.NO_EQUILIBRIUM_FORCE_RTOL:
+            certificate=_certificate(lsq, report),
+            shooting=None if report is None else report.describe(),
+            shooting_samples=None if report is None else report.samples,
+            shooting_best_miss=None if report is None else report.best_miss,
+            shooting_resolution=None if report is None else report.resolution))
+        settled = lsq.status in (Status.SOLVED, Status.INACCURATE) or (
+            report is not None and lsq.status is Status.ITERATION_LIMIT)
+        if settled and lsq.force_residual >= tol.NO_EQUILIBRIUM_FORCE_RTOL:
             status = Status.NO_EQUILIBRIUM
             msg = (f"no equilibrium with T >= 0 found: the smallest force residual reachable with T >= 0 is "
                    f"{lsq.force_residual:.3g} nodal loads (IPOPT {lsq.native_status})")
+            if report is not None:
+                msg += (f"; no taut tension-positive state in the shooting scan (best right-end miss "
+                        f"{report.best_miss:.3g} link lengths)")
             if compressive:
                 msg += f"; the sign-free equations need compression in {len(compressive)} of {N} links"
         else:
@@ -344,3 +397,21 @@ class EquationsBackend:
             msg = f"equations back-end did not converge: {'; '.join(tried)}"
         return RawSolution(lsq.nodes, lsq.lam[:N].copy(), status, lsq.native_status, iters,
                            time.perf_counter() - t0, "equations", message=msg, evidence=evidence)
+
+
+def _bulge_order(problem) -> tuple[float, float]:
+    """Sagging (-1) first where the load at the boundary slope points down (f_n >= 0), else arching (+1)."""
+    sc = problem.scene
+    fn = float(sc.load.f_n(sc.boundary_slope, None if sc.load.is_slope_only else 0.5))
+    return (-1.0, 1.0) if fn >= 0 else (1.0, -1.0)
+
+
+def _certificate(lsq: LSQOutcome, report) -> str:
+    """The strength of a no-equilibrium claim, in words."""
+    text = (f"local: IPOPT least squares from one start ({lsq.native_status}, {lsq.iterations} iterations) and "
+            "Newton from every start")
+    if report is not None:
+        text += ("; global over the taut states with T > 0 that the shooting scan resolves (" + report.describe()
+                 + "); not excluded: states whose tension stays near a nodal load over many links (the shooting "
+                 "map is exponentially sensitive there) and states with zero-tension or slack links")
+    return text + "; evidence of non-existence, not a proof"

@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 __all__ = ["NewtonSettings", "PolishSettings", "EquationsSettings", "ContactSettings", "NLPSettings",
-           "ConicSettings", "DescentSettings", "DESCENT", "NEWTON", "POLISH", "EQUATIONS", "CONTACT", "NLP", "CONIC"]
+           "ConicSettings", "DescentSettings", "ShootingSettings", "SHOOTING", "DESCENT", "NEWTON", "POLISH", "EQUATIONS", "CONTACT", "NLP", "CONIC"]
 
 
 
@@ -120,6 +120,13 @@ class EquationsSettings:
     #: equations back-end (the active set is then settled exactly by Newton).
     complementarity_relax: float = 1e-10
 
+    #: After a shooting scan (eqopt.solvers.shooting) found no taut tension-positive state, the IPOPT
+    #: fallback gets at most this many iterations: measured at N = 100, L/x0 = 1.5, it reached the
+    #: kinked g - p state at p/g = 1.536 (tension ~ 1.6 nodal loads everywhere, out of the shooting's
+    #: reach) in 109 iterations, while its no-equilibrium optima took 160-1000 (g - p at 1.07 ran
+    #: into 1000).  A capped run that has not reached a zero residual is the no-equilibrium evidence.
+    ipopt_max_iter_after_scan: int = 150
+
     #: Wall-time cap (s) of one IPOPT complementarity least-squares fallback solve
     #: (a limit on effort, not a numerical threshold; hitting it gives ITERATION_LIMIT).
     ipopt_wall_time: float = 30.0
@@ -219,6 +226,57 @@ class DescentSettings:
     max_steps: int = 3
 
 
+@dataclass(frozen=True)
+class ShootingSettings:
+    """Settings of the shooting scan of the equations back-end (eqopt.solvers.shooting)."""
+
+    #: The scan runs for at most this many links (its cost is N x samples; above, the shooting map's
+    #: sensitivity to (T_0, a_0) grows and the back-end keeps its IPOPT fallback).
+    max_segments: int = 2000
+    #: Grid of the scan: log-spaced first-link tensions from tension_min_nodal nodal loads ...
+    tension_min_nodal: float = 1e-3
+    #: ... to tension_max_length x (scaled length L / x0) (a near-taut string at L/x0 = 1 + 1e-6
+    #: carries ~ 1e2 load units x0; above 1e3 L the first link is the chord to round-off) ...
+    tension_max_length: float = 1e4
+    #: ... in this many steps (x 2.7 per step over the default range at N = 100: the refinement, not
+    #: the grid, finds the roots; the grid only has to put a cell in each root's basin) ...
+    tension_samples: int = 24
+    #: ... times this many first-link angles, uniform over (-pi, pi] (7.5 degrees).
+    angle_samples: int = 48
+    #: Scalar Newton on each link's angle equation: at most this many steps, each at most
+    #: angle_max_step rad; converged when a step is below angle_tol rad (quadratic convergence: the
+    #: angle is then right to ~1e-16) and the equation's residual below angle_residual_rtol x (1 + T)
+    #: (the tension is the equation's scale).
+    angle_newton_iter: int = 12
+    angle_max_step: float = 0.5
+    angle_tol: float = 1e-8
+    angle_residual_rtol: float = 1e-10
+    #: At most this many grid cells over which the miss can vanish (smallest corner miss first) are
+    #: refined ...
+    refine_cells: int = 4
+    #: ... by at most this many Levenberg-Marquardt steps on (log T_0, a_0), each at most
+    #: refine_max_step, with forward differences of step fd_step ...
+    refine_iter: int = 6
+    refine_max_step: float = 0.5
+    fd_step: float = 1e-7
+    #: ... and a refined shot whose right end misses the support by at most this many link lengths is
+    #: a root: a start for the active-set Newton (which decides; the shooting never makes an answer).
+    root_miss: float = 1e-6
+    #: Single-kink candidates (a kink is where the continuing root of the angle equation is the wrong
+    #: one): shots from both supports whose links either side of a node k carry at most this many
+    #: nodal loads (a discrete kink carries about one) ...
+    kink_tension_nodal: float = 2.0
+    #: ... and reach node k within this many link lengths of each other are glued there ...
+    kink_match_links: float = 2.0
+    #: ... and at most this many of them (closest first) are Newton starts.
+    kink_candidates: int = 2
+    #: Newton from a shooting start gets at most this many steps (a root converges in 2-5, a glued
+    #: kink in ~10; a failing one stagnates after NEWTON.stagnation_steps anyway).
+    start_newton_max_iter: int = 30
+    #: Gauss-Newton steps closing a glued chain onto the support.
+    close_iter: int = 8
+
+
 NEWTON = NewtonSettings()
 POLISH = PolishSettings()
 EQUATIONS = EquationsSettings()
@@ -226,3 +284,4 @@ CONTACT = ContactSettings()
 NLP = NLPSettings()
 CONIC = ConicSettings()
 DESCENT = DescentSettings()
+SHOOTING = ShootingSettings()
