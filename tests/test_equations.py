@@ -274,6 +274,16 @@ def test_wind_inside_exact_range_has_no_smooth_tensile_equilibrium(lam, N):
     _assert_honest(res)
     if res.status is Status.NO_EQUILIBRIUM:
         assert res.evidence.no_equilibrium.compressive_links
+    elif len(res.kinks) == 1:
+        # the kinked V of two catenary arcs (eqopt.families: it exists for every w/g > 1; found by the
+        # symmetric shooting): one kink in the middle, its sides mirror images at -+theta_w,
+        # cos theta_w = g/w, to within the discretisation (0.4-1.0 degrees measured at N = 30-40)
+        assert res.regime is Regime.KINKED
+        k = int(res.kinks[0])
+        assert k == N // 2
+        a = res.slopes
+        assert abs(a[k - 1] + a[k]) < 1e-9
+        assert abs(abs(a[k]) - math.acos(1 / lam)) < math.radians(3.0)
     else:
         assert res.regime in (Regime.KINKED, Regime.DEGENERATE)
         assert res.regime_evidence["zigzag_kinks"] >= 2
@@ -287,8 +297,10 @@ def test_wind_inside_exact_range_has_no_smooth_tensile_equilibrium(lam, N):
 
 def test_no_equilibrium_is_raised_with_throw():
     from eqopt.result import SolveError
+    # g - w at w/g = 2.0 has the kinked V (eqopt.families), found since the symmetric shooting;
+    # g - p inside Corollary 1's range at N = 30 has no discrete state the back-end finds
     with pytest.raises(SolveError):
-        solve(scene(Gravity(1) - Wind(2.0), N=30), throw=True)
+        solve(scene(Gravity(1) - Bridge(1.25), N=30), throw=True)
 
 
 def test_wind_at_L_over_x0_is_a_downward_wedge_with_one_kink():

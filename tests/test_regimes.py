@@ -124,6 +124,7 @@ def test_regime_ground_contact():
 def test_regime_degenerate_and_no_equilibrium():
     deg = solve(Scene(1.5, (1.0, 0.0), Gravity(1) - Bridge(1.2), segments=50))
     assert deg.regime is Regime.DEGENERATE and deg.regime_evidence["family_dimension"] >= 1
-    none = solve(Scene(1.5, (1.0, 0.0), Gravity(1) - Wind(2.0), segments=30))
+    # (g - w at w/g = 2.0, N = 30 has the kinked V of eqopt.families, found by the symmetric shooting)
+    none = solve(Scene(1.5, (1.0, 0.0), Gravity(1) - Bridge(1.25), segments=30))
     assert none.status is Status.NO_EQUILIBRIUM and none.regime is Regime.NONE
     assert none.regime_evidence["best_force_residual"] > 1e-4

@@ -221,6 +221,7 @@ class EquationsBackend:
         warm_active = None
         if warm is not None and warm.active is not None and np.size(warm.active) == cons.size:
             warm_active = np.asarray(warm.active, dtype=bool)
+        shot_done, report = False, None
         for label, r0, T0 in starts(problem, warm):
             lam0 = None
             act0 = warm_active if label == "warm start" else None
@@ -234,6 +235,13 @@ class EquationsBackend:
             tried.append(f"{label}: {out.message} ({out.iterations} it, {out.rounds} rounds)")
             if out.converged:
                 return self._success(problem, cons, out, options, iters, t0, f"Newton from {label}", tried)
+            if label != "warm start" and not shot_done:
+                # after the first cold start failed: the shooting's starts before the other guesses
+                shot_done = True
+                shot = self._shooting(problem, cons, contact_pairs, options, iters, t0, tried)
+                if isinstance(shot, RawSolution):
+                    return shot
+                report, iters = shot
             if label.startswith("SOCP"):
                 out = load_continuation(problem, cons, r0)
                 iters += out.iterations
@@ -241,10 +249,6 @@ class EquationsBackend:
                 if out.converged:
                     return self._success(problem, cons, out, options, iters, t0,
                                          f"load continuation from the {label}", tried)
-        shot = self._shooting(problem, cons, contact_pairs, options, iters, t0, tried)
-        if isinstance(shot, RawSolution):
-            return shot
-        report, iters = shot
         # fallback: IPOPT least squares with complementarity from the best start
         r0 = initial_guess(problem, _bulge_order(problem)[0])
         full = (cons.kind == RowKind.LINK) | (cons.values(r0) <= 0)
@@ -277,14 +281,15 @@ class EquationsBackend:
         With self-contact on, a converged state that crosses itself or brings nodes closer than the
         contact distance is not returned (the contact loop would re-solve it with contact rows,
         where no shooting applies): the fallback decides."""
-        from .shooting import shooting_applicable, shooting_search
+        from .shooting import shooting_applicable, shooting_search, symmetric_search
         why = shooting_applicable(problem, contact_pairs)
         if why is not None:
             tried.append(f"shooting scan not applicable: {why}")
             return None, iters
-        report = shooting_search(problem)
+        report = symmetric_search(problem) or shooting_search(problem)
         labelled = [(f"shooting root {k + 1}", c) for k, c in enumerate(report.roots)]
         labelled += [(f"single-kink state {k + 1} glued from both ends", c) for k, c in enumerate(report.kinks)]
+        touching = None
         for label, (r, T) in labelled:
             lam0 = np.zeros(cons.size)
             lam0[:problem.N] = T
@@ -292,18 +297,30 @@ class EquationsBackend:
                                    max_iter=cfg.SHOOTING.start_newton_max_iter)
             iters += out.iterations
             tried.append(f"Newton from {label}: {out.message} ({out.iterations} it)")
-            if out.converged and self._clean(problem, out.nodes):
+            if not out.converged:
+                continue
+            crossing, close = self._contact_state(problem, out.nodes)
+            if not (crossing or close):
                 return self._success(problem, cons, out, options, iters, t0, f"Newton from {label}", tried)
+            tried.append(f"  ... it {'crosses itself' if crossing else 'brings nodes closer than the contact distance'}")
+            if not crossing and touching is None:
+                touching = (label, out)
         tried.append(report.describe() + f" ({report.time * 1e3:.0f} ms)")
+        if touching is not None:
+            # a kink sharper than the contact distance allows (opening < 60 degrees): the contact loop
+            # constrains its close pairs and re-solves from it
+            return self._success(problem, cons, touching[1], options, iters, t0, f"Newton from {touching[0]}", tried)
         return report, iters
 
     @staticmethod
-    def _clean(problem, nodes) -> bool:
+    def _contact_state(problem, nodes) -> tuple[bool, bool]:
+        """(crosses itself, has unconstrained node pairs closer than the contact distance) with
+        self-contact on; (False, False) without."""
         if not problem.scene.self_contact:
-            return True
+            return False, False
         from .contact import contact_violations
         cross, close = contact_violations(problem, nodes, set())
-        return cross.shape[0] == 0 and not close
+        return bool(cross.shape[0]), bool(close)
 
     # ------------------------------------------------------------------
     def _success(self, problem, cons, out: NewtonOutcome, options, iters, t0, how, tried):

@@ -273,6 +273,23 @@ class ShootingSettings:
     #: Newton from a shooting start gets at most this many steps (a root converges in 2-5, a glued
     #: kink in ~10; a failing one stagnates after NEWTON.stagnation_steps anyway).
     start_newton_max_iter: int = 30
+    #: Symmetric shooting (level supports, mirror-symmetric load): the one parameter (middle slope, or
+    #: the middle link's log tension for odd N) on this many grid points ...
+    symmetric_samples: int = 720
+    #: ... at most this many sign changes (smallest end values first; a jump of the map where shots
+    #: die or curl also changes sign) ...
+    symmetric_brackets: int = 12
+    #: ... bisected at most this many times ...
+    symmetric_bisect_iter: int = 40
+    #: ... a bracket is dropped when its smallest |miss| has not fallen below symmetric_fall x its
+    #: previous best for symmetric_stall halvings (a jump, not a root: measured at N = 200, the roots'
+    #: brackets closed within 5-8 halvings, the jumps' end values stayed constant over 40) ...
+    symmetric_fall: float = 0.75
+    symmetric_stall: int = 6
+    #: ... until the half chain spans x0/2 within this many link lengths (Newton closes the rest) ...
+    symmetric_close_links: float = 0.25
+    #: ... at most this many starts.
+    symmetric_candidates: int = 4
     #: Gauss-Newton steps closing a glued chain onto the support.
     close_iter: int = 8
 

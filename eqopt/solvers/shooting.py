@@ -35,7 +35,7 @@ import numpy as np
 
 from . import settings as cfg
 
-__all__ = ["ShootingReport", "shooting_applicable", "shooting_search", "shoot", "glued_kinks"]
+__all__ = ["ShootingReport", "shooting_applicable", "shooting_search", "shoot", "glued_kinks", "symmetric_search"]
 
 
 def shooting_applicable(problem, contact_pairs=None) -> str | None:
@@ -124,18 +124,20 @@ class _Shots:
 
 
 def shoot(problem, T0: np.ndarray, a0: np.ndarray, load: _LinkLoad | None = None, *,
-          backward: bool = False) -> _Shots:
+          backward: bool = False, first: int = 0) -> _Shots:
     """Shoot from the left support with first-link tensions ``T0`` and angles ``a0`` (arrays (M,)), or
     with ``backward`` from the right support with the last link's (the balance ``t_j - f_j/2 =
     t_{j+1} + f_{j+1}/2``: the forward recursion with the load negated, links in reverse order).
 
+    ``first`` > 0 (forward only) starts at link ``first`` instead, with ``T0`` the tension vector's
+    length there and the balance of node ``first`` not imposed (the symmetric shooting imposes it).
     Only the shots still alive are advanced (dead ones keep nan angles from the link where they died).
     """
     load = load or _LinkLoad(problem)
     N, l = problem.N, problem.l
     S = cfg.SHOOTING
     sg = -1.0 if backward else 1.0
-    order = np.arange(N)[::-1] if backward else np.arange(N)
+    order = np.arange(N)[::-1] if backward else np.arange(first, N)
     T0 = np.asarray(T0, dtype=float).ravel()
     a0 = np.asarray(a0, dtype=float).ravel()
     M = a0.size
@@ -184,7 +186,7 @@ def shoot(problem, T0: np.ndarray, a0: np.ndarray, load: _LinkLoad | None = None
     alive = np.zeros(M, dtype=bool)
     alive[idx] = True
     miss = np.full((M, 2), np.nan)
-    Aa = A[idx]
+    Aa = A[idx, first:]
     chord = problem.end - problem.start
     miss[idx, 0] = sg * (l * np.cos(Aa).sum(axis=1) - chord[0]) / l
     miss[idx, 1] = sg * (l * np.sin(Aa).sum(axis=1) - chord[1]) / l
@@ -193,30 +195,39 @@ def shoot(problem, T0: np.ndarray, a0: np.ndarray, load: _LinkLoad | None = None
 
 @dataclass(frozen=True)
 class ShootingReport:
-    """What the shooting found: roots (nodes (N+1, 2), tensions (N,)) and the scan's evidence.
+    """What a shooting search found: starts (nodes (N+1, 2), tensions (N,)) and its evidence.
 
-    ``best_miss``: the smallest right-end miss (link lengths) reached by the scan and its refinement
-    over the tension-positive domain; ``resolution``: grid steps (log T_0 ratio, a_0 in rad);
-    ``domain``: the (T_0 min, T_0 max) scanned (scaled units); ``best``: the closest shot's nodes and
-    tensions (for the no-equilibrium evidence)."""
+    ``kind``: "2-D scan" (:func:`shooting_search`) or "symmetric" (:func:`symmetric_search`);
+    ``best_miss``: the smallest miss reached (link lengths: the right-end miss of the 2-D scan, the
+    half-span miss of the symmetric search) over the tension-positive domain; ``resolution``: grid
+    steps ((log T_0 ratio, a_0 in rad), or (the one parameter's step,)); ``domain``: the range scanned
+    (the first link's tension, scaled units, or the middle slope); ``refined``: cells refined or
+    brackets bisected."""
 
+    kind: str
     roots: tuple
     kinks: tuple
     samples: int
     alive: int
     best_miss: float
-    resolution: tuple[float, float]
+    resolution: tuple
     domain: tuple[float, float]
     refined: int
-    best: tuple | None
     time: float
 
     def describe(self) -> str:
+        if self.kind == "symmetric":
+            return (f"symmetric shooting (exact recursion from the middle, T > 0, every link taut, mirror-symmetric "
+                    f"states only): {self.samples} samples ({self.alive} tension-positive) of the middle "
+                    f"{'slope' if self.domain[0] < 0 else 'link tension'} over [{self.domain[0]:.3g}, "
+                    f"{self.domain[1]:.3g}] (step {self.resolution[0]:.3g}), {self.refined} sign change(s) "
+                    f"bisected; best half-span miss {self.best_miss:.3g} link lengths; {len(self.roots)} start(s)")
         return (f"shooting scan (exact recursion, T > 0, every link taut): {self.samples} samples "
                 f"({self.alive} tension-positive), grid steps x{self.resolution[0]:.3g} in T_0 and "
                 f"{self.resolution[1]:.3g} rad in a_0 over T_0 in [{self.domain[0]:.3g}, {self.domain[1]:.3g}], "
-                f"{self.refined} cells over which the miss can vanish refined by 2-D Levenberg-Marquardt; best right-end miss {self.best_miss:.3g} link "
-                f"lengths; {len(self.roots)} root(s); {len(self.kinks)} single-kink state(s) glued from both ends")
+                f"{self.refined} cells over which the miss can vanish refined by 2-D Levenberg-Marquardt; best "
+                f"right-end miss {self.best_miss:.3g} link lengths; {len(self.roots)} root(s); {len(self.kinks)} "
+                "single-kink state(s) glued from both ends")
 
 
 def _nodes(problem, angles: np.ndarray) -> np.ndarray:
@@ -274,6 +285,108 @@ def _refine(problem, load, p: np.ndarray):
     return p, nF
 
 
+def _symmetric(problem, load: _LinkLoad) -> bool:
+    """The scene is mirror-symmetric: level supports, weights symmetric along the string, and a live
+    load with f(-a) = (-f_x(a), f_y(a)) (checked on 16 angles; true of bridge, wind and pressure)."""
+    if problem.end[1] != 0.0 or not np.allclose(load.W, load.W[::-1], rtol=1e-14, atol=0.0):
+        return False
+    a = np.linspace(-3.0, 3.0, 16)
+    fx, fy, _, _ = load(np.cos(a), np.sin(a), 0, derivative=False)
+    gx, gy, _, _ = load(np.cos(-a), np.sin(-a), 0, derivative=False)
+    scale = 1e-12 * (1.0 + float(np.max(np.abs(fx))) + float(np.max(np.abs(fy))))
+    return bool(np.all(np.abs(gx + fx) <= scale) and np.all(np.abs(gy - fy) <= scale))
+
+
+def symmetric_search(problem, load: _LinkLoad | None = None) -> ShootingReport | None:
+    """Mirror-symmetric equilibria with every link taut and T > 0, as Newton starts (None: the scene is
+    not mirror-symmetric).
+
+    By symmetry the middle node (N even) has links at -a and a with equal tension, and its balance
+    fixes ``T = -f_y(a) / (2 sin a)``; the middle link (N odd) is horizontal with a free tension.  Either
+    way one parameter remains, shot outward to the right support, and one condition: the right half
+    spans x0/2.  Its zeros are bracketed by sign changes on a grid of SHOOTING.symmetric_samples and
+    bisected (robust where the map is exponentially sensitive: tensions of a nodal load over many
+    links, e.g. the legs of a V at the critical slope); a bracket ending within
+    SHOOTING.symmetric_close_links of the span is a start.
+    """
+    import time
+    t0 = time.perf_counter()
+    S = cfg.SHOOTING
+    load = load or _LinkLoad(problem)
+    N, l = problem.N, problem.l
+    if N < 4 or not _symmetric(problem, load):
+        return None
+    half = 0.5 * (problem.end[0] - problem.start[0]) / l
+    if N % 2 == 0:
+        k = N // 2
+        lo_a, hi_a = -np.pi, np.pi
+        grid = np.linspace(lo_a, hi_a, S.symmetric_samples + 2)[1:-1]
+
+        def params(a):
+            _, fy, _, _ = load(np.cos(a), np.sin(a), k, derivative=False)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                return -fy / (2.0 * np.sin(a)), a
+        offset = 0.0
+    else:
+        k = (N - 1) // 2
+        grid = np.linspace(np.log(S.tension_min_nodal * l), np.log(S.tension_max_length * problem.length),
+                           S.symmetric_samples)
+
+        def params(q):
+            return np.exp(q), np.zeros_like(q)
+        offset = 0.5   # the middle link's right half
+
+    def F(q):
+        T, a = params(q)
+        sh = shoot(problem, T, a, load, first=k)
+        val = np.cos(sh.angles[:, k:]).sum(axis=1) - offset - half
+        return np.where(sh.alive, val, np.nan), sh
+
+    f0, _ = F(grid)
+    best = float(np.nanmin(np.abs(f0))) if np.any(np.isfinite(f0)) else np.inf
+    br = np.flatnonzero(np.isfinite(f0[:-1]) & np.isfinite(f0[1:]) & (np.sign(f0[:-1]) != np.sign(f0[1:])))
+    # the brackets with the smallest end values first (a jump of the map also changes sign)
+    br = br[np.argsort(np.minimum(np.abs(f0[br]), np.abs(f0[br + 1])))][:S.symmetric_brackets]
+    n_br = int(br.size)
+    lo, hi, flo = grid[br], grid[br + 1], f0[br]
+    # a bracket over a root closes (|F| falls as it shrinks); one over a jump keeps its end values
+    least = np.minimum(np.abs(f0[br]), np.abs(f0[br + 1]))
+    stall = np.zeros(br.size, dtype=int)
+    out = []
+    for _ in range(S.symmetric_bisect_iter):
+        if not lo.size:
+            break
+        mid = 0.5 * (lo + hi)
+        fm, sh = F(mid)
+        if np.any(np.isfinite(fm)):
+            best = min(best, float(np.nanmin(np.abs(fm))))
+        done = np.isfinite(fm) & (np.abs(fm) <= S.symmetric_close_links)
+        for i in np.flatnonzero(done):
+            right = sh.angles[i, k:]
+            Tr = sh.tension[i, k:]
+            if N % 2 == 0:
+                angles = np.concatenate([-right[::-1], right])
+                T = np.concatenate([Tr[::-1], Tr])
+            else:
+                angles = np.concatenate([-right[1:][::-1], right])
+                T = np.concatenate([Tr[1:][::-1], Tr])
+            out.append((_close_angles(problem, angles), np.maximum(T, 0.0)))
+        falls = np.abs(fm) < S.symmetric_fall * least
+        least = np.where(falls, np.abs(fm), least)
+        stall = np.where(falls, 0, stall + 1)
+        keep = np.isfinite(fm) & ~done & (stall < S.symmetric_stall)
+        left_side = np.sign(fm) == np.sign(flo)
+        lo = np.where(left_side, mid, lo)[keep]
+        flo = np.where(left_side, fm, flo)[keep]
+        hi = np.where(left_side, hi, mid)[keep]
+        least, stall = least[keep], stall[keep]
+        if len(out) >= S.symmetric_candidates:
+            break
+    return ShootingReport("symmetric", tuple(out[:S.symmetric_candidates]), (), int(grid.size),
+                          int(np.sum(np.isfinite(f0))), best, (float(grid[1] - grid[0]),),
+                          (float(grid[0]), float(grid[-1])), n_br, time.perf_counter() - t0)
+
+
 def _candidate_cells(miss: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Grid cells (i, j) (lower-left corner; angles wrap) over which the miss field can vanish.
 
@@ -323,8 +436,6 @@ def shooting_search(problem, load: _LinkLoad | None = None) -> ShootingReport:
     cells, low = _candidate_cells(grid.miss.reshape(LT.shape + (2,)))
     cells = cells[np.argsort(low)][:S.refine_cells]
     roots, best_miss = [], float(np.min(n)) if n.size else np.inf
-    k_grid = int(np.argmin(n))
-    best = (_nodes(problem, grid.angles[k_grid]), grid.tension[k_grid].copy()) if np.isfinite(n[k_grid]) else None
     if cells.size:
         i, j = np.unravel_index(cells, (LT.shape[0] - 1, LT.shape[1]))
         # start each cell's refinement at its centre
@@ -332,10 +443,7 @@ def shooting_search(problem, load: _LinkLoad | None = None) -> ShootingReport:
         p, nF = _refine(problem, load, p0)
         fin = shoot(problem, np.exp(p[:, 0]), p[:, 1], load)
         nF = _norm(fin.miss)
-        k_best = int(np.argmin(nF))
-        if nF[k_best] < best_miss:
-            best_miss = float(nF[k_best])
-            best = (_nodes(problem, fin.angles[k_best]), fin.tension[k_best].copy())
+        best_miss = min(best_miss, float(np.min(nF)))
         seen = []
         for k in np.argsort(nF):
             if nF[k] > S.root_miss:
@@ -348,8 +456,8 @@ def shooting_search(problem, load: _LinkLoad | None = None) -> ShootingReport:
             r[-1] = problem.end   # the miss is below root_miss link lengths: Newton closes it
             roots.append((r, fin.tension[k].copy()))
     res = (float(np.exp(logT[1] - logT[0])) if logT.size > 1 else 1.0, float(2.0 * np.pi / S.angle_samples))
-    return ShootingReport(tuple(roots), tuple(kinks), int(grid.alive.size), int(np.sum(grid.alive)), best_miss, res,
-                          (float(T_lo), float(T_hi)), int(cells.size), best, time.perf_counter() - t0)
+    return ShootingReport("2-D scan", tuple(roots), tuple(kinks), int(grid.alive.size), int(np.sum(grid.alive)),
+                          best_miss, res, (float(T_lo), float(T_hi)), int(cells.size), time.perf_counter() - t0)
 
 
 def glued_kinks(problem, left: _Shots, right: _Shots, nodal: float) -> list:

@@ -1,0 +1,172 @@
+"""The shooting along the exact discrete recursion (eqopt.solvers.shooting) and the critical-range answers.
+
+References:
+
+* the recursion is exact: a state the active-set Newton converged to (independent code: the banded
+  Newton on the full system, then the independent residual check) is reproduced by shooting from
+  its first (or last) link to round-off -- the only tolerance is the Newton state's own residual
+  (~1e-12 nodal loads) amplified along N links;
+* the closed-form link loads of the shooting are transcriptions of ``link_forces``; their
+  a-derivatives are compared with ``link_jacobian`` contracted with dd/da = l (-sin a, cos a);
+* the kinked V of gravity against wind exists for every w/g > 1 (eqopt.families, the families
+  analysis of the paper's equations: two catenary arcs meeting where T = 0 at the critical slopes
+  -+theta_w, cos theta_w = g/w); inside the exact range (1, cosh z) the paper's Corollaries exclude
+  only *smooth* states;
+* inside (1, L/x0) for g - p no smooth state exists (Corollary 1); issue 9 requires every such point
+  to end no_equilibrium or degenerate (kinked where the discrete model has one), never at an
+  iteration limit.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from eqopt.loads import Bridge, Gravity, Pressure, Wind
+from eqopt.result import Regime, Status
+from eqopt.scene import Disk, Scene
+from eqopt.solve import solve
+from eqopt.solvers.base import DiscreteProblem
+from eqopt.solvers.settings import SHOOTING
+from eqopt.solvers.shooting import (_closed_form, shoot, shooting_applicable, shooting_search,
+                                    symmetric_search)
+
+
+def scene(load, N=100, L=1.5, **kw):
+    return Scene(L, (1.0, 0.0), load, segments=N, **kw)
+
+
+def _first_last(res, problem):
+    T = res.tension / problem.tension_unit
+    d = np.diff(res.nodes / problem.length_unit, axis=0)
+    a = np.arctan2(d[:, 1], d[:, 0])
+    return T, a
+
+
+@pytest.mark.parametrize("load", [Gravity(1) - Bridge(1.2) + Pressure(0.3) - Wind(0.4),
+                                  Gravity(1) - Wind(2.5), Gravity(1) - Bridge(0.7)])
+def test_closed_form_link_loads_match_link_forces_and_jacobian(load):
+    problem = DiscreteProblem.from_scene(scene(load, N=30))
+    l = problem.l
+    a = np.linspace(-3.1, 3.1, 41) + 1e-3   # off the |cos a| kinks at +-pi/2
+    c, s = np.cos(a), np.sin(a)
+    d = l * np.column_stack([c, s])
+    for t in problem.model.terms:
+        if t.is_dead:
+            continue
+        fx, fy, gx, gy = _closed_form(t)(c, s, np.abs(c))
+        f = t.link_forces(d, l)
+        J = t.link_jacobian(d, l)
+        dfa = np.einsum("mij,mj->mi", J, np.column_stack([-d[:, 1], d[:, 0]]))
+        scale = 1.0 + np.max(np.abs(f))
+        np.testing.assert_allclose(l * np.broadcast_to(fx, a.shape), f[:, 0], atol=1e-15 * scale)
+        np.testing.assert_allclose(l * np.broadcast_to(fy, a.shape), f[:, 1], atol=1e-15 * scale)
+        np.testing.assert_allclose(l * np.broadcast_to(gx, a.shape), dfa[:, 0], atol=1e-14 * scale)
+        np.testing.assert_allclose(l * np.broadcast_to(gy, a.shape), dfa[:, 1], atol=1e-14 * scale)
+
+
+@pytest.mark.parametrize("load", [Gravity(1) - Wind(0.5), Gravity(1) - Bridge(0.5), Gravity(1) - Pressure(0.4)])
+def test_shooting_reproduces_a_newton_equilibrium_from_either_end(load):
+    sc = scene(load, N=80, self_contact=False)
+    res = solve(sc, method="equations")
+    assert res.status is Status.SOLVED and res.residuals.ok
+    problem = DiscreteProblem.from_scene(sc)
+    T, a = _first_last(res, problem)
+    fwd = shoot(problem, T[:1], a[:1])
+    back = shoot(problem, T[-1:], a[-1:], backward=True)
+    for sh in (fwd, back):
+        assert sh.alive[0]
+        # round-off of a converged Newton state (~1e-12 nodal loads) grows along N links; 1e-7 rad
+        # and 1e-6 link lengths are far below one grid step of any scan (0.13 rad) and above it
+        np.testing.assert_allclose(sh.angles[0], a, atol=1e-7)
+        np.testing.assert_allclose(sh.tension[0], T, rtol=1e-6, atol=1e-9)
+        assert np.hypot(*sh.miss[0]) < 1e-6
+
+
+def test_shooting_is_applicable_only_where_the_recursion_is_exact():
+    free = DiscreteProblem.from_scene(scene(Gravity(1) - Wind(1.2)))
+    assert shooting_applicable(free) is None
+    assert "self-contact" in shooting_applicable(free, np.array([[3, 7]]))
+    disk = DiscreteProblem.from_scene(scene(Gravity(1), obstacles=(Disk((0.5, -0.3), 0.1),)))
+    assert "obstacles" in shooting_applicable(disk)
+
+
+def test_two_d_scan_finds_the_smooth_sag_and_reports_its_resolution():
+    """g - w at w/g = 0.5: the hanging catenary, a root of the 2-D shooting map."""
+    problem = DiscreteProblem.from_scene(scene(Gravity(1) - Wind(0.5)))
+    rep = shooting_search(problem)
+    assert rep.kind == "2-D scan" and rep.roots and rep.best_miss < 1e-6
+    assert rep.samples == SHOOTING.tension_samples * SHOOTING.angle_samples and 0 < rep.alive <= rep.samples
+    assert "samples" in rep.describe() and "link lengths" in rep.describe()
+
+
+@pytest.mark.parametrize("lam, N", [(1.2, 40), (1.6181818181818182, 100), (1.0909090909090908, 100)])
+def test_kinked_v_of_gravity_against_wind_is_found_inside_the_exact_range(lam, N):
+    """1 < w/g < cosh z: no smooth state, the kinked V (eqopt.families) - found by the symmetric
+    shooting, returned SOLVED and KINKED after Newton and the independent check (at N = 100 these
+    two ratios were no_equilibrium before the shooting)."""
+    res = solve(scene(Gravity(1) - Wind(lam), N=N))
+    assert res.status is Status.SOLVED and res.residuals.ok, res.summary()
+    assert res.regime is Regime.KINKED
+    assert "shooting root" in res.evidence.start
+    k = int(res.kinks[0])
+    a = res.slopes
+    assert len(res.kinks) == 1 and k == N // 2
+    # the kink's sides leave at -+theta_w within the discretisation (0.4-1 degree at N = 30-100)
+    assert abs(abs(a[k]) - math.acos(1.0 / lam)) < math.radians(3.0)
+    # the kink carries less than a nodal load (a kink of the discrete model)
+    assert res.tension[k] < res.scene.link_length * res.scene.load.scale
+
+
+def test_symmetric_search_is_skipped_for_asymmetric_scenes():
+    sloped = DiscreteProblem.from_scene(Scene(1.5, (1.0, 0.2), Gravity(1) - Wind(1.2), segments=60))
+    assert symmetric_search(sloped) is None
+    level = DiscreteProblem.from_scene(scene(Gravity(1) - Wind(1.2), N=60))
+    rep = symmetric_search(level)
+    assert rep is not None and rep.kind == "symmetric" and rep.roots
+    assert "mirror-symmetric states only" in rep.describe()
+
+
+def _critical_bridge_point(r, N):
+    res = solve(scene(Gravity(1) - Bridge(r), N=N))
+    assert res.status in (Status.NO_EQUILIBRIUM, Status.SOLVED), (r, N, res.summary())
+    if res.status is Status.NO_EQUILIBRIUM:
+        ne = res.evidence.no_equilibrium
+        assert ne.best_force_residual >= 1e-4
+        assert ne.shooting is not None and ne.shooting_samples > 0 and ne.shooting_best_miss > 0
+        assert "not a proof" in ne.certificate
+        json.dumps(res.evidence.as_dict(), default=str)
+    else:
+        assert res.residuals.ok and res.regime in (Regime.DEGENERATE, Regime.KINKED)
+    return res
+
+
+@pytest.mark.parametrize("r", [1.0727272727272728, 1.2272727272727273, 1.25])
+def test_bridge_inside_corollary_1_never_ends_at_an_iteration_limit(r):
+    """N = 100: p/g = 1.073 ended ITERATION_LIMIT (IPOPT Maximum_Iterations_Exceeded), 1.25 too (issue 9)."""
+    _critical_bridge_point(r, 100)
+
+
+def test_bridge_just_outside_the_range_keeps_its_kinked_arch():
+    """p/g = 1.536 > L/x0: the discrete upward V (tension ~1.6 nodal loads on every link, out of the
+    2-D scan's reach) - found by the symmetric shooting, not reported as no equilibrium."""
+    res = solve(scene(Gravity(1) - Bridge(1.5363636363636364)))
+    assert res.status is Status.SOLVED and res.residuals.ok and res.regime is Regime.KINKED
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("N", [100, 200])
+def test_bridge_critical_grid_never_ends_at_an_iteration_limit(N):
+    for r in np.arange(1.05, 1.5, 0.05):
+        _critical_bridge_point(float(r), N)
+
+
+def test_no_equilibrium_evidence_names_the_scan():
+    res = solve(scene(Gravity(1) - Bridge(1.2272727272727273)))
+    assert res.status is Status.NO_EQUILIBRIUM
+    ne = res.evidence.no_equilibrium
+    assert "shooting" in ne.certificate and "not excluded" in ne.certificate
+    assert len(ne.shooting_resolution) >= 1
