@@ -31,8 +31,8 @@ from eqopt.scene import Disk, Scene
 from eqopt.solve import solve
 from eqopt.solvers.base import DiscreteProblem
 from eqopt.solvers.settings import SHOOTING
-from eqopt.solvers.shooting import (_closed_form, shoot, shooting_applicable, shooting_search,
-                                    symmetric_search)
+from eqopt.solvers.shooting import _closed_form, shoot, shooting_applicable, shooting_search
+from eqopt.solvers.symmetric_shooting import symmetric_search
 
 
 def scene(load, N=100, L=1.5, **kw):

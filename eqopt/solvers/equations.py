@@ -32,6 +32,12 @@ Algorithm
    dead-load part of the scene, and sagging/arching circular arcs
    (:func:`~eqopt.solvers.base.initial_guess`), ordered by the sign of the
    load at the boundary slope (:mod:`eqopt.solvers.starts`).
+   After the first cold start fails, where the lumped loads depend only on link directions (no
+   obstacle, no self-contact row): the **shooting** starts (:mod:`eqopt.solvers.symmetric_shooting`
+   for level mirror-symmetric scenes, else the 2-D scan and glued kinks of
+   :mod:`eqopt.solvers.shooting`), each handed to the active-set Newton; a converged state that
+   crosses itself is skipped, one whose nodes come closer than the contact distance is returned
+   only when no clean one converged (the contact loop constrains it).
 2. **IPOPT fallback** (:func:`~eqopt.solvers.complementarity.complementarity_nlp`, CasADi): minimise
    ``|F + G^T lambda|^2 / l^2`` subject to ``g >= 0, lambda >= 0`` and the
    relaxed complementarity ``lambda_k g_k / l <= eps``
@@ -44,7 +50,9 @@ Algorithm
 Non-existence and degeneracy
 ----------------------------
 When no start gives an equilibrium and the least-squares optimum stays above
-:data:`~eqopt.tolerances.NO_EQUILIBRIUM_FORCE_RTOL`, the answer is
+:data:`~eqopt.tolerances.NO_EQUILIBRIUM_FORCE_RTOL` (after a shooting search, IPOPT gets at most
+``settings.EQUATIONS.ipopt_max_iter_after_scan`` iterations, and a capped run that has not reached a
+zero residual counts: the shooting searched the taut tension-positive states), the answer is
 NO_EQUILIBRIUM with ``evidence`` holding the best residual and the links that
 would need compression (negative tensions of the sign-free equations, all
 links taut).  A compressive state is never returned as SOLVED.  After a
@@ -281,7 +289,8 @@ class EquationsBackend:
         With self-contact on, a converged state that crosses itself or brings nodes closer than the
         contact distance is not returned (the contact loop would re-solve it with contact rows,
         where no shooting applies): the fallback decides."""
-        from .shooting import shooting_applicable, shooting_search, symmetric_search
+        from .shooting import shooting_applicable, shooting_search
+        from .symmetric_shooting import symmetric_search
         why = shooting_applicable(problem, contact_pairs)
         if why is not None:
             tried.append(f"shooting scan not applicable: {why}")

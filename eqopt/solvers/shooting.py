@@ -15,16 +15,23 @@ the root continuing the previous direction), ``T_j = e(a_j) . (v_j - f_j(a_j)/2)
 2-parameter map ``(T_0, a_0) -> (r_N - end) / l`` (the right-end miss in link lengths).
 
 :func:`shooting_search` evaluates the map on a grid over the tension-positive domain (log T_0 x a_0,
-vectorised: N x M numpy), refines the best grid cells by a damped 2-D Newton (finite differences,
-all candidates at once; a shot is *dead* when some link would need T < 0 or its angle equation
-has no continuing root, so the refinement stays in the domain) and returns
+vectorised: N x M numpy), refines the cells over which the miss can vanish (0 inside the convex hull of
+the corner misses, or next to the domain's edge) by a damped 2-D Newton (finite differences, all
+cells at once; a shot is *dead* when some link would need T < 0 or its angle equation has no
+continuing root, so the refinement stays in the domain), glues single-kink states from shots of both
+supports that reach a low tension at the same node (:func:`glued_kinks`), and returns
 
-* the roots, as nodes and tensions: **starts** for the active-set Newton and the independent
-  check (the shooting alone never makes an answer), and
-* the smallest miss reached, which is the *global* evidence (at the scan's resolution, on the
-  continuing branch of each angle equation) that no equilibrium with all links taut and T > 0
-  exists.  States with zero-tension or slack links lie outside the shooting domain: the
-  certificate says so.
+* the roots and glued kinks as nodes and tensions: **starts** for the active-set Newton and the
+  independent check (the shooting alone never makes an answer), and
+* the smallest miss reached: evidence that no equilibrium with every link taut and T > 0 exists, at
+  the scan's resolution, on the continuing branch of each angle equation.
+
+Where the tension stays near a nodal load over many links the map is exponentially sensitive (a
+deviation grows by ~(1 + nodal load / T) per link): its roots' basins are far narrower than a grid
+cell and the scan cannot exclude them (measured: the kinked g - p arch at p/g = 1.536, N = 100,
+tension 1.1-1.6 nodal loads on every link).  For level, mirror-symmetric scenes
+:mod:`eqopt.solvers.symmetric_shooting` reaches those by a 1-D sign-change search.  States with
+zero-tension or slack links lie outside the shooting domain; the back-end says so in its evidence.
 """
 
 from __future__ import annotations
@@ -35,7 +42,7 @@ import numpy as np
 
 from . import settings as cfg
 
-__all__ = ["ShootingReport", "shooting_applicable", "shooting_search", "shoot", "glued_kinks", "symmetric_search"]
+__all__ = ["ShootingReport", "shooting_applicable", "shooting_search", "shoot", "glued_kinks"]
 
 
 def shooting_applicable(problem, contact_pairs=None) -> str | None:
@@ -197,7 +204,8 @@ def shoot(problem, T0: np.ndarray, a0: np.ndarray, load: _LinkLoad | None = None
 class ShootingReport:
     """What a shooting search found: starts (nodes (N+1, 2), tensions (N,)) and its evidence.
 
-    ``kind``: "2-D scan" (:func:`shooting_search`) or "symmetric" (:func:`symmetric_search`);
+    ``kind``: "2-D scan" (:func:`shooting_search`) or "symmetric"
+    (:func:`eqopt.solvers.symmetric_shooting.symmetric_search`);
     ``best_miss``: the smallest miss reached (link lengths: the right-end miss of the 2-D scan, the
     half-span miss of the symmetric search) over the tension-positive domain; ``resolution``: grid
     steps ((log T_0 ratio, a_0 in rad), or (the one parameter's step,)); ``domain``: the range scanned
@@ -283,108 +291,6 @@ def _refine(problem, load, p: np.ndarray):
         nF = np.where(better, n2, nF)
         mu = np.where(better, np.maximum(mu / 10.0, 1e-9), mu * 10.0)
     return p, nF
-
-
-def _symmetric(problem, load: _LinkLoad) -> bool:
-    """The scene is mirror-symmetric: level supports, weights symmetric along the string, and a live
-    load with f(-a) = (-f_x(a), f_y(a)) (checked on 16 angles; true of bridge, wind and pressure)."""
-    if problem.end[1] != 0.0 or not np.allclose(load.W, load.W[::-1], rtol=1e-14, atol=0.0):
-        return False
-    a = np.linspace(-3.0, 3.0, 16)
-    fx, fy, _, _ = load(np.cos(a), np.sin(a), 0, derivative=False)
-    gx, gy, _, _ = load(np.cos(-a), np.sin(-a), 0, derivative=False)
-    scale = 1e-12 * (1.0 + float(np.max(np.abs(fx))) + float(np.max(np.abs(fy))))
-    return bool(np.all(np.abs(gx + fx) <= scale) and np.all(np.abs(gy - fy) <= scale))
-
-
-def symmetric_search(problem, load: _LinkLoad | None = None) -> ShootingReport | None:
-    """Mirror-symmetric equilibria with every link taut and T > 0, as Newton starts (None: the scene is
-    not mirror-symmetric).
-
-    By symmetry the middle node (N even) has links at -a and a with equal tension, and its balance
-    fixes ``T = -f_y(a) / (2 sin a)``; the middle link (N odd) is horizontal with a free tension.  Either
-    way one parameter remains, shot outward to the right support, and one condition: the right half
-    spans x0/2.  Its zeros are bracketed by sign changes on a grid of SHOOTING.symmetric_samples and
-    bisected (robust where the map is exponentially sensitive: tensions of a nodal load over many
-    links, e.g. the legs of a V at the critical slope); a bracket ending within
-    SHOOTING.symmetric_close_links of the span is a start.
-    """
-    import time
-    t0 = time.perf_counter()
-    S = cfg.SHOOTING
-    load = load or _LinkLoad(problem)
-    N, l = problem.N, problem.l
-    if N < 4 or not _symmetric(problem, load):
-        return None
-    half = 0.5 * (problem.end[0] - problem.start[0]) / l
-    if N % 2 == 0:
-        k = N // 2
-        lo_a, hi_a = -np.pi, np.pi
-        grid = np.linspace(lo_a, hi_a, S.symmetric_samples + 2)[1:-1]
-
-        def params(a):
-            _, fy, _, _ = load(np.cos(a), np.sin(a), k, derivative=False)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                return -fy / (2.0 * np.sin(a)), a
-        offset = 0.0
-    else:
-        k = (N - 1) // 2
-        grid = np.linspace(np.log(S.tension_min_nodal * l), np.log(S.tension_max_length * problem.length),
-                           S.symmetric_samples)
-
-        def params(q):
-            return np.exp(q), np.zeros_like(q)
-        offset = 0.5   # the middle link's right half
-
-    def F(q):
-        T, a = params(q)
-        sh = shoot(problem, T, a, load, first=k)
-        val = np.cos(sh.angles[:, k:]).sum(axis=1) - offset - half
-        return np.where(sh.alive, val, np.nan), sh
-
-    f0, _ = F(grid)
-    best = float(np.nanmin(np.abs(f0))) if np.any(np.isfinite(f0)) else np.inf
-    br = np.flatnonzero(np.isfinite(f0[:-1]) & np.isfinite(f0[1:]) & (np.sign(f0[:-1]) != np.sign(f0[1:])))
-    # the brackets with the smallest end values first (a jump of the map also changes sign)
-    br = br[np.argsort(np.minimum(np.abs(f0[br]), np.abs(f0[br + 1])))][:S.symmetric_brackets]
-    n_br = int(br.size)
-    lo, hi, flo = grid[br], grid[br + 1], f0[br]
-    # a bracket over a root closes (|F| falls as it shrinks); one over a jump keeps its end values
-    least = np.minimum(np.abs(f0[br]), np.abs(f0[br + 1]))
-    stall = np.zeros(br.size, dtype=int)
-    out = []
-    for _ in range(S.symmetric_bisect_iter):
-        if not lo.size:
-            break
-        mid = 0.5 * (lo + hi)
-        fm, sh = F(mid)
-        if np.any(np.isfinite(fm)):
-            best = min(best, float(np.nanmin(np.abs(fm))))
-        done = np.isfinite(fm) & (np.abs(fm) <= S.symmetric_close_links)
-        for i in np.flatnonzero(done):
-            right = sh.angles[i, k:]
-            Tr = sh.tension[i, k:]
-            if N % 2 == 0:
-                angles = np.concatenate([-right[::-1], right])
-                T = np.concatenate([Tr[::-1], Tr])
-            else:
-                angles = np.concatenate([-right[1:][::-1], right])
-                T = np.concatenate([Tr[1:][::-1], Tr])
-            out.append((_close_angles(problem, angles), np.maximum(T, 0.0)))
-        falls = np.abs(fm) < S.symmetric_fall * least
-        least = np.where(falls, np.abs(fm), least)
-        stall = np.where(falls, 0, stall + 1)
-        keep = np.isfinite(fm) & ~done & (stall < S.symmetric_stall)
-        left_side = np.sign(fm) == np.sign(flo)
-        lo = np.where(left_side, mid, lo)[keep]
-        flo = np.where(left_side, fm, flo)[keep]
-        hi = np.where(left_side, hi, mid)[keep]
-        least, stall = least[keep], stall[keep]
-        if len(out) >= S.symmetric_candidates:
-            break
-    return ShootingReport("symmetric", tuple(out[:S.symmetric_candidates]), (), int(grid.size),
-                          int(np.sum(np.isfinite(f0))), best, (float(grid[1] - grid[0]),),
-                          (float(grid[0]), float(grid[-1])), n_br, time.perf_counter() - t0)
 
 
 def _candidate_cells(miss: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
