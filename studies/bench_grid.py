@@ -2,7 +2,8 @@
 
 Run:  python studies/bench_grid.py [--quick]
 
-At N = 100, L/x0 = 1.5, span (1, 0), default ``solve`` (method "auto"), one cold solve per point
+At N = 100, L/x0 = 1.5, span (1, 0), default ``solve`` (method "auto"), the fastest of ``--repeat``
+(default 3) cold solves per point
 over each pair's load ratios, inside and outside its critical range:
 
 * g - p: p/g in (0.3, 2.0); critical range (1, L/x0) (Corollary 1: no smooth solution);
@@ -55,6 +56,9 @@ def pairs(quick):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="cold solves per point; the fastest counts (the machine is shared: the minimum is the "
+                         "least disturbed measurement, as timeit reports)")
     args = ap.parse_args(argv)
     out = ROOT / "studies" / "output"
     out.mkdir(parents=True, exist_ok=True)
@@ -62,30 +66,40 @@ def main(argv=None):
     rows = []
     for name, (make, ratios, rng) in pairs(args.quick).items():
         for r in ratios:
-            t0 = time.perf_counter()
-            res = solve(Scene(L_RATIO, (1.0, 0.0), make(float(r)), segments=N))
-            t = time.perf_counter() - t0
+            t = math.inf
+            for _ in range(max(args.repeat, 1)):
+                t0 = time.perf_counter()
+                res = solve(Scene(L_RATIO, (1.0, 0.0), make(float(r)), segments=N))
+                t = min(t, time.perf_counter() - t0)
             regime = res.regime.value if res.regime else "-"
             kind = "smooth" if (res.status.value == "solved" and regime == "smooth") else \
                 "critical" if (regime in CRITICAL or not res.status.ok) else "other"
-            rows.append((name, float(r), rng[0] < r < rng[1], res.status.value, regime, kind, t))
-            print(f"{name} {r:.3f} {res.status.value:15s} {regime:15s} {kind:8s} {t * 1e3:9.1f} ms", flush=True)
-    smooth = [t for *_, k, t in rows if k == "smooth"]
-    crit = [t for *_, k, t in rows if k == "critical"]
+            how = res.evidence.start or res.stats.native_status
+            rows.append((name, float(r), rng[0] < r < rng[1], res.status.value, regime, kind, t, res.method, how))
+            print(f"{name} {r:.3f} {res.status.value:15s} {regime:15s} {kind:8s} {t * 1e3:9.1f} ms  {res.method}: {how}",
+                  flush=True)
+    smooth = [row[6] for row in rows if row[5] == "smooth"]
+    crit = [row[6] for row in rows if row[5] == "critical"]
+    by_method = {}
+    for row in rows:
+        if row[5] == "critical":
+            by_method.setdefault(row[7], []).append(row[6])
     ms = float(np.median(smooth)) if smooth else float("nan")
     mc = float(np.median(crit)) if crit else float("nan")
     worst = max(crit) if crit else float("nan")
     lines = ["# Critical load ranges against smooth points", "",
              f"Machine: {platform.platform()}, {os.cpu_count()} cores (shared); N = {N}, L/x0 = {L_RATIO}, "
-             "default `solve`, one cold solve per point.", "",
+             f"default `solve`, the fastest of {max(args.repeat, 1)} cold solves per point.", "",
              f"* smooth points: {len(smooth)}, median {ms * 1e3:.1f} ms",
              f"* critical points: {len(crit)}, median {mc * 1e3:.1f} ms, worst {worst * 1e3:.1f} ms",
              f"* **median critical / median smooth = {mc / ms:.1f}** (target <= 10); "
-             f"**worst critical / median smooth = {worst / ms:.1f}** (target <= 100)", "",
-             "| pair | ratio | inside critical range | status | regime | class | time (ms) |",
-             "|---|---|---|---|---|---|---|"]
-    lines += [f"| {n} | {r:.3f} | {'yes' if ins else 'no'} | {st} | {rg} | {k} | {t * 1e3:.1f} |"
-              for n, r, ins, st, rg, k, t in rows]
+             f"**worst critical / median smooth = {worst / ms:.1f}** (target <= 100)",
+             "* critical points by back-end: " + "; ".join(
+                 f"{m}: {len(v)}, median {np.median(v) * 1e3:.1f} ms" for m, v in sorted(by_method.items())), "",
+             "| pair | ratio | inside critical range | status | regime | class | time (ms) | method: found by |",
+             "|---|---|---|---|---|---|---|---|"]
+    lines += [f"| {n} | {r:.3f} | {'yes' if ins else 'no'} | {st} | {rg} | {k} | {t * 1e3:.1f} | {m}: {how} |"
+              for n, r, ins, st, rg, k, t, m, how in rows]
     (out / "bench_grid.md").write_text("\n".join(lines) + "\n")
     import matplotlib
     matplotlib.use("Agg")
@@ -95,7 +109,7 @@ def main(argv=None):
     for ax, (name, (_, _, rng)) in zip(axes, pairs(args.quick).items()):
         sel = [row for row in rows if row[0] == name]
         for k, c in colours.items():
-            pts = [(r, t) for n, r, _, _, _, kk, t in sel if kk == k]
+            pts = [(row[1], row[6]) for row in sel if row[5] == k]
             if pts:
                 ax.semilogy(*zip(*pts), "o", color=c, label=k)
         ax.axvspan(*rng, color="tab:red", alpha=0.08)
@@ -107,7 +121,7 @@ def main(argv=None):
     fig.suptitle(f"N = {N}: median critical / smooth = {mc / ms:.1f}, worst / smooth = {worst / ms:.1f}")
     fig.tight_layout()
     fig.savefig(out / "bench_grid.png", dpi=120)
-    print("\n".join(lines[:8]))
+    print("\n".join(lines[:9]))
 
 
 if __name__ == "__main__":

@@ -66,6 +66,7 @@ singular values of a near-taut string are ill-conditioning, not a family.
 
 from __future__ import annotations
 
+import itertools
 import time
 from dataclasses import replace
 from typing import ClassVar
@@ -282,24 +283,26 @@ class EquationsBackend:
 
     # ------------------------------------------------------------------
     def _shooting(self, problem, cons, contact_pairs, options, iters, t0, tried):
-        """The shooting scan (:mod:`eqopt.solvers.shooting`) where the exact recursion holds: its roots
-        and glued single-kink states are Newton starts.
+        """The shooting where the exact recursion holds: the symmetric search
+        (:mod:`eqopt.solvers.symmetric_shooting`, each start tried as it is found) for level
+        mirror-symmetric scenes, else the 2-D scan's roots and glued single-kink states
+        (:mod:`eqopt.solvers.shooting`), each handed to the active-set Newton.
 
         Returns a RawSolution (solved), or (report or None, iterations) to go on with the fallback.
-        With self-contact on, a converged state that crosses itself or brings nodes closer than the
-        contact distance is not returned (the contact loop would re-solve it with contact rows,
-        where no shooting applies): the fallback decides."""
+        With self-contact on, a converged state that crosses itself is skipped (the contact loop would
+        re-solve it with contact rows, where no shooting applies); one whose nodes come closer than
+        the contact distance is returned only when no clean state converged."""
         from .shooting import shooting_applicable, shooting_search
         from .symmetric_shooting import symmetric_search
         why = shooting_applicable(problem, contact_pairs)
         if why is not None:
             tried.append(f"shooting scan not applicable: {why}")
             return None, iters
-        report = symmetric_search(problem) or shooting_search(problem)
-        labelled = [(f"shooting root {k + 1}", c) for k, c in enumerate(report.roots)]
-        labelled += [(f"single-kink state {k + 1} glued from both ends", c) for k, c in enumerate(report.kinks)]
-        touching = None
-        for label, (r, T) in labelled:
+        touching, found = [], []
+
+        def newton(label, r, T) -> bool:
+            """Newton from a shooting start; True when it gives a clean state (kept in ``found``)."""
+            nonlocal iters
             lam0 = np.zeros(cons.size)
             lam0[:problem.N] = T
             out = active_set_solve(problem, cons, r, lam0, cons.kind == RowKind.LINK,
@@ -307,18 +310,33 @@ class EquationsBackend:
             iters += out.iterations
             tried.append(f"Newton from {label}: {out.message} ({out.iterations} it)")
             if not out.converged:
-                continue
+                return False
             crossing, close = self._contact_state(problem, out.nodes)
             if not (crossing or close):
-                return self._success(problem, cons, out, options, iters, t0, f"Newton from {label}", tried)
+                found.append((label, out))
+                return True
             tried.append(f"  ... it {'crosses itself' if crossing else 'brings nodes closer than the contact distance'}")
-            if not crossing and touching is None:
-                touching = (label, out)
+            if not crossing:
+                touching.append((label, out))
+            return False
+
+        count = itertools.count(1)
+        report = symmetric_search(problem, accept=lambda r, T: newton(f"shooting root {next(count)}", r, T))
+        if report is None:
+            report = shooting_search(problem)
+            labelled = [(f"shooting root {k + 1}", c) for k, c in enumerate(report.roots)]
+            labelled += [(f"single-kink state {k + 1} glued from both ends", c) for k, c in enumerate(report.kinks)]
+            for label, (r, T) in labelled:
+                if newton(label, r, T):
+                    break
+        if found:
+            return self._success(problem, cons, found[0][1], options, iters, t0, f"Newton from {found[0][0]}", tried)
         tried.append(report.describe() + f" ({report.time * 1e3:.0f} ms)")
-        if touching is not None:
+        if touching:
             # a kink sharper than the contact distance allows (opening < 60 degrees): the contact loop
             # constrains its close pairs and re-solves from it
-            return self._success(problem, cons, touching[1], options, iters, t0, f"Newton from {touching[0]}", tried)
+            label, out = touching[0]
+            return self._success(problem, cons, out, options, iters, t0, f"Newton from {label}", tried)
         return report, iters
 
     @staticmethod

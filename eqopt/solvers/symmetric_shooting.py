@@ -32,7 +32,7 @@ def _symmetric(problem, load: _LinkLoad) -> bool:
     return bool(np.all(np.abs(gx + fx) <= scale) and np.all(np.abs(gy - fy) <= scale))
 
 
-def symmetric_search(problem, load: _LinkLoad | None = None) -> ShootingReport | None:
+def symmetric_search(problem, load: _LinkLoad | None = None, accept=None) -> ShootingReport | None:
     """Mirror-symmetric equilibria with every link taut and T > 0, as Newton starts (None: the scene is
     not mirror-symmetric).
 
@@ -42,7 +42,8 @@ def symmetric_search(problem, load: _LinkLoad | None = None) -> ShootingReport |
     spans x0/2.  Its zeros are bracketed by sign changes on a grid of SHOOTING.symmetric_samples and
     bisected (robust where the map is exponentially sensitive: tensions of a nodal load over many
     links, e.g. the legs of a V at the critical slope); a bracket ending within
-    SHOOTING.symmetric_close_links of the span is a start.
+    SHOOTING.symmetric_close_links of the span is a start.  ``accept(nodes, tensions) -> bool`` is
+    called on each start as it is found; True ends the search (its Newton converged).
     """
     t0 = time.perf_counter()
     S = cfg.SHOOTING
@@ -105,6 +106,11 @@ def symmetric_search(problem, load: _LinkLoad | None = None) -> ShootingReport |
                 angles = np.concatenate([-right[1:][::-1], right])
                 T = np.concatenate([Tr[1:][::-1], Tr])
             out.append((_close_angles(problem, angles), np.maximum(T, 0.0)))
+            if accept is not None and accept(*out[-1]):
+                lo = lo[:0]
+                break
+        if not lo.size:
+            break
         falls = np.abs(fm) < S.symmetric_fall * least
         least = np.where(falls, np.abs(fm), least)
         stall = np.where(falls, 0, stall + 1)
