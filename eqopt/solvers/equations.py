@@ -36,8 +36,7 @@ Algorithm
    obstacle, no self-contact row): the **shooting** starts (:mod:`eqopt.solvers.symmetric_shooting`
    for level mirror-symmetric scenes, else the 2-D scan and glued kinks of
    :mod:`eqopt.solvers.shooting`), each handed to the active-set Newton; a converged state that
-   crosses itself is skipped, one whose nodes come closer than the contact distance is returned
-   only when no clean one converged (the contact loop constrains it).
+   crosses itself or brings nodes closer than the contact distance is skipped.
 2. **IPOPT fallback** (:func:`~eqopt.solvers.complementarity.complementarity_nlp`, CasADi): minimise
    ``|F + G^T lambda|^2 / l^2`` subject to ``g >= 0, lambda >= 0`` and the
    relaxed complementarity ``lambda_k g_k / l <= eps``
@@ -289,16 +288,18 @@ class EquationsBackend:
         (:mod:`eqopt.solvers.shooting`), each handed to the active-set Newton.
 
         Returns a RawSolution (solved), or (report or None, iterations) to go on with the fallback.
-        With self-contact on, a converged state that crosses itself is skipped (the contact loop would
-        re-solve it with contact rows, where no shooting applies); one whose nodes come closer than
-        the contact distance is returned only when no clean state converged."""
+        With self-contact on, a converged state that crosses itself or brings nodes closer than the
+        contact distance (a V sharper than 60 degrees) is skipped: the contact loop would re-solve it
+        with contact rows, where no shooting applies (measured: g - w at w/g = 2.145, N = 200, took
+        16 s that way, IPOPT with 34 contact pairs); the verdict layer re-solves such kinks without
+        self-contact (:func:`eqopt.verdict.verify`)."""
         from .shooting import shooting_applicable, shooting_search
         from .symmetric_shooting import symmetric_search
         why = shooting_applicable(problem, contact_pairs)
         if why is not None:
             tried.append(f"shooting scan not applicable: {why}")
             return None, iters
-        touching, found = [], []
+        found = []
 
         def newton(label, r, T) -> bool:
             """Newton from a shooting start; True when it gives a clean state (kept in ``found``)."""
@@ -315,9 +316,7 @@ class EquationsBackend:
             if not (crossing or close):
                 found.append((label, out))
                 return True
-            tried.append(f"  ... it {'crosses itself' if crossing else 'brings nodes closer than the contact distance'}")
-            if not crossing:
-                touching.append((label, out))
+            tried.append(f"  ... skipped: it {'crosses itself' if crossing else 'brings nodes closer than the contact distance'}")
             return False
 
         count = itertools.count(1)
@@ -332,11 +331,6 @@ class EquationsBackend:
         if found:
             return self._success(problem, cons, found[0][1], options, iters, t0, f"Newton from {found[0][0]}", tried)
         tried.append(report.describe() + f" ({report.time * 1e3:.0f} ms)")
-        if touching:
-            # a kink sharper than the contact distance allows (opening < 60 degrees): the contact loop
-            # constrains its close pairs and re-solves from it
-            label, out = touching[0]
-            return self._success(problem, cons, out, options, iters, t0, f"Newton from {label}", tried)
         return report, iters
 
     @staticmethod
@@ -425,8 +419,9 @@ class EquationsBackend:
             shooting_samples=None if report is None else report.samples,
             shooting_best_miss=None if report is None else report.best_miss,
             shooting_resolution=None if report is None else report.resolution))
+        # after a shooting search, IPOPT's iteration cap (not its wall-time cap) ends a settled search
         settled = lsq.status in (Status.SOLVED, Status.INACCURATE) or (
-            report is not None and lsq.status is Status.ITERATION_LIMIT)
+            report is not None and lsq.native_status == "Maximum_Iterations_Exceeded")
         if settled and lsq.force_residual >= tol.NO_EQUILIBRIUM_FORCE_RTOL:
             status = Status.NO_EQUILIBRIUM
             msg = (f"no equilibrium with T >= 0 found: the smallest force residual reachable with T >= 0 is "

@@ -290,6 +290,13 @@ class ShootingSettings:
     symmetric_close_links: float = 0.25
     #: ... at most this many starts.
     symmetric_candidates: int = 4
+    #: Without a start from the grid, up to symmetric_zoom_levels times: symmetric_zoom_windows windows
+    #: of two grid steps around the smallest |miss| sampled symmetric_zoom_samples times each (x 32
+    #: finer per level at the defaults; measured: finds the kinked V of g - w at w/g = 1.355 at
+    #: N = 400 and 1000, which 720 uniform samples miss and 5000 find).
+    symmetric_zoom_levels: int = 2
+    symmetric_zoom_windows: int = 6
+    symmetric_zoom_samples: int = 64
     #: Gauss-Newton steps closing a glued chain onto the support.
     close_iter: int = 8
 

@@ -77,51 +77,74 @@ def symmetric_search(problem, load: _LinkLoad | None = None, accept=None) -> Sho
         val = np.cos(sh.angles[:, k:]).sum(axis=1) - offset - half
         return np.where(sh.alive, val, np.nan), sh
 
-    f0, _ = F(grid)
-    best = float(np.nanmin(np.abs(f0))) if np.any(np.isfinite(f0)) else np.inf
-    br = np.flatnonzero(np.isfinite(f0[:-1]) & np.isfinite(f0[1:]) & (np.sign(f0[:-1]) != np.sign(f0[1:])))
-    # the brackets with the smallest end values first (a jump of the map also changes sign)
-    br = br[np.argsort(np.minimum(np.abs(f0[br]), np.abs(f0[br + 1])))][:S.symmetric_brackets]
-    n_br = int(br.size)
-    lo, hi, flo = grid[br], grid[br + 1], f0[br]
-    # a bracket over a root closes (|F| falls as it shrinks); one over a jump keeps its end values
-    least = np.minimum(np.abs(f0[br]), np.abs(f0[br + 1]))
-    stall = np.zeros(br.size, dtype=int)
-    out = []
-    for _ in range(S.symmetric_bisect_iter):
-        if not lo.size:
+    def start(sh, i):
+        right, Tr = sh.angles[i, k:], sh.tension[i, k:]
+        if N % 2 == 0:
+            angles, T = np.concatenate([-right[::-1], right]), np.concatenate([Tr[::-1], Tr])
+        else:
+            angles, T = np.concatenate([-right[1:][::-1], right]), np.concatenate([Tr[1:][::-1], Tr])
+        return _close_angles(problem, angles), np.maximum(T, 0.0)
+
+    out, state = [], {"best": np.inf, "brackets": 0, "samples": 0, "alive": 0, "stop": False}
+
+    def bisect(xs, fs, cuts):
+        """Bisect the sign changes between consecutive samples (not across a window's cut)."""
+        ok = np.isfinite(fs[:-1]) & np.isfinite(fs[1:]) & (np.sign(fs[:-1]) != np.sign(fs[1:])) & ~cuts
+        br = np.flatnonzero(ok)
+        # the brackets with the smallest end values first (a jump of the map also changes sign)
+        br = br[np.argsort(np.minimum(np.abs(fs[br]), np.abs(fs[br + 1])))][:S.symmetric_brackets]
+        state["brackets"] += int(br.size)
+        lo, hi, flo = xs[br], xs[br + 1], fs[br]
+        # a bracket over a root closes (|F| falls as it shrinks); one over a jump keeps its end values
+        least = np.minimum(np.abs(fs[br]), np.abs(fs[br + 1]))
+        stall = np.zeros(br.size, dtype=int)
+        for _ in range(S.symmetric_bisect_iter):
+            if not lo.size or state["stop"]:
+                return
+            mid = 0.5 * (lo + hi)
+            fm, sh = F(mid)
+            if np.any(np.isfinite(fm)):
+                state["best"] = min(state["best"], float(np.nanmin(np.abs(fm))))
+            done = np.isfinite(fm) & (np.abs(fm) <= S.symmetric_close_links)
+            for i in np.flatnonzero(done):
+                out.append(start(sh, i))
+                if (accept is not None and accept(*out[-1])) or len(out) >= S.symmetric_candidates:
+                    state["stop"] = True
+                    return
+            falls = np.abs(fm) < S.symmetric_fall * least
+            least = np.where(falls, np.abs(fm), least)
+            stall = np.where(falls, 0, stall + 1)
+            keep = np.isfinite(fm) & ~done & (stall < S.symmetric_stall)
+            left_side = np.sign(fm) == np.sign(flo)
+            lo = np.where(left_side, mid, lo)[keep]
+            flo = np.where(left_side, fm, flo)[keep]
+            hi = np.where(left_side, hi, mid)[keep]
+            least, stall = least[keep], stall[keep]
+
+    # the grid, then windows zoomed around the smallest |miss| (the map of a long low-tension leg is a
+    # spike far narrower than a grid step at N >~ 300: measured, 720 samples found the kinked V of
+    # g - w at w/g = 1.355 at N = 200 but not at 400 or 1000)
+    xs = grid
+    cuts = np.zeros(grid.size - 1, dtype=bool)
+    for level in range(1 + S.symmetric_zoom_levels):
+        fs, _ = F(xs)
+        state["samples"] += int(xs.size)
+        state["alive"] += int(np.sum(np.isfinite(fs)))
+        if np.any(np.isfinite(fs)):
+            state["best"] = min(state["best"], float(np.nanmin(np.abs(fs))))
+        bisect(xs, fs, cuts)
+        if state["stop"] or level == S.symmetric_zoom_levels:
             break
-        mid = 0.5 * (lo + hi)
-        fm, sh = F(mid)
-        if np.any(np.isfinite(fm)):
-            best = min(best, float(np.nanmin(np.abs(fm))))
-        done = np.isfinite(fm) & (np.abs(fm) <= S.symmetric_close_links)
-        for i in np.flatnonzero(done):
-            right = sh.angles[i, k:]
-            Tr = sh.tension[i, k:]
-            if N % 2 == 0:
-                angles = np.concatenate([-right[::-1], right])
-                T = np.concatenate([Tr[::-1], Tr])
-            else:
-                angles = np.concatenate([-right[1:][::-1], right])
-                T = np.concatenate([Tr[1:][::-1], Tr])
-            out.append((_close_angles(problem, angles), np.maximum(T, 0.0)))
-            if accept is not None and accept(*out[-1]):
-                lo = lo[:0]
-                break
-        if not lo.size:
+        a = np.where(np.isfinite(fs), np.abs(fs), np.inf)
+        inner = np.arange(1, xs.size - 1)
+        low = inner[(a[inner] <= a[inner - 1]) & (a[inner] <= a[inner + 1]) & np.isfinite(a[inner])]
+        low = low[np.argsort(a[low])][:S.symmetric_zoom_windows]
+        if not low.size:
             break
-        falls = np.abs(fm) < S.symmetric_fall * least
-        least = np.where(falls, np.abs(fm), least)
-        stall = np.where(falls, 0, stall + 1)
-        keep = np.isfinite(fm) & ~done & (stall < S.symmetric_stall)
-        left_side = np.sign(fm) == np.sign(flo)
-        lo = np.where(left_side, mid, lo)[keep]
-        flo = np.where(left_side, fm, flo)[keep]
-        hi = np.where(left_side, hi, mid)[keep]
-        least, stall = least[keep], stall[keep]
-        if len(out) >= S.symmetric_candidates:
-            break
-    return ShootingReport("symmetric", tuple(out[:S.symmetric_candidates]), (), int(grid.size),
-                          int(np.sum(np.isfinite(f0))), best, (float(grid[1] - grid[0]),),
-                          (float(grid[0]), float(grid[-1])), n_br, time.perf_counter() - t0)
+        n = S.symmetric_zoom_samples
+        xs = np.concatenate([np.linspace(xs[i - 1], xs[i + 1], n) for i in low])
+        cuts = np.zeros(xs.size - 1, dtype=bool)
+        cuts[n - 1::n] = True
+    return ShootingReport("symmetric", tuple(out[:S.symmetric_candidates]), (), state["samples"], state["alive"],
+                          state["best"], (float(grid[1] - grid[0]),), (float(grid[0]), float(grid[-1])),
+                          state["brackets"], time.perf_counter() - t0)
