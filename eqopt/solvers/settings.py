@@ -120,12 +120,15 @@ class EquationsSettings:
     #: equations back-end (the active set is then settled exactly by Newton).
     complementarity_relax: float = 1e-10
 
-    #: After a shooting scan (eqopt.solvers.shooting) found no taut tension-positive state, the IPOPT
-    #: fallback gets at most this many iterations: measured at N = 100, L/x0 = 1.5, it reached the
-    #: kinked g - p state at p/g = 1.536 (tension ~ 1.6 nodal loads everywhere, out of the shooting's
-    #: reach) in 109 iterations, while its no-equilibrium optima took 160-1000 (g - p at 1.07 ran
-    #: into 1000).  A capped run that has not reached a zero residual is the no-equilibrium evidence.
-    ipopt_max_iter_after_scan: int = 150
+    #: After a shooting search (eqopt.solvers.shooting, .symmetric_shooting) gave no state, the IPOPT
+    #: fallback gets at most this many iterations.  Measured at L/x0 = 1.5: uncapped, it reached the
+    #: kinked g - p state at p/g = 1.536, N = 100 (tension ~ 1.6 nodal loads on every link, out of the
+    #: 2-D scan's reach; the symmetric shooting now finds it) in 109 iterations, while its
+    #: no-equilibrium optima took 160-1000 (g - p at 1.07 ran into 1000); caps of 100 and 150 gave
+    #: identical statuses on 39 critical-range scenes (g - p at p/g = 1.05 ... 1.45, g - w at
+    #: w/g = 1.1 ... 2.5, N = 50, 100, 200).  A capped run that has not reached a zero residual is the
+    #: no-equilibrium evidence.
+    ipopt_max_iter_after_scan: int = 100
 
     #: Wall-time cap (s) of one IPOPT complementarity least-squares fallback solve
     #: (a limit on effort, not a numerical threshold; hitting it gives ITERATION_LIMIT).
