@@ -32,6 +32,11 @@ Algorithm
    dead-load part of the scene, and sagging/arching circular arcs
    (:func:`~eqopt.solvers.base.initial_guess`), ordered by the sign of the
    load at the boundary slope (:mod:`eqopt.solvers.starts`).
+   After the first cold start fails, where the lumped loads depend only on link directions (no
+   obstacle, no self-contact row): the **shooting** starts (:mod:`eqopt.solvers.symmetric_shooting`
+   for level mirror-symmetric scenes, else the 2-D scan and glued kinks of
+   :mod:`eqopt.solvers.shooting`), each handed to the active-set Newton; a converged state that
+   crosses itself or brings nodes closer than the contact distance is skipped.
 2. **IPOPT fallback** (:func:`~eqopt.solvers.complementarity.complementarity_nlp`, CasADi): minimise
    ``|F + G^T lambda|^2 / l^2`` subject to ``g >= 0, lambda >= 0`` and the
    relaxed complementarity ``lambda_k g_k / l <= eps``
@@ -44,7 +49,9 @@ Algorithm
 Non-existence and degeneracy
 ----------------------------
 When no start gives an equilibrium and the least-squares optimum stays above
-:data:`~eqopt.tolerances.NO_EQUILIBRIUM_FORCE_RTOL`, the answer is
+:data:`~eqopt.tolerances.NO_EQUILIBRIUM_FORCE_RTOL` (after a shooting search, IPOPT gets at most
+``settings.EQUATIONS.ipopt_max_iter_after_scan`` iterations, and a capped run that has not reached a
+zero residual counts: the shooting searched the taut tension-positive states), the answer is
 NO_EQUILIBRIUM with ``evidence`` holding the best residual and the links that
 would need compression (negative tensions of the sign-free equations, all
 links taut).  A compressive state is never returned as SOLVED.  After a
@@ -58,6 +65,7 @@ singular values of a near-taut string are ill-conditioning, not a family.
 
 from __future__ import annotations
 
+import itertools
 import time
 from dataclasses import replace
 from typing import ClassVar
@@ -221,6 +229,7 @@ class EquationsBackend:
         warm_active = None
         if warm is not None and warm.active is not None and np.size(warm.active) == cons.size:
             warm_active = np.asarray(warm.active, dtype=bool)
+        shot_done, report = False, None
         for label, r0, T0 in starts(problem, warm):
             lam0 = None
             act0 = warm_active if label == "warm start" else None
@@ -234,6 +243,13 @@ class EquationsBackend:
             tried.append(f"{label}: {out.message} ({out.iterations} it, {out.rounds} rounds)")
             if out.converged:
                 return self._success(problem, cons, out, options, iters, t0, f"Newton from {label}", tried)
+            if label != "warm start" and not shot_done:
+                # after the first cold start failed: the shooting's starts before the other guesses
+                shot_done = True
+                shot = self._shooting(problem, cons, contact_pairs, options, iters, t0, tried)
+                if isinstance(shot, RawSolution):
+                    return shot
+                report, iters = shot
             if label.startswith("SOCP"):
                 out = load_continuation(problem, cons, r0)
                 iters += out.iterations
@@ -242,11 +258,13 @@ class EquationsBackend:
                     return self._success(problem, cons, out, options, iters, t0,
                                          f"load continuation from the {label}", tried)
         # fallback: IPOPT least squares with complementarity from the best start
-        r0 = initial_guess(problem, -1.0 if float(problem.scene.load.f_n(problem.scene.boundary_slope,
-                                                                          None if problem.scene.load.is_slope_only
-                                                                          else 0.5)) >= 0 else 1.0)
+        r0 = initial_guess(problem, _bulge_order(problem)[0])
         full = (cons.kind == RowKind.LINK) | (cons.values(r0) <= 0)
         lam0 = np.maximum(least_squares_multipliers(problem, cons, r0, full), 0.0)
+        if report is not None:
+            # the scan covered the taut tension-positive states it resolves; IPOPT looks for the rest (low
+            # or zero tension, slack links) and reaches a zero optimum fast when there is one nearby
+            options = options.replace(max_iter=min(options.max_iter, cfg.EQUATIONS.ipopt_max_iter_after_scan))
         lsq = complementarity_nlp(problem, cons, r0, lam0, options)
         iters += lsq.iterations
         tried.append(f"IPOPT complementarity least squares: {lsq.native_status}, "
@@ -260,7 +278,70 @@ class EquationsBackend:
             if out.converged:
                 return self._success(problem, cons, out, options, iters, t0,
                                      "IPOPT complementarity least squares + Newton", tried)
-        return self._no_equilibrium(problem, cons, lsq, options, iters, t0, tried)
+        return self._no_equilibrium(problem, cons, lsq, options, iters, t0, tried, report)
+
+    # ------------------------------------------------------------------
+    def _shooting(self, problem, cons, contact_pairs, options, iters, t0, tried):
+        """The shooting where the exact recursion holds: the symmetric search
+        (:mod:`eqopt.solvers.symmetric_shooting`, each start tried as it is found) for level
+        mirror-symmetric scenes, else the 2-D scan's roots and glued single-kink states
+        (:mod:`eqopt.solvers.shooting`), each handed to the active-set Newton.
+
+        Returns a RawSolution (solved), or (report or None, iterations) to go on with the fallback.
+        With self-contact on, a converged state that crosses itself or brings nodes closer than the
+        contact distance (a V sharper than 60 degrees) is skipped: the contact loop would re-solve it
+        with contact rows, where no shooting applies (measured: g - w at w/g = 2.145, N = 200, took
+        16 s that way, IPOPT with 34 contact pairs); the verdict layer re-solves such kinks without
+        self-contact (:func:`eqopt.verdict.verify`)."""
+        from .shooting import shooting_applicable, shooting_search
+        from .symmetric_shooting import symmetric_search
+        why = shooting_applicable(problem, contact_pairs)
+        if why is not None:
+            tried.append(f"shooting scan not applicable: {why}")
+            return None, iters
+        found = []
+
+        def newton(label, r, T) -> bool:
+            """Newton from a shooting start; True when it gives a clean state (kept in ``found``)."""
+            nonlocal iters
+            lam0 = np.zeros(cons.size)
+            lam0[:problem.N] = T
+            out = active_set_solve(problem, cons, r, lam0, cons.kind == RowKind.LINK,
+                                   max_iter=cfg.SHOOTING.start_newton_max_iter)
+            iters += out.iterations
+            tried.append(f"Newton from {label}: {out.message} ({out.iterations} it)")
+            if not out.converged:
+                return False
+            crossing, close = self._contact_state(problem, out.nodes)
+            if not (crossing or close):
+                found.append((label, out))
+                return True
+            tried.append(f"  ... skipped: it {'crosses itself' if crossing else 'brings nodes closer than the contact distance'}")
+            return False
+
+        count = itertools.count(1)
+        report = symmetric_search(problem, accept=lambda r, T: newton(f"shooting root {next(count)}", r, T))
+        if report is None:
+            report = shooting_search(problem)
+            labelled = [(f"shooting root {k + 1}", c) for k, c in enumerate(report.roots)]
+            labelled += [(f"single-kink state {k + 1} glued from both ends", c) for k, c in enumerate(report.kinks)]
+            for label, (r, T) in labelled:
+                if newton(label, r, T):
+                    break
+        if found:
+            return self._success(problem, cons, found[0][1], options, iters, t0, f"Newton from {found[0][0]}", tried)
+        tried.append(report.describe() + f" ({report.time * 1e3:.0f} ms)")
+        return report, iters
+
+    @staticmethod
+    def _contact_state(problem, nodes) -> tuple[bool, bool]:
+        """(crosses itself, has unconstrained node pairs closer than the contact distance) with
+        self-contact on; (False, False) without."""
+        if not problem.scene.self_contact:
+            return False, False
+        from .contact import contact_violations
+        cross, close = contact_violations(problem, nodes, set())
+        return bool(cross.shape[0]), bool(close)
 
     # ------------------------------------------------------------------
     def _success(self, problem, cons, out: NewtonOutcome, options, iters, t0, how, tried):
@@ -311,11 +392,13 @@ class EquationsBackend:
             family = free_dim
         return Degeneracy(tuple(int(j) for j in zero), dim, tuple(sv), free_dim, int(family))
 
-    def _no_equilibrium(self, problem, cons, lsq: LSQOutcome, options, iters, t0, tried):
+    def _no_equilibrium(self, problem, cons, lsq: LSQOutcome, options, iters, t0, tried, report=None):
         N = problem.N
         # where would compression be needed: all links taut, multipliers of either sign
         sf = None
-        for bulge in (-1.0, 1.0):
+        for bulge in _bulge_order(problem)[:1 if report is not None else 2]:
+            # with a shooting certificate the sign-free state is secondary evidence: one start, on the
+            # side the load at the boundary slope points to
             sf = active_set_solve(problem, cons, initial_guess(problem, bulge), None, cons.kind == RowKind.LINK,
                                   sign_free=True)
             if sf.converged:
@@ -331,12 +414,21 @@ class EquationsBackend:
             min_sign_free_tension=float(np.min(sf.lam[:N])) if sf.converged else None,
             sign_free_nodes=sf.nodes.copy() if sf.converged else None,
             sign_free_tension=sf.lam[:N].copy() if sf.converged else None,
-            certificate=("local: IPOPT least squares from one start and Newton from several; "
-                         "evidence of non-existence, not a proof")))
-        if lsq.status in (Status.SOLVED, Status.INACCURATE) and lsq.force_residual >= tol.NO_EQUILIBRIUM_FORCE_RTOL:
+            certificate=_certificate(lsq, report),
+            shooting=None if report is None else report.describe(),
+            shooting_samples=None if report is None else report.samples,
+            shooting_best_miss=None if report is None else report.best_miss,
+            shooting_resolution=None if report is None else report.resolution))
+        # after a shooting search, IPOPT's iteration cap (not its wall-time cap) ends a settled search
+        settled = lsq.status in (Status.SOLVED, Status.INACCURATE) or (
+            report is not None and lsq.native_status == "Maximum_Iterations_Exceeded")
+        if settled and lsq.force_residual >= tol.NO_EQUILIBRIUM_FORCE_RTOL:
             status = Status.NO_EQUILIBRIUM
             msg = (f"no equilibrium with T >= 0 found: the smallest force residual reachable with T >= 0 is "
                    f"{lsq.force_residual:.3g} nodal loads (IPOPT {lsq.native_status})")
+            if report is not None:
+                msg += (f"; no taut tension-positive state in the shooting scan (best right-end miss "
+                        f"{report.best_miss:.3g} link lengths)")
             if compressive:
                 msg += f"; the sign-free equations need compression in {len(compressive)} of {N} links"
         else:
@@ -344,3 +436,21 @@ class EquationsBackend:
             msg = f"equations back-end did not converge: {'; '.join(tried)}"
         return RawSolution(lsq.nodes, lsq.lam[:N].copy(), status, lsq.native_status, iters,
                            time.perf_counter() - t0, "equations", message=msg, evidence=evidence)
+
+
+def _bulge_order(problem) -> tuple[float, float]:
+    """Sagging (-1) first where the load at the boundary slope points down (f_n >= 0), else arching (+1)."""
+    sc = problem.scene
+    fn = float(sc.load.f_n(sc.boundary_slope, None if sc.load.is_slope_only else 0.5))
+    return (-1.0, 1.0) if fn >= 0 else (1.0, -1.0)
+
+
+def _certificate(lsq: LSQOutcome, report) -> str:
+    """The strength of a no-equilibrium claim, in words."""
+    text = (f"local: IPOPT least squares from one start ({lsq.native_status}, {lsq.iterations} iterations) and "
+            "Newton from every start")
+    if report is not None:
+        text += ("; global over the taut states with T > 0 that the shooting scan resolves (" + report.describe()
+                 + "); not excluded: states whose tension stays near a nodal load over many links (the shooting "
+                 "map is exponentially sensitive there) and states with zero-tension or slack links")
+    return text + "; evidence of non-existence, not a proof"
