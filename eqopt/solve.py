@@ -134,6 +134,16 @@ def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equi
         result = replace(retry, method_reason=("the SOCP answer folded onto itself on an obstacle; re-solved with "
                                                "self-contact, which needs the NLP"),
                          stats=replace(retry.stats, solve_time=retry.stats.solve_time + result.stats.solve_time))
+    if method == "auto" and name == "nlp" and result.status in (Status.INACCURATE, Status.CHECK_FAILED):
+        # e.g. a nearly taut string (L/x0 = 1 + 1e-8): IPOPT's interior point cannot resolve a slack of
+        # 1e-8 and the polish cannot repair its state; the equations back-end (Newton from the shooting
+        # and strand starts) is exact for every load
+        retry = solve(scene, options=options.replace(method="equations", stability=False, descend=False,
+                                                     throw=False))
+        if retry.success:
+            result = replace(retry, method_reason=(f"the NLP answer was {result.status.value} "
+                                                   f"({result.message}); re-solved with the equations back-end"),
+                             stats=replace(retry.stats, solve_time=retry.stats.solve_time + result.stats.solve_time))
     if options.stability and result.success:
         from .stability import assess_stability
         result = replace(result, stability=assess_stability(result))
@@ -297,12 +307,12 @@ def _grade_failed_check(residuals) -> tuple[Status, str]:
     if (accuracy_only and residuals.force <= tolerances_mod.CHECK_FORCE_LOOSE_RTOL
             and residuals.stretch <= tolerances_mod.CHECK_STRETCH_LOOSE_RTOL):
         return Status.INACCURATE, ("converged to reduced accuracy (" + "; ".join(residuals.failures) +
-                                   "); enable polish=True or tighten tol")
+                                   "); tighten tol, enable polish=True if it was off, or try method=\"equations\"")
     if accuracy_only:
         return Status.CHECK_FAILED, ("the independent check rejected the solver's answer as too inaccurate to "
                                      "count as an equilibrium ("
                                      + "; ".join(residuals.failures) + f"; an un-polished answer counts as "
                                      f"inaccurate up to force {tolerances_mod.CHECK_FORCE_LOOSE_RTOL:g} nodal "
-                                     f"loads and stretch {tolerances_mod.CHECK_STRETCH_LOOSE_RTOL:g}): enable "
-                                     "polish=True or tighten tol")
+                                     f"loads and stretch {tolerances_mod.CHECK_STRETCH_LOOSE_RTOL:g}): tighten "
+                                     "tol, enable polish=True if it was off, or try method=\"equations\"")
     return Status.CHECK_FAILED, "independent check rejected the solver's answer: " + "; ".join(residuals.failures)

@@ -52,20 +52,22 @@ def test_check_rejects_tensioned_links_shorter_than_the_slack_allows():
     assert ok.status is Status.SOLVED and ok.residuals.ok
 
 
-def test_taut_pressure_wedge_is_the_wedge_or_an_honest_status():
-    """L/x0 = 1 + 1e-8, h/g = x0/L: the downward wedge (sag 7.07e-5 x0) or a status that is not SOLVED.
+def test_taut_pressure_wedge_is_found():
+    """L/x0 = 1 + 1e-8, h/g = x0/L: the downward wedge, sag sqrt(L^2 - x0^2)/2 = 7.07e-5 x0.
 
-    A SOLVED answer must satisfy the slack-relative check, and then its shape has the wedge's
-    sag to 1 % (the only equilibrium: h/g = x0/L is the wedge's load ratio, paper Sec. on
-    pressure); anything else must come back with an honest non-SOLVED status.
+    h/g = x0/L is the wedge's load ratio (paper, Sec. on pressure), so the wedge is the
+    equilibrium; the closed-form sag is the reference, to 1 % (the lumped wedge's apex sits on a
+    node for even N, so its sag differs from the continuum one only by O(l^2) in the slack).  The
+    default method's IPOPT answer cannot resolve a slack of 1e-8 (it came back INACCURATE with a
+    sag of 2.75e-7); ``auto`` then re-solves with the equations back-end, whose Newton starts from
+    the shooting search reach the wedge.  The answer passes the slack-relative check.
     """
     L = 1.0 + 1e-8
     res = solve(Scene(L, (1.0, 0.0), Gravity(1) - Pressure(1 / L), segments=100))
-    if res.status is Status.SOLVED:
-        sag = float(res.nodes[0, 1] - res.nodes[:, 1].min())
-        assert sag == pytest.approx(0.5 * math.sqrt(L * L - 1.0), rel=1e-2)
-    else:
-        assert res.status in (Status.INACCURATE, Status.CHECK_FAILED, Status.NO_EQUILIBRIUM), res.summary()
+    assert res.status is Status.SOLVED, res.summary()
+    assert res.residuals.ok
+    sag = float(res.nodes[0, 1] - res.nodes[:, 1].min())
+    assert sag == pytest.approx(0.5 * math.sqrt(L * L - 1.0), rel=1e-2)
 
 
 @pytest.mark.parametrize("load", [Gravity(1) - Bridge(0.5), Gravity(1) - Wind(0.5)], ids=["g-0.5p", "g-0.5w"])

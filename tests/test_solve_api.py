@@ -269,4 +269,4 @@ def test_unpolished_answer_beyond_the_loose_limits_says_what_to_do():
     (1e-2) of an inaccurate answer: CHECK_FAILED, and the message names the fix."""
     res = eqopt.solve(SCENE.replace(segments=100), tol=1e-6, polish=False)
     assert res.status is Status.CHECK_FAILED
-    assert "enable polish=True or tighten tol" in res.message
+    assert "tighten tol, enable polish=True if it was off" in res.message
