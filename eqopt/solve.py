@@ -26,7 +26,7 @@ from .warm import WarmState
 from .solvers.base import DiscreteProblem, RawSolution
 from . import tolerances as tolerances_mod
 
-__all__ = ["solve", "choose_method"]
+__all__ = ["solve", "choose_method", "assemble"]
 
 
 def choose_method(scene: Scene) -> tuple[str, str]:
@@ -89,7 +89,7 @@ def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equi
         return result
     if options.rtol is not None:
         from .accuracy import solve_to_accuracy
-        result = solve_to_accuracy(scene, options.rtol, options)
+        result = solve_to_accuracy(scene, options.rtol, options, warm_start=warm_start)
         if options.throw and not result.success:
             raise SolveError(result)
         return result
@@ -125,7 +125,7 @@ def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equi
         raw = raw.with_(status=Status.SOLVED, message=(
             f"the back-end stopped short of its tolerance ({raw.native_status}), but its answer is at Newton "
             "accuracy (force balance, stretch and complementarity below POLISH_SKIP_RTOL)"))
-    result = _assemble(problem, raw, name, reason, time.perf_counter() - t0)
+    result = assemble(problem, raw, name, reason, time.perf_counter() - t0)
     if (method == "auto" and name == "socp" and scene.self_contact and scene.all_obstacles
             and result.residuals.self_intersections):
         # a dead load can make the string pile up on an obstacle (e.g. a sloped ground): only then is
@@ -134,6 +134,16 @@ def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equi
         result = replace(retry, method_reason=("the SOCP answer folded onto itself on an obstacle; re-solved with "
                                                "self-contact, which needs the NLP"),
                          stats=replace(retry.stats, solve_time=retry.stats.solve_time + result.stats.solve_time))
+    if method == "auto" and name == "nlp" and result.status in (Status.INACCURATE, Status.CHECK_FAILED):
+        # e.g. a nearly taut string (L/x0 = 1 + 1e-8): IPOPT's interior point cannot resolve a slack of
+        # 1e-8 and the polish cannot repair its state; the equations back-end (Newton from the shooting
+        # and strand starts) is exact for every load
+        retry = solve(scene, options=options.replace(method="equations", stability=False, descend=False,
+                                                     throw=False))
+        if retry.success:
+            result = replace(retry, method_reason=(f"the NLP answer was {result.status.value} "
+                                                   f"({result.message}); re-solved with the equations back-end"),
+                             stats=replace(retry.stats, solve_time=retry.stats.solve_time + result.stats.solve_time))
     if options.stability and result.success:
         from .stability import assess_stability
         result = replace(result, stability=assess_stability(result))
@@ -212,8 +222,12 @@ def _warm_data(warm_start: Equilibrium | None, problem: DiscreteProblem, method:
                         tension=warm_start.tension / problem.tension_unit)
 
 
-def _assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: str,
-              elapsed: float) -> Equilibrium:
+def assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: str,
+             elapsed: float) -> Equilibrium:
+    """A back-end's scaled answer as a physical :class:`~eqopt.result.Equilibrium`: units, contacts,
+    the independent check (a failed check changes the status), kinks and regime, as :func:`solve` does.
+
+    ``method`` / ``reason`` go into the result (``method_reason``); ``elapsed`` is its solve time."""
     scene = problem.scene
     Lu, Tu = problem.length_unit, problem.tension_unit
     nodes = np.asarray(raw.nodes, dtype=float) * Lu
@@ -258,6 +272,10 @@ def _assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: s
                        evidence=raw.evidence, warm=warm)
 
 
+#: the former private name (kept for callers outside this module)
+_assemble = assemble
+
+
 def _at_newton_accuracy(problem: DiscreteProblem, raw: RawSolution) -> bool:
     """True for a contact-free raw answer whose force balance, stretch and complementarity (scaled
     units, relative as in the independent check) are all below POLISH_SKIP_RTOL, with T >= 0.
@@ -289,12 +307,12 @@ def _grade_failed_check(residuals) -> tuple[Status, str]:
     if (accuracy_only and residuals.force <= tolerances_mod.CHECK_FORCE_LOOSE_RTOL
             and residuals.stretch <= tolerances_mod.CHECK_STRETCH_LOOSE_RTOL):
         return Status.INACCURATE, ("converged to reduced accuracy (" + "; ".join(residuals.failures) +
-                                   "); enable polish=True or tighten tol")
+                                   "); tighten tol, enable polish=True if it was off, or try method=\"equations\"")
     if accuracy_only:
         return Status.CHECK_FAILED, ("the independent check rejected the solver's answer as too inaccurate to "
                                      "count as an equilibrium ("
                                      + "; ".join(residuals.failures) + f"; an un-polished answer counts as "
                                      f"inaccurate up to force {tolerances_mod.CHECK_FORCE_LOOSE_RTOL:g} nodal "
-                                     f"loads and stretch {tolerances_mod.CHECK_STRETCH_LOOSE_RTOL:g}): enable "
-                                     "polish=True or tighten tol")
+                                     f"loads and stretch {tolerances_mod.CHECK_STRETCH_LOOSE_RTOL:g}): tighten "
+                                     "tol, enable polish=True if it was off, or try method=\"equations\"")
     return Status.CHECK_FAILED, "independent check rejected the solver's answer: " + "; ".join(residuals.failures)

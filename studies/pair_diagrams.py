@@ -7,8 +7,10 @@ g - p  the sagging branch traced up from p/g = 0 (through its end near p/g = 1, 
        the apex tension goes to 0), and the degenerate family inside (1, L/x0) traced from the state
        ``eqopt.solve`` returns there (a family at ONE parameter value: the trace slides along it);
 g - w  the hanging catenary traced up from w/g = 0 into the kinked V (two links at the kink go slack at
-       w/g ~ 1 and the branch continues with them slack, through and beyond cosh z), and the inverted
-       catenary traced down from above cosh z (to its end, where the end links go slack).
+       w/g ~ 1 and the branch continues with them slack, through and beyond cosh z, to the fold of the
+       kinked family and back), and the inverted catenary traced down from above cosh z (to where its
+       supports go slack; beyond, the trace turns at corners among near-tensionless states).
+Self-contact is on (the scene default): the trace treats contacts as active-set events.
 
 Compared with a sweep's regimes (N = 100, up, L/x0 = 1.5), the exact ranges of eqopt.theory.ranges,
 the limiting shapes of Section 3 (flat rectangle, wedge; hanging / inverted catenary), and the
@@ -36,6 +38,7 @@ import numpy as np  # noqa: E402
 
 import eqopt  # noqa: E402
 from eqopt.continuation import scene_at, sweep, trace  # noqa: E402
+from eqopt.continuation.events import CORNER  # noqa: E402
 from eqopt.plot import _finish, new_figure  # noqa: E402
 from eqopt.plot_trace import trace_diagram  # noqa: E402
 from eqopt.theory.ranges import catenary_parameter, nonsmooth_range  # noqa: E402
@@ -85,7 +88,7 @@ def branches(ell, N, stability=True):
     out["w"].append(("hanging catenary, then kinked V, traced up from w/g = 0",
                      trace(string(ell, N), "w", 0.0, w_top, max_points=150, **kw)))
     out["w"].append((f"inverted catenary, traced down from w/g = {w_top:.3g}",
-                     trace(string(ell, N), "w", w_top, 1.0, max_points=150, **kw)))
+                     trace(string(ell, N), "w", w_top, 1.0, max_points=60, **kw)))
     return out
 
 
@@ -172,7 +175,9 @@ def zoom_p1(ax, tr):
 
 
 def describe(tr):
-    sps = "; ".join(f"{s.kind} {s.value:.6f}" + (f" ({s.detail})" if s.kind == "event" else "") for s in tr.special)
+    sps = "; ".join(f"{s.kind} {s.value:.6f}" + (f" ({s.detail.replace(CORNER, ': corner')})" if s.kind == "event"
+                                                  else "") for s in tr.special[:6])
+    sps += f"; ... ({len(tr.special)} in all)" if len(tr.special) > 6 else ""
     first_unstable = next((p.value for p in tr.points if p.row.stability != "stable"), None)
     return sps or "-", first_unstable
 
@@ -181,7 +186,8 @@ def main():
     OUT.mkdir(parents=True, exist_ok=True)
     t_all = time.perf_counter()
     md = ["# The g - p and g - w diagrams by pseudo-arclength continuation", "",
-          f"Gravity g = 1 against a bridge load p or a Newtonian wind w (upwards), x0 = 1, y0 = 0, no self-contact, "
+          f"Gravity g = 1 against a bridge load p or a Newtonian wind w (upwards), x0 = 1, y0 = 0, self-contact on "
+          "(the scene default; the trace handles it as events), "
           f"N = {N_DIAGRAM} unless stated. Machine: {platform.machine()}, {os.cpu_count()} cores (shared), "
           f"Python {platform.python_version()}. Stability: eigenvalues of the reduced force Jacobian (unit masses, "
           "undamped): stable iff all real and positive; `unstable` with 0 negative eigenvalues is flutter "
@@ -216,9 +222,10 @@ def main():
             md += ["", f"Degenerate g - p state at p/g = {v[0]:g}: the traced curve keeps p/g within "
                        f"{np.ptp(v):.1e} of it over {len(v)} points while the sag moves over [{sag.min():.4f}, "
                        f"{sag.max():.4f}] (the V slides, trading strand lengths): it follows the family at one "
-                       f"parameter value. Special points located on it: {len(fam[0].special)} (the tangent's "
-                       "parameter component is round-off there, ~1e-13, and the trace locates nothing where it is "
-                       "below FAMILY_TANGENT_FLOOR; before that guard it reported 'folds' at 1.2 every few points)."]
+                       f"parameter value (its active-set events: {len(fam[0].events)}). Folds and branch points located "
+                       f"on it: {len(fam[0].folds) + len(fam[0].branch_points)} (the tangent's parameter component is "
+                       "round-off there, ~1e-13, and the trace locates none where it is below FAMILY_TANGENT_FLOOR; "
+                       "before that guard it reported 'folds' at 1.2 every few points)."]
         kink = [t for lab, t in br["w"] if lab.startswith("hanging")][0]
         cmp_ = []
         for w in sorted({1.25, ell, 2.0, 2.5, 3.0}):
@@ -231,11 +238,12 @@ def main():
             cmp_.append(f"w/g = {w:g}: traced sag {sag_t:.4f}, continuum {kinked_v(ell, w)[0]:.4f}")
         md += ["", "Kinked V (traced lower half, interpolated in w/g) against the continuum kinked V: " +
                ("; ".join(cmp_) or "not reached") + "."]
-        if kink.folds:
-            e = kink.points[-1]
+        after = [sp for sp in kink.events if kink.folds and sp.arclength > kink.folds[0].arclength]
+        if after:
+            e = after[0]
             md += ["", f"The kinked V's fold: traced {kink.folds[0].value:.6f}, continuum {kinked_v_fold(ell):.6f}. Beyond "
-                       f"it the branch returns to w/g = {e.value:.6f} ({kink.status}), rise {e.row.rise:.4f}, sag "
-                       f"{e.row.sag:.4f}: the continuum's upper half ends at w/g = cosh z = {math.cosh(z):.6f} as two "
+                       f"it the branch returns to w/g = {e.value:.6f} ({e.detail.replace(CORNER, ': a corner')}), rise "
+                       f"{e.rise:.4f}, sag {e.sag:.4f}: the continuum's upper half ends at w/g = cosh z = {math.cosh(z):.6f} as two "
                        f"half-size inverted catenaries side by side, rise {catenary_depth(ell) / 2:.4f}, tensionless at "
                        "the supports and at the kink - where the inverted catenary also ends (supports tensionless)."]
         md.append("")
@@ -253,7 +261,8 @@ def main():
            f"Continuum: w/g = 1, cosh z = {math.cosh(z):.6f}, kinked V fold {kinked_v_fold(ell):.6f} "
            "(tests/reference_pairs.py), p/g = L/x0 = 1.5.", "",
            "| N | hanging catenary: first slack link at w/g | - 1 | inverted catenary: end links slack at w/g | "
-           "cosh z - it | kinked V fold w/g | - continuum | arch: end at p/g | - L/x0 | min tension there | "
+           "cosh z - it | kinked V fold w/g | - continuum | arch: first special point at p/g | - L/x0 | "
+           "min tension before it | "
            "sagging g - p: first special point | time [s] |",
            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     wf = kinked_v_fold(ell)
@@ -265,13 +274,14 @@ def main():
         sag = trace(string(ell, N), "p", 0.0, 3.0, max_points=60, stability=False, **TRACE)
         e_up = next((s.value for s in up.events), math.nan)
         e_dn = next((s.value for s in down.events), math.nan)
-        a_end = min([(p.value, p.row.min_tension) for p in arch.points] +
-                    [(s.value, np.nan) for s in arch.special])   # the located event is not a point of the table
+        a_sp = arch.special[0] if arch.special else None   # the smooth arch's end: its first special point
+        a_end = (a_sp.value if a_sp else arch.points[-1].value,
+                 min(p.row.min_tension for p in arch.points if a_sp is None or p.row.arclength < a_sp.arclength))
         f_up = up.folds[0].value if up.folds else math.nan
         s1 = sag.special[0] if sag.special else None
         md.append(f"| {N} | {e_up:.8f} | {e_up - 1:.2e} | {e_dn:.6f} | {math.cosh(z) - e_dn:.2e} | "
                   f"{f_up:.6f} ({up.status}) | {f_up - wf:+.2e} | "
-                  f"{a_end[0]:.8f} ({arch.status}) | {a_end[0] - ell:+.1e} | {arch.points[-1].row.min_tension:.1e} | "
+                  f"{a_end[0]:.8f} ({a_sp.kind if a_sp else arch.status}) | {a_end[0] - ell:+.1e} | {a_end[1]:.1e} | "
                   f"{'-' if s1 is None else f'{s1.kind} {s1.value:.6f}'} | {time.perf_counter() - t0:.1f} |")
     md += ["", "How to read the figures: y = rise - sag (the height of the string above its chord; negative: "
            "hanging). Solid: stable, dashed: unstable (flutter counts), grey: fails the independent check; "

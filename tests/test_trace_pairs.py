@@ -79,28 +79,32 @@ def test_inverted_catenary_ends_where_its_supports_go_slack_near_cosh_z():
     ch = math.cosh(catenary_z(ELL))
     ends = {}
     for N in (50, 100):
-        tr = trace(string(N), "w", 4.0, 1.0, stability=(N == 50), **STEP)
+        tr = trace(string(N), "w", 4.0, 1.0, stability=(N == 50), max_points=40, ds=0.05, ds_max=0.15)
         ev = tr.events[0]
-        assert ev.detail in ("link 0 goes slack", f"link {N - 1} goes slack")
+        assert ev.detail.split(":")[0] in ("link 0 goes slack", f"link {N - 1} goes slack"), ev.detail
         ends[N] = ev.value
-        assert max(abs(p.row.rise - catenary_depth(ELL)) for p in tr.points) < 1e-4
+        before = [p for p in tr.points if p.row.arclength < ev.arclength]
+        assert max(abs(p.row.rise - catenary_depth(ELL)) for p in before) < 1e-4
         if N == 50:
-            assert {p.row.stability for p in tr.points if p.value > ev.value + 0.05} == {"stable"}
+            assert {p.row.stability for p in before if p.value > ev.value + 0.05} == {"stable"}
     assert 0 < ch - ends[100] < 0.03 and 1.6 < (ch - ends[50]) / (ch - ends[100]) < 2.4
     assert abs(2 * ends[100] - ends[50] - ch) < 1e-3
 
 
 def test_bridge_arch_ends_at_the_wedge_where_tension_vanishes():
-    """Traced down from p/g = 3: stable above p/g = 2; its last state (point or located event) lies at
-    p/g = L/x0 to 1e-5 with the wedge's rise (the observed gap is below 1e-7 at N = 50 and 100)."""
+    """Traced down from p/g = 3: stable above p/g = 2; the smooth arch ends at its first special point (an
+    event: a link at the apex goes slack) at p/g = L/x0 to 1e-5 with the wedge's rise (observed gap below
+    1e-7 at N = 50 and 100), its tensions having fallen below 5 % of those at p/g = 3.  (What the trace
+    does after that, at the tensionless wedge, is not asserted: corners and contact events at p/g = 1.5.)"""
     for N in (50, 100):
-        tr = trace(string(N), "p", 3.0, 1.0, stability=(N == 50), **STEP)
+        tr = trace(string(N), "p", 3.0, 1.0, stability=(N == 50), max_points=40, ds=0.05, ds_max=0.15)
+        end = tr.special[0]
+        before = [p for p in tr.points if p.row.arclength < end.arclength]
         if N == 50:
-            assert {p.row.stability for p in tr.points if p.value > 2.0} == {"stable"}
-        last = min([(p.value, p.row.rise) for p in tr.points] + [(s.value, s.rise) for s in tr.special])
-        assert abs(last[0] - ELL) < 1e-5
-        assert abs(last[1] - wedge_rise(ELL)) < 2e-3
-        assert tr.points[-1].row.min_tension < 0.05 * tr.points[0].row.min_tension
+            assert {p.row.stability for p in before if p.value > 2.0} == {"stable"}
+        assert end.kind == "event" and abs(end.value - ELL) < 1e-5
+        assert abs(end.rise - wedge_rise(ELL)) < 2e-3
+        assert before[-1].row.min_tension < 0.05 * before[0].row.min_tension
 
 
 def test_degenerate_bridge_state_is_traced_along_its_family_at_fixed_p():
@@ -121,8 +125,8 @@ def test_degenerate_bridge_state_is_traced_along_its_family_at_fixed_p():
 def test_kinked_v_fold_converges_to_the_continuum_fold():
     """The kinked V turns back at a fold where the two roots of the continuum family merge
     (tests/reference_pairs.kinked_v_fold: 3.2573118 at L/x0 = 1.5); observed traced fold - continuum:
-    3.3e-3 (N = 50), 1.7e-3 (100), 1.1e-3 (400; studies/pair_diagrams.md): halving from 50 to 100, slower
-    beyond.  The bounds are those of N = 50 and 100 with margin; a fold of another branch fails them."""
+    3.3e-3 (N = 50), 1.7e-3 (100), 8.7e-4 (200), 4.4e-4 (400; studies/pair_diagrams.md): O(1/N).  The bounds
+    are those of N = 50 and 100 with margin; a fold of another branch fails them."""
     from reference_pairs import kinked_v_fold
     ref = kinked_v_fold(ELL)
     err = {}

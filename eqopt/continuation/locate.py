@@ -29,7 +29,7 @@ import scipy.sparse.linalg as spla
 from ..solvers.newton import NewtonOptions, iterate
 from .bordered import Bordered, Family, bordered_jacobian, tangent
 
-__all__ = ["StepLocator", "LOCATE_STOP", "LOCATE_MAX_EVAL"]
+__all__ = ["StepLocator", "bracket_root", "LOCATE_STOP", "LOCATE_MAX_EVAL", "LOCATE_RTOL", "LOCATE_MAX_ITER"]
 
 #: stop when the estimated error of the root (test value / mean slope on the step) is below this fraction
 #: of the step (arclength units: a step is ~0.15 at the defaults, so ~1e-10 in the parameter at a branch
@@ -38,6 +38,9 @@ LOCATE_STOP = 1e-9
 #: inverse-iteration steps for the null vectors of the branch-point test (from random starts; the
 #: ratio of the two smallest singular values near a branch point makes 4 steps ample)
 INVERSE_ITERATIONS = 4
+#: :func:`bracket_root` (the active-set events' root finder): bracket width relative to the step, iteration limit
+LOCATE_RTOL = 1e-10
+LOCATE_MAX_ITER = 60
 #: most correctors per located point (regula falsi converges in 4-8 on the toy and tent tests)
 LOCATE_MAX_EVAL = 40
 
@@ -159,3 +162,40 @@ class StepLocator:
             if b - a <= stop:
                 break
         return best
+
+
+def bracket_root(f, a, b, fa, fb):
+    """Root of a scalar f(s) on [a, b] with f(a) f(b) < 0 by Illinois regula falsi, for callers that run
+    their own correctors (the active-set events of :func:`~eqopt.continuation.trace`).
+
+    ``f`` returns (value, payload) or None (a failed corrector: bisect).  Returns (s, payload, width)."""
+    best, width, side = None, abs(b - a), 0
+    for _ in range(LOCATE_MAX_ITER):
+        s = (a * fb - b * fa) / (fb - fa)
+        if not (min(a, b) < s < max(a, b)):
+            s = 0.5 * (a + b)
+        out = f(s)
+        if out is None:
+            s = 0.5 * (a + b)
+            out = f(s)
+            if out is None:
+                break
+        val, payload = out
+        best = (s, payload)
+        if val == 0.0:
+            width = 0.0
+            break
+        if (val > 0) == (fa > 0):
+            a, fa = s, val
+            if side == -1:
+                fb *= 0.5
+            side = -1
+        else:
+            b, fb = s, val
+            if side == 1:
+                fa *= 0.5
+            side = 1
+        width = abs(b - a)
+        if width <= LOCATE_RTOL * max(abs(b), 1e-300):
+            break
+    return (best[0], best[1], width) if best is not None else None

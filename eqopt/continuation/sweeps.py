@@ -30,8 +30,9 @@ from typing import Iterable
 
 import numpy as np
 
-from .. import io as eio
+from .. import accuracy, io as eio  # accuracy: with rtol= the points of a sweep may differ in N
 from .. import tolerances as tol
+from ..options import SolveOptions
 from ..progress import progress_bar
 from ..result import Equilibrium, Regime, Residuals, SolverStats, Status
 from ..scene import Scene
@@ -43,8 +44,7 @@ __all__ = ["sweep", "SweepResult", "SweepPoint", "scene_at", "schedule", "PARAME
 #: sweep parameters: the load ratios (against gravity) and the length ratio L/x0
 PARAMETERS = {"h": "pressure / gravity, h/g (pressure against gravity)",
               "p": "bridge load / gravity, p/g (bridge load against gravity)",
-              "w": "wind / gravity, w/g (wind against gravity)",
-              "L": "length ratio L/x0"}
+              "w": "wind / gravity, w/g (wind against gravity)", "L": "length ratio L/x0"}
 DIRECTIONS = ("up", "down", "up-down", "down-up")
 #: physical failures are answers, not numerical trouble: never refined
 _PHYSICAL = (Status.NO_EQUILIBRIUM, Status.INFEASIBLE)
@@ -212,8 +212,7 @@ class SweepResult:
                                  "events": p.record.events, "shape_change": p.record.shape_change}
                                 for p in self.branch_jumps],
                "substeps": int(sum(r.substeps for r in self.records)),
-               "solve_time": float(sum(r.solve_time for r in self.records)), "elapsed": self.elapsed,
-               "out": self.out}
+               "solve_time": float(sum(r.solve_time for r in self.records)), "elapsed": self.elapsed, "out": self.out}
         if any(p.direction == "up" for p in self.points) and any(p.direction == "down" for p in self.points):
             h = self.hysteresis()
             out["hysteresis"] = {"loop": h["loop"], "loops": h["loops"], "max_shape_diff": h["max_shape_diff"],
@@ -273,7 +272,7 @@ def _change(a_nodes, a_energy, b: Equilibrium, x0: float, energy_unit: float) ->
     """Largest node displacement / x0 and energy change / (q L x0) between a state and a result."""
     if a_nodes is None or not b.success:
         return 0.0, 0.0
-    d = float(np.max(np.hypot(*(np.asarray(a_nodes) - b.nodes).T))) / x0
+    d = float(np.max(np.hypot(*(accuracy.resampled_nodes(a_nodes, b.nodes.shape[0]) - b.nodes).T))) / x0
     if a_energy is None or b.energy is None or not np.isfinite(a_energy):
         return d, 0.0
     return d, abs(b.energy - a_energy) / energy_unit
@@ -297,12 +296,13 @@ class _Stepper:
         self.scene, self.parameter, self.method = scene, parameter, method
         self.solve_kw, self.max_refine, self.warm = solve_kw, max_refine, warm
         self.x0 = scene.x0
-        self.solves = 0
-        self.iterations = 0
+        self.solves = self.iterations = 0
 
-    def _solve(self, value: float, prev: Equilibrium | None) -> Equilibrium:
+    def _solve(self, value: float, prev: Equilibrium | None, probe: bool = False) -> Equilibrium:
         sc = scene_at(self.scene, self.parameter, value)
-        r = solve(sc, method=self.method, warm_start=prev if self.warm else None, **self.solve_kw)
+        kw = dict(self.solve_kw, max_iter=min(int(self.solve_kw["max_iter"]), tol.SWEEP_PROBE_ITER)) \
+            if probe else self.solve_kw  # a sub-step only asks whether the branch continues
+        r = solve(sc, method=self.method, warm_start=prev if self.warm else None, **kw)
         self.solves += 1
         self.iterations += int(r.stats.iterations)
         return r
@@ -318,8 +318,9 @@ class _Stepper:
     def advance(self, prev: Equilibrium | None, v_from: float | None, v_to: float, depth: int = 0
                 ) -> tuple[Equilibrium, bool, float]:
         """Result at ``v_to`` from ``prev`` (at ``v_from``), the jump flag and the largest shape change of the
-        finest sub-steps (a jump on any sub-step marks the point)."""
-        r = self._solve(v_to, prev)
+        finest sub-steps (a jump on any sub-step marks the point).  Sub-steps are probes (an iteration
+        limit): a failed probe marks its interval as the jump, and the direct step's state is kept."""
+        r = self._solve(v_to, prev, probe=depth > 0)
         unit = _energy_unit(r.scene)
         bad, d, _ = self._bad(prev, r, unit)
         if not bad:
@@ -364,7 +365,7 @@ def _contacts_array(r: Equilibrium) -> np.ndarray:
 def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", method: str = "auto",
           warm: bool = True, max_refine: int = tol.SWEEP_MAX_REFINE, warm_start: Equilibrium | None = None,
           out=None, resume: bool = False, overwrite: bool = False, progress: bool = True,
-          tol_solver: float | None = None, polish: bool = True, max_iter: int = 3000) -> SweepResult:
+          tol_solver: float | None = None, polish: bool = True, max_iter: int = 3000, rtol=None) -> SweepResult:
     """Continuation of ``scene`` along ``parameter`` over ``values``.
 
     Parameters
@@ -386,7 +387,7 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
     resume : continue the sweep stored in ``out`` from its last finished point.
     overwrite : replace a sweep already stored in ``out`` (otherwise refused).
     progress : show a tqdm progress bar.
-    tol_solver, polish, max_iter : passed to :func:`eqopt.solve`.
+    tol_solver, polish, max_iter, rtol : passed to :func:`eqopt.solve` (with rtol, N found at a point is reused).
     """
     if not isinstance(scene, Scene):
         raise ValueError(f"scene must be an eqopt.Scene, got {type(scene).__name__}")
@@ -398,7 +399,8 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
         scene_at(scene, parameter, v)  # validate every value before solving anything
     if resume and out is None:
         raise ValueError("resume=True needs out= (the folder of the sweep to continue)")
-    solve_kw = {"tol": tol_solver, "polish": polish, "max_iter": max_iter}
+    solve_kw = {"tol": tol_solver, "polish": polish, "max_iter": max_iter, "rtol": rtol}
+    SolveOptions(**{k: v for k, v in solve_kw.items() if v is not None})  # bad options fail before any solve
 
     writer = None
     done: list[SweepPoint] = []
@@ -408,7 +410,7 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
         except ValueError as exc:
             raise ValueError(f"cannot store this scene for out=: {exc}") from None
         manifest = {"kind": "sweep", "scene": scene_text, "parameter": parameter, "values": list(vals),
-                    "directions": directions, "method": method, "segments": scene.segments, "warm": warm,
+                    "directions": directions, "method": method, "segments": scene.segments, "warm": warm, "rtol": rtol,
                     "max_refine": max_refine, "tol_solver": tol_solver, "polish": polish, "max_iter": max_iter,
                     "eqopt_version": _version(), "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
         writer = eio.SweepWriter(out, manifest, resume=resume, overwrite=overwrite)
@@ -446,7 +448,7 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
                 jump = False
             seconds = time.perf_counter() - t0
             if not warm and prev_pt is not None and prev_pt.ok and r.success:
-                d = float(np.max(np.hypot(*(prev_pt.nodes - r.nodes).T))) / scene.x0
+                d = _change(prev_pt.nodes, None, r, scene.x0, 1.0)[0]
             ev = _events(prev_pt, r.status, r.regime.value, len(r.contacts), jump)
             rec = _record(index, parameter, value, direction, r, seconds, stepper.iterations - i0,
                           stepper.solves - s0, jump, ev, d)

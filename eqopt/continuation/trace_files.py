@@ -26,7 +26,7 @@ import csv
 import io
 import json
 import os
-from dataclasses import fields
+from dataclasses import fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -74,6 +74,8 @@ def _special_arrays(special) -> dict:
         if s.state is not None:
             for name, a in zip(("u", "t", "active"), s.state):
                 arrays[f"special_{k}_{name}"] = a
+        if getattr(s, "pairs", None) is not None:
+            arrays[f"special_{k}_pairs"] = s.pairs
     return arrays
 
 
@@ -153,9 +155,11 @@ class TraceWriter:
         for k, s in enumerate(meta["special"][:n_sp]):
             st = tuple(arrays[f"special_{k}_{m}"] for m in ("u", "t", "active")) \
                 if f"special_{k}_u" in arrays else None
-            special.append(SpecialPoint(s["kind"], s["value"], s["arclength"], s["accuracy"],
-                                        arrays[f"special_{k}_nodes"], arrays.get(f"special_{k}_mode"), s["detail"],
-                                        s["sag"], s["rise"], s.get("check_ok"), st))
+            sp = SpecialPoint(s["kind"], s["value"], s["arclength"], s["accuracy"], arrays[f"special_{k}_nodes"],
+                              arrays.get(f"special_{k}_mode"), s["detail"], s["sag"], s["rise"], s.get("check_ok"), st)
+            if f"special_{k}_pairs" in arrays:   # the self-contact rows its state refers to
+                sp = replace(sp, pairs=arrays[f"special_{k}_pairs"])
+            special.append(sp)
         if running:   # continue after the committed prefix
             if len(rows) > n:
                 atomic_write_bytes(self.folder / "points.csv", _csv_rows(points, True))
