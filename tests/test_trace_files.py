@@ -154,3 +154,28 @@ def test_repeated_interrupts_then_resumes_give_the_same_trace(tmp_path, monkeypa
             pass
     assert rounds > 3
     same(res, whole)
+
+
+def test_a_trace_with_self_contact_rows_resumes(tmp_path, monkeypatch):
+    """The inverted g - w catenary (L/x0 = 1.5, N = 50) traced down past its supports' slack corner closes a
+    self-contact pair (a row the trace adds on the way): the state stores the pairs, so an interrupt after
+    that (the 30th record) resumes to the uninterrupted trace (same values to 1e-12, same special points)."""
+    import eqopt
+    from eqopt.continuation import arclength
+    sc = eqopt.Scene(1.5, (1.0, 0.0), eqopt.Load(g=1.0), segments=50)
+    kw = dict(ds=0.05, ds_max=0.15, max_points=40, stability=False)
+    whole = trace(sc, "w", 4.0, 1.0, **kw)
+    assert any("self-contact" in s.detail for s in whole.special)
+    real, calls = arclength._Tracer.record, []
+
+    def flaky(self, *a, **k):
+        calls.append(1)
+        if len(calls) == 30:
+            raise Interrupt
+        return real(self, *a, **k)
+    monkeypatch.setattr(arclength._Tracer, "record", flaky)
+    with pytest.raises(Interrupt):
+        trace(sc, "w", 4.0, 1.0, out=tmp_path / "t", **kw)
+    monkeypatch.setattr(arclength._Tracer, "record", real)
+    assert len(np.load(tmp_path / "t" / "state.npz")["pairs"]) > 0
+    same(trace(sc, "w", 4.0, 1.0, out=tmp_path / "t", resume=True, **kw), whole)
