@@ -43,9 +43,9 @@ def pair(N, ell=1.5):
 CASES = [
     ("tent g-h, N=100, h/g 2.5 -> 1.3 (arch: branch point)", lambda: tent(100), "h", 2.5, 1.3,
      dict(ds=0.05, ds_max=0.15, max_points=400)),
-    ("tent g-h, N=100, arch from h/g 2.5, 20 points (branch point, fold)", lambda: tent(100), "h", 2.5, 0.0,
+    ("tent g-h, N=100, arch from h/g 2.5, 20 points", lambda: tent(100), "h", 2.5, 0.0,
      dict(ds=0.05, ds_max=0.15, max_points=20)),
-    ("tent g-h, N=200, arch from h/g 2.5, 20 points (branch point, fold)", lambda: tent(200), "h", 2.5, 0.0,
+    ("tent g-h, N=200, arch from h/g 2.5, 20 points", lambda: tent(200), "h", 2.5, 0.0,
      dict(ds=0.05, ds_max=0.15, max_points=20)),
     ("tent g-h, N=100, arch from h/g 2.5, 60 points", lambda: tent(100), "h", 2.5, 0.0,
      dict(ds=0.05, ds_max=0.15, max_points=60)),
@@ -171,7 +171,8 @@ def main():
           "of the bordered Newton matrix), each corrector started from the interpolation of the two bracketing "
           "states (1-2 Newton steps); the special point's record skips the stability eigenvalues. "
           "(Before: bisection on the sign of the determinant from the predictor, about 35 correctors per branch "
-          "point, +80 % on the first case, studies/output/trace/tent_diagram.md.)", "",
+          "point: +80 % on the first case in the brief, +45 % (no stability) in the cost table of "
+          "studies/output/trace/tent_diagram.md as last generated on main.)", "",
           "| case | CPU locate=False [s] | CPU locate=True [s] | overhead (CPU) | wall F / T [s] | overhead (wall) | "
           "points (F / T) | located (kind, value, accuracy) |",
           "|---|---|---|---|---|---|---|---|"]
