@@ -142,7 +142,8 @@ def draw(ell, br, path, marks=None):
             kv = np.array([kinked_v(ell, w) for w in ws])
             ws2 = np.concatenate([np.linspace(math.cosh(z) + 1e-9, wf - 1e-3, 100), near])
             kv2 = np.array([kinked_v(ell, w, upper=True) for w in ws2])
-            ax.plot(np.concatenate([ws, ws2[::-1]]), np.concatenate([kv[:, 1] - kv[:, 0], (kv2[:, 1] - kv2[:, 0])[::-1]]),
+            height = np.concatenate([kv[:, 1] - kv[:, 0], (kv2[:, 1] - kv2[:, 0])[::-1]])
+            ax.plot(np.concatenate([ws, ws2[::-1]]), height,
                     "k-.", lw=1, label=f"continuum kinked V (two catenary arcs; fold {wf:.4f})")
         extra = marks[kind][0] if marks else None
         trace_diagram(trs, None, ax=ax, labels=[lab for lab, _ in br[kind]], markers=extra,
@@ -222,7 +223,8 @@ def main():
             md += ["", f"Degenerate g - p state at p/g = {v[0]:g}: the traced curve keeps p/g within "
                        f"{np.ptp(v):.1e} of it over {len(v)} points while the sag moves over [{sag.min():.4f}, "
                        f"{sag.max():.4f}] (the V slides, trading strand lengths): it follows the family at one "
-                       f"parameter value (its active-set events: {len(fam[0].events)}). Folds and branch points located "
+                       f"parameter value (its active-set events: {len(fam[0].events)}). Folds and branch points "
+                       "located "
                        f"on it: {len(fam[0].folds) + len(fam[0].branch_points)} (the tangent's parameter component is "
                        "round-off there, ~1e-13, and the trace locates none where it is below FAMILY_TANGENT_FLOOR; "
                        "before that guard it reported 'folds' at 1.2 every few points)."]
@@ -241,9 +243,11 @@ def main():
         after = [sp for sp in kink.events if kink.folds and sp.arclength > kink.folds[0].arclength]
         if after:
             e = after[0]
-            md += ["", f"The kinked V's fold: traced {kink.folds[0].value:.6f}, continuum {kinked_v_fold(ell):.6f}. Beyond "
+            md += ["", f"The kinked V's fold: traced {kink.folds[0].value:.6f}, continuum {kinked_v_fold(ell):.6f}. "
+                       "Beyond "
                        f"it the branch returns to w/g = {e.value:.6f} ({e.detail.replace(CORNER, ': a corner')}), rise "
-                       f"{e.rise:.4f}, sag {e.sag:.4f}: the continuum's upper half ends at w/g = cosh z = {math.cosh(z):.6f} as two "
+                       f"{e.rise:.4f}, sag {e.sag:.4f}: the continuum's upper half ends at w/g = cosh z = "
+                       f"{math.cosh(z):.6f} as two "
                        f"half-size inverted catenaries side by side, rise {catenary_depth(ell) / 2:.4f}, tensionless at "
                        "the supports and at the kink - where the inverted catenary also ends (supports tensionless)."]
         md.append("")
@@ -251,7 +255,8 @@ def main():
             md += [f"Sweep up (N = {N_DIAGRAM}, L/x0 = {ell}; {marks['p'][2]} g - p points in {marks['p'][1]:.1f} s, "
                    f"{marks['w'][2]} g - w points in {marks['w'][1]:.1f} s):", "",
                    "| pair | value | status | regime | sag | rise | min tension |", "|---|---|---|---|---|---|---|"]
-            md += [f"| g - {k} | {v:g} | {st} | {reg} | {s:.4f} | {r:.4f} | {t:.2e} |" for k, v, st, reg, s, r, t in rows]
+            md += [f"| g - {k} | {v:g} | {st} | {reg} | {s:.4f} | {r:.4f} | {t:.2e} |"
+                   for k, v, st, reg, s, r, t in rows]
             md.append("")
 
     # ---- the ends of the branches against N ----
