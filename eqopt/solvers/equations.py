@@ -78,13 +78,16 @@ from .. import tolerances as tol
 from . import settings as cfg
 from ..constraints import ConstraintSet, RowKind
 from ..result import Status
-from ..evidence import Degeneracy, Evidence, NoEquilibrium
+from ..evidence import Degeneracy, Evidence
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
 from .complementarity import LSQOutcome, complementarity_nlp  # noqa: F401 - re-exported
+from .fb_certificate import fb_applicable, fb_least_squares
+from .no_equilibrium import no_equilibrium_result
 from .ipopt import STATUS_MAP  # noqa: F401 - re-exported
 from .newton import EQUATIONS, NewtonOutcome, active_set_loop, kkt_system
 from .newton.linalg import smallest_singular_values
+from .zero_tension import zero_tension_applicable
 from .starts import critical_polygon_guess, critical_root, starts  # noqa: F401 - re-exported
 
 __all__ = ["EquationsBackend", "STATUS_MAP", "ConstraintSet", "active_set_solve", "complementarity_nlp",
@@ -229,8 +232,19 @@ class EquationsBackend:
         warm_active = None
         if warm is not None and warm.active is not None and np.size(warm.active) == cons.size:
             warm_active = np.asarray(warm.active, dtype=bool)
-        shot_done, report = False, None
+        shot_done, report, zt_note = False, None, None
+        # level supports: the zero-tension construction before the cold starts (it builds states only for
+        # 1 < p/g <~ L/x0, where Corollary 1 excludes smooth ones); sloped: after the first cold start
+        zt_done = abs(problem.end[1] - problem.start[1]) > 0.0
         for label, r0, T0 in starts(problem, warm):
+            if label.startswith("vertical strands") and zero_tension_applicable(problem, contact_pairs) is None:
+                continue   # the zero-tension construction builds this family exactly
+            if label != "warm start" and not zt_done:
+                zt_done = True
+                zt = self._zero_tension(problem, cons, contact_pairs, options, iters, t0, tried)
+                if isinstance(zt, RawSolution):
+                    return zt
+                iters, zt_note = zt
             lam0 = None
             act0 = warm_active if label == "warm start" else None
             if T0 is not None and act0 is not None:
@@ -246,6 +260,12 @@ class EquationsBackend:
             if label != "warm start" and not shot_done:
                 # after the first cold start failed: the shooting's starts before the other guesses
                 shot_done = True
+                if not zt_done:
+                    zt_done = True
+                    zt = self._zero_tension(problem, cons, contact_pairs, options, iters, t0, tried)
+                    if isinstance(zt, RawSolution):
+                        return zt
+                    iters, zt_note = zt
                 shot = self._shooting(problem, cons, contact_pairs, options, iters, t0, tried)
                 if isinstance(shot, RawSolution):
                     return shot
@@ -257,28 +277,41 @@ class EquationsBackend:
                 if out.converged:
                     return self._success(problem, cons, out, options, iters, t0,
                                          f"load continuation from the {label}", tried)
-        # fallback: IPOPT least squares with complementarity from the best start
-        r0 = initial_guess(problem, _bulge_order(problem)[0])
-        full = (cons.kind == RowKind.LINK) | (cons.values(r0) <= 0)
-        lam0 = np.maximum(least_squares_multipliers(problem, cons, r0, full), 0.0)
-        if report is not None:
-            # the scan covered the taut tension-positive states it resolves; IPOPT looks for the rest (low
-            # or zero tension, slack links) and reaches a zero optimum fast when there is one nearby
-            options = options.replace(max_iter=min(options.max_iter, cfg.EQUATIONS.ipopt_max_iter_after_scan))
-        lsq = complementarity_nlp(problem, cons, r0, lam0, options)
-        iters += lsq.iterations
-        tried.append(f"IPOPT complementarity least squares: {lsq.native_status}, "
-                     f"force residual {lsq.force_residual:.2e}")
-        if lsq.force_residual < tol.NO_EQUILIBRIUM_FORCE_RTOL:
-            g = cons.values(lsq.nodes)
-            act = (g <= 1e-6 * problem.l) | (lsq.lam > 1e-8 * problem.l)
-            out = active_set_solve(problem, cons, lsq.nodes, lsq.lam, act)
-            iters += out.iterations
-            tried.append(f"Newton from the IPOPT point: {out.message}")
-            if out.converged:
-                return self._success(problem, cons, out, options, iters, t0,
-                                     "IPOPT complementarity least squares + Newton", tried)
-        return self._no_equilibrium(problem, cons, lsq, options, iters, t0, tried, report)
+        # fallback: least squares of the sign-constrained equations from the arcs (sagging / arching first
+        # as the load at the boundary slope says): Levenberg-Marquardt on the Fischer-Burmeister equations
+        # for link-only scenes (eqopt.solvers.fb_certificate), IPOPT with complementarity otherwise or when
+        # a zero it reaches does not polish
+        arcs = []
+        for bulge in _bulge_order(problem):
+            r0 = initial_guess(problem, bulge)
+            full = (cons.kind == RowKind.LINK) | (cons.values(r0) <= 0)
+            arcs.append((r0, np.maximum(least_squares_multipliers(problem, cons, r0, full), 0.0)))
+        lsq = None
+        if fb_applicable(cons):
+            lsq = fb_least_squares(problem, cons, [(r, lam[:N]) for r, lam in arcs])
+            iters += lsq.iterations
+            tried.append(f"{lsq.native_status}: residual {lsq.force_residual:.2e} ({lsq.iterations} steps)")
+            if lsq.force_residual < tol.NO_EQUILIBRIUM_FORCE_RTOL:
+                polished = self._polish_lsq(problem, cons, lsq, options, iters, t0, tried, "Levenberg-Marquardt")
+                if isinstance(polished, RawSolution):
+                    return polished
+                iters, lsq = polished, None
+        if lsq is None:
+            if report is not None:
+                # the scan covered the taut tension-positive states it resolves; IPOPT looks for the rest
+                # (low or zero tension, slack links) and reaches a zero optimum fast when there is one nearby
+                options = options.replace(max_iter=min(options.max_iter, cfg.EQUATIONS.ipopt_max_iter_after_scan))
+            lsq = complementarity_nlp(problem, cons, *arcs[0], options)
+            iters += lsq.iterations
+            tried.append(f"IPOPT complementarity least squares: {lsq.native_status}, "
+                         f"force residual {lsq.force_residual:.2e}")
+            if lsq.force_residual < tol.NO_EQUILIBRIUM_FORCE_RTOL:
+                polished = self._polish_lsq(problem, cons, lsq, options, iters, t0, tried,
+                                            "IPOPT complementarity least squares")
+                if isinstance(polished, RawSolution):
+                    return polished
+                iters = polished
+        return no_equilibrium_result(problem, cons, lsq, iters, t0, tried, report, zt_note)
 
     # ------------------------------------------------------------------
     def _shooting(self, problem, cons, contact_pairs, options, iters, t0, tried):
@@ -304,20 +337,11 @@ class EquationsBackend:
         def newton(label, r, T) -> bool:
             """Newton from a shooting start; True when it gives a clean state (kept in ``found``)."""
             nonlocal iters
-            lam0 = np.zeros(cons.size)
-            lam0[:problem.N] = T
-            out = active_set_solve(problem, cons, r, lam0, cons.kind == RowKind.LINK,
-                                   max_iter=cfg.SHOOTING.start_newton_max_iter)
-            iters += out.iterations
-            tried.append(f"Newton from {label}: {out.message} ({out.iterations} it)")
-            if not out.converged:
-                return False
-            crossing, close = self._contact_state(problem, out.nodes)
-            if not (crossing or close):
+            out, it = self._newton_from(problem, cons, label, r, T, cons.kind == RowKind.LINK, tried)
+            iters += it
+            if out is not None:
                 found.append((label, out))
-                return True
-            tried.append(f"  ... skipped: it {'crosses itself' if crossing else 'brings nodes closer than the contact distance'}")
-            return False
+            return out is not None
 
         count = itertools.count(1)
         report = symmetric_search(problem, accept=lambda r, T: newton(f"shooting root {next(count)}", r, T))
@@ -332,6 +356,56 @@ class EquationsBackend:
             return self._success(problem, cons, found[0][1], options, iters, t0, f"Newton from {found[0][0]}", tried)
         tried.append(report.describe() + f" ({report.time * 1e3:.0f} ms)")
         return report, iters
+
+    def _polish_lsq(self, problem, cons, lsq, options, iters, t0, tried, how):
+        """Newton on the active set of a least-squares zero: a RawSolution (solved), or the iterations."""
+        g = cons.values(lsq.nodes)
+        act = (g <= 1e-6 * problem.l) | (lsq.lam > 1e-8 * problem.l)
+        out = active_set_solve(problem, cons, lsq.nodes, lsq.lam, act)
+        tried.append(f"Newton from the {how} point: {out.message}")
+        if out.converged:
+            return self._success(problem, cons, out, options, iters + out.iterations, t0, f"{how} + Newton", tried)
+        return iters + out.iterations
+
+    def _newton_from(self, problem, cons, label, r, T, active, tried):
+        """Newton from a constructed start (nodes, link tensions, active rows): (the converged outcome, or
+        None when it failed or crosses itself / brings nodes closer than the contact distance; iterations)."""
+        lam0 = np.zeros(cons.size)
+        lam0[:problem.N] = T
+        out = active_set_solve(problem, cons, r, lam0, active, max_iter=cfg.SHOOTING.start_newton_max_iter)
+        tried.append(f"Newton from {label}: {out.message} ({out.iterations} it)")
+        if not out.converged:
+            return None, out.iterations
+        crossing, close = self._contact_state(problem, out.nodes)
+        if crossing or close:
+            tried.append(f"  ... skipped: it {'crosses itself' if crossing else 'brings nodes closer than the contact distance'}")
+            return None, out.iterations
+        return out, out.iterations
+
+    def _zero_tension(self, problem, cons, contact_pairs, options, iters, t0, tried):
+        """The constructed H = 0 states of weight against bridge load (:mod:`eqopt.solvers.zero_tension`:
+        strands + a zero-tension V with two slack links, a one-parameter family), each handed to Newton with
+        its slack links inactive; a RawSolution (solved: its degeneracy is measured by ``_success``) or
+        (iterations, what was tried: None where the construction does not apply)."""
+        from .zero_tension import zero_tension_states
+        if zero_tension_applicable(problem, contact_pairs) is not None:
+            return iters, None
+        states = zero_tension_states(problem)
+        note = (f"{len(states)} constructed (strands + a V with two slack links, up to "
+                f"{cfg.ZERO_TENSION.max_folds} folds), none accepted" if states else
+                "no chain of zero-tension links spans the supports (strands + a V with two slack links, up to "
+                f"{cfg.ZERO_TENSION.max_folds} folds)")
+        if not states:
+            tried.append("zero-tension (H = 0) construction: " + note)
+        for i, st in enumerate(states):
+            active = cons.kind == RowKind.LINK
+            active[list(st.slack)] = False
+            out, it = self._newton_from(problem, cons, f"constructed state {i + 1}: {st.describe()}", st.nodes,
+                                        st.tension, active, tried)
+            iters += it
+            if out is not None:
+                return self._success(problem, cons, out, options, iters, t0, f"the constructed {st.describe()}", tried)
+        return iters, note
 
     @staticmethod
     def _contact_state(problem, nodes) -> tuple[bool, bool]:
@@ -392,65 +466,9 @@ class EquationsBackend:
             family = free_dim
         return Degeneracy(tuple(int(j) for j in zero), dim, tuple(sv), free_dim, int(family))
 
-    def _no_equilibrium(self, problem, cons, lsq: LSQOutcome, options, iters, t0, tried, report=None):
-        N = problem.N
-        # where would compression be needed: all links taut, multipliers of either sign
-        sf = None
-        for bulge in _bulge_order(problem)[:1 if report is not None else 2]:
-            # with a shooting certificate the sign-free state is secondary evidence: one start, on the
-            # side the load at the boundary slope points to
-            sf = active_set_solve(problem, cons, initial_guess(problem, bulge), None, cons.kind == RowKind.LINK,
-                                  sign_free=True)
-            if sf.converged:
-                break
-        compressive = [int(j) for j in np.flatnonzero(sf.lam[:N] < 0)] if sf.converged else None
-        evidence = Evidence(attempts=tuple(tried), no_equilibrium=NoEquilibrium(
-            best_force_residual=float(lsq.force_residual),
-            best_objective=float(lsq.objective),
-            best_complementarity=float(lsq.complementarity),
-            ipopt_status=lsq.native_status,
-            sign_free_converged=bool(sf.converged),
-            compressive_links=None if compressive is None else tuple(compressive),
-            min_sign_free_tension=float(np.min(sf.lam[:N])) if sf.converged else None,
-            sign_free_nodes=sf.nodes.copy() if sf.converged else None,
-            sign_free_tension=sf.lam[:N].copy() if sf.converged else None,
-            certificate=_certificate(lsq, report),
-            shooting=None if report is None else report.describe(),
-            shooting_samples=None if report is None else report.samples,
-            shooting_best_miss=None if report is None else report.best_miss,
-            shooting_resolution=None if report is None else report.resolution))
-        # after a shooting search, IPOPT's iteration cap (not its wall-time cap) ends a settled search
-        settled = lsq.status in (Status.SOLVED, Status.INACCURATE) or (
-            report is not None and lsq.native_status == "Maximum_Iterations_Exceeded")
-        if settled and lsq.force_residual >= tol.NO_EQUILIBRIUM_FORCE_RTOL:
-            status = Status.NO_EQUILIBRIUM
-            msg = (f"no equilibrium with T >= 0 found: the smallest force residual reachable with T >= 0 is "
-                   f"{lsq.force_residual:.3g} nodal loads (IPOPT {lsq.native_status})")
-            if report is not None:
-                msg += (f"; no taut tension-positive state in the shooting scan (best right-end miss "
-                        f"{report.best_miss:.3g} link lengths)")
-            if compressive:
-                msg += f"; the sign-free equations need compression in {len(compressive)} of {N} links"
-        else:
-            status = lsq.status if lsq.status is not Status.SOLVED else Status.INACCURATE
-            msg = f"equations back-end did not converge: {'; '.join(tried)}"
-        return RawSolution(lsq.nodes, lsq.lam[:N].copy(), status, lsq.native_status, iters,
-                           time.perf_counter() - t0, "equations", message=msg, evidence=evidence)
-
 
 def _bulge_order(problem) -> tuple[float, float]:
     """Sagging (-1) first where the load at the boundary slope points down (f_n >= 0), else arching (+1)."""
     sc = problem.scene
     fn = float(sc.load.f_n(sc.boundary_slope, None if sc.load.is_slope_only else 0.5))
     return (-1.0, 1.0) if fn >= 0 else (1.0, -1.0)
-
-
-def _certificate(lsq: LSQOutcome, report) -> str:
-    """The strength of a no-equilibrium claim, in words."""
-    text = (f"local: IPOPT least squares from one start ({lsq.native_status}, {lsq.iterations} iterations) and "
-            "Newton from every start")
-    if report is not None:
-        text += ("; global over the taut states with T > 0 that the shooting scan resolves (" + report.describe()
-                 + "); not excluded: states whose tension stays near a nodal load over many links (the shooting "
-                 "map is exponentially sensitive there) and states with zero-tension or slack links")
-    return text + "; evidence of non-existence, not a proof"

@@ -319,3 +319,52 @@ NLP = NLPSettings()
 CONIC = ConicSettings()
 DESCENT = DescentSettings()
 SHOOTING = ShootingSettings()
+
+
+@dataclass(frozen=True)
+class ZeroTensionSettings:
+    """Settings of the constructed H = 0 states of weight against bridge load (eqopt.solvers.zero_tension)."""
+
+    #: Chains are tried with at most this many folded links (dx < 0): the span condition on the fold-free
+    #: chain is an integer condition that most p/g miss; one or two folds make it fit (measured: N = 100,
+    #: p/g = 1.073 and 1.227 at L/x0 = 1.5 have no fold-free chain).
+    max_folds: int = 3
+    #: The alternating projection u stays this far (link lengths) inside its band, so no chain link is
+    #: vertical or horizontal to round-off (both are where the bridge load or the angle is singular).
+    band_margin: float = 1e-3
+    #: The two slack links take at most this fraction of their taut rise (strictly slack: a state
+    #: inside the family, not at its edge where a slack link becomes taut).
+    slack_fill: float = 0.9
+    #: Constructed states handed to Newton (best first).
+    candidates: int = 8
+
+
+ZERO_TENSION = ZeroTensionSettings()
+
+
+@dataclass(frozen=True)
+class FBCertificateSettings:
+    """Levenberg-Marquardt on the Fischer-Burmeister equations (eqopt.solvers.fb_certificate): the
+    no-equilibrium certificate of link-only scenes, in place of the IPOPT least squares."""
+
+    #: Steps per start: a limit on effort; the merit stalls (below) in 10-40 steps on the critical-range
+    #: scenes of studies/bench_grid.py.
+    max_iter: int = 60
+    #: A start ends at a local minimum when the merit fell by less than stall_rtol over stall_steps steps.
+    stall_rtol: float = 1e-3
+    stall_steps: int = 5
+    #: A residual (nodal loads / link lengths) below this is a zero: the state is an equilibrium to be
+    #: polished by the active-set Newton (far below NO_EQUILIBRIUM_FORCE_RTOL, far above round-off).
+    zero_tol: float = 1e-8
+    #: Damping: initial, bounds, and the factors on rejection / acceptance (the classical 10 / 3) ...
+    mu0: float = 1e-3
+    mu_min: float = 1e-12
+    mu_max: float = 1e10
+    mu_up: float = 10.0
+    mu_down: float = 3.0
+    #: ... scaled by diag(J^T J), floored at this fraction of its largest entry (rows of a zero tension
+    #: at a slack link have a vanishing diagonal).
+    diag_floor: float = 1e-12
+
+
+FB_CERTIFICATE = FBCertificateSettings()

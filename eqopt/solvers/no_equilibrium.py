@@ -1,0 +1,82 @@
+"""The NO_EQUILIBRIUM answer of the equations back-end and the words for its certificate's strength."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .. import tolerances as tol
+from ..constraints import RowKind
+from ..evidence import Evidence, NoEquilibrium
+from ..result import Status
+from .base import RawSolution, initial_guess
+from .complementarity import LSQOutcome
+
+__all__ = ["no_equilibrium_result", "certificate"]
+
+
+def no_equilibrium_result(problem, cons, lsq: LSQOutcome, iters: int, t0: float, tried: list, report=None,
+                          constructed: str | None = None) -> RawSolution:
+    """The NO_EQUILIBRIUM answer (or the least squares' failure status) with its evidence (see
+    :mod:`eqopt.solvers.equations`): ``lsq`` the best least-squares outcome, ``report`` the shooting
+    search's, ``constructed`` what the zero-tension construction tried (None: not applicable)."""
+    from .equations import _bulge_order, active_set_solve
+    N = problem.N
+    # where would compression be needed: all links taut, multipliers of either sign
+    sf = None
+    for bulge in _bulge_order(problem)[:1 if report is not None else 2]:
+        # with a shooting certificate the sign-free state is secondary evidence: one start, on the
+        # side the load at the boundary slope points to
+        sf = active_set_solve(problem, cons, initial_guess(problem, bulge), None, cons.kind == RowKind.LINK,
+                              sign_free=True)
+        if sf.converged:
+            break
+    compressive = [int(j) for j in np.flatnonzero(sf.lam[:N] < 0)] if sf.converged else None
+    evidence = Evidence(attempts=tuple(tried), no_equilibrium=NoEquilibrium(
+        best_force_residual=float(lsq.force_residual),
+        best_objective=float(lsq.objective),
+        best_complementarity=float(lsq.complementarity),
+        ipopt_status=lsq.native_status,
+        sign_free_converged=bool(sf.converged),
+        compressive_links=None if compressive is None else tuple(compressive),
+        min_sign_free_tension=float(np.min(sf.lam[:N])) if sf.converged else None,
+        sign_free_nodes=sf.nodes.copy() if sf.converged else None,
+        sign_free_tension=sf.lam[:N].copy() if sf.converged else None,
+        certificate=certificate(lsq, report, constructed),
+        shooting=None if report is None else report.describe(),
+        shooting_samples=None if report is None else report.samples,
+        shooting_best_miss=None if report is None else report.best_miss,
+        shooting_resolution=None if report is None else report.resolution))
+    # after a shooting search, IPOPT's iteration cap (not its wall-time cap) ends a settled search
+    settled = lsq.status in (Status.SOLVED, Status.INACCURATE) or (
+        report is not None and lsq.native_status == "Maximum_Iterations_Exceeded")
+    if settled and lsq.force_residual >= tol.NO_EQUILIBRIUM_FORCE_RTOL:
+        status = Status.NO_EQUILIBRIUM
+        msg = (f"no equilibrium with T >= 0 found: the smallest force residual reachable with T >= 0 is "
+               f"{lsq.force_residual:.3g} nodal loads ({lsq.native_status})")
+        if report is not None:
+            msg += (f"; no taut tension-positive state in the shooting scan (best right-end miss "
+                    f"{report.best_miss:.3g} link lengths)")
+        if compressive:
+            msg += f"; the sign-free equations need compression in {len(compressive)} of {N} links"
+    else:
+        status = lsq.status if lsq.status is not Status.SOLVED else Status.INACCURATE
+        msg = f"equations back-end did not converge: {'; '.join(tried)}"
+    return RawSolution(lsq.nodes, lsq.lam[:N].copy(), status, lsq.native_status, iters,
+                       time.perf_counter() - t0, "equations", message=msg, evidence=evidence)
+
+
+
+def certificate(lsq: LSQOutcome, report, constructed: str | None = None) -> str:
+    """The strength of a no-equilibrium claim, in words."""
+    text = (f"local: least squares of the sign-constrained equations ({lsq.native_status}, {lsq.iterations} "
+            "iterations) and Newton from every start")
+    if report is not None:
+        text += ("; global over the taut states with T > 0 that the shooting scan resolves (" + report.describe()
+                 + "); not excluded: states whose tension stays near a nodal load over many links (the shooting "
+                 "map is exponentially sensitive there) and states with zero-tension or slack links away from the "
+                 "least squares' starts")
+    if constructed is not None:
+        text += "; zero-tension (H = 0) states: " + constructed
+    return text + "; evidence of non-existence, not a proof"
