@@ -165,7 +165,10 @@ def test_bridge_critical_grid_never_ends_at_an_iteration_limit(N):
 
 
 def test_no_equilibrium_evidence_names_the_scan():
-    res = solve(scene(Gravity(1) - Bridge(1.2272727272727273)))
+    """p/g = 1.073, N = 100: no zero-tension chain fits without self-contact (the construction says so) and
+    no taut state exists in the scan.  (p/g = 1.227 was used here before the construction: the discrete
+    model has the zero-tension family there, see test_bridge_zero_tension_family_is_degenerate.)"""
+    res = solve(scene(Gravity(1) - Bridge(1.0727272727272728)))
     assert res.status is Status.NO_EQUILIBRIUM
     ne = res.evidence.no_equilibrium
     assert "shooting" in ne.certificate and "not excluded" in ne.certificate

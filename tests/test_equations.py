@@ -298,9 +298,11 @@ def test_wind_inside_exact_range_has_no_smooth_tensile_equilibrium(lam, N):
 def test_no_equilibrium_is_raised_with_throw():
     from eqopt.result import SolveError
     # g - w at w/g = 2.0 has the kinked V (eqopt.families), found since the symmetric shooting;
-    # g - p inside Corollary 1's range at N = 30 has no discrete state the back-end finds
+    # g - p inside Corollary 1's range at N = 30, p/g = 1.08: no zero-tension chain fits without
+    # self-contact and no taut state exists (at p/g = 1.25 the discrete model has the zero-tension family:
+    # 25 links at +-theta_p span x0 exactly, eqopt.solvers.zero_tension builds it)
     with pytest.raises(SolveError):
-        solve(scene(Gravity(1) - Bridge(1.25), N=30), throw=True)
+        solve(scene(Gravity(1) - Bridge(1.08), N=30), throw=True)
 
 
 def test_wind_at_L_over_x0_is_a_downward_wedge_with_one_kink():

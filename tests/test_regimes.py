@@ -124,7 +124,8 @@ def test_regime_ground_contact():
 def test_regime_degenerate_and_no_equilibrium():
     deg = solve(Scene(1.5, (1.0, 0.0), Gravity(1) - Bridge(1.2), segments=50))
     assert deg.regime is Regime.DEGENERATE and deg.regime_evidence["family_dimension"] >= 1
-    # (g - w at w/g = 2.0, N = 30 has the kinked V of eqopt.families, found by the symmetric shooting)
-    none = solve(Scene(1.5, (1.0, 0.0), Gravity(1) - Bridge(1.25), segments=30))
+    # (g - w at w/g = 2.0, N = 30 has the kinked V of eqopt.families, found by the symmetric shooting;
+    # g - p at p/g = 1.25, N = 30 the zero-tension family of eqopt.solvers.zero_tension; 1.08 has neither)
+    none = solve(Scene(1.5, (1.0, 0.0), Gravity(1) - Bridge(1.08), segments=30))
     assert none.status is Status.NO_EQUILIBRIUM and none.regime is Regime.NONE
     assert none.regime_evidence["best_force_residual"] > 1e-4

@@ -326,8 +326,9 @@ class ZeroTensionSettings:
     """Settings of the constructed H = 0 states of weight against bridge load (eqopt.solvers.zero_tension)."""
 
     #: Chains are tried with at most this many folded links (dx < 0): the span condition on the fold-free
-    #: chain is an integer condition that most p/g miss; one or two folds make it fit (measured: N = 100,
-    #: p/g = 1.073 and 1.227 at L/x0 = 1.5 have no fold-free chain).
+    #: chain is an integer condition that most p/g miss; one to three folds make it fit (measured: N = 100,
+    #: p/g = 1.073 and 1.227 at L/x0 = 1.5 have no fold-free chain; at 1.227 one fold fits, at 1.073 the
+    #: folded chains bring nodes closer than the self-contact distance).
     max_folds: int = 3
     #: The alternating projection u stays this far (link lengths) inside its band, so no chain link is
     #: vertical or horizontal to round-off (both are where the bridge load or the angle is singular).
@@ -337,6 +338,10 @@ class ZeroTensionSettings:
     slack_fill: float = 0.9
     #: Constructed states handed to Newton (best first).
     candidates: int = 8
+    #: A chain of n = X0 / rho links (even n, no folds) spans the supports whatever u is, when
+    #: |X0 - n rho| <= this x X0 (p/g = 1.2, N = 50, L/x0 = 1.5: 40 links, exact in real arithmetic and
+    #: to ~1e-15 in floating point): round-off, far below one link's projection change.
+    exact_fit_rtol: float = 1e-12
 
 
 ZERO_TENSION = ZeroTensionSettings()

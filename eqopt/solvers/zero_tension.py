@@ -98,6 +98,10 @@ def _chains(N: int, X0: float, rho: float, max_folds: int):
             for fv in range(0, min(max_folds - fu, nv) + 1):
                 A, B = nu - 2 * fu, nv - 2 * fv  # signed counts
                 if A == B:
+                    # the span does not depend on u: it fits only when 2 rho B = X0 (then u is free too:
+                    # the straight legs u = rho of the continuum V)
+                    if abs(X0 - 2.0 * rho * B) <= S.exact_fit_rtol * X0:
+                        out.append((fu + fv, 0.0, n, rho, fu, fv))
                     continue
                 u = (X0 - 2.0 * rho * B) / (A - B)
                 if lo < u < hi:
