@@ -239,6 +239,11 @@ class EquationsBackend:
         for label, r0, T0 in starts(problem, warm):
             if label.startswith("vertical strands") and zero_tension_applicable(problem, contact_pairs) is None:
                 continue   # the zero-tension construction builds this family exactly
+            if report is not None and label.endswith(" arc") and fb_applicable(cons):
+                # after a fruitless shooting search, the least squares below starts from both arcs
+                # (globalised: it descends the merit where Newton stagnates) and polishes any zero
+                tried.append(f"{label}: left to the least squares")
+                continue
             if label != "warm start" and not zt_done:
                 zt_done = True
                 zt = self._zero_tension(problem, cons, contact_pairs, options, iters, t0, tried)

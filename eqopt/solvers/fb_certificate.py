@@ -16,8 +16,11 @@ Jacobian of the shared Newton core (:class:`eqopt.solvers.newton.system.ActiveSy
 row active) and one sparse LU per step, from each start it is given, and reports the smallest
 residual reached (``force_residual``: the larger of the force imbalance in nodal loads and the
 largest |phi|, so neither a stretched link nor a compressive tension can make it small).  It stops
-at a zero (an equilibrium: the caller polishes it with the active-set Newton) or when the merit
-stalls (FB_CERTIFICATE.stall_rtol over FB_CERTIFICATE.stall_steps steps: a local minimum).
+at a zero (an equilibrium: the caller polishes it with the active-set Newton), when the merit
+stalls (FB_CERTIFICATE.stall_rtol over FB_CERTIFICATE.stall_steps steps: a local minimum), or - a
+later start only - when after FB_CERTIFICATE.abandon_steps steps its residual is still
+FB_CERTIFICATE.abandon_factor times an earlier start's minimum (it could only find a second,
+higher minimum: the reported best would not change).
 """
 
 from __future__ import annotations
@@ -103,7 +106,7 @@ def _banded(A: sp.spmatrix, n: int):
     return ab
 
 
-def _lm(sysf: _System, z: np.ndarray, max_iter: int):
+def _lm(sysf: _System, z: np.ndarray, max_iter: int, best: float = np.inf):
     """Levenberg-Marquardt from z: (the end state, its merit |R|^2, steps taken).  The normal equations
     are solved in the band order of the shared Newton core (O(N) per step, no fill-in)."""
     from scipy.linalg import LinAlgError, solveh_banded
@@ -143,6 +146,8 @@ def _lm(sysf: _System, z: np.ndarray, max_iter: int):
             break
         if len(history) > S.stall_steps and history[-1] > (1.0 - S.stall_rtol) * history[-1 - S.stall_steps]:
             break
+        if it >= S.abandon_steps and np.sqrt(f) > S.abandon_factor * best:
+            break   # far above the best minimum of an earlier start: this start cannot lower the evidence
         R, J = sysf.residual(z, jacobian=True)
     return z, f, it
 
@@ -155,11 +160,20 @@ def fb_least_squares(problem, cons, starts, max_iter: int | None = None) -> LSQO
     S = cfg.FB_CERTIFICATE
     max_iter = S.max_iter if max_iter is None else max_iter
     sysf = _System(problem, cons)
-    best, total, n = None, 0, 0
+    # a pilot of FB_CERTIFICATE.pilot_steps from every start, then the starts continued best first; a later
+    # one is abandoned once it is far above the best minimum (see _lm)
+    runs, total = [], 0
     for nodes, T in starts:
-        n += 1
         z0 = np.concatenate([np.asarray(nodes, dtype=float)[1:-1].ravel(), np.maximum(np.asarray(T, float), 0.0)])
-        z, f, it = _lm(sysf, z0, max_iter)
+        z, f, it = _lm(sysf, z0, S.pilot_steps)
+        total += it
+        runs.append((f, z))
+    runs.sort(key=lambda fz: fz[0])
+    best, n = None, len(runs)
+    for f0, z in runs:
+        if best is not None and np.sqrt(f0) > S.abandon_factor * np.sqrt(best[2]):
+            continue
+        z, f, it = _lm(sysf, z, max(max_iter - S.pilot_steps, 0), np.inf if best is None else float(np.sqrt(best[2])))
         total += it
         value = sysf.measure(z)
         if best is None or value[0] < best[1][0]:

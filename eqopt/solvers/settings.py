@@ -361,6 +361,14 @@ class FBCertificateSettings:
     #: A residual (nodal loads / link lengths) below this is a zero: the state is an equilibrium to be
     #: polished by the active-set Newton (far below NO_EQUILIBRIUM_FORCE_RTOL, far above round-off).
     zero_tol: float = 1e-8
+    #: A later start is abandoned when after abandon_steps steps its merit is still abandon_factor times
+    #: above the best earlier start's (measured, g - p at p/g = 1.073, N = 100: the arching start descends
+    #: from 0.64 to 0.23 in 120 steps, 60 times the sagging start's 3.9e-3 minimum).
+    abandon_steps: int = 10
+    abandon_factor: float = 10.0
+    #: Every start first gets this many steps; the starts then continue best first (the same example:
+    #: the sagging start leads after 10 steps, 0.2 against 3.0 for the arching one).
+    pilot_steps: int = 10
     #: Damping: initial, bounds, and the factors on rejection / acceptance (the classical 10 / 3) ...
     mu0: float = 1e-3
     mu_min: float = 1e-12
