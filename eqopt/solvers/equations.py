@@ -32,18 +32,22 @@ Algorithm
    dead-load part of the scene, and sagging/arching circular arcs
    (:func:`~eqopt.solvers.base.initial_guess`), ordered by the sign of the
    load at the boundary slope (:mod:`eqopt.solvers.starts`).
+   For weight against bridge load (level supports: before the cold starts, else after the first
+   fails): the **zero-tension states** built directly (:mod:`eqopt.solvers.zero_tension`: H = 0,
+   vertical strands and a V of zero-tension links with two slack links, a one-parameter family).
    After the first cold start fails, where the lumped loads depend only on link directions (no
    obstacle, no self-contact row): the **shooting** starts (:mod:`eqopt.solvers.symmetric_shooting`
    for level mirror-symmetric scenes, else the 2-D scan and glued kinks of
    :mod:`eqopt.solvers.shooting`), each handed to the active-set Newton; a converged state that
    crosses itself or brings nodes closer than the contact distance is skipped.
-2. **IPOPT fallback** (:func:`~eqopt.solvers.complementarity.complementarity_nlp`, CasADi): minimise
-   ``|F + G^T lambda|^2 / l^2`` subject to ``g >= 0, lambda >= 0`` and the
-   relaxed complementarity ``lambda_k g_k / l <= eps``
-   (:data:`~eqopt.tolerances.EQUATIONS_COMPLEMENTARITY_RELAX`).  The
-   objective vanishes exactly at the equilibria, so a zero optimum is one
-   (then polished by step 1 on its active set) and a positive one is the
-   *best force residual reachable with T >= 0* - the evidence for
+2. **Least squares of the sign-constrained equations** from both arcs: for link-only scenes
+   Levenberg-Marquardt on the Fischer-Burmeister equations (:mod:`eqopt.solvers.fb_certificate`,
+   banded, O(N) per step); otherwise, or when its zero does not polish, IPOPT
+   (:func:`~eqopt.solvers.complementarity.complementarity_nlp`, CasADi): minimise
+   ``|F + G^T lambda|^2 / l^2`` subject to ``g >= 0, lambda >= 0`` and the relaxed complementarity
+   ``lambda_k g_k / l <= eps``.  Either merit vanishes exactly at the equilibria, so a zero is one
+   (then polished by step 1 on its active set) and a positive local minimum is the *best residual
+   reachable with T >= 0* from those starts - the evidence for
    :attr:`~eqopt.result.Status.NO_EQUILIBRIUM`.
 
 Non-existence and degeneracy
@@ -52,7 +56,7 @@ When no start gives an equilibrium and the least-squares optimum stays above
 :data:`~eqopt.tolerances.NO_EQUILIBRIUM_FORCE_RTOL` (after a shooting search, IPOPT gets at most
 ``settings.EQUATIONS.ipopt_max_iter_after_scan`` iterations, and a capped run that has not reached a
 zero residual counts: the shooting searched the taut tension-positive states), the answer is
-NO_EQUILIBRIUM with ``evidence`` holding the best residual and the links that
+NO_EQUILIBRIUM (:func:`eqopt.solvers.no_equilibrium.no_equilibrium_result`) with ``evidence`` holding the best residual and the links that
 would need compression (negative tensions of the sign-free equations, all
 links taut).  A compressive state is never returned as SOLVED.  After a
 successful solve the null space of the active-set Jacobian is measured in O(N)
@@ -77,7 +81,7 @@ import scipy.sparse.linalg as spla
 from .. import tolerances as tol
 from . import settings as cfg
 from ..constraints import ConstraintSet, RowKind
-from ..result import Status
+from ..result import Regime, Status
 from ..evidence import Degeneracy, Evidence
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
@@ -228,28 +232,47 @@ class EquationsBackend:
         cons = ConstraintSet.build(problem, contact_pairs)
         N = problem.N
         tried = []
-        iters = 0
         warm_active = None
         if warm is not None and warm.active is not None and np.size(warm.active) == cons.size:
             warm_active = np.asarray(warm.active, dtype=bool)
-        shot_done, report, zt_note = False, None, None
+        st = {"zt": abs(problem.end[1] - problem.start[1]) > 0.0, "shot": False, "report": None, "note": None,
+              "iters": 0}
         # level supports: the zero-tension construction before the cold starts (it builds states only for
-        # 1 < p/g <~ L/x0, where Corollary 1 excludes smooth ones); sloped: after the first cold start
-        zt_done = abs(problem.end[1] - problem.start[1]) > 0.0
+        # 1 < p/g <~ L/x0, where Corollary 1 excludes smooth ones); sloped: after the first cold start.
+        # The shooting after the first cold start failed - or before it where the continuum theory excludes
+        # a smooth state (the exact ranges: the cold starts would stagnate, ~50 ms at N = 100)
+        from ..families import theory_statement
+        theory = theory_statement(problem.scene)
+        no_smooth = theory is not None and Regime.SMOOTH not in theory.allowed
+
+        def search(shoot: bool):
+            """The zero-tension construction (once) and, with ``shoot``, the shooting (once)."""
+            if not st["zt"]:
+                st["zt"] = True
+                zt = self._zero_tension(problem, cons, contact_pairs, options, st["iters"], t0, tried)
+                if isinstance(zt, RawSolution):
+                    return zt
+                st["iters"], st["note"] = zt
+            if shoot and not st["shot"]:
+                st["shot"] = True
+                shot = self._shooting(problem, cons, contact_pairs, options, st["iters"], t0, tried)
+                if isinstance(shot, RawSolution):
+                    return shot
+                st["report"], st["iters"] = shot
+            return None
+
         for label, r0, T0 in starts(problem, warm):
             if label.startswith("vertical strands") and zero_tension_applicable(problem, contact_pairs) is None:
                 continue   # the zero-tension construction builds this family exactly
-            if report is not None and label.endswith(" arc") and fb_applicable(cons):
+            if st["report"] is not None and label.endswith(" arc") and fb_applicable(cons):
                 # after a fruitless shooting search, the least squares below starts from both arcs
                 # (globalised: it descends the merit where Newton stagnates) and polishes any zero
                 tried.append(f"{label}: left to the least squares")
                 continue
-            if label != "warm start" and not zt_done:
-                zt_done = True
-                zt = self._zero_tension(problem, cons, contact_pairs, options, iters, t0, tried)
-                if isinstance(zt, RawSolution):
-                    return zt
-                iters, zt_note = zt
+            if label != "warm start":
+                found = search(no_smooth)
+                if found is not None:
+                    return found
             lam0 = None
             act0 = warm_active if label == "warm start" else None
             if T0 is not None and act0 is not None:
@@ -258,30 +281,22 @@ class EquationsBackend:
                 if warm.sized("multipliers", cons.size) is not None:
                     lam0 = warm.sized("multipliers", cons.size)
             out = active_set_solve(problem, cons, r0, lam0, act0)
-            iters += out.iterations
+            st["iters"] += out.iterations
             tried.append(f"{label}: {out.message} ({out.iterations} it, {out.rounds} rounds)")
             if out.converged:
-                return self._success(problem, cons, out, options, iters, t0, f"Newton from {label}", tried)
-            if label != "warm start" and not shot_done:
-                # after the first cold start failed: the shooting's starts before the other guesses
-                shot_done = True
-                if not zt_done:
-                    zt_done = True
-                    zt = self._zero_tension(problem, cons, contact_pairs, options, iters, t0, tried)
-                    if isinstance(zt, RawSolution):
-                        return zt
-                    iters, zt_note = zt
-                shot = self._shooting(problem, cons, contact_pairs, options, iters, t0, tried)
-                if isinstance(shot, RawSolution):
-                    return shot
-                report, iters = shot
+                return self._success(problem, cons, out, options, st["iters"], t0, f"Newton from {label}", tried)
+            if label != "warm start":
+                found = search(True)
+                if found is not None:
+                    return found
             if label.startswith("SOCP"):
                 out = load_continuation(problem, cons, r0)
-                iters += out.iterations
+                st["iters"] += out.iterations
                 tried.append(f"load continuation from the {label}: {out.message} ({out.iterations} it)")
                 if out.converged:
-                    return self._success(problem, cons, out, options, iters, t0,
+                    return self._success(problem, cons, out, options, st["iters"], t0,
                                          f"load continuation from the {label}", tried)
+        iters, report, zt_note = st["iters"], st["report"], st["note"]
         # fallback: least squares of the sign-constrained equations from the arcs (sagging / arching first
         # as the load at the boundary slope says): Levenberg-Marquardt on the Fischer-Burmeister equations
         # for link-only scenes (eqopt.solvers.fb_certificate), IPOPT with complementarity otherwise or when
