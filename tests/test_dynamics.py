@@ -71,10 +71,12 @@ def test_catenary_matches_elastic_closed_form_within_stretch_bias():
 
 
 def test_gp_critical_range_never_settles():
-    # L/x0 = 1.5 > p/g = 1.25 > 1: Corollary 1, no smooth equilibrium; eqopt reports no_equilibrium at N = 50
+    # L/x0 = 1.5 > p/g = 1.25 > 1: Corollary 1, no smooth equilibrium; at N = 50 the discrete model has only
+    # the zero-tension family (strands + a V of T = 0 links with slack links, eqopt.solvers.zero_tension):
+    # degenerate, a continuum of equilibria with no tension to restore a perturbed state
     scene = Scene(1.5, (1.0, 0.0), Gravity(1.0) - 1.25 * Bridge(1.0), segments=50)
     static = eqopt.solve(scene)
-    assert static.status is eqopt.Status.NO_EQUILIBRIUM
+    assert static.regime is eqopt.Regime.DEGENERATE and static.regime_evidence["family_dimension"] >= 1
     r = simulate(scene, max_time=20.0, record=False)
     assert not r.settled
     tail = r.history_time > 10.0
