@@ -264,15 +264,15 @@ class EquationsBackend:
         for label, r0, T0 in starts(problem, warm):
             if label.startswith("vertical strands") and zero_tension_applicable(problem, contact_pairs) is None:
                 continue   # the zero-tension construction builds this family exactly
+            if label != "warm start":
+                found = search(no_smooth)
+                if found is not None:
+                    return found
             if st["report"] is not None and label.endswith(" arc") and fb_applicable(cons):
                 # after a fruitless shooting search, the least squares below starts from both arcs
                 # (globalised: it descends the merit where Newton stagnates) and polishes any zero
                 tried.append(f"{label}: left to the least squares")
                 continue
-            if label != "warm start":
-                found = search(no_smooth)
-                if found is not None:
-                    return found
             lam0 = None
             act0 = warm_active if label == "warm start" else None
             if T0 is not None and act0 is not None:
