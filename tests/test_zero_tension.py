@@ -141,3 +141,17 @@ def test_no_equilibrium_certificate_is_the_fb_least_squares():
     assert ne.best_force_residual >= 1e-4
     assert "Fischer-Burmeister" in ne.ipopt_status and "2 start(s)" in ne.ipopt_status
     assert "zero-tension (H = 0) states" in ne.certificate and "not a proof" in ne.certificate
+
+
+@pytest.mark.parametrize("span, N", [((1.0, 0.2), 100), ((1.0, -0.3), 100), ((1.0, 0.2), 101)])
+def test_sloped_supports_have_the_family_with_unequal_strands(span, N):
+    """y0 != 0: the strands differ in length by about y0 / l (the chain's rise is closed by the two slack
+    links); the construction runs after the first cold start (a smooth state would come first)."""
+    sc = Scene(1.5, span, Gravity(1) - Bridge(1.3), segments=N)
+    res = solve(sc)
+    assert res.status is Status.SOLVED and res.residuals.ok and res.regime is Regime.DEGENERATE, res.summary()
+    # H = 0 in the answer too: only vertical links carry tension (round-off as above)
+    d = np.diff(res.nodes, axis=0)
+    H = res.tension * d[:, 0] / np.hypot(d[:, 0], d[:, 1])
+    assert np.max(np.abs(H)) < 1e-9 * res.tension.max()
+    assert len(res.regime_evidence["slack_links"]) == 2

@@ -235,8 +235,8 @@ class EquationsBackend:
         warm_active = None
         if warm is not None and warm.active is not None and np.size(warm.active) == cons.size:
             warm_active = np.asarray(warm.active, dtype=bool)
-        st = {"zt": abs(problem.end[1] - problem.start[1]) > 0.0, "shot": False, "report": None, "note": None,
-              "iters": 0}
+        st = {"zt": False, "shot": False, "report": None, "note": None, "iters": 0}
+        level = problem.end[1] == problem.start[1]
         # level supports: the zero-tension construction before the cold starts (it builds states only for
         # 1 < p/g <~ L/x0, where Corollary 1 excludes smooth ones); sloped: after the first cold start.
         # The shooting after the first cold start failed - or before it where the continuum theory excludes
@@ -245,9 +245,9 @@ class EquationsBackend:
         theory = theory_statement(problem.scene)
         no_smooth = theory is not None and Regime.SMOOTH not in theory.allowed
 
-        def search(shoot: bool):
-            """The zero-tension construction (once) and, with ``shoot``, the shooting (once)."""
-            if not st["zt"]:
+        def search(shoot: bool, construct: bool):
+            """With ``construct`` the zero-tension construction (once), with ``shoot`` the shooting (once)."""
+            if construct and not st["zt"]:
                 st["zt"] = True
                 zt = self._zero_tension(problem, cons, contact_pairs, options, st["iters"], t0, tried)
                 if isinstance(zt, RawSolution):
@@ -265,7 +265,7 @@ class EquationsBackend:
             if label.startswith("vertical strands") and zero_tension_applicable(problem, contact_pairs) is None:
                 continue   # the zero-tension construction builds this family exactly
             if label != "warm start":
-                found = search(no_smooth)
+                found = search(no_smooth, level)
                 if found is not None:
                     return found
             if st["report"] is not None and label.endswith(" arc") and fb_applicable(cons):
@@ -286,7 +286,7 @@ class EquationsBackend:
             if out.converged:
                 return self._success(problem, cons, out, options, st["iters"], t0, f"Newton from {label}", tried)
             if label != "warm start":
-                found = search(True)
+                found = search(True, True)
                 if found is not None:
                     return found
             if label.startswith("SOCP"):
