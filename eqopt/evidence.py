@@ -68,9 +68,13 @@ class Degeneracy:
 
 @dataclass(frozen=True)
 class NoEquilibrium:
-    """Why no equilibrium with T >= 0 is reported: the best force residual reachable with T >= 0 and
-    where the sign-free equations need compression; ``certificate`` states the strength of the claim
-    (local IPOPT least squares, or the global shooting scan over the taut tension-positive states)."""
+    """Why no equilibrium with T >= 0 is reported: the best residual reachable with T >= 0 and where
+    the sign-free equations need compression; ``certificate`` states the strength of the claim (the local
+    least squares, the global shooting scan over the taut tension-positive states, the constructed
+    zero-tension states).  ``ipopt_status`` is the least squares' status: IPOPT's return status, or for
+    link-only scenes the description of the Levenberg-Marquardt run on the Fischer-Burmeister equations
+    (eqopt.solvers.fb_certificate; its ``best_force_residual`` is the larger of the force imbalance in
+    nodal loads and the largest Fischer-Burmeister residual)."""
 
     best_force_residual: float
     best_objective: float
@@ -88,6 +92,9 @@ class NoEquilibrium:
     shooting_samples: int | None = None
     shooting_best_miss: float | None = None
     shooting_resolution: tuple[float, float] | None = None
+    #: what the zero-tension (H = 0) construction of weight against bridge load tried
+    #: (eqopt.solvers.zero_tension), None where it does not apply
+    zero_tension: str | None = None
 
 
 @dataclass(frozen=True)

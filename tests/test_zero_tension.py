@@ -141,6 +141,8 @@ def test_no_equilibrium_certificate_is_the_fb_least_squares():
     assert ne.best_force_residual >= 1e-4
     assert "Fischer-Burmeister" in ne.ipopt_status and "2 start(s)" in ne.ipopt_status
     assert "zero-tension (H = 0) states" in ne.certificate and "not a proof" in ne.certificate
+    # at this ratio no chain fits at all (1.10, 1.15 build folded chains that the contact distance rejects)
+    assert ne.zero_tension is not None and "no chain" in ne.zero_tension
 
 
 @pytest.mark.parametrize("span, N", [((1.0, 0.2), 100), ((1.0, -0.3), 100), ((1.0, 0.2), 101)])

@@ -47,7 +47,8 @@ def no_equilibrium_result(problem, cons, lsq: LSQOutcome, iters: int, t0: float,
         shooting=None if report is None else report.describe(),
         shooting_samples=None if report is None else report.samples,
         shooting_best_miss=None if report is None else report.best_miss,
-        shooting_resolution=None if report is None else report.resolution))
+        shooting_resolution=None if report is None else report.resolution,
+        zero_tension=constructed))
     # after a shooting search, IPOPT's iteration cap (not its wall-time cap) ends a settled search
     settled = lsq.status in (Status.SOLVED, Status.INACCURATE) or (
         report is not None and lsq.native_status == "Maximum_Iterations_Exceeded")
