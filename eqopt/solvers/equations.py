@@ -247,18 +247,14 @@ class EquationsBackend:
 
         def search(shoot: bool, construct: bool):
             """With ``construct`` the zero-tension construction (once), with ``shoot`` the shooting (once)."""
-            if construct and not st["zt"]:
-                st["zt"] = True
-                zt = self._zero_tension(problem, cons, contact_pairs, options, st["iters"], t0, tried)
-                if isinstance(zt, RawSolution):
-                    return zt
-                st["iters"], st["note"] = zt
-            if shoot and not st["shot"]:
-                st["shot"] = True
-                shot = self._shooting(problem, cons, contact_pairs, options, st["iters"], t0, tried)
-                if isinstance(shot, RawSolution):
-                    return shot
-                st["report"], st["iters"] = shot
+            for key, wanted, run, into in (("zt", construct, self._zero_tension, ("iters", "note")),
+                                           ("shot", shoot, self._shooting, ("report", "iters"))):
+                if wanted and not st[key]:
+                    st[key] = True
+                    got = run(problem, cons, contact_pairs, options, st["iters"], t0, tried)
+                    if isinstance(got, RawSolution):
+                        return got
+                    st[into[0]], st[into[1]] = got
             return None
 
         for label, r0, T0 in starts(problem, warm):
