@@ -10,6 +10,9 @@ g - p   f_n = cos a (g - p cos a), f_t = sin a (g - p cos a); H = T cos a is con
         (cos theta_p = g/p, where f_n = f_t = 0).  Strands of total depth L - x0 p/g plus any
         zigzag of +-theta_p legs spanning x0: a continuum of equilibria (DEGENERATE) exactly for
         1 <= p/g <= L/x0 (p/g = 1: the flat rectangle; p/g = L/x0: a wedge without strands).
+        The discrete H = 0 states (strands + a chain of zero-tension links whose projections
+        alternate, with two slack links: a one-parameter family) are built directly by
+        eqopt.solvers.zero_tension inside the equations back-end.
 g - w   f_n = cos a (g - w |cos a|), f_t = g sin a (wind has no tangential part);
         T - g y and T cos a / (g - w cos a) = K are constant on every arc (cos a > 0), so every arc is
         a catenary with T = K g (sec a - w/g).  T = 0 only at a downward kink whose sides leave at
