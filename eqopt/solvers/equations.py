@@ -242,7 +242,8 @@ class EquationsBackend:
         # The shooting after the first cold start failed - or before it where the continuum theory excludes
         # a smooth state (the exact ranges: the cold starts would stagnate, ~50 ms at N = 100)
         from ..families import theory_statement
-        theory = theory_statement(problem.scene)
+        # (not for pressure: its range end is a 0.45 s arch-family computation the first time)
+        theory = None if "h" in {t.kind for t in problem.scene.load.terms} else theory_statement(problem.scene)
         no_smooth = theory is not None and Regime.SMOOTH not in theory.allowed
 
         def search(shoot: bool, construct: bool):
