@@ -3,7 +3,8 @@
 Layout of a sweep directory::
 
     DIR/manifest.json        scene (TOML text), parameter, values, directions, method, eqopt version
-    DIR/points.csv           one row per finished point, appended and flushed (fsync) as points finish
+    DIR/points.csv           one row per finished point, appended and flushed as points finish (fsync at
+                             most every TABLE_SYNC_SECONDS and on close)
     DIR/shapes/NNNNN.npz     nodes, tension, contact pairs and warm-start data of point NNNNN, a copy of
                              its table row and a SHA-256 digest (edits and damage are detected on read)
     DIR/.eqopt.lock          while a writer runs: its pid (a second writer is refused)
@@ -13,7 +14,13 @@ place (atomic on POSIX), *then* the CSV row is appended and flushed.  The CSV
 row is the commit mark: a point counts as finished only when its row is
 complete (a row cut short by a kill has no trailing newline and is dropped on
 resume) and its shape file exists.  So an interrupted sweep loses no finished
-point and never reports a point twice.
+point and never reports a point twice.  Every shape file is fsynced before its
+rename (a power cut cannot leave a renamed but empty file); the table, whose rows
+survive a killed process as soon as they are flushed, is fsynced at most every
+:data:`TABLE_SYNC_SECONDS` and on close (a power cut loses at most the rows of
+that last interval, which resume recomputes).  ``overwrite`` moves the old
+shape files out of the way with one rename and deletes them in a background
+thread (:func:`clear_sweep`).
 
 Readers: :func:`read_points` (the table as :class:`PointRecord` objects),
 :func:`read_shape`, :func:`read_manifest`, and :func:`load_sweep` (a whole
@@ -27,6 +34,8 @@ import hashlib
 import io as _io
 import json
 import os
+import threading
+import time
 import warnings
 import zipfile
 from dataclasses import dataclass, fields
@@ -50,6 +59,13 @@ TABLE = "points.csv"
 SHAPES = "shapes"
 #: version of the on-disk layout (bump on incompatible changes)
 FORMAT_VERSION = 3  # 2: rise column after sag; 3: each shape file holds its row and a SHA-256 digest
+#: the table is fsynced at most this often (and on close): a flushed row already survives a killed
+#: process; fsync only guards against a power cut, and one per point cost 4 ms of wall time each
+#: (the quick start's 101 points: 0.4 s)
+TABLE_SYNC_SECONDS = 1.0
+#: prefix of the hidden folder that old shape files are moved to by ``overwrite`` before deletion
+TRASH_PREFIX = ".shapes-old-"
+_SHAPE_GLOB = "[0-9][0-9][0-9][0-9][0-9].npz"
 
 
 @dataclass(frozen=True)
@@ -288,14 +304,43 @@ def read_shape(directory, index: int) -> dict[str, Any]:
     return out
 
 
-def clear_sweep(directory) -> None:
-    """Remove a sweep's files from ``directory`` (manifest, table, shape files); nothing else is touched."""
+def _remove_trash(trash: Path) -> None:
+    for f in trash.glob(_SHAPE_GLOB):
+        f.unlink(missing_ok=True)
+    try:
+        trash.rmdir()
+    except OSError:  # something else was put there meanwhile: leave it
+        pass
+
+
+def clear_sweep(directory, background: bool = False) -> threading.Thread | None:
+    """Remove a sweep's files from ``directory`` (manifest, table, shape files); nothing else is touched.
+
+    With ``background=True`` a shapes folder that holds only shape files is renamed to a hidden
+    ``TRASH_PREFIX`` folder (one rename) and emptied by a daemon thread, which is returned (join it before
+    the process ends); leftovers of an interrupted deletion are removed by the next call.
+    """
     directory = Path(directory)
     for name in (MANIFEST, TABLE):
         (directory / name).unlink(missing_ok=True)
-    if (directory / SHAPES).is_dir():
-        for f in (directory / SHAPES).glob("[0-9][0-9][0-9][0-9][0-9].npz"):
-            f.unlink()
+    for old in directory.glob(TRASH_PREFIX + "*"):
+        if old.is_dir():
+            _remove_trash(old)
+    shapes = directory / SHAPES
+    if not shapes.is_dir():
+        return None
+    if background:
+        with os.scandir(shapes) as it:
+            only_shapes = all(e.is_file(follow_symlinks=False) and Path(e.name).match(_SHAPE_GLOB) for e in it)
+        if only_shapes:
+            trash = directory / f"{TRASH_PREFIX}{os.getpid()}-{time.monotonic_ns()}"
+            os.replace(shapes, trash)
+            thread = threading.Thread(target=_remove_trash, args=(trash,), name="eqopt-clear-shapes", daemon=True)
+            thread.start()
+            return thread
+    for f in shapes.glob(_SHAPE_GLOB):
+        f.unlink()
+    return None
 
 
 class SweepWriter:
@@ -316,6 +361,8 @@ class SweepWriter:
         self.directory = output_folder(directory)
         self._lock = FolderLock(self.directory).acquire()
         self._fh = None
+        self._clearing: threading.Thread | None = None
+        self._synced = time.monotonic()
         try:
             self._open(manifest, resume, overwrite)
         except BaseException:
@@ -324,7 +371,7 @@ class SweepWriter:
 
     def _open(self, manifest: dict, resume: bool, overwrite: bool) -> None:
         if overwrite:
-            clear_sweep(self.directory)
+            self._clearing = clear_sweep(self.directory, background=True)
         (self.directory / SHAPES).mkdir(exist_ok=True)
         self.table = self.directory / TABLE
         existing = self.directory / MANIFEST
@@ -383,7 +430,8 @@ class SweepWriter:
     def write(self, record: PointRecord, nodes: np.ndarray, tension: np.ndarray,
               contacts: np.ndarray | None = None, kinks: np.ndarray | None = None,
               warm: WarmState | None = None) -> None:
-        """Persist one finished point: shape first (atomic), then its CSV row (flushed and fsynced)."""
+        """Persist one finished point: shape first (atomic, fsynced), then its CSV row (flushed; fsynced at most
+        every TABLE_SYNC_SECONDS)."""
         arrays = dict(nodes=np.asarray(nodes, dtype=float), tension=np.asarray(tension, dtype=float),
                       contacts=np.zeros((0, 3)) if contacts is None else
                       np.asarray(contacts, dtype=float).reshape(-1, 3),
@@ -395,12 +443,21 @@ class SweepWriter:
         atomic_write_bytes(shape_path(self.directory, record.index), buf.getvalue())
         self._fh.write(_row_text(record))
         self._fh.flush()
-        os.fsync(self._fh.fileno())
+        if time.monotonic() - self._synced >= TABLE_SYNC_SECONDS:
+            os.fsync(self._fh.fileno())
+            self._synced = time.monotonic()
 
     def close(self) -> None:
-        if self._fh is not None and not self._fh.closed:
-            self._fh.close()
-        self._lock.release()
+        try:
+            if self._fh is not None and not self._fh.closed:
+                self._fh.flush()
+                os.fsync(self._fh.fileno())
+                self._fh.close()
+            if self._clearing is not None:
+                self._clearing.join()
+                self._clearing = None
+        finally:
+            self._lock.release()
 
     def __enter__(self):
         return self

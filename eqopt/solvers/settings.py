@@ -196,7 +196,10 @@ class ContactSettings:
     #: ends the direct rounds (the start's branch has ended).  Measured at N = 100 (the
     #: tent's down-jump at h/g = 1.48, warm from the arch): the three direct rounds took
     #: 1959, 205 and 527 iterations and still crossed; the continuation then took ~180.
-    warm_round_iter: int = 300
+    #: A round that continues its branch took at most 30 iterations along the quick-start
+    #: sweep (tent, h/g 0 -> 2 -> 0): 300 -> 60 cut its IPOPT iterations 4175 -> 2288 with
+    #: every point's shape unchanged (bit for bit; studies/bench_main.py).
+    warm_round_iter: int = 60
 
 
 @dataclass(frozen=True)
