@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import LineCollection
 from matplotlib.colors import BoundaryNorm, ListedColormap, Normalize
 from matplotlib import cm
 from matplotlib.figure import Figure
@@ -209,14 +210,13 @@ def shape_fan(sweep, path=None, *, directions=None, every: int = 1, title: str |
     norm = Normalize(min(res.values), max(res.values))
     cmap = cm.viridis
     for ax, d in zip(axes, dirs):
-        pts = res.branch(d)[::every]
-        for p in pts:
-            if not p.ok:
-                continue
-            ax.plot(p.nodes[:, 0], p.nodes[:, 1], color=cmap(norm(p.value)), lw=0.9)
-            for i, j, _ in np.asarray(p.contacts).reshape(-1, 3):
-                a, b = p.nodes[int(i)], p.nodes[int(j)]
-                ax.plot([a[0], b[0]], [a[1], b[1]], color="k", lw=0.6, alpha=0.5)
+        pts = [p for p in res.branch(d)[::every] if p.ok]
+        # two collections (shapes, then contact segments on top) instead of an artist per line
+        ax.add_collection(LineCollection([p.nodes for p in pts], colors=[cmap(norm(p.value)) for p in pts], lw=0.9))
+        segs = [p.nodes[[int(i), int(j)]] for p in pts for i, j, _ in np.asarray(p.contacts).reshape(-1, 3)]
+        if segs:
+            ax.add_collection(LineCollection(segs, colors="k", lw=0.6, alpha=0.5))
+        ax.autoscale_view()
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_title(f"{_LABEL[res.parameter]} {d}")
         ax.set_xlabel("x (the scene's length unit)")

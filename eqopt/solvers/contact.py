@@ -185,6 +185,43 @@ def _continuation(backend, problem, options, history):
         tau = prev + step
 
 
+#: pressure continuations remembered per back-end (most recent first out): a sweep's jump bisection asks
+#: for the same point's continuation again (the tent's down-jump at h/g = 1.48: twice, ~140 iterations each)
+CONTINUATION_CACHE_SIZE = 8
+
+
+def _cached_continuation(backend, problem, options, history):
+    """:func:`_continuation`, remembered when the back-end can key its problems (``problem_key``).
+
+    The continuation starts from the dead load, never from a warm start, so its result is a function
+    of the problem and the options.  A remembered run is reused for another iteration limit only if
+    no solve of it came near either limit (each took fewer iterations than both), so the reuse
+    returns exactly what a new run would.  A reused run adds its rounds to ``history`` marked
+    ``"reused": True`` and counts no iterations or time (none were spent).
+    """
+    cache = getattr(backend, "continuation_cache", None)
+    key_of = getattr(backend, "problem_key", None)
+    if cache is None or key_of is None:
+        return _continuation(backend, problem, options, history)
+    key = (key_of(problem), replace(options, max_iter=1))
+    hit = cache.get(key)
+    if hit is not None:
+        result, entries, used, limit = hit
+        if used < limit and used < options.max_iter:
+            cache.move_to_end(key)
+            history.extend(dict(e, reused=True) for e in entries)
+            raw, pairs, clean, _ = result
+            return raw, pairs, clean, np.zeros(3)
+    start = len(history)
+    result = _continuation(backend, problem, options, history)
+    entries = tuple(history[start:])
+    used = max((int(e["iterations"]) for e in entries), default=0)
+    cache[key] = (result, entries, used, int(options.max_iter))
+    while len(cache) > CONTINUATION_CACHE_SIZE:
+        cache.popitem(last=False)
+    return result
+
+
 def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
                        warm: WarmState | None = None) -> RawSolution:
     """Solve with lazily added self-contact constraints (see the module docstring)."""
@@ -210,7 +247,7 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
                                         cfg.CONTACT.warm_round_iter if direct_options is not options else None)
     totals = np.asarray(totals, dtype=float)
     if not clean and can_ramp:
-        raw_c, pairs_c, clean_c, tt = _continuation(backend, problem, options, history)
+        raw_c, pairs_c, clean_c, tt = _cached_continuation(backend, problem, options, history)
         totals += tt
         if clean_c or raw.status not in (Status.SOLVED, Status.INACCURATE):
             raw, pairs, clean = raw_c, pairs_c, clean_c

@@ -181,6 +181,13 @@ class NLPBackend:
         self._cache: OrderedDict = OrderedDict()
         #: number of structures compiled so far (tests use it to verify caching)
         self.builds = 0
+        #: the self-contact loop's remembered pressure continuations (see eqopt.solvers.contact)
+        self.continuation_cache: OrderedDict = OrderedDict()
+
+    def problem_key(self, problem: DiscreteProblem) -> tuple:
+        """Everything a solve of ``problem`` reads, as a hashable key: the structure and the parameter values."""
+        return (problem.model.structure_key(), tuple(ob.kind for ob in problem.obstacles),
+                self._params(problem).tobytes())
 
     # ------------------------------------------------------------------
     def applicable(self, problem: DiscreteProblem) -> str | None:
