@@ -37,6 +37,9 @@ from .loads import Load
 
 __all__ = ["bifurcation", "shape_fan", "phase_portrait", "regime_map", "solution", "sweep_figures", "new_figure"]
 
+#: zlib level of the PNGs (0-9; see :func:`_finish`)
+PNG_COMPRESS_LEVEL = 3
+
 _DIR_STYLE = {"up": dict(ls="-", marker="o", ms=2.2), "down": dict(ls="--", marker="s", ms=4.5, mfc="none")}
 _DIR_Z = {"up": 4, "down": 3}
 _JUMP_STYLE = {"up": dict(marker="*", ms=12, color="tab:blue", mec="k"),
@@ -61,7 +64,9 @@ def _finish(fig: Figure, path):
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png")
+    # zlib level 3 instead of PIL's 6: measured on the quick start's figures, PNG encoding ~30 % cheaper
+    # (~40 ms a figure) for files ~30 % larger
+    fig.savefig(buf, format="png", pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
     atomic_write_bytes(path, buf.getvalue())
     return path
 
