@@ -157,7 +157,8 @@ def main() -> None:
         work = {name: Path(scratch) / name for name in trees}
         for name, tree in trees.items():
             work[name].mkdir()
-            res[name]["answer"] = _summary_lines(run_cli(tree, work[name])["stdout"])  # untimed: leaves a folder
+            first = run_cli(tree, work[name])  # not in the medians: creates the folder the others overwrite
+            res[name]["answer"], res[name]["first"] = _summary_lines(first["stdout"]), first
         for rep in range(args.repeats):
             for name, tree in trees.items():  # interleaved: both trees see the same machine load
                 res[name]["cli"].append(run_cli(tree, work[name]))
@@ -178,6 +179,9 @@ def main() -> None:
         cli, ph = res[name]["cli"], res[name]["phases"]
         md.append(f"| {name} | {_stats([c['wall'] for c in cli])} | {_stats([c['cpu'] for c in cli])} | "
                   f"{ph[0]['iterations']} | {ph[0]['solves']} |")
+    md += ["", "First run of each tree (no output folder yet, so nothing to overwrite; not in the medians): " +
+           ", ".join(f"{n} wall {res[n]['first']['wall']:.2f} s, CPU {res[n]['first']['cpu']:.2f} s" for n in trees)
+           + "."]
     md += ["", "Phases (from the driver; CPU / wall, medians):", "",
            "| tree | " + " | ".join(PHASES) + " |", "|---|" + "---|" * len(PHASES)]
     med = {}
