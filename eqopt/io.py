@@ -329,7 +329,7 @@ def clear_sweep(directory, background: bool = False) -> threading.Thread | None:
     shapes = directory / SHAPES
     if not shapes.is_dir():
         return None
-    if background:
+    if background and not shapes.is_symlink():  # (a linked folder: its files are deleted one by one below)
         with os.scandir(shapes) as it:
             only_shapes = all(e.is_file(follow_symlinks=False) and Path(e.name).match(_SHAPE_GLOB) for e in it)
         if only_shapes:
