@@ -198,7 +198,11 @@ class ContactSettings:
     #: 1959, 205 and 527 iterations and still crossed; the continuation then took ~180.
     #: A round that continues its branch took at most 30 iterations along the quick-start
     #: sweep (tent, h/g 0 -> 2 -> 0): 300 -> 60 cut its IPOPT iterations 4175 -> 2288 with
-    #: every point's shape unchanged (bit for bit; studies/bench_main.py).
+    #: every point's shape unchanged (bit for bit; studies/bench_main.py); at L/x0 = 2 (h/g
+    #: 0 -> 2.4 -> 0) likewise.  At L/x0 = 1.2 a round at h/g = 0.96 up that had converged,
+    #: crossing, after 208 iterations (then re-solved cleanly) now ends at the limit and the
+    #: continuation takes over: the up branch at 0.96-1.32 is another self-contact state
+    #: (<= 0.008 x0 away, the one the down branch has); jumps and regimes unchanged.
     warm_round_iter: int = 60
 
 
