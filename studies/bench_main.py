@@ -182,7 +182,9 @@ def main() -> None:
     md += ["", "First run of each tree (no output folder yet, so nothing to overwrite; not in the medians): " +
            ", ".join(f"{n} wall {res[n]['first']['wall']:.2f} s, CPU {res[n]['first']['cpu']:.2f} s" for n in trees)
            + "."]
-    md += ["", "Phases (from the driver; CPU / wall, medians):", "",
+    md += ["", "Phases (from the driver; CPU / wall, medians; they leave out the interpreter's start and the CLI's "
+           "argument parser, which the CLI columns include; the CPU of --overwrite's background deletion thread "
+           "falls in 'solving'):", "",
            "| tree | " + " | ".join(PHASES) + " |", "|---|" + "---|" * len(PHASES)]
     med = {}
     for name in trees:
