@@ -115,7 +115,7 @@ def run(args) -> int:
     if args.out and not args.no_plots:
         from ..plot import sweep_figures
         with stage(f"drawing the figures into {args.out} (the bifurcation diagram computes the exact range "
-                   "first; seconds for h)", talk):
+                   "first)", talk):
             figures = [str(f) for f in sweep_figures(res, args.out)]
     if args.json:
         print(to_json({"summary": res.summary_dict(), "figures": figures, "points": res.table()}))
