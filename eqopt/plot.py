@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import LineCollection
 from matplotlib.colors import BoundaryNorm, ListedColormap, Normalize
 from matplotlib import cm
 from matplotlib.figure import Figure
@@ -35,6 +36,9 @@ from .files import atomic_write_bytes
 from .loads import Load
 
 __all__ = ["bifurcation", "shape_fan", "phase_portrait", "regime_map", "solution", "sweep_figures", "new_figure"]
+
+#: zlib level of the PNGs (0-9; see :func:`_finish`)
+PNG_COMPRESS_LEVEL = 3
 
 _DIR_STYLE = {"up": dict(ls="-", marker="o", ms=2.2), "down": dict(ls="--", marker="s", ms=4.5, mfc="none")}
 _DIR_Z = {"up": 4, "down": 3}
@@ -60,7 +64,9 @@ def _finish(fig: Figure, path):
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png")
+    # zlib level 3 instead of PIL's 6: measured on the quick start's figures, PNG encoding ~30 % cheaper
+    # (~40 ms a figure) for files ~30 % larger
+    fig.savefig(buf, format="png", pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
     atomic_write_bytes(path, buf.getvalue())
     return path
 
@@ -209,14 +215,13 @@ def shape_fan(sweep, path=None, *, directions=None, every: int = 1, title: str |
     norm = Normalize(min(res.values), max(res.values))
     cmap = cm.viridis
     for ax, d in zip(axes, dirs):
-        pts = res.branch(d)[::every]
-        for p in pts:
-            if not p.ok:
-                continue
-            ax.plot(p.nodes[:, 0], p.nodes[:, 1], color=cmap(norm(p.value)), lw=0.9)
-            for i, j, _ in np.asarray(p.contacts).reshape(-1, 3):
-                a, b = p.nodes[int(i)], p.nodes[int(j)]
-                ax.plot([a[0], b[0]], [a[1], b[1]], color="k", lw=0.6, alpha=0.5)
+        pts = [p for p in res.branch(d)[::every] if p.ok]
+        # two collections (shapes, then contact segments on top) instead of an artist per line
+        ax.add_collection(LineCollection([p.nodes for p in pts], colors=[cmap(norm(p.value)) for p in pts], lw=0.9))
+        segs = [p.nodes[[int(i), int(j)]] for p in pts for i, j, _ in np.asarray(p.contacts).reshape(-1, 3)]
+        if segs:
+            ax.add_collection(LineCollection(segs, colors="k", lw=0.6, alpha=0.5))
+        ax.autoscale_view()
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_title(f"{_LABEL[res.parameter]} {d}")
         ax.set_xlabel("x (the scene's length unit)")
