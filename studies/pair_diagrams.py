@@ -76,12 +76,19 @@ def branches(ell, N, stability=True):
         if eq.success and eq.regime.value == "degenerate":
             break
     if eq.success and eq.regime.value == "degenerate":
-        try:
-            fam = trace(string(ell, N), "p", mid, ell, initial=eq, max_points=25, **kw)
-            out["p"].append((f"solve's {eq.regime.value} state at p/g = {mid:g}, traced", fam))
-        except (RuntimeError, ValueError) as exc:
-            out.setdefault("notes", []).append(f"g - p, L/x0 = {ell}: the {eq.regime.value} state at p/g = {mid} "
-                                               f"cannot start a trace: {exc}")
+        # solve's state there may be the constructed zero-tension chain with two slack links, whose family at
+        # fixed p/g has more than one dimension (no unique tangent): then start from the strands + downward V
+        # of legs at +-theta_p (eqopt.families), which the trace's corrector converges onto the family
+        from eqopt.families import candidate_starts
+        legs = [c.nodes for c in candidate_starts(scene_at(string(ell, N), "p", mid)) if "downward V" in c.name]
+        for label, start in ((f"solve's {eq.regime.value} state", eq), ("strands + downward V of legs", *legs[:1])):
+            try:
+                fam = trace(string(ell, N), "p", mid, ell, initial=start, max_points=25, **kw)
+                out["p"].append((f"{label} at p/g = {mid:g}, traced", fam))
+                break
+            except (RuntimeError, ValueError) as exc:
+                out.setdefault("notes", []).append(f"g - p, L/x0 = {ell}: the {label} at p/g = {mid} "
+                                                   f"cannot start a trace: {exc}")
     else:
         out.setdefault("notes", []).append(f"g - p, L/x0 = {ell}: solve at p/g = {mid} gives {eq.status.value} / "
                                            f"{eq.regime.value if eq.success else '-'}: no family to trace there")

@@ -108,13 +108,20 @@ def test_bridge_arch_ends_at_the_wedge_where_tension_vanishes():
 
 
 def test_degenerate_bridge_state_is_traced_along_its_family_at_fixed_p():
-    """The discrete degenerate state at p/g = 1.2, N = 50 (legs at +-theta_p, strands; family dimension 1)
-    starts a trace that never leaves p/g = 1.2 (to 1e-9) while its shape moves (sag over > 1e-2), and
-    locates nothing on it (before FAMILY_TANGENT_FLOOR it reported 7 'folds' at 1.2 in 10 points)."""
+    """The discrete degenerate state at p/g = 1.2, N = 50 of strands and a downward V of legs at +-theta_p
+    (eqopt.families' candidate, converged by the trace's corrector; family dimension 1) starts a trace that
+    never leaves p/g = 1.2 (to 1e-9) while its shape moves (sag over > 1e-2), and locates nothing on it
+    (before FAMILY_TANGENT_FLOOR it reported 7 'folds' at 1.2 in 10 points).  The state `solve` returns there
+    is the constructed zero-tension chain with two slack links (degenerate too), whose family at fixed p/g
+    has more than one dimension: no unique tangent, so the trace refuses it with a clear error."""
+    from eqopt.families import candidate_starts
     sc = string(50)
     eq = eqopt.solve(scene_at(sc, "p", 1.2))
     assert eq.regime.value == "degenerate"
-    tr = trace(sc, "p", 1.2, 1.5, initial=eq, ds=0.05, ds_max=0.15, max_points=10, stability=False)
+    with pytest.raises(ValueError, match="no unique tangent"):
+        trace(sc, "p", 1.2, 1.5, initial=eq, ds=0.05, ds_max=0.15, max_points=10, stability=False)
+    legs = [c for c in candidate_starts(scene_at(sc, "p", 1.2)) if "downward V" in c.name]
+    tr = trace(sc, "p", 1.2, 1.5, initial=legs[0].nodes, ds=0.05, ds_max=0.15, max_points=10, stability=False)
     assert np.ptp(tr.column("value")) < 1e-9
     assert np.ptp(tr.column("sag")) > 1e-2
     assert all(tr.column("check_ok"))

@@ -322,7 +322,12 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
         w = weights(u.size)
         t_guess = np.zeros(u.size)
         t_guess[-1] = np.sign(stop - start)
-        t, sign = tangent(tr.fam, active, u, t_guess, w)
+        try:
+            t, sign = tangent(tr.fam, active, u, t_guess, w)
+        except RuntimeError as exc:  # e.g. a zero-tension chain with slack links: a family of dimension > 1
+            raise ValueError(f"initial: the equilibrium curve through the state at {parameter} = {start:g} has no "
+                             f"unique tangent ({exc}): the state lies on a family of more than one dimension at "
+                             "fixed parameter (zero-tension links free to move); start from another state") from exc
     if not resume:
         points = [tr.record(0, 0.0, u, t, sign, active, 0)]
     bar = None
