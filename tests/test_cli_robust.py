@@ -1,8 +1,16 @@
-"""Bad input and file trouble through the real command line (``python -m eqopt`` in a subprocess).
+"""Bad input and file trouble through the command line.
 
 Every case here once escaped as a traceback (exit 1), a hang or a silent wrong file (issue 12).  The
 contract under test is the README's: bad input exits with code 2 and one line naming the option, field
 or file; nothing hangs; no traceback reaches the user.
+
+Where the process boundary itself is the subject, the real interpreter runs ``python -m eqopt`` in a
+subprocess (:func:`run_cli`): the exit code through ``sys.exit`` (``--version``), a FIFO that must not
+block the process, two sweeps racing for one folder's lock.  Everywhere else :func:`cli` calls
+``eqopt.cli.main(argv)`` in this process, which is exactly what ``python -m eqopt`` runs
+(``eqopt/__main__.py``: ``sys.exit(main())``), with stdout/stderr captured: same code path, same exit
+code and messages, without a second of interpreter and import start-up per call.  An exception escaping
+``main`` there fails the test (it would be the traceback the user sees).
 """
 
 from __future__ import annotations
@@ -10,8 +18,10 @@ from __future__ import annotations
 import csv
 import json
 import os
+import signal
 import subprocess
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -24,6 +34,41 @@ def run_cli(*args, cwd=None, timeout=180) -> subprocess.CompletedProcess:
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     return subprocess.run([sys.executable, "-m", "eqopt", *map(str, args)], cwd=cwd, env=env, timeout=timeout,
                           capture_output=True, text=True)
+
+
+@pytest.fixture
+def cli(capsys):
+    """``cli(*args)``: ``eqopt.cli.main(argv)`` in this process, returned like :func:`run_cli`'s result."""
+    from eqopt.cli import main
+
+    def run(*args):
+        capsys.readouterr()
+        try:
+            code = main([str(a) for a in args])
+        except SystemExit as exc:  # argparse's own usage errors exit from parse_args (code 2)
+            code = exc.code
+        cap = capsys.readouterr()
+        return subprocess.CompletedProcess(args, code, cap.out, cap.err)
+    return run
+
+
+class Hang(BaseException):
+    """Raised by :func:`no_hang` (not an OSError/ValueError, so the CLI cannot turn it into exit 2)."""
+
+
+@contextmanager
+def no_hang(seconds):
+    """In-process stand-in for a subprocess timeout: SIGALRM interrupts a blocking call (e.g. opening a
+    FIFO for reading, which waits for a writer forever) and fails the test."""
+    def fail(signum, frame):
+        raise Hang(f"blocked for {seconds} s")
+    old = signal.signal(signal.SIGALRM, fail)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
 
 
 def bad(proc, *words):
@@ -49,21 +94,23 @@ def test_version():
     assert proc.returncode == 0 and proc.stdout.strip() == f"eqopt {__version__}"
 
 
-def test_scene_file_that_is_a_folder_or_fifo_or_missing(tmp_path):
-    bad(run_cli("solve", tmp_path), "file", "folder")
+def test_scene_file_that_is_a_folder_or_fifo_or_missing(tmp_path, cli):
+    bad(cli("solve", tmp_path), "file", "folder")
     fifo = tmp_path / "scene.toml"
     os.mkfifo(fifo)
     # must not block: opening a FIFO for reading waits for a writer forever; the timeout catches a hang
+    # (the real process once, then the other sub-commands in-process under the same guard)
     bad(run_cli("solve", fifo, timeout=60), "file", "not a regular file")
-    bad(run_cli("theory", fifo, timeout=60), "not a regular file")
-    bad(run_cli("sweep", fifo, timeout=60), "not a regular file")
+    with no_hang(60):
+        bad(cli("theory", fifo), "not a regular file")
+        bad(cli("sweep", fifo), "not a regular file")
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root reads files whatever their mode")
-def test_unreadable_scene_file(tmp_path):
+def test_unreadable_scene_file(tmp_path, cli):
     p = scene_file(tmp_path, GOOD)
     p.chmod(0)
-    bad(run_cli("solve", p), "file", str(p))
+    bad(cli("solve", p), "file", str(p))
 
 
 def test_unreadable_scene_file_in_process(tmp_path, monkeypatch, capsys):
@@ -79,40 +126,40 @@ def test_unreadable_scene_file_in_process(tmp_path, monkeypatch, capsys):
     assert "Permission denied" in capsys.readouterr().err
 
 
-def test_scene_file_contents(tmp_path):
+def test_scene_file_contents(tmp_path, cli):
     deep = scene_file(tmp_path, "length = 1.5\nspan = " + "[" * 50_000 + "]" * 50_000 + "\n", "deep.toml")
-    bad(run_cli("solve", deep), "nested too deeply", str(deep))
+    bad(cli("solve", deep), "nested too deeply", str(deep))
     obst = scene_file(tmp_path, GOOD.replace("segments = 20\n", "segments = 20\nobstacle = 5\n"), "o.toml")
-    bad(run_cli("solve", obst), "obstacle", "array of tables")
+    bad(cli("solve", obst), "obstacle", "array of tables")
     huge = scene_file(tmp_path, GOOD.replace("[1.0, 0.0]", "[1e200, 0.0]").replace("1.5", "1.5e200"), "h.toml")
-    bad(run_cli("solve", huge), "length", "1e+100")
+    bad(cli("solve", huge), "length", "1e+100")
     binary = tmp_path / "b.toml"
     binary.write_bytes(b"\xff\xfe\x00 not text")
-    bad(run_cli("solve", binary), "UTF-8")
+    bad(cli("solve", binary), "UTF-8")
 
 
-def test_scene_name_with_newline_survives_a_sweep_folder(tmp_path):
+def test_scene_name_with_newline_survives_a_sweep_folder(tmp_path, cli):
     """The name is stored in the sweep manifest as TOML: it must be escaped, and resume must read it."""
     p = scene_file(tmp_path, 'name = "two\\nlines \\"quoted\\" \\\\ back"\n' + GOOD)
     out = tmp_path / "o"
-    assert run_cli("sweep", p, *TENT_SMALL, "--out", out, "--no-plots").returncode == 0
-    again = run_cli("sweep", p, *TENT_SMALL, "--out", out, "--no-plots", "--resume")
+    assert cli("sweep", p, *TENT_SMALL, "--out", out, "--no-plots").returncode == 0
+    again = cli("sweep", p, *TENT_SMALL, "--out", out, "--no-plots", "--resume")
     assert again.returncode == 0, again.stderr
     from eqopt.continuation.sweeps import load_sweep
     assert load_sweep(out).scene.name == 'two\nlines "quoted" \\ back'
 
 
-def test_output_paths_checked_before_solving(tmp_path):
+def test_output_paths_checked_before_solving(tmp_path, cli):
     afile = scene_file(tmp_path, "x", "afile")
     for flag in ("--out", "--plot"):
-        bad(run_cli("solve", "--segments", "10", flag, tmp_path), flag, "folder")
-        bad(run_cli("solve", "--segments", "10", flag, afile / "r.png"), flag, "is a file")
-    bad(run_cli("sweep", *TENT_SMALL, "--out", afile), "--out", "is a file")
-    bad(run_cli("sweep", *TENT_SMALL, "--out", afile / "sub"), "--out", "is a file")
-    bad(run_cli("grid", *TENT_SMALL, "--lengths", "1.5", "--out", afile), "--out")
+        bad(cli("solve", "--segments", "10", flag, tmp_path), flag, "folder")
+        bad(cli("solve", "--segments", "10", flag, afile / "r.png"), flag, "is a file")
+    bad(cli("sweep", *TENT_SMALL, "--out", afile), "--out", "is a file")
+    bad(cli("sweep", *TENT_SMALL, "--out", afile / "sub"), "--out", "is a file")
+    bad(cli("grid", *TENT_SMALL, "--lengths", "1.5", "--out", afile), "--out")
 
 
-def test_unwritable_output(tmp_path):
+def test_unwritable_output(tmp_path, cli):
     """A read-only folder (as non-root) or /proc (as root: not writable even then) gives exit 2."""
     if os.geteuid() == 0:
         target = Path("/proc/eqopt-no-such-dir/r.json")
@@ -121,35 +168,38 @@ def test_unwritable_output(tmp_path):
         ro.mkdir()
         ro.chmod(0o555)
         target = ro / "r.json"
-    bad(run_cli("solve", "--segments", "10", "--out", target), str(target.parent))
+    bad(cli("solve", "--segments", "10", "--out", target), str(target.parent))
 
 
-def test_steps_limit_and_ranges():
-    bad(run_cli("sweep", "--steps", "10000000", timeout=60), "--steps", "at most")
-    bad(run_cli("grid", "--steps", "10000000", timeout=60), "--steps", "at most")
-    bad(run_cli("sweep", "--to", "inf", timeout=60), "--from/--to")
+def test_steps_limit_and_ranges(cli):
+    with no_hang(60):  # refused up front, not after building (or solving) ten million values
+        bad(cli("sweep", "--steps", "10000000"), "--steps", "at most")
+        bad(cli("grid", "--steps", "10000000"), "--steps", "at most")
+        bad(cli("sweep", "--to", "inf"), "--from/--to")
 
 
 @pytest.mark.dask
-def test_unreachable_scheduler(tmp_path):
+def test_unreachable_scheduler(tmp_path, cli):
     pytest.importorskip("distributed")  # the [test] extra installs it
-    proc = run_cli("grid", *TENT_SMALL, "--lengths", "1.5", "--scheduler", "tcp://127.0.0.1:9",
-                   "--connect-timeout", "1", timeout=120)
+    with no_hang(120):
+        proc = cli("grid", *TENT_SMALL, "--lengths", "1.5", "--scheduler", "tcp://127.0.0.1:9",
+                   "--connect-timeout", "1")
     bad(proc, "scheduler", "cannot reach")
 
 
-def test_quick_start_runs_twice_with_overwrite(tmp_path):
+def test_quick_start_runs_twice_with_overwrite(tmp_path, monkeypatch, cli):
+    monkeypatch.chdir(tmp_path)  # the quick start's relative --out, where the user runs it
     args = ["sweep", "--both", *TENT_SMALL, "--out", "eqopt-out", "--no-plots"]
-    first = run_cli(*args, cwd=tmp_path)
+    first = cli(*args)
     assert first.returncode == 0, first.stderr
     # without --overwrite a second run is refused and says what to do
-    bad(run_cli(*args, cwd=tmp_path), "already holds a sweep", "--overwrite")
+    bad(cli(*args), "already holds a sweep", "--overwrite")
     for _ in range(2):
-        again = run_cli(*args, "--overwrite", cwd=tmp_path)
+        again = cli(*args, "--overwrite")
         assert again.returncode == 0, again.stderr
     rows = list(csv.DictReader((tmp_path / "eqopt-out" / "points.csv").open()))
     assert [int(r["index"]) for r in rows] == list(range(9))  # 5 up + 4 down, replaced, not appended
-    bad(run_cli(*args, "--overwrite", "--resume", cwd=tmp_path), "--overwrite")
+    bad(cli(*args, "--overwrite", "--resume"), "--overwrite")
 
 
 def test_second_writer_is_refused(tmp_path):
@@ -169,44 +219,53 @@ def test_second_writer_is_refused(tmp_path):
     assert not (out / ".eqopt.lock").exists()  # released at the end
 
 
-def test_lock_names_owner_and_stale_lock_is_taken_over(tmp_path):
+def test_lock_names_owner_and_stale_lock_is_taken_over(tmp_path, cli):
+    """The lock's owner is another process that runs (a child ``sleep``), then one that has ended; the sweep
+    runs in-process (main()), so the owner is never the sweeping process itself."""
     import socket
     out = tmp_path / "o"
     out.mkdir()
     lock = out / ".eqopt.lock"
-    lock.write_text(json.dumps({"pid": os.getpid(), "host": socket.gethostname(), "created": "now"}))
-    bad(run_cli("sweep", *TENT_SMALL, "--out", out, "--no-plots"), "another eqopt process", str(lock),
-        f"pid {os.getpid()}")
-    dead = subprocess.Popen([sys.executable, "-c", "pass"])
-    dead.wait()  # a pid that no longer runs: its lock is stale
-    lock.write_text(json.dumps({"pid": dead.pid, "host": socket.gethostname(), "created": "then"}))
-    proc = run_cli("sweep", *TENT_SMALL, "--out", out, "--no-plots")
+    owner = subprocess.Popen(["sleep", "300"])
+    try:
+        lock.write_text(json.dumps({"pid": owner.pid, "host": socket.gethostname(), "created": "now"}))
+        bad(cli("sweep", *TENT_SMALL, "--out", out, "--no-plots"), "another eqopt process", str(lock),
+            f"pid {owner.pid}")
+    finally:
+        owner.kill()
+        owner.wait()  # now a pid that no longer runs: its lock is stale
+    lock.write_text(json.dumps({"pid": owner.pid, "host": socket.gethostname(), "created": "then"}))
+    proc = cli("sweep", *TENT_SMALL, "--out", out, "--no-plots")
     assert proc.returncode == 0, proc.stderr
     assert not lock.exists()
 
 
-def _sweep(out, *extra):
-    return run_cli("sweep", *TENT_SMALL, "--out", out, "--no-plots", *extra)
+def _sweep(cli, out, *extra):
+    return cli("sweep", *TENT_SMALL, "--out", out, "--no-plots", *extra)
 
 
-def test_resume_after_deleting_the_last_shape_reruns_it(tmp_path):
+def test_resume_after_deleting_the_last_shape_reruns_it(tmp_path, cli):
     out = tmp_path / "o"
-    assert _sweep(out).returncode == 0
+    assert _sweep(cli, out).returncode == 0
     last = out / "shapes" / "00004.npz"
     last.unlink()
-    proc = _sweep(out, "--resume")
+    proc = _sweep(cli, out, "--resume")
     assert proc.returncode == 0, proc.stderr
     idx = [int(r["index"]) for r in csv.DictReader((out / "points.csv").open())]
     assert idx == [0, 1, 2, 3, 4] and last.exists()
 
 
-def test_damaged_or_edited_files_are_named(tmp_path):
+def test_damaged_or_edited_files_are_named(tmp_path, cli):
+    """The refused resumes run in their own processes (run_cli): a sweep refused after taking the folder's
+    lock leaves the lock file behind, stale once its process has ended but held while it runs, so in one
+    process the second resume would be refused for the lock instead (see
+    test_refused_resume_releases_the_lock_in_process below)."""
     out = tmp_path / "o"
-    assert _sweep(out).returncode == 0
+    assert _sweep(cli, out).returncode == 0
     shape = out / "shapes" / "00002.npz"
     data = shape.read_bytes()
     shape.write_bytes(data[: len(data) // 2])  # truncated
-    bad(_sweep(out, "--resume"), str(shape), "damaged")
+    bad(_sweep(run_cli, out, "--resume"), str(shape), "damaged")
     shape.write_bytes(data)
     table = out / "points.csv"
     text = table.read_text()
@@ -214,22 +273,39 @@ def test_damaged_or_edited_files_are_named(tmp_path):
     cells = rows[3].split(",")
     cells[6] = repr(float(cells[6]) + 1e-6)  # sag of point 2, edited by hand
     table.write_text("\n".join(rows[:3] + [",".join(cells)] + rows[4:]) + "\n")
-    bad(_sweep(out, "--resume"), str(table), "sag", "00002.npz")
+    bad(_sweep(run_cli, out, "--resume"), str(table), "sag", "00002.npz")
     table.write_text(text)
     man = out / "manifest.json"
     man.write_text("{not json")
-    bad(_sweep(out, "--resume"), str(man))
+    bad(_sweep(run_cli, out, "--resume"), str(man))
 
 
-def test_output_files_are_0644_and_stages_are_reported(tmp_path):
+@pytest.mark.xfail(strict=True, reason="eqopt bug: sweep() reads the stored points (read_shape, finished()) "
+                   "after SweepWriter took the lock but outside its try/finally, so a refused resume keeps "
+                   "the lock until the process ends (eqopt/continuation/sweeps.py, sweep())")
+def test_refused_resume_releases_the_lock_in_process(tmp_path, cli):
+    """A Python session that resumes a damaged sweep, repairs the file and resumes again must get the
+    sweep, not 'another eqopt process is writing this folder' naming its own pid."""
+    out = tmp_path / "o"
+    assert _sweep(cli, out).returncode == 0
+    shape = out / "shapes" / "00002.npz"
+    data = shape.read_bytes()
+    shape.write_bytes(data[: len(data) // 2])
+    bad(_sweep(cli, out, "--resume"), str(shape), "damaged")
+    shape.write_bytes(data)
+    assert not (out / ".eqopt.lock").exists()
+    assert _sweep(cli, out, "--resume").returncode == 0
+
+
+def test_output_files_are_0644_and_stages_are_reported(tmp_path, cli):
     """Atomic writes go through mkstemp (mode 0600): the files must still get the ordinary 0644.  The
     figure stage after the progress bar is announced on stderr and the wall time printed."""
     old = os.umask(0o022)
     try:
         r, png = tmp_path / "r.json", tmp_path / "s.png"
-        assert run_cli("solve", "catenary", "--segments", "20", "--out", r, "--plot", png).returncode == 0
+        assert cli("solve", "catenary", "--segments", "20", "--out", r, "--plot", png).returncode == 0
         out = tmp_path / "o"
-        proc = run_cli("sweep", "catenary", "--param", "p", *TENT_SMALL, "--out", out)
+        proc = cli("sweep", "catenary", "--param", "p", *TENT_SMALL, "--out", out)
         assert proc.returncode == 0, proc.stderr
     finally:
         os.umask(old)
@@ -241,13 +317,13 @@ def test_output_files_are_0644_and_stages_are_reported(tmp_path):
     assert not list(tmp_path.rglob("*.tmp"))
 
 
-def test_default_solve_says_whether_it_is_stable(tmp_path):
+def test_default_solve_says_whether_it_is_stable(tmp_path, cli):
     """The built-in tent from the symmetric start is a saddle (README, Regimes): by default the CLI descends
     and says so; with --no-descend it says plainly that the state is a saddle and what to do."""
-    proc = run_cli("solve")
+    proc = cli("solve")
     assert proc.returncode == 0, proc.stderr
     assert "stability : stable" in proc.stdout and "descent   : the solver first stopped on a saddle" in proc.stdout
-    raw = run_cli("solve", "--no-descend")
+    raw = cli("solve", "--no-descend")
     assert raw.returncode == 0
     assert "stability : unstable" in raw.stdout and "SADDLE" in raw.stdout and "--no-descend" in raw.stdout
 
