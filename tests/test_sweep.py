@@ -222,6 +222,12 @@ _NUMERIC = ("value", "sag", "min_tension", "max_tension", "energy", "shape_chang
 _EXACT = ("index", "parameter", "direction", "status", "regime", "kinks", "contacts", "branch_jump", "method")
 
 
+def _sweep_in_process(out, resume=False):
+    """What _SCRIPT runs (without the slowing sleep)."""
+    sweep(builtin_scene("tent").replace(segments=30), "h", np.linspace(0.0, 1.0, 11), directions="up-down",
+          method="nlp", out=out, resume=resume, progress=False)
+
+
 def _run(args, **kw):
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     return subprocess.Popen([sys.executable, "-c", _SCRIPT, *args], env=env, **kw)
@@ -244,8 +250,10 @@ def test_resume_after_sigkill(tmp_path):
     assert 5 <= len(before) < 21, "the kill must land mid-run"
     assert [r.index for r in before] == list(range(len(before)))
 
-    assert _run([str(killed), "0", "resume"]).wait(timeout=300) == 0
-    assert _run([str(ref), "0"]).wait(timeout=300) == 0
+    # the kill is what needs a process of its own; the resume and the uninterrupted reference run the same
+    # sweep call in this process (the resume takes over the killed process's stale lock)
+    _sweep_in_process(killed, resume=True)
+    _sweep_in_process(ref)
     after, full = read_points(killed), read_points(ref)
     assert [r.index for r in after] == list(range(21))  # nothing lost, nothing duplicated
     assert after[:len(before)] == before  # finished points untouched by the resume
