@@ -59,8 +59,8 @@ def test_bad_input_exit_code_2_names_field(tmp_path, capsys):
 def test_sweep_both_writes_table_and_figures(tmp_path, capsys):
     """What is checked (point count, files, resume, summary) does not depend on the range: h/g up to 1.0
     still reaches the tent's self-contact branch (contacts from h/g = 0.7 at N = 30) but stops before the
-    snap-through near 1.84 and its refined sub-steps.  The default range through the loop runs by default in
-    test_cli_robust.py::test_second_writer_is_refused, and with its jumps checked in the slow test there."""
+    snap-through near 1.84 and its refined sub-steps.  Sweeps through the loop run by default in-process in
+    test_sweep.py (hysteresis tests), and the CLI's default range with its jumps in test_cli_robust's slow test."""
     _need()
     out = tmp_path / "eqopt-out"
     argv = ["sweep", "--both", "--segments", "30", "--steps", "11", "--to", "1.0", "--out", str(out), "--json"]

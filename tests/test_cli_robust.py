@@ -203,11 +203,14 @@ def test_quick_start_runs_twice_with_overwrite(tmp_path, monkeypatch, cli):
 
 
 def test_second_writer_is_refused(tmp_path):
-    """Two sweeps started together on one folder: one runs, the other exits 2 (lock, or 'already holds')."""
+    """Two sweeps started together on one folder: one runs, the other exits 2 (lock, or 'already holds').
+    The range stops at h/g = 1.0 (21 points, self-contact from 0.7, about a second of solving: the winner
+    holds the lock while the loser, started with it, arrives); the sweep through the loop is in
+    test_sweep.py (hysteresis tests) and the slow test below."""
     out = tmp_path / "o"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    cmd = [sys.executable, "-m", "eqopt", "sweep", "--both", "--segments", "30", "--steps", "11", "--out",
-           str(out), "--no-plots"]
+    cmd = [sys.executable, "-m", "eqopt", "sweep", "--both", "--segments", "30", "--steps", "11", "--to", "1.0",
+           "--out", str(out), "--no-plots"]
     procs = [subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
              for _ in range(2)]
     results = [(p.wait(timeout=300), p.stderr.read()) for p in procs]
@@ -255,17 +258,22 @@ def test_resume_after_deleting_the_last_shape_reruns_it(tmp_path, cli):
     assert idx == [0, 1, 2, 3, 4] and last.exists()
 
 
+def _refused_resume(cli, out, *words):
+    """A resume refused with exit 2 naming ``words``.  Such a resume leaves the folder's lock file behind
+    (test_refused_resume_releases_the_lock_in_process below); from the command line each run is its own
+    process and the next one takes the stale lock over (test_lock_names_owner_and_stale_lock_is_taken_over).
+    In this one process the lock file is removed as that takeover would."""
+    bad(_sweep(cli, out, "--resume"), *words)
+    (out / ".eqopt.lock").unlink(missing_ok=True)
+
+
 def test_damaged_or_edited_files_are_named(tmp_path, cli):
-    """The refused resumes run in their own processes (run_cli): a sweep refused after taking the folder's
-    lock leaves the lock file behind, stale once its process has ended but held while it runs, so in one
-    process the second resume would be refused for the lock instead (see
-    test_refused_resume_releases_the_lock_in_process below)."""
     out = tmp_path / "o"
     assert _sweep(cli, out).returncode == 0
     shape = out / "shapes" / "00002.npz"
     data = shape.read_bytes()
     shape.write_bytes(data[: len(data) // 2])  # truncated
-    bad(_sweep(run_cli, out, "--resume"), str(shape), "damaged")
+    _refused_resume(cli, out, str(shape), "damaged")
     shape.write_bytes(data)
     table = out / "points.csv"
     text = table.read_text()
@@ -273,11 +281,11 @@ def test_damaged_or_edited_files_are_named(tmp_path, cli):
     cells = rows[3].split(",")
     cells[6] = repr(float(cells[6]) + 1e-6)  # sag of point 2, edited by hand
     table.write_text("\n".join(rows[:3] + [",".join(cells)] + rows[4:]) + "\n")
-    bad(_sweep(run_cli, out, "--resume"), str(table), "sag", "00002.npz")
+    _refused_resume(cli, out, str(table), "sag", "00002.npz")
     table.write_text(text)
     man = out / "manifest.json"
     man.write_text("{not json")
-    bad(_sweep(run_cli, out, "--resume"), str(man))
+    _refused_resume(cli, out, str(man))
 
 
 @pytest.mark.xfail(strict=True, reason="eqopt bug: sweep() reads the stored points (read_shape, finished()) "
