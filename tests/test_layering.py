@@ -11,6 +11,7 @@ cannot hide a dependency.
 from __future__ import annotations
 
 import ast
+import functools
 import subprocess
 import sys
 from pathlib import Path
@@ -66,6 +67,7 @@ def _imports(path: Path) -> list[tuple[str, bool]]:
     return out
 
 
+@functools.cache  # one parse of the package per test run; the three graph tests only read it
 def _graph():
     files = sorted(PACKAGE.rglob("*.py"))
     known = {_module_name(f) for f in files}
@@ -128,13 +130,28 @@ def test_no_module_level_import_cycles():
     assert not cycles, "module-level import cycles:\n" + "\n".join(cycles)
 
 
-@pytest.mark.parametrize("module", ["eqopt.loads", "eqopt.theory", "eqopt.scene"])
-def test_importing_a_physics_layer_loads_no_application_layer(module):
-    code = (f"import sys, {module}; "
-            "print(' '.join(m for m in sys.modules if m.startswith('eqopt')))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
-    loaded = sorted(m for m in out if _in(m, APPLICATION))
-    assert not loaded, f"import {module} loaded {loaded}"
+LAYERS = ("eqopt.loads", "eqopt.theory", "eqopt.scene")
+
+
+@pytest.fixture(scope="module")
+def loaded_after_import():
+    """One fresh interpreter imports the layers one after another and lists the eqopt modules loaded after
+    each.  After importing ``X`` it holds the union of the import closures of ``X`` and the layers before
+    it, so "no application module after importing X" in this one process is the same statement as "none
+    in X's own closure" for every X (the closure of each is inside the union; the union holds nothing the
+    separate imports would not) -- one interpreter start instead of one per layer."""
+    code = ("import importlib, sys\n"
+            f"for name in {LAYERS!r}:\n"
+            "    importlib.import_module(name)\n"
+            "    print(name, *(m for m in sys.modules if m.startswith('eqopt')))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    return {line.split()[0]: line.split()[1:] for line in out.splitlines()}
+
+
+@pytest.mark.parametrize("module", LAYERS)
+def test_importing_a_physics_layer_loads_no_application_layer(module, loaded_after_import):
+    loaded = sorted(m for m in loaded_after_import[module] if _in(m, APPLICATION))
+    assert not loaded, f"import {module} (after {LAYERS[:LAYERS.index(module)]}) loaded {loaded}"
 
 
 def test_no_module_is_over_500_lines():
