@@ -85,12 +85,22 @@ def test_gp_critical_range_never_settles():
     assert not ch["ke_decaying"] and ch["kind"] in ("periodic", "aperiodic")
 
 
-def test_gh_settles_into_the_self_contact_state_eqopt_finds():
+def _gh_scene():
+    return Scene(1.5, (1.0, 0.0), Gravity(1.0) - 0.9 * Pressure(1.0), segments=50)
+
+
+@pytest.fixture(scope="module")
+def gh_settled():
+    """The beads of g - h at h/g = 0.9 run to rest once (deterministic); two tests read the final state."""
+    return simulate(_gh_scene(), max_time=40.0, record=False)
+
+
+def test_gh_settles_into_the_self_contact_state_eqopt_finds(gh_settled):
     # h/g = 0.9 inside x0/L < h/g < 1 (Corollary 3) at L/x0 = 1.5: the paper's self-contact regime
-    scene = Scene(1.5, (1.0, 0.0), Gravity(1.0) - 0.9 * Pressure(1.0), segments=50)
+    scene = _gh_scene()
     static = eqopt.solve(scene)
     assert static.status is eqopt.Status.SOLVED and static.regime is eqopt.Regime.SELF_CONTACT
-    r = simulate(scene, max_time=40.0, record=False)
+    r = gh_settled
     assert r.settled and r.contacts > 0
     # Tolerance: half a link.  Which beads touch is decided to within one bead (the repulsion lets touching
     # beads come slightly closer than the static model's distance l, and the stretch bias moves the shape by
@@ -155,10 +165,10 @@ def test_string_on_a_ground_settles_onto_the_static_contact_state():
     assert np.max(np.linalg.norm(r.nodes - static.nodes, axis=1)) < 1e-3
 
 
-def test_repulsion_pairs_found_by_kd_tree_match_brute_force():
+def test_repulsion_pairs_found_by_kd_tree_match_brute_force(gh_settled):
     from eqopt.dynamics import BeadState
-    scene = Scene(1.5, (1.0, 0.0), Gravity(1.0) - 0.9 * Pressure(1.0), segments=50)
-    r = simulate(scene, max_time=40.0, record=False)
+    scene = _gh_scene()
+    r = gh_settled
     st = BeadState(scene, DynamicsOptions(), r.nodes)
     X = st.X
     i, j = np.triu_indices(X.shape[0], 2)
