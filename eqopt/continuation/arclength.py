@@ -11,13 +11,14 @@ multipliers of :class:`~eqopt.solvers.newton.ActiveSystem` and the parameter (se
   equations bordered by the pseudo-arclength equation.
 * Step length: halved on a failed corrector or a tangent turning by more than :data:`MAX_TURN`; grown
   by :data:`GROWTH` after an easy corrector, up to ``ds_max``.
-* Special points, located by root finding on the arclength between two points (Illinois / bisection):
-  folds (the parameter component of the tangent changes sign), branch points (the sign of the bordered
-  determinant changes without a fold), active-set events (:mod:`eqopt.continuation.events`: a tension
-  or contact force of an active row goes negative: the row is dropped; an inactive link, obstacle or
-  self-contact row is violated: it is added).  An event cuts the step (folds and branch points are
-  looked for before it); the state is re-solved at fixed parameter on the new active set and the
-  branch continues in the sense the toggled row's sign condition admits (a corner when that turns
+* Special points, located by root finding on the arclength between two points: folds (the parameter
+  component of the tangent changes sign) and branch points (the sign of the bordered determinant
+  changes without a fold) by :class:`~eqopt.continuation.locate.StepLocator` (regula falsi on smooth
+  test functions, correctors started from interpolated states), active-set events
+  (:mod:`eqopt.continuation.events`: a tension or contact force of an active row goes negative: the
+  row is dropped; an inactive link, obstacle or self-contact row is violated: it is added).  An event
+  cuts the step (folds and branch points are looked for before it); the state is re-solved at fixed
+  parameter on the new active set and the branch continues in the sense the toggled row's sign condition admits (a corner when that turns
   the parameter back).
 * Self-contact (``scene.self_contact``): the pairs the lazy scheme of :mod:`eqopt.solvers.contact`
   would constrain are added as inactive rows at every point (:func:`~eqopt.continuation.events.candidate_pairs`),
@@ -44,6 +45,7 @@ from ..solvers.base import RawSolution
 from ..solvers.newton import NewtonOptions, NewtonResult, iterate, solve_constraints
 from .bordered import Bordered, Family, tangent, weights
 from .events import CORNER, candidate_pairs, closed_loop, event_label, locate_from_zero, row_slope, row_values, state_of
+from .locate import StepLocator, bracket_root as _locate
 from .branches import BRANCH_POINT, EVENT, FOLD, PointRow, SpecialPoint, TracePoint, TraceResult
 from .sweeps import PARAMETERS
 
@@ -57,12 +59,16 @@ GROWTH = 1.5
 EASY_ITERATIONS = 3
 #: corrector iteration limit (a good predictor converges in 2-4)
 CORRECTOR_MAX_ITER = 15
-#: root finding on the arclength: bracket width (relative to the step) and iteration limit
-LOCATE_RTOL = 1e-10
-LOCATE_MAX_ITER = 60
 #: ds_min = ds * MIN_STEP_FACTOR unless given
 MIN_STEP_FACTOR = 1e-4
 
+#: a step whose tangent's parameter component is below this at one of its ends runs along a family of
+#: equilibria at one parameter value (a degenerate state, e.g. g - p's zero-tension legs; |t_lam| ~ 1e-13
+#: there): sign changes of the fold / branch-point tests are round-off, nothing is located.  A true fold or
+#: branch point has |t_lam| of the order of the step at both ends of the step crossing it.
+FAMILY_TANGENT_FLOOR = 1e-9
+#: floor of a located point's reported accuracy: the parameter's own round-off
+_ROUNDOFF = 4 * np.finfo(float).eps
 #: the corrector: the Newton core's default tolerance (and round-off floor), a short iteration limit
 _CORRECTOR = NewtonOptions(max_iter=CORRECTOR_MAX_ITER)
 
@@ -252,45 +258,6 @@ def _switch_start(tr: _Tracer, bp: SpecialPoint, sense: float):
     return u, phi, active, 0
 
 
-def _locate(f, a, b, fa, fb, sign_only=False):
-    """Root of a scalar f(s) on [a, b] with f(a) f(b) < 0 (Illinois; bisection when ``sign_only``).
-
-    ``f`` returns (value, payload) or None (a failed corrector: bisect).  Returns (s, payload, width)."""
-    best, width, side = None, abs(b - a), 0
-    for _ in range(LOCATE_MAX_ITER):
-        if sign_only or fa is None or fb is None:
-            s = 0.5 * (a + b)
-        else:
-            s = (a * fb - b * fa) / (fb - fa)
-            if not (min(a, b) < s < max(a, b)):
-                s = 0.5 * (a + b)
-        out = f(s)
-        if out is None:
-            s = 0.5 * (a + b)
-            out = f(s)
-            if out is None:
-                break
-        val, payload = out
-        best = (s, payload)
-        if val == 0.0:
-            width = 0.0
-            break
-        if (val > 0) == (fa > 0):
-            a, fa = s, val
-            if side == -1 and not sign_only:
-                fb *= 0.5
-            side = -1
-        else:
-            b, fb = s, val
-            if side == 1 and not sign_only:
-                fa *= 0.5
-            side = 1
-        width = abs(b - a)
-        if width <= LOCATE_RTOL * max(abs(b), 1e-300):
-            break
-    return (best[0], best[1], width) if best is not None else None
-
-
 def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float = 0.02,
           ds_max: float | None = None, ds_min: float | None = None, max_points: int = 500, initial=None,
           stability: bool = True, locate: bool = True, signs: bool = True,
@@ -308,9 +275,10 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
     follow the OTHER branch (predictor along the null vector of J, orthogonalised against the traced
     branch's tangent, in the sense ``sense`` = +1 or -1); ``start`` / ``stop`` then only bound the range.
     ``max_folds``: end the trace (status "folds") after this many located folds (None: no limit).
-    ``out``: a folder the branch is written to after every point (:mod:`eqopt.continuation.trace_files`;
-    a folder holding a trace is refused unless ``resume``); ``resume=True`` continues the trace stored
-    there (same scene, parameter, start and stop) from its last point, or returns it if it had ended.
+    ``out``: a folder each point is appended to (:mod:`eqopt.continuation.trace_files`: a save's cost does
+    not grow with the trace; a folder holding a trace is refused unless ``resume``); ``resume=True``
+    continues the trace stored there (same scene, parameter, start and stop) from its last point, or
+    returns it if it had ended.
     The trace ends at ``stop``, where the branch leaves [start, stop], at ``max_points`` or when
     the step falls below ``ds_min`` (``status`` says which).
     """
@@ -354,7 +322,12 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
         w = weights(u.size)
         t_guess = np.zeros(u.size)
         t_guess[-1] = np.sign(stop - start)
-        t, sign = tangent(tr.fam, active, u, t_guess, w)
+        try:
+            t, sign = tangent(tr.fam, active, u, t_guess, w)
+        except RuntimeError as exc:  # e.g. a zero-tension chain with slack links: a family of dimension > 1
+            raise ValueError(f"initial: the equilibrium curve through the state at {parameter} = {start:g} has no "
+                             f"unique tangent ({exc}): the state lies on a family of more than one dimension at "
+                             "fixed parameter (zero-tension links free to move); start from another state") from exc
     if not resume:
         points = [tr.record(0, 0.0, u, t, sign, active, 0)]
     bar = None
@@ -362,7 +335,7 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
     def save(done):
         if writer is not None:
             writer.write(points, special, dict(u=u, t=t, active=active, sign=sign, s=s_total, h=h, fresh=fresh,
-                                               done=done, status=status, message=message,
+                                               done=done, status=status, message=message, pairs=tr.fam.pairs,
                                                elapsed=time.perf_counter() - t0), status if done else "running",
                          message if done else "", time.perf_counter() - t0)
     save(False)
@@ -373,7 +346,11 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
     def add_special(kind, uu, tt, s_at, width, detail=""):
         nodes = tr.full_multipliers(uu, active)[0] * tr.x0
         mode = tr.mode(uu, tt, active, kind) if kind in (FOLD, BRANCH_POINT) else None
-        pt = tr.record(-1, s_at, uu, tt, 0, active, 0)
+        stab, tr.stability = tr.stability, False   # a special point stores no stability: skip the eigenvalues
+        try:
+            pt = tr.record(-1, s_at, uu, tt, 0, active, 0)
+        finally:
+            tr.stability = stab
         special.append(SpecialPoint(kind, float(uu[-1]), float(s_at), float(width), nodes, mode, detail,
                                     pt.row.sag, pt.row.rise, pt.row.check_ok, (uu.copy(), tt.copy(), active.copy())))
 
@@ -416,25 +393,25 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
                 u1, t1, sign1, its = o
                 h, h_full = s_e, h   # the next step starts from the uncut length (s_e may be ~0)
         # ---- special points inside the (possibly cut) step ----
-        if locate and not first and t[-1] * t1[-1] < 0:
-            def f_fold(s):
-                o = tr.correct(u, t, w, active, s)
-                return None if o is None else (o[1][-1], o)
-            found = _locate(f_fold, 0.0, h, t[-1], t1[-1])
-            if found is not None:
-                s_f, o, width = found
-                add_special(FOLD, o[0], o[1], s_total + s_f, abs(width * o[1][-1]) + width ** 2,
+        loc = StepLocator(tr.fam, active, u, t, w, h, u1, _CORRECTOR)
+        look = locate and min(abs(t[-1]), abs(t1[-1])) >= FAMILY_TANGENT_FLOOR   # not along a family
+        if look and not first and t[-1] * t1[-1] < 0:
+            found = loc.root(lambda z: (lambda o: None if o is None else o[0][-1])(loc.tangent(z)), t[-1], t1[-1])
+            tf = None if found is None else loc.tangent(found[1])
+            if tf is not None:
+                s_f, z_f, _its, width = found
+                add_special(FOLD, z_f, tf[0], s_total + s_f, max(abs(width * tf[0][-1]) + width ** 2,
+                                                                  _ROUNDOFF * max(1.0, abs(z_f[-1]))),
                             "parameter turns back")
                 tr.tag(special)
-        elif locate and sign1 != sign:
-            def f_bp(s):
-                o = tr.correct(u, t, w, active, s)
-                return None if o is None else (float(o[2] * sign1), o)
-            found = _locate(f_bp, 0.0, h, -1.0, 1.0, sign_only=True)
+        elif look and sign1 != sign:
+            test = loc.branch_test(u1)
+            found = None if test is None else loc.root(*test)
             if found is not None:
-                s_b, o, width = found
+                s_b, z_b, _its, width = found
                 # the bordered matrix is singular at a branch point: keep the regular tangent of the step's start
-                add_special(BRANCH_POINT, o[0], t, s_total + s_b, width * abs(t[-1]),
+                add_special(BRANCH_POINT, z_b, t, s_total + s_b, max(width * abs(t[-1]),
+                                                                     _ROUNDOFF * max(1.0, abs(z_b[-1]))),
                             "bordered determinant changes sign")
                 tr.tag(special)
         if k is not None:

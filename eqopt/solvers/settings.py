@@ -196,7 +196,14 @@ class ContactSettings:
     #: ends the direct rounds (the start's branch has ended).  Measured at N = 100 (the
     #: tent's down-jump at h/g = 1.48, warm from the arch): the three direct rounds took
     #: 1959, 205 and 527 iterations and still crossed; the continuation then took ~180.
-    warm_round_iter: int = 300
+    #: A round that continues its branch took at most 30 iterations along the quick-start
+    #: sweep (tent, h/g 0 -> 2 -> 0): 300 -> 60 cut its IPOPT iterations 4175 -> 2288 with
+    #: every point's shape unchanged (bit for bit; studies/bench_main.py); at L/x0 = 2 (h/g
+    #: 0 -> 2.4 -> 0) likewise.  At L/x0 = 1.2 a round at h/g = 0.96 up that had converged,
+    #: crossing, after 208 iterations (then re-solved cleanly) now ends at the limit and the
+    #: continuation takes over: the up branch at 0.96-1.32 is another self-contact state
+    #: (<= 0.008 x0 away, the one the down branch has); jumps and regimes unchanged.
+    warm_round_iter: int = 60
 
 
 @dataclass(frozen=True)
@@ -319,3 +326,65 @@ NLP = NLPSettings()
 CONIC = ConicSettings()
 DESCENT = DescentSettings()
 SHOOTING = ShootingSettings()
+
+
+@dataclass(frozen=True)
+class ZeroTensionSettings:
+    """Settings of the constructed H = 0 states of weight against bridge load (eqopt.solvers.zero_tension)."""
+
+    #: Chains are tried with at most this many folded links (dx < 0): the span condition on the fold-free
+    #: chain is an integer condition that most p/g miss; one to three folds make it fit (measured: N = 100,
+    #: p/g = 1.073 and 1.227 at L/x0 = 1.5 have no fold-free chain; at 1.227 one fold fits, at 1.073 the
+    #: folded chains bring nodes closer than the self-contact distance).
+    max_folds: int = 3
+    #: The alternating projection u stays this far (link lengths) inside its band, so no chain link is
+    #: vertical or horizontal to round-off (both are where the bridge load or the angle is singular).
+    band_margin: float = 1e-3
+    #: The two slack links take at most this fraction of their taut rise (strictly slack: a state
+    #: inside the family, not at its edge where a slack link becomes taut).
+    slack_fill: float = 0.9
+    #: Constructed states handed to Newton (best first).
+    candidates: int = 8
+    #: A chain of n = X0 / rho links (even n, no folds) spans the supports whatever u is, when
+    #: |X0 - n rho| <= this x X0 (p/g = 1.2, N = 50, L/x0 = 1.5: 40 links, exact in real arithmetic and
+    #: to ~1e-15 in floating point): round-off, far below one link's projection change.
+    exact_fit_rtol: float = 1e-12
+
+
+ZERO_TENSION = ZeroTensionSettings()
+
+
+@dataclass(frozen=True)
+class FBCertificateSettings:
+    """Levenberg-Marquardt on the Fischer-Burmeister equations (eqopt.solvers.fb_certificate): the
+    no-equilibrium certificate of link-only scenes, in place of the IPOPT least squares."""
+
+    #: Steps per start: a limit on effort; the merit stalls (below) in 10-40 steps on the critical-range
+    #: scenes of studies/bench_grid.py.
+    max_iter: int = 60
+    #: A start ends at a local minimum when the merit fell by less than stall_rtol over stall_steps steps.
+    stall_rtol: float = 1e-3
+    stall_steps: int = 5
+    #: A residual (nodal loads / link lengths) below this is a zero: the state is an equilibrium to be
+    #: polished by the active-set Newton (far below NO_EQUILIBRIUM_FORCE_RTOL, far above round-off).
+    zero_tol: float = 1e-8
+    #: A later start is abandoned when after abandon_steps steps its merit is still abandon_factor times
+    #: above the best earlier start's (measured, g - p at p/g = 1.073, N = 100: the arching start descends
+    #: from 0.64 to 0.23 in 120 steps, 60 times the sagging start's 3.9e-3 minimum).
+    abandon_steps: int = 10
+    abandon_factor: float = 10.0
+    #: Every start first gets this many steps; the starts then continue best first (the same example:
+    #: the sagging start leads after 10 steps, 0.2 against 3.0 for the arching one).
+    pilot_steps: int = 10
+    #: Damping: initial, bounds, and the factors on rejection / acceptance (the classical 10 / 3) ...
+    mu0: float = 1e-3
+    mu_min: float = 1e-12
+    mu_max: float = 1e10
+    mu_up: float = 10.0
+    mu_down: float = 3.0
+    #: ... scaled by diag(J^T J), floored at this fraction of its largest entry (rows of a zero tension
+    #: at a slack link have a vanishing diagonal).
+    diag_floor: float = 1e-12
+
+
+FB_CERTIFICATE = FBCertificateSettings()
