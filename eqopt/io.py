@@ -464,3 +464,15 @@ class SweepWriter:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def stored_equilibrium(scene, rec: PointRecord, shape: dict):
+    """A minimal Equilibrium rebuilt from a stored sweep point, good for warm starts only."""
+    from .result import Equilibrium, Regime, Residuals, SolverStats, Status
+    res = Residuals(0.0, 0.0, 0.0, 0.0, 0.0, 0, True)
+    stats = SolverStats(solver="stored", native_status="stored", iterations=0, solve_time=0.0)
+    return Equilibrium(scene=scene, nodes=np.asarray(shape["nodes"], dtype=float),
+                       tension=np.asarray(shape["tension"], dtype=float), status=Status(rec.status),
+                       method=rec.method, method_reason="stored sweep point", stats=stats, residuals=res,
+                       energy=rec.energy if np.isfinite(rec.energy) else None, regime=Regime(rec.regime),
+                       warm=shape.get("warm", WarmState()))

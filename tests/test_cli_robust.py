@@ -259,12 +259,10 @@ def test_resume_after_deleting_the_last_shape_reruns_it(tmp_path, cli):
 
 
 def _refused_resume(cli, out, *words):
-    """A resume refused with exit 2 naming ``words``.  Such a resume leaves the folder's lock file behind
-    (test_refused_resume_releases_the_lock_in_process below); from the command line each run is its own
-    process and the next one takes the stale lock over (test_lock_names_owner_and_stale_lock_is_taken_over).
-    In this one process the lock file is removed as that takeover would."""
+    """A resume refused with exit 2 naming ``words``; the refusal releases the folder's lock (in this one
+    process too: test_refused_resume_releases_the_lock_in_process), so the next resume may run."""
     bad(_sweep(cli, out, "--resume"), *words)
-    (out / ".eqopt.lock").unlink(missing_ok=True)
+    assert not (out / ".eqopt.lock").exists()
 
 
 def test_damaged_or_edited_files_are_named(tmp_path, cli):
@@ -288,9 +286,6 @@ def test_damaged_or_edited_files_are_named(tmp_path, cli):
     _refused_resume(cli, out, str(man))
 
 
-@pytest.mark.xfail(strict=True, reason="eqopt bug: sweep() reads the stored points (read_shape, finished()) "
-                   "after SweepWriter took the lock but outside its try/finally, so a refused resume keeps "
-                   "the lock until the process ends (eqopt/continuation/sweeps.py, sweep())")
 def test_refused_resume_releases_the_lock_in_process(tmp_path, cli):
     """A Python session that resumes a damaged sweep, repairs the file and resumes again must get the
     sweep, not 'another eqopt process is writing this folder' naming its own pid."""

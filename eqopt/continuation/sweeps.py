@@ -34,10 +34,9 @@ from .. import accuracy, io as eio  # accuracy: with rtol= the points of a sweep
 from .. import tolerances as tol
 from ..options import SolveOptions
 from ..progress import progress_bar
-from ..result import Equilibrium, Regime, Residuals, SolverStats, Status
+from ..result import Equilibrium, Status
 from ..scene import Scene
 from ..solve import solve
-from ..warm import WarmState
 
 __all__ = ["sweep", "SweepResult", "SweepPoint", "scene_at", "schedule", "PARAMETERS", "DIRECTIONS"]
 
@@ -278,15 +277,12 @@ def _change(a_nodes, a_energy, b: Equilibrium, x0: float, energy_unit: float) ->
     return d, abs(b.energy - a_energy) / energy_unit
 
 
-def _from_stored(scene: Scene, rec: eio.PointRecord, shape: dict) -> Equilibrium:
-    """A minimal Equilibrium rebuilt from a stored point, good for warm starts only."""
-    res = Residuals(0.0, 0.0, 0.0, 0.0, 0.0, 0, True)
-    stats = SolverStats(solver="stored", native_status="stored", iterations=0, solve_time=0.0)
-    return Equilibrium(scene=scene, nodes=np.asarray(shape["nodes"], dtype=float),
-                       tension=np.asarray(shape["tension"], dtype=float), status=Status(rec.status),
-                       method=rec.method, method_reason="stored sweep point", stats=stats, residuals=res,
-                       energy=rec.energy if np.isfinite(rec.energy) else None, regime=Regime(rec.regime),
-                       warm=shape.get("warm", WarmState()))
+def _stored_point(out, rec: eio.PointRecord, expected: int, n_plan: int) -> SweepPoint:
+    if rec.index != expected or rec.index >= n_plan:
+        raise ValueError(f"{out}: stored point {rec.index} does not continue the schedule "
+                         f"(expected {expected}); use a new output folder")
+    shape = eio.read_shape(out, rec.index)
+    return SweepPoint(rec, shape["nodes"], shape["tension"], shape["contacts"], shape["kinks"])
 
 
 class _Stepper:
@@ -414,12 +410,11 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
                     "max_refine": max_refine, "tol_solver": tol_solver, "polish": polish, "max_iter": max_iter,
                     "eqopt_version": _version(), "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
         writer = eio.SweepWriter(out, manifest, resume=resume, overwrite=overwrite)
-        for rec in writer.finished():
-            if rec.index != len(done) or rec.index >= len(plan):
-                raise ValueError(f"{out}: stored point {rec.index} does not continue the schedule "
-                                 f"(expected {len(done)}); use a new output folder")
-            shape = eio.read_shape(out, rec.index)
-            done.append(SweepPoint(rec, shape["nodes"], shape["tension"], shape["contacts"], shape["kinks"]))
+        try:
+            done = [_stored_point(out, rec, k, len(plan)) for k, rec in enumerate(writer.finished())]
+        except BaseException:  # a refused resume (damaged or edited files) must not keep the folder locked
+            writer.close()
+            raise
 
     t_start = time.perf_counter()
     stepper = _Stepper(scene, parameter, method, solve_kw, max_refine, warm)
@@ -430,7 +425,7 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
     if ok_done:  # resume: warm-start from the last finished successful point
         last = ok_done[-1]
         shape = eio.read_shape(out, last.record.index)
-        prev_eq = _from_stored(scene_at(scene, parameter, last.value), last.record, shape)
+        prev_eq = eio.stored_equilibrium(scene_at(scene, parameter, last.value), last.record, shape)
         prev_val = last.value
     prev_pt = points[-1] if points else None
 
