@@ -173,3 +173,16 @@ def test_no_equilibrium_evidence_names_the_scan():
     ne = res.evidence.no_equilibrium
     assert "shooting" in ne.certificate and "not excluded" in ne.certificate
     assert len(ne.shooting_resolution) >= 1
+
+
+def test_no_equilibrium_message_names_states_set_aside_for_self_contact():
+    """g - w at w/g = 2.145, N = 100, L/x0 = 1.5: inside the exact range the continuum has the kinked V, whose
+    kink here opens by less than 60 degrees; the discrete states Newton reaches from the shooting cross
+    themselves, so with self-contact on the answer is no_equilibrium - and its message must say that such
+    states were found and set aside (they are in evidence.attempts), not only that nothing was found."""
+    from eqopt import Gravity, Scene, Wind, solve
+    from eqopt.result import Status
+    r = solve(Scene(1.5, load=Gravity(1) - Wind(2.145), segments=100))
+    assert r.status is Status.NO_EQUILIBRIUM
+    assert "set aside" in r.message
+    assert any("... skipped:" in a for a in r.evidence.attempts)

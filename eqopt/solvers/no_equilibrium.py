@@ -61,6 +61,11 @@ def no_equilibrium_result(problem, cons, lsq: LSQOutcome, iters: int, t0: float,
                     f"{report.best_miss:.3g} link lengths)")
         if compressive:
             msg += f"; the sign-free equations need compression in {len(compressive)} of {N} links"
+        aside = sum("... skipped:" in a for a in tried)
+        if aside:
+            msg += (f"; {aside} converged state(s) were set aside because they cross themselves or bring nodes "
+                    "closer than the self-contact distance (evidence.attempts; verify=True re-solves sharp "
+                    "kinks without self-contact)")
     else:
         status = lsq.status if lsq.status is not Status.SOLVED else Status.INACCURATE
         msg = f"equations back-end did not converge: {'; '.join(tried)}"
