@@ -173,7 +173,10 @@ def numeric_roots(load: Load) -> np.ndarray:
         roots.append(optimize.brentq(f, grid[i], grid[i + 1], xtol=BRENT_XTOL, rtol=BRENT_RTOL))
     av = np.abs(vals)
     same_sign = (vals[:-2] * vals[1:-1] > 0.0) & (vals[1:-1] * vals[2:] > 0.0)
-    local_min = (av[1:-1] <= av[:-2]) & (av[1:-1] <= av[2:]) & same_sign
+    # a local minimum strictly below at least one neighbour: on a flat stretch (pressure alone: f_n constant)
+    # every sample would otherwise count and be minimised (4101 bounded minimisations, ~1 s)
+    local_min = ((av[1:-1] <= av[:-2]) & (av[1:-1] <= av[2:]) & ((av[1:-1] < av[:-2]) | (av[1:-1] < av[2:]))
+                 & same_sign)
     for i in np.flatnonzero(local_min) + 1:
         sg = math.copysign(1.0, vals[i])
         lo, hi = grid[i - 1], grid[i + 1]
