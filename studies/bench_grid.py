@@ -35,6 +35,7 @@ sys.path.insert(0, str(ROOT))
 from eqopt.loads import Bridge, Gravity, Pressure, Wind  # noqa: E402
 from eqopt.scene import Scene  # noqa: E402
 from eqopt.solve import solve  # noqa: E402
+from eqopt.solvers import get_backend  # noqa: E402
 
 L_RATIO, N = 1.5, 100
 CRITICAL = {"no_equilibrium", "degenerate", "kinked", "self_contact"}
@@ -68,6 +69,9 @@ def main(argv=None):
         for r in ratios:
             t = math.inf
             for _ in range(max(args.repeat, 1)):
+                # a cold solve must not reuse the pressure continuation the NLP back-end remembers from the
+                # previous repeat (eqopt.solvers.contact: for a sweep's jump bisection)
+                get_backend("nlp").continuation_cache.clear()
                 t0 = time.perf_counter()
                 res = solve(Scene(L_RATIO, (1.0, 0.0), make(float(r)), segments=N))
                 t = min(t, time.perf_counter() - t0)
