@@ -130,20 +130,16 @@ def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equi
             and result.residuals.self_intersections):
         # a dead load can make the string pile up on an obstacle (e.g. a sloped ground): only then is
         # self-contact needed, and the convex SOCP cannot express it
-        retry = solve(scene, options=options.replace(method="nlp", stability=False, descend=False, throw=False))
-        result = replace(retry, method_reason=("the SOCP answer folded onto itself on an obstacle; re-solved with "
-                                               "self-contact, which needs the NLP"),
-                         stats=replace(retry.stats, solve_time=retry.stats.solve_time + result.stats.solve_time))
+        result = _re_solved(scene, options, "nlp", result, "the SOCP answer folded onto itself on an obstacle; "
+                            "re-solved with self-contact, which needs the NLP")
     if method == "auto" and name == "nlp" and result.status in (Status.INACCURATE, Status.CHECK_FAILED):
         # e.g. a nearly taut string (L/x0 = 1 + 1e-8): IPOPT's interior point cannot resolve a slack of
         # 1e-8 and the polish cannot repair its state; the equations back-end (Newton from the shooting
         # and strand starts) is exact for every load
-        retry = solve(scene, options=options.replace(method="equations", stability=False, descend=False,
-                                                     throw=False))
+        retry = _re_solved(scene, options, "equations", result, f"the NLP answer was {result.status.value} "
+                           f"({result.message}); re-solved with the equations back-end")
         if retry.success:
-            result = replace(retry, method_reason=(f"the NLP answer was {result.status.value} "
-                                                   f"({result.message}); re-solved with the equations back-end"),
-                             stats=replace(retry.stats, solve_time=retry.stats.solve_time + result.stats.solve_time))
+            result = retry
     if options.stability and result.success:
         from .stability import assess_stability
         result = replace(result, stability=assess_stability(result))
@@ -201,6 +197,14 @@ def _option_keywords(values: dict) -> dict:
         raise TypeError(f"solve() got unknown option(s) {unknown}; the options are {sorted(known)} "
                         "(plus scene, options= and warm_start=)")
     return {k: v for k, v in values.items() if not (k == "tol" and v is None)}
+
+
+def _re_solved(scene: Scene, options: SolveOptions, method: str, first: Equilibrium, why: str) -> Equilibrium:
+    """``scene`` solved again with ``method`` after ``first`` (stability, descent and throw are left to the
+    caller), with ``why`` as its method_reason and the solve time of both attempts."""
+    retry = solve(scene, options=options.replace(method=method, stability=False, descend=False, throw=False))
+    return replace(retry, method_reason=why,
+                   stats=replace(retry.stats, solve_time=retry.stats.solve_time + first.stats.solve_time))
 
 
 def _warm_data(warm_start: Equilibrium | None, problem: DiscreteProblem, method: str) -> WarmState | None:

@@ -241,10 +241,11 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
     direct = 0 if (can_ramp and start is None) else (cfg.CONTACT.warm_restarts if can_ramp else cfg.CONTACT.max_rounds)
     # with the continuation to fall back on, a warm start gets a limited budget per round: a branch that
     # continues needs a few dozen iterations, one that has ended sends IPOPT creeping for thousands
-    direct_options = (replace(options, max_iter=min(options.max_iter, cfg.CONTACT.warm_round_iter))
-                      if can_ramp and start is not None else options)
+    capped = can_ramp and start is not None
+    direct_options = replace(options, max_iter=min(options.max_iter, cfg.CONTACT.warm_round_iter)) if capped \
+        else options
     raw, pairs, clean, totals = _rounds(backend, problem, direct_options, start, pairs, history, "direct", direct,
-                                        cfg.CONTACT.warm_round_iter if direct_options is not options else None)
+                                        cfg.CONTACT.warm_round_iter if capped else None)
     totals = np.asarray(totals, dtype=float)
     if not clean and can_ramp:
         raw_c, pairs_c, clean_c, tt = _cached_continuation(backend, problem, options, history)
