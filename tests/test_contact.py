@@ -177,3 +177,20 @@ def test_inflated_arch_loses_stability_near_h_equal_L():
         assert below.stability.verdict == "unstable"
     else:
         assert below.regime is Regime.SELF_CONTACT
+
+
+def test_ramp_false_never_ramps_the_pressure():
+    """``ramp=False`` (a sweep's bisection probe) follows the start only: no pressure continuation.
+
+    A cold start at h/g = 1.0 (N = 40) with the default ramps the pressure up from the dead load (its
+    history holds ``tau=`` stages); with ``ramp=False`` the loop only re-solves the direct problem with
+    the pairs it finds (here it still reaches a non-crossing self-contact state, by direct rounds).
+    """
+    scene = Scene(L_OVER_X0, (1.0, 0.0), Gravity(1) - Pressure(1.0), segments=40)
+    ramped = solve(scene)
+    direct = solve(scene, ramp=False)
+    assert any(e["stage"].startswith("tau=") for e in ramped.evidence.contact_history)
+    assert not any(e["stage"].startswith("tau=") for e in direct.evidence.contact_history)
+    assert direct.status is Status.SOLVED and direct.regime is Regime.SELF_CONTACT and direct.residuals.ok
+    with pytest.raises(ValueError, match="ramp"):
+        solve(scene, ramp=1)

@@ -293,14 +293,20 @@ class _Stepper:
         self.solve_kw, self.max_refine, self.warm = solve_kw, max_refine, warm
         self.x0 = scene.x0
         self.solves = self.iterations = 0
+        self.memo: dict = {}  # (value, probe) -> [(start, result)] of the current step's bisection
 
     def _solve(self, value: float, prev: Equilibrium | None, probe: bool = False) -> Equilibrium:
+        for start, done in self.memo.get((value, probe), ()):
+            if start is prev:  # the bisection asked this already (a failed mid-point restarts from prev)
+                return done
         sc = scene_at(self.scene, self.parameter, value)
-        kw = dict(self.solve_kw, max_iter=min(int(self.solve_kw["max_iter"]), tol.SWEEP_PROBE_ITER)) \
-            if probe else self.solve_kw  # a sub-step only asks whether the branch continues
+        # a sub-step only asks whether the branch continues: an iteration cap, no restart from the dead load
+        kw = dict(self.solve_kw, max_iter=min(int(self.solve_kw["max_iter"]), tol.SWEEP_PROBE_ITER), ramp=False) \
+            if probe else self.solve_kw
         r = solve(sc, method=self.method, warm_start=prev if self.warm else None, **kw)
         self.solves += 1
         self.iterations += int(r.stats.iterations)
+        self.memo.setdefault((value, probe), []).append((prev, r))
         return r
 
     def _bad(self, prev: Equilibrium | None, r: Equilibrium, sc_unit: float) -> tuple[bool, float, float]:
@@ -316,6 +322,8 @@ class _Stepper:
         """Result at ``v_to`` from ``prev`` (at ``v_from``), the jump flag and the largest shape change of the
         finest sub-steps (a jump on any sub-step marks the point).  Sub-steps are probes (an iteration
         limit): a failed probe marks its interval as the jump, and the direct step's state is kept."""
+        if depth == 0:
+            self.memo = {}
         r = self._solve(v_to, prev, probe=depth > 0)
         unit = _energy_unit(r.scene)
         bad, d, _ = self._bad(prev, r, unit)

@@ -236,9 +236,13 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
     # reached along the ramp)
     can_ramp = (problem.model.is_conservative and problem.model.has_live_terms
                 and bool(np.any(problem.model.link_weight != 0.0)))
-    # a cold start that crosses itself goes to the continuation at once; a warm start (a sweep) keeps
-    # its branch by re-solving from itself with the added pairs
-    direct = 0 if (can_ramp and start is None) else (cfg.CONTACT.warm_restarts if can_ramp else cfg.CONTACT.max_rounds)
+    ramp = can_ramp and options.ramp  # options.ramp=False: follow the warm start's branch only (a probe)
+    # a cold start goes to the continuation at once; a warm start (a sweep) keeps its branch by
+    # re-solving from itself with the added pairs
+    if can_ramp and start is not None:
+        direct = cfg.CONTACT.warm_restarts
+    else:
+        direct = 0 if ramp else cfg.CONTACT.max_rounds
     # with the continuation to fall back on, a warm start gets a limited budget per round: a branch that
     # continues needs a few dozen iterations, one that has ended sends IPOPT creeping for thousands
     capped = can_ramp and start is not None
@@ -247,7 +251,7 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
     raw, pairs, clean, totals = _rounds(backend, problem, direct_options, start, pairs, history, "direct", direct,
                                         cfg.CONTACT.warm_round_iter if capped else None)
     totals = np.asarray(totals, dtype=float)
-    if not clean and can_ramp:
+    if not clean and ramp:
         raw_c, pairs_c, clean_c, tt = _cached_continuation(backend, problem, options, history)
         totals += tt
         if clean_c or raw.status not in (Status.SOLVED, Status.INACCURATE):
@@ -259,9 +263,10 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
     if not clean and raw.status in (Status.SOLVED, Status.INACCURATE):
         raw = raw.with_(status=Status.ITERATION_LIMIT,
                         message=(f"self-contact loop still found crossings or unconstrained close pairs after "
-                                 f"{cfg.CONTACT.max_rounds} rounds (cfg.CONTACT.max_rounds) and the pressure "
-                                 f"continuation; try a warm start from a nearby self-contact state (a sweep) or "
-                                 f"more segments"))
+                                 f"{cfg.CONTACT.max_rounds} rounds (cfg.CONTACT.max_rounds)"
+                                 + (" and the pressure continuation" if ramp else "")
+                                 + "; try a warm start from a nearby self-contact state (a sweep)"
+                                 + (", ramp=True" if can_ramp and not ramp else "") + " or more segments"))
     evidence = raw.evidence.replace(contact_history=tuple(history))
     warm_out = raw.warm.replace(contact_pairs=_pairs_array(pairs) if raw.warm.contact_pairs is None
                                 else raw.warm.contact_pairs,
