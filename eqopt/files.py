@@ -2,6 +2,8 @@
 
 * :func:`atomic_write_bytes` / :func:`atomic_write_text` - temporary file in the
   same folder, fsync, ``os.replace``: readers see the old file or the new one.
+* :class:`BackgroundWriter` - write jobs run in order on one background thread (a sweep's fsync waits
+  overlap its next solve).
 * :class:`FolderLock` - one writer per output folder (``DIR/.eqopt.lock``).
 * :func:`output_folder` - create an output folder, refusing a path that is a file.
 * :func:`read_regular_file` - read a user's input file, refusing folders, FIFOs and devices (which would
@@ -14,11 +16,13 @@ import json
 import os
 import socket
 import stat
+import queue
 import tempfile
+import threading
 import time
 from pathlib import Path
 
-__all__ = ["atomic_write_bytes", "atomic_write_text", "FolderLock", "LockError", "output_folder", "read_regular_file",
+__all__ = ["atomic_write_bytes", "atomic_write_text", "BackgroundWriter", "FolderLock", "LockError", "output_folder", "read_regular_file",
            "LOCK"]
 
 #: lock file of a folder being written (created with O_EXCL, holds the writer's pid and host)
@@ -61,6 +65,58 @@ def atomic_write_bytes(path, data: bytes) -> None:
 def atomic_write_text(path, text: str) -> None:
     """:func:`atomic_write_bytes` of UTF-8 text."""
     atomic_write_bytes(path, text.encode("utf-8"))
+
+
+class BackgroundWriter:
+    """Runs write jobs one after another, in the order submitted, on one background (daemon) thread.
+
+    ``submit(fn, *args)`` queues a job (blocking while ``depth`` jobs wait: the caller cannot run far
+    ahead of the disk); :meth:`flush` waits until every queued job has run; :meth:`close` also ends the
+    thread.  The first job that raises stops the rest (a later job may depend on it, e.g. a table row
+    on its shape file) and its exception is raised again by every later ``submit``, ``flush`` and
+    ``close``.  A process killed outright loses the jobs still queued (at most ``depth``).
+    """
+
+    def __init__(self, name: str, depth: int = 2):
+        self._jobs: queue.Queue = queue.Queue(maxsize=depth)
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while True:
+            job = self._jobs.get()
+            try:
+                if job is None:
+                    return
+                if self._error is None:
+                    fn, args = job
+                    try:
+                        fn(*args)
+                    except BaseException as exc:  # noqa: BLE001 - handed to the caller's thread
+                        self._error = exc
+            finally:
+                self._jobs.task_done()
+
+    def _raise(self) -> None:
+        if self._error is not None:
+            raise self._error
+
+    def submit(self, fn, *args) -> None:
+        self._raise()
+        if not self._thread.is_alive():
+            raise RuntimeError("BackgroundWriter.submit after close")
+        self._jobs.put((fn, args))
+
+    def flush(self) -> None:
+        self._jobs.join()
+        self._raise()
+
+    def close(self) -> None:
+        if self._thread.is_alive():
+            self._jobs.put(None)
+            self._thread.join()
+        self._raise()
 
 
 # ---------------------------------------------------------------------------

@@ -14,7 +14,11 @@ place (atomic on POSIX), *then* the CSV row is appended and flushed.  The CSV
 row is the commit mark: a point counts as finished only when its row is
 complete (a row cut short by a kill has no trailing newline and is dropped on
 resume) and its shape file exists.  So an interrupted sweep loses no finished
-point and never reports a point twice.  Every shape file is fsynced before its
+point and never reports a point twice.  The writing runs on a background thread
+(:class:`~eqopt.files.BackgroundWriter`, in order; the fsync waits overlap the next
+solve): :meth:`SweepWriter.close`, also on an interrupt, waits for it, and a process
+killed outright loses at most the two points still queued, which resume recomputes.
+Every shape file is fsynced before its
 rename (a power cut cannot leave a renamed but empty file); the table, whose rows
 survive a killed process as soon as they are flushed, is fsynced at most every
 :data:`TABLE_SYNC_SECONDS` and on close (a power cut loses at most the rows of
@@ -46,7 +50,7 @@ import numpy as np
 
 from .warm import WarmState
 
-from .files import LOCK, FolderLock, LockError, atomic_write_bytes, atomic_write_text, output_folder
+from .files import LOCK, BackgroundWriter, FolderLock, LockError, atomic_write_bytes, atomic_write_text, output_folder
 
 __all__ = [
     "COLUMNS", "PointRecord", "SweepWriter", "read_points", "read_shape", "read_manifest", "write_manifest",
@@ -361,6 +365,7 @@ class SweepWriter:
         self.directory = output_folder(directory)
         self._lock = FolderLock(self.directory).acquire()
         self._fh = None
+        self._jobs: BackgroundWriter | None = None
         self._clearing: threading.Thread | None = None
         self._synced = time.monotonic()
         try:
@@ -396,6 +401,7 @@ class SweepWriter:
             write_manifest(self.directory, manifest)
         self._repair_table()
         self._fh = open(self.table, "a", newline="", encoding="utf-8")
+        self._jobs = BackgroundWriter("eqopt-sweep-writer")
 
     def _repair_table(self) -> None:
         """Keep the consistent prefix of the table: complete rows, in schedule order, each with its shape
@@ -431,7 +437,7 @@ class SweepWriter:
               contacts: np.ndarray | None = None, kinks: np.ndarray | None = None,
               warm: WarmState | None = None) -> None:
         """Persist one finished point: shape first (atomic, fsynced), then its CSV row (flushed; fsynced at most
-        every TABLE_SYNC_SECONDS)."""
+        every TABLE_SYNC_SECONDS), on the writer thread; :meth:`flush` waits for it."""
         arrays = dict(nodes=np.asarray(nodes, dtype=float), tension=np.asarray(tension, dtype=float),
                       contacts=np.zeros((0, 3)) if contacts is None else
                       np.asarray(contacts, dtype=float).reshape(-1, 3),
@@ -440,15 +446,29 @@ class SweepWriter:
         arrays["digest"] = np.array(_digest(arrays))
         buf = _io.BytesIO()
         np.savez(buf, **arrays)
-        atomic_write_bytes(shape_path(self.directory, record.index), buf.getvalue())
-        self._fh.write(_row_text(record))
+        self._jobs.submit(self._persist, shape_path(self.directory, record.index), buf.getvalue(), _row_text(record))
+
+    def _persist(self, path: Path, shape: bytes, row: str) -> None:
+        atomic_write_bytes(path, shape)
+        self._fh.write(row)
         self._fh.flush()
         if time.monotonic() - self._synced >= TABLE_SYNC_SECONDS:
             os.fsync(self._fh.fileno())
             self._synced = time.monotonic()
 
+    def flush(self) -> None:
+        """Wait until every point passed to :meth:`write` is on disk (raises the writer's error, if any)."""
+        if self._jobs is not None:
+            self._jobs.flush()
+
     def close(self) -> None:
         try:
+            jobs, self._jobs, error = self._jobs, None, None
+            if jobs is not None:
+                try:
+                    jobs.close()  # the queued points first (also on an interrupt)
+                except BaseException as exc:  # noqa: BLE001 - raised below, after the files are closed
+                    error = exc
             if self._fh is not None and not self._fh.closed:
                 self._fh.flush()
                 os.fsync(self._fh.fileno())
@@ -456,6 +476,8 @@ class SweepWriter:
             if self._clearing is not None:
                 self._clearing.join()
                 self._clearing = None
+            if error is not None:
+                raise error
         finally:
             self._lock.release()
 

@@ -40,6 +40,12 @@ __all__ = ["bifurcation", "shape_fan", "phase_portrait", "regime_map", "solution
 #: zlib level of the PNGs (0-9; see :func:`_finish`)
 PNG_COMPRESS_LEVEL = 3
 
+#: fixed margins of the two sweep figures whose labels do not depend on the data (what ``tight_layout`` chose
+#: for them, rounded outwards): tight_layout draws the whole figure once more to measure it, 0.08 - 0.1 s a
+#: figure, a tenth of the quick start's figure time
+_BIFURCATION_MARGINS = dict(left=0.14, right=0.975, bottom=0.085, top=0.95, hspace=0.21)
+_PHASE_MARGINS = dict(left=0.1, right=0.975, bottom=0.125, top=0.93)
+
 _DIR_STYLE = {"up": dict(ls="-", marker="o", ms=2.2), "down": dict(ls="--", marker="s", ms=4.5, mfc="none")}
 _DIR_Z = {"up": 4, "down": 3}
 _JUMP_STYLE = {"up": dict(marker="*", ms=12, color="tab:blue", mec="k"),
@@ -202,7 +208,7 @@ def bifurcation(sweep, path=None, *, title: str | None = None):
     for ax in (ax0, ax1, ax2):
         ax.grid(alpha=0.3)
     fig.suptitle(title or f"{res.scene.name}: g - {par}, L/x0 = {Lr:.4g}, N = {res.scene.segments}")
-    fig.tight_layout()
+    fig.subplots_adjust(**_BIFURCATION_MARGINS)
     return _finish(fig, path)
 
 
@@ -279,7 +285,7 @@ def phase_portrait(obj, path=None, *, every: int | None = None, title: str | Non
     if norm is not None:  # say which states are drawn
         ax.text(0.01, 0.98, shown + ", coloured by " + _LABEL[lab], transform=ax.transAxes, va="top",
                 fontsize=7, bbox=dict(fc="white", ec="0.8", alpha=0.9))
-    fig.tight_layout()
+    fig.subplots_adjust(**_PHASE_MARGINS)
     return _finish(fig, path)
 
 

@@ -54,6 +54,7 @@ def test_rows_are_readable_before_the_table_is_synced(tmp_path):
     try:
         for i in range(3):
             w.write(_record(i), np.zeros((3, 2)), np.ones(2))
+            w.flush()  # the point is on disk (the writer thread has run), the table not fsynced yet
             assert [r.index for r in eio.read_points(tmp_path)] == list(range(i + 1))
     finally:
         w.close()

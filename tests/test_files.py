@@ -215,3 +215,35 @@ def test_scene_file_kinds(tmp_path):
         fh.truncate(17 * 2**20)
     with pytest.raises(SceneError, match="larger than"):
         Scene.from_toml(big)
+
+
+def test_background_writer_keeps_order_and_reraises_the_first_error():
+    done = []
+    w = files.BackgroundWriter("test-writer")
+    for i in range(5):
+        w.submit(done.append, i)
+    w.flush()
+    assert done == [0, 1, 2, 3, 4]
+
+    def fail():
+        raise OSError("disk full")
+
+    w.submit(fail)
+    w.submit(done.append, 99)  # depends on the failed job: must not run
+    with pytest.raises(OSError, match="disk full"):
+        w.flush()
+    assert 99 not in done
+    with pytest.raises(OSError, match="disk full"):
+        w.submit(done.append, 100)
+    with pytest.raises(OSError, match="disk full"):
+        w.close()
+
+
+def test_sweep_writer_reports_a_failed_background_write_and_releases_the_lock(tmp_path):
+    w = eio.SweepWriter(tmp_path, MANIFEST)
+    (tmp_path / eio.SHAPES).rmdir()  # the shape file cannot be created
+    w.write(_record(0), np.zeros((11, 2)), np.ones(10))
+    with pytest.raises(OSError):
+        w.close()
+    assert not (tmp_path / files.LOCK).exists()
+    assert eio.read_points(tmp_path) == []  # no row without its shape file
