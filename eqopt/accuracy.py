@@ -23,7 +23,6 @@ import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from .evidence import Accuracy
 from .result import Equilibrium, Regime
@@ -93,6 +92,7 @@ def _differences(fine: Equilibrium, coarse: Equilibrium) -> np.ndarray:
     s_f = (np.arange(fine.scene.segments) + 0.5) * fine.scene.link_length
     s_m = (np.arange(coarse.scene.segments) + 0.5) * coarse.scene.link_length
     rf, rc = fine.reactions, coarse.reactions
+    from scipy.interpolate import CubicSpline  # here: scipy.interpolate costs ~0.1 s to import (every CLI run)
     dten = max(float(np.max(np.abs(CubicSpline(s_f, fine.tension)(s_m) - coarse.tension))),
                float(np.max(np.abs(np.subtract(rf.tension, rc.tension)))))
     dreac = float(np.max(np.abs(np.array([rf.left, rf.right]) - np.array([rc.left, rc.right]))))

@@ -1,4 +1,4 @@
-"""Geometric queries on a discrete string, all in O(N log N) with k-d trees.
+"""Geometric queries on a discrete string, all in O(N log N) with a uniform cell grid.
 
 Used by the independent check (self-intersections) and by the lazy
 self-contact loop (which pairs to constrain).  Never all O(N^2) pairs.
@@ -7,15 +7,59 @@ self-contact loop (which pairs to constrain).  Never all O(N^2) pairs.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
-__all__ = ["close_node_pairs", "crossing_link_pairs", "segments_intersect"]
+__all__ = ["close_node_pairs", "crossing_link_pairs", "segments_intersect", "pairs_within"]
+
+#: the cells of :func:`pairs_within` that a point's partners may lie in besides its own: half of the 8
+#: neighbours (the other half sees the pair from the partner's side), so every pair is found once
+_HALF_NEIGHBOURS = ((1, -1), (1, 0), (1, 1), (0, 1))
+
+
+def pairs_within(points: np.ndarray, radius: float) -> np.ndarray:
+    """Index pairs (i, j), i < j, of points at most ``radius`` apart; shape (K, 2), K = number of pairs.
+
+    The points are binned into square cells of side ``radius``; two points that close lie in the same
+    or in adjacent cells, so only those are compared (sorted cell keys and ``searchsorted``: O(N log N)
+    plus the output, vectorised).  The same pairs as ``scipy.spatial.cKDTree.query_pairs`` (whose
+    import alone costs ~0.1 s, paid by every run of the CLI); non-finite coordinates are refused.
+    """
+    p = np.asarray(points, dtype=float).reshape(-1, 2)
+    if not np.all(np.isfinite(p)):
+        raise ValueError("pairs_within: the points must have finite coordinates")
+    n, r = p.shape[0], float(radius)
+    if n < 2 or not r >= 0.0:
+        return np.zeros((0, 2), dtype=np.intp)
+    low = p.min(axis=0)
+    # cells at least as large as the radius (correct for any larger size); never so small that the
+    # integer keys overflow, and of side 1 for radius 0 (only coincident points, in one cell)
+    size = max(r, float(np.max(p.max(axis=0) - low)) * 1e-9, 1e-300) if r > 0.0 else 1.0
+    cell = np.floor((p - low) / size).astype(np.int64)
+    rows = int(cell[:, 1].max()) + 3  # a key's y part never wraps into the next column (cy + dy in -1 .. rows - 2)
+    key = cell[:, 0] * rows + cell[:, 1]
+    order = np.argsort(key, kind="stable")
+    sorted_key = key[order]
+    # all five cells (own + half the neighbours) at once: one searchsorted over 5 n targets
+    shift = np.array([0] + [dx * rows + dy for dx, dy in _HALF_NEIGHBOURS], dtype=np.int64)
+    target = (key[None, :] + shift[:, None]).ravel()
+    lo = np.searchsorted(sorted_key, target, "left")
+    count = np.searchsorted(sorted_key, target, "right") - lo
+    total = int(count.sum())
+    if total == 0:
+        return np.zeros((0, 2), dtype=np.intp)
+    src = np.repeat(np.tile(np.arange(n), shift.size), count)
+    own = np.repeat(np.arange(target.size) < n, count)  # candidates from the point's own cell
+    j = order[np.repeat(lo, count) + np.arange(total) - np.repeat(np.cumsum(count) - count, count)]
+    keep = ~own | (src < j)
+    i, j = src[keep], j[keep]
+    d = p[i] - p[j]
+    near = d[:, 0] ** 2 + d[:, 1] ** 2 <= r * r
+    return np.column_stack([np.minimum(i, j)[near], np.maximum(i, j)[near]])
 
 
 def close_node_pairs(nodes: np.ndarray, radius: float, min_gap: int = 2) -> np.ndarray:
     """Node pairs (i, j), i < j, j - i >= ``min_gap``, closer than ``radius``; shape (K, 2)."""
     r = np.asarray(nodes, dtype=float)
-    pairs = cKDTree(r).query_pairs(radius, output_type="ndarray")
+    pairs = pairs_within(r, radius)
     if pairs.size == 0:
         return np.zeros((0, 2), dtype=int)
     pairs = np.sort(pairs, axis=1)
@@ -40,7 +84,7 @@ def crossing_link_pairs(nodes: np.ndarray) -> np.ndarray:
     """Pairs (j, k) of non-adjacent links (k - j >= 2) that cross each other; shape (K, 2).
 
     Two links can only cross if their midpoints are closer than the sum of
-    their half-lengths, so a k-d tree over midpoints gives the candidates.
+    their half-lengths, so the midpoints closer than the longest link give the candidates.
     """
     r = np.asarray(nodes, dtype=float)
     d = np.diff(r, axis=0)
@@ -48,7 +92,7 @@ def crossing_link_pairs(nodes: np.ndarray) -> np.ndarray:
     if lengths.size < 3:
         return np.zeros((0, 2), dtype=int)
     mid = 0.5 * (r[:-1] + r[1:])
-    cand = cKDTree(mid).query_pairs(float(np.max(lengths)) * (1.0 + 1e-9), output_type="ndarray")
+    cand = pairs_within(mid, float(np.max(lengths)) * (1.0 + 1e-9))
     if cand.size == 0:
         return np.zeros((0, 2), dtype=int)
     cand = np.sort(cand, axis=1)

@@ -134,3 +134,21 @@ def test_turning_angles_of_a_polygon():
     phi = np.linspace(0, math.pi, 11)
     r = np.column_stack([np.cos(phi), np.sin(phi)])
     np.testing.assert_allclose(turning_angles(r), math.pi / 10, rtol=1e-13)
+
+
+@pytest.mark.parametrize("n, radius", [(2, 0.1), (10, 0.3), (100, 0.05), (1000, 0.02), (50, 10.0), (40, 1e-30),
+                                       (300, 0.0)])
+def test_pairs_within_matches_a_kd_tree(n, radius):
+    """The cell-grid pair search (eqopt.geometry.pairs_within) against scipy's k-d tree (an independent
+    implementation of the same query: distance <= radius), on random points and a coincident pair."""
+    from scipy.spatial import cKDTree
+    from eqopt.geometry import pairs_within
+
+    pts = np.random.default_rng(n).random((n, 2))
+    pts[-1] = pts[0]  # a coincident pair: found at every radius, including 0
+    ref = np.sort(cKDTree(pts).query_pairs(radius, output_type="ndarray").reshape(-1, 2), axis=1)
+    got = pairs_within(pts, radius)
+    assert np.all(got[:, 0] < got[:, 1])
+    assert sorted(map(tuple, got.tolist())) == sorted(map(tuple, ref.tolist()))
+    with pytest.raises(ValueError, match="finite"):
+        pairs_within(np.vstack([pts, [np.nan, 0.0]]), radius)
