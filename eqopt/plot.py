@@ -35,7 +35,8 @@ from matplotlib.patches import Patch
 from .files import atomic_write_bytes
 from .loads import Load
 
-__all__ = ["bifurcation", "shape_fan", "phase_portrait", "regime_map", "solution", "sweep_figures", "new_figure"]
+__all__ = ["bifurcation", "shape_fan", "phase_portrait", "regime_map", "solution", "sweep_figures", "new_figure",
+           "prepare_sweep_figures"]
 
 #: zlib level of the PNGs (0-9; see :func:`_finish`)
 PNG_COMPRESS_LEVEL = 3
@@ -439,6 +440,16 @@ def _contact_inset(ax, eq) -> None:
     ins.set_yticks([])
     ins.set_title("zoom: self-contact", fontsize=7)
     ax.indicate_inset_zoom(ins, edgecolor="0.3")
+
+
+def prepare_sweep_figures(parameter: str, length_ratio: float) -> None:
+    """Compute (and keep, in this process's caches) the theory :func:`sweep_figures` draws for a sweep of
+    ``parameter`` at ``length_ratio``: the critical roots' module and both ranges without smooth
+    solutions.  Used by the CLI's figure worker (:mod:`eqopt.cli.figure_worker`) while the sweep solves."""
+    from . import theory  # noqa: F401 - imported here, in the worker, not when the figures are due
+    if parameter != "L":
+        _nonsmooth(parameter, length_ratio, False)
+        _nonsmooth(parameter, length_ratio, True)
 
 
 def sweep_figures(sweep, directory) -> list[Path]:

@@ -65,7 +65,10 @@ def test_sweep_both_writes_table_and_figures(tmp_path, capsys):
     out = tmp_path / "eqopt-out"
     argv = ["sweep", "--both", "--segments", "30", "--steps", "11", "--to", "1.0", "--out", str(out), "--json"]
     assert main(argv) == 0
-    data = json.loads(capsys.readouterr().out)
+    captured = capsys.readouterr()
+    data = json.loads(captured.out)
+    assert "drawing them in this process" not in captured.err  # the figure worker drew them
+    assert data["figures"] == [str(out / n) for n in ("bifurcation.png", "shapes.png", "phase.png")]
     assert data["summary"]["points"] == 21 and len(data["points"]) == 21
     assert len(read_points(out)) == 21
     for name in ("bifurcation.png", "shapes.png", "phase.png", "manifest.json", "points.csv"):
@@ -121,3 +124,16 @@ def test_sweep_rtol_from_the_command_line(tmp_path, capsys):
     capsys.readouterr()
     assert main(["sweep", "catenary", "--param", "L", "--rtol", "2", "--out", str(tmp_path / "bad")]) == 2
     assert "--rtol" in capsys.readouterr().err and not (tmp_path / "bad").exists()
+
+
+def test_figure_worker_failure_is_reported_and_cancel_ends_it(tmp_path):
+    """The figure worker (eqopt.cli.figure_worker) answers an unreadable folder with an error the caller
+    reports (the CLI then draws in its own process), and a cancelled worker exits cleanly."""
+    from eqopt.cli.figure_worker import FigureWorker
+
+    w = FigureWorker("h", 1.5)
+    assert w.draw(None, tmp_path / "no-such-sweep") is None
+    assert "figure worker failed" in w.error and "no-such-sweep" in w.error
+    w2 = FigureWorker("h", 1.5)
+    w2.cancel()
+    assert w2.exitcode == 0

@@ -17,6 +17,7 @@ import time
 import numpy as np
 
 from .common import output_dir, stage
+from .figure_worker import FigureWorker
 from .solve_cmd import load_scene, to_json
 
 __all__ = ["register", "run", "add_range_arguments", "ratio_values", "MAX_STEPS"]
@@ -109,14 +110,23 @@ def run(args) -> int:
     values = ratio_values(args)
     check_out_options(args)
     talk = not args.json
-    res = sweep(scene, args.param, values, directions=direction(args), out=args.out, resume=args.resume,
-                overwrite=args.overwrite, progress=talk and sys.stderr.isatty(), **sweep_options(args))
-    figures = []
-    if args.out and not args.no_plots:
-        from ..plot import sweep_figures
-        with stage(f"drawing the figures into {args.out} (the bifurcation diagram computes the exact range "
-                   "first)", talk):
-            figures = [str(f) for f in sweep_figures(res, args.out)]
+    plots = bool(args.out and not args.no_plots)
+    # the figures' imports and theory are prepared by a second process while the sweep solves
+    worker = FigureWorker(args.param, scene.length_ratio) if plots else None
+    try:
+        res = sweep(scene, args.param, values, directions=direction(args), out=args.out, resume=args.resume,
+                    overwrite=args.overwrite, progress=talk and sys.stderr.isatty(), **sweep_options(args))
+        figures = []
+        if plots:
+            with stage(f"drawing the figures into {args.out}", talk):
+                figures = worker.draw(res, args.out)
+                if figures is None:
+                    print(f"eqopt sweep: {worker.error}; drawing them in this process", file=sys.stderr)
+                    from ..plot import sweep_figures
+                    figures = [str(f) for f in sweep_figures(res, args.out)]
+    finally:
+        if worker is not None:
+            worker.cancel()
     if args.json:
         print(to_json({"summary": res.summary_dict(), "figures": figures, "points": res.table()}))
     else:

@@ -322,14 +322,10 @@ class _Stepper:
         """Result at ``v_to`` from ``prev`` (at ``v_from``), the jump flag and the largest shape change of the
         finest sub-steps (a jump on any sub-step marks the point).  Sub-steps are probes (an iteration
         limit): a failed probe marks its interval as the jump, and the direct step's state is kept."""
-        if depth == 0:
-            self.memo = {}
+        self.memo = {} if depth == 0 else self.memo
         r = self._solve(v_to, prev, probe=depth > 0)
-        unit = _energy_unit(r.scene)
-        bad, d, _ = self._bad(prev, r, unit)
-        if not bad:
-            return r, False, d
-        if v_from is None:  # nothing to bisect towards (first point, or after a gap)
+        bad, d, _ = self._bad(prev, r, _energy_unit(r.scene))
+        if not bad or v_from is None:  # v_from None: nothing to bisect towards (first point, or after a gap)
             return r, False, d
         if not self.warm or prev is None or depth >= self.max_refine:
             return r, bool(r.success), d
