@@ -53,11 +53,12 @@ class SolveOptions:
     verify    : attach ``result.verdict`` (:class:`eqopt.verdict.Verdict`): the regime of the string from
                 a second resolution and the continuum theory (measured 2.0-2.4x a smooth point at N = 100 - 1000:
                 the N/2 solve costs nearly as much as the N solve there; more in the critical ranges).
-    ramp      : self-contact under pressure: when a cold start, or a warm start whose branch has ended, gives
-                no non-crossing state, ramp the pressure up from the dead load (see
+    restart   : when the start does not lead to an answer, start again elsewhere: the NLP retries a failed
+                warm start from its cold start, and with self-contact under pressure a cold start, or a warm
+                start whose branch has ended, ramps the pressure up from the dead load (see
                 :mod:`eqopt.solvers.contact`).  False only follows the warm start's branch and reports its end
                 as a failure (ITERATION_LIMIT): what a sweep's bisection probe asks ("does the branch
-                continue?"); the ramp costs ~10 solves and may land on another branch.
+                continue?"); a restart costs up to ~10 solves and may land on another branch.
     throw     : raise :class:`eqopt.SolveError` unless the status is SOLVED.
     verbose   : let the underlying solver print its log.
     """
@@ -71,7 +72,7 @@ class SolveOptions:
     rtol: float | None = None
     estimate_error: bool = False
     verify: bool = False
-    ramp: bool = True
+    restart: bool = True
     throw: bool = False
     verbose: bool = False
 
@@ -89,7 +90,7 @@ class SolveOptions:
                                                    and 1e-12 <= float(self.rtol) < 1.0):
                 raise ValueError(f"rtol must be None or a number in [1e-12, 1), got {self.rtol!r}")
             object.__setattr__(self, "rtol", float(self.rtol))
-        for name in ("polish", "stability", "descend", "estimate_error", "verify", "ramp", "throw", "verbose"):
+        for name in ("polish", "stability", "descend", "estimate_error", "verify", "restart", "throw", "verbose"):
             _check_bool(name, getattr(self, name))
         if self.descend and not self.stability:
             raise ValueError("descend=True needs stability=True: the descent leaves a state only when the "
@@ -106,4 +107,4 @@ class SolveOptions:
     @property
     def solver_key(self) -> tuple:
         """The fields that change what a back-end computes (for caches and sweep resume checks)."""
-        return (self.tol, self.max_iter, self.polish, self.ramp)
+        return (self.tol, self.max_iter, self.polish, self.restart)

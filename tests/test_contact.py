@@ -179,18 +179,35 @@ def test_inflated_arch_loses_stability_near_h_equal_L():
         assert below.regime is Regime.SELF_CONTACT
 
 
-def test_ramp_false_never_ramps_the_pressure():
-    """``ramp=False`` (a sweep's bisection probe) follows the start only: no pressure continuation.
+def test_restart_false_never_ramps_the_pressure():
+    """``restart=False`` (a sweep's bisection probe) follows the start only: no pressure continuation.
 
     A cold start at h/g = 1.0 (N = 40) with the default ramps the pressure up from the dead load (its
-    history holds ``tau=`` stages); with ``ramp=False`` the loop only re-solves the direct problem with
+    history holds ``tau=`` stages); with ``restart=False`` the loop only re-solves the direct problem with
     the pairs it finds (here it still reaches a non-crossing self-contact state, by direct rounds).
     """
     scene = Scene(L_OVER_X0, (1.0, 0.0), Gravity(1) - Pressure(1.0), segments=40)
     ramped = solve(scene)
-    direct = solve(scene, ramp=False)
+    direct = solve(scene, restart=False)
     assert any(e["stage"].startswith("tau=") for e in ramped.evidence.contact_history)
     assert not any(e["stage"].startswith("tau=") for e in direct.evidence.contact_history)
     assert direct.status is Status.SOLVED and direct.regime is Regime.SELF_CONTACT and direct.residuals.ok
-    with pytest.raises(ValueError, match="ramp"):
-        solve(scene, ramp=1)
+    with pytest.raises(ValueError, match="restart"):
+        solve(scene, restart=1)
+
+
+def test_restart_false_reports_the_end_of_a_branch():
+    """The tent's self-contact branch (L/x0 = 1.5, N = 100), followed up from h/g = 1.2, ends between
+    h/g = 1.82 and 1.84 (the up snap-through of the quick start's hysteresis loop, README).  From the
+    1.82 state, ``restart=False`` (a sweep's probe) reports the end as ITERATION_LIMIT after the direct
+    round alone; the default restarts (the pressure ramped from the dead load) and finds the inflated arch."""
+    state = solve(_scene(1.2))
+    for ratio in (1.4, 1.6, 1.7, 1.76, 1.8, 1.82):
+        state = solve(_scene(ratio), warm_start=state)
+        assert state.regime is Regime.SELF_CONTACT, ratio
+    follow = solve(_scene(1.84), warm_start=state, restart=False)
+    assert follow.status is Status.ITERATION_LIMIT
+    assert [e["stage"] for e in follow.evidence.contact_history] == ["direct"]
+    assert not follow.evidence.warm_retry  # no retry from the NLP's cold start either
+    jumped = solve(_scene(1.84), warm_start=state)
+    assert jumped.status is Status.SOLVED and jumped.regime is Regime.SMOOTH

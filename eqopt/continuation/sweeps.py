@@ -301,7 +301,7 @@ class _Stepper:
                 return done
         sc = scene_at(self.scene, self.parameter, value)
         # a sub-step only asks whether the branch continues: an iteration cap, no restart from the dead load
-        kw = dict(self.solve_kw, max_iter=min(int(self.solve_kw["max_iter"]), tol.SWEEP_PROBE_ITER), ramp=False) \
+        kw = dict(self.solve_kw, max_iter=min(int(self.solve_kw["max_iter"]), tol.SWEEP_PROBE_ITER), restart=False) \
             if probe else self.solve_kw
         r = solve(sc, method=self.method, warm_start=prev if self.warm else None, **kw)
         self.solves += 1

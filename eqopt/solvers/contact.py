@@ -236,7 +236,7 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
     # reached along the ramp)
     can_ramp = (problem.model.is_conservative and problem.model.has_live_terms
                 and bool(np.any(problem.model.link_weight != 0.0)))
-    ramp = can_ramp and options.ramp  # options.ramp=False: follow the warm start's branch only (a probe)
+    ramp = can_ramp and options.restart  # restart=False: follow the warm start's branch only (a probe)
     # a cold start goes to the continuation at once; a warm start (a sweep) keeps its branch by
     # re-solving from itself with the added pairs
     if can_ramp and start is not None:
@@ -266,7 +266,7 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
                                  f"{cfg.CONTACT.max_rounds} rounds (cfg.CONTACT.max_rounds)"
                                  + (" and the pressure continuation" if ramp else "")
                                  + "; try a warm start from a nearby self-contact state (a sweep)"
-                                 + (", ramp=True" if can_ramp and not ramp else "") + " or more segments"))
+                                 + (", restart=True" if can_ramp and not ramp else "") + " or more segments"))
     evidence = raw.evidence.replace(contact_history=tuple(history))
     warm_out = raw.warm.replace(contact_pairs=_pairs_array(pairs) if raw.warm.contact_pairs is None
                                 else raw.warm.contact_pairs,

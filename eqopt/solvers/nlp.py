@@ -280,7 +280,7 @@ class NLPBackend:
         t1 = time.perf_counter()
         out, native, iters = self._run(comp, "warm" if lam0 is not None else "cold", x0, lam0, p, lbg, ubg)
         total_iters = iters
-        if lam0 is not None and ipopt_status(native) is not Status.SOLVED:
+        if lam0 is not None and ipopt_status(native) is not Status.SOLVED and options.restart:  # else: follow only
             evidence = evidence.replace(warm_retry=f"warm-started solve ended with {native}; retried from the cold start")
             out, native, iters = self._run(comp, "cold", cold_guess(problem)[1:-1].ravel(), None, p, lbg, ubg)
             total_iters += iters
