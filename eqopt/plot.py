@@ -183,8 +183,9 @@ def bifurcation(sweep, path=None, *, title: str | None = None):
             width = np.min(np.diff(np.unique(v))) if len(np.unique(v)) > 1 else 0.05
             for p in pts:
                 regimes_seen[p.record.regime] = None
-            ax3.bar(v, 0.8, width=width, bottom=row - 0.4, align="center", linewidth=0,
-                    color=[_REGIME_COLORS.get(p.record.regime, "k") for p in pts])
+            # one collection for the whole strip (ax.bar makes a patch per point: ~1 ms each to draw)
+            ax3.broken_barh([(x - 0.5 * width, width) for x in v], (row - 0.4, 0.8), linewidth=0,
+                            facecolors=[_REGIME_COLORS.get(p.record.regime, "k") for p in pts])
             none = [p.value for p in one.points if p.direction == direction and p.record.status == "no_equilibrium"]
             if none:
                 ax2.plot(none, np.zeros(len(none)), "x", color=_DIR_COLOR[direction], ms=6,

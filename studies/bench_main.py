@@ -184,7 +184,9 @@ def main() -> None:
            + "."]
     md += ["", "Phases (from the driver; CPU / wall, medians; they leave out the interpreter's start and the CLI's "
            "argument parser, which the CLI columns include; the CPU of --overwrite's background deletion thread "
-           "falls in 'solving'):", "",
+           "falls in 'solving'; the driver draws the figures in its own process, one after the other, while "
+           "the CLI hands them to a forked worker that imports matplotlib and computes the exact range while the "
+           "sweep solves, eqopt.cli.figure_worker, so the CLI's wall time is below the sum of the phases):", "",
            "| tree | " + " | ".join(PHASES) + " |", "|---|" + "---|" * len(PHASES)]
     med = {}
     for name in trees:
