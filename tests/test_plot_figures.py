@@ -51,10 +51,11 @@ def test_bifurcation_readable():
     jumps = [ln for ln in ax1.get_lines() if "branch jump" in ln.get_label()]
     assert len(jumps) == 2 and jumps[0].get_marker() != jumps[1].get_marker()
     assert jumps[0].get_color() != jumps[1].get_color()
-    # branches marked by regime: one bar per point in the regime strip, coloured by regime, with a legend
-    bars = [b for c in ax3.containers for b in c]
-    assert len(bars) == 8  # 4 up (with the turning point in both), 4 down
-    assert len({tuple(b.get_facecolor()) for b in bars}) == 2
+    # branches marked by regime: one bar per point in the regime strip (one collection per branch),
+    # coloured by regime, with a legend
+    strips = [c for c in ax3.collections if len(c.get_paths())]
+    assert sum(len(c.get_paths()) for c in strips) == 8  # 4 up (with the turning point in both), 4 down
+    assert len({tuple(f) for c in strips for f in c.get_facecolor()}) == 2
     assert {t.get_text() for t in ax3.get_legend().get_texts()} == {"smooth", "self_contact"}
     # units on the axes
     assert "x_0" in ax1.get_ylabel() and "g x_0" in ax2.get_ylabel() and "rad" in ax0.get_ylabel()
