@@ -11,8 +11,6 @@ import json
 import math
 
 from ..scene import Scene, builtin_scene
-from ..theory import (critical_length, critical_roots, identify_pair, nonsmooth_range, pressure_arch_end,
-                      relevant_roots)
 
 
 def register(subparsers) -> None:
@@ -25,6 +23,9 @@ def register(subparsers) -> None:
 
 def analyse(scene: Scene) -> dict:
     """The theory summary of ``scene`` as a JSON-ready dict (raises ValueError for s-dependent loads)."""
+    # imported here: the theory (scipy.optimize, ~0.2 s) is not needed by the other sub-commands
+    from ..theory import (critical_length, critical_roots, identify_pair, nonsmooth_range, pressure_arch_end,
+                          relevant_roots)
     load = scene.load
     roots = critical_roots(load)
     rr = relevant_roots(load, scene.boundary_slope)
