@@ -244,10 +244,13 @@ def assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: st
         contacts.append(Contact(i, j, float(f) * Tu, tuple(u / n) if n > 0 else (0.0, 0.0)))
     obstacle_contacts = []
     obstacles = scene.all_obstacles
-    for node, k, f in np.asarray(raw.obstacle_forces).reshape(-1, 3):
-        node, k = int(node), int(k)
-        u = obstacles[k].normal_at(nodes[node])
-        obstacle_contacts.append(ObstacleContact(node, k, float(f) * Tu, (float(u[0]), float(u[1]))))
+    forces = np.asarray(raw.obstacle_forces, dtype=float).reshape(-1, 3)
+    normals = np.zeros((forces.shape[0], 2))
+    for k in {int(k) for k in forces[:, 1]}:     # every obstacle's normals at once
+        on = forces[:, 1] == k
+        normals[on] = obstacles[k].normal_at(nodes[forces[on, 0].astype(int)])
+    for (node, k, f), u in zip(forces.tolist(), normals.tolist()):
+        obstacle_contacts.append(ObstacleContact(int(node), int(k), f * Tu, (u[0], u[1])))
     status, message = raw.status, raw.message
     if method == "continuum":
         from .solvers.continuum import check_continuum

@@ -18,44 +18,28 @@ may slide down a steep line, which only the discrete methods represent.  Other o
 refused before solving.  ``auto`` never picks it (the discrete methods describe every regime; use
 this method when a smooth answer is wanted at full accuracy).
 
-The independent check of a continuum answer (:func:`check_continuum`) integrates the paper's
-equations afresh over every link from the reported state at its first node (classical RK4, all
-links at once; on a grounded run the equations of a string lying on the line, links holding a
-touchdown split there) and measures how far it lands from the next node's reported state and from
-the reported link tension, the miss at the supports, the sign of the tension, self-crossings, and
-for a grounded answer the nodes' distance from the line, their slope and the pressure's sign.
+The independent check of a continuum answer (:func:`eqopt.solvers.continuum_check.check_continuum`)
+integrates the paper's equations afresh over every link from the reported state at its first node: for
+a dead load (gravity, non-uniform weight) the force balance in closed form and Gauss quadrature of the
+tangent, for every other load classical RK4; it measures how far that lands from the next node's
+reported state and from the reported link tension, the miss at the supports, the sign of the tension,
+self-crossings, and for a grounded answer the nodes' distance from the line, their slope and the
+pressure's sign.
 """
 
 from __future__ import annotations
 
-import math
 import time
 from typing import ClassVar
 
 import numpy as np
 
-from .. import tolerances as tol
 from ..evidence import Evidence
-from ..geometry import crossing_link_pairs
-from ..result import Residuals, Status
-from ..scene import Scene
+from ..result import Status
 from .base import DiscreteProblem, RawSolution, SolveOptions
+from .continuum_check import check_continuum
 
 __all__ = ["ContinuumBackend", "check_continuum"]
-
-#: the check's RK4 starts with sub-steps of at most this fraction of the string's length and doubles them
-#: (all links together) until the finer of two resolutions is within CHECK_REFINE_RTOL times the accepted
-#: mismatch, at most CHECK_MAX_SUBSTEPS sub-steps per link (measured: smooth cases settle at 4-16; the
-#: near-wedge g - 0.66h with its apex between two of 11 nodes needs ~500 - a step fixed by the curvature at
-#: the nodes missed it by 2e-4)
-CHECK_STEP = 2e-3
-CHECK_REFINE_RTOL = 1e-2
-CHECK_MAX_SUBSTEPS = 4096
-#: RK4's error falls 16-fold when the step halves, so the finer of two resolutions is off by about
-#: their difference / 15 (Richardson): that estimate, not the difference itself, must meet the target
-RK4_DOUBLING_GAIN = 15.0
-#: the accepted deviation of the nodes from the freshly integrated curve (see eqopt.tolerances)
-CONTINUUM_ODE_RTOL = tol.CONTINUUM_CHECK_RTOL
 
 
 class ContinuumBackend:
@@ -108,9 +92,7 @@ class ContinuumBackend:
                                message=(f"no smooth equilibrium ({ce.status.value}: {ce.message}); {why} - use a "
                                         "discrete method (method='auto')"))
         Lu, Tu = problem.length_unit, problem.tension_unit
-        s_nodes = np.linspace(0.0, scene.length, N + 1)
-        _, _, a_nodes, t_nodes = ce.evaluate(s_nodes)
-        state = (np.asarray(a_nodes, dtype=float), np.asarray(t_nodes, dtype=float))
+        state = ce.node_state
         forces = np.zeros((0, 3))
         if ce.grounded is not None:
             from ..readout import GroundedRun
@@ -130,144 +112,3 @@ class ContinuumBackend:
         return RawSolution(np.asarray(ce.nodes, dtype=float) / Lu, np.asarray(ce.tensions, dtype=float) / Tu,
                            Status.SOLVED, ce.status.value, steps, elapsed, "continuum", obstacle_forces=forces,
                            message=message, evidence=evidence)
-
-
-def check_continuum(scene: Scene, nodes: np.ndarray, tension: np.ndarray, state: tuple | None) -> Residuals:
-    """Independent check of a continuum answer (physical units; see the module docstring).
-
-    ``state`` = (slopes, tensions) reported at the nodes, and for a string resting on an obstacle its
-    grounded runs (:class:`eqopt.readout.GroundedRun`).  Every link's stretch of the string is
-    integrated afresh from its first node's reported state (x, y, alpha, T) with classical RK4, all
-    links at once, step doubling until two resolutions agree, and must land on the next node's
-    reported state; half-way it must meet the reported link tension.  On a grounded run the equations
-    are those of a string lying on the line: straight (alpha' = 0), T' = f_t; a link holding a
-    touchdown is integrated in two pieces split there.  ``force`` holds the largest mismatch
-    (positions and tensions relative to x0 and the largest tension, slopes in rad), ``stretch`` the
-    miss of the end nodes at the supports (relative to x0), ``compression`` the most negative tension
-    relative to the largest, ``penetration`` the deepest node below an obstacle and the largest
-    distance of a grounded node from its line or of its slope from the line's (relative to x0 / rad);
-    a grounded run must be pressed onto the line (f_n <= 0 along it would lift it).
-    """
-    r = np.asarray(nodes, dtype=float)
-    T = np.asarray(tension, dtype=float)
-    N = scene.segments
-    bad = Residuals(np.inf, np.inf, np.inf, np.inf, 0.0, 0, False, ("shape or non-finite values",))
-    if state is None:
-        return bad
-    runs = tuple(state[2]) if len(state) > 2 else ()
-    a_n, T_n = (np.asarray(v, dtype=float) for v in state[:2])
-    if r.shape != (N + 1, 2) or T.shape != (N,) or a_n.shape != (N + 1,) or T_n.shape != (N + 1,) or not (
-            np.all(np.isfinite(r)) and np.all(np.isfinite(T)) and np.all(np.isfinite(a_n))
-            and np.all(np.isfinite(T_n))):
-        return bad
-    load, L, x0 = scene.load, scene.length, scene.x0
-    l = L / N
-    s0 = np.arange(N) * l
-    t_ref = max(float(np.max(np.abs(T))), float(np.max(np.abs(T_n))), 1e-300)
-    pieces, mid_after = _link_pieces(s0, l, runs)
-
-    def rhs(s, u, grounded):
-        sigma = None if load.is_slope_only else s / L
-        a, t = u[2], u[3]
-        bend = load.f_n(a, sigma) / t
-        if grounded is not None:
-            bend = np.where(grounded, 0.0, bend)
-        return np.array([np.cos(a), np.sin(a), bend, load.f_t(a, sigma)])
-
-    def integrate(m):
-        """RK4 over every link at once, m sub-steps per piece: the end states and the mid-link tensions."""
-        u = np.array([r[:-1, 0], r[:-1, 1], a_n[:-1], T_n[:-1]])
-        s, mids = s0.copy(), []
-        for length, grounded in pieces:
-            share = float(np.max(length)) / l        # sub-steps in proportion to the longest piece
-            if share == 0.0:
-                mids.append(u[3].copy())
-                continue
-            n = max(1, int(math.ceil(m * share - 1e-9)))
-            h = float(length[0]) / n if np.ptp(length) == 0.0 else length / n   # a scalar is cheaper
-            for _ in range(n):
-                k1 = rhs(s, u, grounded)
-                k2 = rhs(s + 0.5 * h, u + 0.5 * h * k1, grounded)
-                k3 = rhs(s + 0.5 * h, u + 0.5 * h * k2, grounded)
-                k4 = rhs(s + h, u + h * k3, grounded)
-                u = u + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-                s = s + h
-            mids.append(u[3].copy())
-        return u, np.choose(mid_after, mids)
-
-    def gap(u, v):
-        return max(float(np.max(np.hypot(u[0] - v[0], u[1] - v[1]))) / x0, float(np.max(np.abs(u[2] - v[2]))),
-                   float(np.max(np.abs(u[3] - v[3]))) / t_ref)
-
-    # step doubling: refine (all links together) until two resolutions agree far below the accepted mismatch
-    m = max(2, 2 * int(math.ceil(l / (CHECK_STEP * L) / 2)))
-    u, mid = integrate(m)
-    while True:
-        u2, mid2 = integrate(2 * m)
-        settled = gap(u, u2) / RK4_DOUBLING_GAIN <= CHECK_REFINE_RTOL * CONTINUUM_ODE_RTOL
-        u, mid, m = u2, mid2, 2 * m
-        if settled or m >= CHECK_MAX_SUBSTEPS:
-            break
-    mismatch = max(float(np.max(np.hypot(u[0] - r[1:, 0], u[1] - r[1:, 1]))) / x0,
-                   float(np.max(np.abs(u[2] - a_n[1:]))),
-                   float(np.max(np.abs(u[3] - T_n[1:]))) / t_ref,
-                   float(np.max(np.abs(mid - T))) / t_ref)
-    miss = max(float(np.hypot(*r[0])), float(np.hypot(*(r[-1] - np.array(scene.span))))) / x0
-    compression = float(max(-min(np.min(T), np.min(T_n)), 0.0) / t_ref)
-    crossings = int(crossing_link_pairs(r).shape[0])
-    failures = []
-    penetration = _contact_defects(scene, r, a_n, runs, failures)
-    if not mismatch <= CONTINUUM_ODE_RTOL:
-        failures.append(f"the paper's equations integrated over a link miss the next node by {mismatch:.2e} "
-                        f"> {CONTINUUM_ODE_RTOL:g}")
-    if not miss <= CONTINUUM_ODE_RTOL:
-        failures.append(f"the end nodes miss the supports by {miss:.2e} x0 > {CONTINUUM_ODE_RTOL:g}")
-    if not compression <= tol.CHECK_TENSION_RTOL:
-        failures.append(f"compression {compression:.2e}")
-    if crossings:
-        failures.append(f"{crossings} self-intersecting link pair(s)")
-    return Residuals(mismatch, miss, compression, 0.0, penetration, crossings, not failures, tuple(failures))
-
-
-def _link_pieces(s0: np.ndarray, l: float, runs) -> tuple[list, np.ndarray]:
-    """Split every link [s0, s0 + l] at its midpoint and at the touchdowns inside it (up to two: a short
-    run may lie inside one link): four pieces per link (lengths, grounded? or None) and which piece
-    ends at the midpoint."""
-    mid = s0 + 0.5 * l
-    extra = [mid.copy(), mid.copy()]
-    filled = np.zeros(s0.shape, dtype=int)
-    for run in runs:
-        for s_td in (run.s_start, run.s_end):
-            for k in np.flatnonzero((s0 < s_td) & (s_td < s0 + l)):
-                extra[min(filled[k], 1)][k] = s_td
-                filled[k] += 1
-    b = np.sort(np.array([s0, mid, extra[0], extra[1], s0 + l]), axis=0)
-    centre = 0.5 * (b[:-1] + b[1:])
-    grounded = np.zeros(centre.shape, dtype=bool)
-    for run in runs:
-        grounded |= (centre > run.s_start) & (centre < run.s_end)
-    pieces = [(b[j + 1] - b[j], grounded[j] if grounded[j].any() else None) for j in range(4)]
-    return pieces, np.argmax(b[1:] == mid[None, :], axis=0)
-
-
-def _contact_defects(scene: Scene, r: np.ndarray, a_n: np.ndarray, runs, failures: list) -> float:
-    """Nodes below an obstacle, grounded nodes off their line or not along it, a run not pressed onto it."""
-    x0, L = scene.x0, scene.length
-    s = np.linspace(0.0, L, r.shape[0])
-    worst = 0.0
-    for ob in scene.all_obstacles:
-        worst = max(worst, float(max(-np.min(ob.signed_distance(r)), 0.0)) / x0)
-    for run in runs:
-        ob = scene.all_obstacles[run.obstacle]
-        n = np.asarray(ob.normal, dtype=float)
-        theta = math.atan2(-n[0], n[1])
-        on = (s >= run.s_start) & (s <= run.s_end)
-        worst = max(worst, float(np.max(np.abs(ob.signed_distance(r[on])), initial=0.0)) / x0,
-                    float(np.max(np.abs(a_n[on] - theta), initial=0.0)))
-        if not float(scene.load.f_n(np.array([theta]))[0]) > 0.0:
-            failures.append(f"the load does not press the run s = {run.s_start:.6g}..{run.s_end:.6g} onto the "
-                            "obstacle (f_n <= 0 along it)")
-    if not worst <= CONTINUUM_ODE_RTOL:
-        failures.append(f"obstacle contact off by {worst:.2e} (a node below an obstacle, or a grounded node off "
-                        f"its line or its slope) > {CONTINUUM_ODE_RTOL:g}")
-    return worst

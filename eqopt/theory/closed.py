@@ -29,6 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from ..loads.base import LOAD_KINDS, ClassicalTerm
+
 __all__ = ["Classical", "identify", "closed_form", "catenary_curve", "CatenaryCurve", "ParabolaCurve",
            "ArcCurve"]
 
@@ -63,11 +65,19 @@ class Classical:
         return None
 
 
+_C, _S = np.cos(_PROBE), np.sin(_PROBE)
+_BASIS_N = np.column_stack([_C, _C * np.abs(_C), np.ones_like(_C)])
+_BASIS_T = np.column_stack([_S, np.abs(_C) * _S])
+
+
 def identify(load) -> Classical | None:
-    """The classical coefficients of ``load`` from its f_n, f_t, or None if it is not classical."""
+    """The classical coefficients of ``load`` from its f_n, f_t, or None if it is not classical.
+
+    f_n, f_t are sampled on _PROBE and fitted by the basis (module docstring); for a sum of the built-in
+    classical terms the fit is guessed from their intensities and only verified (the same exactness test
+    as a least-squares fit's, which is taken when the guess fails or there is none)."""
     if not load.is_slope_only:
         return None
-    c, sn = np.cos(_PROBE), np.sin(_PROBE)
     try:
         fn = np.asarray(load.f_n(_PROBE), dtype=float)
         ft = np.asarray(load.f_t(_PROBE), dtype=float)
@@ -75,20 +85,39 @@ def identify(load) -> Classical | None:
         return None
     if fn.shape != _PROBE.shape or ft.shape != _PROBE.shape:
         return None
-    an = np.column_stack([c, c * np.abs(c), np.ones_like(c)])
-    at = np.column_stack([sn, np.abs(c) * sn])
-    kn = np.linalg.lstsq(an, fn, rcond=None)[0]
-    kt = np.linalg.lstsq(at, ft, rcond=None)[0]
     scale = max(float(np.max(np.abs(fn))), float(np.max(np.abs(ft))), 1e-300)
     tol = IDENTIFY_RTOL * scale
-    if np.max(np.abs(an @ kn - fn)) > tol or np.max(np.abs(at @ kt - ft)) > tol or abs(kn[0] - kt[0]) > tol:
-        return None
 
     def clean(v):
         return 0.0 if abs(v) <= tol else float(v)
 
+    def fits(kn, kt):
+        return (float(np.max(np.abs(_BASIS_N @ kn - fn))) <= tol and float(np.max(np.abs(_BASIS_T @ kt - ft))) <= tol
+                and abs(kn[0] - kt[0]) <= tol)
+
+    guess = _term_intensities(load)
+    if guess is not None:
+        g, p, w, h = guess
+        if fits(np.array([g, p + w, h]), np.array([g, p])):
+            return Classical(clean(g), clean(p), clean(w), clean(h))
+    kn = np.linalg.lstsq(_BASIS_N, fn, rcond=None)[0]
+    kt = np.linalg.lstsq(_BASIS_T, ft, rcond=None)[0]
+    if not fits(kn, kt):
+        return None
     g, p = clean(0.5 * (kn[0] + kt[0])), clean(kt[1])
     return Classical(g, p, clean(kn[1] - p), clean(kn[2]))
+
+
+def _term_intensities(load) -> tuple[float, float, float, float] | None:
+    """(g, p, w, h) summed over the load's terms if they are all classical terms (kinds g, p, w, h), else None."""
+    totals = dict.fromkeys(LOAD_KINDS, 0.0)
+    for t in getattr(load, "terms", None) or ():
+        if not isinstance(t, ClassicalTerm) or t.kind not in totals:
+            return None
+        totals[t.kind] += float(t.intensity)
+    if not getattr(load, "terms", None):
+        return None
+    return totals["g"], totals["p"], totals["w"], totals["h"]
 
 
 def _catenary_z(ratio: float) -> float:

@@ -46,6 +46,8 @@ class ContinuumEquilibrium:
     obstacle_forces: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     #: True when a ground line is present but the string does not touch it (the plain catenary)
     clear_of_ground: bool = False
+    #: (slopes, tensions) at the samples (the state the independent check starts every link from)
+    node_state: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False, compare=False)
 
     @property
     def ok(self) -> bool:
@@ -55,17 +57,23 @@ class ContinuumEquilibrium:
 def continuum_scope(scene: Scene) -> str | None:
     """None if the continuum method covers ``scene``'s obstacles, else why not: a free string, or a uniform
     catenary (gravity alone) above one ground line (a half-plane with the admissible side above it)."""
+    return _scope(scene)[0]
+
+
+def _scope(scene: Scene):
+    """(continuum_scope's answer, the load's classical coefficients when a ground line is covered)."""
     obstacles = scene.all_obstacles
     if not obstacles:
-        return None
+        return None, None
     if len(obstacles) > 1 or line_of_or_none(obstacles[0]) is None:
         return ("the continuum method handles a free string, or a catenary above one ground line (a half-plane "
-                "whose admissible side is above it); this scene has " + ", ".join(type(o).__name__ for o in obstacles))
+                "whose admissible side is above it); this scene has "
+                + ", ".join(type(o).__name__ for o in obstacles)), None
     coeffs = identify(scene.load)
     if coeffs is None or coeffs.kind != "catenary" or coeffs.w != 0.0 or not coeffs.g > 0.0:
         return (f"with a ground line the continuum method handles uniform gravity alone (a catenary resting on the "
-                f"line), not the load {scene.load!r}")
-    return None
+                f"line), not the load {scene.load!r}"), None
+    return None, coeffs
 
 
 def line_of_or_none(obstacle):
@@ -80,22 +88,21 @@ def continuum_equilibrium(scene: Scene, samples: int | None = None, *, branch: s
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
         raise ValueError(f"samples must be an integer >= 2, got {samples!r}")
     empty = np.empty((0, 2)), np.empty(0)
-    why_not = continuum_scope(scene)
+    why_not, coeffs = _scope(scene)
     if why_not:
         return ContinuumEquilibrium(SolveStatus.NOT_CONVERGED, why_not, *empty, None)
     s = np.linspace(0.0, scene.length, int(n))
-    mids = 0.5 * (s[:-1] + s[1:])
+    at = np.concatenate([s, 0.5 * (s[:-1] + s[1:])])      # the samples and the link midpoints, evaluated at once
     clear = False
     if scene.all_obstacles:
         h, m = line_of(scene.all_obstacles[0])
-        out = grounded_catenary(scene.length, scene.span, identify(scene.load).g, h, m)
+        out = grounded_catenary(scene.length, scene.span, coeffs.g, h, m)
         if out.curve is not None:
             curve = out.curve
-            x, y, _, _ = curve.evaluate(s)
-            return ContinuumEquilibrium(SolveStatus.SOLVED, out.message, np.column_stack([x, y]),
-                                        np.asarray(curve.evaluate(mids)[3], dtype=float), None, curve.evaluate,
+            nodes, tensions, state = _sampled(curve.evaluate, at, s.size)
+            return ContinuumEquilibrium(SolveStatus.SOLVED, out.message, nodes, tensions, None, curve.evaluate,
                                         "closed form resting on the ground line", curve,
-                                        _lumped_pressure(curve, s))
+                                        _lumped_pressure(curve, s), node_state=state)
         if out.kind != "free":
             status = SolveStatus.NOT_CONVERGED if out.kind == "not converged" else SolveStatus.NONPOSITIVE_TENSION
             return ContinuumEquilibrium(status, out.message, *empty, None)
@@ -103,11 +110,17 @@ def continuum_equilibrium(scene: Scene, samples: int | None = None, *, branch: s
     sol = smooth_solution(scene, branch=branch)
     if sol.evaluate is None:
         return ContinuumEquilibrium(sol.status, sol.message, *empty, sol)
-    x, y, _, _ = sol.evaluate(s)
-    tensions = np.asarray(sol.evaluate(mids)[3], dtype=float)
+    nodes, tensions, state = _sampled(sol.evaluate, at, s.size)
     message = sol.message + ("; it hangs clear of the ground line" if clear else "")
-    return ContinuumEquilibrium(sol.status, message, np.column_stack([x, y]), tensions, sol, sol.evaluate,
-                                sol.method, None, clear_of_ground=clear)
+    return ContinuumEquilibrium(sol.status, message, nodes, tensions, sol, sol.evaluate, sol.method, None,
+                                clear_of_ground=clear, node_state=state)
+
+
+def _sampled(evaluate, at, n):
+    """Nodes (n, 2), midpoint tensions (n - 1,) and (slopes, tensions) at the nodes from one evaluation at
+    ``at`` (the n samples, then the n - 1 midpoints)."""
+    x, y, a, t = (np.asarray(v, dtype=float) for v in evaluate(at))
+    return np.column_stack([x[:n], y[:n]]), t[n:], (a[:n], t[:n])
 
 
 def _lumped_pressure(curve: GroundedCatenary, s: np.ndarray) -> np.ndarray:

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from enum import Enum
 from typing import Callable
 
@@ -114,8 +115,6 @@ class SmoothSolution:
     y: np.ndarray
     alpha: np.ndarray
     T: np.ndarray
-    sag: float
-    rise: float
     end_slopes: tuple[float, float]
     end_tensions: tuple[float, float]
     min_tension: float
@@ -123,10 +122,26 @@ class SmoothSolution:
     homotopy_steps: int
     evaluate: Callable | None = field(default=None, repr=False, compare=False)
     method: str = ""
+    #: () -> (sag, rise): refined by root finding on first access only (sampling callers never need it)
+    extrema: Callable | None = field(default=None, repr=False, compare=False)
 
     @property
     def ok(self) -> bool:
         return self.status is SolveStatus.SOLVED
+
+    @cached_property
+    def _sag_rise(self) -> tuple[float, float]:
+        return self.extrema() if self.extrema is not None else (math.nan, math.nan)
+
+    @property
+    def sag(self) -> float:
+        """Largest distance below the chord line (see the class docstring)."""
+        return self._sag_rise[0]
+
+    @property
+    def rise(self) -> float:
+        """Largest distance above the chord line."""
+        return self._sag_rise[1]
 
     @property
     def nodes(self) -> np.ndarray:
@@ -181,8 +196,7 @@ def self_intersects(x: np.ndarray, y: np.ndarray, alpha: np.ndarray) -> bool:
 def _empty(status, message, branch, steps):
     e = np.empty(0)
     nan = math.nan
-    return SmoothSolution(status, message, branch, e, e, e, e, e, nan, nan, (nan, nan), (nan, nan), nan, nan,
-                          steps)
+    return SmoothSolution(status, message, branch, e, e, e, e, e, (nan, nan), (nan, nan), nan, nan, steps)
 
 
 def _theory_hint(scene: Scene) -> str:
@@ -206,7 +220,9 @@ def _load_functions(load):
             lambda a, sig: np.asarray(load.f_t(a, sigma=np.broadcast_to(sig, np.shape(a))), dtype=float))
 
 
-def _mean_fn(fn, alpha) -> float:
+def _mean_fn(fn, alpha, slope_only: bool = False) -> float:
+    if slope_only:
+        return float(fn(np.array([alpha]), None)[0])
     sig = np.linspace(0.0, 1.0, 201)
     return float(np.mean(fn(np.full(sig.shape, alpha), sig)))
 
@@ -343,12 +359,14 @@ def _finish(scene, curve, used, steps, method):
     length, x0, y0 = scene.length, scene.x0, scene.y0
     s = np.linspace(0.0, length, CHECK_POINTS)
     x, y, a, t = curve.evaluate(s)
-    end = curve.evaluate(np.array([length]))
-    res = max(abs(float(end[0][0]) - x0), abs(float(end[1][0]) - y0)) / length
+    res = max(abs(float(x[-1]) - x0), abs(float(y[-1]) - y0)) / length    # s[-1] is exactly L
     a_chord = math.atan2(y0, x0)
-    depth = x * math.sin(a_chord) - y * math.cos(a_chord)  # distance below the chord line
-    sag = _extremum(curve, s, depth, int(np.argmax(depth)), a_chord, 1.0)
-    rise = _extremum(curve, s, depth, int(np.argmin(depth)), a_chord, -1.0)
+
+    def extrema():
+        depth = x * math.sin(a_chord) - y * math.cos(a_chord)  # distance below the chord line
+        return (_extremum(curve, s, depth, int(np.argmax(depth)), a_chord, 1.0),
+                _extremum(curve, s, depth, int(np.argmin(depth)), a_chord, -1.0))
+
     min_t = float(np.min(t))
     if isinstance(curve, Collocated):
         min_t = min(min_t, float(np.min(curve.T)))
@@ -364,8 +382,8 @@ def _finish(scene, curve, used, steps, method):
     if cond > ILL_CONDITIONED:
         message += (f" The collocation system is ill-conditioned (condition ~{cond:.1e}: a bifurcation point is "
                     f"near, e.g. g - h at h/g = L/x0); expect errors up to ~{cond * 1e-16:.0e} instead of 1e-12.")
-    return SmoothSolution(status, message, used, s, x, y, a, t, sag, rise, (float(a[0]), float(a[-1])),
-                          (float(t[0]), float(t[-1])), min_t, res, steps, curve.evaluate, method)
+    return SmoothSolution(status, message, used, s, x, y, a, t, (float(a[0]), float(a[-1])),
+                          (float(t[0]), float(t[-1])), min_t, res, steps, curve.evaluate, method, extrema)
 
 
 def smooth_solution(scene: Scene, *, branch: str | Branch = "auto", throw: bool = False,
@@ -390,7 +408,7 @@ def smooth_solution(scene: Scene, *, branch: str | Branch = "auto", throw: bool 
     load = scene.load
     fn, ft = _load_functions(load)
     a_chord = scene.boundary_slope
-    fn0 = _mean_fn(fn, a_chord)
+    fn0 = _mean_fn(fn, a_chord, load.is_slope_only)
     scale = load.scale
     t_scale = scale * length
 

@@ -1,0 +1,390 @@
+"""The independent check of a continuum answer (``method="continuum"``): the paper's equations, afresh.
+
+Every link is integrated from the state (x, y, alpha, T) reported at its first node and must land on
+the next node's reported state and, half-way, on the reported link tension (``force`` of the
+residuals: the largest miss, positions and tensions relative to x0 and the largest tension, slopes in
+rad).  Nothing the engine computed besides that reported state is used.  Two routes:
+
+* **dead loads** (gravity, non-uniform weight: every term flagged dead by the load model, and the
+  load vector F = f_t t + f_n n (t = (cos a, sin a), n = (-sin a, cos a); eqopt's sign, positive like
+  gravity) verified angle-independent at DEAD_PROBE_ANGLES).  The force balance (T t)' = F then
+  integrates exactly: T(s) t(s) = T_i t_i + int_{s_i}^s F, so the slope and tension at the next node
+  and at the midpoint follow without a step; the position is the Gauss-Legendre quadrature of the
+  tangent v / |v| over the link (all links at once; a non-uniform weight's inner integral of F by
+  Gauss too).  Two orders (GAUSS_ORDERS) are compared, and every link split into 2, 4, ... equal
+  parts until they agree to CHECK_REFINE_RTOL times the accepted mismatch, so that a slack or nearly
+  vertical link (the integrand's complex singularity close to it) cannot pass under-resolved.  On a
+  grounded run (a string on a frictionless line) the pieces are exact: straight, T' = F . t.
+* **everything else** (pressure, bridge, wind, slope loads) and whatever the first route does not
+  cover (a tension <= 0 reported, a quadrature that does not settle by GAUSS_MAX_SPLIT): classical
+  RK4 of alpha' = f_n / T, T' = f_t, x' = cos alpha, y' = sin alpha, all links at once, step doubling
+  until two resolutions agree.
+
+On a grounded run the equations are those of a string lying on the line (alpha' = 0, T' = f_t) and a
+link holding a touchdown is integrated in pieces split there.  Besides ``force``: ``stretch`` the miss
+of the end nodes at the supports (relative to x0), ``compression`` the most negative tension relative
+to the largest, ``penetration`` the deepest node below an obstacle and the largest distance of a
+grounded node from its line or of its slope from the line's (relative to x0 / rad); a grounded run
+must be pressed onto the line (f_n <= 0 along it would lift it).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import tolerances as tol
+from ..geometry import crossing_link_pairs
+from ..result import Residuals
+from ..scene import Scene
+from ..theory.smooth import TURNING_MARGIN
+
+__all__ = ["check_continuum", "CHECK_ROUTES"]
+
+#: the accepted deviation of the nodes from the freshly integrated curve (see eqopt.tolerances)
+CONTINUUM_ODE_RTOL = tol.CONTINUUM_CHECK_RTOL
+#: both routes refine until the finer of two resolutions is (estimated) within this fraction of the
+#: accepted mismatch: the check's own error is then negligible next to what it accepts
+CHECK_REFINE_RTOL = 1e-2
+#: the RK4 route starts with sub-steps of at most this fraction of the string's length and doubles them
+#: (all links together), at most CHECK_MAX_SUBSTEPS per link (measured: smooth cases settle at 4-16; the
+#: near-wedge g - 0.66h with its apex between two of 11 nodes needs ~500 - a step fixed by the curvature at
+#: the nodes missed it by 2e-4)
+CHECK_STEP = 2e-3
+CHECK_MAX_SUBSTEPS = 4096
+#: RK4's error falls 16-fold when the step halves, so the finer of two resolutions is off by about
+#: their difference / 15 (Richardson): that estimate, not the difference itself, must meet the target
+RK4_DOUBLING_GAIN = 15.0
+#: the dead-load route's two Gauss-Legendre orders: the tangent v / |v| is analytic along a link with
+#: T > 0, its complex singularities about T / |F| away, so both converge geometrically; their difference
+#: bounds the lower order's error, the higher one (reported) is far more accurate still (measured: 1e-16
+#: apart on the N = 100 catenary, unsplit)
+GAUSS_ORDERS = (6, 10)
+#: ... links are split into 2, 4, ... and at most this many equal parts before the route gives up and the
+#: RK4 route checks the answer: 256 parts of 16 nodes are the RK4 route's budget of CHECK_MAX_SUBSTEPS
+#: steps per link (measured: N = 100 catenaries settle unsplit; L/x0 = 20 at N = 4 needs 64 parts, the
+#: seabed line of tests/test_continuum_ground.py at N = 5 32; a weight profile with kinks inside the links
+#: converges only algebraically)
+GAUSS_MAX_SPLIT = 256
+#: slopes and arc-length fractions at which the load vector F = f_t t + f_n n must not depend on the slope
+#: (to DEAD_LOAD_RTOL of the load scale: the formulas' rounding) for the dead-load route to be taken
+DEAD_PROBE_ANGLES = np.linspace(-math.pi, math.pi, 17)
+DEAD_PROBE_SIGMA = np.linspace(0.0, 1.0, 9)
+DEAD_LOAD_RTOL = 1e-12
+#: the routes ``check_continuum(..., route=...)`` accepts: "auto" takes the dead-load route where it applies
+#: and RK4 otherwise, "rk4" always RK4 (tests compare the two)
+CHECK_ROUTES = ("auto", "rk4")
+
+_GAUSS = tuple((0.5 * (x + 1.0), 0.5 * w) for x, w in (np.polynomial.legendre.leggauss(n) for n in GAUSS_ORDERS))
+
+
+def check_continuum(scene: Scene, nodes: np.ndarray, tension: np.ndarray, state: tuple | None, *,
+                    route: str = "auto") -> Residuals:
+    """Independent check of a continuum answer (physical units; see the module docstring).
+
+    ``state`` = (slopes, tensions) reported at the nodes, and for a string resting on an obstacle its
+    grounded runs (:class:`eqopt.readout.GroundedRun`).  ``route`` (one of CHECK_ROUTES) is for tests.
+    """
+    if route not in CHECK_ROUTES:
+        raise ValueError(f"route must be one of {CHECK_ROUTES}, got {route!r}")
+    r = np.asarray(nodes, dtype=float)
+    T = np.asarray(tension, dtype=float)
+    N = scene.segments
+    bad = Residuals(np.inf, np.inf, np.inf, np.inf, 0.0, 0, False, ("shape or non-finite values",))
+    if state is None:
+        return bad
+    runs = tuple(state[2]) if len(state) > 2 else ()
+    a_n, T_n = (np.asarray(v, dtype=float) for v in state[:2])
+    if r.shape != (N + 1, 2) or T.shape != (N,) or a_n.shape != (N + 1,) or T_n.shape != (N + 1,) or not (
+            np.all(np.isfinite(r)) and np.all(np.isfinite(T)) and np.all(np.isfinite(a_n))
+            and np.all(np.isfinite(T_n))):
+        return bad
+    x0 = scene.x0
+    t_ref = max(float(np.max(np.abs(T))), float(np.max(np.abs(T_n))), 1e-300)
+    links = _Links(scene, r, a_n, T_n, runs)
+    dead = _dead_load_ends(scene, links, x0, t_ref) if route != "rk4" else None
+    end = dead[0] if dead is not None else _rk4_ends(scene, links, x0, t_ref)
+    ux, uy, ua, uT, mid = end
+    mismatch = max(float(np.max(np.hypot(ux - r[1:, 0], uy - r[1:, 1]))) / x0,
+                   float(np.max(np.abs(ua - a_n[1:]))),
+                   float(np.max(np.abs(uT - T_n[1:]))) / t_ref,
+                   float(np.max(np.abs(mid - T))) / t_ref)
+    miss = max(float(np.hypot(*r[0])), float(np.hypot(*(r[-1] - np.array(scene.span))))) / x0
+    compression = float(max(-min(np.min(T), np.min(T_n)), 0.0) / t_ref)
+    crossings = _crossings(r)
+    failures = []
+    penetration = _contact_defects(scene, r, a_n, runs, failures)
+    if not mismatch <= CONTINUUM_ODE_RTOL:
+        failures.append(f"the paper's equations integrated over a link miss the next node by {mismatch:.2e} "
+                        f"> {CONTINUUM_ODE_RTOL:g}")
+    if not miss <= CONTINUUM_ODE_RTOL:
+        failures.append(f"the end nodes miss the supports by {miss:.2e} x0 > {CONTINUUM_ODE_RTOL:g}")
+    if not compression <= tol.CHECK_TENSION_RTOL:
+        failures.append(f"compression {compression:.2e}")
+    if crossings:
+        failures.append(f"{crossings} self-intersecting link pair(s)")
+    return Residuals(mismatch, miss, compression, 0.0, penetration, crossings, not failures, tuple(failures))
+
+
+def _crossings(r: np.ndarray) -> int:
+    """Crossing pairs of non-adjacent links.  When every link direction lies within an arc narrower than pi
+    (less TURNING_MARGIN), the nodes' projections on the arc's bisector strictly increase along the string,
+    so non-adjacent links project on disjoint intervals and cannot meet: no pairwise test is needed."""
+    d = np.diff(r, axis=0)
+    angle = np.arctan2(d[:, 1], d[:, 0])
+    if float(np.ptp(angle)) < math.pi - TURNING_MARGIN:
+        return 0
+    return int(crossing_link_pairs(r).shape[0])
+
+
+class _Links:
+    """Every link [s_i, s_i + l] split at the touchdowns inside it (a short run may lie inside one link):
+    ``bounds`` (K + 2, N) the piece ends for K touchdowns (pieces of zero length where a link holds fewer),
+    ``grounded`` (K + 1, N) whether each piece lies on a run, ``pieces`` the non-empty ones (piece number,
+    links, which of them lie on a run or None), ``mid_piece`` the piece holding each link's midpoint; and
+    the reported start states."""
+
+    def __init__(self, scene, r, a_n, T_n, runs):
+        N = scene.segments
+        self.L, self.l, self.load = scene.length, scene.length / N, scene.load
+        self.s0 = np.arange(N) * self.l
+        self.start = (r[:-1, 0], r[:-1, 1], a_n[:-1], T_n[:-1])
+        self.runs = runs
+        end = self.s0 + self.l
+        if not runs:        # one free piece per link
+            self.bounds = np.array([self.s0, end])
+            self.grounded = np.zeros((1, N), dtype=bool)
+            self.pieces = [(0, slice(None), None)]
+            self.mid_piece = np.zeros(N, dtype=int)
+            return
+        touchdowns = [s_td for run in runs for s_td in (run.s_start, run.s_end)]
+        b = self.bounds = np.sort(np.array([self.s0, end] + [np.where((self.s0 < s_td) & (s_td < end), s_td, end)
+                                                                 for s_td in touchdowns]), axis=0)
+        centre = 0.5 * (b[:-1] + b[1:])
+        self.grounded = np.zeros(centre.shape, dtype=bool)
+        for run in runs:
+            self.grounded |= (centre > run.s_start) & (centre < run.s_end)
+        length = b[1:] - b[:-1]
+        self.pieces = []
+        for j in range(length.shape[0]):
+            idx = np.flatnonzero(length[j] > 0.0)
+            if idx.size:
+                on = self.grounded[j, idx]
+                self.pieces.append((j, slice(None) if idx.size == N else idx, on if on.any() else None))
+        mid = self.s0 + 0.5 * self.l
+        self.mid_piece = np.argmax((b[:-1] <= mid) & (mid <= b[1:]) & (length > 0.0), axis=0)
+
+
+# ---- the dead-load route ---------------------------------------------------------------------------
+_PROBE_COS, _PROBE_SIN = np.cos(DEAD_PROBE_ANGLES), np.sin(DEAD_PROBE_ANGLES)
+
+
+def _dead_load_vector(load):
+    """F(sigma) -> (Fx, Fy) per unit length if ``load`` is dead and F does not depend on the slope, else None."""
+    if not load.is_dead:
+        return None
+    if load.is_slope_only:
+        A, c, s = DEAD_PROBE_ANGLES, _PROBE_COS, _PROBE_SIN
+        fn, ft = np.asarray(load.f_n(A), dtype=float), np.asarray(load.f_t(A), dtype=float)
+    else:
+        A, S = np.meshgrid(DEAD_PROBE_ANGLES, DEAD_PROBE_SIGMA, indexing="ij")
+        c, s = _PROBE_COS[:, None], _PROBE_SIN[:, None]
+        fn, ft = np.asarray(load.f_n(A, S), dtype=float), np.asarray(load.f_t(A, S), dtype=float)
+    Fx, Fy = ft * c - fn * s, ft * s + fn * c
+    scale = max(float(load.scale), float(np.max(np.abs(Fx))), float(np.max(np.abs(Fy))), 1e-300)
+    if not max(float(np.max(np.ptp(Fx, axis=0))), float(np.max(np.ptp(Fy, axis=0)))) <= DEAD_LOAD_RTOL * scale:
+        return None
+    if load.is_slope_only:
+        zero = int(np.argmin(np.abs(DEAD_PROBE_ANGLES)))
+        fx, fy = float(ft[zero]), float(fn[zero])     # F at slope 0: t = (1, 0), n = (0, 1)
+        return lambda sigma: (fx, fy)
+
+    def vector(sigma):
+        alpha = np.zeros(np.shape(sigma))
+        return np.asarray(load.f_t(alpha, sigma), dtype=float), np.asarray(load.f_n(alpha, sigma), dtype=float)
+    return vector
+
+
+_RULES: dict = {}
+
+
+def _rule(k, orders):
+    """Nodes (P,) on [0, 1] of the Gauss rules ``orders`` (indices into GAUSS_ORDERS) composed over k equal
+    parts, and their weights (P, len(orders)), one column per rule (zero on the other rules' nodes)."""
+    key = (k, orders)
+    if key not in _RULES:
+        nodes, cols = [], []
+        for o in orders:
+            x, w = _GAUSS[o]
+            nodes.append(((np.arange(k)[:, None] + x[None, :]).ravel()) / k)
+            cols.append(np.tile(w, k) / k)
+        W = np.zeros((sum(v.size for v in nodes), len(orders)))
+        at = 0
+        for i, w in enumerate(cols):
+            W[at:at + w.size, i] = w
+            at += w.size
+        _RULES[key] = (np.concatenate(nodes), W)
+    return _RULES[key]
+
+
+def _load_integral(F, uniform, L, s_a, tau, k, order):
+    """int_{s_a}^{s_a + tau} F ds (components, shaped like tau): exact for a uniform F, else composite Gauss
+    (GAUSS_ORDERS[order], ``k`` equal parts of [0, tau])."""
+    if uniform:
+        fx, fy = F(None)
+        return fx * tau, fy * tau
+    u, W = _rule(k, (order,))
+    shape = np.shape(tau)
+    tt = np.reshape(tau, (s_a.size, -1))
+    sigma = (s_a[:, None, None] + tt[:, :, None] * u[None, None, :]) / L
+    fx, fy = (np.broadcast_to(np.asarray(v, dtype=float), sigma.shape) for v in F(sigma))
+    return np.reshape(tt * (fx @ W[:, 0]), shape), np.reshape(tt * (fy @ W[:, 0]), shape)
+
+
+def _dead_pass(links, F, uniform, k, orders):
+    """Every link's end state and mid tension with every piece split into k parts: positions (N, R) for
+    the R Gauss rules ``orders`` at once (a uniform load: slopes and tensions are then exact), or one rule
+    for the inner integrals of a non-uniform weight as well."""
+    L, l = links.L, links.l
+    x, y = (np.repeat(v[:, None], len(orders), axis=1) for v in links.start[:2])
+    a, T = (v.copy() for v in links.start[2:])
+    mid = np.empty(a.shape)
+    s_mid = links.s0 + 0.5 * l
+    u, W = _rule(k, orders)
+    b = links.bounds
+    for j, idx, on_line in links.pieces:
+        s_a, d = b[j][idx], b[j + 1][idx] - b[j][idx]
+        a0, T0 = a[idx], T[idx]
+        ca, sa = np.cos(a0), np.sin(a0)
+        here = links.mid_piece[idx] == j
+        gmx, gmy = _load_integral(F, uniform, L, s_a, s_mid[idx] - s_a, k, orders[0])
+        gx, gy = _load_integral(F, uniform, L, s_a, d, k, orders[0])
+        # free: T t = T_a t_a + int F; the position by quadrature of the tangent
+        vx, vy = T0 * ca, T0 * sa
+        t_mid = np.hypot(vx + gmx, vy + gmy)
+        qx, qy = _load_integral(F, uniform, L, s_a, d[:, None] * u[None, :], k, orders[0])
+        px, py = vx[:, None] + qx, vy[:, None] + qy
+        norm = np.hypot(px, py)
+        dx, dy = d[:, None] * ((px / norm) @ W), d[:, None] * ((py / norm) @ W)
+        ex, ey = vx + gx, vy + gy
+        a1, T1 = a0 + np.arctan2(vx * ey - vy * ex, vx * ex + vy * ey), np.hypot(ex, ey)
+        if on_line is not None:     # on a run: straight along the line, T' = F . t
+            t_mid = np.where(on_line, T0 + gmx * ca + gmy * sa, t_mid)
+            dx = np.where(on_line[:, None], (d * ca)[:, None], dx)
+            dy = np.where(on_line[:, None], (d * sa)[:, None], dy)
+            a1 = np.where(on_line, a0, a1)
+            T1 = np.where(on_line, T0 + gx * ca + gy * sa, T1)
+        mid[idx] = np.where(here, t_mid, mid[idx])
+        x[idx] += dx
+        y[idx] += dy
+        a[idx], T[idx] = a1, T1
+    return x, y, a, T, mid
+
+
+def _gap(u, v, x0, t_ref):
+    return max(float(np.max(np.hypot(u[0] - v[0], u[1] - v[1]))) / x0, float(np.max(np.abs(u[2] - v[2]))),
+               float(np.max(np.abs(u[3] - v[3]))) / t_ref, float(np.max(np.abs(u[4] - v[4]))) / t_ref)
+
+
+def _dead_load_ends(scene, links, x0, t_ref):
+    """The dead-load route's end states (x, y, alpha, T at the next nodes, mid tensions) and the number of
+    parts every link was split into, or None where it does not apply (not a dead load, a reported tension
+    <= 0, a quadrature that does not settle by GAUSS_MAX_SPLIT)."""
+    F = _dead_load_vector(links.load)
+    if F is None or not float(np.min(links.start[3])) > 0.0:
+        return None
+    uniform = links.load.is_slope_only
+    k = 1
+    while k <= GAUSS_MAX_SPLIT:
+        if uniform:     # both rules in one pass
+            x, y, a, T, mid = _dead_pass(links, F, True, k, (0, 1))
+            low, high = (x[:, 0], y[:, 0], a, T, mid), (x[:, 1], y[:, 1], a, T, mid)
+        else:
+            low, high = ((x[:, 0], y[:, 0], a, T, mid) for x, y, a, T, mid in
+                         (_dead_pass(links, F, False, k, (o,)) for o in (0, 1)))
+        if _gap(low, high, x0, t_ref) <= CHECK_REFINE_RTOL * CONTINUUM_ODE_RTOL:
+            return high, k
+        k *= 2
+    return None
+
+
+# ---- the RK4 route ---------------------------------------------------------------------------------
+def _rk4_ends(scene, links, x0, t_ref):
+    """RK4 over every link at once with step doubling: (x, y, alpha, T at the next nodes, mid tensions)."""
+    load, L, l = links.load, links.L, links.l
+    pieces, mid_after = _rk4_pieces(links)
+
+    def rhs(s, u, grounded):
+        sigma = None if load.is_slope_only else s / L
+        a, t = u[2], u[3]
+        bend = load.f_n(a, sigma) / t
+        if grounded is not None:
+            bend = np.where(grounded, 0.0, bend)
+        return np.array([np.cos(a), np.sin(a), bend, load.f_t(a, sigma)])
+
+    def integrate(m):
+        """m sub-steps per piece: the end states and the mid-link tensions."""
+        u = np.array(links.start)
+        s, mids = links.s0.copy(), []
+        for length, grounded in pieces:
+            share = float(np.max(length)) / l        # sub-steps in proportion to the longest piece
+            if share == 0.0:
+                mids.append(u[3].copy())
+                continue
+            n = max(1, int(math.ceil(m * share - 1e-9)))
+            h = float(length[0]) / n if np.ptp(length) == 0.0 else length / n   # a scalar is cheaper
+            for _ in range(n):
+                k1 = rhs(s, u, grounded)
+                k2 = rhs(s + 0.5 * h, u + 0.5 * h * k1, grounded)
+                k3 = rhs(s + 0.5 * h, u + 0.5 * h * k2, grounded)
+                k4 = rhs(s + h, u + h * k3, grounded)
+                u = u + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+                s = s + h
+            mids.append(u[3].copy())
+        return (*u, np.choose(mid_after, mids))
+
+    m = max(2, 2 * int(math.ceil(l / (CHECK_STEP * L) / 2)))
+    u = integrate(m)
+    while True:
+        u2 = integrate(2 * m)
+        settled = _gap(u, u2, x0, t_ref) / RK4_DOUBLING_GAIN <= CHECK_REFINE_RTOL * CONTINUUM_ODE_RTOL
+        u, m = u2, 2 * m
+        if settled or m >= CHECK_MAX_SUBSTEPS:
+            return u
+
+
+def _rk4_pieces(links) -> tuple[list, np.ndarray]:
+    """The link pieces further split at the midpoints (lengths, grounded? or None) and which piece ends at the
+    midpoint."""
+    mid = links.s0 + 0.5 * links.l
+    b = np.sort(np.vstack([links.bounds, mid[None, :]]), axis=0)
+    centre = 0.5 * (b[:-1] + b[1:])
+    grounded = np.zeros(centre.shape, dtype=bool)
+    for run in links.runs:
+        grounded |= (centre > run.s_start) & (centre < run.s_end)
+    pieces = [(b[j + 1] - b[j], grounded[j] if grounded[j].any() else None) for j in range(b.shape[0] - 1)]
+    return pieces, np.argmax(b[1:] == mid[None, :], axis=0)
+
+
+def _contact_defects(scene: Scene, r: np.ndarray, a_n: np.ndarray, runs, failures: list) -> float:
+    """Nodes below an obstacle, grounded nodes off their line or not along it, a run not pressed onto it."""
+    x0, L = scene.x0, scene.length
+    s = np.linspace(0.0, L, r.shape[0])
+    worst = 0.0
+    for ob in scene.all_obstacles:
+        worst = max(worst, float(max(-np.min(ob.signed_distance(r)), 0.0)) / x0)
+    for run in runs:
+        ob = scene.all_obstacles[run.obstacle]
+        n = np.asarray(ob.normal, dtype=float)
+        theta = math.atan2(-n[0], n[1])
+        on = (s >= run.s_start) & (s <= run.s_end)
+        worst = max(worst, float(np.max(np.abs(ob.signed_distance(r[on])), initial=0.0)) / x0,
+                    float(np.max(np.abs(a_n[on] - theta), initial=0.0)))
+        if not float(scene.load.f_n(np.array([theta]))[0]) > 0.0:
+            failures.append(f"the load does not press the run s = {run.s_start:.6g}..{run.s_end:.6g} onto the "
+                            "obstacle (f_n <= 0 along it)")
+    if not worst <= CONTINUUM_ODE_RTOL:
+        failures.append(f"obstacle contact off by {worst:.2e} (a node below an obstacle, or a grounded node off "
+                        f"its line or its slope) > {CONTINUUM_ODE_RTOL:g}")
+    return worst
