@@ -1,7 +1,8 @@
 """The continuum method against the discrete solve and against a mooring-line library, in one run.
 
 1. **Smooth cases through solve()** (L/x0 = 1.5, level supports): ``solve(scene, method="continuum")``
-   (sampled at N = 100, with its independent RK4 check) against ``solve(scene)`` at N = 100 (the
+   (sampled at N = 100, with its independent check: Gauss quadrature of the exact force balance for the
+   catenary's dead load, RK4 for the others) against ``solve(scene)`` at N = 100 (the
    default discrete method), timed alternately, median of REPEATS after a warm-up; the ratio is the
    figure of merit (targets: a catenary faster than discrete, a general smooth solve within 3x).
 2. **The mooring-line baseline**: the inextensible catenary without and with seabed contact, timed
@@ -10,8 +11,9 @@
    MoorPy's EA set so large (1e14 w L) that its elastic stretch is below 1e-13 relative.  eqopt is
    timed twice: its closed-form engine alone (``eqopt.theory.continuum.continuum_equilibrium``: the
    same work as MoorPy plus sampling the shape at N + 1 points) and the full ``solve()`` (which adds
-   the scene checks and the independent RK4 check of the answer).  The support forces are compared
-   (relative difference to the largest force).
+   the scene checks and the independent check of the answer, also timed alone, and its RK4 route on the
+   same answer for comparison); all of a row's times are taken in turn in every repeat.  The support
+   forces are compared (relative difference to the largest force).
 
 3. **rtol in a sweep**: a 13-point catenary sweep over L/x0 = 1.2 ... 1.8 and a 13-point g - h sweep over
    h/g = 0 ... 0.3 (L/x0 = 1.5), plain (N = 100, warm) against ``rtol=1e-6`` with warm starts (the N of
@@ -37,6 +39,7 @@ import numpy as np
 
 import eqopt
 from eqopt import Bridge, Gravity, Ground, Pressure, Scene
+from eqopt.solvers.continuum_check import check_continuum
 from eqopt.theory.continuum import continuum_equilibrium
 
 OUT = Path(__file__).resolve().parent / "output"
@@ -69,14 +72,18 @@ def _median_pair(fa, fb, repeats):
     return statistics.median(ta), statistics.median(tb)
 
 
-def _median(f, repeats):
-    f()
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
+def _median_cycle(fns, repeats):
+    """Median times of the callables ``fns``, called in turn in every repeat after a warm-up (so that all of
+    them see the same machine load, and their ratios are measured in one run)."""
+    for f in fns:
         f()
-        ts.append(time.perf_counter() - t0)
-    return statistics.median(ts)
+    ts = [[] for _ in fns]
+    for _ in range(repeats):
+        for f, t in zip(fns, ts):
+            t0 = time.perf_counter()
+            f()
+            t.append(time.perf_counter() - t0)
+    return [statistics.median(t) for t in ts]
 
 
 def smooth_rows(repeats):
@@ -106,17 +113,22 @@ def mooring_rows(repeats):
         sc = Scene(L, span, Gravity(w), segments=100, ground=None if seabed is None else Ground(seabed))
         res = eqopt.solve(sc, method="continuum")
         row = {"case": label, "status": res.status.value, "moorpy": moorpy_catenary is not None}
-        t_engine = _median(lambda: continuum_equilibrium(sc), repeats)
-        t_solve = _median(lambda: eqopt.solve(sc, method="continuum"), repeats)
-        t_disc = _median(lambda: eqopt.solve(sc), repeats)
-        row.update(t_engine=t_engine, t_solve=t_solve, t_disc=t_disc)
+        state = res.evidence.continuum_state
+        fns = [lambda: continuum_equilibrium(sc), lambda: eqopt.solve(sc, method="continuum"),
+               lambda: eqopt.solve(sc), lambda: check_continuum(sc, res.nodes, res.tension, state),
+               lambda: check_continuum(sc, res.nodes, res.tension, state, route="rk4")]
         if moorpy_catenary is not None:
             EA = 1e14 * w * L
             cb = 0.0 if seabed is not None else -100.0 * L   # CB < 0: no seabed within reach
 
             def mp():
                 return moorpy_catenary(x0, y0, L, EA, w, CB=cb, Tol=1e-12 * L, nNodes=2)
-            t_mp = _median(mp, repeats)
+            fns.append(mp)
+        times = _median_cycle(fns, repeats)
+        t_engine, t_solve, t_disc, t_check, t_rk4 = times[:5]
+        row.update(t_engine=t_engine, t_solve=t_solve, t_disc=t_disc, t_check=t_check, t_rk4=t_rk4)
+        if moorpy_catenary is not None:
+            t_mp = times[5]
             fAH, fAV, fBH, fBV, info = mp()
             # MoorPy gives the line's forces on its ends; eqopt's reactions are the supports' forces on the line
             ref = np.array([[-fAH, -fAV], [-fBH, -fBV]])
@@ -125,8 +137,8 @@ def mooring_rows(repeats):
                        lbot_moorpy=float(info.get("LBot", 0.0)), lbot_eqopt=res.grounded_length,
                        engine_ratio=t_engine / t_mp, solve_ratio=t_solve / t_mp)
             print(f"{label:30s} MoorPy {1e3 * t_mp:6.3f} ms, eqopt engine {1e3 * t_engine:6.3f} ms "
-                  f"({t_engine / t_mp:5.2f}x), solve {1e3 * t_solve:6.2f} ms, discrete {1e3 * t_disc:6.2f} ms; "
-                  f"forces differ by {row['force_rdiff']:.1e}", file=sys.stderr, flush=True)
+                  f"({t_engine / t_mp:5.2f}x), solve {1e3 * t_solve:6.2f} ms ({t_solve / t_mp:5.2f}x), discrete "
+                  f"{1e3 * t_disc:6.2f} ms; forces differ by {row['force_rdiff']:.1e}", file=sys.stderr, flush=True)
         rows.append(row)
     return rows
 
@@ -173,7 +185,7 @@ def write_markdown(path, smooth, mooring, repeats, rtol=()):
              f"One run, median of {repeats} alternating repeats after a warm-up; machine load average "
              f"{load:.1f} (2 cores, shared).  Generated by `studies/bench_continuum.py`.", "",
              "## Smooth cases through `solve()` (L/x0 = 1.5, N = 100)", "",
-             "| case | status | check (RK4 mismatch) | discrete | discrete distance from it / x0 | continuum ms "
+             "| case | status | check mismatch | discrete | discrete distance from it / x0 | continuum ms "
              "| discrete ms | ratio |", "|---|---|---|---|---|---|---|---|"]
     for r in smooth:
         lines.append(f"| {r['case']} | {r['status']} | {r['check']:.1e} | {r['discrete_method']} | "
@@ -183,20 +195,24 @@ def write_markdown(path, smooth, mooring, repeats, rtol=()):
     if not all(r["moorpy"] for r in mooring):
         lines += ["MoorPy is not installed (`pip install moorpy`): only eqopt's own times are listed.", ""]
     lines += ["| case | status | MoorPy ms | eqopt engine ms | engine / MoorPy | solve() ms | solve / MoorPy "
-              "| discrete N=100 ms | support forces, rel. diff. | grounded length MoorPy / eqopt |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+              "| check ms (RK4 route ms) | discrete N=100 ms | support forces, rel. diff. "
+              "| grounded length MoorPy / eqopt |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in mooring:
+        check = f"{1e3 * r['t_check']:.3f} ({1e3 * r['t_rk4']:.3f})"
         if r["moorpy"]:
             lines.append(f"| {r['case']} | {r['status']} | {1e3 * r['t_moorpy']:.3f} | {1e3 * r['t_engine']:.3f} | "
-                         f"{r['engine_ratio']:.2f} | {1e3 * r['t_solve']:.2f} | {r['solve_ratio']:.1f} | "
+                         f"{r['engine_ratio']:.2f} | {1e3 * r['t_solve']:.2f} | {r['solve_ratio']:.1f} | {check} | "
                          f"{1e3 * r['t_disc']:.2f} | {r['force_rdiff']:.1e} | {r['lbot_moorpy']:.6g} / "
                          f"{r['lbot_eqopt']:.6g} |")
         else:
             lines.append(f"| {r['case']} | {r['status']} | - | {1e3 * r['t_engine']:.3f} | - | "
-                         f"{1e3 * r['t_solve']:.2f} | - | {1e3 * r['t_disc']:.2f} | - | - |")
-    lines += ["", "The engine is the closed form (brentq on one unknown for a level seabed) plus sampling the "
-              "shape at N + 1 = 101 points; `solve()` adds the scene and option checks and the independent RK4 "
-              "check of every link (the larger part of its time).", ""]
+                         f"{1e3 * r['t_solve']:.2f} | - | {check} | {1e3 * r['t_disc']:.2f} | - | - |")
+    lines += ["", "All times of a row are measured in turn in every repeat (the same machine load).  The engine is "
+              "the closed form (brentq on one unknown for a level seabed) plus sampling the shape at N + 1 = 101 "
+              "points; `solve()` adds the scene and option checks, the independent check of every link "
+              "(`check ms`: for this dead load the exact force balance and Gauss quadrature of the tangent; in "
+              "brackets the RK4 route it replaced, timed on the same answer) and the result's readouts.", ""]
     if rtol:
         lines += ["## `rtol=1e-6` in a 13-point sweep (directions up, N = 100 for the plain sweep)", "",
                   "| sweep | plain s | rtol, warm s | ratio | rtol, from scratch s | ratio | N (warm) | N (scratch) "
