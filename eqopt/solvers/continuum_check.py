@@ -97,21 +97,19 @@ def check_continuum(scene: Scene, nodes: np.ndarray, tension: np.ndarray, state:
     runs = tuple(state[2]) if len(state) > 2 else ()
     a_n, T_n = (np.asarray(v, dtype=float) for v in state[:2])
     if r.shape != (N + 1, 2) or T.shape != (N,) or a_n.shape != (N + 1,) or T_n.shape != (N + 1,) or not (
-            np.all(np.isfinite(r)) and np.all(np.isfinite(T)) and np.all(np.isfinite(a_n))
-            and np.all(np.isfinite(T_n))):
+            np.isfinite(r).all() and np.isfinite(T).all() and np.isfinite(a_n).all() and np.isfinite(T_n).all()):
         return bad
     x0 = scene.x0
-    t_ref = max(float(np.max(np.abs(T))), float(np.max(np.abs(T_n))), 1e-300)
+    t_ref = max(float(np.abs(T).max()), float(np.abs(T_n).max()), 1e-300)
     links = _Links(scene, r, a_n, T_n, runs)
     dead = _dead_load_ends(scene, links, x0, t_ref) if route != "rk4" else None
     end = dead[0] if dead is not None else _rk4_ends(scene, links, x0, t_ref)
     ux, uy, ua, uT, mid = end
-    mismatch = max(float(np.max(np.hypot(ux - r[1:, 0], uy - r[1:, 1]))) / x0,
-                   float(np.max(np.abs(ua - a_n[1:]))),
-                   float(np.max(np.abs(uT - T_n[1:]))) / t_ref,
-                   float(np.max(np.abs(mid - T))) / t_ref)
-    miss = max(float(np.hypot(*r[0])), float(np.hypot(*(r[-1] - np.array(scene.span))))) / x0
-    compression = float(max(-min(np.min(T), np.min(T_n)), 0.0) / t_ref)
+    mismatch = max(float(np.hypot(ux - r[1:, 0], uy - r[1:, 1]).max()) / x0, float(np.abs(ua - a_n[1:]).max()),
+                   float(np.abs(uT - T_n[1:]).max()) / t_ref, float(np.abs(mid - T).max()) / t_ref)
+    (ax, ay), (bx, by) = r[0].tolist(), r[-1].tolist()
+    miss = max(math.hypot(ax, ay), math.hypot(bx - scene.x0, by - scene.y0)) / x0
+    compression = max(-min(float(T.min()), float(T_n.min())), 0.0) / t_ref
     crossings = _crossings(r)
     failures = []
     penetration = _contact_defects(scene, r, a_n, runs, failures)
@@ -133,7 +131,7 @@ def _crossings(r: np.ndarray) -> int:
     so non-adjacent links project on disjoint intervals and cannot meet: no pairwise test is needed."""
     d = np.diff(r, axis=0)
     angle = np.arctan2(d[:, 1], d[:, 0])
-    if float(np.ptp(angle)) < math.pi - TURNING_MARGIN:
+    if float(angle.max() - angle.min()) < math.pi - TURNING_MARGIN:
         return 0
     return int(crossing_link_pairs(r).shape[0])
 
@@ -192,8 +190,9 @@ def _dead_load_vector(load):
         c, s = _PROBE_COS[:, None], _PROBE_SIN[:, None]
         fn, ft = np.asarray(load.f_n(A, S), dtype=float), np.asarray(load.f_t(A, S), dtype=float)
     Fx, Fy = ft * c - fn * s, ft * s + fn * c
-    scale = max(float(load.scale), float(np.max(np.abs(Fx))), float(np.max(np.abs(Fy))), 1e-300)
-    if not max(float(np.max(np.ptp(Fx, axis=0))), float(np.max(np.ptp(Fy, axis=0)))) <= DEAD_LOAD_RTOL * scale:
+    scale = max(float(load.scale), float(np.abs(Fx).max()), float(np.abs(Fy).max()), 1e-300)
+    spread = max(float((Fx.max(axis=0) - Fx.min(axis=0)).max()), float((Fy.max(axis=0) - Fy.min(axis=0)).max()))
+    if not spread <= DEAD_LOAD_RTOL * scale:    # the vector turns with the slope: not a dead load after all
         return None
     if load.is_slope_only:
         zero = int(np.argmin(np.abs(DEAD_PROBE_ANGLES)))
@@ -283,8 +282,8 @@ def _dead_pass(links, F, uniform, k, orders):
 
 
 def _gap(u, v, x0, t_ref):
-    return max(float(np.max(np.hypot(u[0] - v[0], u[1] - v[1]))) / x0, float(np.max(np.abs(u[2] - v[2]))),
-               float(np.max(np.abs(u[3] - v[3]))) / t_ref, float(np.max(np.abs(u[4] - v[4]))) / t_ref)
+    return max(float(np.hypot(u[0] - v[0], u[1] - v[1]).max()) / x0, float(np.abs(u[2] - v[2]).max()),
+               float(np.abs(u[3] - v[3]).max()) / t_ref, float(np.abs(u[4] - v[4]).max()) / t_ref)
 
 
 def _dead_load_ends(scene, links, x0, t_ref):
@@ -292,7 +291,7 @@ def _dead_load_ends(scene, links, x0, t_ref):
     parts every link was split into, or None where it does not apply (not a dead load, a reported tension
     <= 0, a quadrature that does not settle by GAUSS_MAX_SPLIT)."""
     F = _dead_load_vector(links.load)
-    if F is None or not float(np.min(links.start[3])) > 0.0:
+    if F is None or not float(links.start[3].min()) > 0.0:
         return None
     uniform = links.load.is_slope_only
     k = 1
@@ -370,10 +369,10 @@ def _rk4_pieces(links) -> tuple[list, np.ndarray]:
 def _contact_defects(scene: Scene, r: np.ndarray, a_n: np.ndarray, runs, failures: list) -> float:
     """Nodes below an obstacle, grounded nodes off their line or not along it, a run not pressed onto it."""
     x0, L = scene.x0, scene.length
-    s = np.linspace(0.0, L, r.shape[0])
+    s = np.linspace(0.0, L, r.shape[0]) if runs else None
     worst = 0.0
     for ob in scene.all_obstacles:
-        worst = max(worst, float(max(-np.min(ob.signed_distance(r)), 0.0)) / x0)
+        worst = max(worst, max(-float(ob.signed_distance(r).min()), 0.0) / x0)
     for run in runs:
         ob = scene.all_obstacles[run.obstacle]
         n = np.asarray(ob.normal, dtype=float)

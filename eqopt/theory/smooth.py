@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, partial
 from enum import Enum
 from typing import Callable
 
@@ -355,18 +355,19 @@ def _extremum(curve, s, depth, i, a_chord, sign):
     return max(float(sign * (xr[0] * ey - yr[0] * ex)), float(sign * depth[i]))
 
 
+def _sag_and_rise(curve, s, x, y, a_chord):
+    """(sag, rise) of the curve sampled at s: the sampled extremes of the distance below the chord, refined."""
+    depth = x * math.sin(a_chord) - y * math.cos(a_chord)  # distance below the chord line
+    return (_extremum(curve, s, depth, int(np.argmax(depth)), a_chord, 1.0),
+            _extremum(curve, s, depth, int(np.argmin(depth)), a_chord, -1.0))
+
+
 def _finish(scene, curve, used, steps, method):
     length, x0, y0 = scene.length, scene.x0, scene.y0
     s = np.linspace(0.0, length, CHECK_POINTS)
     x, y, a, t = curve.evaluate(s)
     res = max(abs(float(x[-1]) - x0), abs(float(y[-1]) - y0)) / length    # s[-1] is exactly L
-    a_chord = math.atan2(y0, x0)
-
-    def extrema():
-        depth = x * math.sin(a_chord) - y * math.cos(a_chord)  # distance below the chord line
-        return (_extremum(curve, s, depth, int(np.argmax(depth)), a_chord, 1.0),
-                _extremum(curve, s, depth, int(np.argmin(depth)), a_chord, -1.0))
-
+    extrema = partial(_sag_and_rise, curve, s, x, y, math.atan2(y0, x0))
     min_t = float(np.min(t))
     if isinstance(curve, Collocated):
         min_t = min(min_t, float(np.min(curve.T)))
