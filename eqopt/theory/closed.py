@@ -85,14 +85,14 @@ def identify(load) -> Classical | None:
         return None
     if fn.shape != _PROBE.shape or ft.shape != _PROBE.shape:
         return None
-    scale = max(float(np.max(np.abs(fn))), float(np.max(np.abs(ft))), 1e-300)
+    scale = max(float(np.abs(fn).max()), float(np.abs(ft).max()), 1e-300)
     tol = IDENTIFY_RTOL * scale
 
     def clean(v):
         return 0.0 if abs(v) <= tol else float(v)
 
     def fits(kn, kt):
-        return (float(np.max(np.abs(_BASIS_N @ kn - fn))) <= tol and float(np.max(np.abs(_BASIS_T @ kt - ft))) <= tol
+        return (float(np.abs(_BASIS_N @ kn - fn).max()) <= tol and float(np.abs(_BASIS_T @ kt - ft).max()) <= tol
                 and abs(kn[0] - kt[0]) <= tol)
 
     guess = _term_intensities(load)
