@@ -195,3 +195,17 @@ def test_identify_verifies_its_guess(monkeypatch):
     monkeypatch.setattr(closed, "_term_intensities", lambda load: (5.0, 0.0, 0.0, 0.0))
     got = closed.identify(Gravity(1.0) - Pressure(0.3))
     assert got.g == pytest.approx(1.0, abs=1e-13) and got.h == pytest.approx(-0.3, abs=1e-13)
+
+
+def test_links_are_cut_at_the_kinks_of_an_array_weight_profile(monkeypatch):
+    """An array profile is interpolated linearly: g(s) has kinks at its samples (here at s/L = 1/3, 2/3, inside
+    links at N = 5), where quadrature converges only algebraically.  Cut there, every piece is smooth and the
+    Gauss route settles at once and agrees with RK4; without the cuts it needs >= 64 parts per link (or never
+    settles).  The cuts come from the load model, not from the answer."""
+    scene = Scene(1.5, (1.0, 0.0), Weight([1.0, 2.0, 2.0, 1.0]), segments=5)
+    nodes, tension, state = _answer(scene)
+    dead, rk4, t_ref = _ends(scene, nodes, tension, state)
+    assert dead is not None and dead[1] <= 2 and cc._gap(dead[0], rk4, scene.x0, t_ref) < AGREE
+    monkeypatch.setattr(cc, "_weight_kinks", lambda scene: [])
+    uncut, _, _ = _ends(scene, nodes, tension, state)
+    assert uncut is None or uncut[1] >= 64

@@ -137,11 +137,12 @@ def _crossings(r: np.ndarray) -> int:
 
 
 class _Links:
-    """Every link [s_i, s_i + l] split at the touchdowns inside it (a short run may lie inside one link):
-    ``bounds`` (K + 2, N) the piece ends for K touchdowns (pieces of zero length where a link holds fewer),
-    ``grounded`` (K + 1, N) whether each piece lies on a run, ``pieces`` the non-empty ones (piece number,
-    links, which of them lie on a run or None), ``mid_piece`` the piece holding each link's midpoint; and
-    the reported start states."""
+    """Every link [s_i, s_i + l] cut at the touchdowns inside it (a short run may lie inside one link) and at
+    the sample points of a weight profile given as an array (linearly interpolated: not smooth there), so that
+    every piece's equations are smooth: ``bounds`` (K + 2, N) the piece ends for up to K cuts per link (pieces
+    of zero length where a link has fewer), ``grounded`` (K + 1, N) whether each piece lies on a run,
+    ``pieces`` the non-empty ones (piece number, links, which of them lie on a run or None), ``mid_piece`` the
+    piece holding each link's midpoint; and the reported start states."""
 
     def __init__(self, scene, r, a_n, T_n, runs):
         N = scene.segments
@@ -150,15 +151,18 @@ class _Links:
         self.start = (r[:-1, 0], r[:-1, 1], a_n[:-1], T_n[:-1])
         self.runs = runs
         end = self.s0 + self.l
-        if not runs:        # one free piece per link
+        cuts = sorted({s for run in runs for s in (run.s_start, run.s_end)} | set(_weight_kinks(scene)))
+        if not cuts:        # one free piece per link
             self.bounds = np.array([self.s0, end])
             self.grounded = np.zeros((1, N), dtype=bool)
             self.pieces = [(0, slice(None), None)]
             self.mid_piece = np.zeros(N, dtype=int)
             return
-        touchdowns = [s_td for run in runs for s_td in (run.s_start, run.s_end)]
-        b = self.bounds = np.sort(np.array([self.s0, end] + [np.where((self.s0 < s_td) & (s_td < end), s_td, end)
-                                                                 for s_td in touchdowns]), axis=0)
+        B = np.array(cuts)
+        first, last = np.searchsorted(B, self.s0, side="right"), np.searchsorted(B, end, side="left")
+        rows = [np.where(first + j < last, B[np.minimum(first + j, B.size - 1)], end)
+                for j in range(int(np.max(last - first)))]
+        b = self.bounds = np.array([self.s0] + rows + [end])       # non-decreasing down each column
         centre = 0.5 * (b[:-1] + b[1:])
         self.grounded = np.zeros(centre.shape, dtype=bool)
         for run in runs:
@@ -172,6 +176,16 @@ class _Links:
                 self.pieces.append((j, slice(None) if idx.size == N else idx, on if on.any() else None))
         mid = self.s0 + 0.5 * self.l
         self.mid_piece = np.argmax((b[:-1] <= mid) & (mid <= b[1:]) & (length > 0.0), axis=0)
+
+
+def _weight_kinks(scene) -> list[float]:
+    """Arc lengths of the inner sample points of the load's array weight profiles (where g(s) has kinks)."""
+    out = []
+    for term in scene.load.terms:
+        profile = getattr(term, "profile", None)
+        if profile is not None and profile.is_array():
+            out.extend((np.linspace(0.0, 1.0, len(profile.source))[1:-1] * scene.length).tolist())
+    return out
 
 
 # ---- the dead-load route ---------------------------------------------------------------------------
@@ -228,17 +242,34 @@ def _rule(k, orders):
 
 
 def _load_integral(F, uniform, L, s_a, tau, k, order):
-    """int_{s_a}^{s_a + tau} F ds (components, shaped like tau): exact for a uniform F, else composite Gauss
-    (GAUSS_ORDERS[order], ``k`` equal parts of [0, tau])."""
+    """int_{s_a}^{s_a + tau} F ds for one tau (m,) per link (components): exact for a uniform F, else composite
+    Gauss (GAUSS_ORDERS[order], ``k`` equal parts of [0, tau])."""
     if uniform:
         fx, fy = F(None)
         return fx * tau, fy * tau
     u, W = _rule(k, (order,))
-    shape = np.shape(tau)
-    tt = np.reshape(tau, (s_a.size, -1))
-    sigma = (s_a[:, None, None] + tt[:, :, None] * u[None, None, :]) / L
+    sigma = (s_a[:, None] + tau[:, None] * u[None, :]) / L
     fx, fy = (np.broadcast_to(np.asarray(v, dtype=float), sigma.shape) for v in F(sigma))
-    return np.reshape(tt * (fx @ W[:, 0]), shape), np.reshape(tt * (fy @ W[:, 0]), shape)
+    return tau * (fx @ W[:, 0]), tau * (fy @ W[:, 0])
+
+
+def _node_integrals(F, uniform, L, s_a, d, k, order, u):
+    """int_{s_a}^{s_a + tau} F ds at the quadrature nodes tau = d u of a piece of length d split into k parts
+    (components (m, P)): exact for a uniform F; else the part integrals by Gauss, summed up to each node's
+    part, plus Gauss from the part's start to the node (k n^2 evaluations per link, not (k n)^2)."""
+    tau = d[:, None] * u[None, :]
+    if uniform:
+        fx, fy = F(None)
+        return fx * tau, fy * tau
+    x, w = _GAUSS[order]
+    h = d / k
+    start = s_a[:, None] + h[:, None] * np.arange(k)[None, :]                       # (m, k) part starts
+    sig = (start[:, :, None] + h[:, None, None] * x[None, None, :]) / L               # (m, k, n)
+    parts = [h[:, None] * (np.broadcast_to(np.asarray(v, dtype=float), sig.shape) @ w) for v in F(sig)]
+    sig = (start[:, :, None, None] + h[:, None, None, None] * x[None, None, :, None] * x[None, None, None, :]) / L
+    inside = [(h[:, None, None] * x[None, None, :]) * (np.broadcast_to(np.asarray(v, dtype=float), sig.shape) @ w)
+              for v in F(sig)]                                                         # (m, k, n)
+    return tuple(((np.cumsum(p, axis=1) - p)[:, :, None] + i).reshape(d.size, -1) for p, i in zip(parts, inside))
 
 
 def _dead_pass(links, F, uniform, k, orders):
@@ -262,7 +293,7 @@ def _dead_pass(links, F, uniform, k, orders):
         # free: T t = T_a t_a + int F; the position by quadrature of the tangent
         vx, vy = T0 * ca, T0 * sa
         t_mid = np.hypot(vx + gmx, vy + gmy)
-        qx, qy = _load_integral(F, uniform, L, s_a, d[:, None] * u[None, :], k, orders[0])
+        qx, qy = _node_integrals(F, uniform, L, s_a, d, k, orders[0], u)
         px, py = vx[:, None] + qx, vy[:, None] + qy
         norm = np.hypot(px, py)
         dx, dy = d[:, None] * ((px / norm) @ W), d[:, None] * ((py / norm) @ W)
