@@ -13,15 +13,17 @@ rad).  Nothing the engine computed besides that reported state is used.  Two rou
   tangent v / |v| over the link (all links at once; a non-uniform weight's inner integral of F by
   Gauss too).  Two orders (GAUSS_ORDERS) are compared, and every link split into 2, 4, ... equal
   parts until they agree to CHECK_REFINE_RTOL times the accepted mismatch, so that a slack or nearly
-  vertical link (the integrand's complex singularity close to it) cannot pass under-resolved.  On a
-  grounded run (a string on a frictionless line) the pieces are exact: straight, T' = F . t.
+  vertical link (the integrand's complex singularity close to it) cannot pass under-resolved.  Links are
+  cut at the sample points of an array weight profile (linear interpolation: g has kinks there), so that
+  every piece is smooth.  On a grounded run (a string on a frictionless line) the pieces are exact:
+  straight, T' = F . t.
 * **everything else** (pressure, bridge, wind, slope loads) and whatever the first route does not
   cover (a tension <= 0 reported, a quadrature that does not settle by GAUSS_MAX_SPLIT): classical
   RK4 of alpha' = f_n / T, T' = f_t, x' = cos alpha, y' = sin alpha, all links at once, step doubling
   until two resolutions agree.
 
-On a grounded run the equations are those of a string lying on the line (alpha' = 0, T' = f_t) and a
-link holding a touchdown is integrated in pieces split there.  Besides ``force``: ``stretch`` the miss
+On a grounded run the equations are those of a string lying on the line (alpha' = 0, T' = f_t); both
+routes integrate a link holding a touchdown (or an array profile's sample) in pieces split there.  Besides ``force``: ``stretch`` the miss
 of the end nodes at the supports (relative to x0), ``compression`` the most negative tension relative
 to the largest, ``penetration`` the deepest node below an obstacle and the largest distance of a
 grounded node from its line or of its slope from the line's (relative to x0 / rad); a grounded run
@@ -64,8 +66,8 @@ GAUSS_ORDERS = (6, 10)
 #: ... links are split into 2, 4, ... and at most this many equal parts before the route gives up and the
 #: RK4 route checks the answer: 256 parts of 16 nodes are the RK4 route's budget of CHECK_MAX_SUBSTEPS
 #: steps per link (measured: N = 100 catenaries settle unsplit; L/x0 = 20 at N = 4 needs 64 parts, the
-#: seabed line of tests/test_continuum_ground.py at N = 5 32; a weight profile with kinks inside the links
-#: converges only algebraically)
+#: seabed line of tests/test_continuum_ground.py at N = 5 32; a weight profile with kinks inside a piece would
+#: converge only algebraically, hence the cuts at an array profile's samples)
 GAUSS_MAX_SPLIT = 256
 #: slopes and arc-length fractions at which the load vector F = f_t t + f_n n must not depend on the slope
 #: (to DEAD_LOAD_RTOL of the load scale: the formulas' rounding) for the dead-load route to be taken
