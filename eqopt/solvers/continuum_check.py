@@ -141,24 +141,27 @@ def _crossings(r: np.ndarray) -> int:
 class _Links:
     """Every link [s_i, s_i + l] cut at the touchdowns inside it (a short run may lie inside one link) and at
     the sample points of a weight profile given as an array (linearly interpolated: not smooth there), so that
-    every piece's equations are smooth: ``bounds`` (K + 2, N) the piece ends for up to K cuts per link (pieces
-    of zero length where a link has fewer), ``grounded`` (K + 1, N) whether each piece lies on a run,
-    ``pieces`` the non-empty ones (piece number, links, which of them lie on a run or None), ``mid_piece`` the
-    piece holding each link's midpoint; and the reported start states."""
+    every piece's equations are smooth.  ``bounds`` (K + 2, N): the piece ends for up to K cuts per link
+    (pieces of zero length where a link has fewer; the first piece of every link is not empty, the cuts lie
+    strictly inside); ``grounded`` (K + 1, N): whether each piece lies on a run.  The non-empty pieces, flat
+    and piece number by piece number (the first N are the links' first pieces, in order): ``link``, start
+    ``s_a``, length ``d``, ``on`` a run, ``here`` holding the link's midpoint, and ``levels`` the slices of
+    each piece number.  And the reported start states."""
 
     def __init__(self, scene, r, a_n, T_n, runs):
         N = scene.segments
-        self.L, self.l, self.load = scene.length, scene.length / N, scene.load
+        self.L, self.l, self.load, self.N = scene.length, scene.length / N, scene.load, N
         self.s0 = np.arange(N) * self.l
+        self.s_mid = self.s0 + 0.5 * self.l
         self.start = (r[:-1, 0], r[:-1, 1], a_n[:-1], T_n[:-1])
         self.runs = runs
         end = self.s0 + self.l
         cuts = sorted({s for run in runs for s in (run.s_start, run.s_end)} | set(_weight_kinks(scene)))
         if not cuts:        # one free piece per link
-            self.bounds = np.array([self.s0, end])
-            self.grounded = np.zeros((1, N), dtype=bool)
-            self.pieces = [(0, slice(None), None)]
-            self.mid_piece = np.zeros(N, dtype=int)
+            self.bounds, self.grounded = np.array([self.s0, end]), np.zeros((1, N), dtype=bool)
+            self.link, self.s_a, self.d = np.arange(N), self.s0, np.full(N, self.l)
+            self.on, self.here, self.any_on = np.zeros(N, dtype=bool), np.ones(N, dtype=bool), False
+            self.levels = [slice(0, N)]
             return
         B = np.array(cuts)
         first, last = np.searchsorted(B, self.s0, side="right"), np.searchsorted(B, end, side="left")
@@ -170,14 +173,15 @@ class _Links:
         for run in runs:
             self.grounded |= (centre > run.s_start) & (centre < run.s_end)
         length = b[1:] - b[:-1]
-        self.pieces = []
-        for j in range(length.shape[0]):
-            idx = np.flatnonzero(length[j] > 0.0)
-            if idx.size:
-                on = self.grounded[j, idx]
-                self.pieces.append((j, slice(None) if idx.size == N else idx, on if on.any() else None))
-        mid = self.s0 + 0.5 * self.l
-        self.mid_piece = np.argmax((b[:-1] <= mid) & (mid <= b[1:]) & (length > 0.0), axis=0)
+        here = (b[:-1] <= self.s_mid) & (self.s_mid <= b[1:]) & (length > 0.0)
+        here &= np.cumsum(here, axis=0) == 1                        # the first piece holding it
+        keep = length > 0.0                 # row-major: piece number by piece number, links in order
+        self.link = np.nonzero(keep)[1]
+        self.s_a, self.d, self.on, self.here = b[:-1][keep], length[keep], self.grounded[keep], here[keep]
+        self.any_on = bool(self.on.any())
+        counts = keep.sum(axis=1).tolist()
+        ends = np.cumsum(counts).tolist()
+        self.levels = [slice(e - c, e) for e, c in zip(ends, counts) if c]
 
 
 def _weight_kinks(scene) -> list[float]:
@@ -277,40 +281,44 @@ def _node_integrals(F, uniform, L, s_a, d, k, order, u):
 def _dead_pass(links, F, uniform, k, orders):
     """Every link's end state and mid tension with every piece split into k parts: positions (N, R) for
     the R Gauss rules ``orders`` at once (a uniform load: slopes and tensions are then exact), or one rule
-    for the inner integrals of a non-uniform weight as well."""
-    L, l = links.L, links.l
-    x, y = (np.repeat(v[:, None], len(orders), axis=1) for v in links.start[:2])
-    a, T = (v.copy() for v in links.start[2:])
-    mid = np.empty(a.shape)
-    s_mid = links.s0 + 0.5 * l
+    for the inner integrals of a non-uniform weight as well.  The integrals of F over the pieces do not
+    depend on the state, so they are taken for all pieces at once; the slope and tension are carried from
+    piece to piece (T t = T_a t_a + int F; on a run T = T_a + int F . t along the line); then every
+    piece's tangent is integrated at once."""
+    L, N, o = links.L, links.N, orders[0]
+    lk, s_a, d, on = links.link, links.s_a, links.d, links.on
     u, W = _rule(k, orders)
-    b = links.bounds
-    for j, idx, on_line in links.pieces:
-        s_a, d = b[j][idx], b[j + 1][idx] - b[j][idx]
-        a0, T0 = a[idx], T[idx]
-        ca, sa = np.cos(a0), np.sin(a0)
-        here = links.mid_piece[idx] == j
-        gmx, gmy = _load_integral(F, uniform, L, s_a, s_mid[idx] - s_a, k, orders[0])
-        gx, gy = _load_integral(F, uniform, L, s_a, d, k, orders[0])
-        # free: T t = T_a t_a + int F; the position by quadrature of the tangent
-        vx, vy = T0 * ca, T0 * sa
-        t_mid = np.hypot(vx + gmx, vy + gmy)
-        qx, qy = _node_integrals(F, uniform, L, s_a, d, k, orders[0], u)
-        px, py = vx[:, None] + qx, vy[:, None] + qy
-        norm = np.hypot(px, py)
-        dx, dy = d[:, None] * ((px / norm) @ W), d[:, None] * ((py / norm) @ W)
-        ex, ey = vx + gx, vy + gy
+    gx, gy = _load_integral(F, uniform, L, s_a, d, k, o)
+    a, T = (v.copy() for v in links.start[2:])
+    ca, sa, Ta = np.empty(d.size), np.empty(d.size), np.empty(d.size)
+    for sl in links.levels:
+        li = lk[sl] if sl.start else slice(None)       # the first level: every link, in order
+        a0, T0 = a[li], T[li]
+        c, s = np.cos(a0), np.sin(a0)
+        ca[sl], sa[sl], Ta[sl] = c, s, T0
+        vx, vy = T0 * c, T0 * s
+        ex, ey = vx + gx[sl], vy + gy[sl]
         a1, T1 = a0 + np.arctan2(vx * ey - vy * ex, vx * ex + vy * ey), np.hypot(ex, ey)
-        if on_line is not None:     # on a run: straight along the line, T' = F . t
-            t_mid = np.where(on_line, T0 + gmx * ca + gmy * sa, t_mid)
-            dx = np.where(on_line[:, None], (d * ca)[:, None], dx)
-            dy = np.where(on_line[:, None], (d * sa)[:, None], dy)
-            a1 = np.where(on_line, a0, a1)
-            T1 = np.where(on_line, T0 + gx * ca + gy * sa, T1)
-        mid[idx] = np.where(here, t_mid, mid[idx])
-        x[idx] += dx
-        y[idx] += dy
-        a[idx], T[idx] = a1, T1
+        if links.any_on:
+            g = on[sl]
+            a1, T1 = np.where(g, a0, a1), np.where(g, T0 + gx[sl] * c + gy[sl] * s, T1)
+        a[li], T[li] = a1, T1
+    vx, vy = Ta * ca, Ta * sa
+    qx, qy = _node_integrals(F, uniform, L, s_a, d, k, o, u)
+    px, py = vx[:, None] + qx, vy[:, None] + qy
+    norm = np.hypot(px, py)
+    dx, dy = d[:, None] * ((px / norm) @ W), d[:, None] * ((py / norm) @ W)
+    gmx, gmy = _load_integral(F, uniform, L, s_a, links.s_mid[lk] - s_a, k, o)
+    t_mid = np.hypot(vx + gmx, vy + gmy)
+    if links.any_on:    # on a run: straight along the line
+        dx, dy = np.where(on[:, None], (d * ca)[:, None], dx), np.where(on[:, None], (d * sa)[:, None], dy)
+        t_mid = np.where(on, Ta + gmx * ca + gmy * sa, t_mid)
+    x, y = links.start[0][:, None] + dx[:N], links.start[1][:, None] + dy[:N]
+    if d.size > N:
+        np.add.at(x, lk[N:], dx[N:])
+        np.add.at(y, lk[N:], dy[N:])
+    mid = np.empty(N)
+    mid[lk[links.here]] = t_mid[links.here]
     return x, y, a, T, mid
 
 
