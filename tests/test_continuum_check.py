@@ -59,6 +59,8 @@ def test_the_routes_agree_on_correct_answers(scene):
     assert dead is not None, "gravity and a weight profile are dead loads: the Gauss route applies"
     assert cc._gap(dead[0], rk4, scene.x0, t_ref) < AGREE
     auto, slow = (check_continuum(scene, nodes, tension, state, route=r) for r in ("auto", "rk4"))
+    # the closed forms and this collocation are exact to ~1e-15 (measured), the Gauss route's own error is
+    # below that: 1e-12 leaves room for rounding; RK4 carries its own error of up to ~1e-10
     assert auto.ok and slow.ok and auto.force < 1e-12 and slow.force < AGREE
 
 
