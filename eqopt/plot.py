@@ -36,7 +36,7 @@ from .files import atomic_write_bytes
 from .loads import Load
 
 __all__ = ["bifurcation", "shape_fan", "phase_portrait", "regime_map", "solution", "sweep_figures", "new_figure",
-           "prepare_sweep_figures"]
+           "prepare_sweep_figures", "SWEEP_FIGURES"]
 
 #: zlib level of the PNGs (0-9; see :func:`_finish`)
 PNG_COMPRESS_LEVEL = 3
@@ -453,14 +453,15 @@ def prepare_sweep_figures(parameter: str, length_ratio: float) -> None:
         _nonsmooth(parameter, length_ratio, True)
 
 
-def sweep_figures(sweep, directory) -> list[Path]:
-    """The standard figures of a sweep written into ``directory``: bifurcation, fan, phase."""
+#: the standard figures of a sweep: file name, drawing function, drawn for a sweep over L/x0 too?
+SWEEP_FIGURES = (("bifurcation.png", bifurcation, False), ("shapes.png", shape_fan, True),
+                 ("phase.png", phase_portrait, False))
+
+
+def sweep_figures(sweep, directory, names=None) -> list[Path]:
+    """The standard figures of a sweep written into ``directory`` (:data:`SWEEP_FIGURES`: bifurcation, fan,
+    phase; the first and last only over a load ratio), or those of them named in ``names``."""
     res = _as_sweep(sweep)
     directory = Path(directory)
-    out = []
-    if res.parameter != "L":
-        out.append(bifurcation(res, directory / "bifurcation.png"))
-    out.append(shape_fan(res, directory / "shapes.png"))
-    if res.parameter != "L":
-        out.append(phase_portrait(res, directory / "phase.png"))
-    return out
+    return [draw(res, directory / name) for name, draw, over_length in SWEEP_FIGURES
+            if (over_length or res.parameter != "L") and (names is None or name in names)]

@@ -137,3 +137,29 @@ def test_figure_worker_failure_is_reported_and_cancel_ends_it(tmp_path):
     w2 = FigureWorker("h", 1.5)
     w2.cancel()
     assert w2.exitcode == 0
+
+
+def test_figure_worker_draws_all_figures_and_reports_a_failed_fork(tmp_path, monkeypatch):
+    """The worker draws the bifurcation itself and the other two figures in a fork of itself (same files as
+    eqopt.plot.sweep_figures in-process, byte for byte); a figure that fails in the fork makes the whole
+    answer an error, so the caller draws in its own process instead of reporting a missing figure."""
+    from eqopt import plot
+    from eqopt.cli.figure_worker import FigureWorker
+    from test_plot_figures import _synthetic_sweep
+
+    res = _synthetic_sweep()
+    w = FigureWorker("h", res.scene.length_ratio)
+    got = w.draw(res, tmp_path)
+    assert got == [str(tmp_path / n) for n in ("bifurcation.png", "shapes.png", "phase.png")], w.error
+    ref = tmp_path / "ref"
+    for path in plot.sweep_figures(res, ref):
+        assert path.read_bytes() == (tmp_path / path.name).read_bytes(), path.name
+
+    def broken(*a, **k):
+        raise RuntimeError("no shapes today")
+
+    monkeypatch.setattr(plot, "SWEEP_FIGURES", tuple((n, broken if n == "shapes.png" else f, o)
+                                                     for n, f, o in plot.SWEEP_FIGURES))
+    w = FigureWorker("h", res.scene.length_ratio)  # forked after the patch: the fork draws with it
+    assert w.draw(res, tmp_path / "again") is None
+    assert "fork failed" in w.error

@@ -7,8 +7,9 @@ shades (the Corollary range and the exact range of the load pair at the scene's 
 machine's second core while the sweep solves; once the sweep is complete, :meth:`FigureWorker.draw`
 sends it the sweep result through a pipe (pickled, ~3 ms; a result that cannot be pickled, e.g. with a
 user's load function, is read back from its folder by the worker) and it writes the same PNGs
-:func:`eqopt.plot.sweep_figures` writes in-process.  On a one-core machine nothing is gained and
-nothing is lost.
+:func:`eqopt.plot.sweep_figures` writes in-process (byte for byte): the bifurcation diagram itself and
+the other two in a fork of itself at the same time (the caller only waits then: ~0.4 s instead of
+~0.7 s on two cores).  On a one-core machine nothing is gained and nothing is lost.
 
 Failure never loses the figures: where ``fork`` is not available (Windows, macOS' default), or the
 worker cannot start, dies or answers with an error, :meth:`FigureWorker.draw` returns None with
@@ -21,6 +22,8 @@ from __future__ import annotations
 import multiprocessing
 import pickle
 import signal
+import traceback
+from pathlib import Path
 
 __all__ = ["FigureWorker", "WORKER_TIMEOUT"]
 
@@ -32,13 +35,13 @@ def _serve(conn, parameter: str, length_ratio: float) -> None:
     """The worker: prepare, wait for a folder (None: cancelled), draw, answer."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
-        from ..plot import prepare_sweep_figures, sweep_figures
+        from ..plot import prepare_sweep_figures
         prepare_sweep_figures(parameter, length_ratio)
         job = conn.recv()
         if job is None:
             return
         sweep, folder = job  # the sweep result itself, or its folder (read back) if it could not be pickled
-        conn.send({"figures": [str(p) for p in sweep_figures(sweep if sweep is not None else folder, folder)]})
+        conn.send({"figures": _draw_in_two(sweep if sweep is not None else folder, folder)})
     except EOFError:  # the caller went away
         return
     except Exception as exc:  # noqa: BLE001 - reported to the caller, who then draws itself
@@ -48,6 +51,35 @@ def _serve(conn, parameter: str, length_ratio: float) -> None:
             pass
     finally:
         conn.close()
+
+
+def _draw_in_two(sweep, folder) -> list[str]:
+    """All the sweep's figures, the first in this process and the others in a fork of it, at the same time
+    (both have matplotlib and the theory loaded, and the caller only waits: two cores for ~0.35 s each
+    instead of one for ~0.7 s).  A fork that fails is reported as an error (the caller draws itself)."""
+    import os
+    from ..plot import SWEEP_FIGURES, _as_sweep, sweep_figures
+    res = _as_sweep(sweep)
+    names = [n for n, _, over_length in SWEEP_FIGURES if over_length or res.parameter != "L"]
+    first, rest = names[:1], names[1:]
+    pid = os.fork() if rest else -1
+    if pid == 0:  # the fork: the other figures, then leave at once (no cleanup of the parent's state)
+        code = 1
+        try:
+            sweep_figures(res, folder, rest)
+            code = 0
+        except BaseException:  # noqa: BLE001 - shown, then reported to the worker by the exit code
+            traceback.print_exc()
+        finally:
+            os._exit(code)
+    paths = sweep_figures(res, folder, first if pid > 0 else names)
+    if pid > 0:
+        _, status = os.waitpid(pid, 0)
+        if os.waitstatus_to_exitcode(status) != 0:
+            raise RuntimeError(f"drawing {', '.join(rest)} in a fork failed (status {status})")
+        paths += [Path(folder) / n for n in rest]
+    order = {n: k for k, n in enumerate(names)}
+    return sorted((str(p) for p in paths), key=lambda p: order[Path(p).name])
 
 
 class FigureWorker:
