@@ -201,6 +201,10 @@ def main() -> None:
                "Answers: summary lines " + ("identical" if res["baseline"]["answer"] == res["current"]["answer"]
                                            else "DIFFER") +
                f"; largest node distance between the two trees' shapes over all 101 points: {same:.3g} x0."]
+        diff = [(a, b) for a, b in zip(res["baseline"]["answer"], res["current"]["answer"]) if a != b]
+        if diff:
+            md += ["", "Lines that differ (baseline, then current):", "", "```"]
+            md += [x for a, b in diff for x in (a, b)] + ["```"]
     md += ["", "Summary of the current tree:", "", "```", *res["current"]["answer"], "```", ""]
     (OUT / "bench_main.md").write_text("\n".join(md))
 

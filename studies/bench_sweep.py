@@ -4,7 +4,7 @@ The built-in tent (L/x0 = 1.5, N = 100, self-contact on) swept h/g = 0 -> 1.2 ->
 0.02 (61 values up, 60 back down = 121 points) with ``eqopt.sweep``:
 
 * warm   : continuation (primal-dual warm starts, step refinement), in memory;
-* warm+io: the same writing the CSV/NPZ/manifest folder (fsync per point);
+* warm+io: the same writing the CSV/NPZ/manifest folder (each shape fsynced, on the writer thread);
 * cold   : every point solved from scratch (``warm=False``), the baseline, in the same run.
 
 One-time costs (imports, CasADi/Clarabel problem construction) are paid by an untimed solve before
@@ -92,7 +92,7 @@ def main() -> None:
         f"| warm (continuation, in memory) | {t_warm:.3f} | {np.median(wt):.2f} / {wt.max():.1f} | "
         f"{sum(p.record.substeps for p in warm.points)} | {n_ok_w}/{len(rows)} | "
         f"{'met' if t_warm <= TARGET else 'MISSED'} (<= {TARGET:g} s) |",
-        f"| warm + files (CSV/NPZ, fsync per point) | {t_io:.3f} | - | - | - | - |",
+        f"| warm + files (CSV/NPZ, fsynced on the writer thread) | {t_io:.3f} | - | - | - | - |",
         f"| cold (every point from scratch) | {t_cold:.3f} | {np.median(ct):.2f} / {ct.max():.1f} | "
         f"{len(rows)} | {n_ok_c}/{len(rows)} | baseline |",
         "",
