@@ -5,7 +5,8 @@ tension vanishes and the slope jumps.  On N links a kink carries a tension of
 the order of one nodal load, q * L / N, while a smooth string carries O(q * L);
 so a node is a kink when its tension is at most
 :data:`~eqopt.tolerances.KINK_TENSION_NODAL` nodal loads and its turning angle
-is at least :data:`~eqopt.tolerances.KINK_MIN_ANGLE` and
+is at least :data:`~eqopt.tolerances.KINK_MIN_ANGLE` (on a nearly straight string:
+:data:`~eqopt.tolerances.KINK_MIN_TURN_FRACTION` of its whole turning) and
 :data:`~eqopt.tolerances.KINK_SHARPNESS` times that of the nodes two and
 three links away (a slope jump, not the discrete turning of a tight curve).
 
@@ -62,11 +63,16 @@ def _neighbour_turn(turn: np.ndarray) -> np.ndarray:
 
 def detect_kinks(scene, nodes: np.ndarray, tension: np.ndarray) -> np.ndarray:
     """Indices of interior nodes that are kinks (see module docstring)."""
+    # the load scale of a node: the largest nodal load of it and its neighbours (a kink's own nodal load can
+    # cancel: at the taut wedge's apex, L/x0 = 1 + 1e-8, gravity and the two arms' pressure balance to 2e-10
+    # while one link away the nodal load is 1.4e-6 and the apex tension 7e-7)
     nodal = _nodal_loads(scene, nodes)
+    nodal = np.maximum(nodal, np.maximum(np.r_[nodal[1:], 0.0], np.r_[0.0, nodal[:-1]]))
     T = np.asarray(tension, dtype=float)
     t_node = np.minimum(T[:-1], T[1:])
     turn = np.abs(turning_angles(nodes))
-    is_kink = (t_node <= tol.KINK_TENSION_NODAL * np.maximum(nodal, 1e-300)) & (turn >= tol.KINK_MIN_ANGLE)
+    floor = max(tol.KINK_NOISE_ANGLE, min(tol.KINK_MIN_ANGLE, tol.KINK_MIN_TURN_FRACTION * float(np.sum(turn))))
+    is_kink = (t_node <= tol.KINK_TENSION_NODAL * np.maximum(nodal, 1e-300)) & (turn >= floor)
     signed = turning_angles(nodes)
     is_kink &= (turn >= tol.KINK_SHARPNESS * _neighbour_turn(turn)) | _alternating(signed)
     idx = np.flatnonzero(is_kink) + 1

@@ -69,8 +69,14 @@ SLACK_RTOL = 1e-6
 #: A kink is an interior node whose tension is at most this many nodal loads
 #: (a smooth string carries O(q * x0) tension, a kink O(q * x0 / N)) ...
 KINK_TENSION_NODAL = 8.0
-#: ... and whose turning angle is at least this (rad); smooth turning is O(1/N).
+#: ... and whose turning angle is at least this (rad); smooth turning is O(1/N) ...
 KINK_MIN_ANGLE = 0.05
+#: ... or, on a nearly straight string whose whole turning is below KINK_MIN_ANGLE / this, at least this
+#: fraction of the whole turning (the taut wedge at L/x0 = 1 + 1e-8 turns by 2.8e-4 rad, all at its apex;
+#: smooth turning spreads over every node, a fraction 1/N each) ...
+KINK_MIN_TURN_FRACTION = 0.25
+#: ... but never below this (rad): the round-off turning of a straight stretch is no kink
+KINK_NOISE_ANGLE = 1e-6
 
 #: Self-contact: two non-adjacent nodes keep at least this distance, in units
 #: of the link length l (the string's effective thickness).

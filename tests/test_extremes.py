@@ -68,6 +68,12 @@ def test_taut_pressure_wedge_is_found():
     assert res.residuals.ok
     sag = float(res.nodes[0, 1] - res.nodes[:, 1].min())
     assert sag == pytest.approx(0.5 * math.sqrt(L * L - 1.0), rel=1e-2)
+    # the paper's limiting wedge has a kink at its apex (zero tension there): labelled so at every N,
+    # although the whole turning is only 2.8e-4 rad (below the absolute KINK_MIN_ANGLE) and the apex's own
+    # net nodal load cancels to 2e-10 (the load scale is taken over the node's neighbours)
+    for n in (50, 100, 200):
+        r = res if n == 100 else solve(Scene(L, (1.0, 0.0), Gravity(1) - Pressure(1 / L), segments=n))
+        assert r.regime is Regime.KINKED and list(r.kinks) == [n // 2], (n, r.regime, r.kinks)
 
 
 @pytest.mark.parametrize("load", [Gravity(1) - Bridge(0.5), Gravity(1) - Wind(0.5)], ids=["g-0.5p", "g-0.5w"])
