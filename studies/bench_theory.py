@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 import eqopt
-from eqopt import Bridge, Gravity, Pressure, Scene, Wind
+from eqopt import Bridge, Gravity, Pressure, Scene, Weight, Wind
 from eqopt.theory import catenary_parameter, nonsmooth_range, pressure_arch_end, smooth_solution
 
 OUT = Path(__file__).parent / "output"
@@ -42,6 +42,7 @@ def cases():
         ("g - 0.5p", Gravity(1.0) - Bridge(0.5)),
         ("g - 0.5w", Gravity(1.0) - Wind(0.5)),
         (f"g - {lam_w:.3f}w (above exact range)", Gravity(1.0) - Wind(lam_w)),
+        ("weight profile [1, 3, 1, 2] (corners at L/3, 2L/3)", Weight([1.0, 3.0, 1.0, 2.0])),
     ]
 
 

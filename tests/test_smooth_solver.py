@@ -163,3 +163,25 @@ def test_critical_direction_is_not_converged():
     # g - h at h/g = 1: alpha_0 = 0 is a (double) critical root; no smooth solution
     sol = smooth_solution(Scene(1.5, (1.0, 0.0), Gravity(1.0) - Pressure(1.0)))
     assert sol.status is SolveStatus.NOT_CONVERGED
+
+
+def test_weight_profile_with_corners_is_resolved_and_the_lumped_string_converges_to_it():
+    """A weight profile given as samples, Weight([1, 3, 1, 2]), is linearly interpolated: corners at
+    s = L/3 and 2L/3.  The collocation elements end there (Load.sigma_kinks), so the solution is found
+    (before, element halving across the corners took 6.6 s).  The independent reference is the discrete
+    model itself, whose nodes converge to the continuum at O(l^2): the largest node distance from the
+    smooth curve falls by 4 per halving of the link length (measured 4.00, 4.00; a wrong continuum answer
+    would leave a floor), and is 1.3e-6 x0 at N = 600."""
+    from eqopt import solve
+
+    load = Weight([1.0, 3.0, 1.0, 2.0])
+    sol = smooth_solution(Scene(1.5, (1.0, 0.0), load, segments=100))
+    assert sol.status is SolveStatus.SOLVED and sol.method == "collocation"
+    assert load.sigma_kinks == pytest.approx((1 / 3, 2 / 3))
+    dist = []
+    for n in (150, 300, 600):
+        r = solve(Scene(1.5, (1.0, 0.0), load, segments=n))
+        x, y, _, _ = sol.evaluate(np.linspace(0.0, 1.5, n + 1))
+        dist.append(float(np.max(np.hypot(r.nodes[:, 0] - x, r.nodes[:, 1] - y))))
+    assert dist[0] / dist[1] == pytest.approx(4.0, rel=0.02) and dist[1] / dist[2] == pytest.approx(4.0, rel=0.02)
+    assert dist[2] < 2e-6

@@ -337,6 +337,13 @@ class Load:
         return all(t.is_dead for t in self.terms)
 
     @property
+    def sigma_kinks(self) -> tuple[float, ...]:
+        """Sorted sigma = s/L in (0, 1) where the load is not smooth along the string (the inner samples of
+        array weight profiles): solvers of the continuum equations put element or step boundaries there."""
+        out = {k for t in self.terms if getattr(t, "profile", None) is not None for k in t.profile.kinks()}
+        return tuple(sorted(out))
+
+    @property
     def is_zero(self) -> bool:
         """True when every term vanishes (array weight profiles identically zero count as zero)."""
         return all(t.is_zero for t in self.terms)

@@ -69,6 +69,13 @@ class WeightProfile:
     def is_array(self) -> bool:
         return not callable(self.source)
 
+    def kinks(self) -> tuple[float, ...]:
+        """The sigma in (0, 1) where the profile is not smooth: an array's inner samples (linear
+        interpolation has corners there); none known for a callable."""
+        if not self.is_array():
+            return ()
+        return tuple(float(v) for v in np.linspace(0.0, 1.0, len(self.source))[1:-1])
+
     def reversed(self) -> "WeightProfile":
         """g(1 - sigma): the profile seen from the other support."""
         if self.is_array():

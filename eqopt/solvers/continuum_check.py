@@ -186,12 +186,7 @@ class _Links:
 
 def _weight_kinks(scene) -> list[float]:
     """Arc lengths of the inner sample points of the load's array weight profiles (where g(s) has kinks)."""
-    out = []
-    for term in scene.load.terms:
-        profile = getattr(term, "profile", None)
-        if profile is not None and profile.is_array():
-            out.extend((np.linspace(0.0, 1.0, len(profile.source))[1:-1] * scene.length).tolist())
-    return out
+    return [k * scene.length for k in scene.load.sigma_kinks]
 
 
 # ---- the dead-load route ---------------------------------------------------------------------------

@@ -235,7 +235,7 @@ def _path(fn, ft, gamma, t):
             lambda a, sig: (1.0 - t) * gamma * np.sin(a) + t * ft(a, sig))
 
 
-def _collocation_homotopy(fn, ft, length, x0, y0, start, gamma, t_scale):
+def _collocation_homotopy(fn, ft, length, x0, y0, start, gamma, t_scale, breaks0=None):
     """Follow the load path by collocation with a secant predictor; (solution, steps, t reached).
 
     A step is accepted when Newton converges and the end slopes stay within MAX_BRANCH_JUMP of
@@ -248,7 +248,7 @@ def _collocation_homotopy(fn, ft, length, x0, y0, start, gamma, t_scale):
         fn_t, ft_t = _path(fn, ft, gamma, t_try)
         steps += 1
         prev = hist[-1][1]
-        breaks = prev.breaks if isinstance(prev, Collocated) else None
+        breaks = prev.breaks if isinstance(prev, Collocated) else breaks0
         if len(hist) >= 2:
             (t1, c1), (t2, c2) = hist[-2], hist[-1]
             k = (t_try - t2) / (t2 - t1)
@@ -442,7 +442,12 @@ def smooth_solution(scene: Scene, *, branch: str | Branch = "auto", throw: bool 
     if curve is None:
         gamma = fn0 / math.cos(a_chord) if abs(fn0) > 1e-12 * scale else scale
         start = catenary_curve(length, x0, y0, sigma, gamma)
-        curve, steps, t_done = _collocation_homotopy(fn, ft, length, x0, y0, start, gamma, t_scale)
+        # elements end where the load has corners along the string (an array weight profile's samples):
+        # inside an element the solution is then smooth and Chebyshev converges spectrally (across a
+        # corner it converges only algebraically: Weight([1, 3, 1, 2]) took 6.6 s of element halving)
+        breaks0 = np.unique(np.concatenate([np.linspace(0.0, length, 5),
+                                            np.asarray(load.sigma_kinks, dtype=float) * length]))
+        curve, steps, t_done = _collocation_homotopy(fn, ft, length, x0, y0, start, gamma, t_scale, breaks0)
         method = "collocation"
         if curve is None:
             curve, more, t_done = _shooting_homotopy(fn, ft, length, x0, y0, start, gamma, t_scale)
