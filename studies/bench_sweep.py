@@ -31,6 +31,7 @@ sys.path.insert(0, str(ROOT))
 
 import eqopt  # noqa: E402
 from eqopt.continuation.sweeps import scene_at, sweep  # noqa: E402
+from eqopt.solvers import contact, get_backend  # noqa: E402
 
 OUT = ROOT / "studies" / "output"
 TARGET = 1.0
@@ -44,16 +45,27 @@ def main() -> None:
     for v in (0.0, 0.5, 0.9):
         eqopt.solve(scene_at(scene, "h", v))
 
+    # the NLP back-end remembers pressure continuations (a sweep's jump bisection asks for the same one
+    # twice): forgotten before every timed run, so no run reuses another's, and kept from none during the
+    # cold run (a cold solve has no memory; its down pass would reuse its up pass's ramps)
+    memory = get_backend("nlp").continuation_cache
+    memory.clear()
     t = time.perf_counter()
     warm = sweep(scene, "h", values, directions="up-down", progress=False)
     t_warm = time.perf_counter() - t
+    memory.clear()
     with tempfile.TemporaryDirectory() as tmp:
         t = time.perf_counter()
         sweep(scene, "h", values, directions="up-down", progress=False, out=Path(tmp) / "s")
         t_io = time.perf_counter() - t
-    t = time.perf_counter()
-    cold = sweep(scene, "h", values, directions="up-down", warm=False, progress=False)
-    t_cold = time.perf_counter() - t
+    memory.clear()
+    size, contact.CONTINUATION_CACHE_SIZE = contact.CONTINUATION_CACHE_SIZE, 0
+    try:
+        t = time.perf_counter()
+        cold = sweep(scene, "h", values, directions="up-down", warm=False, progress=False)
+        t_cold = time.perf_counter() - t
+    finally:
+        contact.CONTINUATION_CACHE_SIZE = size
 
     rows = []
     for a, b in zip(warm.points, cold.points):
