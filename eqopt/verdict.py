@@ -165,7 +165,10 @@ def assess_level(result: Equilibrium) -> LevelEvidence:
         return LevelEvidence(N, result.status.value, result.regime.value, float("nan"), nodal, (), 0, "", residual,
                              result.evidence.start or "cold")
     T = np.asarray(result.tension, dtype=float)
-    zero = int(np.sum(T <= tol.VERDICT_ZERO_TENSION_NODAL * nodal))
+    # zero tension relative to the nodal load, or to the string's own largest tension when even that is
+    # below one nodal load (the taut wedge at L/x0 = 1 + 1e-8: gravity and pressure cancel to 1e-4 of
+    # either, every link carries < 0.01 nodal loads, and only its apex is at zero tension)
+    zero = int(np.sum(T <= tol.VERDICT_ZERO_TENSION_NODAL * min(nodal, float(np.max(T)))))
     regime = _effective_regime(result, zero)
     turn = turning_angles(result.nodes)
     l = scene.link_length

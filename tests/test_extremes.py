@@ -74,6 +74,10 @@ def test_taut_pressure_wedge_is_found():
     for n in (50, 100, 200):
         r = res if n == 100 else solve(Scene(L, (1.0, 0.0), Gravity(1) - Pressure(1 / L), segments=n))
         assert r.regime is Regime.KINKED and list(r.kinks) == [n // 2], (n, r.regime, r.kinks)
+    # and the verdict (a second resolution) says so: every link carries < 0.01 nodal loads here (gravity and
+    # pressure cancel), so "zero tension" is judged against the string's own largest tension
+    verdict = solve(Scene(L, (1.0, 0.0), Gravity(1) - Pressure(1 / L), segments=100), verify=True).verdict
+    assert verdict.regime is Regime.KINKED and not verdict.artefact, verdict
 
 
 @pytest.mark.parametrize("load", [Gravity(1) - Bridge(0.5), Gravity(1) - Wind(0.5)], ids=["g-0.5p", "g-0.5w"])
