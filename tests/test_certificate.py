@@ -121,6 +121,26 @@ def test_kinked_v_of_gravity_against_wind_is_found_inside_the_exact_range(lam, N
     assert res.tension[k] < res.scene.link_length * res.scene.load.scale
 
 
+@pytest.mark.parametrize("lam, N", [(2.145, 200), (2.3, 50)])
+def test_sharp_v_of_gravity_against_wind_is_blunted_by_self_contact(lam, N):
+    """Higher in the exact range (w/g up to 2.63 at L/x0 = 1.5) the kinked V turns by more than 120
+    degrees, sharper than a string of one link's thickness allows: the equilibrium is the V blunted by the
+    (N/2 - 1, N/2 + 1) contact (eqopt.solvers.blunting).  The cold solve finds it (it said NO_EQUILIBRIUM
+    before) and it is the state an independent path reaches: continuation from the kinked V at w/g = 2.0
+    (a sweep, warm starts all the way), to 1e-9 x0."""
+    from eqopt.continuation.sweeps import sweep
+
+    res = solve(scene(Gravity(1) - Wind(lam), N=N))
+    assert res.status is Status.SOLVED and res.residuals.ok, res.summary()
+    assert res.regime is Regime.SELF_CONTACT and list(res.kinks) == [N // 2]
+    assert [(c.i, c.j) for c in res.contacts] == [(N // 2 - 1, N // 2 + 1)]
+    path = sweep(scene(Gravity(1) - Wind(2.0), N=N), "w", np.linspace(2.0, lam, 7), directions="up",
+                 progress=False)
+    end = path.points[-1]
+    assert end.ok and end.record.regime == "self_contact"
+    assert float(np.max(np.hypot(*(end.nodes - res.nodes).T))) < 1e-9
+
+
 def test_symmetric_search_is_skipped_for_asymmetric_scenes():
     sloped = DiscreteProblem.from_scene(Scene(1.5, (1.0, 0.2), Gravity(1) - Wind(1.2), segments=60))
     assert symmetric_search(sloped) is None

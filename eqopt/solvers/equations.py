@@ -39,7 +39,7 @@ Algorithm
    obstacle, no self-contact row): the **shooting** starts (:mod:`eqopt.solvers.symmetric_shooting`
    for level mirror-symmetric scenes, else the 2-D scan and glued kinks of
    :mod:`eqopt.solvers.shooting`), each handed to the active-set Newton; a converged state that
-   crosses itself or brings nodes closer than the contact distance is skipped.
+   crosses itself is skipped, one that brings nodes closer than the contact distance is blunted.
 2. **Least squares of the sign-constrained equations** from both arcs: for link-only scenes
    Levenberg-Marquardt on the Fischer-Burmeister equations (:mod:`eqopt.solvers.fb_certificate`,
    banded, O(N) per step); otherwise, or when its zero does not polish, IPOPT
@@ -338,11 +338,9 @@ class EquationsBackend:
         (:mod:`eqopt.solvers.shooting`), each handed to the active-set Newton.
 
         Returns a RawSolution (solved), or (report or None, iterations) to go on with the fallback.
-        With self-contact on, a converged state that crosses itself or brings nodes closer than the
-        contact distance (a V sharper than 60 degrees) is skipped: the contact loop would re-solve it
-        with contact rows, where no shooting applies (measured: g - w at w/g = 2.145, N = 200, took
-        16 s that way, IPOPT with 34 contact pairs); the verdict layer re-solves such kinks without
-        self-contact (:func:`eqopt.verdict.verify`)."""
+        With self-contact on, a converged V sharper than the string's thickness allows is blunted
+        (:mod:`eqopt.solvers.blunting`); a state that crosses itself is skipped (the contact loop's IPOPT
+        re-solve took 16 s for g - w at w/g = 2.145, N = 200)."""
         from .shooting import shooting_applicable, shooting_search
         from .symmetric_shooting import symmetric_search
         why = shooting_applicable(problem, contact_pairs)
@@ -354,11 +352,11 @@ class EquationsBackend:
         def newton(label, r, T) -> bool:
             """Newton from a shooting start; True when it gives a clean state (kept in ``found``)."""
             nonlocal iters
-            out, it = self._newton_from(problem, cons, label, r, T, cons.kind == RowKind.LINK, tried)
+            got, it = self._newton_from(problem, cons, label, r, T, cons.kind == RowKind.LINK, tried)
             iters += it
-            if out is not None:
-                found.append((label, out))
-            return out is not None
+            if got is not None:
+                found.append((label, got))
+            return got is not None
 
         count = itertools.count(1)
         report = symmetric_search(problem, accept=lambda r, T: newton(f"shooting root {next(count)}", r, T))
@@ -370,7 +368,8 @@ class EquationsBackend:
                 if newton(label, r, T):
                     break
         if found:
-            return self._success(problem, cons, found[0][1], options, iters, t0, f"Newton from {found[0][0]}", tried)
+            label, (out, used) = found[0]
+            return self._success(problem, used, out, options, iters, t0, f"Newton from {label}", tried)
         tried.append(report.describe() + f" ({report.time * 1e3:.0f} ms)")
         return report, iters
 
@@ -385,19 +384,26 @@ class EquationsBackend:
         return iters + out.iterations
 
     def _newton_from(self, problem, cons, label, r, T, active, tried):
-        """Newton from a constructed start (nodes, link tensions, active rows): (the converged outcome, or
-        None when it failed or crosses itself / brings nodes closer than the contact distance; iterations)."""
+        """Newton from a constructed start (nodes, link tensions, active rows): ((the converged outcome, its
+        constraint set: pairs may have been added, :mod:`eqopt.solvers.blunting`) or None when it failed or
+        crosses itself / brings nodes closer than the contact distance; iterations)."""
         lam0 = np.zeros(cons.size)
         lam0[:problem.N] = T
         out = active_set_solve(problem, cons, r, lam0, active, max_iter=cfg.SHOOTING.start_newton_max_iter)
+        iters = out.iterations
         tried.append(f"Newton from {label}: {out.message} ({out.iterations} it)")
         if not out.converged:
-            return None, out.iterations
+            return None, iters
         crossing, close = self._contact_state(problem, out.nodes)
+        if close and not crossing:
+            from .blunting import blunted
+            got, it = blunted(problem, cons, out, tried)
+            if got is not None:
+                return got, iters + it
         if crossing or close:
             tried.append(f"  ... skipped: it {'crosses itself' if crossing else 'brings nodes closer than the contact distance'}")
-            return None, out.iterations
-        return out, out.iterations
+            return None, iters
+        return (out, cons), iters
 
     def _zero_tension(self, problem, cons, contact_pairs, options, iters, t0, tried):
         """The constructed H = 0 states of weight against bridge load (:mod:`eqopt.solvers.zero_tension`:
@@ -417,11 +423,12 @@ class EquationsBackend:
         for i, st in enumerate(states):
             active = cons.kind == RowKind.LINK
             active[list(st.slack)] = False
-            out, it = self._newton_from(problem, cons, f"constructed state {i + 1}: {st.describe()}", st.nodes,
+            got, it = self._newton_from(problem, cons, f"constructed state {i + 1}: {st.describe()}", st.nodes,
                                         st.tension, active, tried)
             iters += it
-            if out is not None:
-                return self._success(problem, cons, out, options, iters, t0, f"the constructed {st.describe()}", tried)
+            if got is not None:
+                return self._success(problem, got[1], got[0], options, iters, t0, f"the constructed {st.describe()}",
+                                     tried)
         return iters, note
 
     @staticmethod
@@ -449,7 +456,9 @@ class EquationsBackend:
                             active_links=int(np.sum(out.active[:N])),
                             slack_links=tuple(int(j) for j in np.flatnonzero(~out.active[:N])),
                             degeneracy=self._degeneracy(problem, cons, out))
-        warm = WarmState(active=out.active.copy(), multipliers=lam.copy())
+        pr = cons.kind == RowKind.PAIR  # reported: blunting may have added pairs to the caller's
+        warm = WarmState(active=out.active.copy(), multipliers=lam.copy(),
+                         contact_pairs=np.column_stack([cons.a[pr], cons.b[pr]]).astype(int) if pr.any() else None)
         model_e = problem.model.energy(out.nodes) if problem.model.is_conservative else None
         return RawSolution(out.nodes, T, Status.SOLVED, "converged", iters, time.perf_counter() - t0, "equations",
                            energy=model_e,
