@@ -121,13 +121,14 @@ def test_kinked_v_of_gravity_against_wind_is_found_inside_the_exact_range(lam, N
     assert res.tension[k] < res.scene.link_length * res.scene.load.scale
 
 
-@pytest.mark.parametrize("lam, N", [(2.145, 200), (2.3, 50)])
+@pytest.mark.parametrize("lam, N", [(2.145, 200), (2.3, 50), (2.145, 100)])
 def test_sharp_v_of_gravity_against_wind_is_blunted_by_self_contact(lam, N):
     """Higher in the exact range (w/g up to 2.63 at L/x0 = 1.5) the kinked V turns by more than 120
     degrees, sharper than a string of one link's thickness allows: the equilibrium is the V blunted by the
-    (N/2 - 1, N/2 + 1) contact (eqopt.solvers.blunting).  The cold solve finds it (it said NO_EQUILIBRIUM
-    before) and it is the state an independent path reaches: continuation from the kinked V at w/g = 2.0
-    (a sweep, warm starts all the way), to 1e-9 x0."""
+    (N/2 - 1, N/2 + 1) contact (eqopt.solvers.blunting; at N = 100 every shooting state crosses itself and
+    the start is the N/2 solution, eqopt.solvers.coarse_seed).  The cold solve finds it (it said
+    NO_EQUILIBRIUM before) and it is the state an independent path reaches: continuation from the kinked V
+    at w/g = 2.0 (a sweep, warm starts all the way), to 1e-9 x0."""
     from eqopt.continuation.sweeps import sweep
 
     res = solve(scene(Gravity(1) - Wind(lam), N=N))
@@ -196,13 +197,14 @@ def test_no_equilibrium_evidence_names_the_scan():
 
 
 def test_no_equilibrium_message_names_states_set_aside_for_self_contact():
-    """g - w at w/g = 2.145, N = 100, L/x0 = 1.5: inside the exact range the continuum has the kinked V, whose
-    kink here opens by less than 60 degrees; the discrete states Newton reaches from the shooting cross
-    themselves, so with self-contact on the answer is no_equilibrium - and its message must say that such
-    states were found and set aside (they are in evidence.attempts), not only that nothing was found."""
-    from eqopt import Gravity, Scene, Wind, solve
+    """g - p at p/g = 1.1, N = 100, L/x0 = 1.5 (inside Corollary 1's range): the states Newton reaches (folded
+    zero-tension chains) cross themselves, so with self-contact on the answer is no_equilibrium - and its
+    message must say that such states were found and set aside (they are in evidence.attempts), not only that
+    nothing was found.  (This used g - w at w/g = 2.145, N = 100, until that case was found: the V blunted by
+    self-contact, test_sharp_v_of_gravity_against_wind_is_blunted_by_self_contact.)"""
+    from eqopt import Bridge, Gravity, Scene, solve
     from eqopt.result import Status
-    r = solve(Scene(1.5, load=Gravity(1) - Wind(2.145), segments=100))
+    r = solve(Scene(1.5, load=Gravity(1) - Bridge(1.1), segments=100))
     assert r.status is Status.NO_EQUILIBRIUM
     assert "set aside" in r.message
     assert any("... skipped:" in a for a in r.evidence.attempts)

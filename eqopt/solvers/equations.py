@@ -82,15 +82,15 @@ from .. import tolerances as tol
 from . import settings as cfg
 from ..constraints import ConstraintSet, RowKind
 from ..result import Regime, Status
-from ..evidence import Degeneracy, Evidence
+from ..evidence import Evidence
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
 from .complementarity import LSQOutcome, complementarity_nlp  # noqa: F401 - re-exported
+from .degeneracy import degeneracy, null_space_dimension  # noqa: F401 - null_space_dimension re-exported
 from .fb_certificate import fb_applicable, fb_least_squares
 from .no_equilibrium import no_equilibrium_result
 from .ipopt import STATUS_MAP  # noqa: F401 - re-exported
 from .newton import EQUATIONS, NewtonOutcome, active_set_loop, kkt_system
-from .newton.linalg import smallest_singular_values
 from .zero_tension import zero_tension_applicable
 from .starts import critical_polygon_guess, critical_root, starts  # noqa: F401 - re-exported
 
@@ -182,24 +182,6 @@ def load_continuation(problem: DiscreteProblem, cons: ConstraintSet, r0: np.ndar
                 return trial
     out.iterations = total
     return out
-
-
-def null_space_dimension(problem, cons, r, lam, active, k: int = 4):
-    """Dimension of the null space of the active-set Jacobian, and its smallest singular values.
-
-    The Jacobian is the Newton matrix of the shared core
-    (:func:`eqopt.solvers.newton.kkt_system`).  No dense SVD: the ``k`` smallest singular
-    values come from block inverse iteration with one sparse LU
-    (:func:`~eqopt.solvers.newton.linalg.smallest_singular_values`, O(N) for the banded
-    matrix); those below :data:`~eqopt.tolerances.DEGENERACY_SVD_RTOL` of the largest count.
-    A family of dimension >= ``k`` is reported as ``k`` (a lower bound).
-    """
-    _, J, _, _ = kkt_system(problem, cons, r, lam, active)
-    s, smax = smallest_singular_values(J, k)
-    if smax == 0.0:
-        return int(s.size), [float(v) for v in s]
-    small = s[s < tol.DEGENERACY_SVD_RTOL * smax]
-    return int(small.size), [float(v) for v in s]
 
 
 class EquationsBackend:
@@ -328,7 +310,12 @@ class EquationsBackend:
                 if isinstance(polished, RawSolution):
                     return polished
                 iters = polished
-        return no_equilibrium_result(problem, cons, lsq, iters, t0, tried, report, zt_note)
+        from .coarse_seed import coarse_seed  # the last try before the claim of non-existence
+        got, it = coarse_seed(self, problem, cons, options, tried)
+        if got is not None:
+            return self._success(problem, got[1], got[0], options, iters + it, t0, "Newton from the N/2 solution",
+                                 tried)
+        return no_equilibrium_result(problem, cons, lsq, iters + it, t0, tried, report, zt_note)
 
     # ------------------------------------------------------------------
     def _shooting(self, problem, cons, contact_pairs, options, iters, t0, tried):
@@ -455,7 +442,7 @@ class EquationsBackend:
         evidence = Evidence(start=how, attempts=tuple(tried), newton_residual=float(out.residual),
                             active_links=int(np.sum(out.active[:N])),
                             slack_links=tuple(int(j) for j in np.flatnonzero(~out.active[:N])),
-                            degeneracy=self._degeneracy(problem, cons, out))
+                            degeneracy=degeneracy(problem, cons, out))
         pr = cons.kind == RowKind.PAIR  # reported: blunting may have added pairs to the caller's
         warm = WarmState(active=out.active.copy(), multipliers=lam.copy(),
                          contact_pairs=np.column_stack([cons.a[pr], cons.b[pr]]).astype(int) if pr.any() else None)
@@ -465,32 +452,6 @@ class EquationsBackend:
                            contacts=np.array(contacts, dtype=float).reshape(-1, 3),
                            obstacle_forces=np.array(obst, dtype=float).reshape(-1, 3),
                            message=f"equilibrium found by {how}", evidence=evidence, warm=warm)
-
-    def _degeneracy(self, problem, cons, out: NewtonOutcome) -> Degeneracy:
-        """Zero-tension links and the null-space dimension of the active-set Jacobian."""
-        N = problem.N
-        nodal = float(np.max(problem.model.nodal_weight())) or problem.l
-        T = out.lam[:N]
-        zero = np.flatnonzero(out.active[:N] & (np.abs(T) <= tol.ZERO_TENSION_NODAL * nodal))
-        slack = np.flatnonzero(~out.active[:N])
-        dim, sv = null_space_dimension(problem, cons, out.nodes, out.lam, out.active)
-        # links at zero tension may also fold (become slack): the family with those links free
-        free_dim = None
-        if zero.size:
-            act2 = out.active.copy()
-            act2[zero] = False
-            free_dim, _ = null_space_dimension(problem, cons, out.nodes, out.lam, act2)
-        # the tangent dimension of the family with every active link kept taut; if that is zero but
-        # zero-tension links can fold (released: length free, T = 0) without breaking equilibrium,
-        # the released system's null space (an upper bound: folding is one-sided) is reported instead
-        # A family needs links that carry no tension: with every link tensioned the small singular values
-        # of a near-taut string (sigma ~ 2e-8 at L/chord = 1 + 1e-6, 6e-10 at 1 + 1e-7, N = 100, against a
-        # largest of ~10) measure its stiff ill-conditioning (the slack shared by N links), not a null
-        # space; the dimension is still reported in ``null_space_dimension`` as evidence.
-        family = (dim or 0) if zero.size else 0
-        if family == 0 and free_dim:
-            family = free_dim
-        return Degeneracy(tuple(int(j) for j in zero), dim, tuple(sv), free_dim, int(family))
 
 
 def _bulge_order(problem) -> tuple[float, float]:
