@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 import pytest
 
@@ -67,7 +68,8 @@ def test_sweep_both_writes_table_and_figures(tmp_path, capsys):
     assert main(argv) == 0
     captured = capsys.readouterr()
     data = json.loads(captured.out)
-    assert "drawing them in this process" not in captured.err  # the figure worker drew them
+    if sys.platform.startswith("linux"):
+        assert "drawing them in this process" not in captured.err  # the (forked) figure worker drew them
     assert data["figures"] == [str(out / n) for n in ("bifurcation.png", "shapes.png", "phase.png")]
     assert data["summary"]["points"] == 21 and len(data["points"]) == 21
     assert len(read_points(out)) == 21
@@ -126,6 +128,7 @@ def test_sweep_rtol_from_the_command_line(tmp_path, capsys):
     assert "--rtol" in capsys.readouterr().err and not (tmp_path / "bad").exists()
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the figure worker forks (Linux only)")
 def test_figure_worker_failure_is_reported_and_cancel_ends_it(tmp_path):
     """The figure worker (eqopt.cli.figure_worker) answers an unreadable folder with an error the caller
     reports (the CLI then draws in its own process), and a cancelled worker exits cleanly."""
@@ -139,6 +142,7 @@ def test_figure_worker_failure_is_reported_and_cancel_ends_it(tmp_path):
     assert w2.exitcode == 0
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the figure worker forks (Linux only)")
 def test_figure_worker_draws_all_figures_and_reports_a_failed_fork(tmp_path, monkeypatch):
     """The worker draws the bifurcation itself and the other two figures in a fork of itself (same files as
     eqopt.plot.sweep_figures in-process, byte for byte); a figure that fails in the fork makes the whole

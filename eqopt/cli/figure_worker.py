@@ -11,7 +11,7 @@ user's load function, is read back from its folder by the worker) and it writes 
 the other two in a fork of itself at the same time (the caller only waits then: ~0.4 s instead of
 ~0.7 s on two cores).  On a one-core machine nothing is gained and nothing is lost.
 
-Failure never loses the figures: where ``fork`` is not available (Windows, macOS' default), or the
+Failure never loses the figures: where ``fork`` is not available or not safe (anything but Linux), or the
 worker cannot start, dies or answers with an error, :meth:`FigureWorker.draw` returns None with
 ``error`` saying why, and the caller draws in its own process.  The worker ignores Ctrl-C (the caller
 cancels it) so an interrupted sweep prints one message, not two tracebacks.
@@ -22,6 +22,7 @@ from __future__ import annotations
 import multiprocessing
 import pickle
 import signal
+import sys
 import traceback
 from pathlib import Path
 
@@ -88,8 +89,8 @@ class FigureWorker:
     def __init__(self, parameter: str, length_ratio: float):
         self.error: str | None = None
         self._proc = self._conn = None
-        if "fork" not in multiprocessing.get_all_start_methods():
-            self.error = "no fork on this platform"
+        if not sys.platform.startswith("linux") or "fork" not in multiprocessing.get_all_start_methods():
+            self.error = "the figure worker needs fork on Linux (macOS' system libraries are not fork-safe)"
             return
         ctx = multiprocessing.get_context("fork")
         try:
