@@ -59,10 +59,9 @@ def pairs_within(points: np.ndarray, radius: float) -> np.ndarray:
 def close_node_pairs(nodes: np.ndarray, radius: float, min_gap: int = 2) -> np.ndarray:
     """Node pairs (i, j), i < j, j - i >= ``min_gap``, closer than ``radius``; shape (K, 2)."""
     r = np.asarray(nodes, dtype=float)
-    pairs = pairs_within(r, radius)
+    pairs = pairs_within(r, radius)  # rows (i, j) with i < j
     if pairs.size == 0:
         return np.zeros((0, 2), dtype=int)
-    pairs = np.sort(pairs, axis=1)
     return pairs[(pairs[:, 1] - pairs[:, 0]) >= min_gap]
 
 
@@ -92,10 +91,9 @@ def crossing_link_pairs(nodes: np.ndarray) -> np.ndarray:
     if lengths.size < 3:
         return np.zeros((0, 2), dtype=int)
     mid = 0.5 * (r[:-1] + r[1:])
-    cand = pairs_within(mid, float(np.max(lengths)) * (1.0 + 1e-9))
+    cand = pairs_within(mid, float(np.max(lengths)) * (1.0 + 1e-9))  # rows (j, k) with j < k
     if cand.size == 0:
         return np.zeros((0, 2), dtype=int)
-    cand = np.sort(cand, axis=1)
     cand = cand[(cand[:, 1] - cand[:, 0]) >= 2]
     if cand.size == 0:
         return np.zeros((0, 2), dtype=int)

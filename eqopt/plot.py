@@ -36,7 +36,7 @@ from .files import atomic_write_bytes
 from .loads import Load
 
 __all__ = ["bifurcation", "shape_fan", "phase_portrait", "regime_map", "solution", "sweep_figures", "new_figure",
-           "prepare_sweep_figures", "SWEEP_FIGURES"]
+           "prepare_sweep_figures", "SWEEP_FIGURES", "sweep_figure_names"]
 
 #: zlib level of the PNGs (0-9; see :func:`_finish`)
 PNG_COMPRESS_LEVEL = 3
@@ -458,10 +458,16 @@ SWEEP_FIGURES = (("bifurcation.png", bifurcation, False), ("shapes.png", shape_f
                  ("phase.png", phase_portrait, False))
 
 
+def sweep_figure_names(res) -> list[str]:
+    """The file names of the standard figures of the sweep result ``res``, in order (:data:`SWEEP_FIGURES`:
+    bifurcation, fan, phase; the first and last only over a load ratio)."""
+    return [name for name, _, over_length in SWEEP_FIGURES if over_length or res.parameter != "L"]
+
+
 def sweep_figures(sweep, directory, names=None) -> list[Path]:
-    """The standard figures of a sweep written into ``directory`` (:data:`SWEEP_FIGURES`: bifurcation, fan,
-    phase; the first and last only over a load ratio), or those of them named in ``names``."""
+    """The standard figures of a sweep (:func:`sweep_figure_names`) written into ``directory``, or those of
+    them named in ``names``."""
     res = _as_sweep(sweep)
     directory = Path(directory)
-    return [draw(res, directory / name) for name, draw, over_length in SWEEP_FIGURES
-            if (over_length or res.parameter != "L") and (names is None or name in names)]
+    draw = {name: fn for name, fn, _ in SWEEP_FIGURES}
+    return [draw[name](res, directory / name) for name in sweep_figure_names(res) if names is None or name in names]

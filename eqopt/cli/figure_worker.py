@@ -59,9 +59,9 @@ def _draw_in_two(sweep, folder) -> list[str]:
     (both have matplotlib and the theory loaded, and the caller only waits: two cores for ~0.35 s each
     instead of one for ~0.7 s).  A fork that fails is reported as an error (the caller draws itself)."""
     import os
-    from ..plot import SWEEP_FIGURES, _as_sweep, sweep_figures
+    from ..plot import _as_sweep, sweep_figure_names, sweep_figures
     res = _as_sweep(sweep)
-    names = [n for n, _, over_length in SWEEP_FIGURES if over_length or res.parameter != "L"]
+    names = sweep_figure_names(res)
     first, rest = names[:1], names[1:]
     pid = os.fork() if rest else -1
     if pid == 0:  # the fork: the other figures, then leave at once (no cleanup of the parent's state)
@@ -73,14 +73,12 @@ def _draw_in_two(sweep, folder) -> list[str]:
             traceback.print_exc()
         finally:
             os._exit(code)
-    paths = sweep_figures(res, folder, first if pid > 0 else names)
+    sweep_figures(res, folder, first)  # with no fork (rest empty) first is all of them
     if pid > 0:
         _, status = os.waitpid(pid, 0)
         if os.waitstatus_to_exitcode(status) != 0:
             raise RuntimeError(f"drawing {', '.join(rest)} in a fork failed (status {status})")
-        paths += [Path(folder) / n for n in rest]
-    order = {n: k for k, n in enumerate(names)}
-    return sorted((str(p) for p in paths), key=lambda p: order[Path(p).name])
+    return [str(Path(folder) / n) for n in names]
 
 
 class FigureWorker:

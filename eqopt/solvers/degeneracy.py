@@ -37,7 +37,6 @@ def degeneracy(problem, cons, out) -> Degeneracy:
     nodal = float(np.max(problem.model.nodal_weight())) or problem.l
     T = out.lam[:N]
     zero = np.flatnonzero(out.active[:N] & (np.abs(T) <= tol.ZERO_TENSION_NODAL * nodal))
-    slack = np.flatnonzero(~out.active[:N])
     dim, sv = null_space_dimension(problem, cons, out.nodes, out.lam, out.active)
     # links at zero tension may also fold (become slack): the family with those links free
     free_dim = None
