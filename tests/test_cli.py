@@ -167,3 +167,16 @@ def test_figure_worker_draws_all_figures_and_reports_a_failed_fork(tmp_path, mon
     w = FigureWorker("h", res.scene.length_ratio)  # forked after the patch: the fork draws with it
     assert w.draw(res, tmp_path / "again") is None
     assert "fork failed" in w.error
+
+
+def test_sweep_and_simulate_say_which_loads_they_apply(capsys):
+    """Issue 19 section 5: ``eqopt sweep --param p`` on the default tent (g - 0.8 h) applies g - 0.8 h - p; the
+    command says so (on stderr, before solving), and a sweep over h says it replaces the scene's h."""
+    assert main(["sweep", "--param", "p", "--steps", "2", "--to", "0.2", "--segments", "20", "--no-plots"]) == 0
+    err = capsys.readouterr().err
+    assert "loads     : g=1 - h=0.8 (fixed) - p swept against gravity, p/g from 0 to 0.2" in err
+    assert main(["sweep", "--steps", "2", "--to", "0.2", "--segments", "20", "--no-plots"]) == 0
+    err = capsys.readouterr().err
+    assert "g=1 (fixed) - h swept" in err and "replacing the scene's -h=0.8" in err
+    assert main(["simulate", "--max-time", "0.05", "--segments", "10"]) in (0, 1)
+    assert "loads     : g=1 - h=0.8" in capsys.readouterr().err

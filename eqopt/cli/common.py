@@ -103,6 +103,26 @@ def load_ratio_choices() -> list[str]:
     return list(parameters())
 
 
+def applied_loads(scene, param: str, start: float, stop: float) -> str:
+    """One line saying which loads a command applies: the scene's fixed terms and the swept one.
+
+    ``eqopt sweep --param p`` on the tent (g - 0.8 h) applies g - 0.8 h - p: say so before any solve, so that a
+    sweep or a bead run on an unintended scene is visible at once (issue 19, section 5)."""
+    if param == "L":
+        return (f"loads     : {scene.load.describe()} (fixed); L/x0 swept from {start:g} to {stop:g} "
+                f"at x0 = {scene.x0:g}")
+    from ..loads.registry import parameter_kind
+    kind = parameter_kind(param)
+    letter = kind.letter if kind is not None else param
+    fixed = [t for t in scene.load.terms if getattr(t, "kind", None) != letter]
+    from ..loads.base import Load
+    rest = Load(terms=tuple(fixed)).describe() if fixed else "no other load"
+    swept = [t for t in scene.load.terms if getattr(t, "kind", None) == letter]
+    replaced = f" (replacing the scene's {Load(terms=tuple(swept)).describe()})" if swept else ""
+    return (f"loads     : {rest} (fixed) - {param} swept against gravity, {param}/g from {start:g} to {stop:g}"
+            f"{replaced}")
+
+
 def param_help(length: bool = True) -> str:
     """The ``--param`` help text, from the registry of load kinds."""
     text = ", ".join(load_ratio_choices()) + " (load ratio against gravity)"

@@ -13,7 +13,7 @@ from __future__ import annotations
 import sys
 
 from .solve_cmd import load_scene, to_json
-from .common import load_ratio_choices, stage
+from .common import applied_loads, load_ratio_choices, stage
 from .sweep_cmd import add_range_arguments, check_out_options, direction, ratio_values, sweep_options
 
 __all__ = ["register", "run"]
@@ -61,6 +61,8 @@ def run(args) -> int:
             raise ValueError(f"--lengths: L/x0 = {v:g} is not longer than the chord ({scene.chord / scene.x0:g} x0)")
     if not args.connect_timeout > 0:
         raise ValueError(f"--connect-timeout: must be positive (got {args.connect_timeout:g})")
+    if not args.json:
+        print(applied_loads(scene, args.param, values[0], values[-1]), file=sys.stderr, flush=True)
     res = grid(scene, args.param, values, _lengths(args.lengths), directions=direction(args),
                workers=args.workers, scheduler=args.scheduler, out=args.out, resume=args.resume,
                progress=not args.json and sys.stderr.isatty(), exact_ranges=not args.no_exact,

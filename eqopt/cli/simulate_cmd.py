@@ -19,7 +19,7 @@ import sys
 
 import numpy as np
 
-from .common import check_param, output_dir, param_help, stage
+from .common import applied_loads, check_param, output_dir, param_help, stage
 from .solve_cmd import load_scene, to_json
 
 __all__ = ["register", "run"]
@@ -81,6 +81,9 @@ def run(args) -> int:
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
     files = []
+    if not args.json:
+        print(applied_loads(scene, args.param, values[0], values[-1]) if values is not None
+              else f"loads     : {scene.load.describe()}", file=sys.stderr, flush=True)
     if values is None:
         # a bar over the simulated time up to the cap (the run ends earlier when the beads settle)
         bar = progress_bar(max(1, math.ceil(options.max_time)), 0, not args.json and sys.stderr.isatty(),

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..tolerances import SWEEP_MAX_REFINE_LIMIT
-from .common import check_param, check_solve_options, output_dir, param_help, stage, wall_time
+from .common import applied_loads, check_param, check_solve_options, output_dir, param_help, stage, wall_time
 from .figure_worker import FigureWorker
 from .solve_cmd import load_scene, to_json
 
@@ -120,6 +120,8 @@ def run(args) -> int:
     values = ratio_values(args)
     check_out_options(args)
     talk = not args.json
+    if talk:
+        print(applied_loads(scene, args.param, values[0], values[-1]), file=sys.stderr, flush=True)
     plots = bool(args.out and not args.no_plots)
     # the figures' imports and theory are prepared by a second process while the sweep solves
     worker = FigureWorker(args.param, scene.length_ratio) if plots else None

@@ -17,7 +17,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from .common import output_dir, param_help, wall_time
+from .common import applied_loads, output_dir, param_help, wall_time
 from .solve_cmd import load_scene, to_json
 
 __all__ = ["register", "run"]
@@ -118,6 +118,7 @@ def run(args) -> int:
                          f"(got {min(args.start, args.stop):g})")
     talk = not args.json
     if talk:
+        print(applied_loads(scene, args.param, args.start, args.stop), file=sys.stderr, flush=True)
         print(f"trace     : solving the start at {args.param} = {args.start:g}, then up to {args.max_points} "
               "points along the branch ...", file=sys.stderr, flush=True)
     try:
