@@ -321,3 +321,23 @@ def test_progress_bar_and_summary(capsys):
     assert "3 points" in text and "solved 3" in text and "hysteresis: none" in text
     quiet = sweep(scene, "h", [0.1, 0.2], directions="up", method="nlp", progress=False)
     assert capsys.readouterr().err == "" and len(quiet) == 2
+
+
+def test_hysteresis_loops_are_split_where_a_branch_jumps():
+    """Issue 19 section 4: the tent's sweep (h/g 0..2 both ways in steps of 0.04, N = 100) has the big arch/contact loop closed by
+    the down jump (~1.5) and the up jump (~1.8), and below the down jump a second, small loop (the two
+    self-contact states the branches reach differ by about 0.01 x0).  Touching runs must be reported as two loops,
+    the big one reaching the last value before the up jump (before: one loop [0.72, 1.8])."""
+    import numpy as np
+    from eqopt.continuation.sweeps import sweep
+    from eqopt.scene import builtin_scene
+    res = sweep(builtin_scene("tent").replace(segments=100), "h", np.linspace(0, 2, 51), directions="up-down")
+    jumps = {p.direction: p.value for p in res.branch_jumps}
+    loops = res.hysteresis()["loops"]
+    big = [lp for lp in loops if lp[2] > 0.3]
+    assert len(big) == 1, loops
+    lo, hi, _ = big[0]
+    # the loop lies between the jumps: from one step above the down jump to one step below the up jump
+    assert np.isclose(lo, jumps["down"] + 0.04) and np.isclose(hi, jumps["up"] - 0.04), (loops, jumps)
+    assert all(lp[1] < lo or lp[0] > hi or lp is big[0] for lp in loops), loops     # no loop straddles it
+    assert "closed by the down jump" in res.summary()

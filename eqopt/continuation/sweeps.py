@@ -190,14 +190,34 @@ class SweepResult:
         gd = [abs(up[v].record.sag - down[v].record.sag) for v in common]
         differ = [v for v, d in zip(common, sd) if d > threshold]
         k = int(np.argmax(sd)) if sd else None
-        loops, run = [], []  # maximal runs of consecutive common values where the branches differ
-        for v, d in list(zip(common, sd)) + [(None, 0.0)]:
-            run, done = (run + [(v, d)], None) if d > threshold else ([], run)
-            loops += [(done[0][0], done[-1][0], max(x[1] for x in done))] if done else []
+        # a loop is a maximal run of consecutive common values where the branches differ, closed where either
+        # branch jumps: two loops that touch (the tent's self-contact states differing by 0.01 x0 below the
+        # down branch's snap at 1.48, the arch/contact loop above it) are two loops, not one
+        jumps = self.branch_jumps
+        down_jump = {p.value for p in jumps if p.direction == "down"}
+        up_jump = {p.value for p in jumps if p.direction == "up"}
+        loops, run = [], []
+        for i, (v, d) in enumerate(list(zip(common, sd)) + [(None, 0.0)]):
+            split = bool(run) and v is not None and (run[-1][0] in down_jump or v in up_jump)
+            if split or d <= threshold:
+                loops += [(run[0][0], run[-1][0], max(x[1] for x in run))] if run else []
+                run = []
+            if d > threshold:
+                run.append((v, d))
         return {"values": common, "shape_diff": sd, "sag_diff": gd, "loops": loops,
                 "loop": (min(differ), max(differ)) if differ else None,
                 "max_shape_diff": sd[k] if sd else 0.0, "max_sag_diff": max(gd) if gd else 0.0,
                 "at": common[k] if sd else None}
+
+    def _closing(self, lo: float, hi: float) -> str:
+        """The jumps that close the loop [lo, hi]: the down branch's just below lo, the up branch's just above hi."""
+        values = sorted({p.value for p in self.points})
+        below = max((v for v in values if v < lo), default=None)
+        above = min((v for v in values if v > hi), default=None)
+        down = any(p.direction == "down" and p.value == below for p in self.branch_jumps)
+        up = any(p.direction == "up" and p.value == above for p in self.branch_jumps)
+        ends = ([f"down jump at {below:.6g}"] if down else []) + ([f"up jump at {above:.6g}"] if up else [])
+        return "; closed by the " + " and the ".join(ends) if ends else ""
 
     def summary_dict(self) -> dict:
         statuses: dict[str, int] = {}
@@ -234,7 +254,8 @@ class SweepResult:
                 loops = sorted(h["loops"], key=lambda t: -t[2])
                 lines.append(f"hysteresis: up and down branches differ (by more than {tol.SWEEP_BRANCH_DIFF:g} x0) "
                              f"for {self.parameter} in " + ", ".join(
-                                 f"[{a:.6g}, {b:.6g}] (up to {d:.3g} x0)" for a, b, d in loops) +
+                                 f"[{a:.6g}, {b:.6g}] (up to {d:.3g} x0{self._closing(a, b)})"
+                                 for a, b, d in loops) +
                              f"; largest shape difference {h['max_shape_diff']:.3g} x0 at {h['at']:.6g}, "
                              f"largest sag difference {h['max_sag_diff']:.3g}")
             else:
