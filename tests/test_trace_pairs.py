@@ -93,6 +93,30 @@ def test_inverted_catenary_ends_where_its_supports_go_slack_near_cosh_z():
     assert abs(2 * ends[100] - ends[50] - ch) < 1e-3
 
 
+@pytest.mark.slow
+def test_the_trace_past_the_inverted_catenarys_end_does_not_retrace_its_branch():
+    """Issue 19 section 4 (g - w near 2.6).  Traced up from w/g = 1 at N = 20, the branch passes the hanging V,
+    turns at a fold and comes back as the inverted catenary, whose end links then go slack one pair after the
+    other (corners, folds and branch points of the N-link problem, all near the string's end of family cosh z:
+    observed 2.47..2.79 at N = 20, 2.58..2.70 at N = 50, closing in on cosh z = 2.63).  At w/g = 2.4688 three
+    events cycle back onto the stretch already traced: before, the trace then retraced its whole branch,
+    reporting every special point a second time (twenty in all at N = 50) and ending back at w/g = 1."""
+    ch = math.cosh(catenary_z(ELL))
+    tr = trace(string(20), "w", 1.0, 4.0, stability=False, ds=0.05, ds_max=0.15, max_points=300)
+    assert tr.status == "active-set end", tr.message
+    assert "lead back onto the branch already traced" in tr.message
+    # no fold or branch point is reported twice (same kind at the same parameter and shape; several events
+    # may share one point, the rows changing there in turn)
+    smooth = [sp for sp in tr.special if sp.kind != "event"]
+    assert smooth
+    for i, a in enumerate(smooth):
+        for b in smooth[:i]:
+            same = a.kind == b.kind and abs(a.value - b.value) < 1e-8 and np.max(np.abs(a.nodes - b.nodes)) < 1e-8
+            assert not same, (a.kind, a.value, a.detail)
+    late = [sp for sp in tr.special if sp.arclength > tr.folds[0].arclength]   # after the V's fold
+    assert late and all(abs(sp.value - ch) < 0.25 for sp in late), [(sp.kind, sp.value) for sp in late]
+
+
 def test_bridge_arch_ends_at_the_wedge_where_tension_vanishes():
     """Traced down from p/g = 3: stable above p/g = 2; the smooth arch ends at its first special point (an
     event: a link at the apex goes slack) at p/g = L/x0 to 1e-5 with the wedge's rise (observed gap below

@@ -250,6 +250,26 @@ def _switch_start(tr: _Tracer, bp: SpecialPoint, sense: float):
     return u, phi, active, 0
 
 
+#: a state retraces a visited point's stretch of branch when its tangent points back along it, the cosine
+#: (weighted) below minus this: the branch of one active set is a smooth curve, so a state on it moving the
+#: other way is on the same curve
+RETRACE_COSINE = 0.5
+
+
+def _retraces(visited, u, active, t, w) -> bool:
+    """Whether (u, t) on ``active`` lies on a stretch of the branch already traced (within the step from a
+    visited point on the same active set to its neighbour) and points back along it."""
+    for j, (uj, tj, aj, sj) in enumerate(visited):
+        if aj.size != active.size or uj.size != u.size or not np.array_equal(aj, active):
+            continue
+        gap = max(abs(visited[k][3] - sj) for k in (j - 1, j + 1) if 0 <= k < len(visited))  \
+            if len(visited) > 1 else 0.0
+        d = float(np.sqrt(np.dot(w, (u - uj) ** 2)))
+        if d <= 1.01 * gap and float(np.dot(w * t, tj)) < -RETRACE_COSINE:
+            return True
+    return False
+
+
 def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float = 0.02,
           ds_max: float | None = None, ds_min: float | None = None, max_points: int = 500, initial=None,
           stability: bool = True, locate: bool = True, signs: bool = True,
@@ -349,6 +369,7 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
         special.append(SpecialPoint(kind, float(uu[-1]), float(s_at), float(width), nodes, mode, detail,
                                     pt.row.sag, pt.row.rise, pt.row.check_ok, (uu.copy(), tt.copy(), active.copy())))
 
+    visited = [(u.copy(), t.copy(), active.copy(), 0.0)]   # the traced points: state, tangent, active set, s
     while len(points) < max_points:
         if signs:   # the candidate pairs of the step's start (new after an event's re-solve)
             active = tr.grow(u, active)
@@ -456,6 +477,16 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
                 t1, sign1 = -t1, -sign1
             if t1[-1] * t_in < 0:   # the parameter turns back at the event
                 special[-1] = replace(special[-1], detail=special[-1].detail + CORNER)
+            if _retraces(visited, u1, active, t1, w):
+                # the events here have led back onto a stretch of this branch already traced, on its active set,
+                # backwards: the continuation would retrace the branch (the g - w inverted catenary past T = 0 at
+                # its supports, N = 50, cycled through three events at w/g = 2.5799 and retraced its whole path
+                # back to its start); the branch ends at this zero-multiplier point
+                status, message = "active-set end", (f"'{what}' at {parameter} = {u1[-1]:.8g}: the events here "
+                                                     "lead back onto the branch already traced, backwards, so no "
+                                                     "new branch continues (it ends at a zero-multiplier state)")
+                points.append(tr.record(len(points), s_total + h, u1, t1, sign1, active, its))
+                break
         s_total += h
         # ---- end of the range ----
         # a step's parameter change below FAMILY_TANGENT_FLOOR per unit arclength is round-off (a step along a
@@ -474,6 +505,7 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
             message = f"reached {parameter} = {end:g}" + ("" if end == stop else " (the branch turned back)")
             break
         points.append(tr.record(len(points), s_total, u1, t1, sign1, active, its))
+        visited.append((u1.copy(), t1.copy(), active.copy(), s_total))
         if max_folds is not None and sum(sp_.kind == FOLD for sp_ in special) >= max_folds:
             status, message = "folds", f"{max_folds} fold(s) located"
             break
