@@ -18,6 +18,7 @@ from .plot import _LABEL, _finish, new_figure
 __all__ = ["trace_diagram", "MEASURES"]
 
 _MARK = {"fold": ("o", "F"), "branch point": ("s", "B"), "event": ("^", "E")}
+_MARK_WORDS = {"fold": "fold", "branch point": "branch point", "event": "active-set event (contact, slack link)"}
 #: shape measures: name -> (row -> value, axis label)
 MEASURES = {"height": (lambda r: r.rise - r.sag, "rise - sag (height of the string above its chord) / x0"),
             "sag": (lambda r: r.sag, "sag / x0"),
@@ -56,17 +57,26 @@ def trace_diagram(traces, path=None, *, measure: str = "height", title: str | No
         ok = np.array([r.check_ok for r in rows])
         lab = labels[k] if labels else f"branch {k + 1}"
         first = True
-        for st, idx in tr.pieces():
+        pieces = tr.pieces()
+        ends = [_switch_point(tr, idx, measure, scale) for _st, idx in pieces[:-1]] + [None]
+        for j, (st, idx) in enumerate(pieces):
             ls = "-" if st == "stable" else "--"
-            for sub in _runs(idx, ok):
+            subs = _runs(idx, ok)
+            for i, sub in enumerate(subs):
                 good = bool(ok[sub[0]])  # a run starts in its own state (its last point is shared)
-                ax.plot(xs[sub], ys[sub], ls=ls, lw=1.6 if good else 1.0, color=c if good else "0.6",
+                px, py = list(xs[sub]), list(ys[sub])
+                # stability changes at the located fold or branch point, not at a traced point beside it
+                if i == len(subs) - 1 and ends[j] is not None:
+                    px[-1:], py[-1:] = [ends[j][0]], [ends[j][1]]
+                if i == 0 and j > 0 and ends[j - 1] is not None:
+                    px.insert(0, ends[j - 1][0])
+                    py.insert(0, ends[j - 1][1])
+                ax.plot(px, py, ls=ls, lw=1.6 if good else 1.0, color=c if good else "0.6",
                         label=lab if first and good else None, zorder=3 if good else 2)
                 first = first and not good
         for sp in tr.special:
             mk, tag = _MARK.get(sp.kind, ("x", "?"))
-            y = (sp.rise - sp.sag) * scale if measure == "height" else \
-                (sp.sag * scale if measure == "sag" else sp.rise * scale if measure == "rise" else np.nan)
+            y = _special_y(sp, measure, scale)
             if not np.isfinite(y):
                 continue
             ax.plot([sp.value], [y], mk, ms=7, mfc="none" if sp.kind == "event" else c, mec="k", zorder=5)
@@ -77,6 +87,11 @@ def trace_diagram(traces, path=None, *, measure: str = "height", title: str | No
     ax.plot([], [], "k-", label="stable")
     ax.plot([], [], "k--", label="unstable")
     ax.plot([], [], color="0.6", label="fails the independent check (e.g. self-intersecting)")
+    kinds = {sp.kind for tr in many for sp in tr.special}
+    for kind, (mk, tag) in _MARK.items():
+        if kind in kinds:
+            ax.plot([], [], mk, ms=7, mfc="none" if kind == "event" else "0.5", mec="k",
+                    ls="none", label=f"{tag} = {_MARK_WORDS[kind]}")
     ax.set_xlabel(_LABEL.get(many[0].parameter, many[0].parameter))
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
@@ -84,6 +99,26 @@ def trace_diagram(traces, path=None, *, measure: str = "height", title: str | No
     if title:
         ax.set_title(title, fontsize=9)
     return _finish(fig, path) if own else ax
+
+
+def _special_y(sp, measure: str, scale: float) -> float:
+    """A special point's ordinate in the diagram's measure (NaN for measures a special point does not store)."""
+    if measure == "height":
+        return (sp.rise - sp.sag) * scale
+    return sp.sag * scale if measure == "sag" else sp.rise * scale if measure == "rise" else np.nan
+
+
+def _switch_point(tr, idx, measure: str, scale: float):
+    """Where the stability of piece ``idx`` ends: the fold or branch point located on its last interval (whose
+    end is the next piece's first point), as (value, y); None when none was located there."""
+    if idx.size < 2:
+        return None
+    a, b = (tr.points[int(i)].row.arclength for i in idx[-2:])
+    for sp in tr.special:
+        if sp.kind in ("fold", "branch point") and min(a, b) <= sp.arclength <= max(a, b):
+            y = _special_y(sp, measure, scale)
+            return (sp.value, y) if np.isfinite(y) else None
+    return None
 
 
 #: special points closer than these fractions of the axes' ranges share one label

@@ -122,3 +122,42 @@ def test_bifurcation_breaks_its_lines_at_gaps_and_draws_only_the_strips_it_has()
     y = np.asarray(line.get_ydata(), dtype=float)
     assert np.isnan(y[[not p.ok for p in res.points]]).all() and not np.isnan(y[[p.ok for p in res.points]]).any()
     assert [t.get_text() for t in strip.get_yticklabels()] == ["p/g up"]
+
+
+def test_trace_diagram_switches_line_style_at_the_located_branch_point_and_explains_its_markers():
+    """Issue 19 section 5: ``trace.png`` switched from solid to dashed at a traced point beside the branch point
+    (h/g 1.39 or 1.46 for the tent's B at 1.5), and its F/B/E markers had no legend.  A synthetic trace (no
+    solving): stable points at h = 2.0, 1.8, 1.6, unstable at 1.4, 1.2, the branch point located at 1.5."""
+    from eqopt.continuation.branches import PointRow, SpecialPoint, TracePoint, TraceResult
+    from eqopt.plot_trace import trace_diagram
+    scene = builtin_scene("tent").replace(segments=10)
+    vals = [2.0, 1.8, 1.6, 1.4, 1.2]
+    pts = []
+    for k, v in enumerate(vals):
+        row = PointRow(k, 0.2 * k, v, 0.0, 0.1 * v, 0.0, 0.1, "stable" if v > 1.5 else "unstable", 0.0, 0,
+                       "smooth", True, False, 10, 0, 0, 1, -1.0, 1)
+        pts.append(TracePoint(row, np.zeros((11, 2)), np.ones(10)))
+    bp = SpecialPoint("branch point", 1.5, 0.5, 1e-9, np.zeros((11, 2)), sag=0.0, rise=0.15)
+    tr = TraceResult(scene, "h", 2.0, 1.2, tuple(pts), (bp,), "stop", "reached h = 1.2")
+    ax = plot.new_figure(6, 4).add_subplot(1, 1, 1)
+    trace_diagram(tr, ax=ax)
+    solid = [ln for ln in ax.get_lines() if ln.get_linestyle() == "-" and len(ln.get_xdata()) > 1]
+    dashed = [ln for ln in ax.get_lines() if ln.get_linestyle() == "--" and len(ln.get_xdata()) > 1]
+    assert len(solid) == 1 and len(dashed) == 1
+    assert solid[0].get_xdata()[-1] == pytest.approx(1.5) and dashed[0].get_xdata()[0] == pytest.approx(1.5)
+    assert min(solid[0].get_xdata()) == pytest.approx(1.5) and max(dashed[0].get_xdata()) == pytest.approx(1.5)
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "B = branch point" in legend and not any(t.startswith("F =") for t in legend)   # only kinds drawn
+
+
+def test_load_cycle_fan_has_axis_labels():
+    """Issue 19 section 5: ``simulate``'s ``cycle.png`` had no axis labels."""
+    from types import SimpleNamespace
+    from eqopt.dynamics import plot as dplot
+    t = np.linspace(0, np.pi, 11)
+    levels = [SimpleNamespace(value=v, direction="up", settled=v < 1, nodes=np.c_[0.5 - 0.5 * np.cos(t),
+                                                                                    -v * np.sin(t)])
+              for v in (0.0, 0.5, 1.0)]
+    ax = plot.new_figure(6, 4).add_subplot(1, 1, 1)
+    dplot.cycle_fan(ax, levels, "p")
+    assert ax.get_xlabel() == "x / x0" and ax.get_ylabel() == "y / x0"

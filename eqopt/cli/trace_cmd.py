@@ -138,7 +138,11 @@ def run(args) -> int:
         files = [f"{args.out}/{name}" for name in FILES]
         if not args.no_plots:
             from ..plot_trace import trace_diagram
-            files.append(str(trace_diagram(res, f"{args.out}/trace.png")))
+            from ..continuation.sweeps import scene_at
+            title = (f"{scene.name}: {scene_at(scene, args.param, args.start).load.describe()} at the start, "
+                     f"{args.param} traced towards {args.stop:g} (L/x0 = {scene.length_ratio:g}, "
+                     f"N = {scene.segments}); {res.status}: {res.message}")
+            files.append(str(trace_diagram(res, f"{args.out}/trace.png", title=title)))
     if args.json:
         print(to_json({"status": res.status, "message": res.message, "special": [s.as_dict() for s in res.special],
                        "files": files, "points": res.table()}))

@@ -53,6 +53,9 @@ def cycle_fan(ax, levels, parameter: str, *, cmap="viridis", static=None, vmax=N
             s = static[(lv.value, lv.direction)]
             ax.plot(s[:, 0], s[:, 1], color="k", lw=0.5, alpha=0.7)
     ax.set_aspect("equal")
+    ax.set_xlabel("x / x0")
+    ax.set_ylabel("y / x0")
+    ax.grid(alpha=0.3)
     sm = plt.cm.ScalarMappable(cmap=colors, norm=plt.Normalize(0.0, top))
     plt.colorbar(sm, ax=ax, shrink=0.7, label=f"{parameter}/g")
 
