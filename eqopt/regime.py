@@ -39,7 +39,7 @@ import numpy as np
 from . import tolerances as tol
 from .discrete import LoadModel, turning_angles
 from .evidence import Evidence
-from .result import Regime, Status
+from .result import KinkDetail, Regime, RegimeEvidence, Status
 
 __all__ = ["detect_kinks", "classify", "kink_evidence"]
 
@@ -100,17 +100,16 @@ def _alternating(signed: np.ndarray) -> np.ndarray:
     return out
 
 
-def kink_evidence(nodes: np.ndarray, tension: np.ndarray, kinks) -> list[dict]:
+def kink_evidence(nodes: np.ndarray, tension: np.ndarray, kinks) -> list[KinkDetail]:
     """Per kink: node, the smaller adjacent tension, and the turning angle (rad)."""
     T = np.asarray(tension, dtype=float)
     turn = turning_angles(nodes)
-    return [{"node": int(k), "tension": float(min(T[k - 1], T[k])), "turning_angle": float(turn[k - 1])}
-            for k in kinks]
+    return [KinkDetail(int(k), float(min(T[k - 1], T[k])), float(turn[k - 1])) for k in kinks]
 
 
 def classify(status: Status, kinks: np.ndarray, contacts, obstacle_contacts, evidence: Evidence | None = None, *,
              nodes: np.ndarray | None = None, tension: np.ndarray | None = None,
-             force_floor: float = 0.0) -> tuple[Regime, dict]:
+             force_floor: float = 0.0) -> tuple[Regime, RegimeEvidence]:
     """The regime of a result and the evidence for it (see the module docstring).
 
     ``contacts`` / ``obstacle_contacts`` are :class:`~eqopt.result.Contact` /
@@ -127,9 +126,9 @@ def classify(status: Status, kinks: np.ndarray, contacts, obstacle_contacts, evi
             out = {k: getattr(ne, k) for k in ("best_force_residual", "compressive_links", "min_sign_free_tension",
                                                "ipopt_status", "sign_free_converged", "certificate")}
         out["reason"] = "no state with tension >= 0 balances the loads (see best_force_residual)"
-        return Regime.NONE, out
+        return Regime.NONE, RegimeEvidence(**out)
     if not status.ok:
-        return Regime.UNKNOWN, {}
+        return Regime.UNKNOWN, RegimeEvidence()
     active_c = [c for c in contacts if c.force > force_floor]
     active_o = [o for o in obstacle_contacts if o.force > force_floor]
     out = {"kinks": [int(k) for k in kinks], "self_contacts": len(active_c),
@@ -156,11 +155,12 @@ def classify(status: Status, kinks: np.ndarray, contacts, obstacle_contacts, evi
         out["slack_links"] = list(evidence.slack_links)
     if evidence.degenerate:
         out["degenerate"] = True
-        return Regime.DEGENERATE, out
+        return Regime.DEGENERATE, RegimeEvidence(**out)
+    ev = RegimeEvidence(**out)
     if active_c:
-        return Regime.SELF_CONTACT, out
+        return Regime.SELF_CONTACT, ev
     if active_o:
-        return Regime.GROUND_CONTACT, out
+        return Regime.GROUND_CONTACT, ev
     if len(kinks):
-        return Regime.KINKED, out
-    return Regime.SMOOTH, out
+        return Regime.KINKED, ev
+    return Regime.SMOOTH, ev

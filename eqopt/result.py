@@ -8,9 +8,9 @@ a message that says what to try.
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
 from functools import cached_property
-from typing import Any
 
 import numpy as np
 
@@ -20,7 +20,7 @@ from .warm import WarmState
 
 __all__ = [
     "Status", "Regime", "Residuals", "Contact", "ObstacleContact", "SolverStats", "Stability",
-    "Equilibrium", "SolveError",
+    "StabilityVerdict", "RegimeEvidence", "KinkDetail", "Equilibrium", "SolveError",
 ]
 
 
@@ -101,7 +101,7 @@ class Residuals:
     #: under self-contact: how far (units l) the closest non-adjacent node pair lies inside the contact distance
     self_contact: float = 0.0
 
-    def as_dict(self) -> dict[str, Any]:
+    def as_dict(self) -> dict[str, object]:
         return {"force": self.force, "stretch": self.stretch, "compression": self.compression,
                 "complementarity": self.complementarity, "penetration": self.penetration,
                 "self_intersections": self.self_intersections, "self_contact": self.self_contact,
@@ -139,14 +139,90 @@ class SolverStats:
     contact_rounds: int = 0
 
 
+class StabilityVerdict(enum.StrEnum):
+    """Linear stability: a string enum, so ``verdict == "stable"`` and JSON files read as before."""
+
+    STABLE = "stable"
+    UNSTABLE = "unstable"
+    NEUTRAL = "neutral"
+
+
 @dataclass(frozen=True)
 class Stability:
-    """Linear stability of an equilibrium: ``verdict`` is "stable", "unstable" or "neutral"."""
+    """Linear stability of an equilibrium: ``verdict`` is a :class:`StabilityVerdict` (stable, unstable or
+    neutral); ``eigenvalues`` those of the reduced Hessian (or the method's equivalent), ``method`` how."""
 
-    verdict: str
+    verdict: StabilityVerdict
     eigenvalues: np.ndarray
     method: str
     note: str = ""
+
+    def __post_init__(self):
+        object.__setattr__(self, "verdict", StabilityVerdict(self.verdict))
+
+
+class _FieldMapping(Mapping):
+    """A frozen dataclass read as a mapping of its set fields (None and False fields are absent): the typed
+    evidence keeps the dict reading (``ev["kinks"]``, ``ev.get("degenerate")``, ``dict(ev)`` for JSON)."""
+
+    def _items(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in fields(self)
+                if getattr(self, f.name) is not None and getattr(self, f.name) is not False}
+
+    def __getitem__(self, key):
+        items = self._items()
+        if key not in items:
+            raise KeyError(key)
+        return items[key]
+
+    def __iter__(self):
+        return iter(self._items())
+
+    def __len__(self) -> int:
+        return len(self._items())
+
+
+@dataclass(frozen=True, eq=False)
+class KinkDetail(_FieldMapping):
+    """One kink of the N-link state: its node, the smaller adjacent link tension, the turning angle (rad,
+    positive counter-clockwise)."""
+
+    node: int
+    tension: float
+    turning_angle: float
+
+
+@dataclass(frozen=True, eq=False)
+class RegimeEvidence(_FieldMapping):
+    """Why a result has its N-link regime (:func:`eqopt.regime.classify`): which multipliers are active and
+    which vanish.  Fields that do not apply are None (and absent from the mapping reading and the JSON)."""
+
+    #: the kink nodes (zero-tension nodes with a turning angle), and the active contacts' counts
+    kinks: list | None = None
+    self_contacts: int | None = None
+    obstacle_contacts: int | None = None
+    #: per kink: :class:`KinkDetail`; adjacent kinks of opposite turn (a sub-grid sawtooth)
+    kink_details: list | None = None
+    zigzag_kinks: int | None = None
+    #: active self-contacts (i, j, force) and obstacle contacts (node, obstacle, force); per obstacle the
+    #: first and last touching node
+    contact_pairs: list | None = None
+    obstacle_nodes: list | None = None
+    touchdown: dict | None = None
+    #: the solver's degeneracy measure (a family of equilibria at fixed load)
+    zero_tension_links: list | None = None
+    family_dimension: int | None = None
+    null_space_dimension: int | None = None
+    slack_links: list | None = None
+    degenerate: bool = False
+    #: no equilibrium: the certificate's numbers and why
+    best_force_residual: float | None = None
+    compressive_links: int | None = None
+    min_sign_free_tension: float | None = None
+    ipopt_status: str | None = None
+    sign_free_converged: bool | None = None
+    certificate: str | None = None
+    reason: str | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -169,24 +245,26 @@ class Equilibrium:
     energy: float | None = None
     kinks: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     regime: Regime = Regime.UNKNOWN
-    regime_evidence: dict = field(default_factory=dict)
+    regime_evidence: RegimeEvidence = field(default_factory=RegimeEvidence)
     contacts: tuple[Contact, ...] = ()
     obstacle_contacts: tuple[ObstacleContact, ...] = ()
     stability: Stability | None = None
     message: str = ""
     evidence: Evidence = field(default_factory=Evidence)
     #: estimated distance from the continuum string (``solve(..., estimate_error=True)`` or ``rtol=``)
-    error: Any = None
+    error: "eqopt.accuracy.ErrorEstimate | None" = None
     #: what a re-solve of a nearby scene starts from (:class:`eqopt.warm.WarmState`, scaled units)
     warm: WarmState = field(default_factory=WarmState, repr=False)
     #: the regime verdict about the string (``solve(..., verify=True)``, the default; eqopt.verdict)
-    verdict: Any = None
+    verdict: "eqopt.verdict.Verdict | None" = None
     #: the N-link label: the lumped model's own regime and kinks (``regime`` and ``kinks`` are the string's
     #: wherever a verdict was made; without one, the two agree)
     discrete_regime: Regime | None = None
     discrete_kinks: np.ndarray | None = None
 
     def __post_init__(self):
+        if isinstance(self.regime_evidence, Mapping) and not isinstance(self.regime_evidence, RegimeEvidence):
+            object.__setattr__(self, "regime_evidence", RegimeEvidence(**self.regime_evidence))
         # a result built without a verdict (a back-end's, a trace point's, a test's): the N-link label is its regime
         if self.discrete_regime is None:
             object.__setattr__(self, "discrete_regime", self.regime)

@@ -45,8 +45,8 @@ from ..scene import Scene
 from ..solvers.base import RawSolution
 from ..solvers.newton import NewtonOptions, NewtonResult, iterate, solve_constraints
 from .bordered import Bordered, Family, null_tangent, null_vector, tangent, weights
-from .events import (CORNER, candidate_pairs, closed_loop, group_label, locate_from_zero, row_slope, row_values,
-                     simultaneous_rows, state_of)
+from .events import (CORNER, candidate_pairs, closed_loop, group_label, locate_from_zero, retraces, row_slope,
+                     row_values, simultaneous_rows, state_of)
 from .locate import StepLocator, bracket_root as _locate
 from .branches import BRANCH_POINT, EVENT, FOLD, PointRow, SpecialPoint, TracePoint, TraceResult
 from .sweeps import PARAMETERS
@@ -248,26 +248,6 @@ def _switch_start(tr: _Tracer, bp: SpecialPoint, sense: float):
     phi -= np.dot(w * t_p, phi) * t_p
     phi *= float(sense) / np.sqrt(np.sum(w * phi * phi))
     return u, phi, active, 0
-
-
-#: a state retraces a visited point's stretch of branch when its tangent points back along it, the cosine
-#: (weighted) below minus this: the branch of one active set is a smooth curve, so a state on it moving the
-#: other way is on the same curve
-RETRACE_COSINE = 0.5
-
-
-def _retraces(visited, u, active, t, w) -> bool:
-    """Whether (u, t) on ``active`` lies on a stretch of the branch already traced (within the step from a
-    visited point on the same active set to its neighbour) and points back along it."""
-    for j, (uj, tj, aj, sj) in enumerate(visited):
-        if aj.size != active.size or uj.size != u.size or not np.array_equal(aj, active):
-            continue
-        gap = max(abs(visited[k][3] - sj) for k in (j - 1, j + 1) if 0 <= k < len(visited))  \
-            if len(visited) > 1 else 0.0
-        d = float(np.sqrt(np.dot(w, (u - uj) ** 2)))
-        if d <= 1.01 * gap and float(np.dot(w * t, tj)) < -RETRACE_COSINE:
-            return True
-    return False
 
 
 def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float = 0.02,
@@ -477,11 +457,9 @@ def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float 
                 t1, sign1 = -t1, -sign1
             if t1[-1] * t_in < 0:   # the parameter turns back at the event
                 special[-1] = replace(special[-1], detail=special[-1].detail + CORNER)
-            if _retraces(visited, u1, active, t1, w):
-                # the events here have led back onto a stretch of this branch already traced, on its active set,
-                # backwards: the continuation would retrace the branch (the g - w inverted catenary past T = 0 at
-                # its supports, N = 50, cycled through three events at w/g = 2.5799 and retraced its whole path
-                # back to its start); the branch ends at this zero-multiplier point
+            if retraces(visited, u1, active, t1, w):
+                # back onto a stretch already traced, backwards (the g - w inverted catenary past T = 0 at its
+                # supports, N = 50, cycled through three events at w/g = 2.5799 and retraced its whole path)
                 status, message = "active-set end", (f"'{what}' at {parameter} = {u1[-1]:.8g}: the events here "
                                                      "lead back onto the branch already traced, backwards, so no "
                                                      "new branch continues (it ends at a zero-multiplier state)")

@@ -29,7 +29,7 @@ from ..constraints import RowKind, normalise_pairs
 from ..geometry import crossing_link_pairs
 from ..solvers.contact import pairs_to_add
 
-__all__ = ["closed_loop", "candidate_pairs", "event_label", "row_values", "row_slope", "locate_from_zero", "state_of",
+__all__ = ["closed_loop", "retraces", "candidate_pairs", "event_label", "row_values", "row_slope", "locate_from_zero", "state_of",
            "simultaneous_rows", "group_label", "GAP_EVENT_RTOL", "LINK_EVENT_RTOL", "CORNER", "ROW_SLOPE_STEP", "SIMULTANEOUS_RTOL"]
 
 #: an inactive obstacle or self-contact row counts as violated at a step's end past this penetration, in
@@ -125,6 +125,26 @@ def closed_loop(special: list, x0: float) -> bool:
     return any(sp.kind == last.kind and sp.detail == last.detail and
                abs(sp.value - last.value) <= LOOP_RTOL * max(1.0, abs(last.value)) and
                float(np.max(np.abs(sp.nodes - last.nodes))) <= LOOP_RTOL * x0 for sp in special[:-1])
+
+
+#: a state retraces a visited point's stretch of branch when its tangent points back along it, the cosine
+#: (weighted) below minus this: the branch of one active set is a smooth curve, so a state on it moving the
+#: other way is on the same curve
+RETRACE_COSINE = 0.5
+
+
+def retraces(visited, u, active, t, w) -> bool:
+    """Whether (u, t) on ``active`` lies on a stretch of the branch already traced (within the step from a
+    visited point on the same active set to its neighbour) and points back along it."""
+    for j, (uj, tj, aj, sj) in enumerate(visited):
+        if aj.size != active.size or uj.size != u.size or not np.array_equal(aj, active):
+            continue
+        gap = max(abs(visited[k][3] - sj) for k in (j - 1, j + 1) if 0 <= k < len(visited))  \
+            if len(visited) > 1 else 0.0
+        d = float(np.sqrt(np.dot(w, (u - uj) ** 2)))
+        if d <= 1.01 * gap and float(np.dot(w * t, tj)) < -RETRACE_COSINE:
+            return True
+    return False
 
 
 def group_label(cons, rows, active) -> str:
