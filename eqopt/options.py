@@ -43,9 +43,10 @@ class SolveOptions:
                 (removes the interior-point error; costs a few sparse solves).
     max_iter  : iteration limit of the underlying solver (a positive integer).
     stability : assess linear stability (reduced Hessian / reduced force Jacobian).  None (the default):
-                every result says whether it is stable where that is cheap - a dead-load SOCP answer by
-                convexity, any other up to :data:`eqopt.stability.STABILITY_AUTO_MAX_SEGMENTS` links (the dense
-                reduced stiffness costs O(N^3)); True: always, with the spectrum; False: never.
+                every result says whether it is stable - a dead-load SOCP answer by convexity, any other from
+                the reduced stiffness (dense up to :data:`eqopt.stability.STABILITY_DENSE_MAX_SEGMENTS` links,
+                beyond that its eigenvalues nearest zero by sparse shift-invert, O(N)); True: always (also a
+                SOCP answer), with the spectrum; False: never.
     descend   : leave an unstable conservative state along its unstable mode and re-minimise;
                 needs stability (the descent acts on what the stability check finds).  None (the default):
                 wherever stability was assessed, as the command line does.

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse as sp
 
 from . import tolerances as tol
 from .result import Equilibrium, Stability
@@ -44,8 +45,9 @@ from .constraints import ConstraintSet, RowKind
 __all__ = ["assess_stability", "reduced_stiffness", "unstable_mode"]
 
 
-def reduced_stiffness(result: Equilibrium) -> tuple[np.ndarray, dict, np.ndarray]:
-    """``Z^T K Z`` in scaled units (see module docstring), facts about the constraint set, and ``Z``."""
+def stiffness_parts(result: Equilibrium) -> tuple[sp.csr_matrix, sp.csr_matrix, dict]:
+    """``K`` and the gradients ``G`` of the strongly active rows (sparse, scaled units; see the module docstring),
+    and facts about the constraint set."""
     problem = DiscreteProblem.from_scene(result.scene)
     N = problem.N
     Lu, Tu = problem.length_unit, problem.tension_unit
@@ -72,12 +74,74 @@ def reduced_stiffness(result: Equilibrium) -> tuple[np.ndarray, dict, np.ndarray
     strong = (np.abs(lam) > floor) | taut
     rows = np.flatnonzero(strong)
     K = -problem.model.force_jacobian(r)[2:-2, 2:-2] - cons.hessian_matrix(rows, lam[rows], r)
-    G = cons.gradient_matrix(rows, r).toarray()
-    Z = sla.null_space(G) if G.shape[0] else np.eye(2 * (N - 1))
-    Kr = Z.T @ K.toarray() @ Z
-    info = {"active_constraints": int(rows.size), "tangent_dimension": int(Z.shape[1]),
+    G = cons.gradient_matrix(rows, r)
+    info = {"active_constraints": int(rows.size),
             "weakly_active_links": int(np.sum(taut[:N] & (np.abs(T) <= floor)))}
-    return Kr, info, Z
+    return sp.csr_matrix(K), sp.csr_matrix(G), info
+
+
+def reduced_stiffness(result: Equilibrium) -> tuple[np.ndarray, dict, np.ndarray]:
+    """``Z^T K Z`` in scaled units (dense; see module docstring), facts about the constraint set, and ``Z``."""
+    K, G, info = stiffness_parts(result)
+    Z = sla.null_space(G.toarray()) if G.shape[0] else np.eye(K.shape[0])
+    Kr = Z.T @ K.toarray() @ Z
+    return Kr, dict(info, tangent_dimension=int(Z.shape[1])), Z
+
+
+#: above this many links the stability is assessed sparsely (:func:`sparse_spectrum`: the eigenvalues of Z^T K Z
+#: nearest zero by shift-invert Lanczos/Arnoldi on the KKT matrix, O(N) per iteration); the dense reduced
+#: stiffness is O(N^3) (measured 4-36 ms at N = 100-200, 0.5 s at 800)
+STABILITY_DENSE_MAX_SEGMENTS = 200
+#: how many eigenvalues nearest zero the sparse assessment computes (the lowest modes of a string: an
+#: instability is one of its softest modes)
+SPARSE_EIGENVALUES = 6
+#: the shift of the shift-invert, relative to the spectrum's scale (below zero: a neutral zero eigenvalue is not
+#: singular there)
+SPARSE_SHIFT_RTOL = 1e-7
+
+
+#: the regularisation of the sparse KKT matrix's constraint block, relative to the spectrum's scale
+SPARSE_PENALTY_RTOL = 1e-13
+
+
+def sparse_spectrum(K: sp.csr_matrix, G: sp.csr_matrix, symmetric: bool, vectors: bool = False) -> tuple:
+    """The eigenvalues of Z^T K Z nearest zero (Z: the null space of G, never formed), the spectrum's scale (the
+    largest |eigenvalue|, by Lanczos on the projected K) and the tangent dimension (n minus the active rows;
+    with ``vectors`` also the eigenvectors, columns in the interior coordinates, in null(G)).
+
+    (Z^T K Z - s)^-1 acts as x = Z (Z^T K Z - s)^-1 Z^T b, the first block of the solve of the sparse KKT
+    system [[K - s I, G^T], [G, 0]] [x; mu] = [b; 0], factorised once (banded for a string: O(N))."""
+    import scipy.sparse.linalg as sla_s
+    n, m = K.shape[0], G.shape[0]
+    dim = n - m
+    K = 0.5 * (K + K.T) if symmetric else K
+    eye = sp.identity(n, format="csr")
+    # the scale: the largest |eigenvalue| of P K P (P the projector onto null(G)), by Lanczos / Arnoldi
+    GGt = sp.linalg.splu(sp.csc_matrix(G @ G.T + 1e-14 * sp.identity(m))) if m else None
+
+    def project(v):   # (G G^T regularised like the KKT block below: dependent rows)
+        return v - G.T @ GGt.solve(G @ v) if m else v
+    PKP = sla_s.LinearOperator((n, n), matvec=lambda v: project(K @ project(v)), dtype=float)
+    top = (sla_s.eigsh(PKP, k=1, which="LM", return_eigenvectors=False, tol=1e-6) if symmetric else
+           sla_s.eigs(PKP, k=1, which="LM", return_eigenvectors=False, tol=1e-6))
+    scale = max(float(np.max(np.abs(top))), 1e-300)
+    shift = -SPARSE_SHIFT_RTOL * scale
+    # the (2, 2) block -eps I: dependent active rows (a grounded node's link and ground rows) leave the KKT
+    # matrix singular; with it the solve is the penalty form (K - s + G^T G / eps) x = b, exact to O(eps)
+    kkt = sp.bmat([[K - shift * eye, G.T], [G, -SPARSE_PENALTY_RTOL * scale * sp.identity(m)]], format="csc")
+    lu = sp.linalg.splu(kkt)
+
+    def inverse(b):
+        return lu.solve(np.concatenate([b, np.zeros(m)]))[:n]
+    op = sla_s.LinearOperator((n, n), matvec=inverse, dtype=float)
+    k = min(SPARSE_EIGENVALUES, dim - 1)
+    mu, vec = (sla_s.eigsh(op, k=k, which="LM", tol=1e-10) if symmetric else
+               sla_s.eigs(op, k=k, which="LM", tol=1e-10))
+    ev = shift + 1.0 / mu
+    order = np.argsort(ev.real)
+    if vectors:
+        return ev[order], scale, dim, vec[:, order]
+    return ev[order], scale, dim
 
 
 def unstable_mode(result: Equilibrium) -> tuple[float, np.ndarray] | None:
@@ -88,6 +152,18 @@ def unstable_mode(result: Equilibrium) -> tuple[float, np.ndarray] | None:
     """
     if not result.scene.load.is_conservative:
         return None
+    if result.scene.segments > STABILITY_DENSE_MAX_SEGMENTS:
+        K, G, _info = stiffness_parts(result)
+        if K.shape[0] - G.shape[0] > SPARSE_EIGENVALUES + 1:
+            try:
+                ev, scale, _dim, vec = sparse_spectrum(K, G, True, vectors=True)
+            except (RuntimeError, ValueError):
+                ev = None
+            if ev is not None:
+                if ev[0] >= -tol.STABILITY_NEUTRAL_RTOL * scale:
+                    return None
+                move = vec[:, 0].real.reshape(-1, 2)
+                return float(ev[0]), move / max(float(np.max(np.hypot(move[:, 0], move[:, 1]))), 1e-300)
     Kr, _info, Z = reduced_stiffness(result)
     if Kr.size == 0:
         return None
@@ -98,9 +174,10 @@ def unstable_mode(result: Equilibrium) -> tuple[float, np.ndarray] | None:
     return float(ev[0]), move / max(float(np.max(np.hypot(move[:, 0], move[:, 1]))), 1e-300)
 
 
-#: ``stability=None`` (the default) assesses results of up to this many links (dense reduced stiffness: measured
-#: 4-36 ms at N = 100-200, 0.2 s at 400, 0.5 s at 800 on the shared machine, against a 2-16 ms solve)
-STABILITY_AUTO_MAX_SEGMENTS = 200
+#: ``stability=None`` (the default) assesses results of up to this many links: every scene eqopt accepts (the
+#: sparse assessment above STABILITY_DENSE_MAX_SEGMENTS costs less than the solve: measured 0.05-0.08 s at
+#: N = 400-1000, 0.16-0.33 s at 4000, against solves of 0.1-3 s)
+STABILITY_AUTO_MAX_SEGMENTS = 10 ** 6
 
 
 def default_stability(result: Equilibrium, requested: bool | None) -> Stability | None:
@@ -127,12 +204,40 @@ def assess_stability(result: Equilibrium) -> Stability:
                else result.regime_evidence.get("family_dimension"))
         return Stability("neutral", np.zeros(0), method,
                          f"degenerate family of equilibria (dimension {dim}): neutral along the family")
+    if result.scene.segments > STABILITY_DENSE_MAX_SEGMENTS:
+        return _sparse_stability(result, conservative, method)
     Kr, info, _basis = reduced_stiffness(result)
     if Kr.size == 0:
         return Stability("stable", np.zeros(0), method, "no free degree of freedom (fully constrained)")
+    return _classify(np.linalg.eigvalsh(0.5 * (Kr + Kr.T)) if conservative else np.linalg.eigvals(Kr),
+                     None, conservative, method, info)
+
+
+def _sparse_stability(result: Equilibrium, conservative: bool, method: str) -> Stability:
+    K, G, info = stiffness_parts(result)
+    dim = K.shape[0] - G.shape[0]
+    if dim <= SPARSE_EIGENVALUES + 1:   # a handful of free directions: the dense form is cheap
+        Kr, info, _basis = reduced_stiffness(result)
+        if Kr.size == 0:
+            return Stability("stable", np.zeros(0), method, "no free degree of freedom (fully constrained)")
+        return _classify(np.linalg.eigvalsh(0.5 * (Kr + Kr.T)) if conservative else np.linalg.eigvals(Kr),
+                         None, conservative, method, info)
+    try:
+        ev, scale, dim = sparse_spectrum(K, G, conservative)
+    except (RuntimeError, ValueError) as exc:   # a singular KKT matrix (dependent rows) or no convergence
+        return Stability("neutral", np.zeros(0), method + " (sparse)",
+                         f"not assessed: the sparse eigen-solve failed ({exc}); solve at N <= "
+                         f"{STABILITY_DENSE_MAX_SEGMENTS} for the dense assessment")
+    return _classify(ev.real if conservative else ev, scale, conservative, method + " (sparse: the "
+                     f"{ev.size} eigenvalues nearest zero)", dict(info, tangent_dimension=int(dim)))
+
+
+def _classify(ev: np.ndarray, scale: float | None, conservative: bool, method: str, info: dict) -> Stability:
+    """The verdict from eigenvalues of the reduced stiffness (all of them, or those nearest zero with the
+    spectrum's ``scale``)."""
     if conservative:
-        ev = np.linalg.eigvalsh(0.5 * (Kr + Kr.T))
-        scale = max(float(np.max(np.abs(ev))), 1e-300)
+        ev = np.sort(np.asarray(ev, dtype=float))
+        scale = max(float(np.max(np.abs(ev))), 1e-300) if scale is None else scale
         thr = tol.STABILITY_NEUTRAL_RTOL * scale
         if ev[0] < -thr:
             verdict = "unstable"
@@ -140,11 +245,11 @@ def assess_stability(result: Equilibrium) -> Stability:
             verdict = "neutral"
         else:
             verdict = "stable"
-        note = f"smallest eigenvalue {ev[0]:.4g} (largest {ev[-1]:.4g}); {info}"
+        note = f"smallest eigenvalue {ev[0]:.4g} (largest {max(float(ev[-1]), scale):.4g}); {info}"
         return Stability(verdict, ev, method, note)
-    ev = np.linalg.eigvals(Kr)
+    ev = np.asarray(ev)
     ev = ev[np.argsort(ev.real)]
-    scale = max(float(np.max(np.abs(ev))), 1e-300)
+    scale = max(float(np.max(np.abs(ev))), 1e-300) if scale is None else scale
     thr = tol.STABILITY_NEUTRAL_RTOL * scale
     flutter = bool(np.any(np.abs(ev.imag) > thr))
     if ev[0].real < -thr or flutter:

@@ -141,3 +141,39 @@ def test_descend_keeps_a_stable_state():
     assert a.stability.verdict == b.stability.verdict == "stable"
     np.testing.assert_array_equal(a.nodes, b.nodes)
     assert b.evidence.descent is None
+
+
+@pytest.mark.parametrize("load, extra", [
+    (Gravity(1) - Pressure(0.85), {}),      # the symmetric double-strand saddle (one negative eigenvalue)
+    (Gravity(1) - Pressure(1.8), {}),       # the stable arch
+    (Gravity(1) - Bridge(0.5), {}),         # non-conservative: the reduced force Jacobian
+    (Gravity(1) - Wind(0.5), {}),
+    (Gravity(1), {"span": (1.0, 0.3), "ground": "seabed"}),   # contact rows, some of them dependent
+])
+def test_sparse_assessment_matches_the_dense_one(monkeypatch, load, extra):
+    """Above STABILITY_DENSE_MAX_SEGMENTS links the stability is assessed sparsely: the eigenvalues of Z^T K Z
+    nearest zero by shift-invert on the KKT matrix.  Reference: the dense reduced stiffness (all eigenvalues,
+    LAPACK) of the same state at N = 100.  Both solve the same matrix problem, so the smallest eigenvalues agree
+    to the eigen-solvers' tolerance (ARPACK tol 1e-10 relative to the shifted inverse: observed 1e-12), and the
+    verdicts are equal; the unstable mode is the same vector up to sign."""
+    import eqopt.stability as st
+    from eqopt import Ground
+    kw = {"ground": Ground(height=-0.3)} if extra.get("ground") else {}
+    scene = Scene(2.0 if kw else 1.5, extra.get("span", (1.0, 0.0)), load, segments=100, **kw)
+    res = solve(scene, stability=False, verify=False)
+    assert res.success
+    dense = st.assess_stability(res)
+    mode_dense = st.unstable_mode(res)
+    monkeypatch.setattr(st, "STABILITY_DENSE_MAX_SEGMENTS", 10)
+    sparse = st.assess_stability(res)
+    assert "sparse" in sparse.method and sparse.verdict == dense.verdict
+    k = min(3, sparse.eigenvalues.size)
+    scale = float(np.max(np.abs(dense.eigenvalues)))
+    assert np.allclose(np.sort(sparse.eigenvalues.real)[:k], np.sort(dense.eigenvalues.real)[:k],
+                       rtol=1e-7, atol=1e-9 * scale)
+    mode_sparse = st.unstable_mode(res)
+    assert (mode_dense is None) == (mode_sparse is None)
+    if mode_dense is not None:
+        assert mode_sparse[0] == pytest.approx(mode_dense[0], rel=1e-7)
+        a, b = mode_dense[1].ravel(), mode_sparse[1].ravel()
+        assert min(np.max(np.abs(a - b)), np.max(np.abs(a + b))) < 1e-6
