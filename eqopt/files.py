@@ -2,6 +2,7 @@
 
 * :func:`atomic_write_bytes` / :func:`atomic_write_text` - temporary file in the
   same folder, fsync, ``os.replace``: readers see the old file or the new one.
+* :func:`append_bytes` - append whole records to a file, flushed and (by default) fsynced.
 * :class:`BackgroundWriter` - write jobs run in order on one background thread (a sweep's fsync waits
   overlap its next solve).
 * :class:`FolderLock` - one writer per output folder (``DIR/.eqopt.lock``).
@@ -21,9 +22,10 @@ import queue
 import tempfile
 import threading
 import time
+import warnings
 from pathlib import Path
 
-__all__ = ["atomic_write_bytes", "atomic_write_text", "BackgroundWriter", "FolderLock", "LockError", "output_folder", "read_regular_file",
+__all__ = ["atomic_write_bytes", "atomic_write_text", "append_bytes", "BackgroundWriter", "FolderLock", "LockError", "output_folder", "read_regular_file",
            "LOCK"]
 
 #: lock file of a folder being written (created with O_EXCL, holds the writer's pid and host)
@@ -72,6 +74,19 @@ def atomic_write_bytes(path, data: bytes) -> None:
 def atomic_write_text(path, text: str) -> None:
     """:func:`atomic_write_bytes` of UTF-8 text."""
     atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def append_bytes(path, data: bytes, sync: bool = True) -> None:
+    """Append ``data`` to ``path`` (created if missing), flushed, and fsynced unless ``sync=False``.
+
+    A process killed during the call leaves a prefix of ``data`` at the end of the file: append whole
+    records (a line, a fixed-size record) that a reader can tell from a cut-off one.
+    """
+    with open(path, "ab") as fh:
+        fh.write(data)
+        fh.flush()
+        if sync:
+            os.fsync(fh.fileno())
 
 
 class BackgroundWriter:
@@ -148,7 +163,7 @@ class FolderLock:
 
     A second writer gets a :class:`LockError` naming the lock file and the
     owner.  A lock left by a process that no longer runs on this host (killed
-    with SIGKILL, power loss) is stale and taken over.
+    with SIGKILL, power loss) is stale: removed with a warning that says whose it was, and taken over.
     """
 
     def __init__(self, directory):
@@ -175,6 +190,11 @@ class FolderLock:
                         os.unlink(self.path)
                     except FileNotFoundError:
                         pass
+                    else:
+                        since = f", since {owner['created']}" if owner.get("created") else ""
+                        warnings.warn(f"{self.directory}: removed the stale lock {self.path} of pid {owner['pid']} "
+                                      f"on {owner.get('host')}{since}: that process no longer runs (it was "
+                                      "killed or the machine restarted); continuing", stacklevel=3)
                     continue
                 who = f"pid {owner['pid']} on {owner.get('host')}, since {owner.get('created')}" if owner \
                     else "owner unknown"

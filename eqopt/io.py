@@ -1,8 +1,9 @@
 """Fault-tolerant sweep outputs: a CSV table, one NPZ shape per point, a JSON manifest.
 
-Layout of a sweep directory::
+Layout of a sweep directory (the folder store, :mod:`eqopt.store`; docs/folders.md)::
 
-    DIR/manifest.json        scene (TOML text), parameter, values, directions, method, eqopt version
+    DIR/manifest.json        the store's manifest (kind "sweep"): scene (TOML text), parameter, options
+                             (values, directions, method and solver settings), eqopt version, completed
     DIR/points.csv           one row per finished point, appended and flushed as points finish (fsync at
                              most every TABLE_SYNC_SECONDS and on close)
     DIR/shapes/NNNNN.npz     nodes, tension, contact pairs and warm-start data of point NNNNN, a copy of
@@ -26,6 +27,10 @@ that last interval, which resume recomputes).  ``overwrite`` moves the old
 shape files out of the way with one rename and deletes them in a background
 thread (:func:`clear_sweep`).
 
+The lock, the manifest check on resume and the row table's codec and tail recovery are the store's
+(:class:`~eqopt.store.ResultFolder`, :class:`~eqopt.store.RowTable`); a 0.2.0 sweep folder (format 3) is
+read as it is and converted (its manifest rewritten) when a sweep resumes it.
+
 Readers: :func:`read_points` (the table as :class:`PointRecord` objects),
 :func:`read_shape`, :func:`read_manifest`, and :func:`load_sweep` (a whole
 :class:`~eqopt.continuation.SweepResult`).  No pickle anywhere.
@@ -33,7 +38,6 @@ Readers: :func:`read_points` (the table as :class:`PointRecord` objects),
 
 from __future__ import annotations
 
-import csv
 import hashlib
 import io as _io
 import json
@@ -48,21 +52,23 @@ from typing import Any
 
 import numpy as np
 
+from .files import LOCK, BackgroundWriter, FolderLock, LockError, append_bytes, atomic_write_bytes, atomic_write_text
+from .store import FORMAT_VERSION, MANIFEST, Manifest, ResultFolder, RowTable, format_value, stored_manifest
+from .store import field_of as _field_of
+from .store import read_json
+from .store.legacy import COMMON
 from .warm import WarmState
-
-from .files import LOCK, BackgroundWriter, FolderLock, LockError, atomic_write_bytes, atomic_write_text, output_folder
 
 __all__ = [
     "COLUMNS", "PointRecord", "SweepWriter", "read_points", "read_shape", "read_manifest", "write_manifest",
     "atomic_write_bytes", "atomic_write_text", "format_value", "FolderLock", "LockError", "clear_sweep",
-    "manifest_field", "MANIFEST", "TABLE", "SHAPES", "LOCK",
+    "manifest_field", "load_manifest", "sweep_manifest", "MANIFEST", "TABLE", "SHAPES", "LOCK", "FORMAT_VERSION",
 ]
 
-MANIFEST = "manifest.json"
 TABLE = "points.csv"
 SHAPES = "shapes"
-#: version of the on-disk layout (bump on incompatible changes)
-FORMAT_VERSION = 3  # 2: rise column after sag; 3: each shape file holds its row and a SHA-256 digest
+# FORMAT_VERSION (the store's): 2 rise column after sag; 3 each shape file holds its row and a SHA-256
+# digest; 4 the store's manifest (settings under "options", created/updated/completed)
 #: the table is fsynced at most this often (and on close): a flushed row already survives a killed
 #: process; fsync only guards against a power cut, and one per point cost 4 ms of wall time each
 #: (the quick start's 101 points: 0.4 s)
@@ -119,109 +125,63 @@ class PointRecord:
 
 
 COLUMNS = tuple(f.name for f in fields(PointRecord))
-_TYPES = {f.name: f.type for f in fields(PointRecord)}
-
-
-def format_value(value) -> str:
-    """One CSV cell: booleans as 0/1, floats with the shortest round-trip ``repr`` ("nan" for NaN)."""
-    if isinstance(value, bool):
-        return "1" if value else "0"
-    if isinstance(value, float):
-        return repr(value)  # shortest round-trip representation ("nan" for NaN)
-    return str(value)
-
-
-def _parse(name: str, text: str):
-    kind = _TYPES[name]
-    try:
-        if kind == "int":
-            return int(text)
-        if kind == "float":
-            return float(text)
-    except ValueError:
-        raise ValueError(f"column {name}: expected a{'n integer' if kind == 'int' else ' number'}, "
-                         f"got {text!r}") from None
-    if kind == "bool":
-        if text not in ("0", "1"):
-            raise ValueError(f"column {name}: expected 0 or 1, got {text!r}")
-        return text == "1"
-    return text
+#: the sweep table's codec (the store's row table typed by PointRecord)
+CODEC = RowTable(PointRecord)
 
 
 def _row_text(record: PointRecord) -> str:
     """The CSV line of a record (with its newline)."""
-    line = _io.StringIO()
-    csv.writer(line, lineterminator="\n").writerow([format_value(getattr(record, c)) for c in COLUMNS])
-    return line.getvalue()
+    return CODEC.encode([record]).decode("utf-8")
 
 
 # ---------------------------------------------------------------------------
 # manifest
 # ---------------------------------------------------------------------------
+def sweep_manifest(manifest: dict) -> Manifest:
+    """The store's manifest of a sweep (or grid) from the flat settings dict a caller passes: ``kind``,
+    ``scene``, ``parameter`` (and ``created``, ``eqopt_version``) at the top, every other key an option."""
+    kw = {k: manifest[k] for k in ("created", "eqopt_version") if k in manifest}
+    return Manifest(kind=manifest.get("kind", "sweep"), scene=manifest.get("scene"), parameter=manifest.get("parameter"),
+                    options={k: v for k, v in manifest.items() if k not in COMMON}, **kw)
+
+
 def write_manifest(directory, manifest: dict) -> Path:
-    """Write ``manifest.json`` atomically (adds the format version)."""
+    """Write ``manifest.json`` atomically in the store's format from a flat settings dict (see
+    :func:`sweep_manifest`)."""
+    from .store import write_manifest as write
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    data = dict(manifest)
-    data.setdefault("format_version", FORMAT_VERSION)
-    path = directory / MANIFEST
-    atomic_write_text(path, json.dumps(data, indent=2, sort_keys=False) + "\n")
-    return path
+    return write(directory, sweep_manifest(manifest).as_dict())
 
 
 def read_manifest(directory) -> dict:
-    """The manifest of a sweep or grid folder; every error names the file."""
+    """The stored manifest object of a sweep or grid folder (as written, any format); errors name the file."""
     path = Path(directory) / MANIFEST
     if not path.exists():
         raise ValueError(f"{path}: no sweep manifest here (not a sweep output folder?)")
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"{path}: not a valid manifest (JSON error: {exc})") from None
-    if not isinstance(data, dict):
-        raise ValueError(f"{path}: not a valid manifest (expected a JSON object, got {type(data).__name__})")
-    return data
+    return read_json(path)
+
+
+def load_manifest(directory, kind: str) -> Manifest:
+    """The manifest of a ``kind`` folder in the store's format (a 0.2.0 one converted in memory)."""
+    read_manifest(directory)  # a clear error where there is none
+    man = stored_manifest(directory)
+    if man.kind != kind:
+        raise ValueError(f"{directory}: holds a {man.kind!r}, not a {kind}")
+    return man
 
 
 def manifest_field(directory, manifest: dict, key: str, kind):
     """``manifest[key]`` checked to be of ``kind``; a missing or wrong field names the manifest file."""
-    value = manifest.get(key)
-    if not isinstance(value, kind) or isinstance(value, bool) and kind is not bool:
-        raise ValueError(f"{Path(directory) / MANIFEST}: field {key!r} is missing or malformed (got {value!r})")
-    return value
+    return _field_of(Path(directory) / MANIFEST, manifest, key, kind)
 
 
 # ---------------------------------------------------------------------------
 # table
 # ---------------------------------------------------------------------------
-def _complete_lines(path: Path) -> tuple[list[str], int]:
-    """The complete (newline-terminated) lines of a file and the byte length they occupy."""
-    data = path.read_bytes()
-    end = data.rfind(b"\n") + 1
-    try:
-        return data[:end].decode("utf-8").splitlines(), end
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{path}: not a sweep table (not UTF-8 text: {exc})") from None
-
-
 def _table_rows(path: Path) -> list[tuple[int, PointRecord]]:
     """(line number, record) of every complete row; malformed rows raise naming the file and line."""
-    lines, _ = _complete_lines(path)
-    if not lines:
-        return []
-    reader = csv.reader(lines)
-    header = next(reader)
-    if tuple(header) != COLUMNS:
-        raise ValueError(f"{path}: unexpected columns {header}; expected {list(COLUMNS)}")
-    out = []
-    for lineno, row in enumerate(reader, start=2):
-        if len(row) != len(COLUMNS):
-            raise ValueError(f"{path}:{lineno}: expected {len(COLUMNS)} fields, got {len(row)}")
-        try:
-            out.append((lineno, PointRecord(**{name: _parse(name, text) for name, text in zip(COLUMNS, row)})))
-        except ValueError as exc:
-            raise ValueError(f"{path}:{lineno}: {exc}") from None
-    return out
+    return CODEC.rows(path, strict=True)
 
 
 def read_points(directory_or_csv) -> list[PointRecord]:
@@ -257,7 +217,7 @@ def _verify_row(folder: Path, table: Path, lineno: int, rec: PointRecord) -> Non
         ref = PointRecord(**stored)
     except TypeError:
         raise ValueError(f"{shape_path(folder, rec.index)}: malformed stored row {stored!r}") from None
-    diff = [c for c in COLUMNS if format_value(getattr(ref, c)) != format_value(getattr(rec, c))]
+    diff = [c for c in COLUMNS if CODEC.cell(c, getattr(ref, c)) != CODEC.cell(c, getattr(rec, c))]
     if diff:
         raise ValueError(f"{table}:{lineno}: point {rec.index} differs from the row stored in "
                          f"{shape_path(folder, rec.index)} in {diff} (the table was edited, or the files come "
@@ -350,85 +310,55 @@ def clear_sweep(directory, background: bool = False) -> threading.Thread | None:
 class SweepWriter:
     """Appends finished points to a sweep folder (see the module docstring for the layout).
 
-    ``SweepWriter(dir, manifest, resume=False, overwrite=False)``: the folder
-    is locked (:class:`FolderLock`) until :meth:`close`.  A new sweep refuses a
-    folder that already holds points (pass ``resume=True`` to continue it,
-    ``overwrite=True`` to replace it, or use a new folder); resuming checks
-    that the manifest matches the one on disk and continues after the last
-    point whose row and shape file are both present (a row whose shape file
-    was deleted is dropped from the table and recomputed).
+    ``SweepWriter(dir, manifest, resume=False, overwrite=False)``: the folder is opened by the store
+    (:class:`~eqopt.store.ResultFolder`: locked until :meth:`close`, manifest checked and written).  A new
+    sweep refuses a folder that already holds points (pass ``resume=True`` to continue it,
+    ``overwrite=True`` to replace it, or use a new folder); resuming checks that the manifest matches the
+    one on disk and continues after the last point whose row and shape file are both present (a row whose
+    shape file was deleted is dropped from the table and recomputed).  ``manifest`` is a flat settings
+    dict (:func:`sweep_manifest`).
     """
 
     def __init__(self, directory, manifest: dict, *, resume: bool = False, overwrite: bool = False):
-        if resume and overwrite:
-            raise ValueError("resume and overwrite exclude each other")
-        self.directory = output_folder(directory)
-        self._lock = FolderLock(self.directory).acquire()
-        self._fh = None
         self._jobs: BackgroundWriter | None = None
         self._clearing: threading.Thread | None = None
         self._synced = time.monotonic()
-        try:
-            self._open(manifest, resume, overwrite)
-        except BaseException:
-            self._lock.release()
-            raise
 
-    def _open(self, manifest: dict, resume: bool, overwrite: bool) -> None:
-        if overwrite:
-            self._clearing = clear_sweep(self.directory, background=True)
-        (self.directory / SHAPES).mkdir(exist_ok=True)
+        def start(folder):   # a new run: overwrite moves the old shape files away at once
+            if overwrite:
+                self._clearing = clear_sweep(folder, background=True)
+
+        self.folder = ResultFolder(directory, sweep_manifest(manifest), resume=resume, overwrite=overwrite,
+                                   holds=lambda d: bool(read_points(d)), start=start)
+        self.directory = self.folder.directory
         self.table = self.directory / TABLE
-        existing = self.directory / MANIFEST
-        if existing.exists():
-            old = read_manifest(self.directory)
-            if resume:
-                if old.get("format_version") != FORMAT_VERSION:
-                    raise ValueError(f"{self.directory}: cannot resume, written in file format "
-                                     f"{old.get('format_version')!r}, this eqopt writes {FORMAT_VERSION}; "
-                                     "use a new output folder")
-                keys = ("scene", "parameter", "values", "directions", "method", "segments", "warm",
-                        "max_refine", "tol_solver", "polish", "max_iter")
-                diff = [k for k in keys if old.get(k) != manifest.get(k)]
-                if diff:
-                    raise ValueError(f"{self.directory}: cannot resume, the stored sweep differs in {diff}; "
-                                     "use a new output folder")
-            elif read_points(self.directory):
-                raise ValueError(f"{self.directory}: already holds a sweep; pass resume=True (--resume) to "
-                                 "continue it, overwrite=True (--overwrite) to replace it, or choose a new "
-                                 "output folder")
-        if not resume or not existing.exists():
-            write_manifest(self.directory, manifest)
-        self._repair_table()
-        self._fh = open(self.table, "a", newline="", encoding="utf-8")
-        self._jobs = BackgroundWriter("eqopt-sweep-writer")
+        try:
+            (self.directory / SHAPES).mkdir(exist_ok=True)
+            self._repair_table()
+            self._jobs = BackgroundWriter("eqopt-sweep-writer")
+        except BaseException:
+            self.folder.close()
+            raise
 
     def _repair_table(self) -> None:
         """Keep the consistent prefix of the table: complete rows, in schedule order, each with its shape
         file (a trailing partial row from a kill, or rows from a deleted shape file on, are dropped and
         recomputed); write the header if the table is new."""
-        if self.table.exists():
-            lines, end = _complete_lines(self.table)
-            if end != self.table.stat().st_size:
-                with open(self.table, "r+b") as fh:
-                    fh.truncate(end)
-            if lines:
-                rows = _table_rows(self.table)
-                keep = []
-                for _, rec in rows:
-                    if rec.index != len(keep) or not shape_path(self.directory, rec.index).exists():
-                        break
-                    keep.append(rec)
-                if len(keep) < len(rows):
-                    warnings.warn(f"{self.table}: rows from point {len(keep)} on have no shape file or are out "
-                                  f"of order; dropping {len(rows) - len(keep)} row(s), they are recomputed",
-                                  stacklevel=3)
-                    atomic_write_text(self.table, ",".join(COLUMNS) + "\n" + "".join(map(_row_text, keep)))
-                return
-        with open(self.table, "w", newline="", encoding="utf-8") as fh:
-            fh.write(",".join(COLUMNS) + "\n")
-            fh.flush()
-            os.fsync(fh.fileno())
+        if not self.table.exists() or not CODEC.complete_lines(self.table)[0]:
+            atomic_write_bytes(self.table, CODEC.encode([], header=True))
+            return
+        rows = _table_rows(self.table)
+        keep = []
+        for _, rec in rows:
+            if rec.index != len(keep) or not shape_path(self.directory, rec.index).exists():
+                break
+            keep.append(rec)
+        if len(keep) == len(rows):
+            CODEC.cut_tail(self.table)
+            return
+        warnings.warn(f"{self.table}: rows from point {len(keep)} on have no shape file or are out "
+                      f"of order; dropping {len(rows) - len(keep)} row(s), they are recomputed", stacklevel=3)
+        CODEC.keep(self.table, keep)
 
     def finished(self) -> list[PointRecord]:
         return read_points(self.directory)
@@ -446,14 +376,14 @@ class SweepWriter:
         arrays["digest"] = np.array(_digest(arrays))
         buf = _io.BytesIO()
         np.savez(buf, **arrays)
-        self._jobs.submit(self._persist, shape_path(self.directory, record.index), buf.getvalue(), _row_text(record))
+        self._jobs.submit(self._persist, shape_path(self.directory, record.index), buf.getvalue(),
+                          CODEC.encode([record]))
 
-    def _persist(self, path: Path, shape: bytes, row: str) -> None:
+    def _persist(self, path: Path, shape: bytes, row: bytes) -> None:
         atomic_write_bytes(path, shape)
-        self._fh.write(row)
-        self._fh.flush()
-        if time.monotonic() - self._synced >= TABLE_SYNC_SECONDS:
-            os.fsync(self._fh.fileno())
+        sync = time.monotonic() - self._synced >= TABLE_SYNC_SECONDS
+        append_bytes(self.table, row, sync=sync)
+        if sync:
             self._synced = time.monotonic()
 
     def flush(self) -> None:
@@ -461,25 +391,28 @@ class SweepWriter:
         if self._jobs is not None:
             self._jobs.flush()
 
+    def complete(self) -> None:
+        """Every point of the schedule is written: wait for them, then mark the manifest completed."""
+        self.flush()
+        self.folder.complete()
+
     def close(self) -> None:
         try:
             jobs, self._jobs, error = self._jobs, None, None
             if jobs is not None:
                 try:
                     jobs.close()  # the queued points first (also on an interrupt)
-                except BaseException as exc:  # noqa: BLE001 - raised below, after the files are closed
+                except BaseException as exc:  # noqa: BLE001 - raised below, after the table is synced
                     error = exc
-            if self._fh is not None and not self._fh.closed:
-                self._fh.flush()
-                os.fsync(self._fh.fileno())
-                self._fh.close()
+            if self.table.exists():
+                append_bytes(self.table, b"")   # fsync the rows of the last TABLE_SYNC_SECONDS
             if self._clearing is not None:
                 self._clearing.join()
                 self._clearing = None
             if error is not None:
                 raise error
         finally:
-            self._lock.release()
+            self.folder.close()
 
     def __enter__(self):
         return self

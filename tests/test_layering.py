@@ -173,7 +173,7 @@ LAYER_ORDER = (
     ("pipeline core", ("eqopt.pipeline.core", "eqopt.pipeline.certificate")),
     ("stages", ("eqopt.accuracy", "eqopt.verdict")),
     ("entry", ("eqopt.pipeline", "eqopt.solve", "eqopt.testing")),
-    ("folders", ("eqopt.io",)),
+    ("folders", ("eqopt.store", "eqopt.io")),
     ("applications", ("eqopt.continuation", "eqopt.dynamics", "eqopt.membrane")),
     ("presentation", ("eqopt.plot", "eqopt.plot_trace")),
     ("command line", ("eqopt.cli", "eqopt.__main__", "eqopt")),

@@ -49,6 +49,7 @@ from .events import (CORNER, candidate_pairs, closed_loop, group_label, locate_f
                      simultaneous_rows, state_of)
 from .locate import StepLocator, bracket_root as _locate
 from .branches import BRANCH_POINT, EVENT, FOLD, PointRow, SpecialPoint, TracePoint, TraceResult
+from .trace_files import closes_trace_folders
 from .sweeps import PARAMETERS
 
 __all__ = ["trace", "TraceResult", "MAX_TURN", "GROWTH"]
@@ -250,6 +251,7 @@ def _switch_start(tr: _Tracer, bp: SpecialPoint, sense: float):
     return u, phi, active, 0
 
 
+@closes_trace_folders
 def trace(scene: Scene, parameter: str, start: float, stop: float, *, ds: float = 0.02,
           ds_max: float | None = None, ds_min: float | None = None, max_points: int = 500, initial=None,
           stability: bool = True, locate: bool = True, signs: bool = True,

@@ -16,7 +16,6 @@ rows and arrays; with ``out=DIR`` each line is also a resumable sweep folder
 
 from __future__ import annotations
 
-import csv
 import functools
 import json
 import os
@@ -32,7 +31,8 @@ import numpy as np
 from .. import io as eio
 from ..scene import Scene
 from ..progress import progress_bar
-from .sweeps import PARAMETERS, _version, scene_at, schedule, sweep
+from ..store import Manifest, ResultFolder
+from .sweeps import PARAMETERS, scene_at, schedule, sweep
 
 __all__ = ["grid", "GridResult", "theory_ranges", "load_grid"]
 
@@ -181,25 +181,31 @@ def grid(scene: Scene, parameter: str, values, lengths, *, directions: str = "up
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers must be a positive integer, got {workers!r}")
     text = scene.to_toml()
-    outdir = None if out is None else Path(out)
-    lock = None
-    if outdir is not None:
-        outdir = eio.output_folder(outdir)
-        lock = eio.FolderLock(outdir).acquire()  # one grid writer per folder (the lines lock their own)
+    folder = None
+    if out is not None:   # one grid writer per folder (the lines lock their own)
+        folder = ResultFolder(out, Manifest("grid", text, parameter, {"values": vals, "lengths": lens,
+                                                                      "directions": directions, "method": method}),
+                              resume=resume, overwrite=bool(sweep_options.get("overwrite")), holds=_holds_lines)
     try:
-        return _grid_run(scene, parameter, vals, lens, directions, method, workers, scheduler, outdir, resume,
-                         progress, exact_ranges, sweep_options, text, connect_timeout)
+        res = _grid_run(scene, parameter, vals, lens, directions, method, workers, scheduler,
+                        None if folder is None else folder.directory, resume, progress, exact_ranges, sweep_options,
+                        text, connect_timeout)
+        if folder is not None:
+            folder.complete()
+        return res
     finally:
-        if lock is not None:
-            lock.release()
+        if folder is not None:
+            folder.close()
+
+
+def _holds_lines(directory: Path) -> str | bool:
+    """The started line of a grid folder, named (a resume continues it, a new grid refuses it), or False."""
+    lines = sorted(p.name for p in directory.glob("line_[0-9][0-9][0-9]") if (p / eio.MANIFEST).is_file())
+    return f"a sweep in {lines[0]} (a line of a grid)" if lines else False
 
 
 def _grid_run(scene, parameter, vals, lens, directions, method, workers, scheduler, outdir, resume, progress,
               exact_ranges, sweep_options, text, connect_timeout) -> GridResult:
-    if outdir is not None:
-        eio.write_manifest(outdir, {"kind": "grid", "scene": text, "parameter": parameter, "values": vals,
-                                    "lengths": lens, "directions": directions, "method": method,
-                                    "eqopt_version": _version()})
     jobs = [(text, parameter, vals, L, directions, method,
              None if outdir is None else str(outdir / f"line_{k:03d}"),
              # a resumed grid continues the lines it had started and starts the others
@@ -267,26 +273,19 @@ def _run_dask(scheduler, jobs, bar, timeout: float = DASK_CONNECT_TIMEOUT) -> di
 
 
 def write_grid_table(res: GridResult, path) -> None:
-    """One CSV for the whole grid: ``length_ratio`` followed by the sweep columns."""
-    lines = ["length_ratio," + ",".join(eio.COLUMNS)]
-    import io as _io
-    for L, line in zip(res.lengths, res.lines):
-        for r in line:
-            buf = _io.StringIO()
-            csv.writer(buf, lineterminator="").writerow([repr(L)] + [eio.format_value(getattr(r, c))
-                                                                     for c in eio.COLUMNS])
-            lines.append(buf.getvalue())
-    eio.atomic_write_text(path, "\n".join(lines) + "\n")
+    """One CSV for the whole grid: ``length_ratio`` followed by the sweep columns (each row as the line's
+    sweep table writes it)."""
+    rows = [repr(float(L)).encode() + b"," + eio.CODEC.encode([r]) for L, line in zip(res.lengths, res.lines)
+            for r in line]
+    eio.atomic_write_bytes(path, ("length_ratio," + ",".join(eio.COLUMNS) + "\n").encode() + b"".join(rows))
 
 
 def load_grid(directory) -> GridResult:
     """Read a grid folder back (its manifest and line folders; no solving)."""
     directory = Path(directory)
-    man = eio.read_manifest(directory)
-    if man.get("kind") != "grid":
-        raise ValueError(f"{directory}: holds a {man.get('kind')!r}, not a grid")
-    for key, kind in (("scene", str), ("parameter", str), ("values", list), ("lengths", list),
-                      ("directions", str)):
+    stored = eio.load_manifest(directory, "grid")   # (a 0.2.0 folder's converted in memory)
+    man = dict(stored.options, scene=stored.scene, parameter=stored.parameter)
+    for key, kind in (("values", list), ("lengths", list), ("directions", str)):
         eio.manifest_field(directory, man, key, kind)
     try:
         scene = Scene.from_dict(tomllib.loads(man["scene"]), source=str(directory / eio.MANIFEST))

@@ -377,6 +377,8 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
             if step.success:
                 prev_eq, prev_val = step, value
             bar.update(1)
+        if writer is not None:
+            writer.complete()
     finally:
         bar.close()
         if writer is not None:
@@ -391,10 +393,9 @@ def load_sweep(directory) -> SweepResult:
     import tomllib
 
     directory = Path(directory)
-    man = eio.read_manifest(directory)
-    if man.get("kind", "sweep") != "sweep":
-        raise ValueError(f"{directory}: holds a {man.get('kind')!r}, not a sweep")
-    for key, kind in (("scene", str), ("parameter", str), ("values", list), ("directions", str)):
+    stored = eio.load_manifest(directory, "sweep")   # (a 0.2.0 folder's converted in memory)
+    man = dict(stored.options, scene=stored.scene, parameter=stored.parameter)
+    for key, kind in (("values", list), ("directions", str)):
         eio.manifest_field(directory, man, key, kind)
     try:
         scene = Scene.from_dict(tomllib.loads(man["scene"]), source=str(directory / eio.MANIFEST))

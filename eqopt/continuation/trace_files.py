@@ -1,6 +1,9 @@
 """Writing a traced branch to a folder, point by point (append-only), and resuming it.
 
-A finished trace folder holds ``points.csv`` (the table, columns of
+A trace folder is a result folder of the store (:mod:`eqopt.store`, docs/folders.md): ``manifest.json``
+(kind "trace": scene, parameter, options ``start`` / ``stop``, completed) is written when the trace
+starts and when it ends, and the folder is locked (``.eqopt.lock``) while a trace writes it.  A
+finished trace folder also holds ``points.csv`` (the table, columns of
 :data:`~eqopt.continuation.branches.COLUMNS`), ``special.json`` (the trace's scene, parameter and
 range, how it ended, the folds / branch points / events with their parameter, accuracy and detail),
 ``shapes.npz`` (nodes (P, N+1, 2), tensions (P, N), the special points' nodes, modes and continuation
@@ -15,39 +18,45 @@ every point and records how many points and special points are committed.  Files
 order, so an interrupt at any moment leaves a folder whose ``state.npz`` describes a consistent
 prefix: rows, records or special points beyond its counts (a save cut short) are ignored and cut off
 when ``trace(..., out=DIR, resume=True)`` continues from the last committed point.  When the trace
-ends, ``shapes.npz`` is written, ``state.npz`` marked done, and the running files are removed.
+ends, ``shapes.npz`` is written, ``state.npz`` marked done, the running files are removed and the
+manifest marked completed.  A 0.2.0 trace folder (no manifest: its scene and range are in
+``special.json``) resumes too; the manifest is then added (:mod:`eqopt.store.legacy`).
 
 :func:`save_trace` writes a finished result; :class:`TraceWriter` is what :func:`trace` uses.
 """
 
 from __future__ import annotations
 
-import csv
+import functools
 import io
 import json
-import os
+import threading
 import warnings
 import zipfile
-from dataclasses import fields, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
+from ..files import append_bytes as _append
 from ..files import atomic_write_bytes
-from .branches import COLUMNS, PointRow, SpecialPoint, TracePoint, TraceResult
+from ..store import MANIFEST, FolderDamaged, Manifest, ResultFolder, RowTable
+from .branches import PointRow, SpecialPoint, TracePoint, TraceResult
 
-__all__ = ["save_trace", "TraceWriter", "TraceDamaged", "clear_trace", "FILES", "RUNNING_FILES"]
+__all__ = ["save_trace", "TraceWriter", "TraceDamaged", "clear_trace", "closes_trace_folders", "FILES",
+           "RUNNING_FILES"]
 
-FILES = ("points.csv", "special.json", "shapes.npz", "state.npz")
+FILES = ("points.csv", "special.json", "shapes.npz", "state.npz", MANIFEST)
 #: the append-only shapes and the special points' arrays of a running trace (removed when it ends)
 RUNNING_FILES = ("shapes.bin", "special.npz")
 _DTYPE = np.dtype("<f8")
-_CONV = {"int": int, "float": float, "str": str, "bool": lambda v: v == "True"}
+#: the trace table's codec (the store's row table typed by PointRow)
+CODEC = RowTable(PointRow)
 #: the keys every stored continuation state holds
 _STATE_KEYS = ("u", "t", "active", "sign", "s", "h", "fresh", "done", "status", "message", "elapsed")
 
 
-class TraceDamaged(ValueError):
+class TraceDamaged(FolderDamaged):
     """A stored trace cannot be continued: its state (or a file the state needs) is unreadable.
 
     ``eqopt trace --resume`` then starts the trace again with a warning (:func:`clear_trace`); damage that
@@ -72,19 +81,6 @@ def _read_npz(path: Path, what: str) -> dict:
         raise TraceDamaged(f"resume: {path} is damaged ({what}; {type(exc).__name__}: {exc})") from None
 
 
-def _parse_rows(rows, types) -> list:
-    """The leading rows of the table that parse completely (a partial or edited row ends them)."""
-    good = []
-    for r in rows:
-        try:
-            if None in r or any(r.get(k) is None for k in types):
-                break
-            good.append(PointRow(**{k: _CONV[types[k]](r[k]) for k in types}))
-        except (TypeError, ValueError, KeyError):
-            break
-    return good
-
-
 def _npz_bytes(arrays: dict) -> bytes:
     out = io.BytesIO()
     np.savez(out, **arrays)
@@ -92,13 +88,7 @@ def _npz_bytes(arrays: dict) -> bytes:
 
 
 def _csv_rows(points, header: bool) -> bytes:
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(COLUMNS))
-    if header:
-        w.writeheader()
-    for p in points:
-        w.writerow({f.name: getattr(p.row, f.name) for f in fields(PointRow)})
-    return buf.getvalue().encode()
+    return CODEC.encode([p.row for p in points], header)
 
 
 def _meta(scene, parameter, start, stop, special, status, message, elapsed) -> bytes:
@@ -140,11 +130,22 @@ def save_trace(result: TraceResult, folder) -> list[Path]:
                   result.special, result.status, result.message, result.elapsed)
 
 
-def _append(path: Path, data: bytes) -> None:
-    with path.open("ab") as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
+_OPEN = threading.local()   # the TraceWriters opened by the running trace() call of this thread
+
+
+def closes_trace_folders(fn):
+    """Decorate :func:`~eqopt.continuation.trace`: a :class:`TraceWriter` opened during the call is closed
+    (its folder lock released) when the call returns or raises, also on an interrupt."""
+    @functools.wraps(fn)
+    def wrapped(*args, **kwargs):
+        stack = _OPEN.__dict__.setdefault("writers", [])
+        depth = len(stack)
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            while len(stack) > depth:
+                stack.pop().close()
+    return wrapped
 
 
 class TraceWriter:
@@ -153,19 +154,34 @@ class TraceWriter:
     def __init__(self, folder, resume: bool, scene, parameter: str, start: float, stop: float):
         self.folder = Path(folder)
         self.scene, self.parameter, self.start, self.stop = scene, parameter, float(start), float(stop)
-        have = (self.folder / "state.npz").exists()
-        if resume and not have:
+        if resume and not (self.folder / "state.npz").exists():
             raise ValueError(f"resume: {self.folder} holds no trace to continue (no state.npz)")
-        if not resume and have:
-            raise ValueError(f"out: {self.folder} already holds a trace; pass resume=True or another folder")
-        self.folder.mkdir(parents=True, exist_ok=True)
         self.written, self.specials = 0, 0     # points and special points committed to the folder
-        if not resume:
-            for name in FILES + RUNNING_FILES:    # leftovers of a run cut short before its first state
-                (self.folder / name).unlink(missing_ok=True)
+
+        def leftovers(d):   # of a run cut short before its first state
+            for name in FILES + RUNNING_FILES:
+                (d / name).unlink(missing_ok=True)
+        try:
+            text = scene.to_toml()
+        except ValueError as exc:
+            raise ValueError(f"cannot store this scene for out=: {exc}") from None
+        try:
+            self.store = ResultFolder(self.folder, Manifest("trace", text, parameter,
+                                                            {"start": self.start, "stop": self.stop}),
+                                      resume=resume, holds=lambda d: (d / "state.npz").exists(), start=leftovers,
+                                      overwrite_hint=False)
+        except TraceDamaged:
+            raise
+        except FolderDamaged as exc:   # the manifest (or a 0.2.0 folder's special.json) is unreadable
+            raise TraceDamaged(f"resume: {exc}") from None
+        _OPEN.__dict__.setdefault("writers", []).append(self)
+
+    def close(self) -> None:
+        """Release the folder (its lock)."""
+        self.store.close()
 
     def load(self):
-        """(points, special, state dict) of the stored trace; checks it is the same scene, parameter, range.
+        """(points, special, state dict) of the stored trace (its manifest was checked on opening).
 
         Cuts off rows and shape records beyond the committed count, so the trace appends after them.  In a
         running trace, a committed row that is partial or unreadable (the table cut short or edited) is
@@ -175,30 +191,23 @@ class TraceWriter:
         :class:`TraceDamaged`."""
         try:
             meta = json.loads((self.folder / "special.json").read_text(encoding="utf-8"))
-            meta["parameter"], meta["start"], meta["stop"], meta["scene"], meta["special"]   # noqa: B018
+            meta["special"]   # noqa: B018
         except FileNotFoundError:
             raise TraceDamaged(f"resume: {self.folder / 'special.json'} is missing") from None
         except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as exc:
             raise TraceDamaged(f"resume: {self.folder / 'special.json'} is damaged ({type(exc).__name__}: "
                                f"{exc})") from None
-        same = (meta["parameter"], float(meta["start"]), float(meta["stop"])) == \
-            (self.parameter, self.start, self.stop) and meta["scene"] == json.loads(
-                json.dumps(self.scene.to_dict(), default=float))
-        if not same:
-            raise ValueError(f"resume: {self.folder} holds a trace of another scene, parameter or range "
-                             f"({meta['parameter']} from {meta['start']} to {meta['stop']})")
         state = _read_npz(self.folder / "state.npz", "the continuation state")
         missing = [k for k in _STATE_KEYS if k not in state]
         if missing:
             raise TraceDamaged(f"resume: {self.folder / 'state.npz'} is damaged (it lacks {missing})")
+        table = self.folder / "points.csv"
         try:
-            text = (self.folder / "points.csv").read_bytes().decode("utf-8", errors="replace")
-            partial = bool(text) and not text.endswith("\n")   # a row cut short: its last field may look whole
-            text = text[:text.rfind("\n") + 1]
-            rows = list(csv.DictReader(io.StringIO(text, newline="")))
-        except (OSError, csv.Error):
-            rows, partial = [], False
-        n = int(state.get("points", len(rows)))
+            lines, _, partial = CODEC.complete_lines(table)   # a row cut short: its last field may look whole
+        except (OSError, ValueError):
+            lines, partial = [], False
+        stored = max(len(lines) - 1, 0)
+        n = int(state.get("points", stored))
         n_sp = int(state.get("specials", len(meta["special"])))
         if len(meta["special"]) < n_sp:
             raise TraceDamaged(f"resume: {self.folder} is inconsistent: state.npz commits {n_sp} special points, "
@@ -213,8 +222,8 @@ class TraceWriter:
             if "nodes" not in sh or "tension" not in sh:
                 raise TraceDamaged(f"resume: {self.folder / 'shapes.npz'} is damaged (no nodes or tension)")
             nodes, tension, arrays = sh["nodes"], sh["tension"], sh
-        types = {f.name: f.type for f in fields(PointRow)}
-        good = _parse_rows(rows[:n], types)[:min(len(nodes), len(tension))]
+        # the leading rows that parse completely (a partial or edited row ends them), each with its shape
+        good = [r for _, r in CODEC.rows(table, strict=False)][:n][:min(len(nodes), len(tension))]
         if n and not good:
             raise TraceDamaged(f"resume: {self.folder / 'points.csv'} holds no readable row of the {n} committed")
         if len(good) < n and not running:
@@ -239,7 +248,8 @@ class TraceWriter:
                 special.append(sp)
         except (KeyError, TypeError) as exc:
             raise TraceDamaged(f"resume: the special points of {self.folder} are damaged (missing {exc})") from None
-        if len(rows) > len(good) or partial:   # continue after the committed (and readable) prefix
+        if stored > len(good) or partial or self.store.converted:   # continue after the committed prefix
+            # (a 0.2.0 table, spelling booleans True/False and ending lines in CR LF, is rewritten as today's)
             atomic_write_bytes(self.folder / "points.csv", _csv_rows(points, True))
         if running:
             with (self.folder / "shapes.bin").open("r+b") as fh:
@@ -281,3 +291,4 @@ class TraceWriter:
         if done:
             for name in RUNNING_FILES:
                 (self.folder / name).unlink(missing_ok=True)
+            self.store.complete()
