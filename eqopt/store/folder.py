@@ -69,10 +69,9 @@ class ResultFolder:
             if diff:
                 raise ValueError(f"{d}: cannot resume, the stored {kind} differs in {diff}; use a new output folder")
             if stored.format_version < wanted.format_version:
-                warnings.warn(f"{d}: written by eqopt {stored.eqopt_version or '0.2.0'} (folder format "
-                              f"{stored.format_version}); its manifest is rewritten in format "
-                              f"{wanted.format_version} to continue it (rows and shapes unchanged; eqopt 0.2.0 "
-                              "cannot resume it afterwards)", stacklevel=4)
+                warnings.warn(f"{d}: a {kind} folder of format {stored.format_version} (eqopt 0.2.0); its manifest "
+                              f"is rewritten in format {wanted.format_version} to continue it (rows and shapes "
+                              "are unchanged)", stacklevel=4)
             out = stored.renewed(created=stored.created or wanted.created)
         else:
             held = False if overwrite or resume else holds(d)
