@@ -36,7 +36,8 @@ class RowTable:
 
     def __init__(self, row_type):
         self.row_type = row_type
-        self.types = {f.name: f.type for f in fields(row_type)}
+        # (a field's type is its name under ``from __future__ import annotations``, else the type itself)
+        self.types = {f.name: f.type if isinstance(f.type, str) else f.type.__name__ for f in fields(row_type)}
         self.columns = tuple(self.types)
 
     # -- writing ---------------------------------------------------------------------------------------
