@@ -19,6 +19,7 @@ import shutil
 import socket
 import subprocess
 import sys
+import tomllib
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -125,7 +126,7 @@ def test_every_kind_writes_the_one_manifest_schema(tmp_path):
                                ("g/line_000", "sweep", "max_refine")):
         man = json.loads((tmp_path / name / "manifest.json").read_text())
         assert list(man) == keys and man["kind"] == kind and man["completed"] is True, (name, man)
-        assert eqopt.Scene.from_dict(__import__("tomllib").loads(man["scene"])).segments == 10
+        assert eqopt.Scene.from_dict(tomllib.loads(man["scene"])).segments == 10
         assert option in man["options"] and man["eqopt_version"]
         assert not (tmp_path / name / store.LOCK).exists()
 

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from importlib import metadata
 from pathlib import Path
 from typing import Iterable
 
@@ -40,6 +39,7 @@ from .stepper import CoarseShadow, Stepper, change, contacts_array, events, reco
 from ..progress import progress_bar
 from ..result import Equilibrium, Status
 from ..scene import Scene
+from ..store.manifest import running_version as _version
 
 __all__ = ["sweep", "SweepResult", "SweepPoint", "scene_at", "schedule", "PARAMETERS", "DIRECTIONS"]
 
@@ -409,10 +409,3 @@ def load_sweep(directory) -> SweepResult:
                        directions=man["directions"], method=man.get("method", "auto"), points=tuple(pts),
                        out=str(directory))
 
-
-def _version() -> str:
-    try:
-        return metadata.version("eqopt")
-    except metadata.PackageNotFoundError:  # running from a source tree
-        from .. import __version__
-        return __version__

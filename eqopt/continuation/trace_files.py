@@ -149,7 +149,10 @@ def closes_trace_folders(fn):
 
 
 class TraceWriter:
-    """The folder of one running trace: refuses to overwrite a trace unless resuming it (see the module)."""
+    """The folder of one running trace: refuses to overwrite a trace unless resuming it (see the module).
+
+    Opening locks the folder until :meth:`close`; :func:`~eqopt.continuation.trace` closes the writers it
+    opens (:func:`closes_trace_folders`), a caller that opens one itself closes it."""
 
     def __init__(self, folder, resume: bool, scene, parameter: str, start: float, stop: float):
         self.folder = Path(folder)
@@ -170,8 +173,6 @@ class TraceWriter:
                                                             {"start": self.start, "stop": self.stop}),
                                       resume=resume, holds=lambda d: (d / "state.npz").exists(), start=leftovers,
                                       overwrite_hint=False)
-        except TraceDamaged:
-            raise
         except FolderDamaged as exc:   # the manifest (or a 0.2.0 folder's special.json) is unreadable
             raise TraceDamaged(f"resume: {exc}") from None
         _OPEN.__dict__.setdefault("writers", []).append(self)

@@ -26,7 +26,7 @@ from pathlib import Path
 from ..files import atomic_write_text
 
 __all__ = ["Manifest", "FolderDamaged", "MANIFEST", "FORMAT_VERSION", "KINDS", "read_json",
-           "write_manifest", "now", "field_of"]
+           "write_manifest", "now", "field_of", "running_version"]
 
 MANIFEST = "manifest.json"
 #: version of the folder layout (bump on incompatible changes).  3: eqopt 0.2.0's sweep and grid manifests
@@ -43,7 +43,8 @@ def now() -> str:
     return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
 
 
-def _version() -> str:
+def running_version() -> str:
+    """The version of the running eqopt (its installed metadata; the source tree's when not installed)."""
     from importlib import metadata
     try:
         return metadata.version("eqopt")
@@ -62,7 +63,7 @@ class Manifest:
     options: dict = field(default_factory=dict)
     created: str = field(default_factory=now)
     updated: str = field(default_factory=now)
-    eqopt_version: str = field(default_factory=_version)
+    eqopt_version: str = field(default_factory=running_version)
     completed: bool = False
     format_version: int = FORMAT_VERSION
 
@@ -78,7 +79,7 @@ class Manifest:
 
     def renewed(self, **changes) -> "Manifest":
         """This manifest as rewritten now by this eqopt (``updated``, ``eqopt_version``, format 4)."""
-        return replace(self, updated=now(), eqopt_version=_version(), format_version=FORMAT_VERSION, **changes)
+        return replace(self, updated=now(), eqopt_version=running_version(), format_version=FORMAT_VERSION, **changes)
 
     @classmethod
     def from_dict(cls, data: dict, path) -> "Manifest":
