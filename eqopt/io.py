@@ -56,6 +56,7 @@ from .files import LOCK, BackgroundWriter, FolderLock, LockError, append_bytes, 
 from .store import FORMAT_VERSION, MANIFEST, Manifest, ResultFolder, RowTable, format_value, stored_manifest
 from .store import field_of as _field_of
 from .store import read_json
+from .store import write_manifest as _write_manifest
 from .store.legacy import COMMON
 from .warm import WarmState
 
@@ -129,11 +130,6 @@ COLUMNS = tuple(f.name for f in fields(PointRecord))
 CODEC = RowTable(PointRecord)
 
 
-def _row_text(record: PointRecord) -> str:
-    """The CSV line of a record (with its newline)."""
-    return CODEC.encode([record]).decode("utf-8")
-
-
 # ---------------------------------------------------------------------------
 # manifest
 # ---------------------------------------------------------------------------
@@ -148,10 +144,9 @@ def sweep_manifest(manifest: dict) -> Manifest:
 def write_manifest(directory, manifest: dict) -> Path:
     """Write ``manifest.json`` atomically in the store's format from a flat settings dict (see
     :func:`sweep_manifest`)."""
-    from .store import write_manifest as write
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    return write(directory, sweep_manifest(manifest).as_dict())
+    return _write_manifest(directory, sweep_manifest(manifest).as_dict())
 
 
 def read_manifest(directory) -> dict:
