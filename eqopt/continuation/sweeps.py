@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from importlib import metadata
 from pathlib import Path
 from typing import Iterable
 
@@ -40,6 +39,7 @@ from .stepper import CoarseShadow, Stepper, change, contacts_array, events, reco
 from ..progress import progress_bar
 from ..result import Equilibrium, Status
 from ..scene import Scene
+from ..store.manifest import running_version as _version
 
 __all__ = ["sweep", "SweepResult", "SweepPoint", "scene_at", "schedule", "PARAMETERS", "DIRECTIONS"]
 
@@ -398,6 +398,8 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
             if step.success:
                 prev_eq, prev_val = step, value
             bar.update(1)
+        if writer is not None:
+            writer.complete()
     finally:
         bar.close()
         if writer is not None:
@@ -412,10 +414,9 @@ def load_sweep(directory) -> SweepResult:
     import tomllib
 
     directory = Path(directory)
-    man = eio.read_manifest(directory)
-    if man.get("kind", "sweep") != "sweep":
-        raise ValueError(f"{directory}: holds a {man.get('kind')!r}, not a sweep")
-    for key, kind in (("scene", str), ("parameter", str), ("values", list), ("directions", str)):
+    stored = eio.load_manifest(directory, "sweep")   # (a 0.2.0 folder's converted in memory)
+    man = dict(stored.options, scene=stored.scene, parameter=stored.parameter)
+    for key, kind in (("values", list), ("directions", str)):
         eio.manifest_field(directory, man, key, kind)
     try:
         scene = Scene.from_dict(tomllib.loads(man["scene"]), source=str(directory / eio.MANIFEST))
@@ -429,10 +430,3 @@ def load_sweep(directory) -> SweepResult:
                        directions=man["directions"], method=man.get("method", "auto"), points=tuple(pts),
                        out=str(directory))
 
-
-def _version() -> str:
-    try:
-        return metadata.version("eqopt")
-    except metadata.PackageNotFoundError:  # running from a source tree
-        from .. import __version__
-        return __version__
