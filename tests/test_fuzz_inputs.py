@@ -214,17 +214,18 @@ def _finished_trace(cli, out):
 
 def test_resume_a_trace_whose_table_ends_in_a_partial_row(tmp_path, cli):
     """Was a TypeError in trace_files.  A finished trace cannot recompute its lost last row (its state is
-    the end): the API names the damage, the CLI starts the trace again with a warning, and the table
+    the end): the API and the CLI start the trace again with a warning that names the damage, and the table
     is whole again."""
     from eqopt.continuation import trace
-    from eqopt.continuation.trace_files import TraceDamaged
     out = tmp_path / "t"
     rows = _finished_trace(cli, out)
     raw = (out / "points.csv").read_bytes()
     (out / "points.csv").write_bytes(raw[:-30])     # the last row cut short
     scene = eqopt.builtin_scene("catenary").replace(segments=20)
-    with pytest.raises(TraceDamaged, match="points.csv of the finished trace is damaged"):
-        trace(scene, "h", 0.0, 0.5, max_points=6, out=out, resume=True)
+    with pytest.warns(RuntimeWarning, match="points.csv of the finished trace is damaged.*started again"):
+        res = trace(scene, "h", 0.0, 0.5, max_points=6, out=out, resume=True)
+    assert res.status == "max points" and len(res.points) == 6      # the same trace as the CLI's, recomputed
+    (out / "points.csv").write_bytes(raw[:-30])
     proc = cli(*TRACE, "--out", out, "--resume")
     assert proc.returncode == 0, proc.stderr
     assert "started again" in proc.stderr and "Traceback" not in proc.stderr
@@ -238,16 +239,16 @@ def test_resume_a_trace_whose_table_ends_in_a_partial_row(tmp_path, cli):
 
 
 def test_resume_a_trace_whose_state_is_truncated(tmp_path, cli):
-    """Was a BadZipFile: the API names the damaged file; the CLI starts the trace again with a warning."""
+    """Was a BadZipFile: the API and the CLI start the trace again with a warning naming the damaged file."""
     from eqopt.continuation import trace
-    from eqopt.continuation.trace_files import TraceDamaged
     out = tmp_path / "t"
     rows = _finished_trace(cli, out)
     raw = (out / "state.npz").read_bytes()
     (out / "state.npz").write_bytes(raw[:len(raw) // 3])
     scene = eqopt.builtin_scene("catenary").replace(segments=20)
-    with pytest.raises(TraceDamaged, match="state.npz is damaged"):
+    with pytest.warns(RuntimeWarning, match="state.npz is damaged"):
         trace(scene, "h", 0.0, 0.5, max_points=6, out=out, resume=True)
+    (out / "state.npz").write_bytes(raw[:len(raw) // 3])
     proc = cli(*TRACE, "--out", out, "--resume")
     assert proc.returncode == 0, proc.stderr
     assert "Traceback" not in proc.stderr and "state.npz is damaged" in proc.stderr and "started again" in proc.stderr

@@ -205,8 +205,8 @@ def test_a_damaged_or_newer_manifest_is_named(tmp_path):
     t = tmp_path / "t"
     trace(*TRACE, out=t, **TRACE_KW)
     (t / "manifest.json").write_text("{half")
-    with pytest.raises(tf.TraceDamaged, match="manifest.json: not a valid manifest"):   # the CLI restarts on it
-        trace(*TRACE, out=t, resume=True, **TRACE_KW)
+    with pytest.warns(RuntimeWarning, match="manifest.json: not a valid manifest.*started again"):
+        trace(*TRACE, out=t, resume=True, **TRACE_KW)        # the API restarts on it, as the CLI does
 
 
 # ---- folders written by eqopt 0.2.0 ------------------------------------------------------------------

@@ -109,7 +109,6 @@ def _run_trace(args, scene, talk: bool):
 
 
 def run(args) -> int:
-    from ..continuation.trace_files import TraceDamaged
     _check(args)
     output_dir("--out", args.out)
     scene = load_scene(args.scene, args.segments)
@@ -121,17 +120,15 @@ def run(args) -> int:
         print(applied_loads(scene, args.param, args.start, args.stop), file=sys.stderr, flush=True)
         print(f"trace     : solving the start at {args.param} = {args.start:g}, then up to {args.max_points} "
               "points along the branch ...", file=sys.stderr, flush=True)
-    try:
+    import warnings
+    with warnings.catch_warnings(record=True) as caught:
+        # as a sweep does with a damaged folder, never a traceback: a stored trace that cannot be continued is
+        # started again by trace() itself (the damaged files replaced), with a warning saying which and why
+        warnings.simplefilter("always", RuntimeWarning)
         res = _run_trace(args, scene, talk)
-    except TraceDamaged as exc:
-        # as a sweep does with a damaged folder, never a traceback: the stored trace cannot be continued,
-        # so it is started again (the damaged files are removed; the warning says which and why)
-        from ..continuation.trace_files import clear_trace
-        print(f"eqopt trace: warning: {exc}; the stored trace cannot be continued, so it is started again "
-              f"from {args.param} = {args.start:g}", file=sys.stderr)
-        clear_trace(args.out)
-        args.resume = False
-        res = _run_trace(args, scene, talk)
+    for w in caught:
+        if "started again" in str(w.message):
+            print(f"eqopt trace: warning: {w.message}", file=sys.stderr)
     files = []
     if args.out:
         from ..continuation.trace_files import FILES

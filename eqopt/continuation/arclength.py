@@ -17,12 +17,10 @@ multipliers of :class:`~eqopt.solvers.newton.ActiveSystem` and the parameter (se
   test functions, correctors started from interpolated states), active-set events
   (:mod:`eqopt.continuation.events`: a tension or contact force of an active row goes negative: the
   row is dropped; an inactive link, obstacle or self-contact row is violated: it is added).  An event
-  cuts the step (folds and branch points are looked for before it); the state is re-solved at fixed
-  parameter on the new active set and the branch continues in the sense the toggled row's sign condition admits (a corner when that turns
-  the parameter back).
-* Self-contact (``scene.self_contact``): the pairs the lazy scheme of :mod:`eqopt.solvers.contact`
-  would constrain are added as inactive rows at every point (:func:`~eqopt.continuation.events.candidate_pairs`),
-  so a pair reaching the contact distance is an event like the others.
+  cuts the step (folds and branch points are looked for before it); the state is re-solved on the new active
+  set and continues in the sense the toggled row's sign condition admits (a corner when that turns it back).
+* Self-contact: the pairs :mod:`eqopt.solvers.contact` would constrain are inactive rows at every point
+  (:func:`~eqopt.continuation.events.candidate_pairs`): a pair reaching the contact distance is an event.
 * Every point is assembled into an :class:`~eqopt.result.Equilibrium` the way :func:`eqopt.solve`
   does (independent check, kinks, regime) and its stability taken from :mod:`eqopt.stability`.
 

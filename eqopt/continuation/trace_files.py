@@ -135,13 +135,24 @@ _OPEN = threading.local()   # the TraceWriters opened by the running trace() cal
 
 def closes_trace_folders(fn):
     """Decorate :func:`~eqopt.continuation.trace`: a :class:`TraceWriter` opened during the call is closed
-    (its folder lock released) when the call returns or raises, also on an interrupt."""
+    (its folder lock released) when the call returns or raises, also on an interrupt.  A resume of a folder
+    that cannot be continued (:class:`TraceDamaged`: an unreadable state, lost rows of a finished trace) starts
+    the trace again with a warning that says why, as a sweep does with a damaged folder."""
     @functools.wraps(fn)
     def wrapped(*args, **kwargs):
         stack = _OPEN.__dict__.setdefault("writers", [])
         depth = len(stack)
         try:
             return fn(*args, **kwargs)
+        except TraceDamaged as exc:
+            if not kwargs.get("resume") or kwargs.get("out") is None:
+                raise
+            while len(stack) > depth:
+                stack.pop().close()
+            warnings.warn(f"{exc}; the stored trace cannot be continued, so it is started again (its files "
+                          "in the folder are replaced)", RuntimeWarning, stacklevel=2)
+            clear_trace(kwargs["out"])
+            return fn(*args, **dict(kwargs, resume=False))
         finally:
             while len(stack) > depth:
                 stack.pop().close()
