@@ -89,9 +89,10 @@ def reduced_stiffness(result: Equilibrium) -> tuple[np.ndarray, dict, np.ndarray
 
 
 #: above this many links the stability is assessed sparsely (:func:`sparse_spectrum`: the eigenvalues of Z^T K Z
-#: nearest zero by shift-invert Lanczos/Arnoldi on the KKT matrix, O(N) per iteration); the dense reduced
-#: stiffness is O(N^3) (measured 4-36 ms at N = 100-200, 0.5 s at 800)
-STABILITY_DENSE_MAX_SEGMENTS = 200
+#: nearest zero by shift-invert Lanczos/Arnoldi on the KKT matrix, O(N) per iteration: measured 1-2 ms at
+#: N = 100, 5 ms at 1000); the dense reduced stiffness (every eigenvalue) is O(N^3): 1 ms at N = 30, 5-19 ms
+#: at 100, 0.5 s at 800
+STABILITY_DENSE_MAX_SEGMENTS = 64
 #: how many eigenvalues nearest zero the sparse assessment computes (the lowest modes of a string: an
 #: instability is one of its softest modes)
 SPARSE_EIGENVALUES = 6
@@ -106,7 +107,7 @@ SPARSE_PENALTY_RTOL = 1e-13
 
 def sparse_spectrum(K: sp.csr_matrix, G: sp.csr_matrix, symmetric: bool, vectors: bool = False) -> tuple:
     """The eigenvalues of Z^T K Z nearest zero (Z: the null space of G, never formed), the spectrum's scale (the
-    largest |eigenvalue|, by Lanczos on the projected K) and the tangent dimension (n minus the active rows;
+    bound sqrt(||K||_1 ||K||_inf) on every |eigenvalue|) and the tangent dimension (n minus the active rows;
     with ``vectors`` also the eigenvectors, columns in the interior coordinates, in null(G)).
 
     (Z^T K Z - s)^-1 acts as x = Z (Z^T K Z - s)^-1 Z^T b, the first block of the solve of the sparse KKT
@@ -114,17 +115,12 @@ def sparse_spectrum(K: sp.csr_matrix, G: sp.csr_matrix, symmetric: bool, vectors
     import scipy.sparse.linalg as sla_s
     n, m = K.shape[0], G.shape[0]
     dim = n - m
-    K = 0.5 * (K + K.T) if symmetric else K
+    K = sp.csr_matrix(0.5 * (K + K.T)) if symmetric else K
     eye = sp.identity(n, format="csr")
-    # the scale: the largest |eigenvalue| of P K P (P the projector onto null(G)), by Lanczos / Arnoldi
-    GGt = sp.linalg.splu(sp.csc_matrix(G @ G.T + 1e-14 * sp.identity(m))) if m else None
-
-    def project(v):   # (G G^T regularised like the KKT block below: dependent rows)
-        return v - G.T @ GGt.solve(G @ v) if m else v
-    PKP = sla_s.LinearOperator((n, n), matvec=lambda v: project(K @ project(v)), dtype=float)
-    top = (sla_s.eigsh(PKP, k=1, which="LM", return_eigenvectors=False, tol=1e-6) if symmetric else
-           sla_s.eigs(PKP, k=1, which="LM", return_eigenvectors=False, tol=1e-6))
-    scale = max(float(np.max(np.abs(top))), 1e-300)
+    # the scale: a bound on every |eigenvalue| of Z^T K Z (||Z^T K Z||_2 <= ||K||_2 <= sqrt(||K||_1 ||K||_inf));
+    # a Lanczos run for the largest eigenvalue cost 20x the shift-invert solve itself (12 ms vs 0.6 ms at N = 100)
+    absK = abs(K)
+    scale = max(float(np.sqrt(absK.sum(axis=0).max() * absK.sum(axis=1).max())), 1e-300)
     shift = -SPARSE_SHIFT_RTOL * scale
     # the (2, 2) block -eps I: dependent active rows (a grounded node's link and ground rows) leave the KKT
     # matrix singular; with it the solve is the penalty form (K - s + G^T G / eps) x = b, exact to O(eps)
