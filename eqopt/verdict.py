@@ -61,6 +61,8 @@ class Confidence(str, Enum):
     THEORY = "theory (the resolutions alone are inconclusive)"
     #: one resolution, smooth with every tension far above the nodal loads a kink's tension falls to
     TENSION = "tension far from zero (one resolution)"
+    #: one smooth resolution where the theory allows the smooth state only (no kink, no contact, no zero tension)
+    THEORY_ONE_RESOLUTION = "theory (smooth only) and one smooth resolution"
     WEAK = "weak"
 
 
@@ -310,16 +312,21 @@ def physical_kink_nodes(state: Equilibrium, verdict: Verdict) -> np.ndarray:
 
 def _clearly_smooth(result: Equilibrium, theory) -> LevelEvidence | None:
     """The level evidence of a result whose string is smooth without a second resolution, else None: a
-    solved, contact-free, smooth discrete state, no artefact, whose smallest tension is at least
-    VERDICT_CLEAR_TENSION_NODAL nodal loads (a kink's discrete tension falls to a few nodal loads; a
-    tension that far from zero stays positive under refinement), where the theory allows a smooth state."""
+    solved, contact-free, smooth discrete state, no artefact, no zero-tension link, where the theory allows a
+    smooth state, and either its smallest tension is at least VERDICT_CLEAR_TENSION_NODAL nodal loads (a
+    kink's discrete tension falls to a few nodal loads; a tension that far from zero stays positive under
+    refinement) or the theory allows the smooth state only (no kinked, contact or zero-tension state exists
+    for the string: a second resolution cannot change the regime)."""
     if not (result.success and result.discrete_regime is Regime.SMOOTH and not result.contacts
             and not result.obstacle_contacts and result.method in ("socp", "nlp", "equations")):
         return None
     if theory is not None and Regime.SMOOTH not in theory.allowed:
         return None
     lv = assess_level(result)
-    if lv.artefact or lv.kinks or lv.min_tension_nodal < tol.VERDICT_CLEAR_TENSION_NODAL:
+    if lv.artefact or lv.kinks or lv.zero_tension_links or not lv.min_tension > 0:
+        return None
+    if lv.min_tension_nodal < tol.VERDICT_CLEAR_TENSION_NODAL and not (theory is not None
+                                                                       and theory.allowed == (Regime.SMOOTH,)):
         return None
     return lv
 
@@ -360,11 +367,14 @@ def verify(result: Equilibrium, *, options=None, coarse: Equilibrium | None = No
     theory = theory_statement(scene)
     clear = _clearly_smooth(result, theory)
     if clear is not None:
-        return Verdict(regime=Regime.SMOOTH, confidence=Confidence.TENSION, levels=(clear,), theory=theory,
+        far = clear.min_tension_nodal >= tol.VERDICT_CLEAR_TENSION_NODAL
+        why = (f"(>= {tol.VERDICT_CLEAR_TENSION_NODAL:g}): no kink can form there under refinement" if far else
+               f"and the theory allows only the smooth state ({theory.reason})")
+        return Verdict(regime=Regime.SMOOTH, confidence=Confidence.TENSION if far else
+                       Confidence.THEORY_ONE_RESOLUTION, levels=(clear,), theory=theory,
                        agrees_with_theory=None if theory is None else True, min_tension=clear.min_tension,
                        note=(f"smallest tension {clear.min_tension:.3g} = {clear.min_tension_nodal:.3g} nodal "
-                             f"loads at N = {N} (>= {tol.VERDICT_CLEAR_TENSION_NODAL:g}): no kink can "
-                             "form there under refinement"), cost=time.perf_counter() - t0, results=(result,))
+                             f"loads at N = {N} {why}"), cost=time.perf_counter() - t0, results=(result,))
     opts = _inner_options(result, options)
     if coarse is None:
         other = comparison_segments(N)

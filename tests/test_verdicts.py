@@ -215,3 +215,19 @@ def test_a_small_n_verdict_compares_three_distinct_resolutions():
     assert res.success and res.verdict is not None
     sizes = [lv.segments for lv in res.verdict.levels]
     assert len(set(sizes[:2])) == 2, sizes
+
+
+def test_one_resolution_suffices_where_the_theory_allows_only_the_smooth_state():
+    """g - p at p/g = 0.5, L/x0 = 1.5: outside Corollary 1's range [1, L/x0] the theory allows the smooth sag
+    only (no kinked, contact or zero-tension state of the string).  A smooth discrete state there is the smooth
+    string whatever its smallest tension: the default verdict needs no second resolution (issue 19's cost
+    target for smooth points).  Its smallest tension is below the tension-only threshold (16 nodal loads), so
+    this is the theory's path, not the clear-tension one.  Where the theory allows more than the smooth state
+    (g - h above its range: the arch or the contact branch) a low-tension state still gets two resolutions."""
+    res = solve(Scene(1.5, (1.0, 0.0), Gravity(1) - Bridge(0.5), segments=100))
+    v = res.verdict
+    assert res.regime is Regime.SMOOTH and v.confidence is Confidence.THEORY_ONE_RESOLUTION
+    assert len(v.levels) == 1 and v.levels[0].min_tension_nodal < 16
+    arch = solve(Scene(1.5, (1.0, 0.0), Gravity(1) - Pressure(1.9), segments=100))
+    assert arch.regime is Regime.SMOOTH
+    assert arch.verdict.confidence is not Confidence.THEORY_ONE_RESOLUTION
