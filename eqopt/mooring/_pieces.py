@@ -27,6 +27,8 @@ def hang(H: float, V0: float, W: float, EA: float, ell: float):
     dx/dV0`` at fixed ``H, ell`` and ``dxl = dx/d ell`` at fixed ``H, V0`` (likewise for z).  The 2x2 block
     in (H, V0) is symmetric (dz/dH = dx/dV0): the end point is the gradient of a complementary energy.
     """
+    if W == 0.0:
+        return _straight(H, V0, EA, ell)
     V1 = V0 + W * ell
     a = V1 / H
     b = V0 / H
@@ -53,10 +55,25 @@ def hang(H: float, V0: float, W: float, EA: float, ell: float):
     return x, z, dxH, dxV, dxl, dzH, dzV, dzl
 
 
+def _straight(H: float, V: float, EA: float, ell: float):
+    """A weightless (W = 0) piece: straight, uniform tension T = hypot(H, V); same outputs as :func:`hang`
+    (x = H ell (1/T + 1/EA), z = V ell (1/T + 1/EA))."""
+    T = math.hypot(H, V)
+    g = 1.0 / T + 1.0 / EA
+    c = ell / T ** 3
+    dxH = V * V * c + ell / EA
+    dxV = -H * V * c
+    dzV = H * H * c + ell / EA
+    return H * ell * g, V * ell * g, dxH, dxV, H * g, dxV, dzV, V * g
+
+
 def hang_at(H: float, V0: float, W: float, EA: float, s):
     """Vectorised x(s), z(s) of a suspended piece (numpy arrays ``s``), same cancellation-free forms."""
     import numpy as np
     s = np.asarray(s, dtype=float)
+    if W == 0.0:
+        g = s * (1.0 / math.hypot(H, V0) + 1.0 / EA)
+        return H * g, V0 * g
     V1 = V0 + W * s
     a = V1 / H
     b = V0 / H
@@ -72,6 +89,8 @@ def hang_at(H: float, V0: float, W: float, EA: float, s):
 def hang_tension_integral(H: float, V0: float, W: float, ell: float) -> float:
     """Integral of the tension sqrt(H^2 + V^2) over the unstretched length of a suspended piece
     (so its stretch is this over EA): (1/W) [ (V T + H^2 asinh(V/H)) / 2 ] from V0 to V1."""
+    if W == 0.0:
+        return math.hypot(H, V0) * ell
     V1 = V0 + W * ell
 
     def F(V):

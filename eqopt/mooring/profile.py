@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._pieces import hang, hang_at
+from ._pieces import hang, hang_at, hang_tension_integral
 
 
 @dataclass
@@ -38,12 +38,7 @@ class HangPiece:
         return self.x0 + x, self.z0 + z
 
     def tension_integral(self):
-        H, V0, V1 = self.H, self.V0, self.V0 + self.W * (self.s1 - self.s0)
-
-        def F(V):
-            return 0.5 * (V * math.hypot(H, V) + H * H * math.asinh(V / H))
-
-        return (F(V1) - F(V0)) / self.W
+        return hang_tension_integral(self.H, self.V0, self.W, self.s1 - self.s0)
 
 
 @dataclass
@@ -198,8 +193,9 @@ class LineProfile:
 
     @property
     def stretch(self) -> float:
-        """Elastic elongation of the whole line [m]: integral of T/EA over the unstretched length."""
-        return sum(p.tension_integral() for p in self.pieces) / self.EA
+        """Elastic elongation of the whole line [m]: integral of T/EA over the unstretched length (each piece
+        its own EA)."""
+        return sum(p.tension_integral() / p.EA for p in self.pieces)
 
     @property
     def stretched_length(self) -> float:
