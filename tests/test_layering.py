@@ -175,7 +175,7 @@ LAYER_ORDER = (
     ("entry", ("eqopt.pipeline", "eqopt.solve", "eqopt.testing")),
     ("folders", ("eqopt.io",)),
     ("applications", ("eqopt.continuation", "eqopt.dynamics", "eqopt.membrane")),
-    ("presentation", ("eqopt.plot", "eqopt.plot_trace")),
+    ("presentation", ("eqopt.plot", "eqopt.plot_trace", "eqopt.mooring.plot")),
     ("command line", ("eqopt.cli", "eqopt.__main__", "eqopt")),
 )
 

@@ -150,6 +150,9 @@ def stability_lines(eq, *, descend: bool) -> tuple[list[str], str | None]:
 def run(args) -> int:
     from ..files import atomic_write_text
     from ..solve import solve
+    from .mooring_cmd import is_mooring_file, run_file
+    if is_mooring_file(args.scene):     # a [mooring] table: the mooring solver (eqopt mooring FILE)
+        return run_file(args.scene, json_out=args.json, out=args.out, plot=args.plot)
     scene = load_scene(args.scene, args.segments)
     out, plot = output_file("--out", args.out), figure_file("--plot", args.plot)
     check_solve_options(("--method", "method", args.method), ("--tol", "tol", args.tol), ("--rtol", "rtol", args.rtol))

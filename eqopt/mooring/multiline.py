@@ -142,7 +142,11 @@ def _starts(p: MultiFrame, HF0, VF0):
 
 def _solve(p: MultiFrame, spec, HF0, VF0, Tol, MaxIter, nNodes, call):
     starts = _starts(p, HF0, VF0)
-    H, V, J, td, res, it = newton(p, starts, MaxIter, Tol, fun=evaluate)
+    try:
+        H, V, J, td, res, it = newton(p, starts, MaxIter, Tol, fun=evaluate)
+    except CatenaryError as exc:
+        raise CatenaryError(f"{call}: {exc}. If the horizontal tension went to zero the line is slack (longer "
+                            "than its seabed run plus the drop to B), which multisegment() does not solve") from None
     _, _, J, td, pieces, seg_stretch, (TA_H, TA_V) = evaluate(p, H, V, record=True)
     _check_solution(p, spec, td, pieces)
     jxH, jxV, jzH, jzV = J

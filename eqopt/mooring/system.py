@@ -55,35 +55,37 @@ class MooringSystem:
     slope: float = 0.0             # degrees
     friction: float = 0.0          # Coulomb CB on the seabed
     convention: str = "toward_anchor"
+    prefix: str = field(default="", compare=False)     # prefix of the names in error messages
 
     def __post_init__(self):
+        pre = f"{self.prefix}." if self.prefix else ""
         names = [p.name for p in self.points]
         for i, n in enumerate(names):
             if names.index(n) != i:
-                raise ValueError(f"points[{i}].name={n!r} is used twice")
+                raise ValueError(f"{pre}points[{i}].name={n!r} is used twice")
         if self.depth is None and self.friction != 0.0:
-            raise ValueError(f"seabed.friction={self.friction!r} given without a seabed (seabed.depth): "
+            raise ValueError(f"{pre}seabed.friction={self.friction!r} given without a seabed ({pre}seabed.depth): "
                              "friction without a seabed")
         if self.depth is None and self.slope != 0.0:
-            raise ValueError(f"seabed.slope={self.slope!r} given without a seabed (seabed.depth)")
+            raise ValueError(f"{pre}seabed.slope={self.slope!r} given without a seabed ({pre}seabed.depth)")
         if self.convention not in FRICTION_CONVENTIONS:
-            raise ValueError(f"seabed.friction_convention must be one of {FRICTION_CONVENTIONS}, got "
+            raise ValueError(f"{pre}seabed.friction_convention must be one of {FRICTION_CONVENTIONS}, got "
                              f"{self.convention!r}")
         attached = {n: [] for n in names}
         for k, ln in enumerate(self.lines):
             for role in ("start", "end"):
                 n = getattr(ln, role)
                 if n not in attached:
-                    raise ValueError(f"lines[{k}].{role}={n!r} is not a point (points: {names}): the line does "
+                    raise ValueError(f"{pre}lines[{k}].{role}={n!r} is not a point (points: {names}): the line does "
                                      "not connect")
                 attached[n].append(k)
             if ln.start == ln.end:
-                raise ValueError(f"lines[{k}]: start and end are both {ln.start!r}")
+                raise ValueError(f"{pre}lines[{k}]: start and end are both {ln.start!r}")
         for i, p in enumerate(self.points):
             if not attached[p.name]:
-                raise ValueError(f"points[{i}] ({p.name!r}) is not attached to any line")
+                raise ValueError(f"{pre}points[{i}] ({p.name!r}) is not attached to any line")
             if not p.fixed and len(attached[p.name]) < 2:
-                raise ValueError(f"points[{i}] ({p.name!r}) is free but attached to one line only: a dangling "
+                raise ValueError(f"{pre}points[{i}] ({p.name!r}) is free but attached to one line only: a dangling "
                                  "end has no determinate position (fix it, or attach a second line)")
         # every group of free points must hang from a fixed point
         reach = {p.name for p in self.points if p.fixed}
@@ -96,11 +98,11 @@ class MooringSystem:
                     changed = True
         lost = [p.name for p in self.points if p.name not in reach]
         if lost:
-            raise ValueError(f"points {lost} do not connect to any fixed point through the lines")
+            raise ValueError(f"{pre}points {lost} do not connect to any fixed point through the lines")
         if self.depth is not None:
             for i, p in enumerate(self.points):
                 if p.position[1] < self.seabed_z(p.position[0]) - 1e-9 * max(1.0, abs(self.depth)):
-                    raise ValueError(f"points[{i}].position={list(p.position)} lies below the seabed")
+                    raise ValueError(f"{pre}points[{i}].position={list(p.position)} lies below the seabed")
 
     def seabed_z(self, x: float) -> float:
         return -self.depth + math.tan(math.radians(self.slope)) * x
@@ -117,8 +119,10 @@ class LineState:
     fB: np.ndarray
     K: np.ndarray
     info: dict
-    sign: float        # +1 if the line runs towards +x from its start, else -1
-    reversed: bool = False   # solved from its end point (it rests on the seabed there)
+    sign: float        # +1 if the line runs towards +x from the end it was solved from, else -1
+    origin: tuple = (0.0, 0.0)   # position of the end it was solved from (its frame's end A)
+    spec: LineSpec | None = None  # the line as solved (reversed if solved from its end point)
+    reversed: bool = False        # solved from its end point (it rests on the seabed there)
 
 
 @dataclass
@@ -147,8 +151,9 @@ def _solve_line(system: MooringSystem, line: MooringLine, rA, rB, guess, nodes):
     L = line.spec.length
     if _on_seabed(system, rB, L) and not _on_seabed(system, rA, L):
         st = _solve_frame(system, _reversed(line.spec), rB, rA, guess, nodes)
-        P = np.block([[np.zeros((2, 2)), np.eye(2)], [np.eye(2), np.zeros((2, 2))]])
-        return LineState(st.fB, st.fA, P @ st.K @ P, st.info, -st.sign, reversed=True)
+        swap = [2, 3, 0, 1]     # (elementwise: the blocks of a line resting on the seabed are NaN)
+        return LineState(st.fB, st.fA, st.K[np.ix_(swap, swap)], st.info, st.sign, st.origin, st.spec,
+                         reversed=True)
     return _solve_frame(system, line.spec, rA, rB, guess, nodes)
 
 
@@ -178,8 +183,9 @@ def _solve_frame(system: MooringSystem, spec: LineSpec, rA, rB, guess, nodes):
         else:       # resting on the seabed at A: only B's stiffness (A is an anchor)
             K = np.full((4, 4), np.nan)
             K[2:, 2:] = KB
-    S = np.diag([sgn, 1.0, sgn, 1.0])
-    return LineState(np.array([sgn * fAH, fAV]), np.array([sgn * fBH, fBV]), S @ K @ S, info, sgn)
+    S = np.array([sgn, 1.0, sgn, 1.0])
+    return LineState(np.array([sgn * fAH, fAV]), np.array([sgn * fBH, fBV]), K * np.outer(S, S), info, sgn,
+                     (float(rA[0]), float(rA[1])), spec)
 
 
 def L_of(line: MooringLine) -> float:
@@ -306,4 +312,4 @@ def make_system(points, lines, *, depth=None, slope=0.0, friction=0.0, conventio
     if depth is not None:
         depth = number(f"{pre}seabed.depth", depth)
     return MooringSystem(tuple(pts), tuple(lns), depth, number(f"{pre}seabed.slope", slope),
-                         number(f"{pre}seabed.friction", friction, nonneg=True), convention)
+                         number(f"{pre}seabed.friction", friction, nonneg=True), convention, prefix=field)
