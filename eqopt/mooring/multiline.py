@@ -88,7 +88,7 @@ def multisegment(XF, ZF, segments, points=(), CB=0.0, alpha=0.0, *, seabed=True,
                              "seabed end (end A is the anchor end) or use catenary() for a line all on the seabed")
     mu = max(CB, 0.0) if seabed else 0.0
     if mu > 0.0:
-        _check_friction(spec, CB)
+        check_friction(spec, CB)
     if hA == 0.0 and all(s.weight > 0.0 for s in spec.segments) and all(P >= 0.0 for P in spec.P):
         reach = XF / math.cos(al)
         if L >= reach + (ZF - XF * math.tan(al)):
@@ -114,15 +114,21 @@ def multisegment(XF, ZF, segments, points=(), CB=0.0, alpha=0.0, *, seabed=True,
     return out
 
 
-def _check_friction(spec, CB):
+def check_friction(spec, CB, *, at_end: bool = False):
+    """Friction (CB > 0) needs a part of the line that can rest on the seabed: the segment at the anchor
+    (``segments[0]``, or the last one when the line rests on the seabed at its end point) heavier than water,
+    and buoys that do not lift the whole line.  Names the field (prefixed by ``spec.field``)."""
+    pre = f"{spec.field}." if spec.field else ""
     segs = spec.segments
-    if segs[0].weight <= 0.0:
-        raise ValueError(f"segments[0].weight={segs[0].weight!r} <= 0 with friction CB={CB!r} > 0: the segment at "
-                         "the anchor is not heavier than water and cannot rest on the seabed (use CB <= 0)")
+    k = len(segs) - 1 if at_end else 0
+    if segs[k].weight <= 0.0:
+        raise ValueError(f"{pre}segments[{k}].weight={segs[k].weight!r} <= 0 with friction CB={CB!r} > 0: the "
+                         "segment at the anchor is not heavier than water and cannot rest on the seabed "
+                         "(use CB <= 0)")
     if spec.weight <= 0.0:
         lifts = [(p.buoyancy, i) for i, p in enumerate(spec.points) if p.buoyancy > 0.0]
         lift = sum(b for b, _ in lifts)
-        which = f"points[{max(lifts)[1]}].buoyancy" if lifts else "the buoyant segments"
+        which = f"{pre}points[{max(lifts)[1]}].buoyancy" if lifts else f"{pre}segments (buoyant)"
         raise ValueError(f"{which}: the buoys (total {lift:.6g} N) lift the whole line, which weighs "
                          f"{spec.weight + lift:.6g} N in water without them, so no part of it rests on the seabed "
                          f"and friction CB={CB!r} has nothing to act on (use CB <= 0, or less buoyancy)")

@@ -18,7 +18,7 @@ import numpy as np
 
 from ._solve import CatenaryError
 from .catenary import catenary
-from .multiline import FRICTION_CONVENTIONS, ON_SEABED_RTOL, multisegment
+from .multiline import FRICTION_CONVENTIONS, ON_SEABED_RTOL, check_friction, multisegment
 from .segments import LineSpec, line_spec
 from ..constraints.validation import number
 
@@ -103,6 +103,11 @@ class MooringSystem:
             for i, p in enumerate(self.points):
                 if p.position[1] < self.seabed_z(p.position[0]) - 1e-9 * max(1.0, abs(self.depth)):
                     raise ValueError(f"{pre}points[{i}].position={list(p.position)} lies below the seabed")
+            if self.friction > 0.0:
+                for ln in self.lines:
+                    on = [_on_seabed(self, self.point(n).position, ln.spec.length) for n in (ln.start, ln.end)]
+                    if on[0] or on[1]:
+                        check_friction(ln.spec, self.friction, at_end=not on[0])
 
     def seabed_z(self, x: float) -> float:
         return -self.depth + math.tan(math.radians(self.slope)) * x
@@ -239,8 +244,10 @@ def solve_system(system: MooringSystem, *, max_iter: int = 50, nodes: int = 0) -
         try:
             d = -np.linalg.solve(J, R)
         except np.linalg.LinAlgError:
-            raise CatenaryError("the free points' stiffness matrix is singular (a point with no stiffness in some "
-                                "direction)") from None
+            where = ", ".join(f"{p.name} at ({pos[p.name][0]:.6g}, {pos[p.name][1]:.6g})" for p in free)
+            raise CatenaryError(f"the free points' stiffness matrix is singular at Newton step {it} ({where}): a "
+                                "point with no stiffness in some direction - lines gone slack, or a point pulled "
+                                "onto the seabed (not modelled); check the loads or start closer") from None
         cap = min(STEP_FRACTION * shortest[p.name] / max(np.hypot(*d[2 * index[p.name]:2 * index[p.name] + 2]),
                                                           1e-300) for p in free)
         t = min(1.0, cap)
