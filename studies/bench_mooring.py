@@ -14,6 +14,13 @@ counts where the two codes agree to 1e-6, and where they
 do not, whether MoorPy's answer balances at all (horizontal forces without friction, vertical forces against
 the suspended weight, an anchor on the seabed never pulled down).
 
+Multi-segment lines and a system (``--multi-only`` runs just these): eqopt's ``multisegment`` (one Newton on
+the fairlead tension) and ``solve_system`` (Newton on the free points) against MoorPy's ``System`` with one
+``Line`` per segment and a free ``Point`` (mass or volume) at every joint (``solveEquilibrium`` from the same
+starting positions every call, at its default position tolerance 0.05 m and at 1e-6 m), timed the same way;
+force difference of the fairlead/anchor forces relative to the largest force, and of the joints' positions.
+Written to ``studies/output/bench_mooring_multi.csv``.
+
 Writes ``studies/output/bench_mooring.csv`` and ``studies/output/bench_mooring.png``.
 """
 
@@ -39,6 +46,8 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
 from eqopt.mooring import catenary  # noqa: E402
+from eqopt.mooring.multiline import multisegment  # noqa: E402
+from eqopt.mooring.system import make_system, solve_system  # noqa: E402
 from test_mooring_catenary import INDATA  # noqa: E402  (MoorPy's cases, with their citation)
 
 OUT = ROOT / "studies" / "output"
@@ -108,10 +117,126 @@ def sweep(mcat, n=2000, seed=1):
     return dict(n=n, agree=agree, differ=differ, moorpy_failed=moorpy_failed, moorpy_not_equilibrium=dict(why))
 
 
+# ---- multi-segment lines and a system against MoorPy's System ----------------------------------------
+_CWC = [(150.0, 800.0, 7.5e8), (200.0, 150.0, 2e8), (100.0, 1200.0, 5e8)]
+_CB = [dict(joint=1, weight=40000.0), dict(joint=2, buoyancy=30000.0)]
+#: (name, segments, point loads, XF, ZF, height of the anchor above the seabed, friction).  No friction case:
+#: MoorPy 1.3's System resets a line's cb to 0 when its end A lies on the seabed (Line.staticSolve sets
+#: ``self.cb = -depthA - self.rA[2]``), so friction is compared through its catenary() only (above).
+MULTI = [("chain-wire-chain, clump+buoy", _CWC, _CB, 425.0, 120.0, 0.0, 0.0),
+         ("suspended, raised anchor", _CWC, _CB, 400.0, 160.0, 20.0, 0.0),
+         ("lazy wave (buoyant middle)", [(200.0, 1000.0, 8e8), (150.0, -300.0, 1e8), (150.0, 400.0, 3e8)], [],
+          380.0, 150.0, 0.0, 0.0),
+         ("5 segments, 2 clumps", [(100.0, 900.0, 7e8)] * 2 + [(150.0, 100.0, 1e8)] + [(100.0, 900.0, 7e8)] * 2,
+          [dict(joint=2, weight=20000.0), dict(joint=4, weight=15000.0)], 480.0, 140.0, 0.0, 0.0)]
+DEPTH = 200.0
+
+
+def floats_system():
+    """The system of eqopt/examples/mooring/system.toml (two anchors, two floats, three lines)."""
+    from eqopt.mooring.files import read_mooring
+    return read_mooring(ROOT / "eqopt" / "examples" / "mooring" / "system.toml").system
+
+
+def line_system(segs, pts, XF, ZF, hA, CB):
+    points = [dict(name="A", position=[0.0, -DEPTH + hA]), dict(name="B", position=[XF, -DEPTH + hA + ZF])]
+    lines = [dict(name="line", start="A", end="B", segments=[dict(length=a, weight=b, EA=c) for a, b, c in segs],
+                  points=pts)]
+    return make_system(points, lines, depth=DEPTH, friction=CB)
+
+
+def moorpy_system(system):
+    """MoorPy's System for an eqopt system: one Line per segment, a free Point (mass or volume) at each joint,
+    started on the chord; free eqopt points free in x and z."""
+    import moorpy as mp
+    ms = mp.System(depth=system.depth)
+    g, rho = ms.g, ms.rho
+    ids = {}
+    for p in system.points:
+        net = p.weight - p.buoyancy
+        ms.addPoint(1 if p.fixed else 0, [p.position[0], 0.0, p.position[1]], m=max(net, 0.0) / g,
+                    v=max(-net, 0.0) / (rho * g), DOFs=[0, 2])
+        ids[p.name] = len(ms.pointList)
+    joints = []
+    for ln in system.lines:
+        rA, rB = np.array(system.point(ln.start).position), np.array(system.point(ln.end).position)
+        chain = [ids[ln.start]]
+        s, L = 0.0, ln.spec.length
+        for j, seg in enumerate(ln.spec.segments[:-1]):
+            s += seg.length
+            net = ln.spec.P[j]
+            r = rA + (rB - rA) * s / L
+            ms.addPoint(0, [r[0], 0.0, r[1] - 0.05 * L], m=max(net, 0.0) / g, v=max(-net, 0.0) / (rho * g),
+                        DOFs=[0, 2])
+            chain.append(len(ms.pointList))
+            joints.append((ln.name, j + 1, len(ms.pointList)))
+        chain.append(ids[ln.end])
+        for k, seg in enumerate(ln.spec.segments):
+            name = f"{ln.name}-{k}"
+            ms.lineTypes[name] = dict(name=name, m=seg.weight / g, d_vol=0.0, w=seg.weight, EA=seg.EA, MBL=1e12,
+                                      cost=0.0, material="x", input_d=0.0, d_nom=0.0)
+            ms.addLine(seg.length, name, pointA=chain[k], pointB=chain[k + 1], cb=system.friction)
+    ms.initialize()
+    X0 = ms.getPositions(DOFtype="free").copy()
+
+    def solve(tol):
+        ms.setPositions(X0, DOFtype="free")
+        for line in ms.lineList:
+            line.HF = line.VF = 0.0
+        ms.solveEquilibrium(tol=tol, maxIter=2000)
+        return ms
+    return ms, ids, joints, solve
+
+
+def multi_rows(repeats):
+    rows = []
+    cases = [(name, line_system(*c), c) for name, *c in MULTI] + [("system: 2 anchors, 2 floats, 3 lines",
+                                                                    floats_system(), None)]
+    for name, system, c in cases:
+        ms, ids, joints, mp_solve = moorpy_system(system)
+        if c is not None:
+            segs, pts, XF, ZF, hA, CB = c
+            eq = (lambda: multisegment(XF, ZF, segs, pts, CB=CB if hA == 0.0 else -hA, nNodes=0))
+        else:
+            eq = (lambda: solve_system(system))
+        (t_eq, t_mp, t_mp6), outs = timed([eq, lambda: mp_solve(0.05), lambda: mp_solve(1e-6)],
+                                          max(10, repeats // 10), block=2)
+        res = solve_system(system)           # eqopt's forces on the fixed points, and joint positions
+        F = np.concatenate([res.point_forces[p.name] for p in system.points if p.fixed])
+
+        def diff(tol):
+            mp_solve(tol)
+            G = np.concatenate([ms.pointList[ids[p.name] - 1].getForces(lines_only=True, xyz=True)[[0, 2]]
+                                for p in system.points if p.fixed])
+            dF = float(np.max(np.abs(G - F)) / np.max(np.abs(F)))
+            dX = 0.0
+            for lname, j, pid in joints:
+                st = res.lines[lname]
+                jt = st.info["joints"][j - 1] if "joints" in st.info else None
+                if jt is not None and not st.reversed:
+                    r = ms.pointList[pid - 1].r
+                    dX = max(dX, abs(r[0] - (st.origin[0] + st.sign * jt["x"])), abs(r[2] - (st.origin[1] + jt["z"])))
+            for p in system.points:
+                if not p.fixed:
+                    r = ms.pointList[ids[p.name] - 1].r
+                    dX = max(dX, abs(r[0] - res.positions[p.name][0]), abs(r[2] - res.positions[p.name][1]))
+            return dF, dX
+        (dF5, dX5), (dF6, dX6) = diff(0.05), diff(1e-6)
+        row = dict(case=name, eqopt_ms=1e3 * t_eq, moorpy_ms=1e3 * t_mp, ratio=t_mp / t_eq, force_diff=dF5,
+                   position_diff_m=dX5, moorpy_1e6_ms=1e3 * t_mp6, ratio_1e6=t_mp6 / t_eq, force_diff_1e6=dF6,
+                   position_diff_1e6_m=dX6)
+        rows.append(row)
+        print(f"{name:38s} eqopt {row['eqopt_ms']:7.3f} ms | MoorPy tol 0.05 m {row['moorpy_ms']:8.2f} ms "
+              f"x{row['ratio']:6.1f} dF {dF5:.1e} dX {dX5:.1e} m | tol 1e-6 m {row['moorpy_1e6_ms']:8.2f} ms "
+              f"x{row['ratio_1e6']:6.1f} dF {dF6:.1e} dX {dX6:.1e} m")
+    return rows
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=200)
     ap.add_argument("--sweep", type=int, default=2000)
+    ap.add_argument("--multi-only", action="store_true", help="only the multi-segment lines and the system")
     args = ap.parse_args(argv)
     warnings.filterwarnings("ignore")
     try:
@@ -121,6 +246,15 @@ def main(argv=None):
         return 1
     OUT.mkdir(parents=True, exist_ok=True)
     load0 = os.getloadavg()[0]
+    mrows = multi_rows(args.repeats)
+    with open(OUT / "bench_mooring_multi.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(mrows[0]))
+        w.writeheader()
+        w.writerows(mrows)
+        f.write(f"# load average {load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end "
+                f"({os.cpu_count()} cores)\n")
+    if args.multi_only:
+        return 0
     rows = []
     for name, a, kw in CASES:
         fs = [lambda: catenary(*a, **kw, nNodes=0),                       # eqopt, no nodal output

@@ -309,6 +309,11 @@ def test_outputs_tension_along_the_line_and_segment_stretch():
         q = quad(lambda s: prof.tension_at(s) / EA, s0, s0 + L, epsabs=0, epsrel=1e-12, limit=200)[0]
         assert abs(info["segment_stretch"][i] - q) < 1e-9 * q
         assert info["segments"][i]["stretch"] == info["segment_stretch"][i]
+        T_in = prof.tension_at(np.array([s0 + 1e-9, s0 + L - 1e-9]))
+        assert_allclose([info["segments"][i]["tension_A"], info["segments"][i]["tension_B"]], T_in, rtol=1e-9)
+        if i:
+            x, z = prof.position_at(s0)
+            assert abs(info["joints"][i - 1]["x"] - x) < 1e-9 and abs(info["joints"][i - 1]["z"] - z) < 1e-9
         s0 += L
     assert abs(info["stretch"] - prof.stretch) < 1e-12 * info["stretch"]
     assert info["Te"].shape == (31,) and abs(info["Te"][-1] - math.hypot(fBH, fBV)) < 1e-9 * info["Te"][-1]

@@ -167,11 +167,13 @@ def _solve(p: MultiFrame, spec, HF0, VF0, Tol, MaxIter, nNodes, call):
                 ProfileType="suspended" if td is None else "grounded", stiffnessB=K,
                 segment_stretch=np.array(seg_stretch), stretch=float(sum(seg_stretch)), profile=prof)
     info["L_stretched"] = p.L + info["stretch"]
-    info["segments"] = _segment_table(p, spec, prof, seg_stretch, LBot)
-    js = np.array([p.s0[j] for j in range(1, len(p.Ls))])
-    jx, jz = (prof.position_at(js) if len(js) else (np.zeros(0), np.zeros(0)))
-    info["joints"] = [dict(joint=j + 1, s=float(js[j]), x=float(jx[j]), z=float(jz[j]), net_load=p.P[j])
-                      for j in range(len(js))]
+    ends = _segment_ends(p, pieces)
+    info["segments"] = [dict(name=seg.name or f"segment {i + 1}", length=seg.length, weight=seg.weight, EA=seg.EA,
+                             grounded=float(min(max(LBot - p.s0[i], 0.0), seg.length)),
+                             stretch=float(seg_stretch[i]), tension_A=ends[i][0], tension_B=ends[i][1])
+                        for i, seg in enumerate(spec.segments)]
+    info["joints"] = [dict(joint=j, s=p.s0[j], x=ends[j - 1][2], z=ends[j - 1][3], net_load=p.P[j - 1])
+                      for j in range(1, len(p.Ls))]
     if nNodes:
         s = np.linspace(0.0, p.L, nNodes)
         X, Z, tx, tz = prof.state_at(s)
@@ -180,17 +182,21 @@ def _solve(p: MultiFrame, spec, HF0, VF0, Tol, MaxIter, nNodes, call):
     return TA_H, TA_V, -H, -V, info
 
 
-def _segment_table(p, spec, prof, seg_stretch, LBot):
-    rows = []
-    for i, seg in enumerate(spec.segments):
-        a, b = p.s0[i], p.s0[i] + p.Ls[i]
-        # tensions just inside the segment (a joint's point load makes the tension jump there)
-        eps = 1e-12 * p.L
-        T = prof.tension_at(np.array([min(a + eps, b), max(b - eps, a)]))
-        rows.append(dict(name=seg.name or f"segment {i + 1}", length=seg.length, weight=seg.weight, EA=seg.EA,
-                         grounded=float(min(max(LBot - a, 0.0), seg.length)), stretch=float(seg_stretch[i]),
-                         tension_A=float(T[0]), tension_B=float(T[1])))
-    return rows
+def _segment_ends(p: MultiFrame, pieces):
+    """Per segment: tension just inside its A end and its B end, and the position of its B end (scalar, from
+    the pieces: a segment is one piece, or two where the touchdown cuts it)."""
+    out = []
+    k = 0
+    for i in range(len(p.Ls)):
+        b = p.s0[i] + p.Ls[i]
+        first = pieces[k]
+        while pieces[k].s1 < b - 1e-12 * p.L and k + 1 < len(pieces):
+            k += 1
+        last = pieces[k]
+        x, z = last.point(last.s1 - last.s0)
+        out.append((first.tension(p.s0[i] - first.s0), last.tension(last.s1 - last.s0), x, z))
+        k = min(k + 1, len(pieces) - 1)
+    return out
 
 
 def _check_solution(p: MultiFrame, spec, td, pieces):

@@ -31,6 +31,9 @@ class HangPiece:
         x, z = hang_at(self.H, self.V0, self.W, self.EA, sig)
         return self.x0 + x, self.z0 + z, np.full_like(sig, self.H), self.V0 + self.W * sig
 
+    def tension(self, sig: float) -> float:
+        return math.hypot(self.H, self.V0 + self.W * sig)
+
     def point(self, sig: float):
         if sig == 0.0:
             return self.x0, self.z0
@@ -73,6 +76,9 @@ class GroundPiece:
 
     def tension_integral(self):
         return float(self._integral(np.float64(self.s1 - self.s0)))
+
+    def tension(self, sig: float) -> float:
+        return max(self.T0 + self.k * sig, 0.0)
 
     def point(self, sig: float):
         g = min(sig + float(self._integral(np.float64(sig))) / self.EA, self.reach) if sig else 0.0
