@@ -23,14 +23,19 @@ CHAIN = dict(length=400.0, weight=1000.0, EA=8e8)
 ROPE = dict(length=420.0, weight=30.0, EA=1e8)
 
 
-def floats_system(east_segments=None, east_points=(), buoyancy=120e3, friction=0.0):
+def floats_data(east_segments=None, east_points=(), buoyancy=120e3):
+    """Two anchors on the seabed (depth 200 m), two submerged floats, three lines: points and lines."""
     points = [dict(name="A1", position=[0.0, -200.0]), dict(name="A2", position=[1000.0, -200.0]),
               dict(name="F1", position=[300.0, -60.0], fixed=False, buoyancy=buoyancy),
               dict(name="F2", position=[700.0, -60.0], fixed=False, buoyancy=buoyancy)]
     lines = [dict(name="west", start="A1", end="F1", segments=[CHAIN]),
              dict(name="span", start="F1", end="F2", segments=[ROPE]),
              dict(name="east", start="A2", end="F2", segments=east_segments or [CHAIN], points=list(east_points))]
-    return make_system(points, lines, depth=200.0, friction=friction)
+    return points, lines
+
+
+def floats_system(east_segments=None, east_points=(), buoyancy=120e3, friction=0.0):
+    return make_system(*floats_data(east_segments, east_points, buoyancy), depth=200.0, friction=friction)
 
 
 def line_forces_afresh(system, name, pos):
@@ -105,12 +110,8 @@ def test_clump_as_a_joint_load_equals_clump_as_a_free_point():
 def test_line_listed_from_its_raised_end_is_solved_from_the_anchor():
     """The east leg listed from the float to the anchor (its seabed end last): the same system."""
     a = solve_system(floats_system())
-    points = [dict(name="A1", position=[0.0, -200.0]), dict(name="A2", position=[1000.0, -200.0]),
-              dict(name="F1", position=[300.0, -60.0], fixed=False, buoyancy=120e3),
-              dict(name="F2", position=[700.0, -60.0], fixed=False, buoyancy=120e3)]
-    lines = [dict(name="west", start="A1", end="F1", segments=[CHAIN]),
-             dict(name="span", start="F1", end="F2", segments=[ROPE]),
-             dict(name="east", start="F2", end="A2", segments=[CHAIN])]
+    points, lines = floats_data()
+    lines[2].update(start="F2", end="A2")
     b = solve_system(make_system(points, lines, depth=200.0))
     assert b.lines["east"].reversed
     for name in ("F1", "F2"):
@@ -133,12 +134,7 @@ BAD = [
 def test_bad_system_input_names_the_field(change, match, monkeypatch):
     import eqopt.mooring.system as sm
     monkeypatch.setattr(sm, "solve_system", None)       # nothing may solve
-    points = [dict(name="A1", position=[0.0, -200.0]), dict(name="A2", position=[1000.0, -200.0]),
-              dict(name="F1", position=[300.0, -60.0], fixed=False, buoyancy=120e3),
-              dict(name="F2", position=[700.0, -60.0], fixed=False, buoyancy=120e3)]
-    lines = [dict(name="west", start="A1", end="F1", segments=[CHAIN]),
-             dict(name="span", start="F1", end="F2", segments=[ROPE]),
-             dict(name="east", start="A2", end="F2", segments=[CHAIN])]
+    points, lines = floats_data()
     if "lines_patch" in change:
         n, k, v = change["lines_patch"]
         next(l for l in lines if l["name"] == n)[k] = v
@@ -168,3 +164,31 @@ def test_a_float_that_cannot_be_held_is_reported():
              dict(name="b", start="A2", end="C", segments=[dict(length=150.0, weight=100.0, EA=1e8)])]
     with pytest.raises(CatenaryError):
         solve_system(make_system(points, lines, depth=100.0))
+
+
+def test_fairlead_stiffness_of_the_system_against_central_differences():
+    """The fairlead's stiffness with the free clump point re-balancing (K_ff - K_fu K_uu^-1 K_uf from the
+    lines' exact blocks) against central differences of the re-solved system's fairlead force (h = 1e-3 m;
+    truncation ~ (h/L)^2, round-off ~ 1e-9 T / h: rtol 1e-6)."""
+    def build(fx, fz):
+        points = [dict(name="A1", position=[0.0, -150.0]), dict(name="A2", position=[900.0, -150.0]),
+                  dict(name="C", position=[250.0, -110.0], fixed=False, weight=5e3),
+                  dict(name="FL", position=[fx, fz])]
+        lines = [dict(name="a", start="A1", end="C", segments=[dict(length=280.0, weight=1100.0, EA=7.5e8)]),
+                 dict(name="b", start="C", end="FL", segments=[dict(length=250.0, weight=200.0, EA=4e8)]),
+                 dict(name="c", start="A2", end="FL", segments=[dict(length=300.0, weight=1100.0, EA=7.5e8),
+                                                                dict(length=200.0, weight=200.0, EA=4e8)],
+                      points=[dict(joint=1, weight=10e3)])]
+        return make_system(points, lines, depth=150.0)
+
+    res = solve_system(build(500.0, -20.0))
+    assert all(res.lines[k].info["LBot"] > 0.0 for k in "ac"), "both legs rest on the seabed"
+    assert set(res.stiffness) == {"FL"}, "anchors on the seabed get no condensed stiffness"
+    h = 1e-3
+
+    def force(x, z):
+        return solve_system(build(x, z)).point_forces["FL"]
+
+    K = -np.column_stack([(force(500.0 + h, -20.0) - force(500.0 - h, -20.0)) / (2 * h),
+                          (force(500.0, -20.0 + h) - force(500.0, -20.0 - h)) / (2 * h)])
+    np.testing.assert_allclose(res.stiffness["FL"], K, rtol=1e-6, atol=1e-6 * np.abs(K).max())

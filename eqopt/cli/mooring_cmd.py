@@ -108,6 +108,12 @@ def text_lines(d: dict) -> list[str]:
         out += [f"  {p['name']:<16} {p['x']:12.4f} {p['z']:12.4f}" for p in free]
     out.append("loads on fixed points (force of the lines, x, z) [kN]:")
     out += [f"  {p['name']:<16} {_kN(p['force_x'])} {_kN(p['force_z'])}" for p in d["points"] if p["fixed"]]
+    for p in d["points"]:
+        K = p.get("stiffness")
+        if free and K and all(v is not None for r in K for v in r):
+            out.append(f"system stiffness at {p['name']} -d(force)/d(position), free points re-balanced "
+                       f"[kN/m]: [[{K[0][0] / 1e3:.4f}, {K[0][1] / 1e3:.4f}], [{K[1][0] / 1e3:.4f}, "
+                       f"{K[1][1] / 1e3:.4f}]]")
     for ln in d["lines"]:
         out.append(f"line {ln['name']!r} ({ln['solved_from']} -> {ln['solved_to']}; MoorPy's frame, end A = "
                    f"{ln['solved_from']}):")

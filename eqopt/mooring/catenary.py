@@ -31,6 +31,26 @@ def _check(name, value, *, positive=False, nonneg=False):
     return number(name, value, positive=positive, nonneg=nonneg)
 
 
+#: where the Coulomb friction of a grounded part is fully mobilised (``friction=``)
+FRICTION_CONVENTIONS = ("toward_anchor", "away_from_anchor", "range")
+
+
+def common_arguments(XF, ZF, CB, alpha, HF0, VF0, Tol, nNodes, MaxIter, friction):
+    """Validate the arguments ``catenary`` and ``multisegment`` share (MoorPy's); returns the floats."""
+    out = (_check("XF", XF, nonneg=True), _check("ZF", ZF), _check("CB", CB), _check("alpha", alpha),
+           _check("HF0", HF0), _check("VF0", VF0), _check("Tol", Tol, positive=True))
+    if not -90.0 < out[3] < 90.0:
+        raise ValueError(f"alpha must lie strictly between -90 and 90 degrees, got {alpha!r}")
+    if int(nNodes) != nNodes or nNodes < 0 or nNodes == 1:
+        raise ValueError(f"nNodes must be 0 (no nodal output) or an integer >= 2, got {nNodes!r}")
+    if int(MaxIter) != MaxIter or MaxIter < 1:
+        raise ValueError(f"MaxIter must be an integer >= 1, got {MaxIter!r}")
+    if friction not in FRICTION_CONVENTIONS:
+        raise ValueError(f"friction must be 'toward_anchor' (MoorPy's), 'away_from_anchor' or 'range', "
+                         f"got {friction!r}")
+    return out
+
+
 def catenary(XF, ZF, L, EA, W, CB=0.0, alpha=0.0, HF0=0.0, VF0=0.0, Tol=1e-6, nNodes=20, MaxIter=100,
              plots=0, friction="toward_anchor"):
     """Statics of one elastic line of unstretched length ``L`` from end A to end B, MoorPy-compatible.
@@ -82,25 +102,11 @@ def catenary(XF, ZF, L, EA, W, CB=0.0, alpha=0.0, HF0=0.0, VF0=0.0, Tol=1e-6, nN
     Raises ``ValueError`` (naming the argument) for bad input, before any solve; :class:`CatenaryError` if the
     solve fails.
     """
-    XF = _check("XF", XF, nonneg=True)
-    ZF = _check("ZF", ZF)
     L = _check("L", L, positive=True)
     EA = _check("EA", EA, positive=True)
     W = _check("W", W)
-    CB = _check("CB", CB)
-    alpha_deg = _check("alpha", alpha)
-    HF0 = _check("HF0", HF0)
-    VF0 = _check("VF0", VF0)
-    Tol = _check("Tol", Tol, positive=True)
-    if not -90.0 < alpha_deg < 90.0:
-        raise ValueError(f"alpha must lie strictly between -90 and 90 degrees, got {alpha!r}")
-    if int(nNodes) != nNodes or nNodes < 0 or nNodes == 1:
-        raise ValueError(f"nNodes must be 0 (no nodal output) or an integer >= 2, got {nNodes!r}")
-    if int(MaxIter) != MaxIter or MaxIter < 1:
-        raise ValueError(f"MaxIter must be an integer >= 1, got {MaxIter!r}")
-    if friction not in ("toward_anchor", "away_from_anchor", "range"):
-        raise ValueError(f"friction must be 'toward_anchor' (MoorPy's), 'away_from_anchor' or 'range', "
-                         f"got {friction!r}")
+    XF, ZF, CB, alpha_deg, HF0, VF0, Tol = common_arguments(XF, ZF, CB, alpha, HF0, VF0, Tol, nNodes, MaxIter,
+                                                            friction)
     if CB > 0.0 and W <= 0.0:
         raise ValueError(f"CB={CB!r} > 0 is seabed friction, but W={W!r} <= 0: a line that is not heavier "
                          "than water cannot rest on the seabed (use CB <= 0)")

@@ -13,6 +13,7 @@ import tomllib
 import numpy as np
 
 from ..files import read_regular_file
+from .segments import check_keys
 from .system import SystemResult, make_system, solve_system
 
 __all__ = ["read_mooring", "is_mooring_file", "MooringFile", "solve_file", "report"]
@@ -53,14 +54,6 @@ def is_mooring_file(path) -> bool:
         return False
 
 
-def _keys(field: str, table, known):
-    if not isinstance(table, dict):
-        raise ValueError(f"{field} must be a table, got {table!r}")
-    unknown = sorted(set(table) - known)
-    if unknown:
-        raise ValueError(f"{field}: unknown key(s) {unknown}; known keys are {sorted(known)}")
-
-
 def _array(field: str, value):
     if not isinstance(value, list):
         raise ValueError(f"{field} must be an array of tables ([[{field}]]), got {value!r}")
@@ -76,7 +69,7 @@ def read_mooring(path) -> MooringFile:
     if extra:
         raise ValueError(f"file {str(path)!r}: unknown top-level key(s) {extra} beside [mooring]")
     m = data["mooring"]
-    _keys("mooring", m, _TOP)
+    check_keys("mooring", m, _TOP)
     for key in ("points", "lines"):
         if key not in m:
             raise ValueError(f"mooring.{key} is missing: a mooring file needs [[mooring.points]] and "
@@ -84,15 +77,15 @@ def read_mooring(path) -> MooringFile:
     points = _array("mooring.points", m["points"])
     lines = _array("mooring.lines", m["lines"])
     for i, p in enumerate(points):
-        _keys(f"mooring.points[{i}]", p, _POINT)
+        check_keys(f"mooring.points[{i}]", p, _POINT)
     for k, ln in enumerate(lines):
-        _keys(f"mooring.lines[{k}]", ln, _LINE)
+        check_keys(f"mooring.lines[{k}]", ln, _LINE)
         _array(f"mooring.lines[{k}].segments", ln.get("segments", []))
         _array(f"mooring.lines[{k}].points", ln.get("points", []))
     seabed = m.get("seabed")
     kw = {}
     if seabed is not None:
-        _keys("mooring.seabed", seabed, _SEABED)
+        check_keys("mooring.seabed", seabed, _SEABED)
         if "depth" not in seabed:
             raise ValueError("mooring.seabed.depth is missing (the seabed lies at z = -depth under x = 0)")
         kw = dict(depth=seabed["depth"], slope=seabed.get("slope", 0.0), friction=seabed.get("friction", 0.0),
@@ -121,7 +114,8 @@ def report(mf: MooringFile, res: SystemResult) -> dict:
     """The engineer's outputs as plain data: per line the end forces in the global frame and MoorPy's line-frame
     HF, VF, HA, VA (tension components at end B and end A), LBot, touchdown, largest tension, fairlead stiffness
     d(HF, VF)/d(XF, ZF), per-segment length, grounded length, stretch and end tensions, the friction range;
-    the free points' positions; the fixed points' loads."""
+    the free points' positions; the fixed points' loads and, for those off the seabed, the system's stiffness
+    there (the free points re-balancing)."""
     sysm = res.system
     out = {"name": mf.name, "source": mf.source, "iterations": res.iterations, "imbalance_N": res.residual,
            "seabed": None if sysm.depth is None else {"depth": sysm.depth, "slope_deg": sysm.slope,
@@ -134,6 +128,8 @@ def report(mf: MooringFile, res: SystemResult) -> dict:
         if p.fixed:
             f = res.point_forces.get(p.name, np.zeros(2))
             row.update(force_x=_f(f[0]), force_z=_f(f[1]))
+            if p.name in res.stiffness:
+                row["stiffness"] = [[_f(v) for v in r] for r in res.stiffness[p.name]]
         out["points"].append(row)
     for ln in sysm.lines:
         st = res.lines[ln.name]

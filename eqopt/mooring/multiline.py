@@ -17,14 +17,12 @@ import numpy as np
 
 from ._multi import MultiFrame, evaluate
 from ._solve import CatenaryError, FrameLine, initial_guesses, newton
-from ..constraints.validation import number
+from .catenary import FRICTION_CONVENTIONS, common_arguments
 from .profile import HangPiece, LineProfile
 from .segments import line_spec
 
 __all__ = ["multisegment", "FRICTION_CONVENTIONS"]
 
-#: where the Coulomb friction of the grounded part is fully mobilised (catenary's ``friction=``)
-FRICTION_CONVENTIONS = ("toward_anchor", "away_from_anchor", "range")
 #: an end within this fraction of the line length of the seabed lies on it (MoorPy 1.3's margin)
 ON_SEABED_RTOL = 1e-5
 #: a suspended part may dip below the seabed by this fraction of the line length (round-off of the profile)
@@ -51,21 +49,8 @@ def multisegment(XF, ZF, segments, points=(), CB=0.0, alpha=0.0, *, seabed=True,
     ``range``: the (min, max) of fAH, fAV, fBH, fBV and LBot over the two friction extremes.
     """
     spec = line_spec(segments, points)
-    XF = number("XF", XF, nonneg=True)
-    ZF = number("ZF", ZF)
-    CB = number("CB", CB)
-    alpha_deg = number("alpha", alpha)
-    HF0 = number("HF0", HF0)
-    VF0 = number("VF0", VF0)
-    Tol = number("Tol", Tol, positive=True)
-    if not -90.0 < alpha_deg < 90.0:
-        raise ValueError(f"alpha must lie strictly between -90 and 90 degrees, got {alpha!r}")
-    if int(nNodes) != nNodes or nNodes < 0 or nNodes == 1:
-        raise ValueError(f"nNodes must be 0 (no nodal output) or an integer >= 2, got {nNodes!r}")
-    if int(MaxIter) != MaxIter or MaxIter < 1:
-        raise ValueError(f"MaxIter must be an integer >= 1, got {MaxIter!r}")
-    if friction not in FRICTION_CONVENTIONS:
-        raise ValueError(f"friction must be one of {FRICTION_CONVENTIONS}, got {friction!r}")
+    XF, ZF, CB, alpha_deg, HF0, VF0, Tol = common_arguments(XF, ZF, CB, alpha, HF0, VF0, Tol, nNodes, MaxIter,
+                                                            friction)
     if XF == 0.0:
         raise ValueError("XF=0: a vertical multi-segment line is not supported (use XF > 0)")
     L = spec.length

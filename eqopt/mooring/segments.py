@@ -61,14 +61,20 @@ class LineSpec:
         return sum(s.weight * s.length for s in self.segments) + sum(self.P)
 
 
+def check_keys(field: str, table, known):
+    """``table`` must be a dict (a TOML table) with keys among ``known``; else a ValueError naming ``field``."""
+    if not isinstance(table, dict):
+        raise ValueError(f"{field} must be a table, got {table!r}")
+    unknown = sorted(set(table) - set(known))
+    if unknown:
+        raise ValueError(f"{field}: unknown key(s) {unknown}; known keys are {sorted(known)}")
+
+
 def _segment(field: str, item) -> Segment:
     if isinstance(item, Segment):
         L, W, EA, name = item.length, item.weight, item.EA, item.name
     elif isinstance(item, dict):
-        unknown = set(item) - {"length", "weight", "EA", "name"}
-        if unknown:
-            raise ValueError(f"{field}: unknown key(s) {sorted(unknown)} (a segment has length, weight, EA, "
-                             "name)")
+        check_keys(field, item, {"length", "weight", "EA", "name"})
         for key in ("length", "weight", "EA"):
             if key not in item:
                 raise ValueError(f"{field}.{key} is missing (a segment needs length [m], weight [N/m in water] "
@@ -91,10 +97,7 @@ def _point(field: str, item, nseg: int) -> PointLoad:
     if isinstance(item, PointLoad):
         j, w, b, name = item.joint, item.weight, item.buoyancy, item.name
     elif isinstance(item, dict):
-        unknown = set(item) - {"joint", "weight", "buoyancy", "name"}
-        if unknown:
-            raise ValueError(f"{field}: unknown key(s) {sorted(unknown)} (a point load has joint, weight, "
-                             "buoyancy, name)")
+        check_keys(field, item, {"joint", "weight", "buoyancy", "name"})
         if "joint" not in item:
             raise ValueError(f"{field}.joint is missing (the joint number, 1 = between segments 1 and 2)")
         j, w, b, name = item["joint"], item.get("weight", 0.0), item.get("buoyancy", 0.0), item.get("name", "")

@@ -138,6 +138,9 @@ class SystemResult:
     iterations: int
     residual: float                      # largest force imbalance at a free point [N]
     point_forces: dict = field(default_factory=dict)   # fixed point name -> force of the lines on it (x, z)
+    #: fixed point name -> 2x2 stiffness -d(force of the lines on it)/d(its position) with the free points
+    #: re-balancing (condensed); for every fixed point not resting on the seabed
+    stiffness: dict = field(default_factory=dict)
 
 
 def _on_seabed(system: MooringSystem, r, L: float) -> bool:
@@ -284,7 +287,36 @@ def solve_system(system: MooringSystem, *, max_iter: int = 50, nodes: int = 0) -
         for name, f in ((ln.start, st.fA), (ln.end, st.fB)):
             if system.point(name).fixed:
                 forces[name] = forces.get(name, np.zeros(2)) + f
-    return SystemResult(system, {k: tuple(map(float, v)) for k, v in pos.items()}, states, it, res, forces)
+    stiff = _condensed_stiffness(system, states, pos)
+    return SystemResult(system, {k: tuple(map(float, v)) for k, v in pos.items()}, states, it, res, forces, stiff)
+
+
+def _condensed_stiffness(system: MooringSystem, states, pos):
+    """K_ff - K_fu K_uu^-1 K_uf per fixed point f (u: the free points), from the lines' 4x4 blocks: the
+    stiffness a fairlead feels when the free points move to stay in balance."""
+    names = [p.name for p in system.points]
+    at = {n: 2 * i for i, n in enumerate(names)}
+    K = np.zeros((2 * len(names), 2 * len(names)))
+    for ln in system.lines:
+        K4 = states[ln.name].K
+        for a, ra in ((ln.start, 0), (ln.end, 2)):
+            for b, rb in ((ln.start, 0), (ln.end, 2)):
+                K[at[a]:at[a] + 2, at[b]:at[b] + 2] += K4[ra:ra + 2, rb:rb + 2]
+    u = [i for p in system.points if not p.fixed for i in (at[p.name], at[p.name] + 1)]
+    out = {}
+    for p in system.points:
+        if not p.fixed or _on_seabed(system, pos[p.name], 1.0):
+            continue
+        f = [at[p.name], at[p.name] + 1]
+        Kff = K[np.ix_(f, f)]
+        if u:
+            Kfu, Kuf, Kuu = K[np.ix_(f, u)], K[np.ix_(u, f)], K[np.ix_(u, u)]
+            if not (np.all(np.isfinite(Kfu)) and np.all(np.isfinite(Kuu))):
+                continue
+            Kff = Kff - Kfu @ np.linalg.solve(Kuu, Kuf)
+        if np.all(np.isfinite(Kff)):
+            out[p.name] = Kff
+    return out
 
 
 def make_system(points, lines, *, depth=None, slope=0.0, friction=0.0, convention="toward_anchor",
