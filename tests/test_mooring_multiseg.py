@@ -353,8 +353,60 @@ def test_bad_input_names_the_field(no_solve, segs, pts, kw, match):
 
 
 def test_unsupported_states_are_reported_not_hidden():
-    """A lazy wave whose sag bend would pass below the seabed, and a slack line: CatenaryError saying so."""
+    """A lazy wave whose sag bend would pass below the seabed; a slack line whose buoy would push its hanging
+    part up: CatenaryError saying so."""
     with pytest.raises(CatenaryError, match="below the seabed"):
         multisegment(380.0, 120.0, SEGS, CLUMP_BUOY, CB=-20.0)
-    with pytest.raises(CatenaryError, match="slack"):
-        multisegment(100.0, 50.0, [(100.0, 800.0, 7e8), (100.0, 800.0, 7e8)], CB=0.0)
+    segs = [(200.0, 800.0, 7e8), (40.0, 800.0, 7e8), (60.0, 800.0, 7e8)]
+    with pytest.raises(CatenaryError, match="slack.*buoy.*push"):          # buoy in the hanging part
+        multisegment(100.0, 80.0, segs, [dict(joint=2, buoyancy=1e6)], CB=0.0)
+    with pytest.raises(CatenaryError, match="slack and the buoy at joint 1 would rest on the seabed"):
+        multisegment(100.0, 80.0, segs, [dict(joint=1, buoyancy=1e4)], CB=0.0)
+
+
+# ---- slack lines (zero horizontal tension) ----------------------------------------------------------------
+@pytest.mark.parametrize("XF, ZF", [(100.0, 50.0), (240.0, 55.0)])
+def test_slack_uniform_line_cut_into_segments_equals_catenary(XF, ZF):
+    """catenary's slack line (MoorPy's ProfileType 4) cut into three segments: same forces, LBot, stiffness,
+    stretch to 1e-10; friction leaves it at zero tension on the seabed."""
+    ref = catenary(XF, ZF, 300.0, 1e9, 800.0, CB=0.5)
+    got = multisegment(XF, ZF, [(100.0, 800.0, 1e9)] * 3, CB=0.5)
+    assert ref[4]["ProfileType"] == 4 and got[4]["ProfileType"] == "slack"
+    assert rel(got[:4], ref[:4]) < 1e-10 and abs(got[4]["LBot"] - ref[4]["LBot"]) < 1e-10 * 300
+    assert_allclose(got[4]["stiffnessB"], ref[4]["stiffnessB"], rtol=1e-10, atol=1e-10)
+    assert abs(got[4]["stretch"] - ref[4]["stretch"]) < 1e-10 * ref[4]["stretch"]
+    s = np.linspace(0.0, got[4]["LBot"] - 1e-6, 50)
+    assert np.all(got[4]["profile"].tension_at(s) == 0.0)
+    assert np.all(ref[4]["profile"].tension_at(s) == 0.0), "catenary's slack profile: zero tension on the seabed"
+
+
+def test_slack_line_with_a_clump_in_its_hanging_part_against_closed_form():
+    """The hanging part spans a joint carrying a clump: with l the hanging length of the lower segment, the
+    height is l + W1 l^2 / (2 EA1) + L2 + ((W1 l + P) L2 + W2 L2^2 / 2) / EA2 (solved by brentq) and
+    VF = W1 l + P + W2 L2; 1e-10."""
+    from scipy.optimize import brentq
+    (L1, W1, EA1), (L2, W2, EA2), P = (250.0, 800.0, 6e8), (40.0, 300.0, 1e8), 5000.0
+    XF, ZF = 150.0, 60.0
+    fAH, fAV, fBH, fBV, info = multisegment(XF, ZF, [(L1, W1, EA1), (L2, W2, EA2)], [dict(joint=1, weight=P)])
+    l = brentq(lambda l: l + W1 * l * l / (2 * EA1) + L2 + ((W1 * l + P) * L2 + W2 * L2 ** 2 / 2) / EA2 - ZF,
+               0.0, L1, xtol=1e-14, rtol=1e-15)
+    assert (fAH, fAV, fBH) == (0.0, 0.0, -0.0)
+    assert abs(-fBV - (W1 * l + P + W2 * L2)) < 1e-10 * abs(fBV)
+    assert abs(info["LBot"] - (L1 - l)) < 1e-10 * L1
+    h = 1e-3
+    f = [multisegment(XF, ZF + d, [(L1, W1, EA1), (L2, W2, EA2)], [dict(joint=1, weight=P)])[4]["VF"]
+         for d in (h, -h)]
+    assert abs(info["stiffnessB"][1, 1] - (f[0] - f[1]) / (2 * h)) < 1e-6 * info["stiffnessB"][1, 1]
+
+
+def test_forces_are_continuous_where_the_line_goes_slack():
+    """Just taut (Newton, small H) and just slack (closed form) either side of the threshold: the fairlead
+    force changes by no more than the stiffness times the step."""
+    segs, pts = [(200.0, 800.0, 6e8), (100.0, 300.0, 1e8)], [dict(joint=1, weight=5000.0)]
+    lo, hi = 150.0, 300.0               # slack at lo, taut at hi: bisect the threshold on XF
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if multisegment(mid, 60.0, segs, pts)[4]["ProfileType"] == "slack" else (lo, mid)
+    a, b = multisegment(lo, 60.0, segs, pts), multisegment(hi + 1e-6, 60.0, segs, pts)
+    assert a[4]["ProfileType"] == "slack" and b[4]["ProfileType"] == "grounded"
+    assert abs(a[3] - b[3]) < 1e-3 and abs(a[2] - b[2]) < 1e-2, (a[:4], b[:4])

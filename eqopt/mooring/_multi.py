@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass
 
 from ._pieces import ground_stretch, hang, hang_tension_integral
+from ._solve import CatenaryError
 from .profile import GroundPiece, HangPiece
 
 
@@ -189,3 +190,90 @@ def _pieces(p: MultiFrame, H, hangs, grounds, stretch):
         stretch[k] += hang_tension_integral(H, V0, p.Ws[k], ell) / p.EAs[k]
         x0, z0 = piece.point(ell)
     return out
+
+
+def _hanging_height(p: MultiFrame, s_td: float):
+    """Height spanned by the part [s_td, L] hanging straight down (H = 0) from B onto the seabed with zero
+    tension at s_td, its tension at B, and whether the tension stays >= 0 (no buoy pushing it up)."""
+    n = len(p.Ls)
+    h = 0.0
+    T = 0.0
+    ok = True
+    for k in range(n):
+        a, b = p.s0[k], p.s0[k] + p.Ls[k]
+        if b <= s_td:
+            continue
+        ell = b - max(a, s_td)
+        W = p.Ws[k]
+        h += ell + (T * ell + 0.5 * W * ell * ell) / p.EAs[k]
+        T += W * ell
+        ok = ok and W >= 0.0 and T >= 0.0
+        if k < n - 1:
+            T += p.P[k]
+            ok = ok and T >= 0.0
+    return h, T, ok
+
+
+def slack(p: MultiFrame):
+    """A line anchored on the seabed that is longer than its seabed run plus the drop from B (zero horizontal
+    tension, MoorPy's ProfileType 4): the part hanging straight down from B spans B's height above the seabed,
+    the rest lies on the seabed with zero tension (bunched at the foot of B).  Returns (s_td, VF, dVF/dhB,
+    touchdown segment) or None when the line is not slack; raises CatenaryError where a buoy or buoyant
+    segment would push the hanging part up, or the seabed slopes down towards B faster than friction holds."""
+    hB = p.ZF - p.XF * p.ta
+    reach = p.XF / p.ca
+    if p.hA != 0.0 or _hanging_height(p, 0.0)[0] <= hB:
+        return None
+    lo, hi = 0.0, p.L                     # height(lo) > hB >= height(hi) = 0: bisection to round-off
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if mid in (lo, hi):
+            break
+        if _hanging_height(p, mid)[0] > hB:
+            lo = mid
+        else:
+            hi = mid
+    s_td = hi
+    if s_td < reach:
+        return None
+    if any(w * (p.sa + p.mu) < 0.0 for w, a in zip(p.Ws, p.s0) if a < s_td):
+        raise CatenaryError("the line is slack on a seabed falling towards B faster than friction holds: the "
+                            "grounded part would slide down the slope; use catenary() for one segment")
+    _, VF, ok = _hanging_height(p, s_td)
+    for k in range(len(p.Ls)):
+        if p.s0[k] < s_td and p.Ws[k] < 0.0 or k and p.s0[k] <= s_td and p.P[k - 1] < 0.0:
+            raise CatenaryError(f"the line is slack and {'segment' if p.Ws[k] < 0.0 else 'the buoy at joint'} "
+                                f"{k if p.Ws[k] >= 0.0 else k + 1} would rest on the seabed though buoyant: it "
+                                "lifts off in an arch, which this solver does not model")
+    if not ok:
+        raise CatenaryError("the line is slack (longer than its seabed run plus the drop from B) and a buoy or "
+                         "buoyant segment would push its hanging part up: not a hanging state this solver models")
+    k = next(i for i in range(len(p.Ls)) if p.s0[i] + p.Ls[i] > s_td or i == len(p.Ls) - 1)
+    w = p.Ws[k]
+    compliance = sum((p.s0[i] + p.Ls[i] - max(p.s0[i], s_td)) / p.EAs[i] for i in range(len(p.Ls))
+                     if p.s0[i] + p.Ls[i] > s_td)
+    return s_td, VF, w / (1.0 + w * compliance), k
+
+
+def slack_pieces(p: MultiFrame, s_td: float):
+    """Profile pieces of a slack line: zero-tension ground from A (bunched at the foot of B), then the hanging
+    parts of the segments from the touchdown up to B; and the per-segment stretch."""
+    from .profile import VerticalPiece
+    n = len(p.Ls)
+    reach = p.XF / p.ca
+    pieces = [GroundPiece(0.0, s_td, 0.0, 0.0, p.alpha, p.EAs[0], reach=reach)]
+    x0, z0 = pieces[0].point(s_td)
+    stretch = [0.0] * n
+    T = 0.0
+    for k in range(n):
+        a, b = p.s0[k], p.s0[k] + p.Ls[k]
+        if b <= s_td:
+            continue
+        s_a = max(a, s_td)
+        ell = b - s_a
+        piece = VerticalPiece(s_a, b, T, p.Ws[k], p.EAs[k], up=True, x0=x0, z0=z0)
+        pieces.append(piece)
+        stretch[k] = (T * ell + 0.5 * p.Ws[k] * ell * ell) / p.EAs[k]
+        x0, z0 = piece.point(ell)
+        T += p.Ws[k] * ell + (p.P[k] if k < n - 1 else 0.0)
+    return pieces, stretch

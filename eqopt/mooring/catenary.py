@@ -329,7 +329,8 @@ def _all_grounded(p: FrameLine):
     # moving B along x: exact through the seabed length; vertically (lift-off) MoorPy's slack estimate W
     K = np.array([[kt, 0.0], [p.ta * kt, W]])
     return dict(HF=TB * ca, VF=TB * sa, HA=TA * ca, VA=TA * sa, LBot=L, type=0 if p.alpha == 0.0 else 8, K=K,
-                K_exact=False, pieces=[GroundPiece(0.0, L, T0, k, p.alpha, EA, reach=reach)])
+                K_exact=False, pieces=[GroundPiece(0.0, L, T0, k if TB > 0.0 else min(k, 0.0), p.alpha, EA,
+                                                   reach=reach)])
 
 
 def _slack_reach(p: FrameLine) -> float:
@@ -359,7 +360,8 @@ def _slack_l(p: FrameLine):
     reach = p.XF / p.ca
     k = W * (p.sa + p.CB)
     T0 = _slack_pull(k, reach, EA)
-    ground = GroundPiece(0.0, L - lh, T0, k, p.alpha, EA, reach=reach)
+    # slack: friction (k > 0) cannot raise the tension above zero; only a steep seabed pulls (k < 0)
+    ground = GroundPiece(0.0, L - lh, T0, min(k, 0.0), p.alpha, EA, reach=reach)
     gx, gz, _, _ = ground.at(np.array([L - lh]))
     hangp = VerticalPiece(L - lh, L, 0.0, W, EA, up=True, x0=gx[0], z0=gz[0])
     kv = W / (1.0 + W * lh / EA)     # moving B changes only its height above the seabed below it

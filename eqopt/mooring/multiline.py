@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from ._multi import MultiFrame, evaluate
+from ._multi import MultiFrame, evaluate, slack, slack_pieces
 from ._solve import CatenaryError, FrameLine, initial_guesses, newton
 from .catenary import FRICTION_CONVENTIONS, common_arguments
 from .profile import HangPiece, LineProfile
@@ -74,13 +74,6 @@ def multisegment(XF, ZF, segments, points=(), CB=0.0, alpha=0.0, *, seabed=True,
     mu = max(CB, 0.0) if seabed else 0.0
     if mu > 0.0:
         check_friction(spec, CB)
-    if hA == 0.0 and all(s.weight > 0.0 for s in spec.segments) and all(P >= 0.0 for P in spec.P):
-        reach = XF / math.cos(al)
-        if L >= reach + (ZF - XF * math.tan(al)):
-            raise CatenaryError(f"the line (L={L:.6g} m) is at least as long as the seabed run ({reach:.6g} m) "
-                                "plus the height of B above the seabed: it is slack (zero horizontal tension), "
-                                "which multisegment() does not solve; shorten it or use catenary() for one "
-                                "segment")
     call = f"multisegment({XF}, {ZF}, <{len(spec.segments)} segments, {len(spec.points)} point loads>, CB={CB})"
 
     def solve(m, nodes):
@@ -132,24 +125,38 @@ def _starts(p: MultiFrame, HF0, VF0):
 
 
 def _solve(p: MultiFrame, spec, HF0, VF0, Tol, MaxIter, nNodes, call):
+    sl = slack(p)
+    if sl is not None:
+        return _slack_result(p, spec, sl, nNodes, call)
     starts = _starts(p, HF0, VF0)
     try:
         H, V, J, td, res, it = newton(p, starts, MaxIter, Tol, fun=evaluate)
     except CatenaryError as exc:
-        raise CatenaryError(f"{call}: {exc}. If the horizontal tension went to zero the line is slack (longer "
-                            "than its seabed run plus the drop to B), which multisegment() does not solve") from None
+        raise CatenaryError(f"{call}: {exc}") from None
     _, _, J, td, pieces, seg_stretch, (TA_H, TA_V) = evaluate(p, H, V, record=True)
     _check_solution(p, spec, td, pieces)
     jxH, jxV, jzH, jzV = J
     det = jxH * jzV - jxV * jzH
     K = np.array([[jzV, -jxV], [-jzH, jxH]]) / det
-    prof = LineProfile(p.L, min(p.EAs), pieces, XF=p.XF, ZF_frame=p.ZF)
     LBot = 0.0 if td is None else (p.s0[td.segment] + p.Ls[td.segment] - td.ell if td.ell is not None
                                    else sum(p.Ls[:td.segment]))
-    info = dict(call=call, iterations=it, residual=res, HF=H, VF=V, HA=TA_H, VA=TA_V, LBot=LBot,
-                touchdown=None if td is None else {"segment": min(td.segment, len(p.Ls) - 1),
-                                                   "joint": td.ell is None},
-                ProfileType="suspended" if td is None else "grounded", stiffnessB=K,
+    tdd = None if td is None else {"segment": min(td.segment, len(p.Ls) - 1), "joint": td.ell is None}
+    return _result(p, spec, pieces, seg_stretch, H, V, TA_H, TA_V, LBot, tdd, K, nNodes,
+                   dict(call=call, iterations=it, residual=res,
+                        ProfileType="suspended" if td is None else "grounded"))
+
+
+def _slack_result(p: MultiFrame, spec, sl, nNodes, call):
+    s_td, VF, kv, k = sl
+    pieces, seg_stretch = slack_pieces(p, s_td)
+    K = np.array([[0.0, 0.0], [-p.ta * kv, kv]])     # moving B changes only its height above the seabed
+    return _result(p, spec, pieces, seg_stretch, 0.0, VF, 0.0, 0.0, s_td, {"segment": k, "joint": False}, K,
+                   nNodes, dict(call=call, iterations=0, residual=0.0, ProfileType="slack"))
+
+
+def _result(p, spec, pieces, seg_stretch, H, V, TA_H, TA_V, LBot, touchdown, K, nNodes, info):
+    prof = LineProfile(p.L, min(p.EAs), pieces, XF=p.XF, ZF_frame=p.ZF)
+    info.update(HF=H, VF=V, HA=TA_H, VA=TA_V, LBot=LBot, touchdown=touchdown, stiffnessB=K,
                 segment_stretch=np.array(seg_stretch), stretch=float(sum(seg_stretch)), profile=prof)
     info["L_stretched"] = p.L + info["stretch"]
     ends = _segment_ends(p, pieces)
@@ -169,18 +176,21 @@ def _solve(p: MultiFrame, spec, HF0, VF0, Tol, MaxIter, nNodes, call):
 
 def _segment_ends(p: MultiFrame, pieces):
     """Per segment: tension just inside its A end and its B end, and the position of its B end (scalar, from
-    the pieces: a segment is one piece, or two where the touchdown cuts it)."""
+    the pieces; a piece may cover part of a segment, a whole one, or several: a slack line's seabed part)."""
+    eps = 1e-12 * p.L
+
+    def piece_at(s, after):
+        for q in pieces:
+            if (q.s1 > s + eps) if after else (q.s1 >= s - eps):
+                return q
+        return pieces[-1]
+
     out = []
-    k = 0
     for i in range(len(p.Ls)):
-        b = p.s0[i] + p.Ls[i]
-        first = pieces[k]
-        while pieces[k].s1 < b - 1e-12 * p.L and k + 1 < len(pieces):
-            k += 1
-        last = pieces[k]
-        x, z = last.point(last.s1 - last.s0)
-        out.append((first.tension(p.s0[i] - first.s0), last.tension(last.s1 - last.s0), x, z))
-        k = min(k + 1, len(pieces) - 1)
+        a, b = p.s0[i], p.s0[i] + p.Ls[i]
+        first, last = piece_at(a, True), piece_at(b, False)
+        x, z = last.point(b - last.s0)
+        out.append((first.tension(a - first.s0), last.tension(b - last.s0), x, z))
     return out
 
 

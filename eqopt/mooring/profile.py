@@ -103,6 +103,9 @@ class VerticalPiece:
         z = self.z0 + sg * sig + (self.V0 * sig + 0.5 * self.W * sig * sig) / self.EA
         return np.full_like(sig, self.x0), z, np.zeros_like(sig), self.V0 + self.W * sig
 
+    def tension(self, sig: float) -> float:
+        return abs(self.V0 + self.W * sig)
+
     def tension_integral(self):
         V0, V1 = self.V0, self.V0 + self.W * (self.s1 - self.s0)
         return abs(0.5 * (V0 + V1) * (self.s1 - self.s0))
