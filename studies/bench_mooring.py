@@ -19,7 +19,7 @@ the fairlead tension) and ``solve_system`` (Newton on the free points) against M
 ``Line`` per segment and a free ``Point`` (mass or volume) at every joint (``solveEquilibrium`` from the same
 starting positions every call, at its default position tolerance 0.05 m and at 1e-6 m), timed the same way;
 force difference of the fairlead/anchor forces relative to the largest force, and of the joints' positions.
-Written to ``studies/output/bench_mooring_multi.csv``.
+Written to ``studies/output/bench_mooring_multi.csv`` and ``.png``.
 
 Writes ``studies/output/bench_mooring.csv`` and ``studies/output/bench_mooring.png``.
 """
@@ -128,7 +128,9 @@ MULTI = [("chain-wire-chain, clump+buoy", _CWC, _CB, 425.0, 120.0, 0.0, 0.0),
          ("lazy wave (buoyant middle)", [(200.0, 1000.0, 8e8), (150.0, -300.0, 1e8), (150.0, 400.0, 3e8)], [],
           380.0, 150.0, 0.0, 0.0),
          ("5 segments, 2 clumps", [(100.0, 900.0, 7e8)] * 2 + [(150.0, 100.0, 1e8)] + [(100.0, 900.0, 7e8)] * 2,
-          [dict(joint=2, weight=20000.0), dict(joint=4, weight=15000.0)], 480.0, 140.0, 0.0, 0.0)]
+          [dict(joint=2, weight=20000.0), dict(joint=4, weight=15000.0)], 480.0, 140.0, 0.0, 0.0),
+         ("slack, clump in the hanging part", [(250.0, 800.0, 6e8), (40.0, 300.0, 1e8)], [dict(joint=1, weight=5e3)],
+          150.0, 60.0, 0.0, 0.0)]
 DEPTH = 200.0
 
 
@@ -232,6 +234,29 @@ def multi_rows(repeats):
     return rows
 
 
+def multi_figure(rows):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(9, 4.2))
+    xs = np.arange(len(rows))
+    ax.bar(xs - 0.2, [r["ratio"] for r in rows], 0.4, label="MoorPy System at its default tol 0.05 m")
+    ax.bar(xs + 0.2, [r["ratio_1e6"] for r in rows], 0.4, label="MoorPy System at tol 1e-6 m")
+    for x, r in zip(xs, rows):
+        ax.annotate(f"dF {r['force_diff_1e6']:.0e}", (x + 0.2, r["ratio_1e6"]), ha="center", va="bottom",
+                    fontsize=7)
+    ax.axhline(1.0, color="k", lw=0.8)
+    ax.set_yscale("log")
+    ax.set_xticks(xs, [r["case"] for r in rows], rotation=20, ha="right", fontsize=8)
+    ax.set_ylabel("time MoorPy / time eqopt")
+    ax.set_title("multi-segment lines and a system: eqopt vs MoorPy System, one process (higher: eqopt faster)",
+                 fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(OUT / "bench_mooring_multi.png", dpi=120)
+    plt.close(fig)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=200)
@@ -253,6 +278,7 @@ def main(argv=None):
         w.writerows(mrows)
         f.write(f"# load average {load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end "
                 f"({os.cpu_count()} cores)\n")
+    multi_figure(mrows)
     if args.multi_only:
         return 0
     rows = []

@@ -142,7 +142,7 @@ def report(mf: MooringFile, res: SystemResult) -> dict:
                "force_on_start": [_f(v) for v in st.fA], "force_on_end": [_f(v) for v in st.fB],
                "HF": _f(info["HF"]), "VF": _f(info["VF"]), "HA": _f(info["HA"]), "VA": _f(info["VA"]),
                "LBot": _f(info["LBot"]), "max_tension": _f(T.max()), "max_tension_s": _f(s[int(T.argmax())]),
-               "fairlead_angle_deg": _f(prof.angle_at(ln.spec.length if not st.reversed else 0.0)),
+               "fairlead_angle_deg": _f(prof.angle_at(ln.spec.length)),     # at the solved end B
                "stiffnessB": [[_f(v) for v in r] for r in np.asarray(info["stiffnessB"])],
                "stretch": _f(info.get("stretch", prof.stretch)),
                "segments": info.get("segments") or _one_segment(ln, info, prof)}

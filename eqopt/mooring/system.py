@@ -22,7 +22,7 @@ from .multiline import FRICTION_CONVENTIONS, ON_SEABED_RTOL, check_friction, mul
 from .segments import LineSpec, line_spec
 from ..constraints.validation import number
 
-__all__ = ["MooringPoint", "MooringLine", "MooringSystem", "SystemResult", "solve_system"]
+__all__ = ["MooringPoint", "MooringLine", "MooringSystem", "SystemResult", "make_system", "solve_system"]
 
 #: force balance accepted at this fraction of the largest line tension (round-off of the line solves)
 BALANCE_RTOL = 1e-9
@@ -196,10 +196,6 @@ def _solve_frame(system: MooringSystem, spec: LineSpec, rA, rB, guess, nodes):
                      (float(rA[0]), float(rA[1])), spec)
 
 
-def L_of(line: MooringLine) -> float:
-    return line.spec.length
-
-
 def solve_system(system: MooringSystem, *, max_iter: int = 50, nodes: int = 0) -> SystemResult:
     """Positions of the free points where every free point is in balance: the lines' end forces plus its own
     net weight sum to zero.  Damped Newton from the given positions, each step at most STEP_FRACTION of the
@@ -208,7 +204,7 @@ def solve_system(system: MooringSystem, *, max_iter: int = 50, nodes: int = 0) -
     index = {p.name: i for i, p in enumerate(free)}
     pos = {p.name: np.array(p.position, dtype=float) for p in system.points}
     guesses = {ln.name: (0.0, 0.0) for ln in system.lines}
-    shortest = {p.name: min(L_of(ln) for ln in system.lines if p.name in (ln.start, ln.end)) for p in free}
+    shortest = {p.name: min(ln.spec.length for ln in system.lines if p.name in (ln.start, ln.end)) for p in free}
 
     def assemble(pos):
         states = {}
@@ -217,7 +213,12 @@ def solve_system(system: MooringSystem, *, max_iter: int = 50, nodes: int = 0) -
         for p in free:
             R[2 * index[p.name] + 1] -= p.weight - p.buoyancy
         for ln in system.lines:
-            st = _solve_line(system, ln, pos[ln.start], pos[ln.end], guesses[ln.name], 0)
+            try:
+                st = _solve_line(system, ln, pos[ln.start], pos[ln.end], guesses[ln.name], 0)
+            except (CatenaryError, ValueError) as exc:
+                where = (f"line {ln.name!r} from {ln.start!r} at ({pos[ln.start][0]:.6g}, {pos[ln.start][1]:.6g}) "
+                         f"to {ln.end!r} at ({pos[ln.end][0]:.6g}, {pos[ln.end][1]:.6g})")
+                raise type(exc)(f"{where}: {exc}") from None
             states[ln.name] = st
             ends = [(ln.start, st.fA, 0), (ln.end, st.fB, 2)]
             for name, f, row in ends:
