@@ -38,15 +38,19 @@ def system_figure(res, path, *, title: str | None = None) -> Path:
     import matplotlib.pyplot as plt
 
     sysm = res.system
-    fig, (ax, axT) = plt.subplots(2, 1, figsize=(9.0, 7.5), gridspec_kw=dict(height_ratios=[2.2, 1.0]))
     xs = [p[0] for p in res.positions.values()]
     zs = [p[1] for p in res.positions.values()]
     span = max(max(xs) - min(xs), 1.0)
     x_lo, x_hi = min(xs) - 0.05 * span, max(xs) + 0.05 * span
+    z_lo = min(zs) if sysm.depth is None else min(min(zs), sysm.seabed_z(x_lo), sysm.seabed_z(x_hi))
+    # the profile panel's height follows the data's aspect (drawn to scale), within reason
+    h_top = min(max(8.0 * (max(zs) - z_lo + 0.15 * span) / (1.1 * span), 2.5), 6.0)
+    fig, (ax, axT) = plt.subplots(2, 1, figsize=(9.0, h_top + 3.2),
+                                  gridspec_kw=dict(height_ratios=[h_top, 2.2]))
     if sysm.depth is not None:
         xb = np.array([x_lo, x_hi])
         zb = np.array([sysm.seabed_z(x) for x in xb])
-        bottom = min(zb.min(), min(zs)) - 0.08 * span
+        bottom = min(zb.min(), min(zs)) - 0.04 * span
         ax.fill_between(xb, zb, bottom, color="#d8c8a0", zorder=0)
         ax.plot(xb, zb, color="#7a6235", lw=1.2, zorder=1, label="seabed")
     legend_done = set()
@@ -76,14 +80,14 @@ def system_figure(res, path, *, title: str | None = None) -> Path:
             ax.plot(x, z, marker, color="k", ms=8, zorder=5, label=None if lab in legend_done else lab)
             legend_done.add(lab)
         else:
-            ax.plot(x, z, "o", mfc="white", mec="k", ms=8, zorder=5,
+            ax.plot(x, z, "o", mfc="white", mec="k", ms=5, zorder=7,
                     label=None if "free point" in legend_done else "free point")
             legend_done.add("free point")
             _point_load(ax, x, z, p.weight, p.buoyancy, legend_done)
         right = x > 0.5 * (x_lo + x_hi)
         ax.annotate(p.name, (x, z), textcoords="offset points", xytext=(-6 if right else 6, 6), fontsize=8,
                     ha="right" if right else "left")
-    ax.set_xlim(x_lo, x_hi)
+    ax.margins(x=0.0)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("z [m]")
@@ -92,7 +96,7 @@ def system_figure(res, path, *, title: str | None = None) -> Path:
     axT.set_xlabel("unstretched arc length s from the line's start [m]")
     axT.set_ylabel("effective tension [kN]")
     axT.grid(alpha=0.3)
-    fig.subplots_adjust(left=0.1, right=0.97, top=0.95, bottom=0.08, hspace=0.3)
+    fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -104,5 +108,5 @@ def _point_load(ax, x, z, weight, buoyancy, done):
         ax.plot(x, z, "v", color="#444444", ms=11, zorder=4, label=None if "clump weight" in done else "clump weight")
         done.add("clump weight")
     if buoyancy > 0.0:
-        ax.plot(x, z, "o", color="#f2c200", mec="k", ms=11, zorder=4, label=None if "buoy" in done else "buoy")
+        ax.plot(x, z, "o", color="#f2c200", mec="k", ms=12, zorder=6, label=None if "buoy" in done else "buoy")
         done.add("buoy")
