@@ -55,6 +55,11 @@ def test_eqopt_solve_routes_a_mooring_file(capsys):
     assert d["imbalance_N"] < 1e-6
 
 
+def test_eqopt_solve_refuses_string_options_on_a_mooring_file(capsys):
+    assert main(["solve", str(SYSTEM), "--segments", "50"]) == 2
+    assert "--segments: does not apply to a mooring file" in capsys.readouterr().err
+
+
 def test_builtin_scene_mooring_is_still_a_string_scene():
     assert not is_mooring_file(Path(eqopt.__file__).parent / "examples" / "mooring.toml")
     assert eqopt.builtin_scene("mooring").segments == 100

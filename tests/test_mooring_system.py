@@ -192,3 +192,55 @@ def test_fairlead_stiffness_of_the_system_against_central_differences():
     K = -np.column_stack([(force(500.0 + h, -20.0) - force(500.0 - h, -20.0)) / (2 * h),
                           (force(500.0, -20.0 + h) - force(500.0, -20.0 - h)) / (2 * h)])
     np.testing.assert_allclose(res.stiffness["FL"], K, rtol=1e-6, atol=1e-6 * np.abs(K).max())
+
+
+@pytest.mark.parametrize("direction", [1.0, -1.0])
+def test_sloped_seabed_seen_from_either_direction(direction):
+    """One multi-segment line in a system on a seabed sloping 3 deg up towards +x, the fairlead on the +x or
+    the -x side of the anchor: the line's own slope is +3 or -3 deg; the system's fairlead force equals
+    multisegment's in the line's frame (mirrored for -x) to round-off."""
+    segs = [dict(length=200.0, weight=900.0, EA=6e8), dict(length=200.0, weight=300.0, EA=2e8)]
+    t = math.tan(math.radians(3.0))
+    xB = direction * 330.0
+    points = [dict(name="A", position=[0.0, -150.0]), dict(name="B", position=[xB, -30.0])]
+    lines = [dict(name="l", start="A", end="B", segments=segs, points=[dict(joint=1, weight=8e3)])]
+    res = solve_system(make_system(points, lines, depth=150.0, slope=3.0, friction=0.2))
+    ref = multisegment(330.0, 120.0, [(s["length"], s["weight"], s["EA"]) for s in segs], [dict(joint=1, weight=8e3)],
+                       CB=0.2, alpha=math.degrees(math.atan(direction * t)))
+    fB = res.point_forces["B"]
+    assert ref[4]["LBot"] > 0.0
+    assert abs(fB[0] - direction * ref[2]) < 1e-12 * abs(ref[3]) and abs(fB[1] - ref[3]) < 1e-12 * abs(ref[3])
+
+
+def test_multisegment_line_against_moorpys_system():
+    """MoorPy 1.3's System (optional: skipped without MoorPy) with one Line per segment and a free Point
+    carrying the clump / buoy at each joint, solved at a position tolerance of 1e-6 m: joint positions to
+    1e-5 m and the fairlead force to the stiffness times ten times that (MoorPy's tolerance sets the bound;
+    eqopt solves to round-off, checked against closed forms in test_mooring_multiseg.py)."""
+    mp = pytest.importorskip("moorpy")
+    segs = [(150.0, 800.0, 7.5e8), (200.0, 150.0, 2e8), (100.0, 1200.0, 5e8)]
+    P = [40000.0, -30000.0]
+    XF, ZF, depth = 425.0, 120.0, 200.0
+    ms = mp.System(depth=depth)
+    g, rho = ms.g, ms.rho
+    ms.addPoint(1, [0.0, 0.0, -depth])
+    s = 0.0
+    for j in range(2):
+        s += segs[j][0]
+        ms.addPoint(0, [XF * s / 450.0, 0.0, -depth + 0.5 * ZF * s / 450.0], m=max(P[j], 0) / g,
+                    v=max(-P[j], 0) / (rho * g), DOFs=[0, 2])
+    ms.addPoint(1, [XF, 0.0, -depth + ZF])
+    for i, (L, W, EA) in enumerate(segs):
+        ms.lineTypes[f"t{i}"] = dict(name=f"t{i}", m=W / g, d_vol=0.0, w=W, EA=EA, MBL=1e12, cost=0.0,
+                                     material="x", input_d=0.0, d_nom=0.0)
+        ms.addLine(L, f"t{i}", pointA=i + 1, pointB=i + 2)
+    ms.initialize()
+    ms.solveEquilibrium(tol=1e-6, maxIter=2000)
+    fB = ms.pointList[-1].getForces(lines_only=True, xyz=True)
+    fAH, fAV, fBH, fBV, info = multisegment(XF, ZF, segs, [dict(joint=1, weight=4e4), dict(joint=2, buoyancy=3e4)])
+    tol = 1e-5       # 10x MoorPy's position tolerance; its force error is then at most stiffness x tol
+    dF = tol * np.abs(info["stiffnessB"]).max() * 10.0
+    assert abs(fB[0] - fBH) < dF and abs(fB[2] - fBV) < dF, (fB, fBH, fBV, dF)
+    for j in range(2):
+        r = ms.pointList[j + 1].r
+        assert abs(r[0] - info["joints"][j]["x"]) < tol and abs(r[2] + depth - info["joints"][j]["z"]) < tol

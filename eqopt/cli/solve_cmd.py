@@ -152,6 +152,11 @@ def run(args) -> int:
     from ..solve import solve
     from .mooring_cmd import is_mooring_file, run_file
     if is_mooring_file(args.scene):     # a [mooring] table: the mooring solver (eqopt mooring FILE)
+        for flag, given in (("--method", args.method != "auto"), ("--segments", args.segments is not None),
+                            ("--tol", args.tol is not None), ("--rtol", args.rtol is not None),
+                            ("--error", args.error)):
+            if given:
+                raise ValueError(f"{flag}: does not apply to a mooring file (solved exactly; see eqopt mooring)")
         return run_file(args.scene, json_out=args.json, out=args.out, plot=args.plot)
     scene = load_scene(args.scene, args.segments)
     out, plot = output_file("--out", args.out), figure_file("--plot", args.plot)
