@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._pieces import hang, hang_at
+from ._pieces import hang, hang_at, hang_tension_integral
 
 
 @dataclass
@@ -31,6 +31,9 @@ class HangPiece:
         x, z = hang_at(self.H, self.V0, self.W, self.EA, sig)
         return self.x0 + x, self.z0 + z, np.full_like(sig, self.H), self.V0 + self.W * sig
 
+    def tension(self, sig: float) -> float:
+        return math.hypot(self.H, self.V0 + self.W * sig)
+
     def point(self, sig: float):
         if sig == 0.0:
             return self.x0, self.z0
@@ -38,12 +41,7 @@ class HangPiece:
         return self.x0 + x, self.z0 + z
 
     def tension_integral(self):
-        H, V0, V1 = self.H, self.V0, self.V0 + self.W * (self.s1 - self.s0)
-
-        def F(V):
-            return 0.5 * (V * math.hypot(H, V) + H * H * math.asinh(V / H))
-
-        return (F(V1) - F(V0)) / self.W
+        return hang_tension_integral(self.H, self.V0, self.W, self.s1 - self.s0)
 
 
 @dataclass
@@ -79,6 +77,9 @@ class GroundPiece:
     def tension_integral(self):
         return float(self._integral(np.float64(self.s1 - self.s0)))
 
+    def tension(self, sig: float) -> float:
+        return max(self.T0 + self.k * sig, 0.0)
+
     def point(self, sig: float):
         g = min(sig + float(self._integral(np.float64(sig))) / self.EA, self.reach) if sig else 0.0
         return self.x0 + math.cos(self.alpha) * g, self.z0 + math.sin(self.alpha) * g
@@ -101,6 +102,9 @@ class VerticalPiece:
         sg = 1.0 if self.up else -1.0
         z = self.z0 + sg * sig + (self.V0 * sig + 0.5 * self.W * sig * sig) / self.EA
         return np.full_like(sig, self.x0), z, np.zeros_like(sig), self.V0 + self.W * sig
+
+    def tension(self, sig: float) -> float:
+        return abs(self.V0 + self.W * sig)
 
     def tension_integral(self):
         V0, V1 = self.V0, self.V0 + self.W * (self.s1 - self.s0)
@@ -198,8 +202,9 @@ class LineProfile:
 
     @property
     def stretch(self) -> float:
-        """Elastic elongation of the whole line [m]: integral of T/EA over the unstretched length."""
-        return sum(p.tension_integral() for p in self.pieces) / self.EA
+        """Elastic elongation of the whole line [m]: integral of T/EA over the unstretched length (each piece
+        its own EA)."""
+        return sum(p.tension_integral() / p.EA for p in self.pieces)
 
     @property
     def stretched_length(self) -> float:
