@@ -2,9 +2,12 @@
 
 Given a scene and a reported state (nodes, link tensions, contact forces),
 it recomputes the nodal loads from :mod:`eqopt.discrete` and measures force
-balance, inextensibility, complementarity, the tension sign, obstacle
-penetration and self-intersection.  A result that fails this check is never
-reported as SOLVED.
+balance, inextensibility (or, with a finite ``Scene.ea``, the elastic law
+``T = EA max(0, |d|/l - 1)``), complementarity, the tension sign, obstacle
+penetration and self-intersection, and the rows of the scene's user row kinds
+(:mod:`eqopt.constraints.rows`: their forces in the balance, their sign,
+feasibility and complementarity, and the kind's own ``check_state``).  A result
+that fails this check is never reported as SOLVED.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ import numpy as np
 
 from . import tolerances as tol
 from .discrete import LoadModel
+from .constraints.rows import user_row_measures
 from .geometry import contact_depth, crossing_link_pairs
 from .result import Contact, ObstacleContact, Residuals
 from .scene import Scene
@@ -43,10 +47,18 @@ def force_residual(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
     return R
 
 
-def link_measures(nodes: np.ndarray, tension: np.ndarray, l: float, t_ref: float) -> tuple[float, float]:
-    """(stretch, complementarity) of the links: max(|d_j|/l - 1, 0) and max T_j (l - |d_j|) / (t_ref l)."""
+def link_measures(nodes: np.ndarray, tension: np.ndarray, l: float, t_ref: float,
+                  ea: float | None = None) -> tuple[float, float]:
+    """(stretch, complementarity) of the links: max(|d_j|/l - 1, 0) and max T_j (l - |d_j|) / (t_ref l).
+
+    With a finite axial stiffness ``ea`` the stretch is the elastic law's residual in strain,
+    ``max_j |max(|d_j|/l - 1, 0) - max(T_j, 0) / EA|`` (0 for a stretched link carrying EA times its strain,
+    and for a slack link without tension; ``ea`` None is the inextensible limit)."""
     ln = np.hypot(*np.diff(np.asarray(nodes, dtype=float), axis=0).T)
-    stretch = float(max(np.max(ln / l - 1.0), 0.0))
+    if ea is None:
+        stretch = float(max(np.max(ln / l - 1.0), 0.0))
+    else:
+        stretch = float(np.max(np.abs(np.maximum(ln / l - 1.0, 0.0) - np.maximum(tension, 0.0) / ea)))
     compl = float(np.max(np.maximum(tension, 0.0) * np.maximum(l - ln, 0.0)) / (t_ref * l))
     return stretch, compl
 
@@ -65,16 +77,20 @@ def check_limits(scene: Scene, nodes: np.ndarray, t_ref: float) -> tuple[float, 
     eps = np.finfo(float).eps
     link_floor = tol.CHECK_ROUNDOFF_FACTOR * eps * X / l
     force_floor = link_floor * t_ref / max(scene.load.scale * l, 1e-300)
-    slack = max(scene.length - scene.chord, 0.0) / scene.length
+    # an elastic line's link lengths follow from its tensions, not from the slack: no slack-based limit
+    slack = max(scene.length - scene.chord, 0.0) / scene.length if scene.ea is None else 1.0
     stretch = max(min(tol.CHECK_STRETCH_RTOL, tol.CHECK_SLACK_FRACTION * slack), link_floor)
     compl = max(min(tol.CHECK_COMPLEMENTARITY_RTOL, tol.CHECK_SLACK_FRACTION * slack), link_floor)
     return max(tol.CHECK_FORCE_RTOL, force_floor), stretch, compl
 
 
 def check_equilibrium(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
-                      contacts: tuple[Contact, ...] = (), obstacle_contacts: tuple[ObstacleContact, ...] = ()
-                      ) -> Residuals:
-    """Measure how well a reported state satisfies the discrete equilibrium conditions."""
+                      contacts: tuple[Contact, ...] = (), obstacle_contacts: tuple[ObstacleContact, ...] = (),
+                      row_forces=()) -> Residuals:
+    """Measure how well a reported state satisfies the discrete equilibrium conditions.
+
+    ``row_forces``: the :class:`~eqopt.result.RowForce` multipliers of the scene's user rows (rows not
+    listed have none)."""
     r = np.asarray(nodes, dtype=float)
     T = np.asarray(tension, dtype=float)
     N = scene.segments
@@ -87,9 +103,25 @@ def check_equilibrium(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
     # the nodal load of the discrete model itself (not of the load probed elsewhere: a narrow spike of a
     # weight profile between the sample points would otherwise inflate the reference and pass anything)
     load_ref = max(model.nodal_scale, 1e-300)
-    force = float(np.max(np.hypot(R[:, 0], R[:, 1])) / load_ref)
     t_ref = max(float(np.max(np.abs(T))), load_ref)
-    stretch, compl = link_measures(r, T, l, t_ref)
+    rows_depth, rows_compl = 0.0, 0.0
+    for q, rows in enumerate(scene.constraints):
+        lam = np.zeros(len(rows.nodes(N)))
+        for rf in row_forces:
+            if rf.constraint == q:
+                lam[rf.row] += rf.force
+        F, depth, c, negative, own = user_row_measures(rows, r, lam, l, t_ref)
+        R[1:-1] += F[1:-1]        # the support rows are reactions
+        rows_depth, rows_compl = max(rows_depth, depth), max(rows_compl, c)
+        if not negative <= tol.CHECK_TENSION_RTOL:
+            failures.append(f"negative multiplier of constraints[{q}] ({rows.kind}: {rows.multiplier}) "
+                            f"{-negative:.2e}")
+        failures += [f"constraints[{q}] ({rows.kind}): {text}" for text in own]
+        if not depth <= tol.CHECK_PENETRATION_RTOL:
+            failures.append(f"constraints[{q}] ({rows.kind}) violated by {depth:.2e} l")
+    force = float(np.max(np.hypot(R[:, 0], R[:, 1])) / load_ref)
+    stretch, compl = link_measures(r, T, l, t_ref, scene.ea)
+    compl = max(compl, rows_compl)
     compression = float(max(-np.min(T), 0.0) / t_ref)
     # contact forces are complementary to their gaps too: a push is only allowed where the node touches
     # the obstacle (or the pair is at the contact distance); otherwise it is a force acting at a distance

@@ -19,7 +19,7 @@ from .evidence import Evidence
 from .warm import WarmState
 
 __all__ = [
-    "Status", "Regime", "Residuals", "Contact", "ObstacleContact", "SolverStats", "Stability",
+    "Status", "Regime", "Residuals", "Contact", "ObstacleContact", "RowForce", "SolverStats", "Stability",
     "Equilibrium", "SolveError",
 ]
 
@@ -129,6 +129,18 @@ class ObstacleContact:
 
 
 @dataclass(frozen=True)
+class RowForce:
+    """The multiplier of one row of a user row kind: row ``row`` of ``scene.constraints[constraint]``, acting on
+    ``nodes``; ``force`` >= 0 is what the kind's ``multiplier`` says (its push on the nodes is
+    ``force * grad g``)."""
+
+    constraint: int
+    row: int
+    nodes: tuple[int, ...]
+    force: float
+
+
+@dataclass(frozen=True)
 class SolverStats:
     solver: str
     native_status: str
@@ -172,6 +184,8 @@ class Equilibrium:
     regime_evidence: dict = field(default_factory=dict)
     contacts: tuple[Contact, ...] = ()
     obstacle_contacts: tuple[ObstacleContact, ...] = ()
+    #: multipliers of the scene's user constraint rows (``Scene.constraints``), active rows only
+    row_forces: tuple[RowForce, ...] = ()
     stability: Stability | None = None
     message: str = ""
     evidence: Evidence = field(default_factory=Evidence)

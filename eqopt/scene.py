@@ -6,7 +6,8 @@ before any solver runs.  Scenes round-trip through TOML files
 (:meth:`Scene.from_toml`, :meth:`Scene.to_toml`); no eval, no pickle.
 
 Geometry: the string runs from the support ``(0, 0)`` to ``span = (x0, y0)``
-with ``x0 > 0`` and has length ``length`` strictly greater than the chord.
+with ``x0 > 0`` and has length ``length`` strictly greater than the chord (inextensible), or any positive
+length with a finite axial stiffness ``ea`` (an elastic line may be stretched between its supports).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import numpy as np
 
 from .constraints.obstacles import (OBSTACLE_KINDS as _OBSTACLE_KINDS, Disk, Ground, HalfPlane, Obstacle,
                                     check_ground, check_obstacle, obstacle_keys)
+from .constraints.rows import check_constraints
 from .constraints.validation import SceneError, point as _point, real as _real
 from .loads import Load
 from .loads.weight import warn_if_unresolved
@@ -73,6 +75,15 @@ class Scene:
     obstacles : sequence of Obstacle (or one of them)
         Further rigid obstacles: :class:`HalfPlane`, :class:`Disk` or any kind registered with
         :func:`~eqopt.register_obstacle` (see :mod:`eqopt.constraints.obstacle_base`).
+    ea : float, optional
+        Axial stiffness EA of the line, a force (tension per unit strain), the same for every link;
+        None (the default) is an inextensible string.  An elastic link stretches under tension,
+        ``|d_j| = l (1 + T_j / EA)``, and goes slack (``T_j = 0``, ``|d_j| <= l``) rather than take
+        compression; a line shorter than its chord is then valid.  EA -> infinity recovers the
+        inextensible string.
+    constraints : sequence of ConstraintRows (or one of them)
+        Further constraint rows of user row kinds (:mod:`eqopt.constraints.rows`, registered with
+        :func:`~eqopt.constraints.register_row_kind`), e.g. a bound on the sag.
     self_contact : bool
         Enforce non-penetration of the string with itself.  It is added lazily,
         only for pairs of links that come close, so it costs nothing where no
@@ -82,14 +93,15 @@ class Scene:
         A label used in outputs.
     """
 
-    __slots__ = ("length", "span", "load", "segments", "ground", "obstacles", "self_contact", "name")
+    __slots__ = ("length", "span", "load", "segments", "ground", "obstacles", "self_contact", "name", "ea",
+                 "constraints")
 
     def __init__(self, length, span=(1.0, 0.0), load=None, *, segments=100, ground=None, obstacles=(),
-                 self_contact=True, name="scene", **unknown):
+                 self_contact=True, name="scene", ea=None, constraints=(), **unknown):
         if unknown:
             key = sorted(unknown)[0]
             raise SceneError(key, unknown[key], "unknown scene option; known options are "
-                             "length, span, load, segments, ground, obstacles, self_contact, name")
+                             "length, span, load, segments, ground, obstacles, self_contact, name, ea, constraints")
         length = _real("length", length)
         x0, y0 = _point("span", span)
         if x0 <= 0.0:
@@ -101,7 +113,13 @@ class Scene:
             raise SceneError("span[0] (x0)", x0, f"must be at least {MIN_LENGTH:g}; rescale the units")
         chord = math.hypot(x0, y0)
         slack = (length - chord) / chord
-        if not slack >= CHORD_SLACK_MIN - _SLACK_ROUNDOFF:
+        if ea is not None:
+            ea = _real("ea", ea)
+            if not ea > 0.0:
+                raise SceneError("ea", ea, "the axial stiffness EA must be a positive force (None: inextensible)")
+            if not length > 0.0:
+                raise SceneError("length", length, "must be positive")
+        if ea is None and not slack >= CHORD_SLACK_MIN - _SLACK_ROUNDOFF:
             what = "not longer than the chord" if slack <= 0 else f"only {slack:.3g} longer, relative"
             least = chord * (1 + CHORD_SLACK_MIN)
             raise SceneError("length", length, f"must be greater than the chord |span| = {chord:.12g} by at least "
@@ -140,6 +158,7 @@ class Scene:
                                                      "[Disk((0.5, -0.3), 0.1)]") from None
         for i, ob in enumerate(obstacles):
             check_obstacle(f"obstacles[{i}]", ob)
+        constraints = check_constraints(constraints, segments)
         if not isinstance(self_contact, bool):
             raise SceneError("self_contact", self_contact, "must be true or false")
         if not isinstance(name, str):
@@ -152,7 +171,7 @@ class Scene:
                 raise SceneError(label, ob, "a support lies inside the obstacle; the string cannot start there")
         for slot, value in (("length", length), ("span", (x0, y0)), ("load", load), ("segments", segments),
                             ("ground", ground), ("obstacles", obstacles), ("self_contact", self_contact),
-                            ("name", name)):
+                            ("name", name), ("ea", ea), ("constraints", constraints)):
             object.__setattr__(self, slot, value)
 
     # ---- immutability --------------------------------------------------
@@ -191,6 +210,10 @@ class Scene:
             extra += f", ground={self.ground}"
         if self.obstacles:
             extra += f", obstacles={self.obstacles}"
+        if self.ea is not None:
+            extra += f", ea={self.ea:g}"
+        if self.constraints:
+            extra += f", constraints={self.constraints}"
         return (f"Scene(length={self.length:g}, span=({self.x0:g}, {self.y0:g}), load={self.load!r}, "
                 f"segments={self.segments}, self_contact={self.self_contact}{extra})")
 
@@ -245,8 +268,10 @@ class Scene:
         for ob in self.obstacles:
             obs.append(ob.mirrored(self.x0, self.y0))
         ground = self.ground.mirrored(self.x0, self.y0) if self.ground is not None else None
+        rows = [c.mirrored(self.x0, self.y0, self.segments) for c in self.constraints]
         return Scene(self.length, (self.x0, -self.y0), load, segments=self.segments, ground=ground,
-                     obstacles=obs, self_contact=self.self_contact, name=self.name + " (mirrored)")
+                     obstacles=obs, self_contact=self.self_contact, name=self.name + " (mirrored)", ea=self.ea,
+                     constraints=rows)
 
     def scaled(self, length_factor: float, load_factor: float = 1.0) -> "Scene":
         """The same problem in other units: lengths times ``length_factor``, loads times ``load_factor``."""
@@ -257,7 +282,9 @@ class Scene:
         obs = [ob.scaled(a) for ob in self.obstacles]
         ground = self.ground.scaled(a) if self.ground is not None else None
         return Scene(a * self.length, (a * self.x0, a * self.y0), b * self.load, segments=self.segments,
-                     ground=ground, obstacles=obs, self_contact=self.self_contact, name=self.name)
+                     ground=ground, obstacles=obs, self_contact=self.self_contact, name=self.name,
+                     ea=None if self.ea is None else a * b * self.ea,   # a force: load per length x length
+                     constraints=[c.scaled(a) for c in self.constraints])
 
     # ---- TOML ----------------------------------------------------------
     @classmethod
@@ -283,7 +310,7 @@ class Scene:
     @classmethod
     def from_dict(cls, data: dict, *, source: str | None = None) -> "Scene":
         """Build a scene from the TOML table layout (used by :meth:`from_toml`)."""
-        known = {"name", "length", "span", "segments", "self_contact", "load", "ground", "obstacle"}
+        known = {"name", "length", "span", "segments", "self_contact", "load", "ground", "obstacle", "ea"}
         for key in data:
             if key not in known:
                 raise SceneError(key, data[key], f"unknown key; known keys are {sorted(known)}", source)
@@ -326,7 +353,7 @@ class Scene:
         try:
             return cls(data["length"], data["span"], load, segments=data.get("segments", 100), ground=ground,
                        obstacles=obstacles, self_contact=data.get("self_contact", True),
-                       name=data.get("name", Path(source).stem if source else "scene"))
+                       name=data.get("name", Path(source).stem if source else "scene"), ea=data.get("ea"))
         except SceneError as exc:
             if source and exc.source is None:
                 raise SceneError(exc.field, exc.value, exc.reason, source) from None
@@ -355,6 +382,10 @@ class Scene:
             out["ground"] = {"height": self.ground.point[1] - slope * self.ground.point[0], "slope": slope}
         if self.obstacles:
             out["obstacle"] = [ob.to_dict() for ob in self.obstacles]
+        if self.ea is not None:
+            out["ea"] = self.ea
+        if self.constraints:
+            raise SceneError("constraints", self.constraints, "user row kinds cannot be written to a scene file")
         return out
 
     def to_toml(self, path=None) -> str:

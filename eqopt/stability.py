@@ -112,9 +112,12 @@ def default_stability(result: Equilibrium, requested: bool | None) -> Stability 
     if requested is None:
         if result.method == "socp" and not result.evidence.degenerate:
             return Stability("stable", np.zeros(0), "convexity",
-                             "a dead load's energy is linear and its constraints convex: the minimum is global")
+                             "a dead load's energy is linear (plus, for elastic links, a convex quadratic) and its "
+                             "constraints convex: the minimum is global")
         if result.scene.segments > STABILITY_AUTO_MAX_SEGMENTS:
             return None
+    if result.scene.constraints or result.scene.ea is not None:
+        return None   # the reduced stiffness has rows for inextensible links, obstacles and pairs only
     return assess_stability(result)
 
 

@@ -21,7 +21,9 @@ from .. import tolerances as tolerances_mod
 from ..check import check_equilibrium, force_residual, link_measures
 from ..options import SolveOptions
 from ..regime import classify, detect_kinks
-from ..result import Contact, Equilibrium, ObstacleContact, SolverStats, Status
+from ..constraints.rows import UserBlock
+from ..evidence import PolishReport
+from ..result import Contact, Equilibrium, ObstacleContact, RowForce, SolverStats, Status
 from ..scene import Scene
 from ..solvers import REGISTRY, get_backend
 from ..solvers.base import DiscreteProblem, RawSolution
@@ -41,7 +43,11 @@ def _choose(problem: DiscreteProblem) -> tuple[str, str]:
         reason = get_backend(name).exact_for(problem)
         if reason:
             return name, reason
-    raise RuntimeError("no back-end is exact for this scene (the equations back-end solves every scene)")
+    # every plain string is solved by the equations back-end; a scene beyond it (elastic links under a
+    # non-conservative load, user rows without the NLP) is refused before any solver runs
+    why = "; ".join(f"{name}: {get_backend(name).applicable(problem)}" for name in REGISTRY
+                    if get_backend(name).applicable(problem))
+    raise ValueError(f"no back-end can solve this scene ({why})")
 
 
 def solve_discrete(scene: Scene, options: SolveOptions, warm_start: Equilibrium | None = None,
@@ -79,7 +85,7 @@ def unreachable(scene: Scene) -> str:
 def _solve_discrete(scene: Scene, options: SolveOptions, warm_start: Equilibrium | None) -> Equilibrium:
     method = options.method
     problem = DiscreteProblem.from_scene(scene)
-    why = unreachable(scene)
+    why = unreachable(scene) if scene.ea is None else ""   # a stretched line may reach further
     if why:   # decided by geometry before any solver runs (an iterative solver took 26 s to say less)
         from ..solvers.base import initial_guess
         raw = RawSolution(initial_guess(problem), np.zeros(problem.N), Status.INFEASIBLE, "geometry", 0, 0.0,
@@ -105,7 +111,12 @@ def _solve_discrete(scene: Scene, options: SolveOptions, warm_start: Equilibrium
     # ~1e-13) gains nothing from the Newton steps; one that merely passes the check may (an
     # interior-point gap of 1e-9 at a tangential touchdown still moves nodes by ~1e-5).
     discrete = name != "continuum"  # the continuum answer has no lumped model to polish
-    if discrete and options.polish and raw.status in (Status.SOLVED, Status.INACCURATE) \
+    if discrete and options.polish and (problem.rows or problem.ea is not None):
+        # the Newton core has rows for links (inextensible), obstacles and pairs only (eqopt.solvers.newton)
+        raw = raw.with_(evidence=raw.evidence.replace(polish=PolishReport(
+            False, 0, 0, reason="not polished: the Newton core has no form for user constraint rows or elastic "
+                                "links; the back-end's answer is checked as it is")))
+    elif discrete and options.polish and raw.status in (Status.SOLVED, Status.INACCURATE) \
             and not _at_newton_accuracy(problem, raw):
         from ..solvers.newton import polish as newton_polish
         raw = newton_polish(problem, raw, options)
@@ -178,6 +189,9 @@ def assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: st
         u = nodes[i] - nodes[j]
         n = float(np.hypot(*u))
         contacts.append(Contact(i, j, float(f) * Tu, tuple(u / n) if n > 0 else (0.0, 0.0)))
+    row_forces = tuple(RowForce(int(q), int(i), tuple(int(n) for n in UserBlock(scene.constraints[int(q)],
+                                                                                  problem.N).nodes[int(i)]),
+                                float(f) * Tu) for q, i, f in np.asarray(raw.row_forces).reshape(-1, 3))
     obstacle_contacts = []
     obstacles = scene.all_obstacles
     forces = np.asarray(raw.obstacle_forces, dtype=float).reshape(-1, 3)
@@ -196,7 +210,7 @@ def assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: st
                                                     + "; ".join(residuals.failures))
         kinks = np.zeros(0, dtype=int)  # a smooth solution has no kinks
     else:
-        residuals = check_equilibrium(scene, nodes, tension, tuple(contacts), tuple(obstacle_contacts))
+        residuals = check_equilibrium(scene, nodes, tension, tuple(contacts), tuple(obstacle_contacts), row_forces)
         if status in (Status.SOLVED, Status.INACCURATE) and not residuals.ok:
             status, message = _grade_failed_check(residuals)
         kinks = detect_kinks(scene, nodes, tension) if status.ok else np.zeros(0, dtype=int)
@@ -211,7 +225,8 @@ def assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: st
     return Equilibrium(scene=scene, nodes=nodes, tension=tension, status=status, method=method,
                        method_reason=reason, stats=stats, residuals=residuals, energy=energy, kinks=kinks,
                        regime=regime, regime_evidence=evidence, contacts=tuple(contacts),
-                       obstacle_contacts=tuple(obstacle_contacts), message=message or status.advice,
+                       obstacle_contacts=tuple(obstacle_contacts), row_forces=row_forces,
+                       message=message or status.advice,
                        evidence=raw.evidence, warm=warm)
 
 

@@ -99,7 +99,8 @@ def verdict_stage(result: Equilibrium, options: SolveOptions, keep_state: bool =
 def _honours(state: Equilibrium, scene: Scene) -> bool:
     """Whether ``state`` passes the independent check as a state of ``scene`` (every constraint it asks for)."""
     from ..check import check_equilibrium
-    return check_equilibrium(scene, state.nodes, state.tension, state.contacts, state.obstacle_contacts).ok
+    return check_equilibrium(scene, state.nodes, state.tension, state.contacts, state.obstacle_contacts,
+                             state.row_forces).ok
 
 
 def _descend(result: Equilibrium, options: SolveOptions) -> Equilibrium:

@@ -22,7 +22,7 @@ from ..warm import WarmState
 from ..result import Status
 from ..scene import Scene
 
-__all__ = ["SolveOptions", "DiscreteProblem", "RawSolution", "Backend", "initial_guess"]
+__all__ = ["SolveOptions", "DiscreteProblem", "RawSolution", "Backend", "initial_guess", "beyond_scope"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -38,6 +38,8 @@ class DiscreteProblem:
     end: np.ndarray               # (2,) scaled right support
     model: LoadModel              # scaled load model
     obstacles: tuple              # scaled Obstacle objects (eqopt.constraints.obstacle_base)
+    rows: tuple = ()              # scaled user constraint rows (eqopt.constraints.rows), Scene.constraints
+    ea: float | None = None       # scaled axial stiffness EA / (q x0); None: inextensible
 
     @staticmethod
     def from_scene(scene: Scene, load_unit: float | None = None) -> "DiscreteProblem":
@@ -57,8 +59,10 @@ class DiscreteProblem:
                 raise ValueError(f"load_unit must be a positive finite number or None, got {load_unit!r}")
         model = lumped.divided(q)
         obs = [ob.scaled(1.0 / Lu) for ob in scene.all_obstacles]
+        rows = tuple(c.scaled(1.0 / Lu) for c in scene.constraints)
+        ea = None if scene.ea is None else scene.ea / (q * Lu)
         return DiscreteProblem(scene, Lu, q, scene.segments, scene.length / Lu / scene.segments,
-                               np.zeros(2), np.array([1.0, scene.y0 / Lu]), model, tuple(obs))
+                               np.zeros(2), np.array([1.0, scene.y0 / Lu]), model, tuple(obs), rows, ea)
 
     @property
     def tension_unit(self) -> float:
@@ -90,6 +94,8 @@ class RawSolution:
     energy: float | None = None
     contacts: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     obstacle_forces: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    #: (K, 3) rows (user block index into ``problem.rows``, row within the block, multiplier >= 0)
+    row_forces: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     message: str = ""
     evidence: Evidence = field(default_factory=Evidence)
     warm: WarmState = field(default_factory=WarmState)
@@ -117,6 +123,19 @@ class Backend(Protocol):
     def solve(self, problem: DiscreteProblem, options: SolveOptions, warm: WarmState | None = None,
               contact_pairs: np.ndarray | None = None) -> RawSolution:
         """Solve; never raise for solver failures (report them in the status)."""
+
+
+def beyond_scope(problem: DiscreteProblem, method: str, *, rows: bool = False, elastic: bool = False) -> str | None:
+    """Why back-end ``method`` cannot take the problem's user constraint rows (unless ``rows``) or its elastic
+    links (unless ``elastic``), or None."""
+    if problem.rows and not rows:
+        kinds = ", ".join(sorted({r.kind for r in problem.rows}))
+        return (f"the user constraint rows ({kinds}) have no {method} form (the NLP takes any row kind): "
+                "use method='nlp'")
+    if problem.ea is not None and not elastic:
+        return (f"the {method} back-end has no elastic link law (Scene.ea); use method='socp' (dead loads) or "
+                "'nlp' (conservative loads)")
+    return None
 
 
 def initial_guess(problem: DiscreteProblem, bulge: float = -1.0) -> np.ndarray:

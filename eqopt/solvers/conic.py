@@ -58,7 +58,7 @@ from ..result import Status
 from ..constraints import LinkRows
 from ..evidence import Evidence
 from ..warm import WarmState
-from .base import DiscreteProblem, RawSolution, SolveOptions
+from .base import DiscreteProblem, RawSolution, SolveOptions, beyond_scope
 from .newton import active_set_rounds
 
 __all__ = ["ConicBackend", "STATUS_MAP", "plain_cvxpy_solve"]
@@ -165,6 +165,9 @@ class ConicBackend:
         self._lock = threading.Lock()
 
     def applicable(self, problem: DiscreteProblem) -> str | None:
+        beyond = beyond_scope(problem, "SOCP", elastic=True)
+        if beyond:
+            return beyond
         if not problem.model.is_dead:
             from ..loads.registry import kind_names
             names = kind_names(t for t in problem.model.terms if not t.is_dead)

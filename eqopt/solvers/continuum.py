@@ -49,6 +49,10 @@ class ContinuumBackend:
     supports_self_contact: ClassVar[bool] = False
 
     def applicable(self, problem: DiscreteProblem) -> str | None:
+        from .base import beyond_scope
+        beyond = beyond_scope(problem, "continuum")
+        if beyond:
+            return beyond
         from ..theory.continuum import continuum_scope
         why_not = continuum_scope(problem.scene)
         return None if why_not is None else why_not + ": use a discrete method (method='auto')"

@@ -9,6 +9,7 @@ Formulation (scaled units of :class:`~eqopt.solvers.base.DiscreteProblem`)::
                 n . (r_i - p) / l >= 0                 (half-planes, every interior node)
                 |r_i - m|^2 / R^2 - 1 >= 0             (disks, every interior node)
                 phi(r_i) / l >= 0                      (any other obstacle kind: its ``phi``)
+                g(r) / l >= 0                          (user row kinds, Scene.constraints: their ``g``)
 
 with ``A`` the shoelace area between string and chord.  The objective is
 divided by ``l`` so that its gradient (the nodal loads, O(l)) is O(1) and
@@ -50,9 +51,10 @@ from . import settings as cfg
 from ..discrete import link_vectors
 from ..result import Status
 from ..constraints import OBSTACLE_KINDS, LinkRows, PairRows
+from ..constraints.rows import UserBlock
 from ..evidence import Evidence
 from ..warm import WarmState
-from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
+from .base import DiscreteProblem, RawSolution, SolveOptions, beyond_scope, initial_guess
 from .ipopt import STATUS_MAP, ipopt_status, quiet_options  # noqa: F401 - STATUS_MAP re-exported
 
 __all__ = ["NLPBackend", "STATUS_MAP", "ipopt_status", "cold_guess", "cold_bulge"]
@@ -132,6 +134,7 @@ class _Compiled:
     n_inner: int
     base_opts: dict
     solvers: dict  # "cold" / "warm" -> casadi Function
+    n_rows: int = 0  # rows of user row kinds (after the obstacle rows)
 
     def solver(self, which: str):
         if which not in self.solvers:
@@ -143,10 +146,11 @@ class _Compiled:
         return self.solvers[which]
 
 
-def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions) -> _Compiled:
+def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions, rows: tuple = ()) -> _Compiled:
     """Build the symbolic NLP for one structure: the load model's structure (its energy comes from
     :meth:`~eqopt.discrete.LoadModel.casadi_energy`), the contact pairs and the obstacle kinds.
-    Parameters: the load model's values, the right support, 1/l and the obstacle data."""
+    Parameters: the load model's values, the right support, 1/l, the obstacle data and the user rows' data
+    (``rows``: (row kind class, nodes a, nodes b) per user block)."""
     import casadi as ca
 
     N = model.segments
@@ -158,7 +162,8 @@ def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions) -> _Compile
     obs_syms = []
     for k, kind in enumerate(kinds):
         obs_syms.append(ca.SX.sym(f"ob{k}", OBSTACLE_KINDS[kind].nlp_parameter_count))
-    P = ca.vertcat(load_p, end, il, *obs_syms)
+    row_syms = [ca.SX.sym(f"row{k}", cls.nlp_parameter_count) for k, (cls, _a, _b) in enumerate(rows)]
+    P = ca.vertcat(load_p, end, il, *obs_syms, *row_syms)
 
     zero = ca.SX(1, 1)  # the left support is the origin
     xv = ca.vertcat(zero, X[0::2], end[0])
@@ -175,6 +180,8 @@ def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions) -> _Compile
     xin, yin = xv[1:-1], yv[1:-1]
     for kind, s in zip(kinds, obs_syms):
         g.append(OBSTACLE_KINDS[kind].nlp_row(xin, yin, s, il))
+    for (cls, a, b), s in zip(rows, row_syms):
+        g.append(cls.nlp_row(xv, yv, list(a), list(b), s, il))
     nlp = {"x": X, "p": P, "f": f, "g": ca.vertcat(*g)}
     base_opts = {
         **quiet_options(options.verbose),
@@ -185,7 +192,7 @@ def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions) -> _Compile
         # stretched by ~5e-9 l; a tighter relaxation keeps the answer at Newton accuracy
         "ipopt.bound_relax_factor": cfg.NLP.bound_relax,
     }
-    return _Compiled(nlp, N, len(pairs), kinds, n_in, base_opts, {})
+    return _Compiled(nlp, N, len(pairs), kinds, n_in, base_opts, {}, n_rows=sum(len(a) for _c, a, _b in rows))
 
 
 def _normalise_pairs(contact_pairs) -> tuple:
@@ -216,6 +223,9 @@ class NLPBackend:
 
     # ------------------------------------------------------------------
     def applicable(self, problem: DiscreteProblem) -> str | None:
+        beyond = beyond_scope(problem, "NLP", rows=True, elastic=True)
+        if beyond:
+            return beyond
         if not problem.model.is_conservative:
             from ..loads.registry import kind_names
             names = kind_names(t for t in problem.model.terms if not t.is_conservative)
@@ -232,11 +242,13 @@ class NLPBackend:
 
     def _compiled(self, problem: DiscreteProblem, pairs: tuple, options: SolveOptions) -> _Compiled:
         kinds = tuple(ob.kind for ob in problem.obstacles)
+        blocks = [UserBlock(r, problem.N) for r in problem.rows]
+        rows = tuple((type(b.rows), tuple(b.a.tolist()), tuple(b.b.tolist())) for b in blocks)
         key = (problem.model.structure_key(), pairs, kinds, float(options.tol), int(options.max_iter),
-               bool(options.verbose))
+               bool(options.verbose), rows)
         comp = self._cache.get(key)
         if comp is None:
-            comp = _build(problem.model, pairs, kinds, options)
+            comp = _build(problem.model, pairs, kinds, options, rows)
             self.builds += 1
             self._cache[key] = comp
             while len(self._cache) > CACHE_SIZE:
@@ -251,6 +263,8 @@ class NLPBackend:
         vals = [m.parameters(), np.asarray(problem.end, dtype=float), [1.0 / problem.l]]
         for ob in problem.obstacles:
             vals.append(ob.nlp_parameters())
+        for r in problem.rows:
+            vals.append(r.nlp_parameters())
         return np.concatenate([np.asarray(v, dtype=float).ravel() for v in vals])
 
     # ------------------------------------------------------------------
@@ -281,7 +295,7 @@ class NLPBackend:
         lam_obs = np.zeros(n_obs)
         if warm.obstacle_kinds == tuple(comp.obstacle_kinds) and warm.sized("lam_obs", n_obs) is not None:
             lam_obs = warm.sized("lam_obs", n_obs)
-        return x0, np.concatenate([lam_links, lam_pairs, lam_obs])
+        return x0, np.concatenate([lam_links, lam_pairs, lam_obs, np.zeros(comp.n_rows)])
 
     # ------------------------------------------------------------------
     def solve(self, problem: DiscreteProblem, options: SolveOptions, warm: WarmState | None = None,
@@ -300,7 +314,7 @@ class NLPBackend:
         comp.solver("warm" if lam0 is not None else "cold")  # build the IPOPT instance outside the timing
         setup = time.perf_counter() - t0
         p = self._params(problem)
-        n_g = comp.n_links + comp.n_pairs + comp.n_inner * len(comp.obstacle_kinds)
+        n_g = comp.n_links + comp.n_pairs + comp.n_inner * len(comp.obstacle_kinds) + comp.n_rows
         lbg = np.concatenate([np.full(comp.n_links, -np.inf), np.zeros(n_g - comp.n_links)])
         ubg = np.concatenate([np.zeros(comp.n_links), np.full(n_g - comp.n_links, np.inf)])
         evidence = Evidence()
@@ -352,7 +366,8 @@ class NLPBackend:
         k0 = N
         lam_pairs = lam[k0:k0 + len(pairs)]
         k0 += len(pairs)
-        lam_obs = lam[k0:]
+        lam_obs = lam[k0:k0 + comp.n_inner * len(comp.obstacle_kinds)]
+        lam_rows = lam[k0 + lam_obs.size:]
         active = tol.ACTIVE_FORCE_NODAL * l  # scaled nodal load unit is q l = l
 
         contacts = []
@@ -368,6 +383,12 @@ class NLPBackend:
             F = ob.nlp_force(lm, nodes[1:-1], l)
             for node in np.flatnonzero(F > active):
                 obstacle_forces.append((node + 1, o, float(F[node])))
+        row_forces, k0 = [], 0
+        for q, r in enumerate(problem.rows):   # a user row g / l >= 0: its multiplier is -lam
+            m = len(UserBlock(r, N).a)
+            for i in np.flatnonzero(-lam_rows[k0:k0 + m] > active):
+                row_forces.append((q, i, float(-lam_rows[k0 + i])))
+            k0 += m
 
         status = ipopt_status(native)
         msg = ""
@@ -382,4 +403,5 @@ class NLPBackend:
                            solve_time=solve_time, solver="ipopt", setup_time=setup, energy=energy,
                            contacts=np.array(contacts, dtype=float).reshape(-1, 3),
                            obstacle_forces=np.array(obstacle_forces, dtype=float).reshape(-1, 3),
+                           row_forces=np.array(row_forces, dtype=float).reshape(-1, 3),
                            message=msg, evidence=evidence, warm=warm)

@@ -82,7 +82,7 @@ import numpy as np
 
 from ...constraints import ConstraintSet
 from ...warm import WarmState
-from ..base import DiscreteProblem, RawSolution, SolveOptions
+from ..base import DiscreteProblem, RawSolution, SolveOptions, beyond_scope
 from ..complementarity import LSQOutcome, complementarity_nlp
 from ..degeneracy import null_space_dimension
 from ..ipopt import STATUS_MAP
@@ -105,9 +105,11 @@ class EquationsBackend:
     supports_self_contact: ClassVar[bool] = True
 
     def applicable(self, problem: DiscreteProblem) -> str | None:
-        return None
+        return beyond_scope(problem, "equations")
 
     def exact_for(self, problem: DiscreteProblem) -> str | None:
+        if self.applicable(problem) is not None:
+            return None
         if not problem.model.is_conservative:
             from ...loads.registry import kind_names
             names = kind_names(t for t in problem.model.terms if not t.is_conservative)

@@ -67,7 +67,7 @@ class NewtonResult:
         if cons.size == N:
             return NewtonResult(nodes, T, np.zeros((0, 3)), np.zeros((0, 3)), converged, iterations, residual, message)
         blocks = []
-        for lo, hi in ((cons.pair_start, cons.size), (N, cons.pair_start)):   # pairs, obstacle rows
+        for lo, hi in ((cons.pair_start, cons.pair_stop), (N, cons.pair_start)):   # pairs, obstacle rows
             rows = lo + np.flatnonzero(active[lo:hi])
             blocks.append(np.column_stack([cons.a[rows], cons.b[rows], lam[rows]]).astype(float).reshape(-1, 3))
         return NewtonResult(nodes, T, blocks[0], blocks[1], converged, iterations, residual, message)

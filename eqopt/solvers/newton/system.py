@@ -50,7 +50,7 @@ class ActiveSystem:
         self.taut = links
         if cons.size > N:   # rows come in blocks: links, obstacles, pairs
             ob = N + np.flatnonzero(act[N:cons.pair_start])
-            pr = cons.pair_start + np.flatnonzero(act[cons.pair_start:])
+            pr = cons.pair_start + np.flatnonzero(act[cons.pair_start:cons.pair_stop])
             #: rows of ``cons`` of the multiplier unknowns, in unknown order
             self.rows = np.concatenate([links, pr, ob])
             self.pairs = np.column_stack([cons.a[pr], cons.b[pr]]).reshape(-1, 2).astype(int)
