@@ -111,11 +111,11 @@ def _solve_discrete(scene: Scene, options: SolveOptions, warm_start: Equilibrium
     # ~1e-13) gains nothing from the Newton steps; one that merely passes the check may (an
     # interior-point gap of 1e-9 at a tangential touchdown still moves nodes by ~1e-5).
     discrete = name != "continuum"  # the continuum answer has no lumped model to polish
-    if discrete and options.polish and (problem.rows or problem.ea is not None):
-        # the Newton core has rows for links (inextensible), obstacles and pairs only (eqopt.solvers.newton)
+    if discrete and options.polish and problem.rows:
+        # the Newton core has rows for links, obstacles and pairs only (eqopt.solvers.newton)
         raw = raw.with_(evidence=raw.evidence.replace(polish=PolishReport(
-            False, 0, 0, reason="not polished: the Newton core has no form for user constraint rows or elastic "
-                                "links; the back-end's answer is checked as it is")))
+            False, 0, 0, reason="not polished: the Newton core has no form for user constraint rows; the "
+                                "back-end's answer is checked as it is")))
     elif discrete and options.polish and raw.status in (Status.SOLVED, Status.INACCURATE) \
             and not _at_newton_accuracy(problem, raw):
         from ..solvers.newton import polish as newton_polish
@@ -246,7 +246,7 @@ def _at_newton_accuracy(problem: DiscreteProblem, raw: RawSolution) -> bool:
     l = problem.l
     R = force_residual(problem.scene, nodes, T, model=problem.model)
     t_ref = max(float(np.max(T)), l)  # scaled: the load unit is 1, a nodal load ~ l
-    worst = max(float(np.max(np.hypot(R[:, 0], R[:, 1]))) / l, *link_measures(nodes, T, l, t_ref))
+    worst = max(float(np.max(np.hypot(R[:, 0], R[:, 1]))) / l, *link_measures(nodes, T, l, t_ref, problem.ea))
     return worst <= tolerances_mod.POLISH_SKIP_RTOL
 
 

@@ -22,7 +22,7 @@ from ..warm import WarmState
 from ..result import Status
 from ..scene import Scene
 
-__all__ = ["SolveOptions", "DiscreteProblem", "RawSolution", "Backend", "initial_guess", "beyond_scope"]
+__all__ = ["SolveOptions", "DiscreteProblem", "RawSolution", "Backend", "initial_guess", "beyond_scope", "elastic_energy"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,6 +138,16 @@ def beyond_scope(problem: DiscreteProblem, method: str, *, rows: bool = False, e
     return None
 
 
+def elastic_energy(problem: DiscreteProblem, nodes: np.ndarray) -> float:
+    """The potential energy of a state (scaled): the load model's, plus with elastic links
+    ``sum_j EA l / 2 max(0, |d_j| / l - 1)^2`` (a slack link stores nothing)."""
+    energy = float(problem.model.energy(nodes))
+    if problem.ea is not None:
+        strain = np.maximum(np.hypot(*np.diff(np.asarray(nodes, dtype=float), axis=0).T) / problem.l - 1.0, 0.0)
+        energy += 0.5 * problem.ea * problem.l * float(np.sum(strain * strain))
+    return energy
+
+
 def initial_guess(problem: DiscreteProblem, bulge: float = -1.0) -> np.ndarray:
     """A feasible start: a circular arc of the string's length through both supports.
 
@@ -150,6 +160,10 @@ def initial_guess(problem: DiscreteProblem, bulge: float = -1.0) -> np.ndarray:
     c = float(np.hypot(*(b - a)))
     # half-angle t of the arc: L = R * 2t, c = 2 R sin t  =>  sin(t)/t = c/L
     ratio = c / Ltot
+    if ratio >= 1.0:   # an elastic line no longer than its chord: the chord itself, stretched
+        nodes = a + np.linspace(0.0, 1.0, N + 1)[:, None] * (b - a)
+        nodes[0], nodes[-1] = a, b
+        return nodes
     lo, hi = 1e-12, np.pi - 1e-12
     for _ in range(200):
         mid = 0.5 * (lo + hi)

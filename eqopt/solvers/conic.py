@@ -8,7 +8,16 @@ so the discrete equilibrium is the solution of the convex SOCP
     subject to  (l, r_{j+1} - r_j) in SOC(3)  for every link j,
                 n_k . (r_i - p_k) >= 0         for every interior node i and half-plane k,
 
-with the supports fixed (they are constants, not variables).  It is passed to
+with the supports fixed (they are constants, not variables).
+
+Elastic links (``Scene.ea``, scaled EA): each link gets its extension ``e_j >= 0`` as an unknown, the cone
+becomes ``(l + e_j, r_{j+1} - r_j) in SOC(3)`` and the energy gains ``sum_j EA e_j^2 / (2 l)``
+(``EA l s^2 / 2`` in the strain ``s = e / l``): a convex quadratic objective on cones, still exact.  The
+slack condition is convex: ``e_j >= 0`` lets a link be shorter than l at no energy (never compressed), and at
+the optimum a taut link has ``|d_j| = l + e_j`` with tension ``T_j = EA e_j / l`` (the stationarity row of
+``e_j``: ``EA e_j / l = z_t``), so ``T = EA max(0, |d|/l - 1)``.  The tension is the cone dual as before.
+
+It is passed to
 Clarabel in its native form ``min q^T x  s.t.  b - A x in K``
 (``x`` = interior coordinates x_1, y_1, ..., x_{N-1}, y_{N-1}).  The matrices
 are built once per structure (N, number of half-planes) and cached with the
@@ -58,7 +67,7 @@ from ..result import Status
 from ..constraints import LinkRows
 from ..evidence import Evidence
 from ..warm import WarmState
-from .base import DiscreteProblem, RawSolution, SolveOptions, beyond_scope
+from .base import DiscreteProblem, RawSolution, SolveOptions, beyond_scope, elastic_energy
 from .newton import active_set_rounds
 
 __all__ = ["ConicBackend", "STATUS_MAP", "plain_cvxpy_solve"]
@@ -93,6 +102,7 @@ class _Structure:
 
     N: int
     n_planes: int
+    elastic: bool
     P: sp.csc_matrix
     A: sp.csc_matrix
     cones: list
@@ -102,8 +112,9 @@ class _Structure:
     A_data: np.ndarray | None = None
 
     @staticmethod
-    def build(N: int, n_planes: int, normals: np.ndarray) -> "_Structure":
-        n = 2 * (N - 1)
+    def build(N: int, n_planes: int, normals: np.ndarray, elastic: bool = False) -> "_Structure":
+        n_xy = 2 * (N - 1)
+        n = n_xy + (N if elastic else 0)   # x = interior coordinates [, link extensions e_j]
         # link j: rows 3j (t), 3j+1 (dx), 3j+2 (dy); s_u = d_j = r_{j+1} - r_j = b - A x
         rows, cols, vals = LinkRows.cone_matrix(N)
         base = 3 * N
@@ -113,16 +124,26 @@ class _Structure:
                 rows.append(base + k * (N - 1) + i); cols.append(2 * i + c)
                 vals.append(np.full(N - 1, -normals[k, c]))
         m = 3 * N + n_planes * (N - 1)
+        if elastic:
+            j = np.arange(N)
+            rows.append(3 * j); cols.append(n_xy + j); vals.append(-np.ones(N))    # s_t = l + e_j
+            rows.append(m + j); cols.append(n_xy + j); vals.append(-np.ones(N))    # e_j >= 0
+            m += N
         A = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(m, n))
         A.sort_indices()
         # locate the obstacle entries in CSC data: row >= base
         row_of = A.indices
-        plane_idx = np.flatnonzero(row_of >= base)
+        plane_idx = np.flatnonzero((row_of >= base) & (row_of < base + n_planes * (N - 1)))
         cones = [clarabel.SecondOrderConeT(3)] * N
         if n_planes:
             cones.append(clarabel.NonnegativeConeT(n_planes * (N - 1)))
-        P = sp.csc_matrix((n, n))
-        return _Structure(N, n_planes, P, A, cones, plane_idx)
+        if elastic:
+            cones.append(clarabel.NonnegativeConeT(N))
+            jj = np.arange(n_xy, n)
+            P = sp.csc_matrix((np.ones(N), (jj, jj)), shape=(n, n))   # its data: EA / l (set per solve)
+        else:
+            P = sp.csc_matrix((n, n))
+        return _Structure(N, n_planes, elastic, P, A, cones, plane_idx)
 
     def obstacle_values(self, normals: np.ndarray) -> np.ndarray:
         """A.data with the obstacle rows set to -normal (same sparsity)."""
@@ -165,7 +186,7 @@ class ConicBackend:
         self._lock = threading.Lock()
 
     def applicable(self, problem: DiscreteProblem) -> str | None:
-        beyond = beyond_scope(problem, "SOCP", elastic=True)
+        beyond = beyond_scope(problem, "SOCP", elastic=True)   # elastic links: see the module docstring
         if beyond:
             return beyond
         if not problem.model.is_dead:
@@ -182,6 +203,8 @@ class ConicBackend:
         if self.applicable(problem) is not None:
             return None
         extra = " with half-plane obstacles" if problem.obstacles else ""
+        if problem.ea is not None:
+            extra += " and elastic links (a convex quadratic elastic energy, the slack condition a convex bound)"
         return (f"dead load{extra}: the energy is linear and the constraints are cones, so the convex SOCP is "
                 "exact (under self-contact only if its answer keeps non-adjacent nodes the contact distance "
                 "apart; otherwise auto re-solves with the NLP and self-contact)")
@@ -191,9 +214,10 @@ class ConicBackend:
         N, l = problem.N, problem.l
         rows = [ob.cone_row() for ob in problem.obstacles if ob.is_convex]  # (n, offset): n . r >= offset
         normals = np.array([n for n, _ in rows], dtype=float).reshape(-1, 2)
-        q = np.zeros(2 * (N - 1))
-        q[1::2] = problem.model.nodal_weight()[1:-1]
-        b = np.zeros(3 * N + len(rows) * (N - 1))
+        elastic = problem.ea is not None
+        q = np.zeros(2 * (N - 1) + (N if elastic else 0))
+        q[1:2 * (N - 1):2] = problem.model.nodal_weight()[1:-1]
+        b = np.zeros(3 * N + len(rows) * (N - 1) + (N if elastic else 0))
         b[:3 * N] = LinkRows.cone_offset(N, l, problem.start, problem.end)
         for k, (_n, offset) in enumerate(rows):
             b[3 * N + k * (N - 1):3 * N + (k + 1) * (N - 1)] = -offset   # s = n . r - offset = b - A x
@@ -242,7 +266,7 @@ class ConicBackend:
         return RawSolution(nodes=res.nodes, tension=res.tension, status=Status.SOLVED,
                            native_status="WarmNewton", iterations=out.iterations,
                            solve_time=time.perf_counter() - t0, solver="newton (warm start)",
-                           energy=problem.model.energy(res.nodes), obstacle_forces=res.obstacle_forces,
+                           energy=elastic_energy(problem, res.nodes), obstacle_forces=res.obstacle_forces,
                            message="Newton on the warm start's active set reached a KKT point of the convex SOCP",
                            evidence=Evidence(warm_newton=True, newton_state=True,
                                              newton_residual=float(res.residual), rounds=out.rounds),
@@ -256,11 +280,13 @@ class ConicBackend:
         t0 = time.perf_counter()
         N, l = problem.N, problem.l
         q, b, normals = self._data(problem)
-        key = (N, normals.shape[0])
+        elastic = problem.ea is not None
+        key = (N, normals.shape[0], elastic)
         st = self._cache.get(key)
         if st is None:
-            st = self._cache[key] = _Structure.build(N, normals.shape[0], normals)
+            st = self._cache[key] = _Structure.build(N, normals.shape[0], normals, elastic)
         A_data = st.obstacle_values(normals)
+        P_data = np.full(N, problem.ea / l) if elastic else None
         skey = (options.tol, options.max_iter, options.verbose)
         reused = st.solver is not None and st.settings_key == skey
         try:
@@ -268,11 +294,16 @@ class ConicBackend:
                 upd = {"q": q, "b": b}
                 if not np.array_equal(A_data, st.A_data):
                     upd["A"] = A_data
+                if elastic:
+                    upd["P"] = P_data
                 st.solver.update(**upd)
             else:
                 A = st.A.copy()
                 A.data = A_data
-                st.solver = clarabel.DefaultSolver(st.P, q, A, b, st.cones, _settings(options))
+                P = st.P.copy()
+                if elastic:
+                    P.data = P_data
+                st.solver = clarabel.DefaultSolver(P, q, A, b, st.cones, _settings(options))
                 st.settings_key = skey
             st.A_data = A_data
             setup = time.perf_counter() - t0
@@ -292,18 +323,18 @@ class ConicBackend:
         z = np.asarray(sol.z, dtype=float)
         nodes = np.empty((N + 1, 2))
         nodes[0], nodes[-1] = problem.start, problem.end
-        nodes[1:-1] = x.reshape(N - 1, 2)
+        nodes[1:-1] = x[:2 * (N - 1)].reshape(N - 1, 2)
         zc = z[:3 * N].reshape(N, 3)
         tension = np.hypot(zc[:, 1], zc[:, 2])
         obstacle_rows = np.zeros((0, 3))
         if normals.shape[0]:
-            zo = z[3 * N:].reshape(normals.shape[0], N - 1)
+            zo = z[3 * N:3 * N + normals.shape[0] * (N - 1)].reshape(normals.shape[0], N - 1)
             k, i = np.nonzero(zo > tol.ACTIVE_FORCE_NODAL * l)
             obstacle_rows = np.column_stack([i + 1.0, k.astype(float), zo[k, i]])
         finite = np.all(np.isfinite(nodes)) and np.all(np.isfinite(tension))
         if not finite and status in (Status.SOLVED, Status.INACCURATE):
             status, meaning = Status.NUMERICAL_ERROR, "Clarabel returned non-finite values"
-        energy = problem.model.energy(nodes) if finite else None
+        energy = elastic_energy(problem, nodes) if finite else None
         return RawSolution(nodes=nodes, tension=tension, status=status, native_status=native,
                            iterations=int(sol.iterations), solve_time=elapsed, solver="clarabel",
                            setup_time=setup, energy=energy, obstacle_forces=obstacle_rows,

@@ -11,7 +11,10 @@ Formulation (scaled units of :class:`~eqopt.solvers.base.DiscreteProblem`)::
                 phi(r_i) / l >= 0                      (any other obstacle kind: its ``phi``)
                 g(r) / l >= 0                          (user row kinds, Scene.constraints: their ``g``)
 
-with ``A`` the shoelace area between string and chord.  The objective is
+with ``A`` the shoelace area between string and chord.  Elastic links (``Scene.ea``): the link
+extensions ``e_j >= 0`` are unknowns too, the link rows become ``|d_j|^2 / l^2 - (1 + e_j / l)^2 <= 0``
+and the energy gains ``sum_j EA e_j^2 / (2 l)`` (the SOCP's convex form, see :mod:`.conic`); the tension
+is ``2 lam_j |d_j| / l`` as below (= EA e_j / l on a taut link, 0 on a slack one).  The objective is
 divided by ``l`` so that its gradient (the nodal loads, O(l)) is O(1) and
 IPOPT's tolerance means the same thing for every N.
 
@@ -54,7 +57,7 @@ from ..constraints import OBSTACLE_KINDS, LinkRows, PairRows
 from ..constraints.rows import UserBlock
 from ..evidence import Evidence
 from ..warm import WarmState
-from .base import DiscreteProblem, RawSolution, SolveOptions, beyond_scope, initial_guess
+from .base import DiscreteProblem, RawSolution, SolveOptions, beyond_scope, elastic_energy, initial_guess
 from .ipopt import STATUS_MAP, ipopt_status, quiet_options  # noqa: F401 - STATUS_MAP re-exported
 
 __all__ = ["NLPBackend", "STATUS_MAP", "ipopt_status", "cold_guess", "cold_bulge"]
@@ -135,6 +138,7 @@ class _Compiled:
     base_opts: dict
     solvers: dict  # "cold" / "warm" -> casadi Function
     n_rows: int = 0  # rows of user row kinds (after the obstacle rows)
+    elastic: bool = False  # link extensions e_j >= 0 follow the coordinates in x
 
     def solver(self, which: str):
         if which not in self.solvers:
@@ -146,7 +150,8 @@ class _Compiled:
         return self.solvers[which]
 
 
-def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions, rows: tuple = ()) -> _Compiled:
+def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions, rows: tuple = (),
+           elastic: bool = False) -> _Compiled:
     """Build the symbolic NLP for one structure: the load model's structure (its energy comes from
     :meth:`~eqopt.discrete.LoadModel.casadi_energy`), the contact pairs and the obstacle kinds.
     Parameters: the load model's values, the right support, 1/l, the obstacle data and the user rows' data
@@ -163,7 +168,9 @@ def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions, rows: tuple
     for k, kind in enumerate(kinds):
         obs_syms.append(ca.SX.sym(f"ob{k}", OBSTACLE_KINDS[kind].nlp_parameter_count))
     row_syms = [ca.SX.sym(f"row{k}", cls.nlp_parameter_count) for k, (cls, _a, _b) in enumerate(rows)]
-    P = ca.vertcat(load_p, end, il, *obs_syms, *row_syms)
+    ea = ca.SX.sym("ea", 1 if elastic else 0)
+    P = ca.vertcat(load_p, end, il, *obs_syms, *row_syms, ea)
+    ext = ca.SX.sym("e", N if elastic else 0)   # elastic link extensions
 
     zero = ca.SX(1, 1)  # the left support is the origin
     xv = ca.vertcat(zero, X[0::2], end[0])
@@ -172,7 +179,11 @@ def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions, rows: tuple
     f = model.casadi_energy(ca.horzcat(xv, yv), load_p) * il
 
     # the constraint model's NLP rows (eqopt.constraints): positive multiples of g_k
-    g = [LinkRows.nlp_row(dx, dy, il)]
+    if elastic:
+        f = f + 0.5 * ea * ca.sumsqr(ext) * (il * il)
+        g = [LinkRows.nlp_row(dx, dy, il) - (2 * ext * il + (ext * il) ** 2)]   # |d|^2/l^2 - (1 + e/l)^2
+    else:
+        g = [LinkRows.nlp_row(dx, dy, il)]
     if pairs:
         ii = [int(a) for a, _ in pairs]
         kk = [int(b) for _, b in pairs]
@@ -182,7 +193,7 @@ def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions, rows: tuple
         g.append(OBSTACLE_KINDS[kind].nlp_row(xin, yin, s, il))
     for (cls, a, b), s in zip(rows, row_syms):
         g.append(cls.nlp_row(xv, yv, list(a), list(b), s, il))
-    nlp = {"x": X, "p": P, "f": f, "g": ca.vertcat(*g)}
+    nlp = {"x": ca.vertcat(X, ext), "p": P, "f": f, "g": ca.vertcat(*g)}
     base_opts = {
         **quiet_options(options.verbose),
         "calc_lam_p": False,  # parameter sensitivities are not used
@@ -192,7 +203,8 @@ def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions, rows: tuple
         # stretched by ~5e-9 l; a tighter relaxation keeps the answer at Newton accuracy
         "ipopt.bound_relax_factor": cfg.NLP.bound_relax,
     }
-    return _Compiled(nlp, N, len(pairs), kinds, n_in, base_opts, {}, n_rows=sum(len(a) for _c, a, _b in rows))
+    return _Compiled(nlp, N, len(pairs), kinds, n_in, base_opts, {}, n_rows=sum(len(a) for _c, a, _b in rows),
+                     elastic=elastic)
 
 
 def _normalise_pairs(contact_pairs) -> tuple:
@@ -245,10 +257,10 @@ class NLPBackend:
         blocks = [UserBlock(r, problem.N) for r in problem.rows]
         rows = tuple((type(b.rows), tuple(b.a.tolist()), tuple(b.b.tolist())) for b in blocks)
         key = (problem.model.structure_key(), pairs, kinds, float(options.tol), int(options.max_iter),
-               bool(options.verbose), rows)
+               bool(options.verbose), rows, problem.ea is not None)
         comp = self._cache.get(key)
         if comp is None:
-            comp = _build(problem.model, pairs, kinds, options, rows)
+            comp = _build(problem.model, pairs, kinds, options, rows, problem.ea is not None)
             self.builds += 1
             self._cache[key] = comp
             while len(self._cache) > CACHE_SIZE:
@@ -265,11 +277,27 @@ class NLPBackend:
             vals.append(ob.nlp_parameters())
         for r in problem.rows:
             vals.append(r.nlp_parameters())
+        if problem.ea is not None:
+            vals.append([problem.ea])
         return np.concatenate([np.asarray(v, dtype=float).ravel() for v in vals])
 
     # ------------------------------------------------------------------
+    @staticmethod
+    def _x0(problem, nodes: np.ndarray) -> np.ndarray:
+        """The NLP's start from node positions (N+1, 2): the interior coordinates, then with elastic links the
+        extensions ``max(|d_j| - l, 0)``."""
+        x = np.asarray(nodes, dtype=float)[1:-1].ravel()
+        if problem.ea is None:
+            return x
+        r = np.vstack([problem.start, x.reshape(-1, 2), problem.end])
+        return np.concatenate([x, np.maximum(np.hypot(*np.diff(r, axis=0).T) - problem.l, 0.0)])
+
     def _warm_point(self, problem, comp: _Compiled, pairs: tuple, warm: WarmState | None):
         """(x0, lam_g0 or None) from the warm state; lam_g0 None means a cold solve."""
+        x0, lam0 = self._warm_coordinates(problem, comp, pairs, warm)
+        return self._x0(problem, np.vstack([problem.start, x0.reshape(-1, 2), problem.end])), lam0
+
+    def _warm_coordinates(self, problem, comp: _Compiled, pairs: tuple, warm: WarmState | None):
         N = problem.N
         if warm is None or (warm.x is None and warm.nodes is None):
             return cold_guess(problem)[1:-1].ravel(), None
@@ -323,13 +351,13 @@ class NLPBackend:
         total_iters = iters
         if lam0 is not None and ipopt_status(native) is not Status.SOLVED and options.restart:  # else: follow only
             evidence = evidence.replace(warm_retry=f"warm-started solve ended with {native}; retried from the cold start")
-            out, native, iters = self._run(comp, "cold", cold_guess(problem)[1:-1].ravel(), None, p, lbg, ubg)
+            out, native, iters = self._run(comp, "cold", self._x0(problem, cold_guess(problem)), None, p, lbg, ubg)
             total_iters += iters
         if problem.obstacles and ipopt_status(native) in (Status.INFEASIBLE, Status.NUMERICAL_ERROR) \
                 and (lam0 is None or evidence.warm_retry):
             # local infeasibility is often the start's side of an obstacle: try the arc on the other side
             other = -cold_bulge(problem)
-            out2, native2, iters2 = self._run(comp, "cold", cold_guess(problem, other)[1:-1].ravel(), None,
+            out2, native2, iters2 = self._run(comp, "cold", self._x0(problem, cold_guess(problem, other)), None,
                                               p, lbg, ubg)
             total_iters += iters2
             evidence = evidence.replace(bulge_retry=f"{native} from the {'arch' if other < 0 else 'sag'}; "
@@ -343,6 +371,8 @@ class NLPBackend:
     def _run(comp: _Compiled, which: str, x0, lam0, p, lbg, ubg):
         solver = comp.solver(which)
         args = {"x0": x0, "p": p, "lbg": lbg, "ubg": ubg}
+        if comp.elastic:   # x = coordinates (free), then the extensions >= 0
+            args["lbx"] = np.concatenate([np.full(2 * comp.n_inner, -np.inf), np.zeros(comp.n_links)])
         if lam0 is not None:
             args["lam_g0"] = lam0
             args["lam_x0"] = np.zeros_like(x0)
@@ -356,7 +386,7 @@ class NLPBackend:
 
     def _unpack(self, problem, comp, pairs, out, native, iters, solve_time, setup, evidence) -> RawSolution:
         N, l = problem.N, problem.l
-        x = np.asarray(out["x"], dtype=float).ravel()
+        x = np.asarray(out["x"], dtype=float).ravel()[:2 * (N - 1)]   # (elastic: the extensions follow)
         lam = np.asarray(out["lam_g"], dtype=float).ravel()
         nodes = np.vstack([problem.start, x.reshape(-1, 2), problem.end])
         d = link_vectors(nodes)
@@ -396,7 +426,7 @@ class NLPBackend:
             msg = f"CasADi/IPOPT raised: {out['error']}"
         if tension.size and np.min(tension) < -tol.CHECK_TENSION_RTOL * max(float(np.max(tension)), l):
             evidence = evidence.replace(negative_multiplier=float(np.min(tension)))
-        energy = float(problem.model.energy(nodes))
+        energy = elastic_energy(problem, nodes)
         warm = WarmState(x=x, lam_g=lam, lam_links=lam_links, contact_pairs=np.array(pairs, dtype=int).reshape(-1, 2),
                          lam_pairs=lam_pairs, lam_obs=lam_obs, obstacle_kinds=tuple(comp.obstacle_kinds))
         return RawSolution(nodes=nodes, tension=tension, status=status, native_status=native, iterations=iters,

@@ -21,7 +21,7 @@ from ...constraints import ConstraintSet
 from ...evidence import PolishReport
 from ...geometry import contact_depth, crossing_link_pairs
 from ...result import Status
-from ..base import DiscreteProblem, RawSolution, SolveOptions
+from ..base import DiscreteProblem, RawSolution, SolveOptions, elastic_energy
 from .active_set import NewtonResult, active_set_loop, rows_state
 from .iteration import POLISH
 
@@ -124,7 +124,7 @@ def polish(problem: DiscreteProblem, raw: RawSolution, options: SolveOptions) ->
     evidence = raw.evidence.replace(polish=outcome.summary())
     res = outcome.result
     if outcome.accepted:
-        energy = problem.model.energy(res.nodes) if problem.model.is_conservative else raw.energy
+        energy = elastic_energy(problem, res.nodes) if problem.model.is_conservative else raw.energy
         status, message = raw.status, raw.message
         if status is Status.INACCURATE:
             status = Status.SOLVED

@@ -15,6 +15,12 @@ the obstacles' ``contact_terms``): links ``(|d_j|^2 / l^2 - 1) / 2 = 0``, pairs
 ``f n(r)`` along the obstacle's unit normal, whose derivative the kind gives).  Forces
 act along unit directions, the independent check's form, so a converged state
 satisfies the check's force balance to roundoff.
+
+Elastic links (``problem.ea`` finite): a taut link's equation is the law
+``(|d_j|^2 / l^2 - (1 + T_j / EA)^2) / 2 = 0`` (``|d_j| = l (1 + T_j / EA)``); it
+depends on its own tension, a diagonal entry ``-(1 + T_j / EA) / EA`` of the
+Newton matrix.  Slack links stay rows of the active-set test as before
+(``|d_j| <= l``, T = 0).
 """
 
 from __future__ import annotations
@@ -45,6 +51,7 @@ class ActiveSystem:
         act = np.asarray(active, dtype=bool)
         N = problem.N
         self.p, self.N, self.l = problem, N, problem.l
+        self.ea = getattr(problem, "ea", None)    # elastic links: the law's compliance 1 / EA
         self.load_ref = problem.l  # nodal load of a unit intensity (intensities are <= 1 when scaled)
         links = np.flatnonzero(act[:N])  # links come first and in order in a ConstraintSet
         self.taut = links
@@ -117,7 +124,9 @@ class ActiveSystem:
             np.add.at(R, self.pairs[:, 1], -f_c[:, None] * u)
         if self.M:
             np.add.at(R, self.obs[:, 0], f_o[:, None] * n_obs)
-        return np.concatenate([R[1:-1].ravel() / self.load_ref, LinkRows.newton_equation(d, self.l),
+        links = LinkRows.newton_equation(d, self.l) if self.ea is None else \
+            0.5 * ((d[:, 0] ** 2 + d[:, 1] ** 2) / self.l ** 2 - (1.0 + T / self.ea) ** 2)
+        return np.concatenate([R[1:-1].ravel() / self.load_ref, links,
                                PairRows.newton_equation(rho, self.c_dist), dist / self.l])
 
     def _pattern(self):
@@ -153,6 +162,8 @@ class ActiveSystem:
             tcol = a + np.arange(self.m)
             colvecs(j, tcol); colvecs(j + 1, tcol)
             rowvecs(tcol, j + 1); rowvecs(tcol, j)
+            if self.ea is not None:   # the law's own tension: one diagonal entry per taut link
+                R.append(off + tcol); C.append(off + tcol)
         if self.K:
             i, k = self.pairs[:, 0], self.pairs[:, 1]
             blocks([(i, i), (i, k), (k, i), (k, k)])
@@ -175,7 +186,7 @@ class ActiveSystem:
     def jacobian(self, z) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The scaled Newton matrix as COO triplets (rows, cols, values; duplicates add up)."""
         if not hasattr(self, "_rows"):
-            key = (self.N, self.taut.tobytes(), self.pairs.tobytes(), self.obs.tobytes())
+            key = (self.N, self.taut.tobytes(), self.pairs.tobytes(), self.obs.tobytes(), self.ea is None)
             hit = _PATTERNS.get(key)
             if hit is None:
                 self._pattern()
@@ -193,6 +204,8 @@ class ActiveSystem:
         if self.m:
             Kt = (s * T / ln)[:, None, None] * (eye - e[:, :, None] * e[:, None, :])
             V += [Kt, -Kt, -Kt, Kt, s * e, -s * e, d / self.l ** 2, -d / self.l ** 2]
+            if self.ea is not None:
+                V.append(-(1.0 + T / self.ea) / self.ea)
         if self.K:
             Kc = (s * f_c / rho)[:, None, None] * (eye - u[:, :, None] * u[:, None, :])
             V += [Kc, -Kc, -Kc, Kc, s * u, -s * u, v / self.c_dist ** 2, -v / self.c_dist ** 2]
