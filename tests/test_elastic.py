@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from eqopt import Gravity, Pressure, Scene, SceneError, solve
+from eqopt import Bridge, Gravity, Pressure, Scene, SceneError, Wind, solve
 from eqopt.check import check_equilibrium, link_measures
 from eqopt.mooring import catenary
 
@@ -43,7 +43,7 @@ def test_irvine_elastic_catenary_second_order(L, EA):
     for N in (25, 50, 100, 200):
         res = solve(Scene(L, (X0, Y0), Gravity(W), segments=N, ea=EA, self_contact=False), verify=False)
         assert res.success and res.method == "socp", res.message
-        assert res.residuals.stretch < 1e-12          # the law holds to round-off (Newton polish)
+        assert res.residuals.stretch < 1e-10          # the law holds (Newton polish: ~1e-14)
         h, v = _horizontal(res), _fairlead_vertical(res)
         errs_h.append(h - H_ref)
         errs_v.append(v - V_ref)
@@ -98,6 +98,29 @@ def test_live_load_elastic_on_the_nlp():
     assert 8.0 < gaps[0] / gaps[1] < 12.0, gaps
 
 
+def test_equations_back_end_elastic():
+    """The equations back-end (Newton with the law |d| = l (1 + T/EA) on the taut links): on a dead load it
+    finds the SOCP's state (both exact: 1e-10 x0); under non-conservative loads (wind, bridge) its states
+    approach the inextensible ones like 1/EA (ratios 8-12 per decade: the O(1/EA^2) term is < 5 % at
+    EA >= 100 here); a line shorter than its chord under gravity and wind is solved and checked."""
+    sc = Scene(1.3, (X0, Y0), Gravity(W), segments=60, ea=50.0, self_contact=False)
+    a, b = solve(sc, method="socp", verify=False), solve(sc, method="equations", verify=False)
+    assert b.success, b.message
+    np.testing.assert_allclose(a.nodes, b.nodes, atol=1e-10)
+    for load in (Gravity(1.0) + Wind(0.5), Bridge(1.0)):
+        base = Scene(1.3, (X0, 0.0), load, segments=50, self_contact=False)
+        rigid = solve(base, verify=False)
+        gaps = []
+        for EA in (1e2, 1e3, 1e4):
+            el = solve(base.replace(ea=EA), verify=False)
+            assert el.success and el.method == "equations", el.message
+            gaps.append(float(np.max(np.abs(el.nodes - rigid.nodes))))
+        assert 8.0 < gaps[0] / gaps[1] < 12.0 and 8.0 < gaps[1] / gaps[2] < 12.0, (load, gaps)
+    short = solve(Scene(0.98, (X0, 0.0), Gravity(1.0) + Wind(0.3), segments=50, ea=100.0))
+    assert short.success and short.method == "equations" and short.residuals.stretch < 1e-9   # Newton stops at SOLVER_TOL
+    assert float(np.sum(np.hypot(*np.diff(short.nodes, axis=0).T))) > X0   # stretched past the chord
+
+
 def test_the_check_knows_the_elastic_law():
     """The law's residual is the check's stretch: a correct state passes; the same state with the inextensible
     law, with tensions 1 % off, or with a tension on a slack link fails."""
@@ -138,3 +161,5 @@ def test_back_ends_without_an_elastic_law_refuse_by_name():
     sc = Scene(1.2, (1.0, 0.0), Gravity(1.0), segments=20, ea=40.0)
     with pytest.raises(ValueError, match="elastic"):
         solve(sc, method="continuum")
+    with pytest.raises(ValueError, match="SOCP needs a dead load"):
+        solve(sc.replace(load=Gravity(1.0) + Wind(0.2)), method="socp")

@@ -133,8 +133,8 @@ def beyond_scope(problem: DiscreteProblem, method: str, *, rows: bool = False, e
         return (f"the user constraint rows ({kinds}) have no {method} form (the NLP takes any row kind): "
                 "use method='nlp'")
     if problem.ea is not None and not elastic:
-        return (f"the {method} back-end has no elastic link law (Scene.ea); use method='socp' (dead loads) or "
-                "'nlp' (conservative loads)")
+        return (f"the {method} back-end has no elastic link law (Scene.ea); use method='socp' (dead loads), "
+                "'nlp' (conservative loads) or 'equations' (any load)")
     return None
 
 

@@ -105,7 +105,7 @@ class EquationsBackend:
     supports_self_contact: ClassVar[bool] = True
 
     def applicable(self, problem: DiscreteProblem) -> str | None:
-        return beyond_scope(problem, "equations")
+        return beyond_scope(problem, "equations", elastic=True)
 
     def exact_for(self, problem: DiscreteProblem) -> str | None:
         if self.applicable(problem) is not None:

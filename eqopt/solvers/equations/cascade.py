@@ -81,10 +81,32 @@ def new_context(problem, options, warm=None, contact_pairs=None, depth: int = 0,
 #: by the pipeline's certificate check); its end is reported, not searched past
 WARM_ONLY: tuple[Strategy, ...] = (NewtonFromStart(StartKind.WARM),)
 
+#: elastic links (``problem.ea``): Newton (whose taut-link equation is the elastic law) from the starts that do
+#: not assume inextensibility; the zero-tension and shooting searches, the least squares and the certificate of
+#: non-existence are written for inextensible links and are not tried
+ELASTIC: tuple[Strategy, ...] = (
+    NewtonFromStart(StartKind.WARM),
+    NewtonFromStart(StartKind.DEAD_LOAD_SOCP),  # the elastic SOCP of the dead-load part
+    LoadContinuation(),
+    NewtonFromStart(StartKind.ARC, 0),          # (a line no longer than its chord: the chord)
+    NewtonFromStart(StartKind.ARC, 1),
+)
+
 
 def run_cascade(problem, options, warm, contact_pairs, depth: int, t0: float) -> RawSolution:
     """:data:`CASCADE`'s answer for one problem (:data:`WARM_ONLY` for ``restart=False`` with a warm start)."""
     context = new_context(problem, options, warm, contact_pairs, depth, t0)
+    if problem.ea is not None:
+        try:
+            return drive(problem, context, ELASTIC if options.restart or warm is None or warm.nodes is None
+                         else WARM_ONLY)
+        except RuntimeError:
+            return RawSolution(initial_guess(problem), np.zeros(problem.N), Status.NUMERICAL_ERROR,
+                               "no elastic start converged", context.iterations, time.perf_counter() - t0,
+                               "equations", evidence=Evidence(attempts=tuple(context.tried)),
+                               message="Newton with the elastic link law converged from none of its starts ("
+                                       + "; ".join(context.tried) + "); give a warm start from a nearby "
+                                       "solution, or a stiffer EA to continue from")
     if options.restart or warm is None or warm.nodes is None:
         return drive(problem, context)
     try:
