@@ -68,27 +68,34 @@ def register_obstacle(cls: type) -> type:
     is a new name and that every field declares its length power (:func:`dim`).  Registering
     the same class again (a re-imported module) replaces the entry.
     """
-    if not (isinstance(cls, type) and issubclass(cls, Obstacle)):
-        raise TypeError(f"register_obstacle: {cls!r} is not a subclass of eqopt Obstacle")
-    if not dataclasses.is_dataclass(cls) or not cls.__dataclass_params__.frozen:
-        raise TypeError(f"register_obstacle: {cls.__name__} must be a frozen dataclass (@dataclass(frozen=True))")
-    kind = getattr(cls, "kind", None)
-    if not isinstance(kind, str) or not kind:
-        raise TypeError(f"register_obstacle: {cls.__name__} must set the class attribute kind = '<name>'")
-    old = OBSTACLE_KINDS.get(kind)
-    if old is not None and (old.__module__, old.__qualname__) != (cls.__module__, cls.__qualname__):
-        raise ValueError(f"register_obstacle: the obstacle kind {kind!r} is already "
-                         f"{old.__module__}.{old.__qualname__}")
-    for f in dataclasses.fields(cls):
-        if "length_power" not in f.metadata:
-            raise TypeError(f"register_obstacle: field {cls.__name__}.{f.name} must declare how it scales, "
-                            f"e.g. {f.name}: float = dim(1)")
+    kind = check_kind_class(cls, Obstacle, OBSTACLE_KINDS, "register_obstacle", "obstacle kind")
     if cls.phi is Obstacle.phi:
         raise TypeError(f"register_obstacle: {cls.__name__} must define the static method phi(x, y, p)")
     cls.nlp_parameter_count = sum(2 if _is_point(f) else 1 for f in dataclasses.fields(cls))
     cls._ad_function = cls._phi_function = None
     OBSTACLE_KINDS[kind] = cls
     return cls
+
+
+def check_kind_class(cls, base: type, registry: dict, caller: str, what: str) -> str:
+    """The checks every registered kind class passes (obstacle kinds, row kinds): a frozen dataclass subclass
+    of ``base`` with a new ``kind`` name (or the same class again) whose fields declare their length power
+    (:func:`dim`); returns the name."""
+    if not (isinstance(cls, type) and issubclass(cls, base)):
+        raise TypeError(f"{caller}: {cls!r} is not a subclass of eqopt {base.__name__}")
+    if not dataclasses.is_dataclass(cls) or not cls.__dataclass_params__.frozen:
+        raise TypeError(f"{caller}: {cls.__name__} must be a frozen dataclass (@dataclass(frozen=True))")
+    kind = getattr(cls, "kind", None)
+    if not isinstance(kind, str) or not kind:
+        raise TypeError(f"{caller}: {cls.__name__} must set the class attribute kind = '<name>'")
+    old = registry.get(kind)
+    if old is not None and (old.__module__, old.__qualname__) != (cls.__module__, cls.__qualname__):
+        raise ValueError(f"{caller}: the {what} {kind!r} is already {old.__module__}.{old.__qualname__}")
+    for f in dataclasses.fields(cls):
+        if "length_power" not in f.metadata:
+            raise TypeError(f"{caller}: field {cls.__name__}.{f.name} must declare how it scales, "
+                            f"e.g. {f.name}: float = dim(1)")
+    return kind
 
 
 def obstacle_keys(kind: str) -> set[str]:

@@ -56,7 +56,7 @@ from typing import ClassVar
 import numpy as np
 
 from .. import tolerances as tol
-from .obstacle_base import Obstacle, ad_terms
+from .obstacle_base import Obstacle, ad_terms, check_kind_class
 from .validation import SceneError, real
 
 __all__ = ["RowKind", "RowBlock", "LinkRows", "PairRows", "LinkBlock", "ObstacleBlock", "PairBlock", "ConstraintRows", "UserBlock",
@@ -290,24 +290,11 @@ class ConstraintRows(RowBlock):
 
 def register_row_kind(cls: type) -> type:
     """Class decorator: register a user row kind under ``cls.kind`` (see the module docstring)."""
-    if not (isinstance(cls, type) and issubclass(cls, ConstraintRows)):
-        raise TypeError(f"register_row_kind: {cls!r} is not a subclass of eqopt ConstraintRows")
-    if not dataclasses.is_dataclass(cls) or not cls.__dataclass_params__.frozen:
-        raise TypeError(f"register_row_kind: {cls.__name__} must be a frozen dataclass (@dataclass(frozen=True))")
-    kind = getattr(cls, "kind", None)
-    if not isinstance(kind, str) or not kind:
-        raise TypeError(f"register_row_kind: {cls.__name__} must set the class attribute kind = '<name>'")
-    old = ROW_KINDS.get(kind)
-    if old is not None and (old.__module__, old.__qualname__) != (cls.__module__, cls.__qualname__):
-        raise ValueError(f"register_row_kind: the row kind {kind!r} is already {old.__module__}.{old.__qualname__}")
+    kind = check_kind_class(cls, ConstraintRows, ROW_KINDS, "register_row_kind", "row kind")
     if cls.arity not in (1, 2):
         raise TypeError(f"register_row_kind: {cls.__name__}.arity must be 1 or 2, got {cls.arity!r}")
     if not cls.multiplier:
         raise TypeError(f"register_row_kind: {cls.__name__} must say what its multiplier is (multiplier = '...')")
-    for f in dataclasses.fields(cls):
-        if "length_power" not in f.metadata:
-            raise TypeError(f"register_row_kind: field {cls.__name__}.{f.name} must declare how it scales, "
-                            f"e.g. {f.name}: float = dim(1)")
     if cls.g is ConstraintRows.g:
         raise TypeError(f"register_row_kind: {cls.__name__} must define the static method g(x, y, p)")
     cls.phi = staticmethod(cls.g)        # the obstacle base's AD machinery differentiates ``phi``
