@@ -3,8 +3,9 @@ package, through the row-kind protocol of :mod:`eqopt.constraints.rows`.
 
 Two kinds: a one-node bound on the sag ``y_i >= -depth`` (its multiplier: the bound's upward force on the
 node) and a two-node tie ``|r_a - r_b| <= length`` between two chosen nodes (its multiplier: the tie's
-tension).  They work in ``Scene``, in ``solve`` on the NLP back-end (``auto`` picks it), in the independent
-check, and in the constraint model's forms (numpy, AD, CasADi).
+tension).  They work in ``Scene``, in ``solve`` on the NLP back-end (``auto`` picks it for conservative loads)
+and the equations back-end (any load), in the Newton polish, in the independent check, and in the constraint
+model's forms (numpy, AD, CasADi).
 
 References: a sag bound at every interior node is the same constraint as a ground line at ``y = -depth``
 (a built-in obstacle, solved by another back-end and polished by Newton); the tie's geometry (its length
@@ -61,33 +62,43 @@ class Tie(ConstraintRows):
         return np.array([[round(self.a * N), round(self.b * N)]])
 
 
-def _scene(**kw):
+def _scene(load=None, **kw):
     base = dict(segments=40, self_contact=False)
     base.update(kw)
-    return Scene(1.5, (1.0, 0.0), Gravity(1.0), **base)
+    return Scene(1.5, (1.0, 0.0), Gravity(1.0) if load is None else load, **base)
 
 
 def test_sag_limit_equals_a_ground_line():
     """The bound at every interior node is the constraint of a ground line at y = -depth: the NLP with the
-    user rows and the built-in obstacle route (SOCP + Newton polish) must give the same state.  Tolerance
-    1e-6 x0 on nodes and 1e-5 relative on forces: the NLP answer is IPOPT's (tolerance 1e-9 on the scaled KKT
-    conditions, not polished); the two agree to ~1e-9 here, three orders below."""
+    user rows (polished by the Newton core, which takes user rows through their AD gradient and Hessian) and
+    the built-in obstacle route (SOCP + Newton polish) must give the same state: both are Newton states to
+    round-off (residual ~1e-14), so nodes agree to 1e-10 x0 and forces to 1e-8 relative (the conditioning of
+    the grounded run's contact forces, measured ~1e-12)."""
     depth = 0.3
     user = solve(_scene(constraints=[SagLimit(depth)]))
     ref = solve(_scene(ground=Ground(-depth)))
     assert user.success and ref.success, (user.message, ref.message)
-    assert user.method == "nlp" and "not polished" in user.evidence.polish.reason
-    np.testing.assert_allclose(user.nodes, ref.nodes, atol=1e-6)
-    np.testing.assert_allclose(user.tension, ref.tension, rtol=1e-5)
+    assert user.method == "nlp" and user.evidence.polish.accepted
+    np.testing.assert_allclose(user.nodes, ref.nodes, atol=1e-10)
+    np.testing.assert_allclose(user.tension, ref.tension, rtol=1e-8)
     on_ground = {oc.node: oc.force for oc in ref.obstacle_contacts}
     mine = {rf.nodes[0]: rf.force for rf in user.row_forces}
-    # rows at the touchdowns may carry an interior-point multiplier ~ mu / gap where the polished reference has
-    # none: compared in nodal loads (q l), to 1e-5 of one
-    assert len(on_ground) > 3
-    nodal = user.scene.load.scale * user.scene.link_length
-    for node in set(mine) | set(on_ground):
-        assert mine.get(node, 0.0) == pytest.approx(on_ground.get(node, 0.0), abs=1e-5 * nodal), node
+    assert set(mine) == set(on_ground) and len(mine) > 3
+    for node, f in on_ground.items():
+        assert mine[node] == pytest.approx(f, rel=1e-8)
     assert user.stability is None   # not assessed for user rows (says so by None)
+
+
+def test_non_conservative_load_on_the_equations_back_end():
+    """Gravity + wind (no potential: the NLP cannot) with the sag bound: auto takes the equations back-end,
+    whose Newton core takes the user rows; the state is the ground line's (both Newton states: 1e-10 x0)."""
+    from eqopt import Wind
+    load = Gravity(1.0) + Wind(0.4)
+    user = solve(_scene(load=load, constraints=[SagLimit(0.3)]))
+    ref = solve(_scene(load=load, ground=Ground(-0.3)))
+    assert user.success and ref.success and user.method == "equations", user.message
+    np.testing.assert_allclose(user.nodes, ref.nodes, atol=1e-10)
+    assert {rf.nodes[0] for rf in user.row_forces} == {oc.node for oc in ref.obstacle_contacts}
 
 
 def test_the_check_uses_the_row_forces():
@@ -153,9 +164,8 @@ def test_forms_agree():
 
 def test_other_back_ends_refuse_and_bad_input_is_named():
     sc = _scene(constraints=SagLimit(0.3))
-    for method in ("socp", "equations"):
-        with pytest.raises(ValueError, match="user constraint rows"):
-            solve(sc, method=method)
+    with pytest.raises(ValueError, match="user constraint rows"):
+        solve(sc, method="socp")
     with pytest.raises(SceneError, match="constraints"):
         _scene(constraints=[object()])
     with pytest.raises(SceneError, match="depth"):

@@ -133,6 +133,22 @@ class ConstraintSet:
         """One past the last self-contact row (the user rows follow)."""
         return self.pair_start + self.n_pairs
 
+    @property
+    def user_spans(self) -> list[tuple[int, int]]:
+        """(start, stop) of the user row blocks, in the order of ``problem.rows``."""
+        return [(lo, hi) for lo, hi, block in self.blocks if block.code == RowKind.USER]
+
+    def user_forces(self, lam: np.ndarray, active: np.ndarray) -> np.ndarray:
+        """(K, 3) rows (user block, row within the block, multiplier) of the active user rows."""
+        out = [(q, k - lo, lam[k]) for q, (lo, hi) in enumerate(self.user_spans)
+               for k in lo + np.flatnonzero(active[lo:hi])]
+        return np.array(out, dtype=float).reshape(-1, 3)
+
+    def user_row(self, block, row) -> np.ndarray:
+        """Row indices of (user block, row within the block) pairs."""
+        starts = np.array([lo for lo, _hi in self.user_spans], dtype=int)
+        return starts[np.asarray(block, dtype=int)] + np.asarray(row, dtype=int)
+
     def obstacle_row(self, node, k):
         """Row index of (interior node, obstacle k)."""
         return self.N + np.asarray(k, dtype=int) * (self.N - 1) + np.asarray(node, dtype=int) - 1

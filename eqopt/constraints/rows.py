@@ -43,8 +43,10 @@ The gradient and the Hessian come from CasADi automatic differentiation of ``g``
 base's machinery); the NLP takes the row as ``g / l >= 0`` (its multiplier ``-lam`` is
 ``lambda``); the independent check (:func:`eqopt.check.check_equilibrium`) adds the rows' forces
 ``lambda grad g`` to the nodal balance and measures their sign, feasibility and complementarity.
-The SOCP and the equations back-end do not take user rows (``applicable`` says so); the Newton
-polish and the stability analysis are skipped for scenes with them (the result says so).
+The Newton core takes them too (the polish, the equations back-end's Newton starts:
+``g / l = 0`` on active rows, the force ``lambda grad g`` with its Hessian in the Newton matrix).  The
+SOCP does not take user rows (``applicable`` says so); stability is not assessed for scenes with them
+(``stability is None``).
 """
 
 from __future__ import annotations

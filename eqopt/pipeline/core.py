@@ -22,7 +22,6 @@ from ..check import check_equilibrium, force_residual, link_measures
 from ..options import SolveOptions
 from ..regime import classify, detect_kinks
 from ..constraints.rows import UserBlock
-from ..evidence import PolishReport
 from ..result import Contact, Equilibrium, ObstacleContact, RowForce, SolverStats, Status
 from ..scene import Scene
 from ..solvers import REGISTRY, get_backend
@@ -111,12 +110,7 @@ def _solve_discrete(scene: Scene, options: SolveOptions, warm_start: Equilibrium
     # ~1e-13) gains nothing from the Newton steps; one that merely passes the check may (an
     # interior-point gap of 1e-9 at a tangential touchdown still moves nodes by ~1e-5).
     discrete = name != "continuum"  # the continuum answer has no lumped model to polish
-    if discrete and options.polish and problem.rows:
-        # the Newton core has rows for links, obstacles and pairs only (eqopt.solvers.newton)
-        raw = raw.with_(evidence=raw.evidence.replace(polish=PolishReport(
-            False, 0, 0, reason="not polished: the Newton core has no form for user constraint rows; the "
-                                "back-end's answer is checked as it is")))
-    elif discrete and options.polish and raw.status in (Status.SOLVED, Status.INACCURATE) \
+    if discrete and options.polish and raw.status in (Status.SOLVED, Status.INACCURATE) \
             and not _at_newton_accuracy(problem, raw):
         from ..solvers.newton import polish as newton_polish
         raw = newton_polish(problem, raw, options)
@@ -237,7 +231,7 @@ def _at_newton_accuracy(problem: DiscreteProblem, raw: RawSolution) -> bool:
     States with contacts are always polished: interior-point multipliers of nearly active contact
     rows (~mu / gap) are only sorted into active and inactive by the polish's active-set rounds.
     """
-    if np.asarray(raw.contacts).size or np.asarray(raw.obstacle_forces).size:
+    if np.asarray(raw.contacts).size or np.asarray(raw.obstacle_forces).size or np.asarray(raw.row_forces).size:
         return False
     nodes, T = np.asarray(raw.nodes, dtype=float), np.asarray(raw.tension, dtype=float)
     if nodes.shape != (problem.N + 1, 2) or T.shape != (problem.N,) or not np.all(np.isfinite(T)) \

@@ -81,10 +81,11 @@ def new_context(problem, options, warm=None, contact_pairs=None, depth: int = 0,
 #: by the pipeline's certificate check); its end is reported, not searched past
 WARM_ONLY: tuple[Strategy, ...] = (NewtonFromStart(StartKind.WARM),)
 
-#: elastic links (``problem.ea``): Newton (whose taut-link equation is the elastic law) from the starts that do
-#: not assume inextensibility; the zero-tension and shooting searches, the least squares and the certificate of
-#: non-existence are written for inextensible links and are not tried
-ELASTIC: tuple[Strategy, ...] = (
+#: elastic links (``problem.ea``) or user constraint rows (``problem.rows``): Newton (whose taut-link equation is
+#: the elastic law, and which takes user rows by their gradients) from the starts that do not assume an
+#: inextensible string with the built-in rows only; the zero-tension and shooting searches, the least squares
+#: and the certificate of non-existence are written for those and are not tried
+NEWTON_ONLY: tuple[Strategy, ...] = (
     NewtonFromStart(StartKind.WARM),
     NewtonFromStart(StartKind.DEAD_LOAD_SOCP),  # the elastic SOCP of the dead-load part
     LoadContinuation(),
@@ -96,17 +97,17 @@ ELASTIC: tuple[Strategy, ...] = (
 def run_cascade(problem, options, warm, contact_pairs, depth: int, t0: float) -> RawSolution:
     """:data:`CASCADE`'s answer for one problem (:data:`WARM_ONLY` for ``restart=False`` with a warm start)."""
     context = new_context(problem, options, warm, contact_pairs, depth, t0)
-    if problem.ea is not None:
+    if problem.ea is not None or problem.rows:
         try:
-            return drive(problem, context, ELASTIC if options.restart or warm is None or warm.nodes is None
+            return drive(problem, context, NEWTON_ONLY if options.restart or warm is None or warm.nodes is None
                          else WARM_ONLY)
         except RuntimeError:
             return RawSolution(initial_guess(problem), np.zeros(problem.N), Status.NUMERICAL_ERROR,
-                               "no elastic start converged", context.iterations, time.perf_counter() - t0,
+                               "no Newton start converged", context.iterations, time.perf_counter() - t0,
                                "equations", evidence=Evidence(attempts=tuple(context.tried)),
-                               message="Newton with the elastic link law converged from none of its starts ("
+                               message="Newton (elastic links / user rows) converged from none of its starts ("
                                        + "; ".join(context.tried) + "); give a warm start from a nearby "
-                                       "solution, or a stiffer EA to continue from")
+                                       "solution (or, elastic, a stiffer EA to continue from)")
     if options.restart or warm is None or warm.nodes is None:
         return drive(problem, context)
     try:
@@ -149,7 +150,7 @@ def solution(problem, found: Found, context: Context) -> RawSolution:
     for k in np.flatnonzero(out.active & (cons.kind != RowKind.LINK)):
         if cons.kind[k] == RowKind.PAIR:
             contacts.append((cons.a[k], cons.b[k], lam[k]))
-        else:
+        elif cons.kind[k] == RowKind.OBSTACLE:
             obst.append((cons.a[k], cons.b[k], lam[k]))
     evidence = Evidence(start=found.how, attempts=tuple(context.tried), newton_residual=float(out.residual),
                         active_links=int(np.sum(out.active[:N])),
@@ -163,4 +164,5 @@ def solution(problem, found: Found, context: Context) -> RawSolution:
                        "equations", energy=model_e,
                        contacts=np.array(contacts, dtype=float).reshape(-1, 3),
                        obstacle_forces=np.array(obst, dtype=float).reshape(-1, 3),
+                       row_forces=cons.user_forces(lam, out.active),
                        message=f"equilibrium found by {found.how}", evidence=evidence, warm=warm)

@@ -13,7 +13,7 @@ start) and the equations back-end run this loop, with the settings of
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -59,6 +59,8 @@ class NewtonResult:
     iterations: int
     residual: float
     message: str
+    #: (K, 3) rows (user block, row within it, multiplier) of the active user rows
+    row_forces: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     @staticmethod
     def from_rows(cons: ConstraintSet, nodes, lam, active, converged, iterations, residual, message):
@@ -70,7 +72,8 @@ class NewtonResult:
         for lo, hi in ((cons.pair_start, cons.pair_stop), (N, cons.pair_start)):   # pairs, obstacle rows
             rows = lo + np.flatnonzero(active[lo:hi])
             blocks.append(np.column_stack([cons.a[rows], cons.b[rows], lam[rows]]).astype(float).reshape(-1, 3))
-        return NewtonResult(nodes, T, blocks[0], blocks[1], converged, iterations, residual, message)
+        return NewtonResult(nodes, T, blocks[0], blocks[1], converged, iterations, residual, message,
+                            cons.user_forces(lam, active))
 
 
 def solve_constraints(problem, cons: ConstraintSet, nodes: np.ndarray, lam: np.ndarray, active: np.ndarray,
@@ -102,6 +105,9 @@ def _sign_errors(problem, cons: ConstraintSet, r, lam, active, options: NewtonOp
     for k, ob in enumerate(cons.obstacles):
         sl = slice(N + k * (N - 1), N + (k + 1) * (N - 1))
         viol[sl] = ~active[sl] & (ob.signed_distance(r[1:-1]) < -tol.CHECK_PENETRATION_RTOL * l)
+    if cons.size > cons.pair_stop:   # user rows: violated beyond the check's limit
+        user = slice(cons.pair_stop, cons.size)
+        viol[user] = ~active[user] & (cons.values(r)[user] < -tol.CHECK_PENETRATION_RTOL * l)
     if not (neg.any() or viol.any()):
         return neg, viol, []
     link = np.zeros(cons.size, dtype=bool)
@@ -109,6 +115,8 @@ def _sign_errors(problem, cons: ConstraintSet, r, lam, active, options: NewtonOp
     is_ob = cons.kind == RowKind.OBSTACLE
     names = [name for name, hit in (("negative_contact", neg & (cons.kind == RowKind.PAIR)),
                                     ("negative_obstacle", neg & is_ob), ("negative_tension", neg & link),
+                                    ("negative_row", neg & (cons.kind == RowKind.USER)),
+                                    ("row_violated", viol & (cons.kind == RowKind.USER)),
                                     ("penetration", viol & is_ob), ("stretched_slack", viol & link))
              if np.any(hit)]
     return neg, viol, sorted(names)
@@ -193,8 +201,9 @@ def solve_active_set(problem, nodes: np.ndarray, tension: np.ndarray, *, taut=No
 
 
 def rows_state(cons: ConstraintSet, tension, taut=None, pairs=None, pair_forces=None, obstacle_rows=None,
-               obstacle_forces=None) -> tuple[np.ndarray, np.ndarray]:
-    """(active mask, multipliers) of ``cons`` from taut links, pairs and (node, obstacle) rows with forces."""
+               obstacle_forces=None, user_rows=None) -> tuple[np.ndarray, np.ndarray]:
+    """(active mask, multipliers) of ``cons`` from taut links, pairs and (node, obstacle) rows with forces, and
+    ``user_rows`` (K, 3) (user block, row, multiplier)."""
     N = cons.N
     active = np.zeros(cons.size, dtype=bool)
     lam = np.zeros(cons.size)
@@ -217,4 +226,9 @@ def rows_state(cons: ConstraintSet, tension, taut=None, pairs=None, pair_forces=
         idx = cons.obstacle_row(o[ok, 0], o[ok, 1])
         active[idx] = True
         lam[idx] = f[ok]
+    if user_rows is not None and len(user_rows):
+        u = np.asarray(user_rows, dtype=float).reshape(-1, 3)
+        idx = cons.user_row(u[:, 0].astype(int), u[:, 1].astype(int))
+        active[idx] = True
+        lam[idx] = u[:, 2]
     return active, lam

@@ -48,7 +48,7 @@ class RoundsOutcome:
 
 def active_set_rounds(problem: DiscreteProblem, nodes: np.ndarray, tension: np.ndarray, taut: np.ndarray,
                       contacts: np.ndarray, obstacles: np.ndarray, *, max_iter: int = cfg.NEWTON.max_iter,
-                      max_rounds: int = cfg.POLISH.max_rounds) -> RoundsOutcome:
+                      max_rounds: int = cfg.POLISH.max_rounds, user_rows=None) -> RoundsOutcome:
     """The active-set loop (:data:`~.iteration.POLISH` settings) on an active set given as rows.
 
     ``contacts`` (K, 3) and ``obstacles`` (M, 3) rows (i, j | obstacle, starting force).  After
@@ -60,7 +60,7 @@ def active_set_rounds(problem: DiscreteProblem, nodes: np.ndarray, tension: np.n
     O = np.asarray(obstacles, dtype=float).reshape(-1, 3)
     cons = ConstraintSet.build(problem, C[:, :2].astype(int))
     active, lam = rows_state(cons, tension, np.asarray(taut, dtype=bool), C[:, :2].astype(int), C[:, 2],
-                             O[:, :2].astype(int), O[:, 2])
+                             O[:, :2].astype(int), O[:, 2], user_rows)
     options = POLISH if (max_iter, max_rounds) == (POLISH.max_iter, POLISH.max_rounds) else \
         replace(POLISH, max_iter=max_iter, max_rounds=max_rounds)
     out = active_set_loop(problem, cons, nodes, lam, active, options)
@@ -116,7 +116,9 @@ def polish(problem: DiscreteProblem, raw: RawSolution, options: SolveOptions) ->
         on = O[:, 1] == k
         gap_o[on] = problem.obstacles[k].signed_distance(nodes[O[on, 0].astype(int)])
     O = O[(O[:, 2] > f_min) & (O[:, 2] > gap_o)]
-    outcome = active_set_rounds(problem, nodes, T, taut, C, O)
+    U = np.asarray(raw.row_forces, dtype=float).reshape(-1, 3)
+    U = U[U[:, 2] > f_min]     # user rows (their gaps are the correction rounds' business)
+    outcome = active_set_rounds(problem, nodes, T, taut, C, O, user_rows=U)
     if outcome.accepted and _worse_geometry(problem, nodes, outcome.result.nodes):
         outcome = replace(outcome, accepted=False, reason=(
             "the polished state crosses itself or brings non-adjacent nodes closer than the contact distance "
@@ -130,7 +132,8 @@ def polish(problem: DiscreteProblem, raw: RawSolution, options: SolveOptions) ->
             status = Status.SOLVED
             message = (message + "; " if message else "") + "Newton polish restored full accuracy"
         return raw.with_(nodes=res.nodes, tension=res.tension, contacts=res.contact_forces,
-                         obstacle_forces=res.obstacle_forces, energy=energy, status=status, message=message,
+                         obstacle_forces=res.obstacle_forces, row_forces=res.row_forces, energy=energy,
+                         status=status, message=message,
                          polish_iterations=outcome.iterations, evidence=evidence)
     return raw.with_(polish_iterations=outcome.iterations, evidence=evidence)
 

@@ -21,6 +21,10 @@ Elastic links (``problem.ea`` finite): a taut link's equation is the law
 depends on its own tension, a diagonal entry ``-(1 + T_j / EA) / EA`` of the
 Newton matrix.  Slack links stay rows of the active-set test as before
 (``|d_j| <= l``, T = 0).
+
+Rows of user row kinds (:mod:`eqopt.constraints.rows`): their multipliers follow the obstacle forces
+among the unknowns, their equations are ``g / l = 0`` and their forces ``lambda grad g`` (the block's
+gradient and Hessian, by AD); with any of them active the matrix is factorised by the sparse LU.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ import threading
 
 import numpy as np
 
-from ...constraints import ConstraintSet, LinkRows, PairRows
+from ...constraints import ConstraintSet, LinkRows, PairRows, RowKind
 from .linalg import NewtonMatrix
 
 __all__ = ["ActiveSystem", "kkt_system"]
@@ -55,18 +59,24 @@ class ActiveSystem:
         self.load_ref = problem.l  # nodal load of a unit intensity (intensities are <= 1 when scaled)
         links = np.flatnonzero(act[:N])  # links come first and in order in a ConstraintSet
         self.taut = links
-        if cons.size > N:   # rows come in blocks: links, obstacles, pairs
+        us = np.zeros(0, dtype=int)
+        if cons.size > N:   # rows come in blocks: links, obstacles, pairs, user rows
             ob = N + np.flatnonzero(act[N:cons.pair_start])
             pr = cons.pair_start + np.flatnonzero(act[cons.pair_start:cons.pair_stop])
+            us = cons.pair_stop + np.flatnonzero(act[cons.pair_stop:])
             #: rows of ``cons`` of the multiplier unknowns, in unknown order
-            self.rows = np.concatenate([links, pr, ob])
+            self.rows = np.concatenate([links, pr, ob, us])
             self.pairs = np.column_stack([cons.a[pr], cons.b[pr]]).reshape(-1, 2).astype(int)
             self.obs = np.column_stack([cons.a[ob], cons.b[ob]]).reshape(-1, 2).astype(int)
         else:
             self.rows, self.pairs, self.obs = links, _EMPTY_PAIRS, _EMPTY_PAIRS
+        #: active user rows per block: (block, positions among the active user rows, nodes a, nodes b)
+        self.user_groups = [(blk, pos, cons.a[us[pos]], cons.b[us[pos]]) for lo, hi, blk in cons.blocks
+                            if blk.code == RowKind.USER and (pos := np.flatnonzero((us >= lo) & (us < hi))).size]
+        self.user_key = (us.tobytes(), cons.a[us].tobytes(), cons.b[us].tobytes())   # the pattern's user part
         self.nx = 2 * (N - 1)
-        self.m, self.K, self.M = self.taut.size, self.pairs.shape[0], self.obs.shape[0]
-        self.size = self.nx + self.m + self.K + self.M
+        self.m, self.K, self.M, self.U = self.taut.size, self.pairs.shape[0], self.obs.shape[0], us.size
+        self.size = self.nx + self.m + self.K + self.M + self.U
         # full coordinate index (2 * node + c) -> reduced unknown / force-row index, -1 for supports
         fmap = np.full(2 * (N + 1), -1, dtype=int)
         fmap[2:2 * N] = np.arange(self.nx)
@@ -85,7 +95,16 @@ class ActiveSystem:
         nodes[0], nodes[-1] = self.p.start, self.p.end
         nodes[1:-1] = z[:self.nx].reshape(-1, 2)
         a = self.nx
-        return nodes, z[a:a + self.m], z[a + self.m:a + self.m + self.K], z[a + self.m + self.K:]
+        o = a + self.m + self.K
+        return nodes, z[a:a + self.m], z[a + self.m:o], z[o:o + self.M]
+
+    def user_forces(self, z) -> np.ndarray:
+        """The multipliers of the active user rows (after the obstacle forces)."""
+        return z[self.size - self.U:]
+
+    def _user_pieces(self, nodes):
+        """Per group of active user rows: (group, g, grad on a, grad on b or None, Hessian blocks)."""
+        return [(grp, *grp[0].terms(nodes, grp[2], grp[3])) for grp in self.user_groups]
 
     def multipliers(self, z) -> np.ndarray:
         return z[self.nx:]
@@ -124,10 +143,18 @@ class ActiveSystem:
             np.add.at(R, self.pairs[:, 1], -f_c[:, None] * u)
         if self.M:
             np.add.at(R, self.obs[:, 0], f_o[:, None] * n_obs)
+        user = np.zeros(self.U)
+        if self.U:
+            f_u = self.user_forces(z)
+            for (_blk, pos, a, b), g, vA, vB, _H in self._user_pieces(nodes):
+                np.add.at(R, a, f_u[pos, None] * vA)
+                if vB is not None:
+                    np.add.at(R, b, f_u[pos, None] * vB)
+                user[pos] = g / self.l
         links = LinkRows.newton_equation(d, self.l) if self.ea is None else \
             0.5 * ((d[:, 0] ** 2 + d[:, 1] ** 2) / self.l ** 2 - (1.0 + T / self.ea) ** 2)
         return np.concatenate([R[1:-1].ravel() / self.load_ref, links,
-                               PairRows.newton_equation(rho, self.c_dist), dist / self.l])
+                               PairRows.newton_equation(rho, self.c_dist), dist / self.l, user])
 
     def _pattern(self):
         """Row/column indices of the position-independent part of the Newton matrix (built once).
@@ -176,6 +203,16 @@ class ActiveSystem:
             ocol = a + self.m + self.K + np.arange(self.M)
             colvecs(nd, ocol)
             rowvecs(ocol, nd)
+        for _blk, pos, na, nb in self.user_groups:
+            ucol = a + self.m + self.K + self.M + pos
+            if _blk.arity == 1:
+                blocks([(na, na)])
+                colvecs(na, ucol)
+                rowvecs(ucol, na)
+            else:
+                blocks([(na, na), (na, nb), (nb, na), (nb, nb)])
+                colvecs(na, ucol); colvecs(nb, ucol)
+                rowvecs(ucol, na); rowvecs(ucol, nb)
         r = np.concatenate([np.ravel(x) for x in R]) if R else np.zeros(0, int)
         c = np.concatenate([np.ravel(x) for x in C]) if C else np.zeros(0, int)
         gmap = np.concatenate([self.fmap, np.arange(self.size)])
@@ -186,7 +223,8 @@ class ActiveSystem:
     def jacobian(self, z) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The scaled Newton matrix as COO triplets (rows, cols, values; duplicates add up)."""
         if not hasattr(self, "_rows"):
-            key = (self.N, self.taut.tobytes(), self.pairs.tobytes(), self.obs.tobytes(), self.ea is None)
+            key = (self.N, self.taut.tobytes(), self.pairs.tobytes(), self.obs.tobytes(), self.ea is None,
+                   self.user_key)
             hit = _PATTERNS.get(key)
             if hit is None:
                 self._pattern()
@@ -211,6 +249,14 @@ class ActiveSystem:
             V += [Kc, -Kc, -Kc, Kc, s * u, -s * u, v / self.c_dist ** 2, -v / self.c_dist ** 2]
         if self.M:
             V += [(s * f_o)[:, None, None] * dn, s * n_obs, n_obs / self.l]   # d(f n)/dr = f dn/dr
+        if self.U:
+            f_u = self.user_forces(z)
+            for (blk, pos, _a, _b), _g, vA, vB, H in self._user_pieces(nodes):
+                W = (s * f_u[pos])[:, None, None] * H       # d(lambda grad g)/dr = lambda Hess g
+                if blk.arity == 1:
+                    V += [W, s * vA, vA / self.l]
+                else:
+                    V += [W, -W, -W, W, s * vA, s * vB, vA / self.l, vB / self.l]
         vals = np.concatenate([np.ravel(x) for x in V])[self._keep] if V else np.zeros(0)
         rows, cols = self._rows, self._cols
         # load Jacobian (position-dependent loads only)
@@ -231,7 +277,7 @@ class ActiveSystem:
         obstacle forces at node i, then the tension of link i, node i + 1, ...
         Self-contact pairs couple distant nodes, so they use the sparse LU instead.
         """
-        if self.K:
+        if self.K or self.U:
             return None
         nodes = np.arange(1, self.N, dtype=float)
         keys = np.concatenate([np.column_stack([nodes, nodes + 0.1]).ravel(), self.taut + 0.5,
