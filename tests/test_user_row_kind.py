@@ -199,3 +199,40 @@ def test_scaled_scene_keeps_the_rows():
     """Units: a scene scaled by 2 in length has the bound at twice the depth (a dim(1) field)."""
     sc = _scene(constraints=[SagLimit(0.3)]).scaled(2.0)
     assert sc.constraints[0].depth == pytest.approx(0.6)
+
+
+@register_row_kind
+@dataclass(frozen=True)
+class GuideX(ConstraintRows):
+    """An equality row (bilateral): the node nearest the fraction ``at`` of the length runs on the vertical
+    line x = ``x``; its multiplier (either sign) is the guide's horizontal push."""
+
+    kind = "test_guide_x"
+    multiplier = "horizontal push of the guide on the node"
+    bilateral = True
+    x: float = dim(1)
+    at: float = dim(0)
+
+    @staticmethod
+    def g(x, y, p):
+        return x - p[0]
+
+    def nodes(self, N):
+        return np.array([[round(self.at * N)]])
+
+
+def test_bilateral_guide():
+    """An equality row: the node sits on the line (1e-9 x0: IPOPT's and Newton's tolerance) and the guide's
+    push may point either way.  The NLP (equality constraint) and the equations back-end (Newton with the row
+    always active) are independent formulations: they agree to 1e-9 x0.  Pushing the node at s = L/4 to the
+    right of where it hangs freely takes a positive push, to the left a negative one."""
+    free = solve(_scene())
+    x_free = float(free.nodes[10, 0])
+    for shift, sign in ((0.05, 1.0), (-0.05, -1.0)):
+        sc = _scene(constraints=[GuideX(x_free + shift, 0.25)])
+        a, b = solve(sc, method="nlp"), solve(sc, method="equations")
+        assert a.success and b.success, (a.message, b.message)
+        assert abs(a.nodes[10, 0] - (x_free + shift)) < 1e-9
+        np.testing.assert_allclose(a.nodes, b.nodes, atol=1e-9)
+        assert len(a.row_forces) == 1 and np.sign(a.row_forces[0].force) == sign
+        assert b.row_forces[0].force == pytest.approx(a.row_forces[0].force, rel=1e-7)

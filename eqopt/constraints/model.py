@@ -82,6 +82,8 @@ class ConstraintSet:
     obstacles: tuple
     blocks: tuple = ()
     n_pairs: int = 0
+    #: rows that are equalities (bilateral user rows): always active, a multiplier of either sign
+    bilateral: np.ndarray | None = None
 
     @staticmethod
     def build(problem, contact_pairs: np.ndarray | None = None) -> "ConstraintSet":
@@ -111,9 +113,12 @@ class ConstraintSet:
             b.append(blk.b)
             blocks.append((at, at + len(blk.a), rows))
             at += len(blk.a)
+        bilateral = np.zeros(at, dtype=bool)
+        for lo, hi, block in blocks:
+            bilateral[lo:hi] = getattr(block, "bilateral", False)
         return ConstraintSet(np.concatenate(kinds).astype(int), np.concatenate(a).astype(int),
                              np.concatenate(b).astype(int), N, problem.l, D, tuple(problem.obstacles),
-                             tuple(blocks), len(pairs))
+                             tuple(blocks), len(pairs), bilateral if bilateral.any() else None)
 
     @property
     def size(self) -> int:

@@ -37,6 +37,8 @@ fields                 its data, each declared with :func:`~eqopt.constraints.ob
                        unknown.  Give nodes as a function of N (e.g. from fractions of the
                        length): the pipeline solves a scene at other N too (verdict, rtol)
 ``check_state``        optional: kind-specific failures of a state (a list of strings)
+``bilateral``          optional: True for an equality ``g = 0`` (a pin, a guide): its multiplier may
+                       have either sign, its rows are always active
 =====================  ==========================================================================
 
 The gradient and the Hessian come from CasADi automatic differentiation of ``g`` (the obstacle
@@ -237,6 +239,8 @@ class ConstraintRows(RowBlock):
     code = RowKind.USER
     kind: ClassVar[str] = ""
     arity: ClassVar[int] = 1
+    #: True: the rows are equalities g = 0 (multiplier of either sign, always active)
+    bilateral: ClassVar[bool] = False
     #: number of numbers in :meth:`parameters` (set by :func:`register_row_kind`)
     nlp_parameter_count: ClassVar[int] = 0
 
@@ -347,6 +351,9 @@ def user_row_measures(rows: ConstraintRows, nodes: np.ndarray, lam: np.ndarray, 
     np.add.at(F, blk.a, lam[:, None] * vA)
     if vB is not None:
         np.add.at(F, blk.b, lam[:, None] * vB)
+    if rows.bilateral:       # an equality: violated on either side, a multiplier of either sign
+        depth = float(np.max(np.abs(g), initial=0.0)) / l
+        return F, depth, 0.0, 0.0, list(rows.check_state(nodes, g, lam))
     depth = float(max(-np.min(g, initial=0.0), 0.0)) / l
     compl = float(np.max(np.maximum(lam, 0.0) * np.maximum(g, 0.0), initial=0.0)) / (t_ref * l)
     negative = float(max(-np.min(lam, initial=0.0), 0.0)) / t_ref

@@ -345,6 +345,9 @@ class NLPBackend:
         n_g = comp.n_links + comp.n_pairs + comp.n_inner * len(comp.obstacle_kinds) + comp.n_rows
         lbg = np.concatenate([np.full(comp.n_links, -np.inf), np.zeros(n_g - comp.n_links)])
         ubg = np.concatenate([np.zeros(comp.n_links), np.full(n_g - comp.n_links, np.inf)])
+        if comp.n_rows:   # bilateral user rows (g = 0) have an upper bound too
+            ubg[n_g - comp.n_rows:] = np.concatenate([np.where(r.bilateral, 0.0, np.inf) * np.ones(len(UserBlock(
+                r, problem.N).a)) for r in problem.rows])
         evidence = Evidence()
         t1 = time.perf_counter()
         out, native, iters = self._run(comp, "warm" if lam0 is not None else "cold", x0, lam0, p, lbg, ubg)
@@ -416,7 +419,7 @@ class NLPBackend:
         row_forces, k0 = [], 0
         for q, r in enumerate(problem.rows):   # a user row g / l >= 0: its multiplier is -lam
             m = len(UserBlock(r, N).a)
-            for i in np.flatnonzero(-lam_rows[k0:k0 + m] > active):
+            for i in np.flatnonzero((-lam_rows[k0:k0 + m] > active) | r.bilateral):
                 row_forces.append((q, i, float(-lam_rows[k0 + i])))
             k0 += m
 

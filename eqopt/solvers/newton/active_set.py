@@ -152,6 +152,8 @@ def active_set_loop(problem, cons: ConstraintSet, r0: np.ndarray, lam0: np.ndarr
     active = np.array(active0, dtype=bool)
     if options.sign_free:
         active[:problem.N] = True
+    if cons.bilateral is not None:   # equalities are always active
+        active |= cons.bilateral
     r, lam = r0, np.where(active, lam0, 0.0)
     total, seen, broke, resid = 0, set(), [], np.inf
     for rnd in range(1, options.max_rounds + 1):
@@ -164,6 +166,8 @@ def active_set_loop(problem, cons: ConstraintSet, r0: np.ndarray, lam0: np.ndarr
         if options.sign_free:
             return NewtonOutcome(r, lam, active, True, total, rnd, resid, "converged (sign-free)")
         neg, viol, broke = _sign_errors(problem, cons, r, lam, active, options, multiplier_scale)
+        if cons.bilateral is not None:   # an equality's multiplier has either sign
+            neg &= ~cons.bilateral
         if not np.any(neg) and not np.any(viol):
             if options.clip:
                 lam = np.where(active, np.maximum(lam, 0.0), 0.0)
