@@ -19,7 +19,7 @@ from .evidence import Evidence
 from .warm import WarmState
 
 __all__ = [
-    "Status", "Regime", "Residuals", "Contact", "ObstacleContact", "SolverStats", "Stability",
+    "Status", "Regime", "Residuals", "Contact", "ObstacleContact", "RowForce", "SolverStats", "Stability",
     "StabilityVerdict", "RegimeEvidence", "KinkDetail", "Equilibrium", "SolveError",
 ]
 
@@ -126,6 +126,18 @@ class ObstacleContact:
     obstacle: int
     force: float
     direction: tuple[float, float]  # the obstacle's push on the node (unit vector)
+
+
+@dataclass(frozen=True)
+class RowForce:
+    """The multiplier of one row of a user row kind: row ``row`` of ``scene.constraints[constraint]``, acting on
+    ``nodes``; ``force`` >= 0 is what the kind's ``multiplier`` says (its push on the nodes is
+    ``force * grad g``)."""
+
+    constraint: int
+    row: int
+    nodes: tuple[int, ...]
+    force: float
 
 
 @dataclass(frozen=True)
@@ -248,6 +260,8 @@ class Equilibrium:
     regime_evidence: RegimeEvidence = field(default_factory=RegimeEvidence)
     contacts: tuple[Contact, ...] = ()
     obstacle_contacts: tuple[ObstacleContact, ...] = ()
+    #: multipliers of the scene's user constraint rows (``Scene.constraints``), active rows only
+    row_forces: tuple[RowForce, ...] = ()
     stability: Stability | None = None
     message: str = ""
     evidence: Evidence = field(default_factory=Evidence)

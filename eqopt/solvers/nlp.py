@@ -9,8 +9,12 @@ Formulation (scaled units of :class:`~eqopt.solvers.base.DiscreteProblem`)::
                 n . (r_i - p) / l >= 0                 (half-planes, every interior node)
                 |r_i - m|^2 / R^2 - 1 >= 0             (disks, every interior node)
                 phi(r_i) / l >= 0                      (any other obstacle kind: its ``phi``)
+                g(r) / l >= 0                          (user row kinds, Scene.constraints: their ``g``)
 
-with ``A`` the shoelace area between string and chord.  The objective is
+with ``A`` the shoelace area between string and chord.  Elastic links (``Scene.ea``): the link
+extensions ``e_j >= 0`` are unknowns too, the link rows become ``|d_j|^2 / l^2 - (1 + e_j / l)^2 <= 0``
+and the energy gains ``sum_j EA e_j^2 / (2 l)`` (the SOCP's convex form, see :mod:`.conic`); the tension
+is ``2 lam_j |d_j| / l`` as below (= EA e_j / l on a taut link, 0 on a slack one).  The objective is
 divided by ``l`` so that its gradient (the nodal loads, O(l)) is O(1) and
 IPOPT's tolerance means the same thing for every N.
 
@@ -50,9 +54,10 @@ from . import settings as cfg
 from ..discrete import link_vectors
 from ..result import Status
 from ..constraints import OBSTACLE_KINDS, LinkRows, PairRows
+from ..constraints.rows import UserBlock
 from ..evidence import Evidence
 from ..warm import WarmState
-from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
+from .base import DiscreteProblem, RawSolution, SolveOptions, beyond_scope, elastic_energy, initial_guess
 from .ipopt import STATUS_MAP, ipopt_status, quiet_options  # noqa: F401 - STATUS_MAP re-exported
 
 __all__ = ["NLPBackend", "STATUS_MAP", "ipopt_status", "cold_guess", "cold_bulge"]
@@ -132,6 +137,8 @@ class _Compiled:
     n_inner: int
     base_opts: dict
     solvers: dict  # "cold" / "warm" -> casadi Function
+    n_rows: int = 0  # rows of user row kinds (after the obstacle rows)
+    elastic: bool = False  # link extensions e_j >= 0 follow the coordinates in x
 
     def solver(self, which: str):
         if which not in self.solvers:
@@ -143,10 +150,12 @@ class _Compiled:
         return self.solvers[which]
 
 
-def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions) -> _Compiled:
+def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions, rows: tuple = (),
+           elastic: bool = False) -> _Compiled:
     """Build the symbolic NLP for one structure: the load model's structure (its energy comes from
     :meth:`~eqopt.discrete.LoadModel.casadi_energy`), the contact pairs and the obstacle kinds.
-    Parameters: the load model's values, the right support, 1/l and the obstacle data."""
+    Parameters: the load model's values, the right support, 1/l, the obstacle data and the user rows' data
+    (``rows``: (row kind class, nodes a, nodes b) per user block)."""
     import casadi as ca
 
     N = model.segments
@@ -158,7 +167,10 @@ def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions) -> _Compile
     obs_syms = []
     for k, kind in enumerate(kinds):
         obs_syms.append(ca.SX.sym(f"ob{k}", OBSTACLE_KINDS[kind].nlp_parameter_count))
-    P = ca.vertcat(load_p, end, il, *obs_syms)
+    row_syms = [ca.SX.sym(f"row{k}", cls.nlp_parameter_count) for k, (cls, _a, _b) in enumerate(rows)]
+    ea = ca.SX.sym("ea", 1 if elastic else 0)
+    P = ca.vertcat(load_p, end, il, *obs_syms, *row_syms, ea)
+    ext = ca.SX.sym("e", N if elastic else 0)   # elastic link extensions
 
     zero = ca.SX(1, 1)  # the left support is the origin
     xv = ca.vertcat(zero, X[0::2], end[0])
@@ -167,7 +179,11 @@ def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions) -> _Compile
     f = model.casadi_energy(ca.horzcat(xv, yv), load_p) * il
 
     # the constraint model's NLP rows (eqopt.constraints): positive multiples of g_k
-    g = [LinkRows.nlp_row(dx, dy, il)]
+    if elastic:
+        f = f + 0.5 * ea * ca.sumsqr(ext) * (il * il)
+        g = [LinkRows.nlp_row(dx, dy, il) - (2 * ext * il + (ext * il) ** 2)]   # |d|^2/l^2 - (1 + e/l)^2
+    else:
+        g = [LinkRows.nlp_row(dx, dy, il)]
     if pairs:
         ii = [int(a) for a, _ in pairs]
         kk = [int(b) for _, b in pairs]
@@ -175,7 +191,9 @@ def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions) -> _Compile
     xin, yin = xv[1:-1], yv[1:-1]
     for kind, s in zip(kinds, obs_syms):
         g.append(OBSTACLE_KINDS[kind].nlp_row(xin, yin, s, il))
-    nlp = {"x": X, "p": P, "f": f, "g": ca.vertcat(*g)}
+    for (cls, a, b), s in zip(rows, row_syms):
+        g.append(cls.nlp_row(xv, yv, list(a), list(b), s, il))
+    nlp = {"x": ca.vertcat(X, ext), "p": P, "f": f, "g": ca.vertcat(*g)}
     base_opts = {
         **quiet_options(options.verbose),
         "calc_lam_p": False,  # parameter sensitivities are not used
@@ -185,7 +203,8 @@ def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions) -> _Compile
         # stretched by ~5e-9 l; a tighter relaxation keeps the answer at Newton accuracy
         "ipopt.bound_relax_factor": cfg.NLP.bound_relax,
     }
-    return _Compiled(nlp, N, len(pairs), kinds, n_in, base_opts, {})
+    return _Compiled(nlp, N, len(pairs), kinds, n_in, base_opts, {}, n_rows=sum(len(a) for _c, a, _b in rows),
+                     elastic=elastic)
 
 
 def _normalise_pairs(contact_pairs) -> tuple:
@@ -216,6 +235,9 @@ class NLPBackend:
 
     # ------------------------------------------------------------------
     def applicable(self, problem: DiscreteProblem) -> str | None:
+        beyond = beyond_scope(problem, "NLP", rows=True, elastic=True)
+        if beyond:
+            return beyond
         if not problem.model.is_conservative:
             from ..loads.registry import kind_names
             names = kind_names(t for t in problem.model.terms if not t.is_conservative)
@@ -232,11 +254,13 @@ class NLPBackend:
 
     def _compiled(self, problem: DiscreteProblem, pairs: tuple, options: SolveOptions) -> _Compiled:
         kinds = tuple(ob.kind for ob in problem.obstacles)
+        blocks = [UserBlock(r, problem.N) for r in problem.rows]
+        rows = tuple((type(b.rows), tuple(b.a.tolist()), tuple(b.b.tolist())) for b in blocks)
         key = (problem.model.structure_key(), pairs, kinds, float(options.tol), int(options.max_iter),
-               bool(options.verbose))
+               bool(options.verbose), rows, problem.ea is not None)
         comp = self._cache.get(key)
         if comp is None:
-            comp = _build(problem.model, pairs, kinds, options)
+            comp = _build(problem.model, pairs, kinds, options, rows, problem.ea is not None)
             self.builds += 1
             self._cache[key] = comp
             while len(self._cache) > CACHE_SIZE:
@@ -251,11 +275,29 @@ class NLPBackend:
         vals = [m.parameters(), np.asarray(problem.end, dtype=float), [1.0 / problem.l]]
         for ob in problem.obstacles:
             vals.append(ob.nlp_parameters())
+        for r in problem.rows:
+            vals.append(r.nlp_parameters())
+        if problem.ea is not None:
+            vals.append([problem.ea])
         return np.concatenate([np.asarray(v, dtype=float).ravel() for v in vals])
 
     # ------------------------------------------------------------------
+    @staticmethod
+    def _x0(problem, nodes: np.ndarray) -> np.ndarray:
+        """The NLP's start from node positions (N+1, 2): the interior coordinates, then with elastic links the
+        extensions ``max(|d_j| - l, 0)``."""
+        x = np.asarray(nodes, dtype=float)[1:-1].ravel()
+        if problem.ea is None:
+            return x
+        r = np.vstack([problem.start, x.reshape(-1, 2), problem.end])
+        return np.concatenate([x, np.maximum(np.hypot(*np.diff(r, axis=0).T) - problem.l, 0.0)])
+
     def _warm_point(self, problem, comp: _Compiled, pairs: tuple, warm: WarmState | None):
         """(x0, lam_g0 or None) from the warm state; lam_g0 None means a cold solve."""
+        x0, lam0 = self._warm_coordinates(problem, comp, pairs, warm)
+        return self._x0(problem, np.vstack([problem.start, x0.reshape(-1, 2), problem.end])), lam0
+
+    def _warm_coordinates(self, problem, comp: _Compiled, pairs: tuple, warm: WarmState | None):
         N = problem.N
         if warm is None or (warm.x is None and warm.nodes is None):
             return cold_guess(problem)[1:-1].ravel(), None
@@ -281,7 +323,7 @@ class NLPBackend:
         lam_obs = np.zeros(n_obs)
         if warm.obstacle_kinds == tuple(comp.obstacle_kinds) and warm.sized("lam_obs", n_obs) is not None:
             lam_obs = warm.sized("lam_obs", n_obs)
-        return x0, np.concatenate([lam_links, lam_pairs, lam_obs])
+        return x0, np.concatenate([lam_links, lam_pairs, lam_obs, np.zeros(comp.n_rows)])
 
     # ------------------------------------------------------------------
     def solve(self, problem: DiscreteProblem, options: SolveOptions, warm: WarmState | None = None,
@@ -300,22 +342,25 @@ class NLPBackend:
         comp.solver("warm" if lam0 is not None else "cold")  # build the IPOPT instance outside the timing
         setup = time.perf_counter() - t0
         p = self._params(problem)
-        n_g = comp.n_links + comp.n_pairs + comp.n_inner * len(comp.obstacle_kinds)
+        n_g = comp.n_links + comp.n_pairs + comp.n_inner * len(comp.obstacle_kinds) + comp.n_rows
         lbg = np.concatenate([np.full(comp.n_links, -np.inf), np.zeros(n_g - comp.n_links)])
         ubg = np.concatenate([np.zeros(comp.n_links), np.full(n_g - comp.n_links, np.inf)])
+        if comp.n_rows:   # bilateral user rows (g = 0) have an upper bound too
+            ubg[n_g - comp.n_rows:] = np.concatenate([np.where(r.bilateral, 0.0, np.inf) * np.ones(len(UserBlock(
+                r, problem.N).a)) for r in problem.rows])
         evidence = Evidence()
         t1 = time.perf_counter()
         out, native, iters = self._run(comp, "warm" if lam0 is not None else "cold", x0, lam0, p, lbg, ubg)
         total_iters = iters
         if lam0 is not None and ipopt_status(native) is not Status.SOLVED and options.restart:  # else: follow only
             evidence = evidence.replace(warm_retry=f"warm-started solve ended with {native}; retried from the cold start")
-            out, native, iters = self._run(comp, "cold", cold_guess(problem)[1:-1].ravel(), None, p, lbg, ubg)
+            out, native, iters = self._run(comp, "cold", self._x0(problem, cold_guess(problem)), None, p, lbg, ubg)
             total_iters += iters
         if problem.obstacles and ipopt_status(native) in (Status.INFEASIBLE, Status.NUMERICAL_ERROR) \
                 and (lam0 is None or evidence.warm_retry):
             # local infeasibility is often the start's side of an obstacle: try the arc on the other side
             other = -cold_bulge(problem)
-            out2, native2, iters2 = self._run(comp, "cold", cold_guess(problem, other)[1:-1].ravel(), None,
+            out2, native2, iters2 = self._run(comp, "cold", self._x0(problem, cold_guess(problem, other)), None,
                                               p, lbg, ubg)
             total_iters += iters2
             evidence = evidence.replace(bulge_retry=f"{native} from the {'arch' if other < 0 else 'sag'}; "
@@ -329,6 +374,8 @@ class NLPBackend:
     def _run(comp: _Compiled, which: str, x0, lam0, p, lbg, ubg):
         solver = comp.solver(which)
         args = {"x0": x0, "p": p, "lbg": lbg, "ubg": ubg}
+        if comp.elastic:   # x = coordinates (free), then the extensions >= 0
+            args["lbx"] = np.concatenate([np.full(2 * comp.n_inner, -np.inf), np.zeros(comp.n_links)])
         if lam0 is not None:
             args["lam_g0"] = lam0
             args["lam_x0"] = np.zeros_like(x0)
@@ -342,7 +389,7 @@ class NLPBackend:
 
     def _unpack(self, problem, comp, pairs, out, native, iters, solve_time, setup, evidence) -> RawSolution:
         N, l = problem.N, problem.l
-        x = np.asarray(out["x"], dtype=float).ravel()
+        x = np.asarray(out["x"], dtype=float).ravel()[:2 * (N - 1)]   # (elastic: the extensions follow)
         lam = np.asarray(out["lam_g"], dtype=float).ravel()
         nodes = np.vstack([problem.start, x.reshape(-1, 2), problem.end])
         d = link_vectors(nodes)
@@ -352,7 +399,8 @@ class NLPBackend:
         k0 = N
         lam_pairs = lam[k0:k0 + len(pairs)]
         k0 += len(pairs)
-        lam_obs = lam[k0:]
+        lam_obs = lam[k0:k0 + comp.n_inner * len(comp.obstacle_kinds)]
+        lam_rows = lam[k0 + lam_obs.size:]
         active = tol.ACTIVE_FORCE_NODAL * l  # scaled nodal load unit is q l = l
 
         contacts = []
@@ -368,6 +416,12 @@ class NLPBackend:
             F = ob.nlp_force(lm, nodes[1:-1], l)
             for node in np.flatnonzero(F > active):
                 obstacle_forces.append((node + 1, o, float(F[node])))
+        row_forces, k0 = [], 0
+        for q, r in enumerate(problem.rows):   # a user row g / l >= 0: its multiplier is -lam
+            m = len(UserBlock(r, N).a)
+            for i in np.flatnonzero((-lam_rows[k0:k0 + m] > active) | r.bilateral):
+                row_forces.append((q, i, float(-lam_rows[k0 + i])))
+            k0 += m
 
         status = ipopt_status(native)
         msg = ""
@@ -375,11 +429,12 @@ class NLPBackend:
             msg = f"CasADi/IPOPT raised: {out['error']}"
         if tension.size and np.min(tension) < -tol.CHECK_TENSION_RTOL * max(float(np.max(tension)), l):
             evidence = evidence.replace(negative_multiplier=float(np.min(tension)))
-        energy = float(problem.model.energy(nodes))
+        energy = elastic_energy(problem, nodes)
         warm = WarmState(x=x, lam_g=lam, lam_links=lam_links, contact_pairs=np.array(pairs, dtype=int).reshape(-1, 2),
                          lam_pairs=lam_pairs, lam_obs=lam_obs, obstacle_kinds=tuple(comp.obstacle_kinds))
         return RawSolution(nodes=nodes, tension=tension, status=status, native_status=native, iterations=iters,
                            solve_time=solve_time, solver="ipopt", setup_time=setup, energy=energy,
                            contacts=np.array(contacts, dtype=float).reshape(-1, 3),
                            obstacle_forces=np.array(obstacle_forces, dtype=float).reshape(-1, 3),
+                           row_forces=np.array(row_forces, dtype=float).reshape(-1, 3),
                            message=msg, evidence=evidence, warm=warm)

@@ -15,6 +15,16 @@ the obstacles' ``contact_terms``): links ``(|d_j|^2 / l^2 - 1) / 2 = 0``, pairs
 ``f n(r)`` along the obstacle's unit normal, whose derivative the kind gives).  Forces
 act along unit directions, the independent check's form, so a converged state
 satisfies the check's force balance to roundoff.
+
+Elastic links (``problem.ea`` finite): a taut link's equation is the law
+``(|d_j|^2 / l^2 - (1 + T_j / EA)^2) / 2 = 0`` (``|d_j| = l (1 + T_j / EA)``); it
+depends on its own tension, a diagonal entry ``-(1 + T_j / EA) / EA`` of the
+Newton matrix.  Slack links stay rows of the active-set test as before
+(``|d_j| <= l``, T = 0).
+
+Rows of user row kinds (:mod:`eqopt.constraints.rows`): their multipliers follow the obstacle forces
+among the unknowns, their equations are ``g / l = 0`` and their forces ``lambda grad g`` (the block's
+gradient and Hessian, by AD); with any of them active the matrix is factorised by the sparse LU.
 """
 
 from __future__ import annotations
@@ -23,7 +33,7 @@ import threading
 
 import numpy as np
 
-from ...constraints import ConstraintSet, LinkRows, PairRows
+from ...constraints import ConstraintSet, LinkRows, PairRows, RowKind
 from .linalg import NewtonMatrix
 
 __all__ = ["ActiveSystem", "kkt_system"]
@@ -45,21 +55,28 @@ class ActiveSystem:
         act = np.asarray(active, dtype=bool)
         N = problem.N
         self.p, self.N, self.l = problem, N, problem.l
+        self.ea = getattr(problem, "ea", None)    # elastic links: the law's compliance 1 / EA
         self.load_ref = problem.l  # nodal load of a unit intensity (intensities are <= 1 when scaled)
         links = np.flatnonzero(act[:N])  # links come first and in order in a ConstraintSet
         self.taut = links
-        if cons.size > N:   # rows come in blocks: links, obstacles, pairs
+        us = np.zeros(0, dtype=int)
+        if cons.size > N:   # rows come in blocks: links, obstacles, pairs, user rows
             ob = N + np.flatnonzero(act[N:cons.pair_start])
-            pr = cons.pair_start + np.flatnonzero(act[cons.pair_start:])
+            pr = cons.pair_start + np.flatnonzero(act[cons.pair_start:cons.pair_stop])
+            us = cons.pair_stop + np.flatnonzero(act[cons.pair_stop:])
             #: rows of ``cons`` of the multiplier unknowns, in unknown order
-            self.rows = np.concatenate([links, pr, ob])
+            self.rows = np.concatenate([links, pr, ob, us])
             self.pairs = np.column_stack([cons.a[pr], cons.b[pr]]).reshape(-1, 2).astype(int)
             self.obs = np.column_stack([cons.a[ob], cons.b[ob]]).reshape(-1, 2).astype(int)
         else:
             self.rows, self.pairs, self.obs = links, _EMPTY_PAIRS, _EMPTY_PAIRS
+        #: active user rows per block: (block, positions among the active user rows, nodes a, nodes b)
+        self.user_groups = [(blk, pos, cons.a[us[pos]], cons.b[us[pos]]) for lo, hi, blk in cons.blocks
+                            if blk.code == RowKind.USER and (pos := np.flatnonzero((us >= lo) & (us < hi))).size]
+        self.user_key = (us.tobytes(), cons.a[us].tobytes(), cons.b[us].tobytes())   # the pattern's user part
         self.nx = 2 * (N - 1)
-        self.m, self.K, self.M = self.taut.size, self.pairs.shape[0], self.obs.shape[0]
-        self.size = self.nx + self.m + self.K + self.M
+        self.m, self.K, self.M, self.U = self.taut.size, self.pairs.shape[0], self.obs.shape[0], us.size
+        self.size = self.nx + self.m + self.K + self.M + self.U
         # full coordinate index (2 * node + c) -> reduced unknown / force-row index, -1 for supports
         fmap = np.full(2 * (N + 1), -1, dtype=int)
         fmap[2:2 * N] = np.arange(self.nx)
@@ -78,7 +95,16 @@ class ActiveSystem:
         nodes[0], nodes[-1] = self.p.start, self.p.end
         nodes[1:-1] = z[:self.nx].reshape(-1, 2)
         a = self.nx
-        return nodes, z[a:a + self.m], z[a + self.m:a + self.m + self.K], z[a + self.m + self.K:]
+        o = a + self.m + self.K
+        return nodes, z[a:a + self.m], z[a + self.m:o], z[o:o + self.M]
+
+    def user_forces(self, z) -> np.ndarray:
+        """The multipliers of the active user rows (after the obstacle forces)."""
+        return z[self.size - self.U:]
+
+    def _user_pieces(self, nodes):
+        """Per group of active user rows: (group, g, grad on a, grad on b or None, Hessian blocks)."""
+        return [(grp, *grp[0].terms(nodes, grp[2], grp[3])) for grp in self.user_groups]
 
     def multipliers(self, z) -> np.ndarray:
         return z[self.nx:]
@@ -117,8 +143,18 @@ class ActiveSystem:
             np.add.at(R, self.pairs[:, 1], -f_c[:, None] * u)
         if self.M:
             np.add.at(R, self.obs[:, 0], f_o[:, None] * n_obs)
-        return np.concatenate([R[1:-1].ravel() / self.load_ref, LinkRows.newton_equation(d, self.l),
-                               PairRows.newton_equation(rho, self.c_dist), dist / self.l])
+        user = np.zeros(self.U)
+        if self.U:
+            f_u = self.user_forces(z)
+            for (_blk, pos, a, b), g, vA, vB, _H in self._user_pieces(nodes):
+                np.add.at(R, a, f_u[pos, None] * vA)
+                if vB is not None:
+                    np.add.at(R, b, f_u[pos, None] * vB)
+                user[pos] = g / self.l
+        links = LinkRows.newton_equation(d, self.l) if self.ea is None else \
+            0.5 * ((d[:, 0] ** 2 + d[:, 1] ** 2) / self.l ** 2 - (1.0 + T / self.ea) ** 2)
+        return np.concatenate([R[1:-1].ravel() / self.load_ref, links,
+                               PairRows.newton_equation(rho, self.c_dist), dist / self.l, user])
 
     def _pattern(self):
         """Row/column indices of the position-independent part of the Newton matrix (built once).
@@ -153,6 +189,8 @@ class ActiveSystem:
             tcol = a + np.arange(self.m)
             colvecs(j, tcol); colvecs(j + 1, tcol)
             rowvecs(tcol, j + 1); rowvecs(tcol, j)
+            if self.ea is not None:   # the law's own tension: one diagonal entry per taut link
+                R.append(off + tcol); C.append(off + tcol)
         if self.K:
             i, k = self.pairs[:, 0], self.pairs[:, 1]
             blocks([(i, i), (i, k), (k, i), (k, k)])
@@ -165,6 +203,16 @@ class ActiveSystem:
             ocol = a + self.m + self.K + np.arange(self.M)
             colvecs(nd, ocol)
             rowvecs(ocol, nd)
+        for _blk, pos, na, nb in self.user_groups:
+            ucol = a + self.m + self.K + self.M + pos
+            if _blk.arity == 1:
+                blocks([(na, na)])
+                colvecs(na, ucol)
+                rowvecs(ucol, na)
+            else:
+                blocks([(na, na), (na, nb), (nb, na), (nb, nb)])
+                colvecs(na, ucol); colvecs(nb, ucol)
+                rowvecs(ucol, na); rowvecs(ucol, nb)
         r = np.concatenate([np.ravel(x) for x in R]) if R else np.zeros(0, int)
         c = np.concatenate([np.ravel(x) for x in C]) if C else np.zeros(0, int)
         gmap = np.concatenate([self.fmap, np.arange(self.size)])
@@ -175,7 +223,8 @@ class ActiveSystem:
     def jacobian(self, z) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The scaled Newton matrix as COO triplets (rows, cols, values; duplicates add up)."""
         if not hasattr(self, "_rows"):
-            key = (self.N, self.taut.tobytes(), self.pairs.tobytes(), self.obs.tobytes())
+            key = (self.N, self.taut.tobytes(), self.pairs.tobytes(), self.obs.tobytes(), self.ea is None,
+                   self.user_key)
             hit = _PATTERNS.get(key)
             if hit is None:
                 self._pattern()
@@ -193,11 +242,21 @@ class ActiveSystem:
         if self.m:
             Kt = (s * T / ln)[:, None, None] * (eye - e[:, :, None] * e[:, None, :])
             V += [Kt, -Kt, -Kt, Kt, s * e, -s * e, d / self.l ** 2, -d / self.l ** 2]
+            if self.ea is not None:
+                V.append(-(1.0 + T / self.ea) / self.ea)
         if self.K:
             Kc = (s * f_c / rho)[:, None, None] * (eye - u[:, :, None] * u[:, None, :])
             V += [Kc, -Kc, -Kc, Kc, s * u, -s * u, v / self.c_dist ** 2, -v / self.c_dist ** 2]
         if self.M:
             V += [(s * f_o)[:, None, None] * dn, s * n_obs, n_obs / self.l]   # d(f n)/dr = f dn/dr
+        if self.U:
+            f_u = self.user_forces(z)
+            for (blk, pos, _a, _b), _g, vA, vB, H in self._user_pieces(nodes):
+                W = (s * f_u[pos])[:, None, None] * H       # d(lambda grad g)/dr = lambda Hess g
+                if blk.arity == 1:
+                    V += [W, s * vA, vA / self.l]
+                else:
+                    V += [W, -W, -W, W, s * vA, s * vB, vA / self.l, vB / self.l]
         vals = np.concatenate([np.ravel(x) for x in V])[self._keep] if V else np.zeros(0)
         rows, cols = self._rows, self._cols
         # load Jacobian (position-dependent loads only)
@@ -218,7 +277,7 @@ class ActiveSystem:
         obstacle forces at node i, then the tension of link i, node i + 1, ...
         Self-contact pairs couple distant nodes, so they use the sparse LU instead.
         """
-        if self.K:
+        if self.K or self.U:
             return None
         nodes = np.arange(1, self.N, dtype=float)
         keys = np.concatenate([np.column_stack([nodes, nodes + 0.1]).ravel(), self.taut + 0.5,
