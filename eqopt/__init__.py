@@ -23,14 +23,14 @@ __all__ = [
     "Scene", "SceneError", "Ground", "HalfPlane", "Disk", "Obstacle", "register_obstacle", "dim", "builtin_scene",
     "solve", "SolveOptions", "choose_method", "Equilibrium", "Status", "Regime", "SolveError",
 ]
-__all__ += ["sweep", "SweepResult", "grid"]
+__all__ += ["sweep", "SweepResult", "grid", "fold_curve"]
 
 
 def __getattr__(name: str):
-    """``eqopt.sweep``, ``eqopt.SweepResult`` and ``eqopt.grid`` come from :mod:`eqopt.continuation`,
+    """``eqopt.sweep``, ``eqopt.SweepResult``, ``eqopt.grid`` and ``eqopt.fold_curve`` come from :mod:`eqopt.continuation`,
     loaded on first use: importing the physics layers (``eqopt.loads``, ``eqopt.theory``, ...) never
     loads the sweep and file layers."""
-    if name in ("sweep", "SweepResult", "grid"):
+    if name in ("sweep", "SweepResult", "grid", "fold_curve"):
         from . import continuation
         return getattr(continuation, name)
     raise AttributeError(f"module 'eqopt' has no attribute {name!r}")
