@@ -1,0 +1,140 @@
+"""Hopf (flutter) points along traced branches (eqopt.continuation.hopf) and the bead model's linearisation.
+
+References, none taken from the code under test:
+
+* **Symmetry** (conservative g - h): the linearised force of weight and pressure is the Hessian of a
+  potential, so the reduced stiffness is symmetric to round-off and every nu is real: s is real or has
+  Re s = -gamma / 2, and no Hopf point can exist.  A zero crossing of max Re s there is a real eigenvalue
+  (the arch's symmetry-breaking branch point at h/g = L/x0 = 1.5: horizontal end tangents, exact for the
+  continuum; 1.49826 for N = 30).
+* **The quadratic eigenproblem's algebra**: at a damped Hopf point s = i omega solves
+  s^2 + gamma s + nu = 0, i.e. nu = omega^2 - i gamma omega: Re nu = omega^2 and |Im nu| = gamma omega
+  (checked to round-off), and a damped crossing needs (Im nu)^2 = gamma^2 Re nu > 0, so with
+  mass-proportional damping the damped Hopf point lies past the undamped flutter onset (Im nu = 0 there).
+* **Direct bead simulations** (eqopt.dynamics.simulate, an independent time integrator of the full
+  nonlinear bead model) on each side of the bead model's own damped Hopf point: the envelope of the deviation
+  from the bead equilibrium must decay on one side and grow on the other, at the linear rate Re s
+  (measured on g - p, L/x0 = 1.5, N = 50: -1.03 vs -1.00, -0.62 vs -0.52, +0.55 vs +0.60, +1.36 vs +1.34 at
+  p/g = 1.545, 1.535, 1.5175, 1.51; tolerance 0.2: the envelope is read from half-time windows of an
+  oscillation of period ~1.4, so its slope carries an error ~0.1).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import eqopt
+from eqopt.continuation import trace
+from eqopt.continuation.hopf import HopfKind, LinearModel, hopf_scan, linearise
+from eqopt.dynamics import DynamicsOptions, simulate
+from eqopt.dynamics.linear import bead_linearisation
+
+
+def arch(N=30, **load):
+    return eqopt.builtin_scene("tent").replace(segments=N, self_contact=False, load=eqopt.Load(g=1.0, **load))
+
+
+@pytest.fixture(scope="module")
+def pressure_arch():
+    # down from the inflated arch through its symmetry-breaking branch point at h/g = 1.5
+    return trace(arch(), "h", 2.5, 1.35, ds=0.05, ds_max=0.05, max_points=80, stability=False)
+
+
+def test_conservative_linearisation_is_symmetric(pressure_arch):
+    for p in pressure_arch.points[::4]:
+        K = linearise(p.equilibrium).stiffness
+        assert np.max(np.abs(K - K.T)) <= 1e-10 * np.max(np.abs(K))   # round-off of a symmetric assembly
+
+
+def test_no_hopf_point_for_gravity_and_pressure(pressure_arch):
+    assert pressure_arch.branch_points, pressure_arch.message
+    for damping in (0.0, None):
+        scan = hopf_scan(pressure_arch, damping)
+        assert not scan.points, [(p.kind, p.value) for p in scan.points]
+        assert np.all(scan.max_imag_nu <= 1e-8)                      # every nu real
+    # the damped test does cross zero - at the branch point, by a real eigenvalue (a divergence, not Hopf)
+    scan = hopf_scan(pressure_arch)
+    bp = pressure_arch.branch_points[0].value
+    assert len(scan.divergences) == 1 and abs(scan.divergences[0] - bp) < 0.05
+    assert abs(bp - 1.5) < 5e-3     # the discrete branch point: 1.49826 at N = 30, O(1/N^2) from 1.5
+
+
+@pytest.fixture(scope="module")
+def bridge_arch():
+    # the g - p arch from p/g = 1.6 down towards the upward wedge at p/g = L/x0 = 1.5 (N = 30)
+    return trace(arch(), "p", 1.6, 1.5, ds=0.01, ds_max=0.01, max_points=60, stability=False)
+
+
+@pytest.mark.parametrize("model", [LinearModel.INEXTENSIBLE, LinearModel.BEAD])
+def test_bridge_arch_has_a_damped_hopf_point(bridge_arch, model):
+    scan = hopf_scan(bridge_arch, model=model)          # the bead model's own damping, 2
+    assert scan.damping == DynamicsOptions().damping
+    assert len(scan.points) == 1, [(p.value, p.located) for p in scan.points]
+    hp = scan.points[0]
+    assert hp.kind is HopfKind.DAMPED and hp.located and 1.5 < hp.value < 1.6
+    # the trace points on either side decay / grow
+    lo, hi = hp.bracket
+    rates = dict(zip(scan.values, scan.growth_rate))
+    assert rates[lo] * rates[hi] < 0
+    # at the located point a pair sits on the imaginary axis: s = +-i omega, nu = omega^2 - i gamma omega
+    lin = linearise(hp.equilibrium, 2.0) if model is LinearModel.INEXTENSIBLE else \
+        bead_linearisation(hp.equilibrium.scene, hp.equilibrium.nodes)[0]
+    s = lin.eigenvalues()
+    assert abs(s[0].real) < 1e-6 * np.max(np.abs(s.imag))
+    assert hp.frequency == pytest.approx(abs(s[0].imag), rel=1e-9) and hp.frequency > 0
+    nu = lin.nu
+    k = int(np.argmin(np.abs(nu - (hp.frequency ** 2 - 2j * hp.frequency))))
+    assert abs(nu[k].real - hp.frequency ** 2) < 1e-6 * abs(nu[k])
+    assert abs(abs(nu[k].imag) - 2.0 * hp.frequency) < 1e-6 * abs(nu[k])
+
+
+@pytest.mark.parametrize("model", [LinearModel.INEXTENSIBLE, pytest.param(LinearModel.BEAD, marks=pytest.mark.slow)])
+def test_undamped_flutter_starts_before_the_damped_hopf_point(bridge_arch, model):
+    damped = hopf_scan(bridge_arch, model=model).points[0]
+    undamped = hopf_scan(bridge_arch, 0.0, model=model)
+    assert undamped.points and undamped.points[0].kind is HopfKind.UNDAMPED
+    onset = undamped.points[0]
+    # coming down in p/g the undamped system flutters first (mass-proportional damping stabilises)
+    assert onset.value > damped.value
+    assert onset.frequency > 0
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="TraceResult"):
+        hopf_scan("not a trace")
+    with pytest.raises(ValueError, match="damping"):
+        hopf_scan(trace(arch(10), "h", 2.5, 2.4, max_points=3, stability=False), -1.0)
+
+
+def _envelope_rate(eq, lin, Xb, T=6.0, amplitude=1e-4):
+    """(predicted max Re s, measured growth rate of the deviation from the bead equilibrium) of a bead run
+    started on the critical mode."""
+    s0 = lin.eigenvalues()[0]
+    ev, vec = np.linalg.eig(lin.stiffness / lin.mass)
+    mode = vec[:, int(np.argmin(np.abs(ev - (-s0 * s0 - lin.damping * s0))))].real.reshape(-1, 2)
+    X0 = Xb.copy()
+    X0[1:-1] += amplitude * mode / np.max(np.abs(mode))
+    dev = []
+    simulate(eq.scene, initial=X0, options=DynamicsOptions(max_time=T, min_time=T), max_time=T, record=False,
+             monitor=lambda st: dev.append((st.t, float(np.max(np.abs(st.X * st.x0 - Xb))))))
+    dev = np.array(dev)
+    starts = np.arange(0.0, T, 0.5)
+    w = np.array([dev[(dev[:, 0] >= a) & (dev[:, 0] < a + 0.5), 1].max() for a in starts])
+    ok = w < 1e-2                                          # the linear regime
+    return float(s0.real), float(np.polyfit(starts[ok] + 0.25, np.log(w[ok]), 1)[0])
+
+
+@pytest.mark.slow
+def test_bead_simulations_decay_and_grow_on_the_two_sides_of_the_hopf_point():
+    tr = trace(arch(50), "p", 1.56, 1.5, ds=0.01, ds_max=0.01, max_points=60, stability=False)
+    hp = hopf_scan(tr, model=LinearModel.BEAD).points[0]
+    assert hp.located and 1.51 < hp.value < 1.55
+    from eqopt.continuation.hopf import _resolve
+    a = tr.points[0]
+    for side in (+0.01, -0.01):
+        eq = _resolve(tr, hp.value + side, a.equilibrium, a.value, a.equilibrium, a.value)
+        lin, Xb = bead_linearisation(eq.scene, eq.nodes)
+        predicted, measured = _envelope_rate(eq, lin, Xb)
+        assert (predicted < 0) == (side > 0) and (measured < 0) == (side > 0), (side, predicted, measured)
+        assert abs(measured - predicted) < 0.2, (side, predicted, measured)
