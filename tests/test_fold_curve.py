@@ -29,7 +29,7 @@ from scipy.optimize import minimize_scalar
 
 import eqopt
 from eqopt.continuation import trace
-from eqopt.continuation.fold_curve import FoldCurveStatus, fold_curve
+from eqopt.continuation.fold_continuation import FoldCurveStatus, fold_curve
 
 Y0 = 0.1
 

@@ -27,8 +27,8 @@ import pytest
 import eqopt
 from eqopt.continuation import trace
 from eqopt.continuation.hopf import HopfKind, LinearModel, hopf_scan, linearise
-from eqopt.dynamics import DynamicsOptions, simulate
-from eqopt.dynamics.linear import bead_linearisation
+from eqopt.dynamics import DynamicsOptions
+from eqopt.dynamics.linear import bead_linearisation, simulated_growth
 
 
 def arch(N=30, **load):
@@ -107,34 +107,13 @@ def test_bad_input():
         hopf_scan(trace(arch(10), "h", 2.5, 2.4, max_points=3, stability=False), -1.0)
 
 
-def _envelope_rate(eq, lin, Xb, T=6.0, amplitude=1e-4):
-    """(predicted max Re s, measured growth rate of the deviation from the bead equilibrium) of a bead run
-    started on the critical mode."""
-    s0 = lin.eigenvalues()[0]
-    ev, vec = np.linalg.eig(lin.stiffness / lin.mass)
-    mode = vec[:, int(np.argmin(np.abs(ev - (-s0 * s0 - lin.damping * s0))))].real.reshape(-1, 2)
-    X0 = Xb.copy()
-    X0[1:-1] += amplitude * mode / np.max(np.abs(mode))
-    dev = []
-    simulate(eq.scene, initial=X0, options=DynamicsOptions(max_time=T, min_time=T), max_time=T, record=False,
-             monitor=lambda st: dev.append((st.t, float(np.max(np.abs(st.X * st.x0 - Xb))))))
-    dev = np.array(dev)
-    starts = np.arange(0.0, T, 0.5)
-    w = np.array([dev[(dev[:, 0] >= a) & (dev[:, 0] < a + 0.5), 1].max() for a in starts])
-    ok = w < 1e-2                                          # the linear regime
-    return float(s0.real), float(np.polyfit(starts[ok] + 0.25, np.log(w[ok]), 1)[0])
-
-
 @pytest.mark.slow
 def test_bead_simulations_decay_and_grow_on_the_two_sides_of_the_hopf_point():
     tr = trace(arch(50), "p", 1.56, 1.5, ds=0.01, ds_max=0.01, max_points=60, stability=False)
     hp = hopf_scan(tr, model=LinearModel.BEAD).points[0]
     assert hp.located and 1.51 < hp.value < 1.55
-    from eqopt.continuation.hopf import _resolve
-    a = tr.points[0]
-    for side in (+0.01, -0.01):
-        eq = _resolve(tr, hp.value + side, a.equilibrium, a.value, a.equilibrium, a.value)
-        lin, Xb = bead_linearisation(eq.scene, eq.nodes)
-        predicted, measured = _envelope_rate(eq, lin, Xb)
+    for side in (+0.015, -0.015):   # the trace points nearest to 0.015 above / below the Hopf point
+        eq = min(tr.points, key=lambda p: abs(p.value - (hp.value + side))).equilibrium
+        predicted, measured = simulated_growth(eq.scene, eq.nodes)
         assert (predicted < 0) == (side > 0) and (measured < 0) == (side > 0), (side, predicted, measured)
         assert abs(measured - predicted) < 0.2, (side, predicted, measured)

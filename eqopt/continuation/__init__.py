@@ -11,7 +11,7 @@ Both are application layers on top of :func:`eqopt.solve`; nothing below them im
 from .grids import GridResult, grid, load_grid
 from .sweeps import PARAMETERS, SweepPoint, SweepResult, load_sweep, scene_at, sweep
 from .arclength import TraceResult, trace
-from .fold_curve import FoldCurve, fold_curve
+from .fold_continuation import FoldCurve, fold_curve
 
 __all__ = ["sweep", "SweepResult", "SweepPoint", "load_sweep", "scene_at", "PARAMETERS", "grid", "GridResult",
            "load_grid", "fold_curve", "FoldCurve"]

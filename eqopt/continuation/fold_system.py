@@ -40,7 +40,7 @@ from ..solvers.newton import ActiveSystem
 from .bordered import FD_STEP
 from .sweeps import scene_at
 
-__all__ = ["Plane", "FoldSystem", "fold_vectors", "fold_tangent", "HESSIAN_STEP"]
+__all__ = ["Plane", "FoldSystem", "Triplets", "fold_vectors", "fold_tangent", "HESSIAN_STEP"]
 
 #: step of the central difference of J along the null vector v (largest |e v| component): truncation
 #: O(e^2) of a smooth R, round-off ~ eps |J| / e ~ 1e-10 relative: g_z is then good to ~1e-9, far more than
@@ -83,10 +83,9 @@ class Plane:
         prob, cons = self.at(a, b)
         return ActiveSystem(prob, cons, active)
 
-    def jacobian(self, z, a, b, active) -> sp.csc_matrix:
+    def jacobian(self, z, a, b, active) -> "Triplets":
         sysm = self.system(a, b, active)
-        r, c, v = sysm.jacobian(z)
-        return sp.csc_matrix((v, (r, c)), shape=(sysm.size,) * 2)
+        return Triplets(*sysm.jacobian(z), sysm.size)
 
     def steps(self, a: float, b: float) -> tuple[float, float]:
         """Central-difference steps in a and b (:data:`~eqopt.continuation.bordered.FD_STEP` relative)."""
@@ -100,15 +99,40 @@ class Plane:
         return Ra, Rb
 
 
-def _bordered(J: sp.csc_matrix, B: np.ndarray, C: np.ndarray) -> sp.csc_matrix:
-    n = J.shape[0]
-    return sp.bmat([[J, sp.csc_matrix(B.reshape(n, 1))], [sp.csc_matrix(C.reshape(1, n)), None]], format="csc")
+class Triplets:
+    """A sparse n x n matrix as COO triplets (duplicates add up), with the products the fold system needs
+    (no sparse-matrix construction: scipy's costs more than the products at these sizes)."""
+
+    def __init__(self, rows, cols, vals, n):
+        self.rows, self.cols, self.vals, self.n = rows, cols, vals, n
+
+    def matvec(self, x: np.ndarray) -> np.ndarray:
+        return np.bincount(self.rows, self.vals * x[self.cols], self.n)
+
+    def rmatvec(self, y: np.ndarray) -> np.ndarray:
+        return np.bincount(self.cols, self.vals * y[self.rows], self.n)
+
+    def toarray(self) -> np.ndarray:
+        out = np.zeros((self.n, self.n))
+        np.add.at(out, (self.rows, self.cols), self.vals)
+        return out
+
+    def bordered(self, cols: np.ndarray, rows: np.ndarray) -> sp.csc_matrix:
+        """``[[J, cols], [rows, 0]]`` (csc): ``cols`` (n, k) extra columns, ``rows`` (k', n + k) extra rows."""
+        n, k = self.n, cols.shape[1]
+        m = rows.shape[0]
+        cr, cc = np.meshgrid(np.arange(n), np.arange(k), indexing="ij")
+        rr, rc = np.meshgrid(np.arange(m), np.arange(rows.shape[1]), indexing="ij")
+        r = np.concatenate([self.rows, cr.ravel(), n + rr.ravel()])
+        c = np.concatenate([self.cols, n + cc.ravel(), rc.ravel()])
+        v = np.concatenate([self.vals, cols.ravel(), rows.ravel()])
+        return sp.csc_matrix((v, (r, c)), shape=(n + m, n + k))
 
 
-def fold_vectors(J: sp.csc_matrix, B: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+def fold_vectors(J: Triplets, B: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     """(v, w, g): right and left vectors and the test function of the bordered system (module docstring)."""
-    n = J.shape[0]
-    lu = spla.splu(_bordered(J, B, C))
+    n = J.n
+    lu = spla.splu(J.bordered(B.reshape(n, 1), np.append(C, 0.0).reshape(1, n + 1)))
     e = np.zeros(n + 1)
     e[-1] = 1.0
     x, y = lu.solve(e), lu.solve(e, trans="T")
@@ -148,11 +172,10 @@ class FoldSystem:
 
     def jacobian(self, u: np.ndarray):
         J, Ra, Rb, grow, _v, _w, _g = self.rows(u)
-        n = J.shape[0]
-        Jc = J.tocoo()
-        rows = np.concatenate([Jc.row, np.arange(n), np.arange(n), np.full(n + 2, n), np.full(n + 2, n + 1)])
-        cols = np.concatenate([Jc.col, np.full(n, n), np.full(n, n + 1), np.arange(n + 2), np.arange(n + 2)])
-        return rows, cols, np.concatenate([Jc.data, Ra, Rb, grow, self.w * self.t])
+        n = J.n
+        rows = np.concatenate([J.rows, np.arange(n), np.arange(n), np.full(n + 2, n), np.full(n + 2, n + 1)])
+        cols = np.concatenate([J.cols, np.full(n, n), np.full(n, n + 1), np.arange(n + 2), np.arange(n + 2)])
+        return rows, cols, np.concatenate([J.vals, Ra, Rb, grow, self.w * self.t])
 
     def band_order(self):
         return None  # two dense border rows: sparse LU
@@ -167,10 +190,11 @@ def fold_rows(plane: Plane, active, u, B, C) -> tuple:
     J = plane.jacobian(z, a, b, active)
     v, w, g = fold_vectors(J, B, C)
     e = HESSIAN_STEP / max(float(np.max(np.abs(v))), 1e-300)
-    gz = -(plane.jacobian(z + e * v, a, b, active).T @ w - plane.jacobian(z - e * v, a, b, active).T @ w) / (2 * e)
+    gz = -(plane.jacobian(z + e * v, a, b, active).rmatvec(w) - plane.jacobian(z - e * v, a, b, active).rmatvec(w)) \
+        / (2 * e)
     da, db = plane.steps(a, b)
-    ga = -w @ ((plane.jacobian(z, a + da, b, active) - plane.jacobian(z, a - da, b, active)) @ v) / (2 * da)
-    gb = -w @ ((plane.jacobian(z, a, b + db, active) - plane.jacobian(z, a, b - db, active)) @ v) / (2 * db)
+    ga = -w @ (plane.jacobian(z, a + da, b, active).matvec(v) - plane.jacobian(z, a - da, b, active).matvec(v)) / (2 * da)
+    gb = -w @ (plane.jacobian(z, a, b + db, active).matvec(v) - plane.jacobian(z, a, b - db, active).matvec(v)) / (2 * db)
     Ra, Rb = plane.d_residual(z, a, b, active)
     return J, Ra, Rb, np.concatenate([gz, [ga, gb]]), v, w, g
 
@@ -178,9 +202,8 @@ def fold_rows(plane: Plane, active, u, B, C) -> tuple:
 def fold_tangent(plane: Plane, active, u, B, C, t_prev, wts) -> np.ndarray:
     """Unit tangent (weighted norm, ``t . wts t_prev > 0``) of the fold curve at ``u``."""
     J, Ra, Rb, grow, _v, _w, _g = fold_rows(plane, active, u, B, C)
-    n = J.shape[0]
-    A = sp.vstack([sp.hstack([J, sp.csc_matrix(np.column_stack([Ra, Rb]))]),
-                   sp.csc_matrix(np.vstack([grow, wts * t_prev]))], format="csc")
+    n = J.n
+    A = J.bordered(np.column_stack([Ra, Rb]), np.vstack([grow, wts * t_prev]))
     rhs = np.zeros(n + 2)
     rhs[-1] = 1.0
     t = spla.splu(A).solve(rhs)

@@ -24,15 +24,19 @@ point, s = 0) - no Hopf point can occur.
   divergence, the trace's fold or branch point, not reported as Hopf);
 * undamped (``damping=0``): ``s = +- sqrt(-nu)`` lies on the imaginary axis while every ``nu`` is real and
   positive; flutter starts where two real ``nu`` meet and leave the real axis as a complex pair (frequency
-  coalescence; Ziegler's circulatory flutter).  Test function: ``min_k Re (nu_{k+1} - nu_k)^2`` over the
-  ``nu`` sorted by real part, relative to the pair's ``max |nu|^2`` - the squared gap of the closest pair, positive while
-  they are real and distinct, ``-4 (Im nu)^2`` once they are a complex pair, zero at the coalescence.
+  coalescence; Ziegler's circulatory flutter).  Test: +1 while every ``nu`` is real (|Im nu| <= COMPLEX_RTOL
+  |nu|) and positive, -1 otherwise, bisected; the crossing is a flutter onset when the unstable side has a
+  complex pair, else a divergence (a real nu through 0).
 
-A sign change between two points of the trace is located by regula falsi in the parameter
-(:func:`~eqopt.continuation.locate.bracket_root`), each evaluation an equilibrium re-solved at fixed
-parameter from the interpolated bracketing states (Newton on the active links); the frequency reported is
-``Im s`` at the crossing (damped) or ``sqrt(nu)`` of the coalescing pair (undamped).  States with
-self-contacts or obstacle contacts are scanned, but their crossings are only bracketed, not located.
+A sign change between two points of the trace is located by regula falsi (damped;
+:func:`~eqopt.continuation.locate.bracket_root`) or bisection (undamped) in the fraction along the chord
+between the two points, each evaluation a state of the traced branch on the hyperplane across the chord
+there (the trace's bordered corrector: it stays on the traced branch, also near a fold); the frequency reported is
+``Im s`` at the crossing (damped) or ``sqrt(Re nu)`` of the coalescing pair (undamped).  Each crossing
+carries ``sensitivity`` (how far round-off-size perturbations move the growth rate: near the g - p wedge the
+non-symmetric K is nearly defective, eigenvector condition numbers up to 1e16) and ``uncertainty`` (that
+spread over the rate's slope: how far round-off can move the crossing).  States with self-contacts or
+obstacle contacts are scanned, but their crossings are only bracketed, not located.
 """
 
 from __future__ import annotations
@@ -47,12 +51,12 @@ from ..dynamics.model import load_scale
 from ..dynamics.linear import COMPLEX_RTOL, Linearisation, bead_linearisation
 from ..dynamics.options import DynamicsOptions
 from ..result import Equilibrium
-from ..solvers.newton import NewtonOptions, solve_constraints
+from ..solvers.newton import NewtonOptions, iterate
 from ..stability import reduced_stiffness
-from .bordered import Family
+from .bordered import Bordered, Family, weights
 from .branches import TraceResult
 from .locate import bracket_root
-from .sweeps import scene_at
+from .sweeps import parameter_value, scene_at
 
 __all__ = ["linearise", "LinearModel", "hopf_scan", "HopfScan", "HopfPoint", "HopfKind", "IMAG_RTOL", "COMPLEX_RTOL"]
 
@@ -60,9 +64,14 @@ __all__ = ["linearise", "LinearModel", "hopf_scan", "HopfScan", "HopfPoint", "Ho
 #: largest |s| of the spectrum: round-off of the dense eigensolver is ~1e-13 relative, an oscillatory
 #: crossing has |Im s| = omega of the order of the lowest frequencies (>= 1e-3 relative at N <= 400)
 IMAG_RTOL = 1e-8
-#: the undamped onset is bisected to this width in the parameter (relative to max(1, |value|))
-BISECT_RTOL = 1e-9
+#: the undamped onset is bisected to this width in chord fraction between two trace points (steps of ~0.01
+#: in the parameter: ~1e-11 there, far below the onset's sensitivity to the discretisation)
+BISECT_STEP = 1e-9
 _RESOLVE = NewtonOptions(max_iter=20)
+#: a crossing counts as reliable when round-off-size perturbations of the spectrum (which move the growth rate
+#: by ~1e-12 for a well-conditioned spectrum, by 1e-4 .. 0.3 near a nearly defective cluster) move it by less
+#: than this fraction of the bracketing trace step
+RELIABLE_FRACTION = 0.1
 
 
 class LinearModel(str, Enum):
@@ -98,8 +107,19 @@ class HopfPoint:
     damping: float
     bracket: tuple[float, float]
     located: bool
+    #: spread of max Re s at the point under round-off-size perturbations (Linearisation.sensitivity)
+    sensitivity: float = 0.0
     mode: np.ndarray | None = field(default=None, repr=False)
     equilibrium: Equilibrium | None = field(default=None, repr=False)
+
+    #: how far round-off can move the crossing: sensitivity / |d(max Re s)/d parameter| over the bracket
+    uncertainty: float = 0.0
+
+    @property
+    def reliable(self) -> bool:
+        """Whether round-off leaves the crossing inside a tenth of its bracket (RELIABLE_FRACTION): near a
+        cluster of nearly defective eigenvalues it does not, and the location is only known to ``uncertainty``."""
+        return self.uncertainty <= RELIABLE_FRACTION * abs(self.bracket[1] - self.bracket[0])
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,7 +131,8 @@ class HopfScan:
     model: LinearModel
     values: np.ndarray          # the parameter at each trace point
     growth_rate: np.ndarray     # max Re s at each point
-    max_imag_nu: np.ndarray     # max |Im nu| / max |nu| at each point (0: all real)
+    max_imag_nu: np.ndarray     # max |Im nu| / |nu| at each point (0: all real)
+    sensitivity: np.ndarray     # spread of max Re s under round-off-size perturbations at each point
     points: tuple[HopfPoint, ...]
     divergences: tuple[float, ...]   # parameter brackets' mid-values where a real s crosses 0 (folds / branch points)
 
@@ -125,24 +146,49 @@ class HopfScan:
         return bool(self.points)
 
 
-def _resolve(tr: TraceResult, value: float, a: Equilibrium, va: float, b: Equilibrium, vb: float) -> Equilibrium | None:
-    """The equilibrium at ``value`` from states ``a`` (at ``va``) and ``b`` (at ``vb``) interpolated to it
-    (Newton on the active links at fixed parameter); None for contact states or when Newton fails."""
-    if a is None or b is None or a.contacts or a.obstacle_contacts or b.contacts or b.obstacle_contacts:
-        return None
-    f = 0.0 if vb == va else (value - va) / (vb - va)
-    fam = Family(tr.scene, tr.parameter)
-    prob, cons = fam.at(value)
-    x0, N = tr.scene.x0, prob.N
-    nodes = ((1 - f) * a.nodes + f * b.nodes) / x0
-    lam = np.zeros(cons.size)
-    lam[:N] = ((1 - f) * a.tension + f * b.tension) / (fam.q * x0)
-    active = np.zeros(cons.size, dtype=bool)
-    active[:N] = np.hypot(*np.diff(a.nodes / x0, axis=0).T) >= prob.l * (1 - tol.SLACK_RTOL)
-    r, lam, run = solve_constraints(prob, cons, nodes, lam, active, _RESOLVE)
-    if not run.converged:
-        return None
-    return replace(a, scene=scene_at(tr.scene, tr.parameter, value), nodes=r * x0, tension=lam[:N] * fam.q * x0)
+class _Chord:
+    """States on the traced branch between points i and i + 1: the trace's bordered corrector
+    (:class:`~eqopt.continuation.bordered.Bordered`) on the hyperplane through ``(1 - s) u_i + s u_{i+1}``
+    normal to the chord, so that the located point stays on the traced branch (also through a fold, where
+    a re-solve at fixed parameter could land on another branch).  Links-only states; ``ok`` False otherwise."""
+
+    def __init__(self, tr: TraceResult, i: int):
+        self.tr = tr
+        a, b = tr.points[i].equilibrium, tr.points[i + 1].equilibrium
+        self.a = a
+        self.ok = a is not None and b is not None and not (a.contacts or a.obstacle_contacts or b.contacts
+                                                             or b.obstacle_contacts)
+        if not self.ok:
+            return
+        self.fam = Family(tr.scene, tr.parameter)
+        prob = self.fam.at(tr.points[i].value)[0]
+        x0 = tr.scene.x0
+        self.active = np.zeros(self.fam.at(tr.points[i].value)[1].size, dtype=bool)
+        self.active[:prob.N] = np.hypot(*np.diff(a.nodes / x0, axis=0).T) >= prob.l * (1 - tol.SLACK_RTOL)
+        self.ua, self.ub = (self._u(e, p.value) for e, p in ((a, tr.points[i]), (b, tr.points[i + 1])))
+        self.w = weights(self.ua.size)
+        d = self.ub - self.ua
+        self.t = d / max(float(np.sqrt(np.sum(self.w * d * d))), 1e-300)
+
+    def _u(self, eq, value):
+        sysm = self.fam.system(value, self.active)
+        T = np.asarray(eq.tension, float) / (self.fam.q * self.tr.scene.x0)
+        return np.append(sysm.pack(np.asarray(eq.nodes, float) / self.tr.scene.x0, T[sysm.taut]), value)
+
+    def state(self, s: float) -> Equilibrium | None:
+        """The branch's equilibrium on the hyperplane at chord fraction ``s`` (None if the corrector fails)."""
+        pred = (1 - s) * self.ua + s * self.ub
+        run = iterate(Bordered(self.fam, self.active, pred, self.t, self.w), pred, _RESOLVE)
+        if not run.converged:
+            return None
+        value = float(run.z[-1])
+        sysm = self.fam.system(value, self.active)
+        nodes, T = sysm.unpack(run.z[:-1])[:2]
+        tension = np.zeros(sysm.N)
+        tension[sysm.taut] = T
+        x0 = self.tr.scene.x0
+        return replace(self.a, scene=scene_at(self.tr.scene, self.tr.parameter, value), nodes=nodes * x0,
+                       tension=tension * self.fam.q * x0)
 
 
 def hopf_scan(tr: TraceResult, damping: float | None = None, *, model: "LinearModel | str" = None,
@@ -174,6 +220,7 @@ def hopf_scan(tr: TraceResult, damping: float | None = None, *, model: "LinearMo
     vals = tr.column("value")
     rate = np.array([np.nan if L is None else L.growth_rate() for L in lins])
     imag = np.array([np.nan if L is None else _imag(L) for L in lins])
+    spread = np.array([np.nan if L is None else L.sensitivity() for L in lins])
     f = np.array([np.nan if L is None else _test(L, gamma) for L in lins])
     kind = HopfKind.DAMPED if gamma > 0 else HopfKind.UNDAMPED
     points, divergences = [], []
@@ -186,13 +233,16 @@ def hopf_scan(tr: TraceResult, damping: float | None = None, *, model: "LinearMo
             divergences.append(0.5 * (vals[i] + vals[i + 1]))
             continue
         omega, mode = crossing
+        slope = abs(rate[i + 1] - rate[i]) / max(abs(vals[i + 1] - vals[i]), 1e-300)
         if found is None:
             points.append(HopfPoint(kind, 0.5 * (vals[i] + vals[i + 1]), omega, abs(vals[i + 1] - vals[i]), gamma,
-                                    (vals[i], vals[i + 1]), False, mode))
+                                    (vals[i], vals[i + 1]), False, float(max(spread[i], spread[i + 1])), mode,
+                                    None, float(max(spread[i], spread[i + 1])) / max(slope, 1e-300)))
         else:
-            points.append(HopfPoint(kind, found[0], omega, found[2], gamma, (vals[i], vals[i + 1]), True, mode,
-                                    found[1]))
-    return HopfScan(tr, gamma, model, vals, rate, imag, tuple(points), tuple(divergences))
+            sens = found[3].sensitivity()
+            points.append(HopfPoint(kind, found[0], omega, found[2], gamma, (vals[i], vals[i + 1]), True, sens,
+                                    mode, found[1], sens / max(slope, 1e-300)))
+    return HopfScan(tr, gamma, model, vals, rate, imag, spread, tuple(points), tuple(divergences))
 
 
 def _imag(L: Linearisation) -> float:
@@ -201,43 +251,36 @@ def _imag(L: Linearisation) -> float:
 
 
 def _test(L: Linearisation, gamma: float) -> float:
-    """The damped test (max Re s) or the undamped one (+1: every nu real, -1: a complex pair)."""
+    """The damped test (max Re s) or the undamped one (+1: every nu real and positive - neutral oscillations;
+    -1: a complex pair or a nu <= 0)."""
     if gamma > 0:
         return L.growth_rate()
-    return 1.0 if L.flutter_pair() is None else -1.0
+    return 1.0 if L.flutter_pair() is None and float(np.min(L.nu.real, initial=np.inf)) > 0 else -1.0
 
 
 def _locate(tr, i, gamma, lin, fa):
     """(value, equilibrium, width, linearisation) of the test function's root between points i and i + 1.
 
-    Each evaluation starts Newton from the two nearest states already solved on either side (the bracketing
-    trace points at first), interpolated: the bracket shrinks, so the start improves with it.  None for
-    contact states or when a re-solve fails at the start."""
-    va, vb = tr.points[i].value, tr.points[i + 1].value
-    solved = {0.0: tr.points[i].equilibrium, 1.0: tr.points[i + 1].equilibrium}
-    fb = _test(lin(solved[1.0]), gamma) if solved[1.0] is not None else None
-    if fb is None:
+    Evaluations are states of the traced branch on hyperplanes across the chord between the two points
+    (:class:`_Chord`); None for contact states."""
+    chord = _Chord(tr, i)
+    b = tr.points[i + 1].equilibrium
+    if not chord.ok:
         return None
+    fb = _test(lin(b), gamma)
 
     def f(s):
-        lo = max(k for k in solved if k <= s)
-        hi = min(k for k in solved if k >= s)
-        value = va + s * (vb - va)
-        eq = _resolve(tr, value, solved[lo], va + lo * (vb - va), solved[hi], va + hi * (vb - va))
+        eq = chord.state(s)
         L = None if eq is None else lin(eq)
-        if L is None:
-            return None
-        solved[s] = eq
-        return _test(L, gamma), (eq, L)
+        return None if L is None else (_test(L, gamma), (eq, L))
 
-    if f(0.0) is None:
-        return None
-    out = bracket_root(f, 0.0, 1.0, fa, fb) if gamma > 0 else \
-        _bisect(f, fa, BISECT_RTOL * max(1.0, abs(va)) / max(abs(vb - va), 1e-300))
+    out = bracket_root(f, 0.0, 1.0, fa, fb) if gamma > 0 else _bisect(f, fa, BISECT_STEP)
     if out is None or out[1] is None:
         return None
     s, (eq, L), width = out
-    return va + s * (vb - va), eq, abs(width * (vb - va)), L
+    va, vb = tr.points[i].value, tr.points[i + 1].value
+    # the accuracy: the final bracket's width in chord fraction, times the step's parameter change
+    return parameter_value(eq.scene, tr.parameter), eq, abs(width * (vb - va)), L
 
 
 def _bisect(f, fa, width):
@@ -268,9 +311,10 @@ def _crossing(la: Linearisation | None, lb: Linearisation | None, L: Linearisati
         nu = L.nu
         j = int(np.argmin(np.abs(nu - (-s[k] * s[k] - gamma * s[k]))))
         return float(abs(s[k].imag)), L.mode(j)
-    k = L.flutter_pair()
-    if k is None:   # the real side of the bracket: the other end's pair
-        L = lb if L is la else la
-        k = L.flutter_pair()
+    # undamped: classify on the unstable side (the located state, else the bracketing point that is unstable)
+    L = next((x for x in (L, la, lb) if x is not None and _test(x, 0.0) < 0), None)
+    k = None if L is None else L.flutter_pair()
+    if k is None:   # a real nu through 0: a divergence (a fold or branch point, or a pair back on the real axis)
+        return None
     nu = L.nu
     return float(np.sqrt(max(nu[k].real, 0.0))), L.mode(k)

@@ -18,14 +18,14 @@ Two stiffness operators are used (:class:`Linearisation` holds either):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .model import BeadState
 from .options import DynamicsOptions
 
-__all__ = ["Linearisation", "bead_linearisation", "BEAD_FD_STEP", "BEAD_NEWTON_RTOL", "COMPLEX_RTOL"]
+__all__ = ["Linearisation", "bead_linearisation", "simulated_growth", "BEAD_FD_STEP", "BEAD_NEWTON_RTOL", "COMPLEX_RTOL", "PERTURBATION_RTOL"]
 
 #: central-difference step (x0 units) of the bead forces' Jacobian: truncation ~ (k / l^2) h^2 ~ 1e-7 of
 #: entries ~ k = EA / (2 l) ~ 1e4 at the default EA, round-off ~ eps |F| / h ~ 1e-10: both negligible
@@ -34,6 +34,12 @@ BEAD_FD_STEP = 1e-7
 #: (round-off of the spring forces, k |X| eps ~ 1e-12 of them)
 BEAD_NEWTON_RTOL = 1e-9
 _BEAD_NEWTON_MAX = 12
+#: ... or when a Newton step moves no bead by more than this (x0 units): the positions' round-off, reached
+#: where the loads are tiny and the force floor above is below the springs' round-off
+BEAD_STEP_FLOOR = 1e-13
+#: relative size of the random perturbations of K / m whose effect on max Re s measures how well the spectrum
+#: is determined (:meth:`Linearisation.sensitivity`): a few hundred eps, the size of assembly round-off
+PERTURBATION_RTOL = 1e-13
 #: a ``nu`` counts as complex (the undamped flutter test) when |Im nu| exceeds this times |nu|: round-off splits
 #: a double eigenvalue of a non-symmetric matrix by ~sqrt(eps) ~ 1e-8 relative, so the test is robust above
 #: that, and |Im nu| grows like sqrt(distance) past a coalescence: the onset is then located to ~(1e-6)^2
@@ -66,6 +72,22 @@ class Linearisation:
         """max Re s: the exponential rate of the fastest-growing (or slowest-decaying) small motion."""
         s = self.eigenvalues()
         return float(s[0].real) if s.size else -np.inf
+
+    def sensitivity(self, samples: int = 4) -> float:
+        """The spread of max Re s over ``samples`` random perturbations of K / m of relative size
+        PERTURBATION_RTOL (seeded): ~1e-12 for a well-conditioned spectrum; O(1) near a cluster of nearly
+        defective eigenvalues (non-normal K: eigenvector condition numbers ~1e15), where no double-precision
+        eigensolver determines the spectrum, and so neither the growth rate nor a crossing."""
+        K = self.stiffness / self.mass
+        if not K.size:
+            return 0.0
+        rng = np.random.default_rng(0)
+        g, rates = self.damping, []
+        for _ in range(samples):
+            nu = np.linalg.eigvals(K + PERTURBATION_RTOL * float(np.max(np.abs(K))) * rng.standard_normal(K.shape))
+            root = np.sqrt(0.25 * g * g - nu + 0j)
+            rates.append(float(np.max((-0.5 * g + root).real)))
+        return float(max(rates) - min(rates))
 
     def flutter_pair(self) -> int | None:
         """Index (into :attr:`nu`) of the complex pair with the smallest frequency, or None when every ``nu``
@@ -113,10 +135,47 @@ def bead_linearisation(scene, nodes, options: DynamicsOptions | None = None, dam
         R = F(x)
         if float(np.max(np.abs(R))) <= BEAD_NEWTON_RTOL * scale:
             break
-        x = x - np.linalg.solve(jac(x), R)
+        dx = np.linalg.solve(jac(x), R)
+        x = x - dx
+        if float(np.max(np.abs(dx))) <= BEAD_STEP_FLOOR:   # converged to round-off of the positions
+            break
     else:
         raise RuntimeError(f"no bead-model equilibrium near the given shape (force residual "
                            f"{float(np.max(np.abs(F(x)))):.2e} after {_BEAD_NEWTON_MAX} Newton steps)")
     gamma = opt.damping if damping is None else float(damping)
     X[free] = x.reshape(-1, 2)
     return Linearisation(st.mass, gamma, -jac(x), np.eye(x.size)), X * st.x0
+
+
+#: the growth check reads the envelope of the deviation as its maximum over windows of this length (time
+#: units; the critical oscillations have periods ~1.3-3, so a window holds about half a period or more)
+GROWTH_WINDOW = 0.5
+#: ... and fits its logarithm where it is below this (x0 units): the linear regime of a 1e-4 start
+GROWTH_LINEAR_LIMIT = 1e-2
+
+
+def simulated_growth(scene, nodes, options: DynamicsOptions | None = None, duration: float = 6.0,
+                     amplitude: float = 1e-4) -> tuple[float, float]:
+    """(max Re s of the bead model's linearisation, the growth rate a direct bead simulation measures).
+
+    The bead run starts at the bead equilibrium near ``nodes`` displaced by ``amplitude`` x0 along the real
+    part of the critical mode (the eigenvector of the eigenvalue with the largest Re s); the measured rate is
+    the slope of log(max deviation from the bead equilibrium) over windows of GROWTH_WINDOW, fitted while the
+    deviation stays below GROWTH_LINEAR_LIMIT."""
+    from .model import simulate
+    opt = DynamicsOptions() if options is None else options
+    lin, Xb = bead_linearisation(scene, nodes, opt)
+    s0 = lin.eigenvalues()[0]
+    ev, vec = np.linalg.eig(lin.stiffness / lin.mass)
+    mode = vec[:, int(np.argmin(np.abs(ev - (-s0 * s0 - lin.damping * s0))))].real.reshape(-1, 2)
+    X0 = Xb.copy()
+    X0[1:-1] += amplitude * mode / np.max(np.abs(mode))
+    dev = []
+    run_opt = replace(opt, max_time=duration, min_time=duration)
+    simulate(scene, initial=X0, options=run_opt, max_time=duration, record=False,
+             monitor=lambda st: dev.append((st.t, float(np.max(np.abs(st.X * st.x0 - Xb))))))
+    dev = np.array(dev)
+    starts = np.arange(0.0, duration, GROWTH_WINDOW)
+    env = np.array([dev[(dev[:, 0] >= a) & (dev[:, 0] < a + GROWTH_WINDOW), 1].max() for a in starts])
+    ok = (env < GROWTH_LINEAR_LIMIT) & (env > 0)
+    return float(s0.real), float(np.polyfit(starts[ok] + 0.5 * GROWTH_WINDOW, np.log(env[ok]), 1)[0])

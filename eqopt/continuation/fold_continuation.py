@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..scene import Scene
@@ -49,8 +50,9 @@ GROWTH = 1.5
 EASY_ITERATIONS = 3
 #: ds_min = ds * MIN_STEP_FACTOR unless given
 MIN_STEP_FACTOR = 1e-4
-#: corrector: the Newton core's tolerance, a short iteration limit (a good predictor converges in 2-4)
-_CORRECTOR = NewtonOptions(max_iter=15)
+#: corrector: the Newton core's tolerance, a short iteration limit (a good predictor converges in 2-4; a
+#: corrector still unconverged after 8 steps is better retried with half the step)
+_CORRECTOR = NewtonOptions(max_iter=8)
 #: inverse-iteration sweeps for the start's null vectors (J is singular to ~1e-8 at a located fold: two
 #: sweeps already give the null directions to round-off; the bordering only has to be nearly right)
 _INVERSE_SWEEPS = 4
@@ -147,11 +149,11 @@ def _weights(size: int) -> np.ndarray:
 
 
 def _null_pair(J) -> tuple[np.ndarray, np.ndarray]:
-    """(right, left) null-vector estimates of a nearly singular J by inverse iteration, unit max norm."""
-    n = J.shape[0]
+    """(right, left) null-vector estimates of a nearly singular J (Triplets) by inverse iteration, unit max norm."""
+    n = J.n
     rng = np.random.default_rng(0)
     x, y = rng.standard_normal(n), rng.standard_normal(n)
-    lu = spla.splu(J.tocsc())
+    lu = spla.splu(sp.csc_matrix((J.vals, (J.rows, J.cols)), shape=(n, n)))
     for _ in range(_INVERSE_SWEEPS):
         x, y = lu.solve(x), lu.solve(y, trans="T")
         x, y = x / np.max(np.abs(x)), y / np.max(np.abs(y))
@@ -194,8 +196,8 @@ class _Walker:
         y = nodes[:, 1] - nodes[:, 0] * (self.plane.scene.span[1] / self.plane.scene.span[0])
         T = z[sysm.nx:sysm.nx + sysm.m] * self.plane.q * self.x0
         e = 1e-6 / max(float(np.max(np.abs(v))), 1e-300)  # the fold_system HESSIAN_STEP difference along v
-        jv = (self.plane.jacobian(z + e * v, a, b, self.active) @ v
-              - self.plane.jacobian(z - e * v, a, b, self.active) @ v) / (2 * e)
+        jv = (self.plane.jacobian(z + e * v, a, b, self.active).matvec(v)
+              - self.plane.jacobian(z - e * v, a, b, self.active).matvec(v)) / (2 * e)
         nw, nv = float(np.linalg.norm(w)), float(np.linalg.norm(v))
         trans = abs(float(w @ Ra)) / max(nw * float(np.linalg.norm(Ra)), 1e-300)
         curv = float(w @ jv) / max(nw * nv * nv, 1e-300)
