@@ -135,6 +135,8 @@ def test_bad_input_is_refused_before_solving():
         fold_curve(sc, "h", "L", (0.9, 2.0), search=(2.5, 1.0))
     with pytest.raises(ValueError, match="fold= .* or search="):
         fold_curve(sc, "h", "L", (1.2, 2.0))
+    with pytest.raises(ValueError, match="outside bounds"):
+        fold_curve(sc, "h", "L", (1.2, 2.0), search=(2.5, 1.0), at=(2.5,))
     with pytest.raises(ValueError, match="fold must be a fold"):
         fold_curve(sc, "h", "L", (1.2, 2.0), fold="nonsense")
 

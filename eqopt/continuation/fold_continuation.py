@@ -299,6 +299,13 @@ def fold_curve(scene: Scene, parameter: str, second: str, bounds, *, fold: Speci
     multipliers' signs (as ``trace(signs=False)``); by default a sign change ends the walk (``ACTIVE_SET``).
     """
     lo, hi, b0 = _validate(scene, parameter, second, bounds, ds, max_points)
+    try:
+        targets = sorted(float(b) for b in at)
+    except (TypeError, ValueError):
+        raise ValueError(f"at must be a sequence of numbers, got {at!r}") from None
+    outside = [b for b in targets if not lo <= b <= hi]
+    if outside:
+        raise ValueError(f"at: {outside} lie outside bounds {bounds!r} (the curve is only followed inside them)")
     t0 = time.perf_counter()
     if fold is None:
         if search is None:
@@ -328,7 +335,6 @@ def fold_curve(scene: Scene, parameter: str, second: str, bounds, *, fold: Speci
     start, B, C = walker.point(u, 0.0, B, C)
     ds_max = 5 * ds if ds_max is None else ds_max
     ds_min = ds * MIN_STEP_FACTOR if ds_min is None else ds_min
-    targets = sorted(float(b) for b in at)
     located = {b0: start} if b0 in targets else {}
     up, leg_up = walker.walk(u, B, C, +1, lo, hi, ds, ds_max, ds_min, int(max_points), targets, located)
     down, leg_down = walker.walk(u, B, C, -1, lo, hi, ds, ds_max, ds_min, int(max_points), targets, located)

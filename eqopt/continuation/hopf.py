@@ -51,6 +51,7 @@ from ..dynamics.model import load_scale
 from ..dynamics.linear import COMPLEX_RTOL, Linearisation, bead_linearisation
 from ..dynamics.options import DynamicsOptions
 from ..result import Equilibrium
+from ..solvers.base import DiscreteProblem
 from ..solvers.newton import NewtonOptions, iterate
 from ..stability import reduced_stiffness
 from .bordered import Bordered, Family, weights
@@ -67,6 +68,7 @@ IMAG_RTOL = 1e-8
 #: the undamped onset is bisected to this width in chord fraction between two trace points (steps of ~0.01
 #: in the parameter: ~1e-11 there, far below the onset's sensitivity to the discretisation)
 BISECT_STEP = 1e-9
+#: the chord states' corrector (started on the chord between two converged trace points: 2-5 steps)
 _RESOLVE = NewtonOptions(max_iter=20)
 #: a crossing counts as reliable when round-off-size perturbations of the spectrum (which move the growth rate
 #: by ~1e-12 for a well-conditioned spectrum, by 1e-4 .. 0.3 near a nearly defective cluster) move it by less
@@ -89,7 +91,6 @@ def linearise(eq: Equilibrium, damping: float = 0.0) -> Linearisation:
     if not (np.isfinite(damping) and damping >= 0):
         raise ValueError(f"damping must be a finite number >= 0, got {damping!r}")
     Kr, _info, Z = reduced_stiffness(eq)
-    from ..solvers.base import DiscreteProblem
     q_s = DiscreteProblem.from_scene(eq.scene).load_unit    # reduced_stiffness's load unit
     m = eq.scene.length / (eq.scene.segments * eq.scene.x0)  # one link's mass (unit line density)
     return Linearisation(m, float(damping), Kr * (q_s / load_scale(eq.scene)), Z)
