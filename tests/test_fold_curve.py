@@ -178,3 +178,16 @@ def test_arch_fold_curve_ends_where_a_link_goes_slack():
     assert down.status == FoldCurveStatus.ACTIVE_SET, down
     assert 1.05 < fc.points[0].second < 1.3
     assert np.all(fc.column("min_tension") > 0)
+
+
+def test_second_parameter_can_be_a_load_ratio():
+    # the arch fold in h/g followed in a second load ratio (wind w/g against gravity, from the scene's 0): the
+    # use of a collapse-load curve such as s_c vs h/g; the reference is a one-parameter trace in h at
+    # w/g = 0.05 (measured agreement 5e-14; 1e-7 as in the arch test above)
+    from eqopt.continuation.sweeps import scene_at
+    sc = eqopt.builtin_scene("tent").replace(segments=30, self_contact=False, length=2.0)
+    fc = fold_curve(sc, "h", "w", (0.0, 0.1), search=(2.5, 1.0), at=(0.05,))
+    assert fc.legs[1].status == FoldCurveStatus.STOP and fc.second_values.max() == pytest.approx(0.1, abs=1e-12)
+    (p,) = fc.located
+    ref = trace(scene_at(sc, "w", 0.05), "h", 2.5, 1.0, max_folds=1, stability=False).folds[0]
+    assert abs(p.first - ref.value) < 1e-7, (p.first, ref.value)

@@ -117,3 +117,20 @@ def test_bead_simulations_decay_and_grow_on_the_two_sides_of_the_hopf_point():
         predicted, measured = simulated_growth(eq.scene, eq.nodes)
         assert (predicted < 0) == (side > 0) and (measured < 0) == (side > 0), (side, predicted, measured)
         assert abs(measured - predicted) < 0.2, (side, predicted, measured)
+
+
+def test_inverted_wind_catenary_flutters_undamped_but_not_with_the_bead_damping():
+    # g - w inverted catenary (N = 30) from w/g = 4.5 down to 2.6, above where its end links go slack: two
+    # frequencies coalesce near w/g = 2.67 (undamped flutter), but with gamma = 2 no pair crosses.  Cross-check
+    # by the algebra of s^2 + gamma s + nu = 0: a pair crosses iff (Im nu)^2 > gamma^2 Re nu, computed here
+    # from the eigenvalues directly, not from the scan's growth rates
+    tr = trace(arch(30), "w", 4.5, 2.6, ds=0.05, ds_max=0.05, max_points=100, stability=False)
+    assert tr.status == "stop", tr.message
+    undamped = hopf_scan(tr, 0.0)
+    assert len(undamped.points) == 1 and undamped.points[0].kind is HopfKind.UNDAMPED
+    assert 2.6 < undamped.points[0].value < 2.75 and undamped.points[0].reliable
+    damped = hopf_scan(tr)
+    assert not damped.points and np.nanmax(damped.growth_rate) < 0
+    for p in tr.points:
+        nu = linearise(p.equilibrium).nu
+        assert np.all(nu.imag ** 2 < 4.0 * nu.real), p.value
