@@ -150,6 +150,10 @@ def stability_lines(eq, *, descend: bool) -> tuple[list[str], str | None]:
 def run(args) -> int:
     from ..files import atomic_write_text
     from ..solve import solve
+    from ..membrane.io import is_membrane_scene
+    if args.scene is not None and is_membrane_scene(args.scene):   # a [membrane] table: eqopt.membrane solves it
+        from ..membrane.command import run as run_membrane
+        return run_membrane(args, output_file("--out", args.out), figure_file("--plot", args.plot))
     scene = load_scene(args.scene, args.segments)
     out, plot = output_file("--out", args.out), figure_file("--plot", args.plot)
     check_solve_options(("--method", "method", args.method), ("--tol", "tol", args.tol), ("--rtol", "rtol", args.rtol))

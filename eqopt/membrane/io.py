@@ -1,22 +1,24 @@
 """TOML scenes for membranes and JSON results (no eval, no pickle).
 
-A scene file::
+A scene file (everything in a ``[membrane]`` table - that table is how ``eqopt solve`` tells a membrane
+scene from a string scene; the same keys at the top level are also read by :func:`load_scene`)::
 
+    [membrane]
     name = "mylar balloon"
     segments = 100                 # N, optional (default 100)
     ground = 0.0                   # optional: a rigid floor z >= ground
 
-    [pattern]
+    [membrane.pattern]
     kind = "disc"                  # disc (a) | annulus (inner, outer) | sphere (R) | spherical_cap (R, angle)
     a = 1.0                        # | capsule (R, length) | table (s = [...], R0 = [...], piecewise linear)
-
-    [start]                        # node 0, the top
+                                   # | sewn: [membrane.pattern.top], [membrane.pattern.bottom], each a pattern
+    [membrane.start]               # node 0, the top
     support = "pole"               # pole (z optional) | clamped (r, z) | free | seam (z)
-    [end]
+    [membrane.end]
     support = "seam"
     z = 0.0
 
-    [load]                         # all optional, default 0 [N/m^2]
+    [membrane.load]                # all optional, default 0 [N/m^2]
     pressure = 1.0
     weight = 0.0
     snow = 0.0
@@ -36,11 +38,11 @@ import numpy as np
 
 from .scene import Clamped, Free, Membrane, Pattern, Pole, Seam
 
-__all__ = ["load_scene", "scene_from_dict", "result_to_dict", "write_result", "EXAMPLES"]
+__all__ = ["load_scene", "scene_from_dict", "result_to_dict", "write_result", "EXAMPLES", "is_membrane_scene"]
 
 EXAMPLES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "examples")
 _PATTERN_KEYS = {"disc": ("a",), "annulus": ("inner", "outer"), "sphere": ("R",), "spherical_cap": ("R", "angle"),
-                 "capsule": ("R", "length"), "table": ("s", "R0")}
+                 "capsule": ("R", "length"), "table": ("s", "R0"), "sewn": ("top", "bottom")}
 _SUPPORT_KEYS = {"pole": ("z",), "clamped": ("r", "z"), "free": (), "seam": ("z",)}
 MAX_BYTES = 1 << 20
 
@@ -61,6 +63,8 @@ def _pattern(where: str, t) -> Pattern:
     missing = [k for k in _PATTERN_KEYS[kind] if k not in t]
     if missing:
         raise ValueError(f"{where}[pattern] ({kind}): missing {missing}")
+    if kind == "sewn":
+        return Pattern.sewn(_pattern(f"{where}[pattern.top]", t["top"]), _pattern(f"{where}[pattern.bottom]", t["bottom"]))
     if kind == "table":
         try:
             s, R = np.asarray(t["s"], dtype=float), np.asarray(t["R0"], dtype=float)
@@ -97,6 +101,11 @@ def _support(where: str, name: str, t):
 
 def scene_from_dict(data: dict, where: str = "scene") -> tuple[Membrane, int]:
     """(Membrane, segments) from a parsed TOML table (see the module docstring)."""
+    if "membrane" in data:
+        _keys(where, data, ("membrane",))
+        if not isinstance(data["membrane"], dict):
+            raise ValueError(f"{where}: membrane must be a table ([membrane])")
+        data, where = data["membrane"], f"{where}[membrane]"
     _keys(where, data, ("name", "segments", "pattern", "start", "end", "load", "ground"))
     load = data.get("load", {})
     if not isinstance(load, dict):
@@ -133,6 +142,18 @@ def load_scene(path_or_name) -> tuple[Membrane, int]:
     return scene_from_dict(data, where=p)
 
 
+def is_membrane_scene(path) -> bool:
+    """True when ``path`` is a TOML file with a ``[membrane]`` table (how ``eqopt solve`` routes it here)."""
+    p = os.fspath(path)
+    if not (p.endswith(".toml") and os.path.isfile(p)) or os.path.getsize(p) > MAX_BYTES:
+        return False
+    try:
+        with open(p, "rb") as fh:
+            return isinstance(tomllib.load(fh).get("membrane"), dict)
+    except (OSError, tomllib.TOMLDecodeError):
+        return False   # the string scene reader reports the file's problem
+
+
 def _builtin():
     return [f[:-5] for f in os.listdir(EXAMPLES) if f.endswith(".toml")] if os.path.isdir(EXAMPLES) else []
 
@@ -156,11 +177,11 @@ def result_to_dict(res) -> dict:
             "units": {"length": "m", "T": "N (around the circle)", "T1": "N/m", "T2": "N/m", "volume": "m^3"}}
 
 
-def write_result(res, path) -> str:
-    """Write :func:`result_to_dict` as JSON (atomically) and return the path."""
+def write_result(res, path, extra: dict | None = None) -> str:
+    """Write :func:`result_to_dict` (plus the ``extra`` entries) as JSON (atomically) and return the path."""
     path = os.fspath(path)
     tmp = f"{path}.tmp{os.getpid()}"
     with open(tmp, "w") as fh:
-        json.dump(result_to_dict(res), fh, indent=1, allow_nan=False)
+        json.dump({**result_to_dict(res), **(extra or {})}, fh, indent=1, allow_nan=False)
     os.replace(tmp, path)
     return path

@@ -153,6 +153,26 @@ class Pattern:
                    name=f"spherical_cap(R={R:g}, angle={th:g})")
 
     @classmethod
+    def sewn(cls, top: "Pattern", bottom: "Pattern") -> "Pattern":
+        """Two sheets sewn at their rims, as one pole-to-pole pattern: ``top`` from its centre (node 0) to its rim,
+        then ``bottom`` from its rim back to its centre (``bottom`` is given centre to rim, like ``top``).  The rims
+        must be the same circle (R0 equal to 1e-9): the seam is the node-free material circle s = top.length."""
+        for nm, p in (("top", top), ("bottom", bottom)):
+            if not isinstance(p, Pattern):
+                raise ValueError(f"Pattern.sewn.{nm} must be a Pattern, got {p!r}")
+        Lt, Lb = top.length, bottom.length
+        rt, rb = float(top.radii(np.array([Lt]))[0]), float(bottom.radii(np.array([Lb]))[0])
+        if abs(rt - rb) > 1e-9 * max(rt, rb, 1e-300):
+            raise ValueError(f"Pattern.sewn: the rims differ (top R0 = {rt:g}, bottom R0 = {rb:g}); "
+                             "sheets are sewn along one circle")
+
+        def radius(x):
+            x = np.asarray(x, dtype=float)
+            return np.where(x <= Lt, top.radii(np.clip(x, 0.0, Lt)), bottom.radii(np.clip(Lt + Lb - x, 0.0, Lb)))
+
+        return cls(Lt + Lb, radius, name=f"sewn({top.name}, {bottom.name})")
+
+    @classmethod
     def capsule(cls, R: float, length: float) -> "Pattern":
         """A cylinder of radius ``R`` and length ``length`` closed by hemispherical gore caps (pole to pole)."""
         R = _finite("Pattern.capsule", "R", R, positive=True)
@@ -297,6 +317,11 @@ class Membrane:
     def capsule(cls, R: float = 1.0, length: float = 4.0, pressure: float = 1.0) -> "Membrane":
         """A cylinder with hemispherical caps, pole (z = 0) to pole, inflated."""
         return cls(Pattern.capsule(R, length), Pole(0.0), Pole(), pressure=pressure, name="capsule")
+
+    @classmethod
+    def sewn(cls, top: Pattern, bottom: Pattern, pressure: float = 1.0, **kw) -> "Membrane":
+        """Two different sheets sewn at their rims (:meth:`Pattern.sewn`), top pole at z = 0, inflated."""
+        return cls(Pattern.sewn(top, bottom), Pole(0.0), Pole(), pressure=pressure, name=kw.pop("name", "sewn"), **kw)
 
     @classmethod
     def sphere(cls, R: float = 1.0, pressure: float = 1.0) -> "Membrane":

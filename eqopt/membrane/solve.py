@@ -45,7 +45,8 @@ from ..result import Status
 from ..solvers.ipopt import ipopt_status, quiet_options
 from .check import band_split, balance_check, centroid_radius, hoop_lengths, revolved_volume
 from .result import MembraneResult
-from .scene import Clamped, Membrane, Pole, Seam
+from ..constraints.validation import number
+from .scene import Clamped, Free, Membrane, Pole, Seam
 
 __all__ = ["solve", "IPOPT_OPTIONS", "WARM_OPTIONS"]
 
@@ -127,7 +128,7 @@ def _guess(m: Membrane, s, R0, fixed, value) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _solve_once(m: Membrane, N: int, band_weight: np.ndarray, split: np.ndarray, r0, z0, verbose: bool, ipopt: dict,
-                drop_implied: bool = True):
+                drop_implied: bool = True, volume: float | None = None):
     import casadi as ca
 
     L = m.pattern.length
@@ -150,6 +151,10 @@ def _solve_once(m: Membrane, N: int, band_weight: np.ndarray, split: np.ndarray,
     dr = rr[1:] - rr[:-1]
     lh = ca.DM(l / Lref)
     g = (dr ** 2 + dz ** 2) / lh ** 2 - 1
+    lbg, ubg = np.full(N, -np.inf), np.zeros(N)
+    if volume is not None:   # volume control: V = volume (one sheet), the pressure is its multiplier
+        g = ca.vertcat(g, V - volume / Lref ** 3)
+        lbg, ubg = np.append(lbg, 0.0), np.append(ubg, 0.0)
 
     fixed, value = _fixed_mask(m, N)
     zlow = -np.inf if m.ground is None else m.ground / Lref
@@ -168,12 +173,12 @@ def _solve_once(m: Membrane, N: int, band_weight: np.ndarray, split: np.ndarray,
     setup = time.perf_counter() - t0
     t0 = time.perf_counter()
     try:
-        out = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=-np.inf, ubg=0.0)
+        out = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         stats = solver.stats()
         native, iters = str(stats.get("return_status", "unknown")), int(stats.get("iter_count", 0))
         err = ""
     except RuntimeError as exc:  # CasADi raises on evaluation errors
-        out = {"x": x0, "lam_g": np.zeros(N), "lam_x": np.zeros_like(x0), "f": np.nan}
+        out = {"x": x0, "lam_g": np.zeros(lbg.size), "lam_x": np.zeros_like(x0), "f": np.nan}
         native, iters, err = "NonIpopt_Exception_Thrown", 0, str(exc)
     solve_time = time.perf_counter() - t0
 
@@ -182,6 +187,9 @@ def _solve_once(m: Membrane, N: int, band_weight: np.ndarray, split: np.ndarray,
     r = np.where(fixed[:, 0], value[:, 0], r)
     z = np.where(fixed[:, 1], value[:, 1], z)
     lam = np.asarray(out["lam_g"], float).ravel()
+    # Lagrangian f + mu (V^ - V0^): the pressure term of f is -(p / P) V^ / (2 pi l / Lref), so p_eff = p - mu P 2 pi l / Lref
+    pressure = m.pressure if volume is None else m.pressure - float(lam[N]) * P * 2 * math.pi * lm / Lref
+    lam = lam[:N]
     lamx_all = np.asarray(out["lam_x"], float).ravel()
     lamx = lamx_all[:N + 1]
     # the floor pushes up where a node sits on it: lam_x < 0 at a lower bound
@@ -191,12 +199,12 @@ def _solve_once(m: Membrane, N: int, band_weight: np.ndarray, split: np.ndarray,
     H = np.where(fixed[:, 0], np.nan, np.where(implied, 0.0, F0 * lamx))
     ds = hoop_lengths(s, r)   # pattern meridian length of each node's hoop band
     return dict(s=s, R0=R0, l=l, r=r, z=z, T=T, H=H, G=G, ds=ds, fixed=fixed, native=native, iters=iters,
-                err=err, solve_time=solve_time, setup_time=setup, Lref=Lref, P=P, F0=F0, energy=float(out["f"]) * F0 * Lref)
+                err=err, solve_time=solve_time, setup_time=setup, Lref=Lref, P=P, F0=F0, pressure=pressure, energy=float(out["f"]) * F0 * Lref)
 
 
 def solve(membrane: Membrane, N: int = 100, *, verbose: bool = False, ipopt: dict | None = None,
           landing: tuple | None = None, guess=None, kink_ratio: float = KINK_RATIO,
-          drop_implied_hoops: bool = True) -> MembraneResult:
+          drop_implied_hoops: bool = True, volume: float | None = None) -> MembraneResult:
     """Equilibrium of ``membrane`` with ``N`` meridian links (a :class:`MembraneResult`).
 
     Snow (``membrane.snow != 0``) lands on ``landing`` = (r, z) at the N+1 nodes if given, else on
@@ -207,6 +215,12 @@ def solve(membrane: Membrane, N: int = 100, *, verbose: bool = False, ipopt: dic
     (continuation along a load path); default: the pattern's taut design shape on the supports,
     bulged towards the pressure.  IPOPT finds a local minimum of the energy near it.
 
+    ``volume``: volume control - the enclosed volume (of both sheets for a seam) is held at this value and the
+    pressure is what it takes (the result's ``membrane.pressure``; ``membrane.pressure`` is only the start).
+    Under volume control a load path can pass a fold of the pressure-controlled one (the collapse load is the
+    largest load ratio along it; :func:`eqopt.membrane.stability` with ``Control.PRESSURE`` tells which side is
+    stable under a gas supply).
+
     ``drop_implied_hoops=False`` keeps the hoop constraints the links already imply (:func:`implied_hoops`):
     the same solution, but next to a pole IPOPT's barrier then shows up as spurious hoop tension (mu / slack
     on circles whose slack is ~1e-9); for diagnosis only.
@@ -216,6 +230,12 @@ def solve(membrane: Membrane, N: int = 100, *, verbose: bool = False, ipopt: dic
     if int(N) != N or N < 2:
         raise ValueError(f"solve: N must be an integer >= 2, got {N!r}")
     N = int(N)
+    vsheet = None
+    if volume is not None:
+        vol = number("solve.volume", volume)
+        vsheet = 0.5 * vol if membrane.mirrored else vol
+        if any(isinstance(e, Free) for e in (membrane.start, membrane.end)):
+            raise ValueError(f"solve.volume = {vol:g}: a free rim encloses no volume")
     opts = dict(IPOPT_OPTIONS, **(WARM_OPTIONS if guess is not None else {}), **(ipopt or {}))
     m = membrane
     L = m.pattern.length
@@ -236,7 +256,7 @@ def solve(membrane: Membrane, N: int = 100, *, verbose: bool = False, ipopt: dic
     landed = None
     if m.snow != 0.0:
         if landing is None:
-            pre = _solve_once(m.replace(snow=0.0), N, band, split, r0, z0, verbose, opts, drop_implied_hoops)
+            pre = _solve_once(m.replace(snow=0.0), N, band, split, r0, z0, verbose, opts, drop_implied_hoops, vsheet)
             landing = (pre["r"], pre["z"])
         lr, lz = (np.asarray(a, float) for a in landing)
         if lr.shape != (N + 1,) or lz.shape != (N + 1,) or not (np.isfinite(lr).all() and np.isfinite(lz).all()):
@@ -246,7 +266,9 @@ def solve(membrane: Membrane, N: int = 100, *, verbose: bool = False, ipopt: dic
         split = np.where(tot != 0, (band * split + landed * band_split(lr)) / np.where(tot != 0, tot, 1.0), split)
         band = tot
         r0, z0 = lr, lz
-    raw = _solve_once(m, N, band, split, r0, z0, verbose, opts, drop_implied_hoops)
+    raw = _solve_once(m, N, band, split, r0, z0, verbose, opts, drop_implied_hoops, vsheet)
+    if vsheet is not None and math.isfinite(raw["pressure"]):
+        m = m.replace(pressure=raw["pressure"])
     return _result(m, N, raw, band, split, kink_ratio)
 
 
