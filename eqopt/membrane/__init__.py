@@ -21,7 +21,10 @@ from .scene import Clamped, Free, Membrane, Pattern, Pole, Seam, Support
 from .result import MembraneResult
 from .check import BalanceCheck, balance_check, revolved_volume
 from .solve import solve
+from .stability import Control, MembraneStability, Verdict, stability
+from .convergence import convergence
 from . import theory
 
 __all__ = ["Membrane", "Pattern", "Pole", "Clamped", "Free", "Seam", "Support", "MembraneResult",
-           "BalanceCheck", "balance_check", "revolved_volume", "solve", "theory"]
+           "BalanceCheck", "balance_check", "revolved_volume", "solve", "theory", "stability", "Control", "Verdict",
+           "MembraneStability", "convergence"]

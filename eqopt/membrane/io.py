@@ -75,7 +75,7 @@ def _pattern(where: str, t) -> Pattern:
             raise ValueError(f"{where}[pattern]: s must start at 0 and increase, with one R0 per s")
         if not np.all(np.isfinite(R)) or np.any(R < 0):
             k = int(np.flatnonzero(~(np.isfinite(R) & (R >= 0)))[0])
-            raise ValueError(f"{where}[pattern].R0[{k}] = {R[k]!r} at s = {s[k]:g}: must be finite and >= 0")
+            raise ValueError(f"{where}[pattern].R0[{k}] = {float(R[k])!r} at s = {s[k]:g}: must be finite and >= 0")
         return Pattern(float(s[-1]), lambda x, s=s, R=R: np.interp(x, s, R), name="table")
     args = [t[k] for k in _PATTERN_KEYS[kind]]
     return getattr(Pattern, kind)(*args)

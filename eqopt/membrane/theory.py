@@ -119,3 +119,61 @@ def continuum_residuals(res) -> dict:
     terms = [(rT[i] - rT[i - 1]) / dsh, -T2[i] * (rc[i] - rc[i - 1]) / dsh, -r[i] * w * t[:, 1]]
     mer[i] = np.abs(sum(terms)) / np.maximum(np.abs(T1n) + np.abs(T2[i]) + r[i] * np.abs(w), 1e-300)
     return {"normal": nor, "meridional": mer}
+
+
+def normal_balance(T1, T2, k1, k2, fn):
+    """Residual of the normal equilibrium of a membrane with two tensions, ``T1 k1 + T2 k2 - f_n``.  With equal
+    tensions ``T1 = T2 = T`` it is ``T (k1 + k2 - f_n / T)``: the paper's membrane equation
+    ``kappa_bar = k1 + k2 = f_n / T`` (Csanyi & Domokos, "Open questions ... membranes", eq. mm1), whose 2-D
+    counterpart is the string's ``kappa = f_n / T``; with ``T2 = 0`` (fully wrinkled) it is the string's own
+    equation ``T1 k1 = f_n`` for the meridian (see :func:`wrinkled_meridian`)."""
+    return np.asarray(T1) * np.asarray(k1) + np.asarray(T2) * np.asarray(k2) - np.asarray(fn)
+
+
+def wrinkled_meridian(pattern, rim: float, pressure: float, weight: float = 0.0, *, C_bracket=None, rtol=1e-12):
+    """The fully wrinkled (T2 = 0) membrane from a pole (top, node 0) to a rim clamped at radius ``rim`` and z = 0,
+    by an independent ODE solve (scipy solve_ivp, RK45 at ``rtol``) with shooting on the pole force.
+
+    With T2 = 0 the meridian is a 2-D string with tension ``C = r T1`` (the meridian force per radian) under a
+    load per unit material length of ``p r`` (pressure, normal) and ``w R0`` (weight per pattern area, down):
+    with theta the slope angle (walking outwards and down from the pole),
+        r' = cos theta,  z' = sin theta,  C' = w R0 sin theta,  C theta' = -p r + w R0 cos theta,
+    r = z = theta = 0 at the pole, and C(0) chosen so that r(L) = rim (the root of largest C in ``C_bracket``,
+    default (1e-4, 10) p L^2: the up-bulging dome).  Valid while C > 0 and r <= R0 (always true for a pattern cut
+    from its centre, |r'| <= 1).  Returns dict(s, r, z (pole at the top: rim at z = 0), C, theta, pole_height,
+    volume, C0)."""
+    from scipy.integrate import solve_ivp
+    from scipy.optimize import brentq
+    L = pattern.length
+    p, w = float(pressure), float(weight)
+
+    def rhs(s, y):
+        r, z, th, C, V = y
+        R0 = float(pattern.radius(np.asarray(s)))   # validated on the pattern's grid at construction
+        return [math.cos(th), math.sin(th), (-p * r + w * R0 * math.cos(th)) / C, w * R0 * math.sin(th),
+                -math.pi * r * r * math.sin(th)]
+
+    def shoot(C0, dense=False):
+        return solve_ivp(rhs, (0.0, L), [0.0, 0.0, 0.0, C0, 0.0], rtol=rtol, atol=rtol * max(L, 1.0),
+                         dense_output=dense, method="DOP853")
+
+    def miss(C0):
+        sol = shoot(C0)
+        return sol.y[0, -1] - rim if sol.success and np.all(sol.y[3] > 0) else math.nan
+
+    scale = max(abs(p), abs(w), 1e-300) * L * L
+    lo, hi = C_bracket or (1e-4 * scale, 10 * scale)
+    grid = np.geomspace(lo, hi, 40)[::-1]
+    vals = [miss(c) for c in grid]
+    for k in range(len(grid) - 1):
+        a, b = vals[k], vals[k + 1]
+        if math.isfinite(a) and math.isfinite(b) and a * b < 0:
+            C0 = brentq(miss, grid[k + 1], grid[k], xtol=1e-15 * scale, rtol=1e-15)
+            break
+    else:
+        raise ValueError(f"wrinkled_meridian: no pole force in {lo:g} .. {hi:g} reaches the rim r = {rim:g}")
+    sol = shoot(C0, dense=True)
+    s = np.linspace(0.0, L, 401)
+    r, z, th, C, V = sol.sol(s)
+    return {"s": s, "r": r, "z": z - z[-1], "theta": th, "C": C, "C0": C0, "pole_height": float(-z[-1] + z[0]),
+            "volume": float(V[-1]), "sol": sol}
