@@ -27,7 +27,6 @@ import eqopt.membrane as em
 from eqopt.membrane import Clamped, Membrane, Pattern, Pole, solve
 from eqopt.membrane.check import revolved_volume, volume_gradient
 from eqopt.membrane.stability import Control, Verdict, stability, stiffness, volume_hessian
-from eqopt.result import Status
 
 RIM = math.sin(math.pi / 3)
 
@@ -234,9 +233,22 @@ def test_eqopt_solve_routes_membrane_toml(tmp_path, capsys):
 
 # --------------------------------------------------------------------------------------------- convergence
 def test_convergence_table_reports_every_quantity():
-    """Richardson orders of every reported scalar (Mylar, N = 25, 50, 100): order 2 where it is smooth."""
-    tab = em.convergence(Membrane.mylar_balloon(), (25, 50, 100))
-    for q in ("radius", "height", "volume", "C_max", "C_min", "energy", "pole_z"):
+    """Richardson orders of every reported scalar (Mylar, N = 40, 80, 160; the mid-meridian point is a node at
+    every level, as it must be for a regular error expansion): order 2 where it is smooth (measured 1.99-2.00)."""
+    tab = em.convergence(Membrane.mylar_balloon(), (40, 80, 160))
+    for q in ("radius", "height", "volume", "energy", "pole_z", "C_start", "C_mid", "C_end", "T1_mid", "T1_end"):
         assert tab[q]["order"] == pytest.approx(2.0, abs=0.1), (q, tab[q])
     assert tab["wrinkled_fraction"]["values"] == [1.0, 1.0, 1.0] and tab["kinks"]["values"] == [0, 0, 0]
+    assert tab["T2_mid"]["order"] == math.inf and tab["T2_mid"]["values"] == [0.0, 0.0, 0.0]   # exact zero
+    # the taut dome under weight: T1 and T2 at the ends against the classical shell solution, O(1/N^2)
+    tab = em.convergence(_cap(0.3), (40, 80, 160))
+    ph = math.pi / 3
+    # (T1 at the rim is 3e-6 off at N = 40 already, 3e-7 at N = 160: near IPOPT's noise, so its order is not asserted)
+    assert tab["T1_end"]["values"][-1] == pytest.approx(0.5 - 0.3 / (1 + math.cos(ph)), abs=2e-6)
+    assert tab["T2_end"]["extrapolated"] == pytest.approx(0.5 + 0.3 * (1 / (1 + math.cos(ph)) - math.cos(ph)), abs=1e-6)
+    assert tab["T2_start"]["extrapolated"] == pytest.approx(0.5 + 0.3 * (0.5 - 1.0), abs=1e-4)
+    for q in ("T1_mid", "T2_mid", "T2_end", "C_mid", "volume"):
+        assert tab[q]["order"] == pytest.approx(2.0, abs=0.3), (q, tab[q])
+    with pytest.raises(ValueError, match="constant ratio"):
+        em.convergence(_cap(0.3), (40, 80, 100))
     assert all(tab[q]["status"] == ["solved"] * 3 for q in ("radius",))

@@ -26,16 +26,41 @@ def energy(res) -> float:
     return -res.membrane.pressure * res.volume + (2.0 if res.membrane.mirrored else 1.0) * grav
 
 
+def field_at(s, values, at) -> float:
+    """A sampled field at the material point ``at``: linear interpolation between its finite samples, linear
+    extrapolation from the two nearest beyond them (O(l^2) for a smooth field; the samples of T1 sit at the link
+    centroids, those of T2 at the nodes, so an extreme taken over the samples would be O(l) off at an end).
+    For a Richardson estimate the point must sit at the same place relative to the nodes on every level (e.g.
+    L/2 with even N): otherwise the O(l^2) error's constant changes between levels (measured: T1 at L/2 of the
+    Mylar balloon at N = 25, 50, 100 has no order, at N = 40, 80, 160 order 2.00)."""
+    s, v = np.asarray(s, float), np.asarray(values, float)
+    ok = np.isfinite(v)
+    s, v = s[ok], v[ok]
+    if s.size < 2:
+        return float(v[0]) if s.size else math.nan
+    if at <= s[0] or at >= s[-1]:
+        i, j = (0, 1) if at <= s[0] else (-1, -2)
+        return float(v[i] + (v[j] - v[i]) * (at - s[i]) / (s[j] - s[i]))
+    return float(np.interp(at, s, v))
+
+
 def quantities(res) -> dict:
-    """The scalars a result reports: shape, volume, energy, meridian force per radian C = r T1 = T / 2 pi
-    (max, min; T1 itself is singular at a pole of a wrinkled sheet, C is not), hoop resultant max, wrinkled
-    fraction, kinks, check residual."""
+    """The scalars a result reports: shape, volume, energy, the meridian force per radian C = r T1 = T / 2 pi at
+    the ends and the middle of the meridian (T1 itself is singular at the pole of a wrinkled sheet, C is not),
+    T1 at the middle and the second end, T2 at the middle and the ends (:func:`field_at`), the wrinkled fraction
+    of the nodes (a count: O(1/N) where a wrinkled region ends inside the meridian), kinks, check residual."""
+    a, b = res.r[:-1], res.r[1:]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        frac = np.where(a + b > 0, (a + 2 * b) / (3 * (a + b)), 0.5)
+    sc = res.s[:-1] + frac * np.diff(res.s)      # where T1 and C are read (link centroids)
+    L = float(res.s[-1])
     C = res.T / (2 * math.pi)
-    T2 = res.T2[np.isfinite(res.T2)]
     return {"radius": res.radius, "height": res.height, "volume": res.volume, "energy": energy(res),
-            "C_max": float(np.max(C)), "C_min": float(np.min(C)), "T2_max": float(np.max(T2)) if T2.size else 0.0,
-            "pole_z": float(res.z[0]), "wrinkled_fraction": res.wrinkled_fraction, "kinks": int(res.kinks.size),
-            "check_residual": res.check.max_residual}
+            "pole_z": float(res.z[0]), "C_start": field_at(sc, C, 0.0), "C_mid": field_at(sc, C, L / 2),
+            "C_end": field_at(sc, C, L), "T1_mid": field_at(sc, res.T1, L / 2), "T1_end": field_at(sc, res.T1, L),
+            "T2_start": field_at(res.s, res.T2, 0.0), "T2_mid": field_at(res.s, res.T2, L / 2),
+            "T2_end": field_at(res.s, res.T2, L), "wrinkled_fraction": res.wrinkled_fraction,
+            "kinks": int(res.kinks.size), "check_residual": res.check.max_residual}
 
 
 def convergence(membrane, Ns=(50, 100, 200), **solve_kw) -> dict:

@@ -124,6 +124,20 @@ class MembraneResult:
         u = d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-300)[:, None]
         return np.array([self.T[0] * u[0], -self.T[-1] * u[-1]])
 
+    def T1_ends(self) -> tuple[float, float]:
+        """T1 at the two ends (s = 0 and s = L), extrapolated linearly from the two links next to each end (T1 is
+        read at the link centroids, O(l) from the end: the end link's own value is O(l) off, this is O(l^2))."""
+        a, b = self.r[:-1], self.r[1:]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            frac = np.where(a + b > 0, (a + 2 * b) / (3 * (a + b)), 0.5)
+        sc = self.s[:-1] + frac * np.diff(self.s)
+        t = self.T1
+
+        def ext(i, j, at):
+            return float(t[i] + (t[j] - t[i]) * (at - sc[i]) / (sc[j] - sc[i]))
+
+        return ext(0, 1, self.s[0]), ext(-1, -2, self.s[-1])
+
     def T1_nodes(self) -> np.ndarray:
         """Meridian resultant at the nodes (mean of the adjacent links; the end links at the ends)."""
         t = np.nan_to_num(self.T1, nan=0.0)

@@ -37,6 +37,9 @@ __all__ = ["Verdict", "Control", "MembraneStability", "stability", "stiffness"]
 #: an eigenvalue within this fraction of the stiffness scale counts as zero (the reported tensions carry
 #: IPOPT's tolerance ~1e-10 relative; a real softening mode near a fold is ~1e-3 and larger at N <= 400)
 EIG_RTOL = 1e-7
+#: relative size of a pivot of the constraint Jacobian's QR below which it counts as dependent (the rows are unit
+#: vectors; dependent rows, e.g. implied hoops, give pivots at round-off ~1e-15)
+NULL_RTOL = 1e-10
 #: a link is active when it is within this fraction of its material length, a circle of its R0, a node of the floor
 ACTIVE_RTOL = 1e-7
 #: a tension (T, hoop ring force, floor push) above this fraction of the force scale counts as strongly active
@@ -79,23 +82,29 @@ class MembraneStability:
                 "scale": self.scale, "message": self.message}
 
 
+def _add_link_blocks(K, n, a, b, B):
+    """Add, for each link k between nodes a_k and b_k, the 2x2 block B_k (r, z) times [[1, -1], [-1, 1]]."""
+    for (p, q), sg in (((0, 0), 1.0), ((1, 1), 1.0), ((0, 1), -1.0), ((1, 0), -1.0)):
+        i, j = (a, b)[p], (a, b)[q]
+        for c in range(2):
+            for d in range(2):
+                np.add.at(K, (i + c * n, j + d * n), sg * B[:, c, d])
+
+
 def volume_hessian(r, z) -> np.ndarray:
     """(2(N+1))^2 Hessian of the revolved volume in the variables (r_0..r_N, z_0..z_N)."""
     r, z = np.asarray(r, float), np.asarray(z, float)
     n = r.size
     H = np.zeros((2 * n, 2 * n))
     c = math.pi / 3
-    for j in range(n - 1):
-        a, b, dz = r[j], r[j + 1], z[j] - z[j + 1]
-        ia, ib, za, zb = j, j + 1, n + j, n + j + 1
-        H[ia, ia] += 2 * dz * c
-        H[ib, ib] += 2 * dz * c
-        H[ia, ib] += dz * c
-        H[ib, ia] += dz * c
-        for ir, q in ((ia, 2 * a + b), (ib, 2 * b + a)):   # d2V / dr dz: dQ/dr * d(dz)/dz
-            for iz, sgn in ((za, 1.0), (zb, -1.0)):
-                H[ir, iz] += sgn * q * c
-                H[iz, ir] += sgn * q * c
+    ia, ib = np.arange(n - 1), np.arange(1, n)
+    a, b, dz = r[:-1], r[1:], z[:-1] - z[1:]
+    for i, j, v in ((ia, ia, 2 * dz), (ib, ib, 2 * dz), (ia, ib, dz), (ib, ia, dz)):
+        np.add.at(H, (i, j), c * v)
+    for ir, q in ((ia, 2 * a + b), (ib, 2 * b + a)):   # d2V / dr dz: dQ/dr * d(dz)/dz
+        for iz, sgn in ((ia + n, 1.0), (ib + n, -1.0)):
+            np.add.at(H, (ir, iz), sgn * q * c)
+            np.add.at(H, (iz, ir), sgn * q * c)
     return H
 
 
@@ -105,22 +114,17 @@ def stiffness(res) -> np.ndarray:
     K = -res.membrane.pressure * volume_hessian(r, z)
     d = np.diff(np.column_stack([r, z]), axis=0)
     ln = np.hypot(d[:, 0], d[:, 1])
-    for j in range(n - 1):
-        if ln[j] <= 0 or res.T[j] == 0:
-            continue
-        u = d[j] / ln[j]
-        P = (np.eye(2) - np.outer(u, u)) * (res.T[j] / ln[j])
-        idx = [(j, j + 1), (n + j, n + j + 1)]      # (r_j, r_j+1), (z_j, z_j+1)
-        for a in range(2):
-            for b in range(2):
-                for (p, q), sg in (((0, 0), 1.0), ((1, 1), 1.0), ((0, 1), -1.0), ((1, 0), -1.0)):
-                    K[idx[a][p], idx[b][q]] += sg * P[a, b]
+    on = (ln > 0) & (res.T != 0)
+    u = d[on] / ln[on][:, None]
+    B = (np.eye(2)[None] - u[:, :, None] * u[:, None, :]) * (res.T[on] / ln[on])[:, None, None]
+    j = np.flatnonzero(on)
+    _add_link_blocks(K, n, j, j + 1, B)
     return K
 
 
 def _tangent(res, strong: bool, control: Control):
     """Basis (columns) of the tangent space of the active (strong: strongly active) constraints."""
-    from scipy.linalg import null_space
+    from scipy.linalg import qr
     from .check import volume_gradient
     r, z, n = res.r, res.z, res.r.size
     d = np.diff(np.column_stack([r, z]), axis=0)
@@ -157,7 +161,11 @@ def _tangent(res, strong: bool, control: Control):
     if not rows:
         return free, np.eye(free.size)
     J = np.array(rows)[:, free]
-    return free, null_space(J, rcond=1e-10)
+    # null space from a pivoted QR of J^T (3x cheaper than the SVD at N = 400; the rank from |diag R|)
+    Q, Rm, _ = qr(J.T, mode="full", pivoting=True)
+    d = np.abs(np.diag(Rm))
+    rank = int(np.sum(d > NULL_RTOL * (d[0] if d.size else 1.0)))
+    return free, Q[:, rank:]
 
 
 def _hoop_ds(res):
