@@ -4,8 +4,8 @@ String: eqopt.solve(Scene(1.5, (1, 0), Gravity(1) - Pressure(0.8), segments=N), 
 stability=False) - one NLP solve and its polish, like the membrane solve (no verdict re-solves at N/2 and 2N, no
 stability); its compiled NLP is cached after the first call (so its time is the IPOPT solve only).  Membranes:
 eqopt.membrane.solve of the Mylar balloon (fully wrinkled), the capsule (hoops taut) and the 60-degree dome
-under weight and snow (snow: two NLP solves, the landing shape first), which build their NLP on every call
-(setup included); and the stability assessment of the Mylar result (eqopt.membrane.stability: dense
+under weight and snow (snow: two NLP solves, the landing shape first), whose compiled NLP is cached per N too
+(the scene enters as parameters); the first call's time with the compile is a column of its own; and the stability assessment of the Mylar result (eqopt.membrane.stability: dense
 reduced Hessian).  Best of 3 wall-clock times per entry, interleaved per N.  Target (issue 23): the membrane at
 N = 200 meridian links within 5x the string solve of the same N.  Scaling: exponent of a least-squares fit
 t ~ N^k over N = 50 ... 400.
@@ -50,8 +50,13 @@ def dome():
 def main():
     cases = {"Mylar": em.Membrane.mylar_balloon, "capsule": em.Membrane.capsule, "dome+snow": dome}
     rows = []
+    from eqopt.membrane.solve import _SOLVERS
     for N in NS:
         row = {"N": N}
+        _SOLVERS.clear()
+        t = time.perf_counter()
+        em.solve(em.Membrane.mylar_balloon(), N=N)
+        row["Mylar first call"] = time.perf_counter() - t
         row["string"], _ = best(lambda: eqopt.solve(Scene(1.5, (1.0, 0.0), Gravity(1) - Pressure(0.8), segments=N),
                                                     method="nlp", verify=False, stability=False))
         for name, make in cases.items():
@@ -68,12 +73,12 @@ def main():
              f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}, load average at the start "
              f"{os.getloadavg()[0]:.1f}.", "",
              "| N | string (nlp) | " + " | ".join(f"{n} | {n} iters | {n} / string" for n in names)
-             + " | Mylar stability | stability / Mylar solve |",
-             "|---|---|" + "---|---|---|" * len(names) + "---|---|"]
+             + " | Mylar first call (compile) | Mylar stability | stability / Mylar solve |",
+             "|---|---|" + "---|---|---|" * len(names) + "---|---|---|"]
     for r in rows:
         lines.append(f"| {r['N']} | {r['string']:.3f} | "
                      + " | ".join(f"{r[n]:.3f} | {r[n + ' iters']} | {r[n] / r['string']:.2f}" for n in names)
-                     + f" | {r['stability']:.3f} | {r['stability'] / r['Mylar']:.2f} |")
+                     + f" | {r['Mylar first call']:.3f} | {r['stability']:.3f} | {r['stability'] / r['Mylar']:.2f} |")
     logN = np.log(NS)
     slopes = {k: float(np.polyfit(logN, np.log([r[k] for r in rows]), 1)[0]) for k in ["string", *names, "stability"]}
     at200 = next(r for r in rows if r["N"] == 200)

@@ -27,6 +27,9 @@ def main(argv=None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     print(res.summary())
+    if res.ok:
+        from .stability import stability
+        print(f"stability: {stability(res).message}")
     if args.figure:
         from .plot import figure
         print(f"figure: {figure(res, args.figure)}")

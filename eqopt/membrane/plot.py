@@ -56,8 +56,10 @@ def figure(res, path=None, *, n_theta: int = 48):
     import matplotlib.cm as cm
     ax3.plot_surface(R * np.cos(TH), R * np.sin(TH), Z, facecolors=cm.coolwarm(colors), linewidth=0,
                      antialiased=False, shade=True, rstride=1, cstride=1)
+    for k in res.kinks:   # a kink is a ring: draw it
+        ax3.plot(r[k] * np.cos(th), r[k] * np.sin(th), np.full(th.size, z[k]), "k-", lw=1.2)
     ax3.set_box_aspect((1, 1, max(np.ptp(zz) / max(2 * np.max(rr), 1e-12), 0.05)))
-    ax3.set_title("surface (red: wrinkled)")
+    ax3.set_title("surface (red: wrinkled, black rings: kinks)", fontsize=9)
     ax3.set_axis_off()
 
     axt = fig.add_subplot(1, 3, 3)
@@ -68,7 +70,7 @@ def figure(res, path=None, *, n_theta: int = 48):
     axt.set_ylabel("stress resultant")
     axt.legend(fontsize=7)
     axt.grid(alpha=0.3)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.94))   # room for the 3-D panel's title
     if path is None:
         return fig
     path = os.fspath(path)

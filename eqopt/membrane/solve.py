@@ -127,10 +127,42 @@ def _guess(m: Membrane, s, R0, fixed, value) -> tuple[np.ndarray, np.ndarray]:
     return r, z
 
 
+#: compiled NLPs by (N, volume control, verbose, IPOPT options); a few entries (a study uses 2-3 values of N)
+_SOLVERS: dict = {}
+SOLVER_CACHE_SIZE = 16
+
+
+def _solver(N: int, volume_control: bool, verbose: bool, ipopt: dict):
+    """The membrane NLP with N links, its data as parameters p = [p/P, Lref/(2 pi l), V0^, W^ (N), split (N),
+    1/l^2 (N)]: energy (-(p/P) V^ + sum W^ (a z_j + (1 - a) z_j+1)) Lref/(2 pi l), links |d|^2/l^2 - 1 <= 0, and
+    under volume control V^ - V0^ = 0."""
+    import casadi as ca
+    key = (N, volume_control, verbose, tuple(sorted((k, repr(v)) for k, v in ipopt.items())))
+    if key in _SOLVERS:
+        return _SOLVERS[key]
+    X = ca.SX.sym("x", 2 * (N + 1))
+    Pm = ca.SX.sym("p", 3 + 3 * N)
+    phat, cf, V0 = Pm[0], Pm[1], Pm[2]
+    What, a, il2 = Pm[3:3 + N], Pm[3 + N:3 + 2 * N], Pm[3 + 2 * N:]
+    rr, zz = X[:N + 1], X[N + 1:]
+    dz = zz[:-1] - zz[1:]
+    V = math.pi / 3 * ca.sum1(dz * (rr[:-1] ** 2 + rr[:-1] * rr[1:] + rr[1:] ** 2))
+    Ew = ca.dot(What, a * zz[:-1] + (1 - a) * zz[1:])
+    f = (-phat * V + Ew) * cf
+    dr = rr[1:] - rr[:-1]
+    g = (dr ** 2 + dz ** 2) * il2 - 1
+    if volume_control:
+        g = ca.vertcat(g, V - V0)
+    opts = {**quiet_options(verbose), **{f"ipopt.{k}": v for k, v in ipopt.items()}}
+    solver = ca.nlpsol("eqopt_membrane", "ipopt", {"x": X, "p": Pm, "f": f, "g": g}, opts)
+    if len(_SOLVERS) >= SOLVER_CACHE_SIZE:
+        _SOLVERS.pop(next(iter(_SOLVERS)))
+    _SOLVERS[key] = solver
+    return solver
+
+
 def _solve_once(m: Membrane, N: int, band_weight: np.ndarray, split: np.ndarray, r0, z0, verbose: bool, ipopt: dict,
                 drop_implied: bool = True, volume: float | None = None):
-    import casadi as ca
-
     L = m.pattern.length
     s = np.linspace(0.0, L, N + 1)
     R0 = m.pattern.radii(s)
@@ -140,22 +172,13 @@ def _solve_once(m: Membrane, N: int, band_weight: np.ndarray, split: np.ndarray,
     P = max(abs(m.pressure), abs(m.weight), abs(m.snow)) or 1.0
     F0 = 2 * math.pi * P * Lref * lm
 
-    X = ca.SX.sym("x", 2 * (N + 1))
-    rr, zz = X[:N + 1], X[N + 1:]
-    dz = zz[:-1] - zz[1:]
-    V = math.pi / 3 * ca.sum1(dz * (rr[:-1] ** 2 + rr[:-1] * rr[1:] + rr[1:] ** 2))
-    What = ca.DM(band_weight / (P * Lref ** 2))
-    a = ca.DM(split)
-    Ew = ca.dot(What, a * zz[:-1] + (1 - a) * zz[1:])
-    f = (-(m.pressure / P) * V + Ew) / (2 * math.pi * lm / Lref)
-    dr = rr[1:] - rr[:-1]
-    lh = ca.DM(l / Lref)
-    g = (dr ** 2 + dz ** 2) / lh ** 2 - 1
     lbg, ubg = np.full(N, -np.inf), np.zeros(N)
     if volume is not None:   # volume control: V = volume (one sheet), the pressure is its multiplier
-        g = ca.vertcat(g, V - volume / Lref ** 3)
         lbg, ubg = np.append(lbg, 0.0), np.append(ubg, 0.0)
-
+    # the scene's numbers enter as parameters, so one compiled NLP per (N, volume control, options) serves every
+    # scene, load and snow landing (as eqopt's string NLP is cached)
+    par = np.concatenate([[m.pressure / P, Lref / (2 * math.pi * lm), 0.0 if volume is None else volume / Lref ** 3],
+                          band_weight / (P * Lref ** 2), split, (Lref / l) ** 2])
     fixed, value = _fixed_mask(m, N)
     zlow = -np.inf if m.ground is None else m.ground / Lref
     lbx = np.concatenate([np.zeros(N + 1), np.full(N + 1, zlow)])
@@ -167,13 +190,12 @@ def _solve_once(m: Membrane, N: int, band_weight: np.ndarray, split: np.ndarray,
     ubx[fx] = vx[fx]
     x0 = np.clip(np.concatenate([r0, z0]) / Lref, lbx, ubx)
 
-    opts = {**quiet_options(verbose), **{f"ipopt.{k}": v for k, v in ipopt.items()}}
     t0 = time.perf_counter()
-    solver = ca.nlpsol("eqopt_membrane", "ipopt", {"x": X, "f": f, "g": g}, opts)
+    solver = _solver(N, volume is not None, verbose, ipopt)
     setup = time.perf_counter() - t0
     t0 = time.perf_counter()
     try:
-        out = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        out = solver(x0=x0, p=par, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         stats = solver.stats()
         native, iters = str(stats.get("return_status", "unknown")), int(stats.get("iter_count", 0))
         err = ""
