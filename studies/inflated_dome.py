@@ -90,6 +90,8 @@ def volume_path(N, w=0.5):
     V0 = em.solve(cap(w=w), N=N).volume - 0.005
     for V in np.arange(V0, -0.451, -0.025):
         res = em.solve(cap(w=w), N=N, volume=float(V), guess=prev)
+        if not res.ok and prev is not None:  # continuation lost: retry from the default start
+            res = em.solve(cap(w=w), N=N, volume=float(V))
         prev = res
         sp, sv = stability(res, Control.PRESSURE), stability(res, Control.VOLUME)
         rows.append(dict(V=float(V), status=res.status.value, ratio=w / res.membrane.pressure, z_pole=float(res.z[0]),
@@ -217,9 +219,10 @@ def main(argv=()):
                      f"{r['kinks']} | {r['slack']} | {r['eigP']:.3g} | {r['P']} | {r['eigV']:.3g} | {r['Vst']} |")
     lines += [""]
     for N, rows in paths.items():
-        post = [r for r in rows if 0 < r["wrinkled"] < 0.99]
-        inv = [r for r in rows if r["wrinkled"] >= 0.99 and r["P"] == "stable"]
-        unst = [k for k, r in enumerate(rows) if r["P"] == "unstable"]
+        good = [r for r in rows if r["status"] == "solved"]
+        post = [r for r in good if r["wrinkled"] > 0 and r["z_pole"] > 0]          # folding in, still up
+        inv = [r for r in good if r["z_pole"] < 0 and r["P"] == "stable"]           # hanging below the rim
+        unst = [k for k, r in enumerate(rows) if r["P"] == "unstable" and r["status"] == "solved"]
         vst = sum(r["Vst"] == "stable" for r in rows)
         ok = sum(r["status"] == "solved" for r in rows)
         # the classical criterion under a gas supply: stable only where p grows with V, i.e. (w fixed) where the
@@ -229,15 +232,17 @@ def main(argv=()):
         summary[f"volume_path_N{N}"] = {"partly_wrinkled_ratio": [min(r["ratio"] for r in post), max(r["ratio"] for r in post)],
                                        "inverted_min_ratio": min(r["ratio"] for r in inv), "pressure_unstable": len(unst),
                                        "unstable_where_ratio_falls": agree}
-        lines.append(f"* N = {N}: {ok}/{len(rows)} solved; the partly wrinkled (collapsing) states take w/p in "
+        lines.append(f"* N = {N}: {ok}/{len(rows)} solved; the partly wrinkled (collapsing, pole still up) states take w/p in "
                      f"[{min(r['ratio'] for r in post):.3f}, {max(r['ratio'] for r in post):.3f}]; the fully wrinkled "
-                     f"inverted dome is found stable (under pressure control) from w/p = {min(r['ratio'] for r in inv):.3f} on; {len(unst)} states are "
+                     f"inverted dome (pole below the rim) is found stable under pressure control from w/p = "
+                     f"{min(r['ratio'] for r in inv):.3f} on; {len(unst)} states are "
                      f"unstable under pressure control ({agree} of them where w/p falls as V falls, i.e. p rises as the "
                      f"volume drops), {vst}/{len(rows)} stable under volume control.")
+    bands = {N: v["partly_wrinkled_ratio"] for N, v in ((40, summary["volume_path_N40"]), (80, summary["volume_path_N80"]))}
     lines += ["", "Reading: the taut dome (rigid) holds its shape up to w/p = 0.75; past it, at fixed volume, the "
               "dome folds in next to its rim and the fold travels inwards as the volume drops, at nearly the same "
-              "load ratio (the band of w/p narrows with N, see above: no load reserve once the first wrinkle "
-              "forms), until the whole dome hangs inverted.  Under a gas supply the collapse is therefore a snap at "
+              "load ratio (a band " + ", ".join(f"{b[1] - b[0]:.3f} wide at N = {N}" for N, b in bands.items())
+              + ": no load reserve once the first wrinkle forms), until the whole dome hangs inverted.  Under a gas supply the collapse is therefore a snap at "
               "w/p = 0.75.  Back from the inverted side the fully wrinkled dome stays down to a lower ratio (a "
               "hysteresis; the lowest ratio found is not converged in N).  The states unstable under pressure "
               "control (small negative eigenvalues, see the table) do not line up with the sign of the change of "

@@ -252,3 +252,17 @@ def test_convergence_table_reports_every_quantity():
     with pytest.raises(ValueError, match="constant ratio"):
         em.convergence(_cap(0.3), (40, 80, 100))
     assert all(tab[q]["status"] == ["solved"] * 3 for q in ("radius",))
+
+
+def test_compiled_nlp_is_shared_between_scenes():
+    """One compiled NLP per N serves every scene (the data are parameters): a scene solved after another one with
+    the same N gives bit-for-bit what it gives alone (the cache cannot leak one scene's data into the next)."""
+    from eqopt.membrane.solve import _SOLVERS
+    _SOLVERS.clear()
+    alone = solve(_cap(0.3, 0.1), N=30)
+    n_alone = len(_SOLVERS)
+    solve(Membrane.mylar_balloon(), N=30)
+    solve(_disc(0.5), N=30)
+    again = solve(_cap(0.3, 0.1), N=30)
+    assert len(_SOLVERS) == n_alone == 1                             # one entry for N = 30, cold options
+    assert np.array_equal(alone.z, again.z) and np.array_equal(alone.T, again.T)
