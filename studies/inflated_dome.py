@@ -245,8 +245,8 @@ def main(argv=()):
               + ": no load reserve once the first wrinkle forms), until the whole dome hangs inverted.  Under a gas supply the collapse is therefore a snap at "
               "w/p = 0.75.  Back from the inverted side the fully wrinkled dome stays down to a lower ratio (a "
               "hysteresis; the lowest ratio found is not converged in N).  The states unstable under pressure "
-              "control (small negative eigenvalues, see the table) do not line up with the sign of the change of "
-              "w/p between steps: the discrete path steps between neighbouring states (the fold moving from one "
+              "control (small negative eigenvalues, see the table) line up only in part with the sign of the change "
+              "of w/p between steps (the counts above): the discrete path steps between neighbouring states (the fold moving from one "
               "node to the next) rather than following one smooth branch, so the classical criterion (under a gas "
               "supply stable where p grows with V along a branch) cannot be read off it.  All are stable under "
               "volume control.", ""]
