@@ -149,9 +149,12 @@ def is_membrane_scene(path) -> bool:
         return False
     try:
         with open(p, "rb") as fh:
-            return isinstance(tomllib.load(fh).get("membrane"), dict)
-    except (OSError, tomllib.TOMLDecodeError):
-        return False   # the string scene reader reports the file's problem
+            raw = fh.read()
+        if b"membrane" not in raw:   # most string scenes: no parse here
+            return False
+        return isinstance(tomllib.loads(raw.decode("utf-8")).get("membrane"), dict)
+    except (OSError, ValueError, RecursionError):   # TOMLDecodeError and UnicodeDecodeError are ValueErrors
+        return False   # the string scene reader reports the file's problem (nesting, encoding, syntax)
 
 
 def _builtin():
