@@ -158,6 +158,10 @@ def run(args) -> int:
             if given:
                 raise ValueError(f"{flag}: does not apply to a mooring file (solved exactly; see eqopt mooring)")
         return run_file(args.scene, json_out=args.json, out=args.out, plot=args.plot)
+    from ..membrane.io import is_membrane_scene
+    if args.scene is not None and is_membrane_scene(args.scene):   # a [membrane] table: eqopt.membrane solves it
+        from ..membrane.command import run as run_membrane
+        return run_membrane(args, output_file("--out", args.out), figure_file("--plot", args.plot))
     scene = load_scene(args.scene, args.segments)
     out, plot = output_file("--out", args.out), figure_file("--plot", args.plot)
     check_solve_options(("--method", "method", args.method), ("--tol", "tol", args.tol), ("--rtol", "rtol", args.rtol))
