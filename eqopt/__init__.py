@@ -10,7 +10,7 @@ load-ratio studies) :func:`eqopt.sweep` and :func:`eqopt.grid` (:mod:`eqopt.cont
 """
 
 from .options import SolveOptions
-from .loads import Bridge, Gravity, Load, Pressure, SlopeLoad, Weight, WeightProfile, Wind
+from .loads import Bridge, Gravity, Load, Pressure, SlopeLoad, Snow, Weight, WeightProfile, Wind
 from .result import Equilibrium, Regime, SolveError, Status
 from .scene import Disk, Ground, HalfPlane, Obstacle, Scene, SceneError, builtin_scene
 from .constraints.obstacle_base import dim, register_obstacle
@@ -19,7 +19,7 @@ from .solve import choose_method, solve
 __version__ = "0.2.0"
 
 __all__ = [
-    "Load", "Gravity", "Bridge", "Wind", "Pressure", "Weight", "WeightProfile", "SlopeLoad",
+    "Load", "Gravity", "Bridge", "Wind", "Pressure", "Weight", "WeightProfile", "SlopeLoad", "Snow",
     "Scene", "SceneError", "Ground", "HalfPlane", "Disk", "Obstacle", "register_obstacle", "dim", "builtin_scene",
     "solve", "SolveOptions", "choose_method", "Equilibrium", "Status", "Regime", "SolveError",
 ]

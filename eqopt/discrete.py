@@ -87,7 +87,10 @@ class LoadModel:
         object.__setattr__(self, "link_length", float(link_length))
         object.__setattr__(self, "link_weight", np.asarray(link_weight, dtype=float))
         live = sorted((t for t in terms if not t.is_dead), key=lambda t: t.lump_rank)
-        object.__setattr__(self, "_live", tuple(live))
+        object.__setattr__(self, "_live", tuple(t for t in live if not getattr(t, "positional", False)))
+        # terms whose link force depends on where the links are, not only on their vectors (snow with shadow
+        # or drift): evaluated on the nodes, link_forces_at / link_jacobian_at / casadi_link_forces_at
+        object.__setattr__(self, "_positional", tuple(t for t in live if getattr(t, "positional", False)))
 
     @staticmethod
     def from_load(load: Load, length: float, segments: int, scale: float = 1.0) -> "LoadModel":
@@ -114,17 +117,23 @@ class LoadModel:
     @property
     def is_dead(self) -> bool:
         """Only position-independent vertical terms: the nodal forces are :meth:`nodal_weight`."""
-        return not self._live
+        return not (self._live or self._positional)
 
     @property
     def has_live_terms(self) -> bool:
-        """Some term depends on the positions (pressure, bridge, wind, SlopeLoad)."""
-        return bool(self._live)
+        """Some term depends on the positions (pressure, bridge, wind, SlopeLoad, snow)."""
+        return bool(self._live or self._positional)
+
+    @property
+    def is_positional(self) -> bool:
+        """Some term's link force depends on where the links are (snow with shadow or drift), not only on their
+        vectors: solvers that treat one link at a time (shooting) do not apply."""
+        return bool(self._positional)
 
     @property
     def nodal_scale(self) -> float:
         """A characteristic nodal load: max over live terms of |scale| l, or the largest nodal weight."""
-        vals = [t.scale() * self.link_length for t in self._live]
+        vals = [t.scale() * self.link_length for t in self._live + self._positional]
         vals.append(float(np.max(np.abs(self.nodal_weight()))))
         return max(vals)
 
@@ -160,6 +169,10 @@ class LoadModel:
                 link += t.link_forces(d, self.link_length)
             F[:-1] += 0.5 * link
             F[1:] += 0.5 * link
+        for t in self._positional:
+            link = t.link_forces_at(r, self.link_length)
+            F[:-1] += 0.5 * link
+            F[1:] += 0.5 * link
         return F
 
     def energy(self, nodes: np.ndarray) -> float:
@@ -175,7 +188,7 @@ class LoadModel:
         """dF/dr as a sparse (2(N+1), 2(N+1)) matrix, unknowns ordered (x0, y0, x1, y1, ...)."""
         r = np.asarray(nodes, dtype=float)
         n = r.shape[0]
-        if not self._live:
+        if not self.has_live_terms:
             return sp.csr_matrix((2 * n, 2 * n))
         d = np.diff(r, axis=0)
         m = d.shape[0]
@@ -183,6 +196,13 @@ class LoadModel:
         J = np.zeros((m, 2, 2))
         for t in self._live:
             J += t.link_jacobian(d, self.link_length)
+        # positional terms: d/d(d_j) as above, plus d/d(x_mid_j), x_mid_j = (x_j + x_{j+1}) / 2: as a derivative
+        # in d_j's x component it would be wrong, so it is added to both end nodes' x columns separately below
+        Jx = np.zeros((m, 2))
+        for t in self._positional:
+            Jd, Jm = t.link_jacobian_at(r, self.link_length)
+            J += Jd
+            Jx += Jm
         j = np.arange(m)[:, None, None, None]
         ci = np.arange(2)[None, None, :, None]
         cj = np.arange(2)[None, None, None, :]
@@ -194,6 +214,15 @@ class LoadModel:
         cols = np.concatenate([np.broadcast_to(2 * (j + 1) + cj, (m, 2, 2, 2)).ravel(),
                                np.broadcast_to(2 * j + cj, (m, 2, 2, 2)).ravel()])
         vals = np.concatenate([v.ravel(), -v.ravel()])
+        if self._positional:
+            # node rows j, j+1 (half each) x component columns of nodes j, j+1 (half each): 0.25 Jx
+            jj = np.arange(m)
+            for a in (0, 1):
+                for b in (0, 1):
+                    for ci in (0, 1):
+                        rows = np.concatenate([rows, 2 * (jj + a) + ci])
+                        cols = np.concatenate([cols, 2 * (jj + b)])
+                        vals = np.concatenate([vals, 0.25 * Jx[:, ci]])
         return sp.csr_matrix((vals, (rows, cols)), shape=(2 * n, 2 * n))
 
     # ---- CasADi --------------------------------------------------------
@@ -208,13 +237,17 @@ class LoadModel:
             ax, ay = t.casadi_link_forces(dx, dy, self.link_length)
             fx = fx + ax
             fy = fy + ay
+        for t in self._positional:
+            ax, ay = t.casadi_link_forces_at(X, self.link_length)
+            fx = fx + ax
+            fy = fy + ay
         Fx = ca.vertcat(0.5 * fx, 0) + ca.vertcat(0, 0.5 * fx)
         Fy = ca.vertcat(0.5 * fy, 0) + ca.vertcat(0, 0.5 * fy)
         return Fx, Fy
 
     def structure_key(self) -> tuple:
         """What :meth:`casadi_energy`'s expression depends on: N and the live terms' kinds (not values)."""
-        return (self.segments, tuple(t.structure_key() for t in self._live))
+        return (self.segments, tuple(t.structure_key() for t in self._live + self._positional))
 
     def parameters(self) -> np.ndarray:
         """The numeric values :meth:`casadi_energy` reads: the N link weights, then each live term's values."""

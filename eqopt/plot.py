@@ -100,7 +100,8 @@ def _as_grid(obj):
 def _ratio_load(scene, parameter: str, ratio: float) -> Load:
     load = scene.load  # the theory's part: slope-only terms (a non-uniform weight has no critical roots)
     slope = Load(terms=tuple(t for t in load.terms if t.is_slope_only))
-    return slope.with_intensity(parameter, -ratio * load.intensity("g"))
+    from .loads.registry import parameter_sense
+    return slope.with_intensity(parameter, parameter_sense(parameter) * ratio * load.intensity("g"))
 
 
 def _critical_roots(load: Load) -> np.ndarray:

@@ -301,8 +301,8 @@ def test_the_readme_recipe_registers_a_kind_that_works_everywhere(tmp_path):
     assert blocks and "ClassicalTerm" in blocks[0]
     ns = {"__name__": "readme_recipe"}
     exec(compile(blocks[0], "docs/extending.md, A load kind of your own", "exec", dont_inherit=True), ns)
-    kind = get_load_kind("s")
-    assert kind.toml_key == "current" and "s" in PARAMETERS
+    kind = get_load_kind("c")
+    assert kind.toml_key == "current" and "c" in PARAMETERS
     Current = ns["Current"]
     sc = _scene(Gravity(1) - Current(0.3))
     path = tmp_path / "current.toml"
@@ -312,7 +312,7 @@ def test_the_readme_recipe_registers_a_kind_that_works_everywhere(tmp_path):
     assert res.status is Status.SOLVED and res.residuals.ok
     np.testing.assert_allclose(critical_roots(Gravity(1) + Current(0.5)),
                                [math.atan(-2.0), math.atan(-2.0) + math.pi], atol=1e-9)
-    sw = eqopt.sweep(_scene(Gravity(1), N=20), "s", [0.0, 0.2], directions="up", progress=False)
+    sw = eqopt.sweep(_scene(Gravity(1), N=20), "c", [0.0, 0.2], directions="up", progress=False)
     assert all(p.record.status == "solved" for p in sw.points)
 
 

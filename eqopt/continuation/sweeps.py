@@ -33,7 +33,7 @@ import numpy as np
 
 from .. import io as eio
 from .. import tolerances as tol
-from ..loads.registry import LiveMapping, parameter_kind, parameters
+from ..loads.registry import LiveMapping, parameter_kind, parameter_sense, parameters
 from ..options import SolveOptions
 from ..pipeline.stages import verdict_stage
 from .stepper import CoarseShadow, Stepper, change, contacts_array, events, record
@@ -62,7 +62,8 @@ def scene_at(scene: Scene, parameter: str, value: float) -> Scene:
     g = load.intensity("g")
     if g == 0.0:
         raise ValueError(f"scene.load.g is 0: a load-ratio sweep over {parameter}/g needs gravity in the scene")
-    return scene.replace(load=load.with_intensity(parameter_kind(parameter).letter, -value * g))
+    return scene.replace(load=load.with_intensity(parameter_kind(parameter).letter,
+                                                  parameter_sense(parameter) * value * g))
 
 
 def parameter_value(scene: Scene, parameter: str) -> float:
@@ -72,7 +73,7 @@ def parameter_value(scene: Scene, parameter: str) -> float:
     g = scene.load.intensity("g")
     if g == 0.0:
         raise ValueError("scene.load.g is 0: load ratios to gravity are undefined")
-    return -scene.load.intensity(parameter_kind(parameter).letter) / g
+    return parameter_sense(parameter) * scene.load.intensity(parameter_kind(parameter).letter) / g
 
 
 def schedule(values: Iterable[float], directions: str) -> list[tuple[float, str]]:

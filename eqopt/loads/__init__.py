@@ -42,11 +42,12 @@ from .gravity import Gravity, GravityTerm
 from .pressure import Pressure, PressureTerm
 from .registry import LoadKind, load_kinds, register_load_kind
 from .slope import SlopeLoad, SlopeTerm
+from .snow import Drift, Shedding, Snow, SnowTerm
 from .weight import Weight, WeightProfile, WeightTerm
 from .wind import Wind, WindTerm
 
 __all__ = [
-    "Load", "Gravity", "Bridge", "Wind", "Pressure", "Weight", "WeightProfile", "SlopeLoad", "LOAD_KINDS",
+    "Load", "Gravity", "Bridge", "Wind", "Pressure", "Weight", "WeightProfile", "SlopeLoad", "Snow", "Shedding", "Drift", "LOAD_KINDS",
     "LoadKind", "load_kinds", "register_load_kind",
-    "LoadTerm", "GravityTerm", "BridgeTerm", "WindTerm", "PressureTerm", "WeightTerm", "SlopeTerm",
+    "LoadTerm", "GravityTerm", "BridgeTerm", "WindTerm", "PressureTerm", "WeightTerm", "SlopeTerm", "SnowTerm",
 ]

@@ -73,6 +73,9 @@ class LoadTerm(ABC):
     is_dead: ClassVar[bool]         # position independent (a fixed vertical weight)
     is_conservative: ClassVar[bool]
     is_slope_only: ClassVar[bool] = True
+    #: the link force depends on where the links are, not only on their vectors (snow's shadow and drift):
+    #: such terms give ``link_forces_at(nodes, l)``, ``link_jacobian_at`` and ``casadi_link_forces_at``
+    positional: ClassVar[bool] = False
     #: live terms: the lumped link force, written once as ``link_force(q, dx, dy, l, xp) -> (fx, fy)``
     #: (a staticmethod; see :mod:`eqopt.loads.expression`); None for dead terms and terms that override
     #: link_forces / link_jacobian / casadi_link_forces themselves
@@ -156,6 +159,11 @@ class LoadTerm(ABC):
         """Conservative live terms: :meth:`energy` in CasADi, the values taken from the symbols ``p``."""
         raise TypeError(f"{type(self).__name__} has no discrete energy")
 
+    def keep_at_zero(self) -> bool:
+        """A term kept in a Load at intensity 0 because it carries a shape (a snow drift) that a later
+        ``with_intensity`` (a sweep from 0) must keep; by default zero terms are dropped."""
+        return False
+
     def structure_key(self):
         """What a compiled symbolic structure depends on (kind, not value)."""
         return self.merge_key()
@@ -189,13 +197,13 @@ class ClassicalTerm(LoadTerm):
 
     def __init_subclass__(cls, *, kind: str, name: str, factory: str, toml_key: str | None, ranks: tuple[int, int],
                           dead: bool, conservative: bool, keyword: str | None = None, parameter: str | None = None,
-                          description: str | None = None, **kwargs):
+                          description: str | None = None, with_gravity: bool = False, **kwargs):
         super().__init_subclass__(**kwargs)
         cls.kind, cls.factory, cls.toml_key = kind, factory, toml_key
         cls.display_rank, cls.lump_rank = ranks
         cls.is_dead, cls.is_conservative = dead, conservative
         register_load_kind(LoadKind(kind, name, cls, letter=kind, toml_key=toml_key, keyword=keyword or kind,
-                                    parameter=parameter, description=description))
+                                    parameter=parameter, description=description, with_gravity=with_gravity))
 
     def __post_init__(self):
         object.__setattr__(self, "intensity",
@@ -223,7 +231,7 @@ def _merge(terms) -> tuple[LoadTerm, ...]:
             merged[key] = replace(prev, intensity=prev.intensity + t.intensity)
         else:
             merged[key] = t
-    out = [t for t in merged.values() if t.intensity != 0.0]
+    out = [t for t in merged.values() if t.intensity != 0.0 or t.keep_at_zero()]
     return tuple(sorted(out, key=lambda t: t.display_rank))
 
 
@@ -312,6 +320,11 @@ class Load:
         if kind not in LOAD_KINDS:
             raise ValueError(f"kind must be one of {LOAD_KINDS}, got {kind!r}")
         registered = get_load_kind(kind)
+        own = [t for t in self.terms if t.kind == registered.kind]
+        if len(own) == 1 and hasattr(own[0], "__dataclass_fields__"):
+            # one term of the kind: keep its shape (snow's shedding and drift), set its intensity
+            return Load(terms=tuple(t for t in self.terms if t is not own[0])
+                        + (replace(own[0], intensity=check_real(f"load.{kind} ({registered.name})", value)),))
         if registered.keyword is None:
             return Load(terms=tuple(t for t in self.terms if t.kind != registered.kind)
                         + (registered.term(check_real(f"load.{kind} ({registered.name})", value)),))

@@ -15,6 +15,7 @@ class: a :class:`~eqopt.loads.base.ClassicalTerm` subclass registers itself from
 ``parameter``   the sweep / trace / grid / load-cycle parameter (the ratio of this load acting against
                 gravity to gravity) and the CLI's ``--param`` choice (None: not a parameter)
 ``description`` the parameter's description (``sweep`` summaries, CLI help)
+``with_gravity`` the parameter counts the load acting *with* gravity (snow), not against it (the default)
 ``term``        the term class
 ==============  =======================================================================================
 
@@ -34,7 +35,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 __all__ = ["LoadKind", "register_load_kind", "unregister_load_kind", "load_kinds", "get_load_kind",
-           "kind_by_keyword", "kind_names", "parameters", "parameter_label", "LETTERS", "TOML_KEYS", "LiveMapping"]
+           "kind_by_keyword", "kind_names", "parameters", "parameter_label", "parameter_sense", "LETTERS", "TOML_KEYS", "LiveMapping"]
 
 
 def check_real(name: str, value) -> float:
@@ -59,6 +60,9 @@ class LoadKind:
     keyword: str | None = None
     parameter: str | None = None
     description: str | None = None
+    #: the sweep parameter is the ratio of this load acting with gravity (snow: s/g = 0.3 is Gravity(1) + Snow(0.3)),
+    #: not against it (h/g = 0.3 is Gravity(1) - Pressure(0.3), the default)
+    with_gravity: bool = False
     #: ``Load(keyword=value)``: the terms it stands for (default: ``term(value)`` after a real-number check)
     from_keyword: Callable | None = field(default=None, compare=False)
 
@@ -229,6 +233,12 @@ def parameter_label(parameter: str) -> str:
         return "L/x0"
     k = parameter_kind(parameter)
     return k.label if k is not None else parameter
+
+
+def parameter_sense(parameter: str) -> float:
+    """The intensity per unit of a load-ratio parameter and of gravity: -1 against gravity, +1 with it."""
+    k = parameter_kind(parameter)
+    return 1.0 if (k is not None and k.with_gravity) else -1.0
 
 
 def kind_names(terms) -> str:

@@ -53,6 +53,8 @@ def shooting_applicable(problem, contact_pairs=None) -> str | None:
         return "self-contact pairs enter the nodal balances"
     if problem.N < 2:
         return "fewer than two links"
+    if problem.model.is_positional:
+        return "a load term depends on where the links are (snow shadowing or drift), not on one link alone"
     if problem.N > cfg.SHOOTING.max_segments:
         return f"N = {problem.N} > SHOOTING.max_segments = {cfg.SHOOTING.max_segments}"
     return None

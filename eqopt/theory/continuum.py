@@ -63,6 +63,9 @@ def continuum_scope(scene: Scene) -> str | None:
 def _scope(scene: Scene):
     """(continuum_scope's answer, the load's classical coefficients when a ground line is covered)."""
     obstacles = scene.all_obstacles
+    if any(getattr(t, "positional", False) for t in scene.load.terms):
+        return ("a load term depends on where the string lies (snow shadowing or drift), which the continuum "
+                "equations f_n(alpha, s) cannot express"), None
     if not obstacles:
         return None, None
     if len(obstacles) > 1 or line_of(obstacles[0]) is None:

@@ -73,7 +73,8 @@ def require_slope_only(load: Load) -> None:
     if not load.is_slope_only:
         raise ValueError(
             f"the paper's theory (critical roots, stripes, Theorem 1) needs a slope-only load f_n(alpha), "
-            f"f_t(alpha); {load.describe()} has a non-uniform weight g(s), which makes the ODE s-dependent")
+            f"f_t(alpha); {load.describe()} has a non-uniform weight g(s) or a load varying along x (a snow drift), which makes the ODE "
+            f"s-dependent")
     if load.is_zero:
         raise ValueError("f_n is identically zero for the zero load: every slope is critical")
 
