@@ -174,7 +174,7 @@ LAYER_ORDER = (
     ("stages", ("eqopt.accuracy", "eqopt.verdict")),
     ("entry", ("eqopt.pipeline", "eqopt.solve", "eqopt.testing")),
     ("folders", ("eqopt.io",)),
-    ("applications", ("eqopt.continuation", "eqopt.dynamics", "eqopt.membrane")),
+    ("applications", ("eqopt.continuation", "eqopt.dynamics", "eqopt.membrane", "eqopt.snow")),
     ("presentation", ("eqopt.plot", "eqopt.plot_trace")),
     ("command line", ("eqopt.cli", "eqopt.__main__", "eqopt")),
 )

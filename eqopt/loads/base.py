@@ -325,10 +325,10 @@ class Load:
             # one term of the kind: keep its shape (snow's shedding and drift), set its intensity
             return Load(terms=tuple(t for t in self.terms if t is not own[0])
                         + (replace(own[0], intensity=check_real(f"load.{kind} ({registered.name})", value)),))
-        if registered.keyword is None:
-            return Load(terms=tuple(t for t in self.terms if t.kind != registered.kind)
-                        + (registered.term(check_real(f"load.{kind} ({registered.name})", value)),))
-        return Load(terms=self.terms, **{registered.keyword: value})
+        # otherwise the kind's term at that value (the term's own constructor: a kind's Load(keyword=...) may
+        # check more, e.g. snow's sign, which a continuation's derivative at s = 0 must not meet)
+        return Load(terms=tuple(t for t in self.terms if t.kind != registered.kind)
+                    + (registered.term(check_real(f"load.{kind} ({registered.name})", value)),))
 
     def dead_part(self) -> "Load":
         """The position-independent terms only (gravity and weight)."""

@@ -60,6 +60,7 @@ import numpy as np
 
 from . import expression
 from .base import ClassicalTerm, Load, check_real
+from .registry import get_load_kind, register_load_kind
 
 __all__ = ["Shedding", "Drift", "SnowTerm", "Snow", "mu1", "mu3_cylindrical", "exposure", "SHADOW_SAMPLES",
            "EN_MU1", "EN_START", "EN_STOP"]
@@ -238,10 +239,9 @@ class SnowTerm(ClassicalTerm, kind="s", name="snow", factory="Snow", toml_key="s
     shadow: bool = True
 
     def __post_init__(self):
+        # no sign check here: the continuation differentiates in s by central differences, also at s = 0;
+        # the user's entries (Snow, Load(s=...), scene files, subtracting snow) are checked (_non_negative)
         super().__post_init__()
-        if self.intensity < 0.0:
-            raise ValueError(f"load.s (snow) must be >= 0 (snow presses down; it cannot pull up), got "
-                             f"{self.intensity!r}")
         if self.shedding is not None and not isinstance(self.shedding, Shedding):
             raise ValueError(f"snow.shedding must be a Shedding (or None), got {self.shedding!r}")
         if self.drift is not None and not isinstance(self.drift, Drift):
@@ -257,7 +257,7 @@ class SnowTerm(ClassicalTerm, kind="s", name="snow", factory="Snow", toml_key="s
         return self.shedding is not None or self.drift is not None or not self.shadow
 
     def scaled(self, k: float) -> "SnowTerm":
-        return replace(self, intensity=k * self.intensity)
+        return replace(self, intensity=_non_negative(k * self.intensity, "load.s (snow) after scaling"))
 
     def mirrored(self) -> "SnowTerm":
         return self if self.drift is None else replace(self, drift=self.drift.mirrored())
@@ -371,7 +371,7 @@ class SnowTerm(ClassicalTerm, kind="s", name="snow", factory="Snow", toml_key="s
     @classmethod
     def from_toml_value(cls, value, field: str) -> "SnowTerm":
         if not isinstance(value, dict):
-            return cls(check_real(field, value))
+            return cls(_non_negative(check_real(field, value), field))
         known = {"intensity", "shedding", "drift", "shadow"}
         for key in value:
             if key not in known:
@@ -388,7 +388,18 @@ class SnowTerm(ClassicalTerm, kind="s", name="snow", factory="Snow", toml_key="s
                 raise ValueError(f"{field}.shedding must be true or [start, stop] or [start, stop, mu0] degrees, "
                                  f"got {sh!r}")
         drift = Drift.make(value["drift"], f"{field}.drift") if value.get("drift") is not None else None
-        return cls(check_real(f"{field}.intensity", value["intensity"]), sh, drift, value.get("shadow", True))
+        return cls(_non_negative(check_real(f"{field}.intensity", value["intensity"]), f"{field}.intensity"), sh, drift,
+                   value.get("shadow", True))
+
+
+def _non_negative(value: float, label: str) -> float:
+    if value < 0.0:
+        raise ValueError(f"{label} must be >= 0 (snow presses down; it cannot pull up), got {value!r}")
+    return value
+
+
+register_load_kind(replace(get_load_kind("s"), from_keyword=lambda v: [
+    SnowTerm(_non_negative(check_real("load.s (snow)", v), "load.s (snow)"))]))
 
 
 def Snow(s: float, shedding: Shedding | bool | None = None, drift=None, shadow: bool = True) -> Load:
@@ -398,4 +409,5 @@ def Snow(s: float, shedding: Shedding | bool | None = None, drift=None, shadow: 
         shedding = Shedding()
     elif shedding is False:
         shedding = None
+    s = _non_negative(check_real("load.s (snow)", s), "load.s (snow)")
     return Load(terms=(SnowTerm(s, shedding, Drift.make(drift) if drift is not None else None, shadow),))
