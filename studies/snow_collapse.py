@@ -94,22 +94,45 @@ def path_record(acc) -> dict:
             "curvature": [float(ind.midspan_curvature[0]), float(ind.midspan_curvature[-1])],
             "quarter_slope": [float(ind.quarter_slope[0]), float(ind.quarter_slope[-1])],
             "midspan_slope": [float(ind.midspan_slope[0]), float(ind.midspan_slope[-1])],
-            "max_slope": float(max(np.max(np.abs(np.degrees(np.arctan2(*np.diff(p.nodes, axis=0).T[::-1]))))
-                                   for p in acc.stable_points)),
             "curvature_falls": bool(np.all(np.diff(ind.midspan_curvature) < 0))}
 
 
+def critical_band(g: float, h: float, s: float, phis) -> list:
+    """The paper's critical slopes of g c - h + s phi c|c| = 0 (c = cos a > 0) for each drift factor phi
+    (degrees; None where g + s phi < h: no real root, f_n < 0 at every slope)."""
+    out = []
+    for phi in phis:
+        q = s * phi
+        c = (h / g) if q == 0 else (-g + np.sqrt(g * g + 4 * q * h)) / (2 * q)
+        out.append(float(np.degrees(np.arccos(c))) if c <= 1.0 else None)
+    return out
+
+
 def wind_claim(N: int) -> dict:
-    """Claim (b): pressurisation acting like Newtonian wind (upward, per horizontal projection) instead of h."""
+    """Claim (b): pressurisation acting like Newtonian wind (upward, per horizontal projection) instead of h:
+    snow raised at fixed w (accumulate), and weight raised at fixed wind (w/g traced down from 5)."""
+    from eqopt.continuation.arclength import trace
     out = {}
-    for w in (2.0, 3.0):
+    for w in (3.0, 5.0):
         sc = Scene(1.5, (1.0, 0.0), Gravity(1) - Wind(w), segments=N)
         acc = accumulate(sc, s_max=2.0 * w)
         ind = indicators(acc)
-        out[f"w={w:g}"] = {"collapse": acc.collapse.kind.value, "s_c": acc.collapse.s_c,
-                           "quarter_slope": [float(ind.quarter_slope[0]), float(ind.quarter_slope[-1])],
-                           "slope_increases": bool(np.all(np.diff(ind.quarter_slope) > 0)),
-                           "s_values": [float(ind.s[0]), float(ind.s[-1])], "points": len(acc.points)}
+        out[f"snow, w/g={w:g}"] = {"collapse": acc.collapse.kind.value, "s_c": acc.collapse.s_c,
+                                   "detail": acc.collapse.detail[:160],
+                                   "quarter_slope": [float(ind.quarter_slope[0]), float(ind.quarter_slope[-1])],
+                                   "slope_increases": bool(np.all(np.diff(ind.quarter_slope) > 0)),
+                                   "s_values": [float(ind.s[0]), float(ind.s[-1])], "points": len(acc.points)}
+    sc = Scene(1.5, (1.0, 0.0), Gravity(1) - Wind(5.0), segments=N)
+    tr = trace(sc, "w", 5.0, 2.0, ds=0.05, max_points=40, max_folds=1)
+    pts = list(tr.points)
+    first = next((i for i, p in enumerate(pts) if p.row.stability != "stable"), len(pts))
+    q = [midspan_measures(p.nodes, 1.0)[1] for p in pts[:first]]
+    out["weight, w/g 5 -> 2"] = {"last_stable_w": pts[first - 1].value if first else float("nan"),
+                                 "first_unstable_w": pts[first].value if first < len(pts) else float("nan"),
+                                 "first_unstable_eigen": (pts[first].row.smallest_eigenvalue
+                                                          if first < len(pts) else float("nan")),
+                                 "quarter_slope": [float(q[0]), float(q[-1])] if q else [],
+                                 "special": [(sp.kind, float(sp.value), sp.detail[:80]) for sp in tr.special][:4]}
     return out
 
 
@@ -220,7 +243,7 @@ def main() -> None:
     shed = accumulate(roof(1.5, 2.0, 50, shedding=True))
     bar.update()
     dyn = {} if args.no_dynamics else post_collapse(ref, delta=0.05, max_time=120.0)
-    claims_b = wind_claim(50)
+    claims_b = wind_claim(30)
     bar.update()
     bar.close()
     main_s = float(np.median([main1, main2, main3]))
@@ -231,7 +254,10 @@ def main() -> None:
                       "boundary_target": 100.0, "boundary_points": len(rows), "boundary_N": N_b},
         "reference_N100": path_record(ref100), "reference_N50": path_record(ref),
         "drifted_N50": path_record(drifted), "shed_N50": path_record(shed),
-        "boundary": rows, "wind_claim": claims_b, "mu3_vs_mu1": mu_comparison(ref),
+        "boundary": rows, "wind_claim": claims_b,
+        "critical_band": {f"s/g={sv:g}": {"uniform": critical_band(1.0, 2.0, sv, [1.0]),
+                                          "drift 0.5..1.5": critical_band(1.0, 2.0, sv, [0.5, 1.0, 1.5])}
+                          for sv in (drifted.collapse.s_c, 1.0, 2.0, 4.0)}, "mu3_vs_mu1": mu_comparison(ref),
         "dynamics": {k: {"settled": bool(v.settled), "time": v.time, "top": float(np.max(v.nodes[:, 1])),
                          "sag": v.sag, "contacts": int(v.contacts),
                          "midspan": [float(x) for x in midspan_measures(v.nodes, 1.0)]} for k, v in dyn.items()},
@@ -246,6 +272,8 @@ def main() -> None:
         lines.append(f"- {k}: " + ", ".join(f"{a} = {b}" for a, b in res[k].items()))
     lines += ["", "## Wind instead of pressure (claim b)", ""]
     lines += [f"- {k}: {v}" for k, v in claims_b.items()]
+    lines += ["", "## Critical slopes of g - h + s phi (h/g = 2): bounded band for the drift", ""]
+    lines += [f"- {k}: {v}" for k, v in res["critical_band"].items()]
     lines += ["", "## mu3 against mu1", "", f"- {res['mu3_vs_mu1']}", "", "## Dynamics", ""]
     lines += [f"- {k}: {v}" for k, v in res["dynamics"].items()]
     lines += ["", "## Collapse boundary", ""] + table(rows)

@@ -77,6 +77,36 @@ def test_naive_estimate_with_drift():
     assert base_scene(sc).load.terms[-1].drift == Drift.linear(0.2, 1.0)
 
 
+@pytest.mark.slow
+def test_a_shallow_drifted_roof_inverts_gradually():
+    # L/x0 = 1.05, h/g = 3.05, drift 0.5 -> 1.5: the roof stays stable while its crown sinks through the chord
+    # (no fold, no branch point): both methods report the gradual inversion at the same snow, the trace's
+    # linear interpolation of the rise between its points (accuracy: its step, ~0.1) against the bisection's
+    # bracket 1e-4; measured 2.3949 and 2.3924 at N = 30, above the naive 2.0
+    sc = Scene(1.05, (1.0, 0.0), Gravity(1) - Pressure(3.05) + Snow(0.0, drift=Drift.linear(0.5, 1.5)), segments=20)
+    a = accumulate(sc, s_max=4.0).collapse
+    b = collapse_load(sc, s_max=4.0, tol=1e-4)
+    assert a.kind is CollapseKind.INVERTED and b.kind is CollapseKind.INVERTED
+    assert abs(a.s_c - b.s_c) < 0.02 and a.s_c > naive_collapse_load(sc)
+
+
+def test_a_hanging_start_is_refused():
+    # at h/g = 0.5 < 1, L/x0 = 1.5 the pressure cannot hold the string up: it hangs below its chord
+    with pytest.raises(ValueError, match="not a standing roof"):
+        collapse_load(Scene(1.5, (1.0, 0.0), Gravity(1) - Pressure(0.5), segments=30))
+
+
+def test_cli_sweeps_snow(tmp_path, capsys):
+    # the command line takes the snow parameter from the registry: a scene file with shed snow, swept in s
+    from eqopt.cli import main
+    f = tmp_path / "roof.toml"
+    f.write_text('length = 1.5\nspan = [1.0, 0.0]\nsegments = 20\n[load]\ngravity = 1.0\npressure = -2.0\n'
+                 'snow = {intensity = 0.1, shedding = true}\n')
+    code = main(["sweep", str(f), "--param", "s", "--from", "0", "--to", "0.3", "--steps", "3", "--direction", "up",
+                 "--out", str(tmp_path / "out"), "--no-plots"])
+    assert code == 0 and "solved 3" in capsys.readouterr().out
+
+
 def test_bad_input():
     with pytest.raises(ValueError, match="load.g must be positive"):
         accumulate(Scene(1.5, (1.0, 0.0), Pressure(-2.0) + Snow(0.1)))
@@ -88,11 +118,12 @@ def test_bad_input():
 
 @pytest.mark.slow
 def test_collapse_converges_in_N():
-    # the onset by bisection at N = 50, 100, 200: differences fall (O(1/N^2) of the lumping: ratio ~4; the
-    # bound 2.5 allows the bisection tolerance 1e-5 against a last difference of ~1e-4)
-    s = [collapse_load(TENT.replace(segments=N), step=0.1).s_c for N in (50, 100, 200)]
-    d1, d2 = abs(s[1] - s[0]), abs(s[2] - s[1])
-    assert d2 < d1 / 2.5 and d2 < 1e-3
+    # the onset (the branch point located by the trace's bordered test function, to 1e-10) at N = 50, 100, 200:
+    # differences fall as O(1/N^2) of the lumping (measured 3.28e-4 then 8.3e-5: ratio 3.9); the bound 3
+    # leaves room for the next order.  Reference: the Richardson limit of the three, 0.45450
+    s = [accumulate(TENT.replace(segments=N), criticality=False).collapse.onset for N in (50, 100, 200)]
+    d1, d2 = s[1] - s[0], s[2] - s[1]
+    assert d1 > 0 and d2 > 0 and d2 < d1 / 3 and d2 < 2e-4
 
 
 @pytest.mark.slow

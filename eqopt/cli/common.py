@@ -105,7 +105,12 @@ def load_ratio_choices() -> list[str]:
 
 def param_help(length: bool = True) -> str:
     """The ``--param`` help text, from the registry of load kinds."""
-    text = ", ".join(load_ratio_choices()) + " (load ratio against gravity)"
+    from ..loads.registry import parameter_sense
+    against = [p for p in load_ratio_choices() if parameter_sense(p) < 0]
+    withg = [p for p in load_ratio_choices() if parameter_sense(p) > 0]
+    text = ", ".join(against) + " (load ratio against gravity)"
+    if withg:
+        text += ", " + ", ".join(withg) + " (load ratio with gravity: snow)"
     return text + (" or L (L/x0); default h" if length else "")
 
 

@@ -16,6 +16,8 @@ and pressure plus ``Snow(v g)`` with the scene's snow shape: shedding, drift, sh
   stable and stayed close" (no trace; one warm-started Newton solve and a stability assessment per probe).
   A fold shows as a failed or jumping continuation, a branch point as a loss of stability.  The collapse
   boundary and the convergence in N use it; tests compare it with :func:`accumulate`'s located point.
+* A roof that stays stable while its crown sinks through the chord fails **gradually** (``INVERTED``, at the
+  snow where the rise above the chord reaches 0): no jump, but no roof either.  Both functions stop there.
 * :func:`post_collapse`: what the roof goes to, by the bead dynamics (:func:`eqopt.dynamics.simulate`) from
   the last stable state nudged along the critical mode, just below and just above s_c.
 """
@@ -37,7 +39,7 @@ from ..scene import Scene
 from ..solve import solve
 
 __all__ = ["CollapseKind", "Collapse", "Accumulation", "accumulate", "collapse_load", "naive_collapse_load",
-           "base_scene", "post_collapse", "BISECTION_TOL", "JUMP"]
+           "base_scene", "post_collapse", "rise", "BISECTION_TOL", "JUMP"]
 
 #: bisection of s_c stops when the bracket is this narrow in s/g (far below the O(1/N^2) discretisation
 #: differences, 1e-3 between N = 50 and 100, that the convergence study measures)
@@ -51,6 +53,8 @@ class CollapseKind(str, Enum):
     FOLD = "fold"
     BRANCH_POINT = "branch point"
     END = "end of branch"       # the continuation ended while stable: no equilibrium continues the branch
+    FLUTTER = "flutter"         # stability lost by a complex pair (the load is not conservative): no fold, no BP
+    INVERTED = "inverted"       # stable all along, but the crown sank to the chord: a gradual (not sudden) failure
     NONE = "none"               # stable up to s_max
 
 
@@ -141,8 +145,29 @@ def naive_collapse_load(scene: Scene) -> float:
     return (h * scene.x0 - g * scene.length) / (g * scene.x0 * mean)
 
 
+def rise(nodes: np.ndarray, scene: Scene) -> float:
+    """Height of the highest interior node above the chord (x0 units of the scene; <= 0: the roof hangs)."""
+    r = np.asarray(nodes, dtype=float)
+    chord = r[0, 1] + (r[1:-1, 0] - r[0, 0]) * scene.y0 / scene.x0
+    return float(np.max(r[1:-1, 1] - chord))
+
+
 def _stable(p) -> bool:
     return p.row.stability == "stable"
+
+
+def _standing(p, scene) -> bool:
+    return rise(p.nodes, scene) > 0.0
+
+
+def _check_start(start, base) -> None:
+    if start.stability is None or start.stability.verdict != "stable":
+        verdict = None if start.stability is None else start.stability.verdict
+        raise ValueError(f"the roof without snow is not a stable equilibrium ({start.status.value}, stability "
+                         f"{verdict}): nothing to accumulate on")
+    if rise(start.nodes, base) <= 0.0 or start.regime.value == "self_contact":
+        raise ValueError(f"the stable state without snow is not a standing roof (rise {rise(start.nodes, base):.3g} "
+                         f"x0, regime {start.regime.value}): the pressure does not hold this string up")
 
 
 def _other_branch(base, sp, ds, max_points):
@@ -176,10 +201,7 @@ def accumulate(scene: Scene, *, s_max: float | None = None, ds: float = 0.02, ch
     if not chunk > 0.0:
         raise ValueError(f"chunk must be positive, got {chunk!r}")
     start = solve(base, stability=True, verify=False)
-    if start.stability is None or start.stability.verdict != "stable":
-        verdict = None if start.stability is None else start.stability.verdict
-        raise ValueError(f"the roof without snow is not a stable equilibrium ({start.status.value}, stability "
-                         f"{verdict}): nothing to accumulate on")
+    _check_start(start, base)
     points, special, traces = [], [], []
     lo, initial = 0.0, start
     collapse = None
@@ -190,8 +212,16 @@ def accumulate(scene: Scene, *, s_max: float | None = None, ds: float = 0.02, ch
         new = list(tr.points if not points else tr.points[1:])
         points += new
         special += list(tr.special)
-        first = next((i for i, p in enumerate(points) if not _stable(p)), None)
-        if first is not None:
+        first = next((i for i, p in enumerate(points) if not _stable(p) or not _standing(p, base)), None)
+        if first is not None and _stable(points[first]):
+            a, b = points[first - 1], points[first]
+            ra, rb = rise(a.nodes, base), rise(b.nodes, base)
+            s_inv = a.value + (b.value - a.value) * ra / (ra - rb)
+            collapse = Collapse(s_inv, CollapseKind.INVERTED, abs(b.value - a.value), b.nodes,
+                                detail=(f"stable all along: the crown sinks through the chord between s/g "
+                                        f"{a.value:.6g} and {b.value:.6g} (a gradual inversion, no jump)"))
+            points = points[:first + 1]
+        elif first is not None:
             collapse, leaning = _located(base, points, special, first, ds, criticality, max_points)
             # the path: the symmetric roof up to its first unstable point, then the leaning branch (if any)
             points = points[:first] + leaning if leaning else points[:first + 1]
@@ -212,6 +242,11 @@ def _located(base, points, special, first, ds, criticality, max_points=200):
     a, b = points[first - 1], points[first]
     cands = [sp for sp in special if sp.kind in (FOLD, BRANCH_POINT)
              and a.row.arclength - 1e-12 <= sp.arclength <= b.row.arclength + 1e-12]
+    if not cands and b.row.stability == "unstable" and b.row.smallest_eigenvalue > 0:
+        return Collapse(0.5 * (a.value + b.value), CollapseKind.FLUTTER, abs(b.value - a.value), b.nodes,
+                        detail=(f"stability lost between s/g {a.value:.6g} and {b.value:.6g} by a complex pair of "
+                                f"eigenvalues (every real part positive: flutter-type, the load is not "
+                                f"conservative); the bisection (collapse_load) locates it")), []
     if not cands:
         return Collapse(0.5 * (a.value + b.value), CollapseKind.END, abs(b.value - a.value), b.nodes,
                         detail=(f"stability lost between s/g {a.value:.6g} and {b.value:.6g} without a located "
@@ -251,6 +286,10 @@ def _probe(scene, value, warm):
         return None, "failed"
     if np.max(np.abs(res.nodes - warm.nodes)) > JUMP * scene.x0:
         return None, "jumped"
+    if res.stability.verdict == "stable" and rise(res.nodes, scene) <= 0.0:
+        return res, "inverted"
+    if res.stability.verdict == "unstable" and np.min(np.real(res.stability.eigenvalues)) > 0.0:
+        return res, "flutter"
     return res, res.stability.verdict
 
 
@@ -267,8 +306,7 @@ def collapse_load(scene: Scene, *, s_max: float | None = None, step: float | Non
     s_max = max(2.0 * naive, 1.0) if s_max is None else float(s_max)
     step = max(naive / 20.0, 0.01) if step is None else float(step)
     warm = solve(base, stability=True, verify=False)
-    if warm.stability is None or warm.stability.verdict != "stable":
-        raise ValueError("the roof without snow is not a stable equilibrium: nothing to accumulate on")
+    _check_start(warm, base)
     lo, why = 0.0, None
     while lo < s_max:
         hi = min(lo + step, s_max)
@@ -287,7 +325,10 @@ def collapse_load(scene: Scene, *, s_max: float | None = None, step: float | Non
             lo, warm = mid, res
         else:
             hi, why = mid, verdict
-    kind = CollapseKind.BRANCH_POINT if why == "unstable" else CollapseKind.FOLD
+    # the probe's reason: the continued state unstable (the symmetric branch goes on: a branch point), no
+    # continued state nearby (a fold), or stable but no longer standing (a gradual inversion)
+    kind = {"unstable": CollapseKind.BRANCH_POINT, "inverted": CollapseKind.INVERTED,
+            "flutter": CollapseKind.FLUTTER}.get(why, CollapseKind.FOLD)
     return Collapse(0.5 * (lo + hi), kind, hi - lo, warm.nodes,
                     detail=f"bisection: stable at {lo:.8g}, {why} at {hi:.8g}")
 
