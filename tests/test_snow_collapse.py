@@ -55,6 +55,9 @@ def test_remaining_snow_laws_are_exact_on_their_own_laws():
     _, branch = remaining_snow(s, 3.0 * (0.7 - s))
     assert np.allclose(fold[1:], 0.7, atol=1e-12) and np.allclose(branch[1:], 0.7, atol=1e-12)
     assert np.isnan(fold[0]) and np.isnan(branch[0])
+    # the onset of a usable warning: the first ratio from which every later estimate is within 10 %
+    est = np.array([np.nan, 0.5, 0.9, 0.75, 0.72, np.nan])
+    assert warning_onset(np.linspace(0, 1, 6), est, 0.7) == pytest.approx(0.6)
 
 
 def test_midspan_measures_on_a_circular_arc():

@@ -102,10 +102,11 @@ def indicators(acc) -> Indicators:
 
 def warning_onset(ratio, estimate, s_c: float, within: float = 0.1) -> float:
     """The smallest s/s_c from which ``estimate`` of s_c stays within ``within`` s_c (nan if never)."""
-    ok = np.abs(np.asarray(estimate) - s_c) <= within * s_c
-    ok = np.where(np.isnan(estimate), False, ok)
+    est, ratio = np.asarray(estimate, dtype=float), np.asarray(ratio, dtype=float)
+    keep = ~np.isnan(est)   # no estimate at a point (the first; an eigenvalue that rose: another mode) is skipped
+    est, ratio = est[keep], ratio[keep]
+    ok = np.abs(est - s_c) <= within * s_c
     if not ok.size or not ok[-1]:
         return float("nan")
     bad = np.flatnonzero(~ok)
-    k = 0 if bad.size == 0 else bad[-1] + 1
-    return float(np.asarray(ratio)[k])
+    return float(ratio[0 if bad.size == 0 else bad[-1] + 1])
