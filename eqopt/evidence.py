@@ -25,6 +25,8 @@ continuum_curve             continuum        the continuum solution (x, y, alpha
 polish                      Newton polish    :class:`PolishReport`
 degeneracy                  equations        :class:`Degeneracy` (zero-tension families)
 no_equilibrium              equations        :class:`NoEquilibrium` (the certificate's data)
+certified_starts            pipeline         the theory's starts tried (Newton from each, restart=False)
+                                             after every start of a restart=True solve failed
 descent                     solve            :class:`Descent` (leaving a saddle)
 accuracy                    solve(rtol=)     :class:`Accuracy` (the refinement towards rtol)
 ==========================  ===============  ====================================================
@@ -144,6 +146,7 @@ class Evidence:
     polish: PolishReport | None = None
     degeneracy: Degeneracy | None = None
     no_equilibrium: NoEquilibrium | None = None
+    certified_starts: tuple[str, ...] = ()
     descent: Descent | None = None
     accuracy: Accuracy | None = None
 

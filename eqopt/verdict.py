@@ -233,8 +233,13 @@ def _with_candidates(result: Equilibrium, opts, tried: list) -> Equilibrium:
     result = _repair(result, opts, tried)
     if _usable(result):
         return result
+    # a claim of no equilibrium whose certificate found Newton from a candidate failing at once: a solve from it
+    # would repeat that Newton and the claim's own cascade (eqopt.pipeline.certificate._exhausted)
+    done = result.evidence.certified_starts if result.status is Status.NO_EQUILIBRIUM else ()
     for cand in candidate_starts(result.scene):
         tried.append(f"N={result.scene.segments}: {cand.name}")
+        if cand.name in done:
+            continue
         trial = solve_discrete(result.scene, opts, warm_start=_candidate_equilibrium(result.scene, cand))
         trial = _repair(trial, opts, tried)
         if _usable(trial):

@@ -12,7 +12,9 @@ w/g = 4.308, L/x0 = 2, N = 200 claimed no equilibrium; a warm start from w/g = 4
   theory knows the non-smooth state, its candidates are the informed starts and the ramps are skipped).
 
 :func:`confirm_no_equilibrium` tries them in that order and returns the first SOLVED state (its
-``evidence.start`` says which start found it), or the claim with the starts tried appended to its message.
+``evidence.start`` says which start found it), or the claim with the starts tried appended to its message and,
+in ``evidence.certified_starts``, the candidates a restart=True solve from them would only repeat (the verdict
+skips them).
 """
 
 from __future__ import annotations
@@ -49,6 +51,7 @@ def confirm_no_equilibrium(scene: Scene, options: SolveOptions, claim: Equilibri
             res.stats, solve_time=res.stats.solve_time + elapsed),
             method_reason=f"{res.method_reason}; the back-end's claim of no equilibrium was refuted by {how}")
 
+    certified = []
     for cand in candidate_starts(scene):
         tried.append(cand.name)
         # Newton from the candidate only (restart=False): the back-end's own starts already failed
@@ -56,6 +59,8 @@ def confirm_no_equilibrium(scene: Scene, options: SolveOptions, claim: Equilibri
         elapsed += res.stats.solve_time
         if res.success:
             return found(res, f"the continuum's non-smooth state ({cand.name}) as a start")
+        if _exhausted(claim, res):
+            certified.append(cand.name)
     if not tried and scene.load.dead_part() != scene.load:   # no constructed state: the generic starts
         for f in NEARBY_RAMPS:
             near = solve(scene.replace(load=scene.load.ramped(f)), options, None)
@@ -69,4 +74,17 @@ def confirm_no_equilibrium(scene: Scene, options: SolveOptions, claim: Equilibri
     if not tried:
         return claim
     return replace(claim, message=f"{claim.message}; also tried before the claim: " + "; ".join(tried),
-                   stats=replace(claim.stats, solve_time=elapsed))
+                   stats=replace(claim.stats, solve_time=elapsed),
+                   evidence=claim.evidence.replace(certified_starts=claim.evidence.certified_starts + tuple(certified)))
+
+
+def _exhausted(claim: Equilibrium, trial: Equilibrium) -> bool:
+    """Whether a restart=True solve warm-started from the candidate of ``trial`` must end as ``claim`` did: Newton
+    from the candidate failed in its first self-contact round (no pair yet), and the claim's solve had only direct
+    rounds (no pressure continuation, whose warm-start variant takes other rounds).  Such a solve runs that same
+    Newton, then the claim's own cold cascade on the same rows: the same failure, and this same certificate."""
+    first = trial.evidence.contact_history
+    return (len(first) == 1 and first[0].get("pairs") == 0 and "status" in first[0]
+            and bool(claim.evidence.contact_history)
+            and all(e.get("stage") == "direct" for e in claim.evidence.contact_history))
+
