@@ -1,0 +1,105 @@
+"""A claim of no equilibrium records the theory candidates its certificate exhausted; the verdict skips them.
+
+References: the logic of eqopt.pipeline.certificate._exhausted (a restart=True solve from a candidate whose
+Newton failed in its first round, on a scene solved by direct rounds only, repeats that Newton and the claim's
+own cold cascade), checked on hand-made results; and the end-to-end equivalence on the point issue 24 names
+(g - p at p/g = 1.13, L/x0 = 1.5, N = 100: the discrete model has no equilibrium there, the string is
+degenerate): the verdict with the skip equals the verdict that re-solves every candidate (regime, confidence,
+levels, starts tried, note) - an exact comparison, both runs are the same deterministic computations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from eqopt import verdict as verdict_module
+from eqopt.families import candidate_starts
+from eqopt.loads import Bridge, Gravity
+from eqopt.options import SolveOptions
+from eqopt.pipeline.certificate import confirm_no_equilibrium, start_state
+from eqopt.result import Status
+from eqopt.scene import Scene
+
+
+def _scene(N=40, ratio=1.13):
+    return Scene(1.5, (1.0, 0.0), Gravity(1) - Bridge(ratio), segments=N)
+
+
+def _result(scene, status, history):
+    base = start_state(scene, np.zeros((scene.segments + 1, 2)), np.zeros(scene.segments), "x")
+    return replace(base, status=status, evidence=base.evidence.replace(contact_history=tuple(history)))
+
+
+FAILED_FIRST_ROUND = [{"stage": "direct", "round": 1, "pairs": 0, "iterations": 25, "status": "stagnated"}]
+
+
+@pytest.mark.parametrize("claim_history, trial_history, exhausted", [
+    (FAILED_FIRST_ROUND, FAILED_FIRST_ROUND, True),
+    # the trial converged to a crossing state and went on with pairs: a restart=True solve would search further
+    (FAILED_FIRST_ROUND, [{"stage": "direct", "round": 1, "pairs": 0, "crossings": 2, "unconstrained_close": 0},
+                          {"stage": "direct", "round": 2, "pairs": 2, "status": "stagnated"}], False),
+    # the claim came through the pressure continuation: a warm restart=True solve takes other rounds
+    (FAILED_FIRST_ROUND + [{"stage": "continuation", "round": 1, "pairs": 0, "status": "stagnated"}],
+     FAILED_FIRST_ROUND, False),
+])
+def test_certificate_marks_only_exhausted_candidates(claim_history, trial_history, exhausted):
+    sc = _scene()
+    cands = candidate_starts(sc)
+    assert cands                                    # g - p inside (1, L/x0): strands + V candidates
+    claim = _result(sc, Status.NO_EQUILIBRIUM, claim_history)
+
+    def solve(scene, options, warm):
+        assert not options.restart                  # candidates are followed only
+        return _result(scene, Status.ITERATION_LIMIT, trial_history)
+
+    out = confirm_no_equilibrium(sc, SolveOptions(), claim, solve)
+    assert out.status is Status.NO_EQUILIBRIUM
+    assert out.evidence.certified_starts == (tuple(c.name for c in cands) if exhausted else ())
+    assert all(c.name in out.message for c in cands)   # the message still names every start tried
+
+
+def test_verdict_does_not_resolve_certified_candidates(monkeypatch):
+    sc = _scene()
+    cands = candidate_starts(sc)
+    claim = _result(sc, Status.NO_EQUILIBRIUM, FAILED_FIRST_ROUND)
+    claim = replace(claim, evidence=claim.evidence.replace(certified_starts=tuple(c.name for c in cands)))
+
+    def no_solve(*a, **k):
+        raise AssertionError("a certified candidate was solved again")
+
+    monkeypatch.setattr(verdict_module, "solve_discrete", no_solve)
+    tried = []
+    assert verdict_module._with_candidates(claim, SolveOptions(), tried) is claim
+    assert tried == [f"N={sc.segments}: {c.name}" for c in cands]   # still reported as tried
+
+
+@pytest.mark.slow
+def test_skip_gives_the_verdict_of_the_full_search(monkeypatch):
+    from eqopt.solve import solve
+    sc = _scene(N=100)
+    fast = solve(sc, stability=False)
+    assert fast.status is Status.NO_EQUILIBRIUM and fast.evidence.certified_starts
+    with monkeypatch.context() as m:   # the previous behaviour: every candidate re-solved with restart=True
+        m.setattr(verdict_module, "_with_candidates", _full_search)
+        full = solve(sc, stability=False)
+    a, b = fast.verdict, full.verdict
+    # repr: the levels of a no-equilibrium claim hold NaN tensions (NaN != NaN)
+    assert repr((a.regime, a.confidence, a.levels, a.starts_tried, a.note, a.certificate)) == \
+        repr((b.regime, b.confidence, b.levels, b.starts_tried, b.note, b.certificate))
+
+
+def _full_search(result, opts, tried):
+    result = verdict_module._repair(result, opts, tried)
+    if verdict_module._usable(result):
+        return result
+    for cand in candidate_starts(result.scene):
+        tried.append(f"N={result.scene.segments}: {cand.name}")
+        trial = verdict_module.solve_discrete(result.scene, opts,
+                                              warm_start=verdict_module._candidate_equilibrium(result.scene, cand))
+        trial = verdict_module._repair(trial, opts, tried)
+        if verdict_module._usable(trial):
+            return replace(trial, evidence=trial.evidence.replace(start=trial.evidence.start or cand.name))
+    return result
