@@ -103,3 +103,33 @@ def _full_search(result, opts, tried):
         if verdict_module._usable(trial):
             return replace(trial, evidence=trial.evidence.replace(start=trial.evidence.start or cand.name))
     return result
+
+
+def _strip_times(lines):
+    import re
+    return [re.sub(r"\(\d+ ms\)", "", s) for s in lines]
+
+
+@pytest.mark.slow
+def test_cascade_resumes_at_the_coarse_seed_with_the_same_answer():
+    # the verdict's N/2 level of a claim repeats the coarse seed's own N/2 solve up to CoarseSeed; resuming there
+    # from the stored state must give what the full cascade gives (same deterministic computations)
+    from eqopt.solvers.base import DiscreteProblem
+    from eqopt.solvers.equations import cascade
+    problem = DiscreteProblem.from_scene(_scene(N=50))     # no equilibrium at N = 50: every strategy runs
+    opts = SolveOptions()
+    cascade._BEFORE_COARSE.clear()
+    full = cascade.solve_problem(problem, opts)   # depth 0: runs everything, stores only its own N/2 = 25 solve
+    assert all(k[1] != problem.N for k in cascade._BEFORE_COARSE)
+    assert full.status is Status.NO_EQUILIBRIUM
+    cascade.solve_problem(problem, opts, depth=1)                # the coarse seed's solve: stores its state
+    key = next(k for k in cascade._BEFORE_COARSE if k[1] == problem.N)
+    cascade._BEFORE_COARSE[key][0]["tried"].append("<stored>")    # shows that the solve below resumed
+    resumed = cascade.solve_problem(problem, opts)
+    assert "<stored>" in resumed.evidence.attempts
+    resumed = resumed.with_(evidence=resumed.evidence.replace(
+        attempts=tuple(a for a in resumed.evidence.attempts if a != "<stored>")))
+    assert resumed.status is full.status and resumed.message == full.message
+    assert np.array_equal(resumed.nodes, full.nodes) and np.array_equal(resumed.tension, full.tension)
+    assert _strip_times(resumed.evidence.attempts) == _strip_times(full.evidence.attempts)
+    cascade._BEFORE_COARSE.clear()

@@ -9,7 +9,9 @@ starts where the scene says so, else right after the first cold start Newton fai
 
 from __future__ import annotations
 
+import copy
 import time
+from collections import OrderedDict
 
 import numpy as np
 
@@ -97,10 +99,48 @@ def run_cascade(problem, options, warm, contact_pairs, depth: int, t0: float) ->
                            evidence=Evidence(attempts=tuple(context.tried)))
 
 
+#: what the cold cascades of recent problems learned before :class:`CoarseSeed`'s turn, by problem: the coarse
+#: seed's own N/2 solve (depth 1, where CoarseSeed does not apply) and a later cold depth-0 solve of the same
+#: problem (the verdict's second resolution N/2 of a claim of no equilibrium) run the same strategies on the same
+#: rows up to there - deterministic, so the second takes the first's state and goes on from CoarseSeed
+_BEFORE_COARSE: OrderedDict = OrderedDict()
+_BEFORE_COARSE_SIZE = 4        # a verdict needs the last one or two; each holds a few N-sized arrays
+#: the Context fields a strategy writes (the rest are the solve's inputs)
+_LEARNED = ("cons", "iterations", "tried", "shooting_report", "zero_tension_note", "failed_starts", "lsq", "ran",
+            "trace", "_cold", "_no_smooth", "_arcs")
+#: the option fields the pipeline's stages read and no strategy does (eqopt.pipeline.core.solve_discrete)
+_STAGE_FIELDS = ("method", "stability", "descend", "rtol", "estimate_error", "verify", "throw", "verbose")
+
+
+def _reuse_key(problem, context: Context, cascade) -> tuple | None:
+    if cascade is not CASCADE or context.warm is not None:
+        return None
+    pairs = () if context.contact_pairs is None else tuple(map(tuple, np.asarray(context.contact_pairs, int).reshape(-1, 2)))
+    opts = context.options.replace(**{f: getattr(type(context.options)(), f) for f in _STAGE_FIELDS})
+    return (problem.scene, problem.N, float(problem.l), float(problem.length_unit), float(problem.tension_unit),
+            opts, pairs)
+
+
 def drive(problem, context: Context, cascade: tuple[Strategy, ...] = CASCADE) -> RawSolution:
     """The one loop: ask each strategy of ``cascade`` in turn; the first Found or Certificate answers.
-    ``context.trace`` keeps (strategy name, outcome) for every entry asked."""
-    for strategy in cascade:
+    ``context.trace`` keeps (strategy name, outcome) for every entry asked.  A cold cascade whose problem
+    reached CoarseSeed before at recursion depth 1 resumes there with that solve's state (:data:`_BEFORE_COARSE`)."""
+    key = _reuse_key(problem, context, cascade)
+    seed_at = next(i for i, s in enumerate(CASCADE) if isinstance(s, CoarseSeed))
+    start = 0
+    if key is not None and context.depth == 0 and key in _BEFORE_COARSE:
+        learned, max_iter = _BEFORE_COARSE[key]
+        for name, value in copy.deepcopy(learned).items():
+            setattr(context, name, value)
+        context.options = context.options.replace(max_iter=max_iter)   # the least squares' cap, if it set one
+        start = seed_at
+    for i, strategy in enumerate(cascade):
+        if i < start:
+            continue
+        if i == seed_at and key is not None and context.depth > 0 and cascade is CASCADE:
+            _BEFORE_COARSE[key] = (copy.deepcopy({f: getattr(context, f) for f in _LEARNED}), context.options.max_iter)
+            while len(_BEFORE_COARSE) > _BEFORE_COARSE_SIZE:
+                _BEFORE_COARSE.popitem(last=False)
         why = "has run" if strategy.once and context.has_run(strategy) else strategy.applies(problem, context)
         if why is not None:
             context.trace.append((strategy.name, NotApplicable(why)))
