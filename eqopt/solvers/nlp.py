@@ -54,6 +54,7 @@ from ..evidence import Evidence
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
 from .ipopt import STATUS_MAP, ipopt_status, quiet_options  # noqa: F401 - STATUS_MAP re-exported
+from .multilevel import MIN_SEGMENTS, coarse_to_fine
 
 __all__ = ["NLPBackend", "STATUS_MAP", "ipopt_status", "cold_guess", "cold_bulge"]
 
@@ -293,6 +294,11 @@ class NLPBackend:
                                solve_time=0.0, solver="ipopt", message=why)
         pairs = _normalise_pairs(contact_pairs)
         t0 = time.perf_counter()
+        if problem.N >= MIN_SEGMENTS and not pairs and (warm is None or warm.barrier != "cold"):
+            # large N: IPOPT's build and factorisations grow faster than N; Newton is banded (multilevel)
+            fine = coarse_to_fine(lambda coarse: self.solve(coarse, options), problem, warm)
+            if fine is not None:
+                return fine.with_(solve_time=time.perf_counter() - t0)
         comp = self._compiled(problem, pairs, options)
         x0, lam0 = self._warm_point(problem, comp, pairs, warm)
         if warm is not None and warm.barrier == "cold":

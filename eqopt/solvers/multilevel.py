@@ -1,0 +1,116 @@
+"""Coarse-to-fine for large N: the scene solved at a coarse N, resampled, and Newton on the fine active set.
+
+An interior-point solve of the whole fine problem costs more than O(N) at large N: building the CasADi/IPOPT
+instance takes ~0.1 ms per link (10 s at N = 10^5), and IPOPT's MUMPS factorisations of the g - h KKT matrix
+grew as N^2 above N ~ 10^4 (measured: 0.4 s at 10^4, 1.3 s at 2 10^4, 5.6 s at 4 10^4 of IPOPT CPU for 17-18
+iterations; N = 10^5 did not finish in 6 minutes and held 1.8 GB).  The equilibrium equations themselves are
+banded along the string, and the active-set Newton core (:mod:`eqopt.solvers.newton`) solves them in O(N) per
+iteration with a banded LU.  So for a cold solve at ``N >= MIN_SEGMENTS``:
+
+1. the back-end solves the same scene at ``COARSE_SEGMENTS`` links (its ordinary route, cheap);
+2. that answer's nodes and tensions are resampled at the fine arc lengths
+   (:func:`eqopt.solvers.equations.coarse_seed.resample`: each coarse link is split into equal fine links,
+   so the start already satisfies the link lengths);
+3. the active-set loop (:func:`eqopt.solvers.newton.active_set_rounds`) solves the fine equations from it,
+   with obstacle rows started at the fine nodes that touch (within ``TOUCH_RTOL`` links) where the coarse state
+   touched; rows are dropped / added by the loop's sign tests.
+
+The fine state is accepted only if Newton converged with every sign condition, does not cross itself and
+brings no non-adjacent pair closer than the contact distance (a scene with self-contact); otherwise the caller
+goes on with its ordinary solve, so the route changes the cost of an answer, never which answers exist.  It
+returns the stationary point next to the coarse minimiser; whether that is a minimum is the pipeline's
+stability question, as for every back-end.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import tolerances as tol
+from ..evidence import Evidence
+from ..geometry import contact_depth, crossing_link_pairs
+from ..result import Status
+from ..warm import WarmState
+from .base import DiscreteProblem, RawSolution
+
+__all__ = ["COARSE_SEGMENTS", "MIN_SEGMENTS", "coarse_to_fine"]
+
+#: below this N the back-end's own solve is cheap and O(N) (IPOPT at N = 5000: 0.2 s); keeps every moderate-N
+#: answer the back-end's own
+MIN_SEGMENTS = 5000
+#: links of the coarse solve: its resampled shape is O(1/COARSE^2) x0 from the fine one, well inside Newton's
+#: convergence region (3-5 iterations at N = 10^5), at the cost of one N = 1000 solve (~0.1 s)
+COARSE_SEGMENTS = 1000
+#: a fine node within this many link lengths of an obstacle, next to a coarse node in contact, starts active
+TOUCH_RTOL = 1e-6
+
+
+def coarse_to_fine(solve_coarse, problem: DiscreteProblem, warm: WarmState | None = None,
+                   coarse_segments: int = COARSE_SEGMENTS) -> RawSolution | None:
+    """The fine state of ``problem`` by Newton from a warm start's nodes and tensions (when it has them at this
+    N, e.g. the verdict's resampled result) or else from a coarse solve (see the module docstring); None when
+    the route gives no clean state.  ``solve_coarse(coarse_problem)`` returns the back-end's RawSolution."""
+    N = problem.N
+    if warm is not None and warm.sized("tension", N) is not None and np.shape(warm.nodes) == (N + 1, 2):
+        T0 = warm.sized("tension", N)
+        got = _newton(problem, np.asarray(warm.nodes, dtype=float), T0, np.zeros((0, 3)),
+                      "Newton from the warm start's nodes and tensions", 0, "")
+        if got is not None:
+            return got
+    from .equations.coarse_seed import resample
+    coarse = DiscreteProblem.from_scene(problem.scene.replace(segments=int(coarse_segments)),
+                                        load_unit=problem.load_unit)
+    raw_c = solve_coarse(coarse)
+    if raw_c.status not in (Status.SOLVED, Status.INACCURATE) or len(np.asarray(raw_c.contacts).reshape(-1, 3)):
+        return None
+    r0, T0 = resample(coarse, raw_c, problem)
+    how = f"coarse-to-fine: the scene at N = {coarse.N} ({raw_c.native_status}, {raw_c.iterations} it), resampled"
+    return _newton(problem, r0, T0, _touching_rows(problem, coarse, raw_c, r0), how, raw_c.iterations,
+                   raw_c.solver)
+
+
+def _newton(problem: DiscreteProblem, r0, T0, obstacle_rows, how: str, iterations: int, solver: str):
+    """The active-set loop from (r0, T0); the RawSolution of its clean converged state or None."""
+    from .newton import active_set_rounds
+    out = active_set_rounds(problem, r0, np.maximum(T0, 0.0), T0 > 0.0, np.zeros((0, 3)), obstacle_rows)
+    if not out.accepted:
+        return None
+    res = out.result
+    nodes = res.nodes
+    if crossing_link_pairs(nodes).shape[0]:
+        return None
+    if problem.scene.self_contact and contact_depth(nodes, tol.CONTACT_DISTANCE * problem.l) > \
+            tol.CHECK_PENETRATION_RTOL * problem.l:
+        return None
+    N, l = problem.N, problem.l
+    ln = np.hypot(*np.diff(nodes, axis=0).T)
+    lam_links = res.tension * l / (2.0 * np.maximum(ln, 1e-300))   # the NLP's multipliers (T = 2 lam |d| / l)
+    energy = float(problem.model.energy(nodes)) if problem.model.is_conservative else None
+    how = f"{how}, then {out.iterations} Newton iterations at N = {N}"
+    warm = WarmState(x=nodes[1:-1].ravel(), lam_links=lam_links, contact_pairs=np.zeros((0, 2), int))
+    return RawSolution(nodes=nodes, tension=res.tension, status=Status.SOLVED, native_status="coarse_to_fine",
+                       iterations=iterations, solve_time=0.0, solver=solver or "newton", energy=energy,
+                       contacts=np.zeros((0, 3)), obstacle_forces=res.obstacle_forces, message=how,
+                       evidence=Evidence(newton_state=True), warm=warm, polish_iterations=out.iterations)
+
+
+def _touching_rows(problem: DiscreteProblem, coarse: DiscreteProblem, raw_c: RawSolution, r0: np.ndarray):
+    """(node, obstacle, force) rows of the fine nodes in contact: those next to a coarse contact node that lie
+    on the obstacle (the resampled chord of two grounded coarse nodes lies on a flat seabed)."""
+    O = np.asarray(raw_c.obstacle_forces, dtype=float).reshape(-1, 3)
+    if not len(O) or not problem.obstacles:
+        return np.zeros((0, 3))
+    ratio = problem.N / coarse.N
+    rows = []
+    inner = np.arange(1, problem.N)
+    for k in np.unique(O[:, 1]).astype(int):
+        cn = O[O[:, 1] == k, 0]
+        near = np.zeros(problem.N + 1, dtype=bool)
+        lo = np.clip(np.floor((cn - 1) * ratio).astype(int), 0, problem.N)
+        hi = np.clip(np.ceil((cn + 1) * ratio).astype(int), 0, problem.N)
+        for a, b in zip(lo, hi):
+            near[a:b + 1] = True
+        d = np.asarray(problem.obstacles[k].signed_distance(r0[inner]), dtype=float)
+        on = inner[near[inner] & (np.abs(d) <= TOUCH_RTOL * problem.l)]
+        rows += [(int(n), k, 0.0) for n in on]
+    return np.array(rows, dtype=float).reshape(-1, 3)
