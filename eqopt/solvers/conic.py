@@ -59,6 +59,7 @@ from ..constraints import LinkRows
 from ..evidence import Evidence
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions
+from .multilevel import MIN_SEGMENTS, coarse_to_fine
 from .newton import active_set_rounds
 
 __all__ = ["ConicBackend", "STATUS_MAP", "plain_cvxpy_solve"]
@@ -209,6 +210,12 @@ class ConicBackend:
             out = self._warm_newton(problem, options, warm)
             if out is not None:
                 return out
+        elif problem.N >= MIN_SEGMENTS:
+            # large N: a Newton KKT point with every sign condition is this convex programme's optimum
+            t0 = time.perf_counter()
+            out = coarse_to_fine(lambda coarse: self._solve_clarabel(coarse, options), problem, options)
+            if out is not None:
+                return out.with_(solve_time=time.perf_counter() - t0)
         return self._solve_clarabel(problem, options)
 
     def _warm_newton(self, problem: DiscreteProblem, options: SolveOptions, warm: WarmState) -> RawSolution | None:

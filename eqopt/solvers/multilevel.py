@@ -8,7 +8,7 @@ banded along the string, and the active-set Newton core (:mod:`eqopt.solvers.new
 iteration with a banded LU.  So for a cold solve at ``N >= MIN_SEGMENTS``:
 
 1. the back-end solves the same scene at ``COARSE_SEGMENTS`` links (its ordinary route, cheap);
-2. that answer's nodes and tensions are resampled at the fine arc lengths
+2. that answer, polished (:func:`eqopt.solvers.newton.polish`), has its nodes and tensions are resampled at the fine arc lengths
    (:func:`eqopt.solvers.equations.coarse_seed.resample`: each coarse link is split into equal fine links,
    so the start already satisfies the link lengths);
 3. the active-set loop (:func:`eqopt.solvers.newton.active_set_rounds`) solves the fine equations from it,
@@ -31,7 +31,7 @@ from ..evidence import Evidence
 from ..geometry import contact_depth, crossing_link_pairs
 from ..result import Status
 from ..warm import WarmState
-from .base import DiscreteProblem, RawSolution
+from .base import DiscreteProblem, RawSolution, SolveOptions
 
 __all__ = ["COARSE_SEGMENTS", "MIN_SEGMENTS", "coarse_to_fine"]
 
@@ -41,11 +41,13 @@ MIN_SEGMENTS = 5000
 #: links of the coarse solve: its resampled shape is O(1/COARSE^2) x0 from the fine one, well inside Newton's
 #: convergence region (3-5 iterations at N = 10^5), at the cost of one N = 1000 solve (~0.1 s)
 COARSE_SEGMENTS = 1000
+#: active-set rounds of the fine Newton (the polish's 4 plus room for a touchdown that moves a node or two)
+MAX_ROUNDS = 8
 #: a fine node within this many link lengths of an obstacle, next to a coarse node in contact, starts active
 TOUCH_RTOL = 1e-6
 
 
-def coarse_to_fine(solve_coarse, problem: DiscreteProblem, warm: WarmState | None = None,
+def coarse_to_fine(solve_coarse, problem: DiscreteProblem, options: SolveOptions, warm: WarmState | None = None,
                    coarse_segments: int = COARSE_SEGMENTS) -> RawSolution | None:
     """The fine state of ``problem`` by Newton from a warm start's nodes and tensions (when it has them at this
     N, e.g. the verdict's resampled result) or else from a coarse solve (see the module docstring); None when
@@ -63,6 +65,8 @@ def coarse_to_fine(solve_coarse, problem: DiscreteProblem, warm: WarmState | Non
     raw_c = solve_coarse(coarse)
     if raw_c.status not in (Status.SOLVED, Status.INACCURATE) or len(np.asarray(raw_c.contacts).reshape(-1, 3)):
         return None
+    from .newton import polish
+    raw_c = polish(coarse, raw_c, options)   # its contact rows then hold exactly (an interior point's do not)
     r0, T0 = resample(coarse, raw_c, problem)
     how = f"coarse-to-fine: the scene at N = {coarse.N} ({raw_c.native_status}, {raw_c.iterations} it), resampled"
     return _newton(problem, r0, T0, _touching_rows(problem, coarse, raw_c, r0), how, raw_c.iterations,
@@ -72,7 +76,12 @@ def coarse_to_fine(solve_coarse, problem: DiscreteProblem, warm: WarmState | Non
 def _newton(problem: DiscreteProblem, r0, T0, obstacle_rows, how: str, iterations: int, solver: str):
     """The active-set loop from (r0, T0); the RawSolution of its clean converged state or None."""
     from .newton import active_set_rounds
-    out = active_set_rounds(problem, r0, np.maximum(T0, 0.0), T0 > 0.0, np.zeros((0, 3)), obstacle_rows)
+    T0 = np.maximum(T0, 0.0)
+    out = active_set_rounds(problem, r0, T0, T0 > 0.0, np.zeros((0, 3)), obstacle_rows, max_rounds=1)
+    first = out.iterations if not out.accepted else 0
+    if not out.accepted and len(obstacle_rows) and out.result is not None and "did not converge" not in out.reason:
+        obstacle_rows = _extended_rows(problem, obstacle_rows, out.result.nodes)
+        out = active_set_rounds(problem, r0, T0, T0 > 0.0, np.zeros((0, 3)), obstacle_rows, max_rounds=MAX_ROUNDS)
     if not out.accepted:
         return None
     res = out.result
@@ -86,31 +95,69 @@ def _newton(problem: DiscreteProblem, r0, T0, obstacle_rows, how: str, iteration
     ln = np.hypot(*np.diff(nodes, axis=0).T)
     lam_links = res.tension * l / (2.0 * np.maximum(ln, 1e-300))   # the NLP's multipliers (T = 2 lam |d| / l)
     energy = float(problem.model.energy(nodes)) if problem.model.is_conservative else None
-    how = f"{how}, then {out.iterations} Newton iterations at N = {N}"
+    how = f"{how}, then {first + out.iterations} Newton iterations at N = {N}"
     warm = WarmState(x=nodes[1:-1].ravel(), lam_links=lam_links, contact_pairs=np.zeros((0, 2), int))
     return RawSolution(nodes=nodes, tension=res.tension, status=Status.SOLVED, native_status="coarse_to_fine",
                        iterations=iterations, solve_time=0.0, solver=solver or "newton", energy=energy,
                        contacts=np.zeros((0, 3)), obstacle_forces=res.obstacle_forces, message=how,
-                       evidence=Evidence(newton_state=True), warm=warm, polish_iterations=out.iterations)
+                       evidence=Evidence(newton_state=True), warm=warm, polish_iterations=first + out.iterations)
 
 
 def _touching_rows(problem: DiscreteProblem, coarse: DiscreteProblem, raw_c: RawSolution, r0: np.ndarray):
-    """(node, obstacle, force) rows of the fine nodes in contact: those next to a coarse contact node that lie
-    on the obstacle (the resampled chord of two grounded coarse nodes lies on a flat seabed)."""
+    """(node, obstacle, force) rows of the fine nodes that start in contact: those on the obstacle (the
+    resampled chord of two touching coarse nodes lies on a flat seabed) next to a coarse contact node, with
+    each run of them shortened by one coarse link at either end.  A run then ends short of the fine touchdown
+    (the coarse one is O(1) coarse links off), and the active-set loop adds the nodes that penetrate all in one
+    round, where a run that ends too far gives up one node per round (only its last node pulls)."""
     O = np.asarray(raw_c.obstacle_forces, dtype=float).reshape(-1, 3)
     if not len(O) or not problem.obstacles:
         return np.zeros((0, 3))
-    ratio = problem.N / coarse.N
+    N = problem.N
+    ratio = int(np.ceil(N / coarse.N))
     rows = []
-    inner = np.arange(1, problem.N)
     for k in np.unique(O[:, 1]).astype(int):
-        cn = O[O[:, 1] == k, 0]
-        near = np.zeros(problem.N + 1, dtype=bool)
-        lo = np.clip(np.floor((cn - 1) * ratio).astype(int), 0, problem.N)
-        hi = np.clip(np.ceil((cn + 1) * ratio).astype(int), 0, problem.N)
-        for a, b in zip(lo, hi):
-            near[a:b + 1] = True
-        d = np.asarray(problem.obstacles[k].signed_distance(r0[inner]), dtype=float)
-        on = inner[near[inner] & (np.abs(d) <= TOUCH_RTOL * problem.l)]
-        rows += [(int(n), k, 0.0) for n in on]
+        cn = O[O[:, 1] == k, 0].astype(int)
+        near = np.zeros(N + 1, dtype=bool)
+        fine = np.round(cn * (N / coarse.N)).astype(int)
+        for c in fine:
+            near[max(c - ratio, 0):min(c + ratio, N) + 1] = True
+        d = np.asarray(problem.obstacles[k].signed_distance(r0), dtype=float)
+        on = near & (np.abs(d) <= TOUCH_RTOL * problem.l)
+        # erosion by `ratio` nodes: a node stays if every node within `ratio` of it (clipped at the ends) is on
+        run = np.concatenate([[0], np.cumsum(on)])
+        lo, hi = np.clip(np.arange(N + 1) - ratio, 0, N), np.clip(np.arange(N + 1) + ratio, 0, N)
+        kept = (run[hi + 1] - run[lo]) == (hi - lo + 1)
+        rows += [(int(n), k, 0.0) for n in np.flatnonzero(kept[1:-1]) + 1]
     return np.array(rows, dtype=float).reshape(-1, 3)
+
+
+def _extended_rows(problem: DiscreteProblem, rows: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+    """The contact runs of ``rows`` extended into the penetration next to them, up to its deepest node.
+
+    With a run that ends short of the touchdown, the free string beyond it dips into the obstacle and comes
+    back out; its deepest node is where its slope turns, and the free length from there to the support is the
+    one that holds the support's vertical force, as the true touchdown's is: that node is the touchdown to a
+    node or two, which the active-set rounds settle (adding every penetrating node overshoots it by ~20 nodes
+    at N = 3 10^4, and each round gives up one)."""
+    N = problem.N
+    out = [rows]
+    for k in np.unique(rows[:, 1]).astype(int):
+        active = np.zeros(N + 1, dtype=bool)
+        active[rows[rows[:, 1] == k, 0].astype(int)] = True
+        d = np.asarray(problem.obstacles[k].signed_distance(nodes), dtype=float)
+        bad = (d < -tol.CHECK_PENETRATION_RTOL * problem.l) & ~active
+        bad[[0, N]] = False
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], bad.astype(int), [0]])))
+        add = []
+        for a, b in zip(edges[0::2], edges[1::2] - 1):     # penetrating runs [a, b]
+            deep = a + int(np.argmin(d[a:b + 1]))
+            if a > 0 and active[a - 1]:
+                add.append(np.arange(a, deep + 1))
+            if b < N and active[b + 1]:
+                add.append(np.arange(deep, b + 1))
+            if not ((a > 0 and active[a - 1]) or (b < N and active[b + 1])):
+                add.append(np.arange(a, b + 1))
+        if add:
+            nodes_k = np.unique(np.concatenate(add))
+            out.append(np.column_stack([nodes_k, np.full(nodes_k.size, k), np.zeros(nodes_k.size)]).astype(float))
+    return np.concatenate(out)

@@ -193,7 +193,11 @@ def iterate(sysm, z: np.ndarray, options: NewtonOptions) -> NewtonRun:
             for _ in range(cfg.NEWTON.max_halvings):
                 z_new = z + alpha * dz
                 R_new = sysm.residual(z_new)
-                if np.all(np.isfinite(R_new)) and norm(R_new) <= (1.0 - _ARMIJO * alpha) * norm0:
+                if np.all(np.isfinite(R_new)) and (norm(R_new) <= (1.0 - _ARMIJO * alpha) * norm0
+                                                   or within(R_new, z_new)):
+                    # a step onto a converged state is taken even where the 2-norm does not fall: at the
+                    # round-off floor the force rows' noise (~1e-9 nodal loads at N = 3000) hides a link
+                    # still stretched by 3e-10 l above its own floor, and the seabed polish stagnated there
                     accepted = True
                     break
                 alpha *= 0.5
