@@ -106,11 +106,15 @@ STABILITY_AUTO_MAX_SEGMENTS = 200
 def default_stability(result: Equilibrium, requested: bool | None) -> Stability | None:
     """The stability a solve reports for ``requested`` (``SolveOptions.stability``): None when not assessed
     (False; None beyond STABILITY_AUTO_MAX_SEGMENTS links; an unsolved result).  With None a dead-load SOCP
-    answer is stable by convexity (a linear energy on convex constraints: its minimum is global)."""
+    answer, or a continuum answer of a dead load with half-plane obstacles only, is stable by convexity (a linear
+    energy on convex constraints: its minimum is global; the dense reduced stiffness of the continuum answer's
+    100 samples had cost ~1 ms, more than the continuum solve itself)."""
     if not result.success or requested is False:
         return None
     if requested is None:
-        if result.method == "socp" and not result.evidence.degenerate:
+        convex = result.method == "socp" or (result.method == "continuum" and result.scene.load.is_dead
+                                              and all(ob.is_convex for ob in result.scene.all_obstacles))
+        if convex and not result.evidence.degenerate:   # the continuum's dead load: the same convex programme
             return Stability("stable", np.zeros(0), "convexity",
                              "a dead load's energy is linear and its constraints convex: the minimum is global")
         if result.scene.segments > STABILITY_AUTO_MAX_SEGMENTS:

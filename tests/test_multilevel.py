@@ -1,0 +1,107 @@
+"""The coarse-to-fine route of large N (eqopt.solvers.multilevel), exercised at moderate N.
+
+The route solves the scene at a coarse N, resamples and runs the active-set Newton at the fine N; what it
+returns must be the fine problem's own discrete equilibrium.  References: (1) the back-end's ordinary answer at
+the same N (IPOPT / Clarabel + polish; both are KKT points of the same discrete problem, and the SOCP's is
+unique, being convex), so the two agree to the Newton round-off, 1e-9 x0 here (the round-off floor is
+64 eps T / l^2 nodal loads, ~1e-10 in positions at N <= 2000); (2) closed forms: the circular arc of pure
+pressure and the grounded catenary, against which the discrete state is O(1/N^2) off (tolerance: 3x the
+measured error at that N).  coarse_segments is lowered from 1000 so that the route runs at N <= 2000.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+import eqopt
+from eqopt import Gravity, Ground, Pressure, Scene, SolveOptions
+from eqopt.result import Status
+from eqopt.solvers import get_backend
+from eqopt.solvers.base import DiscreteProblem
+from eqopt.solvers.multilevel import coarse_to_fine
+from eqopt.solvers.newton import polish
+
+OPTS = SolveOptions()
+
+
+def _route(scene, method, coarse=100):
+    prob = DiscreteProblem.from_scene(scene)
+    be = get_backend(method)
+    solve = (lambda c: be.solve(c, OPTS)) if method == "nlp" else (lambda c: be._solve_clarabel(c, OPTS))
+    raw = coarse_to_fine(solve, prob, OPTS, coarse_segments=coarse)
+    return prob, raw
+
+
+def _ordinary(prob, method):
+    be = get_backend(method)
+    raw = be.solve(prob, OPTS) if method == "nlp" else be._solve_clarabel(prob, OPTS)
+    return polish(prob, raw, OPTS)
+
+
+def test_pure_pressure_is_the_circular_arc_and_the_nlp_state():
+    """Pressure alone (h > 0 sags): the string is a circular arc through the supports, 2 R theta = L,
+    2 R sin theta = x0.  N = 800 from N = 100."""
+    L, N = 1.5, 800
+    scene = Scene(L, (1.0, 0.0), Pressure(1.0), segments=N, self_contact=False)
+    prob, raw = _route(scene, "nlp")
+    assert raw is not None and raw.status is Status.SOLVED and raw.evidence.newton_state
+    ref = _ordinary(prob, "nlp")
+    assert np.max(np.abs(raw.nodes - ref.nodes)) < 1e-9
+    theta = brentq(lambda t: L * math.sin(t) / t - 1.0, 1e-6, math.pi - 1e-9)
+    R = L / (2 * theta)
+    centre = np.array([0.5, R * math.cos(theta)])     # above the chord: the arc sags below it
+    radii = np.hypot(*(raw.nodes * prob.length_unit - centre).T)
+    # nodes of the N-gon inscribed in the arc lie on a circle of radius R (1 - O(1/N^2)): measured 4e-7 R
+    assert np.max(np.abs(radii - R)) < 3 * (2 * math.pi / N) ** 2 * R
+
+
+def test_gravity_against_pressure_matches_the_nlp_state():
+    """g - 0.3h (smooth), N = 1000 from N = 100: the same discrete equilibrium as IPOPT's."""
+    scene = Scene(1.5, (1.0, 0.0), Gravity(1.0) - Pressure(0.3), segments=1000)
+    prob, raw = _route(scene, "nlp")
+    assert raw is not None
+    ref = _ordinary(prob, "nlp")
+    assert np.max(np.abs(raw.nodes - ref.nodes)) < 1e-9
+    assert np.max(np.abs(raw.tension - ref.tension)) < 1e-8 * np.max(ref.tension)
+
+
+@pytest.mark.parametrize("N", [1000, 2000])
+def test_grounded_catenary_is_the_socp_optimum(N):
+    """Seabed line (L = 1.4, fairlead (1, 0.6), anchor on the seabed y = 0), from N = 100: the unique SOCP
+    optimum (Clarabel + polish) to round-off, and the touchdown of the continuum answer (the grounded closed
+    form) within one link."""
+    scene = Scene(1.4, (1.0, 0.6), Gravity(1.0), segments=N, ground=Ground(height=0.0))
+    prob, raw = _route(scene, "socp")
+    assert raw is not None and raw.status is Status.SOLVED
+    ref = _ordinary(prob, "socp")
+    assert np.max(np.abs(raw.nodes - ref.nodes)) < 1e-9
+    exact = eqopt.solve(scene, method="continuum")
+    run = exact.evidence.continuum_state[-1][0]
+    touchdown = run.s_end / scene.length * N                 # in links
+    grounded = raw.obstacle_forces[:, 0].max()
+    assert abs(grounded - touchdown) <= 1.0
+
+
+def test_seabed_lines_above_1500_links_are_solved_with_the_right_shape():
+    """Regression (issue 24 §3): from N = 1500 the polish stagnated at the round-off floor and the answer
+    ended check_failed with every node reported grounded.  N = 3000 (below the route's threshold, so this is
+    Clarabel + polish): solved, grounded length within one link of the closed form's."""
+    scene = Scene(1.4, (1.0, 0.6), Gravity(1.0), segments=3000, ground=Ground(height=0.0))
+    res = eqopt.solve(scene, verify=False)
+    assert res.status is Status.SOLVED
+    exact = eqopt.solve(scene, method="continuum")
+    s_end = exact.evidence.continuum_state[-1][0].s_end
+    grounded = max(c.node for c in res.obstacle_contacts) * scene.length / 3000
+    assert abs(grounded - s_end) <= scene.length / 3000
+
+
+def test_the_route_gives_up_rather_than_answer_when_the_coarse_solve_fails():
+    """A coarse solve that fails hands back None (the caller then runs its ordinary solve)."""
+    scene = Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=400)
+    prob = DiscreteProblem.from_scene(scene)
+    failed = lambda c: _ordinary(c, "socp").with_(status=Status.NUMERICAL_ERROR)   # noqa: E731
+    assert coarse_to_fine(failed, prob, OPTS, coarse_segments=100) is None
