@@ -5,7 +5,8 @@ Run:  python studies/bench_scaling.py [--quick] [--timeout S]
 Cases (``solve(scene)`` with the default options, L/x0 = 1.5 and level supports unless said):
 g (gravity), p (bridge), w (wind), h (pressure alone, h > 0: a circular arc), g - 0.5p, g - 0.5w, g - 0.3h,
 seabed (L = 1.4, fairlead (1, 0.6), anchor on a flat seabed at y = 0), the same line suspended (no seabed: the
-baseline of the seabed ratio) and obstacle (the catenary resting on Disk((0.5, -0.45), 0.15); baseline: g).
+baseline of the seabed ratio) and obstacle (the catenary resting on Disk((0.35, -0.45), 0.15), off-centre: on a centred disk the drape and
+an asymmetric state coexist; baseline: g).
 N = 10^3, 3 10^3, 10^4, 3 10^4, 10^5 (``--quick``: up to 10^4).
 
 Each (case, N) runs in a fresh process (so one case's caches, compiled solvers and memory high-water mark do
@@ -50,7 +51,7 @@ def scene(case, N):
         return Scene(1.4, (1.0, 0.6), Gravity(1.0), segments=N,
                      ground=None if case.endswith("suspended") else Ground(height=0.0))
     if case == "obstacle":
-        return Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=N, obstacles=[Disk((0.5, -0.45), 0.15)])
+        return Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=N, obstacles=[Disk((0.35, -0.45), 0.15)])
     load = {{"g": Gravity(1.0), "p": Bridge(1.0), "w": Wind(1.0), "h": Pressure(1.0),
              "g - 0.5p": Gravity(1.0) - Bridge(0.5), "g - 0.5w": Gravity(1.0) - Wind(0.5),
              "g - 0.3h": Gravity(1.0) - Pressure(0.3)}}[case]

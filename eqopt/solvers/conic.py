@@ -59,7 +59,7 @@ from ..constraints import LinkRows
 from ..evidence import Evidence
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions
-from .multilevel import MIN_SEGMENTS, coarse_to_fine
+from .multilevel import applies as multilevel_applies, coarse_to_fine
 from .newton import active_set_rounds
 
 __all__ = ["ConicBackend", "STATUS_MAP", "plain_cvxpy_solve"]
@@ -210,7 +210,7 @@ class ConicBackend:
             out = self._warm_newton(problem, options, warm)
             if out is not None:
                 return out
-        elif problem.N >= MIN_SEGMENTS:
+        elif multilevel_applies(problem):
             # large N: a Newton KKT point with every sign condition is this convex programme's optimum
             t0 = time.perf_counter()
             out = coarse_to_fine(lambda coarse: self._solve_clarabel(coarse, options), problem, options)

@@ -33,33 +33,54 @@ from ..result import Status
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions
 
-__all__ = ["COARSE_SEGMENTS", "MIN_SEGMENTS", "coarse_to_fine"]
+__all__ = ["COARSE_SEGMENTS", "MIN_SEGMENTS", "applies", "coarse_to_fine"]
 
 #: below this N the back-end's own solve is cheap and O(N) (IPOPT at N = 5000: 0.2 s); keeps every moderate-N
 #: answer the back-end's own
 MIN_SEGMENTS = 5000
+#: with obstacles from this N: IPOPT takes ~80 iterations to settle a contact arc (a catenary on a disk: 2.8 s
+#: CPU at N = 1000 against 0.01 s without the disk), Newton from a coarse contact set a few rounds
+MIN_SEGMENTS_OBSTACLES = 1000
+#: the coarse level has at most N / COARSE_RATIO links (at least MIN_COARSE): levels 10^5 -> 10^4 -> 10^3 -> 100
+COARSE_RATIO = 10
+MIN_COARSE = 100
 #: links of the coarse solve: its resampled shape is O(1/COARSE^2) x0 from the fine one, well inside Newton's
 #: convergence region (3-5 iterations at N = 10^5), at the cost of one N = 1000 solve (~0.1 s)
 COARSE_SEGMENTS = 1000
 #: active-set rounds of the fine Newton (the polish's 4 plus room for a touchdown that moves a node or two)
 MAX_ROUNDS = 8
-#: a fine node within this many link lengths of an obstacle, next to a coarse node in contact, starts active
-TOUCH_RTOL = 1e-6
+#: a fine node within this many coarse link lengths of an obstacle, next to a coarse node in contact, starts
+#: active: the resampled chord of two coarse nodes on a disk lies inside it by l_c^2 / (8 R) (1.3e-2 l_c at
+#: R = 0.15, l_c = 0.015), the first free coarse link rises by up to l_c^2 times the curvature (~0.1 l_c), which the
+#: shortening of each run by one coarse link removes (see _touching_rows)
+TOUCH_COARSE = 5e-2
+
+
+def applies(problem: DiscreteProblem) -> bool:
+    """Whether a cold solve of ``problem`` goes coarse-to-fine (its N against MIN_SEGMENTS[_OBSTACLES])."""
+    return problem.N >= (MIN_SEGMENTS_OBSTACLES if problem.obstacles else MIN_SEGMENTS)
 
 
 def coarse_to_fine(solve_coarse, problem: DiscreteProblem, options: SolveOptions, warm: WarmState | None = None,
-                   coarse_segments: int = COARSE_SEGMENTS) -> RawSolution | None:
+                   coarse_segments: int | None = None) -> RawSolution | None:
     """The fine state of ``problem`` by Newton from a warm start's nodes and tensions (when it has them at this
     N, e.g. the verdict's resampled result) or else from a coarse solve (see the module docstring); None when
     the route gives no clean state.  ``solve_coarse(coarse_problem)`` returns the back-end's RawSolution."""
     N = problem.N
     if warm is not None and warm.sized("tension", N) is not None and np.shape(warm.nodes) == (N + 1, 2):
         T0 = warm.sized("tension", N)
-        got = _newton(problem, np.asarray(warm.nodes, dtype=float), T0, np.zeros((0, 3)),
+        r0 = np.asarray(warm.nodes, dtype=float)
+        rows = [(int(n), k, 0.0) for k, ob in enumerate(problem.obstacles)
+                for n in np.flatnonzero(np.abs(ob.signed_distance(r0[1:-1])) <= TOUCH_COARSE * problem.l) + 1]
+        got = _newton(problem, r0, T0, np.array(rows, dtype=float).reshape(-1, 3),
                       "Newton from the warm start's nodes and tensions", 0, "")
         if got is not None:
             return got
     from .equations.coarse_seed import resample
+    if coarse_segments is None:
+        coarse_segments = max(min(COARSE_SEGMENTS, N // COARSE_RATIO), MIN_COARSE)
+    if not MIN_COARSE <= coarse_segments < N:
+        return None
     coarse = DiscreteProblem.from_scene(problem.scene.replace(segments=int(coarse_segments)),
                                         load_unit=problem.load_unit)
     raw_c = solve_coarse(coarse)
@@ -79,7 +100,7 @@ def _newton(problem: DiscreteProblem, r0, T0, obstacle_rows, how: str, iteration
     T0 = np.maximum(T0, 0.0)
     out = active_set_rounds(problem, r0, T0, T0 > 0.0, np.zeros((0, 3)), obstacle_rows, max_rounds=1)
     first = out.iterations if not out.accepted else 0
-    if not out.accepted and len(obstacle_rows) and out.result is not None and "did not converge" not in out.reason:
+    if not out.accepted and problem.obstacles and out.result is not None and "did not converge" not in out.reason:
         obstacle_rows = _extended_rows(problem, obstacle_rows, out.result.nodes)
         out = active_set_rounds(problem, r0, T0, T0 > 0.0, np.zeros((0, 3)), obstacle_rows, max_rounds=MAX_ROUNDS)
     if not out.accepted:
@@ -122,7 +143,7 @@ def _touching_rows(problem: DiscreteProblem, coarse: DiscreteProblem, raw_c: Raw
         for c in fine:
             near[max(c - ratio, 0):min(c + ratio, N) + 1] = True
         d = np.asarray(problem.obstacles[k].signed_distance(r0), dtype=float)
-        on = near & (np.abs(d) <= TOUCH_RTOL * problem.l)
+        on = near & (np.abs(d) <= TOUCH_COARSE * coarse.l * coarse.length_unit / problem.length_unit)
         # erosion by `ratio` nodes: a node stays if every node within `ratio` of it (clipped at the ends) is on
         run = np.concatenate([[0], np.cumsum(on)])
         lo, hi = np.clip(np.arange(N + 1) - ratio, 0, N), np.clip(np.arange(N + 1) + ratio, 0, N)
@@ -141,7 +162,7 @@ def _extended_rows(problem: DiscreteProblem, rows: np.ndarray, nodes: np.ndarray
     at N = 3 10^4, and each round gives up one)."""
     N = problem.N
     out = [rows]
-    for k in np.unique(rows[:, 1]).astype(int):
+    for k in range(len(problem.obstacles)):
         active = np.zeros(N + 1, dtype=bool)
         active[rows[rows[:, 1] == k, 0].astype(int)] = True
         d = np.asarray(problem.obstacles[k].signed_distance(nodes), dtype=float)

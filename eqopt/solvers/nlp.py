@@ -54,7 +54,7 @@ from ..evidence import Evidence
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions, initial_guess
 from .ipopt import STATUS_MAP, ipopt_status, quiet_options  # noqa: F401 - STATUS_MAP re-exported
-from .multilevel import MIN_SEGMENTS, coarse_to_fine
+from .multilevel import applies as multilevel_applies, coarse_to_fine
 
 __all__ = ["NLPBackend", "STATUS_MAP", "ipopt_status", "cold_guess", "cold_bulge"]
 
@@ -294,7 +294,7 @@ class NLPBackend:
                                solve_time=0.0, solver="ipopt", message=why)
         pairs = _normalise_pairs(contact_pairs)
         t0 = time.perf_counter()
-        if problem.N >= MIN_SEGMENTS and not pairs and (warm is None or warm.barrier != "cold"):
+        if multilevel_applies(problem) and not pairs and (warm is None or warm.barrier != "cold"):
             # large N: IPOPT's build and factorisations grow faster than N; Newton is banded (multilevel)
             fine = coarse_to_fine(lambda coarse: self.solve(coarse, options), problem, options, warm)
             if fine is not None:
