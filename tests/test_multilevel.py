@@ -107,15 +107,16 @@ def test_the_route_gives_up_rather_than_answer_when_the_coarse_solve_fails():
     assert coarse_to_fine(failed, prob, OPTS, coarse_segments=100) is None
 
 
+@pytest.mark.slow   # IPOPT's own solve of the reference takes ~100 iterations (5-35 s on the shared machine)
 def test_catenary_on_a_disk_is_the_nlp_state():
-    """The catenary resting on Disk((0.35, -0.45), 0.15), N = 600 from N = 100: the coarse contact arc, shortened
+    """The catenary resting on Disk((0.35, -0.45), 0.15), N = 400 from N = 100: the coarse contact arc, shortened
     by a coarse link at each end and extended to the deepest penetrating node, settles on IPOPT's contact nodes
     and state (the same KKT point of the non-convex programme; IPOPT's answer polished).  Off-centre on purpose:
     on the symmetric Disk((0.5, -0.45), 0.15) IPOPT lands on the symmetric drape at N = 1000 but on a lower,
     asymmetric state at N = 600 (energy 3.5e-4 lower, nodes 0.08 x0 apart), and the route keeps the drape of its
     coarse level: two equilibria, not one answer to compare."""
     from eqopt import Disk
-    scene = Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=600, obstacles=[Disk((0.35, -0.45), 0.15)])
+    scene = Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=400, obstacles=[Disk((0.35, -0.45), 0.15)])
     prob, raw = _route(scene, "nlp")
     assert raw is not None and raw.status is Status.SOLVED
     ref = _ordinary(prob, "nlp")
