@@ -41,7 +41,8 @@ MIN_SEGMENTS = 5000
 #: with obstacles from this N: IPOPT takes ~80 iterations to settle a contact arc (a catenary on a disk: 2.8 s
 #: CPU at N = 1000 against 0.01 s without the disk), Newton from a coarse contact set a few rounds
 MIN_SEGMENTS_OBSTACLES = 1000
-#: the coarse level has at most N / COARSE_RATIO links (at least MIN_COARSE): levels 10^5 -> 10^4 -> 10^3 -> 100
+#: the coarse level has at most N / COARSE_RATIO links (at least MIN_COARSE); with obstacles it is N / COARSE_RATIO
+#: where that goes coarse-to-fine itself, else MIN_COARSE: 10^5 -> 10^4 -> 10^3 -> 100, 3000 -> 100
 COARSE_RATIO = 10
 MIN_COARSE = 100
 #: links of the coarse solve: its resampled shape is O(1/COARSE^2) x0 from the fine one, well inside Newton's
@@ -78,7 +79,11 @@ def coarse_to_fine(solve_coarse, problem: DiscreteProblem, options: SolveOptions
             return got
     from .equations.coarse_seed import resample
     if coarse_segments is None:
-        coarse_segments = max(min(COARSE_SEGMENTS, N // COARSE_RATIO), MIN_COARSE)
+        c = N // COARSE_RATIO
+        if problem.obstacles:   # a level that goes coarse-to-fine itself, else the smallest (IPOPT's cheap there)
+            coarse_segments = c if c >= MIN_SEGMENTS_OBSTACLES else MIN_COARSE
+        else:
+            coarse_segments = max(min(COARSE_SEGMENTS, c), MIN_COARSE)
     if not MIN_COARSE <= coarse_segments < N:
         return None
     coarse = DiscreteProblem.from_scene(problem.scene.replace(segments=int(coarse_segments)),
