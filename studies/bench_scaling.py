@@ -1,6 +1,6 @@
 """Scaling with N of every load, combination and contact (not a test): time, peak memory, log-log slope.
 
-Run:  python studies/bench_scaling.py [--quick] [--timeout S]
+Run:  python studies/bench_scaling.py [--quick] [--timeout S] [--cases C ...] [--merge]
 
 Cases (``solve(scene)`` with the default options, L/x0 = 1.5 and level supports unless said):
 g (gravity), p (bridge), w (wind), h (pressure alone, h > 0: a circular arc), g - 0.5p, g - 0.5w, g - 0.3h,
@@ -96,12 +96,20 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="N up to 10^4")
     ap.add_argument("--timeout", type=float, default=600.0, help="seconds per (case, N) process")
     ap.add_argument("--cases", nargs="*", default=CASES)
+    ap.add_argument("--merge", action="store_true", help="re-run only --cases, keep the other rows of the last "
+                    "run's bench_scaling.json")
     args = ap.parse_args(argv)
     Ns = [1000, 3000, 10000] + ([] if args.quick else [30000, 100000])
     OUT.mkdir(parents=True, exist_ok=True)
     rows = {}
+    if args.merge and (OUT / "bench_scaling.json").exists():
+        for key, v in json.loads((OUT / "bench_scaling.json").read_text()).items():
+            c, n = key.rsplit("|", 1)
+            rows[c, int(n)] = v
+    run_cases = args.cases
+    args.cases = [c for c in CASES if c in run_cases or all((c, N) in rows for N in Ns)]
     for N in Ns:                     # N outermost: every case sees the machine load of the same minutes
-        for case in args.cases:
+        for case in run_cases:
             r = rows[case, N] = run_case(case, N, args.timeout)
             ok = r.get("status") == "solved"
             print(f"{case:17s} N={N:6d} " + (f"cpu {r['cpu']:7.2f} s wall {r['wall']:7.2f} s mem {r['mem_mb']:7.1f} MB "

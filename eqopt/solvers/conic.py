@@ -213,7 +213,7 @@ class ConicBackend:
         elif multilevel_applies(problem):
             # large N: a Newton KKT point with every sign condition is this convex programme's optimum
             t0 = time.perf_counter()
-            out = coarse_to_fine(lambda coarse: self._solve_clarabel(coarse, options), problem, options)
+            out = coarse_to_fine(lambda coarse: self.solve(coarse, options), problem, options)
             if out is not None:
                 return out.with_(solve_time=time.perf_counter() - t0)
         return self._solve_clarabel(problem, options)
