@@ -55,8 +55,9 @@ def test_pure_pressure_is_the_circular_arc_and_the_nlp_state():
     R = L / (2 * theta)
     centre = np.array([0.5, R * math.cos(theta)])     # above the chord: the arc sags below it
     radii = np.hypot(*(raw.nodes * prob.length_unit - centre).T)
-    # nodes of the N-gon inscribed in the arc lie on a circle of radius R (1 - O(1/N^2)): measured 4e-7 R
-    assert np.max(np.abs(radii - R)) < 3 * (2 * math.pi / N) ** 2 * R
+    # the N-gon's nodes lie on a circle of radius R (1 + O((theta / N)^2)): measured 9.1e-7 R; the bound
+    # (2 theta / N)^2 R = 8.9e-6 R is 10x that, far below an O(1/N) error (~theta / N = 1.5e-3)
+    assert np.max(np.abs(radii - R)) < (2 * theta / N) ** 2 * R
 
 
 def test_gravity_against_pressure_matches_the_nlp_state():
