@@ -68,6 +68,7 @@ from ..constraints import LinkRows
 from ..evidence import Evidence
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions, beyond_scope, elastic_energy
+from .multilevel import applies as multilevel_applies, coarse_to_fine
 from .newton import active_set_rounds
 
 __all__ = ["ConicBackend", "STATUS_MAP", "plain_cvxpy_solve"]
@@ -236,6 +237,12 @@ class ConicBackend:
             out = self._warm_newton(problem, options, warm)
             if out is not None:
                 return out
+        elif multilevel_applies(problem):
+            # large N: a Newton KKT point with every sign condition is this convex programme's optimum
+            t0 = time.perf_counter()
+            out = coarse_to_fine(lambda coarse: self.solve(coarse, options), problem, options)
+            if out is not None:
+                return out.with_(solve_time=time.perf_counter() - t0)
         return self._solve_clarabel(problem, options)
 
     def _warm_newton(self, problem: DiscreteProblem, options: SolveOptions, warm: WarmState) -> RawSolution | None:

@@ -1,0 +1,192 @@
+"""Coarse-to-fine for large N: the scene solved at a coarse N, resampled, and Newton on the fine active set.
+
+An interior-point solve of the whole fine problem costs more than O(N) at large N: building the CasADi/IPOPT
+instance takes ~0.1 ms per link (10 s at N = 10^5), and IPOPT's MUMPS factorisations of the g - h KKT matrix
+grew as N^2 above N ~ 10^4 (measured: 0.4 s at 10^4, 1.3 s at 2 10^4, 5.6 s at 4 10^4 of IPOPT CPU for 17-18
+iterations; N = 10^5 did not finish in 6 minutes and held 1.8 GB).  The equilibrium equations themselves are
+banded along the string, and the active-set Newton core (:mod:`eqopt.solvers.newton`) solves them in O(N) per
+iteration with a banded LU.  So for a cold solve at ``N >= MIN_SEGMENTS``:
+
+1. the back-end solves the same scene at ``COARSE_SEGMENTS`` links (its ordinary route, cheap);
+2. that answer, polished (:func:`eqopt.solvers.newton.polish`), has its nodes and tensions are resampled at the fine arc lengths
+   (:func:`eqopt.solvers.equations.coarse_seed.resample`: each coarse link is split into equal fine links,
+   so the start already satisfies the link lengths);
+3. the active-set loop (:func:`eqopt.solvers.newton.active_set_rounds`) solves the fine equations from it,
+   with obstacle rows started at the fine nodes that touch (within ``TOUCH_RTOL`` links) where the coarse state
+   touched; rows are dropped / added by the loop's sign tests.
+
+The fine state is accepted only if Newton converged with every sign condition, does not cross itself and
+brings no non-adjacent pair closer than the contact distance (a scene with self-contact); otherwise the caller
+goes on with its ordinary solve, so the route changes the cost of an answer, never which answers exist.  It
+returns the stationary point next to the coarse minimiser; whether that is a minimum is the pipeline's
+stability question, as for every back-end.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import tolerances as tol
+from ..evidence import Evidence
+from ..geometry import contact_depth, crossing_link_pairs
+from ..result import Status
+from ..warm import WarmState
+from .base import DiscreteProblem, RawSolution, SolveOptions
+
+__all__ = ["COARSE_SEGMENTS", "MIN_SEGMENTS", "applies", "coarse_to_fine"]
+
+#: below this N the back-end's own solve is cheap and O(N) (IPOPT at N = 5000: 0.2 s); keeps every moderate-N
+#: answer the back-end's own
+MIN_SEGMENTS = 5000
+#: with obstacles from this N: IPOPT takes ~80 iterations to settle a contact arc (a catenary on a disk: 2.8 s
+#: CPU at N = 1000 against 0.01 s without the disk), Newton from a coarse contact set a few rounds
+MIN_SEGMENTS_OBSTACLES = 1000
+#: the coarse level has at most N / COARSE_RATIO links (at least MIN_COARSE); with obstacles it is N / COARSE_RATIO
+#: where that goes coarse-to-fine itself, else MIN_COARSE: 10^5 -> 10^4 -> 10^3 -> 100, 3000 -> 100
+COARSE_RATIO = 10
+MIN_COARSE = 100
+#: links of the coarse solve: its resampled shape is O(1/COARSE^2) x0 from the fine one, well inside Newton's
+#: convergence region (3-5 iterations at N = 10^5), at the cost of one N = 1000 solve (~0.1 s)
+COARSE_SEGMENTS = 1000
+#: active-set rounds of the fine Newton (the polish's 4 plus room for a touchdown that moves a node or two)
+MAX_ROUNDS = 8
+#: a fine node within this many coarse link lengths of an obstacle, next to a coarse node in contact, starts
+#: active: the resampled chord of two coarse nodes on a disk lies inside it by l_c^2 / (8 R) (1.3e-2 l_c at
+#: R = 0.15, l_c = 0.015), the first free coarse link rises by up to l_c^2 times the curvature (~0.1 l_c), which the
+#: shortening of each run by one coarse link removes (see _touching_rows)
+TOUCH_COARSE = 5e-2
+
+
+def applies(problem: DiscreteProblem) -> bool:
+    """Whether a cold solve of ``problem`` goes coarse-to-fine (its N against MIN_SEGMENTS[_OBSTACLES]); not with
+    elastic links or user row kinds (the route's contact runs and resampling know the inextensible link only)."""
+    if problem.ea is not None or problem.rows:
+        return False
+    return problem.N >= (MIN_SEGMENTS_OBSTACLES if problem.obstacles else MIN_SEGMENTS)
+
+
+def coarse_to_fine(solve_coarse, problem: DiscreteProblem, options: SolveOptions, warm: WarmState | None = None,
+                   coarse_segments: int | None = None) -> RawSolution | None:
+    """The fine state of ``problem`` by Newton from a warm start's nodes and tensions (when it has them at this
+    N, e.g. the verdict's resampled result) or else from a coarse solve (see the module docstring); None when
+    the route gives no clean state.  ``solve_coarse(coarse_problem)`` returns the back-end's RawSolution."""
+    N = problem.N
+    if warm is not None and warm.sized("tension", N) is not None and np.shape(warm.nodes) == (N + 1, 2):
+        T0 = warm.sized("tension", N)
+        r0 = np.asarray(warm.nodes, dtype=float)
+        rows = [(int(n), k, 0.0) for k, ob in enumerate(problem.obstacles)
+                for n in np.flatnonzero(np.abs(ob.signed_distance(r0[1:-1])) <= TOUCH_COARSE * problem.l) + 1]
+        got = _newton(problem, r0, T0, np.array(rows, dtype=float).reshape(-1, 3),
+                      "Newton from the warm start's nodes and tensions", 0, "")
+        if got is not None:
+            return got
+    from .equations.coarse_seed import resample
+    if coarse_segments is None:
+        c = N // COARSE_RATIO
+        if problem.obstacles:   # a level that goes coarse-to-fine itself, else the smallest (IPOPT's cheap there)
+            coarse_segments = c if c >= MIN_SEGMENTS_OBSTACLES else MIN_COARSE
+        else:
+            coarse_segments = max(min(COARSE_SEGMENTS, c), MIN_COARSE)
+    if not MIN_COARSE <= coarse_segments < N:
+        return None
+    coarse = DiscreteProblem.from_scene(problem.scene.replace(segments=int(coarse_segments)),
+                                        load_unit=problem.load_unit)
+    raw_c = solve_coarse(coarse)
+    if raw_c.status not in (Status.SOLVED, Status.INACCURATE) or len(np.asarray(raw_c.contacts).reshape(-1, 3)):
+        return None
+    from .newton import polish
+    raw_c = polish(coarse, raw_c, options)   # its contact rows then hold exactly (an interior point's do not)
+    r0, T0 = resample(coarse, raw_c, problem)
+    how = f"coarse-to-fine: the scene at N = {coarse.N} ({raw_c.native_status}, {raw_c.iterations} it), resampled"
+    return _newton(problem, r0, T0, _touching_rows(problem, coarse, raw_c, r0), how, raw_c.iterations,
+                   raw_c.solver)
+
+
+def _newton(problem: DiscreteProblem, r0, T0, obstacle_rows, how: str, iterations: int, solver: str):
+    """The active-set loop from (r0, T0); the RawSolution of its clean converged state or None."""
+    from .newton import active_set_rounds
+    T0 = np.maximum(T0, 0.0)
+    out = active_set_rounds(problem, r0, T0, T0 > 0.0, np.zeros((0, 3)), obstacle_rows, max_rounds=1)
+    first = out.iterations if not out.accepted else 0
+    if not out.accepted and problem.obstacles and out.result is not None and "did not converge" not in out.reason:
+        obstacle_rows = _extended_rows(problem, obstacle_rows, out.result.nodes)
+        out = active_set_rounds(problem, r0, T0, T0 > 0.0, np.zeros((0, 3)), obstacle_rows, max_rounds=MAX_ROUNDS)
+    if not out.accepted:
+        return None
+    res = out.result
+    nodes = res.nodes
+    if crossing_link_pairs(nodes).shape[0]:
+        return None
+    if problem.scene.self_contact and contact_depth(nodes, tol.CONTACT_DISTANCE * problem.l) > \
+            tol.CHECK_PENETRATION_RTOL * problem.l:
+        return None
+    N, l = problem.N, problem.l
+    ln = np.hypot(*np.diff(nodes, axis=0).T)
+    lam_links = res.tension * l / (2.0 * np.maximum(ln, 1e-300))   # the NLP's multipliers (T = 2 lam |d| / l)
+    energy = float(problem.model.energy(nodes)) if problem.model.is_conservative else None
+    how = f"{how}, then {first + out.iterations} Newton iterations at N = {N}"
+    warm = WarmState(x=nodes[1:-1].ravel(), lam_links=lam_links, contact_pairs=np.zeros((0, 2), int))
+    return RawSolution(nodes=nodes, tension=res.tension, status=Status.SOLVED, native_status="coarse_to_fine",
+                       iterations=iterations, solve_time=0.0, solver=solver or "newton", energy=energy,
+                       contacts=np.zeros((0, 3)), obstacle_forces=res.obstacle_forces, message=how,
+                       evidence=Evidence(newton_state=True), warm=warm, polish_iterations=first + out.iterations)
+
+
+def _touching_rows(problem: DiscreteProblem, coarse: DiscreteProblem, raw_c: RawSolution, r0: np.ndarray):
+    """(node, obstacle, force) rows of the fine nodes that start in contact: those on the obstacle (the
+    resampled chord of two touching coarse nodes lies on a flat seabed) next to a coarse contact node, with
+    each run of them shortened by one coarse link at either end.  A run then ends short of the fine touchdown
+    (the coarse one is O(1) coarse links off), and the active-set loop adds the nodes that penetrate all in one
+    round, where a run that ends too far gives up one node per round (only its last node pulls)."""
+    O = np.asarray(raw_c.obstacle_forces, dtype=float).reshape(-1, 3)
+    if not len(O) or not problem.obstacles:
+        return np.zeros((0, 3))
+    N = problem.N
+    ratio = int(np.ceil(N / coarse.N))
+    rows = []
+    for k in np.unique(O[:, 1]).astype(int):
+        cn = O[O[:, 1] == k, 0].astype(int)
+        near = np.zeros(N + 1, dtype=bool)
+        fine = np.round(cn * (N / coarse.N)).astype(int)
+        for c in fine:
+            near[max(c - ratio, 0):min(c + ratio, N) + 1] = True
+        d = np.asarray(problem.obstacles[k].signed_distance(r0), dtype=float)
+        on = near & (np.abs(d) <= TOUCH_COARSE * coarse.l * coarse.length_unit / problem.length_unit)
+        # erosion by `ratio` nodes: a node stays if every node within `ratio` of it (clipped at the ends) is on
+        run = np.concatenate([[0], np.cumsum(on)])
+        lo, hi = np.clip(np.arange(N + 1) - ratio, 0, N), np.clip(np.arange(N + 1) + ratio, 0, N)
+        kept = (run[hi + 1] - run[lo]) == (hi - lo + 1)
+        rows += [(int(n), k, 0.0) for n in np.flatnonzero(kept[1:-1]) + 1]
+    return np.array(rows, dtype=float).reshape(-1, 3)
+
+
+def _extended_rows(problem: DiscreteProblem, rows: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+    """The contact runs of ``rows`` extended into the penetration next to them, up to its deepest node.
+
+    With a run that ends short of the touchdown, the free string beyond it dips into the obstacle and comes
+    back out; its deepest node is where its slope turns, and the free length from there to the support is the
+    one that holds the support's vertical force, as the true touchdown's is: that node is the touchdown to a
+    node or two, which the active-set rounds settle (adding every penetrating node overshoots it by ~20 nodes
+    at N = 3 10^4, and each round gives up one)."""
+    N = problem.N
+    out = [rows]
+    for k in range(len(problem.obstacles)):
+        active = np.zeros(N + 1, dtype=bool)
+        active[rows[rows[:, 1] == k, 0].astype(int)] = True
+        d = np.asarray(problem.obstacles[k].signed_distance(nodes), dtype=float)
+        bad = (d < -tol.CHECK_PENETRATION_RTOL * problem.l) & ~active
+        bad[[0, N]] = False
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], bad.astype(int), [0]])))
+        add = []
+        for a, b in zip(edges[0::2], edges[1::2] - 1):     # penetrating runs [a, b]
+            deep = a + int(np.argmin(d[a:b + 1]))
+            if a > 0 and active[a - 1]:
+                add.append(np.arange(a, deep + 1))
+            if b < N and active[b + 1]:
+                add.append(np.arange(deep, b + 1))
+            if not ((a > 0 and active[a - 1]) or (b < N and active[b + 1])):
+                add.append(np.arange(a, b + 1))
+        if add:
+            nodes_k = np.unique(np.concatenate(add))
+            out.append(np.column_stack([nodes_k, np.full(nodes_k.size, k), np.zeros(nodes_k.size)]).astype(float))
+    return np.concatenate(out)
