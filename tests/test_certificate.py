@@ -151,8 +151,18 @@ def test_symmetric_search_is_skipped_for_asymmetric_scenes():
     assert "mirror-symmetric states only" in rep.describe()
 
 
-def _critical_bridge_point(r, N):
-    res = solve(scene(Gravity(1) - Bridge(r), N=N))
+#: g - p at p/g = 1.073 (inside Corollary 1's range), N = 100: the no-equilibrium answer three tests read
+#: (its certificate costs ~4 s of CPU; one solve per worker, shared through the module fixture below)
+BRIDGE_NO_EQ = 1.0727272727272728
+
+
+@pytest.fixture(scope="module")
+def bridge_no_equilibrium():
+    return solve(scene(Gravity(1) - Bridge(BRIDGE_NO_EQ)))
+
+
+def _critical_bridge_point(r, N, res=None):
+    res = solve(scene(Gravity(1) - Bridge(r), N=N)) if res is None else res
     assert res.status in (Status.NO_EQUILIBRIUM, Status.SOLVED), (r, N, res.summary())
     if res.status is Status.NO_EQUILIBRIUM:
         ne = res.evidence.no_equilibrium
@@ -165,10 +175,10 @@ def _critical_bridge_point(r, N):
     return res
 
 
-@pytest.mark.parametrize("r", [1.0727272727272728, 1.2272727272727273, 1.25])
-def test_bridge_inside_corollary_1_never_ends_at_an_iteration_limit(r):
+@pytest.mark.parametrize("r", [BRIDGE_NO_EQ, 1.2272727272727273, 1.25])
+def test_bridge_inside_corollary_1_never_ends_at_an_iteration_limit(r, request):
     """N = 100: p/g = 1.073 ended ITERATION_LIMIT (IPOPT Maximum_Iterations_Exceeded), 1.25 too (issue 9)."""
-    _critical_bridge_point(r, 100)
+    _critical_bridge_point(r, 100, request.getfixturevalue("bridge_no_equilibrium") if r == BRIDGE_NO_EQ else None)
 
 
 def test_bridge_just_outside_the_range_keeps_its_kinked_arch():
@@ -186,15 +196,30 @@ def test_bridge_critical_grid_never_ends_at_an_iteration_limit(N):
         _critical_bridge_point(float(r), N)
 
 
-def test_no_equilibrium_evidence_names_the_scan():
+def test_no_equilibrium_evidence_names_the_scan(bridge_no_equilibrium):
     """p/g = 1.073, N = 100: no zero-tension chain fits without self-contact (the construction says so) and
     no taut state exists in the scan.  (p/g = 1.227 was used here before the construction: the discrete
     model has the zero-tension family there, see test_bridge_zero_tension_family_is_degenerate.)"""
-    res = solve(scene(Gravity(1) - Bridge(1.0727272727272728)))
+    res = bridge_no_equilibrium
     assert res.status is Status.NO_EQUILIBRIUM
     ne = res.evidence.no_equilibrium
     assert "shooting" in ne.certificate and "not excluded" in ne.certificate
     assert len(ne.shooting_resolution) >= 1
+
+
+def test_no_equilibrium_certificate_is_the_fb_least_squares(bridge_no_equilibrium):
+    """p/g = 1.073, N = 100: the residual of the sign-constrained equations stays bounded away from 0
+    from both arcs (measured 3.9e-3 nodal loads; IPOPT's capped run reported 0.24), and the evidence says
+    which method, how many starts, and what the zero-tension construction tried.  (Moved here from
+    test_zero_tension.py to share the solve with the two tests above.)"""
+    res = bridge_no_equilibrium
+    assert res.status is Status.NO_EQUILIBRIUM
+    ne = res.evidence.no_equilibrium
+    assert ne.best_force_residual >= 1e-4
+    assert "Fischer-Burmeister" in ne.ipopt_status and "2 start(s)" in ne.ipopt_status
+    assert "zero-tension (H = 0) states" in ne.certificate and "not a proof" in ne.certificate
+    # at this ratio no chain fits at all (1.10, 1.15 build folded chains that the contact distance rejects)
+    assert ne.zero_tension is not None and "no chain" in ne.zero_tension
 
 
 def test_no_equilibrium_message_names_states_set_aside_for_self_contact():

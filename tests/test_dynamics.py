@@ -43,6 +43,7 @@ def elastic_catenary(length, x0, y0, w, EA, s):
     return np.stack([x, y], axis=1), tension
 
 
+@pytest.mark.slow  # slow: a bead simulation run to rest (a long reference case; the slow set runs it, as .ci/run does)
 def test_catenary_matches_elastic_closed_form_within_stretch_bias():
     L, EA, N = 1.5, 1000.0, 100
     scene = Scene(L, (1.0, 0.0), Gravity(1.0), segments=N)
@@ -70,6 +71,7 @@ def test_catenary_matches_elastic_closed_form_within_stretch_bias():
     assert np.max(np.abs(r.nodes - rigid)) > 0.5 * predicted
 
 
+@pytest.mark.slow  # slow: a bead simulation run to rest (a long reference case; the slow set runs it, as .ci/run does)
 def test_gp_critical_range_never_settles():
     # L/x0 = 1.5 > p/g = 1.25 > 1: Corollary 1, no smooth equilibrium; at N = 50 the discrete model has only
     # the zero-tension family (strands + a V of T = 0 links with slack links, eqopt.solvers.zero_tension):
@@ -97,6 +99,7 @@ def gh_settled():
     return simulate(_gh_scene(), max_time=40.0, record=False)
 
 
+@pytest.mark.slow  # slow: a bead simulation run to rest (a long reference case; the slow set runs it, as .ci/run does)
 def test_gh_settles_into_the_self_contact_state_eqopt_finds(gh_settled):
     # h/g = 0.9 inside x0/L < h/g < 1 (Corollary 3) at L/x0 = 1.5: the paper's self-contact regime
     scene = _gh_scene()
@@ -116,6 +119,7 @@ def test_gh_settles_into_the_self_contact_state_eqopt_finds(gh_settled):
     assert r.sag == pytest.approx(static.sag, abs=0.1 * l)
 
 
+@pytest.mark.slow  # slow: a bead simulation run to rest (a long reference case; the slow set runs it, as .ci/run does)
 def test_stable_equilibrium_perturbed_returns():
     scene = Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=50)
     static = eqopt.solve(scene, stability=True)
@@ -132,6 +136,7 @@ def test_stable_equilibrium_perturbed_returns():
     assert np.max(np.abs(kicked.trajectory[0] - base.nodes)) > 0.02
 
 
+@pytest.mark.slow  # slow: a bead simulation run to rest (a long reference case; the slow set runs it, as .ci/run does)
 def test_saddle_perturbed_leaves_it_for_the_stable_state():
     """g - h at h/g = 0.85, L/x0 = 1.5 (the tent), N = 50: eqopt's stability check calls the symmetric double
     strand a saddle (one negative reduced-Hessian eigenvalue) and descend=True finds the stable, asymmetric
@@ -154,6 +159,7 @@ def test_saddle_perturbed_leaves_it_for_the_stable_state():
     assert near < 0.5 * scene.link_length and near < 0.5 * away
 
 
+@pytest.mark.slow  # slow: a bead simulation run to rest (a long reference case; the slow set runs it, as .ci/run does)
 def test_string_on_a_ground_settles_onto_the_static_contact_state():
     # L/x0 = 1.5 hangs 0.5 below its supports; a ground at y = -0.3 catches its middle (eqopt: ground contact)
     scene = Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=40, ground=eqopt.Ground(-0.3))
@@ -171,6 +177,7 @@ def test_string_on_a_ground_settles_onto_the_static_contact_state():
     assert np.max(np.linalg.norm(r.nodes - static.nodes, axis=1)) < 1e-3
 
 
+@pytest.mark.slow  # slow: a bead simulation run to rest (a long reference case; the slow set runs it, as .ci/run does)
 def test_repulsion_pairs_found_by_kd_tree_match_brute_force(gh_settled):
     from eqopt.dynamics import BeadState
     scene = _gh_scene()

@@ -114,6 +114,7 @@ def test_taut_bridge_is_not_degenerate(slack):
     assert res.regime is not Regime.DEGENERATE
 
 
+@pytest.mark.slow  # slow: N = 10^5 (~2 s of CPU alone; the scaling benchmarks time it)
 def test_gravity_at_a_hundred_thousand_links_solves():
     """N = 10^5: the force residual's round-off floor eps X T / (q l^2) is ~6e-7 nodal loads.
 

@@ -480,6 +480,7 @@ def test_writing_a_file_onto_a_folder_names_the_folder(tmp_path):
     assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]   # no temporary left behind
 
 
+@pytest.mark.slow  # slow: every file of two trace folders damaged three ways, one resume each (~40 CLI runs)
 def test_any_damaged_trace_file_resumes_or_restarts(tmp_path, monkeypatch, cli):
     """Every file of a running (interrupted) and of a finished trace folder cut in half, overwritten with
     garbage or deleted: ``--resume`` continues (rows dropped with a warning) or starts again with a warning,

@@ -68,7 +68,8 @@ def test_process_pool_matches_serial(serial, tmp_path):
 
 
 @pytest.mark.dask
-@pytest.mark.parametrize("processes", [False, True])
+# processes=True (a local cluster of worker processes, ~1.5 s of CPU to start) in the slow set; threads by default
+@pytest.mark.parametrize("processes", [False, pytest.param(True, marks=pytest.mark.slow)])
 def test_dask_matches_process_path(serial, processes):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(processes=processes, n_workers=2, threads_per_worker=1,

@@ -106,15 +106,17 @@ def test_regime_map_draws_strips_only_where_computed():
 
 
 def test_bifurcation_breaks_its_lines_at_gaps_and_draws_only_the_strips_it_has():
-    """A one-way sweep of g - p with two points without equilibrium (p/g = 1.0, 1.1 at N = 40): the lines of
-    the diagram break there (NaN between the solved points: before, a line was drawn across the gap as if the
-    branch went on) and the regime strip has one row, not an empty 'down' one."""
+    """A one-way sweep of g - p with a point without equilibrium (p/g = 1.1 at N = 40, inside Corollary 1's
+    range): the lines of the diagram break there (NaN between the solved points: before, a line was drawn
+    across the gap as if the branch went on) and the regime strip has one row, not an empty 'down' one.
+    Six points (1.8 s of CPU; the 14-point sweep 0.5..1.8 that was here took 4.7 s): solved ones on both
+    sides of the gap are all the assertions need."""
     import numpy as np
     import eqopt
     from eqopt.continuation import sweep
     from eqopt.plot import bifurcation
     sc = eqopt.Scene(1.5, (1.0, 0.0), eqopt.Gravity(1), segments=40)
-    res = sweep(sc, "p", np.linspace(0.5, 1.8, 14), directions="up", progress=False)
+    res = sweep(sc, "p", np.array([0.5, 0.7, 0.9, 1.1, 1.6, 1.8]), directions="up", progress=False)
     assert [p.ok for p in res.points].count(False) >= 1
     fig = bifurcation(res)
     sag_ax, strip = fig.axes[1], fig.axes[3]

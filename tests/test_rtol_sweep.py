@@ -10,6 +10,7 @@ levels and rtol is met when the estimate is, so a true error above rtol would be
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 import eqopt
 from eqopt import Gravity, Scene
@@ -29,6 +30,7 @@ def _true_error(nodes, tension, L):
     return max(pos, ten)
 
 
+@pytest.mark.slow  # slow: seven adaptive-N solves up to N ~ 10^3 and the cold reference
 def test_catenary_sweep_over_length_meets_rtol_at_every_point():
     values = np.linspace(1.2, 1.8, 7)
     res = eqopt.sweep(Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=60), "L", values, directions="up",

@@ -118,6 +118,7 @@ def test_pressure_sweep_below_corollary_matches_cold_solves():
     assert res.hysteresis()["loop"] is None
 
 
+@pytest.mark.slow  # slow: 61 points both ways at N = 100 (the small loop; the big one is the next test's, at N = 40)
 # ---------------------------------------------------------------------------
 # hysteresis and branch jumps (gravity against pressure)
 # ---------------------------------------------------------------------------

@@ -153,7 +153,8 @@ def test_trace_started_on_a_contact_state_finds_the_same_fold(offset):
     assert tr.folds and abs(tr.folds[0].value - fold) < 1e-8
 
 
-@pytest.mark.parametrize("ds", [0.2, 0.4])
+# ds = 0.2 in the slow set (one more trace of the arch, ~1.5 s of CPU); 0.4, the longer step, by default
+@pytest.mark.parametrize("ds", [pytest.param(0.2, marks=pytest.mark.slow), 0.4])
 def test_the_arch_branch_point_is_located_at_any_step(ds):
     """The inflated arch traced down from h/g = 2 loses stability at its branch point h/g = L/x0 = 1.5 (the
     symmetric arch's asymmetric mode; found at ds = 0.05 by the test function).  With ds = 0.2 or 0.4 the

@@ -72,6 +72,7 @@ def test_beyond_w_equal_g_the_trace_follows_the_kinked_v(wind_up):
     assert abs(err[100]) < 0.012 and 1.5 < err[50] / err[100] < 2.5
 
 
+@pytest.mark.slow  # slow: a long trace to the slack end (reference case)
 def test_inverted_catenary_ends_where_its_supports_go_slack_near_cosh_z():
     """Traced down from w/g = 4: stable, the catenary's shape (rise to O(1/N^2)), until an end link goes
     slack below cosh z; observed cosh z - end = 4.5e-2 (N = 50), 2.3e-2 (100): O(1/N); the Richardson

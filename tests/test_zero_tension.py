@@ -131,20 +131,6 @@ def test_fb_least_squares_reaches_the_smooth_equilibrium():
     assert out.status is Status.SOLVED and out.force_residual < 1e-8 and "zero residual" in out.native_status
 
 
-def test_no_equilibrium_certificate_is_the_fb_least_squares():
-    """p/g = 1.073, N = 100: the residual of the sign-constrained equations stays bounded away from 0
-    from both arcs (measured 3.9e-3 nodal loads; IPOPT's capped run reported 0.24), and the evidence says
-    which method, how many starts, and what the zero-tension construction tried."""
-    res = solve(scene(1.0727272727272728))
-    assert res.status is Status.NO_EQUILIBRIUM
-    ne = res.evidence.no_equilibrium
-    assert ne.best_force_residual >= 1e-4
-    assert "Fischer-Burmeister" in ne.ipopt_status and "2 start(s)" in ne.ipopt_status
-    assert "zero-tension (H = 0) states" in ne.certificate and "not a proof" in ne.certificate
-    # at this ratio no chain fits at all (1.10, 1.15 build folded chains that the contact distance rejects)
-    assert ne.zero_tension is not None and "no chain" in ne.zero_tension
-
-
 @pytest.mark.parametrize("span, N", [((1.0, 0.2), 100), ((1.0, -0.3), 100), ((1.0, 0.2), 101)])
 def test_sloped_supports_have_the_family_with_unequal_strands(span, N):
     """y0 != 0: the strands differ in length by about y0 / l (the chain's rise is closed by the two slack

@@ -123,7 +123,13 @@ def run(args) -> int:
     if talk:
         print(applied_loads(scene, args.param, values[0], values[-1]), file=sys.stderr, flush=True)
     plots = bool(args.out and not args.no_plots)
-    # the figures' imports and theory are prepared by a second process while the sweep solves
+    if plots:
+        # the exact range of the load pair, which both the figures and the sweep's verdicts read (for h a
+        # continuation, ~0.2 s of CPU), computed once here and inherited by the forked worker (it was
+        # computed in both processes); the rest of the figures' theory and imports the worker prepares
+        # while the sweep solves
+        from ..continuation.grids import nonsmooth_interval
+        nonsmooth_interval(args.param, scene.length_ratio, True)
     worker = FigureWorker(args.param, scene.length_ratio) if plots else None
     try:
         res = sweep(scene, args.param, values, directions=direction(args), out=args.out, resume=args.resume,
