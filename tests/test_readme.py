@@ -36,6 +36,8 @@ def test_quick_start_is_exactly_the_two_commands():
 def test_ci_runs_the_readmes_test_command():
     ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
     assert "python -m pip install --quiet -e \".[test]\" && python -m pytest -q -n 2" in ci
+    # and the slow set (the long reference cases the default run leaves out), after the robustness check
+    assert ci.index("bash tests/robustness.sh") < ci.index("python -m pytest -q -m slow -n 2")
 
 
 def test_documented_checks_exist():
