@@ -23,7 +23,7 @@ __all__ = [
     "Scene", "SceneError", "Ground", "HalfPlane", "Disk", "Obstacle", "register_obstacle", "dim", "builtin_scene",
     "solve", "SolveOptions", "choose_method", "Equilibrium", "Status", "Regime", "SolveError",
 ]
-__all__ += ["sweep", "SweepResult", "grid"]
+__all__ += ["sweep", "SweepResult", "grid", "discover"]
 
 
 def __getattr__(name: str):
@@ -33,4 +33,7 @@ def __getattr__(name: str):
     if name in ("sweep", "SweepResult", "grid"):
         from . import continuation
         return getattr(continuation, name)
+    if name == "discover":   # every equilibrium at one parameter (eqopt.discovery), loaded on first use
+        from .discovery import discover
+        return discover
     raise AttributeError(f"module 'eqopt' has no attribute {name!r}")

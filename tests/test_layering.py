@@ -174,8 +174,8 @@ LAYER_ORDER = (
     ("stages", ("eqopt.accuracy", "eqopt.verdict")),
     ("entry", ("eqopt.pipeline", "eqopt.solve", "eqopt.testing")),
     ("folders", ("eqopt.io",)),
-    ("applications", ("eqopt.continuation", "eqopt.dynamics", "eqopt.membrane")),
-    ("presentation", ("eqopt.plot", "eqopt.plot_trace")),
+    ("applications", ("eqopt.continuation", "eqopt.dynamics", "eqopt.membrane", "eqopt.discovery")),
+    ("presentation", ("eqopt.plot", "eqopt.plot_trace", "eqopt.plot_discovery")),
     ("command line", ("eqopt.cli", "eqopt.__main__", "eqopt")),
 )
 

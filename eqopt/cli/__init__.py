@@ -1,4 +1,4 @@
-"""Command-line interface: ``eqopt [--plugin FILE] theory|solve|sweep|grid|simulate|trace``.
+"""Command-line interface: ``eqopt [--plugin FILE] theory|solve|sweep|grid|simulate|trace|discover``.
 
 Each sub-command lives in its own module exposing ``register(subparsers)``;
 this module only assembles them.  Numerics never import from here.  ``--plugin``
@@ -13,7 +13,7 @@ import importlib
 import sys
 
 #: sub-command name -> module (relative to eqopt.cli) providing register(subparsers)
-COMMANDS = ("theory", "solve", "sweep", "grid", "simulate", "trace")
+COMMANDS = ("theory", "solve", "sweep", "grid", "simulate", "trace", "discover")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,120 @@
+"""Deflated Newton on the active-set equations (Farrell, Birkisson & Funke 2015).
+
+Given known equilibria u_1 ... u_k (interior node positions), a start that leads Newton back to one of them
+is run again on the deflated residual ``G(z) = M(u) R(z)`` with
+
+    M(u) = prod_k ( 1 / ||u - u_k||^p + shift ),     ||.|| the RMS node distance (units x0),
+
+which keeps every other root of R and removes the known ones (G does not vanish at u_k: M blows up there).
+The Newton step of G is the Newton step d of R scaled by ``tau = 1 / (1 - grad(log M) . d_u)`` (Sherman-
+Morrison on ``J_G = M J + R grad(M)^T``; the paper's eq. (3.7)), so the active-set system's own banded
+solve is used unchanged; the line search is on ||G||.  The active set is the start's: every link taut (or the given ones),
+the node pairs the start holds within the contact reach, and no obstacle row (the full solve that follows
+corrects the set: :func:`eqopt.discover` hands every deflated root to the equations back-end).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..constraints import ConstraintSet
+from ..solvers.base import DiscreteProblem
+from ..solvers.newton.active_set import rows_state
+from ..solvers.newton.linalg import NewtonMatrix, norm
+from ..solvers.newton.system import ActiveSystem
+
+__all__ = ["deflated_newton", "DeflationResult", "DEFLATION_POWER", "DEFLATION_SHIFT"]
+
+#: the paper's choice p = 2, shift = 1: M -> 1 far from every known root (the residual's own Newton there)
+DEFLATION_POWER = 2.0
+DEFLATION_SHIFT = 1.0
+#: scaled residual (nodal loads, relative link lengths) at which a deflated root counts as converged; the
+#: full solve that follows polishes it to the check's tolerances
+DEFLATION_TOL = 1e-9
+DEFLATION_MAX_ITER = 80
+#: largest node move of one deflated step, in link lengths (the undeflated step times tau can be long)
+DEFLATION_MAX_STEP = 2.0
+
+
+@dataclass(frozen=True, eq=False)
+class DeflationResult:
+    """A deflated Newton run: the nodes (physical units), link tensions and pairs reached, converged or not."""
+
+    nodes: np.ndarray
+    tension: np.ndarray
+    pairs: np.ndarray
+    converged: bool
+    iterations: int
+    residual: float
+    message: str
+
+
+def deflated_newton(scene, nodes: np.ndarray, tension: np.ndarray, pairs: np.ndarray, known: list[np.ndarray],
+                    *, taut=None, power: float = DEFLATION_POWER, shift: float = DEFLATION_SHIFT,
+                    max_iter: int = DEFLATION_MAX_ITER) -> DeflationResult:
+    """Newton on ``M(u) R(z)`` from ``nodes`` (physical units) with the ``known`` states deflated; ``taut`` the
+    taut links (a boolean mask; default every link)."""
+    problem = DiscreteProblem.from_scene(scene)
+    Lu, Tu = problem.length_unit, problem.tension_unit
+    pairs = np.asarray(pairs, dtype=int).reshape(-1, 2)
+    cons = ConstraintSet.build(problem, pairs)
+    active, lam = rows_state(cons, np.asarray(tension, dtype=float) / Tu, taut, pairs)
+    sysm = ActiveSystem(problem, cons, active)
+    z = sysm.pack(np.asarray(nodes, dtype=float) / Lu, lam[sysm.rows])
+    roots = [np.asarray(k, dtype=float)[1:-1].ravel() / Lu for k in known]
+    nx = sysm.nx
+    scale = 1.0 / max(nx // 2, 1)   # RMS over the interior nodes
+
+    def m_and_grad(u):
+        logm, grad = 0.0, np.zeros(nx)
+        for r in roots:
+            d = u - r
+            dist2 = max(float(d @ d) * scale, 1e-300)
+            inv = dist2 ** (-0.5 * power)
+            mk = inv + shift
+            logm += np.log(mk)
+            grad += (-power * inv / dist2 * scale) * d / mk   # grad(log m_k)
+        return float(np.exp(logm)), grad
+
+    lin = NewtonMatrix(sysm.size, sysm.band_order())
+    R = sysm.residual(z)
+    message, converged, it = "", False, 0
+    for it in range(1, max_iter + 1):
+        if not np.all(np.isfinite(R)):
+            message = "non-finite residual"
+            break
+        if float(np.max(np.abs(R))) <= DEFLATION_TOL:
+            converged = True
+            break
+        try:
+            d = lin.solve(*sysm.jacobian(z), -R)
+        except (RuntimeError, np.linalg.LinAlgError, ValueError):
+            message = "singular Newton matrix"
+            break
+        m, glog = m_and_grad(z[:nx])
+        denom = 1.0 - float(glog @ d[:nx])
+        tau = 1.0 / denom if abs(denom) > 1e-12 else 1.0
+        step = tau * d
+        big = float(np.max(np.hypot(*step[:nx].reshape(-1, 2).T), initial=0.0))
+        alpha = min(1.0, DEFLATION_MAX_STEP * problem.l / big) if big > 0 else 1.0
+        g0 = m * norm(R)
+        for _ in range(30):
+            z_new = z + alpha * step
+            R_new = sysm.residual(z_new)
+            if np.all(np.isfinite(R_new)) and m_and_grad(z_new[:nx])[0] * norm(R_new) < (1.0 - 1e-4 * alpha) * g0:
+                break
+            alpha *= 0.5
+        else:
+            message = f"line search failed at iteration {it}"
+            break
+        z, R = z_new, R_new
+    else:
+        message = f"iteration limit {max_iter}"
+    out_nodes, T, _fc, _fo = sysm.unpack(z)
+    tension = np.zeros(problem.N)
+    tension[sysm.taut] = T
+    res = float(np.max(np.abs(R))) if np.all(np.isfinite(R)) else np.inf
+    return DeflationResult(out_nodes * Lu, tension * Tu, pairs, converged, it, res,
+                           message or f"converged in {it} deflated Newton steps")

@@ -1,0 +1,122 @@
+"""Where a jump lands: the state the structure reaches when a sweep loses its branch.
+
+At a fold or a branch point the followed state stops being a stable equilibrium; what the structure does
+next is dynamics, not whatever a solver converges to from the old state.  :func:`land` follows it: a short
+damped run of the paper's bead model (:func:`~.starts.relax`) from the lost state under the new load - the
+unstable mode grows, the damping takes the energy out - and Newton on the active set from the shape the beads
+reach (the contact pairs they hold).  The landed state replaces the solver's answer when they differ (by more
+than :func:`~.distance.duplicate_distance`), and the :class:`Landing` says which state it is (regime,
+contacts, symmetry, stability) and why.  A landing that fails (the beads reach no shape Newton can finish)
+keeps the solver's answer and says so.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from ..options import SolveOptions
+from ..result import Equilibrium
+from ..scene import Scene
+from ..stability import assess_stability
+from .distance import duplicate_distance, mirror_nodes, scene_is_mirror_symmetric, state_distance
+from .result import FoundState
+from .starts import RELAX_TIME, relax, soft_mode_shapes, warm_start
+
+__all__ = ["land", "Landing", "describe"]
+
+#: the lost branch counts as continued to the new load when Newton from the lost state stays this close to it
+#: (x0; a sweep step moves a state by up to SWEEP_REFINE_SHAPE = 0.08 x0 before it is bisected)
+CONTINUED_DISTANCE = 0.08
+#: the bead runs' stiffness (DynamicsOptions' default EA): the relaxed shape's strain gives the start tensions
+_BEAD_EA = 1000.0
+
+
+@dataclass(frozen=True, eq=False)
+class Landing:
+    """Where a sweep's jump at ``value`` lands.  ``state`` is the state the sweep continues on (the landed
+    state, or the solver's when ``changed`` is False); ``solver_distance`` (x0) how far the solver's own
+    answer lay from it; ``why`` one line for the summary."""
+
+    value: float
+    direction: str
+    state: Equilibrium
+    changed: bool
+    solver_distance: float
+    description: str
+    why: str
+    bead_time: float
+
+    def as_dict(self) -> dict:
+        return {"value": self.value, "direction": self.direction, "changed": self.changed,
+                "solver_distance": self.solver_distance, "state": self.description, "why": self.why,
+                "bead_time": self.bead_time}
+
+
+def describe(result: Equilibrium) -> str:
+    """Regime, contact pattern, symmetry and stability of a state, in words."""
+    from .result import _contact_words
+    sc = result.scene
+    words = result.regime.value + _contact_words([(c.i, c.j) for c in result.contacts], sc.segments)
+    if scene_is_mirror_symmetric(sc):
+        md = state_distance(sc, result.nodes, mirror_nodes(sc, result.nodes))
+        words += ", symmetric" if md <= duplicate_distance(sc) else ", asymmetric"
+    if result.stability is not None:
+        words += f", {result.stability.verdict}"
+    return words
+
+
+def land(scene: Scene, lost: Equilibrium, solver_state: Equilibrium, *, value: float, direction: str = "",
+         options: SolveOptions | None = None, max_time: float = RELAX_TIME) -> Landing:
+    """The state a jump at ``scene`` lands on, from the last state ``lost`` of the branch the sweep followed
+    (at the previous parameter value) and the solver's answer ``solver_state`` (see the module docstring)."""
+    from ..solve import solve
+    options = SolveOptions(stability=False, descend=False, verify=False, restart=False) if options is None \
+        else options.replace(restart=False, descend=False, verify=False)
+    # the lost branch under the new load: where it still exists (past a branch point) it is unstable, and the
+    # beads start from it moved along its unstable mode; where it ended (a fold) they start from the lost state
+    cont = solve(scene, options=options.replace(method="equations"), warm_start=lost)
+    start_nodes, origin = lost.nodes, "the state lost at the previous step"
+    if cont.success and state_distance(scene, cont.nodes, lost.nodes) <= CONTINUED_DISTANCE:
+        stab = assess_stability(cont)
+        if stab.verdict == "stable":   # no jump: the branch goes on (the solver's step had left it)
+            cont = replace(cont, stability=stab)
+            dist = state_distance(scene, cont.nodes, solver_state.nodes) if solver_state.success else float("inf")
+            changed = dist > duplicate_distance(scene)
+            why = ("the followed branch continues here and is stable: no jump" + (
+                f" (the solver's step had converged to another state, {dist:.3g} x0 away)" if changed else ""))
+            return Landing(value, direction, cont if changed else solver_state, changed, dist, describe(cont), why,
+                           0.0)
+        shapes = soft_mode_shapes(replace(cont, stability=stab), modes=1, negative_only=True)
+        if shapes:
+            start_nodes = shapes[0][1]
+            origin = f"the continued branch ({stab.verdict}) moved along its unstable mode ({shapes[0][0]})"
+    bead = relax(scene, start_nodes, max_time=max_time)
+    start = warm_start(scene, bead.nodes, "the lost state relaxed by the beads", stiffness=_BEAD_EA)
+    res = solve(scene, options=options.replace(method="equations"), warm_start=start)
+    how = f"a damped bead run (t = {bead.time:.3g}, {'settled' if bead.settled else 'not settled'}) from {origin}"
+    if not res.success:
+        res = solve(scene, options=options, warm_start=start)
+    if not res.success:
+        return Landing(value, direction, solver_state, False, 0.0, describe(solver_state),
+                       f"{how} reached no equilibrium Newton could finish ({res.status.value}); kept the solver's "
+                       "continuation from the old state", bead.time)
+    if res.stability is None:
+        res = replace(res, stability=assess_stability(res))
+    dist = state_distance(scene, res.nodes, solver_state.nodes) if solver_state.success else float("inf")
+    changed = dist > duplicate_distance(scene)
+    if changed:
+        why = (f"{how} lands here; the solver's continuation from the old state had converged to another state "
+               f"({describe(solver_state) if solver_state.success else solver_state.status.value}), "
+               f"{dist:.3g} x0 away")
+    else:
+        why = f"{how} lands on the state the solver continued to (within {dist:.2g} x0)"
+    return Landing(value, direction, res if changed else solver_state, changed, dist, describe(res), why, bead.time)
+
+
+def check_against(landing: Landing, found) -> tuple[FoundState | None, float]:
+    """The state of a discovery (``eqopt.discover`` at the jump's parameter) the landing matches, and the
+    distance (x0; mirror images included)."""
+    return found.nearest(landing.state.nodes)
+
+
+__all__ += ["check_against"]

@@ -1,0 +1,201 @@
+"""The typed answer of :func:`eqopt.discover`: the distinct equilibria found at one parameter, and the search.
+
+Every record is a frozen dataclass; kinds are enums (no string or integer codes):
+
+* :class:`Source` - where the start that found a state came from;
+* :class:`Symmetry` - the state under the mirror x -> x0 - x of a mirror-symmetric scene;
+* :class:`Stable` - the stability claim (the reduced Hessian on the tangent space of the strongly active
+  constraints, contact forces >= 0; see :mod:`eqopt.stability`);
+* :class:`FoundState` - one distinct equilibrium with its pattern and verdict;
+* :class:`SearchRecord` - one source: how many starts it tried, how many solved, how many were new;
+* :class:`DiscoveryResult` - all of it, the time taken, and whether the search was exhausted by its own
+  criterion (:data:`eqopt.discovery.search.SATURATION_ROUNDS` rounds without a new state).
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..result import Equilibrium
+from ..scene import Scene
+
+__all__ = ["Source", "Symmetry", "Stable", "FoundState", "SearchRecord", "DiscoveryResult"]
+
+
+class Source(enum.Enum):
+    """Where the start of a found state came from."""
+
+    SOLVE = "solve"                  # eqopt.solve's own answer (cold start, descent off and on)
+    FAMILY = "family"                # a non-smooth state of the theory (eqopt.families.candidate_starts)
+    CONTACT_SEED = "contact_seed"    # a contact-pattern seed (arcs up / down, a V: double strand) relaxed by beads
+    SOFT_MODE = "soft_mode"          # a known state moved along a soft mode (symmetric / antisymmetric), relaxed
+    DEFLATION = "deflation"          # deflated Newton from a start that led back to a known state
+    BEADS = "beads"                  # the bead dynamics from a perturbed start
+    GIVEN = "given"                  # a start handed in by the caller
+
+
+class Symmetry(enum.Enum):
+    """A state under the mirror x -> x0 - x (node order reversed) of a mirror-symmetric scene."""
+
+    SYMMETRIC = "symmetric"          # its own mirror image
+    ASYMMETRIC = "asymmetric"        # its mirror image is another equilibrium (reported once, as a pair)
+    NOT_APPLICABLE = "n/a"           # the scene itself is not mirror-symmetric
+
+
+class Stable(enum.Enum):
+    """The stability claim of a state (eqopt.stability's verdict)."""
+
+    STABLE = "stable"
+    UNSTABLE = "unstable"
+    NEUTRAL = "neutral"
+    UNKNOWN = "unknown"              # not assessed (see the note)
+
+    @classmethod
+    def of(cls, result: Equilibrium) -> "Stable":
+        return cls.UNKNOWN if result.stability is None else cls(result.stability.verdict)
+
+
+@dataclass(frozen=True, eq=False)
+class FoundState:
+    """One distinct equilibrium.
+
+    ``result`` is the full :class:`~eqopt.Equilibrium` (independent check passed: status SOLVED), with the
+    string's verdict where one was made.  ``smallest_eigenvalue`` is the smallest (real part of the)
+    reduced-stiffness eigenvalue, the number behind ``stable``; ``energy`` None for a non-conservative load.
+    ``contacts`` the self-contact node pairs, ``obstacle_nodes`` the nodes resting on obstacles, ``kinks``
+    the string's kinks; ``mirror_distance`` the distance (x0) to the mirror image (0 when symmetric).
+    """
+
+    index: int
+    result: Equilibrium
+    source: Source
+    how: str
+    stable: Stable
+    smallest_eigenvalue: float
+    energy: float | None
+    symmetry: Symmetry
+    mirror_distance: float
+    contacts: tuple[tuple[int, int], ...]
+    obstacle_nodes: tuple[int, ...]
+    kinks: tuple[int, ...]
+
+    @property
+    def nodes(self) -> np.ndarray:
+        return self.result.nodes
+
+    @property
+    def regime(self):
+        return self.result.regime
+
+    @property
+    def verdict(self):
+        return self.result.verdict
+
+    def label(self) -> str:
+        """A short description: regime, contact pattern, symmetry."""
+        r = self.result
+        where = _contact_words(self.contacts, r.scene.segments)
+        ob = f", {len(self.obstacle_nodes)} nodes on obstacles" if self.obstacle_nodes else ""
+        sym = "" if self.symmetry is Symmetry.NOT_APPLICABLE else f", {self.symmetry.value}"
+        return f"{r.regime.value}{where}{ob}{sym}"
+
+    def as_dict(self) -> dict:
+        r = self.result
+        return {"index": self.index, "label": self.label(), "source": self.source.value, "how": self.how,
+                "stable": self.stable.value, "smallest_eigenvalue": self.smallest_eigenvalue,
+                "energy": self.energy, "regime": r.regime.value, "discrete_regime": r.discrete_regime.value,
+                "symmetry": self.symmetry.value, "mirror_distance": self.mirror_distance,
+                "contacts": [list(p) for p in self.contacts], "obstacle_nodes": list(self.obstacle_nodes),
+                "kinks": list(self.kinks), "sag": r.sag, "rise": r.rise, "min_tension": r.min_tension,
+                "max_tension": r.max_tension, "residual_force": r.residuals.force,
+                "verdict": None if r.verdict is None else getattr(r.verdict, "regime", r.verdict).value
+                if hasattr(getattr(r.verdict, "regime", None), "value") else str(r.verdict),
+                "nodes": r.nodes.tolist()}
+
+
+def _contact_words(pairs, N: int) -> str:
+    """Where the self-contacts sit: near the left or right support (a curled end), in the middle (a double
+    strand), or both."""
+    if not pairs:
+        return ""
+    near = max(2, N // 5)
+    left = any(min(i, j) <= near and max(i, j) < N // 2 for i, j in pairs)
+    right = any(max(i, j) >= N - near and min(i, j) > N // 2 for i, j in pairs)
+    middle = any(min(i, j) < N // 2 < max(i, j) for i, j in pairs)
+    words = [w for w, on in (("left end curled", left), ("right end curled", right),
+                             ("double strand", middle)) if on]
+    return f" ({len(pairs)} contact pairs: {', '.join(words) or 'elsewhere'})"
+
+
+@dataclass(frozen=True)
+class SearchRecord:
+    """One source of starts: ``starts`` tried, ``solved`` of them reached an equilibrium, ``new`` distinct states."""
+
+    source: Source
+    starts: int
+    solved: int
+    new: int
+    seconds: float
+    note: str = ""
+
+    def as_dict(self) -> dict:
+        return {"source": self.source.value, "starts": self.starts, "solved": self.solved, "new": self.new,
+                "seconds": self.seconds, "note": self.note}
+
+
+@dataclass(frozen=True, eq=False)
+class DiscoveryResult:
+    """The distinct equilibria found at one parameter (``states``, stable ones first, by energy), what was
+    searched (``searched``: one record per source and round), the wall time, and whether the search was
+    ``exhausted`` by its own criterion (``reason`` says which, or what stopped it first)."""
+
+    scene: Scene
+    states: tuple[FoundState, ...]
+    searched: tuple[SearchRecord, ...]
+    seconds: float
+    exhausted: bool
+    reason: str
+    duplicate_distance: float
+
+    @property
+    def stable(self) -> tuple[FoundState, ...]:
+        return tuple(s for s in self.states if s.stable is Stable.STABLE)
+
+    @property
+    def empty(self) -> bool:
+        return not self.states
+
+    def nearest(self, nodes) -> tuple[FoundState | None, float]:
+        """The found state closest to ``nodes`` (mirror images included) and its distance in x0."""
+        from .distance import state_distance
+        best, dist = None, np.inf
+        for s in self.states:
+            d = state_distance(self.scene, s.nodes, nodes, mirror=s.symmetry is Symmetry.ASYMMETRIC)
+            if d < dist:
+                best, dist = s, d
+        return best, float(dist)
+
+    def summary(self) -> str:
+        sc = self.scene
+        lines = [f"discover: {sc.name}, L/x0 = {sc.length_ratio:.6g}, load {sc.load.describe()}, N = {sc.segments}",
+                 f"  {len(self.states)} distinct equilibria ({len(self.stable)} stable) in {self.seconds:.1f} s; "
+                 f"search {'exhausted' if self.exhausted else 'NOT exhausted'}: {self.reason}"]
+        for s in self.states:
+            e = "" if s.energy is None else f", energy {s.energy:.6g}"
+            lines.append(f"  [{s.index}] {s.stable.value:8s} {s.label()}: sag {s.result.sag:.4g}, rise "
+                         f"{s.result.rise:.4g}{e}, smallest eigenvalue {s.smallest_eigenvalue:.3g} "
+                         f"(from {s.source.value}: {s.how})")
+        starts = sum(r.starts for r in self.searched)
+        lines.append(f"  searched: {starts} starts - " + "; ".join(
+            f"{r.source.value} {r.starts}/{r.solved}/{r.new}" for r in self.searched) + " (starts/solved/new)")
+        return "\n".join(lines)
+
+    def as_dict(self) -> dict:
+        sc = self.scene
+        return {"scene": sc.name, "length_ratio": sc.length_ratio, "load": sc.load.describe(),
+                "segments": sc.segments, "seconds": self.seconds, "exhausted": self.exhausted,
+                "reason": self.reason, "duplicate_distance": self.duplicate_distance,
+                "states": [s.as_dict() for s in self.states], "searched": [r.as_dict() for r in self.searched]}

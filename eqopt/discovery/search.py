@@ -1,0 +1,282 @@
+"""``eqopt.discover``: the distinct equilibria of a scene at one parameter, with their stability and verdicts.
+
+The search runs in rounds.  Round 0 takes the starts that need no known state: ``eqopt.solve``'s own answer
+(descent on and off: the stable state and the saddle an interior-point run stops on), the theory's non-smooth
+states (:func:`eqopt.families.candidate_starts`), the contact-pattern seeds (arcs, tilted arcs, the V; each
+relaxed by a short bead run, :mod:`.starts`) and the caller's starts.  Every later round expands the states
+found in the round before: each is moved along its softest modes (symmetric and antisymmetric parts on a
+mirror-symmetric scene) and relaxed by the beads, and ``bead_runs`` random perturbations of the known states
+are run by the beads to rest.  Each relaxed shape goes to the equations back-end (Newton on the active set,
+the contact pairs the beads hold); where that lands on a state already known, deflated Newton from the same
+shape (:mod:`.deflation`) looks for another root.  A state is new if it lies farther than
+:func:`~.distance.duplicate_distance` from every known state and its mirror image.
+
+The search is *exhausted* when :data:`SATURATION_ROUNDS` consecutive rounds found nothing new; it stops
+unexhausted at ``max_rounds`` or ``time_budget`` (the result says which).  Every reported state passed the
+independent check (status SOLVED) and carries the reduced-Hessian stability (``stability=True``) and, with
+``verify`` (the default), the string's verdict from a second resolution.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..families import candidate_starts
+from ..options import SolveOptions
+from ..pipeline.certificate import start_state
+from ..result import Equilibrium, Status
+from ..scene import Scene
+from ..solve import solve
+from .deflation import deflated_newton
+from .distance import duplicate_distance, scene_is_mirror_symmetric, state_distance
+from .result import DiscoveryResult, FoundState, SearchRecord, Source, Stable, Symmetry
+from .starts import SOFT_AMPLITUDE, contact_pairs_of, contact_seeds, perturbed, relax, soft_mode_shapes, warm_start
+
+__all__ = ["discover", "SATURATION_ROUNDS", "MAX_ROUNDS", "BEAD_RUNS", "PERTURBATION"]
+
+#: consecutive rounds without a new state after which the search counts as exhausted
+SATURATION_ROUNDS = 1
+#: rounds of expansion at most (round 0 not counted)
+MAX_ROUNDS = 3
+#: random bead runs per round (perturbations of the known states, round-robin)
+BEAD_RUNS = 4
+#: largest node move of a random perturbation (units x0): the coverage study's amplitude range's middle
+PERTURBATION = 0.1
+#: largest node move (link lengths) along a stable state's softest mode: far enough to leave its basin toward
+#: a neighbouring contact state (they differ by ~1 link), Newton then decides where it lands
+STABLE_AMPLITUDE = 3.0
+#: the stiffness the bead runs use (DynamicsOptions' default EA): the strain of a relaxed shape gives tensions
+_BEAD_EA = 1000.0
+
+
+def _check_inputs(scene, parameter, value, max_rounds, bead_runs, time_budget):
+    if not isinstance(scene, Scene):
+        raise ValueError(f"scene must be an eqopt.Scene, got {type(scene).__name__}")
+    if (parameter is None) != (value is None):
+        raise ValueError("parameter and value go together: discover(scene, parameter='h', value=1.2), or neither")
+    if parameter is not None:
+        from ..continuation.sweeps import PARAMETERS, scene_at
+        if parameter not in PARAMETERS:
+            raise ValueError(f"parameter: must be one of {sorted(PARAMETERS)} (a load ratio against gravity, or "
+                             f"L), got {parameter!r}")
+        scene = scene_at(scene, parameter, value)
+    for name, v, lo in (("max_rounds", max_rounds, 0), ("bead_runs", bead_runs, 0)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
+            raise ValueError(f"{name}: must be an integer >= {lo}, got {v!r}")
+    if time_budget is not None and not (isinstance(time_budget, (int, float)) and time_budget > 0):
+        raise ValueError(f"time_budget: must be a positive number of seconds or None, got {time_budget!r}")
+    return scene
+
+
+class _Search:
+    """The state of one search: known states, the records of each source, the clock."""
+
+    def __init__(self, scene: Scene, options: SolveOptions, budget: float | None, log=None):
+        self.log = log
+        self.scene = scene
+        self.options = options
+        self.symmetric = scene_is_mirror_symmetric(scene)
+        self.tol = duplicate_distance(scene)
+        self.found: list[tuple[Equilibrium, Source, str]] = []
+        self.records: list[SearchRecord] = []
+        self.t0 = time.perf_counter()
+        self.budget = budget
+        self._open = None
+
+    def out_of_time(self) -> bool:
+        return self.budget is not None and time.perf_counter() - self.t0 > self.budget
+
+    def known(self, nodes) -> int | None:
+        for k, (res, _src, _how) in enumerate(self.found):
+            if state_distance(self.scene, res.nodes, nodes, mirror=self.symmetric) <= self.tol:
+                return k
+        return None
+
+    def begin(self, source: Source):
+        self._open = [source, 0, 0, 0, time.perf_counter(), []]
+
+    def end(self, note: str = ""):
+        src, starts, solved, new, t, notes = self._open
+        self.records.append(SearchRecord(src, starts, solved, new, time.perf_counter() - t,
+                                         "; ".join(x for x in [note] + notes if x)))
+        self._open = None
+
+    def offer(self, res: Equilibrium, how: str, *, deflate_from=None) -> bool:
+        """Count a start's outcome; keep ``res`` if it is a new equilibrium.  ``deflate_from`` (nodes,
+        tension, pairs of the start): when ``res`` is a known state, deflated Newton from that start."""
+        rec = self._open
+        rec[1] += 1
+        if res is not None and res.success:
+            rec[2] += 1
+            if self.known(res.nodes) is None:
+                self.found.append((res, rec[0], how))
+                rec[3] += 1
+                self._say(f"new state {len(self.found) - 1} from {rec[0].value}: {how}")
+                return True
+        self._say(f"{rec[0].value}: {how} -> " + ("no equilibrium" if res is None or not res.success
+                                                   else f"known state {self.known(res.nodes)}"))
+        if deflate_from is not None and res is not None and res.success:   # it led back to a known state
+            return self._deflate(how, *deflate_from)
+        return False
+
+    def _say(self, text: str) -> None:
+        if self.log is not None:
+            self.log(f"[{time.perf_counter() - self.t0:7.1f} s] {text}")
+
+    def _deflate(self, how, nodes, tension, pairs) -> bool:
+        known = [r.nodes for r, _s, _h in self.found]
+        if self.symmetric:
+            from .distance import mirror_nodes
+            known += [mirror_nodes(self.scene, k) for k in known]
+        d = deflated_newton(self.scene, nodes, tension, pairs, known)
+        if not d.converged or self.known(d.nodes) is not None:
+            return False
+        res = self.solve_from(d.nodes, d.tension, f"deflated root from {how}")
+        if res is not None and res.success and self.known(res.nodes) is None:
+            self.found.append((res, Source.DEFLATION, f"deflated Newton from {how} ({d.message})"))
+            self._open[5].append(f"deflation found a state from {how}")
+            self._say(f"new state {len(self.found) - 1} by deflation from {how}")
+            return True
+        return False
+
+    def solve_from(self, nodes, tension, name, fallback: bool = True) -> Equilibrium | None:
+        """The equations back-end from a shape (contact pairs from the shape), then (``fallback``) ``auto``."""
+        start = start_state(self.scene, nodes, tension, name)
+        from dataclasses import replace
+        from ..warm import WarmState
+        start = replace(start, warm=WarmState(method="equations", contact_pairs=contact_pairs_of(self.scene, nodes)))
+        res = solve(self.scene, options=self.options.replace(method="equations"), warm_start=start)
+        if fallback and not res.success:
+            res = solve(self.scene, options=self.options, warm_start=start)
+        return res
+
+    def relax_and_solve(self, nodes, how, deflate=True) -> bool:
+        bead = relax(self.scene, nodes)
+        w = warm_start(self.scene, bead.nodes, how, stiffness=_BEAD_EA)
+        res = self.solve_from(w.nodes, w.tension, how, fallback=False)
+        return self.offer(res, how, deflate_from=(w.nodes, w.tension, w.warm.pairs()) if deflate else None)
+
+
+def discover(scene: Scene, *, parameter: str | None = None, value: float | None = None, starts=(),
+             max_rounds: int = MAX_ROUNDS, bead_runs: int = BEAD_RUNS, soft_modes: int = 1,
+             time_budget: float | None = None, verify: bool = True, seed: int = 0, log=None) -> DiscoveryResult:
+    """The distinct equilibria of ``scene`` (at ``parameter`` = ``value`` when given: a load ratio "h", "p",
+    "w" or "L", as in :func:`eqopt.sweep`) found by the sources of the module docstring.
+
+    ``starts``: extra start shapes ((N+1, 2) arrays or results), relaxed and solved like the seeds.
+    ``max_rounds``, ``bead_runs``, ``soft_modes``: the expansion's size; ``time_budget`` (s) stops it early.
+    ``verify``: each reported state's verdict about the string (a second resolution).  ``seed`` seeds the
+    random perturbations; ``log(text)`` is called with a line per start (e.g. ``print``).  Returns a :class:`~eqopt.discovery.DiscoveryResult` (stable states first).
+    """
+    scene = _check_inputs(scene, parameter, value, max_rounds, bead_runs, time_budget)
+    options = SolveOptions(stability=True, descend=False, verify=False, restart=False)
+    S = _Search(scene, options, time_budget, log)
+    rng = np.random.default_rng(seed)
+
+    S.begin(Source.SOLVE)
+    first = solve(scene, options=options.replace(descend=True, restart=True))
+    S.offer(first, "eqopt.solve (descent on)")
+    if first.status is Status.INFEASIBLE:   # decided by the constraints themselves: no start can help
+        S.end(first.message)
+        return DiscoveryResult(scene=scene, states=(), searched=tuple(S.records),
+                               seconds=time.perf_counter() - S.t0, exhausted=True,
+                               reason=f"the scene has no admissible state ({first.status.value}: {first.message})",
+                               duplicate_distance=S.tol)
+    S.offer(solve(scene, options=options.replace(restart=True)), "eqopt.solve (descent off)")
+    S.end()
+    cands = candidate_starts(scene)
+    if cands:
+        S.begin(Source.FAMILY)
+        for c in cands:
+            S.offer(S.solve_from(c.nodes, c.tension, c.name), c.name)
+        S.end()
+    S.begin(Source.CONTACT_SEED)
+    for name, nodes in contact_seeds(scene):
+        S.relax_and_solve(nodes, name)
+    S.end()
+    if len(starts):
+        S.begin(Source.GIVEN)
+        for k, s in enumerate(starts):
+            S.relax_and_solve(np.asarray(getattr(s, "nodes", s), dtype=float), f"given start {k}")
+        S.end()
+
+    expanded = 0
+    quiet, rounds, reason = 0, 0, ""
+    while True:
+        if rounds >= max_rounds:
+            reason = f"stopped at max_rounds = {max_rounds} ({quiet} quiet round(s) before)"
+            break
+        if S.out_of_time():
+            reason = f"stopped by time_budget = {time_budget:g} s after {rounds} round(s)"
+            break
+        rounds += 1
+        before = len(S.found)
+        fresh = S.found[expanded:]
+        expanded = len(S.found)
+        S.begin(Source.SOFT_MODE)
+        for res, _src, how in fresh:
+            if S.out_of_time():
+                break
+            unstable = Stable.of(res) is Stable.UNSTABLE
+            shapes = soft_mode_shapes(res, modes=soft_modes, symmetric_scene=S.symmetric,
+                                      amplitude=SOFT_AMPLITUDE if unstable else STABLE_AMPLITUDE,
+                                      negative_only=unstable)
+            for name, nodes in shapes:
+                if unstable:   # follow the unstable mode downhill: the beads carry the state off the saddle
+                    S.relax_and_solve(nodes, f"{name} of [{how}]")
+                else:          # a stable state's soft direction: Newton (and deflation) straight from the shape
+                    w = warm_start(scene, nodes, name)
+                    S.offer(S.solve_from(w.nodes, res.tension, name, fallback=False), f"{name} of [{how}]",
+                            deflate_from=(w.nodes, res.tension, w.warm.pairs()))
+        S.end(f"round {rounds}: {len(fresh)} state(s) expanded")
+        S.begin(Source.BEADS)
+        for k in range(bead_runs if S.found else 0):
+            if S.out_of_time():
+                break
+            res, _src, how = S.found[k % len(S.found)]
+            amp = PERTURBATION * (0.5 + rng.random())
+            S.relax_and_solve(perturbed(scene, res.nodes, rng, amp), f"beads from [{how}] perturbed by {amp:.3g} x0")
+        S.end(f"round {rounds}")
+        quiet = quiet + 1 if len(S.found) == before else 0
+        if quiet >= SATURATION_ROUNDS and len(S.found) == expanded:
+            reason = (f"{quiet} round(s) of soft-mode and bead starts from every known state found no new state "
+                      f"(after {rounds} round(s))")
+            break
+    exhausted = quiet >= SATURATION_ROUNDS and len(S.found) == expanded
+    if not S.found:
+        reason = "no start reached an equilibrium (no equilibrium found at this parameter); " + reason
+    states = _report(scene, S, verify)
+    return DiscoveryResult(scene=scene, states=states, searched=tuple(S.records),
+                           seconds=time.perf_counter() - S.t0, exhausted=exhausted, reason=reason,
+                           duplicate_distance=S.tol)
+
+
+def _report(scene: Scene, S: _Search, verify: bool) -> tuple[FoundState, ...]:
+    """The found states as FoundState records (verdicts attached with ``verify``), stable first, by energy."""
+    from .distance import mirror_nodes
+    rows = []
+    for res, src, how in S.found:
+        if verify:
+            again = solve(scene, options=S.options.replace(verify=True), warm_start=res)
+            if again.success and state_distance(scene, again.nodes, res.nodes) <= S.tol:
+                res = again
+        ev = res.stability.eigenvalues if res.stability is not None else np.zeros(0)
+        smallest = float(np.min(np.real(ev))) if np.size(ev) else float("nan")
+        if S.symmetric:
+            md = state_distance(scene, res.nodes, mirror_nodes(scene, res.nodes))
+            sym = Symmetry.SYMMETRIC if md <= S.tol else Symmetry.ASYMMETRIC
+        else:
+            md, sym = float("nan"), Symmetry.NOT_APPLICABLE
+        rows.append((res, src, how, Stable.of(res), smallest, sym, md))
+    order = {Stable.STABLE: 0, Stable.NEUTRAL: 1, Stable.UNKNOWN: 2, Stable.UNSTABLE: 3}
+    rows.sort(key=lambda r: (order[r[3]], r[0].energy if r[0].energy is not None else 0.0))
+    out = []
+    for k, (res, src, how, st, smallest, sym, md) in enumerate(rows):
+        out.append(FoundState(index=k, result=res, source=src, how=how, stable=st, smallest_eigenvalue=smallest,
+                              energy=res.energy, symmetry=sym, mirror_distance=md,
+                              contacts=tuple((c.i, c.j) for c in res.contacts),
+                              obstacle_nodes=tuple(sorted({c.node for c in res.obstacle_contacts})),
+                              kinks=tuple(int(k) for k in res.kinks)))
+    return tuple(out)

@@ -1,0 +1,158 @@
+"""eqopt.discover: distinct equilibria at one parameter (eqopt/discovery/).
+
+References: the hanging catenary is the unique equilibrium of a string under gravity alone (a dead load: the
+energy is linear and the constraints convex, so the minimum is global and unique), so discover must return
+exactly it, stable and symmetric.  Deflation is checked against its definition (Farrell et al. 2015, eq. 3.7:
+the deflated Newton step is the undeflated step times tau = 1 / (1 - grad(log M) . d)) by finite differences,
+and by what it must do: a start next to a known root does not lead back to it.  The tent's one-end-curled
+state (slow test) is the stable equilibrium that neither the sweep nor the trace reaches; its reference is the
+bead model, an independent integrator of the same physics.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import eqopt
+from eqopt import Disk, Gravity, Scene
+from eqopt.continuation.sweeps import scene_at
+from eqopt.discovery import Source, Stable, Symmetry, discover
+from eqopt.discovery.deflation import deflated_newton
+from eqopt.discovery.distance import (duplicate_distance, mirror_nodes, scene_is_mirror_symmetric,
+                                      state_distance)
+
+
+def test_bad_input_is_named_before_any_solve():
+    tent = eqopt.builtin_scene("tent").replace(segments=20)
+    with pytest.raises(ValueError, match="parameter: must be one of"):
+        discover(tent, parameter="q", value=1.0)
+    with pytest.raises(ValueError, match="parameter and value go together"):
+        discover(tent, parameter="h")
+    with pytest.raises(ValueError, match="scene must be an eqopt.Scene"):
+        discover("tent")
+    with pytest.raises(ValueError, match="max_rounds"):
+        discover(tent, max_rounds=-1)
+    with pytest.raises(ValueError, match="time_budget"):
+        discover(tent, time_budget=0)
+    # a load ratio against gravity on a scene without gravity: scene_at's message
+    nograv = Scene(1.5, (1.0, 0.0), eqopt.Pressure(1.0), segments=20)
+    with pytest.raises(ValueError, match="needs gravity"):
+        discover(nograv, parameter="h", value=1.0)
+
+
+def test_an_infeasible_scene_gives_a_clear_empty_result():
+    """The string 1 + 1e-6 long cannot pass a disk on the chord (tests/test_ground.py: decided by geometry)."""
+    disk = Disk((0.5, -0.005134760001647276), 0.15257602117318358)
+    sc = Scene(1.000001, (1.0, 0.0), Gravity(1), segments=40, obstacles=(disk,))
+    res = discover(sc)
+    assert res.empty and res.exhausted
+    assert "no admissible state" in res.reason and "infeasible" in res.reason
+    assert "0 distinct equilibria" in res.summary()
+
+
+def test_distance_is_resolution_aware_and_mirror_is_an_involution():
+    tent = eqopt.builtin_scene("tent")
+    assert scene_is_mirror_symmetric(tent)
+    assert not scene_is_mirror_symmetric(tent.replace(span=(1.0, 0.2)))
+    # a fraction of the link length: halves when N doubles
+    a, b = duplicate_distance(tent.replace(segments=50)), duplicate_distance(tent.replace(segments=100))
+    assert a == pytest.approx(2 * b, rel=1e-12)
+    rng = np.random.default_rng(1)
+    X = rng.normal(size=(101, 2))
+    # x0 - (x0 - x) is x to round-off (|x| <= ~4 here: a few ulps)
+    assert np.max(np.abs(mirror_nodes(tent, mirror_nodes(tent, X)) - X)) <= 1e-14
+    assert state_distance(tent, X, mirror_nodes(tent, X), mirror=True) <= 1e-14
+
+
+def test_the_catenary_is_the_only_state_and_the_search_says_it_is_exhausted():
+    sc = Scene(1.5, (1.0, 0.0), Gravity(1), segments=16)
+    res = discover(sc, max_rounds=2, bead_runs=1, verify=False)
+    ref = eqopt.solve(sc)
+    assert len(res.states) == 1, res.summary()
+    s = res.states[0]
+    assert s.stable is Stable.STABLE and s.smallest_eigenvalue > 0
+    assert s.symmetry is Symmetry.SYMMETRIC and s.source is Source.SOLVE
+    # the same state as eqopt.solve's, to the solver's accuracy (both pass the independent check at 1e-8)
+    assert state_distance(sc, s.nodes, ref.nodes) < 1e-8
+    assert res.exhausted and "found no new state" in res.reason
+    assert sum(r.starts for r in res.searched) >= 6   # seeds, soft modes and bead runs were tried
+    json.dumps(res.as_dict())   # plain data
+
+
+def _tent_state(h=1.2, N=30):
+    sc = scene_at(eqopt.builtin_scene("tent").replace(segments=N), "h", h)
+    return sc, eqopt.solve(sc, descend=False, verify=False)
+
+
+def test_deflated_step_is_the_newton_step_scaled_by_tau():
+    """grad(log M) by central differences of log M (the quantity whose gradient tau uses)."""
+    from eqopt.discovery import deflation as D
+    rng = np.random.default_rng(3)
+    u, r = rng.normal(size=10), rng.normal(size=10)
+    scale = 1.0 / 5
+
+    def logm(v):
+        d2 = float((v - r) @ (v - r)) * scale
+        return np.log(d2 ** (-0.5 * D.DEFLATION_POWER) + D.DEFLATION_SHIFT)
+
+    d2 = float((u - r) @ (u - r)) * scale
+    inv = d2 ** (-0.5 * D.DEFLATION_POWER)
+    analytic = (-D.DEFLATION_POWER * inv / d2 * scale) * (u - r) / (inv + D.DEFLATION_SHIFT)
+    h = 1e-6
+    fd = np.array([(logm(u + h * e) - logm(u - h * e)) / (2 * h) for e in np.eye(10)])
+    assert np.max(np.abs(fd - analytic)) < 1e-7 * max(1.0, np.max(np.abs(analytic)))
+
+
+def test_deflation_without_known_states_is_newton_and_with_one_leaves_it():
+    sc, res = _tent_state()
+    assert res.success
+    pairs = np.array([[c.i, c.j] for c in res.contacts]).reshape(-1, 2)
+    start = res.nodes.copy()
+    start[1:-1] += 0.05 * sc.link_length * np.sin(np.linspace(0, np.pi, sc.segments - 1))[:, None]
+    taut = res.tension > 1e-9 * res.max_tension   # the state's own active set (its slack tip links stay slack)
+    plain = deflated_newton(sc, start, res.tension, pairs, [], taut=taut)
+    assert plain.converged and state_distance(sc, plain.nodes, res.nodes) < 1e-7   # Newton returns to it
+    defl = deflated_newton(sc, start, res.tension, pairs, [res.nodes], taut=taut)
+    # the known root is removed: the run does not end on it (it converges elsewhere or not at all)
+    assert not (defl.converged and state_distance(sc, defl.nodes, res.nodes) < duplicate_distance(sc))
+
+
+def test_cli_discover_json_and_bad_param(capsys):
+    from eqopt.cli import main
+    code = main(["discover", "catenary", "--segments", "12", "--rounds", "1", "--bead-runs", "0", "--no-verify",
+                 "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and len(out["states"]) == 1 and out["states"][0]["stable"] == "stable"
+    assert main(["discover", "--param", "q", "--value", "1"]) == 2
+    assert "--param" in capsys.readouterr().err
+    assert main(["discover", "--param", "h"]) == 2
+
+
+@pytest.mark.slow
+def test_tent_one_end_curled_state_is_found_stable_and_the_beads_agree():
+    """g - h at h/g = 1.2, L/x0 = 1.5, N = 50: the arch with one end curled into a loop at a support is a
+    stable equilibrium (smallest reduced-Hessian eigenvalue ~ +0.09) that the sweep and the trace never reach;
+    discover finds it.  Checked independently: the bead model started from it perturbed by 0.01 x0 settles
+    within 2e-2 x0 of it (the beads' stretch bias and contact softness are ~1e-3 x0 here)."""
+    from eqopt.dynamics import simulate
+    sc = scene_at(eqopt.builtin_scene("tent").replace(segments=50), "h", 1.2)
+    res = discover(sc, verify=False)
+    N = sc.segments
+
+    def one_end(s):
+        ends = {("left" if max(i, j) < N // 2 else "right" if min(i, j) > N // 2 else "mid") for i, j in s.contacts}
+        return len(ends) == 1 and "mid" not in ends
+
+    curled = [s for s in res.states if s.contacts and one_end(s)]
+    assert curled, res.summary()
+    s = curled[0]
+    assert s.stable is Stable.STABLE and s.smallest_eigenvalue > 0 and s.symmetry is Symmetry.ASYMMETRIC
+    assert s.result.residuals.ok
+    rng = np.random.default_rng(0)
+    start = s.nodes + 0.01 * rng.normal(size=s.nodes.shape) * np.r_[0, np.ones(N - 1), 0][:, None]
+    bead = simulate(sc, initial=start, max_time=60, record=False)
+    assert bead.settled
+    assert state_distance(sc, bead.nodes, s.nodes) < 2e-2
