@@ -156,3 +156,32 @@ def test_tent_one_end_curled_state_is_found_stable_and_the_beads_agree():
     bead = simulate(sc, initial=start, max_time=60, record=False)
     assert bead.settled
     assert state_distance(sc, bead.nodes, s.nodes) < 2e-2
+
+
+@pytest.mark.slow
+def test_bead_runs_from_random_perturbations_end_on_discovered_states():
+    """Coverage (issue 20 acceptance, the slow-test share of studies/discover_coverage.py): 10 bead runs of the
+    tent at h/g = 1.2, N = 30, from the discovered states perturbed by smooth random displacements of
+    0.05 - 0.15 x0, each settled run ends within 2e-2 x0 of a state discover returned (the beads' stretch bias
+    T / EA ~ 5e-4 and their contact softness are ~1e-3 x0: 2e-2 is the acceptance's tolerance, an order above
+    what they cause).  Every reported state passed the independent check and its claim agrees with the sign
+    of its smallest reduced-Hessian eigenvalue."""
+    from eqopt.discovery.starts import perturbed
+    from eqopt.dynamics import simulate
+    sc = scene_at(eqopt.builtin_scene("tent").replace(segments=30), "h", 1.2)
+    found = discover(sc, verify=False, seed=2)
+    assert found.states
+    for s in found.states:
+        assert s.result.success and s.result.residuals.ok
+        assert (s.smallest_eigenvalue > 0) == (s.stable is Stable.STABLE)
+    rng = np.random.default_rng(5)
+    settled = 0
+    for k in range(10):
+        s = found.states[k % len(found.states)]
+        run = simulate(sc, initial=perturbed(sc, s.nodes, rng, 0.05 + 0.1 * rng.random()), max_time=80,
+                       record=False)
+        if run.settled:
+            settled += 1
+            near, d = found.nearest(run.nodes)
+            assert d < 2e-2, f"run {k} from state {s.index} settled {d:.3g} x0 from the nearest ({near.label()})"
+    assert settled >= 8

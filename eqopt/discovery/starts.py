@@ -13,11 +13,11 @@ eigenvalues, split into the mirror-symmetric and antisymmetric parts on a symmet
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..dynamics import DynamicsOptions, initial_arc, simulate
+from ..dynamics import BeadState, DynamicsOptions, initial_arc
 from ..dynamics.model import load_scale
 from ..geometry import pairs_within
 from ..pipeline.certificate import start_state
@@ -43,12 +43,44 @@ PAIR_REACH = 1.1
 SOFT_AMPLITUDE = 1.5
 
 
+#: a relaxation stops after this many bead steps whatever its time (a start with beads pressed deep into each
+#: other makes the repulsion stiff and the time step tiny; measured: a normal relaxation of t = 25 takes
+#: 25 000 steps at N = 50 and ~50 000 at N = 100)
+MAX_RELAX_STEPS = 150_000
+
+
+@dataclass(frozen=True, eq=False)
+class Relaxed:
+    """The end of a relaxation: the shape (physical units), whether the beads settled, the time reached."""
+
+    nodes: np.ndarray
+    settled: bool
+    time: float
+    steps: int
+    stopped: str = ""
+
+
+class _StepCap(Exception):
+    pass
+
+
 def relax(scene: Scene, nodes: np.ndarray, *, max_time: float = RELAX_TIME,
-          options: DynamicsOptions | None = None):
-    """A short damped bead run from ``nodes`` (the beads start at rest); returns the
-    :class:`~eqopt.dynamics.DynamicsResult` (settled or not: its shape is a start either way)."""
-    return simulate(scene, initial=np.asarray(nodes, dtype=float), options=options, max_time=max_time,
-                    record=False)
+          options: DynamicsOptions | None = None) -> Relaxed:
+    """A short damped bead run from ``nodes`` (the beads start at rest), at most ``max_time`` and
+    :data:`MAX_RELAX_STEPS` steps; its end shape is a start either way (settled or not)."""
+    state = BeadState(scene, DynamicsOptions() if options is None else options, np.asarray(nodes, dtype=float))
+
+    def guard(st):
+        if st.steps > MAX_RELAX_STEPS:
+            raise _StepCap
+
+    try:
+        out = state.run(max_time, record=False, monitor=guard)
+    except _StepCap:
+        return Relaxed(state.nodes(), False, state.t, state.steps, f"step cap {MAX_RELAX_STEPS}")
+    except FloatingPointError as exc:   # the beads diverged: the start is unusable
+        return Relaxed(np.asarray(nodes, dtype=float), False, state.t, state.steps, str(exc))
+    return Relaxed(state.nodes(), bool(out["settled"]), state.t, state.steps)
 
 
 def contact_pairs_of(scene: Scene, nodes: np.ndarray, reach: float = PAIR_REACH) -> np.ndarray:
