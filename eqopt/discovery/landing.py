@@ -20,15 +20,13 @@ from ..scene import Scene
 from ..stability import assess_stability
 from .distance import duplicate_distance, mirror_nodes, scene_is_mirror_symmetric, state_distance
 from .result import FoundState
-from .starts import RELAX_TIME, relax, soft_mode_shapes, warm_start
+from .starts import BEAD_EA, RELAX_TIME, relax, soft_mode_shapes, warm_start
 
 __all__ = ["land", "Landing", "describe"]
 
 #: the lost branch counts as continued to the new load when Newton from the lost state stays this close to it
 #: (x0; a sweep step moves a state by up to SWEEP_REFINE_SHAPE = 0.08 x0 before it is bisected)
 CONTINUED_DISTANCE = 0.08
-#: the bead runs' stiffness (DynamicsOptions' default EA): the relaxed shape's strain gives the start tensions
-_BEAD_EA = 1000.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,11 +43,13 @@ class Landing:
     description: str
     why: str
     bead_time: float
+    #: the followed branch goes on, stable, at this value: no jump (the solver's step had left it, or not)
+    continued: bool = False
 
     def as_dict(self) -> dict:
         return {"value": self.value, "direction": self.direction, "changed": self.changed,
                 "solver_distance": self.solver_distance, "state": self.description, "why": self.why,
-                "bead_time": self.bead_time}
+                "bead_time": self.bead_time, "continued": self.continued}
 
 
 def describe(result: Equilibrium) -> str:
@@ -85,13 +85,13 @@ def land(scene: Scene, lost: Equilibrium, solver_state: Equilibrium, *, value: f
             why = ("the followed branch continues here and is stable: no jump" + (
                 f" (the solver's step had converged to another state, {dist:.3g} x0 away)" if changed else ""))
             return Landing(value, direction, cont if changed else solver_state, changed, dist, describe(cont), why,
-                           0.0)
+                           0.0, continued=True)
         shapes = soft_mode_shapes(replace(cont, stability=stab), modes=1, negative_only=True)
         if shapes:
             start_nodes = shapes[0][1]
             origin = f"the continued branch ({stab.verdict}) moved along its unstable mode ({shapes[0][0]})"
     bead = relax(scene, start_nodes, max_time=max_time)
-    start = warm_start(scene, bead.nodes, "the lost state relaxed by the beads", stiffness=_BEAD_EA)
+    start = warm_start(scene, bead.nodes, "the lost state relaxed by the beads", stiffness=BEAD_EA)
     res = solve(scene, options=options.replace(method="equations"), warm_start=start)
     how = f"a damped bead run (t = {bead.time:.3g}, {'settled' if bead.settled else 'not settled'}) from {origin}"
     if not res.success:

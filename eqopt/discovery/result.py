@@ -111,20 +111,18 @@ class FoundState:
                 "contacts": [list(p) for p in self.contacts], "obstacle_nodes": list(self.obstacle_nodes),
                 "kinks": list(self.kinks), "sag": r.sag, "rise": r.rise, "min_tension": r.min_tension,
                 "max_tension": r.max_tension, "residual_force": r.residuals.force,
-                "verdict": None if r.verdict is None else getattr(r.verdict, "regime", r.verdict).value
-                if hasattr(getattr(r.verdict, "regime", None), "value") else str(r.verdict),
+                "verdict": None if r.verdict is None else r.verdict.regime.value,
                 "nodes": r.nodes.tolist()}
 
 
 def _contact_words(pairs, N: int) -> str:
-    """Where the self-contacts sit: near the left or right support (a curled end), in the middle (a double
-    strand), or both."""
+    """Where the self-contacts sit: within one half of the string (that end curled into a loop), or between
+    the halves (a double strand), or both."""
     if not pairs:
         return ""
-    near = max(2, N // 5)
-    left = any(min(i, j) <= near and max(i, j) < N // 2 for i, j in pairs)
-    right = any(max(i, j) >= N - near and min(i, j) > N // 2 for i, j in pairs)
-    middle = any(min(i, j) < N // 2 < max(i, j) for i, j in pairs)
+    left = any(max(i, j) < N / 2 for i, j in pairs)       # a loop inside the left half: that end curled
+    right = any(min(i, j) > N / 2 for i, j in pairs)
+    middle = any(min(i, j) < N / 2 < max(i, j) for i, j in pairs)   # strands from both halves touch
     words = [w for w, on in (("left end curled", left), ("right end curled", right),
                              ("double strand", middle)) if on]
     return f" ({len(pairs)} contact pairs: {', '.join(words) or 'elsewhere'})"

@@ -32,7 +32,8 @@ from ..solve import solve
 from .deflation import deflated_newton
 from .distance import duplicate_distance, scene_is_mirror_symmetric, state_distance
 from .result import DiscoveryResult, FoundState, SearchRecord, Source, Stable, Symmetry
-from .starts import SOFT_AMPLITUDE, contact_pairs_of, contact_seeds, perturbed, relax, soft_mode_shapes, warm_start
+from .starts import (BEAD_EA, SOFT_AMPLITUDE, contact_pairs_of, contact_seeds, perturbed, relax, soft_mode_shapes,
+                     warm_start)
 
 __all__ = ["discover", "SATURATION_ROUNDS", "MAX_ROUNDS", "BEAD_RUNS", "PERTURBATION"]
 
@@ -47,8 +48,6 @@ PERTURBATION = 0.1
 #: largest node move (link lengths) along a stable state's softest mode: far enough to leave its basin toward
 #: a neighbouring contact state (they differ by ~1 link), Newton then decides where it lands
 STABLE_AMPLITUDE = 3.0
-#: the stiffness the bead runs use (DynamicsOptions' default EA): the strain of a relaxed shape gives tensions
-_BEAD_EA = 1000.0
 
 
 def _check_inputs(scene, parameter, value, max_rounds, bead_runs, time_budget):
@@ -154,7 +153,7 @@ class _Search:
 
     def relax_and_solve(self, nodes, how, deflate=True) -> bool:
         bead = relax(self.scene, nodes)
-        w = warm_start(self.scene, bead.nodes, how, stiffness=_BEAD_EA)
+        w = warm_start(self.scene, bead.nodes, how, stiffness=BEAD_EA)
         res = self.solve_from(w.nodes, w.tension, how, fallback=False)
         return self.offer(res, how, deflate_from=(w.nodes, w.tension, w.warm.pairs()) if deflate else None)
 

@@ -26,7 +26,6 @@ from ..scene import Scene
 from ..stability import reduced_stiffness
 from ..theory.limiting import polyline_nodes
 from ..warm import WarmState
-from .distance import mirror_nodes
 
 __all__ = ["relax", "warm_start", "contact_seeds", "soft_mode_shapes", "RELAX_TIME", "PAIR_REACH",
            "SOFT_AMPLITUDE"]
@@ -43,6 +42,9 @@ PAIR_REACH = 1.1
 SOFT_AMPLITUDE = 1.5
 
 
+#: the bead runs' axial stiffness EA (DynamicsOptions' default): a relaxed shape's strain times it gives the
+#: start tensions
+BEAD_EA = 1000.0
 #: a relaxation stops after this many bead steps whatever its time (a start with beads pressed deep into each
 #: other makes the repulsion stiff and the time step tiny; measured: a normal relaxation of t = 25 takes
 #: 25 000 steps at N = 50 and ~50 000 at N = 100)
@@ -193,4 +195,4 @@ def perturbed(scene: Scene, nodes: np.ndarray, rng: np.random.Generator, amplitu
     return np.asarray(nodes, dtype=float) + amplitude * scene.x0 * move / max(size, 1e-300)
 
 
-__all__ += ["perturbed", "contact_pairs_of", "mirror_nodes"]
+__all__ += ["perturbed", "contact_pairs_of", "Relaxed", "BEAD_EA", "MAX_RELAX_STEPS"]
