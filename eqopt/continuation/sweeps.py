@@ -143,6 +143,8 @@ class SweepResult:
     points: tuple[SweepPoint, ...]
     elapsed: float = 0.0
     out: str | None = None
+    #: where each jump landed (:class:`eqopt.discovery.landing.Landing`; empty for a sweep read from a folder)
+    landings: tuple = ()
 
     def __len__(self) -> int:
         return len(self.points)
@@ -211,7 +213,8 @@ class SweepResult:
                                  "events": p.record.events, "shape_change": p.record.shape_change}
                                 for p in self.branch_jumps],
                "substeps": int(sum(r.substeps for r in self.records)),
-               "solve_time": float(sum(r.solve_time for r in self.records)), "elapsed": self.elapsed, "out": self.out}
+               "solve_time": float(sum(r.solve_time for r in self.records)), "elapsed": self.elapsed, "out": self.out,
+               "landings": [la.as_dict() for la in self.landings]}
         if any(p.direction == "up" for p in self.points) and any(p.direction == "down" for p in self.points):
             h = self.hysteresis()
             out["hysteresis"] = {"loop": h["loop"], "loops": h["loops"], "max_shape_diff": h["max_shape_diff"],
@@ -227,7 +230,9 @@ class SweepResult:
                  "regimes   : " + ", ".join(f"{k} {v}" for k, v in s["regimes"].items()),
                  f"jumps     : {len(s['branch_jumps'])}" + "".join(
                      f"\n  - {j['direction']} at {self.parameter} = {j['value']:.6g}: {j['events']} "
-                     f"(shape moved {j['shape_change']:.3g} x0)" for j in s["branch_jumps"])]
+                     f"(shape moved {j['shape_change']:.3g} x0)" for j in s["branch_jumps"])] + [
+                 f"  lands   : {la['direction']} at {self.parameter} = {la['value']:.6g} on {la['state']}: {la['why']}"
+                 for la in s["landings"]]
         if "hysteresis" in s:
             h = s["hysteresis"]
             if h["loop"]:
@@ -334,6 +339,7 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
     stepper = Stepper(scene, lambda v: scene_at(scene, parameter, v), method, solve_kw, max_refine, warm)
     shadow = CoarseShadow()
     points = list(done)
+    landings = []
     prev_eq: Equilibrium | None = warm_start
     prev_val: float | None = parameter_value(warm_start.scene, parameter) if warm_start is not None else None
     ok_done = [p for p in done if p.ok]
@@ -356,6 +362,13 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
             step, jump, d = stepper.advance(prev_eq if warm else None, prev_val if warm and not gap else None, value)
             if gap:
                 jump = False
+            landing = None
+            if jump and warm and step.success and prev_eq is not None and prev_eq.success:
+                # the state the structure reaches, not the solver's (eqopt.discovery.landing): may replace step
+                from ..discovery.landing import land
+                landing = land(step.scene, prev_eq, step, value=value, direction=direction, options=options)
+                landings.append(landing)
+                step, jump = landing.state, not landing.continued
             # what is recorded: the step's state with the verdict's labels (a failed step stays a failure)
             labelled = verify and (step.success or step.status is Status.NO_EQUILIBRIUM)
             r = step
@@ -366,7 +379,8 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
             seconds = time.perf_counter() - t0
             if not warm and prev_pt is not None and prev_pt.ok and r.success:
                 d = change(prev_pt.nodes, None, r, scene.x0, 1.0)[0]
-            ev = events(prev_pt, r.status, r.regime.value, len(r.contacts), jump)
+            ev = events(prev_pt, r.status, r.regime.value, len(r.contacts), jump) + \
+                (["landed"] if landing is not None and landing.changed else [])
             rec = record(index, parameter, value, direction, r, seconds, stepper.iterations - i0,
                           stepper.solves - s0, jump, ev, d)
             pt = SweepPoint(rec, r.nodes, r.tension, contacts_array(r), np.asarray(r.kinks, dtype=int))
@@ -383,7 +397,8 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
             writer.close()
     elapsed = time.perf_counter() - t_start
     return SweepResult(scene=scene, parameter=parameter, values=vals, directions=directions, method=method,
-                       points=tuple(points), elapsed=elapsed, out=None if out is None else str(out))
+                       points=tuple(points), elapsed=elapsed, out=None if out is None else str(out),
+                       landings=tuple(landings))
 
 
 def load_sweep(directory) -> SweepResult:
