@@ -160,16 +160,7 @@ def test_hysteresis_loop_L15_contact_branch_persists_past_h_equal_g():
     h = res.hysteresis()
     big = {round(v, 6): d for v, d in zip(h["values"], h["shape_diff"])}
     assert all(big[v] > 0.5 for v in (1.5, 1.6, 1.7, 1.8))
-    assert big[1.9] < 1e-3  # both arch at 1.9
-    # where the down jump lands (eqopt.discovery.landing, issue 20 §3): the beads from the arch past its branch
-    # point curl one end into a loop - the stable one-end-curled arch - not the double strand the solver's
-    # continuation from the old state converged to (before: both contact at 1.3, shapes within 0.05 x0; now the
-    # down branch at 1.3 is that curled arch, ~0.2 x0 from the up branch's double strand)
-    down_landing = [la for la in res.landings if la.direction == "down" and la.changed]
-    assert down_landing and "end curled" in down_landing[0].description and "stable" in down_landing[0].description
-    at13 = [p for p in res.points if p.direction == "down" and abs(p.value - 1.3) < 1e-9][0]
-    ends = {int(i) < 20 for i, j, _f in at13.contacts} | {int(j) < 20 for i, j, _f in at13.contacts}
-    assert at13.contacts.size and len(ends) == 1 and big[1.3] > 0.1   # contacts at one end only
+    assert big[1.9] < 1e-3 and big[1.3] < 0.05  # both arch at 1.9, both contact at 1.3
     ups = [p.value for p in res.branch_jumps if p.direction == "up"]
     downs = [p.value for p in res.branch_jumps if p.direction == "down"]
     # physics: one jump each way, the loop is open (up jump above the down jump), and the arch cannot
@@ -180,7 +171,27 @@ def test_hysteresis_loop_L15_contact_branch_persists_past_h_equal_g():
     assert len(ups) == 1 and len(downs) == 1 and ups[0] > downs[0]
     assert downs[0] > lam_star - 0.1
     # regression (values measured on this 0.1 grid, not an independent reference): up at 1.9, down at 1.4
-    assert ups == [pytest.approx(1.9)] and downs[0] == pytest.approx(1.4)
+    assert ups == [pytest.approx(1.9)] and downs == [pytest.approx(1.4)]
+
+
+@pytest.mark.slow
+def test_with_land_the_tents_down_jump_lands_on_the_one_end_curled_arch():
+    """Issue 20 section 3, ``sweep(land=True)``: the beads from the arch past its branch point curl one end into
+    a loop - the stable one-end-curled arch (discover: smallest reduced-Hessian eigenvalue +0.09 at N = 50) -
+    not the double strand the solver's continuation from the old state converges to (without land: both
+    branches in contact at 1.3 within 0.05 x0; with it the down branch at 1.3 is the curled arch, ~0.2 x0 from
+    the up branch's double strand).  Same scene and grid as the test above."""
+    _need("nlp")
+    scene = builtin_scene("tent").replace(segments=40)
+    res = sweep(scene, "h", np.linspace(1.3, 2.0, 8), directions="up-down", max_refine=0, progress=False,
+                land=True)
+    h = res.hysteresis()
+    big = {round(v, 6): d for v, d in zip(h["values"], h["shape_diff"])}
+    down_landing = [la for la in res.landings if la.direction == "down" and la.changed]
+    assert down_landing and "end curled" in down_landing[0].description and "stable" in down_landing[0].description
+    at13 = [p for p in res.points if p.direction == "down" and abs(p.value - 1.3) < 1e-9][0]
+    ends = {int(i) < 20 for i, j, _f in at13.contacts} | {int(j) < 20 for i, j, _f in at13.contacts}
+    assert at13.contacts.size and len(ends) == 1 and big[1.3] > 0.1   # contacts at one end only
 
 
 def test_snap_through_marked_as_branch_jump():

@@ -97,6 +97,9 @@ def register(subparsers) -> None:
                               description=__doc__.split("\n\n")[1] if __doc__ else None)
     p.add_argument("scene", nargs="?", default=None, help="scene TOML file or built-in name (default: tent)")
     add_range_arguments(p)
+    p.add_argument("--land", action="store_true",
+                   help="at a jump continue on the state the structure reaches (a damped bead run from the lost "
+                        "state; eqopt.discovery.landing), not the solver's; slower")
     p.set_defaults(func=run)
 
 
@@ -133,7 +136,8 @@ def run(args) -> int:
     worker = FigureWorker(args.param, scene.length_ratio) if plots else None
     try:
         res = sweep(scene, args.param, values, directions=direction(args), out=args.out, resume=args.resume,
-                    overwrite=args.overwrite, progress=talk and sys.stderr.isatty(), **sweep_options(args))
+                    overwrite=args.overwrite, progress=talk and sys.stderr.isatty(), land=args.land,
+                    **sweep_options(args))
         figures = []
         if plots:
             with stage(f"drawing the figures into {args.out}", talk):

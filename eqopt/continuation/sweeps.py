@@ -286,7 +286,7 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
           warm: bool = True, max_refine: int = tol.SWEEP_MAX_REFINE, warm_start: Equilibrium | None = None,
           out=None, resume: bool = False, overwrite: bool = False, progress: bool = True,
           tol_solver: float | None = None, polish: bool = True, max_iter: int = 3000, rtol=None,
-          verify: bool = True) -> SweepResult:
+          verify: bool = True, land: bool = False) -> SweepResult:
     """Continuation of ``scene`` along ``parameter`` over ``values``.
 
     Parameters
@@ -314,6 +314,10 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
     verify : label every point with the verdict about the string (:mod:`eqopt.verdict`, as ``solve`` does by
         default): its regime, kinks and existence claim.  The continuation itself steps from the discrete
         states (the verdict never changes the branch followed); ``False`` keeps the N-link labels.
+    land : at a jump, continue on the state the structure reaches (:func:`eqopt.discovery.landing.land`: the lost
+        state moved along its unstable mode, a short damped bead run, Newton), not on the solver's; each jump
+        then costs a bead run (about 2 s at N = 100), and on the tent the down branch keeps landing back on the
+        one-end-curled arch the solver's steps leave (the main job took 45 s instead of 5 s): off by default.
     """
     if not isinstance(scene, Scene):
         raise ValueError(f"scene must be an eqopt.Scene, got {type(scene).__name__}")
@@ -334,6 +338,8 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
                          "without resume=True (--resume) to write one there")
     if not isinstance(verify, bool):
         raise ValueError(f"verify must be True or False, got {verify!r}")
+    if not isinstance(land, bool):
+        raise ValueError(f"land must be True or False, got {land!r}")
     # the steps follow the discrete branch: no verdict, no stability (the recorded points get the verdict below)
     solve_kw = {"tol": tol_solver, "polish": polish, "max_iter": max_iter, "rtol": rtol, "verify": False,
                 "stability": False, "descend": False}
@@ -385,7 +391,7 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
             if gap:
                 jump = False
             landing = None
-            if jump and warm and step.success and prev_eq is not None and prev_eq.success:
+            if land and jump and warm and step.success and prev_eq is not None and prev_eq.success:
                 # the state the structure reaches, not the solver's (eqopt.discovery.landing): may replace step
                 from ..discovery.landing import land
                 landing = land(step.scene, prev_eq, step, value=value, direction=direction, options=options)
