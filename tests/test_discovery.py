@@ -131,7 +131,7 @@ def test_cli_discover_json_and_bad_param(capsys):
     assert main(["discover", "--param", "h"]) == 2
 
 
-@pytest.mark.slow
+@pytest.mark.long   # a full default search at N = 50: over 10 minutes on the shared 2-core machine
 def test_tent_one_end_curled_state_is_found_stable_and_the_beads_agree():
     """g - h at h/g = 1.2, L/x0 = 1.5, N = 50: the arch with one end curled into a loop at a support is a
     stable equilibrium (smallest reduced-Hessian eigenvalue ~ +0.09) that the sweep and the trace never reach;
@@ -158,7 +158,7 @@ def test_tent_one_end_curled_state_is_found_stable_and_the_beads_agree():
     assert state_distance(sc, bead.nodes, s.nodes) < 2e-2
 
 
-@pytest.mark.slow
+@pytest.mark.long   # a full default search plus ten bead runs
 def test_bead_runs_from_random_perturbations_end_on_discovered_states():
     """Coverage (issue 20 acceptance, the slow-test share of studies/discover_coverage.py): 10 bead runs of the
     tent at h/g = 1.2, N = 30, from the discovered states perturbed by smooth random displacements of
