@@ -125,7 +125,7 @@ class _Tracer:
         if initial is None:
             from .sweeps import scene_at
             from ..solve import solve
-            initial = solve(scene_at(self.scene, self.parameter, start))
+            initial = solve(scene_at(self.scene, self.parameter, start), verify=False)   # the N-link start
             if not initial.success:
                 raise RuntimeError(f"trace: no equilibrium at {self.parameter} = {start} to start from "
                                    f"({initial.status.value}: {initial.message}); pass initial=")
