@@ -82,10 +82,25 @@ def stiffness_parts(result: Equilibrium) -> tuple[sp.csr_matrix, sp.csr_matrix, 
 
 def reduced_stiffness(result: Equilibrium) -> tuple[np.ndarray, dict, np.ndarray]:
     """``Z^T K Z`` in scaled units (dense; see module docstring), facts about the constraint set, and ``Z``."""
-    K, G, info = stiffness_parts(result)
+    return _reduced(*stiffness_parts(result))
+
+
+def _reduced(K: sp.csr_matrix, G: sp.csr_matrix, info: dict) -> tuple[np.ndarray, dict, np.ndarray]:
     Z = sla.null_space(G.toarray()) if G.shape[0] else np.eye(K.shape[0])
     Kr = Z.T @ K.toarray() @ Z
     return Kr, dict(info, tangent_dimension=int(Z.shape[1])), Z
+
+
+def _sparse(result: Equilibrium, K: sp.csr_matrix, G: sp.csr_matrix) -> bool:
+    """Whether the sparse assessment applies: more than STABILITY_DENSE_MAX_SEGMENTS links and more free
+    directions than the eigenvalues it computes (with a handful the dense form is cheap and complete)."""
+    return result.scene.segments > STABILITY_DENSE_MAX_SEGMENTS and K.shape[0] - G.shape[0] > SPARSE_EIGENVALUES + 1
+
+
+def _unit_move(move: np.ndarray) -> np.ndarray:
+    """A mode as interior-node displacements (N-1, 2), scaled to a largest node move of 1."""
+    move = move.reshape(-1, 2)
+    return move / max(float(np.max(np.hypot(move[:, 0], move[:, 1]))), 1e-300)
 
 
 #: above this many links the stability is assessed sparsely (:func:`sparse_spectrum`: the eigenvalues of Z^T K Z
@@ -148,26 +163,23 @@ def unstable_mode(result: Equilibrium) -> tuple[float, np.ndarray] | None:
     """
     if not result.scene.load.is_conservative:
         return None
-    if result.scene.segments > STABILITY_DENSE_MAX_SEGMENTS:
-        K, G, _info = stiffness_parts(result)
-        if K.shape[0] - G.shape[0] > SPARSE_EIGENVALUES + 1:
-            try:
-                ev, scale, _dim, vec = sparse_spectrum(K, G, True, vectors=True)
-            except (RuntimeError, ValueError):
-                ev = None
-            if ev is not None:
-                if ev[0] >= -tol.STABILITY_NEUTRAL_RTOL * scale:
-                    return None
-                move = vec[:, 0].real.reshape(-1, 2)
-                return float(ev[0]), move / max(float(np.max(np.hypot(move[:, 0], move[:, 1]))), 1e-300)
-    Kr, _info, Z = reduced_stiffness(result)
+    K, G, info = stiffness_parts(result)
+    if _sparse(result, K, G):
+        try:
+            ev, scale, _dim, vec = sparse_spectrum(K, G, True, vectors=True)
+        except (RuntimeError, ValueError):   # the sparse eigen-solve failed: the dense form below
+            ev = None
+        if ev is not None:
+            if ev[0] >= -tol.STABILITY_NEUTRAL_RTOL * scale:
+                return None
+            return float(ev[0]), _unit_move(vec[:, 0].real)
+    Kr, _info, Z = _reduced(K, G, info)
     if Kr.size == 0:
         return None
     ev, vec = np.linalg.eigh(0.5 * (Kr + Kr.T))
     if ev[0] >= -tol.STABILITY_NEUTRAL_RTOL * max(float(np.max(np.abs(ev))), 1e-300):
         return None
-    move = (Z @ vec[:, 0]).reshape(-1, 2)
-    return float(ev[0]), move / max(float(np.max(np.hypot(move[:, 0], move[:, 1]))), 1e-300)
+    return float(ev[0]), _unit_move(Z @ vec[:, 0])
 
 
 #: ``stability=None`` (the default) assesses results of up to this many links: every scene eqopt accepts (the
@@ -207,32 +219,21 @@ def assess_stability(result: Equilibrium) -> Stability:
                else result.regime_evidence.get("family_dimension"))
         return Stability("neutral", np.zeros(0), method,
                          f"degenerate family of equilibria (dimension {dim}): neutral along the family")
-    if result.scene.segments > STABILITY_DENSE_MAX_SEGMENTS:
-        return _sparse_stability(result, conservative, method)
-    Kr, info, _basis = reduced_stiffness(result)
+    K, G, info = stiffness_parts(result)
+    if _sparse(result, K, G):
+        try:
+            ev, scale, dim = sparse_spectrum(K, G, conservative)
+        except (RuntimeError, ValueError) as exc:   # a singular KKT matrix (dependent rows) or no convergence
+            return Stability("neutral", np.zeros(0), method + " (sparse)",
+                             f"not assessed: the sparse eigen-solve failed ({exc}); solve at N <= "
+                             f"{STABILITY_DENSE_MAX_SEGMENTS} for the dense assessment")
+        return _classify(ev.real if conservative else ev, scale, conservative, method + " (sparse: the "
+                         f"{ev.size} eigenvalues nearest zero)", dict(info, tangent_dimension=int(dim)))
+    Kr, info, _basis = _reduced(K, G, info)
     if Kr.size == 0:
         return Stability("stable", np.zeros(0), method, "no free degree of freedom (fully constrained)")
     return _classify(np.linalg.eigvalsh(0.5 * (Kr + Kr.T)) if conservative else np.linalg.eigvals(Kr),
                      None, conservative, method, info)
-
-
-def _sparse_stability(result: Equilibrium, conservative: bool, method: str) -> Stability:
-    K, G, info = stiffness_parts(result)
-    dim = K.shape[0] - G.shape[0]
-    if dim <= SPARSE_EIGENVALUES + 1:   # a handful of free directions: the dense form is cheap
-        Kr, info, _basis = reduced_stiffness(result)
-        if Kr.size == 0:
-            return Stability("stable", np.zeros(0), method, "no free degree of freedom (fully constrained)")
-        return _classify(np.linalg.eigvalsh(0.5 * (Kr + Kr.T)) if conservative else np.linalg.eigvals(Kr),
-                         None, conservative, method, info)
-    try:
-        ev, scale, dim = sparse_spectrum(K, G, conservative)
-    except (RuntimeError, ValueError) as exc:   # a singular KKT matrix (dependent rows) or no convergence
-        return Stability("neutral", np.zeros(0), method + " (sparse)",
-                         f"not assessed: the sparse eigen-solve failed ({exc}); solve at N <= "
-                         f"{STABILITY_DENSE_MAX_SEGMENTS} for the dense assessment")
-    return _classify(ev.real if conservative else ev, scale, conservative, method + " (sparse: the "
-                     f"{ev.size} eigenvalues nearest zero)", dict(info, tangent_dimension=int(dim)))
 
 
 def _classify(ev: np.ndarray, scale: float | None, conservative: bool, method: str, info: dict) -> Stability:
