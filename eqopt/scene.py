@@ -23,7 +23,7 @@ import numpy as np
 from .constraints.obstacles import (OBSTACLE_KINDS as _OBSTACLE_KINDS, Disk, Ground, HalfPlane, Obstacle,
                                     check_ground, check_obstacle, obstacle_keys)
 from .constraints.rows import check_constraints
-from .constraints.validation import SceneError, point as _point, real as _real
+from .constraints.validation import SceneError, items as _items, point as _point, real as _real
 from .loads import Load
 from .loads.weight import warn_if_unresolved
 from .loads.toml import TOML_TERMS
@@ -149,13 +149,8 @@ class Scene:
             warn_if_unresolved(load, length, segments)
         if ground is not None:
             check_ground(ground)
-        if isinstance(obstacles, Obstacle):   # one obstacle given on its own
-            obstacles = (obstacles,)
-        try:
-            obstacles = tuple(obstacles)
-        except TypeError:
-            raise SceneError("obstacles", obstacles, "must be an obstacle or a list of obstacles such as "
-                                                     "[Disk((0.5, -0.3), 0.1)]") from None
+        obstacles = _items("obstacles", obstacles, Obstacle,   # one obstacle on its own, or a list
+                           "must be an obstacle or a list of obstacles such as [Disk((0.5, -0.3), 0.1)]")
         for i, ob in enumerate(obstacles):
             check_obstacle(f"obstacles[{i}]", ob)
         constraints = check_constraints(constraints, segments)

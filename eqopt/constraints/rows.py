@@ -61,7 +61,7 @@ import numpy as np
 
 from .. import tolerances as tol
 from .obstacle_base import Obstacle, ad_terms, check_kind_class
-from .validation import SceneError, real
+from .validation import SceneError, items, real
 
 __all__ = ["RowKind", "RowBlock", "LinkRows", "PairRows", "LinkBlock", "ObstacleBlock", "PairBlock", "ConstraintRows", "UserBlock",
            "ROW_KINDS", "register_row_kind", "check_constraints"]
@@ -313,13 +313,8 @@ def register_row_kind(cls: type) -> type:
 def check_constraints(constraints, N: int) -> tuple:
     """The scene's ``constraints`` as a tuple of user rows, or a SceneError naming the entry (also for rows
     whose nodes do not exist at the scene's N links)."""
-    if isinstance(constraints, ConstraintRows):
-        constraints = (constraints,)
-    try:
-        constraints = tuple(constraints)
-    except TypeError:
-        raise SceneError("constraints", constraints, "must be a list of user row kinds "
-                         "(eqopt.constraints.ConstraintRows)") from None
+    constraints = items("constraints", constraints, ConstraintRows,
+                        "must be a list of user row kinds (eqopt.constraints.ConstraintRows)")
     for i, c in enumerate(constraints):
         if not isinstance(c, ConstraintRows) or ROW_KINDS.get(c.kind) is not type(c):
             raise SceneError(f"constraints[{i}]", c, "must be an instance of a row kind registered with "

@@ -12,7 +12,7 @@ import math
 import numbers
 from typing import Any
 
-__all__ = ["SceneError", "real", "point", "number"]
+__all__ = ["SceneError", "real", "point", "number", "items"]
 
 
 class SceneError(ValueError):
@@ -62,3 +62,15 @@ def number(field: str, value, *, positive: bool = False, nonneg: bool = False) -
     if nonneg and v < 0.0:
         raise ValueError(f"{field} must be >= 0, got {value!r}")
     return v
+
+
+def items(field: str, value, single: type, hint: str) -> tuple:
+    """``value`` as a tuple of entries: one ``single`` given on its own, or any iterable of entries; anything else
+    is a SceneError naming ``field`` (``hint`` says what it must be).  The entries themselves are the caller's
+    to check."""
+    if isinstance(value, single):
+        return (value,)
+    try:
+        return tuple(value)
+    except TypeError:
+        raise SceneError(field, value, hint) from None
