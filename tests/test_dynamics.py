@@ -21,6 +21,8 @@ from scipy.optimize import fsolve
 import eqopt
 from eqopt import Bridge, Gravity, Pressure, Scene
 from eqopt.dynamics import DynamicsError, DynamicsOptions, load_cycle, motion_character, simulate
+from eqopt.dynamics.linear import bead_linearisation
+from eqopt.dynamics.model import REST_GROWTH_TOL
 
 
 def elastic_catenary(length, x0, y0, w, EA, s):
@@ -96,27 +98,68 @@ def _gh_scene():
 @pytest.fixture(scope="module")
 def gh_settled():
     """The beads of g - h at h/g = 0.9 run to rest once (deterministic); two tests read the final state."""
-    return simulate(_gh_scene(), max_time=40.0, record=False)
+    return simulate(_gh_scene(), max_time=60.0, record=False)
+
+
+def _mirror(nodes, x0=1.0):
+    return np.column_stack([x0 - nodes[::-1, 0], nodes[::-1, 1]])
 
 
 @pytest.mark.slow  # slow: a bead simulation run to rest (a long reference case; the slow set runs it, as .ci/run does)
-def test_gh_settles_into_the_self_contact_state_eqopt_finds(gh_settled):
-    # h/g = 0.9 inside x0/L < h/g < 1 (Corollary 3) at L/x0 = 1.5: the paper's self-contact regime
+def test_gh_beads_leave_the_symmetric_saddle_for_the_stable_self_contact_state(gh_settled):
+    """h/g = 0.9 inside x0/L < h/g < 1 (Corollary 3) at L/x0 = 1.5: the paper's self-contact regime.
+
+    The beads start on a symmetric arc and stay symmetric to round-off, so they first come to rest (t ~ 10)
+    on the symmetric double strand - a saddle of the bead model (its linearisation grows like e^(1.03 t)
+    there; eqopt's reduced Hessian of the same strand has an eigenvalue -0.093).  The settling rule must not
+    accept it: the run is kicked off along the growing mode and comes to rest at the stable, asymmetric strand
+    that eqopt's default solve (which descends from saddles) returns, or its mirror image."""
     scene = _gh_scene()
-    # the symmetric double strand (no descent): at N = 50 its reduced Hessian has an eigenvalue -0.093, and
-    # the default solve leaves it for an asymmetric strand 0.53 l away with one more contact pair, yet the
-    # beads settle beside the symmetric one - a difference of the two contact models (the beads' soft
-    # repulsion against the hard distance l) that is left open here (issue 20's discovery work)
-    static = eqopt.solve(scene, descend=False)
-    assert static.status is eqopt.Status.SOLVED and static.regime is eqopt.Regime.SELF_CONTACT
+    saddle = eqopt.solve(scene, descend=False)
+    stable = eqopt.solve(scene)
+    assert saddle.regime is eqopt.Regime.SELF_CONTACT and saddle.stability.verdict == "unstable"
+    assert stable.regime is eqopt.Regime.SELF_CONTACT and stable.stability.verdict == "stable"
     r = gh_settled
     assert r.settled and r.contacts > 0
+    assert len(r.escapes) >= 1 and r.escapes[0][1] > 10 * REST_GROWTH_TOL  # it did rest on the saddle first
+    assert r.rest_growth is not None and r.rest_growth < -REST_GROWTH_TOL  # and the final rest is stable
     # Tolerance: half a link.  Which beads touch is decided to within one bead (the repulsion lets touching
     # beads come slightly closer than the static model's distance l, and the stretch bias moves the shape by
     # ~5e-4 x0), so the contact zone and the kink can sit up to about half a link apart.
     l = scene.link_length
-    assert np.max(np.linalg.norm(r.nodes - static.nodes, axis=1)) < 0.5 * l
-    assert r.sag == pytest.approx(static.sag, abs=0.1 * l)
+    near = min(np.max(np.linalg.norm(r.nodes - m, axis=1)) for m in (stable.nodes, _mirror(stable.nodes)))
+    assert near < 0.5 * l
+    # measured 0.13 l: the beads' soft repulsion lets the touching strands come closer than the static
+    # model's distance l, which moves the double strand's lowest point by a fraction of a link
+    assert r.sag == pytest.approx(stable.sag, abs=0.25 * l)
+
+
+def test_a_symmetric_rest_on_a_saddle_is_not_settled():
+    """The settling rule's stability test, cheaply: the beads placed at rest exactly on the bead model's own
+    symmetric double strand of g - h (h/g = 0.9, N = 50) stay there to round-off, so the velocity rule alone
+    would call it settled.  With the rest check off that is what it says; with it on, the rest is found
+    unstable (growth > 0, a real saddle of the bead forces) and, with no escapes allowed, reported as not
+    settled, naming the growth rate."""
+    scene = _gh_scene()
+    strand = eqopt.solve(scene, descend=False)
+    assert strand.stability.verdict == "unstable"   # eqopt's reduced Hessian: an independent judgement
+    lin, rest = bead_linearisation(scene, strand.nodes)
+    # measured 1.03 at N = 50 (at N = 30 the bead strand is a slow saddle, 0.0076: too close to the threshold)
+    assert lin.growth_rate() > 100 * REST_GROWTH_TOL
+    quick = DynamicsOptions(min_time=0.2, settle_window=0.2)
+    blind = simulate(scene, initial=rest, options=quick.replace(rest_check=False), max_time=2.0, record=False)
+    assert blind.settled and blind.rest_growth is None
+    held = simulate(scene, initial=rest, options=quick.replace(max_escapes=0), max_time=2.0, record=False)
+    assert not held.settled and held.rest_growth > 10 * REST_GROWTH_TOL
+    assert "unstable equilibrium" in held.summary()
+
+
+def test_a_stable_rest_passes_the_rest_check():
+    """A catenary (gravity only, N = 30) started on eqopt's solution settles with every small motion decaying:
+    the damped modes of a stable state have max Re s = -gamma/2 = -1 (underdamped) or below 0 (overdamped)."""
+    scene = Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=30)
+    r = simulate(scene, initial=eqopt.solve(scene).nodes, max_time=10.0, record=False)
+    assert r.settled and not r.escapes and r.rest_growth < -REST_GROWTH_TOL
 
 
 @pytest.mark.slow  # slow: a bead simulation run to rest (a long reference case; the slow set runs it, as .ci/run does)

@@ -43,6 +43,11 @@ __all__ = ["simulate", "DynamicsResult", "BeadState", "initial_arc", "load_scale
 _REPULSION_CORE = 0.8
 #: the time-step bound assumes contacts no closer than this fraction of the contact distance
 _STIFFEST_CONTACT = 0.8
+#: a resting state counts as stable when no small motion of the bead model's linearisation grows faster than
+#: this (1/time): a mode growing slower e-folds in more than 1000 time units (16 default runs), which no run
+#: can tell from rest; the finite-difference linearisation determines max Re s to ~1e-7 (its ``sensitivity``),
+#: and the unstable rests met in practice grow at 0.03 .. 1 (double strands and curled arches of g - h)
+REST_GROWTH_TOL = 1e-3
 
 
 def load_scale(scene: Scene) -> float:
@@ -80,8 +85,10 @@ class DynamicsResult:
     ``history_time``/``kinetic_energy``/``max_velocity``/``depth_history``: sampled every
     ``options.check_every`` steps (kinetic energy in q x0^2, velocity in sqrt(q x0 / rho), and the depth of
     the middle bead below the chord, signed, in x0).
-    ``settled`` says whether the paper's rule was met (``settle_time`` when), else the run stopped at
-    ``time`` = the cap.  ``max_strain``: largest link strain at the end (the stretch bias);
+    ``settled`` says whether the paper's rule was met (``settle_time`` when) at a state whose small motions
+    decay (``rest_growth``: max Re s of the bead model's linearisation there, None when not assessed), else
+    the run stopped at ``time`` = the cap, or rests on a saddle it was kicked off ``options.max_escapes``
+    times (``escapes``: (time, growth rate) of each kick off an unstable rest).  ``max_strain``: largest link strain at the end (the stretch bias);
     ``contacts``: bead pairs inside the contact distance at the end; ``penetration``: deepest obstacle
     penetration at the end, in x0.
     """
@@ -106,6 +113,8 @@ class DynamicsResult:
     contacts: int
     penetration: float
     extra: dict = field(default_factory=dict)
+    rest_growth: float | None = None
+    escapes: tuple = ()
 
     @property
     def sag(self) -> float:
@@ -117,8 +126,15 @@ class DynamicsResult:
         return "settled" if self.settled else "not_settled"
 
     def summary(self) -> str:
-        st = f"settled at t = {self.settle_time:.4g}" if self.settled else \
-            f"NOT settled within t = {self.time:.4g} (max velocity {self.max_velocity[-1]:.3g})"
+        if self.settled:
+            st = f"settled at t = {self.settle_time:.4g}"
+        elif self.rest_growth is not None and self.rest_growth > REST_GROWTH_TOL:
+            st = f"NOT settled: at rest on an unstable equilibrium (growth rate {self.rest_growth:.3g})"
+        else:
+            st = f"NOT settled within t = {self.time:.4g} (max velocity {self.max_velocity[-1]:.3g})"
+        if self.escapes:
+            st += f"; kicked off {len(self.escapes)} unstable rest(s) at t = " + \
+                ", ".join(f"{t:.3g}" for t, _ in self.escapes)
         return "\n".join([
             f"dynamics  : {st}",
             f"steps     : {self.steps} (dt {self.dt:.3g}), wall {self.wall_time:.3g} s",
@@ -170,6 +186,7 @@ class BeadState:
         self._pairs = np.zeros((0, 2), dtype=int)
         self._X_ref = None
         self.A = self._accel(self.X)
+        self.last_rest_growth = None
 
     # ---- set-up ----------------------------------------------------------
     def set_scene(self, scene: Scene) -> None:
@@ -320,6 +337,9 @@ class BeadState:
         next_frame = self.t + opt.record_interval
         quiet_since = None
         settled_at = None
+        t_kick = -math.inf
+        escapes: list[tuple[float, float]] = []
+        unstable_rest = None
         while self.t < t_end:
             for _ in range(opt.check_every):
                 self.step()
@@ -338,9 +358,19 @@ class BeadState:
                     next_frame += opt.record_interval
             if monitor is not None:
                 monitor(self)
-            if self.t - t_start >= opt.min_time and vmax < opt.velocity_tol:
+            if self.t - t_start >= opt.min_time and self.t - t_kick >= opt.min_time and vmax < opt.velocity_tol:
                 quiet_since = self.t if quiet_since is None else quiet_since
-                if self.t - quiet_since >= opt.settle_window:
+                if self.t - quiet_since >= opt.settle_window and settled_at is None:
+                    rest = self._rest_growth() if opt.rest_check else None
+                    growth = None if rest is None else rest[0]
+                    if growth is not None and growth > REST_GROWTH_TOL and len(escapes) < opt.max_escapes:
+                        escapes.append((self.t, growth))
+                        self._kick(rest[1], rest[2])
+                        t_kick, quiet_since = self.t, None
+                        continue
+                    if growth is not None and growth > REST_GROWTH_TOL:
+                        unstable_rest = growth   # kicked off max_escapes times: report it, not settled
+                        break
                     settled_at = self.t
                     if stop_when_settled:
                         break
@@ -353,7 +383,37 @@ class BeadState:
         return {"history_time": np.array(hist_t), "kinetic_energy": np.array(hist_ke),
                 "max_velocity": np.array(hist_v), "depth_history": np.array(hist_sag) * self.x0,
                 "times": np.array(frames_t), "trajectory": np.array(frames),
-                "settled": settled_at is not None, "settle_time": settled_at}
+                "settled": settled_at is not None, "settle_time": settled_at,
+                "rest_growth": self.last_rest_growth if (settled_at is not None or unstable_rest is not None)
+                else None, "escapes": tuple(escapes)}
+
+    def _rest_growth(self):
+        """(max Re s, the bead equilibrium, its growing mode) of the bead model linearised at its equilibrium
+        near the current state; None when Newton finds no bead equilibrium there (the beads creep)."""
+        from .linear import bead_linearisation
+        try:
+            lin, eq = bead_linearisation(self.scene, self.nodes(), self.opt)
+        except RuntimeError:
+            self.last_rest_growth = None
+            return None
+        growth = lin.growth_rate()
+        self.last_rest_growth = growth
+        nu = lin.nu
+        fastest = int(np.argmax((-0.5 * lin.damping + np.sqrt(0.25 * lin.damping ** 2 - nu + 0j)).real))
+        return growth, eq / self.x0, lin.mode(fastest).real
+
+    def _kick(self, rest: np.ndarray, mode: np.ndarray) -> None:
+        """Place the beads, at rest, at ``rest`` displaced by ``saddle_kick`` along ``mode``.  The sign makes
+        positive the first component (in node order) larger than half the largest: the largest itself would
+        do, but an antisymmetric mode has it twice, in mirror positions, and round-off would pick one."""
+        big = np.abs(mode.ravel()) > 0.5 * float(np.max(np.abs(mode)))
+        sign = 1.0 if mode.ravel()[int(np.argmax(big))] >= 0 else -1.0
+        X = rest.copy()
+        X[1:-1] += sign * self.opt.saddle_kick * mode / max(float(np.max(np.abs(mode))), 1e-300)
+        self.X = X
+        self.V = np.zeros_like(X)
+        self._X_ref = None
+        self.A = self._accel(self.X)
 
 
 def simulate(scene: Scene, *, initial=None, options: DynamicsOptions | None = None, max_time: float | None = None,
@@ -397,4 +457,5 @@ def _result(state: BeadState, out: dict, wall: float, **extra) -> DynamicsResult
                           history_time=out["history_time"], kinetic_energy=out["kinetic_energy"],
                           max_velocity=out["max_velocity"], depth_history=out["depth_history"],
                           max_strain=state.max_strain(), contacts=state.n_contacts,
-                          penetration=state.penetration * state.x0, extra=dict(extra))
+                          penetration=state.penetration * state.x0, extra=dict(extra),
+                          rest_growth=out.get("rest_growth"), escapes=tuple(out.get("escapes", ())))

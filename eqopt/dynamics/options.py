@@ -41,8 +41,10 @@ _BOUNDS = {
     "max_time": (0.0, False, None),
     "record_interval": (0.0, False, None),
     "skin": (0.0, False, None),
+    "saddle_kick": (0.0, False, None),
 }
-_INTS = {"dt_adjust_every": 1, "check_every": 1}
+_INTS = {"dt_adjust_every": 1, "check_every": 1, "max_escapes": 0}
+_BOOLS = ("rest_check",)
 
 
 @dataclass(frozen=True)
@@ -84,6 +86,16 @@ class DynamicsOptions:
         Velocity / energy histories are sampled (and the settling rule applied) every this many steps.
     record_interval
         Time between stored frames of the decimated trajectory.
+    rest_check, saddle_kick, max_escapes
+        The velocity rule alone also accepts a state resting on an *unstable* equilibrium: a symmetric start
+        stays symmetric to round-off, so an antisymmetric unstable mode starts from ~1e-16 and needs tens of
+        time units to show (g - h at h/g = 0.9, N = 50: the beads "settle" at t = 10 on a double strand whose
+        linearisation grows like e^(1.03 t)).  With ``rest_check`` (default) a state that meets the velocity
+        rule is linearised (:func:`eqopt.dynamics.linear.bead_linearisation`, the bead model's own forces);
+        if a small motion grows (max Re s > :data:`~eqopt.dynamics.model.REST_GROWTH_TOL`) the beads are
+        displaced by ``saddle_kick`` (x0 units, largest bead move) along the growing mode, at rest, and the
+        run goes on - at most ``max_escapes`` times, after which the state is reported as resting on a
+        saddle, not settled.  ``DynamicsResult.rest_growth`` is the growth rate at the final state.
     skin
         The repulsion neighbour list (k-d tree) holds pairs within ``(contact_distance + skin) * l`` and is
         rebuilt when some bead has moved more than ``skin * l / 2`` since the last build.
@@ -104,10 +116,18 @@ class DynamicsOptions:
     check_every: int = 20
     record_interval: float = 0.05
     skin: float = 0.5
+    rest_check: bool = True
+    saddle_kick: float = 1e-3
+    max_escapes: int = 4
 
     def __post_init__(self):
         for f in fields(self):
             v = getattr(self, f.name)
+            if f.name in _BOOLS:
+                if not isinstance(v, bool):
+                    raise DynamicsError(f.name, v, "must be True or False")
+                object.__setattr__(self, f.name, bool(v))
+                continue
             if f.name in _INTS:
                 if isinstance(v, bool) or not isinstance(v, numbers.Integral):
                     raise DynamicsError(f.name, v, "must be an integer")

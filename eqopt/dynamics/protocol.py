@@ -23,7 +23,7 @@ from ..loads.registry import LiveMapping, parameters
 from ..scene import Scene
 from ..continuation.sweeps import schedule, scene_at
 from ..progress import progress_bar
-from .model import BeadState, DynamicsResult, _result, _sag, options_and_cap
+from .model import REST_GROWTH_TOL, BeadState, DynamicsResult, _result, _sag, options_and_cap
 from .options import DynamicsError, DynamicsOptions
 
 __all__ = ["load_cycle", "CycleResult", "Level", "motion_character", "CYCLE_PARAMETERS"]
@@ -104,13 +104,16 @@ class Level:
     contacts: int
     max_strain: float
     character: dict = field(default_factory=dict)
+    #: max Re s of the bead model's linearisation at the level's final rest (None: not at rest, or not checked)
+    rest_growth: float | None = None
+    escapes: int = 0
 
     def as_dict(self) -> dict:
         return {"index": self.index, "value": self.value, "direction": self.direction, "settled": self.settled,
                 "hold_time": self.hold_time, "steps": self.steps, "sag": self.sag,
                 "max_velocity": self.max_velocity, "kinetic_energy": self.kinetic_energy,
-                "contacts": self.contacts, "max_strain": self.max_strain,
-                **{f"motion_{k}": v for k, v in self.character.items()}}
+                "contacts": self.contacts, "max_strain": self.max_strain, "rest_growth": self.rest_growth,
+                "escapes": self.escapes, **{f"motion_{k}": v for k, v in self.character.items()}}
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,8 +141,14 @@ class CycleResult:
         lines = [f"load cycle {self.parameter}/g on {self.scene.name}: {len(self.levels)} levels, "
                  f"hold <= {self.hold_time:g}, wall {self.wall_time:.3g} s, {self.run.steps} steps"]
         for lv in self.levels:
-            what = "settled" if lv.settled else f"NOT settled ({lv.character.get('kind')}, " \
-                f"period {lv.character.get('period')})"
+            if lv.settled:
+                what = "settled"
+            elif lv.rest_growth is not None and lv.rest_growth > REST_GROWTH_TOL:
+                what = f"NOT settled (at rest on a saddle, growth rate {lv.rest_growth:.3g})"
+            else:
+                what = f"NOT settled ({lv.character.get('kind')}, period {lv.character.get('period')})"
+            if lv.escapes:
+                what += f", kicked off {lv.escapes} saddle(s)"
             lines.append(f"  {lv.direction:>4} {self.parameter}/g = {lv.value:8.4g}: {what}, sag {lv.sag:.4g}, "
                          f"contacts {lv.contacts}, t {lv.hold_time:.3g}")
         return "\n".join(lines)
@@ -191,7 +200,8 @@ def load_cycle(scene: Scene, parameter: str, values, *, directions: str = "up-do
                           hold_time=state.t - t0, steps=state.steps - n0, nodes=state.nodes(),
                           sag=_sag(state.nodes(), scene.span), max_velocity=state.max_velocity(),
                           kinetic_energy=state.kinetic_energy(), contacts=state.n_contacts,
-                          max_strain=state.max_strain(), character=character)
+                          max_strain=state.max_strain(), character=character,
+                          rest_growth=out["rest_growth"], escapes=len(out["escapes"]))
             levels.append(level)
             if on_level is not None:
                 on_level(level)
