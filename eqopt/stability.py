@@ -34,7 +34,6 @@ left free (they may separate).
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse as sp
 
 from . import tolerances as tol
@@ -86,6 +85,7 @@ def reduced_stiffness(result: Equilibrium) -> tuple[np.ndarray, dict, np.ndarray
 
 
 def _reduced(K: sp.csr_matrix, G: sp.csr_matrix, info: dict) -> tuple[np.ndarray, dict, np.ndarray]:
+    import scipy.linalg as sla   # imported on use (~0.3 s): a convex answer's stability needs no spectrum
     Z = sla.null_space(G.toarray()) if G.shape[0] else np.eye(K.shape[0])
     Kr = Z.T @ K.toarray() @ Z
     return Kr, dict(info, tangent_dimension=int(Z.shape[1])), Z
@@ -140,7 +140,8 @@ def sparse_spectrum(K: sp.csr_matrix, G: sp.csr_matrix, symmetric: bool, vectors
     # the (2, 2) block -eps I: dependent active rows (a grounded node's link and ground rows) leave the KKT
     # matrix singular; with it the solve is the penalty form (K - s + G^T G / eps) x = b, exact to O(eps)
     kkt = sp.bmat([[K - shift * eye, G.T], [G, -SPARSE_PENALTY_RTOL * scale * sp.identity(m)]], format="csc")
-    lu = sp.linalg.splu(kkt)
+    from scipy.sparse.linalg import splu
+    lu = splu(kkt)
 
     def inverse(b):
         return lu.solve(np.concatenate([b, np.zeros(m)]))[:n]

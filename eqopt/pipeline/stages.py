@@ -77,9 +77,9 @@ def verdict_stage(result: Equilibrium, options: SolveOptions, keep_state: bool =
     resolution, continued along the sweep); ``regime`` and ``kinks``
     become the string's (the kinks that persist under refinement), the N-link label stays in
     ``discrete_regime`` / ``discrete_kinks``."""
-    from ..verdict import physical_kink_nodes, verify
     if result.method == "continuum":   # the continuum answer is already about the string (smooth, or not_smooth)
         return result
+    from ..verdict import physical_kink_nodes, verify
     from ..result import Regime, Status
     if result.method == "geometry":    # no state fits the obstacles at all: nothing to judge at another N
         return replace(result, regime=Regime.NONE)

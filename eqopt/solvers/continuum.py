@@ -63,7 +63,7 @@ class ContinuumBackend:
     def solve(self, problem: DiscreteProblem, options: SolveOptions, warm=None,
               contact_pairs: np.ndarray | None = None) -> RawSolution:
         from ..theory.continuum import continuum_equilibrium
-        from ..theory import identify_pair, nonsmooth_range
+        from ..theory.pairs import identify_pair
         from ..theory.roots import critical_length
         t0 = time.perf_counter()
         scene = problem.scene
@@ -78,6 +78,7 @@ class ContinuumBackend:
                                         "touches itself - use a discrete method (method='auto')"))
         pair = identify_pair(scene.load) if scene.y0 == 0.0 and not scene.all_obstacles else None
         if pair is not None and scene.length_ratio > 1.0:
+            from ..theory.ranges import nonsmooth_range   # imported for the paper's pairs only
             exact = nonsmooth_range(pair.kind, scene.length_ratio, exact=True)
             if exact is not None and exact.contains(pair.ratio):
                 # the exact range (eqopt.theory.ranges) decides: no smooth solution for this load ratio

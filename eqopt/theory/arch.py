@@ -33,12 +33,10 @@ from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
-from scipy.optimize import brentq
-
 from scipy.sparse import coo_matrix
-from scipy.sparse.linalg import splu
 
 from . import chebyshev as cheb
+from .bracket import brent_root
 from .collocation import DEGREE, Collocated, Grid
 from .smooth import self_intersects
 
@@ -170,6 +168,7 @@ class ArchFamilyEnd:
 
 def _newton(ell, tau, breaks, a, t, lam):
     """Newton on the half-arm equations at apex tension tau; (a, T, lambda, dz/dtau) or None."""
+    from scipy.sparse.linalg import splu  # imported on use (scipy.sparse.linalg ~0.1 s)
     half = 0.5 * ell
     n = a.shape[1] - 1
     grid = Grid(breaks, n, half)
@@ -244,7 +243,7 @@ def arch_member(ell: float, tau: float, guess: "ArchMember | None" = None):
         a, t = guess.alpha + d * guess.dalpha_dtau, guess.T + d * guess.dT_dtau
         lam = guess.ratio + d * guess.dratio_dtau
     else:
-        phi = brentq(lambda p: math.sin(p) / p - 1.0 / ell, 1e-12, math.pi - 1e-12)
+        phi = brent_root(lambda p: math.sin(p) / p - 1.0 / ell, 1e-12, math.pi - 1e-12)
         radius = ell / (2.0 * phi)
         breaks = np.linspace(0.0, half, 5)
         s = breaks[:-1, None] + cheb.nodes(DEGREE, 1.0)[None, :] * np.diff(breaks)[:, None]
@@ -291,7 +290,7 @@ def pressure_arch_end(length_ratio: float, start: float = ARCH_LAMBDA_START) -> 
     ell = float(length_ratio)
     if not math.isfinite(ell) or ell <= 1.0:
         raise ValueError(f"length_ratio L/x0 must be a finite number > 1, got {length_ratio!r}")
-    phi = brentq(lambda p: math.sin(p) / p - 1.0 / ell, 1e-12, math.pi - 1e-12)
+    phi = brent_root(lambda p: math.sin(p) / p - 1.0 / ell, 1e-12, math.pi - 1e-12)
     tau = start * ell / (2.0 * phi)
     cur = arch_member(ell, tau)
     if cur is None or cur.dratio_dtau <= 0:
@@ -336,7 +335,7 @@ def pressure_arch_end(length_ratio: float, start: float = ARCH_LAMBDA_START) -> 
         return known[tt].dratio_dtau
 
     # lambda is quadratic in tau at the fold: tau to FOLD_TAU_RTOL gives lambda to ~1e-14
-    tau_fold = brentq(slope, b_m.tau, a_m.tau, xtol=FOLD_TAU_RTOL * b_m.tau)
+    tau_fold = brent_root(slope, b_m.tau, a_m.tau, xtol=FOLD_TAU_RTOL * b_m.tau)
     slope(tau_fold)
     fold = known[tau_fold]
     if fold.admissible:  # near the fold the lower branch has larger h/g: the fold ends the range

@@ -27,9 +27,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
-
 from ..loads.base import ClassicalTerm
+from .bracket import BRENT_RTOL, brent_root
 
 #: the kinds of the paper's closed form (the basis g cos a, p cos a |cos a|, w cos a |cos a|, h of f_n): a term
 #: of any other kind, also a registered one, makes the load non-classical here
@@ -129,7 +128,7 @@ def _catenary_z(ratio: float) -> float:
     hi = 1.0
     while f(hi) < 0:
         hi *= 2.0
-    return brentq(f, 1e-12, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+    return brent_root(f, 1e-12, hi, xtol=1e-15, rtol=BRENT_RTOL)
 
 
 class CatenaryCurve:
@@ -167,7 +166,7 @@ class ParabolaCurve:
         hi = 1.0
         while excess(hi) < 0:
             hi *= 2.0
-        self.k = brentq(excess, 1e-14, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+        self.k = brent_root(excess, 1e-14, hi, xtol=1e-15, rtol=BRENT_RTOL)
         self.m, self.x0, self.sigma = m, x0, sigma
         self.u0, self.u1 = m - self.k * x0, m + self.k * x0
         self.H = p / (2.0 * sigma * self.k)
@@ -197,8 +196,8 @@ class ArcCurve:
 
     def __init__(self, length, x0, y0, sigma, h):
         chord = math.hypot(x0, y0)
-        self.phi = brentq(lambda f: math.sin(f) / f - chord / length, 1e-12, math.pi - 1e-15, xtol=1e-15,
-                          rtol=4 * np.finfo(float).eps)
+        self.phi = brent_root(lambda f: math.sin(f) / f - chord / length, 1e-12, math.pi - 1e-15, xtol=1e-15,
+                              rtol=BRENT_RTOL)
         self.R = length / (2.0 * self.phi)
         self.a0 = math.atan2(y0, x0) - sigma * self.phi
         self.sigma, self.T = sigma, sigma * h * self.R

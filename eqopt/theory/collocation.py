@@ -27,7 +27,6 @@ from typing import Callable
 
 import numpy as np
 from scipy.sparse import csc_matrix
-from scipy.sparse.linalg import splu
 
 from . import chebyshev as cheb
 
@@ -194,6 +193,7 @@ class Grid:
 def newton_collocation(fn: LoadFn, ft: LoadFn, length: float, x0: float, y0: float, breaks: np.ndarray,
                        alpha: np.ndarray, tension: np.ndarray, t_scale: float) -> Collocated | None:
     """Newton on the collocation equations on elements ``breaks`` (node values (K, n + 1)), or None."""
+    from scipy.sparse.linalg import splu  # imported on use (scipy.sparse.linalg ~0.1 s)
     kel, m = alpha.shape
     grid = Grid(np.asarray(breaks, dtype=float), m - 1, length)
     size, w = grid.size, grid.w

@@ -16,7 +16,8 @@ A catenary piece between tan a = u_a and u_b advances by c (asinh u_b - asinh u_
 sqrt(1 + u_a^2)) over the arc c (u_b - u_a).  The unknowns (c1, s1, r = L - s2) solve: P1 on the line,
 B reached from P2 (its height above the line, and x0).  On a horizontal line c1 = c2 and the free
 lengths are explicit, s1 = sqrt(h^2 - 2 c h), r = sqrt(d^2 + 2 c d) (d = y0 - h): one equation in c,
-solved by brentq.  On an inclined line the three equations are solved by Newton (scipy ``root``)
+solved by Brent's method (:mod:`eqopt.theory.bracket`).  On an inclined line the three equations are solved by
+Newton (scipy ``root``, imported there)
 from the horizontal solution for the same heights; the height equations are written for the square
 roots of the heights, which stay regular when a support lies on the line.
 
@@ -33,7 +34,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq, root
+
+from .bracket import BRENT_RTOL, brent_root
 
 __all__ = ["GroundedCatenary", "GroundedOutcome", "grounded_catenary", "line_of"]
 
@@ -165,7 +167,7 @@ def _horizontal(length, x0, d1, d2):
         hi *= 2.0
         if hi > 1e300:
             return None
-    c = brentq(span_excess, lo, hi, xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=200)
+    c = brent_root(span_excess, lo, hi, xtol=1e-300, rtol=BRENT_RTOL, maxiter=200)
     s1, r = parts(c)
     if s1 + r > length:
         return None
@@ -187,7 +189,7 @@ def _zero_tension_length(d_low, d_high, m):
         hi = m + 1.0
         while f(hi) < 0.0:
             hi = m + 2.0 * (hi - m)
-        v = brentq(f, m, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+        v = brent_root(f, m, hi, xtol=1e-15, rtol=BRENT_RTOL)
         return c * (v - m), c * (math.asinh(v) - am)
 
     def closure(g):
@@ -196,7 +198,7 @@ def _zero_tension_length(d_low, d_high, m):
     gmax = 1.0 / ct
     if closure(gmax) < 0.0:
         return None
-    g = brentq(closure, 1e-12 * gmax, gmax, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+    g = brent_root(closure, 1e-12 * gmax, gmax, xtol=1e-15, rtol=BRENT_RTOL)
     arc = free_part(g * st * ct)[0]
     return d_low + g + arc, g, arc
 
@@ -257,6 +259,7 @@ def _unit_span(length, y0, h, m) -> GroundedOutcome:
         c, s1, r = start
         return GroundedOutcome("grounded", "resting on the ground line",
                                GroundedCatenary(length, 1.0, h, m, c, c, s1, length - r))
+    from scipy.optimize import root   # the inclined line only (~0.2 s to import: not on the level seabed's path)
     ra, rb = math.sqrt(dA), math.sqrt(dB)
 
     def residual(v):

@@ -5,9 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..loads import Load
-from .ranges import PAIR_KINDS
 
-__all__ = ["LoadPair", "identify_pair"]
+__all__ = ["LoadPair", "identify_pair", "PAIR_KINDS"]
+
+#: The second loads of the paper's pairs (acting against gravity); defined here, not in .ranges, so that
+#: recognising a pair never imports the exact ranges' solvers.
+PAIR_KINDS = ("p", "w", "h")
 
 
 @dataclass(frozen=True)

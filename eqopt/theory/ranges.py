@@ -80,10 +80,10 @@ from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
 
 from .arch import ArchBranchEnd, ArchFamilyEnd, pressure_arch_end
+from .bracket import BRENT_RTOL, brent_root
+from .pairs import PAIR_KINDS
 
 #: The name before the fold / self-intersection split (same type).
 PressureArchEnd = ArchFamilyEnd
@@ -100,8 +100,6 @@ __all__ = [
     "PAIR_KINDS",
 ]
 
-#: The second loads of the paper's pairs (acting against gravity).
-PAIR_KINDS = ("p", "w", "h")
 
 class RangeMethod(str, Enum):
     COROLLARY = "corollary"
@@ -147,7 +145,7 @@ def catenary_parameter(length_ratio: float) -> float:
     hi = 1.0
     while f(hi) < 0:
         hi *= 2.0
-    return brentq(f, 1e-12, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+    return brent_root(f, 1e-12, hi, xtol=1e-15, rtol=BRENT_RTOL)
 
 
 def nonsmooth_range(kind: str, length_ratio: float, exact: bool = False) -> NonsmoothRange:
@@ -205,6 +203,7 @@ def _arch_residual(lam, t_top, ell):
         return u[1]
 
     t_zero.terminal = True
+    from scipy.integrate import solve_ivp  # the tests' independent probe only
     sol = solve_ivp(rhs, (0.0, 0.5 * ell), (0.0, t_top, 0.0, 0.0), method="DOP853", rtol=1e-10, atol=1e-12,
                     events=t_zero)
     if sol.status != 0:

@@ -27,9 +27,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize
 
 from ..loads import Load
+from .bracket import brent_root
 
 __all__ = [
     "ROOT_MERGE_TOL",
@@ -160,6 +160,7 @@ def numeric_roots(load: Load) -> np.ndarray:
     negative value of sign*f_n means two close simple roots (refined by brentq on each
     side), a value below TANGENT_ROOT_TOL * scale a tangential (double) root.
     """
+    from scipy.optimize import minimize_scalar  # only loads without closed-form data (SlopeLoad) come here
     s = load.scale
 
     def f(a):
@@ -171,7 +172,7 @@ def numeric_roots(load: Load) -> np.ndarray:
     vals = np.asarray(load.f_n(grid), dtype=float) / s
     roots = list(grid[vals == 0.0])
     for i in np.flatnonzero(vals[:-1] * vals[1:] < 0.0):
-        roots.append(optimize.brentq(f, grid[i], grid[i + 1], xtol=BRENT_XTOL, rtol=BRENT_RTOL))
+        roots.append(brent_root(f, grid[i], grid[i + 1], xtol=BRENT_XTOL, rtol=BRENT_RTOL))
     av = np.abs(vals)
     same_sign = (vals[:-2] * vals[1:-1] > 0.0) & (vals[1:-1] * vals[2:] > 0.0)
     # a local minimum strictly below at least one neighbour: on a flat stretch (pressure alone: f_n constant)
@@ -181,12 +182,12 @@ def numeric_roots(load: Load) -> np.ndarray:
     for i in np.flatnonzero(local_min) + 1:
         sg = math.copysign(1.0, vals[i])
         lo, hi = grid[i - 1], grid[i + 1]
-        res = optimize.minimize_scalar(lambda a: sg * f(a), bounds=(lo, hi), method="bounded",
+        res = minimize_scalar(lambda a: sg * f(a), bounds=(lo, hi), method="bounded",
                                        options={"xatol": BRENT_XTOL})
         x, v = float(res.x), float(res.fun)
         if v < 0.0:
-            roots += [optimize.brentq(f, lo, x, xtol=BRENT_XTOL, rtol=BRENT_RTOL),
-                      optimize.brentq(f, x, hi, xtol=BRENT_XTOL, rtol=BRENT_RTOL)]
+            roots += [brent_root(f, lo, x, xtol=BRENT_XTOL, rtol=BRENT_RTOL),
+                      brent_root(f, x, hi, xtol=BRENT_XTOL, rtol=BRENT_RTOL)]
         elif v <= TANGENT_ROOT_TOL:
             roots.append(x)
     return _merge_angles(roots)

@@ -13,8 +13,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.optimize import root
 
 __all__ = ["ShootingProblem", "shoot", "SHOOT_RTOL", "BVP_RESIDUAL_TOL"]
 
@@ -59,6 +57,7 @@ class ShootingProblem:
         atol = np.array([SHOOT_ATOL_REL, SHOOT_ATOL_REL * scale, SHOOT_ATOL_REL * self.length,
                          SHOOT_ATOL_REL * self.length])
         span = (0.0, self.length) if s_span is None else s_span
+        from scipy.integrate import solve_ivp  # imported on use: ~0.2 s, off the closed forms' path
         return solve_ivp(self.rhs, span, (alpha0, t0, xy0[0], xy0[1]), method="DOP853",
                          rtol=SHOOT_RTOL, atol=atol, events=(t_zero, spiral), dense_output=dense)
 
@@ -68,6 +67,7 @@ def shoot(problem: ShootingProblem, x0, y0, guess):
 
     Returns (alpha(0), T(0), alpha(L), T(L), residual) or None.
     """
+    from scipy.optimize import root  # imported on use (~0.2 s): the closed forms never shoot
     a0, t0, a1, t1 = guess
     sign0 = 1.0 if t0 > 0 else -1.0
     sign1 = 1.0 if t1 > 0 else -1.0

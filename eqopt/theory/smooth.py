@@ -37,12 +37,10 @@ from enum import Enum
 from typing import Callable
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ..scene import Scene
+from .bracket import brent_root
 from .closed import catenary_curve, closed_form, identify
-from .collocation import TAIL_TOL, Collocated, collocate
-from .shooting import BVP_RESIDUAL_TOL, SHOOT_RTOL, ShootingProblem, shoot
 
 __all__ = ["SolveStatus", "SmoothSolution", "SmoothSolveError", "smooth_solution", "Branch",
            "SHOOT_RTOL", "BVP_RESIDUAL_TOL", "TENSION_FLOOR", "self_intersects"]
@@ -72,6 +70,19 @@ TURNING_MARGIN = 1e-9
 ILL_CONDITIONED = 1e6
 #: Segments per chunk of the self-intersection test (bounding-box pruning between chunks).
 INTERSECT_CHUNK = 32
+
+
+#: names this module re-exported from its engines (loaded on first use: the closed forms need neither)
+_ENGINE_NAMES = {"SHOOT_RTOL": "shooting", "BVP_RESIDUAL_TOL": "shooting", "ShootingProblem": "shooting",
+                 "shoot": "shooting", "TAIL_TOL": "collocation", "Collocated": "collocation",
+                 "collocate": "collocation"}
+
+
+def __getattr__(name: str):
+    if name in _ENGINE_NAMES:
+        import importlib
+        return getattr(importlib.import_module(f"{__package__}.{_ENGINE_NAMES[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 class SolveStatus(str, Enum):
@@ -241,6 +252,7 @@ def _collocation_homotopy(fn, ft, length, x0, y0, start, gamma, t_scale, breaks0
     A step is accepted when Newton converges and the end slopes stay within MAX_BRANCH_JUMP of
     the predicted ones (farther means another branch); otherwise the step is halved.
     """
+    from .collocation import Collocated, collocate
     hist = [(0.0, start)]
     t_done, dt, steps = 0.0, 1.0, 0
     while dt >= MIN_HOMOTOPY_STEP:
@@ -301,6 +313,7 @@ class _DenseCurve:
 
 def _shooting_curve(fn, ft, length, x0, y0, t_scale, guess):
     """Shoot from the end values ``guess``; a _DenseCurve or None."""
+    from .shooting import ShootingProblem, shoot
     fs = lambda a, sig: float(fn(np.array([a]), np.array([sig]))[0])  # noqa: E731
     gs = lambda a, sig: float(ft(np.array([a]), np.array([sig]))[0])  # noqa: E731
     problem = ShootingProblem(fs, gs, length, t_scale)
@@ -350,7 +363,7 @@ def _extremum(curve, s, depth, i, a_chord, sign):
     lo, hi = s[i - 1], s[i + 1]
     if slope(lo) * slope(hi) >= 0.0:
         return float(sign * depth[i])
-    root = brentq(slope, lo, hi, xtol=1e-15 * max(1.0, s[-1]))
+    root = brent_root(slope, lo, hi, xtol=1e-15 * max(1.0, s[-1]))
     xr, yr, _, _ = curve.evaluate(np.array([root]))
     return max(float(sign * (xr[0] * ey - yr[0] * ex)), float(sign * depth[i]))
 
@@ -369,7 +382,7 @@ def _finish(scene, curve, used, steps, method):
     res = max(abs(float(x[-1]) - x0), abs(float(y[-1]) - y0)) / length    # s[-1] is exactly L
     extrema = partial(_sag_and_rise, curve, s, x, y, math.atan2(y0, x0))
     min_t = float(np.min(t))
-    if isinstance(curve, Collocated):
+    if method == "collocation":     # the node values too (a Collocated curve)
         min_t = min(min_t, float(np.min(curve.T)))
     status, message = SolveStatus.SOLVED, "smooth, tension-positive, non-self-intersecting solution"
     if min_t <= TENSION_FLOOR * scene.load.scale * length:
