@@ -38,6 +38,8 @@ BENCHMARKS = {
     "bench_solve": ("single solves per formulation", "a textbook cvxpy chain", True),
     "bench_continuum": ("the continuum route", "MoorPy's catenary(), a discrete N = 100 solve", True),
     "bench_mooring": ("MoorPy's own cases", "MoorPy 1.3 catenary() (optional)", False),
+    "bench_first_call": ("the continuum routes' first call of a process and steady call",
+                         "MoorPy 1.3 catenary() in the same processes (optional)", True),
     "bench_membrane": ("membrane meridians, N = 200", "a string solve of the same N", False),
     "bench_trace": ("pseudo-arclength traces", "a sweep over the same range", True),
     "bench_dynamics": ("the paper's bead model", "solve at the same accuracy", False),

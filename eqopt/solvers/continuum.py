@@ -63,12 +63,16 @@ class ContinuumBackend:
     def solve(self, problem: DiscreteProblem, options: SolveOptions, warm=None,
               contact_pairs: np.ndarray | None = None) -> RawSolution:
         from ..theory.continuum import continuum_equilibrium
-        from ..theory.pairs import identify_pair
-        from ..theory.roots import critical_length
         t0 = time.perf_counter()
         scene = problem.scene
         N = problem.N
-        if scene.load.is_slope_only and scene.length > critical_length(scene.load, scene.span):
+        # gravity alone (any sign) has the critical roots +-pi/2 only, whose stripes are pi wide: no relevant
+        # roots, Theorem 1 never applies (its critical length is infinite) - the mooring lines' case, decided
+        # here without the theory's root machinery
+        theorem = scene.load.is_slope_only and (not scene.load.terms or any(t.kind != "g" for t in scene.load.terms))
+        if theorem:
+            from ..theory.roots import critical_length
+        if theorem and scene.length > critical_length(scene.load, scene.span):
             # the paper's Theorem 1 decides at once: no smooth, non-self-intersecting solution exists
             return RawSolution(np.full((N + 1, 2), np.nan), np.full(N, np.nan), Status.NOT_SMOOTH, "theorem 1",
                                0, time.perf_counter() - t0, "continuum",
@@ -76,7 +80,10 @@ class ContinuumBackend:
                                         f"L = {scene.length:g} exceeds Theorem 1's critical length "
                                         f"{critical_length(scene.load, scene.span):.6g}; the string kinks or "
                                         "touches itself - use a discrete method (method='auto')"))
-        pair = identify_pair(scene.load) if scene.y0 == 0.0 and not scene.all_obstacles else None
+        pair = None
+        if scene.y0 == 0.0 and not scene.all_obstacles:
+            from ..theory.pairs import identify_pair
+            pair = identify_pair(scene.load)
         if pair is not None and scene.length_ratio > 1.0:
             from ..theory.ranges import nonsmooth_range   # imported for the paper's pairs only
             exact = nonsmooth_range(pair.kind, scene.length_ratio, exact=True)

@@ -16,16 +16,14 @@ with the reason, before any solve (:func:`continuum_scope` says which scenes are
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Callable
+from typing import Callable
 
 import numpy as np
 
 from ..scene import Scene
 from .closed import identify
+from .grounded import GroundedCatenary, grounded_catenary, line_of
 from .smooth import SmoothSolution, SolveStatus, smooth_solution
-
-if TYPE_CHECKING:
-    from .grounded import GroundedCatenary
 
 __all__ = ["ContinuumEquilibrium", "continuum_equilibrium", "continuum_scope"]
 
@@ -62,15 +60,28 @@ def continuum_scope(scene: Scene) -> str | None:
     return _scope(scene)[0]
 
 
+#: the last scene _scope answered and its answer: solve(method="continuum") asks twice for the same (immutable)
+#: scene, once to accept it (the back-end's ``applicable``) and once to solve it (identify probes the load)
+_LAST_SCOPE: list = [None, None]
+
+
 def _scope(scene: Scene):
     """(continuum_scope's answer, the load's classical coefficients when a ground line is covered)."""
+    last, answer = _LAST_SCOPE
+    if last is scene:
+        return answer
+    answer = _scope_of(scene)
+    _LAST_SCOPE[:] = [scene, answer]
+    return answer
+
+
+def _scope_of(scene: Scene):
     obstacles = scene.all_obstacles
     if any(getattr(t, "positional", False) for t in scene.load.terms):
         return ("a load term depends on where the string lies (snow shadowing or drift), which the continuum "
                 "equations f_n(alpha, s) cannot express"), None
     if not obstacles:
         return None, None
-    from .grounded import line_of   # a free string (the common case) never loads the grounded closed form
     if len(obstacles) > 1 or line_of(obstacles[0]) is None:
         return ("the continuum method handles a free string, or a catenary above one ground line (a half-plane "
                 "whose admissible side is above it); this scene has "
@@ -97,7 +108,6 @@ def continuum_equilibrium(scene: Scene, samples: int | None = None, *, branch: s
     at = np.concatenate([s, 0.5 * (s[:-1] + s[1:])])      # the samples and the link midpoints, evaluated at once
     clear = False
     if scene.all_obstacles:
-        from .grounded import grounded_catenary, line_of
         h, m = line_of(scene.all_obstacles[0])
         out = grounded_catenary(scene.length, scene.span, coeffs.g, h, m)
         if out.curve is not None:
