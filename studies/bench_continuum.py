@@ -21,7 +21,10 @@
    point refined from scratch (``warm=False``); the ratios to the plain sweep, the N reached and, for the
    catenary, the largest true error against the closed form.
 
-Writes studies/output/bench_continuum.md and .png.  Run: ``python studies/bench_continuum.py``
+The first call of a process (imports included) against MoorPy's is measured in fresh processes by
+``studies/bench_first_call.py``; this script times steady calls in one process.
+
+Writes studies/output/bench_continuum.md, .json and .png.  Run: ``python studies/bench_continuum.py``
 (``--quick``: fewer repeats).  Times on the shared machine vary; the ratios are measured in the same
 run and are what the targets are about.
 """
@@ -269,6 +272,9 @@ def main(argv=None) -> int:
     mooring = mooring_rows(repeats)
     rtol = rtol_rows(repeats)
     write_markdown(out / "bench_continuum.md", smooth, mooring, repeats, rtol)
+    import json
+    (out / "bench_continuum.json").write_text(json.dumps({"repeats": repeats, "smooth": smooth, "mooring": mooring,
+                                                          "rtol": rtol}, indent=1, default=str) + "\n")
     plot(out / "bench_continuum.png", smooth, mooring)
     print(f"wrote {out / 'bench_continuum.md'} and .png")
     return 0

@@ -94,6 +94,11 @@ def load_eqopt():
     elif route == "solve":
         out["eqopt_forces"] = [float(v) for v in (*r.reactions.left, *r.reactions.right)]
         out["status"] = r.status.value
+    else:   # the line's forces on its ends from the end states: T t at A, -T t at B (MoorPy's signs)
+        import math
+        (a0, an), (t0, tn) = (r.node_state[0][[0, -1]], r.node_state[1][[0, -1]])
+        out["eqopt_forces"] = [t0 * math.cos(a0), t0 * math.sin(a0), -tn * math.cos(an), -tn * math.sin(an)]
+        out["status"] = r.status.value
     return call
 
 def load_moorpy():
