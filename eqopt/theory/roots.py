@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..loads import Load
-from .bracket import brent_root
+from .bracket import BRENT_RTOL as BRACKET_RTOL, brent_root
 
 __all__ = [
     "ROOT_MERGE_TOL",
@@ -58,7 +58,7 @@ NUMERIC_SAMPLES = 4096
 #: brentq / bounded-minimiser tolerances of the numeric root finder (absolute in radians,
 #: relative): at machine precision, simple roots then agree with closed forms to ~1e-15
 BRENT_XTOL = 1e-15
-BRENT_RTOL = 4.0 * np.finfo(float).eps
+BRENT_RTOL = BRACKET_RTOL    # 4 eps, eqopt.theory.bracket's (the smallest that means anything)
 #: a local minimum of |f_n| / load.scale below this is a tangential (double) root; the
 #: minimiser locates a double root only to ~sqrt(eps) ~ 1e-8 in alpha (f_n is flat there),
 #: where |f_n| / scale is ~1e-16, so this keeps far from rejecting it while a genuine
