@@ -60,8 +60,22 @@ def continuum_scope(scene: Scene) -> str | None:
     return _scope(scene)[0]
 
 
+#: the last scene _scope answered and its answer: solve(method="continuum") asks twice for the same (immutable)
+#: scene, once to accept it (the back-end's ``applicable``) and once to solve it (identify probes the load)
+_LAST_SCOPE: list = [None, None]
+
+
 def _scope(scene: Scene):
     """(continuum_scope's answer, the load's classical coefficients when a ground line is covered)."""
+    last, answer = _LAST_SCOPE
+    if last is scene:
+        return answer
+    answer = _scope_of(scene)
+    _LAST_SCOPE[:] = [scene, answer]
+    return answer
+
+
+def _scope_of(scene: Scene):
     obstacles = scene.all_obstacles
     if any(getattr(t, "positional", False) for t in scene.load.terms):
         return ("a load term depends on where the string lies (snow shadowing or drift), which the continuum "
