@@ -36,6 +36,7 @@ from scipy.spatial import cKDTree
 from ..discrete import LoadModel
 from ..scene import Scene
 from .options import DynamicsError, DynamicsOptions
+from .spectrum import linearise_state
 
 __all__ = ["simulate", "DynamicsResult", "BeadState", "initial_arc", "load_scale"]
 
@@ -390,9 +391,8 @@ class BeadState:
     def _rest_growth(self):
         """(max Re s, the bead equilibrium, its growing mode) of the bead model linearised at its equilibrium
         near the current state; None when Newton finds no bead equilibrium there (the beads creep)."""
-        from .linear import bead_linearisation
         try:
-            lin, eq = bead_linearisation(self.scene, self.nodes(), self.opt)
+            lin, eq = linearise_state(self, self.opt.damping)
         except RuntimeError:
             self.last_rest_growth = None
             return None
@@ -400,7 +400,7 @@ class BeadState:
         self.last_rest_growth = growth
         nu = lin.nu
         fastest = int(np.argmax((-0.5 * lin.damping + np.sqrt(0.25 * lin.damping ** 2 - nu + 0j)).real))
-        return growth, eq / self.x0, lin.mode(fastest).real
+        return growth, eq, lin.mode(fastest).real
 
     def _kick(self, rest: np.ndarray, mode: np.ndarray) -> None:
         """Place the beads, at rest, at ``rest`` displaced by ``saddle_kick`` along ``mode``.  The sign makes
