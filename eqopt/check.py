@@ -6,8 +6,10 @@ balance, inextensibility (or, with a finite ``Scene.ea``, the elastic law
 ``T = EA max(0, |d|/l - 1)``), complementarity, the tension sign, obstacle
 penetration and self-intersection, and the rows of the scene's user row kinds
 (:mod:`eqopt.constraints.rows`: their forces in the balance, their sign,
-feasibility and complementarity, and the kind's own ``check_state``).  A result
-that fails this check is never reported as SOLVED.
+feasibility and complementarity, and the kind's own ``check_state``), and the
+force balance of every free point (``Scene.points``: its own load, from its kind's
+energy by AD, plus the forces of the rows on it).  A result that fails this check is
+never reported as SOLVED.
 """
 
 from __future__ import annotations
@@ -16,12 +18,13 @@ import numpy as np
 
 from . import tolerances as tol
 from .discrete import LoadModel
+from .constraints.points import point_loads
 from .constraints.rows import user_row_measures
 from .geometry import contact_depth, crossing_link_pairs
 from .result import Contact, ObstacleContact, Residuals
 from .scene import Scene
 
-__all__ = ["check_equilibrium", "check_limits", "force_residual", "link_measures"]
+__all__ = ["check_equilibrium", "check_limits", "force_residual", "link_measures", "user_row_forces"]
 
 
 def force_residual(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
@@ -84,18 +87,38 @@ def check_limits(scene: Scene, nodes: np.ndarray, t_ref: float) -> tuple[float, 
     return max(tol.CHECK_FORCE_RTOL, force_floor), stretch, compl
 
 
+def user_row_forces(scene: Scene, nodes: np.ndarray, points, row_forces, t_ref: float):
+    """The user rows' forces ``lambda grad g`` on the nodes and the free points (N+1+P, 2), and per block the
+    measures of :func:`~eqopt.constraints.rows.user_row_measures` (physical units)."""
+    N, P = scene.segments, len(scene.points)
+    pos = np.vstack([nodes, np.asarray(points, dtype=float).reshape(P, 2)])
+    F = np.zeros_like(pos)
+    measures = []
+    for q, rows in enumerate(scene.constraints):
+        lam = np.zeros(len(rows.nodes(N)))
+        for rf in row_forces:
+            if rf.constraint == q:
+                lam[rf.row] += rf.force
+        Fq, *rest = user_row_measures(rows, pos, lam, scene.link_length, t_ref, P)
+        F += Fq
+        measures.append(rest)
+    return F, measures
+
+
 def check_equilibrium(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
                       contacts: tuple[Contact, ...] = (), obstacle_contacts: tuple[ObstacleContact, ...] = (),
-                      row_forces=()) -> Residuals:
+                      row_forces=(), points=None) -> Residuals:
     """Measure how well a reported state satisfies the discrete equilibrium conditions.
 
     ``row_forces``: the :class:`~eqopt.result.RowForce` multipliers of the scene's user rows (rows not
-    listed have none)."""
+    listed have none); ``points``: the positions (P, 2) of the scene's free points (``Scene.points``)."""
     r = np.asarray(nodes, dtype=float)
     T = np.asarray(tension, dtype=float)
-    N = scene.segments
+    N, P = scene.segments, len(scene.points)
+    z = np.asarray(points if points is not None else np.full((P, 2), np.nan), dtype=float)
     failures = []
-    if r.shape != (N + 1, 2) or T.shape != (N,) or not (np.all(np.isfinite(r)) and np.all(np.isfinite(T))):
+    if r.shape != (N + 1, 2) or T.shape != (N,) or z.shape != (P, 2) \
+            or not (np.all(np.isfinite(r)) and np.all(np.isfinite(T)) and np.all(np.isfinite(z))):
         return Residuals(np.inf, np.inf, np.inf, np.inf, np.inf, 0, False, ("shape or non-finite values",))
     l = scene.link_length
     model = LoadModel.from_load(scene.load, scene.length, N)
@@ -105,18 +128,20 @@ def check_equilibrium(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
     load_ref = max(model.nodal_scale, 1e-300)
     t_ref = max(float(np.max(np.abs(T))), load_ref)
     rows_depth, rows_compl = 0.0, 0.0
-    for q, rows in enumerate(scene.constraints):
-        lam = np.zeros(len(rows.nodes(N)))
-        for rf in row_forces:
-            if rf.constraint == q:
-                lam[rf.row] += rf.force
-        F, depth, c, negative, own = user_row_measures(rows, r, lam, l, t_ref)
-        R[1:-1] += F[1:-1]        # the support rows are reactions
+    F, measures = user_row_forces(scene, r, z, row_forces, t_ref)
+    R[1:-1] += F[1:N]             # the support rows are reactions
+    point_force = 0.0
+    if P:   # each free point's balance: its own load plus the rows' forces, relative to its load or a nodal load
+        own, _ = point_loads(scene.points, z)
+        Rz = own + F[N + 1:]
+        ref = np.maximum(np.hypot(own[:, 0], own[:, 1]), load_ref)
+        point_force = float(np.max(np.hypot(Rz[:, 0], Rz[:, 1]) / ref))
+    for q, (rows, (depth, c, negative, own_failures)) in enumerate(zip(scene.constraints, measures)):
         rows_depth, rows_compl = max(rows_depth, depth), max(rows_compl, c)
         if not negative <= tol.CHECK_TENSION_RTOL:
             failures.append(f"negative multiplier of constraints[{q}] ({rows.kind}: {rows.multiplier}) "
                             f"{-negative:.2e}")
-        failures += [f"constraints[{q}] ({rows.kind}): {text}" for text in own]
+        failures += [f"constraints[{q}] ({rows.kind}): {text}" for text in own_failures]
         if not depth <= tol.CHECK_PENETRATION_RTOL:
             failures.append(f"constraints[{q}] ({rows.kind}) violated by {depth:.2e} l")
     force = float(np.max(np.hypot(R[:, 0], R[:, 1])) / load_ref)
@@ -141,6 +166,8 @@ def check_equilibrium(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
     lim_force, lim_stretch, lim_compl = check_limits(scene, r, t_ref)
     if not force <= lim_force:
         failures.append(f"force balance {force:.2e} > {lim_force:.3g}")
+    if not point_force <= lim_force:
+        failures.append(f"force balance at the free points {point_force:.2e} > {lim_force:.3g}")
     if not stretch <= lim_stretch:
         failures.append(f"stretch {stretch:.2e} > {lim_stretch:.3g}")
     if not compression <= tol.CHECK_TENSION_RTOL:
@@ -162,5 +189,6 @@ def check_equilibrium(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
         if oc.force < -tol.CHECK_TENSION_RTOL * t_ref:
             failures.append(f"adhesive obstacle force at node {oc.node}")
             break
-    return Residuals(force, stretch, compression, compl, pen, crossings, not failures, tuple(failures), closest)
+    return Residuals(force, stretch, compression, compl, pen, crossings, not failures, tuple(failures), closest,
+                     point_force)
 

@@ -19,7 +19,7 @@ from .evidence import Evidence
 from .warm import WarmState
 
 __all__ = [
-    "Status", "Regime", "Residuals", "Contact", "ObstacleContact", "RowForce", "SolverStats", "Stability",
+    "Status", "Regime", "Residuals", "Contact", "ObstacleContact", "RowForce", "PointState", "SolverStats", "Stability",
     "StabilityVerdict", "RegimeEvidence", "KinkDetail", "Equilibrium", "SolveError",
 ]
 
@@ -100,6 +100,8 @@ class Residuals:
     failures: tuple[str, ...] = ()
     #: under self-contact: how far (units l) the closest non-adjacent node pair lies inside the contact distance
     self_contact: float = 0.0
+    #: free points (Scene.points): the largest force imbalance at a point / max(its own load, the nodal load)
+    points: float = 0.0
 
     def as_dict(self) -> dict[str, object]:
         return {"force": self.force, "stretch": self.stretch, "compression": self.compression,
@@ -138,6 +140,18 @@ class RowForce:
     row: int
     nodes: tuple[int, ...]
     force: float
+
+
+@dataclass(frozen=True)
+class PointState:
+    """Free point ``point`` of ``scene.points`` in a state: its ``position``, its own ``load`` (``-grad E``, the
+    kind's ``load``) and ``force``, the sum of the forces of the rows on it (``lambda grad_z g``); at an
+    equilibrium ``load + force = 0``."""
+
+    point: int
+    position: tuple[float, float]
+    load: tuple[float, float]
+    force: tuple[float, float]
 
 
 @dataclass(frozen=True)
@@ -262,6 +276,8 @@ class Equilibrium:
     obstacle_contacts: tuple[ObstacleContact, ...] = ()
     #: multipliers of the scene's user constraint rows (``Scene.constraints``), active rows only
     row_forces: tuple[RowForce, ...] = ()
+    #: the solved free points (``Scene.points``, extra unknowns): position, own load, forces of the rows on them
+    points: tuple[PointState, ...] = ()
     stability: Stability | None = None
     message: str = ""
     evidence: Evidence = field(default_factory=Evidence)

@@ -22,6 +22,7 @@ import numpy as np
 
 from .constraints.obstacles import (OBSTACLE_KINDS as _OBSTACLE_KINDS, Disk, Ground, HalfPlane, Obstacle,
                                     check_ground, check_obstacle, obstacle_keys)
+from .constraints.points import check_points
 from .constraints.rows import check_constraints
 from .constraints.validation import SceneError, items as _items, point as _point, real as _real
 from .loads import Load
@@ -84,6 +85,10 @@ class Scene:
     constraints : sequence of ConstraintRows (or one of them)
         Further constraint rows of user row kinds (:mod:`eqopt.constraints.rows`, registered with
         :func:`~eqopt.constraints.register_row_kind`), e.g. a bound on the sag.
+    points : sequence of FreePoint (or one of them)
+        Extra unknowns: free points with their own loads (:mod:`eqopt.constraints.points`, e.g.
+        :class:`~eqopt.constraints.PointMass`), tied to the string by constraint rows that refer to
+        point ``m`` as node ``N + 1 + m`` (:func:`~eqopt.constraints.point_node`).
     self_contact : bool
         Enforce non-penetration of the string with itself.  It is added lazily,
         only for pairs of links that come close, so it costs nothing where no
@@ -94,14 +99,14 @@ class Scene:
     """
 
     __slots__ = ("length", "span", "load", "segments", "ground", "obstacles", "self_contact", "name", "ea",
-                 "constraints")
+                 "constraints", "points")
 
     def __init__(self, length, span=(1.0, 0.0), load=None, *, segments=100, ground=None, obstacles=(),
-                 self_contact=True, name="scene", ea=None, constraints=(), **unknown):
+                 self_contact=True, name="scene", ea=None, constraints=(), points=(), **unknown):
         if unknown:
             key = sorted(unknown)[0]
             raise SceneError(key, unknown[key], "unknown scene option; known options are "
-                             "length, span, load, segments, ground, obstacles, self_contact, name, ea, constraints")
+                             "length, span, load, segments, ground, obstacles, self_contact, name, ea, constraints, points")
         length = _real("length", length)
         x0, y0 = _point("span", span)
         if x0 <= 0.0:
@@ -153,7 +158,8 @@ class Scene:
                            "must be an obstacle or a list of obstacles such as [Disk((0.5, -0.3), 0.1)]")
         for i, ob in enumerate(obstacles):
             check_obstacle(f"obstacles[{i}]", ob)
-        constraints = check_constraints(constraints, segments)
+        points = check_points(points)
+        constraints = check_constraints(constraints, segments, len(points))
         if not isinstance(self_contact, bool):
             raise SceneError("self_contact", self_contact, "must be true or false")
         if not isinstance(name, str):
@@ -166,7 +172,8 @@ class Scene:
                 raise SceneError(label, ob, "a support lies inside the obstacle; the string cannot start there")
         for slot, value in (("length", length), ("span", (x0, y0)), ("load", load), ("segments", segments),
                             ("ground", ground), ("obstacles", obstacles), ("self_contact", self_contact),
-                            ("name", name), ("ea", ea), ("constraints", constraints)):
+                            ("name", name), ("ea", ea), ("constraints", constraints),
+                            ("points", points)):
             object.__setattr__(self, slot, value)
 
     # ---- immutability --------------------------------------------------
@@ -209,6 +216,8 @@ class Scene:
             extra += f", ea={self.ea:g}"
         if self.constraints:
             extra += f", constraints={self.constraints}"
+        if self.points:
+            extra += f", points={self.points}"
         return (f"Scene(length={self.length:g}, span=({self.x0:g}, {self.y0:g}), load={self.load!r}, "
                 f"segments={self.segments}, self_contact={self.self_contact}{extra})")
 
@@ -264,9 +273,10 @@ class Scene:
             obs.append(ob.mirrored(self.x0, self.y0))
         ground = self.ground.mirrored(self.x0, self.y0) if self.ground is not None else None
         rows = [c.mirrored(self.x0, self.y0, self.segments) for c in self.constraints]
+        points = [p.mirrored(self.x0, self.y0) for p in self.points]
         return Scene(self.length, (self.x0, -self.y0), load, segments=self.segments, ground=ground,
                      obstacles=obs, self_contact=self.self_contact, name=self.name + " (mirrored)", ea=self.ea,
-                     constraints=rows)
+                     constraints=rows, points=points)
 
     def scaled(self, length_factor: float, load_factor: float = 1.0) -> "Scene":
         """The same problem in other units: lengths times ``length_factor``, loads times ``load_factor``."""
@@ -279,7 +289,8 @@ class Scene:
         return Scene(a * self.length, (a * self.x0, a * self.y0), b * self.load, segments=self.segments,
                      ground=ground, obstacles=obs, self_contact=self.self_contact, name=self.name,
                      ea=None if self.ea is None else a * b * self.ea,   # a force: load per length x length
-                     constraints=[c.scaled(a) for c in self.constraints])
+                     constraints=[c.scaled(a) for c in self.constraints],
+                     points=[p.scaled(a, a * b) for p in self.points])    # a point's force: load x length
 
     # ---- TOML ----------------------------------------------------------
     @classmethod
@@ -381,6 +392,8 @@ class Scene:
             out["ea"] = self.ea
         if self.constraints:
             raise SceneError("constraints", self.constraints, "user row kinds cannot be written to a scene file")
+        if self.points:
+            raise SceneError("points", self.points, "free points cannot be written to a scene file")
         return out
 
     def to_toml(self, path=None) -> str:

@@ -205,7 +205,7 @@ def default_stability(result: Equilibrium, requested: bool | None) -> Stability 
                              "constraints convex: the minimum is global")
         if result.scene.segments > STABILITY_AUTO_MAX_SEGMENTS:
             return None
-    if result.scene.constraints or result.scene.ea is not None:
+    if result.scene.constraints or result.scene.points or result.scene.ea is not None:
         return None   # the reduced stiffness has rows for inextensible links, obstacles and pairs only
     return assess_stability(result)
 

@@ -19,6 +19,7 @@ lam_obs            nlp             IPOPT multipliers of the obstacle rows
 active             equations       the active rows of the constraint set (M,)
 multipliers        equations       the multipliers of the constraint set (M,)
 non_crossing       contact loop    the state is known not to cross itself (skips a test)
+points             nlp             the positions (P, 2) of the free points (Scene.points)
 barrier            descent         "cold": restart IPOPT from its default barrier (a perturbed state)
 =================  ==============  ===============================================================
 
@@ -36,7 +37,7 @@ import numpy as np
 __all__ = ["WarmState"]
 
 _ARRAY_FIELDS = ("nodes", "tension", "x", "lam_links", "lam_g", "contact_pairs", "lam_pairs", "lam_obs", "active",
-                 "multipliers")
+                 "multipliers", "points")
 _PLAIN_FIELDS = ("method", "obstacle_kinds", "non_crossing", "barrier")
 
 
@@ -58,6 +59,7 @@ class WarmState:
     multipliers: np.ndarray | None = None
     non_crossing: bool = False
     barrier: str = "warm"
+    points: np.ndarray | None = None
 
     def replace(self, **changes) -> "WarmState":
         return replace(self, **changes)

@@ -89,6 +89,10 @@ class ConstraintSet:
     def build(problem, contact_pairs: np.ndarray | None = None) -> "ConstraintSet":
         """The constraint set of a :class:`~eqopt.solvers.base.DiscreteProblem` and the given pairs."""
         N = problem.N
+        if getattr(problem, "points", ()):
+            # its gradient and Hessian forms are in the string's interior coordinates only
+            raise ValueError("the constraint set has no form for free points (Scene.points): only the NLP and the "
+                             "independent check take them")
         D = tol.CONTACT_DISTANCE * problem.l
         kinds, a, b = [np.full(N, RowKind.LINK)], [np.arange(N)], [np.zeros(N, dtype=int)]
         blocks, at = [(0, N, LinkBlock(problem.l))], N
@@ -107,7 +111,7 @@ class ConstraintSet:
             blocks.append((at, at + len(pairs), PairBlock(D)))
             at += len(pairs)
         for rows in getattr(problem, "rows", ()):
-            blk = UserBlock(rows, N)
+            blk = UserBlock(rows, N, len(getattr(problem, "points", ())))
             kinds.append(np.full(len(blk.a), RowKind.USER))
             a.append(blk.a)
             b.append(blk.b)

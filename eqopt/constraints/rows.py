@@ -310,37 +310,41 @@ def register_row_kind(cls: type) -> type:
     return cls
 
 
-def check_constraints(constraints, N: int) -> tuple:
+def check_constraints(constraints, N: int, n_points: int = 0) -> tuple:
     """The scene's ``constraints`` as a tuple of user rows, or a SceneError naming the entry (also for rows
-    whose nodes do not exist at the scene's N links)."""
+    whose nodes do not exist at the scene's N links and ``n_points`` free points)."""
     constraints = items("constraints", constraints, ConstraintRows,
                         "must be a list of user row kinds (eqopt.constraints.ConstraintRows)")
     for i, c in enumerate(constraints):
         if not isinstance(c, ConstraintRows) or ROW_KINDS.get(c.kind) is not type(c):
             raise SceneError(f"constraints[{i}]", c, "must be an instance of a row kind registered with "
                                                     "eqopt.constraints.register_row_kind")
-        UserBlock(c, N)
+        UserBlock(c, N, n_points)
     return constraints
 
 
 class UserBlock:
-    """The rows of one user row kind on a problem of N links: the kind and its nodes (M, arity)."""
+    """The rows of one user row kind on a problem of N links: the kind and its nodes (M, arity).  Indices
+    ``N + 1 + m`` are the problem's free points (:mod:`.points`, ``n_points`` of them)."""
 
-    def __init__(self, rows: ConstraintRows, N: int):
+    def __init__(self, rows: ConstraintRows, N: int, n_points: int = 0):
         nodes = np.asarray(rows.nodes(N), dtype=int).reshape(-1, rows.arity)
-        if nodes.size and (nodes.min() < 0 or nodes.max() > N):
-            raise SceneError(f"constraints ({rows.kind}).nodes", nodes.tolist(), f"node indices must lie in 0..{N}")
+        top = N + n_points
+        if nodes.size and (nodes.min() < 0 or nodes.max() > top):
+            where = f"0..{N}" + (f" (the string) or {N + 1}..{top} (the free points)" if n_points else "")
+            raise SceneError(f"constraints ({rows.kind}).nodes", nodes.tolist(), f"node indices must lie in {where}")
         self.rows, self.nodes = rows, nodes
         self.a = nodes[:, 0]
         self.b = nodes[:, 1] if rows.arity == 2 else np.full(len(nodes), -1)
 
 
-def user_row_measures(rows: ConstraintRows, nodes: np.ndarray, lam: np.ndarray, l: float, t_ref: float):
-    """The independent check's numbers of one user block at a state (physical units): nodal forces
-    ``lambda grad g`` (N+1, 2), the deepest violation ``-min g / l``, the complementarity
-    ``max lambda g^+ / (t_ref l)``, the most negative multiplier ``-min lambda / t_ref``, and the kind's
-    own failures."""
-    blk = UserBlock(rows, nodes.shape[0] - 1)
+def user_row_measures(rows: ConstraintRows, nodes: np.ndarray, lam: np.ndarray, l: float, t_ref: float,
+                      n_points: int = 0):
+    """The independent check's numbers of one user block at a state (physical units; ``nodes`` the N+1 nodes
+    followed by the ``n_points`` free points): forces ``lambda grad g`` (N+1+P, 2), the deepest violation
+    ``-min g / l``, the complementarity ``max lambda g^+ / (t_ref l)``, the most negative multiplier
+    ``-min lambda / t_ref``, and the kind's own failures."""
+    blk = UserBlock(rows, nodes.shape[0] - 1 - n_points, n_points)
     g, vA, vB, _ = rows.terms(nodes, blk.a, blk.b)
     F = np.zeros_like(nodes)
     np.add.at(F, blk.a, lam[:, None] * vA)

@@ -22,7 +22,7 @@ from ..check import check_equilibrium, force_residual, link_measures
 from ..options import SolveOptions
 from ..regime import classify, detect_kinks
 from ..constraints.rows import UserBlock
-from ..result import Contact, Equilibrium, ObstacleContact, RowForce, SolverStats, Status
+from ..result import Contact, Equilibrium, ObstacleContact, PointState, RowForce, SolverStats, Status
 from ..scene import Scene
 from ..solvers import REGISTRY, get_backend
 from ..solvers.base import DiscreteProblem, RawSolution
@@ -110,7 +110,8 @@ def _solve_discrete(scene: Scene, options: SolveOptions, warm_start: Equilibrium
     # ~1e-13) gains nothing from the Newton steps; one that merely passes the check may (an
     # interior-point gap of 1e-9 at a tangential touchdown still moves nodes by ~1e-5).
     discrete = name != "continuum"  # the continuum answer has no lumped model to polish
-    if discrete and options.polish and raw.status in (Status.SOLVED, Status.INACCURATE) \
+    # the Newton core has no form for free points (Scene.points): their NLP answer stands as it is
+    if discrete and options.polish and not problem.points and raw.status in (Status.SOLVED, Status.INACCURATE) \
             and not _at_newton_accuracy(problem, raw):
         from ..solvers.newton import polish as newton_polish
         raw = newton_polish(problem, raw, options)
@@ -129,7 +130,8 @@ def _solve_discrete(scene: Scene, options: SolveOptions, warm_start: Equilibrium
         # the NLP, which honours the pairs, solves the scene
         result = _re_solved(scene, options, "nlp", result, "the SOCP answer brought non-adjacent nodes closer "
                             "than the self-contact distance; re-solved with self-contact, which needs the NLP")
-    if method == "auto" and name == "nlp" and result.status in (Status.INACCURATE, Status.CHECK_FAILED):
+    if method == "auto" and name == "nlp" and result.status in (Status.INACCURATE, Status.CHECK_FAILED) \
+            and get_backend("equations").applicable(problem) is None:
         # e.g. a nearly taut string (L/x0 = 1 + 1e-8): IPOPT's interior point cannot resolve a slack of
         # 1e-8 and the polish cannot repair its state; the equations back-end (Newton from the shooting
         # and strand starts) is exact for every load
@@ -163,8 +165,10 @@ def _warm_data(warm_start: Equilibrium | None, problem: DiscreteProblem, method:
                          f"{warm_start.status.value!r}); pass a solved result or None")
     data = warm_start.warm if warm_start.warm.method == method else WarmState()
     # primal and tension are always usable, rescaled to this problem's units
+    points = np.array([p.position for p in warm_start.points], dtype=float).reshape(-1, 2) / problem.length_unit
     return data.replace(nodes=warm_start.nodes / problem.length_unit,
-                        tension=warm_start.tension / problem.tension_unit)
+                        tension=warm_start.tension / problem.tension_unit,
+                        points=points if len(points) == len(problem.points) and len(points) else None)
 
 
 def assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: str,
@@ -183,9 +187,13 @@ def assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: st
         u = nodes[i] - nodes[j]
         n = float(np.hypot(*u))
         contacts.append(Contact(i, j, float(f) * Tu, tuple(u / n) if n > 0 else (0.0, 0.0)))
+    P = len(problem.points)
     row_forces = tuple(RowForce(int(q), int(i), tuple(int(n) for n in UserBlock(scene.constraints[int(q)],
-                                                                                  problem.N).nodes[int(i)]),
+                                                                                  problem.N, P).nodes[int(i)]),
                                 float(f) * Tu) for q, i, f in np.asarray(raw.row_forces).reshape(-1, 3))
+    points = np.asarray(raw.points, dtype=float).reshape(-1, 2) * Lu
+    if points.shape != (P, 2):   # a back-end that gave none (a refusal, a geometry verdict): not known
+        points = np.full((P, 2), np.nan)
     obstacle_contacts = []
     obstacles = scene.all_obstacles
     forces = np.asarray(raw.obstacle_forces, dtype=float).reshape(-1, 3)
@@ -204,7 +212,8 @@ def assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: st
                                                     + "; ".join(residuals.failures))
         kinks = np.zeros(0, dtype=int)  # a smooth solution has no kinks
     else:
-        residuals = check_equilibrium(scene, nodes, tension, tuple(contacts), tuple(obstacle_contacts), row_forces)
+        residuals = check_equilibrium(scene, nodes, tension, tuple(contacts), tuple(obstacle_contacts), row_forces,
+                                      points)
         if status in (Status.SOLVED, Status.INACCURATE) and not residuals.ok:
             status, message = _grade_failed_check(residuals)
         kinks = detect_kinks(scene, nodes, tension) if status.ok else np.zeros(0, dtype=int)
@@ -220,8 +229,21 @@ def assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: st
                        method_reason=reason, stats=stats, residuals=residuals, energy=energy, kinks=kinks,
                        regime=regime, regime_evidence=evidence, contacts=tuple(contacts),
                        obstacle_contacts=tuple(obstacle_contacts), row_forces=row_forces,
-                       message=message or status.advice,
+                       points=point_states(scene, nodes, points, row_forces), message=message or status.advice,
                        evidence=raw.evidence, warm=warm)
+
+
+def point_states(scene: Scene, nodes: np.ndarray, points: np.ndarray, row_forces) -> tuple:
+    """The readout of the free points: position, own load and the rows' forces on each (physical units)."""
+    if not len(points):
+        return ()
+    from ..check import user_row_forces
+    from ..constraints.points import point_loads
+    F, _ = user_row_forces(scene, nodes, np.nan_to_num(points), row_forces, 1.0)   # (the measures are unused)
+    own, _ = point_loads(scene.points, np.nan_to_num(points))
+    N = scene.segments
+    return tuple(PointState(m, tuple(points[m].tolist()), tuple(own[m].tolist()), tuple(F[N + 1 + m].tolist()))
+                 for m in range(len(points)))
 
 
 def _at_newton_accuracy(problem: DiscreteProblem, raw: RawSolution) -> bool:

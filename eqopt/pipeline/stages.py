@@ -100,7 +100,7 @@ def _honours(state: Equilibrium, scene: Scene) -> bool:
     """Whether ``state`` passes the independent check as a state of ``scene`` (every constraint it asks for)."""
     from ..check import check_equilibrium
     return check_equilibrium(scene, state.nodes, state.tension, state.contacts, state.obstacle_contacts,
-                             state.row_forces).ok
+                             state.row_forces, [p.position for p in state.points]).ok
 
 
 def _descend(result: Equilibrium, options: SolveOptions) -> Equilibrium:

@@ -40,6 +40,7 @@ class DiscreteProblem:
     obstacles: tuple              # scaled Obstacle objects (eqopt.constraints.obstacle_base)
     rows: tuple = ()              # scaled user constraint rows (eqopt.constraints.rows), Scene.constraints
     ea: float | None = None       # scaled axial stiffness EA / (q x0); None: inextensible
+    points: tuple = ()            # scaled free points (eqopt.constraints.points), Scene.points
 
     @staticmethod
     def from_scene(scene: Scene, load_unit: float | None = None) -> "DiscreteProblem":
@@ -61,8 +62,9 @@ class DiscreteProblem:
         obs = [ob.scaled(1.0 / Lu) for ob in scene.all_obstacles]
         rows = tuple(c.scaled(1.0 / Lu) for c in scene.constraints)
         ea = None if scene.ea is None else scene.ea / (q * Lu)
+        points = tuple(p.scaled(1.0 / Lu, 1.0 / (q * Lu)) for p in scene.points)   # forces in units of q x0
         return DiscreteProblem(scene, Lu, q, scene.segments, scene.length / Lu / scene.segments,
-                               np.zeros(2), np.array([1.0, scene.y0 / Lu]), model, tuple(obs), rows, ea)
+                               np.zeros(2), np.array([1.0, scene.y0 / Lu]), model, tuple(obs), rows, ea, points)
 
     @property
     def tension_unit(self) -> float:
@@ -96,6 +98,8 @@ class RawSolution:
     obstacle_forces: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     #: (K, 3) rows (user block index into ``problem.rows``, row within the block, multiplier >= 0)
     row_forces: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    #: (P, 2) positions of the problem's free points (``problem.points``)
+    points: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     message: str = ""
     evidence: Evidence = field(default_factory=Evidence)
     warm: WarmState = field(default_factory=WarmState)
@@ -125,9 +129,14 @@ class Backend(Protocol):
         """Solve; never raise for solver failures (report them in the status)."""
 
 
-def beyond_scope(problem: DiscreteProblem, method: str, *, rows: bool = False, elastic: bool = False) -> str | None:
-    """Why back-end ``method`` cannot take the problem's user constraint rows (unless ``rows``) or its elastic
-    links (unless ``elastic``), or None."""
+def beyond_scope(problem: DiscreteProblem, method: str, *, rows: bool = False, elastic: bool = False,
+                 points: bool = False) -> str | None:
+    """Why back-end ``method`` cannot take the problem's user constraint rows (unless ``rows``), its elastic
+    links (unless ``elastic``) or its free points (unless ``points``), or None."""
+    if problem.points and not points:
+        kinds = ", ".join(sorted({p.kind for p in problem.points}))
+        return (f"the free points ({kinds}: extra unknowns, Scene.points) have no {method} form (the NLP takes "
+                "them): use method='nlp'")
     if problem.rows and not rows:
         kinds = ", ".join(sorted({r.kind for r in problem.rows}))
         return (f"the user constraint rows ({kinds}) have no {method} form (the NLP takes any row kind): "

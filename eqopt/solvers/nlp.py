@@ -11,6 +11,9 @@ Formulation (scaled units of :class:`~eqopt.solvers.base.DiscreteProblem`)::
                 phi(r_i) / l >= 0                      (any other obstacle kind: its ``phi``)
                 g(r) / l >= 0                          (user row kinds, Scene.constraints: their ``g``)
 
+Free points (``Scene.points``, :mod:`eqopt.constraints.points`): their coordinates follow the interior
+nodes in ``x``, their energies ``E_m(z_m)`` join the objective, and user rows refer to them as nodes
+``N + 1 + m``; the points' forces are read from the same multipliers as the rows'.
 with ``A`` the shoelace area between string and chord.  Elastic links (``Scene.ea``): the link
 extensions ``e_j >= 0`` are unknowns too, the link rows become ``|d_j|^2 / l^2 - (1 + e_j / l)^2 <= 0``
 and the energy gains ``sum_j EA e_j^2 / (2 l)`` (the SOCP's convex form, see :mod:`.conic`); the tension
@@ -54,6 +57,7 @@ from . import settings as cfg
 from ..discrete import link_vectors
 from ..result import Status
 from ..constraints import OBSTACLE_KINDS, LinkRows, PairRows
+from ..constraints.points import casadi_energy, point_loads, start_positions
 from ..constraints.rows import UserBlock
 from ..evidence import Evidence
 from ..warm import WarmState
@@ -139,6 +143,7 @@ class _Compiled:
     base_opts: dict
     solvers: dict  # "cold" / "warm" -> casadi Function
     n_rows: int = 0  # rows of user row kinds (after the obstacle rows)
+    n_points: int = 0  # free points: their 2 n_points coordinates follow the interior nodes in x
     elastic: bool = False  # link extensions e_j >= 0 follow the coordinates in x
 
     def solver(self, which: str):
@@ -152,11 +157,12 @@ class _Compiled:
 
 
 def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions, rows: tuple = (),
-           elastic: bool = False) -> _Compiled:
+           elastic: bool = False, points: tuple = ()) -> _Compiled:
     """Build the symbolic NLP for one structure: the load model's structure (its energy comes from
     :meth:`~eqopt.discrete.LoadModel.casadi_energy`), the contact pairs and the obstacle kinds.
     Parameters: the load model's values, the right support, 1/l, the obstacle data and the user rows' data
-    (``rows``: (row kind class, nodes a, nodes b) per user block)."""
+    (``rows``: (row kind class, nodes a, nodes b) per user block) and the free points' data (``points``: their
+    kind classes)."""
     import casadi as ca
 
     N = model.segments
@@ -169,15 +175,19 @@ def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions, rows: tuple
     for k, kind in enumerate(kinds):
         obs_syms.append(ca.SX.sym(f"ob{k}", OBSTACLE_KINDS[kind].nlp_parameter_count))
     row_syms = [ca.SX.sym(f"row{k}", cls.nlp_parameter_count) for k, (cls, _a, _b) in enumerate(rows)]
+    pt_syms = [ca.SX.sym(f"pt{m}", cls.nlp_parameter_count) for m, cls in enumerate(points)]
     ea = ca.SX.sym("ea", 1 if elastic else 0)
-    P = ca.vertcat(load_p, end, il, *obs_syms, *row_syms, ea)
+    P = ca.vertcat(load_p, end, il, *obs_syms, *row_syms, *pt_syms, ea)
     ext = ca.SX.sym("e", N if elastic else 0)   # elastic link extensions
+    Z = ca.SX.sym("z", 2 * len(points))         # free points
 
     zero = ca.SX(1, 1)  # the left support is the origin
     xv = ca.vertcat(zero, X[0::2], end[0])
     yv = ca.vertcat(zero, X[1::2], end[1])
     dx, dy = xv[1:] - xv[:-1], yv[1:] - yv[:-1]
     f = model.casadi_energy(ca.horzcat(xv, yv), load_p) * il
+    if points:
+        f = f + casadi_energy(points, Z[0::2], Z[1::2], pt_syms) * il
 
     # the constraint model's NLP rows (eqopt.constraints): positive multiples of g_k
     if elastic:
@@ -192,9 +202,10 @@ def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions, rows: tuple
     xin, yin = xv[1:-1], yv[1:-1]
     for kind, s in zip(kinds, obs_syms):
         g.append(OBSTACLE_KINDS[kind].nlp_row(xin, yin, s, il))
+    xw, yw = ca.vertcat(xv, Z[0::2]), ca.vertcat(yv, Z[1::2])   # rows see point m as node N + 1 + m
     for (cls, a, b), s in zip(rows, row_syms):
-        g.append(cls.nlp_row(xv, yv, list(a), list(b), s, il))
-    nlp = {"x": ca.vertcat(X, ext), "p": P, "f": f, "g": ca.vertcat(*g)}
+        g.append(cls.nlp_row(xw, yw, list(a), list(b), s, il))
+    nlp = {"x": ca.vertcat(X, Z, ext), "p": P, "f": f, "g": ca.vertcat(*g)}
     base_opts = {
         **quiet_options(options.verbose),
         "calc_lam_p": False,  # parameter sensitivities are not used
@@ -205,7 +216,7 @@ def _build(model, pairs: tuple, kinds: tuple, options: SolveOptions, rows: tuple
         "ipopt.bound_relax_factor": cfg.NLP.bound_relax,
     }
     return _Compiled(nlp, N, len(pairs), kinds, n_in, base_opts, {}, n_rows=sum(len(a) for _c, a, _b in rows),
-                     elastic=elastic)
+                     n_points=len(points), elastic=elastic)
 
 
 def _normalise_pairs(contact_pairs) -> tuple:
@@ -236,7 +247,7 @@ class NLPBackend:
 
     # ------------------------------------------------------------------
     def applicable(self, problem: DiscreteProblem) -> str | None:
-        beyond = beyond_scope(problem, "NLP", rows=True, elastic=True)
+        beyond = beyond_scope(problem, "NLP", rows=True, elastic=True, points=True)
         if beyond:
             return beyond
         if not problem.model.is_conservative:
@@ -255,13 +266,14 @@ class NLPBackend:
 
     def _compiled(self, problem: DiscreteProblem, pairs: tuple, options: SolveOptions) -> _Compiled:
         kinds = tuple(ob.kind for ob in problem.obstacles)
-        blocks = [UserBlock(r, problem.N) for r in problem.rows]
+        blocks = [UserBlock(r, problem.N, len(problem.points)) for r in problem.rows]
         rows = tuple((type(b.rows), tuple(b.a.tolist()), tuple(b.b.tolist())) for b in blocks)
+        points = tuple(type(p) for p in problem.points)
         key = (problem.model.structure_key(), pairs, kinds, float(options.tol), int(options.max_iter),
-               bool(options.verbose), rows, problem.ea is not None)
+               bool(options.verbose), rows, problem.ea is not None, points)
         comp = self._cache.get(key)
         if comp is None:
-            comp = _build(problem.model, pairs, kinds, options, rows, problem.ea is not None)
+            comp = _build(problem.model, pairs, kinds, options, rows, problem.ea is not None, points)
             self.builds += 1
             self._cache[key] = comp
             while len(self._cache) > CACHE_SIZE:
@@ -278,25 +290,34 @@ class NLPBackend:
             vals.append(ob.nlp_parameters())
         for r in problem.rows:
             vals.append(r.nlp_parameters())
+        for pt in problem.points:
+            vals.append(pt.parameters())
         if problem.ea is not None:
             vals.append([problem.ea])
         return np.concatenate([np.asarray(v, dtype=float).ravel() for v in vals])
 
     # ------------------------------------------------------------------
     @staticmethod
-    def _x0(problem, nodes: np.ndarray) -> np.ndarray:
-        """The NLP's start from node positions (N+1, 2): the interior coordinates, then with elastic links the
-        extensions ``max(|d_j| - l, 0)``."""
-        x = np.asarray(nodes, dtype=float)[1:-1].ravel()
+    def _x0(problem, nodes: np.ndarray, points: np.ndarray | None = None) -> np.ndarray:
+        """The NLP's start from node positions (N+1, 2): the interior coordinates, the free points (``points``, or
+        :func:`~eqopt.constraints.points.start_positions`), then with elastic links the extensions
+        ``max(|d_j| - l, 0)``."""
+        nodes = np.asarray(nodes, dtype=float)
+        x = nodes[1:-1].ravel()
+        if problem.points:
+            P = len(problem.points)
+            if points is None or np.shape(points) != (P, 2):
+                points = start_positions(problem.rows, problem.N, P, nodes)
+            x = np.concatenate([x, np.asarray(points, dtype=float).ravel()])
         if problem.ea is None:
             return x
-        r = np.vstack([problem.start, x.reshape(-1, 2), problem.end])
-        return np.concatenate([x, np.maximum(np.hypot(*np.diff(r, axis=0).T) - problem.l, 0.0)])
+        return np.concatenate([x, np.maximum(np.hypot(*np.diff(nodes, axis=0).T) - problem.l, 0.0)])
 
     def _warm_point(self, problem, comp: _Compiled, pairs: tuple, warm: WarmState | None):
         """(x0, lam_g0 or None) from the warm state; lam_g0 None means a cold solve."""
         x0, lam0 = self._warm_coordinates(problem, comp, pairs, warm)
-        return self._x0(problem, np.vstack([problem.start, x0.reshape(-1, 2), problem.end])), lam0
+        return self._x0(problem, np.vstack([problem.start, x0.reshape(-1, 2), problem.end]),
+                        None if warm is None else warm.points), lam0
 
     def _warm_coordinates(self, problem, comp: _Compiled, pairs: tuple, warm: WarmState | None):
         N = problem.N
@@ -336,7 +357,7 @@ class NLPBackend:
                                solve_time=0.0, solver="ipopt", message=why)
         pairs = _normalise_pairs(contact_pairs)
         t0 = time.perf_counter()
-        if multilevel_applies(problem) and not pairs and (warm is None or warm.barrier != "cold"):
+        if multilevel_applies(problem) and not pairs and not problem.points and (warm is None or warm.barrier != "cold"):
             # large N: IPOPT's build and factorisations grow faster than N; Newton is banded (multilevel)
             fine = coarse_to_fine(lambda coarse: self.solve(coarse, options), problem, options, warm)
             if fine is not None:
@@ -353,7 +374,7 @@ class NLPBackend:
         ubg = np.concatenate([np.zeros(comp.n_links), np.full(n_g - comp.n_links, np.inf)])
         if comp.n_rows:   # bilateral user rows (g = 0) have an upper bound too
             ubg[n_g - comp.n_rows:] = np.concatenate([np.where(r.bilateral, 0.0, np.inf) * np.ones(len(UserBlock(
-                r, problem.N).a)) for r in problem.rows])
+                r, problem.N, len(problem.points)).a)) for r in problem.rows])
         evidence = Evidence()
         t1 = time.perf_counter()
         out, native, iters = self._run(comp, "warm" if lam0 is not None else "cold", x0, lam0, p, lbg, ubg)
@@ -381,7 +402,7 @@ class NLPBackend:
         solver = comp.solver(which)
         args = {"x0": x0, "p": p, "lbg": lbg, "ubg": ubg}
         if comp.elastic:   # x = coordinates (free), then the extensions >= 0
-            args["lbx"] = np.concatenate([np.full(2 * comp.n_inner, -np.inf), np.zeros(comp.n_links)])
+            args["lbx"] = np.concatenate([np.full(2 * (comp.n_inner + comp.n_points), -np.inf), np.zeros(comp.n_links)])
         if lam0 is not None:
             args["lam_g0"] = lam0
             args["lam_x0"] = np.zeros_like(x0)
@@ -395,7 +416,9 @@ class NLPBackend:
 
     def _unpack(self, problem, comp, pairs, out, native, iters, solve_time, setup, evidence) -> RawSolution:
         N, l = problem.N, problem.l
-        x = np.asarray(out["x"], dtype=float).ravel()[:2 * (N - 1)]   # (elastic: the extensions follow)
+        xz = np.asarray(out["x"], dtype=float).ravel()
+        x = xz[:2 * (N - 1)]   # (the free points, then with elastic links the extensions follow)
+        points = xz[2 * (N - 1):2 * (N - 1 + comp.n_points)].reshape(-1, 2)
         lam = np.asarray(out["lam_g"], dtype=float).ravel()
         nodes = np.vstack([problem.start, x.reshape(-1, 2), problem.end])
         d = link_vectors(nodes)
@@ -424,7 +447,7 @@ class NLPBackend:
                 obstacle_forces.append((node + 1, o, float(F[node])))
         row_forces, k0 = [], 0
         for q, r in enumerate(problem.rows):   # a user row g / l >= 0: its multiplier is -lam
-            m = len(UserBlock(r, N).a)
+            m = len(UserBlock(r, N, comp.n_points).a)
             for i in np.flatnonzero((-lam_rows[k0:k0 + m] > active) | r.bilateral):
                 row_forces.append((q, i, float(-lam_rows[k0 + i])))
             k0 += m
@@ -435,12 +458,13 @@ class NLPBackend:
             msg = f"CasADi/IPOPT raised: {out['error']}"
         if tension.size and np.min(tension) < -tol.CHECK_TENSION_RTOL * max(float(np.max(tension)), l):
             evidence = evidence.replace(negative_multiplier=float(np.min(tension)))
-        energy = elastic_energy(problem, nodes)
+        energy = elastic_energy(problem, nodes) + (point_loads(problem.points, points)[1] if comp.n_points else 0.0)
         warm = WarmState(x=x, lam_g=lam, lam_links=lam_links, contact_pairs=np.array(pairs, dtype=int).reshape(-1, 2),
-                         lam_pairs=lam_pairs, lam_obs=lam_obs, obstacle_kinds=tuple(comp.obstacle_kinds))
+                         lam_pairs=lam_pairs, lam_obs=lam_obs, obstacle_kinds=tuple(comp.obstacle_kinds),
+                         points=points.copy() if comp.n_points else None)
         return RawSolution(nodes=nodes, tension=tension, status=status, native_status=native, iterations=iters,
                            solve_time=solve_time, solver="ipopt", setup_time=setup, energy=energy,
                            contacts=np.array(contacts, dtype=float).reshape(-1, 3),
                            obstacle_forces=np.array(obstacle_forces, dtype=float).reshape(-1, 3),
-                           row_forces=np.array(row_forces, dtype=float).reshape(-1, 3),
+                           row_forces=np.array(row_forces, dtype=float).reshape(-1, 3), points=points,
                            message=msg, evidence=evidence, warm=warm)
