@@ -390,10 +390,10 @@ class Scene:
             out["obstacle"] = [ob.to_dict() for ob in self.obstacles]
         if self.ea is not None:
             out["ea"] = self.ea
-        if self.constraints:
-            raise SceneError("constraints", self.constraints, "user row kinds cannot be written to a scene file")
         if self.points:
             raise SceneError("points", self.points, "free points cannot be written to a scene file")
+        if self.constraints:
+            raise SceneError("constraints", self.constraints, "user row kinds cannot be written to a scene file")
         return out
 
     def to_toml(self, path=None) -> str:
