@@ -15,7 +15,8 @@ A **point kind** is a frozen dataclass subclass of :class:`FreePoint`, registere
 ``kind``               its name (the registry key)
 ``load``               what its own load is, in words (e.g. "weight of the point mass")
 fields                 its data, each declared with :func:`~eqopt.constraints.obstacle_base.dim` (a
-                       power of length) or :func:`force_dim` (a force: load per length times length)
+                       power of length) or :func:`force_dim` (a force, load per length times length,
+                       times a power of length)
 ``energy(x, y, p)``    a static function: the potential energy of the point's load at ``(x, y)``
                        (arithmetic and ``casadi`` functions: the load ``-grad E`` is derived by AD);
                        the default is none (a massless junction)
@@ -47,9 +48,10 @@ __all__ = ["FreePoint", "POINT_KINDS", "register_point_kind", "force_dim", "poin
 POINT_KINDS: dict[str, type] = {}
 
 
-def force_dim():
-    """A field of a point kind that is a force (load per length times length): it scales with both units."""
-    return dataclasses.field(metadata={"length_power": 1, "force_power": 1})
+def force_dim(length_power: int = 0):
+    """A field of a point kind that is a force times ``length ** length_power`` (a weight: 0; a spring's
+    stiffness, force per length: -1): it scales with the force unit (load per length times length) too."""
+    return dataclasses.field(metadata={"length_power": int(length_power), "force_power": 1})
 
 
 def point_node(N: int, m: int) -> int:
@@ -80,10 +82,8 @@ class FreePoint:
         force_factor = length_factor if force_factor is None else force_factor
         new = {}
         for f in dataclasses.fields(self):
-            if "force_power" in f.metadata:
-                new[f.name] = force_factor * getattr(self, f.name)
-            else:
-                new[f.name] = length_factor ** f.metadata["length_power"] * getattr(self, f.name)
+            k = length_factor ** f.metadata["length_power"]
+            new[f.name] = k * (force_factor if "force_power" in f.metadata else 1.0) * getattr(self, f.name)
         return type(self)(**new)
 
     def mirrored(self, x0: float, y0: float) -> "FreePoint":
