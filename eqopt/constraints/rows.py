@@ -49,6 +49,9 @@ The Newton core takes them too (the polish, the equations back-end's Newton star
 ``g / l = 0`` on active rows, the force ``lambda grad g`` with its Hessian in the Newton matrix).  The
 SOCP does not take user rows (``applicable`` says so); stability is not assessed for scenes with them
 (``stability is None``).
+
+Rows may also act on the scene's **free points** (extra unknowns, :mod:`.points`): node index ``N + 1 + m``
+is point ``m`` (:func:`~eqopt.constraints.points.point_node`); such scenes are solved by the NLP only.
 """
 
 from __future__ import annotations
