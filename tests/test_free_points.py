@@ -6,9 +6,10 @@ a rigid leg from a point to a fixed anchor.
 References (each test says which): closed forms of two-link strings (statics of a V), the discrete equations
 of the same string with the point load applied directly on the node (an independent formulation, solved here by
 a shooting recursion and scipy root), and the continuum's piecewise catenaries (closed form with one root, or a
-5-unknown scipy root solve of the junction's balance).  The NLP's answers are unpolished interior-point answers
-(the Newton core has no form for free points): IPOPT stops at tol 1e-10 relative, so positions are good to
-~1e-9 and multipliers to ~1e-8 of the loads; the continuum is approached at O(1/N^2).
+5-unknown scipy root solve of the junction's balance).  The NLP's answers are polished by the Newton core (the
+free points are unknowns of its active system too): Newton states to round-off, so positions are good to
+~1e-12 and multipliers to ~1e-11 relative (the limits below leave a factor 10 or more); the continuum is
+approached at O(1/N^2).
 """
 
 from __future__ import annotations
@@ -21,7 +22,8 @@ from scipy.optimize import brentq, root
 
 from eqopt import Gravity, Scene, SceneError, solve
 from eqopt.check import check_equilibrium
-from eqopt.constraints import ConstraintRows, Hanger, PointMass, dim, pin, point_node, register_row_kind
+from eqopt.constraints import (ConstraintRows, FreePoint, Hanger, PointMass, dim, force_dim, pin, point_node,
+                               register_point_kind, register_row_kind)
 from eqopt.result import RowForce
 
 
@@ -67,6 +69,22 @@ class Leg(ConstraintRows):
         return np.array([[point_node(N, self.point)]])
 
 
+@register_point_kind
+@dataclass(frozen=True)
+class Spring(FreePoint):
+    """A free point held by a linear spring of stiffness k (a force per length) to the fixed point (cx, cy)."""
+
+    kind = "test_spring_point"
+    load = "pull of the spring"
+    k: float = force_dim(-1)
+    cx: float = dim(1)
+    cy: float = dim(1)
+
+    @staticmethod
+    def energy(x, y, p):
+        return 0.5 * p[0] * ((x - p[1]) ** 2 + (y - p[2]) ** 2)
+
+
 def _forces(res, q):
     return [rf.force for rf in res.row_forces if rf.constraint == q]
 
@@ -96,18 +114,18 @@ def _v_reference():
 
 def test_two_bar_v_with_a_pinned_point_mass():
     """The classical two-bar problem: node 1 of a 2-link string is pinned to a free point mass M.  Reference: the
-    closed form above.  Tolerances: the NLP's, 1e-9 (positions, units x0) and 1e-8 relative (tensions).  The pin
+    closed form above.  Tolerances: a polished Newton state's, 1e-11 (positions, units x0) and 1e-10 relative.  The pin
     carries the mass: its force on the node is (0, -M), the point's load (0, -M) and the rows' force on it (0, M)."""
     r1, T = _v_reference()
     sc = Scene(L2, SPAN2, Gravity(W2), segments=2, self_contact=False, points=[PointMass(M2)], constraints=pin(0.5, 0))
     res = solve(sc, verify=False)
-    assert res.success and res.method == "nlp", res.message
-    np.testing.assert_allclose(res.nodes[1], r1, atol=1e-9)
-    np.testing.assert_allclose(res.points[0].position, r1, atol=1e-9)
-    np.testing.assert_allclose(res.tension, T, rtol=1e-8)
-    assert [_forces(res, 0)[0], _forces(res, 1)[0]] == pytest.approx([0.0, -M2], abs=1e-8)
+    assert res.success and res.method == "nlp" and res.evidence.polish.accepted, res.message
+    np.testing.assert_allclose(res.nodes[1], r1, atol=1e-11)
+    np.testing.assert_allclose(res.points[0].position, r1, atol=1e-11)
+    np.testing.assert_allclose(res.tension, T, rtol=1e-10)
+    assert [_forces(res, 0)[0], _forces(res, 1)[0]] == pytest.approx([0.0, -M2], abs=1e-10)
     pt = res.points[0]
-    assert pt.load == pytest.approx((0.0, -M2), abs=1e-15) and pt.force == pytest.approx((0.0, M2), abs=1e-8)
+    assert pt.load == pytest.approx((0.0, -M2), abs=1e-15) and pt.force == pytest.approx((0.0, M2), abs=1e-10)
     assert res.stability is None      # not assessed for free points (says so by None)
 
 
@@ -119,10 +137,10 @@ def test_two_bar_v_with_a_hanger():
     sc = Scene(L2, SPAN2, Gravity(W2), segments=2, self_contact=False, points=[PointMass(M2)],
                constraints=[Hanger(h, 0.5, 0)])
     res = solve(sc, verify=False)
-    assert res.success, res.message
-    np.testing.assert_allclose(res.points[0].position, r1 - [0.0, h], atol=1e-9)
-    np.testing.assert_allclose(res.tension, T, rtol=1e-8)
-    assert _forces(res, 0) == [pytest.approx(M2, rel=1e-8)]
+    assert res.success and res.evidence.polish.accepted, res.message
+    np.testing.assert_allclose(res.points[0].position, r1 - [0.0, h], atol=1e-11)
+    np.testing.assert_allclose(res.tension, T, rtol=1e-10)
+    assert _forces(res, 0) == [pytest.approx(M2, rel=1e-10)]
 
 
 def test_slider_on_a_vertical_rail():
@@ -138,10 +156,10 @@ def test_slider_on_a_vertical_rail():
     sc = Scene(L, (x0, 0.0), Gravity(1.0), segments=2, self_contact=False, points=[PointMass(Ms)],
                constraints=pin(0.5, 0) + [Rail(c, 0)])
     res = solve(sc, verify=False)
-    assert res.success, res.message
-    np.testing.assert_allclose(res.points[0].position, [c, y], atol=1e-9)
-    np.testing.assert_allclose(res.tension, [0.0, T1], atol=1e-8 * T1)
-    assert _forces(res, 2) == [pytest.approx(-T1 * (x0 - c) / l, rel=1e-8)]
+    assert res.success and res.evidence.polish.accepted, res.message
+    np.testing.assert_allclose(res.points[0].position, [c, y], atol=1e-11)
+    np.testing.assert_allclose(res.tension, [0.0, T1], atol=1e-10 * T1)
+    assert _forces(res, 2) == [pytest.approx(-T1 * (x0 - c) / l, rel=1e-10)]
 
 
 # ---- a catenary with a point mass at its midpoint ---------------------------------------------------------
@@ -183,20 +201,21 @@ def _continuum_midpoint():
 
 def test_midpoint_mass_equals_the_direct_point_load():
     """A free point mass pinned to the middle node is the point load applied on the node: the same discrete
-    equilibrium (reference: the shooting recursion above, to 1e-12).  Tolerance 1e-8 x0: the NLP's."""
+    equilibrium (reference: the shooting recursion above, to 1e-12).  Tolerance 1e-10 x0: the reference's root
+    (1e-12 at the far end, amplified along N = 40 links) and the polished state's round-off."""
     N = 40
     sc = Scene(LC, (X0, 0.0), Gravity(WC), segments=N, self_contact=False, points=[PointMass(P)],
                constraints=pin(0.5, 0))
     res = solve(sc, verify=False)
-    assert res.success, res.message
-    np.testing.assert_allclose(res.nodes, _direct_point_load(N), atol=1e-8)
-    np.testing.assert_allclose(res.points[0].position, res.nodes[N // 2], atol=1e-10)
+    assert res.success and res.evidence.polish.accepted, res.message
+    np.testing.assert_allclose(res.nodes, _direct_point_load(N), atol=1e-10)
+    np.testing.assert_allclose(res.points[0].position, res.nodes[N // 2], atol=1e-12)
 
 
 def test_midpoint_mass_converges_to_the_piecewise_catenary():
     """The horizontal tension and the point's height converge to the continuum's at O(1/N^2): the errors fall by
     4 per doubling of N (measured 4.015, 4.004 (H) and 3.995, 3.999 (height) for N = 20 -> 40 -> 80; 4.001 and
-    4.000 at 80 -> 160), asserted within 0.05 of 4; the NLP's error (1e-9) is below 1e-3 of the smallest
+    4.000 at 80 -> 160), asserted within 0.05 of 4; the solver's error (round-off) is far below the smallest
     discretisation error (9e-6 at N = 80)."""
     Hc, yc = _continuum_midpoint()
     errors = []
@@ -250,8 +269,8 @@ def _bridle(N):
 
 def test_y_bridle_junction_balance_and_the_continuum():
     """A free junction (a point of weight M) joins the strands at s = L/4 and is held by a leg to an anchor.
-    The junction's own balance, recomputed by the check from the row multipliers and its weight, holds to the
-    NLP's accuracy (1e-9 of its load); the reported point state says the same.  Against the continuum's Y (the
+    The junction's own balance, recomputed by the check from the row multipliers and its weight, holds to
+    round-off (1e-12 of its load, a polished Newton state); the reported point state says the same.  Against the continuum's Y (the
     root solve above) the junction's position and the leg's tension converge at O(1/N^2): errors fall by 4
     per doubling (measured 3.991, 4.000 (position) and 4.002, 4.001 (tension) for N = 20 -> 40 -> 80), asserted
     within 0.1 of 4."""
@@ -261,8 +280,8 @@ def test_y_bridle_junction_balance_and_the_continuum():
         res = solve(_bridle(N), verify=False)
         assert res.success, res.message
         pt = res.points[0]
-        assert res.residuals.points < 1e-9
-        np.testing.assert_allclose(np.add(pt.load, pt.force), 0.0, atol=1e-9 * M)
+        assert res.residuals.points < 1e-12 and res.evidence.polish.accepted
+        np.testing.assert_allclose(np.add(pt.load, pt.force), 0.0, atol=1e-12 * M)
         (leg,) = _forces(res, 2)
         errors.append((np.hypot(*(np.array(pt.position) - J)), leg - T3))
     errors = np.array(errors)
@@ -273,12 +292,12 @@ def test_y_bridle_junction_balance_and_the_continuum():
 
 def test_the_default_pipeline_and_a_warm_start():
     """``solve`` with its verdict (a second resolution) takes free points; a warm start from the answer (its
-    points included) returns the same state (1e-9 x0) in at most as many IPOPT iterations."""
+    points included) returns the same state (1e-11 x0) in at most as many IPOPT iterations."""
     res = solve(_bridle(40))
     assert res.success and res.verdict is not None, res.message
     again = solve(_bridle(40), verify=False, warm_start=res)
     assert again.success
-    np.testing.assert_allclose(again.points[0].position, res.points[0].position, atol=1e-9)
+    np.testing.assert_allclose(again.points[0].position, res.points[0].position, atol=1e-11)
     assert again.stats.iterations <= res.stats.iterations
 
 
@@ -301,6 +320,7 @@ def test_the_check_uses_the_points():
 
 
 def test_other_back_ends_refuse_and_bad_input_is_named():
+    """The back-ends without a form for free points name them; bad input names its field."""
     sc = _bridle(20)
     for method in ("socp", "equations", "continuum"):
         with pytest.raises(ValueError, match="free points"):
@@ -317,11 +337,37 @@ def test_other_back_ends_refuse_and_bad_input_is_named():
 
 def test_units_scale_the_point_loads():
     """Scene.scaled(a, b): a point's weight is a force, so it scales by a b (loads per length by b); the scaled
-    scene's junction lies a times as far and its leg's tension is a b times the original's (to the NLP's 1e-8)."""
+    scene's junction lies a times as far and its leg's tension is a b times the original's (to 1e-10, round-off)."""
     a, b = 2.0, 3.0
     sc = _bridle(20)
     big = sc.scaled(a, b)
     assert big.points[0].weight == pytest.approx(a * b * M)
     r0, r1 = solve(sc, verify=False), solve(big, verify=False)
-    np.testing.assert_allclose(r1.points[0].position, a * np.array(r0.points[0].position), atol=1e-8 * a)
-    assert _forces(r1, 2)[0] == pytest.approx(a * b * _forces(r0, 2)[0], rel=1e-8)
+    np.testing.assert_allclose(r1.points[0].position, a * np.array(r0.points[0].position), atol=1e-10 * a)
+    assert _forces(r1, 2)[0] == pytest.approx(a * b * _forces(r0, 2)[0], rel=1e-10)
+
+
+def test_the_newton_forms_of_free_points():
+    """The Newton core's system with free points: its matrix equals central finite differences of its residual
+    (h = 1e-7: error O(h^2) ~ 1e-13 on O(1) entries, limit 1e-6) at a random state of a bridle (pins, a leg, a
+    hanger to a second point whose energy is non-linear: a spring to a fixed point, so -Hess E is in it); and
+    the polish after the NLP is accepted and leaves a Newton state (force balance at the nodes and the points
+    below 1e-12 nodal loads)."""
+    import scipy.sparse as sp
+    from eqopt.constraints import ConstraintSet
+    from eqopt.solvers.base import DiscreteProblem
+    from eqopt.solvers.newton.system import ActiveSystem
+    sc = Scene(LY, (X0, 0.0), Gravity(WC), segments=8, self_contact=False, points=[PointMass(M), Spring(2.0, 0.7, -0.4)],
+               constraints=pin(SK, 0) + [Leg(LEG, C[0], C[1], 0), Hanger(0.2, 0.75, 1)])
+    pr = DiscreteProblem.from_scene(sc)
+    cons = ConstraintSet.build(pr)
+    sysm = ActiveSystem(pr, cons, np.ones(cons.size, dtype=bool))
+    z = np.random.default_rng(5).normal(size=sysm.size) * 0.3
+    J = sp.coo_matrix((sysm.jacobian(z)[2], sysm.jacobian(z)[:2]), shape=(sysm.size,) * 2).toarray()
+    h = 1e-7
+    fd = np.column_stack([(sysm.residual(z + h * e) - sysm.residual(z - h * e)) / (2 * h) for e in np.eye(sysm.size)])
+    assert np.max(np.abs(J - fd)) < 1e-6
+    res = solve(sc, verify=False)
+    assert res.success and res.evidence.polish.accepted, (res.message, res.evidence.polish)
+    assert res.residuals.force < 1e-12 and res.residuals.points < 1e-12
+

@@ -84,15 +84,15 @@ class ConstraintSet:
     n_pairs: int = 0
     #: rows that are equalities (bilateral user rows): always active, a multiplier of either sign
     bilateral: np.ndarray | None = None
+    #: free points (Scene.points): rows refer to them as nodes N + 1 + m; the positions ``r`` the forms take
+    #: are then the N + 1 nodes followed by the points (the Newton core's form; the sparse matrices below
+    #: are in the string's interior coordinates only and refuse them)
+    n_points: int = 0
 
     @staticmethod
     def build(problem, contact_pairs: np.ndarray | None = None) -> "ConstraintSet":
         """The constraint set of a :class:`~eqopt.solvers.base.DiscreteProblem` and the given pairs."""
         N = problem.N
-        if getattr(problem, "points", ()):
-            # its gradient and Hessian forms are in the string's interior coordinates only
-            raise ValueError("the constraint set has no form for free points (Scene.points): only the NLP and the "
-                             "independent check take them")
         D = tol.CONTACT_DISTANCE * problem.l
         kinds, a, b = [np.full(N, RowKind.LINK)], [np.arange(N)], [np.zeros(N, dtype=int)]
         blocks, at = [(0, N, LinkBlock(problem.l))], N
@@ -122,7 +122,8 @@ class ConstraintSet:
             bilateral[lo:hi] = getattr(block, "bilateral", False)
         return ConstraintSet(np.concatenate(kinds).astype(int), np.concatenate(a).astype(int),
                              np.concatenate(b).astype(int), N, problem.l, D, tuple(problem.obstacles),
-                             tuple(blocks), len(pairs), bilateral if bilateral.any() else None)
+                             tuple(blocks), len(pairs), bilateral if bilateral.any() else None,
+                             len(getattr(problem, "points", ())))
 
     @property
     def size(self) -> int:
@@ -202,18 +203,25 @@ class ConstraintSet:
 
     def gradient_matrix(self, rows: np.ndarray, r: np.ndarray) -> sp.csr_matrix:
         """Sparse G (len(rows), 2(N-1)): gradients of the selected rows w.r.t. the interior coordinates."""
+        self._string_only("gradient_matrix")
         _, nA, vA, nB, vB, _ = self.values_and_gradients(r)
         return _grad_matrix(self.N, np.asarray(rows, dtype=int), nA, vA, nB, vB)
 
     def hessian_matrix(self, rows: np.ndarray, lam: np.ndarray, r: np.ndarray) -> sp.csr_matrix:
         """Sparse ``sum_k lam_k Hess g_k`` over the selected rows (``lam`` aligned with ``rows``)."""
+        self._string_only("hessian_matrix")
         _, nA, _, nB, _, hess = self.values_and_gradients(r)
         return _hess_matrix(self.N, np.asarray(rows, dtype=int), np.asarray(lam, dtype=float), nA, nB, hess)
 
+    def _string_only(self, what: str) -> None:
+        if self.n_points:
+            raise ValueError(f"ConstraintSet.{what} has no columns for free points (Scene.points)")
+
     def multiplier_forces(self, r: np.ndarray, lam: np.ndarray) -> np.ndarray:
-        """``sum_k lam_k grad g_k`` as nodal forces (N+1, 2) (support rows included)."""
+        """``sum_k lam_k grad g_k`` as nodal forces (N+1, 2) (support rows included; with free points
+        (N+1+P, 2), their rows follow)."""
         _, nA, vA, nB, vB, _ = self.values_and_gradients(r)
-        F = np.zeros((self.N + 1, 2))
+        F = np.zeros((self.N + 1 + self.n_points, 2))
         for node, vec in ((nA, vA), (nB, vB)):
             ok = node >= 0
             np.add.at(F, node[ok], lam[ok, None] * vec[ok])

@@ -23,9 +23,11 @@ fields                 its data, each declared with :func:`~eqopt.constraints.ob
 =====================  ==========================================================================
 
 Who takes free points: the NLP (the points' coordinates are NLP variables, their energies part of the
-objective) and the independent check (:func:`eqopt.check.check_equilibrium`: the balance at every point from
-the multipliers of the rows on it and its own load).  The SOCP, the equations back-end, the Newton polish and
-the continuum solution do not (``beyond_scope`` names the points); stability is not assessed (``None``).
+objective), the Newton core (:mod:`eqopt.solvers.newton.system`: the points' coordinates follow the interior
+nodes among the unknowns; so the polish after the NLP) and the independent check
+(:func:`eqopt.check.check_equilibrium`: the balance at every point from the multipliers of the rows on it and
+its own load).  The SOCP, the equations back-end and the continuum solution do not (``beyond_scope`` names the
+points); stability is not assessed (``None``).
 The readout is :class:`eqopt.result.PointState` (``Equilibrium.points``).
 """
 
@@ -100,26 +102,31 @@ def register_point_kind(cls: type) -> type:
 
 
 def _energy_function(cls):
-    """The cached ``casadi.Function`` (x, y, p) -> [E, E_x, E_y] of a point kind."""
+    """The cached ``casadi.Function`` (x, y, p) -> [E, E_x, E_y, E_xx, E_xy, E_yy] of a point kind."""
     fun = cls.__dict__.get("_energy_function")
     if fun is None:
         import casadi as ca
         x, y, p = ca.SX.sym("x"), ca.SX.sym("y"), ca.SX.sym("p", cls.nlp_parameter_count)
         E = cls.energy(x, y, p) + 0 * x
-        g = ca.gradient(E, ca.vertcat(x, y))
-        fun = cls._energy_function = ca.Function(f"point_{cls.kind}_energy", [x, y, p], [ca.vertcat(E, g)])
+        xy = ca.vertcat(x, y)
+        g = ca.gradient(E, xy)
+        H = ca.jacobian(g, xy)
+        fun = cls._energy_function = ca.Function(f"point_{cls.kind}_energy", [x, y, p],
+                                                 [ca.vertcat(E, g, H[0, 0], H[0, 1], H[1, 1])])
     return fun
 
 
-def point_loads(points, z: np.ndarray) -> tuple[np.ndarray, float]:
-    """The points' own loads ``-grad E_m(z_m)`` (P, 2) at positions ``z`` (P, 2), and their total energy."""
+def point_loads(points, z: np.ndarray, stiffness: bool = False):
+    """The points' own loads ``-grad E_m(z_m)`` (P, 2) at positions ``z`` (P, 2), and their total energy; with
+    ``stiffness`` also the loads' derivatives ``-Hess E_m`` (P, 2, 2) (the Newton matrix's point blocks)."""
     z = np.asarray(z, dtype=float).reshape(-1, 2)
-    F, energy = np.zeros_like(z), 0.0
+    F, K, energy = np.zeros_like(z), np.zeros((len(z), 2, 2)), 0.0
     for m, pt in enumerate(points):
         out = np.asarray(_energy_function(type(pt))(z[m, 0], z[m, 1], pt.parameters()), dtype=float).ravel()
         energy += float(out[0])
         F[m] = -out[1:3]
-    return F, energy
+        K[m] = -np.array([[out[3], out[4]], [out[4], out[5]]])
+    return (F, energy, K) if stiffness else (F, energy)
 
 
 def casadi_energy(kinds, zx, zy, syms):

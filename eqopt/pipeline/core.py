@@ -110,8 +110,7 @@ def _solve_discrete(scene: Scene, options: SolveOptions, warm_start: Equilibrium
     # ~1e-13) gains nothing from the Newton steps; one that merely passes the check may (an
     # interior-point gap of 1e-9 at a tangential touchdown still moves nodes by ~1e-5).
     discrete = name != "continuum"  # the continuum answer has no lumped model to polish
-    # the Newton core has no form for free points (Scene.points): their NLP answer stands as it is
-    if discrete and options.polish and not problem.points and raw.status in (Status.SOLVED, Status.INACCURATE) \
+    if discrete and options.polish and raw.status in (Status.SOLVED, Status.INACCURATE) \
             and not _at_newton_accuracy(problem, raw):
         from ..solvers.newton import polish as newton_polish
         raw = newton_polish(problem, raw, options)

@@ -100,11 +100,11 @@ def _sign_errors(problem, cons: ConstraintSet, r, lam, active, options: NewtonOp
         return neg, viol, []
     t_ref = max(float(np.max(np.abs(lam[:N]), initial=0.0)), l)  # lam is zero on inactive rows
     neg = active & (lam < -tol.CHECK_TENSION_RTOL * t_ref)
-    d = np.diff(r, axis=0)
+    d = np.diff(r[:N + 1], axis=0)      # (free points follow the N + 1 nodes)
     viol[:N] = ~active[:N] & (np.hypot(d[:, 0], d[:, 1]) > l * (1.0 + tol.CHECK_STRETCH_RTOL))
     for k, ob in enumerate(cons.obstacles):
         sl = slice(N + k * (N - 1), N + (k + 1) * (N - 1))
-        viol[sl] = ~active[sl] & (ob.signed_distance(r[1:-1]) < -tol.CHECK_PENETRATION_RTOL * l)
+        viol[sl] = ~active[sl] & (ob.signed_distance(r[1:N]) < -tol.CHECK_PENETRATION_RTOL * l)
     if cons.size > cons.pair_stop:   # user rows: violated beyond the check's limit
         user = slice(cons.pair_stop, cons.size)
         viol[user] = ~active[user] & (cons.values(r)[user] < -tol.CHECK_PENETRATION_RTOL * l)

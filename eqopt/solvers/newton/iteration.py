@@ -124,7 +124,7 @@ def _step_cap(sysm, dz: np.ndarray, max_step: float | None) -> float:
     if max_step is None or not sysm.nx:
         return 1.0
     dx = np.zeros((sysm.N + 1, 2))
-    dx[1:-1] = dz[:sysm.nx].reshape(-1, 2)
+    dx[1:-1] = dz[:sysm.n_in].reshape(-1, 2)   # the string's nodes (free points follow them)
     dd = np.diff(dx, axis=0)
     big_node = float(np.max(np.hypot(dx[:, 0], dx[:, 1])))
     big_link = float(np.max(np.hypot(dd[:, 0], dd[:, 1])))

@@ -18,6 +18,7 @@ import numpy as np
 from ... import tolerances as tol
 from .. import settings as cfg
 from ...constraints import ConstraintSet
+from ...constraints.points import point_loads
 from ...evidence import PolishReport
 from ...geometry import contact_depth, crossing_link_pairs
 from ...result import Status
@@ -117,25 +118,38 @@ def polish(problem: DiscreteProblem, raw: RawSolution, options: SolveOptions) ->
         gap_o[on] = problem.obstacles[k].signed_distance(nodes[O[on, 0].astype(int)])
     O = O[(O[:, 2] > f_min) & (O[:, 2] > gap_o)]
     U = np.asarray(raw.row_forces, dtype=float).reshape(-1, 3)
-    U = U[U[:, 2] > f_min]     # user rows (their gaps are the correction rounds' business)
-    outcome = active_set_rounds(problem, nodes, T, taut, C, O, user_rows=U)
-    if outcome.accepted and _worse_geometry(problem, nodes, outcome.result.nodes):
+    U = U[(U[:, 2] > f_min) | _bilateral(problem, U)]   # user rows (their gaps: the correction rounds')
+    P = len(problem.points)
+    if P and np.shape(raw.points) != (P, 2):
+        return raw.with_(evidence=raw.evidence.replace(polish=PolishReport(
+            False, reason="raw solution has no positions of its free points")))
+    start = np.vstack([nodes, np.asarray(raw.points, dtype=float).reshape(P, 2)])   # free points follow the nodes
+    outcome = active_set_rounds(problem, start, T, taut, C, O, user_rows=U)
+    if outcome.accepted and _worse_geometry(problem, nodes, outcome.result.nodes[:N + 1]):
         outcome = replace(outcome, accepted=False, reason=(
             "the polished state crosses itself or brings non-adjacent nodes closer than the contact distance "
             "(slack links let nodes move past pairs that were not active rows)"))
     evidence = raw.evidence.replace(polish=outcome.summary())
     res = outcome.result
     if outcome.accepted:
-        energy = elastic_energy(problem, res.nodes) if problem.model.is_conservative else raw.energy
+        polished, points = res.nodes[:N + 1], res.nodes[N + 1:]
+        energy = elastic_energy(problem, polished) if problem.model.is_conservative else raw.energy
+        if P and energy is not None:
+            energy += point_loads(problem.points, points)[1]
         status, message = raw.status, raw.message
         if status is Status.INACCURATE:
             status = Status.SOLVED
             message = (message + "; " if message else "") + "Newton polish restored full accuracy"
-        return raw.with_(nodes=res.nodes, tension=res.tension, contacts=res.contact_forces,
+        return raw.with_(nodes=polished, points=points, tension=res.tension, contacts=res.contact_forces,
                          obstacle_forces=res.obstacle_forces, row_forces=res.row_forces, energy=energy,
                          status=status, message=message,
                          polish_iterations=outcome.iterations, evidence=evidence)
     return raw.with_(polish_iterations=outcome.iterations, evidence=evidence)
+
+
+def _bilateral(problem: DiscreteProblem, U: np.ndarray) -> np.ndarray:
+    """Which user rows (block, row, multiplier) are equalities: always active, whatever their multiplier."""
+    return np.array([bool(problem.rows[int(q)].bilateral) for q in U[:, 0]], dtype=bool).reshape(-1)
 
 
 def _worse_geometry(problem: DiscreteProblem, before: np.ndarray, after: np.ndarray) -> bool:

@@ -25,6 +25,11 @@ Newton matrix.  Slack links stay rows of the active-set test as before
 Rows of user row kinds (:mod:`eqopt.constraints.rows`): their multipliers follow the obstacle forces
 among the unknowns, their equations are ``g / l = 0`` and their forces ``lambda grad g`` (the block's
 gradient and Hessian, by AD); with any of them active the matrix is factorised by the sparse LU.
+
+Free points (``problem.points``, :mod:`eqopt.constraints.points`): their coordinates follow the interior
+nodes among the unknowns (``nx`` counts both, ``n_in`` the nodes'), their balances (own load ``-grad E``
+plus the user rows' forces on them) follow the nodal ones, with ``-Hess E`` in the matrix; the positions
+the system works on are the N + 1 nodes followed by the points.
 """
 
 from __future__ import annotations
@@ -34,6 +39,7 @@ import threading
 import numpy as np
 
 from ...constraints import ConstraintSet, LinkRows, PairRows, RowKind
+from ...constraints.points import point_loads
 from .linalg import NewtonMatrix
 
 __all__ = ["ActiveSystem", "kkt_system"]
@@ -74,12 +80,16 @@ class ActiveSystem:
         self.user_groups = [(blk, pos, cons.a[us[pos]], cons.b[us[pos]]) for lo, hi, blk in cons.blocks
                             if blk.code == RowKind.USER and (pos := np.flatnonzero((us >= lo) & (us < hi))).size]
         self.user_key = (us.tobytes(), cons.a[us].tobytes(), cons.b[us].tobytes())   # the pattern's user part
-        self.nx = 2 * (N - 1)
+        self.points = tuple(getattr(problem, "points", ()))
+        self.P = len(self.points)
+        self.n_in = 2 * (N - 1)
+        self.nx = self.n_in + 2 * self.P
         self.m, self.K, self.M, self.U = self.taut.size, self.pairs.shape[0], self.obs.shape[0], us.size
         self.size = self.nx + self.m + self.K + self.M + self.U
         # full coordinate index (2 * node + c) -> reduced unknown / force-row index, -1 for supports
-        fmap = np.full(2 * (N + 1), -1, dtype=int)
-        fmap[2:2 * N] = np.arange(self.nx)
+        fmap = np.full(2 * (N + 1 + self.P), -1, dtype=int)
+        fmap[2:2 * N] = np.arange(self.n_in)
+        fmap[2 * (N + 1):] = self.n_in + np.arange(2 * self.P)   # the free points follow the supports
         self.fmap = fmap
         self.c_dist = cons.contact_distance
         # active obstacle rows grouped by obstacle: (obstacle, positions among the active obstacle rows)
@@ -88,12 +98,14 @@ class ActiveSystem:
 
     # ---- packing -------------------------------------------------------
     def pack(self, nodes, lam_rows) -> np.ndarray:
-        return np.concatenate([np.asarray(nodes, dtype=float)[1:-1].ravel(), lam_rows])
+        nodes = np.asarray(nodes, dtype=float)
+        return np.concatenate([nodes[1:self.N].ravel(), nodes[self.N + 1:].ravel(), lam_rows])
 
     def unpack(self, z):
-        nodes = np.empty((self.N + 1, 2))
-        nodes[0], nodes[-1] = self.p.start, self.p.end
-        nodes[1:-1] = z[:self.nx].reshape(-1, 2)
+        nodes = np.empty((self.N + 1 + self.P, 2))
+        nodes[0], nodes[self.N] = self.p.start, self.p.end
+        nodes[1:self.N] = z[:self.n_in].reshape(-1, 2)
+        nodes[self.N + 1:] = z[self.n_in:self.nx].reshape(-1, 2)
         a = self.nx
         o = a + self.m + self.K
         return nodes, z[a:a + self.m], z[a + self.m:o], z[o:o + self.M]
@@ -110,8 +122,15 @@ class ActiveSystem:
         return z[self.nx:]
 
     # ---- geometry ------------------------------------------------------
+    def _forces(self, nodes):
+        """The loads on the nodes and the free points (N+1+P, 2)."""
+        R = self.p.model.forces(nodes[:self.N + 1])
+        if self.P:
+            R = np.vstack([R, point_loads(self.points, nodes[self.N + 1:])[0]])
+        return R
+
     def _pieces(self, nodes):
-        d = np.diff(nodes, axis=0)
+        d = np.diff(nodes[:self.N + 1], axis=0)
         if self.m < self.N:
             d = d[self.taut]
         ln, e = LinkRows.newton(d)
@@ -134,7 +153,7 @@ class ActiveSystem:
     def residual(self, z) -> np.ndarray:
         nodes, T, f_c, f_o = self.unpack(z)
         d, ln, e, v, rho, u, dist, n_obs, _ = self._pieces(nodes)
-        R = self.p.model.forces(nodes)
+        R = self._forces(nodes)
         j = self.taut
         R[j] += T[:, None] * e        # taut link indices are unique: plain fancy-index add
         R[j + 1] -= T[:, None] * e
@@ -153,7 +172,7 @@ class ActiveSystem:
                 user[pos] = g / self.l
         links = LinkRows.newton_equation(d, self.l) if self.ea is None else \
             0.5 * ((d[:, 0] ** 2 + d[:, 1] ** 2) / self.l ** 2 - (1.0 + T / self.ea) ** 2)
-        return np.concatenate([R[1:-1].ravel() / self.load_ref, links,
+        return np.concatenate([R[1:self.N].ravel() / self.load_ref, R[self.N + 1:].ravel() / self.load_ref, links,
                                PairRows.newton_equation(rho, self.c_dist), dist / self.l, user])
 
     def _pattern(self):
@@ -162,9 +181,9 @@ class ActiveSystem:
         Entry order matches :meth:`jacobian`'s value order.  Rows and columns
         are full coordinate indices (2 * node + c) for force rows / positions,
         and already-reduced indices for multiplier columns / constraint rows
-        (marked by adding an offset of 2 (N + 1) so one map handles both).
+        (marked by adding an offset of 2 (N + 1 + P) so one map handles both).
         """
-        off = 2 * (self.N + 1)
+        off = self.fmap.size    # 2 (N + 1 + P): past every full coordinate index (free points included)
         a = self.nx
         ci = np.arange(2)
         R, C = [], []
@@ -224,7 +243,7 @@ class ActiveSystem:
         """The scaled Newton matrix as COO triplets (rows, cols, values; duplicates add up)."""
         if not hasattr(self, "_rows"):
             key = (self.N, self.taut.tobytes(), self.pairs.tobytes(), self.obs.tobytes(), self.ea is None,
-                   self.user_key)
+                   self.user_key, self.P)
             hit = _PATTERNS.get(key)
             if hit is None:
                 self._pattern()
@@ -268,6 +287,14 @@ class ActiveSystem:
             rows = np.concatenate([rows, lr[ok]])
             cols = np.concatenate([cols, lc[ok]])
             vals = np.concatenate([vals, s * Jl.data[ok]])
+        if self.P:   # the free points' own loads: d(-grad E)/dz = -Hess E
+            K = point_loads(self.points, nodes[self.N + 1:], stiffness=True)[2]
+            base = self.n_in + 2 * np.arange(self.P)
+            pr = (base[:, None, None] + np.arange(2)[None, :, None]) + 0 * np.arange(2)[None, None, :]
+            pc = (base[:, None, None] + np.arange(2)[None, None, :]) + 0 * np.arange(2)[None, :, None]
+            rows = np.concatenate([rows, pr.ravel()])
+            cols = np.concatenate([cols, pc.ravel()])
+            vals = np.concatenate([vals, s * K.ravel()])
         return rows, cols, vals
 
     def band_order(self) -> np.ndarray | None:
@@ -277,7 +304,7 @@ class ActiveSystem:
         obstacle forces at node i, then the tension of link i, node i + 1, ...
         Self-contact pairs couple distant nodes, so they use the sparse LU instead.
         """
-        if self.K or self.U:
+        if self.K or self.U or self.P:
             return None
         nodes = np.arange(1, self.N, dtype=float)
         keys = np.concatenate([np.column_stack([nodes, nodes + 0.1]).ravel(), self.taut + 0.5,
@@ -303,7 +330,7 @@ def kkt_system(problem, cons: ConstraintSet, r: np.ndarray, lam: np.ndarray, act
     perm = np.concatenate([np.arange(sysm.nx), sysm.nx + np.argsort(sysm.rows, kind="stable")])
     R = sysm.residual(z)
     Rf = np.zeros((problem.N + 1, 2))
-    Rf[1:-1] = R[:sysm.nx].reshape(-1, 2) * sysm.load_ref
+    Rf[1:-1] = R[:sysm.n_in].reshape(-1, 2) * sysm.load_ref
     J = None
     if jacobian:
         J = NewtonMatrix(sysm.size, None).matrix(*sysm.jacobian(z))[perm][:, perm].tocsc()
