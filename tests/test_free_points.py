@@ -301,6 +301,28 @@ def test_the_default_pipeline_and_a_warm_start():
     assert again.stats.iterations <= res.stats.iterations
 
 
+def test_the_equations_back_end_takes_free_points():
+    """Force balance by Newton (the equations back-end: its start the NLP of the dead-load part) and energy
+    minimisation (the NLP) are independent formulations: on the bridle under gravity they give the same Newton
+    state (1e-11 x0, round-off).  Under gravity + wind (no potential: auto takes the equations back-end) a
+    point mass on a hanger from the middle node carries its weight only (the wind acts on the string): the
+    hanger hangs vertically, exactly h below its node (1e-11), with tension M (1e-10 relative), and the check
+    balances the point."""
+    from eqopt import Wind
+    a, b = solve(_bridle(20), method="equations", verify=False), solve(_bridle(20), method="nlp", verify=False)
+    assert a.success and b.success, (a.message, b.message)
+    np.testing.assert_allclose(a.nodes, b.nodes, atol=1e-11)
+    np.testing.assert_allclose(a.points[0].position, b.points[0].position, atol=1e-11)
+    h = 0.2
+    sc = Scene(LC, (X0, 0.0), Gravity(WC) + Wind(0.4), segments=40, self_contact=False, points=[PointMass(P)],
+               constraints=[Hanger(h, 0.5, 0)])
+    res = solve(sc, verify=False)
+    assert res.success and res.method == "equations", res.message
+    np.testing.assert_allclose(res.points[0].position, res.nodes[20] - [0.0, h], atol=1e-11)
+    assert _forces(res, 0) == [pytest.approx(P, rel=1e-10)]
+    assert res.residuals.points < 1e-12
+
+
 def test_the_check_uses_the_points():
     """The check balances each free point: without the rows' multipliers the junction's balance fails, a point
     moved off its pin violates the pin's rows, and a state without point positions is rejected."""
@@ -322,7 +344,7 @@ def test_the_check_uses_the_points():
 def test_other_back_ends_refuse_and_bad_input_is_named():
     """The back-ends without a form for free points name them; bad input names its field."""
     sc = _bridle(20)
-    for method in ("socp", "equations", "continuum"):
+    for method in ("socp", "continuum"):
         with pytest.raises(ValueError, match="free points"):
             solve(sc, method=method)
     with pytest.raises(SceneError, match="points"):

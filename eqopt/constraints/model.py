@@ -202,10 +202,10 @@ class ConstraintSet:
         return self.values_and_gradients(r)[0]
 
     def gradient_matrix(self, rows: np.ndarray, r: np.ndarray) -> sp.csr_matrix:
-        """Sparse G (len(rows), 2(N-1)): gradients of the selected rows w.r.t. the interior coordinates."""
-        self._string_only("gradient_matrix")
+        """Sparse G (len(rows), 2(N-1)): gradients of the selected rows w.r.t. the interior coordinates (with free
+        points (len(rows), 2(N-1+P)): their coordinates follow)."""
         _, nA, vA, nB, vB, _ = self.values_and_gradients(r)
-        return _grad_matrix(self.N, np.asarray(rows, dtype=int), nA, vA, nB, vB)
+        return _grad_matrix(self.N, np.asarray(rows, dtype=int), nA, vA, nB, vB, self.n_points)
 
     def hessian_matrix(self, rows: np.ndarray, lam: np.ndarray, r: np.ndarray) -> sp.csr_matrix:
         """Sparse ``sum_k lam_k Hess g_k`` over the selected rows (``lam`` aligned with ``rows``)."""
@@ -248,15 +248,16 @@ class ConstraintSet:
         return gexpr, Ax, Ay
 
 
-def _grad_matrix(N, rows, nA, vA, nB, vB) -> sp.csr_matrix:
+def _grad_matrix(N, rows, nA, vA, nB, vB, P: int = 0) -> sp.csr_matrix:
     rr, cc, vv = [], [], []
     k = np.arange(len(rows))
     for node, vec in ((nA[rows], vA[rows]), (nB[rows], vB[rows])):
-        ok = (node >= 1) & (node <= N - 1)
+        ok = ((node >= 1) & (node <= N - 1)) | (node >= N + 1)     # interior nodes, then the free points
+        col = np.where(node <= N - 1, node - 1, node - 2)          # point m (node N + 1 + m): column N - 1 + m
         for c in (0, 1):
-            rr.append(k[ok]); cc.append(2 * (node[ok] - 1) + c); vv.append(vec[ok, c])
+            rr.append(k[ok]); cc.append(2 * col[ok] + c); vv.append(vec[ok, c])
     return sp.csr_matrix((np.concatenate(vv), (np.concatenate(rr), np.concatenate(cc))),
-                         shape=(len(rows), 2 * (N - 1)))
+                         shape=(len(rows), 2 * (N - 1 + P)))
 
 
 def _hess_matrix(N, rows, lam, nA, nB, hess) -> sp.csr_matrix:

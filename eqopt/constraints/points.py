@@ -24,10 +24,10 @@ fields                 its data, each declared with :func:`~eqopt.constraints.ob
 
 Who takes free points: the NLP (the points' coordinates are NLP variables, their energies part of the
 objective), the Newton core (:mod:`eqopt.solvers.newton.system`: the points' coordinates follow the interior
-nodes among the unknowns; so the polish after the NLP) and the independent check
-(:func:`eqopt.check.check_equilibrium`: the balance at every point from the multipliers of the rows on it and
-its own load).  The SOCP, the equations back-end and the continuum solution do not (``beyond_scope`` names the
-points); stability is not assessed (``None``).
+nodes among the unknowns; so the polish after the NLP, and the equations back-end's Newton starts for any
+load, the dead-load start solved by the NLP) and the independent check (:func:`eqopt.check.check_equilibrium`:
+the balance at every point from the multipliers of the rows on it and its own load).  The SOCP and the
+continuum solution do not (``beyond_scope`` names the points); stability is not assessed (``None``).
 The readout is :class:`eqopt.result.PointState` (``Equilibrium.points``).
 """
 

@@ -51,8 +51,8 @@ SOCP does not take user rows (``applicable`` says so); stability is not assessed
 (``stability is None``).
 
 Rows may also act on the scene's **free points** (extra unknowns, :mod:`.points`): node index ``N + 1 + m``
-is point ``m`` (:func:`~eqopt.constraints.points.point_node`); such scenes are solved by the NLP (and polished
-by the Newton core) only.
+is point ``m`` (:func:`~eqopt.constraints.points.point_node`); such scenes are solved by the NLP and the
+equations back-end (the Newton core).
 """
 
 from __future__ import annotations

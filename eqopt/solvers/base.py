@@ -135,8 +135,8 @@ def beyond_scope(problem: DiscreteProblem, method: str, *, rows: bool = False, e
     links (unless ``elastic``) or its free points (unless ``points``), or None."""
     if problem.points and not points:
         kinds = ", ".join(sorted({p.kind for p in problem.points}))
-        return (f"the free points ({kinds}: extra unknowns, Scene.points) have no {method} form (the NLP takes "
-                "them): use method='nlp'")
+        return (f"the free points ({kinds}: extra unknowns, Scene.points) have no {method} form (the NLP and the "
+                "equations back-end take them): use method='nlp' or 'equations'")
     if problem.rows and not rows:
         kinds = ", ".join(sorted({r.kind for r in problem.rows}))
         return (f"the user constraint rows ({kinds}) have no {method} form (the NLP takes any row kind): "

@@ -14,6 +14,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..constraints import ConstraintSet, RowKind
+from ..constraints.points import point_loads, start_positions
 from . import settings as cfg
 from .base import DiscreteProblem
 from .newton import EQUATIONS, NewtonOutcome, active_set_loop
@@ -33,7 +34,10 @@ def least_squares_multipliers(problem, cons, r, active) -> np.ndarray:
     lam = np.zeros(cons.size)
     if rows.size:
         G = sp.csr_matrix(cons.gradient_matrix(rows, r))
-        F = problem.model.forces(r)[1:-1].ravel()
+        N = problem.N
+        F = problem.model.forces(r[:N + 1])[1:-1].ravel()
+        if problem.points:   # the free points' own loads follow the interior nodes' (r holds their positions)
+            F = np.concatenate([F, point_loads(problem.points, r[N + 1:])[0].ravel()])
         A = (G @ G.T).tocsc()
         mu = cfg.NEWTON.lm_reg * max(float(A.diagonal().max(initial=0.0)), 1e-300)
         sol = spla.spsolve(A + mu * sp.identity(rows.size, format="csc"), -(G @ F))
@@ -59,6 +63,8 @@ def active_set_solve(problem: DiscreteProblem, cons: ConstraintSet, r0: np.ndarr
     solve used as evidence for NO_EQUILIBRIUM.
     """
     r = np.array(r0, dtype=float)
+    if problem.points and r.shape[0] == problem.N + 1:   # a string-only start: the points where their rows say
+        r = np.vstack([r, start_positions(problem.rows, problem.N, len(problem.points), r)])
     if active0 is None:
         g0 = cons.values(r)
         # obstacle / contact rows touching (to the accuracy of an interior-point start) start active

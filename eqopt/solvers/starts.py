@@ -51,10 +51,13 @@ def _dead_part_guess(problem: DiscreteProblem):
         return None  # no weight, or weight acting upward: nothing to hang from
     keep = tuple(ob for ob in sc.obstacles if ob.is_convex)
     dead_problem = DiscreteProblem.from_scene(sc.replace(load=dead, obstacles=keep, self_contact=False))
-    raw = get_backend("socp").solve(dead_problem, SolveOptions(polish=False), None)
+    # free points (Scene.points) need their own start: the NLP (which takes them and the rows tying them) solves
+    # the dead-load part, and the start is the nodes followed by the points
+    raw = get_backend("nlp" if problem.points else "socp").solve(dead_problem, SolveOptions(polish=False), None)
     if raw.status not in (Status.SOLVED, Status.INACCURATE) or not np.all(np.isfinite(raw.nodes)):
         return None
-    return np.asarray(raw.nodes, dtype=float) * dead_problem.length_unit / problem.length_unit
+    nodes = np.vstack([raw.nodes, raw.points]) if problem.points else raw.nodes
+    return np.asarray(nodes, dtype=float) * dead_problem.length_unit / problem.length_unit
 
 
 def warm_start(problem: DiscreteProblem, warm) -> Start | None:
@@ -76,7 +79,8 @@ def cold_starts(problem: DiscreteProblem) -> tuple[Start, ...]:
     order = (-1.0, 1.0) if fn >= 0 else (1.0, -1.0)
     dead = _dead_part_guess(problem) if fn >= 0 else None
     if dead is not None:
-        out.append(Start(StartKind.DEAD_LOAD_SOCP, "SOCP of the dead-load part", dead))
+        out.append(Start(StartKind.DEAD_LOAD_SOCP, ("NLP" if problem.points else "SOCP") + " of the dead-load part",
+                         dead))
     for bulge in order:
         out.append(Start(StartKind.ARC, "sagging arc" if bulge < 0 else "arching arc", initial_guess(problem, bulge)))
     poly = critical_polygon_guess(problem)

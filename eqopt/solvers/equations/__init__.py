@@ -105,7 +105,7 @@ class EquationsBackend:
     supports_self_contact: ClassVar[bool] = True
 
     def applicable(self, problem: DiscreteProblem) -> str | None:
-        return beyond_scope(problem, "equations", rows=True, elastic=True)
+        return beyond_scope(problem, "equations", rows=True, elastic=True, points=True)
 
     def exact_for(self, problem: DiscreteProblem) -> str | None:
         if self.applicable(problem) is not None:

@@ -16,6 +16,7 @@ from collections import OrderedDict
 import numpy as np
 
 from ...constraints import ConstraintSet, RowKind
+from ...constraints.points import point_loads
 from ...evidence import Evidence
 from ...result import Status
 from ...warm import WarmState
@@ -99,7 +100,7 @@ NEWTON_ONLY: tuple[Strategy, ...] = (
 def run_cascade(problem, options, warm, contact_pairs, depth: int, t0: float) -> RawSolution:
     """:data:`CASCADE`'s answer for one problem (:data:`WARM_ONLY` for ``restart=False`` with a warm start)."""
     context = new_context(problem, options, warm, contact_pairs, depth, t0)
-    if problem.ea is not None or problem.rows:
+    if problem.ea is not None or problem.rows or problem.points:
         try:
             return drive(problem, context, NEWTON_ONLY if options.restart or warm is None or warm.nodes is None
                          else WARM_ONLY)
@@ -199,10 +200,13 @@ def solution(problem, found: Found, context: Context) -> RawSolution:
     pr = cons.kind == RowKind.PAIR  # reported: blunting may have added pairs to the caller's
     warm = WarmState(active=out.active.copy(), multipliers=lam.copy(),
                      contact_pairs=np.column_stack([cons.a[pr], cons.b[pr]]).astype(int) if pr.any() else None)
-    model_e = problem.model.energy(out.nodes) if problem.model.is_conservative else None
-    return RawSolution(out.nodes, T, Status.SOLVED, "converged", context.iterations, time.perf_counter() - context.t0,
+    nodes, points = out.nodes[:N + 1], out.nodes[N + 1:]     # free points (Scene.points) follow the nodes
+    model_e = problem.model.energy(nodes) if problem.model.is_conservative else None
+    if model_e is not None and len(points):
+        model_e += point_loads(problem.points, points)[1]
+    return RawSolution(nodes, T, Status.SOLVED, "converged", context.iterations, time.perf_counter() - context.t0,
                        "equations", energy=model_e,
                        contacts=np.array(contacts, dtype=float).reshape(-1, 3),
                        obstacle_forces=np.array(obst, dtype=float).reshape(-1, 3),
-                       row_forces=cons.user_forces(lam, out.active),
+                       row_forces=cons.user_forces(lam, out.active), points=points,
                        message=f"equilibrium found by {found.how}", evidence=evidence, warm=warm)

@@ -280,7 +280,7 @@ class ActiveSystem:
         rows, cols = self._rows, self._cols
         # load Jacobian (position-dependent loads only)
         model = self.p.model
-        Jl = model.force_jacobian(nodes).tocoo() if model.has_live_terms else None
+        Jl = model.force_jacobian(nodes[:self.N + 1]).tocoo() if model.has_live_terms else None
         if Jl is not None and Jl.nnz:
             lr, lc = self.fmap[Jl.row], self.fmap[Jl.col]
             ok = (lr >= 0) & (lc >= 0)
