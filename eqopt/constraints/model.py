@@ -84,6 +84,10 @@ class ConstraintSet:
     n_pairs: int = 0
     #: rows that are equalities (bilateral user rows): always active, a multiplier of either sign
     bilateral: np.ndarray | None = None
+    #: free points (Scene.points): rows refer to them as nodes N + 1 + m; the positions ``r`` the forms take
+    #: are then the N + 1 nodes followed by the points (the Newton core's form; the sparse matrices below
+    #: are in the string's interior coordinates only and refuse them)
+    n_points: int = 0
 
     @staticmethod
     def build(problem, contact_pairs: np.ndarray | None = None) -> "ConstraintSet":
@@ -107,7 +111,7 @@ class ConstraintSet:
             blocks.append((at, at + len(pairs), PairBlock(D)))
             at += len(pairs)
         for rows in getattr(problem, "rows", ()):
-            blk = UserBlock(rows, N)
+            blk = UserBlock(rows, N, len(getattr(problem, "points", ())))
             kinds.append(np.full(len(blk.a), RowKind.USER))
             a.append(blk.a)
             b.append(blk.b)
@@ -118,7 +122,8 @@ class ConstraintSet:
             bilateral[lo:hi] = getattr(block, "bilateral", False)
         return ConstraintSet(np.concatenate(kinds).astype(int), np.concatenate(a).astype(int),
                              np.concatenate(b).astype(int), N, problem.l, D, tuple(problem.obstacles),
-                             tuple(blocks), len(pairs), bilateral if bilateral.any() else None)
+                             tuple(blocks), len(pairs), bilateral if bilateral.any() else None,
+                             len(getattr(problem, "points", ())))
 
     @property
     def size(self) -> int:
@@ -197,19 +202,26 @@ class ConstraintSet:
         return self.values_and_gradients(r)[0]
 
     def gradient_matrix(self, rows: np.ndarray, r: np.ndarray) -> sp.csr_matrix:
-        """Sparse G (len(rows), 2(N-1)): gradients of the selected rows w.r.t. the interior coordinates."""
+        """Sparse G (len(rows), 2(N-1)): gradients of the selected rows w.r.t. the interior coordinates (with free
+        points (len(rows), 2(N-1+P)): their coordinates follow)."""
         _, nA, vA, nB, vB, _ = self.values_and_gradients(r)
-        return _grad_matrix(self.N, np.asarray(rows, dtype=int), nA, vA, nB, vB)
+        return _grad_matrix(self.N, np.asarray(rows, dtype=int), nA, vA, nB, vB, self.n_points)
 
     def hessian_matrix(self, rows: np.ndarray, lam: np.ndarray, r: np.ndarray) -> sp.csr_matrix:
         """Sparse ``sum_k lam_k Hess g_k`` over the selected rows (``lam`` aligned with ``rows``)."""
+        self._string_only("hessian_matrix")
         _, nA, _, nB, _, hess = self.values_and_gradients(r)
         return _hess_matrix(self.N, np.asarray(rows, dtype=int), np.asarray(lam, dtype=float), nA, nB, hess)
 
+    def _string_only(self, what: str) -> None:
+        if self.n_points:
+            raise ValueError(f"ConstraintSet.{what} has no columns for free points (Scene.points)")
+
     def multiplier_forces(self, r: np.ndarray, lam: np.ndarray) -> np.ndarray:
-        """``sum_k lam_k grad g_k`` as nodal forces (N+1, 2) (support rows included)."""
+        """``sum_k lam_k grad g_k`` as nodal forces (N+1, 2) (support rows included; with free points
+        (N+1+P, 2), their rows follow)."""
         _, nA, vA, nB, vB, _ = self.values_and_gradients(r)
-        F = np.zeros((self.N + 1, 2))
+        F = np.zeros((self.N + 1 + self.n_points, 2))
         for node, vec in ((nA, vA), (nB, vB)):
             ok = node >= 0
             np.add.at(F, node[ok], lam[ok, None] * vec[ok])
@@ -236,15 +248,16 @@ class ConstraintSet:
         return gexpr, Ax, Ay
 
 
-def _grad_matrix(N, rows, nA, vA, nB, vB) -> sp.csr_matrix:
+def _grad_matrix(N, rows, nA, vA, nB, vB, P: int = 0) -> sp.csr_matrix:
     rr, cc, vv = [], [], []
     k = np.arange(len(rows))
     for node, vec in ((nA[rows], vA[rows]), (nB[rows], vB[rows])):
-        ok = (node >= 1) & (node <= N - 1)
+        ok = ((node >= 1) & (node <= N - 1)) | (node >= N + 1)     # interior nodes, then the free points
+        col = np.where(node <= N - 1, node - 1, node - 2)          # point m (node N + 1 + m): column N - 1 + m
         for c in (0, 1):
-            rr.append(k[ok]); cc.append(2 * (node[ok] - 1) + c); vv.append(vec[ok, c])
+            rr.append(k[ok]); cc.append(2 * col[ok] + c); vv.append(vec[ok, c])
     return sp.csr_matrix((np.concatenate(vv), (np.concatenate(rr), np.concatenate(cc))),
-                         shape=(len(rows), 2 * (N - 1)))
+                         shape=(len(rows), 2 * (N - 1 + P)))
 
 
 def _hess_matrix(N, rows, lam, nA, nB, hess) -> sp.csr_matrix:
