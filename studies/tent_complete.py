@@ -271,7 +271,8 @@ def diagram_cycle(N, branches):
             h_new = (edge + STEP) if going_up else (edge - STEP)   # one step of the bead protocol past the end
             landed, how = land(N, last.equilibrium, h_new)
             names, dist = on_branch(branches, h_new, landed) if landed.success else ((), np.nan)
-            target = None if not names else branch if branch in names else names[0]
+            go_on = [n for n in names if piece_at(pieces, n, h_new, going_up) is not None]
+            target = (branch if branch in go_on else go_on[0]) if go_on else (names[0] if names else None)
             stab = landed.stability.verdict.value if landed.success and landed.stability is not None else "?"
             steps.append(dict(up=going_up, branch=branch, h_from=h, h_end=edge,
                               end=f"{sp.kind} {sp.value:.5f} ({sp.detail})" if sp else "end of the stable points",
@@ -329,21 +330,26 @@ def bead_jumps(rows):
 
 # ---- N convergence ----------------------------------------------------------------------------------------
 def special_points(N, seeds):
-    """The special points at N: the main branches (no stability: the points do not need it) and every
-    discovered branch (from its N = 50 state resampled, traced both ways)."""
+    """The special points at N, no stability (the points do not need it): the main branches' (sagging +
+    symmetric zipper: branch point and fold; offset zipper: fold; arch: branch point at h/g = L/x0), and for each
+    discovered branch off the main family (its N = 50 state resampled to N, traced both ways, two segments
+    each) the lowest and highest h/g it reaches (a fold or a contact corner) within [0, 2]."""
     main = main_branches(N, stability=False)
-    out = {}
-    for name, segs in main.items():
-        out[name] = [(sp.kind, sp.value, sp.detail) for tr in segs for sp in tr.special
-                     if sp.kind != "event" or CORNER in sp.detail]
+    sym, off, arch = main["sagging + symmetric zipper"][0], main.get("offset zipper", [None])[0], main["arch"][0]
+    first = next((e.value for e in sym.events if "self-contact" in e.detail), np.inf)
+    out = {"symmetric zipper: branch point": next((b.value for b in sym.branch_points if b.value > first), np.nan),
+           "symmetric zipper: fold": sym.folds[0].value if sym.folds else np.nan,
+           "offset zipper: fold (the up-jump)": off.folds[0].value if off is not None and off.folds else np.nan,
+           "arch: branch point (the down-jump)": next((b.value for b in arch.branch_points), np.nan)}
     for name, (h, eq) in seeds.items():
         r = eq if N == eq.scene.segments else resampled(eq, N, h)
         if not r.success:
-            out[name] = [("no state", h, r.message)]
+            out[f"{name}: lowest h/g"] = out[f"{name}: highest h/g"] = np.nan
             continue
-        segs = chain(tent(N), h, r, 0.0, stability=False) + chain(tent(N), h, r, H_MAX, stability=False)
-        out[name] = [(sp.kind, sp.value, sp.detail) for tr in segs for sp in tr.special
-                     if sp.kind != "event" or CORNER in sp.detail]
+        segs = chain(tent(N), h, r, 0.0, stability=False, segments=2) + \
+            chain(tent(N), h, r, H_MAX, stability=False, segments=2)
+        vals = np.concatenate([[p.value for p in tr.points] for tr in segs])
+        out[f"{name}: lowest h/g"], out[f"{name}: highest h/g"] = float(vals.min()), float(vals.max())
     return out
 
 
@@ -370,7 +376,8 @@ def draw(branches, rows, path, N):
     axes = [fig.add_subplot(2, 1, k) for k in (1, 2)]
     colors = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown", "tab:olive", "tab:cyan"]
     marks = {"fold": "F", "branch point": "B", "event": "E"}
-    for c, (name, segs) in zip(colors, branches.items()):
+    for z, (c, (name, segs)) in enumerate(zip(colors, branches.items())):
+        z = 10 - z   # the main branches on top: the discovered ones on the main family run under them
         first = True
         for tr in segs:
             xs = np.array([p.value for p in tr.points])
@@ -378,24 +385,32 @@ def draw(branches, rows, path, N):
             for st, idx in tr.pieces():
                 for ax, y in zip(axes, ys):
                     ax.plot(xs[idx], y[idx], "-" if st == "stable" else "--", color=c, lw=2 if st == "stable" else 1,
-                            label=name if first and ax is axes[0] else None)
+                            label=name if first and ax is axes[0] else None, zorder=z)
                 first = False
             for sp in tr.special:
                 if sp.kind == "event" and CORNER not in sp.detail:
                     continue
                 k = int(np.argmin([abs(p.row.arclength - sp.arclength) for p in tr.points]))
                 for ax, y in zip(axes, ys):
-                    ax.annotate(marks[sp.kind], (sp.value, y[k]), fontsize=8, color=c, fontweight="bold")
+                    if sp.kind == "event":   # contact corners are many (the sawtooth): a dot each
+                        ax.plot([sp.value], [y[k]], ".", ms=3, color=c, zorder=z)
+                    else:
+                        ax.annotate(marks[sp.kind], (sp.value, y[k]), fontsize=9, color=c, fontweight="bold",
+                                    zorder=20)
     for d, m, col in (("up", "^", "k"), ("down", "v", "tab:gray")):
         sel = [r for r in rows if r["direction"] == d]
         axes[0].plot([r["h"] for r in sel], [r["area"] for r in sel], m, ms=4, mfc="none", color=col,
                      label=f"beads, load cycle {d} (step {STEP})")
         axes[1].plot([r["h"] for r in sel], [r["asymmetry"] for r in sel], m, ms=4, mfc="none", color=col)
+    bad = [r for r in rows if r["stability"] == "unstable"]
+    for ax, key in zip(axes, ("area", "asymmetry")):
+        ax.plot([r["h"] for r in bad], [r[key] for r in bad], "x", ms=7, color="r", zorder=30,
+                label="bead level settled on an UNSTABLE state (Newton-polished)" if ax is axes[0] else None)
     axes[0].set_ylabel("area between string and chord / x0²")
     axes[1].set_ylabel("|mean x − x0/2| / x0 (asymmetry)")
     axes[1].set_xlabel("h/g")
     axes[0].set_title(f"tent g − h, L/x0 = {L_RATIO}, N = {N}: every branch found (solid stable, dashed unstable; "
-                      "F fold, B branch point, E contact corner)")
+                      "F fold, B branch point, dots: contact corners)")
     axes[0].legend(fontsize=7, ncol=2)
     for ax in axes:
         ax.set_xlim(-0.02, H_MAX + 0.02)
@@ -425,6 +440,12 @@ def all_branches(N):
     return branches, seeds, log, summary, dict(main=t_main, discover=t_found)
 
 
+def reaches_both_ends(segs):
+    """A discovered branch whose trace reaches h/g = 0 and 2: it lies on the main (symmetric) family."""
+    vals = [p.value for tr in segs for p in tr.points]
+    return min(vals) <= 1e-6 and max(vals) >= H_MAX - 1e-6
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--segments", type=int, default=50)
@@ -448,9 +469,11 @@ def main():
         for j in jumps:
             print(j, flush=True)
     ns = [int(x) for x in args.ns.split(",")]
+    off_main = {k: v for k, v in seeds.items() if not reaches_both_ends(branches[k])}
     conv = {}
     for n in ns:
-        conv[n], _t = cached(f"special_N{n}", lambda: special_points(n, seeds))
+        conv[n], _t = cached(f"special_N{n}", lambda: special_points(n, off_main))
+        print(n, conv[n], flush=True)
     draw(branches, rows, ROOT / "tent_complete.png", N)
     doc = dict(scene=dict(name="tent", L_over_x0=L_RATIO, load="g - h", N=N, h_range=[0.0, H_MAX]),
                discover_summary=summary, discovered=log, times=times,
@@ -458,7 +481,9 @@ def main():
                                      end=dict(status=tr.status, message=tr.message, h=tr.points[-1].value))
                                 for tr in segs] for name, segs in branches.items()},
                diagram_cycle=steps, bead_levels=rows, bead_jumps=jumps,
-               special_points_vs_N={str(n): {k: [list(x) for x in v] for k, v in conv[n].items()} for n in ns})
+               special_points_vs_N={str(n): conv[n] for n in ns},
+               special_points_order={k: dict(zip(("richardson", "order"), order([conv[n][k] for n in ns], ns)))
+                                     for k in conv[ns[0]]} if len(ns) == 3 else {})
     (ROOT / "tent_complete.json").write_text(json.dumps(doc, indent=1, default=float))
     print("wrote", ROOT / "tent_complete.json")
 
