@@ -15,9 +15,10 @@ state moved 0.3 link lengths along its unstable mode, then Newton) against the p
 (`eqopt.dynamics.load_cycle`, step 0.05, hold <= 40) at the same N, each bead level's end state polished by
 Newton and classified by its reduced-Hessian stability; (b) the special points at N = 50, 100, 200.
 
-Writes studies/output/tent_complete.png, studies/output/tent_complete.json (every branch's points, special
-points and ends; the cycles; the N table), studies/output/tent_complete.md, and caches every expensive piece
-under studies/output/tent_complete/ (pickles; delete a file to recompute it).
+Writes studies/output/tent_complete.png and studies/output/tent_complete.json (every branch's points, special
+points and ends; the diagram's cycle and the bead levels; the N table; docs/tent_complete.md reads them), and
+caches every expensive piece under studies/output/tent_complete/ (pickles, not committed; delete one to
+recompute it: the whole study is ~25 min on the shared 2-core machine, the bead cycle ~7 of them).
 
 Run:  python studies/tent_complete.py [--no-cycle] [--ns 50,100,200]
 """
@@ -224,7 +225,10 @@ def end_of(piece, going_up):
     last = pts[-1] if going_up else pts[0]
     edge = piece["hi"] if going_up else piece["lo"]
     tr = piece["tr"]
-    cand = [sp for sp in tr.special if abs(sp.value - edge) < 0.05 and (sp.kind != "event" or CORNER in sp.detail)]
+    arc = [p.row.arclength for p in piece["points"]]   # the piece's points and the first one past it
+    reach = 0.05   # half the largest trace step: a corner just before the piece's first point belongs to it
+    cand = [sp for sp in tr.special if min(arc) - reach <= sp.arclength <= max(arc) + reach
+            and (sp.kind != "event" or CORNER in sp.detail)]
     sp = min(cand, key=lambda s: abs(s.value - edge)) if cand else None
     return last, sp
 
@@ -353,6 +357,31 @@ def special_points(N, seeds):
     return out
 
 
+def stable_end_down(N, h, eq):
+    """Where the stable part of the branch through ``eq`` (at ``h``) ends going down, from the first trace
+    segment with stability: (the first stable -> unstable change: h/g and kind, the lowest h/g of a stable
+    point, the number of stable pieces).  On a sawtooth of contact patterns the first change may be a short
+    unstable piece between two stable ones."""
+    r = eq if N == eq.scene.segments else resampled(eq, N, h)
+    tr = trace(tent(N), "h", h, 0.0, ds=0.02, ds_max=0.1, max_points=250, initial=r)
+    st = [p.row.stability for p in tr.points]
+    stable = [p.value for p in tr.points if p.row.stability == "stable"]
+    pieces = sum(1 for s_, _i in tr.pieces() if s_ == "stable")
+    lowest = min(stable) if stable else np.nan
+    k = next((i for i in range(1, len(st)) if st[i] != "stable" and st[i - 1] == "stable"), None)
+    if k is None:
+        return dict(first=np.nan, kind=f"no loss of stability ({tr.status})", lowest=lowest, pieces=pieces)
+    s_lo, s_hi = tr.points[k - 1].row.arclength, tr.points[k].row.arclength
+    sp = [x for x in tr.special if s_lo - 1e-9 <= x.arclength <= s_hi + 1e-9 and x.kind != "event"]
+    corner = [x for x in tr.special if s_lo - 1e-9 <= x.arclength <= s_hi + 1e-9 and CORNER in x.detail]
+    if sp or corner:
+        x = (sp or corner)[0]
+        return dict(first=x.value, kind=x.kind if x.kind != "event" else "contact corner", lowest=lowest,
+                    pieces=pieces)
+    return dict(first=0.5 * (tr.points[k - 1].value + tr.points[k].value), kind="between two points",
+                lowest=lowest, pieces=pieces)
+
+
 def order(vals, ns):
     """(Richardson estimate, observed order) from three values at doubling N."""
     f1, f2, f3 = vals
@@ -451,6 +480,8 @@ def main():
     ap.add_argument("--segments", type=int, default=50)
     ap.add_argument("--ns", default="50,100,200", help="the N of the convergence table")
     ap.add_argument("--no-cycle", action="store_true", help="skip the bead load cycle")
+    ap.add_argument("--stable-end-ns", default="50,100",
+                    help="the N at which the curled arch's stable end is traced with stability (N = 200: slow)")
     args = ap.parse_args()
     CACHE.mkdir(parents=True, exist_ok=True)
     N = args.segments
@@ -470,9 +501,15 @@ def main():
             print(j, flush=True)
     ns = [int(x) for x in args.ns.split(",")]
     off_main = {k: v for k, v in seeds.items() if not reaches_both_ends(branches[k])}
-    conv = {}
+    conv, kinds = {}, {}
     for n in ns:
         conv[n], _t = cached(f"special_N{n}", lambda: special_points(n, off_main))
+        curled = next((k for k in off_main if "34-50" in k or "0-16" in k), None)   # the one-end-curled arch
+        if curled is not None and str(n) in args.stable_end_ns.split(","):
+            end, _t = cached(f"stable_end2_N{n}", lambda: stable_end_down(n, *off_main[curled]))
+            conv[n] = {**conv[n], f"{curled}: first loss of stability going down": end["first"],
+                       f"{curled}: lowest stable h/g going down": end["lowest"]}
+            kinds[n] = dict(kind=end["kind"], stable_pieces=end["pieces"])
         print(n, conv[n], flush=True)
     draw(branches, rows, ROOT / "tent_complete.png", N)
     doc = dict(scene=dict(name="tent", L_over_x0=L_RATIO, load="g - h", N=N, h_range=[0.0, H_MAX]),
@@ -482,7 +519,9 @@ def main():
                                 for tr in segs] for name, segs in branches.items()},
                diagram_cycle=steps, bead_levels=rows, bead_jumps=jumps,
                special_points_vs_N={str(n): conv[n] for n in ns},
-               special_points_order={k: dict(zip(("richardson", "order"), order([conv[n][k] for n in ns], ns)))
+               curled_arch_stable_end_kind={str(n): kinds.get(n) for n in ns},
+               special_points_order={k: dict(zip(("richardson", "order"), order([conv[n].get(k, np.nan)
+                                                                                    for n in ns], ns)))
                                      for k in conv[ns[0]]} if len(ns) == 3 else {})
     (ROOT / "tent_complete.json").write_text(json.dumps(doc, indent=1, default=float))
     print("wrote", ROOT / "tent_complete.json")
