@@ -186,10 +186,19 @@ class LoadModel:
 
     def force_jacobian(self, nodes: np.ndarray) -> sp.csr_matrix:
         """dF/dr as a sparse (2(N+1), 2(N+1)) matrix, unknowns ordered (x0, y0, x1, y1, ...)."""
-        r = np.asarray(nodes, dtype=float)
-        n = r.shape[0]
+        n = np.shape(nodes)[0]
         if not self.has_live_terms:
             return sp.csr_matrix((2 * n, 2 * n))
+        rows, cols, vals = self.force_jacobian_entries(nodes)
+        return sp.csr_matrix((vals, (rows, cols)), shape=(2 * n, 2 * n))
+
+    def force_jacobian_entries(self, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`force_jacobian` as COO triplets (rows, cols, values; duplicates add up).  The rows and
+        columns depend only on N and the kinds of terms, never on ``nodes`` (the Newton core keeps its
+        matrix structure across iterations)."""
+        r = np.asarray(nodes, dtype=float)
+        if not self.has_live_terms:
+            return np.zeros(0, dtype=int), np.zeros(0, dtype=int), np.zeros(0)
         d = np.diff(r, axis=0)
         m = d.shape[0]
         # derivative of each link force (fx, fy) w.r.t. its (dx, dy): J[:, ci, cj]
@@ -223,7 +232,7 @@ class LoadModel:
                         rows = np.concatenate([rows, 2 * (jj + a) + ci])
                         cols = np.concatenate([cols, 2 * (jj + b)])
                         vals = np.concatenate([vals, 0.25 * Jx[:, ci]])
-        return sp.csr_matrix((vals, (rows, cols)), shape=(2 * n, 2 * n))
+        return rows, cols, vals
 
     # ---- CasADi --------------------------------------------------------
     def casadi_forces(self, X):

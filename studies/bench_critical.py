@@ -78,7 +78,13 @@ def measure(quick, sizes, repeat):
                 row = {"load": name, "N": n, "ratio": r, "inside": bool(rng[0] < r < rng[1]),
                        "status": res.status.value, "regime": regime, "class": "smooth" if smooth else "critical",
                        "time_s": best[r], "cost": best[r] / ms, "method": res.method,
-                       "found_by": str(res.evidence.start or res.stats.native_status)}
+                       "found_by": str(res.evidence.start or res.stats.native_status),
+                       # the answers a speed-up must keep (studies/output/bench_critical_answers.json compares them)
+                       "discrete_regime": res.discrete_regime.value if res.discrete_regime else "-",
+                       "verdict": res.verdict.regime.value if res.verdict else "-",
+                       "confidence": res.verdict.confidence.value if res.verdict else "-",
+                       "kinks": int(len(res.kinks)),
+                       "verdict_s": float(res.verdict.cost) if res.verdict else 0.0}
                 rows.append(row)
                 print(f"N={n} {name} {r:.3f} {row['status']:15s} {regime:15s} {row['class']:8s} "
                       f"{best[r] * 1e3:8.1f} ms {row['cost']:6.1f}x  {row['found_by'][:70]}",

@@ -40,7 +40,8 @@ def blunted(problem, cons: ConstraintSet, out, tried: list):
     active[:N] = out.active[:N]
     g = blunt.values(out.nodes)
     active[int(np.argmin(np.where(blunt.kind == RowKind.PAIR, g, np.inf)))] = True  # the closest pair first
-    res = active_set_solve(problem, blunt, out.nodes, lam, active, max_iter=cfg.SHOOTING.start_newton_max_iter)
+    res = active_set_solve(problem, blunt, out.nodes, lam, active, max_iter=cfg.SHOOTING.start_newton_max_iter,
+                           stagnation=cfg.SHOOTING.blunt_stagnation_steps)
     tried.append(f"  ... nodes closer than the contact distance: Newton with {len(near)} contact pair(s) from it: "
                  f"{res.message} ({res.iterations} it)")
     if not res.converged:

@@ -45,7 +45,8 @@ def active_set_solve(problem: DiscreteProblem, cons: ConstraintSet, r0: np.ndarr
                      active0: np.ndarray | None = None, *, sign_free: bool = False,
                      max_rounds: int = cfg.EQUATIONS.max_rounds,
                      max_iter: int = cfg.EQUATIONS.newton_max_iter,
-                     tol_newton: float = cfg.EQUATIONS.newton_tol) -> NewtonOutcome:
+                     tol_newton: float = cfg.EQUATIONS.newton_tol,
+                     stagnation: int = cfg.NEWTON.stagnation_steps) -> NewtonOutcome:
     """Newton on the active set with active-set updates (see module docstring).
 
     The shared loop :func:`eqopt.solvers.newton.active_set_loop` with the settings
@@ -70,7 +71,8 @@ def active_set_solve(problem: DiscreteProblem, cons: ConstraintSet, r0: np.ndarr
     lam = least_squares_multipliers(problem, cons, r, active) if lam0 is None else np.array(lam0, dtype=float)
     nodal = float(np.max(problem.model.nodal_weight()[1:-1])) if problem.N > 1 else problem.l
     nodal = max(nodal, problem.model.nodal_scale, 1e-300)
-    options = replace(EQUATIONS, sign_free=sign_free, max_rounds=max_rounds, max_iter=max_iter, tol=tol_newton)
+    options = replace(EQUATIONS, sign_free=sign_free, max_rounds=max_rounds, max_iter=max_iter, tol=tol_newton,
+                      stagnation=stagnation)
     return active_set_loop(problem, cons, r, lam, active, options, multiplier_scale=nodal)
 
 

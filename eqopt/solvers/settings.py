@@ -54,6 +54,13 @@ class NewtonSettings:
     #: anyway, polish at NEWTON.max_iter = 30, so only its last steps can be cut).
     stagnation_steps: int = 25
 
+    #: Self-contact pairs at most this many nodes apart along the string keep the Newton matrix banded
+    #: (the pair's force ordered midway between its nodes: bandwidth ~ 1.5 x the span + 6); farther
+    #: pairs (two strands side by side) use the sparse LU.  The folds of a zero-tension state and the
+    #: blunted V's (N/2 - 1, N/2 + 1) pair are 2 apart; SuperLU with its scipy set-up cost 3 ms a step
+    #: at N = 100, the banded LU 0.2 ms.
+    band_pair_span: int = 16
+
 
 @dataclass(frozen=True)
 class PolishSettings:
@@ -290,6 +297,13 @@ class ShootingSettings:
     #: Newton from a shooting start gets at most this many steps (a root converges in 2-5, a glued
     #: kink in ~10; a failing one stagnates after NEWTON.stagnation_steps anyway).
     start_newton_max_iter: int = 30
+    #: The blunting Newton (eqopt.solvers.blunting: contact pairs added to a converged sharp state) counts
+    #: as stagnating when its residual has not halved in this many steps (NEWTON.stagnation_steps = 25
+    #: elsewhere).  Measured over the default test suite and studies/bench_critical.py: every blunting
+    #: that converged did so in 3-4 steps, the slowest in 12 (g - w at w/g = 1.882, N = 400: 6 flat steps,
+    #: then quadratic); every one that failed sat on a plateau (the zero-tension folds of g - p at
+    #: p/g = 1.073 and 1.13: 25 steps each, 16 of them per solve, 40 % of its time).
+    blunt_stagnation_steps: int = 10
     #: Symmetric shooting (level supports, mirror-symmetric load): the one parameter (middle slope, or
     #: the middle link's log tension for odd N) on this many grid points ...
     symmetric_samples: int = 720

@@ -22,7 +22,7 @@ import numpy as np
 
 from ... import tolerances as tl
 from .. import settings as cfg
-from .linalg import NewtonMatrix, lm_step, norm
+from .linalg import NewtonMatrix, norm
 
 __all__ = ["NewtonOptions", "NewtonRun", "DropRule", "SignTest", "iterate", "POLISH", "EQUATIONS"]
 
@@ -68,6 +68,7 @@ class NewtonOptions:
     max_rounds     : active-set rounds
     restart        : every round starts from the given state (else from the last round's)
     clip           : on success, multipliers within the sign test's limit below zero are set to zero
+    stagnation     : stop as stagnating when the residual has not halved in this many steps
     """
 
     tol: float = cfg.NEWTON.tol
@@ -80,6 +81,7 @@ class NewtonOptions:
     max_rounds: int = cfg.POLISH.max_rounds
     restart: bool = True
     clip: bool = False
+    stagnation: int = cfg.NEWTON.stagnation_steps
 
     def __post_init__(self):
         if not (0.0 < float(self.tol) < 1.0):
@@ -87,6 +89,8 @@ class NewtonOptions:
         if int(self.max_iter) < 0 or int(self.max_rounds) < 1:
             raise ValueError(f"NewtonOptions: max_iter >= 0 and max_rounds >= 1 needed, got "
                              f"{self.max_iter!r}, {self.max_rounds!r}")
+        if int(self.stagnation) < 1:
+            raise ValueError(f"NewtonOptions.stagnation must be >= 1, got {self.stagnation!r}")
         if self.max_step is not None and not self.max_step > 0:
             raise ValueError(f"NewtonOptions.max_step must be positive or None, got {self.max_step!r}")
 
@@ -185,7 +189,7 @@ def iterate(sysm, z: np.ndarray, options: NewtonOptions) -> NewtonRun:
                 if not np.all(np.isfinite(dz)) or norm(dz) > cfg.NEWTON.singular_step_ratio * (1.0 + norm0):
                     continue  # numerically singular (a degenerate family): least squares instead
             else:
-                dz = lm_step(lin.matrix(*J), R)
+                dz = lin.least_squares(*J, R)
                 used_lm = True
             if not np.all(np.isfinite(dz)):
                 continue
@@ -210,7 +214,7 @@ def iterate(sysm, z: np.ndarray, options: NewtonOptions) -> NewtonRun:
         z, R = z_new, R_new
         res = float(np.max(np.abs(R)))
         history.append(norm(R))
-        w = cfg.NEWTON.stagnation_steps
+        w = options.stagnation
         if len(history) > w and history[-1] > 0.5 * history[-w] and not within(R, z):
             message = f"Newton stagnates (residual halved less than once in {w} steps, residual {res:.2e})"
             break

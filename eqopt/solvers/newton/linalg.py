@@ -7,7 +7,10 @@ self-contact pairs couple distant nodes, and then the sparse LU
 regularised least-squares (Levenberg-Marquardt) step
 ``(J^T J + mu I) dz = -J^T R`` with ``mu = cfg.NEWTON.lm_reg * max diag(J^T J)``
 is the fallback (on a degenerate family it is the minimum-norm least-squares
-step and moves along the family to a member).
+step and moves along the family to a member); in band order it is a banded
+Cholesky solve (``J^T J`` has twice J's bandwidth).  The sparse matrix of a
+system is assembled into a CSC structure built once per system (only the
+values are summed each step).
 """
 
 from __future__ import annotations
@@ -33,13 +36,29 @@ class NewtonMatrix:
         self.n = size
         self.pos = None
         self._cache = None
+        self._csc = None
         if order is not None:
             self.pos = np.empty(self.n, dtype=int)
             self.pos[order] = np.arange(self.n)
             self.order = order
 
     def matrix(self, r, c, v) -> sp.csc_matrix:
-        return sp.csc_matrix((v, (r, c)), shape=(self.n, self.n))
+        """The CSC matrix of COO triplets (duplicates summed).  The structure (sorted row indices per column,
+        and where each triplet lands) is built once for the ``r`` array of a system (the same object every
+        iteration, :meth:`ActiveSystem.jacobian`); each call then only sums the values into it (scipy's
+        COO -> CSC conversion was half of a Newton step with contact pairs)."""
+        hit = self._csc
+        if hit is None or hit[0] is not r or hit[1] is not c:
+            r, c = np.asarray(r), np.asarray(c)
+            key = c.astype(np.int64) * self.n + r
+            uniq, slot = np.unique(key, return_inverse=True)
+            indptr = np.searchsorted(uniq // self.n, np.arange(self.n + 1)).astype(np.int32)
+            hit = self._csc = (r, c, slot.ravel(), (uniq % self.n).astype(np.int32), indptr)
+        _, _, slot, indices, indptr = hit
+        data = np.bincount(slot, weights=v, minlength=indices.size)
+        m = sp.csc_matrix((data, indices, indptr), shape=(self.n, self.n))
+        m.has_sorted_indices = True   # built sorted and without duplicates
+        return m
 
     def solve(self, r, c, v, rhs) -> np.ndarray:
         """J^{-1} rhs; raises LinAlgError / RuntimeError when J is singular."""
@@ -52,6 +71,30 @@ class NewtonMatrix:
         _, lo, up, flat = self._cache
         ab = np.bincount(flat, weights=v, minlength=(lo + up + 1) * self.n).reshape(lo + up + 1, self.n)
         x = sla.solve_banded((lo, up), ab, rhs[self.order], check_finite=False)
+        out = np.empty_like(x)
+        out[self.order] = x
+        return out
+
+
+    def least_squares(self, r, c, v, R) -> np.ndarray:
+        """The regularised least-squares step of :func:`lm_step` for J (triplets) and R.  In band order
+        ``J^T J + mu I`` is banded (twice J's bandwidth) and symmetric positive definite: a banded
+        Cholesky solve; the sparse LU where there is no band order or the Cholesky fails."""
+        J = self.matrix(r, c, v)
+        if self.pos is None:
+            return lm_step(J, R)
+        JtJ = (J.T @ J).tocoo()
+        p, q = self.pos[JtJ.row], self.pos[JtJ.col]
+        low = p >= q
+        k = int(np.max(p[low] - q[low], initial=0))
+        ab = np.bincount((p[low] - q[low]) * self.n + q[low], weights=JtJ.data[low],
+                         minlength=(k + 1) * self.n).reshape(k + 1, self.n)
+        mu = cfg.NEWTON.lm_reg * max(float(ab[0].max(initial=0.0)), 1.0)
+        ab[0] += mu
+        try:
+            x = sla.solveh_banded(ab, -(J.T @ R)[self.order], lower=True, check_finite=False)
+        except (np.linalg.LinAlgError, ValueError):
+            return lm_step(J, R)
         out = np.empty_like(x)
         out[self.order] = x
         return out

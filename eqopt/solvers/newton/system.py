@@ -34,6 +34,7 @@ import threading
 import numpy as np
 
 from ...constraints import ConstraintSet, LinkRows, PairRows, RowKind
+from .. import settings as cfg
 from .linalg import NewtonMatrix
 
 __all__ = ["ActiveSystem", "kkt_system"]
@@ -258,30 +259,41 @@ class ActiveSystem:
                 else:
                     V += [W, -W, -W, W, s * vA, s * vB, vA / self.l, vB / self.l]
         vals = np.concatenate([np.ravel(x) for x in V])[self._keep] if V else np.zeros(0)
-        rows, cols = self._rows, self._cols
-        # load Jacobian (position-dependent loads only)
+        # load Jacobian (position-dependent loads only): its entries' positions depend on N and the load's
+        # kinds only, so the mapped rows and columns are built once per system and the same arrays are
+        # returned every iteration (NewtonMatrix keeps its factorisation structure by their identity)
         model = self.p.model
-        Jl = model.force_jacobian(nodes).tocoo() if model.has_live_terms else None
-        if Jl is not None and Jl.nnz:
-            lr, lc = self.fmap[Jl.row], self.fmap[Jl.col]
-            ok = (lr >= 0) & (lc >= 0)
-            rows = np.concatenate([rows, lr[ok]])
-            cols = np.concatenate([cols, lc[ok]])
-            vals = np.concatenate([vals, s * Jl.data[ok]])
-        return rows, cols, vals
+        if not model.has_live_terms:
+            return self._rows, self._cols, vals
+        lr, lc, lv = model.force_jacobian_entries(nodes)
+        if not hasattr(self, "_load_ok"):
+            # the load's own duplicates are summed first, in row-major order (as its CSR form did: the same
+            # sums to the last bit, before they join the rest of the matrix)
+            n2 = 2 * (self.N + 1)
+            keys, self._load_slot = np.unique(lr * n2 + lc, return_inverse=True)
+            self._load_slot = self._load_slot.ravel()
+            mr, mc = self.fmap[keys // n2], self.fmap[keys % n2]
+            self._load_ok = (mr >= 0) & (mc >= 0)
+            self._load_size = keys.size
+            self._all_rows = np.concatenate([self._rows, mr[self._load_ok]])
+            self._all_cols = np.concatenate([self._cols, mc[self._load_ok]])
+        summed = np.bincount(self._load_slot, weights=lv, minlength=self._load_size)
+        return self._all_rows, self._all_cols, np.concatenate([vals, s * summed[self._load_ok]])
 
     def band_order(self) -> np.ndarray | None:
-        """A symmetric permutation making the Newton matrix banded (None with self-contacts).
+        """A symmetric permutation making the Newton matrix banded (None with user rows, or self-contact
+        pairs further apart than ``cfg.NEWTON.band_pair_span`` nodes along the string).
 
         Unknowns (and their equations) ordered along the string: x_i, y_i, the
-        obstacle forces at node i, then the tension of link i, node i + 1, ...
-        Self-contact pairs couple distant nodes, so they use the sparse LU instead.
+        obstacle forces at node i, then the tension of link i, node i + 1, ...; a self-contact pair's
+        force midway between its two nodes.  Distant pairs would widen the band towards a dense
+        matrix, so they use the sparse LU instead.
         """
-        if self.K or self.U:
+        if self.U or (self.K and int(np.max(np.abs(self.pairs[:, 1] - self.pairs[:, 0]))) > cfg.NEWTON.band_pair_span):
             return None
         nodes = np.arange(1, self.N, dtype=float)
         keys = np.concatenate([np.column_stack([nodes, nodes + 0.1]).ravel(), self.taut + 0.5,
-                               self.obs[:, 0] + 0.2])
+                               0.5 * (self.pairs[:, 0] + self.pairs[:, 1]) + 0.3, self.obs[:, 0] + 0.2])
         return np.argsort(keys, kind="stable")
 
     def max_multiplier(self, z) -> float:
