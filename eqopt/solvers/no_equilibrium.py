@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections import OrderedDict
 
 import numpy as np
 
@@ -21,17 +22,8 @@ def no_equilibrium_result(problem, cons, lsq: LSQOutcome, iters: int, t0: float,
     """The NO_EQUILIBRIUM answer (or the least squares' failure status) with its evidence (see
     :mod:`eqopt.solvers.equations`): ``lsq`` the best least-squares outcome, ``report`` the shooting
     search's, ``constructed`` what the zero-tension construction tried (None: not applicable)."""
-    from .newton_solves import active_set_solve, bulge_order
     N = problem.N
-    # where would compression be needed: all links taut, multipliers of either sign
-    sf = None
-    for bulge in bulge_order(problem)[:1 if report is not None else 2]:
-        # with a shooting certificate the sign-free state is secondary evidence: one start, on the
-        # side the load at the boundary slope points to
-        sf = active_set_solve(problem, cons, initial_guess(problem, bulge), None, cons.kind == RowKind.LINK,
-                              sign_free=True)
-        if sf.converged:
-            break
+    sf = _sign_free(problem, cons, report is not None)
     compressive = [int(j) for j in np.flatnonzero(sf.lam[:N] < 0)] if sf.converged else None
     evidence = Evidence(attempts=tuple(tried), no_equilibrium=NoEquilibrium(
         best_force_residual=float(lsq.force_residual),
@@ -72,6 +64,35 @@ def no_equilibrium_result(problem, cons, lsq: LSQOutcome, iters: int, t0: float,
     return RawSolution(lsq.nodes, lsq.lam[:N].copy(), status, lsq.native_status, iters,
                        time.perf_counter() - t0, "equations", message=msg, evidence=evidence)
 
+
+
+#: sign-free states of recent problems: a claim at N/2 is certified twice in a verdict (inside the coarse seed of
+#: the solve at N, then as the verdict's second resolution, resumed at the same rows, eqopt.solvers.equations.
+#: cascade._BEFORE_COARSE); the solve is deterministic in its inputs, so the second takes the first's state
+_SIGN_FREE: OrderedDict = OrderedDict()
+_SIGN_FREE_SIZE = 4
+
+
+def _sign_free(problem, cons, after_scan: bool):
+    """Where compression would be needed: all links taut, multipliers of either sign (None: not tried).
+    With a shooting certificate (``after_scan``) the sign-free state is secondary evidence: one start, on
+    the side the load at the boundary slope points to.  Not to be modified (it may be shared)."""
+    from .newton_solves import active_set_solve, bulge_order
+    key = (problem.scene, problem.N, float(problem.l), float(problem.length_unit), float(problem.tension_unit),
+           cons.kind.tobytes(), cons.a.tobytes(), cons.b.tobytes(), after_scan)
+    if key in _SIGN_FREE:
+        _SIGN_FREE.move_to_end(key)
+        return _SIGN_FREE[key]
+    sf = None
+    for bulge in bulge_order(problem)[:1 if after_scan else 2]:
+        sf = active_set_solve(problem, cons, initial_guess(problem, bulge), None, cons.kind == RowKind.LINK,
+                              sign_free=True)
+        if sf.converged:
+            break
+    _SIGN_FREE[key] = sf
+    while len(_SIGN_FREE) > _SIGN_FREE_SIZE:
+        _SIGN_FREE.popitem(last=False)
+    return sf
 
 
 def certificate(lsq: LSQOutcome, report, constructed: str | None = None) -> str:
