@@ -102,7 +102,7 @@ def _banded(A: sp.spmatrix, n: int):
     i, j, v = C.row[low], C.col[low], C.data[low]
     k = int(np.max(i - j, initial=0))
     # bincount sums in input order as np.add.at does (the same sums to the last bit), without add.at's cost
-    return np.bincount((i - j) * n + j, weights=v, minlength=(k + 1) * n).reshape(k + 1, n)
+    return np.bincount((i - j) * n + j, weights=v, minlength=(k + 1) * n).astype(float, copy=False).reshape(k + 1, n)
 
 
 def _lm(sysf: _System, z: np.ndarray, max_iter: int, best: float = np.inf):

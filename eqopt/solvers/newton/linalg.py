@@ -55,7 +55,7 @@ class NewtonMatrix:
             indptr = np.searchsorted(uniq // self.n, np.arange(self.n + 1)).astype(np.int32)
             hit = self._csc = (r, c, slot.ravel(), (uniq % self.n).astype(np.int32), indptr)
         _, _, slot, indices, indptr = hit
-        data = np.bincount(slot, weights=v, minlength=indices.size)
+        data = _summed(slot, v, indices.size)
         m = sp.csc_matrix((data, indices, indptr), shape=(self.n, self.n))
         m.has_sorted_indices = True   # built sorted and without duplicates
         return m
@@ -87,8 +87,7 @@ class NewtonMatrix:
         p, q = self.pos[JtJ.row], self.pos[JtJ.col]
         low = p >= q
         k = int(np.max(p[low] - q[low], initial=0))
-        ab = np.bincount((p[low] - q[low]) * self.n + q[low], weights=JtJ.data[low],
-                         minlength=(k + 1) * self.n).reshape(k + 1, self.n)
+        ab = _summed((p[low] - q[low]) * self.n + q[low], JtJ.data[low], (k + 1) * self.n).reshape(k + 1, self.n)
         mu = cfg.NEWTON.lm_reg * max(float(ab[0].max(initial=0.0)), 1.0)
         ab[0] += mu
         try:
@@ -98,6 +97,12 @@ class NewtonMatrix:
         out = np.empty_like(x)
         out[self.order] = x
         return out
+
+
+def _summed(index: np.ndarray, values: np.ndarray, size: int) -> np.ndarray:
+    """``values`` summed into ``size`` bins by ``index``, in input order (np.bincount; float even when empty,
+    where bincount returns integers)."""
+    return np.bincount(index, weights=values, minlength=size).astype(float, copy=False)
 
 
 def norm(v: np.ndarray) -> float:

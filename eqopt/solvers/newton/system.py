@@ -277,7 +277,7 @@ class ActiveSystem:
             self._load_size = keys.size
             self._all_rows = np.concatenate([self._rows, mr[self._load_ok]])
             self._all_cols = np.concatenate([self._cols, mc[self._load_ok]])
-        summed = np.bincount(self._load_slot, weights=lv, minlength=self._load_size)
+        summed = np.bincount(self._load_slot, weights=lv, minlength=self._load_size).astype(float, copy=False)
         return self._all_rows, self._all_cols, np.concatenate([vals, s * summed[self._load_ok]])
 
     def band_order(self) -> np.ndarray | None:
