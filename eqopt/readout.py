@@ -8,6 +8,15 @@ quantities here are second order (O(l^2)) in the link length:
   pull *and* the share of the load lumped at the support node (half of the end link's load), so
   ``R_0 = -(F_0 + T_0 e_0)`` and ``R_N = -(F_N - T_{N-1} e_{N-1})`` — the continuum balance of the
   half link ``T(0) t(0) = T(l/2) t(l/2) + int_0^{l/2} f ds`` to O(l^2);
+* **a support lying on an obstacle** (an anchor on the seabed): in the string the obstacle, not the
+  support, carries the half link next to it, ``T(0) t(0) = T(l/2) t(l/2) + int_0^{l/2} (f + p n) ds``,
+  and the string leaves the support along the surface, so the continuum reaction ``-T(0) t(0)`` has no
+  normal component.  The discrete support holds that half link's pressure (the lumped node 0 has no
+  contact row): the read-out hands the normal component of the nodal balance to the obstacle.  With
+  the neighbour node in contact that is all of it (the reaction is the tangential part; on flat ground
+  under a normal load exactly ``-T_0 e_0``, the first link's tension: no lumping error at all); with the
+  neighbour free (the touchdown within the first link), at most the half link's pressing load
+  ``-F_0 . n`` (the rest is the support's).  :func:`nodal_reactions` keeps the plain nodal balance;
 * **tension as a function of arc length**: piecewise linear through the link-midpoint tensions,
   closed at both ends by the support tensions ``|R|``;
 * **touchdown points** on obstacles (a string resting on the ground): the free part leaves the
@@ -34,7 +43,8 @@ from .scene import Scene
 #: (the supports are given by the user, so only round-off separates them from the surface).
 _ON_OBSTACLE = 1e-9
 
-__all__ = ["Reactions", "Touchdown", "GroundedRun", "support_reactions", "tension_at", "touchdowns"]
+__all__ = ["Reactions", "Touchdown", "GroundedRun", "nodal_reactions", "support_reactions", "tension_at",
+           "touchdowns"]
 
 
 class GroundedRun(NamedTuple):
@@ -85,15 +95,41 @@ class Touchdown:
 
 
 def support_reactions(scene: Scene, nodes: np.ndarray, tension: np.ndarray, contacts=(),
-                      state: tuple | None = None) -> Reactions:
-    """Support reactions from the nodal balance at both supports (see the module docstring), or from a
-    continuum answer's exact ``state`` (slopes, tensions at the nodes[, grounded runs])."""
+                      state: tuple | None = None, obstacle_contacts=()) -> Reactions:
+    """Support reactions, O(l^2) (see the module docstring): the nodal balance at both supports, with the
+    half link next to a support that lies on an obstacle handed to the obstacle (``obstacle_contacts``: the
+    result's :class:`~eqopt.result.ObstacleContact` s), or a continuum answer's exact ``state`` (slopes,
+    tensions at the nodes[, grounded runs])."""
     if state is not None:
         a, t = np.asarray(state[0], dtype=float), np.asarray(state[1], dtype=float)
         R0 = -t[0] * np.array([np.cos(a[0]), np.sin(a[0])])
         RN = t[-1] * np.array([np.cos(a[-1]), np.sin(a[-1])])
         return Reactions((float(R0[0]), float(R0[1])), (float(RN[0]), float(RN[1])), (float(t[0]), float(t[-1])))
     r = np.asarray(nodes, dtype=float)
+    R0, RN, F = _nodal(scene, r, tension, contacts)
+    if scene.all_obstacles:
+        touching = {(int(oc.node), int(oc.obstacle)) for oc in obstacle_contacts}
+        N = r.shape[0] - 1
+        R0 = _on_obstacle(scene, r, R0, F[0], 0, 1, touching)
+        RN = _on_obstacle(scene, r, RN, F[-1], N, N - 1, touching)
+    return _reactions(R0, RN)
+
+
+def nodal_reactions(scene: Scene, nodes: np.ndarray, tension: np.ndarray, contacts=()) -> Reactions:
+    """The N-link model's own support forces: minus the nodal balance at each support, the whole load lumped
+    on the support node included (what the discrete equilibrium's supports hold; a support on an obstacle
+    then holds the half link the obstacle carries in the string, an O(l) difference)."""
+    R0, RN, _ = _nodal(scene, np.asarray(nodes, dtype=float), tension, contacts)
+    return _reactions(R0, RN)
+
+
+def _reactions(R0, RN) -> Reactions:
+    return Reactions((float(R0[0]), float(R0[1])), (float(RN[0]), float(RN[1])),
+                     (float(np.hypot(*R0)), float(np.hypot(*RN))))
+
+
+def _nodal(scene: Scene, r: np.ndarray, tension, contacts):
+    """Minus the nodal balance at both supports (R_0, R_N) and the nodal loads F."""
     T = np.asarray(tension, dtype=float)
     F = LoadModel.from_load(scene.load, scene.length, scene.segments).forces(r)
     d = np.diff(r[[0, 1, -2, -1]], axis=0)[[0, 2]]
@@ -109,9 +145,24 @@ def support_reactions(scene: Scene, nodes: np.ndarray, tension: np.ndarray, cont
                 at0 = at0 + sign * c.force * u
             elif node == last:
                 atN = atN + sign * c.force * u
-    R0, RN = -at0, -atN
-    return Reactions((float(R0[0]), float(R0[1])), (float(RN[0]), float(RN[1])),
-                     (float(np.hypot(*R0)), float(np.hypot(*RN))))
+    return -at0, -atN, F
+
+
+def _on_obstacle(scene: Scene, r: np.ndarray, R: np.ndarray, F: np.ndarray, support: int, neighbour: int,
+                 touching: set) -> np.ndarray:
+    """``R`` with the normal push the obstacle under ``support`` carries in the string taken off (see the
+    module docstring); ``R`` itself where the support lies on no obstacle or the string pulls it off."""
+    l = scene.length / scene.segments
+    for k, ob in enumerate(scene.all_obstacles):
+        if abs(float(ob.signed_distance(r[support][None, :])[0])) > _ON_OBSTACLE * l:
+            continue
+        n = np.asarray(ob.normal_at(r[support][None, :]), dtype=float).reshape(2)
+        push = float(R @ n)                  # > 0: the support pushes the string off the obstacle
+        if (neighbour, k) not in touching:   # the touchdown within the first link: at most its pressing load
+            push = min(push, max(-float(F @ n), 0.0))
+        if push > 0.0:
+            return R - push * n
+    return R
 
 
 def tension_at(scene: Scene, tension: np.ndarray, reactions: Reactions, s) -> np.ndarray:

@@ -321,7 +321,8 @@ class Equilibrium:
         """Support forces on the string from the nodal balance at the supports, O(l^2)
         (:class:`eqopt.readout.Reactions`; the end-link tensions are only O(l))."""
         from .readout import support_reactions
-        return support_reactions(self.scene, self.nodes, self.tension, self.contacts, self.evidence.continuum_state)
+        return support_reactions(self.scene, self.nodes, self.tension, self.contacts, self.evidence.continuum_state,
+                                 self.obstacle_contacts)
 
     def tension_at(self, s) -> np.ndarray:
         """Tension at arc lengths ``s`` in [0, L]: a continuum answer's own solution evaluated there (exact to its

@@ -108,3 +108,80 @@ def test_no_touchdown_without_contact():
     res = eqopt.solve(_catenary_scene(40))
     assert res.touchdowns == () and res.grounded_length == 0.0
     assert "reactions" in res.summary() and "touchdown" not in res.summary()
+
+
+def _seabed_closed_form(L=1.4, X=1.0, Z=0.6, w=1.0):
+    """Anchor (0, 0) on a frictionless flat seabed y = 0, fairlead (X, Z): the grounded part is straight with
+    tension H, the suspended part of length Ls a catenary a = H / w tangent to the seabed at the touchdown,
+    Z = a (cosh(xs / a) - 1), Ls = a sinh(xs / a), X = (L - Ls) + xs (MoorPy's inextensible seabed case)."""
+    def parts(a):
+        xs = a * math.acosh(1.0 + Z / a)
+        return xs, a * math.sinh(xs / a)
+
+    a = brentq(lambda a: (L - parts(a)[1]) + parts(a)[0] - X, 1e-6, 100.0, xtol=1e-15, rtol=1e-15)
+    H, Ls = a * w, parts(a)[1]
+    return np.array([-H, 0.0]), np.array([H, w * Ls])
+
+
+#: N = 50 ... 800, each the worst of four consecutive N: the touchdown falls at a different fraction of a link at
+#: every N (the error of one N is not monotone in N: measured 5.6e-6 at N = 100, 2.2e-5 at N = 200), and the
+#: worst of four fractions is a smooth envelope of the O(l^2) bound
+_OCTAVES = (50, 100, 200, 400, 800)
+
+
+def _reaction_envelope(scene, left_ref, right_ref):
+    from eqopt.readout import nodal_reactions
+    worst, worst_nodal = [], []
+    for N0 in _OCTAVES:
+        e = e_nodal = 0.0
+        for N in range(N0, N0 + 4):
+            res = eqopt.solve(scene.replace(segments=N))
+            assert res.success and res.obstacle_contacts, res.message
+            for R in (res.reactions, nodal_reactions(res.scene, res.nodes, res.tension, res.contacts)):
+                err = max(np.max(np.abs(np.array(R.left) - left_ref)), np.max(np.abs(np.array(R.right) - right_ref)))
+                if R is res.reactions:
+                    e = max(e, err)
+                else:
+                    e_nodal = max(e_nodal, err)
+        worst.append(e)
+        worst_nodal.append(e_nodal)
+    order = -np.polyfit(np.log(_OCTAVES), np.log(worst), 1)[0]
+    order_nodal = -np.polyfit(np.log(_OCTAVES), np.log(worst_nodal), 1)[0]
+    return np.array(worst), order, order_nodal, res
+
+
+def test_grounded_anchor_reactions_are_second_order():
+    """The anchor on a flat seabed (the bench_scaling seabed line): the seabed, not the anchor, carries the
+    half link next to the anchor, so the reported reactions converge as O(l^2) (measured fitted order 2.18 over
+    N = 50 ... 800; N^2 x error between 0.4 and 1.9), the anchor's vertical reaction exactly 0 (the first link
+    lies on the seabed: round-off, 1e-12 w L allows for it).  The plain nodal balance (kept as
+    ``eqopt.readout.nodal_reactions``) lumps half a link's weight on the anchor: order 1 exactly."""
+    L, w = 1.4, 1.0
+    scene = Scene(L, (1.0, 0.6), Gravity(w), segments=50, ground=eqopt.Ground(height=0.0))
+    left, right = _seabed_closed_form(L, 1.0, 0.6, w)
+    worst, order, order_nodal, res = _reaction_envelope(scene, left, right)
+    assert 1.7 < order < 2.7, (order, worst)
+    assert np.all(worst * np.array(_OCTAVES) ** 2 < 5.0 * w * L ** 3), worst
+    assert order_nodal == pytest.approx(1.0, abs=0.1)
+    l = res.scene.link_length
+    assert abs(res.reactions.left[1]) < 1e-12 * w * L
+    from eqopt.readout import nodal_reactions
+    assert nodal_reactions(res.scene, res.nodes, res.tension).left[1] == pytest.approx(w * l / 2, rel=1e-9)
+    # global balance: the supports and the seabed (the grounded nodes' contact forces) carry the weight w L,
+    # the anchor's half link now in the seabed's share
+    seabed = sum(c.force for c in res.obstacle_contacts) + w * l / 2
+    assert res.reactions.left[1] + res.reactions.right[1] + seabed == pytest.approx(w * L, rel=1e-9)
+
+
+def test_anchor_on_an_inclined_seabed_reactions_are_second_order():
+    """Anchor on a frictionless seabed falling towards the fairlead (slope -0.1): the reaction lies along the
+    seabed (the string leaves the anchor along it).  Reference: the continuum route (exact to its tolerance,
+    ~1e-10; eqopt.theory.grounded: a straight grounded run and a catenary tangent to it).  Measured: fitted order
+    1.94 (the nodal balance: 1.00)."""
+    scene = Scene(1.4, (1.0, 0.6), Gravity(1.0), segments=200, ground=eqopt.Ground(0.0, -0.1))
+    cont = eqopt.solve(scene, method="continuum")
+    assert cont.success, cont.message
+    R = cont.reactions
+    worst, order, order_nodal, _ = _reaction_envelope(scene, np.array(R.left), np.array(R.right))
+    assert 1.7 < order < 2.7, (order, worst)
+    assert order_nodal == pytest.approx(1.0, abs=0.1)
