@@ -18,7 +18,7 @@ from . import tolerances as tol
 from .discrete import LoadModel
 from .constraints.rows import user_row_measures
 from .geometry import contact_depth, crossing_link_pairs
-from .result import Contact, ObstacleContact, Residuals
+from .result import Contact, ObstacleContact, Residuals, obstacle_contact_arrays
 from .scene import Scene
 
 __all__ = ["check_equilibrium", "check_limits", "force_residual", "link_measures"]
@@ -40,8 +40,9 @@ def force_residual(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
         u = np.asarray(c.direction)
         R[c.i] += c.force * u
         R[c.j] -= c.force * u
-    for oc in obstacle_contacts:
-        R[oc.node] += oc.force * np.asarray(oc.direction)
+    if len(obstacle_contacts):
+        node, _, force, direction = obstacle_contact_arrays(obstacle_contacts)
+        np.add.at(R, node, force[:, None] * direction)
     R[0] = 0.0
     R[-1] = 0.0
     return R
@@ -125,9 +126,11 @@ def check_equilibrium(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
     compression = float(max(-np.min(T), 0.0) / t_ref)
     # contact forces are complementary to their gaps too: a push is only allowed where the node touches
     # the obstacle (or the pair is at the contact distance); otherwise it is a force acting at a distance
-    for oc in obstacle_contacts:
-        gap = float(scene.all_obstacles[oc.obstacle].signed_distance(r[oc.node]))
-        compl = max(compl, max(oc.force, 0.0) * max(gap, 0.0) / (t_ref * l))
+    o_node, o_k, o_force, _ = obstacle_contact_arrays(obstacle_contacts)
+    for k in np.unique(o_k):      # every obstacle's gaps at once
+        on = o_k == k
+        gap = np.asarray(scene.all_obstacles[int(k)].signed_distance(r[o_node[on]]), dtype=float)
+        compl = max(compl, float(np.max(np.maximum(o_force[on], 0.0) * np.maximum(gap, 0.0))) / (t_ref * l))
     for c in contacts:
         gap = float(np.hypot(*(r[c.i] - r[c.j]))) - tol.CONTACT_DISTANCE * l
         compl = max(compl, max(c.force, 0.0) * max(gap, 0.0) / (t_ref * l))
@@ -158,9 +161,8 @@ def check_equilibrium(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
         if c.force < -tol.CHECK_TENSION_RTOL * t_ref:
             failures.append(f"tensile self-contact force at nodes {c.i},{c.j}")
             break
-    for oc in obstacle_contacts:
-        if oc.force < -tol.CHECK_TENSION_RTOL * t_ref:
-            failures.append(f"adhesive obstacle force at node {oc.node}")
-            break
+    adhesive = np.flatnonzero(o_force < -tol.CHECK_TENSION_RTOL * t_ref)
+    if adhesive.size:
+        failures.append(f"adhesive obstacle force at node {int(o_node[adhesive[0]])}")
     return Residuals(force, stretch, compression, compl, pen, crossings, not failures, tuple(failures), closest)
 

@@ -39,7 +39,7 @@ import numpy as np
 from . import tolerances as tol
 from .discrete import LoadModel, turning_angles
 from .evidence import Evidence
-from .result import KinkDetail, Regime, RegimeEvidence, Status
+from .result import KinkDetail, Regime, RegimeEvidence, Status, obstacle_contact_arrays
 
 __all__ = ["detect_kinks", "classify", "kink_evidence"]
 
@@ -130,9 +130,11 @@ def classify(status: Status, kinks: np.ndarray, contacts, obstacle_contacts, evi
     if not status.ok:
         return Regime.UNKNOWN, RegimeEvidence()
     active_c = [c for c in contacts if c.force > force_floor]
-    active_o = [o for o in obstacle_contacts if o.force > force_floor]
+    o_node, o_k, o_force, _ = obstacle_contact_arrays(obstacle_contacts)
+    on = o_force > force_floor
+    active_o = bool(on.any())
     out = {"kinks": [int(k) for k in kinks], "self_contacts": len(active_c),
-           "obstacle_contacts": len(active_o)}
+           "obstacle_contacts": int(on.sum())}
     if nodes is not None and tension is not None and len(kinks):
         out["kink_details"] = kink_evidence(nodes, tension, kinks)
         signs = np.sign([d["turning_angle"] for d in out["kink_details"]])
@@ -141,12 +143,10 @@ def classify(status: Status, kinks: np.ndarray, contacts, obstacle_contacts, evi
     if active_c:
         out["contact_pairs"] = [(int(c.i), int(c.j), float(c.force)) for c in active_c]
     if active_o:
-        out["obstacle_nodes"] = [(int(o.node), int(o.obstacle), float(o.force)) for o in active_o]
-        touch = {}
-        for o in active_o:
-            lo, hi = touch.get(int(o.obstacle), (int(o.node), int(o.node)))
-            touch[int(o.obstacle)] = (min(lo, int(o.node)), max(hi, int(o.node)))
-        out["touchdown"] = touch
+        o_node, o_k, o_force = o_node[on], o_k[on], o_force[on]
+        out["obstacle_nodes"] = list(zip(o_node.tolist(), o_k.tolist(), o_force.tolist()))
+        out["touchdown"] = {int(k): (int(o_node[o_k == k].min()), int(o_node[o_k == k].max()))
+                            for k in dict.fromkeys(o_k.tolist())}
     deg = evidence.degeneracy
     if deg is not None:
         out.update(zero_tension_links=list(deg.zero_tension_links), family_dimension=deg.family_dimension,

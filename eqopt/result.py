@@ -128,6 +128,36 @@ class ObstacleContact:
     direction: tuple[float, float]  # the obstacle's push on the node (unit vector)
 
 
+class ObstacleContacts(tuple):
+    """The :class:`ObstacleContact` s of a result (a tuple of them) with the same data as arrays, one block for
+    all contact nodes (``arrays``: node (M,) int, obstacle (M,) int, force (M,), direction (M, 2)): the check,
+    the regime and the verdict read the block instead of looping over tens of thousands of objects."""
+
+    def __new__(cls, node, obstacle, force, direction):
+        node = np.asarray(node, dtype=int).reshape(-1)
+        obstacle = np.asarray(obstacle, dtype=int).reshape(-1)
+        force = np.asarray(force, dtype=float).reshape(-1)
+        direction = np.asarray(direction, dtype=float).reshape(-1, 2)
+        self = super().__new__(cls, (ObstacleContact(n, k, f, (u[0], u[1])) for n, k, f, u in
+                                     zip(node.tolist(), obstacle.tolist(), force.tolist(), direction.tolist())))
+        self.arrays = (node, obstacle, force, direction)
+        return self
+
+    def __reduce__(self):
+        return (ObstacleContacts, self.arrays)
+
+
+def obstacle_contact_arrays(contacts) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(node, obstacle, force, direction) arrays of obstacle contacts: an :class:`ObstacleContacts` block's own,
+    or gathered from any sequence of :class:`ObstacleContact`."""
+    arrays = getattr(contacts, "arrays", None)
+    if arrays is not None:
+        return arrays
+    return (np.array([c.node for c in contacts], dtype=int), np.array([c.obstacle for c in contacts], dtype=int),
+            np.array([c.force for c in contacts], dtype=float),
+            np.array([c.direction for c in contacts], dtype=float).reshape(-1, 2))
+
+
 @dataclass(frozen=True)
 class RowForce:
     """The multiplier of one row of a user row kind: row ``row`` of ``scene.constraints[constraint]``, acting on

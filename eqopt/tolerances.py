@@ -189,3 +189,7 @@ VERDICT_SMOOTH_MATCH_LINKS = 2.0
 #: kink classifier's KINK_TENSION_NODAL) is a smooth string without a second resolution: a kink's discrete
 #: tension is a few nodal loads and falls like 1/N, a smooth minimum tension converges to its positive value
 VERDICT_CLEAR_TENSION_NODAL = 2.0 * KINK_TENSION_NODAL
+#: A state resting on obstacles decides its verdict at one resolution only where every run of contact nodes is
+#: at least this long (with the tension test above): at N/2 the run keeps >= 2 nodes, still a resting run, where
+#: a touch of one or two nodes may be a graze that refinement lifts off
+VERDICT_CLEAR_CONTACT_NODES = 4

@@ -63,6 +63,8 @@ class Confidence(str, Enum):
     TENSION = "tension far from zero (one resolution)"
     #: one smooth resolution where the theory allows the smooth state only (no kink, no contact, no zero tension)
     THEORY_ONE_RESOLUTION = "theory (smooth only) and one smooth resolution"
+    #: one resolution resting on obstacles along runs of several nodes, every tension far above the nodal loads
+    CONTACT_ONE_RESOLUTION = "contact runs of several nodes, tension far from zero (one resolution)"
     WEAK = "weak"
 
 
@@ -156,14 +158,22 @@ def _artefact(result: Equilibrium, regime: Regime, nodal: float, zero_links: int
     curl = outside & (t_node <= nodal)
     # a node resting on an obstacle (a seabed line grounded beyond a sloped chord's end) is no curl, nor
     # is a node next to one (the low tension of the grounded stretch)
-    resting = np.zeros(len(along), dtype=bool)
-    for oc in result.obstacle_contacts:
-        resting[max(oc.node - 1, 0):oc.node + 2] = True
-    curl &= ~resting
+    curl &= ~_resting(result)
     if np.any(curl):
         return (f"curl of {int(np.sum(curl))} low-tension nodes outside the span (lumped slope loads; "
                 "not a state of the string)")
     return ""
+
+
+def _resting(result: Equilibrium) -> np.ndarray:
+    """(N+1,) True at the nodes resting on an obstacle and their neighbours."""
+    from .result import obstacle_contact_arrays
+    on = np.zeros(result.scene.segments + 1, dtype=bool)
+    on[obstacle_contact_arrays(result.obstacle_contacts)[0]] = True
+    out = on.copy()
+    out[1:] |= on[:-1]
+    out[:-1] |= on[1:]
+    return out
 
 
 def assess_level(result: Equilibrium) -> LevelEvidence:
@@ -336,6 +346,34 @@ def _clearly_smooth(result: Equilibrium, theory) -> LevelEvidence | None:
     return lv
 
 
+def _clearly_grounded(result: Equilibrium, theory) -> LevelEvidence | None:
+    """The level evidence of a result resting on obstacles whose string does so without a second resolution,
+    else None: a solved state without self-contact, discrete regime ground contact, no artefact, no zero-tension
+    link, its smallest tension at least VERDICT_CLEAR_TENSION_NODAL nodal loads (as :func:`_clearly_smooth`: no
+    kink forms there under refinement), no kink except at a touchdown (the obstacles are smooth curves: the
+    touchdown kink carries the lumped contact force and vanishes under refinement, see
+    :func:`physical_kink_nodes`), and every run of contact nodes at least VERDICT_CLEAR_CONTACT_NODES long (a
+    run that long keeps half as many nodes at N/2: a grazing touch of a node or two might not)."""
+    if not (result.success and result.discrete_regime is Regime.GROUND_CONTACT and not result.contacts
+            and result.obstacle_contacts and result.method in ("socp", "nlp", "equations")):
+        return None
+    if theory is not None and Regime.GROUND_CONTACT not in theory.allowed:
+        return None
+    from .result import obstacle_contact_arrays
+    node, obstacle, force, _ = obstacle_contact_arrays(result.obstacle_contacts)
+    for k in np.unique(obstacle):
+        idx = np.sort(node[obstacle == k])
+        runs = np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)
+        if min(len(run) for run in runs) < tol.VERDICT_CLEAR_CONTACT_NODES:
+            return None
+    lv = assess_level(result)
+    if lv.artefact or lv.zero_tension_links or not lv.min_tension_nodal >= tol.VERDICT_CLEAR_TENSION_NODAL:
+        return None
+    if np.any(~_resting(result)[np.asarray(result.discrete_kinks, dtype=int)]):
+        return None
+    return lv
+
+
 def _on_the_same_branch(result: Equilibrium, segments: int, opts) -> Equilibrium:
     """The scene of ``result`` at another resolution, started from ``result`` resampled there (where two
     branches coexist - the tent between its folds - a cold start at N/2 may land on the other one, and the
@@ -380,6 +418,15 @@ def verify(result: Equilibrium, *, options=None, coarse: Equilibrium | None = No
                        agrees_with_theory=None if theory is None else True, min_tension=clear.min_tension,
                        note=(f"smallest tension {clear.min_tension:.3g} = {clear.min_tension_nodal:.3g} nodal "
                              f"loads at N = {N} {why}"), cost=time.perf_counter() - t0, results=(result,))
+    grounded = _clearly_grounded(result, theory) if coarse is None else None
+    if grounded is not None:
+        return Verdict(regime=Regime.GROUND_CONTACT, confidence=Confidence.CONTACT_ONE_RESOLUTION,
+                       levels=(grounded,), theory=theory, agrees_with_theory=None if theory is None else True,
+                       min_tension=grounded.min_tension,
+                       note=(f"smallest tension {grounded.min_tension:.3g} = {grounded.min_tension_nodal:.3g} "
+                             f"nodal loads at N = {N} (>= {tol.VERDICT_CLEAR_TENSION_NODAL:g}), contact runs of "
+                             f">= {tol.VERDICT_CLEAR_CONTACT_NODES} nodes, kinks only at touchdowns: resting on "
+                             "the obstacles under refinement"), cost=time.perf_counter() - t0, results=(result,))
     opts = _inner_options(result, options)
     if coarse is None:
         other = comparison_segments(N)

@@ -22,7 +22,7 @@ from ..check import check_equilibrium, force_residual, link_measures
 from ..options import SolveOptions
 from ..regime import classify, detect_kinks
 from ..constraints.rows import UserBlock
-from ..result import Contact, Equilibrium, ObstacleContact, RowForce, SolverStats, Status
+from ..result import Contact, Equilibrium, ObstacleContacts, RowForce, SolverStats, Status
 from ..scene import Scene
 from ..solvers import REGISTRY, get_backend
 from ..solvers.base import DiscreteProblem, RawSolution
@@ -186,15 +186,13 @@ def assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: st
     row_forces = tuple(RowForce(int(q), int(i), tuple(int(n) for n in UserBlock(scene.constraints[int(q)],
                                                                                   problem.N).nodes[int(i)]),
                                 float(f) * Tu) for q, i, f in np.asarray(raw.row_forces).reshape(-1, 3))
-    obstacle_contacts = []
     obstacles = scene.all_obstacles
     forces = np.asarray(raw.obstacle_forces, dtype=float).reshape(-1, 3)
     normals = np.zeros((forces.shape[0], 2))
-    for k in {int(k) for k in forces[:, 1]}:     # every obstacle's normals at once
+    for k in np.unique(forces[:, 1]).astype(int):     # every obstacle's normals at once
         on = forces[:, 1] == k
         normals[on] = obstacles[k].normal_at(nodes[forces[on, 0].astype(int)])
-    for (node, k, f), u in zip(forces.tolist(), normals.tolist()):
-        obstacle_contacts.append(ObstacleContact(int(node), int(k), f * Tu, (u[0], u[1])))
+    obstacle_contacts = ObstacleContacts(forces[:, 0], forces[:, 1], forces[:, 2] * Tu, normals)
     status, message = raw.status, raw.message
     if method == "continuum":
         from ..solvers.continuum import check_continuum
@@ -204,7 +202,7 @@ def assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: st
                                                     + "; ".join(residuals.failures))
         kinks = np.zeros(0, dtype=int)  # a smooth solution has no kinks
     else:
-        residuals = check_equilibrium(scene, nodes, tension, tuple(contacts), tuple(obstacle_contacts), row_forces)
+        residuals = check_equilibrium(scene, nodes, tension, tuple(contacts), obstacle_contacts, row_forces)
         if status in (Status.SOLVED, Status.INACCURATE) and not residuals.ok:
             status, message = _grade_failed_check(residuals)
         kinks = detect_kinks(scene, nodes, tension) if status.ok else np.zeros(0, dtype=int)
@@ -219,7 +217,7 @@ def assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: st
     return Equilibrium(scene=scene, nodes=nodes, tension=tension, status=status, method=method,
                        method_reason=reason, stats=stats, residuals=residuals, energy=energy, kinks=kinks,
                        regime=regime, regime_evidence=evidence, contacts=tuple(contacts),
-                       obstacle_contacts=tuple(obstacle_contacts), row_forces=row_forces,
+                       obstacle_contacts=obstacle_contacts, row_forces=row_forces,
                        message=message or status.advice,
                        evidence=raw.evidence, warm=warm)
 

@@ -109,8 +109,13 @@ def _newton(problem: DiscreteProblem, r0, T0, obstacle_rows, how: str, iteration
     out = active_set_rounds(problem, r0, T0, T0 > 0.0, np.zeros((0, 3)), obstacle_rows, max_rounds=1)
     first = out.iterations if not out.accepted else 0
     if not out.accepted and problem.obstacles and out.result is not None and "did not converge" not in out.reason:
-        obstacle_rows = _extended_rows(problem, obstacle_rows, out.result.nodes)
-        out = active_set_rounds(problem, r0, T0, T0 > 0.0, np.zeros((0, 3)), obstacle_rows, max_rounds=MAX_ROUNDS)
+        extended = _extended_rows(problem, obstacle_rows, out.result.nodes)
+        if len(extended) == len(obstacle_rows):
+            # no penetration to extend into (a run too long: its end pulls): the loop goes on from the round's
+            # converged state and forces (a restart from r0 would repeat that round)
+            res = out.result
+            r0, T0, extended = res.nodes, res.tension, res.obstacle_forces
+        out = active_set_rounds(problem, r0, T0, T0 > 0.0, np.zeros((0, 3)), extended, max_rounds=MAX_ROUNDS)
     if not out.accepted:
         return None
     res = out.result

@@ -122,9 +122,9 @@ def _sign_errors(problem, cons: ConstraintSet, r, lam, active, options: NewtonOp
     return neg, viol, sorted(names)
 
 
-def _drop(cons: ConstraintSet, lam, neg, rule: DropRule) -> np.ndarray:
+def _drop(cons: ConstraintSet, lam, neg, rule: DropRule, active) -> np.ndarray:
     if rule is DropRule.ALL:
-        return neg
+        return _past_touchdown(cons, lam, neg, active)
     drop = np.zeros_like(neg)
     nl = neg.copy()
     nl[cons.N:] = False
@@ -135,6 +135,39 @@ def _drop(cons: ConstraintSet, lam, neg, rule: DropRule) -> np.ndarray:
     no[:cons.N] = False
     if np.any(no):
         drop[np.flatnonzero(no)[np.argmin(lam[no])]] = True
+    return _past_touchdown(cons, lam, drop, active)
+
+
+def _past_touchdown(cons: ConstraintSet, lam, drop, active) -> np.ndarray:
+    """``drop`` with, at every dropped obstacle row that ends a contact run, the run's nodes the end's pull
+    puts past the touchdown.  On a run each node carries its share ``f_in`` of the pressing load (its inner
+    neighbour's force); a run continued k nodes past the touchdown has its end node pull the free string down
+    by about the load of the missing free length, k shares (measured on the seabed line at N = 1e5: -4.46,
+    -3.46, ..., -0.46 nodal loads as the run gave up one node per round), so the end and the next
+    ``floor(-f_end / f_in)`` nodes leave at once.  The sign tests of the next round still decide: a node
+    dropped too many penetrates and is added back."""
+    N, stop = cons.N, cons.pair_start
+    ends = np.flatnonzero(drop[N:stop]) + N
+    if not ends.size:
+        return drop
+    drop = drop.copy()
+    for row in ends:
+        first = N + (row - N) // (N - 1) * (N - 1)        # the rows of this obstacle: first ... first + N - 2
+        last = first + N - 2
+        for step in (1, -1):                               # the run continues towards row + step
+            inner, outer = row + step, row - step
+            if not first <= inner <= last or not active[inner] or (first <= outer <= last and active[outer]):
+                continue
+            if not lam[inner] > 0.0 or not lam[row] < 0.0:
+                continue
+            extra = int(min(-lam[row] // lam[inner], N))
+            at = inner
+            # walk inwards, keeping the run's other end (a node whose next one is inactive stays)
+            while extra > 0 and first <= at + step <= last and active[at] and active[at + step] \
+                    and not drop[at]:
+                drop[at] = True
+                at += step
+                extra -= 1
     return drop
 
 
@@ -178,7 +211,7 @@ def active_set_loop(problem, cons: ConstraintSet, r0: np.ndarray, lam0: np.ndarr
             return NewtonOutcome(r, lam, active, False, total, rnd, resid, "active set cycles" + what)
         seen.add(key)
         active = active.copy()
-        drop = _drop(cons, lam, neg, options.drop_rule)
+        drop = _drop(cons, lam, neg, options.drop_rule, active)
         active[drop] = False
         lam[drop] = 0.0
         active[viol] = True
