@@ -55,6 +55,9 @@ MAX_ROUNDS = 8
 #: R = 0.15, l_c = 0.015), the first free coarse link rises by up to l_c^2 times the curvature (~0.1 l_c), which the
 #: shortening of each run by one coarse link removes (see _touching_rows)
 TOUCH_COARSE = 5e-2
+#: start the fine runs at the coarse state's interpolated touchdowns (see _within_touchdowns) instead of the
+#: runs eroded by a coarse link
+PREDICT_TOUCHDOWNS = True
 
 
 def applies(problem: DiscreteProblem) -> bool:
@@ -161,8 +164,40 @@ def _touching_rows(problem: DiscreteProblem, coarse: DiscreteProblem, raw_c: Raw
         run = np.concatenate([[0], np.cumsum(on)])
         lo, hi = np.clip(np.arange(N + 1) - ratio, 0, N), np.clip(np.arange(N + 1) + ratio, 0, N)
         kept = (run[hi + 1] - run[lo]) == (hi - lo + 1)
+        # the coarse touchdowns bound the runs better than the erosion (a fine node or two): where they apply,
+        # only the nodes on the obstacle inside them
+        kept = on & _within_touchdowns(coarse, raw_c, k, cn, N) if PREDICT_TOUCHDOWNS else kept
         rows += [(int(n), k, 0.0) for n in np.flatnonzero(kept[1:-1]) + 1]
     return np.array(rows, dtype=float).reshape(-1, 3)
+
+
+def _within_touchdowns(coarse: DiscreteProblem, raw_c: RawSolution, k: int, cn: np.ndarray, N: int) -> np.ndarray:
+    """(N+1,) True at the fine nodes inside the coarse state's touchdowns on obstacle ``k`` (``cn``: its coarse
+    contact nodes).  The touchdown of a run's end node c is where the normal force, growing from zero at the
+    pressing rate, reaches the contact force the coarse node carries: ``s_td = s_c + step l_c (f_c / q_c - 1/2)``
+    (q_c: the coarse nodal load pressing on the obstacle; :func:`eqopt.readout.touchdowns`), O(l_c^2) from the
+    string's, i.e. a fine node or two at 10 fine links per coarse one.  The erosion in :func:`_touching_rows`
+    ends a run on a flat seabed ~5 fine nodes past it at N = 1e5 (free nodes rise slowly from a tangential
+    touchdown), each an active-set round's correction."""
+    r = np.asarray(raw_c.nodes, dtype=float)
+    O = np.asarray(raw_c.obstacle_forces, dtype=float).reshape(-1, 3)
+    force = dict(zip(O[O[:, 1] == k, 0].astype(int).tolist(), O[O[:, 1] == k, 2].tolist()))
+    F = coarse.model.forces(r)
+    ratio = N / coarse.N
+    inside = np.zeros(N + 1, dtype=bool)
+    idx = np.unique(cn)
+    for run in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1):
+        ends = []
+        for c, step in ((int(run[0]), -1), (int(run[-1]), 1)):
+            if c + step in (0, coarse.N):      # the run reaches a support: the nodes on the obstacle decide
+                ends.append(float(c + step) * ratio)
+                continue
+            n = np.asarray(coarse.obstacles[k].normal_at(r[c][None, :]), dtype=float).reshape(2)
+            q = -float(F[c] @ n)
+            t = float(np.clip(force[c] / q, 0.0, 1.0)) - 0.5 if q > 0.0 else 0.0
+            ends.append((c + step * t) * ratio)            # in fine links
+        inside[int(np.ceil(ends[0] - 1e-9)):int(np.floor(ends[1] + 1e-9)) + 1] = True
+    return inside
 
 
 def _extended_rows(problem: DiscreteProblem, rows: np.ndarray, nodes: np.ndarray) -> np.ndarray:
