@@ -9,7 +9,7 @@ iteration with a banded LU.  So for a cold solve at ``N >= MIN_SEGMENTS``:
 
 1. the back-end solves the same scene at ``COARSE_SEGMENTS`` links (its ordinary route, cheap);
 2. that answer, polished (:func:`eqopt.solvers.newton.polish`), has its nodes and tensions are resampled at the fine arc lengths
-   (:func:`eqopt.solvers.equations.coarse_seed.resample`: each coarse link is split into equal fine links,
+   (:func:`resample`: each coarse link is split into equal fine links,
    so the start already satisfies the link lengths);
 3. the active-set loop (:func:`eqopt.solvers.newton.active_set_rounds`) solves the fine equations from it,
    with obstacle rows started at the fine nodes that touch (within ``TOUCH_RTOL`` links) where the coarse state
@@ -33,7 +33,7 @@ from ..result import Status
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions
 
-__all__ = ["COARSE_SEGMENTS", "MIN_SEGMENTS", "applies", "coarse_to_fine"]
+__all__ = ["COARSE_SEGMENTS", "MIN_SEGMENTS", "applies", "coarse_to_fine", "resample"]
 
 #: below this N the back-end's own solve is cheap and O(N) (IPOPT at N = 5000: 0.2 s); keeps every moderate-N
 #: answer the back-end's own
@@ -83,7 +83,6 @@ def coarse_to_fine(solve_coarse, problem: DiscreteProblem, options: SolveOptions
                       "Newton from the warm start's nodes and tensions", 0, "")
         if got is not None:
             return got
-    from .equations.coarse_seed import resample
     if coarse_segments is None:
         c = N // COARSE_RATIO
         if problem.obstacles:   # a level that goes coarse-to-fine itself, else the smallest (IPOPT's cheap there)
@@ -103,6 +102,19 @@ def coarse_to_fine(solve_coarse, problem: DiscreteProblem, options: SolveOptions
     how = f"coarse-to-fine: the scene at N = {coarse.N} ({raw_c.native_status}, {raw_c.iterations} it), resampled"
     return _newton(problem, r0, T0, _touching_rows(problem, coarse, raw_c, r0), how, raw_c.iterations,
                    raw_c.solver)
+
+
+def resample(coarse: DiscreteProblem, raw, problem: DiscreteProblem) -> tuple[np.ndarray, np.ndarray]:
+    """The coarse solution's nodes and link tensions at the fine problem's arc lengths, in its units (here, not
+    in the equations package, so that the route does not import the cascade: 40 ms of a 60 ms solve at N = 1000)."""
+    N, Nc = problem.N, coarse.N
+    # both problems are in units of x0 (positions); tensions are converted between their load units
+    s_c, s_f = np.linspace(0.0, 1.0, Nc + 1), np.linspace(0.0, 1.0, N + 1)
+    r0 = np.column_stack([np.interp(s_f, s_c, raw.nodes[:, 0] * coarse.length_unit),
+                          np.interp(s_f, s_c, raw.nodes[:, 1] * coarse.length_unit)]) / problem.length_unit
+    mid_c, mid_f = 0.5 * (s_c[:-1] + s_c[1:]), 0.5 * (s_f[:-1] + s_f[1:])
+    T0 = np.interp(mid_f, mid_c, raw.tension) * coarse.tension_unit / problem.tension_unit
+    return r0, T0
 
 
 def _newton(problem: DiscreteProblem, r0, T0, obstacle_rows, how: str, iterations: int, solver: str):

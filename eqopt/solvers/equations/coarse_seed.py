@@ -20,6 +20,7 @@ import numpy as np
 from ...constraints import RowKind
 from ...result import Status
 from ..base import DiscreteProblem
+from ..multilevel import resample  # noqa: F401  (its home: the coarse-to-fine route; imported from here before)
 from .outcomes import Failed, Found, Outcome
 from .strategy import Strategy
 from .searches import newton_from_constructed
@@ -28,18 +29,6 @@ __all__ = ["CoarseSeed", "MIN_COARSE_SEGMENTS", "resample"]
 
 #: the coarse model keeps at least this many links (below, its states say little about the fine ones)
 MIN_COARSE_SEGMENTS = 20
-
-
-def resample(coarse: DiscreteProblem, raw, problem: DiscreteProblem) -> tuple[np.ndarray, np.ndarray]:
-    """The coarse solution's nodes and link tensions at the fine problem's arc lengths, in its units."""
-    N, Nc = problem.N, coarse.N
-    # both problems are in units of x0 (positions); tensions are converted between their load units
-    s_c, s_f = np.linspace(0.0, 1.0, Nc + 1), np.linspace(0.0, 1.0, N + 1)
-    r0 = np.column_stack([np.interp(s_f, s_c, raw.nodes[:, 0] * coarse.length_unit),
-                          np.interp(s_f, s_c, raw.nodes[:, 1] * coarse.length_unit)]) / problem.length_unit
-    mid_c, mid_f = 0.5 * (s_c[:-1] + s_c[1:]), 0.5 * (s_f[:-1] + s_f[1:])
-    T0 = np.interp(mid_f, mid_c, raw.tension) * coarse.tension_unit / problem.tension_unit
-    return r0, T0
 
 
 @dataclass(frozen=True)
