@@ -171,7 +171,7 @@ LAYER_ORDER = (
                  "eqopt.readout", "eqopt.families")),
     ("solvers", ("eqopt.solvers", "eqopt.stability")),
     ("pipeline core", ("eqopt.pipeline.core", "eqopt.pipeline.certificate")),
-    ("stages", ("eqopt.accuracy", "eqopt.verdict")),
+    ("stages", ("eqopt.accuracy", "eqopt.verdict", "eqopt.verdict_levels")),
     ("entry", ("eqopt.pipeline", "eqopt.solve", "eqopt.testing")),
     ("folders", ("eqopt.store", "eqopt.io")),
     ("applications", ("eqopt.continuation", "eqopt.dynamics", "eqopt.membrane", "eqopt.snow", "eqopt.discovery")),
