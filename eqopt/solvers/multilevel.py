@@ -208,7 +208,8 @@ def _within_touchdowns(coarse: DiscreteProblem, raw_c: RawSolution, k: int, cn: 
             q = -float(F[c] @ n)
             t = float(np.clip(force[c] / q, 0.0, 1.0)) - 0.5 if q > 0.0 else 0.0
             ends.append((c + step * t) * ratio)            # in fine links
-        inside[int(np.ceil(ends[0] - 1e-9)):int(np.floor(ends[1] + 1e-9)) + 1] = True
+        # a run's end node carries the touchdown within its half links (t in [-1/2, 1/2]): the nearest node
+        inside[int(np.ceil(ends[0] - 0.5)):int(np.floor(ends[1] + 0.5)) + 1] = True
     return inside
 
 
