@@ -123,3 +123,29 @@ def test_catenary_on_a_disk_is_the_nlp_state():
     ref = _ordinary(prob, "nlp")
     assert set(raw.obstacle_forces[:, 0].astype(int)) == set(ref.obstacle_forces[:, 0].astype(int))
     assert np.max(np.abs(raw.nodes - ref.nodes)) < 1e-9
+
+
+def test_seabed_line_at_20000_links_one_resolution_verdict_and_exact_anchor():
+    """N = 2 10^4 goes coarse-to-fine twice (2000, then 100 links); the fine runs start at the coarse state's
+    interpolated touchdowns.  Reference: the continuum answer (the grounded closed form, exact to ~1e-10).
+    The last grounded node is the node nearest the touchdown (the discrete touchdown lies within the end node's
+    half links, so within one link of it), the reported touchdown within 0.15 l (test_readout's bound), the
+    anchor's vertical reaction 0 to round-off (the first link lies on the seabed) and the fairlead's force
+    within 1e-6 w L (O(l^2) = 5e-9 relative here; 1e-6 leaves room for the touchdown's fraction).  The verdict
+    is decided at one resolution (runs of ~9600 nodes, tension ~1000 nodal loads)."""
+    N = 20000
+    scene = Scene(1.4, (1.0, 0.6), Gravity(1.0), segments=N, ground=Ground(height=0.0))
+    res = eqopt.solve(scene)
+    assert res.status is Status.SOLVED and res.regime is eqopt.Regime.GROUND_CONTACT, res.message
+    assert res.verdict.confidence is eqopt.verdict.Confidence.CONTACT_ONE_RESOLUTION
+    assert len(res.verdict.levels) == 1
+    exact = eqopt.solve(scene, method="continuum")
+    s_end = exact.evidence.continuum_state[-1][0].s_end
+    l = scene.link_length
+    last = max(c.node for c in res.obstacle_contacts)
+    assert abs(last - s_end / l) <= 1.0
+    (td,) = res.touchdowns
+    assert abs(td.s - s_end) < 0.15 * l
+    assert abs(res.reactions.left[1]) < 1e-12
+    err = np.max(np.abs(np.array(res.reactions.right) - np.array(exact.reactions.right)))
+    assert err < 1e-6 * 1.4
