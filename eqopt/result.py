@@ -348,8 +348,9 @@ class Equilibrium:
 
     @cached_property
     def reactions(self):
-        """Support forces on the string from the nodal balance at the supports, O(l^2)
-        (:class:`eqopt.readout.Reactions`; the end-link tensions are only O(l))."""
+        """Support forces on the string from the nodal balance at the supports, O(l^2), a support on an obstacle
+        without the half link the obstacle carries (:class:`eqopt.readout.Reactions`; the end-link tensions are
+        only O(l); the N-link model's own support forces: :func:`eqopt.readout.nodal_reactions`)."""
         from .readout import support_reactions
         return support_reactions(self.scene, self.nodes, self.tension, self.contacts, self.evidence.continuum_state,
                                  self.obstacle_contacts)
