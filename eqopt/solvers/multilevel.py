@@ -187,7 +187,7 @@ def _within_touchdowns(coarse: DiscreteProblem, raw_c: RawSolution, k: int, cn: 
     """(N+1,) True at the fine nodes inside the coarse state's touchdowns on obstacle ``k`` (``cn``: its coarse
     contact nodes).  The touchdown of a run's end node c is where the normal force, growing from zero at the
     pressing rate, reaches the contact force the coarse node carries: ``s_td = s_c + step l_c (f_c / q_c - 1/2)``
-    (q_c: the coarse nodal load pressing on the obstacle; :func:`eqopt.readout.touchdowns`), O(l_c^2) from the
+    (q_c: the share pressing on the obstacle at a node of the run; :func:`eqopt.readout.touchdowns`), O(l_c^2) from the
     string's, i.e. a fine node or two at 10 fine links per coarse one.  The erosion in :func:`_touching_rows`
     ends a run on a flat seabed ~5 fine nodes past it at N = 1e5 (free nodes rise slowly from a tangential
     touchdown), each an active-set round's correction."""
@@ -205,7 +205,10 @@ def _within_touchdowns(coarse: DiscreteProblem, raw_c: RawSolution, k: int, cn: 
                 ends.append(float(c + step) * ratio)
                 continue
             n = np.asarray(coarse.obstacles[k].normal_at(r[c][None, :]), dtype=float).reshape(2)
-            q = -float(F[c] @ n)
+            # the pressing share of a node on the run: its inner neighbour's force (with the tension's push on a
+            # curved obstacle, T kappa l), else the nodal load's normal part (a flat obstacle's whole share)
+            q = force.get(c - step, 0.0)
+            q = q if q > 0.0 else -float(F[c] @ n)
             t = float(np.clip(force[c] / q, 0.0, 1.0)) - 0.5 if q > 0.0 else 0.0
             ends.append((c + step * t) * ratio)            # in fine links
         # a run's end node carries the touchdown within its half links (t in [-1/2, 1/2]): the nearest node
