@@ -8,7 +8,7 @@ a message that says what to try.
 from __future__ import annotations
 
 import enum
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from functools import cached_property
 
@@ -128,20 +128,48 @@ class ObstacleContact:
     direction: tuple[float, float]  # the obstacle's push on the node (unit vector)
 
 
-class ObstacleContacts(tuple):
-    """The :class:`ObstacleContact` s of a result (a tuple of them) with the same data as arrays, one block for
-    all contact nodes (``arrays``: node (M,) int, obstacle (M,) int, force (M,), direction (M, 2)): the check,
-    the regime and the verdict read the block instead of looping over tens of thousands of objects."""
+class ObstacleContacts(Sequence):
+    """The :class:`ObstacleContact` s of a result, one block for all contact nodes: ``arrays`` (node (M,) int,
+    obstacle (M,) int, force (M,), direction (M, 2)) is what the check, the regime and the verdict read; the
+    objects are made when first asked for (48 285 of them cost ~0.13 s at N = 1e5).  Reads as a tuple of them
+    (indexing, iteration, ``len``, ``==`` with a tuple or list)."""
 
-    def __new__(cls, node, obstacle, force, direction):
-        node = np.asarray(node, dtype=int).reshape(-1)
-        obstacle = np.asarray(obstacle, dtype=int).reshape(-1)
-        force = np.asarray(force, dtype=float).reshape(-1)
-        direction = np.asarray(direction, dtype=float).reshape(-1, 2)
-        self = super().__new__(cls, (ObstacleContact(n, k, f, (u[0], u[1])) for n, k, f, u in
-                                     zip(node.tolist(), obstacle.tolist(), force.tolist(), direction.tolist())))
-        self.arrays = (node, obstacle, force, direction)
-        return self
+    __slots__ = ("arrays", "_items")
+
+    def __init__(self, node=(), obstacle=(), force=(), direction=()):
+        self.arrays = (np.asarray(node, dtype=int).reshape(-1), np.asarray(obstacle, dtype=int).reshape(-1),
+                       np.asarray(force, dtype=float).reshape(-1), np.asarray(direction, dtype=float).reshape(-1, 2))
+        self._items = None
+
+    def _all(self) -> tuple:
+        if self._items is None:
+            node, obstacle, force, direction = self.arrays
+            self._items = tuple(ObstacleContact(n, k, f, (u[0], u[1])) for n, k, f, u in
+                                zip(node.tolist(), obstacle.tolist(), force.tolist(), direction.tolist()))
+        return self._items
+
+    def __len__(self) -> int:
+        return int(self.arrays[0].size)
+
+    def __getitem__(self, i):
+        return self._all()[i]
+
+    def __iter__(self):
+        return iter(self._all())
+
+    def __eq__(self, other):
+        if isinstance(other, (tuple, list, ObstacleContacts)):
+            return self._all() == tuple(other)
+        return NotImplemented
+
+    def __hash__(self):
+        return hash(self._all())
+
+    def __add__(self, other):
+        return self._all() + tuple(other)
+
+    def __repr__(self) -> str:
+        return repr(self._all())
 
     def __reduce__(self):
         return (ObstacleContacts, self.arrays)

@@ -1,6 +1,6 @@
 """Scaling with N of every load, combination and contact (not a test): time, peak memory, log-log slope.
 
-Run:  python studies/bench_scaling.py [--quick] [--timeout S] [--cases C ...] [--merge]
+Run:  python studies/bench_scaling.py [--quick] [--timeout S] [--cases C ...] [--merge] [--repeat K]
 
 Cases (``solve(scene)`` with the default options, L/x0 = 1.5 and level supports unless said):
 g (gravity), p (bridge), w (wind), h (pressure alone, h > 0: a circular arc), g - 0.5p, g - 0.5w, g - 0.3h,
@@ -15,6 +15,9 @@ imports eqopt, solves the case once at N = 100 (imports, compiled structures of 
 one solve at N: CPU time of the process (``time.process_time``: on the shared 2-core machine the wall time
 mostly measures the other jobs) and wall time, and the peak resident memory it added (``ru_maxrss`` after
 minus before the solve: what IPOPT/MUMPS, Clarabel and numpy allocate, which tracemalloc would not all see).
+
+``--repeat K`` runs every (case, N) in K fresh processes, cases interleaved, and keeps the median CPU time (the
+shared machine moves one sample by +-30 %; the samples go into the JSON).
 
 Writes ``studies/output/bench_scaling.md`` (table; slope of log CPU time against log N by least squares over
 the N that finished, memory slope likewise; ratio seabed / suspended and obstacle / g at every N; the largest
@@ -83,6 +86,14 @@ def run_case(case: str, N: int, timeout: float) -> dict:
     return json.loads(lines[-1])
 
 
+def _median_sample(samples: list[dict]) -> dict:
+    """The sample of median CPU time among the solved ones (all CPU times listed), else the first."""
+    ok = sorted((r for r in samples if r.get("status") == "solved"), key=lambda r: r["cpu"])
+    if not ok:
+        return samples[0]
+    return dict(ok[(len(ok) - 1) // 2], cpu_samples=[r["cpu"] for r in ok])
+
+
 def slope(Ns, ys) -> float | None:
     pts = [(n, y) for n, y in zip(Ns, ys) if y is not None and y > 0]
     if len(pts) < 2:
@@ -96,6 +107,7 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="N up to 10^4")
     ap.add_argument("--timeout", type=float, default=600.0, help="seconds per (case, N) process")
     ap.add_argument("--cases", nargs="*", default=CASES)
+    ap.add_argument("--repeat", type=int, default=1, help="fresh processes per (case, N); the median CPU is kept")
     ap.add_argument("--merge", action="store_true", help="re-run only --cases, keep the other rows of the last "
                     "run's bench_scaling.json")
     args = ap.parse_args(argv)
@@ -109,8 +121,12 @@ def main(argv=None):
     run_cases = args.cases
     args.cases = [c for c in CASES if c in run_cases or all((c, N) in rows for N in Ns)]
     for N in Ns:                     # N outermost: every case sees the machine load of the same minutes
+        samples = {case: [] for case in run_cases}
+        for _ in range(max(args.repeat, 1)):    # interleaved: every case sees the same minutes' load
+            for case in run_cases:
+                samples[case].append(run_case(case, N, args.timeout))
         for case in run_cases:
-            r = rows[case, N] = run_case(case, N, args.timeout)
+            r = rows[case, N] = _median_sample(samples[case])
             ok = r.get("status") == "solved"
             print(f"{case:17s} N={N:6d} " + (f"cpu {r['cpu']:7.2f} s wall {r['wall']:7.2f} s mem {r['mem_mb']:7.1f} MB "
                   f"{r['method']} {r['regime']}" if "cpu" in r else "") + f" {r['status']}", flush=True)
