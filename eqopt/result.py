@@ -8,7 +8,7 @@ a message that says what to try.
 from __future__ import annotations
 
 import enum
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from functools import cached_property
 
@@ -128,6 +128,64 @@ class ObstacleContact:
     obstacle: int
     force: float
     direction: tuple[float, float]  # the obstacle's push on the node (unit vector)
+
+
+class ObstacleContacts(Sequence):
+    """The :class:`ObstacleContact` s of a result, one block for all contact nodes: ``arrays`` (node (M,) int,
+    obstacle (M,) int, force (M,), direction (M, 2)) is what the check, the regime and the verdict read; the
+    objects are made when first asked for (48 285 of them cost ~0.13 s at N = 1e5).  Reads as a tuple of them
+    (indexing, iteration, ``len``, ``==`` with a tuple or list)."""
+
+    __slots__ = ("arrays", "_items")
+
+    def __init__(self, node=(), obstacle=(), force=(), direction=()):
+        self.arrays = (np.asarray(node, dtype=int).reshape(-1), np.asarray(obstacle, dtype=int).reshape(-1),
+                       np.asarray(force, dtype=float).reshape(-1), np.asarray(direction, dtype=float).reshape(-1, 2))
+        self._items = None
+
+    def _all(self) -> tuple:
+        if self._items is None:
+            node, obstacle, force, direction = self.arrays
+            self._items = tuple(ObstacleContact(n, k, f, (u[0], u[1])) for n, k, f, u in
+                                zip(node.tolist(), obstacle.tolist(), force.tolist(), direction.tolist()))
+        return self._items
+
+    def __len__(self) -> int:
+        return int(self.arrays[0].size)
+
+    def __getitem__(self, i):
+        return self._all()[i]
+
+    def __iter__(self):
+        return iter(self._all())
+
+    def __eq__(self, other):
+        if isinstance(other, (tuple, list, ObstacleContacts)):
+            return self._all() == tuple(other)
+        return NotImplemented
+
+    def __hash__(self):
+        return hash(self._all())
+
+    def __add__(self, other):
+        return self._all() + tuple(other)
+
+    def __repr__(self) -> str:
+        return repr(self._all())
+
+    def __reduce__(self):
+        return (ObstacleContacts, self.arrays)
+
+
+def obstacle_contact_arrays(contacts) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(node, obstacle, force, direction) arrays of obstacle contacts: an :class:`ObstacleContacts` block's own,
+    or gathered from any sequence of :class:`ObstacleContact`."""
+    arrays = getattr(contacts, "arrays", None)
+    if arrays is not None:
+        return arrays
+    return (np.array([c.node for c in contacts], dtype=int), np.array([c.obstacle for c in contacts], dtype=int),
+            np.array([c.force for c in contacts], dtype=float),
+            np.array([c.direction for c in contacts], dtype=float).reshape(-1, 2))
 
 
 @dataclass(frozen=True)
@@ -334,10 +392,12 @@ class Equilibrium:
 
     @cached_property
     def reactions(self):
-        """Support forces on the string from the nodal balance at the supports, O(l^2)
-        (:class:`eqopt.readout.Reactions`; the end-link tensions are only O(l))."""
+        """Support forces on the string from the nodal balance at the supports, O(l^2), a support on an obstacle
+        without the half link the obstacle carries (:class:`eqopt.readout.Reactions`; the end-link tensions are
+        only O(l); the N-link model's own support forces: :func:`eqopt.readout.nodal_reactions`)."""
         from .readout import support_reactions
-        return support_reactions(self.scene, self.nodes, self.tension, self.contacts, self.evidence.continuum_state)
+        return support_reactions(self.scene, self.nodes, self.tension, self.contacts, self.evidence.continuum_state,
+                                 self.obstacle_contacts)
 
     def tension_at(self, s) -> np.ndarray:
         """Tension at arc lengths ``s`` in [0, L]: a continuum answer's own solution evaluated there (exact to its

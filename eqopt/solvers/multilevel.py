@@ -9,7 +9,7 @@ iteration with a banded LU.  So for a cold solve at ``N >= MIN_SEGMENTS``:
 
 1. the back-end solves the same scene at ``COARSE_SEGMENTS`` links (its ordinary route, cheap);
 2. that answer, polished (:func:`eqopt.solvers.newton.polish`), has its nodes and tensions are resampled at the fine arc lengths
-   (:func:`eqopt.solvers.equations.coarse_seed.resample`: each coarse link is split into equal fine links,
+   (:func:`resample`: each coarse link is split into equal fine links,
    so the start already satisfies the link lengths);
 3. the active-set loop (:func:`eqopt.solvers.newton.active_set_rounds`) solves the fine equations from it,
    with obstacle rows started at the fine nodes that touch (within ``TOUCH_RTOL`` links) where the coarse state
@@ -33,7 +33,7 @@ from ..result import Status
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions
 
-__all__ = ["COARSE_SEGMENTS", "MIN_SEGMENTS", "applies", "coarse_to_fine"]
+__all__ = ["COARSE_SEGMENTS", "MIN_SEGMENTS", "applies", "coarse_to_fine", "resample"]
 
 #: below this N the back-end's own solve is cheap and O(N) (IPOPT at N = 5000: 0.2 s); keeps every moderate-N
 #: answer the back-end's own
@@ -55,6 +55,9 @@ MAX_ROUNDS = 8
 #: R = 0.15, l_c = 0.015), the first free coarse link rises by up to l_c^2 times the curvature (~0.1 l_c), which the
 #: shortening of each run by one coarse link removes (see _touching_rows)
 TOUCH_COARSE = 5e-2
+#: start the fine runs at the coarse state's interpolated touchdowns (see _within_touchdowns) instead of the
+#: runs eroded by a coarse link
+PREDICT_TOUCHDOWNS = True
 
 
 def applies(problem: DiscreteProblem) -> bool:
@@ -80,7 +83,6 @@ def coarse_to_fine(solve_coarse, problem: DiscreteProblem, options: SolveOptions
                       "Newton from the warm start's nodes and tensions", 0, "")
         if got is not None:
             return got
-    from .equations.coarse_seed import resample
     if coarse_segments is None:
         c = N // COARSE_RATIO
         if problem.obstacles:   # a level that goes coarse-to-fine itself, else the smallest (IPOPT's cheap there)
@@ -102,6 +104,19 @@ def coarse_to_fine(solve_coarse, problem: DiscreteProblem, options: SolveOptions
                    raw_c.solver)
 
 
+def resample(coarse: DiscreteProblem, raw, problem: DiscreteProblem) -> tuple[np.ndarray, np.ndarray]:
+    """The coarse solution's nodes and link tensions at the fine problem's arc lengths, in its units (here, not
+    in the equations package, so that the route does not import the cascade: 40 ms of a 60 ms solve at N = 1000)."""
+    N, Nc = problem.N, coarse.N
+    # both problems are in units of x0 (positions); tensions are converted between their load units
+    s_c, s_f = np.linspace(0.0, 1.0, Nc + 1), np.linspace(0.0, 1.0, N + 1)
+    r0 = np.column_stack([np.interp(s_f, s_c, raw.nodes[:, 0] * coarse.length_unit),
+                          np.interp(s_f, s_c, raw.nodes[:, 1] * coarse.length_unit)]) / problem.length_unit
+    mid_c, mid_f = 0.5 * (s_c[:-1] + s_c[1:]), 0.5 * (s_f[:-1] + s_f[1:])
+    T0 = np.interp(mid_f, mid_c, raw.tension) * coarse.tension_unit / problem.tension_unit
+    return r0, T0
+
+
 def _newton(problem: DiscreteProblem, r0, T0, obstacle_rows, how: str, iterations: int, solver: str):
     """The active-set loop from (r0, T0); the RawSolution of its clean converged state or None."""
     from .newton import active_set_rounds
@@ -109,8 +124,13 @@ def _newton(problem: DiscreteProblem, r0, T0, obstacle_rows, how: str, iteration
     out = active_set_rounds(problem, r0, T0, T0 > 0.0, np.zeros((0, 3)), obstacle_rows, max_rounds=1)
     first = out.iterations if not out.accepted else 0
     if not out.accepted and problem.obstacles and out.result is not None and "did not converge" not in out.reason:
-        obstacle_rows = _extended_rows(problem, obstacle_rows, out.result.nodes)
-        out = active_set_rounds(problem, r0, T0, T0 > 0.0, np.zeros((0, 3)), obstacle_rows, max_rounds=MAX_ROUNDS)
+        extended = _extended_rows(problem, obstacle_rows, out.result.nodes)
+        if len(extended) == len(obstacle_rows):
+            # no penetration to extend into (a run too long: its end pulls): the loop goes on from the round's
+            # converged state and forces (a restart from r0 would repeat that round)
+            res = out.result
+            r0, T0, extended = res.nodes, res.tension, res.obstacle_forces
+        out = active_set_rounds(problem, r0, T0, T0 > 0.0, np.zeros((0, 3)), extended, max_rounds=MAX_ROUNDS)
     if not out.accepted:
         return None
     res = out.result
@@ -156,8 +176,44 @@ def _touching_rows(problem: DiscreteProblem, coarse: DiscreteProblem, raw_c: Raw
         run = np.concatenate([[0], np.cumsum(on)])
         lo, hi = np.clip(np.arange(N + 1) - ratio, 0, N), np.clip(np.arange(N + 1) + ratio, 0, N)
         kept = (run[hi + 1] - run[lo]) == (hi - lo + 1)
+        # the coarse touchdowns bound the runs better than the erosion (a fine node or two): where they apply,
+        # only the nodes on the obstacle inside them
+        kept = on & _within_touchdowns(coarse, raw_c, k, cn, N) if PREDICT_TOUCHDOWNS else kept
         rows += [(int(n), k, 0.0) for n in np.flatnonzero(kept[1:-1]) + 1]
     return np.array(rows, dtype=float).reshape(-1, 3)
+
+
+def _within_touchdowns(coarse: DiscreteProblem, raw_c: RawSolution, k: int, cn: np.ndarray, N: int) -> np.ndarray:
+    """(N+1,) True at the fine nodes inside the coarse state's touchdowns on obstacle ``k`` (``cn``: its coarse
+    contact nodes).  The touchdown of a run's end node c is where the normal force, growing from zero at the
+    pressing rate, reaches the contact force the coarse node carries: ``s_td = s_c + step l_c (f_c / q_c - 1/2)``
+    (q_c: the share pressing on the obstacle at a node of the run; :func:`eqopt.readout.touchdowns`), O(l_c^2) from the
+    string's, i.e. a fine node or two at 10 fine links per coarse one.  The erosion in :func:`_touching_rows`
+    ends a run on a flat seabed ~5 fine nodes past it at N = 1e5 (free nodes rise slowly from a tangential
+    touchdown), each an active-set round's correction."""
+    r = np.asarray(raw_c.nodes, dtype=float)
+    O = np.asarray(raw_c.obstacle_forces, dtype=float).reshape(-1, 3)
+    force = dict(zip(O[O[:, 1] == k, 0].astype(int).tolist(), O[O[:, 1] == k, 2].tolist()))
+    F = coarse.model.forces(r)
+    ratio = N / coarse.N
+    inside = np.zeros(N + 1, dtype=bool)
+    idx = np.unique(cn)
+    for run in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1):
+        ends = []
+        for c, step in ((int(run[0]), -1), (int(run[-1]), 1)):
+            if c + step in (0, coarse.N):      # the run reaches a support: the nodes on the obstacle decide
+                ends.append(float(c + step) * ratio)
+                continue
+            n = np.asarray(coarse.obstacles[k].normal_at(r[c][None, :]), dtype=float).reshape(2)
+            # the pressing share of a node on the run: its inner neighbour's force (with the tension's push on a
+            # curved obstacle, T kappa l), else the nodal load's normal part (a flat obstacle's whole share)
+            q = force.get(c - step, 0.0)
+            q = q if q > 0.0 else -float(F[c] @ n)
+            t = float(np.clip(force[c] / q, 0.0, 1.0)) - 0.5 if q > 0.0 else 0.0
+            ends.append((c + step * t) * ratio)            # in fine links
+        # a run's end node carries the touchdown within its half links (t in [-1/2, 1/2]): the nearest node
+        inside[int(np.ceil(ends[0] - 0.5)):int(np.floor(ends[1] + 0.5)) + 1] = True
+    return inside
 
 
 def _extended_rows(problem: DiscreteProblem, rows: np.ndarray, nodes: np.ndarray) -> np.ndarray:
