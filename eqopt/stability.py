@@ -120,6 +120,17 @@ SPARSE_SHIFT_RTOL = 1e-7
 SPARSE_PENALTY_RTOL = 1e-13
 
 
+def _kkt(A: sp.coo_matrix, G: sp.coo_matrix, diag: float) -> sp.csc_matrix:
+    """[[A, G^T], [G, diag I]] in CSC, assembled from the blocks' triplets (what ``sp.bmat`` does, without its
+    per-block checks: 2.5x faster at N = 100)."""
+    n, m = A.shape[0], G.shape[0]
+    tail = np.arange(n, n + m)
+    rows = np.concatenate([A.row, G.col, G.row + n, tail])
+    cols = np.concatenate([A.col, G.row + n, G.col, tail])
+    data = np.concatenate([A.data, G.data, G.data, np.full(m, diag)])
+    return sp.csc_matrix((data, (rows, cols)), shape=(n + m, n + m))
+
+
 def sparse_spectrum(K: sp.csr_matrix, G: sp.csr_matrix, symmetric: bool, vectors: bool = False) -> tuple:
     """The eigenvalues of Z^T K Z nearest zero (Z: the null space of G, never formed), the spectrum's scale (the
     bound sqrt(||K||_1 ||K||_inf) on every |eigenvalue|) and the tangent dimension (n minus the active rows;
@@ -139,15 +150,18 @@ def sparse_spectrum(K: sp.csr_matrix, G: sp.csr_matrix, symmetric: bool, vectors
     shift = -SPARSE_SHIFT_RTOL * scale
     # the (2, 2) block -eps I: dependent active rows (a grounded node's link and ground rows) leave the KKT
     # matrix singular; with it the solve is the penalty form (K - s + G^T G / eps) x = b, exact to O(eps)
-    kkt = sp.bmat([[K - shift * eye, G.T], [G, -SPARSE_PENALTY_RTOL * scale * sp.identity(m)]], format="csc")
+    kkt = _kkt(sp.coo_matrix(K - shift * eye), sp.coo_matrix(G), -SPARSE_PENALTY_RTOL * scale)
     lu = sp.linalg.splu(kkt)
 
     def inverse(b):
         return lu.solve(np.concatenate([b, np.zeros(m)]))[:n]
     op = sla_s.LinearOperator((n, n), matvec=inverse, dtype=float)
     k = min(SPARSE_EIGENVALUES, dim - 1)
-    mu, vec = (sla_s.eigsh(op, k=k, which="LM", tol=1e-10) if symmetric else
-               sla_s.eigs(op, k=k, which="LM", tol=1e-10))
+    # eigenvectors only when asked: ARPACK's Ritz vectors cost 2-4x the eigenvalues themselves at N = 100 (eigs
+    # 7.7 ms against 2.5 ms; the eigenvalues agree to 1e-14 of the spectrum's scale)
+    solve_eig = sla_s.eigsh if symmetric else sla_s.eigs
+    found = solve_eig(op, k=k, which="LM", tol=1e-10, return_eigenvectors=vectors)
+    mu, vec = found if vectors else (found, None)
     ev = shift + 1.0 / mu
     order = np.argsort(ev.real)
     if vectors:
