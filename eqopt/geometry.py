@@ -6,6 +6,8 @@ self-contact loop (which pairs to constrain).  Never all O(N^2) pairs.
 
 from __future__ import annotations
 
+from collections import OrderedDict
+
 import numpy as np
 
 __all__ = ["close_node_pairs", "crossing_link_pairs", "segments_intersect", "pairs_within"]
@@ -56,9 +58,33 @@ def pairs_within(points: np.ndarray, radius: float) -> np.ndarray:
     return np.column_stack([np.minimum(i, j)[near], np.maximum(i, j)[near]])
 
 
+#: the last few answers of :func:`close_node_pairs` and :func:`crossing_link_pairs`, keyed by the query and the
+#: nodes' bytes: one state is asked about several times (the contact loop's violations, the Newton polish's
+#: before/after comparison, the independent check): 1500 queries in the quick start, a third of them repeats
+_RECENT: OrderedDict = OrderedDict()
+_RECENT_SIZE = 16
+
+
+def _remembered(name: str, r: np.ndarray, args: tuple, compute):
+    key = (name, r.shape, r.tobytes(), args)
+    hit = _RECENT.get(key)
+    if hit is None:
+        hit = compute()
+        _RECENT[key] = hit
+        if len(_RECENT) > _RECENT_SIZE:
+            _RECENT.popitem(last=False)
+    else:
+        _RECENT.move_to_end(key)
+    return hit.copy()
+
+
 def close_node_pairs(nodes: np.ndarray, radius: float, min_gap: int = 2) -> np.ndarray:
     """Node pairs (i, j), i < j, j - i >= ``min_gap``, closer than ``radius``; shape (K, 2)."""
     r = np.asarray(nodes, dtype=float)
+    return _remembered("close", r, (float(radius), int(min_gap)), lambda: _close_node_pairs(r, radius, min_gap))
+
+
+def _close_node_pairs(r: np.ndarray, radius: float, min_gap: int) -> np.ndarray:
     pairs = pairs_within(r, radius)  # rows (i, j) with i < j
     if pairs.size == 0:
         return np.zeros((0, 2), dtype=int)
@@ -95,6 +121,10 @@ def crossing_link_pairs(nodes: np.ndarray) -> np.ndarray:
     their half-lengths, so the midpoints closer than the longest link give the candidates.
     """
     r = np.asarray(nodes, dtype=float)
+    return _remembered("crossing", r, (), lambda: _crossing_link_pairs(r))
+
+
+def _crossing_link_pairs(r: np.ndarray) -> np.ndarray:
     d = np.diff(r, axis=0)
     lengths = np.hypot(d[:, 0], d[:, 1])
     if lengths.size < 3:

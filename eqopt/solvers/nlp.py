@@ -423,11 +423,11 @@ class NLPBackend:
         active = tol.ACTIVE_FORCE_NODAL * l  # scaled nodal load unit is q l = l
 
         contacts = []
-        for (i, k), lm in zip(pairs, lam_pairs):
-            dist = float(np.hypot(*(nodes[i] - nodes[k])))
-            F = 2.0 * max(-lm, 0.0) * dist / (tol.CONTACT_DISTANCE ** 2 * l)
-            if F > active:
-                contacts.append((i, k, F))
+        if pairs:   # every pair at once (the same arithmetic, element by element, as one pair at a time)
+            ik = np.array(pairs, dtype=int)
+            gap = nodes[ik[:, 0]] - nodes[ik[:, 1]]
+            F = 2.0 * np.maximum(-lam_pairs, 0.0) * np.hypot(gap[:, 0], gap[:, 1]) / (tol.CONTACT_DISTANCE ** 2 * l)
+            contacts = [(int(ik[q, 0]), int(ik[q, 1]), float(F[q])) for q in np.flatnonzero(F > active)]
         obstacle_forces = []
         n_in = comp.n_inner
         for o, ob in enumerate(problem.obstacles):
