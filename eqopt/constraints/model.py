@@ -248,15 +248,16 @@ def _grad_matrix(N, rows, nA, vA, nB, vB) -> sp.csr_matrix:
 
 
 def _hess_matrix(N, rows, lam, nA, nB, hess) -> sp.csr_matrix:
-    rr, cc, vv = [], [], []
     w = lam[:, None, None] * hess[rows]
     a, b = nA[rows], nB[rows]
-    for p, q, val in [(a, a, w), (b, b, w), (a, b, -w), (b, a, -w)]:
-        inside = (p >= 1) & (p <= N - 1) & (q >= 1) & (q <= N - 1)
-        for c in (0, 1):
-            for e in (0, 1):
-                ok = inside & (val[:, c, e] != 0)
-                rr.append(2 * (p[ok] - 1) + c); cc.append(2 * (q[ok] - 1) + e); vv.append(val[ok, c, e])
+    # the (a, a), (b, b), (a, b), (b, a) blocks at once, entries in the order (block, c, e, row): the order one
+    # loop over the blocks and components gave, so the duplicates are summed in the same order
+    p, q = np.stack([a, b, a, b]), np.stack([a, b, b, a])
+    val = np.stack([w, w, -w, -w]).transpose(0, 2, 3, 1)        # (block, c, e, row)
+    inside = (p >= 1) & (p <= N - 1) & (q >= 1) & (q <= N - 1)
+    ok = inside[:, None, None, :] & (val != 0)
+    comp = np.arange(2)
+    rr = np.broadcast_to(2 * (p - 1)[:, None, None, :] + comp[None, :, None, None], val.shape)[ok]
+    cc = np.broadcast_to(2 * (q - 1)[:, None, None, :] + comp[None, None, :, None], val.shape)[ok]
     # one-node rows have nB = -1: only their (a, a) block survives the masks
-    return sp.csr_matrix((np.concatenate(vv), (np.concatenate(rr), np.concatenate(cc))),
-                         shape=(2 * (N - 1), 2 * (N - 1)))
+    return sp.csr_matrix((val[ok], (rr, cc)), shape=(2 * (N - 1), 2 * (N - 1)))
