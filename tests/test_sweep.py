@@ -201,7 +201,9 @@ def test_snap_through_marked_as_branch_jump():
     threshold is SWEEP_REFINE_SHAPE = 0.08 x0, smooth steps here move < 0.03 x0."""
     _need("nlp")
     scene = builtin_scene("tent").replace(length=1.1, segments=60)
-    res = sweep(scene, "h", np.linspace(0.8, 1.4, 7), directions="up-down", progress=False)
+    # the snap-throughs are jumps of the followed N-link branch, which the string's verdict never changes:
+    # verify=False (the verdicts' exact h range at L/x0 = 1.1 alone cost 3 s of CPU, 4x the sweep itself)
+    res = sweep(scene, "h", np.linspace(0.8, 1.4, 7), directions="up-down", progress=False, verify=False)
     jumps = res.branch_jumps
     assert {p.direction for p in jumps} == {"up", "down"}
     up = [p.value for p in jumps if p.direction == "up"]
@@ -352,7 +354,11 @@ def test_hysteresis_loops_are_split_where_a_branch_jumps():
     import numpy as np
     from eqopt.continuation.sweeps import sweep
     from eqopt.scene import builtin_scene
-    res = sweep(builtin_scene("tent").replace(segments=100), "h", np.linspace(0, 2, 51), directions="up-down")
+    # the branches, jumps and loops are the N-link states the sweep follows (the string's verdict labels each point
+    # but never changes the branch followed): verify=False asks the same of them at half the cost (the verdicts
+    # are tested on this sweep by the README's sweep block, tests/test_docs.py)
+    res = sweep(builtin_scene("tent").replace(segments=100), "h", np.linspace(0, 2, 51), directions="up-down",
+                verify=False)
     jumps = {p.direction: p.value for p in res.branch_jumps}
     loops = res.hysteresis()["loops"]
     big = [lp for lp in loops if lp[2] > 0.3]
