@@ -13,6 +13,8 @@ x                  nlp             IPOPT's own primal iterate (interior coordina
 lam_links          nlp             IPOPT multipliers of the scaled link rows |d|^2/l^2 - 1 <= 0
 lam_g              nlp             all IPOPT constraint multipliers, in the compiled row order
 contact_pairs      contact loop    the self-contact node pairs (K, 2) of the state
+contact_forces     solve           the self-contact forces of those pairs (K,; 0 where a pair carries none), set
+                                   when the state comes from another back-end (its duals do not fit)
 lam_pairs          nlp             IPOPT multipliers of those pairs (K,)
 obstacle_kinds     nlp             the obstacle kinds the obstacle multipliers belong to
 lam_obs            nlp             IPOPT multipliers of the obstacle rows
@@ -35,8 +37,8 @@ import numpy as np
 
 __all__ = ["WarmState"]
 
-_ARRAY_FIELDS = ("nodes", "tension", "x", "lam_links", "lam_g", "contact_pairs", "lam_pairs", "lam_obs", "active",
-                 "multipliers")
+_ARRAY_FIELDS = ("nodes", "tension", "x", "lam_links", "lam_g", "contact_pairs", "contact_forces", "lam_pairs", "lam_obs",
+                 "active", "multipliers")
 _PLAIN_FIELDS = ("method", "obstacle_kinds", "non_crossing", "barrier")
 
 
@@ -51,6 +53,7 @@ class WarmState:
     lam_links: np.ndarray | None = None
     lam_g: np.ndarray | None = None
     contact_pairs: np.ndarray | None = None
+    contact_forces: np.ndarray | None = None
     lam_pairs: np.ndarray | None = None
     obstacle_kinds: tuple[str, ...] | None = None
     lam_obs: np.ndarray | None = None

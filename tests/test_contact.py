@@ -200,14 +200,14 @@ def test_restart_false_reports_the_end_of_a_branch():
     """The tent's self-contact branch (L/x0 = 1.5, N = 100), followed up from h/g = 1.2, ends between
     h/g = 1.82 and 1.84 (the up snap-through of the quick start's hysteresis loop, README).  From the
     1.82 state, ``restart=False`` (a sweep's probe) reports the end as ITERATION_LIMIT after the direct
-    round alone; the default restarts (the pressure ramped from the dead load) and finds the inflated arch."""
+    round and its retry with the pairs about to touch (``lookahead``) alone, no dead-load ramp; the default restarts (the pressure ramped from the dead load) and finds the inflated arch."""
     state = solve(_scene(1.2))
     for ratio in (1.4, 1.6, 1.7, 1.76, 1.8, 1.82):
         state = solve(_scene(ratio), warm_start=state)
         assert state.discrete_regime is Regime.SELF_CONTACT, ratio
     follow = solve(_scene(1.84), warm_start=state, restart=False)
     assert follow.status is Status.ITERATION_LIMIT
-    assert [e["stage"] for e in follow.evidence.contact_history] == ["direct"]
+    assert {e["stage"] for e in follow.evidence.contact_history} <= {"direct", "lookahead"}
     assert not follow.evidence.warm_retry  # no retry from the NLP's cold start either
     jumped = solve(_scene(1.84), warm_start=state)
     assert jumped.status is Status.SOLVED and jumped.regime is Regime.SMOOTH

@@ -161,10 +161,26 @@ def _warm_data(warm_start: Equilibrium | None, problem: DiscreteProblem, method:
     if not (np.all(np.isfinite(warm_start.nodes)) and np.all(np.isfinite(warm_start.tension))):
         raise ValueError(f"warm_start has non-finite nodes or tensions (its status is "
                          f"{warm_start.status.value!r}); pass a solved result or None")
-    data = warm_start.warm if warm_start.warm.method == method else WarmState()
+    data = warm_start.warm if warm_start.warm.method == method else _foreign_contacts(warm_start, problem)
     # primal and tension are always usable, rescaled to this problem's units
     return data.replace(nodes=warm_start.nodes / problem.length_unit,
                         tension=warm_start.tension / problem.tension_unit)
+
+
+def _foreign_contacts(warm_start: Equilibrium, problem: DiscreteProblem) -> WarmState:
+    """The warm data another back-end can use from a contact state: its self-contact pairs with their forces
+    (scaled) and the pairs about to touch (:func:`~eqopt.solvers.contact.lookahead_pairs`, force 0).  Without
+    them a contact state made by the equations back-end (a landed curled end) handed to the NLP starts with no
+    pairs and no pair multipliers, crosses itself and is ramped from the dead load onto another branch."""
+    pairs = warm_start.warm.pairs()
+    if not len(pairs):
+        return WarmState()
+    from ..solvers.contact import lookahead_pairs
+    keep = sorted({(int(min(i, j)), int(max(i, j))) for i, j in pairs}
+                  | lookahead_pairs(problem, warm_start.nodes / problem.length_unit))
+    force = {(min(c.i, c.j), max(c.i, c.j)): c.force for c in warm_start.contacts}
+    forces = np.array([force.get(pr, 0.0) for pr in keep]) / problem.tension_unit
+    return WarmState(contact_pairs=np.array(keep, dtype=int).reshape(-1, 2), contact_forces=forces)
 
 
 def assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: str,

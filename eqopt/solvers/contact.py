@@ -42,7 +42,7 @@ from ..result import Status
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions
 
-__all__ = ["solve_with_contact", "contact_violations", "pairs_to_add"]
+__all__ = ["solve_with_contact", "contact_violations", "pairs_to_add", "lookahead_pairs"]
 
 
 def _as_pairs(arr) -> set[tuple[int, int]]:
@@ -77,6 +77,14 @@ def pairs_to_add(problem: DiscreteProblem, nodes: np.ndarray, cross: np.ndarray)
         keep = hi - lo >= 2
         new |= {(int(p), int(q)) for p, q in zip(lo[keep], hi[keep])}
     return new
+
+
+def lookahead_pairs(problem: DiscreteProblem, nodes: np.ndarray) -> set:
+    """The pairs at least 3 apart along the string closer than ``CONTACT.lookahead`` contact distances: the next
+    to touch ((i, i+2) pairs are left to the near-contact test: at 2 l apart on a straight string they would all
+    qualify)."""
+    return _as_pairs(close_node_pairs(np.asarray(nodes, dtype=float),
+                                      cfg.CONTACT.lookahead * tol.CONTACT_DISTANCE * problem.l, min_gap=3))
 
 
 def _prune(problem: DiscreteProblem, raw: RawSolution, pairs: set) -> set:
@@ -165,10 +173,7 @@ def _continuation(backend, problem, options, history):
             if tau >= 1.0:
                 return raw, new_pairs, True, totals
             # look ahead: constrain pairs that are close already, before the next step pushes them together
-            # ((i, i+2) pairs are left to the near-contact test: at 2 l apart on a straight string they would
-            # all qualify)
-            ahead = _as_pairs(close_node_pairs(raw.nodes, cfg.CONTACT.lookahead * tol.CONTACT_DISTANCE * problem.l,
-                                               min_gap=3))
+            ahead = lookahead_pairs(problem, raw.nodes)
             pairs, last, prev = new_pairs | ahead, raw, tau
             start = _start_data(raw, pairs)
             step = min(step * 1.5, 1.0 / cfg.CONTACT.continuation_steps, 1.0 - tau)
@@ -251,6 +256,18 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
     raw, pairs, clean, totals = _rounds(backend, problem, direct_options, start, pairs, history, "direct", direct,
                                         cfg.CONTACT.warm_round_iter if capped else None)
     totals = np.asarray(totals, dtype=float)
+    if not clean and start is not None and pairs and start.nodes is not None:
+        # a contact state's warm start that failed: its contact may be rolling onto a node pair it does not
+        # constrain yet (the tent's curled end at a support: node 69 at 1.53 l from the support node, unconstrained,
+        # slides through it and IPOPT wanders for its whole budget) - once more with the pairs about to touch,
+        # before the dead-load continuation, which leaves the branch
+        ahead = lookahead_pairs(problem, start.nodes) - pairs
+        if ahead:
+            raw_a, pairs_a, clean_a, tt = _rounds(backend, problem, direct_options, start, pairs | ahead, history,
+                                                  "lookahead", direct, cfg.CONTACT.warm_round_iter if capped else None)
+            totals += np.asarray(tt, dtype=float)
+            if clean_a:
+                raw, pairs, clean = raw_a, pairs_a, clean_a
     if not clean and ramp:
         raw_c, pairs_c, clean_c, tt = _cached_continuation(backend, problem, options, history)
         totals += tt

@@ -317,6 +317,11 @@ class NLPBackend:
             return x0, None
         lam_pairs = np.zeros(len(pairs))
         old_lam = np.asarray(warm.lam_pairs if warm.lam_pairs is not None else [], dtype=float).ravel()
+        if warm.lam_pairs is None and warm.contact_forces is not None:   # another back-end's contact forces:
+            nodes = np.vstack([problem.start, x0.reshape(-1, 2), problem.end])   # invert F = 2 |lam| d / (c^2 l)
+            dist = np.array([np.hypot(*(nodes[i] - nodes[k])) for i, k in warm.pairs()]).reshape(-1)
+            old_lam = -np.asarray(warm.contact_forces, float).ravel() * tol.CONTACT_DISTANCE ** 2 * problem.l \
+                / (2.0 * np.maximum(dist, 1e-300))
         old = {tuple(map(int, pr)): float(v) for pr, v in zip(warm.pairs(), old_lam)}
         for k, pr in enumerate(pairs):
             lam_pairs[k] = old.get(pr, 0.0)
