@@ -315,9 +315,10 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
         default): its regime, kinks and existence claim.  The continuation itself steps from the discrete
         states (the verdict never changes the branch followed); ``False`` keeps the N-link labels.
     land : at a jump, continue on the state the structure reaches (:func:`eqopt.discovery.landing.land`: the lost
-        state moved along its unstable mode, a short damped bead run, Newton), not on the solver's; each jump
-        then costs a bead run (about 2 s at N = 100), and on the tent the down branch keeps landing back on the
-        one-end-curled arch the solver's steps leave (the main job took 45 s instead of 5 s): off by default.
+        state moved along its unstable mode, a short damped bead run, Newton), not on the solver's; the landed
+        contact state is then followed (its pairs and forces carried into the NLP's warm start).  Each jump
+        costs a bead run (about 2 s at N = 100): on the main job four of them (docs/discovery.md), so it is off
+        by default.
     """
     if not isinstance(scene, Scene):
         raise ValueError(f"scene must be an eqopt.Scene, got {type(scene).__name__}")
