@@ -1,6 +1,6 @@
 """Study (not a test): what ``sweep(land=True)`` costs on the main job and where its jumps land.
 
-1. The README quick start's sweep (tent, L/x0 = 1.5, N = 100, g - h, h/g 0 -> 2 -> 0, 101 points, verdict on),
+1. The README quick start's sweep (tent, L/x0 = 1.5, N = 100, g - h, h/g 0 -> 2 -> 0 in 51 steps, 101 points, verdict on),
    once without and once with ``land=True``, in this process (wall and CPU time; the CPU ratio is the one that
    means something on a shared machine): the ratio, the number of landings, and where each lands.
 2. The landing check of issue 20 section 3 at small N: the tent's down sweep at N = 40 (h/g 2 -> 1.3, step
@@ -35,7 +35,7 @@ def timed_sweep(scene, values, **kw):
 def main() -> dict:
     tent = eqopt.builtin_scene("tent")
     eqopt.solve(tent)   # warm-up: imports and the first compiled structures, untimed
-    values = np.linspace(0.0, 2.0, 101)
+    values = np.linspace(0.0, 2.0, 51)   # the CLI default: --steps 51, 101 points both ways
     runs = {}
     for land in (False, True):
         res, wall, cpu = timed_sweep(tent, values, directions="up-down", land=land)
