@@ -107,7 +107,7 @@ class Residuals:
         return {"force": self.force, "stretch": self.stretch, "compression": self.compression,
                 "complementarity": self.complementarity, "penetration": self.penetration,
                 "self_intersections": self.self_intersections, "self_contact": self.self_contact,
-                "ok": self.ok, "failures": list(self.failures)}
+                "points": self.points, "ok": self.ok, "failures": list(self.failures)}
 
 
 @dataclass(frozen=True)

@@ -91,7 +91,9 @@ def test_sharp_wind_kink_is_kinked_not_self_contact():
     slopes = free.slopes
     assert abs(abs(slopes[len(slopes) // 2]) - theta) < 0.05  # the arcs leave the kink at the critical root
     assert not free.contacts or all(c.force == 0 for c in free.contacts)
-    assert r.residuals.ok and r.residuals.self_contact == 0.0
+    # no pair inside the contact distance beyond round-off: pairs resting at exactly l (active contacts)
+    # measure depths of ~1e-15 l, a hundred-fold margin below stays far under the check's own limit
+    assert r.residuals.ok and r.residuals.self_contact < 1e-13
 
 
 def test_pressure_inside_range_is_self_contact():
