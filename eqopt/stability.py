@@ -40,13 +40,28 @@ from . import tolerances as tol
 from .result import Equilibrium, Stability
 from .solvers.base import DiscreteProblem
 from .constraints import ConstraintSet, RowKind
+from .constraints.model import grad_entries, hess_entries
 
 __all__ = ["assess_stability", "reduced_stiffness", "unstable_mode"]
 
 
-def stiffness_parts(result: Equilibrium) -> tuple[sp.csr_matrix, sp.csr_matrix, dict]:
-    """``K`` and the gradients ``G`` of the strongly active rows (sparse, scaled units; see the module docstring),
-    and facts about the constraint set."""
+class _Parts:
+    """``K`` and ``G`` of :func:`stiffness_parts` as COO triplets (duplicates add up), their sizes and the facts
+    about the constraint set: the sparse assessment assembles its KKT matrix from them in one step (the
+    intermediate sparse matrices' construction, slicing and sums had cost 1.5-2 ms at N = 100, half the
+    assessment)."""
+
+    def __init__(self, k: tuple, g: tuple, n: int, m: int, info: dict):
+        self.k, self.g, self.n, self.m, self.info = k, g, n, m, info
+
+    def matrices(self) -> tuple[sp.csr_matrix, sp.csr_matrix, dict]:
+        (kr, kc, kv), (gr, gc, gv) = self.k, self.g
+        return (sp.csr_matrix((kv, (kr, kc)), shape=(self.n, self.n)),
+                sp.csr_matrix((gv, (gr, gc)), shape=(self.m, self.n)), self.info)
+
+
+def _parts(result: Equilibrium) -> _Parts:
+    """The entries of :func:`stiffness_parts` (one evaluation of the constraint rows)."""
     problem = DiscreteProblem.from_scene(result.scene)
     N = problem.N
     Lu, Tu = problem.length_unit, problem.tension_unit
@@ -66,17 +81,28 @@ def stiffness_parts(result: Equilibrium) -> tuple[sp.csr_matrix, sp.csr_matrix, 
             lam[hit] = c.force / Tu
     nodal = max(float(np.max(problem.model.nodal_weight())), problem.l * 1e-300)
     floor = tol.ZERO_TENSION_NODAL * max(nodal, problem.l)
-    g = cons.values(r)
+    g, nA, vA, nB, vB, hess = cons.values_and_gradients(r)
     # kept as equalities: constraints with a non-zero multiplier (a compressive "equilibrium" keeps its
     # links too) and taut links at zero tension (a taut link cannot stretch; see the module docstring)
     taut = (cons.kind == RowKind.LINK) & (np.abs(g) <= tol.SLACK_RTOL * problem.l)
     strong = (np.abs(lam) > floor) | taut
     rows = np.flatnonzero(strong)
-    K = -problem.model.force_jacobian(r)[2:-2, 2:-2] - cons.hessian_matrix(rows, lam[rows], r)
-    G = cons.gradient_matrix(rows, r)
+    n = 2 * (N - 1)
+    # K = -dF/dr (interior block: coordinates 2 .. 2N - 1 of the 2(N + 1)) - sum_k lam_k Hess g_k
+    fr, fc, fv = problem.model.force_jacobian_entries(r)
+    inner = (fr >= 2) & (fr < 2 * N) & (fc >= 2) & (fc < 2 * N)
+    hr, hc, hv = hess_entries(N, rows, lam[rows], nA, nB, hess)
+    k = (np.concatenate([fr[inner] - 2, hr]), np.concatenate([fc[inner] - 2, hc]),
+         np.concatenate([-fv[inner], -hv]))
     info = {"active_constraints": int(rows.size),
             "weakly_active_links": int(np.sum(taut[:N] & (np.abs(T) <= floor)))}
-    return sp.csr_matrix(K), sp.csr_matrix(G), info
+    return _Parts(k, grad_entries(N, rows, nA, vA, nB, vB), n, int(rows.size), info)
+
+
+def stiffness_parts(result: Equilibrium) -> tuple[sp.csr_matrix, sp.csr_matrix, dict]:
+    """``K`` and the gradients ``G`` of the strongly active rows (sparse, scaled units; see the module docstring),
+    and facts about the constraint set."""
+    return _parts(result).matrices()
 
 
 def reduced_stiffness(result: Equilibrium) -> tuple[np.ndarray, dict, np.ndarray]:
@@ -91,10 +117,10 @@ def _reduced(K: sp.csr_matrix, G: sp.csr_matrix, info: dict) -> tuple[np.ndarray
     return Kr, dict(info, tangent_dimension=int(Z.shape[1])), Z
 
 
-def _sparse(result: Equilibrium, K: sp.csr_matrix, G: sp.csr_matrix) -> bool:
+def _sparse(result: Equilibrium, parts: _Parts) -> bool:
     """Whether the sparse assessment applies: more than STABILITY_DENSE_MAX_SEGMENTS links and more free
     directions than the eigenvalues it computes (with a handful the dense form is cheap and complete)."""
-    return result.scene.segments > STABILITY_DENSE_MAX_SEGMENTS and K.shape[0] - G.shape[0] > SPARSE_EIGENVALUES + 1
+    return result.scene.segments > STABILITY_DENSE_MAX_SEGMENTS and parts.n - parts.m > SPARSE_EIGENVALUES + 1
 
 
 def _unit_move(move: np.ndarray) -> np.ndarray:
@@ -120,42 +146,46 @@ SPARSE_SHIFT_RTOL = 1e-7
 SPARSE_PENALTY_RTOL = 1e-13
 
 
-def _kkt(A: sp.coo_matrix, G: sp.coo_matrix, diag: float) -> sp.csc_matrix:
-    """[[A, G^T], [G, diag I]] in CSC, assembled from the blocks' triplets (what ``sp.bmat`` does, without its
-    per-block checks: 2.5x faster at N = 100)."""
-    n, m = A.shape[0], G.shape[0]
-    tail = np.arange(n, n + m)
-    rows = np.concatenate([A.row, G.col, G.row + n, tail])
-    cols = np.concatenate([A.col, G.row + n, G.col, tail])
-    data = np.concatenate([A.data, G.data, G.data, np.full(m, diag)])
-    return sp.csc_matrix((data, (rows, cols)), shape=(n + m, n + m))
+def _summed(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, n: int) -> tuple:
+    """COO triplets of an n x n matrix with the duplicates summed (one sort; no sparse-matrix construction)."""
+    key, inv = np.unique(rows.astype(np.int64) * n + cols, return_inverse=True)
+    return key // n, key % n, np.bincount(inv.ravel(), vals, minlength=key.size)
 
 
-def sparse_spectrum(K: sp.csr_matrix, G: sp.csr_matrix, symmetric: bool, vectors: bool = False) -> tuple:
+def sparse_spectrum(parts: _Parts, symmetric: bool, vectors: bool = False) -> tuple:
     """The eigenvalues of Z^T K Z nearest zero (Z: the null space of G, never formed), the spectrum's scale (the
     bound sqrt(||K||_1 ||K||_inf) on every |eigenvalue|) and the tangent dimension (n minus the active rows;
     with ``vectors`` also the eigenvectors, columns in the interior coordinates, in null(G)).
 
     (Z^T K Z - s)^-1 acts as x = Z (Z^T K Z - s)^-1 Z^T b, the first block of the solve of the sparse KKT
-    system [[K - s I, G^T], [G, 0]] [x; mu] = [b; 0], factorised once (banded for a string: O(N))."""
+    system [[K - s I, G^T], [G, 0]] [x; mu] = [b; 0], factorised once (banded for a string: O(N)), assembled
+    from ``parts``' triplets in one CSC construction."""
     import scipy.sparse.linalg as sla_s
-    n, m = K.shape[0], G.shape[0]
+    n, m = parts.n, parts.m
     dim = n - m
-    K = sp.csr_matrix(0.5 * (K + K.T)) if symmetric else K
-    eye = sp.identity(n, format="csr")
+    kr, kc, kv = parts.k
+    if symmetric:   # 0.5 (K + K^T)
+        kr, kc, kv = np.concatenate([kr, kc]), np.concatenate([kc, kr]), np.concatenate([0.5 * kv, 0.5 * kv])
+    kr, kc, kv = _summed(kr, kc, kv, n)
     # the scale: a bound on every |eigenvalue| of Z^T K Z (||Z^T K Z||_2 <= ||K||_2 <= sqrt(||K||_1 ||K||_inf));
     # a Lanczos run for the largest eigenvalue cost 20x the shift-invert solve itself (12 ms vs 0.6 ms at N = 100)
-    absK = abs(K)
-    scale = max(float(np.sqrt(absK.sum(axis=0).max() * absK.sum(axis=1).max())), 1e-300)
+    absv = np.abs(kv)
+    scale = max(float(np.sqrt(np.bincount(kc, absv, minlength=n).max() * np.bincount(kr, absv, minlength=n).max())),
+                1e-300)
     shift = -SPARSE_SHIFT_RTOL * scale
     # the (2, 2) block -eps I: dependent active rows (a grounded node's link and ground rows) leave the KKT
     # matrix singular; with it the solve is the penalty form (K - s + G^T G / eps) x = b, exact to O(eps)
-    kkt = _kkt(sp.coo_matrix(K - shift * eye), sp.coo_matrix(G), -SPARSE_PENALTY_RTOL * scale)
-    from scipy.sparse.linalg import splu
-    lu = splu(kkt)
+    gr, gc, gv = parts.g
+    head, tail = np.arange(n), np.arange(n, n + m)
+    kkt = sp.csc_matrix((np.concatenate([kv, np.full(n, -shift), gv, gv, np.full(m, -SPARSE_PENALTY_RTOL * scale)]),
+                         (np.concatenate([kr, head, gc, gr + n, tail]), np.concatenate([kc, head, gr + n, gc, tail]))),
+                        shape=(n + m, n + m))
+    lu = sla_s.splu(kkt)
+    rhs = np.zeros(n + m)
 
     def inverse(b):
-        return lu.solve(np.concatenate([b, np.zeros(m)]))[:n]
+        rhs[:n] = b.ravel()
+        return lu.solve(rhs)[:n]
     op = sla_s.LinearOperator((n, n), matvec=inverse, dtype=float)
     k = min(SPARSE_EIGENVALUES, dim - 1)
     # eigenvectors only when asked: ARPACK's Ritz vectors cost 2-4x the eigenvalues themselves at N = 100 (eigs
@@ -178,17 +208,17 @@ def unstable_mode(result: Equilibrium) -> tuple[float, np.ndarray] | None:
     """
     if not result.scene.load.is_conservative:
         return None
-    K, G, info = stiffness_parts(result)
-    if _sparse(result, K, G):
+    parts = _parts(result)
+    if _sparse(result, parts):
         try:
-            ev, scale, _dim, vec = sparse_spectrum(K, G, True, vectors=True)
+            ev, scale, _dim, vec = sparse_spectrum(parts, True, vectors=True)
         except (RuntimeError, ValueError):   # the sparse eigen-solve failed: the dense form below
             ev = None
         if ev is not None:
             if ev[0] >= -tol.STABILITY_NEUTRAL_RTOL * scale:
                 return None
             return float(ev[0]), _unit_move(vec[:, 0].real)
-    Kr, _info, Z = _reduced(K, G, info)
+    Kr, _info, Z = _reduced(*parts.matrices())
     if Kr.size == 0:
         return None
     ev, vec = np.linalg.eigh(0.5 * (Kr + Kr.T))
@@ -234,17 +264,17 @@ def assess_stability(result: Equilibrium) -> Stability:
                else result.regime_evidence.get("family_dimension"))
         return Stability("neutral", np.zeros(0), method,
                          f"degenerate family of equilibria (dimension {dim}): neutral along the family")
-    K, G, info = stiffness_parts(result)
-    if _sparse(result, K, G):
+    parts = _parts(result)
+    if _sparse(result, parts):
         try:
-            ev, scale, dim = sparse_spectrum(K, G, conservative)
+            ev, scale, dim = sparse_spectrum(parts, conservative)
         except (RuntimeError, ValueError) as exc:   # a singular KKT matrix (dependent rows) or no convergence
             return Stability("neutral", np.zeros(0), method + " (sparse)",
                              f"not assessed: the sparse eigen-solve failed ({exc}); solve at N <= "
                              f"{STABILITY_DENSE_MAX_SEGMENTS} for the dense assessment")
         return _classify(ev.real if conservative else ev, scale, conservative, method + " (sparse: the "
-                         f"{ev.size} eigenvalues nearest zero)", dict(info, tangent_dimension=int(dim)))
-    Kr, info, _basis = _reduced(K, G, info)
+                         f"{ev.size} eigenvalues nearest zero)", dict(parts.info, tangent_dimension=int(dim)))
+    Kr, info, _basis = _reduced(*parts.matrices())
     if Kr.size == 0:
         return Stability("stable", np.zeros(0), method, "no free degree of freedom (fully constrained)")
     return _classify(np.linalg.eigvalsh(0.5 * (Kr + Kr.T)) if conservative else np.linalg.eigvals(Kr),

@@ -162,8 +162,11 @@ def test_sparse_assessment_matches_the_dense_one(monkeypatch, load, extra):
     scene = Scene(2.0 if kw else 1.5, extra.get("span", (1.0, 0.0)), load, segments=100, **kw)
     res = solve(scene, stability=False, verify=False)
     assert res.success
+    # N = 100 is above the default STABILITY_DENSE_MAX_SEGMENTS: raise it for the dense reference
+    monkeypatch.setattr(st, "STABILITY_DENSE_MAX_SEGMENTS", 10 ** 6)
     dense = st.assess_stability(res)
     mode_dense = st.unstable_mode(res)
+    assert "sparse" not in dense.method
     monkeypatch.setattr(st, "STABILITY_DENSE_MAX_SEGMENTS", 10)
     sparse = st.assess_stability(res)
     assert "sparse" in sparse.method and sparse.verdict == dense.verdict

@@ -249,6 +249,14 @@ class ConstraintSet:
 
 
 def _grad_matrix(N, rows, nA, vA, nB, vB, P: int = 0) -> sp.csr_matrix:
+    rr, cc, vv = grad_entries(N, rows, nA, vA, nB, vB, P)
+    return sp.csr_matrix((vv, (rr, cc)), shape=(len(rows), 2 * (N - 1 + P)))
+
+
+def grad_entries(N, rows, nA, vA, nB, vB, P: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:meth:`ConstraintSet.gradient_matrix` as COO triplets (rows, cols, values) from
+    :meth:`ConstraintSet.values_and_gradients`'s terms (the stability's sparse path builds one KKT matrix from
+    them without intermediate sparse matrices)."""
     rr, cc, vv = [], [], []
     k = np.arange(len(rows))
     for node, vec in ((nA[rows], vA[rows]), (nB[rows], vB[rows])):
@@ -256,11 +264,16 @@ def _grad_matrix(N, rows, nA, vA, nB, vB, P: int = 0) -> sp.csr_matrix:
         col = np.where(node <= N - 1, node - 1, node - 2)          # point m (node N + 1 + m): column N - 1 + m
         for c in (0, 1):
             rr.append(k[ok]); cc.append(2 * col[ok] + c); vv.append(vec[ok, c])
-    return sp.csr_matrix((np.concatenate(vv), (np.concatenate(rr), np.concatenate(cc))),
-                         shape=(len(rows), 2 * (N - 1 + P)))
+    return np.concatenate(rr), np.concatenate(cc), np.concatenate(vv)
 
 
 def _hess_matrix(N, rows, lam, nA, nB, hess) -> sp.csr_matrix:
+    rr, cc, vv = hess_entries(N, rows, lam, nA, nB, hess)
+    return sp.csr_matrix((vv, (rr, cc)), shape=(2 * (N - 1), 2 * (N - 1)))
+
+
+def hess_entries(N, rows, lam, nA, nB, hess) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:meth:`ConstraintSet.hessian_matrix` as COO triplets (rows, cols, values; duplicates add up)."""
     w = lam[:, None, None] * hess[rows]
     a, b = nA[rows], nB[rows]
     # the (a, a), (b, b), (a, b), (b, a) blocks at once, entries in the order (block, c, e, row): the order one
@@ -273,4 +286,4 @@ def _hess_matrix(N, rows, lam, nA, nB, hess) -> sp.csr_matrix:
     rr = np.broadcast_to(2 * (p - 1)[:, None, None, :] + comp[None, :, None, None], val.shape)[ok]
     cc = np.broadcast_to(2 * (q - 1)[:, None, None, :] + comp[None, None, :, None], val.shape)[ok]
     # one-node rows have nB = -1: only their (a, a) block survives the masks
-    return sp.csr_matrix((val[ok], (rr, cc)), shape=(2 * (N - 1), 2 * (N - 1)))
+    return rr, cc, val[ok]
