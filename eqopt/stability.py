@@ -142,6 +142,14 @@ SPARSE_EIGENVALUES = 6
 SPARSE_SHIFT_RTOL = 1e-7
 
 
+#: ARPACK's ``tol`` in the sparse assessment (a Ritz value mu of the shifted inverse is accepted when its residual
+#: estimate is below SPARSE_EIGEN_RTOL |mu|, so each eigenvalue is relatively accurate to about this much, far below
+#: the verdict's threshold STABILITY_NEUTRAL_RTOL x scale).  On the bench grid (N = 100) 1e-8 takes 21.4
+#: applications of the shifted inverse per assessment against 25.5 with 1e-10 (ARPACK's first pass of ncv = 20
+#: vectors is the floor: 1e-6 takes 21.3); eigenvalues equal to the 1e-10 ones within 2e-9 of the smallest
+SPARSE_EIGEN_RTOL = 1e-8
+
+
 #: the regularisation of the sparse KKT matrix's constraint block, relative to the spectrum's scale
 SPARSE_PENALTY_RTOL = 1e-13
 
@@ -150,6 +158,42 @@ def _summed(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, n: int) -> tup
     """COO triplets of an n x n matrix with the duplicates summed (one sort; no sparse-matrix construction)."""
     key, inv = np.unique(rows.astype(np.int64) * n + cols, return_inverse=True)
     return key // n, key % n, np.bincount(inv.ravel(), vals, minlength=key.size)
+
+
+#: the widest band (sub- and super-diagonals each) the sparse assessment factorises as a banded matrix (LAPACK
+#: dgbtrf/dgbtrs, partial pivoting); a string's KKT matrix in the interleaved order (a constraint row right after
+#: the last coordinate it touches) has 5 and 5, the same with obstacle rows; wider (pairs of nodes far apart)
+#: goes to the sparse LU.  At N = 100 the banded solve costs 0.4x SuperLU's (10 us against 25 us, applied ~21
+#: times per assessment), the factorisation 0.5x
+SPARSE_BAND_MAX = 16
+
+
+def _banded_inverse(rows, cols, vals, gr, gc, n: int, m: int):
+    """b -> the first n entries of A^-1 [b; 0] for the (n + m) KKT matrix A given by COO triplets (duplicates
+    add up), factorised as a banded matrix in the interleaved order; None when its band is wider than
+    SPARSE_BAND_MAX or the factorisation reports a zero pivot."""
+    from scipy.linalg import lapack
+    key = np.concatenate([np.arange(n, dtype=float), np.full(m, -1.0)])
+    np.maximum.at(key, gr + n, gc + 0.5)   # constraint row k: after the last coordinate its gradient touches
+    pos = np.empty(n + m, dtype=int)
+    pos[np.argsort(key, kind="stable")] = np.arange(n + m)
+    pr, pc = pos[rows], pos[cols]
+    kl, ku = int(np.max(pr - pc)), int(np.max(pc - pr))
+    if max(kl, ku) > SPARSE_BAND_MAX:
+        return None
+    ab = np.zeros((2 * kl + ku + 1, n + m))
+    np.add.at(ab, (kl + ku + pr - pc, pc), vals)
+    lub, piv, info = lapack.dgbtrf(ab, kl, ku)
+    if info != 0:
+        return None
+    rhs = np.zeros(n + m)
+    head = pos[:n]
+
+    def inverse(b):
+        rhs[head] = b.ravel()
+        x, _info = lapack.dgbtrs(lub, kl, ku, rhs, piv)
+        return x[head]
+    return inverse
 
 
 def sparse_spectrum(parts: _Parts, symmetric: bool, vectors: bool = False) -> tuple:
@@ -177,21 +221,22 @@ def sparse_spectrum(parts: _Parts, symmetric: bool, vectors: bool = False) -> tu
     # matrix singular; with it the solve is the penalty form (K - s + G^T G / eps) x = b, exact to O(eps)
     gr, gc, gv = parts.g
     head, tail = np.arange(n), np.arange(n, n + m)
-    kkt = sp.csc_matrix((np.concatenate([kv, np.full(n, -shift), gv, gv, np.full(m, -SPARSE_PENALTY_RTOL * scale)]),
-                         (np.concatenate([kr, head, gc, gr + n, tail]), np.concatenate([kc, head, gr + n, gc, tail]))),
-                        shape=(n + m, n + m))
-    lu = sla_s.splu(kkt)
-    rhs = np.zeros(n + m)
+    vals = np.concatenate([kv, np.full(n, -shift), gv, gv, np.full(m, -SPARSE_PENALTY_RTOL * scale)])
+    rows, cols = np.concatenate([kr, head, gc, gr + n, tail]), np.concatenate([kc, head, gr + n, gc, tail])
+    inverse = _banded_inverse(rows, cols, vals, gr, gc, n, m)
+    if inverse is None:   # wide coupling (self-contact pairs far apart along the string): sparse LU
+        lu = sla_s.splu(sp.csc_matrix((vals, (rows, cols)), shape=(n + m, n + m)))
+        rhs = np.zeros(n + m)
 
-    def inverse(b):
-        rhs[:n] = b.ravel()
-        return lu.solve(rhs)[:n]
+        def inverse(b):
+            rhs[:n] = b.ravel()
+            return lu.solve(rhs)[:n]
     op = sla_s.LinearOperator((n, n), matvec=inverse, dtype=float)
     k = min(SPARSE_EIGENVALUES, dim - 1)
     # eigenvectors only when asked: ARPACK's Ritz vectors cost 2-4x the eigenvalues themselves at N = 100 (eigs
     # 7.7 ms against 2.5 ms; the eigenvalues agree to 1e-14 of the spectrum's scale)
     solve_eig = sla_s.eigsh if symmetric else sla_s.eigs
-    found = solve_eig(op, k=k, which="LM", tol=1e-10, return_eigenvectors=vectors)
+    found = solve_eig(op, k=k, which="LM", tol=SPARSE_EIGEN_RTOL, return_eigenvectors=vectors)
     mu, vec = found if vectors else (found, None)
     ev = shift + 1.0 / mu
     order = np.argsort(ev.real)

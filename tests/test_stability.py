@@ -180,3 +180,25 @@ def test_sparse_assessment_matches_the_dense_one(monkeypatch, load, extra):
         assert mode_sparse[0] == pytest.approx(mode_dense[0], rel=1e-7)
         a, b = mode_dense[1].ravel(), mode_sparse[1].ravel()
         assert min(np.max(np.abs(a - b)), np.max(np.abs(a + b))) < 1e-6
+
+
+@pytest.mark.parametrize("load", [Gravity(1) - Pressure(0.85), Gravity(1) - Bridge(0.5)])
+def test_banded_and_sparse_lu_factorisations_agree(monkeypatch, load):
+    """The sparse assessment factorises its KKT matrix as a banded matrix (LAPACK, a string's band is 5 + 5 in
+    the interleaved order) and falls back to SuperLU for wide bands (distant self-contact pairs).  Reference: the
+    same assessment with the fallback forced (SPARSE_BAND_MAX = 0) and the dense one (all eigenvalues, LAPACK).
+    Both factorisations solve the same matrix problem, so the eigenvalues nearest zero agree to ARPACK's
+    tolerance (SPARSE_EIGEN_RTOL 1e-8 relative: 1e-7 asserted), and the verdicts are equal."""
+    import eqopt.stability as st
+    res = solve(Scene(1.5, (1.0, 0.0), load, segments=100), stability=False, verify=False)
+    assert res.success
+    banded = st.assess_stability(res)
+    monkeypatch.setattr(st, "SPARSE_BAND_MAX", 0)
+    wide = st.assess_stability(res)
+    monkeypatch.setattr(st, "STABILITY_DENSE_MAX_SEGMENTS", 10 ** 6)
+    dense = st.assess_stability(res)
+    assert "sparse" in banded.method and banded.verdict == wide.verdict == dense.verdict
+    scale = float(np.max(np.abs(dense.eigenvalues)))
+    ref = np.sort(dense.eigenvalues.real)[:3]
+    for got in (banded, wide):
+        assert np.allclose(np.sort(got.eigenvalues.real)[:3], ref, rtol=1e-7, atol=1e-9 * scale)
