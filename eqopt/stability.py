@@ -202,8 +202,8 @@ def sparse_spectrum(parts: _Parts, symmetric: bool, vectors: bool = False) -> tu
     with ``vectors`` also the eigenvectors, columns in the interior coordinates, in null(G)).
 
     (Z^T K Z - s)^-1 acts as x = Z (Z^T K Z - s)^-1 Z^T b, the first block of the solve of the sparse KKT
-    system [[K - s I, G^T], [G, 0]] [x; mu] = [b; 0], factorised once (banded for a string: O(N)), assembled
-    from ``parts``' triplets in one CSC construction."""
+    system [[K - s I, G^T], [G, 0]] [x; mu] = [b; 0], assembled from ``parts``' triplets and factorised once
+    (:func:`_banded_inverse`, O(N) for a string; SuperLU for wide bands)."""
     import scipy.sparse.linalg as sla_s
     n, m = parts.n, parts.m
     dim = n - m
