@@ -193,3 +193,7 @@ VERDICT_CLEAR_TENSION_NODAL = 2.0 * KINK_TENSION_NODAL
 #: at least this long (with the tension test above): at N/2 the run keeps >= 2 nodes, still a resting run, where
 #: a touch of one or two nodes may be a graze that refinement lifts off
 VERDICT_CLEAR_CONTACT_NODES = 4
+#: Iteration cap of each IPOPT call of the verdict's warm start from a state resampled at another resolution: one
+#: on the state's branch converges in tens of iterations (a few hundred with contact rounds); past it the cold
+#: solve decides (a heap of slack links on a slope ran 3000 iterations per call at N = 400, minutes)
+VERDICT_WARM_MAX_ITER = 400

@@ -246,7 +246,10 @@ def _on_the_same_branch(result: Equilibrium, segments: int, opts) -> Equilibrium
     if result.success:
         from .accuracy import resampled
         # only follow the resampled state's branch (restart=False: no pressure ramp, no cold retry inside)
-        warm = solve_discrete(scene, opts.replace(restart=False), warm_start=resampled(result, segments))
+        # with an iteration cap: a start that is on the branch converges in tens of iterations, one that is not
+        # can run IPOPT to its limit at every contact round (minutes at N = 400: the anchor heap on a slope)
+        warm = solve_discrete(scene, opts.replace(restart=False, max_iter=min(opts.max_iter, tol.VERDICT_WARM_MAX_ITER)),
+                              warm_start=resampled(result, segments))
         if warm.success:
             return warm
     return solve_discrete(scene, opts)
