@@ -49,6 +49,11 @@ class DeflationResult:
     iterations: int
     residual: float
     message: str
+    #: the smallest multiplier (link tension or pair force, scaled by the problem's tension unit) at the end:
+    #: below zero the start's active set is not the root's (a link goes slack, a pair lets go)
+    min_multiplier: float = 0.0
+    #: the contact force of each row of ``pairs`` (scaled; 0 for a pair the constraint set has no row for)
+    pair_forces: np.ndarray | None = None
 
 
 def deflated_newton(scene, nodes: np.ndarray, tension: np.ndarray, pairs: np.ndarray, known: list[np.ndarray],
@@ -116,5 +121,12 @@ def deflated_newton(scene, nodes: np.ndarray, tension: np.ndarray, pairs: np.nda
     tension = np.zeros(problem.N)
     tension[sysm.taut] = T
     res = float(np.max(np.abs(R))) if np.all(np.isfinite(R)) else np.inf
+    fpair = np.zeros(len(pairs))
+    if len(pairs):
+        idx = cons.pair_rows(pairs)
+        where = {int(r): k for k, r in enumerate(sysm.rows)}
+        lam_all = z[nx:]
+        fpair = np.array([lam_all[where[int(r)]] if r >= 0 and int(r) in where else 0.0 for r in idx])
     return DeflationResult(out_nodes * Lu, tension * Tu, pairs, converged, it, res,
-                           message or f"converged in {it} deflated Newton steps")
+                           message or f"converged in {it} deflated Newton steps",
+                           float(np.min(z[nx:], initial=0.0)), fpair)

@@ -32,8 +32,8 @@ from ..solve import solve
 from .deflation import deflated_newton
 from .distance import duplicate_distance, scene_is_mirror_symmetric, state_distance
 from .result import DiscoveryResult, FoundState, SearchRecord, Source, Stable, Symmetry
-from .starts import (BEAD_EA, SOFT_AMPLITUDE, contact_pairs_of, contact_seeds, perturbed, relax, soft_mode_shapes,
-                     warm_start)
+from .starts import (PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, SOFT_AMPLITUDE, contact_pairs_of, contact_seeds,
+                     perturbed, relax, soft_mode_shapes, warm_start)
 
 __all__ = ["discover", "SATURATION_ROUNDS", "MAX_ROUNDS", "BEAD_RUNS", "PERTURBATION"]
 
@@ -48,6 +48,22 @@ PERTURBATION = 0.1
 #: largest node move (link lengths) along a stable state's softest mode: far enough to leave its basin toward
 #: a neighbouring contact state (they differ by ~1 link), Newton then decides where it lands
 STABLE_AMPLITUDE = 3.0
+#: Newton iterations of a probe from a shape (beads creeping into a basin, a soft-mode move): converging
+#: Newton from such a shape takes 5 - 15; a shape outside Newton's basin is given up early (the beads go on)
+NEWTON_PROBE_ITER = 30
+#: a probe's multipliers (tensions, pair forces; scaled) below minus this mean the shape's active set is not
+#: the root's: the full solve's active-set loop, not the probe, decides such a start
+MULTIPLIER_TOL = 1e-8
+#: Newton passes of a probe (each releasing the pairs and links of negative multiplier: a bead pair inside the
+#: reach that carries no force, a slack tip link)
+NEWTON_PROBE_PASSES = 3
+#: bead steps of one relaxation at most (RELAX_OPTIONS: t = 25 takes ~12 000 steps at N = 50, ~25 000 at N = 100;
+#: a run with beads pressed into each other shrinks the step and is cut here)
+RELAX_STEPS = 60_000
+#: a soft-mode start with non-adjacent nodes closer than this (link lengths: the bead repulsion's core, 0.8) ...
+JAM_DISTANCE = 0.8
+#: ... has its move halved up to this many times
+UNJAM_HALVINGS = 3
 
 
 def _check_inputs(scene, parameter, value, max_rounds, bead_runs, time_budget):
@@ -83,6 +99,8 @@ class _Search:
         self.t0 = time.perf_counter()
         self.budget = budget
         self._open = None
+        self.bead_steps = 0     # bead steps of all relaxations (the search's main cost)
+        self.reused = 0         # Newton roots recognised as known states without a full solve
 
     def out_of_time(self) -> bool:
         return self.budget is not None and time.perf_counter() - self.t0 > self.budget
@@ -151,11 +169,81 @@ class _Search:
             res = solve(self.scene, options=self.options, warm_start=start)
         return res
 
+    def newton(self, nodes, tension, how: str, *, near: float | None = None) -> Equilibrium | None:
+        """Plain Newton on the active set the shape holds (every link taut, the pairs within reach; deflated
+        Newton with nothing deflated: a few banded solves), pairs with a negative force and links with a
+        negative tension released and Newton repeated (at most :data:`NEWTON_PROBE_PASSES` times); if it ends
+        on admissible multipliers (within ``near`` x0 of the shape when given), the state it reached: a known
+        state as it is, a new one through the full solve (independent check).  None when Newton did not get
+        there."""
+        pairs = contact_pairs_of(self.scene, nodes)
+        taut = np.ones(self.scene.segments, dtype=bool)
+        X, T = nodes, tension
+        for _ in range(NEWTON_PROBE_PASSES):
+            d = deflated_newton(self.scene, X, T, pairs, [], taut=taut, max_iter=NEWTON_PROBE_ITER)
+            if not d.converged:
+                return None
+            if d.min_multiplier >= -MULTIPLIER_TOL:
+                break
+            tscale = MULTIPLIER_TOL * max(float(np.max(np.abs(d.tension))), 1e-300)
+            keep = d.pair_forces >= -MULTIPLIER_TOL if d.pair_forces is not None else np.ones(len(pairs), bool)
+            pairs, taut = pairs[keep], taut & (d.tension >= -tscale)
+            X, T = d.nodes, np.maximum(d.tension, 0.0)
+        else:
+            return None
+        if near is not None and state_distance(self.scene, d.nodes, nodes) > near:
+            return None
+        k = self.known(d.nodes)
+        if k is not None:
+            self.reused += 1
+            return self.found[k][0]
+        res = self.solve_from(d.nodes, d.tension, how, fallback=False)
+        return res if res.success else None
+
+    def probe(self, nodes, tension, how: str) -> Equilibrium | None:
+        """The relaxation's probe: Newton from the creeping beads' shape.  A stable state there stops the run
+        (returned); an unstable one (the beads pass a saddle) is kept as found and the beads go on."""
+        res = self.newton(nodes, tension, how, near=PROBE_DISTANCE)
+        if res is None:
+            return None
+        if Stable.of(res) is Stable.STABLE:
+            return res
+        if self.known(res.nodes) is None:
+            self.found.append((res, self._open[0], f"{how} (a saddle the beads passed)"))
+            self._open[3] += 1
+            self._say(f"new state {len(self.found) - 1} from {self._open[0].value}: {how}, passed by the beads")
+        return None
+
     def relax_and_solve(self, nodes, how, deflate=True) -> bool:
-        bead = relax(self.scene, nodes)
-        w = warm_start(self.scene, bead.nodes, how, stiffness=BEAD_EA)
-        res = self.solve_from(w.nodes, w.tension, how, fallback=False)
+        """Beads from ``nodes`` (the discovery's relaxation options), stopped early when Newton from their shape
+        reaches the state they settle on (:func:`~.starts.relax`'s probe); else Newton from where they stopped,
+        else the equations back-end from there."""
+        bead = relax(self.scene, nodes, options=RELAX_OPTIONS, max_steps=RELAX_STEPS,
+                     probe=lambda X, T: self.probe(X, T, how))
+        self.bead_steps += bead.steps
+        w = warm_start(self.scene, bead.nodes, how, stiffness=RELAX_EA)
+        res = bead.found
+        if res is None:
+            res = self.newton(w.nodes, w.tension, how)
+        if res is None:
+            res = self.solve_from(w.nodes, w.tension, how, fallback=False)
         return self.offer(res, how, deflate_from=(w.nodes, w.tension, w.warm.pairs()) if deflate else None)
+
+
+def unjammed(scene: Scene, base: np.ndarray, moved: np.ndarray) -> np.ndarray:
+    """``moved`` = ``base`` + a move, the move halved (at most :data:`UNJAM_HALVINGS` times) while two
+    non-adjacent nodes lie closer than :data:`JAM_DISTANCE` link lengths (beads started inside each other's
+    repulsion core jam the relaxation: see :data:`~.starts.JAM_STEPS`)."""
+    from ..geometry import pairs_within
+    if not scene.self_contact:
+        return moved
+    move = moved - base
+    for _ in range(UNJAM_HALVINGS):
+        P = np.asarray(pairs_within(base + move, JAM_DISTANCE * scene.link_length), dtype=int).reshape(-1, 2)
+        if not np.any(np.abs(P[:, 0] - P[:, 1]) >= 2):
+            break
+        move = 0.5 * move
+    return base + move
 
 
 def discover(scene: Scene, *, parameter: str | None = None, value: float | None = None, starts=(),
@@ -224,10 +312,10 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
                                       negative_only=unstable)
             for name, nodes in shapes:
                 if unstable:   # follow the unstable mode downhill: the beads carry the state off the saddle
-                    S.relax_and_solve(nodes, f"{name} of [{how}]")
+                    S.relax_and_solve(unjammed(scene, res.nodes, nodes), f"{name} of [{how}]")
                 else:          # a stable state's soft direction: Newton (and deflation) straight from the shape
                     w = warm_start(scene, nodes, name)
-                    S.offer(S.solve_from(w.nodes, res.tension, name, fallback=False), f"{name} of [{how}]",
+                    S.offer(S.newton(w.nodes, res.tension, name), f"{name} of [{how}]",
                             deflate_from=(w.nodes, res.tension, w.warm.pairs()))
         S.end(f"round {rounds}: {len(fresh)} state(s) expanded")
         S.begin(Source.BEADS)

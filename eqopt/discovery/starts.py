@@ -51,35 +51,88 @@ BEAD_EA = 1000.0
 MAX_RELAX_STEPS = 150_000
 
 
+#: the relaxation runs of a discovery (:data:`RELAX_OPTIONS`) use springs this stiff, not the dynamics' default
+#: EA = 1000: the time step grows as 1 / sqrt(EA) (2x here) and a relaxed shape only has to lie in the basin
+#: Newton finishes; the stretch bias T / EA (~2e-3 here, ~1e-3 x0 of node shift at the tent's tensions) is
+#: well inside the probe's distance (Newton removes it)
+RELAX_EA = 250.0
+#: the discovery's relaxation options: RELAX_EA, and a neighbour-list skin of 1.5 links (the k-d tree was rebuilt
+#: every ~6 steps with the default 0.5 while a start falls: most of a step's time at N = 50)
+RELAX_OPTIONS = DynamicsOptions(axial_stiffness=RELAX_EA, skin=1.5)
+#: a probe (Newton from the beads' shape, :func:`relax` ``probe``) is tried once per this many time units ...
+PROBE_INTERVAL = 1.0
+#: ... from this time on (the start's first fall is over: the beads have left the start's neighbourhood) ...
+PROBE_START = 2.0
+#: ... while the largest bead velocity is below this (units sqrt(q x0 / rho)): the beads are creeping into a
+#: basin, not passing through (a fall moves at 0.1 - 1)
+PROBE_VELOCITY = 1e-2
+#: a probe's root counts as where the beads are going when it lies this close to their shape (x0): the
+#: coverage acceptance's distance (a bead run ending this close to a state ends on it)
+PROBE_DISTANCE = 2e-2
+#: a run whose time after JAM_STEPS steps is below JAM_FRACTION of what the stable step would give is jammed:
+#: beads pressed into each other make the repulsion stiff and the displacement limit shrinks the step (a
+#: soft-mode start of the double strand moved its strands into each other: t = 0.09 after 60 000 steps)
+JAM_STEPS = 2000
+JAM_FRACTION = 0.05
+
+
 @dataclass(frozen=True, eq=False)
 class Relaxed:
-    """The end of a relaxation: the shape (physical units), whether the beads settled, the time reached."""
+    """The end of a relaxation: the shape (physical units), whether the beads settled, the time reached;
+    ``found`` what a probe returned when it stopped the run (None otherwise)."""
 
     nodes: np.ndarray
     settled: bool
     time: float
     steps: int
     stopped: str = ""
+    found: object = None
 
 
 class _StepCap(Exception):
     pass
 
 
+class _Probed(Exception):
+    def __init__(self, found):
+        self.found = found
+
+
 def relax(scene: Scene, nodes: np.ndarray, *, max_time: float = RELAX_TIME,
-          options: DynamicsOptions | None = None) -> Relaxed:
+          options: DynamicsOptions | None = None, probe=None, max_steps: int | None = None) -> Relaxed:
     """A short damped bead run from ``nodes`` (the beads start at rest), at most ``max_time`` and
-    :data:`MAX_RELAX_STEPS` steps; its end shape is a start either way (settled or not)."""
-    state = BeadState(scene, DynamicsOptions() if options is None else options, np.asarray(nodes, dtype=float))
+    ``max_steps`` (default :data:`MAX_RELAX_STEPS`) steps; its end shape is a start either way (settled or not).
+
+    ``probe(nodes, tension)``: called (physical units; tensions from the bead strain) every
+    :data:`PROBE_INTERVAL` from :data:`PROBE_START` on while the beads creep (largest velocity below
+    :data:`PROBE_VELOCITY`); a return value other than None stops the run early (``Relaxed.found``): Newton
+    from the shape reached the state the beads were settling on, the rest of the run would only polish it."""
+    opts = DynamicsOptions() if options is None else options
+    state = BeadState(scene, opts, np.asarray(nodes, dtype=float))
+    cap = MAX_RELAX_STEPS if max_steps is None else max_steps
+    q = load_scale(scene) * scene.x0
+    last = [PROBE_START - PROBE_INTERVAL]
 
     def guard(st):
-        if st.steps > MAX_RELAX_STEPS:
+        if st.steps > cap:
             raise _StepCap
+        if st.steps >= JAM_STEPS and st.t < JAM_FRACTION * st.steps * st.dt_stable:
+            raise _StepCap(f"jammed: t = {st.t:.3g} after {st.steps} steps")
+        if probe is None or st.t - last[0] < PROBE_INTERVAL or st.max_velocity() >= PROBE_VELOCITY:
+            return
+        last[0] = st.t
+        X = st.nodes()
+        strain = np.hypot(*np.diff(X, axis=0).T) / scene.link_length - 1.0
+        got = probe(X, np.maximum(opts.axial_stiffness * strain, 0.0) * q)
+        if got is not None:
+            raise _Probed(got)
 
     try:
         out = state.run(max_time, record=False, monitor=guard)
-    except _StepCap:
-        return Relaxed(state.nodes(), False, state.t, state.steps, f"step cap {MAX_RELAX_STEPS}")
+    except _StepCap as exc:
+        return Relaxed(state.nodes(), False, state.t, state.steps, str(exc) or f"step cap {cap}")
+    except _Probed as p:
+        return Relaxed(state.nodes(), False, state.t, state.steps, "probe", p.found)
     except FloatingPointError as exc:   # the beads diverged: the start is unusable
         return Relaxed(np.asarray(nodes, dtype=float), False, state.t, state.steps, str(exc))
     return Relaxed(state.nodes(), bool(out["settled"]), state.t, state.steps)
@@ -195,4 +248,4 @@ def perturbed(scene: Scene, nodes: np.ndarray, rng: np.random.Generator, amplitu
     return np.asarray(nodes, dtype=float) + amplitude * scene.x0 * move / max(size, 1e-300)
 
 
-__all__ += ["perturbed", "contact_pairs_of", "Relaxed", "BEAD_EA", "MAX_RELAX_STEPS"]
+__all__ += ["perturbed", "contact_pairs_of", "Relaxed", "BEAD_EA", "MAX_RELAX_STEPS", "RELAX_EA", "RELAX_OPTIONS"]
