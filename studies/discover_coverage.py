@@ -52,7 +52,7 @@ def base(kind):
 
 def main():
     rng = np.random.default_rng(20261224)
-    rows, states_rows = [], []
+    rows, states_rows, scenes_done = [], [], []
     t_all = time.perf_counter()
     for kind, ratio in SCENES:
         sc = scene_at(base(kind), kind, ratio)
@@ -91,6 +91,13 @@ def main():
         done = [r for r in rows if r.get("scene") == f"g-{kind} {ratio}" and r.get("settled")]
         print(f"  {len(done)} settled, worst distance {max((r['distance'] for r in done), default=float('nan')):.3g}",
               flush=True)
+        scenes_done.append({"scene": f"g-{kind} {ratio}", "discover_seconds": t_disc, "states": len(found.states),
+                            "exhausted": found.exhausted})
+        _write(rows, states_rows, scenes_done, partial=True)
+    _write(rows, states_rows, scenes_done, partial=False, t_all=t_all)
+
+
+def _write(rows, states_rows, scenes_done, *, partial, t_all=None):
     settled = [r for r in rows if r.get("settled")]
     summary = {"runs": sum(1 for r in rows if r.get("run") is not None), "settled": len(settled),
                "within": sum(1 for r in settled if r["within"]),
@@ -98,10 +105,13 @@ def main():
                "median_distance": float(np.median([r["distance"] for r in settled])) if settled else None,
                "states": len(states_rows),
                "stability_agrees": sum(1 for r in states_rows if r["eigenvalue_agrees"] and r["dynamics_agrees"]),
-               "seconds": time.perf_counter() - t_all, "N": N, "tolerance": TOL, "quick": QUICK}
+               "seconds": None if t_all is None else time.perf_counter() - t_all, "N": N, "tolerance": TOL,
+               "quick": QUICK, "partial": partial, "scenes": scenes_done}
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "discover_coverage.json").write_text(json.dumps({"summary": summary, "runs": rows,
                                                              "states": states_rows}, indent=1, default=float))
+    if partial:
+        return
     from eqopt.plot import _finish, new_figure
     fig = new_figure(6, 3.5)
     ax = fig.add_subplot(1, 1, 1)

@@ -36,6 +36,8 @@ DEFLATION_TOL = 1e-9
 DEFLATION_MAX_ITER = 80
 #: largest node move of one deflated step, in link lengths (the undeflated step times tau can be long)
 DEFLATION_MAX_STEP = 2.0
+#: step halvings of the line search at most (a step 2^-30 of Newton's is no progress)
+DEFLATION_HALVINGS = 30
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,9 +60,9 @@ class DeflationResult:
 
 def deflated_newton(scene, nodes: np.ndarray, tension: np.ndarray, pairs: np.ndarray, known: list[np.ndarray],
                     *, taut=None, power: float = DEFLATION_POWER, shift: float = DEFLATION_SHIFT,
-                    max_iter: int = DEFLATION_MAX_ITER) -> DeflationResult:
+                    max_iter: int = DEFLATION_MAX_ITER, max_halvings: int = DEFLATION_HALVINGS) -> DeflationResult:
     """Newton on ``M(u) R(z)`` from ``nodes`` (physical units) with the ``known`` states deflated; ``taut`` the
-    taut links (a boolean mask; default every link)."""
+    taut links (a boolean mask; default every link); ``max_halvings`` the line search's step halvings."""
     problem = DiscreteProblem.from_scene(scene)
     Lu, Tu = problem.length_unit, problem.tension_unit
     pairs = np.asarray(pairs, dtype=int).reshape(-1, 2)
@@ -105,7 +107,7 @@ def deflated_newton(scene, nodes: np.ndarray, tension: np.ndarray, pairs: np.nda
         big = float(np.max(np.hypot(*step[:nx].reshape(-1, 2).T), initial=0.0))
         alpha = min(1.0, DEFLATION_MAX_STEP * problem.l / big) if big > 0 else 1.0
         g0 = m * norm(R)
-        for _ in range(30):
+        for _ in range(max_halvings):
             z_new = z + alpha * step
             R_new = sysm.residual(z_new)
             if np.all(np.isfinite(R_new)) and m_and_grad(z_new[:nx])[0] * norm(R_new) < (1.0 - 1e-4 * alpha) * g0:

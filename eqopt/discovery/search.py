@@ -51,6 +51,9 @@ STABLE_AMPLITUDE = 3.0
 #: Newton iterations of a probe from a shape (beads creeping into a basin, a soft-mode move): converging
 #: Newton from such a shape takes 5 - 15; a shape outside Newton's basin is given up early (the beads go on)
 NEWTON_PROBE_ITER = 30
+#: ... and halvings of its line search (a start that needs a step below 1/256 of Newton's is outside its basin;
+#: the 30 of deflation made a failing probe cost ~900 residuals)
+NEWTON_PROBE_HALVINGS = 8
 #: a probe's multipliers (tensions, pair forces; scaled) below minus this mean the shape's active set is not
 #: the root's: the full solve's active-set loop, not the probe, decides such a start
 MULTIPLIER_TOL = 1e-8
@@ -159,7 +162,12 @@ class _Search:
         return False
 
     def solve_from(self, nodes, tension, name, fallback: bool = True) -> Equilibrium | None:
-        """The equations back-end from a shape (contact pairs from the shape), then (``fallback``) ``auto``."""
+        """The equations back-end from a shape (contact pairs from the shape), then (``fallback``) ``auto``.
+        None for a shape that crosses itself: the back-end would drop it and start cold, repeating the
+        SOLVE source's own solves (measured: a third of a search's time went to such cold cascades)."""
+        from ..geometry import crossing_link_pairs
+        if crossing_link_pairs(np.asarray(nodes, dtype=float)).size:
+            return None
         start = start_state(self.scene, nodes, tension, name)
         from dataclasses import replace
         from ..warm import WarmState
@@ -180,7 +188,8 @@ class _Search:
         taut = np.ones(self.scene.segments, dtype=bool)
         X, T = nodes, tension
         for _ in range(NEWTON_PROBE_PASSES):
-            d = deflated_newton(self.scene, X, T, pairs, [], taut=taut, max_iter=NEWTON_PROBE_ITER)
+            d = deflated_newton(self.scene, X, T, pairs, [], taut=taut, max_iter=NEWTON_PROBE_ITER,
+                                max_halvings=NEWTON_PROBE_HALVINGS)
             if not d.converged:
                 return None
             if d.min_multiplier >= -MULTIPLIER_TOL:
@@ -198,7 +207,7 @@ class _Search:
             self.reused += 1
             return self.found[k][0]
         res = self.solve_from(d.nodes, d.tension, how, fallback=False)
-        return res if res.success else None
+        return res if res is not None and res.success else None
 
     def probe(self, nodes, tension, how: str) -> Equilibrium | None:
         """The relaxation's probe: Newton from the creeping beads' shape.  A stable state there stops the run

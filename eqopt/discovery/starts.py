@@ -52,13 +52,17 @@ MAX_RELAX_STEPS = 150_000
 
 
 #: the relaxation runs of a discovery (:data:`RELAX_OPTIONS`) use springs this stiff, not the dynamics' default
-#: EA = 1000: the time step grows as 1 / sqrt(EA) (2x here) and a relaxed shape only has to lie in the basin
-#: Newton finishes; the stretch bias T / EA (~2e-3 here, ~1e-3 x0 of node shift at the tent's tensions) is
-#: well inside the probe's distance (Newton removes it)
-RELAX_EA = 250.0
-#: the discovery's relaxation options: RELAX_EA, and a neighbour-list skin of 1.5 links (the k-d tree was rebuilt
-#: every ~6 steps with the default 0.5 while a start falls: most of a step's time at N = 50)
-RELAX_OPTIONS = DynamicsOptions(axial_stiffness=RELAX_EA, skin=1.5)
+#: EA = 1000: the time step grows as 1 / sqrt(EA) (2.6x here) and a relaxed shape only has to lie in the basin
+#: Newton finishes; the stretch bias T / EA (~3e-3 at the tent's tensions, a few 1e-3 x0 of node shift) is
+#: inside the probe's distance (Newton removes it)
+RELAX_EA = 150.0
+#: ... and a time step 0.8 of velocity Verlet's stability limit (the default 0.5 leaves margin for long runs
+#: whose energy is measured; a relaxation only needs to stay stable, and the damping and the displacement
+#: limit hold it): with RELAX_EA 4x fewer steps than the dynamics' defaults
+RELAX_DT_SAFETY = 0.8
+#: the discovery's relaxation options: the two above, and a neighbour-list skin of 1.5 links (the k-d tree was
+#: rebuilt every ~6 steps with the default 0.5 while a start falls: a large part of a step's time at N = 50)
+RELAX_OPTIONS = DynamicsOptions(axial_stiffness=RELAX_EA, skin=1.5, dt_safety=RELAX_DT_SAFETY)
 #: a probe (Newton from the beads' shape, :func:`relax` ``probe``) is tried once per this many time units ...
 PROBE_INTERVAL = 1.0
 #: ... from this time on (the start's first fall is over: the beads have left the start's neighbourhood) ...
