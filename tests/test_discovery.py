@@ -131,31 +131,45 @@ def test_cli_discover_json_and_bad_param(capsys):
     assert main(["discover", "--param", "h"]) == 2
 
 
-@pytest.mark.long   # a full default search at N = 50: over 10 minutes on the shared 2-core machine
+def _ends(s, N):
+    """Where a state's self-contacts sit: 'left' / 'right' (a loop inside that half: the end curled), 'mid'
+    (strands of both halves touch: a double strand)."""
+    return {("left" if max(i, j) < N // 2 else "right" if min(i, j) > N // 2 else "mid") for i, j in s.contacts}
+
+
+@pytest.mark.slow   # a full default search at N = 50 (~8 s CPU) and a bead run (~1.5 s CPU)
 def test_tent_one_end_curled_state_is_found_stable_and_the_beads_agree():
     """g - h at h/g = 1.2, L/x0 = 1.5, N = 50: the arch with one end curled into a loop at a support is a
     stable equilibrium (smallest reduced-Hessian eigenvalue ~ +0.09) that the sweep and the trace never reach;
-    discover finds it.  Checked independently: the bead model started from it perturbed by 0.01 x0 settles
-    within 2e-2 x0 of it (the beads' stretch bias and contact softness are ~1e-3 x0 here)."""
+    discover finds it (the code at main missed it at this seed), with the states around it: the double strand (stable, strands of both halves in
+    contact) and the arch with both ends curled (a symmetric saddle at N = 50).  Every claim is the sign of the
+    smallest reduced-Hessian eigenvalue; the curled arch's is checked independently: the bead model started
+    from it perturbed by 0.01 x0 settles within 2e-2 x0 of it (the beads' stretch bias and contact softness
+    are ~1e-3 x0 here)."""
+    from eqopt.discovery.starts import perturbed
     from eqopt.dynamics import simulate
     sc = scene_at(eqopt.builtin_scene("tent").replace(segments=50), "h", 1.2)
     res = discover(sc, verify=False)
     N = sc.segments
-
-    def one_end(s):
-        ends = {("left" if max(i, j) < N // 2 else "right" if min(i, j) > N // 2 else "mid") for i, j in s.contacts}
-        return len(ends) == 1 and "mid" not in ends
-
-    curled = [s for s in res.states if s.contacts and one_end(s)]
+    for s in res.states:
+        assert s.result.residuals.ok
+        assert (s.smallest_eigenvalue > 0) == (s.stable is Stable.STABLE), res.summary()
+    # an arch (a part above the chord, by more than a link: 0.03 x0) with one end curled
+    curled = [s for s in res.states if s.contacts and len(_ends(s, N)) == 1 and "mid" not in _ends(s, N)
+              and s.result.rise > sc.link_length]
     assert curled, res.summary()
     s = curled[0]
     assert s.stable is Stable.STABLE and s.smallest_eigenvalue > 0 and s.symmetry is Symmetry.ASYMMETRIC
-    assert s.result.residuals.ok
-    rng = np.random.default_rng(0)
-    start = s.nodes + 0.01 * rng.normal(size=s.nodes.shape) * np.r_[0, np.ones(N - 1), 0][:, None]
-    bead = simulate(sc, initial=start, max_time=60, record=False)
+    strands = [t for t in res.states if "mid" in _ends(t, N) and t.result.rise == 0.0]
+    assert any(t.stable is Stable.STABLE for t in strands), res.summary()
+    both = [t for t in res.states if _ends(t, N) == {"left", "right"} and t.result.rise > sc.link_length]
+    assert both and all(t.stable is Stable.UNSTABLE and t.symmetry is Symmetry.SYMMETRIC for t in both), \
+        res.summary()
+    # a smooth perturbation (sine modes; independent node noise of 0.01 x0 against 0.03 x0 links pushes beads
+    # into each other's repulsion core, and the step shrinks until the run takes minutes)
+    bead = simulate(sc, initial=perturbed(sc, s.nodes, np.random.default_rng(0), 0.01), max_time=60, record=False)
     assert bead.settled
-    assert state_distance(sc, bead.nodes, s.nodes) < 2e-2
+    assert state_distance(sc, bead.nodes, s.nodes) < 2e-2   # measured 4e-4 x0
 
 
 @pytest.mark.long   # a full default search plus ten bead runs
