@@ -79,7 +79,8 @@ def main():
             print(f"main   : {a['wall']:.1f} s wall, {a['cpu']:.1f} s CPU, {len(a['states'])} states", flush=True)
             b = run_child(HERE, N_COMPARE)
             print(f"branch : {b['wall']:.1f} s wall, {b['cpu']:.1f} s CPU, {len(b['states'])} states", flush=True)
-            pairs.append({"main": a, "branch": b, "cpu_ratio": a["cpu"] / b["cpu"], "wall_ratio": a["wall"] / b["wall"]})
+            pairs.append({"main": a, "branch": b, "cpu_ratio": a["cpu"] / b["cpu"],
+                          "wall_ratio": a["wall"] / b["wall"]})
     import eqopt
     from eqopt.discovery import discover
     sc = _scene(N_TARGET)

@@ -141,9 +141,9 @@ def _ends(s, N):
 def test_tent_one_end_curled_state_is_found_stable_and_the_beads_agree():
     """g - h at h/g = 1.2, L/x0 = 1.5, N = 50: the arch with one end curled into a loop at a support is a
     stable equilibrium (smallest reduced-Hessian eigenvalue ~ +0.09) that the sweep and the trace never reach;
-    discover finds it (the code at main missed it at this seed), with the states around it: the double strand (stable, strands of both halves in
-    contact) and the arch with both ends curled (a symmetric saddle at N = 50).  Every claim is the sign of the
-    smallest reduced-Hessian eigenvalue; the curled arch's is checked independently: the bead model started
+    discover finds it (the code at main missed it at this seed), with the states around it: the double strand
+    (stable, strands of both halves in contact) and the arch with both ends curled (a symmetric saddle at
+    N = 50).  Every claim is the sign of the smallest reduced-Hessian eigenvalue; the curled arch's is checked independently: the bead model started
     from it perturbed by 0.01 x0 settles within 2e-2 x0 of it (the beads' stretch bias and contact softness
     are ~1e-3 x0 here)."""
     from eqopt.discovery.starts import perturbed
@@ -172,7 +172,7 @@ def test_tent_one_end_curled_state_is_found_stable_and_the_beads_agree():
     assert state_distance(sc, bead.nodes, s.nodes) < 2e-2   # measured 4e-4 x0
 
 
-@pytest.mark.long   # a full default search plus ten bead runs
+@pytest.mark.long   # ten default bead runs (N = 30, t <= 80): over 8 CPU minutes, unfinished (docs/discovery.md)
 def test_bead_runs_from_random_perturbations_end_on_discovered_states():
     """Coverage (issue 20 acceptance, the slow-test share of studies/discover_coverage.py): 10 bead runs of the
     tent at h/g = 1.2, N = 30, from the discovered states perturbed by smooth random displacements of
