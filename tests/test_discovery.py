@@ -143,9 +143,9 @@ def test_tent_one_end_curled_state_is_found_stable_and_the_beads_agree():
     stable equilibrium (smallest reduced-Hessian eigenvalue ~ +0.09) that the sweep and the trace never reach;
     discover finds it (the code at main missed it at this seed), with the states around it: the double strand
     (stable, strands of both halves in contact) and the arch with both ends curled (a symmetric saddle at
-    N = 50).  Every claim is the sign of the smallest reduced-Hessian eigenvalue; the curled arch's is checked independently: the bead model started
-    from it perturbed by 0.01 x0 settles within 2e-2 x0 of it (the beads' stretch bias and contact softness
-    are ~1e-3 x0 here)."""
+    N = 50).  Every claim is the sign of the smallest reduced-Hessian eigenvalue; the curled arch's is checked
+    independently: the bead model started from it perturbed by 0.01 x0 settles within 2e-2 x0 of it (the
+    beads' stretch bias and contact softness are ~1e-3 x0 here)."""
     from eqopt.discovery.starts import perturbed
     from eqopt.dynamics import simulate
     sc = scene_at(eqopt.builtin_scene("tent").replace(segments=50), "h", 1.2)
