@@ -4,7 +4,7 @@ For each scene (g - h and g - w at several load ratios, L/x0 = 1.5, N = 40 by de
 
 1. ``discover`` (verify off: the check here is the dynamics);
 2. ``RUNS`` bead runs (the paper's model, default options) from the discovered states, round-robin, each
-   perturbed by a smooth random displacement of 0.05 - 0.2 x0 (eqopt.discovery.starts.perturbed); a settled
+   perturbed by a smooth random displacement of 0.05 - 0.2 x0 (eqopt.discovery.starts.perturbed_clear); a settled
    run's end state is compared with the discovered set: the distance (largest node distance / x0, mirror images
    included) to the nearest discovered state must be below 2e-2 x0 (the beads' stretch bias T/EA and their
    contact softness are ~1e-3 x0 here: measured distances are reported);
@@ -30,7 +30,7 @@ import numpy as np  # noqa: E402
 import eqopt  # noqa: E402
 from eqopt.continuation.sweeps import scene_at  # noqa: E402
 from eqopt.discovery import Stable, discover  # noqa: E402
-from eqopt.discovery.starts import perturbed  # noqa: E402
+from eqopt.discovery.starts import perturbed_clear as perturbed  # noqa: E402
 from eqopt.dynamics import simulate  # noqa: E402
 from eqopt.dynamics.protocol import motion_character  # noqa: E402
 

@@ -146,7 +146,7 @@ def test_tent_one_end_curled_state_is_found_stable_and_the_beads_agree():
     N = 50).  Every claim is the sign of the smallest reduced-Hessian eigenvalue; the curled arch's is checked
     independently: the bead model started from it perturbed by 0.01 x0 settles within 2e-2 x0 of it (the
     beads' stretch bias and contact softness are ~1e-3 x0 here)."""
-    from eqopt.discovery.starts import perturbed
+    from eqopt.discovery.starts import perturbed_clear as perturbed
     from eqopt.dynamics import simulate
     sc = scene_at(eqopt.builtin_scene("tent").replace(segments=50), "h", 1.2)
     res = discover(sc, verify=False)
@@ -180,7 +180,7 @@ def test_bead_runs_from_random_perturbations_end_on_discovered_states():
     T / EA ~ 5e-4 and their contact softness are ~1e-3 x0: 2e-2 is the acceptance's tolerance, an order above
     what they cause).  Every reported state passed the independent check and its claim agrees with the sign
     of its smallest reduced-Hessian eigenvalue."""
-    from eqopt.discovery.starts import perturbed
+    from eqopt.discovery.starts import perturbed_clear as perturbed
     from eqopt.dynamics import simulate
     sc = scene_at(eqopt.builtin_scene("tent").replace(segments=30), "h", 1.2)
     found = discover(sc, verify=False, seed=2)

@@ -252,4 +252,29 @@ def perturbed(scene: Scene, nodes: np.ndarray, rng: np.random.Generator, amplitu
     return np.asarray(nodes, dtype=float) + amplitude * scene.x0 * move / max(size, 1e-300)
 
 
-__all__ += ["perturbed", "contact_pairs_of", "Relaxed", "BEAD_EA", "MAX_RELAX_STEPS", "RELAX_EA", "RELAX_OPTIONS"]
+#: non-adjacent beads closer than this many link lengths start inside each other's repulsion core (0.8 l)
+CORE_DISTANCE = 0.8
+#: draws of :func:`perturbed_clear` at most
+CLEAR_DRAWS = 20
+
+
+def perturbed_clear(scene: Scene, nodes: np.ndarray, rng: np.random.Generator, amplitude: float) -> np.ndarray:
+    """:func:`perturbed`, redrawn (at most :data:`CLEAR_DRAWS` times, then the amplitude halved each time) until
+    no two non-adjacent nodes lie closer than :data:`CORE_DISTANCE` link lengths: a start with strands pushed
+    through each other puts beads inside the repulsion core, and the bead model's displacement limit then
+    shrinks its step until a run takes minutes (measured: a perturbed double strand at N = 30)."""
+    base = np.asarray(nodes, dtype=float)
+    out = perturbed(scene, base, rng, amplitude)
+    if not scene.self_contact:
+        return out
+    for k in range(2 * CLEAR_DRAWS):
+        P = np.asarray(pairs_within(out, CORE_DISTANCE * scene.link_length), dtype=int).reshape(-1, 2)
+        if not np.any(np.abs(P[:, 0] - P[:, 1]) >= 2):
+            return out
+        amp = amplitude if k < CLEAR_DRAWS else amplitude * 0.5 ** (k - CLEAR_DRAWS + 1)
+        out = perturbed(scene, base, rng, amp)
+    return out
+
+
+__all__ += ["perturbed", "perturbed_clear", "contact_pairs_of", "Relaxed", "BEAD_EA", "MAX_RELAX_STEPS", "RELAX_EA",
+            "RELAX_OPTIONS"]
