@@ -172,7 +172,7 @@ def test_tent_one_end_curled_state_is_found_stable_and_the_beads_agree():
     assert state_distance(sc, bead.nodes, s.nodes) < 2e-2   # measured 4e-4 x0
 
 
-@pytest.mark.long   # ten default bead runs (N = 30, t <= 80): over 8 CPU minutes, unfinished (docs/discovery.md)
+@pytest.mark.long   # 16 s, but FAILS: the beads settle on contact variants discover misses (docs/discovery.md)
 def test_bead_runs_from_random_perturbations_end_on_discovered_states():
     """Coverage (issue 20 acceptance, the slow-test share of studies/discover_coverage.py): 10 bead runs of the
     tent at h/g = 1.2, N = 30, from the discovered states perturbed by smooth random displacements of
