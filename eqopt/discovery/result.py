@@ -157,6 +157,10 @@ class DiscoveryResult:
     exhausted: bool
     reason: str
     duplicate_distance: float
+    #: bead steps of all relaxations (the search's main cost) and Newton probes that ended on a known state
+    #: (no full solve needed)
+    bead_steps: int = 0
+    known_by_newton: int = 0
 
     @property
     def stable(self) -> tuple[FoundState, ...]:
@@ -188,12 +192,14 @@ class DiscoveryResult:
                          f"(from {s.source.value}: {s.how})")
         starts = sum(r.starts for r in self.searched)
         lines.append(f"  searched: {starts} starts - " + "; ".join(
-            f"{r.source.value} {r.starts}/{r.solved}/{r.new}" for r in self.searched) + " (starts/solved/new)")
+            f"{r.source.value} {r.starts}/{r.solved}/{r.new}" for r in self.searched) + " (starts/solved/new); "
+            f"{self.bead_steps} bead steps, {self.known_by_newton} Newton probes ended on a known state")
         return "\n".join(lines)
 
     def as_dict(self) -> dict:
         sc = self.scene
         return {"scene": sc.name, "length_ratio": sc.length_ratio, "load": sc.load.describe(),
                 "segments": sc.segments, "seconds": self.seconds, "exhausted": self.exhausted,
-                "reason": self.reason, "duplicate_distance": self.duplicate_distance,
+                "reason": self.reason, "duplicate_distance": self.duplicate_distance, "bead_steps": self.bead_steps,
+                "known_by_newton": self.known_by_newton,
                 "states": [s.as_dict() for s in self.states], "searched": [r.as_dict() for r in self.searched]}

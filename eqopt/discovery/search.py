@@ -346,7 +346,7 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
     states = _report(scene, S, verify)
     return DiscoveryResult(scene=scene, states=states, searched=tuple(S.records),
                            seconds=time.perf_counter() - S.t0, exhausted=exhausted, reason=reason,
-                           duplicate_distance=S.tol)
+                           duplicate_distance=S.tol, bead_steps=S.bead_steps, known_by_newton=S.reused)
 
 
 def _report(scene: Scene, S: _Search, verify: bool) -> tuple[FoundState, ...]:
