@@ -36,6 +36,8 @@ DEFLATION_TOL = 1e-9
 DEFLATION_MAX_ITER = 80
 #: largest node move of one deflated step, in link lengths (the undeflated step times tau can be long)
 DEFLATION_MAX_STEP = 2.0
+#: step halvings of the line search at most (a step 2^-30 of Newton's is no progress)
+DEFLATION_HALVINGS = 30
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,13 +51,18 @@ class DeflationResult:
     iterations: int
     residual: float
     message: str
+    #: the smallest multiplier (link tension or pair force, scaled by the problem's tension unit) at the end:
+    #: below zero the start's active set is not the root's (a link goes slack, a pair lets go)
+    min_multiplier: float = 0.0
+    #: the contact force of each row of ``pairs`` (scaled; 0 for a pair the constraint set has no row for)
+    pair_forces: np.ndarray | None = None
 
 
 def deflated_newton(scene, nodes: np.ndarray, tension: np.ndarray, pairs: np.ndarray, known: list[np.ndarray],
                     *, taut=None, power: float = DEFLATION_POWER, shift: float = DEFLATION_SHIFT,
-                    max_iter: int = DEFLATION_MAX_ITER) -> DeflationResult:
+                    max_iter: int = DEFLATION_MAX_ITER, max_halvings: int = DEFLATION_HALVINGS) -> DeflationResult:
     """Newton on ``M(u) R(z)`` from ``nodes`` (physical units) with the ``known`` states deflated; ``taut`` the
-    taut links (a boolean mask; default every link)."""
+    taut links (a boolean mask; default every link); ``max_halvings`` the line search's step halvings."""
     problem = DiscreteProblem.from_scene(scene)
     Lu, Tu = problem.length_unit, problem.tension_unit
     pairs = np.asarray(pairs, dtype=int).reshape(-1, 2)
@@ -100,7 +107,7 @@ def deflated_newton(scene, nodes: np.ndarray, tension: np.ndarray, pairs: np.nda
         big = float(np.max(np.hypot(*step[:nx].reshape(-1, 2).T), initial=0.0))
         alpha = min(1.0, DEFLATION_MAX_STEP * problem.l / big) if big > 0 else 1.0
         g0 = m * norm(R)
-        for _ in range(30):
+        for _ in range(max_halvings):
             z_new = z + alpha * step
             R_new = sysm.residual(z_new)
             if np.all(np.isfinite(R_new)) and m_and_grad(z_new[:nx])[0] * norm(R_new) < (1.0 - 1e-4 * alpha) * g0:
@@ -116,5 +123,12 @@ def deflated_newton(scene, nodes: np.ndarray, tension: np.ndarray, pairs: np.nda
     tension = np.zeros(problem.N)
     tension[sysm.taut] = T
     res = float(np.max(np.abs(R))) if np.all(np.isfinite(R)) else np.inf
+    fpair = np.zeros(len(pairs))
+    if len(pairs):
+        idx = cons.pair_rows(pairs)
+        where = {int(r): k for k, r in enumerate(sysm.rows)}
+        lam_all = z[nx:]
+        fpair = np.array([lam_all[where[int(r)]] if r >= 0 and int(r) in where else 0.0 for r in idx])
     return DeflationResult(out_nodes * Lu, tension * Tu, pairs, converged, it, res,
-                           message or f"converged in {it} deflated Newton steps")
+                           message or f"converged in {it} deflated Newton steps",
+                           float(np.min(z[nx:], initial=0.0)), fpair)
