@@ -70,3 +70,32 @@ def test_the_tents_down_jump_lands_on_the_stable_curled_arch_and_stays_on_it():
     assert not any("landed" in p.record.events for p in after)
     # the followed state is the landed one continued: it moves by about one step's worth per step, not a jump
     assert max(p.record.shape_change for p in after) < 0.08
+
+
+def test_the_landing_probe_stops_on_a_stable_root_and_not_on_a_saddle():
+    """The landing run's probe (``landing._stable_root``: Newton from the creeping beads' shape) returns a state
+    only when Newton's root is stable and near the shape.  Tent, N = 30: the arch at h/g = 1.9 (stable; the
+    reference is the solve itself, Newton-polished to ~1e-12) moved by 5e-3 x0 (inside PROBE_DISTANCE = 2e-2)
+    is returned as that state to 1e-8 x0 (both are Newton roots of the same equations); the symmetric arch continued to
+    h/g = 1.4 (past its branch point: unstable, negative smallest reduced-Hessian eigenvalue) moved the same way
+    gives None, so the beads go on; the arch at 1.9 moved by 0.1 x0 (beyond PROBE_DISTANCE) gives None too."""
+    from eqopt.discovery.landing import _stable_root
+    from eqopt.options import SolveOptions
+    from eqopt.stability import assess_stability
+    tent = eqopt.builtin_scene("tent").replace(segments=30)
+    opts = SolveOptions(method="equations", stability=False, descend=False, verify=False, restart=False)
+    kw = dict(verify=False, stability=False, descend=False)
+    stable = eqopt.solve(scene_at(tent, "h", 1.9), **kw)
+    assert stable.success and not stable.contacts and assess_stability(stable).verdict == "stable"
+    saddle = stable
+    for h in (1.8, 1.7, 1.6, 1.5, 1.45, 1.4):   # Newton continuation along the symmetric arch
+        saddle = eqopt.solve(scene_at(tent, "h", h), method="equations", warm_start=saddle, **kw)
+    assert saddle.success and not saddle.contacts and assess_stability(saddle).verdict == "unstable"
+    N = tent.segments
+    bump = np.zeros((N + 1, 2))
+    bump[1:-1, 1] = np.sin(np.linspace(0.0, np.pi, N + 1))[1:-1]
+    for state, size, expect in ((stable, 5e-3, True), (saddle, 5e-3, False), (stable, 0.1, False)):
+        got = _stable_root(state.scene, state.nodes + size * tent.x0 * bump, state.tension, opts)
+        assert (got is not None) is expect, (size, state.scene.load)
+        if expect:
+            assert got.stability.verdict == "stable" and state_distance(tent, got.nodes, state.nodes) < 1e-8

@@ -4,7 +4,10 @@ At a fold or a branch point the followed state stops being a stable equilibrium;
 next is dynamics, not whatever a solver converges to from the old state.  :func:`land` follows it: a short
 damped run of the paper's bead model (:func:`~.starts.relax`) from the lost state under the new load - the
 unstable mode grows, the damping takes the energy out - and Newton on the active set from the shape the beads
-reach (the contact pairs they hold).  The landed state replaces the solver's answer when they differ (by more
+reach (the contact pairs they hold).  The run uses the discovery's relaxation options
+(:data:`~.starts.RELAX_OPTIONS`: springs EA 150, a larger step) and its Newton probe: once the beads creep,
+Newton from their shape is tried every time unit, and a stable root within :data:`~.starts.PROBE_DISTANCE` of
+them ends the run (the rest would only polish it).  The landed state replaces the solver's answer when they differ (by more
 than :func:`~.distance.duplicate_distance`), and the :class:`Landing` says which state it is (regime,
 contacts, symmetry, stability) and why.  A landing that fails (the beads reach no shape Newton can finish)
 keeps the solver's answer and says so.
@@ -14,19 +17,26 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+import numpy as np
+
 from ..options import SolveOptions
 from ..result import Equilibrium
 from ..scene import Scene
 from ..stability import assess_stability
 from .distance import duplicate_distance, mirror_nodes, scene_is_mirror_symmetric, state_distance
 from .result import FoundState
-from .starts import BEAD_EA, RELAX_TIME, relax, soft_mode_shapes, warm_start
+from .starts import (MULTIPLIER_TOL, NEWTON_PROBE_HALVINGS, NEWTON_PROBE_ITER, NEWTON_PROBE_PASSES,
+                     PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, RELAX_TIME, contact_pairs_of, relax,
+                     soft_mode_shapes, warm_start)
 
 __all__ = ["land", "Landing", "describe"]
 
 #: the lost branch counts as continued to the new load when Newton from the lost state stays this close to it
 #: (x0; a sweep step moves a state by up to SWEEP_REFINE_SHAPE = 0.08 x0 before it is bisected)
 CONTINUED_DISTANCE = 0.08
+#: bead steps of a landing run at most (the discovery's cap, RELAX_STEPS: RELAX_OPTIONS reach t = 25 in
+#: ~25 000 steps at N = 100; a run with beads pressed into each other shrinks its step and is cut here)
+LANDING_STEPS = 60_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,12 +100,17 @@ def land(scene: Scene, lost: Equilibrium, solver_state: Equilibrium, *, value: f
         if shapes:
             start_nodes = shapes[0][1]
             origin = f"the continued branch ({stab.verdict}) moved along its unstable mode ({shapes[0][0]})"
-    bead = relax(scene, start_nodes, max_time=max_time)
-    start = warm_start(scene, bead.nodes, "the lost state relaxed by the beads", stiffness=BEAD_EA)
-    res = solve(scene, options=options.replace(method="equations"), warm_start=start)
-    how = f"a damped bead run (t = {bead.time:.3g}, {'settled' if bead.settled else 'not settled'}) from {origin}"
-    if not res.success:
-        res = solve(scene, options=options, warm_start=start)
+    eq_options = options.replace(method="equations")
+    bead = relax(scene, start_nodes, max_time=max_time, options=RELAX_OPTIONS, max_steps=LANDING_STEPS,
+                 probe=lambda X, T: _stable_root(scene, X, T, eq_options))
+    ended = "stopped at a stable root" if bead.found is not None else "settled" if bead.settled else "not settled"
+    how = f"a damped bead run (t = {bead.time:.3g}, {ended}) from {origin}"
+    res = bead.found
+    if res is None:
+        start = warm_start(scene, bead.nodes, "the lost state relaxed by the beads", stiffness=RELAX_EA)
+        res = solve(scene, options=eq_options, warm_start=start)
+        if not res.success:
+            res = solve(scene, options=options, warm_start=start)
     if not res.success:
         return Landing(value, direction, solver_state, False, 0.0, describe(solver_state),
                        f"{how} reached no equilibrium Newton could finish ({res.status.value}); kept the solver's "
@@ -111,6 +126,44 @@ def land(scene: Scene, lost: Equilibrium, solver_state: Equilibrium, *, value: f
     else:
         why = f"{how} lands on the state the solver continued to (within {dist:.2g} x0)"
     return Landing(value, direction, res if changed else solver_state, changed, dist, describe(res), why, bead.time)
+
+
+def _stable_root(scene: Scene, nodes, tension, options: SolveOptions) -> Equilibrium | None:
+    """The bead run's probe (the discovery's, ``Search.newton``): plain Newton on the active set the creeping
+    beads' shape holds (every link taut, the pairs within reach), the pairs of negative force and links of
+    negative tension released and Newton repeated (at most NEWTON_PROBE_PASSES times); if it ends on
+    admissible multipliers within PROBE_DISTANCE of the shape, the equations back-end from its root (the full
+    solve's checks) and, when that state is stable, the state (the run stops on it).  None otherwise (the
+    beads go on)."""
+    from ..pipeline.certificate import start_state
+    from ..solve import solve
+    from ..warm import WarmState
+    from .deflation import deflated_newton
+    pairs = contact_pairs_of(scene, nodes)
+    taut = np.ones(scene.segments, dtype=bool)
+    X, T = nodes, tension
+    for _ in range(NEWTON_PROBE_PASSES):
+        d = deflated_newton(scene, X, T, pairs, [], taut=taut, max_iter=NEWTON_PROBE_ITER,
+                            max_halvings=NEWTON_PROBE_HALVINGS)
+        if not d.converged:
+            return None
+        if d.min_multiplier >= -MULTIPLIER_TOL:
+            break
+        tscale = MULTIPLIER_TOL * max(float(np.max(np.abs(d.tension))), 1e-300)
+        keep = d.pair_forces >= -MULTIPLIER_TOL if d.pair_forces is not None else np.ones(len(pairs), bool)
+        pairs, taut = pairs[keep], taut & (d.tension >= -tscale)
+        X, T = d.nodes, np.maximum(d.tension, 0.0)
+    else:
+        return None
+    if state_distance(scene, d.nodes, nodes) > PROBE_DISTANCE:
+        return None
+    start = replace(start_state(scene, d.nodes, d.tension, "the beads' shape, Newton-finished"),
+                    warm=WarmState(method="equations", contact_pairs=pairs))
+    res = solve(scene, options=options, warm_start=start)
+    if not res.success:
+        return None
+    stab = assess_stability(res)
+    return replace(res, stability=stab) if stab.verdict == "stable" else None
 
 
 def check_against(landing: Landing, found) -> tuple[FoundState | None, float]:

@@ -32,7 +32,8 @@ from ..solve import solve
 from .deflation import deflated_newton
 from .distance import duplicate_distance, scene_is_mirror_symmetric, state_distance
 from .result import DiscoveryResult, FoundState, SearchRecord, Source, Stable, Symmetry
-from .starts import (PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, SOFT_AMPLITUDE, contact_pairs_of, contact_seeds,
+from .starts import (MULTIPLIER_TOL, NEWTON_PROBE_HALVINGS, NEWTON_PROBE_ITER, NEWTON_PROBE_PASSES,
+                     PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, SOFT_AMPLITUDE, contact_pairs_of, contact_seeds,
                      perturbed, relax, soft_mode_shapes, warm_start)
 
 __all__ = ["discover", "SATURATION_ROUNDS", "MAX_ROUNDS", "BEAD_RUNS", "PERTURBATION"]
@@ -48,18 +49,6 @@ PERTURBATION = 0.1
 #: largest node move (link lengths) along a stable state's softest mode: far enough to leave its basin toward
 #: a neighbouring contact state (they differ by ~1 link), Newton then decides where it lands
 STABLE_AMPLITUDE = 3.0
-#: Newton iterations of a probe from a shape (beads creeping into a basin, a soft-mode move): converging
-#: Newton from such a shape takes 5 - 15; a shape outside Newton's basin is given up early (the beads go on)
-NEWTON_PROBE_ITER = 30
-#: ... and halvings of its line search (a start that needs a step below 1/256 of Newton's is outside its basin;
-#: the 30 of deflation made a failing probe cost ~900 residuals)
-NEWTON_PROBE_HALVINGS = 8
-#: a probe's multipliers (tensions, pair forces; scaled) below minus this mean the shape's active set is not
-#: the root's: the full solve's active-set loop, not the probe, decides such a start
-MULTIPLIER_TOL = 1e-8
-#: Newton passes of a probe (each releasing the pairs and links of negative multiplier: a bead pair inside the
-#: reach that carries no force, a slack tip link)
-NEWTON_PROBE_PASSES = 3
 #: bead steps of one relaxation at most (RELAX_OPTIONS: t = 25 takes ~12 000 steps at N = 50, ~25 000 at N = 100;
 #: a run with beads pressed into each other shrinks the step and is cut here)
 RELAX_STEPS = 60_000

@@ -73,6 +73,18 @@ PROBE_VELOCITY = 1e-2
 #: a probe's root counts as where the beads are going when it lies this close to their shape (x0): the
 #: coverage acceptance's distance (a bead run ending this close to a state ends on it)
 PROBE_DISTANCE = 2e-2
+#: Newton iterations of a probe from a shape (beads creeping into a basin, a soft-mode move): converging
+#: Newton from such a shape takes 5 - 15; a shape outside Newton's basin is given up early (the beads go on)
+NEWTON_PROBE_ITER = 30
+#: ... and halvings of its line search (a start that needs a step below 1/256 of Newton's is outside its basin;
+#: the 30 of deflation made a failing probe cost ~900 residuals)
+NEWTON_PROBE_HALVINGS = 8
+#: a probe's multipliers (tensions, pair forces; scaled) below minus this mean the shape's active set is not
+#: the root's: the full solve's active-set loop, not the probe, decides such a start
+MULTIPLIER_TOL = 1e-8
+#: Newton passes of a probe (each releasing the pairs and links of negative multiplier: a bead pair inside the
+#: reach that carries no force, a slack tip link)
+NEWTON_PROBE_PASSES = 3
 #: a run whose time after JAM_STEPS steps is below JAM_FRACTION of what the stable step would give is jammed:
 #: beads pressed into each other make the repulsion stiff and the displacement limit shrinks the step (a
 #: soft-mode start of the double strand moved its strands into each other: t = 0.09 after 60 000 steps)
@@ -276,5 +288,6 @@ def perturbed_clear(scene: Scene, nodes: np.ndarray, rng: np.random.Generator, a
     return out
 
 
-__all__ += ["perturbed", "perturbed_clear", "contact_pairs_of", "Relaxed", "BEAD_EA", "MAX_RELAX_STEPS", "RELAX_EA",
+__all__ += ["NEWTON_PROBE_ITER", "NEWTON_PROBE_HALVINGS", "NEWTON_PROBE_PASSES", "MULTIPLIER_TOL",
+            "perturbed", "perturbed_clear", "contact_pairs_of", "Relaxed", "BEAD_EA", "MAX_RELAX_STEPS", "RELAX_EA",
             "RELAX_OPTIONS"]
