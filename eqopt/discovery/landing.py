@@ -17,17 +17,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-import numpy as np
-
 from ..options import SolveOptions
 from ..result import Equilibrium
 from ..scene import Scene
 from ..stability import assess_stability
 from .distance import duplicate_distance, mirror_nodes, scene_is_mirror_symmetric, state_distance
 from .result import FoundState
-from .starts import (MULTIPLIER_TOL, NEWTON_PROBE_HALVINGS, NEWTON_PROBE_ITER, NEWTON_PROBE_PASSES,
-                     PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, RELAX_TIME, contact_pairs_of, relax,
-                     soft_mode_shapes, warm_start)
+from .starts import PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, RELAX_TIME, probe_newton, relax, soft_mode_shapes, \
+    warm_start
 
 __all__ = ["land", "Landing", "describe"]
 
@@ -129,32 +126,17 @@ def land(scene: Scene, lost: Equilibrium, solver_state: Equilibrium, *, value: f
 
 
 def _stable_root(scene: Scene, nodes, tension, options: SolveOptions) -> Equilibrium | None:
-    """The bead run's probe (the discovery's, ``Search.newton``): plain Newton on the active set the creeping
-    beads' shape holds (every link taut, the pairs within reach), the pairs of negative force and links of
-    negative tension released and Newton repeated (at most NEWTON_PROBE_PASSES times); if it ends on
-    admissible multipliers within PROBE_DISTANCE of the shape, the equations back-end from its root (the full
-    solve's checks) and, when that state is stable, the state (the run stops on it).  None otherwise (the
-    beads go on)."""
+    """The bead run's probe (the discovery's): :func:`~.starts.probe_newton` from the creeping beads' shape;
+    if it ends on admissible multipliers within PROBE_DISTANCE of the shape, the equations back-end from its
+    root (the full solve's checks) and, when that state is stable, the state (the run stops on it).  None
+    otherwise (the beads go on)."""
     from ..pipeline.certificate import start_state
     from ..solve import solve
     from ..warm import WarmState
-    from .deflation import deflated_newton
-    pairs = contact_pairs_of(scene, nodes)
-    taut = np.ones(scene.segments, dtype=bool)
-    X, T = nodes, tension
-    for _ in range(NEWTON_PROBE_PASSES):
-        d = deflated_newton(scene, X, T, pairs, [], taut=taut, max_iter=NEWTON_PROBE_ITER,
-                            max_halvings=NEWTON_PROBE_HALVINGS)
-        if not d.converged:
-            return None
-        if d.min_multiplier >= -MULTIPLIER_TOL:
-            break
-        tscale = MULTIPLIER_TOL * max(float(np.max(np.abs(d.tension))), 1e-300)
-        keep = d.pair_forces >= -MULTIPLIER_TOL if d.pair_forces is not None else np.ones(len(pairs), bool)
-        pairs, taut = pairs[keep], taut & (d.tension >= -tscale)
-        X, T = d.nodes, np.maximum(d.tension, 0.0)
-    else:
+    got = probe_newton(scene, nodes, tension)
+    if got is None:
         return None
+    d, pairs = got
     if state_distance(scene, d.nodes, nodes) > PROBE_DISTANCE:
         return None
     start = replace(start_state(scene, d.nodes, d.tension, "the beads' shape, Newton-finished"),

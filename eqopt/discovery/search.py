@@ -32,9 +32,8 @@ from ..solve import solve
 from .deflation import deflated_newton
 from .distance import duplicate_distance, scene_is_mirror_symmetric, state_distance
 from .result import DiscoveryResult, FoundState, SearchRecord, Source, Stable, Symmetry
-from .starts import (MULTIPLIER_TOL, NEWTON_PROBE_HALVINGS, NEWTON_PROBE_ITER, NEWTON_PROBE_PASSES,
-                     PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, SOFT_AMPLITUDE, contact_pairs_of, contact_seeds,
-                     perturbed, relax, soft_mode_shapes, warm_start)
+from .starts import (PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, SOFT_AMPLITUDE, contact_pairs_of, contact_seeds,
+                     perturbed, probe_newton, relax, soft_mode_shapes, warm_start)
 
 __all__ = ["discover", "SATURATION_ROUNDS", "MAX_ROUNDS", "BEAD_RUNS", "PERTURBATION"]
 
@@ -173,22 +172,10 @@ class _Search:
         on admissible multipliers (within ``near`` x0 of the shape when given), the state it reached: a known
         state as it is, a new one through the full solve (independent check).  None when Newton did not get
         there."""
-        pairs = contact_pairs_of(self.scene, nodes)
-        taut = np.ones(self.scene.segments, dtype=bool)
-        X, T = nodes, tension
-        for _ in range(NEWTON_PROBE_PASSES):
-            d = deflated_newton(self.scene, X, T, pairs, [], taut=taut, max_iter=NEWTON_PROBE_ITER,
-                                max_halvings=NEWTON_PROBE_HALVINGS)
-            if not d.converged:
-                return None
-            if d.min_multiplier >= -MULTIPLIER_TOL:
-                break
-            tscale = MULTIPLIER_TOL * max(float(np.max(np.abs(d.tension))), 1e-300)
-            keep = d.pair_forces >= -MULTIPLIER_TOL if d.pair_forces is not None else np.ones(len(pairs), bool)
-            pairs, taut = pairs[keep], taut & (d.tension >= -tscale)
-            X, T = d.nodes, np.maximum(d.tension, 0.0)
-        else:
+        got = probe_newton(self.scene, nodes, tension)
+        if got is None:
             return None
+        d = got[0]
         if near is not None and state_distance(self.scene, d.nodes, nodes) > near:
             return None
         k = self.known(d.nodes)

@@ -163,6 +163,30 @@ def contact_pairs_of(scene: Scene, nodes: np.ndarray, reach: float = PAIR_REACH)
     return P[np.abs(P[:, 0] - P[:, 1]) >= 2]
 
 
+def probe_newton(scene: Scene, nodes: np.ndarray, tension: np.ndarray):
+    """Plain Newton on the active set a shape holds (every link taut, the pairs within reach; deflated Newton
+    with nothing deflated: a few banded solves), pairs with a negative force and links with a negative tension
+    released and Newton repeated (at most :data:`NEWTON_PROBE_PASSES` times).  ``(root, pairs)`` (a
+    :class:`~.deflation.DeflationResult` with admissible multipliers, the pairs it holds) or None when Newton did
+    not get there."""
+    from .deflation import deflated_newton
+    pairs = contact_pairs_of(scene, nodes)
+    taut = np.ones(scene.segments, dtype=bool)
+    X, T = nodes, tension
+    for _ in range(NEWTON_PROBE_PASSES):
+        d = deflated_newton(scene, X, T, pairs, [], taut=taut, max_iter=NEWTON_PROBE_ITER,
+                            max_halvings=NEWTON_PROBE_HALVINGS)
+        if not d.converged:
+            return None
+        if d.min_multiplier >= -MULTIPLIER_TOL:
+            return d, pairs
+        tscale = MULTIPLIER_TOL * max(float(np.max(np.abs(d.tension))), 1e-300)
+        keep = d.pair_forces >= -MULTIPLIER_TOL if d.pair_forces is not None else np.ones(len(pairs), bool)
+        pairs, taut = pairs[keep], taut & (d.tension >= -tscale)
+        X, T = d.nodes, np.maximum(d.tension, 0.0)
+    return None
+
+
 def warm_start(scene: Scene, nodes: np.ndarray, name: str, *, stiffness: float | None = None,
                method: str = "equations") -> Equilibrium:
     """A warm start from a shape: link tensions from the bead strain (``stiffness`` EA) where given, else from
@@ -288,6 +312,6 @@ def perturbed_clear(scene: Scene, nodes: np.ndarray, rng: np.random.Generator, a
     return out
 
 
-__all__ += ["NEWTON_PROBE_ITER", "NEWTON_PROBE_HALVINGS", "NEWTON_PROBE_PASSES", "MULTIPLIER_TOL",
+__all__ += ["probe_newton", "NEWTON_PROBE_ITER", "NEWTON_PROBE_HALVINGS", "NEWTON_PROBE_PASSES", "MULTIPLIER_TOL",
             "perturbed", "perturbed_clear", "contact_pairs_of", "Relaxed", "BEAD_EA", "MAX_RELAX_STEPS", "RELAX_EA",
             "RELAX_OPTIONS"]
