@@ -38,6 +38,7 @@ import numpy as np
 
 from .. import tolerances as tol
 from ..geometry import crossing_link_pairs
+from ..loads.base import Load
 from ..result import Residuals
 from ..scene import Scene
 from ..theory.smooth import TURNING_MARGIN
@@ -75,8 +76,9 @@ DEAD_PROBE_ANGLES = np.linspace(-math.pi, math.pi, 17)
 DEAD_PROBE_SIGMA = np.linspace(0.0, 1.0, 9)
 DEAD_LOAD_RTOL = 1e-12
 #: the routes ``check_continuum(..., route=...)`` accepts: "auto" takes the dead-load route where it applies
-#: and RK4 otherwise, "rk4" always RK4 (tests compare the two)
-CHECK_ROUTES = ("auto", "rk4")
+#: (in closed form for a uniform load) and RK4 otherwise, "gauss" the dead-load route by quadrature even for a
+#: uniform load, "rk4" always RK4 (tests compare them)
+CHECK_ROUTES = ("auto", "gauss", "rk4")
 
 _GAUSS = tuple((0.5 * (x + 1.0), 0.5 * w) for x, w in (np.polynomial.legendre.leggauss(n) for n in GAUSS_ORDERS))
 
@@ -104,8 +106,10 @@ def check_continuum(scene: Scene, nodes: np.ndarray, tension: np.ndarray, state:
     x0 = scene.x0
     t_ref = max(float(np.abs(T).max()), float(np.abs(T_n).max()), 1e-300)
     links = _Links(scene, r, a_n, T_n, runs)
-    dead = _dead_load_ends(scene, links, x0, t_ref) if route != "rk4" else None
-    end = dead[0] if dead is not None else _rk4_ends(scene, links, x0, t_ref)
+    end = _uniform_ends(links) if route == "auto" else None
+    if end is None:
+        dead = _dead_load_ends(scene, links, x0, t_ref) if route != "rk4" else None
+        end = dead[0] if dead is not None else _rk4_ends(scene, links, x0, t_ref)
     ux, uy, ua, uT, mid = end
     mismatch = max(float(np.hypot(ux - r[1:, 0], uy - r[1:, 1]).max()) / x0, float(np.abs(ua - a_n[1:]).max()),
                    float(np.abs(uT - T_n[1:]).max()) / t_ref, float(np.abs(mid - T).max()) / t_ref)
@@ -193,8 +197,30 @@ def _weight_kinks(scene) -> list[float]:
 _PROBE_COS, _PROBE_SIN = np.cos(DEAD_PROBE_ANGLES), np.sin(DEAD_PROBE_ANGLES)
 
 
+#: the verdicts of _dead_load_vector per (hashable, immutable) eqopt Load: a sweep or a benchmark checks one
+#: load many times, and the probe is a fifth of a closed-form check; at most DEAD_CACHE_SIZE entries
+_DEAD_VECTORS: dict = {}
+DEAD_CACHE_SIZE = 64
+
+
 def _dead_load_vector(load):
-    """F(sigma) -> (Fx, Fy) per unit length if ``load`` is dead and F does not depend on the slope, else None."""
+    """F(sigma) -> (Fx, Fy) per unit length if ``load`` is dead and F does not depend on the slope, else None
+    (remembered per eqopt Load: Loads are frozen and compare by their terms)."""
+    if type(load) is not Load:
+        return _probe_dead_load(load)
+    try:
+        return _DEAD_VECTORS[load]
+    except KeyError:
+        pass
+    except TypeError:   # a term that cannot be hashed (an array profile): probe every time
+        return _probe_dead_load(load)
+    if len(_DEAD_VECTORS) >= DEAD_CACHE_SIZE:
+        _DEAD_VECTORS.clear()
+    vector = _DEAD_VECTORS[load] = _probe_dead_load(load)
+    return vector
+
+
+def _probe_dead_load(load):
     if not load.is_dead:
         return None
     if load.is_slope_only:
@@ -309,6 +335,68 @@ def _dead_pass(links, F, uniform, k, orders):
         dx, dy = np.where(on[:, None], (d * ca)[:, None], dx), np.where(on[:, None], (d * sa)[:, None], dy)
         t_mid = np.where(on, Ta + gmx * ca + gmy * sa, t_mid)
     x, y = links.start[0][:, None] + dx[:N], links.start[1][:, None] + dy[:N]
+    if d.size > N:
+        np.add.at(x, lk[N:], dx[N:])
+        np.add.at(y, lk[N:], dy[N:])
+    mid = np.empty(N)
+    mid[lk[links.here]] = t_mid[links.here]
+    return x, y, a, T, mid
+
+
+def _uniform_ends(links):
+    """The dead-load route in closed form for a uniform load F (gravity alone): the end states and mid
+    tensions of every link (as :func:`_dead_pass`), its positions the exact integral of the tangent
+    p / |p|, p(tau) = T_a t_a + F tau, over each piece; None where it does not apply (not a verified uniform
+    dead load, a reported T <= 0, a piece along F through T = 0).  With e = F / |F|, p = q e + h e_perp,
+    q = q_a + |F| tau: the displacement along e is int q / |p| = d (q_a + q_b) / (|p_a| + |p_b|), across it
+    (h / |F|) int dq / sqrt(q^2 + h^2), written without cancellation (log1p when q keeps its sign)."""
+    load = links.load
+    if not load.is_slope_only:
+        return None
+    F = _dead_load_vector(load)
+    if F is None or not float(links.start[3].min()) > 0.0:
+        return None
+    fx, fy = F(None)
+    f = math.hypot(fx, fy)
+    N, lk, d, on = links.N, links.link, links.d, links.on
+    a, T = (v.copy() for v in links.start[2:])
+    ca, sa, Ta = np.empty(d.size), np.empty(d.size), np.empty(d.size)
+    for sl in links.levels:     # carry the slope and tension from piece to piece (as _dead_pass)
+        li = lk[sl] if sl.start else slice(None)
+        a0, T0 = a[li], T[li]
+        c, s = np.cos(a0), np.sin(a0)
+        ca[sl], sa[sl], Ta[sl] = c, s, T0
+        vx, vy = T0 * c, T0 * s
+        ex, ey = vx + fx * d[sl], vy + fy * d[sl]
+        a1, T1 = a0 + np.arctan2(vx * ey - vy * ex, vx * ex + vy * ey), np.hypot(ex, ey)
+        if links.any_on:
+            g = on[sl]
+            a1, T1 = np.where(g, a0, a1), np.where(g, T0 + (fx * c + fy * s) * d[sl], T1)
+        a[li], T[li] = a1, T1
+    vx, vy = Ta * ca, Ta * sa
+    tau = links.s_mid[lk] - links.s_a
+    t_mid = np.hypot(vx + fx * tau, vy + fy * tau)
+    if f == 0.0:
+        dx, dy = d * ca, d * sa
+    else:
+        ex, ey = fx / f, fy / f
+        q0, h = vx * ex + vy * ey, ex * vy - ey * vx
+        q1 = q0 + f * d
+        s1 = np.hypot(q1, h)
+        along = d * (q0 + q1) / (Ta + s1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            k = 1.0 + (q0 + q1) / (Ta + s1)
+            G = np.where(q0 >= 0.0, np.log1p(f * d * k / (q0 + Ta)),
+                         np.where(q1 <= 0.0, np.log1p(f * d * (2.0 - k) / (s1 - q1)),
+                                  np.log((q1 + s1) / np.abs(h)) + np.log((Ta - q0) / np.abs(h))))
+            across = np.where(h == 0.0, 0.0, (h / f) * G)
+        if not (np.isfinite(along).all() and np.isfinite(across).all()) or bool(np.any((h == 0.0) & (q0 * q1 < 0.0))):
+            return None
+        dx, dy = along * ex - across * ey, along * ey + across * ex
+    if links.any_on:    # on a run: straight along the line
+        dx, dy = np.where(on, d * ca, dx), np.where(on, d * sa, dy)
+        t_mid = np.where(on, Ta + (fx * ca + fy * sa) * tau, t_mid)
+    x, y = links.start[0] + dx[:N], links.start[1] + dy[:N]
     if d.size > N:
         np.add.at(x, lk[N:], dx[N:])
         np.add.at(y, lk[N:], dy[N:])
