@@ -34,6 +34,7 @@ derived form with a closed form (the half-plane and the disk do, on hot paths);
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import ClassVar
 
 import numpy as np
@@ -202,8 +203,16 @@ class Obstacle:
         for f in dataclasses.fields(self):
             k = factor ** f.metadata["length_power"]
             v = getattr(self, f.name)
-            new[f.name] = tuple(k * c for c in v) if isinstance(v, tuple) else k * v
-        return type(self)(**new)
+            new[f.name] = tuple(float(k * c) for c in v) if isinstance(v, tuple) else float(k * v)
+        if not all(math.isfinite(c) for v in new.values() for c in (v if isinstance(v, tuple) else (v,))):
+            return type(self)(**new)     # the validation names the field that over- or underflowed
+        # the fields were validated when this obstacle was made and scaling keeps them floats: only the kind's
+        # own check (e.g. a positive radius) is repeated, not the reading of every field (every solve scales)
+        out = object.__new__(type(self))
+        for name, v in new.items():
+            object.__setattr__(out, name, v)
+        out.check()
+        return out
 
     def to_dict(self) -> dict:
         """The TOML table of the obstacle (``kind`` and its fields); ``OBSTACLE_KINDS[kind](**rest)`` reads it."""
