@@ -9,25 +9,26 @@ rad).  Nothing the engine computed besides that reported state is used.  Two rou
   load vector F = f_t t + f_n n (t = (cos a, sin a), n = (-sin a, cos a); eqopt's sign, positive like
   gravity) verified angle-independent at DEAD_PROBE_ANGLES).  The force balance (T t)' = F then
   integrates exactly: T(s) t(s) = T_i t_i + int_{s_i}^s F, so the slope and tension at the next node
-  and at the midpoint follow without a step; the position is the Gauss-Legendre quadrature of the
-  tangent v / |v| over the link (all links at once; a non-uniform weight's inner integral of F by
-  Gauss too).  Two orders (GAUSS_ORDERS) are compared, and every link split into 2, 4, ... equal
-  parts until they agree to CHECK_REFINE_RTOL times the accepted mismatch, so that a slack or nearly
-  vertical link (the integrand's complex singularity close to it) cannot pass under-resolved.  Links are
-  cut at the sample points of an array weight profile (linear interpolation: g has kinks there), so that
-  every piece is smooth.  On a grounded run (a string on a frictionless line) the pieces are exact:
-  straight, T' = F . t.
+  and at the midpoint follow without a step.  For a uniform load (gravity alone) the position is exact
+  too: the tangent p / |p|, p = T_i t_i + F (s - s_i), integrates in closed form (``_uniform_ends``,
+  written without cancellation).  Otherwise (and with ``route="gauss"``) the position is the Gauss-Legendre
+  quadrature of the tangent over the link (all links at once; a non-uniform weight's inner integral of F
+  by Gauss too): two orders (GAUSS_ORDERS) compared, every link split into 2, 4, ... equal parts until
+  they agree to CHECK_REFINE_RTOL times the accepted mismatch, so that a slack or nearly vertical link (the
+  integrand's complex singularity close to it) cannot pass under-resolved; links cut at the sample points
+  of an array weight profile (g has kinks there).  On a grounded run (a string on a frictionless line) the
+  pieces are exact: straight, T' = F . t.
 * **everything else** (pressure, bridge, wind, slope loads) and whatever the first route does not
   cover (a tension <= 0 reported, a quadrature that does not settle by GAUSS_MAX_SPLIT): classical
   RK4 of alpha' = f_n / T, T' = f_t, x' = cos alpha, y' = sin alpha, all links at once, step doubling
   until two resolutions agree.
 
 On a grounded run the equations are those of a string lying on the line (alpha' = 0, T' = f_t); both
-routes integrate a link holding a touchdown (or an array profile's sample) in pieces split there.  Besides ``force``: ``stretch`` the miss
-of the end nodes at the supports (relative to x0), ``compression`` the most negative tension relative
-to the largest, ``penetration`` the deepest node below an obstacle and the largest distance of a
-grounded node from its line or of its slope from the line's (relative to x0 / rad); a grounded run
-must be pressed onto the line (f_n <= 0 along it would lift it).
+routes integrate a link holding a touchdown (or an array profile's sample) in pieces split there.  Besides
+``force``: ``stretch`` the miss of the end nodes at the supports (relative to x0), ``compression`` the most
+negative tension relative to the largest, ``penetration`` the deepest node below an obstacle and the
+largest distance of a grounded node from its line or of its slope from the line's (relative to x0 / rad);
+a grounded run must be pressed onto the line (f_n <= 0 along it would lift it).
 """
 
 from __future__ import annotations
@@ -197,8 +198,7 @@ def _weight_kinks(scene) -> list[float]:
 _PROBE_COS, _PROBE_SIN = np.cos(DEAD_PROBE_ANGLES), np.sin(DEAD_PROBE_ANGLES)
 
 
-#: the verdicts of _dead_load_vector per (hashable, immutable) eqopt Load: a sweep or a benchmark checks one
-#: load many times, and the probe is a fifth of a closed-form check; at most DEAD_CACHE_SIZE entries
+#: _dead_load_vector's verdicts per (frozen, hashable) eqopt Load, at most DEAD_CACHE_SIZE (sweeps reuse loads)
 _DEAD_VECTORS: dict = {}
 DEAD_CACHE_SIZE = 64
 
@@ -206,17 +206,16 @@ DEAD_CACHE_SIZE = 64
 def _dead_load_vector(load):
     """F(sigma) -> (Fx, Fy) per unit length if ``load`` is dead and F does not depend on the slope, else None
     (remembered per eqopt Load: Loads are frozen and compare by their terms)."""
-    if type(load) is not Load:
-        return _probe_dead_load(load)
     try:
-        return _DEAD_VECTORS[load]
-    except KeyError:
-        pass
-    except TypeError:   # a term that cannot be hashed (an array profile): probe every time
+        if type(load) is Load and load in _DEAD_VECTORS:
+            return _DEAD_VECTORS[load]
+    except TypeError:   # a term that cannot be hashed: probe every time
         return _probe_dead_load(load)
     if len(_DEAD_VECTORS) >= DEAD_CACHE_SIZE:
         _DEAD_VECTORS.clear()
-    vector = _DEAD_VECTORS[load] = _probe_dead_load(load)
+    vector = _probe_dead_load(load)
+    if type(load) is Load:
+        _DEAD_VECTORS[load] = vector
     return vector
 
 
@@ -299,19 +298,13 @@ def _node_integrals(F, uniform, L, s_a, d, k, order, u):
     return tuple(((np.cumsum(p, axis=1) - p)[:, :, None] + i).reshape(d.size, -1) for p, i in zip(parts, inside))
 
 
-def _dead_pass(links, F, uniform, k, orders):
-    """Every link's end state and mid tension with every piece split into k parts: positions (N, R) for
-    the R Gauss rules ``orders`` at once (a uniform load: slopes and tensions are then exact), or one rule
-    for the inner integrals of a non-uniform weight as well.  The integrals of F over the pieces do not
-    depend on the state, so they are taken for all pieces at once; the slope and tension are carried from
-    piece to piece (T t = T_a t_a + int F; on a run T = T_a + int F . t along the line); then every
-    piece's tangent is integrated at once."""
-    L, N, o = links.L, links.N, orders[0]
-    lk, s_a, d, on = links.link, links.s_a, links.d, links.on
-    u, W = _rule(k, orders)
-    gx, gy = _load_integral(F, uniform, L, s_a, d, k, o)
+def _carry(links, gx, gy):
+    """The slope and tension carried from piece to piece (T t = T_a t_a + int F, with the integrals ``gx``,
+    ``gy`` of F over every piece; on a run T = T_a + int F . t along the line): the end states (a, T) of every
+    link and every piece's start (cos a, sin a, T)."""
+    lk, on, m = links.link, links.on, gx.size
     a, T = (v.copy() for v in links.start[2:])
-    ca, sa, Ta = np.empty(d.size), np.empty(d.size), np.empty(d.size)
+    ca, sa, Ta = np.empty(m), np.empty(m), np.empty(m)
     for sl in links.levels:
         li = lk[sl] if sl.start else slice(None)       # the first level: every link, in order
         a0, T0 = a[li], T[li]
@@ -324,6 +317,20 @@ def _dead_pass(links, F, uniform, k, orders):
             g = on[sl]
             a1, T1 = np.where(g, a0, a1), np.where(g, T0 + gx[sl] * c + gy[sl] * s, T1)
         a[li], T[li] = a1, T1
+    return a, T, ca, sa, Ta
+
+
+def _dead_pass(links, F, uniform, k, orders):
+    """Every link's end state and mid tension with every piece split into k parts: positions (N, R) for
+    the R Gauss rules ``orders`` at once (a uniform load: slopes and tensions are then exact), or one rule
+    for the inner integrals of a non-uniform weight as well.  The integrals of F over the pieces do not
+    depend on the state, so they are taken for all pieces at once; the slope and tension are carried from
+    piece to piece (T t = T_a t_a + int F; on a run T = T_a + int F . t along the line); then every
+    piece's tangent is integrated at once."""
+    L, N, o = links.L, links.N, orders[0]
+    lk, s_a, d, on = links.link, links.s_a, links.d, links.on
+    u, W = _rule(k, orders)
+    a, T, ca, sa, Ta = _carry(links, *_load_integral(F, uniform, L, s_a, d, k, o))
     vx, vy = Ta * ca, Ta * sa
     qx, qy = _node_integrals(F, uniform, L, s_a, d, k, o, u)
     px, py = vx[:, None] + qx, vy[:, None] + qy
@@ -344,55 +351,35 @@ def _dead_pass(links, F, uniform, k, orders):
 
 
 def _uniform_ends(links):
-    """The dead-load route in closed form for a uniform load F (gravity alone): the end states and mid
-    tensions of every link (as :func:`_dead_pass`), its positions the exact integral of the tangent
-    p / |p|, p(tau) = T_a t_a + F tau, over each piece; None where it does not apply (not a verified uniform
-    dead load, a reported T <= 0, a piece along F through T = 0).  With e = F / |F|, p = q e + h e_perp,
-    q = q_a + |F| tau: the displacement along e is int q / |p| = d (q_a + q_b) / (|p_a| + |p_b|), across it
-    (h / |F|) int dq / sqrt(q^2 + h^2), written without cancellation (log1p when q keeps its sign)."""
-    load = links.load
-    if not load.is_slope_only:
-        return None
-    F = _dead_load_vector(load)
+    """The dead-load route in closed form for a uniform load F (gravity alone), as :func:`_dead_pass` returns it,
+    the positions the exact integral of p / |p|, p = T_a t_a + F tau, over each piece; None where it does not apply
+    (not a verified uniform dead load, a reported T <= 0, no load, a piece along F through T = 0).  With e = F / |F|,
+    p = q e + h e_perp: along e d (q_a + q_b) / (|p_a| + |p_b|), across (h / |F|) int dq / sqrt(q^2 + h^2), written
+    without cancellation (log1p where q keeps its sign)."""
+    F = _dead_load_vector(links.load) if links.load.is_slope_only else None
     if F is None or not float(links.start[3].min()) > 0.0:
         return None
     fx, fy = F(None)
-    f = math.hypot(fx, fy)
+    if (f := math.hypot(fx, fy)) == 0.0:
+        return None
     N, lk, d, on = links.N, links.link, links.d, links.on
-    a, T = (v.copy() for v in links.start[2:])
-    ca, sa, Ta = np.empty(d.size), np.empty(d.size), np.empty(d.size)
-    for sl in links.levels:     # carry the slope and tension from piece to piece (as _dead_pass)
-        li = lk[sl] if sl.start else slice(None)
-        a0, T0 = a[li], T[li]
-        c, s = np.cos(a0), np.sin(a0)
-        ca[sl], sa[sl], Ta[sl] = c, s, T0
-        vx, vy = T0 * c, T0 * s
-        ex, ey = vx + fx * d[sl], vy + fy * d[sl]
-        a1, T1 = a0 + np.arctan2(vx * ey - vy * ex, vx * ex + vy * ey), np.hypot(ex, ey)
-        if links.any_on:
-            g = on[sl]
-            a1, T1 = np.where(g, a0, a1), np.where(g, T0 + (fx * c + fy * s) * d[sl], T1)
-        a[li], T[li] = a1, T1
-    vx, vy = Ta * ca, Ta * sa
-    tau = links.s_mid[lk] - links.s_a
+    a, T, ca, sa, Ta = _carry(links, fx * d, fy * d)
+    vx, vy, tau = Ta * ca, Ta * sa, links.s_mid[lk] - links.s_a
     t_mid = np.hypot(vx + fx * tau, vy + fy * tau)
-    if f == 0.0:
-        dx, dy = d * ca, d * sa
-    else:
-        ex, ey = fx / f, fy / f
-        q0, h = vx * ex + vy * ey, ex * vy - ey * vx
-        q1 = q0 + f * d
-        s1 = np.hypot(q1, h)
-        along = d * (q0 + q1) / (Ta + s1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            k = 1.0 + (q0 + q1) / (Ta + s1)
-            G = np.where(q0 >= 0.0, np.log1p(f * d * k / (q0 + Ta)),
-                         np.where(q1 <= 0.0, np.log1p(f * d * (2.0 - k) / (s1 - q1)),
-                                  np.log((q1 + s1) / np.abs(h)) + np.log((Ta - q0) / np.abs(h))))
-            across = np.where(h == 0.0, 0.0, (h / f) * G)
-        if not (np.isfinite(along).all() and np.isfinite(across).all()) or bool(np.any((h == 0.0) & (q0 * q1 < 0.0))):
-            return None
-        dx, dy = along * ex - across * ey, along * ey + across * ex
+    ex, ey = fx / f, fy / f
+    q0, h = vx * ex + vy * ey, ex * vy - ey * vx
+    q1 = q0 + f * d
+    s1 = np.hypot(q1, h)
+    along = d * (q0 + q1) / (Ta + s1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = 1.0 + (q0 + q1) / (Ta + s1)
+        G = np.where(q0 >= 0.0, np.log1p(f * d * k / (q0 + Ta)),
+                     np.where(q1 <= 0.0, np.log1p(f * d * (2.0 - k) / (s1 - q1)),
+                              np.log((q1 + s1) / np.abs(h)) + np.log((Ta - q0) / np.abs(h))))
+        across = np.where(h == 0.0, 0.0, (h / f) * G)
+    if not (np.isfinite(along).all() and np.isfinite(across).all()) or bool(np.any((h == 0.0) & (q0 * q1 < 0.0))):
+        return None
+    dx, dy = along * ex - across * ey, along * ey + across * ex
     if links.any_on:    # on a run: straight along the line
         dx, dy = np.where(on, d * ca, dx), np.where(on, d * sa, dy)
         t_mid = np.where(on, Ta + (fx * ca + fy * sa) * tau, t_mid)
