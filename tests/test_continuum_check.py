@@ -211,3 +211,52 @@ def test_links_are_cut_at_the_kinks_of_an_array_weight_profile(monkeypatch):
     monkeypatch.setattr(cc, "_weight_kinks", lambda scene: [])
     uncut, _, _ = _ends(scene, nodes, tension, state)
     assert uncut is None or uncut[1] >= 64
+
+
+#: a slack line on 4 links, a steep one on 3 (both need 8+ Gauss splits), the seabed line, a nearly vertical
+#: hang (x0 = 1e-3 L: the Gauss route never settles there) and an upward load
+CLOSED_FORM_SCENES = [Scene(20.0, (1.0, 0.2), Gravity(1.0), segments=4), Scene(5.0, (1.0, 3.0), Gravity(1.0), segments=3),
+                      SEABED, Scene(3.0, (0.003, 2.9), Gravity(1.0), segments=30), Scene(1.5, (1.0, 0.2), Gravity(-1.0),
+                                                                                        segments=40)]
+
+
+@pytest.mark.parametrize("scene", CLOSED_FORM_SCENES, ids=["slack", "steep", "seabed", "vertical", "upward"])
+def test_the_closed_form_route_agrees_with_quadrature_and_rk4(scene):
+    """For gravity alone the check integrates the tangent p / |p| (p = T_a t_a + F tau) exactly, link by link, from
+    the reported node states.  References: the Gauss route where it settles (its own error far below its stopping
+    gap of 1e-10: measured 1e-15 .. 4e-15, so 1e-12 leaves room for rounding) and RK4 (its Richardson target: AGREE).
+    A node moved by 1e-7 x0 is measured as 1e-7 (to 1 %)."""
+    nodes, tension, state = _answer(scene)
+    runs = tuple(state[2]) if len(state) > 2 else ()
+    links = cc._Links(scene, nodes, np.asarray(state[0]), np.asarray(state[1]), runs)
+    exact = cc._uniform_ends(links)
+    assert exact is not None
+    dead, rk4, t_ref = _ends(scene, nodes, tension, state)
+    if dead is not None:
+        assert cc._gap(exact, dead[0], scene.x0, t_ref) < 1e-12
+    if scene.x0 >= 0.1:     # RK4's step is fixed relative to L: at x0 = 1e-3 L it cannot resolve to 1e-10 x0
+        assert cc._gap(exact, rk4, scene.x0, t_ref) < AGREE
+    assert check_continuum(scene, nodes, tension, state).force < 1e-12
+    nodes[1, 1] += 1e-7 * scene.x0
+    res = check_continuum(scene, nodes, tension, state)
+    assert not res.ok and res.force == pytest.approx(1e-7, rel=1e-2)
+
+
+def test_the_closed_form_route_is_for_uniform_dead_loads_with_positive_tension():
+    """A weight profile goes to the Gauss route, a reported T <= 0 to RK4 (the closed form needs |p| > 0)."""
+    for scene in (WEIGHT, FREE):
+        nodes, tension, state = _answer(scene)
+        T_n = np.asarray(state[1]).copy()
+        if scene is FREE:
+            T_n[5] = -T_n[5]
+        links = cc._Links(scene, nodes, np.asarray(state[0]), T_n, ())
+        assert cc._uniform_ends(links) is None
+
+
+def test_the_dead_load_verdict_is_remembered_per_load_value():
+    """Equal loads (Loads compare by their terms) share one verdict; a different load gets its own."""
+    cc._DEAD_VECTORS.clear()
+    first = cc._dead_load_vector(Gravity(2.0))
+    assert cc._dead_load_vector(Gravity(2.0)) is first and first(None) == (0.0, 2.0)
+    assert cc._dead_load_vector(Gravity(3.0))(None) == (0.0, 3.0)
+    assert cc._dead_load_vector(Gravity(1.0) - Pressure(0.3)) is None
