@@ -204,8 +204,9 @@ class Obstacle:
             k = factor ** f.metadata["length_power"]
             v = getattr(self, f.name)
             new[f.name] = tuple(float(k * c) for c in v) if isinstance(v, tuple) else float(k * v)
-        if not all(math.isfinite(c) for v in new.values() for c in (v if isinstance(v, tuple) else (v,))):
-            return type(self)(**new)     # the validation names the field that over- or underflowed
+        if type(self).__post_init__ is not Obstacle.__post_init__ or not all(
+                math.isfinite(c) for v in new.values() for c in (v if isinstance(v, tuple) else (v,))):
+            return type(self)(**new)     # (user rows borrow this method) the validation names a field that overflowed
         # the fields were validated when this obstacle was made and scaling keeps them floats: only the kind's
         # own check (e.g. a positive radius) is repeated, not the reading of every field (every solve scales)
         out = object.__new__(type(self))
