@@ -327,7 +327,7 @@ def _dead_pass(links, F, uniform, k, orders):
     depend on the state, so they are taken for all pieces at once; the slope and tension are carried from
     piece to piece (T t = T_a t_a + int F; on a run T = T_a + int F . t along the line); then every
     piece's tangent is integrated at once."""
-    L, N, o = links.L, links.N, orders[0]
+    L, o = links.L, orders[0]
     lk, s_a, d, on = links.link, links.s_a, links.d, links.on
     u, W = _rule(k, orders)
     a, T, ca, sa, Ta = _carry(links, *_load_integral(F, uniform, L, s_a, d, k, o))
@@ -341,13 +341,7 @@ def _dead_pass(links, F, uniform, k, orders):
     if links.any_on:    # on a run: straight along the line
         dx, dy = np.where(on[:, None], (d * ca)[:, None], dx), np.where(on[:, None], (d * sa)[:, None], dy)
         t_mid = np.where(on, Ta + gmx * ca + gmy * sa, t_mid)
-    x, y = links.start[0][:, None] + dx[:N], links.start[1][:, None] + dy[:N]
-    if d.size > N:
-        np.add.at(x, lk[N:], dx[N:])
-        np.add.at(y, lk[N:], dy[N:])
-    mid = np.empty(N)
-    mid[lk[links.here]] = t_mid[links.here]
-    return x, y, a, T, mid
+    return _ends_of(links, dx, dy, t_mid, a, T)
 
 
 def _uniform_ends(links):
@@ -362,7 +356,7 @@ def _uniform_ends(links):
     fx, fy = F(None)
     if (f := math.hypot(fx, fy)) == 0.0:
         return None
-    N, lk, d, on = links.N, links.link, links.d, links.on
+    lk, d, on = links.link, links.d, links.on
     a, T, ca, sa, Ta = _carry(links, fx * d, fy * d)
     vx, vy, tau = Ta * ca, Ta * sa, links.s_mid[lk] - links.s_a
     t_mid = np.hypot(vx + fx * tau, vy + fy * tau)
@@ -383,8 +377,14 @@ def _uniform_ends(links):
     if links.any_on:    # on a run: straight along the line
         dx, dy = np.where(on, d * ca, dx), np.where(on, d * sa, dy)
         t_mid = np.where(on, Ta + (fx * ca + fy * sa) * tau, t_mid)
-    x, y = links.start[0] + dx[:N], links.start[1] + dy[:N]
-    if d.size > N:
+    return _ends_of(links, dx, dy, t_mid, a, T)
+
+
+def _ends_of(links, dx, dy, t_mid, a, T):
+    """(x, y, a, T, mid): the pieces' displacements (m,) or (m, R) summed per link, with its mid-piece's tension."""
+    N, lk, col = links.N, links.link, (slice(None),) + (None,) * (dx.ndim - 1)
+    x, y = links.start[0][col] + dx[:N], links.start[1][col] + dy[:N]
+    if dx.shape[0] > N:
         np.add.at(x, lk[N:], dx[N:])
         np.add.at(y, lk[N:], dy[N:])
     mid = np.empty(N)
