@@ -60,11 +60,9 @@ def simulated_growth(scene, nodes, options: DynamicsOptions | None = None, durat
     from .model import simulate
     opt = DynamicsOptions() if options is None else options
     lin, Xb = bead_linearisation(scene, nodes, opt)
-    s0 = lin.eigenvalues()[0]
-    ev, vec = np.linalg.eig(lin.stiffness / lin.mass)
-    mode = vec[:, int(np.argmin(np.abs(ev - (-s0 * s0 - lin.damping * s0))))].real.reshape(-1, 2)
+    rate, mode = lin.fastest_mode()
     X0 = Xb.copy()
-    X0[1:-1] += amplitude * mode / np.max(np.abs(mode))
+    X0[1:-1] += amplitude * mode
     dev = []
     run_opt = replace(opt, max_time=duration, min_time=duration)
     simulate(scene, initial=X0, options=run_opt, max_time=duration, record=False,
@@ -73,4 +71,4 @@ def simulated_growth(scene, nodes, options: DynamicsOptions | None = None, durat
     starts = np.arange(0.0, duration, GROWTH_WINDOW)
     env = np.array([dev[(dev[:, 0] >= a) & (dev[:, 0] < a + GROWTH_WINDOW), 1].max() for a in starts])
     ok = (env < GROWTH_LINEAR_LIMIT) & (env > 0)
-    return float(s0.real), float(np.polyfit(starts[ok] + 0.5 * GROWTH_WINDOW, np.log(env[ok]), 1)[0])
+    return rate, float(np.polyfit(starts[ok] + 0.5 * GROWTH_WINDOW, np.log(env[ok]), 1)[0])

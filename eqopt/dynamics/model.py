@@ -363,15 +363,14 @@ class BeadState:
                 quiet_since = self.t if quiet_since is None else quiet_since
                 if self.t - quiet_since >= opt.settle_window and settled_at is None:
                     rest = self._rest_growth() if opt.rest_check else None
-                    growth = None if rest is None else rest[0]
-                    if growth is not None and growth > REST_GROWTH_TOL and len(escapes) < opt.max_escapes:
-                        escapes.append((self.t, growth))
+                    if rest is not None and rest[0] > REST_GROWTH_TOL:
+                        if len(escapes) == opt.max_escapes:
+                            unstable_rest = rest[0]   # kicked off max_escapes times: report it, not settled
+                            break
+                        escapes.append((self.t, rest[0]))
                         self._kick(rest[1], rest[2])
                         t_kick, quiet_since = self.t, None
                         continue
-                    if growth is not None and growth > REST_GROWTH_TOL:
-                        unstable_rest = growth   # kicked off max_escapes times: report it, not settled
-                        break
                     settled_at = self.t
                     if stop_when_settled:
                         break
@@ -396,11 +395,9 @@ class BeadState:
         except RuntimeError:
             self.last_rest_growth = None
             return None
-        growth = lin.growth_rate()
+        growth, mode = lin.fastest_mode()
         self.last_rest_growth = growth
-        nu = lin.nu
-        fastest = int(np.argmax((-0.5 * lin.damping + np.sqrt(0.25 * lin.damping ** 2 - nu + 0j)).real))
-        return growth, eq, lin.mode(fastest).real
+        return growth, eq, mode
 
     def _kick(self, rest: np.ndarray, mode: np.ndarray) -> None:
         """Place the beads, at rest, at ``rest`` displaced by ``saddle_kick`` along ``mode``.  The sign makes

@@ -57,6 +57,18 @@ class Linearisation:
         s = self.eigenvalues()
         return float(s[0].real) if s.size else -np.inf
 
+    def fastest_mode(self) -> tuple[float, np.ndarray]:
+        """(max Re s, the real part of its mode as interior-node displacements (N - 1, 2), largest |move| 1),
+        from one eigendecomposition of K / m (growth_rate and mode would take one each)."""
+        if not self.stiffness.size:
+            return -np.inf, np.zeros((0, 2))
+        ev, vec = np.linalg.eig(self.stiffness / self.mass)
+        g = self.damping
+        rate = (-0.5 * g + np.sqrt(0.25 * g * g - ev + 0j)).real
+        k = int(np.argmax(rate))
+        move = (self.basis @ vec[:, k]).real.reshape(-1, 2)
+        return float(rate[k]), move / max(float(np.max(np.abs(move))), 1e-300)
+
     def sensitivity(self, samples: int = 4) -> float:
         """The spread of max Re s over ``samples`` random perturbations of K / m of relative size
         PERTURBATION_RTOL (seeded): ~1e-12 for a well-conditioned spectrum; O(1) near a cluster of nearly
