@@ -23,7 +23,6 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-import scipy.sparse as sp
 
 from .loads import Load, LoadTerm
 from .loads.pressure import shoelace_area
@@ -186,6 +185,7 @@ class LoadModel:
 
     def force_jacobian(self, nodes: np.ndarray) -> sp.csr_matrix:
         """dF/dr as a sparse (2(N+1), 2(N+1)) matrix, unknowns ordered (x0, y0, x1, y1, ...)."""
+        import scipy.sparse as sp      # on first use: `import eqopt` stays free of scipy
         n = np.shape(nodes)[0]
         if not self.has_live_terms:
             return sp.csr_matrix((2 * n, 2 * n))

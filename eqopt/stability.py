@@ -34,7 +34,6 @@ left free (they may separate).
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
 
 from . import tolerances as tol
 from .result import Equilibrium, Stability
@@ -55,6 +54,7 @@ class _Parts:
         self.k, self.g, self.n, self.m, self.info = k, g, n, m, info
 
     def matrices(self) -> tuple[sp.csr_matrix, sp.csr_matrix, dict]:
+        import scipy.sparse as sp      # on first use: the continuum route's first solve imports no scipy
         (kr, kc, kv), (gr, gc, gv) = self.k, self.g
         return (sp.csr_matrix((kv, (kr, kc)), shape=(self.n, self.n)),
                 sp.csr_matrix((gv, (gr, gc)), shape=(self.m, self.n)), self.info)
@@ -204,6 +204,7 @@ def sparse_spectrum(parts: _Parts, symmetric: bool, vectors: bool = False) -> tu
     (Z^T K Z - s)^-1 acts as x = Z (Z^T K Z - s)^-1 Z^T b, the first block of the solve of the sparse KKT
     system [[K - s I, G^T], [G, 0]] [x; mu] = [b; 0], assembled from ``parts``' triplets and factorised once
     (:func:`_banded_inverse`, O(N) for a string; SuperLU for wide bands)."""
+    import scipy.sparse as sp
     import scipy.sparse.linalg as sla_s
     n, m = parts.n, parts.m
     dim = n - m

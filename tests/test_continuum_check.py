@@ -260,3 +260,29 @@ def test_the_dead_load_verdict_is_remembered_per_load_value():
     assert cc._dead_load_vector(Gravity(2.0)) is first and first(None) == (0.0, 2.0)
     assert cc._dead_load_vector(Gravity(3.0))(None) == (0.0, 3.0)
     assert cc._dead_load_vector(Gravity(1.0) - Pressure(0.3)) is None
+
+
+@pytest.mark.parametrize("n", [1, 2, 6, 10, 17])
+def test_gauss_legendre_rule_is_numpy_s_and_exact_to_degree_2n_minus_1(n):
+    """The check's own Gauss-Legendre rule (Golub-Welsch, eqopt/solvers/gauss.py) against numpy's leggauss (an
+    independent construction: Newton on the Legendre polynomial) to 1e-14 (round-off of an n x n eigen-
+    decomposition, ~n eps), and exact for the monomials x^k, k <= 2n - 1, on [0, 1] (integral 1 / (k + 1))."""
+    from eqopt.solvers.gauss import gauss_legendre
+    x, w = gauss_legendre(n)
+    X, W = np.polynomial.legendre.leggauss(n)
+    assert np.allclose(x, 0.5 * (X + 1.0), rtol=0, atol=1e-14) and np.allclose(w, 0.5 * W, rtol=0, atol=1e-14)
+    for k in range(2 * n):
+        assert abs(np.dot(w, x ** k) - 1.0 / (k + 1)) < 1e-14
+    # and not beyond: x^(2n) misses by the rule's error constant (n!)^4 / ((2n + 1) ((2n)!)^2) (the classical
+    # remainder on [-1, 1], 2^(2n+1) (n!)^4 / ((2n + 1) ((2n)!)^3) f^(2n), mapped to [0, 1]); checked where it
+    # is far above round-off
+    miss = 1.0 / (2 * n + 1) - np.dot(w, x ** (2 * n))
+    expected = math.factorial(n) ** 4 / ((2 * n + 1) * math.factorial(2 * n) ** 2)
+    if expected > 1e-10:
+        assert abs(miss / expected - 1.0) < 1e-4
+
+
+def test_gauss_legendre_refuses_a_bad_order():
+    from eqopt.solvers.gauss import gauss_legendre
+    with pytest.raises(ValueError, match="n must be a positive integer"):
+        gauss_legendre(0)

@@ -17,9 +17,10 @@ import pytest
 from eqopt import Gravity
 from eqopt.theory.roots import critical_length
 
-#: packages the closed-form continuum route must not load (the reference solver's and the spectra's)
-HEAVY = ("scipy.optimize", "scipy.integrate", "scipy.linalg", "scipy.sparse.linalg", "casadi", "cvxpy", "clarabel",
-         "matplotlib")
+#: packages the closed-form continuum route must not load (the reference solver's and the spectra's; scipy as a
+#: whole: the sparse matrices are built only by the discrete back-ends and the sparse stability path), nor
+#: numpy's lazily imported numpy.ma / numpy.polynomial (np.unique and leggauss pulled them in: ~2x a steady call)
+HEAVY = ("scipy", "casadi", "cvxpy", "clarabel", "matplotlib", "numpy.ma", "numpy.polynomial")
 
 #: a free catenary, MoorPy's U line (both ends above the seabed) and a line with its anchor on the seabed
 SCENES = {
@@ -31,10 +32,12 @@ SCENES = {
 
 @pytest.fixture(scope="module")
 def loaded():
-    """Per scene: the status of the first continuum solve of a fresh interpreter and the modules it loaded
-    (one interpreter for all scenes: each scene's solve adds what it needs; the union is what is checked)."""
+    """Per scene: the status of the first continuum solve of a fresh interpreter and the modules it loaded beyond
+    those of ``import eqopt`` (one interpreter for all scenes: each scene's solve adds what it needs; the union is what is checked)."""
     code = ("import json, sys\nimport eqopt\nfrom eqopt import Scene, Gravity, Ground\nout = {}\n"
-            + "".join(f"r = eqopt.solve({sc}, method='continuum')\nout[{name!r}] = [r.status.value, sorted(sys.modules)]\n"
+            "before = set(sys.modules)\n"     # what `import eqopt` loaded (numpy 1.x loads numpy.ma with numpy)
+            + "".join(f"r = eqopt.solve({sc}, method='continuum')\n"
+                      f"out[{name!r}] = [r.status.value, sorted(set(sys.modules) - before)]\n"
                       for name, sc in SCENES.items())
             + "print(json.dumps(out))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout

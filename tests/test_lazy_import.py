@@ -4,7 +4,9 @@ The back-ends are imported by :func:`eqopt.solvers.get_backend` when a scene fir
 :mod:`eqopt.plot` when a figure is drawn.  Importing any of them at ``import eqopt`` costs every user of the
 package (and every CLI start) their import time: measured on a quiet machine, casadi ~0.1 s, cvxpy ~0.5 s,
 matplotlib ~0.2 s, scipy.optimize (the theory's root finders, ~0.2 s, most of it scipy's docstring parsing)
-against ~0.2 s for the whole lazy ``import eqopt``.  The check is on ``sys.modules`` of a fresh interpreter,
+against ~0.2 s for the whole lazy ``import eqopt``.  scipy as a whole too: ``scipy.sparse`` alone (the constraint
+and stability matrices, imported where they are built) was 40 % of ``import eqopt``'s CPU time (measured by
+studies/bench_first_call.py: 320-480 ms -> 160-250 ms on a loaded machine).  The check is on ``sys.modules`` of a fresh interpreter,
 not a timing: it fails exactly when a module-level import chain reaches one of these packages.
 """
 
@@ -17,8 +19,8 @@ import sys
 import pytest
 
 #: top-level packages that must not be loaded by ``import eqopt`` (the solver back-ends, the plotting
-#: library, and the theory's scipy.optimize, which eqopt.theory and the verdicts load on first use)
-HEAVY = ("casadi", "cvxpy", "clarabel", "matplotlib", "scipy.optimize")
+#: library, and scipy: the theory's scipy.optimize and the sparse matrices load on first use)
+HEAVY = ("casadi", "cvxpy", "clarabel", "matplotlib", "scipy")
 
 
 @pytest.fixture(scope="module")

@@ -43,7 +43,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 
 from .. import tolerances as tol
 from .rows import LinkBlock, LinkRows, ObstacleBlock, PairBlock, PairRows, RowKind, UserBlock
@@ -249,6 +248,7 @@ class ConstraintSet:
 
 
 def _grad_matrix(N, rows, nA, vA, nB, vB, P: int = 0) -> sp.csr_matrix:
+    import scipy.sparse as sp      # on first use: `import eqopt` stays free of scipy (tests/test_lazy_import.py)
     rr, cc, vv = grad_entries(N, rows, nA, vA, nB, vB, P)
     return sp.csr_matrix((vv, (rr, cc)), shape=(len(rows), 2 * (N - 1 + P)))
 
@@ -268,6 +268,7 @@ def grad_entries(N, rows, nA, vA, nB, vB, P: int = 0) -> tuple[np.ndarray, np.nd
 
 
 def _hess_matrix(N, rows, lam, nA, nB, hess) -> sp.csr_matrix:
+    import scipy.sparse as sp
     rr, cc, vv = hess_entries(N, rows, lam, nA, nB, hess)
     return sp.csr_matrix((vv, (rr, cc)), shape=(2 * (N - 1), 2 * (N - 1)))
 

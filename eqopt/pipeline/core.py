@@ -212,7 +212,8 @@ def assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: st
     obstacles = scene.all_obstacles
     forces = np.asarray(raw.obstacle_forces, dtype=float).reshape(-1, 3)
     normals = np.zeros((forces.shape[0], 2))
-    for k in np.unique(forces[:, 1]).astype(int):     # every obstacle's normals at once
+    for k in sorted(set(forces[:, 1].astype(int).tolist())):   # every obstacle's normals at once (np.unique
+        # would import numpy.ma on a process's first solve: ~3x a steady continuum solve)
         on = forces[:, 1] == k
         normals[on] = obstacles[k].normal_at(nodes[forces[on, 0].astype(int)])
     obstacle_contacts = ObstacleContacts(forces[:, 0], forces[:, 1], forces[:, 2] * Tu, normals)

@@ -12,8 +12,7 @@ rad).  Nothing the engine computed besides that reported state is used.  Two rou
   and at the midpoint follow without a step.  For a uniform load (gravity alone) the position is exact
   too: the tangent p / |p|, p = T_i t_i + F (s - s_i), integrates in closed form (``_uniform_ends``,
   written without cancellation).  Otherwise (and with ``route="gauss"``) the position is the Gauss-Legendre
-  quadrature of the tangent over the link (all links at once; a non-uniform weight's inner integral of F
-  by Gauss too): two orders (GAUSS_ORDERS) compared, every link split into 2, 4, ... equal parts until
+  quadrature of the tangent over the link (all at once; a non-uniform weight's inner integral of F by Gauss): two orders (GAUSS_ORDERS) compared, every link split into 2, 4, ... equal parts until
   they agree to CHECK_REFINE_RTOL times the accepted mismatch, so that a slack or nearly vertical link (the
   integrand's complex singularity close to it) cannot pass under-resolved; links cut at the sample points
   of an array weight profile (g has kinks there).  On a grounded run (a string on a frictionless line) the
@@ -43,6 +42,7 @@ from ..loads.base import Load
 from ..result import Residuals
 from ..scene import Scene
 from ..theory.smooth import TURNING_MARGIN
+from .gauss import gauss_legendre
 
 __all__ = ["check_continuum", "CHECK_ROUTES"]
 
@@ -81,7 +81,7 @@ DEAD_LOAD_RTOL = 1e-12
 #: uniform load, "rk4" always RK4 (tests compare them)
 CHECK_ROUTES = ("auto", "gauss", "rk4")
 
-_GAUSS = tuple((0.5 * (x + 1.0), 0.5 * w) for x, w in (np.polynomial.legendre.leggauss(n) for n in GAUSS_ORDERS))
+_GAUSS = tuple(gauss_legendre(n) for n in GAUSS_ORDERS)
 
 
 def check_continuum(scene: Scene, nodes: np.ndarray, tension: np.ndarray, state: tuple | None, *,
