@@ -1,16 +1,22 @@
 """Where a jump lands: the state the structure reaches when a sweep loses its branch.
 
 At a fold or a branch point the followed state stops being a stable equilibrium; what the structure does
-next is dynamics, not whatever a solver converges to from the old state.  :func:`land` follows it: a short
-damped run of the paper's bead model (:func:`~.starts.relax`) from the lost state under the new load - the
-unstable mode grows, the damping takes the energy out - and Newton on the active set from the shape the beads
-reach (the contact pairs they hold).  The run uses the discovery's relaxation options
-(:data:`~.starts.RELAX_OPTIONS`: springs EA 150, a larger step) and its Newton probe: once the beads creep,
-Newton from their shape is tried every time unit, and a stable root within :data:`~.starts.PROBE_DISTANCE` of
-them ends the run (the rest would only polish it).  The landed state replaces the solver's answer when they differ (by more
-than :func:`~.distance.duplicate_distance`), and the :class:`Landing` says which state it is (regime,
-contacts, symmetry, stability) and why.  A landing that fails (the beads reach no shape Newton can finish)
-keeps the solver's answer and says so.
+next is dynamics, not whatever a solver converges to from the old state.  :func:`land` follows it from the
+lost state under the new load (where the lost branch still exists - past a branch point - from it moved along
+its unstable mode, to the side of lower energy, :func:`~.flow.choose_side`):
+
+* conservative scenes: the constrained gradient flow of the energy (:func:`~.flow.gradient_flow`: proximal
+  energy minimisations, contacts picked up as they occur) to a state the reduced Hessian calls stable; a flow
+  that comes within :data:`~.starts.PROBE_DISTANCE` of the solver's own (stable) answer ends there;
+* non-conservative loads (p, w), or a flow that reached no stable state: a short damped run of the paper's
+  bead model (:func:`~.starts.relax`; the discovery's relaxation options :data:`~.starts.RELAX_OPTIONS` and
+  its Newton probe: once the beads creep, Newton from their shape every time unit, a stable root within
+  :data:`~.starts.PROBE_DISTANCE` ends the run), and Newton on the active set from the shape the beads reach.
+
+The landed state replaces the solver's answer when they differ (by more than
+:func:`~.distance.duplicate_distance`), and the :class:`Landing` says which state it is (regime, contacts,
+symmetry, stability), how it was found and why.  A landing that fails (no shape Newton can finish) keeps the
+solver's answer and says so.
 """
 
 from __future__ import annotations
@@ -21,6 +27,7 @@ from ..options import SolveOptions
 from ..result import Equilibrium
 from ..scene import Scene
 from ..stability import assess_stability
+from .flow import applies as flow_applies, choose_side, gradient_flow
 from .distance import duplicate_distance, mirror_nodes, scene_is_mirror_symmetric, state_distance
 from .result import FoundState
 from .starts import PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, RELAX_TIME, probe_newton, relax, soft_mode_shapes, \
@@ -34,6 +41,8 @@ CONTINUED_DISTANCE = 0.08
 #: bead steps of a landing run at most (the discovery's cap, RELAX_STEPS: RELAX_OPTIONS reach t = 25 in
 #: ~25 000 steps at N = 100; a run with beads pressed into each other shrinks its step and is cut here)
 LANDING_STEPS = 60_000
+#: the ways :func:`land` finds where a jump goes
+LANDING_METHODS = ("auto", "flow", "beads")
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,11 +61,14 @@ class Landing:
     bead_time: float
     #: the followed branch goes on, stable, at this value: no jump (the solver's step had left it, or not)
     continued: bool = False
+    #: how the landing was found: "flow" (the constrained gradient flow, :mod:`.flow`), "beads" (the bead run)
+    #: or "" (no run: the branch continued)
+    how: str = ""
 
     def as_dict(self) -> dict:
         return {"value": self.value, "direction": self.direction, "changed": self.changed,
                 "solver_distance": self.solver_distance, "state": self.description, "why": self.why,
-                "bead_time": self.bead_time, "continued": self.continued}
+                "bead_time": self.bead_time, "continued": self.continued, "how": self.how}
 
 
 def describe(result: Equilibrium) -> str:
@@ -73,10 +85,17 @@ def describe(result: Equilibrium) -> str:
 
 
 def land(scene: Scene, lost: Equilibrium, solver_state: Equilibrium, *, value: float, direction: str = "",
-         options: SolveOptions | None = None, max_time: float = RELAX_TIME) -> Landing:
+         options: SolveOptions | None = None, max_time: float = RELAX_TIME, method: str = "auto") -> Landing:
     """The state a jump at ``scene`` lands on, from the last state ``lost`` of the branch the sweep followed
-    (at the previous parameter value) and the solver's answer ``solver_state`` (see the module docstring)."""
+    (at the previous parameter value) and the solver's answer ``solver_state`` (see the module docstring).
+    ``method``: "flow" (the constrained gradient flow, conservative scenes), "beads" (the damped bead run), or
+    "auto" (the flow where the scene is conservative, else the beads)."""
     from ..solve import solve
+    if method not in LANDING_METHODS:
+        raise ValueError(f"method must be one of {', '.join(LANDING_METHODS)}, got {method!r}")
+    why_not = flow_applies(scene)
+    if method == "flow" and why_not:
+        raise ValueError(f"method='flow' needs a conservative scene: {why_not}")
     options = SolveOptions(stability=False, descend=False, verify=False, restart=False) if options is None \
         else options.replace(restart=False, descend=False, verify=False)
     # the lost branch under the new load: where it still exists (past a branch point) it is unstable, and the
@@ -95,9 +114,20 @@ def land(scene: Scene, lost: Equilibrium, solver_state: Equilibrium, *, value: f
                            0.0, continued=True)
         shapes = soft_mode_shapes(replace(cont, stability=stab), modes=1, negative_only=True)
         if shapes:
-            start_nodes = shapes[0][1]
-            origin = f"the continued branch ({stab.verdict}) moved along its unstable mode ({shapes[0][0]})"
+            start_nodes = choose_side(scene, cont.nodes, [s for _w, s in shapes[:2]])
+            word = next(w for w, s in shapes if s is start_nodes)
+            origin = f"the continued branch ({stab.verdict}) moved along its unstable mode ({word})"
     eq_options = options.replace(method="equations")
+    if method != "beads" and why_not is None:   # conservative: the energy's gradient flow (the beads stay for p, w)
+        known = solver_state if solver_state.success else None
+        if known is not None and (known.stability or assess_stability(known)).verdict != "stable":
+            known = None
+        fl = gradient_flow(scene, start_nodes, options=options, known=known)
+        if fl.state is not None:
+            return _landed(value, direction, fl.state, solver_state, scene,
+                           f"a constrained gradient flow ({fl.steps} proximal steps, t = {fl.time:.3g}, "
+                           f"{fl.stopped}) from {origin}", 0.0, "flow")
+        origin += f" (the gradient flow {fl.stopped}; beads instead)"
     bead = relax(scene, start_nodes, max_time=max_time, options=RELAX_OPTIONS, max_steps=LANDING_STEPS,
                  probe=lambda X, T: _stable_root(scene, X, T, eq_options))
     ended = "stopped at a stable root" if bead.found is not None else "settled" if bead.settled else "not settled"
@@ -111,7 +141,13 @@ def land(scene: Scene, lost: Equilibrium, solver_state: Equilibrium, *, value: f
     if not res.success:
         return Landing(value, direction, solver_state, False, 0.0, describe(solver_state),
                        f"{how} reached no equilibrium Newton could finish ({res.status.value}); kept the solver's "
-                       "continuation from the old state", bead.time)
+                       "continuation from the old state", bead.time, how="beads")
+    return _landed(value, direction, res, solver_state, scene, how, bead.time, "beads")
+
+
+def _landed(value: float, direction: str, res: Equilibrium, solver_state: Equilibrium, scene: Scene, how: str,
+            bead_time: float, method: str) -> Landing:
+    """The :class:`Landing` on ``res`` (found ``how``), compared with the solver's answer."""
     if res.stability is None:
         res = replace(res, stability=assess_stability(res))
     dist = state_distance(scene, res.nodes, solver_state.nodes) if solver_state.success else float("inf")
@@ -122,7 +158,8 @@ def land(scene: Scene, lost: Equilibrium, solver_state: Equilibrium, *, value: f
                f"{dist:.3g} x0 away")
     else:
         why = f"{how} lands on the state the solver continued to (within {dist:.2g} x0)"
-    return Landing(value, direction, res if changed else solver_state, changed, dist, describe(res), why, bead.time)
+    return Landing(value, direction, res if changed else solver_state, changed, dist, describe(res), why, bead_time,
+                   how=method)
 
 
 def _stable_root(scene: Scene, nodes, tension, options: SolveOptions) -> Equilibrium | None:

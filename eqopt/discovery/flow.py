@@ -1,0 +1,220 @@
+"""A constrained gradient flow from a lost state to the stable state it falls into (conservative scenes).
+
+The flow is a sequence of proximal energy minimisations (:func:`eqopt.solvers.proximal.proximal_step`: the
+implicit Euler step of the energy's gradient flow on the constraint manifold, the links inextensible, the
+self-contact pairs near the shape constrained, obstacles as in the NLP).  From a saddle pushed along its
+unstable mode it follows the steepest-descent path out of it - the path the paper's damped beads take when the
+damping dominates - and ends where the path ends, at a local minimum of the energy.  The step ``tau`` adapts to
+the motion: it grows while a step moves the nodes less than :data:`TARGET_MOVE` link lengths (a saddle's slow
+escape, the final creep into a minimum) and is halved when a step moves them more than :data:`MAX_MOVE` (the
+path is then followed, not jumped along: a single large step is the plain minimisation, which from the pushed
+arch went to the double strand, not to the curl the beads reach).  Contacts are picked up as they occur:
+before each step the pairs within :data:`PAIR_REACH_LINKS` link lengths are constrained, and a step that crosses
+the string or brings an unconstrained pair into contact is redone with those pairs.
+
+The flow ends when ``tau`` reaches :data:`TAU_END` and a step moves less than :data:`SETTLE_MOVE`: Newton on the
+active set (the equations back-end) then polishes the shape and the reduced Hessian decides.  If the state is not
+stable (the path ended on another saddle: an exactly symmetric path, a weakly active constraint) the flow goes on
+from it moved along its unstable mode, at most :data:`MAX_PUSHES` times.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..options import SolveOptions
+from ..result import Equilibrium, Status
+from ..scene import Scene
+from ..solvers.base import DiscreteProblem
+from ..solvers.contact import contact_violations, pairs_to_add
+from ..solvers.proximal import proximal_step
+from ..stability import assess_stability
+from ..warm import WarmState
+from .distance import state_distance
+from .starts import PROBE_DISTANCE, contact_pairs_of
+
+__all__ = ["gradient_flow", "Flowed", "applies"]
+
+#: the move per step the step control aims at, in link lengths: the next tau is tau * TARGET_MOVE / move,
+#: at most GROWTH and at least 1 / GROWTH times tau (the path's resolution: the curl at N = 100 forms over ~50
+#: link lengths of node travel, ~25 steps)
+TARGET_MOVE = 2.0
+#: ... a step moving more than this is redone with tau halved (a step that long is no longer the flow's path: past
+#: tau ~ 1 / |negative eigenvalue| the proximal problem is not convex and its minimiser jumps)
+MAX_MOVE = 6.0
+GROWTH = 3.0
+#: after a step redone at tau_r the step stays below this fraction of tau_r, the cap growing by CAP_RELAX per
+#: accepted step (near a fold's ghost the step that jumps is a fixed size: growing straight back to it had cost a
+#: failed 30-iteration solve every other step)
+CAP_FRACTION = 0.5
+CAP_RELAX = 1.25
+#: the first tau (scaled time: a nodal load moves a node by ~tau x0 per step); small, the move control grows it
+TAU_START = 1e-2
+#: the flow has settled when a step's move, as a force (move / tau), is below this fraction of a nodal load and
+#: the move itself below SETTLE_MOVE link lengths: Newton on the active set finishes from there (its basin is
+#: ~0.1 link lengths wide), and the reduced Hessian says whether the end is a minimum (a saddle's slow escape
+#: is faster than this: a pushed saddle of eigenvalue -1e-3 moves at ~2e-3 nodal loads)
+SETTLE_FORCE = 1e-4
+SETTLE_MOVE = 0.05
+#: a flow stops after this many proximal steps, settled or not (measured: 30 - 60 at N = 100)
+MAX_STEPS = 200
+#: tau below this after halvings: the step cannot be made (IPOPT fails from the shape whatever the step)
+TAU_MIN = 1e-8
+#: node pairs closer than this many link lengths are constrained before a step (MAX_MOVE of both nodes could
+#: close a wider gap; the redone step catches those)
+PAIR_REACH_LINKS = 2.0
+#: ... and when one is missing, every pair within this many link lengths is added (a neighbour list with a skin:
+#: each new pair set is a new compiled structure, ~50 ms at N = 100; a strand rolling along another had added a
+#: few pairs, and recompiled, every step)
+PAIR_SKIN_LINKS = 4.0
+#: pushes along an unstable mode when the flow ends on an unstable state
+MAX_PUSHES = 2
+#: IPOPT iterations per proximal step (a step from the previous one with its multipliers takes 1 - 15; one
+#: that needs more is redone with tau halved: at N = 100 a jumping step ran to 200 iterations, 1 - 3 s)
+STEP_MAX_ITER = 30
+
+
+@dataclass(frozen=True, eq=False)
+class Flowed:
+    """The end of a flow: ``state`` the polished stable equilibrium (None when the flow did not reach one),
+    the last shape (physical units), the steps, the flow time (scaled), the pushes along unstable modes, why it
+    stopped."""
+
+    state: Equilibrium | None
+    nodes: np.ndarray
+    steps: int
+    time: float
+    pushes: int
+    stopped: str
+
+
+def applies(scene: Scene) -> str | None:
+    """None when the flow applies to ``scene`` (a conservative load: an energy), else why not."""
+    from ..solvers.nlp import NLPBackend
+    return NLPBackend().applicable(DiscreteProblem.from_scene(scene))
+
+
+def _pairs(problem: DiscreteProblem, scene: Scene, x: np.ndarray, reach: float = PAIR_SKIN_LINKS) -> set:
+    if not scene.self_contact:
+        return set()
+    P = contact_pairs_of(scene, x * problem.length_unit, reach=reach)
+    return {(int(min(i, j)), int(max(i, j))) for i, j in P}
+
+
+def _polish(scene: Scene, problem: DiscreteProblem, x: np.ndarray, tension: np.ndarray, pairs,
+            options: SolveOptions) -> Equilibrium:
+    """Newton on the active set (the equations back-end) from the flow's last shape, its tensions and pairs."""
+    from ..pipeline.certificate import start_state
+    from ..solve import solve
+    start = start_state(scene, x * problem.length_unit, np.maximum(tension, 0.0) * problem.tension_unit,
+                        "the gradient flow's end")
+    arr = np.array(sorted(pairs), dtype=int).reshape(-1, 2)
+    start = replace(start, warm=WarmState(method="equations", contact_pairs=arr))
+    res = solve(scene, options=options.replace(method="equations"), warm_start=start)
+    if not res.success:   # the NLP from the same shape (its own active-set loop)
+        res = solve(scene, options=options.replace(method="nlp"), warm_start=replace(start, warm=None))
+    return res
+
+
+def _push(res: Equilibrium, stab) -> np.ndarray | None:
+    """``res`` moved along its unstable mode, to the side of lower energy (a tie, the mirror-symmetric case:
+    the side whose left half moves up - a convention, the two are mirror images)."""
+    from .starts import soft_mode_shapes
+    shapes = soft_mode_shapes(replace(res, stability=stab), modes=1, negative_only=True)
+    if not shapes:
+        return None
+    return choose_side(res.scene, res.nodes, [s for _w, s in shapes[:2]])
+
+
+def choose_side(scene: Scene, centre: np.ndarray, shapes: list) -> np.ndarray:
+    """Of the two shapes ``centre`` +- a mode, the one of lower energy; when the energies agree to the
+    round-off of the energy's sum (a mirror-symmetric saddle: a pitchfork, both ways down are mirror images),
+    the one whose left half moves up (a fixed convention, not round-off)."""
+    if len(shapes) == 1:
+        return shapes[0]
+    problem = DiscreteProblem.from_scene(scene)
+    e = [float(problem.model.energy(np.asarray(s) / problem.length_unit)) for s in shapes]
+    scale = max(abs(e[0]), abs(e[1]), 1e-300)
+    if abs(e[0] - e[1]) > ENERGY_TIE_RTOL * scale:
+        return shapes[int(np.argmin(e))]
+    half = scene.segments // 2
+    up = [float(np.sum((np.asarray(s) - centre)[1:half, 1])) for s in shapes]
+    return shapes[int(np.argmax(up))]
+
+
+#: two energies within this relative difference are equal (the energy is a sum of N terms of O(1): round-off
+#: ~1e-15 N; a saddle pushed by 1.5 link lengths differs between its sides by the cubic term, ~1e-6 and more
+#: when the saddle is not symmetric)
+ENERGY_TIE_RTOL = 1e-10
+
+
+def gradient_flow(scene: Scene, nodes: np.ndarray, *, options: SolveOptions | None = None,
+                  max_steps: int = MAX_STEPS, known: Equilibrium | None = None) -> Flowed:
+    """The gradient flow from ``nodes`` (physical units) to the stable state it ends on (module docstring).
+    ``known``: a stable state of ``scene`` (the solver's answer at a sweep's jump); a flow that comes within
+    :data:`~.starts.PROBE_DISTANCE` of it ends there (the rest of the flow would only creep into it)."""
+    why = applies(scene)
+    if why:
+        raise ValueError(f"the gradient flow needs a conservative scene: {why}")
+    base = SolveOptions(stability=False, descend=False, verify=False, restart=False) if options is None else \
+        options.replace(restart=False, descend=False, verify=False, stability=False)
+    step_opts = base.replace(max_iter=STEP_MAX_ITER)
+    problem = DiscreteProblem.from_scene(scene)
+    l = problem.l
+    x = np.asarray(nodes, dtype=float) / problem.length_unit
+    pairs = _pairs(problem, scene, x)
+    tau, t, lam, tension = TAU_START, 0.0, None, np.zeros(problem.N)
+    steps, pushes, stopped = 0, 0, f"stopped after {max_steps} steps, not settled"
+    res, cap = None, np.inf
+    while steps < max_steps:
+        steps += 1
+        st = proximal_step(problem, x, tau, pairs, step_opts, lam)
+        if st.status not in (Status.SOLVED, Status.INACCURATE):
+            cap = CAP_FRACTION * tau
+            tau *= 0.5
+            lam = None
+            if tau < TAU_MIN:
+                stopped = f"a proximal step failed at every step size ({st.native})"
+                break
+            continue
+        cross, close = contact_violations(problem, st.nodes, pairs)
+        if cross.shape[0] or close:   # contact picked up: the same step with the pairs it needs
+            pairs = pairs | pairs_to_add(problem, st.nodes, cross) | close
+            lam = None
+            if cross.shape[0]:
+                tau *= 0.5
+            continue
+        move = float(np.max(np.hypot(*(st.nodes - x).T))) / l
+        if move > MAX_MOVE and tau > TAU_MIN:
+            cap = CAP_FRACTION * tau
+            tau *= 0.5
+            continue
+        x, lam, tension, t = st.nodes, st.lam_g, st.tension, t + tau
+        if known is not None and state_distance(scene, x * problem.length_unit, known.nodes) < PROBE_DISTANCE:
+            res, stopped = replace(known, stability=known.stability or assess_stability(known)), f"reached the known stable state (within {PROBE_DISTANCE:g} x0)"
+            break
+        if move < SETTLE_MOVE and move * l / tau < SETTLE_FORCE:
+            res = _polish(scene, problem, x, tension, pairs, base)
+            if not res.success:
+                stopped = f"settled, but Newton from the flow's end failed ({res.status.value})"
+                break
+            stab = assess_stability(res)
+            res = replace(res, stability=stab)
+            if stab.verdict == "stable":
+                stopped = "settled on a stable state"
+                break
+            moved = _push(res, stab) if pushes < MAX_PUSHES else None
+            if moved is None:
+                stopped = f"settled on a {stab.verdict} state"
+                break
+            pushes += 1
+            x, lam, tau, cap = moved / problem.length_unit, None, TAU_START, np.inf
+            res = None
+        tau = min(tau * min(max(TARGET_MOVE / max(move, 1e-300), 1.0 / GROWTH), GROWTH), cap)
+        cap *= CAP_RELAX
+        if _pairs(problem, scene, x, PAIR_REACH_LINKS) - pairs:
+            pairs, lam = pairs | _pairs(problem, scene, x), None
+    stable = res is not None and res.success and res.stability is not None and res.stability.verdict == "stable"
+    return Flowed(res if stable else None, x * problem.length_unit, steps, t, pushes, stopped)

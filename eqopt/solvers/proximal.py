@@ -1,0 +1,123 @@
+"""One step of a constrained gradient flow: a proximal energy minimisation with IPOPT.
+
+For a conservative scene the step from ``x_k`` with step ``tau`` is (scaled units of
+:class:`~eqopt.solvers.base.DiscreteProblem`, the NLP back-end's objective and rows, :mod:`.nlp`)::
+
+    minimise    E(r) / l  +  |x - x_k|^2 / (2 tau)        x: the interior node coordinates
+    subject to  the NLP's rows (links, the given self-contact pairs, obstacles, user rows)
+
+the implicit Euler step of ``dx/dt = -grad (E / l)`` on the constraint manifold (Moreau-Yosida / minimising
+movements).  With equal nodal masses ``rho l`` this is the overdamped bead motion in the mass metric (time
+rescaled); for small ``tau`` the step follows the steepest-descent path of the energy out of a saddle, for
+large ``tau`` it is the plain energy minimisation.  The compiled structure is the NLP back-end's (its
+:func:`~.nlp._build`) plus two parameter blocks (``x_k``, ``1 / tau``), cached per structure like the NLP's,
+so a flow with a fixed pair set compiles once.  The driver (which ``tau``, which pairs, when to stop) is
+:mod:`eqopt.discovery.flow`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..constraints.rows import UserBlock
+from ..evidence import Evidence
+from ..result import Status
+from .base import DiscreteProblem, SolveOptions
+from .ipopt import ipopt_status
+from .nlp import NLPBackend, WARM_OPTIONS, _build, _ipopt_options, _normalise_pairs
+
+__all__ = ["ProximalStep", "proximal_step", "PROXIMAL_CACHE_SIZE"]
+
+#: compiled proximal structures kept (a flow uses one per pair set; a sweep's landings a handful)
+PROXIMAL_CACHE_SIZE = 16
+
+_CACHE: OrderedDict = OrderedDict()
+_BACKEND = NLPBackend()   # its parameter vector, start point and unpacking (no solves, no cache of its own used)
+
+
+@dataclass(frozen=True)
+class ProximalStep:
+    """The minimiser of one proximal step: nodes (scaled), the IPOPT multipliers (the NLP's order), the link
+    tensions and contact forces (scaled, :meth:`NLPBackend._unpack`'s reading), IPOPT's status and iterations."""
+
+    nodes: np.ndarray
+    lam_g: np.ndarray
+    tension: np.ndarray
+    contacts: np.ndarray
+    status: Status
+    native: str
+    iterations: int
+    seconds: float
+
+
+def _compiled(problem: DiscreteProblem, pairs: tuple, options: SolveOptions):
+    """(the NLP's compiled structure, the proximal IPOPT instance) for ``problem``'s structure and ``pairs``."""
+    import casadi as ca
+    blocks = [UserBlock(r, problem.N, len(problem.points)) for r in problem.rows]
+    rows = tuple((type(b.rows), tuple(b.a.tolist()), tuple(b.b.tolist())) for b in blocks)
+    kinds = tuple(ob.kind for ob in problem.obstacles)
+    points = tuple(type(p) for p in problem.points)
+    key = (problem.model.structure_key(), pairs, kinds, rows, problem.ea is not None, points,
+           float(options.tol), int(options.max_iter))
+    hit = _CACHE.get(key)
+    if hit is not None:
+        _CACHE.move_to_end(key)
+        return hit
+    comp = _build(problem.model, pairs, kinds, rows, problem.ea is not None, points)
+    nlp = comp.nlp
+    n_x = 2 * comp.n_inner
+    xk = ca.SX.sym("xk", n_x)
+    itau = ca.SX.sym("itau")
+    X = nlp["x"][:n_x]
+    prox = {"x": nlp["x"], "p": ca.vertcat(nlp["p"], xk, itau), "g": nlp["g"],
+            "f": nlp["f"] + 0.5 * itau * ca.sumsqr(X - xk)}
+    opts = _ipopt_options(options)
+    opts.update({f"ipopt.{k}": v for k, v in WARM_OPTIONS.items()})
+    solver = ca.nlpsol("eqopt_proximal", "ipopt", prox, opts)
+    _CACHE[key] = (comp, solver)
+    while len(_CACHE) > PROXIMAL_CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return comp, solver
+
+
+def proximal_step(problem: DiscreteProblem, nodes: np.ndarray, tau: float, pairs, options: SolveOptions,
+                  lam_g: np.ndarray | None = None) -> ProximalStep:
+    """The proximal step from ``nodes`` ((N+1, 2), scaled) with step ``tau`` (scaled time, see the module
+    docstring), the self-contact ``pairs`` constrained; ``lam_g`` the previous step's multipliers (same pairs)
+    as the dual start.  Conservative scenes only (:meth:`NLPBackend.applicable`)."""
+    why = _BACKEND.applicable(problem)
+    if why:
+        raise ValueError(f"a proximal energy step needs an energy: {why}")
+    if not tau > 0.0:
+        raise ValueError(f"tau must be positive, got {tau!r}")
+    pairs = _normalise_pairs(sorted(pairs) if isinstance(pairs, (set, frozenset)) else pairs)
+    t0 = time.perf_counter()
+    comp, solver = _compiled(problem, pairs, options)
+    nodes = np.asarray(nodes, dtype=float)
+    x0 = _BACKEND._x0(problem, nodes)
+    p = np.concatenate([_BACKEND._params(problem), nodes[1:-1].ravel(), [1.0 / tau]])
+    n_g = comp.n_links + comp.n_pairs + comp.n_inner * len(comp.obstacle_kinds) + comp.n_rows
+    lbg = np.concatenate([np.full(comp.n_links, -np.inf), np.zeros(n_g - comp.n_links)])
+    ubg = np.concatenate([np.zeros(comp.n_links), np.full(n_g - comp.n_links, np.inf)])
+    if comp.n_rows:   # bilateral user rows (g = 0) have an upper bound too (as in NLPBackend.solve)
+        ubg[n_g - comp.n_rows:] = np.concatenate([np.where(r.bilateral, 0.0, np.inf) * np.ones(len(UserBlock(
+            r, problem.N, len(problem.points)).a)) for r in problem.rows])
+    args = {"x0": x0, "p": p, "lbg": lbg, "ubg": ubg, "lam_x0": np.zeros_like(x0),
+            "lam_g0": lam_g if lam_g is not None and np.size(lam_g) == n_g else np.zeros(n_g)}
+    if comp.elastic:
+        args["lbx"] = np.concatenate([np.full(2 * (comp.n_inner + comp.n_points), -np.inf), np.zeros(comp.n_links)])
+    try:
+        out = solver(**args)
+        st = solver.stats()
+        native, iters = str(st.get("return_status", "unknown")), int(st.get("iter_count", 0))
+    except RuntimeError as exc:   # CasADi raises on evaluation errors (NaN in a function)
+        return ProximalStep(nodes, np.zeros(n_g), np.zeros(problem.N), np.zeros((0, 3)), Status.NUMERICAL_ERROR,
+                            f"CasADi/IPOPT raised: {exc}", 0, time.perf_counter() - t0)
+    raw = _BACKEND._unpack(problem, comp, pairs, out, native, iters, 0.0, 0.0, Evidence())
+    return ProximalStep(raw.nodes, np.asarray(out["lam_g"], dtype=float).ravel(), raw.tension, raw.contacts,
+                        ipopt_status(native), native, iters, time.perf_counter() - t0)
+
