@@ -12,8 +12,8 @@ arch went to the double strand, not to the curl the beads reach).  Contacts are 
 before each step the pairs within :data:`PAIR_REACH_LINKS` link lengths are constrained, and a step that crosses
 the string or brings an unconstrained pair into contact is redone with those pairs.
 
-The flow ends when ``tau`` reaches :data:`TAU_END` and a step moves less than :data:`SETTLE_MOVE`: Newton on the
-active set (the equations back-end) then polishes the shape and the reduced Hessian decides.  If the state is not
+The flow ends when a step moves less than :data:`SETTLE_MOVE` link lengths and its force (move / tau) is below
+:data:`SETTLE_FORCE` nodal loads: Newton on the active set (the equations back-end) then polishes the shape and the reduced Hessian decides.  If the state is not
 stable (the path ended on another saddle: an exactly symmetric path, a weakly active constraint) the flow goes on
 from it moved along its unstable mode, at most :data:`MAX_PUSHES` times.
 """
@@ -32,8 +32,8 @@ from ..solvers.contact import contact_violations, pairs_to_add
 from ..solvers.proximal import proximal_step
 from ..stability import assess_stability
 from ..warm import WarmState
-from .distance import state_distance
-from .starts import PROBE_DISTANCE, contact_pairs_of
+from .distance import duplicate_distance, state_distance
+from .starts import PROBE_DISTANCE, contact_pairs_of, probe_newton
 
 __all__ = ["gradient_flow", "Flowed", "applies"]
 
@@ -105,16 +105,28 @@ def _pairs(problem: DiscreteProblem, scene: Scene, x: np.ndarray, reach: float =
 
 def _polish(scene: Scene, problem: DiscreteProblem, x: np.ndarray, tension: np.ndarray, pairs,
             options: SolveOptions) -> Equilibrium:
-    """Newton on the active set (the equations back-end) from the flow's last shape, its tensions and pairs."""
+    """Newton on the active set from the flow's last shape: the bead landing's probe (:func:`~.starts.probe_newton`:
+    the pairs within 1.1 link lengths, those of negative force released), then the equations back-end from its
+    root with its pairs; where the probe fails, the equations back-end from the shape with the flow's pairs, then
+    the NLP.  (The flow's own pair set, every pair within the skin, had left a pair at contact distance with zero
+    force free, and the reduced Hessian then called the double strand of the main job at h/g = 0.76 unstable.)"""
     from ..pipeline.certificate import start_state
     from ..solve import solve
-    start = start_state(scene, x * problem.length_unit, np.maximum(tension, 0.0) * problem.tension_unit,
-                        "the gradient flow's end")
+    nodes, T = x * problem.length_unit, np.maximum(tension, 0.0) * problem.tension_unit
+    eq = options.replace(method="equations")
+    got = probe_newton(scene, nodes, T)
+    if got is not None:
+        d, found = got
+        start = replace(start_state(scene, d.nodes, d.tension, "the gradient flow's end, Newton-finished"),
+                        warm=WarmState(method="equations", contact_pairs=found))
+        res = solve(scene, options=eq, warm_start=start)
+        if res.success:
+            return res
+    start = start_state(scene, nodes, T, "the gradient flow's end")
     arr = np.array(sorted(pairs), dtype=int).reshape(-1, 2)
-    start = replace(start, warm=WarmState(method="equations", contact_pairs=arr))
-    res = solve(scene, options=options.replace(method="equations"), warm_start=start)
+    res = solve(scene, options=eq, warm_start=replace(start, warm=WarmState(method="equations", contact_pairs=arr)))
     if not res.success:   # the NLP from the same shape (its own active-set loop)
-        res = solve(scene, options=options.replace(method="nlp"), warm_start=replace(start, warm=None))
+        res = solve(scene, options=options.replace(method="nlp"), warm_start=start)
     return res
 
 
@@ -154,7 +166,8 @@ def gradient_flow(scene: Scene, nodes: np.ndarray, *, options: SolveOptions | No
                   max_steps: int = MAX_STEPS, known: Equilibrium | None = None) -> Flowed:
     """The gradient flow from ``nodes`` (physical units) to the stable state it ends on (module docstring).
     ``known``: a stable state of ``scene`` (the solver's answer at a sweep's jump); a flow that comes within
-    :data:`~.starts.PROBE_DISTANCE` of it ends there (the rest of the flow would only creep into it)."""
+    :data:`~.starts.PROBE_DISTANCE` of it, and from whose shape Newton ends on it, ends there (the rest of the
+    flow would only creep into it)."""
     why = applies(scene)
     if why:
         raise ValueError(f"the gradient flow needs a conservative scene: {why}")
@@ -193,8 +206,14 @@ def gradient_flow(scene: Scene, nodes: np.ndarray, *, options: SolveOptions | No
             continue
         x, lam, tension, t = st.nodes, st.lam_g, st.tension, t + tau
         if known is not None and state_distance(scene, x * problem.length_unit, known.nodes) < PROBE_DISTANCE:
-            res, stopped = replace(known, stability=known.stability or assess_stability(known)), f"reached the known stable state (within {PROBE_DISTANCE:g} x0)"
-            break
+            # near the known state: Newton from the flow's shape decides whether it is where the flow goes
+            # (distinct double strands lie 0.013 x0 apart on the main job, inside PROBE_DISTANCE)
+            probe = _polish(scene, problem, x, tension, pairs, base)
+            if probe.success and state_distance(scene, probe.nodes, known.nodes) <= duplicate_distance(scene):
+                res = replace(known, stability=known.stability or assess_stability(known))
+                stopped = f"reached the known stable state (Newton from within {PROBE_DISTANCE:g} x0 ends on it)"
+                break
+            known = None   # Newton went elsewhere: the flow goes on to its own end
         if move < SETTLE_MOVE and move * l / tau < SETTLE_FORCE:
             res = _polish(scene, problem, x, tension, pairs, base)
             if not res.success:
