@@ -98,8 +98,8 @@ def register(subparsers) -> None:
     p.add_argument("scene", nargs="?", default=None, help="scene TOML file or built-in name (default: tent)")
     add_range_arguments(p)
     p.add_argument("--land", action="store_true",
-                   help="at a jump continue on the state the structure reaches (a damped bead run from the lost "
-                        "state; eqopt.discovery.landing), not the solver's; slower")
+                   help="at a jump continue on the state the structure reaches (the energy's gradient flow, or a "
+                        "damped bead run, from the lost state; eqopt.discovery.landing), not the solver's; slower")
     p.set_defaults(func=run)
 
 

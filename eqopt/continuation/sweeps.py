@@ -315,10 +315,10 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
         default): its regime, kinks and existence claim.  The continuation itself steps from the discrete
         states (the verdict never changes the branch followed); ``False`` keeps the N-link labels.
     land : at a jump, continue on the state the structure reaches (:func:`eqopt.discovery.landing.land`: the lost
-        state moved along its unstable mode, a short damped bead run, Newton), not on the solver's; the landed
-        contact state is then followed (its pairs and forces carried into the NLP's warm start).  Each jump
-        costs a bead run (about 2 s at N = 100): on the main job four of them (docs/discovery.md), so it is off
-        by default.
+        state moved along its unstable mode, the energy's gradient flow on a conservative scene or a short damped
+        bead run, Newton), not on the solver's; the landed contact state is then followed (its pairs and forces
+        carried into the NLP's warm start).  Off by default: on the main job the sweep with it costs ~2.5x the
+        CPU of the one without (docs/landing.md).
     """
     if not isinstance(scene, Scene):
         raise ValueError(f"scene must be an eqopt.Scene, got {type(scene).__name__}")

@@ -233,6 +233,17 @@ def _build(model, pairs: tuple, kinds: tuple, rows: tuple = (), elastic: bool = 
                      n_points=len(points), elastic=elastic)
 
 
+def constraint_bounds(problem: DiscreteProblem, comp: _Compiled) -> tuple[np.ndarray, np.ndarray]:
+    """(lbg, ubg) of a compiled structure's rows: links <= 0, the rest >= 0, bilateral user rows = 0."""
+    n_g = comp.n_links + comp.n_pairs + comp.n_inner * len(comp.obstacle_kinds) + comp.n_rows
+    lbg = np.concatenate([np.full(comp.n_links, -np.inf), np.zeros(n_g - comp.n_links)])
+    ubg = np.concatenate([np.zeros(comp.n_links), np.full(n_g - comp.n_links, np.inf)])
+    if comp.n_rows:   # bilateral user rows (g = 0) have an upper bound too
+        ubg[n_g - comp.n_rows:] = np.concatenate([np.where(r.bilateral, 0.0, np.inf) * np.ones(len(UserBlock(
+            r, problem.N, len(problem.points)).a)) for r in problem.rows])
+    return lbg, ubg
+
+
 def _normalise_pairs(contact_pairs) -> tuple:
     if contact_pairs is None:
         return ()
@@ -387,12 +398,7 @@ class NLPBackend:
         comp.solver("warm" if lam0 is not None else "cold", options)  # build the IPOPT instance outside the timing
         setup = time.perf_counter() - t0
         p = self._params(problem)
-        n_g = comp.n_links + comp.n_pairs + comp.n_inner * len(comp.obstacle_kinds) + comp.n_rows
-        lbg = np.concatenate([np.full(comp.n_links, -np.inf), np.zeros(n_g - comp.n_links)])
-        ubg = np.concatenate([np.zeros(comp.n_links), np.full(n_g - comp.n_links, np.inf)])
-        if comp.n_rows:   # bilateral user rows (g = 0) have an upper bound too
-            ubg[n_g - comp.n_rows:] = np.concatenate([np.where(r.bilateral, 0.0, np.inf) * np.ones(len(UserBlock(
-                r, problem.N, len(problem.points)).a)) for r in problem.rows])
+        lbg, ubg = constraint_bounds(problem, comp)
         evidence = Evidence()
         t1 = time.perf_counter()
         out, native, iters = self._run(comp, options, "warm" if lam0 is not None else "cold", x0, lam0, p, lbg,

@@ -28,7 +28,7 @@ from ..evidence import Evidence
 from ..result import Status
 from .base import DiscreteProblem, SolveOptions
 from .ipopt import ipopt_status
-from .nlp import NLPBackend, WARM_OPTIONS, _build, _ipopt_options, _normalise_pairs
+from .nlp import NLPBackend, WARM_OPTIONS, _build, _ipopt_options, _normalise_pairs, constraint_bounds
 
 __all__ = ["ProximalStep", "proximal_step", "PROXIMAL_CACHE_SIZE"]
 
@@ -100,12 +100,8 @@ def proximal_step(problem: DiscreteProblem, nodes: np.ndarray, tau: float, pairs
     nodes = np.asarray(nodes, dtype=float)
     x0 = _BACKEND._x0(problem, nodes)
     p = np.concatenate([_BACKEND._params(problem), nodes[1:-1].ravel(), [1.0 / tau]])
-    n_g = comp.n_links + comp.n_pairs + comp.n_inner * len(comp.obstacle_kinds) + comp.n_rows
-    lbg = np.concatenate([np.full(comp.n_links, -np.inf), np.zeros(n_g - comp.n_links)])
-    ubg = np.concatenate([np.zeros(comp.n_links), np.full(n_g - comp.n_links, np.inf)])
-    if comp.n_rows:   # bilateral user rows (g = 0) have an upper bound too (as in NLPBackend.solve)
-        ubg[n_g - comp.n_rows:] = np.concatenate([np.where(r.bilateral, 0.0, np.inf) * np.ones(len(UserBlock(
-            r, problem.N, len(problem.points)).a)) for r in problem.rows])
+    lbg, ubg = constraint_bounds(problem, comp)
+    n_g = lbg.size
     args = {"x0": x0, "p": p, "lbg": lbg, "ubg": ubg, "lam_x0": np.zeros_like(x0),
             "lam_g0": lam_g if lam_g is not None and np.size(lam_g) == n_g else np.zeros(n_g)}
     if comp.elastic:
