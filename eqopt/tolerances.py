@@ -197,3 +197,9 @@ VERDICT_CLEAR_CONTACT_NODES = 4
 #: on the state's branch converges in tens of iterations (a few hundred with contact rounds); past it the cold
 #: solve decides (a heap of slack links on a slope ran 3000 iterations per call at N = 400, minutes)
 VERDICT_WARM_MAX_ITER = 400
+#: The stacked-strand start (eqopt.pipeline.stacked): two non-adjacent nodes of the zero-thickness cone answer are
+#: stacked when closer than l by more than this fraction (the relaxation puts the arms of a doubled strand at
+#: distance ~0; nodes merely l apart along one strand are not stacked); the earlier node rests on the ground when its
+#: gap is below this fraction of l (the cone solver's contact gaps are ~1e-9 l)
+STACKED_CLOSE_RTOL = 1e-3
+STACKED_ON_GROUND_RTOL = 1e-4

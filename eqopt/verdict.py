@@ -115,9 +115,12 @@ class Verdict:
 # ---------------------------------------------------------------------------
 def _inner_options(result: Equilibrium, options):
     from .options import SolveOptions
+    from .pipeline.stacked import STACKED_START
     base = options if options is not None else SolveOptions()
-    # the discrete back-end of the result (a continuum answer has no resolution: "auto" picks one)
-    return base.replace(method=result.method if result.method in ("socp", "nlp", "equations") else "auto",
+    # the discrete back-end of the result (a continuum answer has no resolution: "auto" picks one; nor has a
+    # stacked strand's NLP its own start at another N: auto builds it there, a plain NLP start heaps up, slowly)
+    keep = result.method in ("socp", "nlp", "equations") and result.evidence.start != STACKED_START
+    return base.replace(method=result.method if keep else "auto",
                         rtol=None, estimate_error=False, stability=False, descend=False, throw=False,
                         verify=False)
 

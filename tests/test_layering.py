@@ -170,7 +170,7 @@ LAYER_ORDER = (
     ("results", ("eqopt.result", "eqopt.evidence", "eqopt.options", "eqopt.warm", "eqopt.check", "eqopt.regime",
                  "eqopt.readout", "eqopt.families")),
     ("solvers", ("eqopt.solvers", "eqopt.stability")),
-    ("pipeline core", ("eqopt.pipeline.core", "eqopt.pipeline.certificate")),
+    ("pipeline core", ("eqopt.pipeline.core", "eqopt.pipeline.certificate", "eqopt.pipeline.stacked")),
     ("stages", ("eqopt.accuracy", "eqopt.verdict", "eqopt.verdict_levels")),
     ("entry", ("eqopt.pipeline", "eqopt.solve", "eqopt.testing")),
     ("folders", ("eqopt.store", "eqopt.io")),

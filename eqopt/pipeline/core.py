@@ -127,8 +127,9 @@ def _solve_discrete(scene: Scene, options: SolveOptions, warm_start: Equilibrium
         # closer than the contact distance (the optimum of the relaxation is feasible, hence optimal, for the
         # scene with self-contact); otherwise (two strands side by side, a string piled up on an obstacle)
         # the NLP, which honours the pairs, solves the scene
-        result = _re_solved(scene, options, "nlp", result, "the SOCP answer brought non-adjacent nodes closer "
-                            "than the self-contact distance; re-solved with self-contact, which needs the NLP")
+        why = "the SOCP answer brought non-adjacent nodes closer than the self-contact distance; re-solved with " \
+              "self-contact, which needs the NLP"
+        result = _stacked(scene, options, result, why) or _re_solved(scene, options, "nlp", result, why)
     if method == "auto" and name == "nlp" and result.status in (Status.INACCURATE, Status.CHECK_FAILED) \
             and get_backend("equations").applicable(problem) is None:
         # e.g. a nearly taut string (L/x0 = 1 + 1e-8): IPOPT's interior point cannot resolve a slack of
@@ -139,6 +140,22 @@ def _solve_discrete(scene: Scene, options: SolveOptions, warm_start: Equilibrium
         if retry.success:
             result = retry
     return result
+
+
+def _stacked(scene: Scene, options: SolveOptions, relaxed: Equilibrium, why: str) -> Equilibrium | None:
+    """The NLP from the SOCP answer with its stacked strands lifted (:mod:`eqopt.pipeline.stacked`: a doubled
+    strand on a sloping ground; a cold NLP start builds a slow, higher heap instead), or None when that pattern
+    does not apply or the NLP fails from there (the caller re-solves cold)."""
+    from .stacked import STACKED_START, stacked_start
+    start = stacked_start(relaxed)
+    if start is None:
+        return None
+    retry = solve_discrete(scene, options.replace(method="nlp"), warm_start=start)
+    if not retry.success:
+        return None
+    return replace(retry, method_reason=f"{why}, from the SOCP answer with its stacked strands lifted by the contact "
+                   "distance", evidence=retry.evidence.replace(start=STACKED_START),
+                   stats=replace(retry.stats, solve_time=retry.stats.solve_time + relaxed.stats.solve_time))
 
 
 def _re_solved(scene: Scene, options: SolveOptions, method: str, first: Equilibrium, why: str) -> Equilibrium:
