@@ -1,55 +1,109 @@
-"""A line on a seabed sloping up towards the fairlead, anchored on the slope (issue 19, hangs).
+"""A line on a frictionless seabed that slopes (issue 19): the surplus runs down the slope as a doubled strand.
 
-``Scene(1.4, (1, 0.6), Gravity(1), ground=Ground(0, 0.2))``: the ground is frictionless, so the grounded part
-slides down towards the anchor; more length than a taut grounded run can hold piles up there (slack links leaning
-on the anchor through self-contact).  At N = 200 the verdict's warm start at 2N (resampled from that heap) ran
-IPOPT to its 3000-iteration limit at every contact round (> 120 s); it is now capped
-(``tolerances.VERDICT_WARM_MAX_ITER``) and the cold solve decides.
+``Scene(1.4, (1, 0.6), Gravity(1), ground=Ground(0, 0.2))``: anchored on a ground line rising towards the fairlead.
+Two continuum equilibria exist (``eqopt.pipeline.stacked.continuum_states``, derived there from ``T - w y`` = const on
+a frictionless string and the catenary's tangency to the slope): the surplus piled at the anchor (a heap of zero
+size, T = w y) and the surplus run down the slope past the anchor and back (a doubled strand, T = w (y + c)).  The
+doubled strand has the lower energy (by 5.5e-4 here, 5.4e-3 with the fairlead at (1, 0.3)), so the heap is an
+equilibrium but not a minimum: the default answer is the doubled strand, in the user's scene (self-contact on).
+Before, a cold NLP built a heap of slack links in self-contact (34 s at N = 200, ~300 s at N = 100 with the
+fairlead at (1, 0.3), energies above the doubled strand's at N >= 100: docs/heap.md).
 
-References (no hard-coded answers): on a frictionless ground the tangential balance of each link gives
-``dT = w dy`` along a contact-free stretch, so ``T - w y`` is the same at the last grounded node and at the
-fairlead (exact for the continuum; the discrete lumping error is O(l) nodal loads, hence the tolerance of
-a few ``w l``); the nodes never go below the ground line (the NLP's constraint, to round-off); tension is
-zero (below a nodal load) in the heap at the anchor, since nothing holds it up the slope.
+References: the continuum closed form (above) and the zero-thickness cone program (convex: its answer is the global
+minimum of the N-link string without self-contact).  Tolerances follow from the link length l: the upper arm of the
+N-link doubled strand rests on the lower one, up to one contact distance l above it, which raises the energy by at most
+w (surplus / 2) l and moves tensions by a few w l.
 """
 
 import numpy as np
 import pytest
 
 import eqopt
-from eqopt import Gravity, Ground, Scene
+from eqopt import Disk, Gravity, Ground, Scene
+from eqopt.pipeline.stacked import STACKED_START, continuum_states, stacked_start
 
 SLOPE = 0.2
 
 
-def _check_physics(r):
-    assert r.status is eqopt.Status.SOLVED, r.message
-    P, T = r.nodes, np.asarray(r.tension)
+def _on_or_above(r, height, slope):
+    P = r.nodes
+    return float(np.min(P[:, 1] - height - slope * P[:, 0]))
+
+
+def test_continuum_doubled_strand_is_lower_than_the_heap():
+    # the zero-thickness N-link string (SOCP, convex: its global minimum) converges to the doubled strand: its
+    # energy at N = 100 is 1.1e-5 above the continuum one (the O(l^2) lumping), a fifth of the bound used here,
+    # and 5.5e-4 below the heap's; its fold lies at the continuum depth c below the anchor (x = -c / m) to a link
+    st = continuum_states(1.4, (1.0, 0.6), 0.0, SLOPE)
+    heap, dbl = st["heap"], st["doubled"]
+    assert dbl.energy < heap.energy - 1e-4
+    assert abs(heap.fairlead_tension - 0.6) < 1e-12 and heap.c == 0.0          # T = w y with the heap
+    r = eqopt.solve(Scene(1.4, (1.0, 0.6), Gravity(1), ground=Ground(0.0, SLOPE), segments=100, self_contact=False),
+                    method="socp", verify=False, stability=False)
     l = r.scene.link_length
-    gap = P[:, 1] - SLOPE * P[:, 0]
-    assert gap.min() >= -1e-9                      # on or above the slope (constraint, round-off)
-    on = np.flatnonzero(gap < 1e-7)
-    last = int(on.max())                           # last grounded node: the touchdown
-    assert 0.3 < P[last, 0] < 1.0                  # a grounded run on the slope, then a suspended catenary
-    # T - w y constant from the touchdown link to the fairlead link (w = 1): O(l) lumping
-    k = min(last, len(T) - 1)
-    ymid = 0.5 * (P[k, 1] + P[k + 1, 1]), 0.5 * (P[-2, 1] + P[-1, 1])
-    assert abs((T[-1] - ymid[1]) - (T[k] - ymid[0])) < 3 * l
-    assert T[: 3].min() < l                        # the heap at the anchor is slack
-    assert T[-1] > 0.5 * 0.6                       # the fairlead carries the suspended weight
+    assert abs(r.energy - dbl.energy) < 0.1 * (heap.energy - dbl.energy)
+    assert abs(r.nodes[:, 0].min() - (-dbl.c / SLOPE)) < 2 * l
+    assert _on_or_above(r, 0.0, SLOPE) > -1e-9
 
 
-def test_slope_anchor_solves_n50():
-    _check_physics(eqopt.solve(Scene(1.4, (1.0, 0.6), Gravity(1), ground=Ground(0.0, SLOPE), segments=50)))
+@pytest.mark.parametrize("y0", [0.6, 0.3])
+def test_slope_anchor_default_is_the_doubled_strand(y0):
+    # the brief's scenes at N = 100 (on main: a slow heap, ~300 s for y0 = 0.3); now about a second
+    st = continuum_states(1.4, (1.0, y0), 0.0, SLOPE)["doubled"]
+    r = eqopt.solve(Scene(1.4, (1.0, y0), Gravity(1), ground=Ground(0.0, SLOPE), segments=100))
+    assert r.status is eqopt.Status.SOLVED, r.message
+    assert r.scene.self_contact and r.residuals.ok                  # the user's scene, every constraint honoured
+    assert r.evidence.start == STACKED_START
+    assert r.stability is not None and r.stability.verdict == "stable"
+    l = r.scene.link_length
+    assert r.nodes[:, 0].min() < -0.5 * st.c / SLOPE                # the surplus ran past the anchor
+    assert _on_or_above(r, 0.0, SLOPE) > -1e-9
+    # energy: above the zero-thickness minimum (its lumping error 1e-5 is far below the thickness term), by at most
+    # the upper arm (length surplus / 2) lifted by one contact distance l, with a factor 1.5 for the discretisation
+    assert st.energy - 1e-4 < r.energy < st.energy + 1.5 * (st.surplus / 2) * l
+    assert abs(r.tension[-1] - st.fairlead_tension) < 2 * l           # T = w (y + c) at the fairlead, O(l) lumping
+
+
+def test_section6_scene_solves_to_a_doubled_strand():
+    # issue 19 section 6: the anchor 0.3 above a slope, much surplus; on main 80-119 s, iteration_limit, a state
+    # stretched 670x with tensions of -1.8e21.  Checked here by the independent residual check (link lengths, ground,
+    # self-contact, force balance) and by physics: tension >= 0 and at most w times the height between the fairlead
+    # and the lowest node (T - w y is constant on a frictionless string, zero at the doubled strand's free fold),
+    # plus a few w l for the lumping and the contact forces between the arms
+    r = eqopt.solve(Scene(2.0, (1.0, 0.3), Gravity(1), ground=Ground(height=-0.3, slope=0.3), segments=100))
+    assert r.status is eqopt.Status.SOLVED, r.message
+    assert r.residuals.ok and r.scene.self_contact
+    assert r.stability is not None and r.stability.verdict == "stable"
+    l = r.scene.link_length
+    T, P = np.asarray(r.tension), r.nodes
+    assert T.min() >= -1e-9
+    assert T.max() < (0.3 - P[:, 1].min()) + 3 * l
+    assert _on_or_above(r, -0.3, 0.3) > -1e-9
+    assert len(r.contacts) > 0                                       # the arms rest on each other
+
+
+def test_stacked_start_keeps_the_contact_distance_and_only_on_a_straight_ground():
+    # the zero-thickness answer stacks the arms at distance ~0; the start lifts the upper arm to the gap l, so no two
+    # non-adjacent nodes are closer than l (to the pattern's tolerance) and it does not cross itself
+    from dataclasses import replace
+    from eqopt.geometry import close_node_pairs, crossing_link_pairs
+    sc = Scene(1.4, (1.0, 0.6), Gravity(1), ground=Ground(0.0, SLOPE), segments=40)
+    relaxed = eqopt.solve(sc, method="socp", verify=False, stability=False)
+    l = sc.link_length
+    assert len(close_node_pairs(relaxed.nodes, 0.5 * l))             # stacked: the pattern is there
+    start = stacked_start(relaxed)
+    assert start is not None and start.scene is sc
+    assert not len(close_node_pairs(start.nodes, l * (1 - 1e-3))) and not crossing_link_pairs(start.nodes).size
+    # with another obstacle it is not the pattern: None, and auto keeps its cold re-solve
+    other = sc.replace(obstacles=[Disk((0.5, 0.5), 0.05)])
+    assert stacked_start(replace(relaxed, scene=other)) is None
 
 
 @pytest.mark.slow
-def test_slope_anchor_n200_no_hang():
-    # ~35 s on this machine (was > 120 s): the verdict's warm level is capped.  The main N = 200 solve of the
-    # heap is degenerate (slack links, stacked contacts): on some runs it ends at IPOPT's iteration limit; that
-    # is an honest reported failure (status and what to try), else the state must be the physical one
+def test_slope_anchor_n200_doubled_strand():
+    # was 34 s (a heap of slack links, the verdict's warm level capped); now ~2 s, the doubled strand
+    st = continuum_states(1.4, (1.0, 0.6), 0.0, SLOPE)["doubled"]
     r = eqopt.solve(Scene(1.4, (1.0, 0.6), Gravity(1), ground=Ground(0.0, SLOPE), segments=200))
-    if r.status is eqopt.Status.ITERATION_LIMIT:
-        assert "max_iter" in r.message
-    else:
-        _check_physics(r)
+    assert r.status is eqopt.Status.SOLVED, r.message
+    assert r.evidence.start == STACKED_START and r.residuals.ok
+    assert st.energy - 1e-4 < r.energy < st.energy + 1.5 * (st.surplus / 2) * r.scene.link_length
