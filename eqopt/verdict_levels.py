@@ -68,10 +68,16 @@ def _artefact(result: Equilibrium, regime: Regime, nodal: float, zero_links: int
 
 
 def _resting(result: Equilibrium) -> np.ndarray:
-    """(N+1,) True at the nodes resting on an obstacle and their neighbours."""
+    """(N+1,) True at the nodes resting on an obstacle, or pressed by self-contact onto a node that rests on one (the
+    upper arm of a strand doubled on a sloping seabed, its fold at zero tension beyond the anchor), and their
+    neighbours."""
     from .result import obstacle_contact_arrays
     on = np.zeros(result.scene.segments + 1, dtype=bool)
     on[obstacle_contact_arrays(result.obstacle_contacts)[0]] = True
+    stacked = [(c.i, c.j) for c in result.contacts if c.force > 0.0]
+    for i, j in stacked:
+        if on[i] or on[j]:
+            on[[i, j]] = True
     out = on.copy()
     out[1:] |= on[:-1]
     out[:-1] |= on[1:]

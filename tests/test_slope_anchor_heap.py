@@ -55,6 +55,9 @@ def test_slope_anchor_default_is_the_doubled_strand(y0):
     assert r.scene.self_contact and r.residuals.ok                  # the user's scene, every constraint honoured
     assert r.evidence.start == STACKED_START
     assert r.stability is not None and r.stability.verdict == "stable"
+    # the verdict (N and N/2 agree): the arms rest on each other; the fold's zero-tension nodes beyond the anchor
+    # rest on the grounded arm, so they are no "curl outside the span" artefact (that label made it unknown)
+    assert r.regime is eqopt.Regime.SELF_CONTACT
     l = r.scene.link_length
     assert r.nodes[:, 0].min() < -0.5 * st.c / SLOPE                # the surplus ran past the anchor
     assert _on_or_above(r, 0.0, SLOPE) > -1e-9
@@ -74,6 +77,7 @@ def test_section6_scene_solves_to_a_doubled_strand():
     assert r.status is eqopt.Status.SOLVED, r.message
     assert r.residuals.ok and r.scene.self_contact
     assert r.stability is not None and r.stability.verdict == "stable"
+    assert r.regime is eqopt.Regime.SELF_CONTACT
     l = r.scene.link_length
     T, P = np.asarray(r.tension), r.nodes
     assert T.min() >= -1e-9
