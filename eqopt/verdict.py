@@ -39,7 +39,7 @@ from .families import TheoryStatement, candidate_starts, theory_statement
 from .pipeline.certificate import start_state
 from .pipeline.core import solve_discrete
 from .result import Equilibrium, Regime, Status
-from .verdict_levels import LevelEvidence, assess_level, clearly_grounded, clearly_smooth
+from .verdict_levels import LevelEvidence, assess_level, clearly_grounded, clearly_self_contact, clearly_smooth
 
 __all__ = ["Verdict", "LevelEvidence", "KinkTrack", "Confidence", "verify", "assess_level", "comparison_segments",
            "physical_kink_nodes"]
@@ -65,6 +65,8 @@ class Confidence(str, Enum):
     THEORY_ONE_RESOLUTION = "theory (smooth only) and one smooth resolution"
     #: one resolution resting on obstacles along runs of several nodes, every tension far above the nodal loads
     CONTACT_ONE_RESOLUTION = "contact runs of several nodes, tension far from zero (one resolution)"
+    #: one resolution pressing two strands together where the theory allows the self-contact state only
+    THEORY_SELF_CONTACT_ONE_RESOLUTION = "theory (self-contact only) and one resolution in self-contact"
     WEAK = "weak"
 
 
@@ -294,6 +296,12 @@ def verify(result: Equilibrium, *, options=None, coarse: Equilibrium | None = No
                              f"nodal loads at N = {N} (>= {tol.VERDICT_CLEAR_TENSION_NODAL:g}), contact runs of "
                              f">= {tol.VERDICT_CLEAR_CONTACT_NODES} nodes, kinks only at touchdowns: resting on "
                              "the obstacles under refinement"), cost=time.perf_counter() - t0, results=(result,))
+    strands = clearly_self_contact(result, theory, NEAR_CONTACT_LINKS)
+    if strands is not None:
+        return Verdict(regime=Regime.SELF_CONTACT, confidence=Confidence.THEORY_SELF_CONTACT_ONE_RESOLUTION,
+                       levels=(strands,), theory=theory, agrees_with_theory=True,
+                       note=(f"two strands in self-contact at N = {N} where the theory allows only that state "
+                             f"({theory.reason})"), cost=time.perf_counter() - t0, results=(result,))
     opts = _inner_options(result, options)
     if coarse is None:
         other = comparison_segments(N)

@@ -1,6 +1,6 @@
 """One resolution's evidence for the verdict (:mod:`eqopt.verdict`): its status, regime, tensions in nodal loads,
 kinks and lumping artefacts, and the states whose verdict one resolution decides (smooth or resting on obstacles
-with every tension far from zero)."""
+with every tension far from zero, or two strands in self-contact where the theory allows only that)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from . import tolerances as tol
 from .discrete import turning_angles
 from .result import Equilibrium, Regime, Status
 
-__all__ = ["LevelEvidence", "assess_level", "clearly_smooth", "clearly_grounded"]
+__all__ = ["LevelEvidence", "assess_level", "clearly_smooth", "clearly_grounded", "clearly_self_contact"]
 
 
 @dataclass(frozen=True)
@@ -149,3 +149,24 @@ def clearly_grounded(result: Equilibrium, theory) -> LevelEvidence | None:
     if np.any(~_resting(result)[np.asarray(result.discrete_kinks, dtype=int)]):
         return None
     return lv
+
+
+def clearly_self_contact(result: Equilibrium, theory, near_links: int) -> LevelEvidence | None:
+    """The level evidence of a self-contact result whose string is in self-contact without a second resolution,
+    else None: the theory decides the self-contact state (g - h inside its exact range: no smooth and no kinked
+    state of the string exists there, :func:`eqopt.families.theory_statement`), and the result is a solved,
+    obstacle-free, artefact-free discrete state pressing two strands together - at least
+    VERDICT_CLEAR_CONTACT_NODES pairs of nodes more than ``near_links`` links apart carry a contact force (pairs
+    of near neighbours only are a kink sharper than the contact distance, which the verdict re-solves without
+    self-contact at two resolutions).  A second resolution could only confirm what the theory states (as
+    :func:`clearly_smooth` where the theory allows the smooth state only)."""
+    if not (result.success and result.discrete_regime is Regime.SELF_CONTACT and result.contacts
+            and not result.obstacle_contacts and result.method in ("socp", "nlp", "equations")):
+        return None
+    if theory is None or theory.allowed != (Regime.SELF_CONTACT,):
+        return None
+    strands = [c for c in result.contacts if c.force > 0.0 and abs(c.i - c.j) > near_links]
+    if len(strands) < tol.VERDICT_CLEAR_CONTACT_NODES:
+        return None
+    lv = assess_level(result)
+    return None if lv.artefact else lv

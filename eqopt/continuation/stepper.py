@@ -135,28 +135,53 @@ SHADOW_MATCH = 0.05
 class CoarseShadow:
     """The verdict's second resolution continued along a sweep: each recorded point's coarse level starts from
     the previous point's (warm, following its branch only), as the fine level does - so it stays on the same
-    branch where two coexist (a cold N/2 solve may land on the other one) and costs a warm solve."""
+    branch where two coexist (a cold N/2 solve may land on the other one) and costs a warm solve.
+
+    Where the fine level jumps (snap-through) the previous coarse state sits on the branch left behind: it is
+    not followed (a warm solve from the old branch runs to its iteration cap and is then refused by the shape
+    test).  A coarse state kept earlier at the same parameter value (the other direction of an up-down sweep)
+    is tried instead: on the tent's down jump at h/g = 1.48 the up branch's coarse contact state there is the
+    down branch's too, and the verdict is spared a cold N/2 solve with its pressure continuation."""
 
     def __init__(self):
         self.last = None
+        self.seen: dict = {}   # parameter value -> the coarse states kept there (both directions)
 
-    def follow(self, step: Equilibrium, options) -> Equilibrium | None:
-        """The coarse level at ``step``'s scene, from the last one kept; None to let the verdict solve it."""
-        if self.last is None or not step.success:
+    def follow(self, step: Equilibrium, options, value: float | None = None, jump: bool = False
+               ) -> Equilibrium | None:
+        """The coarse level at ``step``'s scene (at parameter ``value``; ``jump``: the fine level jumped onto
+        another branch), or None to let the verdict solve it."""
+        if not step.success:
             return None
+        starts = [self.last] if self.last is not None and not jump else []
+        if jump and value is not None:
+            starts += self.seen.get(value, [])
+        for start in starts:
+            got = self._continued(step, start, options)
+            if got is not None:
+                return got
+        return None
+
+    @staticmethod
+    def _continued(step: Equilibrium, start: Equilibrium, options) -> Equilibrium | None:
+        """``step``'s scene at ``start``'s resolution from ``start`` (its branch only), if the answer stays within
+        SHADOW_MATCH of ``step``'s shape."""
         from ..pipeline.core import solve_discrete
-        sc = step.scene.replace(segments=self.last.scene.segments)
+        sc = step.scene.replace(segments=start.scene.segments)
         got = solve_discrete(sc, options.replace(restart=False, verify=False, stability=False, descend=False),
-                             warm_start=self.last)
+                             warm_start=start)
         if not got.success:
             return None
         far = np.max(np.hypot(*(accuracy.resampled_nodes(got.nodes, step.nodes.shape[0]) - step.nodes).T))
         return got if far <= SHADOW_MATCH * step.scene.x0 else None
 
-    def keep(self, verdict, step: Equilibrium) -> None:
-        """Remember the level below ``step``'s that its verdict compared with (or forget it)."""
+    def keep(self, verdict, step: Equilibrium, value: float | None = None) -> None:
+        """Remember the level below ``step``'s that its verdict compared with (or forget it), also as a start for
+        a later jump onto the branch at ``value``."""
         from ..verdict import comparison_segments
         want = comparison_segments(step.scene.segments)
         below = [r for r in getattr(verdict, "results", ()) if r.success and r.scene.segments == want
                  and want < step.scene.segments]
         self.last = below[0] if below else None
+        if self.last is not None and value is not None:
+            self.seen.setdefault(value, []).append(self.last)

@@ -403,8 +403,8 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
             r = step
             if labelled:
                 r = verdict_stage(step, options.replace(verify=True), keep_state=True,
-                                  coarse=shadow.follow(step, options))
-                shadow.keep(r.verdict, step)
+                                  coarse=shadow.follow(step, options, value, jump))
+                shadow.keep(r.verdict, step, value)
             seconds = time.perf_counter() - t0
             if not warm and prev_pt is not None and prev_pt.ok and r.success:
                 d = change(prev_pt.nodes, None, r, scene.x0, 1.0)[0]
