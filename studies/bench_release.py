@@ -1,6 +1,6 @@
 """This code against an earlier release, in one run: the same jobs with the same options, interleaved; not a test.
 
-Run:  python studies/bench_release.py [--baseline REV] [--repeat K] [--quick]
+Run:  python studies/bench_release.py [--baseline REV] [--repeat K] [--quick | --jobs NAME ...]
 
 The baseline (default ``c457795``: the code before the architecture issue 18, version 0.1.0) is exported with
 ``git archive`` into a cache folder and imported from there in child processes; the current tree is imported the
@@ -109,9 +109,13 @@ def main(argv=None) -> int:
     ap.add_argument("--baseline", default=BASELINE, help=f"git revision to compare with (default {BASELINE})")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--quick", action="store_true", help=f"only {', '.join(QUICK)}")
+    ap.add_argument("--jobs", nargs="+", default=None, metavar="JOB", help="only these jobs (names of JOBS)")
     args = ap.parse_args(argv)
+    unknown = [j for j in args.jobs or () if j not in JOBS]
+    if unknown:
+        raise SystemExit(f"--jobs: unknown job(s) {unknown}; known: {list(JOBS)}")
     trees = {"baseline": export(args.baseline), "current": ROOT}
-    names = list(QUICK if args.quick else JOBS)
+    names = list(args.jobs or (QUICK if args.quick else JOBS))
     runs: dict = {n: {"baseline": [], "current": []} for n in names}
     for k in range(args.repeat):
         for n in names:

@@ -243,10 +243,10 @@ def test_a_claim_of_no_equilibrium_tries_the_theorys_states_first():
     continuum's non-smooth state (the V of two bent legs ending at theta_w, eqopt.families) to Newton: the
     answer is SOLVED and passes the independent check, with or without the verdict, and the start says so."""
     sc = Scene(2.0, (1.0, 0.0), Gravity(1) - Wind(4.308), segments=200)
-    for verify in (False, True):
-        res = solve(sc, verify=verify)
+    plain = solve(sc, verify=False)
+    for res in (plain, solve(sc, verify=True)):
         assert res.status is Status.SOLVED and res.residuals.ok, res.summary()
-    assert "non-smooth state" in solve(sc, verify=False).evidence.start
+    assert "non-smooth state" in plain.evidence.start
 
 
 def test_restart_false_follows_the_warm_start_only():

@@ -97,6 +97,7 @@ def _arms(lam, half_length, taus):
     return out
 
 
+@pytest.mark.slow  # slow: an independent ODE scan of the arch family (reference case; ~2-3 s of CPU)
 def test_upper_end_is_where_self_intersection_ends():
     # issue 10 (L/x0 = 1.5): between the fold and the range's upper end every symmetric arch of
     # the physical branch has an arm crossing itself (checked by brute force on 1500 points); just

@@ -47,6 +47,7 @@ def test_conservative_linearisation_is_symmetric(pressure_arch):
         assert np.max(np.abs(K - K.T)) <= 1e-10 * np.max(np.abs(K))   # round-off of a symmetric assembly
 
 
+@pytest.mark.slow  # slow: three eigenvalue scans of the whole traced arch (reference case)
 def test_no_hopf_point_for_gravity_and_pressure(pressure_arch):
     assert pressure_arch.branch_points, pressure_arch.message
     for damping in (0.0, None):

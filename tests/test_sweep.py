@@ -155,7 +155,8 @@ def test_hysteresis_loop_L15_contact_branch_persists_past_h_equal_g():
     and an up jump at a higher ratio than the down jump."""
     _need("nlp")
     scene = builtin_scene("tent").replace(segments=40)
-    res = sweep(scene, "h", np.linspace(1.3, 2.0, 8), directions="up-down", max_refine=0, progress=False)
+    # jumps and loops are the N-link branch's (the verdict labels points, never changes the branch followed)
+    res = sweep(scene, "h", np.linspace(1.3, 2.0, 8), directions="up-down", max_refine=0, progress=False, verify=False)
     assert all(p.ok for p in res.points)
     h = res.hysteresis()
     big = {round(v, 6): d for v, d in zip(h["values"], h["shape_diff"])}

@@ -113,7 +113,9 @@ def test_sweep_up_jump_lies_at_the_traced_fold(offset):
     st = [(p.value, p.row.stability) for p in offset.points if p.row.contacts]
     assert st[-1][1] == "unstable" and any(s_ == "stable" and v > fold.value - 0.05 for v, s_ in st)
     step = 0.02
-    sw = sweep(tent(), "h", np.round(np.arange(0.0, 2.0 + 1e-9, step), 10), directions="up", progress=False)
+    # the jump is the N-link branch's (verify=False: the verdict labels points, never changes the branch followed)
+    sw = sweep(tent(), "h", np.round(np.arange(0.0, 2.0 + 1e-9, step), 10), directions="up", progress=False,
+               verify=False)
     jumps = [p for p in sw.points if p.record.branch_jump]
     assert len(jumps) == 1, [(p.value, p.record.events) for p in jumps]
     j = jumps[0]

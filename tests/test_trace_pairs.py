@@ -156,6 +156,7 @@ def test_degenerate_bridge_state_is_traced_along_its_family_at_fixed_p():
     assert not tr.folds and not tr.branch_points
 
 
+@pytest.mark.slow  # slow: traces at four resolutions up to N = 400 (a convergence reference case)
 def test_kinked_v_fold_converges_to_the_continuum_fold():
     """The kinked V turns back at a fold where the two roots of the continuum family merge
     (tests/reference_pairs.kinked_v_fold: 3.2573118 at L/x0 = 1.5); observed traced fold - continuum:
