@@ -42,7 +42,7 @@ from .result import Equilibrium, Regime, Status
 from .verdict_levels import LevelEvidence, assess_level, clearly_grounded, clearly_self_contact, clearly_smooth
 
 __all__ = ["Verdict", "LevelEvidence", "KinkTrack", "Confidence", "verify", "assess_level", "comparison_segments",
-           "physical_kink_nodes"]
+           "physical_kink_nodes", "one_resolution"]
 
 #: Fewest links of the comparison level (the accuracy module's coarsest level).
 MIN_SEGMENTS = 16
@@ -255,6 +255,15 @@ def _on_the_same_branch(result: Equilibrium, segments: int, opts) -> Equilibrium
         if warm.success:
             return warm
     return solve_discrete(scene, opts)
+
+
+def one_resolution(result: Equilibrium) -> bool:
+    """Whether :func:`verify` decides ``result``'s verdict at its own resolution alone, whatever second level it is
+    given (smooth far from zero tension or where the theory allows only that, two strands in self-contact where
+    the theory allows only that): a sweep then solves no coarse level for it."""
+    theory = theory_statement(result.scene)
+    return clearly_smooth(result, theory) is not None or \
+        clearly_self_contact(result, theory, NEAR_CONTACT_LINKS) is not None
 
 
 def comparison_segments(N: int) -> int:

@@ -150,8 +150,11 @@ class CoarseShadow:
     def follow(self, step: Equilibrium, options, value: float | None = None, jump: bool = False
                ) -> Equilibrium | None:
         """The coarse level at ``step``'s scene (at parameter ``value``; ``jump``: the fine level jumped onto
-        another branch), or None to let the verdict solve it."""
-        if not step.success:
+        another branch), or None to let the verdict solve it (or decide without one: then the kept state stays
+        the start of the next point that needs a coarse level, e.g. past the end of the g - h exact range, where
+        a cold N/2 solve would need a pressure continuation)."""
+        from ..verdict import one_resolution
+        if not step.success or one_resolution(step):
             return None
         starts = [self.last] if self.last is not None and not jump else []
         if jump and value is not None:
@@ -180,8 +183,10 @@ class CoarseShadow:
         a later jump onto the branch at ``value``."""
         from ..verdict import comparison_segments
         want = comparison_segments(step.scene.segments)
-        below = [r for r in getattr(verdict, "results", ()) if r.success and r.scene.segments == want
-                 and want < step.scene.segments]
+        results = getattr(verdict, "results", ())
+        if len(results) == 1 and results[0] is step:   # decided at one resolution: the kept state stays
+            return
+        below = [r for r in results if r.success and r.scene.segments == want and want < step.scene.segments]
         self.last = below[0] if below else None
         if self.last is not None and value is not None:
             self.seen.setdefault(value, []).append(self.last)
