@@ -110,6 +110,8 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--quick", action="store_true", help=f"only {', '.join(QUICK)}")
     ap.add_argument("--jobs", nargs="+", default=None, metavar="JOB", help="only these jobs (names of JOBS)")
+    ap.add_argument("--tag", default="", help="write bench_release_TAG.* instead of bench_release.* (a subset of "
+                    "the jobs beside the full table)")
     args = ap.parse_args(argv)
     unknown = [j for j in args.jobs or () if j not in JOBS]
     if unknown:
@@ -135,7 +137,8 @@ def main(argv=None) -> int:
         ratio = (c["wall"] / b["wall"], c["cpu"] / b["cpu"]) if "wall" in b and "wall" in c else (None, None)
         rows.append({"job": n, "baseline": b, "current": c, "wall_ratio": ratio[0], "cpu_ratio": ratio[1]})
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "bench_release.json").write_text(json.dumps({"baseline": args.baseline, "repeat": args.repeat,
+    stem = "bench_release" + (f"_{args.tag}" if args.tag else "")
+    (OUT / f"{stem}.json").write_text(json.dumps({"baseline": args.baseline, "repeat": args.repeat,
                                                         "rows": rows}, indent=2))
     lines = [f"# This code against {args.baseline} (same jobs, interleaved, fastest of {args.repeat})", "",
              "| job | baseline wall s | current wall s | wall ratio | CPU ratio |", "|---|---|---|---|---|"]
@@ -144,7 +147,7 @@ def main(argv=None) -> int:
         fmt = (lambda d: f"{d['wall']:.3f}" if "wall" in d else d["error"][:60])
         ratios = " | ".join("" if r[key] is None else format(r[key], ".2f") for key in ("wall_ratio", "cpu_ratio"))
         lines.append(f"| {r['job']} | {fmt(b)} | {fmt(c)} | {ratios} |")
-    (OUT / "bench_release.md").write_text("\n".join(lines) + "\n")
+    (OUT / f"{stem}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     from eqopt.plot import new_figure
     fig = new_figure(8.0, 0.4 * len(rows) + 1.5)
@@ -157,7 +160,7 @@ def main(argv=None) -> int:
     ax.set_xlabel(f"time ratio current / {args.baseline}")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(OUT / "bench_release.png", dpi=110)
+    fig.savefig(OUT / f"{stem}.png", dpi=110)
     return 0
 
 
