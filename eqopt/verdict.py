@@ -39,10 +39,10 @@ from .families import TheoryStatement, candidate_starts, theory_statement
 from .pipeline.certificate import start_state
 from .pipeline.core import solve_discrete
 from .result import Equilibrium, Regime, Status
-from .verdict_levels import LevelEvidence, assess_level, clearly_grounded, clearly_smooth
+from .verdict_levels import LevelEvidence, assess_level, clearly_grounded, clearly_self_contact, clearly_smooth
 
 __all__ = ["Verdict", "LevelEvidence", "KinkTrack", "Confidence", "verify", "assess_level", "comparison_segments",
-           "physical_kink_nodes"]
+           "physical_kink_nodes", "one_resolution"]
 
 #: Fewest links of the comparison level (the accuracy module's coarsest level).
 MIN_SEGMENTS = 16
@@ -65,6 +65,8 @@ class Confidence(str, Enum):
     THEORY_ONE_RESOLUTION = "theory (smooth only) and one smooth resolution"
     #: one resolution resting on obstacles along runs of several nodes, every tension far above the nodal loads
     CONTACT_ONE_RESOLUTION = "contact runs of several nodes, tension far from zero (one resolution)"
+    #: one resolution pressing two strands together where the theory allows the self-contact state only
+    THEORY_SELF_CONTACT_ONE_RESOLUTION = "theory (self-contact only) and one resolution in self-contact"
     WEAK = "weak"
 
 
@@ -258,6 +260,15 @@ def _on_the_same_branch(result: Equilibrium, segments: int, opts) -> Equilibrium
     return solve_discrete(scene, opts)
 
 
+def one_resolution(result: Equilibrium) -> bool:
+    """Whether :func:`verify` decides ``result``'s verdict at its own resolution alone, whatever second level it is
+    given (smooth far from zero tension or where the theory allows only that, two strands in self-contact where
+    the theory allows only that): a sweep then solves no coarse level for it."""
+    theory = theory_statement(result.scene)
+    return clearly_smooth(result, theory) is not None or \
+        clearly_self_contact(result, theory, NEAR_CONTACT_LINKS) is not None
+
+
 def comparison_segments(N: int) -> int:
     """The second resolution: N/2, made even when N is (a kink at the middle node of a symmetric scene then
     has a node at both levels; at odd N/2 it falls inside a link and its tension no longer falls like 1/N:
@@ -297,6 +308,12 @@ def verify(result: Equilibrium, *, options=None, coarse: Equilibrium | None = No
                              f"nodal loads at N = {N} (>= {tol.VERDICT_CLEAR_TENSION_NODAL:g}), contact runs of "
                              f">= {tol.VERDICT_CLEAR_CONTACT_NODES} nodes, kinks only at touchdowns: resting on "
                              "the obstacles under refinement"), cost=time.perf_counter() - t0, results=(result,))
+    strands = clearly_self_contact(result, theory, NEAR_CONTACT_LINKS)
+    if strands is not None:
+        return Verdict(regime=Regime.SELF_CONTACT, confidence=Confidence.THEORY_SELF_CONTACT_ONE_RESOLUTION,
+                       levels=(strands,), theory=theory, agrees_with_theory=True,
+                       note=(f"two strands in self-contact at N = {N} where the theory allows only that state "
+                             f"({theory.reason})"), cost=time.perf_counter() - t0, results=(result,))
     opts = _inner_options(result, options)
     if coarse is None:
         other = comparison_segments(N)
