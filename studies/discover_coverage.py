@@ -1,19 +1,22 @@
 """Coverage of eqopt.discover (issue 20, acceptance): bead runs from random perturbations end on discovered states.
 
-For each scene (g - h and g - w at several load ratios, L/x0 = 1.5, N = 40 by default):
+For each scene (g - h and g - w at several load ratios, L/x0 = 1.5, N = 30 by default):
 
 1. ``discover`` (verify off: the check here is the dynamics);
-2. ``RUNS`` bead runs (the paper's model, default options) from the discovered states, round-robin, each
-   perturbed by a smooth random displacement of 0.05 - 0.2 x0 (eqopt.discovery.starts.perturbed_clear); a settled
-   run's end state is compared with the discovered set: the distance (largest node distance / x0, mirror images
-   included) to the nearest discovered state must be below 2e-2 x0 (the beads' stretch bias T/EA and their
-   contact softness are ~1e-3 x0 here: measured distances are reported);
-3. every discovered state: its stability claim against the sign of its smallest reduced-Hessian eigenvalue, and
-   against a perturbed dynamic run (1e-3 x0 random): a stable state must be where the beads settle (within
-   2e-2 x0), an unstable one may be left.  Runs that do not settle are reported with their motion character.
+2. ``RUNS`` bead runs (the paper's model, default options, t <= 80) from the discovered states, round-robin, each
+   perturbed by a smooth random displacement of 0.05 - 0.2 x0 (eqopt.discovery.starts.perturbed_clear);
+3. each settled run's rest polished to the static state nearest it (eqopt.discovery.polish: Newton on the
+   active set the rest holds, then the equations back-end, then the NLP, warm from the rest) and classified
+   (eqopt.discovery.polish.Coverage): on a discovered state (polished state within 2e-2 x0 of one) / a static
+   state discover missed (its stability, energy, contact pairs, the nearest discovered state) / no static state
+   within reach (the rest's contact pairs and the failed back-end's force residual) / not settled (the motion
+   character).  The raw distance rest -> nearest discovered state and rest -> polished state are both kept;
+4. every discovered state: its stability claim against the sign of its smallest reduced-Hessian eigenvalue, and
+   against a perturbed dynamic run (1e-3 x0 random): a stable state must keep the beads.
 
-Writes studies/output/discover_coverage.json and .png (the distances).  Run:
-    OPENBLAS_NUM_THREADS=1 python studies/discover_coverage.py [--quick]   (quick: 2 scenes, 6 runs each)
+Every discover result and every run is cached (studies/output/discover_coverage_cache/, ``--fresh`` clears it);
+progress is printed per run.  Writes studies/output/discover_coverage.json and .png.  Run:
+    OPENBLAS_NUM_THREADS=1 nice python studies/discover_coverage.py [--quick] [--fresh]  (quick: 2 scenes, 6 runs)
 """
 
 import os
@@ -21,6 +24,8 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import json  # noqa: E402
+import pickle  # noqa: E402
+import shutil  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -30,18 +35,30 @@ import numpy as np  # noqa: E402
 import eqopt  # noqa: E402
 from eqopt.continuation.sweeps import scene_at  # noqa: E402
 from eqopt.discovery import Stable, discover  # noqa: E402
+from eqopt.discovery.distance import duplicate_distance, scene_is_mirror_symmetric, state_distance  # noqa: E402
+from eqopt.discovery.polish import COVERAGE_TOL, Coverage, classify_rest, polish  # noqa: E402
+from eqopt.discovery.starts import contact_pairs_of  # noqa: E402
 from eqopt.discovery.starts import perturbed_clear as perturbed  # noqa: E402
 from eqopt.dynamics import simulate  # noqa: E402
 from eqopt.dynamics.protocol import motion_character  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "output"
+CACHE = OUT / "discover_coverage_cache"
 QUICK = "--quick" in sys.argv
-N = 40
-TOL = 2e-2
+N = 30
+TOL = COVERAGE_TOL
 SCENES = [("h", 0.5), ("h", 1.2), ("h", 1.6), ("w", 0.5), ("w", 1.5), ("w", 3.0)]
 RUNS = 18
+#: bead time of a run (units sqrt(rho x0 / g)): measured tent N = 30 - 50 runs settle at t = 15 - 60
+RUN_TIME = 80.0
+#: a run is cut after this many bead steps (a free run to t = 80 takes ~20 000 - 120 000 at N = 30) ...
+STEP_CAP = 300_000
+#: ... or when, after JAM_STEPS steps, bead time advances slower than JAM_FRACTION of the stable step: beads
+#: pressed into each other's repulsion core shrink the step to ~1e-6 (eqopt.discovery.starts' jam rule)
+JAM_STEPS, JAM_FRACTION = 2000, 0.05
 if QUICK:
     SCENES, RUNS = [("h", 1.2), ("w", 0.5)], 6
+NAME = "discover_coverage_quick" if QUICK else "discover_coverage"
 
 
 def base(kind):
@@ -50,83 +67,218 @@ def base(kind):
     return eqopt.Scene(1.5, (1.0, 0.0), eqopt.Gravity(1), segments=N, self_contact=True, name="g-w")
 
 
+def cached(key, fn):
+    path = CACHE / f"{key}.pkl"
+    if path.exists():
+        return pickle.loads(path.read_bytes())
+    out = fn()
+    path.write_bytes(pickle.dumps(out))
+    return out
+
+
+def fold_x(nodes, x0):
+    """Where the lowest node sits along the chord (x / x0): a double strand's position."""
+    return float(nodes[int(np.argmin(nodes[:, 1])), 0] / x0)
+
+
+def describe_rest(sc, nodes):
+    """A bead rest's contact: the non-adjacent pairs within reach and their distances (link lengths)."""
+    P = contact_pairs_of(sc, nodes)
+    d = [float(np.hypot(*(nodes[i] - nodes[j]))) / sc.link_length for i, j in P]
+    return {"pairs": P.tolist(), "pair_distance_over_l": d, "fold_x": fold_x(nodes, sc.x0),
+            "max_strain": float(np.max(np.hypot(*np.diff(nodes, axis=0).T)) / sc.link_length - 1.0)}
+
+
+class Jammed(Exception):
+    pass
+
+
+def guard(st):
+    if st.steps > STEP_CAP:
+        raise Jammed(f"step cap: t = {st.t:.3g} after {st.steps} steps")
+    if st.steps >= JAM_STEPS and st.t < JAM_FRACTION * st.steps * st.dt_stable:
+        raise Jammed(f"jammed: t = {st.t:.3g} after {st.steps} steps")
+
+
+def one_run(sc, found, s, amp, seed):
+    rng = np.random.default_rng(seed)
+    t0 = time.perf_counter()
+    row = {"from": s.index, "from_label": s.label(), "amplitude": amp}
+    try:
+        run = simulate(sc, initial=perturbed(sc, s.nodes, rng, amp), max_time=RUN_TIME, record=False,
+                       monitor=guard)
+    except Jammed as exc:
+        row.update(settled=False, character=str(exc), coverage=Coverage.NOT_SETTLED.value,
+                   seconds=time.perf_counter() - t0)
+        return row
+    row.update(settled=bool(run.settled), settle_time=run.settle_time, max_strain=run.max_strain)
+    pol = None
+    if run.settled:
+        near, d = found.nearest(run.nodes)
+        row.update(nearest=near.index, distance=d)
+        pol = polish(sc, run.nodes, [f.result for f in found.states])
+        row.update(route=pol.route.value, rest_to_static=pol.rest_to_static, polished_distance=pol.known_distance,
+                   polished_known=pol.known, polished_stable=pol.stable.value, residual_force=pol.residual_force,
+                   message=pol.message)
+        if pol.equilibrium is not None:
+            e = pol.equilibrium
+            ev = e.stability.eigenvalues if e.stability is not None else np.zeros(0)
+            row.update(polished_energy=e.energy, polished_contacts=[[c.i, c.j] for c in e.contacts],
+                       polished_smallest_eigenvalue=float(np.min(np.real(ev))) if np.size(ev) else None,
+                       polished_fold_x=fold_x(e.nodes, sc.x0), polished_nodes=e.nodes.tolist())
+        else:
+            row.update(rest=describe_rest(sc, run.nodes), rest_nodes=run.nodes.tolist())
+    else:
+        row.update(rest_growth=run.rest_growth,
+                   character=motion_character(run.history_time, run.kinetic_energy, run.depth_history)["kind"])
+    row["coverage"] = classify_rest(run.settled, pol).value
+    row["seconds"] = time.perf_counter() - t0
+    return row
+
+
+def state_check(sc, found, s, seed):
+    rng = np.random.default_rng(seed)
+    start = s.nodes + 1e-3 * sc.x0 * rng.normal(size=s.nodes.shape) * np.r_[0, np.ones(N - 1), 0][:, None]
+    run = simulate(sc, initial=start, max_time=60, record=False)
+    stays = run.settled and state_distance(sc, run.nodes, s.nodes) < TOL
+    return {"state": s.index, "label": s.label(), "stable": s.stable.value, "energy": s.energy,
+            "smallest_eigenvalue": s.smallest_eigenvalue, "source": s.source.value,
+            "eigenvalue_agrees": bool((s.smallest_eigenvalue > 0) == (s.stable is Stable.STABLE)),
+            "beads_settled": bool(run.settled), "beads_stay": bool(stays),
+            "dynamics_agrees": bool(stays) if s.stable is Stable.STABLE else True,
+            "fold_x": fold_x(s.nodes, sc.x0)}
+
+
+def missed_states(sc, rows):
+    """The distinct static states the polish reached that discover did not return (mirror images merged)."""
+    out = []
+    mirror = scene_is_mirror_symmetric(sc)
+    for r in rows:
+        if r["coverage"] != Coverage.MISSED.value:
+            continue
+        X = np.asarray(r["polished_nodes"])
+        for m in out:
+            if state_distance(sc, np.asarray(m["nodes"]), X, mirror=mirror) <= duplicate_distance(sc):
+                m["runs"].append(r["run"])
+                break
+        else:
+            out.append({"runs": [r["run"]], "stable": r["polished_stable"], "energy": r["polished_energy"],
+                        "smallest_eigenvalue": r["polished_smallest_eigenvalue"],
+                        "contacts": r["polished_contacts"], "fold_x": r["polished_fold_x"],
+                        "distance_to_nearest_discovered": r["polished_distance"], "nodes": r["polished_nodes"]})
+    return out
+
+
 def main():
-    rng = np.random.default_rng(20261224)
+    if "--fresh" in sys.argv and CACHE.exists():
+        shutil.rmtree(CACHE)
+    CACHE.mkdir(parents=True, exist_ok=True)
     rows, states_rows, scenes_done = [], [], []
     t_all = time.perf_counter()
-    for kind, ratio in SCENES:
+    for si, (kind, ratio) in enumerate(SCENES):
         sc = scene_at(base(kind), kind, ratio)
-        t0 = time.perf_counter()
-        found = discover(sc, verify=False, seed=1)
-        t_disc = time.perf_counter() - t0
-        print(f"g-{kind} {ratio}: {len(found.states)} states in {t_disc:.1f} s, exhausted {found.exhausted}", flush=True)
+        tag = f"g-{kind} {ratio}"
+        key = f"N{N}_{kind}{ratio}"
+
+        def run_discover():
+            t0 = time.perf_counter()
+            return discover(sc, verify=False, seed=1), time.perf_counter() - t0
+
+        found, t_disc = cached(f"{key}_discover", run_discover)
+        print(f"{tag}: {len(found.states)} states in {t_disc:.1f} s, exhausted {found.exhausted}", flush=True)
         for s in found.states:
-            # the stability claim against a perturbed dynamic run from the state itself
-            start = s.nodes + 1e-3 * sc.x0 * rng.normal(size=s.nodes.shape) * np.r_[0, np.ones(N - 1), 0][:, None]
-            run = simulate(sc, initial=start, max_time=60, record=False)
-            d_self = found.nearest(run.nodes)[1] if run.settled else None
-            stays = run.settled and float(np.max(np.hypot(*(run.nodes - s.nodes).T))) / sc.x0 < TOL
-            states_rows.append({"scene": f"g-{kind} {ratio}", "state": s.index, "label": s.label(),
-                                "stable": s.stable.value, "smallest_eigenvalue": s.smallest_eigenvalue,
-                                "eigenvalue_agrees": (s.smallest_eigenvalue > 0) == (s.stable is Stable.STABLE),
-                                "beads_settled": run.settled, "beads_stay": bool(stays),
-                                "dynamics_agrees": bool(stays) if s.stable is Stable.STABLE else True,
-                                "beads_end_nearest": d_self})
+            states_rows.append({"scene": tag, **cached(f"{key}_state{s.index}",
+                                                       lambda s=s: state_check(sc, found, s, 100 * si + s.index))})
         if not found.states:
-            rows.append({"scene": f"g-{kind} {ratio}", "run": None, "note": "no state discovered: " + found.reason})
+            rows.append({"scene": tag, "run": None, "note": "no state discovered: " + found.reason})
             continue
+        amp_rng = np.random.default_rng(20261224 + si)
+        scene_rows = []
         for k in range(RUNS):
             s = found.states[k % len(found.states)]
-            amp = 0.05 + 0.15 * rng.random()
-            run = simulate(sc, initial=perturbed(sc, s.nodes, rng, amp), max_time=80, record=False)
-            row = {"scene": f"g-{kind} {ratio}", "run": k, "from": s.index, "amplitude": amp,
-                   "settled": run.settled, "max_strain": run.max_strain}
-            if run.settled:
-                near, d = found.nearest(run.nodes)
-                row.update(nearest=near.index, distance=d, within=d < TOL)
-            else:
-                row.update(character=motion_character(run.history_time, run.kinetic_energy,
-                                                      run.depth_history)["kind"])
-            rows.append(row)
-        done = [r for r in rows if r.get("scene") == f"g-{kind} {ratio}" and r.get("settled")]
-        print(f"  {len(done)} settled, worst distance {max((r['distance'] for r in done), default=float('nan')):.3g}",
-              flush=True)
-        scenes_done.append({"scene": f"g-{kind} {ratio}", "discover_seconds": t_disc, "states": len(found.states),
-                            "exhausted": found.exhausted})
+            amp = 0.05 + 0.15 * amp_rng.random()
+            row = {"scene": tag, "run": k, **cached(f"{key}_run{k}",
+                                                      lambda s=s, amp=amp, k=k: one_run(sc, found, s, amp,
+                                                                                        1000 * si + k))}
+            scene_rows.append(row)
+            print(f"  run {k:2d} from {row['from']} ({row['amplitude']:.3f} x0): {row['coverage']}"
+                  + (f", raw {row['distance']:.3g}, rest->static {row['rest_to_static']:.3g}, static->nearest "
+                     f"{row['polished_distance']:.3g} ({row['polished_stable']})" if row.get("route") not in
+                     (None, "none") else "") + f"  [{row['seconds']:.1f} s]", flush=True)
+        rows += scene_rows
+        missed = missed_states(sc, scene_rows)
+        counts = {c.value: sum(r["coverage"] == c.value for r in scene_rows) for c in Coverage}
+        print(f"  {counts}; {len(missed)} distinct missed state(s)", flush=True)
+        scenes_done.append({"scene": tag, "discover_seconds": t_disc, "states": len(found.states),
+                            "stable_states": len(found.stable), "exhausted": found.exhausted,
+                            "coverage": counts, "missed_states": missed,
+                            "discovered": [{"index": s.index, "label": s.label(), "stable": s.stable.value,
+                                            "energy": s.energy, "fold_x": fold_x(s.nodes, sc.x0)}
+                                           for s in found.states]})
         _write(rows, states_rows, scenes_done, partial=True)
     _write(rows, states_rows, scenes_done, partial=False, t_all=t_all)
 
 
+def _stat(vals, fn):
+    vals = [v for v in vals if v is not None and np.isfinite(v)]
+    return float(fn(vals)) if vals else None
+
+
 def _write(rows, states_rows, scenes_done, *, partial, t_all=None):
-    settled = [r for r in rows if r.get("settled")]
-    summary = {"runs": sum(1 for r in rows if r.get("run") is not None), "settled": len(settled),
-               "within": sum(1 for r in settled if r["within"]),
-               "max_distance": max((r["distance"] for r in settled), default=None),
-               "median_distance": float(np.median([r["distance"] for r in settled])) if settled else None,
+    runs = [r for r in rows if r.get("run") is not None]
+    settled = [r for r in runs if r["settled"]]
+    polished = [r for r in settled if r.get("route") not in (None, "none")]
+    on = [r for r in settled if r["coverage"] == Coverage.ON_DISCOVERED.value]
+    summary = {"runs": len(runs), "settled": len(settled),
+               "coverage": {c.value: sum(r["coverage"] == c.value for r in runs) for c in Coverage},
+               "raw_within": sum(r["distance"] < TOL for r in settled),
+               "raw_distance_max": _stat([r["distance"] for r in settled], max),
+               "raw_distance_median": _stat([r["distance"] for r in settled], np.median),
+               "on_discovered_raw_distance_max": _stat([r["distance"] for r in on], max),
+               "on_discovered_polished_distance_max": _stat([r["polished_distance"] for r in on], max),
+               "rest_to_static_max": _stat([r["rest_to_static"] for r in polished], max),
+               "rest_to_static_median": _stat([r["rest_to_static"] for r in polished], np.median),
+               "missed_states": sum(len(s["missed_states"]) for s in scenes_done),
+               "missed_stable": sum(m["stable"] == "stable" for s in scenes_done for m in s["missed_states"]),
                "states": len(states_rows),
                "stability_agrees": sum(1 for r in states_rows if r["eigenvalue_agrees"] and r["dynamics_agrees"]),
                "seconds": None if t_all is None else time.perf_counter() - t_all, "N": N, "tolerance": TOL,
                "quick": QUICK, "partial": partial, "scenes": scenes_done}
-    OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "discover_coverage.json").write_text(json.dumps({"summary": summary, "runs": rows,
-                                                             "states": states_rows}, indent=1, default=float))
+    (OUT / f"{NAME}.json").write_text(json.dumps({"summary": summary, "runs": rows, "states": states_rows},
+                                                 indent=1, default=float))
     if partial:
         return
+    _plot(runs, summary)
+    print(json.dumps({k: v for k, v in summary.items() if k != "scenes"}, indent=1, default=float))
+
+
+def _plot(runs, summary):
     from eqopt.plot import _finish, new_figure
-    fig = new_figure(6, 3.5)
-    ax = fig.add_subplot(1, 1, 1)
-    d = np.array([r["distance"] for r in settled]) if settled else np.zeros(0)
-    if d.size:
-        ax.hist(np.log10(np.maximum(d, 1e-8)), bins=30)
-    ax.axvline(np.log10(TOL), color="k", ls="--", label=f"tolerance {TOL:g} x0")
-    ax.set_xlabel("log10(distance of a settled bead run to the nearest discovered state / x0)")
-    ax.set_ylabel("runs")
-    ax.legend(fontsize=7)
-    ax.set_title(f"{summary['within']}/{summary['settled']} settled runs on a discovered state "
-                 f"({summary['runs']} runs, N = {N})", fontsize=8)
-    fig.subplots_adjust(bottom=0.16)
-    _finish(fig, OUT / "discover_coverage.png")
-    print(json.dumps(summary, indent=1))
+    fig = new_figure(10, 4)
+    axes = [fig.add_subplot(1, 2, k) for k in (1, 2)]
+    marks = {Coverage.ON_DISCOVERED.value: ("o", "C0"), Coverage.MISSED.value: ("s", "C3"),
+             Coverage.NO_STATIC.value: ("x", "k"), Coverage.NOT_SETTLED.value: ("^", "C1")}
+    scenes = sorted({r["scene"] for r in runs}, key=lambda t: [r["scene"] for r in runs].index(t))
+    for cov, (m, c) in marks.items():
+        rr = [r for r in runs if r["coverage"] == cov and r["settled"]]
+        y = [scenes.index(r["scene"]) + 0.6 * (np.random.default_rng(r["run"]).random() - 0.5) for r in rr]
+        axes[0].scatter([max(r["distance"], 1e-8) for r in rr], y, marker=m, color=c, s=14, label=cov)
+        rp = [r for r in rr if r.get("route") not in (None, "none")]
+        yp = [scenes.index(r["scene"]) + 0.6 * (np.random.default_rng(r["run"]).random() - 0.5) for r in rp]
+        axes[1].scatter([max(r["polished_distance"], 1e-12) for r in rp], yp, marker=m, color=c, s=14, label=cov)
+    for ax, what in zip(axes, ("bead rest", "polished rest (static state nearest it)")):
+        ax.set_xscale("log")
+        ax.axvline(TOL, color="k", ls="--", lw=0.8)
+        ax.set_yticks(range(len(scenes)))
+        ax.set_yticklabels(scenes, fontsize=7)
+        ax.set_xlabel(f"distance of the {what} to the nearest discovered state / x0", fontsize=7)
+    axes[0].legend(fontsize=6, loc="lower left")
+    c = summary["coverage"]
+    fig.suptitle(f"discover coverage, N = {summary['N']}: {summary['runs']} bead runs, {summary['settled']} settled; "
+                 f"after polish {c['on_discovered']} on a discovered state, {c['missed']} on a missed state, "
+                 f"{c['no_static']} with no static state near, {c['not_settled']} not settled", fontsize=8)
+    fig.subplots_adjust(bottom=0.15, left=0.08, right=0.98, wspace=0.25)
+    _finish(fig, OUT / f"{NAME}.png")
 
 
 if __name__ == "__main__":

@@ -172,33 +172,93 @@ def test_tent_one_end_curled_state_is_found_stable_and_the_beads_agree():
     assert state_distance(sc, bead.nodes, s.nodes) < 2e-2   # measured 4e-4 x0
 
 
-@pytest.mark.long   # 16 s; kept out of CI while it fails on the physics it asserts (issue 20 coverage gap)
-@pytest.mark.xfail(reason="known coverage gap (docs/discovery.md): at N = 30 a bead run from the double strand "
-                          "settles 0.024 x0 from every state discover returns - contact variants it misses",
-                   strict=False)
-def test_bead_runs_from_random_perturbations_end_on_discovered_states():
-    """Coverage (issue 20 acceptance, the slow-test share of studies/discover_coverage.py): 10 bead runs of the
-    tent at h/g = 1.2, N = 30, from the discovered states perturbed by smooth random displacements of
-    0.05 - 0.15 x0, each settled run ends within 2e-2 x0 of a state discover returned (the beads' stretch bias
-    T / EA ~ 5e-4 and their contact softness are ~1e-3 x0: 2e-2 is the acceptance's tolerance, an order above
-    what they cause).  Every reported state passed the independent check and its claim agrees with the sign
-    of its smallest reduced-Hessian eigenvalue."""
+class _Jammed(Exception):
+    pass
+
+
+def _jam_guard(st):
+    """Beads pressed into each other's repulsion core shrink the step to ~1e-6 (a run then takes hours): cut a
+    run whose bead time lags 5 % of its stable steps after 2000 steps (eqopt.discovery.starts' jam rule)."""
+    if st.steps >= 2000 and st.t < 0.05 * st.steps * st.dt_stable:
+        raise _Jammed
+
+
+def _bead_rests(sc, found, runs, seed):
+    """``runs`` default bead runs (t <= 80) from the discovered states, round-robin, perturbed by smooth random
+    displacements of 0.05 - 0.15 x0 (the coverage study's runs); the settled ones with their polish."""
+    from eqopt.discovery.polish import polish
     from eqopt.discovery.starts import perturbed_clear as perturbed
     from eqopt.dynamics import simulate
-    sc = scene_at(eqopt.builtin_scene("tent").replace(segments=30), "h", 1.2)
-    found = discover(sc, verify=False, seed=2)
+    rng = np.random.default_rng(seed)
+    out = []
+    for k in range(runs):
+        s = found.states[k % len(found.states)]
+        start = perturbed(sc, s.nodes, rng, 0.05 + 0.1 * rng.random())
+        try:
+            run = simulate(sc, initial=start, max_time=80, record=False, monitor=_jam_guard)
+        except _Jammed:
+            continue
+        if run.settled:
+            out.append((k, run, polish(sc, run.nodes, [f.result for f in found.states])))
+    return out
+
+
+def _discovered(sc, seed):
+    found = discover(sc, verify=False, seed=seed)
     assert found.states
     for s in found.states:
         assert s.result.success and s.result.residuals.ok
         assert (s.smallest_eigenvalue > 0) == (s.stable is Stable.STABLE)
-    rng = np.random.default_rng(5)
-    settled = 0
-    for k in range(10):
-        s = found.states[k % len(found.states)]
-        run = simulate(sc, initial=perturbed(sc, s.nodes, rng, 0.05 + 0.1 * rng.random()), max_time=80,
-                       record=False)
-        if run.settled:
-            settled += 1
-            near, d = found.nearest(run.nodes)
-            assert d < 2e-2, f"run {k} from state {s.index} settled {d:.3g} x0 from the nearest ({near.label()})"
-    assert settled >= 8
+    return found
+
+
+@pytest.mark.slow   # ~60 s under load: two searches (N = 30) and 10 bead runs
+def test_bead_rests_polish_onto_static_states_and_the_smooth_ones_are_discovered():
+    """Coverage (issue 20 acceptance, the slow-test share of studies/discover_coverage.py, N = 30), measured
+    after polishing each bead rest to the static state nearest it (eqopt.discovery.polish).
+
+    g - w at w/g = 0.5 (one smooth state): 4 runs; each rest lies on the discovered state within the beads'
+    stretch bias (T / EA ~ 5e-4 x0: measured 3.5e-4 x0 at N = 30) and polishes onto it (the same root to the
+    solver's tolerance: both pass the independent check at 1e-8; measured 5e-10 x0).
+
+    g - h at h/g = 1.2 (contact states): 6 runs; a rest that polishes lies within 0.6 l of its static state
+    (the beads' soft contact staggers a bead into the groove between two of the other strand, up to half a
+    link: measured 0.0238 x0 = 0.48 l, plus the stretch bias), and that state passed the independent check and
+    is stable (the beads rest on it); a polish onto a discovered state is that root to the solver's tolerance.
+    Whether every polished rest is a discovered state is the gap the long test below records."""
+    from eqopt.discovery.polish import PolishRoute
+    for sc, seed, runs in ((scene_at(Scene(1.5, (1.0, 0.0), Gravity(1), segments=30, self_contact=True,
+                                           name="g-w"), "w", 0.5), 1, 4),
+                           (scene_at(eqopt.builtin_scene("tent").replace(segments=30), "h", 1.2), 2, 6)):
+        found = _discovered(sc, seed)
+        rests = _bead_rests(sc, found, runs, 5)
+        assert len(rests) >= runs - 1, f"{sc.name}: {len(rests)} of {runs} bead runs settled"
+        smooth = len(found.states) == 1 and not found.states[0].contacts
+        for k, run, p in rests:
+            if smooth:
+                assert found.nearest(run.nodes)[1] < 2 * run.max_strain * sc.length / sc.x0
+                assert p.known == 0, f"run {k}: the smooth rest polishes {p.known_distance:.3g} x0 from it"
+            if p.route is PolishRoute.NONE:
+                continue
+            assert p.rest_to_static < 0.6 * sc.link_length / sc.x0, f"run {k}: rest -> static {p.rest_to_static:.3g}"
+            assert p.equilibrium.residuals.ok and p.stable is Stable.STABLE, f"run {k}: {p.stable}"
+            if p.known is not None:
+                assert p.known_distance < 1e-6
+
+
+@pytest.mark.long   # ~40 s under load; kept out of CI while it fails on the physics it asserts (issue 20 gap)
+@pytest.mark.xfail(reason="known coverage gap (docs/discover_coverage.md): at N = 30, h/g = 1.2 bead rests polish "
+                          "onto stable double strands with the fold shifted along the chord that discover does not "
+                          "return (0.08 - 0.11 x0 from the nearest), and some rest where no back-end reaches a "
+                          "static state (the fold at x = 0.72 x0)", strict=True)
+def test_bead_runs_from_random_perturbations_end_on_discovered_states():
+    """The issue 20 acceptance for the contact states: every settled bead run's rest (10 runs of the tent at
+    h/g = 1.2, N = 30, as above) polishes onto a state discover returned, within 2e-2 x0 (a polished rest is
+    either that root, ~1e-9 x0, or another contact state, >= ~l/2 = 0.025 x0 away)."""
+    sc = scene_at(eqopt.builtin_scene("tent").replace(segments=30), "h", 1.2)
+    found = _discovered(sc, 2)
+    rests = _bead_rests(sc, found, 10, 5)
+    assert len(rests) >= 8
+    for k, _run, p in rests:
+        assert p.equilibrium is not None, f"run {k}: no back-end reaches a static state from its rest"
+        assert p.known_distance < 2e-2, f"run {k} polishes {p.known_distance:.3g} x0 from the nearest"

@@ -1,0 +1,129 @@
+"""The static state nearest a bead rest, and what a bead run's end says about a discovery's coverage.
+
+The paper's bead model and the static lumped string share their equilibria only approximately: the beads
+stretch (tension / EA, ~5e-4 x0 at the default EA = 1000) and their contact is soft and round (repulsion
+inside r < l), so a bead of one strand can sit in the groove between two beads of the other, staggered by up
+to half a link from the static model's node-to-node contact (docs/discover_coverage.md: 0.024 x0 = 0.48 l at
+N = 30).  A bead rest is therefore compared with a discovery's states after polishing it to the static state
+nearest it (:func:`polish`): plain Newton on the active set the rest holds (every link taut, the contact pairs
+within reach, pairs with a negative force released: :func:`~.starts.probe_newton`) and the root solved again
+by the equations back-end (the independent check and the reduced-Hessian stability); where Newton does not
+get there, the equations back-end from the rest, then the complementarity NLP (``auto``) warm from the rest.
+
+:func:`classify_rest` turns a run's end into a :class:`Coverage` verdict.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..options import SolveOptions
+from ..result import Equilibrium
+from ..scene import Scene
+from ..solve import solve
+from .distance import duplicate_distance, scene_is_mirror_symmetric, state_distance
+from .result import Stable
+from .starts import BEAD_EA, probe_newton, warm_start
+
+__all__ = ["polish", "Polished", "PolishRoute", "Coverage", "classify_rest", "COVERAGE_TOL"]
+
+#: the acceptance distance of issue 20 (units x0): a polished rest within it of a discovered state is on it.
+#: Two solves of one root agree below 1e-8 x0 and distinct contact states differ by ~l/2 (0.0167 - 0.025 x0
+#: at N = 30 - 40), so a polished rest is either ~0 or >= ~l/2 from a state: the threshold only needs to lie
+#: between (at N = 30 - 40 the duplicate distance 0.1 l is the sharper test, reported as ``known``)
+COVERAGE_TOL = 2e-2
+
+#: solver options of a polish: stability on (the polished state's claim), descent / restart / verify off
+#: (the polish must stay at the root nearest the rest, not go looking for a lower one)
+POLISH_OPTIONS = SolveOptions(stability=True, descend=False, verify=False, restart=False)
+
+
+class PolishRoute(enum.Enum):
+    """Which back-end reached the static state."""
+
+    NEWTON = "newton"            # plain Newton on the rest's active set (then re-solved by the equations back-end)
+    EQUATIONS = "equations"      # the equations back-end warm from the rest
+    NLP = "nlp"                  # the default cascade (complementarity NLP) warm from the rest
+    NONE = "none"                # no back-end reached an equilibrium from the rest
+
+
+class Coverage(enum.Enum):
+    """A bead run's end against a discovery's states."""
+
+    ON_DISCOVERED = "on_discovered"    # polished onto a discovered state (within COVERAGE_TOL)
+    MISSED = "missed"                  # polished onto a static state discover did not return (a gap)
+    NO_STATIC = "no_static"            # settled, but no static state within reach: a bead-model-only rest
+    NOT_SETTLED = "not_settled"        # the beads did not come to rest (flutter, drift, no equilibrium)
+
+
+@dataclass(frozen=True, eq=False)
+class Polished:
+    """The polish of one bead rest.
+
+    ``equilibrium``: the static state reached (None when ``route`` is NONE); ``rest_to_static``: its distance
+    from the rest (x0); ``known``: the index of the ``known`` state it is (within the duplicate distance
+    0.1 l, mirror included), else None; ``known_distance``: its distance to the nearest known state (x0).
+    ``message``: what the last back-end said (why it failed, when it did); ``residual_force``: the relative
+    force imbalance of the last back-end's answer (the polished state's; of the failed attempt when none
+    reached an equilibrium: how far the static model is from balancing near the rest)."""
+
+    equilibrium: Equilibrium | None
+    route: PolishRoute
+    rest_to_static: float
+    known: int | None
+    known_distance: float
+    stable: Stable
+    message: str = ""
+    residual_force: float = float("nan")
+
+
+def _nearest(scene: Scene, nodes, known) -> tuple[int | None, float]:
+    mirror = scene_is_mirror_symmetric(scene)
+    best, dist = None, np.inf
+    for k, kn in enumerate(known):
+        d = state_distance(scene, np.asarray(getattr(kn, "nodes", kn), dtype=float), nodes, mirror=mirror)
+        if d < dist:
+            best, dist = k, d
+    return best, float(dist)
+
+
+def polish(scene: Scene, nodes, known=()) -> Polished:
+    """The static state nearest the bead rest ``nodes`` ((N+1, 2), physical units; tensions taken from the
+    default beads' strain, EA = :data:`~.starts.BEAD_EA`), compared with ``known`` (results or node arrays)."""
+    rest = np.asarray(nodes, dtype=float)
+    w = warm_start(scene, rest, "bead rest", stiffness=BEAD_EA)
+    res, route, msg, last = None, PolishRoute.NONE, "", None
+    got = probe_newton(scene, w.nodes, w.tension)
+    if got is not None:
+        root = warm_start(scene, got[0].nodes, "Newton from the bead rest")
+        root = replace(root, tension=got[0].tension)
+        r = solve(scene, options=POLISH_OPTIONS.replace(method="equations"), warm_start=root)
+        last = r
+        res, route, msg = (r, PolishRoute.NEWTON, r.message) if r.success else (None, route, r.message)
+    if res is None:
+        r = solve(scene, options=POLISH_OPTIONS.replace(method="equations"), warm_start=w)
+        last = r
+        res, route, msg = (r, PolishRoute.EQUATIONS, r.message) if r.success else (None, route, r.message)
+    if res is None:
+        r = solve(scene, options=POLISH_OPTIONS, warm_start=w)
+        last = r
+        res, route, msg = (r, PolishRoute.NLP, r.message) if r.success else (None, route, r.message)
+    if res is None:
+        force = float("nan") if last is None or last.residuals is None else float(last.residuals.force)
+        return Polished(None, PolishRoute.NONE, float("nan"), None, float("nan"), Stable.UNKNOWN, msg, force)
+    k, d = _nearest(scene, res.nodes, known)
+    return Polished(res, route, state_distance(scene, res.nodes, rest), k if d <= duplicate_distance(scene) else None,
+                    d, Stable.of(res), msg, float(res.residuals.force))
+
+
+def classify_rest(settled: bool, polished: Polished | None, tol: float = COVERAGE_TOL) -> Coverage:
+    """The verdict on one bead run: not settled / no static state near / a state missed / on a discovered one
+    (the polished state within ``tol`` of a known state)."""
+    if not settled:
+        return Coverage.NOT_SETTLED
+    if polished is None or polished.equilibrium is None:
+        return Coverage.NO_STATIC
+    return Coverage.ON_DISCOVERED if polished.known_distance < tol else Coverage.MISSED
