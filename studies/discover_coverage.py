@@ -36,7 +36,7 @@ import eqopt  # noqa: E402
 from eqopt.continuation.sweeps import scene_at  # noqa: E402
 from eqopt.discovery import Stable, discover  # noqa: E402
 from eqopt.discovery.distance import duplicate_distance, scene_is_mirror_symmetric, state_distance  # noqa: E402
-from eqopt.discovery.polish import COVERAGE_TOL, Coverage, classify_rest, polish  # noqa: E402
+from eqopt.discovery.polish import COVERAGE_TOL, Coverage, classify_rest, polish, static_imbalance  # noqa: E402
 from eqopt.discovery.starts import contact_pairs_of  # noqa: E402
 from eqopt.discovery.starts import perturbed_clear as perturbed  # noqa: E402
 from eqopt.dynamics import simulate  # noqa: E402
@@ -100,6 +100,12 @@ def guard(st):
         raise Jammed(f"jammed: t = {st.t:.3g} after {st.steps} steps")
 
 
+def _balance(sc, nodes):
+    b = static_imbalance(sc, nodes)
+    return {"rest_imbalance_string": b.string, "rest_imbalance_springs": b.springs,
+            "rest_min_tension": b.min_tension}
+
+
 def one_run(sc, found, s, amp, seed):
     rng = np.random.default_rng(seed)
     t0 = time.perf_counter()
@@ -115,7 +121,8 @@ def one_run(sc, found, s, amp, seed):
     pol = None
     if run.settled:
         near, d = found.nearest(run.nodes)
-        row.update(nearest=near.index, distance=d)
+        row.update(nearest=near.index, distance=d, **_balance(sc, run.nodes),
+                   rest=describe_rest(sc, run.nodes), rest_nodes=run.nodes.tolist())
         pol = polish(sc, run.nodes, [f.result for f in found.states])
         row.update(route=pol.route.value, rest_to_static=pol.rest_to_static, polished_distance=pol.known_distance,
                    polished_known=pol.known, polished_stable=pol.stable.value, residual_force=pol.residual_force,
@@ -126,8 +133,6 @@ def one_run(sc, found, s, amp, seed):
             row.update(polished_energy=e.energy, polished_contacts=[[c.i, c.j] for c in e.contacts],
                        polished_smallest_eigenvalue=float(np.min(np.real(ev))) if np.size(ev) else None,
                        polished_fold_x=fold_x(e.nodes, sc.x0), polished_nodes=e.nodes.tolist())
-        else:
-            row.update(rest=describe_rest(sc, run.nodes), rest_nodes=run.nodes.tolist())
     else:
         row.update(rest_growth=run.rest_growth,
                    character=motion_character(run.history_time, run.kinetic_energy, run.depth_history)["kind"])

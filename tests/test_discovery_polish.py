@@ -72,3 +72,17 @@ def test_classification_of_a_run():
     far = Polished(ref, PolishRoute.NEWTON, 0.0, None, 0.05, Stable.STABLE)
     assert classify_rest(True, far) is Coverage.MISSED
     assert duplicate_distance(sc) < 2e-2   # at N = 8 the duplicate distance (0.1 l) is below the acceptance
+
+
+def test_static_balance_of_an_equilibrium_is_round_off_and_of_a_wrong_shape_is_not():
+    from eqopt.discovery.polish import static_imbalance
+    sc = scene_at(eqopt.builtin_scene("tent").replace(segments=20), "h", 1.2)
+    ref = eqopt.solve(sc, descend=False, verify=False)
+    b = static_imbalance(sc, ref.nodes)
+    # an equilibrium that passed the independent check at 1e-8: the fit finds its tensions and contact forces
+    assert b.string < 1e-8 and b.springs < 1e-8 and b.min_tension > -1e-8
+    # the catenary (gravity alone) under gravity and pressure: no tensions balance it; signs free help, but
+    # not to zero (the pressure's normal load on a catenary is not a tension field's curvature)
+    cat = eqopt.solve(Scene(1.5, (1.0, 0.0), Gravity(1), segments=20), verify=False)
+    w = static_imbalance(sc, cat.nodes)
+    assert w.string > 1e-2 and w.springs > 1e-2

@@ -28,13 +28,19 @@ from .distance import duplicate_distance, scene_is_mirror_symmetric, state_dista
 from .result import Stable
 from .starts import BEAD_EA, probe_newton, warm_start
 
-__all__ = ["polish", "Polished", "PolishRoute", "Coverage", "classify_rest", "COVERAGE_TOL"]
+__all__ = ["polish", "Polished", "PolishRoute", "Coverage", "classify_rest", "static_imbalance", "RestBalance",
+           "COVERAGE_TOL"]
 
 #: the acceptance distance of issue 20 (units x0): a polished rest within it of a discovered state is on it.
 #: Two solves of one root agree below 1e-8 x0 and distinct contact states differ by ~l/2 (0.0167 - 0.025 x0
 #: at N = 30 - 40), so a polished rest is either ~0 or >= ~l/2 from a state: the threshold only needs to lie
 #: between (at N = 30 - 40 the duplicate distance 0.1 l is the sharper test, reported as ``known``)
 COVERAGE_TOL = 2e-2
+
+#: stopping tolerance and iteration cap of the balance fit (:func:`static_imbalance`): a static equilibrium's
+#: shape must come out balanced to round-off (measured 1e-15 for discover's states), a bead rest to the
+#: force its springs' compression carries (1e-1 for the tent's contact rests at N = 30)
+LSQ_TOL, LSQ_ITER = 1e-14, 10_000
 
 #: solver options of a polish: stability on (the polished state's claim), descent / restart / verify off
 #: (the polish must stay at the root nearest the rest, not go looking for a lower one)
@@ -117,6 +123,58 @@ def polish(scene: Scene, nodes, known=()) -> Polished:
     k, d = _nearest(scene, res.nodes, known)
     return Polished(res, route, state_distance(scene, res.nodes, rest), k if d <= duplicate_distance(scene) else None,
                     d, Stable.of(res), msg, float(res.residuals.force))
+
+
+@dataclass(frozen=True)
+class RestBalance:
+    """How the static model balances a shape as it stands (:func:`static_imbalance`).
+
+    ``string``: the smallest largest nodal force imbalance with link tensions >= 0 and contact forces >= 0 on
+    the pairs within reach, relative to the largest nodal load (as ``Residuals.force``: 0 for a static
+    equilibrium); ``springs``: the same with link forces of either sign (a bead spring can push);
+    ``min_tension``: the most compressive link force of that fit, relative to the largest tension (< 0: the
+    shape is held up by links in compression, which a string cannot carry)."""
+
+    string: float
+    springs: float
+    min_tension: float
+
+
+def static_imbalance(scene: Scene, nodes) -> RestBalance:
+    """The static balance of the shape ``nodes`` (a bead rest) as it stands, by bounded linear least squares
+    (scipy's ``lsq_linear``) on the interior nodes' force balance: link forces along the links, contact forces
+    along the pairs :func:`~.starts.contact_pairs_of` holds (pushing apart), the scene's loads at the shape.
+    Obstacle contacts are not included."""
+    from scipy.optimize import lsq_linear
+    from ..discrete import LoadModel
+    from .starts import contact_pairs_of
+    X = np.asarray(nodes, dtype=float)
+    N = scene.segments
+    F = LoadModel.from_load(scene.load, scene.length, N).forces(X)[1:-1].reshape(-1)
+    d = np.diff(X, axis=0)
+    e = d / np.hypot(*d.T)[:, None]
+    pairs = contact_pairs_of(scene, X)
+    A = np.zeros((N - 1, 2, N + len(pairs)))
+    for j in range(N):   # link j pulls node j towards j+1 and node j+1 back
+        if j >= 1:
+            A[j - 1, :, j] += e[j]
+        if j + 1 <= N - 1:
+            A[j, :, j] -= e[j]
+    for k, (a, b) in enumerate(pairs):   # a contact pushes its two nodes apart
+        n = (X[a] - X[b]) / np.hypot(*(X[a] - X[b]))
+        for node, sign in ((a, 1.0), (b, -1.0)):
+            if 1 <= node <= N - 1:
+                A[node - 1, :, N + k] += sign * n
+    A = A.reshape(2 * (N - 1), -1)
+    load = float(np.max(np.hypot(*F.reshape(-1, 2).T)))
+    out = []
+    for lower in (0.0, -np.inf):
+        lb = np.r_[np.full(N, lower), np.zeros(len(pairs))]
+        fit = lsq_linear(A, -F, bounds=(lb, np.inf), method="bvls", tol=LSQ_TOL, max_iter=LSQ_ITER)
+        r = (A @ fit.x + F).reshape(-1, 2)
+        out.append((float(np.max(np.hypot(*r.T))) / load, fit.x[:N]))
+    T = out[1][1]
+    return RestBalance(out[0][0], out[1][0], float(np.min(T) / max(float(np.max(T)), 1e-300)))
 
 
 def classify_rest(settled: bool, polished: Polished | None, tol: float = COVERAGE_TOL) -> Coverage:
