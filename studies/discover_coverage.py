@@ -49,6 +49,8 @@ N = 30
 TOL = COVERAGE_TOL
 SCENES = [("h", 0.5), ("h", 1.2), ("h", 1.6), ("w", 0.5), ("w", 1.5), ("w", 3.0)]
 RUNS = 18
+#: discover's seeds, tried in turn when a search raises (recorded in the output)
+DISCOVER_SEEDS = (1, 2)
 #: bead time of a run (units sqrt(rho x0 / g)): measured tent N = 30 - 50 runs settle at t = 15 - 60
 RUN_TIME = 80.0
 #: a run is cut after this many bead steps (a free run to t = 80 takes ~20 000 - 120 000 at N = 30) ...
@@ -113,7 +115,7 @@ def one_run(sc, found, s, amp, seed):
     try:
         run = simulate(sc, initial=perturbed(sc, s.nodes, rng, amp), max_time=RUN_TIME, record=False,
                        monitor=guard)
-    except Jammed as exc:
+    except (Jammed, FloatingPointError) as exc:   # jammed, or the bead integrator diverged
         row.update(settled=False, character=str(exc), coverage=Coverage.NOT_SETTLED.value,
                    seconds=time.perf_counter() - t0)
         return row
@@ -144,12 +146,22 @@ def one_run(sc, found, s, amp, seed):
 def state_check(sc, found, s, seed):
     rng = np.random.default_rng(seed)
     start = s.nodes + 1e-3 * sc.x0 * rng.normal(size=s.nodes.shape) * np.r_[0, np.ones(N - 1), 0][:, None]
-    run = simulate(sc, initial=start, max_time=60, record=False)
-    stays = run.settled and state_distance(sc, run.nodes, s.nodes) < TOL
+    try:
+        run = simulate(sc, initial=start, max_time=60, record=False, monitor=guard)
+    except (Jammed, FloatingPointError) as exc:
+        run, jam = None, str(exc)
+    else:
+        jam = ""
+    # the beads stay when their rest polishes back onto the state (a raw distance would count the soft
+    # contact's half-link stagger as leaving it)
+    back = polish(sc, run.nodes, [s.result]) if run is not None and run.settled else None
+    stays = back is not None and back.known_distance < TOL
+    raw = state_distance(sc, run.nodes, s.nodes) if run is not None else None
     return {"state": s.index, "label": s.label(), "stable": s.stable.value, "energy": s.energy,
             "smallest_eigenvalue": s.smallest_eigenvalue, "source": s.source.value,
             "eigenvalue_agrees": bool((s.smallest_eigenvalue > 0) == (s.stable is Stable.STABLE)),
-            "beads_settled": bool(run.settled), "beads_stay": bool(stays),
+            "beads_settled": bool(run is not None and run.settled), "beads_stay": bool(stays), "jammed": jam,
+            "rest_distance": raw, "rest_polished_distance": None if back is None else back.known_distance,
             "dynamics_agrees": bool(stays) if s.stable is Stable.STABLE else True,
             "fold_x": fold_x(s.nodes, sc.x0)}
 
@@ -186,10 +198,21 @@ def main():
         key = f"N{N}_{kind}{ratio}"
 
         def run_discover():
-            t0 = time.perf_counter()
-            return discover(sc, verify=False, seed=1), time.perf_counter() - t0
+            errors = []
+            for seed in DISCOVER_SEEDS:   # a search that raises is recorded, and tried with the next seed
+                t0 = time.perf_counter()
+                try:
+                    return discover(sc, verify=False, seed=seed), time.perf_counter() - t0, errors
+                except Exception as exc:   # noqa: BLE001 - the study reports discover's failures, it does not hide them
+                    errors.append(f"seed {seed}: {type(exc).__name__}: {exc}")
+                    print(f"{tag}: discover raised with seed {seed}: {errors[-1]}", flush=True)
+            return None, None, errors
 
-        found, t_disc = cached(f"{key}_discover", run_discover)
+        found, t_disc, errors = cached(f"{key}_discover2", run_discover)
+        if found is None:
+            scenes_done.append({"scene": tag, "discover_errors": errors})
+            rows.append({"scene": tag, "run": None, "note": "discover raised: " + "; ".join(errors)})
+            continue
         print(f"{tag}: {len(found.states)} states in {t_disc:.1f} s, exhausted {found.exhausted}", flush=True)
         for s in found.states:
             states_rows.append({"scene": tag, **cached(f"{key}_state{s.index}",
@@ -214,7 +237,7 @@ def main():
         missed = missed_states(sc, scene_rows)
         counts = {c.value: sum(r["coverage"] == c.value for r in scene_rows) for c in Coverage}
         print(f"  {counts}; {len(missed)} distinct missed state(s)", flush=True)
-        scenes_done.append({"scene": tag, "discover_seconds": t_disc, "states": len(found.states),
+        scenes_done.append({"scene": tag, "discover_seconds": t_disc, "discover_errors": errors, "states": len(found.states),
                             "stable_states": len(found.stable), "exhausted": found.exhausted,
                             "coverage": counts, "missed_states": missed,
                             "discovered": [{"index": s.index, "label": s.label(), "stable": s.stable.value,

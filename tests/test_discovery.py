@@ -212,7 +212,7 @@ def _discovered(sc, seed):
     return found
 
 
-@pytest.mark.slow   # ~60 s under load: two searches (N = 30) and 10 bead runs
+@pytest.mark.slow   # 215 s on the loaded shared machine (~60 s alone): two searches (N = 30) and 10 bead runs
 def test_bead_rests_polish_onto_static_states_and_the_smooth_ones_are_discovered():
     """Coverage (issue 20 acceptance, the slow-test share of studies/discover_coverage.py, N = 30), measured
     after polishing each bead rest to the static state nearest it (eqopt.discovery.polish).
@@ -223,7 +223,8 @@ def test_bead_rests_polish_onto_static_states_and_the_smooth_ones_are_discovered
 
     g - h at h/g = 1.2 (contact states): 6 runs; a rest that polishes lies within 0.6 l of its static state
     (the beads' soft contact staggers a bead into the groove between two of the other strand, up to half a
-    link: measured 0.0238 x0 = 0.48 l, plus the stretch bias), and that state passed the independent check and
+    link: measured 0.0219 - 0.0271 x0 = 0.44 - 0.54 l in the study's 9 polished runs at this load, plus the
+    stretch bias; at h/g = 1.6 up to 0.8 l, not asserted), and that state passed the independent check and
     is stable (the beads rest on it); a polish onto a discovered state is that root to the solver's tolerance.
     Whether every polished rest is a discovered state is the gap the long test below records."""
     from eqopt.discovery.polish import PolishRoute
