@@ -3,8 +3,9 @@
 For each scene (g - h and g - w at several load ratios, L/x0 = 1.5, N = 30 by default):
 
 1. ``discover`` (verify off: the check here is the dynamics);
-2. ``RUNS`` bead runs (the paper's model, default options, t <= 80) from the discovered states, round-robin, each
-   perturbed by a smooth random displacement of 0.05 - 0.2 x0 (eqopt.discovery.starts.perturbed_clear);
+2. ``RUNS`` (21) bead runs (the paper's model, default options, t <= 80) from the discovered states,
+   round-robin, each perturbed by a smooth random displacement of 0.05 - 0.2 x0
+   (eqopt.discovery.starts.perturbed_clear); jammed or diverged runs are cut and reported as not settled;
 3. each settled run's rest polished to the static state nearest it (eqopt.discovery.polish: Newton on the
    active set the rest holds, then the equations back-end, then the NLP, warm from the rest) and classified
    (eqopt.discovery.polish.Coverage): on a discovered state (polished state within 2e-2 x0 of one) / a static
@@ -36,7 +37,8 @@ import eqopt  # noqa: E402
 from eqopt.continuation.sweeps import scene_at  # noqa: E402
 from eqopt.discovery import Stable, discover  # noqa: E402
 from eqopt.discovery.distance import duplicate_distance, scene_is_mirror_symmetric, state_distance  # noqa: E402
-from eqopt.discovery.polish import COVERAGE_TOL, Coverage, classify_rest, polish, static_imbalance  # noqa: E402
+from eqopt.discovery.polish import (COVERAGE_TOL, Coverage, classify_rest, coverage_of, polish,  # noqa: E402
+                                   static_imbalance)
 from eqopt.discovery.starts import contact_pairs_of  # noqa: E402
 from eqopt.discovery.starts import perturbed_clear as perturbed  # noqa: E402
 from eqopt.dynamics import simulate  # noqa: E402
@@ -48,7 +50,7 @@ QUICK = "--quick" in sys.argv
 N = 30
 TOL = COVERAGE_TOL
 SCENES = [("h", 0.5), ("h", 1.2), ("h", 1.6), ("w", 0.5), ("w", 1.5), ("w", 3.0)]
-RUNS = 18
+RUNS = 21
 #: discover's seeds, tried in turn when a search raises (recorded in the output)
 DISCOVER_SEEDS = (1, 2)
 #: bead time of a run (units sqrt(rho x0 / g)): measured tent N = 30 - 50 runs settle at t = 15 - 60
@@ -115,7 +117,8 @@ def one_run(sc, found, s, amp, seed):
     try:
         run = simulate(sc, initial=perturbed(sc, s.nodes, rng, amp), max_time=RUN_TIME, record=False,
                        monitor=guard)
-    except (Jammed, FloatingPointError) as exc:   # jammed, or the bead integrator diverged
+    except (Jammed, FloatingPointError, ValueError) as exc:   # jammed, or the bead integrator diverged (NaN
+        # or overflowing positions: numpy raises FloatingPointError, the k-d tree of the repulsion ValueError)
         row.update(settled=False, character=str(exc), coverage=Coverage.NOT_SETTLED.value,
                    seconds=time.perf_counter() - t0)
         return row
@@ -148,7 +151,7 @@ def state_check(sc, found, s, seed):
     start = s.nodes + 1e-3 * sc.x0 * rng.normal(size=s.nodes.shape) * np.r_[0, np.ones(N - 1), 0][:, None]
     try:
         run = simulate(sc, initial=start, max_time=60, record=False, monitor=guard)
-    except (Jammed, FloatingPointError) as exc:
+    except (Jammed, FloatingPointError, ValueError) as exc:
         run, jam = None, str(exc)
     else:
         jam = ""
@@ -210,6 +213,7 @@ def main():
 
         found, t_disc, errors = cached(f"{key}_discover2", run_discover)
         if found is None:
+            print(f"{tag}: discover raised with every seed: {errors}", flush=True)
             scenes_done.append({"scene": tag, "discover_errors": errors})
             rows.append({"scene": tag, "run": None, "note": "discover raised: " + "; ".join(errors)})
             continue
@@ -228,6 +232,10 @@ def main():
             row = {"scene": tag, "run": k, **cached(f"{key}_run{k}",
                                                       lambda s=s, amp=amp, k=k: one_run(sc, found, s, amp,
                                                                                         1000 * si + k))}
+            if row["settled"]:   # the verdict again from the stored numbers (a cached run keeps the current rule)
+                static = row.get("route") not in (None, "none")
+                row["coverage"] = coverage_of(True, row["rest_to_static"] if static else None,
+                                              row.get("polished_distance"), sc.link_length / sc.x0).value
             scene_rows.append(row)
             print(f"  run {k:2d} from {row['from']} ({row['amplitude']:.3f} x0): {row['coverage']}"
                   + (f", raw {row['distance']:.3g}, rest->static {row['rest_to_static']:.3g}, static->nearest "
@@ -237,7 +245,8 @@ def main():
         missed = missed_states(sc, scene_rows)
         counts = {c.value: sum(r["coverage"] == c.value for r in scene_rows) for c in Coverage}
         print(f"  {counts}; {len(missed)} distinct missed state(s)", flush=True)
-        scenes_done.append({"scene": tag, "discover_seconds": t_disc, "discover_errors": errors, "states": len(found.states),
+        scenes_done.append({"scene": tag, "discover_seconds": t_disc, "discover_errors": errors,
+                            "states": len(found.states),
                             "stable_states": len(found.stable), "exhausted": found.exhausted,
                             "coverage": counts, "missed_states": missed,
                             "discovered": [{"index": s.index, "label": s.label(), "stable": s.stable.value,

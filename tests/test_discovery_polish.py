@@ -71,6 +71,11 @@ def test_classification_of_a_run():
     ref = eqopt.solve(sc, verify=False)
     far = Polished(ref, PolishRoute.NEWTON, 0.0, None, 0.05, Stable.STABLE)
     assert classify_rest(True, far) is Coverage.MISSED
+    # Newton that went farther than POLISH_REACH links from the rest did not find the state nearest it
+    went_far = Polished(ref, PolishRoute.NEWTON, 2.0 * sc.link_length / sc.x0, 0, 0.0, Stable.STABLE)
+    assert classify_rest(True, went_far) is Coverage.NO_STATIC
+    near = Polished(ref, PolishRoute.NEWTON, 0.5 * sc.link_length / sc.x0, 0, 0.0, Stable.STABLE)
+    assert classify_rest(True, near) is Coverage.ON_DISCOVERED
     assert duplicate_distance(sc) < 2e-2   # at N = 8 the duplicate distance (0.1 l) is below the acceptance
 
 

@@ -28,14 +28,19 @@ from .distance import duplicate_distance, scene_is_mirror_symmetric, state_dista
 from .result import Stable
 from .starts import BEAD_EA, probe_newton, warm_start
 
-__all__ = ["polish", "Polished", "PolishRoute", "Coverage", "classify_rest", "static_imbalance", "RestBalance",
-           "COVERAGE_TOL"]
+__all__ = ["polish", "Polished", "PolishRoute", "Coverage", "classify_rest", "coverage_of", "static_imbalance",
+           "RestBalance", "COVERAGE_TOL", "POLISH_REACH"]
 
 #: the acceptance distance of issue 20 (units x0): a polished rest within it of a discovered state is on it.
 #: Two solves of one root agree below 1e-8 x0 and distinct contact states differ by ~l/2 (0.0167 - 0.025 x0
 #: at N = 30 - 40), so a polished rest is either ~0 or >= ~l/2 from a state: the threshold only needs to lie
 #: between (at N = 30 - 40 the duplicate distance 0.1 l is the sharper test, reported as ``known``)
 COVERAGE_TOL = 2e-2
+
+#: a polished state farther than this many link lengths from the bead rest is not the static state nearest it
+#: (Newton wandered: measured once, 11 l, at the tent N = 30, h/g = 1.6); the soft contact's stagger and the
+#: stretch bias put the nearest one at most 0.82 l away in the coverage study (docs/discover_coverage.md)
+POLISH_REACH = 1.5
 
 #: stopping tolerance and iteration cap of the balance fit (:func:`static_imbalance`): a static equilibrium's
 #: shape must come out balanced to round-off (measured 1e-15 for discover's states), a bead rest to the
@@ -178,10 +183,21 @@ def static_imbalance(scene: Scene, nodes) -> RestBalance:
 
 
 def classify_rest(settled: bool, polished: Polished | None, tol: float = COVERAGE_TOL) -> Coverage:
-    """The verdict on one bead run: not settled / no static state near / a state missed / on a discovered one
-    (the polished state within ``tol`` of a known state)."""
+    """The verdict on one bead run: not settled / no static state near (none reached, or Newton went farther
+    than :data:`POLISH_REACH` link lengths from the rest: that is not the state nearest it) / a state missed /
+    on a discovered one (the polished state within ``tol`` of a known state)."""
+    if polished is None or polished.equilibrium is None:
+        return coverage_of(settled, None, None, 1.0, tol)
+    sc = polished.equilibrium.scene
+    return coverage_of(settled, polished.rest_to_static, polished.known_distance, sc.link_length / sc.x0, tol)
+
+
+def coverage_of(settled: bool, rest_to_static: float | None, known_distance: float | None, link: float,
+                tol: float = COVERAGE_TOL) -> Coverage:
+    """:func:`classify_rest` from its numbers (distances and the link length in x0; None: no static state
+    reached), e.g. for stored results."""
     if not settled:
         return Coverage.NOT_SETTLED
-    if polished is None or polished.equilibrium is None:
+    if rest_to_static is None or not rest_to_static <= POLISH_REACH * link:
         return Coverage.NO_STATIC
-    return Coverage.ON_DISCOVERED if polished.known_distance < tol else Coverage.MISSED
+    return Coverage.ON_DISCOVERED if known_distance < tol else Coverage.MISSED
