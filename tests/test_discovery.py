@@ -221,10 +221,10 @@ def test_bead_rests_polish_onto_static_states_and_the_smooth_ones_are_discovered
     stretch bias (T / EA ~ 5e-4 x0: measured 3.5e-4 x0 at N = 30) and polishes onto it (the same root to the
     solver's tolerance: both pass the independent check at 1e-8; measured 5e-10 x0).
 
-    g - h at h/g = 1.2 (contact states): 6 runs; a rest that polishes lies within 0.6 l of its static state
-    (the beads' soft contact staggers a bead into the groove between two of the other strand, up to half a
-    link: measured 0.0219 - 0.0271 x0 = 0.44 - 0.54 l in the study's 9 polished runs at this load, plus the
-    stretch bias; at h/g = 1.6 up to 0.8 l, not asserted), and that state passed the independent check and
+    g - h at h/g = 1.2 (contact states): 6 runs; a rest that polishes lies within a link of its static state
+    (the beads' soft contact staggers a bead into the groove between two of the other strand, about half a
+    link, plus the stretch bias: measured 0.44 - 0.54 l here, at most 0.82 l over the coverage study's 72
+    polished rests, h/g = 0.5 - 1.6, docs/discover_coverage.md), and that state passed the independent check and
     is stable (the beads rest on it); a polish onto a discovered state is that root to the solver's tolerance.
     Whether every polished rest is a discovered state is the gap the long test below records."""
     from eqopt.discovery.polish import PolishRoute
@@ -241,7 +241,7 @@ def test_bead_rests_polish_onto_static_states_and_the_smooth_ones_are_discovered
                 assert p.known == 0, f"run {k}: the smooth rest polishes {p.known_distance:.3g} x0 from it"
             if p.route is PolishRoute.NONE:
                 continue
-            assert p.rest_to_static < 0.6 * sc.link_length / sc.x0, f"run {k}: rest -> static {p.rest_to_static:.3g}"
+            assert p.rest_to_static < sc.link_length / sc.x0, f"run {k}: rest -> static {p.rest_to_static:.3g}"
             assert p.equilibrium.residuals.ok and p.stable is Stable.STABLE, f"run {k}: {p.stable}"
             if p.known is not None:
                 assert p.known_distance < 1e-6
