@@ -165,11 +165,18 @@ class _Walker:
         self.plane, self.active, self.x0, self.signs = plane, active, x0, signs
         self.newton_steps = 0
 
+    def equations(self, B, C, pred, t, w):
+        """The system the corrector solves (a subclass follows another special point)."""
+        return FoldSystem(self.plane, self.active, B, C, pred, t, w)
+
+    def tangent(self, u, B, C, t_prev, wts) -> np.ndarray:
+        return fold_tangent(self.plane, self.active, u, B, C, t_prev, wts)
+
     def correct(self, pred, t, w, B, C) -> NewtonRun | None:
         """Newton on the fold system from ``pred``; None where it fails or an iterate leaves the scenes that
         exist (e.g. L below the chord)."""
         try:
-            run = iterate(FoldSystem(self.plane, self.active, B, C, pred, t, w), pred, _CORRECTOR)
+            run = iterate(self.equations(B, C, pred, t, w), pred, _CORRECTOR)
         except SceneError:
             return None
         self.newton_steps += run.iterations
@@ -211,7 +218,7 @@ class _Walker:
         w = _weights(u.size)
         guess = np.zeros(u.size)
         guess[-1] = sense
-        t = fold_tangent(self.plane, self.active, u, B, C, guess, w)
+        t = self.tangent(u, B, C, guess, w)
         pts, s_total, h = [], 0.0, ds
         status, message = FoldCurveStatus.MAX_POINTS, f"{max_points} points reached"
         while len(pts) < max_points:
@@ -220,7 +227,7 @@ class _Walker:
                 run = self.correct(u + h * t, t, w, B, C)
                 if run is not None:
                     try:
-                        t1 = fold_tangent(self.plane, self.active, run.z, B, C, t, w)
+                        t1 = self.tangent(run.z, B, C, t, w)
                     except RuntimeError:
                         t1 = None
                     if t1 is not None and (np.dot(w * t, t1) >= np.cos(MAX_TURN) or h <= 2 * ds_min):
@@ -299,13 +306,7 @@ def fold_curve(scene: Scene, parameter: str, second: str, bounds, *, fold: Speci
     multipliers' signs (as ``trace(signs=False)``); by default a sign change ends the walk (``ACTIVE_SET``).
     """
     lo, hi, b0 = _validate(scene, parameter, second, bounds, ds, max_points)
-    try:
-        targets = sorted(float(b) for b in at)
-    except (TypeError, ValueError):
-        raise ValueError(f"at must be a sequence of numbers, got {at!r}") from None
-    outside = [b for b in targets if not lo <= b <= hi]
-    if outside:
-        raise ValueError(f"at: {outside} lie outside bounds {bounds!r} (the curve is only followed inside them)")
+    targets = _targets(at, lo, hi, bounds)
     t0 = time.perf_counter()
     if fold is None:
         if search is None:
@@ -319,19 +320,44 @@ def fold_curve(scene: Scene, parameter: str, second: str, bounds, *, fold: Speci
         fold = tr.folds[0]
     if not isinstance(fold, SpecialPoint) or fold.kind != FOLD or fold.state is None:
         raise ValueError(f"fold must be a fold (SpecialPoint of kind 'fold') of a trace, got {fold!r}")
-    u_t, _t, active = (np.array(x) for x in fold.state)
     plane = Plane(scene, parameter, second, fold.pairs)
+    z, a, active = scaled_state(scene, parameter, plane, fold, b0, "fold")
+    walker = _Walker(plane, active, scene.x0, bool(signs))
+    C, B = _null_pair(plane.jacobian(z, a, b0, walker.active))
+    u = walker.pinned(np.append(z, [a, b0]), b0, B, C)
+    if u is None:
+        raise RuntimeError(f"fold_curve: the fold at {parameter} = {a:.8g} does not converge as a fold at "
+                           f"{second} = {b0:g} (the trace's fold may be a branch point or not simple)")
+    return both_ways(walker, u, B, C, scene, parameter, second, (lo, hi), b0, targets, ds, ds_max, ds_min,
+                     max_points, t0)
+
+
+def _targets(at, lo, hi, bounds) -> list[float]:
+    try:
+        targets = sorted(float(b) for b in at)
+    except (TypeError, ValueError):
+        raise ValueError(f"at must be a sequence of numbers, got {at!r}") from None
+    outside = [b for b in targets if not lo <= b <= hi]
+    if outside:
+        raise ValueError(f"at: {outside} lie outside bounds {bounds!r} (the curve is only followed inside them)")
+    return targets
+
+
+def scaled_state(scene, parameter, plane, special: SpecialPoint, b0, what: str):
+    """(z, a, active) of a trace's special point in the plane's units (the trace's load unit -> the plane's)."""
+    u_t, _t, active = (np.array(x) for x in special.state)
     sysm = plane.system(u_t[-1], b0, active)
     z = u_t[:-1].copy()
     if z.size != sysm.size:
-        raise ValueError("fold: its state does not belong to this scene (a different N or constraint set)")
-    z[sysm.nx:] *= Family(scene, parameter, fold.pairs).q / plane.q   # the trace's load unit -> the plane's
-    walker = _Walker(plane, active.astype(bool), scene.x0, bool(signs))
-    C, B = _null_pair(plane.jacobian(z, u_t[-1], b0, walker.active))
-    u = walker.pinned(np.append(z, [u_t[-1], b0]), b0, B, C)
-    if u is None:
-        raise RuntimeError(f"fold_curve: the fold at {parameter} = {u_t[-1]:.8g} does not converge as a fold at "
-                           f"{second} = {b0:g} (the trace's fold may be a branch point or not simple)")
+        raise ValueError(f"{what}: its state does not belong to this scene (a different N or constraint set)")
+    z[sysm.nx:] *= Family(scene, parameter, special.pairs).q / plane.q
+    return z, float(u_t[-1]), active.astype(bool)
+
+
+def both_ways(walker, u, B, C, scene, parameter, second, bounds, b0, targets, ds, ds_max, ds_min, max_points,
+              t0) -> FoldCurve:
+    """Walk from the located start ``u`` in both senses of ``second`` and assemble the curve."""
+    lo, hi = bounds
     start, B, C = walker.point(u, 0.0, B, C)
     ds_max = 5 * ds if ds_max is None else ds_max
     ds_min = ds * MIN_STEP_FACTOR if ds_min is None else ds_min
