@@ -12,6 +12,7 @@ from .grids import GridResult, grid, load_grid
 from .sweeps import PARAMETERS, SweepPoint, SweepResult, load_sweep, scene_at, sweep
 from .arclength import TraceResult, trace
 from .fold_continuation import FoldCurve, fold_curve
+from .branch_point_curve import branch_point_curve
 
 __all__ = ["sweep", "SweepResult", "SweepPoint", "load_sweep", "scene_at", "PARAMETERS", "grid", "GridResult",
-           "load_grid", "fold_curve", "FoldCurve"]
+           "load_grid", "fold_curve", "FoldCurve", "branch_point_curve"]
