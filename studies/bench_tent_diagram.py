@@ -69,6 +69,48 @@ def diagram(N, phases):
                 points=sum(len(tr) for s in branches.values() for tr in s), discovered=len(log), new=len(seeds))
 
 
+def what_if_family():
+    """A what-if, not in eqopt: the two changes the profile points to, patched into the continuation's Family
+    for load-ratio parameters: (1) the constraint set built once (it depends on N, l, the obstacles and the
+    pairs, not on a load ratio); (2) dR/dlam as R(z; 1) - R(z; 0) from two cached problems (the loads are
+    affine in a load ratio), instead of two new problems per Jacobian for the central difference."""
+    from eqopt.continuation import bordered
+    from eqopt.constraints import ConstraintSet
+    from eqopt.solvers.base import DiscreteProblem
+    from eqopt.solvers.newton import ActiveSystem
+
+    def at(self, value):
+        key = float(value)
+        hit = self._cache.get(key)
+        if hit is not None:
+            self._cache.move_to_end(key)
+            return hit
+        prob = DiscreteProblem.from_scene(sweeps.scene_at(self.scene, self.parameter, key), load_unit=self.q)
+        cons = getattr(self, "_cons", None)
+        if cons is None or self.parameter == "L":
+            cons = ConstraintSet.build(prob, self.pairs)
+            self._cons = cons
+        out = (prob, cons)
+        self._cache[key] = out
+        if len(self._cache) > bordered._CACHE:
+            self._cache.popitem(last=False)
+        return out
+
+    orig = bordered.Family.d_residual
+
+    def d_residual(self, z, value, active):
+        if self.parameter == "L":
+            return orig(self, z, value, active)
+        ends = getattr(self, "_ends", None)
+        if ends is None:
+            ends = self._ends = tuple(self.at(v) for v in (0.0, 1.0))
+        r0, r1 = (ActiveSystem(p, c, active).residual(z) for p, c in ends)
+        return r1 - r0
+
+    bordered.Family.at = at
+    bordered.Family.d_residual = d_residual
+
+
 def top_functions(prof, n=25):
     st = pstats.Stats(prof)
     rows = []
@@ -104,7 +146,12 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--segments", type=int, default=50)
     ap.add_argument("--no-profile", action="store_true", help="time the diagram without cProfile (its overhead)")
+    ap.add_argument("--what-if", action="store_true",
+                    help="patch the continuation's Family with the two fixes the profile suggests (what_if_family) and "
+                         "write bench_tent_diagram_what_if.json instead")
     args = ap.parse_args()
+    if args.what_if:
+        what_if_family()
     OUT.mkdir(parents=True, exist_ok=True)
     clock(main_sweep)   # first-call costs (imports, compiled problems) are not the sweep's
     _n, w0, c0 = clock(main_sweep)
@@ -125,8 +172,10 @@ def main():
                profiled=prof is not None, profile=top_functions(prof) if prof is not None else [],
                machine=platform.machine(), python=platform.python_version(),
                load_average=list(os.getloadavg()))
-    (OUT / "bench_tent_diagram.json").write_text(json.dumps(doc, indent=1))
-    figure(doc, OUT / "bench_tent_diagram.png")
+    doc["what_if"] = bool(args.what_if)
+    name = "bench_tent_diagram_what_if" if args.what_if else "bench_tent_diagram"
+    (OUT / f"{name}.json").write_text(json.dumps(doc, indent=1))
+    figure(doc, OUT / f"{name}.png")
     print(json.dumps({k: doc[k] for k in ("baseline_wall", "diagram_wall", "ratio_wall", "ratio_cpu")}))
     for k, v in doc["diagram_phases"].items():
         print(f"{k}: {v['wall']:.1f} s = {v['ratio']:.1f}x")

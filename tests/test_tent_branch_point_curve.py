@@ -16,6 +16,7 @@ import eqopt
 from eqopt.continuation import trace
 from eqopt.continuation.branches import BRANCH_POINT, FOLD, SpecialPoint
 from eqopt.continuation.branch_point_curve import branch_point_curve
+from eqopt.continuation.fold_system import Plane
 
 
 def arch(N, ell=1.5):
@@ -45,6 +46,7 @@ def test_branch_point_curve_follows_L_over_x0_and_matches_a_trace(arch30):
     curve = branch_point_curve(arch(N), "h", "L", (1.45, 2.05), branch_point=bp, at=(1.5, 2.0))
     assert [leg.status.value for leg in curve.legs] == ["bound reached", "bound reached"]
     got = {p.second: p for p in curve.located}
+    plane = Plane(arch(N), "h", "L", bp.pairs)
     # the closed form h/g = L/x0, to the discretisation error at N = 30 (1.7e-3 at 1.5, 7e-6 at 2.0)
     assert abs(got[1.5].first - 1.5) < 3e-3
     assert abs(got[2.0].first - 2.0) < 1e-4
@@ -56,6 +58,11 @@ def test_branch_point_curve_follows_L_over_x0_and_matches_a_trace(arch30):
         m = p.mode
         assert np.max(np.abs(m + np.column_stack([-m[::-1, 0], m[::-1, 1]]))) < 1e-6
         assert p.transversality < 1e-6
+        # an equilibrium: the unfolding parameter mu is 0, so the plain active-set residual vanishes there
+        # (to the Newton tolerance of the corrector, ~1e-10 in these scaled units)
+        u, active = p.state
+        R = plane.system(u[-2], u[-1], active).residual(u[:-2])
+        assert np.max(np.abs(R)) < 1e-8
     # independent: the trace at L/x0 = 2.0 locates its branch point where the curve passes (to the trace's
     # bisection accuracy, plus the curve's Newton tolerance)
     direct = _branch_point(N, 2.0, 2.1, 1.9)
