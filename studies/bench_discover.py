@@ -1,17 +1,19 @@
 """Benchmark (issue 20 acceptance): eqopt.discover, against the code at main and against a single solve.
 
-Two ratios, the tent g - h at h/g = 1.2, L/x0 = 1.5 (``eqopt.builtin_scene("tent")``), default ``discover``:
-
-1. **this branch against main** at N = 50: interleaved child processes (main, branch, main, branch ...;
-   ``PYTHONPATH`` set to each tree), each timing one default discover (wall and CPU time of the process: the
-   machine is shared, CPU time is the steadier measure) and reporting the states it found (label, stability,
-   smallest eigenvalue) - the speed-up must not cost states;
-2. **discover against a single solve** at N = 100 (the issue's target: at most 50x), both in this process.
+1. **this branch against main**, interleaved child processes (main, branch, main, branch ...; ``PYTHONPATH``
+   set to each tree), each timing one default discover per case (wall and CPU time of the process: the machine
+   is shared, CPU time is the steadier measure) and reporting the states it found (label, stability, energy,
+   nodes).  Cases: the tent g - h (L/x0 = 1.5, ``eqopt.builtin_scene("tent")``) at h/g = 1.2 and 1.6 and the
+   tent g - w at w/g = 0.5, N = 50, and the tent at h/g = 1.2, N = 100.  A state of main counts as kept when
+   the branch found one within the duplicate distance (mirror image allowed) - the speed-up must not cost states;
+2. **discover against a single default solve** of the same scene at N = 100 (the issue's target: at most 50x),
+   both in this process, discover at N = 100 and at N = 50; with the per-source table (starts, new states,
+   seconds, bead steps) of each search.
 
 Writes studies/output/bench_discover.json and .png.
 
 Run:  OPENBLAS_NUM_THREADS=1 python studies/bench_discover.py [--quick] [--main PATH] [--repeats K]
-(quick: ratio 2 at N = 50, one repeat; --main: the main tree, default /work/main)
+(quick: part 2 only; --main: the main tree, default /work/main)
 """
 
 import os
@@ -28,8 +30,9 @@ from pathlib import Path  # noqa: E402
 OUT = Path(__file__).resolve().parent / "output"
 HERE = Path(__file__).resolve().parents[1]
 QUICK = "--quick" in sys.argv
-N_COMPARE = 50
-N_TARGET = 50 if QUICK else 100
+#: (parameter, value, N) of the state-set comparison against main
+CASES = (("h", 1.2, 50), ("h", 1.6, 50), ("w", 0.5, 50), ("h", 1.2, 100))
+TARGET_N = 100
 TARGET = 50.0
 
 
@@ -37,36 +40,76 @@ def _arg(name, default):
     return sys.argv[sys.argv.index(name) + 1] if name in sys.argv else default
 
 
-def _scene(N):
+def _scene(parameter, value, N):
     import eqopt
     from eqopt.continuation.sweeps import scene_at
-    return scene_at(eqopt.builtin_scene("tent").replace(segments=N), "h", 1.2)
+    return scene_at(eqopt.builtin_scene("tent").replace(segments=N), parameter, value)
 
 
-def child(N):
-    """One default discover in this process (the tree on PYTHONPATH); prints one JSON line."""
-    import eqopt
+def _discover_timed(sc):
     from eqopt.discovery import discover
-    sc = _scene(N)
-    eqopt.solve(sc)   # imports and first-call set-up out of the timing
     w, c = time.perf_counter(), time.process_time()
     found = discover(sc)
-    out = {"tree": str(Path(eqopt.__file__).resolve().parents[1]), "N": N, "wall": time.perf_counter() - w,
-           "cpu": time.process_time() - c, "exhausted": found.exhausted, "reason": found.reason,
-           "starts": sum(r.starts for r in found.searched),
-           "states": [{"label": s.label(), "stable": s.stable.value, "smallest_eigenvalue": s.smallest_eigenvalue,
-                       "energy": s.energy, "sag": s.result.sag, "rise": s.result.rise} for s in found.states]}
+    return found, time.perf_counter() - w, time.process_time() - c
+
+
+def _records(found):
+    return [r.as_dict() for r in found.searched]
+
+
+def child():
+    """One default discover per case in this process (the tree on PYTHONPATH); prints one JSON line."""
+    import eqopt
+    out = {"tree": None, "cases": []}
+    for parameter, value, N in CASES:
+        sc = _scene(parameter, value, N)
+        eqopt.solve(sc)   # imports and first-call set-up out of the timing
+        found, wall, cpu = _discover_timed(sc)
+        out["tree"] = str(Path(eqopt.__file__).resolve().parents[1])
+        out["cases"].append({
+            "case": f"{parameter}={value:g}, N={N}", "wall": wall, "cpu": cpu, "exhausted": found.exhausted,
+            "starts": sum(r.starts for r in found.searched), "tol": found.duplicate_distance,
+            "searched": _records(found),
+            "states": [{"label": s.label(), "stable": s.stable.value, "smallest_eigenvalue": s.smallest_eigenvalue,
+                        "energy": s.energy, "regime": s.result.regime.value, "nodes": s.result.nodes.tolist()}
+                       for s in found.states]})
     print("RESULT " + json.dumps(out), flush=True)
 
 
-def run_child(tree, N):
+def run_child(tree):
     env = dict(os.environ, PYTHONPATH=str(tree), OPENBLAS_NUM_THREADS="1")
-    p = subprocess.run([sys.executable, __file__, "--child", str(N)], env=env, cwd=str(tree), capture_output=True,
-                       text=True)
+    p = subprocess.run([sys.executable, __file__, "--child"], env=env, cwd=str(tree), capture_output=True, text=True)
     for line in p.stdout.splitlines():
         if line.startswith("RESULT "):
             return json.loads(line[7:])
     raise RuntimeError(f"child in {tree} failed:\n{p.stderr[-3000:]}")
+
+
+def compare_states(a, b, parameter, value, N):
+    """Which of ``a``'s states (main) ``b`` (branch) also found, and ``b``'s extra ones (same scene)."""
+    import numpy as np
+    from eqopt.discovery.distance import scene_is_mirror_symmetric, state_distance
+    sc = _scene(parameter, value, N)
+    mirror = scene_is_mirror_symmetric(sc)
+
+    def near(s, pool):
+        d = [state_distance(sc, np.array(s["nodes"]), np.array(t["nodes"]), mirror=mirror) for t in pool]
+        return min(d, default=np.inf)
+
+    tol = a["tol"]
+    missing = [f"{s['stable']} {s['label']} (E = {s['energy']})" for s in a["states"] if near(s, b["states"]) > tol]
+    extra = [f"{s['stable']} {s['label']} (E = {s['energy']})" for s in b["states"] if near(s, a["states"]) > tol]
+    same_stability = all(
+        min(b["states"], key=lambda t: state_distance(sc, np.array(s["nodes"]), np.array(t["nodes"]),
+                                                      mirror=mirror))["stable"] == s["stable"]
+        for s in a["states"] if near(s, b["states"]) <= tol)
+    return {"main_states": len(a["states"]), "branch_states": len(b["states"]), "missing": missing,
+            "extra": extra, "same_stability": same_stability}
+
+
+def _strip(res):
+    return {**res, "cases": [{k: v for k, v in c.items() if k != "nodes"} | {"states": [
+        {k: v for k, v in s.items() if k != "nodes"} for s in c["states"]]} for c in res["cases"]]}
 
 
 def main():
@@ -74,55 +117,72 @@ def main():
     repeats = int(_arg("--repeats", "1"))
     pairs = []
     if not QUICK:
-        for k in range(repeats):
-            a = run_child(main_tree, N_COMPARE)
-            print(f"main   : {a['wall']:.1f} s wall, {a['cpu']:.1f} s CPU, {len(a['states'])} states", flush=True)
-            b = run_child(HERE, N_COMPARE)
-            print(f"branch : {b['wall']:.1f} s wall, {b['cpu']:.1f} s CPU, {len(b['states'])} states", flush=True)
-            pairs.append({"main": a, "branch": b, "cpu_ratio": a["cpu"] / b["cpu"],
-                          "wall_ratio": a["wall"] / b["wall"]})
+        for _ in range(repeats):
+            a = run_child(main_tree)
+            b = run_child(HERE)
+            cmp = []
+            for (parameter, value, N), ca, cb in zip(CASES, a["cases"], b["cases"]):
+                c = compare_states(ca, cb, parameter, value, N)
+                c.update(case=ca["case"], main_cpu=ca["cpu"], branch_cpu=cb["cpu"], cpu_ratio=ca["cpu"] / cb["cpu"])
+                cmp.append(c)
+                print(f"{c['case']}: main {ca['cpu']:.1f} s CPU, {c['main_states']} states; branch {cb['cpu']:.1f} s "
+                      f"CPU, {c['branch_states']} states; missing {c['missing']}, extra {len(c['extra'])}", flush=True)
+            pairs.append({"main": _strip(a), "branch": _strip(b), "comparison": cmp})
     import eqopt
-    from eqopt.discovery import discover
-    sc = _scene(N_TARGET)
-    eqopt.solve(sc)
-    times = []
-    for _ in range(3):
-        t = time.perf_counter()
+    target = {}
+    for N in (TARGET_N, 50):
+        sc = _scene("h", 1.2, TARGET_N)
         eqopt.solve(sc)
-        times.append(time.perf_counter() - t)
-    t_solve = sorted(times)[1]
-    t = time.perf_counter()
-    found = discover(sc)
-    t_disc = time.perf_counter() - t
-    out = {"compare_N": N_COMPARE, "against_main": pairs,
-           "speedup_cpu": [p["cpu_ratio"] for p in pairs], "speedup_wall": [p["wall_ratio"] for p in pairs],
-           "target_N": N_TARGET, "solve_seconds": t_solve, "discover_seconds": t_disc,
-           "ratio_to_solve": t_disc / t_solve, "target": TARGET, "met": t_disc / t_solve <= TARGET,
-           "states": len(found.states), "stable": len(found.stable), "exhausted": found.exhausted,
-           "reason": found.reason, "summary": found.summary(),
+        times, cpus = [], []
+        for _ in range(5):
+            t, c = time.perf_counter(), time.process_time()
+            eqopt.solve(sc)
+            times.append(time.perf_counter() - t)
+            cpus.append(time.process_time() - c)
+        t_solve, c_solve = sorted(times)[2], sorted(cpus)[2]
+        found, t_disc, c_disc = _discover_timed(_scene("h", 1.2, N))
+        target[N] = {"solve_N": TARGET_N, "solve_seconds": t_solve, "solve_cpu": c_solve, "discover_seconds": t_disc,
+                     "discover_cpu": c_disc, "ratio_to_solve": t_disc / t_solve, "cpu_ratio_to_solve": c_disc / c_solve,
+                     "met": t_disc / t_solve <= TARGET, "states": len(found.states), "stable": len(found.stable),
+                     "exhausted": found.exhausted, "reason": found.reason, "bead_steps": found.bead_steps,
+                     "searched": _records(found), "summary": found.summary()}
+        print(f"discover at N = {N}: {t_disc:.2f} s wall ({c_disc:.2f} s CPU) = {t_disc / t_solve:.0f}x a solve at "
+              f"N = {TARGET_N} ({c_disc / c_solve:.0f}x in CPU time); {len(found.states)} states", flush=True)
+        print(found.summary())
+        for r in found.searched:
+            print(f"   {r.source.value:13s} {r.starts:3d} starts {r.new:2d} new {r.seconds:6.2f} s  {r.note}")
+    out = {"against_main": pairs, "target": TARGET, "discover_vs_solve": target,
            "machine": f"{platform.machine()}, {os.cpu_count()} cores", "load_average": os.getloadavg()}
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "bench_discover.json").write_text(json.dumps(out, indent=1))
-    print(json.dumps({k: v for k, v in out.items() if k not in ("against_main", "summary")}, indent=1))
-    print(found.summary())
     from eqopt.plot import _finish, new_figure
-    fig = new_figure(6, 3.2)
+    fig = new_figure(7, 3.2)
     ax = fig.add_subplot(1, 2, 1)
     if pairs:
-        ax.bar(["main", "branch"], [pairs[0]["main"]["cpu"], pairs[0]["branch"]["cpu"]], color=["0.6", "C0"])
+        cmp = pairs[0]["comparison"]
+        x = range(len(cmp))
+        ax.bar([k - 0.2 for k in x], [c["main_cpu"] for c in cmp], 0.4, color="0.6", label="main")
+        ax.bar([k + 0.2 for k in x], [c["branch_cpu"] for c in cmp], 0.4, color="C0", label="branch")
+        ax.set_xticks(list(x), [f"{c['case']}\n{c['main_states']} / {c['branch_states']} states" for c in cmp],
+                      fontsize=6)
         ax.set_ylabel("CPU seconds")
-        ax.set_title(f"discover, tent N = {N_COMPARE}: {pairs[0]['cpu_ratio']:.1f}x less CPU", fontsize=8)
+        ax.legend(fontsize=7)
+        ax.set_title("discover: main against this branch", fontsize=8)
     ax = fig.add_subplot(1, 2, 2)
-    ax.bar(["solve", "discover"], [t_solve, t_disc], color=["0.6", "C0"])
+    labels = ["solve N=100"] + [f"discover N={N}" for N in target]
+    ax.bar(labels, [target[TARGET_N]["solve_seconds"]] + [t["discover_seconds"] for t in target.values()],
+           color=["0.6"] + ["C0"] * len(target))
+    ax.axhline(TARGET * target[TARGET_N]["solve_seconds"], color="C3", lw=0.8, ls="--", label=f"{TARGET:g}x a solve")
     ax.set_yscale("log")
     ax.set_ylabel("wall seconds")
-    ax.set_title(f"N = {N_TARGET}: discover = {t_disc / t_solve:.0f}x a solve (target {TARGET:g})", fontsize=8)
-    fig.subplots_adjust(wspace=0.45, bottom=0.12)
+    ax.legend(fontsize=7)
+    ax.set_title(", ".join(f"N = {N}: {t['ratio_to_solve']:.0f}x" for N, t in target.items()), fontsize=8)
+    fig.subplots_adjust(wspace=0.35, bottom=0.2)
     _finish(fig, OUT / "bench_discover.png")
 
 
 if __name__ == "__main__":
     if "--child" in sys.argv:
-        child(int(_arg("--child", "50")))
+        child()
     else:
         main()

@@ -55,6 +55,15 @@ RELAX_STEPS = 60_000
 JAM_DISTANCE = 0.8
 #: ... has its move halved up to this many times
 UNJAM_HALVINGS = 3
+#: deflated Newton iterations of a search's deflation (the module's default 80 is for a caller who wants a
+#: root at any cost): measured (tent h/g = 1.2, N = 50), the one deflated run of a search that reached a root
+#: took 5 steps, the 7 others ran to 80 (0.05 - 0.18 s CPU each, 5 % of the search) and found none
+DEFLATION_ITER = 30
+#: a found state's coarse level (the verdict's second resolution, :func:`_coarse_level`) counts as the same
+#: branch within this distance (x0) of the state resampled there: resampling a contact state at N/2 puts
+#: strands l/2 inside the coarse contact distance and Newton moves them apart by about that (measured: up to
+#: 0.015 x0 at N = 100 -> 50 on the tent's double strand); another branch lies a contact shift or more away
+COARSE_DISTANCE = 5e-2
 
 
 def _check_inputs(scene, parameter, value, max_rounds, bead_runs, time_budget):
@@ -104,9 +113,15 @@ class _Search:
 
     def begin(self, source: Source):
         self._open = [source, 0, 0, 0, time.perf_counter(), []]
+        self.deflations = [0, 0.0]
+        self._steps0 = self.bead_steps
 
     def end(self, note: str = ""):
         src, starts, solved, new, t, notes = self._open
+        if self.bead_steps > self._steps0:
+            notes.append(f"{self.bead_steps - self._steps0} bead steps")
+        if self.deflations[0]:
+            notes.append(f"{self.deflations[0]} deflated Newton run(s), {self.deflations[1]:.2g} s")
         self.records.append(SearchRecord(src, starts, solved, new, time.perf_counter() - t,
                                          "; ".join(x for x in [note] + notes if x)))
         self._open = None
@@ -129,16 +144,39 @@ class _Search:
             return self._deflate(how, *deflate_from)
         return False
 
+    def without_mirror_images(self, shapes):
+        """``shapes`` (name, nodes) without those that are the mirror image of an earlier one (within the
+        duplicate distance): on a mirror-symmetric scene the two senses of a symmetric state's antisymmetric
+        mode are mirror images, and the beads and Newton carry a start and its image to mirror states, which
+        are one state here.  Measured (tent h/g = 1.2): one relaxation in four of the soft-mode source."""
+        if not self.symmetric:
+            return shapes
+        from .distance import mirror_nodes
+        out = []
+        for name, nodes in shapes:
+            image = mirror_nodes(self.scene, nodes)
+            if all(state_distance(self.scene, image, kept) > self.tol for _n, kept in out):
+                out.append((name, nodes))
+        return out
+
     def _say(self, text: str) -> None:
         if self.log is not None:
             self.log(f"[{time.perf_counter() - self.t0:7.1f} s] {text}")
 
     def _deflate(self, how, nodes, tension, pairs) -> bool:
+        t = time.perf_counter()
+        try:
+            return self._deflate_from(how, nodes, tension, pairs)
+        finally:
+            self.deflations[0] += 1
+            self.deflations[1] += time.perf_counter() - t
+
+    def _deflate_from(self, how, nodes, tension, pairs) -> bool:
         known = [r.nodes for r, _s, _h in self.found]
         if self.symmetric:
             from .distance import mirror_nodes
             known += [mirror_nodes(self.scene, k) for k in known]
-        d = deflated_newton(self.scene, nodes, tension, pairs, known)
+        d = deflated_newton(self.scene, nodes, tension, pairs, known, max_iter=DEFLATION_ITER)
         if not d.converged or self.known(d.nodes) is not None:
             return False
         res = self.solve_from(d.nodes, d.tension, f"deflated root from {how}")
@@ -292,9 +330,9 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
             if S.out_of_time():
                 break
             unstable = Stable.of(res) is Stable.UNSTABLE
-            shapes = soft_mode_shapes(res, modes=soft_modes, symmetric_scene=S.symmetric,
-                                      amplitude=SOFT_AMPLITUDE if unstable else STABLE_AMPLITUDE,
-                                      negative_only=unstable)
+            shapes = S.without_mirror_images(soft_mode_shapes(
+                res, modes=soft_modes, symmetric_scene=S.symmetric,
+                amplitude=SOFT_AMPLITUDE if unstable else STABLE_AMPLITUDE, negative_only=unstable))
             for name, nodes in shapes:
                 if unstable:   # follow the unstable mode downhill: the beads carry the state off the saddle
                     S.relax_and_solve(unjammed(scene, res.nodes, nodes), f"{name} of [{how}]")
@@ -325,15 +363,48 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
                            duplicate_distance=S.tol, bead_steps=S.bead_steps, known_by_newton=S.reused)
 
 
+def _coarse_level(res: Equilibrium, options: SolveOptions) -> Equilibrium | None:
+    """The verdict's second resolution of a found state, on the state's own branch: ``res`` resampled at
+    :func:`~eqopt.verdict.comparison_segments`, Newton on the active set the resampled shape holds
+    (:func:`~.starts.probe_newton`), then the equations back-end from its root (the independent check).  None
+    when that fails or lands farther than :data:`COARSE_DISTANCE` from the resampled shape: the verdict then
+    solves the level itself.  Measured (tent h/g = 1.2, N = 100): 0.02 - 0.03 s a state against 0.1 - 2.5 s
+    for the verdict's own IPOPT solve at N/2, which landed up to 0.63 x0 away (on another branch) for 3 of 5."""
+    from ..accuracy import resampled
+    from ..pipeline.core import solve_discrete
+    from ..verdict import comparison_segments
+    M = comparison_segments(res.scene.segments)
+    coarse_scene = res.scene.replace(segments=M)
+    start = resampled(res, M)
+    got = probe_newton(coarse_scene, start.nodes, start.tension)
+    if got is None:
+        return None
+    d, pairs = got
+    from dataclasses import replace
+    from ..warm import WarmState
+    warm = replace(start, nodes=d.nodes, tension=d.tension, warm=WarmState(method="equations", contact_pairs=pairs))
+    out = solve_discrete(coarse_scene, options.replace(method="equations", stability=False, restart=False),
+                         warm_start=warm)
+    if not out.success or state_distance(coarse_scene, out.nodes, start.nodes) > COARSE_DISTANCE:
+        return None
+    return out
+
+
+def _verified(res: Equilibrium, options: SolveOptions) -> Equilibrium:
+    """``res`` with the string's verdict attached (the verdict stage of ``eqopt.solve``), its second resolution
+    from :func:`_coarse_level` where that finds one (a found state is already solved and checked: no re-solve
+    at N)."""
+    from ..pipeline.stages import verdict_stage
+    return verdict_stage(res, options.replace(verify=True), coarse=_coarse_level(res, options))
+
+
 def _report(scene: Scene, S: _Search, verify: bool) -> tuple[FoundState, ...]:
     """The found states as FoundState records (verdicts attached with ``verify``), stable first, by energy."""
     from .distance import mirror_nodes
     rows = []
     for res, src, how in S.found:
         if verify:
-            again = solve(scene, options=S.options.replace(verify=True), warm_start=res)
-            if again.success and state_distance(scene, again.nodes, res.nodes) <= S.tol:
-                res = again
+            res = _verified(res, S.options)
         ev = res.stability.eigenvalues if res.stability is not None else np.zeros(0)
         smallest = float(np.min(np.real(ev))) if np.size(ev) else float("nan")
         if S.symmetric:

@@ -87,9 +87,13 @@ MULTIPLIER_TOL = 1e-8
 NEWTON_PROBE_PASSES = 3
 #: a run whose time after JAM_STEPS steps is below JAM_FRACTION of what the stable step would give is jammed:
 #: beads pressed into each other make the repulsion stiff and the displacement limit shrinks the step (a
-#: soft-mode start of the double strand moved its strands into each other: t = 0.09 after 60 000 steps)
-JAM_STEPS = 2000
-JAM_FRACTION = 0.05
+#: soft-mode start of the double strand moved its strands into each other: t = 0.09 after 60 000 steps).
+#: Measured (tent h/g = 1.2, N = 50 and 100, the random bead runs from the double strand): a jammed run's
+#: clock stops after ~100 steps (t / (steps dt_stable) = 0.10 at 1000 steps, 0.05 at 2000), a free one dips
+#: while it falls and recovers (0.31 - 0.63 at 1000 steps); 1000 steps and 0.2 sit a factor 1.5 - 2 from
+#: both and save 1000 steps a jammed run (7 of 14 relaxations at N = 100)
+JAM_STEPS = 1000
+JAM_FRACTION = 0.2
 
 
 @dataclass(frozen=True, eq=False)
@@ -151,6 +155,12 @@ def relax(scene: Scene, nodes: np.ndarray, *, max_time: float = RELAX_TIME,
         return Relaxed(state.nodes(), False, state.t, state.steps, "probe", p.found)
     except FloatingPointError as exc:   # the beads diverged: the start is unusable
         return Relaxed(np.asarray(nodes, dtype=float), False, state.t, state.steps, str(exc))
+    except ValueError as exc:
+        # diverged between two velocity checks: the neighbour search meets non-finite positions (measured: g - w
+        # at w/g = 0.5, N = 50, a wind-loaded perturbed start; main raised this out of discover)
+        if np.all(np.isfinite(state.nodes())):
+            raise
+        return Relaxed(np.asarray(nodes, dtype=float), False, state.t, state.steps, f"beads diverged: {exc}")
     return Relaxed(state.nodes(), bool(out["settled"]), state.t, state.steps)
 
 
