@@ -64,8 +64,12 @@ def child():
     for parameter, value, N in CASES:
         sc = _scene(parameter, value, N)
         eqopt.solve(sc)   # imports and first-call set-up out of the timing
-        found, wall, cpu = _discover_timed(sc)
         out["tree"] = str(Path(eqopt.__file__).resolve().parents[1])
+        try:
+            found, wall, cpu = _discover_timed(sc)
+        except Exception as exc:   # noqa: BLE001 - a crash of one tree's discover is a result to report
+            out["cases"].append({"case": f"{parameter}={value:g}, N={N}", "error": f"{type(exc).__name__}: {exc}"})
+            continue
         out["cases"].append({
             "case": f"{parameter}={value:g}, N={N}", "wall": wall, "cpu": cpu, "exhausted": found.exhausted,
             "starts": sum(r.starts for r in found.searched), "tol": found.duplicate_distance,
@@ -103,13 +107,14 @@ def compare_states(a, b, parameter, value, N):
         min(b["states"], key=lambda t: state_distance(sc, np.array(s["nodes"]), np.array(t["nodes"]),
                                                       mirror=mirror))["stable"] == s["stable"]
         for s in a["states"] if near(s, b["states"]) <= tol)
-    return {"main_states": len(a["states"]), "branch_states": len(b["states"]), "missing": missing,
+    return {"main_regimes": [s["regime"] for s in a["states"]], "branch_regimes": [s["regime"] for s in b["states"]],
+            "main_states": len(a["states"]), "branch_states": len(b["states"]), "missing": missing,
             "extra": extra, "same_stability": same_stability}
 
 
 def _strip(res):
-    return {**res, "cases": [{k: v for k, v in c.items() if k != "nodes"} | {"states": [
-        {k: v for k, v in s.items() if k != "nodes"} for s in c["states"]]} for c in res["cases"]]}
+    return {**res, "cases": [c | {"states": [{k: v for k, v in s.items() if k != "nodes"}
+                                             for s in c.get("states", ())]} for c in res["cases"]]}
 
 
 def main():
@@ -122,11 +127,19 @@ def main():
             b = run_child(HERE)
             cmp = []
             for (parameter, value, N), ca, cb in zip(CASES, a["cases"], b["cases"]):
+                if "error" in ca or "error" in cb:
+                    cmp.append({"case": ca["case"], "main_error": ca.get("error"), "branch_error": cb.get("error"),
+                                "main_cpu": ca.get("cpu", 0.0), "branch_cpu": cb.get("cpu", 0.0),
+                                "main_states": len(ca.get("states", ())), "branch_states": len(cb.get("states", ()))})
+                    print(f"{ca['case']}: main {ca.get('error', 'ran')}; branch {cb.get('error', 'ran')}, "
+                          f"{len(cb.get('states', ()))} states", flush=True)
+                    continue
                 c = compare_states(ca, cb, parameter, value, N)
                 c.update(case=ca["case"], main_cpu=ca["cpu"], branch_cpu=cb["cpu"], cpu_ratio=ca["cpu"] / cb["cpu"])
                 cmp.append(c)
                 print(f"{c['case']}: main {ca['cpu']:.1f} s CPU, {c['main_states']} states; branch {cb['cpu']:.1f} s "
-                      f"CPU, {c['branch_states']} states; missing {c['missing']}, extra {len(c['extra'])}", flush=True)
+                      f"CPU, {c['branch_states']} states; missing {c['missing']}, extra {len(c['extra'])}; verdicts main "
+                      f"{c['main_regimes']}, branch {c['branch_regimes']}", flush=True)
             pairs.append({"main": _strip(a), "branch": _strip(b), "comparison": cmp})
     import eqopt
     target = {}

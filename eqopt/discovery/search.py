@@ -390,12 +390,22 @@ def _coarse_level(res: Equilibrium, options: SolveOptions) -> Equilibrium | None
     return out
 
 
-def _verified(res: Equilibrium, options: SolveOptions) -> Equilibrium:
+def _verified(res: Equilibrium, options: SolveOptions, tol: float) -> Equilibrium:
     """``res`` with the string's verdict attached (the verdict stage of ``eqopt.solve``), its second resolution
-    from :func:`_coarse_level` where that finds one (a found state is already solved and checked: no re-solve
-    at N)."""
+    from :func:`_coarse_level` where that finds one and the verdict is decided by it (a found state is already
+    solved and checked: no re-solve at N)."""
     from ..pipeline.stages import verdict_stage
-    return verdict_stage(res, options.replace(verify=True), coarse=_coarse_level(res, options))
+    from ..result import Regime
+    opts = options.replace(verify=True)
+    coarse = _coarse_level(res, options)
+    out = verdict_stage(res, opts, coarse=coarse)
+    if out.regime is Regime.UNKNOWN:
+        # undecided (measured: tent h/g = 1.2, N = 50 against 26, 3 of 8 states): eqopt.solve's own route - a
+        # re-solve at N (its back-end's answer) and the verdict's IPOPT level - decides, kept if on the state
+        again = solve(res.scene, options=opts, warm_start=res)
+        if again.success and state_distance(res.scene, again.nodes, res.nodes) <= tol:
+            out = again
+    return out
 
 
 def _report(scene: Scene, S: _Search, verify: bool) -> tuple[FoundState, ...]:
@@ -404,7 +414,7 @@ def _report(scene: Scene, S: _Search, verify: bool) -> tuple[FoundState, ...]:
     rows = []
     for res, src, how in S.found:
         if verify:
-            res = _verified(res, S.options)
+            res = _verified(res, S.options, S.tol)
         ev = res.stability.eigenvalues if res.stability is not None else np.zeros(0)
         smallest = float(np.min(np.real(ev))) if np.size(ev) else float("nan")
         if S.symmetric:

@@ -96,6 +96,11 @@ JAM_STEPS = 1000
 JAM_FRACTION = 0.2
 
 
+#: beads farther than this many string lengths from the origin have diverged (the neighbour search overflows
+#: squaring positions of ~1e150 before the run's velocity check sees a non-finite value)
+DIVERGED_EXTENT = 1e3
+
+
 @dataclass(frozen=True, eq=False)
 class Relaxed:
     """The end of a relaxation: the shape (physical units), whether the beads settled, the time reached;
@@ -158,8 +163,10 @@ def relax(scene: Scene, nodes: np.ndarray, *, max_time: float = RELAX_TIME,
     except ValueError as exc:
         # diverged between two velocity checks: the neighbour search meets non-finite positions (measured: g - w
         # at w/g = 0.5, N = 50, a wind-loaded perturbed start; main raised this out of discover)
-        if np.all(np.isfinite(state.nodes())):
+        X = state.nodes()
+        if np.all(np.isfinite(X)) and float(np.max(np.abs(X))) <= DIVERGED_EXTENT * scene.length:
             raise
+
         return Relaxed(np.asarray(nodes, dtype=float), False, state.t, state.steps, f"beads diverged: {exc}")
     return Relaxed(state.nodes(), bool(out["settled"]), state.t, state.steps)
 
