@@ -43,3 +43,41 @@ def test_mirror_images_of_soft_mode_starts_are_dropped_on_a_symmetric_scene():
     S2 = _Search(other, OPTS, None)
     assert not S2.symmetric
     assert len(S2.without_mirror_images([("a", X + anti), ("b", X - anti)])) == 2
+
+
+def _exploding_beads(positions):
+    """A stand-in for the bead model whose run ends as a diverged wind-loaded run did (g - w, w/g = 1.5, the
+    coverage study): the neighbour search raises ValueError("data must be finite") on the positions it met."""
+    from eqopt.dynamics import BeadState
+
+    class Exploding(BeadState):
+        def run(self, *args, **kwargs):
+            self._blown = positions
+            raise ValueError("data must be finite")
+
+        def nodes(self):
+            return getattr(self, "_blown", None) if hasattr(self, "_blown") else super().nodes()
+    return Exploding
+
+
+def test_a_relaxation_whose_beads_diverge_is_returned_unsettled_not_raised(monkeypatch):
+    """discover raised ValueError out of a g - w search when one relaxation's beads blew up between two velocity
+    checks; relax must return that start as unusable (not settled, the start's own shape) instead."""
+    import eqopt.discovery.starts as starts
+    scene = eqopt.Scene(1.5, (1.0, 0.0), eqopt.Gravity(1), segments=10)
+    start = eqopt.solve(scene, verify=False).nodes
+    monkeypatch.setattr(starts, "BeadState", _exploding_beads(np.full((11, 2), np.nan)))
+    out = starts.relax(scene, start)
+    assert not out.settled and "diverged" in out.stopped
+    assert np.array_equal(out.nodes, start)
+
+
+def test_a_value_error_of_finite_beads_is_not_hidden(monkeypatch):
+    """The same ValueError with finite, bounded positions is a bug, not a divergence: it propagates."""
+    import pytest
+    import eqopt.discovery.starts as starts
+    scene = eqopt.Scene(1.5, (1.0, 0.0), eqopt.Gravity(1), segments=10)
+    start = eqopt.solve(scene, verify=False).nodes
+    monkeypatch.setattr(starts, "BeadState", _exploding_beads(start.copy()))
+    with pytest.raises(ValueError, match="finite"):
+        starts.relax(scene, start)
