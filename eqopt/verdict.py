@@ -234,8 +234,12 @@ def physical_kink_nodes(state: Equilibrium, verdict: Verdict) -> np.ndarray:
         l = state.scene.link_length
         nodes = {int(round(k.s / l)) for k in verdict.kinks if k.physical}
         return np.array(sorted(n for n in nodes if 0 < n < state.scene.segments), dtype=int)
-    resting = {n for oc in state.obstacle_contacts for n in (oc.node - 1, oc.node, oc.node + 1)}
-    return np.array([k for k in np.asarray(state.kinks, dtype=int) if int(k) not in resting], dtype=int)
+    # the contact block's node array, not its per-contact objects (48 285 of them built for this at N = 1e5)
+    oc = state.obstacle_contacts
+    on = np.asarray(oc.arrays[0] if hasattr(oc, "arrays") else [c.node for c in oc], dtype=int)
+    kinks = np.asarray(state.kinks, dtype=int).reshape(-1)
+    resting = np.concatenate([on - 1, on, on + 1])
+    return kinks[~np.isin(kinks, resting)].astype(int)
 
 
 def _on_the_same_branch(result: Equilibrium, segments: int, opts) -> Equilibrium:
