@@ -72,9 +72,12 @@ def _parts(result: Equilibrium) -> _Parts:
     lam = np.zeros(cons.size)
     lam[:N] = T
     # obstacle multipliers: match (node, obstacle) rows
-    for oc in result.obstacle_contacts:
-        if 1 <= oc.node <= N - 1:
-            lam[cons.obstacle_row(oc.node, oc.obstacle)] = oc.force / Tu
+    oc = result.obstacle_contacts   # its arrays (per-contact objects cost ~0.1 s at N = 1e5)
+    node, obstacle, force, _dir = oc.arrays if hasattr(oc, "arrays") else (
+        np.array([c.node for c in oc], dtype=int), np.array([c.obstacle for c in oc], dtype=int),
+        np.array([c.force for c in oc], dtype=float), None)
+    inner = (node >= 1) & (node <= N - 1)
+    lam[cons.obstacle_row(node[inner], obstacle[inner])] = force[inner] / Tu
     for c in result.contacts:
         hit = cons.pair_rows([(c.i, c.j)])[0]
         if hit >= 0:
@@ -138,8 +141,11 @@ STABILITY_DENSE_MAX_SEGMENTS = 64
 #: instability is one of its softest modes)
 SPARSE_EIGENVALUES = 6
 #: the shift of the shift-invert, relative to the spectrum's scale (below zero: a neutral zero eigenvalue is not
-#: singular there)
-SPARSE_SHIFT_RTOL = 1e-7
+#: singular there), a tenth of the neutral threshold STABILITY_NEUTRAL_RTOL: a string's softest eigenvalues fall
+#: as 1/N^2 (6e-10 x scale at N = 1e5 for a catenary on a disk), and a larger shift (it was 1e-7) maps them all
+#: onto ~1/shift, where ARPACK separates them slowly (75 applications of the inverse at N = 1e5, 4.2 s, against
+#: 1.2 s with 1e-10; the eigenvalues agree to 2e-8 of themselves)
+SPARSE_SHIFT_RTOL = 0.1 * tol.STABILITY_NEUTRAL_RTOL
 
 
 #: ARPACK's ``tol`` in the sparse assessment (a Ritz value mu of the shifted inverse is accepted when its residual
@@ -181,8 +187,8 @@ def _banded_inverse(rows, cols, vals, gr, gc, n: int, m: int):
     kl, ku = int(np.max(pr - pc)), int(np.max(pc - pr))
     if max(kl, ku) > SPARSE_BAND_MAX:
         return None
-    ab = np.zeros((2 * kl + ku + 1, n + m))
-    np.add.at(ab, (kl + ku + pr - pc, pc), vals)
+    ab = np.bincount((kl + ku + pr - pc) * (n + m) + pc, weights=vals,
+                     minlength=(2 * kl + ku + 1) * (n + m)).reshape(2 * kl + ku + 1, n + m)   # np.add.at: 4x slower
     lub, piv, info = lapack.dgbtrf(ab, kl, ku)
     if info != 0:
         return None
