@@ -69,7 +69,10 @@ cpu, wall = time.process_time() - c0, time.perf_counter() - t0
 rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss0
 print(json.dumps(dict(cpu=cpu, wall=wall, mem_mb=rss / 1024.0, status=r.status.value, method=r.method,
                       regime=r.regime.value if r.regime else "-", message=r.message[:160],
-                      contacts=len(r.obstacle_contacts))))
+                      contacts=len(r.obstacle_contacts),
+                      contact_nodes=[int(a) for a in r.obstacle_contacts.arrays[0][[0, -1]]] if len(r.obstacle_contacts) else [],
+                      touchdown_s=[t.s for t in r.touchdowns], reactions=[list(r.reactions.left), list(r.reactions.right)],
+                      stability=r.stability.verdict if r.stability else None)))
 """
 
 

@@ -149,6 +149,7 @@ def test_descend_keeps_a_stable_state():
     (Gravity(1) - Bridge(0.5), {}),         # non-conservative: the reduced force Jacobian
     (Gravity(1) - Wind(0.5), {}),
     (Gravity(1), {"span": (1.0, 0.3), "ground": "seabed"}),   # contact rows, some of them dependent
+    (Gravity(1), {"disk": True}),           # the catenary draped on an off-centre disk: curved contact rows
 ])
 def test_sparse_assessment_matches_the_dense_one(monkeypatch, load, extra):
     """Above STABILITY_DENSE_MAX_SEGMENTS links the stability is assessed sparsely: the eigenvalues of Z^T K Z
@@ -157,11 +158,13 @@ def test_sparse_assessment_matches_the_dense_one(monkeypatch, load, extra):
     to the eigen-solvers' tolerance (ARPACK tol 1e-10 relative to the shifted inverse: observed 1e-12), and the
     verdicts are equal; the unstable mode is the same vector up to sign."""
     import eqopt.stability as st
-    from eqopt import Ground
+    from eqopt import Disk, Ground
     kw = {"ground": Ground(height=-0.3)} if extra.get("ground") else {}
-    scene = Scene(2.0 if kw else 1.5, extra.get("span", (1.0, 0.0)), load, segments=100, **kw)
+    if extra.get("disk"):   # the contact multipliers reach the KKT matrix from the result's contact arrays
+        kw = {"obstacles": [Disk((0.35, -0.45), 0.15)]}
+    scene = Scene(2.0 if "ground" in kw else 1.5, extra.get("span", (1.0, 0.0)), load, segments=100, **kw)
     res = solve(scene, stability=False, verify=False)
-    assert res.success
+    assert res.success and (len(res.obstacle_contacts) > 0 or "obstacles" not in kw)
     # N = 100 is above the default STABILITY_DENSE_MAX_SEGMENTS: raise it for the dense reference
     monkeypatch.setattr(st, "STABILITY_DENSE_MAX_SEGMENTS", 10 ** 6)
     dense = st.assess_stability(res)
