@@ -142,8 +142,7 @@ def _step_cap(sysm, dz: np.ndarray, max_step: float | None) -> float:
 
 def iterate(sysm, z: np.ndarray, options: NewtonOptions) -> NewtonRun:
     """Damped Newton on one active-set system (see the module docstring); never raises on a bad system."""
-    order = sysm.band_order()
-    lin = NewtonMatrix(sysm.size, order, sysm.condensed_contacts() if order is not None else None)
+    lin = NewtonMatrix(sysm.size, sysm.band_order())
     tol_, max_iter, max_step = options.tol, options.max_iter, options.max_step
 
     def within(Rv, zv) -> bool:

@@ -29,21 +29,14 @@ __all__ = ["NewtonMatrix", "lm_step", "norm", "smallest_singular_values"]
 class NewtonMatrix:
     """Newton-matrix solves for one system: LAPACK banded LU when banded, sparse LU otherwise.
 
-    ``order`` is a symmetric permutation making the matrix banded (None: use the sparse LU).  ``condensed``
-    (with an order): (fixed, rows), unknowns whose step its equation in ``rows`` fixes alone (a node on a
-    flat seabed: ``dy = -dist / (n_y / l)``) and whose equation's other unknown is that row's multiplier
-    alone (the node's balance along the normal holds the contact force): both pairs leave the banded solve,
-    exactly (block elimination, no fill), and are solved after it.  On the seabed line the band is then the
-    suspended line's (4, 4) instead of (5, 5), on 2 unknowns fewer per grounded node (252 000 against 348 000
-    at N = 10^5).
+    ``order`` is a symmetric permutation making the matrix banded (None: use the sparse LU).
     """
 
-    def __init__(self, size: int, order: np.ndarray | None, condensed: tuple | None = None):
+    def __init__(self, size: int, order: np.ndarray | None):
         self.n = size
         self.pos = None
         self._cache = None
         self._csc = None
-        self.condensed = condensed if order is not None else None
         if order is not None:
             self.pos = np.empty(self.n, dtype=int)
             self.pos[order] = np.arange(self.n)
@@ -71,8 +64,6 @@ class NewtonMatrix:
         """J^{-1} rhs; raises LinAlgError / RuntimeError when J is singular."""
         if self.pos is None:
             return spla.splu(self.matrix(r, c, v)).solve(rhs)
-        if self.condensed is not None:
-            return self._condensed_solve(r, c, v, rhs)
         if self._cache is None or self._cache[0] is not r:
             pr, pc = self.pos[r], self.pos[c]
             lo, up = int(max(np.max(pr - pc, initial=0), 0)), int(max(np.max(pc - pr, initial=0), 0))
@@ -84,46 +75,6 @@ class NewtonMatrix:
         out[self.order] = x
         return out
 
-
-    def _condensed_solve(self, r, c, v, rhs) -> np.ndarray:
-        """:meth:`solve` with the ``condensed`` pairs eliminated (see the class docstring)."""
-        if self._cache is None or self._cache[0] is not r:
-            fixed, crow = self.condensed
-            n = self.n
-            kept = np.ones(n, dtype=bool)
-            kept[fixed] = kept[crow] = False
-            slot = np.full(n, -1)          # fixed coordinate / its contact row / its multiplier -> its pair
-            slot[fixed] = slot[crow] = np.arange(fixed.size)
-            is_fixed = np.zeros(n, dtype=bool)
-            is_fixed[fixed] = True
-            is_c = ~kept & ~is_fixed
-            order_k = self.order[kept[self.order]]
-            posk = np.full(n, -1)
-            posk[order_k] = np.arange(order_k.size)
-            rk, ck = kept[r], kept[c]
-            a_ = np.flatnonzero(rk & ck)            # the kept block, banded
-            b_ = np.flatnonzero(rk & is_fixed[c])   # kept rows x fixed steps: to the right-hand side
-            # the fixed coordinates' equations: their multiplier's entry, and the rest (to subtract)
-            g_ = np.flatnonzero(is_fixed[r] & is_c[c])
-            h_ = np.flatnonzero(is_fixed[r] & ~is_c[c])
-            w_ = np.flatnonzero(is_c[r] & is_fixed[c])   # the contact rows' entry on their fixed coordinate
-            pr, pc = posk[r[a_]], posk[c[a_]]
-            nk = order_k.size
-            lo, up = int(max(np.max(pr - pc, initial=0), 0)), int(max(np.max(pc - pr, initial=0), 0))
-            self._cache = (r, lo, up, (up + pr - pc) * nk + pc, a_, b_, g_, h_, w_, order_k, posk, slot, nk)
-        _, lo, up, flat, a_, b_, g_, h_, w_, order_k, posk, slot, nk = self._cache
-        fixed, crow = self.condensed
-        m = fixed.size
-        w = _summed(slot[r[w_]], v[w_], m)
-        dz = np.zeros(self.n)
-        dz[fixed] = rhs[crow] / w                        # the contact row: w dy = rhs
-        ab = _summed(flat, v[a_], (lo + up + 1) * nk).reshape(lo + up + 1, nk)
-        rk = rhs[order_k] - _summed(posk[r[b_]], v[b_] * dz[c[b_]], nk)
-        dz[order_k] = sla.solve_banded((lo, up), ab, rk, check_finite=False)
-        g = _summed(slot[r[g_]], v[g_], m)
-        rest = _summed(slot[r[h_]], v[h_] * dz[c[h_]], m)
-        dz[crow] = (rhs[fixed] - rest) / g               # the balance along the normal: the contact force
-        return dz
 
     def least_squares(self, r, c, v, R) -> np.ndarray:
         """The regularised least-squares step of :func:`lm_step` for J (triplets) and R.  In band order

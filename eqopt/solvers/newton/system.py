@@ -328,26 +328,6 @@ class ActiveSystem:
                                0.5 * (self.pairs[:, 0] + self.pairs[:, 1]) + 0.3, self.obs[:, 0] + 0.2])
         return np.argsort(keys, kind="stable")
 
-    def condensed_contacts(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """(the fixed coordinates, the contact rows) of the active obstacle rows on straight boundaries along an
-        axis (a flat seabed: the grounded node's y), for :class:`~.linalg.NewtonMatrix` to eliminate from the
-        banded solve: the row fixes that coordinate's step, the node's balance along the normal gives the
-        contact force after; None when there are none (or a node rests on two obstacles)."""
-        if not self.M or self.U or self.P:
-            return None
-        nd = self.obs[:, 0]
-        if np.unique(nd).size != nd.size:
-            return None
-        comp = np.full(self.M, -1)
-        for ob, pos in self.ob_groups:
-            line = ob.straight_line()
-            if line is not None and (line[1][0] == 0.0 or line[1][1] == 0.0):
-                comp[pos] = 1 if line[1][0] == 0.0 else 0     # the normal's axis: the fixed coordinate
-        sel = np.flatnonzero(comp >= 0)
-        if not sel.size:
-            return None
-        return self.fmap[2 * nd[sel] + comp[sel]], self.nx + self.m + self.K + sel
-
     def max_multiplier(self, z) -> float:
         """Largest |tension| of the state (the round-off floor's scale)."""
         return float(np.max(np.abs(z[self.nx:self.nx + self.m]), initial=0.0))
