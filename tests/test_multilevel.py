@@ -31,7 +31,8 @@ OPTS = SolveOptions()
 def _route(scene, method, coarse=100):
     prob = DiscreteProblem.from_scene(scene)
     be = get_backend(method)
-    solve = (lambda c: be.solve(c, OPTS)) if method == "nlp" else (lambda c: be._solve_clarabel(c, OPTS))
+    solve = (lambda c, start=None: be.solve(c, OPTS, start)) if method == "nlp" else \
+        (lambda c: be._solve_clarabel(c, OPTS))
     raw = coarse_to_fine(solve, prob, OPTS, coarse_segments=coarse)
     return prob, raw
 
@@ -123,6 +124,28 @@ def test_catenary_on_a_disk_is_the_nlp_state():
     ref = _ordinary(prob, "nlp")
     assert set(raw.obstacle_forces[:, 0].astype(int)) == set(ref.obstacle_forces[:, 0].astype(int))
     assert np.max(np.abs(raw.nodes - ref.nodes)) < 1e-9
+
+
+def test_the_wrapped_start_reaches_the_cold_starts_state(monkeypatch):
+    """The coarsest level of the catenary on Disk((0.35, -0.45), 0.15) starts IPOPT from the suspended catenary
+    with its nodes inside the disk moved onto the circle (multilevel._wrapped_start) instead of the back-end's
+    arcs.  Reference: the same route from the cold starts (the start function disabled).  Both coarse solves
+    are IPOPT KKT points of the same N = 100 programme and the fine Newton converges each to the round-off, so
+    the N = 1000 states have the same contact nodes and agree to the round-off floor (1e-9 x0, as above)."""
+    from eqopt import Disk
+    from eqopt.solvers import multilevel as ml
+    scene = Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=1000, obstacles=[Disk((0.35, -0.45), 0.15)])
+    coarse = DiscreteProblem.from_scene(scene.replace(segments=100))
+    start = ml._wrapped_start(coarse, OPTS)
+    assert start is not None
+    inner = start.x.reshape(-1, 2)
+    assert np.min(coarse.obstacles[0].signed_distance(inner)) > -1e-12   # wrapped: no node inside the disk
+    prob, wrapped = _route(scene, "nlp", coarse=None)
+    monkeypatch.setattr(ml, "_wrapped_start", lambda *a: None)
+    _, cold = _route(scene, "nlp", coarse=None)
+    assert wrapped is not None and cold is not None and wrapped.status is cold.status is Status.SOLVED
+    assert set(wrapped.obstacle_forces[:, 0].astype(int)) == set(cold.obstacle_forces[:, 0].astype(int))
+    assert np.max(np.abs(wrapped.nodes - cold.nodes)) < 1e-9
 
 
 def test_seabed_line_at_20000_links_one_resolution_verdict_and_exact_anchor():

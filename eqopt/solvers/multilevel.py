@@ -72,7 +72,9 @@ def coarse_to_fine(solve_coarse, problem: DiscreteProblem, options: SolveOptions
                    coarse_segments: int | None = None) -> RawSolution | None:
     """The fine state of ``problem`` by Newton from a warm start's nodes and tensions (when it has them at this
     N, e.g. the verdict's resampled result) or else from a coarse solve (see the module docstring); None when
-    the route gives no clean state.  ``solve_coarse(coarse_problem)`` returns the back-end's RawSolution."""
+    the route gives no clean state.  ``solve_coarse(coarse_problem)`` returns the back-end's RawSolution, and
+    ``solve_coarse(coarse_problem, start)`` its solve from a primal start (a WarmState; :func:`_wrapped_start`
+    offers one only to back-ends that take non-convex obstacles, i.e. the NLP's)."""
     N = problem.N
     if warm is not None and warm.sized("tension", N) is not None and np.shape(warm.nodes) == (N + 1, 2):
         T0 = warm.sized("tension", N)
@@ -93,7 +95,10 @@ def coarse_to_fine(solve_coarse, problem: DiscreteProblem, options: SolveOptions
         return None
     coarse = DiscreteProblem.from_scene(problem.scene.replace(segments=int(coarse_segments)),
                                         load_unit=problem.load_unit)
-    raw_c = solve_coarse(coarse)
+    start = _wrapped_start(coarse, options) if problem.obstacles and coarse.N < MIN_SEGMENTS_OBSTACLES else None
+    raw_c = solve_coarse(coarse, start) if start is not None else None
+    if raw_c is None or raw_c.status is not Status.SOLVED:   # no wrapped start, or it did not lead to a solution
+        raw_c = solve_coarse(coarse)
     if raw_c.status not in (Status.SOLVED, Status.INACCURATE) or len(np.asarray(raw_c.contacts).reshape(-1, 3)):
         return None
     from .newton import polish
@@ -102,6 +107,34 @@ def coarse_to_fine(solve_coarse, problem: DiscreteProblem, options: SolveOptions
     how = f"coarse-to-fine: the scene at N = {coarse.N} ({raw_c.native_status}, {raw_c.iterations} it), resampled"
     return _newton(problem, r0, T0, _touching_rows(problem, coarse, raw_c, r0), how, raw_c.iterations,
                    raw_c.solver)
+
+
+def _wrapped_start(coarse: DiscreteProblem, options: SolveOptions) -> WarmState | None:
+    """A primal start for the coarsest level of a dead load on non-convex obstacles (a disk): the scene's
+    equilibrium without them (the SOCP, ~2 ms at N = 100) with its nodes inside an obstacle moved onto its
+    surface (the string wrapped on it); None where there is none.  The back-end's cold starts are arcs, and
+    the sagging one lies across the disk of the scaling benchmark: IPOPT ended there infeasible and its retry
+    from the arch converged (0.21 s at N = 100, the whole cost of a disk solve at N = 10^3); from the wrapped
+    start one run converges to the same state (0.065 s).  Only a start: the solve decides, and without a
+    solution the caller solves from its cold starts as before."""
+    sc = coarse.scene
+    keep = tuple(ob for ob in sc.obstacles if ob.is_convex)
+    if not sc.load.is_dead or len(keep) == len(sc.obstacles) or sc.points or sc.constraints:
+        return None
+    from . import get_backend
+    free = DiscreteProblem.from_scene(sc.replace(obstacles=keep, self_contact=False), load_unit=coarse.load_unit)
+    raw = get_backend("socp").solve(free, options, None)
+    if raw.status is not Status.SOLVED or not np.all(np.isfinite(raw.nodes)):
+        return None
+    r0 = np.asarray(raw.nodes, dtype=float) * free.length_unit / coarse.length_unit
+    for ob in coarse.obstacles:
+        if ob.is_convex:
+            continue
+        d = np.asarray(ob.signed_distance(r0[1:-1]), dtype=float)
+        inside = np.flatnonzero(d < 0.0) + 1
+        if inside.size:
+            r0[inside] -= d[inside - 1, None] * np.asarray(ob.normal_at(r0[inside]), dtype=float).reshape(-1, 2)
+    return WarmState(x=r0[1:-1].ravel(), barrier="cold")
 
 
 def resample(coarse: DiscreteProblem, raw, problem: DiscreteProblem) -> tuple[np.ndarray, np.ndarray]:

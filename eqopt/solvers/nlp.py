@@ -377,7 +377,7 @@ class NLPBackend:
         t0 = time.perf_counter()
         if multilevel_applies(problem) and not pairs and not problem.points and (warm is None or warm.barrier != "cold"):
             # large N: IPOPT's build and factorisations grow faster than N; Newton is banded (multilevel)
-            fine = coarse_to_fine(lambda coarse: self.solve(coarse, options), problem, options, warm)
+            fine = coarse_to_fine(lambda coarse, start=None: self.solve(coarse, options, start), problem, options, warm)
             if fine is not None:
                 return fine.with_(solve_time=time.perf_counter() - t0)
         comp = self._compiled(problem, pairs, options)
