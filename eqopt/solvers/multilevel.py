@@ -112,10 +112,14 @@ def coarse_to_fine(solve_coarse, problem: DiscreteProblem, options: SolveOptions
 def _wrapped_start(coarse: DiscreteProblem, options: SolveOptions) -> WarmState | None:
     """A primal start for the coarsest level of a dead load on non-convex obstacles (a disk): the scene's
     equilibrium without them (the SOCP, ~2 ms at N = 100) with its nodes inside an obstacle moved onto its
-    surface (the string wrapped on it); None where there is none.  The back-end's cold starts are arcs, and
-    the sagging one lies across the disk of the scaling benchmark: IPOPT ended there infeasible and its retry
-    from the arch converged (0.21 s at N = 100, the whole cost of a disk solve at N = 10^3); from the wrapped
-    start one run converges to the same state (0.065 s).  Only a start: the solve decides, and without a
+    surface along its normal; None where there is none.  Measured on the disk of the scaling benchmark, where
+    it is a faster failure rather than a better start: the back-end's first cold start, the sagging arc, lies
+    across the disk and IPOPT ended it Restoration_Failed after a long restoration phase, then converged from
+    the arch (its retry, 32 iterations; 0.21 s in all at N = 100, the whole cost of a disk solve at N = 10^3);
+    from this start it ends Infeasible_Problem_Detected in 58 iterations (the nearest-point move puts part of a
+    run below the disk: a start threaded through it) and the same retry from the arch gives the same state
+    (0.065 s in all).  Lifting every node against the load onto the upper side instead gave one run that
+    converges, but in 132 iterations (0.18 s): not adopted.  Only a start: the solve decides, and without a
     solution the caller solves from its cold starts as before."""
     sc = coarse.scene
     keep = tuple(ob for ob in sc.obstacles if ob.is_convex)
