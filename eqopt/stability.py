@@ -22,7 +22,9 @@ is ``Z^T K Z``.
   real part -> divergence, complex -> flutter (both unstable).
 
 "Near zero" is :data:`~eqopt.tolerances.STABILITY_NEUTRAL_RTOL` times the
-largest |eigenvalue|.  Degenerate families (``evidence.degeneracy``) are
+largest |eigenvalue| (:func:`neutral_threshold`; above
+:data:`~eqopt.tolerances.STABILITY_NEUTRAL_SEGMENTS` links it falls as 1/N^2, as a string's softest
+eigenvalues do).  Degenerate families (``evidence.degeneracy``) are
 neutral by definition: moving along the family costs nothing.  Weakly active
 links (taut at zero tension) are kept taut: a link cannot stretch, and the
 one-sided folding directions (a copositivity question) are not examined, so
@@ -267,14 +269,14 @@ def unstable_mode(result: Equilibrium) -> tuple[float, np.ndarray] | None:
         except (RuntimeError, ValueError):   # the sparse eigen-solve failed: the dense form below
             ev = None
         if ev is not None:
-            if ev[0] >= -tol.STABILITY_NEUTRAL_RTOL * scale:
+            if ev[0] >= -neutral_threshold(scale, result.scene.segments):
                 return None
             return float(ev[0]), _unit_move(vec[:, 0].real)
     Kr, _info, Z = _reduced(*parts.matrices())
     if Kr.size == 0:
         return None
     ev, vec = np.linalg.eigh(0.5 * (Kr + Kr.T))
-    if ev[0] >= -tol.STABILITY_NEUTRAL_RTOL * max(float(np.max(np.abs(ev))), 1e-300):
+    if ev[0] >= -neutral_threshold(max(float(np.max(np.abs(ev))), 1e-300), result.scene.segments):
         return None
     return float(ev[0]), _unit_move(Z @ vec[:, 0])
 
@@ -325,21 +327,32 @@ def assess_stability(result: Equilibrium) -> Stability:
                              f"not assessed: the sparse eigen-solve failed ({exc}); solve at N <= "
                              f"{STABILITY_DENSE_MAX_SEGMENTS} for the dense assessment")
         return _classify(ev.real if conservative else ev, scale, conservative, method + " (sparse: the "
-                         f"{ev.size} eigenvalues nearest zero)", dict(parts.info, tangent_dimension=int(dim)))
+                         f"{ev.size} eigenvalues nearest zero)", dict(parts.info, tangent_dimension=int(dim)),
+                         result.scene.segments)
     Kr, info, _basis = _reduced(*parts.matrices())
     if Kr.size == 0:
         return Stability("stable", np.zeros(0), method, "no free degree of freedom (fully constrained)")
     return _classify(np.linalg.eigvalsh(0.5 * (Kr + Kr.T)) if conservative else np.linalg.eigvals(Kr),
-                     None, conservative, method, info)
+                     None, conservative, method, info, result.scene.segments)
 
 
-def _classify(ev: np.ndarray, scale: float | None, conservative: bool, method: str, info: dict) -> Stability:
+def neutral_threshold(scale: float, segments: int) -> float:
+    """|eigenvalue| below which a mode counts as neutral: STABILITY_NEUTRAL_RTOL of the spectrum's ``scale`` up to
+    STABILITY_NEUTRAL_SEGMENTS links, then falling as 1/N^2 with the string's softest modes (a taut string's
+    smallest eigenvalue is ~(pi / 2N)^2 of its largest), never below 10x the sparse KKT regularisation's error
+    (SPARSE_PENALTY_RTOL of the scale: below that a sign is not resolved)."""
+    ratio = min(1.0, tol.STABILITY_NEUTRAL_SEGMENTS / max(int(segments), 1)) ** 2
+    return max(tol.STABILITY_NEUTRAL_RTOL * ratio, 10.0 * SPARSE_PENALTY_RTOL) * scale
+
+
+def _classify(ev: np.ndarray, scale: float | None, conservative: bool, method: str, info: dict,
+              segments: int) -> Stability:
     """The verdict from eigenvalues of the reduced stiffness (all of them, or those nearest zero with the
     spectrum's ``scale``)."""
     if conservative:
         ev = np.sort(np.asarray(ev, dtype=float))
         scale = max(float(np.max(np.abs(ev))), 1e-300) if scale is None else scale
-        thr = tol.STABILITY_NEUTRAL_RTOL * scale
+        thr = neutral_threshold(scale, segments)
         if ev[0] < -thr:
             verdict = "unstable"
         elif ev[0] <= thr:
@@ -351,7 +364,7 @@ def _classify(ev: np.ndarray, scale: float | None, conservative: bool, method: s
     ev = np.asarray(ev)
     ev = ev[np.argsort(ev.real)]
     scale = max(float(np.max(np.abs(ev))), 1e-300) if scale is None else scale
-    thr = tol.STABILITY_NEUTRAL_RTOL * scale
+    thr = neutral_threshold(scale, segments)
     flutter = bool(np.any(np.abs(ev.imag) > thr))
     if ev[0].real < -thr or flutter:
         verdict = "unstable"

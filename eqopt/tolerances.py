@@ -129,6 +129,11 @@ DEGENERACY_SVD_RTOL = 1e-9
 #: |lambda| below this fraction of the largest |lambda| are "neutral" (zero
 #: modes); imaginary parts above it mark flutter (non-conservative loads).
 STABILITY_NEUTRAL_RTOL = 1e-9
+#: ... up to this many links; above it the threshold falls as (STABILITY_NEUTRAL_SEGMENTS / N)^2 (see
+#: eqopt.stability.neutral_threshold): a taut string's softest eigenvalue is ~(pi / 2N)^2 of its largest
+#: (2.5e-8 at N = 1e4, 25x the fixed threshold; 2.5e-10 at 1e5, below it, so a draped catenary at N = 1e5 read
+#: "neutral"), and the scaled threshold keeps that 25x margin at any N
+STABILITY_NEUTRAL_SEGMENTS = 10_000
 
 #: NLP back-end: a contact or obstacle multiplier whose force is below this many
 #: nodal loads (q * l) is reported as inactive (interior-point multipliers of

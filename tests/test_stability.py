@@ -205,3 +205,30 @@ def test_banded_and_sparse_lu_factorisations_agree(monkeypatch, load):
     ref = np.sort(dense.eigenvalues.real)[:3]
     for got in (banded, wide):
         assert np.allclose(np.sort(got.eigenvalues.real)[:3], ref, rtol=1e-7, atol=1e-9 * scale)
+
+
+@pytest.mark.parametrize("N", [100, 10_000, 100_000, 1_000_000])
+def test_a_taut_string_s_softest_mode_is_not_called_neutral_at_any_N(N):
+    """The reduced Hessian of a taut string under tension T is (T / l) times the Dirichlet Laplacian of the N - 1
+    interior nodes (transverse modes), whose eigenvalues are 4 sin^2(k pi / 2N), k = 1 .. N - 1 (closed form); the
+    smallest is ~(pi / 2N)^2 of the largest: 2.5e-10 at N = 1e5, below the fixed 1e-9 of the neutral rule, which
+    called a catenary draped on a disk at N = 1e5 "neutral" (found by issue 24's scaling benchmark).  The threshold
+    now follows the softest modes: stable at every N up to STABILITY_AUTO_MAX_SEGMENTS; a zero mode (a degenerate
+    family) stays neutral and a mode just below zero (minus the smallest) stays unstable."""
+    from eqopt.stability import _classify
+    k = np.arange(1, 7)
+    ev = 4.0 * np.sin(k * np.pi / (2 * N)) ** 2
+    assert _classify(ev, 4.0, True, "closed form", {}, N).verdict == "stable"
+    assert _classify(np.r_[0.0, ev[1:]], 4.0, True, "closed form", {}, N).verdict == "neutral"
+    assert _classify(np.r_[-ev[0], ev[1:]], 4.0, True, "closed form", {}, N).verdict == "unstable"
+
+
+@pytest.mark.slow
+def test_the_catenary_draped_on_a_disk_is_stable_at_N_1e5():
+    """The case that found the fixed threshold's limit (studies/bench_scaling.py, obstacle case): at N = 1e5 its
+    smallest reduced-Hessian eigenvalue is ~6e-10 of the largest (measured 1.05e-4 / 1.75e5), a string's softest
+    mode, not a zero mode; the catenary hanging on a fixed disk is an energy minimum, so "stable"."""
+    from eqopt import Disk
+    res = solve(Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=100_000, obstacles=[Disk((0.35, -0.45), 0.15)]))
+    assert res.status is Status.SOLVED and res.obstacle_contacts
+    assert res.stability.verdict == "stable", res.stability.note

@@ -197,7 +197,7 @@ class _Tracer:
     # ---- records ------------------------------------------------------
     def record(self, index, s, u, t, sign, active, iterations) -> TracePoint:
         from ..pipeline.core import assemble
-        from ..stability import assess_stability
+        from ..stability import assess_stability, neutral_threshold
         prob, cons = self.fam.at(u[-1])
         nodes, lam = self.full_multipliers(u, active)
         nr = NewtonResult.from_rows(cons, nodes, lam, active, True, iterations, 0.0, "")
@@ -211,8 +211,8 @@ class _Tracer:
         ev = np.real(st.eigenvalues) if st is not None and st.eigenvalues.size else np.zeros(0)
         row = PointRow(index, float(s), float(u[-1]), eq.sag, eq.rise, np.nan if eq.energy is None else eq.energy,
                        eq.min_tension, st.verdict if st is not None else "unknown",
-                       float(ev[0]) if ev.size else np.nan, int(np.sum(ev < -tol.STABILITY_NEUTRAL_RTOL *
-                                                                      max(np.max(np.abs(ev), initial=0), 1e-300))),
+                       float(ev[0]) if ev.size else np.nan,
+                       int(np.sum(ev < -neutral_threshold(max(np.max(np.abs(ev), initial=0), 1e-300), cons.N))),
                        eq.regime.value, bool(eq.residuals.ok), bool(eq.residuals.self_intersections),
                        int(np.sum(active[:cons.N])), len(eq.contacts), len(eq.obstacle_contacts), int(iterations),
                        float(t[-1]), int(sign))
