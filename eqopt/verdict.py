@@ -295,11 +295,18 @@ def verify(result: Equilibrium, *, options=None, coarse: Equilibrium | None = No
                              f">= {tol.VERDICT_CLEAR_CONTACT_NODES} nodes, kinks only at touchdowns: resting on "
                              "the obstacles under refinement"), cost=time.perf_counter() - t0, results=(result,))
     opts = _inner_options(result, options)
+    constructed = theory is not None and theory.decides and theory.allowed[0] in CONSTRUCTED
+    tried: list[str] = []
+    fine = None
+    if coarse is None and candidates and constructed and result.status is Status.NO_EQUILIBRIUM:
+        fine = _with_candidates(result, opts, tried)
+        if fine.status is Status.NO_EQUILIBRIUM:
+            return _theory_over_claim(result, fine, theory, tried, t0)
     if coarse is None:
         other = comparison_segments(N)
         coarse = _on_the_same_branch(result, other, opts)
-    tried: list[str] = []
-    fine = _with_candidates(result, opts, tried) if candidates else result
+    if fine is None:
+        fine = _with_candidates(result, opts, tried) if candidates else result
     coarse = _with_candidates(coarse, opts, tried) if candidates else coarse
     pair = [fine, coarse]
     levels = [assess_level(fine), assess_level(coarse)]
@@ -307,7 +314,6 @@ def verify(result: Equilibrium, *, options=None, coarse: Equilibrium | None = No
     def bad(r, lv):
         return bool(lv.artefact) or not (r.success or r.status is Status.NO_EQUILIBRIUM)
 
-    constructed = theory is not None and theory.decides and theory.allowed[0] in CONSTRUCTED
     if (bad(fine, levels[0]) and not constructed) or (fine.success and not _usable(coarse)):
         # no usable state at one level (an artefact, a failure, or no equilibrium at N/2 only):
         # a third resolution 2N decides (not needed where the theory constructs the state and N fails)
@@ -368,6 +374,24 @@ def verify(result: Equilibrium, *, options=None, coarse: Equilibrium | None = No
                    min_tension_extrapolated=None if textr is None else float(textr), certificate=certificate,
                    starts_tried=tuple(tried), note=note, cost=time.perf_counter() - t0, results=tuple(pair),
                    state=fine if fine is not result and _usable(fine) else None)
+
+
+def _theory_over_claim(result: Equilibrium, fine: Equilibrium, theory: TheoryStatement, tried: list,
+                       t0: float) -> Verdict:
+    """The verdict on a claim of no equilibrium at N that the theory's candidates did not turn into a state, where
+    the theory decides a regime it constructs (CONSTRUCTED): that regime, by the theory.  No second resolution is
+    solved: with no state at N, :func:`_decide` gives NONE or UNKNOWN whatever N/2 gives (two claims; a claim and a
+    state; a claim and a failure), and the theory's regime then replaces either - the N/2 level (a whole cascade,
+    its own coarse seed at N/4 and its certificate: a third of the verdict on g - p at p/g = 1.13) cannot change
+    the verdict, its confidence or the kinks."""
+    want = theory.allowed[0]
+    level = assess_level(fine)
+    note = (f"the string's state is {want.value} ({theory.reason}); the discrete model gives N = {level.segments}: "
+            f"{level.status}: a lumping effect, not a property of the string (no second resolution: where the "
+            "theory constructs the state, a claim of no equilibrium at N decides the verdict whatever N/2 gives)")
+    return Verdict(regime=want, confidence=Confidence.THEORY, levels=(level,), theory=theory,
+                   agrees_with_theory=True, artefact=level.artefact, starts_tried=tuple(tried), note=note,
+                   cost=time.perf_counter() - t0, results=(fine,), state=None)
 
 
 def _decide(pair, levels, theory) -> tuple[Regime, Confidence, str, str]:

@@ -1,6 +1,6 @@
 """Critical-range points against smooth points of the same load (issue 24, goal 2), in one run; not a test.
 
-Run:  python studies/bench_critical.py [--quick] [--repeat K] [--sizes 100 400] [--profile K]
+Run:  python studies/bench_critical.py [--quick] [--repeat K] [--sizes 100 400] [--profile K] [--answers REF]
 
 The pooled grid of studies/bench_grid.py (g - p, g - w, g - h at L/x0 = 1.5, span (1, 0)) plus the point
 p/g = 1.13 the issue names, at each N of ``--sizes`` (default 100 and 400), every point solved cold with the
@@ -11,7 +11,12 @@ critical point's cost is its time over the median smooth time of the same load a
 worst <= 10x.  ``--profile K`` runs cProfile on the K worst critical points at the end and writes the top of each
 profile (cumulative time) to ``studies/output/bench_critical_profile.txt``.
 
-Writes ``studies/output/bench_critical.{json,md,png}``.
+Every run writes the per-point answers a speed-up must keep (status, the string's regime, the N-link regime, the
+verdict's regime and confidence, the kink count) to ``studies/output/bench_critical_answers.json``; ``--answers REF``
+compares them, point by point, with a previous run's file (e.g. one made on main) and lists every difference in the
+summary and the ``.md``.
+
+Writes ``studies/output/bench_critical.{json,md,png}`` and ``studies/output/bench_critical_answers.json``.
 """
 
 from __future__ import annotations
@@ -42,6 +47,7 @@ from eqopt.solvers import get_backend  # noqa: E402
 OUT = ROOT / "studies" / "output"
 EXTRA = {"g - p": (1.13,)}     # the point issue 24 names (a degenerate family since the truth issue)
 TARGET_MEDIAN, TARGET_WORST = 3.0, 10.0
+ANSWER_KEYS = ("status", "regime", "discrete_regime", "verdict", "confidence", "kinks")
 
 
 def scene(make, r, n):
@@ -109,6 +115,20 @@ def summary(rows):
     return out
 
 
+def answers(rows):
+    return {f"{r['load']} {r['ratio']:.4f} N={r['N']}": {k: r[k] for k in ANSWER_KEYS} for r in rows}
+
+
+def compare(now, ref):
+    """The points whose answers differ from ``ref`` (or that only one of the two runs has)."""
+    diff = []
+    for key in sorted(set(now) | set(ref)):
+        a, b = ref.get(key), now.get(key)
+        if a != b:
+            diff.append({"point": key, "before": a, "after": b})
+    return diff
+
+
 def profile(rows, k, quick):
     makers = {name: make for name, (make, _, _) in pairs(quick).items()}
     worst = sorted((r for r in rows if r["class"] == "critical"), key=lambda r: -r["cost"])[:k]
@@ -127,12 +147,16 @@ def profile(rows, k, quick):
     (OUT / "bench_critical_profile.txt").write_text("\n".join(text), encoding="utf-8")
 
 
-def write(rows, summ, repeat):
+def write(rows, summ, repeat, ref=None, ref_name=None):
     OUT.mkdir(parents=True, exist_ok=True)
     meta = {"machine": f"{platform.platform()}, {os.cpu_count()} cores (shared)", "L_over_x0": L_RATIO,
             "repeat": repeat, "targets": {"median": TARGET_MEDIAN, "worst": TARGET_WORST}}
-    (OUT / "bench_critical.json").write_text(json.dumps({"meta": meta, "summary": summ, "rows": rows}, indent=1),
-                                             encoding="utf-8")
+    now = answers(rows)
+    diff = compare(now, ref) if ref is not None else None
+    (OUT / "bench_critical_answers.json").write_text(json.dumps(now, indent=1), encoding="utf-8")
+    (OUT / "bench_critical.json").write_text(json.dumps({"meta": meta, "summary": summ, "rows": rows,
+                                                         "answers_reference": ref_name, "answer_differences": diff},
+                                                        indent=1), encoding="utf-8")
     lines = ["# Critical-range points against smooth points of the same load (studies/bench_critical.py)", "",
              f"{meta['machine']}; L/x0 = {L_RATIO}, default `solve` options (verdict, stability), the points of one "
              f"load and N interleaved, fastest of {repeat} cold solves each; cost = time / median smooth time of the "
@@ -141,6 +165,10 @@ def write(rows, summ, repeat):
              "|---|---|---|---|---|---|---|"]
     lines += [f"| {s['load']} | {s['N']} | {s['smooth']} | {s['smooth_median_ms']:.1f} | {s['critical']} | "
               f"{s['median']:.1f} | {s['worst']:.1f} |" for s in summ]
+    if diff is not None:
+        lines += ["", f"Answers ({', '.join(ANSWER_KEYS)}) against `{ref_name}`: "
+                  + (f"identical at all {len(now)} points." if not diff else f"{len(diff)} point(s) differ:")]
+        lines += [f"- {d['point']}: before {d['before']}, after {d['after']}" for d in diff]
     lines += ["", "| load | N | ratio | status | regime | class | time (ms) | cost | found by |",
               "|---|---|---|---|---|---|---|---|---|"]
     lines += [f"| {r['load']} | {r['N']} | {r['ratio']:.3f} | {r['status']} | {r['regime']} | {r['class']} | "
@@ -166,7 +194,7 @@ def write(rows, summ, repeat):
     fig.tight_layout()
     fig.savefig(OUT / "bench_critical.png", dpi=120)
     plt.close(fig)
-    print("\n".join(lines[:6 + len(summ)]))
+    print("\n".join(lines[:6 + len(summ) + (2 + len(diff) if diff is not None else 0)]))
 
 
 def main(argv=None):
@@ -175,14 +203,18 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--sizes", type=int, nargs="+", default=[100, 400])
     ap.add_argument("--profile", type=int, default=0, help="cProfile the K worst critical points")
+    ap.add_argument("--answers", type=Path, default=None,
+                    help="a previous run's bench_critical_answers.json to compare this run's answers with")
     args = ap.parse_args(argv)
+    # read before the run: the run overwrites studies/output/bench_critical_answers.json
+    ref = json.loads(args.answers.read_text(encoding="utf-8")) if args.answers else None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for name, (make, ratios, _) in pairs(True).items():       # imports, first compiles
             solve(scene(make, ratios[0], 20))
         rows = measure(args.quick, args.sizes, args.repeat)
         summ = summary(rows)
-        write(rows, summ, args.repeat)
+        write(rows, summ, args.repeat, ref, str(args.answers) if args.answers else None)
         if args.profile:
             profile(rows, args.profile, args.quick)
 
