@@ -8,7 +8,9 @@ default options (the string's verdict, stability).  The points of one (load, N) 
 robin, ``--repeat`` rounds, default 3; the fastest round counts: the machine is shared, the minimum is the least
 disturbed measurement).  A point is *smooth* when it is SOLVED with regime smooth, otherwise *critical*; each
 critical point's cost is its time over the median smooth time of the same load and N.  Targets: median <= 3x,
-worst <= 10x.  ``--profile K`` runs cProfile on the K worst critical points at the end and writes the top of each
+worst <= 10x.  Each solve's CPU time (``time.process_time``, fastest round) is recorded too, with the same ratios
+(``cpu_cost``): on a machine shared by many processes the wall time includes the time spent waiting for a core,
+which moves the wall ratios by up to 2x between runs; the CPU ratios move far less.  ``--profile K`` runs cProfile on the K worst critical points at the end and writes the top of each
 profile (cumulative time) to ``studies/output/bench_critical_profile.txt``.
 
 Every run writes the per-point answers a speed-up must keep (status, the string's regime, the N-link regime, the
@@ -57,9 +59,9 @@ def scene(make, r, n):
 def cold_solve(sc):
     # a cold solve must not reuse the pressure continuation the NLP back-end remembers (bench_grid.py)
     get_backend("nlp").continuation_cache.clear()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     res = solve(sc)
-    return time.perf_counter() - t0, res
+    return time.perf_counter() - t0, time.process_time() - c0, res
 
 
 def measure(quick, sizes, repeat):
@@ -68,15 +70,19 @@ def measure(quick, sizes, repeat):
         for name, (make, ratios, rng) in pairs(quick).items():
             pts = sorted(set(float(r) for r in ratios) | set(EXTRA.get(name, ())))
             best = {r: np.inf for r in pts}
+            best_cpu = {r: np.inf for r in pts}
             last = {}
             for _ in range(max(repeat, 1)):
                 for r in pts:                      # interleaved: one round over every point, then the next
-                    t, res = cold_solve(scene(make, r, n))
+                    t, c, res = cold_solve(scene(make, r, n))
                     best[r] = min(best[r], t)
+                    best_cpu[r] = min(best_cpu[r], c)
                     last[r] = res
             smooth_t = [best[r] for r in pts if last[r].status.value == "solved"
                         and last[r].regime is not None and last[r].regime.value == "smooth"]
             ms = float(np.median(smooth_t)) if smooth_t else float("nan")
+            ms_cpu = float(np.median([best_cpu[r] for r in pts if last[r].status.value == "solved"
+                                      and last[r].regime is not None and last[r].regime.value == "smooth"] or [np.nan]))
             for r in pts:
                 res = last[r]
                 regime = res.regime.value if res.regime else "-"
@@ -84,6 +90,7 @@ def measure(quick, sizes, repeat):
                 row = {"load": name, "N": n, "ratio": r, "inside": bool(rng[0] < r < rng[1]),
                        "status": res.status.value, "regime": regime, "class": "smooth" if smooth else "critical",
                        "time_s": best[r], "cost": best[r] / ms, "method": res.method,
+                       "cpu_s": best_cpu[r], "cpu_cost": best_cpu[r] / ms_cpu,
                        "found_by": str(res.evidence.start or res.stats.native_status),
                        # the answers a speed-up must keep (studies/output/bench_critical_answers.json compares them)
                        "discrete_regime": res.discrete_regime.value if res.discrete_regime else "-",
@@ -93,7 +100,7 @@ def measure(quick, sizes, repeat):
                        "verdict_s": float(res.verdict.cost) if res.verdict else 0.0}
                 rows.append(row)
                 print(f"N={n} {name} {r:.3f} {row['status']:15s} {regime:15s} {row['class']:8s} "
-                      f"{best[r] * 1e3:8.1f} ms {row['cost']:6.1f}x  {row['found_by'][:70]}",
+                      f"{best[r] * 1e3:8.1f} ms {row['cost']:6.1f}x cpu {row['cpu_cost']:6.1f}x  {row['found_by'][:60]}",
                       file=sys.stderr, flush=True)
     return rows
 
@@ -104,14 +111,19 @@ def summary(rows):
         for name in dict.fromkeys(r["load"] for r in rows):
             sel = [r for r in rows if r["N"] == n and r["load"] == name]
             crit = [r["cost"] for r in sel if r["class"] == "critical"]
+            cpu = [r["cpu_cost"] for r in sel if r["class"] == "critical"]
             sm = [r["time_s"] for r in sel if r["class"] == "smooth"]
             out.append({"load": name, "N": n, "smooth": len(sm), "smooth_median_ms": float(np.median(sm)) * 1e3,
                         "critical": len(crit), "median": float(np.median(crit)) if crit else float("nan"),
-                        "worst": float(max(crit)) if crit else float("nan")})
+                        "worst": float(max(crit)) if crit else float("nan"),
+                        "cpu_median": float(np.median(cpu)) if cpu else float("nan"),
+                        "cpu_worst": float(max(cpu)) if cpu else float("nan")})
         crit = [r["cost"] for r in rows if r["N"] == n and r["class"] == "critical"]
+        cpu = [r["cpu_cost"] for r in rows if r["N"] == n and r["class"] == "critical"]
         out.append({"load": "pooled", "N": n, "smooth": sum(r["N"] == n and r["class"] == "smooth" for r in rows),
                     "smooth_median_ms": float("nan"), "critical": len(crit),
-                    "median": float(np.median(crit)), "worst": float(max(crit))})
+                    "median": float(np.median(crit)), "worst": float(max(crit)),
+                    "cpu_median": float(np.median(cpu)), "cpu_worst": float(max(cpu))})
     return out
 
 
@@ -161,18 +173,21 @@ def write(rows, summ, repeat, ref=None, ref_name=None):
              f"{meta['machine']}; L/x0 = {L_RATIO}, default `solve` options (verdict, stability), the points of one "
              f"load and N interleaved, fastest of {repeat} cold solves each; cost = time / median smooth time of the "
              f"same load and N (targets: median <= {TARGET_MEDIAN:g}x, worst <= {TARGET_WORST:g}x).", "",
-             "| load | N | smooth points | smooth median (ms) | critical points | median cost | worst cost |",
-             "|---|---|---|---|---|---|---|"]
+             "| load | N | smooth points | smooth median (ms) | critical points | median cost | worst cost | "
+             "median CPU cost | worst CPU cost |",
+             "|---|---|---|---|---|---|---|---|---|"]
     lines += [f"| {s['load']} | {s['N']} | {s['smooth']} | {s['smooth_median_ms']:.1f} | {s['critical']} | "
-              f"{s['median']:.1f} | {s['worst']:.1f} |" for s in summ]
+              f"{s['median']:.1f} | {s['worst']:.1f} | {s['cpu_median']:.1f} | {s['cpu_worst']:.1f} |"
+              for s in summ]
     if diff is not None:
         lines += ["", f"Answers ({', '.join(ANSWER_KEYS)}) against `{ref_name}`: "
                   + (f"identical at all {len(now)} points." if not diff else f"{len(diff)} point(s) differ:")]
         lines += [f"- {d['point']}: before {d['before']}, after {d['after']}" for d in diff]
-    lines += ["", "| load | N | ratio | status | regime | class | time (ms) | cost | found by |",
-              "|---|---|---|---|---|---|---|---|---|"]
+    lines += ["", "| load | N | ratio | status | regime | class | time (ms) | cost | CPU cost | found by |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
     lines += [f"| {r['load']} | {r['N']} | {r['ratio']:.3f} | {r['status']} | {r['regime']} | {r['class']} | "
-              f"{r['time_s'] * 1e3:.1f} | {r['cost']:.1f} | {r['method']}: {r['found_by'][:90]} |" for r in rows]
+              f"{r['time_s'] * 1e3:.1f} | {r['cost']:.1f} | {r['cpu_cost']:.1f} | {r['method']}: "
+              f"{r['found_by'][:90]} |" for r in rows]
     (OUT / "bench_critical.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
     import matplotlib
     matplotlib.use("Agg")
