@@ -27,6 +27,8 @@ degeneracy                  equations        :class:`Degeneracy` (zero-tension f
 no_equilibrium              equations        :class:`NoEquilibrium` (the certificate's data)
 certified_starts            pipeline         the theory's starts tried (Newton from each, restart=False)
                                              after every start of a restart=True solve failed
+theory_starts_failed        equations        the theory's starts Newton failed from inside a pairs-free cold
+                                             cascade (the pipeline's certificate does not repeat them)
 descent                     solve            :class:`Descent` (leaving a saddle)
 accuracy                    solve(rtol=)     :class:`Accuracy` (the refinement towards rtol)
 ==========================  ===============  ====================================================
@@ -147,6 +149,7 @@ class Evidence:
     degeneracy: Degeneracy | None = None
     no_equilibrium: NoEquilibrium | None = None
     certified_starts: tuple[str, ...] = ()
+    theory_starts_failed: tuple[str, ...] = ()
     descent: Descent | None = None
     accuracy: Accuracy | None = None
 

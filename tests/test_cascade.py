@@ -37,7 +37,8 @@ def problem(load, N=40, **kw):
 def test_the_cascade_reads_top_to_bottom():
     names = [s.name for s in CASCADE]
     assert names[0] == "NewtonFromStart(WARM)"
-    assert names[1:3] == ["ZeroTensionStates(LEVEL_SUPPORTS)", "Shooting(NO_SMOOTH_STATE)"]
+    # the theory's starts where it decides a degenerate family: after the construction, before the searches
+    assert names[1:4] == ["ZeroTensionStates(LEVEL_SUPPORTS)", "TheoryStarts", "Shooting(NO_SMOOTH_STATE)"]
     cold = [n for n in names if n.startswith("NewtonFromStart(") and n != "NewtonFromStart(WARM)"]
     assert cold == ["NewtonFromStart(DEAD_LOAD_SOCP)", "NewtonFromStart(ARC)", "NewtonFromStart(ARC, 1)",
                     "NewtonFromStart(CRITICAL_POLYGON)"]

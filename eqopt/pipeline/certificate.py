@@ -25,6 +25,7 @@ from ..families import candidate_starts
 from ..options import SolveOptions
 from ..result import Equilibrium, Residuals, SolverStats, Status
 from ..scene import Scene
+from ..solvers.equations.newton_starts import theory_start_label
 
 __all__ = ["confirm_no_equilibrium", "start_state", "NEARBY_RAMPS"]
 
@@ -52,13 +53,20 @@ def confirm_no_equilibrium(scene: Scene, options: SolveOptions, claim: Equilibri
             method_reason=f"{res.method_reason}; the back-end's claim of no equilibrium was refuted by {how}")
 
     certified = []
+    # Newton failed from these inside the claim's own pairs-free cascade (eqopt.solvers.equations.newton_starts.
+    # TheoryStarts): the solve below would repeat that Newton, on the same rows, and end after its first round
+    done = claim.evidence.theory_starts_failed
     for cand in candidate_starts(scene):
         tried.append(cand.name)
+        if cand.name in done:
+            if _direct_only(claim):
+                certified.append(cand.name)
+            continue
         # Newton from the candidate only (restart=False): the back-end's own starts already failed
         res = solve(scene, options.replace(restart=False), start_state(scene, cand.nodes, cand.tension, cand.name))
         elapsed += res.stats.solve_time
         if res.success:
-            return found(res, f"the continuum's non-smooth state ({cand.name}) as a start")
+            return found(res, theory_start_label(cand.name))
         if _exhausted(claim, res):
             certified.append(cand.name)
     if not tried and scene.load.dead_part() != scene.load:   # no constructed state: the generic starts
@@ -84,7 +92,11 @@ def _exhausted(claim: Equilibrium, trial: Equilibrium) -> bool:
     rounds (no pressure continuation, whose warm-start variant takes other rounds).  Such a solve runs that same
     Newton, then the claim's own cold cascade on the same rows: the same failure, and this same certificate."""
     first = trial.evidence.contact_history
-    return (len(first) == 1 and first[0].get("pairs") == 0 and "status" in first[0]
-            and bool(claim.evidence.contact_history)
-            and all(e.get("stage") == "direct" for e in claim.evidence.contact_history))
+    return len(first) == 1 and first[0].get("pairs") == 0 and "status" in first[0] and _direct_only(claim)
+
+
+def _direct_only(claim: Equilibrium) -> bool:
+    """The claim's solve had direct contact rounds only (no pressure continuation)."""
+    return bool(claim.evidence.contact_history) and all(e.get("stage") == "direct"
+                                                        for e in claim.evidence.contact_history)
 

@@ -50,6 +50,8 @@ class Context:
     lsq: LSQOutcome | None = None            #: the least-squares optimum the certificate reports
     ran: set[type] = field(default_factory=set)  #: the run-once strategies that have run
     trace: list[tuple[str, Outcome]] = field(default_factory=list)  #: (strategy, its outcome), in order
+    #: the theory's starts (eqopt.families.candidate_starts) Newton failed from in this pairs-free cold cascade
+    theory_failed: list[str] = field(default_factory=list)
 
     _cold: tuple[Start, ...] | None = field(default=None, repr=False)
     _no_smooth: bool | None = field(default=None, repr=False)

@@ -98,5 +98,7 @@ class NoEquilibriumCertificate(Strategy):
         return None if context.lsq is not None else "no least-squares optimum to report"
 
     def run(self, problem, context) -> Outcome:
-        return Certificate(no_equilibrium_result(problem, context.cons, context.lsq, context.iterations, context.t0,
-                                                 context.tried, context.shooting_report, context.zero_tension_note))
+        raw = no_equilibrium_result(problem, context.cons, context.lsq, context.iterations, context.t0,
+                                    context.tried, context.shooting_report, context.zero_tension_note)
+        return Certificate(raw.with_(evidence=raw.evidence.replace(
+            theory_starts_failed=tuple(context.theory_failed))))

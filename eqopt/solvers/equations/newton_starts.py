@@ -1,4 +1,5 @@
-"""Strategies: the active-set Newton from a starting shape, and the load continuation from the SOCP start."""
+"""Strategies: the active-set Newton from a starting shape, the theory's non-smooth starts where the theory decides a
+degenerate family, and the load continuation from the SOCP start."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from ..zero_tension import zero_tension_applicable
 from .outcomes import Failed, Found, NotApplicable, Outcome
 from .strategy import Strategy
 
-__all__ = ["NewtonFromStart", "LoadContinuation"]
+__all__ = ["NewtonFromStart", "TheoryStarts", "LoadContinuation", "theory_start_label"]
 
 
 @dataclass(frozen=True)
@@ -81,3 +82,70 @@ class LoadContinuation(Strategy):
         if out.converged:
             return Found(out, context.cons, f"load continuation from the {start.label}", out.iterations)
         return Failed(out.message, out.iterations)
+
+
+def theory_start_label(name: str) -> str:
+    """How a state found from the theory's start ``name`` is labelled (``evidence.start``), here and by the
+    pipeline's certificate (:mod:`eqopt.pipeline.certificate`)."""
+    return f"the continuum's non-smooth state ({name}) as a start"
+
+
+@dataclass(frozen=True)
+class TheoryStarts(Strategy):
+    """Where the continuum theory decides a degenerate family (g - p inside Corollary 1's range): Newton from the
+    theory's non-smooth states (:func:`eqopt.families.candidate_starts`: strands + a V of zero-tension legs), right
+    after the zero-tension construction and before the searches.
+
+    Without it the same Newton ran only after the whole cascade had claimed no equilibrium: the pipeline's
+    certificate solves from each candidate with ``restart=False`` (one contact round: Newton on the rows without
+    pairs from the candidate's nodes, no active set, no multipliers).  Here it is the same Newton on the same rows,
+    so only in a cold cascade at recursion depth 0 without contact pairs, and only a state that is clean (no
+    crossing, no node pair closer than the contact distance: the certificate's solve would end after that same
+    first round) is an answer; a candidate Newton failed from is recorded (``context.theory_failed``, reported in
+    ``evidence.theory_starts_failed``) and the certificate does not repeat it; a converged but unclean one is left
+    to the certificate, whose contact rounds add pairs.  Measured: p/g = 1.073, N = 400 (the candidate converges in
+    28 ms, the cascade before it took 0.9 s); at p/g = 1.227 and 1.382 the construction answers first (a candidate
+    converges there to a kinked state at N = 100, not the construction's degenerate one: the order matters)."""
+
+    once = True
+
+    def applies(self, problem, context) -> str | None:
+        if context.depth != 0 or context.warm is not None:
+            return "only in a cold cascade at depth 0"
+        if context.contact_pairs is not None and np.size(context.contact_pairs):
+            return "contact pairs: the certificate's restart=False solve would use other rows"
+        if not _theory_decides_degenerate(problem.scene):
+            return "the theory does not decide a degenerate family for this scene"
+        return None
+
+    def run(self, problem, context) -> Outcome:
+        from ...families import candidate_starts
+        from ...geometry import crossing_link_pairs
+        from .searches import _contact_state
+        cons, iters = context.cons, 0
+        for cand in candidate_starts(problem.scene):
+            nodes = np.asarray(cand.nodes, dtype=float) / problem.length_unit
+            if crossing_link_pairs(nodes).size:   # the pipeline's solve would drop such a warm start
+                continue
+            out = active_set_solve(problem, cons, nodes, None, None)
+            iters += out.iterations
+            context.tried.append(f"Newton from the theory's {cand.name}: {out.message} ({out.iterations} it, "
+                                 f"{out.rounds} rounds)")
+            if not out.converged:
+                context.theory_failed.append(cand.name)
+                continue
+            if any(_contact_state(problem, out.nodes[:problem.N + 1])):
+                context.tried.append("  ... left to the certificate: it crosses itself or brings nodes closer than "
+                                     "the contact distance")
+                continue
+            return Found(out, cons, theory_start_label(cand.name), iters)
+        return Failed("Newton converged from none of the theory's starts to a clean state", iters)
+
+
+def _theory_decides_degenerate(scene) -> bool:
+    from ...families import theory_statement
+    from ...result import Regime
+    if "h" in {t.kind for t in scene.load.terms}:   # not asked for pressure (its range end is costly)
+        return False
+    theory = theory_statement(scene)
+    return theory is not None and theory.allowed == (Regime.DEGENERATE,)
