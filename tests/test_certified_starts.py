@@ -131,5 +131,10 @@ def test_cascade_resumes_at_the_coarse_seed_with_the_same_answer():
         attempts=tuple(a for a in resumed.evidence.attempts if a != "<stored>")))
     assert resumed.status is full.status and resumed.message == full.message
     assert np.array_equal(resumed.nodes, full.nodes) and np.array_equal(resumed.tension, full.tension)
-    assert _strip_times(resumed.evidence.attempts) == _strip_times(full.evidence.attempts)
+    # TheoryStarts runs at depth 0 only: the resumed solve takes the depth-1 state, which never ran it (its claim's
+    # certificate in the pipeline runs that Newton instead, eqopt.pipeline.certificate); the rest is the same
+    theory = [a for a in full.evidence.attempts if a.startswith("Newton from the theory's")]
+    assert len(theory) == 2 and full.evidence.theory_starts_failed and not resumed.evidence.theory_starts_failed
+    assert _strip_times(resumed.evidence.attempts) == _strip_times([a for a in full.evidence.attempts
+                                                                      if a not in theory])
     cascade._BEFORE_COARSE.clear()
