@@ -126,12 +126,14 @@ def test_catenary_on_a_disk_is_the_nlp_state():
     assert np.max(np.abs(raw.nodes - ref.nodes)) < 1e-9
 
 
-def test_the_wrapped_start_reaches_the_cold_starts_state(monkeypatch):
+def test_the_wrapped_start_reaches_the_fine_problem_s_own_state():
     """The coarsest level of the catenary on Disk((0.35, -0.45), 0.15) starts IPOPT from the suspended catenary
     with its nodes inside the disk moved onto the circle (multilevel._wrapped_start) instead of the back-end's
-    arcs.  Reference: the same route from the cold starts (the start function disabled).  Both coarse solves
-    are IPOPT KKT points of the same N = 100 programme and the fine Newton converges each to the round-off, so
-    the N = 1000 states have the same contact nodes and agree to the round-off floor (1e-9 x0, as above)."""
+    arcs.  Reference: the back-end's ordinary answer at N = 1000 (IPOPT from its own starts, polished), the
+    same discrete equilibrium (a catenary resting on a disk: one state with these contacts), so the contact
+    nodes are the same and the states agree to the round-off floor (1e-9 x0, as above).  (The route from the
+    cold starts was the reference first; with starts perturbed by 1e-10 it fails at the coarse level, which
+    is what the wrapped start avoids, so it cannot be the reference on every machine.)"""
     from eqopt import Disk
     from eqopt.solvers import multilevel as ml
     scene = Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=1000, obstacles=[Disk((0.35, -0.45), 0.15)])
@@ -141,8 +143,7 @@ def test_the_wrapped_start_reaches_the_cold_starts_state(monkeypatch):
     inner = start.x.reshape(-1, 2)
     assert np.min(coarse.obstacles[0].signed_distance(inner)) > -1e-12   # wrapped: no node inside the disk
     prob, wrapped = _route(scene, "nlp", coarse=None)
-    monkeypatch.setattr(ml, "_wrapped_start", lambda *a: None)
-    _, cold = _route(scene, "nlp", coarse=None)
+    cold = _ordinary(prob, "nlp")
     assert wrapped is not None and cold is not None and wrapped.status is cold.status is Status.SOLVED
     assert set(wrapped.obstacle_forces[:, 0].astype(int)) == set(cold.obstacle_forces[:, 0].astype(int))
     assert np.max(np.abs(wrapped.nodes - cold.nodes)) < 1e-9
