@@ -168,9 +168,12 @@ class BeadState:
         self.l = scene.length / (n * self.x0)
         self.mass = self.l  # unit line density: each bead carries one link's mass
         self.k = options.axial_stiffness / (2.0 * self.l)
+        self._2k = 2.0 * self.k
         self.rc = options.contact_distance * self.l
         self.eps = options.repulsion * self.k * self.l ** 2
         self._rep_c = 5.0 * self.eps * (_REPULSION_CORE * self.l) ** 5
+        self._rc_6 = self.rc ** -6
+        self._half_skin_sq = (0.5 * options.skin * self.l) ** 2
         self.kappa = options.obstacle_stiffness * 2.0 * self.k
         self.set_scene(scene)
         self.X = self._initial(scene, initial)
@@ -184,8 +187,9 @@ class BeadState:
         omega = math.sqrt((8.0 * self.k + 4.0 * k_rep + k_obs) / self.mass)
         self.dt_stable = options.dt_safety * 2.0 / omega
         self.dt = self.dt_stable
-        self._pairs = np.zeros((0, 2), dtype=int)
+        self._set_pairs(np.zeros((0, 2), dtype=int))
         self._X_ref = None
+        self._dt_c = (None, 1.0)   # (dt, exp(-damping dt / 2)) of the last step
         self.A = self._accel(self.X)
         self.last_rest_growth = None
 
@@ -198,6 +202,12 @@ class BeadState:
         self.loads = LoadModel.from_load(scene.load, scene.length / self.x0, scene.segments, self.q * self.x0)
         self.obstacles = scene.all_obstacles
         self.repulsive = bool(scene.self_contact and self.eps > 0.0)
+        # the loads' parts as LoadModel.forces sums them, in the same order (the same forces to the last bit):
+        # the dead nodal weight once, the live link forces from the springs' link vectors every step
+        n = scene.segments + 1
+        self._F_dead = np.zeros((n, 2))
+        self._F_dead[:, 1] -= self.loads.nodal_weight()
+        self._live = tuple(sorted((t for t in self.loads.terms if not t.is_dead), key=lambda t: t.lump_rank))
 
     def _initial(self, scene: Scene, initial) -> np.ndarray:
         if initial is None:
@@ -236,28 +246,40 @@ class BeadState:
     def _build_pairs(self, X: np.ndarray) -> None:
         tree = cKDTree(X)
         pairs = tree.query_pairs(self.rc + self.opt.skin * self.l, output_type="ndarray")
-        self._pairs = pairs[np.abs(pairs[:, 0] - pairs[:, 1]) >= 2] if pairs.size else np.zeros((0, 2), int)
+        self._set_pairs(pairs[np.abs(pairs[:, 0] - pairs[:, 1]) >= 2] if pairs.size else np.zeros((0, 2), int))
         self._X_ref = X.copy()
+        self._Z_ref = _as_complex(self._X_ref)
 
-    def _repulsion(self, X: np.ndarray, F: np.ndarray) -> int:
-        half_skin = 0.5 * self.opt.skin * self.l
-        if self._X_ref is None or np.max(np.sum((X - self._X_ref) ** 2, axis=1)) > half_skin ** 2:
+    def _set_pairs(self, pairs: np.ndarray) -> None:
+        """The neighbour list and its scatter indices: entry 2 b + c of the flattened forces is bead b's
+        component c, so one bincount over (2 i, 2 i + 1) per pair sums both components in pair order."""
+        self._pairs = pairs
+        self._pi, self._pj = pairs[:, 0], pairs[:, 1]
+        comp = np.arange(2)
+        self._ii = (2 * self._pi[:, None] + comp).ravel()
+        self._jj = (2 * self._pj[:, None] + comp).ravel()
+
+    def _repulsion(self, X: np.ndarray, Z: np.ndarray, F: np.ndarray) -> int:
+        """Add the repulsion to F; Z is X as complex numbers x + iy (:func:`_as_complex`)."""
+        if self._X_ref is None:
             self._build_pairs(X)
+        else:
+            moved = Z - self._Z_ref
+            if (moved.real * moved.real + moved.imag * moved.imag).max() > self._half_skin_sq:
+                self._build_pairs(X)
         if not self._pairs.size:
             return 0
-        i, j = self._pairs[:, 0], self._pairs[:, 1]
-        d = X[j] - X[i]
-        r = np.hypot(d[:, 0], d[:, 1])
+        d = Z[self._pj] - Z[self._pi]
+        r = np.hypot(d.real, d.imag)
         close = r < self.rc
-        if not np.any(close):
-            return 0
-        i, j, d, r = i[close], j[close], d[close], r[close]
-        mag = self._rep_c * (r ** -6 - self.rc ** -6)  # force-shifted: zero at the contact distance
-        f = (mag / r)[:, None] * d  # push on j, away from i
-        n = X.shape[0]
-        for c in (0, 1):
-            F[:, c] += np.bincount(j, f[:, c], n) - np.bincount(i, f[:, c], n)
-        return int(close.sum())
+        mag = self._rep_c * (r ** -6 - self._rc_6)  # force-shifted: zero at the contact distance
+        # listed pairs beyond the contact distance push with a zero: every bead's sum of the others' pushes is
+        # the same, term by term in pair order, as the sum over the close pairs alone
+        mag *= close
+        f = ((mag / r) * d).view(np.float64)  # push on j, away from i: (fx, fy) of each pair in turn
+        m = F.size
+        F += (np.bincount(self._jj, f, m) - np.bincount(self._ii, f, m)).reshape(F.shape)
+        return int(np.count_nonzero(close))
 
     def _obstacles(self, X: np.ndarray, F: np.ndarray) -> float:
         deepest = 0.0
@@ -272,25 +294,48 @@ class BeadState:
 
     def forces(self, X: np.ndarray) -> np.ndarray:
         """All forces on the beads at X (non-dimensional), the fixed ends included."""
-        d = X[1:] - X[:-1]
-        r = np.hypot(d[:, 0], d[:, 1])
-        fs = (2.0 * self.k * (r - self.l) / r)[:, None] * d  # pulls node j towards j+1 when stretched
-        F = self.loads.forces(X)
-        F[:-1] += fs
-        F[1:] -= fs
-        self.n_contacts = self._repulsion(X, F) if self.repulsive else 0
+        # the beads as complex numbers x + iy: a vector operation does both components in one call, with
+        # the same floating-point operations on each as on the (x, y) columns
+        X = np.ascontiguousarray(X, dtype=np.float64)
+        Z = _as_complex(X)
+        dz = Z[1:] - Z[:-1]
+        r = np.hypot(dz.real, dz.imag)
+        fs = (self._2k * (r - self.l) / r) * dz  # pulls node j towards j+1 when stretched
+        F = self._load_forces(X, dz.view(np.float64).reshape(-1, 2))
+        Fz = _as_complex(F)
+        Fz[:-1] += fs
+        Fz[1:] -= fs
+        self.n_contacts = self._repulsion(X, Z, F) if self.repulsive else 0
         self.penetration = self._obstacles(X, F) if self.obstacles else 0.0
         return F
 
+    def _load_forces(self, X: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """:meth:`eqopt.discrete.LoadModel.forces` at X, the same sums from the link vectors ``d`` at hand."""
+        if self.loads.is_positional:
+            return self.loads.forces(X)
+        F = self._F_dead.copy()
+        if self._live:
+            l = self.loads.link_length
+            link = self._live[0].link_forces(d, l)
+            for t in self._live[1:]:
+                link = link + t.link_forces(d, l)
+            half = 0.5 * link
+            F[:-1] += half
+            F[1:] += half
+        return F
+
     def _accel(self, X: np.ndarray) -> np.ndarray:
-        A = self.forces(X) / self.mass
+        A = self.forces(X)
+        A /= self.mass
         A[0] = A[-1] = 0.0
         return A
 
     # ---- integration -----------------------------------------------------
     def step(self) -> None:
         dt = self.dt
-        c = math.exp(-0.5 * self.opt.damping * dt)
+        if self._dt_c[0] != dt:
+            self._dt_c = (dt, math.exp(-0.5 * self.opt.damping * dt))
+        c = self._dt_c[1]
         V = self.V
         V *= c
         V += 0.5 * dt * self.A
@@ -411,6 +456,11 @@ class BeadState:
         self.V = np.zeros_like(X)
         self._X_ref = None
         self.A = self._accel(self.X)
+
+
+def _as_complex(X: np.ndarray) -> np.ndarray:
+    """The (n, 2) float array X (C-contiguous) seen as n complex numbers x + iy, sharing X's memory."""
+    return X.view(np.complex128)[:, 0]
 
 
 def simulate(scene: Scene, *, initial=None, options: DynamicsOptions | None = None, max_time: float | None = None,
