@@ -190,6 +190,7 @@ class BeadState:
         self._set_pairs(np.zeros((0, 2), dtype=int))
         self._X_ref = None
         self._dt_c = (None, 1.0)   # (dt, exp(-damping dt / 2)) of the last step
+        self._kick_cache = (None, None, None)
         self.A = self._accel(self.X)
         self.last_rest_growth = None
 
@@ -336,13 +337,17 @@ class BeadState:
         if self._dt_c[0] != dt:
             self._dt_c = (dt, math.exp(-0.5 * self.opt.damping * dt))
         c = self._dt_c[1]
+        h = 0.5 * dt
         V = self.V
         V *= c
-        V += 0.5 * dt * self.A
+        kick = self._kick_cache   # (h, A, h A) of the last step: its second half-kick is this one's first
+        V += kick[2] if kick[0] == h and kick[1] is self.A else h * self.A
         self.X += dt * V
         self.A = self._accel(self.X)
-        V += 0.5 * dt * self.A
+        hA = h * self.A
+        V += hA
         V *= c
+        self._kick_cache = (h, self.A, hA)
         self.t += dt
         self.steps += 1
         if self.steps % self.opt.dt_adjust_every == 0:
