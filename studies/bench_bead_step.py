@@ -3,7 +3,8 @@
 Main's ``eqopt/dynamics/model.py`` (``git show main:...``, or ``--old FILE``) is loaded as a second module
 beside this tree's (its imports resolve to this tree's eqopt: the loads, scene and options are shared).  Both
 step the same contact-rich state of the tent g - h (L/x0 = 1.5, h/g = 1.2: the double strand forming as the
-beads fall from the default arc) at N = 50 and 100, interleaved in blocks of steps; reported per N: the median
+beads fall from the default arc) at N = 50 and 100, with the default options and discover's relaxation
+options (``RELAX_OPTIONS``: EA 150, a 1.5-link skin), interleaved in blocks of steps; reported per N: the median
 time per step of each and their ratio, the contacts, and the largest difference of the two trajectories after
 the timed steps (0 when the floating-point operations are the same).
 
@@ -28,7 +29,8 @@ import numpy as np  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "output"
 HERE = Path(__file__).resolve().parents[1]
-SIZES = (50, 100)
+#: (N, options): the default bead model and discover's relaxation (eqopt.discovery.starts.RELAX_OPTIONS)
+CASES = ((50, "default"), (100, "default"), (50, "relax"), (100, "relax"))
 #: steps from the arc to the contact-rich state, and steps per timed block
 SETTLE_STEPS, BLOCK = 20000, 500
 
@@ -59,14 +61,16 @@ def main():
     old = old_module()
     blocks = int(_arg("--blocks", "15"))
     rows = []
-    for N in SIZES:
+    from eqopt.discovery.starts import RELAX_OPTIONS
+    for N, kind in CASES:
+        opts = DynamicsOptions() if kind == "default" else RELAX_OPTIONS
         sc = scene_at(eqopt.builtin_scene("tent").replace(segments=N), "h", 1.2)
-        start = new.BeadState(sc, DynamicsOptions())
+        start = new.BeadState(sc, opts)
         for _ in range(SETTLE_STEPS):
             start.step()
         states = {}
         for name, mod in (("main", old), ("this", new)):
-            st = mod.BeadState(sc, DynamicsOptions(), start.nodes())
+            st = mod.BeadState(sc, opts, start.nodes())
             st.V = start.V.copy()
             st.A = st._accel(st.X)
             states[name] = st
@@ -79,12 +83,12 @@ def main():
                 times[name].append((time.process_time() - t) / BLOCK)
         med = {name: float(np.median(v)) for name, v in times.items()}
         diff = float(np.max(np.abs(states["main"].X - states["this"].X)))
-        rows.append({"N": N, "main_us": 1e6 * med["main"], "this_us": 1e6 * med["this"],
+        rows.append({"N": N, "options": kind, "main_us": 1e6 * med["main"], "this_us": 1e6 * med["this"],
                      "ratio": med["this"] / med["main"], "contacts": states["this"].n_contacts,
-                     "pairs_listed": int(len(states["this"]._pairs)), "steps": blocks * BLOCK,
+                     "pairs_listed": int(len(states["this"]._rep.pairs)), "steps": blocks * BLOCK,
                      "max_trajectory_difference": diff})
         r = rows[-1]
-        print(f"N = {N}: main {r['main_us']:.1f} us/step, this {r['this_us']:.1f} us/step (CPU), ratio "
+        print(f"N = {N}, {kind} options: main {r['main_us']:.1f} us/step, this {r['this_us']:.1f} us/step (CPU), ratio "
               f"{r['ratio']:.3f}; {r['contacts']} contacts; trajectories differ by {diff:.3g} after {r['steps']} "
               "steps", flush=True)
     out = {"rows": rows, "load_average": os.getloadavg()}
@@ -96,7 +100,7 @@ def main():
     x = np.arange(len(rows))
     ax.bar(x - 0.2, [r["main_us"] for r in rows], 0.4, color="0.6", label="main")
     ax.bar(x + 0.2, [r["this_us"] for r in rows], 0.4, color="C0", label="this code")
-    ax.set_xticks(x, [f"N = {r['N']}\n{r['ratio']:.2f}x" for r in rows])
+    ax.set_xticks(x, [f"N = {r['N']} {r['options']}\n{r['ratio']:.2f}x" for r in rows], fontsize=6)
     ax.set_ylabel("CPU microseconds per bead step")
     ax.legend(fontsize=7)
     ax.set_title("bead step, tent g - h contact state", fontsize=8)

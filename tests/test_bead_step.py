@@ -105,8 +105,8 @@ def test_trajectory_matches_the_plain_model_through_contacts_and_rebuilds(touchi
     A = reference_forces(st, X)[0] / st.mass
     A[0] = A[-1] = 0.0
     builds, contacts = [], []
-    build = st._build_pairs
-    st._build_pairs = lambda Y: (builds.append(1), build(Y))
+    build = st._rep.build
+    st._rep.build = lambda Y: (builds.append(1), build(Y))
     for _ in range(400):
         st.step()
         X, V, A = reference_step(st, X, V, A, st.dt)

@@ -7,8 +7,8 @@ units, see :mod:`eqopt.dynamics.options`):
 * springs between neighbours, energy ``k (r - l)^2`` with ``k = EA / (2 l)``;
 * the steep repulsion ``eps (0.8 l / r)^5`` between beads ``|i - j| >= 2``
   closer than the contact distance (force-shifted to vanish there), found
-  with a k-d tree neighbour list (:class:`scipy.spatial.cKDTree`) rebuilt only
-  when beads have moved more than half the skin, never an O(N^2) loop;
+  with a k-d tree neighbour list rebuilt only when beads have moved more than
+  half the skin, never an O(N^2) loop (:mod:`eqopt.dynamics.repulsion`);
 * the scene's loads through :meth:`eqopt.discrete.LoadModel.forces` (weight
   lumped at the nodes, slope-dependent loads from the adjacent links,
   pressure normal to them), evaluated at the current, slightly stretched
@@ -31,11 +31,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import brentq
-from scipy.spatial import cKDTree
 
 from ..discrete import LoadModel
 from ..scene import Scene
 from .options import DynamicsError, DynamicsOptions
+from .repulsion import Repulsion, as_complex
 from .spectrum import linearise_state
 
 __all__ = ["simulate", "DynamicsResult", "BeadState", "initial_arc", "load_scale"]
@@ -172,8 +172,6 @@ class BeadState:
         self.rc = options.contact_distance * self.l
         self.eps = options.repulsion * self.k * self.l ** 2
         self._rep_c = 5.0 * self.eps * (_REPULSION_CORE * self.l) ** 5
-        self._rc_6 = self.rc ** -6
-        self._half_skin_sq = (0.5 * options.skin * self.l) ** 2
         self.kappa = options.obstacle_stiffness * 2.0 * self.k
         self.set_scene(scene)
         self.X = self._initial(scene, initial)
@@ -187,8 +185,7 @@ class BeadState:
         omega = math.sqrt((8.0 * self.k + 4.0 * k_rep + k_obs) / self.mass)
         self.dt_stable = options.dt_safety * 2.0 / omega
         self.dt = self.dt_stable
-        self._set_pairs(np.zeros((0, 2), dtype=int))
-        self._X_ref = None
+        self._rep = Repulsion(self.rc, self._rep_c, options.skin, self.l)
         self._dt_c = (None, 1.0)   # (dt, exp(-damping dt / 2)) of the last step
         self._kick_cache = (None, None, None)
         self.A = self._accel(self.X)
@@ -244,44 +241,6 @@ class BeadState:
         return ob.normal_at(X * self.x0)
 
     # ---- forces ----------------------------------------------------------
-    def _build_pairs(self, X: np.ndarray) -> None:
-        tree = cKDTree(X)
-        pairs = tree.query_pairs(self.rc + self.opt.skin * self.l, output_type="ndarray")
-        self._set_pairs(pairs[np.abs(pairs[:, 0] - pairs[:, 1]) >= 2] if pairs.size else np.zeros((0, 2), int))
-        self._X_ref = X.copy()
-        self._Z_ref = _as_complex(self._X_ref)
-
-    def _set_pairs(self, pairs: np.ndarray) -> None:
-        """The neighbour list and its scatter indices: entry 2 b + c of the flattened forces is bead b's
-        component c, so one bincount over (2 i, 2 i + 1) per pair sums both components in pair order."""
-        self._pairs = pairs
-        self._pi, self._pj = pairs[:, 0], pairs[:, 1]
-        comp = np.arange(2)
-        self._ii = (2 * self._pi[:, None] + comp).ravel()
-        self._jj = (2 * self._pj[:, None] + comp).ravel()
-
-    def _repulsion(self, X: np.ndarray, Z: np.ndarray, F: np.ndarray) -> int:
-        """Add the repulsion to F; Z is X as complex numbers x + iy (:func:`_as_complex`)."""
-        if self._X_ref is None:
-            self._build_pairs(X)
-        else:
-            moved = Z - self._Z_ref
-            if (moved.real * moved.real + moved.imag * moved.imag).max() > self._half_skin_sq:
-                self._build_pairs(X)
-        if not self._pairs.size:
-            return 0
-        d = Z[self._pj] - Z[self._pi]
-        r = np.hypot(d.real, d.imag)
-        close = r < self.rc
-        mag = self._rep_c * (r ** -6 - self._rc_6)  # force-shifted: zero at the contact distance
-        # listed pairs beyond the contact distance push with a zero: every bead's sum of the others' pushes is
-        # the same, term by term in pair order, as the sum over the close pairs alone
-        mag *= close
-        f = ((mag / r) * d).view(np.float64)  # push on j, away from i: (fx, fy) of each pair in turn
-        m = F.size
-        F += (np.bincount(self._jj, f, m) - np.bincount(self._ii, f, m)).reshape(F.shape)
-        return int(np.count_nonzero(close))
-
     def _obstacles(self, X: np.ndarray, F: np.ndarray) -> float:
         deepest = 0.0
         for ob in self.obstacles:
@@ -298,15 +257,15 @@ class BeadState:
         # the beads as complex numbers x + iy: a vector operation does both components in one call, with
         # the same floating-point operations on each as on the (x, y) columns
         X = np.ascontiguousarray(X, dtype=np.float64)
-        Z = _as_complex(X)
+        Z = as_complex(X)
         dz = Z[1:] - Z[:-1]
         r = np.hypot(dz.real, dz.imag)
         fs = (self._2k * (r - self.l) / r) * dz  # pulls node j towards j+1 when stretched
         F = self._load_forces(X, dz.view(np.float64).reshape(-1, 2))
-        Fz = _as_complex(F)
+        Fz = as_complex(F)
         Fz[:-1] += fs
         Fz[1:] -= fs
-        self.n_contacts = self._repulsion(X, Z, F) if self.repulsive else 0
+        self.n_contacts = self._rep.add(X, Z, F) if self.repulsive else 0
         self.penetration = self._obstacles(X, F) if self.obstacles else 0.0
         return F
 
@@ -459,13 +418,8 @@ class BeadState:
         X[1:-1] += sign * self.opt.saddle_kick * mode / max(float(np.max(np.abs(mode))), 1e-300)
         self.X = X
         self.V = np.zeros_like(X)
-        self._X_ref = None
+        self._rep.reset()
         self.A = self._accel(self.X)
-
-
-def _as_complex(X: np.ndarray) -> np.ndarray:
-    """The (n, 2) float array X (C-contiguous) seen as n complex numbers x + iy, sharing X's memory."""
-    return X.view(np.complex128)[:, 0]
 
 
 def simulate(scene: Scene, *, initial=None, options: DynamicsOptions | None = None, max_time: float | None = None,
