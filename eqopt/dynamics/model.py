@@ -186,7 +186,7 @@ class BeadState:
         self.dt_stable = options.dt_safety * 2.0 / omega
         self.dt = self.dt_stable
         self._rep = Repulsion(self.rc, self._rep_c, options.skin, self.l)
-        self._dt_c = (None, 1.0)   # (dt, exp(-damping dt / 2)) of the last step
+        self._dt_c = (None, 1.0, None)   # (dt, exp(-damping dt / 2), options) of the last step
         self._kick_cache = (None, None, None)
         self.A = self._accel(self.X)
         self.last_rest_growth = None
@@ -293,8 +293,8 @@ class BeadState:
     # ---- integration -----------------------------------------------------
     def step(self) -> None:
         dt = self.dt
-        if self._dt_c[0] != dt:
-            self._dt_c = (dt, math.exp(-0.5 * self.opt.damping * dt))
+        if self._dt_c[0] != dt or self._dt_c[2] is not self.opt:
+            self._dt_c = (dt, math.exp(-0.5 * self.opt.damping * dt), self.opt)
         c = self._dt_c[1]
         h = 0.5 * dt
         V = self.V
