@@ -7,8 +7,8 @@ units, see :mod:`eqopt.dynamics.options`):
 * springs between neighbours, energy ``k (r - l)^2`` with ``k = EA / (2 l)``;
 * the steep repulsion ``eps (0.8 l / r)^5`` between beads ``|i - j| >= 2``
   closer than the contact distance (force-shifted to vanish there), found
-  with a k-d tree neighbour list (:class:`scipy.spatial.cKDTree`) rebuilt only
-  when beads have moved more than half the skin, never an O(N^2) loop;
+  with a k-d tree neighbour list rebuilt only when beads have moved more than
+  half the skin, never an O(N^2) loop (:mod:`eqopt.dynamics.repulsion`);
 * the scene's loads through :meth:`eqopt.discrete.LoadModel.forces` (weight
   lumped at the nodes, slope-dependent loads from the adjacent links,
   pressure normal to them), evaluated at the current, slightly stretched
@@ -31,11 +31,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import brentq
-from scipy.spatial import cKDTree
 
 from ..discrete import LoadModel
 from ..scene import Scene
 from .options import DynamicsError, DynamicsOptions
+from .repulsion import Repulsion, as_complex
 from .spectrum import linearise_state
 
 __all__ = ["simulate", "DynamicsResult", "BeadState", "initial_arc", "load_scale"]
@@ -168,6 +168,7 @@ class BeadState:
         self.l = scene.length / (n * self.x0)
         self.mass = self.l  # unit line density: each bead carries one link's mass
         self.k = options.axial_stiffness / (2.0 * self.l)
+        self._2k = 2.0 * self.k
         self.rc = options.contact_distance * self.l
         self.eps = options.repulsion * self.k * self.l ** 2
         self._rep_c = 5.0 * self.eps * (_REPULSION_CORE * self.l) ** 5
@@ -184,8 +185,9 @@ class BeadState:
         omega = math.sqrt((8.0 * self.k + 4.0 * k_rep + k_obs) / self.mass)
         self.dt_stable = options.dt_safety * 2.0 / omega
         self.dt = self.dt_stable
-        self._pairs = np.zeros((0, 2), dtype=int)
-        self._X_ref = None
+        self._rep = Repulsion(self.rc, self._rep_c, options.skin, self.l)
+        self._dt_c = (None, 1.0, None)   # (dt, exp(-damping dt / 2), options) of the last step
+        self._kick_cache = (None, None, None)
         self.A = self._accel(self.X)
         self.last_rest_growth = None
 
@@ -198,6 +200,12 @@ class BeadState:
         self.loads = LoadModel.from_load(scene.load, scene.length / self.x0, scene.segments, self.q * self.x0)
         self.obstacles = scene.all_obstacles
         self.repulsive = bool(scene.self_contact and self.eps > 0.0)
+        # the loads' parts as LoadModel.forces sums them, in the same order (the same forces to the last bit):
+        # the dead nodal weight once, the live link forces from the springs' link vectors every step
+        n = scene.segments + 1
+        self._F_dead = np.zeros((n, 2))
+        self._F_dead[:, 1] -= self.loads.nodal_weight()
+        self._live = tuple(sorted((t for t in self.loads.terms if not t.is_dead), key=lambda t: t.lump_rank))
 
     def _initial(self, scene: Scene, initial) -> np.ndarray:
         if initial is None:
@@ -233,32 +241,6 @@ class BeadState:
         return ob.normal_at(X * self.x0)
 
     # ---- forces ----------------------------------------------------------
-    def _build_pairs(self, X: np.ndarray) -> None:
-        tree = cKDTree(X)
-        pairs = tree.query_pairs(self.rc + self.opt.skin * self.l, output_type="ndarray")
-        self._pairs = pairs[np.abs(pairs[:, 0] - pairs[:, 1]) >= 2] if pairs.size else np.zeros((0, 2), int)
-        self._X_ref = X.copy()
-
-    def _repulsion(self, X: np.ndarray, F: np.ndarray) -> int:
-        half_skin = 0.5 * self.opt.skin * self.l
-        if self._X_ref is None or np.max(np.sum((X - self._X_ref) ** 2, axis=1)) > half_skin ** 2:
-            self._build_pairs(X)
-        if not self._pairs.size:
-            return 0
-        i, j = self._pairs[:, 0], self._pairs[:, 1]
-        d = X[j] - X[i]
-        r = np.hypot(d[:, 0], d[:, 1])
-        close = r < self.rc
-        if not np.any(close):
-            return 0
-        i, j, d, r = i[close], j[close], d[close], r[close]
-        mag = self._rep_c * (r ** -6 - self.rc ** -6)  # force-shifted: zero at the contact distance
-        f = (mag / r)[:, None] * d  # push on j, away from i
-        n = X.shape[0]
-        for c in (0, 1):
-            F[:, c] += np.bincount(j, f[:, c], n) - np.bincount(i, f[:, c], n)
-        return int(close.sum())
-
     def _obstacles(self, X: np.ndarray, F: np.ndarray) -> float:
         deepest = 0.0
         for ob in self.obstacles:
@@ -272,32 +254,59 @@ class BeadState:
 
     def forces(self, X: np.ndarray) -> np.ndarray:
         """All forces on the beads at X (non-dimensional), the fixed ends included."""
-        d = X[1:] - X[:-1]
-        r = np.hypot(d[:, 0], d[:, 1])
-        fs = (2.0 * self.k * (r - self.l) / r)[:, None] * d  # pulls node j towards j+1 when stretched
-        F = self.loads.forces(X)
-        F[:-1] += fs
-        F[1:] -= fs
-        self.n_contacts = self._repulsion(X, F) if self.repulsive else 0
+        # the beads as complex numbers x + iy: a vector operation does both components in one call, with
+        # the same floating-point operations on each as on the (x, y) columns
+        X = np.ascontiguousarray(X, dtype=np.float64)
+        Z = as_complex(X)
+        dz = Z[1:] - Z[:-1]
+        r = np.hypot(dz.real, dz.imag)
+        fs = (self._2k * (r - self.l) / r) * dz  # pulls node j towards j+1 when stretched
+        F = self._load_forces(X, dz.view(np.float64).reshape(-1, 2))
+        Fz = as_complex(F)
+        Fz[:-1] += fs
+        Fz[1:] -= fs
+        self.n_contacts = self._rep.add(X, Z, F) if self.repulsive else 0
         self.penetration = self._obstacles(X, F) if self.obstacles else 0.0
         return F
 
+    def _load_forces(self, X: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """:meth:`eqopt.discrete.LoadModel.forces` at X, the same sums from the link vectors ``d`` at hand."""
+        if self.loads.is_positional:
+            return self.loads.forces(X)
+        F = self._F_dead.copy()
+        if self._live:
+            l = self.loads.link_length
+            link = self._live[0].link_forces(d, l)
+            for t in self._live[1:]:
+                link = link + t.link_forces(d, l)
+            half = 0.5 * link
+            F[:-1] += half
+            F[1:] += half
+        return F
+
     def _accel(self, X: np.ndarray) -> np.ndarray:
-        A = self.forces(X) / self.mass
+        A = self.forces(X)
+        A /= self.mass
         A[0] = A[-1] = 0.0
         return A
 
     # ---- integration -----------------------------------------------------
     def step(self) -> None:
         dt = self.dt
-        c = math.exp(-0.5 * self.opt.damping * dt)
+        if self._dt_c[0] != dt or self._dt_c[2] is not self.opt:
+            self._dt_c = (dt, math.exp(-0.5 * self.opt.damping * dt), self.opt)
+        c = self._dt_c[1]
+        h = 0.5 * dt
         V = self.V
         V *= c
-        V += 0.5 * dt * self.A
+        kick = self._kick_cache   # (h, A, h A) of the last step: its second half-kick is this one's first
+        V += kick[2] if kick[0] == h and kick[1] is self.A else h * self.A
         self.X += dt * V
         self.A = self._accel(self.X)
-        V += 0.5 * dt * self.A
+        hA = h * self.A
+        V += hA
         V *= c
+        self._kick_cache = (h, self.A, hA)
         self.t += dt
         self.steps += 1
         if self.steps % self.opt.dt_adjust_every == 0:
@@ -409,7 +418,7 @@ class BeadState:
         X[1:-1] += sign * self.opt.saddle_kick * mode / max(float(np.max(np.abs(mode))), 1e-300)
         self.X = X
         self.V = np.zeros_like(X)
-        self._X_ref = None
+        self._rep.reset()
         self.A = self._accel(self.X)
 
 
