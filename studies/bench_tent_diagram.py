@@ -66,7 +66,15 @@ def diagram(N, phases):
     tc.cached = timed
     branches, seeds, log, summary, _times = tc.all_branches(N)
     return dict(branches=len(branches), segments=sum(len(s) for s in branches.values()),
-                points=sum(len(tr) for s in branches.values() for tr in s), discovered=len(log), new=len(seeds))
+                points=sum(len(tr) for s in branches.values() for tr in s), discovered=len(log), new=len(seeds),
+                special=special_points(branches))
+
+
+def special_points(branches):
+    """{branch: [[(kind, value, bracket width, detail), ...] per segment]}: what a change must leave alone."""
+    return {name: [[(s.kind, s.value, s.accuracy, s.detail) for s in tr.special] + [("end", tr.points[-1].value,
+                                                                                    0.0, tr.status)]
+                   for tr in segs] for name, segs in branches.items()}
 
 
 def what_if_family():

@@ -11,8 +11,11 @@ links and obstacles): the tracer grows them along the branch (:meth:`Family.with
 :class:`Bordered` is the system Newton solves on a branch: the active-set equations ``R(z, lam) = 0``
 bordered by the pseudo-arclength equation ``w t . (u - u_pred) = 0`` (``u = (z, lam)``), with the
 Newton matrix ``[[J, dR/dlam], [w t^T]]``.  ``J`` is the Newton matrix of ``ActiveSystem``;
-``dR/dlam`` is a central finite difference of its residual in the parameter (exact up to round-off
-for the load ratios, whose loads are linear in lam; O(delta^2) for L/x0).  It has the interface of
+``dR/dlam`` is the exact ``R(z, 1) - R(z, 0)`` for a load ratio whose kind declares its forces linear in
+the intensity (``LoadKind.linear_in_intensity``: R is then affine in lam), else a central finite
+difference of the residual in the parameter (O(delta^2) for L/x0).  Along a load ratio the constraint
+set is built once (it depends on N, l, the obstacles, the user rows and the pairs, not on the load) and
+each new value only rescales the parameter's load term (:meth:`Family.at`).  It has the interface of
 ``ActiveSystem`` that :func:`~eqopt.solvers.newton.iterate` uses, so the corrector is the project's
 damped Newton.  :func:`tangent` gives the unit tangent of the branch and the sign of the bordered
 determinant (which changes sign at a simple branch point, not at a fold).
@@ -21,6 +24,7 @@ determinant (which changes sign at a simple branch point, not at a fold).
 from __future__ import annotations
 
 from collections import OrderedDict
+from dataclasses import replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -30,6 +34,8 @@ from ..constraints import ConstraintSet, normalise_pairs
 from ..scene import Scene
 from ..solvers.base import DiscreteProblem
 from ..solvers.newton import ActiveSystem
+from ..discrete import LoadModel
+from ..loads.registry import parameter_kind, parameter_sense
 from .sweeps import scene_at
 
 __all__ = ["Family", "Bordered", "tangent", "null_tangent", "null_vector", "family_sense", "FD_STEP", "START_SINGULAR_RTOL"]
@@ -53,6 +59,11 @@ class Family:
                 raise ValueError(f"scene.load.g is 0: a load-ratio trace over {parameter}/g needs gravity")
         self.pairs = normalise_pairs(pairs)
         self._cache: OrderedDict = OrderedDict()
+        kind = None if parameter == "L" else parameter_kind(parameter)
+        #: dR/dlam is R(1) - R(0): a load ratio whose kind's forces are linear in its intensity
+        self.linear = bool(kind is not None and kind.linear_in_intensity)
+        self._ref = None    # a load ratio's (problem at lam = 1, constraint set, index of the parameter's term)
+        self._ends = None   # the problems at lam = 0 and 1 of the linear dR/dlam (outside the LRU cache)
 
     def at(self, value: float) -> tuple[DiscreteProblem, ConstraintSet]:
         """The scaled problem and constraint set at one parameter value (small LRU cache)."""
@@ -61,12 +72,38 @@ class Family:
         if hit is not None:
             self._cache.move_to_end(key)
             return hit
-        prob = DiscreteProblem.from_scene(scene_at(self.scene, self.parameter, key), load_unit=self.q)
-        out = (prob, ConstraintSet.build(prob, self.pairs))
+        out = self._build(key)
         self._cache[key] = out
         if len(self._cache) > _CACHE:
             self._cache.popitem(last=False)
         return out
+
+    def _build(self, value: float) -> tuple[DiscreteProblem, ConstraintSet]:
+        """What ``DiscreteProblem.from_scene`` and ``ConstraintSet.build`` give at ``value``, the same numbers.
+
+        Along a load ratio only the parameter's term changes: the problem at lam = 1 is built once, and at
+        another value its model gets that term with the intensity a fresh build computes, ``(sense lam g) / q``
+        (same operations, same order); the link weights (dead terms only) and the constraint set are shared.
+        A parameter term that is dead (it would change the link weights) or not a dataclass is rebuilt."""
+        scene = scene_at(self.scene, self.parameter, value)
+        if self.parameter == "L":
+            prob = DiscreteProblem.from_scene(scene, load_unit=self.q)
+            return prob, ConstraintSet.build(prob, self.pairs)
+        if self._ref is None:
+            prob = DiscreteProblem.from_scene(scene_at(self.scene, self.parameter, 1.0), load_unit=self.q)
+            letter = parameter_kind(self.parameter).letter
+            own = [k for k, t in enumerate(prob.model.terms) if t.kind == letter]
+            fast = len(own) == 1 and not prob.model.terms[own[0]].is_dead and \
+                hasattr(prob.model.terms[own[0]], "__dataclass_fields__")
+            self._ref = (prob, ConstraintSet.build(prob, self.pairs), own[0] if fast else None)
+        ref, cons, k = self._ref
+        if k is None:
+            return DiscreteProblem.from_scene(scene, load_unit=self.q), cons
+        g = self.scene.load.intensity("g")
+        terms = list(ref.model.terms)
+        terms[k] = replace(terms[k], intensity=parameter_sense(self.parameter) * value * g / self.q)
+        model = LoadModel(terms, ref.model.segments, ref.model.link_length, ref.model.link_weight)
+        return replace(ref, scene=scene, model=model), cons
 
     def with_pairs(self, pairs, active: np.ndarray) -> tuple["Family", np.ndarray]:
         """(the family with ``pairs`` added to its self-contact rows, ``active`` mapped onto its rows).
@@ -91,6 +128,16 @@ class Family:
         return ActiveSystem(prob, cons, active)
 
     def d_residual(self, z: np.ndarray, value: float, active: np.ndarray) -> np.ndarray:
+        """dR/dlam at (z, lam): R(z, 1) - R(z, 0) where R is affine in lam (:attr:`linear`), else a central
+        difference (see :data:`FD_STEP`)."""
+        if self.linear:
+            if self._ends is None:
+                self._ends = (self._build(0.0), self._build(1.0))
+            (p0, c0), (p1, c1) = self._ends
+            return ActiveSystem(p1, c1, active).residual(z) - ActiveSystem(p0, c0, active).residual(z)
+        return self.central_difference(z, value, active)
+
+    def central_difference(self, z: np.ndarray, value: float, active: np.ndarray) -> np.ndarray:
         """dR/dlam at (z, lam) by a central difference (see :data:`FD_STEP`)."""
         h = FD_STEP * max(1.0, abs(value))
         return (self.system(value + h, active).residual(z) - self.system(value - h, active).residual(z)) / (2 * h)

@@ -197,13 +197,15 @@ class ClassicalTerm(LoadTerm):
 
     def __init_subclass__(cls, *, kind: str, name: str, factory: str, toml_key: str | None, ranks: tuple[int, int],
                           dead: bool, conservative: bool, keyword: str | None = None, parameter: str | None = None,
-                          description: str | None = None, with_gravity: bool = False, **kwargs):
+                          description: str | None = None, with_gravity: bool = False,
+                          linear_in_intensity: bool = False, **kwargs):
         super().__init_subclass__(**kwargs)
         cls.kind, cls.factory, cls.toml_key = kind, factory, toml_key
         cls.display_rank, cls.lump_rank = ranks
         cls.is_dead, cls.is_conservative = dead, conservative
         register_load_kind(LoadKind(kind, name, cls, letter=kind, toml_key=toml_key, keyword=keyword or kind,
-                                    parameter=parameter, description=description, with_gravity=with_gravity))
+                                    parameter=parameter, description=description, with_gravity=with_gravity,
+                                    linear_in_intensity=linear_in_intensity))
 
     def __post_init__(self):
         object.__setattr__(self, "intensity",

@@ -17,7 +17,7 @@ __all__ = ["BridgeTerm", "Bridge"]
 
 @dataclass(frozen=True, repr=False)
 class BridgeTerm(ClassicalTerm, kind="p", name="bridge", factory="Bridge", toml_key="bridge",
-                 ranks=(1, 1), dead=False, conservative=False, parameter="p",
+                 ranks=(1, 1), dead=False, conservative=False, parameter="p", linear_in_intensity=True,
                  description="bridge load / gravity, p/g (bridge load against gravity)"):
     """Bridge load ``intensity`` per unit horizontal projection (positive downward)."""
 

@@ -13,7 +13,8 @@ __all__ = ["GravityTerm", "Gravity"]
 
 @dataclass(frozen=True, repr=False)
 class GravityTerm(ClassicalTerm, kind="g", name="gravity", factory="Gravity", toml_key="gravity", ranks=(0, 0),
-                  dead=True, conservative=True):
+                  dead=True, conservative=True,
+                  linear_in_intensity=True):
     """Uniform weight ``intensity`` per unit arc length, downward for intensity > 0."""
 
     intensity: float

@@ -26,7 +26,7 @@ def shoelace_area(nodes: np.ndarray) -> float:
 
 @dataclass(frozen=True, repr=False)
 class PressureTerm(ClassicalTerm, kind="h", name="pressure", factory="Pressure", toml_key="pressure",
-                   ranks=(3, 0), dead=False, conservative=True, parameter="h",
+                   ranks=(3, 0), dead=False, conservative=True, parameter="h", linear_in_intensity=True,
                    description="pressure / gravity, h/g (pressure against gravity)"):
     """Pressure ``intensity`` (positive pushes like gravity)."""
 

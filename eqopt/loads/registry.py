@@ -16,6 +16,9 @@ class: a :class:`~eqopt.loads.base.ClassicalTerm` subclass registers itself from
                 gravity to gravity) and the CLI's ``--param`` choice (None: not a parameter)
 ``description`` the parameter's description (``sweep`` summaries, CLI help)
 ``with_gravity`` the parameter counts the load acting *with* gravity (snow), not against it (the default)
+``linear_in_intensity`` the nodal forces are linear in the intensity (F(c q) = c F(q) at every shape): a trace
+                over the kind's parameter then takes dR/dlam as the exact R(1) - R(0) instead of a central
+                difference (default False: a user kind stays on the difference unless it declares this)
 ``term``        the term class
 ==============  =======================================================================================
 
@@ -63,6 +66,8 @@ class LoadKind:
     #: the sweep parameter is the ratio of this load acting with gravity (snow: s/g = 0.3 is Gravity(1) + Snow(0.3)),
     #: not against it (h/g = 0.3 is Gravity(1) - Pressure(0.3), the default)
     with_gravity: bool = False
+    #: the nodal forces are linear in the intensity (see the module docstring); False: not declared
+    linear_in_intensity: bool = False
     #: ``Load(keyword=value)``: the terms it stands for (default: ``term(value)`` after a real-number check)
     from_keyword: Callable | None = field(default=None, compare=False)
 

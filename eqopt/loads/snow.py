@@ -229,7 +229,7 @@ def _shed_factor(shedding, alpha) -> np.ndarray:
 
 @dataclass(frozen=True, repr=False)
 class SnowTerm(ClassicalTerm, kind="s", name="snow", factory="Snow", toml_key="snow", ranks=(5, 3),
-               dead=False, conservative=False, parameter="s",
+               dead=False, conservative=False, parameter="s", linear_in_intensity=True,
                description="snow / gravity, s/g (snow acting downward, with gravity)", with_gravity=True):
     """Snow ``intensity`` per unit horizontal length (downward, >= 0) with optional shedding, drift, shadow."""
 

@@ -17,7 +17,7 @@ __all__ = ["WindTerm", "Wind"]
 
 @dataclass(frozen=True, repr=False)
 class WindTerm(ClassicalTerm, kind="w", name="wind", factory="Wind", toml_key="wind", ranks=(2, 2),
-               dead=False, conservative=False, parameter="w",
+               dead=False, conservative=False, parameter="w", linear_in_intensity=True,
                description="wind / gravity, w/g (wind against gravity)"):
     """Wind ``intensity`` (positive pushes like gravity)."""
 
