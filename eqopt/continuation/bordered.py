@@ -44,6 +44,29 @@ __all__ = ["Family", "Bordered", "tangent", "null_tangent", "null_vector", "fami
 #: round-off ~ eps / h ~ 1e-10 relative; the load ratios are linear in lam, so only round-off remains)
 FD_STEP = 1e-6
 _CACHE = 16
+#: active-set systems kept per family (LRU): a Newton iterate's residual and Jacobian share one, and the linear
+#: dR/dlam's two systems at lam = 0 and 1 are re-used at every Jacobian of the same active set
+_SYSTEMS = 32
+
+
+class _RescaledProblem(DiscreteProblem):
+    """A :class:`DiscreteProblem` of a family along a load ratio whose ``scene`` (the scene at its value, what
+    ``scene_at`` gives) is made when first read: Newton's iterates only need the scaled model."""
+
+    def __getattr__(self, name):
+        if name != "scene":
+            raise AttributeError(name)
+        scene = scene_at(*self.__dict__["_scene_args"])
+        object.__setattr__(self, "scene", scene)
+        return scene
+
+
+def _rescaled(ref: DiscreteProblem, model: LoadModel, scene_args: tuple) -> DiscreteProblem:
+    """``ref`` with another load model and its scene made lazily from ``scene_at(*scene_args)``."""
+    prob = object.__new__(_RescaledProblem)
+    fields = {k: v for k, v in ref.__dict__.items() if k != "scene"}
+    prob.__dict__.update(fields, model=model, _scene_args=scene_args)
+    return prob
 
 
 class Family:
@@ -59,11 +82,11 @@ class Family:
                 raise ValueError(f"scene.load.g is 0: a load-ratio trace over {parameter}/g needs gravity")
         self.pairs = normalise_pairs(pairs)
         self._cache: OrderedDict = OrderedDict()
+        self._systems: OrderedDict = OrderedDict()
         kind = None if parameter == "L" else parameter_kind(parameter)
         #: dR/dlam is R(1) - R(0): a load ratio whose kind's forces are linear in its intensity
         self.linear = bool(kind is not None and kind.linear_in_intensity)
         self._ref = None    # a load ratio's (problem at lam = 1, constraint set, index of the parameter's term)
-        self._ends = None   # the problems at lam = 0 and 1 of the linear dR/dlam (outside the LRU cache)
 
     def at(self, value: float) -> tuple[DiscreteProblem, ConstraintSet]:
         """The scaled problem and constraint set at one parameter value (small LRU cache)."""
@@ -85,9 +108,8 @@ class Family:
         another value its model gets that term with the intensity a fresh build computes, ``(sense lam g) / q``
         (same operations, same order); the link weights (dead terms only) and the constraint set are shared.
         A parameter term that is dead (it would change the link weights) or not a dataclass is rebuilt."""
-        scene = scene_at(self.scene, self.parameter, value)
         if self.parameter == "L":
-            prob = DiscreteProblem.from_scene(scene, load_unit=self.q)
+            prob = DiscreteProblem.from_scene(scene_at(self.scene, self.parameter, value), load_unit=self.q)
             return prob, ConstraintSet.build(prob, self.pairs)
         if self._ref is None:
             prob = DiscreteProblem.from_scene(scene_at(self.scene, self.parameter, 1.0), load_unit=self.q)
@@ -98,12 +120,12 @@ class Family:
             self._ref = (prob, ConstraintSet.build(prob, self.pairs), own[0] if fast else None)
         ref, cons, k = self._ref
         if k is None:
-            return DiscreteProblem.from_scene(scene, load_unit=self.q), cons
+            return DiscreteProblem.from_scene(scene_at(self.scene, self.parameter, value), load_unit=self.q), cons
         g = self.scene.load.intensity("g")
         terms = list(ref.model.terms)
         terms[k] = replace(terms[k], intensity=parameter_sense(self.parameter) * value * g / self.q)
         model = LoadModel(terms, ref.model.segments, ref.model.link_length, ref.model.link_weight)
-        return replace(ref, scene=scene, model=model), cons
+        return _rescaled(ref, model, (self.scene, self.parameter, value)), cons
 
     def with_pairs(self, pairs, active: np.ndarray) -> tuple["Family", np.ndarray]:
         """(the family with ``pairs`` added to its self-contact rows, ``active`` mapped onto its rows).
@@ -124,17 +146,23 @@ class Family:
         return fam, act
 
     def system(self, value: float, active: np.ndarray) -> ActiveSystem:
-        prob, cons = self.at(value)
-        return ActiveSystem(prob, cons, active)
+        """The active-set system at one parameter value (small LRU cache by value and active set)."""
+        act = np.asarray(active, dtype=bool)
+        key = (float(value), act.tobytes())
+        hit = self._systems.get(key)
+        if hit is not None:
+            self._systems.move_to_end(key)
+            return hit
+        out = self._systems[key] = ActiveSystem(*self.at(value), act.copy())
+        if len(self._systems) > _SYSTEMS:
+            self._systems.popitem(last=False)
+        return out
 
     def d_residual(self, z: np.ndarray, value: float, active: np.ndarray) -> np.ndarray:
         """dR/dlam at (z, lam): R(z, 1) - R(z, 0) where R is affine in lam (:attr:`linear`), else a central
         difference (see :data:`FD_STEP`)."""
         if self.linear:
-            if self._ends is None:
-                self._ends = (self._build(0.0), self._build(1.0))
-            (p0, c0), (p1, c1) = self._ends
-            return ActiveSystem(p1, c1, active).residual(z) - ActiveSystem(p0, c0, active).residual(z)
+            return self.system(1.0, active).residual(z) - self.system(0.0, active).residual(z)
         return self.central_difference(z, value, active)
 
     def central_difference(self, z: np.ndarray, value: float, active: np.ndarray) -> np.ndarray:
