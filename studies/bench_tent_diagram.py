@@ -77,46 +77,18 @@ def special_points(branches):
                    for tr in segs] for name, segs in branches.items()}
 
 
-def what_if_family():
-    """A what-if, not in eqopt: the two changes the profile points to, patched into the continuation's Family
-    for load-ratio parameters: (1) the constraint set built once (it depends on N, l, the obstacles and the
-    pairs, not on a load ratio); (2) dR/dlam as R(z; 1) - R(z; 0) from two cached problems (the loads are
-    affine in a load ratio), instead of two new problems per Jacobian for the central difference."""
-    from eqopt.continuation import bordered
-    from eqopt.constraints import ConstraintSet
-    from eqopt.solvers.base import DiscreteProblem
-    from eqopt.solvers.newton import ActiveSystem
-
-    def at(self, value):
-        key = float(value)
-        hit = self._cache.get(key)
-        if hit is not None:
-            self._cache.move_to_end(key)
-            return hit
-        prob = DiscreteProblem.from_scene(sweeps.scene_at(self.scene, self.parameter, key), load_unit=self.q)
-        cons = getattr(self, "_cons", None)
-        if cons is None or self.parameter == "L":
-            cons = ConstraintSet.build(prob, self.pairs)
-            self._cons = cons
-        out = (prob, cons)
-        self._cache[key] = out
-        if len(self._cache) > bordered._CACHE:
-            self._cache.popitem(last=False)
-        return out
-
-    orig = bordered.Family.d_residual
-
-    def d_residual(self, z, value, active):
-        if self.parameter == "L":
-            return orig(self, z, value, active)
-        ends = getattr(self, "_ends", None)
-        if ends is None:
-            ends = self._ends = tuple(self.at(v) for v in (0.0, 1.0))
-        r0, r1 = (ActiveSystem(p, c, active).residual(z) for p, c in ends)
-        return r1 - r0
-
-    bordered.Family.at = at
-    bordered.Family.d_residual = d_residual
+def compare(old_path, doc):
+    """The largest change of a special point's parameter value against an earlier run's json (and whether the
+    branches, segments, kinds and details are the same): what a speed-up must leave alone."""
+    old = json.loads(Path(old_path).read_text())["diagram"]["special"]
+    new = doc["diagram"]["special"]
+    same = old.keys() == new.keys() and all(len(a) == len(b) and all(
+        len(x) == len(y) and all(p[0] == q[0] and p[3] == q[3] for p, q in zip(x, y)) for x, y in zip(a, b))
+        for a, b in zip(old.values(), new.values()))
+    diff = max((abs(p[1] - q[1]) for a, b in zip(old.values(), new.values()) for x, y in zip(a, b)
+                for p, q in zip(x, y)), default=0.0)
+    return dict(against=str(old_path), same_structure=bool(same), max_value_change=float(diff),
+                count=sum(len(x) for a in new.values() for x in a))
 
 
 def top_functions(prof, n=25):
@@ -154,12 +126,10 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--segments", type=int, default=50)
     ap.add_argument("--no-profile", action="store_true", help="time the diagram without cProfile (its overhead)")
-    ap.add_argument("--what-if", action="store_true",
-                    help="patch the continuation's Family with the two fixes the profile suggests (what_if_family) and "
-                         "write bench_tent_diagram_what_if.json instead")
+    ap.add_argument("--compare", metavar="OLD_JSON",
+                    help="an earlier run's json: report the largest change of a special point's value against it")
+    ap.add_argument("--name", default="bench_tent_diagram", help="output file name (without .json / .png)")
     args = ap.parse_args()
-    if args.what_if:
-        what_if_family()
     OUT.mkdir(parents=True, exist_ok=True)
     clock(main_sweep)   # first-call costs (imports, compiled problems) are not the sweep's
     _n, w0, c0 = clock(main_sweep)
@@ -180,8 +150,10 @@ def main():
                profiled=prof is not None, profile=top_functions(prof) if prof is not None else [],
                machine=platform.machine(), python=platform.python_version(),
                load_average=list(os.getloadavg()))
-    doc["what_if"] = bool(args.what_if)
-    name = "bench_tent_diagram_what_if" if args.what_if else "bench_tent_diagram"
+    if args.compare:
+        doc["compared"] = compare(args.compare, doc)
+        print(doc["compared"])
+    name = args.name
     (OUT / f"{name}.json").write_text(json.dumps(doc, indent=1))
     figure(doc, OUT / f"{name}.png")
     print(json.dumps({k: doc[k] for k in ("baseline_wall", "diagram_wall", "ratio_wall", "ratio_cpu")}))
