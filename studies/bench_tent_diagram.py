@@ -14,9 +14,12 @@ Issue 20 acceptance: "the full tent diagram within 20x the main job's sweep".
 
 Each phase is timed (wall and CPU), and the diagram's phases are profiled (cProfile, cumulative time of the
 top functions in eqopt) to say where the time goes; ``--no-profile`` times them without the profiler's
-overhead.  Writes studies/output/bench_tent_diagram.json and .png.
+overhead.  The json also lists every special point of the diagram; ``--compare OLD.json`` reports the largest
+change of one against an earlier run (a speed-up must leave them alone).  Writes
+studies/output/<--name, default bench_tent_diagram>.json and .png.
 
-Run:  python studies/bench_tent_diagram.py [--segments 50]   (~8 min on the shared 2-core machine)
+Run:  python studies/bench_tent_diagram.py [--segments 50] [--no-profile] [--compare OLD.json]
+      (~2 min at load average 4 on the shared 2-core machine, ~15 min at 20)
 """
 
 import os
