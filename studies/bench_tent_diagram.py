@@ -14,9 +14,12 @@ Issue 20 acceptance: "the full tent diagram within 20x the main job's sweep".
 
 Each phase is timed (wall and CPU), and the diagram's phases are profiled (cProfile, cumulative time of the
 top functions in eqopt) to say where the time goes; ``--no-profile`` times them without the profiler's
-overhead.  Writes studies/output/bench_tent_diagram.json and .png.
+overhead.  The json also lists every special point of the diagram; ``--compare OLD.json`` reports the largest
+change of one against an earlier run (a speed-up must leave them alone).  Writes
+studies/output/<--name, default bench_tent_diagram>.json and .png.
 
-Run:  python studies/bench_tent_diagram.py [--segments 50]   (~8 min on the shared 2-core machine)
+Run:  python studies/bench_tent_diagram.py [--segments 50] [--no-profile] [--compare OLD.json]
+      (~2 min at load average 4 on the shared 2-core machine, ~15 min at 20)
 """
 
 import os
@@ -66,49 +69,29 @@ def diagram(N, phases):
     tc.cached = timed
     branches, seeds, log, summary, _times = tc.all_branches(N)
     return dict(branches=len(branches), segments=sum(len(s) for s in branches.values()),
-                points=sum(len(tr) for s in branches.values() for tr in s), discovered=len(log), new=len(seeds))
+                points=sum(len(tr) for s in branches.values() for tr in s), discovered=len(log), new=len(seeds),
+                special=special_points(branches))
 
 
-def what_if_family():
-    """A what-if, not in eqopt: the two changes the profile points to, patched into the continuation's Family
-    for load-ratio parameters: (1) the constraint set built once (it depends on N, l, the obstacles and the
-    pairs, not on a load ratio); (2) dR/dlam as R(z; 1) - R(z; 0) from two cached problems (the loads are
-    affine in a load ratio), instead of two new problems per Jacobian for the central difference."""
-    from eqopt.continuation import bordered
-    from eqopt.constraints import ConstraintSet
-    from eqopt.solvers.base import DiscreteProblem
-    from eqopt.solvers.newton import ActiveSystem
+def special_points(branches):
+    """{branch: [[(kind, value, bracket width, detail), ...] per segment]}: what a change must leave alone."""
+    return {name: [[(s.kind, s.value, s.accuracy, s.detail) for s in tr.special] + [("end", tr.points[-1].value,
+                                                                                    0.0, tr.status)]
+                   for tr in segs] for name, segs in branches.items()}
 
-    def at(self, value):
-        key = float(value)
-        hit = self._cache.get(key)
-        if hit is not None:
-            self._cache.move_to_end(key)
-            return hit
-        prob = DiscreteProblem.from_scene(sweeps.scene_at(self.scene, self.parameter, key), load_unit=self.q)
-        cons = getattr(self, "_cons", None)
-        if cons is None or self.parameter == "L":
-            cons = ConstraintSet.build(prob, self.pairs)
-            self._cons = cons
-        out = (prob, cons)
-        self._cache[key] = out
-        if len(self._cache) > bordered._CACHE:
-            self._cache.popitem(last=False)
-        return out
 
-    orig = bordered.Family.d_residual
-
-    def d_residual(self, z, value, active):
-        if self.parameter == "L":
-            return orig(self, z, value, active)
-        ends = getattr(self, "_ends", None)
-        if ends is None:
-            ends = self._ends = tuple(self.at(v) for v in (0.0, 1.0))
-        r0, r1 = (ActiveSystem(p, c, active).residual(z) for p, c in ends)
-        return r1 - r0
-
-    bordered.Family.at = at
-    bordered.Family.d_residual = d_residual
+def compare(old_path, doc):
+    """The largest change of a special point's parameter value against an earlier run's json (and whether the
+    branches, segments, kinds and details are the same): what a speed-up must leave alone."""
+    old = json.loads(Path(old_path).read_text())["diagram"]["special"]
+    new = doc["diagram"]["special"]
+    same = old.keys() == new.keys() and all(len(a) == len(b) and all(
+        len(x) == len(y) and all(p[0] == q[0] and p[3] == q[3] for p, q in zip(x, y)) for x, y in zip(a, b))
+        for a, b in zip(old.values(), new.values()))
+    diff = max((abs(p[1] - q[1]) for a, b in zip(old.values(), new.values()) for x, y in zip(a, b)
+                for p, q in zip(x, y)), default=0.0)
+    return dict(against=str(old_path), same_structure=bool(same), max_value_change=float(diff),
+                count=sum(len(x) for a in new.values() for x in a))
 
 
 def top_functions(prof, n=25):
@@ -146,12 +129,10 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--segments", type=int, default=50)
     ap.add_argument("--no-profile", action="store_true", help="time the diagram without cProfile (its overhead)")
-    ap.add_argument("--what-if", action="store_true",
-                    help="patch the continuation's Family with the two fixes the profile suggests (what_if_family) and "
-                         "write bench_tent_diagram_what_if.json instead")
+    ap.add_argument("--compare", metavar="OLD_JSON",
+                    help="an earlier run's json: report the largest change of a special point's value against it")
+    ap.add_argument("--name", default="bench_tent_diagram", help="output file name (without .json / .png)")
     args = ap.parse_args()
-    if args.what_if:
-        what_if_family()
     OUT.mkdir(parents=True, exist_ok=True)
     clock(main_sweep)   # first-call costs (imports, compiled problems) are not the sweep's
     _n, w0, c0 = clock(main_sweep)
@@ -172,8 +153,10 @@ def main():
                profiled=prof is not None, profile=top_functions(prof) if prof is not None else [],
                machine=platform.machine(), python=platform.python_version(),
                load_average=list(os.getloadavg()))
-    doc["what_if"] = bool(args.what_if)
-    name = "bench_tent_diagram_what_if" if args.what_if else "bench_tent_diagram"
+    if args.compare:
+        doc["compared"] = compare(args.compare, doc)
+        print(doc["compared"])
+    name = args.name
     (OUT / f"{name}.json").write_text(json.dumps(doc, indent=1))
     figure(doc, OUT / f"{name}.png")
     print(json.dumps({k: doc[k] for k in ("baseline_wall", "diagram_wall", "ratio_wall", "ratio_cpu")}))
