@@ -150,6 +150,9 @@ def test_descend_keeps_a_stable_state():
     (Gravity(1) - Wind(0.5), {}),
     (Gravity(1), {"span": (1.0, 0.3), "ground": "seabed"}),   # contact rows, some of them dependent
     (Gravity(1), {"disk": True}),           # the catenary draped on an off-centre disk: curved contact rows
+    # (Disk((0.35, -0.55), 0.15): six contact nodes, IPOPT's cold solve converges in 21 iterations whatever a 1e-10
+    # perturbation of its start; on Disk((0.35, -0.45), 0.15) it failed for 19 of 30 perturbed starts, a known
+    # cold-start defect of that scene, not what this test is about)
 ])
 def test_sparse_assessment_matches_the_dense_one(monkeypatch, load, extra):
     """Above STABILITY_DENSE_MAX_SEGMENTS links the stability is assessed sparsely: the eigenvalues of Z^T K Z
@@ -161,7 +164,7 @@ def test_sparse_assessment_matches_the_dense_one(monkeypatch, load, extra):
     from eqopt import Disk, Ground
     kw = {"ground": Ground(height=-0.3)} if extra.get("ground") else {}
     if extra.get("disk"):   # the contact multipliers reach the KKT matrix from the result's contact arrays
-        kw = {"obstacles": [Disk((0.35, -0.45), 0.15)]}
+        kw = {"obstacles": [Disk((0.35, -0.55), 0.15)]}
     scene = Scene(2.0 if "ground" in kw else 1.5, extra.get("span", (1.0, 0.0)), load, segments=100, **kw)
     res = solve(scene, stability=False, verify=False)
     assert res.success and (len(res.obstacle_contacts) > 0 or "obstacles" not in kw)

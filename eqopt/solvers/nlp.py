@@ -63,6 +63,8 @@ from ..constraints.rows import UserBlock
 from ..evidence import Evidence
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions, beyond_scope, elastic_energy, initial_guess
+from .cold_start import (COLD_OBSTACLE_PROBE_ITER, COLD_START_CLEARANCE, COLD_START_PROJECTIONS,  # noqa: F401
+                         cold_bulge, cold_guess)
 from .ipopt import STATUS_MAP, ipopt_status, quiet_options  # noqa: F401 - STATUS_MAP re-exported
 from .multilevel import applies as multilevel_applies, coarse_to_fine
 
@@ -85,51 +87,6 @@ WARM_OPTIONS = {
 
 #: Most compiled structures kept (each holds two IPOPT instances).
 CACHE_SIZE = 48
-
-
-def cold_bulge(problem: DiscreteProblem) -> float:
-    """-1 (sag below the chord) or +1 (arch above it) for the cold start.
-
-    Sagging whenever there is weight (gravity against pressure starts sagging); for pressure
-    alone the sign of h decides (h > 0 acts like gravity).  (Choosing the side by obstacle
-    penetration was tried and rejected: from an inverted arch a hanging chain on the ground took
-    IPOPT 3000 iterations without converging.  Instead a cold solve that ends infeasible with
-    obstacles is retried from the other side, see :meth:`NLPBackend.solve`.)
-    """
-    has_weight = bool(np.any(problem.model.link_weight != 0.0))
-    scene = problem.scene
-    if not has_weight and float(scene.load.f_n(scene.boundary_slope, None if scene.load.is_slope_only
-                                               else 0.5)) < 0.0:
-        return 1.0
-    return -1.0
-
-
-#: a cold start's node inside an obstacle is moved out along the obstacle's normal to this far (units l) outside
-COLD_START_CLEARANCE = 1e-2
-#: rounds of that projection (a node pushed out of one obstacle into another is moved again)
-COLD_START_PROJECTIONS = 3
-
-
-def cold_guess(problem: DiscreteProblem, bulge: float | None = None) -> np.ndarray:
-    """The cold start: the circular arc of :func:`initial_guess` on the side of :func:`cold_bulge`, with every
-    node that lies inside an obstacle moved out of it along its normal (any obstacle kind: its signed distance
-    and normal).  The start then respects the obstacles and only the convex link constraints are violated,
-    which IPOPT restores easily; from inside a disk it had diverged (a string of 1.2 x0 hanging through
-    Disk((0.5, -0.15), 0.2): 3000 iterations, 3.4 s, the last iterate 2.4 x0 below the supports; projected:
-    66 iterations, 0.18 s)."""
-    r = initial_guess(problem, cold_bulge(problem) if bulge is None else bulge)
-    inner = r[1:-1]
-    for _ in range(COLD_START_PROJECTIONS):
-        moved = False
-        for ob in problem.obstacles:
-            d = np.asarray(ob.signed_distance(inner), dtype=float)
-            bad = d < 0.0
-            if bad.any():
-                inner[bad] += (COLD_START_CLEARANCE * problem.l - d[bad])[:, None] * ob.normal_at(inner[bad])
-                moved = True
-        if not moved:
-            break
-    return r
 
 
 @dataclass(frozen=True)
@@ -401,9 +358,13 @@ class NLPBackend:
         lbg, ubg = constraint_bounds(problem, comp)
         evidence = Evidence()
         t1 = time.perf_counter()
-        out, native, iters = self._run(comp, options, "warm" if lam0 is not None else "cold", x0, lam0, p, lbg,
-                                       ubg)
-        total_iters = iters
+        out, total_iters = None, 0
+        if warm is None and options.max_iter > COLD_OBSTACLE_PROBE_ITER and not all(o.is_convex for o in problem.obstacles):
+            out, native, total_iters = self._probe_sides(problem, comp, options, p, lbg, ubg)
+        if out is None:   # no probe, or neither side converged within it: the full-length runs, as before
+            out, native, iters = self._run(comp, options, "warm" if lam0 is not None else "cold", x0, lam0, p, lbg,
+                                           ubg)
+            total_iters += iters
         if lam0 is not None and ipopt_status(native) is not Status.SOLVED and options.restart:  # else: follow only
             evidence = evidence.replace(warm_retry=f"warm-started solve ended with {native}; retried from the cold start")
             out, native, iters = self._run(comp, options, "cold", self._x0(problem, cold_guess(problem)), None, p, lbg,
@@ -422,6 +383,19 @@ class NLPBackend:
                 out, native = out2, native2
         solve_time = time.perf_counter() - t1
         return self._unpack(problem, comp, pairs, out, native, total_iters, solve_time, setup, evidence)
+
+    def _probe_sides(self, problem, comp, options, p, lbg, ubg):
+        """Cold among non-convex obstacles: each side's arc (the load's side first) for at most
+        COLD_OBSTACLE_PROBE_ITER iterations; (out, native, iterations) of the first that converges, else
+        (None, native, iterations spent) and the caller runs its full-length solves."""
+        probe, spent, native = options.replace(max_iter=COLD_OBSTACLE_PROBE_ITER), 0, ""
+        for bulge in (cold_bulge(problem), -cold_bulge(problem)):
+            out, native, iters = self._run(comp, probe, "cold", self._x0(problem, cold_guess(problem, bulge)), None,
+                                           p, lbg, ubg)
+            spent += iters
+            if ipopt_status(native) is Status.SOLVED:
+                return out, native, spent
+        return None, native, spent
 
     @staticmethod
     def _run(comp: _Compiled, options: SolveOptions, which: str, x0, lam0, p, lbg, ubg):
