@@ -69,11 +69,6 @@ PAIR_REACH_LINKS = 2.0
 #: each new pair set is a new compiled structure, ~50 ms at N = 100; a strand rolling along another had added a
 #: few pairs, and recompiled, every step)
 PAIR_SKIN_LINKS = 4.0
-#: ... and a proximal structure compiled for a pair set also gets rows, switched off by their bounds, for every
-#: pair within this many link lengths, so that the pairs added later (a strand rolling along another: 11 new
-#: pair sets in one flow of the main job) mostly fall inside it and need no new compilation (~75 ms each at
-#: N = 100); the switched-off rows cost IPOPT a little per iteration
-PAIR_CANDIDATE_LINKS = 8.0
 #: pushes along an unstable mode when the flow ends on an unstable state
 MAX_PUSHES = 2
 #: IPOPT iterations per proximal step (a step from the previous one with its multipliers takes 1 - 15; one
@@ -183,13 +178,12 @@ def gradient_flow(scene: Scene, nodes: np.ndarray, *, options: SolveOptions | No
     l = problem.l
     x = np.asarray(nodes, dtype=float) / problem.length_unit
     pairs = _pairs(problem, scene, x)
-    cands = _pairs(problem, scene, x, PAIR_CANDIDATE_LINKS)
     tau, t, lam, tension = TAU_START, 0.0, None, np.zeros(problem.N)
     steps, pushes, stopped = 0, 0, f"stopped after {max_steps} steps, not settled"
     res, cap = None, np.inf
     while steps < max_steps:
         steps += 1
-        st = proximal_step(problem, x, tau, pairs, step_opts, lam, candidates=cands | pairs)
+        st = proximal_step(problem, x, tau, pairs, step_opts, lam)
         if st.status not in (Status.SOLVED, Status.INACCURATE):
             cap = CAP_FRACTION * tau
             tau *= 0.5
@@ -201,7 +195,6 @@ def gradient_flow(scene: Scene, nodes: np.ndarray, *, options: SolveOptions | No
         cross, close = contact_violations(problem, st.nodes, pairs)
         if cross.shape[0] or close:   # contact picked up: the same step with the pairs it needs
             pairs = pairs | pairs_to_add(problem, st.nodes, cross) | close
-            cands = _pairs(problem, scene, st.nodes, PAIR_CANDIDATE_LINKS)
             lam = None
             if cross.shape[0]:
                 tau *= 0.5
@@ -237,12 +230,10 @@ def gradient_flow(scene: Scene, nodes: np.ndarray, *, options: SolveOptions | No
                 break
             pushes += 1
             x, lam, tau, cap = moved / problem.length_unit, None, TAU_START, np.inf
-            cands = _pairs(problem, scene, x, PAIR_CANDIDATE_LINKS)
             res = None
         tau = min(tau * min(max(TARGET_MOVE / max(move, 1e-300), 1.0 / GROWTH), GROWTH), cap)
         cap *= CAP_RELAX
         if _pairs(problem, scene, x, PAIR_REACH_LINKS) - pairs:
             pairs, lam = pairs | _pairs(problem, scene, x), None
-            cands = _pairs(problem, scene, x, PAIR_CANDIDATE_LINKS)
     stable = res is not None and res.success and res.stability is not None and res.stability.verdict == "stable"
     return Flowed(res if stable else None, x * problem.length_unit, steps, t, pushes, stopped)

@@ -54,25 +54,20 @@ class ProximalStep:
     seconds: float
 
 
-def _compiled(problem: DiscreteProblem, pairs: tuple, options: SolveOptions, candidates: tuple = ()):
-    """(the NLP's compiled structure, the proximal IPOPT instance, its pair rows) for ``problem``'s structure
-    with rows for at least ``pairs``: a cached structure whose pair rows hold ``pairs`` (the most recent), else a
-    new one with rows for ``pairs`` and ``candidates`` (the rows not in ``pairs`` are switched off by their
-    bounds, :func:`_pair_bounds`)."""
+def _compiled(problem: DiscreteProblem, pairs: tuple, options: SolveOptions):
+    """(the NLP's compiled structure, the proximal IPOPT instance) for ``problem``'s structure and ``pairs``."""
     import casadi as ca
     blocks = [UserBlock(r, problem.N, len(problem.points)) for r in problem.rows]
     rows = tuple((type(b.rows), tuple(b.a.tolist()), tuple(b.b.tolist())) for b in blocks)
     kinds = tuple(ob.kind for ob in problem.obstacles)
     points = tuple(type(p) for p in problem.points)
-    base = (problem.model.structure_key(), kinds, rows, problem.ea is not None, points,
-            float(options.tol), int(options.max_iter))
-    want = set(pairs)
-    for key in reversed(_CACHE):
-        if key[0] == base and want <= key[2]:
-            _CACHE.move_to_end(key)
-            return _CACHE[key]
-    rows_of = _normalise_pairs(sorted(want | set(candidates)))
-    comp = _build(problem.model, rows_of, kinds, rows, problem.ea is not None, points)
+    key = (problem.model.structure_key(), pairs, kinds, rows, problem.ea is not None, points,
+           float(options.tol), int(options.max_iter))
+    hit = _CACHE.get(key)
+    if hit is not None:
+        _CACHE.move_to_end(key)
+        return hit
+    comp = _build(problem.model, pairs, kinds, rows, problem.ea is not None, points)
     nlp = comp.nlp
     n_x = 2 * comp.n_inner
     xk = ca.SX.sym("xk", n_x)
@@ -83,31 +78,17 @@ def _compiled(problem: DiscreteProblem, pairs: tuple, options: SolveOptions, can
     opts = _ipopt_options(options)
     opts.update({f"ipopt.{k}": v for k, v in WARM_OPTIONS.items()})
     solver = ca.nlpsol("eqopt_proximal", "ipopt", prox, opts)
-    _CACHE[(base, rows_of, frozenset(rows_of))] = (comp, solver, rows_of)
+    _CACHE[key] = (comp, solver)
     while len(_CACHE) > PROXIMAL_CACHE_SIZE:
         _CACHE.popitem(last=False)
-    return comp, solver, rows_of
-
-
-def _pair_bounds(lbg: np.ndarray, comp, rows_of: tuple, pairs: tuple) -> np.ndarray:
-    """``lbg`` with the pair rows not in ``pairs`` switched off (lower bound -inf: the row is free, its
-    multiplier zero, the problem the one with only ``pairs``' rows)."""
-    if len(pairs) == len(rows_of):
-        return lbg
-    want = set(pairs)
-    off = np.array([pr not in want for pr in rows_of], dtype=bool)
-    lbg = lbg.copy()
-    lbg[comp.n_links:comp.n_links + comp.n_pairs][off] = -np.inf
-    return lbg
+    return comp, solver
 
 
 def proximal_step(problem: DiscreteProblem, nodes: np.ndarray, tau: float, pairs, options: SolveOptions,
-                  lam_g: np.ndarray | None = None, candidates=()) -> ProximalStep:
+                  lam_g: np.ndarray | None = None) -> ProximalStep:
     """The proximal step from ``nodes`` ((N+1, 2), scaled) with step ``tau`` (scaled time, see the module
-    docstring), the self-contact ``pairs`` constrained; ``lam_g`` the previous step's multipliers (the previous
-    step's ``lam_g``, used when its size matches) as the dual start.  ``candidates``: pairs a flow may constrain
-    later; a structure compiled now gets rows for them too, switched off, so that a later pair set inside them
-    needs no new compilation (~75 ms at N = 100).  Conservative scenes only (:meth:`NLPBackend.applicable`)."""
+    docstring), the self-contact ``pairs`` constrained; ``lam_g`` the previous step's multipliers (same pairs)
+    as the dual start.  Conservative scenes only (:meth:`NLPBackend.applicable`)."""
     why = _BACKEND.applicable(problem)
     if why:
         raise ValueError(f"a proximal energy step needs an energy: {why}")
@@ -115,12 +96,11 @@ def proximal_step(problem: DiscreteProblem, nodes: np.ndarray, tau: float, pairs
         raise ValueError(f"tau must be positive, got {tau!r}")
     pairs = _normalise_pairs(sorted(pairs) if isinstance(pairs, (set, frozenset)) else pairs)
     t0 = time.perf_counter()
-    comp, solver, rows_of = _compiled(problem, pairs, options, _normalise_pairs(sorted(candidates)))
+    comp, solver = _compiled(problem, pairs, options)
     nodes = np.asarray(nodes, dtype=float)
     x0 = _BACKEND._x0(problem, nodes)
     p = np.concatenate([_BACKEND._params(problem), nodes[1:-1].ravel(), [1.0 / tau]])
     lbg, ubg = constraint_bounds(problem, comp)
-    lbg = _pair_bounds(lbg, comp, rows_of, pairs)
     n_g = lbg.size
     args = {"x0": x0, "p": p, "lbg": lbg, "ubg": ubg, "lam_x0": np.zeros_like(x0),
             "lam_g0": lam_g if lam_g is not None and np.size(lam_g) == n_g else np.zeros(n_g)}
@@ -133,7 +113,7 @@ def proximal_step(problem: DiscreteProblem, nodes: np.ndarray, tau: float, pairs
     except RuntimeError as exc:   # CasADi raises on evaluation errors (NaN in a function)
         return ProximalStep(nodes, np.zeros(n_g), np.zeros(problem.N), np.zeros((0, 3)), Status.NUMERICAL_ERROR,
                             f"CasADi/IPOPT raised: {exc}", 0, time.perf_counter() - t0)
-    raw = _BACKEND._unpack(problem, comp, rows_of, out, native, iters, 0.0, 0.0, Evidence())
+    raw = _BACKEND._unpack(problem, comp, pairs, out, native, iters, 0.0, 0.0, Evidence())
     return ProximalStep(raw.nodes, np.asarray(out["lam_g"], dtype=float).ravel(), raw.tension, raw.contacts,
                         ipopt_status(native), native, iters, time.perf_counter() - t0)
 
