@@ -45,11 +45,6 @@ TARGET_MOVE = 2.0
 #: tau ~ 1 / |negative eigenvalue| the proximal problem is not convex and its minimiser jumps)
 MAX_MOVE = 6.0
 GROWTH = 3.0
-#: ... where the path is straight (this step's node displacement and the previous accepted one's have a cosine
-#: above ALIGNED_COS) the move aimed at is ALIGNED_TARGET_MOVE: a long straight stretch (a double strand
-#: unravelling, ~50 link lengths of node travel) in fewer steps; the redo rule (MAX_MOVE) still guards it
-ALIGNED_COS = 0.9
-ALIGNED_TARGET_MOVE = 2.0
 #: after a step redone at tau_r the step stays below this fraction of tau_r, the cap growing by CAP_RELAX per
 #: accepted step (near a fold's ghost the step that jumps is a fixed size: growing straight back to it had cost a
 #: failed 30-iteration solve every other step)
@@ -185,7 +180,7 @@ def gradient_flow(scene: Scene, nodes: np.ndarray, *, options: SolveOptions | No
     pairs = _pairs(problem, scene, x)
     tau, t, lam, tension = TAU_START, 0.0, None, np.zeros(problem.N)
     steps, pushes, stopped = 0, 0, f"stopped after {max_steps} steps, not settled"
-    res, cap, prev = None, np.inf, None
+    res, cap = None, np.inf
     while steps < max_steps:
         steps += 1
         st = proximal_step(problem, x, tau, pairs, step_opts, lam)
@@ -209,10 +204,7 @@ def gradient_flow(scene: Scene, nodes: np.ndarray, *, options: SolveOptions | No
             cap = CAP_FRACTION * tau
             tau *= 0.5
             continue
-        step = (st.nodes - x).ravel()
-        aligned = prev is not None and float(step @ prev) > ALIGNED_COS * float(np.linalg.norm(step) *
-                                                                                np.linalg.norm(prev))
-        x, lam, tension, t, prev = st.nodes, st.lam_g, st.tension, t + tau, step
+        x, lam, tension, t = st.nodes, st.lam_g, st.tension, t + tau
         if known is not None and state_distance(scene, x * problem.length_unit, known.nodes) < PROBE_DISTANCE:
             # near the known state: Newton from the flow's shape decides whether it is where the flow goes
             # (distinct double strands lie 0.013 x0 apart on the main job, inside PROBE_DISTANCE)
@@ -237,10 +229,9 @@ def gradient_flow(scene: Scene, nodes: np.ndarray, *, options: SolveOptions | No
                 stopped = f"settled on a {stab.verdict} state"
                 break
             pushes += 1
-            x, lam, tau, cap, prev = moved / problem.length_unit, None, TAU_START, np.inf, None
+            x, lam, tau, cap = moved / problem.length_unit, None, TAU_START, np.inf
             res = None
-        target = ALIGNED_TARGET_MOVE if aligned else TARGET_MOVE
-        tau = min(tau * min(max(target / max(move, 1e-300), 1.0 / GROWTH), GROWTH), cap)
+        tau = min(tau * min(max(TARGET_MOVE / max(move, 1e-300), 1.0 / GROWTH), GROWTH), cap)
         cap *= CAP_RELAX
         if _pairs(problem, scene, x, PAIR_REACH_LINKS) - pairs:
             pairs, lam = pairs | _pairs(problem, scene, x), None
