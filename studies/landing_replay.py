@@ -29,8 +29,8 @@ from eqopt.discovery.distance import duplicate_distance, state_distance
 OUT = Path(__file__).resolve().parent / "output"
 REPS = 2
 #: variants of flow's settings (name -> {setting: value}); "base" is the module's values
-VARIANTS = {"base": {}, "TARGET_MOVE=3": {"TARGET_MOVE": 3.0}, "GROWTH=2": {"GROWTH": 2.0},
-            "STEP_MAX_ITER=20": {"STEP_MAX_ITER": 20}}
+VARIANTS = {"base": {}, "PAIR_SKIN_LINKS=4": {"PAIR_SKIN_LINKS": 4.0}, "PAIR_SKIN_LINKS=3": {"PAIR_SKIN_LINKS": 3.0},
+            "TARGET_MOVE=3": {"TARGET_MOVE": 3.0}}
 
 
 def record(scene) -> list:

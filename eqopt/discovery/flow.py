@@ -66,9 +66,12 @@ TAU_MIN = 1e-8
 #: close a wider gap; the redone step catches those)
 PAIR_REACH_LINKS = 2.0
 #: ... and when one is missing, every pair within this many link lengths is added (a neighbour list with a skin:
-#: each new pair set is a new compiled structure, ~50 ms at N = 100; a strand rolling along another had added a
-#: few pairs, and recompiled, every step)
-PAIR_SKIN_LINKS = 4.0
+#: each new pair set is a new compiled structure, ~50 ms at N = 100, so a skin saves compilations; but every
+#: constrained pair is an IPOPT row each iteration, active or not.  The main job's three landings replayed in one
+#: process (studies/landing_replay.py's method, best of 3, one BLAS thread): 2.6 s of CPU at 2.5 links (26
+#: compilations of 99 - 279 pair rows) against 3.4 s at 4 (14 of 294 - 552), 3.1 s at 3, 4.1 s at 2 (42
+#: compilations); the destinations the same to round-off)
+PAIR_SKIN_LINKS = 2.5
 #: pushes along an unstable mode when the flow ends on an unstable state
 MAX_PUSHES = 2
 #: IPOPT iterations per proximal step (a step from the previous one with its multipliers takes 1 - 15; one
@@ -96,7 +99,9 @@ def applies(scene: Scene) -> str | None:
     return NLPBackend().applicable(DiscreteProblem.from_scene(scene))
 
 
-def _pairs(problem: DiscreteProblem, scene: Scene, x: np.ndarray, reach: float = PAIR_SKIN_LINKS) -> set:
+def _pairs(problem: DiscreteProblem, scene: Scene, x: np.ndarray, reach: float | None = None) -> set:
+    """The pairs within ``reach`` link lengths of shape ``x`` (scaled; default :data:`PAIR_SKIN_LINKS`)."""
+    reach = PAIR_SKIN_LINKS if reach is None else reach
     if not scene.self_contact:
         return set()
     P = contact_pairs_of(scene, x * problem.length_unit, reach=reach)
