@@ -39,6 +39,12 @@ def pytest_xdist_make_scheduler(config, log):
 # the warm starts of solve() and the first state of a trace - has its interior nodes moved by that much
 # (times the span, seeded normal numbers).  A test that passes only on one round-off path fails there.
 _PERTURB = float(os.environ.get("EQOPT_TEST_PERTURB", "0") or 0)
+#: the draws are reseeded at every test from this seed and the test's id (crc32), so a test gets the same
+#: perturbation whichever worker runs it and whatever ran before (with one generator per worker the draw
+#: depended on xdist's scheduling: a fragile solve passed one run and failed the next); another seed
+#: (EQOPT_TEST_PERTURB_SEED=...) draws other perturbations, to look for fragile solves
+_SEED = int(os.environ.get("EQOPT_TEST_PERTURB_SEED", "20261224"))
+_RNG: list = []
 
 
 def _jitter(nodes, rng):
@@ -66,7 +72,8 @@ def _perturbed_starts():
     import eqopt.solvers.base as base
     import eqopt.solvers.equations, eqopt.solvers.nlp, eqopt.solvers.no_equilibrium, eqopt.solvers.starts  # noqa: F401,E401
     from eqopt.result import Equilibrium
-    rng = np.random.default_rng(20261224)
+    rng = np.random.default_rng(_SEED)
+    _RNG.append(rng)
     guess, warm_data, initial = base.initial_guess, solve_mod._warm_data, arclength._Tracer.initial
 
     def initial_guess(*a, **k):
@@ -93,3 +100,15 @@ def _perturbed_starts():
     for mod, attr, orig in patched:
         setattr(mod, attr, orig)
     solve_mod._warm_data, arclength._Tracer.initial = warm_data, initial
+
+
+@pytest.fixture(autouse=True)
+def _perturbation_per_test(request):
+    """Reseed the robustness check's generator for this test (see _SEED); nothing without EQOPT_TEST_PERTURB."""
+    if _PERTURB and _RNG:
+        import zlib
+
+        import numpy as np
+        seed = zlib.crc32(request.node.nodeid.encode()) ^ _SEED
+        _RNG[0].bit_generator.state = np.random.default_rng(seed).bit_generator.state
+    yield

@@ -3,7 +3,9 @@
 # (EQOPT_TEST_PERTURB, tests/conftest.py), one BLAS thread, and the OpenBLAS Haswell kernel (AVX2, which
 # every x86-64 machine of the last decade runs) unless the environment already chose a kernel - a kernel
 # the machine's environment sets is never overridden, and an AVX-512 kernel is never forced.  A test that
-# passes only on the round-off path of one machine fails here.  Run from the repository root:
+# passes only on the round-off path of one machine fails here.  Each test's perturbation is drawn from a seed and
+# its test id (tests/conftest.py), so a failure reproduces whatever ran before it; EQOPT_TEST_PERTURB_SEED=<int>
+# draws other perturbations (to look for fragile solves).  Run from the repository root:
 #     bash tests/robustness.sh            (about a minute on two cores; .ci/run runs it after the tests;
 #     extra arguments go to pytest, e.g. a list of test files)
 set -euo pipefail
