@@ -31,9 +31,8 @@ from ..solvers.base import DiscreteProblem
 from ..solvers.contact import contact_violations, pairs_to_add
 from ..solvers.proximal import proximal_step
 from ..stability import assess_stability
-from ..warm import WarmState
 from .distance import duplicate_distance, state_distance
-from .starts import PROBE_DISTANCE, contact_pairs_of, probe_newton
+from .starts import PROBE_DISTANCE, contact_pairs_of, pairs_start, probe_newton
 
 __all__ = ["gradient_flow", "Flowed", "applies"]
 
@@ -122,16 +121,15 @@ def _polish(scene: Scene, problem: DiscreteProblem, x: np.ndarray, tension: np.n
     got = probe_newton(scene, nodes, T)
     if got is not None:
         d, found = got
-        start = replace(start_state(scene, d.nodes, d.tension, "the gradient flow's end, Newton-finished"),
-                        warm=WarmState(method="equations", contact_pairs=found))
+        start = pairs_start(scene, d.nodes, d.tension, "the gradient flow's end, Newton-finished", found)
         res = solve(scene, options=eq, warm_start=start)
         if res.success:
             return res
-    start = start_state(scene, nodes, T, "the gradient flow's end")
     arr = np.array(sorted(pairs), dtype=int).reshape(-1, 2)
-    res = solve(scene, options=eq, warm_start=replace(start, warm=WarmState(method="equations", contact_pairs=arr)))
+    res = solve(scene, options=eq, warm_start=pairs_start(scene, nodes, T, "the gradient flow's end", arr))
     if not res.success:   # the NLP from the same shape (its own active-set loop)
-        res = solve(scene, options=options.replace(method="nlp"), warm_start=start)
+        res = solve(scene, options=options.replace(method="nlp"),
+                    warm_start=start_state(scene, nodes, T, "the gradient flow's end"))
     return res
 
 

@@ -30,8 +30,8 @@ from ..stability import assess_stability
 from .flow import applies as flow_applies, choose_side, gradient_flow
 from .distance import duplicate_distance, mirror_nodes, scene_is_mirror_symmetric, state_distance
 from .result import FoundState
-from .starts import PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, RELAX_TIME, probe_newton, relax, soft_mode_shapes, \
-    warm_start
+from .starts import (PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, RELAX_TIME, pairs_start, probe_newton, relax,
+                     soft_mode_shapes, warm_start)
 
 __all__ = ["land", "Landing", "describe"]
 
@@ -167,18 +167,15 @@ def _stable_root(scene: Scene, nodes, tension, options: SolveOptions) -> Equilib
     if it ends on admissible multipliers within PROBE_DISTANCE of the shape, the equations back-end from its
     root (the full solve's checks) and, when that state is stable, the state (the run stops on it).  None
     otherwise (the beads go on)."""
-    from ..pipeline.certificate import start_state
     from ..solve import solve
-    from ..warm import WarmState
     got = probe_newton(scene, nodes, tension)
     if got is None:
         return None
     d, pairs = got
     if state_distance(scene, d.nodes, nodes) > PROBE_DISTANCE:
         return None
-    start = replace(start_state(scene, d.nodes, d.tension, "the beads' shape, Newton-finished"),
-                    warm=WarmState(method="equations", contact_pairs=pairs))
-    res = solve(scene, options=options, warm_start=start)
+    res = solve(scene, options=options,
+                warm_start=pairs_start(scene, d.nodes, d.tension, "the beads' shape, Newton-finished", pairs))
     if not res.success:
         return None
     stab = assess_stability(res)

@@ -25,7 +25,6 @@ import numpy as np
 
 from ..families import candidate_starts
 from ..options import SolveOptions
-from ..pipeline.certificate import start_state
 from ..result import Equilibrium, Status
 from ..scene import Scene
 from ..solve import solve
@@ -33,7 +32,7 @@ from .deflation import deflated_newton
 from .distance import duplicate_distance, scene_is_mirror_symmetric, state_distance
 from .result import DiscoveryResult, FoundState, SearchRecord, Source, Stable, Symmetry
 from .starts import (PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, SOFT_AMPLITUDE, contact_pairs_of, contact_seeds,
-                     perturbed, probe_newton, relax, soft_mode_shapes, warm_start)
+                     pairs_start, perturbed, probe_newton, relax, soft_mode_shapes, warm_start)
 
 __all__ = ["discover", "SATURATION_ROUNDS", "MAX_ROUNDS", "BEAD_RUNS", "PERTURBATION"]
 
@@ -194,10 +193,7 @@ class _Search:
         from ..geometry import crossing_link_pairs
         if crossing_link_pairs(np.asarray(nodes, dtype=float)).size:
             return None
-        start = start_state(self.scene, nodes, tension, name)
-        from dataclasses import replace
-        from ..warm import WarmState
-        start = replace(start, warm=WarmState(method="equations", contact_pairs=contact_pairs_of(self.scene, nodes)))
+        start = pairs_start(self.scene, nodes, tension, name, contact_pairs_of(self.scene, nodes))
         res = solve(self.scene, options=self.options.replace(method="equations"), warm_start=start)
         if fallback and not res.success:
             res = solve(self.scene, options=self.options, warm_start=start)

@@ -217,8 +217,14 @@ def warm_start(scene: Scene, nodes: np.ndarray, name: str, *, stiffness: float |
     else:
         mid = 0.5 * (nodes[1:, 1] + nodes[:-1, 1])
         T = q * (mid - float(np.min(nodes[:, 1])) + 0.1 * scene.x0) / scene.x0
-    s = start_state(scene, nodes, T, name)
-    return replace(s, warm=WarmState(method=method, contact_pairs=contact_pairs_of(scene, nodes)))
+    return pairs_start(scene, nodes, T, name, contact_pairs_of(scene, nodes), method=method)
+
+
+def pairs_start(scene: Scene, nodes: np.ndarray, tension: np.ndarray, name: str, pairs, *,
+                method: str = "equations") -> Equilibrium:
+    """A warm start from a state (nodes and link tensions, physical units) that hands the back-end the contact
+    pairs ``pairs`` ((k, 2) node indices) as its active set (the equations back-end's Newton starts there)."""
+    return replace(start_state(scene, nodes, tension, name), warm=WarmState(method=method, contact_pairs=pairs))
 
 
 def _tilted_arc(scene: Scene, side: float, sense: float) -> np.ndarray:
