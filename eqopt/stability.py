@@ -38,7 +38,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import tolerances as tol
-from .result import Equilibrium, Stability
+from .result import Equilibrium, Stability, obstacle_contact_arrays
 from .solvers.base import DiscreteProblem
 from .constraints import ConstraintSet, RowKind
 from .constraints.model import grad_entries, hess_entries
@@ -74,10 +74,8 @@ def _parts(result: Equilibrium) -> _Parts:
     lam = np.zeros(cons.size)
     lam[:N] = T
     # obstacle multipliers: match (node, obstacle) rows
-    oc = result.obstacle_contacts   # its arrays (per-contact objects cost ~0.1 s at N = 1e5)
-    node, obstacle, force, _dir = oc.arrays if hasattr(oc, "arrays") else (
-        np.array([c.node for c in oc], dtype=int), np.array([c.obstacle for c in oc], dtype=int),
-        np.array([c.force for c in oc], dtype=float), None)
+    # its arrays (per-contact objects cost ~0.1 s at N = 1e5)
+    node, obstacle, force, _dir = obstacle_contact_arrays(result.obstacle_contacts)
     inner = (node >= 1) & (node <= N - 1)
     lam[cons.obstacle_row(node[inner], obstacle[inner])] = force[inner] / Tu
     for c in result.contacts:

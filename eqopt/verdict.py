@@ -38,7 +38,7 @@ from . import tolerances as tol
 from .families import TheoryStatement, candidate_starts, theory_statement
 from .pipeline.certificate import start_state
 from .pipeline.core import solve_discrete
-from .result import Equilibrium, Regime, Status
+from .result import Equilibrium, Regime, Status, obstacle_contact_arrays
 from .verdict_levels import LevelEvidence, assess_level, clearly_grounded, clearly_self_contact, clearly_smooth
 
 __all__ = ["Verdict", "LevelEvidence", "KinkTrack", "Confidence", "verify", "assess_level", "comparison_segments",
@@ -240,8 +240,7 @@ def physical_kink_nodes(state: Equilibrium, verdict: Verdict) -> np.ndarray:
         nodes = {int(round(k.s / l)) for k in verdict.kinks if k.physical}
         return np.array(sorted(n for n in nodes if 0 < n < state.scene.segments), dtype=int)
     # the contact block's node array, not its per-contact objects (48 285 of them built for this at N = 1e5)
-    oc = state.obstacle_contacts
-    on = np.asarray(oc.arrays[0] if hasattr(oc, "arrays") else [c.node for c in oc], dtype=int)
+    on = obstacle_contact_arrays(state.obstacle_contacts)[0]
     kinks = np.asarray(state.kinks, dtype=int).reshape(-1)
     resting = np.concatenate([on - 1, on, on + 1])
     return kinks[~np.isin(kinks, resting)].astype(int)
