@@ -22,7 +22,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:   # annotations only: scipy is imported where the matrices are built
+    import scipy.sparse as sp
 
 from .loads import Load, LoadTerm
 from .loads.pressure import shoelace_area

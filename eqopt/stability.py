@@ -35,7 +35,12 @@ left free (they may separate).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:   # annotations only: scipy is imported where the matrices are built
+    import scipy.sparse as sp
 
 from . import tolerances as tol
 from .result import Equilibrium, Stability, obstacle_contact_arrays

@@ -42,7 +42,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:   # annotations only: scipy is imported where the matrices are built
+    import scipy.sparse as sp
 
 from .. import tolerances as tol
 from .rows import LinkBlock, LinkRows, ObstacleBlock, PairBlock, PairRows, RowKind, UserBlock
