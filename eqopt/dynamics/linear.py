@@ -24,7 +24,7 @@ import numpy as np
 
 from .model import BeadState
 from .options import DynamicsOptions
-from .spectrum import (BEAD_FD_STEP, BEAD_NEWTON_RTOL, BEAD_STEP_FLOOR, COMPLEX_RTOL, PERTURBATION_RTOL,
+from .spectrum import (BEAD_FD_STEP, BEAD_NEWTON_RTOL, COMPLEX_RTOL, PERTURBATION_RTOL,
                        Linearisation, linearise_state)
 
 __all__ = ["Linearisation", "bead_linearisation", "simulated_growth", "BEAD_FD_STEP", "BEAD_NEWTON_RTOL", "COMPLEX_RTOL", "PERTURBATION_RTOL"]

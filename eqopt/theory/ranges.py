@@ -79,8 +79,6 @@ import math
 from dataclasses import dataclass
 from enum import Enum
 
-import numpy as np
-
 from .arch import ArchBranchEnd, ArchFamilyEnd, pressure_arch_end
 from .bracket import BRENT_RTOL, brent_root
 from .pairs import PAIR_KINDS

@@ -15,8 +15,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from ...constraints import RowKind
 from ...result import Status
 from ..base import DiscreteProblem
