@@ -49,6 +49,18 @@ _CACHE = 16
 _SYSTEMS = 32
 
 
+def _lru(cache: OrderedDict, key, make, size: int):
+    """``cache[key]``, made by ``make()`` on a miss; the least recently used entry dropped beyond ``size``."""
+    hit = cache.get(key)
+    if hit is not None:
+        cache.move_to_end(key)
+        return hit
+    out = cache[key] = make()
+    if len(cache) > size:
+        cache.popitem(last=False)
+    return out
+
+
 class _RescaledProblem(DiscreteProblem):
     """A :class:`DiscreteProblem` of a family along a load ratio whose ``scene`` (the scene at its value, what
     ``scene_at`` gives) is made when first read: Newton's iterates only need the scaled model."""
@@ -91,15 +103,7 @@ class Family:
     def at(self, value: float) -> tuple[DiscreteProblem, ConstraintSet]:
         """The scaled problem and constraint set at one parameter value (small LRU cache)."""
         key = float(value)
-        hit = self._cache.get(key)
-        if hit is not None:
-            self._cache.move_to_end(key)
-            return hit
-        out = self._build(key)
-        self._cache[key] = out
-        if len(self._cache) > _CACHE:
-            self._cache.popitem(last=False)
-        return out
+        return _lru(self._cache, key, lambda: self._build(key), _CACHE)
 
     def _build(self, value: float) -> tuple[DiscreteProblem, ConstraintSet]:
         """What ``DiscreteProblem.from_scene`` and ``ConstraintSet.build`` give at ``value``, the same numbers.
@@ -148,15 +152,8 @@ class Family:
     def system(self, value: float, active: np.ndarray) -> ActiveSystem:
         """The active-set system at one parameter value (small LRU cache by value and active set)."""
         act = np.asarray(active, dtype=bool)
-        key = (float(value), act.tobytes())
-        hit = self._systems.get(key)
-        if hit is not None:
-            self._systems.move_to_end(key)
-            return hit
-        out = self._systems[key] = ActiveSystem(*self.at(value), act.copy())
-        if len(self._systems) > _SYSTEMS:
-            self._systems.popitem(last=False)
-        return out
+        return _lru(self._systems, (float(value), act.tobytes()), lambda: ActiveSystem(*self.at(value), act.copy()),
+                    _SYSTEMS)
 
     def d_residual(self, z: np.ndarray, value: float, active: np.ndarray) -> np.ndarray:
         """dR/dlam at (z, lam): R(z, 1) - R(z, 0) where R is affine in lam (:attr:`linear`), else a central
