@@ -10,6 +10,8 @@ from collections import OrderedDict
 
 import numpy as np
 
+from . import tolerances as tol
+
 __all__ = ["close_node_pairs", "crossing_link_pairs", "segments_intersect", "pairs_within"]
 
 #: the cells of :func:`pairs_within` that a point's partners may lie in besides its own: half of the 8
@@ -104,14 +106,22 @@ def _orient(ax, ay, bx, by, cx, cy):
     return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
 
 
-def segments_intersect(p1, p2, q1, q2) -> np.ndarray:
-    """Vectorised proper-or-touching intersection test of segments p1p2 and q1q2 (arrays (..., 2))."""
+def segments_intersect(p1, p2, q1, q2, rtol: float = 0.0) -> np.ndarray:
+    """Vectorised crossing test of segments p1p2 and q1q2 (arrays (..., 2)): each segment's end points lie
+    strictly on opposite sides of the other's line, farther from it than ``rtol`` times its own length.
+
+    With ``rtol = 0`` any sign change counts; a positive ``rtol`` keeps collinear or touching segments
+    (orientations at round-off, e.g. two arms of a string lying on one line) from counting as crossing."""
     p1, p2, q1, q2 = (np.asarray(a, dtype=float) for a in (p1, p2, q1, q2))
     d1 = _orient(q1[..., 0], q1[..., 1], q2[..., 0], q2[..., 1], p1[..., 0], p1[..., 1])
     d2 = _orient(q1[..., 0], q1[..., 1], q2[..., 0], q2[..., 1], p2[..., 0], p2[..., 1])
     d3 = _orient(p1[..., 0], p1[..., 1], p2[..., 0], p2[..., 1], q1[..., 0], q1[..., 1])
     d4 = _orient(p1[..., 0], p1[..., 1], p2[..., 0], p2[..., 1], q2[..., 0], q2[..., 1])
-    return (d1 * d2 < 0) & (d3 * d4 < 0)
+    # orient(q1, q2, p) = |q2 - q1| x (distance of p from the line q1q2): a distance above rtol |p2 - p1| is an
+    # orientation above rtol |p2 - p1| |q2 - q1|, the same threshold for all four tests
+    tol = rtol * np.hypot(*np.moveaxis(p2 - p1, -1, 0)) * np.hypot(*np.moveaxis(q2 - q1, -1, 0))
+    return (((d1 < -tol) & (d2 > tol)) | ((d1 > tol) & (d2 < -tol))) & \
+        (((d3 < -tol) & (d4 > tol)) | ((d3 > tol) & (d4 < -tol)))
 
 
 def crossing_link_pairs(nodes: np.ndarray) -> np.ndarray:
@@ -137,7 +147,9 @@ def _crossing_link_pairs(r: np.ndarray) -> np.ndarray:
     if cand.size == 0:
         return np.zeros((0, 2), dtype=int)
     j, k = cand[:, 0], cand[:, 1]
-    hit = segments_intersect(r[j], r[j + 1], r[k], r[k + 1])
+    # a crossing shallower than the check's penetration tolerance (of a link) is a touch: two arms lying on
+    # one line (a zero-thickness doubled strand on a slope) have orientations at round-off, either sign
+    hit = segments_intersect(r[j], r[j + 1], r[k], r[k + 1], rtol=tol.CHECK_PENETRATION_RTOL)
     return cand[hit]
 
 

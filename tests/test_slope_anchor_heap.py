@@ -111,3 +111,30 @@ def test_slope_anchor_n200_doubled_strand():
     assert r.status is eqopt.Status.SOLVED, r.message
     assert r.evidence.start == STACKED_START and r.residuals.ok
     assert st.energy - 1e-4 < r.energy < st.energy + 1.5 * (st.surplus / 2) * r.scene.link_length
+
+
+@pytest.mark.parametrize("N", [100, 200])
+def test_zero_thickness_doubled_strand_passes_the_check(N):
+    # with self-contact off the default is the cone program's doubled strand: both arms lie on the slope line, so
+    # their links' orientations are round-off (1e-19 here, either sign).  The check counted one such collinear pair
+    # as a crossing and said check_failed at N >= 100; a crossing shallower than the check's penetration tolerance
+    # (1e-6 of a link) is a touch.  The answer is the continuum doubled strand to the lumping's O(l^2) (see above).
+    st = continuum_states(1.4, (1.0, 0.6), 0.0, SLOPE)
+    heap, dbl = st["heap"], st["doubled"]
+    r = eqopt.solve(Scene(1.4, (1.0, 0.6), Gravity(1), ground=Ground(0.0, SLOPE), segments=N, self_contact=False))
+    assert r.status is eqopt.Status.SOLVED, r.message
+    assert r.residuals.ok and r.residuals.self_intersections == 0
+    assert abs(r.energy - dbl.energy) < 0.1 * (heap.energy - dbl.energy)
+
+
+def test_crossing_test_tells_a_crossing_from_collinear_arms():
+    # exact geometry: an X crossing is found however shallow its depth beyond the tolerance; two collinear
+    # overlapping links with end points off the line by round-off (+-1e-17, both signs) are not a crossing;
+    # a link whose end dips 1e-4 of a link through the other (far above round-off and the 1e-6 tolerance) is
+    from eqopt.geometry import crossing_link_pairs
+    x = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [1.5, 1e-17], [0.5, -1e-17], [-0.5, 1e-17]])
+    assert crossing_link_pairs(x).shape == (0, 2)                       # the arms overlap on one line
+    x[3], x[4] = [1.5, 1e-4], [0.7, -1e-4]
+    assert crossing_link_pairs(x).tolist() == [[1, 3]]                   # link 3-4 cuts link 1-2 at x = 1.1
+    loop = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.5, -0.5], [0.0, -1.0]])
+    assert crossing_link_pairs(loop).tolist() == [[0, 2]]
