@@ -264,6 +264,22 @@ def test_warm_start_reduces_iterations_and_reuses_the_compiled_solver():
     assert backend.builds == builds  # same structure: no rebuild for new loads
 
 
+def test_the_contact_distance_is_part_of_the_compiled_problem(monkeypatch):
+    # the pair rows carry 1 / CONTACT_DISTANCE^2 (constraints.rows.nlp_row): a problem compiled for one contact
+    # distance must not be reused for another (a thickness study changes it in-process); back at the old value
+    # the first compiled problem is found again.
+    import eqopt.tolerances as tolerances
+    backend = get_backend("nlp")
+    scene = Scene(L_OVER_X0, (1.0, 0.0), Gravity(1), segments=20, self_contact=True)
+    problem = DiscreteProblem.from_scene(scene)
+    first = backend._compiled(problem, ((3, 9),), SolveOptions())
+    monkeypatch.setattr(tolerances, "CONTACT_DISTANCE", 1.4)
+    other = backend._compiled(problem, ((3, 9),), SolveOptions())
+    assert other is not first
+    monkeypatch.setattr(tolerances, "CONTACT_DISTANCE", 1.0)
+    assert backend._compiled(problem, ((3, 9),), SolveOptions()) is first
+
+
 def test_status_map_and_applicability():
     assert ipopt_status("Solve_Succeeded") is Status.SOLVED
     assert ipopt_status("Solved_To_Acceptable_Level") is Status.INACCURATE

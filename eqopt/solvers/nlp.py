@@ -251,7 +251,10 @@ class NLPBackend:
         blocks = [UserBlock(r, problem.N, len(problem.points)) for r in problem.rows]
         rows = tuple((type(b.rows), tuple(b.a.tolist()), tuple(b.b.tolist())) for b in blocks)
         points = tuple(type(p) for p in problem.points)
-        key = (problem.model.structure_key(), pairs, kinds, rows, problem.ea is not None, points)
+        # the contact distance is baked into the pair rows (rows.nlp_row): a study that changes it must not get
+        # a problem compiled for another
+        key = (problem.model.structure_key(), pairs, kinds, rows, problem.ea is not None, points,
+               tol.CONTACT_DISTANCE)
         comp = self._cache.get(key)
         if comp is None:
             comp = _build(problem.model, pairs, kinds, rows, problem.ea is not None, points)
