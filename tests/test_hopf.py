@@ -135,3 +135,31 @@ def test_inverted_wind_catenary_flutters_undamped_but_not_with_the_bead_damping(
     for p in tr.points:
         nu = linearise(p.equilibrium).nu
         assert np.all(nu.imag ** 2 < 4.0 * nu.real), p.value
+
+
+def test_hopf_point_on_an_obstacle_contact_branch_is_located():
+    # the g - p arch (N = 30) pressed at its crown against a disk: every state from p/g = 1.6 down to the wedge
+    # touches it at one node, so the crossing lies inside a step whose two ends share the active set and is
+    # located (before: only bracketed), the disk's reaction an unknown of the chord's corrector.  References: the
+    # independent check of the located state (force balance with the disk's reaction), and the growth rate at
+    # the states of a separate fine trace (its own corrector, steps 1e-4), whose sign change interpolated
+    # linearly converges to the located value as ds^2 (measured 3.8e-6, 5.9e-7, 9.6e-8 at ds = 4.6e-4, 1.9e-4,
+    # 9.3e-5; the tolerance is 5x the last).  Without the disk the point is at 1.5248: the contact moves it.
+    from eqopt.check import check_equilibrium
+    disk = eqopt.Disk((0.5, 0.55339883 + 0.19), 0.2)        # 0.01 below the free arch's crown at p/g = 1.55
+    sc = arch(30).replace(obstacles=[disk])
+    tr = trace(sc, "p", 1.6, 1.5, ds=0.01, ds_max=0.01, max_points=80, stability=False)
+    assert all(len(p.equilibrium.obstacle_contacts) == 1 for p in tr.points), tr.message
+    scan = hopf_scan(tr)
+    assert len(scan.points) == 1 and scan.points[0].located and scan.points[0].kind is HopfKind.DAMPED
+    hp = scan.points[0]
+    eq = hp.equilibrium
+    assert len(eq.obstacle_contacts) == 1 and eq.obstacle_contacts[0].force > 0
+    assert check_equilibrium(eq.scene, eq.nodes, eq.tension, eq.contacts, eq.obstacle_contacts).ok
+    fine = trace(sc, "p", hp.value + 5e-4, hp.value - 5e-4, ds=1e-4, ds_max=1e-4, max_points=30, stability=False)
+    v = fine.column("value")
+    g = np.array([linearise(p.equilibrium, 2.0).growth_rate() for p in fine.points])
+    k = int(np.flatnonzero(np.sign(g[:-1]) != np.sign(g[1:]))[0])
+    reference = v[k] - g[k] * (v[k + 1] - v[k]) / (g[k + 1] - g[k])
+    assert abs(reference - hp.value) < 5e-7
+    assert abs(hp.value - 1.5248) > 1e-2

@@ -37,7 +37,7 @@ from dataclasses import replace
 import numpy as np
 
 from .. import tolerances as tol
-from ..result import Equilibrium, Status
+from ..result import Equilibrium, Status, obstacle_contact_arrays
 from ..constraints.validation import SceneError
 from ..scene import Scene
 from ..solvers.base import RawSolution
@@ -130,7 +130,11 @@ class _Tracer:
                 raise RuntimeError(f"trace: no equilibrium at {self.parameter} = {start} to start from "
                                    f"({initial.status.value}: {initial.message}); pass initial=")
         contacts = np.zeros((0, 3))
+        touching = (np.zeros(0, int), np.zeros(0, int), np.zeros(0))
         if isinstance(initial, Equilibrium):
+            # start on an obstacle: its contact nodes' rows are active (with their forces), else Newton from
+            # the touching state treats the obstacle as absent and the start reads as a penetration
+            touching = obstacle_contact_arrays(initial.obstacle_contacts)[:3]
             nodes = np.asarray(initial.nodes, float) / self.x0
             T = np.asarray(initial.tension, float) / (self.q * self.x0)
             if self.contact and initial.contacts:   # start on a self-contact branch: its pairs are active rows
@@ -151,6 +155,9 @@ class _Tracer:
         if len(contacts):
             rows = cons.pair_rows(contacts[:, :2].astype(int))
             active[rows], lam[rows] = True, contacts[:, 2]
+        if touching[0].size:
+            rows = cons.obstacle_row(touching[0], touching[1])
+            active[rows], lam[rows] = True, touching[2] / (self.q * self.x0)
         r, lam, run = solve_constraints(prob, cons, nodes, lam, active, _CORRECTOR)
         if not run.converged:
             raise RuntimeError(f"trace: the initial state does not converge at {self.parameter} = {start}: "

@@ -36,7 +36,9 @@ there (the trace's bordered corrector: it stays on the traced branch, also near 
 carries ``sensitivity`` (how far round-off-size perturbations move the growth rate: near the g - p wedge the
 non-symmetric K is nearly defective, eigenvector condition numbers up to 1e16) and ``uncertainty`` (that
 spread over the rate's slope: how far round-off can move the crossing).  States with self-contacts or
-obstacle contacts are scanned, but their crossings are only bracketed, not located.
+obstacle contacts are located the same way, their contact forces unknowns of the corrector, when the step's
+two ends share the active set; a crossing in a step where it changes (a contact or slack event inside the
+step) is only bracketed.
 """
 
 from __future__ import annotations
@@ -50,7 +52,7 @@ from .. import tolerances as tol
 from ..dynamics.model import load_scale
 from ..dynamics.linear import COMPLEX_RTOL, Linearisation, bead_linearisation
 from ..dynamics.options import DynamicsOptions
-from ..result import Equilibrium
+from ..result import Equilibrium, ObstacleContacts, obstacle_contact_arrays
 from ..solvers.base import DiscreteProblem
 from ..solvers.newton import NewtonOptions, iterate
 from ..stability import reduced_stiffness
@@ -151,30 +153,44 @@ class _Chord:
     """States on the traced branch between points i and i + 1: the trace's bordered corrector
     (:class:`~eqopt.continuation.bordered.Bordered`) on the hyperplane through ``(1 - s) u_i + s u_{i+1}``
     normal to the chord, so that the located point stays on the traced branch (also through a fold, where
-    a re-solve at fixed parameter could land on another branch).  Links-only states; ``ok`` False otherwise."""
+    a re-solve at fixed parameter could land on another branch).  The two points' active sets (taut links,
+    self-contact pairs, obstacle contacts) must be the same, with their multipliers unknowns of the corrector;
+    ``ok`` False otherwise (the active set changes inside the step: the crossing stays bracketed)."""
 
     def __init__(self, tr: TraceResult, i: int):
         self.tr = tr
         a, b = tr.points[i].equilibrium, tr.points[i + 1].equilibrium
         self.a = a
-        self.ok = a is not None and b is not None and not (a.contacts or a.obstacle_contacts or b.contacts
-                                                             or b.obstacle_contacts)
+        self.ok = a is not None and b is not None and _pattern(a) == _pattern(b)
         if not self.ok:
             return
-        self.fam = Family(tr.scene, tr.parameter)
-        prob = self.fam.at(tr.points[i].value)[0]
-        x0 = tr.scene.x0
-        self.active = np.zeros(self.fam.at(tr.points[i].value)[1].size, dtype=bool)
-        self.active[:prob.N] = np.hypot(*np.diff(a.nodes / x0, axis=0).T) >= prob.l * (1 - tol.SLACK_RTOL)
+        pairs = np.array(sorted(_pattern(a)[1]), dtype=int).reshape(-1, 2)
+        self.fam = Family(tr.scene, tr.parameter, pairs if pairs.size else None)
+        prob, cons = self.fam.at(tr.points[i].value)
+        self.active = np.zeros(cons.size, dtype=bool)
+        self.active[:prob.N] = _pattern(a)[0]
+        if pairs.size:
+            self.active[cons.pair_rows(pairs)] = True
+        node, k = (np.array(v, dtype=int) for v in zip(*sorted(_pattern(a)[2]))) if _pattern(a)[2] else ((), ())
+        if len(node):
+            self.active[cons.obstacle_row(node, k)] = True
         self.ua, self.ub = (self._u(e, p.value) for e, p in ((a, tr.points[i]), (b, tr.points[i + 1])))
         self.w = weights(self.ua.size)
         d = self.ub - self.ua
         self.t = d / max(float(np.sqrt(np.sum(self.w * d * d))), 1e-300)
 
     def _u(self, eq, value):
+        cons = self.fam.at(value)[1]
         sysm = self.fam.system(value, self.active)
-        T = np.asarray(eq.tension, float) / (self.fam.q * self.tr.scene.x0)
-        return np.append(sysm.pack(np.asarray(eq.nodes, float) / self.tr.scene.x0, T[sysm.taut]), value)
+        unit = self.fam.q * self.tr.scene.x0
+        lam = np.zeros(cons.size)
+        lam[:cons.N] = np.asarray(eq.tension, float) / unit
+        if eq.contacts:
+            lam[cons.pair_rows(np.array([(c.i, c.j) for c in eq.contacts]))] = [c.force / unit for c in eq.contacts]
+        node, k, force, _ = obstacle_contact_arrays(eq.obstacle_contacts)
+        if node.size:
+            lam[cons.obstacle_row(node, k)] = force / unit
+        return np.append(sysm.pack(np.asarray(eq.nodes, float) / self.tr.scene.x0, lam[sysm.rows]), value)
 
     def state(self, s: float) -> Equilibrium | None:
         """The branch's equilibrium on the hyperplane at chord fraction ``s`` (None if the corrector fails)."""
@@ -185,11 +201,34 @@ class _Chord:
         value = float(run.z[-1])
         sysm = self.fam.system(value, self.active)
         nodes, T = sysm.unpack(run.z[:-1])[:2]
+        x0, unit = self.tr.scene.x0, self.fam.q * self.tr.scene.x0
         tension = np.zeros(sysm.N)
         tension[sysm.taut] = T
-        x0 = self.tr.scene.x0
-        return replace(self.a, scene=scene_at(self.tr.scene, self.tr.parameter, value), nodes=nodes * x0,
-                       tension=tension * self.fam.q * x0)
+        eq = replace(self.a, scene=scene_at(self.tr.scene, self.tr.parameter, value), nodes=nodes * x0,
+                     tension=tension * unit)
+        if not (self.a.contacts or len(obstacle_contact_arrays(self.a.obstacle_contacts)[0])):
+            return eq
+        # the contact forces enter the linearisation (their constraints' curvature): the corrector's multipliers
+        cons = self.fam.at(value)[1]
+        lam = np.zeros(cons.size)
+        lam[sysm.rows] = sysm.multipliers(run.z[:-1])
+        contacts = tuple(replace(c, force=float(lam[row]) * unit) for c, row in
+                         zip(self.a.contacts, cons.pair_rows(np.array([(c.i, c.j) for c in self.a.contacts]))))
+        node, k, _f, direction = obstacle_contact_arrays(self.a.obstacle_contacts)
+        # (the directions are the end point's: the linearisation reads only nodes, obstacles and forces)
+        touching = ObstacleContacts(node, k, lam[cons.obstacle_row(node, k)] * unit, direction) \
+            if node.size else self.a.obstacle_contacts
+        return replace(eq, contacts=contacts, obstacle_contacts=touching)
+
+
+def _pattern(eq: Equilibrium) -> tuple:
+    """(taut links mask as a tuple, self-contact pairs, obstacle contacts (node, obstacle)) of a state."""
+    sc = eq.scene
+    l = sc.length / sc.segments
+    taut = tuple(bool(v) for v in np.hypot(*np.diff(np.asarray(eq.nodes, float), axis=0).T) >= l * (1 - tol.SLACK_RTOL))
+    pairs = frozenset((min(c.i, c.j), max(c.i, c.j)) for c in eq.contacts)
+    node, k = obstacle_contact_arrays(eq.obstacle_contacts)[:2]
+    return taut, pairs, frozenset(zip(node.tolist(), k.tolist()))
 
 
 def hopf_scan(tr: TraceResult, damping: float | None = None, *, model: "LinearModel | str" = None,
@@ -263,7 +302,7 @@ def _locate(tr, i, gamma, lin, fa):
     """(value, equilibrium, width, linearisation) of the test function's root between points i and i + 1.
 
     Evaluations are states of the traced branch on hyperplanes across the chord between the two points
-    (:class:`_Chord`); None for contact states."""
+    (:class:`_Chord`); None when the active set changes inside the step."""
     chord = _Chord(tr, i)
     b = tr.points[i + 1].equilibrium
     if not chord.ok:
