@@ -163,3 +163,20 @@ def test_hopf_point_on_an_obstacle_contact_branch_is_located():
     reference = v[k] - g[k] * (v[k + 1] - v[k]) / (g[k + 1] - g[k])
     assert abs(reference - hp.value) < 5e-7
     assert abs(hp.value - 1.5248) > 1e-2
+
+
+@pytest.mark.slow
+def test_bead_simulations_confirm_the_hopf_point_on_the_disk():
+    # the disk-capped arch above with the bead model's own linearisation (its Hopf point 1.5518 at N = 30); direct
+    # simulations of the nonlinear bead model with the disk 0.015 above / below decay / grow at the linear rate
+    # (measured -0.73 vs -0.61 and +1.16 vs +1.17; tolerance 0.2 as for the free arch: the envelope's slope)
+    disk = eqopt.Disk((0.5, 0.55339883 + 0.19), 0.2)
+    tr = trace(arch(30).replace(obstacles=[disk]), "p", 1.6, 1.5, ds=0.01, ds_max=0.01, max_points=80, stability=False)
+    hp = hopf_scan(tr, model=LinearModel.BEAD).points[0]
+    assert hp.located and 1.53 < hp.value < 1.57
+    for side in (+0.015, -0.015):
+        eq = min(tr.points, key=lambda p: abs(p.value - (hp.value + side))).equilibrium
+        assert len(eq.obstacle_contacts) == 1
+        predicted, measured = simulated_growth(eq.scene, eq.nodes)
+        assert (predicted < 0) == (side > 0) and (measured < 0) == (side > 0), (side, predicted, measured)
+        assert abs(measured - predicted) < 0.2, (side, predicted, measured)
