@@ -4,6 +4,9 @@ A back-end's NO_EQUILIBRIUM is local evidence: every start it tried ended with a
 vanish.  Two kinds of start it does not build can still reach an equilibrium (measured: gravity against wind at
 w/g = 4.308, L/x0 = 2, N = 200 claimed no equilibrium; a warm start from w/g = 4.108 solves it to 2.5e-13):
 
+* the continuum's smooth equilibrium, where a short homotopy finds one with T > 0 (:func:`smooth_start`;
+  measured: g - 2.3754 p, L = 2.19, supports (1, -0.447), N = 200 claimed no equilibrium while N = 50 and 100
+  solve it and the continuum's minimum tension is 0.043), sampled at the nodes;
 * the non-smooth states the continuum theory constructs for the scene (:func:`eqopt.families.candidate_starts`:
   strands and zero-tension legs, kinked Vs), each handed to the core as a warm start;
 * where the theory constructs no such state: equilibria at nearby load ratios - the shape-dependent load terms
@@ -27,11 +30,36 @@ from ..result import Equilibrium, Residuals, SolverStats, Status
 from ..scene import Scene
 from ..solvers.equations.newton_starts import theory_start_label
 
-__all__ = ["confirm_no_equilibrium", "start_state", "NEARBY_RAMPS"]
+__all__ = ["confirm_no_equilibrium", "start_state", "smooth_start", "NEARBY_RAMPS", "SMOOTH_START",
+           "SMOOTH_START_STEPS"]
 
 #: the live load terms scaled by these factors give the nearby scenes whose equilibria are continued to the
 #: scene (closest first; 0.95 of w/g = 4.308 is 4.09, the start that solved the measured case)
 NEARBY_RAMPS = (0.97, 0.9, 0.75)
+#: collocation homotopy steps of the continuum's smooth start at most (the measured case needs 1, 20 ms; inside
+#: a critical range the unlimited homotopies took 45-64 s CPU to fail)
+SMOOTH_START_STEPS = 4
+#: the name of the continuum smooth start (``evidence.start`` of a claim it refutes)
+SMOOTH_START = "the continuum's smooth equilibrium sampled at the nodes"
+
+
+def smooth_start(scene: Scene) -> Equilibrium | None:
+    """The continuum's smooth tension-positive equilibrium of ``scene`` at the N-link nodes (link tensions at the
+    link midpoints), from the closed form or a short collocation homotopy (:data:`SMOOTH_START_STEPS`; no
+    obstacles); None without one."""
+    if scene.all_obstacles:
+        return None
+    import numpy as np
+    from ..theory.smooth import smooth_solution
+    sol = smooth_solution(scene, max_steps=SMOOTH_START_STEPS)
+    if not sol.ok or sol.evaluate is None or not sol.min_tension > 0:
+        return None
+    l = scene.length / scene.segments
+    x, y, _a, _t = sol.evaluate(l * np.arange(scene.segments + 1))
+    T = np.asarray(sol.evaluate(l * (np.arange(scene.segments) + 0.5))[3], dtype=float)
+    nodes = np.column_stack([x, y]).astype(float)
+    nodes[0], nodes[-1] = (0.0, 0.0), (scene.x0, scene.y0)      # the supports exactly
+    return start_state(scene, nodes, T, SMOOTH_START)
 
 
 def start_state(scene: Scene, nodes, tension, name: str) -> Equilibrium:
@@ -53,6 +81,13 @@ def confirm_no_equilibrium(scene: Scene, options: SolveOptions, claim: Equilibri
             method_reason=f"{res.method_reason}; the back-end's claim of no equilibrium was refuted by {how}")
 
     certified = []
+    smooth = smooth_start(scene)
+    if smooth is not None:
+        tried.append(SMOOTH_START)
+        res = solve(scene, options.replace(restart=False), smooth)
+        elapsed += res.stats.solve_time
+        if res.success:
+            return found(res, SMOOTH_START)
     # Newton failed from these inside the claim's own pairs-free cascade (eqopt.solvers.equations.newton_starts.
     # TheoryStarts): the solve below would repeat that Newton, on the same rows, and end after its first round
     done = claim.evidence.theory_starts_failed

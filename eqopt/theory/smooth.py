@@ -246,7 +246,7 @@ def _path(fn, ft, gamma, t):
             lambda a, sig: (1.0 - t) * gamma * np.sin(a) + t * ft(a, sig))
 
 
-def _collocation_homotopy(fn, ft, length, x0, y0, start, gamma, t_scale, breaks0=None):
+def _collocation_homotopy(fn, ft, length, x0, y0, start, gamma, t_scale, breaks0=None, max_steps=None):
     """Follow the load path by collocation with a secant predictor; (solution, steps, t reached).
 
     A step is accepted when Newton converges and the end slopes stay within MAX_BRANCH_JUMP of
@@ -255,7 +255,7 @@ def _collocation_homotopy(fn, ft, length, x0, y0, start, gamma, t_scale, breaks0
     from .collocation import Collocated, collocate
     hist = [(0.0, start)]
     t_done, dt, steps = 0.0, 1.0, 0
-    while dt >= MIN_HOMOTOPY_STEP:
+    while dt >= MIN_HOMOTOPY_STEP and (max_steps is None or steps < max_steps):
         t_try = min(1.0, t_done + dt)
         fn_t, ft_t = _path(fn, ft, gamma, t_try)
         steps += 1
@@ -401,7 +401,8 @@ def _finish(scene, curve, used, steps, method):
 
 
 def smooth_solution(scene: Scene, *, branch: str | Branch = "auto", throw: bool = False,
-                    initial: tuple[float, float, float, float] | None = None) -> SmoothSolution:
+                    initial: tuple[float, float, float, float] | None = None,
+                    max_steps: int | None = None) -> SmoothSolution:
     """Solve the paper's BVP for ``scene`` (length, span, load): closed form, collocation or shooting.
 
     Parameters
@@ -414,6 +415,9 @@ def smooth_solution(scene: Scene, *, branch: str | Branch = "auto", throw: bool 
         Raise :class:`SmoothSolveError` instead of returning a non-SOLVED status.
     initial : (alpha(0), T(0), alpha(L), T(L)), optional
         Skip the homotopy and shoot from this guess.
+    max_steps : int, optional
+        At most this many collocation homotopy steps and no shooting fallback: NOT_CONVERGED past them (a quick
+        look: inside a critical range the full homotopies can take tens of seconds to fail).
     """
     if not isinstance(scene, Scene):
         raise ValueError(f"smooth_solution needs an eqopt Scene, got {scene!r}")
@@ -460,9 +464,10 @@ def smooth_solution(scene: Scene, *, branch: str | Branch = "auto", throw: bool 
         # corner it converges only algebraically: Weight([1, 3, 1, 2]) took 6.6 s of element halving)
         breaks0 = np.unique(np.concatenate([np.linspace(0.0, length, 5),
                                             np.asarray(load.sigma_kinks, dtype=float) * length]))
-        curve, steps, t_done = _collocation_homotopy(fn, ft, length, x0, y0, start, gamma, t_scale, breaks0)
+        curve, steps, t_done = _collocation_homotopy(fn, ft, length, x0, y0, start, gamma, t_scale, breaks0,
+                                                     max_steps)
         method = "collocation"
-        if curve is None:
+        if curve is None and max_steps is None:
             curve, more, t_done = _shooting_homotopy(fn, ft, length, x0, y0, start, gamma, t_scale)
             steps += more
             method = "shooting"
