@@ -162,7 +162,9 @@ def check_equilibrium(scene: Scene, nodes: np.ndarray, tension: np.ndarray,
     pen = 0.0
     for ob in scene.all_obstacles:
         pen = max(pen, float(max(-np.min(ob.signed_distance(r)), 0.0)) / l)
-    crossings = int(crossing_link_pairs(r).shape[0])
+    # a crossing shallower than the penetration tolerance (of a link) is a touch: two arms lying on one line (a
+    # zero-thickness doubled strand on a slope) have orientations at round-off, either sign
+    crossings = int(crossing_link_pairs(r, tol.CHECK_PENETRATION_RTOL).shape[0])
     # the self-contact model keeps non-adjacent nodes CONTACT_DISTANCE l apart: a state closer than that
     # (e.g. a back-end that cannot express the pairs) is not an equilibrium of the scene asked for
     closest = contact_depth(r, tol.CONTACT_DISTANCE * l) / l if scene.self_contact else 0.0

@@ -10,8 +10,6 @@ from collections import OrderedDict
 
 import numpy as np
 
-from . import tolerances as tol
-
 __all__ = ["close_node_pairs", "crossing_link_pairs", "segments_intersect", "pairs_within"]
 
 #: the cells of :func:`pairs_within` that a point's partners may lie in besides its own: half of the 8
@@ -124,17 +122,20 @@ def segments_intersect(p1, p2, q1, q2, rtol: float = 0.0) -> np.ndarray:
         (((d3 < -tol) & (d4 > tol)) | ((d3 > tol) & (d4 < -tol)))
 
 
-def crossing_link_pairs(nodes: np.ndarray) -> np.ndarray:
+def crossing_link_pairs(nodes: np.ndarray, rtol: float = 0.0) -> np.ndarray:
     """Pairs (j, k) of non-adjacent links (k - j >= 2) that cross each other; shape (K, 2).
 
     Two links can only cross if their midpoints are closer than the sum of
     their half-lengths, so the midpoints closer than the longest link give the candidates.
+    ``rtol`` (of a link, :func:`segments_intersect`): 0 counts any sign change, also round-off across a line
+    (what the contact loops want: a crossing in the making); the independent check passes
+    :data:`~eqopt.tolerances.CHECK_PENETRATION_RTOL`, so that two arms lying on one line are a touch.
     """
     r = np.asarray(nodes, dtype=float)
-    return _remembered("crossing", r, (), lambda: _crossing_link_pairs(r))
+    return _remembered("crossing", r, (float(rtol),), lambda: _crossing_link_pairs(r, float(rtol)))
 
 
-def _crossing_link_pairs(r: np.ndarray) -> np.ndarray:
+def _crossing_link_pairs(r: np.ndarray, rtol: float) -> np.ndarray:
     d = np.diff(r, axis=0)
     lengths = np.hypot(d[:, 0], d[:, 1])
     if lengths.size < 3:
@@ -147,9 +148,7 @@ def _crossing_link_pairs(r: np.ndarray) -> np.ndarray:
     if cand.size == 0:
         return np.zeros((0, 2), dtype=int)
     j, k = cand[:, 0], cand[:, 1]
-    # a crossing shallower than the check's penetration tolerance (of a link) is a touch: two arms lying on
-    # one line (a zero-thickness doubled strand on a slope) have orientations at round-off, either sign
-    hit = segments_intersect(r[j], r[j + 1], r[k], r[k + 1], rtol=tol.CHECK_PENETRATION_RTOL)
+    hit = segments_intersect(r[j], r[j + 1], r[k], r[k + 1], rtol=rtol)
     return cand[hit]
 
 

@@ -201,7 +201,9 @@ def test_string_piling_up_on_a_slope_is_not_reported_solved():
     SOCP cannot model self-contact, so the independent check must reject it, never SOLVED."""
     scene = Scene(2.0, (1.0, 0.2), Gravity(1.0), segments=150, ground=Ground(-0.4, 0.3))
     res = eqopt.solve(scene, method="socp")
-    assert res.residuals.self_intersections > 0
+    # the folded links lie on each other (zero thickness): a touch, not a crossing, but closer than the
+    # self-contact distance of the scene asked for
+    assert res.residuals.self_intersections > 0 or res.residuals.self_contact > 0.5
     assert res.status is Status.CHECK_FAILED and not res.success
 
 

@@ -23,6 +23,7 @@ import pytest
 import eqopt
 from eqopt import Bridge, Gravity, Ground, Pressure, Scene, SlopeLoad, Weight, Wind
 from eqopt.geometry import crossing_link_pairs
+from eqopt.tolerances import CHECK_PENETRATION_RTOL
 from eqopt.solvers import continuum_check as cc
 from eqopt.solvers.continuum_check import check_continuum
 from eqopt.theory import closed
@@ -178,7 +179,7 @@ def test_the_crossing_shortcut_matches_the_pairwise_test():
     hairpin = np.column_stack([1 - t ** 2, t])
     nodes, _, _ = _answer(FREE)
     for r, crossing in ((nodes, False), (loops, True), (hairpin, False)):
-        assert cc._crossings(r) == crossing_link_pairs(r).shape[0]
+        assert cc._crossings(r) == crossing_link_pairs(r, CHECK_PENETRATION_RTOL).shape[0]
         assert (cc._crossings(r) > 0) is crossing
 
 

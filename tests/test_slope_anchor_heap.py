@@ -131,10 +131,12 @@ def test_crossing_test_tells_a_crossing_from_collinear_arms():
     # exact geometry: an X crossing is found however shallow its depth beyond the tolerance; two collinear
     # overlapping links with end points off the line by round-off (+-1e-17, both signs) are not a crossing;
     # a link whose end dips 1e-4 of a link through the other (far above round-off and the 1e-6 tolerance) is
+    # (the check's tolerance; the contact loops use rtol = 0, where round-off signs count)
     from eqopt.geometry import crossing_link_pairs
+    from eqopt.tolerances import CHECK_PENETRATION_RTOL as rtol
     x = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [1.5, 1e-17], [0.5, -1e-17], [-0.5, 1e-17]])
-    assert crossing_link_pairs(x).shape == (0, 2)                       # the arms overlap on one line
+    assert crossing_link_pairs(x, rtol).shape == (0, 2)                 # the arms overlap on one line
     x[3], x[4] = [1.5, 1e-4], [0.7, -1e-4]
-    assert crossing_link_pairs(x).tolist() == [[1, 3]]                   # link 3-4 cuts link 1-2 at x = 1.1
+    assert crossing_link_pairs(x, rtol).tolist() == [[1, 3]]             # link 3-4 cuts link 1-2 at x = 1.1
     loop = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.5, -0.5], [0.0, -1.0]])
-    assert crossing_link_pairs(loop).tolist() == [[0, 2]]
+    assert crossing_link_pairs(loop, rtol).tolist() == [[0, 2]] == crossing_link_pairs(loop).tolist()

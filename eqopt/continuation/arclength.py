@@ -37,14 +37,14 @@ from dataclasses import replace
 import numpy as np
 
 from .. import tolerances as tol
-from ..result import Equilibrium, Status, obstacle_contact_arrays
+from ..result import Equilibrium, Status
 from ..constraints.validation import SceneError
 from ..scene import Scene
 from ..solvers.base import RawSolution
 from ..solvers.newton import NewtonOptions, NewtonResult, iterate, solve_constraints
 from .bordered import Bordered, Family, null_tangent, null_vector, tangent, weights
-from .events import (CORNER, candidate_pairs, closed_loop, group_label, locate_from_zero, retraces, row_slope,
-                     row_values, simultaneous_rows, state_of)
+from .events import (CORNER, candidate_pairs, closed_loop, contact_multipliers, group_label, locate_from_zero,
+                     retraces, row_slope, row_values, simultaneous_rows, state_of)
 from .locate import StepLocator, bracket_root as _locate
 from .branches import BRANCH_POINT, EVENT, FOLD, PointRow, SpecialPoint, TracePoint, TraceResult
 from .trace_files import closes_trace_folders
@@ -129,20 +129,15 @@ class _Tracer:
             if not initial.success:
                 raise RuntimeError(f"trace: no equilibrium at {self.parameter} = {start} to start from "
                                    f"({initial.status.value}: {initial.message}); pass initial=")
-        contacts = np.zeros((0, 3))
-        touching = (np.zeros(0, int), np.zeros(0, int), np.zeros(0))
-        if isinstance(initial, Equilibrium):
-            # start on an obstacle: its contact nodes' rows are active (with their forces), else Newton from
-            # the touching state treats the obstacle as absent and the start reads as a penetration
-            touching = obstacle_contact_arrays(initial.obstacle_contacts)[:3]
+        start_eq = initial if isinstance(initial, Equilibrium) else None
+        if start_eq is not None:
             nodes = np.asarray(initial.nodes, float) / self.x0
             T = np.asarray(initial.tension, float) / (self.q * self.x0)
             if self.contact and initial.contacts:   # start on a self-contact branch: its pairs are active rows
-                contacts = np.array([(c.i, c.j, c.force / (self.q * self.x0)) for c in initial.contacts])
-                self.fam = Family(self.scene, self.parameter, contacts[:, :2].astype(int))
+                self.fam = Family(self.scene, self.parameter, np.array([(c.i, c.j) for c in initial.contacts]))
         prob, cons = self.fam.at(start)
         N = prob.N
-        if not isinstance(initial, Equilibrium):
+        if start_eq is None:
             nodes = np.asarray(initial, float)
             if nodes.shape != (N + 1, 2):
                 raise ValueError(f"initial must be an Equilibrium or nodes of shape {(N + 1, 2)}, got {nodes.shape}")
@@ -152,12 +147,10 @@ class _Tracer:
         active[:N] = np.hypot(*np.diff(nodes, axis=0).T) >= prob.l * (1 - tol.SLACK_RTOL)
         lam = np.zeros(cons.size)
         lam[:N] = T
-        if len(contacts):
-            rows = cons.pair_rows(contacts[:, :2].astype(int))
-            active[rows], lam[rows] = True, contacts[:, 2]
-        if touching[0].size:
-            rows = cons.obstacle_row(touching[0], touching[1])
-            active[rows], lam[rows] = True, touching[2] / (self.q * self.x0)
+        if start_eq is not None:   # its contacts (pairs, obstacle nodes) are active rows with their forces: else a
+            # start touching an obstacle reads as a penetration
+            rows, vals = contact_multipliers(cons, start_eq, self.q * self.x0, pairs=self.contact)
+            active[rows], lam[rows] = True, vals
         r, lam, run = solve_constraints(prob, cons, nodes, lam, active, _CORRECTOR)
         if not run.converged:
             raise RuntimeError(f"trace: the initial state does not converge at {self.parameter} = {start}: "

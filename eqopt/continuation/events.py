@@ -27,9 +27,11 @@ import numpy as np
 from .. import tolerances as tol
 from ..constraints import RowKind, normalise_pairs
 from ..geometry import crossing_link_pairs
+from ..result import obstacle_contact_arrays
 from ..solvers.contact import pairs_to_add
 
 __all__ = ["closed_loop", "retraces", "candidate_pairs", "event_label", "row_values", "row_slope", "locate_from_zero", "state_of",
+           "contact_multipliers",
            "simultaneous_rows", "group_label", "GAP_EVENT_RTOL", "LINK_EVENT_RTOL", "CORNER", "ROW_SLOPE_STEP", "SIMULTANEOUS_RTOL"]
 
 #: an inactive obstacle or self-contact row counts as violated at a step's end past this penetration, in
@@ -68,6 +70,20 @@ def state_of(fam, u, active) -> tuple[np.ndarray, np.ndarray]:
     lam = np.zeros(active.size)
     lam[sysm.rows] = u[sysm.nx:-1]
     return nodes, lam
+
+
+def contact_multipliers(cons, eq, unit: float, pairs: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """(rows of ``cons``, multipliers = force / ``unit``) of a state's contacts: its self-contact pairs (unless
+    ``pairs`` is False: a family without pair rows) and its obstacle contact nodes."""
+    rows, vals = [np.zeros(0, int)], [np.zeros(0)]
+    if pairs and eq.contacts:
+        rows.append(cons.pair_rows(np.array([(c.i, c.j) for c in eq.contacts])))
+        vals.append(np.array([c.force for c in eq.contacts], dtype=float) / unit)
+    node, k, force, _ = obstacle_contact_arrays(eq.obstacle_contacts)
+    if node.size:
+        rows.append(np.asarray(cons.obstacle_row(node, k), dtype=int))
+        vals.append(force / unit)
+    return np.concatenate(rows).astype(int), np.concatenate(vals)
 
 
 def row_values(fam, u, active, margin: bool = True) -> np.ndarray:

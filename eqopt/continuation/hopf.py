@@ -57,6 +57,7 @@ from ..solvers.base import DiscreteProblem
 from ..solvers.newton import NewtonOptions, iterate
 from ..stability import reduced_stiffness
 from .bordered import Bordered, Family, weights
+from .events import contact_multipliers
 from .branches import TraceResult
 from .locate import bracket_root
 from .sweeps import parameter_value, scene_at
@@ -169,11 +170,7 @@ class _Chord:
         prob, cons = self.fam.at(tr.points[i].value)
         self.active = np.zeros(cons.size, dtype=bool)
         self.active[:prob.N] = _pattern(a)[0]
-        if pairs.size:
-            self.active[cons.pair_rows(pairs)] = True
-        node, k = (np.array(v, dtype=int) for v in zip(*sorted(_pattern(a)[2]))) if _pattern(a)[2] else ((), ())
-        if len(node):
-            self.active[cons.obstacle_row(node, k)] = True
+        self.active[contact_multipliers(cons, a, 1.0)[0]] = True
         self.ua, self.ub = (self._u(e, p.value) for e, p in ((a, tr.points[i]), (b, tr.points[i + 1])))
         self.w = weights(self.ua.size)
         d = self.ub - self.ua
@@ -185,11 +182,8 @@ class _Chord:
         unit = self.fam.q * self.tr.scene.x0
         lam = np.zeros(cons.size)
         lam[:cons.N] = np.asarray(eq.tension, float) / unit
-        if eq.contacts:
-            lam[cons.pair_rows(np.array([(c.i, c.j) for c in eq.contacts]))] = [c.force / unit for c in eq.contacts]
-        node, k, force, _ = obstacle_contact_arrays(eq.obstacle_contacts)
-        if node.size:
-            lam[cons.obstacle_row(node, k)] = force / unit
+        rows, vals = contact_multipliers(cons, eq, unit)
+        lam[rows] = vals
         return np.append(sysm.pack(np.asarray(eq.nodes, float) / self.tr.scene.x0, lam[sysm.rows]), value)
 
     def state(self, s: float) -> Equilibrium | None:

@@ -140,7 +140,7 @@ def _crossings(r: np.ndarray) -> int:
     angle = np.arctan2(d[:, 1], d[:, 0])
     if float(angle.max() - angle.min()) < math.pi - TURNING_MARGIN:
         return 0
-    return int(crossing_link_pairs(r).shape[0])
+    return int(crossing_link_pairs(r, tol.CHECK_PENETRATION_RTOL).shape[0])   # as the discrete check
 
 
 class _Links:

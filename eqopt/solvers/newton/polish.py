@@ -155,7 +155,9 @@ def _bilateral(problem: DiscreteProblem, U: np.ndarray) -> np.ndarray:
 def _worse_geometry(problem: DiscreteProblem, before: np.ndarray, after: np.ndarray) -> bool:
     """Whether ``after`` has more crossing link pairs than ``before`` or, under self-contact, a pair of
     non-adjacent nodes further inside the contact distance (beyond the check's penetration limit)."""
-    if crossing_link_pairs(after).shape[0] > crossing_link_pairs(before).shape[0]:
+    # as the check counts them: round-off across a line (two arms lying on one line) is no new crossing
+    if crossing_link_pairs(after, tol.CHECK_PENETRATION_RTOL).shape[0] > \
+            crossing_link_pairs(before, tol.CHECK_PENETRATION_RTOL).shape[0]:
         return True
     if not problem.scene.self_contact:
         return False
