@@ -67,7 +67,6 @@ from .cold_start import (COLD_OBSTACLE_PROBE_ITER, COLD_START_CLEARANCE, COLD_ST
                          cold_bulge, cold_guess)
 from .ipopt import STATUS_MAP, ipopt_status, quiet_options  # noqa: F401 - STATUS_MAP re-exported
 from .multilevel import applies as multilevel_applies, coarse_to_fine
-from .nlp_warm_newton import applies as warm_newton_applies, warm_newton_step
 
 __all__ = ["NLPBackend", "STATUS_MAP", "ipopt_status", "cold_guess", "cold_bulge"]
 
@@ -343,10 +342,6 @@ class NLPBackend:
                                status=Status.NUMERICAL_ERROR, native_status="not_applicable", iterations=0,
                                solve_time=0.0, solver="ipopt", message=why)
         pairs = _normalise_pairs(contact_pairs)
-        if warm_newton_applies(problem, warm):   # a sweep's step: Newton on the previous active set first
-            step = warm_newton_step(problem, options, warm, pairs)
-            if step is not None:
-                return step
         t0 = time.perf_counter()
         if multilevel_applies(problem) and not pairs and not problem.points and (warm is None or warm.barrier != "cold"):
             # large N: IPOPT's build and factorisations grow faster than N; Newton is banded (multilevel)
