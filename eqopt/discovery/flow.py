@@ -30,6 +30,7 @@ from ..scene import Scene
 from ..solvers.base import DiscreteProblem
 from ..solvers.contact import contact_violations, pairs_to_add
 from ..solvers.proximal import proximal_step
+from ..solvers.proximal_newton import Refusal, newton_proximal_step
 from ..stability import assess_stability
 from .distance import duplicate_distance, state_distance
 from .starts import PROBE_DISTANCE, contact_pairs_of, pairs_start, probe_newton
@@ -76,6 +77,13 @@ MAX_PUSHES = 2
 #: IPOPT iterations per proximal step (a step from the previous one with its multipliers takes 1 - 15; one
 #: that needs more is redone with tau halved: at N = 100 a jumping step ran to 200 iterations, 1 - 3 s)
 STEP_MAX_ITER = 30
+#: each proximal step by Newton on its active set first (:mod:`eqopt.solvers.proximal_newton`: no compiled
+#: structure per pair set), IPOPT's step where Newton's answer is not the step's minimiser
+NEWTON_STEPS = False
+#: after a step Newton did not converge on, this many steps are IPOPT's (a degenerate shape - a folded link, a
+#: curl pressed on a support - stays degenerate for a few steps, and a failed Newton solve costs 2 - 5 steps;
+#: a refusal by the descent or parity test costs one Newton solve and does not count)
+NEWTON_COOLDOWN = 3
 
 
 @dataclass(frozen=True, eq=False)
@@ -183,10 +191,15 @@ def gradient_flow(scene: Scene, nodes: np.ndarray, *, options: SolveOptions | No
     pairs = _pairs(problem, scene, x)
     tau, t, lam, tension = TAU_START, 0.0, None, np.zeros(problem.N)
     steps, pushes, stopped = 0, 0, f"stopped after {max_steps} steps, not settled"
-    res, cap = None, np.inf
+    res, cap, last, skip = None, np.inf, None, 0
     while steps < max_steps:
         steps += 1
-        st = proximal_step(problem, x, tau, pairs, step_opts, lam)
+        st, why = (None, None)
+        if NEWTON_STEPS and skip <= 0:
+            st, why = newton_proximal_step(problem, x, tau, pairs, last)
+        if st is None:
+            skip = NEWTON_COOLDOWN if why is Refusal.NOT_CONVERGED else max(skip - 1, 0)
+            st = proximal_step(problem, x, tau, pairs, step_opts, lam)
         if st.status not in (Status.SOLVED, Status.INACCURATE):
             cap = CAP_FRACTION * tau
             tau *= 0.5
@@ -207,7 +220,7 @@ def gradient_flow(scene: Scene, nodes: np.ndarray, *, options: SolveOptions | No
             cap = CAP_FRACTION * tau
             tau *= 0.5
             continue
-        x, lam, tension, t = st.nodes, st.lam_g, st.tension, t + tau
+        x, lam, tension, t, last = st.nodes, st.lam_g, st.tension, t + tau, st
         if known is not None and state_distance(scene, x * problem.length_unit, known.nodes) < PROBE_DISTANCE:
             # near the known state: Newton from the flow's shape decides whether it is where the flow goes
             # (distinct double strands lie 0.013 x0 apart on the main job, inside PROBE_DISTANCE)
@@ -232,7 +245,7 @@ def gradient_flow(scene: Scene, nodes: np.ndarray, *, options: SolveOptions | No
                 stopped = f"settled on a {stab.verdict} state"
                 break
             pushes += 1
-            x, lam, tau, cap = moved / problem.length_unit, None, TAU_START, np.inf
+            x, lam, tau, cap, last = moved / problem.length_unit, None, TAU_START, np.inf, None
             res = None
         tau = min(tau * min(max(TARGET_MOVE / max(move, 1e-300), 1.0 / GROWTH), GROWTH), cap)
         cap *= CAP_RELAX
