@@ -27,10 +27,10 @@ from eqopt.discovery import flow, landing
 from eqopt.discovery.distance import duplicate_distance, state_distance
 
 OUT = Path(__file__).resolve().parent / "output"
-REPS = 2
+REPS = 3
 #: variants of flow's settings (name -> {setting: value}); "base" is the module's values
 VARIANTS = {"base": {}, "PAIR_SKIN_LINKS=4": {"PAIR_SKIN_LINKS": 4.0}, "PAIR_SKIN_LINKS=3": {"PAIR_SKIN_LINKS": 3.0},
-            "TARGET_MOVE=3": {"TARGET_MOVE": 3.0}}
+            "TARGET_MOVE=3": {"TARGET_MOVE": 3.0}, "NEWTON_STEPS=True": {"NEWTON_STEPS": True}}
 
 
 def record(scene) -> list:

@@ -78,7 +78,12 @@ MAX_PUSHES = 2
 #: that needs more is redone with tau halved: at N = 100 a jumping step ran to 200 iterations, 1 - 3 s)
 STEP_MAX_ITER = 30
 #: each proximal step by Newton on its active set first (:mod:`eqopt.solvers.proximal_newton`: no compiled
-#: structure per pair set), IPOPT's step where Newton's answer is not the step's minimiser
+#: structure per pair set), IPOPT's step where Newton's answer is not the step's minimiser.  Off: on the main
+#: job's three landings Newton takes 60 of the 117 steps (the same destinations, <= 3e-16 x0) but the CPU is
+#: the same within the machine's noise (3.8 - 4.5 s against 3.9 - 4.0 s, studies/landing_replay.py): a Newton
+#: step in Python costs what an IPOPT step does, and it fails exactly where the pair set changes - a curl
+#: rolling over the support, where the active-set loop cycles between a negative contact force and a
+#: penetration - so IPOPT still compiles 20 of its 22 structures there (docs/landing.md)
 NEWTON_STEPS = False
 #: after a step Newton did not converge on, this many steps are IPOPT's (a degenerate shape - a folded link, a
 #: curl pressed on a support - stays degenerate for a few steps, and a failed Newton solve costs 2 - 5 steps;

@@ -157,29 +157,37 @@ def newton_proximal_step(problem: DiscreteProblem, nodes: np.ndarray, tau: float
 
 def _reduced_hessian_positive(prox: DiscreteProblem, cons: ConstraintSet, out) -> bool:
     """Whether the Hessian ``H`` of the proximal Lagrangian has an even number of negative eigenvalues on the
-    tangent space of the active rows (none, for a minimiser).  For the KKT matrix ``K = [[H, B], [B^T, 0]]``
-    (``B`` the m active rows' gradients, full rank) ``inertia(K) = inertia(Z^T H Z) + (m, m, 0)``, so
-    ``sign det K = (-1)^(m + negatives)``; ``det K`` comes from one sparse LU (SuperLU: no dense LAPACK, whose
-    threads cost 100x their work on a loaded machine).  A parity test: a stationary point with one descent
-    direction - the saddle next to a saddle's escape, the typical wrong answer - fails it; one with two would
-    not, and the flow's move control (a step moving more than MAX_MOVE is redone) is the guard there."""
+    tangent space of the active rows (none, for a minimiser).
+
+    At a converged state the Newton matrix is ``J = [[-H, B S], [B^T, 0]]`` (``B`` the m active rows'
+    gradients, full rank; ``S`` a sign per row: a link's multiplier pulls against its row's gradient, a
+    contact's pushes along it, and the scalings agree where the row holds).  With the multipliers of the
+    first kind negated, ``J' = [[-H, B], [B^T, 0]]`` is symmetric and ``inertia(J') = inertia(-Z^T H Z) +
+    (m, m, 0)``: ``Z^T H Z`` positive definite gives ``nx`` negative eigenvalues, ``sign det J' = (-1)^nx``.
+    ``det J`` comes from one sparse LU (SuperLU: no dense LAPACK, whose threads cost 100x their work on a
+    loaded machine).  A parity test: a stationary point with one descent direction - the saddle next to a
+    saddle's escape, the typical wrong answer - fails it; one with two would not, and the flow's move control
+    (a step moving more than MAX_MOVE is redone) is the guard there."""
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
     sysm = ActiveSystem(prox, cons, out.active)
     z = sysm.pack(out.nodes, out.lam[sysm.rows])
     r, c, v = sysm.jacobian(z)
-    nx, m = sysm.nx, sysm.size - sysm.nx
-    v = np.where((r < nx) & (c < nx), -v, v)   # the Newton matrix's position block is -H
-    K = sp.csc_matrix((v, (r, c)), shape=(sysm.size, sysm.size))
+    nx, n = sysm.nx, sysm.size
+    J = sp.csc_matrix((v, (r, c)), shape=(n, n))
+    # per multiplier column: does its force column point along its row's gradient (S = +1) or against it
+    lower = J[nx:, :nx]
+    upper_t = J[:nx, nx:].T
+    flips = int(np.count_nonzero(np.asarray(lower.multiply(upper_t).sum(axis=1)).ravel() < 0.0))
     try:
-        lu = spla.splu(K)
+        lu = spla.splu(J)
     except RuntimeError:   # exactly singular: not a strict minimiser
         return False
     d = lu.U.diagonal()
     if not np.all(np.isfinite(d)) or np.any(d == 0.0):
         return False
-    negatives = int(np.count_nonzero(d < 0.0)) + _odd(lu.perm_r) + _odd(lu.perm_c)
-    return (negatives - m) % 2 == 0
+    parity = int(np.count_nonzero(d < 0.0)) + _odd(lu.perm_r) + _odd(lu.perm_c) + flips
+    return (parity - nx) % 2 == 0
 
 
 def _odd(perm: np.ndarray) -> int:
