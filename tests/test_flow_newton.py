@@ -79,7 +79,8 @@ def test_newtons_step_refuses_what_it_does_not_cover():
 
 def test_the_flow_with_newton_steps_ends_where_ipopts_steps_end(monkeypatch):
     """Tent N = 30: the flow from the unstable arch of h/g = 1.4 moved 1.5 link lengths along its unstable mode
-    (the landing's start) ends, with Newton's steps (at least a third of them Newton's) and with IPOPT's only, on one stable state: the same Newton root (within the duplicate
+    (the landing's start) ends, with Newton's steps (at least a third of them Newton's) and with IPOPT's only,
+    on one stable state: the same Newton root (within the duplicate
     distance, 0.05 link lengths; the two paths agree to the solvers' tolerances, far below it), after the same
     number of steps."""
     s = _saddle()

@@ -11,13 +11,13 @@ penetrated rows added, the banded or sparse LU of :class:`~.newton.system.Active
 load model is wrapped by :class:`ProximalModel`.  No code is generated and nothing is compiled, so a new pair
 set costs nothing.
 
-Newton finds a stationary point, IPOPT a minimiser.  The step is accepted only when it is the proximal problem's
-local minimiser and lies below ``x_k``: Newton and its active-set loop converged, the proximal objective did not
-rise, and the Hessian of the Lagrangian is positive definite on the tangent space of the active rows (a
-Cholesky factorisation of the reduced Hessian).  Otherwise (past ``tau ~ 1 / |negative eigenvalue|`` the
-problem is not convex and the stationary point near ``x_k`` can be a saddle) it returns None, and the caller
-takes IPOPT's step (:func:`.proximal.proximal_step`).  Inextensible strings without free points or user rows
-only (the rest: IPOPT).
+Newton finds a stationary point, IPOPT a minimiser.  The step is accepted only when Newton and its active-set
+loop converged, the proximal objective did not rise from ``x_k``, and the Hessian of the Lagrangian has an even
+number of negative eigenvalues on the tangent space of the active rows (the sign of the KKT matrix's
+determinant, :func:`_reduced_hessian_positive`).  Otherwise (past ``tau ~ 1 / |negative eigenvalue|`` the
+problem is not convex and the stationary point near ``x_k`` can be a saddle) it returns no step and the
+reason (:class:`Refusal`), and the caller takes IPOPT's step (:func:`.proximal.proximal_step`).  Inextensible
+strings without free points or user rows only (the rest: IPOPT).
 """
 
 from __future__ import annotations
@@ -52,6 +52,7 @@ class Refusal(Enum):
     NOT_A_DESCENT = "not a descent"
     #: the reduced Hessian's parity says the stationary point is not a minimiser
     NOT_A_MINIMISER = "not a minimiser"
+
 
 #: active-set rounds of one Newton step (a step from the last one's active set needs 1, a contact made or
 #: released 2 - 3; a step whose active set keeps changing is IPOPT's)
@@ -117,9 +118,9 @@ def applicable(problem: DiscreteProblem) -> bool:
 
 def newton_proximal_step(problem: DiscreteProblem, nodes: np.ndarray, tau: float, pairs,
                          start: ProximalStep | None = None) -> tuple[ProximalStep | None, Refusal | None]:
-    """(the proximal step from ``nodes`` ((N+1, 2), scaled) by Newton (module docstring), None) or, when Newton's
-    answer is not the step's minimiser, (None, why) (the caller then takes IPOPT's).  ``start``: the previous step (its
-    tensions and contact forces start the multipliers and the active set)."""
+    """(the proximal step from ``nodes`` ((N+1, 2), scaled) by Newton (module docstring), None) or, when
+    Newton's answer is not the step's minimiser, (None, why) (the caller then takes IPOPT's).  ``start``: the
+    previous step (its tensions and contact forces start the multipliers)."""
     if not applicable(problem):
         return None, Refusal.NOT_APPLICABLE
     t0 = time.perf_counter()
