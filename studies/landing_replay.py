@@ -30,7 +30,7 @@ OUT = Path(__file__).resolve().parent / "output"
 REPS = 3
 #: variants of flow's settings (name -> {setting: value}); "base" is the module's values
 VARIANTS = {"base": {}, "PAIR_SKIN_LINKS=4": {"PAIR_SKIN_LINKS": 4.0}, "PAIR_SKIN_LINKS=3": {"PAIR_SKIN_LINKS": 3.0},
-            "TARGET_MOVE=3": {"TARGET_MOVE": 3.0}, "NEWTON_STEPS=True": {"NEWTON_STEPS": True}}
+            "TARGET_MOVE=3": {"TARGET_MOVE": 3.0}, "NEWTON_STEPS=False": {"NEWTON_STEPS": False}}
 
 
 def record(scene) -> list:

@@ -78,13 +78,15 @@ MAX_PUSHES = 2
 #: that needs more is redone with tau halved: at N = 100 a jumping step ran to 200 iterations, 1 - 3 s)
 STEP_MAX_ITER = 30
 #: each proximal step by Newton on its active set first (:mod:`eqopt.solvers.proximal_newton`: no compiled
-#: structure per pair set), IPOPT's step where Newton's answer is not the step's minimiser.  Off: on the main
-#: job's three landings Newton takes 60 of the 117 steps (the same destinations, <= 3e-16 x0) but the CPU is
-#: the same within the machine's noise (3.8 - 4.5 s against 3.9 - 4.0 s, studies/landing_replay.py): a Newton
-#: step in Python costs what an IPOPT step does, and it fails exactly where the pair set changes - a curl
-#: rolling over the support, where the active-set loop cycles between a negative contact force and a
-#: penetration - so IPOPT still compiles 20 of its 22 structures there (docs/landing.md)
-NEWTON_STEPS = False
+#: structure per pair set), IPOPT's step where Newton's answer is not the step's minimiser.  On the main job's
+#: three landings Newton takes 60 of the 117 steps, the destinations and step counts unchanged (<= 3e-16 x0);
+#: the sweep with landing, default BLAS threads, two runs in one process: 9.95 / 9.90 s of CPU against 12.0 /
+#: 12.1 s with IPOPT's steps only (probably the fewer IPOPT solves, whose BLAS threads spin on a loaded machine;
+#: not profiled); with one
+#: BLAS thread the landings' CPU is the same within noise (studies/landing_replay.py).  Newton fails where a
+#: curl rolls over the support (the active-set loop cycles there), so IPOPT still compiles 20 of its 22
+#: structures on the 0.76 landing (docs/landing.md)
+NEWTON_STEPS = True
 #: after a step Newton did not converge on, this many steps are IPOPT's (a degenerate shape - a folded link, a
 #: curl pressed on a support - stays degenerate for a few steps, and a failed Newton solve costs 2 - 5 steps;
 #: a refusal by the descent or parity test costs one Newton solve and does not count)
