@@ -4,8 +4,10 @@ The check here is written afresh from the scene and the reported state only (not
 longer than l, tensions >= 0 (and zero on slack links), no two links crossing, under self-contact no two
 non-adjacent nodes closer than the contact distance, no node inside an obstacle, and the nodal force balance
 of the lumped model (link tensions, the load's lumped nodal forces, the reported contact forces).  A "silent
-wrong answer" is a SOLVED result that fails it.  Writes studies/output/fuzz_scenes.json (counts and the failing
-cases) and prints the counts.  Usage: python studies/fuzz_scenes.py [count] [seed]
+wrong answer" is a SOLVED result that fails it.  A claim of no equilibrium is cross-checked too: where the
+continuum has a smooth tension-positive state (a short homotopy) and the same scene at N/2 or 2N solves to a smooth
+state, the claim is reported as "doubtful" (the string has an equilibrium there; the N-link string very likely
+too).  Writes studies/output/fuzz_scenes.json (counts, the failing cases, the doubtful claims) and prints the counts.  Usage: python studies/fuzz_scenes.py [count] [seed]
 """
 
 from __future__ import annotations
@@ -88,9 +90,26 @@ def independent_check(res) -> list[str]:
     return bad
 
 
+def doubtful_claim(sc: Scene) -> str:
+    """Why a claim of no equilibrium for ``sc`` is doubtful ('' if it is not): the continuum's smooth state
+    with T > 0 exists and a neighbouring resolution solves to a smooth state."""
+    from eqopt.theory import smooth_solution
+    if sc.all_obstacles:
+        return ""
+    sol = smooth_solution(sc, max_steps=4)
+    if not (sol.ok and sol.min_tension > 0):
+        return ""
+    for n in (max(sc.segments // 2, 4), 2 * sc.segments):
+        other = eqopt.solve(sc.replace(segments=n))
+        if other.success and other.regime is eqopt.Regime.SMOOTH:
+            return f"continuum smooth (min T {sol.min_tension:.3g}); N = {n} solves it ({other.regime.value})"
+    return ""
+
+
 def main(count: int = 80, seed: int = 20261224) -> dict:
     rng = np.random.default_rng(seed)
-    counts = {"scenes": 0, "solved": 0, "silent_wrong": 0}
+    counts = {"scenes": 0, "solved": 0, "silent_wrong": 0, "doubtful_claims": 0}
+    doubtful = []
     statuses: dict[str, int] = {}
     failures = []
     t0 = time.perf_counter()
@@ -110,8 +129,13 @@ def main(count: int = 80, seed: int = 20261224) -> dict:
             if bad:
                 counts["silent_wrong"] += 1
                 failures.append({"scene": repr(sc), "failures": bad})
+        if res.status is eqopt.Status.NO_EQUILIBRIUM:
+            why = doubtful_claim(sc)
+            if why:
+                counts["doubtful_claims"] += 1
+                doubtful.append({"scene": repr(sc), "why": why})
         print(f"{k + 1}/{count} {res.status.value} {res.regime.value}", file=sys.stderr)
-    out = {"counts": counts, "statuses": statuses, "failures": failures, "seed": seed,
+    out = {"counts": counts, "statuses": statuses, "failures": failures, "doubtful_claims": doubtful, "seed": seed,
            "seconds": time.perf_counter() - t0}
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
