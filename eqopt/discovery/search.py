@@ -30,9 +30,10 @@ from ..scene import Scene
 from ..solve import solve
 from .deflation import deflated_newton
 from .distance import duplicate_distance, scene_is_mirror_symmetric, state_distance
+from .relaxation import relax_many
 from .result import DiscoveryResult, FoundState, SearchRecord, Source, Stable, Symmetry
 from .starts import (PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, SOFT_AMPLITUDE, contact_pairs_of, contact_seeds,
-                     pairs_start, perturbed, probe_newton, relax, soft_mode_shapes, warm_start)
+                     pairs_start, perturbed, probe_newton, soft_mode_shapes, warm_start)
 
 __all__ = ["discover", "SATURATION_ROUNDS", "MAX_ROUNDS", "BEAD_RUNS", "PERTURBATION"]
 
@@ -100,6 +101,7 @@ class _Search:
         self._open = None
         self.bead_steps = 0     # bead steps of all relaxations (the search's main cost)
         self.reused = 0         # Newton roots recognised as known states without a full solve
+        self.passed = []        # saddles the probes of the relaxations under way passed, not yet kept
 
     def out_of_time(self) -> bool:
         return self.budget is not None and time.perf_counter() - self.t0 > self.budget
@@ -216,29 +218,59 @@ class _Search:
         if k is not None:
             self.reused += 1
             return self.found[k][0]
+        for res, _how in self.passed:   # a saddle another relaxation of the batch passed
+            if state_distance(self.scene, res.nodes, d.nodes, mirror=self.symmetric) <= self.tol:
+                self.reused += 1
+                return res
         res = self.solve_from(d.nodes, d.tension, how, fallback=False)
         return res if res is not None and res.success else None
 
-    def probe(self, nodes, tension, how: str) -> Equilibrium | None:
+    def probe(self, nodes, tension, how: str, passed: list) -> Equilibrium | None:
         """The relaxation's probe: Newton from the creeping beads' shape.  A stable state there stops the run
-        (returned); an unstable one (the beads pass a saddle) is kept as found and the beads go on."""
+        (returned); an unstable one (the beads pass a saddle) goes to ``passed`` (kept as found when the run's
+        outcome is offered: :meth:`relax_and_solve_many`) and the beads go on."""
         res = self.newton(nodes, tension, how, near=PROBE_DISTANCE)
         if res is None:
             return None
         if Stable.of(res) is Stable.STABLE:
             return res
-        if self.known(res.nodes) is None:
-            self.found.append((res, self._open[0], f"{how} (a saddle the beads passed)"))
-            self._open[3] += 1
-            self._say(f"new state {len(self.found) - 1} from {self._open[0].value}: {how}, passed by the beads")
+        if self.known(res.nodes) is None and all(r is not res for r, _h in self.passed):
+            passed.append((res, how))
+            self.passed.append((res, how))
         return None
 
     def relax_and_solve(self, nodes, how, deflate=True) -> bool:
         """Beads from ``nodes`` (the discovery's relaxation options), stopped early when Newton from their shape
         reaches the state they settle on (:func:`~.starts.relax`'s probe); else Newton from where they stopped,
         else the equations back-end from there."""
-        bead = relax(self.scene, nodes, options=RELAX_OPTIONS, max_steps=RELAX_STEPS,
-                     probe=lambda X, T: self.probe(X, T, how))
+        return self.relax_and_solve_many([(nodes, how)], deflate)[0]
+
+    def relax_and_solve_many(self, jobs, deflate=True) -> list[bool]:
+        """:meth:`relax_and_solve` of every (nodes, how) in ``jobs``: the relaxations integrated together
+        (:func:`~.relaxation.relax_many`, each run's trajectory its own), then each run's outcome offered in
+        order, as if they had run one after another."""
+        return [self.settle(done, deflate) for done in self.relax_all(jobs)]
+
+    def relax_all(self, jobs) -> list:
+        """The relaxations of ``jobs`` ((nodes, how) each), batched; (how, Relaxed, saddles passed) per job, for
+        :meth:`settle`."""
+        passed = [[] for _ in jobs]
+        probes = [(lambda X, T, how=how, keep=keep: self.probe(X, T, how, keep)) for (_n, how), keep in zip(jobs, passed)]
+        beads = relax_many(self.scene, [n for n, _h in jobs], options=RELAX_OPTIONS, max_steps=RELAX_STEPS,
+                           probes=probes)
+        return [(how, bead, keep) for (_n, how), bead, keep in zip(jobs, beads, passed)]
+
+    def settle(self, done, deflate=True) -> bool:
+        """One relaxation's outcome (from :meth:`relax_all`): the saddles its probes passed kept as found, then
+        its stopping state (a probe's root, else Newton, else the equations back-end from where it stopped)
+        offered."""
+        how, bead, passed = done
+        for res, note in passed:
+            self.passed = [p for p in self.passed if p[0] is not res]
+            if self.known(res.nodes) is None:
+                self.found.append((res, self._open[0], f"{note} (a saddle the beads passed)"))
+                self._open[3] += 1
+                self._say(f"new state {len(self.found) - 1} from {self._open[0].value}: {note}, passed by the beads")
         self.bead_steps += bead.steps
         w = warm_start(self.scene, bead.nodes, how, stiffness=RELAX_EA)
         res = bead.found
@@ -299,13 +331,12 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
             S.offer(S.solve_from(c.nodes, c.tension, c.name), c.name)
         S.end()
     S.begin(Source.CONTACT_SEED)
-    for name, nodes in contact_seeds(scene):
-        S.relax_and_solve(nodes, name)
+    S.relax_and_solve_many([(nodes, name) for name, nodes in contact_seeds(scene)])
     S.end()
     if len(starts):
         S.begin(Source.GIVEN)
-        for k, s in enumerate(starts):
-            S.relax_and_solve(np.asarray(getattr(s, "nodes", s), dtype=float), f"given start {k}")
+        S.relax_and_solve_many([(np.asarray(getattr(s, "nodes", s), dtype=float), f"given start {k}")
+                                for k, s in enumerate(starts)])
         S.end()
 
     expanded = 0
@@ -322,28 +353,33 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
         fresh = S.found[expanded:]
         expanded = len(S.found)
         S.begin(Source.SOFT_MODE)
+        plan = []
         for res, _src, how in fresh:
             if S.out_of_time():
                 break
             unstable = Stable.of(res) is Stable.UNSTABLE
-            shapes = S.without_mirror_images(soft_mode_shapes(
+            plan.append((res, how, unstable, S.without_mirror_images(soft_mode_shapes(
                 res, modes=soft_modes, symmetric_scene=S.symmetric,
-                amplitude=SOFT_AMPLITUDE if unstable else STABLE_AMPLITUDE, negative_only=unstable))
+                amplitude=SOFT_AMPLITUDE if unstable else STABLE_AMPLITUDE, negative_only=unstable))))
+        # the unstable states' moves relaxed together, their outcomes offered in the loop's order
+        relaxed = iter(S.relax_all([(unjammed(scene, res.nodes, nodes), f"{name} of [{how}]")
+                                    for res, how, unstable, shapes in plan if unstable for name, nodes in shapes]))
+        for res, how, unstable, shapes in plan:
             for name, nodes in shapes:
                 if unstable:   # follow the unstable mode downhill: the beads carry the state off the saddle
-                    S.relax_and_solve(unjammed(scene, res.nodes, nodes), f"{name} of [{how}]")
+                    S.settle(next(relaxed))
                 else:          # a stable state's soft direction: Newton (and deflation) straight from the shape
                     w = warm_start(scene, nodes, name)
                     S.offer(S.newton(w.nodes, res.tension, name), f"{name} of [{how}]",
                             deflate_from=(w.nodes, res.tension, w.warm.pairs()))
         S.end(f"round {rounds}: {len(fresh)} state(s) expanded")
         S.begin(Source.BEADS)
-        for k in range(bead_runs if S.found else 0):
-            if S.out_of_time():
-                break
+        jobs = []
+        for k in range(bead_runs if S.found and not S.out_of_time() else 0):   # relaxed together
             res, _src, how = S.found[k % len(S.found)]
             amp = PERTURBATION * (0.5 + rng.random())
-            S.relax_and_solve(perturbed(scene, res.nodes, rng, amp), f"beads from [{how}] perturbed by {amp:.3g} x0")
+            jobs.append((perturbed(scene, res.nodes, rng, amp), f"beads from [{how}] perturbed by {amp:.3g} x0"))
+        S.relax_and_solve_many(jobs)
         S.end(f"round {rounds}")
         quiet = quiet + 1 if len(S.found) == before else 0
         if quiet >= SATURATION_ROUNDS and len(S.found) == expanded:
