@@ -108,6 +108,7 @@ def _check(scene, opts, batch: BeadBatch, k: int, run: _Run, vmax: float, cap: i
         if t - run.quiet_since >= opts.settle_window and run.settled_at is None:
             state = batch.sync(k)
             rest = state._rest_growth() if opts.rest_check else None
+            batch.load(k)   # the linearisation's force calls rebuilt the run's neighbour list where they went
             if rest is not None and rest[0] > REST_GROWTH_TOL:
                 if run.escapes == opts.max_escapes:   # kicked off max_escapes times: resting on a saddle
                     run.result = Relaxed(batch.nodes(k), False, t, steps)

@@ -101,7 +101,6 @@ class _Search:
         self._open = None
         self.bead_steps = 0     # bead steps of all relaxations (the search's main cost)
         self.reused = 0         # Newton roots recognised as known states without a full solve
-        self.passed = []        # saddles the probes of the relaxations under way passed, not yet kept
 
     def out_of_time(self) -> bool:
         return self.budget is not None and time.perf_counter() - self.t0 > self.budget
@@ -218,26 +217,25 @@ class _Search:
         if k is not None:
             self.reused += 1
             return self.found[k][0]
-        for res, _how in self.passed:   # a saddle another relaxation of the batch passed
-            if state_distance(self.scene, res.nodes, d.nodes, mirror=self.symmetric) <= self.tol:
-                self.reused += 1
-                return res
         res = self.solve_from(d.nodes, d.tension, how, fallback=False)
         return res if res is not None and res.success else None
 
     def probe(self, nodes, tension, how: str, passed: list) -> Equilibrium | None:
         """The relaxation's probe: Newton from the creeping beads' shape.  A stable state there stops the run
-        (returned); an unstable one (the beads pass a saddle) goes to ``passed`` (kept as found when the run's
-        outcome is offered: :meth:`relax_and_solve_many`) and the beads go on."""
+        (returned); an unstable one (the beads pass a saddle) goes to the run's ``passed`` (kept as found when
+        the run's outcome is offered, :meth:`settle`: the runs of a batch keep their saddles in run order, each
+        run its own solve of it, as one after another) and the beads go on."""
         res = self.newton(nodes, tension, how, near=PROBE_DISTANCE)
         if res is None:
             return None
         if Stable.of(res) is Stable.STABLE:
             return res
-        if self.known(res.nodes) is None and all(r is not res for r, _h in self.passed):
+        if self.known(res.nodes) is None and all(self._other(res, r) for r, _h in passed):
             passed.append((res, how))
-            self.passed.append((res, how))
         return None
+
+    def _other(self, a: Equilibrium, b: Equilibrium) -> bool:
+        return state_distance(self.scene, a.nodes, b.nodes, mirror=self.symmetric) > self.tol
 
     def relax_and_solve(self, nodes, how, deflate=True) -> bool:
         """Beads from ``nodes`` (the discovery's relaxation options), stopped early when Newton from their shape
@@ -266,7 +264,6 @@ class _Search:
         offered."""
         how, bead, passed = done
         for res, note in passed:
-            self.passed = [p for p in self.passed if p[0] is not res]
             if self.known(res.nodes) is None:
                 self.found.append((res, self._open[0], f"{note} (a saddle the beads passed)"))
                 self._open[3] += 1
@@ -361,25 +358,30 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
             plan.append((res, how, unstable, S.without_mirror_images(soft_mode_shapes(
                 res, modes=soft_modes, symmetric_scene=S.symmetric,
                 amplitude=SOFT_AMPLITUDE if unstable else STABLE_AMPLITUDE, negative_only=unstable))))
-        # the unstable states' moves relaxed together, their outcomes offered in the loop's order
-        relaxed = iter(S.relax_all([(unjammed(scene, res.nodes, nodes), f"{name} of [{how}]")
-                                    for res, how, unstable, shapes in plan if unstable for name, nodes in shapes]))
+        soft = [(unjammed(scene, res.nodes, nodes), f"{name} of [{how}]")
+                for res, how, unstable, shapes in plan if unstable for name, nodes in shapes]
+        beads = []   # the round's random bead runs: perturbations of the states known as the round starts
+        for k in range(bead_runs if S.found and not S.out_of_time() else 0):
+            res, _src, how = S.found[k % len(S.found)]
+            amp = PERTURBATION * (0.5 + rng.random())
+            beads.append((perturbed(scene, res.nodes, rng, amp), f"beads from [{how}] perturbed by {amp:.3g} x0"))
+        # the unstable states' moves and the bead runs relaxed together, their outcomes offered in the order of
+        # the sources (soft modes state by state, then the bead runs)
+        relaxed = S.relax_all(soft + beads)
+        soft_done = iter(relaxed[:len(soft)])
         for res, how, unstable, shapes in plan:
             for name, nodes in shapes:
                 if unstable:   # follow the unstable mode downhill: the beads carry the state off the saddle
-                    S.settle(next(relaxed))
+                    S.settle(next(soft_done))
                 else:          # a stable state's soft direction: Newton (and deflation) straight from the shape
                     w = warm_start(scene, nodes, name)
                     S.offer(S.newton(w.nodes, res.tension, name), f"{name} of [{how}]",
                             deflate_from=(w.nodes, res.tension, w.warm.pairs()))
-        S.end(f"round {rounds}: {len(fresh)} state(s) expanded")
+        S.end(f"round {rounds}: {len(fresh)} state(s) expanded" + (f" (relaxed with the round's {len(beads)} bead "
+                                                                  f"runs)" if soft and beads else ""))
         S.begin(Source.BEADS)
-        jobs = []
-        for k in range(bead_runs if S.found and not S.out_of_time() else 0):   # relaxed together
-            res, _src, how = S.found[k % len(S.found)]
-            amp = PERTURBATION * (0.5 + rng.random())
-            jobs.append((perturbed(scene, res.nodes, rng, amp), f"beads from [{how}] perturbed by {amp:.3g} x0"))
-        S.relax_and_solve_many(jobs)
+        for done in relaxed[len(soft):]:
+            S.settle(done)
         S.end(f"round {rounds}")
         quiet = quiet + 1 if len(S.found) == before else 0
         if quiet >= SATURATION_ROUNDS and len(S.found) == expanded:
