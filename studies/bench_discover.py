@@ -6,9 +6,13 @@
    nodes).  Cases: the tent g - h (L/x0 = 1.5, ``eqopt.builtin_scene("tent")``) at h/g = 1.2 and 1.6 and the
    tent g - w at w/g = 0.5, N = 50, and the tent at h/g = 1.2, N = 100.  A state of main counts as kept when
    the branch found one within the duplicate distance (mirror image allowed) - the speed-up must not cost states;
-2. **discover against a single default solve** of the same scene at N = 100 (the issue's target: at most 50x),
-   both in this process, discover at N = 100 and at N = 50; with the per-source table (starts, new states,
-   seconds, bead steps) of each search.
+2. **discover against a single default solve** of the same scene (the issue's target at N = 100: at most 50x),
+   both in this process, discover at N = 100 and at N = 50, each against the solve at its own N; with the
+   per-source table (starts, new states, seconds, bead steps) of each search.  Two references: a *repeated*
+   solve of the scene (median of 5 after a first one: the NLP back-end's continuation cache answers the
+   pressure continuation, the reference of the earlier measurements) and a *first* solve of the scene (the
+   cache emptied before each of 5 solves; the compiled NLP stays warm) - what a solve of a new scene costs,
+   and what discover's own first solve pays.
 
 Writes studies/output/bench_discover.json and .png.
 
@@ -89,6 +93,22 @@ def run_child(tree):
     raise RuntimeError(f"child in {tree} failed:\n{p.stderr[-3000:]}")
 
 
+def _solve_times(sc, first: bool):
+    """Median wall and CPU seconds of 5 default solves of ``sc``; ``first``: the NLP back-end's continuation
+    cache emptied before each (a first solve of the scene), else repeats of a solve the cache answers."""
+    import eqopt
+    from eqopt.solvers import get_backend
+    times, cpus = [], []
+    for _ in range(5):
+        if first:
+            get_backend("nlp").continuation_cache.clear()
+        t, c = time.perf_counter(), time.process_time()
+        eqopt.solve(sc)
+        times.append(time.perf_counter() - t)
+        cpus.append(time.process_time() - c)
+    return sorted(times)[2], sorted(cpus)[2]
+
+
 def compare_states(a, b, parameter, value, N):
     """Which of ``a``'s states (main) ``b`` (branch) also found, and ``b``'s extra ones (same scene)."""
     import numpy as np
@@ -144,23 +164,21 @@ def main():
     import eqopt
     target = {}
     for N in (TARGET_N, 50):
-        sc = _scene("h", 1.2, TARGET_N)
+        sc = _scene("h", 1.2, N)
         eqopt.solve(sc)
-        times, cpus = [], []
-        for _ in range(5):
-            t, c = time.perf_counter(), time.process_time()
-            eqopt.solve(sc)
-            times.append(time.perf_counter() - t)
-            cpus.append(time.process_time() - c)
-        t_solve, c_solve = sorted(times)[2], sorted(cpus)[2]
+        (t_solve, c_solve), (t_first, c_first) = _solve_times(sc, first=False), _solve_times(sc, first=True)
         found, t_disc, c_disc = _discover_timed(_scene("h", 1.2, N))
-        target[N] = {"solve_N": TARGET_N, "solve_seconds": t_solve, "solve_cpu": c_solve, "discover_seconds": t_disc,
+        target[N] = {"solve_N": N, "solve_seconds": t_solve, "solve_cpu": c_solve, "discover_seconds": t_disc,
                      "discover_cpu": c_disc, "ratio_to_solve": t_disc / t_solve, "cpu_ratio_to_solve": c_disc / c_solve,
-                     "met": t_disc / t_solve <= TARGET, "states": len(found.states), "stable": len(found.stable),
+                     "met": t_disc / t_solve <= TARGET, "first_solve_seconds": t_first, "first_solve_cpu": c_first,
+                     "ratio_to_first_solve": t_disc / t_first, "cpu_ratio_to_first_solve": c_disc / c_first,
+                     "met_against_first_solve": t_disc / t_first <= TARGET,
+                     "states": len(found.states), "stable": len(found.stable),
                      "exhausted": found.exhausted, "reason": found.reason, "bead_steps": found.bead_steps,
                      "searched": _records(found), "summary": found.summary()}
-        print(f"discover at N = {N}: {t_disc:.2f} s wall ({c_disc:.2f} s CPU) = {t_disc / t_solve:.0f}x a solve at "
-              f"N = {TARGET_N} ({c_disc / c_solve:.0f}x in CPU time); {len(found.states)} states", flush=True)
+        print(f"discover at N = {N}: {t_disc:.2f} s wall ({c_disc:.2f} s CPU) = {t_disc / t_solve:.0f}x a repeated "
+              f"solve ({c_disc / c_solve:.0f}x in CPU time), {t_disc / t_first:.0f}x a first solve "
+              f"({c_disc / c_first:.0f}x in CPU time) at N = {N}; {len(found.states)} states", flush=True)
         print(found.summary())
         for r in found.searched:
             print(f"   {r.source.value:13s} {r.starts:3d} starts {r.new:2d} new {r.seconds:6.2f} s  {r.note}")
@@ -182,14 +200,22 @@ def main():
         ax.legend(fontsize=7)
         ax.set_title("discover: main against this branch", fontsize=8)
     ax = fig.add_subplot(1, 2, 2)
-    labels = ["solve N=100"] + [f"discover N={N}" for N in target]
-    ax.bar(labels, [target[TARGET_N]["solve_seconds"]] + [t["discover_seconds"] for t in target.values()],
-           color=["0.6"] + ["C0"] * len(target))
-    ax.axhline(TARGET * target[TARGET_N]["solve_seconds"], color="C3", lw=0.8, ls="--", label=f"{TARGET:g}x a solve")
+    labels, heights, colours = [], [], []
+    for N, t in target.items():
+        labels += [f"solve\nrepeat {N}", f"solve\nfirst {N}", f"discover\nN={N}"]
+        heights += [t["solve_cpu"], t["first_solve_cpu"], t["discover_cpu"]]
+        colours += ["0.75", "0.45", "C0"]
+    ax.bar(labels, heights, color=colours)
+    ax.tick_params(axis="x", labelsize=6)
+    ax.axhline(TARGET * target[TARGET_N]["solve_cpu"], color="C3", lw=0.8, ls="--",
+               label=f"{TARGET:g}x a repeated solve, N = {TARGET_N}")
+    ax.axhline(TARGET * target[TARGET_N]["first_solve_cpu"], color="C1", lw=0.8, ls=":",
+               label=f"{TARGET:g}x a first solve, N = {TARGET_N}")
     ax.set_yscale("log")
-    ax.set_ylabel("wall seconds")
-    ax.legend(fontsize=7)
-    ax.set_title(", ".join(f"N = {N}: {t['ratio_to_solve']:.0f}x" for N, t in target.items()), fontsize=8)
+    ax.set_ylabel("CPU seconds")
+    ax.legend(fontsize=6)
+    ax.set_title("; ".join(f"N = {N}: {t['cpu_ratio_to_solve']:.0f}x / {t['cpu_ratio_to_first_solve']:.0f}x"
+                           for N, t in target.items()) + " (repeat / first)", fontsize=7)
     fig.subplots_adjust(wspace=0.35, bottom=0.2)
     _finish(fig, OUT / "bench_discover.png")
 

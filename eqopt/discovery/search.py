@@ -360,11 +360,21 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
                 amplitude=SOFT_AMPLITUDE if unstable else STABLE_AMPLITUDE, negative_only=unstable))))
         soft = [(unjammed(scene, res.nodes, nodes), f"{name} of [{how}]")
                 for res, how, unstable, shapes in plan if unstable for name, nodes in shapes]
-        beads = []   # the round's random bead runs: perturbations of the states known as the round starts
-        for k in range(bead_runs if S.found and not S.out_of_time() else 0):
-            res, _src, how = S.found[k % len(S.found)]
-            amp = PERTURBATION * (0.5 + rng.random())
-            beads.append((perturbed(scene, res.nodes, rng, amp), f"beads from [{how}] perturbed by {amp:.3g} x0"))
+        runs = bead_runs if S.found and not S.out_of_time() else 0
+
+        def bead_jobs(k0):
+            """The round's random bead runs from the k0-th on whose starts are fixed already: run k perturbs known
+            state k mod (states known when it starts), which for k < len(S.found) the runs before it cannot
+            change; a later one waits for them (one after another, as before)."""
+            jobs = []
+            for k in range(k0, runs):
+                if k >= len(S.found) and jobs:
+                    break
+                res, _src, how = S.found[k % len(S.found)]
+                amp = PERTURBATION * (0.5 + rng.random())
+                jobs.append((perturbed(scene, res.nodes, rng, amp), f"beads from [{how}] perturbed by {amp:.3g} x0"))
+            return jobs
+        beads = bead_jobs(0) if runs <= len(S.found) else []
         # the unstable states' moves and the bead runs relaxed together, their outcomes offered in the order of
         # the sources (soft modes state by state, then the bead runs)
         relaxed = S.relax_all(soft + beads)
@@ -382,6 +392,10 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
         S.begin(Source.BEADS)
         for done in relaxed[len(soft):]:
             S.settle(done)
+        while len(beads) < runs:   # fewer known states than bead runs: the starts wait for the runs before
+            more = bead_jobs(len(beads))
+            S.relax_and_solve_many(more)
+            beads += more
         S.end(f"round {rounds}")
         quiet = quiet + 1 if len(S.found) == before else 0
         if quiet >= SATURATION_ROUNDS and len(S.found) == expanded:
