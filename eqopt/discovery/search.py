@@ -253,7 +253,8 @@ class _Search:
         """The relaxations of ``jobs`` ((nodes, how) each), batched; (how, Relaxed, saddles passed) per job, for
         :meth:`settle`."""
         passed = [[] for _ in jobs]
-        probes = [(lambda X, T, how=how, keep=keep: self.probe(X, T, how, keep)) for (_n, how), keep in zip(jobs, passed)]
+        probes = [(lambda X, T, how=how, keep=keep: self.probe(X, T, how, keep))
+                  for (_n, how), keep in zip(jobs, passed)]
         beads = relax_many(self.scene, [n for n, _h in jobs], options=RELAX_OPTIONS, max_steps=RELAX_STEPS,
                            probes=probes)
         return [(how, bead, keep) for (_n, how), bead, keep in zip(jobs, beads, passed)]
