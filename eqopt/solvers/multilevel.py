@@ -32,6 +32,7 @@ from ..geometry import contact_depth, crossing_link_pairs
 from ..result import Status
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions
+from .drape import drape_start
 
 __all__ = ["COARSE_SEGMENTS", "MIN_SEGMENTS", "applies", "coarse_to_fine", "resample"]
 
@@ -85,6 +86,14 @@ def coarse_to_fine(solve_coarse, problem: DiscreteProblem, options: SolveOptions
                       "Newton from the warm start's nodes and tensions", 0, "")
         if got is not None:
             return got
+    if problem.obstacles and coarse_segments is None:
+        # uniform gravity on one disk: the continuum drape is a start as close as a coarse level's, for free
+        start = drape_start(problem)
+        if start is not None:
+            got = _newton(problem, *start, "the continuum drape on the disk (catenary - arc - catenary), laid at "
+                          "the nodes", 0, "")
+            if got is not None:
+                return got
     if coarse_segments is None:
         c = N // COARSE_RATIO
         if problem.obstacles:   # a level that goes coarse-to-fine itself, else the smallest (IPOPT's cheap there)
