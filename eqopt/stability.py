@@ -35,8 +35,6 @@ left free (they may separate).
 
 from __future__ import annotations
 
-from contextlib import contextmanager
-from functools import lru_cache
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -47,6 +45,7 @@ if TYPE_CHECKING:   # annotations only: scipy is imported where the matrices are
 from . import tolerances as tol
 from .result import Equilibrium, Stability, obstacle_contact_arrays
 from .solvers.base import DiscreteProblem
+from .solvers.blas_threads import single_blas_thread
 from .constraints import ConstraintSet, RowKind
 from .constraints.model import grad_entries, hess_entries
 
@@ -209,50 +208,6 @@ def _banded_inverse(rows, cols, vals, gr, gc, n: int, m: int):
     return inverse
 
 
-@contextmanager
-def single_blas_thread():
-    """scipy's bundled OpenBLAS on one thread inside the block (restored after; a no-op where scipy links
-    another BLAS).  ARPACK's work between two applications of the inverse is the reorthogonalisation, dgemv on
-    an n x ncv block (n = 2 10^5, ncv = 20 at N = 10^5): memory-bound, so a second thread gains nothing, and on
-    a loaded machine OpenBLAS's threads wait for each other: measured on the shared 2-core machine at
-    N = 3 10^4, 0.43 s of ARPACK time with two threads against 0.034 s with one (the eigenvalues identical)."""
-    controls = _blas_thread_controls()
-    saved = [get() for get, _set in controls]
-    for _get, set_threads in controls:
-        set_threads(1)
-    try:
-        yield
-    finally:
-        for (_get, set_threads), n in zip(controls, saved):
-            set_threads(n)
-
-
-@lru_cache(maxsize=1)
-def _blas_thread_controls() -> tuple:
-    """(get, set) of the thread count of every OpenBLAS in scipy's bundled libraries (``scipy.libs``, where
-    ARPACK's and LAPACK's BLAS calls go); empty when there is none (a scipy built on another BLAS)."""
-    import ctypes
-    import glob
-    import os
-    import scipy
-    out = []
-    libs = os.path.join(os.path.dirname(os.path.dirname(scipy.__file__)), "scipy.libs")
-    for path in sorted(glob.glob(os.path.join(libs, "*openblas*.so*"))):
-        try:
-            lib = ctypes.CDLL(path)   # already loaded by scipy: the same library, not a second copy
-        except OSError:
-            continue
-        for prefix in ("scipy_openblas", "openblas"):
-            get, set_threads = (getattr(lib, f"{prefix}_get_num_threads", None),
-                                getattr(lib, f"{prefix}_set_num_threads", None))
-            if get is not None and set_threads is not None:
-                get.restype, get.argtypes = ctypes.c_int, []
-                set_threads.restype, set_threads.argtypes = None, [ctypes.c_int]
-                out.append((get, set_threads))
-                break
-    return tuple(out)
-
-
 def sparse_spectrum(parts: _Parts, symmetric: bool, vectors: bool = False) -> tuple:
     """The eigenvalues of Z^T K Z nearest zero (Z: the null space of G, never formed), the spectrum's scale (the
     bound sqrt(||K||_1 ||K||_inf) on every |eigenvalue|) and the tangent dimension (n minus the active rows;
@@ -281,20 +236,20 @@ def sparse_spectrum(parts: _Parts, symmetric: bool, vectors: bool = False) -> tu
     head, tail = np.arange(n), np.arange(n, n + m)
     vals = np.concatenate([kv, np.full(n, -shift), gv, gv, np.full(m, -SPARSE_PENALTY_RTOL * scale)])
     rows, cols = np.concatenate([kr, head, gc, gr + n, tail]), np.concatenate([kc, head, gr + n, gc, tail])
-    inverse = _banded_inverse(rows, cols, vals, gr, gc, n, m)
-    if inverse is None:   # wide coupling (self-contact pairs far apart along the string): sparse LU
-        lu = sla_s.splu(sp.csc_matrix((vals, (rows, cols)), shape=(n + m, n + m)))
-        rhs = np.zeros(n + m)
+    with single_blas_thread():   # the banded LU, its solves and ARPACK's dgemv (see single_blas_thread)
+        inverse = _banded_inverse(rows, cols, vals, gr, gc, n, m)
+        if inverse is None:   # wide coupling (self-contact pairs far apart along the string): sparse LU
+            lu = sla_s.splu(sp.csc_matrix((vals, (rows, cols)), shape=(n + m, n + m)))
+            rhs = np.zeros(n + m)
 
-        def inverse(b):
-            rhs[:n] = b.ravel()
-            return lu.solve(rhs)[:n]
-    op = sla_s.LinearOperator((n, n), matvec=inverse, dtype=float)
-    k = min(SPARSE_EIGENVALUES, dim - 1)
-    # eigenvectors only when asked: ARPACK's Ritz vectors cost 2-4x the eigenvalues themselves at N = 100 (eigs
-    # 7.7 ms against 2.5 ms; the eigenvalues agree to 1e-14 of the spectrum's scale)
-    solve_eig = sla_s.eigsh if symmetric else sla_s.eigs
-    with single_blas_thread():
+            def inverse(b):
+                rhs[:n] = b.ravel()
+                return lu.solve(rhs)[:n]
+        op = sla_s.LinearOperator((n, n), matvec=inverse, dtype=float)
+        k = min(SPARSE_EIGENVALUES, dim - 1)
+        # eigenvectors only when asked: ARPACK's Ritz vectors cost 2-4x the eigenvalues themselves at N = 100
+        # (eigs 7.7 ms against 2.5 ms; the eigenvalues agree to 1e-14 of the spectrum's scale)
+        solve_eig = sla_s.eigsh if symmetric else sla_s.eigs
         found = solve_eig(op, k=k, which="LM", tol=SPARSE_EIGEN_RTOL, return_eigenvectors=vectors)
     mu, vec = found if vectors else (found, None)
     ev = shift + 1.0 / mu

@@ -96,6 +96,14 @@ def _perturbed_starts():
             mod.initial_guess = initial_guess
     solve_mod._warm_data = _warm
     arclength._Tracer.initial = first_state
+    import eqopt.solvers.multilevel as multilevel   # the continuum drape's start (eqopt.solvers.drape)
+    drape_start = multilevel.drape_start
+
+    def _drape(problem):
+        start = drape_start(problem)
+        return None if start is None else (_jitter(start[0], rng), *start[1:])
+    patched.append((multilevel, "drape_start", drape_start))
+    multilevel.drape_start = _drape
     yield
     for mod, attr, orig in patched:
         setattr(mod, attr, orig)

@@ -103,10 +103,12 @@ class Drape:
         return self.q * (self.points(s)[1] + self.a)
 
     def energy(self, samples: int = 4001) -> float:
-        """The potential energy q * integral of y ds (trapezoids; comparing two drapes' energies)."""
-        s = np.linspace(0.0, self.length, samples)
+        """The potential energy q * integral of y ds (Simpson's rule over the whole string; the kinks of the
+        curvature at the touchdowns leave ~1e-13)."""
+        s = np.linspace(0.0, self.length, samples | 1)
         y = self.points(s)[1]
-        return float(self.q * np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(s)))
+        h = s[1] - s[0]
+        return float(self.q * h / 3.0 * (y[0] + y[-1] + 4.0 * np.sum(y[1:-1:2]) + 2.0 * np.sum(y[2:-1:2])))
 
     def reactions(self) -> tuple[tuple[float, float], tuple[float, float]]:
         """The forces the supports exert on the string (left, right), as :attr:`Equilibrium.reactions` reports."""
@@ -161,8 +163,8 @@ def _free_catenary(q: float, length: float, end: np.ndarray):
 def drape(q: float, length: float, end, center, radius: float, turn: float | None = None) -> Drape | None:
     """The drape of a string of weight ``q`` per length and ``length`` from (0, 0) to ``end`` on the disk
     (``center``, ``radius``), or None (the free catenary clears the disk, or no valid drape was found).  Both
-    sides are tried (``turn`` -1 over the top, +1 under), each from the arcs of :data:`_ARC_GUESSES`; of the
-    valid drapes the one of least potential energy."""
+    sides are tried (``turn`` -1 over the top, +1 under), each from every arc of :data:`_ARC_GUESSES`; of the
+    valid drapes the one of least potential energy, None when two tie (:data:`_TIE_ATOL`)."""
     end = np.asarray(end, dtype=float)
     cx, cy = map(float, center)
     R = float(radius)
@@ -178,8 +180,9 @@ def drape(q: float, length: float, end, center, radius: float, turn: float | Non
                      (0.0, 0.0), (float(end[0]), float(end[1])))
 
     def eqs(v, e):
-        return _equations(q, length, end, cx, cy, R, e, *v)
+        return _equations(q, length, ex, ey, cx, cy, R, e, *v.tolist())
 
+    ex, ey = float(end[0]), float(end[1])
     found = []
     for e in ((-1.0, 1.0) if turn is None else (float(turn),)):
         for mid, half in _ARC_GUESSES:
@@ -195,14 +198,23 @@ def drape(q: float, length: float, end, center, radius: float, turn: float | Non
             with np.errstate(all="ignore"):
                 v, ok = _newton(lambda v: eqs(v, e), guess)
                 dr = make(v, e)
-                if ok and dr.valid(length):
+                if ok and dr.valid(length) and all(max(abs(dr.s1 - o.s1), abs(dr.s2 - o.s2)) > _SAME_ATOL
+                                                    for o in found):
                     found.append(dr)
-                    break
     if not found:
         return None
-    return min(found, key=lambda dr: dr.energy())
+    found.sort(key=lambda dr: dr.energy())
+    if len(found) > 1 and found[1].energy() - found[0].energy() <= _TIE_ATOL * q * length:
+        return None     # two drapes of one energy (mirror images on a centred disk): no choice to make here
+    return found[0]
 
 
+#: two solved drapes are one when their free lengths agree to this (units x0; Newton solves them to ~1e-12)
+_SAME_ATOL = 1e-8
+#: two drapes whose energies agree to this (units q L x0; Simpson's rule on 4000 intervals is exact to ~1e-13)
+#: are a tie: on a centred disk the symmetric drape is unstable and the string slides off to either side,
+#: two mirror drapes of equal energy; which one a solve returns is round-off's choice, not the drape's
+_TIE_ATOL = 1e-9
 #: (offset of the arc's middle from the disk's top or bottom, half-angle) of the starts Newton is tried from
 #: (rad): a short arc near the top / bottom first, then wider and leaning ones
 _ARC_GUESSES = ((0.0, 0.3), (0.0, 0.6), (0.3, 0.4), (-0.3, 0.4), (0.0, 1.0), (0.6, 0.6), (-0.6, 0.6))
@@ -257,7 +269,7 @@ _MIN_DAMPING = 1.0 / 64.0
 _OFF = 1e3
 
 
-def _equations(q, length, end, cx, cy, R, e, a, t1, t2, s1, s2):
+def _equations(q, length, ex, ey, cx, cy, R, e, a, t1, t2, s1, s2):
     """The five drape equations (see the module docstring) in scalar arithmetic (hybrd calls them ~100 times a
     start: Drape.residual's small arrays cost 10x)."""
     out = []
@@ -270,7 +282,7 @@ def _equations(q, length, end, cx, cy, R, e, a, t1, t2, s1, s2):
         Ve = V + sgn * q * sl
         out.append(x + H / q * (math.asinh(Ve / H) - math.asinh(V / H)))
         out.append(y + H / q * (math.hypot(1.0, Ve / H) - math.hypot(1.0, V / H)))
-    return [out[0], out[1], out[2] - end[0], out[3] - end[1], s1 + s2 + R * abs(t1 - t2) - length]
+    return [out[0], out[1], out[2] - ex, out[3] - ey, s1 + s2 + R * abs(t1 - t2) - length]
 
 
 def drape_start(problem) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
@@ -296,8 +308,10 @@ def drape_start(problem) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     nodes[0], nodes[-1] = problem.start, problem.end
     T = dr.tension(0.5 * (s[:-1] + s[1:]))
     b1, b2 = dr.touchdowns
-    on = np.flatnonzero((s > b1) & (s < b2))
-    on = on[(on > 0) & (on < N)]
+    # the discrete run: the nodes nearest the touchdowns and all between (a run's end node carries the
+    # touchdown within its half links; measured at N = 10^3 ... 10^5, each end node is the nearest one, where
+    # the nodes strictly inside the arc missed one at N >= 10^4 and cost the Newton a second round)
+    on = np.arange(max(int(np.floor(b1 / problem.l + 0.5)), 1), min(int(np.floor(b2 / problem.l + 0.5)), N - 1) + 1)
     th = np.arctan2(y[on] - ob.center[1], x[on] - ob.center[0])
     force = (T[np.minimum(on, N - 1)] / ob.radius + q * np.sin(th)) * problem.l   # pressure x the node's share
     rows = np.column_stack([on, np.zeros(on.size), force]).astype(float)

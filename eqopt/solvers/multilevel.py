@@ -32,6 +32,7 @@ from ..geometry import contact_depth, crossing_link_pairs
 from ..result import Status
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions
+from .blas_threads import single_blas_thread
 from .drape import drape_start
 
 __all__ = ["COARSE_SEGMENTS", "MIN_SEGMENTS", "applies", "coarse_to_fine", "resample"]
@@ -166,6 +167,11 @@ def resample(coarse: DiscreteProblem, raw, problem: DiscreteProblem) -> tuple[np
 def _newton(problem: DiscreteProblem, r0, T0, obstacle_rows, how: str, iterations: int, solver: str):
     """The active-set loop from (r0, T0); the RawSolution of its clean converged state or None."""
     from .newton import active_set_rounds
+    with single_blas_thread():   # banded LU solves along the string (see eqopt.solvers.blas_threads)
+        return _newton_rounds(active_set_rounds, problem, r0, T0, obstacle_rows, how, iterations, solver)
+
+
+def _newton_rounds(active_set_rounds, problem, r0, T0, obstacle_rows, how, iterations, solver):
     T0 = np.maximum(T0, 0.0)
     out = active_set_rounds(problem, r0, T0, T0 > 0.0, np.zeros((0, 3)), obstacle_rows, max_rounds=1)
     first = out.iterations if not out.accepted else 0
