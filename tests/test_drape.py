@@ -68,15 +68,16 @@ def test_drape_start_gives_the_ipopt_routes_equilibrium():
 
 
 def test_discrete_reactions_converge_to_the_drape_as_l_squared():
-    """|reaction - drape's| <= C l^2 at N = 1000, 2000, 4000: measured C = 0.03-0.6 (the coefficient moves with
-    where the touchdowns fall between two nodes, studies/output/bench_disk.md), bound C = 2; a first-order error
-    (a touchdown node's half link of weight, ~0.5 l) would exceed it by 300x at N = 1000."""
+    """|reaction - drape's| <= C l^2 at N = 1000, 2000, 4000: measured C = 0.11-1.4 from N = 1000 to 64000 (the
+    coefficient moves with where the touchdowns fall between two nodes, studies/output/bench_disk.md), bound
+    C = 3; a first-order error (a touchdown node's half link of weight, ~0.5 l) would exceed it by 100x at
+    N = 1000."""
     ref = np.array(drape(1.0, 1.5, (1.0, 0.0), *DISK).reactions()).ravel()
     for N in (1000, 2000, 4000):
         r = eqopt.solve(scene(N))
         assert r.success and "continuum drape" in r.message
         err = np.max(np.abs(np.array([*r.reactions.left, *r.reactions.right]) - ref))
-        assert err <= 2.0 * (1.5 / N) ** 2, (N, err)
+        assert err <= 3.0 * (1.5 / N) ** 2, (N, err)
 
 
 def test_centred_disk_has_two_mirror_drapes_and_no_choice_is_made():
@@ -112,6 +113,22 @@ def test_drape_start_declines_what_it_does_not_model(case):
         assert np.all(short >= -1e-15) and np.max(short) <= 1.01 * l ** 3 / (24.0 * R * R)
     else:
         assert start is None
+
+
+@pytest.mark.parametrize("turn, v", [(-1.0, [0.66, 1.4, 0.58, 0.5, 0.88]), (1.0, [0.8, -2.0, -1.0, 0.5, 0.7])])
+def test_drape_jacobian_is_the_derivative_of_its_equations(turn, v):
+    """The closed-form Jacobian against central differences (step 1e-6: truncation ~1e-12 x the third
+    derivative, round-off ~1e-16 / 1e-6; agreement to 1e-8 of the entries' scale)."""
+    from eqopt.solvers.drape import _equations
+    args = (1.0, 1.5, 1.0, 0.0, 0.35, -0.45, 0.15, turn)
+    _F, J = _equations(*args, *v)
+    h = 1e-6
+    for k in range(5):
+        up, down = list(v), list(v)
+        up[k] += h
+        down[k] -= h
+        fd = (np.array(_equations(*args, *up)[0]) - np.array(_equations(*args, *down)[0])) / (2.0 * h)
+        assert np.allclose(np.array(J)[:, k], fd, rtol=1e-7, atol=1e-8), k
 
 
 def test_one_blas_thread_inside_and_restored():

@@ -9,7 +9,7 @@ angles theta1, theta2 (polar angles about the centre) and the free lengths s1, s
     right catenary from the tangency at theta2, followed on by s2, ends at the right support   (x, y)
     s1 + R |theta1 - theta2| + s2 = L
 
-fix (a, theta1, theta2, s1, s2); a small damped Newton (:func:`_newton`) solves them from the free catenary's crossings of the disk
+fix (a, theta1, theta2, s1, s2); a small damped Newton (:func:`_newton`, closed-form Jacobian) solves them from the free catenary's crossings of the disk
 (5-8 damped Newton steps on closed forms, about a millisecond).  The arc is traversed clockwise over the top of
 the disk (the disk lifts the string: its centre lies below the free catenary) or anticlockwise under it
 (the disk pushes the string down).  On the arc the pressure is p = T / R + q sin(theta) >= 0.
@@ -33,7 +33,7 @@ import numpy as np
 __all__ = ["Drape", "drape", "drape_start", "DRAPE_RTOL"]
 
 #: the continuum equations' residual (units x0) accepted as solved: far below the O(l^2) discretisation
-#: error the start carries anyway (l^2 = 2e-6 at N = 1000), and above hybrd's round-off floor (~1e-15)
+#: error the start carries anyway (l^2 = 2e-6 at N = 1000), and above the closed forms' round-off floor (~1e-15)
 DRAPE_RTOL = 1e-10
 #: a free piece may come this close (units x0) inside the disk and still count as outside (round-off of the
 #: closed forms near the tangency, where the catenary and the circle agree to second order)
@@ -198,15 +198,15 @@ def drape(q: float, length: float, end, center, radius: float, turn: float | Non
             with np.errstate(all="ignore"):
                 v, ok = _newton(lambda v: eqs(v, e), guess)
                 dr = make(v, e)
-                if ok and dr.valid(length) and all(max(abs(dr.s1 - o.s1), abs(dr.s2 - o.s2)) > _SAME_ATOL
-                                                    for o in found):
-                    found.append(dr)
+                if ok and all(max(abs(dr.s1 - o.s1), abs(dr.s2 - o.s2)) > _SAME_ATOL for _E, o in found) \
+                        and dr.valid(length):
+                    found.append((dr.energy(), dr))
     if not found:
         return None
-    found.sort(key=lambda dr: dr.energy())
-    if len(found) > 1 and found[1].energy() - found[0].energy() <= _TIE_ATOL * q * length:
+    found.sort(key=lambda item: item[0])
+    if len(found) > 1 and found[1][0] - found[0][0] <= _TIE_ATOL * q * length:
         return None     # two drapes of one energy (mirror images on a centred disk): no choice to make here
-    return found[0]
+    return found[0][1]
 
 
 #: two solved drapes are one when their free lengths agree to this (units x0; Newton solves them to ~1e-12)
@@ -221,19 +221,17 @@ _ARC_GUESSES = ((0.0, 0.3), (0.0, 0.6), (0.3, 0.4), (-0.3, 0.4), (0.0, 1.0), (0.
 
 
 def _newton(f, v: np.ndarray) -> tuple[np.ndarray, bool]:
-    """Damped Newton on the five drape equations, forward-difference Jacobian (scipy.optimize's hybrd did the
-    same, but importing it costs ~0.3 s, more than a disk solve at N = 10^3); (v, converged)."""
-    F = np.asarray(f(v), dtype=float)
+    """Damped Newton on the five drape equations ``f(v) -> (F, J) | None`` (None: outside the domain, where the
+    line search shortens the step); (v, converged).  (scipy.optimize's hybrd would do, but importing it costs
+    ~0.3 s, more than a disk solve at N = 10^3.)"""
+    out = f(v)
+    if out is None:
+        return v, False
+    F, J = np.asarray(out[0]), np.asarray(out[1])
     for _ in range(_NEWTON_ITER):
         norm = float(np.max(np.abs(F)))
         if norm <= _NEWTON_RTOL:
             return v, True
-        J = np.empty((5, 5))
-        for k in range(5):
-            h = _FD_STEP * max(1.0, abs(v[k]))
-            w = v.copy()
-            w[k] += h
-            J[:, k] = (np.asarray(f(w), dtype=float) - F) / h
         try:
             step = np.linalg.solve(J, -F)
         except np.linalg.LinAlgError:
@@ -241,9 +239,9 @@ def _newton(f, v: np.ndarray) -> tuple[np.ndarray, bool]:
         t = 1.0
         while t > _MIN_DAMPING:
             w = v + t * step
-            Fw = np.asarray(f(w), dtype=float)
-            if float(np.max(np.abs(Fw))) < norm:
-                v, F = w, Fw
+            got = f(w)
+            if got is not None and float(np.max(np.abs(got[0]))) < norm:
+                v, F, J = w, np.asarray(got[0]), np.asarray(got[1])
                 break
             t *= 0.5
         else:
@@ -256,33 +254,46 @@ def _newton(f, v: np.ndarray) -> tuple[np.ndarray, bool]:
 _NEWTON_ITER = 15
 #: converged: the equations' residual (units x0), a hundredth of DRAPE_RTOL (the check's margin)
 _NEWTON_RTOL = 1e-2 * DRAPE_RTOL
-#: forward-difference step, relative (sqrt of the double epsilon: the Jacobian to ~1e-8, enough for Newton's
-#: quadratic phase to reach the round-off floor in one or two more steps)
-_FD_STEP = 1.5e-8
 #: the line search halves the step down to this fraction, then gives up (the start is outside the basin: a
 #: failing start then costs ~100 evaluations, not ~600)
 _MIN_DAMPING = 1.0 / 64.0
 
 
-#: the equations' value where a piece's horizontal force is not positive or a free length negative (the line
-#: search then shortens the step)
-_OFF = 1e3
-
-
 def _equations(q, length, ex, ey, cx, cy, R, e, a, t1, t2, s1, s2):
-    """The five drape equations (see the module docstring) in scalar arithmetic (hybrd calls them ~100 times a
-    start: Drape.residual's small arrays cost 10x)."""
-    out = []
-    for th, sgn, sl in ((t1, -1.0, s1), (t2, 1.0, s2)):
-        x, y = cx + R * math.cos(th), cy + R * math.sin(th)
-        T = q * (y + a)
-        H, V = -e * T * math.sin(th), e * T * math.cos(th)
+    """The five drape equations (see the module docstring) and their Jacobian in (a, theta1, theta2, s1, s2),
+    in scalar arithmetic (Newton calls them ~10 times a start; numpy's small arrays cost 10x).  Each free piece
+    from its tangency (x_t, y_t; H, V; T = q (y_t + a) = |(H, V)|) to its support, followed by s in the sense
+    sgn (-1: back to the left support), ends at x_t + H / q (asinh(Ve / H) - asinh(V / H)) and
+    |(H, Ve)| / q - a, Ve = V + sgn q s.  None where a horizontal force or a free length is not positive."""
+    F = [0.0] * 5
+    J = [[0.0] * 5 for _ in range(5)]
+    for row, col, th, sgn, sl in ((0, 1, t1, -1.0, s1), (2, 2, t2, 1.0, s2)):
+        c, s = math.cos(th), math.sin(th)
+        T = q * (cy + R * s + a)
+        H, V = -e * T * s, e * T * c
         if H <= 0.0 or sl <= 0.0:
-            return [_OFF] * 5
+            return None
         Ve = V + sgn * q * sl
-        out.append(x + H / q * (math.asinh(Ve / H) - math.asinh(V / H)))
-        out.append(y + H / q * (math.hypot(1.0, Ve / H) - math.hypot(1.0, V / H)))
-    return [out[0], out[1], out[2] - ex, out[3] - ey, s1 + s2 + R * abs(t1 - t2) - length]
+        S = math.hypot(H, Ve)
+        A = math.asinh(Ve / H) - math.asinh(V / H)
+        F[row] = cx + R * c + H / q * A
+        F[row + 1] = S / q - a
+        T_th = q * R * c
+        # d(H, V) / d(a, theta); Ve moves with V and with s
+        dH = (-e * q * s, -e * (T_th * s + T * c))
+        dV = (e * q * c, e * (T_th * c - T * s))
+        for k, (h, v, dx) in enumerate(((dH[0], dV[0], 0.0), (dH[1], dV[1], -R * s))):
+            j = 0 if k == 0 else col
+            J[row][j] = dx + h * A / q + (v * H - Ve * h) / (q * S) - (v * H - V * h) / (q * T)
+            J[row + 1][j] = (H * h + Ve * v) / (q * S) - (1.0 if k == 0 else 0.0)
+        J[row][col + 2] = sgn * H / S            # d/ds: dVe = sgn q ds
+        J[row + 1][col + 2] = sgn * Ve / S
+    F[2] -= ex
+    F[3] -= ey
+    F[4] = s1 + s2 + R * abs(t1 - t2) - length
+    sign = 1.0 if t1 >= t2 else -1.0
+    J[4] = [0.0, R * sign, -R * sign, 1.0, 1.0]
+    return F, J
 
 
 def drape_start(problem) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
