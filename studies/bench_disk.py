@@ -23,7 +23,6 @@ import argparse
 import json
 import os
 import platform
-import subprocess
 import sys
 from pathlib import Path
 
@@ -32,29 +31,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "studies" / "output"
 sys.path.insert(0, str(ROOT / "studies"))
-from bench_scaling import CHILD, slope  # noqa: E402  (the child script and the log-log fit)
+from bench_scaling import _median_sample as median, run_case, slope  # noqa: E402  (one fresh process per case)
 
 CASES = ("g", "obstacle")
 DISK = ((0.35, -0.45), 0.15)
-
-
-def run_case(root: Path, case: str, N: int, timeout: float) -> dict:
-    code = CHILD.format(root=str(root), case=case, N=N)
-    env = dict(os.environ, PYTHONPATH=str(root))
-    try:
-        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout, env=env,
-                             cwd=str(root))
-    except subprocess.TimeoutExpired:
-        return dict(status=f"did not finish in {timeout:g} s")
-    lines = [ln for ln in out.stdout.splitlines() if ln.startswith("{")]
-    if out.returncode or not lines:
-        return dict(status=f"exit {out.returncode}: {out.stderr.strip().splitlines()[-1:] or ''}")
-    return json.loads(lines[-1])
-
-
-def median(samples: list[dict]) -> dict:
-    ok = sorted((r for r in samples if r.get("status") == "solved"), key=lambda r: r["cpu"])
-    return dict(ok[(len(ok) - 1) // 2], cpu_samples=[r["cpu"] for r in ok]) if ok else samples[0]
 
 
 def agree(a: dict, b: dict) -> str:
@@ -106,7 +86,7 @@ def main(argv=None):
             for _ in range(max(args.repeat, 1)):
                 for t, root in trees.items():
                     for c in CASES:
-                        samples[t, c].append(run_case(root, c, N, args.timeout))
+                        samples[t, c].append(run_case(c, N, args.timeout, root))
             for key, s in samples.items():
                 res[f"{key[0]}|{key[1]}|{N}"] = median(s)
                 r = res[f"{key[0]}|{key[1]}|{N}"]

@@ -76,9 +76,10 @@ print(json.dumps(dict(cpu=cpu, wall=wall, mem_mb=rss / 1024.0, status=r.status.v
 """
 
 
-def run_case(case: str, N: int, timeout: float) -> dict:
-    code = CHILD.format(root=str(ROOT), case=case, N=N)
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
+def run_case(case: str, N: int, timeout: float, root: Path = ROOT) -> dict:
+    """One (case, N) in a fresh process importing eqopt from ``root`` (another tree: studies/bench_disk.py)."""
+    code = CHILD.format(root=str(root), case=case, N=N)
+    env = dict(os.environ, PYTHONPATH=str(root))
     try:
         out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout, env=env)
     except subprocess.TimeoutExpired:
