@@ -45,6 +45,7 @@ if TYPE_CHECKING:   # annotations only: scipy is imported where the matrices are
 from . import tolerances as tol
 from .result import Equilibrium, Stability, obstacle_contact_arrays
 from .solvers.base import DiscreteProblem
+from .solvers.blas_threads import single_blas_thread
 from .constraints import ConstraintSet, RowKind
 from .constraints.model import grad_entries, hess_entries
 
@@ -235,20 +236,21 @@ def sparse_spectrum(parts: _Parts, symmetric: bool, vectors: bool = False) -> tu
     head, tail = np.arange(n), np.arange(n, n + m)
     vals = np.concatenate([kv, np.full(n, -shift), gv, gv, np.full(m, -SPARSE_PENALTY_RTOL * scale)])
     rows, cols = np.concatenate([kr, head, gc, gr + n, tail]), np.concatenate([kc, head, gr + n, gc, tail])
-    inverse = _banded_inverse(rows, cols, vals, gr, gc, n, m)
-    if inverse is None:   # wide coupling (self-contact pairs far apart along the string): sparse LU
-        lu = sla_s.splu(sp.csc_matrix((vals, (rows, cols)), shape=(n + m, n + m)))
-        rhs = np.zeros(n + m)
+    with single_blas_thread():   # the banded LU, its solves and ARPACK's dgemv (see single_blas_thread)
+        inverse = _banded_inverse(rows, cols, vals, gr, gc, n, m)
+        if inverse is None:   # wide coupling (self-contact pairs far apart along the string): sparse LU
+            lu = sla_s.splu(sp.csc_matrix((vals, (rows, cols)), shape=(n + m, n + m)))
+            rhs = np.zeros(n + m)
 
-        def inverse(b):
-            rhs[:n] = b.ravel()
-            return lu.solve(rhs)[:n]
-    op = sla_s.LinearOperator((n, n), matvec=inverse, dtype=float)
-    k = min(SPARSE_EIGENVALUES, dim - 1)
-    # eigenvectors only when asked: ARPACK's Ritz vectors cost 2-4x the eigenvalues themselves at N = 100 (eigs
-    # 7.7 ms against 2.5 ms; the eigenvalues agree to 1e-14 of the spectrum's scale)
-    solve_eig = sla_s.eigsh if symmetric else sla_s.eigs
-    found = solve_eig(op, k=k, which="LM", tol=SPARSE_EIGEN_RTOL, return_eigenvectors=vectors)
+            def inverse(b):
+                rhs[:n] = b.ravel()
+                return lu.solve(rhs)[:n]
+        op = sla_s.LinearOperator((n, n), matvec=inverse, dtype=float)
+        k = min(SPARSE_EIGENVALUES, dim - 1)
+        # eigenvectors only when asked: ARPACK's Ritz vectors cost 2-4x the eigenvalues themselves at N = 100
+        # (eigs 7.7 ms against 2.5 ms; the eigenvalues agree to 1e-14 of the spectrum's scale)
+        solve_eig = sla_s.eigsh if symmetric else sla_s.eigs
+        found = solve_eig(op, k=k, which="LM", tol=SPARSE_EIGEN_RTOL, return_eigenvectors=vectors)
     mu, vec = found if vectors else (found, None)
     ev = shift + 1.0 / mu
     order = np.argsort(ev.real)
