@@ -64,10 +64,12 @@ def cold_solve(sc):
     return time.perf_counter() - t0, time.process_time() - c0, res
 
 
-def measure(quick, sizes, repeat):
+def measure(quick, sizes, repeat, loads=None):
     rows = []
     for n in sizes:
         for name, (make, ratios, rng) in pairs(quick).items():
+            if loads and name not in loads:
+                continue
             pts = sorted(set(float(r) for r in ratios) | set(EXTRA.get(name, ())))
             best = {r: np.inf for r in pts}
             best_cpu = {r: np.inf for r in pts}
@@ -218,16 +220,23 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--sizes", type=int, nargs="+", default=[100, 400])
     ap.add_argument("--profile", type=int, default=0, help="cProfile the K worst critical points")
+    ap.add_argument("--out", type=Path, default=None, help="write the outputs here instead of studies/output")
+    ap.add_argument("--loads", nargs="+", default=None, metavar="LOAD",
+                    help='only these loads (e.g. "g - h"); the answers comparison then covers their points only')
     ap.add_argument("--answers", type=Path, default=None,
                     help="a previous run's bench_critical_answers.json to compare this run's answers with")
     args = ap.parse_args(argv)
+    global OUT
+    OUT = args.out or OUT
     # read before the run: the run overwrites studies/output/bench_critical_answers.json
     ref = json.loads(args.answers.read_text(encoding="utf-8")) if args.answers else None
+    if ref is not None and args.loads:   # a partial run is compared with the reference's points of its loads
+        ref = {k: v for k, v in ref.items() if any(k.startswith(name + " ") for name in args.loads)}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for name, (make, ratios, _) in pairs(True).items():       # imports, first compiles
             solve(scene(make, ratios[0], 20))
-        rows = measure(args.quick, args.sizes, args.repeat)
+        rows = measure(args.quick, args.sizes, args.repeat, args.loads)
         summ = summary(rows)
         write(rows, summ, args.repeat, ref, str(args.answers) if args.answers else None)
         if args.profile:

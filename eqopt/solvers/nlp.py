@@ -48,7 +48,7 @@ from __future__ import annotations
 
 import time
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from typing import ClassVar
 
 import numpy as np
@@ -103,6 +103,11 @@ class _Compiled:
     n_rows: int = 0  # rows of user row kinds (after the obstacle rows)
     n_points: int = 0  # free points: their 2 n_points coordinates follow the interior nodes in x
     elastic: bool = False  # link extensions e_j >= 0 follow the coordinates in x
+    #: nlpsol's ``cache`` for the first instance (contact pairs: composed from the contact-free base,
+    #: :mod:`eqopt.solvers.nlp_derivatives`); None: nlpsol differentiates the NLP
+    derivatives: dict | None = None
+    #: the contact-free structure's own derivative parts, made when a structure with pairs first needs them
+    parts: dict = field(default_factory=dict)
 
     def solver(self, which: str, options: SolveOptions):
         """The IPOPT instance for a ``which`` start with the tolerance, iteration limit and verbosity of
@@ -119,6 +124,8 @@ class _Compiled:
                 opts.update({f"ipopt.{k}": v for k, v in WARM_OPTIONS.items()})
             if self.solvers:
                 opts["cache"] = next(iter(self.solvers.values())).cache()
+            elif self.derivatives is not None:
+                opts["cache"] = self.derivatives
             self.solvers[key] = ca.nlpsol(f"eqopt_nlp_{which}", "ipopt", self.nlp, opts)
         return self.solvers[key]
 
@@ -255,6 +262,12 @@ class NLPBackend:
         comp = self._cache.get(key)
         if comp is None:
             comp = _build(problem.model, pairs, kinds, rows, problem.ea is not None, points)
+            if pairs:   # only the pair rows are new: their derivatives are added to the contact-free structure's
+                from .nlp_derivatives import base_parts, composed
+                base = self._compiled(problem, (), options)
+                if "base" not in base.parts:
+                    base.parts["base"] = base_parts(base.nlp)
+                comp = replace(comp, derivatives=composed(base.parts["base"], comp.nlp, comp.n_links, comp.n_pairs))
             self.builds += 1
             self._cache[key] = comp
             while len(self._cache) > CACHE_SIZE:
