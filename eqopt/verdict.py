@@ -257,10 +257,25 @@ def _on_the_same_branch(result: Equilibrium, segments: int, opts) -> Equilibrium
         # with an iteration cap: a start that is on the branch converges in tens of iterations, one that is not
         # can run IPOPT to its limit at every contact round (minutes at N = 400: the anchor heap on a slope)
         warm = solve_discrete(scene, opts.replace(restart=False, max_iter=min(opts.max_iter, tol.VERDICT_WARM_MAX_ITER)),
-                              warm_start=resampled(result, segments))
+                              warm_start=_with_contact_pairs(resampled(result, segments)))
         if warm.success:
             return warm
     return solve_discrete(scene, opts)
+
+
+def _with_contact_pairs(start: Equilibrium) -> Equilibrium:
+    """A resampled start of a state in self-contact with its pairs: the node pairs closer than the contact distance
+    of its own N, with the self-contact loop's margin (the strands, a contact distance of the other N apart, lie
+    closer than that of a coarser N), so that its first solve constrains the contact region instead of finding it
+    round by round, each round a new pair set (measured on g - h at N = 400: five rounds at N = 200 for the
+    verdict, half its cost); the result's contacts themselves are dropped (their node numbers are the other N's)."""
+    if not (start.contacts and start.scene.self_contact):
+        return start
+    from .geometry import close_node_pairs
+    from .solvers.settings import CONTACT
+    from .warm import WarmState
+    pairs = close_node_pairs(start.nodes, tol.CONTACT_DISTANCE * (1.0 + CONTACT.margin) * start.scene.link_length)
+    return replace(start, contacts=(), warm=WarmState(contact_pairs=np.asarray(pairs, dtype=int).reshape(-1, 2)))
 
 
 def one_resolution(result: Equilibrium) -> bool:
