@@ -230,8 +230,9 @@ def main(argv=None):
     OUT = args.out or OUT
     # read before the run: the run overwrites studies/output/bench_critical_answers.json
     ref = json.loads(args.answers.read_text(encoding="utf-8")) if args.answers else None
-    if ref is not None and args.loads:   # a partial run is compared with the reference's points of its loads
-        ref = {k: v for k, v in ref.items() if any(k.startswith(name + " ") for name in args.loads)}
+    if ref is not None:   # a partial run (--loads, --sizes) is compared with the reference's points it has
+        ref = {k: v for k, v in ref.items() if (not args.loads or any(k.startswith(name + " ") for name in args.loads))
+               and int(k.rsplit("N=", 1)[1]) in args.sizes}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for name, (make, ratios, _) in pairs(True).items():       # imports, first compiles

@@ -166,8 +166,17 @@ def _continuation(backend, problem, options, history):
     tau = 0.0
     while True:
         sub = problem if tau >= 1.0 else _with_pressure_factor(problem, tau)
-        raw, new_pairs, clean, tt = _rounds(backend, sub, options, start, pairs, history, f"tau={tau:.4g}", 0)
+        # a warm step that creeps (IPOPT at the warm start's small barrier with new pairs whose multipliers start
+        # at 0) ends at CONTACT.step_iter (the back-end then retries it from its cold start, as any failed warm
+        # solve); if that ends there too, the step is run again from its start at IPOPT's default barrier
+        creeps = start is not None and cfg.CONTACT.step_iter < options.max_iter
+        step_options = replace(options, max_iter=cfg.CONTACT.step_iter) if creeps else options
+        raw, new_pairs, clean, tt = _rounds(backend, sub, step_options, start, pairs, history, f"tau={tau:.4g}", 0)
         totals += tt
+        if creeps and raw.status is Status.ITERATION_LIMIT:
+            raw, new_pairs, clean, tt = _rounds(backend, sub, options, start.replace(barrier="cold"), pairs, history,
+                                                f"tau={tau:.4g}, default barrier", 0)
+            totals += tt
         solved = raw.status in (Status.SOLVED, Status.INACCURATE)
         if clean and solved:
             if tau >= 1.0:

@@ -212,6 +212,12 @@ class ContactSettings:
     #: (<= 0.008 x0 away, the one the down branch has); jumps and regimes unchanged.
     warm_round_iter: int = 60
 
+    #: Self-contact continuation: IPOPT iteration limit of a warm step; a step that reaches it is run again from
+    #: the same start at IPOPT's default barrier (full limit).  Measured on cold g - h points (L/x0 = 1.5,
+    #: h/g = 0.7 .. 1.4, N = 100 and 400): every step took at most 115 iterations except one, h/g = 0.8 at
+    #: N = 400, whose step at tau = 0.85 (64 new pairs, warm barrier mu = 1e-8) crept for 1144 (10 s).
+    step_iter: int = 300
+
 
 @dataclass(frozen=True)
 class NLPSettings:
