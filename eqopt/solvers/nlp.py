@@ -216,6 +216,18 @@ def _normalise_pairs(contact_pairs) -> tuple:
     return tuple(sorted({(int(a), int(b)) for a, b in arr if b - a >= 2}))
 
 
+def structure_key(problem: DiscreteProblem, pairs: tuple) -> tuple[tuple, tuple]:
+    """(the cache key of ``problem``'s compiled structure with ``pairs``, (obstacle kinds, user rows, point
+    types): what :func:`_build` takes).  The contact distance is in the key: it is baked into the pair rows
+    (rows.nlp_row), and a study that changes it must not get a problem compiled for another."""
+    kinds = tuple(ob.kind for ob in problem.obstacles)
+    blocks = [UserBlock(r, problem.N, len(problem.points)) for r in problem.rows]
+    rows = tuple((type(b.rows), tuple(b.a.tolist()), tuple(b.b.tolist())) for b in blocks)
+    points = tuple(type(p) for p in problem.points)
+    key = (problem.model.structure_key(), pairs, kinds, rows, problem.ea is not None, points, tol.CONTACT_DISTANCE)
+    return key, (kinds, rows, points)
+
+
 class NLPBackend:
     """Energy minimisation with IPOPT for conservative scenes (see the module docstring)."""
 
@@ -254,14 +266,7 @@ class NLPBackend:
         return f"conservative but non-convex: {why}; energy minimisation with IPOPT"
 
     def _compiled(self, problem: DiscreteProblem, pairs: tuple, options: SolveOptions) -> _Compiled:
-        kinds = tuple(ob.kind for ob in problem.obstacles)
-        blocks = [UserBlock(r, problem.N, len(problem.points)) for r in problem.rows]
-        rows = tuple((type(b.rows), tuple(b.a.tolist()), tuple(b.b.tolist())) for b in blocks)
-        points = tuple(type(p) for p in problem.points)
-        # the contact distance is baked into the pair rows (rows.nlp_row): a study that changes it must not get
-        # a problem compiled for another
-        key = (problem.model.structure_key(), pairs, kinds, rows, problem.ea is not None, points,
-               tol.CONTACT_DISTANCE)
+        key, (kinds, rows, points) = structure_key(problem, pairs)
         comp = self._cache.get(key)
         if comp is None:
             comp = _build(problem.model, pairs, kinds, rows, problem.ea is not None, points)

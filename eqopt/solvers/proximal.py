@@ -23,12 +23,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..constraints.rows import UserBlock
 from ..evidence import Evidence
 from ..result import Status
 from .base import DiscreteProblem, SolveOptions
 from .ipopt import ipopt_status
-from .nlp import NLPBackend, WARM_OPTIONS, _build, _ipopt_options, _normalise_pairs, constraint_bounds
+from .nlp import (NLPBackend, WARM_OPTIONS, _build, _ipopt_options, _normalise_pairs, constraint_bounds,
+                  structure_key)
 
 __all__ = ["ProximalStep", "proximal_step", "PROXIMAL_CACHE_SIZE"]
 
@@ -57,12 +57,8 @@ class ProximalStep:
 def _compiled(problem: DiscreteProblem, pairs: tuple, options: SolveOptions):
     """(the NLP's compiled structure, the proximal IPOPT instance) for ``problem``'s structure and ``pairs``."""
     import casadi as ca
-    blocks = [UserBlock(r, problem.N, len(problem.points)) for r in problem.rows]
-    rows = tuple((type(b.rows), tuple(b.a.tolist()), tuple(b.b.tolist())) for b in blocks)
-    kinds = tuple(ob.kind for ob in problem.obstacles)
-    points = tuple(type(p) for p in problem.points)
-    key = (problem.model.structure_key(), pairs, kinds, rows, problem.ea is not None, points,
-           float(options.tol), int(options.max_iter))
+    base, (kinds, rows, points) = structure_key(problem, pairs)
+    key = base + (float(options.tol), int(options.max_iter))
     hit = _CACHE.get(key)
     if hit is not None:
         _CACHE.move_to_end(key)
