@@ -43,7 +43,33 @@ BENCHMARKS = {
     "bench_membrane": ("membrane meridians, N = 200", "a string solve of the same N", False),
     "bench_trace": ("pseudo-arclength traces", "a sweep over the same range", True),
     "bench_dynamics": ("the paper's bead model", "solve at the same accuracy", False),
+    "bench_disk": ("a catenary draped on a disk at N = 1e3 ... 1e5", "the same string suspended", True),
+    "bench_discover": ("eqopt.discover on the tent (g - h, g - w)", "a single solve of the same scene", True),
+    "bench_tent_diagram": ("the complete tent diagram (every branch, N = 50)", "the main job's sweep", False),
 }
+
+
+def _json_discover(d: dict) -> str:
+    rows = d.get("discover_vs_solve", {})
+    return "; ".join(f"N = {n}: {r['cpu_ratio_to_first_solve']:.0f}x a first solve of the scene, "
+                     f"{r['cpu_ratio_to_solve']:.0f}x a repeated (cached) one (CPU; target {d.get('target', 50):g}x)"
+                     for n, r in sorted(rows.items(), key=lambda kv: -int(kv[0])))
+
+
+def _json_tent(d: dict) -> str:
+    return (f"{d['ratio_cpu']:.1f}x the main sweep's CPU ({d['ratio_wall']:.1f}x wall; target {d['target']:g}x); "
+            f"{d['diagram']['branches']} branches, {d['diagram']['points']} points")
+
+
+def _json_disk(d: dict) -> str:
+    runs = d["runs"]
+    Ns = sorted({int(k.split("|")[2]) for k in runs if k.startswith("after|obstacle|")})
+    ratio = ", ".join(f"{runs[f'after|obstacle|{n}']['cpu'] / runs[f'after|g|{n}']['cpu']:.2f}" for n in Ns)
+    return f"disk / suspended CPU {ratio} at N = {', '.join(f'{n:g}' for n in Ns)} (target 1.5x)"
+
+
+#: benchmarks whose headline is read from their JSON output (none, or no summary lines that say the ratio)
+JSON_HEADLINES = {"bench_discover": _json_discover, "bench_tent_diagram": _json_tent, "bench_disk": _json_disk}
 
 
 #: words that mark a line of a benchmark's summary as a result (a ratio, a slope, a target), not its set-up
@@ -54,6 +80,12 @@ def headline(name: str) -> str:
     """Up to three result lines of a benchmark's own summary (bullets or table rows that state a ratio, slope or
     target; else its first bullets), as one table cell."""
     path = OUT / f"{name}.md"
+    if name in JSON_HEADLINES and (OUT / f"{name}.json").is_file():
+        import json
+        try:
+            return JSON_HEADLINES[name](json.loads((OUT / f"{name}.json").read_text(encoding="utf-8")))
+        except (KeyError, TypeError, ValueError) as exc:
+            return f"(output not readable: {exc!r})"
     if not path.is_file():
         return "(no output yet: run the script)"
     lines = [ln.strip() for ln in path.read_text(encoding="utf-8").splitlines()]
