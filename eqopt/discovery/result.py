@@ -34,6 +34,7 @@ class Source(enum.Enum):
     SOFT_MODE = "soft_mode"          # a known state moved along a soft mode (symmetric / antisymmetric), relaxed
     DEFLATION = "deflation"          # deflated Newton from a start that led back to a known state
     BEADS = "beads"                  # the bead dynamics from a perturbed start
+    SHIFT = "shift"                  # a known state's contact block shifted by whole links (Newton on the shifted pairs)
     GIVEN = "given"                  # a start handed in by the caller
 
 

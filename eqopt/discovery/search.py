@@ -6,7 +6,9 @@ states (:func:`eqopt.families.candidate_starts`), the contact-pattern seeds (arc
 relaxed by a short bead run, :mod:`.starts`) and the caller's starts.  Every later round expands the states
 found in the round before: each is moved along its softest modes (symmetric and antisymmetric parts on a
 mirror-symmetric scene) and relaxed by the beads, and ``bead_runs`` random perturbations of the known states
-are run by the beads to rest.  Each relaxed shape goes to the equations back-end (Newton on the active set,
+are run by the beads to rest, and each contact block of each state is shifted by whole links along the string
+(:mod:`.shifts`: Newton on the re-indexed contact pairs; the lumped string's neighbouring contact states).
+Each relaxed shape goes to the equations back-end (Newton on the active set,
 the contact pairs the beads hold); where that lands on a state already known, deflated Newton from the same
 shape (:mod:`.deflation`) looks for another root.  A state is new if it lies farther than
 :func:`~.distance.duplicate_distance` from every known state and its mirror image.
@@ -31,10 +33,11 @@ from ..solve import solve
 from .deflation import deflated_newton
 from .distance import duplicate_distance, scene_is_mirror_symmetric, state_distance
 from .result import DiscoveryResult, FoundState, SearchRecord, Source, Stable, Symmetry
+from .shifts import expand_by_shifts
 from .starts import (PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, SOFT_AMPLITUDE, contact_pairs_of, contact_seeds,
                      pairs_start, perturbed, probe_newton, relax, soft_mode_shapes, warm_start)
 
-__all__ = ["discover", "SATURATION_ROUNDS", "MAX_ROUNDS", "BEAD_RUNS", "PERTURBATION"]
+__all__ = ["discover", "SATURATION_ROUNDS", "MAX_ROUNDS", "BEAD_RUNS", "PERTURBATION", "MAX_SHIFT"]
 
 #: consecutive rounds without a new state after which the search counts as exhausted
 SATURATION_ROUNDS = 1
@@ -63,6 +66,9 @@ DEFLATION_ITER = 30
 #: strands l/2 inside the coarse contact distance and Newton moves them apart by about that (measured: up to
 #: 0.015 x0 at N = 100 -> 50 on the tent's double strand); another branch lies a contact shift or more away
 COARSE_DISTANCE = 5e-2
+#: shift steps of one contact block in one direction at most (the ``SHIFT`` source, :mod:`.shifts`; 0 turns it
+#: off): a direction normally stops earlier, on a failed or repeated shift (measured below in docs/discovery.md)
+MAX_SHIFT = 8
 
 
 def _check_inputs(scene, parameter, value, max_rounds, bead_runs, time_budget):
@@ -337,6 +343,10 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
                     S.offer(S.newton(w.nodes, res.tension, name), f"{name} of [{how}]",
                             deflate_from=(w.nodes, res.tension, w.warm.pairs()))
         S.end(f"round {rounds}: {len(fresh)} state(s) expanded")
+        if MAX_SHIFT:
+            S.begin(Source.SHIFT)
+            expand_by_shifts(S, fresh, MAX_SHIFT)
+            S.end(f"round {rounds}")
         S.begin(Source.BEADS)
         for k in range(bead_runs if S.found else 0):
             if S.out_of_time():

@@ -180,14 +180,14 @@ def contact_pairs_of(scene: Scene, nodes: np.ndarray, reach: float = PAIR_REACH)
     return P[np.abs(P[:, 0] - P[:, 1]) >= 2]
 
 
-def probe_newton(scene: Scene, nodes: np.ndarray, tension: np.ndarray):
-    """Plain Newton on the active set a shape holds (every link taut, the pairs within reach; deflated Newton
-    with nothing deflated: a few banded solves), pairs with a negative force and links with a negative tension
-    released and Newton repeated (at most :data:`NEWTON_PROBE_PASSES` times).  ``(root, pairs)`` (a
-    :class:`~.deflation.DeflationResult` with admissible multipliers, the pairs it holds) or None when Newton did
-    not get there."""
+def probe_newton(scene: Scene, nodes: np.ndarray, tension: np.ndarray, pairs=None):
+    """Plain Newton on the active set a shape holds (every link taut, the pairs within reach, or ``pairs``
+    when given; deflated Newton with nothing deflated: a few banded solves), pairs with a negative force and
+    links with a negative tension released and Newton repeated (at most :data:`NEWTON_PROBE_PASSES` times).
+    ``(root, pairs)`` (a :class:`~.deflation.DeflationResult` with admissible multipliers, the pairs it holds)
+    or None when Newton did not get there."""
     from .deflation import deflated_newton
-    pairs = contact_pairs_of(scene, nodes)
+    pairs = contact_pairs_of(scene, nodes) if pairs is None else np.asarray(pairs, dtype=int).reshape(-1, 2)
     taut = np.ones(scene.segments, dtype=bool)
     X, T = nodes, tension
     for _ in range(NEWTON_PROBE_PASSES):

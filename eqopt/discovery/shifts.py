@@ -1,0 +1,222 @@
+"""Starts of a discovery from a known contact state with its contact block shifted by whole links.
+
+The lumped string's contact states come in families: a double strand (or a curled end) held by the discrete
+node-to-node contact can sit with its fold at one node or the next, and each position the contact holds is
+another equilibrium, often stable (docs/discover_coverage.md: at N = 30 the bead runs found 5 such states that
+the other sources missed, each one double strand moved by whole links along the chord).  They differ from the
+state they come from by a re-indexing of its contact pairs, so they are built rather than searched for:
+
+* the state's self-contact pairs are split into **blocks** (:func:`contact_blocks`: node ranges [a, b]
+  spanned by overlapping pairs: a double strand, a curl);
+* a block is **shifted** by ``s`` links (:func:`shifted_start`): its pairs become (i + s, j + s), the block
+  moves rigidly so that the free arcs on either side (to the neighbouring block or the support), with ``s``
+  links more on one side and ``s`` fewer on the other, keep their chords the same fraction of their lengths,
+  and the arcs are re-laid with their new numbers of links, so the string stays inextensible (each arc's
+  bulge scaled until its length is its new number of links, then re-spaced evenly);
+* Newton on the shifted pairs (every link taut, pairs and links of negative multiplier released:
+  :func:`~.starts.probe_newton`) moves the block to where the new pattern balances; a root that is a new
+  state goes to the equations back-end (independent check, reduced-Hessian stability) like every start;
+* each block is shifted one link at a time in both directions, from the last new state reached (its block
+  the one nearest the shifted one), and a direction stops when a shift fails (no arc of that length, a
+  crossing shape, Newton not converging, the back-end rejecting the root) and the shift by two links from
+  the same state fails too (a curl moving towards its support can release a pair on the way: measured at
+  the tent N = 30, h/g = 1.6), when it repeats a known state, or after ``max_shift`` steps
+  (:data:`eqopt.discovery.search.MAX_SHIFT`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..geometry import crossing_link_pairs
+from ..result import Equilibrium
+from ..scene import Scene
+from ..theory.limiting import polyline_nodes
+from .starts import probe_newton
+
+__all__ = ["contact_blocks", "shifted_start", "relaid_arc", "expand_by_shifts"]
+
+#: an arc's shape is scaled from its chord by a factor found to this relative length (the re-spacing and
+#: Newton absorb far more: the start's links are re-spaced to 1e-3 of a link anyway)
+ARC_LENGTH_RTOL = 1e-10
+#: an arc whose bulge is below this fraction of its chord is given a sine bulge on the gravity side (a
+#: straight arc cannot be lengthened by scaling it)
+STRAIGHT_FRACTION = 1e-6
+#: an arc that loses links and is then too short for its chord gets its block moved towards its end until the
+#: chord is this fraction of the arc's new length (some slack for Newton; a straight arc is a taut line)
+SHORT_ARC_CHORD = 0.9
+#: points of the fine polyline an arc is scaled on, per link of the re-laid arc
+FINE_PER_LINK = 8
+
+
+def contact_blocks(pairs) -> list[tuple[int, int]]:
+    """The node ranges [a, b] (a < b) spanned by the self-contact ``pairs`` ((k, 2) node indices), pairs
+    whose ranges overlap merged into one block: a double strand or a curled end each, sorted along the string."""
+    spans = sorted((min(int(i), int(j)), max(int(i), int(j))) for i, j in np.asarray(pairs, dtype=int).reshape(-1, 2))
+    out: list[list[int]] = []
+    for a, b in spans:
+        if out and a <= out[-1][1]:
+            out[-1][1] = max(out[-1][1], b)
+        else:
+            out.append([a, b])
+    return [(a, b) for a, b in out]
+
+
+def relaid_arc(arc: np.ndarray, links: int, link_length: float) -> np.ndarray | None:
+    """``links`` + 1 nodes from ``arc[0]`` to ``arc[-1]`` along ``arc`` (a polyline) with its bulge off the
+    chord scaled until its length is ``links`` link lengths, evenly spaced; None when the ends lie farther
+    apart than that (no inextensible arc of that many links joins them)."""
+    arc = np.asarray(arc, dtype=float)
+    A, B = arc[0], arc[-1]
+    chord = float(np.hypot(*(B - A)))
+    target = links * link_length
+    if links < 1 or chord > target:
+        return None
+    fine = polyline_nodes(arc, FINE_PER_LINK * max(links, len(arc) - 1))
+    t = np.linspace(0.0, 1.0, len(fine))[:, None]
+    line = A + t * (B - A)
+    bulge = fine - line
+    if float(np.max(np.hypot(*bulge.T))) <= STRAIGHT_FRACTION * max(chord, link_length):
+        e = (B - A) / max(chord, 1e-300)
+        n = np.array([e[1], -e[0]]) if e[0] >= 0 else np.array([-e[1], e[0]])   # the side below the chord
+        bulge = np.sin(np.pi * t) * n * max(chord, link_length)
+
+    def length(alpha):
+        return float(np.sum(np.hypot(*np.diff(line + alpha * bulge, axis=0).T)))
+
+    lo, hi = 0.0, 1.0
+    while length(hi) < target:
+        lo, hi = hi, 2.0 * hi
+        if hi > 1e6:
+            return None
+    while hi - lo > ARC_LENGTH_RTOL * hi:   # the length grows with the scale: bisection
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if length(mid) < target else (lo, mid)
+    return polyline_nodes(line + 0.5 * (lo + hi) * bulge, links)
+
+
+def shifted_start(scene: Scene, nodes: np.ndarray, tension: np.ndarray, pairs, block: tuple[int, int],
+                  shift: int):
+    """A start with the contact ``block`` [a, b] of a state (``nodes``, link ``tension``, its self-contact
+    ``pairs``) shifted by ``shift`` links along the string: ``(nodes, tension, pairs)`` (the block's nodes
+    in place and indexed a + shift ... b + shift, its pairs shifted with it, the free arcs to the neighbouring
+    blocks or supports re-laid with ``shift`` links more before it and fewer after it; tensions carried along
+    the same index map), or None when the shift leaves no arc of at least one link, no arc of the new length
+    joins the ends, or the shape crosses itself."""
+    X = np.asarray(nodes, dtype=float)
+    N = scene.segments
+    P = np.asarray(pairs, dtype=int).reshape(-1, 2)
+    a, b = block
+    blocks = contact_blocks(P)
+    before = max([q for _p, q in blocks if q < a], default=0)     # where the free arc before the block starts
+    after = min([p for p, _q in blocks if p > b], default=N)      # ... and the arc after it ends
+    a2, b2 = a + shift, b + shift
+    if min(a - before, after - b, a2 - before, after - b2) < 1:   # a block held by a support stays
+        return None
+    l = scene.link_length
+    move = _block_move(X, before, a, b, after, shift, l)
+    if move is None:
+        # no rigid move keeps both arcs as taut as they were: the arc that loses links, if too short for its
+        # chord, pulls the block towards its end until the chord is SHORT_ARC_CHORD of its new length
+        move = np.zeros(2)
+        for end, start, links in ((X[before], X[a], a2 - before), (X[after], X[b], after - b2)):
+            gap = end - start
+            chord = float(np.hypot(*gap))
+            if chord > SHORT_ARC_CHORD * links * l:
+                move = (chord - SHORT_ARC_CHORD * links * l) * gap / chord
+    Xb = X[a:b + 1] + move
+    left = relaid_arc(np.vstack([X[before:a], Xb[:1]]), a2 - before, l)
+    right = relaid_arc(np.vstack([Xb[-1:], X[b + 1:after + 1]]), after - b2, l)
+    if left is None or right is None:
+        return None
+    Y = np.concatenate([X[:before], left, Xb[1:-1], right, X[after + 1:]])
+    if Y.shape != X.shape or crossing_link_pairs(Y).size:
+        return None
+    inside = (P >= a) & (P <= b)
+    moved = np.all(inside, axis=1)
+    Pn = np.where(moved[:, None], P + shift, P)
+    # link midpoints of the new shape -> the old string's continuous index (piecewise linear through the knots)
+    knots_new, knots_old = [0, before, a2, b2, after, N], [0, before, a, b, after, N]
+    mids = np.interp(np.arange(N) + 0.5, knots_new, knots_old)
+    T = np.interp(mids, np.arange(N) + 0.5, np.asarray(tension, dtype=float))
+    return Y, T, Pn
+
+
+def _block_move(X, before, a, b, after, shift, l):
+    """The rigid move of the block [a, b] that keeps each free arc's chord the same fraction of its length
+    after the shift (an arc's tautness: a double strand hanging from two legs slides to where the legs, one
+    link longer and one shorter, hold it), the smaller of the two such moves (two circles' intersection); None
+    when the circles do not meet."""
+    c1, c2 = X[before] - X[a], X[after] - X[b]      # the arcs' far ends, seen from the block's ends
+    r1 = float(np.hypot(*c1)) / (a - before) * (a + shift - before)
+    r2 = float(np.hypot(*c2)) / (after - b) * (after - b - shift)
+    gap = c2 - c1
+    d = float(np.hypot(*gap))
+    if d == 0.0 or d > r1 + r2 or d < abs(r1 - r2):
+        return None
+    along = (r1 ** 2 - r2 ** 2 + d ** 2) / (2.0 * d)
+    h = np.sqrt(max(r1 ** 2 - along ** 2, 0.0))
+    e = gap / d
+    p = c1 + along * e
+    moves = [p + h * np.array([-e[1], e[0]]), p - h * np.array([-e[1], e[0]])]
+    return min(moves, key=lambda m: float(np.hypot(*m)))
+
+
+def _pairs_of(res: Equilibrium) -> np.ndarray:
+    return np.array([(c.i, c.j) for c in res.contacts], dtype=int).reshape(-1, 2)
+
+
+def _nearest_block(res: Equilibrium, centre: float) -> tuple[int, int] | None:
+    blocks = contact_blocks(_pairs_of(res))
+    return min(blocks, key=lambda ab: abs(0.5 * (ab[0] + ab[1]) - centre)) if blocks else None
+
+
+def expand_by_shifts(search, fresh, max_shift: int) -> None:
+    """The shift source of a discovery round: every contact block of every state in ``fresh`` ((result,
+    source, how) rows of ``search.found``) shifted one link at a time both ways, each shape solved by Newton
+    on its shifted pairs and offered to ``search`` (a :class:`~.search._Search`: ``offer``, ``known``,
+    ``solve_from``, ``without_mirror_images``, ``out_of_time``), a direction stopped as the module says."""
+    scene = search.scene
+    for res, _src, _how in fresh:
+        P = _pairs_of(res)
+        if not P.size:
+            continue
+        k0 = next((k for k, row in enumerate(search.found) if row[0] is res), None)
+        firsts = []
+        for block in contact_blocks(P):
+            for d in (1, -1):
+                got = shifted_start(scene, res.nodes, res.tension, P, block, d)
+                if got is not None:
+                    firsts.append((f"block {block[0]}-{block[1]} of state {k0} shifted {d:+d}", got[0], block, d))
+        kept = {name for name, _x in search.without_mirror_images([(f[0], f[1]) for f in firsts])}
+        for name, _x, block, d in firsts:
+            if name in kept and not search.out_of_time():
+                _follow(search, res, block, d, max_shift, name)
+
+
+def _follow(search, res: Equilibrium, block, d: int, max_shift: int, name: str) -> None:
+    """Shift ``block`` of ``res`` by ``d`` links, again from each new state reached, until a shift fails or
+    repeats a known state (or ``max_shift`` links)."""
+    scene = search.scene
+    for step in range(1, max_shift + 1):
+        how = name if step == 1 else f"{name}, then {step - 1} more"
+        root = None
+        for jump in (d, 2 * d):   # a failed shift is tried once more two links on (a pair released between)
+            got = shifted_start(scene, res.nodes, res.tension, _pairs_of(res), block, jump)
+            root = None if got is None else probe_newton(scene, got[0], got[1], pairs=got[2])
+            if root is not None:
+                break
+            search.offer(None, how if jump == d else f"{how}, two links")
+        if root is None:
+            return
+        k = search.known(root[0].nodes)
+        if k is not None:      # a repeat: the known state's own shifts go on from there
+            search.offer(search.found[k][0], how)
+            return
+        new = search.solve_from(root[0].nodes, root[0].tension, how, fallback=False)
+        if not search.offer(new, how):
+            return
+        centre = 0.5 * (block[0] + block[1]) + d
+        res, block = new, _nearest_block(new, centre)
+        if block is None:
+            return
