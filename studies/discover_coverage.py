@@ -17,7 +17,8 @@ For each scene (g - h and g - w at several load ratios, L/x0 = 1.5, N = 30 by de
 
 Every discover result and every run is cached (studies/output/discover_coverage_cache/, ``--fresh`` clears it);
 progress is printed per run.  Writes studies/output/discover_coverage.json and .png.  Run:
-    OPENBLAS_NUM_THREADS=1 nice python studies/discover_coverage.py [--quick] [--fresh]  (quick: 2 scenes, 6 runs)
+    OPENBLAS_NUM_THREADS=1 nice python studies/discover_coverage.py [--quick] [--fresh] [--segments N]
+(quick: 2 scenes, 6 runs; N = 30 by default, another N writes discover_coverage_N<N>.json)
 """
 
 import os
@@ -47,7 +48,14 @@ from eqopt.dynamics.protocol import motion_character  # noqa: E402
 OUT = Path(__file__).resolve().parent / "output"
 CACHE = OUT / "discover_coverage_cache"
 QUICK = "--quick" in sys.argv
-N = 30
+N = int(sys.argv[sys.argv.index("--segments") + 1]) if "--segments" in sys.argv else 30
+#: the discover version the cache keys carry (3: with the SHIFT source, eqopt.discovery.shifts; the runs start
+#: from the states a search returns, so they are keyed by it too)
+VERSION = 3
+#: a rest that no back-end turns into a static state and whose balance as it stands needs a link force below
+#: minus this fraction of the largest tension is a bead-only rest held by link compression (a spring that
+#: pushes; docs/discover_coverage.md: -0.04 to -0.06 measured, the balance fit is exact to 1e-14)
+COMPRESSION = 1e-3
 TOL = COVERAGE_TOL
 SCENES = [("h", 0.5), ("h", 1.2), ("h", 1.6), ("w", 0.5), ("w", 1.5), ("w", 3.0)]
 RUNS = 21
@@ -62,7 +70,7 @@ STEP_CAP = 300_000
 JAM_STEPS, JAM_FRACTION = 2000, 0.05
 if QUICK:
     SCENES, RUNS = [("h", 1.2), ("w", 0.5)], 6
-NAME = "discover_coverage_quick" if QUICK else "discover_coverage"
+NAME = ("discover_coverage_quick" if QUICK else "discover_coverage") + ("" if N == 30 else f"_N{N}")
 
 
 def base(kind):
@@ -198,7 +206,7 @@ def main():
     for si, (kind, ratio) in enumerate(SCENES):
         sc = scene_at(base(kind), kind, ratio)
         tag = f"g-{kind} {ratio}"
-        key = f"N{N}_{kind}{ratio}"
+        key = f"v{VERSION}_N{N}_{kind}{ratio}"
 
         def run_discover():
             errors = []
@@ -211,7 +219,7 @@ def main():
                     print(f"{tag}: discover raised with seed {seed}: {errors[-1]}", flush=True)
             return None, None, errors
 
-        found, t_disc, errors = cached(f"{key}_discover2", run_discover)
+        found, t_disc, errors = cached(f"{key}_discover", run_discover)
         if found is None:
             print(f"{tag}: discover raised with every seed: {errors}", flush=True)
             scenes_done.append({"scene": tag, "discover_errors": errors})
@@ -244,12 +252,17 @@ def main():
         rows += scene_rows
         missed = missed_states(sc, scene_rows)
         counts = {c.value: sum(r["coverage"] == c.value for r in scene_rows) for c in Coverage}
+        counts["no_static_held_by_compression"] = sum(r["coverage"] == Coverage.NO_STATIC.value
+                                                      and r.get("rest_min_tension", 0.0) < -COMPRESSION
+                                                      for r in scene_rows)
         print(f"  {counts}; {len(missed)} distinct missed state(s)", flush=True)
         scenes_done.append({"scene": tag, "discover_seconds": t_disc, "discover_errors": errors,
                             "states": len(found.states),
                             "stable_states": len(found.stable), "exhausted": found.exhausted,
                             "coverage": counts, "missed_states": missed,
+                            "searched": [r.as_dict() for r in found.searched],
                             "discovered": [{"index": s.index, "label": s.label(), "stable": s.stable.value,
+                                            "source": s.source.value,
                                             "energy": s.energy, "fold_x": fold_x(s.nodes, sc.x0)}
                                            for s in found.states]})
         _write(rows, states_rows, scenes_done, partial=True)
@@ -275,6 +288,10 @@ def _write(rows, states_rows, scenes_done, *, partial, t_all=None):
                "on_discovered_polished_distance_max": _stat([r["polished_distance"] for r in on], max),
                "rest_to_static_max": _stat([r["rest_to_static"] for r in polished], max),
                "rest_to_static_median": _stat([r["rest_to_static"] for r in polished], np.median),
+               "no_static_held_by_compression": sum(r["coverage"] == Coverage.NO_STATIC.value
+                                                    and r.get("rest_min_tension", 0.0) < -COMPRESSION for r in runs),
+               "acceptance": f"{len(on)} of {len(settled) - sum(r['coverage'] == Coverage.NO_STATIC.value for r in settled)}"
+                             " settled runs with a static state near end on a discovered state",
                "missed_states": sum(len(s.get("missed_states", ())) for s in scenes_done),
                "missed_stable": sum(m["stable"] == "stable" for s in scenes_done for m in s.get("missed_states", ())),
                "states": len(states_rows),

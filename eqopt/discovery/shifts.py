@@ -45,6 +45,8 @@ STRAIGHT_FRACTION = 1e-6
 #: an arc that loses links and is then too short for its chord gets its block moved towards its end until the
 #: chord is this fraction of the arc's new length (some slack for Newton; a straight arc is a taut line)
 SHORT_ARC_CHORD = 0.9
+#: an arc whose chord exceeds its length by this relative round-off is still taut (3 * 0.3 < 0.9 in floats)
+TAUT_RTOL = 1e-12
 #: points of the fine polyline an arc is scaled on, per link of the re-laid arc
 FINE_PER_LINK = 8
 
@@ -70,7 +72,7 @@ def relaid_arc(arc: np.ndarray, links: int, link_length: float) -> np.ndarray | 
     A, B = arc[0], arc[-1]
     chord = float(np.hypot(*(B - A)))
     target = links * link_length
-    if links < 1 or chord > target:
+    if links < 1 or chord > target * (1.0 + TAUT_RTOL):
         return None
     fine = polyline_nodes(arc, FINE_PER_LINK * max(links, len(arc) - 1))
     t = np.linspace(0.0, 1.0, len(fine))[:, None]

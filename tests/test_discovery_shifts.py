@@ -1,0 +1,142 @@
+"""eqopt.discovery.shifts: a known contact state's contact block shifted by whole links (discover's SHIFT source).
+
+References: the geometry of a shifted start (node count, fixed supports, link lengths, re-indexed pairs) is
+checked against its definition; the equilibrium one shift of the tent's double strand reaches (tent g - h,
+h/g = 1.2, N = 30) is the stable state the coverage study's bead runs reached by an independent route (beads
+to rest, then polished: docs/discover_coverage.md, "states discover missed": E = -0.12533, pairs (13, 18),
+(14, 17), (14, 18), (15, 17)) and that discover did not return before this source.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import eqopt
+from eqopt.continuation.sweeps import scene_at
+from eqopt.discovery.distance import duplicate_distance, state_distance
+from eqopt.discovery.result import Source, Stable
+from eqopt.discovery.shifts import contact_blocks, expand_by_shifts, relaid_arc, shifted_start
+from eqopt.discovery.starts import pairs_start, probe_newton
+from eqopt.geometry import crossing_link_pairs
+from eqopt.options import SolveOptions
+
+OPTIONS = SolveOptions(stability=True, descend=False, verify=False, restart=False)
+
+
+def test_contact_blocks_merge_overlapping_pair_ranges():
+    # a double strand (12-17 nested pairs) and a curl held by the support (0-4): two blocks, sorted
+    pairs = [(13, 16), (12, 17), (0, 3), (4, 0), (14, 16)]
+    assert contact_blocks(pairs) == [(0, 4), (12, 17)]
+    # ranges that overlap only partly are one block; disjoint ones stay apart
+    assert contact_blocks([(2, 6), (5, 9), (11, 13)]) == [(2, 9), (11, 13)]
+    assert contact_blocks(np.zeros((0, 2), dtype=int)) == []
+
+
+@pytest.mark.parametrize("links", [3, 4])   # the source's case: an arc one link longer (or as long)
+def test_a_relaid_arc_has_the_new_number_of_links_and_joins_the_same_ends(links):
+    l = 0.3
+    straight = np.array([[0.0, 0.0], [0.45, 0.0], [0.9, 0.0]])          # chord 0.9 = 3 l: a taut arc
+    arc = relaid_arc(straight, links, l)
+    assert arc.shape == (links + 1, 2)
+    assert np.allclose(arc[0], straight[0], atol=1e-15) and np.allclose(arc[-1], straight[-1], atol=1e-15)
+    chords = np.hypot(*np.diff(arc, axis=0).T)
+    # evenly spaced along a curve of length links * l (to the bisection's 1e-10): each chord is at most a link,
+    # and short of it only by the curve's bending over one link (measured 0.3 % for one link more; an arc
+    # lengthened by many links bends tightly, and a chord over its peak is much shorter)
+    assert np.all(chords <= l * (1 + 1e-9)) and np.all(chords >= 0.97 * l), chords / l
+    if links > 3:   # lengthened: a straight arc gets its bulge below the chord (the gravity side)
+        assert np.all(arc[1:-1, 1] < 0.0)
+
+
+def test_no_arc_joins_ends_farther_apart_than_its_links():
+    assert relaid_arc(np.array([[0.0, 0.0], [1.0, 0.0]]), 3, 0.3) is None   # 3 links reach 0.9 < 1.0
+    assert relaid_arc(np.array([[0.0, 0.0], [0.2, 0.0]]), 0, 0.3) is None
+
+
+@pytest.fixture(scope="module")
+def tent_double_strand():
+    """The tent's double strand at h/g = 1.2, N = 30: eqopt.solve's answer (descent on), 4 contact pairs."""
+    sc = scene_at(eqopt.builtin_scene("tent").replace(segments=30), "h", 1.2)
+    res = eqopt.solve(sc, options=OPTIONS.replace(descend=True, restart=True))
+    assert res.success and len(res.contacts) >= 2
+    return sc, res
+
+
+def _pairs(res):
+    return np.array([(c.i, c.j) for c in res.contacts], dtype=int)
+
+
+def test_a_shifted_start_keeps_the_string_and_re_indexes_the_block(tent_double_strand):
+    sc, res = tent_double_strand
+    P = _pairs(res)
+    (block,) = contact_blocks(P)
+    for shift in (1, -1, 2):
+        Y, T, Pn = shifted_start(sc, res.nodes, res.tension, P, block, shift)
+        assert Y.shape == res.nodes.shape and T.shape == res.tension.shape
+        assert np.array_equal(Y[0], res.nodes[0]) and np.array_equal(Y[-1], res.nodes[-1])   # the supports
+        assert sorted(map(tuple, Pn.tolist())) == sorted((i + shift, j + shift) for i, j in P.tolist())
+        # inextensible: no link longer than l (the re-laid arcs' chords a little shorter, Newton pulls them taut)
+        assert np.max(np.hypot(*np.diff(Y, axis=0).T)) <= sc.link_length * (1 + 1e-9)
+        assert crossing_link_pairs(Y).size == 0
+        # the block moved rigidly: its pairs keep their distances
+        d_old = [np.hypot(*(res.nodes[i] - res.nodes[j])) for i, j in P]
+        d_new = [np.hypot(*(Y[i] - Y[j])) for i, j in Pn]
+        assert np.allclose(d_old, d_new, rtol=0, atol=1e-12)
+    # a block cannot be shifted into a support
+    assert shifted_start(sc, res.nodes, res.tension, P, block, -block[0]) is None
+
+
+def test_one_shift_of_the_double_strand_reaches_the_state_the_bead_runs_found(tent_double_strand):
+    sc, res = tent_double_strand
+    P = _pairs(res)
+    Y, T, Pn = shifted_start(sc, res.nodes, res.tension, P, contact_blocks(P)[0], 1)
+    root = probe_newton(sc, Y, T, pairs=Pn)
+    assert root is not None
+    d, pairs = root
+    out = eqopt.solve(sc, options=OPTIONS.replace(method="equations"),
+                      warm_start=pairs_start(sc, d.nodes, d.tension, "shifted", pairs))
+    # the independent check and the reduced-Hessian stability (contact forces >= 0)
+    assert out.success and out.residuals.ok and Stable.of(out) is Stable.STABLE
+    assert min(c.force for c in out.contacts) >= 0.0
+    # the bead runs' state: pairs and energy (the study's value to 5 digits; two solves of one root agree to
+    # 1e-8, the energy's last printed digit is 1e-5)
+    assert sorted((c.i, c.j) for c in out.contacts) == [(13, 18), (14, 17), (14, 18), (15, 17)]
+    assert out.energy == pytest.approx(-0.12533, abs=1e-5)
+    assert state_distance(sc, out.nodes, res.nodes, mirror=True) > duplicate_distance(sc)   # another state
+
+
+class _Recorder:
+    """The part of discover's search the source talks to (search._Search: known, offer, solve_from ...)."""
+
+    def __init__(self, sc, found):
+        from eqopt.discovery.search import _Search
+        self.s = _Search(sc, OPTIONS, None)
+        self.s.found = [(r, Source.SOLVE, f"state {k}") for k, r in enumerate(found)]
+        self.s.begin(Source.SHIFT)
+
+    def close(self):
+        self.s.end()
+        return self.s.records[-1]
+
+
+def test_the_source_keeps_new_checked_states_and_stops_on_a_repeat(tent_double_strand):
+    sc, res = tent_double_strand
+    rec = _Recorder(sc, [res])
+    expand_by_shifts(rec.s, list(rec.s.found), 8)
+    r = rec.close()
+    found = [f[0] for f in rec.s.found]
+    assert r.source is Source.SHIFT and r.new == len(found) - 1 >= 1 and r.starts >= r.solved >= r.new
+    for k, a in enumerate(found):   # every kept state passed the check, and they are distinct
+        assert a.success and a.residuals.ok and a.stability is not None
+        for b in found[:k]:
+            assert state_distance(sc, a.nodes, b.nodes, mirror=True) > duplicate_distance(sc)
+    plus_one = next(f for f in found if sorted((c.i, c.j) for c in f.contacts) == [(13, 18), (14, 17), (14, 18),
+                                                                                   (15, 17)])
+    # with the +1 state already known, the +1 direction from the double strand repeats it at once and stops
+    # (one start, solved, nothing new); the -1 direction is unaffected
+    rec = _Recorder(sc, [res, plus_one])
+    from eqopt.discovery.shifts import _follow
+    _follow(rec.s, res, contact_blocks(_pairs(res))[0], 1, 8, "+1")
+    r = rec.close()
+    assert (r.starts, r.solved, r.new) == (1, 1, 0)
