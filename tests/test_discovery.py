@@ -247,19 +247,29 @@ def test_bead_rests_polish_onto_static_states_and_the_smooth_ones_are_discovered
                 assert p.known_distance < 1e-6
 
 
-@pytest.mark.long   # ~40 s under load; kept out of CI while it fails on the physics it asserts (issue 20 gap)
-@pytest.mark.xfail(reason="known coverage gap (docs/discover_coverage.md): at N = 30, h/g = 1.2 bead rests polish "
-                          "onto stable double strands with the fold shifted along the chord that discover does not "
-                          "return (0.08 - 0.11 x0 from the nearest), and some rest where no back-end reaches a "
-                          "static state (the fold at x = 0.72 x0)", strict=True)
+@pytest.mark.slow   # ~100 s under load: a search at N = 30 (with the SHIFT source) and 10 bead runs
 def test_bead_runs_from_random_perturbations_end_on_discovered_states():
     """The issue 20 acceptance for the contact states: every settled bead run's rest (10 runs of the tent at
     h/g = 1.2, N = 30, as above) polishes onto a state discover returned, within 2e-2 x0 (a polished rest is
-    either that root, ~1e-9 x0, or another contact state, >= ~l/2 = 0.025 x0 away)."""
+    either that root, ~1e-9 x0, or another contact state, >= ~l/2 = 0.025 x0 away) - or is a bead-only rest:
+    no back-end reaches a static state from it (nor within 1.5 l of it) and its balance as it stands needs
+    links in compression (a bead spring pushes; a string cannot), which is the bead model's equilibrium, not a
+    state discover missed (docs/discover_coverage.md: -0.04 to -0.05 of the largest tension at h/g = 1.2).
+    Before the SHIFT source (eqopt.discovery.shifts) run 2 polished onto a stable double strand shifted by one
+    link that discover had not returned (this test was a strict xfail)."""
+    from eqopt.discovery.polish import Coverage, classify_rest, static_imbalance
     sc = scene_at(eqopt.builtin_scene("tent").replace(segments=30), "h", 1.2)
     found = _discovered(sc, 2)
     rests = _bead_rests(sc, found, 10, 5)
     assert len(rests) >= 8
-    for k, _run, p in rests:
-        assert p.equilibrium is not None, f"run {k}: no back-end reaches a static state from its rest"
-        assert p.known_distance < 2e-2, f"run {k} polishes {p.known_distance:.3g} x0 from the nearest"
+    on = 0
+    for k, run, p in rests:
+        verdict = classify_rest(True, p)
+        assert verdict is not Coverage.MISSED, f"run {k} polishes {p.known_distance:.3g} x0 from the nearest"
+        if verdict is Coverage.NO_STATIC:
+            # compression: the fit with link forces of either sign needs a push well beyond its 1e-14 round-off
+            assert static_imbalance(sc, run.nodes).min_tension < -1e-3, f"run {k}: no static state near"
+        else:
+            on += 1
+            assert p.known_distance < 2e-2
+    assert on >= len(rests) // 2, f"{on} of {len(rests)} rests on a discovered state"

@@ -16,6 +16,11 @@ state they come from by a re-indexing of its contact pairs, so they are built ra
 * Newton on the shifted pairs (every link taut, pairs and links of negative multiplier released:
   :func:`~.starts.probe_newton`) moves the block to where the new pattern balances; a root that is a new
   state goes to the equations back-end (independent check, reduced-Hessian stability) like every start;
+* only stable states are shifted, and a direction goes on only through stable states (a saddle it reaches is
+  kept and ends the direction): every saddle kept costs the next round's soft-mode source bead relaxations
+  down its unstable modes (measured, tent h/g = 1.6, N = 30, with saddles shifted too: 11 shifted saddles,
+  the next soft-mode round 84 s and 122 000 bead steps against a search of 17 s before), and a shifted
+  double strand's unstable mode leads to its stable neighbours, which the source reaches directly;
 * each block is shifted one link at a time in both directions, from the last new state reached (its block
   the one nearest the shifted one), and a direction stops when a shift fails (no arc of that length, a
   crossing shape, Newton not converging, the back-end rejecting the root) and the shift by two links from
@@ -32,6 +37,7 @@ from ..geometry import crossing_link_pairs
 from ..result import Equilibrium
 from ..scene import Scene
 from ..theory.limiting import polyline_nodes
+from .result import Stable
 from .starts import probe_newton
 
 __all__ = ["contact_blocks", "shifted_start", "relaid_arc", "expand_by_shifts"]
@@ -181,7 +187,7 @@ def expand_by_shifts(search, fresh, max_shift: int) -> None:
     scene = search.scene
     for res, _src, _how in fresh:
         P = _pairs_of(res)
-        if not P.size:
+        if not P.size or Stable.of(res) is not Stable.STABLE:
             continue
         k0 = next((k for k, row in enumerate(search.found) if row[0] is res), None)
         firsts = []
@@ -216,7 +222,7 @@ def _follow(search, res: Equilibrium, block, d: int, max_shift: int, name: str) 
             search.offer(search.found[k][0], how)
             return
         new = search.solve_from(root[0].nodes, root[0].tension, how, fallback=False)
-        if not search.offer(new, how):
+        if not search.offer(new, how) or Stable.of(new) is not Stable.STABLE:   # a saddle is kept, not followed
             return
         centre = 0.5 * (block[0] + block[1]) + d
         res, block = new, _nearest_block(new, centre)
