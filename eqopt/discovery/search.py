@@ -6,9 +6,9 @@ states (:func:`eqopt.families.candidate_starts`), the contact-pattern seeds (arc
 relaxed by a short bead run, :mod:`.starts`) and the caller's starts.  Every later round expands the states
 found in the round before: each is moved along its softest modes (symmetric and antisymmetric parts on a
 mirror-symmetric scene) and relaxed by the beads, and ``bead_runs`` random perturbations of the known states
-are run by the beads to rest, and each contact block of each state is shifted by whole links along the string
-(:mod:`.shifts`: Newton on the re-indexed contact pairs; the lumped string's neighbouring contact states).
-Each relaxed shape goes to the equations back-end (Newton on the active set,
+are run by the beads to rest.  After the rounds, each contact block of each stable state is shifted by whole
+links along the string (:mod:`.shifts`: Newton on the re-indexed contact pairs; the lumped string's
+neighbouring contact states).  Each relaxed shape goes to the equations back-end (Newton on the active set,
 the contact pairs the beads hold); where that lands on a state already known, deflated Newton from the same
 shape (:mod:`.deflation`) looks for another root.  A state is new if it lies farther than
 :func:`~.distance.duplicate_distance` from every known state and its mirror image.
@@ -66,8 +66,11 @@ DEFLATION_ITER = 30
 #: strands l/2 inside the coarse contact distance and Newton moves them apart by about that (measured: up to
 #: 0.015 x0 at N = 100 -> 50 on the tent's double strand); another branch lies a contact shift or more away
 COARSE_DISTANCE = 5e-2
-#: shift steps of one contact block in one direction at most (the ``SHIFT`` source, :mod:`.shifts`; 0 turns it
-#: off): a direction normally stops earlier, on a failed or repeated shift (measured below in docs/discovery.md)
+#: shift steps of one contact block in one direction at most (the ``SHIFT`` pass after the rounds, :mod:`.shifts`;
+#: 0 turns it off): a direction normally stops earlier, on a failed or repeated shift.  A pass after the rounds,
+#: not a source of each round: the states it adds are not expanded by soft modes and bead runs (measured, tent
+#: h/g = 1.2, N = 30 - 40, as a source of each round: the next round's soft-mode starts from the shifted states,
+#: 28 - 36 starts and 14 - 20 s, found nothing new, and re-shifting them only repeated known states)
 MAX_SHIFT = 8
 
 
@@ -343,10 +346,6 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
                     S.offer(S.newton(w.nodes, res.tension, name), f"{name} of [{how}]",
                             deflate_from=(w.nodes, res.tension, w.warm.pairs()))
         S.end(f"round {rounds}: {len(fresh)} state(s) expanded")
-        if MAX_SHIFT:
-            S.begin(Source.SHIFT)
-            expand_by_shifts(S, fresh, MAX_SHIFT)
-            S.end(f"round {rounds}")
         S.begin(Source.BEADS)
         for k in range(bead_runs if S.found else 0):
             if S.out_of_time():
@@ -361,6 +360,12 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
                       f"(after {rounds} round(s))")
             break
     exhausted = quiet >= SATURATION_ROUNDS and len(S.found) == expanded
+    if MAX_SHIFT and not S.out_of_time():   # the contact blocks of every stable state, shifted (one pass)
+        S.begin(Source.SHIFT)
+        before = len(S.found)
+        expand_by_shifts(S, list(S.found), MAX_SHIFT)
+        S.end("after the rounds")
+        reason += f"; the shift pass after the rounds added {len(S.found) - before} state(s)"
     if not S.found:
         reason = "no start reached an equilibrium (no equilibrium found at this parameter); " + reason
     states = _report(scene, S, verify)

@@ -17,10 +17,10 @@ state they come from by a re-indexing of its contact pairs, so they are built ra
   :func:`~.starts.probe_newton`) moves the block to where the new pattern balances; a root that is a new
   state goes to the equations back-end (independent check, reduced-Hessian stability) like every start;
 * only stable states are shifted, and a direction goes on only through stable states (a saddle it reaches is
-  kept and ends the direction): every saddle kept costs the next round's soft-mode source bead relaxations
-  down its unstable modes (measured, tent h/g = 1.6, N = 30, with saddles shifted too: 11 shifted saddles,
-  the next soft-mode round 84 s and 122 000 bead steps against a search of 17 s before), and a shifted
-  double strand's unstable mode leads to its stable neighbours, which the source reaches directly;
+  kept and ends the direction): the bead runs end on stable states, and shifting the saddles too added chains
+  of up to 8 saddles a block (the symmetric double strand's shifts, tent h/g = 1.6, N = 30), each a full
+  solve and a verdict, and, while the source ran in every round, the next round's bead relaxations down
+  their unstable modes (84 s and 122 000 bead steps for 11 saddles, against a whole search of 17 s before);
 * each block is shifted one link at a time in both directions, from the last new state reached (its block
   the one nearest the shifted one), and a direction stops when a shift fails (no arc of that length, a
   crossing shape, Newton not converging, the back-end rejecting the root) and the shift by two links from
@@ -180,7 +180,7 @@ def _nearest_block(res: Equilibrium, centre: float) -> tuple[int, int] | None:
 
 
 def expand_by_shifts(search, fresh, max_shift: int) -> None:
-    """The shift source of a discovery round: every contact block of every state in ``fresh`` ((result,
+    """The shift pass of a discovery: every contact block of every stable state in ``fresh`` ((result,
     source, how) rows of ``search.found``) shifted one link at a time both ways, each shape solved by Newton
     on its shifted pairs and offered to ``search`` (a :class:`~.search._Search`: ``offer``, ``known``,
     ``solve_from``, ``without_mirror_images``, ``out_of_time``), a direction stopped as the module says."""
