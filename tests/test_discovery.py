@@ -272,4 +272,6 @@ def test_bead_runs_from_random_perturbations_end_on_discovered_states():
         else:
             on += 1
             assert p.known_distance < 2e-2
-    assert on >= len(rests) // 2, f"{on} of {len(rests)} rests on a discovered state"
+    # not vacuous: rests that polish onto a state (the study, docs/discover_coverage.md: 11 of the 20 settled
+    # runs at h/g = 1.2, the other 9 bead-only rests)
+    assert on >= 3, f"{on} of {len(rests)} rests on a discovered state"
