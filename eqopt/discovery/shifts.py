@@ -23,10 +23,9 @@ state they come from by a re-indexing of its contact pairs, so they are built ra
   their unstable modes (84 s and 122 000 bead steps for 11 saddles, against a whole search of 17 s before);
 * each block is shifted one link at a time in both directions, from the last new state reached (its block
   the one nearest the shifted one), and a direction stops when a shift fails (no arc of that length, a
-  crossing shape, Newton not converging, the back-end rejecting the root) and the shift by two links from
-  the same state fails too (a curl moving towards its support can release a pair on the way: measured at
-  the tent N = 30, h/g = 1.6), when it repeats a known state, or after ``max_shift`` steps
-  (:data:`eqopt.discovery.search.MAX_SHIFT`).
+  crossing shape, Newton not converging, the back-end rejecting the root), when it repeats a known state,
+  or after ``max_shift`` steps (:data:`eqopt.discovery.search.MAX_SHIFT`).  (A retry of a failed shift by
+  two links found no state in six searches, tent h/g = 1.2 and 1.6, N = 30 - 40: dropped.)
 """
 
 from __future__ import annotations
@@ -208,14 +207,10 @@ def _follow(search, res: Equilibrium, block, d: int, max_shift: int, name: str) 
     scene = search.scene
     for step in range(1, max_shift + 1):
         how = name if step == 1 else f"{name}, then {step - 1} more"
-        root = None
-        for jump in (d, 2 * d):   # a failed shift is tried once more two links on (a pair released between)
-            got = shifted_start(scene, res.nodes, res.tension, _pairs_of(res), block, jump)
-            root = None if got is None else probe_newton(scene, got[0], got[1], pairs=got[2])
-            if root is not None:
-                break
-            search.offer(None, how if jump == d else f"{how}, two links")
+        got = shifted_start(scene, res.nodes, res.tension, _pairs_of(res), block, d)
+        root = None if got is None else probe_newton(scene, got[0], got[1], pairs=got[2])
         if root is None:
+            search.offer(None, how)
             return
         k = search.known(root[0].nodes)
         if k is not None:      # a repeat: the known state's own shifts go on from there
