@@ -16,8 +16,9 @@ state they come from by a re-indexing of its contact pairs, so they are built ra
 * Newton on the shifted pairs (every link taut, pairs and links of negative multiplier released:
   :func:`~.starts.probe_newton`) moves the block to where the new pattern balances; a root that is a new
   state goes to the equations back-end (independent check, reduced-Hessian stability) like every start;
-* only stable states are shifted, and a direction goes on only through stable states (a saddle it reaches is
-  kept and ends the direction): the bead runs end on stable states, and shifting the saddles too added chains
+* only stable states are shifted (under a live load: states whose stiffness spectrum has positive real
+  parts, :func:`_followed`), and a direction goes on only through such states (a saddle it reaches is kept
+  and ends the direction): the bead runs end on stable states, and shifting the saddles too added chains
   of up to 8 saddles a block (the symmetric double strand's shifts, tent h/g = 1.6, N = 30), each a full
   solve and a verdict, and, while the source ran in every round, the next round's bead relaxations down
   their unstable modes (84 s and 122 000 bead steps for 11 saddles, against a whole search of 17 s before);
@@ -169,6 +170,18 @@ def _block_move(X, before, a, b, after, shift, l):
     return min(moves, key=lambda m: float(np.hypot(*m)))
 
 
+def _followed(res: Equilibrium) -> bool:
+    """A state the pass shifts and follows: stable, or under a live load (p, w) with a stiffness spectrum of
+    positive real parts (the claim there comes from the undamped linearisation, a flutter pair makes it
+    unstable, while the damped beads settle on it: measured, g - w at w/g = 1.5, N = 30, 17 of 18 states claimed
+    unstable, 16 of 21 bead runs ending on them)."""
+    if Stable.of(res) is Stable.STABLE:
+        return True
+    st = res.stability
+    return (st is not None and not res.scene.load.is_conservative and np.size(st.eigenvalues) > 0
+            and float(np.min(np.real(st.eigenvalues))) > 0.0)
+
+
 def _pairs_of(res: Equilibrium) -> np.ndarray:
     return np.array([(c.i, c.j) for c in res.contacts], dtype=int).reshape(-1, 2)
 
@@ -186,7 +199,7 @@ def expand_by_shifts(search, fresh, max_shift: int) -> None:
     scene = search.scene
     for res, _src, _how in fresh:
         P = _pairs_of(res)
-        if not P.size or Stable.of(res) is not Stable.STABLE:
+        if not P.size or not _followed(res):
             continue
         k0 = next((k for k, row in enumerate(search.found) if row[0] is res), None)
         firsts = []
@@ -217,7 +230,7 @@ def _follow(search, res: Equilibrium, block, d: int, max_shift: int, name: str) 
             search.offer(search.found[k][0], how)
             return
         new = search.solve_from(root[0].nodes, root[0].tension, how, fallback=False)
-        if not search.offer(new, how) or Stable.of(new) is not Stable.STABLE:   # a saddle is kept, not followed
+        if not search.offer(new, how) or not _followed(new):   # a saddle is kept, not followed
             return
         centre = 0.5 * (block[0] + block[1]) + d
         res, block = new, _nearest_block(new, centre)
