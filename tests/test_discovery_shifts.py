@@ -140,3 +140,23 @@ def test_the_source_keeps_new_checked_states_and_stops_on_a_repeat(tent_double_s
     _follow(rec.s, res, contact_blocks(_pairs(res))[0], 1, 8, "+1")
     r = rec.close()
     assert (r.starts, r.solved, r.new) == (1, 1, 0)
+
+
+def test_under_a_live_load_a_state_with_positive_stiffness_spectrum_is_followed():
+    """The pass shifts stable states; under a live load (wind, pressure) the stability claim comes from the
+    undamped linearisation (a flutter pair reads unstable) while the damped beads settle on such a state, so
+    there a state whose stiffness spectrum has positive real parts is followed too - and under a dead load
+    (gravity, h) the claim alone decides (stubs: the rule reads only the claim, the spectrum, the load kind)."""
+    from types import SimpleNamespace as NS
+    from eqopt.discovery.shifts import _followed
+
+    def state(verdict, eig, conservative):
+        return NS(stability=NS(verdict=verdict, eigenvalues=np.asarray(eig, dtype=complex)),
+                  scene=NS(load=NS(is_conservative=conservative)))
+
+    assert _followed(state("stable", [0.1, 0.3], True))
+    assert not _followed(state("unstable", [-0.2, 0.3], True))
+    assert not _followed(state("unstable", [0.1 + 0.2j, 0.1 - 0.2j], True))   # the claim decides a dead load
+    assert _followed(state("unstable", [0.08 + 0.3j, 0.08 - 0.3j, 0.5], False))
+    assert not _followed(state("unstable", [-0.01, 0.5], False))
+    assert not _followed(NS(stability=None, scene=NS(load=NS(is_conservative=False))))
