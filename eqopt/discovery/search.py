@@ -6,7 +6,9 @@ states (:func:`eqopt.families.candidate_starts`), the contact-pattern seeds (arc
 relaxed by a short bead run, :mod:`.starts`) and the caller's starts.  Every later round expands the states
 found in the round before: each is moved along its softest modes (symmetric and antisymmetric parts on a
 mirror-symmetric scene) and relaxed by the beads, and ``bead_runs`` random perturbations of the known states
-are run by the beads to rest.  Each relaxed shape goes to the equations back-end (Newton on the active set,
+are run by the beads to rest.  After the rounds, each contact block of each stable state is shifted by whole
+links along the string (:mod:`.shifts`: Newton on the re-indexed contact pairs; the lumped string's
+neighbouring contact states).  Each relaxed shape goes to the equations back-end (Newton on the active set,
 the contact pairs the beads hold); where that lands on a state already known, deflated Newton from the same
 shape (:mod:`.deflation`) looks for another root.  A state is new if it lies farther than
 :func:`~.distance.duplicate_distance` from every known state and its mirror image.
@@ -32,10 +34,11 @@ from .deflation import deflated_newton
 from .distance import duplicate_distance, scene_is_mirror_symmetric, state_distance
 from .relaxation import relax_many
 from .result import DiscoveryResult, FoundState, SearchRecord, Source, Stable, Symmetry
+from .shifts import expand_by_shifts
 from .starts import (PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, SOFT_AMPLITUDE, contact_pairs_of, contact_seeds,
                      pairs_start, perturbed, probe_newton, soft_mode_shapes, warm_start)
 
-__all__ = ["discover", "SATURATION_ROUNDS", "MAX_ROUNDS", "BEAD_RUNS", "PERTURBATION"]
+__all__ = ["discover", "SATURATION_ROUNDS", "MAX_ROUNDS", "BEAD_RUNS", "PERTURBATION", "MAX_SHIFT"]
 
 #: consecutive rounds without a new state after which the search counts as exhausted
 SATURATION_ROUNDS = 1
@@ -64,6 +67,12 @@ DEFLATION_ITER = 30
 #: strands l/2 inside the coarse contact distance and Newton moves them apart by about that (measured: up to
 #: 0.015 x0 at N = 100 -> 50 on the tent's double strand); another branch lies a contact shift or more away
 COARSE_DISTANCE = 5e-2
+#: shift steps of one contact block in one direction at most (the ``SHIFT`` pass after the rounds, :mod:`.shifts`;
+#: 0 turns it off): a direction normally stops earlier, on a failed or repeated shift.  A pass after the rounds,
+#: not a source of each round: the states it adds are not expanded by soft modes and bead runs (measured, tent
+#: h/g = 1.2, N = 30 - 40, as a source of each round: the next round's soft-mode starts from the shifted states,
+#: 28 - 36 starts and 14 - 20 s, found nothing new, and re-shifting them only repeated known states)
+MAX_SHIFT = 8
 
 
 def _check_inputs(scene, parameter, value, max_rounds, bead_runs, time_budget):
@@ -404,6 +413,12 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
                       f"(after {rounds} round(s))")
             break
     exhausted = quiet >= SATURATION_ROUNDS and len(S.found) == expanded
+    if MAX_SHIFT and not S.out_of_time():   # the contact blocks of every stable state, shifted (one pass)
+        S.begin(Source.SHIFT)
+        before = len(S.found)
+        expand_by_shifts(S, list(S.found), MAX_SHIFT)
+        S.end("after the rounds")
+        reason += f"; the shift pass after the rounds added {len(S.found) - before} state(s)"
     if not S.found:
         reason = "no start reached an equilibrium (no equilibrium found at this parameter); " + reason
     states = _report(scene, S, verify)
