@@ -155,7 +155,8 @@ def main_branches(N, stability=True):
 def discovered_states(N):
     """(h, state, how) of every distinct state found: discover's round 0 at H_FIND and the constructed starts."""
     sc12 = scene_at(tent(N), "h", H_FIND)
-    found = discover(sc12, max_rounds=0, bead_runs=0, verify=False)
+    # no shift pass: its whole-link positions of one double strand are N-link states (discover's shift_families)
+    found = discover(sc12, max_rounds=0, bead_runs=0, verify=False, shifts=False)
     states = [(H_FIND, s.result, f"discover at h/g = {H_FIND} ({s.source.value}: {s.how})") for s in found.states]
     arch = trace(tent(N), "h", H_MAX, 1.3, ds=0.05, ds_max=0.15, max_points=40)
     past = next(p for p in arch.points if p.row.stability == "unstable")

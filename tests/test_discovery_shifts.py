@@ -67,6 +67,15 @@ def _pairs(res):
     return np.array([(c.i, c.j) for c in res.contacts], dtype=int)
 
 
+def _image(res):
+    """(+1 or -1, a map of pairs to the reference image): the solve's double strand is asymmetric and round-off
+    picks which of its two mirror images a solve returns; the references below are of the image whose pairs lie
+    left of the middle on average, so a shift of the other image is mirrored (direction and pairs)."""
+    N = res.scene.segments
+    flip = float(np.mean(_pairs(res))) > N / 2
+    return (-1 if flip else 1), (lambda ps: sorted((N - j, N - i) if flip else (i, j) for i, j in ps))
+
+
 def test_a_shifted_start_keeps_the_string_and_re_indexes_the_block(tent_double_strand):
     sc, res = tent_double_strand
     P = _pairs(res)
@@ -90,7 +99,8 @@ def test_a_shifted_start_keeps_the_string_and_re_indexes_the_block(tent_double_s
 def test_one_shift_of_the_double_strand_reaches_the_state_the_bead_runs_found(tent_double_strand):
     sc, res = tent_double_strand
     P = _pairs(res)
-    Y, T, Pn = shifted_start(sc, res.nodes, res.tension, P, contact_blocks(P)[0], 1)
+    sign, image = _image(res)
+    Y, T, Pn = shifted_start(sc, res.nodes, res.tension, P, contact_blocks(P)[0], sign)
     root = probe_newton(sc, Y, T, pairs=Pn)
     assert root is not None
     d, pairs = root
@@ -101,7 +111,7 @@ def test_one_shift_of_the_double_strand_reaches_the_state_the_bead_runs_found(te
     assert min(c.force for c in out.contacts) >= 0.0
     # the bead runs' state: pairs and energy (the study's value to 5 digits; two solves of one root agree to
     # 1e-8, the energy's last printed digit is 1e-5)
-    assert sorted((c.i, c.j) for c in out.contacts) == [(13, 18), (14, 17), (14, 18), (15, 17)]
+    assert image((c.i, c.j) for c in out.contacts) == [(13, 18), (14, 17), (14, 18), (15, 17)]
     assert out.energy == pytest.approx(-0.12533, abs=1e-5)
     assert state_distance(sc, out.nodes, res.nodes, mirror=True) > duplicate_distance(sc)   # another state
 
@@ -131,13 +141,14 @@ def test_the_source_keeps_new_checked_states_and_stops_on_a_repeat(tent_double_s
         assert a.success and a.residuals.ok and a.stability is not None
         for b in found[:k]:
             assert state_distance(sc, a.nodes, b.nodes, mirror=True) > duplicate_distance(sc)
-    plus_one = next(f for f in found if sorted((c.i, c.j) for c in f.contacts) == [(13, 18), (14, 17), (14, 18),
-                                                                                   (15, 17)])
+    sign, image = _image(res)
+    plus_one = next(f for f in found if image((c.i, c.j) for c in f.contacts) == [(13, 18), (14, 17), (14, 18),
+                                                                                  (15, 17)])
     # with the +1 state already known, the +1 direction from the double strand repeats it at once and stops
     # (one start, solved, nothing new); the -1 direction is unaffected
     rec = _Recorder(sc, [res, plus_one])
     from eqopt.discovery.shifts import _follow
-    _follow(rec.s, res, contact_blocks(_pairs(res))[0], 1, 8, "+1")
+    _follow(rec.s, res, contact_blocks(_pairs(res))[0], sign, 8, "+1")
     r = rec.close()
     assert (r.starts, r.solved, r.new) == (1, 1, 0)
 
@@ -160,3 +171,27 @@ def test_under_a_live_load_a_state_with_positive_stiffness_spectrum_is_followed(
     assert _followed(state("unstable", [0.08 + 0.3j, 0.08 - 0.3j, 0.5], False))
     assert not _followed(state("unstable", [-0.01, 0.5], False))
     assert not _followed(NS(stability=None, scene=NS(load=NS(is_conservative=False))))
+
+
+def test_shift_families_group_successive_positions_of_one_stable_pattern():
+    # hand-made states (the grouping is combinatorial, so its reference is its definition): a double strand at
+    # three successive whole-link positions (a block's ends moving one node, the pair count within one), a saddle
+    # of the same span (not grouped: it is a separate equilibrium, the barrier between positions), a state with a
+    # second block, and one moved by two links from the nearest member (not a neighbour)
+    from types import SimpleNamespace
+    from eqopt.discovery.result import shift_families
+
+    def st(index, pairs, energy, stable=Stable.STABLE):
+        return SimpleNamespace(index=index, contacts=tuple(pairs), energy=energy, stable=stable,
+                               obstacle_nodes=(), regime=eqopt.Regime.SELF_CONTACT)
+    states = [st(0, [(21, 29), (22, 28)], -0.1274),
+              st(1, [(22, 30), (23, 29)], -0.1272),
+              st(2, [(22, 31), (23, 30), (24, 29)], -0.1266),
+              st(3, [(21, 29)], -0.1270, Stable.UNSTABLE),
+              st(4, [(21, 29), (2, 6)], -0.1260),
+              st(5, [(27, 35), (28, 34)], -0.1200)]
+    assert shift_families(states) == ((0, 1, 2),)
+    # under a live load there is no energy: by index
+    for s in states:
+        s.energy = None
+    assert shift_families(states) == ((0, 1, 2),)

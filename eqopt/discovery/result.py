@@ -181,6 +181,13 @@ class DiscoveryResult:
                 best, dist = s, d
         return best, float(dist)
 
+    @property
+    def shift_families(self) -> tuple[tuple[int, ...], ...]:
+        """Groups (state indices, lowest energy first) of states that are one contact pattern at successive
+        whole-link positions (:func:`shift_families`): N-link states held by the interlocking of node contacts,
+        not separate states of the string (see :func:`shift_families`)."""
+        return shift_families(self.states)
+
     def summary(self) -> str:
         sc = self.scene
         lines = [f"discover: {sc.name}, L/x0 = {sc.length_ratio:.6g}, load {sc.load.describe()}, N = {sc.segments}",
@@ -191,6 +198,11 @@ class DiscoveryResult:
             lines.append(f"  [{s.index}] {s.stable.value:8s} {s.label()}: sag {s.result.sag:.4g}, rise "
                          f"{s.result.rise:.4g}{e}, smallest eigenvalue {s.smallest_eigenvalue:.3g} "
                          f"(from {s.source.value}: {s.how})")
+        for fam in self.shift_families:
+            lines.append(f"  states {list(fam)}: one contact pattern at {len(fam)} successive whole-link positions - "
+                         "N-link states held by the interlocking of node-to-node contacts (contact distance = one "
+                         "link, friction-like), along which a frictionless string slides"
+                         + ("" if self.states[0].energy is None else f" to the lowest, [{fam[0]}]"))
         starts = sum(r.starts for r in self.searched)
         lines.append(f"  searched: {starts} starts - " + "; ".join(
             f"{r.source.value} {r.starts}/{r.solved}/{r.new}" for r in self.searched) + " (starts/solved/new); "
@@ -203,4 +215,67 @@ class DiscoveryResult:
                 "segments": sc.segments, "seconds": self.seconds, "exhausted": self.exhausted,
                 "reason": self.reason, "duplicate_distance": self.duplicate_distance, "bead_steps": self.bead_steps,
                 "known_by_newton": self.known_by_newton,
-                "states": [s.as_dict() for s in self.states], "searched": [r.as_dict() for r in self.searched]}
+                "states": [s.as_dict() for s in self.states], "searched": [r.as_dict() for r in self.searched],
+                "shift_families": [list(f) for f in self.shift_families]}
+
+
+def contact_blocks(pairs) -> list[tuple[int, int]]:
+    """The node ranges [a, b] (a < b) spanned by the self-contact ``pairs`` ((k, 2) node indices), pairs
+    whose ranges overlap merged into one block: a double strand or a curled end each, sorted along the string."""
+    spans = sorted((min(int(i), int(j)), max(int(i), int(j))) for i, j in np.asarray(pairs, dtype=int).reshape(-1, 2))
+    out: list[list[int]] = []
+    for a, b in spans:
+        if out and a <= out[-1][1]:
+            out[-1][1] = max(out[-1][1], b)
+        else:
+            out.append([a, b])
+    return [(a, b) for a, b in out]
+
+
+def _one_link_apart(a: FoundState, b: FoundState) -> bool:
+    """Two stable states with the same contact pattern (blocks of overlapping pairs, obstacle nodes, regime, the
+    pair count within one) where one block moved along the string by a link (both ends one node the same way,
+    or one end one node), the others not."""
+    if not (a.contacts and b.contacts) or a.stable is not Stable.STABLE or b.stable is not Stable.STABLE:
+        return False
+    if a.obstacle_nodes != b.obstacle_nodes or a.regime != b.regime or abs(len(a.contacts) - len(b.contacts)) > 1:
+        return False
+    ba, bb = contact_blocks(a.contacts), contact_blocks(b.contacts)
+    if len(ba) != len(bb):
+        return False
+    moves = [(y0 - x0, y1 - x1) for (x0, x1), (y0, y1) in zip(ba, bb)]
+    moved = [m for m in moves if m != (0, 0)]
+    return len(moved) == 1 and moved[0] in ((0, 1), (1, 0), (1, 1), (0, -1), (-1, 0), (-1, -1))
+
+
+def shift_families(states) -> tuple[tuple[int, ...], ...]:
+    """Stable states that are one contact pattern (a double strand, a curl) at successive whole-link positions,
+    grouped (two or more members; lowest energy first where the load is conservative, else by index).
+
+    The lumped string's self-contact is node to node at the contact distance of one link, so two strands in
+    contact interlock like the teeth of a zipper: moving one along the other by a link lifts its nodes over the
+    other's, and each position is held (stable at N links, found by beads and by the shift source) while the
+    energy changes smoothly along the family (tent h/g = 1.2, N = 100: 28 positions over 0.5 x0, energies from
+    -0.12894 to -0.12181, the range the same at N = 50 with half the positions).  A continuous string slides
+    frictionlessly: the node contact acts on the N-link string like friction between its strands, one that does
+    not vanish as N grows (its barrier and the energy step per link both scale with l), so of such a family only
+    the position of least energy is a candidate state of the string, to a link."""
+    states = list(states)
+    parent = list(range(len(states)))
+
+    def root(k):
+        while parent[k] != k:
+            parent[k] = parent[parent[k]]
+            k = parent[k]
+        return k
+
+    for i in range(len(states)):
+        for j in range(i + 1, len(states)):
+            if _one_link_apart(states[i], states[j]):
+                parent[root(i)] = root(j)
+    groups: dict[int, list[int]] = {}
+    for k in range(len(states)):
+        groups.setdefault(root(k), []).append(k)
+    key = (lambda k: (states[k].energy, k)) if all(s.energy is not None for s in states) else (lambda k: k)
+    fams = [tuple(states[k].index for k in sorted(g, key=key)) for g in groups.values() if len(g) > 1]
+    return tuple(sorted(fams, key=lambda f: f[0]))

@@ -305,13 +305,13 @@ def unjammed(scene: Scene, base: np.ndarray, moved: np.ndarray) -> np.ndarray:
 
 
 def discover(scene: Scene, *, parameter: str | None = None, value: float | None = None, starts=(),
-             max_rounds: int = MAX_ROUNDS, bead_runs: int = BEAD_RUNS, soft_modes: int = 1,
+             max_rounds: int = MAX_ROUNDS, bead_runs: int = BEAD_RUNS, soft_modes: int = 1, shifts: bool = True,
              time_budget: float | None = None, verify: bool = True, seed: int = 0, log=None) -> DiscoveryResult:
     """The distinct equilibria of ``scene`` (at ``parameter`` = ``value`` when given: a load ratio "h", "p",
     "w" or "L", as in :func:`eqopt.sweep`) found by the sources of the module docstring.
 
     ``starts``: extra start shapes ((N+1, 2) arrays or results), relaxed and solved like the seeds.
-    ``max_rounds``, ``bead_runs``, ``soft_modes``: the expansion's size; ``time_budget`` (s) stops it early.
+    ``max_rounds``, ``bead_runs``, ``soft_modes``, ``shifts`` (the SHIFT pass): the expansion; ``time_budget`` (s) stops it.
     ``verify``: each reported state's verdict about the string (a second resolution).  ``seed`` seeds the
     random perturbations; ``log(text)`` is called with a line per start (e.g. ``print``).  Returns a :class:`~eqopt.discovery.DiscoveryResult` (stable states first).
     """
@@ -413,7 +413,7 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
                       f"(after {rounds} round(s))")
             break
     exhausted = quiet >= SATURATION_ROUNDS and len(S.found) == expanded
-    if MAX_SHIFT and not S.out_of_time():   # the contact blocks of every stable state, shifted (one pass)
+    if shifts and MAX_SHIFT and not S.out_of_time():   # the contact blocks of every stable state, shifted (one pass)
         S.begin(Source.SHIFT)
         before = len(S.found)
         expand_by_shifts(S, list(S.found), MAX_SHIFT)

@@ -37,7 +37,7 @@ from ..geometry import crossing_link_pairs
 from ..result import Equilibrium
 from ..scene import Scene
 from ..theory.limiting import polyline_nodes
-from .result import Stable
+from .result import Stable, contact_blocks
 from .starts import probe_newton
 
 __all__ = ["contact_blocks", "shifted_start", "relaid_arc", "expand_by_shifts"]
@@ -55,19 +55,6 @@ SHORT_ARC_CHORD = 0.9
 TAUT_RTOL = 1e-12
 #: points of the fine polyline an arc is scaled on, per link of the re-laid arc
 FINE_PER_LINK = 8
-
-
-def contact_blocks(pairs) -> list[tuple[int, int]]:
-    """The node ranges [a, b] (a < b) spanned by the self-contact ``pairs`` ((k, 2) node indices), pairs
-    whose ranges overlap merged into one block: a double strand or a curled end each, sorted along the string."""
-    spans = sorted((min(int(i), int(j)), max(int(i), int(j))) for i, j in np.asarray(pairs, dtype=int).reshape(-1, 2))
-    out: list[list[int]] = []
-    for a, b in spans:
-        if out and a <= out[-1][1]:
-            out[-1][1] = max(out[-1][1], b)
-        else:
-            out.append([a, b])
-    return [(a, b) for a, b in out]
 
 
 def relaid_arc(arc: np.ndarray, links: int, link_length: float) -> np.ndarray | None:
