@@ -347,6 +347,11 @@ def test_progress_bar_and_summary(capsys):
     assert capsys.readouterr().err == "" and len(quiet) == 2
 
 
+# slow: the tent's whole sweep at N = 100 (101 points, ~3 s of CPU); by default the splitting rule is checked on
+# hand-made points (tests/test_sweep_loops.py), the big loop and its jumps at N = 40 by
+# test_hysteresis_loop_L15_contact_branch_persists_past_h_equal_g, and this
+# same sweep runs (with its verdicts) in the README's sweep block (tests/test_docs.py)
+@pytest.mark.slow
 def test_hysteresis_loops_are_split_where_a_branch_jumps():
     """Issue 19 section 4: the tent's sweep (h/g 0..2 both ways in steps of 0.04, N = 100) has the big arch/contact loop closed by
     the down jump (~1.5) and the up jump (~1.8), and below the down jump a second, small loop (the two
