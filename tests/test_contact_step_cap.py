@@ -36,7 +36,11 @@ def test_continuation_with_every_warm_step_capped_still_ends_clean(monkeypatch):
 
 def test_steps_below_the_cap_are_the_uncapped_steps(monkeypatch):
     """No step of this point needs more than ~40 iterations: a cap far above that leaves the continuation's every
-    round as it is without one (the same iterations, round by round; the same state to round-off)."""
+    round as it is without one (the same rounds, none reaching the cap; the same state).  The scene is
+    symmetric and its contact state is not: which mirror image a run reaches is round-off's choice (the
+    robustness check's perturbed starts pick either), so the states are compared up to the mirror image, and
+    each round's iteration count, a path, only against the cap.  Without perturbation both runs are the same
+    computation; with it one is the other's mirror image to round-off (measured 1.1e-16; bound 1e-12)."""
     scene = Scene(1.5, (1.0, 0.0), Gravity(1) - Pressure(1.0), segments=40)
     problem = DiscreteProblem.from_scene(scene)
     runs = []
@@ -46,6 +50,9 @@ def test_steps_below_the_cap_are_the_uncapped_steps(monkeypatch):
         raw, _, clean, _ = contact_mod._continuation(NLPBackend(), problem, SolveOptions(), history)
         assert clean
         runs.append(([(e["stage"], e["iterations"]) for e in history], raw.nodes))
-    assert max(it for _, it in runs[0][0]) < 200
-    assert runs[0][0] == runs[1][0]
-    assert np.max(np.abs(runs[0][1] - runs[1][1])) < 1e-12
+    assert max(it for r in runs for _, it in r[0]) < 200
+    assert [s for s, _ in runs[0][0]] == [s for s, _ in runs[1][0]]
+    a, b = runs[0][1], runs[1][1]
+    mirror = b[::-1].copy()
+    mirror[:, 0] = problem.end[0] - mirror[:, 0]
+    assert min(np.max(np.abs(a - b)), np.max(np.abs(a - mirror))) < 1e-12
