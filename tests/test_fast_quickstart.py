@@ -75,3 +75,18 @@ def test_remembered_continuation_gives_the_same_answer():
     assert a.status is b.status and a.regime is b.regime
     assert np.array_equal(a.nodes, b.nodes) and np.array_equal(a.tension, b.tension)
     assert b.stats.iterations < a.stats.iterations  # the reused rounds are not counted as work
+
+
+def test_the_continuation_is_reused_across_pipeline_only_options():
+    # the pipeline's own options (stability, descent, the verdict, auto-resolution, error estimate, throw) are read
+    # by no back-end, so a solve differing only there runs the same pressure ramp: it is reused (discover's two
+    # first solves differ in descend); the ramp's own settings (here tol) still make another run
+    sc = scene_at(eqopt.builtin_scene("tent"), "h", 1.2)
+    get_backend("nlp").continuation_cache.clear()
+    a = eqopt.solve(sc, method="nlp", stability=False, verify=False)
+    b = eqopt.solve(sc, method="nlp", stability=True, descend=False, verify=True)
+    reused = [e.get("reused", False) for e in b.evidence.contact_history if e["stage"].startswith("tau=")]
+    assert reused and all(reused)
+    assert np.array_equal(a.nodes, b.nodes)
+    c = eqopt.solve(sc, method="nlp", tol=1e-8, verify=False)    # the default is 1e-9
+    assert not any(e.get("reused") for e in c.evidence.contact_history)

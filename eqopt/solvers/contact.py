@@ -217,7 +217,10 @@ def _cached_continuation(backend, problem, options, history):
     key_of = getattr(backend, "problem_key", None)
     if cache is None or key_of is None:
         return _continuation(backend, problem, options, history)
-    key = (key_of(problem), replace(options, max_iter=1))
+    # the options the pipeline reads and no back-end does (its stages around the solve) are not the run's:
+    # a solve that differs only there (discover's two first solves: descend on / off) reuses it
+    key = (key_of(problem), replace(options, max_iter=1, stability=None, descend=None, verify=True, rtol=None,
+                                    estimate_error=False, throw=False))
     hit = cache.get(key)
     if hit is not None:
         result, entries, used, limit = hit
