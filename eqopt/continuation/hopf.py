@@ -162,15 +162,18 @@ class _Chord:
         self.tr = tr
         a, b = tr.points[i].equilibrium, tr.points[i + 1].equilibrium
         self.a = a
-        self.ok = a is not None and b is not None and _pattern(a) == _pattern(b)
+        pattern = None if a is None or b is None else _pattern(a)
+        self.ok = pattern is not None and pattern == _pattern(b)
         if not self.ok:
             return
-        pairs = np.array(sorted(_pattern(a)[1]), dtype=int).reshape(-1, 2)
+        pairs = np.array(sorted(pattern[1]), dtype=int).reshape(-1, 2)
         self.fam = Family(tr.scene, tr.parameter, pairs if pairs.size else None)
         prob, cons = self.fam.at(tr.points[i].value)
         self.active = np.zeros(cons.size, dtype=bool)
-        self.active[:prob.N] = _pattern(a)[0]
-        self.active[contact_multipliers(cons, a, 1.0)[0]] = True
+        self.active[:prob.N] = pattern[0]
+        #: rows of a's contacts (its pairs, then its obstacle nodes, in a's order): the same at every value
+        self.contact_rows = contact_multipliers(cons, a, 1.0)[0]
+        self.active[self.contact_rows] = True
         self.ua, self.ub = (self._u(e, p.value) for e, p in ((a, tr.points[i]), (b, tr.points[i + 1])))
         self.w = weights(self.ua.size)
         d = self.ub - self.ua
@@ -200,18 +203,17 @@ class _Chord:
         tension[sysm.taut] = T
         eq = replace(self.a, scene=scene_at(self.tr.scene, self.tr.parameter, value), nodes=nodes * x0,
                      tension=tension * unit)
-        if not (self.a.contacts or len(obstacle_contact_arrays(self.a.obstacle_contacts)[0])):
+        if not self.contact_rows.size:
             return eq
         # the contact forces enter the linearisation (their constraints' curvature): the corrector's multipliers
-        cons = self.fam.at(value)[1]
-        lam = np.zeros(cons.size)
+        lam = np.zeros(self.active.size)
         lam[sysm.rows] = sysm.multipliers(run.z[:-1])
-        contacts = tuple(replace(c, force=float(lam[row]) * unit) for c, row in
-                         zip(self.a.contacts, cons.pair_rows(np.array([(c.i, c.j) for c in self.a.contacts]))))
+        forces = lam[self.contact_rows] * unit
+        n = len(self.a.contacts)
+        contacts = tuple(replace(c, force=float(f)) for c, f in zip(self.a.contacts, forces[:n]))
         node, k, _f, direction = obstacle_contact_arrays(self.a.obstacle_contacts)
         # (the directions are the end point's: the linearisation reads only nodes, obstacles and forces)
-        touching = ObstacleContacts(node, k, lam[cons.obstacle_row(node, k)] * unit, direction) \
-            if node.size else self.a.obstacle_contacts
+        touching = ObstacleContacts(node, k, forces[n:], direction) if node.size else self.a.obstacle_contacts
         return replace(eq, contacts=contacts, obstacle_contacts=touching)
 
 
