@@ -444,11 +444,8 @@ def _coarse_level(res: Equilibrium, options: SolveOptions) -> Equilibrium | None
     if got is None:
         return None
     d, pairs = got
-    from dataclasses import replace
-    from ..warm import WarmState
-    warm = replace(start, nodes=d.nodes, tension=d.tension, warm=WarmState(method="equations", contact_pairs=pairs))
     out = solve_discrete(coarse_scene, options.replace(method="equations", stability=False, restart=False),
-                         warm_start=warm)
+                         warm_start=pairs_start(coarse_scene, d.nodes, d.tension, "coarse level", pairs))
     if not out.success or state_distance(coarse_scene, out.nodes, start.nodes) > COARSE_DISTANCE:
         return None
     return out
