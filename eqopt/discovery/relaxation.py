@@ -19,8 +19,8 @@ from ..dynamics import BeadState, DynamicsOptions
 from ..dynamics.batch import BeadBatch
 from ..dynamics.model import REST_GROWTH_TOL, load_scale
 from ..scene import Scene
-from .starts import (DIVERGED_EXTENT, JAM_FRACTION, JAM_STEPS, MAX_RELAX_STEPS, PROBE_INTERVAL, PROBE_START,
-                     PROBE_VELOCITY, RELAX_TIME, Relaxed)
+from .starts import (JAM_FRACTION, JAM_STEPS, MAX_RELAX_STEPS, PROBE_INTERVAL, PROBE_START, PROBE_VELOCITY,
+                     RELAX_TIME, Relaxed, diverged)
 
 __all__ = ["relax_many"]
 
@@ -65,7 +65,7 @@ def relax_many(scene: Scene, starts, *, max_time: float = RELAX_TIME, options: D
         for k, run in enumerate(runs):
             if k in batch.blown:   # as starts.relax: a ValueError of finite, bounded beads is a bug, not a divergence
                 message, X, t, steps = batch.blown[k]
-                if np.all(np.isfinite(X)) and float(np.max(np.abs(X))) * scene.x0 <= DIVERGED_EXTENT * scene.length:
+                if not diverged(X * scene.x0, scene):
                     raise ValueError(message)
                 run.result = Relaxed(run.start, False, t, steps, f"beads diverged: {message}")
                 continue

@@ -101,6 +101,13 @@ JAM_FRACTION = 0.2
 DIVERGED_EXTENT = 1e3
 
 
+def diverged(nodes: np.ndarray, scene: Scene) -> bool:
+    """Whether bead positions ``nodes`` (physical units) have diverged: non-finite, or farther than
+    :data:`DIVERGED_EXTENT` string lengths from the origin (a ValueError of beads that have not is a bug)."""
+    X = np.asarray(nodes, dtype=float)
+    return not (np.all(np.isfinite(X)) and float(np.max(np.abs(X))) <= DIVERGED_EXTENT * scene.length)
+
+
 @dataclass(frozen=True, eq=False)
 class Relaxed:
     """The end of a relaxation: the shape (physical units), whether the beads settled, the time reached;
@@ -163,10 +170,8 @@ def relax(scene: Scene, nodes: np.ndarray, *, max_time: float = RELAX_TIME,
     except ValueError as exc:
         # diverged between two velocity checks: the neighbour search meets non-finite positions (measured: g - w
         # at w/g = 0.5, N = 50, a wind-loaded perturbed start; main raised this out of discover)
-        X = state.nodes()
-        if np.all(np.isfinite(X)) and float(np.max(np.abs(X))) <= DIVERGED_EXTENT * scene.length:
+        if not diverged(state.nodes(), scene):
             raise
-
         return Relaxed(np.asarray(nodes, dtype=float), False, state.t, state.steps, f"beads diverged: {exc}")
     return Relaxed(state.nodes(), bool(out["settled"]), state.t, state.steps)
 
