@@ -34,6 +34,7 @@ from ..constraints import ConstraintSet, normalise_pairs
 from ..scene import Scene
 from ..solvers.base import DiscreteProblem
 from ..solvers.newton import ActiveSystem
+from ..solvers.newton.linalg import lu_determinant_sign
 from ..discrete import LoadModel
 from ..loads.registry import parameter_kind, parameter_sense
 from .sweeps import scene_at
@@ -208,22 +209,6 @@ def bordered_jacobian(family: Family, active: np.ndarray, u: np.ndarray, row: np
     return rows, cols, np.concatenate([v, col, row])
 
 
-def _perm_sign(p: np.ndarray) -> int:
-    """Sign of a permutation given as an index array."""
-    seen = np.zeros(p.size, dtype=bool)
-    sign = 1
-    for i in range(p.size):
-        if not seen[i]:
-            j, k = i, 0
-            while not seen[j]:
-                seen[j] = True
-                j = p[j]
-                k += 1
-            if k % 2 == 0:
-                sign = -sign
-    return sign
-
-
 def tangent(family: Family, active: np.ndarray, u: np.ndarray, t_prev: np.ndarray, w: np.ndarray
             ) -> tuple[np.ndarray, int]:
     """Unit tangent (weighted norm, ``t . w t_prev > 0``) at ``u`` and the sign of the bordered determinant.
@@ -241,9 +226,7 @@ def tangent(family: Family, active: np.ndarray, u: np.ndarray, t_prev: np.ndarra
     if not np.all(np.isfinite(t)):
         raise RuntimeError("bordered matrix is singular")
     t /= np.sqrt(np.sum(w * t * t))
-    diag = lu.U.diagonal()
-    sign = int(np.prod(np.sign(diag))) * _perm_sign(lu.perm_r) * _perm_sign(lu.perm_c)
-    return t, sign
+    return t, lu_determinant_sign(lu)
 
 
 def weights(size: int) -> np.ndarray:

@@ -34,6 +34,7 @@ from . import settings as cfg
 from .base import DiscreteProblem
 from .newton import EQUATIONS, active_set_loop
 from .newton.active_set import rows_state
+from .newton.linalg import lu_determinant_sign
 from .newton.system import ActiveSystem
 from .newton_solves import least_squares_multipliers
 from .proximal import ProximalStep
@@ -187,19 +188,5 @@ def _reduced_hessian_positive(prox: DiscreteProblem, cons: ConstraintSet, out) -
     d = lu.U.diagonal()
     if not np.all(np.isfinite(d)) or np.any(d == 0.0):
         return False
-    parity = int(np.count_nonzero(d < 0.0)) + _odd(lu.perm_r) + _odd(lu.perm_c) + flips
-    return (parity - nx) % 2 == 0
-
-
-def _odd(perm: np.ndarray) -> int:
-    """1 when the permutation ``perm`` is odd, else 0 (its parity: size minus the number of cycles)."""
-    seen = np.zeros(perm.size, dtype=bool)
-    cycles = 0
-    for i in range(perm.size):
-        if not seen[i]:
-            cycles += 1
-            j = i
-            while not seen[j]:
-                seen[j] = True
-                j = perm[j]
-    return (perm.size - cycles) % 2
+    # sign det J' = sign det J (-1)^flips must be (-1)^nx
+    return lu_determinant_sign(lu) * (-1) ** flips == (-1) ** nx

@@ -23,7 +23,7 @@ import scipy.sparse.linalg as spla
 from ... import tolerances as tol
 from .. import settings as cfg
 
-__all__ = ["NewtonMatrix", "lm_step", "norm", "smallest_singular_values"]
+__all__ = ["NewtonMatrix", "lm_step", "norm", "smallest_singular_values", "permutation_sign", "lu_determinant_sign"]
 
 
 class NewtonMatrix:
@@ -103,6 +103,28 @@ def _summed(index: np.ndarray, values: np.ndarray, size: int) -> np.ndarray:
     """``values`` summed into ``size`` bins by ``index``, in input order (np.bincount; float even when empty,
     where bincount returns integers)."""
     return np.bincount(index, weights=values, minlength=size).astype(float, copy=False)
+
+
+def permutation_sign(p: np.ndarray) -> int:
+    """Sign of a permutation given as an index array (+1 even, -1 odd: a cycle of even length flips it)."""
+    seen = np.zeros(p.size, dtype=bool)
+    sign = 1
+    for i in range(p.size):
+        if not seen[i]:
+            j, k = i, 0
+            while not seen[j]:
+                seen[j] = True
+                j = p[j]
+                k += 1
+            if k % 2 == 0:
+                sign = -sign
+    return sign
+
+
+def lu_determinant_sign(lu) -> int:
+    """Sign of ``det A`` from SuperLU's factors of ``A`` (``spla.splu``: unit L, row and column permutations):
+    the signs of U's diagonal times the two permutations' signs (0 with a zero pivot)."""
+    return int(np.prod(np.sign(lu.U.diagonal()))) * permutation_sign(lu.perm_r) * permutation_sign(lu.perm_c)
 
 
 def norm(v: np.ndarray) -> float:
