@@ -169,15 +169,7 @@ class BeadBatch:
             self._combine()
         if not self._I.size:
             return
-        Zf = Z.reshape(-1)
-        d = Zf[self._J] - Zf[self._I]
-        r = np.hypot(d.real, d.imag)
-        close = r < rep0.rc
-        mag = rep0.strength * (r ** -6 - rep0._rc_6)
-        mag *= close
-        f = ((mag / r) * d).view(np.float64)
-        m = F.size
-        F += (np.bincount(self._JJ, f, m) - np.bincount(self._II, f, m)).reshape(F.shape)
+        rep0.push(Z.reshape(-1), self._I, self._J, self._II, self._JJ, F)
 
     def _build(self, k: int, rep, Xk: np.ndarray) -> None:
         try:

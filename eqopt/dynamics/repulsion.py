@@ -65,7 +65,13 @@ class Repulsion:
                 self.build(X)
         if not self.pairs.size:
             return 0
-        d = Z[self._j] - Z[self._i]
+        return int(np.count_nonzero(self.push(Z, self._i, self._j, self._ii, self._jj, F)))
+
+    def push(self, Z: np.ndarray, i, j, ii, jj, F: np.ndarray) -> np.ndarray:
+        """Add the pushes of the listed pairs (bead indices ``i``, ``j`` into the flat complex positions ``Z``,
+        ``ii``, ``jj`` their scatter indices into the flattened ``F``, :meth:`set_pairs`) to ``F``; returns
+        which pairs are in contact.  One list or several runs' lists joined (:mod:`eqopt.dynamics.batch`)."""
+        d = Z[j] - Z[i]
         r = np.hypot(d.real, d.imag)
         close = r < self.rc
         mag = self.strength * (r ** -6 - self._rc_6)  # force-shifted: zero at the contact distance
@@ -74,5 +80,5 @@ class Repulsion:
         mag *= close
         f = ((mag / r) * d).view(np.float64)  # push on j, away from i: (fx, fy) of each pair in turn
         m = F.size
-        F += (np.bincount(self._jj, f, m) - np.bincount(self._ii, f, m)).reshape(F.shape)
-        return int(np.count_nonzero(close))
+        F += (np.bincount(jj, f, m) - np.bincount(ii, f, m)).reshape(F.shape)
+        return close
