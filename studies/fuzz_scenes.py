@@ -93,10 +93,11 @@ def independent_check(res) -> list[str]:
 def doubtful_claim(sc: Scene) -> str:
     """Why a claim of no equilibrium for ``sc`` is doubtful ('' if it is not): the continuum's smooth state
     with T > 0 exists and a neighbouring resolution solves to a smooth state."""
+    from eqopt.pipeline.certificate import SMOOTH_START_STEPS
     from eqopt.theory import smooth_solution
     if sc.all_obstacles:
         return ""
-    sol = smooth_solution(sc, max_steps=4)
+    sol = smooth_solution(sc, max_steps=SMOOTH_START_STEPS)   # the certificate's own quick look
     if not (sol.ok and sol.min_tension > 0):
         return ""
     for n in (max(sc.segments // 2, 4), 2 * sc.segments):
