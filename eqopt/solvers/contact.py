@@ -42,7 +42,7 @@ from ..result import Status
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions
 
-__all__ = ["solve_with_contact", "contact_violations", "pairs_to_add", "lookahead_pairs"]
+__all__ = ["solve_with_contact", "contact_violations", "pairs_to_add", "lookahead_pairs", "rolling_pairs"]
 
 
 def _as_pairs(arr) -> set[tuple[int, int]]:
@@ -85,6 +85,31 @@ def lookahead_pairs(problem: DiscreteProblem, nodes: np.ndarray) -> set:
     qualify)."""
     return _as_pairs(close_node_pairs(np.asarray(nodes, dtype=float),
                                       cfg.CONTACT.lookahead * tol.CONTACT_DISTANCE * problem.l, min_gap=3))
+
+
+def rolling_pairs(problem: DiscreteProblem, nodes: np.ndarray, pairs: set) -> set:
+    """The pairs a contact rolling over a support node touches next: for each run of pairs ``(s, k) ... (s, m)``
+    of ``pairs`` in contact (closer than the margin radius, :func:`pairs_to_add`'s) at a support node ``s``, the
+    pairs ``(s, k - 1)`` and ``(s, m + 1)`` past its ends, when they are closer than ``CONTACT.lookahead``
+    contact distances and not in ``pairs``.  A curled end rolls over its support one node per sweep step (the
+    main job's curl from h/g = 1.48 down to 0.78: (73, 100), (72, 100) -> (72, 100), (71, 100) -> ..., the next
+    node 1.5 - 1.7 l from the support); without the next pair the warm round ran to its iteration cap
+    (CONTACT.warm_round_iter, 60 x 2) before the lookahead round added it."""
+    N = problem.N
+    x = np.asarray(nodes, dtype=float)
+    touch = tol.CONTACT_DISTANCE * (1.0 + cfg.CONTACT.margin) * problem.l
+    reach = cfg.CONTACT.lookahead * tol.CONTACT_DISTANCE * problem.l
+    out: set = set()
+    for s in (0, N):
+        run = sorted(k for pr in pairs if s in pr for k in pr if k != s
+                     and np.hypot(*(x[k] - x[s])) < touch)
+        for k in run:
+            for nb in (k - 1, k + 1):
+                pr = (min(s, nb), max(s, nb))
+                if 0 <= nb <= N and pr[1] - pr[0] >= 2 and pr not in pairs and nb not in run \
+                        and np.hypot(*(x[nb] - x[s])) < reach:
+                    out.add(pr)
+    return out
 
 
 def _prune(problem: DiscreteProblem, raw: RawSolution, pairs: set) -> set:
@@ -243,6 +268,8 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
                        warm: WarmState | None = None) -> RawSolution:
     """Solve with lazily added self-contact constraints (see the module docstring)."""
     pairs = _as_pairs(warm.contact_pairs) if warm is not None else set()
+    if pairs and warm.nodes is not None:   # a contact at a support rolls on: its next pair from the start
+        pairs |= rolling_pairs(problem, warm.nodes, pairs)
     start = warm
     if warm is not None and warm.nodes is not None and not warm.non_crossing:
         if crossing_link_pairs(np.asarray(warm.nodes, dtype=float)).size:

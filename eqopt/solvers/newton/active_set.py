@@ -171,6 +171,49 @@ def _past_touchdown(cons: ConstraintSet, lam, drop, active) -> np.ndarray:
     return drop
 
 
+#: a contact run rolls onto the row past its other end only when that row's gap is below this many link lengths
+#: (the string wrapping round a node at the contact distance: the next node past the run is less than one link
+#: further out; measured on the main job's curl unrolling over its support at h/g = 0.76: gaps 0.03 - 0.66 l)
+ROLL_GAP_LINKS = 1.0
+
+
+def _rolled(problem, cons: ConstraintSet, r, back, active) -> tuple[np.ndarray, np.ndarray]:
+    """(pair rows to activate, rows of ``back`` handled by them): a contact rolling over a node.
+
+    At a node ``i`` touched by a run of pairs ``(i, k), (i, k+1), ..., (i, m)`` (the string wrapping round it at
+    the contact distance: a curled end rolling over its support) the run's end ``(i, k)`` pulls when the string
+    rolls on.  Released alone, Newton puts node ``k`` through node ``i`` (0.2 - 0.3 l on the main job's landing at
+    h/g = 0.76), re-adding it makes the loop cycle, and the step's active set (IPOPT's answer) is the run shifted
+    by one node, ``(i, k+1) ... (i, m+1)``.  So a released pair row that penetrates again (``back``: released in
+    an earlier round, violated now) stays released when the run it ended can roll on instead: the row past the
+    run's other end joins, if it is in ``cons``, inactive and within :data:`ROLL_GAP_LINKS` link lengths (as
+    :func:`_past_touchdown` moves an obstacle run's end).  The sign tests of the next round still decide."""
+    s, stop = cons.pair_start, cons.pair_stop
+    roll = np.zeros(cons.size, dtype=bool)
+    handled = np.zeros(cons.size, dtype=bool)
+    rows = s + np.flatnonzero(back[s:stop])
+    if not rows.size:
+        return roll, handled
+    gap = cons.values(r)
+
+    def row_of(pair):
+        lo, hi = min(pair), max(pair)
+        return cons.pair_rows(np.array([[lo, hi]]))[0] if lo >= 0 and hi <= cons.N and hi - lo >= 2 else -1
+
+    for row in rows:
+        a, b = int(cons.a[row]), int(cons.b[row])
+        for fixed, moving in ((a, b), (b, a)):    # the run along the other node, the one node held
+            for step in (1, -1):
+                m, k = moving + step, row_of((fixed, moving + step))
+                while k >= 0 and active[k]:
+                    m += step
+                    k = row_of((fixed, m))
+                if m == moving + step or k < 0 or roll[k] or gap[k] >= ROLL_GAP_LINKS * problem.l:
+                    continue
+                roll[k] = handled[row] = True
+    return roll, handled
+
+
 def active_set_loop(problem, cons: ConstraintSet, r0: np.ndarray, lam0: np.ndarray, active0: np.ndarray,
                     options: NewtonOptions, *, multiplier_scale: float | None = None) -> NewtonOutcome:
     """Newton on ``active0`` with active-set corrections (see the module docstring).
@@ -189,8 +232,11 @@ def active_set_loop(problem, cons: ConstraintSet, r0: np.ndarray, lam0: np.ndarr
         active |= cons.bilateral
     r, lam = r0, np.where(active, lam0, 0.0)
     total, seen, broke, resid = 0, set(), [], np.inf
+    released, rolled = np.zeros(cons.size, dtype=bool), False
     for rnd in range(1, options.max_rounds + 1):
-        start_r, start_lam = (r0, lam0) if options.restart else (r, lam)
+        # a rolled round starts afresh too: the last state has the released node through the one it rolls over,
+        # and Newton from there stagnated (residual 0.1 - 0.5 in 8 steps, main job at h/g = 0.76)
+        start_r, start_lam = (r0, lam0) if options.restart or rolled else (r, lam)
         r, lam, run = solve_constraints(problem, cons, start_r, start_lam, active, options)
         total += run.iterations
         resid = run.residual
@@ -211,10 +257,15 @@ def active_set_loop(problem, cons: ConstraintSet, r0: np.ndarray, lam0: np.ndarr
             return NewtonOutcome(r, lam, active, False, total, rnd, resid, "active set cycles" + what)
         seen.add(key)
         active = active.copy()
+        # a released contact that penetrates again: its run rolls on instead (_rolled)
+        roll, handled = _rolled(problem, cons, r, viol & released, active)
+        viol &= ~handled
+        rolled = bool(roll.any())
         drop = _drop(cons, lam, neg, options.drop_rule, active)
         active[drop] = False
         lam[drop] = 0.0
-        active[viol] = True
+        released |= drop
+        active[viol | roll] = True
     what = f" (Newton state broke {', '.join(broke)})" if broke else ""
     return NewtonOutcome(r, lam, active, False, total, options.max_rounds, resid, "active-set round limit" + what)
 
