@@ -147,8 +147,8 @@ class CoarseShadow:
         self.last = None
         self.seen: dict = {}   # parameter value -> the coarse states kept there (both directions)
 
-    def follow(self, step: Equilibrium, options, value: float | None = None, jump: bool = False
-               ) -> Equilibrium | None:
+    def follow(self, step: Equilibrium, options, value: float | None = None, jump: bool = False,
+               landed: bool = False) -> Equilibrium | None:
         """The coarse level at ``step``'s scene (at parameter ``value``; ``jump``: the fine level jumped onto
         another branch), or None to let the verdict solve it (or decide without one: then the kept state stays
         the start of the next point that needs a coarse level, e.g. past the end of the g - h exact range, where
@@ -159,11 +159,25 @@ class CoarseShadow:
         starts = [self.last] if self.last is not None and not jump else []
         if jump and value is not None:
             starts += self.seen.get(value, [])
+        if landed:
+            starts.append(self._resampled(step))
         for start in starts:
             got = self._continued(step, start, options)
             if got is not None:
                 return got
         return None
+
+    @staticmethod
+    def _resampled(step: Equilibrium) -> Equilibrium:
+        """A landed state (``step``, from a jump's landing: the equations back-end's) resampled at the
+        comparison resolution with its contact pairs, as the NLP's start.  The verdict's own start is the same
+        shape with the result's back-end, and Newton does not converge from it: on the main job's curl landed at
+        h/g = 1.48 the resampled nodes sit inside the coarse contact distance (twice the fine one), and the
+        verdict's cold N/2 solve then found the smooth arch, "the regime changes with N", regime unknown.  The
+        NLP from it ends on the N/2 curl (2 pairs, stable, 0.023 x0 from the fine one)."""
+        from ..accuracy import resampled
+        from ..verdict import _with_contact_pairs, comparison_segments
+        return _with_contact_pairs(resampled(step, comparison_segments(step.scene.segments)))
 
     @staticmethod
     def _continued(step: Equilibrium, start: Equilibrium, options) -> Equilibrium | None:

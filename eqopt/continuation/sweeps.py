@@ -403,7 +403,8 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
             r = step
             if labelled:
                 r = verdict_stage(step, options.replace(verify=True), keep_state=True,
-                                  coarse=shadow.follow(step, options, value, jump))
+                                  coarse=shadow.follow(step, options, value, jump,
+                                                       landed=landing is not None and landing.changed))
                 shadow.keep(r.verdict, step, value)
             seconds = time.perf_counter() - t0
             if not warm and prev_pt is not None and prev_pt.ok and r.success:
