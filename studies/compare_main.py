@@ -11,7 +11,8 @@ as the same within the duplicate distance of :mod:`eqopt.discovery.distance` (0.
 
 Writes ``studies/output/compare_main.json`` and ``.md`` (no timing: this is about answers, not speed).
 
-Run: ``python studies/compare_main.py [--baseline REV]`` (default ``main``)
+Run: ``python studies/compare_main.py [--baseline REV] [--land on|off]`` (default ``main``; ``--land on`` compares the
+sweeps with ``land=True``, whose landed states must match too)
 """
 
 from __future__ import annotations
@@ -37,15 +38,16 @@ warnings.simplefilter("ignore")
 import numpy as np
 from eqopt.scene import builtin_scene
 from eqopt.continuation.sweeps import sweep
-res = sweep(builtin_scene('tent'), 'h', np.linspace(0, 2, 51), directions='up-down', progress=False)
+kw = {} if sys.argv[2] == "default" else {"land": sys.argv[2] == "on"}
+res = sweep(builtin_scene('tent'), 'h', np.linspace(0, 2, 51), directions='up-down', progress=False, **kw)
 pickle.dump({"summary": res.summary_dict(), "table": res.table(), "nodes": [p.nodes for p in res.points],
              "kinks": [p.kinks.tolist() for p in res.points]}, open(sys.argv[1], "wb"))
 """
 
 
-def run_tree(tree: Path, dest: Path) -> dict:
+def run_tree(tree: Path, dest: Path, land: str = "default") -> dict:
     env = dict(os.environ, PYTHONPATH=str(tree), MPLBACKEND="Agg")
-    subprocess.run([sys.executable, "-c", CHILD, str(dest)], env=env, check=True, cwd=tempfile.gettempdir())
+    subprocess.run([sys.executable, "-c", CHILD, str(dest), land], env=env, check=True, cwd=tempfile.gettempdir())
     with open(dest, "rb") as fh:
         return pickle.load(fh)
 
@@ -86,15 +88,21 @@ def compare(base: dict, cur: dict) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--baseline", default="main", help="git revision to compare with (default main)")
+    ap.add_argument("--land", choices=("default", "on", "off"), default="default",
+                    help="the sweeps' land= (default: each tree's own default); on / off writes compare_main_land_on / "
+                         "_off.json and .md")
     args = ap.parse_args(argv)
     from bench_release import export
     with tempfile.TemporaryDirectory() as tmp:
-        base = run_tree(export(args.baseline), Path(tmp) / "base.pkl")
-        cur = run_tree(ROOT, Path(tmp) / "cur.pkl")
+        base = run_tree(export(args.baseline), Path(tmp) / "base.pkl", args.land)
+        cur = run_tree(ROOT, Path(tmp) / "cur.pkl", args.land)
     res = compare(base, cur)
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "compare_main.json").write_text(json.dumps({"baseline": args.baseline, **res}, indent=2, default=str))
-    lines = [f"# The main job's answers: this tree against {args.baseline}", "",
+    name = "compare_main" if args.land == "default" else f"compare_main_land_{args.land}"
+    (OUT / f"{name}.json").write_text(json.dumps({"baseline": args.baseline, "land": args.land, **res}, indent=2,
+                                                 default=str))
+    lines = [f"# The main job's answers: this tree against {args.baseline}"
+             + ("" if args.land == "default" else f" (land={args.land == 'on'})"), "",
              "summary: " + ", ".join(f"{k} {'same' if v else 'DIFFERENT'}" for k, v in res["summary"].items()),
              f"shapes the same within the duplicate distance {res['duplicate_distance']:.3g} x0 (directly or mirrored) "
              f"at every point: {all(p.get('same_shape', False) for p in res['points'])}; largest distance "
@@ -103,7 +111,7 @@ def main(argv=None) -> int:
     for p in res["points"]:
         lines.append(f"| {p['index']} | {p.get('value', '')} | {p.get('direction', '')} | {p.get('distance', 0):.3g} | "
                      f"{p.get('mirror_distance', 0):.3g} | {p.get('diff', p.get('shape'))} |")
-    (OUT / "compare_main.md").write_text("\n".join(lines) + "\n")
+    (OUT / f"{name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines[:4]))
     same = all(res["summary"].values()) and all(p.get("same_shape", False) and not p.get("diff") for p in res["points"])
     return 0 if same else 1
