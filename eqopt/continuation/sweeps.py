@@ -317,8 +317,8 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
     land : at a jump, continue on the state the structure reaches (:func:`eqopt.discovery.landing.land`: the lost
         state moved along its unstable mode, the energy's gradient flow on a conservative scene or a short damped
         bead run, Newton), not on the solver's; the landed contact state is then followed (its pairs and forces
-        carried into the NLP's warm start).  Off by default: on the main job the sweep with it costs ~2.5x the
-        CPU of the one without (docs/landing.md).
+        carried into the NLP's warm start).  Off by default: on the main job the sweep with it costs ~2x the
+        CPU of the one without (2.02x / 2.15x, nearly all of it the landings' flows; docs/landing.md).
     """
     if not isinstance(scene, Scene):
         raise ValueError(f"scene must be an eqopt.Scene, got {type(scene).__name__}")

@@ -83,9 +83,10 @@ STEP_MAX_ITER = 30
 #: the sweep with landing, default BLAS threads, two runs in one process: 9.95 / 9.90 s of CPU against 12.0 /
 #: 12.1 s with IPOPT's steps only (probably the fewer IPOPT solves, whose BLAS threads spin on a loaded machine;
 #: not profiled); with one
-#: BLAS thread the landings' CPU is the same within noise (studies/landing_replay.py).  Newton fails where a
-#: curl rolls over the support (the active-set loop cycles there), so IPOPT still compiles 20 of its 22
-#: structures on the 0.76 landing (docs/landing.md)
+#: BLAS thread the landings' CPU is the same within noise (studies/landing_replay.py).  Newton failed where a
+#: curl rolls over the support (the active-set loop cycled there: 10 of 35 Newton steps of the 0.76 landing not
+#: converged; with the roll rule of newton.active_set._rolled 7 of 30, no cycle, 51 steps instead of 65, the same
+#: state; docs/landing.md)
 NEWTON_STEPS = True
 #: after a step Newton did not converge on, this many steps are IPOPT's (a degenerate shape - a folded link, a
 #: curl pressed on a support - stays degenerate for a few steps, and a failed Newton solve costs 2 - 5 steps;
