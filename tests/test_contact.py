@@ -132,7 +132,8 @@ def test_loop_reports_rounds_and_the_pair_set_for_warm_starts():
     problem = DiscreteProblem.from_scene(_scene(0.9))
     raw = solve_with_contact(get_backend("nlp"), problem, SolveOptions(), None)
     assert raw.status is Status.SOLVED
-    assert raw.contact_rounds == len(raw.evidence.contact_history) >= 2
+    # one round from the continuum double strand (eqopt.solvers.strand_start), several by the direct/ramp route
+    assert raw.contact_rounds == len(raw.evidence.contact_history) >= 1
     pairs = raw.warm.pairs()
     assert pairs.ndim == 2 and pairs.shape[1] == 2 and len(pairs) >= len(raw.contacts)
     assert crossing_link_pairs(raw.nodes).shape[0] == 0

@@ -60,11 +60,17 @@ def test_rows_are_readable_before_the_table_is_synced(tmp_path):
         w.close()
 
 
+#: an odd number of links: no middle node for the continuum double strand's fold, so a cold g - h solve in the
+#: self-contact range ramps the pressure (what these tests are about)
+RAMPED_SEGMENTS = 101
+
+
 def test_remembered_continuation_gives_the_same_answer():
     # the tent at h/g = 1.2 from a cold start: the direct round crosses itself, the pressure is ramped
     # from 0; the second solve of the same scene reuses that ramp (marked "reused") and must return
-    # exactly the same state as the first
-    sc = scene_at(eqopt.builtin_scene("tent"), "h", 1.2)
+    # exactly the same state as the first.  N odd: at even N the continuum double strand
+    # (eqopt.solvers.strand_start) is solved instead of the ramp
+    sc = scene_at(eqopt.builtin_scene("tent"), "h", 1.2).replace(segments=RAMPED_SEGMENTS)
     get_backend("nlp").continuation_cache.clear()
     a = eqopt.solve(sc, method="nlp")
     b = eqopt.solve(sc, method="nlp")
@@ -80,8 +86,8 @@ def test_remembered_continuation_gives_the_same_answer():
 def test_the_continuation_is_reused_across_pipeline_only_options():
     # the pipeline's own options (stability, descent, the verdict, auto-resolution, error estimate, throw) are read
     # by no back-end, so a solve differing only there runs the same pressure ramp: it is reused (discover's two
-    # first solves differ in descend); the ramp's own settings (here tol) still make another run
-    sc = scene_at(eqopt.builtin_scene("tent"), "h", 1.2)
+    # first solves differ in descend); the ramp's own settings (here tol) still make another run (N odd: the ramp)
+    sc = scene_at(eqopt.builtin_scene("tent"), "h", 1.2).replace(segments=RAMPED_SEGMENTS)
     get_backend("nlp").continuation_cache.clear()
     a = eqopt.solve(sc, method="nlp", stability=False, verify=False)
     b = eqopt.solve(sc, method="nlp", stability=True, descend=False, verify=True)

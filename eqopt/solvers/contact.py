@@ -239,6 +239,25 @@ def _cached_continuation(backend, problem, options, history):
     return result
 
 
+def _strand_start(backend, problem: DiscreteProblem, options: SolveOptions, history: list):
+    """The rounds (raw, pairs, clean, totals) from the continuum double strand (:mod:`eqopt.solvers.strand_start`;
+    g - h inside its self-contact range, cold), or None where it does not apply.  Where they do not end clean the
+    caller solves as before (the direct solve, then the pressure ramp).  Its solves follow the start only (no cold retry
+    inside the back-end) for at most CONTACT.warm_round_iter iterations each: from the start the state is
+    ~10 iterations away (measured N = 100 - 400, h/g = 0.9 - 1.4); a start that is not runs IPOPT for
+    thousands."""
+    from .strand_start import STRAND_START, double_strand_start
+    start = double_strand_start(problem)
+    if start is None:
+        return None
+    follow = replace(options, restart=False, max_iter=min(options.max_iter, cfg.CONTACT.warm_round_iter))
+    raw, pairs, clean, totals = _rounds(backend, problem, follow, start, _as_pairs(start.contact_pairs), history,
+                                        STRAND_START, 0, cfg.CONTACT.warm_round_iter)
+    if not clean:   # the direct solve and the pressure ramp follow
+        history[-1]["fallback"] = True
+    return raw, pairs, clean, totals
+
+
 def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
                        warm: WarmState | None = None) -> RawSolution:
     """Solve with lazily added self-contact constraints (see the module docstring)."""
@@ -265,9 +284,13 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
     capped = can_ramp and start is not None
     direct_options = replace(options, max_iter=min(options.max_iter, cfg.CONTACT.warm_round_iter)) if capped \
         else options
-    raw, pairs, clean, totals = _rounds(backend, problem, direct_options, start, pairs, history, "direct", direct,
-                                        cfg.CONTACT.warm_round_iter if capped else None)
-    totals = np.asarray(totals, dtype=float)
+    strand = _strand_start(backend, problem, options, history) if start is None and ramp else None
+    if strand is not None and strand[2]:   # the continuum double strand solved: the ramp's end branch, one solve
+        raw, pairs, clean, totals = strand
+    else:
+        raw, pairs, clean, totals = _rounds(backend, problem, direct_options, start, pairs, history, "direct", direct,
+                                            cfg.CONTACT.warm_round_iter if capped else None)
+    totals = np.asarray(totals, dtype=float) + (np.asarray(strand[3], dtype=float) if strand and not strand[2] else 0.0)
     if not clean and start is not None and pairs and start.nodes is not None:
         # a contact state's warm start that failed: its contact may be rolling onto a node pair it does not
         # constrain yet (the tent's curled end at a support: node 69 at 1.53 l from the support node, unconstrained,

@@ -1,0 +1,100 @@
+"""The cold self-contact start of g - h: the continuum double strand laid on the N links, with its contact pairs.
+
+A cold g - h solve inside the self-contact range used to try a direct solve from the sag (which crosses
+itself) and then ramp the pressure from 0 in ~14 solves, each with a new pair set (a new compiled NLP).  The
+continuum state of :mod:`eqopt.theory.double_strand` is the ramp's end branch: laid on the links (the two
+strands a contact distance apart, the fold at the middle node) with the pairs it holds, one solve finishes it.
+The self-contact loop (:func:`eqopt.solvers.contact.solve_with_contact`) tries it first and keeps the ramp as
+its fallback.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import tolerances as tol
+from ..theory.double_strand import double_strand
+from ..theory.pairs import identify_pair
+from ..warm import WarmState
+from .base import DiscreteProblem
+
+__all__ = ["double_strand_start", "STRAND_START", "MIN_STRAND_LINKS"]
+
+#: the start's name in a self-contact history
+STRAND_START = "continuum double strand"
+#: the construction is used only where the double strand spans at least this many links (a shorter one, near
+#: the wedge h/g -> x0/L, is a sub-link detail the direct solve finds itself: measured 1 contact at N = 100,
+#: h/g = 0.7)
+MIN_STRAND_LINKS = 2
+#: points of the continuum arc sampled before the nodes are spaced along it (>> any N it is laid on)
+ARC_SAMPLES = 2000
+
+
+def _staggered(half: np.ndarray, N: int, l: float) -> np.ndarray:
+    """The N + 1 nodes of the double strand whose left half follows ``half`` (support to fold, x0 = 1): the
+    strands (sqrt(3)/2) l apart with the right one's nodes half a link higher than the left one's, each node
+    a contact distance from two of the other strand's (the closest packing two strands of links reach; the
+    lumped state the pressure ramp ends on: measured 0.866 l at N = 100 and 400), the fold node at the bottom of
+    the left strand.  The offsets are tapered along the arcs (zero at the supports)."""
+    c = tol.CONTACT_DISTANCE * l
+    sep = 0.5 * math.sqrt(3.0) * c
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(half, axis=0).T))])
+    taper = np.minimum(s / s[-2], 1.0)        # 0 at the support, 1 from the junction down
+    left = half.copy()
+    left[:, 0] -= 0.5 * sep * taper
+    right = half.copy()
+    right[:, 0] = 1.0 - right[:, 0] + 0.5 * sep * taper
+    right[:, 1] += 0.5 * c * taper            # the right strand's nodes half a link above the left one's ...
+    strand = s[-1] - s[-2]
+    left_nodes = _along(left, N // 2, strand, l)
+    # ... its first node a link from the fold node, level with the middle of the left strand's first link
+    right[-1] = left_nodes[-1] + (sep, 0.5 * c)
+    right_nodes = _along(right, N // 2 - 1, strand - 0.5 * c, l)
+    return np.vstack([left_nodes, right_nodes[::-1]])
+
+
+def _along(poly: np.ndarray, links: int, tail: float, l: float) -> np.ndarray:
+    """``links + 1`` nodes along the polyline ``poly``: a link length ``l`` apart over its last ``tail`` of
+    length (the strand: its nodes then face the other strand's at exact half-link offsets), evenly spaced
+    over the rest (the arc takes up the difference, a fraction of a link over the whole arc)."""
+    seg = np.hypot(*np.diff(poly, axis=0).T)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    m = min(int(max(tail, 0.0) // l), links - 1)
+    head = cum[-1] - m * l
+    s = np.concatenate([np.linspace(0.0, head, links - m + 1), head + l * np.arange(1, m + 1)])
+    return np.column_stack([np.interp(s, cum, poly[:, 0]), np.interp(s, cum, poly[:, 1])])
+
+
+def double_strand_start(problem: DiscreteProblem) -> WarmState | None:
+    """The warm state (scaled units: nodes, link tensions T = g (y - y_fold), contact pairs) of the continuum
+    double strand on ``problem``'s links, or None where it does not apply: not a plain g - h pair on level
+    supports without obstacles, rows, points or stretch; N odd (no middle node for the fold); h/g outside the
+    range where the continuum state exists; a strand shorter than :data:`MIN_STRAND_LINKS` links."""
+    scene = problem.scene
+    if (problem.obstacles or problem.rows or problem.points or problem.ea is not None or problem.N % 2
+            or not scene.self_contact or scene.y0 != 0.0):
+        return None
+    pair = identify_pair(scene.load)
+    if pair is None or pair.kind != "h":
+        return None
+    N, l = problem.N, problem.l
+    state = double_strand(pair.ratio, 1.0, problem.length)
+    if state is None or state.strand < MIN_STRAND_LINKS * l:
+        return None
+    nodes = _staggered(state.half(ARC_SAMPLES), N, l)
+    g = scene.load.intensity("g") / problem.load_unit
+    mid = 0.5 * (nodes[1:, 1] + nodes[:-1, 1])
+    tension = g * np.maximum(mid - float(np.min(nodes[:, 1])), 0.0)
+    from .contact import lookahead_pairs, pairs_to_add
+    pairs = sorted(pairs_to_add(problem, nodes, np.zeros((0, 2), dtype=int)) | lookahead_pairs(problem, nodes))
+    pairs = np.array(pairs, dtype=int).reshape(-1, 2)
+    # the pressure on a strand node (h l, across the strands) is carried by its two contacts with the other strand,
+    # at +-30 degrees from the horizontal: h l / sqrt(3) each
+    h = pair.ratio * scene.load.intensity("g") / problem.load_unit
+    gap = nodes[pairs[:, 0]] - nodes[pairs[:, 1]]
+    on_strand = (np.maximum(nodes[pairs[:, 0], 1], nodes[pairs[:, 1], 1]) <= -state.junction + 0.5 * l) \
+        & (np.abs(np.abs(gap[:, 1]) - 0.5 * l) < 0.25 * l)
+    forces = np.where(on_strand, h * l / math.sqrt(3.0), 0.0)
+    return WarmState(nodes=nodes, tension=tension, contact_pairs=pairs, contact_forces=forces, non_crossing=True)

@@ -1,0 +1,110 @@
+r"""The continuum g - h self-contact state: two arcs joined by a vertical double strand at mid-span.
+
+For gravity g against a pressure h (ratio lambda = h/g), level supports (0, 0) and (x0, 0), the string's
+self-contact state inside the exact range (x0/L < h/g < upper end) is symmetric: from each support an arc
+descends to the junction (x0/2, y_j), where it turns vertical and continues as one strand of a double
+strand of length d hanging down to the fold at (x0/2, y_j - d).  Derivation (docs/self_contact_start.md):
+
+* the pressure has no tangential part, so T' = g sin(alpha) and T = g eta everywhere, eta = y - y_b the
+  height above the fold (T = 0 there; each strand carries its own weight, T = g d at the junction);
+* the pressure on the two strands in contact cancels through the contact force (h per length), so the
+  strands are straight and vertical;
+* on an arc, with beta the descending slope angle, T beta' = h - g cos(beta) and d eta / ds = -sin(beta)
+  integrate to eta (cos(beta) - lambda) = const = -lambda d (beta = pi/2 at the junction):
+  u := d / eta = 1 - cos(beta) / lambda;
+* with beta as the parameter (du = sin(beta) d(beta) / lambda): dx = d cos(beta) / (lambda u^2) d(beta),
+  ds = d / (lambda u^2) d(beta), smooth on [beta0, pi/2] (beta0 the slope at the support).  The span and the
+  length give d X(beta0) = x0 / 2 and d (S(beta0) + 1) = L / 2, one equation X / (S + 1) = x0 / L for beta0.
+
+At h/g -> x0/L the strand vanishes (beta0 -> arccos(lambda), d -> 0: the downward wedge); the root is
+bracketed on (max(arccos(lambda), 0) - ..., pi/2) and the equation has no root above the range's end.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+__all__ = ["DoubleStrand", "double_strand"]
+
+#: Gauss-Legendre points of the beta integrals: the integrands are smooth (analytic) on the closed interval
+#: away from the wedge limit u -> 0, so a fixed high-order rule is exact to round-off well before 200 points
+#: (the start only has to lie in the basin of the discrete state; IPOPT/Newton removes the rest)
+QUADRATURE_POINTS = 200
+#: the root of X / (S + 1) = x0 / L in beta0 to this absolute width (radians; far below a link's resolution)
+BETA_XTOL = 1e-12
+#: the lower end of the beta0 bracket stops this far above arccos(lambda) (where u -> 0 at the support and
+#: the integrals diverge; lambda < 1), or this far above -pi/2 (lambda >= 1)
+BRACKET_GAP = 1e-9
+
+
+@dataclass(frozen=True)
+class DoubleStrand:
+    """The continuum state (lengths in the units of x0 and L given): ``beta0`` the descending slope at
+    the supports, ``strand`` the double strand's length d, ``fold`` the fold's depth below the supports,
+    ``junction`` the junction's depth."""
+
+    ratio: float
+    x0: float
+    length: float
+    beta0: float
+    strand: float
+    fold: float
+    junction: float
+
+    def half(self, samples: int = 400) -> np.ndarray:
+        """(samples + 2, 2) points of the left half from the support to the fold: the arc (in beta,
+        ``samples`` points), then the fold."""
+        lam = self.ratio
+        b = np.linspace(self.beta0, 0.5 * math.pi, samples)
+        u = 1.0 - np.cos(b) / lam
+        eta = self.strand / u
+        x = _cumulative(b, self.strand * np.cos(b) / (lam * u * u))
+        arc = np.column_stack([x, eta - self.fold])
+        return np.vstack([arc, [[arc[-1, 0], -self.fold]]])
+
+
+def _cumulative(b: np.ndarray, f: np.ndarray) -> np.ndarray:
+    return np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(b))])
+
+
+@lru_cache(maxsize=1)
+def _rule() -> tuple[np.ndarray, np.ndarray]:
+    return np.polynomial.legendre.leggauss(QUADRATURE_POINTS)   # an eigenvalue problem (60 ms): once
+
+
+def _integrals(beta0: float, lam: float) -> tuple[float, float]:
+    t, w = _rule()
+    half = 0.5 * (0.5 * math.pi - beta0)
+    b = beta0 + half * (t + 1.0)
+    u = 1.0 - np.cos(b) / lam
+    g = half * w / (lam * u * u)
+    return float(np.sum(g * np.cos(b))), float(np.sum(g))
+
+
+def double_strand(ratio: float, x0: float, length: float) -> DoubleStrand | None:
+    """The continuum double-strand state of g - h at h/g = ``ratio`` (see the module docstring), or None
+    where it does not exist (h/g <= x0/L: no strand; no root of the span equation: above the range)."""
+    lam, rho = float(ratio), float(x0) / float(length)
+    if not (math.isfinite(lam) and lam > rho and 0.0 < rho < 1.0):
+        return None
+    lo = (math.acos(lam) if lam < 1.0 else -0.5 * math.pi) + BRACKET_GAP
+    hi = 0.5 * math.pi - BRACKET_GAP
+
+    def f(b):
+        X, S = _integrals(b, lam)
+        return X / (S + 1.0) - rho
+
+    flo, fhi = f(lo), f(hi)
+    if not (np.isfinite(flo) and np.isfinite(fhi)) or flo * fhi > 0.0:
+        return None
+    from scipy.optimize import brentq
+    beta0 = brentq(f, lo, hi, xtol=BETA_XTOL)
+    X, S = _integrals(beta0, lam)
+    d = 0.5 * x0 / X
+    u0 = 1.0 - math.cos(beta0) / lam
+    fold = d / u0
+    return DoubleStrand(lam, float(x0), float(length), beta0, d, fold, fold - d)
