@@ -251,7 +251,7 @@ def _on_the_same_branch(result: Equilibrium, segments: int, opts) -> Equilibrium
     branches coexist - the tent between its folds - a cold start at N/2 may land on the other one, and the
     comparison then says the regime changes with N); a cold solve where that start fails or there is none."""
     scene = result.scene.replace(segments=segments)
-    if result.success:
+    if result.success and not _strand_there(result, scene):
         from .accuracy import resampled
         # only follow the resampled state's branch (restart=False: no pressure ramp, no cold retry inside)
         # with an iteration cap: a start that is on the branch converges in tens of iterations, one that is not
@@ -261,6 +261,18 @@ def _on_the_same_branch(result: Equilibrium, segments: int, opts) -> Equilibrium
         if warm.success:
             return warm
     return solve_discrete(scene, opts)
+
+
+def _strand_there(result: Equilibrium, scene) -> bool:
+    """Whether ``result`` was solved from the continuum double strand (:mod:`eqopt.solvers.strand_start`) and
+    that start exists for ``scene`` (the other N) too: the cold solve there starts from the same construction,
+    the same branch, in one solve, where the resampled strand's nodes no longer face the other strand's
+    (measured: N = 100 -> 50 at h/g = 0.8 and 1.3, 60 iterations to the cap, then the cold solve anyway)."""
+    from .solvers.base import DiscreteProblem
+    from .solvers.strand_start import STRAND_START, double_strand_start
+    history = result.evidence.contact_history
+    return bool(history) and history[0].get("stage") == STRAND_START and not history[-1].get("fallback") \
+        and double_strand_start(DiscreteProblem.from_scene(scene)) is not None
 
 
 def _with_contact_pairs(start: Equilibrium) -> Equilibrium:

@@ -24,10 +24,11 @@ __all__ = ["double_strand_start", "STRAND_START", "MIN_STRAND_LINKS"]
 
 #: the start's name in a self-contact history
 STRAND_START = "continuum double strand"
-#: the construction is used only where the double strand spans at least this many links (a shorter one, near
-#: the wedge h/g -> x0/L, is a sub-link detail the direct solve finds itself: measured 1 contact at N = 100,
-#: h/g = 0.7)
-MIN_STRAND_LINKS = 2
+#: the construction is used only where the continuum double strand is at least this many links long (shorter,
+#: as h/g -> x0/L, the state is the wedge's fold held by one contact, which the direct solve from the sag
+#: reaches itself); measured: the start's state is the direct or ramped solve's (same energy to 1e-16, the same
+#: or the mirrored contacts) down to d = 0.35 l (N = 100, h/g = 0.7) and 0.4 l (N = 400, h/g = 0.68)
+MIN_STRAND_LINKS = 0.25
 #: points of the continuum arc sampled before the nodes are spaced along it (>> any N it is laid on)
 ARC_SAMPLES = 2000
 
