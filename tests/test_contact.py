@@ -183,11 +183,12 @@ def test_inflated_arch_loses_stability_near_h_equal_L():
 def test_restart_false_never_ramps_the_pressure():
     """``restart=False`` (a sweep's bisection probe) follows the start only: no pressure continuation.
 
-    A cold start at h/g = 1.0 (N = 40) with the default ramps the pressure up from the dead load (its
+    A cold start at h/g = 1.0 (N = 41: at even N the continuum double strand is solved instead, see
+    tests/test_strand_start.py) with the default ramps the pressure up from the dead load (its
     history holds ``tau=`` stages); with ``restart=False`` the loop only re-solves the direct problem with
     the pairs it finds (here it still reaches a non-crossing self-contact state, by direct rounds).
     """
-    scene = Scene(L_OVER_X0, (1.0, 0.0), Gravity(1) - Pressure(1.0), segments=40)
+    scene = Scene(L_OVER_X0, (1.0, 0.0), Gravity(1) - Pressure(1.0), segments=41)
     ramped = solve(scene)
     direct = solve(scene, restart=False)
     assert any(e["stage"].startswith("tau=") for e in ramped.evidence.contact_history)

@@ -30,10 +30,13 @@ import numpy as np
 
 __all__ = ["DoubleStrand", "double_strand"]
 
-#: Gauss-Legendre points of the beta integrals: the integrands are smooth (analytic) on the closed interval
-#: away from the wedge limit u -> 0, so a fixed high-order rule is exact to round-off well before 200 points
-#: (the start only has to lie in the basin of the discrete state; IPOPT/Newton removes the rest)
+#: Gauss-Legendre points of the beta integrals: the integrands are smooth (analytic) on the closed interval,
+#: so a fixed high-order rule on the graded variable is exact to round-off (measured: the span and length
+#: identities to 1e-12 at h/g = 0.8 ... 1.4, an independent ODE solve's end point to 1e-9)
 QUADRATURE_POINTS = 200
+#: the quadrature's grading towards the support (beta - beta0 ~ tau^GRADING): resolves the peak of 1 / u^2 of
+#: width ~ u(beta0) down to u(beta0) ~ 1e-8 (a strand of 1e-8 x0) with the same points
+GRADING = 4
 #: the root of X / (S + 1) = x0 / L in beta0 to this absolute width (radians; far below a link's resolution)
 BETA_XTOL = 1e-12
 #: the lower end of the beta0 bracket stops this far above arccos(lambda) (where u -> 0 at the support and
@@ -59,10 +62,12 @@ class DoubleStrand:
         """(samples + 2, 2) points of the left half from the support to the fold: the arc (in beta,
         ``samples`` points), then the fold."""
         lam = self.ratio
-        b = np.linspace(self.beta0, 0.5 * math.pi, samples)
+        tau = np.linspace(0.0, 1.0, samples)
+        span = 0.5 * math.pi - self.beta0
+        b = self.beta0 + span * tau ** GRADING      # graded as in the quadrature (points crowd at the support)
         u = 1.0 - np.cos(b) / lam
         eta = self.strand / u
-        x = _cumulative(b, self.strand * np.cos(b) / (lam * u * u))
+        x = _cumulative(tau, self.strand * np.cos(b) / (lam * u * u) * span * GRADING * tau ** (GRADING - 1))
         arc = np.column_stack([x, eta - self.fold])
         return np.vstack([arc, [[arc[-1, 0], -self.fold]]])
 
@@ -78,10 +83,13 @@ def _rule() -> tuple[np.ndarray, np.ndarray]:
 
 def _integrals(beta0: float, lam: float) -> tuple[float, float]:
     t, w = _rule()
-    half = 0.5 * (0.5 * math.pi - beta0)
-    b = beta0 + half * (t + 1.0)
+    # beta = beta0 + (pi/2 - beta0) tau^GRADING, tau in (0, 1): the points crowd towards the support, where
+    # 1 / u^2 peaks (u(beta0) -> 0 towards the wedge h/g -> x0/L)
+    tau = 0.5 * (t + 1.0)
+    span = 0.5 * math.pi - beta0
+    b = beta0 + span * tau ** GRADING
     u = 1.0 - np.cos(b) / lam
-    g = half * w / (lam * u * u)
+    g = 0.5 * w * span * GRADING * tau ** (GRADING - 1) / (lam * u * u)
     return float(np.sum(g * np.cos(b))), float(np.sum(g))
 
 
