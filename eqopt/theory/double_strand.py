@@ -16,8 +16,9 @@ strand of length d hanging down to the fold at (x0/2, y_j - d).  Derivation (doc
   ds = d / (lambda u^2) d(beta), smooth on [beta0, pi/2] (beta0 the slope at the support).  The span and the
   length give d X(beta0) = x0 / 2 and d (S(beta0) + 1) = L / 2, one equation X / (S + 1) = x0 / L for beta0.
 
-At h/g -> x0/L the strand vanishes (beta0 -> arccos(lambda), d -> 0: the downward wedge); the root is
-bracketed on (max(arccos(lambda), 0) - ..., pi/2) and the equation has no root above the range's end.
+At h/g -> x0/L the strand vanishes (beta0 -> arccos(lambda), d -> 0: the downward wedge).  The root is
+bracketed between arccos(lambda) (lambda < 1; u -> 0 there) or -pi/2 (lambda >= 1: the arc may rise above the
+supports first) and pi/2; where the span equation changes no sign there (far above the range) there is none.
 """
 
 from __future__ import annotations
