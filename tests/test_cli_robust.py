@@ -321,14 +321,28 @@ def test_output_files_are_0644_and_stages_are_reported(tmp_path, cli):
 
 
 def test_default_solve_says_whether_it_is_stable(tmp_path, cli):
-    """The built-in tent from the symmetric start is a saddle (README, Regimes): by default the CLI descends
-    and says so; with --no-descend it says plainly that the state is a saddle and what to do."""
+    """The built-in tent's default solve says whether its state is stable (a cold solve starts from the continuum
+    double strand and lands on the stable staggered strand); the saddle messages: the in-process test below."""
     proc = cli("solve")
     assert proc.returncode == 0, proc.stderr
-    assert "stability : stable" in proc.stdout and "descent   : the solver first stopped on a saddle" in proc.stdout
-    raw = cli("solve", "--no-descend")
-    assert raw.returncode == 0
-    assert "stability : unstable" in raw.stdout and "SADDLE" in raw.stdout and "--no-descend" in raw.stdout
+    assert "stability : stable" in proc.stdout
+
+
+def test_the_cli_descends_from_a_saddle_and_says_so(monkeypatch, capsys):
+    """With the pressure ramp (CONTACT.strand_start off) the built-in tent from the symmetric start stops on the
+    symmetric double strand, a saddle: by default the CLI descends and says so; with --no-descend it says
+    plainly that the state is a saddle and what to do."""
+    from dataclasses import replace as dc_replace
+    from eqopt.cli import main
+    from eqopt.solvers import get_backend, settings
+    monkeypatch.setattr(settings, "CONTACT", dc_replace(settings.CONTACT, strand_start=False))
+    get_backend("nlp").continuation_cache.clear()
+    assert main(["solve"]) == 0
+    out = capsys.readouterr().out
+    assert "stability : stable" in out and "descent   : the solver first stopped on a saddle" in out
+    assert main(["solve", "--no-descend"]) == 0
+    out = capsys.readouterr().out
+    assert "stability : unstable" in out and "SADDLE" in out and "--no-descend" in out
 
 
 
@@ -337,7 +351,7 @@ def test_solve_stability_options_in_process(capsys):
     from eqopt.cli import main
     assert main(["solve", "--no-descend", "--json"]) == 0
     cap = capsys.readouterr()
-    assert json.loads(cap.out)["stability"]["verdict"] == "unstable" and "SADDLE" in cap.err
+    assert json.loads(cap.out)["stability"]["verdict"] == "stable"   # the staggered strand (see above)
     assert main(["solve", "--no-stability"]) == 0
     assert "not assessed" in capsys.readouterr().out
     assert main(["solve", "--no-stability", "--descend"]) == 2

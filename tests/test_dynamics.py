@@ -134,12 +134,16 @@ def test_gh_beads_leave_the_symmetric_saddle_for_the_stable_self_contact_state(g
     assert r.sag == pytest.approx(stable.sag, abs=0.25 * l)
 
 
-def test_a_symmetric_rest_on_a_saddle_is_not_settled():
+def test_a_symmetric_rest_on_a_saddle_is_not_settled(monkeypatch):
     """The settling rule's stability test, cheaply: the beads placed at rest exactly on the bead model's own
     symmetric double strand of g - h (h/g = 0.9, N = 50) stay there to round-off, so the velocity rule alone
     would call it settled.  With the rest check off that is what it says; with it on, the rest is found
     unstable (growth > 0, a real saddle of the bead forces) and, with no escapes allowed, reported as not
-    settled, naming the growth rate."""
+    settled, naming the growth rate.  The symmetric strand is the pressure ramp's (CONTACT.strand_start off: the
+    continuum double strand's start lands on the stable staggered one)."""
+    from dataclasses import replace as dc_replace
+    from eqopt.solvers import settings
+    monkeypatch.setattr(settings, "CONTACT", dc_replace(settings.CONTACT, strand_start=False))
     scene = _gh_scene()
     strand = eqopt.solve(scene, descend=False)
     assert strand.stability.verdict == "unstable"   # eqopt's reduced Hessian: an independent judgement

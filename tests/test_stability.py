@@ -114,12 +114,17 @@ def test_degenerate_family_is_neutral():
     assert res.stability.verdict == "neutral"
 
 
-def test_descend_leaves_the_symmetric_double_strand_saddle():
-    """g - h at h/g = 0.85 (L/x0 = 1.5, N = 100): IPOPT from the symmetric start stops on the symmetric
-    double strand, a saddle (one negative reduced-Hessian eigenvalue, measured -0.104 in scaled units).
+def test_descend_leaves_the_symmetric_double_strand_saddle(monkeypatch):
+    """g - h at h/g = 0.85 (L/x0 = 1.5, N = 100): IPOPT from the symmetric start, with the pressure ramped
+    (CONTACT.strand_start off: the continuum double strand's start lands on the stable staggered strand
+    directly), stops on the symmetric double strand, a saddle (one negative reduced-Hessian eigenvalue,
+    measured -0.104 in scaled units).
     With descend=True the solver moves along that mode, re-minimises and must end on a state that is
     stable, SOLVED, uncrossed and strictly lower in energy (measured: -0.188108 vs -0.188070)."""
+    from dataclasses import replace as dc_replace
     from eqopt import Gravity, Pressure, builtin_scene, solve
+    from eqopt.solvers import settings
+    monkeypatch.setattr(settings, "CONTACT", dc_replace(settings.CONTACT, strand_start=False))
     scene = builtin_scene("tent").replace(load=Gravity(1) - Pressure(0.85))
     saddle = solve(scene, stability=True, descend=False)
     assert saddle.success and saddle.stability.verdict == "unstable"

@@ -284,7 +284,8 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
     capped = can_ramp and start is not None
     direct_options = replace(options, max_iter=min(options.max_iter, cfg.CONTACT.warm_round_iter)) if capped \
         else options
-    strand = _strand_start(backend, problem, options, history) if start is None and ramp else None
+    strand = _strand_start(backend, problem, options, history) if start is None and ramp and cfg.CONTACT.strand_start \
+        else None
     if strand is not None and strand[2]:   # the continuum double strand solved: the ramp's end branch, one solve
         raw, pairs, clean, totals = strand
     else:

@@ -198,6 +198,12 @@ class ContactSettings:
     #: further restart costs hundreds of IPOPT iterations and does not help).
     warm_restarts: int = 2
 
+    #: Self-contact loop: a cold g - h solve inside the self-contact range first starts from the continuum
+    #: double strand laid on the links (eqopt.solvers.strand_start; one solve of ~10 IPOPT iterations where
+    #: the direct solve + the ramp took ~15 solves, measured N = 100 - 400).  False: the direct solve and the
+    #: ramp only (at even N the ramp can stop on the symmetric double strand, a saddle the descent leaves).
+    strand_start: bool = True
+
     #: Self-contact loop: IPOPT iteration limit of each direct round from a warm start
     #: when the pressure continuation can take over; a crossing round that needed more
     #: ends the direct rounds (the start's branch has ended).  Measured at N = 100 (the

@@ -3,7 +3,7 @@ r"""The continuum g - h self-contact state: two arcs joined by a vertical double
 For gravity g against a pressure h (ratio lambda = h/g), level supports (0, 0) and (x0, 0), the string's
 self-contact state inside the exact range (x0/L < h/g < upper end) is symmetric: from each support an arc
 descends to the junction (x0/2, y_j), where it turns vertical and continues as one strand of a double
-strand of length d hanging down to the fold at (x0/2, y_j - d).  Derivation (docs/self_contact_start.md):
+strand of length d hanging down to the fold at (x0/2, y_j - d).  Derivation (docs/nlp.md, "The cold g - h start"):
 
 * the pressure has no tangential part, so T' = g sin(alpha) and T = g eta everywhere, eta = y - y_b the
   height above the fold (T = 0 there; each strand carries its own weight, T = g d at the junction);
