@@ -270,8 +270,8 @@ def _strand_there(result: Equilibrium, scene) -> bool:
     (measured: N = 100 -> 50 at h/g = 0.8 and 1.3, 60 iterations to the cap, then the cold solve anyway)."""
     from .solvers.base import DiscreteProblem
     from .solvers.strand_start import STRAND_START, double_strand_start
-    history = result.evidence.contact_history
-    return bool(history) and history[0].get("stage") == STRAND_START and not history[-1].get("fallback") \
+    history = result.evidence.contact_history   # every round the strand's (none fell back to the ramp)
+    return bool(history) and all(e.get("stage") == STRAND_START and not e.get("fallback") for e in history) \
         and double_strand_start(DiscreteProblem.from_scene(scene)) is not None
 
 
