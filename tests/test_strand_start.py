@@ -107,3 +107,27 @@ def test_the_start_is_a_valid_contact_start():
     pairs = {tuple(p) for p in start.contact_pairs}
     assert (m - 1, m + 1) in pairs and (m - 2, m + 1) in pairs and (m - 2, m + 2) in pairs
     assert np.all(start.tension >= 0.0) and np.all(start.contact_forces >= 0.0) and np.any(start.contact_forces > 0)
+
+
+def test_a_start_that_does_not_end_clean_falls_back_to_the_ramp(monkeypatch):
+    # a strand start without its pairs and with the right strand pushed through the left one (crossing) cannot end
+    # clean: the loop marks its round as a fallback and solves as before (direct solve, pressure ramp), whose
+    # answer must be an uncrossed SOLVED self-contact state; the verdict then does not take the strand route
+    import eqopt.solvers.strand_start as strand_mod
+    real = strand_mod.double_strand_start
+
+    def crossed(problem):
+        start = real(problem)
+        nodes = start.nodes.copy()
+        m = problem.N // 2
+        nodes[m + 1:-1, 0] -= 3.0 * problem.l * (nodes[m + 1:-1, 1] < -0.1)
+        return start.replace(nodes=nodes, contact_pairs=np.zeros((0, 2), dtype=int), contact_forces=None)
+
+    monkeypatch.setattr(strand_mod, "double_strand_start", crossed)
+    problem = _problem(1.0, 40)
+    got = solve_with_contact(get_backend("nlp"), problem, SolveOptions())
+    history = got.evidence.contact_history
+    assert history[0]["stage"] == STRAND_START and any(e.get("fallback") for e in history)
+    assert any(e["stage"].startswith("tau=") for e in history)
+    from eqopt.geometry import crossing_link_pairs
+    assert got.warm.non_crossing and crossing_link_pairs(got.nodes).shape[0] == 0 and len(got.contacts)
