@@ -132,7 +132,8 @@ def test_loop_reports_rounds_and_the_pair_set_for_warm_starts():
     problem = DiscreteProblem.from_scene(_scene(0.9))
     raw = solve_with_contact(get_backend("nlp"), problem, SolveOptions(), None)
     assert raw.status is Status.SOLVED
-    assert raw.contact_rounds == len(raw.evidence.contact_history) >= 2
+    # one round from the continuum double strand (eqopt.solvers.strand_start), several by the direct/ramp route
+    assert raw.contact_rounds == len(raw.evidence.contact_history) >= 1
     pairs = raw.warm.pairs()
     assert pairs.ndim == 2 and pairs.shape[1] == 2 and len(pairs) >= len(raw.contacts)
     assert crossing_link_pairs(raw.nodes).shape[0] == 0
@@ -182,11 +183,12 @@ def test_inflated_arch_loses_stability_near_h_equal_L():
 def test_restart_false_never_ramps_the_pressure():
     """``restart=False`` (a sweep's bisection probe) follows the start only: no pressure continuation.
 
-    A cold start at h/g = 1.0 (N = 40) with the default ramps the pressure up from the dead load (its
+    A cold start at h/g = 1.0 (N = 41: at even N the continuum double strand is solved instead, see
+    tests/test_strand_start.py) with the default ramps the pressure up from the dead load (its
     history holds ``tau=`` stages); with ``restart=False`` the loop only re-solves the direct problem with
     the pairs it finds (here it still reaches a non-crossing self-contact state, by direct rounds).
     """
-    scene = Scene(L_OVER_X0, (1.0, 0.0), Gravity(1) - Pressure(1.0), segments=40)
+    scene = Scene(L_OVER_X0, (1.0, 0.0), Gravity(1) - Pressure(1.0), segments=41)
     ramped = solve(scene)
     direct = solve(scene, restart=False)
     assert any(e["stage"].startswith("tau=") for e in ramped.evidence.contact_history)
