@@ -234,7 +234,9 @@ class StabilityVerdict(enum.StrEnum):
 @dataclass(frozen=True)
 class Stability:
     """Linear stability of an equilibrium: ``verdict`` is a :class:`StabilityVerdict` (stable, unstable or
-    neutral); ``eigenvalues`` those of the reduced Hessian (or the method's equivalent), ``method`` how."""
+    neutral); ``eigenvalues`` those of the reduced Hessian (or the method's equivalent), ``method`` how.  A sparse
+    "stable" certified without an eigen-solve computes its eigenvalues when first read
+    (:class:`eqopt.stability.SpectrumOnRead`)."""
 
     verdict: StabilityVerdict
     eigenvalues: np.ndarray

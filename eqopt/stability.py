@@ -21,6 +21,13 @@ is ``Z^T K Z``.
   ``mu`` must be real and positive (``omega^2 = mu``) for stability; negative
   real part -> divergence, complex -> flutter (both unstable).
 
+Above STABILITY_DENSE_MAX_SEGMENTS links a conservative state is first offered a certificate: when
+``K_s + G^T W G - thr I`` (K_s = the symmetric part of K, W >= 0 diagonal, thr the neutral threshold) is
+positive definite - one banded Cholesky factorisation, O(N) - every eigenvalue of Z^T K_s Z exceeds thr and
+the verdict is "stable" without an eigen-solve (:func:`_stable_certificate`); its ``eigenvalues`` (those
+nearest zero, by the shift-invert solve below) are then computed when first read (:class:`SpectrumOnRead`).
+Otherwise, and for non-conservative loads, the verdict comes from those eigenvalues.
+
 "Near zero" is :data:`~eqopt.tolerances.STABILITY_NEUTRAL_RTOL` times the
 largest |eigenvalue| (:func:`neutral_threshold`; above
 :data:`~eqopt.tolerances.STABILITY_NEUTRAL_SEGMENTS` links it falls as 1/N^2, as a string's softest
@@ -43,13 +50,13 @@ if TYPE_CHECKING:   # annotations only: scipy is imported where the matrices are
     import scipy.sparse as sp
 
 from . import tolerances as tol
-from .result import Equilibrium, Stability, obstacle_contact_arrays
+from .result import Equilibrium, Stability, StabilityVerdict, obstacle_contact_arrays
 from .solvers.base import DiscreteProblem
 from .solvers.blas_threads import single_blas_thread
 from .constraints import ConstraintSet, RowKind
 from .constraints.model import grad_entries, hess_entries
 
-__all__ = ["assess_stability", "reduced_stiffness", "unstable_mode"]
+__all__ = ["SpectrumOnRead", "assess_stability", "reduced_stiffness", "unstable_mode"]
 
 
 class _Parts:
@@ -259,6 +266,95 @@ def sparse_spectrum(parts: _Parts, symmetric: bool, vectors: bool = False) -> tu
     return ev[order], scale, dim
 
 
+#: the augmentation of the stable certificate (:func:`_stable_certificate`): strongly active row k adds
+#: w_k g_k g_k^T with w_k = SPARSE_CERTIFICATE_WEIGHT x scale / |g_k|^2, which Z^T (.) Z does not see (G Z = 0).
+#: Larger w brings the smallest eigenvalue of K + G^T W G towards Z^T K Z's (disk at N = 1000: 2.8e-6, 5.5e-6,
+#: 6.007e-6 x scale for weights 1, 10, 1000, against 6.011e-6) and costs the Cholesky factorisation its
+#: accuracy (backward error ~ kd u (1 + w) scale: 4e-15 x scale with 10, far below the smallest threshold
+#: 10 SPARSE_PENALTY_RTOL x scale)
+SPARSE_CERTIFICATE_WEIGHT = 10.0
+
+
+def _stable_certificate(parts: _Parts, segments: int) -> tuple[float, float] | None:
+    """(the neutral threshold, the spectrum's scale) when ``K_s + G^T W G - thr I`` is positive definite (K_s the
+    symmetric part of K, W of SPARSE_CERTIFICATE_WEIGHT; one banded Cholesky factorisation, O(N)); None when it
+    is not, or its band is wider than SPARSE_BAND_MAX.  Then every eigenvalue of Z^T K_s Z exceeds thr (for any
+    orthonormal Z with G Z = 0: Z^T (K_s + G^T W G - thr I) Z = Z^T K_s Z - thr I is positive definite), the
+    verdict "stable" of :func:`_classify` without an eigenvalue.  It is a sufficient test: an indefinite
+    augmented matrix (a compressed string, a state near a fold) leaves the verdict to the spectrum."""
+    from scipy.linalg import lapack
+    n, m = parts.n, parts.m
+    kr, kc, kv = parts.k
+    # the lower band of K_s = 0.5 (K + K^T): an off-diagonal entry's two halves land on one lower position
+    klo, khi, kw = np.maximum(kr, kc), np.minimum(kr, kc), np.where(kr == kc, kv, 0.5 * kv)
+    kd = int(np.max(klo - khi, initial=0))
+    if kd > SPARSE_BAND_MAX:
+        return None
+    ab = np.bincount((klo - khi) * n + khi, kw, minlength=(kd + 1) * n).reshape(kd + 1, n)
+    # the scale of sparse_spectrum: sqrt(||K_s||_1 ||K_s||_inf) = the largest absolute row sum (K_s symmetric)
+    d, j = np.divmod(np.arange(ab.size), n)
+    absab = np.abs(ab).ravel()
+    rowsum = np.bincount(j + d, absab, minlength=n + kd)[:n] + np.bincount(j, np.where(d > 0, absab, 0.0), minlength=n)
+    scale = max(float(rowsum.max(initial=0.0)), 1e-300)
+    thr = neutral_threshold(scale, segments)
+    # G^T W G: per row the products of its gradient entries (rows padded to the widest)
+    gr, gc, gv = parts.g
+    if gr.size:
+        order = np.argsort(gr, kind="stable")
+        gr, gc, gv = gr[order], gc[order], gv[order]
+        count = np.bincount(gr, minlength=m)
+        slot = np.arange(gr.size) - np.repeat(np.cumsum(count) - count, count)
+        cols, vals = np.zeros((m, int(count.max())), dtype=int), np.zeros((m, int(count.max())))
+        cols[gr, slot], vals[gr, slot] = gc, gv
+        w = SPARSE_CERTIFICATE_WEIGHT * scale / np.maximum(np.einsum("ij,ij->i", vals, vals), 1e-300)
+        ci, cj = cols[:, :, None], cols[:, None, :]
+        prod = (w[:, None, None] * vals[:, :, None] * vals[:, None, :])
+        keep = (ci >= cj) & (prod != 0.0)
+        plo, phi = np.broadcast_to(ci, prod.shape)[keep], np.broadcast_to(cj, prod.shape)[keep]
+        gd = int(np.max(plo - phi, initial=0))
+        if gd > SPARSE_BAND_MAX:
+            return None
+        ab = np.vstack([ab, np.zeros((max(gd - kd, 0), n))])
+        ab[:gd + 1] += np.bincount((plo - phi) * n + phi, prod[keep], minlength=(gd + 1) * n).reshape(gd + 1, n)
+    ab[0] -= thr
+    with single_blas_thread():
+        _factor, info = lapack.dpbtrf(ab, lower=1)
+    return (thr, scale) if info == 0 else None
+
+
+class SpectrumOnRead(Stability):
+    """A :class:`~eqopt.result.Stability` whose verdict is settled (stable, by :func:`_stable_certificate`) and
+    whose ``eigenvalues`` - those of Z^T K Z nearest zero, by the shift-invert ARPACK solve of
+    :func:`sparse_spectrum`, as any other sparse verdict - are computed on the first read and kept (empty if
+    that eigen-solve fails).  Equal, copied, pickled and replaced like a Stability (reading the eigenvalues)."""
+
+    def __init__(self, verdict, eigenvalues=None, method: str = "", note: str = "", *, source=None):
+        for name, value in (("verdict", StabilityVerdict(verdict)), ("method", method), ("note", note),
+                            ("_values", None if eigenvalues is None else np.asarray(eigenvalues)),
+                            ("_source", source)):
+            object.__setattr__(self, name, value)
+
+    @property
+    def eigenvalues(self) -> np.ndarray:
+        if self._values is None:
+            try:
+                ev = np.sort(sparse_spectrum(_parts(self._source), True)[0].real)
+            except (RuntimeError, ValueError):   # ARPACK did not converge: the verdict stands without values
+                ev = np.zeros(0)
+            object.__setattr__(self, "_values", ev)
+            object.__setattr__(self, "_source", None)
+        return self._values
+
+    @property
+    def computed(self) -> bool:
+        """Whether the eigenvalues have been computed (read) yet."""
+        return self._values is not None
+
+    def __repr__(self) -> str:
+        ev = "<computed on read>" if self._values is None else repr(self._values)
+        return f"Stability(verdict={self.verdict!r}, eigenvalues={ev}, method={self.method!r}, note={self.note!r})"
+
+
 def unstable_mode(result: Equilibrium) -> tuple[float, np.ndarray] | None:
     """The most negative eigenvalue of the reduced Hessian and its mode as interior-node displacements.
 
@@ -269,6 +365,8 @@ def unstable_mode(result: Equilibrium) -> tuple[float, np.ndarray] | None:
         return None
     parts = _parts(result)
     if _sparse(result, parts):
+        if _stable_certificate(parts, result.scene.segments) is not None:
+            return None   # every eigenvalue above the neutral threshold: no unstable mode
         try:
             ev, scale, _dim, vec = sparse_spectrum(parts, True, vectors=True)
         except (RuntimeError, ValueError):   # the sparse eigen-solve failed: the dense form below
@@ -325,6 +423,13 @@ def assess_stability(result: Equilibrium) -> Stability:
                          f"degenerate family of equilibria (dimension {dim}): neutral along the family")
     parts = _parts(result)
     if _sparse(result, parts):
+        cert = _stable_certificate(parts, result.scene.segments) if conservative else None
+        if cert is not None:   # stable without an eigen-solve; the eigenvalues on read (SpectrumOnRead)
+            return SpectrumOnRead("stable", None, method + " (sparse: positive definite on the tangent space, "
+                                  "banded Cholesky; the eigenvalues nearest zero computed on read)",
+                                  f"every eigenvalue above the neutral threshold {cert[0]:.3g} (largest <= "
+                                  f"{cert[1]:.4g}): K + G^T W G - thr I is positive definite; "
+                                  f"{dict(parts.info, tangent_dimension=parts.n - parts.m)}", source=result)
         try:
             ev, scale, dim = sparse_spectrum(parts, conservative)
         except (RuntimeError, ValueError) as exc:   # a singular KKT matrix (dependent rows) or no convergence
