@@ -1,6 +1,6 @@
 """Obstacle (disk) contact against the same string suspended, before and after, in one run (not a test).
 
-Run:  python studies/bench_disk.py --baseline DIR [--repeat K] [--quick] [--orders-only]
+Run:  python studies/bench_disk.py --baseline DIR [--tree NAME=DIR ...] [--repeat K] [--quick] [--orders-only] [--profile]
 
 ``DIR`` is a source tree of the previous code (e.g. ``git archive main | tar -x -C /tmp/base``); without it
 only this tree is measured.  The cases are those of ``studies/bench_scaling.py`` (its child script, one fresh
@@ -45,7 +45,10 @@ def agree(a: dict, b: dict) -> str:
     dt = float(np.max(np.abs(np.array(a["touchdown_s"]) - np.array(b["touchdown_s"])), initial=0.0)) \
         if len(a["touchdown_s"]) == len(b["touchdown_s"]) else float("inf")
     same = a["contact_nodes"] == b["contact_nodes"] and a["stability"] == b["stability"]
-    return f"{'same' if same else 'DIFFERENT'} contact nodes / verdict; reactions {dr:.1e}, touchdowns {dt:.1e}"
+    ea, eb = a.get("smallest_eigenvalue"), b.get("smallest_eigenvalue")
+    ev = f"; smallest eigenvalue {ea:.6g} against {eb:.6g} ({abs(ea - eb) / abs(eb):.1e} of it)" \
+        if ea is not None and eb is not None else ""
+    return f"{'same' if same else 'DIFFERENT'} contact nodes / verdict; reactions {dr:.1e}, touchdowns {dt:.1e}" + ev
 
 
 def orders(Ns=(1000, 2000, 4000, 8000, 16000, 32000, 64000)) -> dict:
@@ -68,16 +71,57 @@ def orders(Ns=(1000, 2000, 4000, 8000, 16000, 32000, 64000)) -> dict:
     return out
 
 
+PROFILE_CHILD = r"""
+import cProfile, io, pstats, sys, time
+sys.path.insert(0, {root!r})
+import eqopt
+from eqopt import Disk, Gravity, Scene
+scene = lambda N: Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=N, obstacles=[Disk((0.35, -0.45), 0.15)])
+eqopt.solve(scene(100))
+s = scene({N})
+pr = cProfile.Profile()
+c0 = time.process_time()
+pr.enable()
+r = eqopt.solve(s)
+pr.disable()
+out = io.StringIO()
+pstats.Stats(pr, stream=out).sort_stats("cumulative").print_stats(32)
+print("cpu", time.process_time() - c0, "stability", r.stability.verdict, "-", r.stability.method)
+print(out.getvalue())
+"""
+
+
+def profile(Ns=(10000, 100000)) -> str:
+    """cProfile of one default obstacle solve of this tree per N (a fresh process after a warm-up at N = 100)."""
+    import subprocess
+    text = []
+    for N in Ns:
+        run = subprocess.run([sys.executable, "-c", PROFILE_CHILD.format(root=str(ROOT), N=N)],
+                             capture_output=True, text=True, timeout=600)
+        text.append(f"=== obstacle N={N}: one default solve after a warm-up at N = 100 (cProfile, process time "
+                    f"of the profiled solve first; sorted by cumulative)\n" + run.stdout + run.stderr[-2000:])
+    return "\n".join(text)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--baseline", type=Path, default=None, help="source tree of the previous code")
+    ap.add_argument("--tree", action="append", default=[], metavar="NAME=DIR",
+                    help="a further source tree measured alongside (e.g. a variant of this one)")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--quick", action="store_true", help="N up to 10^4")
     ap.add_argument("--timeout", type=float, default=600.0)
     ap.add_argument("--orders-only", action="store_true", help="only the reactions' convergence")
+    ap.add_argument("--profile", action="store_true",
+                    help="only the profile of this tree's disk solve at N = 1e4, 1e5 (bench_disk_profile.txt)")
     args = ap.parse_args(argv)
+    if args.profile:
+        OUT.mkdir(parents=True, exist_ok=True)
+        (OUT / "bench_disk_profile.txt").write_text(profile())
+        return
     Ns = [1000, 3000, 10000] + ([] if args.quick else [30000, 100000])
-    trees = {"after": ROOT} | ({"before": args.baseline.resolve()} if args.baseline else {})
+    trees = {"after": ROOT} | {name: Path(d).resolve() for name, d in (t.split("=", 1) for t in args.tree)} \
+        | ({"before": args.baseline.resolve()} if args.baseline else {})
     OUT.mkdir(parents=True, exist_ok=True)
     res = {}
     if not args.orders_only:
@@ -100,7 +144,8 @@ def main(argv=None):
         return r["cpu"] if r.get("status") == "solved" else None
     lines = ["# Disk contact against the same string suspended: before and after", "",
              f"Machine: {platform.platform()}, {os.cpu_count()} cores (shared); `python studies/bench_disk.py"
-             f"{' --baseline DIR' if args.baseline else ''} --repeat {args.repeat}`; CPU seconds of one default "
+             f"{' --baseline DIR' if args.baseline else ''}{''.join(' --tree ' + t for t in args.tree)} "
+             f"--repeat {args.repeat}`; CPU seconds of one default "
              "`solve()` in a fresh process after a warm-up at N = 100, median of the repeats, trees interleaved.", ""]
     if res:
         lines += ["| obstacle / g (CPU) | " + " | ".join(f"N = {N}" for N in Ns) + " |", "|---|" + "---|" * len(Ns)]

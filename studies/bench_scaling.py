@@ -72,7 +72,8 @@ print(json.dumps(dict(cpu=cpu, wall=wall, mem_mb=rss / 1024.0, status=r.status.v
                       contacts=len(r.obstacle_contacts),
                       contact_nodes=[int(a) for a in r.obstacle_contacts.arrays[0][[0, -1]]] if len(r.obstacle_contacts) else [],
                       touchdown_s=[t.s for t in r.touchdowns], reactions=[list(r.reactions.left), list(r.reactions.right)],
-                      stability=r.stability.verdict if r.stability else None)))
+                      stability=r.stability.verdict if r.stability else None,
+                      smallest_eigenvalue=float(r.stability.eigenvalues[0]) if r.stability and r.stability.eigenvalues.size else None)))
 """
 
 
