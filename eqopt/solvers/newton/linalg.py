@@ -22,14 +22,8 @@ import scipy.sparse.linalg as spla
 
 from ... import tolerances as tol
 from .. import settings as cfg
-from ..blas_threads import single_blas_thread
 
 __all__ = ["NewtonMatrix", "lm_step", "norm", "smallest_singular_values", "permutation_sign", "lu_determinant_sign"]
-
-
-#: from this many unknowns the banded Newton solve runs with OpenBLAS on one thread
-#: (:func:`~eqopt.solvers.blas_threads.single_blas_thread`, ~6 us a use: below, the solve itself is ~0.1 ms)
-BANDED_SINGLE_THREAD_MIN = 2000
 
 
 class NewtonMatrix:
@@ -76,11 +70,7 @@ class NewtonMatrix:
             self._cache = (r, lo, up, (up + pr - pc) * self.n + pc)
         _, lo, up, flat = self._cache
         ab = np.bincount(flat, weights=v, minlength=(lo + up + 1) * self.n).reshape(lo + up + 1, self.n)
-        if self.n >= BANDED_SINGLE_THREAD_MIN:   # OpenBLAS's second thread only waits here (blas_threads)
-            with single_blas_thread():
-                x = sla.solve_banded((lo, up), ab, rhs[self.order], check_finite=False)
-        else:
-            x = sla.solve_banded((lo, up), ab, rhs[self.order], check_finite=False)
+        x = sla.solve_banded((lo, up), ab, rhs[self.order], check_finite=False)
         out = np.empty_like(x)
         out[self.order] = x
         return out
