@@ -76,30 +76,31 @@ import cProfile, io, pstats, sys, time
 sys.path.insert(0, {root!r})
 import eqopt
 from eqopt import Disk, Gravity, Scene
-scene = lambda N: Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=N, obstacles=[Disk((0.35, -0.45), 0.15)])
+scene = lambda N: Scene(1.5, (1.0, 0.0), Gravity(1.0), segments=N,
+                        obstacles=[Disk((0.35, -0.45), 0.15)] if {case!r} == "obstacle" else [])
 eqopt.solve(scene(100))
 s = scene({N})
-pr = cProfile.Profile()
-c0 = time.process_time()
+pr = cProfile.Profile(time.process_time)
 pr.enable()
 r = eqopt.solve(s)
 pr.disable()
 out = io.StringIO()
-pstats.Stats(pr, stream=out).sort_stats("cumulative").print_stats(32)
-print("cpu", time.process_time() - c0, "stability", r.stability.verdict, "-", r.stability.method)
+pstats.Stats(pr, stream=out).sort_stats("cumulative").print_stats(40)
+print("stability", r.stability.verdict, "-", r.stability.method, "; route:", r.message[:100])
 print(out.getvalue())
 """
 
 
-def profile(Ns=(10000, 100000)) -> str:
-    """cProfile of one default obstacle solve of this tree per N (a fresh process after a warm-up at N = 100)."""
+def profile(runs=(("obstacle", 10000), ("obstacle", 100000), ("g", 100000))) -> str:
+    """cProfile (process time) of one default solve of this tree per (case, N): a fresh process after a warm-up at
+    N = 100; the suspended "g" at 10^5 shows what the disk's solve adds."""
     import subprocess
     text = []
-    for N in Ns:
-        run = subprocess.run([sys.executable, "-c", PROFILE_CHILD.format(root=str(ROOT), N=N)],
+    for case, N in runs:
+        run = subprocess.run([sys.executable, "-c", PROFILE_CHILD.format(root=str(ROOT), case=case, N=N)],
                              capture_output=True, text=True, timeout=600)
-        text.append(f"=== obstacle N={N}: one default solve after a warm-up at N = 100 (cProfile, process time "
-                    f"of the profiled solve first; sorted by cumulative)\n" + run.stdout + run.stderr[-2000:])
+        text.append(f"=== {case} N={N}: one default solve after a warm-up at N = 100 (cProfile with process "
+                    f"time; sorted by cumulative)\n" + run.stdout + run.stderr[-2000:])
     return "\n".join(text)
 
 
@@ -113,7 +114,7 @@ def main(argv=None):
     ap.add_argument("--timeout", type=float, default=600.0)
     ap.add_argument("--orders-only", action="store_true", help="only the reactions' convergence")
     ap.add_argument("--profile", action="store_true",
-                    help="only the profile of this tree's disk solve at N = 1e4, 1e5 (bench_disk_profile.txt)")
+                    help="only profiles of this tree (disk at N = 1e4, 1e5; suspended at 1e5): bench_disk_profile.txt")
     args = ap.parse_args(argv)
     if args.profile:
         OUT.mkdir(parents=True, exist_ok=True)
