@@ -1,6 +1,7 @@
 """Obstacle (disk) contact against the same string suspended, before and after, in one run (not a test).
 
-Run:  python studies/bench_disk.py --baseline DIR [--tree NAME=DIR ...] [--repeat K] [--quick] [--orders-only] [--profile]
+Run:  python studies/bench_disk.py --baseline DIR [--tree NAME=DIR ...] [--repeat K] [--quick] [--orders-only]
+      python studies/bench_disk.py --profile
 
 ``DIR`` is a source tree of the previous code (e.g. ``git archive main | tar -x -C /tmp/base``); without it
 only this tree is measured.  The cases are those of ``studies/bench_scaling.py`` (its child script, one fresh

@@ -90,3 +90,30 @@ def test_the_eigenvalues_are_computed_on_read_and_equal_the_dense_ones(monkeypat
     np.testing.assert_array_equal(dataclasses.replace(got, note="x").eigenvalues, ev)
     default = solve(scene, verify=False).stability
     assert isinstance(default, st.SpectrumOnRead) and default.verdict == "stable"
+
+
+SWEEP = ([Scene(L, (1.0, 0.0), Gravity(1), segments=100) for L in (1.1, 2.5)]
+         + [Scene(1.5, (1.0, 0.0), Gravity(1) - Pressure(h), segments=100) for h in (0.3, 1.2, 2.5)]
+         + [Scene(1.5, (1.0, 0.0), Gravity(1), segments=120, obstacles=[Disk(c, R)])
+            for c, R in (((0.5, -0.45), 0.15), ((0.2, -0.3), 0.1), ((0.6, -0.6), 0.3), ((0.5, -0.2), 0.1))]
+         + [Scene(2.0, (1.0, 0.0), Gravity(1), segments=100, ground=Ground(height=y)) for y in (-0.3, -0.5, -0.6)])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("k", range(len(SWEEP)))
+def test_the_certificate_never_contradicts_the_dense_spectrum(monkeypatch, k):
+    """A wider sweep than the default test (slow only as a set: 12 solves).  Measured: the certificate holds on 8
+    of these 12; not on the g - h self-contact state (its distant pairs widen the band), the two grounded lines
+    with zero-tension links lying on the ground (their stiffness there comes only from the constraints: W would
+    need ~1e6 x scale, too ill-conditioned to trust) and the unstable symmetric drape on the centred disk.
+    Wherever it holds the dense smallest eigenvalue is above the threshold, and the sparse verdict equals the
+    dense one everywhere."""
+    import eqopt.stability as st
+    scene = SWEEP[k]
+    res = solve(scene, stability=False, descend=False, verify=False)
+    assert res.success
+    dense = _dense(monkeypatch, st, res)
+    cert = st._stable_certificate(st._parts(res), scene.segments)
+    if cert is not None:
+        assert dense.verdict == "stable" and float(np.min(dense.eigenvalues)) > cert[0]
+    assert st.assess_stability(res).verdict == dense.verdict
