@@ -297,25 +297,32 @@ def _stable_certificate(parts: _Parts, segments: int) -> tuple[float, float] | N
     rowsum = np.bincount(j + d, absab, minlength=n + kd)[:n] + np.bincount(j, np.where(d > 0, absab, 0.0), minlength=n)
     scale = max(float(rowsum.max(initial=0.0)), 1e-300)
     thr = neutral_threshold(scale, segments)
-    # G^T W G: per row the products of its gradient entries (rows padded to the widest)
+    # G^T W G: per row the products of its gradient entries, each unordered pair of a row's entries once (rows
+    # padded to the widest with zero entries in the row's first column, which keeps the band)
     gr, gc, gv = parts.g
     if gr.size:
-        order = np.argsort(gr, kind="stable")
-        gr, gc, gv = gr[order], gc[order], gv[order]
+        if np.any(np.diff(gr) < 0):
+            order = np.argsort(gr, kind="stable")
+            gr, gc, gv = gr[order], gc[order], gv[order]
         count = np.bincount(gr, minlength=m)
-        slot = np.arange(gr.size) - np.repeat(np.cumsum(count) - count, count)
-        cols, vals = np.zeros((m, int(count.max())), dtype=int), np.zeros((m, int(count.max())))
+        start = np.cumsum(count) - count
+        slot = np.arange(gr.size) - np.repeat(start, count)
+        width = int(count.max())
+        cols = np.repeat(gc[np.minimum(start, gr.size - 1)][:, None], width, axis=1)
+        vals = np.zeros((m, width))
         cols[gr, slot], vals[gr, slot] = gc, gv
         w = SPARSE_CERTIFICATE_WEIGHT * scale / np.maximum(np.einsum("ij,ij->i", vals, vals), 1e-300)
-        ci, cj = cols[:, :, None], cols[:, None, :]
-        prod = (w[:, None, None] * vals[:, :, None] * vals[:, None, :])
-        keep = (ci >= cj) & (prod != 0.0)
-        plo, phi = np.broadcast_to(ci, prod.shape)[keep], np.broadcast_to(cj, prod.shape)[keep]
+        a, b = np.triu_indices(width)
+        ca, cb = cols[:, a], cols[:, b]
+        # a pair of two entries in one column (a != b) adds twice to its diagonal
+        prod = (w[:, None] * vals[:, a] * vals[:, b]) * np.where((ca == cb) & (a != b), 2.0, 1.0)
+        plo, phi = np.maximum(ca, cb), np.minimum(ca, cb)
         gd = int(np.max(plo - phi, initial=0))
         if gd > SPARSE_BAND_MAX:
             return None
         ab = np.vstack([ab, np.zeros((max(gd - kd, 0), n))])
-        ab[:gd + 1] += np.bincount((plo - phi) * n + phi, prod[keep], minlength=(gd + 1) * n).reshape(gd + 1, n)
+        ab[:gd + 1] += np.bincount(((plo - phi) * n + phi).ravel(), prod.ravel(),
+                                   minlength=(gd + 1) * n).reshape(gd + 1, n)
     ab[0] -= thr
     with single_blas_thread():
         _factor, info = lapack.dpbtrf(ab, lower=1)

@@ -71,6 +71,33 @@ def test_the_certificate_holds_exactly_where_the_dense_spectrum_is_above_the_thr
     assert (st.unstable_mode(res) is None) == (verdict == "stable")
 
 
+def test_the_factorised_band_is_the_augmented_stiffness(monkeypatch):
+    """The matrix the certificate factorises, against K_s + G^T W G - thr I built independently with scipy.sparse
+    from the same stiffness and gradient triplets (W = SPARSE_CERTIFICATE_WEIGHT x scale / |g_k|^2): equal to
+    round-off in the summation order (1e-14 of the largest entry asserted) and nothing outside the band."""
+    import scipy.sparse as sp
+    from scipy.linalg import lapack
+    import eqopt.stability as st
+    got = {}
+    factor = lapack.dpbtrf
+
+    def keep(ab, lower=0):
+        got["ab"] = ab.copy()
+        return factor(ab, lower=lower)
+    monkeypatch.setattr(lapack, "dpbtrf", keep)
+    res = _solved("disk")
+    parts = st._parts(res)
+    thr, scale = st._stable_certificate(parts, res.scene.segments)
+    K, G, _ = parts.matrices()
+    w = st.SPARSE_CERTIFICATE_WEIGHT * scale / np.asarray(G.multiply(G).sum(axis=1)).ravel()
+    ref = np.tril((0.5 * (K + K.T) + G.T @ sp.diags(w) @ G - thr * sp.eye(parts.n)).toarray())
+    ab = got["ab"]
+    band = np.zeros_like(ref)
+    for d in range(ab.shape[0]):
+        band[np.arange(d, parts.n), np.arange(parts.n - d)] = ab[d, :parts.n - d]
+    assert np.max(np.abs(band - ref)) <= 1e-14 * np.max(np.abs(ref))
+
+
 def test_the_eigenvalues_are_computed_on_read_and_equal_the_dense_ones(monkeypatch):
     """A certified state's ``eigenvalues`` are not computed by the assessment (nor by its repr), and when read
     are the smallest of the dense spectrum (to ARPACK's tolerance); a pickled copy and ``dataclasses.replace``
