@@ -33,8 +33,17 @@ STATES = {   # (scene, the dense verdict: the certificate must hold for the stab
 
 @functools.lru_cache(maxsize=None)
 def _solved(name: str):
-    """The state of STATES[name] (solved once per test session), no stability attached."""
-    res = solve(STATES[name][0], stability=False, descend=False, verify=False)
+    """The state of STATES[name] (solved once per test session), no stability attached.  The saddle is the
+    pressure ramp's symmetric double strand: CONTACT.strand_start off while it is solved (the continuum
+    double strand's start lands on the stable staggered strand directly, as in tests/test_stability.py)."""
+    from eqopt.solvers import settings
+    saved = settings.CONTACT
+    if STATES[name][1] == "unstable":
+        settings.CONTACT = dataclasses.replace(saved, strand_start=False)
+    try:
+        res = solve(STATES[name][0], stability=False, descend=False, verify=False)
+    finally:
+        settings.CONTACT = saved
     assert res.success
     return res
 
