@@ -37,11 +37,26 @@ accuracy                    solve(rtol=)     :class:`Accuracy` (the refinement t
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
-__all__ = ["Evidence", "PolishReport", "Degeneracy", "NoEquilibrium", "Descent", "Accuracy"]
+__all__ = ["Evidence", "PolishReport", "Degeneracy", "NoEquilibrium", "Descent", "Accuracy", "GroundedRun"]
+
+
+class GroundedRun(NamedTuple):
+    """An exact run of the string resting on obstacle ``obstacle`` from arc length ``s_start`` to ``s_end``
+    (touchdown points ``start`` / ``end``), pressed with ``pressure`` per unit length (a continuum answer, in
+    ``Evidence.continuum_state``; a named tuple, so that it goes into JSON with the rest of the evidence).
+    Also importable from :mod:`eqopt.readout`; defined here so that the continuum back-end's grounded answer
+    need not load the readouts (~1.5 ms of dataclasses on a process's first solve, issue 24 goal 4)."""
+
+    obstacle: int
+    s_start: float
+    s_end: float
+    start: tuple[float, float]
+    end: tuple[float, float]
+    pressure: float
 
 
 @dataclass(frozen=True)

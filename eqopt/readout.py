@@ -37,6 +37,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .discrete import LoadModel
+from .evidence import GroundedRun   # defined with the evidence that carries it, re-exported here
 from .scene import Scene
 
 #: A support counts as lying on an obstacle when its gap is below this fraction of a link length
@@ -45,19 +46,6 @@ _ON_OBSTACLE = 1e-9
 
 __all__ = ["Reactions", "Touchdown", "GroundedRun", "nodal_reactions", "support_reactions", "tension_at",
            "touchdowns"]
-
-
-class GroundedRun(NamedTuple):
-    """An exact run of the string resting on obstacle ``obstacle`` from arc length ``s_start`` to ``s_end``
-    (touchdown points ``start`` / ``end``), pressed with ``pressure`` per unit length (a continuum answer;
-    a named tuple, so that it goes into JSON with the rest of the evidence)."""
-
-    obstacle: int
-    s_start: float
-    s_end: float
-    start: tuple[float, float]
-    end: tuple[float, float]
-    pressure: float
 
 
 @dataclass(frozen=True)

@@ -34,7 +34,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..evidence import Evidence
+from ..evidence import Evidence, GroundedRun
 from ..result import Status
 from .base import DiscreteProblem, RawSolution, SolveOptions
 from .continuum_check import check_continuum
@@ -107,7 +107,6 @@ class ContinuumBackend:
         state = ce.node_state
         forces = np.zeros((0, 3))
         if ce.grounded is not None:
-            from ..readout import GroundedRun
             c = ce.grounded
             p1, p2 = c.touchdown_points
             state = state + ((GroundedRun(0, c.s1, c.s2, p1, p2, c.pressure),),)

@@ -41,7 +41,7 @@ from ..geometry import crossing_link_pairs
 from ..loads.base import Load
 from ..result import Residuals
 from ..scene import Scene
-from ..theory.smooth import TURNING_MARGIN
+from ..theory.smooth_status import TURNING_MARGIN
 from .gauss import gauss_legendre
 
 __all__ = ["check_continuum", "CHECK_ROUTES"]

@@ -16,19 +16,22 @@ with the reason, before any solve (:func:`continuum_scope` says which scenes are
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
 from ..scene import Scene
 from .closed import identify
 from .grounded import GroundedCatenary, grounded_catenary, line_of
-from .smooth import SmoothSolution, SolveStatus, smooth_solution
+from .smooth_status import SolveStatus
+
+if TYPE_CHECKING:   # the reference solver is imported where a free string is solved (a grounded line needs none)
+    from .smooth import SmoothSolution
 
 __all__ = ["ContinuumEquilibrium", "continuum_equilibrium", "continuum_scope"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)   # array fields: no field-wise ==, hash (~0.15 ms of the module's import)
 class ContinuumEquilibrium:
     """Nodes (samples, 2) at equal arc-length spacing, link-midpoint tensions (samples - 1,), a status."""
 
@@ -120,6 +123,7 @@ def continuum_equilibrium(scene: Scene, samples: int | None = None, *, branch: s
             status = SolveStatus.NOT_CONVERGED if out.kind == "not converged" else SolveStatus.NONPOSITIVE_TENSION
             return ContinuumEquilibrium(status, out.message, *empty, None)
         scene, clear = scene.replace(ground=None, obstacles=()), True
+    from .smooth import smooth_solution
     sol = smooth_solution(scene, branch=branch)
     if sol.evaluate is None:
         return ContinuumEquilibrium(sol.status, sol.message, *empty, sol)

@@ -41,6 +41,7 @@ import numpy as np
 from ..scene import Scene
 from .bracket import brent_root
 from .closed import catenary_curve, closed_form, identify
+from .smooth_status import TURNING_MARGIN, SolveStatus   # defined there, re-exported (see that module)
 
 __all__ = ["SolveStatus", "SmoothSolution", "SmoothSolveError", "smooth_solution", "Branch",
            "SHOOT_RTOL", "BVP_RESIDUAL_TOL", "TENSION_FLOOR", "self_intersects"]
@@ -61,10 +62,6 @@ HOMOTOPY_TAIL_TOL = 1e-6
 MIN_HOMOTOPY_STEP = 1.0 / 256
 #: Points on which the converged curve is sampled, checked for self-intersection and T > 0.
 CHECK_POINTS = 1201
-#: A curve whose tangent turns by less than pi - TURNING_MARGIN lies in a strip of directions of
-#: an open half plane, so its projection on the bisecting direction is strictly monotone: it
-#: cannot cross itself (no pairwise segment test needed).
-TURNING_MARGIN = 1e-9
 #: Collocation condition estimate above which the message warns that the solution is less
 #: accurate than usual (rounding 1e-16 times this exceeds the 1e-10 the solver otherwise meets).
 ILL_CONDITIONED = 1e6
@@ -85,13 +82,6 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-class SolveStatus(str, Enum):
-    SOLVED = "solved"
-    SELF_INTERSECTING = "self-intersecting"
-    NONPOSITIVE_TENSION = "non-positive tension"
-    NOT_CONVERGED = "not converged"
-
-
 class Branch(str, Enum):
     SAG = "sag"
     ARCH = "arch"
@@ -106,7 +96,7 @@ class SmoothSolveError(RuntimeError):
         super().__init__(f"{solution.status.value}: {solution.message}")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)   # array fields: no field-wise ==, hash (~0.15 ms of the module's import)
 class SmoothSolution:
     """Result of :func:`smooth_solution`.  Arrays are sampled at ``s`` (CHECK_POINTS points).
 
