@@ -38,9 +38,9 @@ import numpy as np
 
 from .. import tolerances as tol
 from ..geometry import crossing_link_pairs
-from ..loads.base import Load
 from ..result import Residuals
 from ..scene import Scene
+from ..theory.closed import remembered_per_load
 from ..theory.smooth_status import TURNING_MARGIN
 from .gauss import gauss_legendre
 
@@ -198,25 +198,14 @@ def _weight_kinks(scene) -> list[float]:
 _PROBE_COS, _PROBE_SIN = np.cos(DEAD_PROBE_ANGLES), np.sin(DEAD_PROBE_ANGLES)
 
 
-#: _dead_load_vector's verdicts per (frozen, hashable) eqopt Load, at most DEAD_CACHE_SIZE (sweeps reuse loads)
+#: _dead_load_vector's verdicts per (frozen, hashable) eqopt Load (sweeps reuse loads)
 _DEAD_VECTORS: dict = {}
-DEAD_CACHE_SIZE = 64
 
 
 def _dead_load_vector(load):
     """F(sigma) -> (Fx, Fy) per unit length if ``load`` is dead and F does not depend on the slope, else None
-    (remembered per eqopt Load: Loads are frozen and compare by their terms)."""
-    try:
-        if type(load) is Load and load in _DEAD_VECTORS:
-            return _DEAD_VECTORS[load]
-    except TypeError:   # a term that cannot be hashed: probe every time
-        return _probe_dead_load(load)
-    if len(_DEAD_VECTORS) >= DEAD_CACHE_SIZE:
-        _DEAD_VECTORS.clear()
-    vector = _probe_dead_load(load)
-    if type(load) is Load:
-        _DEAD_VECTORS[load] = vector
-    return vector
+    (remembered per eqopt Load: :func:`eqopt.theory.closed.remembered_per_load`)."""
+    return remembered_per_load(_DEAD_VECTORS, load, _probe_dead_load)
 
 
 def _probe_dead_load(load):

@@ -27,14 +27,14 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from ..loads.base import ClassicalTerm
+from ..loads.base import ClassicalTerm, Load
 from .bracket import BRENT_RTOL, brent_root
 
 #: the kinds of the paper's closed form (the basis g cos a, p cos a |cos a|, w cos a |cos a|, h of f_n): a term
 #: of any other kind, also a registered one, makes the load non-classical here
 _PAPER_KINDS = ("g", "p", "w", "h")
 
-__all__ = ["Classical", "identify", "closed_form", "catenary_curve", "CatenaryCurve", "ParabolaCurve",
+__all__ = ["Classical", "identify", "remembered_per_load", "closed_form", "catenary_curve", "CatenaryCurve", "ParabolaCurve",
            "ArcCurve"]
 
 #: Slopes at which f_n, f_t are sampled to recognise a classical load (past vertical on both
@@ -73,12 +73,43 @@ _BASIS_N = np.column_stack([_C, _C * np.abs(_C), np.ones_like(_C)])
 _BASIS_T = np.column_stack([_S, np.abs(_C) * _S])
 
 
+#: per-Load answers remembered by :func:`remembered_per_load`: at most this many loads per cache (a sweep over
+#: the geometry, or a mooring line's many end positions, reuses one load; a sweep over the load fills and clears it)
+LOAD_CACHE_SIZE = 64
+
+
+def remembered_per_load(cache: dict, load, compute):
+    """``compute(load)``, remembered in ``cache`` per eqopt :class:`~eqopt.loads.base.Load` (Loads are frozen and
+    compare by their terms, so an equal load has the same f_n, f_t); another type (a user's class, which may
+    override them) and a Load with an unhashable term are computed every time."""
+    if type(load) is not Load:
+        return compute(load)
+    try:
+        if load in cache:
+            return cache[load]
+    except TypeError:   # a term that cannot be hashed
+        return compute(load)
+    if len(cache) >= LOAD_CACHE_SIZE:
+        cache.clear()
+    cache[load] = answer = compute(load)
+    return answer
+
+
+#: identify's answers per Load (Classical is frozen: sharing one is safe)
+_IDENTIFIED: dict = {}
+
+
 def identify(load) -> Classical | None:
     """The classical coefficients of ``load`` from its f_n, f_t, or None if it is not classical.
 
     f_n, f_t are sampled on _PROBE and fitted by the basis (module docstring); for a sum of the built-in
     classical terms the fit is guessed from their intensities and only verified (the same exactness test
-    as a least-squares fit's, which is taken when the guess fails or there is none)."""
+    as a least-squares fit's, which is taken when the guess fails or there is none).  Remembered per Load
+    (:func:`remembered_per_load`): a continuum solve asks twice, once for its scope and once for its curve."""
+    return remembered_per_load(_IDENTIFIED, load, _identify)
+
+
+def _identify(load) -> Classical | None:
     if not load.is_slope_only:
         return None
     try:
