@@ -28,11 +28,17 @@ INDATA): a suspended line (case 4, seabed 372.7 m below the anchor), its symmetr
 above the seabed, the middle resting on it) and a line with the anchor on the seabed (case 1, frictionless).
 MoorPy runs at Tol = 1e-9 m (its forces then agree with eqopt's closed forms to ~1e-12).
 
-Also ``python -X importtime`` of each route's first call: the sum of the self times of the modules it
-imports, and whether scipy.optimize is among them.
+Also ``python -X importtime`` of the first ``solve(method="continuum")`` of each case (every module it imports
+with its self time, min over runs; whether scipy.optimize is among them), and the steady call of ``solve`` taken
+apart stage by stage in one process (the discrete problem's scaling, the back-end's scope test, the closed-form
+engine, the independent continuum check, the result's assembly around it, the stability stage; medians of
+blocks, µs, with MoorPy's call).
 
-Writes ``studies/output/bench_first_call.json`` and ``.png``.  Run: ``python studies/bench_first_call.py``
-(``--quick``: 1 run per order, 100 repeats; about a minute).
+``--compare NAME=DIR`` (repeatable) runs every child of the tree DIR too (e.g. ``git archive <commit> | tar -x -C
+DIR``), interleaved with this tree's children in the same run: the before/after table of the markdown output.
+
+Writes ``studies/output/bench_first_call.json``, ``.md`` and ``.png``.  Run: ``python studies/bench_first_call.py``
+(``--quick``: 1 run per order, 100 repeats; about a minute per tree).
 """
 
 from __future__ import annotations
@@ -130,40 +136,88 @@ print("RESULT " + json.dumps(out))
 '''.replace("TOL", repr(MOORPY_TOL))
 
 IMPORTTIME = r'''
-import sys
-route = sys.argv[1]
+import sys, json
+route, case = sys.argv[1], json.loads(sys.argv[2])
+XF, ZF, L, W, CB, EA = case
 import eqopt
 from eqopt import Scene, Gravity, Ground
 if route == "mooring":
     from eqopt.mooring import catenary
+scene = Scene(L, (XF, ZF), Gravity(W), segments=100, ground=Ground(CB))
 print("----FIRST", file=sys.stderr, flush=True)
 if route == "mooring":
-    catenary(400.0, 200.0, 500.0, 7.51e12, 800.0, CB=0.0)
+    catenary(XF, ZF, L, EA, W, CB=CB)
 else:
-    eqopt.solve(Scene(500.0, (400.0, 200.0), Gravity(800.0), segments=100, ground=Ground(0.0)), method="continuum")
+    eqopt.solve(scene, method="continuum")
+'''
+
+#: the steady solve(method="continuum") stage by stage (this tree's functions; per call, median of blocks)
+STAGES = r'''
+import sys, json, time, contextlib, io
+XF, ZF, L, W, CB, EA = json.loads(sys.argv[1])
+repeats = int(sys.argv[2])
+import eqopt
+from eqopt import Scene, Gravity, Ground
+from eqopt.solvers.base import DiscreteProblem
+from eqopt.solvers.continuum import ContinuumBackend, check_continuum
+from eqopt.theory.continuum import continuum_equilibrium
+from eqopt.pipeline import core, stages
+from moorpy.Catenary import catenary as mcat
+scene = Scene(L, (XF, ZF), Gravity(W), segments=100, ground=Ground(CB))
+opts = eqopt.SolveOptions(method="continuum").replace(verify=False, throw=False)
+backend, problem = ContinuumBackend(), DiscreteProblem.from_scene(scene)
+raw = backend.solve(problem, opts)
+nodes, tension = raw.nodes * problem.length_unit, raw.tension * problem.tension_unit
+result = core.solve_discrete(scene, opts)
+pieces = {
+    "solve()": lambda: eqopt.solve(scene, method="continuum"),
+    "problem (DiscreteProblem.from_scene)": lambda: DiscreteProblem.from_scene(scene),
+    "scope (backend.applicable)": lambda: backend.applicable(problem),
+    "engine (continuum_equilibrium)": lambda: continuum_equilibrium(scene),
+    "back-end (engine + RawSolution)": lambda: backend.solve(problem, opts),
+    "check (check_continuum)": lambda: check_continuum(scene, nodes, tension, raw.evidence.continuum_state),
+    "assembly (check + regime + result)": lambda: core.assemble(problem, raw, "continuum", "requested", 0.0),
+    "stability stage": lambda: stages.stability_stage(result, opts),
+    "MoorPy catenary()": lambda: mcat(XF, ZF, L, 1e14 * abs(W) * L, W, CB=CB, Tol=1e-9, MaxIter=100),
+}
+pt = time.process_time
+out = {}
+with contextlib.redirect_stdout(io.StringIO()):
+    for name, f in pieces.items():
+        f()
+        blocks = []
+        for _ in range(max(3, repeats // 10)):
+            t0 = pt()
+            for _ in range(10):
+                f()
+            blocks.append((pt() - t0) / 10)
+        out[name] = 1e6 * sorted(blocks)[len(blocks) // 2]
+print("RESULT " + json.dumps(out))
 '''
 
 
-def _env(cache: str) -> dict:
-    env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONPYCACHEPREFIX=cache)
+def _env(cache: str, root: Path = ROOT) -> dict:
+    """The children's environment for the tree ``root`` (they also run in it: ``python -c`` puts the working
+    folder first on sys.path)."""
+    env = dict(os.environ, PYTHONPATH=str(root), PYTHONPYCACHEPREFIX=cache)
     env.pop("PYTHONDONTWRITEBYTECODE", None)
     return env
 
 
 def child(route, case, first, repeats, env):
     out = subprocess.run([sys.executable, "-c", CHILD, route, json.dumps(case), first, str(repeats)], env=env,
-                         capture_output=True, text=True, check=True, cwd=ROOT).stdout
+                         capture_output=True, text=True, check=True, cwd=env["PYTHONPATH"]).stdout
     return json.loads(next(line for line in out.splitlines() if line.startswith("RESULT "))[7:])
 
 
-def importtime(route, env, runs=3):
-    """Sum of the self times (ms) of the modules the route's first call imports (min over runs per module),
-    and whether scipy.optimize is one of them (the scene is the seabed line, which loads the grounded
-    closed form too; eqopt.mooring is imported before, so the mooring route's first call imports nothing)."""
+def importtime(route, case, env, runs=3):
+    """Every module the route's first call of ``case`` imports with its self time (ms, min over runs), their sum,
+    and whether scipy.optimize is one of them (eqopt.mooring is imported before: the mooring route's first call
+    imports nothing)."""
     best, heavy = {}, False
     for _ in range(runs):
-        err = subprocess.run([sys.executable, "-X", "importtime", "-c", IMPORTTIME, route], env=env,
-                             capture_output=True, text=True, check=True, cwd=ROOT).stderr
+        err = subprocess.run([sys.executable, "-X", "importtime", "-c", IMPORTTIME, route, json.dumps(case)],
+                             env=env, capture_output=True, text=True, check=True, cwd=env["PYTHONPATH"]).stderr
         for line in err.split("----FIRST", 1)[1].splitlines():
             if line.startswith("import time:"):
                 self_us, _, name = line[len("import time:"):].split("|")
@@ -171,7 +225,26 @@ def importtime(route, env, runs=3):
                 heavy = heavy or name.startswith("scipy.optimize")
                 best[name] = min(best.get(name, 1e18), int(self_us))
     return {"modules": len(best), "self_ms": 1e-3 * sum(best.values()), "scipy_optimize": heavy,
-            "largest": sorted(((n, 1e-3 * v) for n, v in best.items()), key=lambda kv: -kv[1])[:5]}
+            "self_ms_per_module": dict(sorted(((n, 1e-3 * v) for n, v in best.items()), key=lambda kv: -kv[1]))}
+
+
+def import_times(envs, n=10):
+    """CPU seconds of ``import eqopt`` in fresh interpreters, ``n`` per tree, the trees interleaved: the medians."""
+    code = "import time\nt0 = time.process_time()\nimport eqopt\nprint('RESULT', time.process_time() - t0)\n"
+    got = {name: [] for name in envs}
+    for _ in range(n):
+        for name, env in envs.items():
+            out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True,
+                                 cwd=env["PYTHONPATH"]).stdout
+            got[name].append(float(out.split("RESULT", 1)[1]))
+    return {name: statistics.median(v) for name, v in got.items()}
+
+
+def stages_of(case, repeats, env):
+    """The steady solve(method="continuum") of ``case`` stage by stage (µs per call, this tree only)."""
+    out = subprocess.run([sys.executable, "-c", STAGES, json.dumps(case), str(repeats)], env=env,
+                         capture_output=True, text=True, check=True, cwd=env["PYTHONPATH"]).stdout
+    return json.loads(next(line for line in out.splitlines() if line.startswith("RESULT "))[7:])
 
 
 def summarise(runs, route):
@@ -202,7 +275,8 @@ def summarise(runs, route):
 
 
 def write_markdown(path, doc):
-    """A summary table (for docs/benchmarks.md and studies/bench_all.py's headline)."""
+    """A summary table (for docs/benchmarks.md and studies/bench_all.py's headline), the before/after table of the
+    compared trees, the first call's imports and the steady call's stages."""
     rows = doc["rows"]
     lines = ["# First call and steady call: eqopt's continuum routes against MoorPy's catenary()", "",
              f"Fresh processes ({doc['runs_per_order']} per order), CPU ms, MoorPy {doc['moorpy']} at Tol "
@@ -223,11 +297,30 @@ def write_markdown(path, doc):
                      f"{1e3 * r['moorpy_first']:.2f} | {1e3 * r['moorpy_steady']:.3f} | {r['steady_ratio']:.2f} | "
                      f"{r['import_and_first_ratio']:.3f} | "
                      + (f"{r['force_rdiff']:.1e}" if "force_rdiff" in r else "-") + " |")
-    imp = doc["first_call_imports"]
-    lines += ["", f"`-X importtime` of the first `solve(method=\"continuum\")` (seabed line): {imp['solve']['modules']} "
-              f"modules, {imp['solve']['self_ms']:.1f} ms of self time, scipy.optimize "
-              f"{'imported' if imp['solve']['scipy_optimize'] else 'not imported'}; the first `eqopt.mooring.catenary` "
-              f"after `import eqopt.mooring`: {imp['mooring']['modules']} modules.", ""]
+    if doc["compared"]:
+        lines += ["", "Before / after, the same run (children of every tree interleaved): first call / steady call, "
+                  "steady / MoorPy's, eqopt's import (ms)", "",
+                  "| route | case | " + " | ".join(f"{v}: first / steady, steady / MoorPy, import"
+                                                   for v in doc["versions"]) + " |",
+                  "|---|---|" + "---|" * len(doc["versions"])]
+        for r in rows:
+            cells = [r] + [c for c in doc["compared_rows"] if c["route"] == r["route"] and c["case"] == r["case"]]
+            lines.append(f"| {r['route']} | {r['case']} | " + " | ".join(
+                f"{c['first_over_steady']:.1f}, {c['steady_ratio']:.2f}, {1e3 * c['eqopt_import']:.0f}"
+                for c in cells) + " |")
+    lines += ["", "`import eqopt` alone, fresh interpreters interleaved (CPU ms, median): " + ", ".join(
+        f"{name} {1e3 * v:.0f}" for name, v in doc["import_eqopt_cpu"].items())]
+    lines += ["", "`-X importtime` of the first `solve(method=\"continuum\")` (self time, ms, min over runs):", ""]
+    for version, imports in doc["first_call_imports"].items():
+        for case, imp in imports.items():
+            mods = ", ".join(f"{n} {v:.2f}" for n, v in imp["self_ms_per_module"].items()) or "none"
+            lines.append(f"- {version}, {case}: {imp['modules']} modules, {imp['self_ms']:.1f} ms, scipy.optimize "
+                         f"{'imported' if imp['scipy_optimize'] else 'not imported'} ({mods})")
+    lines += ["", "The steady `solve(method=\"continuum\")` stage by stage (µs per call, this tree; the stages "
+              "overlap: the back-end holds the engine, the assembly the check):", "",
+              "| stage | " + " | ".join(doc["stages"]) + " |", "|---|" + "---|" * len(doc["stages"])]
+    for stage in next(iter(doc["stages"].values())):
+        lines.append(f"| {stage} | " + " | ".join(f"{v[stage]:.0f}" for v in doc["stages"].values()) + " |")
     path.write_text("\n".join(lines) + "\n")
 
 
@@ -267,6 +360,8 @@ def main(argv=None) -> int:
     ap.add_argument("--runs", type=int, default=3, help="fresh processes per order (default 3)")
     ap.add_argument("--repeats", type=int, default=300, help="steady calls per library and process")
     ap.add_argument("--quick", action="store_true", help="1 run per order, 100 repeats")
+    ap.add_argument("--compare", action="append", default=[], metavar="NAME=DIR",
+                    help="also run the children of the tree DIR (labelled NAME), interleaved with this tree's")
     ap.add_argument("--out", default=str(OUT))
     args = ap.parse_args(argv)
     runs, repeats = (1, 100) if args.quick else (args.runs, args.repeats)
@@ -275,39 +370,52 @@ def main(argv=None) -> int:
     except ImportError:
         print("MoorPy is not installed (pip install moorpy, or the eqopt[bench] extra): nothing to compare")
         return 1
+    trees = [("this tree", ROOT)]
+    for item in args.compare:
+        name, sep, folder = item.partition("=")
+        if not sep or not (Path(folder) / "eqopt" / "__init__.py").is_file():
+            ap.error(f"--compare wants NAME=DIR with an eqopt tree in DIR, got {item!r}")
+        trees.append((name, Path(folder).resolve()))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     load0 = os.getloadavg()[0]
-    rows = []
+    found = {name: [] for name, _ in trees}
     with tempfile.TemporaryDirectory() as cache:
-        env = _env(cache)
-        child("solve", CASES["anchor on the seabed (MoorPy case 1)"], "eqopt", 10, env)   # writes the bytecode
-        child("mooring", CASES["anchor on the seabed (MoorPy case 1)"], "eqopt", 10, env)
-        imports = {route: importtime(route, env) for route in ("solve", "mooring")}
+        envs = {name: _env(cache, root) for name, root in trees}   # one bytecode cache: the prefix keeps the paths
+        for env in envs.values():
+            child("solve", CASES["anchor on the seabed (MoorPy case 1)"], "eqopt", 10, env)   # writes the bytecode
+            child("mooring", CASES["anchor on the seabed (MoorPy case 1)"], "eqopt", 10, env)
+        imports = {name: {case: importtime("solve", CASES[case], env) for case in CASES} for name, env in envs.items()}
+        import_cpu = import_times(envs, 5 if args.quick else 15)
+        stage_times = {case.split(" (")[0]: stages_of(CASES[case], repeats, envs["this tree"]) for case in CASES}
         for route in ROUTES:
-            for name, case in CASES.items():
-                got = []
+            for case_name, case in CASES.items():
+                got = {name: [] for name in envs}
                 for _ in range(runs):
                     for order in ("eqopt", "moorpy"):
-                        got.append(dict(child(route, case, order, repeats, env), order=order))
-                row = dict(route=route, case=name, **summarise(got, route))
-                rows.append(row)
-                print(f"{route:8s} {name:38s} eqopt import {1e3 * row['eqopt_import']:6.1f} ms, first "
-                      f"{1e3 * row['eqopt_first']:7.3f} ms, steady {1e3 * row['eqopt_steady']:7.3f} ms "
-                      f"(first/steady {row['first_over_steady']:6.1f}) | MoorPy import "
-                      f"{1e3 * row['moorpy_import']:6.0f} ms, first {1e3 * row['moorpy_first']:7.3f} ms, steady "
-                      f"{1e3 * row['moorpy_steady']:7.3f} ms | steady ratio {row['steady_ratio']:5.2f}, import+first "
-                      f"ratio {row['import_and_first_ratio']:5.3f}, forces {row.get('force_rdiff', float('nan')):.1e}",
-                      flush=True)
+                        for name, env in envs.items():
+                            got[name].append(dict(child(route, case, order, repeats, env), order=order))
+                for name in envs:
+                    row = dict(route=route, case=case_name, version=name, **summarise(got[name], route))
+                    found[name].append(row)
+                    print(f"{name:10s} {route:8s} {case_name:38s} eqopt import {1e3 * row['eqopt_import']:6.1f} ms, "
+                          f"first {1e3 * row['eqopt_first']:7.3f} ms, steady {1e3 * row['eqopt_steady']:7.3f} ms "
+                          f"(first/steady {row['first_over_steady']:6.1f}) | MoorPy first "
+                          f"{1e3 * row['moorpy_first']:7.3f} ms, steady {1e3 * row['moorpy_steady']:7.3f} ms | steady "
+                          f"ratio {row['steady_ratio']:5.2f}, import+first ratio {row['import_and_first_ratio']:5.3f}, "
+                          f"forces {row.get('force_rdiff', float('nan')):.1e}", flush=True)
     from importlib.metadata import version
+    rows = found.pop("this tree")
     doc = {"moorpy": version("moorpy"), "runs_per_order": runs, "repeats": repeats, "moorpy_tol": MOORPY_TOL,
            "load_average": [load0, os.getloadavg()[0]], "cores": os.cpu_count(), "first_call_imports": imports,
-           "rows": rows}
+           "versions": [name for name, _ in trees], "compared": {name: str(root) for name, root in trees[1:]},
+           "stages": stage_times, "import_eqopt_cpu": import_cpu, "rows": rows, "compared_rows": [r for name in found for r in found[name]]}
     (out / "bench_first_call.json").write_text(json.dumps(doc, indent=1) + "\n")
     write_markdown(out / "bench_first_call.md", doc)
     plot(out / "bench_first_call.png", rows)
-    print(f"first-call imports (-X importtime): {imports}")
-    print(f"wrote {out / 'bench_first_call.json'} and .png")
+    print(f"stages (µs): {stage_times}")
+    print(f"import eqopt (CPU s, median): {import_cpu}")
+    print(f"wrote {out / 'bench_first_call.json'}, .md and .png")
     return 0
 
 
