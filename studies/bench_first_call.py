@@ -151,6 +151,31 @@ else:
     eqopt.solve(scene, method="continuum")
 '''
 
+#: the CPU time of every module the first solve(method="continuum") of a case loads, its own (the modules it loads
+#: in turn excluded): importlib's loader wrapped (a private hook, fine for a benchmark; -X importtime is wall time,
+#: which the shared machine's other jobs inflate)
+IMPORT_CPU = r'''
+import sys, time, json, importlib
+XF, ZF, L, W, CB, EA = json.loads(sys.argv[1])
+import eqopt
+from eqopt import Scene, Gravity, Ground
+scene = Scene(L, (XF, ZF), Gravity(W), segments=100, ground=Ground(CB))
+load, own, stack = importlib._bootstrap._load_unlocked, {}, []
+def timed(spec):
+    t0 = time.process_time()
+    stack.append(0.0)
+    try:
+        return load(spec)
+    finally:
+        dt, inner = time.process_time() - t0, stack.pop()
+        own[spec.name] = dt - inner
+        if stack:
+            stack[-1] += dt
+importlib._bootstrap._load_unlocked = timed
+eqopt.solve(scene, method="continuum")
+print("RESULT " + json.dumps(own))
+'''
+
 #: the steady solve(method="continuum") stage by stage (this tree's functions; per call, median of blocks)
 STAGES = r'''
 import sys, json, time, contextlib, io
@@ -240,6 +265,19 @@ def import_times(envs, n=10):
     return {name: statistics.median(v) for name, v in got.items()}
 
 
+def import_cpu_of(case, envs, runs=7):
+    """Per tree: the CPU ms of every module the first continuum solve of ``case`` loads (its own, min over ``runs``
+    fresh interpreters, the trees interleaved)."""
+    best = {name: {} for name in envs}
+    for _ in range(runs):
+        for name, env in envs.items():
+            out = subprocess.run([sys.executable, "-c", IMPORT_CPU, json.dumps(case)], env=env, capture_output=True,
+                                 text=True, check=True, cwd=env["PYTHONPATH"]).stdout
+            for module, cpu in json.loads(out.split("RESULT ", 1)[1]).items():
+                best[name][module] = min(best[name].get(module, 1e18), 1e3 * cpu)
+    return {name: dict(sorted(b.items(), key=lambda kv: -kv[1])) for name, b in best.items()}
+
+
 def stages_of(case, repeats, env):
     """The steady solve(method="continuum") of ``case`` stage by stage (µs per call, this tree only)."""
     out = subprocess.run([sys.executable, "-c", STAGES, json.dumps(case), str(repeats)], env=env,
@@ -310,7 +348,15 @@ def write_markdown(path, doc):
                 for c in cells) + " |")
     lines += ["", "`import eqopt` alone, fresh interpreters interleaved (CPU ms, median): " + ", ".join(
         f"{name} {1e3 * v:.0f}" for name, v in doc["import_eqopt_cpu"].items())]
-    lines += ["", "`-X importtime` of the first `solve(method=\"continuum\")` (self time, ms, min over runs):", ""]
+    lines += ["", "CPU of the modules the first `solve(method=\"continuum\")` imports (each module's own, ms, min over "
+              "fresh interpreters):", "", "| case | " + " | ".join(doc["versions"]) + " |",
+              "|---|" + "---|" * len(doc["versions"])]
+    for case, per in doc["first_call_module_cpu"].items():
+        lines.append(f"| {case} | " + " | ".join(
+            f"{len(per[v])} modules, {sum(per[v].values()):.1f} ms" + (" (" + ", ".join(
+                f"{m.replace('eqopt.', '')} {t:.2f}" for m, t in per[v].items()) + ")" if per[v] else "")
+            for v in doc["versions"]) + " |")
+    lines += ["", "`-X importtime` of the first `solve(method=\"continuum\")` (self wall time, ms, min over runs):", ""]
     for version, imports in doc["first_call_imports"].items():
         for case, imp in imports.items():
             mods = ", ".join(f"{n} {v:.2f}" for n, v in imp["self_ms_per_module"].items()) or "none"
@@ -387,6 +433,7 @@ def main(argv=None) -> int:
             child("mooring", CASES["anchor on the seabed (MoorPy case 1)"], "eqopt", 10, env)
         imports = {name: {case: importtime("solve", CASES[case], env) for case in CASES} for name, env in envs.items()}
         import_cpu = import_times(envs, 5 if args.quick else 15)
+        module_cpu = {case: import_cpu_of(CASES[case], envs, 3 if args.quick else 7) for case in CASES}
         stage_times = {case.split(" (")[0]: stages_of(CASES[case], repeats, envs["this tree"]) for case in CASES}
         for route in ROUTES:
             for case_name, case in CASES.items():
@@ -409,7 +456,8 @@ def main(argv=None) -> int:
     doc = {"moorpy": version("moorpy"), "runs_per_order": runs, "repeats": repeats, "moorpy_tol": MOORPY_TOL,
            "load_average": [load0, os.getloadavg()[0]], "cores": os.cpu_count(), "first_call_imports": imports,
            "versions": [name for name, _ in trees], "compared": {name: str(root) for name, root in trees[1:]},
-           "stages": stage_times, "import_eqopt_cpu": import_cpu, "rows": rows, "compared_rows": [r for name in found for r in found[name]]}
+           "stages": stage_times, "import_eqopt_cpu": import_cpu, "first_call_module_cpu": module_cpu,
+           "rows": rows, "compared_rows": [r for name in found for r in found[name]]}
     (out / "bench_first_call.json").write_text(json.dumps(doc, indent=1) + "\n")
     write_markdown(out / "bench_first_call.md", doc)
     plot(out / "bench_first_call.png", rows)
