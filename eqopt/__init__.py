@@ -16,16 +16,6 @@ from .scene import Disk, Ground, HalfPlane, Obstacle, Scene, SceneError, builtin
 from .constraints.obstacle_base import dim, register_obstacle
 from .solve import choose_method, solve
 
-# The continuum route - solve(method="continuum")'s back-end and check, the closed forms, the grounded line, the
-# smooth solver's result types, the stability stage - is loaded with the package: 5-11 ms of module bodies (mostly
-# their dataclasses; quiet / loaded machine; no scipy, no solver back-end: tests/test_lazy_import.py), 3-7 % of the
-# import, which a process's first continuum solve paid otherwise (15-22x a steady call: issue 24 goal 4,
-# studies/bench_first_call.py; tests/test_continuum_first_call.py checks that it imports no eqopt module)
-from .solvers import continuum as _route_backend                                    # noqa: E402
-from .theory import continuum as _route_engine, smooth as _route_smooth            # noqa: E402
-from . import stability as _route_stability                                         # noqa: E402
-del _route_backend, _route_engine, _route_smooth, _route_stability
-
 __version__ = "0.2.0"
 
 __all__ = [

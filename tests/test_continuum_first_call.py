@@ -59,13 +59,3 @@ def test_gravity_alone_has_no_theorem_1_bound(g, span):
     roots +-pi/2, both stripes are pi wide, none is relevant, so the critical length is infinite whatever the
     sign of g or the span (the theory's own answer, computed here)."""
     assert critical_length(Gravity(g), span) == float("inf")
-
-
-def test_first_continuum_solve_imports_no_eqopt_module(loaded):
-    """``import eqopt`` loads the continuum route (eqopt/__init__.py): a process's first continuum solve - free,
-    U line, seabed - imports none of eqopt's own modules.  Their bodies (mostly dataclasses) cost ~5 ms together,
-    10-20x a steady continuum call, when the first solve loaded them (issue 24 goal 4; measured by
-    studies/bench_first_call.py).  Exact: a module list, not a timing."""
-    late = {scene: [m for m in modules if m == "eqopt" or m.startswith("eqopt.")]
-            for scene, (status, modules) in loaded.items()}
-    assert not any(late.values()), f"the first continuum solves imported {late}"
