@@ -90,6 +90,23 @@ def _h_upper(length_ratio: float) -> float:
     return nonsmooth_range("h", length_ratio, exact=True).upper
 
 
+def _below_h_upper(lam: float, length_ratio: float) -> bool | None:
+    """Whether ``lam`` lies below the g - h exact range's upper end (False: above), as the statement needs it;
+    None within THEORY_END_BAND of it.  Decided from :func:`eqopt.theory.arch.pressure_arch_bracket`
+    (lo <= upper <= hi, the continuation to the fold without the end's bisection: ~0.14 s instead of ~0.35 s at
+    L/x0 = 1.5) wherever ``lam`` is more than the band outside the bracket (the answer of the exact end is then
+    implied: |lam - upper| > band for every upper in it); the exact end only inside or near the bracket."""
+    from .theory.arch import pressure_arch_bracket
+    lo, hi = pressure_arch_bracket(length_ratio)
+    pad = THEORY_END_BAND * max(abs(hi), 1.0)   # >= the band of _near at any upper in [lo, hi]
+    if lam < lo - pad:
+        return True
+    if lam > hi + pad:
+        return False
+    upper = _h_upper(length_ratio)
+    return None if _near(lam, upper) else bool(lam < upper)
+
+
 def _near(a: float, b: float) -> bool:
     return abs(a - b) <= THEORY_END_BAND * max(abs(b), 1.0)
 
@@ -140,10 +157,10 @@ def theory_statement(scene) -> TheoryStatement | None:
     if lam < lower:
         return TheoryStatement("g-h", lam, r, (S,), "h/g < x0/L (Theorem 1): the smooth sag; no kinked "
                                "state (only straight legs reach T = 0: the wedge at h/g = x0/L alone)")
-    upper = _h_upper(r)
-    if _near(lam, upper):
+    below = _below_h_upper(lam, r)
+    if below is None:
         return None
-    if lam < upper:
+    if below:
         return TheoryStatement("g-h", lam, r, (C,), "inside the exact range: no smooth and no kinked state; "
                                "the double strand in self-contact")
     return TheoryStatement("g-h", lam, r, (S, C), "above the exact range: the smooth arch, and the "

@@ -65,6 +65,8 @@ def _cpu(fn):
 
 def _ranges_once():
     pressure_arch_end.cache_clear()
+    from eqopt.theory.arch import _family_to_fold
+    _family_to_fold.cache_clear()   # (the continuation to the fold, shared with pressure_arch_bracket)
     return [nonsmooth_range(k, RATIO, exact=True) for k in ("p", "w", "h")]
 
 

@@ -3,8 +3,9 @@
 The job is ``bench_release.py``'s "main job" (``sweep(builtin_scene('tent'), 'h', linspace(0, 2, 51),
 directions='up-down')``, the default verdicts).  Both trees run it in a fresh child process (the baseline exported
 with ``git archive``, as ``bench_release.py`` does); compared are the summary's point count, statuses, regimes and
-jumps (value, direction, events), and at every point the status, regime, number of kinks and the kink nodes, the
-contact count, and the shape: the largest node distance in x0 directly and against the baseline's mirror image
+jumps (value, direction, events), every labelled point's verdict (regime, confidence, agreement with the theory,
+artefact, the resolutions compared, which kinks persist), and at every point the status, regime, number of kinks
+and the kink nodes, the contact count, and the shape: the largest node distance in x0 directly and against the baseline's mirror image
 (the tent is mirror-symmetric: where the self-contact state breaks the symmetry, which of the two mirror images a
 sweep follows is picked by round-off, so a change of the numerical path may follow the other one).  Shapes count
 as the same within the duplicate distance of :mod:`eqopt.discovery.distance` (0.1 link lengths).
@@ -36,10 +37,21 @@ import pickle, sys, warnings
 warnings.simplefilter("ignore")
 import numpy as np
 from eqopt.scene import builtin_scene
-from eqopt.continuation.sweeps import sweep
-res = sweep(builtin_scene('tent'), 'h', np.linspace(0, 2, 51), directions='up-down', progress=False)
+import eqopt.continuation.sweeps as sweeps
+verdicts = []
+_stage = sweeps.verdict_stage
+def _recorded(step, options, **kw):   # each labelled point's verdict, in sweep order
+    r = _stage(step, options, **kw)
+    v = r.verdict
+    verdicts.append(None if v is None else {
+        "regime": v.regime.value, "confidence": v.confidence.value, "agrees": v.agrees_with_theory,
+        "artefact": v.artefact, "levels": [lv.segments for lv in v.levels],
+        "physical_kinks": [bool(k.physical) for k in v.kinks]})
+    return r
+sweeps.verdict_stage = _recorded
+res = sweeps.sweep(builtin_scene('tent'), 'h', np.linspace(0, 2, 51), directions='up-down', progress=False)
 pickle.dump({"summary": res.summary_dict(), "table": res.table(), "nodes": [p.nodes for p in res.points],
-             "kinks": [p.kinks.tolist() for p in res.points]}, open(sys.argv[1], "wb"))
+             "kinks": [p.kinks.tolist() for p in res.points], "verdicts": verdicts}, open(sys.argv[1], "wb"))
 """
 
 
@@ -78,6 +90,13 @@ def compare(base: dict, cur: dict) -> dict:
         if diff or min(direct, mirror) > dup or mirrored:
             out["points"].append({"index": k, "value": rb["value"], "direction": rb["direction"], "diff": diff,
                                   "distance": direct, "mirror_distance": mirror, "same_shape": min(direct, mirror) <= dup})
+    # the verdicts (regime, confidence, agreement with the theory, artefact, resolutions compared, which kinks
+    # persist); None where a run recorded none (an older tree's pickle)
+    vb, vc = base.get("verdicts"), cur.get("verdicts")
+    out["summary"]["verdicts"] = vb is None or vc is None or vb == vc
+    out["verdict_differences"] = [] if vb is None or vc is None else [
+        {"at": k, "base": a, "current": b} for k, (a, b) in enumerate(zip(vb, vc)) if a != b] + (
+        [{"at": "count", "base": len(vb), "current": len(vc)}] if len(vb) != len(vc) else [])
     out["largest_distance"] = max((min(p.get("distance", 0.0), p.get("mirror_distance", 0.0)) for p in out["points"]),
                                   default=0.0)
     return out
@@ -103,6 +122,8 @@ def main(argv=None) -> int:
     for p in res["points"]:
         lines.append(f"| {p['index']} | {p.get('value', '')} | {p.get('direction', '')} | {p.get('distance', 0):.3g} | "
                      f"{p.get('mirror_distance', 0):.3g} | {p.get('diff', p.get('shape'))} |")
+    lines += ["", f"verdicts: {len(res['verdict_differences'])} differences"] + [
+        f"- {d['at']}: {d['base']} -> {d['current']}" for d in res["verdict_differences"]]
     (OUT / "compare_main.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines[:4]))
     same = all(res["summary"].values()) and all(p.get("same_shape", False) and not p.get("diff") for p in res["points"])

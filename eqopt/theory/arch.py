@@ -40,7 +40,8 @@ from .bracket import brent_root
 from .collocation import DEGREE, Collocated, Grid
 from .smooth import self_intersects
 
-__all__ = ["ArchBranchEnd", "ArchFamilyEnd", "pressure_arch_end", "arch_member", "ArchMember"]
+__all__ = ["ArchBranchEnd", "ArchFamilyEnd", "pressure_arch_end", "pressure_arch_bracket", "arch_member",
+           "ArchMember"]
 
 #: A member is resolved when the last Chebyshev coefficients of a (rad) and T (relative) are
 #: below this: lambda along the family is then good to ~1e-10, far below the differences
@@ -122,7 +123,7 @@ class ArchMember:
     def min_tension(self) -> float:
         return float(np.min(self.T))
 
-    @property
+    @functools.cached_property   # (5 ms a member: asked by the bracket and again by the exact end)
     def self_intersecting(self) -> bool:
         """True if the full symmetric curve (arm and mirror image) crosses or touches itself."""
         s, x, y, a, _ = self.arm()
@@ -285,11 +286,12 @@ def _bisect(ell, lo: ArchMember, hi: ArchMember, good, rtol=ARCH_TAU_RTOL) -> tu
 
 
 @functools.lru_cache(maxsize=256)
-def pressure_arch_end(length_ratio: float, start: float = ARCH_LAMBDA_START) -> ArchFamilyEnd:
-    """Follow the symmetric g - h arch family from h/g = ``start`` to its fold; see the module docstring."""
-    ell = float(length_ratio)
+def _family_to_fold(ell: float, start: float) -> "ArchFamilyEnd | tuple[tuple[ArchMember, ...], ArchMember]":
+    """The family followed from h/g = ``start`` down to its fold: (the members, the fold member), or the family's
+    end where it ends before a fold (zero tension).  Shared by :func:`pressure_arch_end` and
+    :func:`pressure_arch_bracket` (one continuation a process for both)."""
     if not math.isfinite(ell) or ell <= 1.0:
-        raise ValueError(f"length_ratio L/x0 must be a finite number > 1, got {length_ratio!r}")
+        raise ValueError(f"length_ratio L/x0 must be a finite number > 1, got {ell!r}")
     phi = brent_root(lambda p: math.sin(p) / p - 1.0 / ell, 1e-12, math.pi - 1e-12)
     tau = start * ell / (2.0 * phi)
     cur = arch_member(ell, tau)
@@ -337,22 +339,38 @@ def pressure_arch_end(length_ratio: float, start: float = ARCH_LAMBDA_START) -> 
     # lambda is quadratic in tau at the fold: tau to FOLD_TAU_RTOL gives lambda to ~1e-14
     tau_fold = brent_root(slope, b_m.tau, a_m.tau, xtol=FOLD_TAU_RTOL * b_m.tau)
     slope(tau_fold)
-    fold = known[tau_fold]
-    if fold.admissible:  # near the fold the lower branch has larger h/g: the fold ends the range
-        return ArchFamilyEnd(ell, fold.ratio, fold.tau, None, fold.ratio, False, ArchBranchEnd.FOLD, fold.tau,
-                             _margin(fold), False, 1.0)
-    # the fold's arches cross themselves: walk up the upper branch until admissible, then bisect
-    end, prev = None, fold
+    return tuple(members), known[tau_fold]
+
+
+def _admissible_above(members, fold: ArchMember) -> tuple[ArchMember, ArchMember] | None:
+    """Walking up the upper branch from the fold: the last inadmissible member and the first admissible one."""
+    prev = fold
     for m in reversed(members[:-1]):
         if m.tau <= fold.tau:
             continue
         if m.admissible:
-            lo, hi = _bisect(ell, prev, m, lambda mm: mm.admissible, CONTACT_TAU_RTOL)
-            end = hi if hi.admissible else lo
-            break
+            return prev, m
         prev = m
-    if end is None:
+    return None
+
+
+@functools.lru_cache(maxsize=256)
+def pressure_arch_end(length_ratio: float, start: float = ARCH_LAMBDA_START) -> ArchFamilyEnd:
+    """Follow the symmetric g - h arch family from h/g = ``start`` to its fold; see the module docstring."""
+    ell = float(length_ratio)
+    to_fold = _family_to_fold(ell, float(start))
+    if isinstance(to_fold, ArchFamilyEnd):
+        return to_fold
+    members, fold = to_fold
+    if fold.admissible:  # near the fold the lower branch has larger h/g: the fold ends the range
+        return ArchFamilyEnd(ell, fold.ratio, fold.tau, None, fold.ratio, False, ArchBranchEnd.FOLD, fold.tau,
+                             _margin(fold), False, 1.0)
+    # the fold's arches cross themselves: walk up the upper branch until admissible, then bisect
+    above = _admissible_above(members, fold)
+    if above is None:
         raise RuntimeError(f"no admissible symmetric g - h arch found for L/x0 = {ell}")
+    lo, hi = _bisect(ell, above[0], above[1], lambda mm: mm.admissible, CONTACT_TAU_RTOL)
+    end = hi if hi.admissible else lo
     # lower branch (beyond the fold): scan down in tau while its h/g is still below the upper end
     lower_ok, low, step, tries = False, fold, LOWER_BRANCH_STEP, 0
     while (low.tau > LOWER_BRANCH_SCAN * fold.tau and low.ratio <= end.ratio and step > ARCH_MIN_STEP
@@ -372,6 +390,31 @@ def pressure_arch_end(length_ratio: float, start: float = ARCH_LAMBDA_START) -> 
     upper = low.ratio if lower_ok else end.ratio
     return ArchFamilyEnd(ell, fold.ratio, fold.tau, end.ratio, upper, True, ArchBranchEnd.SELF_CONTACT, end.tau,
                          _margin(end), lower_ok, low.tau / fold.tau)
+
+
+@functools.lru_cache(maxsize=256)
+def pressure_arch_bracket(length_ratio: float, start: float = ARCH_LAMBDA_START) -> tuple[float, float]:
+    """(lo, hi) with lo <= ``pressure_arch_end(length_ratio).upper`` <= hi, without the end's bisection.
+
+    lo is the fold's h/g (the smallest any symmetric arch reaches, to ~1e-14: every end lies on the family),
+    hi the h/g of the first admissible member above the fold that the continuation met (the self-contact end
+    lies between it and the fold on the upper branch, where h/g rises with tau; a lower-branch end lies below
+    the upper one).  Where the family ends at its fold or by zero tension, lo = hi = the end.  Costs the
+    continuation to the fold and a few admissibility checks: about half of the exact end (its bisection to
+    CONTACT_TAU_RTOL and the lower-branch scan are skipped), which a caller needs only when its h/g lies inside
+    the bracket (:func:`eqopt.families.theory_statement` decides with it away from the end)."""
+    ell = float(length_ratio)
+    to_fold = _family_to_fold(ell, float(start))
+    if isinstance(to_fold, ArchFamilyEnd):
+        return to_fold.upper, to_fold.upper
+    members, fold = to_fold
+    if fold.admissible:
+        return fold.ratio, fold.ratio
+    above = _admissible_above(members, fold)
+    if above is None:  # no admissible arch met: the exact end says so (it raises)
+        end = pressure_arch_end(ell, start).upper
+        return end, end
+    return fold.ratio, above[1].ratio
 
 
 def _limit_step(cur: ArchMember, step: float) -> float:
