@@ -107,6 +107,14 @@ SWEEP_MAX_REFINE_LIMIT = 30
 #: probe that hits this limit marks its sub-step as the jump, and the point keeps
 #: the direct step's converged state.
 SWEEP_PROBE_ITER = 200
+#: Depth from which a failed probe is not bisected further: a sub-step of 2^-2 (a quarter) of the sweep step
+#: that the branch's own state cannot cross (the probe fails) ends the branch there, and the point is a jump
+#: (the direct step's state is kept).  Deeper probes only narrowed where inside the step the branch ends, which
+#: no output reports (a jump is quoted at its point: the tent's at 1.84 up and 1.48 down, step 0.04, and a
+#: quarter step is the 0.01 they are quoted to); on the quick start they cost one failed probe per jump (two
+#: capped contact rounds, ~0.07 s each; docs/jobcost.md).  A sub-step that converges but moves the shape much is
+#: still bisected to SWEEP_MAX_REFINE: only a numerical failure stops earlier.
+SWEEP_FAILED_PROBE_DEPTH = 2
 #: Up and down branches count as different at a value (hysteresis) when their
 #: shapes differ by more than this (largest node distance / x0): far above the
 #: solver error (~1e-9) and the warm-start path dependence of a unique

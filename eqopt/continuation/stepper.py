@@ -93,6 +93,8 @@ class Stepper:
             return r, False, d
         if not self.warm or prev is None or depth >= self.max_refine:
             return r, bool(r.success), d
+        if not r.success and depth >= tol.SWEEP_FAILED_PROBE_DEPTH:   # the branch ends inside this sub-step
+            return r, False, d
         mid = 0.5 * (v_from + v_to)
         rm, jm, dm = self.advance(prev, v_from, mid, depth + 1)
         start = rm if rm.success else prev
