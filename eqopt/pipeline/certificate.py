@@ -28,7 +28,6 @@ from ..families import candidate_starts
 from ..options import SolveOptions
 from ..result import Equilibrium, Residuals, SolverStats, Status
 from ..scene import Scene
-from ..solvers.equations.newton_starts import theory_start_label
 
 __all__ = ["confirm_no_equilibrium", "start_state", "smooth_start", "NEARBY_RAMPS", "SMOOTH_START",
            "SMOOTH_START_STEPS"]
@@ -101,6 +100,8 @@ def confirm_no_equilibrium(scene: Scene, options: SolveOptions, claim: Equilibri
         res = solve(scene, options.replace(restart=False), start_state(scene, cand.nodes, cand.tension, cand.name))
         elapsed += res.stats.solve_time
         if res.success:
+            # imported on use: the equations back-end's modules (~0.1 s) are not needed by a verdict without a claim
+            from ..solvers.equations.newton_starts import theory_start_label
             return found(res, theory_start_label(cand.name))
         if _exhausted(claim, res):
             certified.append(cand.name)
