@@ -13,7 +13,9 @@ the run with the smallest total CPU is kept.  Stages are measured by wrapping fu
   build (``nlp._build``);
 * ``Newton polish``, ``assemble`` (units, the independent check, kinks, regime), ``contact checks`` (the
   crossing and near-pair queries of the self-contact loop);
-* ``theory: g - h exact range`` (``families._h_upper``: the arch family followed to its end, once a process);
+* ``theory: g - h exact range`` (``families._h_upper``: the arch family followed to its end, once a process; only
+  where a ratio lies near the end) and its bracket (``theory.arch.pressure_arch_bracket``: the family followed to
+  its fold, which decides every other ratio);
 * ``verdict`` (``verdict_stage``) and ``verdict: coarse shadow`` (``CoarseShadow.follow``).
 
 Writes ``studies/output/profile_main.json``, ``.md`` and ``.png``.
@@ -88,6 +90,8 @@ def _child(verify: bool) -> dict:
     wrap(core, "assemble", "assemble (check, kinks, regime)")
     wrap(contact, "contact_violations", "contact checks")
     wrap(families, "_h_upper", "theory: g - h exact range (once)")
+    import eqopt.theory.arch as arch   # the bracket the verdict's theory statement decides from (once a process)
+    wrap(arch, "pressure_arch_bracket", "theory: g - h exact range's bracket (once)")
     wrap(sweeps, "verdict_stage", "verdict (verdict_stage)")
     wrap(stepper.CoarseShadow, "follow", "verdict: coarse shadow (follow)")
     c0 = time.process_time()
