@@ -109,11 +109,13 @@ SWEEP_MAX_REFINE_LIMIT = 30
 SWEEP_PROBE_ITER = 200
 #: Depth from which a failed probe is not bisected further: a sub-step of 2^-2 (a quarter) of the sweep step
 #: that the branch's own state cannot cross (the probe fails) ends the branch there, and the point is a jump
-#: (the direct step's state is kept).  Deeper probes only narrowed where inside the step the branch ends, which
-#: no output reports (a jump is quoted at its point: the tent's at 1.84 up and 1.48 down, step 0.04, and a
-#: quarter step is the 0.01 they are quoted to); on the quick start they cost one failed probe per jump (two
-#: capped contact rounds, ~0.07 s each; docs/jobcost.md).  A sub-step that converges but moves the shape much is
-#: still bisected to SWEEP_MAX_REFINE: only a numerical failure stops earlier.
+#: (the direct step's state is kept).  A deeper probe either failed too - it only narrowed where inside the step
+#: the branch ends, which no output reports (a jump is quoted at its point: the tent's at 1.84 up and 1.48 down,
+#: step 0.04, of which a quarter is the 0.01 they are quoted to) - or it would find the branch continuing past a
+#: sub-step its state could not cross in one go (then not a jump): the rule takes a failure over a quarter step
+#: as the end.  On the quick start the deeper probes all failed, one per jump (two capped contact rounds, ~0.07 s
+#: each; docs/jobcost.md).  A sub-step that converges but moves the shape much is still bisected to
+#: SWEEP_MAX_REFINE (or the sweep's max_refine): only a numerical failure stops earlier.
 SWEEP_FAILED_PROBE_DEPTH = 2
 #: Up and down branches count as different at a value (hysteresis) when their
 #: shapes differ by more than this (largest node distance / x0): far above the

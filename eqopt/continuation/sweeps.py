@@ -302,7 +302,9 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
     warm : warm-start every point from the previous one and refine steps
         (default); ``False`` solves every point cold and independently.
     max_refine : largest bisection depth of one step (0 disables refinement; at most
-        :data:`eqopt.tolerances.SWEEP_MAX_REFINE_LIMIT`, 30: deeper sub-steps are below round-off).
+        :data:`eqopt.tolerances.SWEEP_MAX_REFINE_LIMIT`, 30: deeper sub-steps are below round-off).  A sub-step
+        probe that fails over a quarter of the step or less ends the branch there (a jump) without deeper
+        probes (:data:`eqopt.tolerances.SWEEP_FAILED_PROBE_DEPTH`).
     warm_start : an Equilibrium to warm-start the first point from.
     out : folder for the table, shapes and manifest (see :mod:`eqopt.io`), written as points
         finish; locked while the sweep runs (a second writer gets an :class:`eqopt.io.LockError`).
