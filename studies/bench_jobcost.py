@@ -28,6 +28,23 @@ sys.path.insert(0, str(ROOT / "studies"))
 JOBS = ("main job (same options)", "main job (defaults)")
 
 
+def _figure(rows, before: str, release: str, path) -> None:
+    """The ratios to the release, of the earlier revision and of this tree, against the goal."""
+    from eqopt.plot import new_figure
+    fig = new_figure(7.0, 2.8)
+    ax = fig.add_subplot(1, 1, 1)
+    y = np.arange(len(rows))
+    ax.barh(y + 0.2, [r["before_over_release"] for r in rows], height=0.4, color="tab:gray", label=before)
+    ax.barh(y - 0.2, [r["current_over_release"] for r in rows], height=0.4, color="tab:blue", label="this tree")
+    ax.set_yticks(y, [r["job"] for r in rows])
+    ax.axvline(1.0, color="k", lw=0.8)
+    ax.axvline(0.6, color="tab:red", lw=0.8, ls="--", label="goal 0.6x")
+    ax.set_xlabel(f"CPU / release {release}")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
 def main(argv=None) -> int:
     from bench_release import BASELINE, export, run_job
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -67,19 +84,7 @@ def main(argv=None) -> int:
                      f"{r['current_over_before']:.2f} |")
     (OUT / "bench_jobcost.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
-    from eqopt.plot import new_figure
-    fig = new_figure(7.0, 2.8)
-    ax = fig.add_subplot(1, 1, 1)
-    y = np.arange(len(rows))
-    ax.barh(y + 0.2, [r["before_over_release"] for r in rows], height=0.4, color="tab:gray", label=args.before)
-    ax.barh(y - 0.2, [r["current_over_release"] for r in rows], height=0.4, color="tab:blue", label="this tree")
-    ax.set_yticks(y, [r["job"] for r in rows])
-    ax.axvline(1.0, color="k", lw=0.8)
-    ax.axvline(0.6, color="tab:red", lw=0.8, ls="--", label="goal 0.6x")
-    ax.set_xlabel(f"CPU / release {args.release}")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(OUT / "bench_jobcost.png", dpi=110)
+    _figure(rows, args.before, args.release, OUT / "bench_jobcost.png")
     return 0
 
 

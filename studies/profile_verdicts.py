@@ -63,6 +63,23 @@ def _child() -> dict:
     return {"total": total, "rows": rows}
 
 
+def _figure(rows, path) -> None:
+    """Each point's CPU: the continued coarse level below, the verdict stage on top (symlog)."""
+    from eqopt.plot import new_figure
+    fig = new_figure(8.0, 3.5)
+    ax = fig.add_subplot(1, 1, 1)
+    k = list(range(len(rows)))
+    ax.bar(k, [1e3 * r["follow"] for r in rows], color="tab:blue", label="coarse level continued (follow)")
+    ax.bar(k, [1e3 * r["verdict"] for r in rows], bottom=[1e3 * r["follow"] for r in rows], color="tab:orange",
+           label="verdict stage")
+    ax.set_xlabel("sweep point (h/g 0 -> 2 -> 0)")
+    ax.set_ylabel("CPU ms")
+    ax.set_yscale("symlog", linthresh=1.0)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
 def main(argv=None) -> int:
     if argv is None and len(sys.argv) > 1 and sys.argv[1] == "--child":
         print(json.dumps(_child()))
@@ -94,19 +111,7 @@ def main(argv=None) -> int:
                      f"{r['regime']} | {r['confidence']} | {r['levels']} |")
     (OUT / "profile_verdicts.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
-    from eqopt.plot import new_figure
-    fig = new_figure(8.0, 3.5)
-    ax = fig.add_subplot(1, 1, 1)
-    k = list(range(len(rows)))
-    ax.bar(k, [1e3 * r["follow"] for r in rows], color="tab:blue", label="coarse level continued (follow)")
-    ax.bar(k, [1e3 * r["verdict"] for r in rows], bottom=[1e3 * r["follow"] for r in rows], color="tab:orange",
-           label="verdict stage")
-    ax.set_xlabel("sweep point (h/g 0 -> 2 -> 0)")
-    ax.set_ylabel("CPU ms")
-    ax.set_yscale("symlog", linthresh=1.0)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(OUT / "profile_verdicts.png", dpi=110)
+    _figure(rows, OUT / "profile_verdicts.png")
     return 0
 
 
