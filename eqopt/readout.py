@@ -32,7 +32,6 @@ reactions are then ``-T(0) t(0)`` and ``T(L) t(L)``, the touchdowns those of the
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 

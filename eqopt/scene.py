@@ -16,7 +16,6 @@ import math
 import numbers
 import tomllib
 from pathlib import Path
-from typing import Iterable
 
 import numpy as np
 

@@ -54,7 +54,7 @@ material where it landed; that history-dependent load is not modelled (see ``doc
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 

@@ -14,7 +14,6 @@ from typing import ClassVar, Protocol
 
 import numpy as np
 
-from .. import tolerances as tol
 from ..discrete import LoadModel
 from ..evidence import Evidence
 from ..options import SolveOptions

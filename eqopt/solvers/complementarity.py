@@ -17,7 +17,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import tolerances as tol
 from . import settings as cfg
 from ..constraints import ConstraintSet
 from ..result import Status

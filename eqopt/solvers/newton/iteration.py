@@ -20,7 +20,6 @@ from enum import Enum
 
 import numpy as np
 
-from ... import tolerances as tl
 from .. import settings as cfg
 from .linalg import NewtonMatrix, norm
 

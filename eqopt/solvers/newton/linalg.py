@@ -20,7 +20,6 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ... import tolerances as tol
 from .. import settings as cfg
 
 __all__ = ["NewtonMatrix", "lm_step", "norm", "smallest_singular_values", "permutation_sign", "lu_determinant_sign"]
