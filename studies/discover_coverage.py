@@ -49,9 +49,10 @@ OUT = Path(__file__).resolve().parent / "output"
 CACHE = OUT / "discover_coverage_cache"
 QUICK = "--quick" in sys.argv
 N = int(sys.argv[sys.argv.index("--segments") + 1]) if "--segments" in sys.argv else 30
-#: the discover version the cache keys carry (3: with the SHIFT source, eqopt.discovery.shifts; the runs start
+#: the discover version the cache keys carry (3: with the SHIFT source, eqopt.discovery.shifts; 4: its Newton with the
+#: slack links carried and the pairs within reach; the runs start
 #: from the states a search returns, so they are keyed by it too)
-VERSION = 3
+VERSION = 4
 #: a rest that no back-end turns into a static state and whose balance as it stands needs a link force below
 #: minus this fraction of the largest tension is a bead-only rest held by link compression (a spring that
 #: pushes; docs/discover_coverage.md: -0.04 to -0.06 measured, the balance fit is exact to 1e-14)

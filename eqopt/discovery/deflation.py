@@ -24,8 +24,9 @@ from ..solvers.base import DiscreteProblem
 from ..solvers.newton.active_set import rows_state
 from ..solvers.newton.linalg import NewtonMatrix, norm
 from ..solvers.newton.system import ActiveSystem
+from ..warm import WarmState
 
-__all__ = ["deflated_newton", "DeflationResult", "DEFLATION_POWER", "DEFLATION_SHIFT"]
+__all__ = ["deflated_newton", "DeflationResult", "root_warm_state", "DEFLATION_POWER", "DEFLATION_SHIFT"]
 
 #: the paper's choice p = 2, shift = 1: M -> 1 far from every known root (the residual's own Newton there)
 DEFLATION_POWER = 2.0
@@ -56,6 +57,8 @@ class DeflationResult:
     min_multiplier: float = 0.0
     #: the contact force of each row of ``pairs`` (scaled; 0 for a pair the constraint set has no row for)
     pair_forces: np.ndarray | None = None
+    #: the links held taut (a boolean mask (N,)): the others are slack, tension 0
+    taut: np.ndarray | None = None
 
 
 def deflated_newton(scene, nodes: np.ndarray, tension: np.ndarray, pairs: np.ndarray, known: list[np.ndarray],
@@ -131,4 +134,21 @@ def deflated_newton(scene, nodes: np.ndarray, tension: np.ndarray, pairs: np.nda
         fpair = np.array([lam_all[where[int(r)]] if r >= 0 and int(r) in where else 0.0 for r in idx])
     return DeflationResult(out_nodes * Lu, tension * Tu, pairs, converged, it, res,
                            message or f"converged in {it} deflated Newton steps",
-                           float(np.min(z[nx:], initial=0.0)), fpair)
+                           float(np.min(z[nx:], initial=0.0)), fpair, np.isin(np.arange(problem.N), sysm.taut))
+
+
+def root_warm_state(scene, root: DeflationResult) -> WarmState:
+    """The equations back-end's warm data (scaled) for a root of :func:`deflated_newton`: its contact pairs with
+    their forces and its active set - the slack links left out - with its multipliers, so the back-end's Newton
+    starts on the root's own active set.  (A start given only its pairs starts with every link taut: at a fold
+    whose tip link is slack and of zero length, as the lumped string's double strands and curls hold it, that
+    link's row has a zero gradient and Newton's matrix is singular.)"""
+    problem = DiscreteProblem.from_scene(scene)
+    P = np.sort(np.asarray(root.pairs, dtype=int).reshape(-1, 2), axis=1)
+    forces = np.zeros(len(P)) if root.pair_forces is None else np.asarray(root.pair_forces, dtype=float)
+    order = sorted({(int(i), int(j)): k for k, (i, j) in enumerate(P) if j - i >= 2}.items())
+    pairs = np.array([ij for ij, _k in order], dtype=int).reshape(-1, 2)   # the contact loop's order (sorted)
+    cons = ConstraintSet.build(problem, pairs)
+    active, lam = rows_state(cons, np.asarray(root.tension, dtype=float) / problem.tension_unit, root.taut, pairs,
+                             np.array([forces[k] for _ij, k in order]))
+    return WarmState(method="equations", contact_pairs=pairs, active=active, multipliers=lam)

@@ -13,9 +13,14 @@ state they come from by a re-indexing of its contact pairs, so they are built ra
   links more on one side and ``s`` fewer on the other, keep their chords the same fraction of their lengths,
   and the arcs are re-laid with their new numbers of links, so the string stays inextensible (each arc's
   bulge scaled until its length is its new number of links, then re-spaced evenly);
-* Newton on the shifted pairs (every link taut, pairs and links of negative multiplier released:
-  :func:`~.starts.probe_newton`) moves the block to where the new pattern balances; a root that is a new
-  state goes to the equations back-end (independent check, reduced-Hessian stability) like every start;
+* Newton on the shifted pairs and the pairs the shifted shape holds within reach (pairs and links of negative
+  multiplier released: :func:`~.starts.probe_newton`), the links slack in the state kept slack (:func:`_shift_root`),
+  moves the block to where the new pattern balances; a root that is a new state goes to the equations back-end
+  on the root's own active set (:func:`~.starts.root_start`: independent check, reduced-Hessian stability) like
+  every start.  (The lumped string's folds hold their tip link slack at zero length: with it taut Newton's
+  matrix is singular, and a fold shifted next to a support closes on a tip pair the state did not hold -
+  measured, tent h/g = 1.6, N = 30: the curl at the right support the coverage study's one missed run reached,
+  10 links from the double strand, was reached by neither before; docs/discover_coverage.md);
 * only stable states are shifted (under a live load: states whose stiffness spectrum has positive real
   parts, :func:`_followed`), and a direction goes on only through such states (a saddle it reaches is kept
   and ends the direction): the bead runs end on stable states, and shifting the saddles too added chains
@@ -36,9 +41,10 @@ import numpy as np
 from ..geometry import crossing_link_pairs
 from ..result import Equilibrium
 from ..scene import Scene
+from ..solve import solve
 from ..theory.limiting import polyline_nodes
 from .result import Stable, contact_blocks
-from .starts import probe_newton
+from .starts import contact_pairs_of, probe_newton, root_start
 
 __all__ = ["contact_blocks", "shifted_start", "relaid_arc", "expand_by_shifts"]
 
@@ -182,7 +188,7 @@ def expand_by_shifts(search, fresh, max_shift: int) -> None:
     """The shift pass of a discovery: every contact block of every stable state in ``fresh`` ((result,
     source, how) rows of ``search.found``) shifted one link at a time both ways, each shape solved by Newton
     on its shifted pairs and offered to ``search`` (a :class:`~.search._Search`: ``offer``, ``known``,
-    ``solve_from``, ``without_mirror_images``, ``out_of_time``), a direction stopped as the module says."""
+    ``scene``, ``options``, ``without_mirror_images``, ``out_of_time``), a direction stopped as the module says."""
     scene = search.scene
     for res, _src, _how in fresh:
         P = _pairs_of(res)
@@ -208,7 +214,7 @@ def _follow(search, res: Equilibrium, block, d: int, max_shift: int, name: str) 
     for step in range(1, max_shift + 1):
         how = name if step == 1 else f"{name}, then {step - 1} more"
         got = shifted_start(scene, res.nodes, res.tension, _pairs_of(res), block, d)
-        root = None if got is None else probe_newton(scene, got[0], got[1], pairs=got[2])
+        root = None if got is None else _shift_root(scene, *got)
         if root is None:
             search.offer(None, how)
             return
@@ -216,10 +222,29 @@ def _follow(search, res: Equilibrium, block, d: int, max_shift: int, name: str) 
         if k is not None:      # a repeat: the known state's own shifts go on from there
             search.offer(search.found[k][0], how)
             return
-        new = search.solve_from(root[0].nodes, root[0].tension, how, fallback=False)
+        new = _solve_root(search, root[0], how)
         if not search.offer(new, how) or not _followed(new):   # a saddle is kept, not followed
             return
         centre = 0.5 * (block[0] + block[1]) + d
         res, block = new, _nearest_block(new, centre)
         if block is None:
             return
+
+
+def _shift_root(scene: Scene, nodes, tension, pairs):
+    """Newton from a shifted start (:func:`~.starts.probe_newton`): on the shifted pairs and the pairs the
+    shifted shape holds within reach (a fold moved towards a support closes on a pair the state did not hold:
+    its tip pair; without it Newton's root passes a node through the fold), pairs released by their sign; the
+    links slack in the state stay slack (a fold's tip link, of zero length: taut, its row has a zero gradient
+    and Newton's matrix is singular; the shifted start carries its tension 0)."""
+    both = np.vstack([np.asarray(pairs, dtype=int).reshape(-1, 2), contact_pairs_of(scene, nodes)])
+    return probe_newton(scene, nodes, tension, pairs=np.unique(np.sort(both, axis=1), axis=0), taut=tension > 0.0)
+
+
+def _solve_root(search, root, how: str) -> Equilibrium | None:
+    """The equations back-end (the independent check, stability) from a shifted start's Newton root, on the
+    root's own active set (:func:`~.starts.root_start`); None for a root that crosses itself."""
+    start = root_start(search.scene, root, how)
+    if crossing_link_pairs(start.nodes).size:
+        return None
+    return solve(search.scene, options=search.options.replace(method="equations"), warm_start=start)

@@ -185,15 +185,15 @@ def contact_pairs_of(scene: Scene, nodes: np.ndarray, reach: float = PAIR_REACH)
     return P[np.abs(P[:, 0] - P[:, 1]) >= 2]
 
 
-def probe_newton(scene: Scene, nodes: np.ndarray, tension: np.ndarray, pairs=None):
-    """Plain Newton on the active set a shape holds (every link taut, the pairs within reach, or ``pairs``
-    when given; deflated Newton with nothing deflated: a few banded solves), pairs with a negative force and
-    links with a negative tension released and Newton repeated (at most :data:`NEWTON_PROBE_PASSES` times).
-    ``(root, pairs)`` (a :class:`~.deflation.DeflationResult` with admissible multipliers, the pairs it holds)
-    or None when Newton did not get there."""
+def probe_newton(scene: Scene, nodes: np.ndarray, tension: np.ndarray, pairs=None, taut=None):
+    """Plain Newton on the active set a shape holds (every link taut, or the links of the mask ``taut``; the
+    pairs within reach, or ``pairs`` when given; deflated Newton with nothing deflated: a few banded solves),
+    pairs with a negative force and links with a negative tension released and Newton repeated (at most
+    :data:`NEWTON_PROBE_PASSES` times).  ``(root, pairs)`` (a :class:`~.deflation.DeflationResult` with
+    admissible multipliers, the pairs it holds) or None when Newton did not get there."""
     from .deflation import deflated_newton
     pairs = contact_pairs_of(scene, nodes) if pairs is None else np.asarray(pairs, dtype=int).reshape(-1, 2)
-    taut = np.ones(scene.segments, dtype=bool)
+    taut = np.ones(scene.segments, dtype=bool) if taut is None else np.asarray(taut, dtype=bool).copy()
     X, T = nodes, tension
     for _ in range(NEWTON_PROBE_PASSES):
         d = deflated_newton(scene, X, T, pairs, [], taut=taut, max_iter=NEWTON_PROBE_ITER,
@@ -230,6 +230,26 @@ def pairs_start(scene: Scene, nodes: np.ndarray, tension: np.ndarray, name: str,
     """A warm start from a state (nodes and link tensions, physical units) that hands the back-end the contact
     pairs ``pairs`` ((k, 2) node indices) as its active set (the equations back-end's Newton starts there)."""
     return replace(start_state(scene, nodes, tension, name), warm=WarmState(method=method, contact_pairs=pairs))
+
+
+#: a slack link shorter than this fraction of a link has collapsed to a point (a fold's tip: Newton leaves its two
+#: nodes ~1e-16 l apart, where the contact loop's crossing test - any sign change - reads the links on either side
+#: as crossing or not by round-off); its nodes are put on one point
+COLLAPSED_LINK = 1e-9
+
+
+def root_start(scene: Scene, root, name: str) -> Equilibrium:
+    """A warm start from a Newton root (a :class:`~.deflation.DeflationResult` with admissible multipliers) that
+    hands the equations back-end the root's active set - its pairs and taut links - and multipliers
+    (:func:`~.deflation.root_warm_state`), the nodes of each collapsed slack link (:data:`COLLAPSED_LINK`) on
+    their midpoint (a support's node stays: the other joins it)."""
+    from .deflation import root_warm_state
+    X = np.array(root.nodes, dtype=float)
+    length = np.hypot(*np.diff(X, axis=0).T)
+    for j in np.flatnonzero(~np.asarray(root.taut, dtype=bool) & (length < COLLAPSED_LINK * scene.link_length)):
+        point = X[j] if j == 0 else X[j + 1] if j + 1 == scene.segments else 0.5 * (X[j] + X[j + 1])
+        X[j] = X[j + 1] = point
+    return replace(start_state(scene, X, root.tension, name), warm=root_warm_state(scene, root))
 
 
 def _tilted_arc(scene: Scene, side: float, sense: float) -> np.ndarray:
@@ -340,6 +360,6 @@ def perturbed_clear(scene: Scene, nodes: np.ndarray, rng: np.random.Generator, a
     return out
 
 
-__all__ += ["probe_newton", "NEWTON_PROBE_ITER", "NEWTON_PROBE_HALVINGS", "NEWTON_PROBE_PASSES", "MULTIPLIER_TOL",
+__all__ += ["probe_newton", "root_start", "COLLAPSED_LINK", "NEWTON_PROBE_ITER", "NEWTON_PROBE_HALVINGS", "NEWTON_PROBE_PASSES", "MULTIPLIER_TOL",
             "perturbed", "perturbed_clear", "contact_pairs_of", "Relaxed", "BEAD_EA", "MAX_RELAX_STEPS", "RELAX_EA",
             "RELAX_OPTIONS"]
