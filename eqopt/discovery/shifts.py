@@ -44,7 +44,7 @@ from ..scene import Scene
 from ..solve import solve
 from ..theory.limiting import polyline_nodes
 from .result import Stable, contact_blocks
-from .starts import contact_pairs_of, probe_newton, root_start
+from .starts import collapsed, contact_pairs_of, probe_newton, root_start
 
 __all__ = ["contact_blocks", "shifted_start", "relaid_arc", "expand_by_shifts"]
 
@@ -232,19 +232,32 @@ def _follow(search, res: Equilibrium, block, d: int, max_shift: int, name: str) 
 
 
 def _shift_root(scene: Scene, nodes, tension, pairs):
-    """Newton from a shifted start (:func:`~.starts.probe_newton`): on the shifted pairs and the pairs the
-    shifted shape holds within reach (a fold moved towards a support closes on a pair the state did not hold:
-    its tip pair; without it Newton's root passes a node through the fold), pairs released by their sign; the
-    links slack in the state stay slack (a fold's tip link, of zero length: taut, its row has a zero gradient
-    and Newton's matrix is singular; the shifted start carries its tension 0)."""
-    both = np.vstack([np.asarray(pairs, dtype=int).reshape(-1, 2), contact_pairs_of(scene, nodes)])
-    return probe_newton(scene, nodes, tension, pairs=np.unique(np.sort(both, axis=1), axis=0), taut=tension > 0.0)
+    """Newton from a shifted start (:func:`~.starts.probe_newton`, pairs released by their sign) with the links
+    slack in the state kept slack (a fold's tip link, of zero length: taut, its row has a zero gradient and
+    Newton's matrix is singular; the shifted start carries its tension 0): on the shifted pairs, and where that
+    fails or its root crosses itself, on them and the pairs the shifted shape holds within reach (a fold moved
+    next to a support closes on a tip pair the state did not hold: without it the root passes a node through the
+    fold).  Not the second set first: its extra pairs stop Newton on some plain shifts (measured, tent h/g = 1.2,
+    N = 100: a double strand's 6th shift, which the shifted pairs alone reach).  None when neither gets there."""
+    taut = np.asarray(tension) > 0.0
+    shifted = np.asarray(pairs, dtype=int).reshape(-1, 2)
+    root = probe_newton(scene, nodes, tension, pairs=shifted, taut=taut)
+    if root is not None and not _crosses(scene, root[0]):
+        return root
+    both = np.unique(np.sort(np.vstack([shifted, contact_pairs_of(scene, nodes)]), axis=1), axis=0)
+    if len(both) == len(np.unique(np.sort(shifted, axis=1), axis=0)):
+        return root
+    return probe_newton(scene, nodes, tension, pairs=both, taut=taut) or root
+
+
+def _crosses(scene: Scene, root) -> bool:
+    return bool(crossing_link_pairs(collapsed(scene, root)).size)
 
 
 def _solve_root(search, root, how: str) -> Equilibrium | None:
     """The equations back-end (the independent check, stability) from a shifted start's Newton root, on the
     root's own active set (:func:`~.starts.root_start`); None for a root that crosses itself."""
-    start = root_start(search.scene, root, how)
-    if crossing_link_pairs(start.nodes).size:
+    if _crosses(search.scene, root):
         return None
-    return solve(search.scene, options=search.options.replace(method="equations"), warm_start=start)
+    return solve(search.scene, options=search.options.replace(method="equations"),
+                 warm_start=root_start(search.scene, root, how))

@@ -241,15 +241,20 @@ COLLAPSED_LINK = 1e-9
 def root_start(scene: Scene, root, name: str) -> Equilibrium:
     """A warm start from a Newton root (a :class:`~.deflation.DeflationResult` with admissible multipliers) that
     hands the equations back-end the root's active set - its pairs and taut links - and multipliers
-    (:func:`~.deflation.root_warm_state`), the nodes of each collapsed slack link (:data:`COLLAPSED_LINK`) on
-    their midpoint (a support's node stays: the other joins it)."""
+    (:func:`~.deflation.root_warm_state`), at the nodes :func:`collapsed` gives."""
     from .deflation import root_warm_state
+    return replace(start_state(scene, collapsed(scene, root), root.tension, name), warm=root_warm_state(scene, root))
+
+
+def collapsed(scene: Scene, root) -> np.ndarray:
+    """The nodes of a Newton root with each collapsed slack link's (:data:`COLLAPSED_LINK`) two nodes on their
+    midpoint (a support's node stays: the other joins it)."""
     X = np.array(root.nodes, dtype=float)
     length = np.hypot(*np.diff(X, axis=0).T)
     for j in np.flatnonzero(~np.asarray(root.taut, dtype=bool) & (length < COLLAPSED_LINK * scene.link_length)):
         point = X[j] if j == 0 else X[j + 1] if j + 1 == scene.segments else 0.5 * (X[j] + X[j + 1])
         X[j] = X[j + 1] = point
-    return replace(start_state(scene, X, root.tension, name), warm=root_warm_state(scene, root))
+    return X
 
 
 def _tilted_arc(scene: Scene, side: float, sense: float) -> np.ndarray:
@@ -360,6 +365,6 @@ def perturbed_clear(scene: Scene, nodes: np.ndarray, rng: np.random.Generator, a
     return out
 
 
-__all__ += ["probe_newton", "root_start", "COLLAPSED_LINK", "NEWTON_PROBE_ITER", "NEWTON_PROBE_HALVINGS", "NEWTON_PROBE_PASSES", "MULTIPLIER_TOL",
+__all__ += ["probe_newton", "root_start", "collapsed", "COLLAPSED_LINK", "NEWTON_PROBE_ITER", "NEWTON_PROBE_HALVINGS", "NEWTON_PROBE_PASSES", "MULTIPLIER_TOL",
             "perturbed", "perturbed_clear", "contact_pairs_of", "Relaxed", "BEAD_EA", "MAX_RELAX_STEPS", "RELAX_EA",
             "RELAX_OPTIONS"]
