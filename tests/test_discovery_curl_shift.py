@@ -1,13 +1,18 @@
-"""The shift pass's Newton at a fold: slack links carried, the shifted shape's pairs within reach held (issue 20).
+"""The shift pass at a fold and at a support: slack links carried, the pairs within reach, a block onto a support.
 
-The one state the coverage study (studies/discover_coverage.py, N = 30) found that discover missed: tent g - h at
-h/g = 1.6, a curl next to the right support, pairs (22, 29), (23, 27), (23, 28), (24, 26), (24, 27), (25, 27),
-E = -0.10602, stable, smallest reduced-Hessian eigenvalue 0.0630 (a bead run from a perturbed double strand to
-rest, polished by the equations back-end: an independent route; docs/discover_coverage.md).  It is the
-7-pair curl discover returns shifted by two links, one pair fewer: the shift pass reached neither the curl's
-neighbour nor it because the lumped string's folds hold their tip link slack at zero length, and Newton with
-that link taut has a zero row (singular); and the fold shifted from the double strand onto the curl closes on a
-tip pair the double strand does not hold (Newton on the shifted pairs alone passes a node through the fold).
+The states the coverage study (studies/discover_coverage.py, N = 30) found that discover missed, tent g - h at
+h/g = 1.6, each a bead run from a perturbed state to rest, polished by the equations back-end (an independent
+route; docs/discover_coverage.md):
+
+* a curl next to the right support, pairs (22, 29), (23, 27), (23, 28), (24, 26), (24, 27), (25, 27),
+  E = -0.10602, stable, smallest reduced-Hessian eigenvalue 0.0630 (the study on main): the 7-pair curl
+  discover returns shifted by two links, one pair fewer.  The shift pass reached neither it nor the state
+  between because the lumped string's folds hold their tip link slack at zero length, and Newton with that link
+  taut has a zero row (singular); and the fold shifted from the double strand onto the curl closes on a tip
+  pair the double strand does not hold (Newton on the shifted pairs alone passes a node through the fold);
+* (found once that one was) a curl held by the left support, pairs (0, 6), (1, 5), (1, 6), (2, 4), (2, 5),
+  E = -0.11253, stable, smallest eigenvalue 0.0883: a discovered curl shifted by one link onto the support, which
+  the pass did not shift (a block's free arc to a support had to keep a link).
 """
 
 from __future__ import annotations
@@ -29,6 +34,8 @@ from eqopt.options import SolveOptions
 OPTIONS = SolveOptions(stability=True, descend=False, verify=False, restart=False)
 #: the missed state's pairs (the study's polished rest; docs/discover_coverage.md), right end curled
 CURL_PAIRS = [(22, 29), (23, 27), (23, 28), (24, 26), (24, 27), (25, 27)]
+#: the curl held by the left support (the study's second miss, found once the first was)
+SUPPORT_PAIRS = [(0, 6), (1, 5), (1, 6), (2, 4), (2, 5)]
 #: the 7-pair curl discover's bead runs return (two links left of it), the chain's step onto the support's curl
 SEVEN_PAIRS = [(20, 26), (20, 27), (21, 25), (21, 26), (22, 24), (22, 25), (23, 25)]
 
@@ -72,9 +79,9 @@ def test_newton_carries_a_collapsed_slack_link_and_the_back_end_starts_on_the_ro
 
 @pytest.fixture(scope="module")
 def curl_chain():
-    """The shift pass (12 steps a direction) from the tent's downward-V double strand at h/g = 1.6, N = 30 (the
-    theory's candidate solved by the equations back-end, as discover's FAMILY source): Newton only, no bead run,
-    so the chain is the same on every machine.  Returns the scene and the states found."""
+    """The shift pass (14 steps a direction; discover's default is 8) from the tent's downward-V double strand at
+    h/g = 1.6, N = 30 (the theory's candidate solved by the equations back-end, as discover's FAMILY source):
+    Newton only, no bead run, so the chain is the same on every machine.  Returns the scene and the states found."""
     sc = _tent(1.6)
     S = _Search(sc, OPTIONS, None)
     S.begin(Source.FAMILY)
@@ -83,7 +90,7 @@ def curl_chain():
     S.end()
     assert S.found, "the downward V did not solve"
     S.begin(Source.SHIFT)
-    expand_by_shifts(S, list(S.found), 12)
+    expand_by_shifts(S, list(S.found), 14)
     S.end()
     return sc, [r for r, _s, _h in S.found]
 
@@ -93,22 +100,22 @@ def _find(sc, states, pairs):
     return next((r for r in states if pairs in (_pairs(r), _mirrored(r, sc.segments))), None)
 
 
-def test_the_shift_chain_from_the_double_strand_reaches_the_curl_at_the_support(curl_chain):
+def test_the_shift_chain_from_the_double_strand_reaches_the_curls_at_the_supports(curl_chain):
     """From the double strand the fold walks right a link a step: the 8th step closes the fold's tip pair
     (23, 25) (the 7-pair curl; held because the shifted shape holds it within reach), the 10th reaches the
-    missed curl at the support (its tip link collapsed, carried slack).  Before: the chain stopped at the 8th step
-    and discover returned the curl at the support from no source.  The state: the study's pairs and energy
-    (5 printed digits: 1e-5), the independent check, stable with the study's smallest eigenvalue (printed to 3
-    digits: 1e-4)."""
+    missed curl at the right support (its tip link collapsed, carried slack); walking left, the 12th step puts
+    the block onto the left support (the second miss).  Before: the chain stopped at the 8th step right and the
+    11th left.  Each state: the study's pairs and energy (5 printed digits: 1e-5), the independent check, stable
+    with the study's smallest eigenvalue (printed to 3 digits: 1e-4)."""
     sc, states = curl_chain
-    seven = _find(sc, states, SEVEN_PAIRS)
-    assert seven is not None, "the chain did not close the fold's tip pair (the 7-pair curl)"
-    curl = _find(sc, states, CURL_PAIRS)
-    assert curl is not None, "the chain did not reach the curl at the support"
-    assert curl.success and curl.residuals.ok and min(c.force for c in curl.contacts) >= 0.0
-    assert curl.energy == pytest.approx(-0.10602, abs=1e-5)
-    assert Stable.of(curl) is Stable.STABLE
-    assert float(np.min(np.real(curl.stability.eigenvalues))) == pytest.approx(0.0630, abs=1e-4)
+    assert _find(sc, states, SEVEN_PAIRS) is not None, "the chain did not close the fold's tip pair"
+    for pairs, energy, eigenvalue in ((CURL_PAIRS, -0.10602, 0.0630), (SUPPORT_PAIRS, -0.11253, 0.0883)):
+        curl = _find(sc, states, pairs)
+        assert curl is not None, f"the chain did not reach the curl {pairs}"
+        assert curl.success and curl.residuals.ok and min(c.force for c in curl.contacts) >= 0.0
+        assert curl.energy == pytest.approx(energy, abs=1e-5)
+        assert Stable.of(curl) is Stable.STABLE
+        assert float(np.min(np.real(curl.stability.eigenvalues))) == pytest.approx(eigenvalue, abs=1e-4)
     for k, a in enumerate(states):   # every kept state passed the check, and they are distinct
         assert a.success and a.residuals.ok
         for b in states[:k]:
@@ -116,19 +123,38 @@ def test_the_shift_chain_from_the_double_strand_reaches_the_curl_at_the_support(
 
 
 @pytest.mark.slow   # ~10 s under load: a search at N = 30
-def test_discover_returns_the_curl_at_the_support():
-    """The coverage study's scene and search (tent h/g = 1.6, N = 30, seed 1, verify off): the curl the study's
-    bead run reached (run 20, polished) is among discover's states - the acceptance's one miss - with the study's
-    energy (1e-5) and stability claim (stable, smallest eigenvalue to 1e-4), the independent check passed.  (Its
-    7-pair neighbour comes from a bead run here, whose path round-off may change; the chain test above is the
-    machine-independent one.  The claim is not checked by a bead run from the state: the bead springs cannot hold
-    the fold's collapsed tip link and push the two beads apart, and the beads leave 19 of the 21 stable contact
-    states of this scene that way - the study's state check, studies/output/discover_coverage.json.)"""
+def test_discover_returns_the_curls_at_the_supports():
+    """The coverage study's scene and search (tent h/g = 1.6, N = 30, seed 1, verify off): both curls the study's
+    bead runs reached are among discover's states - with the study's energy (1e-5) and stability claim (stable,
+    smallest eigenvalue to 1e-4), the independent check passed.  (Their neighbours come from bead runs here, whose
+    paths round-off may change; the chain test above is the machine-independent one.  The claim is not checked by
+    a bead run from the state: the bead springs cannot hold the fold's collapsed tip link and push its two beads
+    apart - the beads leave 19 of the 21 stable contact states of this scene that way, the study's state check.)"""
     from eqopt.discovery import discover
     sc = _tent(1.6)
     found = discover(sc, verify=False, seed=1)
-    curl = _find(sc, [s.result for s in found.states], CURL_PAIRS)
-    assert curl is not None, "discover did not return the curl at the support"
-    s = next(s for s in found.states if s.result is curl)
-    assert s.stable is Stable.STABLE and curl.residuals.ok
-    assert s.energy == pytest.approx(-0.10602, abs=1e-5) and s.smallest_eigenvalue == pytest.approx(0.0630, abs=1e-4)
+    for pairs, energy, eigenvalue in ((CURL_PAIRS, -0.10602, 0.0630), (SUPPORT_PAIRS, -0.11253, 0.0883)):
+        curl = _find(sc, [s.result for s in found.states], pairs)
+        assert curl is not None, f"discover did not return the curl {pairs}"
+        s = next(s for s in found.states if s.result is curl)
+        assert s.stable is Stable.STABLE and curl.residuals.ok
+        assert s.energy == pytest.approx(energy, abs=1e-5)
+        assert s.smallest_eigenvalue == pytest.approx(eigenvalue, abs=1e-4)
+
+
+def test_a_root_newton_reached_before_is_not_solved_again(monkeypatch):
+    """The search's Newton (probes, soft-mode starts) solves a root once: reached again (a saddle probed again as
+    the creeping beads pass it) it returns the first solve's state (eqopt.discovery.starts.SAME_ROOT).  eqopt.solve's
+    double strand (h/g = 1.2, N = 30) from its own shape twice, nothing known: one full solve, the same result."""
+    sc = _tent(1.2)
+    res = eqopt.solve(sc, options=OPTIONS.replace(descend=True, restart=True))
+    S = _Search(sc, OPTIONS, None)
+    calls = []
+    solve_from = S.solve_from
+    monkeypatch.setattr(S, "solve_from", lambda *a, **k: calls.append(a) or solve_from(*a, **k))
+    first = S.newton(res.nodes, res.tension, "first")
+    moved = res.nodes.copy()
+    moved[1:-1] += 1e-6 * sc.link_length   # the supports stay
+    again = S.newton(moved, res.tension, "again")   # Newton back onto the same root
+    assert first is not None and first.success and again is first and len(calls) == 1
+    assert state_distance(sc, first.nodes, res.nodes) < 1e-9

@@ -92,8 +92,10 @@ def test_a_shifted_start_keeps_the_string_and_re_indexes_the_block(tent_double_s
         d_old = [np.hypot(*(res.nodes[i] - res.nodes[j])) for i, j in P]
         d_new = [np.hypot(*(Y[i] - Y[j])) for i, j in Pn]
         assert np.allclose(d_old, d_new, rtol=0, atol=1e-12)
-    # a block cannot be shifted into a support
-    assert shifted_start(sc, res.nodes, res.tension, P, block, -block[0]) is None
+    # a block cannot be shifted past a support; shifted onto it, its end node is the support's
+    assert shifted_start(sc, res.nodes, res.tension, P, block, -block[0] - 1) is None
+    onto = shifted_start(sc, res.nodes, res.tension, P, block, -block[0])
+    assert onto is not None and np.array_equal(onto[0][0], res.nodes[0]) and int(np.min(onto[2])) == 0
 
 
 def test_one_shift_of_the_double_strand_reaches_the_state_the_bead_runs_found(tent_double_strand):

@@ -35,8 +35,8 @@ from .distance import duplicate_distance, scene_is_mirror_symmetric, state_dista
 from .relaxation import relax_many
 from .result import DiscoveryResult, FoundState, SearchRecord, Source, Stable, Symmetry
 from .shifts import expand_by_shifts
-from .starts import (PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, SOFT_AMPLITUDE, contact_pairs_of, contact_seeds,
-                     pairs_start, perturbed, probe_newton, soft_mode_shapes, warm_start)
+from .starts import (PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, SAME_ROOT, SOFT_AMPLITUDE, contact_pairs_of,
+                     contact_seeds, pairs_start, perturbed, probe_newton, soft_mode_shapes, warm_start)
 
 __all__ = ["discover", "SATURATION_ROUNDS", "MAX_ROUNDS", "BEAD_RUNS", "PERTURBATION", "MAX_SHIFT"]
 
@@ -110,6 +110,7 @@ class _Search:
         self._open = None
         self.bead_steps = 0     # bead steps of all relaxations (the search's main cost)
         self.reused = 0         # Newton roots recognised as known states without a full solve
+        self.solved = []        # (Newton root, its full solve) of the roots :meth:`newton` solved
 
     def out_of_time(self) -> bool:
         return self.budget is not None and time.perf_counter() - self.t0 > self.budget
@@ -226,7 +227,10 @@ class _Search:
         if k is not None:
             self.reused += 1
             return self.found[k][0]
-        res = self.solve_from(d.nodes, d.tension, how, fallback=False)
+        res = next((r for X, r in self.solved if np.max(np.abs(X - d.nodes)) <= SAME_ROOT * self.scene.x0), False)
+        if res is False:   # not a root solved before (a saddle the creeping beads pass is probed again and again)
+            res = self.solve_from(d.nodes, d.tension, how, fallback=False)
+            self.solved.append((d.nodes, res))
         return res if res is not None and res.success else None
 
     def probe(self, nodes, tension, how: str, passed: list) -> Equilibrium | None:

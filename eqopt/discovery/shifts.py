@@ -102,8 +102,9 @@ def shifted_start(scene: Scene, nodes: np.ndarray, tension: np.ndarray, pairs, b
     ``pairs``) shifted by ``shift`` links along the string: ``(nodes, tension, pairs)`` (the block's nodes
     in place and indexed a + shift ... b + shift, its pairs shifted with it, the free arcs to the neighbouring
     blocks or supports re-laid with ``shift`` links more before it and fewer after it; tensions carried along
-    the same index map), or None when the shift leaves no arc of at least one link, no arc of the new length
-    joins the ends, or the shape crosses itself."""
+    the same index map), or None when the shift leaves no arc of at least one link (but for one onto a support:
+    the block translated so that its end node is the support's), no arc of the new length joins the ends, or the
+    shape crosses itself."""
     X = np.asarray(nodes, dtype=float)
     N = scene.segments
     P = np.asarray(pairs, dtype=int).reshape(-1, 2)
@@ -112,10 +113,14 @@ def shifted_start(scene: Scene, nodes: np.ndarray, tension: np.ndarray, pairs, b
     before = max([q for _p, q in blocks if q < a], default=0)     # where the free arc before the block starts
     after = min([p for p, _q in blocks if p > b], default=N)      # ... and the arc after it ends
     a2, b2 = a + shift, b + shift
-    if min(a - before, after - b, a2 - before, after - b2) < 1:   # a block held by a support stays
-        return None
+    # onto a support: the arc between them loses its last link and the block's end node becomes the support's
+    # (a curl the support holds: measured, tent h/g = 1.6, N = 30, a left curl's -1 shift, pairs (0, 6) ...)
+    onto = (a2 == before == 0 < a) or (b2 == after == N > b)
+    if min(a - before, after - b, (1 if onto and a2 == 0 else a2 - before), (1 if onto and b2 == N else
+                                                                               after - b2)) < 1:
+        return None   # a block held by a support stays, and none is shifted past one
     l = scene.link_length
-    move = _block_move(X, before, a, b, after, shift, l)
+    move = _block_move(X, before, a, b, after, shift, l) if not onto else (X[0] - X[a] if a2 == 0 else X[N] - X[b])
     if move is None:
         # no rigid move keeps both arcs as taut as they were: the arc that loses links, if too short for its
         # chord, pulls the block towards its end until the chord is SHORT_ARC_CHORD of its new length
@@ -126,8 +131,8 @@ def shifted_start(scene: Scene, nodes: np.ndarray, tension: np.ndarray, pairs, b
             if chord > SHORT_ARC_CHORD * links * l:
                 move = (chord - SHORT_ARC_CHORD * links * l) * gap / chord
     Xb = X[a:b + 1] + move
-    left = relaid_arc(np.vstack([X[before:a], Xb[:1]]), a2 - before, l)
-    right = relaid_arc(np.vstack([Xb[-1:], X[b + 1:after + 1]]), after - b2, l)
+    left = Xb[:1] if a2 == before == 0 else relaid_arc(np.vstack([X[before:a], Xb[:1]]), a2 - before, l)
+    right = Xb[-1:] if b2 == after == N else relaid_arc(np.vstack([Xb[-1:], X[b + 1:after + 1]]), after - b2, l)
     if left is None or right is None:
         return None
     Y = np.concatenate([X[:before], left, Xb[1:-1], right, X[after + 1:]])

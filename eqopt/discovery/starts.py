@@ -73,6 +73,12 @@ PROBE_VELOCITY = 1e-2
 #: a probe's root counts as where the beads are going when it lies this close to their shape (x0): the
 #: coverage acceptance's distance (a bead run ending this close to a state ends on it)
 PROBE_DISTANCE = 2e-2
+#: two Newton roots closer than this (largest node difference, x0) are one root solved twice: Newton's roots of one
+#: active set agree to its 1e-9 residual (measured, tent h/g = 1.2 - 1.6, N = 30 - 100: a root reached again -
+#: a saddle probed again as the beads creep past it - lies 1e-16 - 2e-11 x0 from the first, distinct roots
+#: >= 1.3e-3 x0 apart), and the full solve from either is the same state: the search solves it once
+#: (:meth:`eqopt.discovery.search._Search.newton`)
+SAME_ROOT = 1e-8
 #: Newton iterations of a probe from a shape (beads creeping into a basin, a soft-mode move): converging
 #: Newton from such a shape takes 5 - 15; a shape outside Newton's basin is given up early (the beads go on)
 NEWTON_PROBE_ITER = 30
@@ -365,6 +371,7 @@ def perturbed_clear(scene: Scene, nodes: np.ndarray, rng: np.random.Generator, a
     return out
 
 
-__all__ += ["probe_newton", "root_start", "collapsed", "COLLAPSED_LINK", "NEWTON_PROBE_ITER", "NEWTON_PROBE_HALVINGS", "NEWTON_PROBE_PASSES", "MULTIPLIER_TOL",
+__all__ += ["probe_newton", "root_start", "collapsed", "SAME_ROOT", "COLLAPSED_LINK", "NEWTON_PROBE_ITER",
+            "NEWTON_PROBE_HALVINGS", "NEWTON_PROBE_PASSES", "MULTIPLIER_TOL",
             "perturbed", "perturbed_clear", "contact_pairs_of", "Relaxed", "BEAD_EA", "MAX_RELAX_STEPS", "RELAX_EA",
             "RELAX_OPTIONS"]
