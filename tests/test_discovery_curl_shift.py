@@ -128,8 +128,8 @@ def test_discover_returns_the_curls_at_the_supports():
     bead runs reached are among discover's states - with the study's energy (1e-5) and stability claim (stable,
     smallest eigenvalue to 1e-4), the independent check passed.  (Their neighbours come from bead runs here, whose
     paths round-off may change; the chain test above is the machine-independent one.  The claim is not checked by
-    a bead run from the state: the bead springs cannot hold the fold's collapsed tip link and push its two beads
-    apart - the beads leave 19 of the 21 stable contact states of this scene that way, the study's state check.)"""
+    a bead run from the state: the beads' soft, round contact does not hold the lumped string's node-to-node
+    interlock - they leave 22 of this scene's 24 stable states, the study's state check.)"""
     from eqopt.discovery import discover
     sc = _tent(1.6)
     found = discover(sc, verify=False, seed=1)
