@@ -13,9 +13,14 @@ state they come from by a re-indexing of its contact pairs, so they are built ra
   links more on one side and ``s`` fewer on the other, keep their chords the same fraction of their lengths,
   and the arcs are re-laid with their new numbers of links, so the string stays inextensible (each arc's
   bulge scaled until its length is its new number of links, then re-spaced evenly);
-* Newton on the shifted pairs (every link taut, pairs and links of negative multiplier released:
-  :func:`~.starts.probe_newton`) moves the block to where the new pattern balances; a root that is a new
-  state goes to the equations back-end (independent check, reduced-Hessian stability) like every start;
+* Newton on the shifted pairs and the pairs the shifted shape holds within reach (pairs and links of negative
+  multiplier released: :func:`~.starts.probe_newton`), the links slack in the state kept slack (:func:`_shift_root`),
+  moves the block to where the new pattern balances; a root that is a new state goes to the equations back-end
+  on the root's own active set (:func:`~.starts.root_start`: independent check, reduced-Hessian stability) like
+  every start.  (The lumped string's folds hold their tip link slack at zero length: with it taut Newton's
+  matrix is singular, and a fold shifted next to a support closes on a tip pair the state did not hold -
+  measured, tent h/g = 1.6, N = 30: the curl at the right support the coverage study's one missed run reached,
+  10 links from the double strand, was reached by neither before; docs/discover_coverage.md);
 * only stable states are shifted (under a live load: states whose stiffness spectrum has positive real
   parts, :func:`_followed`), and a direction goes on only through such states (a saddle it reaches is kept
   and ends the direction): the bead runs end on stable states, and shifting the saddles too added chains
@@ -36,9 +41,10 @@ import numpy as np
 from ..geometry import crossing_link_pairs
 from ..result import Equilibrium
 from ..scene import Scene
+from ..solve import solve
 from ..theory.limiting import polyline_nodes
 from .result import Stable, contact_blocks
-from .starts import probe_newton
+from .starts import collapsed, contact_pairs_of, probe_newton, root_start
 
 __all__ = ["contact_blocks", "shifted_start", "relaid_arc", "expand_by_shifts"]
 
@@ -96,8 +102,9 @@ def shifted_start(scene: Scene, nodes: np.ndarray, tension: np.ndarray, pairs, b
     ``pairs``) shifted by ``shift`` links along the string: ``(nodes, tension, pairs)`` (the block's nodes
     in place and indexed a + shift ... b + shift, its pairs shifted with it, the free arcs to the neighbouring
     blocks or supports re-laid with ``shift`` links more before it and fewer after it; tensions carried along
-    the same index map), or None when the shift leaves no arc of at least one link, no arc of the new length
-    joins the ends, or the shape crosses itself."""
+    the same index map), or None when the shift leaves no arc of at least one link (but for one onto a support:
+    the block translated so that its end node is the support's), no arc of the new length joins the ends, or the
+    shape crosses itself."""
     X = np.asarray(nodes, dtype=float)
     N = scene.segments
     P = np.asarray(pairs, dtype=int).reshape(-1, 2)
@@ -106,10 +113,14 @@ def shifted_start(scene: Scene, nodes: np.ndarray, tension: np.ndarray, pairs, b
     before = max([q for _p, q in blocks if q < a], default=0)     # where the free arc before the block starts
     after = min([p for p, _q in blocks if p > b], default=N)      # ... and the arc after it ends
     a2, b2 = a + shift, b + shift
-    if min(a - before, after - b, a2 - before, after - b2) < 1:   # a block held by a support stays
-        return None
+    # onto a support: the arc between them loses its last link and the block's end node becomes the support's
+    # (a curl the support holds: measured, tent h/g = 1.6, N = 30, a left curl's -1 shift, pairs (0, 6) ...)
+    onto = (a2 == before == 0 < a) or (b2 == after == N > b)
+    if min(a - before, after - b, (1 if onto and a2 == 0 else a2 - before), (1 if onto and b2 == N else
+                                                                               after - b2)) < 1:
+        return None   # a block held by a support stays, and none is shifted past one
     l = scene.link_length
-    move = _block_move(X, before, a, b, after, shift, l)
+    move = _block_move(X, before, a, b, after, shift, l) if not onto else (X[0] - X[a] if a2 == 0 else X[N] - X[b])
     if move is None:
         # no rigid move keeps both arcs as taut as they were: the arc that loses links, if too short for its
         # chord, pulls the block towards its end until the chord is SHORT_ARC_CHORD of its new length
@@ -120,8 +131,8 @@ def shifted_start(scene: Scene, nodes: np.ndarray, tension: np.ndarray, pairs, b
             if chord > SHORT_ARC_CHORD * links * l:
                 move = (chord - SHORT_ARC_CHORD * links * l) * gap / chord
     Xb = X[a:b + 1] + move
-    left = relaid_arc(np.vstack([X[before:a], Xb[:1]]), a2 - before, l)
-    right = relaid_arc(np.vstack([Xb[-1:], X[b + 1:after + 1]]), after - b2, l)
+    left = Xb[:1] if a2 == before == 0 else relaid_arc(np.vstack([X[before:a], Xb[:1]]), a2 - before, l)
+    right = Xb[-1:] if b2 == after == N else relaid_arc(np.vstack([Xb[-1:], X[b + 1:after + 1]]), after - b2, l)
     if left is None or right is None:
         return None
     Y = np.concatenate([X[:before], left, Xb[1:-1], right, X[after + 1:]])
@@ -182,7 +193,7 @@ def expand_by_shifts(search, fresh, max_shift: int) -> None:
     """The shift pass of a discovery: every contact block of every stable state in ``fresh`` ((result,
     source, how) rows of ``search.found``) shifted one link at a time both ways, each shape solved by Newton
     on its shifted pairs and offered to ``search`` (a :class:`~.search._Search`: ``offer``, ``known``,
-    ``solve_from``, ``without_mirror_images``, ``out_of_time``), a direction stopped as the module says."""
+    ``scene``, ``options``, ``without_mirror_images``, ``out_of_time``), a direction stopped as the module says."""
     scene = search.scene
     for res, _src, _how in fresh:
         P = _pairs_of(res)
@@ -208,7 +219,7 @@ def _follow(search, res: Equilibrium, block, d: int, max_shift: int, name: str) 
     for step in range(1, max_shift + 1):
         how = name if step == 1 else f"{name}, then {step - 1} more"
         got = shifted_start(scene, res.nodes, res.tension, _pairs_of(res), block, d)
-        root = None if got is None else probe_newton(scene, got[0], got[1], pairs=got[2])
+        root = None if got is None else _shift_root(scene, *got)
         if root is None:
             search.offer(None, how)
             return
@@ -216,10 +227,42 @@ def _follow(search, res: Equilibrium, block, d: int, max_shift: int, name: str) 
         if k is not None:      # a repeat: the known state's own shifts go on from there
             search.offer(search.found[k][0], how)
             return
-        new = search.solve_from(root[0].nodes, root[0].tension, how, fallback=False)
+        new = _solve_root(search, root[0], how)
         if not search.offer(new, how) or not _followed(new):   # a saddle is kept, not followed
             return
         centre = 0.5 * (block[0] + block[1]) + d
         res, block = new, _nearest_block(new, centre)
         if block is None:
             return
+
+
+def _shift_root(scene: Scene, nodes, tension, pairs):
+    """Newton from a shifted start (:func:`~.starts.probe_newton`, pairs released by their sign) with the links
+    slack in the state kept slack (a fold's tip link, of zero length: taut, its row has a zero gradient and
+    Newton's matrix is singular; the shifted start carries its tension 0): on the shifted pairs, and where that
+    fails or its root crosses itself, on them and the pairs the shifted shape holds within reach (a fold moved
+    next to a support closes on a tip pair the state did not hold: without it the root passes a node through the
+    fold).  Not the second set first: its extra pairs stop Newton on some plain shifts (measured, tent h/g = 1.2,
+    N = 100: a double strand's 6th shift, which the shifted pairs alone reach).  None when neither gets there."""
+    taut = np.asarray(tension) > 0.0
+    shifted = np.asarray(pairs, dtype=int).reshape(-1, 2)
+    root = probe_newton(scene, nodes, tension, pairs=shifted, taut=taut)
+    if root is not None and not _crosses(scene, root[0]):
+        return root
+    both = np.unique(np.sort(np.vstack([shifted, contact_pairs_of(scene, nodes)]), axis=1), axis=0)
+    if len(both) == len(np.unique(np.sort(shifted, axis=1), axis=0)):
+        return root
+    return probe_newton(scene, nodes, tension, pairs=both, taut=taut) or root
+
+
+def _crosses(scene: Scene, root) -> bool:
+    return bool(crossing_link_pairs(collapsed(scene, root)).size)
+
+
+def _solve_root(search, root, how: str) -> Equilibrium | None:
+    """The equations back-end (the independent check, stability) from a shifted start's Newton root, on the
+    root's own active set (:func:`~.starts.root_start`); None for a root that crosses itself."""
+    if _crosses(search.scene, root):
+        return None
+    return solve(search.scene, options=search.options.replace(method="equations"),
+                 warm_start=root_start(search.scene, root, how))

@@ -73,6 +73,12 @@ PROBE_VELOCITY = 1e-2
 #: a probe's root counts as where the beads are going when it lies this close to their shape (x0): the
 #: coverage acceptance's distance (a bead run ending this close to a state ends on it)
 PROBE_DISTANCE = 2e-2
+#: two Newton roots closer than this (largest node difference, x0) are one root solved twice: Newton's roots of one
+#: active set agree to its 1e-9 residual (measured, tent h/g = 1.2 - 1.6, N = 30 - 100: a root reached again -
+#: a saddle probed again as the beads creep past it - lies 1e-16 - 2e-11 x0 from the first, distinct roots
+#: >= 1.3e-3 x0 apart), and the full solve from either is the same state: the search solves it once
+#: (:meth:`eqopt.discovery.search._Search.newton`)
+SAME_ROOT = 1e-8
 #: Newton iterations of a probe from a shape (beads creeping into a basin, a soft-mode move): converging
 #: Newton from such a shape takes 5 - 15; a shape outside Newton's basin is given up early (the beads go on)
 NEWTON_PROBE_ITER = 30
@@ -185,15 +191,15 @@ def contact_pairs_of(scene: Scene, nodes: np.ndarray, reach: float = PAIR_REACH)
     return P[np.abs(P[:, 0] - P[:, 1]) >= 2]
 
 
-def probe_newton(scene: Scene, nodes: np.ndarray, tension: np.ndarray, pairs=None):
-    """Plain Newton on the active set a shape holds (every link taut, the pairs within reach, or ``pairs``
-    when given; deflated Newton with nothing deflated: a few banded solves), pairs with a negative force and
-    links with a negative tension released and Newton repeated (at most :data:`NEWTON_PROBE_PASSES` times).
-    ``(root, pairs)`` (a :class:`~.deflation.DeflationResult` with admissible multipliers, the pairs it holds)
-    or None when Newton did not get there."""
+def probe_newton(scene: Scene, nodes: np.ndarray, tension: np.ndarray, pairs=None, taut=None):
+    """Plain Newton on the active set a shape holds (every link taut, or the links of the mask ``taut``; the
+    pairs within reach, or ``pairs`` when given; deflated Newton with nothing deflated: a few banded solves),
+    pairs with a negative force and links with a negative tension released and Newton repeated (at most
+    :data:`NEWTON_PROBE_PASSES` times).  ``(root, pairs)`` (a :class:`~.deflation.DeflationResult` with
+    admissible multipliers, the pairs it holds) or None when Newton did not get there."""
     from .deflation import deflated_newton
     pairs = contact_pairs_of(scene, nodes) if pairs is None else np.asarray(pairs, dtype=int).reshape(-1, 2)
-    taut = np.ones(scene.segments, dtype=bool)
+    taut = np.ones(scene.segments, dtype=bool) if taut is None else np.asarray(taut, dtype=bool).copy()
     X, T = nodes, tension
     for _ in range(NEWTON_PROBE_PASSES):
         d = deflated_newton(scene, X, T, pairs, [], taut=taut, max_iter=NEWTON_PROBE_ITER,
@@ -230,6 +236,31 @@ def pairs_start(scene: Scene, nodes: np.ndarray, tension: np.ndarray, name: str,
     """A warm start from a state (nodes and link tensions, physical units) that hands the back-end the contact
     pairs ``pairs`` ((k, 2) node indices) as its active set (the equations back-end's Newton starts there)."""
     return replace(start_state(scene, nodes, tension, name), warm=WarmState(method=method, contact_pairs=pairs))
+
+
+#: a slack link shorter than this fraction of a link has collapsed to a point (a fold's tip: Newton leaves its two
+#: nodes ~1e-16 l apart, where the contact loop's crossing test - any sign change - reads the links on either side
+#: as crossing or not by round-off); its nodes are put on one point
+COLLAPSED_LINK = 1e-9
+
+
+def root_start(scene: Scene, root, name: str) -> Equilibrium:
+    """A warm start from a Newton root (a :class:`~.deflation.DeflationResult` with admissible multipliers) that
+    hands the equations back-end the root's active set - its pairs and taut links - and multipliers
+    (:func:`~.deflation.root_warm_state`), at the nodes :func:`collapsed` gives."""
+    from .deflation import root_warm_state
+    return replace(start_state(scene, collapsed(scene, root), root.tension, name), warm=root_warm_state(scene, root))
+
+
+def collapsed(scene: Scene, root) -> np.ndarray:
+    """The nodes of a Newton root with each collapsed slack link's (:data:`COLLAPSED_LINK`) two nodes on their
+    midpoint (a support's node stays: the other joins it)."""
+    X = np.array(root.nodes, dtype=float)
+    length = np.hypot(*np.diff(X, axis=0).T)
+    for j in np.flatnonzero(~np.asarray(root.taut, dtype=bool) & (length < COLLAPSED_LINK * scene.link_length)):
+        point = X[j] if j == 0 else X[j + 1] if j + 1 == scene.segments else 0.5 * (X[j] + X[j + 1])
+        X[j] = X[j + 1] = point
+    return X
 
 
 def _tilted_arc(scene: Scene, side: float, sense: float) -> np.ndarray:
@@ -340,6 +371,7 @@ def perturbed_clear(scene: Scene, nodes: np.ndarray, rng: np.random.Generator, a
     return out
 
 
-__all__ += ["probe_newton", "NEWTON_PROBE_ITER", "NEWTON_PROBE_HALVINGS", "NEWTON_PROBE_PASSES", "MULTIPLIER_TOL",
+__all__ += ["probe_newton", "root_start", "collapsed", "SAME_ROOT", "COLLAPSED_LINK", "NEWTON_PROBE_ITER",
+            "NEWTON_PROBE_HALVINGS", "NEWTON_PROBE_PASSES", "MULTIPLIER_TOL",
             "perturbed", "perturbed_clear", "contact_pairs_of", "Relaxed", "BEAD_EA", "MAX_RELAX_STEPS", "RELAX_EA",
             "RELAX_OPTIONS"]
