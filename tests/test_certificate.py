@@ -121,7 +121,8 @@ def test_kinked_v_of_gravity_against_wind_is_found_inside_the_exact_range(lam, N
     assert res.tension[k] < res.scene.link_length * res.scene.load.scale
 
 
-@pytest.mark.parametrize("lam, N", [(2.145, 200), (2.3, 50), (2.145, 100)])
+# (2.145, 200) in the slow set: the same blunted V and the same sweep at twice the resolution of (2.145, 100)
+@pytest.mark.parametrize("lam, N", [pytest.param(2.145, 200, marks=pytest.mark.slow), (2.3, 50), (2.145, 100)])
 def test_sharp_v_of_gravity_against_wind_is_blunted_by_self_contact(lam, N):
     """Higher in the exact range (w/g up to 2.63 at L/x0 = 1.5) the kinked V turns by more than 120
     degrees, sharper than a string of one link's thickness allows: the equilibrium is the V blunted by the

@@ -140,7 +140,10 @@ def test_cascade_resumes_at_the_coarse_seed_with_the_same_answer():
     cascade._BEFORE_COARSE.clear()
 
 
-def test_the_continuum_smooth_state_refutes_a_false_claim():
+# N = 200 in the slow set (the same claim refuted at the finer resolution, where every start of the equations
+# back-end fails first: most of the test's ~1 s of CPU); N = 20, the other failing resolution, by default
+@pytest.mark.parametrize("N", [20, pytest.param(200, marks=pytest.mark.slow)])
+def test_the_continuum_smooth_state_refutes_a_false_claim(N):
     # found by the fuzz pass (seed 20261226): g - 2.3754 p, L = 2.19053, supports (0, 0) and (1, -0.446769).  The
     # continuum has a smooth tension-positive arch there (eqopt.theory.smooth_solution: min T 0.043, one
     # collocation step) and N = 50 and 100 solve it; at N = 20 and 200 every start of the equations back-end failed
@@ -148,16 +151,19 @@ def test_the_continuum_smooth_state_refutes_a_false_claim():
     # a start: SOLVED, the independent check passed, and the state is the continuum curve to the lumping's O(l^2)
     # (measured 0.81 l^2 at N = 20, 0.84 l^2 at N = 200, x0 = 1; bound 2 l^2).
     import eqopt
-    from eqopt.pipeline.certificate import SMOOTH_START, smooth_start
+    from eqopt.pipeline.certificate import SMOOTH_START
     from eqopt.theory import smooth_solution
-    for N in (20, 200):
-        sc = Scene(2.19053, (1.0, -0.446769), Gravity(1) - Bridge(2.3754), segments=N)
-        r = eqopt.solve(sc)
-        assert r.status is Status.SOLVED and r.residuals.ok, r.message
-        assert r.evidence.start == SMOOTH_START
-        sol = smooth_solution(sc)
-        x, y = sol.evaluate(np.linspace(0.0, sc.length, N + 1))[:2]
-        assert np.max(np.hypot(x - r.nodes[:, 0], y - r.nodes[:, 1])) < 2 * sc.link_length ** 2
+    sc = Scene(2.19053, (1.0, -0.446769), Gravity(1) - Bridge(2.3754), segments=N)
+    r = eqopt.solve(sc)
+    assert r.status is Status.SOLVED and r.residuals.ok, r.message
+    assert r.evidence.start == SMOOTH_START
+    sol = smooth_solution(sc)
+    x, y = sol.evaluate(np.linspace(0.0, sc.length, N + 1))[:2]
+    assert np.max(np.hypot(x - r.nodes[:, 0], y - r.nodes[:, 1])) < 2 * sc.link_length ** 2
+
+
+def test_no_smooth_start_inside_the_critical_range():
     # the start is only built where a short homotopy finds a smooth T > 0 state: inside g - p's critical range
     # (the degenerate family at p/g = 1.13, L/x0 = 1.5) there is none
+    from eqopt.pipeline.certificate import smooth_start
     assert smooth_start(_scene(40, 1.13)) is None

@@ -47,7 +47,11 @@ def _min_misfit(lam, half_length, lo, hi):
     return r.fun, r.x
 
 
-@pytest.mark.parametrize("ratio", [1.5, pytest.param(2.0, marks=pytest.mark.slow)])
+# both in the slow set (an independent ODE reference, ~1.5 s of CPU each): the default run holds the same
+# fold lambda* (eqopt.theory.pressure_arch_end, L/x0 = 1.5) against the N-link trace's fold
+# (tests/test_trace.py::test_tent_arch_fold_near_the_continuum_fold, to 5e-4)
+@pytest.mark.slow
+@pytest.mark.parametrize("ratio", [1.5, 2.0])
 def test_pressure_arch_fold_matches_theory(ratio):
     theory = pressure_arch_end(ratio).fold
     half_length = ratio / 2

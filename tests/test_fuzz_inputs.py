@@ -161,25 +161,32 @@ def test_theory_accepts_the_builtin_names_solve_accepts(tmp_path, monkeypatch, c
     assert json.loads(proc.stdout)["scene"] == eqopt.builtin_scene(name).name
 
 
-def test_wall_time_counts_from_the_process_start():
-    """The clock starts with the process (interpreter and imports count), not when the sub-command runs."""
-    code = ("import time; time.sleep(1.0)\n"
+@pytest.fixture(scope="module")
+def slept_trace():
+    """One interpreter for the two wall-time tests below (each used to start its own): it sleeps 1 s before
+    importing eqopt, starts eqopt.cli.common's clock with ``process=True`` and prints it, puts the clock back
+    where its import left it (so the command below must start it itself), then runs ``python -m eqopt
+    trace ...`` (runpy, as ``-m`` does)."""
+    code = ("import runpy, sys, time; time.sleep(1.0)\n"
             "from eqopt.cli import common\n"
-            "common.start_clock(process=True); print(common.wall_time())")
-    out = subprocess.run([sys.executable, "-c", code], env=dict(__import__("os").environ, PYTHONPATH=str(ROOT)),
-                         capture_output=True, text=True, timeout=60)
-    assert 1.0 <= float(out.stdout) < 30.0, out
-
-
-def test_printed_wall_time_is_the_whole_commands(tmp_path):
-    """The printed wall time was the sub-command's only, ~0.5-1 s below the measured one (interpreter, numpy
-    and eqopt imports).  Here the process sleeps 1 s before it imports eqopt: that second is counted."""
-    code = ("import runpy, sys, time; time.sleep(1.0); sys.argv = ['eqopt'] + sys.argv[1:]; "
-            "runpy.run_module('eqopt', run_name='__main__')")
+            "t0 = common._T0; common.start_clock(process=True); print('clock:', common.wall_time()); common._T0 = t0\n"
+            "sys.argv = ['eqopt'] + sys.argv[1:]; runpy.run_module('eqopt', run_name='__main__')")
     t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, "-c", code, *TRACE], env=dict(__import__("os").environ,
                           PYTHONPATH=str(ROOT)), capture_output=True, text=True, timeout=180)
-    measured = time.perf_counter() - t0
+    return proc, time.perf_counter() - t0
+
+
+def test_wall_time_counts_from_the_process_start(slept_trace):
+    """The clock starts with the process (interpreter and imports count), not when the sub-command runs."""
+    out, _ = slept_trace
+    assert 1.0 <= float(out.stdout.split("clock:")[1].split()[0]) < 30.0, out
+
+
+def test_printed_wall_time_is_the_whole_commands(slept_trace):
+    """The printed wall time was the sub-command's only, ~0.5-1 s below the measured one (interpreter, numpy
+    and eqopt imports).  Here the process sleeps 1 s before it imports eqopt: that second is counted."""
+    proc, measured = slept_trace
     assert proc.returncode == 0, proc.stderr
     printed = float(proc.stdout.split("wall time :")[1].split()[0])
     assert 1.0 <= printed <= measured + 0.05, (printed, measured)

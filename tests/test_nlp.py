@@ -132,27 +132,29 @@ def _smooth_reference(L, x0, g, h_load, a0, T0):
     return at
 
 
-def _error_vs_smooth(ratio, N):
+def _error_vs_smooth(ratio, N, reference=None):
+    """Position and relative tension errors of the N-link solve against the shooting; ``reference`` (the
+    ``at`` of an earlier call at the same ratio: the same continuum BVP) saves the second shooting."""
     scene = Scene(L_OVER_X0, (1.0, 0.0), Gravity(1) - Pressure(ratio), segments=N)
     res = solve(scene, method="nlp", polish=False)
     _kkt_check(res)
     d = res.nodes[1] - res.nodes[0]
     # the shooting needs only a starting guess; it converges to its own rtol 1e-12 independently of it
-    at = _smooth_reference(L_OVER_X0, 1.0, 1.0, -ratio, math.atan2(d[1], d[0]), res.tension[0])
+    at = reference or _smooth_reference(L_OVER_X0, 1.0, 1.0, -ratio, math.atan2(d[1], d[0]), res.tension[0])
     s = np.arange(N + 1) * L_OVER_X0 / N
     ref = at(s)
     pos = float(np.max(np.hypot(res.nodes[:, 0] - ref[2], res.nodes[:, 1] - ref[3])))
     smid = (np.arange(N) + 0.5) * L_OVER_X0 / N
     Tref = at(smid)[1]
     ten = float(np.max(np.abs(res.tension - Tref)) / np.max(Tref))
-    return pos, ten
+    return pos, ten, at
 
 
 @pytest.mark.parametrize("ratio", [0.1, 0.4, 0.6])
 def test_gravity_against_pressure_second_order(ratio):
     """Measured: position error * N^2 ~ 0.34, 0.50, 1.7 and tension ~ 0.03, 0.6, 3.3 (N = 50..200)."""
-    p50, t50 = _error_vs_smooth(ratio, 50)
-    p100, t100 = _error_vs_smooth(ratio, 100)
+    p50, t50, at = _error_vs_smooth(ratio, 50)
+    p100, t100, _ = _error_vs_smooth(ratio, 100, reference=at)   # one continuum reference for both N
     assert 3.5 < p50 / p100 < 4.5
     assert 3.5 < t50 / t100 < 4.5
     assert p100 < 2e-4 and t100 < 5e-4
@@ -160,7 +162,7 @@ def test_gravity_against_pressure_second_order(ratio):
 
 def test_gravity_against_pressure_just_below_critical():
     """h/g = 0.65 < x0/L = 2/3: still smooth, pre-asymptotic (measured error 7.6e-4 at N = 100)."""
-    pos, ten = _error_vs_smooth(0.65, 100)
+    pos, ten, _ = _error_vs_smooth(0.65, 100)
     assert pos < 2e-3 and ten < 3e-3
 
 

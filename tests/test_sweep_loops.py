@@ -3,7 +3,7 @@
 The tent's real sweep (h/g 0..2 both ways, N = 100: a small loop of two self-contact states just below the
 down jump, touching the big arch/contact loop above it) is the slow test
 ``test_sweep.py::test_hysteresis_loops_are_split_where_a_branch_jumps``; the README's sweep block
-(tests/test_docs.py) runs that sweep by default.  Here the same rule - a loop is a maximal run of
+(tests/test_docs.py, in the slow set too) runs that sweep.  Here the same rule - a loop is a maximal run of
 consecutive values where the branches differ by more than SWEEP_BRANCH_DIFF, closed at the value where the
 down branch jumps and before the value where the up branch jumps - is checked on hand-made points whose
 differences are set exactly (straight strings offset at one node), so the expected loops follow from the
@@ -70,3 +70,18 @@ def test_without_jumps_one_run_is_one_loop():
     h = SweepResult(res.scene, "h", res.values, "up-down", "nlp", tuple(plain)).hysteresis()
     assert [(lo, hi) for lo, hi, _ in h["loops"]] == [(0.3, 0.8)], h["loops"]
     assert "closed by" not in SweepResult(res.scene, "h", res.values, "up-down", "nlp", tuple(plain)).summary()
+
+
+def test_branch_and_column_by_direction():
+    """The README's and docs/sweeps.md's read-outs on the hand-made sweep (their blocks are in the slow set):
+    branch() is one direction's points in sweep order with the shared turning point (solved once, on the way
+    up) first on the way down unless include_turn=False; column(name, direction) reads that branch."""
+    res = _sweep()
+    up, down = res.branch("up"), res.branch("down")
+    assert [p.value for p in up] == VALUES and [p.value for p in down] == VALUES[::-1]
+    assert down[0] is up[-1] and down[0].direction == "up"
+    assert [p.value for p in res.branch("down", include_turn=False)] == VALUES[-2::-1]
+    assert list(res.column("sag", "up")) == [0.0] * len(VALUES)
+    assert list(res.column("sag", "down")) == pytest.approx([DIFF.get(v, 0.0) for v in VALUES[::-1]], abs=1e-15)
+    assert list(res.column("index")) == list(range(len(res.points)))
+    assert [(p.direction, p.value) for p in res.branch_jumps] == [("up", UP_JUMP), ("down", DOWN_JUMP)]

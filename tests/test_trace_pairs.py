@@ -118,20 +118,21 @@ def test_the_trace_past_the_inverted_catenarys_end_does_not_retrace_its_branch()
     assert late and all(abs(sp.value - ch) < 0.25 for sp in late), [(sp.kind, sp.value) for sp in late]
 
 
-def test_bridge_arch_ends_at_the_wedge_where_tension_vanishes():
+# N = 100 in the slow set (the same assertions at the finer resolution, ~1 s of CPU); N = 50 by default
+@pytest.mark.parametrize("N", [50, pytest.param(100, marks=pytest.mark.slow)])
+def test_bridge_arch_ends_at_the_wedge_where_tension_vanishes(N):
     """Traced down from p/g = 3: stable above p/g = 2; the smooth arch ends at its first special point (an
     event: a link at the apex goes slack) at p/g = L/x0 to 1e-5 with the wedge's rise (observed gap below
     1e-7 at N = 50 and 100), its tensions having fallen below 5 % of those at p/g = 3.  (What the trace
     does after that, at the tensionless wedge, is not asserted: corners and contact events at p/g = 1.5.)"""
-    for N in (50, 100):
-        tr = trace(string(N), "p", 3.0, 1.0, stability=(N == 50), max_points=40, ds=0.05, ds_max=0.15)
-        end = tr.special[0]
-        before = [p for p in tr.points if p.row.arclength < end.arclength]
-        if N == 50:
-            assert {p.row.stability for p in before if p.value > 2.0} == {"stable"}
-        assert end.kind == "event" and abs(end.value - ELL) < 1e-5
-        assert abs(end.rise - wedge_rise(ELL)) < 2e-3
-        assert before[-1].row.min_tension < 0.05 * before[0].row.min_tension
+    tr = trace(string(N), "p", 3.0, 1.0, stability=(N == 50), max_points=40, ds=0.05, ds_max=0.15)
+    end = tr.special[0]
+    before = [p for p in tr.points if p.row.arclength < end.arclength]
+    if N == 50:
+        assert {p.row.stability for p in before if p.value > 2.0} == {"stable"}
+    assert end.kind == "event" and abs(end.value - ELL) < 1e-5
+    assert abs(end.rise - wedge_rise(ELL)) < 2e-3
+    assert before[-1].row.min_tension < 0.05 * before[0].row.min_tension
 
 
 def test_degenerate_bridge_state_is_traced_along_its_family_at_fixed_p():
