@@ -202,6 +202,11 @@ def test_quick_start_runs_twice_with_overwrite(tmp_path, monkeypatch, cli):
     bad(cli(*args, "--overwrite", "--resume"), "--overwrite")
 
 
+# slow: two interpreters, each importing eqopt and one of them solving 21 points (~2 s of CPU); by default
+# the lock's refusal of another running owner and its take-over of a stale one run in-process
+# (test_lock_names_owner_and_stale_lock_is_taken_over), the refusal of a folder that already holds a sweep in
+# test_quick_start_runs_twice_with_overwrite
+@pytest.mark.slow
 def test_second_writer_is_refused(tmp_path):
     """Two sweeps started together on one folder: one runs, the other exits 2 (lock, or 'already holds').
     The range stops at h/g = 1.0 (21 points, self-contact from 0.7, about a second of solving: the winner

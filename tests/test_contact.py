@@ -196,6 +196,11 @@ def test_restart_false_never_ramps_the_pressure():
         solve(scene, restart=1)
 
 
+# slow: eight N = 100 solves up the contact branch to its end (~1.3 s of CPU); by default restart=False without
+# the ramp is test_restart_false_never_ramps_the_pressure, and the same branch end read as the sweep's up jump
+# (a failed probe, then the restart's arch) is test_trace_contact.py::test_sweep_up_jump_lies_at_the_traced_fold
+# (N = 50) and test_sweep.py::test_hysteresis_loop_L15_contact_branch_persists_past_h_equal_g (N = 40)
+@pytest.mark.slow
 def test_restart_false_reports_the_end_of_a_branch():
     """The tent's self-contact branch (L/x0 = 1.5, N = 100), followed up from h/g = 1.2, ends between
     h/g = 1.82 and 1.84 (the up snap-through of the quick start's hysteresis loop, README).  From the
