@@ -7,9 +7,6 @@ Markers, on a block's first line (documented in the README's quick start):
 * ``# not run: <reason>`` - the block is shown but not run (the test is skipped with the reason);
 * ``# slow: <reason>`` - the block takes more than a few seconds and runs only with ``-m slow``.
 
-:data:`SLOW_BLOCKS` marks further blocks slow from here (by page and a line of their code) where the page itself
-carries no marker; each names the default test that runs the same calls.
-
 Also checked: every ```toml block parses (and a scene file loads with ``Scene.from_toml``), every
 ``eqopt ...`` command of a bash block names options the CLI has, and every relative link or image of these
 pages points at a file that exists.
@@ -63,34 +60,10 @@ def blocks(language: str) -> list[Block]:
     return found
 
 
-#: blocks run only with ``-m slow`` although their page has no ``# slow:`` line: (page, a line of the block's
-#: code) -> why, and which block or test of the default run makes the same calls (issue 24 goal 5: the
-#: default run's CPU).  Every entry must match exactly one block (test_slow_block_entries_match_one_block).
-SLOW_BLOCKS = {
-    ("README.md", 'res = eqopt.sweep(tent, "h", np.linspace(0, 2, 51), directions="up-down", out="tent-sweep", '
-                  'overwrite=True)'):
-        "the 51-point N = 100 sweep through the tent's loops and the arch trace, ~3.7 s of CPU: the same sweep "
-        "with its loops asserted is test_sweep.py's slow test_hysteresis_loops_are_split_where_a_branch_jumps; by "
-        "default test_sweep.py's test_hysteresis_loop_L15_contact_branch_persists_past_h_equal_g (a real sweep "
-        "through the big loop: hysteresis(), branch_jumps), test_sweep_loops.py (hysteresis(), branch(), column() "
-        "by direction on a hand-made sweep) and docs/continuation.md's first block (the identical trace)",
-    ("docs/sweeps.md", 'res = eqopt.sweep(tent, "h", np.linspace(0, 1.2, 61), directions="up-down", out="eqopt-out")'):
-        "the 61-point N = 100 sweep over the small loop, ~2.6 s of CPU: the same sweep with its loop asserted is "
-        "test_sweep.py's slow test_hysteresis_loop_gravity_vs_pressure_L15; by default a sweep to a folder read "
-        "back with load_sweep is test_sweep.py's test_resume_after_sigkill, summary() test_sweep.py's and "
-        "test_sweep_loops.py's, hysteresis(), branch_jumps, branch() and column() as for the README's block",
-}
-
-
-def _slow_entry(b: Block):
-    page = str(b.page.relative_to(ROOT))
-    return next((k for k in SLOW_BLOCKS if k[0] == page and k[1] in b.code.split("\n")), None)
-
-
 def _params():
     params = []
     for b in blocks("python"):
-        marks = [pytest.mark.slow] if b.marker(SLOW) is not None or _slow_entry(b) is not None else []
+        marks = [pytest.mark.slow] if b.marker(SLOW) is not None else []
         params.append(pytest.param(b, id=b.name, marks=marks))
     return params
 
@@ -165,13 +138,6 @@ def test_relative_links_point_at_files(page: Path):
         if not path.exists():
             missing.append(target)
     assert not missing, f"{page.name}: links to missing files: {missing}"
-
-
-def test_slow_block_entries_match_one_block():
-    """A SLOW_BLOCKS entry whose line was edited away would silently put nothing in the slow set."""
-    python = blocks("python")
-    for key, reason in SLOW_BLOCKS.items():
-        assert reason and len([b for b in python if _slow_entry(b) == key]) == 1, key
 
 
 def test_marker_parsing():
