@@ -106,17 +106,21 @@ def _mirror(nodes, x0=1.0):
 
 
 @pytest.mark.slow  # slow: a bead simulation run to rest (a long reference case; the slow set runs it, as .ci/run does)
-def test_gh_beads_leave_the_symmetric_saddle_for_the_stable_self_contact_state(gh_settled):
+def test_gh_beads_leave_the_symmetric_saddle_for_the_stable_self_contact_state(gh_settled, monkeypatch):
     """h/g = 0.9 inside x0/L < h/g < 1 (Corollary 3) at L/x0 = 1.5: the paper's self-contact regime.
 
     The beads start on a symmetric arc and stay symmetric to round-off, so they first come to rest (t ~ 10)
     on the symmetric double strand - a saddle of the bead model (its linearisation grows like e^(1.03 t)
     there; eqopt's reduced Hessian of the same strand has an eigenvalue -0.093).  The settling rule must not
     accept it: the run is kicked off along the growing mode and comes to rest at the stable, asymmetric strand
-    that eqopt's default solve (which descends from saddles) returns, or its mirror image."""
+    that eqopt's default solve (which descends from saddles) returns, or its mirror image.  The saddle is the
+    pressure ramp's (CONTACT.strand_start off: the continuum double strand's start lands on the stable one)."""
+    from dataclasses import replace as dc_replace
+    from eqopt.solvers import settings
     scene = _gh_scene()
-    saddle = eqopt.solve(scene, descend=False)
     stable = eqopt.solve(scene)
+    monkeypatch.setattr(settings, "CONTACT", dc_replace(settings.CONTACT, strand_start=False))
+    saddle = eqopt.solve(scene, descend=False)
     assert saddle.regime is eqopt.Regime.SELF_CONTACT and saddle.stability.verdict == "unstable"
     assert stable.regime is eqopt.Regime.SELF_CONTACT and stable.stability.verdict == "stable"
     r = gh_settled
@@ -184,11 +188,15 @@ def test_stable_equilibrium_perturbed_returns():
 
 
 @pytest.mark.slow  # slow: a bead simulation run to rest (a long reference case; the slow set runs it, as .ci/run does)
-def test_saddle_perturbed_leaves_it_for_the_stable_state():
+def test_saddle_perturbed_leaves_it_for_the_stable_state(monkeypatch):
     """g - h at h/g = 0.85, L/x0 = 1.5 (the tent), N = 50: eqopt's stability check calls the symmetric double
     strand a saddle (one negative reduced-Hessian eigenvalue) and descend=True finds the stable, asymmetric
     state below it.  Beads started on the saddle plus an antisymmetric kick of 1e-3 x0 must run away from it
-    (measured: 1.2e-2 x0) and come to rest near the stable state (measured 4.5e-3 x0 = 0.15 l)."""
+    (measured: 1.2e-2 x0) and come to rest near the stable state (measured 4.5e-3 x0 = 0.15 l).  The saddle is
+    the pressure ramp's (CONTACT.strand_start off: the continuum double strand's start lands on the stable one)."""
+    from dataclasses import replace as dc_replace
+    from eqopt.solvers import settings
+    monkeypatch.setattr(settings, "CONTACT", dc_replace(settings.CONTACT, strand_start=False))
     scene = eqopt.builtin_scene("tent").replace(load=Gravity(1.0) - 0.85 * Pressure(1.0), segments=50)
     saddle = eqopt.solve(scene, stability=True, descend=False)
     low = eqopt.solve(scene, stability=True, descend=True)
