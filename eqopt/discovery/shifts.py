@@ -109,6 +109,8 @@ def shifted_start(scene: Scene, nodes: np.ndarray, tension: np.ndarray, pairs, b
     N = scene.segments
     P = np.asarray(pairs, dtype=int).reshape(-1, 2)
     a, b = block
+    if a == b and not P.size:
+        return _kink_shifted_start(X, tension, a, shift, scene.link_length)
     blocks = contact_blocks(P)
     before = max([q for _p, q in blocks if q < a], default=0)     # where the free arc before the block starts
     after = min([p for p, _q in blocks if p > b], default=N)      # ... and the arc after it ends
@@ -148,6 +150,41 @@ def shifted_start(scene: Scene, nodes: np.ndarray, tension: np.ndarray, pairs, b
     return Y, T, Pn
 
 
+def _straight_v(X: np.ndarray, k: int, l: float) -> np.ndarray | None:
+    """The nodes of two straight legs from support to support with the kink at node ``k`` (legs of k and
+    N - k links), on the side of the chord where ``X[k]`` lies; None when no such triangle exists."""
+    N = len(X) - 1
+    A, B = X[0], X[N]
+    r1, r2 = k * l, (N - k) * l
+    d = float(np.hypot(*(B - A)))
+    if k < 1 or k > N - 1 or d == 0.0 or d > r1 + r2 or d < abs(r1 - r2):
+        return None
+    e = (B - A) / d
+    n = np.array([-e[1], e[0]])
+    along = (r1 ** 2 - r2 ** 2 + d ** 2) / (2.0 * d)
+    h = np.sqrt(max(r1 ** 2 - along ** 2, 0.0))
+    side = 1.0 if float(np.dot(X[k] - A, n)) >= 0.0 else -1.0
+    P = A + along * e + side * h * n
+    return np.vstack([A + np.outer(np.arange(k + 1) / k, P - A),
+                      P + np.outer(np.arange(1, N - k + 1) / (N - k), B - P)])
+
+
+def _kink_shifted_start(X: np.ndarray, tension, k: int, shift: int, l: float):
+    """A kinked state (``X``, no contact) with its kink moved from node ``k`` to ``k + shift``: the state's
+    nodes moved as the straight two-leg V moves when its kink does (``X + V(k + shift) - V(k)``: the legs keep
+    the state's bends).  Measured (g - w, w/g = 1.5, N = 40): from each single-kink state k = 10 - 28 Newton
+    lands on the one at k + 1 (start 0.011 - 0.028 x0 from it); the contact blocks' re-laid arcs
+    (:func:`relaid_arc`) land from k = 25 on on a three-kink saddle (start 0.05 - 0.06 x0 off).  None when
+    either V does not exist.  Tensions as the state's, pairs none."""
+    v0, v1 = _straight_v(X, k, l), _straight_v(X, k + shift, l)
+    if v0 is None or v1 is None:
+        return None
+    Y = X + v1 - v0
+    if crossing_link_pairs(Y).size:
+        return None
+    return Y, np.asarray(tension, dtype=float).copy(), np.zeros((0, 2), dtype=int)
+
+
 def _block_move(X, before, a, b, after, shift, l):
     """The rigid move of the block [a, b] that keeps each free arc's chord the same fraction of its length
     after the shift (an arc's tautness: a double strand hanging from two legs slides to where the legs, one
@@ -184,8 +221,21 @@ def _pairs_of(res: Equilibrium) -> np.ndarray:
     return np.array([(c.i, c.j) for c in res.contacts], dtype=int).reshape(-1, 2)
 
 
+def _blocks(res: Equilibrium) -> list[tuple[int, int]]:
+    """The blocks the pass shifts: the state's contact blocks; for a state without contact and with one kink,
+    the kink node as a one-node block (k, k) (the lumped string's kinked states come in the same families, a
+    kink at one node or the next: measured, g - w at w/g = 1.5, N = 40, kinks at nodes 12, 13, 17 - 23 and 29
+    found by the rounds, the bead runs of the coverage study ending on two more, at nodes 24 and 26, that no
+    source reached; docs/discover_coverage.md)."""
+    P = _pairs_of(res)
+    if P.size:
+        return contact_blocks(P)
+    kinks = np.asarray(res.discrete_kinks if res.discrete_kinks is not None else res.kinks, dtype=int)
+    return [(int(kinks[0]), int(kinks[0]))] if kinks.size == 1 else []
+
+
 def _nearest_block(res: Equilibrium, centre: float) -> tuple[int, int] | None:
-    blocks = contact_blocks(_pairs_of(res))
+    blocks = _blocks(res)
     return min(blocks, key=lambda ab: abs(0.5 * (ab[0] + ab[1]) - centre)) if blocks else None
 
 
@@ -197,11 +247,12 @@ def expand_by_shifts(search, fresh, max_shift: int) -> None:
     scene = search.scene
     for res, _src, _how in fresh:
         P = _pairs_of(res)
-        if not P.size or not _followed(res):
+        blocks = _blocks(res)
+        if not blocks or not _followed(res):
             continue
         k0 = next((k for k, row in enumerate(search.found) if row[0] is res), None)
         firsts = []
-        for block in contact_blocks(P):
+        for block in blocks:
             for d in (1, -1):
                 got = shifted_start(scene, res.nodes, res.tension, P, block, d)
                 if got is not None:
