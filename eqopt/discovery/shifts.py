@@ -32,6 +32,9 @@ state they come from by a re-indexing of its contact pairs, so they are built ra
   crossing shape, Newton not converging, the back-end rejecting the root), when it repeats a known state,
   or after ``max_shift`` steps (:data:`eqopt.discovery.search.MAX_SHIFT`).  (A retry of a failed shift by
   two links found no state in six searches, tent h/g = 1.2 and 1.6, N = 30 - 40: dropped.)
+* a state without contact and with one kink is shifted too, its kink node a one-node block (:func:`_blocks`);
+  its start is :func:`_kink_shifted_start` (the g - w single-kink states: one per kink node, the coverage
+  study's two missed states at N = 40 among them; docs/discover_coverage.md).
 """
 
 from __future__ import annotations
