@@ -97,7 +97,7 @@ def test_a_kink_shift_start_keeps_the_state_bends_and_ends_at_the_supports():
     """_kink_shifted_start from the reference at node 24 toward 25: the supports stay where they are (the two
     straight V's share them exactly), the kink node is the start's lowest node moved one index on, the start lies
     closer to the reference at 25 than the plain straight V does (it carries the legs' bends: measured 0.017 x0
-    against 0.03); None where the V has no triangle (a kink at a support)."""
+    against 0.070); None where the V has no triangle (a kink at a support)."""
     sc = _scene()
     a, b = _reference(sc, 24), _reference(sc, 25)
     Y, T, P = _kink_shifted_start(a.nodes, a.tension, 24, 1, sc.link_length)
