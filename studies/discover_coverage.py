@@ -51,8 +51,8 @@ QUICK = "--quick" in sys.argv
 N = int(sys.argv[sys.argv.index("--segments") + 1]) if "--segments" in sys.argv else 30
 #: the discover version the cache keys carry (3: with the SHIFT source, eqopt.discovery.shifts; 4: its Newton with the
 #: slack links carried and the pairs within reach; the runs start
-#: from the states a search returns, so they are keyed by it too)
-VERSION = 4
+#: from the states a search returns, so they are keyed by it too; 5: the state check records interlock_held)
+VERSION = 5
 #: a rest that no back-end turns into a static state and whose balance as it stands needs a link force below
 #: minus this fraction of the largest tension is a bead-only rest held by link compression (a spring that
 #: pushes; docs/discover_coverage.md: -0.04 to -0.06 measured, the balance fit is exact to 1e-14)
@@ -175,7 +175,8 @@ def state_check(sc, found, s, seed):
             "beads_settled": bool(run is not None and run.settled), "beads_stay": bool(stays), "jammed": jam,
             "rest_distance": raw, "rest_polished_distance": None if back is None else back.known_distance,
             "dynamics_agrees": bool(stays) if s.stable is Stable.STABLE else True,
-            "fold_x": fold_x(s.nodes, sc.x0)}
+            "fold_x": fold_x(s.nodes, sc.x0), "interlock_held": s.index in found.interlock_held,
+            "contacts": len(s.contacts), "polished_to": None if back is None else back.known}
 
 
 def missed_states(sc, rows):
@@ -297,6 +298,12 @@ def _write(rows, states_rows, scenes_done, *, partial, t_all=None):
                "missed_stable": sum(m["stable"] == "stable" for s in scenes_done for m in s.get("missed_states", ())),
                "states": len(states_rows),
                "stability_agrees": sum(1 for r in states_rows if r["eigenvalue_agrees"] and r["dynamics_agrees"]),
+               # issue 20: the claims of the states the node interlock holds (shift families: stable as N links with
+               # hard contact, the beads' soft contact slides) apart from the others
+               "stability_agrees_by_kind": {
+                   kind: f"{sum(r['eigenvalue_agrees'] and r['dynamics_agrees'] for r in rr)} of {len(rr)}"
+                   for kind, rr in (("interlock_held", [r for r in states_rows if r.get("interlock_held")]),
+                                    ("others", [r for r in states_rows if not r.get("interlock_held")]))},
                "seconds": None if t_all is None else time.perf_counter() - t_all, "N": N, "tolerance": TOL,
                "quick": QUICK, "partial": partial, "scenes": scenes_done}
     (OUT / f"{NAME}.json").write_text(json.dumps({"summary": summary, "runs": rows, "states": states_rows},

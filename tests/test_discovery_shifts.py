@@ -197,3 +197,34 @@ def test_shift_families_group_successive_positions_of_one_stable_pattern():
     for s in states:
         s.energy = None
     assert shift_families(states) == ((0, 1, 2),)
+
+
+def test_interlock_held_states_carry_the_stability_note():
+    # issue 20: the coverage study's beads left 29 of 31 stable shift-family members (tent h/g = 1.2, 1.6, N = 30;
+    # docs/discover_coverage.md), so each member's claim says it rests on the hard node contact (in the note, the
+    # summary and as_dict).  Hand-made states as above (the label is derived from the family grouping, so the
+    # reference is that definition): a family of three positions, a saddle and a state with two blocks (no note)
+    from types import SimpleNamespace as NS
+    from eqopt.discovery.result import INTERLOCK_NOTE, DiscoveryResult
+
+    def st(index, pairs, energy, stable=Stable.STABLE):
+        return NS(index=index, contacts=tuple(pairs), energy=energy, stable=stable, obstacle_nodes=(),
+                  regime=eqopt.Regime.SELF_CONTACT, as_dict=lambda: {"index": index}, label=lambda: "stub",
+                  result=NS(sag=0.0, rise=0.0), smallest_eigenvalue=0.1, source=NS(value="shift"), how="stub")
+    states = (st(0, [(21, 29), (22, 28)], -0.1274), st(1, [(22, 30), (23, 29)], -0.1272),
+              st(2, [(22, 31), (23, 30), (24, 29)], -0.1266), st(3, [(21, 29)], -0.1270, Stable.UNSTABLE),
+              st(4, [(21, 29), (2, 6)], -0.1260))
+    scene = NS(name="t", length_ratio=1.5, load=NS(describe=lambda: "g"), segments=30)
+    res = DiscoveryResult(scene=scene, states=states, searched=(), seconds=0.0, exhausted=True, reason="",
+                          duplicate_distance=0.0)
+    assert res.interlock_held == {0, 1, 2}
+    for k in (0, 1, 2):
+        assert res.stability_note(k).startswith(INTERLOCK_NOTE)
+        assert "shift family [0, 1, 2], lowest energy [0]" in res.stability_note(k)
+    assert res.stability_note(3) == res.stability_note(4) == ""
+    d = res.as_dict()["states"]
+    assert [s["interlock_held"] for s in d] == [True, True, True, False, False]
+    assert d[1]["stability_note"] == res.stability_note(1) and d[4]["stability_note"] == ""
+    lines = res.summary().splitlines()
+    assert [INTERLOCK_NOTE in next(ln for ln in lines if ln.startswith(f"  [{k}]")) for k in range(5)] == \
+        [True, True, True, False, False]

@@ -188,6 +188,24 @@ class DiscoveryResult:
         not separate states of the string (see :func:`shift_families`)."""
         return shift_families(self.states)
 
+    @property
+    def interlock_held(self) -> frozenset[int]:
+        """Indices of the states held by the node-to-node interlock: the members of a shift family (a stable state
+        with the same contact pattern one link along the strand).  Their stability claim is that of the N-link
+        string with hard node contact; a soft contact (the beads' repulsion with a skin) or a continuous string
+        need not hold them (docs/discover_coverage.md: tent h/g = 1.2 and 1.6, N = 30, the beads left 29 of the
+        31 family members, to another member or off the family)."""
+        return frozenset(k for fam in self.shift_families for k in fam)
+
+    def stability_note(self, index: int) -> str:
+        """What the stability claim of state ``index`` rests on: '' unless the interlock holds it
+        (:attr:`interlock_held`), else :data:`INTERLOCK_NOTE` with its family."""
+        fam = next((f for f in self.shift_families if index in f), None)
+        if fam is None:
+            return ""
+        low = "" if self.states[0].energy is None else f", lowest energy [{fam[0]}]"
+        return f"{INTERLOCK_NOTE} (shift family {list(fam)}{low}); {INTERLOCK_SLIDES}"
+
     def summary(self) -> str:
         sc = self.scene
         lines = [f"discover: {sc.name}, L/x0 = {sc.length_ratio:.6g}, load {sc.load.describe()}, N = {sc.segments}",
@@ -195,9 +213,10 @@ class DiscoveryResult:
                  f"search {'exhausted' if self.exhausted else 'NOT exhausted'}: {self.reason}"]
         for s in self.states:
             e = "" if s.energy is None else f", energy {s.energy:.6g}"
+            note = self.stability_note(s.index)
             lines.append(f"  [{s.index}] {s.stable.value:8s} {s.label()}: sag {s.result.sag:.4g}, rise "
                          f"{s.result.rise:.4g}{e}, smallest eigenvalue {s.smallest_eigenvalue:.3g} "
-                         f"(from {s.source.value}: {s.how})")
+                         f"(from {s.source.value}: {s.how})" + (f" - {note}" if note else ""))
         for fam in self.shift_families:
             lines.append(f"  states {list(fam)}: one contact pattern at {len(fam)} successive whole-link positions - "
                          "N-link states held by the interlocking of node-to-node contacts (contact distance = one "
@@ -215,8 +234,15 @@ class DiscoveryResult:
                 "segments": sc.segments, "seconds": self.seconds, "exhausted": self.exhausted,
                 "reason": self.reason, "duplicate_distance": self.duplicate_distance, "bead_steps": self.bead_steps,
                 "known_by_newton": self.known_by_newton,
-                "states": [s.as_dict() for s in self.states], "searched": [r.as_dict() for r in self.searched],
+                "states": [{**s.as_dict(), "interlock_held": s.index in self.interlock_held,
+                            "stability_note": self.stability_note(s.index)} for s in self.states],
+                "searched": [r.as_dict() for r in self.searched],
                 "shift_families": [list(f) for f in self.shift_families]}
+
+
+#: the stability note of an interlock-held state (DiscoveryResult.stability_note)
+INTERLOCK_NOTE = "stable as N links with hard node contact (held by the interlock)"
+INTERLOCK_SLIDES = "the bead model's soft contact and a continuous string need not hold it: they slide"
 
 
 def contact_blocks(pairs) -> list[tuple[int, int]]:
