@@ -155,15 +155,18 @@ def one_run(sc, found, s, amp, seed):
     return row
 
 
-def state_check(sc, found, s, seed):
+def state_run(sc, s, seed):
+    """The state check's bead run: ``s`` perturbed by 1e-3 x0 at random, t <= 60; (run, '') or (None, why cut)."""
     rng = np.random.default_rng(seed)
     start = s.nodes + 1e-3 * sc.x0 * rng.normal(size=s.nodes.shape) * np.r_[0, np.ones(N - 1), 0][:, None]
     try:
-        run = simulate(sc, initial=start, max_time=60, record=False, monitor=guard)
+        return simulate(sc, initial=start, max_time=60, record=False, monitor=guard), ""
     except (Jammed, FloatingPointError, ValueError) as exc:
-        run, jam = None, str(exc)
-    else:
-        jam = ""
+        return None, str(exc)
+
+
+def state_check(sc, found, s, seed):
+    run, jam = state_run(sc, s, seed)
     # the beads stay when their rest polishes back onto the state (a raw distance would count the soft
     # contact's half-link stagger as leaving it)
     back = polish(sc, run.nodes, [s.result]) if run is not None and run.settled else None

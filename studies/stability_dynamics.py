@@ -19,16 +19,13 @@ import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-import numpy as np  # noqa: E402
-
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from discover_coverage import Jammed, N, base, fold_x, guard  # noqa: E402
+from discover_coverage import N, base, fold_x, state_run  # noqa: E402
 
 from eqopt.continuation.sweeps import scene_at  # noqa: E402
 from eqopt.discovery import Stable, discover  # noqa: E402
 from eqopt.discovery.distance import state_distance  # noqa: E402
 from eqopt.discovery.polish import polish  # noqa: E402
-from eqopt.dynamics import simulate  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "output"
 #: the coverage study's scene index si of these scenes (its state-check seeds are 100 si + state index)
@@ -37,12 +34,9 @@ SCENES = [(1, "h", 1.2), (2, "h", 1.6)]
 
 def bead_check(sc, found, s, seed):
     """The coverage study's state check, recording where the beads went."""
-    rng = np.random.default_rng(seed)
-    start = s.nodes + 1e-3 * sc.x0 * rng.normal(size=s.nodes.shape) * np.r_[0, np.ones(N - 1), 0][:, None]
-    try:
-        run = simulate(sc, initial=start, max_time=60, record=False, monitor=guard)
-    except (Jammed, FloatingPointError, ValueError) as exc:
-        return {"beads_settled": False, "note": str(exc)}
+    run, jam = state_run(sc, s, seed)
+    if run is None:
+        return {"beads_settled": False, "note": jam}
     out = {"beads_settled": bool(run.settled), "rest_distance": state_distance(sc, run.nodes, s.nodes),
            "rest_fold_x": fold_x(run.nodes, sc.x0)}
     if run.settled:
