@@ -45,8 +45,9 @@ class SolveOptions:
     stability : assess linear stability (reduced Hessian / reduced force Jacobian).  None (the default):
                 every result says whether it is stable - a dead-load SOCP answer by convexity, any other from
                 the reduced stiffness (dense up to :data:`eqopt.stability.STABILITY_DENSE_MAX_SEGMENTS` links,
-                beyond that its eigenvalues nearest zero by sparse shift-invert, O(N)); True: always (also a
-                SOCP answer), with the spectrum; False: never.
+                beyond that its eigenvalues nearest zero by sparse shift-invert, O(N); a stable verdict there
+                may come from one banded Cholesky, its eigenvalues then computed when first read); True: always
+                (also a SOCP answer), with the spectrum; False: never.
     descend   : leave an unstable conservative state along its unstable mode and re-minimise;
                 needs stability (the descent acts on what the stability check finds).  None (the default):
                 wherever stability was assessed, as the command line does.
