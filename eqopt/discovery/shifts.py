@@ -167,9 +167,7 @@ def _straight_v(X: np.ndarray, k: int, l: float) -> np.ndarray | None:
     along = (r1 ** 2 - r2 ** 2 + d ** 2) / (2.0 * d)
     h = np.sqrt(max(r1 ** 2 - along ** 2, 0.0))
     side = 1.0 if float(np.dot(X[k] - A, n)) >= 0.0 else -1.0
-    P = A + along * e + side * h * n
-    return np.vstack([A + np.outer(np.arange(k + 1) / k, P - A),
-                      P + np.outer(np.arange(1, N - k + 1) / (N - k), B - P)])
+    return polyline_nodes([A, A + along * e + side * h * n, B], N)   # legs of k l and (N - k) l: node k at the kink
 
 
 def _kink_shifted_start(X: np.ndarray, tension, k: int, shift: int, l: float):
