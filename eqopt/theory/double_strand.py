@@ -29,6 +29,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from .bracket import brent_root
+
 __all__ = ["DoubleStrand", "double_strand"]
 
 #: Gauss-Legendre points of the beta integrals: the integrands are smooth (analytic) on the closed interval,
@@ -110,8 +112,7 @@ def double_strand(ratio: float, x0: float, length: float) -> DoubleStrand | None
     flo, fhi = f(lo), f(hi)
     if not (np.isfinite(flo) and np.isfinite(fhi)) or flo * fhi > 0.0:
         return None
-    from scipy.optimize import brentq
-    beta0 = brentq(f, lo, hi, xtol=BETA_XTOL)
+    beta0 = brent_root(f, lo, hi, xtol=BETA_XTOL)
     X, S = _integrals(beta0, lam)
     d = 0.5 * x0 / X
     u0 = 1.0 - math.cos(beta0) / lam
