@@ -283,11 +283,10 @@ def _with_contact_pairs(start: Equilibrium) -> Equilibrium:
     verdict, half its cost); the result's contacts themselves are dropped (their node numbers are the other N's)."""
     if not (start.contacts and start.scene.self_contact):
         return start
-    from .geometry import close_node_pairs
-    from .solvers.settings import CONTACT
+    from .solvers.pair_rules import near_pairs, pairs_array
     from .warm import WarmState
-    pairs = close_node_pairs(start.nodes, tol.CONTACT_DISTANCE * (1.0 + CONTACT.margin) * start.scene.link_length)
-    return replace(start, contacts=(), warm=WarmState(contact_pairs=np.asarray(pairs, dtype=int).reshape(-1, 2)))
+    pairs = pairs_array(near_pairs(start.nodes, start.scene.link_length))
+    return replace(start, contacts=(), warm=WarmState(contact_pairs=pairs))
 
 
 def one_resolution(result: Equilibrium) -> bool:

@@ -41,33 +41,24 @@ from ..geometry import close_node_pairs, crossing_link_pairs
 from ..result import Status
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions
+from .pair_rules import as_pairs, margin_radius, near_pairs, pairs_array
+from .pair_rules import lookahead_pairs as rules_lookahead
 
 __all__ = ["solve_with_contact", "contact_violations", "pairs_to_add", "lookahead_pairs", "rolling_pairs"]
-
-
-def _as_pairs(arr) -> set[tuple[int, int]]:
-    a = np.asarray(arr if arr is not None else np.zeros((0, 2)), dtype=int).reshape(-1, 2)
-    a = np.sort(a, axis=1)
-    return {(int(i), int(j)) for i, j in a if j - i >= 2}
-
-
-def _pairs_array(pairs: set) -> np.ndarray:
-    return np.array(sorted(pairs), dtype=int).reshape(-1, 2)
 
 
 def contact_violations(problem: DiscreteProblem, nodes: np.ndarray, pairs: set) -> tuple[np.ndarray, set]:
     """(crossing link pairs, unconstrained node pairs closer than c l) of a state."""
     cross = crossing_link_pairs(nodes)
     rmin = tol.CONTACT_DISTANCE * problem.l * (1.0 - tol.CHECK_PENETRATION_RTOL)
-    close = _as_pairs(close_node_pairs(nodes, rmin)) - pairs
+    close = as_pairs(close_node_pairs(nodes, rmin)) - pairs
     return cross, close
 
 
 def pairs_to_add(problem: DiscreteProblem, nodes: np.ndarray, cross: np.ndarray) -> set:
     """Near pairs (within the margin radius) and the neighbourhoods of crossing links."""
     N = problem.N
-    radius = tol.CONTACT_DISTANCE * (1.0 + cfg.CONTACT.margin) * problem.l
-    new = _as_pairs(close_node_pairs(nodes, radius))
+    new = near_pairs(nodes, problem.l)
     m = cfg.CONTACT.crossing_halo
     for j, k in np.asarray(cross, dtype=int).reshape(-1, 2):
         a = np.arange(max(j - m, 0), min(j + 1 + m, N) + 1)
@@ -82,9 +73,8 @@ def pairs_to_add(problem: DiscreteProblem, nodes: np.ndarray, cross: np.ndarray)
 def lookahead_pairs(problem: DiscreteProblem, nodes: np.ndarray) -> set:
     """The pairs at least 3 apart along the string closer than ``CONTACT.lookahead`` contact distances: the next
     to touch ((i, i+2) pairs are left to the near-contact test: at 2 l apart on a straight string they would all
-    qualify)."""
-    return _as_pairs(close_node_pairs(np.asarray(nodes, dtype=float),
-                                      cfg.CONTACT.lookahead * tol.CONTACT_DISTANCE * problem.l, min_gap=3))
+    qualify; :mod:`eqopt.solvers.pair_rules`)."""
+    return rules_lookahead(nodes, problem.l)
 
 
 def rolling_pairs(problem: DiscreteProblem, nodes: np.ndarray, pairs: set) -> set:
@@ -97,7 +87,7 @@ def rolling_pairs(problem: DiscreteProblem, nodes: np.ndarray, pairs: set) -> se
     (CONTACT.warm_round_iter, 60 x 2) before the lookahead round added it."""
     N = problem.N
     x = np.asarray(nodes, dtype=float)
-    touch = tol.CONTACT_DISTANCE * (1.0 + cfg.CONTACT.margin) * problem.l
+    touch = margin_radius(problem.l)
     reach = cfg.CONTACT.lookahead * tol.CONTACT_DISTANCE * problem.l
     out: set = set()
     for s in (0, N):
@@ -124,7 +114,7 @@ def _start_data(raw: RawSolution, pairs: set) -> WarmState:
     """Warm state for the next round from a non-crossing result."""
     w = raw.warm
     return w.replace(nodes=raw.nodes, tension=raw.tension,
-                     contact_pairs=_pairs_array(pairs) if w.contact_pairs is None else w.contact_pairs)
+                     contact_pairs=pairs_array(pairs) if w.contact_pairs is None else w.contact_pairs)
 
 
 def _rounds(backend, problem: DiscreteProblem, options: SolveOptions, start: WarmState | None, pairs: set,
@@ -141,7 +131,7 @@ def _rounds(backend, problem: DiscreteProblem, options: SolveOptions, start: War
     iters, solve_time, setup_time = 0, 0.0, 0.0
     raw, clean, restarts = None, False, 0
     for rnd in range(1, cfg.CONTACT.max_rounds + 1):
-        raw = backend.solve(problem, options, start, contact_pairs=_pairs_array(pairs))
+        raw = backend.solve(problem, options, start, contact_pairs=pairs_array(pairs))
         iters += raw.iterations
         solve_time += raw.solve_time
         setup_time += raw.setup_time
@@ -276,7 +266,7 @@ def _strand_start(backend, problem: DiscreteProblem, options: SolveOptions, hist
     if start is None:
         return None
     follow = replace(options, restart=False, max_iter=min(options.max_iter, cfg.CONTACT.warm_round_iter))
-    raw, pairs, clean, totals = _rounds(backend, problem, follow, start, _as_pairs(start.contact_pairs), history,
+    raw, pairs, clean, totals = _rounds(backend, problem, follow, start, as_pairs(start.contact_pairs), history,
                                         STRAND_START, 0, cfg.CONTACT.warm_round_iter)
     if not clean:   # the direct solve and the pressure ramp follow
         history[-1]["fallback"] = True
@@ -286,7 +276,7 @@ def _strand_start(backend, problem: DiscreteProblem, options: SolveOptions, hist
 def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
                        warm: WarmState | None = None) -> RawSolution:
     """Solve with lazily added self-contact constraints (see the module docstring)."""
-    pairs = _as_pairs(warm.contact_pairs) if warm is not None else set()
+    pairs = as_pairs(warm.contact_pairs) if warm is not None else set()
     if pairs and warm.nodes is not None:   # a contact at a support rolls on: its next pair from the start
         pairs |= rolling_pairs(problem, warm.nodes, pairs)
     start = warm
@@ -348,7 +338,7 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
                                  + "; try a warm start from a nearby self-contact state (a sweep)"
                                  + (", restart=True" if can_ramp and not ramp else "") + " or more segments"))
     evidence = raw.evidence.replace(contact_history=tuple(history))
-    warm_out = raw.warm.replace(contact_pairs=_pairs_array(pairs) if raw.warm.contact_pairs is None
+    warm_out = raw.warm.replace(contact_pairs=pairs_array(pairs) if raw.warm.contact_pairs is None
                                 else raw.warm.contact_pairs,
                                 non_crossing=bool(clean))  # lets the next warm start skip its crossing test
     return raw.with_(iterations=int(totals[0]), solve_time=float(totals[1]), setup_time=float(totals[2]),

@@ -15,12 +15,11 @@ import math
 import numpy as np
 
 from .. import tolerances as tol
-from ..geometry import close_node_pairs
 from ..theory.double_strand import double_strand
 from ..theory.pairs import identify_pair
 from ..warm import WarmState
-from . import settings as cfg
 from .base import DiscreteProblem
+from .pair_rules import start_pairs
 
 __all__ = ["double_strand_start", "STRAND_START", "MIN_STRAND_LINKS"]
 
@@ -90,13 +89,8 @@ def double_strand_start(problem: DiscreteProblem) -> WarmState | None:
     g = scene.load.intensity("g") / problem.load_unit
     mid = 0.5 * (nodes[1:, 1] + nodes[:-1, 1])
     tension = g * np.maximum(mid - float(np.min(nodes[:, 1])), 0.0)
-    # the pairs the self-contact loop would add (within its margin) and its look-ahead (eqopt.solvers.contact)
-    c = tol.CONTACT_DISTANCE * l
-    near = close_node_pairs(nodes, c * (1.0 + cfg.CONTACT.margin))
-    ahead = close_node_pairs(nodes, cfg.CONTACT.lookahead * c, min_gap=3)
-    both = np.sort(np.vstack([np.asarray(near, dtype=int).reshape(-1, 2), np.asarray(ahead, dtype=int).reshape(-1, 2)]),
-                   axis=1)
-    pairs = np.unique(both[both[:, 1] - both[:, 0] >= 2], axis=0)
+    # the pairs the self-contact loop would add (within its margin) and its look-ahead (eqopt.solvers.pair_rules)
+    pairs = start_pairs(nodes, l)
     # the pressure on a strand node (h l, across the strands) is carried by its two contacts with the other strand,
     # at +-30 degrees from the horizontal: h l / sqrt(3) each
     h = pair.ratio * scene.load.intensity("g") / problem.load_unit
