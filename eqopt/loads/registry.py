@@ -202,6 +202,14 @@ class _Letters(Sequence):
     def __len__(self) -> int:
         return len(self._tuple())
 
+    # Sequence's own __iter__ / __contains__ index one letter at a time, each index rebuilding the tuple
+    # (K^2 for "g" in LOAD_KINDS, which Load.intensity asks on every call: 2 ms of a 4 ms start); one tuple
+    def __iter__(self):
+        return iter(self._tuple())
+
+    def __contains__(self, letter) -> bool:
+        return letter in self._tuple()
+
     def __eq__(self, other) -> bool:
         return tuple(self) == tuple(other) if isinstance(other, Sequence) else NotImplemented
 
