@@ -43,6 +43,7 @@ from functools import lru_cache
 import numpy as np
 
 from .result import Regime
+from .theory.double_strand import double_strand, staggered_nodes
 from .theory.limiting import polyline_nodes
 from .theory.pairs import identify_pair
 from .theory.ranges import catenary_parameter, nonsmooth_range
@@ -79,6 +80,18 @@ class Candidate:
     nodes: np.ndarray
     tension: np.ndarray
 
+
+#: the g - h candidate's name where the continuum double strand exists (:func:`candidate_starts`)
+DOUBLE_STRAND = "continuum double strand, strands staggered"
+#: points of the continuum double strand's half sampled before its nodes are laid (>> any N)
+STRAND_SAMPLES = 2000
+#: a double strand needs a fold node and two strand nodes at least
+MIN_STRAND_NODES = 4
+#: ... and a strand of this many links: shorter (h/g -> x0/L), the lumped state is the wedge's fold held by a
+#: contact or none, which the V reaches robustly; measured (tent, N = 30, 31, 50, h/g = 0.7 ... 1.6, starts
+#: perturbed by 0 ... 1e-8): the staggered strand and the V end on one state where the strand is > 0.85 l, on
+#: different ones (each reached from every perturbation) at 0.1 - 0.5 l
+STRAND_MIN_LINKS = 1.0
 
 #: Relative band around a range end inside which the theory is not used (the end itself is a
 #: limiting geometry: the discrete answer there depends on which side N falls).
@@ -195,7 +208,9 @@ def _bent_v(x0: float, L: float, theta: float):
 def candidate_starts(scene) -> list[Candidate]:
     """Non-smooth start states the continuum allows for ``scene`` (see the module docstring):
     g - p: strands + upward and downward V of +-theta_p legs (T = 0 on the legs); g - w: a V of two
-    bent legs ending at theta_w; otherwise (g - h) the plain downward V of length L.  Empty off the pairs."""
+    bent legs ending at theta_w; g - h: the continuum double strand (:mod:`eqopt.theory.double_strand`) laid on
+    the links with its strands staggered (:func:`~eqopt.theory.double_strand.staggered_nodes`) where it exists,
+    otherwise (and for p, w outside those ranges) the plain downward V of length L.  Empty off the pairs."""
     if not _free_level(scene):
         return []
     pair = identify_pair(scene.load)
@@ -221,6 +236,15 @@ def candidate_starts(scene) -> list[Candidate]:
             nodes = polyline_nodes(v, N)
             out.append(Candidate("V of two bent legs ending at theta_w", nodes, _tension_from_height(scene, nodes)))
             return out
+    strand = double_strand(lam, 1.0, L / x0) if pair.kind == "h" and N >= MIN_STRAND_NODES else None
+    if strand is not None and strand.strand * x0 >= STRAND_MIN_LINKS * scene.link_length:
+        # the continuum double strand laid as the lumped one sits (strands staggered): the plain V is a
+        # knife-edge start (mirror-symmetric, where the lumped double strand is not: tent h/g = 1.6, N = 30,
+        # perturbed by 1e-14 its equations and NLP solves end at their iteration limits; this one is solved
+        # by the equations back-end in 11 iterations under perturbations of 1e-14 ... 1e-8)
+        nodes = x0 * staggered_nodes(strand.half(STRAND_SAMPLES), N, scene.link_length / x0)
+        out.append(Candidate(DOUBLE_STRAND, nodes, _tension_from_height(scene, nodes)))
+        return out
     half = math.sqrt(max(0.25 * L * L - 0.25 * x0 * x0, 0.0))
     nodes = polyline_nodes([(0.0, 0.0), (0.5 * x0, -half), (x0, 0.0)], N)
     out.append(Candidate("downward V of length L", nodes, _tension_from_height(scene, nodes)))

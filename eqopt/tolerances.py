@@ -82,6 +82,12 @@ KINK_NOISE_ANGLE = 1e-6
 #: of the link length l (the string's effective thickness).
 CONTACT_DISTANCE = 1.0
 
+#: A link shorter than this fraction of l has collapsed to a point (a lumped fold's slack tip link: Newton leaves its
+#: two nodes on one point or ~1e-15 l apart).  The links on either side of it meet there, and which side of each
+#: other round-off puts them is no crossing: the self-contact loop does not count it (eqopt.solvers.contact), and
+#: the discovery lays such a link again before it starts from it (eqopt.discovery.starts.collapsed).
+COLLAPSED_LINK_RTOL = 1e-9
+
 # ---- sweeps: what counts as a branch jump and as hysteresis --------------------
 
 #: Sweeps (eqopt.sweep): a step whose largest node displacement exceeds this

@@ -17,8 +17,7 @@ route; docs/discover_coverage.md):
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -27,11 +26,13 @@ import eqopt
 from eqopt.continuation.sweeps import scene_at
 from eqopt.discovery.deflation import deflated_newton
 from eqopt.discovery.distance import duplicate_distance, state_distance
-from eqopt.discovery.result import Source, Stable
+from eqopt.discovery.result import Source, Stable, contact_blocks
 from eqopt.discovery.search import _Search
 from eqopt.discovery.shifts import expand_by_shifts
-from eqopt.discovery.starts import NEWTON_PROBE_HALVINGS, NEWTON_PROBE_ITER, probe_newton, root_start
+from eqopt.discovery.starts import (COLLAPSED_LINK, NEWTON_PROBE_HALVINGS, NEWTON_PROBE_ITER, TIP_LINK, probe_newton,
+                                   relaid_collapsed, root_start)
 from eqopt.families import candidate_starts
+from eqopt.geometry import crossing_link_pairs
 from eqopt.options import SolveOptions
 
 OPTIONS = SolveOptions(stability=True, descend=False, verify=False, restart=False)
@@ -42,8 +43,6 @@ SUPPORT_PAIRS = [(0, 6), (1, 5), (1, 6), (2, 4), (2, 5)]
 #: the 7-pair curl discover's bead runs return (two links left of it), the chain's step onto the support's curl
 SEVEN_PAIRS = [(20, 26), (20, 27), (21, 25), (21, 26), (22, 24), (22, 25), (23, 25)]
 
-
-DATA = Path(__file__).parent / "data"
 
 
 def _pairs(res):
@@ -88,31 +87,23 @@ def test_newton_carries_a_collapsed_slack_link_and_the_back_end_starts_on_the_ro
 
 @pytest.fixture(scope="module")
 def curl_chain():
-    """The shift pass (14 steps a direction; discover's default is 8) from the tent's downward-V double strand at
-    h/g = 1.6, N = 30: Newton only, no bead run, so the chain is the same on every machine.  The double strand is
-    stored (tests/data/double_strand_tent30_h16.npz: the theory's candidate solved by the equations back-end, as
-    discover's FAMILY source does) and re-solved from itself here: the candidate lays both strands on one line, a
-    knife-edge start (perturbed by 1e-14 its solve ends at the iteration limit, the NLP's too), while Newton from
-    the stored root is not (the robustness check perturbs it by 1e-10).  The independent check is asserted
-    before the chain starts.  Returns the scene and the states found."""
-    if os.environ.get("EQOPT_TEST_PERTURB"):
-        # Measured: with every solve() start perturbed by 1e-10 the chain still closes the 7-pair curl but no
-        # longer reaches the curl at the support, whose tip link is collapsed and slack (root_start puts its
-        # two nodes on one point; the perturbation separates them, likely what the back-end's exact contact
-        # and crossing tests then judge differently; not investigated further).  No machine's round-off
-        # separates two nodes assigned to one point, so the chain is tested unperturbed only (noted in the
-        # session's closing note as a fragility to remove).
-        pytest.skip("a collapsed-link start: defined exactly, not under the robustness check's perturbation")
+    """The shift pass (14 steps a direction; discover's default is 8) from the tent's double strand at h/g = 1.6,
+    N = 30 - the theory's candidate (the continuum double strand, strands staggered: eqopt.families.candidate_starts)
+    solved as discover's FAMILY source does: Newton only, no bead run, so the chain is the same on every machine,
+    and under the robustness check's perturbation of every start (tests/test_family_double_strand.py: the
+    candidate solves from perturbations of 1e-14 ... 1e-8; the chain's collapsed tip links are laid apart,
+    eqopt.discovery.starts.relaid_collapsed, and the contact loop does not read them as crossings,
+    eqopt.solvers.contact.crossings).  The independent check is asserted before the chain starts.  Returns the
+    scene and the states found."""
     sc = _tent(1.6)
-    data = np.load(DATA / "double_strand_tent30_h16.npz")
-    assert candidate_starts(sc), "the theory no longer offers the downward V here"
+    (cand,) = candidate_starts(sc)
     S = _Search(sc, OPTIONS, None)
     S.begin(Source.FAMILY)
-    strand = S.solve_from(data["nodes"], data["tension"], "downward V of length L (stored root)", fallback=False)
+    strand = S.solve_from(cand.nodes, cand.tension, cand.name)
     assert strand.success and strand.residuals.ok and len(strand.contacts) == 6
-    S.offer(strand, "downward V of length L")
+    S.offer(strand, cand.name)
     S.end()
-    assert S.found, "the downward V did not solve"
+    assert S.found, "the double strand did not solve"
     S.begin(Source.SHIFT)
     expand_by_shifts(S, list(S.found), 14)
     S.end()
@@ -182,3 +173,101 @@ def test_a_root_newton_reached_before_is_not_solved_again(monkeypatch):
     again = S.newton(moved, res.tension, "again")   # Newton back onto the same root
     assert first is not None and first.success and again is first and len(calls) == 1
     assert state_distance(sc, first.nodes, res.nodes) < 1e-9
+
+
+def _tip(res):
+    """The collapsed slack link of a state (its fold's tip: tension 0, shorter than COLLAPSED_LINK)."""
+    length = np.hypot(*np.diff(res.nodes, axis=0).T)
+    (j,) = np.flatnonzero((res.tension <= 0.0) & (length < COLLAPSED_LINK * res.scene.link_length))
+    return int(j)
+
+
+def _tip_crossing(X, j, size):
+    """``X`` with the tip link j's nodes ``size`` apart the way that makes links j - 1 and j + 1 cross (node j
+    towards the far end of link j + 1, node j + 1 towards that of link j - 1): round-off's way half the time."""
+    Y = np.array(X, dtype=float)
+    point, side = 0.5 * (Y[j] + Y[j + 1]), Y[j - 1] - Y[j + 2]
+    half = 0.5 * size * side / np.hypot(*side)
+    Y[j], Y[j + 1] = point - half, point + half
+    return Y
+
+
+def test_a_collapsed_tip_is_no_crossing_for_the_contact_loop(curl_chain):
+    """The curl at the right support holds its tip link slack at zero length.  Its two nodes 1e-12 l apart the
+    crossing way (Newton leaves them ~3e-15 l apart, a few ulps, either way): crossing_link_pairs (any sign
+    change) reads the links on either side as crossing, the contact loop's test (eqopt.solvers.contact.crossings)
+    does not - it did, and the re-solve from a perturbed root added 30 pairs and failed (6 of 20 runs).  A real
+    loop (the tip 1e-6 l long, above COLLAPSED_LINK_RTOL) still counts."""
+    from eqopt.solvers.base import DiscreteProblem
+    from eqopt.solvers.contact import crossings
+    sc, states = curl_chain
+    curl = _find(sc, states, CURL_PAIRS)
+    j = _tip(curl)
+    problem = DiscreteProblem.from_scene(sc)
+    l = sc.link_length
+    for size, counted in ((1e-12 * l, False), (1e-6 * l, True)):
+        X = _tip_crossing(curl.nodes, j, size)
+        assert crossing_link_pairs(X).tolist() == [[j - 1, j + 1]]
+        assert bool(crossings(problem, X / problem.length_unit).size) is counted
+
+
+def test_a_collapsed_tip_link_is_laid_apart_in_a_start(curl_chain):
+    """The curl's tip link on one point (as root_start laid it): of 200 perturbations of 1e-10 x0 (the
+    robustness check's size) about 40 % make links j - 1 and j + 1 cross (measured: 79), and the back-end drops a
+    crossing warm start and starts cold (it landed on the arch).  Laid TIP_LINK long, folded to the sides of its
+    links (relaid_collapsed, used by root_start and the shifts), none does: the links lie ~1e-6 l apart, far
+    above the perturbation; the contact pairs at the tip are kept to TIP_LINK (they open by at most that)."""
+    sc, states = curl_chain
+    curl = _find(sc, states, CURL_PAIRS)
+    j = _tip(curl)
+    l = sc.link_length
+    point = np.array(curl.nodes, dtype=float)
+    point[j] = point[j + 1] = 0.5 * (point[j] + point[j + 1])
+    laid = relaid_collapsed(sc, point, curl.tension <= 0.0)
+    assert np.hypot(*(laid[j + 1] - laid[j])) == pytest.approx(TIP_LINK * l, rel=1e-6)
+    assert np.max(np.abs(laid - point)) <= TIP_LINK * l
+    rng = np.random.default_rng(0)
+    moves = [1e-10 * rng.standard_normal(point[1:-1].shape) for _ in range(200)]
+
+    def crossed(X):
+        return sum(bool(crossing_link_pairs(np.vstack([X[:1], X[1:-1] + m, X[-1:]])).size) for m in moves)
+    assert crossed(point) > 20           # the knife edge the start sat on
+    assert crossed(laid) == 0
+
+
+def test_the_back_end_re_solves_the_curl_from_its_perturbed_root(curl_chain):
+    """The curl's Newton root (slack tip link carried) handed to the equations back-end by root_start, its nodes
+    perturbed by 1e-10 x0 (20 draws): each solve returns the curl (reference: the state itself, to Newton's 1e-9
+    residual) in one contact round.  Before, 8 of 20 warm starts crossed at the tip (dropped: a cold solve
+    landed on the arch) and 6 of 20 of the rest read the converged tip as crossing (30 pairs added: failed)."""
+    sc, states = curl_chain
+    curl = _find(sc, states, CURL_PAIRS)
+    got = probe_newton(sc, curl.nodes, curl.tension, pairs=np.array(_pairs(curl)), taut=curl.tension > 0.0)
+    assert got is not None
+    start = root_start(sc, got[0], "the curl's root")
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        X = np.array(start.nodes, dtype=float)
+        X[1:-1] += 1e-10 * rng.standard_normal(X[1:-1].shape)
+        out = eqopt.solve(sc, options=OPTIONS.replace(method="equations"), warm_start=replace(start, nodes=X))
+        assert out.success and out.residuals.ok and out.stats.contact_rounds <= 1, out.message
+        assert state_distance(sc, out.nodes, curl.nodes) < 1e-9
+
+
+def test_a_shift_starts_from_a_state_whose_tip_reads_as_crossing(curl_chain):
+    """The 7-pair curl (tip link collapsed and slack) with its tip's nodes 1e-12 l apart the crossing way (how a
+    perturbed solve may leave it): its shift by +1 is a start (no crossing; the tip laid TIP_LINK long first) and
+    Newton reaches the next state of the chain from it.  Before, shifted_start's crossing test rejected it: the
+    chain stopped at the 8th step under the robustness check."""
+    from eqopt.discovery.shifts import _shift_root, shifted_start
+    sc, states = curl_chain
+    seven = _find(sc, states, SEVEN_PAIRS)
+    j = _tip(seven)
+    X = _tip_crossing(seven.nodes, j, 1e-12 * sc.link_length)
+    assert crossing_link_pairs(X).size
+    P = np.array(_pairs(seven))
+    (block,) = contact_blocks(P)
+    toward_curl = 1 if _pairs(seven) == SEVEN_PAIRS else -1   # (or its mirror image's chain: the other way)
+    got = shifted_start(sc, X, seven.tension, P, block, toward_curl)
+    assert got is not None and not crossing_link_pairs(got[0]).size
+    assert _shift_root(sc, *got) is not None

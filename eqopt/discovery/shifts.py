@@ -47,7 +47,7 @@ from ..scene import Scene
 from ..solve import solve
 from ..theory.limiting import polyline_nodes
 from .result import Stable, contact_blocks
-from .starts import collapsed, contact_pairs_of, probe_newton, root_start
+from .starts import collapsed, contact_pairs_of, probe_newton, relaid_collapsed, root_start
 
 __all__ = ["contact_blocks", "shifted_start", "relaid_arc", "expand_by_shifts"]
 
@@ -108,7 +108,10 @@ def shifted_start(scene: Scene, nodes: np.ndarray, tension: np.ndarray, pairs, b
     the same index map), or None when the shift leaves no arc of at least one link (but for one onto a support:
     the block translated so that its end node is the support's), no arc of the new length joins the ends, or the
     shape crosses itself."""
-    X = np.asarray(nodes, dtype=float)
+    # a fold's collapsed slack tip link laid again (TIP_LINK long): on one point, or ~1e-15 l apart as the
+    # back-end's Newton leaves it, the crossing test below read its two links as crossing by round-off (measured:
+    # tent h/g = 1.6, N = 30, the 7-pair curl re-solved from a 1e-10 perturbed start: its shift failed here)
+    X = relaid_collapsed(scene, nodes, np.asarray(tension, dtype=float) <= 0.0)
     N = scene.segments
     P = np.asarray(pairs, dtype=int).reshape(-1, 2)
     a, b = block

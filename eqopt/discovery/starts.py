@@ -19,6 +19,7 @@ import numpy as np
 
 from ..dynamics import BeadState, DynamicsOptions, initial_arc
 from ..dynamics.model import load_scale
+from .. import tolerances as tol
 from ..geometry import pairs_within
 from ..pipeline.certificate import start_state
 from ..result import Equilibrium
@@ -239,9 +240,17 @@ def pairs_start(scene: Scene, nodes: np.ndarray, tension: np.ndarray, name: str,
 
 
 #: a slack link shorter than this fraction of a link has collapsed to a point (a fold's tip: Newton leaves its two
-#: nodes ~1e-16 l apart, where the contact loop's crossing test - any sign change - reads the links on either side
-#: as crossing or not by round-off); its nodes are put on one point
-COLLAPSED_LINK = 1e-9
+#: nodes ~1e-16 l apart, or on one point, where a crossing test - any sign change - reads the links on either side
+#: as crossing or not by round-off, or by a perturbation of the start); :func:`collapsed` lays it again, TIP_LINK long
+COLLAPSED_LINK = tol.COLLAPSED_LINK_RTOL
+#: the length (fraction of a link) a collapsed slack link is laid with in a start (:func:`collapsed`), its nodes
+#: folded apart to the sides of the links on either side, so that those two links lie apart by about this much:
+#: far above the round-off and the robustness check's 1e-10 x0 (2e-9 l at N = 30, 3e-8 l at N = 400), which
+#: then cannot make them cross; far below Newton's reach (its first step returns to the root to ~TIP_LINK**2 l).
+#: Measured (the tent's curl at the right support, h/g = 1.6, N = 30, its tip link collapsed: both nodes on one
+#: point): perturbed by 1e-10 x0, 79 of 200 starts crossed there (links 24 and 26), and the back-end, which drops
+#: a crossing warm start, started cold and landed on the arch
+TIP_LINK = 1e-6
 
 
 def root_start(scene: Scene, root, name: str) -> Equilibrium:
@@ -253,13 +262,33 @@ def root_start(scene: Scene, root, name: str) -> Equilibrium:
 
 
 def collapsed(scene: Scene, root) -> np.ndarray:
-    """The nodes of a Newton root with each collapsed slack link's (:data:`COLLAPSED_LINK`) two nodes on their
-    midpoint (a support's node stays: the other joins it)."""
-    X = np.array(root.nodes, dtype=float)
+    """The nodes of a Newton root with each collapsed slack link laid again (:func:`relaid_collapsed`)."""
+    return relaid_collapsed(scene, root.nodes, ~np.asarray(root.taut, dtype=bool))
+
+
+def relaid_collapsed(scene: Scene, nodes: np.ndarray, slack) -> np.ndarray:
+    """``nodes`` with each collapsed link (:data:`COLLAPSED_LINK`) of the mask ``slack`` laid again
+    :data:`TIP_LINK` long: its two nodes about their midpoint, moved apart along the chord of the links on either
+    side (from the far node of the link after it to the far node of the link before it), each node on its own
+    link's side, so that the fold's two links lie apart and no perturbation of the start below TIP_LINK makes them
+    cross.  (On one point, the crossing test of the links on either side was decided by the perturbation's
+    direction: round-off, or the robustness check's 1e-10.)  At a support the support's node stays and the other
+    joins it (no link before it: nothing to cross)."""
+    X = np.array(nodes, dtype=float)
+    N = scene.segments
     length = np.hypot(*np.diff(X, axis=0).T)
-    for j in np.flatnonzero(~np.asarray(root.taut, dtype=bool) & (length < COLLAPSED_LINK * scene.link_length)):
-        point = X[j] if j == 0 else X[j + 1] if j + 1 == scene.segments else 0.5 * (X[j] + X[j + 1])
-        X[j] = X[j + 1] = point
+    for j in np.flatnonzero(np.asarray(slack, dtype=bool) & (length < COLLAPSED_LINK * scene.link_length)):
+        if j == 0 or j + 1 == N:
+            X[j] = X[j + 1] = X[0] if j == 0 else X[N]
+            continue
+        point = 0.5 * (X[j] + X[j + 1])
+        side = X[j - 1] - X[j + 2]
+        size = float(np.hypot(*side))
+        if size <= COLLAPSED_LINK * scene.link_length:   # the fold's links on one another: no side to fold to
+            X[j] = X[j + 1] = point
+            continue
+        half = 0.5 * TIP_LINK * scene.link_length * side / size
+        X[j], X[j + 1] = point + half, point - half
     return X
 
 
@@ -371,7 +400,7 @@ def perturbed_clear(scene: Scene, nodes: np.ndarray, rng: np.random.Generator, a
     return out
 
 
-__all__ += ["probe_newton", "root_start", "collapsed", "SAME_ROOT", "COLLAPSED_LINK", "NEWTON_PROBE_ITER",
-            "NEWTON_PROBE_HALVINGS", "NEWTON_PROBE_PASSES", "MULTIPLIER_TOL",
+__all__ += ["probe_newton", "root_start", "collapsed", "relaid_collapsed", "SAME_ROOT", "COLLAPSED_LINK", "TIP_LINK",
+            "NEWTON_PROBE_ITER", "NEWTON_PROBE_HALVINGS", "NEWTON_PROBE_PASSES", "MULTIPLIER_TOL",
             "perturbed", "perturbed_clear", "contact_pairs_of", "Relaxed", "BEAD_EA", "MAX_RELAX_STEPS", "RELAX_EA",
             "RELAX_OPTIONS"]

@@ -47,9 +47,25 @@ from .pair_rules import lookahead_pairs as rules_lookahead
 __all__ = ["solve_with_contact", "contact_violations", "pairs_to_add", "lookahead_pairs", "rolling_pairs"]
 
 
-def contact_violations(problem: DiscreteProblem, nodes: np.ndarray, pairs: set) -> tuple[np.ndarray, set]:
-    """(crossing link pairs, unconstrained node pairs closer than c l) of a state."""
+def crossings(problem: DiscreteProblem, nodes: np.ndarray) -> np.ndarray:
+    """:func:`~eqopt.geometry.crossing_link_pairs` of a state (any sign change) but for links j and j + 2 whose link
+    between them has collapsed (:data:`~eqopt.tolerances.COLLAPSED_LINK_RTOL`): they meet at one point (a fold's
+    slack tip link of zero length), and which side of each other round-off leaves them is no crossing.  Measured:
+    the tent's curl at the right support (h/g = 1.6, N = 30), re-solved from its own root perturbed by 1e-10 x0:
+    Newton converged in one step with the tip's nodes ~3e-15 l apart, and 6 of 20 runs read links 24 and 26 as
+    crossing, added 30 pairs and failed."""
     cross = crossing_link_pairs(nodes)
+    if not cross.size:
+        return cross
+    X = np.asarray(nodes, dtype=float)
+    j, k = cross[:, 0], cross[:, 1]
+    mid = np.hypot(*(X[j + 2] - X[j + 1]).T)      # the link between j and k = j + 2
+    return cross[(k - j != 2) | (mid >= tol.COLLAPSED_LINK_RTOL * problem.l)]
+
+
+def contact_violations(problem: DiscreteProblem, nodes: np.ndarray, pairs: set) -> tuple[np.ndarray, set]:
+    """(crossing link pairs (:func:`crossings`), unconstrained node pairs closer than c l) of a state."""
+    cross = crossings(problem, nodes)
     rmin = tol.CONTACT_DISTANCE * problem.l * (1.0 - tol.CHECK_PENETRATION_RTOL)
     close = as_pairs(close_node_pairs(nodes, rmin)) - pairs
     return cross, close
@@ -281,7 +297,7 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
         pairs |= rolling_pairs(problem, warm.nodes, pairs)
     start = warm
     if warm is not None and warm.nodes is not None and not warm.non_crossing:
-        if crossing_link_pairs(np.asarray(warm.nodes, dtype=float)).size:
+        if crossings(problem, np.asarray(warm.nodes, dtype=float)).size:
             start = None  # a self-crossing warm start would have to be pulled through itself
     history: list = []
     # the continuation ramps conservative shape-dependent loads (pressure) from a dead load, which cannot

@@ -14,8 +14,7 @@ import math
 
 import numpy as np
 
-from .. import tolerances as tol
-from ..theory.double_strand import double_strand
+from ..theory.double_strand import double_strand, staggered_nodes
 from ..theory.pairs import identify_pair
 from ..warm import WarmState
 from .base import DiscreteProblem
@@ -34,41 +33,6 @@ MIN_STRAND_LINKS = 0.25
 ARC_SAMPLES = 2000
 
 
-def _staggered(half: np.ndarray, N: int, l: float) -> np.ndarray:
-    """The N + 1 nodes of the double strand whose left half follows ``half`` (support to fold, x0 = 1): the
-    strands (sqrt(3)/2) l apart with the right one's nodes half a link higher than the left one's, each node
-    a contact distance from two of the other strand's (the closest packing two strands of links reach; the
-    lumped state the pressure ramp ends on: measured 0.866 l at N = 100 and 400), the fold node at the bottom of
-    the left strand.  The offsets are tapered along the arcs (zero at the supports)."""
-    c = tol.CONTACT_DISTANCE * l
-    sep = 0.5 * math.sqrt(3.0) * c
-    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(half, axis=0).T))])
-    taper = np.minimum(s / s[-2], 1.0)        # 0 at the support, 1 from the junction down
-    left = half.copy()
-    left[:, 0] -= 0.5 * sep * taper
-    right = half.copy()
-    right[:, 0] = 1.0 - right[:, 0] + 0.5 * sep * taper
-    right[:, 1] += 0.5 * c * taper            # the right strand's nodes half a link above the left one's ...
-    strand = s[-1] - s[-2]
-    left_nodes = _along(left, N // 2, strand, l)
-    # ... its first node a link from the fold node, level with the middle of the left strand's first link
-    right[-1] = left_nodes[-1] + (sep, 0.5 * c)
-    right_nodes = _along(right, N // 2 - 1, strand - 0.5 * c, l)
-    return np.vstack([left_nodes, right_nodes[::-1]])
-
-
-def _along(poly: np.ndarray, links: int, tail: float, l: float) -> np.ndarray:
-    """``links + 1`` nodes along the polyline ``poly``: a link length ``l`` apart over its last ``tail`` of
-    length (the strand: its nodes then face the other strand's at exact half-link offsets), evenly spaced
-    over the rest (the arc takes up the difference, a fraction of a link over the whole arc)."""
-    seg = np.hypot(*np.diff(poly, axis=0).T)
-    cum = np.concatenate([[0.0], np.cumsum(seg)])
-    m = min(int(max(tail, 0.0) // l), links - 1)
-    head = cum[-1] - m * l
-    s = np.concatenate([np.linspace(0.0, head, links - m + 1), head + l * np.arange(1, m + 1)])
-    return np.column_stack([np.interp(s, cum, poly[:, 0]), np.interp(s, cum, poly[:, 1])])
-
-
 def double_strand_start(problem: DiscreteProblem) -> WarmState | None:
     """The warm state (scaled units: nodes, link tensions T = g (y - y_fold), contact pairs) of the continuum
     double strand on ``problem``'s links, or None where it does not apply: not a plain g - h pair on level
@@ -85,7 +49,7 @@ def double_strand_start(problem: DiscreteProblem) -> WarmState | None:
     state = double_strand(pair.ratio, 1.0, problem.length)
     if state is None or state.strand < MIN_STRAND_LINKS * l:
         return None
-    nodes = _staggered(state.half(ARC_SAMPLES), N, l)
+    nodes = staggered_nodes(state.half(ARC_SAMPLES), N, l)
     g = scene.load.intensity("g") / problem.load_unit
     mid = 0.5 * (nodes[1:, 1] + nodes[:-1, 1])
     tension = g * np.maximum(mid - float(np.min(nodes[:, 1])), 0.0)

@@ -29,9 +29,10 @@ from functools import lru_cache
 
 import numpy as np
 
+from .. import tolerances as tol
 from .bracket import brent_root
 
-__all__ = ["DoubleStrand", "double_strand"]
+__all__ = ["DoubleStrand", "double_strand", "staggered_nodes"]
 
 #: Gauss-Legendre points of the beta integrals: the integrands are smooth (analytic) on the closed interval,
 #: so a fixed high-order rule on the graded variable is exact to round-off (measured: the span and length
@@ -118,3 +119,42 @@ def double_strand(ratio: float, x0: float, length: float) -> DoubleStrand | None
     u0 = 1.0 - math.cos(beta0) / lam
     fold = d / u0
     return DoubleStrand(lam, float(x0), float(length), beta0, d, fold, fold - d)
+
+
+def staggered_nodes(half: np.ndarray, N: int, l: float) -> np.ndarray:
+    """The N + 1 nodes of the double strand whose left half follows ``half`` (support to fold, x0 = 1): the
+    strands (sqrt(3)/2) l apart with the right one's nodes half a link higher than the left one's, each node
+    a contact distance from two of the other strand's (the closest packing two strands of links reach; the
+    lumped state the pressure ramp ends on: measured 0.866 l at N = 100 and 400), the fold node at the bottom of
+    the left strand.  The offsets are tapered along the arcs (zero at the supports).  For odd N the left half
+    takes the extra link (the fold one node right of the middle; its arc's links half a link short in all).
+    Laid so, the two strands are not a knife-edge start: the lumped double strand's broken symmetry (which
+    strand is the higher) is chosen by the layout, not by round-off (eqopt.solvers.strand_start, and the theory's
+    candidate start of g - h, eqopt.families.candidate_starts)."""
+    c = tol.CONTACT_DISTANCE * l
+    sep = 0.5 * math.sqrt(3.0) * c
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(half, axis=0).T))])
+    taper = np.minimum(s / s[-2], 1.0)        # 0 at the support, 1 from the junction down
+    left = half.copy()
+    left[:, 0] -= 0.5 * sep * taper
+    right = half.copy()
+    right[:, 0] = 1.0 - right[:, 0] + 0.5 * sep * taper
+    right[:, 1] += 0.5 * c * taper            # the right strand's nodes half a link above the left one's ...
+    strand = s[-1] - s[-2]
+    left_nodes = _along(left, N - N // 2, strand, l)
+    # ... its first node a link from the fold node, level with the middle of the left strand's first link
+    right[-1] = left_nodes[-1] + (sep, 0.5 * c)
+    right_nodes = _along(right, N // 2 - 1, strand - 0.5 * c, l)
+    return np.vstack([left_nodes, right_nodes[::-1]])
+
+
+def _along(poly: np.ndarray, links: int, tail: float, l: float) -> np.ndarray:
+    """``links + 1`` nodes along the polyline ``poly``: a link length ``l`` apart over its last ``tail`` of
+    length (the strand: its nodes then face the other strand's at exact half-link offsets), evenly spaced
+    over the rest (the arc takes up the difference, a fraction of a link over the whole arc)."""
+    seg = np.hypot(*np.diff(poly, axis=0).T)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    m = min(int(max(tail, 0.0) // l), links - 1)
+    head = cum[-1] - m * l
+    s = np.concatenate([np.linspace(0.0, head, links - m + 1), head + l * np.arange(1, m + 1)])
+    return np.column_stack([np.interp(s, cum, poly[:, 0]), np.interp(s, cum, poly[:, 1])])
