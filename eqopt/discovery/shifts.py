@@ -20,7 +20,10 @@ state they come from by a re-indexing of its contact pairs, so they are built ra
   every start.  (The lumped string's folds hold their tip link slack at zero length: with it taut Newton's
   matrix is singular, and a fold shifted next to a support closes on a tip pair the state did not hold -
   measured, tent h/g = 1.6, N = 30: the curl at the right support the coverage study's one missed run reached,
-  10 links from the double strand, was reached by neither before; docs/discover_coverage.md);
+  10 links from the double strand, was reached by neither before; docs/discover_coverage.md.  Such a tip link
+  is laid :data:`~.starts.TIP_LINK` long in the shifted start and in the root's start,
+  :func:`~.starts.relaid_collapsed`: on one point, a crossing test of the links on either side read round-off
+  or a perturbation of the start - under the robustness check's 1e-10 the chain stopped two states short);
 * only stable states are shifted (under a live load: states whose stiffness spectrum has positive real
   parts, :func:`_followed`), and a direction goes on only through such states (a saddle it reaches is kept
   and ends the direction): the bead runs end on stable states, and shifting the saddles too added chains
