@@ -36,6 +36,9 @@ SHIPPED = search.MAX_SHIFT
 
 
 def scene(parameter, value, N):
+    if parameter == "w":   # the kink walk's scene (tests/test_discovery_kink_shift.py): gravity and wind alone
+        base = eqopt.Scene(1.5, (1.0, 0.0), eqopt.Gravity(1), segments=N, self_contact=True, name="g-w")
+        return scene_at(base, "w", value)
     return scene_at(eqopt.builtin_scene("tent").replace(segments=N), parameter, value)
 
 
