@@ -2,8 +2,8 @@
 finds nothing new (a failed shift, a known state, a saddle: ``MAX_SHIFT`` = N, which no block reaches).
 
 The tent g - h (``eqopt.builtin_scene("tent")``, L/x0 = 1.5) at h/g = 1.2 and 1.6, N = 100 (the issue's target
-resolution; studies/bench_discover.py's N = 100 case is h/g = 1.2), and the tent g - w at w/g = 1.5, N = 40 (the
-kink walk: single-kink states, docs/discover_coverage.md), in this process: default ``discover`` capped and
+resolution; studies/bench_discover.py's N = 100 case is h/g = 1.2), and g - w at w/g = 1.5, N = 40 (L/x0 = 1.5,
+gravity and wind alone: the kink walk over single-kink states, docs/discover_coverage.md), in this process: default ``discover`` capped and
 uncapped, interleaved (capped, uncapped, capped, ...), CPU and wall time of each, the states each found (a state
 of one run counts as found by the other when that one has a state within the duplicate distance, mirror image
 allowed), and the steps the longest chain took.
@@ -111,8 +111,11 @@ def _plot(summary):
         ax.text(3 * k + 1, s["cpu_uncapped"], f"{s['cpu_ratio_uncapped_capped']:.2f}x\n"
                 f"{s['states_capped'][0]} / {s['states_uncapped'][0]} states", ha="center", va="bottom", fontsize=6)
     ax.set_xticks([3 * k + j for k in range(len(CASES)) for j in (0, 1)])
-    ax.set_xticklabels(["%s=%g, %d: %s" % (*c, w) for c in CASES for w in ("cap", "none")], fontsize=6)
+    ax.set_xticklabels(["%s=%g, N=%d: %s" % (*c, w) for c in CASES for w in ("capped", "uncapped")], fontsize=6,
+                       rotation=25, ha="right")
     ax.set_ylabel("discover CPU (s)", fontsize=7)
+    ax.set_ylim(0, 1.25 * ax.get_ylim()[1])
+    fig.subplots_adjust(bottom=0.3, left=0.12)
     ax.set_title(f"tent: shift chains capped at MAX_SHIFT = {SHIPPED} or run to the first step with nothing new",
                  fontsize=7)
     _finish(fig, OUT / "bench_shift_cap.png")

@@ -33,7 +33,9 @@ state they come from by a re-indexing of its contact pairs, so they are built ra
 * each block is shifted one link at a time in both directions, from the last new state reached (its block
   the one nearest the shifted one), and a direction stops when a shift fails (no arc of that length, a
   crossing shape, Newton not converging, the back-end rejecting the root), when it repeats a known state,
-  or after ``max_shift`` steps (:data:`eqopt.discovery.search.MAX_SHIFT`).  (A retry of a failed shift by
+  or after ``max_shift`` steps (:data:`eqopt.discovery.search.MAX_SHIFT`: the cap cuts longer families -
+  measured, tent N = 100, uncapped chains run to 15 and 27 steps and add 8 and 20 states at h/g = 1.2 and 1.6
+  for 9 - 51 % more CPU; docs/discovery.md, studies/bench_shift_cap.py).  (A retry of a failed shift by
   two links found no state in six searches, tent h/g = 1.2 and 1.6, N = 30 - 40: dropped.)
 * a state without contact and with one kink is shifted too, its kink node a one-node block (:func:`_blocks`);
   its start is :func:`_kink_shifted_start` (the g - w single-kink states: one per kink node, the coverage
