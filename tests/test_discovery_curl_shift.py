@@ -13,6 +13,11 @@ route; docs/discover_coverage.md):
 * (found once that one was) a curl held by the left support, pairs (0, 6), (1, 5), (1, 6), (2, 4), (2, 5),
   E = -0.11253, stable, smallest eigenvalue 0.0883: a discovered curl shifted by one link onto the support, which
   the pass did not shift (a block's free arc to a support had to keep a link).
+
+With every start perturbed by 1e-10 (tests/robustness.sh) the chain stopped short of the first: a collapsed tip
+link's two nodes on one point (or ~1e-15 l apart, as Newton leaves them) made the crossing tests of the links on
+either side read the perturbation or round-off - a warm start dropped as crossing, a converged state read as
+crossing by the contact loop, a shifted start rejected.  The last four tests pin each of those down.
 """
 
 from __future__ import annotations
