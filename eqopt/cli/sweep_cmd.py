@@ -126,13 +126,14 @@ def run(args) -> int:
     if talk:
         print(applied_loads(scene, args.param, values[0], values[-1]), file=sys.stderr, flush=True)
     plots = bool(args.out and not args.no_plots)
-    if plots:
-        # the exact range of the load pair, which both the figures and the sweep's verdicts read (for h a
-        # continuation, ~0.2 s of CPU), computed once here and inherited by the forked worker (it was
-        # computed in both processes); the rest of the figures' theory and imports the worker prepares
-        # while the sweep solves
-        from ..continuation.grids import nonsmooth_interval
-        nonsmooth_interval(args.param, scene.length_ratio, True)
+    if plots and args.param == "h" and scene.length_ratio > 1.0:
+        # what both processes read of the g - h theory, computed once here and inherited by the forked worker:
+        # the arch family followed to its fold (~0.1 s), from which the verdicts decide (its bracket of the
+        # exact range's upper end).  The end itself (the bisection to the first admissible arch and the
+        # lower-branch scan, ~0.2 s) only the figures' dotted line needs: the worker computes it on the
+        # second core while the sweep solves, with the rest of the figures' theory and imports
+        from ..theory.arch import pressure_arch_bracket
+        pressure_arch_bracket(scene.length_ratio)
     worker = FigureWorker(args.param, scene.length_ratio) if plots else None
     try:
         res = sweep(scene, args.param, values, directions=direction(args), out=args.out, resume=args.resume,

@@ -132,6 +132,14 @@ def contacts_array(r: Equilibrium) -> np.ndarray:
 #: (largest node distance / x0, resampled) to the point's: after a jump of the fine branch it may still sit on
 #: the old branch, and the verdict then solves its own second resolution
 SHADOW_MATCH = 0.05
+#: Newton iterations per active-set round of the coarse shadow's Newton step (:func:`newton_continued`): from the
+#: previous point's coarse state (a step of 0.04 in h/g on the main job) it converges in 3-6 (measured, N = 50);
+#: a start that needs more is far from the new state (e.g. a coarse state kept from 11 points back: 25+
+#: iterations, then a stagnation) and the warm NLP solve is cheaper
+SHADOW_NEWTON_MAX_ITER = 8
+#: active-set rounds of that step: the accepted steps of the main job need 1-2 (a pair added or dropped); more
+#: rounds restart Newton from a start that did not converge in the first two
+SHADOW_NEWTON_MAX_ROUNDS = 2
 
 
 class CoarseShadow:
@@ -184,11 +192,14 @@ class CoarseShadow:
     @staticmethod
     def _continued(step: Equilibrium, start: Equilibrium, options) -> Equilibrium | None:
         """``step``'s scene at ``start``'s resolution from ``start`` (its branch only), if the answer stays within
-        SHADOW_MATCH of ``step``'s shape."""
+        SHADOW_MATCH of ``step``'s shape: Newton on ``start``'s active set (:func:`newton_continued`), else the
+        NLP warm from ``start``."""
         from ..pipeline.core import solve_discrete
         sc = step.scene.replace(segments=start.scene.segments)
-        got = solve_discrete(sc, options.replace(restart=False, verify=False, stability=False, descend=False),
-                             warm_start=start)
+        got = newton_continued(sc, start) if options.polish else None
+        if got is None:
+            got = solve_discrete(sc, options.replace(restart=False, verify=False, stability=False, descend=False),
+                                 warm_start=start)
         if not got.success:
             return None
         far = np.max(np.hypot(*(accuracy.resampled_nodes(got.nodes, step.nodes.shape[0]) - step.nodes).T))
@@ -206,3 +217,66 @@ class CoarseShadow:
         self.last = below[0] if below else None
         if self.last is not None and value is not None:
             self.seen.setdefault(value, []).append(self.last)
+
+
+def newton_continued(scene: Scene, start: Equilibrium) -> Equilibrium | None:
+    """``scene`` (at ``start``'s resolution, a nearby parameter value) by Newton on ``start``'s active set, or None.
+
+    The coarse shadow's step: ``start`` is the previous point's coarse state (a converged, polished KKT point
+    with its taut links and contact pairs); the polish's active-set rounds (:func:`eqopt.solvers.newton.polish.
+    active_set_rounds`: Newton, then links with T < 0 made slack, negative pair forces dropped, penetrating pairs
+    added) are run from it at the new parameter value, as the polish runs them from IPOPT's answer.  Accepted only
+    where they converge with every sign condition (T >= 0, pair forces >= 0, slack links not stretched), the state
+    has no crossing link pair and no non-adjacent node pair closer than the contact distance that is not an
+    active row (the self-contact loop's clean test) and is not worse than the start by the polish's geometry test;
+    then it is the KKT point the NLP's warm solve and its polish reach on that active set (both end at the
+    polish's Newton tolerance).  The result is assembled as a solve's (units, the independent check, kinks,
+    regime).  None - the caller solves with the NLP - for scenes with obstacles, free points, user rows or
+    non-conservative loads (the shadow's scenes are the sweep's: none of those on the main job), or where the
+    rounds fail.  About 5 ms at N = 50 against 10-15 ms for the warm NLP solve with its polish."""
+    import time
+
+    from ..evidence import Evidence
+    from ..pipeline.core import assemble
+    from ..solvers import settings as cfg
+    from ..solvers.base import DiscreteProblem, RawSolution, elastic_energy
+    from ..solvers.contact import _as_pairs, _pairs_array, contact_violations
+    from ..solvers.newton.polish import _worse_geometry, active_set_rounds
+    t0 = time.perf_counter()
+    problem = DiscreteProblem.from_scene(scene)
+    N = problem.N
+    if problem.points or problem.obstacles or problem.rows or not problem.model.is_conservative \
+            or start.scene.segments != N or not start.success or np.shape(start.nodes) != (N + 1, 2):
+        return None
+    nodes = np.asarray(start.nodes, dtype=float) / problem.length_unit
+    T = np.asarray(start.tension, dtype=float) / problem.tension_unit
+    if not (np.all(np.isfinite(nodes)) and np.all(np.isfinite(T))):
+        return None
+    nodes[0], nodes[-1] = problem.start, problem.end
+    # the start's active set, read as the polish reads an answer's
+    ln = np.hypot(*np.diff(nodes, axis=0).T)
+    taut = (T > cfg.POLISH.taut_tension_rtol * max(float(T.max(initial=0.0)), 0.0)) | \
+        (ln >= problem.l * (1.0 - tol.SLACK_RTOL))
+    C = np.array([(c.i, c.j, c.force / problem.tension_unit) for c in start.contacts], dtype=float).reshape(-1, 3)
+    out = active_set_rounds(problem, nodes, T, taut, C, np.zeros((0, 3)), max_iter=SHADOW_NEWTON_MAX_ITER,
+                            max_rounds=SHADOW_NEWTON_MAX_ROUNDS)
+    if not out.accepted:
+        return None
+    res = out.result
+    new = res.nodes[:N + 1]
+    if _worse_geometry(problem, nodes, new):
+        return None
+    pairs = _as_pairs(start.warm.contact_pairs) | _as_pairs(res.contact_forces[:, :2])
+    cross, close = contact_violations(problem, new, pairs)
+    if cross.shape[0] or close:
+        return None
+    raw = RawSolution(nodes=new, tension=res.tension, status=Status.SOLVED, native_status="CoarseShadowNewton",
+                      iterations=0, solve_time=time.perf_counter() - t0, solver="newton (coarse shadow)",
+                      energy=elastic_energy(problem, new), contacts=res.contact_forces,
+                      message="Newton on the previous coarse state's active set (the sweep's coarse shadow)",
+                      evidence=Evidence(newton_state=True, newton_residual=float(res.residual), rounds=out.rounds,
+                                        polish=out.summary()),
+                      warm=start.warm.replace(contact_pairs=_pairs_array(pairs), non_crossing=True),
+                      polish_iterations=out.iterations)
+    return assemble(problem, raw, start.method, "the coarse shadow's Newton step on the previous coarse state's "
+                    "active set", time.perf_counter() - t0)
