@@ -240,7 +240,8 @@ def newton_continued(scene: Scene, start: Equilibrium) -> Equilibrium | None:
     from ..pipeline.core import assemble
     from ..solvers import settings as cfg
     from ..solvers.base import DiscreteProblem, RawSolution, elastic_energy
-    from ..solvers.contact import _as_pairs, _pairs_array, contact_violations
+    from ..solvers.contact import contact_violations
+    from ..solvers.pair_rules import as_pairs, pairs_array
     from ..solvers.newton.polish import _worse_geometry, active_set_rounds
     t0 = time.perf_counter()
     problem = DiscreteProblem.from_scene(scene)
@@ -266,7 +267,7 @@ def newton_continued(scene: Scene, start: Equilibrium) -> Equilibrium | None:
     new = res.nodes[:N + 1]
     if _worse_geometry(problem, nodes, new):
         return None
-    pairs = _as_pairs(start.warm.contact_pairs) | _as_pairs(res.contact_forces[:, :2])
+    pairs = as_pairs(start.warm.contact_pairs) | as_pairs(res.contact_forces[:, :2])
     cross, close = contact_violations(problem, new, pairs)
     if cross.shape[0] or close:
         return None
@@ -276,7 +277,7 @@ def newton_continued(scene: Scene, start: Equilibrium) -> Equilibrium | None:
                       message="Newton on the previous coarse state's active set (the sweep's coarse shadow)",
                       evidence=Evidence(newton_state=True, newton_residual=float(res.residual), rounds=out.rounds,
                                         polish=out.summary()),
-                      warm=start.warm.replace(contact_pairs=_pairs_array(pairs), non_crossing=True),
+                      warm=start.warm.replace(contact_pairs=pairs_array(pairs), non_crossing=True),
                       polish_iterations=out.iterations)
     return assemble(problem, raw, start.method, "the coarse shadow's Newton step on the previous coarse state's "
                     "active set", time.perf_counter() - t0)
