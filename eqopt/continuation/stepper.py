@@ -232,8 +232,10 @@ def newton_continued(scene: Scene, start: Equilibrium) -> Equilibrium | None:
     then it is the KKT point the NLP's warm solve and its polish reach on that active set (both end at the
     polish's Newton tolerance).  The result is assembled as a solve's (units, the independent check, kinks,
     regime).  None - the caller solves with the NLP - for scenes with obstacles, free points, user rows or
-    non-conservative loads (the shadow's scenes are the sweep's: none of those on the main job), or where the
-    rounds fail.  About 5 ms at N = 50 against 10-15 ms for the warm NLP solve with its polish."""
+    non-conservative loads (the shadow's scenes are the sweep's: none of those on the main job), where the
+    rounds fail or where the independent check rejects the state.  About 5 ms at N = 50 against 10-15 ms for the
+    warm NLP solve with its polish; on the main job 35 of the 43 coarse solves (the others: a pair comes into
+    contact during the step, or the start is a coarse state kept from many points back)."""
     import time
 
     from ..evidence import Evidence
@@ -279,5 +281,6 @@ def newton_continued(scene: Scene, start: Equilibrium) -> Equilibrium | None:
                                         polish=out.summary()),
                       warm=start.warm.replace(contact_pairs=pairs_array(pairs), non_crossing=True),
                       polish_iterations=out.iterations)
-    return assemble(problem, raw, start.method, "the coarse shadow's Newton step on the previous coarse state's "
-                    "active set", time.perf_counter() - t0)
+    got = assemble(problem, raw, start.method, "the coarse shadow's Newton step on the previous coarse state's "
+                   "active set", time.perf_counter() - t0)
+    return got if got.status is Status.SOLVED else None   # the independent check rejected it: the NLP's turn
