@@ -16,7 +16,8 @@ the run with the smallest total CPU is kept.  Stages are measured by wrapping fu
 * ``theory: g - h exact range`` (``families._h_upper``: the arch family followed to its end, once a process; only
   where a ratio lies near the end) and its bracket (``theory.arch.pressure_arch_bracket``: the family followed to
   its fold, which decides every other ratio);
-* ``verdict`` (``verdict_stage``) and ``verdict: coarse shadow`` (``CoarseShadow.follow``).
+* ``verdict`` (``verdict_stage``) and ``verdict: coarse shadow`` (``CoarseShadow.follow``), of it the Newton
+  steps on the previous coarse state (``stepper.newton_continued``, the NLP only where they are refused).
 
 Writes ``studies/output/profile_main.json``, ``.md`` and ``.png``.
 
@@ -94,6 +95,7 @@ def _child(verify: bool) -> dict:
     wrap(arch, "pressure_arch_bracket", "theory: g - h exact range's bracket (once)")
     wrap(sweeps, "verdict_stage", "verdict (verdict_stage)")
     wrap(stepper.CoarseShadow, "follow", "verdict: coarse shadow (follow)")
+    wrap(stepper, "newton_continued", "verdict: coarse shadow by Newton (newton_continued)")
     c0 = time.process_time()
     res = sweeps.sweep(builtin_scene("tent"), "h", np.linspace(0, 2, 51), directions="up-down", progress=False,
                        verify=verify)
