@@ -3,8 +3,10 @@ from the previous point's N/2 state by Newton on its active set, in place of the
 
 The reference is the path it replaces: the NLP warm from the same start, with its polish
 (``pipeline.core.solve_discrete``, restart off as the shadow runs it).  Both end at a KKT point of the same discrete
-problem; where the polish runs (states with contacts) both end at the polish's Newton tolerance, so the shapes agree
-to round-off (measured 1e-16 x0) and 1e-12 x0 is asserted; contact-free answers of IPOPT are kept unpolished when
+problem; where the polish runs (states with contacts) both end at the polish's Newton tolerance (a relative residual
+of NEWTON.tol = 1e-12, or its round-off floor, 64 eps T_max / l^2 ~ 2e-11 nodal loads at N = 50), so the shapes agree
+to round-off (measured 1e-16 x0) and 1e-10 x0 is asserted (that residual times a compliance of a few hundred x0 per
+nodal load, with a margin for another BLAS's round-off); contact-free answers of IPOPT are kept unpolished when
 their residuals are below POLISH_SKIP_RTOL = 1e-9 (pipeline.core._at_newton_accuracy), and then differ from the
 Newton state by what that residual allows (measured 2e-10 - 4e-10 x0 on the arch at N = 50), so 1e-7 x0 is asserted
 there (the residual 1e-9 times the arch's compliance, a few hundred in x0 per nodal load at these tensions).  Kinks,
@@ -44,8 +46,8 @@ def _distance(a, b) -> float:
 
 @pytest.mark.parametrize("a, b, tol_x0", [(1.9, 1.94, 1e-7),    # the smooth arch above the up jump
                                           (0.4, 0.44, 1e-7),    # the smooth sag below the self-contact range
-                                          (1.0, 1.01, 1e-12),   # self-contact, 4 pairs
-                                          (1.6, 1.64, 1e-12)])  # self-contact, 10 pairs
+                                          (1.0, 1.01, 1e-10),   # self-contact, 4 pairs
+                                          (1.6, 1.64, 1e-10)])  # self-contact, 10 pairs
 def test_newton_step_is_the_nlp_state(a, b, tol_x0):
     start, newton, nlp = _pair(a, b)
     assert newton is not None, "Newton from the previous coarse state should converge on this step"
