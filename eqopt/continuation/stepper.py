@@ -233,9 +233,11 @@ def newton_continued(scene: Scene, start: Equilibrium) -> Equilibrium | None:
     polish's Newton tolerance).  The result is assembled as a solve's (units, the independent check, kinks,
     regime).  None - the caller solves with the NLP - for scenes with obstacles, free points, user rows or
     non-conservative loads (the shadow's scenes are the sweep's: none of those on the main job), where the
-    rounds fail or where the independent check rejects the state.  About 5 ms at N = 50 against 10-15 ms for the
-    warm NLP solve with its polish; on the main job 35 of the 43 coarse solves (the others: a pair comes into
-    contact during the step, or the start is a coarse state kept from many points back)."""
+    rounds fail or where the independent check rejects the state.  2-7 ms at N = 50 against 3.5-12 ms for the
+    warm NLP solve with its polish (a Newton iteration costs about an IPOPT one; IPOPT's fixed cost per call and the
+    polish after it are saved); on the main job 35 of the 43 coarse solves, 0.83x their CPU with the refusals
+    (``studies/shadow_newton.py``; the others: a pair comes into contact during the step, or the start is a coarse
+    state kept from many points back)."""
     import time
 
     from ..evidence import Evidence
