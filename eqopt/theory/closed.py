@@ -24,11 +24,10 @@ NONPOSITIVE_TENSION).  Each curve is an object with ``evaluate(s) -> (x, y, a, T
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-
 import numpy as np
 from ..loads.base import ClassicalTerm, Load
 from .bracket import BRENT_RTOL, brent_root
+from .record import Value
 
 #: the kinds of the paper's closed form (the basis g cos a, p cos a |cos a|, w cos a |cos a|, h of f_n): a term
 #: of any other kind, also a registered one, makes the load non-classical here
@@ -47,14 +46,14 @@ IDENTIFY_RTOL = 1e-12
 _PARABOLA_NEWTON = 60
 
 
-@dataclass(frozen=True)
-class Classical:
-    """Coefficients of a load that is exactly a classical combination (eqopt sign convention)."""
+class Classical(Value):
+    """Coefficients of a load that is exactly a classical combination (eqopt sign convention); frozen, compared
+    by value (a plain class: :mod:`eqopt.theory.record`)."""
 
-    g: float
-    p: float
-    w: float
-    h: float
+    _fields = ("g", "p", "w", "h")
+
+    def __init__(self, g: float, p: float, w: float, h: float):
+        self._store({"g": g, "p": p, "w": w, "h": h})
 
     @property
     def kind(self) -> str | None:

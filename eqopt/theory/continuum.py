@@ -15,7 +15,6 @@ with the reason, before any solve (:func:`continuum_scope` says which scenes are
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Callable
 
 import numpy as np
@@ -23,6 +22,7 @@ import numpy as np
 from ..scene import Scene
 from .closed import identify
 from .grounded import GroundedCatenary, grounded_catenary, line_of
+from .record import Record
 from .smooth_status import SolveStatus
 
 if TYPE_CHECKING:   # the reference solver is imported where a free string is solved (a grounded line needs none)
@@ -31,26 +31,29 @@ if TYPE_CHECKING:   # the reference solver is imported where a free string is so
 __all__ = ["ContinuumEquilibrium", "continuum_equilibrium", "continuum_scope"]
 
 
-@dataclass(frozen=True, eq=False)   # array fields: no field-wise ==, hash (~0.15 ms of the module's import)
-class ContinuumEquilibrium:
-    """Nodes (samples, 2) at equal arc-length spacing, link-midpoint tensions (samples - 1,), a status."""
+class ContinuumEquilibrium(Record):
+    """Nodes (samples, 2) at equal arc-length spacing, link-midpoint tensions (samples - 1,), a status.
 
-    status: SolveStatus
-    message: str
-    nodes: np.ndarray
-    tensions: np.ndarray
-    smooth: SmoothSolution | None
-    #: (x, y, a, T) at arc lengths s; None when nothing was solved
-    evaluate: Callable | None = field(default=None, repr=False, compare=False)
-    method: str = ""
-    #: the closed form resting on the ground line (None for a free string)
-    grounded: GroundedCatenary | None = None
-    #: (node, obstacle index, force) of the ground's pressure lumped on the grounded interior nodes
-    obstacle_forces: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
-    #: True when a ground line is present but the string does not touch it (the plain catenary)
-    clear_of_ground: bool = False
-    #: (slopes, tensions) at the samples (the state the independent check starts every link from)
-    node_state: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False, compare=False)
+    ``evaluate``: (x, y, a, T) at arc lengths s, None when nothing was solved; ``grounded``: the closed form
+    resting on the ground line (None for a free string); ``obstacle_forces``: (node, obstacle index, force) of the
+    ground's pressure lumped on the grounded interior nodes; ``clear_of_ground``: True when a ground line is
+    present but the string does not touch it (the plain catenary); ``node_state``: (slopes, tensions) at the
+    samples (the state the independent check starts every link from).  Frozen; compared by identity (array
+    fields); a plain class, not a dataclass (:mod:`eqopt.theory.record`: ~1.2 ms less to create on the route's
+    first call)."""
+
+    _fields = ("status", "message", "nodes", "tensions", "smooth", "evaluate", "method", "grounded",
+               "obstacle_forces", "clear_of_ground", "node_state")
+    _no_repr = frozenset({"evaluate", "node_state"})
+
+    def __init__(self, status: SolveStatus, message: str, nodes: np.ndarray, tensions: np.ndarray,
+                 smooth: SmoothSolution | None, evaluate: Callable | None = None, method: str = "",
+                 grounded: GroundedCatenary | None = None, obstacle_forces: np.ndarray | None = None,
+                 clear_of_ground: bool = False, node_state: tuple[np.ndarray, np.ndarray] | None = None):
+        self._store({"status": status, "message": message, "nodes": nodes, "tensions": tensions, "smooth": smooth,
+                     "evaluate": evaluate, "method": method, "grounded": grounded,
+                     "obstacle_forces": np.zeros((0, 3)) if obstacle_forces is None else obstacle_forces,
+                     "clear_of_ground": clear_of_ground, "node_state": node_state})
 
     @property
     def ok(self) -> bool:

@@ -31,11 +31,10 @@ string slides down a steep frictionless line).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-
 import numpy as np
 
 from .bracket import BRENT_RTOL, brent_root
+from .record import Value
 
 __all__ = ["GroundedCatenary", "GroundedOutcome", "grounded_catenary", "line_of"]
 
@@ -59,18 +58,15 @@ def line_of(obstacle) -> tuple[float, float] | None:
     return py - m * px, m
 
 
-@dataclass(frozen=True)
-class GroundedCatenary:
-    """The three-piece solution (see the module docstring); physical units."""
+class GroundedCatenary(Value):
+    """The three-piece solution (see the module docstring); physical units.  Frozen, compared by value (a plain
+    class: :mod:`eqopt.theory.record`)."""
 
-    length: float
-    weight: float
-    h: float
-    m: float
-    c1: float
-    c2: float
-    s1: float
-    s2: float
+    _fields = ("length", "weight", "h", "m", "c1", "c2", "s1", "s2")
+
+    def __init__(self, length: float, weight: float, h: float, m: float, c1: float, c2: float, s1: float,
+                 s2: float):
+        self._store({"length": length, "weight": weight, "h": h, "m": m, "c1": c1, "c2": c2, "s1": s1, "s2": s2})
 
     @property
     def theta(self) -> float:
@@ -127,14 +123,15 @@ class GroundedCatenary:
         return x, y, a, T
 
 
-@dataclass(frozen=True)
-class GroundedOutcome:
+class GroundedOutcome(Value):
     """``kind``: "grounded" (``curve`` set), "free" (the plain catenary does not reach the line),
-    "on line" (both supports on the line) or "slides" (no positive-tension state); ``message`` says why."""
+    "on line" (both supports on the line) or "slides" (no positive-tension state); ``message`` says why.
+    Frozen, compared by value."""
 
-    kind: str
-    message: str
-    curve: GroundedCatenary | None = None
+    _fields = ("kind", "message", "curve")
+
+    def __init__(self, kind: str, message: str, curve: GroundedCatenary | None = None):
+        self._store({"kind": kind, "message": message, "curve": curve})
 
 
 def _advance(c, ua, ub):

@@ -31,7 +31,6 @@ instead of returning a non-SOLVED status.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from functools import cached_property, partial
 from enum import Enum
 from typing import Callable
@@ -41,6 +40,7 @@ import numpy as np
 from ..scene import Scene
 from .bracket import brent_root
 from .closed import catenary_curve, closed_form, identify
+from .record import Record
 from .smooth_status import TURNING_MARGIN, SolveStatus   # defined there, re-exported (see that module)
 
 __all__ = ["SolveStatus", "SmoothSolution", "SmoothSolveError", "smooth_solution", "Branch",
@@ -96,8 +96,7 @@ class SmoothSolveError(RuntimeError):
         super().__init__(f"{solution.status.value}: {solution.message}")
 
 
-@dataclass(frozen=True, eq=False)   # array fields: no field-wise ==, hash (~0.15 ms of the module's import)
-class SmoothSolution:
+class SmoothSolution(Record):
     """Result of :func:`smooth_solution`.  Arrays are sampled at ``s`` (CHECK_POINTS points).
 
     ``sag`` is the largest perpendicular distance of the curve below the chord line
@@ -105,26 +104,23 @@ class SmoothSolution:
     -min y and max y.  ``evaluate(s)`` returns (x, y, alpha, T) at any s in [0, L]
     (the closed form, the spectral interpolant or the integrator's dense output); it is None
     when nothing converged.  ``method`` names the engine: "closed form", "collocation" or
-    "shooting".
+    "shooting".  ``extrema``: () -> (sag, rise), refined by root finding on first access only (sampling
+    callers never need it).  Frozen; compared by identity (array fields); a plain class, not a dataclass
+    (:mod:`eqopt.theory.record`: ~1.2 ms less to create on the continuum route's first call).
     """
 
-    status: SolveStatus
-    message: str
-    branch: Branch
-    s: np.ndarray
-    x: np.ndarray
-    y: np.ndarray
-    alpha: np.ndarray
-    T: np.ndarray
-    end_slopes: tuple[float, float]
-    end_tensions: tuple[float, float]
-    min_tension: float
-    residual: float
-    homotopy_steps: int
-    evaluate: Callable | None = field(default=None, repr=False, compare=False)
-    method: str = ""
-    #: () -> (sag, rise): refined by root finding on first access only (sampling callers never need it)
-    extrema: Callable | None = field(default=None, repr=False, compare=False)
+    _fields = ("status", "message", "branch", "s", "x", "y", "alpha", "T", "end_slopes", "end_tensions",
+               "min_tension", "residual", "homotopy_steps", "evaluate", "method", "extrema")
+    _no_repr = frozenset({"evaluate", "extrema"})
+
+    def __init__(self, status: SolveStatus, message: str, branch: Branch, s: np.ndarray, x: np.ndarray,
+                 y: np.ndarray, alpha: np.ndarray, T: np.ndarray, end_slopes: tuple[float, float],
+                 end_tensions: tuple[float, float], min_tension: float, residual: float, homotopy_steps: int,
+                 evaluate: Callable | None = None, method: str = "", extrema: Callable | None = None):
+        self._store({"status": status, "message": message, "branch": branch, "s": s, "x": x, "y": y,
+                     "alpha": alpha, "T": T, "end_slopes": end_slopes, "end_tensions": end_tensions,
+                     "min_tension": min_tension, "residual": residual, "homotopy_steps": homotopy_steps,
+                     "evaluate": evaluate, "method": method, "extrema": extrema})
 
     @property
     def ok(self) -> bool:
