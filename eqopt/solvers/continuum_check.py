@@ -81,7 +81,16 @@ DEAD_LOAD_RTOL = 1e-12
 #: uniform load, "rk4" always RK4 (tests compare them)
 CHECK_ROUTES = ("auto", "gauss", "rk4")
 
-_GAUSS = tuple(gauss_legendre(n) for n in GAUSS_ORDERS)
+#: the rules of GAUSS_ORDERS, built on first use (:func:`_gauss`): the closed-form check of gravity alone needs
+#: none, and two eigen-solves at import were ~0.5 ms of the continuum route's first call (issue 24 goal 4)
+_GAUSS: list = []
+
+
+def _gauss(order: int) -> tuple[np.ndarray, np.ndarray]:
+    """Nodes and weights on [0, 1] of the Gauss-Legendre rule GAUSS_ORDERS[order]."""
+    if not _GAUSS:
+        _GAUSS.extend(gauss_legendre(n) for n in GAUSS_ORDERS)
+    return _GAUSS[order]
 
 
 def check_continuum(scene: Scene, nodes: np.ndarray, tension: np.ndarray, state: tuple | None, *,
@@ -244,7 +253,7 @@ def _rule(k, orders):
     if key not in _RULES:
         nodes, cols = [], []
         for o in orders:
-            x, w = _GAUSS[o]
+            x, w = _gauss(o)
             nodes.append(((np.arange(k)[:, None] + x[None, :]).ravel()) / k)
             cols.append(np.tile(w, k) / k)
         W = np.zeros((sum(v.size for v in nodes), len(orders)))
@@ -276,7 +285,7 @@ def _node_integrals(F, uniform, L, s_a, d, k, order, u):
     if uniform:
         fx, fy = F(None)
         return fx * tau, fy * tau
-    x, w = _GAUSS[order]
+    x, w = _gauss(order)
     h = d / k
     start = s_a[:, None] + h[:, None] * np.arange(k)[None, :]                       # (m, k) part starts
     sig = (start[:, :, None] + h[:, None, None] * x[None, None, :]) / L               # (m, k, n)
