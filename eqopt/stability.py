@@ -52,7 +52,6 @@ if TYPE_CHECKING:   # annotations only: scipy is imported where the matrices are
 from . import tolerances as tol
 from .result import Equilibrium, Stability, StabilityVerdict, obstacle_contact_arrays
 from .solvers.base import DiscreteProblem
-from .solvers.blas_threads import single_blas_thread
 from .constraints import ConstraintSet, RowKind
 from .constraints.model import grad_entries, hess_entries
 
@@ -243,6 +242,7 @@ def sparse_spectrum(parts: _Parts, symmetric: bool, vectors: bool = False) -> tu
     head, tail = np.arange(n), np.arange(n, n + m)
     vals = np.concatenate([kv, np.full(n, -shift), gv, gv, np.full(m, -SPARSE_PENALTY_RTOL * scale)])
     rows, cols = np.concatenate([kr, head, gc, gr + n, tail]), np.concatenate([kc, head, gr + n, gc, tail])
+    from .solvers.blas_threads import single_blas_thread   # with scipy, where sparse work is done
     with single_blas_thread():   # the banded LU, its solves and ARPACK's dgemv (see single_blas_thread)
         inverse = _banded_inverse(rows, cols, vals, gr, gc, n, m)
         if inverse is None:   # wide coupling (self-contact pairs far apart along the string): sparse LU
@@ -324,6 +324,7 @@ def _stable_certificate(parts: _Parts, segments: int) -> tuple[float, float] | N
         ab[:gd + 1] += np.bincount(((plo - phi) * n + phi).ravel(), prod.ravel(),
                                    minlength=(gd + 1) * n).reshape(gd + 1, n)
     ab[0] -= thr
+    from .solvers.blas_threads import single_blas_thread
     with single_blas_thread():
         _factor, info = lapack.dpbtrf(ab, lower=1)
     return (thr, scale) if info == 0 else None

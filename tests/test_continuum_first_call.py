@@ -3,7 +3,10 @@ integration or dense linear-algebra packages, and the shortcut that skips Theore
 
 The import check is on ``sys.modules`` of a fresh interpreter (not a timing, which the benchmark
 studies/bench_first_call.py measures): it fails exactly when a module-level import chain of the route reaches
-one of these packages (scipy.optimize alone cost ~0.2 s, 75 % of the first call before).
+one of these packages (scipy.optimize alone cost ~0.2 s, 75 % of the first call before).  The same interpreter
+records every class ``dataclasses.dataclass`` makes during the first solves: none may be made (each compiled
+its methods from source, ~1 ms a class, half of the first call's module loading before; the route's records are
+plain classes, eqopt/theory/record.py).
 """
 
 from __future__ import annotations
@@ -30,16 +33,30 @@ SCENES = {
 }
 
 
+#: replaces dataclasses.dataclass (the modules imported after it take the spy with ``from dataclasses import
+#: dataclass``) by a wrapper that records the qualified name of each class it makes
+SPY_ON_DATACLASSES = """
+made, _make = [], dataclasses.dataclass
+def _spy(cls=None, /, **kw):
+    def wrap(c):
+        made.append(c.__module__ + "." + c.__qualname__)
+        return _make(**kw)(c)
+    return wrap if cls is None else wrap(cls)
+dataclasses.dataclass = _spy
+"""
+
+
 @pytest.fixture(scope="module")
 def loaded():
     """Per scene: the status of the first continuum solve of a fresh interpreter and the modules it loaded beyond
     those of ``import eqopt`` (one interpreter for all scenes: each scene's solve adds what it needs; the union is what is checked)."""
-    code = ("import json, sys\nimport eqopt\nfrom eqopt import Scene, Gravity, Ground\nout = {}\n"
+    code = ("import json, sys, dataclasses\nimport eqopt\nfrom eqopt import Scene, Gravity, Ground\nout = {}\n"
             "before = set(sys.modules)\n"     # what `import eqopt` loaded (numpy 1.x loads numpy.ma with numpy)
+            + SPY_ON_DATACLASSES
             + "".join(f"r = eqopt.solve({sc}, method='continuum')\n"
                       f"out[{name!r}] = [r.status.value, sorted(set(sys.modules) - before)]\n"
                       for name, sc in SCENES.items())
-            + "print(json.dumps(out))\n")
+            + "out['dataclasses made'] = made\nprint(json.dumps(out))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     return json.loads(out.splitlines()[-1])
 
@@ -50,6 +67,13 @@ def test_first_continuum_solve_loads_no_heavy_package(scene, loaded):
     assert status == "solved"       # the probe really solved (an early error would import nothing)
     bad = sorted(m for m in modules if any(m == p or m.startswith(p + ".") for p in HEAVY))
     assert not bad, f"the first continuum solve ({scene}) loaded {bad[:6]}"
+
+
+def test_first_continuum_solves_make_no_dataclass(loaded):
+    """Every scene solved (the probe ran the route) and no dataclass was made on the way."""
+    assert all(loaded[scene][0] == "solved" for scene in SCENES)
+    assert loaded["dataclasses made"] == [], ("the continuum route's first call made dataclasses (~1 ms each of "
+                                              "the first call): use eqopt.theory.record's plain classes")
 
 
 @pytest.mark.parametrize("g", [1.0, -1.0, 800.0, 1e-6])

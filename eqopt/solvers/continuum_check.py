@@ -42,7 +42,6 @@ from ..result import Residuals
 from ..scene import Scene
 from ..theory.closed import remembered_per_load
 from ..theory.smooth_status import TURNING_MARGIN
-from .gauss import gauss_legendre
 
 __all__ = ["check_continuum", "CHECK_ROUTES"]
 
@@ -89,7 +88,8 @@ _GAUSS: list = []
 def _gauss(order: int) -> tuple[np.ndarray, np.ndarray]:
     """Nodes and weights on [0, 1] of the Gauss-Legendre rule GAUSS_ORDERS[order]."""
     if not _GAUSS:
-        _GAUSS.extend(gauss_legendre(n) for n in GAUSS_ORDERS)
+        from .gauss import gauss_legendre
+        _GAUSS.extend([gauss_legendre(n) for n in GAUSS_ORDERS])
     return _GAUSS[order]
 
 
