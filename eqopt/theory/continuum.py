@@ -125,7 +125,8 @@ def continuum_equilibrium(scene: Scene, samples: int | None = None, *, branch: s
         if out.kind != "free":
             status = SolveStatus.NOT_CONVERGED if out.kind == "not converged" else SolveStatus.NONPOSITIVE_TENSION
             return ContinuumEquilibrium(status, out.message, *empty, None)
-        scene, clear = scene.replace(ground=None, obstacles=()), True
+        clear = True   # the plain catenary: the smooth solver reads the length, span and load only, never the
+        # obstacles, so the scene goes as it is (a scene.replace(ground=None) re-validated it: ~30 us a call)
     from .smooth import smooth_solution
     sol = smooth_solution(scene, branch=branch)
     if sol.evaluate is None:
