@@ -121,3 +121,37 @@ def test_the_flow_lands_the_tents_down_jump_where_the_beads_land():
     bd = got["beads"]
     assert bd.how == "beads" and bd.state.stability.verdict == "stable", bd.why
     assert state_distance(target, bd.state.nodes, fl.state.nodes, mirror=True) < duplicate_distance(target)
+
+
+def test_the_unstable_push_at_n100_takes_the_sparse_mode_and_the_same_shapes_as_the_dense_one(monkeypatch):
+    """Tent N = 100, the symmetric arch continued by Newton to h/g = 1.4, past its branch point (unstable,
+    eigenvalue ~ -0.006).  :func:`flow.unstable_shapes` (the landing's push along the unstable mode) gives the
+    two shapes +- 1.5 link lengths along the mode that the dense reduced stiffness gives
+    (:func:`starts.soft_mode_shapes`, numpy's eigh of Z^T K Z), as a set: the sparse mode's sign is arbitrary.
+    Tolerance 1e-5 link lengths per node: ARPACK's residual tolerance 1e-8 relative to the shifted inverse
+    (SPARSE_EIGEN_RTOL) over the gap to the next eigenvalue (~0.02) bounds the mode's error at ~1e-6 of its unit
+    size.  Then, with the dense form patched to raise (``stability._reduced``: the null-space SVD that cost
+    0.3 - 0.5 s of CPU at the main job's 1.48 landing with OpenBLAS's threads spinning), the push still works:
+    it does not form the dense reduced stiffness."""
+    from dataclasses import replace
+    import eqopt.stability as stability
+    from eqopt.discovery.flow import unstable_shapes
+    from eqopt.discovery.starts import soft_mode_shapes
+    saddle = _saddle(100)
+    stab = assess_stability(saddle)
+    assert stab.verdict == "unstable"
+    dense = soft_mode_shapes(replace(saddle, stability=stab), modes=1, negative_only=True)
+    sparse = unstable_shapes(saddle, stab)
+    assert len(dense) == len(sparse) == 2
+    l = saddle.scene.link_length
+    assert {w.split(" x ")[0] for w, _s in sparse} == {w.split(" x ")[0] for w, _s in dense}   # same eigenvalue
+    err = min(max(float(np.max(np.abs(a - b))) for (_w, a), (_v, b) in zip(dense, order))
+              for order in (sparse, sparse[::-1]))
+    assert err < 1e-5 * l, err / l
+
+    def no_dense(*_a, **_k):
+        raise AssertionError("the dense reduced stiffness was formed")
+    monkeypatch.setattr(stability, "_reduced", no_dense)
+    again = unstable_shapes(saddle, stab)
+    assert min(max(float(np.max(np.abs(a - b))) for (_w, a), (_v, b) in zip(dense, order))
+               for order in (again, again[::-1])) < 1e-5 * l

@@ -35,7 +35,7 @@ from ..stability import assess_stability
 from .distance import duplicate_distance, state_distance
 from .starts import PROBE_DISTANCE, contact_pairs_of, pairs_start, probe_newton
 
-__all__ = ["gradient_flow", "Flowed", "applies"]
+__all__ = ["gradient_flow", "Flowed", "applies", "unstable_shapes"]
 
 #: the move per step the step control aims at, in link lengths: the next tau is tau * TARGET_MOVE / move,
 #: at most GROWTH and at least 1 / GROWTH times tau (the path's resolution: the curl at N = 100 forms over ~50
@@ -152,11 +152,34 @@ def _polish(scene: Scene, problem: DiscreteProblem, x: np.ndarray, tension: np.n
 def _push(res: Equilibrium, stab) -> np.ndarray | None:
     """``res`` moved along its unstable mode, to the side of lower energy (a tie, the mirror-symmetric case:
     the side whose left half moves up - a convention, the two are mirror images)."""
-    from .starts import soft_mode_shapes
-    shapes = soft_mode_shapes(replace(res, stability=stab), modes=1, negative_only=True)
+    shapes = unstable_shapes(res, stab)
     if not shapes:
         return None
     return choose_side(res.scene, res.nodes, [s for _w, s in shapes[:2]])
+
+
+def unstable_shapes(res: Equilibrium, stab) -> list[tuple[str, np.ndarray]]:
+    """``res`` moved by +- :data:`~.starts.SOFT_AMPLITUDE` link lengths along its most unstable mode (the two
+    shapes :func:`~.starts.soft_mode_shapes` gives with ``modes=1, negative_only=True``, same words), or [] when
+    it has no negative eigenvalue.  A conservative scene above the dense assessment's size takes the mode from
+    :func:`eqopt.stability.unstable_mode` (the shift-invert Lanczos on the sparse KKT matrix, O(N)) instead of
+    the dense reduced stiffness: its ``null_space`` SVD of the 200 x 120 constraint gradients cost 0.3 - 0.5 s of
+    CPU on the loaded machine with OpenBLAS's threads spinning (the main job's 1.48 landing; 5 - 19 ms with one
+    thread), the sparse solve ~10 ms.  The eigenvector's sign is arbitrary, and so is it here: both signs are
+    returned and :func:`choose_side` takes the lower energy's."""
+    from ..stability import STABILITY_DENSE_MAX_SEGMENTS, unstable_mode
+    from .starts import SOFT_AMPLITUDE, soft_mode_shapes
+    sc = res.scene
+    if not (sc.load.is_conservative and sc.segments > STABILITY_DENSE_MAX_SEGMENTS):
+        return soft_mode_shapes(replace(res, stability=stab), modes=1, negative_only=True)
+    found = unstable_mode(res)
+    if found is None:   # no eigenvalue below -(the neutral threshold): a neutral state's slightly negative one
+        return soft_mode_shapes(replace(res, stability=stab), modes=1, negative_only=True)
+    ev, mode = found
+    move = np.zeros((sc.segments + 1, 2))
+    move[1:-1] = mode   # largest node move 1 (unstable_mode's normalisation)
+    return [(f"mode 0 (eigenvalue {ev:.3g}) x {sign:+g}", res.nodes + sign * SOFT_AMPLITUDE * sc.link_length * move)
+            for sign in (1.0, -1.0)]
 
 
 def choose_side(scene: Scene, centre: np.ndarray, shapes: list) -> np.ndarray:

@@ -27,11 +27,11 @@ from ..options import SolveOptions
 from ..result import Equilibrium
 from ..scene import Scene
 from ..stability import assess_stability
-from .flow import applies as flow_applies, choose_side, gradient_flow
+from .flow import applies as flow_applies, choose_side, gradient_flow, unstable_shapes
 from .distance import duplicate_distance, mirror_nodes, scene_is_mirror_symmetric, state_distance
 from .result import FoundState
 from .starts import (PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, RELAX_TIME, pairs_start, probe_newton, relax,
-                     soft_mode_shapes, warm_start)
+                     warm_start)
 
 __all__ = ["land", "Landing", "describe"]
 
@@ -112,7 +112,7 @@ def land(scene: Scene, lost: Equilibrium, solver_state: Equilibrium, *, value: f
                 f" (the solver's step had converged to another state, {dist:.3g} x0 away)" if changed else ""))
             return Landing(value, direction, cont if changed else solver_state, changed, dist, describe(cont), why,
                            0.0, continued=True)
-        shapes = soft_mode_shapes(replace(cont, stability=stab), modes=1, negative_only=True)
+        shapes = unstable_shapes(cont, stab)
         if shapes:
             start_nodes = choose_side(scene, cont.nodes, [s for _w, s in shapes[:2]])
             word = next(w for w, s in shapes if s is start_nodes)
