@@ -29,8 +29,12 @@ from eqopt.discovery.distance import duplicate_distance, state_distance
 OUT = Path(__file__).resolve().parent / "output"
 REPS = 3
 #: variants of flow's settings (name -> {setting: value}); "base" is the module's values
-VARIANTS = {"base": {}, "PAIR_SKIN_LINKS=4": {"PAIR_SKIN_LINKS": 4.0}, "PAIR_SKIN_LINKS=3": {"PAIR_SKIN_LINKS": 3.0},
-            "TARGET_MOVE=3": {"TARGET_MOVE": 3.0}, "NEWTON_STEPS=False": {"NEWTON_STEPS": False}}
+VARIANTS = {"base": {}, "TARGET_MOVE=3": {"TARGET_MOVE": 3.0},
+            "TARGET_MOVE=4,MAX_MOVE=12": {"TARGET_MOVE": 4.0, "MAX_MOVE": 12.0},
+            "STEP_MAX_ITER=20": {"STEP_MAX_ITER": 20}, "NEWTON_COOLDOWN=1": {"NEWTON_COOLDOWN": 1},
+            "NEWTON_COOLDOWN=0": {"NEWTON_COOLDOWN": 0}, "PAIR_AHEAD_STEPS=2": {"PAIR_AHEAD_STEPS": 2.0},
+            "PAIR_PRUNE_LINKS=4": {"PAIR_PRUNE_LINKS": 4.0}, "NEWTON_REJECT_GROWTH=1.5": {"NEWTON_REJECT_GROWTH": 1.5},
+            "NEWTON_REJECT_GROWTH=1": {"NEWTON_REJECT_GROWTH": 1.0}}
 
 
 def record(scene) -> list:
