@@ -6,8 +6,10 @@ variant, as in a fresh sweep) for each variant of ``eqopt.discovery.flow``'s mod
 turn (the CPU time of one replay varies by +-25 % on the shared machine: compare the best of the repetitions).
 Per variant: CPU time, proximal steps and compiled proximal structures per landing, and each destination's
 distance to the baseline's (an unchanged destination is within round-off, far below duplicate_distance).
-The variants are settings that exist; the two mechanisms measured with this harness and reverted (a superset of
-pair rows switched by bounds, longer steps on aligned paths) are in docs/landing.md.
+The variants are settings that exist; the mechanisms measured with this harness and reverted (a superset of
+pair rows switched by bounds, longer steps on aligned paths; pairs added ahead of the motion, distant pairs
+dropped, a grown step Newton cannot make redone smaller: commit 4264191, whose json is the stored one) are in
+docs/landing.md.
 
 Writes ``studies/output/landing_replay.json`` and ``landing_replay.png``.  Run: ``python studies/landing_replay.py``
 """
@@ -32,9 +34,7 @@ REPS = 3
 VARIANTS = {"base": {}, "TARGET_MOVE=3": {"TARGET_MOVE": 3.0},
             "TARGET_MOVE=4,MAX_MOVE=12": {"TARGET_MOVE": 4.0, "MAX_MOVE": 12.0},
             "STEP_MAX_ITER=20": {"STEP_MAX_ITER": 20}, "NEWTON_COOLDOWN=1": {"NEWTON_COOLDOWN": 1},
-            "NEWTON_COOLDOWN=0": {"NEWTON_COOLDOWN": 0}, "PAIR_AHEAD_STEPS=2": {"PAIR_AHEAD_STEPS": 2.0},
-            "PAIR_PRUNE_LINKS=4": {"PAIR_PRUNE_LINKS": 4.0}, "NEWTON_REJECT_GROWTH=1.5": {"NEWTON_REJECT_GROWTH": 1.5},
-            "NEWTON_REJECT_GROWTH=1": {"NEWTON_REJECT_GROWTH": 1.0}}
+            "NEWTON_COOLDOWN=0": {"NEWTON_COOLDOWN": 0}}
 
 
 def record(scene) -> list:

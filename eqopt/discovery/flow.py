@@ -72,14 +72,6 @@ PAIR_REACH_LINKS = 2.0
 #: compilations of 99 - 279 pair rows) against 3.4 s at 4 (14 of 294 - 552), 3.1 s at 3, 4.1 s at 2 (42
 #: compilations); the destinations the same to round-off)
 PAIR_SKIN_LINKS = 2.5
-#: experiments (issue 20 item 3, measured with studies/landing_replay.py and reverted; docs/landing.md):
-#: when new pairs are added, also those within the skin of the shape extrapolated this many steps ahead ...
-PAIR_AHEAD_STEPS = 0.0
-#: ... drop the constrained pairs now farther apart than this many link lengths (0: keep every pair) ...
-PAIR_PRUNE_LINKS = 0.0
-#: ... a step grown beyond this factor of the last accepted one that Newton did not converge on is redone at
-#: half its tau, not by IPOPT (0: off)
-NEWTON_REJECT_GROWTH = 0.0
 #: pushes along an unstable mode when the flow ends on an unstable state
 MAX_PUSHES = 2
 #: IPOPT iterations per proximal step (a step from the previous one with its multipliers takes 1 - 15; one
@@ -230,17 +222,12 @@ def gradient_flow(scene: Scene, nodes: np.ndarray, *, options: SolveOptions | No
     pairs = _pairs(problem, scene, x)
     tau, t, lam, tension = TAU_START, 0.0, None, np.zeros(problem.N)
     steps, pushes, stopped = 0, 0, f"stopped after {max_steps} steps, not settled"
-    res, cap, last, skip, xprev, last_tau = None, np.inf, None, 0, None, np.inf
+    res, cap, last, skip = None, np.inf, None, 0
     while steps < max_steps:
         steps += 1
         st, why = (None, None)
         if NEWTON_STEPS and skip <= 0:
             st, why = newton_proximal_step(problem, x, tau, pairs, last)
-        if (st is None and why is Refusal.NOT_CONVERGED and NEWTON_REJECT_GROWTH
-                and tau > NEWTON_REJECT_GROWTH * last_tau):   # a grown step Newton could not make: redone smaller
-            cap = CAP_FRACTION * tau
-            tau *= 0.5
-            continue
         if st is None:
             skip = NEWTON_COOLDOWN if why is Refusal.NOT_CONVERGED else max(skip - 1, 0)
             st = proximal_step(problem, x, tau, pairs, step_opts, lam)
@@ -264,7 +251,7 @@ def gradient_flow(scene: Scene, nodes: np.ndarray, *, options: SolveOptions | No
             cap = CAP_FRACTION * tau
             tau *= 0.5
             continue
-        xprev, x, lam, tension, t, last, last_tau = x, st.nodes, st.lam_g, st.tension, t + tau, st, tau
+        x, lam, tension, t, last = st.nodes, st.lam_g, st.tension, t + tau, st
         if known is not None and state_distance(scene, x * problem.length_unit, known.nodes) < PROBE_DISTANCE:
             # near the known state: Newton from the flow's shape decides whether it is where the flow goes
             # (distinct double strands lie 0.013 x0 apart on the main job, inside PROBE_DISTANCE)
@@ -289,14 +276,11 @@ def gradient_flow(scene: Scene, nodes: np.ndarray, *, options: SolveOptions | No
                 stopped = f"settled on a {stab.verdict} state"
                 break
             pushes += 1
-            x, lam, tau, cap, last, xprev = moved / problem.length_unit, None, TAU_START, np.inf, None, None
+            x, lam, tau, cap, last = moved / problem.length_unit, None, TAU_START, np.inf, None
             res = None
         tau = min(tau * min(max(TARGET_MOVE / max(move, 1e-300), 1.0 / GROWTH), GROWTH), cap)
         cap *= CAP_RELAX
         if _pairs(problem, scene, x, PAIR_REACH_LINKS) - pairs:
-            kept = pairs & _pairs(problem, scene, x, PAIR_PRUNE_LINKS) if PAIR_PRUNE_LINKS else pairs
-            pairs, lam = kept | _pairs(problem, scene, x), None
-            if PAIR_AHEAD_STEPS and xprev is not None:   # and those within the skin of the extrapolated shape
-                pairs |= _pairs(problem, scene, x + PAIR_AHEAD_STEPS * (x - xprev))
+            pairs, lam = pairs | _pairs(problem, scene, x), None
     stable = res is not None and res.success and res.stability is not None and res.stability.verdict == "stable"
     return Flowed(res if stable else None, x * problem.length_unit, steps, t, pushes, stopped)
