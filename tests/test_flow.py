@@ -155,3 +155,22 @@ def test_the_unstable_push_at_n100_takes_the_sparse_mode_and_the_same_shapes_as_
     again = unstable_shapes(saddle, stab)
     assert min(max(float(np.max(np.abs(a - b))) for (_w, a), (_v, b) in zip(dense, order))
                for order in (again, again[::-1])) < 1e-5 * l
+
+
+def test_the_sparse_unstable_modes_sign_is_fixed_so_the_landings_words_do_not_change_between_runs(monkeypatch):
+    """ARPACK starts from a random vector, so the sign of the mode :func:`stability.unstable_mode` returns changes
+    between runs (the main job's 1.48 landing said "x +1" in one run of studies/landing_main.py and "x -1" in the
+    next, the same shape taken).  With the mode's sign flipped, :func:`flow.unstable_shapes` returns the same two
+    shapes in the same order with the same words (to round-off: the sign fix is exact)."""
+    import eqopt.discovery.flow as flow_mod
+    import eqopt.stability as stability
+    saddle = _saddle(100)
+    stab = assess_stability(saddle)
+    ev, mode = stability.unstable_mode(saddle)
+    for sign in (1.0, -1.0):
+        monkeypatch.setattr(stability, "unstable_mode", lambda _r, s=sign: (ev, s * mode))
+        got = flow_mod.unstable_shapes(saddle, stab)
+        if sign > 0:
+            ref = got
+    assert [w for w, _s in got] == [w for w, _s in ref]
+    assert max(float(np.max(np.abs(a - b))) for (_w, a), (_v, b) in zip(got, ref)) < 1e-15 * saddle.scene.x0

@@ -178,6 +178,12 @@ def unstable_shapes(res: Equilibrium, stab) -> list[tuple[str, np.ndarray]]:
     ev, mode = found
     move = np.zeros((sc.segments + 1, 2))
     move[1:-1] = mode   # largest node move 1 (unstable_mode's normalisation)
+    # ARPACK's start vector is random, so the mode's sign is too: fixed here (the entry of largest magnitude
+    # positive, the first of those within round-off of it) so that the words "x +1" / "x -1" say the same
+    # thing in every run (the shape taken is choose_side's either way)
+    flat = move.ravel()
+    big = int(np.flatnonzero(np.abs(flat) >= (1.0 - MODE_SIGN_RTOL) * np.max(np.abs(flat)))[0])
+    move *= np.sign(flat[big])
     return [(f"mode 0 (eigenvalue {ev:.3g}) x {sign:+g}", res.nodes + sign * SOFT_AMPLITUDE * sc.link_length * move)
             for sign in (1.0, -1.0)]
 
@@ -198,6 +204,9 @@ def choose_side(scene: Scene, centre: np.ndarray, shapes: list) -> np.ndarray:
     return shapes[int(np.argmax(up))]
 
 
+#: entries of a unit mode within this relative difference of the largest magnitude count as tied for fixing its
+#: sign (ARPACK's eigenvector is accurate to ~1e-8 relative, SPARSE_EIGEN_RTOL; a tie below that is round-off)
+MODE_SIGN_RTOL = 1e-6
 #: two energies within this relative difference are equal (the energy is a sum of N terms of O(1): round-off
 #: ~1e-15 N; a saddle pushed by 1.5 link lengths differs between its sides by the cubic term, ~1e-6 and more
 #: when the saddle is not symmetric)
