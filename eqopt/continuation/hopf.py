@@ -62,7 +62,7 @@ from .branches import TraceResult
 from .locate import bracket_root
 from .sweeps import parameter_value, scene_at
 
-__all__ = ["linearise", "LinearModel", "hopf_scan", "HopfScan", "HopfPoint", "HopfKind", "IMAG_RTOL", "COMPLEX_RTOL"]
+__all__ = ["linearise", "stiffness_to_nu", "link_mass", "LinearModel", "hopf_scan", "HopfScan", "HopfPoint", "HopfKind", "IMAG_RTOL", "COMPLEX_RTOL"]
 
 #: an eigenvalue s counts as real (a divergence crossing, not Hopf) when |Im s| is below this times the
 #: largest |s| of the spectrum: round-off of the dense eigensolver is ~1e-13 relative, an oscillatory
@@ -94,9 +94,21 @@ def linearise(eq: Equilibrium, damping: float = 0.0) -> Linearisation:
     if not (np.isfinite(damping) and damping >= 0):
         raise ValueError(f"damping must be a finite number >= 0, got {damping!r}")
     Kr, _info, Z = reduced_stiffness(eq)
-    q_s = DiscreteProblem.from_scene(eq.scene).load_unit    # reduced_stiffness's load unit
-    m = eq.scene.length / (eq.scene.segments * eq.scene.x0)  # one link's mass (unit line density)
-    return Linearisation(m, float(damping), Kr * (q_s / load_scale(eq.scene)), Z)
+    m = link_mass(eq.scene)
+    return Linearisation(m, float(damping), Kr * (stiffness_to_nu(eq.scene) * m), Z)
+
+
+def link_mass(scene) -> float:
+    """One bead's mass in the bead model's units: one link of unit line density, l = L / (N x0)."""
+    return scene.length / (scene.segments * scene.x0)
+
+
+def stiffness_to_nu(scene) -> float:
+    """The factor from eqopt.stability's reduced stiffness (in its load unit) to ``K / m`` of the bead model's
+    linearisation (force per length in the load scale q, one link's mass): eigenvalues of the first times it are
+    the ``nu`` of :class:`~eqopt.dynamics.linear.Linearisation`."""
+    q_s = DiscreteProblem.from_scene(scene).load_unit    # reduced_stiffness's load unit
+    return q_s / (load_scale(scene) * link_mass(scene))
 
 
 @dataclass(frozen=True, eq=False)

@@ -6,6 +6,8 @@ Every record is a frozen dataclass; kinds are enums (no string or integer codes)
 * :class:`Symmetry` - the state under the mirror x -> x0 - x of a mirror-symmetric scene;
 * :class:`Stable` - the stability claim (the reduced Hessian on the tangent space of the strongly active
   constraints, contact forces >= 0; see :mod:`eqopt.stability`);
+* :class:`Claim` - the claim with the linearisation it comes from (:class:`LinearisationKind`,
+  :func:`stability_claim`: under a live load the damped one, the undamped verdict kept beside it);
 * :class:`FoundState` - one distinct equilibrium with its pattern and verdict;
 * :class:`SearchRecord` - one source: how many starts it tried, how many solved, how many were new;
 * :class:`DiscoveryResult` - all of it, the time taken, and whether the search was exhausted by its own
@@ -19,10 +21,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..dynamics.options import DynamicsOptions
 from ..result import Equilibrium
 from ..scene import Scene
 
-__all__ = ["Source", "Symmetry", "Stable", "FoundState", "SearchRecord", "DiscoveryResult"]
+__all__ = ["Source", "Symmetry", "Stable", "LinearisationKind", "Claim", "stability_claim", "damped_growth_rate",
+           "CLAIM_DAMPING", "FoundState", "SearchRecord", "DiscoveryResult"]
 
 
 class Source(enum.Enum):
@@ -47,7 +51,8 @@ class Symmetry(enum.Enum):
 
 
 class Stable(enum.Enum):
-    """The stability claim of a state (eqopt.stability's verdict)."""
+    """The stability claim of a state: eqopt.stability's verdict (:meth:`of`), or under a live load that of the
+    damped linearisation (:func:`stability_claim`)."""
 
     STABLE = "stable"
     UNSTABLE = "unstable"
@@ -59,13 +64,97 @@ class Stable(enum.Enum):
         return cls.UNKNOWN if result.stability is None else cls(result.stability.verdict)
 
 
+#: the damping rate (1/time, units sqrt(rho x0 / q)) of the claims under a live load: the bead model's own default
+#: (DynamicsOptions.damping), which eqopt.dynamics.simulate, the discovery's relaxations and the coverage study's
+#: state check run with
+CLAIM_DAMPING = DynamicsOptions().damping
+
+
+class LinearisationKind(enum.Enum):
+    """Which linearisation a stability claim comes from (:func:`stability_claim`)."""
+
+    HESSIAN = "reduced Hessian of the energy (conservative load: damping does not move the boundary)"
+    DAMPED = "damped linearisation (inextensible limit, the bead model's damping)"
+
+
+@dataclass(frozen=True)
+class Claim:
+    """A state's stability claim: ``stable`` from ``linearisation``, ``growth_rate`` max Re s of the damped
+    linearisation (1/time; None when not assessed), ``damping`` its rate, and ``undamped`` eqopt.stability's verdict
+    (the undamped linearisation: a complex pair is flutter; the same as ``stable`` for a conservative load)."""
+
+    stable: Stable
+    linearisation: LinearisationKind
+    growth_rate: float | None
+    damping: float
+    undamped: Stable
+
+    def describe(self) -> str:
+        """'' when the claim is eqopt.stability's verdict, else both claims, labelled."""
+        if self.undamped is self.stable:
+            return ""
+        return (f"{self.stable.value} by the damped linearisation (gamma = {self.damping:g}, max Re s "
+                f"{self.growth_rate:.3g}); {self.undamped.value} undamped (eqopt.stability)")
+
+
+def damped_growth_rate(nu: np.ndarray, damping: float) -> float:
+    """max Re s over the roots of ``s^2 + damping s + nu = 0`` for the eigenvalues ``nu`` (-inf when none)."""
+    nu = np.asarray(nu, dtype=complex)
+    if not nu.size:
+        return -np.inf
+    return float(np.max((-0.5 * damping + np.sqrt(0.25 * damping * damping - nu)).real))
+
+
+def stability_claim(res: Equilibrium, damping: float = CLAIM_DAMPING) -> Claim:
+    r"""The stability claim ``discover`` reports for ``res``, and the linearisation it uses (issue 20, item 4).
+
+    ``eqopt.stability`` assesses a state by the reduced stiffness ``Kr = Z^T K Z`` on the tangent space of its
+    active constraints.  Its small motions are those of the bead model's linearisation in the inextensible limit
+    (:func:`eqopt.continuation.hopf.linearise`): ``s^2 + gamma s + nu = 0`` for each eigenvalue ``nu`` of ``Kr / m``
+    (uniform masses, mass-proportional damping ``gamma``).
+
+    * Conservative loads (g, h): ``Kr`` is symmetric, every ``nu`` real, and damping does not move the boundary
+      (stable iff every ``nu > 0``, for any ``gamma >= 0``): the claim is eqopt.stability's verdict.
+    * Live loads (p, w): ``Kr`` is not symmetric.  Undamped a complex ``nu`` is flutter (eqopt.stability's
+      verdict, "unstable"); with damping it decays when ``(Im nu)^2 < gamma^2 Re nu``, so the two disagree where
+      the flutter is slower than the damping (measured, g - w at w/g = 1.5, N = 30: 9 of the 20 states discover
+      returns).  The claim is the damped one with the bead model's own damping (``damping``, default
+      :data:`CLAIM_DAMPING`): the system the paper's beads are, and the one the coverage study's dynamic check
+      runs.  The undamped verdict stays beside it (:attr:`Claim.undamped`).
+
+    The damped verdict is the sign of max Re s with eqopt.stability's neutral band carried over: a real ``nu``
+    near 0 gives ``s ~ -nu / gamma``, so the band in ``nu`` (:func:`~eqopt.stability.neutral_threshold` of the
+    largest ``|nu|``) over ``gamma``.  Above ``STABILITY_DENSE_MAX_SEGMENTS`` links eqopt.stability computes only
+    the eigenvalues nearest zero, and both verdicts read those."""
+    from ..continuation.hopf import stiffness_to_nu
+    from ..stability import neutral_threshold
+    if not (np.isfinite(damping) and damping > 0):
+        raise ValueError(f"damping must be a finite number > 0, got {damping!r}")
+    undamped = Stable.of(res)
+    conservative = res.scene.load.is_conservative
+    kind = LinearisationKind.HESSIAN if conservative else LinearisationKind.DAMPED
+    ev = np.zeros(0) if res.stability is None else np.asarray(res.stability.eigenvalues)
+    if not ev.size:   # not assessed, degenerate (neutral by definition), or fully constrained
+        return Claim(undamped, kind, None, float(damping), undamped)
+    nu = ev * stiffness_to_nu(res.scene)
+    rate = damped_growth_rate(nu, damping)
+    if conservative:
+        return Claim(undamped, kind, rate, float(damping), undamped)
+    thr = neutral_threshold(float(np.max(np.abs(nu))), res.scene.segments) / damping
+    stable = Stable.UNSTABLE if rate > thr else Stable.STABLE if rate < -thr else Stable.NEUTRAL
+    return Claim(stable, kind, rate, float(damping), undamped)
+
+
 @dataclass(frozen=True, eq=False)
 class FoundState:
     """One distinct equilibrium.
 
     ``result`` is the full :class:`~eqopt.Equilibrium` (independent check passed: status SOLVED), with the
-    string's verdict where one was made.  ``smallest_eigenvalue`` is the smallest (real part of the)
-    reduced-stiffness eigenvalue, the number behind ``stable``; ``energy`` None for a non-conservative load.
+    string's verdict where one was made.  ``stable`` is the claim, ``claim`` says which linearisation it comes
+    from (:func:`stability_claim`: under a live load the damped one, the undamped verdict beside it; None for a
+    state made by hand, whose claim is ``stable``).  ``smallest_eigenvalue`` is the smallest (real part of the)
+    reduced-stiffness eigenvalue, the number behind a conservative claim (under a live load the damped claim's
+    number is ``growth_rate``); ``energy`` None for a non-conservative load.
     ``contacts`` the self-contact node pairs, ``obstacle_nodes`` the nodes resting on obstacles, ``kinks``
     the string's kinks; ``mirror_distance`` the distance (x0) to the mirror image (0 when symmetric).
     """
@@ -82,10 +171,21 @@ class FoundState:
     contacts: tuple[tuple[int, int], ...]
     obstacle_nodes: tuple[int, ...]
     kinks: tuple[int, ...]
+    claim: Claim | None = None
 
     @property
     def nodes(self) -> np.ndarray:
         return self.result.nodes
+
+    @property
+    def stable_undamped(self) -> Stable:
+        """eqopt.stability's verdict (the undamped linearisation), whatever the claim uses."""
+        return self.stable if self.claim is None else self.claim.undamped
+
+    @property
+    def growth_rate(self) -> float | None:
+        """max Re s (1/time) of the damped linearisation (:attr:`Claim.growth_rate`; None when not assessed)."""
+        return None if self.claim is None else self.claim.growth_rate
 
     @property
     def regime(self):
@@ -106,7 +206,10 @@ class FoundState:
     def as_dict(self) -> dict:
         r = self.result
         return {"index": self.index, "label": self.label(), "source": self.source.value, "how": self.how,
-                "stable": self.stable.value, "smallest_eigenvalue": self.smallest_eigenvalue,
+                "stable": self.stable.value, "stable_undamped": self.stable_undamped.value,
+                "linearisation": None if self.claim is None else self.claim.linearisation.value,
+                "growth_rate": self.growth_rate, "damping": None if self.claim is None else self.claim.damping,
+                "smallest_eigenvalue": self.smallest_eigenvalue,
                 "energy": self.energy, "regime": r.regime.value, "discrete_regime": r.discrete_regime.value,
                 "symmetry": self.symmetry.value, "mirror_distance": self.mirror_distance,
                 "contacts": [list(p) for p in self.contacts], "obstacle_nodes": list(self.obstacle_nodes),
@@ -198,13 +301,16 @@ class DiscoveryResult:
         return frozenset(k for fam in self.shift_families for k in fam)
 
     def stability_note(self, index: int) -> str:
-        """What the stability claim of state ``index`` rests on: '' unless the interlock holds it
-        (:attr:`interlock_held`), else :data:`INTERLOCK_NOTE` with its family."""
+        """What the stability claim of state ``index`` rests on: '' for the plain claim; under a live load where the
+        damped and undamped linearisations disagree, both (:meth:`Claim.describe`); where the interlock holds it
+        (:attr:`interlock_held`), :data:`INTERLOCK_NOTE` with its family."""
+        claim = next((getattr(s, "claim", None) for s in self.states if s.index == index), None)
+        parts = [claim.describe()] if claim is not None and claim.describe() else []
         fam = next((f for f in self.shift_families if index in f), None)
-        if fam is None:
-            return ""
-        low = "" if self.states[0].energy is None else f", lowest energy [{fam[0]}]"
-        return f"{INTERLOCK_NOTE} (shift family {list(fam)}{low}); {INTERLOCK_SLIDES}"
+        if fam is not None:
+            low = "" if self.states[0].energy is None else f", lowest energy [{fam[0]}]"
+            parts.append(f"{INTERLOCK_NOTE} (shift family {list(fam)}{low}); {INTERLOCK_SLIDES}")
+        return "; ".join(parts)
 
     def summary(self) -> str:
         sc = self.scene

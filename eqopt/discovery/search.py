@@ -33,7 +33,7 @@ from ..solve import solve
 from .deflation import deflated_newton
 from .distance import duplicate_distance, scene_is_mirror_symmetric, state_distance
 from .relaxation import relax_many
-from .result import DiscoveryResult, FoundState, SearchRecord, Source, Stable, Symmetry
+from .result import DiscoveryResult, FoundState, SearchRecord, Source, Stable, Symmetry, stability_claim
 from .shifts import expand_by_shifts
 from .starts import (PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, SAME_ROOT, SOFT_AMPLITUDE, contact_pairs_of,
                      contact_seeds, pairs_start, perturbed, probe_newton, soft_mode_shapes, warm_start)
@@ -487,13 +487,13 @@ def _report(scene: Scene, S: _Search, verify: bool) -> tuple[FoundState, ...]:
             sym = Symmetry.SYMMETRIC if md <= S.tol else Symmetry.ASYMMETRIC
         else:
             md, sym = float("nan"), Symmetry.NOT_APPLICABLE
-        rows.append((res, src, how, Stable.of(res), smallest, sym, md))
+        rows.append((res, src, how, stability_claim(res), smallest, sym, md))
     order = {Stable.STABLE: 0, Stable.NEUTRAL: 1, Stable.UNKNOWN: 2, Stable.UNSTABLE: 3}
-    rows.sort(key=lambda r: (order[r[3]], r[0].energy if r[0].energy is not None else 0.0))
+    rows.sort(key=lambda r: (order[r[3].stable], r[0].energy if r[0].energy is not None else 0.0))
     out = []
-    for k, (res, src, how, st, smallest, sym, md) in enumerate(rows):
-        out.append(FoundState(index=k, result=res, source=src, how=how, stable=st, smallest_eigenvalue=smallest,
-                              energy=res.energy, symmetry=sym, mirror_distance=md,
+    for k, (res, src, how, claim, smallest, sym, md) in enumerate(rows):
+        out.append(FoundState(index=k, result=res, source=src, how=how, stable=claim.stable, claim=claim,
+                              smallest_eigenvalue=smallest, energy=res.energy, symmetry=sym, mirror_distance=md,
                               contacts=tuple((c.i, c.j) for c in res.contacts),
                               obstacle_nodes=tuple(sorted({c.node for c in res.obstacle_contacts})),
                               kinks=tuple(int(k) for k in res.kinks)))
