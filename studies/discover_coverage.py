@@ -12,8 +12,10 @@ For each scene (g - h and g - w at several load ratios, L/x0 = 1.5, N = 30 by de
    state discover missed (its stability, energy, contact pairs, the nearest discovered state) / no static state
    within reach (the rest's contact pairs and the failed back-end's force residual) / not settled (the motion
    character).  The raw distance rest -> nearest discovered state and rest -> polished state are both kept;
-4. every discovered state: its stability claim against the sign of its smallest reduced-Hessian eigenvalue, and
-   against a perturbed dynamic run (1e-3 x0 random): a stable state must keep the beads.
+4. every discovered state: its stability claim against the sign of its smallest reduced-Hessian eigenvalue (under a
+   live load: of the damped linearisation's growth rate, the claim's number), against a perturbed dynamic run
+   (1e-3 x0 random: a stable state must keep the beads, an unstable one must not) and against the bead model's own
+   linearisation; the same for the undamped claim (discover's before issue 20 item 4), counted apart.
 
 Every discover result and every run is cached (studies/output/discover_coverage_cache/, ``--fresh`` clears it);
 progress is printed per run.  Writes studies/output/discover_coverage.json and .png.  Run:
@@ -35,6 +37,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 import eqopt  # noqa: E402
+from eqopt.continuation.hopf import linearise  # noqa: E402
 from eqopt.continuation.sweeps import scene_at  # noqa: E402
 from eqopt.discovery import Stable, discover  # noqa: E402
 from eqopt.discovery.distance import duplicate_distance, scene_is_mirror_symmetric, state_distance  # noqa: E402
@@ -43,6 +46,7 @@ from eqopt.discovery.polish import (COVERAGE_TOL, Coverage, classify_rest, cover
 from eqopt.discovery.starts import contact_pairs_of  # noqa: E402
 from eqopt.discovery.starts import perturbed_clear as perturbed  # noqa: E402
 from eqopt.dynamics import simulate  # noqa: E402
+from eqopt.dynamics.linear import bead_linearisation  # noqa: E402
 from eqopt.dynamics.protocol import motion_character  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "output"
@@ -51,8 +55,9 @@ QUICK = "--quick" in sys.argv
 N = int(sys.argv[sys.argv.index("--segments") + 1]) if "--segments" in sys.argv else 30
 #: the discover version the cache keys carry (3: with the SHIFT source, eqopt.discovery.shifts; 4: its Newton with the
 #: slack links carried and the pairs within reach; the runs start
-#: from the states a search returns, so they are keyed by it too; 5: the state check records interlock_held)
-VERSION = 5
+#: from the states a search returns, so they are keyed by it too; 5: the state check records interlock_held; 6: a
+#: live load's claim is the damped linearisation's, the state check records both claims and the bead linearisation)
+VERSION = 6
 #: a rest that no back-end turns into a static state and whose balance as it stands needs a link force below
 #: minus this fraction of the largest tension is a bead-only rest held by link compression (a spring that
 #: pushes; docs/discover_coverage.md: -0.04 to -0.06 measured, the balance fit is exact to 1e-14)
@@ -155,29 +160,73 @@ def one_run(sc, found, s, amp, seed):
     return row
 
 
-def state_run(sc, s, seed):
-    """The state check's bead run: ``s`` perturbed by 1e-3 x0 at random, t <= 60; (run, '') or (None, why cut)."""
+def tangent_move(res, rng):
+    """A random move in the tangent space of ``res``'s active constraints (eqopt.stability's basis Z: taut links,
+    contacts with force), largest node move 1: inextensible and contact-keeping to first order."""
+    Z = linearise(res).basis
+    t = (Z @ rng.normal(size=Z.shape[1])).reshape(-1, 2)
+    return np.vstack([[0.0, 0.0], t / np.abs(t).max(), [0.0, 0.0]])
+
+
+def state_run(sc, s, seed, kind="node"):
+    """The state check's bead run: ``s`` perturbed by 1e-3 x0 at random, t <= 60; (run, '') or (None, why cut).
+    ``kind`` "node": each interior node by a normal deviate of 1e-3 x0 (the check so far: it stretches the springs,
+    spring energy 0.04 - 0.14 q x0^2 at N = 30, above the 0.03 between neighbouring states; studies/stability_basin.py);
+    "tangent": a tangent-space move of largest node move 1e-3 x0 (:func:`tangent_move`; spring energy ~5e-5)."""
     rng = np.random.default_rng(seed)
-    start = s.nodes + 1e-3 * sc.x0 * rng.normal(size=s.nodes.shape) * np.r_[0, np.ones(N - 1), 0][:, None]
+    move = (rng.normal(size=s.nodes.shape) * np.r_[0, np.ones(N - 1), 0][:, None] if kind == "node"
+            else tangent_move(s.result, rng))
+    start = s.nodes + 1e-3 * sc.x0 * move
     try:
         return simulate(sc, initial=start, max_time=60, record=False, monitor=guard), ""
     except (Jammed, FloatingPointError, ValueError) as exc:
         return None, str(exc)
 
 
+def _agrees(claim, number, stays):
+    """(the claim agrees with the sign of its linearisation's number (> 0: stable), with the beads: a stable claim
+    keeps them, an unstable one does not; a neutral or unknown claim is not tested by them)."""
+    dyn = stays if claim is Stable.STABLE else (not stays) if claim is Stable.UNSTABLE else True
+    return bool((number > 0) == (claim is Stable.STABLE)), bool(dyn)
+
+
+def bead_growth(sc, s):
+    """max Re s of the bead model's own linearisation at its equilibrium near ``s`` (None: Newton finds none)."""
+    try:
+        return bead_linearisation(sc, s.nodes)[0].growth_rate()
+    except RuntimeError:
+        return None
+
+
+def _stays(sc, s, run):
+    """(the beads stay: their rest polishes back onto ``s``, the polish) - a raw distance would count the soft
+    contact's half-link stagger as leaving it."""
+    back = polish(sc, run.nodes, [s.result]) if run is not None and run.settled else None
+    return back is not None and back.known_distance < TOL, back
+
+
 def state_check(sc, found, s, seed):
     run, jam = state_run(sc, s, seed)
-    # the beads stay when their rest polishes back onto the state (a raw distance would count the soft
-    # contact's half-link stagger as leaving it)
-    back = polish(sc, run.nodes, [s.result]) if run is not None and run.settled else None
-    stays = back is not None and back.known_distance < TOL
+    stays, back = _stays(sc, s, run)
+    stays_t, _ = _stays(sc, s, state_run(sc, s, seed, "tangent")[0])
     raw = state_distance(sc, run.nodes, s.nodes) if run is not None else None
+    # the claim's number: the smallest reduced-Hessian eigenvalue (conservative), minus the damped linearisation's
+    # growth rate (a live load: the claim is the damped one); the undamped claim is checked as before (its
+    # smallest eigenvalue's sign), for the comparison
+    number = s.smallest_eigenvalue if sc.load.is_conservative else -s.growth_rate
+    eig, dyn = _agrees(s.stable, number, stays)
+    eig0, dyn0 = _agrees(s.stable_undamped, s.smallest_eigenvalue, stays)
+    dyn_t = _agrees(s.stable, number, stays_t)[1]
+    bead = bead_growth(sc, s)
     return {"state": s.index, "label": s.label(), "stable": s.stable.value, "energy": s.energy,
             "smallest_eigenvalue": s.smallest_eigenvalue, "source": s.source.value,
-            "eigenvalue_agrees": bool((s.smallest_eigenvalue > 0) == (s.stable is Stable.STABLE)),
+            "stable_undamped": s.stable_undamped.value, "growth_rate": s.growth_rate,
+            "linearisation": s.claim.linearisation.value, "eigenvalue_agrees": eig, "dynamics_agrees": dyn,
+            "undamped_eigenvalue_agrees": eig0, "undamped_dynamics_agrees": dyn0, "bead_growth_rate": bead,
+            "beads_stay_tangent": bool(stays_t), "tangent_dynamics_agrees": dyn_t,
+            "bead_linearisation_agrees": None if bead is None else bool((bead < 0) == (s.stable is Stable.STABLE)),
             "beads_settled": bool(run is not None and run.settled), "beads_stay": bool(stays), "jammed": jam,
             "rest_distance": raw, "rest_polished_distance": None if back is None else back.known_distance,
-            "dynamics_agrees": bool(stays) if s.stable is Stable.STABLE else True,
             "fold_x": fold_x(s.nodes, sc.x0), "interlock_held": s.index in found.interlock_held,
             "contacts": len(s.contacts), "polished_to": None if back is None else back.known}
 
@@ -274,6 +323,19 @@ def main():
     _write(rows, states_rows, scenes_done, partial=False, t_all=t_all)
 
 
+#: (summary key, eigenvalue-sign key, dynamics key) of the state check's agreement counts
+AGREEMENTS = (("stability_agrees", "eigenvalue_agrees", "dynamics_agrees"),
+              ("stability_agrees_undamped", "undamped_eigenvalue_agrees", "undamped_dynamics_agrees"),
+              ("stability_agrees_tangent", "eigenvalue_agrees", "tangent_dynamics_agrees"))
+
+
+def _agreement(rows, eig, dyn):
+    def count(rr):
+        return f"{sum(bool(r[eig] and r[dyn]) for r in rr)} of {len(rr)}"
+    return {"all": count(rows), "interlock_held": count([r for r in rows if r.get("interlock_held")]),
+            "others": count([r for r in rows if not r.get("interlock_held")])}
+
+
 def _stat(vals, fn):
     vals = [v for v in vals if v is not None and np.isfinite(v)]
     return float(fn(vals)) if vals else None
@@ -300,13 +362,13 @@ def _write(rows, states_rows, scenes_done, *, partial, t_all=None):
                "missed_states": sum(len(s.get("missed_states", ())) for s in scenes_done),
                "missed_stable": sum(m["stable"] == "stable" for s in scenes_done for m in s.get("missed_states", ())),
                "states": len(states_rows),
-               "stability_agrees": sum(1 for r in states_rows if r["eigenvalue_agrees"] and r["dynamics_agrees"]),
-               # issue 20: the claims of the states the node interlock holds (shift families: stable as N links with
-               # hard contact, the beads' soft contact slides) apart from the others
-               "stability_agrees_by_kind": {
-                   kind: f"{sum(r['eigenvalue_agrees'] and r['dynamics_agrees'] for r in rr)} of {len(rr)}"
-                   for kind, rr in (("interlock_held", [r for r in states_rows if r.get("interlock_held")]),
-                                    ("others", [r for r in states_rows if not r.get("interlock_held")]))},
+               # the claims against the eigenvalue sign and the beads (1e-3 x0 node by node), with discover's claims
+               # before issue 20 item 4 (the undamped linearisation under a live load), and against a tangent-space
+               # 1e-3 x0 run; the interlock-held states (shift families: stable as N links with hard contact, the
+               # beads' soft contact slides) apart from the others
+               **{name: _agreement(states_rows, eig, dyn) for name, eig, dyn in AGREEMENTS},
+               "bead_linearisation_agrees": f"{sum(r['bead_linearisation_agrees'] is True for r in states_rows)} of "
+                                            f"{sum(r['bead_linearisation_agrees'] is not None for r in states_rows)}",
                "seconds": None if t_all is None else time.perf_counter() - t_all, "N": N, "tolerance": TOL,
                "quick": QUICK, "partial": partial, "scenes": scenes_done}
     (OUT / f"{NAME}.json").write_text(json.dumps({"summary": summary, "runs": rows, "states": states_rows},

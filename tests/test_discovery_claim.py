@@ -96,3 +96,17 @@ def test_discover_wind_claims_agree_with_the_bead_models_own_linearisation():
     # measured 9 of the 20 (undamped flutter slower than the damping); without the damped claim the assertion on
     # the bead model's sign fails for each of them
     assert flipped >= 3 and compared >= 12
+
+
+def test_a_singular_bead_jacobian_is_the_documented_runtime_error(monkeypatch):
+    # measured: a tent h/g = 1.6 contact state (N = 30) gave an exactly singular central-difference Jacobian, and
+    # numpy's LinAlgError escaped bead_linearisation (and would escape the rest check of simulate, which catches
+    # RuntimeError); here the solve is made to fail the same way
+    res = eqopt.solve(wind(), stability=True)
+
+    def singular(*_args, **_kw):
+        raise np.linalg.LinAlgError("Singular matrix")
+
+    monkeypatch.setattr("eqopt.dynamics.spectrum.np.linalg.solve", singular)
+    with pytest.raises(RuntimeError, match="singular force Jacobian"):
+        bead_linearisation(res.scene, res.nodes)

@@ -127,7 +127,12 @@ def linearise_state(st, gamma: float) -> tuple[Linearisation, np.ndarray]:
         R = F(x)
         if float(np.max(np.abs(R))) <= BEAD_NEWTON_RTOL * scale:
             break
-        dx = np.linalg.solve(jac(x), R)
+        try:
+            dx = np.linalg.solve(jac(x), R)
+        except np.linalg.LinAlgError as exc:   # an exactly singular Jacobian (measured: a tent h/g = 1.6 contact
+            # state, N = 30): no Newton step, so no bead equilibrium found - the documented RuntimeError
+            raise RuntimeError(f"no bead-model equilibrium near the given shape (singular force Jacobian: "
+                               f"{exc})") from exc
         x = x - dx
         if float(np.max(np.abs(dx))) <= BEAD_STEP_FLOOR:   # converged to round-off of the positions
             break
