@@ -74,6 +74,9 @@ STEP_CAP = 300_000
 #: ... or when, after JAM_STEPS steps, bead time advances slower than JAM_FRACTION of the stable step: beads
 #: pressed into each other's repulsion core shrink the step to ~1e-6 (eqopt.discovery.starts' jam rule)
 JAM_STEPS, JAM_FRACTION = 2000, 0.05
+#: a scene's seeds (state checks 100 si + state, runs 1000 si + run, amplitudes 20261224 + si) come from its place in
+#: the full list, so that --quick draws the same as the full study (the cache is keyed by scene, state and run)
+SEED_INDEX = {sc: si for si, sc in enumerate(SCENES)}
 if QUICK:
     SCENES, RUNS = [("h", 1.2), ("w", 0.5)], 6
 NAME = ("discover_coverage_quick" if QUICK else "discover_coverage") + ("" if N == 30 else f"_N{N}")
@@ -257,7 +260,8 @@ def main():
     CACHE.mkdir(parents=True, exist_ok=True)
     rows, states_rows, scenes_done = [], [], []
     t_all = time.perf_counter()
-    for si, (kind, ratio) in enumerate(SCENES):
+    for kind, ratio in SCENES:
+        si = SEED_INDEX[(kind, ratio)]
         sc = scene_at(base(kind), kind, ratio)
         tag = f"g-{kind} {ratio}"
         key = f"v{VERSION}_N{N}_{kind}{ratio}"

@@ -36,14 +36,14 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from discover_coverage import N, base  # noqa: E402
 
-from eqopt.continuation.hopf import linearise, stiffness_to_nu  # noqa: E402
+from eqopt.continuation.hopf import linearise  # noqa: E402
 from eqopt.continuation.sweeps import scene_at  # noqa: E402
 from eqopt.discovery import Stable, discover  # noqa: E402
 from eqopt.discovery.distance import state_distance  # noqa: E402
 from eqopt.discovery.polish import COVERAGE_TOL  # noqa: E402
 from eqopt.discovery.shifts import contact_blocks  # noqa: E402
 from eqopt.dynamics import DynamicsOptions, simulate  # noqa: E402
-from eqopt.dynamics.linear import bead_linearisation  # noqa: E402
+from eqopt.dynamics.linear import bead_linearisation, stiffness_to_nu  # noqa: E402
 from eqopt.dynamics.model import BeadState  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "output"

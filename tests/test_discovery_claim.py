@@ -22,10 +22,9 @@ import numpy as np
 import pytest
 
 import eqopt
-from eqopt.continuation.hopf import stiffness_to_nu
 from eqopt.discovery import discover
 from eqopt.discovery.result import CLAIM_DAMPING, LinearisationKind, Stable, damped_growth_rate, stability_claim
-from eqopt.dynamics.linear import bead_linearisation
+from eqopt.dynamics.linear import bead_linearisation, stiffness_to_nu
 from eqopt.result import Stability
 
 

@@ -49,11 +49,9 @@ from enum import Enum
 import numpy as np
 
 from .. import tolerances as tol
-from ..dynamics.model import load_scale
-from ..dynamics.linear import COMPLEX_RTOL, Linearisation, bead_linearisation
+from ..dynamics.linear import COMPLEX_RTOL, Linearisation, bead_linearisation, link_mass, stiffness_to_nu
 from ..dynamics.options import DynamicsOptions
 from ..result import Equilibrium, ObstacleContacts, obstacle_contact_arrays
-from ..solvers.base import DiscreteProblem
 from ..solvers.newton import NewtonOptions, iterate
 from ..stability import reduced_stiffness
 from .bordered import Bordered, Family, weights
@@ -62,7 +60,7 @@ from .branches import TraceResult
 from .locate import bracket_root
 from .sweeps import parameter_value, scene_at
 
-__all__ = ["linearise", "stiffness_to_nu", "link_mass", "LinearModel", "hopf_scan", "HopfScan", "HopfPoint", "HopfKind", "IMAG_RTOL", "COMPLEX_RTOL"]
+__all__ = ["linearise", "LinearModel", "hopf_scan", "HopfScan", "HopfPoint", "HopfKind", "IMAG_RTOL", "COMPLEX_RTOL"]
 
 #: an eigenvalue s counts as real (a divergence crossing, not Hopf) when |Im s| is below this times the
 #: largest |s| of the spectrum: round-off of the dense eigensolver is ~1e-13 relative, an oscillatory
@@ -96,19 +94,6 @@ def linearise(eq: Equilibrium, damping: float = 0.0) -> Linearisation:
     Kr, _info, Z = reduced_stiffness(eq)
     m = link_mass(eq.scene)
     return Linearisation(m, float(damping), Kr * (stiffness_to_nu(eq.scene) * m), Z)
-
-
-def link_mass(scene) -> float:
-    """One bead's mass in the bead model's units: one link of unit line density, l = L / (N x0)."""
-    return scene.length / (scene.segments * scene.x0)
-
-
-def stiffness_to_nu(scene) -> float:
-    """The factor from eqopt.stability's reduced stiffness (in its load unit) to ``K / m`` of the bead model's
-    linearisation (force per length in the load scale q, one link's mass): eigenvalues of the first times it are
-    the ``nu`` of :class:`~eqopt.dynamics.linear.Linearisation`."""
-    q_s = DiscreteProblem.from_scene(scene).load_unit    # reduced_stiffness's load unit
-    return q_s / (load_scale(scene) * link_mass(scene))
 
 
 @dataclass(frozen=True, eq=False)

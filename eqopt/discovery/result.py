@@ -126,7 +126,7 @@ def stability_claim(res: Equilibrium, damping: float = CLAIM_DAMPING) -> Claim:
     near 0 gives ``s ~ -nu / gamma``, so the band in ``nu`` (:func:`~eqopt.stability.neutral_threshold` of the
     largest ``|nu|``) over ``gamma``.  Above ``STABILITY_DENSE_MAX_SEGMENTS`` links eqopt.stability computes only
     the eigenvalues nearest zero, and both verdicts read those."""
-    from ..continuation.hopf import stiffness_to_nu
+    from ..dynamics.linear import stiffness_to_nu
     from ..stability import neutral_threshold
     if not (np.isfinite(damping) and damping > 0):
         raise ValueError(f"damping must be a finite number > 0, got {damping!r}")

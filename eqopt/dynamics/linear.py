@@ -22,12 +22,14 @@ from dataclasses import replace
 
 import numpy as np
 
-from .model import BeadState
+from ..solvers.base import DiscreteProblem
+from .model import BeadState, load_scale
 from .options import DynamicsOptions
 from .spectrum import (BEAD_FD_STEP, BEAD_NEWTON_RTOL, COMPLEX_RTOL, PERTURBATION_RTOL,
                        Linearisation, linearise_state)
 
-__all__ = ["Linearisation", "bead_linearisation", "simulated_growth", "BEAD_FD_STEP", "BEAD_NEWTON_RTOL", "COMPLEX_RTOL", "PERTURBATION_RTOL"]
+__all__ = ["Linearisation", "bead_linearisation", "simulated_growth", "stiffness_to_nu", "link_mass",
+           "BEAD_FD_STEP", "BEAD_NEWTON_RTOL", "COMPLEX_RTOL", "PERTURBATION_RTOL"]
 
 
 def bead_linearisation(scene, nodes, options: DynamicsOptions | None = None, damping: float | None = None
@@ -40,6 +42,19 @@ def bead_linearisation(scene, nodes, options: DynamicsOptions | None = None, dam
     st = BeadState(scene, opt, nodes)
     lin, X = linearise_state(st, opt.damping if damping is None else float(damping))
     return lin, X * st.x0
+
+
+def link_mass(scene) -> float:
+    """One bead's mass in the bead model's units: one link of unit line density, l = L / (N x0)."""
+    return scene.length / (scene.segments * scene.x0)
+
+
+def stiffness_to_nu(scene) -> float:
+    """The factor from eqopt.stability's reduced stiffness (in its load unit) to ``K / m`` of the bead model's
+    linearisation (force per length in the load scale q, one link's mass): eigenvalues of the first times it are
+    the ``nu`` of :class:`Linearisation` (:func:`eqopt.continuation.hopf.linearise`'s scaling)."""
+    q_s = DiscreteProblem.from_scene(scene).load_unit    # eqopt.stability.reduced_stiffness's load unit
+    return q_s / (load_scale(scene) * link_mass(scene))
 
 
 #: the growth check reads the envelope of the deviation as its maximum over windows of this length (time
