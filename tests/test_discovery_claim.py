@@ -23,6 +23,7 @@ import pytest
 
 import eqopt
 from eqopt.discovery import discover
+from eqopt.discovery.polish import polish
 from eqopt.discovery.result import CLAIM_DAMPING, LinearisationKind, Stable, damped_growth_rate, stability_claim
 from eqopt.dynamics.linear import bead_linearisation, stiffness_to_nu
 from eqopt.result import Stability
@@ -92,6 +93,9 @@ def test_discover_wind_claims_agree_with_the_bead_models_own_linearisation():
             assert "unstable undamped" in found.stability_note(s.index)
             d = s.as_dict()
             assert d["stable"] == "stable" and d["stable_undamped"] == "unstable" and d["growth_rate"] < 0
+            if flipped == 1:   # a bead rest polished onto it reports the same claim (the coverage study's label)
+                pol = polish(found.scene, s.nodes, [s.result])
+                assert pol.known == 0 and pol.stable is Stable.STABLE
     # measured 9 of the 20 (undamped flutter slower than the damping); without the damped claim the assertion on
     # the bead model's sign fails for each of them
     assert flipped >= 3 and compared >= 12

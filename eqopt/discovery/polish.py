@@ -25,7 +25,7 @@ from ..result import Equilibrium
 from ..scene import Scene
 from ..solve import solve
 from .distance import duplicate_distance, scene_is_mirror_symmetric, state_distance
-from .result import Stable
+from .result import Stable, stability_claim
 from .starts import BEAD_EA, probe_newton, warm_start
 
 __all__ = ["polish", "Polished", "PolishRoute", "Coverage", "classify_rest", "coverage_of", "static_imbalance",
@@ -77,6 +77,7 @@ class Polished:
     ``equilibrium``: the static state reached (None when ``route`` is NONE); ``rest_to_static``: its distance
     from the rest (x0); ``known``: the index of the ``known`` state it is (within the duplicate distance
     0.1 l, mirror included), else None; ``known_distance``: its distance to the nearest known state (x0).
+    ``stable``: the polished state's claim, as discover's (:func:`~eqopt.discovery.result.stability_claim`).
     ``message``: what the last back-end said (why it failed, when it did); ``residual_force``: the relative
     force imbalance of the last back-end's answer (the polished state's; of the failed attempt when none
     reached an equilibrium: how far the static model is from balancing near the rest)."""
@@ -127,7 +128,7 @@ def polish(scene: Scene, nodes, known=()) -> Polished:
         return Polished(None, PolishRoute.NONE, float("nan"), None, float("nan"), Stable.UNKNOWN, msg, force)
     k, d = _nearest(scene, res.nodes, known)
     return Polished(res, route, state_distance(scene, res.nodes, rest), k if d <= duplicate_distance(scene) else None,
-                    d, Stable.of(res), msg, float(res.residuals.force))
+                    d, stability_claim(res).stable, msg, float(res.residuals.force))
 
 
 @dataclass(frozen=True)
