@@ -49,11 +49,9 @@ from enum import Enum
 import numpy as np
 
 from .. import tolerances as tol
-from ..dynamics.model import load_scale
-from ..dynamics.linear import COMPLEX_RTOL, Linearisation, bead_linearisation
+from ..dynamics.linear import COMPLEX_RTOL, Linearisation, bead_linearisation, link_mass, stiffness_to_nu
 from ..dynamics.options import DynamicsOptions
 from ..result import Equilibrium, ObstacleContacts, obstacle_contact_arrays
-from ..solvers.base import DiscreteProblem
 from ..solvers.newton import NewtonOptions, iterate
 from ..stability import reduced_stiffness
 from .bordered import Bordered, Family, weights
@@ -94,9 +92,8 @@ def linearise(eq: Equilibrium, damping: float = 0.0) -> Linearisation:
     if not (np.isfinite(damping) and damping >= 0):
         raise ValueError(f"damping must be a finite number >= 0, got {damping!r}")
     Kr, _info, Z = reduced_stiffness(eq)
-    q_s = DiscreteProblem.from_scene(eq.scene).load_unit    # reduced_stiffness's load unit
-    m = eq.scene.length / (eq.scene.segments * eq.scene.x0)  # one link's mass (unit line density)
-    return Linearisation(m, float(damping), Kr * (q_s / load_scale(eq.scene)), Z)
+    m = link_mass(eq.scene)
+    return Linearisation(m, float(damping), Kr * (stiffness_to_nu(eq.scene) * m), Z)
 
 
 @dataclass(frozen=True, eq=False)
