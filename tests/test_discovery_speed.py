@@ -8,7 +8,8 @@ import numpy as np
 
 import eqopt
 from eqopt.discovery.distance import mirror_nodes, state_distance
-from eqopt.discovery.search import _coarse_level, _Search
+from eqopt.discovery.report import coarse_level as _coarse_level
+from eqopt.discovery.search import _Search
 from eqopt.options import SolveOptions
 from eqopt.verdict import comparison_segments
 

@@ -33,7 +33,8 @@ from ..solve import solve
 from .deflation import deflated_newton
 from .distance import duplicate_distance, scene_is_mirror_symmetric, state_distance
 from .relaxation import relax_many
-from .result import DiscoveryResult, FoundState, SearchRecord, Source, Stable, Symmetry
+from .report import report_states
+from .result import DiscoveryResult, SearchRecord, Source, Stable
 from .shifts import expand_by_shifts
 from .starts import (PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, SAME_ROOT, SOFT_AMPLITUDE, contact_pairs_of,
                      contact_seeds, pairs_start, perturbed, probe_newton, soft_mode_shapes, warm_start)
@@ -62,11 +63,6 @@ UNJAM_HALVINGS = 3
 #: root at any cost): measured (tent h/g = 1.2, N = 50), the one deflated run of a search that reached a root
 #: took 5 steps, the 7 others ran to 80 (0.05 - 0.18 s CPU each, 5 % of the search) and found none
 DEFLATION_ITER = 30
-#: a found state's coarse level (the verdict's second resolution, :func:`_coarse_level`) counts as the same
-#: branch within this distance (x0) of the state resampled there: resampling a contact state at N/2 puts
-#: strands l/2 inside the coarse contact distance and Newton moves them apart by about that (measured: up to
-#: 0.015 x0 at N = 100 -> 50 on the tent's double strand); another branch lies a contact shift or more away
-COARSE_DISTANCE = 5e-2
 #: shift steps of one contact block in one direction at most (the ``SHIFT`` pass after the rounds, :mod:`.shifts`;
 #: 0 turns it off): a direction normally stops earlier, on a failed or repeated shift.  A pass after the rounds,
 #: not a source of each round: the states it adds are not expanded by soft modes and bead runs (measured, tent
@@ -425,76 +421,7 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
         reason += f"; the shift pass after the rounds added {len(S.found) - before} state(s)"
     if not S.found:
         reason = "no start reached an equilibrium (no equilibrium found at this parameter); " + reason
-    states = _report(scene, S, verify)
+    states = report_states(scene, S.found, S.options, S.tol, S.symmetric, verify)
     return DiscoveryResult(scene=scene, states=states, searched=tuple(S.records),
                            seconds=time.perf_counter() - S.t0, exhausted=exhausted, reason=reason,
                            duplicate_distance=S.tol, bead_steps=S.bead_steps, known_by_newton=S.reused)
-
-
-def _coarse_level(res: Equilibrium, options: SolveOptions) -> Equilibrium | None:
-    """The verdict's second resolution of a found state, on the state's own branch: ``res`` resampled at
-    :func:`~eqopt.verdict.comparison_segments`, Newton on the active set the resampled shape holds
-    (:func:`~.starts.probe_newton`), then the equations back-end from its root (the independent check).  None
-    when that fails or lands farther than :data:`COARSE_DISTANCE` from the resampled shape: the verdict then
-    solves the level itself.  Measured (tent h/g = 1.2, N = 100): 0.02 - 0.03 s a state against 0.1 - 2.5 s
-    for the verdict's own IPOPT solve at N/2, which landed up to 0.63 x0 away (on another branch) for 3 of 5."""
-    from ..accuracy import resampled
-    from ..pipeline.core import solve_discrete
-    from ..verdict import comparison_segments
-    M = comparison_segments(res.scene.segments)
-    coarse_scene = res.scene.replace(segments=M)
-    start = resampled(res, M)
-    got = probe_newton(coarse_scene, start.nodes, start.tension)
-    if got is None:
-        return None
-    d, pairs = got
-    out = solve_discrete(coarse_scene, options.replace(method="equations", stability=False, restart=False),
-                         warm_start=pairs_start(coarse_scene, d.nodes, d.tension, "coarse level", pairs))
-    if not out.success or state_distance(coarse_scene, out.nodes, start.nodes) > COARSE_DISTANCE:
-        return None
-    return out
-
-
-def _verified(res: Equilibrium, options: SolveOptions, tol: float) -> Equilibrium:
-    """``res`` with the string's verdict attached (the verdict stage of ``eqopt.solve``), its second resolution
-    from :func:`_coarse_level` where that finds one and the verdict is decided by it (a found state is already
-    solved and checked: no re-solve at N)."""
-    from ..pipeline.stages import verdict_stage
-    from ..result import Regime
-    opts = options.replace(verify=True)
-    coarse = _coarse_level(res, options)
-    out = verdict_stage(res, opts, coarse=coarse)
-    if out.regime is Regime.UNKNOWN:
-        # undecided (measured: tent h/g = 1.2, N = 50 against 26, 3 of 8 states): eqopt.solve's own route - a
-        # re-solve at N (its back-end's answer) and the verdict's IPOPT level - decides, kept if on the state
-        again = solve(res.scene, options=opts, warm_start=res)
-        if again.success and state_distance(res.scene, again.nodes, res.nodes) <= tol:
-            out = again
-    return out
-
-
-def _report(scene: Scene, S: _Search, verify: bool) -> tuple[FoundState, ...]:
-    """The found states as FoundState records (verdicts attached with ``verify``), stable first, by energy."""
-    from .distance import mirror_nodes
-    rows = []
-    for res, src, how in S.found:
-        if verify:
-            res = _verified(res, S.options, S.tol)
-        ev = res.stability.eigenvalues if res.stability is not None else np.zeros(0)
-        smallest = float(np.min(np.real(ev))) if np.size(ev) else float("nan")
-        if S.symmetric:
-            md = state_distance(scene, res.nodes, mirror_nodes(scene, res.nodes))
-            sym = Symmetry.SYMMETRIC if md <= S.tol else Symmetry.ASYMMETRIC
-        else:
-            md, sym = float("nan"), Symmetry.NOT_APPLICABLE
-        rows.append((res, src, how, Stable.of(res), smallest, sym, md))
-    order = {Stable.STABLE: 0, Stable.NEUTRAL: 1, Stable.UNKNOWN: 2, Stable.UNSTABLE: 3}
-    rows.sort(key=lambda r: (order[r[3]], r[0].energy if r[0].energy is not None else 0.0))
-    out = []
-    for k, (res, src, how, st, smallest, sym, md) in enumerate(rows):
-        out.append(FoundState(index=k, result=res, source=src, how=how, stable=st, smallest_eigenvalue=smallest,
-                              energy=res.energy, symmetry=sym, mirror_distance=md,
-                              contacts=tuple((c.i, c.j) for c in res.contacts),
-                              obstacle_nodes=tuple(sorted({c.node for c in res.obstacle_contacts})),
-                              kinks=tuple(int(k) for k in res.kinks)))
-    return tuple(out)
