@@ -7,6 +7,8 @@ rules :func:`.starts.relax` applies to one (the bead model's settling rule with 
 cap, the jam test, the probe every :data:`~.starts.PROBE_INTERVAL` while the beads creep), at the same steps: a
 run's trajectory, where it stops and why, are those of its own :func:`.starts.relax` to the last bit.  A run
 that stops leaves the batch; the others go on.  Each run has its own probe (called in run order at a check).
+With a ``memo`` (:mod:`.replay`) a batch whose runs are all remembered is replayed without bead steps, and the
+runs of a batch that ran are remembered.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from ..dynamics import BeadState, DynamicsOptions
 from ..dynamics.batch import BeadBatch
 from ..dynamics.model import REST_GROWTH_TOL, load_scale
 from ..scene import Scene
+from .replay import Recording, RelaxationMemo, replay
 from .starts import (JAM_FRACTION, JAM_STEPS, MAX_RELAX_STEPS, PROBE_INTERVAL, PROBE_START, PROBE_VELOCITY,
                      RELAX_TIME, Relaxed, diverged)
 
@@ -38,13 +41,15 @@ class _Run:
         self.t_kick = -math.inf
         self.escapes = 0
         self.result: Relaxed | None = None
+        self.events: list = []   # (steps, time, nodes, tension) of each probe call (a recording's, .replay)
 
 
 def relax_many(scene: Scene, starts, *, max_time: float = RELAX_TIME, options: DynamicsOptions | None = None,
-               probes=None, max_steps: int | None = None) -> list[Relaxed]:
+               probes=None, max_steps: int | None = None, memo: RelaxationMemo | None = None) -> list[Relaxed]:
     """:func:`.starts.relax` of every shape in ``starts`` (the beads at rest there), integrated together; one
     :class:`~.starts.Relaxed` per start, in order.  ``probes``: one probe (or None) per start, as
-    :func:`.starts.relax`'s ``probe``."""
+    :func:`.starts.relax`'s ``probe``.  ``memo``: replay the batch from its recordings where every run has
+    one, else run it and record its runs (:mod:`.replay`)."""
     opts = DynamicsOptions() if options is None else options
     starts = [np.asarray(s, dtype=float) for s in starts]
     probes = [None] * len(starts) if probes is None else list(probes)
@@ -53,6 +58,26 @@ def relax_many(scene: Scene, starts, *, max_time: float = RELAX_TIME, options: D
     if not starts:
         return []
     cap = MAX_RELAX_STEPS if max_steps is None else max_steps
+    keys = []
+    if memo is not None:
+        rules = (PROBE_INTERVAL, PROBE_START, PROBE_VELOCITY, JAM_STEPS, JAM_FRACTION, REST_GROWTH_TOL)
+        keys = [memo.key(scene, opts, max_time, cap, s, p is not None, rules) for s, p in zip(starts, probes)]
+        recs = [memo.get(k) for k in keys]
+        if all(r is not None for r in recs):
+            out = replay(recs, probes)
+            if out is not None:
+                memo.hits += 1
+                return out
+            memo.stale += 1
+        memo.misses += 1
+    out = _run(scene, opts, starts, probes, cap, max_time)
+    for key, (res, events) in zip(keys, out):
+        memo.put(key, Recording(tuple(events), None if res.stopped == "probe" and res.found is not None else res))
+    return [res for res, _events in out]
+
+
+def _run(scene, opts, starts, probes, cap, max_time) -> list[tuple[Relaxed, list]]:
+    """The batch run of :func:`relax_many`: (Relaxed, its probe events) per start, in order."""
     q = load_scale(scene) * scene.x0
     runs = [_Run(k, s, p) for k, (s, p) in enumerate(zip(starts, probes))]
     done = []
@@ -76,7 +101,7 @@ def relax_many(scene: Scene, starts, *, max_time: float = RELAX_TIME, options: D
             done += [r for r in runs if r.result is not None]
             batch.keep(alive)
             runs = [r for r in runs if r.result is None]
-    return [r.result for r in sorted(done, key=lambda r: r.index)]
+    return [(r.result, r.events) for r in sorted(done, key=lambda r: r.index)]
 
 
 def _check(scene, opts, batch: BeadBatch, k: int, run: _Run, vmax: float, cap: int, q: float, t_end: float):
@@ -98,7 +123,9 @@ def _check(scene, opts, batch: BeadBatch, k: int, run: _Run, vmax: float, cap: i
         run.last_probe = t
         X = batch.nodes(k)
         strain = np.hypot(*np.diff(X, axis=0).T) / scene.link_length - 1.0
-        got = run.probe(X, np.maximum(opts.axial_stiffness * strain, 0.0) * q)
+        T = np.maximum(opts.axial_stiffness * strain, 0.0) * q
+        run.events.append((steps, t, X.copy(), T.copy()))
+        got = run.probe(X, T)
         if got is not None:
             run.result = Relaxed(X, False, t, steps, "probe", got)
             return

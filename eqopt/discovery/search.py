@@ -33,6 +33,7 @@ from ..solve import solve
 from .deflation import deflated_newton
 from .distance import duplicate_distance, scene_is_mirror_symmetric, state_distance
 from .relaxation import relax_many
+from .replay import MEMO
 from .report import report_states
 from .result import DiscoveryResult, SearchRecord, Source, Stable
 from .shifts import expand_by_shifts
@@ -105,6 +106,8 @@ class _Search:
         self.budget = budget
         self._open = None
         self.bead_steps = 0     # bead steps of all relaxations (the search's main cost)
+        self.replayed = 0       # ... of which replayed from an earlier search's recordings (.replay), not taken
+        self._replays = set()   # ids of the replayed runs' Relaxed
         self.reused = 0         # Newton roots recognised as known states without a full solve
         self.solved = []        # (Newton root, its full solve) of the roots :meth:`newton` solved
 
@@ -121,11 +124,14 @@ class _Search:
         self._open = [source, 0, 0, 0, time.perf_counter(), []]
         self.deflations = [0, 0.0]
         self._steps0 = self.bead_steps
+        self._replayed0 = self.replayed
 
     def end(self, note: str = ""):
         src, starts, solved, new, t, notes = self._open
         if self.bead_steps > self._steps0:
-            notes.append(f"{self.bead_steps - self._steps0} bead steps")
+            replayed = self.replayed - self._replayed0
+            notes.append(f"{self.bead_steps - self._steps0} bead steps" + (f" ({replayed} replayed from an earlier "
+                                                                          f"search)" if replayed else ""))
         if self.deflations[0]:
             notes.append(f"{self.deflations[0]} deflated Newton run(s), {self.deflations[1]:.2g} s")
         self.records.append(SearchRecord(src, starts, solved, new, time.perf_counter() - t,
@@ -264,8 +270,11 @@ class _Search:
         passed = [[] for _ in jobs]
         probes = [(lambda X, T, how=how, keep=keep: self.probe(X, T, how, keep))
                   for (_n, how), keep in zip(jobs, passed)]
+        hits = MEMO.hits
         beads = relax_many(self.scene, [n for n, _h in jobs], options=RELAX_OPTIONS, max_steps=RELAX_STEPS,
-                           probes=probes)
+                           probes=probes, memo=MEMO)
+        if MEMO.hits > hits:   # replayed (.replay): the same outcomes, no bead steps taken
+            self._replays.update(id(b) for b in beads)
         return [(how, bead, keep) for (_n, how), bead, keep in zip(jobs, beads, passed)]
 
     def settle(self, done, deflate=True) -> bool:
@@ -279,6 +288,8 @@ class _Search:
                 self._open[3] += 1
                 self._say(f"new state {len(self.found) - 1} from {self._open[0].value}: {note}, passed by the beads")
         self.bead_steps += bead.steps
+        if id(bead) in self._replays:
+            self.replayed += bead.steps
         w = warm_start(self.scene, bead.nodes, how, stiffness=RELAX_EA)
         res = bead.found
         if res is None:
@@ -419,6 +430,9 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
         expand_by_shifts(S, list(S.found), MAX_SHIFT)
         S.end("after the rounds")
         reason += f"; the shift pass after the rounds added {len(S.found) - before} state(s)"
+    if S.replayed:
+        reason += (f"; {S.replayed} of the {S.bead_steps} bead steps replayed from an earlier search of this scene "
+                   f"(eqopt.discovery.replay: the same outcomes, not stepped again)")
     if not S.found:
         reason = "no start reached an equilibrium (no equilibrium found at this parameter); " + reason
     states = report_states(scene, S.found, S.options, S.tol, S.symmetric, verify)
