@@ -13,6 +13,12 @@
    pressure continuation, the reference of the earlier measurements) and a *first* solve of the scene (the
    cache emptied before each of 5 solves; the compiled NLP stays warm) - what a solve of a new scene costs,
    and what discover's own first solve pays.
+3. **cold and warm**: a *cold* discover is the first of its scene in the process (on this branch the bead-run
+   memo, ``eqopt.discovery.replay.MEMO``, emptied before it); a *warm* one is a second discover of the same
+   scene right after (this branch replays the first one's bead runs exactly: same states to the last bit, the
+   JSON says whether they were).  Both trees are timed both ways in part 1, and the ratios to a solve in part 2
+   are given for both: the warm discover against the repeated solve (both answered partly from what the first
+   call learnt), the cold one against the first solve.
 
 Writes studies/output/bench_discover.json and .png.
 
@@ -50,11 +56,28 @@ def _scene(parameter, value, N):
     return scene_at(eqopt.builtin_scene("tent").replace(segments=N), parameter, value)
 
 
+def _clear_memo():
+    """Empty the bead-run memo where the tree has one (this branch: eqopt.discovery.replay; main: none)."""
+    try:
+        from eqopt.discovery.replay import MEMO
+    except ImportError:
+        return
+    MEMO.clear()
+
+
 def _discover_timed(sc):
     from eqopt.discovery import discover
     w, c = time.perf_counter(), time.process_time()
     found = discover(sc)
     return found, time.perf_counter() - w, time.process_time() - c
+
+
+def _same_states(a, b) -> bool:
+    """Whether two searches returned the same states to the last bit (nodes, stability, how found)."""
+    import numpy as np
+    return len(a.states) == len(b.states) and all(
+        np.array_equal(x.result.nodes, y.result.nodes) and x.stable is y.stable and x.how == y.how
+        for x, y in zip(a.states, b.states))
 
 
 def _records(found):
@@ -70,12 +93,15 @@ def child():
         eqopt.solve(sc)   # imports and first-call set-up out of the timing
         out["tree"] = str(Path(eqopt.__file__).resolve().parents[1])
         try:
+            _clear_memo()
             found, wall, cpu = _discover_timed(sc)
+            again, wall2, cpu2 = _discover_timed(sc)   # warm: a second discover of the scene
         except Exception as exc:   # noqa: BLE001 - a crash of one tree's discover is a result to report
             out["cases"].append({"case": f"{parameter}={value:g}, N={N}", "error": f"{type(exc).__name__}: {exc}"})
             continue
         out["cases"].append({
-            "case": f"{parameter}={value:g}, N={N}", "wall": wall, "cpu": cpu, "exhausted": found.exhausted,
+            "case": f"{parameter}={value:g}, N={N}", "wall": wall, "cpu": cpu, "warm_wall": wall2, "warm_cpu": cpu2,
+            "warm_same_states": _same_states(found, again), "exhausted": found.exhausted,
             "starts": sum(r.starts for r in found.searched), "tol": found.duplicate_distance,
             "searched": _records(found),
             "states": [{"label": s.label(), "stable": s.stable.value, "smallest_eigenvalue": s.smallest_eigenvalue,
@@ -155,11 +181,17 @@ def main():
                           f"{len(cb.get('states', ()))} states", flush=True)
                     continue
                 c = compare_states(ca, cb, parameter, value, N)
-                c.update(case=ca["case"], main_cpu=ca["cpu"], branch_cpu=cb["cpu"], cpu_ratio=ca["cpu"] / cb["cpu"])
+                c.update(case=ca["case"], main_cpu=ca["cpu"], branch_cpu=cb["cpu"], cpu_ratio=ca["cpu"] / cb["cpu"],
+                         main_warm_cpu=ca["warm_cpu"], branch_warm_cpu=cb["warm_cpu"],
+                         warm_cpu_ratio=ca["warm_cpu"] / cb["warm_cpu"],
+                         warm_same_states=(ca["warm_same_states"], cb["warm_same_states"]),
+                         same_regimes=sorted(c["main_regimes"]) == sorted(c["branch_regimes"]))
                 cmp.append(c)
-                print(f"{c['case']}: main {ca['cpu']:.1f} s CPU, {c['main_states']} states; branch {cb['cpu']:.1f} s "
-                      f"CPU, {c['branch_states']} states; missing {c['missing']}, extra {len(c['extra'])}; verdicts main "
-                      f"{c['main_regimes']}, branch {c['branch_regimes']}", flush=True)
+                print(f"{c['case']}: main {ca['cpu']:.1f} s CPU (warm {ca['warm_cpu']:.1f}), {c['main_states']} states; "
+                      f"branch {cb['cpu']:.1f} s CPU (warm {cb['warm_cpu']:.1f}), {c['branch_states']} states; ratio cold "
+                      f"{c['cpu_ratio']:.2f}x, warm {c['warm_cpu_ratio']:.2f}x; missing {c['missing']}, extra "
+                      f"{len(c['extra'])}; same verdicts {c['same_regimes']}, same stability {c['same_stability']}; "
+                      f"warm = cold states (main, branch) {c['warm_same_states']}", flush=True)
             pairs.append({"main": _strip(a), "branch": _strip(b), "comparison": cmp})
     import eqopt
     target = {}
@@ -167,18 +199,27 @@ def main():
         sc = _scene("h", 1.2, N)
         eqopt.solve(sc)
         (t_solve, c_solve), (t_first, c_first) = _solve_times(sc, first=False), _solve_times(sc, first=True)
+        _clear_memo()
         found, t_disc, c_disc = _discover_timed(_scene("h", 1.2, N))
+        again, t_warm, c_warm = _discover_timed(_scene("h", 1.2, N))
         target[N] = {"solve_N": N, "solve_seconds": t_solve, "solve_cpu": c_solve, "discover_seconds": t_disc,
                      "discover_cpu": c_disc, "ratio_to_solve": t_disc / t_solve, "cpu_ratio_to_solve": c_disc / c_solve,
                      "met": t_disc / t_solve <= TARGET, "first_solve_seconds": t_first, "first_solve_cpu": c_first,
                      "ratio_to_first_solve": t_disc / t_first, "cpu_ratio_to_first_solve": c_disc / c_first,
                      "met_against_first_solve": t_disc / t_first <= TARGET,
+                     "warm_discover_seconds": t_warm, "warm_discover_cpu": c_warm,
+                     "warm_cpu_ratio_to_solve": c_warm / c_solve, "warm_cpu_ratio_to_first_solve": c_warm / c_first,
+                     "warm_met": c_warm / c_solve <= TARGET, "warm_same_states": _same_states(found, again),
+                     "warm_reason": again.reason, "warm_searched": _records(again),
                      "states": len(found.states), "stable": len(found.stable),
                      "exhausted": found.exhausted, "reason": found.reason, "bead_steps": found.bead_steps,
                      "searched": _records(found), "summary": found.summary()}
         print(f"discover at N = {N}: {t_disc:.2f} s wall ({c_disc:.2f} s CPU) = {t_disc / t_solve:.0f}x a repeated "
               f"solve ({c_disc / c_solve:.0f}x in CPU time), {t_disc / t_first:.0f}x a first solve "
               f"({c_disc / c_first:.0f}x in CPU time) at N = {N}; {len(found.states)} states", flush=True)
+        print(f"   warm (a second discover of the scene): {c_warm:.2f} s CPU = {c_warm / c_solve:.0f}x a repeated solve, "
+              f"{c_warm / c_first:.0f}x a first solve; same states as the cold one: {_same_states(found, again)}",
+              flush=True)
         print(found.summary())
         for r in found.searched:
             print(f"   {r.source.value:13s} {r.starts:3d} starts {r.new:2d} new {r.seconds:6.2f} s  {r.note}")
@@ -192,19 +233,25 @@ def main():
     if pairs:
         cmp = pairs[0]["comparison"]
         x = range(len(cmp))
-        ax.bar([k - 0.2 for k in x], [c["main_cpu"] for c in cmp], 0.4, color="0.6", label="main")
-        ax.bar([k + 0.2 for k in x], [c["branch_cpu"] for c in cmp], 0.4, color="C0", label="branch")
+
+        def mean(field, k):   # over the repeats
+            v = [p["comparison"][k].get(field, 0.0) for p in pairs]
+            return sum(v) / len(v)
+        for off, field, colour, label in ((-0.3, "main_cpu", "0.6", "main cold"), (-0.1, "branch_cpu", "C0", "branch cold"),
+                                          (0.1, "main_warm_cpu", "0.8", "main warm"),
+                                          (0.3, "branch_warm_cpu", "C2", "branch warm")):
+            ax.bar([k + off for k in x], [mean(field, k) for k in x], 0.2, color=colour, label=label)
         ax.set_xticks(list(x), [f"{c['case']}\n{c['main_states']} / {c['branch_states']} states" for c in cmp],
                       fontsize=6)
         ax.set_ylabel("CPU seconds")
         ax.legend(fontsize=7)
-        ax.set_title("discover: main against this branch", fontsize=8)
+        ax.set_title(f"discover: main against this branch (mean of {len(pairs)})", fontsize=8)
     ax = fig.add_subplot(1, 2, 2)
     labels, heights, colours = [], [], []
     for N, t in target.items():
-        labels += [f"solve\nrepeat {N}", f"solve\nfirst {N}", f"discover\nN={N}"]
-        heights += [t["solve_cpu"], t["first_solve_cpu"], t["discover_cpu"]]
-        colours += ["0.75", "0.45", "C0"]
+        labels += [f"solve\nrepeat {N}", f"solve\nfirst {N}", f"discover\ncold {N}", f"discover\nwarm {N}"]
+        heights += [t["solve_cpu"], t["first_solve_cpu"], t["discover_cpu"], t["warm_discover_cpu"]]
+        colours += ["0.75", "0.45", "C0", "C2"]
     ax.bar(labels, heights, color=colours)
     ax.tick_params(axis="x", labelsize=6)
     ax.axhline(TARGET * target[TARGET_N]["solve_cpu"], color="C3", lw=0.8, ls="--",
@@ -214,8 +261,8 @@ def main():
     ax.set_yscale("log")
     ax.set_ylabel("CPU seconds")
     ax.legend(fontsize=6)
-    ax.set_title("; ".join(f"N = {N}: {t['cpu_ratio_to_solve']:.0f}x / {t['cpu_ratio_to_first_solve']:.0f}x"
-                           for N, t in target.items()) + " (repeat / first)", fontsize=7)
+    ax.set_title("; ".join(f"N = {N}: cold {t['cpu_ratio_to_first_solve']:.0f}x first, warm "
+                           f"{t['warm_cpu_ratio_to_solve']:.0f}x repeat" for N, t in target.items()), fontsize=7)
     fig.subplots_adjust(wspace=0.35, bottom=0.2)
     _finish(fig, OUT / "bench_discover.png")
 
