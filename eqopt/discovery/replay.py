@@ -14,7 +14,7 @@ anew); so does it on any run of a batch not remembered.
 
 :data:`MEMO` holds the recordings of the last :data:`MEMO_RUNS` runs of the process (most recent first out);
 ``MEMO.clear()`` makes the next discovery cold.  Measured (tent h/g = 1.2, N = 100): the bead runs are ~60 % of a
-discovery's CPU time; a second discovery of the scene replays all of them (docs/discover_cost.md).
+discovery's CPU time; a second discovery of the scene replays all of them (docs/discovery.md, *Speed*).
 """
 
 from __future__ import annotations
