@@ -23,7 +23,7 @@
 Writes studies/output/bench_discover.json and .png.
 
 Run:  OPENBLAS_NUM_THREADS=1 python studies/bench_discover.py [--quick] [--main PATH] [--repeats K]
-(quick: part 2 only; --main: the main tree, default /work/main)
+(quick: part 2 only; --main: the main tree, default /work/main; --plot: only the figure, from the JSON)
 """
 
 import os
@@ -227,7 +227,14 @@ def main():
            "machine": f"{platform.machine()}, {os.cpu_count()} cores", "load_average": os.getloadavg()}
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "bench_discover.json").write_text(json.dumps(out, indent=1))
+    plot(out)
+
+
+def plot(out):
+    """The figure of a run's results (``out`` as written to bench_discover.json)."""
     from eqopt.plot import _finish, new_figure
+    pairs = out["against_main"]
+    target = {int(N): t for N, t in out["discover_vs_solve"].items()}
     fig = new_figure(7, 3.2)
     ax = fig.add_subplot(1, 2, 1)
     if pairs:
@@ -245,7 +252,7 @@ def main():
                       fontsize=6)
         ax.set_ylabel("CPU seconds")
         ax.legend(fontsize=7)
-        ax.set_title(f"discover: main against this branch (mean of {len(pairs)})", fontsize=8)
+        ax.set_title(f"discover: main against this branch\n(mean of {len(pairs)} repeats)", fontsize=8)
     ax = fig.add_subplot(1, 2, 2)
     labels, heights, colours = [], [], []
     for N, t in target.items():
@@ -261,14 +268,16 @@ def main():
     ax.set_yscale("log")
     ax.set_ylabel("CPU seconds")
     ax.legend(fontsize=6)
-    ax.set_title("; ".join(f"N = {N}: cold {t['cpu_ratio_to_first_solve']:.0f}x first, warm "
-                           f"{t['warm_cpu_ratio_to_solve']:.0f}x repeat" for N, t in target.items()), fontsize=7)
+    ax.set_title("\n".join(f"N = {N}: cold {t['cpu_ratio_to_first_solve']:.0f}x a first solve, warm "
+                            f"{t['warm_cpu_ratio_to_solve']:.0f}x a repeated one" for N, t in target.items()), fontsize=7)
     fig.subplots_adjust(wspace=0.35, bottom=0.2)
     _finish(fig, OUT / "bench_discover.png")
 
 
 if __name__ == "__main__":
-    if "--child" in sys.argv:
+    if "--plot" in sys.argv:   # the figure again from the last run's JSON
+        plot(json.loads((OUT / "bench_discover.json").read_text()))
+    elif "--child" in sys.argv:
         child()
     else:
         main()
