@@ -2,8 +2,8 @@
 
 The search runs in rounds.  Round 0 takes the starts that need no known state: ``eqopt.solve``'s own answer
 (descent on and off: the stable state and the saddle an interior-point run stops on), the theory's non-smooth
-states (:func:`eqopt.families.candidate_starts`), the contact-pattern seeds (arcs, tilted arcs, the V; each
-relaxed by a short bead run, :mod:`.starts`) and the caller's starts.  Every later round expands the states
+states (:func:`eqopt.families.candidate_starts`), the contact-pattern seeds (arcs, tilted arcs, the V, the
+support curls of :mod:`.curls`; each relaxed by a short bead run, :mod:`.starts`) and the caller's starts.  Every later round expands the states
 found in the round before: each is moved along its softest modes (symmetric and antisymmetric parts on a
 mirror-symmetric scene) and relaxed by the beads, and ``bead_runs`` random perturbations of the known states
 are run by the beads to rest.  After the rounds, each contact block of each stable state is shifted by whole
@@ -342,7 +342,7 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
             S.offer(S.solve_from(c.nodes, c.tension, c.name), c.name)
         S.end()
     S.begin(Source.CONTACT_SEED)
-    S.relax_and_solve_many([(nodes, name) for name, nodes in contact_seeds(scene)])
+    S.relax_and_solve_many([(nodes, name) for name, nodes in contact_seeds(scene, symmetric=S.symmetric)])
     S.end()
     if len(starts):
         S.begin(Source.GIVEN)

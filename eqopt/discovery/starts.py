@@ -5,7 +5,8 @@ first relaxed by a short damped run of the paper's bead model (:func:`relax`): t
 the basin it lies in, through contacts the static solver would have to guess; the shape they reach is handed
 to the equations back-end (Newton on the active set) with the contact pairs the beads hold
 (:func:`warm_start`).  Seeds (:func:`contact_seeds`): circular arcs below and above the chord, the arc above
-tilted to one side (an end tucked: a curled-end seed), the downward V (the double strand's seed).  Soft
+tilted to one side (an end tucked: a curled-end seed), the downward V (the double strand's seed), an end
+wound into a loop the support holds (:mod:`.curls`).  Soft
 modes (:func:`soft_mode_shapes`): a state moved along the eigenvectors of its smallest reduced-stiffness
 eigenvalues, split into the mirror-symmetric and antisymmetric parts on a symmetric scene.
 """
@@ -303,9 +304,12 @@ def _tilted_arc(scene: Scene, side: float, sense: float) -> np.ndarray:
     return polyline_nodes(np.column_stack([x, y]), scene.segments)
 
 
-def contact_seeds(scene: Scene) -> list[tuple[str, np.ndarray]]:
+def contact_seeds(scene: Scene, *, symmetric: bool = False) -> list[tuple[str, np.ndarray]]:
     """Seed shapes (name, nodes): arcs below and above the chord, the arc above tilted to either side (an
-    end tucked under: curled-end seeds), the downward V (two straight legs: the double strand's seed)."""
+    end tucked under: curled-end seeds), the downward V (two straight legs: the double strand's seed), then
+    the constructed curls held by a support (:func:`~.curls.curl_shapes`; the right end's only on a
+    ``symmetric`` scene, whose left curl is its mirror image)."""
+    from .curls import curl_shapes
     out = [("arc below the chord", initial_arc(scene, -1.0)), ("arc above the chord", initial_arc(scene, 1.0))]
     if scene.chord < scene.length:
         out.append(("arc above the chord with an antisymmetric bulge (curled-end seed)", _tilted_arc(scene, 1.0, 1.0)))
@@ -315,7 +319,7 @@ def contact_seeds(scene: Scene) -> list[tuple[str, np.ndarray]]:
         tip = 0.5 * np.array([x0, y0]) + half * np.array([ex[1], -ex[0]])
         out.append(("downward V (double-strand seed)", polyline_nodes([(0.0, 0.0), tuple(tip), (x0, y0)],
                                                                        scene.segments)))
-    return out
+    return out + curl_shapes(scene, both_ends=not symmetric)
 
 
 def soft_mode_shapes(result: Equilibrium, *, modes: int = 2, symmetric_scene: bool = False,
