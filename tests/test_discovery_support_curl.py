@@ -16,7 +16,7 @@ import pytest
 import eqopt
 from eqopt.continuation.sweeps import scene_at
 from eqopt.discovery import Stable, discover
-from eqopt.discovery.curls import curl_shape
+from eqopt.discovery.curls import curl_shape, curl_shapes
 from eqopt.discovery.distance import duplicate_distance, mirror_nodes, state_distance
 from eqopt.discovery.result import Source
 from eqopt.discovery.search import _Search
@@ -53,6 +53,9 @@ def test_curl_shape_is_a_loop_held_by_the_support():
     assert np.max(np.abs(X[N - m:, 0] - sc.x0)) > 0.5 * m * l / np.pi   # a loop, not a hook
     left = curl_shape(sc, m, 1.0, "left")
     assert state_distance(sc, left, mirror_nodes(sc, X)) < 1e-12
+    # a string 1.2 x0 long less a quarter of it cannot reach across the chord: no curl seed
+    assert curl_shapes(scene_at(eqopt.builtin_scene("tent").replace(length=1.2, segments=40), "h", 1.45)) == []
+    assert len(curl_shapes(sc)) == 2 and len(curl_shapes(sc, both_ends=False)) == 1
     with pytest.raises(ValueError, match="links"):
         curl_shape(sc, 2)
     with pytest.raises(ValueError, match="end"):

@@ -107,14 +107,16 @@ def curl_shapes(scene: Scene, *, both_ends: bool = True) -> list[tuple[str, np.n
     """(name, nodes) of the constructed curls, a seed source of :func:`eqopt.discover` (relaxed by the beads
     like the contact seeds): each loop size of :data:`LOOP_FRACTIONS` at the right end, and at the left one
     with ``both_ends`` (a mirror-symmetric scene's left curl is the right one's image), the arc above the
-    chord.  None on a scene whose string is not longer than its chord (no slack to curl) or without self-contact
-    (nothing holds a loop)."""
+    chord.  None on a scene whose string less the loop does not reach across the chord (no slack to curl) or
+    without self-contact (nothing holds a loop)."""
     N = scene.segments
     if scene.chord >= scene.length or not scene.self_contact or N < 8:
         return []
     out = []
     for frac in LOOP_FRACTIONS:
         m = max(3, min(N - 2, int(round(frac * N))))
+        if (N - m) * scene.link_length <= scene.chord:   # the rest cannot reach the support: no slack for a loop
+            continue
         for end in (("right", "left") if both_ends else ("right",)):
             out.append((f"{end}-end curl held by the support ({m}-link loop)", curl_shape(scene, m, 1.0, end)))
     return out
