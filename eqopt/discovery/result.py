@@ -316,7 +316,7 @@ class DiscoveryResult:
         sc = self.scene
         lines = [f"discover: {sc.name}, L/x0 = {sc.length_ratio:.6g}, load {sc.load.describe()}, N = {sc.segments}",
                  f"  {len(self.states)} distinct equilibria ({len(self.stable)} stable) in {self.seconds:.1f} s; "
-                 f"search {'exhausted' if self.exhausted else 'NOT exhausted'}: {self.reason}"]
+                 f"search {'exhausted by its sources' if self.exhausted else 'NOT exhausted'}: {self.reason}"]
         for s in self.states:
             e = "" if s.energy is None else f", energy {s.energy:.6g}"
             note = self.stability_note(s.index)
