@@ -3,8 +3,14 @@
 Parallel runs (``python -m pytest -q -n 2``, pytest-xdist from the ``test`` extra): every test file goes
 to one worker as a whole (xdist's ``loadfile`` scheduling) unless ``--dist`` is given.  xdist's default
 for ``-n`` (``load``) hands single tests to whichever worker is free, so a module-scoped fixture (a traced
-branch, a settled bead simulation, a serial grid) is computed once per worker that runs any of its tests:
-measured on the suite, ``load`` costs about 20 s of CPU more than a serial run, ``loadfile`` about 3 s.
+branch, a settled bead simulation, a serial grid) is computed once per worker that runs any of its tests.
+The files go in the serial run's (alphabetical) order, each worker taking them from its own place in the
+list - with two workers, the first from the front and the second from the back - so each worker runs a
+contiguous stretch of the serial order: neighbouring files share the in-process caches (compiled NLP
+structures, theory families, remembered continuations, imported back-ends) as they do serially.  xdist's
+own ``loadfile`` order (largest file first, the workers alternating) interleaves unrelated files on each
+worker: measured on the default run with -n 2 on the shared 2-core machine, the test bodies took 105 s of
+CPU that way against 77 s serially; 91 s with this order (docs/benchmarks.md, "The test suite's CPU").
 """
 
 from __future__ import annotations
@@ -26,11 +32,38 @@ def _dist_given(config) -> bool:
     return any(a == "-d" or a.startswith("--dist") for a in config.invocation_params.args)
 
 
+def _ordered_file_scheduling(config, log):
+    """xdist's ``loadfile`` scheduling with each worker taking the files in the serial run's order from its own
+    place in the list (two workers: the first from the front, the second from the back), until they meet."""
+    from xdist.scheduler import LoadFileScheduling
+
+    class OrderedFileScheduling(LoadFileScheduling):
+        def schedule(self):
+            if self.collection is None:   # the first call builds the queue: keep the collection's file order
+                reorder, self.config.option.loadscopereorder = self.config.option.loadscopereorder, False
+                try:
+                    super().schedule()
+                finally:
+                    self.config.option.loadscopereorder = reorder
+            else:
+                super().schedule()
+
+        def _assign_work_unit(self, node):
+            names = sorted((n.gateway.id for n in self.nodes), key=lambda g: (len(g), g))   # gw0, gw1, ..., gw10
+            rank, n = names.index(node.gateway.id), len(names)
+            at = round(rank * (len(self.workqueue) - 1) / (n - 1)) if n > 1 else 0
+            if at:   # move the unit at this worker's place to the front, where the base class takes it
+                scope = list(self.workqueue)[at]
+                self.workqueue.move_to_end(scope, last=False)
+            super()._assign_work_unit(node)
+
+    return OrderedFileScheduling(config, log)
+
+
 @pytest.hookimpl(optionalhook=True)  # an xdist hook: ignored when pytest-xdist is not installed
 def pytest_xdist_make_scheduler(config, log):
     if config.getvalue("dist") == "load" and not _dist_given(config):
-        from xdist.scheduler import LoadFileScheduling
-        return LoadFileScheduling(config, log)
+        return _ordered_file_scheduling(config, log)
     return None
 
 
