@@ -39,7 +39,9 @@ def _ordered_file_scheduling(config, log):
 
     class OrderedFileScheduling(LoadFileScheduling):
         def schedule(self):
-            if self.collection is None:   # the first call builds the queue: keep the collection's file order
+            # the first call builds the queue: keep the collection's file order (the option exists from
+            # xdist 3.6; without it xdist's own order stays, only slower)
+            if self.collection is None and hasattr(self.config.option, "loadscopereorder"):
                 reorder, self.config.option.loadscopereorder = self.config.option.loadscopereorder, False
                 try:
                     super().schedule()
@@ -49,6 +51,8 @@ def _ordered_file_scheduling(config, log):
                 super().schedule()
 
         def _assign_work_unit(self, node):
+            if not hasattr(self, "workqueue"):   # another xdist's internals: its own assignment
+                return super()._assign_work_unit(node)
             names = sorted((n.gateway.id for n in self.nodes), key=lambda g: (len(g), g))   # gw0, gw1, ..., gw10
             rank, n = names.index(node.gateway.id), len(names)
             at = round(rank * (len(self.workqueue) - 1) / (n - 1)) if n > 1 else 0
