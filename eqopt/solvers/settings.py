@@ -375,6 +375,20 @@ class ZeroTensionSettings:
     #: |X0 - n rho| <= this x X0 (p/g = 1.2, N = 50, L/x0 = 1.5: 40 links, exact in real arithmetic and
     #: to ~1e-15 in floating point): round-off, far below one link's projection change.
     exact_fit_rtol: float = 1e-12
+    #: Where the closed form of eqopt.solvers.bridge_claim excludes every H = 0 state and every taut state with
+    #: H >= |q| l / (3 sqrt 3) and Newton from the theory's starts failed, claim no equilibrium without the
+    #: shooting, least squares and N/2 seed (they never found a state there: 96 points measured, see that
+    #: module); False runs the whole cascade first.
+    closed_form_claim: bool = True
+    #: The closed form is used only where every fold-free chain misses the span by more than this (link lengths)
+    #: and the fold gap 2 sin theta_p is below 1 - this: X0 = x0 / l and n rho carry round-off of ~1e-16 N
+    #: relative (N <= 1e5: ~1e-11 link lengths); a near-fit is left to the construction and the searches.
+    claim_fit_slack: float = 1e-8
+    #: Newton from the theory's strands + V starts (equations.newton_starts.TheoryStarts) stops after this many
+    #: steps without halving its residual (NEWTON.stagnation_steps = 25 elsewhere).  Measured: every theory start
+    #: that converged (p/g = 1.02 - 1.16 at N = 60 - 400, L/x0 = 1.5) did so in 4-7 steps; every one that failed sat
+    #: on a plateau from its first steps (25 steps, 3 active-set rounds for the downward V: 0.55 s at N = 100).
+    theory_start_stagnation: int = 10
 
 
 ZERO_TENSION = ZeroTensionSettings()

@@ -26,7 +26,7 @@ from ..starts import StartKind
 from .coarse_seed import CoarseSeed
 from .context import Context
 from .least_squares import ComplementarityLeastSquares, FischerBurmeisterLeastSquares, NoEquilibriumCertificate
-from .newton_starts import LoadContinuation, NewtonFromStart, TheoryStarts
+from .newton_starts import LoadContinuation, LumpedBridgeClaim, NewtonFromStart, TheoryStarts
 from .outcomes import Certificate, Failed, Found, NotApplicable
 from .searches import Cue, Shooting, ZeroTensionStates
 from .strategy import Strategy
@@ -41,6 +41,7 @@ CASCADE: tuple[Strategy, ...] = (
     NewtonFromStart(StartKind.WARM),
     ZeroTensionStates(Cue.LEVEL_SUPPORTS),     # before the cold starts: level supports
     TheoryStarts(),                            # the theory decides a degenerate family: its starts
+    LumpedBridgeClaim(),                       # they failed, the closed form excludes the rest it can
     Shooting(Cue.NO_SMOOTH_STATE),             # before the cold starts: no smooth state exists
     NewtonFromStart(StartKind.DEAD_LOAD_SOCP),
     *_AFTER_A_COLD_START,

@@ -7,14 +7,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import settings as cfg
 from ..fb_certificate import fb_applicable
 from ..newton_solves import active_set_solve, load_continuation
 from ..starts import StartKind
 from ..zero_tension import zero_tension_applicable
-from .outcomes import Failed, Found, NotApplicable, Outcome
+from .outcomes import Certificate, Failed, Found, NotApplicable, Outcome
 from .strategy import Strategy
 
-__all__ = ["NewtonFromStart", "TheoryStarts", "LoadContinuation", "theory_start_label"]
+__all__ = ["NewtonFromStart", "TheoryStarts", "LumpedBridgeClaim", "LoadContinuation", "theory_start_label",
+           "closed_form_claim_ahead"]
 
 
 @dataclass(frozen=True)
@@ -127,7 +129,7 @@ class TheoryStarts(Strategy):
             nodes = np.asarray(cand.nodes, dtype=float) / problem.length_unit
             if crossing_link_pairs(nodes).size:   # the pipeline's solve would drop such a warm start
                 continue
-            out = active_set_solve(problem, cons, nodes, None, None)
+            out = active_set_solve(problem, cons, nodes, None, None, stagnation=cfg.ZERO_TENSION.theory_start_stagnation)
             iters += out.iterations
             context.tried.append(f"Newton from the theory's {cand.name}: {out.message} ({out.iterations} it, "
                                  f"{out.rounds} rounds)")
@@ -140,6 +142,41 @@ class TheoryStarts(Strategy):
                 continue
             return Found(out, cons, theory_start_label(cand.name), iters)
         return Failed("Newton converged from none of the theory's starts to a clean state", iters)
+
+
+def closed_form_claim_ahead(problem, context):
+    """The closed-form facts (:func:`eqopt.solvers.bridge_claim.lumped_exclusion`) where :class:`LumpedBridgeClaim`
+    will answer if the theory's starts fail (``ZERO_TENSION.closed_form_claim`` on, :class:`TheoryStarts` applies),
+    else None: the zero-tension construction then skips its folded chains (the exclusion proves that every one
+    brings nodes closer than the contact distance; measured: their blunting Newton stagnated at every level)."""
+    from ..bridge_claim import lumped_exclusion
+    if not cfg.ZERO_TENSION.closed_form_claim or TheoryStarts().applies(problem, context) is not None:
+        return None
+    return lumped_exclusion(problem)
+
+
+@dataclass(frozen=True)
+class LumpedBridgeClaim(Strategy):
+    """Right after :class:`TheoryStarts` failed, where the closed form excludes every H = 0 state and every taut
+    state with H >= |q| l / (3 sqrt 3) (:mod:`eqopt.solvers.bridge_claim`): NO_EQUILIBRIUM, saying what is proved,
+    what Newton from the theory's starts searched and what neither excludes (small-tension taut states elsewhere,
+    contact-held states).  The shooting, least squares and N/2 seed it leaves out found no state anywhere in
+    1 < p/g < L/x0 on the 96 points measured; ``ZERO_TENSION.closed_form_claim = False`` runs them."""
+
+    once = True
+
+    def applies(self, problem, context) -> str | None:
+        if TheoryStarts not in context.ran:
+            return "the theory's starts have not run"
+        return None if closed_form_claim_ahead(problem, context) is not None else \
+            "the closed form does not exclude the states of this scene (or settings.ZERO_TENSION.closed_form_claim)"
+
+    def run(self, problem, context) -> Outcome:
+        from ..bridge_claim import closed_form_claim
+        exclusion = closed_form_claim_ahead(problem, context)
+        context.tried.append(exclusion.describe())
+        return Certificate(closed_form_claim(problem, exclusion, context.iterations, context.t0, context.tried,
+                                             tuple(context.theory_failed)))
 
 
 def _theory_decides_degenerate(scene) -> bool:

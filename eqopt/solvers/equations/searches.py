@@ -106,7 +106,15 @@ class ZeroTensionStates(_Search):
 
     def run(self, problem, context) -> Outcome:
         from ..zero_tension import zero_tension_states
+        from .newton_starts import closed_form_claim_ahead
         cons, tried = context.cons, context.tried
+        if closed_form_claim_ahead(problem, context) is not None:
+            # no fold-free chain fits and every folded one violates the contact distance (closed form)
+            note = ("no fold-free chain of zero-tension links spans the supports, and every folded chain brings "
+                    "nodes closer than the contact distance (closed form, eqopt.solvers.bridge_claim)")
+            tried.append("zero-tension (H = 0) construction: " + note)
+            context.zero_tension_note = note
+            return Failed(note, 0)
         states = zero_tension_states(problem)
         note = (f"{len(states)} constructed (strands + a V with two slack links, up to "
                 f"{cfg.ZERO_TENSION.max_folds} folds), none accepted" if states else
