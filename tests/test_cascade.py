@@ -38,7 +38,9 @@ def test_the_cascade_reads_top_to_bottom():
     names = [s.name for s in CASCADE]
     assert names[0] == "NewtonFromStart(WARM)"
     # the theory's starts where it decides a degenerate family: after the construction, before the searches
-    assert names[1:4] == ["ZeroTensionStates(LEVEL_SUPPORTS)", "TheoryStarts", "Shooting(NO_SMOOTH_STATE)"]
+    # (and, where they fail and the closed form of eqopt.solvers.bridge_claim applies, its claim)
+    assert names[1:5] == ["ZeroTensionStates(LEVEL_SUPPORTS)", "TheoryStarts", "LumpedBridgeClaim",
+                          "Shooting(NO_SMOOTH_STATE)"]
     cold = [n for n in names if n.startswith("NewtonFromStart(") and n != "NewtonFromStart(WARM)"]
     assert cold == ["NewtonFromStart(DEAD_LOAD_SOCP)", "NewtonFromStart(ARC)", "NewtonFromStart(ARC, 1)",
                     "NewtonFromStart(CRITICAL_POLYGON)"]
@@ -141,11 +143,20 @@ def test_coarse_seed_depth_is_an_argument_of_the_inner_solve():
     assert CoarseSeed().applies(problem(Gravity(1), N=30), ctx) is not None   # N/2 < 20 links
 
 
-def test_a_certificate_ends_the_cascade():
-    """Gravity against bridge load in the no-equilibrium range: the certificate answers (N/2 < 20: no coarse seed)."""
+@pytest.mark.parametrize("closed_form", [True, False])
+def test_a_certificate_ends_the_cascade(closed_form, monkeypatch):
+    """Gravity against bridge load in the no-equilibrium range: a certificate answers - the closed-form claim right
+    after the theory's starts (eqopt.solvers.bridge_claim; the shooting never runs), or with
+    ZERO_TENSION.closed_form_claim off the searches' certificate (N/2 < 20: no coarse seed)."""
+    from eqopt.solvers import settings
+    monkeypatch.setattr(settings, "ZERO_TENSION", dataclasses.replace(settings.ZERO_TENSION,
+                                                                      closed_form_claim=closed_form))
     pr = problem(Gravity(1) - Bridge(1.0727272727272728), N=30)
     ctx = new_context(pr, SolveOptions())
     raw = drive(pr, ctx)
     assert raw.status is Status.NO_EQUILIBRIUM
-    assert isinstance(ctx.trace[-1][1], Certificate) and ctx.trace[-1][0] == "NoEquilibriumCertificate"
+    last = "LumpedBridgeClaim" if closed_form else "NoEquilibriumCertificate"
+    assert isinstance(ctx.trace[-1][1], Certificate) and ctx.trace[-1][0] == last
+    ran = [name for name, out in ctx.trace if not isinstance(out, NotApplicable)]
+    assert ("Shooting(NO_SMOOTH_STATE)" in ran) is not closed_form
     assert raw.iterations == ctx.iterations and np.all(np.isfinite(raw.nodes))

@@ -19,6 +19,7 @@ References:
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 
@@ -30,6 +31,7 @@ from eqopt.result import Regime, Status
 from eqopt.scene import Disk, Scene
 from eqopt.solve import solve
 from eqopt.solvers.base import DiscreteProblem
+from eqopt.solvers.bridge_claim import CLAIM_NAME
 from eqopt.solvers.settings import SHOOTING
 from eqopt.solvers.shooting import _closed_form, shoot, shooting_applicable, shooting_search
 from eqopt.solvers.symmetric_shooting import symmetric_search
@@ -157,15 +159,32 @@ def test_symmetric_search_is_skipped_for_asymmetric_scenes():
 BRIDGE_NO_EQ = 1.0727272727272728
 
 
+@contextlib.contextmanager
+def full_search():
+    """The whole cascade before a claim in the g - p range (the searches these tests read), not the closed-form
+    claim of eqopt.solvers.bridge_claim (tests/test_bridge_claim.py)."""
+    from dataclasses import replace
+    from eqopt.solvers import settings
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(settings, "ZERO_TENSION", replace(settings.ZERO_TENSION, closed_form_claim=False))
+        yield
+
+
 @pytest.fixture(scope="module")
 def bridge_no_equilibrium():
-    return solve(scene(Gravity(1) - Bridge(BRIDGE_NO_EQ)))
+    with full_search():
+        return solve(scene(Gravity(1) - Bridge(BRIDGE_NO_EQ)))
 
 
 def _critical_bridge_point(r, N, res=None):
     res = solve(scene(Gravity(1) - Bridge(r), N=N)) if res is None else res
     assert res.status in (Status.NO_EQUILIBRIUM, Status.SOLVED), (r, N, res.summary())
-    if res.status is Status.NO_EQUILIBRIUM:
+    if res.status is Status.NO_EQUILIBRIUM and res.evidence.no_equilibrium.ipopt_status == CLAIM_NAME:
+        # the closed-form claim (tests/test_bridge_claim.py): what it proves and what it leaves, in words
+        ne = res.evidence.no_equilibrium
+        assert "proved" in ne.certificate and "not excluded" in ne.certificate
+        json.dumps(res.evidence.as_dict(), default=str)
+    elif res.status is Status.NO_EQUILIBRIUM:
         ne = res.evidence.no_equilibrium
         assert ne.best_force_residual >= 1e-4
         assert ne.shooting is not None and ne.shooting_samples > 0 and ne.shooting_best_miss > 0
@@ -231,7 +250,8 @@ def test_no_equilibrium_message_names_states_set_aside_for_self_contact():
     self-contact, test_sharp_v_of_gravity_against_wind_is_blunted_by_self_contact.)"""
     from eqopt import Bridge, Gravity, Scene, solve
     from eqopt.result import Status
-    r = solve(Scene(1.5, load=Gravity(1) - Bridge(1.1), segments=100))
+    with full_search():    # the closed-form claim proves the folded chains too close and does not build them
+        r = solve(Scene(1.5, load=Gravity(1) - Bridge(1.1), segments=100))
     assert r.status is Status.NO_EQUILIBRIUM
     assert "set aside" in r.message
     assert any("... skipped:" in a for a in r.evidence.attempts)

@@ -38,6 +38,7 @@ from eqopt.result import Regime, Status
 from eqopt.scene import Ground, Scene
 from eqopt.solve import solve
 from eqopt.solvers.base import DiscreteProblem, SolveOptions
+from eqopt.solvers.bridge_claim import CLAIM_NAME
 from eqopt.solvers.equations import (STATUS_MAP, ConstraintSet, EquationsBackend, kkt_system)
 
 from kkt import assert_kkt
@@ -221,7 +222,11 @@ def _assert_honest(res):
     else:
         # the N-link model has none; the string may still have a degenerate family (the verdict, from the theory)
         assert res.discrete_regime is Regime.NONE and res.regime in (Regime.NONE, Regime.DEGENERATE)
-        assert res.evidence.no_equilibrium.best_force_residual >= tol.NO_EQUILIBRIUM_FORCE_RTOL
+        ne = res.evidence.no_equilibrium
+        if ne.ipopt_status == CLAIM_NAME:   # the closed-form claim of eqopt.solvers.bridge_claim (no residual)
+            assert "proved" in ne.certificate and "not excluded" in ne.certificate
+        else:
+            assert ne.best_force_residual >= tol.NO_EQUILIBRIUM_FORCE_RTOL
         assert "best_force_residual" in res.regime_evidence
 
 

@@ -17,6 +17,7 @@ from eqopt.regime import classify, detect_kinks
 from eqopt.result import Contact, ObstacleContact, Regime, Status
 from eqopt.scene import Ground, Scene
 from eqopt.solve import solve
+from eqopt.solvers.bridge_claim import CLAIM_NAME
 
 
 def _polyline(angles, l):
@@ -132,4 +133,5 @@ def test_regime_degenerate_and_no_equilibrium():
     assert none.status is Status.NO_EQUILIBRIUM and none.discrete_regime is Regime.NONE
     # ... but the string has the degenerate family there (1 < p/g < L/x0; eqopt.families): the verdict
     assert none.regime is Regime.DEGENERATE
-    assert none.regime_evidence["best_force_residual"] > 1e-4
+    # the claim is the closed form of eqopt.solvers.bridge_claim (no least squares ran: no residual) ...
+    assert none.regime_evidence["ipopt_status"] == CLAIM_NAME and "proved" in none.regime_evidence["certificate"]
