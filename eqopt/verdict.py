@@ -395,6 +395,13 @@ def verify(result: Equilibrium, *, options=None, coarse: Equilibrium | None = No
                 note = (f"near-kink below the resolution: the continuum minimum tension {tcont:.3g} is "
                         f"{tcont / f.nodal_load:.2g} nodal loads at N = {f.segments}; both resolutions lie "
                         f"within {tol.VERDICT_SMOOTH_MATCH_LINKS:g} links of the smooth solution")
+        elif theory is not None and theory.decides and theory.allowed == (Regime.DEGENERATE,):
+            # g - p inside Corollary 1's range: no smooth state exists (a theorem); the discrete states are the
+            # lumped strands + V (tension ~1e-3 nodal loads on the legs) of the string's degenerate family
+            note = (f"the string's state is degenerate ({theory.reason}); the discrete model gives "
+                    + ", ".join(f"N = {lv.segments}: {lv.regime}" for lv in (f, c))
+                    + f" (judged {regime.value} from the resolutions): the lumped form of that family")
+            regime, confidence, tracks, textr = Regime.DEGENERATE, Confidence.THEORY, (), None
         elif regime is Regime.SMOOTH and f.min_tension_nodal < tol.KINK_TENSION_NODAL:
             note = (f"smooth near-kink: minimum tension {f.min_tension:.3g} ({f.min_tension_nodal:.2g} nodal "
                     f"loads) at N = {f.segments}, {c.min_tension:.3g} at N = {c.segments}; continuum estimate "

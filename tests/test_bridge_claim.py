@@ -177,3 +177,15 @@ def test_claim_keeps_a_state_the_theory_start_reaches():
     l = res.scene.link_length
     H = res.tension * np.diff(res.nodes[:, 0]) / l          # physical units: g = 1, p = P1073
     assert 0 < float(np.median(H)) < taut_tension_bound(P1073, l)
+
+
+@pytest.mark.parametrize("r, N", [(1.06, 100), (1.02, 60)])
+def test_verdict_on_a_kinked_lumped_state_inside_the_range_is_degenerate(r, N):
+    """p/g = 1.06 at N = 100 and 1.02 at N = 60 (L/x0 = 1.5): the theory's upward V converges at N and N/2 to kinked
+    small-tension states (strands + legs near theta_p).  The verdict called the string smooth (weak, "the theory
+    allows only degenerate") - but Corollary 1 excludes a smooth state there (a theorem): the string's state is the
+    degenerate family, of which these are the lumped form."""
+    res = solve(Scene(1.5, (1.0, 0.0), Gravity(1) - Bridge(r), segments=N))
+    assert res.status is Status.SOLVED and res.discrete_regime is Regime.KINKED
+    assert res.regime is Regime.DEGENERATE and res.verdict.confidence is Confidence.THEORY
+    assert res.verdict.agrees_with_theory
