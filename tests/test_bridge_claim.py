@@ -122,6 +122,8 @@ def test_exclusion_holds_where_no_chain_fits_and_the_construction_agrees(r, N):
     pr = problem(r, N)
     ex = lumped_exclusion(pr)
     assert ex is not None and ex.fold_gap < 1.0
+    # the bound in the scene's units: p l / (3 sqrt 3) with g = 1, p = r, l = L / N
+    assert math.isclose(ex.tension_bound, r * (1.5 / N) / (3 * math.sqrt(3)), rel_tol=1e-12)
     for st in zero_tension_states(pr):
         assert st.folds
         d = np.hypot(*(st.nodes[:, None, :] - st.nodes[None, :, :]).transpose(2, 0, 1))

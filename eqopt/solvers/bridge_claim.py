@@ -55,12 +55,12 @@ CLAIM_NAME = "closed form on the lumped g - p model (no H = 0 state, no taut sta
 
 @dataclass(frozen=True)
 class LumpedExclusion:
-    """The closed-form facts of the module docstring for one problem (scaled units)."""
+    """The closed-form facts of the module docstring for one problem."""
 
     rho: float              #: W / (|q| l) = g / p
     span: float             #: X0 = x0 / l
     fold_gap: float         #: 2 sin theta_p: the most two nodes either side of a chain fold are apart (link lengths)
-    tension_bound: float    #: |q| l / (3 sqrt 3): no taut state has H at or above it
+    tension_bound: float    #: |q| l / (3 sqrt 3) in the scene's units: no taut state has H at or above it
 
     def describe(self) -> str:
         return (f"proved (closed form, lumped model, rho = g/p = {self.rho:.6g}, x0 = {self.span:.6g} l): no H = 0 "
@@ -112,7 +112,7 @@ def lumped_exclusion(problem) -> LumpedExclusion | None:
         return None
     if fold_free_chain(problem.N, X0, rho, S.claim_fit_slack) is not None:
         return None
-    return LumpedExclusion(rho, X0, gap, taut_tension_bound(q, l))
+    return LumpedExclusion(rho, X0, gap, taut_tension_bound(q, l) * problem.tension_unit)
 
 
 def closed_form_claim(problem, exclusion: LumpedExclusion, iters: int, t0: float, tried: list,
