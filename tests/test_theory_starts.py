@@ -20,7 +20,7 @@ from eqopt.result import Status
 from eqopt.scene import Scene
 from eqopt.solvers.base import DiscreteProblem
 from eqopt.solvers.equations import cascade
-from eqopt.solvers.equations import newton_starts
+from eqopt.solvers.equations import theory_gate
 from eqopt.solvers.equations.newton_starts import TheoryStarts
 
 
@@ -46,7 +46,7 @@ def test_theory_starts_apply_only_where_the_theory_decides_a_degenerate_family(l
 
 
 def _without_strategy(monkeypatch):
-    monkeypatch.setattr(newton_starts, "_theory_decides_degenerate", lambda scene: False)
+    monkeypatch.setattr(theory_gate, "decides_degenerate", lambda scene: False)
 
 
 def _solve(scene):
@@ -57,6 +57,10 @@ def _solve(scene):
 
 @pytest.mark.slow
 def test_claim_is_the_same_with_the_starts_moved_into_the_cascade(monkeypatch):
+    import dataclasses
+    from eqopt.solvers import settings
+    # the searches' claim (the closed-form one after the starts, eqopt.solvers.bridge_claim, needs them run first)
+    monkeypatch.setattr(settings, "ZERO_TENSION", dataclasses.replace(settings.ZERO_TENSION, closed_form_claim=False))
     sc = _scene(Gravity(1) - Bridge(1.13), 60)
     fast = _solve(sc)
     assert fast.status is Status.NO_EQUILIBRIUM

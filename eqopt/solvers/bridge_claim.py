@@ -29,7 +29,9 @@ N = 400) and states held by self-contact forces.  :func:`closed_form_claim` is t
 theory's starts (:class:`eqopt.solvers.equations.newton_starts.TheoryStarts`, the one search that reaches the first
 kind) failed: it does not run the shooting, the least squares and the N/2 seed, which never found a state in
 1 < p/g < L/x0 (measured: 96 points, p/g = 1.02 ... 1.48 at N = 60, 100, 200, 400, L/x0 = 1.5: every state found was
-the zero-tension construction's or a theory start's).  ``settings.ZERO_TENSION.closed_form_claim = False`` runs them.
+the zero-tension construction's or a theory start's; 60 random points, L/x0 in [1.2, 2.5], p/g in (1.005, 1.154),
+N in [40, 300]: the same answers with and without them).  ``settings.ZERO_TENSION.closed_form_claim = False`` runs
+them.  What this means for the string: docs/regimes.md.
 """
 
 from __future__ import annotations

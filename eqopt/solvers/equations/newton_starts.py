@@ -14,9 +14,9 @@ from ..starts import StartKind
 from ..zero_tension import zero_tension_applicable
 from .outcomes import Certificate, Failed, Found, NotApplicable, Outcome
 from .strategy import Strategy
+from .theory_gate import closed_form_claim_ahead, theory_starts_apply
 
-__all__ = ["NewtonFromStart", "TheoryStarts", "LumpedBridgeClaim", "LoadContinuation", "theory_start_label",
-           "closed_form_claim_ahead"]
+__all__ = ["NewtonFromStart", "TheoryStarts", "LumpedBridgeClaim", "LoadContinuation", "theory_start_label"]
 
 
 @dataclass(frozen=True)
@@ -100,7 +100,8 @@ class TheoryStarts(Strategy):
 
     Without it the same Newton ran only after the whole cascade had claimed no equilibrium: the pipeline's
     certificate solves from each candidate with ``restart=False`` (one contact round: Newton on the rows without
-    pairs from the candidate's nodes, no active set, no multipliers).  Here it is the same Newton on the same rows,
+    pairs from the candidate's nodes, no active set, no multipliers).  Here it is the same Newton on the same rows
+(stopping after ``ZERO_TENSION.theory_start_stagnation`` flat steps instead of 25),
     so only in a cold cascade at recursion depth 0 without contact pairs, and only a state that is clean (no
     crossing, no node pair closer than the contact distance: the certificate's solve would end after that same
     first round) is an answer; a candidate Newton failed from is recorded (``context.theory_failed``, reported in
@@ -112,13 +113,7 @@ class TheoryStarts(Strategy):
     once = True
 
     def applies(self, problem, context) -> str | None:
-        if context.depth != 0 or context.warm is not None:
-            return "only in a cold cascade at depth 0"
-        if context.contact_pairs is not None and np.size(context.contact_pairs):
-            return "contact pairs: the certificate's restart=False solve would use other rows"
-        if not _theory_decides_degenerate(problem.scene):
-            return "the theory does not decide a degenerate family for this scene"
-        return None
+        return theory_starts_apply(problem, context)
 
     def run(self, problem, context) -> Outcome:
         from ...families import candidate_starts
@@ -144,17 +139,6 @@ class TheoryStarts(Strategy):
         return Failed("Newton converged from none of the theory's starts to a clean state", iters)
 
 
-def closed_form_claim_ahead(problem, context):
-    """The closed-form facts (:func:`eqopt.solvers.bridge_claim.lumped_exclusion`) where :class:`LumpedBridgeClaim`
-    will answer if the theory's starts fail (``ZERO_TENSION.closed_form_claim`` on, :class:`TheoryStarts` applies),
-    else None: the zero-tension construction then skips its folded chains (the exclusion proves that every one
-    brings nodes closer than the contact distance; measured: their blunting Newton stagnated at every level)."""
-    from ..bridge_claim import lumped_exclusion
-    if not cfg.ZERO_TENSION.closed_form_claim or TheoryStarts().applies(problem, context) is not None:
-        return None
-    return lumped_exclusion(problem)
-
-
 @dataclass(frozen=True)
 class LumpedBridgeClaim(Strategy):
     """Right after :class:`TheoryStarts` failed, where the closed form excludes every H = 0 state and every taut
@@ -177,12 +161,3 @@ class LumpedBridgeClaim(Strategy):
         context.tried.append(exclusion.describe())
         return Certificate(closed_form_claim(problem, exclusion, context.iterations, context.t0, context.tried,
                                              tuple(context.theory_failed)))
-
-
-def _theory_decides_degenerate(scene) -> bool:
-    from ...families import theory_statement
-    from ...result import Regime
-    if "h" in {t.kind for t in scene.load.terms}:   # not asked for pressure (its range end is costly)
-        return False
-    theory = theory_statement(scene)
-    return theory is not None and theory.allowed == (Regime.DEGENERATE,)

@@ -106,7 +106,7 @@ class ZeroTensionStates(_Search):
 
     def run(self, problem, context) -> Outcome:
         from ..zero_tension import zero_tension_states
-        from .newton_starts import closed_form_claim_ahead
+        from .theory_gate import closed_form_claim_ahead
         cons, tried = context.cons, context.tried
         if closed_form_claim_ahead(problem, context) is not None:
             # no fold-free chain fits and every folded one violates the contact distance (closed form)
