@@ -155,6 +155,9 @@ def test_claim_at_the_issue_point_is_closed_form_and_cheap():
     assert set(res.evidence.theory_starts_failed) == {"strands + upward V of legs at theta_p",
                                                       "strands + downward V of legs at theta_p"}
     assert not any("shooting" in a or "Levenberg" in a or "N/2" in a for a in res.evidence.attempts)
+    # each theory start: one active-set round of at most ZERO_TENSION.theory_start_stagnation flat steps
+    starts = [a for a in res.evidence.attempts if a.startswith("Newton from the theory's")]
+    assert len(starts) == 2 and all(a.endswith(", 1 rounds)") for a in starts)
     assert res.regime is Regime.DEGENERATE and res.verdict.confidence is Confidence.THEORY
 
 

@@ -389,6 +389,9 @@ class ZeroTensionSettings:
     #: that converged (p/g = 1.02 - 1.16 at N = 60 - 400, L/x0 = 1.5) did so in 4-7 steps; every one that failed sat
     #: on a plateau from its first steps (25 steps, 3 active-set rounds for the downward V: 0.55 s at N = 100).
     theory_start_stagnation: int = 10
+    #: ... and after this many active-set rounds (EQUATIONS.max_rounds elsewhere).  Measured: every theory start
+    #: that converged did so in its first round; the downward V's failures took 3 rounds of 10 flat steps each.
+    theory_start_rounds: int = 1
 
 
 ZERO_TENSION = ZeroTensionSettings()

@@ -124,7 +124,8 @@ class TheoryStarts(Strategy):
             nodes = np.asarray(cand.nodes, dtype=float) / problem.length_unit
             if crossing_link_pairs(nodes).size:   # the pipeline's solve would drop such a warm start
                 continue
-            out = active_set_solve(problem, cons, nodes, None, None, stagnation=cfg.ZERO_TENSION.theory_start_stagnation)
+            out = active_set_solve(problem, cons, nodes, None, None, stagnation=cfg.ZERO_TENSION.theory_start_stagnation,
+                                   max_rounds=cfg.ZERO_TENSION.theory_start_rounds)
             iters += out.iterations
             context.tried.append(f"Newton from the theory's {cand.name}: {out.message} ({out.iterations} it, "
                                  f"{out.rounds} rounds)")
