@@ -111,9 +111,13 @@ def _strip_times(lines):
 
 
 @pytest.mark.slow
-def test_cascade_resumes_at_the_coarse_seed_with_the_same_answer():
+def test_cascade_resumes_at_the_coarse_seed_with_the_same_answer(monkeypatch):
     # the verdict's N/2 level of a claim repeats the coarse seed's own N/2 solve up to CoarseSeed; resuming there
     # from the stored state must give what the full cascade gives (same deterministic computations)
+    import dataclasses
+    from eqopt.solvers import settings
+    # the searches' cascade (the closed-form claim of eqopt.solvers.bridge_claim would answer before the seed)
+    monkeypatch.setattr(settings, "ZERO_TENSION", dataclasses.replace(settings.ZERO_TENSION, closed_form_claim=False))
     from eqopt.solvers.base import DiscreteProblem
     from eqopt.solvers.equations import cascade
     problem = DiscreteProblem.from_scene(_scene(N=50))     # no equilibrium at N = 50: every strategy runs
