@@ -377,8 +377,8 @@ class ZeroTensionSettings:
     exact_fit_rtol: float = 1e-12
     #: Where the closed form of eqopt.solvers.bridge_claim excludes every H = 0 state and every taut state with
     #: H >= |q| l / (3 sqrt 3) and Newton from the theory's starts failed, claim no equilibrium without the
-    #: shooting, least squares and N/2 seed (they never found a state there: 96 points measured, see that
-    #: module); False runs the whole cascade first.
+    #: shooting, least squares and N/2 seed (they never found a state there: 96 grid and 60 random points
+    #: measured, see that module); False runs the whole cascade first.
     closed_form_claim: bool = True
     #: The closed form is used only where every fold-free chain misses the span by more than this (link lengths)
     #: and the fold gap 2 sin theta_p is below 1 - this: X0 = x0 / l and n rho carry round-off of ~1e-16 N

@@ -101,8 +101,8 @@ class TheoryStarts(Strategy):
     Without it the same Newton ran only after the whole cascade had claimed no equilibrium: the pipeline's
     certificate solves from each candidate with ``restart=False`` (one contact round: Newton on the rows without
     pairs from the candidate's nodes, no active set, no multipliers).  Here it is the same Newton on the same rows
-(stopping after ``ZERO_TENSION.theory_start_stagnation`` flat steps instead of 25),
-    so only in a cold cascade at recursion depth 0 without contact pairs, and only a state that is clean (no
+    (stopping after ``ZERO_TENSION.theory_start_stagnation`` flat steps and ``theory_start_rounds`` active-set
+    rounds: every converging start needed 4-7 steps in one round), so only in a cold cascade at recursion depth 0 without contact pairs, and only a state that is clean (no
     crossing, no node pair closer than the contact distance: the certificate's solve would end after that same
     first round) is an answer; a candidate Newton failed from is recorded (``context.theory_failed``, reported in
     ``evidence.theory_starts_failed``) and the certificate does not repeat it; a converged but unclean one is left
@@ -146,7 +146,8 @@ class LumpedBridgeClaim(Strategy):
     state with H >= |q| l / (3 sqrt 3) (:mod:`eqopt.solvers.bridge_claim`): NO_EQUILIBRIUM, saying what is proved,
     what Newton from the theory's starts searched and what neither excludes (small-tension taut states elsewhere,
     contact-held states).  The shooting, least squares and N/2 seed it leaves out found no state anywhere in
-    1 < p/g < L/x0 on the 96 points measured; ``ZERO_TENSION.closed_form_claim = False`` runs them."""
+    1 < p/g < L/x0 on the 96 grid and 60 random points measured; ``ZERO_TENSION.closed_form_claim = False`` runs
+    them."""
 
     once = True
 
