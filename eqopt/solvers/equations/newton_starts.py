@@ -7,14 +7,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import settings as cfg
 from ..fb_certificate import fb_applicable
 from ..newton_solves import active_set_solve, load_continuation
 from ..starts import StartKind
 from ..zero_tension import zero_tension_applicable
-from .outcomes import Failed, Found, NotApplicable, Outcome
+from .outcomes import Certificate, Failed, Found, NotApplicable, Outcome
 from .strategy import Strategy
+from .theory_gate import closed_form_claim_ahead, theory_starts_apply
 
-__all__ = ["NewtonFromStart", "TheoryStarts", "LoadContinuation", "theory_start_label"]
+__all__ = ["NewtonFromStart", "TheoryStarts", "LumpedBridgeClaim", "LoadContinuation", "theory_start_label"]
 
 
 @dataclass(frozen=True)
@@ -98,8 +100,9 @@ class TheoryStarts(Strategy):
 
     Without it the same Newton ran only after the whole cascade had claimed no equilibrium: the pipeline's
     certificate solves from each candidate with ``restart=False`` (one contact round: Newton on the rows without
-    pairs from the candidate's nodes, no active set, no multipliers).  Here it is the same Newton on the same rows,
-    so only in a cold cascade at recursion depth 0 without contact pairs, and only a state that is clean (no
+    pairs from the candidate's nodes, no active set, no multipliers).  Here it is the same Newton on the same rows
+    (stopping after ``ZERO_TENSION.theory_start_stagnation`` flat steps and ``theory_start_rounds`` active-set
+    rounds: every converging start needed 4-7 steps in one round), so only in a cold cascade at recursion depth 0 without contact pairs, and only a state that is clean (no
     crossing, no node pair closer than the contact distance: the certificate's solve would end after that same
     first round) is an answer; a candidate Newton failed from is recorded (``context.theory_failed``, reported in
     ``evidence.theory_starts_failed``) and the certificate does not repeat it; a converged but unclean one is left
@@ -110,13 +113,7 @@ class TheoryStarts(Strategy):
     once = True
 
     def applies(self, problem, context) -> str | None:
-        if context.depth != 0 or context.warm is not None:
-            return "only in a cold cascade at depth 0"
-        if context.contact_pairs is not None and np.size(context.contact_pairs):
-            return "contact pairs: the certificate's restart=False solve would use other rows"
-        if not _theory_decides_degenerate(problem.scene):
-            return "the theory does not decide a degenerate family for this scene"
-        return None
+        return theory_starts_apply(problem, context)
 
     def run(self, problem, context) -> Outcome:
         from ...families import candidate_starts
@@ -127,7 +124,8 @@ class TheoryStarts(Strategy):
             nodes = np.asarray(cand.nodes, dtype=float) / problem.length_unit
             if crossing_link_pairs(nodes).size:   # the pipeline's solve would drop such a warm start
                 continue
-            out = active_set_solve(problem, cons, nodes, None, None)
+            out = active_set_solve(problem, cons, nodes, None, None, stagnation=cfg.ZERO_TENSION.theory_start_stagnation,
+                                   max_rounds=cfg.ZERO_TENSION.theory_start_rounds)
             iters += out.iterations
             context.tried.append(f"Newton from the theory's {cand.name}: {out.message} ({out.iterations} it, "
                                  f"{out.rounds} rounds)")
@@ -142,10 +140,26 @@ class TheoryStarts(Strategy):
         return Failed("Newton converged from none of the theory's starts to a clean state", iters)
 
 
-def _theory_decides_degenerate(scene) -> bool:
-    from ...families import theory_statement
-    from ...result import Regime
-    if "h" in {t.kind for t in scene.load.terms}:   # not asked for pressure (its range end is costly)
-        return False
-    theory = theory_statement(scene)
-    return theory is not None and theory.allowed == (Regime.DEGENERATE,)
+@dataclass(frozen=True)
+class LumpedBridgeClaim(Strategy):
+    """Right after :class:`TheoryStarts` failed, where the closed form excludes every H = 0 state and every taut
+    state with H >= |q| l / (3 sqrt 3) (:mod:`eqopt.solvers.bridge_claim`): NO_EQUILIBRIUM, saying what is proved,
+    what Newton from the theory's starts searched and what neither excludes (small-tension taut states elsewhere,
+    contact-held states).  The shooting, least squares and N/2 seed it leaves out found no state anywhere in
+    1 < p/g < L/x0 on the 96 grid and 60 random points measured; ``ZERO_TENSION.closed_form_claim = False`` runs
+    them."""
+
+    once = True
+
+    def applies(self, problem, context) -> str | None:
+        if TheoryStarts not in context.ran:
+            return "the theory's starts have not run"
+        return None if closed_form_claim_ahead(problem, context) is not None else \
+            "the closed form does not exclude the states of this scene (or settings.ZERO_TENSION.closed_form_claim)"
+
+    def run(self, problem, context) -> Outcome:
+        from ..bridge_claim import closed_form_claim
+        exclusion = closed_form_claim_ahead(problem, context)
+        context.tried.append(exclusion.describe())
+        return Certificate(closed_form_claim(problem, exclusion, context.iterations, context.t0, context.tried,
+                                             tuple(context.theory_failed)))
