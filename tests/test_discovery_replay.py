@@ -2,8 +2,11 @@
 
 Reference: a cold search of the same scene in the same process.  A replay calls each run's probe with the recorded
 arrays at the recorded points in the batch's order, so the search takes the same decisions on the same floating-point
-numbers: its states must agree with the cold search's to the last bit (``array_equal``, no tolerance), on any CPU.
+numbers: its states must agree with the cold search's to the last bit (``array_equal``, no tolerance), on any CPU
+(under the robustness check's perturbed starts: the same states to the duplicate distance, see PERTURBED).
 """
+
+import os
 
 import numpy as np
 import pytest
@@ -12,6 +15,7 @@ import eqopt
 from eqopt.continuation.sweeps import scene_at
 from eqopt.discovery import discover
 from eqopt.discovery import starts
+from eqopt.discovery.distance import duplicate_distance, mirror_nodes, state_distance
 from eqopt.discovery.relaxation import relax_many
 from eqopt.discovery.replay import MEMO, Recording, RelaxationMemo, replay
 from eqopt.discovery.starts import Relaxed
@@ -21,8 +25,24 @@ def _tent(N=12, h=1.2):
     return scene_at(eqopt.builtin_scene("tent").replace(segments=N), "h", h)
 
 
+#: the robustness check (tests/robustness.sh) perturbs every solve's start by 1e-10, each call drawing its own
+#: perturbation: the second search's solved states then differ from the first's in their last bits, a bead run
+#: started from one no longer matches its recording and runs again, and on the mirror-symmetric tent round-off
+#: picks either mirror image (measured, seed 1: the first state mirrored, 18 720 against 17 520 bead steps).
+#: Then only the physics is the same: the same states, mirror-aware, to the duplicate distance, with the same
+#: stability claims.
+PERTURBED = bool(os.environ.get("EQOPT_TEST_PERTURB"))
+
+
 def _same(a, b):
     assert len(a.states) == len(b.states)
+    if PERTURBED:
+        sc, tol = a.scene, duplicate_distance(a.scene)
+        for x in a.states:
+            assert any(x.stable is y.stable and min(state_distance(sc, x.result.nodes, y.result.nodes),
+                                                    state_distance(sc, mirror_nodes(sc, x.result.nodes),
+                                                                   y.result.nodes)) <= tol for y in b.states)
+        return
     for x, y in zip(a.states, b.states):
         assert np.array_equal(x.result.nodes, y.result.nodes)
         assert (x.stable, x.how, x.source) == (y.stable, y.how, y.source)
