@@ -324,6 +324,10 @@ class ShootingSettings:
     symmetric_brackets: int = 12
     #: ... bisected at most this many times ...
     symmetric_bisect_iter: int = 40
+    #: ... the midpoints of the next halvings of every bracket shot together, up to this many shots at once
+    #: (the shooting's per-link loop costs about as much for one shot as for a few hundred: N = 400, 24 ms
+    #: for 1, 53 ms for 720; 256 lets 12 brackets look 4 halvings ahead, one bracket 8) ...
+    symmetric_lookahead_samples: int = 256
     #: ... a bracket is dropped when its smallest |miss| has not fallen below symmetric_fall x its
     #: previous best for symmetric_stall halvings (a jump, not a root: measured at N = 200, the roots'
     #: brackets closed within 5-8 halvings, the jumps' end values stayed constant over 40) ...

@@ -87,6 +87,25 @@ def symmetric_search(problem, load: _LinkLoad | None = None, accept=None) -> Sho
 
     out, state = [], {"best": np.inf, "brackets": 0, "samples": 0, "alive": 0, "stop": False}
 
+    def lookahead(lo, hi, table):
+        """F at every midpoint the next few halvings of each bracket can visit, in one shoot: the shooting's
+        per-link loop costs about the same for one shot as for a few hundred (measured at N = 400: 24 ms for
+        1, 53 ms for 720), so the bisection below replays its halvings from ``table`` (midpoint -> (F, shots,
+        row)) and shoots again only when it leaves it.  The midpoints are formed as the bisection forms them
+        (``0.5 * (lo + hi)``, correctly rounded), so it visits exactly the points and values it would shoot."""
+        depth = max(1, int(np.log2(S.symmetric_lookahead_samples / lo.size + 1.0)))
+        xs, segs = [], list(zip(lo, hi))
+        for _ in range(depth):
+            nxt = []
+            for a, b in segs:
+                m = 0.5 * (a + b)
+                xs.append(m)
+                nxt += [(a, m), (m, b)]
+            segs = nxt
+        xs = np.array(xs)
+        fs, sh = F(xs)
+        table.update((float(x), (fs[i], sh, i)) for i, x in enumerate(xs))
+
     def bisect(xs, fs, cuts):
         """Bisect the sign changes between consecutive samples (not across a window's cut)."""
         ok = np.isfinite(fs[:-1]) & np.isfinite(fs[1:]) & (np.sign(fs[:-1]) != np.sign(fs[1:])) & ~cuts
@@ -98,16 +117,19 @@ def symmetric_search(problem, load: _LinkLoad | None = None, accept=None) -> Sho
         # a bracket over a root closes (|F| falls as it shrinks); one over a jump keeps its end values
         least = np.minimum(np.abs(fs[br]), np.abs(fs[br + 1]))
         stall = np.zeros(br.size, dtype=int)
+        table: dict = {}
         for _ in range(S.symmetric_bisect_iter):
             if not lo.size or state["stop"]:
                 return
             mid = 0.5 * (lo + hi)
-            fm, sh = F(mid)
+            if not all(float(x) in table for x in mid):
+                lookahead(lo, hi, table)
+            fm = np.array([table[float(x)][0] for x in mid])
             if np.any(np.isfinite(fm)):
                 state["best"] = min(state["best"], float(np.nanmin(np.abs(fm))))
             done = np.isfinite(fm) & (np.abs(fm) <= S.symmetric_close_links)
             for i in np.flatnonzero(done):
-                out.append(start(sh, i))
+                out.append(start(*table[float(mid[i])][1:]))
                 if (accept is not None and accept(*out[-1])) or len(out) >= S.symmetric_candidates:
                     state["stop"] = True
                     return
