@@ -1,4 +1,5 @@
-"""The symmetric shooting's look-ahead bisection (issue 24 goal 2: the g - w critical points).
+"""The symmetric shooting's look-ahead bisection and its theory-first bracket (issue 24 goal 2: the g - w
+critical points).
 
 ``symmetric_search`` bisects each sign change of the half-span miss.  Each halving used to be one shoot of
 one midpoint per bracket; the shooting's per-link Python loop costs about as much for one shot as for a few
@@ -54,3 +55,25 @@ def test_lookahead_bisection_visits_the_points_of_the_plain_bisection_in_fewer_s
     # the bisection's halvings (up to SHOOTING.symmetric_bisect_iter per bracket set) took one shoot each;
     # with the look-ahead at least 4 halvings share one (256 samples over <= 12 brackets: log2(256/12 + 1))
     assert fast_calls <= plain_calls / 2, (fast_calls, plain_calls)
+
+
+def test_the_kinked_v_bracket_is_bisected_first_inside_the_g_w_critical_range():
+    """1 < w/g < cosh z: the theory (eqopt.families) allows only the kinked V, whose sides leave the downward
+    kink at +-theta_w (cos theta_w = g/w), so the symmetric shooting bisects the sign change nearest that middle
+    slope first.  At w/g = 2.145, N = 100 the four starts the plain bracket order gave first were an arch at
+    the boundary (links 2 and 97 at T ~ 0: Newton's active set cycles) and two loops that cross themselves, and
+    the V came from the N/2 solution after the least squares had failed (~3x the time).  Asserted: the answer
+    comes from the depth-0 shooting and is the V of the theory - kinked at the middle node, the tip below the
+    supports (mirror-symmetric, so at x0/2 to round-off), its sides within 0.1 rad of theta_w (the discrete V at
+    N = 100 has tip-link slopes 1.05 rad against theta_w = 1.086: the tip is blunted to the contact distance)."""
+    from eqopt.result import Regime
+    from eqopt.solve import solve
+
+    n, w = 100, 2.145
+    res = solve(Scene(1.5, (1.0, 0.0), Gravity(1) - Wind(w), segments=n))
+    assert res.regime is Regime.KINKED
+    assert res.evidence.start.startswith("Newton from shooting root"), res.evidence.start
+    assert list(res.kinks) == [n // 2]
+    tip, right = res.nodes[n // 2], res.nodes[n // 2 + 1]
+    assert tip[1] < 0.0 and abs(tip[0] - 0.5) < 1e-9
+    assert abs(np.arctan2(right[1] - tip[1], right[0] - tip[0]) - np.arccos(1.0 / w)) < 0.1

@@ -32,7 +32,8 @@ def _symmetric(problem, load: _LinkLoad) -> bool:
     return bool(np.all(np.abs(gx + fx) <= scale) and np.all(np.abs(gy - fy) <= scale))
 
 
-def symmetric_search(problem, load: _LinkLoad | None = None, accept=None) -> ShootingReport | None:
+def symmetric_search(problem, load: _LinkLoad | None = None, accept=None,
+                     prefer: float | None = None) -> ShootingReport | None:
     """Mirror-symmetric equilibria with every link taut and T > 0, as Newton starts (None: the scene is
     not mirror-symmetric).
 
@@ -43,7 +44,9 @@ def symmetric_search(problem, load: _LinkLoad | None = None, accept=None) -> Sho
     bisected (robust where the map is exponentially sensitive: tensions of a nodal load over many
     links, e.g. the legs of a V at the critical slope); a bracket ending within
     SHOOTING.symmetric_close_links of the span is a start.  ``accept(nodes, tensions) -> bool`` is
-    called on each start as it is found; True ends the search (its Newton converged).
+    called on each start as it is found; True ends the search (its Newton converged).  ``prefer`` (N even:
+    a middle slope the theory expects, e.g. the kinked V's side angle theta_w) bisects the sign change nearest
+    it first, alone, before the others, on the grid and in each zoom level.
     """
     t0 = time.perf_counter()
     S = cfg.SHOOTING
@@ -106,9 +109,12 @@ def symmetric_search(problem, load: _LinkLoad | None = None, accept=None) -> Sho
         fs, sh = F(xs)
         table.update((float(x), (fs[i], sh, i)) for i, x in enumerate(xs))
 
+    def changes(fs, cuts):
+        return np.isfinite(fs[:-1]) & np.isfinite(fs[1:]) & (np.sign(fs[:-1]) != np.sign(fs[1:])) & ~cuts
+
     def bisect(xs, fs, cuts):
         """Bisect the sign changes between consecutive samples (not across a window's cut)."""
-        ok = np.isfinite(fs[:-1]) & np.isfinite(fs[1:]) & (np.sign(fs[:-1]) != np.sign(fs[1:])) & ~cuts
+        ok = changes(fs, cuts)
         br = np.flatnonzero(ok)
         # the brackets with the smallest end values first (a jump of the map also changes sign)
         br = br[np.argsort(np.minimum(np.abs(fs[br]), np.abs(fs[br + 1])))][:S.symmetric_brackets]
@@ -154,7 +160,16 @@ def symmetric_search(problem, load: _LinkLoad | None = None, accept=None) -> Sho
         state["alive"] += int(np.sum(np.isfinite(fs)))
         if np.any(np.isfinite(fs)):
             state["best"] = min(state["best"], float(np.nanmin(np.abs(fs))))
-        bisect(xs, fs, cuts)
+        ok = changes(fs, cuts)
+        if prefer is not None and N % 2 == 0 and ok.any():
+            # the theory's bracket first, alone (its cuts mask the rest), then the others
+            near = np.zeros_like(ok)
+            near[np.flatnonzero(ok)[np.argmin(np.abs(0.5 * (xs[:-1] + xs[1:])[ok] - prefer))]] = True
+            bisect(xs, fs, cuts | ~near)
+            if not state["stop"]:
+                bisect(xs, fs, cuts | near)
+        else:
+            bisect(xs, fs, cuts)
         if state["stop"] or level == S.symmetric_zoom_levels:
             break
         a = np.where(np.isfinite(fs), np.abs(fs), np.inf)

@@ -135,6 +135,18 @@ class ZeroTensionStates(_Search):
         return Failed(note, iters)
 
 
+def _kink_slope(problem, context) -> float | None:
+    """The middle slope of the continuum's kinked V where the theory allows no other state (g - w inside
+    (1, cosh z): its sides leave the downward kink at +-theta_w, cos theta_w = g/w; eqopt.families), else None."""
+    if not context.no_smooth_state:
+        return None
+    from ...families import theory_statement
+    theory = theory_statement(problem.scene)
+    if theory is None or theory.pair != "g-w" or not theory.ratio > 1.0:
+        return None
+    return float(np.arccos(1.0 / theory.ratio))
+
+
 @dataclass(frozen=True)
 class Shooting(_Search):
     """The shooting where the exact recursion holds: the symmetric search
@@ -142,7 +154,11 @@ class Shooting(_Search):
     scenes, else the 2-D scan's roots and glued single-kink states (:mod:`eqopt.solvers.shooting`), each
     handed to Newton (:func:`newton_from_constructed`: a V sharper than the string's thickness allows is
     blunted, a state that crosses itself is skipped - the contact loop's IPOPT re-solve took 16 s for
-    g - w at w/g = 2.145, N = 200).  A search in vain leaves its report for the certificate."""
+    g - w at w/g = 2.145, N = 200).  Inside the g - w critical range the sign change nearest the theory's kinked V
+    (:func:`_kink_slope`) is bisected first: at w/g = 2.145, N = 100 the first four starts in the plain order
+    were an arch at the boundary (active set cycles) and two loops that cross themselves, and the V came from
+    the N/2 solution after the least squares (~3x the time).  A search in vain leaves its report for the
+    certificate."""
 
     def run(self, problem, context) -> Outcome:
         from ..shooting import shooting_applicable, shooting_search
@@ -164,7 +180,8 @@ class Shooting(_Search):
             return got is not None
 
         count = itertools.count(1)
-        report = symmetric_search(problem, accept=lambda r, T: newton(f"shooting root {next(count)}", r, T))
+        report = symmetric_search(problem, accept=lambda r, T: newton(f"shooting root {next(count)}", r, T),
+                                  prefer=_kink_slope(problem, context))
         if report is None:
             report = shooting_search(problem)
             labelled = [(f"shooting root {k + 1}", c) for k, c in enumerate(report.roots)]
