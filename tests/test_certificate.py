@@ -257,17 +257,26 @@ def test_no_equilibrium_message_names_states_set_aside_for_self_contact():
     assert any("... skipped:" in a for a in r.evidence.attempts)
 
 
-def test_a_claim_of_no_equilibrium_tries_the_theorys_states_first():
-    """g - w at w/g = 4.308, L/x0 = 2, N = 200: the back-end's own starts end without an equilibrium (its
-    certificate said NO_EQUILIBRIUM), but a warm start from the solution at w/g = 4.108 converges (force
-    residual 2.5e-13: measured when the issue was filed).  Before a claim stands the pipeline hands the
-    continuum's non-smooth state (the V of two bent legs ending at theta_w, eqopt.families) to Newton: the
-    answer is SOLVED and passes the independent check, with or without the verdict, and the start says so."""
+def test_a_claim_of_no_equilibrium_tries_the_theorys_states_first(monkeypatch):
+    """g - w at w/g = 4.308, L/x0 = 2, N = 200: with the symmetric shooting's plain bracket order the back-end's
+    own starts end without an equilibrium (its certificate said NO_EQUILIBRIUM), but a warm start from the
+    solution at w/g = 4.108 converges (force residual 2.5e-13: measured when the issue was filed).  Before a
+    claim stands the pipeline hands the continuum's non-smooth state (the V of two bent legs ending at theta_w,
+    eqopt.families) to Newton: the answer is SOLVED and passes the independent check, with or without the
+    verdict, and the start says so.  With the default order (the sign change nearest theta_w first,
+    eqopt.solvers.equations.searches._kink_slope) the back-end's shooting finds that same state itself: the
+    same nodes to Newton's accuracy (measured 1e-16; 1e-9 allows for the two starts' different last steps)."""
+    from eqopt.solvers.equations import searches
     sc = Scene(2.0, (1.0, 0.0), Gravity(1) - Wind(4.308), segments=200)
-    plain = solve(sc, verify=False)
-    for res in (plain, solve(sc, verify=True)):
-        assert res.status is Status.SOLVED and res.residuals.ok, res.summary()
+    with monkeypatch.context() as m:
+        m.setattr(searches, "_kink_slope", lambda problem, context: None)
+        plain = solve(sc, verify=False)
+        for res in (plain, solve(sc, verify=True)):
+            assert res.status is Status.SOLVED and res.residuals.ok, res.summary()
     assert "non-smooth state" in plain.evidence.start
+    own = solve(sc, verify=False)
+    assert own.status is Status.SOLVED and own.evidence.start.startswith("Newton from shooting root")
+    np.testing.assert_allclose(own.nodes, plain.nodes, rtol=0, atol=1e-9)
 
 
 def test_restart_false_follows_the_warm_start_only():
