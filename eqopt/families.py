@@ -142,7 +142,7 @@ def theory_statement(scene) -> TheoryStatement | None:
     if pair is None:
         return None
     lam, k = pair.ratio, pair.kind
-    S, K, D, N, C = Regime.SMOOTH, Regime.KINKED, Regime.DEGENERATE, Regime.NONE, Regime.SELF_CONTACT
+    S, K, D, C = Regime.SMOOTH, Regime.KINKED, Regime.DEGENERATE, Regime.SELF_CONTACT
     if k == "p":
         ends = (1.0, r)
         if any(_near(lam, e) for e in ends):

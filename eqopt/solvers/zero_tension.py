@@ -113,7 +113,6 @@ def _chains(N: int, X0: float, rho: float, max_folds: int):
 def _build(problem, n: int, u: float, fu: int, fv: int, rho: float, W: float, q: float):
     """The state of one chain: strands, a downward V with two slack links at its bottom, folds in the legs."""
     N, l = problem.N, problem.l
-    X0 = (problem.end[0] - problem.start[0]) / l
     Y0 = (problem.end[1] - problem.start[1]) / l
     X = np.where(np.arange(n) % 2 == 0, u, 2.0 * rho - u)
     h = np.sqrt(np.maximum(1.0 - X * X, 0.0))
