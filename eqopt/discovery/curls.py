@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 
+from ..dynamics.model import circular_arc
 from ..scene import Scene
 from ..theory.limiting import polyline_nodes
 
@@ -38,29 +39,6 @@ TANGENT_ITERATIONS = 4
 #: points per link of the spiral before it is resampled into m equal links (equal angle steps would give links
 #: from r dphi to (r - l) dphi: 0.7 - 1.3 l for a 10-link loop)
 SPIRAL_POINTS = 16
-
-
-def _arc(a: np.ndarray, b: np.ndarray, length: float, links: int, side: float) -> np.ndarray:
-    """``links + 1`` points equally spaced along the circular arc of ``length`` from ``a`` to ``b``, bulging to
-    the left of a -> b for ``side`` > 0 (a straight line when the chord is not shorter than ``length``)."""
-    d = b - a
-    chord = float(np.hypot(*d))
-    ex = d / chord
-    ey = np.array([-ex[1], ex[0]]) * math.copysign(1.0, side)
-    s = np.linspace(0.0, 1.0, links + 1)
-    if chord >= length * (1.0 - 1e-12):
-        return a + s[:, None] * d
-    # opening angle theta: length / chord = (theta / 2) / sin(theta / 2)
-    lo, hi = 1e-9, 2.0 * math.pi - 1e-9
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if (mid / 2.0) / math.sin(mid / 2.0) < length / chord else (lo, mid)
-    theta = 0.5 * (lo + hi)
-    radius = length / theta
-    ang = (s - 0.5) * theta
-    u = radius * np.sin(ang)
-    v = radius * (np.cos(ang) - math.cos(theta / 2.0))
-    return a + 0.5 * d + u[:, None] * ex + v[:, None] * ey
 
 
 def curl_shape(scene: Scene, links: int, side: float = 1.0, end: str = "right") -> np.ndarray:
@@ -82,14 +60,14 @@ def curl_shape(scene: Scene, links: int, side: float = 1.0, end: str = "right") 
     normal = sgn * np.array([-ex[1], ex[0]])       # the arc's bulge side
     P = S + l * normal
     for _ in range(TANGENT_ITERATIONS):
-        arc = _arc(A, P, K * l, K, sgn)
+        arc = circular_arc(A, P, K * l, K, sgn)
         t = arc[-1] - arc[-2]
         t = t / float(np.hypot(*t))
         # the arc turns clockwise for sgn > 0 (left of A -> S is up: the arc above turns right): the loop's
         # centre lies on that side of the tangent
         u = sgn * np.array([t[1], -t[0]])
         P = S - l * u
-    arc = _arc(A, P, K * l, K, sgn)
+    arc = circular_arc(A, P, K * l, K, sgn)
     radius = m * l / (2.0 * math.pi) + 0.5 * l     # the mean radius r - l/2 over one turn gives m links
     centre = P + radius * u
     phi0 = math.atan2(*(P - centre)[::-1])

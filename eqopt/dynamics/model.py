@@ -38,7 +38,7 @@ from .options import DynamicsError, DynamicsOptions
 from .repulsion import Repulsion, as_complex
 from .spectrum import linearise_state
 
-__all__ = ["simulate", "DynamicsResult", "BeadState", "initial_arc", "load_scale"]
+__all__ = ["simulate", "DynamicsResult", "BeadState", "initial_arc", "circular_arc", "load_scale"]
 
 #: the repulsion's reference distance is this fraction of l (the paper's 0.8)
 _REPULSION_CORE = 0.8
@@ -58,24 +58,32 @@ def load_scale(scene: Scene) -> float:
     return abs(g) if g != 0.0 else scene.load.scale
 
 
+def circular_arc(a, b, length: float, links: int, side: float = -1.0) -> np.ndarray:
+    """``links + 1`` points equally spaced along the circular arc of ``length`` from ``a`` to ``b`` (its ends
+    exactly ``a`` and ``b``), bulging to the left of a -> b for ``side`` > 0, to the right for ``side`` < 0; the
+    straight segment when the chord is not shorter than ``length``."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    d = b - a
+    chord = math.hypot(*d)
+    if chord >= length * (1.0 - 1e-12):
+        return a + np.linspace(0.0, 1.0, links + 1)[:, None] * d
+    # arc of opening angle theta on a circle of radius R: L = R theta, chord = 2 R sin(theta / 2)
+    theta = brentq(lambda t: (t / 2.0) / math.sin(t / 2.0) - length / chord, 1e-9, 2.0 * math.pi - 1e-12)
+    radius = length / theta
+    ang = np.linspace(-theta / 2.0, theta / 2.0, links + 1)
+    u = radius * np.sin(ang)  # along the chord, from its midpoint
+    v = radius * (np.cos(ang) - math.cos(theta / 2.0))  # off the chord, >= 0
+    ex = d / chord
+    ey = np.array([-ex[1], ex[0]])
+    pts = a + 0.5 * d + u[:, None] * ex + (math.copysign(1.0, side) * v)[:, None] * ey
+    pts[0], pts[-1] = a, b
+    return pts
+
+
 def initial_arc(scene: Scene, side: float = -1.0) -> np.ndarray:
     """A circular arc of the string's length through both supports (physical units), bulging below the chord
     (``side=-1``) or above it (``side=+1``), beads equally spaced along it."""
-    x0, y0 = scene.span
-    chord = math.hypot(x0, y0)
-    ratio = scene.length / chord
-    # arc of opening angle theta on a circle of radius R: L = R theta, chord = 2 R sin(theta / 2)
-    theta = brentq(lambda t: (t / 2.0) / math.sin(t / 2.0) - ratio, 1e-9, 2.0 * math.pi - 1e-12)
-    radius = scene.length / theta
-    ang = np.linspace(-theta / 2.0, theta / 2.0, scene.segments + 1)
-    u = radius * np.sin(ang)  # along the chord, from its midpoint
-    v = radius * (np.cos(ang) - math.cos(theta / 2.0))  # off the chord, >= 0
-    ex = np.array([x0, y0]) / chord
-    ey = np.array([-ex[1], ex[0]])
-    mid = 0.5 * np.array([x0, y0])
-    pts = mid + u[:, None] * ex + (math.copysign(1.0, side) * v)[:, None] * ey
-    pts[0], pts[-1] = (0.0, 0.0), (x0, y0)
-    return pts
+    return circular_arc((0.0, 0.0), scene.span, scene.length, scene.segments, side)
 
 
 @dataclass(frozen=True, eq=False)
