@@ -41,7 +41,7 @@ from ..geometry import close_node_pairs, crossing_link_pairs
 from ..result import Status
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions
-from .pair_rules import as_pairs, margin_radius, near_pairs, pairs_array
+from .pair_rules import as_pairs, lookahead_radius, margin_radius, near_pairs, pairs_array
 from .pair_rules import lookahead_pairs as rules_lookahead
 
 __all__ = ["solve_with_contact", "contact_violations", "pairs_to_add", "lookahead_pairs", "rolling_pairs"]
@@ -104,7 +104,7 @@ def rolling_pairs(problem: DiscreteProblem, nodes: np.ndarray, pairs: set) -> se
     N = problem.N
     x = np.asarray(nodes, dtype=float)
     touch = margin_radius(problem.l)
-    reach = cfg.CONTACT.lookahead * tol.CONTACT_DISTANCE * problem.l
+    reach = lookahead_radius(problem.l)
     out: set = set()
     for s in (0, N):
         run = sorted(k for pr in pairs if s in pr for k in pr if k != s

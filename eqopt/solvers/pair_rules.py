@@ -16,7 +16,7 @@ from .. import tolerances as tol
 from ..geometry import close_node_pairs
 from . import settings as cfg
 
-__all__ = ["as_pairs", "pairs_array", "margin_radius", "near_pairs", "lookahead_pairs", "start_pairs"]
+__all__ = ["as_pairs", "pairs_array", "margin_radius", "lookahead_radius", "near_pairs", "lookahead_pairs", "start_pairs"]
 
 
 def as_pairs(arr) -> set[tuple[int, int]]:
@@ -36,6 +36,11 @@ def margin_radius(l: float) -> float:
     return tol.CONTACT_DISTANCE * (1.0 + cfg.CONTACT.margin) * l
 
 
+def lookahead_radius(l: float) -> float:
+    """The look-ahead's radius: ``CONTACT.lookahead`` contact distances, ``CONTACT.lookahead c l``."""
+    return cfg.CONTACT.lookahead * tol.CONTACT_DISTANCE * l
+
+
 def near_pairs(nodes: np.ndarray, l: float) -> set:
     """The pairs closer than :func:`margin_radius`."""
     return as_pairs(close_node_pairs(np.asarray(nodes, dtype=float), margin_radius(l)))
@@ -43,8 +48,7 @@ def near_pairs(nodes: np.ndarray, l: float) -> set:
 
 def lookahead_pairs(nodes: np.ndarray, l: float) -> set:
     """The pairs at least 3 apart closer than ``CONTACT.lookahead`` contact distances: the next to touch."""
-    return as_pairs(close_node_pairs(np.asarray(nodes, dtype=float),
-                                     cfg.CONTACT.lookahead * tol.CONTACT_DISTANCE * l, min_gap=3))
+    return as_pairs(close_node_pairs(np.asarray(nodes, dtype=float), lookahead_radius(l), min_gap=3))
 
 
 def start_pairs(nodes: np.ndarray, l: float) -> np.ndarray:
