@@ -246,7 +246,7 @@ def newton_continued(scene: Scene, start: Equilibrium) -> Equilibrium | None:
     from ..solvers.base import DiscreteProblem, RawSolution, elastic_energy
     from ..solvers.contact import contact_violations
     from ..solvers.pair_rules import as_pairs, pairs_array
-    from ..solvers.newton.polish import _worse_geometry, active_set_rounds
+    from ..solvers.newton.polish import worse_geometry, active_set_rounds
     t0 = time.perf_counter()
     problem = DiscreteProblem.from_scene(scene)
     N = problem.N
@@ -269,7 +269,7 @@ def newton_continued(scene: Scene, start: Equilibrium) -> Equilibrium | None:
         return None
     res = out.result
     new = res.nodes[:N + 1]
-    if _worse_geometry(problem, nodes, new):
+    if worse_geometry(problem, nodes, new):
         return None
     pairs = as_pairs(start.warm.contact_pairs) | as_pairs(res.contact_forces[:, :2])
     cross, close = contact_violations(problem, new, pairs)

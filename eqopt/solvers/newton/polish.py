@@ -26,7 +26,7 @@ from ..base import DiscreteProblem, RawSolution, SolveOptions, elastic_energy
 from .active_set import NewtonResult, active_set_loop, rows_state
 from .iteration import POLISH
 
-__all__ = ["polish", "active_set_rounds", "RoundsOutcome"]
+__all__ = ["polish", "active_set_rounds", "RoundsOutcome", "worse_geometry"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,7 +125,7 @@ def polish(problem: DiscreteProblem, raw: RawSolution, options: SolveOptions) ->
             False, reason="raw solution has no positions of its free points")))
     start = np.vstack([nodes, np.asarray(raw.points, dtype=float).reshape(P, 2)])   # free points follow the nodes
     outcome = active_set_rounds(problem, start, T, taut, C, O, user_rows=U)
-    if outcome.accepted and _worse_geometry(problem, nodes, outcome.result.nodes[:N + 1]):
+    if outcome.accepted and worse_geometry(problem, nodes, outcome.result.nodes[:N + 1]):
         outcome = replace(outcome, accepted=False, reason=(
             "the polished state crosses itself or brings non-adjacent nodes closer than the contact distance "
             "(slack links let nodes move past pairs that were not active rows)"))
@@ -152,7 +152,7 @@ def _bilateral(problem: DiscreteProblem, U: np.ndarray) -> np.ndarray:
     return np.array([bool(problem.rows[int(q)].bilateral) for q in U[:, 0]], dtype=bool).reshape(-1)
 
 
-def _worse_geometry(problem: DiscreteProblem, before: np.ndarray, after: np.ndarray) -> bool:
+def worse_geometry(problem: DiscreteProblem, before: np.ndarray, after: np.ndarray) -> bool:
     """Whether ``after`` has more crossing link pairs than ``before`` or, under self-contact, a pair of
     non-adjacent nodes further inside the contact distance (beyond the check's penetration limit)."""
     # as the check counts them: round-off across a line (two arms lying on one line) is no new crossing
