@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..dynamics.options import DynamicsOptions
+from ..dynamics.spectrum import damped_growth_rate   # re-exported: the claims' growth rate
 from ..result import Equilibrium
 from ..scene import Scene
 
@@ -95,14 +96,6 @@ class Claim:
             return ""
         return (f"{self.stable.value} by the damped linearisation (gamma = {self.damping:g}, max Re s "
                 f"{self.growth_rate:.3g}); {self.undamped.value} undamped (eqopt.stability)")
-
-
-def damped_growth_rate(nu: np.ndarray, damping: float) -> float:
-    """max Re s over the roots of ``s^2 + damping s + nu = 0`` for the eigenvalues ``nu`` (-inf when none)."""
-    nu = np.asarray(nu, dtype=complex)
-    if not nu.size:
-        return -np.inf
-    return float(np.max((-0.5 * damping + np.sqrt(0.25 * damping * damping - nu)).real))
 
 
 def stability_claim(res: Equilibrium, damping: float = CLAIM_DAMPING) -> Claim:

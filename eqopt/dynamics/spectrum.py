@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Linearisation", "linearise_state", "BEAD_FD_STEP", "BEAD_NEWTON_RTOL", "BEAD_STEP_FLOOR",
+__all__ = ["Linearisation", "linearise_state", "upper_rates", "damped_growth_rate", "BEAD_FD_STEP", "BEAD_NEWTON_RTOL", "BEAD_STEP_FLOOR",
            "COMPLEX_RTOL", "PERTURBATION_RTOL"]
 
 #: central-difference step (x0 units) of the bead forces' Jacobian: truncation ~ (k / l^2) h^2 ~ 1e-7 of
@@ -28,6 +28,18 @@ PERTURBATION_RTOL = 1e-13
 #: a double eigenvalue of a non-symmetric matrix by ~sqrt(eps) ~ 1e-8 relative, so the test is robust above
 #: that, and |Im nu| grows like sqrt(distance) past a coalescence: the onset is then located to ~(1e-6)^2
 COMPLEX_RTOL = 1e-6
+
+
+def upper_rates(nu, damping: float) -> np.ndarray:
+    """Re s of the faster-growing root of ``s^2 + damping s + nu = 0`` for each eigenvalue ``nu``."""
+    g = float(damping)
+    return (-0.5 * g + np.sqrt(0.25 * g * g - np.asarray(nu, dtype=complex))).real
+
+
+def damped_growth_rate(nu, damping: float) -> float:
+    """max Re s over the roots of ``s^2 + damping s + nu = 0`` for the eigenvalues ``nu`` (-inf when none)."""
+    rates = upper_rates(nu, damping)
+    return float(np.max(rates)) if rates.size else -np.inf
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,8 +75,7 @@ class Linearisation:
         if not self.stiffness.size:
             return -np.inf, np.zeros((0, 2))
         ev, vec = np.linalg.eig(self.stiffness / self.mass)
-        g = self.damping
-        rate = (-0.5 * g + np.sqrt(0.25 * g * g - ev + 0j)).real
+        rate = upper_rates(ev, self.damping)
         k = int(np.argmax(rate))
         move = (self.basis @ vec[:, k]).real.reshape(-1, 2)
         return float(rate[k]), move / max(float(np.max(np.abs(move))), 1e-300)
@@ -78,11 +89,10 @@ class Linearisation:
         if not K.size:
             return 0.0
         rng = np.random.default_rng(0)
-        g, rates = self.damping, []
+        rates = []
         for _ in range(samples):
             nu = np.linalg.eigvals(K + PERTURBATION_RTOL * float(np.max(np.abs(K))) * rng.standard_normal(K.shape))
-            root = np.sqrt(0.25 * g * g - nu + 0j)
-            rates.append(float(np.max((-0.5 * g + root).real)))
+            rates.append(damped_growth_rate(nu, self.damping))
         return float(max(rates) - min(rates))
 
     def flutter_pair(self) -> int | None:
