@@ -61,15 +61,49 @@ def _neighbour_turn(turn: np.ndarray) -> np.ndarray:
     return acc / np.maximum(cnt, 1)
 
 
+def _collapsed_groups(scene, nodes: np.ndarray) -> list[np.ndarray] | None:
+    """Runs of nodes joined by collapsed links (shorter than :data:`~eqopt.tolerances.COLLAPSED_LINK_RTOL` link
+    lengths: a slack link folded to a point, e.g. at the tip of a double strand), or None if there are none.
+
+    The nodes of such a run are one point of the string; the direction of a link ~1e-15 l long is round-off, so
+    the turning angle at either of its ends is too, and round-off decides whether one node, the other or both
+    look kinked (the main job at h/g = 1.76 and 1.80 up: kinks [51], [50, 51]).  The string has one point there."""
+    lengths = np.hypot(*np.diff(nodes, axis=0).T)
+    collapsed = lengths < tol.COLLAPSED_LINK_RTOL * scene.length / scene.segments
+    if not collapsed.any():
+        return None
+    starts = np.flatnonzero(np.r_[True, ~collapsed])     # node j starts a run unless link j - 1 collapsed
+    return np.split(np.arange(nodes.shape[0]), starts[1:])
+
+
 def detect_kinks(scene, nodes: np.ndarray, tension: np.ndarray) -> np.ndarray:
-    """Indices of interior nodes that are kinks (see module docstring)."""
+    """Indices of interior nodes that are kinks (see module docstring).
+
+    Nodes joined by collapsed links count as one point (:func:`_collapsed_groups`): its turning angle is between
+    the links on either side of the run, its tension the smallest of the links touching the run, and a kink there
+    is reported at the run's first node (a support, where the run holds one)."""
+    nodes = np.asarray(nodes, dtype=float)
+    T = np.asarray(tension, dtype=float)
+    groups = _collapsed_groups(scene, nodes)
+    if groups is None:
+        return _kinks(nodes, _nodal_loads(scene, nodes), np.minimum(T[:-1], T[1:]))
+    N = nodes.shape[0] - 1
+    rep = np.array([0 if g[0] == 0 else (N if g[-1] == N else g[0]) for g in groups])
+    if rep.size < 3:
+        return np.zeros(0, dtype=int)
+    nodal_all = np.r_[0.0, _nodal_loads(scene, nodes), 0.0]
+    inner = groups[1:-1]
+    nodal = np.array([nodal_all[g].max() for g in inner])
+    t_node = np.array([T[g[0] - 1:g[-1] + 1].min() for g in inner])
+    return rep[_kinks(nodes[rep], nodal, t_node)]
+
+
+def _kinks(nodes: np.ndarray, nodal: np.ndarray, t_node: np.ndarray) -> np.ndarray:
+    """:func:`detect_kinks` on a polyline without collapsed links: interior nodal loads and node tensions given."""
     # the load scale of a node: the largest nodal load of it and its neighbours (a kink's own nodal load can
     # cancel: at the taut wedge's apex, L/x0 = 1 + 1e-8, gravity and the two arms' pressure balance to 2e-10
     # while one link away the nodal load is 1.4e-6 and the apex tension 7e-7)
-    nodal = _nodal_loads(scene, nodes)
     nodal = np.maximum(nodal, np.maximum(np.r_[nodal[1:], 0.0], np.r_[0.0, nodal[:-1]]))
-    T = np.asarray(tension, dtype=float)
-    t_node = np.minimum(T[:-1], T[1:])
     turn = np.abs(turning_angles(nodes))
     floor = max(tol.KINK_NOISE_ANGLE, min(tol.KINK_MIN_ANGLE, tol.KINK_MIN_TURN_FRACTION * float(np.sum(turn))))
     is_kink = (t_node <= tol.KINK_TENSION_NODAL * np.maximum(nodal, 1e-300)) & (turn >= floor)

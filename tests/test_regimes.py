@@ -86,6 +86,27 @@ def test_smooth_catenary_has_no_kink_and_zigzag_has_many():
     assert len(ks) >= N - 3
 
 
+def test_a_collapsed_link_is_one_point_whatever_round_off_makes_its_direction():
+    """A double strand's tip with its slack link folded to a point (the main job at h/g = 1.76 / 1.80 up: link
+    50 of 100 is 0 or 1e-15 l long; kinks were [51] at one and [50, 51] at the other, by round-off).
+
+    By construction: a hairpin of 10 + 10 links (the two strands 1e-3 apart, a tip turn of ~pi) with link 10 of
+    length 0 or 1e-15 l in four directions.  The string has one point there, so exactly one kink, at node 10
+    (the run's first node), and the same answer for every direction of the collapsed link."""
+    N, l = 21, 0.05
+    sc = Scene(N * l, (0.5, 0.0), Gravity(1) - Pressure(1), segments=N)
+    down = _polyline(np.full(10, -0.5 * math.pi + 1e-4), l)
+    tip = down[-1]
+    T = np.r_[np.linspace(1.0, 0.0, 10), 0.0, np.linspace(0.0, 1.0, 10)]
+    answers = set()
+    for eps, phi in ((0.0, 0.0), (1e-15, 0.3), (1e-15, 2.0), (1e-15, -2.5), (5e-16, 1.0)):
+        second = tip + eps * l * np.array([math.cos(phi), math.sin(phi)])
+        up = second + _polyline(np.full(10, 0.5 * math.pi + 1e-4), l)[1:] + [1e-3, 0.0]
+        nodes = np.vstack([down, second, up])
+        answers.add(tuple(detect_kinks(sc, nodes, T)))
+    assert answers == {(10,)}
+
+
 # ---------------------------------------------------------------------------
 # one representative per regime, through solve()
 # ---------------------------------------------------------------------------
