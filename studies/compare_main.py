@@ -12,8 +12,9 @@ as the same within the duplicate distance of :mod:`eqopt.discovery.distance` (0.
 
 Writes ``studies/output/compare_main.json`` and ``.md`` (no timing: this is about answers, not speed).
 
-Run: ``python studies/compare_main.py [--baseline REV] [--land on|off]`` (default ``main``; ``--land on`` compares the
-sweeps with ``land=True``, whose landed states must match too)
+Run: ``python studies/compare_main.py [--baseline REV] [--land on|off] [--set GROUP.field=value] [--tag TAG]`` (default
+``main``; ``--land on`` compares the sweeps with ``land=True``, whose landed states must match too; ``--set`` changes
+a setting of :mod:`eqopt.solvers.settings` in this tree's run, to measure one change alone)
 """
 
 from __future__ import annotations
@@ -39,6 +40,12 @@ warnings.simplefilter("ignore")
 import numpy as np
 from eqopt.scene import builtin_scene
 import eqopt.continuation.sweeps as sweeps
+import ast, dataclasses
+import eqopt.solvers.settings as settings
+for item in sys.argv[3:]:   # --set GROUP.field=value: an algorithm setting changed in this tree's run
+    name, value = item.split("=", 1)
+    group, fld = name.split(".")
+    setattr(settings, group, dataclasses.replace(getattr(settings, group), **{fld: ast.literal_eval(value)}))
 kw = {} if sys.argv[2] == "default" else {"land": sys.argv[2] == "on"}
 verdicts = []
 _stage = sweeps.verdict_stage
@@ -57,9 +64,10 @@ pickle.dump({"summary": res.summary_dict(), "table": res.table(), "nodes": [p.no
 """
 
 
-def run_tree(tree: Path, dest: Path, land: str = "default") -> dict:
+def run_tree(tree: Path, dest: Path, land: str = "default", settings: tuple = ()) -> dict:
     env = dict(os.environ, PYTHONPATH=str(tree), MPLBACKEND="Agg")
-    subprocess.run([sys.executable, "-c", CHILD, str(dest), land], env=env, check=True, cwd=tempfile.gettempdir())
+    subprocess.run([sys.executable, "-c", CHILD, str(dest), land, *settings], env=env, check=True,
+                   cwd=tempfile.gettempdir())
     with open(dest, "rb") as fh:
         return pickle.load(fh)
 
@@ -110,18 +118,24 @@ def main(argv=None) -> int:
     ap.add_argument("--land", choices=("default", "on", "off"), default="default",
                     help="the sweeps' land= (default: each tree's own default); on / off writes compare_main_land_on / "
                          "_off.json and .md")
+    ap.add_argument("--set", action="append", default=[], metavar="GROUP.field=value",
+                    help="an algorithm setting of eqopt.solvers.settings changed in this tree's run (repeatable), e.g. "
+                         "NLP.keep_acceptable=False: a change measured alone")
+    ap.add_argument("--tag", default="", help="suffix of the output files (compare_main_TAG.json, .md)")
     args = ap.parse_args(argv)
     from bench_release import export
     with tempfile.TemporaryDirectory() as tmp:
         base = run_tree(export(args.baseline), Path(tmp) / "base.pkl", args.land)
-        cur = run_tree(ROOT, Path(tmp) / "cur.pkl", args.land)
+        cur = run_tree(ROOT, Path(tmp) / "cur.pkl", args.land, tuple(args.set))
     res = compare(base, cur)
     OUT.mkdir(parents=True, exist_ok=True)
     name = "compare_main" if args.land == "default" else f"compare_main_land_{args.land}"
-    (OUT / f"{name}.json").write_text(json.dumps({"baseline": args.baseline, "land": args.land, **res}, indent=2,
-                                                 default=str))
+    name += f"_{args.tag}" if args.tag else ""
+    (OUT / f"{name}.json").write_text(json.dumps({"baseline": args.baseline, "land": args.land, "set": args.set,
+                                                  **res}, indent=2, default=str))
     lines = [f"# The main job's answers: this tree against {args.baseline}"
-             + ("" if args.land == "default" else f" (land={args.land == 'on'})"), "",
+             + ("" if args.land == "default" else f" (land={args.land == 'on'})")
+             + (f" (this tree with {', '.join(args.set)})" if args.set else ""), "",
              "summary: " + ", ".join(f"{k} {'same' if v else 'DIFFERENT'}" for k, v in res["summary"].items()),
              f"shapes the same within the duplicate distance {res['duplicate_distance']:.3g} x0 (directly or mirrored) "
              f"at every point: {all(p.get('same_shape', False) for p in res['points'])}; largest distance "

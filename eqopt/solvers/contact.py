@@ -135,19 +135,21 @@ def _start_data(raw: RawSolution, pairs: set) -> WarmState:
 
 def _rounds(backend, problem: DiscreteProblem, options: SolveOptions, start: WarmState | None, pairs: set,
             history: list, stage: str, crossing_restarts: int = cfg.CONTACT.max_rounds,
-            give_up_iter: int | None = None):
+            give_up_iter: int | None = None, resto_stop: bool = False):
     """Detect-add-resolve rounds on one problem; returns (raw, pairs, clean, solver totals).
 
     A round that only finds unconstrained close pairs re-solves from its own
     state; a round that crosses itself re-solves from the previous start, at
     most ``crossing_restarts`` times (then the caller decides: the
     continuation halves its step).  At most cfg.CONTACT.max_rounds rounds; a crossing round that took
-    more than ``give_up_iter`` iterations ends them too (the start's branch has ended).
+    more than ``give_up_iter`` iterations ends them too (the start's branch has ended).  ``resto_stop``: the
+    back-end's warm runs end when IPOPT enters its feasibility restoration (CONTACT.stop_at_restoration).
     """
     iters, solve_time, setup_time = 0, 0.0, 0.0
     raw, clean, restarts = None, False, 0
+    extra = {"stop_at_restoration": True} if resto_stop else {}
     for rnd in range(1, cfg.CONTACT.max_rounds + 1):
-        raw = backend.solve(problem, options, start, contact_pairs=pairs_array(pairs))
+        raw = backend.solve(problem, options, start, contact_pairs=pairs_array(pairs), **extra)
         iters += raw.iterations
         solve_time += raw.solve_time
         setup_time += raw.setup_time
@@ -315,6 +317,8 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
     # with the continuation to fall back on, a warm start gets a limited budget per round: a branch that
     # continues needs a few dozen iterations, one that has ended sends IPOPT creeping for thousands
     capped = can_ramp and start is not None
+    # ... and its warm runs end where IPOPT needs its feasibility restoration (lost the start's branch)
+    resto = capped and cfg.CONTACT.stop_at_restoration and getattr(backend, "supports_restoration_stop", False)
     direct_options = replace(options, max_iter=min(options.max_iter, cfg.CONTACT.warm_round_iter)) if capped \
         else options
     strand = _strand_start(backend, problem, options, history) if start is None and ramp and cfg.CONTACT.strand_start \
@@ -323,7 +327,7 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
         raw, pairs, clean, totals = strand
     else:
         raw, pairs, clean, totals = _rounds(backend, problem, direct_options, start, pairs, history, "direct", direct,
-                                            cfg.CONTACT.warm_round_iter if capped else None)
+                                            cfg.CONTACT.warm_round_iter if capped else None, resto)
     totals = np.asarray(totals, dtype=float) + (np.asarray(strand[3], dtype=float) if strand and not strand[2] else 0.0)
     if not clean and start is not None and pairs and start.nodes is not None:
         # a contact state's warm start that failed: its contact may be rolling onto a node pair it does not
@@ -333,7 +337,8 @@ def solve_with_contact(backend, problem: DiscreteProblem, options: SolveOptions,
         ahead = lookahead_pairs(problem, start.nodes) - pairs
         if ahead:
             raw_a, pairs_a, clean_a, tt = _rounds(backend, problem, direct_options, start, pairs | ahead, history,
-                                                  "lookahead", direct, cfg.CONTACT.warm_round_iter if capped else None)
+                                                  "lookahead", direct, cfg.CONTACT.warm_round_iter if capped else None,
+                                                  resto)
             totals += np.asarray(tt, dtype=float)
             if clean_a:
                 raw, pairs, clean = raw_a, pairs_a, clean_a

@@ -11,7 +11,10 @@ from __future__ import annotations
 
 from ..result import Status
 
-__all__ = ["STATUS_MAP", "ipopt_status", "quiet_options"]
+__all__ = ["STATUS_MAP", "RESTORATION_STOP", "ipopt_status", "quiet_options"]
+
+#: the native status of a warm run that stopped on entering the restoration phase (see STATUS_MAP)
+RESTORATION_STOP = "Restoration_Entered_From_Warm_Start"
 
 #: IPOPT return status -> (eqopt status, what it means here); the same shape as every back-end's map
 #: (see :data:`eqopt.solvers.conic.STATUS_MAP`).  Anything not listed is a NUMERICAL_ERROR.
@@ -27,6 +30,12 @@ STATUS_MAP: dict[str, tuple[Status, str]] = {
     # IPOPT code 5: an intermediate callback (or an interrupt) cut the iteration short.  The iterate is
     # unfinished, not numerically broken, so it is an effort limit like the three above.
     "User_Requested_Stop": (Status.ITERATION_LIMIT, "IPOPT was stopped by a callback or an interrupt"),
+    # eqopt's own name (not an IPOPT code) for a warm run stopped on entering IPOPT's feasibility restoration
+    # (``max_resto_iter`` 0: IPOPT reports Maximum_Iterations_Exceeded before its iteration limit; see
+    # eqopt.solvers.settings.ContactSettings.stop_at_restoration): the warm start's branch is lost, an effort
+    # limit like the iteration cap it replaces.
+    RESTORATION_STOP: (Status.ITERATION_LIMIT, "IPOPT needed its feasibility restoration from the warm start "
+                                               "(stopped there: the start's branch is lost)"),
     "Infeasible_Problem_Detected": (Status.INFEASIBLE, "IPOPT found the constraints locally infeasible"),
     "Restoration_Failed": (Status.NUMERICAL_ERROR, "IPOPT's feasibility restoration failed"),
     "Error_In_Step_Computation": (Status.NUMERICAL_ERROR, "IPOPT could not compute a step"),

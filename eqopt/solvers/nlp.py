@@ -41,7 +41,8 @@ re-solve along a sweep never rebuilds.  Two kinds of IPOPT instance exist per
 structure: a cold one (default barrier start) and a warm one
 (``warm_start_init_point yes``, small bound pushes, small ``mu_init``) used
 when primal and dual estimates are supplied.  A failed warm solve is retried
-cold once and the result says so in ``evidence.warm_retry``.
+cold once (an acceptable warm answer is kept unless the retry solves) and the result says so in
+``evidence.warm_retry``.
 """
 
 from __future__ import annotations
@@ -65,7 +66,7 @@ from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions, beyond_scope, elastic_energy, initial_guess
 from .cold_start import (COLD_OBSTACLE_PROBE_ITER, COLD_START_CLEARANCE, COLD_START_PROJECTIONS,  # noqa: F401
                          cold_bulge, cold_guess)
-from .ipopt import STATUS_MAP, ipopt_status, quiet_options  # noqa: F401 - STATUS_MAP re-exported
+from .ipopt import RESTORATION_STOP, STATUS_MAP, ipopt_status, quiet_options  # noqa: F401 - STATUS_MAP re-exported
 from .multilevel import applies as multilevel_applies, coarse_to_fine
 
 __all__ = ["NLPBackend", "STATUS_MAP", "ipopt_status", "cold_guess", "cold_bulge"]
@@ -109,17 +110,17 @@ class _Compiled:
     #: the contact-free structure's own derivative parts, made when a structure with pairs first needs them
     parts: dict = field(default_factory=dict)
 
-    def solver(self, which: str, options: SolveOptions):
+    def solver(self, which: str, options: SolveOptions, resto_stop: bool = False):
         """The IPOPT instance for a ``which`` start with the tolerance, iteration limit and verbosity of
-        ``options``.  IPOPT's options are fixed when CasADi builds an instance, so each setting has its own; a new
-        one takes the gradient, Jacobian and Hessian-of-the-Lagrangian functions of an existing instance of the
-        same structure (CasADi's ``cache`` option) instead of differentiating the NLP again: measured 2 ms
-        against 33 ms for the tent's N = 100 with 43 contact pairs, and the same functions, so the same
-        iterates."""
-        key = (which, float(options.tol), int(options.max_iter), bool(options.verbose))
+        ``options`` (``resto_stop``: it ends on entering the feasibility restoration, max_resto_iter 0).  IPOPT's
+        options are fixed when CasADi builds an instance, so each setting has its own; a new one takes the
+        gradient, Jacobian and Hessian-of-the-Lagrangian functions of an existing instance of the same structure
+        (CasADi's ``cache`` option) instead of differentiating the NLP again: measured 2 ms against 33 ms for the
+        tent's N = 100 with 43 contact pairs, and the same functions, so the same iterates."""
+        key = (which, float(options.tol), int(options.max_iter), bool(options.verbose)) + ("resto_stop",) * resto_stop
         if key not in self.solvers:
             import casadi as ca
-            opts = _ipopt_options(options)
+            opts = _ipopt_options(options) | ({"ipopt.max_resto_iter": 0} if resto_stop else {})
             if which == "warm":
                 opts.update({f"ipopt.{k}": v for k, v in WARM_OPTIONS.items()})
             if self.solvers:
@@ -233,6 +234,7 @@ class NLPBackend:
 
     name: ClassVar[str] = "nlp"
     supports_self_contact: ClassVar[bool] = True
+    supports_restoration_stop: ClassVar[bool] = True   # solve(..., stop_at_restoration=True)
 
     def __init__(self):
         self._cache: OrderedDict = OrderedDict()
@@ -246,7 +248,6 @@ class NLPBackend:
         return (problem.model.structure_key(), tuple(ob.kind for ob in problem.obstacles),
                 self._params(problem).tobytes())
 
-    # ------------------------------------------------------------------
     def applicable(self, problem: DiscreteProblem) -> str | None:
         beyond = beyond_scope(problem, "NLP", rows=True, elastic=True, points=True)
         if beyond:
@@ -298,7 +299,6 @@ class NLPBackend:
             vals.append([problem.ea])
         return np.concatenate([np.asarray(v, dtype=float).ravel() for v in vals])
 
-    # ------------------------------------------------------------------
     @staticmethod
     def _x0(problem, nodes: np.ndarray, points: np.ndarray | None = None) -> np.ndarray:
         """The NLP's start from node positions (N+1, 2): the interior coordinates, the free points (``points``, or
@@ -354,9 +354,9 @@ class NLPBackend:
             lam_obs = warm.sized("lam_obs", n_obs)
         return x0, np.concatenate([lam_links, lam_pairs, lam_obs, np.zeros(comp.n_rows)])
 
-    # ------------------------------------------------------------------
     def solve(self, problem: DiscreteProblem, options: SolveOptions, warm: WarmState | None = None,
-              contact_pairs: np.ndarray | None = None) -> RawSolution:
+              contact_pairs: np.ndarray | None = None, stop_at_restoration: bool = False) -> RawSolution:
+        """``stop_at_restoration``: a warm run ends on entering IPOPT's restoration (CONTACT.stop_at_restoration)."""
         why = self.applicable(problem)
         if why:
             return RawSolution(nodes=initial_guess(problem), tension=np.zeros(problem.N),
@@ -373,7 +373,8 @@ class NLPBackend:
         x0, lam0 = self._warm_point(problem, comp, pairs, warm)
         if warm is not None and warm.barrier == "cold":
             lam0 = None  # primal start only, default barrier (the start is far from the solution)
-        comp.solver("warm" if lam0 is not None else "cold", options)  # build the IPOPT instance outside the timing
+        resto = stop_at_restoration and lam0 is not None
+        comp.solver("warm" if lam0 is not None else "cold", options, resto)  # build the instance outside the timing
         setup = time.perf_counter() - t0
         p = self._params(problem)
         lbg, ubg = constraint_bounds(problem, comp)
@@ -384,13 +385,18 @@ class NLPBackend:
             out, native, total_iters = self._probe_sides(problem, comp, options, p, lbg, ubg)
         if out is None:   # no probe, or neither side converged within it: the full-length runs, as before
             out, native, iters = self._run(comp, options, "warm" if lam0 is not None else "cold", x0, lam0, p, lbg,
-                                           ubg)
+                                           ubg, resto)
             total_iters += iters
         if lam0 is not None and ipopt_status(native) is not Status.SOLVED and options.restart:  # else: follow only
-            evidence = evidence.replace(warm_retry=f"warm-started solve ended with {native}; retried from the cold start")
+            retry = f"warm-started solve ended with {native}; retried from the cold start"
+            kept = (out, native) if ipopt_status(native) is Status.INACCURATE and cfg.NLP.keep_acceptable else None
             out, native, iters = self._run(comp, options, "cold", self._x0(problem, cold_guess(problem)), None, p, lbg,
                                            ubg)
             total_iters += iters
+            if kept is not None and ipopt_status(native) is not Status.SOLVED:   # an answer is not traded for a
+                retry += f", which ended with {native}: the warm answer is kept"   # failure (docs/jobcost.md, round 6)
+                out, native = kept
+            evidence = evidence.replace(warm_retry=retry)
         if problem.obstacles and ipopt_status(native) in (Status.INFEASIBLE, Status.NUMERICAL_ERROR) \
                 and (lam0 is None or evidence.warm_retry):
             # local infeasibility is often the start's side of an obstacle: try the arc on the other side
@@ -419,8 +425,8 @@ class NLPBackend:
         return None, native, spent
 
     @staticmethod
-    def _run(comp: _Compiled, options: SolveOptions, which: str, x0, lam0, p, lbg, ubg):
-        solver = comp.solver(which, options)
+    def _run(comp: _Compiled, options: SolveOptions, which: str, x0, lam0, p, lbg, ubg, resto_stop: bool = False):
+        solver = comp.solver(which, options, resto_stop)
         args = {"x0": x0, "p": p, "lbg": lbg, "ubg": ubg}
         if comp.elastic:   # x = coordinates (free), then the extensions >= 0
             args["lbx"] = np.concatenate([np.full(2 * (comp.n_inner + comp.n_points), -np.inf), np.zeros(comp.n_links)])
@@ -430,7 +436,10 @@ class NLPBackend:
         try:
             out = solver(**args)
             st = solver.stats()
-            return out, str(st.get("return_status", "unknown")), int(st.get("iter_count", 0))
+            native, iters = str(st.get("return_status", "unknown")), int(st.get("iter_count", 0))
+            if resto_stop and native == "Maximum_Iterations_Exceeded" and iters < options.max_iter:
+                native = RESTORATION_STOP   # IPOPT's report of max_resto_iter, before the iteration limit
+            return out, native, iters
         except RuntimeError as exc:  # CasADi raises on evaluation errors (NaN in a function)
             return {"x": np.asarray(x0), "lam_g": np.zeros(lbg.size), "f": np.nan,
                     "error": str(exc)}, "NonIpopt_Exception_Thrown", 0

@@ -218,6 +218,16 @@ class ContactSettings:
     #: (<= 0.008 x0 away, the one the down branch has); jumps and regimes unchanged.
     warm_round_iter: int = 60
 
+    #: Self-contact loop: the warm IPOPT run of such a capped round (direct and look-ahead rounds of a warm start
+    #: with the continuation to fall back on) ends when IPOPT enters its feasibility restoration (IPOPT
+    #: ``max_resto_iter`` 0 on the warm instance; the back-end then goes to its cold retry at once, as after the
+    #: cap).  From a converged warm start IPOPT needs the restoration only when its filter line search accepts no
+    #: step at the warm barrier (mu 1e-8): the iterate has left the start's branch.  Measured over five sweeps (the
+    #: main job; the tent at L/x0 = 1.2 and 2, h/g 0 -> 2.4 -> 0; N = 60 and 200): of 632 such warm runs none that
+    #: converged (in up to 53 iterations) entered the restoration; of the 43 that ran to the cap 20 entered it, at
+    #: iterations 34 - 57 (the main job: 6 of its 9, saving 80 of their 540 iterations).  False: run to the cap.
+    stop_at_restoration: bool = True
+
     #: Self-contact continuation: IPOPT iteration limit of a warm step; a step that reaches it is run again from
     #: the same start at IPOPT's default barrier (full limit).  Measured on cold g - h points (L/x0 = 1.5,
     #: h/g = 0.7 .. 1.4, N = 100 and 400): every step took at most 115 iterations except one, h/g = 0.8 at
@@ -234,6 +244,14 @@ class NLPSettings:
     #: inequality, |d|^2/l^2 <= 1 + 1e-8: links came out 4.9e-9 l too long, enough to
     #: force a Newton polish on every answer).  1e-12 keeps the stretch ~1e-12.
     bound_relax: float = 1e-12
+
+    #: A warm solve that ends Solved_To_Acceptable_Level is retried from the cold start (as any warm solve that
+    #: did not solve); True keeps the acceptable warm answer unless the retry solves (False: the retry's output
+    #: whatever it is, before round 6).  Measured on the main job (docs/jobcost.md, round 6): at h/g = 0.80 up the
+    #: retry ran to its cap and its failure replaced the acceptable answer; kept, the sweep reaches at 0.84 up the
+    #: stable asymmetric 4-pair state a bead run from the 0.80 state lands on, where the retry's path recorded the
+    #: symmetric 3-pair saddle.
+    keep_acceptable: bool = True
 
 
 @dataclass(frozen=True)
