@@ -8,7 +8,8 @@ the run with the smallest total CPU is kept.  Stages are measured by wrapping fu
 
 * ``IPOPT runs`` (``NLPBackend._run``), split by caller: the sweep's steps (``Stepper``), the verdict's coarse
   level continued along the sweep (``CoarseShadow._continued``) and the verdict's own solves (``verify``); the
-  runs that end at the iteration cap (the failed warm rounds and probes at the two jumps) separately;
+  runs that end at the iteration cap or the restoration stop (the failed warm rounds and probes at the two jumps)
+  separately;
 * ``nlpsol builds`` (``casadi.nlpsol``: IPOPT instances, most of them a new contact-pair set) and the symbolic
   build (``nlp._build``);
 * ``Newton polish``, ``assemble`` (units, the independent check, kinks, regime), ``contact checks`` (the
@@ -81,8 +82,8 @@ def _child(verify: bool) -> dict:
         return "coarse shadow" if "_continued" in names else "verdict" if "verify" in names else "steps"
 
     def run_kind(out):
-        capped = out[1].startswith("Maximum_Iter")
-        return f"IPOPT runs: {caller()}" + (" (ended at the iteration cap)" if capped else "")
+        capped = out[1].startswith("Maximum_Iter") or out[1] == "Restoration_Entered_From_Warm_Start"
+        return f"IPOPT runs: {caller()}" + (" (ended at the iteration cap or the restoration stop)" if capped else "")
 
     wrap(nlp.NLPBackend, "_run", "", run_kind)
     wrap(casadi, "nlpsol", "", lambda out: f"nlpsol builds: {caller()}")
