@@ -14,8 +14,11 @@ touch them) and the runs that reached the cap (how many entered the restoration,
 (``discovery.landing.land``: the constrained gradient flow and the damped bead run, each from the continued
 branch moved along its unstable mode).
 
-Writes ``studies/output/warm_rounds.json``, ``.md`` and ``.png``.
-Run: ``python studies/warm_rounds.py [--sweeps main L1.2 L2.0 N60 N200]``
+(c) ``--job K``: the main job (with its verdicts) in K fresh processes per variant (main's settings, the restoration
+stop alone, both), interleaved: its IPOPT runs, iterations and CPU (iterations do not depend on the machine's load).
+
+Writes ``studies/output/warm_rounds.json``, ``.md`` and ``.png`` (``--job``: ``warm_rounds_job.json``, ``.md``).
+Run: ``python studies/warm_rounds.py [--sweeps main L1.2 L2.0 N60 N200] [--job K]``
 """
 
 from __future__ import annotations
@@ -184,11 +187,75 @@ def acceptable_084() -> dict:
             "nodes_084": {"kept": kept[0.84].nodes.tolist(), "main": main[0.84].nodes.tolist()}}
 
 
+#: (c): the main job's variants, each in fresh processes: (CONTACT.stop_at_restoration, NLP.keep_acceptable)
+VARIANTS = {"main (5f0353e)": (False, False), "restoration stop": (True, False), "both (this tree)": (True, True)}
+JOB_CHILD = r"""
+import dataclasses, json, sys, time, warnings
+warnings.simplefilter("ignore")
+import numpy as np
+import eqopt.solvers.nlp as nlp
+import eqopt.solvers.settings as settings
+from eqopt.continuation.sweeps import sweep
+from eqopt.scene import builtin_scene
+settings.CONTACT = dataclasses.replace(settings.CONTACT, stop_at_restoration=sys.argv[1] == "1")
+settings.NLP = dataclasses.replace(settings.NLP, keep_acceptable=sys.argv[2] == "1")
+tot = {"runs": 0, "iterations": 0, "cpu": 0.0, "failed_runs": 0, "failed_iterations": 0, "failed_cpu": 0.0}
+real = nlp.NLPBackend._run
+def rec(*a):
+    c = time.process_time()
+    out, native, iters = real(*a)
+    dt = time.process_time() - c
+    failed = native.startswith("Maximum_Iter") or native.startswith("Restoration")
+    for k, v in (("runs", 1), ("iterations", iters), ("cpu", dt)):
+        tot[k] += v
+        if failed:
+            tot["failed_" + k] += v
+    return out, native, iters
+nlp.NLPBackend._run = staticmethod(rec)
+c0 = time.process_time()
+sweep(builtin_scene("tent"), "h", np.linspace(0, 2, 51), directions="up-down", progress=False)
+tot["job_cpu"] = time.process_time() - c0
+print(json.dumps(tot))
+"""
+
+
+def job_variants(repeat: int) -> dict:
+    """(c): the main job's IPOPT runs, iterations and CPU per variant (fresh processes, interleaved, fastest job)."""
+    import os
+    import subprocess
+    import sys
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]), MPLBACKEND="Agg")
+    out: dict = {name: [] for name in VARIANTS}
+    for _ in range(repeat):
+        for name, (resto, keep) in VARIANTS.items():
+            p = subprocess.run([sys.executable, "-c", JOB_CHILD, str(int(resto)), str(int(keep))], env=env,
+                               capture_output=True, text=True, check=True)
+            out[name].append(json.loads(p.stdout.strip().splitlines()[-1]))
+    return {name: min(runs, key=lambda r: r["job_cpu"]) | {"job_cpu_all": [r["job_cpu"] for r in runs]}
+            for name, runs in out.items()}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--sweeps", nargs="+", default=list(SWEEPS), choices=SWEEPS)
+    ap.add_argument("--job", type=int, default=0, metavar="K",
+                    help="only (c): the main job's variants, K fresh processes each (warm_rounds_job.json, .md)")
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore")
+    if args.job:
+        c = job_variants(args.job)
+        OUT.mkdir(parents=True, exist_ok=True)
+        (OUT / "warm_rounds_job.json").write_text(json.dumps(c, indent=1))
+        lines = ["# The main job's IPOPT runs per variant (studies/warm_rounds.py --job)", "",
+                 "| variant | IPOPT runs | iterations | IPOPT CPU s | of them at the cap / restoration stop: runs, "
+                 "iterations, CPU s | job CPU s (fastest; all) |", "|---|---|---|---|---|---|"]
+        for name, r in c.items():
+            lines.append(f"| {name} | {r['runs']} | {r['iterations']} | {r['cpu']:.3f} | {r['failed_runs']}, "
+                         f"{r['failed_iterations']}, {r['failed_cpu']:.3f} | {r['job_cpu']:.2f}; "
+                         f"{', '.join(f'{x:.2f}' for x in r['job_cpu_all'])} |")
+        (OUT / "warm_rounds_job.md").write_text("\n".join(lines) + "\n")
+        print("\n".join(lines))
+        return 0
     a = capped_runs(args.sweeps)
     b = acceptable_084()
     OUT.mkdir(parents=True, exist_ok=True)
