@@ -33,6 +33,7 @@ a grounded run must be pressed onto the line (f_n <= 0 along it would lift it).
 from __future__ import annotations
 
 import math
+from functools import cached_property
 
 import numpy as np
 
@@ -105,27 +106,30 @@ def check_continuum(scene: Scene, nodes: np.ndarray, tension: np.ndarray, state:
     r = np.asarray(nodes, dtype=float)
     T = np.asarray(tension, dtype=float)
     N = scene.segments
-    bad = Residuals(np.inf, np.inf, np.inf, np.inf, 0.0, 0, False, ("shape or non-finite values",))
     if state is None:
-        return bad
+        return _BAD
     runs = tuple(state[2]) if len(state) > 2 else ()
     a_n, T_n = (np.asarray(v, dtype=float) for v in state[:2])
-    if r.shape != (N + 1, 2) or T.shape != (N,) or a_n.shape != (N + 1,) or T_n.shape != (N + 1,) or not (
-            np.isfinite(r).all() and np.isfinite(T).all() and np.isfinite(a_n).all() and np.isfinite(T_n).all()):
-        return bad
+    if r.shape != (N + 1, 2) or T.shape != (N,) or a_n.shape != (N + 1,) or T_n.shape != (N + 1,):
+        return _BAD
+    tensions = np.concatenate((T, T_n))
+    low, high = float(tensions.min()), float(tensions.max())    # NaN and inf reach these: one test for both arrays
+    if not (math.isfinite(low) and math.isfinite(high) and np.isfinite(r).all() and np.isfinite(a_n).all()):
+        return _BAD
     x0 = scene.x0
-    t_ref = max(float(np.abs(T).max()), float(np.abs(T_n).max()), 1e-300)
+    t_ref = max(-low, high, 1e-300)
     links = _Links(scene, r, a_n, T_n, runs)
     end = _uniform_ends(links) if route == "auto" else None
     if end is None:
         dead = _dead_load_ends(scene, links, x0, t_ref) if route != "rk4" else None
         end = dead[0] if dead is not None else _rk4_ends(scene, links, x0, t_ref)
     ux, uy, ua, uT, mid = end
-    mismatch = max(float(np.hypot(ux - r[1:, 0], uy - r[1:, 1]).max()) / x0, float(np.abs(ua - a_n[1:]).max()),
-                   float(np.abs(uT - T_n[1:]).max()) / t_ref, float(np.abs(mid - T).max()) / t_ref)
+    # the four misses (positions / x0, slopes, tensions / t_ref) in one array, one reduction
+    mismatch = float(np.concatenate((np.hypot(ux - r[1:, 0], uy - r[1:, 1]) * (1.0 / x0), np.abs(ua - a_n[1:]),
+                                     np.abs(np.concatenate((uT - T_n[1:], mid - T))) * (1.0 / t_ref))).max())
     (ax, ay), (bx, by) = r[0].tolist(), r[-1].tolist()
     miss = max(math.hypot(ax, ay), math.hypot(bx - scene.x0, by - scene.y0)) / x0
-    compression = max(-min(float(T.min()), float(T_n.min())), 0.0) / t_ref
+    compression = max(-low, 0.0) / t_ref
     crossings = _crossings(r)
     failures = []
     penetration = _contact_defects(scene, r, a_n, runs, failures)
@@ -141,13 +145,16 @@ def check_continuum(scene: Scene, nodes: np.ndarray, tension: np.ndarray, state:
     return Residuals(mismatch, miss, compression, 0.0, penetration, crossings, not failures, tuple(failures))
 
 
+#: the answer to a state of the wrong shape or with non-finite values (Residuals is frozen: one object serves)
+_BAD = Residuals(math.inf, math.inf, math.inf, math.inf, 0.0, 0, False, ("shape or non-finite values",))
+
+
 def _crossings(r: np.ndarray) -> int:
     """Crossing pairs of non-adjacent links.  When every link direction lies within an arc narrower than pi
     (less TURNING_MARGIN), the nodes' projections on the arc's bisector strictly increase along the string,
     so non-adjacent links project on disjoint intervals and cannot meet: no pairwise test is needed."""
-    d = np.diff(r, axis=0)
-    angle = np.arctan2(d[:, 1], d[:, 0])
-    if float(angle.max() - angle.min()) < math.pi - TURNING_MARGIN:
+    angle = np.arctan2(r[1:, 1] - r[:-1, 1], r[1:, 0] - r[:-1, 0])
+    if float(np.ptp(angle)) < math.pi - TURNING_MARGIN:
         return 0
     return int(crossing_link_pairs(r, tol.CHECK_PENETRATION_RTOL).shape[0])   # as the discrete check
 
@@ -165,18 +172,19 @@ class _Links:
     def __init__(self, scene, r, a_n, T_n, runs):
         N = scene.segments
         self.L, self.l, self.load, self.N = scene.length, scene.length / N, scene.load, N
-        self.s0 = np.arange(N) * self.l
-        self.s_mid = self.s0 + 0.5 * self.l
         self.start = (r[:-1, 0], r[:-1, 1], a_n[:-1], T_n[:-1])
         self.runs = runs
-        end = self.s0 + self.l
-        cuts = sorted({s for run in runs for s in (run.s_start, run.s_end)} | set(_weight_kinks(scene)))
-        if not cuts:        # one free piece per link
-            self.bounds, self.grounded = np.array([self.s0, end]), np.zeros((1, N), dtype=bool)
-            self.link, self.s_a, self.d = np.arange(N), self.s0, np.full(N, self.l)
-            self.on, self.here, self.any_on = np.zeros(N, dtype=bool), np.ones(N, dtype=bool), False
-            self.levels = [slice(0, N)]
+        kinks = _weight_kinks(scene)
+        cuts = sorted({s for run in runs for s in (run.s_start, run.s_end)} | set(kinks)) if runs or kinks else ()
+        #: one free piece per link (no touchdown, no weight-profile sample inside any): the piece arrays below
+        #: are then built only when a route reads them (the closed form of a uniform load reads none)
+        self.single = not cuts
+        if self.single:
+            self.any_on, self.levels = False, [slice(0, N)]
             return
+        self.s0 = np.arange(N) * self.l
+        self.s_mid = self.s0 + 0.5 * self.l
+        end = self.s0 + self.l
         B = np.array(cuts)
         first, last = np.searchsorted(B, self.s0, side="right"), np.searchsorted(B, end, side="left")
         rows = [np.where(first + j < last, B[np.minimum(first + j, B.size - 1)], end)
@@ -197,6 +205,43 @@ class _Links:
         ends = np.cumsum(counts).tolist()
         self.levels = [slice(e - c, e) for e, c in zip(ends, counts) if c]
 
+
+    # the piece arrays of one free piece per link (set in __init__ otherwise), on first read
+    @cached_property
+    def s0(self) -> np.ndarray:
+        return np.arange(self.N) * self.l
+
+    @cached_property
+    def s_mid(self) -> np.ndarray:
+        return self.s0 + 0.5 * self.l
+
+    @cached_property
+    def bounds(self) -> np.ndarray:
+        return np.array([self.s0, self.s0 + self.l])
+
+    @cached_property
+    def grounded(self) -> np.ndarray:
+        return np.zeros((1, self.N), dtype=bool)
+
+    @cached_property
+    def link(self) -> np.ndarray:
+        return np.arange(self.N)
+
+    @cached_property
+    def s_a(self) -> np.ndarray:
+        return self.s0
+
+    @cached_property
+    def d(self) -> np.ndarray:
+        return np.full(self.N, self.l)
+
+    @cached_property
+    def on(self) -> np.ndarray:
+        return np.zeros(self.N, dtype=bool)
+
+    @cached_property
+    def here(self) -> np.ndarray:
+        return np.ones(self.N, dtype=bool)
 
 def _weight_kinks(scene) -> list[float]:
     """Arc lengths of the inner sample points of the load's array weight profiles (where g(s) has kinks)."""
@@ -347,32 +392,46 @@ def _uniform_ends(links):
     the positions the exact integral of p / |p|, p = T_a t_a + F tau, over each piece; None where it does not apply
     (not a verified uniform dead load, a reported T <= 0, no load, a piece along F through T = 0).  With e = F / |F|,
     p = q e + h e_perp: along e d (q_a + q_b) / (|p_a| + |p_b|), across (h / |F|) int dq / sqrt(q^2 + h^2), written
-    without cancellation (log1p where q keeps its sign)."""
+    without cancellation (log1p where q keeps its sign).  With one free piece per link (``links.single``) the end
+    slope and tension follow in the same pass: T_b = |p_b| = sqrt(q_b^2 + h^2), a_b = a_a + the angle from p_a to
+    p_b, atan2(-|F| d h, T_a^2 + |F| d q_a)."""
     F = _dead_load_vector(links.load) if links.load.is_slope_only else None
     if F is None or not float(links.start[3].min()) > 0.0:
         return None
     fx, fy = F(None)
     if (f := math.hypot(fx, fy)) == 0.0:
         return None
-    lk, d, on = links.link, links.d, links.on
-    a, T, ca, sa, Ta = _carry(links, fx * d, fy * d)
-    vx, vy, tau = Ta * ca, Ta * sa, links.s_mid[lk] - links.s_a
-    t_mid = np.hypot(vx + fx * tau, vy + fy * tau)
     ex, ey = fx / f, fy / f
-    q0, h = vx * ex + vy * ey, ex * vy - ey * vx
-    q1 = q0 + f * d
+    if links.single:    # every piece a whole link: d and the midpoint's tau are scalars
+        d, tau, a_a, Ta = links.l, 0.5 * links.l, links.start[2], links.start[3]
+        ca, sa = np.cos(a_a), np.sin(a_a)
+    else:
+        d, tau = links.d, links.s_mid[links.link] - links.s_a
+        a, T, ca, sa, Ta = _carry(links, fx * d, fy * d)
+    q0, h = Ta * (ca * ex + sa * ey), Ta * (sa * ex - ca * ey)
+    fd = f * d
+    q1 = q0 + fd
     s1 = np.hypot(q1, h)
-    along = d * (q0 + q1) / (Ta + s1)
+    if links.single:
+        a, T = a_a + np.arctan2(-fd * h, Ta * Ta + fd * q0), s1
+    t_mid = np.hypot(q0 + f * tau, h)
+    ratio = (q0 + q1) / (Ta + s1)
+    along = d * ratio
+    straddle = (q0 < 0.0) & (q1 > 0.0)       # q passes through 0 inside the piece
     with np.errstate(divide="ignore", invalid="ignore"):
-        k = 1.0 + (q0 + q1) / (Ta + s1)
-        G = np.where(q0 >= 0.0, np.log1p(f * d * k / (q0 + Ta)),
-                     np.where(q1 <= 0.0, np.log1p(f * d * (2.0 - k) / (s1 - q1)),
-                              np.log((q1 + s1) / np.abs(h)) + np.log((Ta - q0) / np.abs(h))))
+        G = np.log1p(np.where(q0 >= 0.0, fd * (1.0 + ratio) / (q0 + Ta), fd * (1.0 - ratio) / (s1 - q1)))
+        if straddle.any():
+            if bool((straddle & (h == 0.0)).any()):
+                return None         # a piece along F through T = 0
+            G = np.where(straddle, np.log((q1 + s1) / np.abs(h)) + np.log((Ta - q0) / np.abs(h)), G)
         across = np.where(h == 0.0, 0.0, (h / f) * G)
-    if not (np.isfinite(along).all() and np.isfinite(across).all()) or bool(np.any((h == 0.0) & (q0 * q1 < 0.0))):
+    if not np.isfinite(across).all():       # (along is finite: Ta + s1 > 0)
         return None
     dx, dy = along * ex - across * ey, along * ey + across * ex
+    if links.single:
+        return links.start[0] + dx, links.start[1] + dy, a, T, t_mid
     if links.any_on:    # on a run: straight along the line
+        on = links.on
         dx, dy = np.where(on, d * ca, dx), np.where(on, d * sa, dy)
         t_mid = np.where(on, Ta + (fx * ca + fy * sa) * tau, t_mid)
     return _ends_of(links, dx, dy, t_mid, a, T)
