@@ -24,6 +24,11 @@ __all__ = ["SolveOptions", "METHODS"]
 METHODS = ("auto", "socp", "nlp", "equations", "continuum")
 
 
+#: how many copies :meth:`SolveOptions.replace` remembers per options object (the pipeline asks for a few; a
+#: sweep over an option asks for many, which are then built as before)
+REPLACED_MEMO_SIZE = 16
+
+
 def _check_bool(name: str, value) -> bool:
     if not isinstance(value, bool):
         raise ValueError(f"{name} must be True or False, got {value!r}")
@@ -106,12 +111,29 @@ class SolveOptions:
                              "only when the stability check finds it unstable")
 
     def replace(self, **changes) -> "SolveOptions":
-        """A copy with some fields changed (validated again)."""
+        """A copy with some fields changed (validated again).  Options are immutable, so the copy is remembered
+        per object and changes (REPLACED_MEMO_SIZE of them): the pipeline derives its inner options from the
+        caller's on every solve, which validated the same fields again each time."""
+        try:
+            key = tuple((k, type(v), v) for k, v in sorted(changes.items()))
+            memo = self.__dict__.setdefault("_replaced", {})   # frozen: the instance dict is written directly
+            known = memo.get(key)
+        except TypeError:           # an unhashable value: not remembered (it is refused below anyway)
+            key, known = None, None
+        if known is not None:
+            return known
         unknown = set(changes) - {f.name for f in fields(self)}
         if unknown:
             raise ValueError(f"unknown solve option(s) {sorted(unknown)}; the options are "
                              f"{[f.name for f in fields(self)]}")
-        return replace(self, **changes)
+        copy = replace(self, **changes)
+        if key is not None and len(memo) < REPLACED_MEMO_SIZE:
+            memo[key] = copy
+        return copy
+
+    def __getstate__(self):
+        """The fields only (not the remembered copies)."""
+        return {k: v for k, v in self.__dict__.items() if k != "_replaced"}
 
     @property
     def solver_key(self) -> tuple:

@@ -19,6 +19,9 @@ from .scene import Scene
 
 __all__ = ["solve", "choose_method", "assemble"]
 
+#: the default options (immutable: one object serves every call)
+_DEFAULT = SolveOptions()
+
 
 def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equilibrium | None = None,
           **option_values) -> Equilibrium:
@@ -50,8 +53,8 @@ def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equi
     """
     if not isinstance(scene, Scene):
         raise ValueError(f"scene must be an eqopt.Scene, got {type(scene).__name__}")
-    if options is None:
-        options = SolveOptions(**_option_keywords(option_values))
+    if options is None:   # the default's copies are remembered (SolveOptions.replace): validated once
+        options = _DEFAULT.replace(**_option_keywords(option_values)) if option_values else _DEFAULT
     elif not isinstance(options, SolveOptions):
         raise ValueError(f"options must be an eqopt.SolveOptions or None, got {type(options).__name__}")
     elif option_values:
@@ -73,7 +76,7 @@ def _option_keywords(values: dict, options: SolveOptions | None = None) -> dict:
                         "(plus scene, options= and warm_start=)")
     kw = {k: v for k, v in values.items() if not (k == "tol" and v is None)}
     if options is not None:
-        default = SolveOptions()
+        default = _DEFAULT
         for k, v in kw.items():
             mine = getattr(options, k)
             if mine != getattr(default, k) and mine != v:

@@ -398,6 +398,12 @@ def unstable_mode(result: Equilibrium) -> tuple[float, np.ndarray] | None:
 STABILITY_AUTO_MAX_SEGMENTS = 10 ** 6
 
 
+#: the verdict by convexity (frozen, its empty spectrum read-only: one object serves every result)
+_BY_CONVEXITY = Stability("stable", np.zeros(0), "convexity", "a dead load's energy is linear (plus, for elastic links, "
+                          "a convex quadratic) and its constraints convex: the minimum is global")
+_BY_CONVEXITY.eigenvalues.flags.writeable = False
+
+
 def default_stability(result: Equilibrium, requested: bool | None) -> Stability | None:
     """The stability a solve reports for ``requested`` (``SolveOptions.stability``): None when not assessed
     (False; None beyond STABILITY_AUTO_MAX_SEGMENTS links; an unsolved result).  With None a dead-load SOCP
@@ -410,9 +416,7 @@ def default_stability(result: Equilibrium, requested: bool | None) -> Stability 
         convex = result.method == "socp" or (result.method == "continuum" and result.scene.load.is_dead
                                               and all(ob.is_convex for ob in result.scene.all_obstacles))
         if convex and not result.evidence.degenerate:   # the continuum's dead load: the same convex programme
-            return Stability("stable", np.zeros(0), "convexity",
-                             "a dead load's energy is linear (plus, for elastic links, a convex quadratic) and its "
-                             "constraints convex: the minimum is global")
+            return _BY_CONVEXITY
         if result.scene.segments > STABILITY_AUTO_MAX_SEGMENTS:
             return None
     if result.scene.constraints or result.scene.points or result.scene.ea is not None:

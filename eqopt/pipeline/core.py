@@ -255,7 +255,7 @@ def assemble(problem: DiscreteProblem, raw: RawSolution, method: str, reason: st
                         solve_time=elapsed, setup_time=raw.setup_time, polish_iterations=raw.polish_iterations,
                         contact_rounds=raw.contact_rounds)
     energy = None if raw.energy is None else float(raw.energy) * Tu * Lu
-    warm = raw.warm.replace(method=method)
+    warm = raw.warm if raw.warm.method == method else raw.warm.replace(method=method)   # frozen: shared as it is
     return Equilibrium(scene=scene, nodes=nodes, tension=tension, status=status, method=method,
                        method_reason=reason, stats=stats, residuals=residuals, energy=energy, kinks=kinks,
                        regime=regime, regime_evidence=evidence, contacts=tuple(contacts),

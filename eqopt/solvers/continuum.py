@@ -36,10 +36,14 @@ import numpy as np
 
 from ..evidence import Evidence, GroundedRun
 from ..result import Status
+from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions
 from .continuum_check import check_continuum
 
 __all__ = ["ContinuumBackend", "check_continuum"]
+
+#: the warm data of every continuum answer: none besides the method (frozen and empty: one object serves)
+_WARM = WarmState(method="continuum")
 
 
 class ContinuumBackend:
@@ -122,4 +126,4 @@ class ContinuumBackend:
         steps = int(ce.smooth.homotopy_steps) if ce.smooth is not None else 0
         return RawSolution(np.asarray(ce.nodes, dtype=float) / Lu, np.asarray(ce.tensions, dtype=float) / Tu,
                            Status.SOLVED, ce.status.value, steps, elapsed, "continuum", obstacle_forces=forces,
-                           message=message, evidence=evidence)
+                           message=message, evidence=evidence, warm=_WARM)

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 
 from ..scene import Scene
-from .closed import identify
+from .closed import arc_grid, identify
 from .grounded import GroundedCatenary, grounded_catenary, line_of
 from .record import Record
 from .smooth_status import SolveStatus
@@ -110,7 +110,7 @@ def continuum_equilibrium(scene: Scene, samples: int | None = None, *, branch: s
     why_not, coeffs = _scope(scene)
     if why_not:
         return ContinuumEquilibrium(SolveStatus.NOT_CONVERGED, why_not, *empty, None)
-    s = np.linspace(0.0, scene.length, int(n))
+    s = arc_grid(scene.length, int(n))
     at = np.concatenate([s, 0.5 * (s[:-1] + s[1:])])      # the samples and the link midpoints, evaluated at once
     clear = False
     if scene.all_obstacles:

@@ -205,9 +205,7 @@ def _free_crosses(length, x0, y0, weight, h, m) -> bool:
     line is where tan a = m)."""
     from .closed import CatenaryCurve
     cat = CatenaryCurve(length, x0, y0, 1.0, weight, 0.0)
-    s = np.array([0.0, length, min(max(cat.s_v + cat.c * m, 0.0), length)])
-    x, y, _, _ = cat.evaluate(s)
-    return bool(np.min(y - h - m * x) < 0.0)
+    return min(cat.height_above(s, h, m) for s in (0.0, length, min(max(cat.s_v + cat.c * m, 0.0), length))) < 0.0
 
 
 def grounded_catenary(length: float, span: tuple[float, float], weight: float, h: float,

@@ -39,7 +39,7 @@ import numpy as np
 
 from ..scene import Scene
 from .bracket import brent_root
-from .closed import catenary_curve, closed_form, identify
+from .closed import arc_grid, catenary_curve, closed_form, identify
 from .record import Record
 from .smooth_status import TURNING_MARGIN, SolveStatus   # defined there, re-exported (see that module)
 
@@ -363,7 +363,7 @@ def _sag_and_rise(curve, s, x, y, a_chord):
 
 def _finish(scene, curve, used, steps, method):
     length, x0, y0 = scene.length, scene.x0, scene.y0
-    s = np.linspace(0.0, length, CHECK_POINTS)
+    s = arc_grid(length, CHECK_POINTS)
     x, y, a, t = curve.evaluate(s)
     res = max(abs(float(x[-1]) - x0), abs(float(y[-1]) - y0)) / length    # s[-1] is exactly L
     extrema = partial(_sag_and_rise, curve, s, x, y, math.atan2(y0, x0))
