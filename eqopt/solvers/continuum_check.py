@@ -33,6 +33,7 @@ a grounded run must be pressed onto the line (f_n <= 0 along it would lift it).
 from __future__ import annotations
 
 import math
+from collections import Counter
 from functools import cached_property
 
 import numpy as np
@@ -41,7 +42,7 @@ from .. import tolerances as tol
 from ..geometry import crossing_link_pairs
 from ..result import Residuals
 from ..scene import Scene
-from ..theory.closed import remembered_per_load
+from ..theory.closed import arc_grid, remembered_per_load
 from ..theory.smooth_status import TURNING_MARGIN
 
 __all__ = ["check_continuum", "CHECK_ROUTES"]
@@ -164,7 +165,7 @@ class _Links:
     the sample points of a weight profile given as an array (linearly interpolated: not smooth there), so that
     every piece's equations are smooth.  ``bounds`` (K + 2, N): the piece ends for up to K cuts per link
     (pieces of zero length where a link has fewer; the first piece of every link is not empty, the cuts lie
-    strictly inside); ``grounded`` (K + 1, N): whether each piece lies on a run.  The non-empty pieces, flat
+    strictly inside; built on first read, for the RK4 route).  The non-empty pieces, flat
     and piece number by piece number (the first N are the links' first pieces, in order): ``link``, start
     ``s_a``, length ``d``, ``on`` a run, ``here`` holding the link's midpoint, and ``levels`` the slices of
     each piece number.  And the reported start states."""
@@ -182,29 +183,47 @@ class _Links:
         if self.single:
             self.any_on, self.levels = False, [slice(0, N)]
             return
-        self.s0 = np.arange(N) * self.l
-        self.s_mid = self.s0 + 0.5 * self.l
-        end = self.s0 + self.l
-        B = np.array(cuts)
-        first, last = np.searchsorted(B, self.s0, side="right"), np.searchsorted(B, end, side="left")
-        rows = [np.where(first + j < last, B[np.minimum(first + j, B.size - 1)], end)
-                for j in range(int(np.max(last - first)))]
-        b = self.bounds = np.array([self.s0] + rows + [end])       # non-decreasing down each column
-        centre = 0.5 * (b[:-1] + b[1:])
-        self.grounded = np.zeros(centre.shape, dtype=bool)
+        s0 = self.s0 = np.arange(N) * self.l
+        self.s_mid = s0 + 0.5 * self.l
+        end = s0 + self.l
+        # the few cuts strictly inside each link (s0 < c < end; a cut on a link's end does not split it)
+        j_of = np.searchsorted(s0, cuts, side="left").tolist()
+        s0_, end_ = s0.tolist(), end.tolist()
+        by_link: dict[int, list[float]] = {}
+        for c, j in zip(cuts, j_of):
+            for k in (j - 2, j - 1):  # the link starting below c (and the one before, should rounding overlap them)
+                if 0 <= k < N and s0_[k] < c < end_[k]:
+                    by_link.setdefault(k, []).append(c)
+        self._cut = by_link
+        # piece number by piece number, links in order: the first pieces of all links, then the second pieces of
+        # the links with a cut, ...; lo / hi their ends, as the cut matrix (``bounds``) holds them
+        lo, hi = s0, end.copy()
+        for k, cs in by_link.items():
+            hi[k] = cs[0]
+        extra = [(k, cs[i], cs[i + 1] if i + 1 < len(cs) else end_[k], i + 1)
+                 for k, cs in sorted(by_link.items()) for i in range(len(cs))]
+        extra.sort(key=lambda e: (e[3], e[0]))
+        depth = [e[3] for e in extra]
+        self.link = np.concatenate((np.arange(N), np.array([e[0] for e in extra], dtype=int)))
+        lo = np.concatenate((lo, np.array([e[1] for e in extra], dtype=float)))
+        hi = np.concatenate((hi, np.array([e[2] for e in extra], dtype=float)))
+        centre = 0.5 * (lo + hi)
+        self.on = np.zeros(lo.shape, dtype=bool)
         for run in runs:
-            self.grounded |= (centre > run.s_start) & (centre < run.s_end)
-        length = b[1:] - b[:-1]
-        here = (b[:-1] <= self.s_mid) & (self.s_mid <= b[1:]) & (length > 0.0)
-        here &= np.cumsum(here, axis=0) == 1                        # the first piece holding it
-        keep = length > 0.0                 # row-major: piece number by piece number, links in order
-        self.link = np.nonzero(keep)[1]
-        self.s_a, self.d, self.on, self.here = b[:-1][keep], length[keep], self.grounded[keep], here[keep]
+            self.on |= (centre > run.s_start) & (centre < run.s_end)
+        mid = self.s_mid[self.link]
+        here = (lo <= mid) & (mid <= hi)
+        held = here[:N].copy()
+        for i in range(N, here.size):     # the first piece holding the midpoint (few pieces beyond the first)
+            k = int(self.link[i])
+            here[i] = bool(here[i]) and not held[k]
+            held[k] |= here[i]
+        self.s_a, self.d, self.here = lo, hi - lo, here
         self.any_on = bool(self.on.any())
-        counts = keep.sum(axis=1).tolist()
-        ends = np.cumsum(counts).tolist()
-        self.levels = [slice(e - c, e) for e, c in zip(ends, counts) if c]
-
+        self.levels, at = [slice(0, N)], N
+        for count in Counter(depth).values():   # depth ascending (the sort above)
+            self.levels.append(slice(at, at + count))
+            at += count
 
     # the piece arrays of one free piece per link (set in __init__ otherwise), on first read
     @cached_property
@@ -217,11 +236,14 @@ class _Links:
 
     @cached_property
     def bounds(self) -> np.ndarray:
-        return np.array([self.s0, self.s0 + self.l])
-
-    @cached_property
-    def grounded(self) -> np.ndarray:
-        return np.zeros((1, self.N), dtype=bool)
+        """(K + 2, N) the piece ends of every link (column) for up to K cuts per link, padded with the link's end
+        (for the RK4 route)."""
+        cut = getattr(self, "_cut", {})
+        b = np.empty((2 + max(map(len, cut.values()), default=0), self.N))
+        b[0], b[1:] = self.s0, self.s0 + self.l
+        for k, cs in cut.items():
+            b[1:1 + len(cs), k] = cs
+        return b
 
     @cached_property
     def link(self) -> np.ndarray:
@@ -441,9 +463,9 @@ def _ends_of(links, dx, dy, t_mid, a, T):
     """(x, y, a, T, mid): the pieces' displacements (m,) or (m, R) summed per link, with its mid-piece's tension."""
     N, lk, col = links.N, links.link, (slice(None),) + (None,) * (dx.ndim - 1)
     x, y = links.start[0][col] + dx[:N], links.start[1][col] + dy[:N]
-    if dx.shape[0] > N:
-        np.add.at(x, lk[N:], dx[N:])
-        np.add.at(y, lk[N:], dy[N:])
+    for sl in links.levels[1:]:     # a link has at most one piece per level: no repeated index within one
+        x[lk[sl]] += dx[sl]
+        y[lk[sl]] += dy[sl]
     mid = np.empty(N)
     mid[lk[links.here]] = t_mid[links.here]
     return x, y, a, T, mid
@@ -537,7 +559,7 @@ def _rk4_pieces(links) -> tuple[list, np.ndarray]:
 def _contact_defects(scene: Scene, r: np.ndarray, a_n: np.ndarray, runs, failures: list) -> float:
     """Nodes below an obstacle, grounded nodes off their line or not along it, a run not pressed onto it."""
     x0, L = scene.x0, scene.length
-    s = np.linspace(0.0, L, r.shape[0]) if runs else None
+    s = arc_grid(L, r.shape[0]) if runs else None
     worst = 0.0
     for ob in scene.all_obstacles:
         worst = max(worst, max(-float(ob.signed_distance(r).min()), 0.0) / x0)
