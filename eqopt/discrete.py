@@ -29,6 +29,7 @@ import numpy as np
 if TYPE_CHECKING:   # annotations only: scipy is imported where the matrices are built
     import scipy.sparse as sp
 
+from .geometry import arc_grid
 from .loads import Load, LoadTerm
 from .loads.pressure import shoelace_area
 
@@ -53,7 +54,7 @@ def turning_angles(nodes: np.ndarray) -> np.ndarray:
 
 
 def _dead_link_weights(terms, segments: int, link_length: float) -> np.ndarray:
-    sigma = np.linspace(0.0, 1.0, segments + 1)
+    sigma = arc_grid(1.0, segments + 1)
     W = np.zeros(segments)
     for t in terms:
         if t.is_dead:

@@ -10,11 +10,22 @@ from collections import OrderedDict
 
 import numpy as np
 
-__all__ = ["close_node_pairs", "crossing_link_pairs", "segments_intersect", "pairs_within"]
+__all__ = ["arc_grid", "close_node_pairs", "crossing_link_pairs", "segments_intersect", "pairs_within"]
 
 #: the cells of :func:`pairs_within` that a point's partners may lie in besides its own: half of the 8
 #: neighbours (the other half sees the pair from the partner's side), so every pair is found once
 _HALF_NEIGHBOURS = ((1, -1), (1, 0), (1, 1), (0, 1))
+
+
+def arc_grid(length: float, n: int) -> np.ndarray:
+    """``np.linspace(0.0, length, n)`` bit for bit (numpy's own formula: arange times the step, the last point
+    the length exactly) without its argument handling, ~10 us a call on the shared machine: the continuum route
+    took four grids a solve (issue 24 goal 4)."""
+    s = np.arange(n, dtype=float)
+    if n > 1:
+        s *= length / (n - 1)
+        s[-1] = length
+    return s
 
 
 def pairs_within(points: np.ndarray, radius: float) -> np.ndarray:

@@ -25,6 +25,7 @@ from eqopt import Bridge, Gravity, Ground, Pressure, Scene, SlopeLoad, Weight, W
 from eqopt.geometry import crossing_link_pairs
 from eqopt.tolerances import CHECK_PENETRATION_RTOL
 from eqopt.solvers import continuum_check as cc
+from eqopt.solvers import continuum_links
 from eqopt.solvers.continuum_check import check_continuum
 from eqopt.theory import closed
 
@@ -209,7 +210,7 @@ def test_links_are_cut_at_the_kinks_of_an_array_weight_profile(monkeypatch):
     nodes, tension, state = _answer(scene)
     dead, rk4, t_ref = _ends(scene, nodes, tension, state)
     assert dead is not None and dead[1] <= 2 and cc._gap(dead[0], rk4, scene.x0, t_ref) < AGREE
-    monkeypatch.setattr(cc, "_weight_kinks", lambda scene: [])
+    monkeypatch.setattr(continuum_links, "_weight_kinks", lambda scene: [])   # where the pieces are cut
     uncut, _, _ = _ends(scene, nodes, tension, state)
     assert uncut is None or uncut[1] >= 64
 

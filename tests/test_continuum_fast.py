@@ -22,7 +22,7 @@ from eqopt.evidence import GroundedRun
 from eqopt.solvers import continuum_check as cc
 from eqopt.stability import default_stability
 from eqopt.theory import continuum as theory_continuum
-from eqopt.theory.closed import arc_grid
+from eqopt.geometry import arc_grid
 
 SUSPENDED = Scene(130.0, (89.9, 59.2), Gravity(881.05), segments=100, ground=Ground(-372.7))
 SEABED = Scene(500.0, (400.0, 200.0), Gravity(800.0), segments=100, ground=Ground(0.0))

@@ -33,7 +33,7 @@ from .record import Value
 #: of any other kind, also a registered one, makes the load non-classical here
 _PAPER_KINDS = ("g", "p", "w", "h")
 
-__all__ = ["arc_grid", "Classical", "identify", "remembered_per_load", "closed_form", "catenary_curve", "CatenaryCurve", "ParabolaCurve",
+__all__ = ["Classical", "identify", "remembered_per_load", "closed_form", "catenary_curve", "CatenaryCurve", "ParabolaCurve",
            "ArcCurve"]
 
 #: Slopes at which f_n, f_t are sampled to recognise a classical load (past vertical on both
@@ -151,17 +151,6 @@ def _term_intensities(load) -> tuple[float, float, float, float] | None:
     if not getattr(load, "terms", None):
         return None
     return totals["g"], totals["p"], totals["w"], totals["h"]
-
-
-def arc_grid(length: float, n: int) -> np.ndarray:
-    """``np.linspace(0.0, length, n)`` bit for bit (numpy's own formula: arange times the step, the last point
-    the length exactly) without its argument handling, ~10 us a call on the shared machine: the continuum route
-    took three grids a solve (issue 24 goal 4)."""
-    s = np.arange(n, dtype=float)
-    if n > 1:
-        s *= length / (n - 1)
-        s[-1] = length
-    return s
 
 
 def _catenary_z(ratio: float) -> float:

@@ -20,7 +20,8 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 
 from ..scene import Scene
-from .closed import arc_grid, identify
+from ..geometry import arc_grid
+from .closed import identify
 from .grounded import GroundedCatenary, grounded_catenary, line_of
 from .record import Record
 from .smooth_status import SolveStatus

@@ -39,7 +39,8 @@ import numpy as np
 
 from ..scene import Scene
 from .bracket import brent_root
-from .closed import arc_grid, catenary_curve, closed_form, identify
+from ..geometry import arc_grid
+from .closed import catenary_curve, closed_form, identify
 from .record import Record
 from .smooth_status import TURNING_MARGIN, SolveStatus   # defined there, re-exported (see that module)
 
