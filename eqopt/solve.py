@@ -19,8 +19,9 @@ from .scene import Scene
 
 __all__ = ["solve", "choose_method", "assemble"]
 
-#: the default options (immutable: one object serves every call)
+#: the default options (immutable: one object serves every call) and the names of the options
 _DEFAULT = SolveOptions()
+_OPTION_NAMES = frozenset(f.name for f in fields(SolveOptions))
 
 
 def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equilibrium | None = None,
@@ -69,7 +70,7 @@ def _option_keywords(values: dict, options: SolveOptions | None = None) -> dict:
 
     With ``options`` (an object passed too): a keyword may change a field the object leaves at its
     default, or repeat the object's value; one contradicting a non-default field is a ValueError."""
-    known = {f.name for f in fields(SolveOptions)}
+    known = _OPTION_NAMES
     unknown = sorted(set(values) - known)
     if unknown:
         raise TypeError(f"solve() got unknown option(s) {unknown}; the options are {sorted(known)} "

@@ -447,18 +447,18 @@ def _rk4_pieces(links) -> tuple[list, np.ndarray]:
 
 def _contact_defects(scene: Scene, r: np.ndarray, a_n: np.ndarray, runs, failures: list) -> float:
     """Nodes below an obstacle, grounded nodes off their line or not along it, a run not pressed onto it."""
-    x0, L = scene.x0, scene.length
-    s = arc_grid(L, r.shape[0]) if runs else None
-    worst = 0.0
-    for ob in scene.all_obstacles:
-        worst = max(worst, max(-float(ob.signed_distance(r).min()), 0.0) / x0)
+    x0, obstacles = scene.x0, scene.all_obstacles
+    s = arc_grid(scene.length, r.shape[0]) if runs else None
+    distance = [ob.signed_distance(r) for ob in obstacles]      # every node's, once per obstacle
+    worst = max([0.0] + [-float(d.min()) / x0 for d in distance])
     for run in runs:
-        ob = scene.all_obstacles[run.obstacle]
         on = (s >= run.s_start) & (s <= run.s_end)
-        n = ob.normal_at(r[on])
+        if not on.any():            # a short run inside one link: no grounded node to test
+            continue
+        n = obstacles[run.obstacle].normal_at(r[on])
         theta = np.arctan2(-n[:, 0], n[:, 1])      # the boundary's slope at the grounded nodes
-        worst = max(worst, float(np.max(np.abs(ob.signed_distance(r[on])), initial=0.0)) / x0,
-                    float(np.max(np.abs(a_n[on] - theta), initial=0.0)))
+        worst = max(worst, float(np.concatenate((np.abs(distance[run.obstacle][on]) * (1.0 / x0),
+                                                 np.abs(a_n[on] - theta))).max()))
         if not bool(np.all(np.asarray(scene.load.f_n(theta), dtype=float) > 0.0)):
             failures.append(f"the load does not press the run s = {run.s_start:.6g}..{run.s_end:.6g} onto the "
                             "obstacle (f_n <= 0 along it)")
