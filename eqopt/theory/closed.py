@@ -186,7 +186,9 @@ class CatenaryCurve:
         a = np.arctan(r)
         x = self.c * (np.arcsinh(r) - math.asinh(self.r0))
         y = self.c * (sec - math.sqrt(1.0 + self.r0 * self.r0))
-        t = self.sigma * self.c * (self.g * sec + self.w)
+        t = self.sigma * self.c * (self.g * sec + self.w if self.w else self.g * sec)
+        if self.sigma == 1.0:       # the sag: the products by 1 left out (exact: the same numbers)
+            return x, y, a, t
         return x, self.sigma * y, self.sigma * a, t
 
 

@@ -142,7 +142,9 @@ def _sampled(evaluate, at, n):
     """Nodes (n, 2), midpoint tensions (n - 1,) and (slopes, tensions) at the nodes from one evaluation at
     ``at`` (the n samples, then the n - 1 midpoints)."""
     x, y, a, t = (np.asarray(v, dtype=float) for v in evaluate(at))
-    return np.column_stack([x[:n], y[:n]]), t[n:], (a[:n], t[:n])
+    nodes = np.empty((n, 2))
+    nodes[:, 0], nodes[:, 1] = x[:n], y[:n]
+    return nodes, t[n:], (a[:n], t[:n])
 
 
 def _lumped_pressure(curve: GroundedCatenary, s: np.ndarray) -> np.ndarray:
