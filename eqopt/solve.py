@@ -19,6 +19,10 @@ from .scene import Scene
 
 __all__ = ["solve", "choose_method", "assemble"]
 
+#: the default options (immutable: one object serves every call) and the names of the options
+_DEFAULT = SolveOptions()
+_OPTION_NAMES = frozenset(f.name for f in fields(SolveOptions))
+
 
 def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equilibrium | None = None,
           **option_values) -> Equilibrium:
@@ -50,8 +54,8 @@ def solve(scene: Scene, *, options: SolveOptions | None = None, warm_start: Equi
     """
     if not isinstance(scene, Scene):
         raise ValueError(f"scene must be an eqopt.Scene, got {type(scene).__name__}")
-    if options is None:
-        options = SolveOptions(**_option_keywords(option_values))
+    if options is None:   # the default's copies are remembered (SolveOptions.replace): validated once
+        options = _DEFAULT.replace(**_option_keywords(option_values)) if option_values else _DEFAULT
     elif not isinstance(options, SolveOptions):
         raise ValueError(f"options must be an eqopt.SolveOptions or None, got {type(options).__name__}")
     elif option_values:
@@ -66,14 +70,14 @@ def _option_keywords(values: dict, options: SolveOptions | None = None) -> dict:
 
     With ``options`` (an object passed too): a keyword may change a field the object leaves at its
     default, or repeat the object's value; one contradicting a non-default field is a ValueError."""
-    known = {f.name for f in fields(SolveOptions)}
+    known = _OPTION_NAMES
     unknown = sorted(set(values) - known)
     if unknown:
         raise TypeError(f"solve() got unknown option(s) {unknown}; the options are {sorted(known)} "
                         "(plus scene, options= and warm_start=)")
     kw = {k: v for k, v in values.items() if not (k == "tol" and v is None)}
     if options is not None:
-        default = SolveOptions()
+        default = _DEFAULT
         for k, v in kw.items():
             mine = getattr(options, k)
             if mine != getattr(default, k) and mine != v:
