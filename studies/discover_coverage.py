@@ -41,6 +41,7 @@ from eqopt.continuation.hopf import linearise  # noqa: E402
 from eqopt.continuation.sweeps import scene_at  # noqa: E402
 from eqopt.discovery import Stable, discover  # noqa: E402
 from eqopt.discovery.distance import duplicate_distance, scene_is_mirror_symmetric, state_distance  # noqa: E402
+from eqopt.discovery.result import run_agrees  # noqa: E402
 from eqopt.discovery.polish import (COVERAGE_TOL, Coverage, classify_rest, coverage_of, polish,  # noqa: E402
                                    static_imbalance)
 from eqopt.discovery.starts import contact_pairs_of  # noqa: E402
@@ -188,9 +189,18 @@ def state_run(sc, s, seed, kind="node"):
 
 def _agrees(claim, number, stays):
     """(the claim agrees with the sign of its linearisation's number (> 0: stable), with the beads: a stable claim
-    keeps them, an unstable one does not; a neutral or unknown claim is not tested by them)."""
-    dyn = stays if claim is Stable.STABLE else (not stays) if claim is Stable.UNSTABLE else True
-    return bool((number > 0) == (claim is Stable.STABLE)), bool(dyn)
+    keeps them, an unstable one does not; a neutral or unknown claim is not tested by them: run_agrees)."""
+    return bool((number > 0) == (claim is Stable.STABLE)), run_agrees(claim, stays)
+
+
+def string_check(found, s, row):
+    """The state check (``row``, state_check's) read with the string's claim (DiscoveryResult.string_stable): a
+    sliding claim - a shift-family member other than the least energy - agrees with a bead run that leaves the
+    state (the beads' soft contact, like a continuous string, does not hold the N-link interlock); its sign test
+    stays the N-link claim's.  Not cached: it reads the search, not the runs."""
+    claim = found.string_stable(s.index)
+    return {"string_stable": claim.value, "string_dynamics_agrees": run_agrees(claim, row["beads_stay"]),
+            "string_tangent_dynamics_agrees": run_agrees(claim, row["beads_stay_tangent"])}
 
 
 def bead_growth(sc, s):
@@ -285,8 +295,9 @@ def main():
             continue
         print(f"{tag}: {len(found.states)} states in {t_disc:.1f} s, exhausted {found.exhausted}", flush=True)
         for s in found.states:
-            states_rows.append({"scene": tag, **cached(f"{key}_state{s.index}",
-                                                       lambda s=s: state_check(sc, found, s, 100 * si + s.index))})
+            row = {"scene": tag, **cached(f"{key}_state{s.index}",
+                                          lambda s=s: state_check(sc, found, s, 100 * si + s.index))}
+            states_rows.append({**row, **string_check(found, s, row)})
         if not found.states:
             rows.append({"scene": tag, "run": None, "note": "no state discovered: " + found.reason})
             continue
@@ -330,7 +341,10 @@ def main():
 #: (summary key, eigenvalue-sign key, dynamics key) of the state check's agreement counts
 AGREEMENTS = (("stability_agrees", "eigenvalue_agrees", "dynamics_agrees"),
               ("stability_agrees_undamped", "undamped_eigenvalue_agrees", "undamped_dynamics_agrees"),
-              ("stability_agrees_tangent", "eigenvalue_agrees", "tangent_dynamics_agrees"))
+              ("stability_agrees_tangent", "eigenvalue_agrees", "tangent_dynamics_agrees"),
+              # the string's claim (sliding for the shift families' members but the least energy) against the beads
+              ("stability_agrees_string", "eigenvalue_agrees", "string_dynamics_agrees"),
+              ("stability_agrees_string_tangent", "eigenvalue_agrees", "string_tangent_dynamics_agrees"))
 
 
 def _agreement(rows, eig, dyn):

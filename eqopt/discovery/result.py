@@ -27,7 +27,7 @@ from ..result import Equilibrium
 from ..scene import Scene
 
 __all__ = ["Source", "Symmetry", "Stable", "LinearisationKind", "Claim", "stability_claim", "damped_growth_rate",
-           "CLAIM_DAMPING", "FoundState", "SearchRecord", "DiscoveryResult"]
+           "CLAIM_DAMPING", "FoundState", "SearchRecord", "DiscoveryResult", "run_agrees"]
 
 
 class Source(enum.Enum):
@@ -59,6 +59,10 @@ class Stable(enum.Enum):
     UNSTABLE = "unstable"
     NEUTRAL = "neutral"
     UNKNOWN = "unknown"              # not assessed (see the note)
+    #: the string's claim (:meth:`DiscoveryResult.string_stable`, never a state's ``stable``) for an interlock-held
+    #: state other than its shift family's least energy: held only by the N-link node contact, a continuous
+    #: string slides along the family (docs/discover_coverage.md, "Interlock-held states")
+    SLIDING = "sliding"
 
     @classmethod
     def of(cls, result: Equilibrium) -> "Stable":
@@ -136,6 +140,17 @@ def stability_claim(res: Equilibrium, damping: float = CLAIM_DAMPING) -> Claim:
     thr = neutral_threshold(float(np.max(np.abs(nu))), res.scene.segments) / damping
     stable = Stable.UNSTABLE if rate > thr else Stable.STABLE if rate < -thr else Stable.NEUTRAL
     return Claim(stable, kind, rate, float(damping), undamped)
+
+
+def run_agrees(claim: Stable, stays: bool) -> bool:
+    """Whether a perturbed dynamic run agrees with a stability claim: a stable claim keeps the run on the state
+    (``stays``), an unstable one and the string's sliding one (:attr:`Stable.SLIDING`) do not; a neutral or
+    unknown claim is not tested by a run (True)."""
+    if claim is Stable.STABLE:
+        return bool(stays)
+    if claim in (Stable.UNSTABLE, Stable.SLIDING):
+        return not stays
+    return True
 
 
 @dataclass(frozen=True, eq=False)
@@ -293,16 +308,39 @@ class DiscoveryResult:
         31 family members, to another member or off the family)."""
         return frozenset(k for fam in self.shift_families for k in fam)
 
+    def string_stable(self, index: int) -> Stable:
+        """The stability claim of state ``index`` for the string (the limit N -> infinity) rather than its N links:
+        :attr:`Stable.SLIDING` for an interlock-held state (:attr:`interlock_held`) other than its shift family's
+        least energy (under a live load, no energy: every member), else the state's own claim ``stable``.
+
+        Measured (``studies/interlock_claims.py``, tent h/g = 1.2 and 1.6, N = 30 - 240): with the hard node
+        contact each member is stable at every N (the gradient flow with hard contact returns to it from 1e-3 x0
+        perturbations; its smallest stiffness eigenvalue as a frequency^2 does not fall with N) but the energy
+        barrier between neighbouring members falls like 1/N, as the energy step between them does, while the
+        energy along the family converges to a smooth curve of finite slope: a continuous string, whose strands
+        have no teeth, slides along it, so of a family only the least energy is a candidate state of the
+        string, to a link."""
+        s = next((st for st in self.states if st.index == index), None)
+        if s is None:
+            raise ValueError(f"no state with index {index!r} (indices 0 - {len(self.states) - 1})")
+        fam = next((f for f in self.shift_families if index in f), None)
+        if fam is None or (self.states[0].energy is not None and fam[0] == index):
+            return s.stable
+        return Stable.SLIDING
+
     def stability_note(self, index: int) -> str:
         """What the stability claim of state ``index`` rests on: '' for the plain claim; under a live load where the
         damped and undamped linearisations disagree, both (:meth:`Claim.describe`); where the interlock holds it
-        (:attr:`interlock_held`), :data:`INTERLOCK_NOTE` with its family."""
+        (:attr:`interlock_held`), :data:`INTERLOCK_NOTE` with its family and the claim for the string
+        (:meth:`string_stable`)."""
         claim = next((getattr(s, "claim", None) for s in self.states if s.index == index), None)
         parts = [claim.describe()] if claim is not None and claim.describe() else []
         fam = next((f for f in self.shift_families if index in f), None)
         if fam is not None:
             low = "" if self.states[0].energy is None else f", lowest energy [{fam[0]}]"
-            parts.append(f"{INTERLOCK_NOTE} (shift family {list(fam)}{low}); {INTERLOCK_SLIDES}")
+            string = self.string_stable(index)
+            parts.append(f"{INTERLOCK_NOTE} (shift family {list(fam)}{low}); {INTERLOCK_SLIDES}; for the string: "
+                         + (STRING_SLIDING if string is Stable.SLIDING else f"{string.value}, {STRING_LEAST}"))
         return "; ".join(parts)
 
     def summary(self) -> str:
@@ -334,6 +372,7 @@ class DiscoveryResult:
                 "reason": self.reason, "duplicate_distance": self.duplicate_distance, "bead_steps": self.bead_steps,
                 "known_by_newton": self.known_by_newton,
                 "states": [{**s.as_dict(), "interlock_held": s.index in self.interlock_held,
+                            "string_stable": self.string_stable(s.index).value,
                             "stability_note": self.stability_note(s.index)} for s in self.states],
                 "searched": [r.as_dict() for r in self.searched],
                 "shift_families": [list(f) for f in self.shift_families]}
@@ -342,6 +381,10 @@ class DiscoveryResult:
 #: the stability note of an interlock-held state (DiscoveryResult.stability_note)
 INTERLOCK_NOTE = "stable as N links with hard node contact (held by the interlock)"
 INTERLOCK_SLIDES = "the bead model's soft contact and a continuous string need not hold it: they slide"
+#: ... and its claim for the string (DiscoveryResult.string_stable): sliding, or the family's least energy
+STRING_SLIDING = ("sliding (the barrier to its neighbours falls like 1/N, the energy along the family has a "
+                  "finite slope: not a state of the string)")
+STRING_LEAST = "the family's least energy: the string's candidate state, to a link"
 
 
 def contact_blocks(pairs) -> list[tuple[int, int]]:
