@@ -24,7 +24,8 @@ docs/discover_coverage.md).  Two questions (tent, g - h, L/x0 = 1.5):
 The coverage study's agreement with the string's claim (DiscoveryResult.string_stable: a family member other than
 the least energy is "sliding", agreeing with a bead run that leaves it) from the recorded state checks is
 ``coverage_string`` (discover re-run for the six scenes, seed 1, energies compared to 1e-9).
-Writes studies/output/interlock_claims.json and .png.  Run (about 10 min on the loaded machine):
+Writes studies/output/interlock_claims.json and .png (studies/interlock_plot.py redraws it).  Run (800 s wall on
+the loaded machine, the searches cached in the temp dir after the first run):
     OPENBLAS_NUM_THREADS=1 nice python studies/interlock_claims.py [--quick]
 (quick: N = 30 and 60 only)
 """
@@ -187,6 +188,19 @@ def _bead_agrees(r, key):
     return stay is True if r["stable"] == "stable" else stay is False if r["stable"] == "unstable" else False
 
 
+def sampled_pairs(found, tracked, length):
+    """At most MAX_PAIRS of the one-link neighbour pairs, evenly over the family by position, and every pair of
+    the tracked member (the scans cost ~1 - 20 s a pair at N = 240 on the loaded machine)."""
+    N = found.scene.segments
+    pairs = sorted(neighbours(found.states), key=lambda p: sum(_position(found.states[k], N, length) for k in p))
+    keep = {int(k) for k in np.unique(np.linspace(0, len(pairs) - 1, min(len(pairs), MAX_PAIRS)).round())}
+    return [p for k, p in enumerate(pairs) if k in keep or tracked in p]
+
+
+#: barrier scans per family and N (sampled_pairs)
+MAX_PAIRS = 10
+
+
 def _position(s, N, length):
     """The contact block's centre along the string (arc length / x0; the widest block)."""
     blocks = contact_blocks(s.contacts)
@@ -212,9 +226,12 @@ def part_scaling():
                                                                           - ref).T))))
             t0 = time.perf_counter()
             barriers = []
-            for i, j in neighbours(found.states):
+            for i, j in sampled_pairs(found, tracked.index, sc.length_ratio):
                 br = interlock_barrier(found.states[i].result, found.states[j].result, steps=barrier_steps(N))
-                barriers.append({"pair": [i, j], **br.as_dict(), "step": abs(br.energy_a - br.energy_b)})
+                barriers.append({"pair": [i, j], **br.as_dict(), "step": abs(br.energy_a - br.energy_b),
+                                 "position": 0.5 * (_position(found.states[i], N, sc.length_ratio)
+                                                    + _position(found.states[j], N, sc.length_ratio)),
+                                 "climb": br.escape_a if br.energy_a >= br.energy_b else br.escape_b})
             row = {"N": N, "discover_seconds": secs, "barrier_seconds": time.perf_counter() - t0,
                    "nu_factor": nuf, "families": [list(f) for f in found.shift_families],
                    "members": [{"state": s.index, "energy": s.energy, "smallest_eigenvalue": s.smallest_eigenvalue,
@@ -234,6 +251,12 @@ def part_scaling():
     return out
 
 
+#: a barrier path counts as continuous (its largest energy a barrier, not a jump between basins) when no step
+#: moves a node more than this many link lengths (measured: 0.1 - 0.4 at N = 30 - 120; at N = 240 some jump
+#: 1.3 - 1.7, through a lower state between two pair patterns one link apart)
+MAX_JUMP = 0.5
+
+
 def _median(v):
     v = [x for x in v if x is not None and np.isfinite(x)]
     return float(np.median(v)) if v else None
@@ -246,8 +269,8 @@ def _stats(row):
     N = row["N"]
     nu = [m["nu_min"] for m in row["members"]]
     lam = [m["smallest_eigenvalue"] for m in row["members"]]
-    good = [b for b in row["barriers"] if b["ok"] and b["largest_jump_links"] < 0.5]
-    climb = [b["escape_a"] if b["energy_a"] >= b["energy_b"] else b["escape_b"] for b in good]
+    good = [b for b in row["barriers"] if b["ok"] and b["largest_jump_links"] < MAX_JUMP]
+    climb = [b["climb"] for b in good]
     return {"members": len(row["members"]), "nu_min_median": _median(nu), "nu_min_min": float(min(nu)),
             "nu_min_max": float(max(nu)), "eigenvalue_median": _median(lam),
             "pairs": len(row["barriers"]), "continuous_pairs": len(good),

@@ -1,4 +1,8 @@
-"""The figure of studies/interlock_claims.py (plotting kept apart from the study's numerics)."""
+"""The figure of studies/interlock_claims.py (plotting kept apart from the study's numerics).  Run alone it
+redraws the figure from studies/output/interlock_claims.json."""
+
+import json
+from pathlib import Path
 
 import numpy as np
 
@@ -22,28 +26,30 @@ def plot(res, path):
             m = sorted(r["members"], key=lambda m: m["position"])
             ax[1].plot([x["position"] for x in m], [x["energy"] for x in m], ls=ls, marker=".", ms=3, color=c,
                        lw=0.8, label=f"{tag}, N = {r['N']}")
-        for key, mk in (("step_median", "o"), ("climb_median", "s"), ("tooth_median", "^")):
-            ax[2].plot(Ns, [r["stats"][key] for r in s["per_N"]], marker=mk, color=c, lw=0.8,
-                       label=f"{tag}: {key.replace('_median', '')}")
-    Ns = np.array([30, 240])
-    ax[2].plot(Ns, 0.02 / Ns, "k:", lw=0.8, label="0.02 / N")
-    for a in (ax[0], ax[2]):
-        a.set_xscale("log")
-        a.set_xlabel("N (links)", fontsize=8)
-    ax[2].set_yscale("log")
+        for r, mk in zip(s["per_N"], ("o", "s", "^", "D")):
+            good = [b for b in r["barriers"] if b["ok"] and b["largest_jump_links"] < 0.5]
+            ax[2].scatter([b["position"] for b in good], [b["step"] * r["N"] for b in good], marker=mk, s=12,
+                          facecolors="none", edgecolors=c, label=f"{tag}, N = {r['N']}: step x N")
+            ax[2].scatter([b["position"] for b in good], [b["climb"] * r["N"] for b in good], marker=mk, s=12,
+                          color=c, label=f"{tag}, N = {r['N']}: climb x N")
+    ax[0].set_xscale("log")
+    ax[0].set_xlabel("N (links)", fontsize=8)
+    ax[2].set_xlabel("neighbour pair's contact block position (arc length / x0)", fontsize=8)
     ax[0].set_ylabel("smallest nu = lambda_min K/m (bead linearisation's frequency^2)", fontsize=7)
     ax[0].set_title("family members' smallest eigenvalue (x: stable states outside families)", fontsize=8)
     ax[1].set_xlabel("contact block centre along the string (arc length / x0)", fontsize=8)
     ax[1].set_ylabel("energy / (q x0^2)", fontsize=8)
     ax[1].set_title("energy along each shift family: one curve as N grows", fontsize=8)
-    ax[2].set_ylabel("energy (median over neighbour pairs)", fontsize=8)
-    ax[2].set_title("energy step between neighbours, climb out of the higher, largest tooth", fontsize=8)
+    ax[2].set_ylabel("energy x N / (q x0^2)", fontsize=8)
+    ax[2].set_title("energy step between neighbours (open) and climb out of the higher (filled), times N",
+                    fontsize=8)
     fs = res["flow_summary"]
     labels, vals = [], []
     for kind in ("node", "tangent"):
         for g in ("interlock_held", "others"):
             for what in ("flow", "beads"):
-                got, of = (int(x) for x in fs[f"{what}_agrees_{kind}"][g].split(" of "))
+                key = f"flow_agrees_{kind}" if what == "flow" else f"beads_agree_{kind}"
+                got, of = (int(x) for x in fs[key][g].split(" of "))
                 labels.append(f"{what} {kind}\n{g.replace('_', '-')}")
                 vals.append(got / max(of, 1))
                 ax[3].text(len(vals) - 1, got / max(of, 1) + 0.02, f"{got}/{of}", ha="center", fontsize=6)
@@ -58,3 +64,8 @@ def plot(res, path):
     fig.suptitle("interlock-held states: stable as N links with hard contact, sliding for the string", fontsize=9)
     fig.subplots_adjust(hspace=0.35, wspace=0.25, left=0.07, right=0.98, top=0.93, bottom=0.09)
     return _finish(fig, path)
+
+
+if __name__ == "__main__":
+    out = Path(__file__).resolve().parent / "output"
+    plot(json.loads((out / "interlock_claims.json").read_text()), out / "interlock_claims.png")
