@@ -316,10 +316,11 @@ class DiscoveryResult:
         Measured (``studies/interlock_claims.py``, tent h/g = 1.2 and 1.6, N = 30 - 240): with the hard node
         contact each member is stable at every N (the gradient flow with hard contact returns to it from 1e-3 x0
         perturbations; its smallest stiffness eigenvalue as a frequency^2 does not fall with N) but the energy
-        barrier between neighbouring members falls like 1/N, as the energy step between them does, while the
-        energy along the family converges to a smooth curve of finite slope: a continuous string, whose strands
-        have no teeth, slides along it, so of a family only the least energy is a candidate state of the
-        string, to a link."""
+        barrier between neighbouring members falls like 1/N, as the energy step between them does (the holding
+        force, barrier per unit slide, does not vanish: refining N does not remove the interlock), while the
+        energy along the family converges to a curve of finite slope: a continuous string, whose strands have no
+        teeth, slides along it, so of a family only the least energy is a candidate state of the string, to a
+        link.  Not "neutral": the slope along the family is finite, not its curvature zero."""
         s = next((st for st in self.states if st.index == index), None)
         if s is None:
             raise ValueError(f"no state with index {index!r} (indices 0 - {len(self.states) - 1})")

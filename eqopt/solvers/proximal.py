@@ -54,30 +54,49 @@ class ProximalStep:
     seconds: float
 
 
-def _compiled(problem: DiscreteProblem, pairs: tuple, options: SolveOptions):
-    """(the NLP's compiled structure, the proximal IPOPT instance) for ``problem``'s structure and ``pairs``."""
+def extended_instance(problem: DiscreteProblem, pairs: tuple, options: SolveOptions, name: str, extend, cache,
+                      size: int):
+    """(the NLP's compiled structure for ``problem``'s structure and ``pairs``, a warm IPOPT instance of that NLP
+    extended by ``extend(casadi, nlp, n_x)`` -> nlp dict), kept in the LRU ``cache`` of ``size`` entries (per
+    structure, tolerance and iteration limit).  The proximal step's and :mod:`.restrained`'s instances."""
     import casadi as ca
     base, (kinds, rows, points) = structure_key(problem, pairs)
     key = base + (float(options.tol), int(options.max_iter))
-    hit = _CACHE.get(key)
+    hit = cache.get(key)
     if hit is not None:
-        _CACHE.move_to_end(key)
+        cache.move_to_end(key)
         return hit
     comp = _build(problem.model, pairs, kinds, rows, problem.ea is not None, points)
-    nlp = comp.nlp
-    n_x = 2 * comp.n_inner
-    xk = ca.SX.sym("xk", n_x)
-    itau = ca.SX.sym("itau")
-    X = nlp["x"][:n_x]
-    prox = {"x": nlp["x"], "p": ca.vertcat(nlp["p"], xk, itau), "g": nlp["g"],
-            "f": nlp["f"] + 0.5 * itau * ca.sumsqr(X - xk)}
     opts = _ipopt_options(options)
     opts.update({f"ipopt.{k}": v for k, v in WARM_OPTIONS.items()})
-    solver = ca.nlpsol("eqopt_proximal", "ipopt", prox, opts)
-    _CACHE[key] = (comp, solver)
-    while len(_CACHE) > PROXIMAL_CACHE_SIZE:
-        _CACHE.popitem(last=False)
+    solver = ca.nlpsol(name, "ipopt", extend(ca, comp.nlp, 2 * comp.n_inner), opts)
+    cache[key] = (comp, solver)
+    while len(cache) > size:
+        cache.popitem(last=False)
     return comp, solver
+
+
+def run_instance(solver, args: dict):
+    """(IPOPT's output, its return status, iterations) of one call, or (None, why, 0) when CasADi raised (an
+    evaluation error: NaN in a function)."""
+    try:
+        out = solver(**args)
+    except RuntimeError as exc:
+        return None, f"CasADi/IPOPT raised: {exc}", 0
+    st = solver.stats()
+    return out, str(st.get("return_status", "unknown")), int(st.get("iter_count", 0))
+
+
+def _proximal(ca, nlp, n_x):
+    xk = ca.SX.sym("xk", n_x)
+    itau = ca.SX.sym("itau")
+    return {"x": nlp["x"], "p": ca.vertcat(nlp["p"], xk, itau), "g": nlp["g"],
+            "f": nlp["f"] + 0.5 * itau * ca.sumsqr(nlp["x"][:n_x] - xk)}
+
+
+def _compiled(problem: DiscreteProblem, pairs: tuple, options: SolveOptions):
+    """(the NLP's compiled structure, the proximal IPOPT instance) for ``problem``'s structure and ``pairs``."""
+    return extended_instance(problem, pairs, options, "eqopt_proximal", _proximal, _CACHE, PROXIMAL_CACHE_SIZE)
 
 
 def proximal_step(problem: DiscreteProblem, nodes: np.ndarray, tau: float, pairs, options: SolveOptions,
@@ -102,13 +121,10 @@ def proximal_step(problem: DiscreteProblem, nodes: np.ndarray, tau: float, pairs
             "lam_g0": lam_g if lam_g is not None and np.size(lam_g) == n_g else np.zeros(n_g)}
     if comp.elastic:
         args["lbx"] = np.concatenate([np.full(2 * (comp.n_inner + comp.n_points), -np.inf), np.zeros(comp.n_links)])
-    try:
-        out = solver(**args)
-        st = solver.stats()
-        native, iters = str(st.get("return_status", "unknown")), int(st.get("iter_count", 0))
-    except RuntimeError as exc:   # CasADi raises on evaluation errors (NaN in a function)
+    out, native, iters = run_instance(solver, args)
+    if out is None:
         return ProximalStep(nodes, np.zeros(n_g), np.zeros(problem.N), np.zeros((0, 3)), Status.NUMERICAL_ERROR,
-                            f"CasADi/IPOPT raised: {exc}", 0, time.perf_counter() - t0)
+                            native, 0, time.perf_counter() - t0)
     raw = _BACKEND._unpack(problem, comp, pairs, out, native, iters, 0.0, 0.0, Evidence())
     return ProximalStep(raw.nodes, np.asarray(out["lam_g"], dtype=float).ravel(), raw.tension, raw.contacts,
                         ipopt_status(native), native, iters, time.perf_counter() - t0)

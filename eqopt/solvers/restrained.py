@@ -25,7 +25,8 @@ import numpy as np
 from ..result import Status
 from .base import DiscreteProblem, SolveOptions
 from .ipopt import ipopt_status
-from .nlp import NLPBackend, WARM_OPTIONS, _build, _ipopt_options, _normalise_pairs, constraint_bounds, structure_key
+from .nlp import NLPBackend, _normalise_pairs, constraint_bounds
+from .proximal import extended_instance, run_instance
 
 __all__ = ["Restrained", "restrained_minimum", "RESTRAINED_CACHE_SIZE"]
 
@@ -49,29 +50,11 @@ class Restrained:
     iterations: int
 
 
-def _compiled(problem: DiscreteProblem, pairs: tuple, options: SolveOptions):
-    import casadi as ca
-    base, (kinds, rows, points) = structure_key(problem, pairs)
-    key = base + (float(options.tol), int(options.max_iter))
-    hit = _CACHE.get(key)
-    if hit is not None:
-        _CACHE.move_to_end(key)
-        return hit
-    comp = _build(problem.model, pairs, kinds, rows, problem.ea is not None, points)
-    nlp = comp.nlp
-    n_x = 2 * comp.n_inner
+def _held(ca, nlp, n_x):
     a = ca.SX.sym("a", n_x)
     c = ca.SX.sym("c")
-    X = nlp["x"][:n_x]
-    held = {"x": nlp["x"], "p": ca.vertcat(nlp["p"], a, c), "f": nlp["f"],
-            "g": ca.vertcat(nlp["g"], ca.dot(a, X) - c)}
-    opts = _ipopt_options(options)
-    opts.update({f"ipopt.{k}": v for k, v in WARM_OPTIONS.items()})
-    solver = ca.nlpsol("eqopt_restrained", "ipopt", held, opts)
-    _CACHE[key] = (comp, solver)
-    while len(_CACHE) > RESTRAINED_CACHE_SIZE:
-        _CACHE.popitem(last=False)
-    return comp, solver
+    return {"x": nlp["x"], "p": ca.vertcat(nlp["p"], a, c), "f": nlp["f"],
+            "g": ca.vertcat(nlp["g"], ca.dot(a, nlp["x"][:n_x]) - c)}
 
 
 def restrained_minimum(problem: DiscreteProblem, nodes: np.ndarray, pairs, direction: np.ndarray, value: float,
@@ -91,7 +74,8 @@ def restrained_minimum(problem: DiscreteProblem, nodes: np.ndarray, pairs, direc
         raise ValueError(f"direction must be a finite, non-zero ({problem.N + 1}, 2) array, got shape "
                          f"{direction.shape}")
     pairs = _normalise_pairs(sorted(pairs) if isinstance(pairs, (set, frozenset)) else pairs)
-    comp, solver = _compiled(problem, pairs, options)
+    comp, solver = extended_instance(problem, pairs, options, "eqopt_restrained", _held, _CACHE,
+                                     RESTRAINED_CACHE_SIZE)
     nodes = np.asarray(nodes, dtype=float)
     x0 = _BACKEND._x0(problem, nodes)
     p = np.concatenate([_BACKEND._params(problem), direction[1:-1].ravel(), [float(value)]])
@@ -100,13 +84,9 @@ def restrained_minimum(problem: DiscreteProblem, nodes: np.ndarray, pairs, direc
     n_g = lbg.size
     args = {"x0": x0, "p": p, "lbg": lbg, "ubg": ubg, "lam_x0": np.zeros_like(x0),
             "lam_g0": lam_g if lam_g is not None and np.size(lam_g) == n_g else np.zeros(n_g)}
-    try:
-        out = solver(**args)
-        st = solver.stats()
-        native, iters = str(st.get("return_status", "unknown")), int(st.get("iter_count", 0))
-    except RuntimeError as exc:   # CasADi raises on evaluation errors (NaN in a function)
-        return Restrained(nodes, float("nan"), np.zeros(n_g), Status.NUMERICAL_ERROR,
-                          f"CasADi/IPOPT raised: {exc}", 0)
+    out, native, iters = run_instance(solver, args)
+    if out is None:
+        return Restrained(nodes, float("nan"), np.zeros(n_g), Status.NUMERICAL_ERROR, native, 0)
     x = np.asarray(out["x"], dtype=float).ravel()[:2 * comp.n_inner]
     X = np.vstack([problem.start, x.reshape(-1, 2), problem.end])
     energy = float(problem.model.energy(X)) * problem.tension_unit * problem.length_unit
