@@ -38,7 +38,7 @@ from .report import report_states
 from .result import DiscoveryResult, SearchRecord, Source, Stable
 from .shifts import expand_by_shifts
 from .starts import (PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, SAME_ROOT, SOFT_AMPLITUDE, contact_pairs_of,
-                     contact_seeds, pairs_start, perturbed, probe_newton, soft_mode_shapes, warm_start)
+                     contact_seeds, pairs_start, perturbed, probe_newton, root_start, soft_mode_shapes, warm_start)
 
 __all__ = ["discover", "SATURATION_ROUNDS", "MAX_ROUNDS", "BEAD_RUNS", "PERTURBATION", "MAX_SHIFT"]
 
@@ -110,6 +110,7 @@ class _Search:
         self._replays = set()   # ids of the replayed runs' Relaxed
         self.reused = 0         # Newton roots recognised as known states without a full solve
         self.solved = []        # (Newton root, its full solve) of the roots :meth:`newton` solved
+        self.root_starts = [0, 0]   # full solves of roots on their own active set (:meth:`solve_root`): ok, fell back
 
     def out_of_time(self) -> bool:
         return self.budget is not None and time.perf_counter() - self.t0 > self.budget
@@ -231,9 +232,28 @@ class _Search:
             return self.found[k][0]
         res = next((r for X, r in self.solved if np.max(np.abs(X - d.nodes)) <= SAME_ROOT * self.scene.x0), False)
         if res is False:   # not a root solved before (a saddle the creeping beads pass is probed again and again)
-            res = self.solve_from(d.nodes, d.tension, how, fallback=False)
+            res = self.solve_root(d, how)
             self.solved.append((d.nodes, res))
         return res if res is not None and res.success else None
+
+    def solve_root(self, root, how: str) -> Equilibrium | None:
+        """The full solve (independent check, reduced-Hessian stability) of a Newton root with admissible
+        multipliers: the equations back-end started on the root's own active set and multipliers
+        (:func:`~.starts.root_start`, as the shift pass does), so its Newton only confirms the root; where that
+        fails, the back-end from the root's shape with the pairs it holds (:meth:`solve_from`, the route before).
+        Measured (tent h/g = 1.2, N = 100, the 31 roots of one search): 14 ms a state against 32 ms from the shape's
+        pairs, whose active-set loop re-decided the pairs the probe had released (3 rounds, 11 Jacobians a state).
+        None for a root that crosses itself."""
+        from ..geometry import crossing_link_pairs
+        if crossing_link_pairs(np.asarray(root.nodes, dtype=float)).size:
+            return None
+        res = solve(self.scene, options=self.options.replace(method="equations"),
+                    warm_start=root_start(self.scene, root, how))
+        if res.success:
+            self.root_starts[0] += 1
+            return res
+        self.root_starts[1] += 1
+        return self.solve_from(root.nodes, root.tension, how, fallback=False)
 
     def probe(self, nodes, tension, how: str, passed: list) -> Equilibrium | None:
         """The relaxation's probe: Newton from the creeping beads' shape.  A stable state there stops the run
