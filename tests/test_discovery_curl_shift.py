@@ -170,8 +170,8 @@ def test_a_root_newton_reached_before_is_not_solved_again(monkeypatch):
     res = eqopt.solve(sc, options=OPTIONS.replace(descend=True, restart=True))
     S = _Search(sc, OPTIONS, None)
     calls = []
-    solve_from = S.solve_from
-    monkeypatch.setattr(S, "solve_from", lambda *a, **k: calls.append(a) or solve_from(*a, **k))
+    solve_root = S.solve_root   # the full solve of a root (on its own active set; the shape's pairs as its fallback)
+    monkeypatch.setattr(S, "solve_root", lambda *a, **k: calls.append(a) or solve_root(*a, **k))
     first = S.newton(res.nodes, res.tension, "first")
     moved = res.nodes.copy()
     moved[1:-1] += 1e-6 * sc.link_length   # the supports stay
