@@ -32,6 +32,7 @@ from ..scene import Scene
 from ..solve import solve
 from .deflation import deflated_newton
 from .distance import duplicate_distance, scene_is_mirror_symmetric, state_distance
+from .hairpins import offer_support_hairpins
 from .relaxation import relax_many
 from .replay import MEMO
 from .report import report_states
@@ -350,6 +351,7 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
         S.end()
     S.begin(Source.CONTACT_SEED)
     S.relax_and_solve_many([(nodes, name) for name, nodes in contact_seeds(scene, symmetric=S.symmetric)])
+    offer_support_hairpins(S)   # the tightest support curls, built and solved by Newton (.hairpins)
     S.end()
     if len(starts):
         S.begin(Source.GIVEN)
