@@ -55,9 +55,10 @@ def hairpin_pairs(N: int, k: int, end: str = "left") -> np.ndarray:
 
 
 def hairpin_shape(scene: Scene, k: int, end: str = "left", side: float = 1.0) -> np.ndarray | None:
-    """Nodes (physical units) of a depth-``k`` hairpin at the ``end`` support: the first ``k`` links straight
-    down from it (below the chord), the next ``k`` straight back up beside them on the span's side, staggered by
-    half a link (:data:`STRAND_GAP` apart), the rest a circular arc to the other support bulging to ``side``
+    """Nodes (physical units) of a depth-``k`` hairpin at the ``end`` support: the first ``k - 1`` links straight
+    down from it (below the chord), two links to the fold's tip and back, the next ``k - 1`` straight up beside
+    the first ones on the span's side, staggered by half a link (:data:`STRAND_GAP` apart: node 2k half a link
+    above the support, node 2k - 1 half a link below it), the rest a circular arc to the other support bulging to ``side``
     (+1 above the chord).  None when the rest is too short for its chord or the string crosses itself."""
     if end not in ("right", "left"):
         raise ValueError(f"end: must be 'right' or 'left', got {end!r}")
@@ -72,15 +73,18 @@ def hairpin_shape(scene: Scene, k: int, end: str = "left", side: float = 1.0) ->
     if end == "right":   # the left hairpin of the reversed string (S -> A), reversed
         A, S, sgn = S, A, -sgn
     ex = (S - A) / float(np.hypot(*(S - A)))       # into the span from the hairpin's support
-    first = [A - i * l * up for i in range(k + 1)]
-    foot = A + STRAND_GAP * l * ex - (k - 0.5) * l * up
-    second = [foot + j * l * up for j in range(1, k + 1)]
+    first = [A - i * l * up for i in range(k)]                        # nodes 0 ... k - 1, straight down
+    foot = A + STRAND_GAP * l * ex - (k - 1.5) * l * up              # node k + 1: one link from node k - 1
+    second = [foot + j * l * up for j in range(k)]                    # nodes k + 1 ... 2k, straight up
+    mid, gap = 0.5 * (first[-1] + foot), foot - first[-1]             # the tip, node k: the apex of the
+    tip = mid + STRAND_GAP * l * np.array([gap[1], -gap[0]]) / l * math.copysign(1.0, float(np.dot(
+        np.array([gap[1], -gap[0]]), -up)))                           # equilateral triangle below nodes k -+ 1
     P = second[-1]
     rest = N - 2 * k
     if rest * l <= float(np.hypot(*(S - P))):
         return None
     arc = circular_arc(P, S, rest * l, rest, sgn)
-    X = np.vstack([np.array(first + second), arc[1:]])
+    X = np.vstack([np.array(first + [tip] + second), arc[1:]])
     X = X[::-1].copy() if end == "right" else X
     return None if crossing_link_pairs(X).size else X
 
