@@ -1,8 +1,8 @@
 """Support hairpins: the double strand's fold hanging from a support, built and solved by Newton (issue 20).
 
-A *support hairpin* is the tightest support curl: the string leaves the support hanging ``k`` links straight
-down, folds back on itself and climbs ``k`` links beside the first strand, past the support, into the rest of
-the string; the support node rests against the link that passes it and the two strands lie on each other
+A *support hairpin* is the tightest support curl: the string leaves the support hanging ``k`` links down,
+folds back on itself and climbs ``k`` links beside the first strand, past the support, into the rest of the
+string; the support node rests against the link that passes it and the two strands lie on each other
 node to link, staggered by half a link (pairs (i, 2k - 1 - i), (i, 2k - i) at the left end: the mid-span double
 strand's own pattern).  It is the end of the double strand's shift family at a support - a fold moved along the
 string until it reaches the support - but the shift pass walks a block at most
@@ -19,8 +19,10 @@ support, k = 2 and 7 fail); N = 60: 4, 5, 6; N = 100: 6, 8, 10 (12 fails).  In s
 0.07 - 0.13 of L at every N (the fold hangs a physical length, as the loop curls hold a physical fraction of the
 string): :data:`DEPTH_FRACTIONS` builds the middle one, one start per end.  Outward hairpins (the second strand
 on the far side of the support) fail Newton or return to the arch (N = 40, k = 3 - 5): only the inward one is
-built.  At h/g = 1.2 and 1.3 (N = 40 - 100) Newton fails from every depth (the loop curls of :mod:`.curls` are
-the support's states there), so the source costs a failed Newton run per end.
+built.  Where the support holds none (h/g = 1.2 at N = 50 and 100, 1.3 and 1.6 at N = 30 and 40; the loop curls
+of :mod:`.curls` are the support's states there) Newton fails (0.01 s), or reaches a root the equations back-end
+does not converge from (0.1 - 0.4 s), and the source adds nothing; at h/g = 1.6, N = 50 it holds the
+depth-5 one (docs/discovery.md, "Support hairpins").
 """
 
 from __future__ import annotations
