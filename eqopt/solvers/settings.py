@@ -344,6 +344,20 @@ class ShootingSettings:
     symmetric_zoom_levels: int = 2
     symmetric_zoom_windows: int = 6
     symmetric_zoom_samples: int = 64
+    #: With the theory's middle slope (``prefer``: the kinked V's theta_w, N even), first a window of
+    #: +-symmetric_theory_halfwidth / N rad around it on symmetric_theory_samples points (0 or 1: no window;
+    #: step 9.5e-4 / 2.4e-4 at N = 100 / 400, against the grid's 8.7e-3): measured on g - w at L/x0 = 1.5,
+    #: the discrete V's middle slope is within 1.26 / N of theta_w (w/g = 1.091; 0.1-0.34 / N at w/g = 1.355
+    #: ... 2.409), so 3 / N keeps it inside with margin; a window without an accepted start falls back to the
+    #: grid and zoom above (the search as without the window).
+    symmetric_theory_halfwidth: float = 3.0
+    symmetric_theory_samples: int = 64
+    #: ... its sign changes (the nearest theta_w first, alone, then the others, as on the grid) bisected with
+    #: one look-ahead shoot for all of them first, up to this many midpoints: a shoot's cost grows with its
+    #: size (measured at N = 400: 1 / 32 / 128 / 255 shots cost 1 / 1.3 / 1.8 / 2.5 x), and the window's
+    #: root closed within 4 halvings at every g - w critical point, a jump's bracket is dropped after
+    #: symmetric_stall = 6 (2 brackets x 6 halvings = 126 midpoints)
+    symmetric_theory_lookahead: int = 128
     #: Gauss-Newton steps closing a glued chain onto the support.
     close_iter: int = 8
 
