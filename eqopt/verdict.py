@@ -251,7 +251,7 @@ def _on_the_same_branch(result: Equilibrium, segments: int, opts) -> Equilibrium
     branches coexist - the tent between its folds - a cold start at N/2 may land on the other one, and the
     comparison then says the regime changes with N); a cold solve where that start fails or there is none."""
     scene = result.scene.replace(segments=segments)
-    if result.success and not _strand_there(result, scene):
+    if result.success and not _strand_there(result, scene) and not _zero_tension_there(result, scene):
         from .accuracy import resampled
         # only follow the resampled state's branch (restart=False: no pressure ramp, no cold retry inside)
         # with an iteration cap: a start that is on the branch converges in tens of iterations, one that is not
@@ -273,6 +273,20 @@ def _strand_there(result: Equilibrium, scene) -> bool:
     history = result.evidence.contact_history   # every round the strand's (none fell back to the ramp)
     return bool(history) and all(e.get("stage") == STRAND_START and not e.get("fallback") for e in history) \
         and double_strand_start(DiscreteProblem.from_scene(scene)) is not None
+
+
+def _zero_tension_there(result: Equilibrium, scene) -> bool:
+    """Whether ``result`` is a degenerate N-link state (the H = 0 strands + V of weight against bridge load) and the
+    construction of :mod:`eqopt.solvers.zero_tension` builds such states for ``scene`` (the other N) too: the cold
+    solve there starts from them (ZeroTensionStates runs before the cold starts at level supports), in one Newton
+    solve, where the resampled state - strands and slack links placed for N links - stagnates (measured on g - p at
+    p/g = 1.2 - 1.382, N = 20 ... 1000, every degenerate result of the tests and studies/bench_critical.py: 25-31
+    Newton steps to the stagnation test, 40-120 ms, then the cold solve anyway)."""
+    if result.regime is not Regime.DEGENERATE:
+        return False
+    from .solvers.base import DiscreteProblem
+    from .solvers.zero_tension import zero_tension_states
+    return bool(zero_tension_states(DiscreteProblem.from_scene(scene), limit=1))
 
 
 def _with_contact_pairs(start: Equilibrium) -> Equilibrium:
