@@ -276,12 +276,10 @@ def _strand_there(result: Equilibrium, scene) -> bool:
 
 
 def _zero_tension_there(result: Equilibrium, scene) -> bool:
-    """Whether ``result`` is a degenerate N-link state (the H = 0 strands + V of weight against bridge load) and the
-    construction of :mod:`eqopt.solvers.zero_tension` builds such states for ``scene`` (the other N) too: the cold
-    solve there starts from them (ZeroTensionStates runs before the cold starts at level supports), in one Newton
-    solve, where the resampled state - strands and slack links placed for N links - stagnates (measured on g - p at
-    p/g = 1.2 - 1.382, N = 20 ... 1000, every degenerate result of the tests and studies/bench_critical.py: 25-31
-    Newton steps to the stagnation test, 40-120 ms, then the cold solve anyway)."""
+    """Whether ``result`` is a degenerate N-link state (the H = 0 strands + V) and :mod:`eqopt.solvers.zero_tension`
+    builds such states for ``scene`` (the other N): the cold solve there starts from them, in one Newton solve,
+    where the resampled state stagnates (measured on g - p at p/g = 1.2 - 1.382, N = 20 ... 1000, every degenerate
+    result of the tests and studies/bench_critical.py: 25-31 Newton steps, 40-120 ms, then the cold solve anyway)."""
     if result.regime is not Regime.DEGENERATE:
         return False
     from .solvers.base import DiscreteProblem
@@ -364,7 +362,9 @@ def verify(result: Equilibrium, *, options=None, coarse: Equilibrium | None = No
     if coarse is None and candidates and constructed and result.status is Status.NO_EQUILIBRIUM:
         fine = _with_candidates(result, opts, tried)
         if fine.status is Status.NO_EQUILIBRIUM:
-            return _theory_over_claim(result, fine, theory, tried, t0)
+            return _by_theory(fine, theory, tried, t0)
+    if coarse is None and constructed and theory.allowed == (Regime.DEGENERATE,) and _lumped_bend(result):
+        return _by_theory(result, theory, tried, t0)
     if coarse is None:
         other = comparison_segments(N)
         coarse = _on_the_same_branch(result, other, opts)
@@ -446,22 +446,30 @@ def verify(result: Equilibrium, *, options=None, coarse: Equilibrium | None = No
                    state=fine if fine is not result and _usable(fine) else None)
 
 
-def _theory_over_claim(result: Equilibrium, fine: Equilibrium, theory: TheoryStatement, tried: list,
-                       t0: float) -> Verdict:
-    """The verdict on a claim of no equilibrium at N that the theory's candidates did not turn into a state, where
-    the theory decides a regime it constructs (CONSTRUCTED): that regime, by the theory.  No second resolution is
-    solved: with no state at N, :func:`_decide` gives NONE or UNKNOWN whatever N/2 gives (two claims; a claim and a
-    state; a claim and a failure), and the theory's regime then replaces either - the N/2 level (a whole cascade,
-    its own coarse seed at N/4 and its certificate: a third of the verdict on g - p at p/g = 1.13) cannot change
-    the verdict, its confidence or the kinks."""
+def _by_theory(fine: Equilibrium, theory: TheoryStatement, tried: list, t0: float) -> Verdict:
+    """The theory's constructed regime (CONSTRUCTED) as the verdict on one resolution, where no second one can change
+    the regime, its confidence or the kinks: a claim of no equilibrium at N the theory's candidates did not turn
+    into a state (:func:`_decide` gives NONE or UNKNOWN whatever N/2 gives; the N/2 level was a third of the verdict
+    on g - p at p/g = 1.13), or a smooth or kinked state at N (:func:`_lumped_bend`) where the theory decides the
+    degenerate family only (:func:`_decide` gives SMOOTH or UNKNOWN, both that family by the theory, the kinks
+    ``fine``'s own; the N/2 level, its warm start stagnating, was 2.4x a smooth point's time at p/g = 1.073, N = 400)."""
     want = theory.allowed[0]
     level = assess_level(fine)
+    claim = fine.status is Status.NO_EQUILIBRIUM
     note = (f"the string's state is {want.value} ({theory.reason}); the discrete model gives N = {level.segments}: "
-            f"{level.status}: a lumping effect, not a property of the string (no second resolution: where the "
-            "theory constructs the state, a claim of no equilibrium at N decides the verdict whatever N/2 gives)")
+            + (f"{level.status}: a lumping effect, not a property of the string (no second resolution: where the "
+               "theory constructs the state, a claim of no equilibrium at N decides the verdict whatever N/2 gives)"
+               if claim else f"{level.regime}: the lumped form of that family (no second resolution: where the "
+               "theory decides the degenerate family, a smooth or kinked state at N decides it whatever N/2 gives)"))
     return Verdict(regime=want, confidence=Confidence.THEORY, levels=(level,), theory=theory,
                    agrees_with_theory=True, artefact=level.artefact, starts_tried=tuple(tried), note=note,
                    cost=time.perf_counter() - t0, results=(fine,), state=None)
+
+
+def _lumped_bend(result: Equilibrium) -> bool:
+    """A usable state, smooth or kinked at N, no contact force (nothing to :func:`_repair`): the comparison's fine level."""
+    return result.discrete_regime in (Regime.SMOOTH, Regime.KINKED) and not any(c.force > 0 for c in result.contacts) \
+        and _usable(result)
 
 
 def _decide(pair, levels, theory) -> tuple[Regime, Confidence, str, str]:
