@@ -113,7 +113,8 @@ def test_kinked_v_of_gravity_against_wind_is_found_inside_the_exact_range(lam, N
     res = solve(scene(Gravity(1) - Wind(lam), N=N))
     assert res.status is Status.SOLVED and res.residuals.ok, res.summary()
     assert res.regime is Regime.KINKED
-    assert "shooting root" in res.evidence.start
+    # the shooting's V, or the same V by Newton from the theory's own (tried first: tests/test_theory_window.py)
+    assert res.evidence.start.startswith(("Newton from shooting root", "Newton from the theory's V")), res.evidence.start
     k = int(res.kinks[0])
     a = res.slopes
     assert len(res.kinks) == 1 and k == N // 2
@@ -274,8 +275,9 @@ def test_a_claim_of_no_equilibrium_tries_the_theorys_states_first(monkeypatch):
         for res in (plain, solve(sc, verify=True)):
             assert res.status is Status.SOLVED and res.residuals.ok, res.summary()
     assert "non-smooth state" in plain.evidence.start
-    own = solve(sc, verify=False)
-    assert own.status is Status.SOLVED and own.evidence.start.startswith("Newton from shooting root")
+    own = solve(sc, verify=False)   # the shooting's V, or the same V from the theory's own (tried before it)
+    assert own.status is Status.SOLVED and own.evidence.start.startswith(("Newton from shooting root",
+                                                                           "Newton from the theory's V"))
     np.testing.assert_allclose(own.nodes, plain.nodes, rtol=0, atol=1e-9)
 
 

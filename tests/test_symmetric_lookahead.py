@@ -57,7 +57,7 @@ def test_lookahead_bisection_visits_the_points_of_the_plain_bisection_in_fewer_s
     assert fast_calls <= plain_calls / 2, (fast_calls, plain_calls)
 
 
-def test_the_kinked_v_bracket_is_bisected_first_inside_the_g_w_critical_range():
+def test_the_kinked_v_bracket_is_bisected_first_inside_the_g_w_critical_range(monkeypatch):
     """1 < w/g < cosh z: the theory (eqopt.families) allows only the kinked V, whose sides leave the downward
     kink at +-theta_w (cos theta_w = g/w), so the symmetric shooting bisects the sign change nearest that middle
     slope first.  At w/g = 2.145, N = 100 the four starts the plain bracket order gave first were an arch at
@@ -70,6 +70,8 @@ def test_the_kinked_v_bracket_is_bisected_first_inside_the_g_w_critical_range():
     from eqopt.solve import solve
 
     n, w = 100, 2.145
+    # the shooting itself (the theory's own V, tried before it, answers this point: tests/test_theory_window.py)
+    monkeypatch.setattr(cfg, "SHOOTING", dataclasses.replace(cfg.SHOOTING, theory_v_first=False))
     res = solve(Scene(1.5, (1.0, 0.0), Gravity(1) - Wind(w), segments=n))
     assert res.regime is Regime.KINKED
     assert res.evidence.start.startswith("Newton from shooting root"), res.evidence.start

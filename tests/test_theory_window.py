@@ -7,6 +7,10 @@ discrete V's middle slope lies within 1.26 / N of theta_w: measured at N = 100 a
 changes with one shared look-ahead shoot.  Before, the search shot the 720-sample grid over (-pi, pi] first; its
 step (8.7e-3 rad) is coarser than the spike of the map at N = 400, so at w/g = 1.882 and 2.409 the V came only
 from the zoom level after it: five shoots of up to 720 shots each, against two of at most 128 now.
+
+Before the shooting, the cascade tries Newton from the theory's own V (SHOOTING.theory_v_first) and takes it only
+when it is the V: one active-set round, mirror-symmetric, kinked at the middle node alone.  The shooting's tests
+below switch it off; the last two compare the solve with it against the solve without it.
 """
 
 from __future__ import annotations
@@ -100,8 +104,58 @@ def test_the_solve_takes_the_window_s_v_inside_the_critical_range(monkeypatch):
         return shoot(*a, **k)
 
     monkeypatch.setattr(ss, "shoot", counted)
+    # the shooting itself (the theory's own V, tried before it, answers this point: see below)
+    monkeypatch.setattr(cfg, "SHOOTING", dataclasses.replace(cfg.SHOOTING, theory_v_first=False))
     n = 400
     res = solve(Scene(1.5, (1.0, 0.0), Gravity(1) - Wind(2.409), segments=n))
     assert res.regime is Regime.KINKED and n // 2 in list(res.kinks)
     assert res.evidence.start == "Newton from shooting root 1", res.evidence.start
     assert len(calls) == 2, calls
+
+
+def _solve(w, n, monkeypatch, theory_v=True):
+    from eqopt.solve import solve
+
+    calls = []
+    shoot = ss.shoot
+
+    def counted(*a, **k):
+        calls.append(np.size(a[2]))
+        return shoot(*a, **k)
+
+    with monkeypatch.context() as m:
+        m.setattr(ss, "shoot", counted)
+        m.setattr(cfg, "SHOOTING", dataclasses.replace(cfg.SHOOTING, theory_v_first=theory_v))
+        res = solve(Scene(1.5, (1.0, 0.0), Gravity(1) - Wind(w), segments=n))
+    return res, calls
+
+
+@pytest.mark.parametrize("w, n", [(1.355, 400), (2.409, 400), (1.091, 100)])
+def test_newton_from_the_theory_s_v_gives_the_shooting_s_state_without_a_shoot(w, n, monkeypatch):
+    """Inside the critical range the theory's own kinked V (eqopt.families: two bent legs ending at +-theta_w) is a
+    Newton start; where it converges in one active-set round to a mirror-symmetric state kinked at the middle node
+    alone, that is the answer, and the shooting does not run.  Reference: the same solve with the theory's V off
+    (the symmetric shooting's V, as before): the same nodes to 1e-9 (both Newton solves converge to
+    EQUATIONS.newton_tol; measured differences 1e-16 ... 5e-13), the same answers (regime, the verdict and its
+    confidence, the string's kinks)."""
+    res, calls = _solve(w, n, monkeypatch)
+    ref, ref_calls = _solve(w, n, monkeypatch, theory_v=False)
+    assert res.evidence.start == "Newton from the theory's V of two bent legs ending at theta_w"
+    assert calls == [] and len(ref_calls) >= 2
+    assert ref.evidence.start.startswith("Newton from shooting root")
+    np.testing.assert_allclose(res.nodes, ref.nodes, rtol=0, atol=1e-9)
+    assert (res.regime, res.verdict.regime, res.verdict.confidence) == (ref.regime, ref.verdict.regime,
+                                                                        ref.verdict.confidence)
+    assert list(res.kinks) == list(ref.kinks) == [n // 2]
+
+
+def test_a_theory_v_state_with_other_kinks_is_not_taken(monkeypatch):
+    """w/g = 1.05, N = 200: Newton from the theory's V converges (one round, mirror-symmetric) to a state kinked at
+    nodes 79, 100 and 121 - not the theory's V, and not the shooting's (kinked at 100 alone).  It is not taken:
+    the shooting runs and gives the V, as without the theory's start."""
+    res, calls = _solve(1.05, 200, monkeypatch)
+    ref, _ = _solve(1.05, 200, monkeypatch, theory_v=False)
+    assert any("not taken" in a for a in res.evidence.attempts), res.evidence.attempts
+    assert res.evidence.start.startswith("Newton from shooting root") and calls
+    assert list(res.kinks) == list(ref.kinks) == [100]
+    np.testing.assert_allclose(res.nodes, ref.nodes, rtol=0, atol=1e-9)

@@ -358,6 +358,12 @@ class ShootingSettings:
     #: root closed within 4 halvings at every g - w critical point, a jump's bracket is dropped after
     #: symmetric_stall = 6 (2 brackets x 6 halvings = 126 midpoints)
     symmetric_theory_lookahead: int = 128
+    #: Before the symmetric search, inside the g - w critical range: Newton from the theory's own kinked V
+    #: (eqopt.families; measured: the shooting's state to 5e-13 at 11 of the 12 bench points, 6-9 steps), taken
+    #: when it converges in one active-set round to a state mirror-symmetric within this many link lengths
+    #: (converged states are symmetric to ~1e-12; the one asymmetric state measured was 1e-2 off).
+    theory_v_first: bool = True
+    theory_v_symmetry: float = 1e-8
     #: Gauss-Newton steps closing a glued chain onto the support.
     close_iter: int = 8
 

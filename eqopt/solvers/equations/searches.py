@@ -147,6 +147,36 @@ def _kink_slope(problem, context) -> float | None:
     return float(np.arccos(1.0 / theory.ratio))
 
 
+def _from_the_theory_v(problem, cons, tried: list) -> tuple[Converged | None, int]:
+    """Newton (:func:`newton_from_constructed`) from the theory's own kinked V (:func:`eqopt.families.candidate_starts`:
+    two bent legs ending at +-theta_w), taken only when it converges in one active-set round to a mirror-symmetric
+    state (within SHOOTING.theory_v_symmetry link lengths) kinked at the middle node alone - the theory's V, and the
+    symmetric shooting's (its starts are mirror-symmetric by construction).  Measured where it is not: at
+    w/g = 1.090909090909091, N = 400 (a warm solve) a second round to an asymmetric state (a slack link, kinks at 200
+    and 204) where 1 ulp lower it lands on the V; at w/g = 1.05, N = 200 a symmetric state kinked at 79, 100, 121
+    where the shooting finds the V kinked at 100."""
+    from ...families import candidate_starts
+    cand = next((c for c in candidate_starts(problem.scene) if c.name.endswith("theta_w")), None)
+    if cand is None:
+        return None, 0
+    r = np.asarray(cand.nodes, dtype=float) / problem.length_unit
+    T = np.asarray(cand.tension, dtype=float) / problem.tension_unit
+    got, iters = newton_from_constructed(problem, cons, f"the theory's {cand.name}", r, T, cons.kind == RowKind.LINK,
+                                         tried)
+    if got is None:
+        return None, iters
+    from ...regime import detect_kinks
+    nodes, N = got.newton.nodes[:problem.N + 1], problem.N
+    mirror = np.column_stack([problem.end[0] + problem.start[0] - nodes[::-1, 0], nodes[::-1, 1]])
+    asym = float(np.max(np.abs(nodes - mirror))) / problem.l
+    kinks = detect_kinks(problem.scene, nodes * problem.length_unit, got.newton.lam[:N] * problem.tension_unit)
+    if got.newton.rounds > 1 or not asym <= cfg.SHOOTING.theory_v_symmetry or list(kinks) != [N // 2]:
+        tried.append(f"  ... not taken: {got.newton.rounds} active-set rounds, mirror asymmetry {asym:.2g} links, "
+                     f"kinks at {[int(k) for k in kinks]} (the V: one, at node {N // 2})")
+        return None, iters
+    return got, iters
+
+
 @dataclass(frozen=True)
 class Shooting(_Search):
     """The shooting where the exact recursion holds: the symmetric search
@@ -179,9 +209,15 @@ class Shooting(_Search):
                 found.append((label, got))
             return got is not None
 
+        prefer = _kink_slope(problem, context)
+        if prefer is not None and cfg.SHOOTING.theory_v_first:
+            got, it = _from_the_theory_v(problem, cons, tried)
+            iters += it
+            if got is not None:
+                return Found(got.newton, got.cons, "Newton from the theory's V of two bent legs ending at theta_w", iters)
         count = itertools.count(1)
         report = symmetric_search(problem, accept=lambda r, T: newton(f"shooting root {next(count)}", r, T),
-                                  prefer=_kink_slope(problem, context))
+                                  prefer=prefer)
         if report is None:
             report = shooting_search(problem)
             labelled = [(f"shooting root {k + 1}", c) for k, c in enumerate(report.roots)]
