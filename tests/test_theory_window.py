@@ -31,7 +31,8 @@ def _problem(w, n):
     return DiscreteProblem.from_scene(Scene(1.5, (1.0, 0.0), Gravity(1) - Wind(w), segments=n))
 
 
-def _search(problem, monkeypatch, prefer, window=True, accept=None):
+def _count_shoots(m) -> list:
+    """Patch ``ss.shoot`` (through the monkeypatch ``m``) to record each shoot's number of shots."""
     calls = []
     shoot = ss.shoot
 
@@ -39,8 +40,13 @@ def _search(problem, monkeypatch, prefer, window=True, accept=None):
         calls.append(np.size(a[2]))
         return shoot(*a, **k)
 
+    m.setattr(ss, "shoot", counted)
+    return calls
+
+
+def _search(problem, monkeypatch, prefer, window=True, accept=None):
     with monkeypatch.context() as m:
-        m.setattr(ss, "shoot", counted)
+        calls = _count_shoots(m)
         if not window:
             m.setattr(cfg, "SHOOTING", dataclasses.replace(cfg.SHOOTING, symmetric_theory_samples=0))
         rep = ss.symmetric_search(problem, accept=accept, prefer=prefer)
@@ -96,14 +102,7 @@ def test_the_solve_takes_the_window_s_v_inside_the_critical_range(monkeypatch):
     from eqopt.result import Regime
     from eqopt.solve import solve
 
-    calls = []
-    shoot = ss.shoot
-
-    def counted(*a, **k):
-        calls.append(np.size(a[2]))
-        return shoot(*a, **k)
-
-    monkeypatch.setattr(ss, "shoot", counted)
+    calls = _count_shoots(monkeypatch)
     # the shooting itself (the theory's own V, tried before it, answers this point: see below)
     monkeypatch.setattr(cfg, "SHOOTING", dataclasses.replace(cfg.SHOOTING, theory_v_first=False))
     n = 400
@@ -116,15 +115,8 @@ def test_the_solve_takes_the_window_s_v_inside_the_critical_range(monkeypatch):
 def _solve(w, n, monkeypatch, theory_v=True):
     from eqopt.solve import solve
 
-    calls = []
-    shoot = ss.shoot
-
-    def counted(*a, **k):
-        calls.append(np.size(a[2]))
-        return shoot(*a, **k)
-
     with monkeypatch.context() as m:
-        m.setattr(ss, "shoot", counted)
+        calls = _count_shoots(m)
         m.setattr(cfg, "SHOOTING", dataclasses.replace(cfg.SHOOTING, theory_v_first=theory_v))
         res = solve(Scene(1.5, (1.0, 0.0), Gravity(1) - Wind(w), segments=n))
     return res, calls
