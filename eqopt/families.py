@@ -81,6 +81,8 @@ class Candidate:
     tension: np.ndarray
 
 
+#: the g - w candidate's name inside (1, cosh z): the continuum's kinked V (:func:`candidate_starts`)
+KINKED_V = "V of two bent legs ending at theta_w"
 #: the g - h candidate's name where the continuum double strand exists (:func:`candidate_starts`)
 DOUBLE_STRAND = "continuum double strand, strands staggered"
 #: points of the continuum double strand's half sampled before its nodes are laid (>> any N)
@@ -234,7 +236,7 @@ def candidate_starts(scene) -> list[Candidate]:
         v = _bent_v(x0, L, math.acos(1.0 / lam))
         if v is not None:
             nodes = polyline_nodes(v, N)
-            out.append(Candidate("V of two bent legs ending at theta_w", nodes, _tension_from_height(scene, nodes)))
+            out.append(Candidate(KINKED_V, nodes, _tension_from_height(scene, nodes)))
             return out
     strand = double_strand(lam, 1.0, L / x0) if pair.kind == "h" and N >= MIN_STRAND_NODES else None
     if strand is not None and strand.strand * x0 >= STRAND_MIN_LINKS * scene.link_length:

@@ -155,8 +155,8 @@ def _from_the_theory_v(problem, cons, tried: list) -> tuple[Converged | None, in
     w/g = 1.090909090909091, N = 400 (a warm solve) a second round to an asymmetric state (a slack link, kinks at 200
     and 204) where 1 ulp lower it lands on the V; at w/g = 1.05, N = 200 a symmetric state kinked at 79, 100, 121
     where the shooting finds the V kinked at 100."""
-    from ...families import candidate_starts
-    cand = next((c for c in candidate_starts(problem.scene) if c.name.endswith("theta_w")), None)
+    from ...families import KINKED_V, candidate_starts
+    cand = next((c for c in candidate_starts(problem.scene) if c.name == KINKED_V), None)
     if cand is None:
         return None, 0
     r = np.asarray(cand.nodes, dtype=float) / problem.length_unit
@@ -187,10 +187,12 @@ class Shooting(_Search):
     g - w at w/g = 2.145, N = 200).  Inside the g - w critical range the sign change nearest the theory's kinked V
     (:func:`_kink_slope`) is bisected first: at w/g = 2.145, N = 100 the first four starts in the plain order
     were an arch at the boundary (active set cycles) and two loops that cross themselves, and the V came from
-    the N/2 solution after the least squares (~3x the time).  A search in vain leaves its report for the
+    the N/2 solution after the least squares (~3x the time).  Before the search there, Newton from the theory's own V
+    (:func:`_from_the_theory_v`, SHOOTING.theory_v_first).  A search in vain leaves its report for the
     certificate."""
 
     def run(self, problem, context) -> Outcome:
+        from ...families import KINKED_V
         from ..shooting import shooting_applicable, shooting_search
         from ..symmetric_shooting import symmetric_search
         cons, tried = context.cons, context.tried
@@ -214,7 +216,7 @@ class Shooting(_Search):
             got, it = _from_the_theory_v(problem, cons, tried)
             iters += it
             if got is not None:
-                return Found(got.newton, got.cons, "Newton from the theory's V of two bent legs ending at theta_w", iters)
+                return Found(got.newton, got.cons, f"Newton from the theory's {KINKED_V}", iters)
         count = itertools.count(1)
         report = symmetric_search(problem, accept=lambda r, T: newton(f"shooting root {next(count)}", r, T),
                                   prefer=prefer)
