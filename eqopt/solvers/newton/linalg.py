@@ -162,8 +162,9 @@ def smallest_singular_values(J: sp.spmatrix, k: int = 4, iterations: int = 6, se
     rng = np.random.default_rng(seed)
     v = rng.standard_normal(n)
     smax = 0.0
+    JT = J.T    # a transposed view, made once (each J.T builds a new matrix object)
     for _ in range(12):
-        w = J.T @ (J @ v)
+        w = JT @ (J @ v)
         nw = norm(w)
         if nw == 0.0:
             break
