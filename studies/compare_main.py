@@ -12,8 +12,9 @@ as the same within the duplicate distance of :mod:`eqopt.discovery.distance` (0.
 
 Writes ``studies/output/compare_main.json`` and ``.md`` (no timing: this is about answers, not speed).
 
-Run: ``python studies/compare_main.py [--baseline REV] [--land on|off]`` (default ``main``; ``--land on`` compares the
-sweeps with ``land=True``, whose landed states must match too)
+Run: ``python studies/compare_main.py [--baseline REV] [--land on|off|auto] [--baseline-land ...]`` (default ``main``;
+``--land on`` compares the sweeps with ``land=True``, whose landed states must match too; ``--land default
+--baseline-land on`` this tree's default against the baseline's ``land=True``)
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ warnings.simplefilter("ignore")
 import numpy as np
 from eqopt.scene import builtin_scene
 import eqopt.continuation.sweeps as sweeps
-kw = {} if sys.argv[2] == "default" else {"land": sys.argv[2] == "on"}
+kw = {} if sys.argv[2] == "default" else {"land": {"on": True, "off": False}.get(sys.argv[2], sys.argv[2])}
 verdicts = []
 _stage = sweeps.verdict_stage
 def _recorded(step, options, **kw):   # each labelled point's verdict, in sweep order
@@ -107,21 +108,25 @@ def compare(base: dict, cur: dict) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--baseline", default="main", help="git revision to compare with (default main)")
-    ap.add_argument("--land", choices=("default", "on", "off"), default="default",
-                    help="the sweeps' land= (default: each tree's own default); on / off writes compare_main_land_on / "
-                         "_off.json and .md")
+    ap.add_argument("--land", choices=("default", "on", "off", "auto"), default="default",
+                    help="this tree's sweep's land= (default: the tree's own default); writes "
+                         "compare_main_land_<LAND>.json and .md (with --baseline-land: _vs_<BASELINE-LAND>)")
+    ap.add_argument("--baseline-land", choices=("default", "on", "off", "auto"), default=None,
+                    help="the baseline's land= (default: the same as --land; 'auto' needs a baseline that has it)")
     args = ap.parse_args(argv)
+    base_land = args.land if args.baseline_land is None else args.baseline_land
     from bench_release import export
     with tempfile.TemporaryDirectory() as tmp:
-        base = run_tree(export(args.baseline), Path(tmp) / "base.pkl", args.land)
+        base = run_tree(export(args.baseline), Path(tmp) / "base.pkl", base_land)
         cur = run_tree(ROOT, Path(tmp) / "cur.pkl", args.land)
     res = compare(base, cur)
     OUT.mkdir(parents=True, exist_ok=True)
-    name = "compare_main" if args.land == "default" else f"compare_main_land_{args.land}"
-    (OUT / f"{name}.json").write_text(json.dumps({"baseline": args.baseline, "land": args.land, **res}, indent=2,
-                                                 default=str))
-    lines = [f"# The main job's answers: this tree against {args.baseline}"
-             + ("" if args.land == "default" else f" (land={args.land == 'on'})"), "",
+    name = "compare_main" if args.land == "default" and base_land == "default" else f"compare_main_land_{args.land}"
+    if base_land != args.land:
+        name += f"_vs_{base_land}"
+    (OUT / f"{name}.json").write_text(json.dumps({"baseline": args.baseline, "land": args.land,
+                                                  "baseline_land": base_land, **res}, indent=2, default=str))
+    lines = [f"# The main job's answers: this tree (land={args.land}) against {args.baseline} (land={base_land})", "",
              "summary: " + ", ".join(f"{k} {'same' if v else 'DIFFERENT'}" for k, v in res["summary"].items()),
              f"shapes the same within the duplicate distance {res['duplicate_distance']:.3g} x0 (directly or mirrored) "
              f"at every point: {all(p.get('same_shape', False) for p in res['points'])}; largest distance "

@@ -97,9 +97,11 @@ def register(subparsers) -> None:
                               description=__doc__.split("\n\n")[1] if __doc__ else None)
     p.add_argument("scene", nargs="?", default=None, help="scene TOML file or built-in name (default: tent)")
     add_range_arguments(p)
-    p.add_argument("--land", action="store_true",
+    p.add_argument("--land", nargs="?", choices=("auto", "on", "off"), const="on", default="auto",
                    help="at a jump continue on the state the structure reaches (the energy's gradient flow, or a "
-                        "damped bead run, from the lost state; eqopt.discovery.landing), not the solver's; slower")
+                        "damped bead run, from the lost state; eqopt.discovery.landing), not the solver's: 'on' "
+                        "(also plain --land) always, slower; 'auto' (default) only where the solver's state fails "
+                        "the energy or stability test (docs/landing.md); 'off' never")
     p.set_defaults(func=run)
 
 

@@ -282,11 +282,15 @@ def _stored_point(out, rec: eio.PointRecord, expected: int, n_plan: int) -> Swee
     return SweepPoint(rec, shape["nodes"], shape["tension"], shape["contacts"], shape["kinks"])
 
 
+#: sweep(land=...): the accepted values and the mode each means (True / False: the API before "auto")
+LAND_MODES = {"auto": "auto", "on": "on", "off": "off", True: "on", False: "off"}
+
+
 def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", method: str = "auto",
           warm: bool = True, max_refine: int = tol.SWEEP_MAX_REFINE, warm_start: Equilibrium | None = None,
           out=None, resume: bool = False, overwrite: bool = False, progress: bool = True,
           tol_solver: float | None = None, polish: bool = True, max_iter: int = 3000, rtol=None,
-          verify: bool = True, land: bool = False) -> SweepResult:
+          verify: bool = True, land: bool | str = "auto") -> SweepResult:
     """Continuation of ``scene`` along ``parameter`` over ``values``.
 
     Parameters
@@ -316,11 +320,13 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
     verify : label every point with the verdict about the string (:mod:`eqopt.verdict`, as ``solve`` does by
         default): its regime, kinks and existence claim.  The continuation itself steps from the discrete
         states (the verdict never changes the branch followed); ``False`` keeps the N-link labels.
-    land : at a jump, continue on the state the structure reaches (:func:`eqopt.discovery.landing.land`: the lost
-        state moved along its unstable mode, the energy's gradient flow on a conservative scene or a short damped
-        bead run, Newton), not on the solver's; the landed contact state is then followed (its pairs and forces
-        carried into the NLP's warm start).  Off by default: on the main job the sweep with it costs ~2x the
-        CPU of the one without (2.02x / 2.15x, nearly all of it the landings' flows; docs/landing.md).
+    land : "auto" (default), "on" (or True), "off" (or False).  "on": at a jump, continue on the state the structure
+        reaches (:func:`eqopt.discovery.landing.land`: the lost state moved along its unstable mode, the energy's
+        gradient flow on a conservative scene or a short damped bead run, Newton), not on the solver's; the landed
+        contact state is then followed (its pairs and forces carried into the NLP's warm start); ~2x the CPU of
+        "off" on the main job.  "auto": the landing runs only where cheap rigorous tests reject the solver's
+        state (:func:`eqopt.discovery.landing.screen`: not stable, or not below the start's energy), else the
+        solver's state is kept and the summary says no flow confirmed it (docs/landing.md, "land='auto'").
     """
     if not isinstance(scene, Scene):
         raise ValueError(f"scene must be an eqopt.Scene, got {type(scene).__name__}")
@@ -341,8 +347,9 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
                          "without resume=True (--resume) to write one there")
     if not isinstance(verify, bool):
         raise ValueError(f"verify must be True or False, got {verify!r}")
-    if not isinstance(land, bool):
-        raise ValueError(f"land must be True or False, got {land!r}")
+    land = LAND_MODES.get(land) if isinstance(land, (bool, str)) else None
+    if land is None:
+        raise ValueError(f"land must be 'auto', 'on', 'off', True or False, got {land!r}")
     # the steps follow the discrete branch: no verdict, no stability (the recorded points get the verdict below)
     solve_kw = {"tol": tol_solver, "polish": polish, "max_iter": max_iter, "rtol": rtol, "verify": False,
                 "stability": False, "descend": False}
@@ -394,10 +401,11 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
             if gap:
                 jump = False
             landing = None
-            if land and jump and warm and step.success and prev_eq is not None and prev_eq.success:
+            if land != "off" and jump and warm and step.success and prev_eq is not None and prev_eq.success:
                 # the state the structure reaches, not the solver's (eqopt.discovery.landing): may replace step
-                from ..discovery.landing import land
-                landing = land(step.scene, prev_eq, step, value=value, direction=direction, options=options)
+                from ..discovery.landing import land as land_at
+                landing = land_at(step.scene, prev_eq, step, value=value, direction=direction, options=options,
+                                  screen_first=land == "auto")
                 landings.append(landing)
                 step, jump = landing.state, not landing.continued
             # what is recorded: the step's state with the verdict's labels (a failed step stays a failure)

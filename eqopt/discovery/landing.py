@@ -17,23 +17,31 @@ The landed state replaces the solver's answer when they differ (by more than
 :func:`~.distance.duplicate_distance`), and the :class:`Landing` says which state it is (regime, contacts,
 symmetry, stability), how it was found and why.  A landing that fails (no shape Newton can finish) keeps the
 solver's answer and says so.
+
+``land(..., screen=True)`` (the sweep's default, ``land="auto"``) runs the flow or the beads only where the
+solver's answer provably is not where the structure goes (:func:`screen`: its energy is not below the start's
+on a conservative scene - the motion from rest only descends - or it is not stable); otherwise it keeps the
+solver's answer and says that a flow did not confirm it (docs/landing.md, "land='auto'").
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+import numpy as np
+
 from ..options import SolveOptions
 from ..result import Equilibrium
 from ..scene import Scene
 from ..stability import assess_stability
+from ..solvers.base import DiscreteProblem
 from .flow import applies as flow_applies, choose_side, gradient_flow, unstable_shapes
 from .distance import duplicate_distance, mirror_nodes, scene_is_mirror_symmetric, state_distance
 from .result import FoundState
 from .starts import (PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, RELAX_TIME, pairs_start, probe_newton, relax,
                      warm_start)
 
-__all__ = ["land", "Landing", "describe"]
+__all__ = ["land", "Landing", "describe", "screen", "Screened"]
 
 #: the lost branch counts as continued to the new load when Newton from the lost state stays this close to it
 #: (x0; a sweep step moves a state by up to SWEEP_REFINE_SHAPE = 0.08 x0 before it is bisected)
@@ -43,6 +51,12 @@ CONTINUED_DISTANCE = 0.08
 LANDING_STEPS = 60_000
 #: the ways :func:`land` finds where a jump goes
 LANDING_METHODS = ("auto", "flow", "beads")
+#: :func:`screen`'s energy test rejects a solver state whose energy is above the start's minus this, relative to
+#: q L x0 (the sweep's energy unit): the states compared are solved to the solver's tolerance, so their energies
+#: are accurate to ~1e-9 of it; 1e-6 is far above that (a state at the bound, within the energies' errors, is
+#: rejected: rejection only runs the flow, the safe side) and far below the margins measured on the main job
+#: (+1.8e-3 at h/g 1.48, the rejected double strand; -0.048 and -0.089 at 1.84 and 0.76, the kept states)
+REJECT_ENERGY_RTOL = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
@@ -85,11 +99,14 @@ def describe(result: Equilibrium) -> str:
 
 
 def land(scene: Scene, lost: Equilibrium, solver_state: Equilibrium, *, value: float, direction: str = "",
-         options: SolveOptions | None = None, max_time: float = RELAX_TIME, method: str = "auto") -> Landing:
+         options: SolveOptions | None = None, max_time: float = RELAX_TIME, method: str = "auto",
+         screen_first: bool = False) -> Landing:
     """The state a jump at ``scene`` lands on, from the last state ``lost`` of the branch the sweep followed
     (at the previous parameter value) and the solver's answer ``solver_state`` (see the module docstring).
     ``method``: "flow" (the constrained gradient flow, conservative scenes), "beads" (the damped bead run), or
-    "auto" (the flow where the scene is conservative, else the beads)."""
+    "auto" (the flow where the scene is conservative, else the beads).  ``screen_first``: run the flow (or the
+    beads) only when :func:`screen` rejects the solver's answer; otherwise keep it (``how`` "kept"), saying that
+    no flow confirmed it.  Where it runs, the flow is the one ``screen_first=False`` runs, from the same start."""
     from ..solve import solve
     if method not in LANDING_METHODS:
         raise ValueError(f"method must be one of {', '.join(LANDING_METHODS)}, got {method!r}")
@@ -101,7 +118,7 @@ def land(scene: Scene, lost: Equilibrium, solver_state: Equilibrium, *, value: f
     # the lost branch under the new load: where it still exists (past a branch point) it is unstable, and the
     # beads start from it moved along its unstable mode; where it ended (a fold) they start from the lost state
     cont = solve(scene, options=options.replace(method="equations"), warm_start=lost)
-    start_nodes, origin = lost.nodes, "the state lost at the previous step"
+    start_nodes, origin, saddle = lost.nodes, "the state lost at the previous step", None
     if cont.success and state_distance(scene, cont.nodes, lost.nodes) <= CONTINUED_DISTANCE:
         stab = assess_stability(cont)
         if stab.verdict == "stable":   # no jump: the branch goes on (the solver's step had left it)
@@ -117,10 +134,20 @@ def land(scene: Scene, lost: Equilibrium, solver_state: Equilibrium, *, value: f
             start_nodes = choose_side(scene, cont.nodes, [s for _w, s in shapes[:2]])
             word = next(w for w, s in shapes if s is start_nodes)
             origin = f"the continued branch ({stab.verdict}) moved along its unstable mode ({word})"
+            saddle = cont
+    solver_stab = None
+    if screen_first and solver_state.success:
+        sc = screen(scene, lost, solver_state, start_nodes, saddle)
+        solver_stab = sc.stability
+        if not sc.rejected:
+            return Landing(value, direction, solver_state, False, 0.0,
+                           describe(replace(solver_state, stability=sc.stability)),
+                           f"kept the solver's continuation from the old state: {sc.why}", 0.0, how="kept")
+        origin += f" (run because {sc.why})"
     eq_options = options.replace(method="equations")
     if method != "beads" and why_not is None:   # conservative: the energy's gradient flow (the beads stay for p, w)
         known = solver_state if solver_state.success else None
-        if known is not None and (known.stability or assess_stability(known)).verdict != "stable":
+        if known is not None and (solver_stab or known.stability or assess_stability(known)).verdict != "stable":
             known = None
         fl = gradient_flow(scene, start_nodes, options=options, known=known)
         if fl.state is not None:
@@ -160,6 +187,73 @@ def _landed(value: float, direction: str, res: Equilibrium, solver_state: Equili
         why = f"{how} lands on the state the solver continued to (within {dist:.2g} x0)"
     return Landing(value, direction, res if changed else solver_state, changed, dist, describe(res), why, bead_time,
                    how=method)
+
+
+@dataclass(frozen=True, eq=False)
+class Screened:
+    """:func:`screen`'s answer: ``rejected`` when a test proves the solver's state is not where the structure
+    goes, ``why`` the tests' words (for the summary), ``stability`` the solver state's (assessed once, reused
+    by the flow), ``energy_margin`` its energy minus the start's over q L x0 (None: no energy test)."""
+
+    rejected: bool
+    why: str
+    stability: object
+    energy_margin: float | None = None
+
+
+def energy_of(scene: Scene, nodes) -> float:
+    """The potential energy (physical units) of the shape ``nodes`` under ``scene``'s conservative load."""
+    problem = DiscreteProblem.from_scene(scene)
+    return (float(problem.model.energy(np.asarray(nodes, dtype=float) / problem.length_unit))
+            * problem.tension_unit * problem.length_unit)
+
+
+def screen(scene: Scene, lost: Equilibrium, solver_state: Equilibrium, start_nodes, saddle: Equilibrium | None = None
+           ) -> Screened:
+    """Cheap rigorous tests that the solver's answer ``solver_state`` at a jump is *not* the state the
+    structure reaches from ``lost`` (docs/landing.md, "land='auto'").  Each can only reject; none confirms.
+
+    * stability: a flow, and the beads' probe, end on a stable state only; a state that is not stable
+      (reduced Hessian; under a live load the damped linearisation with the landing beads' damping,
+      :func:`~.result.stability_claim`: a state whose small motions grow is no resting place of the damped
+      beads) is rejected.  Its assessment is the one the flow's known-state stop would make.
+    * energy (conservative loads): the motion from rest at the start only dissipates, the flow's steps (a
+      proximal minimisation from a feasible point) only descend, so a state whose energy is not below the
+      start's (minus :data:`REJECT_ENERGY_RTOL` q L x0) cannot be its end.  The start is the lost state under
+      the new load (a fold: admissible when only the load changed), or, past a branch point, the continued
+      unstable state ``saddle`` and its push ``start_nodes`` along the unstable mode (the larger of the two
+      energies: the push leaves the links, so the flow's first step is not bounded by it alone).  When the
+      sweep changes the constraints (L) the lost state is not admissible there: no energy test."""
+    stab = solver_state.stability or assess_stability(solver_state)
+    conservative = scene.load.is_conservative
+    if conservative:
+        verdict, how = stab.verdict, "by the reduced Hessian"
+    else:
+        from .result import stability_claim
+        claim = stability_claim(replace(solver_state, stability=stab), damping=RELAX_OPTIONS.damping)
+        verdict = claim.stable.value
+        how = f"by the damped linearisation (the landing beads' damping {claim.damping:g})"
+    if verdict != "stable":
+        return Screened(True, f"the solver's state is {verdict} {how}: a landing ends on a stable state only", stab)
+    if not conservative:
+        return Screened(False, f"not contradicted by the stability test (stable {how}; a live load has no energy "
+                               "to test); not confirmed by a bead run: land=True confirms", stab)
+    unit = scene.load.scale * scene.length * scene.x0
+    if saddle is not None:
+        e_ref = max(energy_of(scene, saddle.nodes), energy_of(scene, start_nodes))
+        ref = "the continued branch's unstable state (and its push along the unstable mode)"
+    elif lost.scene.replace(load=scene.load) == scene:
+        e_ref, ref = energy_of(scene, lost.nodes), "the lost state under this load"
+    else:
+        return Screened(False, f"not contradicted by the stability test (stable {how}; the lost state is not "
+                               "admissible at this parameter, so no energy test); not confirmed by a flow: "
+                               "land=True confirms", stab)
+    margin = (energy_of(scene, solver_state.nodes) - e_ref) / unit
+    if margin >= -REJECT_ENERGY_RTOL:
+        return Screened(True, f"the solver's state is not below the energy of {ref} ({margin:+.3g} q L x0): the "
+                              "motion from there only descends, so it cannot end on it", stab, margin)
+    return Screened(False, f"not contradicted by the energy and stability tests ({-margin:.3g} q L x0 below {ref}; "
+                           f"stable {how}); not confirmed by a flow: land=True confirms", stab, margin)
 
 
 def _stable_root(scene: Scene, nodes, tension, options: SolveOptions) -> Equilibrium | None:
