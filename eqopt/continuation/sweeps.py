@@ -347,9 +347,10 @@ def sweep(scene: Scene, parameter: str, values, *, directions: str = "up-down", 
                          "without resume=True (--resume) to write one there")
     if not isinstance(verify, bool):
         raise ValueError(f"verify must be True or False, got {verify!r}")
-    land = LAND_MODES.get(land) if isinstance(land, (bool, str)) else None
-    if land is None:
+    mode = LAND_MODES.get(land) if isinstance(land, (bool, str)) else None
+    if mode is None:
         raise ValueError(f"land must be 'auto', 'on', 'off', True or False, got {land!r}")
+    land = mode
     # the steps follow the discrete branch: no verdict, no stability (the recorded points get the verdict below)
     solve_kw = {"tol": tol_solver, "polish": polish, "max_iter": max_iter, "rtol": rtol, "verify": False,
                 "stability": False, "descend": False}
