@@ -108,7 +108,7 @@ def test_screen_under_a_live_load_tests_the_damped_claim_only():
 
 def test_the_energy_tolerance_is_on_the_side_of_running_the_flow(main_job_148):
     """A solver state at the start's energy cannot be told from one just above it by the energies' accuracy
-    (~1e-9 q L x0): REJECT_ENERGY_RTOL makes ``screen`` reject it (the flow then runs: the safe side).  The
+    (~1e-10 q L x0, docs/landing.md): REJECT_ENERGY_RTOL makes ``screen`` reject it (the flow then runs: the safe side).  The
     stable arch at 1.52 offered as its own 'solver state' from itself as the lost state (a fold start: the
     reference is the lost state's energy) has margin exactly 0 and is rejected by the energy test."""
     _target, arch, _strand = main_job_148

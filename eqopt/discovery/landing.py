@@ -18,7 +18,7 @@ The landed state replaces the solver's answer when they differ (by more than
 symmetry, stability), how it was found and why.  A landing that fails (no shape Newton can finish) keeps the
 solver's answer and says so.
 
-``land(..., screen=True)`` (the sweep's default, ``land="auto"``) runs the flow or the beads only where the
+``land(..., screen_first=True)`` (the sweep's default, ``land="auto"``) runs the flow or the beads only where the
 solver's answer provably is not where the structure goes (:func:`screen`: its energy is not below the start's
 on a conservative scene - the motion from rest only descends - or it is not stable); otherwise it keeps the
 solver's answer and says that a flow did not confirm it (docs/landing.md, "land='auto'").
@@ -53,7 +53,8 @@ LANDING_STEPS = 60_000
 LANDING_METHODS = ("auto", "flow", "beads")
 #: :func:`screen`'s energy test rejects a solver state whose energy is above the start's minus this, relative to
 #: q L x0 (the sweep's energy unit): the states compared are solved to the solver's tolerance, so their energies
-#: are accurate to ~1e-9 of it; 1e-6 is far above that (a state at the bound, within the energies' errors, is
+#: are accurate to ~1e-10 of it (the main job's NLP answers against the equations back-end's re-polish at tol
+#: 1e-12: 4e-17 at h/g 1.48, 9e-11 at 1.84); 1e-6 is far above that (a state at the bound, within the energies' errors, is
 #: rejected: rejection only runs the flow, the safe side) and far below the margins measured on the main job
 #: (+1.8e-3 at h/g 1.48, the rejected double strand; -0.048 and -0.089 at 1.84 and 0.76, the kept states)
 REJECT_ENERGY_RTOL = 1e-6
@@ -75,8 +76,8 @@ class Landing:
     bead_time: float
     #: the followed branch goes on, stable, at this value: no jump (the solver's step had left it, or not)
     continued: bool = False
-    #: how the landing was found: "flow" (the constrained gradient flow, :mod:`.flow`), "beads" (the bead run)
-    #: or "" (no run: the branch continued)
+    #: how the landing was found: "flow" (the constrained gradient flow, :mod:`.flow`), "beads" (the bead run),
+    #: "kept" (``screen_first``: no test rejected the solver's state, no run) or "" (no run: the branch continued)
     how: str = ""
 
     def as_dict(self) -> dict:
