@@ -157,6 +157,10 @@ def test_the_main_job_by_default_lands_on_the_curl_at_148_and_keeps_the_other_ju
     assert len(curl.state.contacts) <= 2
     down = [p for p in res.points if p.record.direction == "down" and 0.78 <= p.value <= 1.44]
     assert down and all(p.record.regime == "self_contact" for p in down)
+    # the hysteresis: the arch/contact loop [1.52, 1.8] and, below it, the curl against the up branch's double
+    # strand, [0.8, 1.48], closed by the curl's own end at 0.76 (both > 0.3 x0: different states, not N effects)
+    big = [lp for lp in res.hysteresis()["loops"] if lp[2] > 0.3]
+    assert [(round(a, 6), round(b, 6)) for a, b, _ in big] == [(0.8, 1.48), (1.52, 1.8)], big
 
 
 @pytest.mark.slow

@@ -362,9 +362,11 @@ def test_hysteresis_loops_are_split_where_a_branch_jumps():
     from eqopt.scene import builtin_scene
     # the branches, jumps and loops are the N-link states the sweep follows (the string's verdict labels each point
     # but never changes the branch followed): verify=False asks the same of them at half the cost (the verdicts
-    # are tested on this sweep by the README's sweep block, tests/test_docs.py)
+    # are tested on this sweep by the README's sweep block, tests/test_docs.py); land="off": the solver's own
+    # branches (by default the down jump at 1.48 lands on the curl, which holds to 0.78: a third loop, [0.8, 1.48],
+    # tests/test_landing_auto.py)
     res = sweep(builtin_scene("tent").replace(segments=100), "h", np.linspace(0, 2, 51), directions="up-down",
-                verify=False)
+                verify=False, land="off")
     jumps = {p.direction: p.value for p in res.branch_jumps}
     loops = res.hysteresis()["loops"]
     big = [lp for lp in loops if lp[2] > 0.3]
