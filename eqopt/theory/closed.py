@@ -173,13 +173,22 @@ class CatenaryCurve:
         self.r0 = -self.s_v / self.c
         self.sigma, self.g, self.w = sigma, g, w
 
+    def height_above(self, s: float, h: float, m: float) -> float:
+        """y - (h + m x) at one arc length s (sag branch, scalars: the ground test reads three points)."""
+        r = (s - self.s_v) / self.c
+        x = self.c * (math.asinh(r) - math.asinh(self.r0))
+        y = self.c * (math.sqrt(1.0 + r * r) - math.sqrt(1.0 + self.r0 * self.r0))
+        return y - h - m * x
+
     def evaluate(self, s):
         r = (np.asarray(s, dtype=float) - self.s_v) / self.c
         sec = np.sqrt(1.0 + r * r)
         a = np.arctan(r)
         x = self.c * (np.arcsinh(r) - math.asinh(self.r0))
         y = self.c * (sec - math.sqrt(1.0 + self.r0 * self.r0))
-        t = self.sigma * self.c * (self.g * sec + self.w)
+        t = self.sigma * self.c * (self.g * sec + self.w if self.w else self.g * sec)
+        if self.sigma == 1.0:       # the sag: the products by 1 left out (exact: the same numbers)
+            return x, y, a, t
         return x, self.sigma * y, self.sigma * a, t
 
 

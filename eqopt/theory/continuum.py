@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 
 from ..scene import Scene
+from ..geometry import arc_grid
 from .closed import identify
 from .grounded import GroundedCatenary, grounded_catenary, line_of
 from .record import Record
@@ -110,7 +111,7 @@ def continuum_equilibrium(scene: Scene, samples: int | None = None, *, branch: s
     why_not, coeffs = _scope(scene)
     if why_not:
         return ContinuumEquilibrium(SolveStatus.NOT_CONVERGED, why_not, *empty, None)
-    s = np.linspace(0.0, scene.length, int(n))
+    s = arc_grid(scene.length, int(n))
     at = np.concatenate([s, 0.5 * (s[:-1] + s[1:])])      # the samples and the link midpoints, evaluated at once
     clear = False
     if scene.all_obstacles:
@@ -141,7 +142,9 @@ def _sampled(evaluate, at, n):
     """Nodes (n, 2), midpoint tensions (n - 1,) and (slopes, tensions) at the nodes from one evaluation at
     ``at`` (the n samples, then the n - 1 midpoints)."""
     x, y, a, t = (np.asarray(v, dtype=float) for v in evaluate(at))
-    return np.column_stack([x[:n], y[:n]]), t[n:], (a[:n], t[:n])
+    nodes = np.empty((n, 2))
+    nodes[:, 0], nodes[:, 1] = x[:n], y[:n]
+    return nodes, t[n:], (a[:n], t[:n])
 
 
 def _lumped_pressure(curve: GroundedCatenary, s: np.ndarray) -> np.ndarray:
