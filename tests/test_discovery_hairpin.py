@@ -82,15 +82,17 @@ def test_the_hairpin_source_reaches_the_tight_left_support_curl():
     eigenvalue main's bead-run route found; discover's bead relaxation from the built hairpin ends on the same
     state (within the duplicate distance: it adds nothing)."""
     sc = _tent()
-    roots = support_hairpins(sc, both_ends=False)
-    assert len(roots) == 1 and roots[0][1] is not None
+    roots = support_hairpins(sc, both_ends=False)     # depths 3, 4, 5 (DEPTH_STEPS about 0.1 N)
+    assert len(roots) == 3 and all(r is not None for _, r in roots)
     S = _Search(sc, OPTIONS, None)
     S.begin(Source.CONTACT_SEED)
     offer_support_hairpins(S)
     S.relax_and_solve(hairpin_shape(sc, 4, "left"), "beads from the built hairpin", deflate=False)
     S.end()
-    assert len(S.found) == 1, "the beads from the built hairpin reach the source's state"
-    res = S.found[0][0]
+    assert len(S.found) == 3, "the beads from the built hairpin reach the source's state"
+    hit = [f[0] for f in S.found if _pairs(f[0]) == PAIRS_40]
+    assert len(hit) == 1
+    res = hit[0]
     assert res.status is eqopt.Status.SOLVED and _pairs(res) == PAIRS_40
     assert Stable.of(res) is Stable.STABLE and float(np.min(res.stability.eigenvalues)) > STABLE_MARGIN
     assert abs(res.energy - ENERGY_40) < 5e-7
@@ -98,7 +100,7 @@ def test_the_hairpin_source_reaches_the_tight_left_support_curl():
 
 
 def test_no_hairpin_state_where_the_support_holds_none():
-    """At h/g = 1.3 (N = 40) the tent's support holds no hairpin of depth 4: Newton from the built fold reaches
+    """At h/g = 1.3 (N = 40) the tent's support holds no hairpin of depth 3 - 5: Newton from the built fold reaches
     a root the equations back-end does not converge from (ITERATION_LIMIT), and the bead model from the built
     hairpins of depth 2 - 5 settles on the loop curl or on a double strand nine links off the support (measured):
     the source offers its start and adds no state.  A string too short for a hairpin (L = 1.05 x0: the rest after a 4-link hairpin, 0.84 x0, does not reach across) gets no start."""
@@ -107,7 +109,7 @@ def test_no_hairpin_state_where_the_support_holds_none():
     S.begin(Source.CONTACT_SEED)
     offer_support_hairpins(S)
     S.end()
-    assert S.records[0].starts == 1 and S.found == []
+    assert S.records[0].starts == 3 and S.found == []     # depths 3, 4, 5
     assert support_hairpins(scene_at(eqopt.builtin_scene("tent").replace(length=1.05, segments=40), "h", 1.45)) == []
 
 

@@ -37,7 +37,8 @@ from ..scene import Scene
 from ..solve import solve
 from .starts import probe_newton, root_start, warm_start
 
-__all__ = ["hairpin_shape", "hairpin_pairs", "support_hairpins", "offer_support_hairpins", "DEPTH_FRACTIONS"]
+__all__ = ["hairpin_shape", "hairpin_pairs", "support_hairpins", "offer_support_hairpins", "DEPTH_FRACTIONS",
+           "DEPTH_STEPS"]
 
 #: hairpin depths built, as fractions of the string's links (module docstring: the depths held at N = 30 - 100
 #: span 0.07 - 0.13 of the links; 0.1 is their middle: k = 3, 4, 6, 10 at N = 30, 40, 60, 100, each a stable
@@ -46,6 +47,10 @@ DEPTH_FRACTIONS = (0.1,)
 #: the two strands' distance (link lengths): a link from the first strand's tip to the second strand, staggered
 #: by half a link, spans sqrt(3)/2 of a link across (the state at N = 40: 0.88)
 STRAND_GAP = 0.5 * math.sqrt(3.0)
+#: the depths built about each of DEPTH_FRACTIONS (links): the hairpin and its depth neighbours, so that discover
+#: returns the depth family around it and the string's claim (DiscoveryResult.string_stable) sees which way its
+#: energy falls (module docstring, "the depth family"; one Newton run and back-end solve each)
+DEPTH_STEPS = (-1, 0, 1)
 
 
 def hairpin_pairs(N: int, k: int, end: str = "left") -> np.ndarray:
@@ -92,7 +97,8 @@ def hairpin_shape(scene: Scene, k: int, end: str = "left", side: float = 1.0) ->
 
 
 def support_hairpins(scene: Scene, *, both_ends: bool = True) -> list[tuple[str, object]]:
-    """(name, Newton root) of the hairpins of :data:`DEPTH_FRACTIONS` at the left support (and the right one
+    """(name, Newton root) of the hairpins of :data:`DEPTH_FRACTIONS` (each with its depth neighbours,
+    :data:`DEPTH_STEPS`) at the left support (and the right one
     with ``both_ends``: a mirror-symmetric scene's right hairpin is the left one's image), the arc above the
     chord: Newton on the hairpin's pairs from :func:`hairpin_shape` (tensions from the height), the roots with
     admissible multipliers (None where Newton did not get there).  None on a scene without self-contact or slack."""
@@ -100,8 +106,8 @@ def support_hairpins(scene: Scene, *, both_ends: bool = True) -> list[tuple[str,
     if scene.chord >= scene.length or not scene.self_contact or N < 8:
         return []
     out = []
-    for frac in DEPTH_FRACTIONS:
-        k = max(2, int(round(frac * N)))
+    depths = sorted({k0 + d for k0 in (max(2, int(round(f * N))) for f in DEPTH_FRACTIONS) for d in DEPTH_STEPS})
+    for k in (k for k in depths if 2 <= k < N / 2):
         for end in (("left", "right") if both_ends else ("left",)):
             X = hairpin_shape(scene, k, end)
             if X is None:
@@ -123,3 +129,4 @@ def offer_support_hairpins(search) -> None:
         res = None if root is None else solve(scene, options=search.options.replace(method="equations"),
                                               warm_start=root_start(scene, root, name))
         search.offer(res, name)
+

@@ -25,6 +25,7 @@ from ..dynamics.options import DynamicsOptions
 from ..dynamics.spectrum import damped_growth_rate   # re-exported: the claims' growth rate
 from ..result import Equilibrium
 from ..scene import Scene
+from .folds import contact_blocks, depth_candidates, depth_step
 
 __all__ = ["Source", "Symmetry", "Stable", "LinearisationKind", "Claim", "stability_claim", "damped_growth_rate",
            "CLAIM_DAMPING", "FoundState", "SearchRecord", "DiscoveryResult", "run_agrees"]
@@ -297,7 +298,15 @@ class DiscoveryResult:
         """Groups (state indices, lowest energy first) of states that are one contact pattern at successive
         whole-link positions (:func:`shift_families`): N-link states held by the interlocking of node contacts,
         not separate states of the string (see :func:`shift_families`)."""
-        return shift_families(self.states)
+        return shift_families(self.states, self.scene.segments)
+
+    @property
+    def depth_families(self) -> tuple[tuple[int, ...], ...]:
+        """The shift families that hold a support hairpin at successive depths (a step of
+        :func:`_one_depth_apart`): their string's claim is :meth:`string_stable`'s depth rule."""
+        by = {s.index: s for s in self.states}
+        return tuple(f for f in self.shift_families if any(_one_depth_apart(by[i], by[j], self.scene.segments)
+                                                           for i in f for j in f if i < j))
 
     @property
     def interlock_held(self) -> frozenset[int]:
@@ -320,14 +329,30 @@ class DiscoveryResult:
         force, barrier per unit slide, does not vanish: refining N does not remove the interlock), while the
         energy along the family converges to a curve of finite slope: a continuous string, whose strands have no
         teeth, slides along it, so of a family only the least energy is a candidate state of the string, to a
-        link.  Not "neutral": the slope along the family is finite, not its curvature zero."""
+        link.  Not "neutral": the slope along the family is finite, not its curvature zero.
+
+        A *depth family* (:attr:`depth_families`: a support hairpin at successive depths, its fold node a link
+        along, two pairs more, with its shift steps) is SLIDING but for a strict interior minimum of the energy
+        along depth (:func:`~.folds.depth_candidates`), its least-energy member too when that lies at the
+        family's end.  Measured (tent h/g 1.45, N = 40, 60, 100; h/g 1.6, N = 50; docs/discovery.md, "The
+        depth family"): no interior minimum - the energy falls with depth to the deepest hairpin held, past which
+        the support releases the fold (node 0 leaves the second strand, lower energy still) and the next depth
+        is not held (Newton fails); at h/g 1.6, N = 50 the one hairpin held lies below its only neighbour,
+        at the shallow end; the bead model slid off the N = 40 hairpin in 12 of 12 perturbed runs."""
         s = next((st for st in self.states if st.index == index), None)
         if s is None:
             raise ValueError(f"no state with index {index!r} (indices 0 - {len(self.states) - 1})")
         fam = next((f for f in self.shift_families if index in f), None)
+        if fam is not None and fam in self.depth_families:
+            return s.stable if index in self._depth_candidates(fam) else Stable.SLIDING
         if fam is None or (self.states[0].energy is not None and fam[0] == index):
             return s.stable
         return Stable.SLIDING
+
+    def _depth_candidates(self, fam) -> frozenset[int]:
+        N = self.scene.segments
+        return depth_candidates([s for s in self.states if s.index in fam], N,
+                                lambda a, b: _one_depth_apart(a, b, N))
 
     def stability_note(self, index: int) -> str:
         """What the stability claim of state ``index`` rests on: '' for the plain claim; under a live load where the
@@ -341,7 +366,8 @@ class DiscoveryResult:
             low = "" if self.states[0].energy is None else f", lowest energy [{fam[0]}]"
             string = self.string_stable(index)
             parts.append(f"{INTERLOCK_NOTE} (shift family {list(fam)}{low}); {INTERLOCK_SLIDES}; for the string: "
-                         + (STRING_SLIDING if string is Stable.SLIDING else f"{string.value}, {STRING_LEAST}"))
+                         + (STRING_SLIDING if string is Stable.SLIDING else f"{string.value}, {STRING_LEAST}")
+                         + (f" (depth family: {STRING_DEPTH})" if fam in self.depth_families else ""))
         return "; ".join(parts)
 
     def summary(self) -> str:
@@ -355,7 +381,11 @@ class DiscoveryResult:
             lines.append(f"  [{s.index}] {s.stable.value:8s} {s.label()}: sag {s.result.sag:.4g}, rise "
                          f"{s.result.rise:.4g}{e}, smallest eigenvalue {s.smallest_eigenvalue:.3g} "
                          f"(from {s.source.value}: {s.how})" + (f" - {note}" if note else ""))
+        depth = self.depth_families
         for fam in self.shift_families:
+            if fam in depth:
+                lines.append(f"  states {list(fam)}: one support hairpin at successive depths - {STRING_DEPTH}")
+                continue
             lines.append(f"  states {list(fam)}: one contact pattern at {len(fam)} successive whole-link positions - "
                          "N-link states held by the interlocking of node-to-node contacts (contact distance = one "
                          "link, friction-like), along which a frictionless string slides"
@@ -386,28 +416,29 @@ INTERLOCK_SLIDES = "the bead model's soft contact and a continuous string need n
 STRING_SLIDING = ("sliding (the barrier to its neighbours falls like 1/N, the energy along the family has a "
                   "finite slope: not a state of the string)")
 STRING_LEAST = "the family's least energy: the string's candidate state, to a link"
+#: ... and of a depth family (DiscoveryResult.depth_families)
+STRING_DEPTH = ("held by the interlock at each depth; the string slides along depth unless a depth is a strict "
+                "interior energy minimum (none measured: the energy is monotone along depth to the family's end, "
+                "past which the support holds no hairpin)")
 
 
-def contact_blocks(pairs) -> list[tuple[int, int]]:
-    """The node ranges [a, b] (a < b) spanned by the self-contact ``pairs`` ((k, 2) node indices), pairs
-    whose ranges overlap merged into one block: a double strand or a curled end each, sorted along the string."""
-    spans = sorted((min(int(i), int(j)), max(int(i), int(j))) for i, j in np.asarray(pairs, dtype=int).reshape(-1, 2))
-    out: list[list[int]] = []
-    for a, b in spans:
-        if out and a <= out[-1][1]:
-            out[-1][1] = max(out[-1][1], b)
-        else:
-            out.append([a, b])
-    return [(a, b) for a, b in out]
+def _same_pattern(a: FoundState, b: FoundState) -> bool:
+    """Both stable with self-contacts, the same obstacle nodes and regime."""
+    return bool(a.contacts and b.contacts) and a.stable is Stable.STABLE and b.stable is Stable.STABLE \
+        and a.obstacle_nodes == b.obstacle_nodes and a.regime == b.regime
+
+
+def _one_depth_apart(a: FoundState, b: FoundState, N: int) -> bool:
+    """Two stable states of one pattern (:func:`_same_pattern`) that are one support hairpin at depths a link
+    apart (:func:`~.folds.depth_step`): not a shift, though it may look like one where the support releases pairs."""
+    return _same_pattern(a, b) and depth_step(a.contacts, b.contacts, N) != 0
 
 
 def _one_link_apart(a: FoundState, b: FoundState) -> bool:
     """Two stable states with the same contact pattern (blocks of overlapping pairs, obstacle nodes, regime, the
     pair count within one) where one block moved along the string by a link (both ends one node the same way,
     or one end one node), the others not."""
-    if not (a.contacts and b.contacts) or a.stable is not Stable.STABLE or b.stable is not Stable.STABLE:
-        return False
-    if a.obstacle_nodes != b.obstacle_nodes or a.regime != b.regime or abs(len(a.contacts) - len(b.contacts)) > 1:
+    if not _same_pattern(a, b) or abs(len(a.contacts) - len(b.contacts)) > 1:
         return False
     ba, bb = contact_blocks(a.contacts), contact_blocks(b.contacts)
     if len(ba) != len(bb):
@@ -417,7 +448,7 @@ def _one_link_apart(a: FoundState, b: FoundState) -> bool:
     return len(moved) == 1 and moved[0] in ((0, 1), (1, 0), (1, 1), (0, -1), (-1, 0), (-1, -1))
 
 
-def shift_families(states) -> tuple[tuple[int, ...], ...]:
+def shift_families(states, segments: int | None = None) -> tuple[tuple[int, ...], ...]:
     """Stable states that are one contact pattern (a double strand, a curl) at successive whole-link positions,
     grouped (two or more members; lowest energy first where the load is conservative, else by index).
 
@@ -428,7 +459,8 @@ def shift_families(states) -> tuple[tuple[int, ...], ...]:
     -0.12894 to -0.12181, the range the same at N = 50 with half the positions).  A continuous string slides
     frictionlessly: the node contact acts on the N-link string like friction between its strands, one that does
     not vanish as N grows (its barrier and the energy step per link both scale with l), so of such a family only
-    the position of least energy is a candidate state of the string, to a link."""
+    the position of least energy is a candidate state of the string, to a link.  With ``segments`` (N) a support
+    hairpin's depth steps join its family too (:func:`_one_depth_apart`; DiscoveryResult.depth_families)."""
     states = list(states)
     parent = list(range(len(states)))
 
@@ -440,7 +472,8 @@ def shift_families(states) -> tuple[tuple[int, ...], ...]:
 
     for i in range(len(states)):
         for j in range(i + 1, len(states)):
-            if _one_link_apart(states[i], states[j]):
+            if _one_link_apart(states[i], states[j]) or (segments is not None
+                                                         and _one_depth_apart(states[i], states[j], segments)):
                 parent[root(i)] = root(j)
     groups: dict[int, list[int]] = {}
     for k in range(len(states)):
