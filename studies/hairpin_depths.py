@@ -45,8 +45,10 @@ def measure(N, h):
         res = solve(sc, options=opt, warm_start=root_start(sc, got[0], "hairpin"))
         pairs = sorted((c.i, c.j) for c in res.contacts)
         hb = [b for b in hairpin_blocks(pairs, N) if b is not None] if pairs else []
-        row.update(outcome=res.status.name, energy=res.energy, pairs=pairs, blocks=contact_blocks(pairs) if pairs else [],
-                   fold_depth=hb[0][1] if hb else None, exact_hairpin=pairs == sorted(map(tuple, hairpin_pairs(N, k).tolist())),
+        exact = pairs == sorted(map(tuple, hairpin_pairs(N, k).tolist()))
+        row.update(outcome=res.status.name, energy=res.energy, pairs=pairs,
+                   blocks=contact_blocks(pairs) if pairs else [], fold_depth=hb[0][1] if hb else None,
+                   exact_hairpin=exact,
                    verdict=None if res.stability is None else res.stability.verdict.value,
                    smallest_eigenvalue=None if res.stability is None else float(np.min(res.stability.eigenvalues)),
                    step_from_previous=None if prev is None or not pairs else depth_step(prev, pairs, N))

@@ -86,6 +86,14 @@ def test_the_strings_claim_of_a_depth_family_is_sliding_unless_an_interior_minim
     # a minimum at the family's end (the N = 50, h/g 1.6 pattern: the energy rises with depth) slides too
     res = _result([_stub(0, hairpin_pairs(N, 4), -0.1177), _stub(1, hairpin_pairs(N, 5), -0.1148)], N)
     assert [res.string_stable(k) for k in range(2)] == [Stable.SLIDING] * 2
+    # the released fold's shifts lead away from the support to a double strand of lower energy (discover at
+    # N = 60, h/g 1.45: the hairpins the family's highest energies): that least member keeps the shift family's
+    # claim, the hairpins and the other positions slide
+    shifted = [[(i + d, j + d) for i, j in RELEASED_40] for d in (1, 2)]
+    res = _result([_stub(0, hairpin_pairs(N, 4), -0.0855), _stub(1, hairpin_pairs(N, 5), -0.0873),
+                   _stub(2, RELEASED_40, -0.0891), _stub(3, shifted[0], -0.0900), _stub(4, shifted[1], -0.0910)], N)
+    assert res.depth_families == ((4, 3, 2, 1, 0),)
+    assert [res.string_stable(k) for k in range(5)] == [Stable.SLIDING] * 4 + [Stable.STABLE]
     # without the segment count (shift_families(states)) no depth step is made: the old grouping
     from eqopt.discovery.result import shift_families
     assert shift_families([_stub(0, hairpin_pairs(N, 3), -0.1), _stub(1, hairpin_pairs(N, 4), -0.2)]) == ()

@@ -23,7 +23,10 @@ held (one link deeper Newton fails), and at N = 100 it rises from depth 6 to 5, 
 at 6, not a minimum); at h/g 1.6 it rises with depth from the one hairpin held, the shallowest.  Each least
 energy lies at an end of its family, where the energy's slope points off the family: a continuous string slides
 past it (the bead model slid off the N = 40 depth-4 hairpin in 12 of 12 perturbed runs).  So the string's claim
-(:func:`depth_candidates`) keeps only a strict interior minimum, which none of these has.
+(:func:`depth_candidates`) keeps of the hairpin members only a strict interior minimum, which none of these has.
+Where the released fold's shifts join the family to a double strand walking away from the support (discover at
+N = 60, h/g 1.45: 21 members, the hairpins the family's highest energies, a mid-span double strand its lowest,
+-0.099258), that least member keeps the shift family's claim.
 """
 
 from __future__ import annotations
@@ -83,18 +86,25 @@ def depth_step(pairs_a, pairs_b, N: int) -> int:
     return hb[1] - ha[1]
 
 
-def depth_candidates(members, N: int, step) -> frozenset[int]:
-    """The indices of the ``members`` (states with ``index``, ``contacts``, ``energy``: one depth family) that
-    are candidate states of the string: strict local minima of the energy along depth, with a neighbour
-    (``step(a, b)`` true: a depth step between stable states, :func:`depth_step`) on both sides, each of higher
-    energy.  An end member of least energy is none: past it the support holds no hairpin, and the continuous
-    string, its energy falling toward that end, slides past it off the family (module docstring).  Empty under
-    a live load (no energy: every member slides, as in a shift family)."""
-    if any(m.energy is None for m in members):
+def depth_candidates(members, N: int, linked) -> frozenset[int]:
+    """The indices of the ``members`` (states with ``index``, ``contacts``, ``energy``, least energy first: one
+    family with a depth step) that are candidate states of the string; ``linked(a, b)`` says whether two are
+    neighbours (a shift or a depth step between stable states).
+
+    * The family's least energy when it has no depth neighbour (:func:`depth_step`): a double strand the
+      hairpin's release and shifts lead to, the shift family's rule (:func:`~.result.shift_families`);
+    * a strict local minimum of the energy over its neighbours with a depth neighbour on both sides (an
+      interior minimum along depth).
+
+    A hairpin member of least energy at an end of the depth chain is none: past it the support holds no hairpin
+    and the continuous string, its energy falling toward that end, slides past it off the family (module
+    docstring).  Empty under a live load (no energy: every member slides, as in a shift family)."""
+    if not members or any(m.energy is None for m in members):
         return frozenset()
     out = set()
-    for m in members:
-        nb = [(o, depth_step(m.contacts, o.contacts, N)) for o in members if o is not m and step(m, o)]
-        if {d for _, d in nb} == {-1, 1} and all(o.energy > m.energy for o, _ in nb):
+    for n, m in enumerate(members):
+        nb = [o for o in members if o is not m and linked(m, o)]
+        sides = {depth_step(m.contacts, o.contacts, N) for o in nb} - {0}
+        if (n == 0 and not sides) or (sides == {-1, 1} and all(o.energy > m.energy for o in nb)):
             out.add(m.index)
     return frozenset(out)

@@ -333,12 +333,14 @@ class DiscoveryResult:
 
         A *depth family* (:attr:`depth_families`: a support hairpin at successive depths, its fold node a link
         along, two pairs more, with its shift steps) is SLIDING but for a strict interior minimum of the energy
-        along depth (:func:`~.folds.depth_candidates`), its least-energy member too when that lies at the
-        family's end.  Measured (tent h/g 1.45, N = 40, 60, 100; h/g 1.6, N = 50; docs/discovery.md, "The
-        depth family"): no interior minimum - the energy falls with depth to the deepest hairpin held, past which
-        the support releases the fold (node 0 leaves the second strand, lower energy still) and the next depth
-        is not held (Newton fails); at h/g 1.6, N = 50 the one hairpin held lies below its only neighbour,
-        at the shallow end; the bead model slid off the N = 40 hairpin in 12 of 12 perturbed runs."""
+        along depth and the family's least energy when that is no hairpin (:func:`~.folds.depth_candidates`:
+        a double strand the released fold's shifts lead to keeps the shift family's rule); a hairpin of least
+        energy at the end of the depth chain slides too.  Measured (tent h/g 1.45, N = 40, 60, 100; h/g 1.6,
+        N = 50; docs/discovery.md, "The depth family"): no interior minimum - the energy falls with depth to the
+        deepest hairpin held, past which the support releases the fold (node 0 leaves the second strand, lower
+        energy still) and the next depth is not held (Newton fails); at h/g 1.6, N = 50 the one hairpin held
+        lies below its only neighbour, at the shallow end; the bead model slid off the N = 40 hairpin in 12 of
+        12 perturbed runs."""
         s = next((st for st in self.states if st.index == index), None)
         if s is None:
             raise ValueError(f"no state with index {index!r} (indices 0 - {len(self.states) - 1})")
@@ -351,8 +353,9 @@ class DiscoveryResult:
 
     def _depth_candidates(self, fam) -> frozenset[int]:
         N = self.scene.segments
-        return depth_candidates([s for s in self.states if s.index in fam], N,
-                                lambda a, b: _one_depth_apart(a, b, N))
+        by = {s.index: s for s in self.states}
+        return depth_candidates([by[k] for k in fam], N,
+                                lambda a, b: _one_link_apart(a, b) or _one_depth_apart(a, b, N))
 
     def stability_note(self, index: int) -> str:
         """What the stability claim of state ``index`` rests on: '' for the plain claim; under a live load where the
@@ -384,7 +387,8 @@ class DiscoveryResult:
         depth = self.depth_families
         for fam in self.shift_families:
             if fam in depth:
-                lines.append(f"  states {list(fam)}: one support hairpin at successive depths - {STRING_DEPTH}")
+                lines.append(f"  states {list(fam)}: a support hairpin at successive depths (with the shifts of its "
+                             f"released fold, if any) - {STRING_DEPTH}")
                 continue
             lines.append(f"  states {list(fam)}: one contact pattern at {len(fam)} successive whole-link positions - "
                          "N-link states held by the interlocking of node-to-node contacts (contact distance = one "
@@ -419,7 +423,8 @@ STRING_LEAST = "the family's least energy: the string's candidate state, to a li
 #: ... and of a depth family (DiscoveryResult.depth_families)
 STRING_DEPTH = ("held by the interlock at each depth; the string slides along depth unless a depth is a strict "
                 "interior energy minimum (none measured: the energy is monotone along depth to the family's end, "
-                "past which the support holds no hairpin)")
+                "past which the support holds no hairpin); a least-energy member that is no hairpin keeps the "
+                "shift family's claim")
 
 
 def _same_pattern(a: FoundState, b: FoundState) -> bool:
