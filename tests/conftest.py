@@ -71,6 +71,55 @@ def pytest_xdist_make_scheduler(config, log):
     return None
 
 
+# ---- rewritten test modules kept in pytest's cache folder when Python writes no bytecode ------------------
+# pytest rewrites the asserts of every test module it imports and keeps the result as a .pyc beside the
+# module - unless PYTHONDONTWRITEBYTECODE is set (or -B): then every process (each xdist worker) rewrites all
+# test modules again, ~5 s of CPU per process for this suite's ~2800 asserts (measured: --collect-only 7.5-9.4 s
+# of CPU without cached pycs, 3.0-3.7 s with them).  Then the rewritten code goes to pytest's own cache folder
+# (.pytest_cache/d/rewritten, nothing beside the sources) and is read from there next time.  The files are
+# pytest's own hash-checked pycs (PEP 552: the source's hash is checked at every read, and the name carries
+# Python's and pytest's versions), written atomically by pytest's writer, so a changed test module is rewritten
+# again and two workers may write the same file.  Nothing happens when Python writes bytecode (pytest caches
+# beside the sources itself), without the cache (-p no:cacheprovider), or when pytest's internals are not the
+# ones this was written against (pytest 8-9: _read_pyc, _rewrite_test, _write_pyc).
+def _cache_rewritten_modules(config) -> None:
+    import sys
+    import types
+    if not sys.dont_write_bytecode or getattr(config, "cache", None) is None:
+        return
+    try:
+        from _pytest.assertion import rewrite as rw
+        read, rewrite, write, tail = rw._read_pyc, rw._rewrite_test, rw._write_pyc, rw.PYC_TAIL
+    except (ImportError, AttributeError):
+        return
+    if getattr(read, "_eqopt_cache", False):   # already wrapped in this process
+        return
+    import hashlib
+    from pathlib import Path
+    folder = Path(config.cache.mkdir("rewritten"))
+    quiet = types.SimpleNamespace(trace=lambda message: None)
+
+    def cached(source) -> Path:   # one file per source path (the same name in two folders: two files)
+        key = hashlib.sha1(str(Path(source).resolve()).encode()).hexdigest()[:12]
+        return folder / f"{Path(source).stem}-{key}{tail}"
+
+    def read_pyc(source, pyc, *args, **kwargs):
+        co = read(source, pyc, *args, **kwargs)
+        return co if co is not None else read(source, cached(source), *args, **kwargs)
+
+    def rewrite_test(fn, cfg):
+        source_hash, co = rewrite(fn, cfg)
+        write(quiet, co, source_hash, cached(fn))
+        return source_hash, co
+
+    read_pyc._eqopt_cache = True
+    rw._read_pyc, rw._rewrite_test = read_pyc, rewrite_test
+
+
+def pytest_configure(config):
+    _cache_rewritten_modules(config)
+
+
 # ---- the robustness check (tests/robustness.sh): starts perturbed by EQOPT_TEST_PERTURB -------------------
 # With EQOPT_TEST_PERTURB=1e-10 every start eqopt builds or is given - the cold initial arcs of the solvers,
 # the warm starts of solve() and the first state of a trace - has its interior nodes moved by that much
