@@ -113,6 +113,13 @@ def circular_arc(L: float, h: float, x0: float = 1.0) -> dict:
 # ---------------------------------------------------------------------------
 # high-accuracy shooting solve of the paper's ODEs (smooth solutions)
 # ---------------------------------------------------------------------------
+#: the shooting solves already done in this process, by what they depend on (the load, the length and the end
+#: point, not N: the reference is the continuum's): several test files take the same reference (test_nlp,
+#: test_convergence, test_accuracy, ... at the same scenes), ~0.1-0.3 s of CPU each.  The solution is shared:
+#: callers read it (``.sol``, ``.y``), never change it.
+_SHOT: dict = {}
+
+
 def shoot_smooth_solution(scene: Scene, guess: tuple[float, float] | None = None):
     """Smooth solution of x' = cos a, y' = sin a, a' = f_n / T, T' = f_t by shooting on (a(0), T(0)).
 
@@ -127,7 +134,13 @@ def shoot_smooth_solution(scene: Scene, guess: tuple[float, float] | None = None
     if load.intensity("p") or load.intensity("w"):
         raise ValueError("shoot_smooth handles gravity, weight and pressure only")
     L, x0, y0, h = scene.length, scene.x0, scene.y0, load.intensity("h")
+    key = ("solution", load, L, x0, y0, guess)
+    if key not in _SHOT:
+        _SHOT[key] = _shoot(load, L, x0, y0, h, guess)
+    return _SHOT[key]
 
+
+def _shoot(load, L, x0, y0, h, guess):
     def g_of(s):
         return float(load.weight_density(s / L))
 
@@ -155,6 +168,13 @@ def shoot_smooth_solution(scene: Scene, guess: tuple[float, float] | None = None
 
 def shoot_smooth(scene: Scene, guess: tuple[float, float] | None = None) -> dict:
     """The quantities of :data:`QUANTITIES` of the smooth solution (see :func:`shoot_smooth_solution`)."""
+    key = ("quantities", scene.load, scene.length, scene.x0, scene.y0, guess)
+    if key not in _SHOT:
+        _SHOT[key] = _quantities(scene, guess)
+    return dict(_SHOT[key])
+
+
+def _quantities(scene: Scene, guess) -> dict:
     L, x0, y0 = scene.length, scene.x0, scene.y0
     sol = shoot_smooth_solution(scene, guess)
     depth = lambda s: -(sol.sol(s)[0] * y0 / x0 - sol.sol(s)[1])  # noqa: E731  (negative depth below chord)
