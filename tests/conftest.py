@@ -103,14 +103,25 @@ def _cache_rewritten_modules(config) -> None:
         key = hashlib.sha1(str(Path(source).resolve()).encode()).hexdigest()[:12]
         return folder / f"{Path(source).stem}-{key}{tail}"
 
+    # each wrapper calls pytest's own function with the arguments it was given and only adds the cache, whose
+    # failure (another pytest's signatures, an unwritable folder) leaves pytest's behaviour as it was
     def read_pyc(source, pyc, *args, **kwargs):
         co = read(source, pyc, *args, **kwargs)
-        return co if co is not None else read(source, cached(source), *args, **kwargs)
+        if co is not None:
+            return co
+        try:
+            return read(source, cached(source), *args, **kwargs)
+        except Exception:   # noqa: BLE001 - the cache is an optimisation only
+            return None
 
-    def rewrite_test(fn, cfg):
-        source_hash, co = rewrite(fn, cfg)
-        write(quiet, co, source_hash, cached(fn))
-        return source_hash, co
+    def rewrite_test(*args, **kwargs):
+        out = rewrite(*args, **kwargs)
+        try:
+            source_hash, co = out
+            write(quiet, co, source_hash, cached(args[0] if args else kwargs["fn"]))
+        except Exception:   # noqa: BLE001 - the cache is an optimisation only
+            pass
+        return out
 
     read_pyc._eqopt_cache = True
     rw._read_pyc, rw._rewrite_test = read_pyc, rewrite_test
