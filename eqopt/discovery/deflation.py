@@ -26,7 +26,8 @@ from ..solvers.newton.linalg import NewtonMatrix, norm
 from ..solvers.newton.system import ActiveSystem
 from ..warm import WarmState
 
-__all__ = ["deflated_newton", "DeflationResult", "root_warm_state", "DEFLATION_POWER", "DEFLATION_SHIFT"]
+__all__ = ["deflated_newton", "DeflationResult", "root_warm_state", "stalled", "DEFLATION_POWER", "DEFLATION_SHIFT",
+           "STALL_WINDOW", "STALL_ALPHA", "STALL_FACTOR"]
 
 #: the paper's choice p = 2, shift = 1: M -> 1 far from every known root (the residual's own Newton there)
 DEFLATION_POWER = 2.0
@@ -39,6 +40,30 @@ DEFLATION_MAX_ITER = 80
 DEFLATION_MAX_STEP = 2.0
 #: step halvings of the line search at most (a step 2^-30 of Newton's is no progress)
 DEFLATION_HALVINGS = 30
+#: a run whose last STALL_WINDOW steps were all cut below STALL_ALPHA of Newton's step (by the line search or the
+#: step cap), with that fraction not growing by STALL_FACTOR over them (a run nearing its root's basin takes ever
+#: longer steps: Newton's step shrinks as the linear model starts to hold) and its merit (||M R||; ||R|| for a
+#: probe) not falling by STALL_FACTOR either, is making no headway and is given up (:func:`stalled`).  A step of
+#: fraction alpha lowers the merit by about alpha of it.  Measured over every Newton run of six discovers
+#: (studies/bench_newton_stop.py: tent h/g 1.2, 1.6, g - w 0.5, N = 30 - 100; 1343 runs): runs that converge
+#: take at most 7 such steps in a row and then with the fraction doubling every step or two; runs that never
+#: converge sit at alpha 1e-5 - 1e-2 for tens of steps
+STALL_WINDOW = 5
+STALL_ALPHA = 1e-2
+STALL_FACTOR = 2.0
+
+
+def stalled(merits, alphas, window: int = STALL_WINDOW, alpha_min: float = STALL_ALPHA,
+            factor: float = STALL_FACTOR) -> bool:
+    """True when the run's last ``window`` step fractions ``alphas`` are all below ``alpha_min`` and grew by less
+    than ``factor`` over them, and its merit history ``merits`` (one value a Newton iteration, before its step;
+    one more than ``alphas``) fell by less than ``factor`` over them: the run is not converging.  ``window=0``
+    never stops."""
+    if window <= 0 or len(alphas) < window or len(merits) <= window:
+        return False
+    last = alphas[-window:]
+    return (max(last) < alpha_min and not last[-1] >= factor * last[0]
+            and not merits[-1] * factor <= merits[-1 - window])
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,13 +84,18 @@ class DeflationResult:
     pair_forces: np.ndarray | None = None
     #: the links held taut (a boolean mask (N,)): the others are slack, tension 0
     taut: np.ndarray | None = None
+    #: the merit (||M R||) before each iteration's step, and the line search's step fraction of each step
+    merits: tuple = ()
+    alphas: tuple = ()
 
 
 def deflated_newton(scene, nodes: np.ndarray, tension: np.ndarray, pairs: np.ndarray, known: list[np.ndarray],
                     *, taut=None, power: float = DEFLATION_POWER, shift: float = DEFLATION_SHIFT,
-                    max_iter: int = DEFLATION_MAX_ITER, max_halvings: int = DEFLATION_HALVINGS) -> DeflationResult:
+                    max_iter: int = DEFLATION_MAX_ITER, max_halvings: int = DEFLATION_HALVINGS,
+                    stall_window: int = STALL_WINDOW) -> DeflationResult:
     """Newton on ``M(u) R(z)`` from ``nodes`` (physical units) with the ``known`` states deflated; ``taut`` the
-    taut links (a boolean mask; default every link); ``max_halvings`` the line search's step halvings."""
+    taut links (a boolean mask; default every link); ``max_halvings`` the line search's step halvings; a run
+    that is not converging (:func:`stalled` over ``stall_window`` iterations; 0: never) is stopped early."""
     problem = DiscreteProblem.from_scene(scene)
     Lu, Tu = problem.length_unit, problem.tension_unit
     pairs = np.asarray(pairs, dtype=int).reshape(-1, 2)
@@ -91,6 +121,7 @@ def deflated_newton(scene, nodes: np.ndarray, tension: np.ndarray, pairs: np.nda
     lin = NewtonMatrix(sysm.size, sysm.band_order())
     R = sysm.residual(z)
     message, converged, it = "", False, 0
+    merits, alphas = [], []
     for it in range(1, max_iter + 1):
         if not np.all(np.isfinite(R)):
             message = "non-finite residual"
@@ -110,6 +141,10 @@ def deflated_newton(scene, nodes: np.ndarray, tension: np.ndarray, pairs: np.nda
         big = float(np.max(np.hypot(*step[:nx].reshape(-1, 2).T), initial=0.0))
         alpha = min(1.0, DEFLATION_MAX_STEP * problem.l / big) if big > 0 else 1.0
         g0 = m * norm(R)
+        merits.append(g0)
+        if stalled(merits, alphas, stall_window):
+            message = f"not converging: {stall_window} steps below {STALL_ALPHA:g} of Newton's (merit {g0:.2g})"
+            break
         for _ in range(max_halvings):
             z_new = z + alpha * step
             R_new = sysm.residual(z_new)
@@ -119,6 +154,7 @@ def deflated_newton(scene, nodes: np.ndarray, tension: np.ndarray, pairs: np.nda
         else:
             message = f"line search failed at iteration {it}"
             break
+        alphas.append(alpha)
         z, R = z_new, R_new
     else:
         message = f"iteration limit {max_iter}"
@@ -134,7 +170,8 @@ def deflated_newton(scene, nodes: np.ndarray, tension: np.ndarray, pairs: np.nda
         fpair = np.array([lam_all[where[int(r)]] if r >= 0 and int(r) in where else 0.0 for r in idx])
     return DeflationResult(out_nodes * Lu, tension * Tu, pairs, converged, it, res,
                            message or f"converged in {it} deflated Newton steps",
-                           float(np.min(z[nx:], initial=0.0)), fpair, np.isin(np.arange(problem.N), sysm.taut))
+                           float(np.min(z[nx:], initial=0.0)), fpair, np.isin(np.arange(problem.N), sysm.taut),
+                           tuple(merits), tuple(alphas))
 
 
 def root_warm_state(scene, root: DeflationResult) -> WarmState:
