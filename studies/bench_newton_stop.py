@@ -47,7 +47,7 @@ class _Rule:
     """Every deflated_newton call with the rule on or off (stall_window), each run's record appended to ``runs``."""
 
     def __init__(self, on: bool, runs=None, long_check: bool = True):
-        self.on, self.runs, self.long_check = on, runs, long_check
+        self.on, self.runs, self.long_check, self.cpu = on, runs, long_check, 0.0
 
     def __enter__(self):
         from eqopt.discovery import deflation, search
@@ -58,7 +58,9 @@ class _Rule:
         def wrapped(scene, nodes, tension, pairs, known, **kw):
             if not rule.on:
                 kw["stall_window"] = 0
+            c = time.process_time()
             d = fn(scene, nodes, tension, pairs, known, **kw)
+            rule.cpu += time.process_time() - c
             if rule.runs is not None:
                 long = None
                 if rule.long_check and not rule.on and any(stalled(d.merits[:k], d.alphas[:k - 1]) for k in range(1, len(d.merits) + 1)):
@@ -157,11 +159,12 @@ def ab(repeats):
                 MEMO.clear()
                 for run in ("cold", "warm"):
                     runs = []
-                    with _Rule(on, runs, long_check=False):
+                    with _Rule(on, runs, long_check=False) as rule:
                         c = time.process_time()
                         f = discover(sc)
                         cpu[f"{name}_{run}"].append(time.process_time() - c)
                     newton[f"{name}_{run}"].append({"runs": len(runs), "iterations": sum(r["iterations"] for r in runs),
+                                                    "cpu": rule.cpu,
                                                     "stopped": sum(1 for r in runs
                                                                    if r["message"].startswith("not converging"))})
                     found[f"{name}_{run}"] = f
@@ -173,13 +176,16 @@ def ab(repeats):
                "load_average": os.getloadavg()}
         rows.append(row)
         print(f"A/B {row['case']}: " + ", ".join(f"{k} {v:.2f} s ({v / ref:.0f}x)" for k, v in med.items())
-              + "; Newton iterations " + ", ".join(f"{k} {newton[k][0]['iterations']}" for k in keys)
+              + "; Newton iterations (CPU s, median) " + ", ".join(
+                  f"{k} {newton[k][0]['iterations']} ({np.median([x['cpu'] for x in newton[k]]):.2f})" for k in keys)
               + "; states " + ", ".join(f"{run} {c['before']}->{c['after']} lost {c['lost']} gained {c['gained']}"
                                         for run, c in cmp.items()), flush=True)
     return rows
 
 
 def plot(trace_rows, path):
+    from eqopt.discovery.deflation import STALL_ALPHA as STALL_ALPHA_DEFAULT
+    from eqopt.discovery.deflation import STALL_WINDOW as STALL_WINDOW_DEFAULT
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -190,9 +196,13 @@ def plot(trace_rows, path):
             if len(m) < 2:
                 continue
             ax.semilogy(np.arange(1, len(m) + 1), m / m[0], color="C0" if r["converged"] else "C3", lw=0.5, alpha=0.5)
+            k = stop_at(r, STALL_WINDOW_DEFAULT, STALL_ALPHA_DEFAULT)
+            if k is not None:
+                ax.plot(k, m[k - 1] / m[0], "kx", ms=4)
     ax.set_xlabel("Newton iteration")
     ax.set_ylabel("merit / merit at iteration 1")
-    ax.set_title("Newton runs of the traced discovers: converging (blue), not (red)")
+    ax.set_title("Newton runs of the traced discovers: converging (blue), not (red); x: the rule's stop",
+                 fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
 
