@@ -24,6 +24,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .. import tolerances as tol
 from ..options import SolveOptions
 from ..result import Equilibrium, Status
 from ..scene import Scene
@@ -31,9 +32,11 @@ from ..solvers.base import DiscreteProblem
 from ..solvers.contact import contact_violations, pairs_to_add
 from ..solvers.proximal import proximal_step
 from ..solvers.proximal_newton import Refusal, newton_proximal_step
+from ..solvers.settings import POLISH as POLISH_SETTINGS
 from ..stability import assess_stability
 from .distance import duplicate_distance, state_distance
-from .starts import PROBE_DISTANCE, contact_pairs_of, pairs_start, probe_newton
+from .starts import (PROBE_DISTANCE, contact_pairs_of, pairs_start, probe_newton, relaid_collapsed,
+                     root_start)
 
 __all__ = ["gradient_flow", "Flowed", "applies", "unstable_shapes"]
 
@@ -126,27 +129,55 @@ def _pairs(problem: DiscreteProblem, scene: Scene, x: np.ndarray, reach: float |
 def _polish(scene: Scene, problem: DiscreteProblem, x: np.ndarray, tension: np.ndarray, pairs,
             options: SolveOptions) -> Equilibrium:
     """Newton on the active set from the flow's last shape: the bead landing's probe (:func:`~.starts.probe_newton`:
-    the pairs within 1.1 link lengths, those of negative force released), then the equations back-end from its
-    root with its pairs; where the probe fails, the equations back-end from the shape with the flow's pairs, then
-    the NLP.  (The flow's own pair set, every pair within the skin, had left a pair at contact distance with zero
-    force free, and the reduced Hessian then called the double strand of the main job at h/g = 0.76 unstable.)"""
+    the pairs within 1.1 link lengths, those of negative force released; the links the shape holds taut,
+    :func:`taut_links`, its collapsed slack links laid again, :func:`~.starts.relaid_collapsed`), then the
+    equations back-end from its root with its pairs (and, where a link is slack, its active set and multipliers:
+    :func:`~.starts.root_start`); where the probe fails, the equations back-end from the shape
+    with the flow's pairs, then the NLP.  The first of these that succeeds within :data:`~.starts.PROBE_DISTANCE`
+    of the shape is returned (the state the flow settled on); when none does, the last one's answer, and the
+    caller reads its distance.  (The flow's own pair set, every pair within the skin, had left a pair at contact
+    distance with zero force free, and the reduced Hessian then called the double strand of the main job at
+    h/g = 0.76 unstable.  A probe with every link taut had failed from folds whose tip link is slack - the tent's
+    curls at h/g = 1.6, N = 30, their tip link of zero length - and the NLP had then gone to the kinked state,
+    0.5 x0 away: docs/landing.md.)"""
     from ..pipeline.certificate import start_state
     from ..solve import solve
     nodes, T = x * problem.length_unit, np.maximum(tension, 0.0) * problem.tension_unit
     eq = options.replace(method="equations")
-    got = probe_newton(scene, nodes, T)
+    taut = taut_links(problem, x, tension)
+    res = None
+
+    def near(r):
+        return r.success and state_distance(scene, r.nodes, nodes) <= PROBE_DISTANCE
+
+    got = probe_newton(scene, relaid_collapsed(scene, nodes, ~taut), T, taut=taut)
     if got is not None:
         d, found = got
-        start = pairs_start(scene, d.nodes, d.tension, "the gradient flow's end, Newton-finished", found)
+        name = "the gradient flow's end, Newton-finished"
+        # a root with a slack link: the back-end on the root's own active set, its collapsed links laid again
+        # (given only the pairs, its Newton starts with every link taut: a zero-length link's row has a zero
+        # gradient there, the line search fails at once, and restart=False ends the solve)
+        start = pairs_start(scene, d.nodes, d.tension, name, found) if d.taut.all() else root_start(scene, d, name)
         res = solve(scene, options=eq, warm_start=start)
-        if res.success:
+        if near(res):
             return res
     arr = np.array(sorted(pairs), dtype=int).reshape(-1, 2)
     res = solve(scene, options=eq, warm_start=pairs_start(scene, nodes, T, "the gradient flow's end", arr))
-    if not res.success:   # the NLP from the same shape (its own active-set loop)
+    if not near(res):   # the NLP from the same shape (its own active-set loop)
         res = solve(scene, options=options.replace(method="nlp"),
                     warm_start=start_state(scene, nodes, T, "the gradient flow's end"))
     return res
+
+
+def taut_links(problem: DiscreteProblem, x: np.ndarray, tension: np.ndarray) -> np.ndarray:
+    """The links shape ``x`` (scaled) with link tensions ``tension`` (scaled) holds taut: the polish's rule
+    (:func:`eqopt.solvers.newton.polish.polish`): a tension above ``POLISH.taut_tension_rtol`` times the
+    largest, or a length within :data:`~eqopt.tolerances.SLACK_RTOL` of l.  The rest are slack (a fold's tip
+    link: a proximal step leaves it at any length below l, its multiplier zero or an interior point's ~1e-9)."""
+    T = np.asarray(tension, dtype=float)
+    length = np.hypot(*np.diff(np.asarray(x, dtype=float), axis=0).T)
+    tmax = max(float(T.max(initial=0.0)), 0.0)
+    return (T > POLISH_SETTINGS.taut_tension_rtol * tmax) | (length >= problem.l * (1.0 - tol.SLACK_RTOL))
 
 
 def _push(res: Equilibrium, stab) -> np.ndarray | None:
@@ -274,6 +305,12 @@ def gradient_flow(scene: Scene, nodes: np.ndarray, *, options: SolveOptions | No
             res = _polish(scene, problem, x, tension, pairs, base)
             if not res.success:
                 stopped = f"settled, but Newton from the flow's end failed ({res.status.value})"
+                break
+            gone = state_distance(scene, res.nodes, x * problem.length_unit)
+            if gone > PROBE_DISTANCE:   # the polish went elsewhere: not where the flow settled
+                stopped = (f"settled, but the polish from the flow's end went {gone:.3g} x0 away (more than "
+                           f"{PROBE_DISTANCE:g} x0): not the state the flow settled on")
+                res = None
                 break
             stab = assess_stability(res)
             res = replace(res, stability=stab)
