@@ -145,7 +145,6 @@ def _polish(scene: Scene, problem: DiscreteProblem, x: np.ndarray, tension: np.n
     nodes, T = x * problem.length_unit, np.maximum(tension, 0.0) * problem.tension_unit
     eq = options.replace(method="equations")
     taut = taut_links(problem, x, tension)
-    res = None
 
     def near(r):
         return r.success and state_distance(scene, r.nodes, nodes) <= PROBE_DISTANCE
