@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
-from scipy.sparse import coo_matrix
+from scipy.sparse import csc_matrix
 
 from . import chebyshev as cheb
 from .bracket import brent_root
@@ -52,6 +52,11 @@ ARCH_MAX_ELEMENTS = 64
 #: Newton on the half-arm equations: residual tolerance and iteration cap.
 ARCH_RESIDUAL_TOL = 1e-12
 ARCH_MAX_NEWTON = 20
+#: After a Newton step that cut the residual by this factor or more, the next step reuses the factorised
+#: matrix (a chord step, as collocation.CHORD_CONTRACTION); a chord step gaining less than ARCH_STALL_FACTOR is
+#: redone as a Newton step (the factorisation is ~80 % of a member's cost near the slack ends).
+ARCH_CHORD_CONTRACTION = 1e-2
+ARCH_STALL_FACTOR = 0.5
 #: The family starts at this h/g: nearly a circular arc (gravity a small perturbation).
 ARCH_LAMBDA_START = 4.0
 #: Continuation step in log(tau) (shrunk on failure down to ARCH_MIN_STEP).
@@ -167,8 +172,36 @@ class ArchFamilyEnd:
         return self.upper
 
 
+def _jacobian_assembler(grid):
+    """The half arm's Newton matrix as a function of (a, T, lambda): its sparsity pattern (the same at every
+    step on one grid) is converted to CSC once, each step only sums the values into their slots (as
+    :meth:`Grid.jacobian`), instead of a COO -> CSC conversion a step."""
+    size = grid.size
+    n = 2 * size + 1
+    r0 = np.arange(size)
+    rows, cols, _ = grid.jacobian_entries(np.zeros(size), np.zeros(size), np.zeros(size), 1.0)
+    rows = np.concatenate([rows, [0, size], r0, np.full(size, 2 * size)])
+    cols = np.concatenate([cols, [0, size], np.full(size, 2 * size), r0])
+    uniq, slot = np.unique(cols.astype(np.int64) * n + rows, return_inverse=True)
+    indices = (uniq % n).astype(np.int32)
+    indptr = np.searchsorted(uniq // n, np.arange(n + 1)).astype(np.int32)
+
+    def assemble(ca, sa, t, lam):
+        vals = np.concatenate([grid._values(-sa / t, (ca - lam) / (t * t), ca, 1.0), [1.0, 1.0],
+                               grid.integrate(1.0 / t), -grid.w * sa])
+        data = np.bincount(slot, weights=vals, minlength=indices.size)
+        return csc_matrix((data, indices, indptr), shape=(n, n))
+
+    return assemble
+
+
 def _newton(ell, tau, breaks, a, t, lam):
-    """Newton on the half-arm equations at apex tension tau; (a, T, lambda, dz/dtau) or None."""
+    """Newton on the half-arm equations at apex tension tau; (a, T, lambda, dz/dtau) or None.
+
+    After a full step that cut the residual by ARCH_CHORD_CONTRACTION or more, the next step reuses the
+    factorised matrix (a chord step); a chord step that needs backtracking or gains less than
+    ARCH_STALL_FACTOR is discarded and redone as a full Newton step, so the iterate still ends at the
+    rounding level, and dz/dtau is always solved with the matrix factorised at the solution."""
     from scipy.sparse.linalg import splu  # imported on use (scipy.sparse.linalg ~0.1 s)
     half = 0.5 * ell
     n = a.shape[1] - 1
@@ -177,7 +210,7 @@ def _newton(ell, tau, breaks, a, t, lam):
     a, t = a.ravel().copy(), t.ravel().copy()
     if np.any(t <= 0):
         return None
-    r0 = np.arange(size)
+    assemble = _jacobian_assembler(grid)
 
     def residual(a, t, lam):
         ra = grid.difference(a) - grid.integrate((np.cos(a) - lam) / t)
@@ -188,48 +221,51 @@ def _newton(ell, tau, breaks, a, t, lam):
 
     r = residual(a, t, lam)
     norm = float(np.max(np.abs(r)))
-    converged = False
-    for _ in range(ARCH_MAX_NEWTON):
-        ca, sa = np.cos(a), np.sin(a)
-        rows, cols, vals = grid.jacobian_entries(-sa / t, (ca - lam) / (t * t), ca, 1.0)
-        rows = np.concatenate([rows, [0, size], r0, np.full(size, 2 * size)])
-        cols = np.concatenate([cols, [0, size], np.full(size, 2 * size), r0])
-        vals = np.concatenate([vals, [1.0, 1.0], grid.integrate(1.0 / t), -grid.w * sa])
-        jac = coo_matrix((vals, (rows, cols)), shape=(2 * size + 1, 2 * size + 1)).tocsc()
-        if norm <= ARCH_RESIDUAL_TOL and converged:
-            break
-        try:
-            lu = splu(jac)
-            dz = lu.solve(-r)
-        except RuntimeError:
-            return None
+    converged = chord = False
+    lu = None
+    full = steps = 0
+    while full < ARCH_MAX_NEWTON and steps < 2 * ARCH_MAX_NEWTON:
+        steps += 1
+        if not chord:
+            full += 1
+            if norm <= ARCH_RESIDUAL_TOL and converged:
+                break
+            try:
+                lu = splu(assemble(np.cos(a), np.sin(a), t, lam))
+            except RuntimeError:
+                return None
+        dz = lu.solve(-r)
         if not np.all(np.isfinite(dz)):
+            if chord:
+                chord = False
+                continue
             return None
         dt = dz[size:2 * size]
         step = 1.0
         if np.any(t + dt <= 0.1 * t):  # keep T > 0 (the ODE is singular at T = 0)
             step = min(1.0, float(np.min(np.where(dt < 0, 0.9 * t / np.maximum(-dt, 1e-300), np.inf))))
-        for _ in range(12):  # backtracking: the residual must decrease (near-slack ends are stiff)
+        for _ in range(1 if chord else 12):  # backtracking: the residual must decrease (near-slack ends are stiff)
             r_new = residual(a + step * dz[:size], t + step * dt, lam + step * dz[-1])
             norm_new = float(np.max(np.abs(r_new)))
             if norm_new < (1.0 - 1e-4 * step) * norm or norm_new <= ARCH_RESIDUAL_TOL:
                 break
             step *= 0.5
         else:
+            if chord:
+                chord = False
+                continue
             if norm > 1e3 * ARCH_RESIDUAL_TOL:
                 return None
+        if chord and step == 1.0 and norm_new > ARCH_STALL_FACTOR * norm and norm_new > ARCH_RESIDUAL_TOL:
+            chord = False  # a slow chord step: redo it as a Newton step
+            continue
         converged = norm_new <= ARCH_RESIDUAL_TOL and (np.max(np.abs(step * dz)) < 1e-12 or norm_new > 0.5 * norm)
+        chord = (not converged and step == 1.0 and norm_new < ARCH_CHORD_CONTRACTION * norm)
         a, t, lam = a + step * dz[:size], t + step * dt, lam + step * dz[-1]
         r, norm = r_new, norm_new
-        if norm <= ARCH_RESIDUAL_TOL and converged:
-            continue  # one more pass rebuilds the Jacobian at the solution for d lambda / d tau
-    else:
-        if norm > 1e3 * ARCH_RESIDUAL_TOL:
-            return None
-        lu = splu(jac)
     if norm > 1e3 * ARCH_RESIDUAL_TOL:
         return None
-    lu = splu(jac)
+    lu = splu(assemble(np.cos(a), np.sin(a), t, lam))
     e = np.zeros(2 * size + 1)
     e[size] = 1.0  # dF/dtau = -e_{T_0}, so dz/dtau = jac^{-1} e_{T_0}
     return a, t, float(lam), lu.solve(e)
