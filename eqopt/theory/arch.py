@@ -27,6 +27,7 @@ before any fold; the family is then reported as ending by zero tension at its la
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass
@@ -271,14 +272,34 @@ def _newton(ell, tau, breaks, a, t, lam):
     return a, t, float(lam), lu.solve(e)
 
 
-def arch_member(ell: float, tau: float, guess: "ArchMember | None" = None):
-    """The symmetric arch with apex tension tau, from the tangent predictor at ``guess`` (or the circle)."""
+def _tangent_on(member: ArchMember, breaks: np.ndarray):
+    """(d alpha/d tau, d T/d tau) of ``member`` interpolated to the nodes of the elements ``breaks``."""
+    if member.breaks.shape == breaks.shape and np.array_equal(member.breaks, breaks):
+        return member.dalpha_dtau, member.dT_dtau
+    s = breaks[:-1, None] + cheb.nodes(DEGREE, 1.0)[None, :] * np.diff(breaks)[:, None]
+    curve = dataclasses.replace(member.curve(), alpha=member.dalpha_dtau, T=member.dT_dtau)
+    _, _, da, dt = curve.evaluate(s.ravel())
+    return da.reshape(s.shape), dt.reshape(s.shape)
+
+
+def arch_member(ell: float, tau: float, guess: "ArchMember | None" = None, previous: "ArchMember | None" = None):
+    """The symmetric arch with apex tension tau, from the tangent predictor at ``guess`` (or the circle).
+
+    With ``previous`` (the member before ``guess`` on the family) the predictor is quadratic: the second
+    derivative in tau is the difference of the two members' tangents.  Near nearly slack ends the end
+    tensions fall steeply with tau and the linear predictor's residual is O(1)."""
     half = 0.5 * ell
     if guess is not None:
         breaks = guess.breaks
         d = tau - guess.tau
         a, t = guess.alpha + d * guess.dalpha_dtau, guess.T + d * guess.dT_dtau
         lam = guess.ratio + d * guess.dratio_dtau
+        if previous is not None and previous.tau != guess.tau:
+            da, dt = _tangent_on(previous, breaks)
+            c = 0.5 * d * d / (guess.tau - previous.tau)
+            a = a + c * (guess.dalpha_dtau - da)
+            t = t + c * (guess.dT_dtau - dt)
+            lam = lam + c * (guess.dratio_dtau - previous.dratio_dtau)
     else:
         phi = brent_root(lambda p: math.sin(p) / p - 1.0 / ell, 1e-12, math.pi - 1e-12)
         radius = ell / (2.0 * phi)
@@ -335,10 +356,13 @@ def _family_to_fold(ell: float, start: float) -> "ArchFamilyEnd | tuple[tuple[Ar
         raise RuntimeError(f"could not start the g - h arch family at h/g = {start} for L/x0 = {ell}")
     step = ARCH_LOG_STEP
     members = [cur]
+    prev = None  # the member before cur: with it the predictor is quadratic
     zero_tension = None
     while step > ARCH_MIN_STEP:
         step = _limit_step(cur, step)
-        nxt = arch_member(ell, cur.tau * math.exp(-step), guess=cur)
+        # quadratic predictor from the last two members (near-slack ends: it halves the members and cuts the
+        # failed ones 4x at L/x0 = 1.05)
+        nxt = arch_member(ell, cur.tau * math.exp(-step), guess=cur, previous=prev)
         if nxt is None or abs(nxt.ratio - cur.ratio) > 0.5 * max(abs(cur.ratio - 1.0), 0.05):
             step *= 0.5
             continue
@@ -348,7 +372,7 @@ def _family_to_fold(ell: float, start: float) -> "ArchFamilyEnd | tuple[tuple[Ar
         members.append(nxt)
         if nxt.dratio_dtau <= 0:  # passed the fold
             break
-        cur = nxt
+        prev, cur = cur, nxt
         step = min(step * 1.5, ARCH_LOG_STEP)
     if zero_tension is not None:
         lo, hi = _bisect(ell, zero_tension[0], zero_tension[1], lambda m: m.min_tension > 0)
