@@ -27,13 +27,14 @@ before any fold; the family is then reported as ending by zero tension at its la
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
-from scipy.sparse import coo_matrix
+from scipy.sparse import csc_matrix
 
 from . import chebyshev as cheb
 from .bracket import brent_root
@@ -52,6 +53,11 @@ ARCH_MAX_ELEMENTS = 64
 #: Newton on the half-arm equations: residual tolerance and iteration cap.
 ARCH_RESIDUAL_TOL = 1e-12
 ARCH_MAX_NEWTON = 20
+#: After a Newton step that cut the residual by this factor or more, the next step reuses the factorised
+#: matrix (a chord step, as collocation.CHORD_CONTRACTION); a chord step gaining less than ARCH_STALL_FACTOR is
+#: redone as a Newton step (the factorisation is ~80 % of a member's cost near the slack ends).
+ARCH_CHORD_CONTRACTION = 1e-2
+ARCH_STALL_FACTOR = 0.5
 #: The family starts at this h/g: nearly a circular arc (gravity a small perturbation).
 ARCH_LAMBDA_START = 4.0
 #: Continuation step in log(tau) (shrunk on failure down to ARCH_MIN_STEP).
@@ -167,8 +173,36 @@ class ArchFamilyEnd:
         return self.upper
 
 
+def _jacobian_assembler(grid):
+    """The half arm's Newton matrix as a function of (a, T, lambda): its sparsity pattern (the same at every
+    step on one grid) is converted to CSC once, each step only sums the values into their slots (as
+    :meth:`Grid.jacobian`), instead of a COO -> CSC conversion a step."""
+    size = grid.size
+    n = 2 * size + 1
+    r0 = np.arange(size)
+    rows, cols, _ = grid.jacobian_entries(np.zeros(size), np.zeros(size), np.zeros(size), 1.0)
+    rows = np.concatenate([rows, [0, size], r0, np.full(size, 2 * size)])
+    cols = np.concatenate([cols, [0, size], np.full(size, 2 * size), r0])
+    uniq, slot = np.unique(cols.astype(np.int64) * n + rows, return_inverse=True)
+    indices = (uniq % n).astype(np.int32)
+    indptr = np.searchsorted(uniq // n, np.arange(n + 1)).astype(np.int32)
+
+    def assemble(ca, sa, t, lam):
+        vals = np.concatenate([grid._values(-sa / t, (ca - lam) / (t * t), ca, 1.0), [1.0, 1.0],
+                               grid.integrate(1.0 / t), -grid.w * sa])
+        data = np.bincount(slot, weights=vals, minlength=indices.size)
+        return csc_matrix((data, indices, indptr), shape=(n, n))
+
+    return assemble
+
+
 def _newton(ell, tau, breaks, a, t, lam):
-    """Newton on the half-arm equations at apex tension tau; (a, T, lambda, dz/dtau) or None."""
+    """Newton on the half-arm equations at apex tension tau; (a, T, lambda, dz/dtau) or None.
+
+    After a full step that cut the residual by ARCH_CHORD_CONTRACTION or more, the next step reuses the
+    factorised matrix (a chord step); a chord step that needs backtracking or gains less than
+    ARCH_STALL_FACTOR is discarded and redone as a full Newton step, so the iterate still ends at the
+    rounding level, and dz/dtau is always solved with the matrix factorised at the solution."""
     from scipy.sparse.linalg import splu  # imported on use (scipy.sparse.linalg ~0.1 s)
     half = 0.5 * ell
     n = a.shape[1] - 1
@@ -177,7 +211,7 @@ def _newton(ell, tau, breaks, a, t, lam):
     a, t = a.ravel().copy(), t.ravel().copy()
     if np.any(t <= 0):
         return None
-    r0 = np.arange(size)
+    assemble = _jacobian_assembler(grid)
 
     def residual(a, t, lam):
         ra = grid.difference(a) - grid.integrate((np.cos(a) - lam) / t)
@@ -188,61 +222,84 @@ def _newton(ell, tau, breaks, a, t, lam):
 
     r = residual(a, t, lam)
     norm = float(np.max(np.abs(r)))
-    converged = False
-    for _ in range(ARCH_MAX_NEWTON):
-        ca, sa = np.cos(a), np.sin(a)
-        rows, cols, vals = grid.jacobian_entries(-sa / t, (ca - lam) / (t * t), ca, 1.0)
-        rows = np.concatenate([rows, [0, size], r0, np.full(size, 2 * size)])
-        cols = np.concatenate([cols, [0, size], np.full(size, 2 * size), r0])
-        vals = np.concatenate([vals, [1.0, 1.0], grid.integrate(1.0 / t), -grid.w * sa])
-        jac = coo_matrix((vals, (rows, cols)), shape=(2 * size + 1, 2 * size + 1)).tocsc()
-        if norm <= ARCH_RESIDUAL_TOL and converged:
-            break
-        try:
-            lu = splu(jac)
-            dz = lu.solve(-r)
-        except RuntimeError:
-            return None
+    converged = chord = False
+    lu = None
+    full = steps = 0
+    while full < ARCH_MAX_NEWTON and steps < 2 * ARCH_MAX_NEWTON:
+        steps += 1
+        if not chord:
+            full += 1
+            if norm <= ARCH_RESIDUAL_TOL and converged:
+                break
+            try:
+                lu = splu(assemble(np.cos(a), np.sin(a), t, lam))
+            except RuntimeError:
+                return None
+        dz = lu.solve(-r)
         if not np.all(np.isfinite(dz)):
+            if chord:
+                chord = False
+                continue
             return None
         dt = dz[size:2 * size]
         step = 1.0
         if np.any(t + dt <= 0.1 * t):  # keep T > 0 (the ODE is singular at T = 0)
             step = min(1.0, float(np.min(np.where(dt < 0, 0.9 * t / np.maximum(-dt, 1e-300), np.inf))))
-        for _ in range(12):  # backtracking: the residual must decrease (near-slack ends are stiff)
+        for _ in range(1 if chord else 12):  # backtracking: the residual must decrease (near-slack ends are stiff)
             r_new = residual(a + step * dz[:size], t + step * dt, lam + step * dz[-1])
             norm_new = float(np.max(np.abs(r_new)))
             if norm_new < (1.0 - 1e-4 * step) * norm or norm_new <= ARCH_RESIDUAL_TOL:
                 break
             step *= 0.5
         else:
+            if chord:
+                chord = False
+                continue
             if norm > 1e3 * ARCH_RESIDUAL_TOL:
                 return None
+        if chord and step == 1.0 and norm_new > ARCH_STALL_FACTOR * norm and norm_new > ARCH_RESIDUAL_TOL:
+            chord = False  # a slow chord step: redo it as a Newton step
+            continue
         converged = norm_new <= ARCH_RESIDUAL_TOL and (np.max(np.abs(step * dz)) < 1e-12 or norm_new > 0.5 * norm)
+        chord = (not converged and step == 1.0 and norm_new < ARCH_CHORD_CONTRACTION * norm)
         a, t, lam = a + step * dz[:size], t + step * dt, lam + step * dz[-1]
         r, norm = r_new, norm_new
-        if norm <= ARCH_RESIDUAL_TOL and converged:
-            continue  # one more pass rebuilds the Jacobian at the solution for d lambda / d tau
-    else:
-        if norm > 1e3 * ARCH_RESIDUAL_TOL:
-            return None
-        lu = splu(jac)
     if norm > 1e3 * ARCH_RESIDUAL_TOL:
         return None
-    lu = splu(jac)
+    lu = splu(assemble(np.cos(a), np.sin(a), t, lam))
     e = np.zeros(2 * size + 1)
     e[size] = 1.0  # dF/dtau = -e_{T_0}, so dz/dtau = jac^{-1} e_{T_0}
     return a, t, float(lam), lu.solve(e)
 
 
-def arch_member(ell: float, tau: float, guess: "ArchMember | None" = None):
-    """The symmetric arch with apex tension tau, from the tangent predictor at ``guess`` (or the circle)."""
+def _tangent_on(member: ArchMember, breaks: np.ndarray):
+    """(d alpha/d tau, d T/d tau) of ``member`` interpolated to the nodes of the elements ``breaks``."""
+    if member.breaks.shape == breaks.shape and np.array_equal(member.breaks, breaks):
+        return member.dalpha_dtau, member.dT_dtau
+    s = breaks[:-1, None] + cheb.nodes(DEGREE, 1.0)[None, :] * np.diff(breaks)[:, None]
+    curve = dataclasses.replace(member.curve(), alpha=member.dalpha_dtau, T=member.dT_dtau)
+    _, _, da, dt = curve.evaluate(s.ravel())
+    return da.reshape(s.shape), dt.reshape(s.shape)
+
+
+def arch_member(ell: float, tau: float, guess: "ArchMember | None" = None, previous: "ArchMember | None" = None):
+    """The symmetric arch with apex tension tau, from the tangent predictor at ``guess`` (or the circle).
+
+    With ``previous`` (the member before ``guess`` on the family) the predictor is quadratic: the second
+    derivative in tau is the difference of the two members' tangents.  Near nearly slack ends the end
+    tensions fall steeply with tau and the linear predictor's residual is O(1)."""
     half = 0.5 * ell
     if guess is not None:
         breaks = guess.breaks
         d = tau - guess.tau
         a, t = guess.alpha + d * guess.dalpha_dtau, guess.T + d * guess.dT_dtau
         lam = guess.ratio + d * guess.dratio_dtau
+        if previous is not None and previous.tau != guess.tau:
+            da, dt = _tangent_on(previous, breaks)
+            c = 0.5 * d * d / (guess.tau - previous.tau)
+            a = a + c * (guess.dalpha_dtau - da)
+            t = t + c * (guess.dT_dtau - dt)
+            lam = lam + c * (guess.dratio_dtau - previous.dratio_dtau)
     else:
         phi = brent_root(lambda p: math.sin(p) / p - 1.0 / ell, 1e-12, math.pi - 1e-12)
         radius = ell / (2.0 * phi)
@@ -299,10 +356,13 @@ def _family_to_fold(ell: float, start: float) -> "ArchFamilyEnd | tuple[tuple[Ar
         raise RuntimeError(f"could not start the g - h arch family at h/g = {start} for L/x0 = {ell}")
     step = ARCH_LOG_STEP
     members = [cur]
+    prev = None  # the member before cur: with it the predictor is quadratic
     zero_tension = None
     while step > ARCH_MIN_STEP:
         step = _limit_step(cur, step)
-        nxt = arch_member(ell, cur.tau * math.exp(-step), guess=cur)
+        # quadratic predictor from the last two members (near-slack ends: it halves the members and cuts the
+        # failed ones 4x at L/x0 = 1.05)
+        nxt = arch_member(ell, cur.tau * math.exp(-step), guess=cur, previous=prev)
         if nxt is None or abs(nxt.ratio - cur.ratio) > 0.5 * max(abs(cur.ratio - 1.0), 0.05):
             step *= 0.5
             continue
@@ -312,7 +372,7 @@ def _family_to_fold(ell: float, start: float) -> "ArchFamilyEnd | tuple[tuple[Ar
         members.append(nxt)
         if nxt.dratio_dtau <= 0:  # passed the fold
             break
-        cur = nxt
+        prev, cur = cur, nxt
         step = min(step * 1.5, ARCH_LOG_STEP)
     if zero_tension is not None:
         lo, hi = _bisect(ell, zero_tension[0], zero_tension[1], lambda m: m.min_tension > 0)
