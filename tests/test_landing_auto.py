@@ -59,11 +59,13 @@ def test_the_main_jobs_double_strand_at_148_is_rejected_and_the_jump_lands_on_th
 
 
 def test_screen_rejects_an_unstable_solver_state(main_job_148):
-    """Test (ii): the NLP warm-started from the arch at 1.52 stays on the arch at 1.48, now unstable (past its
+    """Test (ii): Newton (the equations back-end) continues the arch from 1.52 to 1.48, now unstable (past its
     branch point: a negative reduced-Hessian eigenvalue).  A flow ends on a stable state only, so ``screen``
-    rejects it by stability, before any energy comparison (energy_margin None)."""
+    rejects it by stability, before any energy comparison (energy_margin None).  (Newton, a stationary-point
+    solver, stays on the unstable arch whatever the start's round-off; the NLP, a minimiser, left it for a double
+    strand under some 1e-10 start perturbations of the robustness check.)"""
     target, arch, _strand = main_job_148
-    stay = eqopt.solve(target, warm_start=arch, **KW)
+    stay = eqopt.solve(target, method="equations", warm_start=arch, **KW)
     assert stay.success and not stay.contacts and state_distance(target, stay.nodes, arch.nodes) < 0.08
     sc = screen(target, arch, stay, arch.nodes)
     assert sc.rejected and sc.energy_margin is None and "unstable by the reduced Hessian" in sc.why
