@@ -34,7 +34,7 @@ from ..options import SolveOptions
 from ..result import Equilibrium
 from ..scene import Scene
 from ..stability import assess_stability
-from ..solvers.base import DiscreteProblem
+from ..solvers.base import DiscreteProblem, elastic_energy
 from .flow import applies as flow_applies, choose_side, gradient_flow, unstable_shapes
 from .distance import duplicate_distance, mirror_nodes, scene_is_mirror_symmetric, state_distance
 from .result import FoundState
@@ -202,10 +202,12 @@ class Screened:
     energy_margin: float | None = None
 
 
-def energy_of(scene: Scene, nodes) -> float:
-    """The potential energy (physical units) of the shape ``nodes`` under ``scene``'s conservative load."""
-    problem = DiscreteProblem.from_scene(scene)
-    return (float(problem.model.energy(np.asarray(nodes, dtype=float) / problem.length_unit))
+def energy_of(scene: Scene, nodes, problem: DiscreteProblem | None = None) -> float:
+    """The potential energy (physical units, as :attr:`Equilibrium.energy`: the load's plus, with elastic links,
+    their strain energy; :func:`~eqopt.solvers.base.elastic_energy`) of the shape ``nodes`` under ``scene``'s
+    conservative load; ``problem`` ``scene``'s discrete problem where the caller has it."""
+    problem = DiscreteProblem.from_scene(scene) if problem is None else problem
+    return (elastic_energy(problem, np.asarray(nodes, dtype=float) / problem.length_unit)
             * problem.tension_unit * problem.length_unit)
 
 
@@ -240,16 +242,17 @@ def screen(scene: Scene, lost: Equilibrium, solver_state: Equilibrium, start_nod
         return Screened(False, f"not contradicted by the stability test (stable {how}; a live load has no energy "
                                "to test); not confirmed by a bead run: land=True confirms", stab)
     unit = scene.load.scale * scene.length * scene.x0
+    problem = DiscreteProblem.from_scene(scene)
     if saddle is not None:
-        e_ref = max(energy_of(scene, saddle.nodes), energy_of(scene, start_nodes))
+        e_ref = max(energy_of(scene, saddle.nodes, problem), energy_of(scene, start_nodes, problem))
         ref = "the continued branch's unstable state (and its push along the unstable mode)"
     elif lost.scene.replace(load=scene.load) == scene:
-        e_ref, ref = energy_of(scene, lost.nodes), "the lost state under this load"
+        e_ref, ref = energy_of(scene, lost.nodes, problem), "the lost state under this load"
     else:
         return Screened(False, f"not contradicted by the stability test (stable {how}; the lost state is not "
                                "admissible at this parameter, so no energy test); not confirmed by a flow: "
                                "land=True confirms", stab)
-    margin = (energy_of(scene, solver_state.nodes) - e_ref) / unit
+    margin = (energy_of(scene, solver_state.nodes, problem) - e_ref) / unit
     if margin >= -REJECT_ENERGY_RTOL:
         return Screened(True, f"the solver's state is not below the energy of {ref} ({margin:+.3g} q L x0): the "
                               "motion from there only descends, so it cannot end on it", stab, margin)
