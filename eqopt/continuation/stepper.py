@@ -242,11 +242,10 @@ def newton_continued(scene: Scene, start: Equilibrium) -> Equilibrium | None:
 
     from ..evidence import Evidence
     from ..pipeline.core import assemble
-    from ..solvers import settings as cfg
     from ..solvers.base import DiscreteProblem, RawSolution, elastic_energy
     from ..solvers.contact import contact_violations
     from ..solvers.pair_rules import as_pairs, pairs_array
-    from ..solvers.newton.polish import worse_geometry, active_set_rounds
+    from ..solvers.newton.polish import worse_geometry, active_set_rounds, taut_links
     t0 = time.perf_counter()
     problem = DiscreteProblem.from_scene(scene)
     N = problem.N
@@ -259,9 +258,7 @@ def newton_continued(scene: Scene, start: Equilibrium) -> Equilibrium | None:
         return None
     nodes[0], nodes[-1] = problem.start, problem.end
     # the start's active set, read as the polish reads an answer's
-    ln = np.hypot(*np.diff(nodes, axis=0).T)
-    taut = (T > cfg.POLISH.taut_tension_rtol * max(float(T.max(initial=0.0)), 0.0)) | \
-        (ln >= problem.l * (1.0 - tol.SLACK_RTOL))
+    taut = taut_links(problem, nodes, T)
     C = np.array([(c.i, c.j, c.force / problem.tension_unit) for c in start.contacts], dtype=float).reshape(-1, 3)
     out = active_set_rounds(problem, nodes, T, taut, C, np.zeros((0, 3)), max_iter=SHADOW_NEWTON_MAX_ITER,
                             max_rounds=SHADOW_NEWTON_MAX_ROUNDS)

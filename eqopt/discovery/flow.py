@@ -24,7 +24,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .. import tolerances as tol
 from ..options import SolveOptions
 from ..result import Equilibrium, Status
 from ..scene import Scene
@@ -32,7 +31,7 @@ from ..solvers.base import DiscreteProblem
 from ..solvers.contact import contact_violations, pairs_to_add
 from ..solvers.proximal import proximal_step
 from ..solvers.proximal_newton import Refusal, newton_proximal_step
-from ..solvers.settings import POLISH as POLISH_SETTINGS
+from ..solvers.newton.polish import taut_links
 from ..stability import assess_stability
 from .distance import duplicate_distance, state_distance
 from .starts import (PROBE_DISTANCE, contact_pairs_of, pairs_start, probe_newton, relaid_collapsed,
@@ -130,7 +129,7 @@ def _polish(scene: Scene, problem: DiscreteProblem, x: np.ndarray, tension: np.n
             options: SolveOptions) -> Equilibrium:
     """Newton on the active set from the flow's last shape: the bead landing's probe (:func:`~.starts.probe_newton`:
     the pairs within 1.1 link lengths, those of negative force released; the links the shape holds taut,
-    :func:`taut_links`, its collapsed slack links laid again, :func:`~.starts.relaid_collapsed`), then the
+    :func:`~eqopt.solvers.newton.polish.taut_links`, its collapsed slack links laid again, :func:`~.starts.relaid_collapsed`), then the
     equations back-end from its root with its pairs (and, where a link is slack, its active set and multipliers:
     :func:`~.starts.root_start`); where the probe fails, the equations back-end from the shape
     with the flow's pairs, then the NLP.  The first of these that succeeds within :data:`~.starts.PROBE_DISTANCE`
@@ -166,17 +165,6 @@ def _polish(scene: Scene, problem: DiscreteProblem, x: np.ndarray, tension: np.n
         res = solve(scene, options=options.replace(method="nlp"),
                     warm_start=start_state(scene, nodes, T, "the gradient flow's end"))
     return res
-
-
-def taut_links(problem: DiscreteProblem, x: np.ndarray, tension: np.ndarray) -> np.ndarray:
-    """The links shape ``x`` (scaled) with link tensions ``tension`` (scaled) holds taut: the polish's rule
-    (:func:`eqopt.solvers.newton.polish.polish`): a tension above ``POLISH.taut_tension_rtol`` times the
-    largest, or a length within :data:`~eqopt.tolerances.SLACK_RTOL` of l.  The rest are slack (a fold's tip
-    link: a proximal step leaves it at any length below l, its multiplier zero or an interior point's ~1e-9)."""
-    T = np.asarray(tension, dtype=float)
-    length = np.hypot(*np.diff(np.asarray(x, dtype=float), axis=0).T)
-    tmax = max(float(T.max(initial=0.0)), 0.0)
-    return (T > POLISH_SETTINGS.taut_tension_rtol * tmax) | (length >= problem.l * (1.0 - tol.SLACK_RTOL))
 
 
 def _push(res: Equilibrium, stab) -> np.ndarray | None:

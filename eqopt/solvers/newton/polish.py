@@ -26,7 +26,7 @@ from ..base import DiscreteProblem, RawSolution, SolveOptions, elastic_energy
 from .active_set import NewtonResult, active_set_loop, rows_state
 from .iteration import POLISH
 
-__all__ = ["polish", "active_set_rounds", "RoundsOutcome", "worse_geometry"]
+__all__ = ["polish", "active_set_rounds", "RoundsOutcome", "worse_geometry", "taut_links"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,6 +72,17 @@ def active_set_rounds(problem: DiscreteProblem, nodes: np.ndarray, tension: np.n
     return RoundsOutcome(out.converged, res, out.rounds, out.iterations, reason, out.active[:problem.N].copy())
 
 
+def taut_links(problem: DiscreteProblem, nodes: np.ndarray, tension: np.ndarray) -> np.ndarray:
+    """The links a state holds taut (a boolean mask (N,); ``nodes`` and ``tension`` scaled), as the polish reads
+    an answer's active set: a tension above ``POLISH.taut_tension_rtol`` times the largest, or a length within
+    :data:`~eqopt.tolerances.SLACK_RTOL` of l.  The rest are slack (a fold's tip link: a solver leaves it at any
+    length below l, its multiplier zero or an interior point's ~1e-9)."""
+    T = np.asarray(tension, dtype=float)
+    ln = np.hypot(*np.diff(np.asarray(nodes, dtype=float), axis=0).T)
+    return (T > cfg.POLISH.taut_tension_rtol * max(float(T.max(initial=0.0)), 0.0)) | \
+        (ln >= problem.l * (1.0 - tol.SLACK_RTOL))
+
+
 def polish(problem: DiscreteProblem, raw: RawSolution, options: SolveOptions) -> RawSolution:
     """Refine a back-end's answer with Newton steps on its active set.
 
@@ -104,9 +115,7 @@ def polish(problem: DiscreteProblem, raw: RawSolution, options: SolveOptions) ->
     if nodes.shape != (N + 1, 2) or T.shape != (N,) or not (np.all(np.isfinite(nodes)) and np.all(np.isfinite(T))):
         return raw.with_(evidence=raw.evidence.replace(polish=PolishReport(
             False, reason="raw solution has a bad shape or non-finite values")))
-    tmax = max(float(T.max(initial=0.0)), 0.0)
-    ln = np.hypot(*np.diff(nodes, axis=0).T)
-    taut = (T > cfg.POLISH.taut_tension_rtol * tmax) | (ln >= l * (1.0 - tol.SLACK_RTOL))
+    taut = taut_links(problem, nodes, T)
     f_min = cfg.POLISH.active_force_rtol * l
     C = np.asarray(raw.contacts, dtype=float).reshape(-1, 3)
     gap_c = np.hypot(*(nodes[C[:, 0].astype(int)] - nodes[C[:, 1].astype(int)]).T) - tol.CONTACT_DISTANCE * l
