@@ -17,6 +17,7 @@ Every record is a frozen dataclass; kinds are enums (no string or integer codes)
 from __future__ import annotations
 
 import enum
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -293,14 +294,17 @@ class DiscoveryResult:
                 best, dist = s, d
         return best, float(dist)
 
-    @property
+    # the families, the interlock set and the depth candidates are derived from the (immutable) states once per
+    # result: per call, as_dict's and summary's per-state claims and notes recomputed them all (pairwise over the
+    # states) for every state - 50 s / 26 s at 51 states (tent N = 60, h/g 1.45) for a 5 s search
+    @functools.cached_property
     def shift_families(self) -> tuple[tuple[int, ...], ...]:
         """Groups (state indices, lowest energy first) of states that are one contact pattern at successive
         whole-link positions (:func:`shift_families`): N-link states held by the interlocking of node contacts,
         not separate states of the string (see :func:`shift_families`)."""
         return shift_families(self.states, self.scene.segments)
 
-    @property
+    @functools.cached_property
     def depth_families(self) -> tuple[tuple[int, ...], ...]:
         """The shift families that hold a support hairpin at successive depths (a step of
         :func:`_one_depth_apart`): their string's claim is :meth:`string_stable`'s depth rule."""
@@ -308,7 +312,7 @@ class DiscoveryResult:
         return tuple(f for f in self.shift_families if any(_one_depth_apart(by[i], by[j], self.scene.segments)
                                                            for i in f for j in f if i < j))
 
-    @property
+    @functools.cached_property
     def interlock_held(self) -> frozenset[int]:
         """Indices of the states held by the node-to-node interlock: the members of a shift family (a stable state
         with the same contact pattern one link along the strand).  Their stability claim is that of the N-link
@@ -346,16 +350,19 @@ class DiscoveryResult:
             raise ValueError(f"no state with index {index!r} (indices 0 - {len(self.states) - 1})")
         fam = next((f for f in self.shift_families if index in f), None)
         if fam is not None and fam in self.depth_families:
-            return s.stable if index in self._depth_candidates(fam) else Stable.SLIDING
+            return s.stable if index in self._depth_candidates[fam] else Stable.SLIDING
         if fam is None or (self.states[0].energy is not None and fam[0] == index):
             return s.stable
         return Stable.SLIDING
 
-    def _depth_candidates(self, fam) -> frozenset[int]:
+    @functools.cached_property
+    def _depth_candidates(self) -> dict[tuple[int, ...], frozenset[int]]:
+        """Per depth family, its members that are candidate states of the string (:func:`~.folds.depth_candidates`)."""
         N = self.scene.segments
         by = {s.index: s for s in self.states}
-        return depth_candidates([by[k] for k in fam], N,
-                                lambda a, b: _one_link_apart(a, b) or _one_depth_apart(a, b, N))
+        return {fam: depth_candidates([by[k] for k in fam], N,
+                                      lambda a, b: _one_link_apart(a, b) or _one_depth_apart(a, b, N))
+                for fam in self.depth_families}
 
     def stability_note(self, index: int) -> str:
         """What the stability claim of state ``index`` rests on: '' for the plain claim; under a live load where the
