@@ -29,6 +29,7 @@ from ..result import Equilibrium, Status
 from ..scene import Scene
 from ..solvers.base import DiscreteProblem
 from ..solvers.contact import contact_violations, pairs_to_add
+from ..solvers.pair_rules import as_pairs
 from ..solvers.proximal import proximal_step
 from ..solvers.proximal_newton import Refusal, newton_proximal_step
 from ..solvers.newton.polish import taut_links
@@ -119,10 +120,7 @@ def applies(scene: Scene) -> str | None:
 def _pairs(problem: DiscreteProblem, scene: Scene, x: np.ndarray, reach: float | None = None) -> set:
     """The pairs within ``reach`` link lengths of shape ``x`` (scaled; default :data:`PAIR_SKIN_LINKS`)."""
     reach = PAIR_SKIN_LINKS if reach is None else reach
-    if not scene.self_contact:
-        return set()
-    P = contact_pairs_of(scene, x * problem.length_unit, reach=reach)
-    return {(int(min(i, j)), int(max(i, j))) for i, j in P}
+    return as_pairs(contact_pairs_of(scene, x * problem.length_unit, reach=reach))
 
 
 def _polish(scene: Scene, problem: DiscreteProblem, x: np.ndarray, tension: np.ndarray, pairs,

@@ -25,6 +25,7 @@ from ..options import SolveOptions
 from ..result import Equilibrium, Status
 from ..solvers.base import DiscreteProblem
 from ..solvers.contact import contact_violations, pairs_to_add
+from ..solvers.pair_rules import as_pairs
 from ..solvers.restrained import restrained_minimum
 from .result import _one_link_apart
 from .starts import contact_pairs_of
@@ -161,7 +162,7 @@ def interlock_barrier(a: Equilibrium, b: Equilibrium, *, steps: int = BARRIER_ST
     ref = float(np.sum(direction[1:-1] * xa[1:-1]))
     pairs = set()
     for X in (a.nodes, b.nodes):
-        pairs |= {(int(min(i, j)), int(max(i, j))) for i, j in contact_pairs_of(scene, X, BARRIER_REACH_LINKS)}
+        pairs |= as_pairs(contact_pairs_of(scene, X, BARRIER_REACH_LINKS))
     cs = 0.5 * (1.0 - np.cos(np.pi * np.arange(steps + 1) / steps))
     energies, x, lam, jump = [], xa, None, 0.0
     for k, c in enumerate(cs):
