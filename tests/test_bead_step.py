@@ -130,9 +130,27 @@ def test_a_thin_skin_gives_the_same_forces(touching, skin):
 
 
 def test_two_live_terms_sum_as_the_load_model(contact_rich):
-    """Weight, pressure and a second live term (wind): the step's load forces are LoadModel.forces."""
+    """Weight, pressure (folded into the springs as a complex link factor) and a second live term (wind,
+    evaluated from its link-force expression): the step's forces are the plain model's with LoadModel.forces."""
     scene = contact_rich.scene.replace(load=contact_rich.scene.load + eqopt.Wind(0.3))
     st = BeadState(scene, contact_rich.opt, contact_rich.nodes())
+    assert st._P != 0 and len(st._live) == 1   # precondition: both kinds of live term take part
     X = st.X
-    ref = st.loads.forces(X)
-    assert np.max(np.abs(st._load_forces(X, X[1:] - X[:-1]) - ref)) <= REL * np.max(np.abs(ref))
+    F, big = reference_forces(st, X)
+    assert np.max(np.abs(st.forces(X) - F)) <= REL * big
+
+
+def test_pressure_link_factor_is_its_link_force():
+    """The step folds pressure into the springs as ``fx + i fy = c (dx + i dy)`` with c = link_factor(); the
+    reference is the term's own link-force expression, h (dy, -dx).  A complex product by (0, -h) rounds each
+    component once, as the expression does, so they agree to round-off of one product (1e-15 relative)."""
+    from eqopt.loads.pressure import PressureTerm
+    rng = np.random.default_rng(3)
+    d = rng.normal(size=(40, 2))
+    term = PressureTerm(0.7)
+    c = term.link_factor()
+    z = c * (d[:, 0] + 1j * d[:, 1])
+    ref = term.link_forces(d, 0.1)
+    assert np.max(np.abs(np.column_stack([z.real, z.imag]) - ref)) <= 1e-15 * np.max(np.abs(ref))
+    # terms not linear in the link vector keep their expression (None): wind, bridge
+    assert eqopt.Wind(0.3).terms[0].link_factor() is None and eqopt.Bridge(0.3).terms[0].link_factor() is None

@@ -22,6 +22,7 @@ import numpy as np
 
 from .model import BeadState
 from .options import DynamicsError
+from .repulsion import scatter_indices
 
 __all__ = ["BeadBatch"]
 
@@ -127,41 +128,19 @@ class BeadBatch:
     def forces(self, X: np.ndarray) -> np.ndarray:
         """:meth:`BeadState.forces` of every run at X (K, N+1, 2), the same operations in the same order."""
         s = self.s0
-        Z = X.view(np.complex128)[..., 0]
-        dz = Z[:, 1:] - Z[:, :-1]
-        r = np.hypot(dz.real, dz.imag)
-        fs = (s._2k * (r - s.l) / r) * dz
-        F = self._load_forces(X, dz.view(np.float64).reshape(-1, 2))
-        Fz = F.view(np.complex128)[..., 0]
-        Fz[:, :-1] += fs
-        Fz[:, 1:] -= fs
+        F = s._chain_forces(X)
+        if s.loads.is_positional:
+            F += np.stack([s.loads.forces(Xk) for Xk in X])
         if s.repulsive:
-            self._repulsion(X, Z, F)
+            self._repulsion(X, X.view(np.complex128)[..., 0], F)
         if s.obstacles:
             for k, st in enumerate(self.states):
                 st._obstacles(X[k], F[k])
         return F
 
-    def _load_forces(self, X: np.ndarray, d: np.ndarray) -> np.ndarray:
-        s = self.s0
-        K = X.shape[0]
-        if s.loads.is_positional:
-            return np.stack([s.loads.forces(X[k]) for k in range(K)])
-        F = np.repeat(s._F_dead[None], K, axis=0)
-        if s._live:
-            l = s.loads.link_length
-            link = s._live[0].link_forces(d, l)   # every link of every run: elementwise in the link vectors
-            for term in s._live[1:]:
-                link = link + term.link_forces(d, l)
-            half = (0.5 * link).reshape(K, -1, 2)
-            F[:, :-1] += half
-            F[:, 1:] += half
-        return F
-
     def _repulsion(self, X: np.ndarray, Z: np.ndarray, F: np.ndarray) -> None:
         rep0 = self.s0._rep
-        moved = Z - self._Zref
-        far = (moved.real * moved.real + moved.imag * moved.imag).max(axis=1) > rep0._half_skin_sq
+        far = np.abs(Z - self._Zref).max(axis=1) > rep0._half_skin
         if far.any() or self._lists_changed:
             for k, s in enumerate(self.states):
                 if s._rep.X_ref is None or far[k]:
@@ -169,7 +148,7 @@ class BeadBatch:
             self._combine()
         if not self._I.size:
             return
-        rep0.push(Z.reshape(-1), self._I, self._J, self._II, self._JJ, F)
+        rep0.push(Z.reshape(-1), self._I, self._J, self._scatter, F)
 
     def _build(self, k: int, rep, Xk: np.ndarray) -> None:
         try:
@@ -188,14 +167,13 @@ class BeadBatch:
         reps = [s._rep for s in self.states]
         self._I = np.concatenate([r._i + k * n for k, r in enumerate(reps)])
         self._J = np.concatenate([r._j + k * n for k, r in enumerate(reps)])
-        self._II = np.concatenate([r._ii + 2 * k * n for k, r in enumerate(reps)])
-        self._JJ = np.concatenate([r._jj + 2 * k * n for k, r in enumerate(reps)])
+        self._scatter = scatter_indices(self._I, self._J)
         self._lists_changed = False
 
     def _accel(self, X: np.ndarray) -> np.ndarray:
         A = self.forces(X)
         A /= self.s0.mass
-        A[:, 0] = A[:, -1] = 0.0
+        A[:, ::A.shape[1] - 1] = 0.0   # the fixed end beads
         return A
 
     # ---- integration -----------------------------------------------------------

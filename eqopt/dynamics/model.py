@@ -177,6 +177,7 @@ class BeadState:
         self.mass = self.l  # unit line density: each bead carries one link's mass
         self.k = options.axial_stiffness / (2.0 * self.l)
         self._2k = 2.0 * self.k
+        self._2kl = self._2k * self.l
         self.rc = options.contact_distance * self.l
         self.eps = options.repulsion * self.k * self.l ** 2
         self._rep_c = 5.0 * self.eps * (_REPULSION_CORE * self.l) ** 5
@@ -208,12 +209,17 @@ class BeadState:
         self.loads = LoadModel.from_load(scene.load, scene.length / self.x0, scene.segments, self.q * self.x0)
         self.obstacles = scene.all_obstacles
         self.repulsive = bool(scene.self_contact and self.eps > 0.0)
-        # the loads' parts as LoadModel.forces sums them, in the same order (the same forces to the last bit):
-        # the dead nodal weight once, the live link forces from the springs' link vectors every step
+        # the loads' parts for the step (:meth:`_chain_forces`): the dead nodal weight once; the live terms whose
+        # link force is a fixed complex factor times the link vector (pressure: -i h) folded into the springs as
+        # half that factor; the other live terms (wind, bridge) evaluated from the link vectors every step
         n = scene.segments + 1
         self._F_dead = np.zeros((n, 2))
         self._F_dead[:, 1] -= self.loads.nodal_weight()
-        self._live = tuple(sorted((t for t in self.loads.terms if not t.is_dead), key=lambda t: t.lump_rank))
+        live = sorted((t for t in self.loads.terms if not t.is_dead), key=lambda t: t.lump_rank)
+        factors = [] if self.loads.is_positional else [t.link_factor() for t in live]
+        self._P = 0.5 * sum((c for c in factors if c is not None), 0j)
+        self._live = tuple(t for t, c in zip(live, factors) if c is None)
+        self._bufs = {}
 
     def _initial(self, scene: Scene, initial) -> np.ndarray:
         if initial is None:
@@ -262,40 +268,57 @@ class BeadState:
 
     def forces(self, X: np.ndarray) -> np.ndarray:
         """All forces on the beads at X (non-dimensional), the fixed ends included."""
-        # the beads as complex numbers x + iy: a vector operation does both components in one call, with
-        # the same floating-point operations on each as on the (x, y) columns
         X = np.ascontiguousarray(X, dtype=np.float64)
-        Z = as_complex(X)
-        dz = Z[1:] - Z[:-1]
-        r = np.hypot(dz.real, dz.imag)
-        fs = (self._2k * (r - self.l) / r) * dz  # pulls node j towards j+1 when stretched
-        F = self._load_forces(X, dz.view(np.float64).reshape(-1, 2))
-        Fz = as_complex(F)
-        Fz[:-1] += fs
-        Fz[1:] -= fs
-        self.n_contacts = self._rep.add(X, Z, F) if self.repulsive else 0
+        F = self._chain_forces(X)
+        if self.loads.is_positional:
+            F += self.loads.forces(X)
+        self._rep_r = self._rep.add(X, as_complex(X), F) if self.repulsive else None
         self.penetration = self._obstacles(X, F) if self.obstacles else 0.0
         return F
 
-    def _load_forces(self, X: np.ndarray, d: np.ndarray) -> np.ndarray:
-        """:meth:`eqopt.discrete.LoadModel.forces` at X, the same sums from the link vectors ``d`` at hand."""
-        if self.loads.is_positional:
-            return self.loads.forces(X)
-        F = self._F_dead.copy()
+    @property
+    def n_contacts(self) -> int:
+        """Bead pairs inside the contact distance at the last force evaluation."""
+        return 0 if self._rep_r is None else int(np.count_nonzero(self._rep_r < self.rc))
+
+    def _chain_forces(self, X: np.ndarray) -> np.ndarray:
+        """Springs and the non-positional loads on the beads X (..., N+1, 2): one run or a batch's runs, the same
+        elementwise operations on each.  Links as complex numbers ``dz_j``, ``a_j = 2k (1 - l / r_j)`` and ``P``
+        half the complex link factors: bead j gets ``(a_j + P) dz_j - (a_{j-1} - P) dz_{j-1}``, then the weight."""
+        lead = X.shape[:-2]
+        n = X.shape[-2]
+        buf = self._bufs.get(lead)
+        if buf is None:
+            up, vp = np.zeros(lead + (n,), np.complex128), np.zeros(lead + (n,), np.complex128)
+            b1, b2 = np.full(lead + (n - 1,), self._P), np.full(lead + (n - 1,), -self._P)
+            buf = self._bufs[lead] = (up[..., :-1], vp[..., 1:], up, vp, b1, b2, b1.real, b2.real)
+        u, v, up, vp, b1, b2, b1r, b2r = buf
+        D = X[..., 1:, :] - X[..., :-1, :]
+        dz = D.view(np.complex128)[..., 0]
+        a = np.abs(dz)
+        np.divide(self._2kl, a, out=a)
+        np.subtract(self._2k + self._P.real, a, out=b1r)
+        np.subtract(self._2k - self._P.real, a, out=b2r)
+        np.multiply(b1, dz, out=u)
+        np.multiply(b2, dz, out=v)
+        F = np.empty(X.shape)
+        np.subtract(up, vp, out=F.view(np.complex128)[..., 0])
+        F += self._F_dead
         if self._live:
             l = self.loads.link_length
+            d = D.reshape(-1, 2)
             link = self._live[0].link_forces(d, l)
             for t in self._live[1:]:
                 link = link + t.link_forces(d, l)
-            half = 0.5 * link
-            F[:-1] += half
-            F[1:] += half
+            half = (0.5 * link).reshape(D.shape)
+            F[..., :-1, :] += half
+            F[..., 1:, :] += half
         return F
 
     def _accel(self, X: np.ndarray) -> np.ndarray:
         A = self.forces(X)
         A /= self.mass
-        A[0] = A[-1] = 0.0
+        A[::A.shape[0] - 1] = 0.0   # the fixed end beads
         return A
 
     # ---- integration -----------------------------------------------------
@@ -309,12 +332,13 @@ class BeadState:
         V *= c
         kick = self._kick_cache   # (h, A, h A) of the last step: its second half-kick is this one's first
         V += kick[2] if kick[0] == h and kick[1] is self.A else h * self.A
-        self.X += dt * V
-        self.A = self._accel(self.X)
-        hA = h * self.A
+        X = self.X
+        X += dt * V
+        self.A = A = self._accel(X)
+        hA = h * A
         V += hA
         V *= c
-        self._kick_cache = (h, self.A, hA)
+        self._kick_cache = (h, A, hA)
         self.t += dt
         self.steps += 1
         if self.steps % self.opt.dt_adjust_every == 0:

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-__all__ = ["Repulsion", "as_complex"]
+__all__ = ["Repulsion", "as_complex", "scatter_indices"]
 
 
 def as_complex(X: np.ndarray) -> np.ndarray:
@@ -32,7 +32,7 @@ class Repulsion:
         self.strength = strength   # 5 eps (0.8 l)^5
         self._rc_6 = rc ** -6
         self._reach = rc + skin * l
-        self._half_skin_sq = (0.5 * skin * l) ** 2
+        self._half_skin = 0.5 * skin * l
         self.set_pairs(np.zeros((0, 2), dtype=int))
         self.reset()
 
@@ -47,38 +47,45 @@ class Repulsion:
         self._Z_ref = as_complex(self.X_ref)
 
     def set_pairs(self, pairs: np.ndarray) -> None:
-        """The list and its scatter indices: entry 2 b + c of the flattened forces is bead b's component c, so
-        one bincount over (2 i, 2 i + 1) of every pair sums both components in pair order."""
+        """The list and its scatter: entry 2 b + c of the flattened forces is bead b's component c, and one
+        bincount over ``scatter`` (2 j, 2 j + 1 of every pair, then 2 i, 2 i + 1) with the pushes and their
+        negatives (:meth:`push`) sums both components of every bead in pair order."""
         self.pairs = pairs
         self._i, self._j = pairs[:, 0], pairs[:, 1]
-        comp = np.arange(2)
-        self._ii = (2 * self._i[:, None] + comp).ravel()
-        self._jj = (2 * self._j[:, None] + comp).ravel()
+        self._scatter = scatter_indices(self._i, self._j)
 
-    def add(self, X: np.ndarray, Z: np.ndarray, F: np.ndarray) -> int:
-        """Add the repulsion at X (Z: X as complex numbers) to the forces F; returns the pairs in contact."""
-        if self.X_ref is None:
+    def add(self, X: np.ndarray, Z: np.ndarray, F: np.ndarray) -> np.ndarray:
+        """Add the repulsion at X (Z: X as complex numbers) to the forces F; returns the listed pairs' distances
+        (``< rc``: in contact)."""
+        if self.X_ref is None or np.abs(Z - self._Z_ref).max() > self._half_skin:
             self.build(X)
-        else:
-            moved = Z - self._Z_ref
-            if (moved.real * moved.real + moved.imag * moved.imag).max() > self._half_skin_sq:
-                self.build(X)
         if not self.pairs.size:
-            return 0
-        return int(np.count_nonzero(self.push(Z, self._i, self._j, self._ii, self._jj, F)))
+            return np.zeros(0)
+        return self.push(Z, self._i, self._j, self._scatter, F)
 
-    def push(self, Z: np.ndarray, i, j, ii, jj, F: np.ndarray) -> np.ndarray:
+    def push(self, Z: np.ndarray, i, j, scatter, F: np.ndarray) -> np.ndarray:
         """Add the pushes of the listed pairs (bead indices ``i``, ``j`` into the flat complex positions ``Z``,
-        ``ii``, ``jj`` their scatter indices into the flattened ``F``, :meth:`set_pairs`) to ``F``; returns
-        which pairs are in contact.  One list or several runs' lists joined (:mod:`eqopt.dynamics.batch`)."""
+        ``scatter`` their indices into the flattened ``F``, :func:`scatter_indices`) to ``F``; returns the
+        pairs' distances.  One list or several runs' lists joined (:mod:`eqopt.dynamics.batch`)."""
         d = Z[j] - Z[i]
-        r = np.hypot(d.real, d.imag)
-        close = r < self.rc
-        mag = self.strength * (r ** -6 - self._rc_6)  # force-shifted: zero at the contact distance
-        # listed pairs beyond the contact distance push with a zero: every bead's sum of the others' pushes is
-        # the same, term by term in pair order, as the sum over the close pairs alone
-        mag *= close
-        f = ((mag / r) * d).view(np.float64)  # push on j, away from i: (fx, fy) of each pair in turn
-        m = F.size
-        F += (np.bincount(jj, f, m) - np.bincount(ii, f, m)).reshape(F.shape)
-        return close
+        r = np.abs(d)
+        mag = r ** -6
+        mag -= self._rc_6
+        # force-shifted, zero at the contact distance; listed pairs beyond it push with a zero: every bead's sum
+        # of the others' pushes is the same, term by term in pair order, as the sum over the close pairs alone
+        np.maximum(mag, 0.0, out=mag)
+        mag *= self.strength
+        mag /= r
+        w = np.empty(2 * d.size, np.complex128)
+        np.multiply(d, mag, out=w[:d.size])        # push on j, away from i
+        np.negative(w[:d.size], out=w[d.size:])    # and on i
+        flat = F.reshape(-1)
+        flat += np.bincount(scatter, w.view(np.float64), flat.size)
+        return r
+
+
+def scatter_indices(i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """Indices into flattened (.., 2) forces of pairs (i, j) as :meth:`Repulsion.push` scatters: (2 j, 2 j + 1)
+    of each pair in turn, then (2 i, 2 i + 1)."""
+    comp = np.arange(2)
+    return np.concatenate([(2 * j[:, None] + comp).ravel(), (2 * i[:, None] + comp).ravel()])

@@ -135,6 +135,11 @@ class LoadTerm(ABC):
             raise TypeError(f"{type(self).__name__} is a dead load: use link_weights")
         return expression.evaluate(self.link_force, self.intensity, d, link_length)
 
+    def link_factor(self) -> complex | None:
+        """Live terms whose link force is a fixed rotation-scaling of the link vector: the complex c with
+        ``fx + i fy = c (dx + i dy)`` (the bead step folds it into the springs), else None."""
+        return None
+
     def link_jacobian(self, d: np.ndarray, link_length: float) -> np.ndarray:
         """Live terms: d(link force)/d(d_j), shape (N, 2, 2) [component, d-component]."""
         if self.link_force is None:

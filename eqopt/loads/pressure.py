@@ -46,6 +46,9 @@ class PressureTerm(ClassicalTerm, kind="h", name="pressure", factory="Pressure",
     def link_force(q, dx, dy, l, xp):
         return q * dy, -(q * dx)
 
+    def link_factor(self):
+        return complex(0.0, -self.intensity)   # h (dy, -dx) = -i h (dx + i dy)
+
     def energy(self, nodes, link_length):
         return -(self.intensity * shoelace_area(nodes))
 
