@@ -41,8 +41,8 @@ class Repulsion:
         self.X_ref = None
 
     def build(self, X: np.ndarray) -> None:
-        pairs = cKDTree(X).query_pairs(self._reach, output_type="ndarray")
-        self.set_pairs(pairs[np.abs(pairs[:, 0] - pairs[:, 1]) >= 2] if pairs.size else np.zeros((0, 2), int))
+        pairs = cKDTree(X).query_pairs(self._reach, output_type="ndarray")   # i < j
+        self.set_pairs(pairs[pairs[:, 1] - pairs[:, 0] >= 2] if pairs.size else np.zeros((0, 2), int))
         self.X_ref = X.copy()
         self._Z_ref = as_complex(self.X_ref)
 
@@ -51,7 +51,7 @@ class Repulsion:
         bincount over ``scatter`` (2 j, 2 j + 1 of every pair, then 2 i, 2 i + 1) with the pushes and their
         negatives (:meth:`push`) sums both components of every bead in pair order."""
         self.pairs = pairs
-        self._i, self._j = pairs[:, 0], pairs[:, 1]
+        self._i, self._j = np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1])
         self._scatter = scatter_indices(self._i, self._j)
 
     def add(self, X: np.ndarray, Z: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -76,16 +76,19 @@ class Repulsion:
         np.maximum(mag, 0.0, out=mag)
         mag *= self.strength
         mag /= r
-        w = np.empty(2 * d.size, np.complex128)
-        np.multiply(d, mag, out=w[:d.size])        # push on j, away from i
-        np.negative(w[:d.size], out=w[d.size:])    # and on i
+        w = np.empty(4 * d.size)
+        np.multiply(d, mag, out=w[:2 * d.size].view(np.complex128))   # push on j, away from i
+        np.negative(w[:2 * d.size], out=w[2 * d.size:])                # and on i
         flat = F.reshape(-1)
-        flat += np.bincount(scatter, w.view(np.float64), flat.size)
+        flat += np.bincount(scatter, w, flat.size)
         return r
 
 
 def scatter_indices(i: np.ndarray, j: np.ndarray) -> np.ndarray:
     """Indices into flattened (.., 2) forces of pairs (i, j) as :meth:`Repulsion.push` scatters: (2 j, 2 j + 1)
     of each pair in turn, then (2 i, 2 i + 1)."""
-    comp = np.arange(2)
-    return np.concatenate([(2 * j[:, None] + comp).ravel(), (2 * i[:, None] + comp).ravel()])
+    out = np.empty((2, i.size, 2), dtype=np.intp)
+    np.multiply(j, 2, out=out[0, :, 0])
+    np.multiply(i, 2, out=out[1, :, 0])
+    np.add(out[:, :, 0], 1, out=out[:, :, 1])
+    return out.reshape(-1)
