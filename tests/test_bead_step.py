@@ -154,3 +154,13 @@ def test_pressure_link_factor_is_its_link_force():
     assert np.max(np.abs(np.column_stack([z.real, z.imag]) - ref)) <= 1e-15 * np.max(np.abs(ref))
     # terms not linear in the link vector keep their expression (None): wind, bridge
     assert eqopt.Wind(0.3).terms[0].link_factor() is None and eqopt.Bridge(0.3).terms[0].link_factor() is None
+
+
+def test_positional_loads_are_counted_once(contact_rich):
+    """Snow with its shadow depends on where the links are (a positional term): the step takes all the loads
+    from LoadModel.forces then, the dead weight included once (the reference: the plain model with it)."""
+    scene = contact_rich.scene.replace(load=contact_rich.scene.load + eqopt.Snow(0.3))
+    st = BeadState(scene, contact_rich.opt, contact_rich.nodes())
+    assert st.loads.is_positional   # precondition
+    F, big = reference_forces(st, st.X)
+    assert np.max(np.abs(st.forces(st.X) - F)) <= REL * big

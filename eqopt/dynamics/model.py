@@ -213,8 +213,9 @@ class BeadState:
         # link force is a fixed complex factor times the link vector (pressure: -i h) folded into the springs as
         # half that factor; the other live terms (wind, bridge) evaluated from the link vectors every step
         n = scene.segments + 1
-        self._F_dead = np.zeros((n, 2))
-        self._F_dead[:, 1] -= self.loads.nodal_weight()
+        self._F_dead = np.zeros((n, 2))   # positional loads: all in LoadModel.forces (forces())
+        if not self.loads.is_positional:
+            self._F_dead[:, 1] -= self.loads.nodal_weight()
         live = sorted((t for t in self.loads.terms if not t.is_dead), key=lambda t: t.lump_rank)
         factors = [] if self.loads.is_positional else [t.link_factor() for t in live]
         self._P = 0.5 * sum((c for c in factors if c is not None), 0j)
