@@ -16,11 +16,13 @@ a cold discover.
    time and, from the first repeat, the state sets compared mirror-aware (``studies/bench_discover.py``'s
    ``compare_states``: main's states kept / lost, this tree's gained, within the duplicate distance); and this
    tree's cold discover at N = 100, h/g = 1.2 against a first single solve of the scene (the acceptance: 50x).
+   A control shows what any change of the trajectories at round-off does to the sets: main and this tree once
+   more with the bead step's damping factor one ulp smaller, compared with main's states the same way.
 
 Writes studies/output/bench_cheap_step.json and .png.
 
 Run:  OPENBLAS_NUM_THREADS=1 python studies/bench_cheap_step.py [--repeats K] [--blocks B] [--main PATH]
-      [--step-only | --discover-only]
+      [--step-only | --discover-only] [--plot: only the figure, from the JSON]
 """
 
 import os
@@ -68,7 +70,7 @@ def main_dynamics():
     mod = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = mod
     spec.loader.exec_module(mod)
-    import eqopt._dynamics_main.batch  # noqa: F401 - the submodule, loaded into the package
+    importlib.import_module("eqopt._dynamics_main.batch")   # the submodule, loaded into the package
     return mod
 
 
@@ -135,10 +137,30 @@ def step_timings(blocks: int) -> list[dict]:
     return rows
 
 
+def _nudge_damping():
+    """The control (``BENCH_ULP`` set): every bead step's damping factor ``exp(-gamma dt / 2)`` one ulp smaller
+    (solo and batched alike), a change of the trajectories at round-off like this code's, nothing else."""
+    import math
+    import types
+
+    import eqopt.dynamics.batch as batch
+    import eqopt.dynamics.model as model
+
+    class _Math(types.ModuleType):
+        def __getattr__(self, name):
+            return getattr(math, name)
+
+    nudged = _Math("math_nudged")
+    nudged.exp = lambda x: math.nextafter(math.exp(x), 0.0)
+    model.math = batch.math = nudged
+
+
 def child():
     """One cold discover per case in this process (the tree on PYTHONPATH); prints one JSON line."""
     import eqopt
     import bench_discover as bd
+    if os.environ.get("BENCH_ULP"):
+        _nudge_damping()
     out = {"tree": str(Path(eqopt.__file__).resolve().parents[1]), "cases": []}
     for parameter, value, N in CASES:
         sc = bd._scene(parameter, value, N)
@@ -155,8 +177,10 @@ def child():
     print("RESULT " + json.dumps(out), flush=True)
 
 
-def run_child(tree):
+def run_child(tree, nudge: bool = False):
     env = dict(os.environ, PYTHONPATH=str(tree), OPENBLAS_NUM_THREADS="1")
+    if nudge:
+        env["BENCH_ULP"] = "1"
     p = subprocess.run([sys.executable, __file__, "--child"], env=env, cwd=str(tree), capture_output=True, text=True)
     for line in p.stdout.splitlines():
         if line.startswith("RESULT "):
@@ -170,10 +194,17 @@ def discover_comparison(repeats: int, main_tree: Path) -> dict:
     for _ in range(repeats):
         runs["main"].append(run_child(main_tree))
         runs["this"].append(run_child(HERE))
+    controls = {"main, damping 1 ulp off": run_child(main_tree, nudge=True),
+                "this, damping 1 ulp off": run_child(HERE, nudge=True)}
     rows = []
     for c, (parameter, value, N) in enumerate(CASES):
         a, b = runs["main"][0]["cases"][c], runs["this"][0]["cases"][c]
         cmp = bd.compare_states(a, b, parameter, value, N)
+        control = {}
+        for name, run in controls.items():
+            k = bd.compare_states(a, run["cases"][c], parameter, value, N)
+            control[name] = {"states": k["branch_states"], "kept": k["main_states"] - len(k["missing"]),
+                             "lost": len(k["missing"]), "gained": len(k["extra"])}
         cpu = {name: float(np.median([r["cases"][c]["cpu"] for r in rs])) for name, rs in runs.items()}
         rows.append({"case": a["case"], "main_cpu": cpu["main"], "this_cpu": cpu["this"],
                      "cpu_ratio": cpu["main"] / cpu["this"],
@@ -183,12 +214,16 @@ def discover_comparison(repeats: int, main_tree: Path) -> dict:
                      "kept": cmp["main_states"] - len(cmp["missing"]), "lost": cmp["missing"],
                      "gained": cmp["extra"], "main_states": cmp["main_states"], "this_states": cmp["branch_states"],
                      "same_stability": cmp["same_stability"],
-                     "same_regimes": sorted(cmp["main_regimes"]) == sorted(cmp["branch_regimes"])})
+                     "same_regimes": sorted(cmp["main_regimes"]) == sorted(cmp["branch_regimes"]),
+                     "controls_against_main": control})
         r = rows[-1]
         print(f"{r['case']}: CPU main {r['main_cpu']:.2f} s, this {r['this_cpu']:.2f} s ({r['cpu_ratio']:.2f}x; "
               f"repeats {r['main_cpus']} / {r['this_cpus']}); bead steps {r['main_bead_steps']} / "
               f"{r['this_bead_steps']}; states {r['main_states']} / {r['this_states']}: kept {r['kept']}, lost "
               f"{r['lost']}, gained {r['gained']}; same stability {r['same_stability']}", flush=True)
+        for name, k in control.items():
+            print(f"   control {name}: {k['states']} states: kept {k['kept']}, lost {k['lost']}, gained "
+                  f"{k['gained']} of main's", flush=True)
     i100 = CASES.index(("h", 1.2, 100))
     disc = float(np.median([r["cases"][i100]["cpu"] for r in runs["this"]]))
     solve = float(np.median([r["first_solve_cpu_N100"] for r in runs["this"]]))
@@ -210,6 +245,8 @@ def plot(out):
         ax.plot(Ns, [r["main_us_per_run"] for r in rows], "--o", color=f"C{i}", ms=3, label=f"main K = {K}")
         ax.plot(Ns, [r["this_us_per_run"] for r in rows], "-o", color=f"C{i}", ms=3, label=f"this K = {K}")
     ax.set_xscale("log")
+    ax.set_xticks(SIZES, [str(n) for n in SIZES])
+    ax.minorticks_off()
     ax.set_xlabel("N (links)")
     ax.set_ylabel("CPU us per run-step")
     ax.legend(fontsize=6)
@@ -243,5 +280,7 @@ def main():
 if __name__ == "__main__":
     if "--child" in sys.argv:
         child()
+    elif "--plot" in sys.argv:
+        plot(json.loads((OUT / "bench_cheap_step.json").read_text()))
     else:
         main()
