@@ -83,6 +83,23 @@ def test_choose_side_takes_the_lower_energy_and_a_fixed_convention_on_a_tie():
     assert choose_side(heavy, saddle.nodes, [saddle.nodes, low]) is low
 
 
+def test_choose_side_counts_the_strain_energy_of_elastic_links():
+    """With elastic links (Scene.ea) the energy of a shape is the load's plus the links' strain energy (the
+    energy Equilibrium.energy reports, solvers.base.elastic_energy).  The tent's saddle (N = 30, link
+    l = 0.05 x0) lowered by 0.1 x0 under a gravity-dominated load has the lower load energy (by ~0.1 x0 times
+    the weight 1.5 q x0), but its two end links are stretched to ~2.2 l: with EA = 100 q their strain energy,
+    0.5 EA l sum(strain^2) ~ 3.6 q x0^2, is ~20x the load's gain - the unlowered shape is the lower one, which
+    the load energy alone (the choice before) gets the wrong way round."""
+    saddle = _saddle()
+    low = saddle.nodes.copy()
+    low[1:-1, 1] -= 0.1 * saddle.scene.x0
+    elastic = scene_at(_tent().replace(ea=100.0), "h", 0.2)
+    prob = DiscreteProblem.from_scene(elastic)
+    load_only = [float(prob.model.energy(s / prob.length_unit)) for s in (saddle.nodes, low)]
+    assert load_only[1] < load_only[0]    # the load alone prefers the lowered shape
+    assert choose_side(elastic, saddle.nodes, [saddle.nodes, low]) is saddle.nodes
+
+
 def test_the_flow_needs_an_energy_and_land_checks_its_method():
     """The bridge scene's load is not conservative: the flow refuses it naming why, before any solve; land's
     method is checked by name."""

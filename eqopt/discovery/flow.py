@@ -27,7 +27,7 @@ import numpy as np
 from ..options import SolveOptions
 from ..result import Equilibrium, Status
 from ..scene import Scene
-from ..solvers.base import DiscreteProblem
+from ..solvers.base import DiscreteProblem, elastic_energy
 from ..solvers.contact import contact_violations, pairs_to_add
 from ..solvers.pair_rules import as_pairs
 from ..solvers.proximal import proximal_step
@@ -205,13 +205,14 @@ def unstable_shapes(res: Equilibrium, stab) -> list[tuple[str, np.ndarray]]:
 
 
 def choose_side(scene: Scene, centre: np.ndarray, shapes: list) -> np.ndarray:
-    """Of the two shapes ``centre`` +- a mode, the one of lower energy; when the energies agree to the
-    round-off of the energy's sum (a mirror-symmetric saddle: a pitchfork, both ways down are mirror images),
+    """Of the two shapes ``centre`` +- a mode, the one of lower energy (the load's plus, with elastic links,
+    their strain energy: :func:`~eqopt.solvers.base.elastic_energy`, the energy a state reports); when the
+    energies agree to the round-off of the energy's sum (a mirror-symmetric saddle: a pitchfork, both ways down are mirror images),
     the one whose left half moves up (a fixed convention, not round-off)."""
     if len(shapes) == 1:
         return shapes[0]
     problem = DiscreteProblem.from_scene(scene)
-    e = [float(problem.model.energy(np.asarray(s) / problem.length_unit)) for s in shapes]
+    e = [elastic_energy(problem, np.asarray(s) / problem.length_unit) for s in shapes]
     scale = max(abs(e[0]), abs(e[1]), 1e-300)
     if abs(e[0] - e[1]) > ENERGY_TIE_RTOL * scale:
         return shapes[int(np.argmin(e))]
