@@ -10,7 +10,7 @@ from collections import OrderedDict
 
 import numpy as np
 
-__all__ = ["arc_grid", "close_node_pairs", "crossing_link_pairs", "segments_intersect", "pairs_within"]
+__all__ = ["arc_grid", "close_node_pairs", "crossing_link_pairs", "segments_intersect", "pairs_within", "mirror_nodes"]
 
 #: the cells of :func:`pairs_within` that a point's partners may lie in besides its own: half of the 8
 #: neighbours (the other half sees the pair from the partner's side), so every pair is found once
@@ -26,6 +26,15 @@ def arc_grid(length: float, n: int) -> np.ndarray:
         s *= length / (n - 1)
         s[-1] = length
     return s
+
+
+def mirror_nodes(nodes: np.ndarray, x_start: float, x_end: float) -> np.ndarray:
+    """The mirror image of a polyline between supports at the same height, ``x_start`` and ``x_end`` apart:
+    each point reflected in the vertical line midway between them (x -> x_start + x_end - x), the order
+    reversed, so that node k of the image is the reflection of node N - k (a new array)."""
+    out = np.asarray(nodes, dtype=float)[::-1].copy()
+    out[:, 0] = (x_start + x_end) - out[:, 0]
+    return out
 
 
 def pairs_within(points: np.ndarray, radius: float) -> np.ndarray:

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import geometry
 from ..scene import Scene
 
 __all__ = ["state_distance", "mirror_nodes", "scene_is_mirror_symmetric", "duplicate_distance",
@@ -34,10 +35,9 @@ def duplicate_distance(scene: Scene) -> float:
 
 
 def mirror_nodes(scene: Scene, nodes: np.ndarray) -> np.ndarray:
-    """The mirror image of a state of a level scene: x -> x0 - x, the node order reversed."""
-    out = np.asarray(nodes, dtype=float)[::-1].copy()
-    out[:, 0] = scene.x0 - out[:, 0]
-    return out
+    """The mirror image of a state of a level scene: x -> x0 - x, the node order reversed
+    (:func:`eqopt.geometry.mirror_nodes`)."""
+    return geometry.mirror_nodes(nodes, 0.0, scene.x0)
 
 
 def scene_is_mirror_symmetric(scene: Scene) -> bool:

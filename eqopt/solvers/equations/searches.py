@@ -17,6 +17,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ...constraints import ConstraintSet, RowKind
+from ...geometry import mirror_nodes
 from .. import settings as cfg
 from ..newton import NewtonOutcome
 from ..newton_solves import active_set_solve
@@ -167,7 +168,7 @@ def _from_the_theory_v(problem, cons, tried: list) -> tuple[Converged | None, in
         return None, iters
     from ...regime import detect_kinks
     nodes, N = got.newton.nodes[:problem.N + 1], problem.N
-    mirror = np.column_stack([problem.end[0] + problem.start[0] - nodes[::-1, 0], nodes[::-1, 1]])
+    mirror = mirror_nodes(nodes, problem.start[0], problem.end[0])
     asym = float(np.max(np.abs(nodes - mirror))) / problem.l
     kinks = detect_kinks(problem.scene, nodes * problem.length_unit, got.newton.lam[:N] * problem.tension_unit)
     if got.newton.rounds > 1 or not asym <= cfg.SHOOTING.theory_v_symmetry or list(kinks) != [N // 2]:
