@@ -59,6 +59,8 @@ __all__ = ["contact_blocks", "shifted_start", "relaid_arc", "expand_by_shifts"]
 #: an arc's shape is scaled from its chord by a factor found to this relative length (the re-spacing and
 #: Newton absorb far more: the start's links are re-spaced to 1e-3 of a link anyway)
 ARC_LENGTH_RTOL = 1e-10
+#: scale iterations at most (safeguarded Newton; bisection alone needs ~35 to reach ARC_LENGTH_RTOL)
+ARC_SCALE_ITER = 100
 #: an arc whose bulge is below this fraction of its chord is given a sine bulge on the gravity side (a
 #: straight arc cannot be lengthened by scaling it)
 STRAIGHT_FRACTION = 1e-6
@@ -90,18 +92,34 @@ def relaid_arc(arc: np.ndarray, links: int, link_length: float) -> np.ndarray | 
         n = np.array([e[1], -e[0]]) if e[0] >= 0 else np.array([-e[1], e[0]])   # the side below the chord
         bulge = np.sin(np.pi * t) * n * max(chord, link_length)
 
+    D0, D1 = np.diff(line, axis=0), np.diff(bulge, axis=0)
+
     def length(alpha):
-        return float(np.sum(np.hypot(*np.diff(line + alpha * bulge, axis=0).T)))
+        """The arc's length at scale ``alpha`` and its slope dL/dalpha (a sum of norms of affine functions of
+        alpha: convex and, from alpha = 0 on, non-decreasing)."""
+        d = D0 + alpha * D1
+        r = np.hypot(d[:, 0], d[:, 1])
+        return float(np.sum(r)), float(np.sum((d[:, 0] * D1[:, 0] + d[:, 1] * D1[:, 1]) / np.maximum(r, 1e-300)))
 
     lo, hi = 0.0, 1.0
-    while length(hi) < target:
+    L, slope = length(hi)
+    while L < target:
         lo, hi = hi, 2.0 * hi
         if hi > 1e6:
             return None
-    while hi - lo > ARC_LENGTH_RTOL * hi:   # the length grows with the scale: bisection
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if length(mid) < target else (lo, mid)
-    return polyline_nodes(line + 0.5 * (lo + hi) * bulge, links)
+        L, slope = length(hi)
+    # Newton from the bracket's upper end: on a convex non-decreasing length it stays above the root and
+    # converges monotonically (typically 3 - 6 steps where bisection took ~35); a step out of the bracket
+    # (a flat slope) bisects instead
+    alpha = hi
+    for _ in range(ARC_SCALE_ITER):
+        if abs(L - target) <= ARC_LENGTH_RTOL * target or hi - lo <= ARC_LENGTH_RTOL * hi:
+            break
+        lo, hi = (alpha, hi) if L < target else (lo, alpha)
+        step = alpha - (L - target) / slope if slope > 0.0 else -1.0
+        alpha = step if lo < step < hi else 0.5 * (lo + hi)
+        L, slope = length(alpha)
+    return polyline_nodes(line + alpha * bulge, links)
 
 
 def shifted_start(scene: Scene, nodes: np.ndarray, tension: np.ndarray, pairs, block: tuple[int, int],
