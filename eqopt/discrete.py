@@ -198,13 +198,11 @@ class LoadModel:
         rows, cols, vals = self.force_jacobian_entries(nodes)
         return sp.csr_matrix((vals, (rows, cols)), shape=(2 * n, 2 * n))
 
-    def force_jacobian_entries(self, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """:meth:`force_jacobian` as COO triplets (rows, cols, values; duplicates add up).  The rows and
-        columns depend only on N and the kinds of terms, never on ``nodes`` (the Newton core keeps its
-        matrix structure across iterations)."""
+    def link_jacobians(self, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The node-dependent part of :meth:`force_jacobian_entries`: each link force's derivative (m, 2, 2)
+        [component, d-component] w.r.t. its link vector d_j, summed over the live and positional terms, and
+        the positional terms' derivative (m, 2) w.r.t. the link midpoint's x (zeros without them)."""
         r = np.asarray(nodes, dtype=float)
-        if not self.has_live_terms:
-            return np.zeros(0, dtype=int), np.zeros(0, dtype=int), np.zeros(0)
         d = np.diff(r, axis=0)
         m = d.shape[0]
         # derivative of each link force (fx, fy) w.r.t. its (dx, dy): J[:, ci, cj]
@@ -212,12 +210,22 @@ class LoadModel:
         for t in self._live:
             J += t.link_jacobian(d, self.link_length)
         # positional terms: d/d(d_j) as above, plus d/d(x_mid_j), x_mid_j = (x_j + x_{j+1}) / 2: as a derivative
-        # in d_j's x component it would be wrong, so it is added to both end nodes' x columns separately below
+        # in d_j's x component it would be wrong, so it is added to both end nodes' x columns separately
         Jx = np.zeros((m, 2))
         for t in self._positional:
             Jd, Jm = t.link_jacobian_at(r, self.link_length)
             J += Jd
             Jx += Jm
+        return J, Jx
+
+    def force_jacobian_entries(self, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`force_jacobian` as COO triplets (rows, cols, values; duplicates add up).  The rows and
+        columns depend only on N and the kinds of terms, never on ``nodes`` (the Newton core keeps its
+        matrix structure across iterations)."""
+        if not self.has_live_terms:
+            return np.zeros(0, dtype=int), np.zeros(0, dtype=int), np.zeros(0)
+        J, Jx = self.link_jacobians(nodes)
+        m = J.shape[0]
         j = np.arange(m)[:, None, None, None]
         ci = np.arange(2)[None, None, :, None]
         cj = np.arange(2)[None, None, None, :]

@@ -86,9 +86,58 @@ def test_local_pairs_keep_the_band_and_give_the_sparse_lu_step():
     ls_ref, ls = lm_step(J, R), banded.least_squares(r, c, v, R)
     assert cond_n * eps < 1e-3   # the comparison means something
     assert np.linalg.norm(ls - ls_ref) <= 100 * cond_n * eps * np.linalg.norm(ls_ref)
-    # the band would be as wide as the string: sparse LU
-    _, far, _ = _system(Gravity(1) - Bridge(1.13), N, pairs=[(2, 22)])
-    assert far.K == 1 and far.band_order() is None
+    # one node touching every other node of the string: any order of the nodes puts some pair's nodes far
+    # apart (a breadth-first level holds all of them), the band would be as wide as the string: sparse LU
+    # (N = 60: the string's order puts node 30's pairs up to 30 nodes apart, beyond band_pair_span = 16)
+    _, far, _ = _system(Gravity(1) - Bridge(1.13), 60, pairs=[(30, k) for k in range(61) if abs(k - 30) >= 2])
+    assert far.K == 58 and far.band_order() is None
+
+
+def _band_width(sysm, order):
+    r, c, _ = sysm.jacobian(sysm.pack(*_packed(sysm)))
+    pos = np.empty(sysm.size, dtype=int)
+    pos[order] = np.arange(sysm.size)
+    return int(np.max(np.abs(pos[r] - pos[c])))
+
+
+def _packed(sysm):
+    nodes = initial_guess(sysm.p, 1.0)
+    return nodes, 0.1 + np.zeros(sysm.rows.size)
+
+
+def test_string_order_kept_where_pairs_are_local():
+    """Without pairs, and with pairs that the string's own order already keeps together (a fold's tip pairs
+    two nodes apart), the band order is the string's order (x_i, y_i, link i's tension midway, a pair's force
+    midway between its nodes): the order, and so every banded solve, of the string-ordered layout."""
+    N = 24
+    for pairs in (None, [(10, 12)], [(10, 12), (11, 13)]):
+        _, sysm, _ = _system(Gravity(1) - Bridge(1.13), N, pairs=pairs)
+        nodes = np.arange(1, N, dtype=float)
+        keys = np.concatenate([np.column_stack([nodes, nodes + 0.1]).ravel(), sysm.taut + 0.5,
+                               0.5 * (sysm.pairs[:, 0] + sysm.pairs[:, 1]) + 0.3])
+        assert np.array_equal(sysm.band_order(), np.argsort(keys, kind="stable"))
+
+
+def test_double_strand_is_banded_in_fold_order():
+    """A fold held by contact pairs (i, 40 - i) for i = 10 ... 19 (the two strands side by side, 20 nodes
+    apart at the open end): in the string's order the band would span 20 nodes (beyond band_pair_span: the
+    sparse LU; its half-bandwidth would be 71 unknowns); in the fold order (breadth-first from the fold's tip)
+    the strands alternate and the Newton matrix's half-bandwidth is a few nodes' unknowns (measured 9: two
+    nodes a place, x, y, a tension and a pair force each; bound 16, about two places).  The banded LU step
+    equals scipy's sparse LU on the same matrix to ~cond x eps (module docstring)."""
+    N = 40
+    pairs = [(i, N - i) for i in range(10, 20)]
+    _, sysm, z = _system(Gravity(1) - Bridge(1.13), N, pairs=pairs)
+    order = sysm.band_order()
+    assert order is not None and sorted(order) == list(range(sysm.size))
+    assert _band_width(sysm, order) <= 16
+    r, c, v = sysm.jacobian(z)
+    R = sysm.residual(z)
+    J = NewtonMatrix(sysm.size, None).matrix(r, c, v)
+    ref = spla.splu(J).solve(-R)
+    got = NewtonMatrix(sysm.size, order).solve(r, c, v, -R)
+    cond_j = np.linalg.cond(J.toarray())
+    assert np.linalg.norm(got - ref) <= 100 * cond_j * np.finfo(float).eps * np.linalg.norm(ref)
 
 
 def test_newton_options_stagnation_is_validated():

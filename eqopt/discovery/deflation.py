@@ -15,6 +15,8 @@ corrects the set: :func:`eqopt.discover` hands every deflated root to the equati
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -89,6 +91,39 @@ class DeflationResult:
     alphas: tuple = ()
 
 
+#: the scaled problems of the last few scenes and the constraint sets of the last few (problem, pairs): a search
+#: runs hundreds of deflations and probes on one scene and a few dozen pair sets (both are immutable)
+_PROBLEMS: OrderedDict = OrderedDict()
+_CONSTRAINTS: OrderedDict = OrderedDict()
+_PROBLEM_CACHE_SIZE = 4
+_CONSTRAINT_CACHE_SIZE = 64
+_CACHE_LOCK = threading.Lock()
+
+
+def _problem_and_constraints(scene, pairs: np.ndarray) -> tuple[DiscreteProblem, ConstraintSet]:
+    """``DiscreteProblem.from_scene(scene)`` and ``ConstraintSet.build(problem, pairs)``, each built once for the
+    last few scenes (held by identity: a Scene is immutable) and pair sets."""
+    with _CACHE_LOCK:
+        hit = _PROBLEMS.get(id(scene))
+    if hit is None or hit[0] is not scene:
+        hit = (scene, DiscreteProblem.from_scene(scene))
+        with _CACHE_LOCK:
+            _PROBLEMS[id(scene)] = hit
+            while len(_PROBLEMS) > _PROBLEM_CACHE_SIZE:
+                _PROBLEMS.popitem(last=False)
+    problem = hit[1]
+    key = (id(problem), pairs.tobytes())
+    with _CACHE_LOCK:
+        got = _CONSTRAINTS.get(key)
+    if got is None or got[0] is not problem:
+        got = (problem, ConstraintSet.build(problem, pairs))
+        with _CACHE_LOCK:
+            _CONSTRAINTS[key] = got
+            while len(_CONSTRAINTS) > _CONSTRAINT_CACHE_SIZE:
+                _CONSTRAINTS.popitem(last=False)
+    return problem, got[1]
+
+
 def deflated_newton(scene, nodes: np.ndarray, tension: np.ndarray, pairs: np.ndarray, known: list[np.ndarray],
                     *, taut=None, power: float = DEFLATION_POWER, shift: float = DEFLATION_SHIFT,
                     max_iter: int = DEFLATION_MAX_ITER, max_halvings: int = DEFLATION_HALVINGS,
@@ -96,27 +131,30 @@ def deflated_newton(scene, nodes: np.ndarray, tension: np.ndarray, pairs: np.nda
     """Newton on ``M(u) R(z)`` from ``nodes`` (physical units) with the ``known`` states deflated; ``taut`` the
     taut links (a boolean mask; default every link); ``max_halvings`` the line search's step halvings; a run
     that is not converging (:func:`stalled` over ``stall_window`` iterations; 0: never) is stopped early."""
-    problem = DiscreteProblem.from_scene(scene)
-    Lu, Tu = problem.length_unit, problem.tension_unit
     pairs = np.asarray(pairs, dtype=int).reshape(-1, 2)
-    cons = ConstraintSet.build(problem, pairs)
+    problem, cons = _problem_and_constraints(scene, pairs)
+    Lu, Tu = problem.length_unit, problem.tension_unit
     active, lam = rows_state(cons, np.asarray(tension, dtype=float) / Tu, taut, pairs)
     sysm = ActiveSystem(problem, cons, active)
     z = sysm.pack(np.asarray(nodes, dtype=float) / Lu, lam[sysm.rows])
-    roots = [np.asarray(k, dtype=float)[1:-1].ravel() / Lu for k in known]
     nx = sysm.nx
+    roots = np.array([np.asarray(k, dtype=float)[1:-1].ravel() / Lu for k in known]).reshape(-1, nx)
     scale = 1.0 / max(nx // 2, 1)   # RMS over the interior nodes
 
-    def m_and_grad(u):
-        logm, grad = 0.0, np.zeros(nx)
-        for r in roots:
-            d = u - r
-            dist2 = max(float(d @ d) * scale, 1e-300)
-            inv = dist2 ** (-0.5 * power)
-            mk = inv + shift
-            logm += np.log(mk)
-            grad += (-power * inv / dist2 * scale) * d / mk   # grad(log m_k)
-        return float(np.exp(logm)), grad
+    def m_and_grad(u, grad: bool = True):
+        """M(u) and grad(log M)(u) (None when ``grad`` is False: the line search needs M only), the known
+        roots as one matrix; log M summed root by root, in their order."""
+        if not len(roots):
+            return 1.0, (np.zeros(nx) if grad else None)
+        D = u - roots
+        dist2 = np.maximum(np.einsum("ij,ij->i", D, D) * scale, 1e-300)
+        inv = dist2 ** (-0.5 * power)
+        mk = inv + shift
+        logm = 0.0
+        for x in np.log(mk).tolist():
+            logm += x
+        g = ((-power * scale) * inv / dist2 / mk) @ D if grad else None   # sum_k grad(log m_k)
+        return float(np.exp(logm)), g
 
     lin = NewtonMatrix(sysm.size, sysm.band_order())
     R = sysm.residual(z)
@@ -148,7 +186,8 @@ def deflated_newton(scene, nodes: np.ndarray, tension: np.ndarray, pairs: np.nda
         for _ in range(max_halvings):
             z_new = z + alpha * step
             R_new = sysm.residual(z_new)
-            if np.all(np.isfinite(R_new)) and m_and_grad(z_new[:nx])[0] * norm(R_new) < (1.0 - 1e-4 * alpha) * g0:
+            if np.all(np.isfinite(R_new)) and \
+                    m_and_grad(z_new[:nx], False)[0] * norm(R_new) < (1.0 - 1e-4 * alpha) * g0:
                 break
             alpha *= 0.5
         else:

@@ -22,6 +22,9 @@ import scipy.sparse.linalg as spla
 
 from .. import settings as cfg
 
+#: LAPACK's banded LU solve (what scipy.linalg.solve_banded calls after its checks and copies)
+_gbsv, = sla.get_lapack_funcs(("gbsv",), (np.zeros(1),))
+
 __all__ = ["NewtonMatrix", "lm_step", "norm", "smallest_singular_values", "permutation_sign", "lu_determinant_sign"]
 
 
@@ -66,14 +69,23 @@ class NewtonMatrix:
         if self._cache is None or self._cache[0] is not r:
             pr, pc = self.pos[r], self.pos[c]
             lo, up = int(max(np.max(pr - pc, initial=0), 0)), int(max(np.max(pc - pr, initial=0), 0))
-            self._cache = (r, lo, up, (up + pr - pc) * self.n + pc)
+            # LAPACK's gbsv layout: lo + up + 1 rows of the band under lo rows for the LU's fill (what
+            # scipy.linalg.solve_banded copies its input into), entries summed straight into it
+            self._cache = (r, lo, up, (lo + up + pr - pc) * self.n + pc)
         _, lo, up, flat = self._cache
-        ab = np.bincount(flat, weights=v, minlength=(lo + up + 1) * self.n).reshape(lo + up + 1, self.n)
-        x = sla.solve_banded((lo, up), ab, rhs[self.order], check_finite=False)
+        if self.n < 2 or lo == up == 1:   # solve_banded's own special cases (1 x 1; gtsv when tridiagonal)
+            ab = _summed(flat - lo * self.n, v, (lo + up + 1) * self.n).reshape(lo + up + 1, self.n)
+            x = sla.solve_banded((lo, up), ab, rhs[self.order], check_finite=False)
+        else:
+            ab = _summed(flat, v, (2 * lo + up + 1) * self.n).reshape(2 * lo + up + 1, self.n)
+            _lu, _piv, x, info = _gbsv(lo, up, ab, rhs[self.order], overwrite_ab=True, overwrite_b=True)
+            if info > 0:
+                raise np.linalg.LinAlgError("singular matrix")
+            if info < 0:
+                raise ValueError(f"illegal value in argument {-info} of LAPACK gbsv")
         out = np.empty_like(x)
         out[self.order] = x
         return out
-
 
     def least_squares(self, r, c, v, R) -> np.ndarray:
         """The regularised least-squares step of :func:`lm_step` for J (triplets) and R.  In band order

@@ -34,12 +34,14 @@ the system works on are the N + 1 nodes followed by the points.
 
 from __future__ import annotations
 
+import functools
 import threading
 
 import numpy as np
 
 from ...constraints import ConstraintSet, LinkRows, PairRows, RowKind
 from ...constraints.points import point_loads
+from ...discrete import LoadModel
 from .. import settings as cfg
 from .linalg import NewtonMatrix
 
@@ -258,26 +260,50 @@ class ActiveSystem:
         d, ln, e, v, rho, u, dist, n_obs, dn = self._pieces(nodes)
         s = 1.0 / self.load_ref
         eye = np.eye(2)[None]
-        V = []
+        # the distinct value blocks (each once) and, in the order of the pattern's blocks, which block each
+        # entry list is and its sign: -Kt is Kt negated exactly, so the values are gathered from [B, -B]
+        B, recipe = [], []
+
+        def add(block, *signs):
+            recipe.extend((len(B), sg) for sg in signs)
+            B.append(block)
+
         if self.m:
             Kt = (s * T / ln)[:, None, None] * (eye - e[:, :, None] * e[:, None, :])
-            V += [Kt, -Kt, -Kt, Kt, s * e, -s * e, d / self.l ** 2, -d / self.l ** 2]
+            recipe += [(0, 1), (0, -1), (0, -1), (0, 1)]
+            B.append(Kt)
+            add(s * e, 1, -1)
+            add(d / self.l ** 2, 1, -1)
             if self.ea is not None:
-                V.append(-(1.0 + T / self.ea) / self.ea)
+                add(-(1.0 + T / self.ea) / self.ea, 1)
         if self.K:
             Kc = (s * f_c / rho)[:, None, None] * (eye - u[:, :, None] * u[:, None, :])
-            V += [Kc, -Kc, -Kc, Kc, s * u, -s * u, v / self.c_dist ** 2, -v / self.c_dist ** 2]
+            add(Kc, 1, -1, -1, 1)
+            add(s * u, 1, -1)
+            add(v / self.c_dist ** 2, 1, -1)
         if self.M:
-            V += [(s * f_o)[:, None, None] * dn, s * n_obs, n_obs / self.l]   # d(f n)/dr = f dn/dr
+            add((s * f_o)[:, None, None] * dn, 1)   # d(f n)/dr = f dn/dr
+            add(s * n_obs, 1)
+            add(n_obs / self.l, 1)
         if self.U:
             f_u = self.user_forces(z)
             for (blk, pos, _a, _b), _g, vA, vB, H in self._user_pieces(nodes):
                 W = (s * f_u[pos])[:, None, None] * H       # d(lambda grad g)/dr = lambda Hess g
                 if blk.arity == 1:
-                    V += [W, s * vA, vA / self.l]
+                    add(W, 1); add(s * vA, 1); add(vA / self.l, 1)
                 else:
-                    V += [W, -W, -W, W, s * vA, s * vB, vA / self.l, vB / self.l]
-        vals = np.concatenate([np.ravel(x) for x in V])[self._keep] if V else np.zeros(0)
+                    add(W, 1, -1, -1, 1); add(s * vA, 1); add(s * vB, 1); add(vA / self.l, 1); add(vB / self.l, 1)
+        if B:
+            flat = np.concatenate([x.ravel() for x in B])
+            if getattr(self, "_gather", None) is None:
+                sizes = np.array([x.size for x in B])
+                start = np.concatenate([[0], np.cumsum(sizes)])
+                idx = np.concatenate([start[k] + np.arange(sizes[k]) + (0 if sg > 0 else flat.size)
+                                      for k, sg in recipe])
+                self._gather = idx[self._keep]
+            vals = np.concatenate([flat, -flat])[self._gather]
+        else:
+            vals = np.zeros(0)
         # load Jacobian (position-dependent loads only): its entries' positions depend on N and the load's
         # kinds only, so the mapped rows and columns are built once per system and the same arrays are
         # returned every iteration (NewtonMatrix keeps its factorisation structure by their identity)
@@ -295,7 +321,15 @@ class ActiveSystem:
                 self._rows_p = np.concatenate([self._rows, self._point_rc[0]])
                 self._cols_p = np.concatenate([self._cols, self._point_rc[1]])
             return self._rows_p, self._cols_p, np.concatenate([vals] + point_vals)
-        lr, lc, lv = model.force_jacobian_entries(nodes[:self.N + 1])   # the load acts on the string's nodes
+        if hasattr(self, "_load_ok") and type(model) is LoadModel and not model.is_positional:
+            # the entries' values only (the same numbers in the same order as force_jacobian_entries' values:
+            # each link's 0.5 J for its two end nodes' rows, with + for node j + 1's columns, - for node j's;
+            # a wrapped model - the proximal flow's - gives its own entries)
+            J = model.link_jacobians(nodes[:self.N + 1])[0]
+            half = np.broadcast_to(0.5 * J[:, None, :, :], (J.shape[0], 2, 2, 2)).ravel()
+            lv = np.concatenate([half, -half])
+        else:
+            lr, lc, lv = model.force_jacobian_entries(nodes[:self.N + 1])   # the load acts on the string's nodes
         if not hasattr(self, "_load_ok"):
             # the load's own duplicates are summed first, in row-major order (as its CSR form did: the same
             # sums to the last bit, before they join the rest of the matrix)
@@ -313,19 +347,32 @@ class ActiveSystem:
 
     def band_order(self) -> np.ndarray | None:
         """A symmetric permutation making the Newton matrix banded (None with user rows, or self-contact
-        pairs further apart than ``cfg.NEWTON.band_pair_span`` nodes along the string).
+        pairs further apart than ``cfg.NEWTON.band_pair_span`` places in the node order used).
 
         Unknowns (and their equations) ordered along the string: x_i, y_i, the
         obstacle forces at node i, then the tension of link i, node i + 1, ...; a self-contact pair's
-        force midway between its two nodes.  Distant pairs would widen the band towards a dense
-        matrix, so they use the sparse LU instead.
+        force midway between its two nodes.  With self-contact pairs the nodes may instead be taken in
+        breadth-first order over the links and the pairs (:func:`_fold_positions`: the two strands of a fold
+        or a double strand interleaved, so a pair's nodes are a few places apart however far apart along the
+        string), when that brings the pairs' nodes closer; where it does not (the fold's own tip pairs, the
+        blunted V's (N/2 - 1, N/2 + 1)) it is the string's order itself.  Pairs still far apart would widen
+        the band towards a dense matrix, so they use the sparse LU instead.
         """
-        if self.U or self.P or (self.K and int(np.max(np.abs(self.pairs[:, 1] - self.pairs[:, 0])))
-                                > cfg.NEWTON.band_pair_span):
+        if self.U or self.P:
             return None
-        nodes = np.arange(1, self.N, dtype=float)
-        keys = np.concatenate([np.column_stack([nodes, nodes + 0.1]).ravel(), self.taut + 0.5,
-                               0.5 * (self.pairs[:, 0] + self.pairs[:, 1]) + 0.3, self.obs[:, 0] + 0.2])
+        pos = np.arange(self.N + 1)
+        if self.K:
+            span = int(np.max(np.abs(self.pairs[:, 1] - self.pairs[:, 0])))
+            alt, alt_span = _fold_positions(self.N, self.pairs.tobytes()) if span > 2 else (None, span)
+            if alt_span < span:
+                pos, span = alt, alt_span
+            if span > cfg.NEWTON.band_pair_span:
+                return None
+        pos = pos.astype(float)
+        nodes = pos[1:self.N]
+        keys = np.concatenate([np.column_stack([nodes, nodes + 0.1]).ravel(),
+                               0.5 * (pos[self.taut] + pos[self.taut + 1]),
+                               0.5 * (pos[self.pairs[:, 0]] + pos[self.pairs[:, 1]]) + 0.3, pos[self.obs[:, 0]] + 0.2])
         return np.argsort(keys, kind="stable")
 
     def max_multiplier(self, z) -> float:
@@ -352,3 +399,34 @@ def kkt_system(problem, cons: ConstraintSet, r: np.ndarray, lam: np.ndarray, act
     if jacobian:
         J = NewtonMatrix(sysm.size, None).matrix(*sysm.jacobian(z))[perm][:, perm].tocsc()
     return R[perm], J, cons.values(np.asarray(r, dtype=float)), Rf
+
+
+@functools.lru_cache(maxsize=64)
+def _fold_positions(N: int, pairs_bytes: bytes) -> tuple[np.ndarray, int]:
+    """A node order (each node's place 0 ... N) that keeps the links' and the self-contact pairs' (a (K, 2)
+    int array's bytes) two nodes close, and its span (the largest difference of places of two nodes a link
+    or a pair joins).  Breadth-first from a start over the links and the pairs, neighbours in index order:
+    along a fold or a double strand the two strands' nodes alternate.  Starts tried: node 0, node N and the
+    node midway along the string between the nodes of each of the two closest pairs (a fold's tip: from
+    there the strands are walked side by side, where from an end the fold's tail is a third front); the
+    first of the narrowest kept.  Cached: a search builds many systems on the same pairs."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import breadth_first_order
+    pairs = np.frombuffer(pairs_bytes, dtype=int).reshape(-1, 2)
+    a = np.concatenate([np.arange(N), pairs[:, 0]])
+    b = np.concatenate([np.arange(1, N + 1), pairs[:, 1]])
+    graph = csr_matrix((np.ones(2 * a.size), (np.concatenate([a, b]), np.concatenate([b, a]))), shape=(N + 1, N + 1))
+    graph.sort_indices()
+    close = pairs[np.argsort(pairs[:, 1] - pairs[:, 0], kind="stable")[:2]]
+    best = None
+    for start in dict.fromkeys([0, N] + [int(i + k) // 2 for i, k in close.tolist()]):
+        order = breadth_first_order(graph, start, directed=False, return_predecessors=False)
+        if order.size != N + 1:   # cannot happen: the links join every node
+            continue
+        place = np.empty(N + 1, dtype=int)
+        place[order] = np.arange(N + 1)
+        span = int(np.max(np.abs(place[a] - place[b])))
+        if best is None or span < best[1]:
+            best = (place, span)
+    best[0].setflags(write=False)
+    return best
