@@ -166,7 +166,11 @@ class LoadModel:
         """External nodal forces (N+1, 2) at the configuration ``nodes``."""
         r = np.asarray(nodes, dtype=float)
         F = np.zeros_like(r)
-        F[:, 1] -= self.nodal_weight()
+        w = self.__dict__.get("_weights")
+        if w is None:   # the lumped weights, computed once (the model is immutable; a Newton run asks each step)
+            w = self.nodal_weight()
+            object.__setattr__(self, "_weights", w)
+        F[:, 1] -= w
         if self._live:
             d = np.diff(r, axis=0)
             link = np.zeros_like(d)

@@ -201,6 +201,8 @@ def deflated_newton(scene, nodes: np.ndarray, tension: np.ndarray, pairs: np.nda
     tension = np.zeros(problem.N)
     tension[sysm.taut] = T
     res = float(np.max(np.abs(R))) if np.all(np.isfinite(R)) else np.inf
+    taut_mask = np.zeros(problem.N, dtype=bool)
+    taut_mask[sysm.taut] = True
     fpair = np.zeros(len(pairs))
     if len(pairs):
         idx = cons.pair_rows(pairs)
@@ -209,7 +211,7 @@ def deflated_newton(scene, nodes: np.ndarray, tension: np.ndarray, pairs: np.nda
         fpair = np.array([lam_all[where[int(r)]] if r >= 0 and int(r) in where else 0.0 for r in idx])
     return DeflationResult(out_nodes * Lu, tension * Tu, pairs, converged, it, res,
                            message or f"converged in {it} deflated Newton steps",
-                           float(np.min(z[nx:], initial=0.0)), fpair, np.isin(np.arange(problem.N), sysm.taut),
+                           float(np.min(z[nx:], initial=0.0)), fpair, taut_mask,
                            tuple(merits), tuple(alphas))
 
 

@@ -34,7 +34,6 @@ the system works on are the N + 1 nodes followed by the points.
 
 from __future__ import annotations
 
-import functools
 import threading
 
 import numpy as np
@@ -51,6 +50,11 @@ __all__ = ["ActiveSystem", "kkt_system"]
 _PATTERNS: dict = {}
 _PATTERN_CACHE_SIZE = 8
 _PATTERNS_LOCK = threading.Lock()
+#: the links' part of the pattern ((N, P, taut links, EA) -> kept mask, rows, cols): a search's systems differ in
+#: their pairs far more often than in their taut links
+_LINK_PATTERNS: dict = {}
+#: the load Jacobian's summing slots per (model, N, P): (model, slot of each entry, slots, kept, rows, cols)
+_LOAD_SLOTS: dict = {}
 _EMPTY = np.zeros(0)
 _EMPTY2 = np.zeros((0, 2))
 _EMPTY22 = np.zeros((0, 2, 2))
@@ -158,11 +162,17 @@ class ActiveSystem:
         d, ln, e, v, rho, u, dist, n_obs, _ = self._pieces(nodes)
         R = self._forces(nodes)
         j = self.taut
-        R[j] += T[:, None] * e        # taut link indices are unique: plain fancy-index add
-        R[j + 1] -= T[:, None] * e
+        Te = T[:, None] * e
+        if self.m == self.N:          # every link taut: the same adds on slices
+            R[:self.N] += Te
+            R[1:self.N + 1] -= Te
+        else:
+            R[j] += Te                # taut link indices are unique: plain fancy-index add
+            R[j + 1] -= Te
         if self.K:
-            np.add.at(R, self.pairs[:, 0], f_c[:, None] * u)
-            np.add.at(R, self.pairs[:, 1], -f_c[:, None] * u)
+            fu = f_c[:, None] * u
+            np.add.at(R, self.pairs[:, 0], fu)
+            np.subtract.at(R, self.pairs[:, 1], fu)
         if self.M:
             np.add.at(R, self.obs[:, 0], f_o[:, None] * n_obs)
         user = np.zeros(self.U)
@@ -175,8 +185,19 @@ class ActiveSystem:
                 user[pos] = g / self.l
         links = LinkRows.newton_equation(d, self.l) if self.ea is None else \
             0.5 * ((d[:, 0] ** 2 + d[:, 1] ** 2) / self.l ** 2 - (1.0 + T / self.ea) ** 2)
-        return np.concatenate([R[1:self.N].ravel() / self.load_ref, R[self.N + 1:].ravel() / self.load_ref, links,
-                               PairRows.newton_equation(rho, self.c_dist), dist / self.l, user])
+        out = np.empty(self.size)
+        np.divide(R[1:self.N].ravel(), self.load_ref, out=out[:self.n_in])
+        if self.P:
+            np.divide(R[self.N + 1:].ravel(), self.load_ref, out=out[self.n_in:self.nx])
+        at = self.nx + self.m
+        out[self.nx:at] = links
+        if self.K:
+            out[at:at + self.K] = PairRows.newton_equation(rho, self.c_dist)
+        if self.M:
+            np.divide(dist, self.l, out=out[at + self.K:at + self.K + self.M])
+        if self.U:
+            out[self.size - self.U:] = user
+        return out
 
     def _pattern(self):
         """Row/column indices of the position-independent part of the Newton matrix (built once).
@@ -184,63 +205,84 @@ class ActiveSystem:
         Entry order matches :meth:`jacobian`'s value order.  Rows and columns
         are full coordinate indices (2 * node + c) for force rows / positions,
         and already-reduced indices for multiplier columns / constraint rows
-        (marked by adding an offset of 2 (N + 1 + P) so one map handles both).
+        (marked by adding an offset of 2 (N + 1 + P) so one map handles both).  The links' entries come
+        first and depend on N, the free points, the taut links and EA only (not on the pairs and rows after
+        them): they are built once for the last few such sets (:data:`_LINK_PATTERNS`).
         """
         off = self.fmap.size    # 2 (N + 1 + P): past every full coordinate index (free points included)
         a = self.nx
         ci = np.arange(2)
-        R, C = [], []
+        z22 = np.zeros((2, 2), dtype=int)
+        gmap = np.concatenate([self.fmap, np.arange(self.size)])
 
-        def blocks(pairs_rc):
+        # each helper takes a list of same-length index arrays and emits their entries one list item after
+        # the other (stacked: one broadcast for the list, the entries in the order of separate calls)
+        def blocks(R, C, pairs_rc):
             # pairs_rc: list of (row nodes, col nodes), each (k,) -> entries (len, k, 2, 2)
-            for nr, nc in pairs_rc:
-                R.append((2 * nr[:, None, None] + ci[None, :, None]) + 0 * ci[None, None, :])
-                C.append((2 * nc[:, None, None] + ci[None, None, :]) + 0 * ci[None, :, None])
+            nr, nc = np.stack([p[0] for p in pairs_rc]), np.stack([p[1] for p in pairs_rc])
+            R.append(2 * nr[:, :, None, None] + ci[:, None] + z22)
+            C.append(2 * nc[:, :, None, None] + ci[None, :] + z22)
 
-        def colvecs(nodes_r, col):
-            R.append(2 * nodes_r[:, None] + ci[None, :])
-            C.append(np.broadcast_to(off + col[:, None], (col.size, 2)))
+        def colvecs(R, C, nodes_r, col):
+            nr = np.stack(nodes_r)
+            R.append(2 * nr[:, :, None] + ci)
+            C.append(np.broadcast_to(off + col[:, None], nr.shape + (2,)))
 
-        def rowvecs(row, nodes_c):
-            R.append(np.broadcast_to(off + row[:, None], (row.size, 2)))
-            C.append(2 * nodes_c[:, None] + ci[None, :])
+        def rowvecs(R, C, row, nodes_c):
+            nc = np.stack(nodes_c)
+            R.append(np.broadcast_to(off + row[:, None], nc.shape + (2,)))
+            C.append(2 * nc[:, :, None] + ci)
+
+        def mapped(R, C):
+            """(kept mask, rows, cols): the entries mapped to reduced indices, the supports' dropped."""
+            r = np.concatenate([np.ravel(x) for x in R]) if R else np.zeros(0, int)
+            c = np.concatenate([np.ravel(x) for x in C]) if C else np.zeros(0, int)
+            r, c = gmap[r], gmap[c]
+            keep = (r >= 0) & (c >= 0)
+            return keep, r[keep], c[keep]
 
         j = self.taut
-        if self.m:
-            blocks([(j, j + 1), (j, j), (j + 1, j + 1), (j + 1, j)])
-            tcol = a + np.arange(self.m)
-            colvecs(j, tcol); colvecs(j + 1, tcol)
-            rowvecs(tcol, j + 1); rowvecs(tcol, j)
-            if self.ea is not None:   # the law's own tension: one diagonal entry per taut link
-                R.append(off + tcol); C.append(off + tcol)
+        link_key = (self.N, self.P, j.tobytes(), self.ea is None)
+        link = _LINK_PATTERNS.get(link_key)
+        if link is None:
+            R, C = [], []
+            if self.m:
+                blocks(R, C, [(j, j + 1), (j, j), (j + 1, j + 1), (j + 1, j)])
+                tcol = a + np.arange(self.m)
+                colvecs(R, C, [j, j + 1], tcol)
+                rowvecs(R, C, tcol, [j + 1, j])
+                if self.ea is not None:   # the law's own tension: one diagonal entry per taut link
+                    R.append(off + tcol); C.append(off + tcol)
+            link = mapped(R, C)
+            with _PATTERNS_LOCK:
+                if len(_LINK_PATTERNS) >= _PATTERN_CACHE_SIZE:
+                    _LINK_PATTERNS.pop(next(iter(_LINK_PATTERNS)))
+                _LINK_PATTERNS[link_key] = link
+        R, C = [], []
         if self.K:
             i, k = self.pairs[:, 0], self.pairs[:, 1]
-            blocks([(i, i), (i, k), (k, i), (k, k)])
+            blocks(R, C, [(i, i), (i, k), (k, i), (k, k)])
             ccol = a + self.m + np.arange(self.K)
-            colvecs(i, ccol); colvecs(k, ccol)
-            rowvecs(ccol, i); rowvecs(ccol, k)
+            colvecs(R, C, [i, k], ccol)
+            rowvecs(R, C, ccol, [i, k])
         if self.M:
             nd = self.obs[:, 0]
-            blocks([(nd, nd)])
+            blocks(R, C, [(nd, nd)])
             ocol = a + self.m + self.K + np.arange(self.M)
-            colvecs(nd, ocol)
-            rowvecs(ocol, nd)
+            colvecs(R, C, [nd], ocol)
+            rowvecs(R, C, ocol, [nd])
         for _blk, pos, na, nb in self.user_groups:
             ucol = a + self.m + self.K + self.M + pos
             if _blk.arity == 1:
-                blocks([(na, na)])
-                colvecs(na, ucol)
-                rowvecs(ucol, na)
+                blocks(R, C, [(na, na)])
+                colvecs(R, C, [na], ucol)
+                rowvecs(R, C, ucol, [na])
             else:
-                blocks([(na, na), (na, nb), (nb, na), (nb, nb)])
-                colvecs(na, ucol); colvecs(nb, ucol)
-                rowvecs(ucol, na); rowvecs(ucol, nb)
-        r = np.concatenate([np.ravel(x) for x in R]) if R else np.zeros(0, int)
-        c = np.concatenate([np.ravel(x) for x in C]) if C else np.zeros(0, int)
-        gmap = np.concatenate([self.fmap, np.arange(self.size)])
-        r, c = gmap[r], gmap[c]
-        self._keep = (r >= 0) & (c >= 0)
-        self._rows, self._cols = r[self._keep], c[self._keep]
+                blocks(R, C, [(na, na), (na, nb), (nb, na), (nb, nb)])
+                colvecs(R, C, [na, nb], ucol)
+                rowvecs(R, C, ucol, [na, nb])
+        rest = mapped(R, C) if R else (np.zeros(0, bool), np.zeros(0, int), np.zeros(0, int))
+        self._keep, self._rows, self._cols = (np.concatenate([x, y]) for x, y in zip(link, rest))
 
     def jacobian(self, z) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The scaled Newton matrix as COO triplets (rows, cols, values; duplicates add up)."""
@@ -321,27 +363,40 @@ class ActiveSystem:
                 self._rows_p = np.concatenate([self._rows, self._point_rc[0]])
                 self._cols_p = np.concatenate([self._cols, self._point_rc[1]])
             return self._rows_p, self._cols_p, np.concatenate([vals] + point_vals)
-        if hasattr(self, "_load_ok") and type(model) is LoadModel and not model.is_positional:
-            # the entries' values only (the same numbers in the same order as force_jacobian_entries' values:
-            # each link's 0.5 J for its two end nodes' rows, with + for node j + 1's columns, - for node j's;
-            # a wrapped model - the proximal flow's - gives its own entries)
-            J = model.link_jacobians(nodes[:self.N + 1])[0]
-            half = np.broadcast_to(0.5 * J[:, None, :, :], (J.shape[0], 2, 2, 2)).ravel()
-            lv = np.concatenate([half, -half])
-        else:
-            lr, lc, lv = model.force_jacobian_entries(nodes[:self.N + 1])   # the load acts on the string's nodes
+        # a plain load model (a wrapped one - the proximal flow's - gives its own entries): the entries' values
+        # only, the same numbers in the same order as force_jacobian_entries' values (each link's 0.5 J for
+        # its two end nodes' rows, + for node j + 1's columns, - for node j's), and the summing slots built
+        # once per model and N (the model of a cached problem is the same object for every system)
+        plain = type(model) is LoadModel and not model.is_positional
+        lv = None
         if not hasattr(self, "_load_ok"):
-            # the load's own duplicates are summed first, in row-major order (as its CSR form did: the same
-            # sums to the last bit, before they join the rest of the matrix)
-            n2 = 2 * (self.N + 1)
-            keys, self._load_slot = np.unique(lr * n2 + lc, return_inverse=True)
-            self._load_slot = self._load_slot.ravel()
-            mr, mc = self.fmap[keys // n2], self.fmap[keys % n2]
-            self._load_ok = (mr >= 0) & (mc >= 0)
-            self._load_size = keys.size
+            key = (id(model), self.N, self.P)
+            hit = _LOAD_SLOTS.get(key) if plain else None
+            if hit is None or hit[0] is not model:
+                lr, lc, lv = model.force_jacobian_entries(nodes[:self.N + 1])   # the load acts on the string's nodes
+                # the load's own duplicates are summed first, in row-major order (as its CSR form did: the same
+                # sums to the last bit, before they join the rest of the matrix)
+                n2 = 2 * (self.N + 1)
+                keys, slot = np.unique(lr * n2 + lc, return_inverse=True)
+                mr, mc = self.fmap[keys // n2], self.fmap[keys % n2]
+                ok = (mr >= 0) & (mc >= 0)
+                hit = (model, slot.ravel(), keys.size, ok, mr[ok], mc[ok])
+                if plain:
+                    with _PATTERNS_LOCK:
+                        if len(_LOAD_SLOTS) >= _PATTERN_CACHE_SIZE:
+                            _LOAD_SLOTS.pop(next(iter(_LOAD_SLOTS)))
+                        _LOAD_SLOTS[key] = hit
+            _, self._load_slot, self._load_size, self._load_ok, mr_ok, mc_ok = hit
             pts = self._point_rc if self.P else ((), ())
-            self._all_rows = np.concatenate([self._rows, mr[self._load_ok], np.asarray(pts[0], dtype=int)])
-            self._all_cols = np.concatenate([self._cols, mc[self._load_ok], np.asarray(pts[1], dtype=int)])
+            self._all_rows = np.concatenate([self._rows, mr_ok, np.asarray(pts[0], dtype=int)])
+            self._all_cols = np.concatenate([self._cols, mc_ok, np.asarray(pts[1], dtype=int)])
+        if lv is None:
+            if plain:
+                J = model.link_jacobians(nodes[:self.N + 1])[0]
+                half = np.broadcast_to(0.5 * J[:, None, :, :], (J.shape[0], 2, 2, 2)).ravel()
+                lv = np.concatenate([half, -half])
+            else:
+                lv = model.force_jacobian_entries(nodes[:self.N + 1])[2]
         summed = np.bincount(self._load_slot, weights=lv, minlength=self._load_size).astype(float, copy=False)
         return self._all_rows, self._all_cols, np.concatenate([vals, s * summed[self._load_ok]] + point_vals)
 
@@ -351,19 +406,20 @@ class ActiveSystem:
 
         Unknowns (and their equations) ordered along the string: x_i, y_i, the
         obstacle forces at node i, then the tension of link i, node i + 1, ...; a self-contact pair's
-        force midway between its two nodes.  With self-contact pairs the nodes may instead be taken in
-        breadth-first order over the links and the pairs (:func:`_fold_positions`: the two strands of a fold
-        or a double strand interleaved, so a pair's nodes are a few places apart however far apart along the
-        string), when that brings the pairs' nodes closer; where it does not (the fold's own tip pairs, the
-        blunted V's (N/2 - 1, N/2 + 1)) it is the string's order itself.  Pairs still far apart would widen
-        the band towards a dense matrix, so they use the sparse LU instead.
+        force midway between its two nodes.  With self-contact pairs more than 2 nodes apart the nodes may
+        instead be taken in a folded order (:func:`_fold_positions`: by distance from a fold's tip, the two
+        strands of a fold or a double strand alternating, so a pair's nodes are a few places apart however
+        far apart along the string), when that brings them closer; the string's order is kept otherwise (a
+        fold's own tip pairs, the blunted V's (N/2 - 1, N/2 + 1): the same order, and so the same banded
+        solves to the last bit, as before).  Pairs still far apart (a string folded in several places) would
+        widen the band towards a dense matrix, so they use the sparse LU instead.
         """
         if self.U or self.P:
             return None
         pos = np.arange(self.N + 1)
         if self.K:
             span = int(np.max(np.abs(self.pairs[:, 1] - self.pairs[:, 0])))
-            alt, alt_span = _fold_positions(self.N, self.pairs.tobytes()) if span > 2 else (None, span)
+            alt, alt_span = _fold_positions(self.N, self.pairs) if span > 2 else (None, span)
             if alt_span < span:
                 pos, span = alt, alt_span
             if span > cfg.NEWTON.band_pair_span:
@@ -401,32 +457,18 @@ def kkt_system(problem, cons: ConstraintSet, r: np.ndarray, lam: np.ndarray, act
     return R[perm], J, cons.values(np.asarray(r, dtype=float)), Rf
 
 
-@functools.lru_cache(maxsize=64)
-def _fold_positions(N: int, pairs_bytes: bytes) -> tuple[np.ndarray, int]:
-    """A node order (each node's place 0 ... N) that keeps the links' and the self-contact pairs' (a (K, 2)
-    int array's bytes) two nodes close, and its span (the largest difference of places of two nodes a link
-    or a pair joins).  Breadth-first from a start over the links and the pairs, neighbours in index order:
-    along a fold or a double strand the two strands' nodes alternate.  Starts tried: node 0, node N and the
-    node midway along the string between the nodes of each of the two closest pairs (a fold's tip: from
-    there the strands are walked side by side, where from an end the fold's tail is a third front); the
-    first of the narrowest kept.  Cached: a search builds many systems on the same pairs."""
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import breadth_first_order
-    pairs = np.frombuffer(pairs_bytes, dtype=int).reshape(-1, 2)
-    a = np.concatenate([np.arange(N), pairs[:, 0]])
-    b = np.concatenate([np.arange(1, N + 1), pairs[:, 1]])
-    graph = csr_matrix((np.ones(2 * a.size), (np.concatenate([a, b]), np.concatenate([b, a]))), shape=(N + 1, N + 1))
-    graph.sort_indices()
-    close = pairs[np.argsort(pairs[:, 1] - pairs[:, 0], kind="stable")[:2]]
-    best = None
-    for start in dict.fromkeys([0, N] + [int(i + k) // 2 for i, k in close.tolist()]):
-        order = breadth_first_order(graph, start, directed=False, return_predecessors=False)
-        if order.size != N + 1:   # cannot happen: the links join every node
-            continue
-        place = np.empty(N + 1, dtype=int)
-        place[order] = np.arange(N + 1)
-        span = int(np.max(np.abs(place[a] - place[b])))
-        if best is None or span < best[1]:
-            best = (place, span)
-    best[0].setflags(write=False)
-    return best
+def _fold_positions(N: int, pairs: np.ndarray) -> tuple[np.ndarray, int]:
+    """A node order folded at one node (or midway between two): each node's place (0 ... N) when the nodes are
+    sorted by their distance along the string from the fold's tip ``c`` (ties: the lower index first), so the
+    two strands of a fold or a double strand alternate; and its span (the largest difference of places of the
+    two nodes of a link or a pair).  A link's nodes are at most 2 places apart, a pair (i, k)'s about
+    2 | |i - c| - |k - c| |; the tip is the midpoint of the pair (a fold's) whose choice makes the largest of
+    these smallest (the first such).  A string folded in several places has no such tip: a large span."""
+    i, k = pairs[:, 0], pairs[:, 1]
+    tips = np.unique(i + k) / 2.0
+    off = np.abs(np.abs(i[None, :] - tips[:, None]) - np.abs(k[None, :] - tips[:, None])).max(axis=1)
+    order = np.argsort(np.abs(np.arange(N + 1) - tips[int(np.argmin(off))]), kind="stable")
+    place = np.empty(N + 1, dtype=int)
+    place[order] = np.arange(N + 1)
+    span = max(int(np.max(np.abs(place[i] - place[k]))), int(np.max(np.abs(np.diff(place)))))
+    return place, span
