@@ -54,9 +54,10 @@ class NewtonSettings:
     #: anyway, polish at NEWTON.max_iter = 30, so only its last steps can be cut).
     stagnation_steps: int = 25
 
-    #: Self-contact pairs at most this many nodes apart along the string keep the Newton matrix banded
-    #: (the pair's force ordered midway between its nodes: bandwidth ~ 1.5 x the span + 6); farther
-    #: pairs (two strands side by side) use the sparse LU.  The folds of a zero-tension state and the
+    #: Self-contact pairs at most this many places apart in the node order keep the Newton matrix banded
+    #: (the pair's force ordered midway between its nodes: bandwidth ~ 1.5 x the span + 6); the order is the
+    #: string's, or folded at a fold's tip where that brings the pairs closer (two strands side by side:
+    #: ActiveSystem.band_order); farther pairs use the sparse LU.  The folds of a zero-tension state and the
     #: blunted V's (N/2 - 1, N/2 + 1) pair are 2 apart; SuperLU with its scipy set-up cost 3 ms a step
     #: at N = 100, the banded LU 0.2 ms.
     band_pair_span: int = 16
