@@ -152,3 +152,28 @@ def test_rows_are_pairs_after_links():
     _, sysm, _ = _system(Gravity(1) - Bridge(1.13), 24, pairs=[(10, 12)])
     assert sysm.K == 1 and sysm.pairs.tolist() == [[10, 12]]
     assert RowKind.PAIR in set(ConstraintSet.build(sysm.p, np.array([[10, 12]])).kind.tolist())
+
+
+@pytest.mark.parametrize("load", [Gravity(1) - Bridge(1.13), Gravity(1) - Wind(1.5)], ids=["g-p", "g-w"])
+def test_jacobian_is_the_residuals_derivative_on_every_step(load):
+    """The Newton matrix (with a self-contact pair, a double strand's pairs and a live load) against central
+    differences of the residual, on its first step (the load's entries and summing slots built) and on a later
+    one (the values only; the pattern's links part and the slots then come from the caches, here also for a
+    second system of the same problem).  Central differences with step h = 1e-6 have a truncation error
+    ~h^2 |R'''| ~ 1e-12 and a round-off error ~eps |R| / h ~ 1e-10 on O(1) entries: tolerance 1e-6."""
+    N = 24
+    pairs = [(10, 12)] + [(i, 2 * 16 - i) for i in range(12, 16) if 2 * 16 - i - i >= 2]
+    problem, sysm, z = _system(load, N, pairs=pairs)
+    n = sysm.size
+
+    def dense(system, zz):
+        return NewtonMatrix(n, None).matrix(*system.jacobian(zz)).toarray()
+
+    h = 1e-6
+    fd = np.column_stack([(sysm.residual(z + h * e) - sysm.residual(z - h * e)) / (2 * h) for e in np.eye(n)])
+    first, later = dense(sysm, z), dense(sysm, z)
+    assert np.abs(first - fd).max() <= 1e-6 * max(1.0, np.abs(fd).max())
+    assert np.array_equal(first, later)
+    cons = ConstraintSet.build(problem, np.asarray(pairs))
+    other = ActiveSystem(problem, cons, np.ones(cons.size, dtype=bool))
+    assert np.array_equal(dense(other, z), first)
