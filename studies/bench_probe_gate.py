@@ -1,18 +1,20 @@
 """Benchmark (issue 20): the relaxation's probe gate and the random bead runs' starts, measured in one process.
 
 Variants of the rules that stop a discovery's bead runs (``eqopt.discovery.starts``: the probe's velocity gate
-``PROBE_VELOCITY`` (below it a saddle the probe meets is kept), the stop gate ``PROBE_STOP_VELOCITY`` (below it a
-stable root stops the run), the jam test on a collapsed step ``JAM_DT_FRACTION``) and of the random bead runs' starts (``starts.perturbed``, main's, which puts beads
-of a contact state inside each other's repulsion core, against ``starts.perturbed_clear``), each a cold default
+``PROBE_VELOCITY``, the jam test on a collapsed step ``JAM_DT_FRACTION``) and of the random bead runs' starts (``starts.perturbed``, main's, which puts beads of a contact state inside each other's repulsion core,
+against ``starts.perturbed_clear``), each a cold default
 discover (the bead-run memo emptied first), interleaved (variant after variant, ``--repeats`` times; CPU time is
 noisy on the shared machine, medians are reported).  Per variant and case: bead steps, CPU seconds, how the bead
 runs stopped (probe, settled, jammed, ...; by source), and the state set against main's rules (kept / lost /
 gained, mirror-aware duplicate distance).  Cases: the tent g - h at h/g = 1.2 and 1.6, N = 50 and 100, and g - w at
 w/g = 0.5, N = 50.
 
-Writes studies/output/bench_probe_gate.json.
+Writes studies/output/<name>.json (default bench_probe_gate).  The stop-only gate measured first (a stable root
+found below 3e-2 stops the run, saddles kept below 1e-2 alone; not adopted: docs/discovery.md) ran on commit
+08719bb: studies/output/bench_probe_gate_stop_band.json.
 
 Run:  OPENBLAS_NUM_THREADS=1 python studies/bench_probe_gate.py [--repeats K] [--variants a,b] [--cases k,l]
+      [--name NAME]   (the default: main and branch, all cases, 3 repeats)
 """
 
 import os
@@ -31,17 +33,15 @@ import numpy as np  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "output"
 CASES = (("h", 1.2, 50), ("h", 1.6, 50), ("w", 0.5, 50), ("h", 1.2, 100), ("h", 1.6, 100))
-#: name: the rules (module constants of eqopt.discovery.starts; "start": the random bead runs' start function).
-#: PROBE_STOP_VELOCITY: the gate below which a stable root stops a run; PROBE_VELOCITY: the gate below which the
-#: beads count as creeping (a saddle the probe meets is kept); JAM_DT_FRACTION 0: main's jam test alone
-MAIN = {"PROBE_VELOCITY": 1e-2, "PROBE_STOP_VELOCITY": 1e-2, "JAM_DT_FRACTION": 0.0, "start": "perturbed"}
+#: name: the rules (module constants of eqopt.discovery.starts, set in the modules that read them; "start": the
+#: random bead runs' start function).  PROBE_VELOCITY: the gate below which the probe runs (a stable root stops the
+#: run, a saddle met is kept); JAM_DT_FRACTION 0: main's jam test alone (the clock after JAM_STEPS)
+MAIN = {"PROBE_VELOCITY": 1e-2, "JAM_DT_FRACTION": 0.0, "start": "perturbed"}
 VARIANTS = {
     "main": MAIN,
-    "branch": {**MAIN, "PROBE_STOP_VELOCITY": 3e-2, "JAM_DT_FRACTION": 1e-2},
-    "jam cut": {**MAIN, "JAM_DT_FRACTION": 1e-2},
-    "stop 3e-2": {**MAIN, "PROBE_STOP_VELOCITY": 3e-2},
-    "stop 5e-2": {**MAIN, "PROBE_STOP_VELOCITY": 5e-2},
-    "gate 3e-2 (saddles too)": {**MAIN, "PROBE_VELOCITY": 3e-2, "PROBE_STOP_VELOCITY": 3e-2},
+    "branch": {**MAIN, "JAM_DT_FRACTION": 1e-2},
+    "gate 3e-2": {**MAIN, "PROBE_VELOCITY": 3e-2},
+    "gate 5e-2": {**MAIN, "PROBE_VELOCITY": 5e-2},
     "clear starts": {**MAIN, "start": "perturbed_clear"},
 }
 
@@ -59,18 +59,18 @@ def _scene(parameter, value, N):
 @contextmanager
 def rules(name):
     """The discovery run with variant ``name``'s rules (module constants and the bead runs' start set)."""
-    from eqopt.discovery import search, starts
+    from eqopt.discovery import relaxation, search, starts
     rule = VARIANTS[name]
-    consts = [k for k in rule if k != "start"]
-    saved = {k: getattr(starts, k) for k in consts}, search.perturbed
-    for k in consts:
-        setattr(starts, k, rule[k])
+    where = [(m, k) for k in rule if k != "start" for m in (starts, relaxation) if hasattr(m, k)]
+    saved = [(m, k, getattr(m, k)) for m, k in where], search.perturbed
+    for m, k in where:
+        setattr(m, k, rule[k])
     search.perturbed = getattr(starts, rule["start"])
     try:
         yield
     finally:
-        for k, v in saved[0].items():
-            setattr(starts, k, v)
+        for m, k, v in saved[0]:
+            setattr(m, k, v)
         search.perturbed = saved[1]
 
 
@@ -103,11 +103,35 @@ def stops():
     def init_hook(S, *a, **k):
         init(S, *a, **k)
         counted.search = S
+    from eqopt.discovery import deflation
+    from eqopt.dynamics import BeadState
+    from eqopt.dynamics.batch import BeadBatch
+    clocked = [(BeadBatch, "step", "bead steps CPU"), (BeadState, "step", "bead steps CPU"),
+               (deflation, "deflated_newton", "probe Newton CPU")]
+    kept = [getattr(owner, name) for owner, name, _k in clocked]
+    depth = [0]
+
+    def clock(fn, key):   # process time of the outermost call (a probe's full solve inside a bead run is not Newton's)
+        def wrapper(*a, **k):
+            if depth[0]:
+                return fn(*a, **k)
+            depth[0] += 1
+            t = time.process_time()
+            try:
+                return fn(*a, **k)
+            finally:
+                seen[("time", key)] += time.process_time() - t
+                depth[0] -= 1
+        return wrapper
+    for (owner, name, key), fn in zip(clocked, kept):
+        setattr(owner, name, clock(fn, key))
     search.relax_many, search._Search.__init__, search.perturbed = counted, init_hook, marked
     try:
         yield seen
     finally:
         search.relax_many, search._Search.__init__, search.perturbed = saved, init, perturb
+        for (owner, name, _k), fn in zip(clocked, kept):
+            setattr(owner, name, fn)
 
 
 def cold(sc, name):
@@ -139,7 +163,7 @@ def compare(sc, a, b):
 
 def main():
     repeats = int(_arg("--repeats", 3))
-    names = _arg("--variants", ",".join(VARIANTS)).split(",")
+    names = _arg("--variants", "main,branch").split(",")
     cases = [CASES[int(k)] for k in _arg("--cases", ",".join(str(k) for k in range(len(CASES)))).split(",")]
     out = {"variants": {k: VARIANTS[k] for k in names}, "repeats": repeats, "load_average": os.getloadavg(),
            "cases": []}
@@ -162,17 +186,20 @@ def main():
                 "bead_steps": steps, "cpu": cpus, "cpu_median": statistics.median(cpus),
                 "states": len(found.states), "stable": sum(1 for s in found.states if s.stable.value == "stable"),
                 "against_first": compare(sc, base.states, found.states),
-                "runs": {f"{src} {why}": n for (src, why), n in sorted(seen.items())}}
+                "runs": {f"{src} {why}": n for (src, why), n in sorted(seen.items()) if src != "time"},
+                "cpu_split_median": {key: statistics.median(s[("time", key)] for _f, _c, s in runs[k])
+                                     for key in ("bead steps CPU", "probe Newton CPU")}}
         ref = case["variants"][names[0]]
         for k in names:
             v = case["variants"][k]
             v["steps_ratio"] = statistics.median(v["bead_steps"]) / max(statistics.median(ref["bead_steps"]), 1)
             v["cpu_ratio"] = v["cpu_median"] / ref["cpu_median"]
             print(f"  {k}: steps x{v['steps_ratio']:.3f}, CPU x{v['cpu_ratio']:.3f}, {v['states']} states, "
-                  f"lost {len(v['against_first']['lost'])}, gained {len(v['against_first']['gained'])}", flush=True)
+                  f"lost {len(v['against_first']['lost'])}, gained {len(v['against_first']['gained'])}; "
+                  + ", ".join(f"{key} {t:.2f} s" for key, t in v["cpu_split_median"].items()), flush=True)
         out["cases"].append(case)
         OUT.mkdir(parents=True, exist_ok=True)
-        (OUT / "bench_probe_gate.json").write_text(json.dumps(out, indent=1, default=str))
+        (OUT / f"{_arg('--name', 'bench_probe_gate')}.json").write_text(json.dumps(out, indent=1, default=str))
 
 
 if __name__ == "__main__":

@@ -4,7 +4,7 @@ The starts of one discovery source (the contact seeds, a round's soft-mode moves
 are independent bead runs of one scene.  :func:`relax_many` integrates them in lockstep
 (:class:`~eqopt.dynamics.batch.BeadBatch`: one numpy call serves every run) and applies to each run exactly the
 rules :func:`.starts.relax` applies to one (the bead model's settling rule with its check off saddles, the step
-cap, the jam test, the probe every :data:`~.starts.PROBE_INTERVAL` while the beads creep), at the same steps: a
+cap, the jam tests, the probe every :data:`~.starts.PROBE_INTERVAL` while the beads creep), at the same steps: a
 run's trajectory, where it stops and why, are those of its own :func:`.starts.relax` to the last bit.  A run
 that stops leaves the batch; the others go on.  Each run has its own probe (called in run order at a check).
 With a ``memo`` (:mod:`.replay`) a batch whose runs are all remembered is replayed without bead steps, and the
@@ -21,9 +21,9 @@ from ..dynamics import BeadState, DynamicsOptions
 from ..dynamics.batch import BeadBatch
 from ..dynamics.model import REST_GROWTH_TOL, load_scale
 from ..scene import Scene
-from . import starts as _rules   # the probe's and jam test's rules, read at each call (as starts.relax reads them)
 from .replay import Recording, RelaxationMemo, replay
-from .starts import MAX_RELAX_STEPS, RELAX_TIME, Relaxed, diverged, jammed
+from .starts import (JAM_DT_FRACTION, JAM_FRACTION, JAM_STEPS, MAX_RELAX_STEPS, PROBE_INTERVAL, PROBE_START,
+                     PROBE_VELOCITY, RELAX_TIME, Relaxed, diverged, jammed)
 
 __all__ = ["relax_many"]
 
@@ -35,23 +35,21 @@ class _Run:
         self.index = index
         self.start = start
         self.probe = probe
-        self.last_probe = _rules.PROBE_START - _rules.PROBE_INTERVAL
+        self.last_probe = PROBE_START - PROBE_INTERVAL
         self.quiet_since = None
         self.settled_at = None
         self.t_kick = -math.inf
         self.escapes = 0
         self.result: Relaxed | None = None
-        self.events: list = []   # (steps, time, nodes, tension, creeping) of each probe call (a recording's, .replay)
+        self.events: list = []   # (steps, time, nodes, tension) of each probe call (a recording's, .replay)
 
 
 def relax_many(scene: Scene, starts, *, max_time: float = RELAX_TIME, options: DynamicsOptions | None = None,
-               probes=None, max_steps: int | None = None, memo: RelaxationMemo | None = None,
-               stop_velocity: float | None = None) -> list[Relaxed]:
+               probes=None, max_steps: int | None = None, memo: RelaxationMemo | None = None) -> list[Relaxed]:
     """:func:`.starts.relax` of every shape in ``starts`` (the beads at rest there), integrated together; one
-    :class:`~.starts.Relaxed` per start, in order.  ``probes``: one probe (or None) per start, and
-    ``stop_velocity`` (default :data:`~.starts.PROBE_VELOCITY`), as :func:`.starts.relax`'s.  ``memo``: replay
-    the batch from its recordings where every run has one, else run it and record its runs (:mod:`.replay`)."""
-    gate = max(_rules.PROBE_VELOCITY, _rules.PROBE_VELOCITY if stop_velocity is None else stop_velocity)
+    :class:`~.starts.Relaxed` per start, in order.  ``probes``: one probe (or None) per start, as
+    :func:`.starts.relax`'s ``probe``.  ``memo``: replay the batch from its recordings where every run has
+    one, else run it and record its runs (:mod:`.replay`)."""
     opts = DynamicsOptions() if options is None else options
     starts = [np.asarray(s, dtype=float) for s in starts]
     probes = [None] * len(starts) if probes is None else list(probes)
@@ -62,8 +60,8 @@ def relax_many(scene: Scene, starts, *, max_time: float = RELAX_TIME, options: D
     cap = MAX_RELAX_STEPS if max_steps is None else max_steps
     keys = []
     if memo is not None:
-        rules = (_rules.PROBE_INTERVAL, _rules.PROBE_START, _rules.PROBE_VELOCITY, _rules.JAM_STEPS,
-                 _rules.JAM_FRACTION, _rules.JAM_DT_FRACTION, REST_GROWTH_TOL, gate)
+        rules = (PROBE_INTERVAL, PROBE_START, PROBE_VELOCITY, JAM_STEPS, JAM_FRACTION, JAM_DT_FRACTION,
+                 REST_GROWTH_TOL)
         keys = [memo.key(scene, opts, max_time, cap, s, p is not None, rules) for s, p in zip(starts, probes)]
         recs = [memo.get(k) for k in keys]
         if all(r is not None for r in recs):
@@ -73,13 +71,13 @@ def relax_many(scene: Scene, starts, *, max_time: float = RELAX_TIME, options: D
                 return out
             memo.stale += 1
         memo.misses += 1
-    out = _run(scene, opts, starts, probes, cap, max_time, gate)
+    out = _run(scene, opts, starts, probes, cap, max_time)
     for key, (res, events) in zip(keys, out):
         memo.put(key, Recording(tuple(events), None if res.stopped == "probe" and res.found is not None else res))
     return [res for res, _events in out]
 
 
-def _run(scene, opts, starts, probes, cap, max_time, gate) -> list[tuple[Relaxed, list]]:
+def _run(scene, opts, starts, probes, cap, max_time) -> list[tuple[Relaxed, list]]:
     """The batch run of :func:`relax_many`: (Relaxed, its probe events) per start, in order."""
     q = load_scale(scene) * scene.x0
     runs = [_Run(k, s, p) for k, (s, p) in enumerate(zip(starts, probes))]
@@ -97,7 +95,7 @@ def _run(scene, opts, starts, probes, cap, max_time, gate) -> list[tuple[Relaxed
                     raise ValueError(message)
                 run.result = Relaxed(run.start, False, t, steps, f"beads diverged: {message}")
                 continue
-            _check(scene, opts, batch, k, run, float(vmax[k]), cap, q, t_end, gate)
+            _check(scene, opts, batch, k, run, float(vmax[k]), cap, q, t_end)
         batch.blown = {}
         alive = [r.result is None for r in runs]
         if not all(alive):
@@ -107,8 +105,7 @@ def _run(scene, opts, starts, probes, cap, max_time, gate) -> list[tuple[Relaxed
     return [(r.result, r.events) for r in sorted(done, key=lambda r: r.index)]
 
 
-def _check(scene, opts, batch: BeadBatch, k: int, run: _Run, vmax: float, cap: int, q: float, t_end: float,
-           gate: float):
+def _check(scene, opts, batch: BeadBatch, k: int, run: _Run, vmax: float, cap: int, q: float, t_end: float):
     """One check of run ``k`` after a block of steps: :meth:`BeadState.run`'s check with :func:`.starts.relax`'s
     monitor, in their order; sets ``run.result`` when the run ends."""
     t, steps = float(batch.t[k]), batch.steps
@@ -123,14 +120,13 @@ def _check(scene, opts, batch: BeadBatch, k: int, run: _Run, vmax: float, cap: i
     if jammed(t, float(batch.dt[k]), steps, batch.s0.dt_stable):
         run.result = Relaxed(batch.nodes(k), False, t, steps, f"jammed: t = {t:.3g} after {steps} steps")
         return
-    if run.probe is not None and t - run.last_probe >= _rules.PROBE_INTERVAL and vmax < gate:
+    if run.probe is not None and t - run.last_probe >= PROBE_INTERVAL and vmax < PROBE_VELOCITY:
         run.last_probe = t
         X = batch.nodes(k)
         strain = np.hypot(*np.diff(X, axis=0).T) / scene.link_length - 1.0
         T = np.maximum(opts.axial_stiffness * strain, 0.0) * q
-        creeping = vmax < _rules.PROBE_VELOCITY
-        run.events.append((steps, t, X.copy(), T.copy(), creeping))
-        got = run.probe(X, T) if creeping else run.probe(X, T, creeping=False)
+        run.events.append((steps, t, X.copy(), T.copy()))
+        got = run.probe(X, T)
         if got is not None:
             run.result = Relaxed(X, False, t, steps, "probe", got)
             return

@@ -35,8 +35,7 @@ MEMO_RUNS = 256
 
 @dataclass(frozen=True, eq=False)
 class Recording:
-    """One bead run: ``events`` (steps, time, nodes, tension[, whether the beads crept: True when left
-    out]) of each probe call in order; ``end`` the run's own
+    """One bead run: ``events`` (steps, time, nodes, tension) of each probe call in order; ``end`` the run's own
     end after the last event, or None when a probe stopped it at its last event (what follows is unknown)."""
 
     events: tuple
@@ -111,9 +110,8 @@ def replay(recordings: list[Recording], probes: list) -> list[Relaxed] | None:
     while heap:
         _steps, k, e = heapq.heappop(heap)
         events = recordings[k].events
-        steps, t, X, T, *flag = events[e]   # flag: (whether the beads crept,), or none (they did)
-        X, T, creeping = np.array(X), np.array(T), not flag or flag[0]
-        got = probes[k](X, T) if creeping else probes[k](X, T, creeping=False)
+        steps, t, X, T = events[e]
+        got = probes[k](np.array(X), np.array(T))
         if got is not None:
             out[k] = Relaxed(np.array(X), False, t, steps, "probe", got)
         elif e + 1 < len(events):

@@ -37,7 +37,6 @@ from .relaxation import relax_many
 from .replay import MEMO
 from .report import report_states
 from .result import DiscoveryResult, SearchRecord, Source, Stable
-from . import starts
 from .shifts import expand_by_shifts
 from .starts import (PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, SAME_ROOT, SOFT_AMPLITUDE, contact_pairs_of,
                      contact_seeds, pairs_start, perturbed, probe_newton, root_start, soft_mode_shapes, warm_start)
@@ -257,19 +256,17 @@ class _Search:
         self.root_starts[1] += 1
         return self.solve_from(root.nodes, root.tension, how, fallback=False)
 
-    def probe(self, nodes, tension, how: str, passed: list, creeping: bool = True) -> Equilibrium | None:
-        """The relaxation's probe: Newton from the beads' shape.  A stable state there stops the run (returned);
-        an unstable one (the beads pass a saddle) goes, while the beads creep (``creeping``: below
-        :data:`~.starts.PROBE_VELOCITY`; faster, up to :data:`~.starts.PROBE_STOP_VELOCITY`, only a stable root
-        counts), to the run's ``passed`` (kept as found when the run's outcome is offered, :meth:`settle`: the
-        runs of a batch keep their saddles in run order, each run its own solve of it, as one after another)
-        and the beads go on."""
+    def probe(self, nodes, tension, how: str, passed: list) -> Equilibrium | None:
+        """The relaxation's probe: Newton from the creeping beads' shape.  A stable state there stops the run
+        (returned); an unstable one (the beads pass a saddle) goes to the run's ``passed`` (kept as found when
+        the run's outcome is offered, :meth:`settle`: the runs of a batch keep their saddles in run order, each
+        run its own solve of it, as one after another) and the beads go on."""
         res = self.newton(nodes, tension, how, near=PROBE_DISTANCE)
         if res is None:
             return None
         if Stable.of(res) is Stable.STABLE:
             return res
-        if creeping and self.known(res.nodes) is None and all(self._other(res, r) for r, _h in passed):
+        if self.known(res.nodes) is None and all(self._other(res, r) for r, _h in passed):
             passed.append((res, how))
         return None
 
@@ -292,11 +289,11 @@ class _Search:
         """The relaxations of ``jobs`` ((nodes, how) each), batched; (how, Relaxed, saddles passed) per job, for
         :meth:`settle`."""
         passed = [[] for _ in jobs]
-        probes = [(lambda X, T, creeping=True, how=how, keep=keep: self.probe(X, T, how, keep, creeping))
+        probes = [(lambda X, T, how=how, keep=keep: self.probe(X, T, how, keep))
                   for (_n, how), keep in zip(jobs, passed)]
         hits = MEMO.hits
         beads = relax_many(self.scene, [n for n, _h in jobs], options=RELAX_OPTIONS, max_steps=RELAX_STEPS,
-                           probes=probes, memo=MEMO, stop_velocity=starts.PROBE_STOP_VELOCITY)
+                           probes=probes, memo=MEMO)
         if MEMO.hits > hits:   # replayed (.replay): the same outcomes, no bead steps taken
             self._replays.update(id(b) for b in beads)
         return [(how, bead, keep) for (_n, how), bead, keep in zip(jobs, beads, passed)]

@@ -72,17 +72,6 @@ PROBE_START = 2.0
 #: ... while the largest bead velocity is below this (units sqrt(q x0 / rho)): the beads are creeping into a
 #: basin, not passing through (a fall moves at 0.1 - 1)
 PROBE_VELOCITY = 1e-2
-#: a discovery's relaxations (:func:`relax` ``stop_velocity``) probe while the largest bead velocity is below
-#: this too, and a *stable* root found there stops the run as one found creeping does; an unstable root found
-#: there is let go (``probe(..., creeping=False)``: a saddle counts as passed only while the beads creep, as
-#: before).  Measured (tent h/g = 1.2, N = 100, the contact seeds probed every 0.5 whatever their speed): every
-#: stable root within PROBE_DISTANCE met at velocity 1e-2 - 3e-2 was the run's final rest (arcs, V, the support
-#: curl: the probe stops them 0.2 - 1.3 time units sooner), except the curled-end seed's at t 15.8 (velocity 0.038),
-#: a member of the shift family its beads slide along (0.06 x0 from the final rest; the shift pass adds the
-#: family); above ~0.05 a stable root can be another state the beads rush past (0.26 x0 from the rest at 0.13).
-#: Letting the faster probes keep saddles found more states (2 - 14) and cost 1.2 - 3x the bead steps
-#: (studies/bench_probe_gate.py)
-PROBE_STOP_VELOCITY = 3e-2
 #: a probe's root counts as where the beads are going when it lies this close to their shape (x0): the
 #: coverage acceptance's distance (a bead run ending this close to a state ends on it)
 PROBE_DISTANCE = 2e-2
@@ -167,39 +156,31 @@ class _Probed(Exception):
 
 
 def relax(scene: Scene, nodes: np.ndarray, *, max_time: float = RELAX_TIME,
-          options: DynamicsOptions | None = None, probe=None, max_steps: int | None = None,
-          stop_velocity: float = PROBE_VELOCITY) -> Relaxed:
+          options: DynamicsOptions | None = None, probe=None, max_steps: int | None = None) -> Relaxed:
     """A short damped bead run from ``nodes`` (the beads start at rest), at most ``max_time`` and
     ``max_steps`` (default :data:`MAX_RELAX_STEPS`) steps; its end shape is a start either way (settled or not).
 
     ``probe(nodes, tension)``: called (physical units; tensions from the bead strain) every
     :data:`PROBE_INTERVAL` from :data:`PROBE_START` on while the beads creep (largest velocity below
     :data:`PROBE_VELOCITY`); a return value other than None stops the run early (``Relaxed.found``): Newton
-    from the shape reached the state the beads were settling on, the rest of the run would only polish it.
-    ``stop_velocity`` above PROBE_VELOCITY: also called, as ``probe(nodes, tension, creeping=False)``, while the
-    largest velocity lies between the two (:data:`PROBE_STOP_VELOCITY`)."""
+    from the shape reached the state the beads were settling on, the rest of the run would only polish it."""
     opts = DynamicsOptions() if options is None else options
     state = BeadState(scene, opts, np.asarray(nodes, dtype=float))
     cap = MAX_RELAX_STEPS if max_steps is None else max_steps
     q = load_scale(scene) * scene.x0
     last = [PROBE_START - PROBE_INTERVAL]
-    gate = max(PROBE_VELOCITY, stop_velocity)
 
     def guard(st):
         if st.steps > cap:
             raise _StepCap
         if jammed(st.t, st.dt, st.steps, st.dt_stable):
             raise _StepCap(f"jammed: t = {st.t:.3g} after {st.steps} steps")
-        if probe is None or st.t - last[0] < PROBE_INTERVAL:
-            return
-        vmax = st.max_velocity()
-        if vmax >= gate:
+        if probe is None or st.t - last[0] < PROBE_INTERVAL or st.max_velocity() >= PROBE_VELOCITY:
             return
         last[0] = st.t
         X = st.nodes()
         strain = np.hypot(*np.diff(X, axis=0).T) / scene.link_length - 1.0
-        T = np.maximum(opts.axial_stiffness * strain, 0.0) * q
-        got = probe(X, T) if vmax < PROBE_VELOCITY else probe(X, T, creeping=False)
+        got = probe(X, np.maximum(opts.axial_stiffness * strain, 0.0) * q)
         if got is not None:
             raise _Probed(got)
 
@@ -441,6 +422,7 @@ def perturbed_clear(scene: Scene, nodes: np.ndarray, rng: np.random.Generator, a
 
 
 __all__ += ["probe_newton", "root_start", "collapsed", "relaid_collapsed", "SAME_ROOT", "COLLAPSED_LINK", "TIP_LINK",
-            "NEWTON_PROBE_ITER", "PROBE_STOP_VELOCITY", "JAM_DT_FRACTION", "jammed", "NEWTON_PROBE_HALVINGS", "NEWTON_PROBE_PASSES", "MULTIPLIER_TOL",
+            "NEWTON_PROBE_ITER", "NEWTON_PROBE_HALVINGS", "NEWTON_PROBE_PASSES", "MULTIPLIER_TOL",
+            "JAM_DT_FRACTION", "jammed",
             "perturbed", "perturbed_clear", "contact_pairs_of", "Relaxed", "BEAD_EA", "MAX_RELAX_STEPS", "RELAX_EA",
             "RELAX_OPTIONS"]
