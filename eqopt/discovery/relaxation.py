@@ -4,7 +4,7 @@ The starts of one discovery source (the contact seeds, a round's soft-mode moves
 are independent bead runs of one scene.  :func:`relax_many` integrates them in lockstep
 (:class:`~eqopt.dynamics.batch.BeadBatch`: one numpy call serves every run) and applies to each run exactly the
 rules :func:`.starts.relax` applies to one (the bead model's settling rule with its check off saddles, the step
-cap, the jam test, the probe every :data:`~.starts.PROBE_INTERVAL` while the beads creep), at the same steps: a
+cap, the jam tests, the probe every :data:`~.starts.PROBE_INTERVAL` while the beads creep), at the same steps: a
 run's trajectory, where it stops and why, are those of its own :func:`.starts.relax` to the last bit.  A run
 that stops leaves the batch; the others go on.  Each run has its own probe (called in run order at a check).
 With a ``memo`` (:mod:`.replay`) a batch whose runs are all remembered is replayed without bead steps, and the
@@ -22,8 +22,8 @@ from ..dynamics.batch import BeadBatch
 from ..dynamics.model import REST_GROWTH_TOL, load_scale
 from ..scene import Scene
 from .replay import Recording, RelaxationMemo, replay
-from .starts import (JAM_FRACTION, JAM_STEPS, MAX_RELAX_STEPS, PROBE_INTERVAL, PROBE_START, PROBE_VELOCITY,
-                     RELAX_TIME, Relaxed, diverged)
+from .starts import (JAM_DT_FRACTION, JAM_FRACTION, JAM_STEPS, MAX_RELAX_STEPS, PROBE_INTERVAL, PROBE_START,
+                     PROBE_VELOCITY, RELAX_TIME, Relaxed, diverged, jammed)
 
 __all__ = ["relax_many"]
 
@@ -60,7 +60,8 @@ def relax_many(scene: Scene, starts, *, max_time: float = RELAX_TIME, options: D
     cap = MAX_RELAX_STEPS if max_steps is None else max_steps
     keys = []
     if memo is not None:
-        rules = (PROBE_INTERVAL, PROBE_START, PROBE_VELOCITY, JAM_STEPS, JAM_FRACTION, REST_GROWTH_TOL)
+        rules = (PROBE_INTERVAL, PROBE_START, PROBE_VELOCITY, JAM_STEPS, JAM_FRACTION, JAM_DT_FRACTION,
+                 REST_GROWTH_TOL)
         keys = [memo.key(scene, opts, max_time, cap, s, p is not None, rules) for s, p in zip(starts, probes)]
         recs = [memo.get(k) for k in keys]
         if all(r is not None for r in recs):
@@ -116,7 +117,7 @@ def _check(scene, opts, batch: BeadBatch, k: int, run: _Run, vmax: float, cap: i
     if steps > cap:
         run.result = Relaxed(batch.nodes(k), False, t, steps, f"step cap {cap}")
         return
-    if steps >= JAM_STEPS and t < JAM_FRACTION * steps * batch.s0.dt_stable:
+    if jammed(t, float(batch.dt[k]), steps, batch.s0.dt_stable):
         run.result = Relaxed(batch.nodes(k), False, t, steps, f"jammed: t = {t:.3g} after {steps} steps")
         return
     if run.probe is not None and t - run.last_probe >= PROBE_INTERVAL and vmax < PROBE_VELOCITY:

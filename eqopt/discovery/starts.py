@@ -102,11 +102,28 @@ NEWTON_PROBE_PASSES = 3
 #: both and save 1000 steps a jammed run (7 of 14 relaxations at N = 100)
 JAM_STEPS = 1000
 JAM_FRACTION = 0.2
+#: ... and a run whose time step has collapsed below this fraction of the stable step is jammed at once (at the
+#: first check after the step's adjustment, every ``dt_adjust_every`` = 100 steps): a start with beads inside the
+#: repulsion core, or links crossing, blows the beads' velocity up in its first 100 steps at the stable step, and
+#: the displacement limit then shrinks the step until their clock stops.  Measured (tent h/g = 1.2, N = 100, the
+#: 7 jammed random bead runs of a discover): step 4e-6 - 2e-4 of the stable one from step 100 on (velocity
+#: 4e3 - 2e5, t = 0.0882 - 0.0884 at step 1000); a free run's step while it falls (velocity 0.1 - 3) stays
+#: >= 0.3 of it; 1e-2 sits a factor 50 above the first and 30 below the second, and cuts a jammed run at step 100
+#: instead of 1000 (the 900 steps between move the fastest bead 0.05 links a step at a frozen clock: no
+#: relaxation, a shape as meaningless as the one at step 100; tests/test_probe_gate.py, the state sets of
+#: studies/bench_probe_gate.py)
+JAM_DT_FRACTION = 1e-2
 
 
 #: beads farther than this many string lengths from the origin have diverged (the neighbour search overflows
 #: squaring positions of ~1e150 before the run's velocity check sees a non-finite value)
 DIVERGED_EXTENT = 1e3
+
+
+def jammed(t: float, dt: float, steps: int, dt_stable: float) -> bool:
+    """Whether a relaxation at time ``t`` after ``steps`` steps, its step now ``dt``, is jammed
+    (:data:`JAM_STEPS`, :data:`JAM_DT_FRACTION`)."""
+    return (steps >= JAM_STEPS and t < JAM_FRACTION * steps * dt_stable) or dt < JAM_DT_FRACTION * dt_stable
 
 
 def diverged(nodes: np.ndarray, scene: Scene) -> bool:
@@ -156,7 +173,7 @@ def relax(scene: Scene, nodes: np.ndarray, *, max_time: float = RELAX_TIME,
     def guard(st):
         if st.steps > cap:
             raise _StepCap
-        if st.steps >= JAM_STEPS and st.t < JAM_FRACTION * st.steps * st.dt_stable:
+        if jammed(st.t, st.dt, st.steps, st.dt_stable):
             raise _StepCap(f"jammed: t = {st.t:.3g} after {st.steps} steps")
         if probe is None or st.t - last[0] < PROBE_INTERVAL or st.max_velocity() >= PROBE_VELOCITY:
             return
@@ -406,5 +423,6 @@ def perturbed_clear(scene: Scene, nodes: np.ndarray, rng: np.random.Generator, a
 
 __all__ += ["probe_newton", "root_start", "collapsed", "relaid_collapsed", "SAME_ROOT", "COLLAPSED_LINK", "TIP_LINK",
             "NEWTON_PROBE_ITER", "NEWTON_PROBE_HALVINGS", "NEWTON_PROBE_PASSES", "MULTIPLIER_TOL",
+            "JAM_DT_FRACTION", "jammed",
             "perturbed", "perturbed_clear", "contact_pairs_of", "Relaxed", "BEAD_EA", "MAX_RELAX_STEPS", "RELAX_EA",
             "RELAX_OPTIONS"]
