@@ -32,7 +32,7 @@ from eqopt.continuation.sweeps import scene_at
 from eqopt.discovery.deflation import deflated_newton
 from eqopt.discovery.distance import duplicate_distance, state_distance
 from eqopt.discovery.result import Source, Stable, contact_blocks
-from eqopt.discovery.search import _Search
+from eqopt.discovery.search import MAX_SHIFT, _Search
 from eqopt.discovery.shifts import expand_by_shifts
 from eqopt.discovery.starts import (COLLAPSED_LINK, NEWTON_PROBE_HALVINGS, NEWTON_PROBE_ITER, TIP_LINK, probe_newton,
                                    relaid_collapsed, root_start)
@@ -92,7 +92,8 @@ def test_newton_carries_a_collapsed_slack_link_and_the_back_end_starts_on_the_ro
 
 @pytest.fixture(scope="module")
 def curl_chain():
-    """The shift pass (14 steps a direction; discover's default is 8) from the tent's double strand at h/g = 1.6,
+    """The shift pass with discover's default cap (``search.MAX_SHIFT`` = None: a chain runs to its end; the cap
+    of 8 before stopped it short of both curls below) from the tent's double strand at h/g = 1.6,
     N = 30 - the theory's candidate (the continuum double strand, strands staggered: eqopt.families.candidate_starts)
     solved as discover's FAMILY source does: Newton only, no bead run, so the chain is the same on every machine,
     and under the robustness check's perturbation of every start (tests/test_family_double_strand.py: the
@@ -110,7 +111,7 @@ def curl_chain():
     S.end()
     assert S.found, "the double strand did not solve"
     S.begin(Source.SHIFT)
-    expand_by_shifts(S, list(S.found), 14)
+    expand_by_shifts(S, list(S.found), MAX_SHIFT)
     S.end()
     return sc, [r for r, _s, _h in S.found]
 

@@ -5,8 +5,8 @@ folds back on itself and climbs ``k`` links beside the first strand, past the su
 string; the support node rests against the link that passes it and the two strands lie on each other
 node to link, staggered by half a link (pairs (i, 2k - 1 - i), (i, 2k - i) at the left end: the mid-span double
 strand's own pattern).  It is the end of the double strand's shift family at a support - a fold moved along the
-string until it reaches the support - but the shift pass walks a block at most
-:data:`~.search.MAX_SHIFT` links and the double strands the search finds hang mid-span, 16 - 17 links from the
+string until it reaches the support - but the shift pass walked a block at most 8 links (the cap
+:data:`~.search.MAX_SHIFT` had then) and the double strands the search finds hang mid-span, 16 - 17 links from the
 support at N = 40: no source reached it (main found the N = 40, h/g = 1.45 one, (0, 7), (0, 8), (1, 6), ...,
 E = -0.085467, only from a random bead run of a bead run, by chance).  The bead relaxation does not help here:
 beads from a loop curl of 4 - 8 links (:mod:`.curls`) open it into the wide curl or slide it off the support

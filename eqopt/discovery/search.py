@@ -66,11 +66,17 @@ UNJAM_HALVINGS = 3
 #: took 5 steps, the 7 others ran to 80 (0.05 - 0.18 s CPU each, 5 % of the search) and found none
 DEFLATION_ITER = 30
 #: shift steps of one contact block in one direction at most (the ``SHIFT`` pass after the rounds, :mod:`.shifts`;
-#: 0 turns it off): a direction normally stops earlier, on a failed or repeated shift.  A pass after the rounds,
+#: 0 turns it off; None, the default: no cap, a direction runs until a shift fails, repeats a known state or
+#: reaches a saddle - a block cannot move more than N links).  Why no cap: with 8 (the default before) the
+#: chains at N = 100 were cut where they entered a family, and *where* they entered it is a bead or Newton path
+#: that round-off picks - the capped state set changed with a 1-ulp change of the bead step's damping factor, a
+#: 1e-15 relative perturbation of the Newton starts (77 of 84 states at h/g 1.6) or a rewritten bead step (28
+#: of 33 at h/g 1.2); run to their ends the chains give the same set (docs/discovery.md "The cap on a shift
+#: chain", studies/shift_chain_robustness.py).  A pass after the rounds,
 #: not a source of each round: the states it adds are not expanded by soft modes and bead runs (measured, tent
 #: h/g = 1.2, N = 30 - 40, as a source of each round: the next round's soft-mode starts from the shifted states,
 #: 28 - 36 starts and 14 - 20 s, found nothing new, and re-shifting them only repeated known states)
-MAX_SHIFT = 8
+MAX_SHIFT: int | None = None
 
 
 def _check_inputs(scene, parameter, value, max_rounds, bead_runs, time_budget):
@@ -446,7 +452,7 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
                       f"(after {rounds} round(s))")
             break
     exhausted = quiet >= SATURATION_ROUNDS and len(S.found) == expanded
-    if shifts and MAX_SHIFT and not S.out_of_time():   # the contact blocks of every stable state, shifted (one pass)
+    if shifts and MAX_SHIFT != 0 and not S.out_of_time():   # every stable state's contact blocks, shifted (one pass)
         S.begin(Source.SHIFT)
         before = len(S.found)
         expand_by_shifts(S, list(S.found), MAX_SHIFT)

@@ -33,9 +33,10 @@ state they come from by a re-indexing of its contact pairs, so they are built ra
 * each block is shifted one link at a time in both directions, from the last new state reached (its block
   the one nearest the shifted one), and a direction stops when a shift fails (no arc of that length, a
   crossing shape, Newton not converging, the back-end rejecting the root), when it repeats a known state,
-  or after ``max_shift`` steps (:data:`eqopt.discovery.search.MAX_SHIFT`: the cap cuts longer families -
-  measured, tent N = 100, uncapped chains run to 15 and 27 steps and add 8 and 20 states at h/g = 1.2 and 1.6
-  for 9 - 51 % more CPU; docs/discovery.md, studies/bench_shift_cap.py).  (A retry of a failed shift by
+  or after ``max_shift`` steps (:data:`eqopt.discovery.search.MAX_SHIFT`, by default no cap: a cap cuts the
+  longer families where the pass entered them, a place round-off picks - measured, tent N = 100, uncapped
+  chains run to 15 and 27 steps and add 8 and 20 states at h/g = 1.2 and 1.6; docs/discovery.md,
+  studies/bench_shift_cap.py, studies/shift_chain_robustness.py).  (A retry of a failed shift by
   two links found no state in six searches, tent h/g = 1.2 and 1.6, N = 30 - 40: dropped.)
 * a state without contact and with one kink is shifted too, its kink node a one-node block (:func:`_blocks`);
   its start is :func:`_kink_shifted_start` (the g - w single-kink states: one per kink node, the coverage
@@ -266,12 +267,15 @@ def _nearest_block(res: Equilibrium, centre: float) -> tuple[int, int] | None:
     return min(blocks, key=lambda ab: abs(0.5 * (ab[0] + ab[1]) - centre)) if blocks else None
 
 
-def expand_by_shifts(search, fresh, max_shift: int) -> None:
+def expand_by_shifts(search, fresh, max_shift: int | None) -> None:
     """The shift pass of a discovery: every contact block of every stable state in ``fresh`` ((result,
     source, how) rows of ``search.found``) shifted one link at a time both ways, each shape solved by Newton
     on its shifted pairs and offered to ``search`` (a :class:`~.search._Search`: ``offer``, ``known``,
-    ``scene``, ``options``, ``without_mirror_images``, ``out_of_time``), a direction stopped as the module says."""
+    ``scene``, ``options``, ``without_mirror_images``, ``out_of_time``), a direction stopped as the module says
+    (after ``max_shift`` steps at most; None: N, which no block can exceed - the chain runs to its end)."""
     scene = search.scene
+    if max_shift is None:
+        max_shift = scene.segments
     for res, _src, _how in fresh:
         P = _pairs_of(res)
         blocks = _blocks(res)
