@@ -81,8 +81,8 @@ def compare(sc, A, B):
 def main():
     import eqopt
     from eqopt.continuation.sweeps import scene_at
-    tmp = OUT / "shift_chain_robustness_runs"
-    tmp.mkdir(parents=True, exist_ok=True)
+    import tempfile
+    tmp = Path(tempfile.mkdtemp(prefix="shift_chain_robustness_"))   # the children's state sets (pickles)
     rows = []
     for parameter, value, N in CASES:
         sc = scene_at(eqopt.builtin_scene("tent").replace(segments=N), parameter, value)
