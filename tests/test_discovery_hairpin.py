@@ -82,14 +82,14 @@ def test_the_hairpin_source_reaches_the_tight_left_support_curl():
     eigenvalue main's bead-run route found; discover's bead relaxation from the built hairpin ends on the same
     state (within the duplicate distance: it adds nothing)."""
     sc = _tent()
-    roots = support_hairpins(sc, both_ends=False)     # depths 3, 4, 5 (DEPTH_STEPS about 0.1 N)
-    assert len(roots) == 3 and all(r is not None for _, r in roots)
+    roots = support_hairpins(sc, both_ends=False)     # depths 3, 4, 5 (DEPTH_STEPS about 0.1 N), both STAGGERS
+    assert len(roots) == 6 and all(r is not None for _, r in roots)
     S = _Search(sc, OPTIONS, None)
     S.begin(Source.CONTACT_SEED)
     offer_support_hairpins(S)
     S.relax_and_solve(hairpin_shape(sc, 4, "left"), "beads from the built hairpin", deflate=False)
     S.end()
-    assert len(S.found) == 3, "the beads from the built hairpin reach the source's state"
+    assert len(S.found) == len(roots), "the beads from the built hairpin reach one of the source's states"
     hit = [f[0] for f in S.found if _pairs(f[0]) == PAIRS_40]
     assert len(hit) == 1
     res = hit[0]
@@ -109,8 +109,36 @@ def test_no_hairpin_state_where_the_support_holds_none():
     S.begin(Source.CONTACT_SEED)
     offer_support_hairpins(S)
     S.end()
-    assert S.records[0].starts == 3 and S.found == []     # depths 3, 4, 5
+    assert S.records[0].starts == 6 and S.found == []     # depths 3, 4, 5, both staggers
     assert support_hairpins(scene_at(eqopt.builtin_scene("tent").replace(length=1.05, segments=40), "h", 1.45)) == []
+
+
+#: the stable state the coverage study's bead run 15 rested on at N = 40, h/g = 1.6 and no discover source reached
+#: (studies/output/discover_coverage_N40.json: the rest polished by the equations back-end - an independent route,
+#: a bead run from a perturbed discovered state): a right-support hairpin of the other stagger, energy printed to
+#: 16 digits there (compared to Newton's ~1e-9)
+MISSED_PAIRS_40 = [(33, 40), (34, 39), (34, 40), (35, 38), (35, 39), (36, 38)]
+MISSED_ENERGY_40 = -0.1185713627393597
+
+
+def test_the_other_stagger_reaches_the_hairpin_the_coverage_runs_found():
+    """Fails with the stagger-0 pairs alone.  At N = 40, h/g = 1.6 (mirror-symmetric: the left end's hairpins stand
+    for both) Newton from the built depth-3 fold with the stagger-1 pairs, solved by the equations back-end as the
+    source does, is the coverage study's missed state (mirrored to the left end): its pairs, its energy to 1e-8,
+    stable by the reduced Hessian; the stagger-0 pairs from the same shapes reach no state at all."""
+    sc = _tent(40, 1.6)
+    S = _Search(sc, OPTIONS, None)
+    S.begin(Source.CONTACT_SEED)
+    offer_support_hairpins(S)
+    S.end()
+    left = sorted((40 - j, 40 - i) for i, j in MISSED_PAIRS_40)
+    hit = [f[0] for f in S.found if _pairs(f[0]) == left]
+    assert len(hit) == 1, [_pairs(f[0]) for f in S.found]
+    res = hit[0]
+    assert res.status is eqopt.Status.SOLVED and abs(res.energy - MISSED_ENERGY_40) < 1e-8
+    assert Stable.of(res) is Stable.STABLE and float(np.min(res.stability.eigenvalues)) > STABLE_MARGIN
+    names = dict(support_hairpins(sc, both_ends=False))
+    assert all(root is None for name, root in names.items() if "other stagger" not in name)
 
 
 @pytest.mark.slow

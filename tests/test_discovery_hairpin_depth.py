@@ -100,11 +100,12 @@ def test_the_strings_claim_of_a_depth_family_is_sliding_unless_an_interior_minim
 
 
 def test_the_hairpin_source_returns_the_depth_family_and_it_slides():
-    """Fails before the depth family: the source solves depths 3, 4, 5 at N = 40, h/g 1.45 (DEPTH_STEPS) and the
-    result groups them, each stable as 40 links (smallest reduced-Hessian eigenvalue > 0) and sliding for the
-    string.  The energies fall with depth (measured, studies/output/hairpin_depths.json: -0.084287, -0.085467,
-    -0.087337); asserted only in sign, with a margin of 1e-4 far above Newton's ~1e-9 and far below the steps'
-    1.2e-3 and 1.9e-3."""
+    """Fails before the depth family: the source solves depths 3, 4, 5 at N = 40, h/g 1.45 (DEPTH_STEPS), each in
+    both STAGGERS, and the result groups all six in one family, each stable as 40 links (smallest
+    reduced-Hessian eigenvalue > 0) and sliding for the string.  The energies fall with depth, the other stagger
+    half a step deeper (measured, studies/output/hairpin_depths.json for stagger 0: -0.084287, -0.085467,
+    -0.087337; stagger 1 between them: -0.084686, -0.086454, -0.088307); asserted only in sign, with a margin
+    of 1e-4 far above Newton's ~1e-9 and below the smallest step, 4.0e-4."""
     sc = scene_at(eqopt.builtin_scene("tent").replace(segments=40), "h", 1.45)
     S = _Search(sc, OPTIONS, None)
     S.begin(Source.CONTACT_SEED)
@@ -113,13 +114,14 @@ def test_the_hairpin_source_returns_the_depth_family_and_it_slides():
     states = report_states(sc, S.found, OPTIONS, duplicate_distance(sc), False, False)
     res = DiscoveryResult(scene=sc, states=states, searched=tuple(S.records), seconds=0.0, exhausted=True,
                           reason="", duplicate_distance=duplicate_distance(sc))
-    assert len(states) == 3 and res.depth_families == ((0, 1, 2),)
+    assert len(states) == 6 and res.depth_families == (tuple(range(6)),)
     depth = {s.index: hairpin_blocks(s.contacts, 40)[0][1] for s in states}
-    assert sorted(depth.values()) == [3, 4, 5]
-    by_depth = sorted(states, key=lambda s: depth[s.index])
+    stagger = {s.index: int("the other stagger" in s.how) for s in states}   # the start's name (hairpins.py)
+    assert sorted((depth[k], stagger[k]) for k in depth) == [(3, 0), (3, 1), (4, 0), (4, 1), (5, 0), (5, 1)]
+    by_depth = sorted(states, key=lambda s: (depth[s.index], stagger[s.index]))
     assert all(a.energy - b.energy > 1e-4 for a, b in zip(by_depth, by_depth[1:]))
     assert all(s.stable is Stable.STABLE and s.smallest_eigenvalue > 1e-6 for s in states)
-    assert [res.string_stable(s.index) for s in states] == [Stable.SLIDING] * 3
+    assert [res.string_stable(s.index) for s in states] == [Stable.SLIDING] * 6
     assert all(d["string_stable"] == "sliding" and d["interlock_held"] for d in res.as_dict()["states"])
 
 

@@ -38,7 +38,7 @@ from ..solve import solve
 from .starts import probe_newton, root_start, warm_start
 
 __all__ = ["hairpin_shape", "hairpin_pairs", "support_hairpins", "offer_support_hairpins", "DEPTH_FRACTIONS",
-           "DEPTH_STEPS"]
+           "DEPTH_STEPS", "STAGGERS"]
 
 #: hairpin depths built, as fractions of the string's links (module docstring: the depths held at N = 30 - 100
 #: span 0.07 - 0.13 of the links; 0.1 is their middle: k = 3, 4, 6, 10 at N = 30, 40, 60, 100, each a stable
@@ -51,12 +51,22 @@ STRAND_GAP = 0.5 * math.sqrt(3.0)
 #: returns the depth family around it and the string's claim (DiscoveryResult.string_stable) sees which way its
 #: energy falls (module docstring, "the depth family"; one Newton run and back-end solve each)
 DEPTH_STEPS = (-1, 0, 1)
+#: the two staggers of the strands (:func:`hairpin_pairs`), both built from the same shape (Newton moves the second
+#: strand the half link): measured (tent N = 40, h/g = 1.6), the coverage study's bead runs rested on a stable
+#: right-support hairpin of stagger 1 (pairs (33, 40), (34, 39), (34, 40), (35, 38), (35, 39), (36, 38), E
+#: -0.1185714) that no source reached - Newton from the stagger-0 shape of depth 3 with the stagger-1 pairs lands
+#: on it (and at depth 4 on another, E -0.1147932), the stagger-0 pairs on none
+STAGGERS = (0, 1)
 
 
-def hairpin_pairs(N: int, k: int, end: str = "left") -> np.ndarray:
+def hairpin_pairs(N: int, k: int, end: str = "left", stagger: int = 0) -> np.ndarray:
     """The contact pairs of a depth-``k`` hairpin at the ``end`` support of an ``N``-link string: node i of the
-    first strand against nodes 2k - 1 - i and 2k - i of the second (non-adjacent ones)."""
-    P = [(i, j) for i in range(k) for j in (2 * k - 1 - i, 2 * k - i) if j - i >= 2]
+    first strand against nodes 2k - 1 - i and 2k - i of the second (non-adjacent ones); with ``stagger`` 1 the
+    other stagger, node i against 2k - i and 2k + 1 - i (the second strand one node farther along: its node
+    2k + 1, not 2k, passes the support; :data:`STAGGERS`)."""
+    if stagger not in STAGGERS:
+        raise ValueError(f"stagger: must be one of {STAGGERS}, got {stagger!r}")
+    P = [(i, j) for i in range(k + stagger) for j in (2 * k - 1 - i + stagger, 2 * k - i + stagger) if j - i >= 2]
     P = np.array(P, dtype=int).reshape(-1, 2)
     return np.sort(N - P, axis=1)[::-1].copy() if end == "right" else P
 
@@ -113,9 +123,10 @@ def support_hairpins(scene: Scene, *, both_ends: bool = True) -> list[tuple[str,
             if X is None:
                 continue
             w = warm_start(scene, X, "hairpin")
-            got = probe_newton(scene, w.nodes, w.tension, pairs=hairpin_pairs(N, k, end))
-            out.append((f"{end}-support hairpin of depth {k} (Newton from the built fold)",
-                        None if got is None else got[0]))
+            for stagger in STAGGERS:
+                got = probe_newton(scene, w.nodes, w.tension, pairs=hairpin_pairs(N, k, end, stagger))
+                out.append((f"{end}-support hairpin of depth {k}" + (", the other stagger" if stagger else "")
+                            + " (Newton from the built fold)", None if got is None else got[0]))
     return out
 
 
