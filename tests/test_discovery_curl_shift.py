@@ -277,3 +277,21 @@ def test_a_shift_starts_from_a_state_whose_tip_reads_as_crossing(curl_chain):
     got = shifted_start(sc, X, seven.tension, P, block, toward_curl)
     assert got is not None and not crossing_link_pairs(got[0]).size
     assert _shift_root(sc, *got) is not None
+
+
+def test_a_shift_chain_stops_when_the_time_budget_is_spent():
+    """An uncapped chain is O(N) solves: the pass checks the search's budget before every step after the first.
+    The N = 30 double strand of curl_chain's setup, its pass with a clock that runs out after the first check:
+    each direction takes its first step and no more (the full pass walks 10 and 12 steps, curl_chain)."""
+    sc = _tent(1.6)
+    (cand,) = candidate_starts(sc)
+    S = _Search(sc, OPTIONS, None)
+    S.begin(Source.FAMILY)
+    S.offer(S.solve_from(cand.nodes, cand.tension, cand.name), cand.name)
+    S.end()
+    calls = []
+    S.out_of_time = lambda: bool(calls.append(1) or len(calls) > 1)
+    S.begin(Source.SHIFT)
+    expand_by_shifts(S, list(S.found), MAX_SHIFT)
+    S.end()
+    assert S.records[-1].starts <= 2     # one step in each direction (a mirror-image direction is skipped)

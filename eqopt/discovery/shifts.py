@@ -296,9 +296,12 @@ def expand_by_shifts(search, fresh, max_shift: int | None) -> None:
 
 def _follow(search, res: Equilibrium, block, d: int, max_shift: int, name: str) -> None:
     """Shift ``block`` of ``res`` by ``d`` links, again from each new state reached, until a shift fails or
-    repeats a known state (or ``max_shift`` links)."""
+    repeats a known state (or ``max_shift`` links, or the search's time budget is spent: an uncapped chain is
+    O(N) solves)."""
     scene = search.scene
     for step in range(1, max_shift + 1):
+        if step > 1 and search.out_of_time():
+            return
         how = name if step == 1 else f"{name}, then {step - 1} more"
         got = shifted_start(scene, res.nodes, res.tension, _pairs_of(res), block, d)
         root = None if got is None else _shift_root(scene, *got)
