@@ -225,32 +225,42 @@ class LoadModel:
     def force_jacobian_entries(self, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`force_jacobian` as COO triplets (rows, cols, values; duplicates add up).  The rows and
         columns depend only on N and the kinds of terms, never on ``nodes`` (the Newton core keeps its
-        matrix structure across iterations)."""
+        matrix structure across iterations; :meth:`force_jacobian_values` gives the values alone)."""
         if not self.has_live_terms:
             return np.zeros(0, dtype=int), np.zeros(0, dtype=int), np.zeros(0)
-        J, Jx = self.link_jacobians(nodes)
-        m = J.shape[0]
+        m = np.asarray(nodes).shape[0] - 1
         j = np.arange(m)[:, None, None, None]
         ci = np.arange(2)[None, None, :, None]
         cj = np.arange(2)[None, None, None, :]
         off = np.arange(2)[None, :, None, None]   # the link force is shared half/half by nodes j and j+1
-        v = np.broadcast_to(0.5 * J[:, None, :, :], (m, 2, 2, 2))
         rr = np.broadcast_to(2 * (j + off) + ci, (m, 2, 2, 2))
         # d(d_j)/d(r_{j+1}) = +1, d(d_j)/d(r_j) = -1
-        rows = np.concatenate([rr.ravel(), rr.ravel()])
-        cols = np.concatenate([np.broadcast_to(2 * (j + 1) + cj, (m, 2, 2, 2)).ravel(),
-                               np.broadcast_to(2 * j + cj, (m, 2, 2, 2)).ravel()])
-        vals = np.concatenate([v.ravel(), -v.ravel()])
+        rows = [rr.ravel(), rr.ravel()]
+        cols = [np.broadcast_to(2 * (j + 1) + cj, (m, 2, 2, 2)).ravel(),
+                np.broadcast_to(2 * j + cj, (m, 2, 2, 2)).ravel()]
         if self._positional:
             # node rows j, j+1 (half each) x component columns of nodes j, j+1 (half each): 0.25 Jx
             jj = np.arange(m)
             for a in (0, 1):
                 for b in (0, 1):
                     for ci in (0, 1):
-                        rows = np.concatenate([rows, 2 * (jj + a) + ci])
-                        cols = np.concatenate([cols, 2 * (jj + b)])
-                        vals = np.concatenate([vals, 0.25 * Jx[:, ci]])
-        return rows, cols, vals
+                        rows.append(2 * (jj + a) + ci)
+                        cols.append(2 * (jj + b))
+        return np.concatenate(rows), np.concatenate(cols), self.force_jacobian_values(nodes)
+
+    def force_jacobian_values(self, nodes: np.ndarray) -> np.ndarray:
+        """The values of :meth:`force_jacobian_entries` at ``nodes``, in its order (the only part that moves)."""
+        if not self.has_live_terms:
+            return np.zeros(0)
+        J, Jx = self.link_jacobians(nodes)
+        v = np.broadcast_to(0.5 * J[:, None, :, :], (J.shape[0], 2, 2, 2)).ravel()
+        vals = [v, -v]
+        if self._positional:
+            for _a in (0, 1):
+                for _b in (0, 1):
+                    for ci in (0, 1):
+                        vals.append(0.25 * Jx[:, ci])
+        return np.concatenate(vals)
 
     # ---- CasADi --------------------------------------------------------
     def casadi_forces(self, X):

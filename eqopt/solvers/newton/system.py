@@ -61,6 +61,15 @@ _EMPTY22 = np.zeros((0, 2, 2))
 _EMPTY_PAIRS = np.zeros((0, 2), dtype=int)
 
 
+def _cache_put(cache: dict, key, value) -> None:
+    """Store ``value`` in one of the pattern caches above, the oldest entry dropped when it holds
+    :data:`_PATTERN_CACHE_SIZE` (threads may share the caches)."""
+    with _PATTERNS_LOCK:
+        if len(cache) >= _PATTERN_CACHE_SIZE:
+            cache.pop(next(iter(cache)))
+        cache[key] = value
+
+
 class ActiveSystem:
     """Index bookkeeping and residual / Newton matrix of the active rows of a constraint set."""
 
@@ -254,10 +263,7 @@ class ActiveSystem:
                 if self.ea is not None:   # the law's own tension: one diagonal entry per taut link
                     R.append(off + tcol); C.append(off + tcol)
             link = mapped(R, C)
-            with _PATTERNS_LOCK:
-                if len(_LINK_PATTERNS) >= _PATTERN_CACHE_SIZE:
-                    _LINK_PATTERNS.pop(next(iter(_LINK_PATTERNS)))
-                _LINK_PATTERNS[link_key] = link
+            _cache_put(_LINK_PATTERNS, link_key, link)
         R, C = [], []
         if self.K:
             i, k = self.pairs[:, 0], self.pairs[:, 1]
@@ -281,7 +287,7 @@ class ActiveSystem:
                 blocks(R, C, [(na, na), (na, nb), (nb, na), (nb, nb)])
                 colvecs(R, C, [na, nb], ucol)
                 rowvecs(R, C, ucol, [na, nb])
-        rest = mapped(R, C) if R else (np.zeros(0, bool), np.zeros(0, int), np.zeros(0, int))
+        rest = mapped(R, C)
         self._keep, self._rows, self._cols = (np.concatenate([x, y]) for x, y in zip(link, rest))
 
     def jacobian(self, z) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -292,10 +298,7 @@ class ActiveSystem:
             hit = _PATTERNS.get(key)
             if hit is None:
                 self._pattern()
-                with _PATTERNS_LOCK:  # threads may share the cache
-                    if len(_PATTERNS) >= _PATTERN_CACHE_SIZE:
-                        _PATTERNS.pop(next(iter(_PATTERNS)))
-                    _PATTERNS[key] = (self._keep, self._rows, self._cols)
+                _cache_put(_PATTERNS, key, (self._keep, self._rows, self._cols))
             else:
                 self._keep, self._rows, self._cols = hit
         nodes, T, f_c, f_o = self.unpack(z)
@@ -364,9 +367,8 @@ class ActiveSystem:
                 self._cols_p = np.concatenate([self._cols, self._point_rc[1]])
             return self._rows_p, self._cols_p, np.concatenate([vals] + point_vals)
         # a plain load model (a wrapped one - the proximal flow's - gives its own entries): the entries' values
-        # only, the same numbers in the same order as force_jacobian_entries' values (each link's 0.5 J for
-        # its two end nodes' rows, + for node j + 1's columns, - for node j's), and the summing slots built
-        # once per model and N (the model of a cached problem is the same object for every system)
+        # only (LoadModel.force_jacobian_values), and the summing slots built once per model and N (the model
+        # of a cached problem is the same object for every system)
         plain = type(model) is LoadModel and not model.is_positional
         lv = None
         if not hasattr(self, "_load_ok"):
@@ -382,21 +384,14 @@ class ActiveSystem:
                 ok = (mr >= 0) & (mc >= 0)
                 hit = (model, slot.ravel(), keys.size, ok, mr[ok], mc[ok])
                 if plain:
-                    with _PATTERNS_LOCK:
-                        if len(_LOAD_SLOTS) >= _PATTERN_CACHE_SIZE:
-                            _LOAD_SLOTS.pop(next(iter(_LOAD_SLOTS)))
-                        _LOAD_SLOTS[key] = hit
+                    _cache_put(_LOAD_SLOTS, key, hit)
             _, self._load_slot, self._load_size, self._load_ok, mr_ok, mc_ok = hit
             pts = self._point_rc if self.P else ((), ())
             self._all_rows = np.concatenate([self._rows, mr_ok, np.asarray(pts[0], dtype=int)])
             self._all_cols = np.concatenate([self._cols, mc_ok, np.asarray(pts[1], dtype=int)])
         if lv is None:
-            if plain:
-                J = model.link_jacobians(nodes[:self.N + 1])[0]
-                half = np.broadcast_to(0.5 * J[:, None, :, :], (J.shape[0], 2, 2, 2)).ravel()
-                lv = np.concatenate([half, -half])
-            else:
-                lv = model.force_jacobian_entries(nodes[:self.N + 1])[2]
+            lv = (model.force_jacobian_values(nodes[:self.N + 1]) if plain
+                  else model.force_jacobian_entries(nodes[:self.N + 1])[2])
         summed = np.bincount(self._load_slot, weights=lv, minlength=self._load_size).astype(float, copy=False)
         return self._all_rows, self._all_cols, np.concatenate([vals, s * summed[self._load_ok]] + point_vals)
 
