@@ -100,28 +100,27 @@ _CONSTRAINT_CACHE_SIZE = 64
 _CACHE_LOCK = threading.Lock()
 
 
+def _built(cache: OrderedDict, size: int, owner, key, build):
+    """``build()`` for ``owner`` (held by identity: the entry counts only while the same object is cached with it,
+    an id can be reused after the owner is gone), kept for the last ``size`` keys."""
+    with _CACHE_LOCK:
+        hit = cache.get(key)
+    if hit is None or hit[0] is not owner:
+        hit = (owner, build())
+        with _CACHE_LOCK:
+            cache[key] = hit
+            while len(cache) > size:
+                cache.popitem(last=False)
+    return hit[1]
+
+
 def _problem_and_constraints(scene, pairs: np.ndarray) -> tuple[DiscreteProblem, ConstraintSet]:
     """``DiscreteProblem.from_scene(scene)`` and ``ConstraintSet.build(problem, pairs)``, each built once for the
     last few scenes (held by identity: a Scene is immutable) and pair sets."""
-    with _CACHE_LOCK:
-        hit = _PROBLEMS.get(id(scene))
-    if hit is None or hit[0] is not scene:
-        hit = (scene, DiscreteProblem.from_scene(scene))
-        with _CACHE_LOCK:
-            _PROBLEMS[id(scene)] = hit
-            while len(_PROBLEMS) > _PROBLEM_CACHE_SIZE:
-                _PROBLEMS.popitem(last=False)
-    problem = hit[1]
-    key = (id(problem), pairs.tobytes())
-    with _CACHE_LOCK:
-        got = _CONSTRAINTS.get(key)
-    if got is None or got[0] is not problem:
-        got = (problem, ConstraintSet.build(problem, pairs))
-        with _CACHE_LOCK:
-            _CONSTRAINTS[key] = got
-            while len(_CONSTRAINTS) > _CONSTRAINT_CACHE_SIZE:
-                _CONSTRAINTS.popitem(last=False)
-    return problem, got[1]
+    problem = _built(_PROBLEMS, _PROBLEM_CACHE_SIZE, scene, id(scene), lambda: DiscreteProblem.from_scene(scene))
+    cons = _built(_CONSTRAINTS, _CONSTRAINT_CACHE_SIZE, problem, (id(problem), pairs.tobytes()),
+                  lambda: ConstraintSet.build(problem, pairs))
+    return problem, cons
 
 
 def deflated_newton(scene, nodes: np.ndarray, tension: np.ndarray, pairs: np.ndarray, known: list[np.ndarray],
