@@ -110,7 +110,7 @@ JAM_FRACTION = 0.2
 #: 4e3 - 2e5, t = 0.0882 - 0.0884 at step 1000); a free run's step while it falls (velocity 0.1 - 3) stays
 #: >= 0.3 of it; 1e-2 sits a factor 50 above the first and 30 below the second, and cuts a jammed run at step 100
 #: instead of 1000 (the 900 steps between move the fastest bead 0.05 links a step at a frozen clock: no
-#: relaxation, a shape as meaningless as the one at step 100; tests/test_probe_gate.py, the state sets of
+#: relaxation, a shape as meaningless as the one at step 100; tests/test_relax_jam.py, the state sets of
 #: studies/bench_probe_gate.py)
 JAM_DT_FRACTION = 1e-2
 
