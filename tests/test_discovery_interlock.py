@@ -56,6 +56,10 @@ def test_the_strings_claim_of_a_shift_family_is_sliding_but_for_its_least_energy
     assert res.stability_note(3) == ""
     assert [d["string_stable"] for d in res.as_dict()["states"]] == ["sliding", "stable", "sliding", "unstable",
                                                                      "stable"]
+    # the string's count (what a reader sees first): states 1, 3, 4 are its candidates, 2 of them stable
+    assert res.string_candidates == (1, 3, 4) and res.as_dict()["string_candidates"] == [1, 3, 4]
+    assert ("for the string (N -> infinity): 3 candidate state(s) (2 stable); the other 2 are members of shift "
+            "families") in res.summary()
     with pytest.raises(ValueError, match="no state with index 7"):
         res.string_stable(7)
     # under a live load (no energy) no member is singled out: every one slides

@@ -280,9 +280,7 @@ class DiscoveryResult:
     def stable(self) -> tuple[FoundState, ...]:
         return tuple(s for s in self.states if s.stable is Stable.STABLE)
 
-    @property
-    def empty(self) -> bool:
-        return not self.states
+    empty = property(lambda self: not self.states)
 
     def nearest(self, nodes) -> tuple[FoundState | None, float]:
         """The found state closest to ``nodes`` (mirror images included) and its distance in x0."""
@@ -364,6 +362,11 @@ class DiscoveryResult:
                                       lambda a, b: _one_link_apart(a, b) or _one_depth_apart(a, b, N))
                 for fam in self.depth_families}
 
+    @functools.cached_property
+    def string_candidates(self) -> tuple[int, ...]:
+        """Indices of the candidate states of the string (N -> infinity): :meth:`string_stable` not SLIDING."""
+        return tuple(s.index for s in self.states if self.string_stable(s.index) is not Stable.SLIDING)
+
     def stability_note(self, index: int) -> str:
         """What the stability claim of state ``index`` rests on: '' for the plain claim; under a live load where the
         damped and undamped linearisations disagree, both (:meth:`Claim.describe`); where the interlock holds it
@@ -385,6 +388,11 @@ class DiscoveryResult:
         lines = [f"discover: {sc.name}, L/x0 = {sc.length_ratio:.6g}, load {sc.load.describe()}, N = {sc.segments}",
                  f"  {len(self.states)} distinct equilibria ({len(self.stable)} stable) in {self.seconds:.1f} s; "
                  f"search {'exhausted by its sources' if self.exhausted else 'NOT exhausted'}: {self.reason}"]
+        cand = self.string_candidates
+        if len(cand) < len(self.states):   # the count for the string, where shift families slide
+            lines.append(f"  for the string (N -> infinity): {len(cand)} candidate state(s) ("
+                         f"{sum(self.string_stable(k) is Stable.STABLE for k in cand)} stable); the other "
+                         f"{len(self.states) - len(cand)} are members of shift families a string slides along")
         for s in self.states:
             e = "" if s.energy is None else f", energy {s.energy:.6g}"
             note = self.stability_note(s.index)
@@ -417,7 +425,8 @@ class DiscoveryResult:
                             "string_stable": self.string_stable(s.index).value,
                             "stability_note": self.stability_note(s.index)} for s in self.states],
                 "searched": [r.as_dict() for r in self.searched],
-                "shift_families": [list(f) for f in self.shift_families]}
+                "shift_families": [list(f) for f in self.shift_families],
+                "string_candidates": list(self.string_candidates)}
 
 
 #: the stability note of an interlock-held state (DiscoveryResult.stability_note)
@@ -464,15 +473,11 @@ def shift_families(states, segments: int | None = None) -> tuple[tuple[int, ...]
     """Stable states that are one contact pattern (a double strand, a curl) at successive whole-link positions,
     grouped (two or more members; lowest energy first where the load is conservative, else by index).
 
-    The lumped string's self-contact is node to node at the contact distance of one link, so two strands in
-    contact interlock like the teeth of a zipper: moving one along the other by a link lifts its nodes over the
-    other's, and each position is held (stable at N links, found by beads and by the shift source) while the
-    energy changes smoothly along the family (tent h/g = 1.2, N = 100: 28 positions over 0.5 x0, energies from
-    -0.12894 to -0.12181, the range the same at N = 50 with half the positions).  A continuous string slides
-    frictionlessly: the node contact acts on the N-link string like friction between its strands, one that does
-    not vanish as N grows (its barrier and the energy step per link both scale with l), so of such a family only
-    the position of least energy is a candidate state of the string, to a link.  With ``segments`` (N) a support
-    hairpin's depth steps join its family too (:func:`_one_depth_apart`; DiscoveryResult.depth_families)."""
+    The lumped string's node-to-node contact at one link interlocks two strands like a zipper's teeth: each
+    whole-link position is held (stable at N links) while the energy changes smoothly along the family (tent h/g
+    = 1.2, N = 100: 38 positions, energies -0.12894 to -0.11022); a continuous string slides, so of a family
+    only the least energy is a candidate state of the string (DiscoveryResult.string_stable).  With ``segments``
+    (N) a support hairpin's depth steps join its family too (:func:`_one_depth_apart`)."""
     states = list(states)
     parent = list(range(len(states)))
 
