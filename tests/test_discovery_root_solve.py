@@ -79,3 +79,32 @@ def test_a_root_start_that_fails_falls_back_to_the_shapes_pairs(monkeypatch):
     assert seen == [True, False], "root start first, then the shape's pairs"
     assert got is not None and got.success and S.root_starts == [0, 1]
     assert float(np.max(np.abs(got.nodes - res.nodes))) < SAME_ROOT * sc.x0
+
+
+def test_the_shift_pass_and_the_hairpins_cap_their_root_solves(monkeypatch):
+    # starts.ROOT_SOLVE_ITER (its comment: successes of eight searches took <= 15 iterations, failures 32 - 115):
+    # both callers hand the cap to the back-end, and a root that confirms needs far fewer iterations than it
+    from types import SimpleNamespace as NS
+
+    from eqopt.discovery import hairpins, shifts
+    from eqopt.discovery.starts import ROOT_SOLVE_ITER
+    sc, res = _tent_contact_state()
+    w = warm_start(sc, res.nodes, "state")
+    root = probe_newton(sc, w.nodes, w.tension)
+    assert root is not None
+    seen = []
+    for mod in (shifts, hairpins):
+        real = mod.solve
+
+        def spy(scene, *, options=None, warm_start=None, _real=real, **kw):
+            out = _real(scene, options=options, warm_start=warm_start, **kw)
+            seen.append((options.max_iter, out))
+            return out
+        monkeypatch.setattr(mod, "solve", spy)
+    out = shifts._solve_root(NS(scene=sc, options=OPTS), root[0], "the state's own root")
+    assert out is not None and out.success and out.stats.iterations < ROOT_SOLVE_ITER
+    offered = []
+    hairpins.offer_support_hairpins(NS(scene=sc, options=OPTS, symmetric=True,
+                                       offer=lambda r, name: offered.append(name)))
+    assert offered and len(seen) >= 2
+    assert all(cap == ROOT_SOLVE_ITER < OPTS.max_iter for cap, _out in seen)

@@ -53,7 +53,8 @@ from ..scene import Scene
 from ..solve import solve
 from ..theory.limiting import polyline_nodes
 from .result import Stable, contact_blocks
-from .starts import collapsed, contact_pairs_of, probe_newton, relaid_collapsed, root_start
+from .starts import (ROOT_SOLVE_ITER, collapsed, contact_pairs_of, probe_newton, relaid_collapsed,
+                     root_start)
 
 __all__ = ["contact_blocks", "shifted_start", "relaid_arc", "expand_by_shifts"]
 
@@ -72,14 +73,6 @@ SHORT_ARC_CHORD = 0.9
 TAUT_RTOL = 1e-12
 #: points of the fine polyline an arc is scaled on, per link of the re-laid arc
 FINE_PER_LINK = 8
-#: iteration limit of the equations back-end's solve of a shifted state's Newton root (:func:`_solve_root`; the
-#: back-end's default is SolveOptions.max_iter = 3000).  The solve starts on the root's own active set, so a root
-#: whose shape holds no other contact confirms in 0 - 1 iterations and one that closes a new contact in ~15;
-#: measured (cold default discovers, tent g - h at h/g 1.2 and 1.6, N = 50 and 100, and g - w at w/g 0.5, N = 50):
-#: the 153 solves that succeeded took at most 15 iterations, the 5 that failed ran 32 - 106 (up to 3 contact
-#: rounds) before the back-end gave up, ~5 % of the search at h/g 1.2, N = 100; with this cap the five searches
-#: find the same states (the failures now stop at the cap: a shift that fails ends its chain either way)
-SHIFT_SOLVE_ITER = 30
 
 
 def relaid_arc(arc: np.ndarray, links: int, link_length: float) -> np.ndarray | None:
@@ -357,5 +350,5 @@ def _solve_root(search, root, how: str) -> Equilibrium | None:
     root's own active set (:func:`~.starts.root_start`); None for a root that crosses itself."""
     if _crosses(search.scene, root):
         return None
-    return solve(search.scene, options=search.options.replace(method="equations", max_iter=SHIFT_SOLVE_ITER),
+    return solve(search.scene, options=search.options.replace(method="equations", max_iter=ROOT_SOLVE_ITER),
                  warm_start=root_start(search.scene, root, how))

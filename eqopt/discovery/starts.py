@@ -271,6 +271,17 @@ COLLAPSED_LINK = tol.COLLAPSED_LINK_RTOL
 TIP_LINK = 1e-6
 
 
+#: iteration limit of the equations back-end's solve of a Newton root from :func:`root_start` in the shift pass
+#: (:mod:`.shifts`) and the support hairpins (:mod:`.hairpins`); the back-end's default is SolveOptions.max_iter =
+#: 3000.  The solve starts on the root's own active set, so a root whose shape holds no other contact confirms in
+#: 0 - 1 iterations and one that closes a new contact in ~15.  Measured (cold default discovers, both solves: tent
+#: g - h at h/g 1.2 and 1.6, N = 50 and 100; 1.45 at N = 40 and 60; 1.6 at N = 40; g - w at w/g 0.5, N = 50): the
+#: 262 successes took at most 15 iterations; 10 of the 11 failures ran 32 - 115 (0.03 - 0.1 s each) before the
+#: back-end gave up, ~9 % of the search at h/g 1.2, N = 100.  With the cap all eight searches find the same states
+#: and claims (a failure now stops at the cap; a failed shift ends its chain, a failed hairpin adds nothing)
+ROOT_SOLVE_ITER = 30
+
+
 def root_start(scene: Scene, root, name: str) -> Equilibrium:
     """A warm start from a Newton root (a :class:`~.deflation.DeflationResult` with admissible multipliers) that
     hands the equations back-end the root's active set - its pairs and taut links - and multipliers
