@@ -6,9 +6,9 @@ self-contact loop (which pairs to constrain).  Never all O(N^2) pairs.
 
 from __future__ import annotations
 
-from collections import OrderedDict
-
 import numpy as np
+
+from .cache import BoundedCache
 
 __all__ = ["arc_grid", "close_node_pairs", "crossing_link_pairs", "segments_intersect", "pairs_within", "mirror_nodes"]
 
@@ -81,21 +81,11 @@ def pairs_within(points: np.ndarray, radius: float) -> np.ndarray:
 #: the last few answers of :func:`close_node_pairs` and :func:`crossing_link_pairs`, keyed by the query and the
 #: nodes' bytes: one state is asked about several times (the contact loop's violations, the Newton polish's
 #: before/after comparison, the independent check): 1500 queries in the quick start, a third of them repeats
-_RECENT: OrderedDict = OrderedDict()
-_RECENT_SIZE = 16
+_RECENT = BoundedCache(16, "geometry: recent pair queries")
 
 
 def _remembered(name: str, r: np.ndarray, args: tuple, compute):
-    key = (name, r.shape, r.tobytes(), args)
-    hit = _RECENT.get(key)
-    if hit is None:
-        hit = compute()
-        _RECENT[key] = hit
-        if len(_RECENT) > _RECENT_SIZE:
-            _RECENT.popitem(last=False)
-    else:
-        _RECENT.move_to_end(key)
-    return hit.copy()
+    return _RECENT.get_or_build((name, r.shape, r.tobytes(), args), compute).copy()
 
 
 def close_node_pairs(nodes: np.ndarray, radius: float, min_gap: int = 2) -> np.ndarray:

@@ -31,7 +31,7 @@ sys.path.insert(0, str(ROOT))
 
 import eqopt  # noqa: E402
 from eqopt.continuation.sweeps import scene_at, sweep  # noqa: E402
-from eqopt.solvers import contact, get_backend  # noqa: E402
+from eqopt.solvers import get_backend  # noqa: E402
 
 OUT = ROOT / "studies" / "output"
 TARGET = 1.0
@@ -59,13 +59,13 @@ def main() -> None:
         sweep(scene, "h", values, directions="up-down", progress=False, out=Path(tmp) / "s")
         t_io = time.perf_counter() - t
     memory.clear()
-    size, contact.CONTINUATION_CACHE_SIZE = contact.CONTINUATION_CACHE_SIZE, 0
+    size, memory.maxsize = memory.maxsize, 0   # (keeps none)
     try:
         t = time.perf_counter()
         cold = sweep(scene, "h", values, directions="up-down", warm=False, progress=False)
         t_cold = time.perf_counter() - t
     finally:
-        contact.CONTINUATION_CACHE_SIZE = size
+        memory.maxsize = size
 
     rows = []
     for a, b in zip(warm.points, cold.points):

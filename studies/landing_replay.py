@@ -58,7 +58,8 @@ def replay(calls: list, settings: dict) -> dict:
     def counting(*a):
         builds[0] += 1
         return real_build(*a)
-    proximal._build, proximal._CACHE = counting, type(proximal._CACHE)()
+    proximal._build = counting
+    proximal._CACHE.clear()   # every replay compiles its own (counted)
     for k, v in settings.items():
         setattr(flow, k, v)
     try:

@@ -164,7 +164,7 @@ def test_no_module_is_over_500_lines():
 #: at module level or inside a function - goes to the same layer or one below: the pipeline's core never
 #: reaches its stages or the entry point, a back-end never calls eqopt.solve, the physics never the files.
 LAYER_ORDER = (
-    ("base", ("eqopt.tolerances", "eqopt.geometry", "eqopt.progress", "eqopt.files")),
+    ("base", ("eqopt.tolerances", "eqopt.cache", "eqopt.geometry", "eqopt.progress", "eqopt.files")),
     ("model", ("eqopt.loads", "eqopt.constraints", "eqopt.scene")),
     ("theory", ("eqopt.theory", "eqopt.discrete", "eqopt.mooring")),
     ("results", ("eqopt.result", "eqopt.evidence", "eqopt.options", "eqopt.warm", "eqopt.check", "eqopt.regime",

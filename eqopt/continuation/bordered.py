@@ -23,13 +23,13 @@ determinant (which changes sign at a simple branch point, not at a fold).
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from dataclasses import replace
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from ..cache import BoundedCache
 from ..constraints import ConstraintSet, normalise_pairs
 from ..scene import Scene
 from ..solvers.base import DiscreteProblem
@@ -48,18 +48,6 @@ _CACHE = 16
 #: active-set systems kept per family (LRU): a Newton iterate's residual and Jacobian share one, and the linear
 #: dR/dlam's two systems at lam = 0 and 1 are re-used at every Jacobian of the same active set
 _SYSTEMS = 32
-
-
-def _lru(cache: OrderedDict, key, make, size: int):
-    """``cache[key]``, made by ``make()`` on a miss; the least recently used entry dropped beyond ``size``."""
-    hit = cache.get(key)
-    if hit is not None:
-        cache.move_to_end(key)
-        return hit
-    out = cache[key] = make()
-    if len(cache) > size:
-        cache.popitem(last=False)
-    return out
 
 
 class _RescaledProblem(DiscreteProblem):
@@ -94,8 +82,8 @@ class Family:
             if self.q == 0.0:
                 raise ValueError(f"scene.load.g is 0: a load-ratio trace over {parameter}/g needs gravity")
         self.pairs = normalise_pairs(pairs)
-        self._cache: OrderedDict = OrderedDict()
-        self._systems: OrderedDict = OrderedDict()
+        self._cache = BoundedCache(_CACHE, "family: (problem, constraints) by value")
+        self._systems = BoundedCache(_SYSTEMS, "family: active-set systems by (value, active set)")
         kind = None if parameter == "L" else parameter_kind(parameter)
         #: dR/dlam is R(1) - R(0): a load ratio whose kind's forces are linear in its intensity
         self.linear = bool(kind is not None and kind.linear_in_intensity)
@@ -104,7 +92,7 @@ class Family:
     def at(self, value: float) -> tuple[DiscreteProblem, ConstraintSet]:
         """The scaled problem and constraint set at one parameter value (small LRU cache)."""
         key = float(value)
-        return _lru(self._cache, key, lambda: self._build(key), _CACHE)
+        return self._cache.get_or_build(key, lambda: self._build(key))
 
     def _build(self, value: float) -> tuple[DiscreteProblem, ConstraintSet]:
         """What ``DiscreteProblem.from_scene`` and ``ConstraintSet.build`` give at ``value``, the same numbers.
@@ -153,8 +141,8 @@ class Family:
     def system(self, value: float, active: np.ndarray) -> ActiveSystem:
         """The active-set system at one parameter value (small LRU cache by value and active set)."""
         act = np.asarray(active, dtype=bool)
-        return _lru(self._systems, (float(value), act.tobytes()), lambda: ActiveSystem(*self.at(value), act.copy()),
-                    _SYSTEMS)
+        return self._systems.get_or_build((float(value), act.tobytes()),
+                                          lambda: ActiveSystem(*self.at(value), act.copy()))
 
     def d_residual(self, z: np.ndarray, value: float, active: np.ndarray) -> np.ndarray:
         """dR/dlam at (z, lam): R(z, 1) - R(z, 0) where R is affine in lam (:attr:`linear`), else a central

@@ -27,12 +27,11 @@ parameters is a load ratio to gravity), so that z means the same everywhere.
 
 from __future__ import annotations
 
-from collections import OrderedDict
-
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from ..cache import BoundedCache
 from ..constraints import ConstraintSet, normalise_pairs
 from ..scene import Scene
 from ..solvers.base import DiscreteProblem
@@ -61,23 +60,18 @@ class Plane:
         if self.q == 0.0:
             raise ValueError("scene.load.g is 0: a fold curve over a load ratio to gravity needs gravity")
         self.pairs = normalise_pairs(pairs)
-        self._cache: OrderedDict = OrderedDict()
+        self._cache = BoundedCache(_CACHE, "fold plane: (problem, constraints) by (a, b)")
 
     def scene_at(self, a: float, b: float) -> Scene:
         return scene_at(scene_at(self.scene, self.second, b), self.first, a)
 
     def at(self, a: float, b: float) -> tuple[DiscreteProblem, ConstraintSet]:
         key = (float(a), float(b))
-        hit = self._cache.get(key)
-        if hit is not None:
-            self._cache.move_to_end(key)
-            return hit
+        return self._cache.get_or_build(key, lambda: self._build(key))
+
+    def _build(self, key: tuple[float, float]) -> tuple[DiscreteProblem, ConstraintSet]:
         prob = DiscreteProblem.from_scene(self.scene_at(*key), load_unit=self.q)
-        out = (prob, ConstraintSet.build(prob, self.pairs))
-        self._cache[key] = out
-        if len(self._cache) > _CACHE:
-            self._cache.popitem(last=False)
-        return out
+        return prob, ConstraintSet.build(prob, self.pairs)
 
     def system(self, a: float, b: float, active: np.ndarray) -> ActiveSystem:
         prob, cons = self.at(a, b)

@@ -15,12 +15,11 @@ corrects the set: :func:`eqopt.discover` hands every deflated root to the equati
 
 from __future__ import annotations
 
-import threading
-from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..cache import BoundedCache
 from ..constraints import ConstraintSet
 from ..solvers.base import DiscreteProblem
 from ..solvers.newton.active_set import rows_state
@@ -93,33 +92,16 @@ class DeflationResult:
 
 #: the scaled problems of the last few scenes and the constraint sets of the last few (problem, pairs): a search
 #: runs hundreds of deflations and probes on one scene and a few dozen pair sets (both are immutable)
-_PROBLEMS: OrderedDict = OrderedDict()
-_CONSTRAINTS: OrderedDict = OrderedDict()
-_PROBLEM_CACHE_SIZE = 4
-_CONSTRAINT_CACHE_SIZE = 64
-_CACHE_LOCK = threading.Lock()
-
-
-def _built(cache: OrderedDict, size: int, owner, key, build):
-    """``build()`` for ``owner`` (held by identity: the entry counts only while the same object is cached with it,
-    an id can be reused after the owner is gone), kept for the last ``size`` keys."""
-    with _CACHE_LOCK:
-        hit = cache.get(key)
-    if hit is None or hit[0] is not owner:
-        hit = (owner, build())
-        with _CACHE_LOCK:
-            cache[key] = hit
-            while len(cache) > size:
-                cache.popitem(last=False)
-    return hit[1]
+_PROBLEMS = BoundedCache(4, "deflation: scaled problems by id(scene)")
+_CONSTRAINTS = BoundedCache(64, "deflation: constraint sets by (id(problem), pairs)")
 
 
 def _problem_and_constraints(scene, pairs: np.ndarray) -> tuple[DiscreteProblem, ConstraintSet]:
     """``DiscreteProblem.from_scene(scene)`` and ``ConstraintSet.build(problem, pairs)``, each built once for the
     last few scenes (held by identity: a Scene is immutable) and pair sets."""
-    problem = _built(_PROBLEMS, _PROBLEM_CACHE_SIZE, scene, id(scene), lambda: DiscreteProblem.from_scene(scene))
-    cons = _built(_CONSTRAINTS, _CONSTRAINT_CACHE_SIZE, problem, (id(problem), pairs.tobytes()),
-                  lambda: ConstraintSet.build(problem, pairs))
+    problem = _PROBLEMS.get_or_build(id(scene), lambda: DiscreteProblem.from_scene(scene), owner=scene)
+    cons = _CONSTRAINTS.get_or_build((id(problem), pairs.tobytes()), lambda: ConstraintSet.build(problem, pairs),
+                                     owner=problem)
     return problem, cons
 
 

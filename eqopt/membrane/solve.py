@@ -41,6 +41,7 @@ import time
 
 import numpy as np
 
+from ..cache import BoundedCache
 from ..result import Status
 from ..solvers.ipopt import ipopt_status, quiet_options
 from .check import band_split, balance_check, centroid_radius, hoop_lengths, revolved_volume
@@ -128,18 +129,21 @@ def _guess(m: Membrane, s, R0, fixed, value) -> tuple[np.ndarray, np.ndarray]:
 
 
 #: compiled NLPs by (N, volume control, verbose, IPOPT options); a few entries (a study uses 2-3 values of N)
-_SOLVERS: dict = {}
 SOLVER_CACHE_SIZE = 16
+_SOLVERS = BoundedCache(SOLVER_CACHE_SIZE, "membrane: compiled NLPs")
 
 
 def _solver(N: int, volume_control: bool, verbose: bool, ipopt: dict):
     """The membrane NLP with N links, its data as parameters p = [p/P, Lref/(2 pi l), V0^, W^ (N), split (N),
     1/l^2 (N)]: energy (-(p/P) V^ + sum W^ (a z_j + (1 - a) z_j+1)) Lref/(2 pi l), links |d|^2/l^2 - 1 <= 0, and
     under volume control V^ - V0^ = 0."""
-    import casadi as ca
     key = (N, volume_control, verbose, tuple(sorted((k, repr(v)) for k, v in ipopt.items())))
-    if key in _SOLVERS:
-        return _SOLVERS[key]
+    return _SOLVERS.get_or_build(key, lambda: _compiled(N, volume_control, verbose, ipopt))
+
+
+def _compiled(N: int, volume_control: bool, verbose: bool, ipopt: dict):
+    """The NLP :func:`_solver` describes, compiled."""
+    import casadi as ca
     X = ca.SX.sym("x", 2 * (N + 1))
     Pm = ca.SX.sym("p", 3 + 3 * N)
     phat, cf, V0 = Pm[0], Pm[1], Pm[2]
@@ -154,11 +158,7 @@ def _solver(N: int, volume_control: bool, verbose: bool, ipopt: dict):
     if volume_control:
         g = ca.vertcat(g, V - V0)
     opts = {**quiet_options(verbose), **{f"ipopt.{k}": v for k, v in ipopt.items()}}
-    solver = ca.nlpsol("eqopt_membrane", "ipopt", {"x": X, "p": Pm, "f": f, "g": g}, opts)
-    if len(_SOLVERS) >= SOLVER_CACHE_SIZE:
-        _SOLVERS.pop(next(iter(_SOLVERS)))
-    _SOLVERS[key] = solver
-    return solver
+    return ca.nlpsol("eqopt_membrane", "ipopt", {"x": X, "p": Pm, "f": f, "g": g}, opts)
 
 
 def _solve_once(m: Membrane, N: int, band_weight: np.ndarray, split: np.ndarray, r0, z0, verbose: bool, ipopt: dict,

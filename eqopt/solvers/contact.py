@@ -232,8 +232,9 @@ def _continuation(backend, problem, options, history):
         tau = prev + step
 
 
-#: pressure continuations remembered per back-end (most recent first out): a sweep's jump bisection asks
-#: for the same point's continuation again (the tent's down-jump at h/g = 1.48: twice, ~140 iterations each)
+#: pressure continuations remembered per back-end (its ``continuation_cache``, least recently used first out): a
+#: sweep's jump bisection asks for the same point's continuation again (the tent's down-jump at h/g = 1.48:
+#: twice, ~140 iterations each)
 CONTINUATION_CACHE_SIZE = 8
 
 
@@ -254,21 +255,18 @@ def _cached_continuation(backend, problem, options, history):
     # a solve that differs only there (discover's two first solves: descend on / off) reuses it
     key = (key_of(problem), replace(options, max_iter=1, stability=None, descend=None, verify=True, rtol=None,
                                     estimate_error=False, throw=False))
-    hit = cache.get(key)
+    # (result, entries, used, limit): reusable when no solve came near either iteration limit
+    hit = cache.get(key, accept=lambda h: h[2] < h[3] and h[2] < options.max_iter)
     if hit is not None:
-        result, entries, used, limit = hit
-        if used < limit and used < options.max_iter:
-            cache.move_to_end(key)
-            history.extend(dict(e, reused=True) for e in entries)
-            raw, pairs, clean, _ = result
-            return raw, pairs, clean, np.zeros(3)
+        result, entries, _, _ = hit
+        history.extend(dict(e, reused=True) for e in entries)
+        raw, pairs, clean, _ = result
+        return raw, pairs, clean, np.zeros(3)
     start = len(history)
     result = _continuation(backend, problem, options, history)
     entries = tuple(history[start:])
     used = max((int(e["iterations"]) for e in entries), default=0)
-    cache[key] = (result, entries, used, int(options.max_iter))
-    while len(cache) > CONTINUATION_CACHE_SIZE:
-        cache.popitem(last=False)
+    cache.put(key, (result, entries, used, int(options.max_iter)))
     return result
 
 

@@ -48,13 +48,13 @@ cold once (an acceptable warm answer is kept unless the retry solves) and the re
 from __future__ import annotations
 
 import time
-from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 from typing import ClassVar
 
 import numpy as np
 
 from .. import tolerances as tol
+from ..cache import BoundedCache
 from . import settings as cfg
 from ..discrete import link_vectors
 from ..result import Status
@@ -64,6 +64,7 @@ from ..constraints.rows import UserBlock
 from ..evidence import Evidence
 from ..warm import WarmState
 from .base import DiscreteProblem, RawSolution, SolveOptions, beyond_scope, elastic_energy, initial_guess
+from .contact import CONTINUATION_CACHE_SIZE
 from .cold_start import (COLD_OBSTACLE_PROBE_ITER, COLD_START_CLEARANCE, COLD_START_PROJECTIONS,  # noqa: F401
                          cold_bulge, cold_guess)
 from .ipopt import RESTORATION_STOP, STATUS_MAP, ipopt_status, quiet_options  # noqa: F401 - STATUS_MAP re-exported
@@ -237,11 +238,11 @@ class NLPBackend:
     supports_restoration_stop: ClassVar[bool] = True   # solve(..., stop_at_restoration=True)
 
     def __init__(self):
-        self._cache: OrderedDict = OrderedDict()
+        self._cache = BoundedCache(CACHE_SIZE, "nlp: compiled structures")
         #: number of structures compiled so far (tests use it to verify caching)
         self.builds = 0
         #: the self-contact loop's remembered pressure continuations (see eqopt.solvers.contact)
-        self.continuation_cache: OrderedDict = OrderedDict()
+        self.continuation_cache = BoundedCache(CONTINUATION_CACHE_SIZE, "nlp: pressure continuations")
 
     def problem_key(self, problem: DiscreteProblem) -> tuple:
         """Everything a solve of ``problem`` reads, as a hashable key: the structure and the parameter values."""
@@ -268,21 +269,17 @@ class NLPBackend:
 
     def _compiled(self, problem: DiscreteProblem, pairs: tuple, options: SolveOptions) -> _Compiled:
         key, (kinds, rows, points) = structure_key(problem, pairs)
-        comp = self._cache.get(key)
-        if comp is None:
-            comp = _build(problem.model, pairs, kinds, rows, problem.ea is not None, points)
-            if pairs:   # only the pair rows are new: their derivatives are added to the contact-free structure's
-                from .nlp_derivatives import base_parts, composed
-                base = self._compiled(problem, (), options)
-                if "base" not in base.parts:
-                    base.parts["base"] = base_parts(base.nlp)
-                comp = replace(comp, derivatives=composed(base.parts["base"], comp.nlp, comp.n_links, comp.n_pairs))
-            self.builds += 1
-            self._cache[key] = comp
-            while len(self._cache) > CACHE_SIZE:
-                self._cache.popitem(last=False)
-        else:
-            self._cache.move_to_end(key)
+        return self._cache.get_or_build(key, lambda: self._compile(problem, pairs, options, kinds, rows, points))
+
+    def _compile(self, problem: DiscreteProblem, pairs: tuple, options: SolveOptions, kinds, rows, points) -> _Compiled:
+        comp = _build(problem.model, pairs, kinds, rows, problem.ea is not None, points)
+        if pairs:   # only the pair rows are new: their derivatives are added to the contact-free structure's
+            from .nlp_derivatives import base_parts, composed
+            base = self._compiled(problem, (), options)
+            if "base" not in base.parts:
+                base.parts["base"] = base_parts(base.nlp)
+            comp = replace(comp, derivatives=composed(base.parts["base"], comp.nlp, comp.n_links, comp.n_pairs))
+        self.builds += 1
         return comp
 
     @staticmethod

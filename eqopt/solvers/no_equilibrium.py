@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import time
-from collections import OrderedDict
 
 import numpy as np
 
 from .. import tolerances as tol
+from ..cache import BoundedCache
 from ..constraints import RowKind
 from ..evidence import Evidence, NoEquilibrium
 from ..result import Status
@@ -69,8 +69,7 @@ def no_equilibrium_result(problem, cons, lsq: LSQOutcome, iters: int, t0: float,
 #: sign-free states of recent problems: a claim at N/2 is certified twice in a verdict (inside the coarse seed of
 #: the solve at N, then as the verdict's second resolution, resumed at the same rows, eqopt.solvers.equations.
 #: cascade._BEFORE_COARSE); the solve is deterministic in its inputs, so the second takes the first's state
-_SIGN_FREE: OrderedDict = OrderedDict()
-_SIGN_FREE_SIZE = 4
+_SIGN_FREE = BoundedCache(4, "no-equilibrium: sign-free states")
 
 
 def _sign_free(problem, cons, after_scan: bool):
@@ -80,19 +79,16 @@ def _sign_free(problem, cons, after_scan: bool):
     from .newton_solves import active_set_solve, bulge_order
     key = (problem.scene, problem.N, float(problem.l), float(problem.length_unit), float(problem.tension_unit),
            cons.kind.tobytes(), cons.a.tobytes(), cons.b.tobytes(), after_scan)
-    if key in _SIGN_FREE:
-        _SIGN_FREE.move_to_end(key)
-        return _SIGN_FREE[key]
-    sf = None
-    for bulge in bulge_order(problem)[:1 if after_scan else 2]:
-        sf = active_set_solve(problem, cons, initial_guess(problem, bulge), None, cons.kind == RowKind.LINK,
-                              sign_free=True)
-        if sf.converged:
-            break
-    _SIGN_FREE[key] = sf
-    while len(_SIGN_FREE) > _SIGN_FREE_SIZE:
-        _SIGN_FREE.popitem(last=False)
-    return sf
+
+    def solve():
+        sf = None
+        for bulge in bulge_order(problem)[:1 if after_scan else 2]:
+            sf = active_set_solve(problem, cons, initial_guess(problem, bulge), None, cons.kind == RowKind.LINK,
+                                  sign_free=True)
+            if sf.converged:
+                break
+        return sf
+    return _SIGN_FREE.get_or_build(key, solve)
 
 
 def certificate(lsq: LSQOutcome, report, constructed: str | None = None) -> str:

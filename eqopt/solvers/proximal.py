@@ -18,11 +18,11 @@ so a flow with a fixed pair set compiles once.  The driver (which ``tau``, which
 from __future__ import annotations
 
 import time
-from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..cache import BoundedCache
 from ..evidence import Evidence
 from ..result import Status
 from .base import DiscreteProblem, SolveOptions
@@ -35,7 +35,7 @@ __all__ = ["ProximalStep", "proximal_step", "PROXIMAL_CACHE_SIZE"]
 #: compiled proximal structures kept (a flow uses one per pair set; a sweep's landings a handful)
 PROXIMAL_CACHE_SIZE = 16
 
-_CACHE: OrderedDict = OrderedDict()
+_CACHE = BoundedCache(PROXIMAL_CACHE_SIZE, "proximal: compiled steps")
 _BACKEND = NLPBackend()   # its parameter vector, start point and unpacking (no solves, no cache of its own used)
 
 
@@ -54,26 +54,21 @@ class ProximalStep:
     seconds: float
 
 
-def extended_instance(problem: DiscreteProblem, pairs: tuple, options: SolveOptions, name: str, extend, cache,
-                      size: int):
+def extended_instance(problem: DiscreteProblem, pairs: tuple, options: SolveOptions, name: str, extend,
+                      cache: BoundedCache):
     """(the NLP's compiled structure for ``problem``'s structure and ``pairs``, a warm IPOPT instance of that NLP
-    extended by ``extend(casadi, nlp, n_x)`` -> nlp dict), kept in the LRU ``cache`` of ``size`` entries (per
-    structure, tolerance and iteration limit).  The proximal step's and :mod:`.restrained`'s instances."""
-    import casadi as ca
+    extended by ``extend(casadi, nlp, n_x)`` -> nlp dict), kept in ``cache`` (per structure, tolerance and
+    iteration limit).  The proximal step's and :mod:`.restrained`'s instances."""
     base, (kinds, rows, points) = structure_key(problem, pairs)
     key = base + (float(options.tol), int(options.max_iter))
-    hit = cache.get(key)
-    if hit is not None:
-        cache.move_to_end(key)
-        return hit
-    comp = _build(problem.model, pairs, kinds, rows, problem.ea is not None, points)
-    opts = _ipopt_options(options)
-    opts.update({f"ipopt.{k}": v for k, v in WARM_OPTIONS.items()})
-    solver = ca.nlpsol(name, "ipopt", extend(ca, comp.nlp, 2 * comp.n_inner), opts)
-    cache[key] = (comp, solver)
-    while len(cache) > size:
-        cache.popitem(last=False)
-    return comp, solver
+
+    def build():
+        import casadi as ca
+        comp = _build(problem.model, pairs, kinds, rows, problem.ea is not None, points)
+        opts = _ipopt_options(options)
+        opts.update({f"ipopt.{k}": v for k, v in WARM_OPTIONS.items()})
+        return comp, ca.nlpsol(name, "ipopt", extend(ca, comp.nlp, 2 * comp.n_inner), opts)
+    return cache.get_or_build(key, build)
 
 
 def run_instance(solver, args: dict):
@@ -96,7 +91,7 @@ def _proximal(ca, nlp, n_x):
 
 def _compiled(problem: DiscreteProblem, pairs: tuple, options: SolveOptions):
     """(the NLP's compiled structure, the proximal IPOPT instance) for ``problem``'s structure and ``pairs``."""
-    return extended_instance(problem, pairs, options, "eqopt_proximal", _proximal, _CACHE, PROXIMAL_CACHE_SIZE)
+    return extended_instance(problem, pairs, options, "eqopt_proximal", _proximal, _CACHE)
 
 
 def proximal_step(problem: DiscreteProblem, nodes: np.ndarray, tau: float, pairs, options: SolveOptions,

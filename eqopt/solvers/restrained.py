@@ -17,11 +17,11 @@ plus the row and two parameter blocks (``a``, ``c``), cached per structure like 
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..cache import BoundedCache
 from ..result import Status
 from .base import DiscreteProblem, SolveOptions
 from .ipopt import ipopt_status
@@ -33,7 +33,7 @@ __all__ = ["Restrained", "restrained_minimum", "RESTRAINED_CACHE_SIZE"]
 #: compiled restrained structures kept (a scan uses one pair set)
 RESTRAINED_CACHE_SIZE = 8
 
-_CACHE: OrderedDict = OrderedDict()
+_CACHE = BoundedCache(RESTRAINED_CACHE_SIZE, "restrained: compiled minimisations")
 _BACKEND = NLPBackend()   # its parameter vector, start point and unpacking (no solves, no cache of its own used)
 
 
@@ -74,8 +74,7 @@ def restrained_minimum(problem: DiscreteProblem, nodes: np.ndarray, pairs, direc
         raise ValueError(f"direction must be a finite, non-zero ({problem.N + 1}, 2) array, got shape "
                          f"{direction.shape}")
     pairs = _normalise_pairs(sorted(pairs) if isinstance(pairs, (set, frozenset)) else pairs)
-    comp, solver = extended_instance(problem, pairs, options, "eqopt_restrained", _held, _CACHE,
-                                     RESTRAINED_CACHE_SIZE)
+    comp, solver = extended_instance(problem, pairs, options, "eqopt_restrained", _held, _CACHE)
     nodes = np.asarray(nodes, dtype=float)
     x0 = _BACKEND._x0(problem, nodes)
     p = np.concatenate([_BACKEND._params(problem), direction[1:-1].ravel(), [float(value)]])

@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import copy
 import time
-from collections import OrderedDict
 
 import numpy as np
 
+from ...cache import BoundedCache
 from ...constraints import ConstraintSet, RowKind
 from ...constraints.points import point_loads
 from ...evidence import Evidence
@@ -128,9 +128,9 @@ def run_cascade(problem, options, warm, contact_pairs, depth: int, t0: float) ->
 #: what the cold cascades of recent problems learned before :class:`CoarseSeed`'s turn, by problem: the coarse
 #: seed's own N/2 solve (depth 1, where CoarseSeed does not apply) and a later cold depth-0 solve of the same
 #: problem (the verdict's second resolution N/2 of a claim of no equilibrium) run the same strategies on the same
-#: rows up to there - deterministic, so the second takes the first's state and goes on from CoarseSeed
-_BEFORE_COARSE: OrderedDict = OrderedDict()
-_BEFORE_COARSE_SIZE = 4        # a verdict needs the last one or two; each holds a few N-sized arrays
+#: rows up to there - deterministic, so the second takes the first's state and goes on from CoarseSeed (the last
+#: four problems: a verdict needs the last one or two; each holds a few N-sized arrays)
+_BEFORE_COARSE = BoundedCache(4, "equations cascade: states before CoarseSeed")
 #: the Context fields a strategy writes (the rest are the solve's inputs)
 _LEARNED = ("cons", "iterations", "tried", "shooting_report", "zero_tension_note", "failed_starts", "lsq", "ran",
             "trace", "_cold", "_no_smooth", "_arcs")
@@ -154,8 +154,9 @@ def drive(problem, context: Context, cascade: tuple[Strategy, ...] = CASCADE) ->
     key = _reuse_key(problem, context, cascade)
     seed_at = next(i for i, s in enumerate(CASCADE) if isinstance(s, CoarseSeed))
     start = 0
-    if key is not None and context.depth == 0 and key in _BEFORE_COARSE:
-        learned, max_iter = _BEFORE_COARSE[key]
+    hit = _BEFORE_COARSE.get(key) if key is not None and context.depth == 0 else None
+    if hit is not None:
+        learned, max_iter = hit
         for name, value in copy.deepcopy(learned).items():
             setattr(context, name, value)
         context.options = context.options.replace(max_iter=max_iter)   # the least squares' cap, if it set one
@@ -164,9 +165,8 @@ def drive(problem, context: Context, cascade: tuple[Strategy, ...] = CASCADE) ->
         if i < start:
             continue
         if i == seed_at and key is not None and context.depth > 0 and cascade is CASCADE:
-            _BEFORE_COARSE[key] = (copy.deepcopy({f: getattr(context, f) for f in _LEARNED}), context.options.max_iter)
-            while len(_BEFORE_COARSE) > _BEFORE_COARSE_SIZE:
-                _BEFORE_COARSE.popitem(last=False)
+            state = copy.deepcopy({f: getattr(context, f) for f in _LEARNED})
+            _BEFORE_COARSE.put(key, (state, context.options.max_iter))
         why = "has run" if strategy.once and context.has_run(strategy) else strategy.applies(problem, context)
         if why is not None:
             context.trace.append((strategy.name, NotApplicable(why)))

@@ -34,10 +34,9 @@ the system works on are the N + 1 nodes followed by the points.
 
 from __future__ import annotations
 
-import threading
-
 import numpy as np
 
+from ...cache import BoundedCache
 from ...constraints import ConstraintSet, LinkRows, PairRows, RowKind
 from ...constraints.points import point_loads
 from ...discrete import LoadModel
@@ -46,28 +45,19 @@ from .linalg import NewtonMatrix
 
 __all__ = ["ActiveSystem", "kkt_system"]
 
-#: Jacobian sparsity patterns of recent active sets (a sweep re-uses the same one); small FIFO.
-_PATTERNS: dict = {}
+#: Jacobian sparsity patterns of recent active sets (a sweep re-uses the same one); 8 entries each.
 _PATTERN_CACHE_SIZE = 8
-_PATTERNS_LOCK = threading.Lock()
+_PATTERNS = BoundedCache(_PATTERN_CACHE_SIZE, "newton: Jacobian patterns")
 #: the links' part of the pattern ((N, P, taut links, EA) -> kept mask, rows, cols): a search's systems differ in
 #: their pairs far more often than in their taut links
-_LINK_PATTERNS: dict = {}
-#: the load Jacobian's summing slots per (model, N, P): (model, slot of each entry, slots, kept, rows, cols)
-_LOAD_SLOTS: dict = {}
+_LINK_PATTERNS = BoundedCache(_PATTERN_CACHE_SIZE, "newton: link patterns")
+#: the load Jacobian's summing slots per (id(model), N, P), held for that model object: (model, slot of each
+#: entry, slots, kept, rows, cols)
+_LOAD_SLOTS = BoundedCache(_PATTERN_CACHE_SIZE, "newton: load Jacobian slots")
 _EMPTY = np.zeros(0)
 _EMPTY2 = np.zeros((0, 2))
 _EMPTY22 = np.zeros((0, 2, 2))
 _EMPTY_PAIRS = np.zeros((0, 2), dtype=int)
-
-
-def _cache_put(cache: dict, key, value) -> None:
-    """Store ``value`` in one of the pattern caches above, the oldest entry dropped when it holds
-    :data:`_PATTERN_CACHE_SIZE` (threads may share the caches)."""
-    with _PATTERNS_LOCK:
-        if len(cache) >= _PATTERN_CACHE_SIZE:
-            cache.pop(next(iter(cache)))
-        cache[key] = value
 
 
 class ActiveSystem:
@@ -263,7 +253,7 @@ class ActiveSystem:
                 if self.ea is not None:   # the law's own tension: one diagonal entry per taut link
                     R.append(off + tcol); C.append(off + tcol)
             link = mapped(R, C)
-            _cache_put(_LINK_PATTERNS, link_key, link)
+            _LINK_PATTERNS.put(link_key, link)
         R, C = [], []
         if self.K:
             i, k = self.pairs[:, 0], self.pairs[:, 1]
@@ -298,7 +288,7 @@ class ActiveSystem:
             hit = _PATTERNS.get(key)
             if hit is None:
                 self._pattern()
-                _cache_put(_PATTERNS, key, (self._keep, self._rows, self._cols))
+                _PATTERNS.put(key, (self._keep, self._rows, self._cols))
             else:
                 self._keep, self._rows, self._cols = hit
         nodes, T, f_c, f_o = self.unpack(z)
@@ -373,8 +363,8 @@ class ActiveSystem:
         lv = None
         if not hasattr(self, "_load_ok"):
             key = (id(model), self.N, self.P)
-            hit = _LOAD_SLOTS.get(key) if plain else None
-            if hit is None or hit[0] is not model:
+            hit = _LOAD_SLOTS.get(key, owner=model) if plain else None
+            if hit is None:
                 lr, lc, lv = model.force_jacobian_entries(nodes[:self.N + 1])   # the load acts on the string's nodes
                 # the load's own duplicates are summed first, in row-major order (as its CSR form did: the same
                 # sums to the last bit, before they join the rest of the matrix)
@@ -384,7 +374,7 @@ class ActiveSystem:
                 ok = (mr >= 0) & (mc >= 0)
                 hit = (model, slot.ravel(), keys.size, ok, mr[ok], mc[ok])
                 if plain:
-                    _cache_put(_LOAD_SLOTS, key, hit)
+                    _LOAD_SLOTS.put(key, hit, owner=model)
             _, self._load_slot, self._load_size, self._load_ok, mr_ok, mc_ok = hit
             pts = self._point_rc if self.P else ((), ())
             self._all_rows = np.concatenate([self._rows, mr_ok, np.asarray(pts[0], dtype=int)])
