@@ -40,16 +40,22 @@ class BoundedCache:
         where it was: the caller rebuilds and stores)."""
         with self._lock:
             entry = self._entries.get(key, _MISSING)
-        found = entry is not _MISSING and (owner is _MISSING or entry[0] is owner) \
-            and (accept is None or accept(entry[1]))
-        with self._lock:
-            if found:
+            if entry is _MISSING or (owner is not _MISSING and entry[0] is not owner):
+                self.misses += 1
+                return default
+            if accept is None:
                 self.hits += 1
-                if key in self._entries:   # (another thread may have dropped it meanwhile)
-                    self._entries.move_to_end(key)
+                self._entries.move_to_end(key)
                 return entry[1]
-            self.misses += 1
-        return default
+        found = accept(entry[1])   # (the caller's code runs outside the lock)
+        with self._lock:
+            if not found:
+                self.misses += 1
+                return default
+            self.hits += 1
+            if key in self._entries:   # (another thread may have dropped it meanwhile)
+                self._entries.move_to_end(key)
+            return entry[1]
 
     def put(self, key, value, *, owner=None) -> None:
         """Store ``value`` under ``key`` (with ``owner``, see the module docstring) as the most recent entry,
