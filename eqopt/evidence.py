@@ -74,7 +74,14 @@ class PolishReport:
 
 @dataclass(frozen=True)
 class Degeneracy:
-    """Zero-tension links and the dimension of the family of equilibria through the state."""
+    """Zero-tension links and the dimension of the family of equilibria through the state.
+
+    ``smallest_singular_values``: of the active-set Newton matrix, from block inverse iteration
+    (:func:`eqopt.solvers.newton.linalg.smallest_singular_values`).  Values at the null space's level (below
+    :data:`eqopt.tolerances.DEGENERACY_SVD_RTOL` of the largest) are resolved in one sweep and decide
+    ``null_space_dimension``; the others are Rayleigh-Ritz *upper bounds* that converge like (sigma_i /
+    sigma_{k+1})^(2 sweeps) and can lie far above the true values where the spectrum is clustered (measured, a
+    degenerate g - p state at p/g 1.2: 13.6 and 243 reported, 0.41 and 0.63 by a dense SVD)."""
 
     zero_tension_links: tuple[int, ...]
     null_space_dimension: int | None
