@@ -94,30 +94,66 @@ def _copy(r: Relaxed) -> Relaxed:
     return replace(r, nodes=np.array(r.nodes, dtype=float))
 
 
-def replay(recordings: list[Recording], probes: list) -> list[Relaxed] | None:
+def replay(recordings: list[Recording], probes: list, *, joined=None, tail: int | None = None, check: int = 1,
+           align: int = 1) -> list | None:
     """The runs of ``recordings`` replayed with ``probes`` (one per run, or None; module docstring): one Relaxed
-    per run, in order, or None where a recording does not reach the run's end (the beads must run)."""
-    out: list[Relaxed | None] = [None] * len(recordings)
-    heap = []
+    per run, in order, or None where a recording does not reach the run's end (the beads must run).
+
+    The batch is walked check by check (every ``check`` steps), the runs in order at each: ``joined`` (default
+    0 each) the step at which each run joins the batch (a run suspended before: its probe points up to there
+    are replayed already), and with ``tail``, as :func:`.relaxation.relax_jobs`: a run left alone for ``tail``
+    steps is suspended at the first step that is a multiple of ``align`` (unless it joined suspended) - its entry
+    is that step (an int)."""
+    n = len(recordings)
+    joined = [0] * n if joined is None else [int(j) for j in joined]
+    out: list = [None] * n
+    nxt = []
     for k, rec in enumerate(recordings):
-        if rec.events and probes[k] is not None:
-            heap.append((rec.events[0][0], k, 0))
-        elif rec.end is not None and not rec.events:
-            out[k] = _copy(rec.end)
-        else:   # a recording with probe points replayed without a probe (or none recorded and no end)
+        e = next((i for i, ev in enumerate(rec.events) if ev[0] > joined[k]), len(rec.events))
+        if e < len(rec.events) and probes[k] is None:   # probe points replayed without a probe
             return None
-    heapq.heapify(heap)
-    while heap:
-        _steps, k, e = heapq.heappop(heap)
-        events = recordings[k].events
-        steps, t, X, T = events[e]
-        got = probes[k](np.array(X), np.array(T))
-        if got is not None:
-            out[k] = Relaxed(np.array(X), False, t, steps, "probe", got)
-        elif e + 1 < len(events):
-            heapq.heappush(heap, (events[e + 1][0], k, e + 1))
-        elif recordings[k].end is not None:
-            out[k] = _copy(recordings[k].end)
-        else:
+        if e == len(rec.events) and rec.end is None:    # ... or none left and no end
             return None
+        nxt.append(e)
+    alive = list(range(n))
+    lone_since = None
+    while alive:
+        due = []   # the next step (batch-relative) at which each live run has a probe point or its end
+        for k in alive:
+            ev = recordings[k].events
+            due.append((ev[nxt[k]][0] if nxt[k] < len(ev) else recordings[k].end.steps) - joined[k])
+        b = min(due)
+        if lone_since is not None and _suspension(lone_since, tail, align) - joined[alive[0]] < b:
+            out[alive[0]] = _suspension(lone_since, tail, align)   # suspended before its next probe point
+            return out
+        if b <= 0 or b % check:
+            return None   # not a check step of this batch: recorded with other rules
+        for k in list(alive):
+            g = joined[k] + b
+            rec = recordings[k]
+            if nxt[k] < len(rec.events) and rec.events[nxt[k]][0] == g:
+                steps, t, X, T = rec.events[nxt[k]]
+                nxt[k] += 1
+                got = probes[k](np.array(X), np.array(T))
+                if got is not None:
+                    out[k] = Relaxed(np.array(X), False, t, steps, "probe", got)
+                    alive.remove(k)
+                    continue
+            if nxt[k] == len(rec.events):
+                if rec.end is None:
+                    return None
+                if rec.end.steps == g:
+                    out[k] = _copy(rec.end)
+                    alive.remove(k)
+        if tail is not None and n > 1 and len(alive) == 1 and joined[alive[0]] == 0:   # suspended once at most
+            k = alive[0]
+            lone_since = joined[k] + b if lone_since is None else lone_since
+            if _suspension(lone_since, tail, align) == joined[k] + b:
+                out[k] = joined[k] + b
+                return out
     return out
+
+
+def _suspension(lone_since: int, tail: int, align: int) -> int:
+    """The step at which a run alone since ``lone_since`` is suspended (relaxation.relax_jobs's rule)."""
+    return -(-(lone_since + tail) // align) * align

@@ -31,9 +31,10 @@ from ..result import Equilibrium, Status
 from ..scene import Scene
 from ..solve import solve
 from .deflation import deflated_newton
+from .carried import Carried, finish_carried, settle_carried
 from .distance import duplicate_distance, scene_is_mirror_symmetric, state_distance
 from .hairpins import offer_support_hairpins
-from .relaxation import relax_many
+from .relaxation import Suspended, relax_jobs
 from .replay import MEMO
 from .report import report_states
 from .result import DiscoveryResult, SearchRecord, Source, Stable
@@ -77,6 +78,10 @@ DEFLATION_ITER = 30
 #: h/g = 1.2, N = 30 - 40, as a source of each round: the next round's soft-mode starts from the shifted states,
 #: 28 - 36 starts and 14 - 20 s, found nothing new, and re-shifting them only repeated known states)
 MAX_SHIFT: int | None = None
+#: bead steps a run may take alone in its batch before it is suspended and carried on with the next batch
+#: (.relaxation.relax_jobs ``tail``, .carried; None: stepped alone to its end).  A run alone costs ~27 us a step at
+#: N = 100, one more run in a batch ~3 us (docs/discovery.md "Speed")
+SOLO_TAIL: int | None = 0
 
 
 def _check_inputs(scene, parameter, value, max_rounds, bead_runs, time_budget):
@@ -118,6 +123,7 @@ class _Search:
         self.reused = 0         # Newton roots recognised as known states without a full solve
         self.solved = []        # (Newton root, its full solve) of the roots :meth:`newton` solved
         self.root_starts = [0, 0]   # full solves of roots on their own active set (:meth:`solve_root`): ok, fell back
+        self.carried: list[Carried] = []   # the runs suspended in their batch, carried on with the next (.carried)
 
     def out_of_time(self) -> bool:
         return self.budget is not None and time.perf_counter() - self.t0 > self.budget
@@ -291,23 +297,38 @@ class _Search:
         order, as if they had run one after another."""
         return [self.settle(done, deflate) for done in self.relax_all(jobs)]
 
-    def relax_all(self, jobs) -> list:
-        """The relaxations of ``jobs`` ((nodes, how) each), batched; (how, Relaxed, saddles passed) per job, for
-        :meth:`settle`."""
+    def relax_all(self, jobs, carry: bool = False, where: str = "") -> list:
+        """The relaxations of ``jobs`` ((nodes, how) each) batched with the runs carried on (which end here
+        unless ``carry``; one that ends is offered at once, .carried); (how, Relaxed, saddles passed) per job for
+        :meth:`settle`, None for one suspended (``carry``: alone for :data:`SOLO_TAIL` steps; offered later)."""
         passed = [[] for _ in jobs]
         probes = [(lambda X, T, how=how, keep=keep: self.probe(X, T, how, keep))
                   for (_n, how), keep in zip(jobs, passed)]
+        pending, self.carried = self.carried, []
         hits = MEMO.hits
-        beads = relax_many(self.scene, [n for n, _h in jobs], options=RELAX_OPTIONS, max_steps=RELAX_STEPS,
-                           probes=probes, memo=MEMO)
+        beads = relax_jobs(self.scene, [c.job for c in pending] + [n for n, _h in jobs], options=RELAX_OPTIONS,
+                           max_steps=RELAX_STEPS, probes=[None] * len(pending) + probes, memo=MEMO,
+                           tail=SOLO_TAIL if carry else None)
         if MEMO.hits > hits:   # replayed (.replay): the same outcomes, no bead steps taken
             self._replays.update(id(b) for b in beads)
-        return [(how, bead, keep) for (_n, how), bead, keep in zip(jobs, beads, passed)]
+        for c, bead in zip(pending, beads):
+            if isinstance(bead, Suspended):
+                self.carried.append(c.moved(bead))
+            else:
+                settle_carried(self, c, bead, where)
+        for (_n, how), bead, keep in zip(jobs, beads[len(pending):], passed):
+            if isinstance(bead, Suspended):
+                self.carried.append(Carried(bead, how, keep, self._open[0], bead.steps))
+                self._say(f"{self._open[0].value}: {how} suspended at bead step {bead.steps}, alone in its batch")
+        return [None if isinstance(b, Suspended) else (how, b, keep)
+                for (_n, how), b, keep in zip(jobs, beads[len(pending):], passed)]
 
     def settle(self, done, deflate=True) -> bool:
         """One relaxation's outcome (from :meth:`relax_all`): the saddles its probes passed kept as found, then
         its stopping state (a probe's root, else Newton, else the equations back-end from where it stopped)
         offered."""
+        if done is None:   # suspended (relax_all): offered where it ends
+            return False
         how, bead, passed = done
         for res, note in passed:
             if self.known(res.nodes) is None:
@@ -376,7 +397,9 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
             S.offer(S.solve_from(c.nodes, c.tension, c.name), c.name)
         S.end()
     S.begin(Source.CONTACT_SEED)
-    S.relax_and_solve_many([(nodes, name) for name, nodes in contact_seeds(scene, symmetric=S.symmetric)])
+    for done in S.relax_all([(nodes, name) for name, nodes in contact_seeds(scene, symmetric=S.symmetric)],
+                            carry=True):
+        S.settle(done)
     offer_support_hairpins(S)   # the tightest support curls, built and solved by Newton (.hairpins)
     S.end()
     if len(starts):
@@ -426,7 +449,7 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
         beads = bead_jobs(0) if runs <= len(S.found) else []
         # the unstable states' moves and the bead runs relaxed together, their outcomes offered in the order of
         # the sources (soft modes state by state, then the bead runs)
-        relaxed = S.relax_all(soft + beads)
+        relaxed = S.relax_all(soft + beads, carry=True)
         soft_done = iter(relaxed[:len(soft)])
         for res, how, unstable, shapes in plan:
             for name, nodes in shapes:
@@ -447,10 +470,14 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
             beads += more
         S.end(f"round {rounds}")
         quiet = quiet + 1 if len(S.found) == before else 0
+        if quiet >= SATURATION_ROUNDS and len(S.found) == expanded and S.carried:   # not quiet before they end
+            finish_carried(S, f"in round {rounds}'s end (the round found nothing new)")
+            quiet = 0 if len(S.found) > expanded else quiet
         if quiet >= SATURATION_ROUNDS and len(S.found) == expanded:
             reason = (f"{quiet} round(s) of soft-mode and bead starts from every known state found no new state "
                       f"(after {rounds} round(s))")
             break
+    finish_carried(S, "after the rounds")   # runs still carried when the rounds stopped (max_rounds, time_budget)
     exhausted = quiet >= SATURATION_ROUNDS and len(S.found) == expanded
     if shifts and MAX_SHIFT != 0 and not S.out_of_time():   # every stable state's contact blocks, shifted (one pass)
         S.begin(Source.SHIFT)

@@ -10,7 +10,9 @@ order, each run's neighbour list rebuilt when that run's beads have moved half t
 summed per bead in the run's own pair order - so each run's trajectory is its unbatched trajectory to the last
 bit.  Runs can be handed back to their :class:`BeadState` (:meth:`BeadBatch.sync`, e.g. for the settling rule's
 linearisation or a kick off a saddle), taken from it again (:meth:`BeadBatch.load`) and dropped when finished
-(:meth:`BeadBatch.keep`).  The run loop (settling rule, monitors) is the caller's: see
+(:meth:`BeadBatch.keep`).  Runs need not start at the same step: a run carried on from an earlier batch joins new
+ones (its step count a multiple of ``dt_adjust_every`` ahead of theirs, so that every run adjusts its time step at
+its own every ``dt_adjust_every``-th step, as alone).  The run loop (settling rule, monitors) is the caller's: see
 :func:`eqopt.discovery.relaxation.relax_many`.
 """
 
@@ -28,13 +30,14 @@ __all__ = ["BeadBatch"]
 
 
 class BeadBatch:
-    """Runs ``states`` (BeadStates of one scene and one options object, at the same step) stepped together.
+    """Runs ``states`` (BeadStates of one scene and one options object) stepped together.
 
     ``X``, ``V``, ``A``: (K, N+1, 2) positions, velocities, accelerations (non-dimensional); ``t``, ``dt``: (K,)
-    each run's time and time step; ``steps``: the steps every run has taken (lockstep).  ``blown``: run index ->
-    (message, positions, time, steps) for runs whose neighbour search met non-finite positions (where it did,
-    :meth:`BeadState.step` raises; here the run goes on without repulsion, and the caller ends it and clears
-    the entry)."""
+    each run's time and time step; ``taken``: the steps the batch has taken (lockstep), run ``k`` at step
+    :meth:`steps_of` (k) = its start's step + ``taken``; ``steps``: the runs' common step (where they started at
+    one).  ``blown``: run index -> (message, positions, time, steps) for runs whose neighbour search met
+    non-finite positions (where it did, :meth:`BeadState.step` raises; here the run goes on without repulsion,
+    and the caller ends it and clears the entry)."""
 
     def __init__(self, states: list[BeadState]):
         if not states:
@@ -43,8 +46,9 @@ class BeadBatch:
         for s in states[1:]:
             if s.scene is not s0.scene or s.opt is not s0.opt:
                 raise DynamicsError("states", s, "a batch's runs share one scene and one options object")
-            if s.steps != s0.steps:
-                raise DynamicsError("states", s.steps, f"a batch's runs start at the same step ({s0.steps})")
+            if (s.steps - s0.steps) % s0.opt.dt_adjust_every:
+                raise DynamicsError("states", s.steps, f"a batch's runs start at steps a multiple of dt_adjust_every "
+                                    f"({s0.opt.dt_adjust_every}) apart (the first at {s0.steps})")
         self.states = list(states)
         self.s0 = s0
         self.X = np.ascontiguousarray(np.stack([s.X for s in states]), dtype=np.float64)
@@ -52,7 +56,8 @@ class BeadBatch:
         self.A = np.stack([s.A for s in states])
         self.t = np.array([s.t for s in states], dtype=float)
         self.dt = np.array([s.dt for s in states], dtype=float)
-        self.steps = s0.steps
+        self.first = np.array([s.steps for s in states], dtype=np.int64)   # each run's step at the batch's start
+        self.taken = 0
         self.blown: dict[int, tuple] = {}
         self._coefs = False      # the damping factors and half steps of dt computed
         self._hA = None          # h A of the last step (its second half-kick is the next one's first)
@@ -70,18 +75,29 @@ class BeadBatch:
         measured 1.2x faster at N = 100), the batch's arrays views of the state's."""
         s = self.states[0]
         s.X, s.V, s.A = self.X[0].copy(), self.V[0].copy(), self.A[0].copy()
-        s.t, s.dt, s.steps = float(self.t[0]), float(self.dt[0]), self.steps
+        s.t, s.dt, s.steps = float(self.t[0]), float(self.dt[0]), self.steps_of(0)
         self._solo = True
         self._view()
 
     def _view(self) -> None:
         s = self.states[0]
         self.X, self.V, self.A = s.X[None], s.V[None], s.A[None]
-        self.t[0], self.dt[0], self.steps = s.t, s.dt, s.steps
+        self.t[0], self.dt[0], self.taken = s.t, s.dt, s.steps - int(self.first[0])
 
     @property
     def size(self) -> int:
         return len(self.states)
+
+    def steps_of(self, k: int) -> int:
+        """The steps run ``k`` has taken (from its own start, across the batches it ran in)."""
+        return int(self.first[k]) + self.taken
+
+    @property
+    def steps(self) -> int:
+        """The runs' common step count; a DynamicsError where they started at different steps (:meth:`steps_of`)."""
+        if np.any(self.first != self.first[0]):
+            raise DynamicsError("steps", self.first.tolist(), "the runs are at different steps: use steps_of(k)")
+        return self.steps_of(0)
 
     # ---- runs in and out ---------------------------------------------------
     def sync(self, k: int) -> BeadState:
@@ -89,7 +105,7 @@ class BeadBatch:
         s = self.states[k]
         if not self._solo:
             s.X, s.V, s.A = self.X[k].copy(), self.V[k].copy(), self.A[k].copy()
-            s.t, s.dt, s.steps = float(self.t[k]), float(self.dt[k]), self.steps
+            s.t, s.dt, s.steps = float(self.t[k]), float(self.dt[k]), self.steps_of(k)
         return s
 
     def load(self, k: int) -> None:
@@ -111,6 +127,7 @@ class BeadBatch:
         self.states = [s for s, m in zip(self.states, mask) if m]
         self.X, self.V, self.A = self.X[mask], self.V[mask], self.A[mask]
         self.t, self.dt, self._Zref = self.t[mask], self.dt[mask], self._Zref[mask]
+        self.first = self.first[mask]
         self._hA = None if self._hA is None else self._hA[mask]
         self._coefs = False
         self._lists_changed = True
@@ -154,7 +171,7 @@ class BeadBatch:
         try:
             rep.build(Xk)
         except ValueError as exc:   # the neighbour search met non-finite positions: the run diverged
-            self.blown.setdefault(k, (str(exc), Xk.copy(), float(self.t[k]), self.steps))
+            self.blown.setdefault(k, (str(exc), Xk.copy(), float(self.t[k]), self.steps_of(k)))
             rep.set_pairs(np.zeros((0, 2), dtype=int))
             rep.X_ref = Xk.copy()
             rep._Z_ref = rep.X_ref.view(np.complex128)[:, 0]
@@ -207,8 +224,8 @@ class BeadBatch:
         V *= self._c
         self._hA = hA
         self.t += self.dt
-        self.steps += 1
-        if self.steps % opt.dt_adjust_every == 0:
+        self.taken += 1
+        if self.steps_of(0) % opt.dt_adjust_every == 0:   # every run's (their starts a multiple of it apart)
             vmax = self.max_velocity()
             reach = opt.max_displacement * s.l
             with np.errstate(divide="ignore", invalid="ignore"):
