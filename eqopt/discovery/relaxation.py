@@ -87,7 +87,8 @@ def relax_jobs(scene: Scene, jobs, *, max_time: float = RELAX_TIME, options: Dyn
     """:func:`relax_many` of ``jobs``: start shapes ((N+1, 2) arrays) and runs suspended by an earlier call
     (:class:`Suspended`, of this scene, options and caps; their entry of ``probes`` is not used: each keeps
     its own), stepped together.  ``tail``: a run alone in the batch for this many steps is suspended (None:
-    never; a run suspended before is not suspended again: it ends in this batch); one :class:`~.starts.Relaxed` or :class:`Suspended` per job, in order."""
+    never; a run suspended before is not suspended again: it ends in this batch); one
+    :class:`~.starts.Relaxed` or :class:`Suspended` per job, in order."""
     opts = DynamicsOptions() if options is None else options
     jobs = [j if isinstance(j, Suspended) else np.asarray(j, dtype=float) for j in jobs]
     probes = [None] * len(jobs) if probes is None else list(probes)

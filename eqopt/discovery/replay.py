@@ -10,7 +10,10 @@ batch called them (by step, then run order), and stops a run where its probe sto
 probes' calls and their order are those of a new bead run, to the last bit, without its steps.  Where a
 recording ends on a probe that does not stop the run now (a search in another state: other known states, other
 starts before), the replay gives up and the caller runs the beads (all of the batch's runs, recording them
-anew); so does it on any run of a batch not remembered.
+anew); so does it on any run of a batch not remembered.  A batch is walked check by check, so that a run
+suspended in the cold search (alone in its batch, :func:`.relaxation.relax_jobs` ``tail``) is suspended at the
+same step in the replay and resumed, with its remaining probe points, among the next batch's runs - in the order
+the cold search called them.
 
 :data:`MEMO` holds the recordings of the last :data:`MEMO_RUNS` runs of the process (most recent first out);
 ``MEMO.clear()`` makes the next discovery cold.  Measured (tent h/g = 1.2, N = 100): the bead runs are ~60 % of a

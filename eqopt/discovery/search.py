@@ -297,10 +297,11 @@ class _Search:
         order, as if they had run one after another."""
         return [self.settle(done, deflate) for done in self.relax_all(jobs)]
 
-    def relax_all(self, jobs, carry: bool = False, where: str = "") -> list:
+    def relax_all(self, jobs, carry: bool = False, where: str = "", sources=None) -> list:
         """The relaxations of ``jobs`` ((nodes, how) each) batched with the runs carried on (which end here
         unless ``carry``; one that ends is offered at once, .carried); (how, Relaxed, saddles passed) per job for
-        :meth:`settle`, None for one suspended (``carry``: alone for :data:`SOLO_TAIL` steps; offered later)."""
+        :meth:`settle`, None for one suspended (``carry``: alone for :data:`SOLO_TAIL` steps; offered later,
+        counted to its job's entry of ``sources``, default the open record's)."""
         passed = [[] for _ in jobs]
         probes = [(lambda X, T, how=how, keep=keep: self.probe(X, T, how, keep))
                   for (_n, how), keep in zip(jobs, passed)]
@@ -316,10 +317,11 @@ class _Search:
                 self.carried.append(c.moved(bead))
             else:
                 settle_carried(self, c, bead, where)
-        for (_n, how), bead, keep in zip(jobs, beads[len(pending):], passed):
+        sources = sources or [self._open and self._open[0]] * len(jobs)
+        for (_n, how), bead, keep, src in zip(jobs, beads[len(pending):], passed, sources):
             if isinstance(bead, Suspended):
-                self.carried.append(Carried(bead, how, keep, self._open[0], bead.steps))
-                self._say(f"{self._open[0].value}: {how} suspended at bead step {bead.steps}, alone in its batch")
+                self.carried.append(Carried(bead, how, keep, src, bead.steps))
+                self._say(f"{src.value}: {how} suspended at bead step {bead.steps}, alone in its batch")
         return [None if isinstance(b, Suspended) else (how, b, keep)
                 for (_n, how), b, keep in zip(jobs, beads[len(pending):], passed)]
 
@@ -449,7 +451,8 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
         beads = bead_jobs(0) if runs <= len(S.found) else []
         # the unstable states' moves and the bead runs relaxed together, their outcomes offered in the order of
         # the sources (soft modes state by state, then the bead runs)
-        relaxed = S.relax_all(soft + beads, carry=True)
+        relaxed = S.relax_all(soft + beads, carry=True,
+                              sources=[Source.SOFT_MODE] * len(soft) + [Source.BEADS] * len(beads))
         soft_done = iter(relaxed[:len(soft)])
         for res, how, unstable, shapes in plan:
             for name, nodes in shapes:
