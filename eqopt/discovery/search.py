@@ -451,7 +451,7 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
         beads = bead_jobs(0) if runs <= len(S.found) else []
         # the unstable states' moves and the bead runs relaxed together, their outcomes offered in the order of
         # the sources (soft modes state by state, then the bead runs)
-        relaxed = S.relax_all(soft + beads, carry=True,
+        relaxed = S.relax_all(soft + beads, carry=True, where=f"in round {rounds}'s batch",
                               sources=[Source.SOFT_MODE] * len(soft) + [Source.BEADS] * len(beads))
         soft_done = iter(relaxed[:len(soft)])
         for res, how, unstable, shapes in plan:
