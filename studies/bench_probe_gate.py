@@ -79,7 +79,7 @@ def stops():
     """How each bead run of the discover stopped, by source: a Counter of (source, reason)."""
     from eqopt.discovery import search
     seen = Counter()
-    saved = search.relax_many
+    saved = search.relax_jobs   # (relax_many's form with suspended runs: a carried run counted where it ends)
 
     made, perturb = set(), search.perturbed
 
@@ -92,6 +92,8 @@ def stops():
         out = saved(scene, starts, **k)
         src = counted.search._open[0].value if counted.search is not None and counted.search._open else "?"
         for x, r in zip(starts, out):
+            if not hasattr(r, "stopped"):   # suspended (relaxation.Suspended): counted where it ends
+                continue
             where = "random beads" if id(x) in made else src
             reason = r.stopped.split(":")[0] if r.stopped else ("settled" if r.settled else "time")
             seen[(where, reason)] += 1
@@ -125,11 +127,11 @@ def stops():
         return wrapper
     for (owner, name, key), fn in zip(clocked, kept):
         setattr(owner, name, clock(fn, key))
-    search.relax_many, search._Search.__init__, search.perturbed = counted, init_hook, marked
+    search.relax_jobs, search._Search.__init__, search.perturbed = counted, init_hook, marked
     try:
         yield seen
     finally:
-        search.relax_many, search._Search.__init__, search.perturbed = saved, init, perturb
+        search.relax_jobs, search._Search.__init__, search.perturbed = saved, init, perturb
         for (owner, name, _k), fn in zip(clocked, kept):
             setattr(owner, name, fn)
 

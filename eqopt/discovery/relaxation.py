@@ -158,8 +158,8 @@ def _resumed(scene, opts, job: Suspended, cap, max_time) -> BeadState:
     _run(scene, opts, [ghost], [BeadState(scene, opts, job.run.start)], cap, max_time, None, 1, hold=job.steps)
     recorded = [e[0] for e in job.recording.events if e[0] <= job.steps]
     if ghost.held is None or [e[0] for e in ghost.events] != recorded:
-        raise RuntimeError(f"a replayed suspension did not repeat: the run from {job.run.start.shape} start did "
-                           f"not reach step {job.steps} as recorded")
+        raise RuntimeError(f"a replayed suspension did not repeat: its run stepped again from its start did not "
+                           f"reach step {job.steps} through its recorded probe points (the bead steps differ)")
     job.run.events = ghost.events
     for name in ("last_probe", "quiet_since", "settled_at", "t_kick", "escapes"):
         setattr(job.run, name, getattr(ghost, name))
