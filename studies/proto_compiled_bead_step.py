@@ -18,7 +18,7 @@ k-d tree code when the kernel says the rebuild rule fired (same pairs, same orde
 
 Writes studies/output/proto_compiled_bead_step.json and .png.
 
-Run:  OPENBLAS_NUM_THREADS=1 python studies/proto_compiled_bead_step.py [--quick]
+Run:  OPENBLAS_NUM_THREADS=1 python studies/proto_compiled_bead_step.py [--quick | --plot-only]
 """
 
 import os
@@ -46,11 +46,17 @@ WARM_STEPS, BLOCK, BLOCKS = 3000, 500, (5 if QUICK else 15)
 BATCHES = (1, 2, 3, 4, 5, 6)
 
 
+NUMBA_IMPORT_S = None
+
+
 def _numba():
+    global NUMBA_IMPORT_S
+    t0 = time.perf_counter()
     try:
         import numba
     except ImportError:
         return None
+    NUMBA_IMPORT_S = time.perf_counter() - t0
     return numba
 
 
@@ -289,10 +295,7 @@ def timing(sc, opts, K):
 def jit_probe():
     """Child process: the time of numba's import, the kernel module's, its first call (compile, or a cache load)
     and its second call."""
-    t0 = time.perf_counter()
-    import numba  # noqa: F401
-    t_numba = time.perf_counter() - t0
-    sys.path.insert(0, str(HERE))
+    t_numba = NUMBA_IMPORT_S
     t0 = time.perf_counter()
     import _bead_kernel  # noqa: F401
     t_import = time.perf_counter() - t0
@@ -395,7 +398,7 @@ def plot(out):
             d = np.maximum(np.array(r["max_node_difference"]), 1e-18)
             ax.semilogy(r["steps"], d, color=f"C{i}", lw=0.7, label=key if j == 0 else None)
     ax.set_xlabel("bead steps")
-    ax.set_ylabel("max node difference (x0)")
+    ax.set_ylabel("max node difference (x0; 0 drawn at 1e-18)")
     ax.set_title("kernel vs BeadState, every contact seed", fontsize=8)
     ax.legend(fontsize=6)
     ax = fig.add_subplot(1, 3, 2)
@@ -418,6 +421,8 @@ def plot(out):
     ax.set_xticks([0, 1], [p[0] for p in parts], fontsize=7)
     ax.set_ylabel("CPU s, cold discover N = 100")
     ax.legend(fontsize=6)
+    ax.set_title("bead part of a cold discover", fontsize=8)
+    fig.tight_layout()
     _finish(fig, OUT / "proto_compiled_bead_step.png")
 
 
@@ -426,6 +431,10 @@ def main():
         print("proto_compiled_bead_step: numba is not installed (pip install numba); the study is skipped.")
         return
     sys.path.insert(0, str(HERE))
+    if "--jit-probe" in sys.argv:
+        return jit_probe()
+    if "--plot-only" in sys.argv:   # redraw the figure from the last run's JSON
+        return plot(json.loads((OUT / "proto_compiled_bead_step.json").read_text()))
     from eqopt.discovery.starts import RELAX_OPTIONS, RELAX_TIME, contact_seeds
     from eqopt.discovery.search import RELAX_STEPS
     import numba
@@ -464,4 +473,4 @@ def main():
 
 
 if __name__ == "__main__":
-    jit_probe() if "--jit-probe" in sys.argv else main()
+    main()
