@@ -16,9 +16,10 @@ IPOPT (:func:`independent`).
 Cases (``--cases``, indices into bench_probe_gate.CASES): tent g - h at h/g = 1.2 and 1.6, N = 50 and 100, g - w
 at w/g = 0.5, N = 50.  Variants (``--variants``, names "EA/damping/dt_safety", e.g. 50/1/0.8; "main" = 150/2/0.8).
 
-Writes studies/output/<name>.json (default bench_relax_params).
+Writes studies/output/<name>.json and .png (default bench_relax_params).
 Run:  OPENBLAS_NUM_THREADS=1 python studies/bench_relax_params.py [--repeats K] [--variants a,b] [--cases k,l]
       [--name NAME] [--check-gained]   (the default: main and the adopted variant, all cases, 3 repeats)
+      python studies/bench_relax_params.py --plot [--name NAME]   (the .png again from the .json)
       python studies/bench_relax_params.py --bias   (the stretch bias against the probe distance:
       :func:`stretch_bias`, writes bench_relax_params_bias.json)
 """
@@ -72,14 +73,14 @@ def relax_params(name):
 
 
 def cold(sc, name):
+    """One default discover of ``sc`` with variant ``name``, the bead-run memo emptied first: (result, CPU s, the
+    run counters of bench_probe_gate.stops)."""
     from eqopt.discovery import discover
     from eqopt.discovery.replay import MEMO
     MEMO.clear()
     with relax_params(name), stops() as seen:
-        c = time.process_time()
-        found = discover(sc)
-        cpu = time.process_time() - c
-    return found, cpu, seen
+        start = time.process_time()
+        return discover(sc), time.process_time() - start, seen
 
 
 def compare(sc, a, b):
@@ -111,7 +112,8 @@ def independent(sc, states, pool):
     finished them), warm from each state's nodes and tensions (another back-end's warm start: the primal state
     only), with its own stability assessment.  Per state: IPOPT's status, its distance to the state (x0, the
     duplicate distance decides "same"; else the distance to the nearest state of ``pool``, the search's whole set:
-    IPOPT may slide to a neighbour of a sliding family), and whether its stability verdict matches the state's undamped claim."""
+    IPOPT may slide to a neighbour of a sliding family), and whether its stability verdict matches the state's
+    undamped claim."""
     import eqopt
     from eqopt.discovery.distance import duplicate_distance, scene_is_mirror_symmetric, state_distance
     tol, mirror = duplicate_distance(sc), scene_is_mirror_symmetric(sc)
@@ -124,7 +126,8 @@ def independent(sc, states, pool):
             else np.inf
         verdict = r.stability.verdict.value if r.stability is not None else None
         out.append({"state": f"{x.stable.value} E = {x.result.energy}: {x.how}", "ipopt": r.status.value,
-                    "distance": float(d), "same": bool(d <= tol), "nearest_known": float(known), "ipopt_stability": verdict,
+                    "distance": float(d), "same": bool(d <= tol), "nearest_known": float(known),
+                    "ipopt_stability": verdict,
                     "stability_agrees": verdict == x.stable_undamped.value})
     return out
 
@@ -159,9 +162,65 @@ def stretch_bias(eas=(150.0, 40.0, 30.0), count=6, max_time=15.0):
     (OUT / "bench_relax_params_bias.json").write_text(json.dumps(out, indent=1))
 
 
+def interleaved(sc, names, repeats, label):
+    """``repeats`` rounds of one cold discover per variant, variant after variant: {name: [(found, cpu, seen)]}."""
+    runs = {k: [] for k in names}
+    for rep in range(repeats):
+        for k in names:
+            runs[k].append(cold(sc, k))
+            found, cpu, _seen = runs[k][-1]
+            print(f"{label} rep {rep} {k}: {found.bead_steps} steps, {cpu:.2f} s, {len(found.states)} states",
+                  flush=True)
+    return runs
+
+
+def record(sc, base, rounds, check):
+    """One variant's record of a case: its rounds' bead steps and CPU, the first round's states against ``base``."""
+    found, _cpu, seen = rounds[0]
+    summary, gained = compare(sc, base, found.states)
+    split = ("bead steps CPU", "probe Newton CPU")
+    return {"bead_steps": [r[0].bead_steps for r in rounds], "cpu": [r[1] for r in rounds],
+            "cpu_median": statistics.median(r[1] for r in rounds), "states": len(found.states),
+            "stable": sum(1 for x in found.states if x.stable.value == "stable"), "against_first": summary,
+            "gained_checked": independent(sc, gained, found.states) if check else None,
+            "runs": {f"{src} {why}": n for (src, why), n in sorted(seen.items()) if src != "time"},
+            "cpu_split_median": {key: statistics.median(r[2][("time", key)] for r in rounds) for key in split}}
+
+
+def ratios(v, ref):
+    """The variant's median bead steps and CPU over the reference's (the first variant)."""
+    v["steps_ratio"] = statistics.median(v["bead_steps"]) / max(statistics.median(ref["bead_steps"]), 1)
+    v["cpu_ratio"] = v["cpu_median"] / ref["cpu_median"]
+
+
+def plot(name):
+    """studies/output/<name>.png from <name>.json: per case, each variant's bead steps and median CPU as fractions of
+    the first variant's."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    data = json.loads((OUT / f"{name}.json").read_text())
+    labels = [f"{c['parameter']} {c['value']:g}\nN = {c['N']}" for c in data["cases"]]
+    names = list(data["variants"])
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), sharey=True)
+    width = 0.8 / len(names)
+    for ax, key, title in zip(axes, ("steps_ratio", "cpu_ratio"), ("bead steps", "CPU (median)")):
+        for j, k in enumerate(names):
+            ax.bar([i + j * width for i in range(len(labels))], [c["variants"][k][key] for c in data["cases"]],
+                   width, label=k)
+        ax.axhline(1 / 1.3, color="k", lw=0.6, ls="--")
+        ax.set_xticks([i + 0.4 - width / 2 for i in range(len(labels))], labels, fontsize=7)
+        ax.set_title(f"{title}, fraction of {names[0]}'s (dashed: 1/1.3)", fontsize=8)
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(OUT / f"{name}.png", dpi=120)
+
+
 def main():
     if "--bias" in sys.argv:
         return stretch_bias()
+    if "--plot" in sys.argv:
+        return plot(_arg("--name", "bench_relax_params"))
     repeats = int(_arg("--repeats", 3))
     names = _arg("--variants", DEFAULT_VARIANTS).split(",")
     cases = [CASES[int(k)] for k in _arg("--cases", ",".join(str(k) for k in range(len(CASES)))).split(",")]
@@ -170,40 +229,21 @@ def main():
            "repeats": repeats, "load_average": os.getloadavg(), "cases": []}
     for parameter, value, N in cases:
         sc = _scene(parameter, value, N)
-        runs = {k: [] for k in names}
-        for rep in range(repeats):
-            for k in names:
-                found, cpu, seen = cold(sc, k)
-                runs[k].append((found, cpu, seen))
-                print(f"{parameter}={value} N={N} rep {rep} {k}: {found.bead_steps} steps, {cpu:.2f} s, "
-                      f"{len(found.states)} states", flush=True)
-        base = runs[names[0]][0][0]
-        case = {"parameter": parameter, "value": value, "N": N, "variants": {}}
-        against = {k: compare(sc, base.states, runs[k][0][0].states) for k in names}
-        for k in names:
-            found, _cpu, seen = runs[k][0]
-            cpus = [c for _f, c, _s in runs[k]]
-            case["variants"][k] = {
-                "bead_steps": [f.bead_steps for f, _c, _s in runs[k]], "cpu": cpus,
-                "cpu_median": statistics.median(cpus), "states": len(found.states),
-                "stable": sum(1 for s in found.states if s.stable.value == "stable"),
-                "against_first": against[k][0],
-                "gained_checked": independent(sc, against[k][1], runs[k][0][0].states) if "--check-gained" in sys.argv else None,
-                "runs": {f"{src} {why}": n for (src, why), n in sorted(seen.items()) if src != "time"},
-                "cpu_split_median": {key: statistics.median(s[("time", key)] for _f, _c, s in runs[k])
-                                     for key in ("bead steps CPU", "probe Newton CPU")}}
-        ref = case["variants"][names[0]]
-        for k in names:
-            v = case["variants"][k]
-            v["steps_ratio"] = statistics.median(v["bead_steps"]) / max(statistics.median(ref["bead_steps"]), 1)
-            v["cpu_ratio"] = v["cpu_median"] / ref["cpu_median"]
-            print(f"  {k}: steps x{v['steps_ratio']:.3f}, CPU x{v['cpu_ratio']:.3f}, {v['states']} states, "
-                  f"lost {len(v['against_first']['lost'])}, gained {len(v['against_first']['gained'])}, "
-                  f"claims changed {len(v['against_first']['claims_changed'])}; "
-                  + ", ".join(f"{key} {t:.2f} s" for key, t in v["cpu_split_median"].items()), flush=True)
+        runs = interleaved(sc, names, repeats, f"{parameter}={value} N={N}")
+        base = runs[names[0]][0][0].states
+        case = {"parameter": parameter, "value": value, "N": N,
+                "variants": {k: record(sc, base, runs[k], "--check-gained" in sys.argv) for k in names}}
+        for k, v in case["variants"].items():
+            ratios(v, case["variants"][names[0]])
+            print(f"  {k}: steps x{v['steps_ratio']:.3f}, CPU x{v['cpu_ratio']:.3f}, {v['states']} states, lost "
+                  f"{len(v['against_first']['lost'])}, gained {len(v['against_first']['gained'])}, claims changed "
+                  f"{len(v['against_first']['claims_changed'])}; bead steps CPU "
+                  f"{v['cpu_split_median']['bead steps CPU']:.2f} s, probe Newton CPU "
+                  f"{v['cpu_split_median']['probe Newton CPU']:.2f} s", flush=True)
         out["cases"].append(case)
         OUT.mkdir(parents=True, exist_ok=True)
         (OUT / f"{name}.json").write_text(json.dumps(out, indent=1, default=str))
+    plot(name)
 
 
 if __name__ == "__main__":
