@@ -38,8 +38,7 @@ from ..solvers.base import DiscreteProblem, elastic_energy
 from .flow import applies as flow_applies, choose_side, gradient_flow, unstable_shapes
 from .distance import duplicate_distance, mirror_nodes, scene_is_mirror_symmetric, state_distance
 from .result import FoundState
-from .starts import (PROBE_DISTANCE, RELAX_EA, RELAX_OPTIONS, RELAX_TIME, pairs_start, probe_newton, relax,
-                     warm_start)
+from .starts import PROBE_DISTANCE, RELAX_OPTIONS, RELAX_TIME, pairs_start, probe_newton, relax, warm_start
 
 __all__ = ["land", "Landing", "describe", "screen", "Screened"]
 
@@ -49,6 +48,12 @@ CONTINUED_DISTANCE = 0.08
 #: bead steps of a landing run at most (the discovery's cap, RELAX_STEPS: RELAX_OPTIONS reach t = 25 in
 #: ~25 000 steps at N = 100; a run with beads pressed into each other shrinks its step and is cut here)
 LANDING_STEPS = 60_000
+#: the springs of a landing's bead run (where a jump goes: a motion, not a start for Newton): the EA 150 its
+#: measurements were made with (docs/landing.md), not the discovery's RELAX_EA = 40, which was measured on
+#: discover's state sets only (docs/discovery.md, "The relaxation's own parameters"); damping, step and skin as the
+#: discovery's (the damped stability claims use RELAX_OPTIONS.damping)
+LANDING_EA = 150.0
+LANDING_OPTIONS = RELAX_OPTIONS.replace(axial_stiffness=LANDING_EA)
 #: the ways :func:`land` finds where a jump goes
 LANDING_METHODS = ("auto", "flow", "beads")
 #: :func:`screen`'s energy test rejects a solver state whose energy is above the start's minus this, relative to
@@ -156,13 +161,13 @@ def land(scene: Scene, lost: Equilibrium, solver_state: Equilibrium, *, value: f
                            f"a constrained gradient flow ({fl.steps} proximal steps, t = {fl.time:.3g}, "
                            f"{fl.stopped}) from {origin}", 0.0, "flow")
         origin += f" (the gradient flow {fl.stopped}; beads instead)"
-    bead = relax(scene, start_nodes, max_time=max_time, options=RELAX_OPTIONS, max_steps=LANDING_STEPS,
+    bead = relax(scene, start_nodes, max_time=max_time, options=LANDING_OPTIONS, max_steps=LANDING_STEPS,
                  probe=lambda X, T: _stable_root(scene, X, T, eq_options))
     ended = "stopped at a stable root" if bead.found is not None else "settled" if bead.settled else "not settled"
     how = f"a damped bead run (t = {bead.time:.3g}, {ended}) from {origin}"
     res = bead.found
     if res is None:
-        start = warm_start(scene, bead.nodes, "the lost state relaxed by the beads", stiffness=RELAX_EA)
+        start = warm_start(scene, bead.nodes, "the lost state relaxed by the beads", stiffness=LANDING_EA)
         res = solve(scene, options=eq_options, warm_start=start)
         if not res.success:
             res = solve(scene, options=options, warm_start=start)
