@@ -35,14 +35,28 @@ PERTURBED = bool(os.environ.get("EQOPT_TEST_PERTURB"))
 
 
 def _same(a, b):
-    assert len(a.states) == len(b.states)
     if PERTURBED:
+        # a search that stopped at max_rounds, not exhausted, returns what its paths reached, and a re-run bead
+        # start (1e-10 off its recording) can take another path (measured, seed 1: a run from a 0.114 x0
+        # perturbation at N = 12 - nearly a link - jams at step 100 in one search and runs 1940 steps in the other,
+        # chaotic in the repulsion core; that search then finds one state more and stops at max_rounds = 1).  The
+        # physics to compare: every state both return carries one claim; the solve's own states are in both; and
+        # where both searches were exhausted by their own criterion, the same set
         sc, tol = a.scene, duplicate_distance(a.scene)
+
+        def twin(x, pool):
+            return next((y for y in pool if min(state_distance(sc, x.result.nodes, y.result.nodes),
+                                                state_distance(sc, mirror_nodes(sc, x.result.nodes),
+                                                               y.result.nodes)) <= tol), None)
         for x in a.states:
-            assert any(x.stable is y.stable and min(state_distance(sc, x.result.nodes, y.result.nodes),
-                                                    state_distance(sc, mirror_nodes(sc, x.result.nodes),
-                                                                   y.result.nodes)) <= tol for y in b.states)
+            y = twin(x, b.states)
+            assert y is None or y.stable is x.stable
+        for p, q in ((a, b), (b, a)):
+            assert all(twin(x, q.states) is not None for x in p.states if x.source.value == "solve")
+        if a.exhausted and b.exhausted:
+            assert len(a.states) == len(b.states) and all(twin(x, b.states) is not None for x in a.states)
         return
+    assert len(a.states) == len(b.states)
     for x, y in zip(a.states, b.states):
         assert np.array_equal(x.result.nodes, y.result.nodes)
         assert (x.stable, x.how, x.source) == (y.stable, y.how, y.source)
