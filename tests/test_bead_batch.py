@@ -16,6 +16,7 @@ from eqopt.discovery import starts
 from eqopt.discovery.relaxation import relax_many
 from eqopt.dynamics import BeadState, DynamicsError, DynamicsOptions
 from eqopt.dynamics.batch import BeadBatch
+from relaxations import assert_same_relaxation
 
 OPTS = starts.RELAX_OPTIONS
 
@@ -97,12 +98,7 @@ def test_relax_many_ends_each_run_as_its_own_relaxation():
     bat = relax_many(sc, shapes, options=OPTS, probes=bat_probes, max_steps=cap)
     assert {r.stopped for r in seq} >= {"probe", f"step cap {cap}"}   # both early ends are exercised
     for a, b, pa, pb in zip(seq, bat, seq_probes, bat_probes):
-        assert (b.steps, b.settled, b.stopped, b.found) == (a.steps, a.settled, a.stopped, a.found)
-        assert b.time == pytest.approx(a.time, abs=1e-12)
-        assert np.max(np.abs(b.nodes - a.nodes)) <= 1e-12
-        assert len(pb.calls) == len(pa.calls)
-        for (xa, ta), (xb, tb) in zip(pa.calls, pb.calls):
-            assert np.max(np.abs(xb - xa)) <= 1e-12 and np.max(np.abs(tb - ta)) <= 1e-9 * max(1.0, np.max(ta))
+        assert_same_relaxation(a, b, pa, pb)
 
 
 def test_relax_many_checks_its_probes():

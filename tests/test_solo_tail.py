@@ -20,6 +20,7 @@ from eqopt.discovery.relaxation import Suspended, relax_jobs
 from eqopt.discovery.replay import RelaxationMemo
 from eqopt.dynamics import BeadState, DynamicsError
 from eqopt.dynamics.batch import BeadBatch
+from relaxations import assert_same_relaxation
 
 OPTS = starts.RELAX_OPTIONS
 CAP = 6000   # bounds the test's runs (the curled-end seed at N = 20 would creep on); one run ends on it
@@ -49,15 +50,6 @@ def _shapes(sc):
     # 4440, 3080 steps (settled; the first stopped earlier by its probe below): the second alone for ~1300
 
 
-def _same(a, b, pa, pb):
-    assert (b.steps, b.settled, b.stopped, b.found) == (a.steps, a.settled, a.stopped, a.found)
-    assert b.time == pytest.approx(a.time, abs=1e-12)
-    assert np.max(np.abs(b.nodes - a.nodes)) <= 1e-12
-    assert len(pb.calls) == len(pa.calls)
-    for (xa, ta), (xb, tb) in zip(pa.calls, pb.calls):
-        assert np.max(np.abs(xb - xa)) <= 1e-12 and np.max(np.abs(tb - ta)) <= 1e-9 * max(1.0, np.max(ta))
-
-
 def _two_batches(sc, first, second, probes, memo=None):
     """``first`` relaxed with tail 0 (its lone run suspended), then the suspended run with ``second`` (no tail:
     every run ends there)."""
@@ -82,7 +74,7 @@ def test_a_suspended_run_ends_as_its_own_relaxation():
     [(k, h)] = held
     assert 0 < h.steps < ref[k].steps and h.steps % OPTS.dt_adjust_every == 0   # carried mid-run, at an adjustment
     for a, b, pa, pb in zip(ref, got, ref_probes, probes):
-        _same(a, b, pa, pb)
+        assert_same_relaxation(a, b, pa, pb)
 
 
 def test_a_replayed_search_suspends_and_resumes_where_the_cold_one_did():
@@ -103,7 +95,7 @@ def test_a_replayed_search_suspends_and_resumes_where_the_cold_one_did():
     assert [(k, h.steps) for k, h in warm_held] == [(k, h.steps) for k, h in held] and warm_held[0][1].state is None
     assert log_warm == log_cold
     for a, b, pa, pb in zip(cold, warm, cold_probes, warm_probes):
-        _same(a, b, pa, pb)
+        assert_same_relaxation(a, b, pa, pb)
     # the replayed suspension, carried into a batch with a new (unrecorded) start: its beads stepped again
     a = relax_jobs(sc, first, options=OPTS, probes=[_Probe(k, s, []) for k, s in enumerate(stops[:3])],
                    max_steps=CAP, memo=memo, tail=0)
@@ -116,7 +108,7 @@ def test_a_replayed_search_suspends_and_resumes_where_the_cold_one_did():
     k = held[0][0]
     assert (end.steps, end.stopped, end.settled) == (cold[k].steps, cold[k].stopped, cold[k].settled)
     assert np.max(np.abs(end.nodes - cold[k].nodes)) <= 1e-12
-    _same(ref, got, ref_probe, new_probe)
+    assert_same_relaxation(ref, got, ref_probe, new_probe)
 
 
 def test_relax_jobs_checks_its_input():
