@@ -91,7 +91,7 @@ def test_relax_many_ends_each_run_as_its_own_relaxation():
     base = eqopt.solve(sc, verify=False).nodes
     shapes = [n for _name, n in starts.contact_seeds(sc)[:3]] + [starts.perturbed(sc, base, rng, 0.1)]
     stops = (2, None, None, None)
-    cap = 1000   # RELAX_OPTIONS (EA 40): the probe stops run 0 at step 620, the others settle at 1160 - 1600 uncapped
+    cap = 3000
     seq_probes = [_CountingProbe(s) for s in stops]
     seq = [starts.relax(sc, x, options=OPTS, probe=p, max_steps=cap) for x, p in zip(shapes, seq_probes)]
     bat_probes = [_CountingProbe(s) for s in stops]

@@ -167,13 +167,9 @@ def test_tent_one_end_curled_state_is_found_stable_and_the_beads_agree():
         res.summary()
     # a smooth perturbation (sine modes; independent node noise of 0.01 x0 against 0.03 x0 links pushes beads
     # into each other's repulsion core, and the step shrinks until the run takes minutes)
-    # the state as its right-end curl (the scene is mirror-symmetric: discover reports either image, depending on
-    # the seed its bead runs came from), so that the perturbation below is one fixed motion of one shape (this
-    # seed-0 perturbation of the left-end image carries the beads 0.58 x0 away: the basin is small along it)
-    X = s.nodes if _ends(s, N) == {"right"} else mirror_nodes(sc, s.nodes)
-    bead = simulate(sc, initial=perturbed(sc, X, np.random.default_rng(0), 0.01), max_time=60, record=False)
+    bead = simulate(sc, initial=perturbed(sc, s.nodes, np.random.default_rng(0), 0.01), max_time=60, record=False)
     assert bead.settled
-    assert state_distance(sc, bead.nodes, X) < 2e-2   # measured 4e-4 x0
+    assert state_distance(sc, bead.nodes, s.nodes) < 2e-2   # measured 4e-4 x0
 
 
 class _Jammed(Exception):

@@ -20,11 +20,10 @@ def _tent(N, h=1.2):
 
 
 def _jamming_start(sc):
-    """The arc below the chord perturbed by 0.2 x0 (seed 0): at N = 30 its first 100 steps at the stable step blow
-    the beads' velocity up (measured with RELAX_OPTIONS, EA 40: the step then shrinks to ~7e-7 of the stable one,
-    velocity ~6e5, t = 0.569 at step 100 and still 0.569 at step 1000; the 0.15 x0 start of EA 150 falls freely
-    at EA 40, whose repulsion core is softer: settled after 3800 steps)."""
-    return starts.perturbed(sc, initial_arc(sc, -1.0), np.random.default_rng(0), 0.2)
+    """The arc below the chord perturbed by 0.15 x0 (seed 0): at N = 30 its first 100 steps at the stable step blow
+    the beads' velocity up (measured: the step then shrinks to ~1e-4 of the stable one, t = 0.294 at step 100 and
+    still 0.297 at step 1000)."""
+    return starts.perturbed(sc, initial_arc(sc, -1.0), np.random.default_rng(0), 0.15)
 
 
 def test_a_run_whose_step_collapsed_is_cut_as_jammed_at_its_first_step_adjustment(monkeypatch):

@@ -54,19 +54,17 @@ MAX_RELAX_STEPS = 150_000
 
 
 #: the relaxation runs of a discovery (:data:`RELAX_OPTIONS`) use springs this stiff, not the dynamics' default
-#: EA = 1000: the time step grows as 1 / sqrt(EA) and a relaxed shape only has to lie in the basin Newton
-#: finishes; the stretch bias (measured: the tent's smooth arch at h/g = 1.6, the largest tension of the cases
-#: below, relaxed from itself: 6.3e-3 x0 here, 1.7e-3 at EA 150) is inside the probe's distance (2e-2 x0; Newton
-#: removes it).  40, not the 150 before: studies/bench_relax_params.py (docs/discovery.md, "The relaxation's own
-#: parameters"), cold discovers of the tent h/g = 1.2 / 1.6 at N = 50 / 100 and g - w at w/g = 0.5: 1.5 - 3.3x
-#: fewer bead steps, the same states (one more saddle at h/g = 1.6, N = 50, confirmed by IPOPT); EA 30 cut more
-#: at N = 100 with the bias 2.4x inside the probe distance, not 3.2x; the damping stays 2 (3 cut more steps but
-#: lands the double strand's V seed on another stretch of its shift family: +41 states at h/g = 1.6, N = 100, and
-#: it would change the sweep landings' dynamics and their damped claims, which use these options too)
-RELAX_EA = 40.0
+#: EA = 1000: the time step grows as 1 / sqrt(EA) (2.6x here) and a relaxed shape only has to lie in the basin
+#: Newton finishes; the stretch bias T / EA (1.7e-3 x0 at the tent's largest tension, h/g = 1.6) is inside the
+#: probe's distance (Newton removes it).  Softer springs were measured (studies/bench_relax_params.py,
+#: docs/discovery.md "The relaxation's own parameters"): EA 40 took 1.5 - 3.3x fewer bead steps with the same
+#: states in five cold searches (tent h/g 1.2 / 1.6 at N = 50 / 100, g - w 0.5) and was adopted, then reverted:
+#: at g - w, w/g = 1.5, N = 30 (a coverage scene) it returned 15 states where EA 150 returns 21 - seven
+#: saddles lost, one other gained (the 11 stable states the same)
+RELAX_EA = 150.0
 #: ... and a time step 0.8 of velocity Verlet's stability limit (the default 0.5 leaves margin for long runs
 #: whose energy is measured; a relaxation only needs to stay stable, and the damping and the displacement
-#: limit hold it; 0.9 was measured too: no clear further cut): with RELAX_EA ~8x fewer steps than the dynamics'
+#: limit hold it; 0.9 was measured too: no clear further cut): with RELAX_EA 4x fewer steps than the dynamics'
 #: defaults
 RELAX_DT_SAFETY = 0.8
 #: the discovery's relaxation options: the two above, and a neighbour-list skin of 1.5 links (the k-d tree was
