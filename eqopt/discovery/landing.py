@@ -49,9 +49,9 @@ CONTINUED_DISTANCE = 0.08
 #: ~25 000 steps at N = 100; a run with beads pressed into each other shrinks its step and is cut here)
 LANDING_STEPS = 60_000
 #: the springs of a landing's bead run (where a jump goes: a motion, not a start for Newton): the EA 150 its
-#: measurements were made with (docs/landing.md), not the discovery's RELAX_EA = 40, which was measured on
-#: discover's state sets only (docs/discovery.md, "The relaxation's own parameters"); damping, step and skin as the
-#: discovery's (the damped stability claims use RELAX_OPTIONS.damping)
+#: measurements were made with (docs/landing.md), set apart from the discovery's RELAX_EA, whose choice is
+#: measured on discover's state sets only (docs/discovery.md, "The relaxation's own parameters": EA 40 was tried);
+#: damping, step and skin as the discovery's (the damped stability claims use RELAX_OPTIONS.damping)
 LANDING_EA = 150.0
 LANDING_OPTIONS = RELAX_OPTIONS.replace(axial_stiffness=LANDING_EA)
 #: the ways :func:`land` finds where a jump goes
