@@ -193,6 +193,13 @@ def test_shift_families_group_successive_positions_of_one_stable_pattern():
               st(4, [(21, 29), (2, 6)], -0.1260),
               st(5, [(27, 35), (28, 34)], -0.1200)]
     assert shift_families(states) == ((0, 1, 2),)
+    # on a mirror-symmetric scene discover reports either image of a state (round-off picks): state 2 as its mirror
+    # image at N = 50 (node i -> 50 - i) is a neighbour only when the images are compared (measured: tent h/g
+    # 1.2, N = 30, two double strands one link apart only mirrored, the string's claim of one read "stable")
+    image = st(2, [(50 - j, 50 - i) for i, j in [(22, 31), (23, 30), (24, 29)]], -0.1266)
+    grouped = [states[0], states[1], image, states[3]]
+    assert shift_families(grouped, 50) == ((0, 1),)
+    assert shift_families(grouped, 50, mirror=True) == ((0, 1, 2),)
     # under a live load there is no energy: by index
     for s in states:
         s.energy = None

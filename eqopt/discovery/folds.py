@@ -108,3 +108,15 @@ def depth_candidates(members, N: int, linked) -> frozenset[int]:
         if (n == 0 and not sides) or (sides == {-1, 1} and all(o.energy > m.energy for o in nb)):
             out.add(m.index)
     return frozenset(out)
+
+
+def mirrored_pattern(state, segments: int):
+    """A view of ``state`` (a found state: ``contacts``, ``obstacle_nodes``, ``stable``, ``regime``, ``energy``,
+    ``index``) with its contact pattern mirrored, node i -> N - i: on a mirror-symmetric scene discover reports
+    either image of an asymmetric state (round-off picks), so two neighbours of one shift family may come as
+    each other's images (tent h/g 1.2, N = 30: a double strand one link from another only mirrored)."""
+    from types import SimpleNamespace
+    N = int(segments)
+    pairs = tuple(sorted((N - int(j), N - int(i)) for i, j in state.contacts))
+    return SimpleNamespace(contacts=pairs, obstacle_nodes=tuple(sorted(N - int(k) for k in state.obstacle_nodes)),
+                           stable=state.stable, regime=state.regime, energy=state.energy, index=state.index)

@@ -26,7 +26,7 @@ from ..dynamics.options import DynamicsOptions
 from ..dynamics.spectrum import damped_growth_rate   # re-exported: the claims' growth rate
 from ..result import Equilibrium
 from ..scene import Scene
-from .folds import contact_blocks, depth_candidates, depth_step
+from .folds import contact_blocks, depth_candidates, depth_step, mirrored_pattern
 
 __all__ = ["Source", "Symmetry", "Stable", "LinearisationKind", "Claim", "stability_claim", "damped_growth_rate",
            "CLAIM_DAMPING", "FoundState", "SearchRecord", "DiscoveryResult", "run_agrees"]
@@ -300,7 +300,9 @@ class DiscoveryResult:
         """Groups (state indices, lowest energy first) of states that are one contact pattern at successive
         whole-link positions (:func:`shift_families`): N-link states held by the interlocking of node contacts,
         not separate states of the string (see :func:`shift_families`)."""
-        return shift_families(self.states, self.scene.segments)
+        from .distance import scene_is_mirror_symmetric
+        return shift_families(self.states, self.scene.segments,
+                              mirror=isinstance(self.scene, Scene) and scene_is_mirror_symmetric(self.scene))
 
     @functools.cached_property
     def depth_families(self) -> tuple[tuple[int, ...], ...]:
@@ -337,12 +339,8 @@ class DiscoveryResult:
         along, two pairs more, with its shift steps) is SLIDING but for a strict interior minimum of the energy
         along depth and the family's least energy when that is no hairpin (:func:`~.folds.depth_candidates`:
         a double strand the released fold's shifts lead to keeps the shift family's rule); a hairpin of least
-        energy at the end of the depth chain slides too.  Measured (tent h/g 1.45, N = 40, 60, 100; h/g 1.6,
-        N = 50; docs/discovery.md, "The depth family"): no interior minimum - the energy falls with depth to the
-        deepest hairpin held, past which the support releases the fold (node 0 leaves the second strand, lower
-        energy still) and the next depth is not held (Newton fails); at h/g 1.6, N = 50 the one hairpin held
-        lies below its only neighbour, at the shallow end; the bead model slid off the N = 40 hairpin in 12 of
-        12 perturbed runs."""
+        energy at the end of the depth chain slides too (measured: no interior minimum in any depth family
+        found, :mod:`.folds`; docs/discovery.md, "The depth family")."""
         s = next((st for st in self.states if st.index == index), None)
         if s is None:
             raise ValueError(f"no state with index {index!r} (indices 0 - {len(self.states) - 1})")
@@ -469,7 +467,7 @@ def _one_link_apart(a: FoundState, b: FoundState) -> bool:
     return len(moved) == 1 and moved[0] in ((0, 1), (1, 0), (1, 1), (0, -1), (-1, 0), (-1, -1))
 
 
-def shift_families(states, segments: int | None = None) -> tuple[tuple[int, ...], ...]:
+def shift_families(states, segments: int | None = None, mirror: bool = False) -> tuple[tuple[int, ...], ...]:
     """Stable states that are one contact pattern (a double strand, a curl) at successive whole-link positions,
     grouped (two or more members; lowest energy first where the load is conservative, else by index).
 
@@ -477,7 +475,8 @@ def shift_families(states, segments: int | None = None) -> tuple[tuple[int, ...]
     whole-link position is held (stable at N links) while the energy changes smoothly along the family (tent h/g
     = 1.2, N = 100: 38 positions, energies -0.12894 to -0.11022); a continuous string slides, so of a family
     only the least energy is a candidate state of the string (DiscoveryResult.string_stable).  With ``segments``
-    (N) a support hairpin's depth steps join its family too (:func:`_one_depth_apart`)."""
+    (N) a support hairpin's depth steps join its family too (:func:`_one_depth_apart`), and with ``mirror`` (a
+    mirror-symmetric scene; needs ``segments``) a state joins a neighbour reported as its mirror image."""
     states = list(states)
     parent = list(range(len(states)))
 
@@ -487,10 +486,11 @@ def shift_families(states, segments: int | None = None) -> tuple[tuple[int, ...]
             k = parent[k]
         return k
 
+    images = [mirrored_pattern(s, segments) for s in states] if mirror and segments is not None else None
     for i in range(len(states)):
         for j in range(i + 1, len(states)):
-            if _one_link_apart(states[i], states[j]) or (segments is not None
-                                                         and _one_depth_apart(states[i], states[j], segments)):
+            if any(_one_link_apart(states[i], b) or (segments is not None and _one_depth_apart(states[i], b, segments))
+                   for b in ((states[j],) if images is None else (states[j], images[j]))):
                 parent[root(i)] = root(j)
     groups: dict[int, list[int]] = {}
     for k in range(len(states)):
