@@ -2,8 +2,11 @@
 problems, recent geometry queries, ...).
 
 :class:`BoundedCache` keeps at most ``maxsize`` entries and drops the least recently used first (a hit or a store
-makes an entry the most recent).  Every cache in eqopt holds what a rebuild would give (the same numbers), so what
-it keeps changes the time of a run, never its answers.  A key made from ``id(obj)`` must be stored with that
+makes an entry the most recent).  Every cache in eqopt is meant to hold what a rebuild would give (the same
+numbers), so that what it keeps changes the time of a run, not its answers; checked for the main job and eight
+other workloads (bit-identical with and without the move onto this type), but an open measurement says something
+kept in a process does change discover's state set (docs/discover_coverage.md, session 34: in-study against
+fresh-process searches at N = 40).  A key made from ``id(obj)`` must be stored with that
 object as its ``owner``: a lookup with an owner finds the entry only while the stored owner *is* that object (an
 id is reused once its object is gone; the entry keeps its owner alive until it is dropped).  ``hits`` and
 ``misses`` count the lookups (``get`` / ``get_or_build``).
