@@ -92,19 +92,19 @@ def test_the_shift_pass_and_the_hairpins_cap_their_root_solves(monkeypatch):
     w = warm_start(sc, res.nodes, "state")
     root = probe_newton(sc, w.nodes, w.tension)
     assert root is not None
-    seen = []
-    for mod in (shifts, hairpins):
-        real = mod.solve
+    seen = []   # the iteration limit of each solve: both callers certify through shifts.solve_root_start
+    real = shifts.solve
 
-        def spy(scene, *, options=None, warm_start=None, _real=real, **kw):
-            out = _real(scene, options=options, warm_start=warm_start, **kw)
-            seen.append((options.max_iter, out))
-            return out
-        monkeypatch.setattr(mod, "solve", spy)
+    def spy(scene, *, options=None, warm_start=None, **kw):
+        out = real(scene, options=options, warm_start=warm_start, **kw)
+        seen.append(options.max_iter)
+        return out
+    monkeypatch.setattr(shifts, "solve", spy)
     out = shifts._solve_root(NS(scene=sc, options=OPTS), root[0], "the state's own root")
     assert out is not None and out.success and out.stats.iterations < ROOT_SOLVE_ITER
+    n_shift = len(seen)
     offered = []
     hairpins.offer_support_hairpins(NS(scene=sc, options=OPTS, symmetric=True,
                                        offer=lambda r, name: offered.append(name)))
-    assert offered and len(seen) >= 2
-    assert all(cap == ROOT_SOLVE_ITER < OPTS.max_iter for cap, _out in seen)
+    assert n_shift == 1 and offered and len(seen) >= 2   # the hairpins' roots went through it too
+    assert all(cap == ROOT_SOLVE_ITER < OPTS.max_iter for cap in seen)

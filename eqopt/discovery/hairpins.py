@@ -34,8 +34,8 @@ import numpy as np
 from ..dynamics.model import circular_arc
 from ..geometry import crossing_link_pairs
 from ..scene import Scene
-from ..solve import solve
-from .starts import ROOT_SOLVE_ITER, probe_newton, root_start, warm_start
+from .shifts import solve_root_start
+from .starts import probe_newton, warm_start
 
 __all__ = ["hairpin_shape", "hairpin_pairs", "support_hairpins", "offer_support_hairpins", "DEPTH_FRACTIONS",
            "DEPTH_STEPS", "STAGGERS"]
@@ -137,7 +137,6 @@ def offer_support_hairpins(search) -> None:
     scene = search.scene
     roots = support_hairpins(scene, both_ends=not search.symmetric)
     for name, root in roots:
-        res = None if root is None else solve(scene, options=search.options.replace(
-            method="equations", max_iter=ROOT_SOLVE_ITER), warm_start=root_start(scene, root, name))
+        res = None if root is None else solve_root_start(scene, search.options, root, name)
         search.offer(res, name)
 

@@ -29,7 +29,7 @@ from ..dynamics import BeadState, DynamicsOptions
 from ..dynamics.batch import BeadBatch
 from ..dynamics.model import REST_GROWTH_TOL, load_scale
 from ..scene import Scene
-from .replay import Recording, RelaxationMemo, replay
+from .replay import Recording, RelaxationMemo, replay, suspension_step
 from .starts import (JAM_DT_FRACTION, JAM_FRACTION, JAM_STEPS, MAX_RELAX_STEPS, PROBE_INTERVAL, PROBE_START,
                      PROBE_VELOCITY, RELAX_TIME, Relaxed, diverged, jammed)
 
@@ -200,7 +200,7 @@ def _run(scene, opts, runs: list[_Run], states: list[BeadState], cap, max_time, 
                 return
             if tail is not None and several and live[0].fresh:
                 lone_since = g if lone_since is None else lone_since
-                if g - lone_since >= tail and g % align == 0:
+                if g == suspension_step(lone_since, tail, align):
                     live[0].held = batch.sync(0)
                     return
 

@@ -22,7 +22,6 @@ discovery's CPU time; a second discovery of the scene replays all of them (docs/
 
 from __future__ import annotations
 
-import heapq
 from collections import OrderedDict
 from dataclasses import dataclass, replace
 
@@ -126,8 +125,8 @@ def replay(recordings: list[Recording], probes: list, *, joined=None, tail: int 
             ev = recordings[k].events
             due.append((ev[nxt[k]][0] if nxt[k] < len(ev) else recordings[k].end.steps) - joined[k])
         b = min(due)
-        if lone_since is not None and _suspension(lone_since, tail, align) - joined[alive[0]] < b:
-            out[alive[0]] = _suspension(lone_since, tail, align)   # suspended before its next probe point
+        if lone_since is not None and suspension_step(lone_since, tail, align) - joined[alive[0]] < b:
+            out[alive[0]] = suspension_step(lone_since, tail, align)   # suspended before its next probe point
             return out
         if b <= 0 or b % check:
             return None   # not a check step of this batch: recorded with other rules
@@ -151,12 +150,13 @@ def replay(recordings: list[Recording], probes: list, *, joined=None, tail: int 
         if tail is not None and n > 1 and len(alive) == 1 and joined[alive[0]] == 0:   # suspended once at most
             k = alive[0]
             lone_since = joined[k] + b if lone_since is None else lone_since
-            if _suspension(lone_since, tail, align) == joined[k] + b:
+            if suspension_step(lone_since, tail, align) == joined[k] + b:
                 out[k] = joined[k] + b
                 return out
     return out
 
 
-def _suspension(lone_since: int, tail: int, align: int) -> int:
-    """The step at which a run alone since ``lone_since`` is suspended (relaxation.relax_jobs's rule)."""
+def suspension_step(lone_since: int, tail: int, align: int) -> int:
+    """The step at which a run alone in its batch since step ``lone_since`` is suspended: the first multiple of
+    ``align`` at least ``tail`` steps later (:func:`.relaxation.relax_jobs`'s rule, and the replay's)."""
     return -(-(lone_since + tail) // align) * align

@@ -26,6 +26,7 @@ from ..dynamics.options import DynamicsOptions
 from ..dynamics.spectrum import damped_growth_rate   # re-exported: the claims' growth rate
 from ..result import Equilibrium
 from ..scene import Scene
+from .distance import scene_is_mirror_symmetric
 from .folds import contact_blocks, depth_candidates, depth_step, mirrored_pattern
 
 __all__ = ["Source", "Symmetry", "Stable", "LinearisationKind", "Claim", "stability_claim", "damped_growth_rate",
@@ -300,7 +301,6 @@ class DiscoveryResult:
         """Groups (state indices, lowest energy first) of states that are one contact pattern at successive
         whole-link positions (:func:`shift_families`): N-link states held by the interlocking of node contacts,
         not separate states of the string (see :func:`shift_families`)."""
-        from .distance import scene_is_mirror_symmetric
         return shift_families(self.states, self.scene.segments,
                               mirror=isinstance(self.scene, Scene) and scene_is_mirror_symmetric(self.scene))
 

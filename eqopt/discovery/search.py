@@ -291,11 +291,11 @@ class _Search:
         else the equations back-end from there."""
         return self.relax_and_solve_many([(nodes, how)], deflate)[0]
 
-    def relax_and_solve_many(self, jobs, deflate=True) -> list[bool]:
+    def relax_and_solve_many(self, jobs, deflate=True, carry: bool = False) -> list[bool]:
         """:meth:`relax_and_solve` of every (nodes, how) in ``jobs``: the relaxations integrated together
         (:func:`~.relaxation.relax_many`, each run's trajectory its own), then each run's outcome offered in
-        order, as if they had run one after another."""
-        return [self.settle(done, deflate) for done in self.relax_all(jobs)]
+        order, as if they had run one after another (``carry``: as :meth:`relax_all`'s)."""
+        return [self.settle(done, deflate) for done in self.relax_all(jobs, carry=carry)]
 
     def relax_all(self, jobs, carry: bool = False, where: str = "", sources=None) -> list:
         """The relaxations of ``jobs`` ((nodes, how) each) batched with the runs carried on (which end here
@@ -399,9 +399,7 @@ def discover(scene: Scene, *, parameter: str | None = None, value: float | None 
             S.offer(S.solve_from(c.nodes, c.tension, c.name), c.name)
         S.end()
     S.begin(Source.CONTACT_SEED)
-    for done in S.relax_all([(nodes, name) for name, nodes in contact_seeds(scene, symmetric=S.symmetric)],
-                            carry=True):
-        S.settle(done)
+    S.relax_and_solve_many([(nodes, name) for name, nodes in contact_seeds(scene, symmetric=S.symmetric)], carry=True)
     offer_support_hairpins(S)   # the tightest support curls, built and solved by Newton (.hairpins)
     S.end()
     if len(starts):

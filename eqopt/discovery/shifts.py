@@ -350,5 +350,12 @@ def _solve_root(search, root, how: str) -> Equilibrium | None:
     root's own active set (:func:`~.starts.root_start`); None for a root that crosses itself."""
     if _crosses(search.scene, root):
         return None
-    return solve(search.scene, options=search.options.replace(method="equations", max_iter=ROOT_SOLVE_ITER),
-                 warm_start=root_start(search.scene, root, how))
+    return solve_root_start(search.scene, search.options, root, how)
+
+
+def solve_root_start(scene: Scene, options, root, name: str) -> Equilibrium:
+    """The equations back-end (``options`` otherwise) from a Newton root on its own active set
+    (:func:`~.starts.root_start`), capped at :data:`~.starts.ROOT_SOLVE_ITER` iterations: the certifying solve of
+    the shift pass and the support hairpins."""
+    return solve(scene, options=options.replace(method="equations", max_iter=ROOT_SOLVE_ITER),
+                 warm_start=root_start(scene, root, name))
