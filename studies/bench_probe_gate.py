@@ -111,22 +111,10 @@ def stops():
     clocked = [(BeadBatch, "step", "bead steps CPU"), (BeadState, "step", "bead steps CPU"),
                (deflation, "deflated_newton", "probe Newton CPU")]
     kept = [getattr(owner, name) for owner, name, _k in clocked]
-    depth = [0]
-
-    def clock(fn, key):   # process time of the outermost call (a probe's full solve inside a bead run is not Newton's)
-        def wrapper(*a, **k):
-            if depth[0]:
-                return fn(*a, **k)
-            depth[0] += 1
-            t = time.process_time()
-            try:
-                return fn(*a, **k)
-            finally:
-                seen[("time", key)] += time.process_time() - t
-                depth[0] -= 1
-        return wrapper
+    from _timing import OutermostClock
+    clock = OutermostClock()   # process time of the outermost call (a probe's full solve inside a bead run is not Newton's)
     for (owner, name, key), fn in zip(clocked, kept):
-        setattr(owner, name, clock(fn, key))
+        setattr(owner, name, clock.wrap(key, fn))
     search.relax_jobs, search._Search.__init__, search.perturbed = counted, init_hook, marked
     try:
         yield seen
@@ -134,6 +122,8 @@ def stops():
         search.relax_jobs, search._Search.__init__, search.perturbed = saved, init, perturb
         for (owner, name, _k), fn in zip(clocked, kept):
             setattr(owner, name, fn)
+        for key, seconds in clock.seconds.items():
+            seen[("time", key)] += seconds
 
 
 def cold(sc, name):

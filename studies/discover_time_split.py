@@ -25,50 +25,30 @@ def main(N=100):
     from eqopt.discovery import deflation, report, search, shifts
     from eqopt.discovery.replay import MEMO
     from eqopt.dynamics.batch import BeadBatch
-    clock = {"bead steps": 0.0, "Newton probes and deflations": 0.0, "full solves": 0.0, "reports": 0.0}
-    calls = dict.fromkeys(clock, 0)
-    depth = [0]
-
-    def counted(name, fn):
-        def wrapper(*a, **k):
-            if depth[0]:
-                return fn(*a, **k)
-            depth[0] += 1
-            t = time.process_time()
-            try:
-                return fn(*a, **k)
-            finally:
-                clock[name] += time.process_time() - t
-                calls[name] += 1
-                depth[0] -= 1
-        return wrapper
-    BeadBatch.step = counted("bead steps", BeadBatch.step)
-    deflation.deflated_newton = counted("Newton probes and deflations", deflation.deflated_newton)
+    from _timing import OutermostClock, repeated_solve_cpu
+    keys = ("bead steps", "Newton probes and deflations", "full solves", "reports")
+    clock = OutermostClock()
+    BeadBatch.step = clock.wrap("bead steps", BeadBatch.step)
+    deflation.deflated_newton = clock.wrap("Newton probes and deflations", deflation.deflated_newton)
     search.deflated_newton = deflation.deflated_newton
     for mod in (search, shifts):
-        mod.solve = counted("full solves", mod.solve)
-    search.report_states = counted("reports", report.report_states)
+        mod.solve = clock.wrap("full solves", mod.solve)
+    search.report_states = clock.wrap("reports", report.report_states)
     sc = scene_at(eqopt.builtin_scene("tent").replace(segments=N), "h", 1.2)
-    eqopt.solve(sc)
-    solves = []
-    for _ in range(5):
-        t = time.process_time()
-        eqopt.solve(sc)
-        solves.append(time.process_time() - t)
-    ref = sorted(solves)[2]
+    ref = sorted(repeated_solve_cpu(sc))[2]
     out = {"N": N, "solve_cpu": ref, "load_average": os.getloadavg()}
     MEMO.clear()
     for run in ("cold", "warm"):
-        for k in clock:
-            clock[k], calls[k] = 0.0, 0
+        clock.reset()
         t = time.process_time()
         found = search.discover(sc)
         total = time.process_time() - t
+        split, calls = {k: clock.seconds[k] for k in keys}, {k: clock.calls[k] for k in keys}
         out[run] = {"cpu": total, "ratio_to_solve": total / ref, "states": len(found.states),
-                    "bead_steps": found.bead_steps, "split": dict(clock), "calls": dict(calls),
-                    "other": total - sum(clock.values())}
+                    "bead_steps": found.bead_steps, "split": split, "calls": calls,
+                    "other": total - sum(split.values())}
         print(f"{run}: {total:.2f} s CPU = {total / ref:.0f}x a solve ({ref * 1000:.1f} ms), {len(found.states)} states; "
-              + ", ".join(f"{k} {v:.2f} s ({calls[k]} calls)" for k, v in clock.items())
+              + ", ".join(f"{k} {v:.2f} s ({calls[k]} calls)" for k, v in split.items())
               + f", other {out[run]['other']:.2f} s", flush=True)
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "discover_time_split.json").write_text(json.dumps(out, indent=1))

@@ -72,7 +72,7 @@ class CompiledRuns:
         why = kern.supported(s0)
         if why is not None:
             raise NotImplementedError(f"the prototype kernel does not cover {why}")
-        K, n = len(states), s0.X.shape[0]
+        K = len(states)
         self.par = kern.parameters(s0)
         self.fdead = np.ascontiguousarray(s0._F_dead)
         self.X = np.stack([s.X for s in states]).astype(float)
@@ -328,6 +328,7 @@ def jit_times():
 def discover_counts():
     """A cold discover (tent g - h, h/g = 1.2, N = 100) with its bead steps counted by batch size."""
     import eqopt
+    from _timing import repeated_solve_cpu
     from eqopt.discovery.replay import MEMO
     from eqopt.dynamics.batch import BeadBatch
     from eqopt.dynamics.model import BeadState
@@ -345,12 +346,7 @@ def discover_counts():
         calls["state"] += 1
         return state_step(self)
     sc = _tent(100)
-    solves = []
-    eqopt.solve(sc)
-    for _ in range(5):
-        t0 = time.process_time()
-        eqopt.solve(sc)
-        solves.append(time.process_time() - t0)
+    solves = repeated_solve_cpu(sc)
     MEMO.clear()
     BeadBatch.step, BeadState.step = counted_batch, counted_state
     try:

@@ -89,19 +89,13 @@ def one(sc, tail):
 
 
 def main():
-    import eqopt
+    from _timing import repeated_solve_cpu
     repeats, timing_repeats = int(_arg("--repeats", 1)), int(_arg("--timing-repeats", 3))
     out = {"cases": {}, "load_average": os.getloadavg()}
     cases = [c for c in CASES if _arg("--cases", None) is None or f"{c[0]}{c[1]}N{c[2]}" in _arg("--cases", "")]
     for case in cases:
         sc = _scene(*case)
-        eqopt.solve(sc)
-        solves = []
-        for _ in range(5):
-            t = time.process_time()
-            eqopt.solve(sc)
-            solves.append(time.process_time() - t)
-        res = {"solve_cpu": statistics.median(solves), "runs": {v: [] for v in VARIANTS}}
+        res = {"solve_cpu": statistics.median(repeated_solve_cpu(sc)), "runs": {v: [] for v in VARIANTS}}
         sets = {}
         for rep in range(timing_repeats if case == TIMING else repeats):
             for name, tail in VARIANTS.items():
